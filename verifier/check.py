@@ -1,0 +1,25 @@
+"""Running every obligation the spec gives rise to."""
+
+from __future__ import annotations
+
+import time
+
+from verifier import model as m
+from verifier.results import CheckReport, Obligation
+
+
+def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str] | None = None) -> CheckReport:
+    """Trace obligations, then (when the spec has a stimulus model) the SMT obligations."""
+    started = time.perf_counter()
+    from verifier.trace import check_trace
+
+    obligations: list[Obligation] = []
+    if kinds is None or "trace" in kinds:
+        obligations.extend(check_trace(vehicle))
+    smt_kinds = {"table", "action", "determinism", "realizability", "coverage"}
+    if vehicle.stimulus is not None and (kinds is None or kinds & smt_kinds):
+        from verifier import checks
+
+        options = checks.SolverOptions(timeout_s=timeout_s)
+        obligations.extend(o for o in checks.check_circuit(vehicle, options) if kinds is None or o.kind in kinds)
+    return CheckReport(vehicle.file, vehicle.name, tuple(obligations), time.perf_counter() - started)

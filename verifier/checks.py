@@ -1,0 +1,380 @@
+"""The SMT proof obligations: ``table``, ``action``, ``determinism``, ``realizability``, ``coverage``.
+
+Every verdict comes from a z3 query over the bounded unrolling of the circuit
+(:mod:`verifier.smt.encode`): *proved* means the negation of the claim is unsat;
+*violated* means z3 found a model, which is replayed in the concrete interpreter
+and shown step by step; a query that hits its time limit is *unknown*.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import z3
+
+from verifier import logic
+from verifier import model as m
+from verifier.results import Obligation, Status
+from verifier.semantics import Run, compile_circuit, output_values, simulate
+from verifier.smt.domain import decode_track, domain_constraints
+from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
+from verifier.smt.logic import encode_guard, encode_selected
+from verifier.stimulus import mate_track, scenario_inputs, sensor_inputs
+
+
+@dataclass(frozen=True, slots=True)
+class SolverOptions:
+    timeout_s: float = 10.0
+    seed: int = 0
+
+
+class _Session:
+    """One z3 context per check; every query gets the same time limit and seed."""
+
+    def __init__(self, vehicle: m.Vehicle, options: SolverOptions):
+        self.vehicle = vehicle
+        self.options = options
+        self.ctx = z3.Context()
+        self.compiled = compile_circuit(vehicle.circuit)
+        assert vehicle.stimulus is not None
+        self.stimulus = vehicle.stimulus
+        self.window = vehicle.stimulus.window
+
+    def solver(self) -> z3.Solver:
+        s = z3.Solver(ctx=self.ctx)
+        s.set("timeout", max(1, int(self.options.timeout_s * 1000)))
+        s.set("random_seed", self.options.seed)
+        return s
+
+    def scenario_encoding(self, scenario: m.Scenario) -> tuple[Encoding, dict[str, tuple[int, ...]]]:
+        values = scenario_inputs(self.stimulus, self.vehicle.circuit, scenario.motion)
+        concrete = {(sensor, t + 1): v for sensor, seq in values.items() for t, v in enumerate(seq)}
+        return encode_circuit(self.compiled, self.window, concrete, self.ctx), values
+
+    def symbolic_encoding(self, prefix: str = "") -> tuple[Encoding, list[z3.BoolRef], dict[int, Any]]:
+        inputs = symbolic_inputs(self.vehicle.circuit, self.window, self.ctx, prefix)
+        constraints, mate = domain_constraints(self.stimulus, self.vehicle.circuit, inputs, self.ctx, prefix)
+        return encode_circuit(self.compiled, self.window, inputs, self.ctx), constraints, mate
+
+
+def _unknown(oid: str, kind: str, subject: str, solver: z3.Solver, span: m.Span | None,
+             requirements: tuple[str, ...] = ()) -> Obligation:
+    reason = solver.reason_unknown() or "solver returned unknown"
+    return Obligation(oid, kind, subject, Status.UNKNOWN, f"no verdict: {reason}", None, span, requirements)
+
+
+def describe_run(vehicle: m.Vehicle, run: Run, track: Sequence[tuple[str | None, int]] | None = None) -> dict[str, Any]:
+    """A run as a counterexample a person can read: per step the mate, inputs, potentials, spikes."""
+    neurons = [n.id for n in vehicle.circuit.neurons]
+    steps = []
+    for k in range(run.window):
+        step: dict[str, Any] = {"t": k + 1}
+        if track is not None and k < len(track):
+            sector, proximity = track[k]
+            step["mate"] = {"sector": sector, "proximity": proximity} if sector else None
+        step["inputs"] = {s: run.inputs[s][k] for s in run.inputs}
+        step["potentials"] = {n: run.potentials[n][k] for n in neurons}
+        step["residuals"] = {n: run.residuals[n][k] for n in neurons}
+        step["spikes"] = [n for n in neurons if run.spikes[n][k]]
+        steps.append(step)
+    values = logic.output_map(vehicle.circuit.outputs, output_values(vehicle.circuit, run))
+    holding = [c.id for c in logic.holding_cases(vehicle.actuation, values)]
+    selected = [str(c.action) for c in logic.select(vehicle.actuation, values)]
+    return {
+        "steps": steps,
+        "final": {n: run.final[n] for n in neurons},
+        "outputs": values,
+        "guards_holding": holding,
+        "selected": selected,
+    }
+
+
+def _output_vector(values: Mapping[str, bool], outputs: Sequence[str]) -> str:
+    return "".join("1" if values[o] else "0" for o in outputs)
+
+
+def _replay_model(session: _Session, model: z3.ModelRef, mate: Mapping[int, Any]) -> tuple[Run, Any]:
+    track = decode_track(session.stimulus, model, mate)
+    values = sensor_inputs(session.stimulus, session.vehicle.circuit, track)
+    return simulate(session.compiled, values, session.window), track
+
+
+def check_tables(vehicle: m.Vehicle, options: SolverOptions = SolverOptions()) -> list[Obligation]:
+    """For each scenario, every published cell (and aggregate) equals what the circuit computes."""
+    session = _Session(vehicle, options)
+    results = []
+    for table in vehicle.tables:
+        for row in table.rows:
+            scenario = vehicle.scenario(row.scenario)
+            enc, values = session.scenario_encoding(scenario)
+            oid = f"table/{row.scenario}" if len(vehicle.tables) == 1 else f"table/{table.id}/{row.scenario}"
+            claims: list[tuple[str, z3.ArithRef, int, m.Cell]] = []
+            for cell in row.cells:
+                claims.append((cell.column, enc.final[cell.column], cell.value, cell))
+            for aggregate, cell in zip(table.aggregates, row.aggregates):
+                columns = aggregate.columns or table.columns
+                terms = [enc.final[c] for c in columns]
+                if aggregate.function == "sum":
+                    term = z3.Sum(*terms) if terms else z3.IntVal(0, session.ctx)
+                else:
+                    one, zero = z3.IntVal(1, session.ctx), z3.IntVal(0, session.ctx)
+                    term = z3.Sum(*[z3.If(t != 0, one, zero) for t in terms])
+                claims.append((aggregate.id, term, cell.value, cell))
+            solver = session.solver()
+            solver.add(z3.Or(*[term != z3.IntVal(v, session.ctx) for _, term, v, _ in claims]))
+            status = solver.check()
+            if status == z3.unknown:
+                results.append(_unknown(oid, "table", row.scenario, solver, row.span, scenario.requirements))
+                continue
+            if status == z3.unsat:
+                results.append(Obligation(oid, "table", row.scenario, Status.PROVED,
+                                          f"all {len(claims)} published cells of {row.scenario} are reproduced",
+                                          None, row.span, scenario.requirements))
+                continue
+            model = solver.model()
+            mismatches = []
+            for name, term, published, cell in claims:
+                computed = model.eval(term, model_completion=True).as_long()
+                if computed != published:
+                    mismatches.append({"column": name, "published": published, "computed": computed,
+                                       "at": str(cell.span) if cell.span else None})
+            run = simulate(session.compiled, values, session.window)
+            cex = describe_run(vehicle, run, mate_track(session.stimulus, scenario.motion))
+            cex["scenario"] = row.scenario
+            cex["mismatches"] = mismatches
+            text = "; ".join(f"{x['column']} published {x['published']}, computed {x['computed']}" for x in mismatches)
+            first = next((c.span for _, _, _, c in claims if c.column == mismatches[0]["column"]), row.span) \
+                if mismatches else row.span
+            results.append(Obligation(oid, "table", row.scenario, Status.VIOLATED,
+                                      f"{row.scenario}: {text}", cex, first, scenario.requirements))
+    return results
+
+
+def check_actions(vehicle: m.Vehicle, options: SolverOptions = SolverOptions()) -> list[Obligation]:
+    """For each scenario, the logic applied to the circuit's outputs selects exactly the intended action."""
+    session = _Session(vehicle, options)
+    by_action = {c.action: c for c in vehicle.actuation.cases}
+    results = []
+    for scenario in vehicle.scenarios:
+        oid = f"action/{scenario.id}"
+        span = scenario.action_span or scenario.span
+        case = by_action.get(scenario.action)
+        enc, values = session.scenario_encoding(scenario)
+        solver = session.solver()
+        if case is not None:
+            solver.add(z3.Not(encode_selected(vehicle.actuation, case, enc.outputs, session.ctx)))
+        status = solver.check()
+        if status == z3.unknown:
+            results.append(_unknown(oid, "action", scenario.id, solver, span, scenario.requirements))
+            continue
+        if status == z3.unsat:
+            results.append(Obligation(oid, "action", scenario.id, Status.PROVED,
+                                      f"{scenario.id} yields exactly {scenario.action}", None, span,
+                                      scenario.requirements))
+            continue
+        run = simulate(session.compiled, values, session.window)
+        cex = describe_run(vehicle, run, mate_track(session.stimulus, scenario.motion))
+        cex["scenario"] = scenario.id
+        cex["intended"] = str(scenario.action)
+        vector = _output_vector(cex["outputs"], vehicle.circuit.outputs)
+        if case is None:
+            why = f"no case of the logic produces {scenario.action}"
+        elif len(cex["selected"]) > 1:
+            why = f"outputs {vector} make {' and '.join(cex['guards_holding'])} hold at once (ambiguous)"
+        elif not cex["selected"]:
+            why = f"outputs {vector} satisfy no guard and there is no otherwise case"
+        else:
+            why = f"outputs {vector} select {cex['selected'][0]}"
+        results.append(Obligation(oid, "action", scenario.id, Status.VIOLATED,
+                                  f"{scenario.id} should yield {scenario.action}, but {why}", cex, span,
+                                  scenario.requirements))
+    return results
+
+
+def check_determinism(vehicle: m.Vehicle, options: SolverOptions = SolverOptions()) -> Obligation:
+    """No output state the circuit can reach (over the whole input domain) satisfies two guards at once."""
+    session = _Session(vehicle, options)
+    actuation = vehicle.actuation
+    oid, span = "determinism", actuation.span
+    guarded = [c for c in actuation.cases if c.guard is not None]
+    enc, domain, mate = session.symbolic_encoding()
+    guards = [encode_guard(c.guard, enc.outputs, session.ctx) for c in guarded]  # type: ignore[arg-type]
+    pairs = [z3.And(guards[i], guards[j]) for i in range(len(guards)) for j in range(i + 1, len(guards))]
+    has_otherwise = logic.otherwise_case(actuation) is not None
+    bad = list(pairs)
+    if not has_otherwise:
+        bad.append(z3.Not(z3.Or(*guards)) if guards else z3.BoolVal(True, session.ctx))
+    if actuation.mode is m.ActuationMode.ORDERED and has_otherwise:
+        return Obligation(oid, "determinism", "actuation", Status.PROVED,
+                          "the cases are ordered (first match wins) and end in otherwise: every output state "
+                          "selects exactly one action", None, span)
+    if actuation.mode is m.ActuationMode.ORDERED:
+        bad = bad[-1:]
+    if not bad:
+        return Obligation(oid, "determinism", "actuation", Status.PROVED, "a single case: nothing to overlap",
+                          None, span)
+    solver = session.solver()
+    solver.add(*domain)
+    solver.add(z3.Or(*bad))
+    status = solver.check()
+    if status == z3.unknown:
+        return _unknown(oid, "determinism", "actuation", solver, span)
+    states = 2 ** len(vehicle.circuit.outputs)
+    if status == z3.unsat:
+        return Obligation(oid, "determinism", "actuation", Status.PROVED,
+                          f"over every input the stimulus model allows ({session.window} steps), no reachable "
+                          f"output state satisfies two guards" + ("" if has_otherwise else " or none"),
+                          None, span, details={"output_states": states})
+    run, track = _replay_model(session, solver.model(), mate)
+    cex = describe_run(vehicle, run, track)
+    vector = _output_vector(cex["outputs"], vehicle.circuit.outputs)
+    if len(cex["guards_holding"]) > 1:
+        message = (f"reachable output state {'/'.join(vehicle.circuit.outputs)} = {vector} satisfies "
+                   f"{' and '.join(cex['guards_holding'])} at once")
+    else:
+        message = f"reachable output state {vector} satisfies no guard and there is no otherwise case"
+    scenarios = [s.id for s in vehicle.scenarios if _scenario_vector(session, s) == vector]
+    if scenarios:
+        message += f"; Table 1 scenarios reaching it: {', '.join(scenarios)}"
+    cex["scenarios_reaching_state"] = scenarios
+    return Obligation(oid, "determinism", "actuation", Status.VIOLATED, message, cex, span)
+
+
+def _scenario_run(session: _Session, scenario: m.Scenario) -> Run:
+    values = scenario_inputs(session.stimulus, session.vehicle.circuit, scenario.motion)
+    return simulate(session.compiled, values, session.window)
+
+
+def _scenario_vector(session: _Session, scenario: m.Scenario) -> str:
+    run = _scenario_run(session, scenario)
+    values = logic.output_map(session.vehicle.circuit.outputs, output_values(session.vehicle.circuit, run))
+    return _output_vector(values, session.vehicle.circuit.outputs)
+
+
+def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptions()) -> Obligation:
+    """Scenarios needing different actions give distinguishable outputs; each intended action is reachable.
+
+    Where two scenarios collide, the phases are traced back to find the first one
+    that tells them apart: the phase after it is the one that must change.
+    """
+    session = _Session(vehicle, options)
+    oid, span = "realizability", vehicle.actuation.span
+    outputs = vehicle.circuit.outputs
+    encodings = {s.id: session.scenario_encoding(s)[0] for s in vehicle.scenarios}
+    collisions = []
+    for i, a in enumerate(vehicle.scenarios):
+        for b in vehicle.scenarios[i + 1:]:
+            if a.action == b.action:
+                continue
+            solver = session.solver()
+            # proved distinguishable when "all outputs equal" is unsat
+            solver.add(*[encodings[a.id].outputs[o] == encodings[b.id].outputs[o] for o in outputs])
+            status = solver.check()
+            if status == z3.unknown:
+                return _unknown(oid, "realizability", "scenarios", solver, span)
+            if status == z3.sat:
+                collisions.append(_trace_back(session, a, b))
+    unreachable = []
+    enc, domain, mate = session.symbolic_encoding()
+    for action in sorted({s.action for s in vehicle.scenarios}):
+        case = next((c for c in vehicle.actuation.cases if c.action == action), None)
+        if case is None:
+            unreachable.append({"action": str(action), "reason": "no case of the logic produces it"})
+            continue
+        solver = session.solver()
+        solver.add(*domain)
+        solver.add(encode_selected(vehicle.actuation, case, enc.outputs, session.ctx))
+        status = solver.check()
+        if status == z3.unknown:
+            return _unknown(oid, "realizability", "scenarios", solver, span)
+        if status == z3.unsat:
+            unreachable.append({"action": str(action), "reason": "no input the stimulus model allows selects it"})
+    if not collisions and not unreachable:
+        return Obligation(oid, "realizability", "scenarios", Status.PROVED,
+                          "every pair of scenarios needing different actions has distinct outputs, and every "
+                          "intended action is selected by some reachable output state", None, span)
+    parts = [f"{c['scenarios'][0]} and {c['scenarios'][1]} need {c['actions'][0]} and {c['actions'][1]} but both "
+             f"give outputs {c['outputs']}; {c['verdict']}" for c in collisions]
+    parts += [f"{u['action']} is unreachable: {u['reason']}" for u in unreachable]
+    first = vehicle.scenario(collisions[0]["scenarios"][1]).span if collisions else span
+    return Obligation(oid, "realizability", "scenarios", Status.VIOLATED, "; ".join(parts),
+                      {"collisions": collisions, "unreachable": unreachable}, first)
+
+
+def _trace_back(session: _Session, a: m.Scenario, b: m.Scenario) -> dict[str, Any]:
+    vehicle = session.vehicle
+    run_a, run_b = _scenario_run(session, a), _scenario_run(session, b)
+    outputs = set(vehicle.circuit.outputs)
+    inner = [n.id for n in vehicle.circuit.neurons if n.id not in outputs]
+    final_diff = [n for n in inner if run_a.final[n] != run_b.final[n]]
+    spike_diff = [n for n in inner if run_a.spikes[n] != run_b.spikes[n]]
+    input_diff = [s for s in run_a.inputs if run_a.inputs[s] != run_b.inputs[s]]
+    if spike_diff:
+        phase = "partition realization (the synapses into the output neurons)"
+        verdict = (f"neurons {', '.join(spike_diff)} spike differently in the two scenarios but no output "
+                   f"neuron separates them: the output layer of the circuit must change")
+    elif final_diff:
+        phase = "partition realization (the circuit)"
+        verdict = (f"neurons {', '.join(final_diff)} differ only in their final potential, which the outputs "
+                   "cannot see (only spikes travel): the circuit must change")
+    elif input_diff:
+        phase = "partition realization (the circuit)"
+        verdict = f"the sensors ({', '.join(input_diff)}) tell them apart but no neuron does: the circuit must change"
+    else:
+        phase = "behaviour partitioning (the perception model)"
+        verdict = "even the sensor inputs are identical: the perception (stimulus model) must change"
+    values = logic.output_map(vehicle.circuit.outputs, output_values(vehicle.circuit, run_a))
+    return {"scenarios": [a.id, b.id], "actions": [str(a.action), str(b.action)],
+            "outputs": _output_vector(values, vehicle.circuit.outputs), "phase": phase, "verdict": verdict,
+            "differing_neurons": final_diff, "differing_spikes": spike_diff, "differing_inputs": input_diff}
+
+
+def check_coverage(vehicle: m.Vehicle, options: SolverOptions = SolverOptions()) -> Obligation:
+    """Every guarded case is selected by some scenario; dead cases named.
+
+    The ``otherwise`` case is the default for stimuli outside the scenarios; it is
+    reported (exercised or not, reachable or not) but not required.
+    """
+    session = _Session(vehicle, options)
+    oid, span = "coverage", vehicle.actuation.span
+    exercised: dict[str, list[str]] = {c.id: [] for c in vehicle.actuation.cases}
+    for scenario in vehicle.scenarios:
+        enc, _ = session.scenario_encoding(scenario)
+        for case in vehicle.actuation.cases:
+            solver = session.solver()
+            solver.add(encode_selected(vehicle.actuation, case, enc.outputs, session.ctx))
+            status = solver.check()
+            if status == z3.unknown:
+                return _unknown(oid, "coverage", "actuation", solver, span)
+            if status == z3.sat:
+                exercised[case.id].append(scenario.id)
+    dead = [c.id for c in vehicle.actuation.cases if c.guard is not None and not exercised[c.id]]
+    default = logic.otherwise_case(vehicle.actuation)
+    note = ""
+    if default is not None:
+        if exercised[default.id]:
+            note = f"; otherwise {default.action} is exercised by {', '.join(exercised[default.id])}"
+        else:
+            note = f"; otherwise {default.action} is exercised by no scenario (it is the default, not required)"
+    details = {"exercised": exercised}
+    if dead:
+        return Obligation(oid, "coverage", "actuation", Status.VIOLATED,
+                          f"dead cases, selected by no scenario: {', '.join(dead)}" + note,
+                          {"dead": dead, "exercised": exercised}, span, details=details)
+    return Obligation(oid, "coverage", "actuation", Status.PROVED,
+                      "every guarded case is selected by some scenario" + note, None, span, details=details)
+
+
+def check_circuit(vehicle: m.Vehicle, options: SolverOptions = SolverOptions()) -> list[Obligation]:
+    """All SMT obligations, in catalogue order."""
+    if vehicle.stimulus is None:
+        return []
+    return [
+        *check_tables(vehicle, options),
+        *check_actions(vehicle, options),
+        check_determinism(vehicle, options),
+        check_realizability(vehicle, options),
+        check_coverage(vehicle, options),
+    ]

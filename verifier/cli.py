@@ -1,0 +1,194 @@
+"""The ``bvverify`` command line.  Only this module prints or decides exit codes.
+
+Exit codes: 0 all obligations proved; 1 some obligation violated (or synthesis
+found no circuit); 2 the spec or the command line is wrong; 3 nothing violated
+but something unknown (a solver limit was reached).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TextIO
+
+from verifier.errors import BvverifyError, Diagnostic, SpecError, render_error
+
+EXIT_OK, EXIT_VIOLATED, EXIT_USAGE, EXIT_UNKNOWN = 0, 1, 2, 3
+
+EPILOG = """\
+exit codes:
+  0  every obligation proved
+  1  some obligation violated (synth: no circuit exists within the limits)
+  2  the spec or the command line is wrong (errors as file:line:col: error: ...)
+  3  nothing violated, but some obligation is unknown (a solver limit was reached)
+
+--json prints one document: {"spec", "vehicle", "summary": {"proved", "violated", "unknown"},
+"exit_code", "obligations": [{"id", "kind", "subject", "status", "message", "counterexample",
+"location", "requirements", "details"}]}.
+"""
+
+
+class UsageError(BvverifyError):
+    """The command line is wrong; the message says how."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise UsageError(f"{self.prog}: error: {message}")
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="bvverify", description="Formal verification of Braitenberg vehicles driven by "
+                     "spiking neural networks.", epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    check = sub.add_parser("check", help="prove (or refute) every obligation of a spec", epilog=EPILOG,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
+    check.add_argument("spec")
+    check.add_argument("--json", action="store_true", help="print one JSON document instead of text")
+    check.add_argument("-v", "--verbose", action="store_true", help="show every counterexample step by step")
+    check.add_argument("--timeout", type=float, default=10.0, metavar="SECONDS",
+                       help="time limit per solver query (default 10); a limit reached gives 'unknown'")
+    check.add_argument("--only", action="append", metavar="KIND",
+                       choices=["trace", "table", "action", "determinism", "realizability", "coverage"],
+                       help="check only obligations of this kind (repeatable)")
+
+    trace = sub.add_parser("trace", help="impact analysis: what an item depends on and what depends on it")
+    trace.add_argument("spec")
+    trace.add_argument("item", help="an id (neuron 5, output A, requirement FOLLOW, case '(L-,R+)', ...)")
+
+    synth = sub.add_parser("synth", help="reconstruct the circuit's numbers from the spec's table with z3")
+    synth.add_argument("spec")
+    synth.add_argument("-o", "--output", help="where to write the circuit model (default: the synth block's output)")
+    synth.add_argument("--check", action="store_true",
+                       help="do not write; exit 1 if the file on disk differs from what synthesis gives")
+    synth.add_argument("--timeout", type=float, default=300.0, metavar="SECONDS",
+                       help="overall time limit (default 300); reached gives 'unknown', exit 3")
+    return parser
+
+
+def write_atomically(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` so that a failure leaves the old file intact."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as handle:
+            handle.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _check(args: argparse.Namespace, out: TextIO) -> int:
+    from verifier.check import run_checks
+    from verifier.loader import load_spec
+
+    if args.timeout <= 0:
+        raise UsageError("bvverify check: error: --timeout must be positive")
+    vehicle = load_spec(args.spec)
+    report = run_checks(vehicle, timeout_s=args.timeout, kinds=frozenset(args.only) if args.only else None)
+    if args.json:
+        from verifier.report_json import dumps, report_json
+
+        out.write(dumps(report_json(report)))
+    else:
+        from verifier.render_text import render_report
+
+        out.write(render_report(report, verbose=args.verbose))
+    return report.exit_code
+
+
+def _trace(args: argparse.Namespace, out: TextIO) -> int:
+    from verifier.loader import load_spec
+    from verifier.trace import find_item, impact, split
+
+    vehicle = load_spec(args.spec)
+    keys = find_item(vehicle, args.item)
+    if not keys:
+        raise UsageError(f"bvverify trace: error: {args.spec} has no item {args.item!r}")
+    for key in keys:
+        kind, name = split(key)
+        result = impact(vehicle, key)
+        out.write(f"{kind} {name}\n")
+        out.write("  depends on:\n")
+        for group, names in result.depends_on.items() or {"(nothing)": ()}.items():
+            out.write(f"    {group + 's' if names else group}: {', '.join(names)}\n")
+        out.write("  what depends on it (affected if it changes):\n")
+        for group, names in result.dependents.items() or {"(nothing)": ()}.items():
+            out.write(f"    {group + 's' if names else group}: {', '.join(names)}\n")
+    return EXIT_OK
+
+
+def _synth(args: argparse.Namespace, out: TextIO) -> int:
+    from verifier.loader import display_path, load_for_synthesis, synthesis_output_path
+    from verifier.synth import render_circuit_file, synthesize
+
+    vehicle = load_for_synthesis(args.spec)
+    if vehicle.synth is None:
+        raise SpecError([Diagnostic(vehicle.span, "the spec has no synth block",
+                                    ("add: synth { thresholds 1..3 weights 1..3 delays 0..2 allow ... }",))])
+    if vehicle.stimulus is None:
+        raise SpecError([Diagnostic(vehicle.span, "synthesis needs a stimulus model")])
+    target = Path(args.output) if args.output else synthesis_output_path(args.spec)
+    if target is None and not args.check:
+        raise UsageError("bvverify synth: error: the synth block names no output file; pass -o FILE")
+    result = synthesize(vehicle, timeout_s=args.timeout)
+    out.write(f"synthesis: {result.status} in {result.seconds:.1f} s ({result.queries} solver queries, "
+              f"{result.retries} retries)\n")
+    if result.status == "unsat":
+        out.write(f"no circuit within the template's limits reproduces the table; conflicting cells "
+                  f"(an unsat core):\n")
+        for c in result.conflicts:
+            out.write(f"  {c.scenario}/{c.neuron} = {c.value}" + (f"  at {c.span}" if c.span else "") + "\n")
+        return EXIT_VIOLATED
+    if result.status != "sat" or result.circuit is None:
+        out.write(f"unknown: {result.reason}\n")
+        return EXIT_UNKNOWN
+    command = f"bvverify synth {args.spec}"
+    text = render_circuit_file(vehicle, result, command)
+    out.write(f"{len(result.circuit.synapses)} synapses; every published neuron cell reproduced\n")
+    if args.check:
+        assert target is not None
+        current = target.read_text("utf-8") if target.is_file() else None
+        if current != text:
+            out.write(f"{display_path(target)} differs from what synthesis gives\n")
+            return EXIT_VIOLATED
+        out.write(f"{display_path(target)} is up to date\n")
+        return EXIT_OK
+    assert target is not None
+    write_atomically(target, text)
+    out.write(f"wrote {display_path(target)}\n")
+    return EXIT_OK
+
+
+def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: TextIO | None = None) -> int:
+    """Run one command; return its exit code (tests call this directly)."""
+    out = out or sys.stdout
+    err = err or sys.stderr
+    try:
+        args = _parser().parse_args(list(argv) if argv is not None else None)
+        handler = {"check": _check, "trace": _trace, "synth": _synth}[args.command]
+        return handler(args, out)
+    except SpecError as error:
+        err.write(render_error(error) + "\n")
+        return EXIT_USAGE
+    except UsageError as error:
+        err.write(f"{error}\n")
+        return EXIT_USAGE
+    except SystemExit as exit_:  # --help
+        return int(exit_.code or 0) if isinstance(exit_.code, int) else EXIT_USAGE
+    except BrokenPipeError:
+        return EXIT_OK
+    except KeyboardInterrupt:
+        err.write("bvverify: interrupted\n")
+        return 130
+
+
+def entry() -> None:
+    sys.exit(main())

@@ -1,0 +1,66 @@
+"""Diagnostics: located, human-readable errors about a spec or a command line."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+
+from verifier.model import Span
+
+
+class BvverifyError(Exception):
+    """Root of every error bvverify raises on purpose."""
+
+
+@dataclass(frozen=True, slots=True)
+class Diagnostic:
+    """One problem at one place, with notes that say what would fix it."""
+
+    span: Span | None
+    message: str
+    notes: tuple[str, ...] = field(default=())
+    severity: str = "error"
+
+    def sort_key(self) -> tuple[str, int, int, str]:
+        if self.span is None:
+            return ("", 0, 0, self.message)
+        return (self.span.file, self.span.line, self.span.column, self.message)
+
+
+class SpecError(BvverifyError, ValueError):
+    """The spec (or a file it imports) is wrong; fix the places the diagnostics name."""
+
+    def __init__(self, diagnostics: Iterable[Diagnostic], sources: Mapping[str, str] | None = None):
+        self.diagnostics = tuple(sorted(diagnostics, key=Diagnostic.sort_key))
+        self.sources = dict(sources or {})
+        super().__init__("\n".join(d.message for d in self.diagnostics))
+
+
+def render_diagnostic(diagnostic: Diagnostic, sources: Mapping[str, str]) -> str:
+    """Render ``file:line:col: error: message``, the source line with a caret, and notes."""
+    lines: list[str] = []
+    span = diagnostic.span
+    if span is None:
+        lines.append(f"bvverify: {diagnostic.severity}: {diagnostic.message}")
+    else:
+        lines.append(f"{span}: {diagnostic.severity}: {diagnostic.message}")
+        text = sources.get(span.file)
+        if text is not None:
+            source_lines = text.splitlines()
+            if 1 <= span.line <= len(source_lines):
+                source_line = source_lines[span.line - 1].expandtabs(1)
+                lines.append(f"    {source_line}")
+                width = 1
+                if span.end_line == span.line and span.end_column > span.column:
+                    width = span.end_column - span.column
+                lines.append("    " + " " * (span.column - 1) + "^" + "~" * (width - 1))
+    lines.extend(f"note: {note}" for note in diagnostic.notes)
+    return "\n".join(lines)
+
+
+def render_error(error: SpecError) -> str:
+    """Render every diagnostic of ``error``, then a count."""
+    parts = [render_diagnostic(d, error.sources) for d in error.diagnostics]
+    count = sum(1 for d in error.diagnostics if d.severity == "error")
+    parts.append(f"{count} error{'s' if count != 1 else ''}")
+    return "\n".join(parts)

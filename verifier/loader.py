@@ -1,0 +1,137 @@
+"""Reading a spec and its imports from disk, inside the allowed tree only."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from verifier import parser as p
+from verifier.errors import Diagnostic, SpecError
+from verifier.model import Span, Vehicle
+from verifier.resolve import resolve
+
+MAX_IMPORTS = 64
+
+
+def display_path(path: Path) -> str:
+    """The path as a user would type it: relative to the working directory when below it."""
+    try:
+        return os.path.relpath(path)
+    except ValueError:
+        return str(path)
+
+
+def models_root(spec_path: Path) -> Path | None:
+    """The ``models/`` directory of the project the spec lives in: the nearest ancestor that has one."""
+    for directory in [spec_path.parent, *spec_path.parent.parents]:
+        candidate = directory / "models"
+        if candidate.is_dir():
+            return candidate.resolve()
+    return None
+
+
+def read_source(path: Path, shown: str) -> str:
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise SpecError([Diagnostic(None, f"{shown}: no such file")]) from None
+    except IsADirectoryError:
+        raise SpecError([Diagnostic(None, f"{shown}: is a directory, not a spec")]) from None
+    except OSError as error:
+        raise SpecError([Diagnostic(None, f"{shown}: cannot read: {error.strerror}")]) from None
+    if len(data) > p.MAX_SOURCE_BYTES:
+        raise SpecError([Diagnostic(Span(shown, 1, 1), f"file is larger than the limit of {p.MAX_SOURCE_BYTES} bytes")])
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        text = data.decode("utf-8", errors="replace")
+        line = data[: error.start].count(b"\n") + 1
+        column = error.start - (data.rfind(b"\n", 0, error.start) + 1) + 1
+        raise SpecError([Diagnostic(Span(shown, line, column), "the file is not valid UTF-8")], {shown: text}) from None
+
+
+def load_files(spec_path: str | Path, skip: frozenset[Path] = frozenset()) -> list[p.ParsedFile]:
+    """Parse the spec and, transitively, every file it imports (each once), spec first.
+
+    Imports resolve relative to the importing file, or against the project's
+    ``models/`` directory when they start with ``models/``; either way the file
+    must lie inside the spec's own directory tree or inside ``models/``.
+    Files in ``skip`` (resolved paths) are not read.
+    """
+    path = Path(spec_path)
+    shown = display_path(path)
+    main = p.parse_text(read_source(path, shown), shown)
+    roots = [path.resolve().parent]
+    models = models_root(path.resolve())
+    if models is not None:
+        roots.append(models)
+    files = [main]
+    seen = {path.resolve()}
+    diagnostics: list[Diagnostic] = []
+    sources = {main.file: main.text}
+    queue: list[tuple[p.ParsedFile, Path]] = [(main, path.resolve())]
+    while queue:
+        parsed, file_path = queue.pop(0)
+        for decl in parsed.declarations:
+            if not isinstance(decl, p.ImportDecl):
+                continue
+            target = _import_target(decl.path, file_path, models)
+            resolved = target.resolve()
+            if not any(resolved.is_relative_to(root) for root in roots):
+                allowed = " or ".join(display_path(r) + "/" for r in roots)
+                diagnostics.append(Diagnostic(decl.span, f"import {decl.path!r} lies outside the allowed tree",
+                                              (f"imports must stay inside {allowed}",)))
+                continue
+            if resolved in skip:
+                continue
+            if resolved in seen:
+                continue
+            if not resolved.is_file():
+                diagnostics.append(Diagnostic(decl.span, f"import {decl.path!r}: no such file",
+                                              (f"looked for {display_path(resolved)}",)))
+                continue
+            if len(files) >= MAX_IMPORTS:
+                diagnostics.append(Diagnostic(decl.span, f"more than {MAX_IMPORTS} imported files"))
+                continue
+            seen.add(resolved)
+            child_shown = display_path(resolved)
+            try:
+                child = p.parse_text(read_source(resolved, child_shown), child_shown)
+            except SpecError as error:
+                diagnostics.extend(error.diagnostics)
+                sources.update(error.sources)
+                continue
+            sources[child.file] = child.text
+            files.append(child)
+            queue.append((child, resolved))
+    if diagnostics:
+        raise SpecError(diagnostics, sources)
+    return files
+
+
+def _import_target(text: str, importer: Path, models: Path | None) -> Path:
+    if text.startswith("models/") and models is not None:
+        return models.parent / text
+    return importer.parent / text
+
+
+def load_spec(spec_path: str | Path, skip: frozenset[Path] = frozenset()) -> Vehicle:
+    """Load, resolve and validate a spec: the typed model, or :class:`SpecError`."""
+    return resolve(load_files(spec_path, skip))
+
+
+def synthesis_output_path(spec_path: str | Path) -> Path | None:
+    """Where the spec's ``synth`` block writes its circuit (resolved), if it names a file."""
+    path = Path(spec_path)
+    main = p.parse_text(read_source(path, display_path(path)), display_path(path))
+    for decl in main.declarations:
+        if isinstance(decl, p.SynthDecl) and decl.outputs:
+            return _import_target(decl.outputs[0][0], path.resolve(), models_root(path.resolve())).resolve()
+    return None
+
+
+def load_for_synthesis(spec_path: str | Path) -> Vehicle:
+    """Load the spec without the circuit file its synth block writes, thresholds not required."""
+    output = synthesis_output_path(spec_path)
+    skip = frozenset({output}) if output is not None else frozenset()
+    return resolve(load_files(spec_path, skip), require_thresholds=False)

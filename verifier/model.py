@@ -1,0 +1,326 @@
+"""The typed, immutable model of a vehicle spec.
+
+Every node that came from text carries a :class:`Span`; spans never take part in
+equality, so two models built from differently formatted text compare equal.
+References between items are ids (strings); :mod:`verifier.resolve` is the one
+place where they are checked and turned into lookups.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True, slots=True, order=True)
+class Span:
+    """A location in a source file (1-based line and column)."""
+
+    file: str
+    line: int
+    column: int
+    end_line: int = 0
+    end_column: int = 0
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.column}"
+
+
+def _span() -> Span | None:
+    return field(default=None, compare=False, repr=False)  # type: ignore[return-value]
+
+
+class Sign(enum.Enum):
+    """Direction of a wheel-speed change."""
+
+    PLUS = "+"
+    MINUS = "-"
+
+
+@dataclass(frozen=True, slots=True, order=True)
+class WheelAction:
+    """A pair of wheel-speed changes, written ``(L-,R+)``."""
+
+    left: str  # "+" or "-"
+    right: str
+
+    def __str__(self) -> str:
+        return f"(L{self.left},R{self.right})"
+
+    @staticmethod
+    def parse(text: str) -> "WheelAction":
+        compact = "".join(text.split())
+        # "(L-,R+)" -> left "-", right "+"
+        return WheelAction(left=compact[2], right=compact[5])
+
+
+class Horizontal(enum.Enum):
+    RIGHT_TO_LEFT = "right_to_left"
+    LEFT_TO_RIGHT = "left_to_right"
+
+
+class Depth(enum.Enum):
+    APPROACHING = "approaching"
+    STRAIGHT = "straight"
+    DISTANCING = "distancing"
+
+
+@dataclass(frozen=True, slots=True)
+class Note:
+    """A free-text provenance note (where a number came from, what was reconstructed)."""
+
+    id: str
+    text: str
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True, slots=True)
+class Requirement:
+    id: str
+    text: str
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True, slots=True)
+class Motion:
+    horizontal: Horizontal
+    depth: Depth
+
+
+@dataclass(frozen=True, slots=True)
+class Scenario:
+    id: str
+    motion: Motion
+    action: WheelAction
+    requirements: tuple[str, ...]
+    span: Span | None = _span()
+    action_span: Span | None = _span()
+
+
+@dataclass(frozen=True, slots=True)
+class Partition:
+    id: str
+    parent: str | None
+    requirements: tuple[str, ...]
+    span: Span | None = _span()
+
+
+class SensorKind(enum.Enum):
+    BEARING = "bearing"
+    RANGE = "range"
+
+
+@dataclass(frozen=True, slots=True)
+class Sensor:
+    id: str
+    kind: SensorKind
+    sector: str | None  # bearing sensors watch one sector
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True, slots=True)
+class Neuron:
+    id: str
+    partition: str | None
+    threshold: int | None
+    span: Span | None = _span()
+
+
+class SynapseKind(enum.Enum):
+    EXCITATORY = "excitatory"
+    INHIBITORY = "inhibitory"
+
+
+@dataclass(frozen=True, slots=True)
+class Synapse:
+    source: str
+    target: str
+    kind: SynapseKind
+    magnitude: int
+    delay: int
+    span: Span | None = _span()
+
+    @property
+    def weight(self) -> int:
+        """Signed weight: positive excitatory, negative inhibitory."""
+        return self.magnitude if self.kind is SynapseKind.EXCITATORY else -self.magnitude
+
+
+@dataclass(frozen=True, slots=True)
+class Circuit:
+    sensors: tuple[Sensor, ...]
+    neurons: tuple[Neuron, ...]
+    synapses: tuple[Synapse, ...]
+    outputs: tuple[str, ...]
+    readout: int = 1
+    """An output neuron is *true* when its final potential is at least this."""
+    span: Span | None = _span()
+    readout_span: Span | None = _span()
+
+
+# Guards -------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class Ref:
+    name: str
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True, slots=True)
+class Not:
+    operand: "Expr"
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True, slots=True)
+class BinOp:
+    op: str  # "and", "or", "xor"
+    left: "Expr"
+    right: "Expr"
+    span: Span | None = _span()
+
+
+Expr = Ref | Not | BinOp
+
+
+class ActuationMode(enum.Enum):
+    EXCLUSIVE = "exclusive"
+    """Cases are an unordered set whose guards must be mutually exclusive."""
+    ORDERED = "ordered"
+    """Cases are tried in order; the first whose guard holds wins."""
+
+
+@dataclass(frozen=True, slots=True)
+class Case:
+    action: WheelAction
+    guard: Expr | None  # None: the ``otherwise`` case
+    requirements: tuple[str, ...]
+    span: Span | None = _span()
+
+    @property
+    def id(self) -> str:
+        return "otherwise" if self.guard is None else str(self.action)
+
+
+@dataclass(frozen=True, slots=True)
+class Actuation:
+    mode: ActuationMode
+    cases: tuple[Case, ...]
+    span: Span | None = _span()
+
+
+# Tables --------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class Aggregate:
+    id: str
+    meaning: str
+    function: str  # "sum" | "count_nonzero"
+    columns: tuple[str, ...]  # empty: every column
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True, slots=True)
+class Cell:
+    column: str
+    value: int
+    blank: bool  # printed blank in the source; read as 0
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True, slots=True)
+class Row:
+    scenario: str
+    cells: tuple[Cell, ...]
+    aggregates: tuple[Cell, ...]
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True, slots=True)
+class Table:
+    id: str
+    title: str
+    columns: tuple[str, ...]
+    aggregates: tuple[Aggregate, ...]
+    rows: tuple[Row, ...]
+    span: Span | None = _span()
+
+
+# Stimulus and synthesis -----------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class Stimulus:
+    """How a mate motion becomes sensor input over the circuit's time window.
+
+    The mate sweeps the bearing sectors one per step, starting at step 1, in
+    ``sectors`` order for right-to-left motion and reversed for left-to-right;
+    at each step of the sweep its proximity level is ``proximity[depth][k]``.
+    After the sweep the mate is out of view (all sensors 0).
+    """
+
+    id: str
+    window: int
+    sectors: tuple[str, ...]  # listed right to left
+    proximity: tuple[tuple[Depth, tuple[int, ...]], ...]
+    max_intensity: int
+    span: Span | None = _span()
+
+    def levels(self, depth: Depth) -> tuple[int, ...]:
+        for key, values in self.proximity:
+            if key is depth:
+                return values
+        raise KeyError(depth)
+
+
+@dataclass(frozen=True, slots=True)
+class Allow:
+    sources: tuple[str, ...]  # groups: sensor kinds, partition ids, "outputs"
+    targets: tuple[str, ...]
+    min_delay: int | None
+    max_delay: int | None
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True, slots=True)
+class SynthTemplate:
+    thresholds: tuple[int, int]
+    magnitudes: tuple[int, int]
+    delays: tuple[int, int]
+    allows: tuple[Allow, ...]
+    output_file: str | None
+    output_span: Span | None = _span()
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True, slots=True)
+class Vehicle:
+    """A whole, resolved spec: the four phases and the links between them."""
+
+    name: str
+    file: str
+    notes: tuple[Note, ...]
+    requirements: tuple[Requirement, ...]
+    scenarios: tuple[Scenario, ...]
+    partitions: tuple[Partition, ...]
+    circuit: Circuit
+    actuation: Actuation
+    tables: tuple[Table, ...]
+    stimulus: Stimulus | None
+    synth: SynthTemplate | None
+    imports: tuple[str, ...] = ()
+    span: Span | None = _span()
+
+    def neuron(self, name: str) -> Neuron:
+        for neuron in self.circuit.neurons:
+            if neuron.id == name:
+                return neuron
+        raise KeyError(name)
+
+    def scenario(self, name: str) -> Scenario:
+        for scenario in self.scenarios:
+            if scenario.id == name:
+                return scenario
+        raise KeyError(name)

@@ -1,0 +1,638 @@
+"""Spec text -> raw declarations, with located syntax errors.
+
+The grammar lives in ``grammar.lark`` (package data).  This module only builds
+declarations; references between them are checked in :mod:`verifier.resolve`.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib.resources
+from dataclasses import dataclass, field
+from typing import Any
+
+import lark
+from lark import Token, Transformer, v_args
+
+from verifier import model as m
+from verifier.errors import Diagnostic, SpecError
+from verifier.model import Span
+
+MAX_SOURCE_BYTES = 2_000_000
+
+
+# Raw declarations: what one file says, before names are resolved. ------------
+
+
+@dataclass(frozen=True, slots=True)
+class Named:
+    """A name as written, with its location."""
+
+    name: str
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class VehicleDecl:
+    name: str
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class ImportDecl:
+    path: str
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class ScenarioDecl:
+    id: str
+    motions: tuple[tuple[m.Motion, Span | None], ...]
+    actions: tuple[tuple[m.WheelAction, Span | None], ...]
+    exercises: tuple[Named, ...]
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class BehaviourDecl:
+    requirements: tuple[m.Requirement, ...]
+    scenarios: tuple[ScenarioDecl, ...]
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class PartitionDecl:
+    id: str
+    parent: Named | None
+    realizes: tuple[Named, ...]
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class PartitionsDecl:
+    partitions: tuple[PartitionDecl, ...]
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class SensorDecl:
+    id: str
+    kind: m.SensorKind
+    sector: Named | None
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class NeuronDecl:
+    id: str
+    partition: Named | None
+    threshold: tuple[int, Span | None] | None
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class ThresholdDecl:
+    neuron: Named
+    value: int
+    value_span: Span | None = field(default=None, compare=False)
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class SynapseDecl:
+    source: Named
+    target: Named
+    kind: m.SynapseKind
+    magnitude: int
+    delay: int
+    magnitude_span: Span | None = field(default=None, compare=False)
+    delay_span: Span | None = field(default=None, compare=False)
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class OutputDecl:
+    neurons: tuple[Named, ...]
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class ReadoutDecl:
+    level: int
+    span: Span | None = field(default=None, compare=False)
+
+
+CircuitItem = SensorDecl | NeuronDecl | ThresholdDecl | SynapseDecl | OutputDecl | ReadoutDecl
+
+
+@dataclass(frozen=True, slots=True)
+class CircuitDecl:
+    items: tuple[CircuitItem, ...]
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class CaseDecl:
+    action: m.WheelAction
+    guard: m.Expr | None
+    traces: tuple[Named, ...]
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class ActuationDecl:
+    mode: m.ActuationMode
+    cases: tuple[CaseDecl, ...]
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class CellDecl:
+    value: int
+    blank: bool
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class RowDecl:
+    scenario: Named
+    cells: tuple[CellDecl, ...]
+    aggregates: tuple[CellDecl, ...]
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class AggregateDecl:
+    id: str
+    meaning: str
+    function: str
+    columns: tuple[Named, ...]  # empty: all columns
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class TableDecl:
+    id: str
+    title: str
+    columns: tuple[tuple[Named, ...], ...]  # one entry per `columns` line
+    aggregates: tuple[AggregateDecl, ...]
+    rows: tuple[RowDecl, ...]
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class StimulusDecl:
+    id: str
+    windows: tuple[tuple[int, Span | None], ...]
+    sectors: tuple[tuple[Named, ...], ...]
+    proximity: tuple[tuple[m.Depth, tuple[int, ...], Span | None], ...]
+    intensities: tuple[tuple[int, Span | None], ...]
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class RangeDecl:
+    param: str  # thresholds | weights | delays
+    low: int
+    high: int
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class AllowDecl:
+    sources: tuple[Named, ...]
+    targets: tuple[Named, ...]
+    delays: tuple[int, int] | None
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class SynthDecl:
+    ranges: tuple[RangeDecl, ...]
+    allows: tuple[AllowDecl, ...]
+    outputs: tuple[tuple[str, Span | None], ...]
+    span: Span | None = field(default=None, compare=False)
+
+
+Declaration = (
+    VehicleDecl | m.Note | ImportDecl | BehaviourDecl | PartitionsDecl | CircuitDecl
+    | ActuationDecl | TableDecl | StimulusDecl | SynthDecl
+)
+
+
+@dataclass(frozen=True, slots=True)
+class ParsedFile:
+    file: str
+    text: str
+    declarations: tuple[Declaration, ...]
+
+
+# The parser ---------------------------------------------------------------------
+
+
+@functools.cache
+def _parser() -> lark.Lark:
+    grammar = importlib.resources.files("verifier").joinpath("grammar.lark").read_text("utf-8")
+    return lark.Lark(grammar, parser="lalr", propagate_positions=True, maybe_placeholders=False)
+
+
+def _unquote(token: str) -> str:
+    body = token[1:-1]
+    out: list[str] = []
+    i = 0
+    while i < len(body):
+        ch = body[i]
+        if ch == "\\" and i + 1 < len(body):
+            nxt = body[i + 1]
+            out.append({"n": "\n", "t": "\t"}.get(nxt, nxt))
+            i += 2
+            continue
+        out.append(ch)
+        i += 1
+    return " ".join("".join(out).split())
+
+
+class _Builder(Transformer[Any, Any]):
+    """Turns the lark tree into declarations; spans come from token positions."""
+
+    def __init__(self, file: str):
+        super().__init__()
+        self.file = file
+
+    # helpers
+    def _span_of(self, meta: Any) -> Span | None:
+        if getattr(meta, "empty", True):
+            return None
+        return Span(self.file, meta.line, meta.column, meta.end_line, meta.end_column)
+
+    def _tok(self, token: Token) -> Span:
+        return Span(
+            self.file,
+            token.line or 0,
+            token.column or 0,
+            token.end_line or token.line or 0,
+            token.end_column or token.column or 0,
+        )
+
+    def _named(self, token: Token) -> Named:
+        return Named(str(token), self._tok(token))
+
+    def _int(self, token: Token) -> int:
+        return int(str(token))
+
+    # terminals-ish
+    def ref(self, children: list[Token]) -> Token:
+        return children[0]
+
+    def id_list(self, children: list[Token]) -> tuple[Named, ...]:
+        return tuple(self._named(t) for t in children)
+
+    @v_args(meta=True)
+    def vehicle(self, meta: Any, children: list[Token]) -> VehicleDecl:
+        return VehicleDecl(str(children[0]), self._span_of(meta))
+
+    @v_args(meta=True)
+    def note(self, meta: Any, children: list[Token]) -> m.Note:
+        text = " ".join(_unquote(str(t)) for t in children[1:])
+        return m.Note(str(children[0]), text, self._span_of(meta))
+
+    @v_args(meta=True)
+    def import_(self, meta: Any, children: list[Token]) -> ImportDecl:
+        return ImportDecl(_unquote(str(children[0])), self._tok(children[0]))
+
+    # behaviour
+    @v_args(meta=True)
+    def requirement(self, meta: Any, children: list[Token]) -> m.Requirement:
+        text = " ".join(_unquote(str(t)) for t in children[1:])
+        return m.Requirement(str(children[0]), text, self._tok(children[0]))
+
+    @v_args(meta=True)
+    def motion(self, meta: Any, children: list[Token]) -> tuple[str, Any]:
+        motion = m.Motion(m.Horizontal(str(children[0])), m.Depth(str(children[1])))
+        return ("motion", (motion, self._span_of(meta)))
+
+    @v_args(meta=True)
+    def action(self, meta: Any, children: list[Token]) -> tuple[str, Any]:
+        return ("action", (m.WheelAction.parse(str(children[0])), self._tok(children[0])))
+
+    def exercises(self, children: list[Any]) -> tuple[str, Any]:
+        return ("exercises", children[0])
+
+    @v_args(meta=True)
+    def scenario(self, meta: Any, children: list[Any]) -> ScenarioDecl:
+        name = children[0]
+        items = children[1:]
+        return ScenarioDecl(
+            id=str(name),
+            motions=tuple(v for k, v in items if k == "motion"),
+            actions=tuple(v for k, v in items if k == "action"),
+            exercises=tuple(n for k, v in items if k == "exercises" for n in v),
+            span=self._tok(name),
+        )
+
+    @v_args(meta=True)
+    def behaviour(self, meta: Any, children: list[Any]) -> BehaviourDecl:
+        return BehaviourDecl(
+            tuple(c for c in children if isinstance(c, m.Requirement)),
+            tuple(c for c in children if isinstance(c, ScenarioDecl)),
+            self._span_of(meta),
+        )
+
+    # partitions
+    def within(self, children: list[Token]) -> tuple[str, Named]:
+        return ("within", self._named(children[0]))
+
+    def realizes(self, children: list[Any]) -> tuple[str, tuple[Named, ...]]:
+        return ("realizes", children[0])
+
+    @v_args(meta=True)
+    def partition(self, meta: Any, children: list[Any]) -> PartitionDecl:
+        parent = next((v for k, v in children[1:] if k == "within"), None)
+        realizes = next((v for k, v in children[1:] if k == "realizes"), ())
+        return PartitionDecl(str(children[0]), parent, realizes, self._tok(children[0]))
+
+    @v_args(meta=True)
+    def partitions(self, meta: Any, children: list[PartitionDecl]) -> PartitionsDecl:
+        return PartitionsDecl(tuple(children), self._span_of(meta))
+
+    # circuit
+    @v_args(meta=True)
+    def sensor(self, meta: Any, children: list[Token]) -> SensorDecl:
+        sector = self._named(children[2]) if len(children) > 2 else None
+        return SensorDecl(str(children[0]), m.SensorKind(str(children[1])), sector, self._tok(children[0]))
+
+    @v_args(meta=True)
+    def neuron(self, meta: Any, children: list[Token]) -> NeuronDecl:
+        name = children[0]
+        partition: Named | None = None
+        threshold: tuple[int, Span | None] | None = None
+        for token in children[1:]:
+            if token.type == "ID":
+                partition = self._named(token)
+            else:
+                threshold = (self._int(token), self._tok(token))
+        return NeuronDecl(str(name), partition, threshold, self._tok(name))
+
+    @v_args(meta=True)
+    def threshold(self, meta: Any, children: list[Token]) -> ThresholdDecl:
+        return ThresholdDecl(
+            self._named(children[0]), self._int(children[1]), self._tok(children[1]), self._span_of(meta)
+        )
+
+    @v_args(meta=True)
+    def synapse(self, meta: Any, children: list[Token]) -> SynapseDecl:
+        source, target, kind, magnitude, delay = children
+        return SynapseDecl(
+            self._named(source),
+            self._named(target),
+            m.SynapseKind(str(kind)),
+            self._int(magnitude),
+            self._int(delay),
+            self._tok(magnitude),
+            self._tok(delay),
+            self._span_of(meta),
+        )
+
+    @v_args(meta=True)
+    def output(self, meta: Any, children: list[Token]) -> OutputDecl:
+        return OutputDecl(tuple(self._named(t) for t in children), self._span_of(meta))
+
+    @v_args(meta=True)
+    def readout(self, meta: Any, children: list[Token]) -> ReadoutDecl:
+        return ReadoutDecl(self._int(children[0]), self._tok(children[0]))
+
+    @v_args(meta=True)
+    def circuit(self, meta: Any, children: list[CircuitItem]) -> CircuitDecl:
+        return CircuitDecl(tuple(children), self._span_of(meta))
+
+    # actuation
+    def traces(self, children: list[Any]) -> tuple[str, tuple[Named, ...]]:
+        return ("traces", children[0])
+
+    @v_args(meta=True)
+    def case(self, meta: Any, children: list[Any]) -> CaseDecl:
+        traces = children[2][1] if len(children) > 2 else ()
+        return CaseDecl(m.WheelAction.parse(str(children[0])), children[1], traces, self._tok(children[0]))
+
+    @v_args(meta=True)
+    def otherwise(self, meta: Any, children: list[Any]) -> CaseDecl:
+        traces = children[1][1] if len(children) > 1 else ()
+        return CaseDecl(m.WheelAction.parse(str(children[0])), None, traces, self._tok(children[0]))
+
+    @v_args(meta=True)
+    def actuation(self, meta: Any, children: list[Any]) -> ActuationDecl:
+        return ActuationDecl(m.ActuationMode(str(children[0])), tuple(children[1:]), self._span_of(meta))
+
+    def guard_ref(self, children: list[Token]) -> m.Ref:
+        return m.Ref(str(children[0]), self._tok(children[0]))
+
+    @v_args(meta=True)
+    def not_(self, meta: Any, children: list[m.Expr]) -> m.Not:
+        return m.Not(children[0], self._span_of(meta))
+
+    def _fold(self, op: str, meta: Any, children: list[m.Expr]) -> m.Expr:
+        result = children[0]
+        for operand in children[1:]:
+            result = m.BinOp(op, result, operand, self._span_of(meta))
+        return result
+
+    @v_args(meta=True)
+    def and_expr(self, meta: Any, children: list[m.Expr]) -> m.Expr:
+        return self._fold("and", meta, children)
+
+    @v_args(meta=True)
+    def or_expr(self, meta: Any, children: list[m.Expr]) -> m.Expr:
+        return self._fold("or", meta, children)
+
+    @v_args(meta=True)
+    def xor_expr(self, meta: Any, children: list[m.Expr]) -> m.Expr:
+        return self._fold("xor", meta, children)
+
+    # tables
+    def columns(self, children: list[Token]) -> tuple[str, tuple[Named, ...]]:
+        return ("columns", tuple(self._named(t) for t in children))
+
+    def agg_all(self, children: list[Token]) -> tuple[Named, ...]:
+        return ()
+
+    def agg_cols(self, children: list[Token]) -> tuple[Named, ...]:
+        return tuple(self._named(t) for t in children)
+
+    @v_args(meta=True)
+    def aggregate(self, meta: Any, children: list[Any]) -> tuple[str, AggregateDecl]:
+        name, meaning, function, cols = children
+        return ("aggregate", AggregateDecl(str(name), _unquote(str(meaning)), str(function), cols, self._tok(name)))
+
+    def cell(self, children: list[Token]) -> CellDecl:
+        token = children[0]
+        if token.type == "BLANK":
+            return CellDecl(0, True, self._tok(token))
+        return CellDecl(self._int(token), False, self._tok(token))
+
+    @v_args(meta=True)
+    def row(self, meta: Any, children: list[Any]) -> tuple[str, RowDecl]:
+        name = children[0]
+        cells: list[CellDecl] = []
+        aggregates: list[CellDecl] = []
+        target = cells
+        for child in children[1:]:
+            if isinstance(child, Token) and child.type == "BAR":
+                target = aggregates
+            else:
+                target.append(child)
+        return ("row", RowDecl(self._named(name), tuple(cells), tuple(aggregates), self._tok(name)))
+
+    @v_args(meta=True)
+    def table(self, meta: Any, children: list[Any]) -> TableDecl:
+        name = children[0]
+        rest = children[1:]
+        title = ""
+        if rest and isinstance(rest[0], Token):
+            title = _unquote(str(rest[0]))
+            rest = rest[1:]
+        return TableDecl(
+            str(name),
+            title,
+            tuple(v for k, v in rest if k == "columns"),
+            tuple(v for k, v in rest if k == "aggregate"),
+            tuple(v for k, v in rest if k == "row"),
+            self._tok(name),
+        )
+
+    # stimulus
+    @v_args(meta=True)
+    def window(self, meta: Any, children: list[Token]) -> tuple[str, Any]:
+        return ("window", (self._int(children[0]), self._tok(children[0])))
+
+    def sectors(self, children: list[Token]) -> tuple[str, Any]:
+        return ("sectors", tuple(self._named(t) for t in children))
+
+    @v_args(meta=True)
+    def proximity(self, meta: Any, children: list[Token]) -> tuple[str, Any]:
+        levels = tuple(self._int(t) for t in children[1:])
+        return ("proximity", (m.Depth(str(children[0])), levels, self._span_of(meta)))
+
+    def intensity(self, children: list[Token]) -> tuple[str, Any]:
+        return ("intensity", (self._int(children[0]), self._tok(children[0])))
+
+    @v_args(meta=True)
+    def stimulus(self, meta: Any, children: list[Any]) -> StimulusDecl:
+        items = children[1:]
+        return StimulusDecl(
+            str(children[0]),
+            tuple(v for k, v in items if k == "window"),
+            tuple(v for k, v in items if k == "sectors"),
+            tuple(v for k, v in items if k == "proximity"),
+            tuple(v for k, v in items if k == "intensity"),
+            self._tok(children[0]),
+        )
+
+    # synth
+    @v_args(meta=True)
+    def synth_range(self, meta: Any, children: list[Token]) -> RangeDecl:
+        return RangeDecl(str(children[0]), self._int(children[1]), self._int(children[2]), self._span_of(meta))
+
+    @v_args(meta=True)
+    def allow(self, meta: Any, children: list[Any]) -> AllowDecl:
+        delays = (self._int(children[2]), self._int(children[3])) if len(children) > 2 else None
+        return AllowDecl(children[0], children[1], delays, self._span_of(meta))
+
+    def synth_output(self, children: list[Token]) -> tuple[str, Span]:
+        return (_unquote(str(children[0])), self._tok(children[0]))
+
+    @v_args(meta=True)
+    def synth(self, meta: Any, children: list[Any]) -> SynthDecl:
+        return SynthDecl(
+            tuple(c for c in children if isinstance(c, RangeDecl)),
+            tuple(c for c in children if isinstance(c, AllowDecl)),
+            tuple(c for c in children if isinstance(c, tuple)),
+            self._span_of(meta),
+        )
+
+    def start(self, children: list[Declaration]) -> tuple[Declaration, ...]:
+        return tuple(children)
+
+
+_TERMINAL_NAMES = {
+    "ID": "a name",
+    "INT": "a number",
+    "STRING": 'a quoted string ("...")',
+    "WHEEL": "a wheel action such as (L-,R+)",
+    "HDIR": "right_to_left or left_to_right",
+    "DEPTH": "approaching, straight or distancing",
+    "SENSOR_KIND": "bearing or range",
+    "SYNAPSE_KIND": "excitatory or inhibitory",
+    "ACT_MODE": "exclusive or ordered",
+    "AGG_FN": "sum or count_nonzero",
+    "SYNTH_PARAM": "thresholds, weights or delays",
+    "BLANK": "'.' (a blank cell)",
+    "BAR": "'|'",
+    "$END": "end of file",
+}
+
+
+def _describe_expected(expected: set[str]) -> str:
+    parser = _parser()
+    patterns = {t.name: t.pattern for t in parser.terminals}
+    names: list[str] = []
+    for name in sorted(expected):
+        if name in _TERMINAL_NAMES:
+            names.append(_TERMINAL_NAMES[name])
+        elif name in patterns and isinstance(patterns[name], lark.lexer.PatternStr):
+            names.append(f"'{patterns[name].value}'")
+        else:
+            names.append(name.lower())
+    names = sorted(set(names))
+    if len(names) > 6:
+        return "one of " + ", ".join(names[:6]) + ", ..."
+    if len(names) == 1:
+        return names[0]
+    return "one of " + ", ".join(names)
+
+
+def _syntax_hints(token_text: str, expected: set[str]) -> tuple[str, ...]:
+    hints: list[str] = []
+    if "WHEEL" in expected:
+        hints.append("a wheel action is written (L+,R-): a sign for the left wheel, then for the right")
+    if token_text.startswith('"') and not token_text.endswith('"'):
+        hints.append("a string is missing its closing quote")
+    if "__ANON_0" in expected or "MINUS" in expected:
+        pass
+    return tuple(hints)
+
+
+def parse_text(text: str, file: str) -> ParsedFile:
+    """Parse one file's text into declarations, or raise :class:`SpecError`."""
+    if len(text.encode("utf-8", errors="replace")) > MAX_SOURCE_BYTES:
+        raise SpecError(
+            [Diagnostic(Span(file, 1, 1), f"file is larger than the limit of {MAX_SOURCE_BYTES} bytes")],
+            {file: text},
+        )
+    try:
+        tree = _parser().parse(text)
+    except lark.exceptions.UnexpectedCharacters as error:
+        char = text[error.pos_in_stream] if error.pos_in_stream < len(text) else ""
+        notes: tuple[str, ...] = ()
+        if char == '"':
+            notes = ("a string is missing its closing quote",)
+        message = f"unexpected character {char!r}"
+        raise SpecError([Diagnostic(Span(file, error.line, error.column), message, notes)], {file: text}) from None
+    except lark.exceptions.UnexpectedToken as error:
+        token = error.token
+        expected = set(error.expected)
+        if token.type == "$END":
+            lines = text.splitlines() or [""]
+            span = Span(file, len(lines), len(lines[-1]) + 1)
+            got = "end of file"
+        else:
+            span = Span(file, token.line or 1, token.column or 1, token.end_line or 0, token.end_column or 0)
+            got = repr(str(token))
+        message = f"unexpected {got}; expected {_describe_expected(expected)}"
+        hints = _syntax_hints(str(token), expected)
+        raise SpecError([Diagnostic(span, message, hints)], {file: text}) from None
+    except lark.exceptions.UnexpectedEOF as error:
+        lines = text.splitlines() or [""]
+        message = f"unexpected end of file; expected {_describe_expected(set(error.expected))}"
+        raise SpecError([Diagnostic(Span(file, len(lines), len(lines[-1]) + 1), message)], {file: text}) from None
+    declarations = _Builder(file).transform(tree)
+    return ParsedFile(file, text, declarations)

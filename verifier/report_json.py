@@ -1,0 +1,37 @@
+"""The JSON document of ``bvverify check --json`` (contract: DESIGN.md section 4; extend, never break)."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+from verifier.results import CheckReport, Obligation, Status
+
+
+def obligation_json(o: Obligation) -> dict[str, Any]:
+    return {
+        "id": o.id,
+        "kind": o.kind,
+        "subject": o.subject,
+        "status": o.status.value,
+        "message": o.message,
+        "counterexample": o.counterexample,
+        "location": str(o.span) if o.span else None,
+        "requirements": list(o.requirements),
+        "details": o.details,
+    }
+
+
+def report_json(report: CheckReport) -> dict[str, Any]:
+    return {
+        "spec": report.spec,
+        "vehicle": report.vehicle,
+        "summary": {s.value: report.count(s) for s in (Status.PROVED, Status.VIOLATED, Status.UNKNOWN)},
+        "exit_code": report.exit_code,
+        "obligations": [obligation_json(o) for o in report.obligations],
+    }
+
+
+def dumps(document: dict[str, Any]) -> str:
+    """Deterministic text: sorted keys are not used, insertion order is the contract's order."""
+    return json.dumps(document, indent=2, ensure_ascii=False) + "\n"

@@ -1,0 +1,507 @@
+"""Name resolution and validation: raw declarations -> a :class:`~verifier.model.Vehicle`.
+
+This is the one place where references between items are checked.  Every
+problem found is collected, so a user sees all of them at once.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+
+from verifier import model as m
+from verifier import parser as p
+from verifier.errors import Diagnostic, SpecError
+from verifier.model import Span
+
+
+@dataclass(frozen=True, slots=True)
+class Limits:
+    """Size limits a spec must respect; each error names the limit it broke."""
+
+    neurons: int = 5000
+    synapses: int = 50000
+    window: int = 64
+    delay: int = 16
+    weight: int = 1000
+    threshold: int = 1000
+    cell: int = 1_000_000
+
+
+LIMITS = Limits()
+OUTPUTS_GROUP = "outputs"
+MODEL_FILE_KINDS = (p.CircuitDecl, p.StimulusDecl, m.Note, p.ImportDecl, p.PartitionsDecl)
+
+
+@dataclass(slots=True)
+class _Collector:
+    diagnostics: list[Diagnostic] = field(default_factory=list)
+
+    def error(self, span: Span | None, message: str, *notes: str) -> None:
+        self.diagnostics.append(Diagnostic(span, message, tuple(notes)))
+
+
+def _suggest(name: str, known: Iterable[str]) -> tuple[str, ...]:
+    known = sorted(set(known))
+    if not known:
+        return ()
+    close = [k for k in known if k.lower() == name.lower() or (len(name) > 2 and (name in k or k in name))]
+    if close:
+        return (f"did you mean {close[0]!r}?",)
+    shown = ", ".join(known[:12]) + (", ..." if len(known) > 12 else "")
+    return (f"known: {shown}",)
+
+
+def _unique(items: Sequence[tuple[str, Span | None]], what: str, out: _Collector) -> dict[str, Span | None]:
+    seen: dict[str, Span | None] = {}
+    for name, span in items:
+        if name in seen:
+            first = seen[name]
+            out.error(span, f"duplicate {what} {name!r}", f"first declared at {first}" if first else "declared before")
+        else:
+            seen[name] = span
+    return seen
+
+
+def resolve(files: Sequence[p.ParsedFile], limits: Limits = LIMITS, require_thresholds: bool = True) -> m.Vehicle:
+    """Check every reference in ``files`` (the spec first, then its imports) and build the model.
+
+    ``require_thresholds=False`` is for synthesis, which is what supplies them.
+    """
+    out = _Collector()
+    sources = {f.file: f.text for f in files}
+    main = files[0]
+    decls: list[p.Declaration] = [d for f in files for d in f.declarations]
+    for f in files[1:]:
+        for d in f.declarations:
+            if not isinstance(d, MODEL_FILE_KINDS):
+                kind = type(d).__name__.removesuffix("Decl").lower()
+                out.error(d.span, f"a model file may not declare a {kind}",
+                          "model files hold circuit, stimulus, partitions and note blocks; move it to the spec")
+
+    vehicles = [d for d in main.declarations if isinstance(d, p.VehicleDecl)]
+    name = "unnamed"
+    if not vehicles:
+        out.error(Span(main.file, 1, 1), "the spec does not name its vehicle", "add a line such as: vehicle Opportunist")
+    else:
+        name = vehicles[0].name
+        for extra in vehicles[1:]:
+            out.error(extra.span, "a spec names exactly one vehicle", f"first named at {vehicles[0].span}")
+
+    notes = tuple(d for d in decls if isinstance(d, m.Note))
+    _unique([(n.id, n.span) for n in notes], "note", out)
+
+    # Behaviour ------------------------------------------------------------------
+    requirements = tuple(r for d in decls if isinstance(d, p.BehaviourDecl) for r in d.requirements)
+    req_ids = _unique([(r.id, r.span) for r in requirements], "requirement", out)
+
+    def check_requirements(refs: Iterable[p.Named], where: str) -> tuple[str, ...]:
+        names = []
+        for ref in refs:
+            if ref.name not in req_ids:
+                out.error(ref.span, f"{where} links to requirement {ref.name!r}, which does not exist",
+                          *_suggest(ref.name, req_ids))
+            names.append(ref.name)
+        return tuple(names)
+
+    scenarios: list[m.Scenario] = []
+    raw_scenarios = [s for d in decls if isinstance(d, p.BehaviourDecl) for s in d.scenarios]
+    scenario_ids = _unique([(s.id, s.span) for s in raw_scenarios], "scenario", out)
+    for s in raw_scenarios:
+        if not s.motions:
+            out.error(s.span, f"scenario {s.id!r} has no motion", "add e.g.: motion right_to_left approaching")
+        if not s.actions:
+            out.error(s.span, f"scenario {s.id!r} has no intended action", "add e.g.: action (L-,R-)")
+        for _, span in s.motions[1:]:
+            out.error(span, f"scenario {s.id!r} has more than one motion")
+        for _, span in s.actions[1:]:
+            out.error(span, f"scenario {s.id!r} has more than one intended action")
+        reqs = check_requirements(s.exercises, f"scenario {s.id!r}")
+        if s.motions and s.actions:
+            scenarios.append(m.Scenario(s.id, s.motions[0][0], s.actions[0][0], reqs, s.span, s.actions[0][1]))
+
+    # Partitions -------------------------------------------------------------------
+    raw_partitions = [q for d in decls if isinstance(d, p.PartitionsDecl) for q in d.partitions]
+    partition_ids = _unique([(q.id, q.span) for q in raw_partitions], "partition", out)
+    partitions: list[m.Partition] = []
+    parents: dict[str, str] = {}
+    for q in raw_partitions:
+        parent = None
+        if q.parent is not None:
+            if q.parent.name not in partition_ids:
+                out.error(q.parent.span, f"partition {q.id!r} is within {q.parent.name!r}, which is not a partition",
+                          *_suggest(q.parent.name, partition_ids))
+            else:
+                parent = q.parent.name
+                parents[q.id] = parent
+        reqs = check_requirements(q.realizes, f"partition {q.id!r}")
+        partitions.append(m.Partition(q.id, parent, reqs, q.span))
+    reported: set[str] = set()
+    for start in sorted(parents):
+        chain = [start]
+        node = start
+        while node in parents:
+            node = parents[node]
+            if node in chain:
+                cycle = chain[chain.index(node):] + [node]
+                if not reported.intersection(cycle):
+                    out.error(partition_ids[start], "the partition hierarchy has a cycle: " + " within ".join(cycle),
+                              "a partition may not be within itself, directly or through others")
+                    reported.update(cycle)
+                break
+            chain.append(node)
+
+    # Stimulus ---------------------------------------------------------------------
+    stimuli = [d for d in decls if isinstance(d, p.StimulusDecl)]
+    stimulus: m.Stimulus | None = None
+    for extra in stimuli[1:]:
+        out.error(extra.span, "more than one stimulus model", f"the first is at {stimuli[0].span}")
+    if stimuli:
+        stimulus = _resolve_stimulus(stimuli[0], out, limits)
+
+    # Circuit ----------------------------------------------------------------------
+    circuit_blocks = [d for d in decls if isinstance(d, p.CircuitDecl)]
+    circuit = _resolve_circuit(circuit_blocks, partition_ids, stimulus, out, limits, main.file, require_thresholds)
+
+    # Actuation --------------------------------------------------------------------
+    actuations = [d for d in decls if isinstance(d, p.ActuationDecl)]
+    actuation = m.Actuation(m.ActuationMode.EXCLUSIVE, ())
+    if not actuations:
+        out.error(Span(main.file, 1, 1), "the spec has no actuation block",
+                  "add: actuation exclusive { case (L-,R-) when ... otherwise (L+,R+) }")
+    else:
+        for extra in actuations[1:]:
+            out.error(extra.span, "more than one actuation block", f"the first is at {actuations[0].span}")
+        actuation = _resolve_actuation(actuations[0], circuit, check_requirements, out)
+
+    # Tables -----------------------------------------------------------------------
+    raw_tables = [d for d in decls if isinstance(d, p.TableDecl)]
+    _unique([(t.id, t.span) for t in raw_tables], "table", out)
+    neuron_ids = {n.id for n in circuit.neurons}
+    tables = tuple(_resolve_table(t, neuron_ids, scenario_ids, out, limits) for t in raw_tables)
+    if scenarios and stimulus is None:
+        out.error(scenarios[0].span, "scenarios need a stimulus model to become sensor input",
+                  'import one, e.g.: import "models/stimulus/crossing.bvm"')
+
+    # Synthesis template -----------------------------------------------------------
+    synths = [d for d in main.declarations if isinstance(d, p.SynthDecl)]
+    synth = None
+    for extra in synths[1:]:
+        out.error(extra.span, "more than one synth block", f"the first is at {synths[0].span}")
+    if synths:
+        synth = _resolve_synth(synths[0], circuit, partition_ids, out, limits)
+
+    if out.diagnostics:
+        raise SpecError(out.diagnostics, sources)
+    return m.Vehicle(
+        name=name,
+        file=main.file,
+        notes=notes,
+        requirements=requirements,
+        scenarios=tuple(scenarios),
+        partitions=tuple(partitions),
+        circuit=circuit,
+        actuation=actuation,
+        tables=tables,
+        stimulus=stimulus,
+        synth=synth,
+        imports=tuple(f.file for f in files[1:]),
+        span=vehicles[0].span if vehicles else None,
+    )
+
+
+def _resolve_stimulus(d: p.StimulusDecl, out: _Collector, limits: Limits) -> m.Stimulus:
+    window = 0
+    if not d.windows:
+        out.error(d.span, f"stimulus {d.id!r} has no window", "add: window 4")
+    else:
+        window, span = d.windows[0]
+        if not 1 <= window <= limits.window:
+            out.error(span, f"window {window} is out of range 1..{limits.window}")
+    sectors: tuple[str, ...] = ()
+    if not d.sectors:
+        out.error(d.span, f"stimulus {d.id!r} lists no bearing sectors", "add: sectors R C L  (right to left)")
+    else:
+        _unique([(s.name, s.span) for s in d.sectors[0]], "sector", out)
+        sectors = tuple(s.name for s in d.sectors[0])
+        if window and len(sectors) > window:
+            out.error(d.sectors[0][0].span, f"the sweep over {len(sectors)} sectors does not fit the window of {window}")
+    max_intensity = 0
+    if not d.intensities:
+        out.error(d.span, f"stimulus {d.id!r} states no maximum intensity", "add: intensity max 3")
+    else:
+        max_intensity, span = d.intensities[0]
+        if not 1 <= max_intensity <= 1000:
+            out.error(span, f"maximum intensity {max_intensity} is out of range 1..1000")
+    proximity: list[tuple[m.Depth, tuple[int, ...]]] = []
+    seen: set[m.Depth] = set()
+    for depth, levels, span in d.proximity:
+        if depth in seen:
+            out.error(span, f"proximity for {depth.value} is given twice")
+            continue
+        seen.add(depth)
+        if sectors and len(levels) != len(sectors):
+            out.error(span, f"proximity for {depth.value} has {len(levels)} levels; the sweep has {len(sectors)} steps")
+        for level in levels:
+            if max_intensity and not 1 <= level <= max_intensity:
+                out.error(span, f"proximity level {level} is out of range 1..{max_intensity}")
+        proximity.append((depth, levels))
+    for depth in m.Depth:
+        if depth not in seen:
+            out.error(d.span, f"stimulus {d.id!r} gives no proximity levels for {depth.value}")
+    order = {depth: i for i, depth in enumerate(m.Depth)}
+    proximity.sort(key=lambda item: order[item[0]])
+    return m.Stimulus(d.id, window, sectors, tuple(proximity), max_intensity, d.span)
+
+
+def _resolve_circuit(
+    blocks: Sequence[p.CircuitDecl],
+    partition_ids: dict[str, Span | None],
+    stimulus: m.Stimulus | None,
+    out: _Collector,
+    limits: Limits,
+    main_file: str,
+    require_thresholds: bool = True,
+) -> m.Circuit:
+    items = [item for block in blocks for item in block.items]
+    sensor_decls = [i for i in items if isinstance(i, p.SensorDecl)]
+    neuron_decls = [i for i in items if isinstance(i, p.NeuronDecl)]
+    names = _unique([(i.id, i.span) for i in [*sensor_decls, *neuron_decls]], "sensor or neuron", out)
+    sensor_ids = {s.id for s in sensor_decls}
+    neuron_ids = {n.id for n in neuron_decls} - sensor_ids
+    if len(neuron_decls) > limits.neurons:
+        out.error(neuron_decls[limits.neurons].span, f"more than {limits.neurons} neurons")
+
+    sensors: list[m.Sensor] = []
+    for s in sensor_decls:
+        sector = s.sector.name if s.sector else None
+        if s.kind is m.SensorKind.BEARING and s.sector is None:
+            out.error(s.span, f"bearing sensor {s.id!r} needs the sector it watches", f"write: sensor {s.id} bearing R")
+        if s.kind is m.SensorKind.RANGE and s.sector is not None:
+            out.error(s.sector.span, f"range sensor {s.id!r} watches no sector")
+        if s.sector is not None and stimulus is not None and s.sector.name not in stimulus.sectors:
+            out.error(s.sector.span, f"sector {s.sector.name!r} is not a sector of stimulus {stimulus.id!r}",
+                      *_suggest(s.sector.name, stimulus.sectors))
+        sensors.append(m.Sensor(s.id, s.kind, sector, s.span))
+
+    thresholds: dict[str, tuple[int, Span | None]] = {}
+    for n in neuron_decls:
+        if n.partition is not None and n.partition.name not in partition_ids:
+            out.error(n.partition.span, f"neuron {n.id!r} is in {n.partition.name!r}, which is not a partition",
+                      *_suggest(n.partition.name, partition_ids))
+        if n.threshold is not None:
+            thresholds[n.id] = n.threshold
+    for t in (i for i in items if isinstance(i, p.ThresholdDecl)):
+        if t.neuron.name not in neuron_ids:
+            out.error(t.neuron.span, f"threshold for unknown neuron {t.neuron.name!r}", *_suggest(t.neuron.name, neuron_ids))
+        elif t.neuron.name in thresholds:
+            out.error(t.span, f"the threshold of neuron {t.neuron.name!r} is set twice",
+                      f"first set at {thresholds[t.neuron.name][1]}")
+        else:
+            thresholds[t.neuron.name] = (t.value, t.value_span)
+    for name, (value, span) in thresholds.items():
+        if not 1 <= value <= limits.threshold:
+            out.error(span, f"threshold {value} is out of range 1..{limits.threshold}")
+    neurons: list[m.Neuron] = []
+    for n in neuron_decls:
+        if n.id in sensor_ids:
+            continue
+        if n.id not in thresholds and require_thresholds:
+            out.error(n.span, f"neuron {n.id!r} has no threshold",
+                      f"give one (neuron {n.id} threshold 1) or generate the circuit with: bvverify synth")
+        value = thresholds.get(n.id, (1, None))[0]
+        neurons.append(m.Neuron(n.id, n.partition.name if n.partition else None, value, n.span))
+
+    synapses: list[m.Synapse] = []
+    seen_pairs: dict[tuple[str, str], Span | None] = {}
+    synapse_decls = [i for i in items if isinstance(i, p.SynapseDecl)]
+    if len(synapse_decls) > limits.synapses:
+        out.error(synapse_decls[limits.synapses].span, f"more than {limits.synapses} synapses")
+    for s in synapse_decls:
+        ok = True
+        if s.source.name not in names:
+            out.error(s.source.span, f"synapse from unknown neuron or sensor {s.source.name!r}",
+                      *_suggest(s.source.name, names))
+            ok = False
+        if s.target.name in sensor_ids:
+            out.error(s.target.span, f"synapse into sensor {s.target.name!r}", "a sensor has no inputs; target a neuron")
+            ok = False
+        elif s.target.name not in neuron_ids:
+            out.error(s.target.span, f"synapse into unknown neuron {s.target.name!r}", *_suggest(s.target.name, neuron_ids))
+            ok = False
+        if not 1 <= s.magnitude <= limits.weight:
+            out.error(s.magnitude_span, f"weight {s.magnitude} is out of range 1..{limits.weight}",
+                      "the sign comes from 'excitatory' or 'inhibitory'; the weight is its size")
+            ok = False
+        if not 0 <= s.delay <= limits.delay:
+            out.error(s.delay_span, f"delay {s.delay} is out of range 0..{limits.delay}")
+            ok = False
+        pair = (s.source.name, s.target.name)
+        if pair in seen_pairs:
+            out.error(s.span, f"a second synapse {pair[0]} -> {pair[1]}", f"the first is at {seen_pairs[pair]}")
+            ok = False
+        seen_pairs[pair] = s.span
+        if ok:
+            synapses.append(m.Synapse(s.source.name, s.target.name, s.kind, s.magnitude, s.delay, s.span))
+    _report_zero_delay_cycles(synapses, sensor_ids, out)
+
+    outputs: list[str] = []
+    output_spans: dict[str, Span | None] = {}
+    for o in (i for i in items if isinstance(i, p.OutputDecl)):
+        for ref in o.neurons:
+            if ref.name not in neuron_ids:
+                out.error(ref.span, f"output {ref.name!r} is not a neuron", *_suggest(ref.name, neuron_ids))
+            elif ref.name in output_spans:
+                out.error(ref.span, f"{ref.name!r} is declared an output twice")
+            else:
+                outputs.append(ref.name)
+                output_spans[ref.name] = ref.span
+    readouts = [i for i in items if isinstance(i, p.ReadoutDecl)]
+    readout = 1
+    readout_span = None
+    if readouts:
+        readout, readout_span = readouts[0].level, readouts[0].span
+        for extra in readouts[1:]:
+            out.error(extra.span, "the readout level is set twice", f"first set at {readouts[0].span}")
+        if not 1 <= readout <= limits.threshold:
+            out.error(readout_span, f"readout level {readout} is out of range 1..{limits.threshold}")
+    span = blocks[0].span if blocks else Span(main_file, 1, 1)
+    return m.Circuit(tuple(sensors), tuple(neurons), tuple(synapses), tuple(outputs), readout, span, readout_span)
+
+
+def _report_zero_delay_cycles(synapses: Sequence[m.Synapse], sensors: set[str], out: _Collector) -> None:
+    edges: dict[str, list[m.Synapse]] = {}
+    for s in synapses:
+        if s.delay == 0 and s.source not in sensors:
+            edges.setdefault(s.source, []).append(s)
+    state: dict[str, int] = {}
+
+    def visit(node: str, path: list[m.Synapse]) -> bool:
+        state[node] = 1
+        for s in edges.get(node, []):
+            if state.get(s.target) == 1:
+                loop = [*path, s]
+                start = next(i for i, x in enumerate(loop) if x.source == s.target)
+                loop = loop[start:]
+                names = " -> ".join([loop[0].source, *[x.target for x in loop]])
+                out.error(s.span, f"a cycle of zero-delay synapses: {names}",
+                          "a spike cannot arrive in the step it is fired around a loop; give one synapse a delay >= 1")
+                return True
+            if state.get(s.target, 0) == 0 and visit(s.target, [*path, s]):
+                return True
+        state[node] = 2
+        return False
+
+    for node in sorted(edges):
+        if state.get(node, 0) == 0:
+            visit(node, [])
+
+
+def _guard_refs(expr: m.Expr) -> Iterable[m.Ref]:
+    if isinstance(expr, m.Ref):
+        yield expr
+    elif isinstance(expr, m.Not):
+        yield from _guard_refs(expr.operand)
+    else:
+        yield from _guard_refs(expr.left)
+        yield from _guard_refs(expr.right)
+
+
+def _resolve_actuation(d: p.ActuationDecl, circuit: m.Circuit, check_requirements, out: _Collector) -> m.Actuation:  # type: ignore[no-untyped-def]
+    neuron_ids = {n.id for n in circuit.neurons}
+    cases: list[m.Case] = []
+    actions: dict[m.WheelAction, Span | None] = {}
+    otherwise = [c for c in d.cases if c.guard is None]
+    for extra in otherwise[1:]:
+        out.error(extra.span, "more than one otherwise case", f"the first is at {otherwise[0].span}")
+    if otherwise and d.cases[-1].guard is not None:
+        out.error(otherwise[0].span, "the otherwise case must come last")
+    for c in d.cases:
+        if c.action in actions:
+            out.error(c.span, f"a second case for {c.action}", f"the first is at {actions[c.action]}",
+                      "join the guards with 'or' in one case")
+        actions.setdefault(c.action, c.span)
+        if c.guard is not None:
+            for ref in _guard_refs(c.guard):
+                if ref.name in circuit.outputs:
+                    continue
+                if ref.name in neuron_ids:
+                    out.error(ref.span, f"the guard reads neuron {ref.name!r}, which is not an output",
+                              f"the logic may read only output neurons: {', '.join(circuit.outputs) or 'none declared'}",
+                              f"or declare it: output {ref.name}")
+                else:
+                    out.error(ref.span, f"the guard reads {ref.name!r}, which is not a neuron",
+                              *_suggest(ref.name, circuit.outputs))
+        reqs = check_requirements(c.traces, f"case {c.action}")
+        cases.append(m.Case(c.action, c.guard, reqs, c.span))
+    return m.Actuation(d.mode, tuple(cases), d.span)
+
+
+def _resolve_table(
+    d: p.TableDecl, neuron_ids: set[str], scenario_ids: dict[str, Span | None], out: _Collector, limits: Limits
+) -> m.Table:
+    columns: tuple[str, ...] = ()
+    if not d.columns:
+        out.error(d.span, f"table {d.id!r} has no columns line", "add: columns 1 2 3 A B")
+    else:
+        for extra in d.columns[1:]:
+            out.error(extra[0].span if extra else d.span, f"table {d.id!r} has a second columns line")
+        _unique([(c.name, c.span) for c in d.columns[0]], "column", out)
+        for c in d.columns[0]:
+            if c.name not in neuron_ids:
+                out.error(c.span, f"column {c.name!r} is not a neuron", *_suggest(c.name, neuron_ids))
+        columns = tuple(c.name for c in d.columns[0])
+    aggregates: list[m.Aggregate] = []
+    _unique([(a.id, a.span) for a in d.aggregates], "aggregate", out)
+    for a in d.aggregates:
+        for c in a.columns:
+            if c.name not in columns:
+                out.error(c.span, f"aggregate {a.id!r} sums {c.name!r}, which is not a column of the table")
+        aggregates.append(m.Aggregate(a.id, a.meaning, a.function, tuple(c.name for c in a.columns), a.span))
+    rows: list[m.Row] = []
+    _unique([(r.scenario.name, r.scenario.span) for r in d.rows], "row", out)
+    for r in d.rows:
+        if r.scenario.name not in scenario_ids:
+            out.error(r.scenario.span, f"row {r.scenario.name!r} is not a scenario", *_suggest(r.scenario.name, scenario_ids))
+        if columns and len(r.cells) != len(columns):
+            span = r.cells[min(len(r.cells), len(columns)) - 1].span if r.cells else r.span
+            out.error(span, f"row {r.scenario.name!r} has {len(r.cells)} cells; the table has {len(columns)} columns",
+                      "write '.' for a cell printed blank")
+        if len(r.aggregates) != len(aggregates):
+            out.error(r.span, f"row {r.scenario.name!r} has {len(r.aggregates)} aggregate cells after '|'; "
+                      f"the table declares {len(aggregates)} aggregates")
+        for cell in (*r.cells, *r.aggregates):
+            if not 0 <= cell.value <= limits.cell:
+                out.error(cell.span, f"cell value {cell.value} is out of range 0..{limits.cell}")
+        cells = tuple(m.Cell(col, c.value, c.blank, c.span) for col, c in zip(columns, r.cells))
+        aggs = tuple(m.Cell(a.id, c.value, c.blank, c.span) for a, c in zip(aggregates, r.aggregates))
+        rows.append(m.Row(r.scenario.name, cells, aggs, r.span))
+    return m.Table(d.id, d.title, columns, tuple(aggregates), tuple(rows), d.span)
+
+
+def _resolve_synth(
+    d: p.SynthDecl, circuit: m.Circuit, partition_ids: dict[str, Span | None], out: _Collector, limits: Limits
+) -> m.SynthTemplate:
+    bounds = {"thresholds": (1, 3), "weights": (1, 3), "delays": (0, 2)}
+    caps = {"thresholds": (1, limits.threshold), "weights": (1, limits.weight), "delays": (0, limits.delay)}
+    for r in d.ranges:
+        lo_cap, hi_cap = caps[r.param]
+        if not lo_cap <= r.low <= r.high <= hi_cap:
+            out.error(r.span, f"{r.param} range {r.low}..{r.high} must lie within {lo_cap}..{hi_cap}, low <= high")
+        bounds[r.param] = (r.low, r.high)
+    groups = {k.value for k in m.SensorKind} | set(partition_ids) | {OUTPUTS_GROUP}
+    allows: list[m.Allow] = []
+    for a in d.allows:
+        for ref in (*a.sources, *a.targets):
+            if ref.name not in groups:
+                out.error(ref.span, f"{ref.name!r} is not a group", "groups are sensor kinds (bearing, range), "
+                          f"partition ids and '{OUTPUTS_GROUP}'", *_suggest(ref.name, groups))
+        lo, hi = a.delays if a.delays else (None, None)
+        if a.delays and not 0 <= a.delays[0] <= a.delays[1] <= limits.delay:
+            out.error(a.span, f"delay range {a.delays[0]}..{a.delays[1]} must lie within 0..{limits.delay}")
+        allows.append(m.Allow(tuple(s.name for s in a.sources), tuple(t.name for t in a.targets), lo, hi, a.span))
+    if not d.allows:
+        out.error(d.span, "the synth block allows no connections", "add e.g.: allow bearing -> horizontal")
+    output_file, output_span = (d.outputs[0] if d.outputs else (None, None))
+    return m.SynthTemplate(bounds["thresholds"], bounds["weights"], bounds["delays"], tuple(allows),
+                           output_file, output_span, d.span)

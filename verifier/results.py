@@ -1,0 +1,59 @@
+"""Verdicts are values: every obligation ends proved, violated (with a counterexample) or unknown."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+from typing import Any
+
+from verifier.model import Span
+
+
+class Status(enum.Enum):
+    """Ordered from best to worst; ``unknown`` is never a pass."""
+
+    PROVED = "proved"
+    UNKNOWN = "unknown"
+    VIOLATED = "violated"
+
+
+@dataclass(frozen=True, slots=True)
+class Obligation:
+    """One proof obligation and its verdict.
+
+    ``counterexample`` is JSON-ready (dicts, lists, strings, numbers) so renderers
+    never need the solver.
+    """
+
+    id: str
+    kind: str
+    subject: str
+    status: Status
+    message: str
+    counterexample: dict[str, Any] | None = None
+    span: Span | None = field(default=None, compare=False)
+    requirements: tuple[str, ...] = ()
+    details: dict[str, Any] | None = None
+
+
+KIND_ORDER = ("trace", "table", "action", "determinism", "realizability", "coverage", "behaviour")
+
+
+@dataclass(frozen=True, slots=True)
+class CheckReport:
+    spec: str
+    vehicle: str
+    obligations: tuple[Obligation, ...]
+    seconds: float = field(default=0.0, compare=False)
+
+    def count(self, status: Status) -> int:
+        return sum(1 for o in self.obligations if o.status is status)
+
+    @property
+    def exit_code(self) -> int:
+        """0 all proved; 1 some violated; 3 nothing violated but something unknown."""
+        if self.count(Status.VIOLATED):
+            return 1
+        if self.count(Status.UNKNOWN):
+            return 3
+        return 0

@@ -1,0 +1,284 @@
+"""The concrete semantics of a circuit: a discrete-time integrate-and-fire interpreter.
+
+This module is the reference execution of the rules in ``spec/SEMANTICS.md``;
+:mod:`verifier.smt.encode` is the symbolic execution of the same rules and the
+two are tested against each other (``tests/test_agreement.py``).
+
+Summary of the rules, for steps ``t = 1..T``::
+
+    x_j(t)   = s_j(t) for a sensor, spike_j(t) in {0, 1} for a neuron, 0 for t < 1
+    I_i(t)   = sum over synapses j->i of  weight * x_j(t - delay)
+    u_i(t)   = max(0, v_i(t-1) + I_i(t)),        v_i(0) = 0
+    spike_i  = u_i(t) >= threshold_i
+    v_i(t)   = u_i(t) - threshold_i if spike_i(t) else u_i(t)
+
+Within a step, neurons are evaluated in :func:`evaluation_order` so that a
+delay-0 synapse sees its source's spike of the same step.
+
+Simulation and fuzzing call :func:`simulate` many times on one circuit: compile it
+once with :func:`compile_circuit` and pass the :class:`CompiledCircuit`.
+"""
+
+from __future__ import annotations
+
+import heapq
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+from verifier.model import Circuit
+
+__all__ = [
+    "CompiledCircuit",
+    "Run",
+    "compile_circuit",
+    "evaluation_order",
+    "output_values",
+    "simulate",
+]
+
+
+@dataclass(frozen=True, slots=True)
+class Run:
+    """One execution of a circuit over a window of ``window`` steps.
+
+    Every tuple is indexed by step: element ``k`` is step ``t = k + 1``.
+    """
+
+    window: int
+    inputs: dict[str, tuple[int, ...]]
+    """Sensor id -> s(1..T), padded with 0 to the window."""
+    potentials: dict[str, tuple[int, ...]]
+    """Neuron id -> u(1..T), the potential before the spike test."""
+    residuals: dict[str, tuple[int, ...]]
+    """Neuron id -> v(1..T), the potential after the (soft) reset."""
+    spikes: dict[str, tuple[bool, ...]]
+    """Neuron id -> spike(1..T)."""
+
+    @property
+    def final(self) -> dict[str, int]:
+        """Neuron id -> final potential v(T) (``v(0) = 0`` for an empty window)."""
+        return {
+            name: (values[-1] if values else 0)
+            for name, values in self.residuals.items()
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class CompiledCircuit:
+    """A circuit with the per-circuit work of :func:`simulate` done once.
+
+    Sources (sensors, then neurons in evaluation order) are numbered ``0..K-1``.
+    A run keeps a flat, time-major signal table ``H`` where the signal of source
+    ``k`` at step ``tau`` is ``H[(pad + tau) * K + k]`` and ``pad`` is the largest
+    delay, so every read ``x_k(t - d)`` with ``t >= 1`` lands inside the table
+    (rows ``0..pad`` are the silent steps ``tau <= 0``). A synapse is then the pair
+    ``(weight, (pad - d) * K + k)`` and its read at step ``t`` is
+    ``H[t * K + offset]``, independent of the window.
+    """
+
+    circuit: Circuit
+    sensors: tuple[str, ...]
+    """Sensor ids in ``circuit.sensors`` order."""
+    order: tuple[str, ...]
+    """Neuron ids in evaluation order."""
+    thresholds: tuple[int, ...]
+    """Threshold of ``order[n]``."""
+    incoming: tuple[tuple[tuple[int, int], ...], ...]
+    """For ``order[n]``: its synapses as ``(weight, offset)`` pairs."""
+    pad: int
+    """The largest delay of any synapse (0 if none)."""
+
+    @property
+    def outputs(self) -> tuple[str, ...]:
+        """Output neuron ids, in ``circuit.outputs`` order."""
+        return self.circuit.outputs
+
+    @property
+    def readout(self) -> int:
+        """The readout threshold on final potentials."""
+        return self.circuit.readout
+
+
+def evaluation_order(circuit: Circuit) -> tuple[str, ...]:
+    """The order in which neurons are evaluated within one step.
+
+    A topological order of the zero-delay synapses between neurons (a source
+    before its targets); among the neurons that are ready, the one listed first
+    in ``circuit.neurons`` goes first. Raises :class:`ValueError` on a zero-delay
+    cycle (including a zero-delay self-loop) or on a synapse naming an unknown node.
+    """
+    position = {neuron.id: index for index, neuron in enumerate(circuit.neurons)}
+    if len(position) != len(circuit.neurons):
+        raise ValueError("duplicate neuron id in circuit")
+    sensors = {sensor.id for sensor in circuit.sensors}
+    successors: list[list[int]] = [[] for _ in circuit.neurons]
+    indegree = [0] * len(circuit.neurons)
+    for synapse in circuit.synapses:
+        if synapse.target not in position:
+            raise ValueError(
+                f"synapse {synapse.source}->{synapse.target}: target is not a neuron"
+            )
+        if synapse.source not in position and synapse.source not in sensors:
+            raise ValueError(
+                f"synapse {synapse.source}->{synapse.target}: unknown source"
+            )
+        if synapse.delay == 0 and synapse.source in position:
+            successors[position[synapse.source]].append(position[synapse.target])
+            indegree[position[synapse.target]] += 1
+    ready = [index for index, degree in enumerate(indegree) if degree == 0]
+    heapq.heapify(ready)
+    order: list[int] = []
+    while ready:
+        index = heapq.heappop(ready)
+        order.append(index)
+        for successor in successors[index]:
+            indegree[successor] -= 1
+            if indegree[successor] == 0:
+                heapq.heappush(ready, successor)
+    if len(order) != len(circuit.neurons):
+        stuck = [
+            circuit.neurons[i].id for i, degree in enumerate(indegree) if degree > 0
+        ]
+        raise ValueError(f"zero-delay cycle among neurons: {', '.join(stuck)}")
+    return tuple(circuit.neurons[index].id for index in order)
+
+
+def compile_circuit(circuit: Circuit) -> CompiledCircuit:
+    """Check ``circuit`` and precompute what :func:`simulate` needs.
+
+    Raises :class:`ValueError` if an id is duplicated or unknown, a threshold is
+    missing or below 1, a delay is negative, or the zero-delay subgraph has a cycle.
+    """
+    order = evaluation_order(circuit)
+    sensors = tuple(sensor.id for sensor in circuit.sensors)
+    if len(set(sensors)) != len(sensors):
+        raise ValueError("duplicate sensor id in circuit")
+    if set(sensors) & set(order):
+        raise ValueError("an id names both a sensor and a neuron")
+    thresholds: dict[str, int] = {}
+    for neuron in circuit.neurons:
+        if neuron.threshold is None or neuron.threshold < 1:
+            raise ValueError(
+                f"neuron {neuron.id}: threshold must be an integer >= 1, got {neuron.threshold}"
+            )
+        thresholds[neuron.id] = neuron.threshold
+    for output in circuit.outputs:
+        if output not in thresholds:
+            raise ValueError(f"output {output} is not a neuron")
+    for synapse in circuit.synapses:
+        if synapse.delay < 0:
+            raise ValueError(
+                f"synapse {synapse.source}->{synapse.target}: negative delay {synapse.delay}"
+            )
+
+    index = {name: k for k, name in enumerate(sensors + order)}
+    width = len(index)
+    pad = max((synapse.delay for synapse in circuit.synapses), default=0)
+    incoming: dict[str, list[tuple[int, int]]] = {name: [] for name in order}
+    for synapse in circuit.synapses:
+        if synapse.weight == 0:
+            continue
+        offset = (pad - synapse.delay) * width + index[synapse.source]
+        incoming[synapse.target].append((synapse.weight, offset))
+    return CompiledCircuit(
+        circuit=circuit,
+        sensors=sensors,
+        order=order,
+        thresholds=tuple(thresholds[name] for name in order),
+        incoming=tuple(tuple(incoming[name]) for name in order),
+        pad=pad,
+    )
+
+
+def _normalise_inputs(
+    sensors: tuple[str, ...], inputs: Mapping[str, Sequence[int]], window: int
+) -> dict[str, tuple[int, ...]]:
+    for name in inputs:
+        if name not in sensors:
+            raise ValueError(f"input for unknown sensor {name!r}")
+    silent = (0,) * window
+    result: dict[str, tuple[int, ...]] = {}
+    for name in sensors:
+        values = inputs.get(name)
+        if values is None:
+            result[name] = silent
+            continue
+        if len(values) > window:
+            raise ValueError(
+                f"sensor {name}: {len(values)} input values for a window of {window}"
+            )
+        for value in values:
+            if not isinstance(value, int):
+                raise TypeError(f"sensor {name}: input {value!r} is not an int")
+            if value < 0:
+                raise ValueError(f"sensor {name}: negative input {value}")
+        result[name] = tuple(values) + silent[len(values) :]
+    return result
+
+
+def simulate(
+    circuit: Circuit | CompiledCircuit, inputs: Mapping[str, Sequence[int]], window: int
+) -> Run:
+    """Run ``circuit`` for steps ``1..window`` on sensor ``inputs``.
+
+    ``inputs`` maps a sensor id to its intensities s(1), s(2), ...; a missing
+    sensor is silent and a short sequence is padded with 0. Raises
+    :class:`ValueError` for a sequence longer than the window, a negative
+    intensity, an unknown sensor, a negative window, or an invalid circuit.
+    Pass a :class:`CompiledCircuit` when calling repeatedly.
+    """
+    compiled = (
+        circuit if isinstance(circuit, CompiledCircuit) else compile_circuit(circuit)
+    )
+    if window < 0:
+        raise ValueError(f"negative window {window}")
+    padded = _normalise_inputs(compiled.sensors, inputs, window)
+
+    sensor_count = len(compiled.sensors)
+    width = sensor_count + len(compiled.order)
+    table = [0] * ((compiled.pad + window + 1) * width)
+    first_row = (compiled.pad + 1) * width
+    for k, name in enumerate(compiled.sensors):
+        table[first_row + k : first_row + k + window * width : width] = padded[name]
+
+    neurons = tuple(
+        zip(range(sensor_count, width), compiled.thresholds, compiled.incoming)
+    )
+    count = len(neurons)
+    residual = [0] * count
+    u_trace: list[list[int]] = [[] for _ in range(count)]
+    v_trace: list[list[int]] = [[] for _ in range(count)]
+    spike_trace: list[list[bool]] = [[] for _ in range(count)]
+    pad_row = compiled.pad * width
+    for t in range(1, window + 1):
+        base = t * width
+        for n, (k, threshold, synapses) in enumerate(neurons):
+            u = residual[n]
+            for weight, offset in synapses:
+                u += weight * table[base + offset]
+            if u < 0:  # noqa: PLR1730 (a branch is cheaper than max() in this loop)
+                u = 0
+            u_trace[n].append(u)
+            if u >= threshold:
+                spike_trace[n].append(True)
+                table[pad_row + base + k] = 1
+                u -= threshold
+            else:
+                spike_trace[n].append(False)
+            residual[n] = u
+            v_trace[n].append(u)
+
+    order = compiled.order
+    return Run(
+        window=window,
+        inputs=padded,
+        potentials={order[n]: tuple(u_trace[n]) for n in range(count)},
+        residuals={order[n]: tuple(v_trace[n]) for n in range(count)},
+        spikes={order[n]: tuple(spike_trace[n]) for n in range(count)},
+    )
+
+
+def output_values(circuit: Circuit | CompiledCircuit, run: Run) -> tuple[bool, ...]:
+    """The readout: for each output neuron in ``circuit.outputs`` order, final potential >= readout."""
+    final = run.final
+    return tuple(final[name] >= circuit.readout for name in circuit.outputs)

@@ -1,0 +1,1 @@
+"""Symbolic (z3) execution of the circuit semantics and of the stimulus input domain."""

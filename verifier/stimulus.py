@@ -1,0 +1,104 @@
+"""How a scenario (a mate motion) becomes sensor input.
+
+A *track* is the mate's position per step ``1..T``: ``(sector, proximity)``
+while the mate is in view, ``(None, 0)`` when it is out of view.
+:func:`sensor_inputs` is the single place that maps a track to sensor values;
+:mod:`verifier.smt.domain` describes the set of all its possible outputs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from verifier.model import Circuit, Horizontal, Motion, SensorKind, Stimulus
+
+__all__ = [
+    "Position",
+    "Track",
+    "mate_track",
+    "scenario_inputs",
+    "sector_order",
+    "sensor_inputs",
+]
+
+Position = tuple[str | None, int]
+"""``(sector, proximity)`` of the mate at one step; ``(None, 0)`` out of view."""
+Track = tuple[Position, ...]
+
+
+def sector_order(stimulus: Stimulus, horizontal: Horizontal) -> tuple[str, ...]:
+    """The sectors in the order the mate sweeps them.
+
+    ``stimulus.sectors`` is listed right to left, so a right-to-left motion visits
+    it in that order and a left-to-right motion in reverse.
+    """
+    if horizontal is Horizontal.RIGHT_TO_LEFT:
+        return stimulus.sectors
+    return tuple(reversed(stimulus.sectors))
+
+
+def mate_track(stimulus: Stimulus, motion: Motion) -> Track:
+    """The mate's position at each step ``1..stimulus.window`` for ``motion``.
+
+    Step ``k <= len(sectors)`` of the sweep is ``(sector_order[k-1], levels[k-1])``
+    with ``levels = stimulus.levels(motion.depth)``; later steps are ``(None, 0)``.
+    Raises :class:`ValueError` if the levels are not one per sector or outside
+    ``0..stimulus.max_intensity``, and :class:`KeyError` if the depth has no levels.
+    """
+    order = sector_order(stimulus, motion.horizontal)
+    levels = stimulus.levels(motion.depth)
+    if len(levels) != len(order):
+        raise ValueError(
+            f"stimulus {stimulus.id}: {len(levels)} proximity levels for {motion.depth.value}, "
+            f"expected one per sector ({len(order)})"
+        )
+    for level in levels:
+        if not 0 <= level <= stimulus.max_intensity:
+            raise ValueError(
+                f"stimulus {stimulus.id}: proximity level {level} outside 0..{stimulus.max_intensity}"
+            )
+    return tuple(
+        (order[k], levels[k]) if k < len(order) else (None, 0)
+        for k in range(stimulus.window)
+    )
+
+
+def sensor_inputs(
+    stimulus: Stimulus, circuit: Circuit, track: Sequence[Position]
+) -> dict[str, tuple[int, ...]]:
+    """The value of every sensor of ``circuit`` at each step of ``track``.
+
+    A bearing sensor watching sector ``S`` reads the proximity when the mate is in
+    ``S`` and 0 otherwise; a range sensor reads the proximity whenever the mate is
+    in view and 0 otherwise. Raises :class:`ValueError` for a sector that is not
+    one of ``stimulus.sectors`` (in the track or on a bearing sensor) and for a
+    proximity outside ``0..stimulus.max_intensity`` (which would leave the input
+    domain of :mod:`verifier.smt.domain`).
+    """
+    sectors = set(stimulus.sectors)
+    for step, (sector, proximity) in enumerate(track, start=1):
+        if sector is not None and sector not in sectors:
+            raise ValueError(f"track step {step}: unknown sector {sector!r}")
+        if not 0 <= proximity <= stimulus.max_intensity:
+            raise ValueError(
+                f"track step {step}: proximity {proximity} outside 0..{stimulus.max_intensity}"
+            )
+    result: dict[str, tuple[int, ...]] = {}
+    for sensor in circuit.sensors:
+        if sensor.kind is SensorKind.BEARING:
+            if sensor.sector not in sectors:
+                raise ValueError(
+                    f"bearing sensor {sensor.id}: sector {sensor.sector!r} is not a stimulus sector"
+                )
+            watched = sensor.sector
+            result[sensor.id] = tuple(p if s == watched else 0 for s, p in track)
+        else:
+            result[sensor.id] = tuple(p if s is not None else 0 for s, p in track)
+    return result
+
+
+def scenario_inputs(
+    stimulus: Stimulus, circuit: Circuit, motion: Motion
+) -> dict[str, tuple[int, ...]]:
+    """Sensor inputs of the scenario ``motion``: ``sensor_inputs(mate_track(...))``."""
+    return sensor_inputs(stimulus, circuit, mate_track(stimulus, motion))

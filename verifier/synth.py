@@ -1,0 +1,495 @@
+"""Reconstructing a circuit by synthesis: thresholds, weights and delays that reproduce a table.
+
+The spec fixes the structure (sensors, neurons, partitions, outputs), the stimulus
+model and the published table; its ``synth`` block says which connections are
+allowed and the limits on thresholds, weight sizes and delays.  z3 is asked for
+parameters under which every published neuron cell is reproduced, following
+spec/SEMANTICS.md exactly.
+
+Solving is done block by block in dependency order (a block is a strongly
+connected set of neurons of the allowed-connection graph; a feed-forward template
+gives one neuron per block).  Each block is minimised given the spike trains of
+the blocks before it: fewest synapses, then smallest total weight, then smallest
+total delay, then smallest thresholds.  When a block has no solution given its
+inputs, the block and all its ancestors are solved jointly with their inputs free;
+if that fails too there is no circuit within the limits, and the unsat core names
+the table cells that conflict.  Minimality is therefore per block given upstream
+spike trains, not global; the report says which.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import z3
+
+from verifier import model as m
+from verifier.resolve import OUTPUTS_GROUP
+from verifier.semantics import simulate
+from verifier.stimulus import scenario_inputs
+
+
+@dataclass(frozen=True, slots=True)
+class Candidate:
+    source: str
+    target: str
+    min_delay: int
+    max_delay: int
+
+
+@dataclass(frozen=True, slots=True)
+class ConflictingCell:
+    scenario: str
+    neuron: str
+    value: int
+    span: m.Span | None
+
+
+@dataclass(frozen=True, slots=True)
+class SynthResult:
+    """Either a circuit (``status == "sat"``), no circuit (``"unsat"`` with a core) or ``"unknown"``."""
+
+    status: str
+    circuit: m.Circuit | None
+    conflicts: tuple[ConflictingCell, ...]
+    reason: str
+    seconds: float
+    queries: int
+    retries: int
+
+
+def group_members(vehicle: m.Vehicle, group: str) -> tuple[str, ...]:
+    """Sensors of a kind, neurons of a partition (and its sub-partitions), or the outputs."""
+    circuit = vehicle.circuit
+    kinds = {k.value: k for k in m.SensorKind}
+    if group in kinds:
+        return tuple(s.id for s in circuit.sensors if s.kind is kinds[group])
+    if group == OUTPUTS_GROUP:
+        return circuit.outputs
+    inside = {group}
+    changed = True
+    while changed:
+        changed = False
+        for partition in vehicle.partitions:
+            if partition.parent in inside and partition.id not in inside:
+                inside.add(partition.id)
+                changed = True
+    return tuple(n.id for n in circuit.neurons if n.partition in inside)
+
+
+def candidates(vehicle: m.Vehicle, template: m.SynthTemplate) -> tuple[Candidate, ...]:
+    """Every allowed connection, in a fixed order (target, then source, in declaration order)."""
+    sensors = {s.id for s in vehicle.circuit.sensors}
+    found: dict[tuple[str, str], Candidate] = {}
+    for allow in template.allows:
+        lo = template.delays[0] if allow.min_delay is None else allow.min_delay
+        hi = template.delays[1] if allow.max_delay is None else allow.max_delay
+        for source_group in allow.sources:
+            for source in group_members(vehicle, source_group):
+                for target_group in allow.targets:
+                    for target in group_members(vehicle, target_group):
+                        if source == target or target in sensors or (source, target) in found:
+                            continue
+                        found[(source, target)] = Candidate(source, target, lo, hi)
+    order = {name: i for i, name in enumerate([*(s.id for s in vehicle.circuit.sensors),
+                                                 *(n.id for n in vehicle.circuit.neurons)])}
+    return tuple(sorted(found.values(), key=lambda c: (order[c.target], order[c.source])))
+
+
+def _blocks(neurons: Sequence[str], cands: Sequence[Candidate]) -> list[tuple[str, ...]]:
+    """Strongly connected components of the candidate graph, upstream first (Tarjan)."""
+    succ: dict[str, list[str]] = {n: [] for n in neurons}
+    for c in cands:
+        if c.source in succ:
+            succ[c.source].append(c.target)
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    result: list[tuple[str, ...]] = []
+    counter = [0]
+
+    def connect(v: str) -> None:
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on_stack.add(v)
+        for w in succ[v]:
+            if w not in index:
+                connect(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            position = {n: i for i, n in enumerate(neurons)}
+            result.append(tuple(sorted(component, key=position.__getitem__)))
+
+    for n in neurons:
+        if n not in index:
+            connect(n)
+    result.reverse()
+    return result
+
+
+def expected_cells(vehicle: m.Vehicle) -> dict[tuple[str, str], tuple[int, m.Span | None]]:
+    """(scenario, neuron) -> published final potential, from every table of the spec."""
+    cells: dict[tuple[str, str], tuple[int, m.Span | None]] = {}
+    for table in vehicle.tables:
+        for row in table.rows:
+            for cell in row.cells:
+                cells.setdefault((row.scenario, cell.column), (cell.value, cell.span))
+    return cells
+
+
+class _Problem:
+    """The z3 encoding of a set of neurons with unknown parameters over all table scenarios."""
+
+    def __init__(self, vehicle: m.Vehicle, template: m.SynthTemplate, neurons: Sequence[str],
+                 cands: Sequence[Candidate], fixed_spikes: Mapping[tuple[str, str, int], bool],
+                 inputs: Mapping[str, Mapping[str, tuple[int, ...]]], window: int, ctx: z3.Context):
+        self.ctx = ctx
+        self.neurons = tuple(neurons)
+        members = set(neurons)
+        self.cands = tuple(c for c in cands if c.target in members)
+        t_lo, t_hi = template.thresholds
+        w_lo, w_hi = template.magnitudes
+        sensors = {s.id for s in vehicle.circuit.sensors}
+        max_input = max([1, *(v for per in inputs.values() for seq in per.values() for v in seq)])
+        bound = t_hi + sum(w_hi * (max_input if c.source in sensors else 1) for c in self.cands) + 1
+        self.width = max(4, (2 * bound).bit_length() + 2)
+        bv = lambda name: z3.BitVec(name, self.width, ctx)  # noqa: E731
+        self.const = lambda v: z3.BitVecVal(v, self.width, ctx)  # noqa: E731
+        self.threshold = {n: bv(f"theta!{n}") for n in neurons}
+        self.weight = {(c.source, c.target): bv(f"w!{c.source}!{c.target}") for c in self.cands}
+        self.delay = {(c.source, c.target): bv(f"d!{c.source}!{c.target}") for c in self.cands}
+        self.domain: list[z3.BoolRef] = []
+        for n in neurons:
+            self.domain += [self.threshold[n] >= t_lo, self.threshold[n] <= t_hi]
+        for c in self.cands:
+            w, d = self.weight[(c.source, c.target)], self.delay[(c.source, c.target)]
+            self.domain += [w >= -w_hi, w <= w_hi, z3.Or(w == 0, w >= w_lo, w <= -w_lo),
+                            d >= c.min_delay, d <= c.max_delay]
+            # an absent synapse has no delay to choose: pin it, so models are canonical
+            self.domain.append(z3.Implies(w == 0, d == c.min_delay))
+        self.order = _topological(self.neurons, self.cands)
+        self.position = {n: i for i, n in enumerate(self.order)}
+        self.final: dict[tuple[str, str], z3.BitVecRef] = {}
+        self.spikes: dict[tuple[str, str, int], z3.BoolRef] = {}
+        zero = self.const(0)
+        for scenario, sensor_values in inputs.items():
+            residual = {n: zero for n in neurons}
+            for t in range(1, window + 1):
+                for n in self._order(neurons):
+                    current = zero
+                    for c in self.cands:
+                        if c.target != n:
+                            continue
+                        key = (c.source, c.target)
+                        for d in range(c.min_delay, c.max_delay + 1):
+                            tau = t - d
+                            if tau < 1:
+                                continue
+                            if c.source in sensor_values or c.source in sensors:
+                                value = sensor_values.get(c.source, ())[tau - 1] if c.source in sensor_values else 0
+                                if value == 0:
+                                    continue
+                                term = self.weight[key] * self.const(value)
+                            elif c.source in members:
+                                if d == 0 and not self._earlier(c.source, n):
+                                    continue  # a zero-delay link must point downstream in the order
+                                term = z3.If(self.spikes[(scenario, c.source, tau)], self.weight[key], zero)
+                            else:
+                                if not fixed_spikes[(scenario, c.source, tau)]:
+                                    continue
+                                term = self.weight[key]
+                            current = current + z3.If(self.delay[key] == d, term, zero)
+                    raw = residual[n] + current
+                    u = z3.If(raw > 0, raw, zero)
+                    spike = u >= self.threshold[n]
+                    self.spikes[(scenario, n, t)] = spike
+                    residual[n] = z3.If(spike, u - self.threshold[n], u)
+            for n in neurons:
+                self.final[(scenario, n)] = residual[n]
+
+    def _order(self, neurons: Sequence[str]) -> Sequence[str]:
+        return self.order
+
+    def _earlier(self, source: str, target: str) -> bool:
+        return self.position[source] < self.position[target]
+
+    def cost_terms(self) -> list[z3.BitVecRef]:
+        one, zero = self.const(1), self.const(0)
+        used = [z3.If(w != 0, one, zero) for w in self.weight.values()]
+        size = [z3.If(w < 0, -w, w) for w in self.weight.values()]
+        delays = [z3.If(self.weight[k] != 0, self.delay[k], zero) for k in self.delay]
+        thresholds = list(self.threshold.values())
+        return [z3.Sum(used) if used else zero, z3.Sum(size) if size else zero,
+                z3.Sum(delays) if delays else zero, z3.Sum(thresholds) if thresholds else zero]
+
+
+def _topological(neurons: Sequence[str], cands: Sequence[Candidate]) -> tuple[str, ...]:
+    """A topological order of ``neurons`` under the candidate links among them (declaration
+    order breaks ties); on a cycle, the remaining neurons keep declaration order."""
+    members = set(neurons)
+    preds = {n: {c.source for c in cands if c.target == n and c.source in members and c.source != n}
+             for n in neurons}
+    order: list[str] = []
+    placed: set[str] = set()
+    while len(order) < len(neurons):
+        ready = [n for n in neurons if n not in placed and preds[n] <= placed]
+        if not ready:
+            rest = [n for n in neurons if n not in placed]
+            order.extend(rest)
+            break
+        order.append(ready[0])
+        placed.add(ready[0])
+    return tuple(order)
+
+
+def _seeded(solver: z3.Optimize | z3.Solver, timeout_ms: int) -> None:
+    solver.set("timeout", timeout_ms)
+    solver.set("random_seed", 0)
+
+
+def layers(neurons: Sequence[str], cands: Sequence[Candidate], sensors: set[str]) -> list[tuple[str, ...]]:
+    """Neurons grouped by their longest path from the sensors in the allowed-connection graph.
+
+    Neurons of one layer never feed each other, so a layer is solved as one problem.
+    A template with cycles among neurons falls back to its strongly connected blocks.
+    """
+    preds = {n: {c.source for c in cands if c.target == n and c.source not in sensors} for n in neurons}
+    level: dict[str, int] = {}
+    for _ in range(len(neurons) + 1):
+        changed = False
+        for n in neurons:
+            value = 1 + max((level.get(p, 0) for p in preds[n]), default=0)
+            if level.get(n) != value:
+                level[n] = value
+                changed = True
+        if not changed:
+            break
+    else:
+        return _blocks(neurons, cands)
+    if any(level.get(p, 0) >= level[n] for n in neurons for p in preds[n]):
+        return _blocks(neurons, cands)
+    depth = max(level.values(), default=0)
+    return [tuple(n for n in neurons if level[n] == k) for k in range(1, depth + 1)]
+
+
+MAX_RETRIES = 8
+
+
+def synthesize(vehicle: m.Vehicle, timeout_s: float = 120.0) -> SynthResult:
+    """Find thresholds, weights and delays reproducing every published neuron cell."""
+    started = time.perf_counter()
+    template = vehicle.synth
+    stimulus = vehicle.stimulus
+    if template is None or stimulus is None:
+        raise ValueError("the spec needs a synth block and a stimulus model")
+    cands = candidates(vehicle, template)
+    neurons = [n.id for n in vehicle.circuit.neurons]
+    sensors = {s.id for s in vehicle.circuit.sensors}
+    cells = expected_cells(vehicle)
+    order = [sc.id for sc in vehicle.scenarios]
+    scenario_ids = sorted({s for s, _ in cells}, key=order.index)
+    inputs = {s: scenario_inputs(stimulus, vehicle.circuit, vehicle.scenario(s).motion) for s in scenario_ids}
+    window = stimulus.window
+    ctx = z3.Context()
+    deadline = started + timeout_s
+
+    def elapsed() -> float:
+        return time.perf_counter() - started
+
+    stages = layers(neurons, cands, sensors)
+    feeds_later = {c.source for c in cands}
+    # Downstream neurons see only spikes; ask each stage to keep apart, in its spike
+    # trains, every pair of scenarios that some later neuron's published cells keep apart.
+    required_pairs: list[set[tuple[str, str]]] = []
+    for k in range(len(stages)):
+        later = [n for stage in stages[k + 1:] for n in stage]
+        pairs = set()
+        for i, a in enumerate(scenario_ids):
+            for b in scenario_ids[i + 1:]:
+                if any(cells.get((a, n), (None,))[0] != cells.get((b, n), (None,))[0] for n in later):
+                    pairs.add((a, b))
+        required_pairs.append(pairs)
+
+    solutions: list[tuple[dict[str, int], dict[tuple[str, str], tuple[int, int]], dict[tuple[str, str, int], bool]]] = []
+    blocked: list[list[dict[tuple[str, str, int], bool]]] = [[] for _ in stages]
+    queries = 0
+    retries = 0
+    k = 0
+    while k < len(stages):
+        if time.perf_counter() > deadline:
+            return SynthResult("unknown", None, (), f"time limit of {timeout_s:g} s reached", elapsed(), queries, retries)
+        stage = stages[k]
+        spikes: dict[tuple[str, str, int], bool] = {}
+        for _, _, stage_spikes in solutions[:k]:
+            spikes.update(stage_spikes)
+        problem = _Problem(vehicle, template, stage, cands, spikes, inputs, window, ctx)
+        opt = z3.Optimize(ctx=ctx)
+        _seeded(opt, max(1, int((deadline - time.perf_counter()) * 1000)))
+        opt.add(*problem.domain)
+        for (s, n), expr in problem.final.items():
+            if (s, n) in cells:
+                opt.add(expr == problem.const(cells[(s, n)][0]))
+        visible = [n for n in stage if n in feeds_later]
+        earlier = [n for st in stages[:k] for n in st if n in feeds_later]
+        for a, b in sorted(required_pairs[k]):
+            if any(spikes[(a, n, t)] != spikes[(b, n, t)] for n in earlier for t in range(1, window + 1)):
+                continue
+            differ = [z3.Xor(problem.spikes[(a, n, t)], problem.spikes[(b, n, t)], ctx)
+                      for n in visible for t in range(1, window + 1)]
+            opt.add(z3.Or(*differ) if differ else z3.BoolVal(False, ctx))
+        # every neuron must feed on: the last stage its allowed targets reach gives it a synapse
+        chosen = {key for _, weights, _ in solutions[:k] for key in weights}
+        for n in neurons:
+            targets = [c.target for c in cands if c.source == n]
+            if not targets or any(src == n for src, _ in chosen):
+                continue
+            last = max(i for i, st in enumerate(stages) if any(t in st for t in targets))
+            if last == k:
+                opt.add(z3.Or(*[problem.weight[(n, t)] != problem.const(0) for t in targets if t in stage]))
+        for previous in blocked[k]:
+            opt.add(z3.Or(*[problem.spikes[key] != z3.BoolVal(value, ctx) for key, value in previous.items()]))
+        for term in problem.cost_terms():
+            opt.minimize(term)
+        queries += 1
+        status = opt.check()
+        if status == z3.unknown:
+            return SynthResult("unknown", None, (), f"solver gave up on {', '.join(stage)}: {opt.reason_unknown()}",
+                               elapsed(), queries, retries)
+        if status == z3.sat:
+            thresholds: dict[str, int] = {}
+            weights: dict[tuple[str, str], tuple[int, int]] = {}
+            stage_spikes: dict[tuple[str, str, int], bool] = {}
+            _read_model(opt.model(), problem, thresholds, weights, stage_spikes)
+            del solutions[k:]
+            solutions.append((thresholds, weights, stage_spikes))
+            k += 1
+            continue
+        upstream_free = all(c.source in sensors for c in cands if c.target in stage)
+        if (k == 0 or upstream_free) and not blocked[k]:
+            core = _core(vehicle, template, stage, cands, spikes, inputs, window, cells, ctx)
+            queries += 1
+            return SynthResult("unsat", None, core,
+                               "no circuit within the template's limits reproduces these cells together",
+                               elapsed(), queries, retries)
+        if k == 0 or retries >= MAX_RETRIES:
+            return SynthResult("unknown", None, (),
+                               f"no solution for {', '.join(stage)} given the earlier layers after {retries} retries; "
+                               "the decomposition is incomplete, so this is not a proof that none exists",
+                               elapsed(), queries, retries)
+        # back up one layer and ask it for different spike trains
+        retries += 1
+        blocked[k] = []
+        k -= 1
+        blocked[k].append({key: v for key, v in solutions[k][2].items()
+                           if key[1] in feeds_later})
+
+    thresholds_all: dict[str, int] = {}
+    weights_all: dict[tuple[str, str], tuple[int, int]] = {}
+    for thresholds, weights, _ in solutions:
+        thresholds_all.update(thresholds)
+        weights_all.update(weights)
+    circuit = _build_circuit(vehicle, thresholds_all, weights_all)
+    _confirm(vehicle, circuit, inputs, cells, window)
+    return SynthResult("sat", circuit, (), "", elapsed(), queries, retries)
+
+
+def _core(vehicle, template, stage, cands, spikes, inputs, window, cells, ctx):  # type: ignore[no-untyped-def]
+    problem = _Problem(vehicle, template, stage, cands, spikes, inputs, window, ctx)
+    solver = z3.Solver(ctx=ctx)
+    _seeded(solver, 60_000)
+    solver.add(*problem.domain)
+    trackers: dict[str, tuple[str, str]] = {}
+    for (s, n), expr in problem.final.items():
+        if (s, n) in cells:
+            name = f"cell!{s}!{n}"
+            trackers[name] = (s, n)
+            solver.assert_and_track(expr == problem.const(cells[(s, n)][0]), z3.Bool(name, ctx))
+    if solver.check() != z3.unsat:
+        return ()
+    core = sorted(trackers[str(b)] for b in solver.unsat_core())
+    return tuple(ConflictingCell(s, n, cells[(s, n)][0], cells[(s, n)][1]) for s, n in core)
+
+
+def _signed(value: z3.BitVecNumRef) -> int:
+    return int(value.as_signed_long())
+
+
+def _read_model(model: z3.ModelRef, problem: _Problem, thresholds: dict[str, int],
+                weights: dict[tuple[str, str], tuple[int, int]], spikes: dict[tuple[str, str, int], bool]) -> None:
+    for n, var in problem.threshold.items():
+        thresholds[n] = _signed(model.eval(var, model_completion=True))
+    for key, var in problem.weight.items():
+        w = _signed(model.eval(var, model_completion=True))
+        d = _signed(model.eval(problem.delay[key], model_completion=True))
+        if w != 0:
+            weights[key] = (w, d)
+        else:
+            weights.pop(key, None)
+    for key, expr in problem.spikes.items():
+        spikes[key] = z3.is_true(model.eval(expr, model_completion=True))
+
+
+def _build_circuit(vehicle: m.Vehicle, thresholds: Mapping[str, int],
+                   weights: Mapping[tuple[str, str], tuple[int, int]]) -> m.Circuit:
+    old = vehicle.circuit
+    neurons = tuple(m.Neuron(n.id, n.partition, thresholds[n.id], n.span) for n in old.neurons)
+    order = {name: i for i, name in enumerate([*(s.id for s in old.sensors), *(n.id for n in old.neurons)])}
+    synapses = tuple(
+        m.Synapse(src, dst, m.SynapseKind.EXCITATORY if w > 0 else m.SynapseKind.INHIBITORY, abs(w), d)
+        for (src, dst), (w, d) in sorted(weights.items(), key=lambda kv: (order[kv[0][1]], order[kv[0][0]]))
+    )
+    return m.Circuit(old.sensors, neurons, synapses, old.outputs, old.readout, old.span, old.readout_span)
+
+
+def _confirm(vehicle: m.Vehicle, circuit: m.Circuit, inputs: Mapping[str, Mapping[str, tuple[int, ...]]],
+             cells: Mapping[tuple[str, str], tuple[int, m.Span | None]], window: int) -> None:
+    """Replay the synthesized circuit in the interpreter: the encodings must agree."""
+    for scenario, sensor_values in inputs.items():
+        final = simulate(circuit, sensor_values, window).final
+        for (s, n), (value, _) in cells.items():
+            if s == scenario and final[n] != value:
+                raise AssertionError(f"synthesis and interpreter disagree on {s}/{n}: {final[n]} != {value}")
+
+
+def render_circuit_file(vehicle: m.Vehicle, result: SynthResult, command: str) -> str:
+    """The synthesized numbers as a model file the spec imports (deterministic text)."""
+    assert result.circuit is not None
+    circuit = result.circuit
+    template = vehicle.synth
+    assert template is not None
+    lines = [
+        f"# Generated by `{command}`; do not edit by hand, regenerate instead.",
+        f"# Vehicle {vehicle.name}: thresholds, weights and delays reconstructed by z3 so that the circuit",
+        "# reproduces every published neuron cell under spec/SEMANTICS.md.",
+        f"# Template: thresholds {template.thresholds[0]}..{template.thresholds[1]}, weights "
+        f"{template.magnitudes[0]}..{template.magnitudes[1]}, delays {template.delays[0]}..{template.delays[1]}; "
+        + "; ".join(f"allow {', '.join(a.sources)} -> {', '.join(a.targets)}" for a in template.allows) + ".",
+        "# Every neuron feeds on.  Minimised layer by layer, upstream first: fewest synapses, then smallest",
+        "# total weight, then smallest total delay, then smallest thresholds (minimal per layer given its inputs).",
+        f"# Solver: z3 {z3.get_version_string()}; {len(circuit.synapses)} synapses.",
+        "",
+        "circuit {",
+    ]
+    for n in circuit.neurons:
+        lines.append(f"  threshold {n.id} {n.threshold}")
+    lines.append("")
+    width_src = max([len(s.source) for s in circuit.synapses] + [1])
+    width_dst = max([len(s.target) for s in circuit.synapses] + [1])
+    for s in circuit.synapses:
+        lines.append(f"  synapse {s.source:<{width_src}} -> {s.target:<{width_dst}} {s.kind.value:<10} "
+                     f"weight {s.magnitude} delay {s.delay}")
+    lines.append("}")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,183 @@
+"""The traceability graph across the four phases, the ``trace`` obligations and impact analysis.
+
+Nodes are ``"kind:id"`` strings (``requirement:FOLLOW``, ``neuron:5``, ``case:(L-,R+)``);
+an edge ``u -> v`` means *v depends on u*: a change to u may change v.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import networkx as nx
+
+from verifier import logic
+from verifier import model as m
+from verifier.results import Obligation, Status
+
+KINDS = ("requirement", "partition", "sensor", "neuron", "case", "scenario", "table")
+
+
+def node(kind: str, name: str) -> str:
+    return f"{kind}:{name}"
+
+
+def split(key: str) -> tuple[str, str]:
+    kind, _, name = key.partition(":")
+    return kind, name
+
+
+def build_graph(vehicle: m.Vehicle) -> nx.DiGraph:
+    """Every item of every phase and every link between them."""
+    g = nx.DiGraph()
+    for r in vehicle.requirements:
+        g.add_node(node("requirement", r.id), span=r.span)
+    for p in vehicle.partitions:
+        g.add_node(node("partition", p.id), span=p.span)
+    for s in vehicle.circuit.sensors:
+        g.add_node(node("sensor", s.id), span=s.span)
+    for n in vehicle.circuit.neurons:
+        g.add_node(node("neuron", n.id), span=n.span)
+    for c in vehicle.actuation.cases:
+        g.add_node(node("case", c.id), span=c.span)
+    for s in vehicle.scenarios:
+        g.add_node(node("scenario", s.id), span=s.span)
+    for t in vehicle.tables:
+        g.add_node(node("table", t.id), span=t.span)
+
+    for p in vehicle.partitions:
+        for r in p.requirements:
+            g.add_edge(node("partition", p.id), node("requirement", r), link="realizes")
+        if p.parent:
+            g.add_edge(node("partition", p.id), node("partition", p.parent), link="within")
+    for n in vehicle.circuit.neurons:
+        if n.partition:
+            g.add_edge(node("neuron", n.id), node("partition", n.partition), link="in")
+    sensors = {s.id for s in vehicle.circuit.sensors}
+    for syn in vehicle.circuit.synapses:
+        kind = "sensor" if syn.source in sensors else "neuron"
+        g.add_edge(node(kind, syn.source), node("neuron", syn.target), link="synapse")
+    for c in vehicle.actuation.cases:
+        if c.guard is not None:
+            for name in dict.fromkeys(logic.references(c.guard)):
+                g.add_edge(node("neuron", name), node("case", c.id), link="read by")
+        for r in c.requirements:
+            g.add_edge(node("case", c.id), node("requirement", r), link="traces")
+    by_action = {c.action: c for c in vehicle.actuation.cases}
+    for s in vehicle.scenarios:
+        for r in s.requirements:
+            g.add_edge(node("scenario", s.id), node("requirement", r), link="exercises")
+        case = by_action.get(s.action)
+        if case is not None:
+            g.add_edge(node("case", case.id), node("scenario", s.id), link="intended action")
+    for t in vehicle.tables:
+        for row in t.rows:
+            g.add_edge(node("table", t.id), node("scenario", row.scenario), link="published row")
+            for cell in row.cells:
+                g.add_edge(node("neuron", cell.column), node("scenario", row.scenario), link="table cell")
+    return g
+
+
+def partition_members(vehicle: m.Vehicle, partition: str) -> set[str]:
+    """Neurons in the partition or any partition within it."""
+    inside = {partition}
+    changed = True
+    while changed:
+        changed = False
+        for p in vehicle.partitions:
+            if p.parent in inside and p.id not in inside:
+                inside.add(p.id)
+                changed = True
+    return {n.id for n in vehicle.circuit.neurons if n.partition in inside}
+
+
+def _obligation(name: str, items: list[str], ok_message: str, bad_message: str,
+                span: m.Span | None, **details: object) -> Obligation:
+    if items:
+        return Obligation(f"trace/{name}", "trace", name, Status.VIOLATED,
+                          f"{bad_message}: {', '.join(items)}", {"orphans": items}, span, details=dict(details) or None)
+    return Obligation(f"trace/{name}", "trace", name, Status.PROVED, ok_message, None, span)
+
+
+def check_trace(vehicle: m.Vehicle) -> list[Obligation]:
+    """Forward (requirement -> partition -> circuit -> logic) and backward links, orphans named."""
+    realized = {r for p in vehicle.partitions for r in p.requirements}
+    exercised = {r for s in vehicle.scenarios for r in s.requirements}
+    traced = {r for c in vehicle.actuation.cases for r in c.requirements}
+    read = {name for c in vehicle.actuation.cases if c.guard is not None for name in logic.references(c.guard)}
+    sensors_used = {s.source for s in vehicle.circuit.synapses}
+    fed = {s.target for s in vehicle.circuit.synapses}
+    outputs = set(vehicle.circuit.outputs)
+    g = build_graph(vehicle)
+    reaching_outputs: set[str] = set()
+    for out in outputs:
+        reaching_outputs |= {split(a)[1] for a in nx.ancestors(g, node("neuron", out)) if split(a)[0] == "neuron"}
+        reaching_outputs.add(out)
+    file_span = vehicle.span
+    return [
+        _obligation("requirements-realized", [r.id for r in vehicle.requirements if r.id not in realized],
+                    "every requirement is realized by a partition",
+                    "requirements realized by no partition", file_span),
+        _obligation("requirements-exercised", [r.id for r in vehicle.requirements if r.id not in exercised | traced],
+                    "every requirement is exercised by a scenario or traced by a case",
+                    "requirements neither exercised by a scenario nor traced by a case", file_span),
+        _obligation("partitions-realized",
+                    [p.id for p in vehicle.partitions if not partition_members(vehicle, p.id)],
+                    "every partition is realized by circuit neurons", "partitions with no neuron", file_span),
+        _obligation("neurons-placed", [n.id for n in vehicle.circuit.neurons if n.partition is None],
+                    "every neuron belongs to a partition", "neurons in no partition", vehicle.circuit.span),
+        _obligation("sensors-used", [s.id for s in vehicle.circuit.sensors if s.id not in sensors_used],
+                    "every sensor feeds the circuit", "sensors that feed no synapse", vehicle.circuit.span),
+        _obligation("neurons-fed", [n.id for n in vehicle.circuit.neurons if n.id not in fed],
+                    "every neuron receives a synapse", "neurons no synapse reaches", vehicle.circuit.span),
+        _obligation("neurons-reach-outputs",
+                    [n.id for n in vehicle.circuit.neurons if n.id not in reaching_outputs],
+                    "every neuron reaches an output neuron", "neurons whose spikes reach no output",
+                    vehicle.circuit.span),
+        _obligation("outputs-read", [o for o in vehicle.circuit.outputs if o not in read],
+                    "every output neuron is read by the logic", "output neurons the logic never reads",
+                    vehicle.circuit.span),
+        _obligation("cases-traced", [c.id for c in vehicle.actuation.cases if not c.requirements],
+                    "every logic case traces to a requirement", "cases that trace to no requirement",
+                    vehicle.actuation.span),
+        _obligation("scenarios-traced", [s.id for s in vehicle.scenarios if not s.requirements],
+                    "every scenario traces to a requirement", "scenarios that exercise no requirement",
+                    file_span),
+        _obligation("scenarios-tabled",
+                    [s.id for s in vehicle.scenarios
+                     if not any(row.scenario == s.id for t in vehicle.tables for row in t.rows)],
+                    "every scenario has a published table row", "scenarios with no table row", file_span),
+    ]
+
+
+@dataclass(frozen=True, slots=True)
+class Impact:
+    item: str
+    depends_on: dict[str, tuple[str, ...]]
+    dependents: dict[str, tuple[str, ...]]
+
+
+def find_item(vehicle: m.Vehicle, name: str) -> list[str]:
+    """Nodes whose id is ``name`` (or ``kind:name`` exactly)."""
+    g = build_graph(vehicle)
+    if name in g:
+        return [name]
+    return sorted(k for k in g.nodes if split(k)[1] == name)
+
+
+def impact(vehicle: m.Vehicle, key: str) -> Impact:
+    """What ``key`` depends on, and what depends on it, grouped by kind in phase order."""
+    g = build_graph(vehicle)
+
+    def grouped(keys: set[str]) -> dict[str, tuple[str, ...]]:
+        result: dict[str, tuple[str, ...]] = {}
+        for kind in KINDS:
+            names = sorted((split(k)[1] for k in keys if split(k)[0] == kind), key=_natural)
+            if names:
+                result[kind] = tuple(names)
+        return result
+
+    return Impact(key, grouped(nx.ancestors(g, key)), grouped(nx.descendants(g, key)))
+
+
+def _natural(text: str) -> tuple[int, int | str]:
+    return (0, int(text)) if text.isdigit() else (1, text)
