@@ -1,0 +1,133 @@
+# Opportunist, repaired: the smallest change to the published design (spec/opportunist.spec)
+# for which every obligation is proved.  Same behaviour, same six scenarios, same intended
+# actions; each change is a `note repair_*` below that says what changed and why.
+#   Macktoobian & KhatamiNejad, "On the Formal Development of Behavioral Reactive Agents:
+#   A Systematic Braitenberg-Vehicle Approach", Sections III-IV, Table 1, equation (1).
+# Check it with:  bvverify check spec/opportunist_repaired.spec
+
+vehicle OpportunistRepaired
+
+note repair_outputs "Published: Table 1 gives RLD and LRD the same outputs A-D = 1,0,0,1, yet
+  they need opposite turns ((L-,R+) and (L+,R-)); no wheel logic can tell them apart
+  (realizability).  Neurons 1-7 already differ between the two (neuron 3 fires in LRD), so
+  only the output layer changes: LRD now gives A-D = 1,0,1,0, the state LRS gives, which the
+  logic already turns (L+,R-).  Cells changed: LRD/C 0 -> 1, LRD/D 1 -> 0.  The synapses into
+  A-D are re-synthesized for the new cells (models/opportunist_repaired/circuit.bvm)."
+note repair_logic "Published: the guards of (L-,R+) and (L+,R-) both hold on A-D = 1,0,0,1
+  (determinism), the state RLD produces.  The (L+,R-) guard drops its D: A and not B and
+  (C xor D) becomes A and not B and C.  The three guards are now mutually exclusive for every
+  output state, not only for the reachable ones, and every scenario keeps its action."
+note repair_sigma "Published: the printed cumulative potential of RLA (6) and LRA (6) is not the
+  sum of their printed cells (12 and 10).  The repaired table states the sums; no other cell of
+  a neuron 1-7 changes."
+
+note source "Behaviour from Section III; scenarios and final potentials from Table 1;
+  wheel logic from equation (1).  Every number below is the paper's, unless a note says
+  it was reconstructed."
+note table1 "Table 1 is transcribed cell by cell as printed.  A cell printed blank is
+  written '.' and read as a final potential of 0."
+note sigma "The paper calls the last column of Table 1 the cumulative potential; this
+  spec declares it as the sum of the row's final potentials (aggregate below) and checks
+  the printed values against that reading as they are."
+note actions "The intended wheel actions are read from the behaviour definition, not from
+  the logic: the vehicle turns toward the side the mate moves to when the mate moves
+  straight across or away (right-to-left: (L-,R+), left-to-right: (L+,R-)), and any
+  approach makes it back off, (L-,R-).  (L+,R+), both wheels faster, is the default."
+note logic "Equation (1) is a cases environment ending in 'O. W.' (otherwise).  It gives
+  no order, so the cases are read as an unordered set that must be mutually exclusive."
+note circuit "Fig. 2 (the circuit) did not survive; only its caption and Table 1 did.  The
+  neurons, their partitions and outputs follow the text (neurons 1-3 horizontal, 4-7 depth,
+  outputs A-D).  Thresholds, weights and delays were reconstructed by
+  `bvverify synth spec/opportunist_repaired.spec` (z3) under the synth template at the end of this
+  file, so that the circuit reproduces every neuron cell of Table 1 under the semantics of
+  spec/SEMANTICS.md.  They are written to models/opportunist_repaired/circuit.bvm."
+note stimulus "The stimulus model (models/stimulus/crossing.bvm) is reconstructed too: the
+  paper names the scenarios but not the sensor coding.  With binary bearing input and the
+  two modules isolated no circuit reproduces Table 1 (bvverify synth proves it unsat);
+  intensity-coded bearing plus feed-forward synapses from the horizontal module to the
+  depth module does."
+
+import "models/stimulus/crossing.bvm"
+import "models/opportunist_repaired/circuit.bvm"
+
+# Phase 1: behaviour definition (Section III) ------------------------------------------
+behaviour {
+  requirement PERCEIVE "The vehicle perceives the mate's proximity motions qualitatively:
+    its horizontal direction (left-to-right or right-to-left), independently of whether
+    it approaches, moves straight or distances."
+  requirement FOLLOW "The vehicle follows a local agent, its mate, by chasing it."
+  requirement CAUTIOUS "The vehicle is conservative approaching its mate and never
+    approaches it rapidly."
+  requirement RETREAT "Any aggressive motion of the mate toward the vehicle leads to the
+    vehicle's unconditional backtracking."
+
+  scenario RLD { motion right_to_left distancing  action (L-,R+)  exercises PERCEIVE, FOLLOW, CAUTIOUS }
+  scenario RLS { motion right_to_left straight    action (L-,R+)  exercises PERCEIVE, FOLLOW }
+  scenario RLA { motion right_to_left approaching action (L-,R-)  exercises PERCEIVE, RETREAT }
+  scenario LRD { motion left_to_right distancing  action (L+,R-)  exercises PERCEIVE, FOLLOW, CAUTIOUS }
+  scenario LRS { motion left_to_right straight    action (L+,R-)  exercises PERCEIVE, FOLLOW }
+  scenario LRA { motion left_to_right approaching action (L-,R-)  exercises PERCEIVE, RETREAT }
+}
+
+# Phase 2: behaviour partitioning ----------------------------------------------------
+partitions {
+  partition perception realizes PERCEIVE
+  partition horizontal within perception realizes FOLLOW
+  partition depth within perception realizes CAUTIOUS, RETREAT
+}
+
+# Phase 3: partition realization (structure; the numbers come from the import above) --
+circuit {
+  sensor bR bearing R
+  sensor bC bearing C
+  sensor bL bearing L
+  sensor rng range
+
+  neuron 1 in horizontal
+  neuron 2 in horizontal
+  neuron 3 in horizontal
+  neuron 4 in depth
+  neuron 5 in depth
+  neuron 6 in depth
+  neuron 7 in depth
+  neuron A in perception
+  neuron B in perception
+  neuron C in perception
+  neuron D in perception
+
+  output A, B, C, D
+  readout >= 1   # an output is true when its final potential is at least 1 (Table 1 read as Boolean)
+}
+
+# Phase 4: actuation, equation (1) with the (L+,R-) guard repaired (note repair_logic) --
+actuation exclusive {
+  case (L-,R-) when A and B and C                    traces RETREAT
+  case (L-,R+) when not C and D and (A xor B)        traces FOLLOW
+  case (L+,R-) when A and not B and C                traces FOLLOW
+  otherwise (L+,R+)                                  traces FOLLOW
+}
+
+# Table 1: neural dynamics of the vehicle's desired behaviour, as printed -------------
+table Table1 "Table 1 of the paper, repaired (notes repair_outputs, repair_sigma)" {
+  columns 1 2 3 4 5 6 7 A B C D
+  aggregate Σ "cumulative potential: the sum of the row's final potentials" = sum(all)
+  #       1 2 3 4 5 6 7   A B C D   Σ
+  row RLD: . 1 . 1 . . 1   1 . . 1 | 5
+  row RLS: 1 1 . . 1 . 1   . 1 . 1 | 6
+  row RLA: 2 1 . . 2 1 1   1 2 1 1 | 12
+  row LRD: . 1 1 1 . . 1   1 . 1 . | 6
+  row LRS: . . 1 1 . 1 .   1 . 1 . | 5
+  row LRA: 1 . 1 1 1 2 .   1 1 2 . | 10
+}
+
+# How the circuit was obtained: bvverify synth spec/opportunist_repaired.spec ----------
+synth {
+  thresholds 1..3
+  weights 1..3
+  delays 0..2
+  allow bearing -> horizontal
+  allow range -> depth
+  allow horizontal -> depth
+  allow horizontal, depth -> outputs
+  output "models/opportunist_repaired/circuit.bvm"
+}
