@@ -30,6 +30,39 @@ class SolverOptions:
     seed: int = 0
 
 
+class _Query:
+    """One independent query: assertions collected, then checked in a push/pop scope."""
+
+    def __init__(self, shared: z3.Solver):
+        self._shared = shared
+        self._assertions: list[z3.BoolRef] = []
+        self._model: z3.ModelRef | None = None
+        self._reason = ""
+
+    def add(self, *constraints: z3.BoolRef) -> None:
+        self._assertions.extend(constraints)
+
+    def check(self) -> z3.CheckSatResult:
+        self._shared.push()
+        try:
+            self._shared.add(*self._assertions)
+            status = self._shared.check()
+            if status == z3.sat:
+                self._model = self._shared.model()
+            elif status == z3.unknown:
+                self._reason = self._shared.reason_unknown()
+        finally:
+            self._shared.pop()
+        return status
+
+    def model(self) -> z3.ModelRef:
+        assert self._model is not None, "model() after a check that was not sat"
+        return self._model
+
+    def reason_unknown(self) -> str:
+        return self._reason
+
+
 class _Session:
     """One z3 context per check; every query gets the same time limit and seed."""
 
@@ -41,25 +74,37 @@ class _Session:
         assert vehicle.stimulus is not None
         self.stimulus = vehicle.stimulus
         self.window = vehicle.stimulus.window
+        self._scenarios: dict[str, tuple[Encoding, dict[str, tuple[int, ...]]]] = {}
+        self._symbolic: tuple[Encoding, list[z3.BoolRef], dict[int, Any]] | None = None
+        self._shared: z3.Solver | None = None
 
-    def solver(self) -> z3.Solver:
-        s = z3.Solver(ctx=self.ctx)
-        s.set("timeout", max(1, int(self.options.timeout_s * 1000)))
-        s.set("random_seed", self.options.seed)
-        return s
+    def solver(self) -> _Query:
+        """A fresh query; all queries share one z3 solver through push/pop (creating a solver
+        costs about ten times a trivial check)."""
+        if self._shared is None:
+            self._shared = z3.Solver(ctx=self.ctx)
+            self._shared.set("timeout", max(1, int(self.options.timeout_s * 1000)))
+            self._shared.set("random_seed", self.options.seed)
+        return _Query(self._shared)
 
     def scenario_encoding(self, scenario: m.Scenario) -> tuple[Encoding, dict[str, tuple[int, ...]]]:
-        values = scenario_inputs(self.stimulus, self.vehicle.circuit, scenario.motion)
-        concrete = {(sensor, t + 1): v for sensor, seq in values.items() for t, v in enumerate(seq)}
-        return encode_circuit(self.compiled, self.window, concrete, self.ctx), values
+        """The unrolling on the scenario's concrete input (built once per scenario)."""
+        if scenario.id not in self._scenarios:
+            values = scenario_inputs(self.stimulus, self.vehicle.circuit, scenario.motion)
+            concrete = {(sensor, t + 1): v for sensor, seq in values.items() for t, v in enumerate(seq)}
+            self._scenarios[scenario.id] = (encode_circuit(self.compiled, self.window, concrete, self.ctx), values)
+        return self._scenarios[scenario.id]
 
-    def symbolic_encoding(self, prefix: str = "") -> tuple[Encoding, list[z3.BoolRef], dict[int, Any]]:
-        inputs = symbolic_inputs(self.vehicle.circuit, self.window, self.ctx, prefix)
-        constraints, mate = domain_constraints(self.stimulus, self.vehicle.circuit, inputs, self.ctx, prefix)
-        return encode_circuit(self.compiled, self.window, inputs, self.ctx), constraints, mate
+    def symbolic_encoding(self) -> tuple[Encoding, list[z3.BoolRef], dict[int, Any]]:
+        """The unrolling over every input the stimulus model allows (built once)."""
+        if self._symbolic is None:
+            inputs = symbolic_inputs(self.vehicle.circuit, self.window, self.ctx)
+            constraints, mate = domain_constraints(self.stimulus, self.vehicle.circuit, inputs, self.ctx)
+            self._symbolic = (encode_circuit(self.compiled, self.window, inputs, self.ctx), constraints, mate)
+        return self._symbolic
 
 
-def _unknown(oid: str, kind: str, subject: str, solver: z3.Solver, span: m.Span | None,
+def _unknown(oid: str, kind: str, subject: str, solver: _Query, span: m.Span | None,
              requirements: tuple[str, ...] = ()) -> Obligation:
     reason = solver.reason_unknown() or "solver returned unknown"
     return Obligation(oid, kind, subject, Status.UNKNOWN, f"no verdict: {reason}", None, span, requirements)
@@ -101,9 +146,9 @@ def _replay_model(session: _Session, model: z3.ModelRef, mate: Mapping[int, Any]
     return simulate(session.compiled, values, session.window), track
 
 
-def check_tables(vehicle: m.Vehicle, options: SolverOptions = SolverOptions()) -> list[Obligation]:
+def check_tables(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), session: _Session | None = None) -> list[Obligation]:
     """For each scenario, every published cell (and aggregate) equals what the circuit computes."""
-    session = _Session(vehicle, options)
+    session = session or _Session(vehicle, options)
     results = []
     for table in vehicle.tables:
         for row in table.rows:
@@ -152,9 +197,9 @@ def check_tables(vehicle: m.Vehicle, options: SolverOptions = SolverOptions()) -
     return results
 
 
-def check_actions(vehicle: m.Vehicle, options: SolverOptions = SolverOptions()) -> list[Obligation]:
+def check_actions(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), session: _Session | None = None) -> list[Obligation]:
     """For each scenario, the logic applied to the circuit's outputs selects exactly the intended action."""
-    session = _Session(vehicle, options)
+    session = session or _Session(vehicle, options)
     by_action = {c.action: c for c in vehicle.actuation.cases}
     results = []
     for scenario in vehicle.scenarios:
@@ -193,9 +238,9 @@ def check_actions(vehicle: m.Vehicle, options: SolverOptions = SolverOptions()) 
     return results
 
 
-def check_determinism(vehicle: m.Vehicle, options: SolverOptions = SolverOptions()) -> Obligation:
+def check_determinism(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), session: _Session | None = None) -> Obligation:
     """No output state the circuit can reach (over the whole input domain) satisfies two guards at once."""
-    session = _Session(vehicle, options)
+    session = session or _Session(vehicle, options)
     actuation = vehicle.actuation
     oid, span = "determinism", actuation.span
     guarded = [c for c in actuation.cases if c.guard is not None]
@@ -253,13 +298,13 @@ def _scenario_vector(session: _Session, scenario: m.Scenario) -> str:
     return _output_vector(values, session.vehicle.circuit.outputs)
 
 
-def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptions()) -> Obligation:
+def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), session: _Session | None = None) -> Obligation:
     """Scenarios needing different actions give distinguishable outputs; each intended action is reachable.
 
     Where two scenarios collide, the phases are traced back to find the first one
     that tells them apart: the phase after it is the one that must change.
     """
-    session = _Session(vehicle, options)
+    session = session or _Session(vehicle, options)
     oid, span = "realizability", vehicle.actuation.span
     outputs = vehicle.circuit.outputs
     encodings = {s.id: session.scenario_encoding(s)[0] for s in vehicle.scenarios}
@@ -331,13 +376,13 @@ def _trace_back(session: _Session, a: m.Scenario, b: m.Scenario) -> dict[str, An
             "differing_neurons": final_diff, "differing_spikes": spike_diff, "differing_inputs": input_diff}
 
 
-def check_coverage(vehicle: m.Vehicle, options: SolverOptions = SolverOptions()) -> Obligation:
+def check_coverage(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), session: _Session | None = None) -> Obligation:
     """Every guarded case is selected by some scenario; dead cases named.
 
     The ``otherwise`` case is the default for stimuli outside the scenarios; it is
     reported (exercised or not, reachable or not) but not required.
     """
-    session = _Session(vehicle, options)
+    session = session or _Session(vehicle, options)
     oid, span = "coverage", vehicle.actuation.span
     exercised: dict[str, list[str]] = {c.id: [] for c in vehicle.actuation.cases}
     for scenario in vehicle.scenarios:
@@ -371,10 +416,11 @@ def check_circuit(vehicle: m.Vehicle, options: SolverOptions = SolverOptions()) 
     """All SMT obligations, in catalogue order."""
     if vehicle.stimulus is None:
         return []
+    session = _Session(vehicle, options)
     return [
-        *check_tables(vehicle, options),
-        *check_actions(vehicle, options),
-        check_determinism(vehicle, options),
-        check_realizability(vehicle, options),
-        check_coverage(vehicle, options),
+        *check_tables(vehicle, options, session),
+        *check_actions(vehicle, options, session),
+        check_determinism(vehicle, options, session),
+        check_realizability(vehicle, options, session),
+        check_coverage(vehicle, options, session),
     ]

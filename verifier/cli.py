@@ -142,8 +142,8 @@ def _synth(args: argparse.Namespace, out: TextIO) -> int:
     out.write(f"synthesis: {result.status} in {result.seconds:.1f} s ({result.queries} solver queries, "
               f"{result.retries} retries)\n")
     if result.status == "unsat":
-        out.write(f"no circuit within the template's limits reproduces the table; conflicting cells "
-                  f"(an unsat core):\n")
+        out.write("no circuit within the template's limits reproduces the table; conflicting cells "
+                  "(an unsat core):\n")
         for c in result.conflicts:
             out.write(f"  {c.scenario}/{c.neuron} = {c.value}" + (f"  at {c.span}" if c.span else "") + "\n")
         return EXIT_VIOLATED

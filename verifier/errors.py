@@ -46,9 +46,10 @@ def render_diagnostic(diagnostic: Diagnostic, sources: Mapping[str, str]) -> str
         lines.append(f"{span}: {diagnostic.severity}: {diagnostic.message}")
         text = sources.get(span.file)
         if text is not None:
-            source_lines = text.splitlines()
+            # Lines as the parser counts them: broken at \n only (not at \f, \v or U+2028).
+            source_lines = text.split("\n")
             if 1 <= span.line <= len(source_lines):
-                source_line = source_lines[span.line - 1].expandtabs(1)
+                source_line = source_lines[span.line - 1].rstrip("\r").expandtabs(1)
                 lines.append(f"    {source_line}")
                 width = 1
                 if span.end_line == span.line and span.end_column > span.column:

@@ -46,7 +46,8 @@ def read_source(path: Path, shown: str) -> str:
     except UnicodeDecodeError as error:
         text = data.decode("utf-8", errors="replace")
         line = data[: error.start].count(b"\n") + 1
-        column = error.start - (data.rfind(b"\n", 0, error.start) + 1) + 1
+        line_start = data.rfind(b"\n", 0, error.start) + 1
+        column = len(data[line_start : error.start].decode("utf-8", errors="replace")) + 1  # in characters
         raise SpecError([Diagnostic(Span(shown, line, column), "the file is not valid UTF-8")], {shown: text}) from None
 
 

@@ -48,7 +48,7 @@ class WheelAction:
         return f"(L{self.left},R{self.right})"
 
     @staticmethod
-    def parse(text: str) -> "WheelAction":
+    def parse(text: str) -> WheelAction:
         compact = "".join(text.split())
         # "(L-,R+)" -> left "-", right "+"
         return WheelAction(left=compact[2], right=compact[5])
@@ -169,15 +169,15 @@ class Ref:
 
 @dataclass(frozen=True, slots=True)
 class Not:
-    operand: "Expr"
+    operand: Expr
     span: Span | None = _span()
 
 
 @dataclass(frozen=True, slots=True)
 class BinOp:
     op: str  # "and", "or", "xor"
-    left: "Expr"
-    right: "Expr"
+    left: Expr
+    right: Expr
     span: Span | None = _span()
 
 

@@ -19,6 +19,8 @@ from verifier.errors import Diagnostic, SpecError
 from verifier.model import Span
 
 MAX_SOURCE_BYTES = 2_000_000
+MAX_NUMBER_DIGITS = 12
+"""A number with more significant digits than this is an error (every limit is far below it)."""
 
 
 # Raw declarations: what one file says, before names are resolved. ------------
@@ -233,7 +235,9 @@ class ParsedFile:
 @functools.cache
 def _parser() -> lark.Lark:
     grammar = importlib.resources.files("verifier").joinpath("grammar.lark").read_text("utf-8")
-    return lark.Lark(grammar, parser="lalr", propagate_positions=True, maybe_placeholders=False)
+    # cache=True keeps the built LALR tables in the temp directory, keyed by a hash of the
+    # grammar and lark version: it saves ~40 ms of every start-up and never affects results.
+    return lark.Lark(grammar, parser="lalr", propagate_positions=True, maybe_placeholders=False, cache=True)
 
 
 def _unquote(token: str) -> str:
@@ -278,7 +282,12 @@ class _Builder(Transformer[Any, Any]):
         return Named(str(token), self._tok(token))
 
     def _int(self, token: Token) -> int:
-        return int(str(token))
+        text = str(token)
+        digits = text.lstrip("-").lstrip("0")
+        if len(digits) > MAX_NUMBER_DIGITS:
+            raise SpecError([Diagnostic(self._tok(token), f"number {text[:MAX_NUMBER_DIGITS]}... has {len(digits)} "
+                                        f"digits; numbers may have at most {MAX_NUMBER_DIGITS}")])
+        return int(text)
 
     # terminals-ish
     def ref(self, children: list[Token]) -> Token:
@@ -601,6 +610,12 @@ def _syntax_hints(token_text: str, expected: set[str]) -> tuple[str, ...]:
     return tuple(hints)
 
 
+def _end_position(text: str) -> tuple[int, int]:
+    """Line and column just after the last character that is not a line break (lark counts lines by \\n)."""
+    lines = text.rstrip("\r\n").split("\n")
+    return len(lines), len(lines[-1].rstrip("\r")) + 1
+
+
 def parse_text(text: str, file: str) -> ParsedFile:
     """Parse one file's text into declarations, or raise :class:`SpecError`."""
     if len(text.encode("utf-8", errors="replace")) > MAX_SOURCE_BYTES:
@@ -611,18 +626,19 @@ def parse_text(text: str, file: str) -> ParsedFile:
     try:
         tree = _parser().parse(text)
     except lark.exceptions.UnexpectedCharacters as error:
-        char = text[error.pos_in_stream] if error.pos_in_stream < len(text) else ""
+        position = error.pos_in_stream or 0
+        char = text[position] if position < len(text) else ""
         notes: tuple[str, ...] = ()
-        if char == '"':
-            notes = ("a string is missing its closing quote",)
         message = f"unexpected character {char!r}"
+        if char == '"':
+            message = "unterminated string"
+            notes = ("a string is missing its closing quote",)
         raise SpecError([Diagnostic(Span(file, error.line, error.column), message, notes)], {file: text}) from None
     except lark.exceptions.UnexpectedToken as error:
         token = error.token
         expected = set(error.expected)
         if token.type == "$END":
-            lines = text.splitlines() or [""]
-            span = Span(file, len(lines), len(lines[-1]) + 1)
+            span = Span(file, *_end_position(text))
             got = "end of file"
         else:
             span = Span(file, token.line or 1, token.column or 1, token.end_line or 0, token.end_column or 0)
@@ -631,8 +647,12 @@ def parse_text(text: str, file: str) -> ParsedFile:
         hints = _syntax_hints(str(token), expected)
         raise SpecError([Diagnostic(span, message, hints)], {file: text}) from None
     except lark.exceptions.UnexpectedEOF as error:
-        lines = text.splitlines() or [""]
         message = f"unexpected end of file; expected {_describe_expected(set(error.expected))}"
-        raise SpecError([Diagnostic(Span(file, len(lines), len(lines[-1]) + 1), message)], {file: text}) from None
-    declarations = _Builder(file).transform(tree)
+        raise SpecError([Diagnostic(Span(file, *_end_position(text)), message)], {file: text}) from None
+    try:
+        declarations = _Builder(file).transform(tree)
+    except lark.exceptions.VisitError as error:
+        if isinstance(error.orig_exc, SpecError):
+            raise SpecError(error.orig_exc.diagnostics, {file: text}) from None
+        raise
     return ParsedFile(file, text, declarations)

@@ -266,7 +266,9 @@ def _resolve_circuit(
     items = [item for block in blocks for item in block.items]
     sensor_decls = [i for i in items if isinstance(i, p.SensorDecl)]
     neuron_decls = [i for i in items if isinstance(i, p.NeuronDecl)]
-    names = _unique([(i.id, i.span) for i in [*sensor_decls, *neuron_decls]], "sensor or neuron", out)
+    declared: list[tuple[str, Span | None]] = [(i.id, i.span) for i in sensor_decls]
+    declared += [(i.id, i.span) for i in neuron_decls]
+    names = _unique(declared, "sensor or neuron", out)
     sensor_ids = {s.id for s in sensor_decls}
     neuron_ids = {n.id for n in neuron_decls} - sensor_ids
     if len(neuron_decls) > limits.neurons:
@@ -299,7 +301,7 @@ def _resolve_circuit(
                       f"first set at {thresholds[t.neuron.name][1]}")
         else:
             thresholds[t.neuron.name] = (t.value, t.value_span)
-    for name, (value, span) in thresholds.items():
+    for value, span in thresholds.values():
         if not 1 <= value <= limits.threshold:
             out.error(span, f"threshold {value} is out of range 1..{limits.threshold}")
     neurons: list[m.Neuron] = []
@@ -464,7 +466,8 @@ def _resolve_table(
         if r.scenario.name not in scenario_ids:
             out.error(r.scenario.span, f"row {r.scenario.name!r} is not a scenario", *_suggest(r.scenario.name, scenario_ids))
         if columns and len(r.cells) != len(columns):
-            span = r.cells[min(len(r.cells), len(columns)) - 1].span if r.cells else r.span
+            # too many: point at the first cell past the last column; too few: at the last cell given
+            span = r.cells[min(len(r.cells) - 1, len(columns))].span if r.cells else r.span
             out.error(span, f"row {r.scenario.name!r} has {len(r.cells)} cells; the table has {len(columns)} columns",
                       "write '.' for a cell printed blank")
         if len(r.aggregates) != len(aggregates):

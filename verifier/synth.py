@@ -333,8 +333,8 @@ def synthesize(vehicle: m.Vehicle, timeout_s: float = 120.0) -> SynthResult:
             return SynthResult("unknown", None, (), f"time limit of {timeout_s:g} s reached", elapsed(), queries, retries)
         stage = stages[k]
         spikes: dict[tuple[str, str, int], bool] = {}
-        for _, _, stage_spikes in solutions[:k]:
-            spikes.update(stage_spikes)
+        for _, _, earlier_spikes in solutions[:k]:
+            spikes.update(earlier_spikes)
         problem = _Problem(vehicle, template, stage, cands, spikes, inputs, window, ctx)
         opt = z3.Optimize(ctx=ctx)
         _seeded(opt, max(1, int((deadline - time.perf_counter()) * 1000)))

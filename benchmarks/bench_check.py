@@ -1,0 +1,57 @@
+"""Benchmark: a whole `bvverify check` on both Opportunist specs beside the interpreter-plus-imports
+floor (`python -c "import z3, lark, networkx"`), measured in the same run, and one `bvverify synth`.
+
+Run:  .venv/bin/python benchmarks/bench_check.py [--repeats N] [--no-synth]
+Targets (issue 3): check within 0.5 s and within 2x the floor; synth within 10 s on 2 cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def timed(command: list[str]) -> float:
+    started = time.perf_counter()
+    subprocess.run(command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False)
+    return time.perf_counter() - started
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--repeats", type=int, default=11)
+    parser.add_argument("--no-synth", action="store_true")
+    args = parser.parse_args()
+    python = sys.executable
+    commands = {
+        "floor: import z3, lark, networkx": [python, "-c", "import z3, lark, networkx"],
+        "check spec/opportunist.spec": [python, "-m", "verifier", "check", "spec/opportunist.spec"],
+        "check spec/opportunist_repaired.spec": [python, "-m", "verifier", "check", "spec/opportunist_repaired.spec"],
+    }
+    samples: dict[str, list[float]] = {name: [] for name in commands}
+    for _ in range(args.repeats):  # interleaved, so load on the machine hits every command alike
+        for name, command in commands.items():
+            samples[name].append(timed(command))
+    floor = statistics.median(samples["floor: import z3, lark, networkx"])
+    print(f"{'command':<40} {'median s':>9} {'min s':>7} {'x floor':>8}   ({args.repeats} runs each, interleaved)")
+    for name, values in samples.items():
+        median = statistics.median(values)
+        print(f"{name:<40} {median:>9.3f} {min(values):>7.3f} {median / floor:>8.2f}")
+    if not args.no_synth:
+        with tempfile.TemporaryDirectory() as tmp:
+            out = Path(tmp) / "circuit.bvm"
+            seconds = timed([python, "-m", "verifier", "synth", "spec/opportunist.spec", "-o", str(out)])
+            same = out.read_text() == (ROOT / "models/opportunist/circuit.bvm").read_text()
+        print(f"{'synth spec/opportunist.spec':<40} {seconds:>9.3f}   (output identical to the committed circuit: {same})")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,5 @@
+"""``python -m verifier`` is ``bvverify``."""
+
+from verifier.cli import entry
+
+entry()
