@@ -66,6 +66,8 @@ def _parser() -> argparse.ArgumentParser:
     synth.add_argument("-o", "--output", help="where to write the circuit model (default: the synth block's output)")
     synth.add_argument("--check", action="store_true",
                        help="do not write; exit 1 if the file on disk differs from what synthesis gives")
+    synth.add_argument("--no-minimise", dest="minimise", action="store_false",
+                       help="take the first circuit found instead of the smallest (much faster)")
     synth.add_argument("--timeout", type=float, default=300.0, metavar="SECONDS",
                        help="overall time limit (default 300); reached gives 'unknown', exit 3")
     return parser
@@ -138,7 +140,7 @@ def _synth(args: argparse.Namespace, out: TextIO) -> int:
     target = Path(args.output) if args.output else synthesis_output_path(args.spec)
     if target is None and not args.check:
         raise UsageError("bvverify synth: error: the synth block names no output file; pass -o FILE")
-    result = synthesize(vehicle, timeout_s=args.timeout)
+    result = synthesize(vehicle, timeout_s=args.timeout, minimise=args.minimise)
     out.write(f"synthesis: {result.status} in {result.seconds:.1f} s ({result.queries} solver queries, "
               f"{result.retries} retries)\n")
     if result.status == "unsat":
@@ -150,8 +152,8 @@ def _synth(args: argparse.Namespace, out: TextIO) -> int:
     if result.status != "sat" or result.circuit is None:
         out.write(f"unknown: {result.reason}\n")
         return EXIT_UNKNOWN
-    command = f"bvverify synth {args.spec}"
-    text = render_circuit_file(vehicle, result, command)
+    command = f"bvverify synth {args.spec}" + ("" if args.minimise else " --no-minimise")
+    text = render_circuit_file(vehicle, result, command, minimised=args.minimise)
     out.write(f"{len(result.circuit.synapses)} synapses; every published neuron cell reproduced\n")
     if args.check:
         assert target is not None

@@ -288,8 +288,12 @@ def layers(neurons: Sequence[str], cands: Sequence[Candidate], sensors: set[str]
 MAX_RETRIES = 8
 
 
-def synthesize(vehicle: m.Vehicle, timeout_s: float = 120.0) -> SynthResult:
-    """Find thresholds, weights and delays reproducing every published neuron cell."""
+def synthesize(vehicle: m.Vehicle, timeout_s: float = 120.0, minimise: bool = True) -> SynthResult:
+    """Find thresholds, weights and delays reproducing every published neuron cell.
+
+    With ``minimise`` each layer is minimised (see the module docstring); without it the
+    first solution z3 finds is taken, which is much faster but has more synapses.
+    """
     started = time.perf_counter()
     template = vehicle.synth
     stimulus = vehicle.stimulus
@@ -336,7 +340,7 @@ def synthesize(vehicle: m.Vehicle, timeout_s: float = 120.0) -> SynthResult:
         for _, _, earlier_spikes in solutions[:k]:
             spikes.update(earlier_spikes)
         problem = _Problem(vehicle, template, stage, cands, spikes, inputs, window, ctx)
-        opt = z3.Optimize(ctx=ctx)
+        opt: z3.Optimize | z3.Solver = z3.Optimize(ctx=ctx) if minimise else z3.Solver(ctx=ctx)
         _seeded(opt, max(1, int((deadline - time.perf_counter()) * 1000)))
         opt.add(*problem.domain)
         for (s, n), expr in problem.final.items():
@@ -361,8 +365,9 @@ def synthesize(vehicle: m.Vehicle, timeout_s: float = 120.0) -> SynthResult:
                 opt.add(z3.Or(*[problem.weight[(n, t)] != problem.const(0) for t in targets if t in stage]))
         for previous in blocked[k]:
             opt.add(z3.Or(*[problem.spikes[key] != z3.BoolVal(value, ctx) for key, value in previous.items()]))
-        for term in problem.cost_terms():
-            opt.minimize(term)
+        if isinstance(opt, z3.Optimize):
+            for term in problem.cost_terms():
+                opt.minimize(term)
         queries += 1
         status = opt.check()
         if status == z3.unknown:
@@ -464,7 +469,7 @@ def _confirm(vehicle: m.Vehicle, circuit: m.Circuit, inputs: Mapping[str, Mappin
                 raise AssertionError(f"synthesis and interpreter disagree on {s}/{n}: {final[n]} != {value}")
 
 
-def render_circuit_file(vehicle: m.Vehicle, result: SynthResult, command: str) -> str:
+def render_circuit_file(vehicle: m.Vehicle, result: SynthResult, command: str, minimised: bool = True) -> str:
     """The synthesized numbers as a model file the spec imports (deterministic text)."""
     assert result.circuit is not None
     circuit = result.circuit
@@ -477,8 +482,9 @@ def render_circuit_file(vehicle: m.Vehicle, result: SynthResult, command: str) -
         f"# Template: thresholds {template.thresholds[0]}..{template.thresholds[1]}, weights "
         f"{template.magnitudes[0]}..{template.magnitudes[1]}, delays {template.delays[0]}..{template.delays[1]}; "
         + "; ".join(f"allow {', '.join(a.sources)} -> {', '.join(a.targets)}" for a in template.allows) + ".",
-        "# Every neuron feeds on.  Minimised layer by layer, upstream first: fewest synapses, then smallest",
-        "# total weight, then smallest total delay, then smallest thresholds (minimal per layer given its inputs).",
+        *(["# Every neuron feeds on.  Minimised layer by layer, upstream first: fewest synapses, then smallest",
+            "# total weight, then smallest total delay, then smallest thresholds (minimal per layer given its inputs)."]
+          if minimised else ["# Every neuron feeds on.  Not minimised (--no-minimise): the first solution z3 found."]),
         f"# Solver: z3 {z3.get_version_string()}; {len(circuit.synapses)} synapses.",
         "",
         "circuit {",
