@@ -61,12 +61,8 @@ INTENSITIES = st.integers(0, MAX_INPUT) | st.integers(1, MAX_INPUT)
 def circuits(draw: st.DrawFn) -> Circuit:
     sensor_count = draw(st.integers(1, 3))
     neuron_count = draw(st.integers(1, 6))
-    sensors = tuple(
-        Sensor(f"s{k}", SensorKind.RANGE, None) for k in range(sensor_count)
-    )
-    neurons = tuple(
-        Neuron(f"n{k}", None, draw(st.integers(1, 4))) for k in range(neuron_count)
-    )
+    sensors = tuple(Sensor(f"s{k}", SensorKind.RANGE, None) for k in range(sensor_count))
+    neurons = tuple(Neuron(f"n{k}", None, draw(st.integers(1, 4))) for k in range(neuron_count))
     # Zero-delay neuron->neuron synapses go up this random rank, which differs from
     # the listing order, so the interpreter has to sort.
     rank = draw(st.permutations(range(neuron_count)))
@@ -93,25 +89,15 @@ def circuits(draw: st.DrawFn) -> Circuit:
         )
     synapses = []
     for source, target, weight, delay in draw(st.permutations(wiring)):
-        if (
-            delay == 0
-            and source.startswith("n")
-            and rank[int(source[1:])] >= rank[target]
-        ):
+        if delay == 0 and source.startswith("n") and rank[int(source[1:])] >= rank[target]:
             if rank[int(source[1:])] == rank[target]:
                 delay = draw(st.integers(1, 3))  # a zero-delay self-loop is a cycle
             else:
                 source, target = f"n{target}", int(source[1:])  # flip it upward
         kind = SynapseKind.EXCITATORY if weight > 0 else SynapseKind.INHIBITORY
         synapses.append(Synapse(source, f"n{target}", kind, abs(weight), delay))
-    outputs = tuple(
-        draw(
-            st.lists(st.sampled_from([n.id for n in neurons]), unique=True, max_size=3)
-        )
-    )
-    return Circuit(
-        sensors, neurons, tuple(synapses), outputs, readout=draw(st.integers(1, 3))
-    )
+    outputs = tuple(draw(st.lists(st.sampled_from([n.id for n in neurons]), unique=True, max_size=3)))
+    return Circuit(sensors, neurons, tuple(synapses), outputs, readout=draw(st.integers(1, 3)))
 
 
 @st.composite
@@ -121,12 +107,8 @@ def circuits_and_inputs(draw: st.DrawFn) -> tuple[Circuit, dict[str, list[int]],
     inputs: dict[str, list[int]] = {}
     for sensor in circuit.sensors:
         # mostly the full window; sometimes a short sequence, padded with 0
-        length = draw(
-            st.sampled_from([window, window, window, draw(st.integers(0, window))])
-        )
-        inputs[sensor.id] = draw(
-            st.lists(INTENSITIES, min_size=length, max_size=length)
-        )
+        length = draw(st.sampled_from([window, window, window, draw(st.integers(0, window))]))
+        inputs[sensor.id] = draw(st.lists(INTENSITIES, min_size=length, max_size=length))
     if draw(st.integers(0, 9)) == 0:
         inputs.pop(circuit.sensors[0].id)  # a missing sensor is silent
     return circuit, inputs, window
@@ -136,33 +118,17 @@ def circuits_and_inputs(draw: st.DrawFn) -> tuple[Circuit, dict[str, list[int]],
 
 
 def _keyed(inputs: dict[str, list[int]]) -> dict[tuple[str, int], int]:
-    return {
-        (name, t): v
-        for name, values in inputs.items()
-        for t, v in enumerate(values, start=1)
-    }
+    return {(name, t): v for name, values in inputs.items() for t, v in enumerate(values, start=1)}
 
 
-def _check_outputs(
-    circuit: Circuit, run: Run, encoding: Encoding, model: z3.ModelRef | None
-) -> None:
+def _check_outputs(circuit: Circuit, run: Run, encoding: Encoding, model: z3.ModelRef | None) -> None:
     def truth(term: z3.BoolRef) -> bool:
-        value = (
-            z3.simplify(term)
-            if model is None
-            else model.eval(term, model_completion=True)
-        )
+        value = z3.simplify(term) if model is None else model.eval(term, model_completion=True)
         return bool(z3.is_true(value))
 
-    assert tuple(
-        truth(encoding.outputs[name]) for name in circuit.outputs
-    ) == output_values(circuit, run)
+    assert tuple(truth(encoding.outputs[name]) for name in circuit.outputs) == output_values(circuit, run)
     final = {
-        name: (
-            z3.simplify(term)
-            if model is None
-            else model.eval(term, model_completion=True)
-        ).as_long()
+        name: (z3.simplify(term) if model is None else model.eval(term, model_completion=True)).as_long()
         for name, term in encoding.final.items()
     }
     assert final == run.final
@@ -221,9 +187,7 @@ class Goal:
             return run.potentials[self.neuron][self.step - 1] == self.value
         if self.kind == "spike":
             return run.spikes[self.neuron][self.step - 1] is bool(self.value)
-        return output_values(circuit, run)[circuit.outputs.index(self.neuron)] is bool(
-            self.value
-        )
+        return output_values(circuit, run)[circuit.outputs.index(self.neuron)] is bool(self.value)
 
     def on_encoding(self, encoding: Encoding) -> z3.BoolRef:
         if self.kind == "final":
@@ -246,9 +210,7 @@ def goals(draw: st.DrawFn, circuit: Circuit, window: int) -> Goal:
     else:
         neuron = draw(st.sampled_from([n.id for n in circuit.neurons]))
     step = draw(st.integers(1, window))
-    value = draw(
-        st.integers(0, 1) if kind in ("spike", "output") else st.integers(0, 5)
-    )
+    value = draw(st.integers(0, 1) if kind in ("spike", "output") else st.integers(0, 5))
     return Goal(kind, neuron, step, value)
 
 
@@ -289,9 +251,7 @@ def test_symbolic_solutions_replay_in_the_interpreter(
     keys = list(variables)
     assume(len(keys) <= 6)  # enumerate at most 4**6 inputs
     for values in itertools.product(range(MAX_INPUT + 1), repeat=len(keys)):
-        inputs: dict[str, list[int]] = {
-            sensor.id: [0] * window for sensor in circuit.sensors
-        }
+        inputs: dict[str, list[int]] = {sensor.id: [0] * window for sensor in circuit.sensors}
         for (name, t), value in zip(keys, values):
             inputs[name][t - 1] = value
         run = simulate(compiled, inputs, window)
@@ -307,17 +267,13 @@ def stimulus_cases(draw: st.DrawFn) -> tuple[Stimulus, Circuit, list[Position]]:
     sectors = tuple(f"S{k}" for k in range(sector_count))
     max_intensity = draw(st.integers(1, 4))
     window = draw(WINDOWS)
-    levels = st.lists(
-        st.integers(0, max_intensity), min_size=sector_count, max_size=sector_count
-    )
+    levels = st.lists(st.integers(0, max_intensity), min_size=sector_count, max_size=sector_count)
     proximity = tuple((depth, tuple(draw(levels))) for depth in Depth)
     stimulus = Stimulus("st", window, sectors, proximity, max_intensity)
     sensors = []
     for k in range(draw(st.integers(1, 4))):
         if draw(st.booleans()):
-            sensors.append(
-                Sensor(f"b{k}", SensorKind.BEARING, draw(st.sampled_from(sectors)))
-            )
+            sensors.append(Sensor(f"b{k}", SensorKind.BEARING, draw(st.sampled_from(sectors))))
         else:
             sensors.append(Sensor(f"r{k}", SensorKind.RANGE, None))
     circuit = Circuit(tuple(sensors), (), (), ())
@@ -339,11 +295,7 @@ def test_every_track_reading_lies_in_the_domain(
     ctx = z3.Context()
     for path in [track, *scenarios]:
         values = sensor_inputs(stimulus, circuit, path)
-        inputs = {
-            (name, t): v
-            for name, seq in values.items()
-            for t, v in enumerate(seq, start=1)
-        }
+        inputs = {(name, t): v for name, seq in values.items() for t, v in enumerate(seq, start=1)}
         constraints, _ = domain_constraints(stimulus, circuit, inputs, ctx)
         solver = z3.Solver(ctx=ctx)
         solver.add(*constraints)
@@ -352,9 +304,7 @@ def test_every_track_reading_lies_in_the_domain(
 
 @settings(max_examples=100, deadline=None)
 @given(stimulus_cases(), st.data())
-def test_every_domain_point_is_a_track_reading(
-    case: tuple[Stimulus, Circuit, list[Position]], data: st.DataObject
-) -> None:
+def test_every_domain_point_is_a_track_reading(case: tuple[Stimulus, Circuit, list[Position]], data: st.DataObject) -> None:
     stimulus, circuit, _ = case
     window = stimulus.window
     ctx = z3.Context()
@@ -372,3 +322,28 @@ def test_every_domain_point_is_a_track_reading(
     replay = sensor_inputs(stimulus, circuit, track)
     for (name, t), var in variables.items():
         assert replay[name][t - 1] == model.eval(var, model_completion=True).as_long()
+
+
+@settings(max_examples=50, deadline=None)
+@given(stimulus_cases())
+def test_one_step_domain_is_exactly_the_readings_of_one_position(
+    case: tuple[Stimulus, Circuit, list[Position]],
+) -> None:
+    stimulus, circuit, _ = case
+    positions: list[Position] = [(None, 0)] + [
+        (sector, p) for sector in stimulus.sectors for p in range(1, stimulus.max_intensity + 1)
+    ]
+    readings = {tuple(values[0] for values in sensor_inputs(stimulus, circuit, [pos]).values()) for pos in positions}
+    ctx = z3.Context()
+    variables = symbolic_inputs(circuit, 1, ctx)
+    constraints, _ = domain_constraints(stimulus, circuit, variables, ctx)
+    solver = z3.Solver(ctx=ctx)
+    solver.add(*constraints)
+    terms = [variables[(sensor.id, 1)] for sensor in circuit.sensors]
+    domain: set[tuple[int, ...]] = set()
+    while solver.check() == z3.sat and len(domain) <= len(readings):
+        model = solver.model()
+        point = tuple(model.eval(term, model_completion=True).as_long() for term in terms)
+        domain.add(point)
+        solver.add(z3.Or([term != value for term, value in zip(terms, point)]))
+    assert domain == readings

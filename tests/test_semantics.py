@@ -68,9 +68,7 @@ def circuit(
     outputs: Sequence[str] = (),
     readout: int = 1,
 ) -> Circuit:
-    return Circuit(
-        tuple(sensors), tuple(neurons), tuple(synapses), tuple(outputs), readout
-    )
+    return Circuit(tuple(sensors), tuple(neurons), tuple(synapses), tuple(outputs), readout)
 
 
 # The three executions ---------------------------------------------------------
@@ -81,11 +79,7 @@ def _interpreter(c: Circuit, inputs: Inputs, window: int) -> Run:
 
 
 def _concrete_inputs(inputs: Inputs) -> dict[tuple[str, int], int]:
-    return {
-        (name, t): v
-        for name, values in inputs.items()
-        for t, v in enumerate(values, start=1)
-    }
+    return {(name, t): v for name, values in inputs.items() for t, v in enumerate(values, start=1)}
 
 
 def _z3_simplify(c: Circuit, inputs: Inputs, window: int) -> Run:
@@ -169,6 +163,18 @@ def test_floor_at_zero_after_inhibition(execute: Execute) -> None:
     assert run.residuals["a"] == (2, 0, 0)
 
 
+def test_floor_when_just_below_zero(execute: Execute) -> None:
+    c = circuit(
+        [sensor("e"), sensor("i")],
+        [neuron("a", 3)],
+        [syn("e", "a", 1), syn("i", "a", -3)],
+    )
+    run = execute(c, {"e": [2, 0, 3], "i": [0, 1, 0]}, 3)
+    # 2 - 3 = -1 floors to 0, so 3 more reach the threshold.
+    assert run.potentials["a"] == (2, 0, 3)
+    assert run.spikes["a"] == (False, False, True)
+
+
 def test_inhibition_and_excitation_in_one_step_are_summed_before_the_floor(
     execute: Execute,
 ) -> None:
@@ -201,9 +207,7 @@ def test_delay_zero_arrives_in_the_same_step(execute: Execute) -> None:
 
 
 @pytest.mark.parametrize("delay", [1, 2, 3])
-def test_spike_at_t_with_delay_d_arrives_at_t_plus_d(
-    execute: Execute, delay: int
-) -> None:
+def test_spike_at_t_with_delay_d_arrives_at_t_plus_d(execute: Execute, delay: int) -> None:
     c = circuit(
         [sensor("s")],
         [neuron("a", 1), neuron("b", 1)],
@@ -304,12 +308,8 @@ def test_evaluation_order_smallest_ready_first() -> None:
     ],
     ids=["self-loop", "two-cycle", "three-cycle"],
 )
-def test_zero_delay_cycle_is_rejected(
-    execute: Execute, synapses: list[Synapse]
-) -> None:
-    c = circuit(
-        [sensor("s")], [neuron("a", 1), neuron("b", 1), neuron("c", 1)], synapses
-    )
+def test_zero_delay_cycle_is_rejected(execute: Execute, synapses: list[Synapse]) -> None:
+    c = circuit([sensor("s")], [neuron("a", 1), neuron("b", 1), neuron("c", 1)], synapses)
     with pytest.raises(ValueError, match="zero-delay cycle"):
         evaluation_order(c)
     with pytest.raises(ValueError, match="zero-delay cycle"):
@@ -364,9 +364,7 @@ def test_readout_default_is_one() -> None:
 
 
 def test_z3_outputs_follow_the_readout() -> None:
-    c = circuit(
-        [sensor("s")], [neuron("a", 5)], [syn("s", "a", 1)], outputs=["a"], readout=3
-    )
+    c = circuit([sensor("s")], [neuron("a", 5)], [syn("s", "a", 1)], outputs=["a"], readout=3)
     for value, expected in [(2, False), (3, True), (4, True)]:
         encoding = encode_circuit(c, 1, {("s", 1): value}, z3.Context())
         assert z3.is_true(z3.simplify(encoding.outputs["a"])) is expected

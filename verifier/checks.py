@@ -309,6 +309,7 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
     outputs = vehicle.circuit.outputs
     encodings = {s.id: session.scenario_encoding(s)[0] for s in vehicle.scenarios}
     collisions = []
+    undecided: list[str] = []
     for i, a in enumerate(vehicle.scenarios):
         for b in vehicle.scenarios[i + 1:]:
             if a.action == b.action:
@@ -318,7 +319,7 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
             solver.add(*[encodings[a.id].outputs[o] == encodings[b.id].outputs[o] for o in outputs])
             status = solver.check()
             if status == z3.unknown:
-                return _unknown(oid, "realizability", "scenarios", solver, span)
+                undecided.append(f"{a.id} vs {b.id}: {solver.reason_unknown() or 'unknown'}")
             if status == z3.sat:
                 collisions.append(_trace_back(session, a, b))
     unreachable = []
@@ -333,9 +334,12 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
         solver.add(encode_selected(vehicle.actuation, case, enc.outputs, session.ctx))
         status = solver.check()
         if status == z3.unknown:
-            return _unknown(oid, "realizability", "scenarios", solver, span)
+            undecided.append(f"reachability of {action}: {solver.reason_unknown() or 'unknown'}")
         if status == z3.unsat:
             unreachable.append({"action": str(action), "reason": "no input the stimulus model allows selects it"})
+    if not collisions and not unreachable and undecided:
+        return Obligation(oid, "realizability", "scenarios", Status.UNKNOWN,
+                          "no verdict: " + "; ".join(undecided), None, span)
     if not collisions and not unreachable:
         return Obligation(oid, "realizability", "scenarios", Status.PROVED,
                           "every pair of scenarios needing different actions has distinct outputs, and every "
@@ -343,6 +347,8 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
     parts = [f"{c['scenarios'][0]} and {c['scenarios'][1]} need {c['actions'][0]} and {c['actions'][1]} but both "
              f"give outputs {c['outputs']}; {c['verdict']}" for c in collisions]
     parts += [f"{u['action']} is unreachable: {u['reason']}" for u in unreachable]
+    if undecided:
+        parts.append("not decided (solver limit): " + "; ".join(undecided))
     first = vehicle.scenario(collisions[0]["scenarios"][1]).span if collisions else span
     return Obligation(oid, "realizability", "scenarios", Status.VIOLATED, "; ".join(parts),
                       {"collisions": collisions, "unreachable": unreachable}, first)
@@ -385,6 +391,7 @@ def check_coverage(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
     session = session or _Session(vehicle, options)
     oid, span = "coverage", vehicle.actuation.span
     exercised: dict[str, list[str]] = {c.id: [] for c in vehicle.actuation.cases}
+    undecided: list[str] = []
     for scenario in vehicle.scenarios:
         enc, _ = session.scenario_encoding(scenario)
         for case in vehicle.actuation.cases:
@@ -392,7 +399,7 @@ def check_coverage(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
             solver.add(encode_selected(vehicle.actuation, case, enc.outputs, session.ctx))
             status = solver.check()
             if status == z3.unknown:
-                return _unknown(oid, "coverage", "actuation", solver, span)
+                undecided.append(f"{scenario.id} selects {case.id}?")
             if status == z3.sat:
                 exercised[case.id].append(scenario.id)
     dead = [c.id for c in vehicle.actuation.cases if c.guard is not None and not exercised[c.id]]
@@ -404,6 +411,14 @@ def check_coverage(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
         else:
             note = f"; otherwise {default.action} is exercised by no scenario (it is the default, not required)"
     details = {"exercised": exercised}
+    if undecided:
+        # a case counted dead might be exercised by an undecided query: only live cases are certain
+        dead_certain = [c for c in dead if not any(q.endswith(f"selects {c}?") for q in undecided)]
+        if dead_certain:
+            dead = dead_certain
+        else:
+            return Obligation(oid, "coverage", "actuation", Status.UNKNOWN,
+                              "no verdict: undecided queries: " + ", ".join(undecided), None, span, details=details)
     if dead:
         return Obligation(oid, "coverage", "actuation", Status.VIOLATED,
                           f"dead cases, selected by no scenario: {', '.join(dead)}" + note,

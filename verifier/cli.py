@@ -8,6 +8,7 @@ but something unknown (a solver limit was reached).
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import tempfile
@@ -70,6 +71,9 @@ def _parser() -> argparse.ArgumentParser:
                        help="take the first circuit found instead of the smallest (much faster)")
     synth.add_argument("--timeout", type=float, default=300.0, metavar="SECONDS",
                        help="overall time limit (default 300); reached gives 'unknown', exit 3")
+    from verifier.sim.cli import add_sim_parser
+
+    add_sim_parser(sub)
     return parser
 
 
@@ -91,8 +95,8 @@ def _check(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.check import run_checks
     from verifier.loader import load_spec
 
-    if args.timeout <= 0:
-        raise UsageError("bvverify check: error: --timeout must be positive")
+    if not (math.isfinite(args.timeout) and args.timeout > 0):
+        raise UsageError("bvverify check: error: --timeout must be a positive number of seconds")
     vehicle = load_spec(args.spec)
     report = run_checks(vehicle, timeout_s=args.timeout, kinds=frozenset(args.only) if args.only else None)
     if args.json:
@@ -140,6 +144,8 @@ def _synth(args: argparse.Namespace, out: TextIO) -> int:
     target = Path(args.output) if args.output else synthesis_output_path(args.spec)
     if target is None and not args.check:
         raise UsageError("bvverify synth: error: the synth block names no output file; pass -o FILE")
+    if not (math.isfinite(args.timeout) and args.timeout > 0):
+        raise UsageError("bvverify synth: error: --timeout must be a positive number of seconds")
     result = synthesize(vehicle, timeout_s=args.timeout, minimise=args.minimise)
     out.write(f"synthesis: {result.status} in {result.seconds:.1f} s ({result.queries} solver queries, "
               f"{result.retries} retries)\n")
@@ -169,13 +175,19 @@ def _synth(args: argparse.Namespace, out: TextIO) -> int:
     return EXIT_OK
 
 
+def _sim(args: argparse.Namespace, out: TextIO) -> int:
+    from verifier.sim.cli import run_sim
+
+    return run_sim(args, out)
+
+
 def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: TextIO | None = None) -> int:
     """Run one command; return its exit code (tests call this directly)."""
     out = out or sys.stdout
     err = err or sys.stderr
     try:
         args = _parser().parse_args(list(argv) if argv is not None else None)
-        handler = {"check": _check, "trace": _trace, "synth": _synth}[args.command]
+        handler = {"check": _check, "trace": _trace, "synth": _synth, "sim": _sim}[args.command]
         return handler(args, out)
     except SpecError as error:
         err.write(render_error(error) + "\n")

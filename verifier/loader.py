@@ -125,9 +125,18 @@ def synthesis_output_path(spec_path: str | Path) -> Path | None:
     """Where the spec's ``synth`` block writes its circuit (resolved), if it names a file."""
     path = Path(spec_path)
     main = p.parse_text(read_source(path, display_path(path)), display_path(path))
+    models = models_root(path.resolve())
     for decl in main.declarations:
         if isinstance(decl, p.SynthDecl) and decl.outputs:
-            return _import_target(decl.outputs[0][0], path.resolve(), models_root(path.resolve())).resolve()
+            text, span = decl.outputs[0]
+            target = _import_target(text, path.resolve(), models).resolve()
+            roots = [path.resolve().parent, *([models] if models is not None else [])]
+            if not any(target.is_relative_to(root) for root in roots):
+                allowed = " or ".join(display_path(r) + "/" for r in roots)
+                raise SpecError([Diagnostic(span, f"synth output {text!r} lies outside the allowed tree",
+                                            (f"the circuit file must be written inside {allowed}",))],
+                              {main.file: main.text})
+            return target
     return None
 
 

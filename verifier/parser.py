@@ -21,6 +21,9 @@ from verifier.model import Span
 MAX_SOURCE_BYTES = 2_000_000
 MAX_NUMBER_DIGITS = 12
 """A number with more significant digits than this is an error (every limit is far below it)."""
+MAX_GUARD_DEPTH = 100
+"""How deeply a guard may nest (each ``not`` and each further ``and``/``xor``/``or`` operand is one operator deep).
+Guards are walked recursively downstream; this keeps every walk far from Python's recursion limit."""
 
 
 # Raw declarations: what one file says, before names are resolved. ------------
@@ -616,6 +619,43 @@ def _end_position(text: str) -> tuple[int, int]:
     return len(lines), len(lines[-1].rstrip("\r")) + 1
 
 
+_GUARD_OPERATORS = {"and_expr", "xor_expr", "or_expr"}
+
+
+def _check_guard_depth(tree: lark.Tree, file: str, text: str) -> None:
+    """Reject guards nested deeper than MAX_GUARD_DEPTH, before the (recursive) transformer sees them.
+
+    The depth is that of the expression built from the tree: ``not`` adds one level, and a chain of
+    k operands of one binary operator (folded to the left) adds k - 1.  Computed without recursion.
+    """
+    depth: dict[int, int] = {}
+    stack: list[tuple[lark.Tree, bool]] = [(tree, False)]
+    while stack:
+        node, children_done = stack.pop()
+        subtrees = [c for c in node.children if isinstance(c, lark.Tree)]
+        if not children_done:
+            stack.append((node, True))
+            stack.extend((c, False) for c in subtrees)
+            continue
+        inner = [depth.pop(id(c), 0) for c in subtrees]
+        if node.data == "not_":
+            value = 1 + max(inner, default=0)
+        elif node.data in _GUARD_OPERATORS:
+            value = inner[0] if inner else 0
+            for operand in inner[1:]:
+                value = 1 + max(value, operand)
+        else:  # a name, or no part of a guard: report a whole guard that is too deep, at its start
+            value = 0
+            for child, child_depth in zip(subtrees, inner, strict=True):
+                if child_depth > MAX_GUARD_DEPTH:
+                    meta = child.meta
+                    span = Span(file, meta.line, meta.column) if not getattr(meta, "empty", True) else None
+                    raise SpecError([Diagnostic(span, f"the guard is nested too deeply (more than {MAX_GUARD_DEPTH} "
+                                                "operators deep)", ("split the logic into simpler cases",))],
+                                    {file: text})
+        depth[id(node)] = value
+
+
 def parse_text(text: str, file: str) -> ParsedFile:
     """Parse one file's text into declarations, or raise :class:`SpecError`."""
     if len(text.encode("utf-8", errors="replace")) > MAX_SOURCE_BYTES:
@@ -649,6 +689,7 @@ def parse_text(text: str, file: str) -> ParsedFile:
     except lark.exceptions.UnexpectedEOF as error:
         message = f"unexpected end of file; expected {_describe_expected(set(error.expected))}"
         raise SpecError([Diagnostic(Span(file, *_end_position(text)), message)], {file: text}) from None
+    _check_guard_depth(tree, file, text)
     try:
         declarations = _Builder(file).transform(tree)
     except lark.exceptions.VisitError as error:

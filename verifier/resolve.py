@@ -6,7 +6,7 @@ problem found is collected, so a user sees all of them at once.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 
 from verifier import model as m
@@ -211,6 +211,12 @@ def resolve(files: Sequence[p.ParsedFile], limits: Limits = LIMITS, require_thre
 
 
 def _resolve_stimulus(d: p.StimulusDecl, out: _Collector, limits: Limits) -> m.Stimulus:
+    for _, span in d.windows[1:]:
+        out.error(span, f"stimulus {d.id!r} gives its window twice")
+    for extra in d.sectors[1:]:
+        out.error(extra[0].span, f"stimulus {d.id!r} lists its sectors twice")
+    for _, span in d.intensities[1:]:
+        out.error(span, f"stimulus {d.id!r} gives its maximum intensity twice")
     window = 0
     if not d.windows:
         out.error(d.span, f"stimulus {d.id!r} has no window", "add: window 4")
@@ -376,37 +382,48 @@ def _report_zero_delay_cycles(synapses: Sequence[m.Synapse], sensors: set[str], 
     for s in synapses:
         if s.delay == 0 and s.source not in sensors:
             edges.setdefault(s.source, []).append(s)
-    state: dict[str, int] = {}
-
-    def visit(node: str, path: list[m.Synapse]) -> bool:
-        state[node] = 1
-        for s in edges.get(node, []):
-            if state.get(s.target) == 1:
+    # Iterative depth-first search (a long delay-0 chain must not exhaust Python's stack).  Every
+    # back edge closes one cycle, reported once; nodes are finished properly after a report, so a
+    # later search that reaches an already reported loop does not report it again.
+    state: dict[str, int] = {}  # 0 unseen, 1 on the current path, 2 finished
+    for root in sorted(edges):
+        if state.get(root, 0):
+            continue
+        state[root] = 1
+        path: list[m.Synapse] = []
+        stack: list[tuple[str, Iterator[m.Synapse]]] = [(root, iter(edges.get(root, ())))]
+        while stack:
+            node, pending = stack[-1]
+            s = next(pending, None)
+            if s is None:
+                state[node] = 2
+                stack.pop()
+                if path:
+                    path.pop()
+                continue
+            if state.get(s.target, 0) == 1:
                 loop = [*path, s]
-                start = next(i for i, x in enumerate(loop) if x.source == s.target)
-                loop = loop[start:]
-                names = " -> ".join([loop[0].source, *[x.target for x in loop]])
+                first = next(i for i, x in enumerate(loop) if x.source == s.target)
+                names = " -> ".join([s.target, *[x.target for x in loop[first:]]])
                 out.error(s.span, f"a cycle of zero-delay synapses: {names}",
                           "a spike cannot arrive in the step it is fired around a loop; give one synapse a delay >= 1")
-                return True
-            if state.get(s.target, 0) == 0 and visit(s.target, [*path, s]):
-                return True
-        state[node] = 2
-        return False
-
-    for node in sorted(edges):
-        if state.get(node, 0) == 0:
-            visit(node, [])
+            elif state.get(s.target, 0) == 0:
+                state[s.target] = 1
+                path.append(s)
+                stack.append((s.target, iter(edges.get(s.target, ()))))
 
 
 def _guard_refs(expr: m.Expr) -> Iterable[m.Ref]:
-    if isinstance(expr, m.Ref):
-        yield expr
-    elif isinstance(expr, m.Not):
-        yield from _guard_refs(expr.operand)
-    else:
-        yield from _guard_refs(expr.left)
-        yield from _guard_refs(expr.right)
+    """The references of a guard in reading order (iteratively: guards may be long chains)."""
+    stack: list[m.Expr] = [expr]
+    while stack:
+        e = stack.pop()
+        if isinstance(e, m.Ref):
+            yield e
+        elif isinstance(e, m.Not):
+            stack.append(e.operand)
+        else:
+            stack.extend((e.right, e.left))
 
 
 def _resolve_actuation(d: p.ActuationDecl, circuit: m.Circuit, check_requirements, out: _Collector) -> m.Actuation:  # type: ignore[no-untyped-def]
@@ -476,8 +493,8 @@ def _resolve_table(
         for cell in (*r.cells, *r.aggregates):
             if not 0 <= cell.value <= limits.cell:
                 out.error(cell.span, f"cell value {cell.value} is out of range 0..{limits.cell}")
-        cells = tuple(m.Cell(col, c.value, c.blank, c.span) for col, c in zip(columns, r.cells))
-        aggs = tuple(m.Cell(a.id, c.value, c.blank, c.span) for a, c in zip(aggregates, r.aggregates))
+        cells = tuple(m.Cell(col, c.value, c.blank, c.span) for col, c in zip(columns, r.cells, strict=False))
+        aggs = tuple(m.Cell(a.id, c.value, c.blank, c.span) for a, c in zip(aggregates, r.aggregates, strict=False))
         rows.append(m.Row(r.scenario.name, cells, aggs, r.span))
     return m.Table(d.id, d.title, columns, tuple(aggregates), tuple(rows), d.span)
 
@@ -487,7 +504,11 @@ def _resolve_synth(
 ) -> m.SynthTemplate:
     bounds = {"thresholds": (1, 3), "weights": (1, 3), "delays": (0, 2)}
     caps = {"thresholds": (1, limits.threshold), "weights": (1, limits.weight), "delays": (0, limits.delay)}
+    seen_ranges: dict[str, Span | None] = {}
     for r in d.ranges:
+        if r.param in seen_ranges:
+            out.error(r.span, f"the {r.param} range is given twice", f"first given at {seen_ranges[r.param]}")
+        seen_ranges.setdefault(r.param, r.span)
         lo_cap, hi_cap = caps[r.param]
         if not lo_cap <= r.low <= r.high <= hi_cap:
             out.error(r.span, f"{r.param} range {r.low}..{r.high} must lie within {lo_cap}..{hi_cap}, low <= high")
@@ -505,6 +526,8 @@ def _resolve_synth(
         allows.append(m.Allow(tuple(s.name for s in a.sources), tuple(t.name for t in a.targets), lo, hi, a.span))
     if not d.allows:
         out.error(d.span, "the synth block allows no connections", "add e.g.: allow bearing -> horizontal")
+    for _, extra_span in d.outputs[1:]:
+        out.error(extra_span, "the synth block names more than one output file", f"the first is at {d.outputs[0][1]}")
     output_file, output_span = (d.outputs[0] if d.outputs else (None, None))
     return m.SynthTemplate(bounds["thresholds"], bounds["weights"], bounds["delays"], tuple(allows),
                            output_file, output_span, d.span)

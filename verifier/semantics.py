@@ -57,10 +57,7 @@ class Run:
     @property
     def final(self) -> dict[str, int]:
         """Neuron id -> final potential v(T) (``v(0) = 0`` for an empty window)."""
-        return {
-            name: (values[-1] if values else 0)
-            for name, values in self.residuals.items()
-        }
+        return {name: (values[-1] if values else 0) for name, values in self.residuals.items()}
 
 
 @dataclass(frozen=True, slots=True)
@@ -115,13 +112,9 @@ def evaluation_order(circuit: Circuit) -> tuple[str, ...]:
     indegree = [0] * len(circuit.neurons)
     for synapse in circuit.synapses:
         if synapse.target not in position:
-            raise ValueError(
-                f"synapse {synapse.source}->{synapse.target}: target is not a neuron"
-            )
+            raise ValueError(f"synapse {synapse.source}->{synapse.target}: target is not a neuron")
         if synapse.source not in position and synapse.source not in sensors:
-            raise ValueError(
-                f"synapse {synapse.source}->{synapse.target}: unknown source"
-            )
+            raise ValueError(f"synapse {synapse.source}->{synapse.target}: unknown source")
         if synapse.delay == 0 and synapse.source in position:
             successors[position[synapse.source]].append(position[synapse.target])
             indegree[position[synapse.target]] += 1
@@ -136,9 +129,7 @@ def evaluation_order(circuit: Circuit) -> tuple[str, ...]:
             if indegree[successor] == 0:
                 heapq.heappush(ready, successor)
     if len(order) != len(circuit.neurons):
-        stuck = [
-            circuit.neurons[i].id for i, degree in enumerate(indegree) if degree > 0
-        ]
+        stuck = [circuit.neurons[i].id for i, degree in enumerate(indegree) if degree > 0]
         raise ValueError(f"zero-delay cycle among neurons: {', '.join(stuck)}")
     return tuple(circuit.neurons[index].id for index in order)
 
@@ -158,18 +149,14 @@ def compile_circuit(circuit: Circuit) -> CompiledCircuit:
     thresholds: dict[str, int] = {}
     for neuron in circuit.neurons:
         if neuron.threshold is None or neuron.threshold < 1:
-            raise ValueError(
-                f"neuron {neuron.id}: threshold must be an integer >= 1, got {neuron.threshold}"
-            )
+            raise ValueError(f"neuron {neuron.id}: threshold must be an integer >= 1, got {neuron.threshold}")
         thresholds[neuron.id] = neuron.threshold
     for output in circuit.outputs:
         if output not in thresholds:
             raise ValueError(f"output {output} is not a neuron")
     for synapse in circuit.synapses:
         if synapse.delay < 0:
-            raise ValueError(
-                f"synapse {synapse.source}->{synapse.target}: negative delay {synapse.delay}"
-            )
+            raise ValueError(f"synapse {synapse.source}->{synapse.target}: negative delay {synapse.delay}")
 
     index = {name: k for k, name in enumerate(sensors + order)}
     width = len(index)
@@ -190,9 +177,7 @@ def compile_circuit(circuit: Circuit) -> CompiledCircuit:
     )
 
 
-def _normalise_inputs(
-    sensors: tuple[str, ...], inputs: Mapping[str, Sequence[int]], window: int
-) -> dict[str, tuple[int, ...]]:
+def _normalise_inputs(sensors: tuple[str, ...], inputs: Mapping[str, Sequence[int]], window: int) -> dict[str, tuple[int, ...]]:
     for name in inputs:
         if name not in sensors:
             raise ValueError(f"input for unknown sensor {name!r}")
@@ -204,9 +189,7 @@ def _normalise_inputs(
             result[name] = silent
             continue
         if len(values) > window:
-            raise ValueError(
-                f"sensor {name}: {len(values)} input values for a window of {window}"
-            )
+            raise ValueError(f"sensor {name}: {len(values)} input values for a window of {window}")
         for value in values:
             if not isinstance(value, int):
                 raise TypeError(f"sensor {name}: input {value!r} is not an int")
@@ -216,9 +199,7 @@ def _normalise_inputs(
     return result
 
 
-def simulate(
-    circuit: Circuit | CompiledCircuit, inputs: Mapping[str, Sequence[int]], window: int
-) -> Run:
+def simulate(circuit: Circuit | CompiledCircuit, inputs: Mapping[str, Sequence[int]], window: int) -> Run:
     """Run ``circuit`` for steps ``1..window`` on sensor ``inputs``.
 
     ``inputs`` maps a sensor id to its intensities s(1), s(2), ...; a missing
@@ -227,9 +208,7 @@ def simulate(
     intensity, an unknown sensor, a negative window, or an invalid circuit.
     Pass a :class:`CompiledCircuit` when calling repeatedly.
     """
-    compiled = (
-        circuit if isinstance(circuit, CompiledCircuit) else compile_circuit(circuit)
-    )
+    compiled = circuit if isinstance(circuit, CompiledCircuit) else compile_circuit(circuit)
     if window < 0:
         raise ValueError(f"negative window {window}")
     padded = _normalise_inputs(compiled.sensors, inputs, window)
@@ -241,9 +220,7 @@ def simulate(
     for k, name in enumerate(compiled.sensors):
         table[first_row + k : first_row + k + window * width : width] = padded[name]
 
-    neurons = tuple(
-        zip(range(sensor_count, width), compiled.thresholds, compiled.incoming)
-    )
+    neurons = tuple(zip(range(sensor_count, width), compiled.thresholds, compiled.incoming))
     count = len(neurons)
     residual = [0] * count
     u_trace: list[list[int]] = [[] for _ in range(count)]
@@ -256,7 +233,7 @@ def simulate(
             u = residual[n]
             for weight, offset in synapses:
                 u += weight * table[base + offset]
-            if u < 0:  # noqa: PLR1730 (a branch is cheaper than max() in this loop)
+            if u < 0:
                 u = 0
             u_trace[n].append(u)
             if u >= threshold:

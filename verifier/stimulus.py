@@ -49,23 +49,15 @@ def mate_track(stimulus: Stimulus, motion: Motion) -> Track:
     levels = stimulus.levels(motion.depth)
     if len(levels) != len(order):
         raise ValueError(
-            f"stimulus {stimulus.id}: {len(levels)} proximity levels for {motion.depth.value}, "
-            f"expected one per sector ({len(order)})"
+            f"stimulus {stimulus.id}: {len(levels)} proximity levels for {motion.depth.value}, expected one per sector ({len(order)})"
         )
     for level in levels:
         if not 0 <= level <= stimulus.max_intensity:
-            raise ValueError(
-                f"stimulus {stimulus.id}: proximity level {level} outside 0..{stimulus.max_intensity}"
-            )
-    return tuple(
-        (order[k], levels[k]) if k < len(order) else (None, 0)
-        for k in range(stimulus.window)
-    )
+            raise ValueError(f"stimulus {stimulus.id}: proximity level {level} outside 0..{stimulus.max_intensity}")
+    return tuple((order[k], levels[k]) if k < len(order) else (None, 0) for k in range(stimulus.window))
 
 
-def sensor_inputs(
-    stimulus: Stimulus, circuit: Circuit, track: Sequence[Position]
-) -> dict[str, tuple[int, ...]]:
+def sensor_inputs(stimulus: Stimulus, circuit: Circuit, track: Sequence[Position]) -> dict[str, tuple[int, ...]]:
     """The value of every sensor of ``circuit`` at each step of ``track``.
 
     A bearing sensor watching sector ``S`` reads the proximity when the mate is in
@@ -80,16 +72,12 @@ def sensor_inputs(
         if sector is not None and sector not in sectors:
             raise ValueError(f"track step {step}: unknown sector {sector!r}")
         if not 0 <= proximity <= stimulus.max_intensity:
-            raise ValueError(
-                f"track step {step}: proximity {proximity} outside 0..{stimulus.max_intensity}"
-            )
+            raise ValueError(f"track step {step}: proximity {proximity} outside 0..{stimulus.max_intensity}")
     result: dict[str, tuple[int, ...]] = {}
     for sensor in circuit.sensors:
         if sensor.kind is SensorKind.BEARING:
             if sensor.sector not in sectors:
-                raise ValueError(
-                    f"bearing sensor {sensor.id}: sector {sensor.sector!r} is not a stimulus sector"
-                )
+                raise ValueError(f"bearing sensor {sensor.id}: sector {sensor.sector!r} is not a stimulus sector")
             watched = sensor.sector
             result[sensor.id] = tuple(p if s == watched else 0 for s, p in track)
         else:
@@ -97,8 +85,6 @@ def sensor_inputs(
     return result
 
 
-def scenario_inputs(
-    stimulus: Stimulus, circuit: Circuit, motion: Motion
-) -> dict[str, tuple[int, ...]]:
+def scenario_inputs(stimulus: Stimulus, circuit: Circuit, motion: Motion) -> dict[str, tuple[int, ...]]:
     """Sensor inputs of the scenario ``motion``: ``sensor_inputs(mate_track(...))``."""
     return sensor_inputs(stimulus, circuit, mate_track(stimulus, motion))

@@ -315,8 +315,10 @@ def synthesize(vehicle: m.Vehicle, timeout_s: float = 120.0, minimise: bool = Tr
 
     stages = layers(neurons, cands, sensors)
     feeds_later = {c.source for c in cands}
-    # Downstream neurons see only spikes; ask each stage to keep apart, in its spike
-    # trains, every pair of scenarios that some later neuron's published cells keep apart.
+    # Downstream neurons see only spikes.  Ask each stage to keep apart, in its spike trains,
+    # every pair of scenarios that some later neuron's published cells keep apart.  This is a
+    # heuristic of the decomposition, stronger than needed where later neurons also read
+    # sensors; a stage that fails with it is retried without it.
     required_pairs: list[set[tuple[str, str]]] = []
     for k in range(len(stages)):
         later = [n for stage in stages[k + 1:] for n in stage]
@@ -332,6 +334,7 @@ def synthesize(vehicle: m.Vehicle, timeout_s: float = 120.0, minimise: bool = Tr
     queries = 0
     retries = 0
     k = 0
+    use_separations = True
     while k < len(stages):
         if time.perf_counter() > deadline:
             return SynthResult("unknown", None, (), f"time limit of {timeout_s:g} s reached", elapsed(), queries, retries)
@@ -348,7 +351,7 @@ def synthesize(vehicle: m.Vehicle, timeout_s: float = 120.0, minimise: bool = Tr
                 opt.add(expr == problem.const(cells[(s, n)][0]))
         visible = [n for n in stage if n in feeds_later]
         earlier = [n for st in stages[:k] for n in st if n in feeds_later]
-        for a, b in sorted(required_pairs[k]):
+        for a, b in sorted(required_pairs[k]) if use_separations else ():
             if any(spikes[(a, n, t)] != spikes[(b, n, t)] for n in earlier for t in range(1, window + 1)):
                 continue
             differ = [z3.Xor(problem.spikes[(a, n, t)], problem.spikes[(b, n, t)], ctx)
@@ -381,11 +384,18 @@ def synthesize(vehicle: m.Vehicle, timeout_s: float = 120.0, minimise: bool = Tr
             del solutions[k:]
             solutions.append((thresholds, weights, stage_spikes))
             k += 1
+            use_separations = True
+            continue
+        if use_separations and required_pairs[k]:
+            use_separations = False  # the heuristic may be what fails: retry the stage without it
             continue
         upstream_free = all(c.source in sensors for c in cands if c.target in stage)
         if (k == 0 or upstream_free) and not blocked[k]:
             core = _core(vehicle, template, stage, cands, spikes, inputs, window, cells, ctx)
             queries += 1
+            if not core:
+                return SynthResult("unknown", None, (), f"no solution for {', '.join(stage)}, but the unsat core is "
+                                   "empty: the search did not prove that none exists", elapsed(), queries, retries)
             return SynthResult("unsat", None, core,
                                "no circuit within the template's limits reproduces these cells together",
                                elapsed(), queries, retries)

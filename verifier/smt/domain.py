@@ -64,9 +64,7 @@ def domain_constraints(
     index = {sector: k for k, sector in enumerate(stimulus.sectors, start=1)}
     for sensor in circuit.sensors:
         if sensor.kind is SensorKind.BEARING and sensor.sector not in index:
-            raise ValueError(
-                f"bearing sensor {sensor.id}: sector {sensor.sector!r} is not a stimulus sector"
-            )
+            raise ValueError(f"bearing sensor {sensor.id}: sector {sensor.sector!r} is not a stimulus sector")
     window = max((t for _, t in inputs), default=0)
     for sensor in circuit.sensors:
         for t in range(1, window + 1):
@@ -97,9 +95,7 @@ def domain_constraints(
     return constraints, mate
 
 
-def decode_track(
-    stimulus: Stimulus, model: z3.ModelRef, mate: Mapping[int, MateVars]
-) -> Track:
+def decode_track(stimulus: Stimulus, model: z3.ModelRef, mate: Mapping[int, MateVars]) -> Track:
     """The mate positions of a z3 ``model``, in :func:`verifier.stimulus.mate_track` form.
 
     Feeding the result to :func:`verifier.stimulus.sensor_inputs` reproduces the

@@ -62,9 +62,7 @@ def step_name(name: str, t: int, prefix: str = "") -> str:
     return f"{prefix}{name}@{t}"
 
 
-def symbolic_inputs(
-    circuit: Circuit, window: int, ctx: z3.Context, prefix: str = ""
-) -> dict[tuple[str, int], z3.ArithRef]:
+def symbolic_inputs(circuit: Circuit, window: int, ctx: z3.Context, prefix: str = "") -> dict[tuple[str, int], z3.ArithRef]:
     """Fresh z3 Int variables for every sensor at every step ``1..window``.
 
     Sensor ``bR`` at step 2 is named ``step_name("bR", 2, prefix + "s!")``, i.e.
@@ -92,9 +90,7 @@ def input_bounds(
     return constraints
 
 
-def _input_term(
-    key: tuple[str, int], value: z3.ArithRef | int, ctx: z3.Context
-) -> z3.ArithRef:
+def _input_term(key: tuple[str, int], value: z3.ArithRef | int, ctx: z3.Context) -> z3.ArithRef:
     if not isinstance(value, (int, z3.ArithRef)):
         raise TypeError(f"input {key}: expected an int or a z3 Int term, got {value!r}")
     if isinstance(value, int):
@@ -126,9 +122,7 @@ def encode_circuit(
     outside the circuit's sensors or the window, and for an invalid circuit (same
     checks as :func:`verifier.semantics.compile_circuit`).
     """
-    compiled = (
-        circuit if isinstance(circuit, CompiledCircuit) else compile_circuit(circuit)
-    )
+    compiled = circuit if isinstance(circuit, CompiledCircuit) else compile_circuit(circuit)
     circuit = compiled.circuit
     if window < 0:
         raise ValueError(f"negative window {window}")
@@ -136,27 +130,19 @@ def encode_circuit(
     for key in inputs:
         name, t = key
         if name not in sensors or not 1 <= t <= window:
-            raise ValueError(
-                f"input {key}: not a sensor of the circuit at a step in 1..{window}"
-            )
+            raise ValueError(f"input {key}: not a sensor of the circuit at a step in 1..{window}")
 
     zero = z3.IntVal(0, ctx)
     terms: dict[tuple[str, int], z3.ArithRef] = {}
     for name in compiled.sensors:
         for t in range(1, window + 1):
             value = inputs.get((name, t))
-            terms[(name, t)] = (
-                zero if value is None else _input_term((name, t), value, ctx)
-            )
+            terms[(name, t)] = zero if value is None else _input_term((name, t), value, ctx)
 
-    incoming: dict[str, list[tuple[str, int, int]]] = {
-        name: [] for name in compiled.order
-    }
+    incoming: dict[str, list[tuple[str, int, int]]] = {name: [] for name in compiled.order}
     for synapse in circuit.synapses:
         if synapse.weight != 0:
-            incoming[synapse.target].append(
-                (synapse.source, synapse.weight, synapse.delay)
-            )
+            incoming[synapse.target].append((synapse.source, synapse.weight, synapse.delay))
     thresholds = dict(zip(compiled.order, compiled.thresholds))
 
     potentials: dict[tuple[str, int], z3.ArithRef] = {}
@@ -172,13 +158,9 @@ def encode_circuit(
                 if source in sensors:
                     signal = terms[(source, tau)]
                     if not _is_zero(signal):
-                        current.append(
-                            signal if weight == 1 else z3.IntVal(weight, ctx) * signal
-                        )
+                        current.append(signal if weight == 1 else z3.IntVal(weight, ctx) * signal)
                 else:
-                    current.append(
-                        z3.If(spikes[(source, tau)], z3.IntVal(weight, ctx), zero)
-                    )
+                    current.append(z3.If(spikes[(source, tau)], z3.IntVal(weight, ctx), zero))
             previous = residuals[(name, t - 1)] if t > 1 else zero
             if current:
                 total = current[0] if len(current) == 1 else z3.Sum(current)
@@ -192,10 +174,7 @@ def encode_circuit(
             spikes[(name, t)] = spike
             residuals[(name, t)] = z3.If(spike, potential - threshold, potential)
 
-    final = {
-        name: (residuals[(name, window)] if window >= 1 else zero)
-        for name in compiled.order
-    }
+    final = {name: (residuals[(name, window)] if window >= 1 else zero) for name in compiled.order}
     readout = z3.IntVal(circuit.readout, ctx)
     outputs = {name: final[name] >= readout for name in circuit.outputs}
     return Encoding(
@@ -219,21 +198,13 @@ def run_from_model(encoding: Encoding, model: z3.ModelRef | None = None) -> Run:
     """
 
     def number(term: z3.ArithRef) -> int:
-        value = (
-            model.eval(term, model_completion=True)
-            if model is not None
-            else z3.simplify(term)
-        )
+        value = model.eval(term, model_completion=True) if model is not None else z3.simplify(term)
         if not z3.is_int_value(value):
             raise ValueError(f"term does not evaluate to an integer constant: {value}")
         return int(value.as_long())
 
     def truth(term: z3.BoolRef) -> bool:
-        value = (
-            model.eval(term, model_completion=True)
-            if model is not None
-            else z3.simplify(term)
-        )
+        value = model.eval(term, model_completion=True) if model is not None else z3.simplify(term)
         if not (z3.is_true(value) or z3.is_false(value)):
             raise ValueError(f"term does not evaluate to a Boolean constant: {value}")
         return bool(z3.is_true(value))
@@ -243,17 +214,8 @@ def run_from_model(encoding: Encoding, model: z3.ModelRef | None = None) -> Run:
     neurons = dict.fromkeys(name for name in encoding.final)
     return Run(
         window=encoding.window,
-        inputs={
-            s: tuple(number(encoding.inputs[(s, t)]) for t in steps) for s in sensors
-        },
-        potentials={
-            n: tuple(number(encoding.potentials[(n, t)]) for t in steps)
-            for n in neurons
-        },
-        residuals={
-            n: tuple(number(encoding.residuals[(n, t)]) for t in steps) for n in neurons
-        },
-        spikes={
-            n: tuple(truth(encoding.spikes[(n, t)]) for t in steps) for n in neurons
-        },
+        inputs={s: tuple(number(encoding.inputs[(s, t)]) for t in steps) for s in sensors},
+        potentials={n: tuple(number(encoding.potentials[(n, t)]) for t in steps) for n in neurons},
+        residuals={n: tuple(number(encoding.residuals[(n, t)]) for t in steps) for n in neurons},
+        spikes={n: tuple(truth(encoding.spikes[(n, t)]) for t in steps) for n in neurons},
     )

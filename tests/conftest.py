@@ -1,0 +1,53 @@
+"""Shared helpers: the repository root and a small, valid, self-contained spec."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+
+# A minimal valid vehicle: every construct it uses resolves, every trace obligation holds.
+MINI_SPEC = """\
+vehicle Mini
+import "models/stimulus/crossing.bvm"
+behaviour {
+  requirement GO "go toward the mate"
+  scenario RLD { motion right_to_left distancing action (L-,R+) exercises GO }
+}
+partitions {
+  partition p realizes GO
+}
+circuit {
+  sensor bR bearing R
+  neuron A in p threshold 1
+  synapse bR -> A excitatory weight 1 delay 0
+  output A
+}
+actuation exclusive {
+  case (L-,R+) when A traces GO
+  otherwise (L+,R+) traces GO
+}
+table T {
+  columns A
+  row RLD: 1
+}
+"""
+
+
+@pytest.fixture
+def project(tmp_path: Path) -> Path:
+    """A temporary project directory with its own models/stimulus/crossing.bvm."""
+    target = tmp_path / "models" / "stimulus"
+    target.mkdir(parents=True)
+    shutil.copy(REPO / "models" / "stimulus" / "crossing.bvm", target / "crossing.bvm")
+    return tmp_path
+
+
+@pytest.fixture
+def in_repo(monkeypatch: pytest.MonkeyPatch) -> Path:
+    """Run with the repository root as working directory (paths in messages are relative to it)."""
+    monkeypatch.chdir(REPO)
+    return REPO

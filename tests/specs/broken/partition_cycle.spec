@@ -1,0 +1,26 @@
+# expect: 10:13: the partition hierarchy has a cycle: q within r within q
+vehicle Mini
+import "models/stimulus/crossing.bvm"
+behaviour {
+  requirement GO "go toward the mate"
+  scenario RLD { motion right_to_left distancing action (L-,R+) exercises GO }
+}
+partitions {
+  partition p realizes GO
+  partition q within r
+  partition r within q
+}
+circuit {
+  sensor bR bearing R
+  neuron A in p threshold 1
+  synapse bR -> A excitatory weight 1 delay 0
+  output A
+}
+actuation exclusive {
+  case (L-,R+) when A traces GO
+  otherwise (L+,R+) traces GO
+}
+table T {
+  columns A
+  row RLD: 1
+}

@@ -1,0 +1,161 @@
+"""The command line's contract: ``check --json``, ``--help``, ``trace``."""
+
+from __future__ import annotations
+
+import functools
+import json
+from io import StringIO
+from pathlib import Path
+
+import pytest
+
+from conftest import REPO
+from verifier.cli import main
+
+SPEC = "spec/opportunist.spec"
+STATUSES = {"proved", "violated", "unknown"}
+
+
+def run(*argv: str) -> tuple[int, str, str]:
+    out, err = StringIO(), StringIO()
+    code = main(list(argv), out=out, err=err)
+    return code, out.getvalue(), err.getvalue()
+
+
+@functools.cache
+def check_json() -> tuple[int, str, str]:
+    import os
+
+    cwd = os.getcwd()
+    os.chdir(REPO)
+    try:
+        return run("check", SPEC, "--json")
+    finally:
+        os.chdir(cwd)
+
+
+@pytest.fixture
+def document() -> dict:  # type: ignore[type-arg]
+    code, out, err = check_json()
+    assert err == ""
+    return json.loads(out)
+
+
+def test_check_json_exit_code_is_1() -> None:
+    code, _, _ = check_json()
+    assert code == 1  # the published design has violations
+
+
+def test_check_json_top_level(document: dict) -> None:  # type: ignore[type-arg]
+    assert {"spec", "vehicle", "summary", "obligations"} <= set(document)
+    assert document["spec"] == SPEC
+    assert document["vehicle"] == "Opportunist"
+    assert set(document["summary"]) == STATUSES
+    assert document.get("exit_code", 1) == 1
+
+
+def test_check_json_obligations(document: dict) -> None:  # type: ignore[type-arg]
+    obligations = document["obligations"]
+    assert obligations
+    ids = [o["id"] for o in obligations]
+    assert len(ids) == len(set(ids)), "obligation ids are unique"
+    for o in obligations:
+        assert {"id", "kind", "subject", "status", "message", "counterexample"} <= set(o), o
+        assert isinstance(o["id"], str) and o["id"]
+        assert isinstance(o["kind"], str) and o["kind"]
+        assert isinstance(o["subject"], str)
+        assert o["status"] in STATUSES
+        assert isinstance(o["message"], str) and o["message"]
+        assert o["counterexample"] is None or isinstance(o["counterexample"], dict)
+        if o["status"] == "violated":
+            assert o["counterexample"] is not None, o["id"]
+
+
+def test_check_json_summary_counts_statuses(document: dict) -> None:  # type: ignore[type-arg]
+    counts = {s: sum(1 for o in document["obligations"] if o["status"] == s) for s in STATUSES}
+    assert document["summary"] == counts
+    assert document["summary"]["violated"] > 0
+
+
+def test_check_json_trace_obligations(document: dict) -> None:  # type: ignore[type-arg]
+    trace = {o["id"]: o for o in document["obligations"] if o["kind"] == "trace"}
+    for name in [
+        "requirements-realized",
+        "requirements-exercised",
+        "partitions-realized",
+        "neurons-placed",
+        "sensors-used",
+        "neurons-fed",
+        "neurons-reach-outputs",
+        "outputs-read",
+        "cases-traced",
+        "scenarios-traced",
+        "scenarios-tabled",
+    ]:
+        assert f"trace/{name}" in trace
+        assert trace[f"trace/{name}"]["status"] == "proved"  # the published spec is fully traced
+
+
+def test_check_json_known_violations(document: dict) -> None:  # type: ignore[type-arg]
+    violated = {o["id"] for o in document["obligations"] if o["status"] == "violated"}
+    assert {"table/RLA", "table/LRA", "action/RLD", "action/LRD", "determinism", "realizability"} <= violated
+
+
+def test_check_json_is_deterministic(in_repo: Path) -> None:
+    first = run("check", SPEC, "--json")
+    second = run("check", SPEC, "--json")
+    assert first[1].encode() == second[1].encode()
+    assert first[0] == second[0] == 1
+
+
+def test_check_text_exit_code_and_summary(in_repo: Path) -> None:
+    code, out, err = run("check", SPEC)
+    assert code == 1
+    assert err == ""
+    document = json.loads(check_json()[1])
+    s = document["summary"]
+    assert f"summary: {s['proved']} proved, {s['violated']} violated, {s['unknown']} unknown" in out
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["check", "--help"]])
+def test_help_documents_exit_codes(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(*argv)
+    out += capsys.readouterr().out  # argparse prints help to sys.stdout, not to main's ``out``
+    assert code == 0
+    assert "exit codes" in out
+    for line in (
+        "0  every obligation proved",
+        "1  some obligation violated",
+        "2  the spec or the command line",
+        "3  nothing violated",
+    ):
+        assert line in out
+    assert "--json" in out
+
+
+def test_trace_names_dependents(in_repo: Path) -> None:
+    code, out, err = run("trace", SPEC, "A")
+    assert code == 0, err
+    assert out.startswith("neuron A\n")
+    dependents = out.split("what depends on it")[1]
+    assert "cases: (L+,R-), (L-,R+), (L-,R-)" in dependents
+    assert "scenarios: LRA, LRD, LRS, RLA, RLD, RLS" in dependents
+    assert "requirements: CAUTIOUS, FOLLOW, PERCEIVE, RETREAT" in dependents
+    depends_on = out.split("what depends on it")[0]
+    assert "sensors:" in depends_on and "neurons:" in depends_on
+
+
+def test_trace_neuron_5(in_repo: Path) -> None:
+    code, out, _ = run("trace", SPEC, "5")
+    assert code == 0
+    assert out.startswith("neuron 5\n")
+    dependents = out.split("what depends on it")[1]
+    assert "cases:" in dependents and "scenarios:" in dependents and "requirements:" in dependents
+
+
+def test_trace_unknown_item_exits_2(in_repo: Path) -> None:
+    code, out, err = run("trace", SPEC, "NOPE")
+    assert code == 2
+    assert "NOPE" in err
+    assert "Traceback" not in err
+    assert out == ""

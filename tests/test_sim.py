@@ -1,0 +1,301 @@
+"""The closed-loop simulation (verifier/sim): geometry replays Table 1, parsing, determinism, metrics, CLI."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from verifier.errors import SpecError, render_error
+from verifier.loader import load_spec
+from verifier.logic import output_map, select
+from verifier.model import Stimulus
+from verifier.results import Status
+from verifier.semantics import compile_circuit, output_values, simulate
+from verifier.sim.behaviour import check_behaviour
+from verifier.sim.mate import load_mate, parse_mate
+from verifier.sim.output import csv_text, write_all
+from verifier.sim.perception import make_perception, perceive
+from verifier.sim.run import AMBIGUOUS, metrics, simulate_closed_loop
+from verifier.sim.vehicle import Body, advance, apply_action, load_body, parse_body
+from verifier.stimulus import mate_track, scenario_inputs, sector_order, sensor_inputs
+
+ROOT = Path(__file__).resolve().parents[1]
+SPEC = ROOT / "spec" / "opportunist.spec"
+BODY = ROOT / "models" / "vehicles" / "opportunist.vehicle"
+MATES = ROOT / "models" / "mates"
+
+
+@pytest.fixture(scope="module")
+def vehicle():
+    return load_spec(SPEC)
+
+
+@pytest.fixture(scope="module")
+def body() -> Body:
+    return load_body(BODY)
+
+
+# Table 1, replayed geometrically -------------------------------------------------------
+
+
+def _level_distance(body: Body, level: int, top: int) -> float:
+    """The middle of the distance bin of a proximity level."""
+    index = top - level
+    low = body.proximity_radii[index - 1] if index > 0 else 0.0
+    return 0.5 * (low + body.proximity_radii[index])
+
+
+def _crossing_mate(body: Body, stimulus: Stimulus, sectors: tuple[str, ...], levels: tuple[int, ...], substep: float) -> str:
+    """A .mate script whose mate is at the centre of ``sectors[k]``, at the middle of the bin of
+    ``levels[k]``, at sub-step k, then one sector further -- out of the field of view."""
+    x0, y0, heading = body.start
+    width = body.field_of_view / len(stimulus.sectors)
+    right_edge = -0.5 * body.field_of_view
+    direction = 1 if sectors == stimulus.sectors else -1  # right-to-left sweeps toward +bearing
+    points = []
+    for k in range(stimulus.window):
+        if k < len(sectors):
+            bearing = right_edge + width * (stimulus.sectors.index(sectors[k]) + 0.5)
+            distance = _level_distance(body, levels[k], stimulus.max_intensity)
+        else:  # keep sweeping, past the edge of the field of view
+            bearing = right_edge + width * (stimulus.sectors.index(sectors[-1]) + 0.5) + direction * width * (k - len(sectors) + 1)
+        points.append((x0 + distance * math.cos(heading + bearing), y0 + distance * math.sin(heading + bearing)))
+    lines = []
+    course = math.atan2(points[1][1] - points[0][1], points[1][0] - points[0][0])
+    lines.append(f"start {points[0][0]!r} {points[0][1]!r} {math.degrees(course)!r}")
+    for a, b in zip(points, points[1:]):
+        new_course = math.atan2(b[1] - a[1], b[0] - a[0])
+        lines.append(f"turn {math.degrees(new_course - course)!r}")
+        course = new_course
+        length = math.hypot(b[0] - a[0], b[1] - a[1])
+        lines.append(f"line {length!r} speed {length / substep!r} phase sweep")
+    return "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize("name", ["RLD", "RLS", "RLA", "LRD", "LRS", "LRA"])
+def test_table1_scenario_replayed_geometrically(vehicle, body, name):
+    """A mate sweeping the sectors one per sub-step of a tick, at the distances of the scenario's
+    proximity levels, gives exactly the proof's input and outputs for that scenario."""
+    stimulus = vehicle.stimulus
+    scenario = vehicle.scenario(name)
+    dt = 2.0
+    text = _crossing_mate(
+        body,
+        stimulus,
+        sector_order(stimulus, scenario.motion.horizontal),
+        stimulus.levels(scenario.motion.depth),
+        dt / stimulus.window,
+    )
+    mate = parse_mate(text, f"{name}.mate")
+    trajectory = simulate_closed_loop(vehicle, body, mate, 2 * dt, dt)  # the crossing, then one more tick
+    assert len(trajectory.ticks) == 2
+    tick, after = trajectory.ticks
+
+    assert tick.track == mate_track(stimulus, scenario.motion)
+    expected_inputs = scenario_inputs(stimulus, vehicle.circuit, scenario.motion)
+    assert sensor_inputs(stimulus, vehicle.circuit, tick.track) == expected_inputs
+    compiled = compile_circuit(vehicle.circuit)
+    expected_outputs = output_values(compiled, simulate(compiled, expected_inputs, stimulus.window))
+    assert tick.outputs == expected_outputs
+    cases = select(vehicle.actuation, output_map(compiled.outputs, expected_outputs))
+    assert tick.candidates == tuple(str(case.action) for case in cases)
+    if name in ("RLD", "LRD"):  # equation (1) is ambiguous on outputs 1001: reported, not hidden
+        assert tick.action == AMBIGUOUS and len(tick.candidates) == 2
+        assert metrics(trajectory, mate)["ambiguous_ticks"] == 1
+        assert (after.left, after.right) == (tick.left, tick.right)  # the hold rule: speeds unchanged
+    else:
+        assert tick.action == str(scenario.action)
+        assert (after.left, after.right) == apply_action(tick.left, tick.right, scenario.action, body)
+
+
+def test_perception_bins_and_sectors(vehicle, body):
+    perception = make_perception(body, vehicle.stimulus)
+    pose = (0.0, 0.0, math.pi / 2)  # facing +y: the right is +x
+    assert perceive(perception, pose, 0.0, 0.3) == ("C", 3)
+    assert perceive(perception, pose, 0.0, 0.7) == ("C", 2)
+    assert perceive(perception, pose, 0.0, 1.5) == ("C", 1)
+    assert perceive(perception, pose, 0.0, 2.5) == (None, 0)
+    assert perceive(perception, pose, 0.5, 0.5) == ("R", 2)  # 45 deg right: on the edge, in view
+    assert perceive(perception, pose, -0.5, 0.5) == ("L", 2)
+    assert perceive(perception, pose, 0.6, 0.4) == (None, 0)  # beyond 45 deg right
+    assert perceive(perception, pose, 0.0, -0.5) == (None, 0)  # behind
+
+
+def test_exact_arc_integration():
+    # a quarter circle of radius 1 m: left 0.9, right 1.1 on a 0.2 m axle -> omega 1 rad/s, v 1 m/s
+    x, y, h = advance((0.0, 0.0, 0.0), 0.9, 1.1, math.pi / 2, 0.2)
+    assert (x, y, h) == pytest.approx((1.0, 1.0, math.pi / 2))
+    assert advance((1.0, 2.0, 0.0), 0.5, 0.5, 2.0, 0.2) == pytest.approx((2.0, 2.0, 0.0))
+
+
+# Parsing errors are located --------------------------------------------------------------
+
+GOOD_BODY = BODY.read_text("utf-8")
+
+
+def _diagnostics(error: SpecError) -> list[tuple[int, int, str]]:
+    return [(d.span.line, d.span.column, d.message) for d in error.diagnostics if d.span is not None]
+
+
+def test_vehicle_errors_are_located():
+    text = (
+        GOOD_BODY.replace("max_speed    = 0.30", "max_speed    = fast")
+        .replace("axle_length  = 0.20", "axel_length  = 0.20")
+        .replace("proximity_radii = 0.5 1.0 2.0", "proximity_radii = 0.5 0.4 2.0")
+    )
+    text += "speed_step = 0.1\nnonsense line\n"
+    with pytest.raises(SpecError) as caught:
+        parse_body(text, "bad.vehicle")
+    found = _diagnostics(caught.value)
+    lines = text.splitlines()
+    speed_line = next(i for i, line in enumerate(lines, 1) if line.startswith("max_speed"))
+    assert (speed_line, lines[speed_line - 1].index("fast") + 1, "expected a number, got 'fast'") in found
+    axle_line = next(i for i, line in enumerate(lines, 1) if line.startswith("axel_length"))
+    assert any(f == (axle_line, 1, "unknown key 'axel_length'") for f in found)
+    radii_line = next(i for i, line in enumerate(lines, 1) if line.startswith("proximity_radii"))
+    assert any(
+        line == radii_line and column == lines[radii_line - 1].index("0.4") + 1 and "must increase" in message
+        for line, column, message in found
+    )
+    assert any(message == "duplicate key 'speed_step'" and line == len(lines) - 1 for line, _c, message in found)
+    assert any(message == "expected 'key = value'" and line == len(lines) for line, _c, message in found)
+    assert any("missing key 'axle_length'" in message for _l, _c, message in found)
+    rendered = render_error(caught.value)
+    assert f"bad.vehicle:{speed_line}:" in rendered and ": error: expected a number" in rendered
+
+
+def test_radii_must_match_the_stimulus_levels(vehicle):
+    body = parse_body(GOOD_BODY.replace("proximity_radii = 0.5 1.0 2.0", "proximity_radii = 0.5 1.0"), "two.vehicle")
+    with pytest.raises(SpecError) as caught:
+        make_perception(body, vehicle.stimulus)
+    (diagnostic,) = caught.value.diagnostics
+    assert diagnostic.span is not None and diagnostic.span.file == "two.vehicle"
+    assert "2 proximity radii" in diagnostic.message
+
+
+@pytest.mark.parametrize(
+    ("text", "line", "column", "fragment"),
+    [
+        ("start 0 0 0\nline 1 sped 0.2\n", 2, 8, "expected 'speed'"),
+        ("start 0 0 0\nline -1 speed 0.2\n", 2, 6, "DIST must be > 0"),
+        ("start 0 0 0\narc 1 0 speed 0.2\n", 2, 7, "ANGLE must not be 0"),
+        ("start 0 0 0\npause x\n", 2, 7, "SECONDS must be a number"),
+        ("start 0 0 0\nwalk 3\n", 2, 1, "unknown statement 'walk'"),
+        ("line 1 speed 1\n", 1, 1, "'line' before 'start'"),
+        ("start 0 0 0\nline 1 speed 1 phase 9x\n", 2, 22, "bad phase name"),
+        ("start 0 0 0\nline 1 speed 1 extra\n", 2, 16, "too many words"),
+        ("start 0 0 0\nline 1 speed 1\nstart 1 1 1\n", 3, 1, "duplicate 'start'"),
+        ("# nothing\n", 1, 1, "missing 'start"),
+    ],
+)
+def test_mate_errors_are_located(text, line, column, fragment):
+    with pytest.raises(SpecError) as caught:
+        parse_mate(text, "bad.mate")
+    found = _diagnostics(caught.value)
+    assert any((ln, c) == (line, column) and fragment in m for ln, c, m in found), found
+    assert f"bad.mate:{line}:{column}: error:" in render_error(caught.value)
+
+
+def test_mate_geometry():
+    path = parse_mate("start 0 0 0\nline 1 speed 0.5 phase a\nturn 90\narc 1 90 speed 0.5 phase b\npause 1\n", "m.mate")
+    assert path.duration == pytest.approx(2 + math.pi + 1)
+    assert path.pose_at(2.0)[:2] == pytest.approx((1.0, 0.0))
+    x, y, h = path.pose_at(2 + math.pi)  # quarter circle to the left, centre (0, 0)
+    assert (x, y, h) == pytest.approx((0.0, 1.0, math.pi))
+    assert path.phase_at(1.0) == "a" and path.phase_at(3.0) == "b" and path.phase_at(2 + math.pi + 0.5) is None
+    assert path.pose_at(100.0)[:2] == pytest.approx((0.0, 1.0))  # stands still after the end
+    assert path.velocity_at(1.0) == pytest.approx((0.5, 0.0))
+    for name in ("suspicious", "following", "wandering"):
+        assert load_mate(MATES / f"{name}.mate").duration > 10
+
+
+# Determinism and metrics --------------------------------------------------------------------
+
+
+def test_two_runs_give_identical_files(vehicle, body, tmp_path):
+    mate = load_mate(MATES / "following.mate")
+    runs = [simulate_closed_loop(vehicle, body, mate, 20.0, 0.5) for _ in range(2)]
+    assert runs[0] == runs[1]
+    assert csv_text(runs[0]).encode() == csv_text(runs[1]).encode()
+    for k, run in enumerate(runs):
+        write_all(run, mate, metrics(run, mate), body.axle_length, tmp_path / str(k))
+    for name in ("trajectory.csv", "metrics.json", "trajectory.svg", "trajectory.png"):
+        assert (tmp_path / "0" / name).read_bytes() == (tmp_path / "1" / name).read_bytes(), name
+
+
+def test_metrics_on_a_straight_line_mate(vehicle, body):
+    # The mate starts 1 m behind the vehicle (out of view) and walks straight away at 0.2 m/s; the
+    # vehicle never sees it and speeds up straight ahead: everything is on the y axis.
+    mate = parse_mate("start 0 -1 270\nline 4 speed 0.2 phase retreat\n", "line.mate")
+    trajectory = simulate_closed_loop(vehicle, body, mate, 10.0, 0.5)
+    figures = metrics(trajectory, mate)
+    phase = figures["phases"]["retreat"]
+    assert phase["ticks"] == 20
+    assert phase["mean_mate_radial_speed"] == pytest.approx(0.2)
+    assert phase["mean_mate_speed"] == pytest.approx(0.2)
+    speeds = [0.5 * (t.left + t.right) for t in trajectory.ticks]
+    assert phase["mean_vehicle_speed"] == pytest.approx(sum(speeds) / len(speeds))
+    assert phase["mean_vehicle_radial_speed"] == pytest.approx(phase["mean_vehicle_speed"])
+    assert phase["mean_range_rate"] == pytest.approx(0.2 + phase["mean_vehicle_speed"])
+    assert phase["speed_ratio"] == pytest.approx(phase["mean_vehicle_speed"] / 0.2)
+    assert figures["min_distance"] == pytest.approx(1.0) and figures["time_of_min_distance"] == 0.0
+    assert figures["mate_out_of_view_ticks"] == 20 and figures["ambiguous_ticks"] == 0
+    assert figures["actions"] == {"(L+,R+)": 20}
+    assert max(speeds) == pytest.approx(body.max_speed)  # clipped at max_speed
+
+
+def test_behaviour_claims(vehicle, body, tmp_path):
+    obligations = check_behaviour(vehicle, [MATES / "suspicious.mate"], body=body)
+    by_id = {o.id: o for o in obligations}
+    escape = by_id["behaviour/escape-faster/suspicious"]
+    assert escape.kind == "behaviour" and escape.status is Status.VIOLATED
+    assert escape.counterexample is not None and "time" in escape.counterexample
+    # a slow mate coming up from behind while the vehicle drives off: the vehicle escapes faster
+    slow = tmp_path / "slow.mate"
+    slow.write_text("start 0 -1.5 90\nline 0.5 speed 0.05 phase approach\n", "utf-8")
+    (proved,) = check_behaviour(vehicle, [slow], body=body)
+    assert proved.id == "behaviour/escape-faster/slow" and proved.status is Status.PROVED
+    assert "simulated motion" in proved.message and "not a proof" in proved.message
+
+
+# The command line ---------------------------------------------------------------------------
+
+
+def _sim(argv: list[str], out) -> int:
+    from verifier.cli import _Parser
+    from verifier.sim.cli import add_sim_parser, run_sim
+
+    parser = _Parser(prog="bvverify")
+    add_sim_parser(parser.add_subparsers(dest="command", parser_class=_Parser))
+    args: argparse.Namespace = parser.parse_args(argv)
+    return run_sim(args, out)
+
+
+@pytest.mark.parametrize("name", ["suspicious", "following", "wandering"])
+def test_cli_writes_the_four_files(name, tmp_path, capsys):
+    import sys
+
+    target = tmp_path / name
+    code = _sim(
+        ["sim", str(SPEC), "--mate", str(MATES / f"{name}.mate"), "-o", str(target), "--duration", "8", "--dt", "1"], sys.stdout
+    )
+    assert code == 0
+    names = sorted(p.name for p in target.iterdir())
+    assert names == ["metrics.json", "trajectory.csv", "trajectory.png", "trajectory.svg"]
+    assert (target / "trajectory.png").read_bytes().startswith(b"\x89PNG")
+    assert b"<svg" in (target / "trajectory.svg").read_bytes()
+    figures = json.loads((target / "metrics.json").read_text("utf-8"))
+    assert figures["ticks"] == 8 and figures["mate"].endswith(f"{name}.mate")
+    assert len((target / "trajectory.csv").read_text("utf-8").splitlines()) == 9
+    assert "simulated Opportunist" in capsys.readouterr().out
+
+
+def test_cli_rejects_a_bad_tick(tmp_path):
+    from verifier.cli import UsageError
+
+    with pytest.raises(UsageError, match="--dt"):
+        _sim(["sim", str(SPEC), "--mate", str(MATES / "wandering.mate"), "-o", str(tmp_path), "--dt", "0"], None)

@@ -1,0 +1,255 @@
+"""Synthesis of the lost circuit: what it reconstructs, when it must refuse, and that it regenerates the file.
+
+The slow test (``bvverify synth spec/opportunist.spec --check``, about 25 s) is kept in the
+default run on purpose: it is the only evidence that the committed circuit is what the
+spec's template yields.
+"""
+
+from __future__ import annotations
+
+import io
+import shutil
+from pathlib import Path
+
+import pytest
+
+from verifier import model as m
+from verifier.cli import main
+from verifier.loader import load_for_synthesis, load_spec
+from verifier.semantics import simulate
+from verifier.stimulus import scenario_inputs
+from verifier.synth import synthesize
+
+ROOT = Path(__file__).resolve().parent.parent
+SPECS = Path(__file__).resolve().parent / "specs" / "synth"
+SPEC = "spec/opportunist.spec"
+CIRCUIT = "models/opportunist/circuit.bvm"
+STIMULUS = "models/stimulus/crossing.bvm"
+SCENARIOS = ("RLD", "RLS", "RLA", "LRD", "LRS", "LRA")
+
+
+def run_cli(*argv: str) -> tuple[int, str, str]:
+    out, err = io.StringIO(), io.StringIO()
+    code = main(list(argv), out=out, err=err)
+    return code, out.getvalue(), err.getvalue()
+
+
+def final_potentials(vehicle: m.Vehicle, circuit: m.Circuit, scenario: str) -> dict[str, int]:
+    assert vehicle.stimulus is not None
+    inputs = scenario_inputs(vehicle.stimulus, circuit, vehicle.scenario(scenario).motion)
+    return simulate(circuit, inputs, vehicle.stimulus.window).final
+
+
+def published_cells(vehicle: m.Vehicle) -> dict[tuple[str, str], int]:
+    return {(row.scenario, cell.column): cell.value for table in vehicle.tables for row in table.rows for cell in row.cells}
+
+
+# (a) the committed circuit ------------------------------------------------------------------------
+
+
+def test_the_committed_circuit_reproduces_every_published_neuron_cell() -> None:
+    vehicle = load_spec(ROOT / SPEC)
+    cells = published_cells(vehicle)
+    assert len(cells) == 6 * 11  # every neuron column of Table 1, Σ excluded
+    assert {s for s, _ in cells} == set(SCENARIOS)
+    wrong = {}
+    for scenario in SCENARIOS:
+        final = final_potentials(vehicle, vehicle.circuit, scenario)
+        for (s, neuron), value in cells.items():
+            if s == scenario and final[neuron] != value:
+                wrong[(s, neuron)] = (value, final[neuron])
+    assert wrong == {}
+
+
+def test_the_published_table_as_transcribed() -> None:
+    """A guard on the transcription the tests above depend on (blank cells are 0)."""
+    vehicle = load_spec(ROOT / SPEC)
+    cells = published_cells(vehicle)
+    row = lambda s: [cells[(s, c)] for c in ("1", "2", "3", "4", "5", "6", "7", "A", "B", "C", "D")]  # noqa: E731
+    assert row("RLD") == [0, 1, 0, 1, 0, 0, 1, 1, 0, 0, 1]
+    assert row("RLA") == [2, 1, 0, 0, 2, 1, 1, 1, 2, 1, 1]
+    assert row("LRA") == [1, 0, 1, 1, 1, 2, 0, 1, 1, 2, 0]
+
+
+# (b) isolated modules and binary bearing: no circuit ----------------------------------------------
+
+
+def binary_isolated(directory: Path) -> Path:
+    """The published spec with all proximity levels 1 and no horizontal -> depth synapses allowed."""
+    for rel in (SPEC, STIMULUS):
+        (directory / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(ROOT / rel, directory / rel)
+    (directory / "models" / "opportunist").mkdir(parents=True)
+    stimulus = directory / STIMULUS
+    text = stimulus.read_text("utf-8")
+    for old, new in [
+        ("proximity approaching 1 2 3", "proximity approaching 1 1 1"),
+        ("proximity straight    2 2 2", "proximity straight    1 1 1"),
+        ("proximity distancing  3 2 1", "proximity distancing  1 1 1"),
+        ("intensity max 3", "intensity max 1"),
+    ]:
+        assert text.count(old) == 1
+        text = text.replace(old, new)
+    stimulus.write_text(text, "utf-8")
+    spec = directory / SPEC
+    text = spec.read_text("utf-8")
+    assert text.count("  allow horizontal -> depth\n") == 1
+    spec.write_text(text.replace("  allow horizontal -> depth\n", ""), "utf-8")
+    return spec
+
+
+def test_binary_bearing_with_isolated_modules_is_unsat(tmp_path: Path) -> None:
+    spec = binary_isolated(tmp_path)
+    vehicle = load_for_synthesis(spec)
+    result = synthesize(vehicle)
+    assert result.status == "unsat"
+    assert result.circuit is None
+    conflicts = result.conflicts
+    assert conflicts, "an unsat verdict must name the conflicting cells"
+    cells = published_cells(vehicle)
+    # every conflicting cell is a published cell with its published value and location
+    text = spec.read_text("utf-8").splitlines()
+    for c in conflicts:
+        assert cells[(c.scenario, c.neuron)] == c.value
+        assert c.span is not None
+        printed = text[c.span.line - 1][c.span.column - 1]
+        assert printed == ("." if c.value == 0 else str(c.value))
+    # What the core contains: cells of neuron 1 only, in right-to-left scenarios, with different values.
+    # Neuron 1 may read only the bearing sensors, and with binary bearing RLD, RLS and RLA give those
+    # identical input (R, C, L at level 1), yet Table 1 asks 0, 1 and 2 of it: no circuit can do that.
+    assert {c.neuron for c in conflicts} == {"1"}
+    assert {(c.scenario, c.value) for c in conflicts} <= {("RLD", 0), ("RLS", 1), ("RLA", 2)}
+    assert len({c.value for c in conflicts}) == len(conflicts) >= 2
+    assert vehicle.stimulus is not None
+    bearing = [s.id for s in vehicle.circuit.sensors if s.kind is m.SensorKind.BEARING]
+    seen = {
+        tuple(scenario_inputs(vehicle.stimulus, vehicle.circuit, vehicle.scenario(c.scenario).motion)[b] for b in bearing)
+        for c in conflicts
+    }
+    assert len(seen) == 1  # identical input to everything neuron 1 may read
+
+
+def test_binary_bearing_with_isolated_modules_via_the_cli(tmp_path: Path) -> None:
+    spec = binary_isolated(tmp_path)
+    code, out, err = run_cli("synth", str(spec))
+    assert code == 1, out + err
+    assert "synthesis: unsat" in out
+    assert "conflicting cells" in out
+    listed = [line.split()[0] for line in out.splitlines() if line.startswith("  ")]
+    assert len(listed) >= 2
+    assert set(listed) <= {"RLD/1", "RLS/1", "RLA/1"}
+    assert not (tmp_path / CIRCUIT).exists()  # nothing written
+
+
+def test_intensity_coded_bearing_with_isolated_modules_is_still_unsat(tmp_path: Path) -> None:
+    """Even with intensity-coded bearing, isolated modules fail: without horizontal -> depth the depth
+    neurons read only the range sensor, which is the same for RLS and LRS (2 2 2), yet Table 1 gives
+    neurons 4-7 the values 0 1 0 1 in RLS and 1 0 1 0 in LRS."""
+    for rel in (SPEC, STIMULUS):
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(ROOT / rel, tmp_path / rel)
+    (tmp_path / "models" / "opportunist").mkdir(parents=True)
+    spec = tmp_path / SPEC
+    spec.write_text(spec.read_text("utf-8").replace("  allow horizontal -> depth\n", ""), "utf-8")
+    vehicle = load_for_synthesis(spec)
+    result = synthesize(vehicle)
+    assert result.status == "unsat"
+    depth = {"4", "5", "6", "7"}
+    assert result.conflicts and {c.neuron for c in result.conflicts} <= depth | {"1", "2", "3"}
+    assert vehicle.stimulus is not None
+    for neuron in {c.neuron for c in result.conflicts}:
+        mine = [c for c in result.conflicts if c.neuron == neuron]
+        sources = {"rng"} if neuron in depth else {"bR", "bC", "bL"}
+        readings = {
+            tuple(scenario_inputs(vehicle.stimulus, vehicle.circuit, vehicle.scenario(c.scenario).motion)[s] for s in sorted(sources))
+            for c in mine
+        }
+        values = {c.value for c in mine}
+        # a genuine conflict: the same input to all the neuron may read, different published values
+        assert len(readings) == 1 and len(values) == len(mine) >= 2
+
+
+# (c) the committed file is what synthesis gives -----------------------------------------------------
+
+
+def test_synthesis_regenerates_the_committed_circuit_byte_for_byte(monkeypatch: pytest.MonkeyPatch) -> None:
+    # slow (about 25 s); the header records the command, so run it exactly as documented, from the root
+    monkeypatch.chdir(ROOT)
+    before = (ROOT / CIRCUIT).read_bytes()
+    code, out, err = run_cli("synth", SPEC, "--check")
+    assert code == 0, out + err
+    assert "models/opportunist/circuit.bvm is up to date" in out
+    assert (ROOT / CIRCUIT).read_bytes() == before  # --check never writes
+
+
+# (d) a tiny problem, solved and replayed --------------------------------------------------------------
+
+
+def tiny_copy(directory: Path, name: str) -> Path:
+    (directory / "spec").mkdir()
+    (directory / "models").mkdir()
+    spec = directory / "spec" / name
+    shutil.copyfile(SPECS / name, spec)
+    return spec
+
+
+def test_tiny_synthesis_is_sat_and_replays(tmp_path: Path) -> None:
+    spec = tiny_copy(tmp_path, "tiny.spec")
+    vehicle = load_for_synthesis(spec)
+    result = synthesize(vehicle, timeout_s=30)
+    assert result.status == "sat", result.reason
+    assert result.seconds < 5.0  # about 0.3 s on an idle machine; generous for a loaded CI
+    circuit = result.circuit
+    assert circuit is not None
+    assert [n.id for n in circuit.neurons] == ["X", "Y"]
+    # within the template
+    assert all(n.threshold is not None and 1 <= n.threshold <= 3 for n in circuit.neurons)
+    for s in circuit.synapses:
+        assert 1 <= s.magnitude <= 2 and 0 <= s.delay <= 1
+        assert (s.source, s.target) in {("bR", "X"), ("bL", "X"), ("X", "Y")}
+    # replayed in the interpreter, it reproduces every published cell
+    cells = published_cells(vehicle)
+    for scenario in ("RLA", "RLS", "LRA", "LRD"):
+        final = final_potentials(vehicle, circuit, scenario)
+        assert {n: final[n] for n in ("X", "Y")} == {n: cells[(scenario, n)] for n in ("X", "Y")}
+
+
+def test_tiny_synthesis_written_by_the_cli_then_checked(tmp_path: Path) -> None:
+    spec = tiny_copy(tmp_path, "tiny.spec")
+    code, out, err = run_cli("synth", str(spec))
+    assert code == 0, out + err
+    written = tmp_path / "models" / "tiny" / "circuit.bvm"
+    assert written.is_file()
+    code, out, err = run_cli("synth", str(spec), "--check")
+    assert code == 0 and "is up to date" in out
+    # the spec imports what was written: the checker agrees that every cell is reproduced
+    code, out, err = run_cli("check", str(spec), "--only", "table")
+    assert code == 0, out + err
+    assert out.count("proved    table/") == 4
+    # a hand edit is detected
+    written.write_text(written.read_text("utf-8").replace("threshold Y", "threshold  Y"), "utf-8")
+    code, out, err = run_cli("synth", str(spec), "--check")
+    assert code == 1 and "differs from what synthesis gives" in out
+
+
+def test_false_unsat_witness_is_real() -> None:
+    """The hand-made circuit in tests/specs/synth/false_unsat.spec does reproduce its table."""
+    vehicle = load_for_synthesis(SPECS / "false_unsat.spec")
+    s = lambda a, b, w: m.Synapse(a, b, m.SynapseKind.EXCITATORY, w, 0)  # noqa: E731
+    circuit = m.Circuit(
+        vehicle.circuit.sensors,
+        (m.Neuron("X", "horizontal", 3), m.Neuron("Y", "depth", 3)),
+        (s("bR", "X", 1), s("rng", "Y", 1), s("X", "Y", 1)),
+        vehicle.circuit.outputs,
+    )
+    cells = published_cells(vehicle)
+    for scenario in ("RLS", "RLA"):
+        final = final_potentials(vehicle, circuit, scenario)
+        assert {n: final[n] for n in ("X", "Y")} == {n: cells[(scenario, n)] for n in ("X", "Y")}
+
+
+# regression: synthesis used to report unsat with an empty core for a solvable problem
+def test_synthesis_does_not_report_unsat_when_a_circuit_exists(tmp_path: Path) -> None:
+    spec = tiny_copy(tmp_path, "false_unsat.spec")
+    result = synthesize(load_for_synthesis(spec), timeout_s=30)
+    assert result.status == "sat", (result.status, result.conflicts, result.reason)

@@ -1,0 +1,116 @@
+"""``bvverify sim SPEC --mate FILE -o DIR [--vehicle FILE] [--duration S] [--dt S]``.
+
+Wiring (in :mod:`verifier.cli`): ``add_sim_parser(sub)`` in ``_parser()`` and
+``"sim": run_sim`` in ``main()``'s handler table.  Errors are raised as
+:class:`verifier.errors.SpecError` (located) or ``verifier.cli.UsageError`` so that
+``main`` prints them and exits 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Any, TextIO
+
+__all__ = ["add_sim_parser", "run_sim"]
+
+DEFAULT_DT = 1.0
+MAX_TICKS = 5_000_000
+PROGRESS_MIN_TICKS = 50_000
+
+
+def add_sim_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``sim`` command to ``subparsers`` (from ``ArgumentParser.add_subparsers``)."""
+    sim = subparsers.add_parser(
+        "sim", help="closed-loop kinematic simulation against a scripted mate (evidence, not proof)",
+        description="Simulate the spec's circuit and wheel logic driving a differential-drive body against a "
+                    "scripted mate; write trajectory.csv, trajectory.png, trajectory.svg and metrics.json.")
+    sim.add_argument("spec")
+    sim.add_argument("--mate", required=True, metavar="FILE", help="the mate's path (a .mate file, models/mates/)")
+    sim.add_argument("-o", "--output", required=True, metavar="DIR", help="directory for the four output files")
+    sim.add_argument("--vehicle", metavar="FILE",
+                     help="the body (a .vehicle file; default models/vehicles/<vehicle name>.vehicle)")
+    sim.add_argument("--duration", type=float, metavar="S",
+                     help="simulated seconds (default: until the mate's script ends)")
+    sim.add_argument("--dt", type=float, default=DEFAULT_DT, metavar="S",
+                     help=f"control tick in seconds; the circuit's window is sampled within each tick "
+                          f"(default {DEFAULT_DT:g})")
+    return sim
+
+
+class _Progress:
+    """A one-line text progress bar on a TTY."""
+
+    def __init__(self, stream: TextIO):
+        self.stream = stream
+        self.last = -1
+
+    def __call__(self, done: int, total: int) -> None:
+        percent = 100 * done // total
+        if percent == self.last:
+            return
+        self.last = percent
+        filled = percent * 30 // 100
+        self.stream.write(f"\rsimulating [{'#' * filled}{'.' * (30 - filled)}] {percent:3d}% {done}/{total} ticks")
+        if done >= total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def run_sim(args: argparse.Namespace, out: TextIO) -> int:
+    """Run ``bvverify sim``; print a short summary to ``out``; return the exit code (0)."""
+    from verifier.cli import UsageError
+    from verifier.loader import display_path, load_spec
+    from verifier.sim.behaviour import claims_on, default_body_path
+    from verifier.sim.mate import load_mate
+    from verifier.sim.output import INSTALL_HINT, write_all
+    from verifier.sim.run import Controller, metrics, simulate_closed_loop
+    from verifier.sim.vehicle import load_body
+
+    if not (args.dt > 0 and math.isfinite(args.dt)):
+        raise UsageError("bvverify sim: error: --dt must be a positive number of seconds")
+    if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
+        raise UsageError("bvverify sim: error: --duration must be a positive number of seconds")
+    vehicle = load_spec(args.spec)
+    body = load_body(Path(args.vehicle) if args.vehicle else default_body_path(vehicle))
+    mate_path = load_mate(args.mate)
+    duration = args.duration if args.duration is not None else mate_path.duration
+    ticks = math.ceil(duration / args.dt - 1e-9)
+    if ticks > MAX_TICKS:
+        raise UsageError(f"bvverify sim: error: {ticks} ticks is more than the limit of {MAX_TICKS}; "
+                         f"raise --dt or lower --duration")
+    try:
+        import matplotlib  # noqa: F401  (fail before simulating, not after)
+    except ImportError:
+        raise UsageError(f"bvverify sim: error: {INSTALL_HINT}") from None
+    progress = _Progress(sys.stderr) if ticks >= PROGRESS_MIN_TICKS and sys.stderr.isatty() else None
+    started = time.perf_counter()
+    controller = Controller(vehicle)
+    trajectory = simulate_closed_loop(vehicle, body, mate_path, duration, args.dt, progress=progress,
+                                      controller=controller)
+    seconds = time.perf_counter() - started
+    figures = metrics(trajectory, mate_path)
+    written = write_all(trajectory, mate_path, figures, body.axle_length, Path(args.output))
+
+    out.write(f"simulated {vehicle.name} with body {body.file} against mate {mate_path.file}: "
+              f"{duration:g} s in {len(trajectory.ticks)} ticks of {args.dt:g} s ({seconds:.2f} s)\n")
+    actions = ", ".join(f"{name} {count}" for name, count in sorted(figures["actions"].items()))
+    out.write(f"  wheel actions: {actions}\n")
+    if figures["ambiguous_ticks"] or figures["none_ticks"]:
+        out.write(f"  logic ambiguous on {figures['ambiguous_ticks']} ticks, no action on {figures['none_ticks']}: "
+                  f"{trajectory.rule}\n")
+    out.write(f"  minimum distance {figures['min_distance']:.3f} m at t = {figures['time_of_min_distance']:g} s; "
+              f"mate never in view on {figures['mate_out_of_view_ticks']} ticks\n")
+    for name, phase in figures["phases"].items():
+        if not phase["ticks"]:
+            continue
+        out.write(f"  phase {name}: {phase['ticks']} ticks, mate radial {phase['mean_mate_radial_speed']:+.3f} m/s, "
+                  f"vehicle radial {phase['mean_vehicle_radial_speed']:+.3f} m/s, range rate "
+                  f"{phase['mean_range_rate']:+.3f} m/s, min distance {phase['min_distance']:.3f} m\n")
+    for obligation in claims_on(vehicle, trajectory, mate_path):
+        out.write(f"  {obligation.status.value:<8}  {obligation.id}  {obligation.message}\n")
+    out.write("wrote " + ", ".join(display_path(path) for path in written) + "\n")
+    return 0

@@ -1,0 +1,293 @@
+"""Scripted mate paths: the ``.mate`` file format and its geometry.
+
+A ``.mate`` file is a start pose followed by segments, one statement per line;
+``#`` starts a comment.  Units: metres, seconds, degrees; angles are
+counter-clockwise (positive = to the mate's left)::
+
+    start X Y HEADING                      # exactly once, before any segment
+    line DIST speed V       [phase NAME]   # straight ahead, DIST > 0 m at V > 0 m/s
+    arc RADIUS ANGLE speed V [phase NAME]  # circular arc of RADIUS > 0 m through ANGLE != 0
+                                           # degrees (positive turns left) at V m/s
+    turn ANGLE              [phase NAME]   # turn on the spot; takes no time
+    pause SECONDS           [phase NAME]   # stand still for SECONDS > 0
+
+A segment tagged ``phase NAME`` belongs to that phase (names may repeat; the
+metrics and the behaviour claims group ticks by phase); an untagged segment
+belongs to no phase.  ``approach`` and ``retreat`` are the phase names that
+:mod:`verifier.sim.behaviour` checks.  After its last segment the mate stands
+still at its final pose.  Errors are located (``file:line:col: error: ...``) and
+raised together as one :class:`SpecError`.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from verifier.errors import Diagnostic, SpecError
+from verifier.model import Span
+from verifier.sim.vehicle import Pose, read_text
+
+__all__ = ["MatePath", "Segment", "load_mate", "parse_mate"]
+
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_-]*\Z")
+
+# statement -> its number arguments (name, constraint); "speed" is a keyword before V
+_FORMS: dict[str, tuple[tuple[str, str], ...]] = {
+    "line": (("DIST", "positive"), ("speed", "keyword"), ("V", "positive")),
+    "arc": (("RADIUS", "positive"), ("ANGLE", "nonzero"), ("speed", "keyword"), ("V", "positive")),
+    "turn": (("ANGLE", "any"),),
+    "pause": (("SECONDS", "positive"),),
+    "start": (("X", "any"), ("Y", "any"), ("HEADING", "any")),
+}
+_USAGE = {
+    "line": "line DIST speed V [phase NAME]",
+    "arc": "arc RADIUS ANGLE speed V [phase NAME]",
+    "turn": "turn ANGLE [phase NAME]",
+    "pause": "pause SECONDS [phase NAME]",
+    "start": "start X Y HEADING",
+}
+
+
+@dataclass(frozen=True, slots=True)
+class Segment:
+    """One piece of the path, from ``t0`` to ``t1`` seconds, starting at ``pose0``."""
+
+    kind: str  # "line" | "arc" | "turn" | "pause"
+    t0: float
+    t1: float
+    pose0: Pose
+    speed: float  # m/s (0 for turn and pause)
+    radius: float  # arc only
+    sign: int  # arc: +1 left (counter-clockwise), -1 right; 0 otherwise
+    turn: float  # turn: radians
+    phase: str | None
+    span: Span | None = None
+
+    def pose(self, t: float) -> Pose:
+        x, y, h = self.pose0
+        if self.kind == "line":
+            s = self.speed * (t - self.t0)
+            return (x + s * math.cos(h), y + s * math.sin(h), h)
+        if self.kind == "arc":
+            sr = self.sign * self.radius
+            cx, cy = x - sr * math.sin(h), y + sr * math.cos(h)
+            nh = h + self.sign * self.speed * (t - self.t0) / self.radius
+            return (cx + sr * math.sin(nh), cy - sr * math.cos(nh), nh)
+        if self.kind == "turn":
+            return (x, y, h + self.turn)
+        return self.pose0
+
+    def velocity(self, t: float) -> tuple[float, float]:
+        if self.kind in ("line", "arc"):
+            h = self.pose(t)[2]
+            return (self.speed * math.cos(h), self.speed * math.sin(h))
+        return (0.0, 0.0)
+
+
+@dataclass(frozen=True, slots=True)
+class MatePath:
+    """A parsed mate script: poses, velocities and phases as functions of time."""
+
+    name: str
+    file: str
+    start: Pose
+    segments: tuple[Segment, ...]
+    """The segments that take time (turns are folded into the next segment's start pose)."""
+    starts: tuple[float, ...]
+    """``segments[k].t0``, for bisection."""
+    end: Pose
+    """The pose after the last statement (where the mate stands still)."""
+
+    @property
+    def duration(self) -> float:
+        """When the script ends (the mate stands still afterwards)."""
+        return self.segments[-1].t1 if self.segments else 0.0
+
+    @property
+    def phases(self) -> tuple[str, ...]:
+        """Phase names in order of first appearance."""
+        seen: dict[str, None] = {}
+        for segment in self.segments:
+            if segment.phase is not None:
+                seen.setdefault(segment.phase)
+        return tuple(seen)
+
+    def segment_at(self, t: float) -> Segment | None:
+        """The segment running at time ``t`` (``t0 <= t < t1``); None before 0 or after the end."""
+        if not self.segments or t < 0 or t >= self.duration:
+            return None
+        index = bisect.bisect_right(self.starts, t) - 1
+        return self.segments[max(index, 0)]
+
+    def pose_at(self, t: float) -> Pose:
+        """The mate's pose at time ``t`` (the start pose before 0, the end pose after the end)."""
+        segment = self.segment_at(t)
+        if segment is not None:
+            return segment.pose(t)
+        return self.start if t < 0 else self.end
+
+    def velocity_at(self, t: float) -> tuple[float, float]:
+        segment = self.segment_at(t)
+        return segment.velocity(t) if segment is not None else (0.0, 0.0)
+
+    def phase_at(self, t: float) -> str | None:
+        segment = self.segment_at(t)
+        return segment.phase if segment is not None else None
+
+    def positions(self, times: Sequence[float]) -> list[tuple[float, float]]:
+        """``(x, y)`` at each of ``times`` (non-decreasing), in one walk over the segments."""
+        return [(x, y) for x, y, _ in self.samples(times)[0]]
+
+    def samples(self, times: Sequence[float]) -> tuple[list[Pose], list[str | None]]:
+        """Pose and phase at each of ``times`` (non-decreasing), in one walk over the segments.
+
+        The same values as :meth:`pose_at` and :meth:`phase_at` for ``t >= 0``.
+        """
+        poses: list[Pose] = []
+        phases: list[str | None] = []
+        segments = self.segments
+        end = self.end
+        index = 0
+        count = len(segments)
+        for t in times:
+            while index < count and t >= segments[index].t1:
+                index += 1
+            if index >= count:
+                poses.append(end)
+                phases.append(None)
+            else:
+                segment = segments[index]
+                poses.append(segment.pose(t if t > segment.t0 else segment.t0))
+                phases.append(segment.phase)
+        return poses, phases
+
+
+def _words(line: str) -> list[tuple[str, int]]:
+    """The words of ``line`` with their 1-based columns."""
+    return [(match.group(), match.start() + 1) for match in re.finditer(r"\S+", line)]
+
+
+def parse_mate(text: str, shown: str) -> MatePath:
+    """Parse the text of a ``.mate`` file named ``shown`` (see the module docstring)."""
+    diagnostics: list[Diagnostic] = []
+    start: Pose | None = None
+    start_span: Span | None = None
+    pose: Pose = (0.0, 0.0, 0.0)
+    t = 0.0
+    segments: list[Segment] = []
+    for number, raw in enumerate(text.splitlines(), start=1):
+        words = _words(raw.split("#", 1)[0])
+        if not words:
+            continue
+        keyword, column = words[0]
+
+        def span_of(word: tuple[str, int], line: int = number) -> Span:
+            return Span(shown, line, word[1], line, word[1] + len(word[0]))
+
+        if keyword not in _FORMS:
+            diagnostics.append(Diagnostic(span_of(words[0]), f"unknown statement {keyword!r}",
+                                          ("expected one of: " + ", ".join(_USAGE.values()),)))
+            continue
+        form = _FORMS[keyword]
+        args = words[1:]
+        phase: str | None = None
+        if keyword != "start" and len(args) >= 2 and args[-2][0] == "phase":
+            name_word = args[-1]
+            if not _NAME.match(name_word[0]):
+                diagnostics.append(Diagnostic(span_of(name_word), f"bad phase name {name_word[0]!r}",
+                                              ("a phase name is a letter or '_' followed by letters, digits, "
+                                               "'_' or '-'",)))
+            phase = name_word[0]
+            args = args[:-2]
+        elif keyword != "start" and args and args[-1][0] == "phase":
+            diagnostics.append(Diagnostic(span_of(args[-1]), "'phase' needs a name"))
+            continue
+        if len(args) != len(form):
+            where = args[len(form)] if len(args) > len(form) else None
+            span = span_of(where) if where else Span(shown, number, len(raw.split("#", 1)[0].rstrip()) + 1)
+            problem = "too many words" if where else "missing arguments"
+            diagnostics.append(Diagnostic(span, f"{problem} for {keyword!r}", (f"usage: {_USAGE[keyword]}",)))
+            continue
+        values: list[float] = []
+        ok = True
+        for (arg_name, constraint), word in zip(form, args):
+            if constraint == "keyword":
+                if word[0] != arg_name:
+                    diagnostics.append(Diagnostic(span_of(word), f"expected {arg_name!r}, got {word[0]!r}",
+                                                  (f"usage: {_USAGE[keyword]}",)))
+                    ok = False
+                continue
+            try:
+                value = float(word[0])
+            except ValueError:
+                value = math.nan
+            if not math.isfinite(value):
+                diagnostics.append(Diagnostic(span_of(word), f"{arg_name} must be a number, got {word[0]!r}",
+                                              (f"usage: {_USAGE[keyword]}",)))
+                ok = False
+                continue
+            if constraint == "positive" and value <= 0:
+                diagnostics.append(Diagnostic(span_of(word), f"{arg_name} must be > 0, got {word[0]}"))
+                ok = False
+            elif constraint == "nonzero" and value == 0:
+                diagnostics.append(Diagnostic(span_of(word), f"{arg_name} must not be 0"))
+                ok = False
+            values.append(value)
+        if not ok:
+            continue
+        here = Span(shown, number, column, number, column + len(keyword))
+        if keyword == "start":
+            if start is not None:
+                diagnostics.append(Diagnostic(here, "duplicate 'start'", (f"first given at {start_span}",)))
+                continue
+            if segments:
+                diagnostics.append(Diagnostic(here, "'start' must come before every segment"))
+                continue
+            start = (values[0], values[1], math.radians(values[2]))
+            start_span = here
+            pose = start
+            continue
+        if start is None:
+            diagnostics.append(Diagnostic(here, f"{keyword!r} before 'start'",
+                                          ("the file must begin with: start X Y HEADING",)))
+            start = pose  # report once
+            start_span = here
+        if keyword == "turn":
+            pose = (pose[0], pose[1], pose[2] + math.radians(values[0]))
+            continue
+        if keyword == "line":
+            duration, segment = values[0] / values[1], dict(speed=values[1], radius=0.0, sign=0)
+        elif keyword == "arc":
+            radius, angle, speed = values
+            duration = radius * math.radians(abs(angle)) / speed
+            segment = dict(speed=speed, radius=radius, sign=1 if angle > 0 else -1)
+        else:
+            duration, segment = values[0], dict(speed=0.0, radius=0.0, sign=0)
+        piece = Segment(kind=keyword, t0=t, t1=t + duration, pose0=pose, turn=0.0, phase=phase, span=here,
+                        **segment)  # type: ignore[arg-type]
+        segments.append(piece)
+        t = piece.t1
+        pose = piece.pose(piece.t1)
+    if start is None and not diagnostics:
+        diagnostics.append(Diagnostic(Span(shown, 1, 1), "missing 'start X Y HEADING'"))
+    if start is not None and not segments and not diagnostics:
+        diagnostics.append(Diagnostic(start_span, "the path has no segment (line, arc or pause)"))
+    if diagnostics:
+        raise SpecError(diagnostics, {shown: text})
+    assert start is not None
+    return MatePath(name=Path(shown).stem, file=shown, start=start, segments=tuple(segments),
+                    starts=tuple(segment.t0 for segment in segments), end=pose)
+
+
+def load_mate(path: str | Path) -> MatePath:
+    """Read and parse a ``.mate`` file."""
+    from verifier.loader import display_path
+
+    file = Path(path)
+    shown = display_path(file)
+    return parse_mate(read_text(file, shown), shown)

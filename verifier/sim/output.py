@@ -1,0 +1,234 @@
+"""Writing a simulated run: ``trajectory.csv``, ``trajectory.png``, ``trajectory.svg``, ``metrics.json``.
+
+Every file is written atomically (a temporary file in the same directory, then
+:func:`os.replace`) and deterministically: the same run gives the same bytes (fixed
+float formatting; the figures have a fixed size, dpi, SVG hash salt and no dates).
+matplotlib is imported only inside :func:`write_figures`, with the Agg canvas.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from verifier.sim.mate import MatePath
+from verifier.sim.run import AMBIGUOUS, NONE, Trajectory
+from verifier.sim.vehicle import advance
+
+__all__ = ["CSV_COLUMNS", "csv_text", "metrics_text", "write_all", "write_atomically", "write_figures"]
+
+CSV_COLUMNS = ("tick", "time", "x", "y", "heading_deg", "mate_x", "mate_y", "mate_heading_deg", "phase",
+               "left", "right", "track", "outputs", "action", "candidates")
+FIGSIZE = (6.0, 6.0)  # inches
+DPI = 150
+VEHICLE_COLOUR = "#c0141c"  # red, as in the paper's figures
+MATE_COLOUR = "black"
+INSTALL_HINT = "bvverify sim needs matplotlib for its figures: pip install 'matplotlib>=3.7'"
+
+
+def write_atomically(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` so that a failure leaves any old file intact."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _f(value: float) -> str:
+    text = f"{value:.6f}"
+    return "0.000000" if text == "-0.000000" else text
+
+
+def _deg(radians: float) -> str:
+    degrees = math.degrees(radians) % 360.0
+    if degrees > 180.0:
+        degrees -= 360.0
+    return _f(degrees)
+
+
+def _track(track: tuple[tuple[str | None, int], ...]) -> str:
+    return " ".join(f"{sector}{level}" if sector is not None else "-" for sector, level in track)
+
+
+def csv_text(trajectory: Trajectory) -> str:
+    """One row per control tick (columns :data:`CSV_COLUMNS`); speeds are those during the tick."""
+    lines = [",".join(CSV_COLUMNS)]
+    for n, tick in enumerate(trajectory.ticks):
+        outputs = "".join("1" if value else "0" for value in tick.outputs)
+        lines.append(",".join((
+            str(n), _f(tick.time), _f(tick.pose[0]), _f(tick.pose[1]), _deg(tick.pose[2]),
+            _f(tick.mate[0]), _f(tick.mate[1]), _deg(tick.mate[2]), tick.phase or "",
+            _f(tick.left), _f(tick.right), _track(tick.track), outputs, f'"{tick.action}"',
+            '"' + " ".join(tick.candidates) + '"',
+        )))
+    return "\n".join(lines) + "\n"
+
+
+def _rounded(value: Any) -> Any:
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            return None
+        rounded = round(value, 6)
+        return 0.0 if rounded == 0 else rounded
+    if isinstance(value, dict):
+        return {str(key): _rounded(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_rounded(item) for item in value]
+    return value
+
+
+def metrics_text(figures: dict[str, Any]) -> str:
+    """``metrics.json``: sorted keys, floats rounded to 6 decimals."""
+    return json.dumps(_rounded(figures), sort_keys=True, indent=2, ensure_ascii=False) + "\n"
+
+
+def _vehicle_path(trajectory: Trajectory, axle: float, pieces: int = 4) -> tuple[list[float], list[float]]:
+    """The vehicle's path, each tick's exact arc drawn with ``pieces`` chords."""
+    xs: list[float] = []
+    ys: list[float] = []
+    dt = trajectory.dt
+    for tick in trajectory.ticks:
+        for k in range(pieces):
+            x, y, _ = advance(tick.pose, tick.left, tick.right, dt * k / pieces, axle)
+            xs.append(x)
+            ys.append(y)
+    xs.append(trajectory.end_pose[0])
+    ys.append(trajectory.end_pose[1])
+    return xs, ys
+
+
+def _arrows(ax: Any, xs: list[float], ys: list[float], colour: str, count: int = 5) -> None:
+    """Direction arrows at ``count`` evenly spaced points along the path (by arc length)."""
+    lengths = [0.0]
+    for k in range(1, len(xs)):
+        lengths.append(lengths[-1] + math.hypot(xs[k] - xs[k - 1], ys[k] - ys[k - 1]))
+    total = lengths[-1]
+    if total <= 1e-9:
+        return
+    index = 0
+    for j in range(1, count + 1):
+        target = total * j / (count + 1)
+        while index + 1 < len(lengths) and lengths[index + 1] < target:
+            index += 1
+        ahead = index + 1
+        while ahead + 1 < len(lengths) and lengths[ahead] - lengths[index] < total * 0.01:
+            ahead += 1
+        if ahead >= len(xs):
+            continue
+        ax.annotate("", xy=(xs[ahead], ys[ahead]), xytext=(xs[index], ys[index]),
+                    arrowprops={"arrowstyle": "-|>", "color": colour, "lw": 1.2, "mutation_scale": 13,
+                                "shrinkA": 0, "shrinkB": 0}, zorder=4)
+
+
+def _time_step(duration: float) -> float:
+    """A round interval giving about 4 to 10 time marks over ``duration``."""
+    for step in (1, 2, 5, 10, 20, 30, 60, 120, 300, 600, 1200, 3600):
+        if duration / step <= 10:
+            return float(step)
+    return duration / 10
+
+
+def write_figures(trajectory: Trajectory, mate_path: MatePath, axle: float, png: Path, svg: Path,
+                  title: str | None = None) -> None:
+    """Plot the two paths (vehicle red, mate black) and write them as PNG and SVG."""
+    try:
+        import matplotlib
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+        from matplotlib.lines import Line2D
+    except ImportError as error:
+        raise RuntimeError(INSTALL_HINT) from error
+
+    vx, vy = _vehicle_path(trajectory, axle)
+    steps = max(2, int(math.ceil(trajectory.end_time / 0.05)))
+    times = [trajectory.end_time * k / steps for k in range(steps + 1)]
+    mate_points = mate_path.positions(times)
+    mx = [p[0] for p in mate_points]
+    my = [p[1] for p in mate_points]
+
+    style: Any = {
+        "svg.hashsalt": "bvverify",
+        "svg.fonttype": "path",
+        "font.family": "DejaVu Sans",
+        "font.size": 9,
+        "axes.linewidth": 0.8,
+        "path.simplify": False,
+    }
+    with matplotlib.rc_context(style):
+        figure = Figure(figsize=FIGSIZE, dpi=DPI)
+        FigureCanvasAgg(figure)
+        ax = figure.add_subplot(1, 1, 1)
+        ax.plot(mx, my, color=MATE_COLOUR, lw=1.4, ls="-", zorder=2)
+        ax.plot(vx, vy, color=VEHICLE_COLOUR, lw=1.6, zorder=3)
+        _arrows(ax, mx, my, MATE_COLOUR)
+        _arrows(ax, vx, vy, VEHICLE_COLOUR)
+        ax.plot([mx[0]], [my[0]], "o", color=MATE_COLOUR, ms=6, zorder=5)
+        ax.plot([vx[0]], [vy[0]], "o", color=VEHICLE_COLOUR, ms=6, zorder=5)
+        ax.plot([mx[-1]], [my[-1]], "s", mfc="white", mec=MATE_COLOUR, mew=1.3, ms=6, zorder=5)
+        ax.plot([vx[-1]], [vy[-1]], "s", mfc="white", mec=VEHICLE_COLOUR, mew=1.3, ms=6, zorder=5)
+        # time marks: both agents' positions at the same instants, labelled in seconds
+        step = _time_step(trajectory.end_time)
+        per_tick = 4  # chords per tick in _vehicle_path
+        marks = [k * step for k in range(1, int(trajectory.end_time / step + 1e-9) + 1)
+                 if k * step < trajectory.end_time - 1e-9]
+        for t in marks:
+            index = min(len(vx) - 1, int(round(t / trajectory.dt * per_tick)))
+            mate_index = min(len(mx) - 1, int(round(t / trajectory.end_time * steps)))
+            for px, py, colour in ((vx[index], vy[index], VEHICLE_COLOUR), (mx[mate_index], my[mate_index],
+                                                                             MATE_COLOUR)):
+                ax.plot([px], [py], "o", color=colour, ms=2.8, zorder=5)
+                ax.annotate(f"{t:g}", (px, py), xytext=(4, 3), textcoords="offset points", fontsize=6.5,
+                            color=colour, zorder=6)
+        odd = [tick for tick in trajectory.ticks if tick.action in (AMBIGUOUS, NONE)]
+        if odd:
+            ax.plot([t.pose[0] for t in odd], [t.pose[1] for t in odd], "x", color="#e08000", ms=5, mew=1.2,
+                    zorder=6)
+        handles = [
+            Line2D([], [], color=VEHICLE_COLOUR, lw=1.6, label=f"vehicle ({trajectory.vehicle})"),
+            Line2D([], [], color=MATE_COLOUR, lw=1.4, label=f"mate ({mate_path.name})"),
+            Line2D([], [], ls="", marker="o", color="0.35", ms=6, label="start"),
+            Line2D([], [], ls="", marker="s", mfc="white", mec="0.35", mew=1.3, ms=6, label="end"),
+        ]
+        if marks:
+            handles.append(Line2D([], [], ls="", marker="o", color="0.35", ms=2.8, label=f"every {step:g} s"))
+        if odd:
+            handles.append(Line2D([], [], ls="", marker="x", color="#e08000", ms=5, mew=1.2,
+                                  label=f"logic ambiguous ({len(odd)} ticks)"))
+        ax.legend(handles=handles, loc="best", frameon=True, framealpha=0.9, edgecolor="0.7", fontsize=8)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.margins(0.08)
+        ax.grid(True, color="0.88", lw=0.6)
+        ax.set_axisbelow(True)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_title(title or f"{trajectory.vehicle} and mate '{mate_path.name}', "
+                              f"{trajectory.end_time:g} s, dt = {trajectory.dt:g} s")
+        figure.tight_layout()
+        for path, fmt, metadata in ((png, "png", {"Software": None}), (svg, "svg", {"Date": None})):
+            buffer = io.BytesIO()
+            figure.savefig(buffer, format=fmt, dpi=DPI, metadata=metadata)
+            write_atomically(path, buffer.getvalue())
+
+
+def write_all(trajectory: Trajectory, mate_path: MatePath, figures: dict[str, Any], axle: float,
+              directory: Path) -> list[Path]:
+    """Write the four files into ``directory``; return their paths."""
+    csv = directory / "trajectory.csv"
+    png = directory / "trajectory.png"
+    svg = directory / "trajectory.svg"
+    js = directory / "metrics.json"
+    write_atomically(csv, csv_text(trajectory).encode("utf-8"))
+    write_atomically(js, metrics_text(figures).encode("utf-8"))
+    write_figures(trajectory, mate_path, axle, png, svg)
+    return [csv, png, svg, js]

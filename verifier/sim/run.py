@@ -1,0 +1,278 @@
+"""The closed loop: perception -> circuit -> wheel logic -> wheel speeds -> kinematics.
+
+Per control tick ``n`` (``t_n = n dt``; ``W = stimulus.window``):
+
+1. the vehicle runs the whole tick at the wheel speeds ``(left_n, right_n)`` (the
+   pose advances by the exact arc, :func:`verifier.sim.vehicle.advance`);
+2. meanwhile the circuit's window is sampled: the mate at ``t_n + (k-1) dt/W``,
+   ``k = 1..W``, seen from the pose at ``t_n`` (:mod:`verifier.sim.perception`), gives a
+   track -> :func:`verifier.stimulus.sensor_inputs` -> :func:`verifier.semantics.simulate`
+   -> :func:`verifier.semantics.output_values` -> :func:`verifier.logic.select`;
+3. at the end of the tick the selected wheel action sets the speeds of tick ``n + 1``
+   (one tick of latency: the controller is causal).
+
+Rule when the logic does not give exactly one action: if several cases are selected
+(``ambiguous``, e.g. outputs 1001 under the published equation (1)) or none (``none``,
+no ``otherwise``), the wheel speeds are **kept unchanged** for the next tick.  The tick
+records ``ambiguous``/``none`` and every selected action; :func:`metrics` counts them.
+
+The circuit is compiled once, and the decision for a track (a pure function of it) is
+memoised: there are at most ``(1 + sectors * levels) ** W`` tracks.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from verifier.logic import output_map, select
+from verifier.model import Vehicle, WheelAction
+from verifier.semantics import compile_circuit, output_values, simulate
+from verifier.sim.mate import MatePath
+from verifier.sim.perception import make_perception, perceive, sample_offsets
+from verifier.sim.vehicle import Body, Pose, advance, apply_action
+from verifier.stimulus import Position, sensor_inputs
+
+__all__ = ["AMBIGUOUS", "NONE", "HOLD_RULE", "Decision", "Tick", "Trajectory", "Controller", "metrics",
+           "simulate_closed_loop", "tick_figures"]
+
+AMBIGUOUS = "ambiguous"
+NONE = "none"
+HOLD_RULE = "several actions selected (ambiguous) or none selected: wheel speeds kept unchanged"
+
+
+@dataclass(frozen=True, slots=True)
+class Decision:
+    """What the circuit and the logic make of one window's track."""
+
+    outputs: tuple[bool, ...]
+    action: str
+    """The wheel action as text, or ``ambiguous`` / ``none``."""
+    candidates: tuple[str, ...]
+    """Every action the logic selected (several when ambiguous)."""
+    wheel: WheelAction | None
+    """The action applied, or None (speeds kept)."""
+
+
+@dataclass(frozen=True, slots=True)
+class Tick:
+    """One control tick: the state at its start and what was decided during it."""
+
+    time: float
+    pose: Pose
+    mate: Pose
+    left: float
+    right: float
+    """Wheel speeds during this tick."""
+    phase: str | None
+    """The mate's phase at ``time``."""
+    track: tuple[Position, ...]
+    outputs: tuple[bool, ...]
+    action: str
+    candidates: tuple[str, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class Trajectory:
+    vehicle: str
+    body: str
+    mate: str
+    dt: float
+    window: int
+    output_names: tuple[str, ...]
+    ticks: tuple[Tick, ...]
+    end_time: float
+    end_pose: Pose
+    end_mate: Pose
+    rule: str = HOLD_RULE
+
+
+class Controller:
+    """The spec's circuit and wheel logic as a memoised function of a track."""
+
+    def __init__(self, vehicle: Vehicle):
+        if vehicle.stimulus is None:
+            from verifier.errors import Diagnostic, SpecError
+
+            raise SpecError([Diagnostic(vehicle.span, "simulation needs a stimulus model (import one)")])
+        self.vehicle = vehicle
+        self.stimulus = vehicle.stimulus
+        self.compiled = compile_circuit(vehicle.circuit)
+        self.cache: dict[tuple[Position, ...], Decision] = {}
+
+    def decide(self, track: tuple[Position, ...]) -> Decision:
+        decision = self.cache.get(track)
+        if decision is None:
+            decision = self._decide(track)
+            self.cache[track] = decision
+        return decision
+
+    def _decide(self, track: tuple[Position, ...]) -> Decision:
+        compiled = self.compiled
+        inputs = sensor_inputs(self.stimulus, self.vehicle.circuit, track)
+        run = simulate(compiled, inputs, self.stimulus.window)
+        outputs = output_values(compiled, run)
+        cases = select(self.vehicle.actuation, output_map(compiled.outputs, outputs))
+        candidates = tuple(str(case.action) for case in cases)
+        if len(cases) == 1:
+            return Decision(outputs, candidates[0], candidates, cases[0].action)
+        return Decision(outputs, AMBIGUOUS if cases else NONE, candidates, None)
+
+
+def simulate_closed_loop(vehicle_spec: Vehicle, body: Body, mate_path: MatePath, duration: float, dt: float,
+                         progress: Callable[[int, int], None] | None = None,
+                         controller: Controller | None = None) -> Trajectory:
+    """Simulate ``duration`` seconds in ticks of ``dt``; deterministic (no randomness, no clock).
+
+    The number of ticks is ``ceil(duration / dt)`` (a duration within 1e-9 of a multiple of
+    ``dt`` counts as that multiple).  ``progress(done, total)`` is called every 1000 ticks.
+    """
+    if not (dt > 0 and math.isfinite(dt)):
+        raise ValueError(f"dt must be a positive number of seconds, got {dt}")
+    if not (duration > 0 and math.isfinite(duration)):
+        raise ValueError(f"duration must be a positive number of seconds, got {duration}")
+    controller = controller or Controller(vehicle_spec)
+    perception = make_perception(body, controller.stimulus)
+    window = perception.window
+    count = max(1, math.ceil(duration / dt - 1e-9))
+    offsets = sample_offsets(dt, window)
+    times = [n * dt + offset for n in range(count) for offset in offsets]
+    samples, phases = mate_path.samples(times)
+    points = [(x, y) for x, y, _ in samples]
+    decide = controller.decide
+    pose: Pose = body.start
+    left, right = body.initial_left, body.initial_right
+    axle = body.axle_length
+    ticks: list[Tick] = []
+    append = ticks.append
+    for n in range(count):
+        t = n * dt
+        base = n * window
+        track = tuple(perceive(perception, pose, x, y) for x, y in points[base:base + window])
+        decision = decide(track)
+        append(Tick(t, pose, samples[base], left, right, phases[base], track, decision.outputs,
+                    decision.action, decision.candidates))
+        pose = advance(pose, left, right, dt, axle)
+        if decision.wheel is not None:
+            left, right = apply_action(left, right, decision.wheel, body)
+        if progress is not None and (n + 1) % 1000 == 0:
+            progress(n + 1, count)
+    end_time = count * dt
+    if progress is not None:
+        progress(count, count)
+    return Trajectory(
+        vehicle=vehicle_spec.name,
+        body=body.file or body.name,
+        mate=mate_path.file or mate_path.name,
+        dt=dt,
+        window=window,
+        output_names=controller.compiled.outputs,
+        ticks=tuple(ticks),
+        end_time=end_time,
+        end_pose=pose,
+        end_mate=mate_path.pose_at(end_time),
+    )
+
+
+def _mean(values: list[float]) -> float | None:
+    return math.fsum(values) / len(values) if values else None
+
+
+def tick_figures(trajectory: Trajectory, mate_path: MatePath) -> list[dict[str, Any]]:
+    """Per tick ``n`` (at ``t_n``), with vehicle position ``p``, mate position ``m``, distance
+    ``d = |m - p|`` and unit vector ``e = (m - p) / d`` (vehicle -> mate):
+
+    * ``mate_radial_speed = u_mate . e``: the mate's own velocity along the line
+      (positive: the mate moves away from the vehicle; negative: it approaches);
+    * ``vehicle_radial_speed = -u_vehicle . e`` with ``u_vehicle = (left + right)/2 *
+      (cos h, sin h)``: positive when the vehicle moves away from the mate (escapes),
+      negative when it moves toward it (follows);
+    * ``range_rate = (d_{n+1} - d_n) / dt``: the measured change of distance over the tick
+      (``d(distance)/dt``; to first order the sum of the two radial speeds);
+    * ``vehicle_speed = |left + right| / 2`` and ``mate_speed = |u_mate|``.
+    """
+    ticks = trajectory.ticks
+    dt = trajectory.dt
+    rows: list[dict[str, Any]] = []
+    for n, tick in enumerate(ticks):
+        px, py, heading = tick.pose
+        mx, my = tick.mate[0], tick.mate[1]
+        dx, dy = mx - px, my - py
+        distance = math.hypot(dx, dy)
+        ex, ey = (dx / distance, dy / distance) if distance > 0 else (0.0, 0.0)
+        ux, uy = mate_path.velocity_at(tick.time)
+        speed = 0.5 * (tick.left + tick.right)
+        if n + 1 < len(ticks):
+            nxt_pose, nxt_mate = ticks[n + 1].pose, ticks[n + 1].mate
+        else:
+            nxt_pose, nxt_mate = trajectory.end_pose, trajectory.end_mate
+        next_distance = math.hypot(nxt_mate[0] - nxt_pose[0], nxt_mate[1] - nxt_pose[1])
+        rows.append({
+            "time": tick.time,
+            "phase": tick.phase,
+            "distance": distance,
+            "mate_radial_speed": ux * ex + uy * ey,
+            "vehicle_radial_speed": -(speed * math.cos(heading) * ex + speed * math.sin(heading) * ey),
+            "range_rate": (next_distance - distance) / dt,
+            "vehicle_speed": abs(speed),
+            "mate_speed": math.hypot(ux, uy),
+            "action": tick.action,
+        })
+    return rows
+
+
+def metrics(trajectory: Trajectory, mate_path: MatePath) -> dict[str, Any]:
+    """Figures of a run, overall and per mate phase (quantities: :func:`tick_figures`).
+
+    Per phase (the ticks whose ``t_n`` lies in a segment with that phase tag, all its
+    occurrences together): the mean of each per-tick quantity, ``speed_ratio = mean
+    vehicle_speed / |mean mate_radial_speed|`` (None when the latter is 0), the minimum
+    distance and when, and the ambiguous / none ticks.  Overall: the same over every tick,
+    the minimum distance, counts of each action and of ticks with the mate never in view.
+    """
+    ticks = trajectory.ticks
+    dt = trajectory.dt
+    rows = tick_figures(trajectory, mate_path)
+
+    def summary(selected: list[dict[str, Any]]) -> dict[str, Any]:
+        if not selected:
+            return {"ticks": 0}
+        closest = min(selected, key=lambda row: (row["distance"], row["time"]))
+        result: dict[str, Any] = {
+            "ticks": len(selected),
+            "seconds": len(selected) * dt,
+            "min_distance": closest["distance"],
+            "time_of_min_distance": closest["time"],
+            "ambiguous_ticks": sum(1 for row in selected if row["action"] == AMBIGUOUS),
+            "none_ticks": sum(1 for row in selected if row["action"] == NONE),
+        }
+        for key in ("mate_radial_speed", "vehicle_radial_speed", "range_rate", "vehicle_speed", "mate_speed"):
+            result[f"mean_{key}"] = _mean([row[key] for row in selected])
+        radial = result["mean_mate_radial_speed"]
+        result["speed_ratio"] = result["mean_vehicle_speed"] / abs(radial) if radial else None
+        return result
+
+    phases = {name: summary([row for row in rows if row["phase"] == name]) for name in mate_path.phases}
+    overall = summary(rows)
+    actions: dict[str, int] = {}
+    for tick in ticks:
+        actions[tick.action] = actions.get(tick.action, 0) + 1
+    return {
+        "vehicle": trajectory.vehicle,
+        "body": trajectory.body,
+        "mate": trajectory.mate,
+        "dt": dt,
+        "duration": trajectory.end_time,
+        "ticks": len(ticks),
+        "ambiguous_ticks": overall.get("ambiguous_ticks", 0),
+        "none_ticks": overall.get("none_ticks", 0),
+        "ambiguity_rule": trajectory.rule,
+        "actions": actions,
+        "mate_out_of_view_ticks": sum(1 for tick in ticks if all(s is None for s, _ in tick.track)),
+        "min_distance": overall.get("min_distance"),
+        "time_of_min_distance": overall.get("time_of_min_distance"),
+        "overall": overall,
+        "phases": phases,
+    }

@@ -1,0 +1,240 @@
+"""The differential-drive body of a vehicle and its ``.vehicle`` file.
+
+Kinematics.  Pose ``(x, y, heading)`` with the heading in radians, counter-clockwise
+from +x.  Wheel speeds ``left``, ``right`` (m/s) are held constant over a control
+tick of ``dt`` seconds, so the motion over a tick is an arc of a circle and is
+integrated **exactly** (the unicycle arc, not forward Euler)::
+
+    v = (left + right) / 2          omega = (right - left) / axle_length
+    omega == 0:  x += v dt cos(h),  y += v dt sin(h)
+    otherwise:   x += v/omega (sin(h + omega dt) - sin(h)),
+                 y -= v/omega (cos(h + omega dt) - cos(h)),  h += omega dt
+
+Actuation.  A wheel action ``(L+,R-)`` changes each wheel speed by ``+speed_step`` or
+``-speed_step`` and clips it to ``[-max_speed, max_speed]`` (reversing is allowed).
+
+File format (``models/vehicles/*.vehicle``): one ``key = value`` per line, ``#``
+starts a comment, blank lines are ignored.  Every key of :data:`KEYS` is required,
+none may repeat, no other key is accepted; errors are located
+(``file:line:col: error: ...``) and raised together as one :class:`SpecError`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from verifier.errors import Diagnostic, SpecError
+from verifier.model import Span, WheelAction
+
+__all__ = [
+    "KEYS",
+    "Body",
+    "Pose",
+    "advance",
+    "apply_action",
+    "load_body",
+    "parse_body",
+    "read_text",
+]
+
+Pose = tuple[float, float, float]
+"""``(x, y, heading)``: metres, metres, radians counter-clockwise from +x."""
+
+KEYS: dict[str, str] = {
+    "axle_length": "m, > 0",
+    "max_speed": "m/s, > 0",
+    "speed_step": "m/s per tick, > 0",
+    "initial_left": "m/s, within [-max_speed, max_speed]",
+    "initial_right": "m/s, within [-max_speed, max_speed]",
+    "start_x": "m",
+    "start_y": "m",
+    "start_heading": "degrees",
+    "field_of_view": "degrees, in (0, 360]",
+    "proximity_radii": "m, increasing positive numbers, near to far",
+}
+
+
+@dataclass(frozen=True, slots=True)
+class Body:
+    """Kinematic and perception parameters of one vehicle (all SI, angles in radians)."""
+
+    name: str
+    axle_length: float
+    max_speed: float
+    speed_step: float
+    initial_left: float
+    initial_right: float
+    start: Pose
+    field_of_view: float
+    proximity_radii: tuple[float, ...]
+    """Near to far: ``d <= radii[0]`` is the top level, ``d > radii[-1]`` is out of view."""
+    file: str = ""
+    radii_span: Span | None = None
+
+
+def advance(pose: Pose, left: float, right: float, dt: float, axle: float) -> Pose:
+    """The pose after ``dt`` seconds at constant wheel speeds (exact arc)."""
+    x, y, heading = pose
+    v = 0.5 * (left + right)
+    omega = (right - left) / axle
+    turn = omega * dt
+    if abs(turn) < 1e-12:
+        return (x + v * dt * math.cos(heading), y + v * dt * math.sin(heading), heading)
+    radius = v / omega
+    new_heading = heading + turn
+    return (
+        x + radius * (math.sin(new_heading) - math.sin(heading)),
+        y - radius * (math.cos(new_heading) - math.cos(heading)),
+        new_heading,
+    )
+
+
+def apply_action(left: float, right: float, action: WheelAction, body: Body) -> tuple[float, float]:
+    """Wheel speeds after one action: each wheel +-speed_step, clipped to +-max_speed."""
+    step, top = body.speed_step, body.max_speed
+    left += step if action.left == "+" else -step
+    right += step if action.right == "+" else -step
+    return (min(top, max(-top, left)), min(top, max(-top, right)))
+
+
+def read_text(path: Path, shown: str) -> str:
+    """A small text file, or a located :class:`SpecError` saying why it cannot be read."""
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise SpecError([Diagnostic(None, f"{shown}: no such file")]) from None
+    except IsADirectoryError:
+        raise SpecError([Diagnostic(None, f"{shown}: is a directory")]) from None
+    except OSError as error:
+        raise SpecError([Diagnostic(None, f"{shown}: cannot read: {error.strerror}")]) from None
+    if len(data) > 1_000_000:
+        raise SpecError([Diagnostic(Span(shown, 1, 1), "file is larger than the limit of 1000000 bytes")])
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        line = data[: error.start].count(b"\n") + 1
+        column = error.start - (data.rfind(b"\n", 0, error.start) + 1) + 1
+        text = data.decode("utf-8", errors="replace")
+        raise SpecError([Diagnostic(Span(shown, line, column), "the file is not valid UTF-8")], {shown: text}) from None
+
+
+def _number(text: str, span: Span, diagnostics: list[Diagnostic]) -> float | None:
+    try:
+        value = float(text)
+    except ValueError:
+        diagnostics.append(Diagnostic(span, f"expected a number, got {text!r}"))
+        return None
+    if not math.isfinite(value):
+        diagnostics.append(Diagnostic(span, f"expected a finite number, got {text!r}"))
+        return None
+    return value
+
+
+def parse_body(text: str, shown: str) -> Body:
+    """Parse the text of a ``.vehicle`` file named ``shown`` (see the module docstring)."""
+    diagnostics: list[Diagnostic] = []
+    values: dict[str, tuple[str, Span, Span]] = {}  # key -> (raw value, key span, value span)
+    for number, raw in enumerate(text.splitlines(), start=1):
+        body = raw.split("#", 1)[0].rstrip()
+        if not body.strip():
+            continue
+        indent = len(body) - len(body.lstrip())
+        if "=" not in body:
+            diagnostics.append(Diagnostic(Span(shown, number, indent + 1, number, len(body) + 1),
+                                          "expected 'key = value'"))
+            continue
+        key_text, value_text = body.split("=", 1)
+        key = key_text.strip()
+        key_span = Span(shown, number, indent + 1, number, indent + 1 + len(key))
+        value_col = len(key_text) + 1 + (len(value_text) - len(value_text.lstrip())) + 1
+        value = value_text.strip()
+        value_span = Span(shown, number, value_col, number, value_col + len(value))
+        if not key:
+            diagnostics.append(Diagnostic(key_span, "missing key before '='"))
+            continue
+        if key not in KEYS:
+            diagnostics.append(Diagnostic(key_span, f"unknown key {key!r}",
+                                          (f"known keys: {', '.join(KEYS)}",)))
+            continue
+        if key in values:
+            diagnostics.append(Diagnostic(key_span, f"duplicate key {key!r}",
+                                          (f"first given at {values[key][1]}",)))
+            continue
+        if not value:
+            diagnostics.append(Diagnostic(Span(shown, number, len(body) + 1), f"missing value for {key!r}"))
+            continue
+        values[key] = (value, key_span, value_span)
+
+    end = Span(shown, max(1, len(text.splitlines())), 1)
+    for key in KEYS:
+        if key not in values and not any(d.message == f"missing value for {key!r}" for d in diagnostics):
+            diagnostics.append(Diagnostic(end, f"missing key {key!r} ({KEYS[key]})"))
+
+    numbers: dict[str, float] = {}
+    for key, (value, _key_span, span) in values.items():
+        if key == "proximity_radii":
+            continue
+        number = _number(value, span, diagnostics)
+        if number is not None:
+            numbers[key] = number
+
+    def positive(key: str) -> None:
+        if key in numbers and numbers[key] <= 0:
+            diagnostics.append(Diagnostic(values[key][2], f"{key} must be > 0, got {values[key][0]}"))
+
+    for key in ("axle_length", "max_speed", "speed_step"):
+        positive(key)
+    for key in ("initial_left", "initial_right"):
+        top = numbers.get("max_speed")
+        if key in numbers and top is not None and abs(numbers[key]) > top:
+            diagnostics.append(Diagnostic(values[key][2], f"{key} {values[key][0]} is outside [-max_speed, max_speed]"))
+    if "field_of_view" in numbers and not 0 < numbers["field_of_view"] <= 360:
+        diagnostics.append(Diagnostic(values["field_of_view"][2], "field_of_view must be in (0, 360] degrees"))
+
+    radii: list[float] = []
+    radii_span: Span | None = None
+    if "proximity_radii" in values:
+        value, _key_span, radii_span = values["proximity_radii"]
+        column = radii_span.column
+        line = radii_span.line
+        offset = 0
+        for word in value.split():
+            start = value.index(word, offset)
+            offset = start + len(word)
+            span = Span(shown, line, column + start, line, column + offset)
+            number = _number(word, span, diagnostics)
+            if number is None:
+                continue
+            if number <= 0:
+                diagnostics.append(Diagnostic(span, f"a proximity radius must be > 0, got {word}"))
+            elif radii and number <= radii[-1]:
+                diagnostics.append(Diagnostic(span, f"proximity radii must increase (near to far): {word} after "
+                                                    f"{radii[-1]:g}"))
+            radii.append(number)
+
+    if diagnostics:
+        raise SpecError(diagnostics, {shown: text})
+    return Body(
+        name=Path(shown).stem,
+        axle_length=numbers["axle_length"],
+        max_speed=numbers["max_speed"],
+        speed_step=numbers["speed_step"],
+        initial_left=numbers["initial_left"],
+        initial_right=numbers["initial_right"],
+        start=(numbers["start_x"], numbers["start_y"], math.radians(numbers["start_heading"])),
+        field_of_view=math.radians(numbers["field_of_view"]),
+        proximity_radii=tuple(radii),
+        file=shown,
+        radii_span=radii_span,
+    )
+
+
+def load_body(path: str | Path) -> Body:
+    """Read and parse a ``.vehicle`` file."""
+    from verifier.loader import display_path
+
+    file = Path(path)
+    shown = display_path(file)
+    return parse_body(read_text(file, shown), shown)
