@@ -27,6 +27,9 @@ note circuit "Fig. 2 (the circuit) did not survive; only its caption and Table 1
   `bvverify synth spec/opportunist.spec` (z3) under the synth template at the end of this
   file, so that the circuit reproduces every neuron cell of Table 1 under the semantics of
   spec/SEMANTICS.md.  They are written to models/opportunist/circuit.bvm."
+note figures "Figs. 5-7 (suspicious dynamics, following, wandering) did not survive either.
+  The mate scripts in models/mates/ reconstruct the motions their captions and Section IV
+  describe; the simulation body in models/vehicles/opportunist.vehicle is an assumption."
 note stimulus "The stimulus model (models/stimulus/crossing.bvm) is reconstructed too: the
   paper names the scenarios but not the sensor coding.  With binary bearing input and the
   two modules isolated no circuit reproduces Table 1 (bvverify synth proves it unsat);
@@ -53,6 +56,12 @@ behaviour {
   scenario LRD { motion left_to_right distancing  action (L+,R-)  exercises PERCEIVE, FOLLOW, CAUTIOUS }
   scenario LRS { motion left_to_right straight    action (L+,R-)  exercises PERCEIVE, FOLLOW }
   scenario LRA { motion left_to_right approaching action (L-,R-)  exercises PERCEIVE, RETREAT }
+
+  # Section IV's two quantitative claims, checked by simulating the closed loop on the mate
+  # motions of Figs. 5-7 (reconstructed scripts; the figures themselves are lost).
+  simulate "models/mates/suspicious.mate"
+  simulate "models/mates/following.mate"
+  simulate "models/mates/wandering.mate"
 }
 
 # Phase 2: behaviour partitioning ----------------------------------------------------

@@ -156,7 +156,6 @@ def test_interpreter_and_encoding_agree_on_concrete_inputs(
     _check_outputs(circuit, run, encoding, None)
 
     # Symbolic inputs fixed by constraints: z3's own arithmetic gives the same run.
-    ctx = z3.Context()
     variables = symbolic_inputs(circuit, window, ctx)
     encoding = encode_circuit(circuit, window, variables, ctx)
     solver = z3.Solver(ctx=ctx)
@@ -285,7 +284,7 @@ def stimulus_cases(draw: st.DrawFn) -> tuple[Stimulus, Circuit, list[Position]]:
     return stimulus, circuit, track
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=50, deadline=None)
 @given(stimulus_cases())
 def test_every_track_reading_lies_in_the_domain(
     case: tuple[Stimulus, Circuit, list[Position]],

@@ -112,7 +112,7 @@ def vehicle() -> m.Vehicle:
 
 def test_published_statuses_exactly(published: tuple[int, dict[str, Any]]) -> None:
     code, document = published
-    smt = {k: v for k, v in statuses(document).items() if not k.startswith("trace/")}
+    smt = {k: v for k, v in statuses(document).items() if not k.startswith(("trace/", "behaviour/"))}
     expected = {f"table/{s}": "proved" for s in SCENARIOS}
     expected |= {"table/RLA": "violated", "table/LRA": "violated"}
     expected |= {f"action/{s}": "proved" for s in SCENARIOS}
@@ -120,7 +120,13 @@ def test_published_statuses_exactly(published: tuple[int, dict[str, Any]]) -> No
     expected |= {"determinism": "violated", "realizability": "violated", "coverage": "proved"}
     assert smt == expected
     assert all(v == "proved" for k, v in statuses(document).items() if k.startswith("trace/"))
-    assert document["summary"] == {"proved": 20, "violated": 6, "unknown": 0}
+    behaviour = {k: v for k, v in statuses(document).items() if k.startswith("behaviour/")}
+    # simulation on the declared Fig. 5-7 motions: the vehicle never backs off the approaching mate
+    assert behaviour == {"behaviour/escape-faster/suspicious": "violated",
+                         "behaviour/follow-slower/suspicious": "unknown",
+                         "behaviour/escape-faster/following": "unknown",
+                         "behaviour/follow-slower/following": "proved"}
+    assert document["summary"] == {"proved": 21, "violated": 7, "unknown": 2}
     assert_summary_counts_statuses(document)
     assert code == 1
 
@@ -440,9 +446,13 @@ def test_unknown_everywhere_on_an_all_proved_spec_exits_3(tmp_path: Path, monkey
     assert_summary_counts_statuses(document)
 
 
+SMT_KINDS = ("table", "action", "determinism", "realizability", "coverage")
+
+
 def test_unknown_everywhere_on_the_published_spec_exits_3(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(checks.z3.Solver, "check", always_unknown)
-    code, document = check_json(PUBLISHED)
+    # behaviour obligations come from simulation, not from the solver: leave them out here
+    code, document = check_json(PUBLISHED, *[f"--only={k}" for k in ("trace", *SMT_KINDS)])
     assert document["summary"]["violated"] == 0
     assert all(o["status"] == "unknown" for o in document["obligations"] if o["kind"] != "trace")
     assert code == 3
@@ -462,7 +472,7 @@ def test_a_solver_that_cannot_prove_proves_nothing(published: tuple[int, dict[st
     code, document = check_json(PUBLISHED)
     real = statuses(published[1])
     for o in document["obligations"]:
-        if o["kind"] == "trace":
+        if o["kind"] in ("trace", "behaviour"):  # not solver verdicts
             continue
         assert o["status"] != "proved", o["id"]
         # a violation needs only a model, so the violations found with a sound solver are all still found

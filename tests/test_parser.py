@@ -482,3 +482,14 @@ def test_readme_holds_the_grammar_verbatim() -> None:
     readme = (REPO / "spec" / "README.md").read_text("utf-8")
     grammar = importlib.resources.files("verifier").joinpath("grammar.lark").read_text("utf-8")
     assert f"```lark\n{grammar}```\n" in readme
+
+
+def test_regression_threshold_statement_after_a_neuron_without_threshold() -> None:
+    # found by the from_lark property: `neuron A` followed by a threshold statement used to be
+    # read as an inline threshold missing its number (an LALR shift/reduce choice)
+    from verifier.parser import NeuronDecl, ThresholdDecl, parse_text
+
+    parsed = parse_text("circuit { neuron A\n  set threshold A 2\n  neuron B in p threshold 3 }", "t.spec")
+    items = parsed.declarations[0].items  # type: ignore[union-attr]
+    assert [type(i) for i in items] == [NeuronDecl, ThresholdDecl, NeuronDecl]
+    assert items[0].threshold is None and items[1].value == 2 and items[2].threshold[0] == 3

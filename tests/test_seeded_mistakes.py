@@ -29,7 +29,8 @@ ROOT = Path(__file__).resolve().parent.parent
 SPEC = "spec/opportunist.spec"
 CIRCUIT = "models/opportunist/circuit.bvm"
 STIMULUS = "models/stimulus/crossing.bvm"
-FILES = (SPEC, CIRCUIT, STIMULUS)
+FILES = (SPEC, CIRCUIT, STIMULUS, "models/vehicles/opportunist.vehicle", "models/mates/suspicious.mate",
+         "models/mates/following.mate", "models/mates/wandering.mate")
 SCENARIOS = ("RLD", "RLS", "RLA", "LRD", "LRS", "LRA")
 
 
@@ -119,8 +120,9 @@ def baseline(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
 def test_the_copied_baseline_has_the_published_verdicts(baseline: dict[str, Any]) -> None:
     s = statuses(baseline)
     violated = {k for k, v in s.items() if v == "violated"}
-    assert violated == {"table/RLA", "table/LRA", "action/RLD", "action/LRD", "determinism", "realizability"}
-    assert all(v in ("proved", "violated") for v in s.values())
+    assert violated == {"table/RLA", "table/LRA", "action/RLD", "action/LRD", "determinism", "realizability",
+                        "behaviour/escape-faster/suspicious"}
+    assert all(v in ("proved", "violated") for k, v in s.items() if not k.startswith("behaviour/"))
 
 
 # (a) one synapse's sign flipped -------------------------------------------------------------------
@@ -156,7 +158,7 @@ def test_flipping_an_inhibitory_synapse_breaks_the_tables_it_feeds(tmp_path: Pat
 
 
 def test_lowering_the_threshold_of_B_breaks_table_RLS(tmp_path: Path, baseline: dict[str, Any]) -> None:
-    code, document = mutated(tmp_path, CIRCUIT, "  threshold B 3\n", "  threshold B 1\n")
+    code, document = mutated(tmp_path, CIRCUIT, "  set threshold B 3\n", "  set threshold B 1\n")
     assert statuses(baseline)["table/RLS"] == "proved"
     o = by_id(document)["table/RLS"]
     assert o["status"] == "violated"
@@ -167,7 +169,7 @@ def test_lowering_the_threshold_of_B_breaks_table_RLS(tmp_path: Path, baseline: 
 
 
 def test_raising_the_threshold_of_4_breaks_the_distancing_rows(tmp_path: Path, baseline: dict[str, Any]) -> None:
-    code, document = mutated(tmp_path, CIRCUIT, "  threshold 4 1\n", "  threshold 4 2\n")
+    code, document = mutated(tmp_path, CIRCUIT, "  set threshold 4 1\n", "  set threshold 4 2\n")
     for scenario in ("RLD", "LRD", "LRS"):
         assert statuses(baseline)[f"table/{scenario}"] == "proved"
         assert statuses(document)[f"table/{scenario}"] == "violated"

@@ -265,6 +265,7 @@ CHAIN = circuit(
 def test_zero_delay_chain_is_evaluated_in_topological_order(execute: Execute) -> None:
     assert evaluation_order(CHAIN) == ("a", "b", "c")
     run = execute(CHAIN, {"s": [1, 0]}, 2)
+    assert list(run.potentials) == ["c", "b", "a"]  # reported in listing order
     for name in "abc":
         assert run.spikes[name] == (True, False)
 

@@ -54,8 +54,10 @@ def _parser() -> argparse.ArgumentParser:
     check.add_argument("-v", "--verbose", action="store_true", help="show every counterexample step by step")
     check.add_argument("--timeout", type=float, default=10.0, metavar="SECONDS",
                        help="time limit per solver query (default 10); a limit reached gives 'unknown'")
+    check.add_argument("--junit", metavar="FILE", help="also write the results as JUnit XML (one testcase per obligation)")
+    check.add_argument("--sarif", metavar="FILE", help="also write the results as SARIF 2.1.0, located at the spec lines")
     check.add_argument("--only", action="append", metavar="KIND",
-                       choices=["trace", "table", "action", "determinism", "realizability", "coverage"],
+                       choices=["trace", "table", "action", "determinism", "realizability", "coverage", "behaviour"],
                        help="check only obligations of this kind (repeatable)")
 
     trace = sub.add_parser("trace", help="impact analysis: what an item depends on and what depends on it")
@@ -71,9 +73,11 @@ def _parser() -> argparse.ArgumentParser:
                        help="take the first circuit found instead of the smallest (much faster)")
     synth.add_argument("--timeout", type=float, default=300.0, metavar="SECONDS",
                        help="overall time limit (default 300); reached gives 'unknown', exit 3")
+    from verifier.report.cli import add_report_parser
     from verifier.sim.cli import add_sim_parser
 
     add_sim_parser(sub)
+    add_report_parser(sub)
     return parser
 
 
@@ -99,6 +103,16 @@ def _check(args: argparse.Namespace, out: TextIO) -> int:
         raise UsageError("bvverify check: error: --timeout must be a positive number of seconds")
     vehicle = load_spec(args.spec)
     report = run_checks(vehicle, timeout_s=args.timeout, kinds=frozenset(args.only) if args.only else None)
+    if args.junit or args.sarif:
+        from verifier.report.ci import write_junit, write_sarif
+
+        try:
+            if args.junit:
+                write_junit(report, Path(args.junit))
+            if args.sarif:
+                write_sarif(report, vehicle, Path(args.sarif))
+        except OSError as error:
+            raise UsageError(f"bvverify check: error: cannot write {error.filename}: {error.strerror}") from None
     if args.json:
         from verifier.report_json import dumps, report_json
 
@@ -175,6 +189,12 @@ def _synth(args: argparse.Namespace, out: TextIO) -> int:
     return EXIT_OK
 
 
+def _report(args: argparse.Namespace, out: TextIO) -> int:
+    from verifier.report.cli import run_report
+
+    return run_report(args, out)
+
+
 def _sim(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.sim.cli import run_sim
 
@@ -187,7 +207,7 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: Text
     err = err or sys.stderr
     try:
         args = _parser().parse_args(list(argv) if argv is not None else None)
-        handler = {"check": _check, "trace": _trace, "synth": _synth, "sim": _sim}[args.command]
+        handler = {"check": _check, "trace": _trace, "synth": _synth, "sim": _sim, "report": _report}[args.command]
         return handler(args, out)
     except SpecError as error:
         err.write(render_error(error) + "\n")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from pathlib import Path
 
@@ -118,7 +119,34 @@ def _import_target(text: str, importer: Path, models: Path | None) -> Path:
 
 def load_spec(spec_path: str | Path, skip: frozenset[Path] = frozenset()) -> Vehicle:
     """Load, resolve and validate a spec: the typed model, or :class:`SpecError`."""
-    return resolve(load_files(spec_path, skip))
+    files = load_files(spec_path, skip)
+    vehicle = resolve(files)
+    return dataclasses.replace(vehicle, simulations=_simulation_files(Path(spec_path), files[0]))
+
+
+def _simulation_files(spec_path: Path, main: p.ParsedFile) -> tuple[tuple[str, Span | None], ...]:
+    """The mate-motion files of the spec's ``simulate`` lines, under the same rules as imports."""
+    resolved_spec = spec_path.resolve()
+    models = models_root(resolved_spec)
+    roots = [resolved_spec.parent, *([models] if models is not None else [])]
+    found: list[tuple[str, Span | None]] = []
+    diagnostics: list[Diagnostic] = []
+    for decl in main.declarations:
+        if not isinstance(decl, p.BehaviourDecl):
+            continue
+        for sim in decl.simulations:
+            target = _import_target(sim.path, resolved_spec, models).resolve()
+            if not any(target.is_relative_to(root) for root in roots):
+                diagnostics.append(Diagnostic(sim.span, f"simulate {sim.path!r} lies outside the allowed tree",
+                                              ("mate files must stay inside the spec's directory or models/",)))
+            elif not target.is_file():
+                diagnostics.append(Diagnostic(sim.span, f"simulate {sim.path!r}: no such file",
+                                              (f"looked for {display_path(target)}",)))
+            else:
+                found.append((display_path(target), sim.span))
+    if diagnostics:
+        raise SpecError(diagnostics, {main.file: main.text})
+    return tuple(found)
 
 
 def synthesis_output_path(spec_path: str | Path) -> Path | None:

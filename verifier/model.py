@@ -311,6 +311,8 @@ class Vehicle:
     stimulus: Stimulus | None
     synth: SynthTemplate | None
     imports: tuple[str, ...] = ()
+    simulations: tuple[tuple[str, Span | None], ...] = ()
+    """Mate-motion files (paths as shown, with the ``simulate`` line) the ``behaviour`` claims are simulated on."""
     span: Span | None = _span()
 
     def neuron(self, name: str) -> Neuron:

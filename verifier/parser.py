@@ -62,6 +62,7 @@ class ScenarioDecl:
 class BehaviourDecl:
     requirements: tuple[m.Requirement, ...]
     scenarios: tuple[ScenarioDecl, ...]
+    simulations: tuple[ImportDecl, ...]
     span: Span | None = field(default=None, compare=False)
 
 
@@ -313,6 +314,9 @@ class _Builder(Transformer[Any, Any]):
         return ImportDecl(_unquote(str(children[0])), self._tok(children[0]))
 
     # behaviour
+    def simulate(self, children: list[Token]) -> ImportDecl:
+        return ImportDecl(_unquote(str(children[0])), self._tok(children[0]))
+
     @v_args(meta=True)
     def requirement(self, meta: Any, children: list[Token]) -> m.Requirement:
         text = " ".join(_unquote(str(t)) for t in children[1:])
@@ -347,6 +351,7 @@ class _Builder(Transformer[Any, Any]):
         return BehaviourDecl(
             tuple(c for c in children if isinstance(c, m.Requirement)),
             tuple(c for c in children if isinstance(c, ScenarioDecl)),
+            tuple(c for c in children if isinstance(c, ImportDecl)),
             self._span_of(meta),
         )
 

@@ -48,7 +48,7 @@ class Run:
     inputs: dict[str, tuple[int, ...]]
     """Sensor id -> s(1..T), padded with 0 to the window."""
     potentials: dict[str, tuple[int, ...]]
-    """Neuron id -> u(1..T), the potential before the spike test."""
+    """Neuron id -> u(1..T), the potential before the spike test (neurons in ``circuit.neurons`` order)."""
     residuals: dict[str, tuple[int, ...]]
     """Neuron id -> v(1..T), the potential after the (soft) reset."""
     spikes: dict[str, tuple[bool, ...]]
@@ -84,6 +84,8 @@ class CompiledCircuit:
     """For ``order[n]``: its synapses as ``(weight, offset)`` pairs."""
     pad: int
     """The largest delay of any synapse (0 if none)."""
+    listed: tuple[int, ...]
+    """Position in ``order`` of each neuron of ``circuit.neurons``: runs report neurons in listing order."""
 
     @property
     def outputs(self) -> tuple[str, ...]:
@@ -174,6 +176,7 @@ def compile_circuit(circuit: Circuit) -> CompiledCircuit:
         thresholds=tuple(thresholds[name] for name in order),
         incoming=tuple(tuple(incoming[name]) for name in order),
         pad=pad,
+        listed=tuple(order.index(neuron.id) for neuron in circuit.neurons),
     )
 
 
@@ -249,9 +252,9 @@ def simulate(circuit: Circuit | CompiledCircuit, inputs: Mapping[str, Sequence[i
     return Run(
         window=window,
         inputs=padded,
-        potentials={order[n]: tuple(u_trace[n]) for n in range(count)},
-        residuals={order[n]: tuple(v_trace[n]) for n in range(count)},
-        spikes={order[n]: tuple(spike_trace[n]) for n in range(count)},
+        potentials={order[n]: tuple(u_trace[n]) for n in compiled.listed},
+        residuals={order[n]: tuple(v_trace[n]) for n in compiled.listed},
+        spikes={order[n]: tuple(spike_trace[n]) for n in compiled.listed},
     )
 
 

@@ -500,7 +500,7 @@ def render_circuit_file(vehicle: m.Vehicle, result: SynthResult, command: str, m
         "circuit {",
     ]
     for n in circuit.neurons:
-        lines.append(f"  threshold {n.id} {n.threshold}")
+        lines.append(f"  set threshold {n.id} {n.threshold}")
     lines.append("")
     width_src = max([len(s.source) for s in circuit.synapses] + [1])
     width_dst = max([len(s.target) for s in circuit.synapses] + [1])

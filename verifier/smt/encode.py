@@ -174,7 +174,7 @@ def encode_circuit(
             spikes[(name, t)] = spike
             residuals[(name, t)] = z3.If(spike, potential - threshold, potential)
 
-    final = {name: (residuals[(name, window)] if window >= 1 else zero) for name in compiled.order}
+    final = {neuron.id: (residuals[(neuron.id, window)] if window >= 1 else zero) for neuron in circuit.neurons}
     readout = z3.IntVal(circuit.readout, ctx)
     outputs = {name: final[name] >= readout for name in circuit.outputs}
     return Encoding(

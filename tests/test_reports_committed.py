@@ -1,0 +1,31 @@
+"""The worked-example reports under reports/ are what `bvverify report` gives today.
+
+Regenerate them with:  bvverify report spec/opportunist.spec && bvverify report spec/opportunist_repaired.spec
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from pathlib import Path
+
+import pytest
+
+from verifier.cli import main
+
+ROOT = Path(__file__).resolve().parent.parent
+CASES = [("spec/opportunist.spec", "Opportunist", 1), ("spec/opportunist_repaired.spec", "OpportunistRepaired", 0)]
+
+
+@pytest.mark.parametrize(("spec", "folder", "code"), CASES)
+def test_committed_report_is_current(spec: str, folder: str, code: int, tmp_path: Path,
+                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(ROOT)
+    out_dir = tmp_path / folder
+    assert main(["report", spec, "-o", str(out_dir)], out=io.StringIO(), err=io.StringIO()) == code
+    committed = ROOT / "reports" / folder
+    fresh = sorted(p.name for p in out_dir.iterdir())
+    assert fresh == sorted(p.name for p in committed.iterdir()), "the set of report files changed"
+    stale = [name for name in fresh if (out_dir / name).read_bytes() != (committed / name).read_bytes()]
+    assert not stale, f"reports/{folder} is stale in {stale}; regenerate it (see this file's docstring)"
+    assert os.path.getsize(committed / "index.html") > 10_000

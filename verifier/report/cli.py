@@ -1,0 +1,90 @@
+"""``bvverify report SPEC [-o DIR]``: the check, then index.html, report.md and report.json in DIR.
+
+Wired into :mod:`verifier.cli` with :func:`add_report_parser` and :func:`run_report`.  Exit code:
+the check's (0 all proved, 1 something violated, 3 something unknown); bad input raises
+:class:`verifier.errors.SpecError` or :class:`verifier.cli.UsageError`, which the main
+command line turns into exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+from pathlib import Path
+from typing import Any, TextIO
+
+
+def add_report_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``report`` command to ``subparsers`` (the result of ``add_subparsers``)."""
+    report = subparsers.add_parser(
+        "report", help="check a spec and write a report a reviewer can read (HTML, Markdown, JSON)",
+        description="Check SPEC and write DIR/index.html (self-contained), DIR/report.md (with .svg figures "
+                    "next to it) and DIR/report.json. The exit code is the check's.")
+    report.add_argument("spec")
+    report.add_argument("-o", "--output", metavar="DIR", help="where to write the report (default: reports/<vehicle>/)")
+    report.add_argument("--timeout", type=float, default=10.0, metavar="SECONDS",
+                        help="time limit per solver query (default 10); a limit reached gives 'unknown'")
+    report.add_argument("--figure", action="append", default=[], metavar="FILE",
+                        help="a simulation figure (.svg, .png, .jpg) to include (repeatable)")
+    return report
+
+
+def run_report(args: argparse.Namespace, out: TextIO) -> int:
+    from verifier.check import run_checks
+    from verifier.cli import UsageError
+    from verifier.loader import display_path, load_spec
+    from verifier.report.write import build_files, slug, write_report
+
+    if args.timeout <= 0:
+        raise UsageError("bvverify report: error: --timeout must be positive")
+    for figure in args.figure:
+        if not Path(figure).is_file():
+            raise UsageError(f"bvverify report: error: figure {figure}: no such file")
+        if Path(figure).suffix.lower() not in (".svg", ".png", ".jpg", ".jpeg", ".gif"):
+            raise UsageError(f"bvverify report: error: figure {figure}: use .svg, .png, .jpg or .gif")
+    vehicle = load_spec(args.spec)
+    target = Path(args.output) if args.output else Path("reports") / slug(vehicle.name)
+    if target.exists() and not target.is_dir():
+        raise UsageError(f"bvverify report: error: {display_path(target)} exists and is not a directory")
+    report = run_checks(vehicle, timeout_s=args.timeout)
+    with tempfile.TemporaryDirectory(prefix="bvverify-figures-") as scratch:
+        figures = [*args.figure, *_simulation_figures(vehicle, Path(scratch))]
+        files, code = build_files(vehicle, report, figures)
+    try:
+        write_report(files, target)
+    except OSError as error:
+        raise UsageError(f"bvverify report: error: cannot write {display_path(target)}: {error.strerror or error}") from None
+    out.write(f"bvverify report {args.spec}: {_counts(report)}\n")
+    out.write(f"wrote {display_path(target / 'index.html')}, {display_path(target / 'report.md')}, "
+              f"{display_path(target / 'report.json')} (+{len(files) - 3} figures)\n")
+    return code
+
+
+def _simulation_figures(vehicle: Any, scratch: Path) -> list[str]:
+    """The trajectory figure (SVG) of every mate motion the spec declares with ``simulate``."""
+    if not vehicle.simulations:
+        return []
+    from verifier.sim.behaviour import DEFAULT_DT, default_body_path
+    from verifier.sim.mate import load_mate
+    from verifier.sim.output import write_figures
+    from verifier.sim.run import simulate_closed_loop
+    from verifier.sim.vehicle import load_body
+
+    body = load_body(default_body_path(vehicle))
+    paths = []
+    for mate_file, _ in vehicle.simulations:
+        mate = load_mate(mate_file)
+        trajectory = simulate_closed_loop(vehicle, body, mate, mate.duration, DEFAULT_DT)
+        stem = Path(mate_file).stem
+        svg = scratch / f"trajectory-{stem}.svg"
+        write_figures(trajectory, mate, body.axle_length, scratch / f"trajectory-{stem}.png", svg,
+                      title=f"{vehicle.name} and mate '{stem}' (simulated, dt = {DEFAULT_DT:g} s)")
+        paths.append(str(svg))
+    return paths
+
+
+def _counts(report: Any) -> str:
+    from verifier.results import Status
+
+    return (f"{report.count(Status.PROVED)} proved, {report.count(Status.VIOLATED)} violated, "
+            f"{report.count(Status.UNKNOWN)} unknown")

@@ -1,0 +1,381 @@
+"""Everything a report shows, computed once as JSON-ready values (no files, no rendering).
+
+The renderers (:mod:`verifier.report.html`, :mod:`verifier.report.markdown`) and
+``report.json`` all read the same :func:`build_data` result, so the three files can
+never disagree.  Expensive parts have size limits (:data:`LIMITS`); a part skipped for
+its size is listed in ``data["skipped"]`` with the reason, and the report says so.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+from typing import Any
+
+from verifier import logic
+from verifier import model as m
+from verifier.results import KIND_ORDER, CheckReport, Status
+from verifier.semantics import CompiledCircuit, Run, compile_circuit, output_values, simulate
+from verifier.stimulus import Position, mate_track, scenario_inputs
+from verifier.trace import partition_members
+
+LIMITS: dict[str, int] = {
+    # Reachability enumerates every input the stimulus model allows: (1 + sectors * max_intensity) ** window
+    # runs of the interpreter.  Above this many runs (or the neuron-step budget below) it is "not computed".
+    "reachability_runs": 100_000,
+    # ... and above this many neuron-steps in total (runs * neurons * window): about 2 s of interpreter time
+    # (measured 0.7 us per neuron-step on the development machine).
+    "reachability_neuron_steps": 3_000_000,
+    # The truth table has 2 ** outputs rows.
+    "truth_table_outputs": 10,
+    # graphviz layouts of bigger graphs take long and are unreadable; they are skipped.
+    "circuit_diagram_nodes": 150,
+    "circuit_diagram_synapses": 600,
+    "trace_diagram_nodes": 200,
+    # Spike rasters: one row per sensor and neuron.
+    "raster_rows": 400,
+    # Counterexample step tables: one column per neuron.
+    "counterexample_neurons": 60,
+}
+
+
+def natural(text: str) -> tuple[int, int | str]:
+    return (0, int(text)) if text.isdigit() else (1, text)
+
+
+def loc(span: m.Span | None) -> str | None:
+    return str(span) if span else None
+
+
+# Summary -------------------------------------------------------------------------------------------
+
+
+def summary(report: CheckReport) -> dict[str, Any]:
+    by_kind: dict[str, dict[str, int]] = {}
+    kinds = [k for k in KIND_ORDER if any(o.kind == k for o in report.obligations)]
+    kinds += sorted({o.kind for o in report.obligations} - set(kinds))
+    for kind in kinds:
+        group = [o for o in report.obligations if o.kind == kind]
+        by_kind[kind] = {s.value: sum(1 for o in group if o.status is s)
+                         for s in (Status.PROVED, Status.VIOLATED, Status.UNKNOWN)}
+    return {
+        "counts": {s.value: report.count(s) for s in (Status.PROVED, Status.VIOLATED, Status.UNKNOWN)},
+        "total": len(report.obligations),
+        "exit_code": report.exit_code,
+        "verdict": {0: "every obligation is proved", 1: "some obligations are violated",
+                    3: "nothing is violated, but some obligations are unknown (not a pass)"}[report.exit_code],
+        "by_kind": by_kind,
+        "holds": [{"id": o.id, "message": o.message} for o in report.obligations if o.status is Status.PROVED],
+        "fails": [{"id": o.id, "status": o.status.value, "message": o.message, "location": loc(o.span)}
+                  for o in report.obligations if o.status is not Status.PROVED],
+    }
+
+
+# The four phases (Fig. 1) and the circuit (Fig. 2) --------------------------------------------------
+
+
+def guard_text(case: m.Case) -> str:
+    return "otherwise" if case.guard is None else logic.render(case.guard)
+
+
+def process(vehicle: m.Vehicle) -> dict[str, Any]:
+    """The paper's Fig. 1: behaviour -> partitions -> circuit -> actuation, with every item."""
+    c = vehicle.circuit
+    return {
+        "behaviour": {
+            "requirements": [{"id": r.id, "text": " ".join(r.text.split())} for r in vehicle.requirements],
+            "scenarios": [{"id": s.id, "motion": f"{s.motion.horizontal.value} {s.motion.depth.value}",
+                           "action": str(s.action), "exercises": list(s.requirements)} for s in vehicle.scenarios],
+        },
+        "partitions": [{"id": p.id, "within": p.parent, "realizes": list(p.requirements),
+                        "neurons": [n.id for n in c.neurons if n.partition == p.id]} for p in vehicle.partitions],
+        "circuit": {
+            "sensors": [{"id": s.id, "kind": s.kind.value, "sector": s.sector} for s in c.sensors],
+            "neurons": [{"id": n.id, "partition": n.partition, "threshold": n.threshold} for n in c.neurons],
+            "synapses": [{"source": s.source, "target": s.target, "kind": s.kind.value, "weight": s.weight,
+                          "delay": s.delay} for s in c.synapses],
+            "outputs": list(c.outputs),
+            "readout": c.readout,
+        },
+        "actuation": {
+            "mode": vehicle.actuation.mode.value,
+            "cases": [{"action": str(k.action), "guard": guard_text(k), "traces": list(k.requirements)}
+                      for k in vehicle.actuation.cases],
+        },
+    }
+
+
+# Traceability matrix -----------------------------------------------------------------------------
+
+
+def traceability(vehicle: m.Vehicle) -> dict[str, Any]:
+    """Requirements x partitions x neurons x cases x scenarios; empty cells the trace rules need are gaps."""
+    order = {n.id: i for i, n in enumerate(vehicle.circuit.neurons)}
+    rows = []
+    for r in vehicle.requirements:
+        partitions = [p.id for p in vehicle.partitions if r.id in p.requirements]
+        neurons: set[str] = set()
+        for p in partitions:
+            neurons |= partition_members(vehicle, p)
+        cases = [c.id for c in vehicle.actuation.cases if r.id in c.requirements]
+        scenarios = [s.id for s in vehicle.scenarios if r.id in s.requirements]
+        gaps = []
+        if not partitions:
+            gaps.append("partitions")
+        if partitions and not neurons:
+            gaps.append("neurons")
+        if not cases and not scenarios:
+            gaps += ["cases", "scenarios"]
+        rows.append({"requirement": r.id, "partitions": partitions,
+                     "neurons": sorted(neurons, key=lambda n: order[n]), "cases": cases,
+                     "scenarios": scenarios, "gaps": gaps})
+    import networkx as nx
+
+    from verifier.trace import build_graph, node
+
+    g = build_graph(vehicle)
+    reaching = set(vehicle.circuit.outputs)
+    for out in vehicle.circuit.outputs:
+        reaching |= {k.split(":", 1)[1] for k in nx.ancestors(g, node("neuron", out)) if k.startswith("neuron:")}
+    fed = {s.target for s in vehicle.circuit.synapses}
+    used = {s.source for s in vehicle.circuit.synapses}
+    tabled = {row.scenario for t in vehicle.tables for row in t.rows}
+    read = {name for c in vehicle.actuation.cases if c.guard is not None for name in logic.references(c.guard)}
+    unlinked = {
+        "partitions without neurons": [p.id for p in vehicle.partitions if not partition_members(vehicle, p.id)],
+        "neurons in no partition": [n.id for n in vehicle.circuit.neurons if n.partition is None],
+        "cases tracing no requirement": [c.id for c in vehicle.actuation.cases if not c.requirements],
+        "scenarios exercising no requirement": [s.id for s in vehicle.scenarios if not s.requirements],
+        "scenarios without a table row": [s.id for s in vehicle.scenarios if s.id not in tabled],
+        "outputs the logic never reads": [o for o in vehicle.circuit.outputs if o not in read],
+        "sensors that feed no synapse": [x.id for x in vehicle.circuit.sensors if x.id not in used],
+        "neurons no synapse reaches": [n.id for n in vehicle.circuit.neurons if n.id not in fed],
+        "neurons whose spikes reach no output": [n.id for n in vehicle.circuit.neurons if n.id not in reaching],
+    }
+    return {"columns": ["requirement", "partitions", "neurons", "cases", "scenarios"], "rows": rows,
+            "unlinked": unlinked,
+            "gap_count": sum(len(r["gaps"]) for r in rows) + sum(len(v) for v in unlinked.values())}
+
+
+# Simulation of the scenarios -----------------------------------------------------------------------
+
+
+def compiled_circuit(vehicle: m.Vehicle) -> tuple[CompiledCircuit | None, str | None]:
+    try:
+        return compile_circuit(vehicle.circuit), None
+    except ValueError as error:
+        return None, f"the circuit cannot be simulated: {error}"
+
+
+def scenario_runs(vehicle: m.Vehicle, compiled: CompiledCircuit | None) -> dict[str, Run]:
+    if compiled is None or vehicle.stimulus is None:
+        return {}
+    stimulus = vehicle.stimulus
+    return {s.id: simulate(compiled, scenario_inputs(stimulus, vehicle.circuit, s.motion), stimulus.window)
+            for s in vehicle.scenarios}
+
+
+def state_of(vehicle: m.Vehicle, run: Run) -> str:
+    return "".join("1" if v else "0" for v in output_values(vehicle.circuit, run))
+
+
+def track_text(track: Sequence[Position]) -> str:
+    return " ".join(f"{s}@{p}" if s else "-" for s, p in track)
+
+
+def scenarios_section(vehicle: m.Vehicle, runs: dict[str, Run]) -> list[dict[str, Any]]:
+    result = []
+    neurons = [n.id for n in vehicle.circuit.neurons]
+    for s in vehicle.scenarios:
+        run = runs.get(s.id)
+        if run is None:
+            continue
+        assert vehicle.stimulus is not None
+        values = logic.output_map(vehicle.circuit.outputs, output_values(vehicle.circuit, run))
+        result.append({
+            "scenario": s.id,
+            "motion": f"{s.motion.horizontal.value} {s.motion.depth.value}",
+            "intended": str(s.action),
+            "track": track_text(mate_track(vehicle.stimulus, s.motion)),
+            "inputs": {k: list(v) for k, v in run.inputs.items()},
+            "potentials": {n: list(run.potentials[n]) for n in neurons},
+            "spikes": {n: [t + 1 for t, x in enumerate(run.spikes[n]) if x] for n in neurons},
+            "final": {n: run.final[n] for n in neurons},
+            "outputs": state_of(vehicle, run),
+            "guards_holding": [c.id for c in logic.holding_cases(vehicle.actuation, values)],
+            "selected": [str(c.action) for c in logic.select(vehicle.actuation, values)],
+        })
+    return result
+
+
+# Table 1 published vs computed ------------------------------------------------------------------------
+
+
+def aggregate_value(aggregate: m.Aggregate, table: m.Table, final: dict[str, int]) -> int:
+    values = [final[c] for c in (aggregate.columns or table.columns)]
+    if aggregate.function == "sum":
+        return sum(values)
+    return sum(1 for v in values if v != 0)
+
+
+def tables(vehicle: m.Vehicle, runs: dict[str, Run]) -> list[dict[str, Any]]:
+    result = []
+    for table in vehicle.tables:
+        rows: list[dict[str, Any]] = []
+        for row in table.rows:
+            run = runs.get(row.scenario)
+            final = run.final if run is not None else None
+            cells: list[dict[str, Any]] = []
+            for cell in row.cells:
+                computed = final[cell.column] if final is not None else None
+                cells.append({"column": cell.column, "published": cell.value, "blank": cell.blank,
+                              "computed": computed, "match": None if computed is None else computed == cell.value,
+                              "location": loc(cell.span)})
+            for aggregate, cell in zip(table.aggregates, row.aggregates):
+                computed = aggregate_value(aggregate, table, final) if final is not None else None
+                cells.append({"column": aggregate.id, "aggregate": True, "published": cell.value, "blank": cell.blank,
+                              "computed": computed, "match": None if computed is None else computed == cell.value,
+                              "location": loc(cell.span)})
+            rows.append({"scenario": row.scenario, "cells": cells,
+                         "mismatches": sum(1 for c in cells if c["match"] is False)})
+        result.append({"id": table.id, "title": table.title,
+                       "columns": list(table.columns) + [a.id for a in table.aggregates],
+                       "aggregates": [{"id": a.id, "meaning": a.meaning, "function": a.function,
+                                       "columns": list(a.columns) or "all"} for a in table.aggregates],
+                       "rows": rows, "computed": bool(runs),
+                       "mismatches": sum(r["mismatches"] for r in rows)})
+    return result
+
+
+# Truth table and reachability ----------------------------------------------------------------------------
+
+
+def input_choices(stimulus: m.Stimulus) -> list[Position]:
+    """Every mate position at one step the stimulus model allows (as :mod:`verifier.smt.domain`)."""
+    return [(None, 0)] + [(s, p) for s in stimulus.sectors for p in range(1, stimulus.max_intensity + 1)]
+
+
+def reachability(vehicle: m.Vehicle, compiled: CompiledCircuit | None) -> dict[str, Any]:
+    """Every output state some allowed input reaches, by enumerating all inputs (when that is small)."""
+    stimulus = vehicle.stimulus
+    if stimulus is None:
+        return {"computed": False, "reason": "the spec has no stimulus model"}
+    if compiled is None:
+        return {"computed": False, "reason": "the circuit cannot be simulated"}
+    choices = input_choices(stimulus)
+    runs = len(choices) ** stimulus.window
+    work = runs * max(1, len(vehicle.circuit.neurons)) * stimulus.window
+    if runs > LIMITS["reachability_runs"] or work > LIMITS["reachability_neuron_steps"]:
+        return {"computed": False, "runs": runs,
+                "reason": f"{len(choices)}^{stimulus.window} = {runs} inputs x {len(vehicle.circuit.neurons)} neurons is "
+                          f"above the limit ({LIMITS['reachability_runs']} inputs, "
+                          f"{LIMITS['reachability_neuron_steps']} neuron-steps); the SMT obligations "
+                          f"(determinism, realizability) still cover every input"}
+    from verifier.stimulus import sensor_inputs
+
+    per_choice = [sensor_inputs(stimulus, vehicle.circuit, [c]) for c in choices]
+    sensors = [s.id for s in vehicle.circuit.sensors]
+    columns = {s: [pc[s][0] for pc in per_choice] for s in sensors}
+    witnesses: dict[str, str] = {}
+    counts: dict[str, int] = {}
+    for combo in itertools.product(range(len(choices)), repeat=stimulus.window):
+        inputs = {s: tuple(columns[s][k] for k in combo) for s in sensors}
+        run = simulate(compiled, inputs, stimulus.window)
+        state = state_of(vehicle, run)
+        if state not in witnesses:
+            witnesses[state] = track_text([choices[k] for k in combo])
+        counts[state] = counts.get(state, 0) + 1
+    return {"computed": True, "runs": runs, "choices_per_step": len(choices),
+            "states": {s: {"inputs": counts[s], "example": witnesses[s]} for s in sorted(witnesses)}}
+
+
+def truth_table(vehicle: m.Vehicle, runs: dict[str, Run], reach: dict[str, Any]) -> dict[str, Any]:
+    outputs = vehicle.circuit.outputs
+    k = len(outputs)
+    if k > LIMITS["truth_table_outputs"]:
+        return {"computed": False, "outputs": list(outputs),
+                "reason": f"{k} outputs give 2^{k} rows, above the limit of 2^{LIMITS['truth_table_outputs']}"}
+    by_state: dict[str, list[str]] = {}
+    for sid, run in runs.items():
+        by_state.setdefault(state_of(vehicle, run), []).append(sid)
+    reached = reach.get("states") if reach.get("computed") else None
+    rows = []
+    exclusive = vehicle.actuation.mode is m.ActuationMode.EXCLUSIVE
+    for index in range(2 ** k):
+        bits = format(index, f"0{k}b") if k else ""
+        values = {o: b == "1" for o, b in zip(outputs, bits)}
+        holding = [c.id for c in logic.holding_cases(vehicle.actuation, values)]
+        selected = [str(c.action) for c in logic.select(vehicle.actuation, values)]
+        rows.append({
+            "state": bits,
+            "values": {o: int(b) for o, b in zip(outputs, bits)},
+            "guards_holding": holding,
+            "selected": selected,
+            "ambiguous": exclusive and len(holding) > 1,
+            "undefined": not selected,
+            "reachable": None if reached is None else bits in reached,
+            "example_input": reached[bits]["example"] if reached is not None and bits in reached else None,
+            "scenarios": by_state.get(bits, []),
+        })
+    return {"computed": True, "outputs": list(outputs), "mode": vehicle.actuation.mode.value,
+            "guards": [{"action": str(c.action), "guard": guard_text(c)} for c in vehicle.actuation.cases],
+            "rows": rows,
+            "ambiguous": [r["state"] for r in rows if r["ambiguous"]],
+            "ambiguous_reachable": [r["state"] for r in rows if r["ambiguous"] and r["reachable"]],
+            "reachability": {k2: v for k2, v in reach.items() if k2 != "states"}}
+
+
+# Everything --------------------------------------------------------------------------------------
+
+
+def build_data(vehicle: m.Vehicle, report: CheckReport) -> dict[str, Any]:
+    """All the report shows, JSON-ready, in the report's section order."""
+    compiled, why = compiled_circuit(vehicle)
+    runs = scenario_runs(vehicle, compiled)
+    reach = reachability(vehicle, compiled)
+    truth = truth_table(vehicle, runs, reach)
+    skipped = []
+    if why:
+        skipped.append({"part": "simulation", "reason": why})
+    if vehicle.stimulus is None:
+        skipped.append({"part": "simulation", "reason": "the spec has no stimulus model: nothing is computed"})
+    if not reach.get("computed"):
+        skipped.append({"part": "reachability", "reason": reach["reason"]})
+    if not truth.get("computed"):
+        skipped.append({"part": "truth table", "reason": truth["reason"]})
+    c = vehicle.circuit
+    if len(c.neurons) + len(c.sensors) > LIMITS["circuit_diagram_nodes"] or len(c.synapses) > LIMITS["circuit_diagram_synapses"]:
+        skipped.append({"part": "circuit diagram",
+                        "reason": f"{len(c.sensors)} sensors + {len(c.neurons)} neurons, {len(c.synapses)} synapses: above "
+                                  f"the limit ({LIMITS['circuit_diagram_nodes']} nodes, {LIMITS['circuit_diagram_synapses']} "
+                                  "synapses) for a readable graphviz drawing"})
+    trace_nodes = (len(vehicle.requirements) + len(vehicle.partitions) + len(c.sensors) + len(c.neurons)
+                   + len(vehicle.actuation.cases) + len(vehicle.scenarios) + len(vehicle.tables))
+    if trace_nodes > LIMITS["trace_diagram_nodes"]:
+        skipped.append({"part": "traceability graph",
+                        "reason": f"{trace_nodes} nodes, above the limit of {LIMITS['trace_diagram_nodes']}; "
+                                  "the matrix below still lists every link"})
+    if len(c.neurons) + len(c.sensors) > LIMITS["raster_rows"]:
+        skipped.append({"part": "spike rasters",
+                        "reason": f"{len(c.neurons) + len(c.sensors)} rows, above the limit of {LIMITS['raster_rows']}"})
+    if len(c.neurons) > LIMITS["counterexample_neurons"]:
+        skipped.append({"part": "counterexample step tables",
+                        "reason": f"{len(c.neurons)} neurons, above the limit of {LIMITS['counterexample_neurons']} "
+                                  "columns; the steps are in report.json"})
+    return {
+        "summary": summary(report),
+        "process": process(vehicle),
+        "traceability": traceability(vehicle),
+        "tables": tables(vehicle, runs),
+        "truth_table": truth,
+        "scenarios": scenarios_section(vehicle, runs),
+        "notes": [{"id": n.id, "text": " ".join(n.text.split()), "location": loc(n.span)} for n in vehicle.notes],
+        "window": vehicle.stimulus.window if vehicle.stimulus else None,
+        "skipped": skipped,
+        "limits": dict(LIMITS),
+    }
+
+
+def skipped(data: dict[str, Any], part: str) -> str | None:
+    """The reason ``part`` was skipped, or None when it is drawn."""
+    return next((s["reason"] for s in data["skipped"] if s["part"] == part), None)

@@ -1,0 +1,192 @@
+"""``report.md``: readable as plain text and on a code-hosting site (GitHub-flavoured tables).
+
+Diagrams are separate ``.svg`` files next to it, referenced by relative path; mismatches,
+gaps and ambiguous rows are in **bold** with a word saying what they are, so the
+highlighting survives plain text.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from verifier.render_text import render_counterexample
+from verifier.report.data import skipped
+from verifier.results import CheckReport, Status
+
+
+def c(value: object) -> str:
+    """A table cell: pipes escaped, newlines folded."""
+    return " ".join(str(value).split()).replace("|", "\\|")
+
+
+def table(header: list[str], rows: list[list[str]]) -> list[str]:
+    lines = ["| " + " | ".join(c(h) for h in header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(c(x) for x in row) + " |" for row in rows]
+    return lines + [""]
+
+
+def image(files: dict[str, str], key: str, alt: str, reason: str | None) -> list[str]:
+    name = files.get(key)
+    if name is None:
+        return [f"> Not shown: {reason or 'not drawn'}.", ""]
+    return [f"![{alt}]({name})", ""]
+
+
+def simulation_md(figures: list[tuple[str, str]] | None) -> list[str]:
+    """HOOK for simulation figures: ``(relative file name, caption)`` pairs."""
+    if not figures:
+        return ["> Simulation figures: none yet. This section is the hook for them — pass figure files to "
+                "`bvverify report --figure FILE` (or `build_files(..., figures=[...])`).", ""]
+    lines: list[str] = []
+    for name, caption in figures:
+        lines += [f"![{caption}]({name})", "", f"*{caption}*", ""]
+    return lines
+
+
+def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, str], svg_errors: dict[str, str],
+                    figures: list[tuple[str, str]] | None = None) -> str:
+    """``files`` maps figure keys (``process``, ``circuit``, ``trace``, ``raster:<id>``) to .svg file names."""
+    s = data["summary"]
+    n = s["counts"]
+    out = [f"# bvverify report: {report.vehicle}", "",
+           f"Spec `{report.spec}`; reproduce with `bvverify report {report.spec}`. Verdicts: proved (the negation is "
+           "unsat), violated (with a counterexample), unknown (a solver limit; never a pass).", "",
+           "## Summary", "",
+           f"**{s['verdict'].capitalize()}.** {n['proved']} proved, {n['violated']} violated, {n['unknown']} unknown "
+           f"of {s['total']} obligations (exit code {s['exit_code']}).", ""]
+    out += table(["kind", "proved", "violated", "unknown"],
+                 [[k, str(v["proved"]), f"**{v['violated']}**" if v["violated"] else "0", str(v["unknown"])]
+                  for k, v in s["by_kind"].items()])
+    if s["fails"]:
+        out += ["What does not hold:", ""]
+        out += [f"- **{f['status'].upper()}** `{f['id']}`: {c(f['message'])}" for f in s["fails"]]
+        out.append("")
+    out += ["What holds:", ""] + [f"- `{f['id']}`: {c(f['message'])}" for f in s["holds"]] + [""]
+    if data["skipped"]:
+        out += ["Parts of this report not computed or not drawn:", ""]
+        out += [f"- {x['part']}: {c(x['reason'])}" for x in data["skipped"]] + [""]
+
+    out += ["## The process (Fig. 1)", ""]
+    out += image(files, "process", "behaviour → partitions → circuit → actuation", svg_errors.get("process"))
+    p = data["process"]
+    out += ["1. **Behaviour definition**: requirements " + ", ".join(r["id"] for r in p["behaviour"]["requirements"])
+            + "; scenarios " + "; ".join(f"{x['id']} ({x['motion']} → {x['action']})" for x in p["behaviour"]["scenarios"]),
+            "2. **Behaviour partitioning**: " + "; ".join(
+                f"{x['id']}" + (f" within {x['within']}" if x["within"] else "") + f" realizes {', '.join(x['realizes']) or '-'}"
+                for x in p["partitions"]),
+            "3. **Partition realization**: sensors " + ", ".join(x["id"] for x in p["circuit"]["sensors"])
+            + f"; {len(p['circuit']['neurons'])} neurons; outputs {', '.join(p['circuit']['outputs'])}; "
+            f"{len(p['circuit']['synapses'])} synapses",
+            f"4. **Actuation** ({p['actuation']['mode']}): " + "; ".join(
+                f"{k['action']} when {k['guard']}" if k["guard"] != "otherwise" else f"otherwise {k['action']}"
+                for k in p["actuation"]["cases"]), ""]
+
+    out += ["## The circuit (Fig. 2)", ""]
+    out += image(files, "circuit", "the spiking circuit", skipped(data, "circuit diagram") or svg_errors.get("circuit"))
+    out += ["Excitatory synapses are dark arrows, inhibitory ones red with a bar head; `w±n dk` is the signed "
+            "weight and the delay in steps; θ is the threshold; double circles are outputs.", ""]
+    thresholds = {x["id"]: x["threshold"] for x in p["circuit"]["neurons"]}
+    out += ["<details><summary>Synapses as a table</summary>", ""]
+    out += table(["source", "target", "kind", "weight", "delay", "target threshold"],
+                 [[x["source"], x["target"], x["kind"], f"{x['weight']:+d}", str(x["delay"]), str(thresholds.get(x["target"]))]
+                  for x in p["circuit"]["synapses"]])
+    out += ["</details>", ""]
+
+    out += ["## Traceability", "", "### Traceability graph", ""]
+    out += image(files, "trace", "traceability graph", skipped(data, "traceability graph") or svg_errors.get("trace"))
+    out += ["An arrow u → v means v depends on u. The neuron → scenario table-cell links are not drawn.", "",
+            "### Traceability matrix", ""]
+    t = data["traceability"]
+    rows = []
+    for r in t["rows"]:
+        row = [f"**{r['requirement']}**"]
+        for col in ("partitions", "neurons", "cases", "scenarios"):
+            row.append("**GAP: none**" if col in r["gaps"] else (", ".join(r[col]) or "—"))
+        rows.append(row)
+    out += table(["requirement", "partitions", "neurons", "cases", "scenarios"], rows)
+    out += table(["items linked to nothing", "items"],
+                 [[k, f"**GAP: {', '.join(v)}**" if v else "none"] for k, v in t["unlinked"].items()])
+    out += [f"{t['gap_count']} gaps." if t["gap_count"] else "No gaps.", ""]
+
+    out += ["## Table 1: published vs computed", ""]
+    for tb in data["tables"]:
+        out += [f"### {tb['id']}: {tb['title']}", ""]
+        if not tb["computed"]:
+            out += ["> Nothing computed: the spec has no stimulus model or the circuit cannot be simulated.", ""]
+        rows = []
+        for r in tb["rows"]:
+            cells = [f"**{r['scenario']}**"]
+            for x in r["cells"]:
+                shown = "." if x["blank"] else str(x["published"])
+                cells.append(f"**{shown} → {x['computed']}**" if x["match"] is False else shown)
+            cells.append(f"**{r['mismatches']}**" if r["mismatches"] else "0")
+            rows.append(cells)
+        out += table(["scenario"] + tb["columns"] + ["mismatches"], rows)
+        out += [f"A cell shows the published value; **published → computed** where the circuit computes another "
+                f"final potential. `.` is a printed blank (0). {tb['mismatches']} mismatching cells.", ""]
+
+    out += ["## The wheel logic: truth table", ""]
+    tt = data["truth_table"]
+    if not tt["computed"]:
+        out += [f"> Not computed: {tt['reason']}.", ""]
+    else:
+        out += ["Guards (" + tt["mode"] + "): " + "; ".join(f"`{g['action']}` when `{g['guard']}`" if g["guard"] != "otherwise"
+                                             else f"otherwise `{g['action']}`" for g in tt["guards"]), ""]
+        reach = tt["reachability"]
+        if reach.get("computed"):
+            out += [f"Reachable: the circuit run on every input the stimulus model allows "
+                    f"({reach['choices_per_step']} mate positions per step, {reach['runs']} inputs).", ""]
+        else:
+            out += [f"> Reachability not computed: {reach.get('reason')}.", ""]
+        rows = []
+        for r in tt["rows"]:
+            flag = "**AMBIGUOUS**" if r["ambiguous"] else ("**no action**" if r["undefined"] else "")
+            reachable = {True: "yes", False: "no", None: "not computed"}[r["reachable"]]
+            rows.append([str(v) for v in r["values"].values()] + [
+                ", ".join(r["guards_holding"]) or "—", ", ".join(r["selected"]) or "nothing", flag, reachable,
+                f"`{r['example_input']}`" if r["example_input"] else "", ", ".join(r["scenarios"])])
+        out += table(tt["outputs"] + ["guards holding", "selected", "ambiguous", "reachable", "an input reaching it",
+                                      "Table 1 scenarios"], rows)
+        out += [f"Ambiguous states: {', '.join(tt['ambiguous']) or 'none'}; reachable among them: "
+                f"{', '.join(tt['ambiguous_reachable']) or 'none'}.", ""]
+
+    out += ["## Spike raster per scenario", ""]
+    reason = skipped(data, "spike rasters")
+    if reason:
+        out += [f"> Not shown: {reason}.", ""]
+    for sc in ([] if reason else data["scenarios"]):
+        out += [f"### {sc['scenario']} ({sc['motion']})", ""]
+        key = f"raster:{sc['scenario']}"
+        out += image(files, key, f"spike raster of {sc['scenario']}", svg_errors.get(key))
+        spikes = "; ".join(f"{k}@{','.join(map(str, v))}" for k, v in sc["spikes"].items() if v) or "none"
+        out += [f"Mate per step: `{sc['track']}`. Spikes (neuron@steps): {spikes}. Final potentials: "
+                + " ".join(f"{k}={v}" for k, v in sc["final"].items())
+                + f". Outputs {sc['outputs']}; selected {', '.join(sc['selected']) or 'nothing'}; intended {sc['intended']}.", ""]
+
+    out += ["## Simulation figures", ""] + simulation_md(figures)
+
+    out += ["## Every obligation", ""]
+    out += table(["status", "obligation", "message", "location"],
+                 [[o.status.value if o.status is Status.PROVED else f"**{o.status.value.upper()}**", f"`{o.id}`",
+                   o.message, f"`{o.span}`" if o.span else ""] for o in report.obligations])
+    limit = data["limits"]["counterexample_neurons"]
+    for o in report.obligations:
+        if o.status is Status.PROVED:
+            continue
+        out += [f"### {o.status.value.upper()} `{o.id}`", "", c(o.message) + (f" — at `{o.span}`" if o.span else ""), ""]
+        cex = o.counterexample
+        if cex:
+            steps = cex.get("steps") or []
+            if steps and len(steps[0]["potentials"]) > limit:
+                out += [f"> Step table not shown: {len(steps[0]['potentials'])} neurons is above the limit of {limit} "
+                        "columns; report.json has every step.", ""]
+            else:
+                lines = render_counterexample(cex, indent="")
+                if lines:
+                    out += ["```text"] + lines + ["```", ""]
+        elif o.status is Status.UNKNOWN:
+            out += ["No verdict (a solver limit was reached); this is not a pass.", ""]
+
+    out += ["## Provenance notes", ""]
+    out += [f"- **{x['id']}** (`{x['location']}`): {c(x['text'])}" for x in data["notes"]] or ["The spec has no notes."]
+    return "\n".join(out).rstrip("\n") + "\n"

@@ -1,0 +1,155 @@
+"""Assembling the report's files (pure: name -> text) and putting them on disk atomically.
+
+:func:`build_files` renders everything in memory; :func:`write_report` writes the files to a
+fresh temporary directory next to the target (each with :func:`verifier.cli.write_atomically`),
+then moves them into place with ``os.replace``.  Any failure before the moves leaves the old
+report untouched; files of the previous report that the new one no longer has (listed in the
+old ``report.json``) are removed after the moves.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from verifier import model as m
+from verifier.report import diagrams
+from verifier.report.data import build_data, skipped
+from verifier.report.svg import raster_svg
+from verifier.results import CheckReport
+
+MAIN_FILES = ("index.html", "report.md", "report.json")
+
+
+def slug(text: str) -> str:
+    return "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in text)
+
+
+def figure_markup(path: Path, prefix: str) -> str:
+    """A figure file as inline HTML: SVG inlined (cleaned), raster images as data URIs."""
+    suffix = path.suffix.lower()
+    if suffix == ".svg":
+        return diagrams.clean_svg(path.read_text("utf-8"), prefix)
+    mime = {".png": "image/png", ".jpg": "image/jpeg", ".jpeg": "image/jpeg", ".gif": "image/gif"}.get(suffix)
+    if mime is None:
+        raise ValueError(f"{path}: unsupported figure type (use .svg, .png, .jpg or .gif)")
+    data = base64.b64encode(path.read_bytes()).decode("ascii")
+    return f'<img src="data:{mime};base64,{data}" alt="{path.name}">'
+
+
+def build_files(vehicle: m.Vehicle, report: CheckReport, figures: Sequence[str | Path] | None = None,
+                ) -> tuple[dict[str, str | bytes], int]:
+    """Every file of the report as name -> content, and the check's exit code.
+
+    ``figures`` (the simulation-figure hook): image files copied into the report and shown in
+    the "Simulation figures" section, in the order given.
+    """
+    from verifier.report.html import render_html
+    from verifier.report.markdown import render_markdown
+    from verifier.report_json import dumps, report_json
+
+    data = build_data(vehicle, report)
+    inline: dict[str, str | None] = {}
+    errors: dict[str, str] = {}
+    files: dict[str, str | bytes] = {}
+    svg_names: dict[str, str] = {}
+
+    def draw(key: str, name: str, dot: str | None) -> None:
+        if dot is None:
+            return
+        try:
+            svg = diagrams.clean_svg(diagrams.render_svg(dot), slug(key))
+        except diagrams.DiagramUnavailable as error:
+            errors[key] = str(error)
+            data["skipped"].append({"part": key, "reason": str(error)})
+            return
+        inline[key] = svg
+        files[name] = diagrams.standalone_svg(svg)
+        svg_names[key] = name
+
+    draw("process", "process.svg", diagrams.process_dot(data["process"]))
+    draw("circuit", "circuit.svg", None if skipped(data, "circuit diagram") else diagrams.circuit_dot(vehicle))
+    draw("trace", "trace.svg", None if skipped(data, "traceability graph") else diagrams.trace_dot(vehicle))
+    if not skipped(data, "spike rasters"):
+        for sc in data["scenarios"]:
+            key = f"raster:{sc['scenario']}"
+            svg = raster_svg(sc, list(vehicle.circuit.outputs), vehicle.circuit.readout, slug("raster-" + sc["scenario"]))
+            inline[key] = svg
+            name = f"raster-{slug(sc['scenario'])}.svg"
+            files[name] = diagrams.standalone_svg(svg)
+            svg_names[key] = name
+
+    html_figures: list[tuple[str, str]] = []
+    md_figures: list[tuple[str, str]] = []
+    for k, figure in enumerate(figures or (), start=1):
+        path = Path(figure)
+        name = f"figure-{k}{path.suffix.lower()}"
+        html_figures.append((figure_markup(path, f"figure-{k}"), path.name))
+        md_figures.append((name, path.name))
+        files[name] = path.read_bytes()
+
+    names = sorted(set(files) | set(MAIN_FILES))
+    document: dict[str, Any] = report_json(report)
+    document["report"] = {**data, "files": names,
+                          "figures": {"process": svg_names.get("process"), "circuit": svg_names.get("circuit"),
+                                      "trace": svg_names.get("trace"),
+                                      "rasters": {k.split(":", 1)[1]: v for k, v in svg_names.items() if k.startswith("raster:")},
+                                      "simulation": [n for n, _ in md_figures]}}
+    files["index.html"] = render_html(report, data, inline, errors, html_figures)
+    files["report.md"] = render_markdown(report, data, svg_names, errors, md_figures)
+    files["report.json"] = dumps(document)
+    return dict(sorted(files.items())), report.exit_code
+
+
+def _previous_files(target: Path) -> list[str]:
+    try:
+        old = json.loads((target / "report.json").read_text("utf-8"))
+        names = old.get("report", {}).get("files", [])
+    except (OSError, ValueError, AttributeError):
+        return []
+    return [n for n in names if isinstance(n, str) and n and "/" not in n and "\\" not in n and not n.startswith(".")]
+
+
+def _file_mode() -> int:
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
+def write_report(files: dict[str, str | bytes], target: Path) -> list[Path]:
+    """Write ``files`` into ``target`` so that a failure leaves the previous report intact."""
+    from verifier.cli import write_atomically
+
+    target.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=".report-", dir=target))
+    try:
+        for name, content in files.items():
+            if isinstance(content, bytes):
+                fd, tmp = tempfile.mkstemp(dir=staging)
+                with os.fdopen(fd, "wb") as handle:
+                    handle.write(content)
+                os.replace(tmp, staging / name)
+            else:
+                write_atomically(staging / name, content)
+        mode = _file_mode()
+        for name in files:
+            os.chmod(staging / name, mode)  # mkstemp makes 0600 files; a report is meant to be read
+        stale = [n for n in _previous_files(target) if n not in files]
+        # The main files last, report.json the very last: it names the files of this report.
+        order = sorted(files, key=lambda n: (n in MAIN_FILES, n == "report.json", n))
+        for name in order:
+            os.replace(staging / name, target / name)
+        for name in stale:
+            try:
+                (target / name).unlink()
+            except FileNotFoundError:
+                pass
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return [target / name for name in files]
