@@ -321,6 +321,18 @@ class Vehicle:
                 return neuron
         raise KeyError(name)
 
+    def partition_members(self, partition: str) -> set[str]:
+        """Neurons in the partition or in any partition within it."""
+        inside = {partition}
+        changed = True
+        while changed:
+            changed = False
+            for p in self.partitions:
+                if p.parent in inside and p.id not in inside:
+                    inside.add(p.id)
+                    changed = True
+        return {n.id for n in self.circuit.neurons if n.partition in inside}
+
     def scenario(self, name: str) -> Scenario:
         for scenario in self.scenarios:
             if scenario.id == name:

@@ -68,15 +68,8 @@ def group_members(vehicle: m.Vehicle, group: str) -> tuple[str, ...]:
         return tuple(s.id for s in circuit.sensors if s.kind is kinds[group])
     if group == OUTPUTS_GROUP:
         return circuit.outputs
-    inside = {group}
-    changed = True
-    while changed:
-        changed = False
-        for partition in vehicle.partitions:
-            if partition.parent in inside and partition.id not in inside:
-                inside.add(partition.id)
-                changed = True
-    return tuple(n.id for n in circuit.neurons if n.partition in inside)
+    members = vehicle.partition_members(group)
+    return tuple(n.id for n in circuit.neurons if n.id in members)
 
 
 def candidates(vehicle: m.Vehicle, template: m.SynthTemplate) -> tuple[Candidate, ...]:

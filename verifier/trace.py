@@ -79,15 +79,7 @@ def build_graph(vehicle: m.Vehicle) -> nx.DiGraph:
 
 def partition_members(vehicle: m.Vehicle, partition: str) -> set[str]:
     """Neurons in the partition or any partition within it."""
-    inside = {partition}
-    changed = True
-    while changed:
-        changed = False
-        for p in vehicle.partitions:
-            if p.parent in inside and p.id not in inside:
-                inside.add(p.id)
-                changed = True
-    return {n.id for n in vehicle.circuit.neurons if n.partition in inside}
+    return vehicle.partition_members(partition)
 
 
 def _obligation(name: str, items: list[str], ok_message: str, bad_message: str,

@@ -71,7 +71,7 @@ def junit_xml(report: CheckReport) -> str:
 
 
 def write_junit(report: CheckReport, path: str | Path) -> None:
-    from verifier.cli import write_atomically
+    from verifier.files import write_atomically
 
     write_atomically(Path(path), junit_xml(report))
 
@@ -140,6 +140,6 @@ def sarif(report: CheckReport, vehicle: m.Vehicle, include_passes: bool = True) 
 
 
 def write_sarif(report: CheckReport, vehicle: m.Vehicle, path: str | Path) -> None:
-    from verifier.cli import write_atomically
+    from verifier.files import write_atomically
 
     write_atomically(Path(path), json.dumps(sarif(report, vehicle), indent=2, ensure_ascii=False) + "\n")

@@ -1,7 +1,7 @@
 """Assembling the report's files (pure: name -> text) and putting them on disk atomically.
 
 :func:`build_files` renders everything in memory; :func:`write_report` writes the files to a
-fresh temporary directory next to the target (each with :func:`verifier.cli.write_atomically`),
+fresh temporary directory next to the target (each with :func:`verifier.files.write_atomically`),
 then moves them into place with ``os.replace``.  Any failure before the moves leaves the old
 report untouched; files of the previous report that the new one no longer has (listed in the
 old ``report.json``) are removed after the moves.
@@ -124,7 +124,7 @@ def _file_mode() -> int:
 
 def write_report(files: dict[str, str | bytes], target: Path) -> list[Path]:
     """Write ``files`` into ``target`` so that a failure leaves the previous report intact."""
-    from verifier.cli import write_atomically
+    from verifier.files import write_atomically
 
     target.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=".report-", dir=target))

@@ -11,16 +11,15 @@ from __future__ import annotations
 import io
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 from verifier.sim.mate import MatePath
+from verifier.files import write_atomically
 from verifier.sim.run import AMBIGUOUS, NONE, Trajectory
 from verifier.sim.vehicle import advance
 
-__all__ = ["CSV_COLUMNS", "csv_text", "metrics_text", "write_all", "write_atomically", "write_figures"]
+__all__ = ["CSV_COLUMNS", "csv_text", "metrics_text", "write_all", "write_figures"]
 
 CSV_COLUMNS = ("tick", "time", "x", "y", "heading_deg", "mate_x", "mate_y", "mate_heading_deg", "phase",
                "left", "right", "track", "outputs", "action", "candidates")
@@ -29,20 +28,6 @@ DPI = 150
 VEHICLE_COLOUR = "#c0141c"  # red, as in the paper's figures
 MATE_COLOUR = "black"
 INSTALL_HINT = "bvverify sim needs matplotlib for its figures: pip install 'matplotlib>=3.7'"
-
-
-def write_atomically(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` so that a failure leaves any old file intact."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def _f(value: float) -> str:

@@ -1,0 +1,195 @@
+"""Properties checked on one mate motion by closed-loop simulation, each traced to requirements.
+
+Every property simulates the spec's circuit and wheel logic against the motion exactly as
+``bvverify sim`` does (:func:`verifier.sim.run.simulate_closed_loop`, ``dt`` =
+:data:`verifier.sim.behaviour.DEFAULT_DT`, duration = the motion's own length).
+
+``perception`` (requirements of the scenarios: PERCEIVE, FOLLOW, CAUTIOUS, RETREAT).
+A control window's perceived track ``(p_1..p_W)`` is *clearly* of class
+``(horizontal, depth)`` when
+
+1. the mate is in view at steps ``1..n`` (``n`` = number of sectors) and visits the
+   sectors in the sweep order of ``horizontal`` (:func:`verifier.stimulus.sector_order`),
+   one sector per step, each exactly once, starting at step 1;
+2. it is out of view at steps ``n+1..W``;
+3. its proximity levels ``l_1..l_n`` are monotone with the trend of ``depth``: strictly
+   increasing for approaching, constant for straight, strictly decreasing for distancing.
+
+(With three sectors and three levels an approaching or distancing window is exactly the
+stimulus model's track for that scenario; a straight one may be at any constant level.)
+The property: in every clearly classified window, the wheel action the logic selects is
+exactly the intended action of the spec's scenario with that motion (an ambiguous or empty
+selection fails).  Windows that are not clearly classified are not checked; a motion with
+none does not exercise the property.
+
+``escape-faster`` (RETREAT) and ``follow-slower`` (FOLLOW, CAUTIOUS): the claims of
+:mod:`verifier.sim.behaviour` on the motion's ``approach``/``retreat`` phases; exercised
+when some episode meets the claim's premise.  Figure: the smallest margin ``mean mate
+radial speed + mean vehicle radial speed`` over exercised episodes (> 0 holds).
+
+``no-collision`` (RETREAT, CAUTIOUS): the vehicle-mate distance, sampled at every
+sub-step of every tick (the vehicle on its exact arc), stays above ``radius`` (default
+the axle length).  Every motion exercises it.  Figure: the minimum distance minus radius.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from verifier.model import Depth, Horizontal, Motion, Vehicle
+from verifier.results import Status
+from verifier.sim.behaviour import DEFAULT_DT, claims_on
+from verifier.sim.mate import MatePath
+from verifier.sim.perception import sample_offsets
+from verifier.sim.run import Controller, Trajectory, simulate_closed_loop
+from verifier.sim.vehicle import Body, advance
+from verifier.stimulus import Position, sector_order
+
+__all__ = ["PROPERTIES", "REQUIREMENTS", "Context", "Outcome", "check", "classify"]
+
+PROPERTIES = ("perception", "escape-faster", "follow-slower", "no-collision")
+REQUIREMENTS = {
+    "perception": ("PERCEIVE", "FOLLOW", "CAUTIOUS", "RETREAT"),
+    "escape-faster": ("RETREAT",),
+    "follow-slower": ("FOLLOW", "CAUTIOUS"),
+    "no-collision": ("RETREAT", "CAUTIOUS"),
+}
+
+
+@dataclass(frozen=True, slots=True)
+class Outcome:
+    property: str
+    exercised: bool
+    failed: bool
+    figure: float | None
+    """Smaller is closer to failure (<= 0 fails for the numeric properties); None if not numeric."""
+    message: str
+    details: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class Context:
+    """What every check needs, built once per fuzz run."""
+
+    vehicle: Vehicle
+    body: Body
+    radius: float
+    dt: float = DEFAULT_DT
+    controller: Controller = field(init=False)
+    intended: dict[Motion, str] = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.controller = Controller(self.vehicle)
+        self.intended = {s.motion: str(s.action) for s in self.vehicle.scenarios}
+        self._last: tuple[str, Trajectory] | None = None
+
+    def simulate(self, mate_path: MatePath, key: str) -> Trajectory:
+        if self._last is not None and self._last[0] == key:
+            return self._last[1]
+        trajectory = simulate_closed_loop(self.vehicle, self.body, mate_path, max(mate_path.duration, self.dt),
+                                          self.dt, controller=self.controller)
+        self._last = (key, trajectory)
+        return trajectory
+
+
+def classify(context: Context, track: tuple[Position, ...]) -> Motion | None:
+    """The class of a clearly classified window (module docstring), else None."""
+    stimulus = context.controller.stimulus
+    n = len(stimulus.sectors)
+    if len(track) < n or any(sector is not None for sector, _ in track[n:]):
+        return None
+    sectors = tuple(sector for sector, _ in track[:n])
+    levels = [level for _, level in track[:n]]
+    if any(s is None for s in sectors):
+        return None
+    for horizontal in (Horizontal.RIGHT_TO_LEFT, Horizontal.LEFT_TO_RIGHT):
+        if sectors == sector_order(stimulus, horizontal):
+            break
+    else:
+        return None
+    pairs = list(zip(levels, levels[1:]))
+    if all(a < b for a, b in pairs):
+        depth = Depth.APPROACHING
+    elif all(a == b for a, b in pairs):
+        depth = Depth.STRAIGHT
+    elif all(a > b for a, b in pairs):
+        depth = Depth.DISTANCING
+    else:
+        return None
+    return Motion(horizontal, depth)
+
+
+def _perception(context: Context, trajectory: Trajectory) -> Outcome:
+    checked = 0
+    for tick in trajectory.ticks:
+        motion = classify(context, tick.track)
+        if motion is None or motion not in context.intended:
+            continue
+        checked += 1
+        expected = context.intended[motion]
+        if tick.action != expected:
+            track = " ".join(f"{s}{p}" if s else "-" for s, p in tick.track)
+            outputs = "".join("1" if o else "0" for o in tick.outputs)
+            return Outcome("perception", True, True, 0.0,
+                           f"window at t = {tick.time:g} s is clearly {motion.horizontal.value} {motion.depth.value} "
+                           f"(track {track}) but the logic gives {tick.action} (outputs {outputs}, candidates "
+                           f"{', '.join(tick.candidates) or 'none'}), intended {expected}",
+                           {"time": tick.time, "class": f"{motion.horizontal.value} {motion.depth.value}",
+                            "track": track, "outputs": outputs, "action": tick.action, "intended": expected})
+    if not checked:
+        return Outcome("perception", False, False, None, "no clearly classified window")
+    return Outcome("perception", True, False, float(checked),
+                   f"{checked} clearly classified window(s), each gave its intended action", {"windows": checked})
+
+
+def _claim(name: str, context: Context, trajectory: Trajectory, mate_path: MatePath) -> Outcome:
+    obligations = [o for o in claims_on(context.vehicle, trajectory, mate_path) if o.subject == name]
+    if not obligations or obligations[0].status is Status.UNKNOWN:
+        return Outcome(name, False, False, None, obligations[0].message if obligations else "no such phase")
+    obligation = obligations[0]
+    words = ("approach", "escape") if name == "escape-faster" else ("retreat", "follow")
+    worst: dict[str, Any] | None = None
+    for episode in obligation.details["episodes"]:
+        if not episode["premise_met"]:
+            continue
+        mate = episode[f"mean_mate_{words[0]}_speed"]
+        vehicle = episode[f"mean_vehicle_{words[1]}_speed"]
+        margin = vehicle - mate if name == "escape-faster" else mate - vehicle
+        if worst is None or margin < worst["margin"]:
+            worst = {"margin": margin, f"mate_{words[0]}_speed": mate, f"vehicle_{words[1]}_speed": vehicle,
+                     "speed_ratio": vehicle / mate if mate else None, "from": episode["from"], "to": episode["to"]}
+    assert worst is not None
+    return Outcome(name, True, obligation.status is Status.VIOLATED, worst["margin"], obligation.message, worst)
+
+
+def _no_collision(context: Context, trajectory: Trajectory, mate_path: MatePath) -> Outcome:
+    offsets = sample_offsets(trajectory.dt, trajectory.window)
+    axle = context.body.axle_length
+    best = (math.inf, 0.0)
+    for tick in trajectory.ticks:
+        for offset in offsets:
+            x, y, _ = advance(tick.pose, tick.left, tick.right, offset, axle) if offset else tick.pose
+            mx, my, _ = mate_path.pose_at(tick.time + offset)
+            distance = math.hypot(mx - x, my - y)
+            if distance < best[0]:
+                best = (distance, tick.time + offset)
+    distance, when = best
+    failed = distance <= context.radius
+    return Outcome("no-collision", True, failed, distance - context.radius,
+                   f"minimum vehicle-mate distance {distance:.3f} m at t = {when:g} s "
+                   f"({'not above' if failed else 'above'} the radius {context.radius:g} m)",
+                   {"min_distance": distance, "time": when, "radius": context.radius})
+
+
+def check(name: str, context: Context, mate_path: MatePath, key: str = "") -> Outcome:
+    """Check property ``name`` (one of :data:`PROPERTIES`) on ``mate_path``."""
+    trajectory = context.simulate(mate_path, key or repr(mate_path.segments))
+    if name == "perception":
+        return _perception(context, trajectory)
+    if name in ("escape-faster", "follow-slower"):
+        return _claim(name, context, trajectory, mate_path)
+    if name == "no-collision":
+        return _no_collision(context, trajectory, mate_path)
+    raise ValueError(f"unknown property {name!r}")

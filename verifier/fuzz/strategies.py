@@ -1,0 +1,212 @@
+"""Hypothesis strategies that produce mate motions as ``.mate`` TEXT.
+
+Every example is the text of a file that ``bvverify sim SPEC --mate FILE`` replays
+(format: :mod:`verifier.sim.mate`).  Positions are relative to the vehicle's start pose
+(``Body.start``, e.g. ``(0, 0)`` facing ``+y`` for ``models/vehicles/opportunist.vehicle``).
+
+:func:`mate_motions` -- physically plausible motions: a start pose (distance and bearing
+from the vehicle, heading relative to the line toward the vehicle), then 1-6 segments
+(``line``/``arc``/``turn``/``pause``) within :class:`Limits`, then a final ``pause`` of
+``Limits.tail`` seconds (so the file's own duration is what the fuzzer simulates, and
+``bvverify sim`` without ``--duration`` replays exactly that).  Every ``line``/``arc`` is
+tagged ``phase approach`` when the mate moves toward the vehicle's start position on
+average over the segment and ``phase retreat`` when it moves away (the phases
+:mod:`verifier.sim.behaviour` checks its two claims on).
+
+:func:`crossings` -- "clearly classified" crossings: the mate crosses the field of view
+right-to-left or left-to-right within the first control window, one bearing sector per
+sub-step (the stimulus model's crossing), at distances inside the proximity bins of a
+trend (approaching / straight / distancing), each point kept away from every sector and
+bin boundary by a margin, and out of view at the window's remaining steps.  Such a crossing
+is necessarily fast (it covers the field of view in ``(len(sectors)) * dt / window``
+seconds), so it is exempt from ``Limits.max_speed``: the stimulus model, not the mate
+limits, fixes its speed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from hypothesis import strategies as st
+
+from verifier.model import Depth, Horizontal, Stimulus
+from verifier.sim.mate import parse_mate
+from verifier.sim.vehicle import Body
+from verifier.stimulus import sector_order
+
+__all__ = ["DEFAULT_SPEED_FACTOR", "Limits", "crossings", "limits_for", "mate_motions", "perception_motions"]
+
+DEFAULT_SPEED_FACTOR = 1.0
+"""Mate max speed = this x the vehicle's wheel max speed (a mate no faster than the vehicle can go)."""
+DEFAULT_MAX_TURN_RATE = 60.0  # deg/s on arcs
+DEFAULT_MAX_SEGMENT_SECONDS = 8.0
+DEFAULT_TAIL = 3.0  # s of final pause
+
+
+@dataclass(frozen=True, slots=True)
+class Limits:
+    """Bounds of a generated mate motion (SI units, degrees for angles)."""
+
+    max_speed: float
+    """m/s; default ``DEFAULT_SPEED_FACTOR * body.max_speed``."""
+    min_speed: float
+    """m/s; default 10% of ``max_speed``."""
+    max_turn_rate: float
+    """deg/s on an arc (``speed / radius``); default 60."""
+    max_segment_seconds: float
+    """the longest line/arc/pause; default 8 s."""
+    min_start_distance: float
+    """m; default twice the axle length (never starts inside the collision radius)."""
+    max_start_distance: float
+    """m; default 1.25 x the outermost proximity radius (starts just out of range at most)."""
+    tail: float = DEFAULT_TAIL
+    """s of final pause appended to every motion."""
+
+
+def limits_for(body: Body, speed_factor: float = DEFAULT_SPEED_FACTOR, max_turn_rate: float = DEFAULT_MAX_TURN_RATE,
+               max_segment_seconds: float = DEFAULT_MAX_SEGMENT_SECONDS) -> Limits:
+    """The documented defaults, derived from the vehicle model ``body``."""
+    max_speed = speed_factor * body.max_speed
+    return Limits(max_speed=max_speed, min_speed=0.1 * max_speed, max_turn_rate=max_turn_rate,
+                  max_segment_seconds=max_segment_seconds, min_start_distance=2.0 * body.axle_length,
+                  max_start_distance=1.25 * body.proximity_radii[-1])
+
+
+def _num(value: float, places: int = 4) -> str:
+    text = f"{value:.{places}f}".rstrip("0").rstrip(".")
+    return "0" if text in ("-0", "") else text
+
+
+def _wrap_deg(angle: float) -> float:
+    return (angle + 180.0) % 360.0 - 180.0
+
+
+def _tag_phases(body: Body, lines: list[tuple[str, bool]], shown: str) -> str:
+    """Append ``phase approach``/``phase retreat`` to each moving segment by its mean radial speed."""
+    text = "\n".join(line for line, _ in lines) + "\n"
+    path = parse_mate(text, shown)
+    x0, y0, _ = body.start
+    moving = iter([s for s in path.segments if s.kind in ("line", "arc")])
+    out: list[str] = []
+    for line, moves in lines:
+        if moves:
+            segment = next(moving)
+            radial = 0.0
+            for k in range(5):
+                t = segment.t0 + (k + 0.5) * (segment.t1 - segment.t0) / 5
+                x, y, _ = segment.pose(t)
+                vx, vy = segment.velocity(t)
+                d = math.hypot(x - x0, y - y0) or 1.0
+                radial += ((x - x0) * vx + (y - y0) * vy) / d
+            line += " phase approach" if radial < 0 else " phase retreat"
+        out.append(line)
+    return "\n".join(out) + "\n"
+
+
+@st.composite
+def mate_motions(draw: st.DrawFn, body: Body, limits: Limits) -> str:
+    """A plausible mate motion as ``.mate`` text (see the module docstring)."""
+    x0, y0, h0 = body.start
+    distance = draw(st.floats(limits.min_start_distance, limits.max_start_distance))
+    bearing = draw(st.floats(-180.0, 180.0))  # degrees from the vehicle's heading, + left
+    relative_heading = draw(st.floats(-180.0, 180.0))  # 0: facing the vehicle
+    angle = math.radians(bearing) + h0
+    x, y = x0 + distance * math.cos(angle), y0 + distance * math.sin(angle)
+    heading = _wrap_deg(math.degrees(math.atan2(y0 - y, x0 - x)) + relative_heading)
+    lines: list[tuple[str, bool]] = [
+        (f"# generated by bvverify fuzz: start {distance:.3f} m at bearing {bearing:.1f} deg, "
+         f"heading {relative_heading:.1f} deg off the line to the vehicle", False),
+        (f"start {_num(x)} {_num(y)} {_num(heading, 2)}", False)]
+    count = draw(st.integers(1, 6))
+    for _ in range(count):
+        kind = draw(st.sampled_from(["line", "arc", "turn", "pause"]))
+        if kind == "turn":
+            lines.append((f"turn {_num(draw(st.floats(-180.0, 180.0)), 2)}", False))
+            continue
+        seconds = draw(st.floats(0.5, limits.max_segment_seconds))
+        if kind == "pause":
+            lines.append((f"pause {_num(seconds, 3)}", False))
+            continue
+        speed = round(draw(st.floats(limits.min_speed, limits.max_speed)), 4)
+        speed = max(speed, 1e-3)
+        if kind == "line":
+            lines.append((f"line {_num(max(speed * seconds, 1e-3))} speed {_num(speed)}", True))
+        else:
+            rate = draw(st.floats(5.0, limits.max_turn_rate)) * draw(st.sampled_from([1, -1]))
+            radius = max(speed / math.radians(abs(rate)), 1e-3)
+            sweep = rate * seconds
+            lines.append((f"arc {_num(radius)} {_num(sweep, 2) if abs(round(sweep, 2)) > 0 else '0.01'} "
+                          f"speed {_num(speed)}", True))
+    lines.append((f"pause {_num(limits.tail, 3)}", False))
+    return _tag_phases(body, lines, "<generated>")
+
+
+_TRENDS = {Depth.APPROACHING: "approaching", Depth.STRAIGHT: "straight", Depth.DISTANCING: "distancing"}
+
+
+def _bins(body: Body) -> list[tuple[float, float]]:
+    """Distance interval of each proximity level 1..M (index level - 1), with the near bin from the axle length."""
+    radii = body.proximity_radii
+    top = len(radii)
+    inner = [body.axle_length * 1.5, *radii[:-1]]
+    bins = [(inner[i], radii[i]) for i in range(top)]  # bins[i] is level top - i
+    return [bins[top - level] for level in range(1, top + 1)]
+
+
+@st.composite
+def crossings(draw: st.DrawFn, body: Body, stimulus: Stimulus, dt: float, limits: Limits) -> str:
+    """A clearly classified crossing in the first control window (see the module docstring)."""
+    horizontal = draw(st.sampled_from([Horizontal.RIGHT_TO_LEFT, Horizontal.LEFT_TO_RIGHT]))
+    depth = draw(st.sampled_from([Depth.APPROACHING, Depth.STRAIGHT, Depth.DISTANCING]))
+    order = sector_order(stimulus, horizontal)
+    n = len(order)
+    if depth is Depth.STRAIGHT:
+        level = draw(st.integers(1, stimulus.max_intensity))
+        levels = (level,) * n
+    else:
+        levels = stimulus.levels(depth)
+    bins = _bins(body)
+    fov = math.degrees(body.field_of_view)
+    width = fov / len(stimulus.sectors)
+    index = {name: k for k, name in enumerate(stimulus.sectors)}
+    x0, y0, h0 = body.start
+    points: list[tuple[float, float]] = []
+    for k in range(stimulus.window):
+        if k < n:
+            low = -fov / 2 + index[order[k]] * width
+            bearing = draw(st.floats(low + 0.15 * width, low + 0.85 * width))
+            lo, hi = bins[levels[k] - 1]
+            span = hi - lo
+            distance = draw(st.floats(lo + 0.15 * span, hi - 0.15 * span))
+        else:  # out of view: past the exit edge of the field of view
+            side = 1.0 if horizontal is Horizontal.RIGHT_TO_LEFT else -1.0
+            bearing = side * (fov / 2 + draw(st.floats(0.3 * width, 1.0 * width)))
+            distance = draw(st.floats(body.axle_length * 2, body.proximity_radii[-1] * 0.9))
+        angle = h0 + math.radians(bearing)
+        points.append((x0 + distance * math.cos(angle), y0 + distance * math.sin(angle)))
+    step = dt / stimulus.window
+    head = math.degrees(math.atan2(points[1][1] - points[0][1], points[1][0] - points[0][0]))
+    lines = [f"# generated by bvverify fuzz: a {horizontal.value} {_TRENDS[depth]} crossing in the first control "
+             f"window (levels {' '.join(map(str, levels))})",
+             f"start {_num(points[0][0], 5)} {_num(points[0][1], 5)} {_num(head, 4)}"]
+    for k in range(1, len(points)):
+        (ax, ay), (bx, by) = points[k - 1], points[k]
+        new = math.degrees(math.atan2(by - ay, bx - ax))
+        if k > 1:
+            lines.append(f"turn {_num(_wrap_deg(new - head), 4)}")
+        head = new
+        length = math.hypot(bx - ax, by - ay)
+        lines.append(f"line {_num(length, 6)} speed {_num(length / step, 6)} phase crossing")
+    # then it walks away along its last heading at a plausible speed, and stands still
+    speed = draw(st.floats(limits.min_speed, limits.max_speed))
+    seconds = draw(st.floats(0.5, limits.max_segment_seconds))
+    lines.append(f"line {_num(max(speed * seconds, 1e-3))} speed {_num(max(speed, 1e-3))}")
+    lines.append(f"pause {_num(limits.tail, 3)}")
+    return "\n".join(lines) + "\n"
+
+
+def perception_motions(body: Body, stimulus: Stimulus, dt: float, limits: Limits) -> st.SearchStrategy[str]:
+    """Mostly clearly classified crossings, sometimes a general motion (which may cross clearly by chance)."""
+    return st.one_of(crossings(body, stimulus, dt, limits), crossings(body, stimulus, dt, limits),
+                     crossings(body, stimulus, dt, limits), mate_motions(body, limits))
