@@ -228,9 +228,9 @@ def test_a_failure_while_writing_leaves_the_old_report_intact(in_repo: Path, tmp
     target = tmp_path / "r"
     assert run_report(report_args(SPECS[0], "-o", str(target)), io.StringIO()) == 1
     before = read_all(target)
-    import verifier.cli
+    import verifier.files
 
-    real = verifier.cli.write_atomically
+    real = verifier.files.write_atomically
     written: list[str] = []
 
     def flaky(path: Path, text: str) -> None:
@@ -239,7 +239,7 @@ def test_a_failure_while_writing_leaves_the_old_report_intact(in_repo: Path, tmp
         written.append(path.name)
         real(path, text)
 
-    monkeypatch.setattr(verifier.cli, "write_atomically", flaky)
+    monkeypatch.setattr(verifier.files, "write_atomically", flaky)
     vehicle = load_spec(SPECS[1])
     files, _ = build_files(vehicle, run_checks(vehicle))
     with pytest.raises(OSError):
