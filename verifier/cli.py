@@ -72,10 +72,12 @@ def _parser() -> argparse.ArgumentParser:
                        help="take the first circuit found instead of the smallest (much faster)")
     synth.add_argument("--timeout", type=float, default=300.0, metavar="SECONDS",
                        help="overall time limit (default 300); reached gives 'unknown', exit 3")
+    from verifier.fuzz.cli import add_fuzz_parser
     from verifier.report.cli import add_report_parser
     from verifier.sim.cli import add_sim_parser
 
     add_sim_parser(sub)
+    add_fuzz_parser(sub)
     add_report_parser(sub)
     return parser
 
@@ -121,12 +123,13 @@ def _trace(args: argparse.Namespace, out: TextIO) -> int:
         kind, name = split(key)
         result = impact(vehicle, key)
         out.write(f"{kind} {name}\n")
-        out.write("  depends on:\n")
-        for group, names in result.depends_on.items() or {"(nothing)": ()}.items():
-            out.write(f"    {group + 's' if names else group}: {', '.join(names)}\n")
-        out.write("  what depends on it (affected if it changes):\n")
-        for group, names in result.dependents.items() or {"(nothing)": ()}.items():
-            out.write(f"    {group + 's' if names else group}: {', '.join(names)}\n")
+        for title, groups in (("depends on", result.depends_on),
+                              ("what depends on it (affected if it changes)", result.dependents)):
+            out.write(f"  {title}:\n")
+            for group, names in groups.items():
+                out.write(f"    {group}s: {', '.join(names)}\n")
+            if not groups:
+                out.write("    nothing\n")
     return EXIT_OK
 
 
@@ -186,13 +189,20 @@ def _sim(args: argparse.Namespace, out: TextIO) -> int:
     return run_sim(args, out)
 
 
+def _fuzz(args: argparse.Namespace, out: TextIO) -> int:
+    from verifier.fuzz.cli import run_fuzz
+
+    return run_fuzz(args, out)
+
+
 def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: TextIO | None = None) -> int:
     """Run one command; return its exit code (tests call this directly)."""
     out = out or sys.stdout
     err = err or sys.stderr
     try:
         args = _parser().parse_args(list(argv) if argv is not None else None)
-        handler = {"check": _check, "trace": _trace, "synth": _synth, "sim": _sim, "report": _report}[args.command]
+        handler = {"check": _check, "trace": _trace, "synth": _synth, "sim": _sim, "report": _report,
+                   "fuzz": _fuzz}[args.command]
         return handler(args, out)
     except SpecError as error:
         err.write(render_error(error) + "\n")
