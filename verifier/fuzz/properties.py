@@ -34,6 +34,8 @@ the axle length).  Every motion exercises it.  Figure: the minimum distance minu
 
 from __future__ import annotations
 
+from verifier.fuzz.catalogue import PROPERTIES, REQUIREMENTS  # noqa: F401  (re-exported)
+
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -48,15 +50,6 @@ from verifier.sim.vehicle import Body, advance
 from verifier.stimulus import Position, sector_order
 
 __all__ = ["PROPERTIES", "REQUIREMENTS", "Context", "Outcome", "check", "classify"]
-
-PROPERTIES = ("perception", "escape-faster", "follow-slower", "no-collision")
-REQUIREMENTS = {
-    "perception": ("PERCEIVE", "FOLLOW", "CAUTIOUS", "RETREAT"),
-    "escape-faster": ("RETREAT",),
-    "follow-slower": ("FOLLOW", "CAUTIOUS"),
-    "no-collision": ("RETREAT", "CAUTIOUS"),
-}
-
 
 @dataclass(frozen=True, slots=True)
 class Outcome:
@@ -77,12 +70,15 @@ class Context:
     body: Body
     radius: float
     dt: float = DEFAULT_DT
+    scenarios: frozenset[str] | None = None
+    """Check ``perception`` only for the classes of these scenario ids (None: every scenario)."""
     controller: Controller = field(init=False)
     intended: dict[Motion, str] = field(init=False)
 
     def __post_init__(self) -> None:
         self.controller = Controller(self.vehicle)
-        self.intended = {s.motion: str(s.action) for s in self.vehicle.scenarios}
+        self.intended = {s.motion: str(s.action) for s in self.vehicle.scenarios
+                         if self.scenarios is None or s.id in self.scenarios}
         self._last: tuple[str, Trajectory] | None = None
 
     def simulate(self, mate_path: MatePath, key: str) -> Trajectory:
@@ -151,7 +147,8 @@ def _claim(name: str, context: Context, trajectory: Trajectory, mate_path: MateP
     obligation = obligations[0]
     words = ("approach", "escape") if name == "escape-faster" else ("retreat", "follow")
     worst: dict[str, Any] | None = None
-    for episode in obligation.details["episodes"]:
+    episodes = (obligation.details or {}).get("episodes", [])
+    for episode in episodes:
         if not episode["premise_met"]:
             continue
         mate = episode[f"mean_mate_{words[0]}_speed"]

@@ -1,0 +1,164 @@
+"""bvverify fuzz: determinism, failures found and saved replayably, seeded mistakes caught, regressions."""
+
+from __future__ import annotations
+
+import io
+import json
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+
+from verifier.cli import main
+from verifier.fuzz.cli import default_database
+from verifier.fuzz.properties import PROPERTIES, Context, check, classify
+from verifier.fuzz.strategies import crossings, limits_for, mate_motions
+from verifier.loader import load_spec
+from verifier.sim.behaviour import default_body_path
+from verifier.sim.mate import load_mate, parse_mate
+from verifier.sim.vehicle import load_body
+
+REPO = Path(__file__).resolve().parent.parent
+PUBLISHED = REPO / "spec" / "opportunist.spec"
+REPAIRED = REPO / "spec" / "opportunist_repaired.spec"
+REGRESSIONS = REPO / "tests" / "fuzz_regressions"
+
+
+def run(*argv: str) -> tuple[int, str, str]:
+    out, err = io.StringIO(), io.StringIO()
+    code = main(list(argv), out=out, err=err)
+    return code, out.getvalue(), err.getvalue()
+
+
+def _context(spec: Path, **kwargs: object) -> Context:
+    vehicle = load_spec(str(spec))
+    body = load_body(default_body_path(vehicle))
+    return Context(vehicle, body, body.axle_length, **kwargs)  # type: ignore[arg-type]
+
+
+def test_same_seed_same_json(tmp_path: Path) -> None:
+    first = run("fuzz", str(PUBLISHED), "--examples", "30", "--seed", "7", "--save", str(tmp_path / "a"), "--json")
+    second = run("fuzz", str(PUBLISHED), "--examples", "30", "--seed", "7", "--save", str(tmp_path / "a"), "--json")
+    assert first[0] == second[0] == 1
+    assert first[1] == second[1]
+    document = json.loads(first[1])
+    assert [p["property"] for p in document["properties"]] == list(PROPERTIES)
+    for prop in document["properties"]:
+        assert 0 <= prop["exercised"] <= prop["examples"]
+
+
+def test_published_spec_fails_and_the_saved_motion_replays(tmp_path: Path) -> None:
+    save = tmp_path / "failures"
+    code, out, err = run("fuzz", str(PUBLISHED), "--examples", "80", "--seed", "1", "--property", "perception",
+                         "--save", str(save))
+    assert code == 1, out + err
+    saved = save / "perception-seed1.mate"
+    assert saved.is_file()
+    text = saved.read_text()
+    assert "# replay:  bvverify sim" in text and "fuzz-property: perception" in text
+    # the saved file is a valid .mate and still fails the property
+    assert check("perception", _context(PUBLISHED), load_mate(saved)).failed
+    code, out, err = run("sim", str(PUBLISHED), "--mate", str(saved), "-o", str(tmp_path / "out"))
+    assert code == 0, err
+    assert "ambiguous" in out
+    assert (tmp_path / "out" / "metrics.json").is_file()
+
+
+def _mutated_repaired(tmp_path: Path, old: str, new: str) -> Path:
+    shutil.copytree(REPO / "models", tmp_path / "models")
+    (tmp_path / "spec").mkdir()
+    text = REPAIRED.read_text()
+    assert old in text
+    target = tmp_path / "spec" / "opportunist_repaired.spec"
+    target.write_text(text.replace(old, new))
+    return target
+
+
+@pytest.mark.parametrize("scenario,old,new", [
+    # swap an intended action
+    ("LRA", "motion left_to_right approaching action (L-,R-)", "motion left_to_right approaching action (L+,R-)"),
+    # flip a guard
+    ("RLD", "case (L-,R+) when not C and D and (A xor B)", "case (L-,R+) when not C and D and not (A xor B)"),
+])
+def test_seeded_mistake_is_caught_by_perception(tmp_path: Path, scenario: str, old: str, new: str) -> None:
+    spec = _mutated_repaired(tmp_path, old, new)
+    args = ["--examples", "60", "--seed", "3", "--property", "perception", "--scenario", scenario, "--json"]
+    # the unmutated repaired design passes on this scenario's class within the same examples ...
+    code, out, err = run("fuzz", str(REPAIRED), *args, "--save", str(tmp_path / "ok"))
+    assert code == 0, out + err
+    assert json.loads(out)["properties"][0]["exercised"] > 0
+    # ... the mutated one fails, on that class
+    code, out, err = run("fuzz", str(spec), *args, "--save", str(tmp_path / "bad"))
+    assert code == 1, out + err
+    failure = json.loads(out)["properties"][0]["failure"]
+    assert failure["details"]["class"].split() == [m.motion.horizontal.value for m in load_spec(str(spec)).scenarios
+                                                   if m.id == scenario] + [failure["details"]["class"].split()[1]]
+    assert (tmp_path / "bad" / "perception-seed3.mate").is_file()
+
+
+def test_database_is_off_by_default_and_never_inside_the_spec_tree(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    assert default_database() == tmp_path / "cache" / "bvverify" / "hypothesis"
+    assert REPO not in default_database().parents
+    code, _, err = run("fuzz", str(PUBLISHED), "--examples", "5", "--database", str(REPO / "spec" / "db"))
+    assert code == 2 and "inside the spec's tree" in err
+    code, _, err = run("fuzz", str(PUBLISHED), "--examples", "5", "--database", str(REPO / "models" / "db"))
+    assert code == 2
+    assert not (REPO / "spec" / "db").exists() and not (REPO / "models" / "db").exists()
+    monkeypatch.chdir(tmp_path)
+    code, _, _ = run("fuzz", str(PUBLISHED), "--examples", "5", "--property", "no-collision", "--database")
+    assert code in (0, 1)
+    assert (tmp_path / "cache" / "bvverify" / "hypothesis").is_dir()
+    assert not (REPO / ".hypothesis" / "bvverify").exists()
+
+
+@pytest.mark.parametrize("argv", [["--examples", "0"], ["--seed", "-1"], ["--mate-speed-factor", "0"],
+                                  ["--property", "nope"], ["--scenario", "XYZ"]])
+def test_bad_input_exits_2(argv: list[str]) -> None:
+    assert run("fuzz", str(PUBLISHED), *argv)[0] == 2
+
+
+_BODY = load_body(REPO / "models" / "vehicles" / "opportunist.vehicle")
+_LIMITS = limits_for(_BODY)
+_STIMULUS = load_spec(str(PUBLISHED)).stimulus
+
+
+@settings(max_examples=40, deadline=None, database=None, suppress_health_check=list(HealthCheck))
+@given(mate_motions(_BODY, _LIMITS))
+def test_generated_motions_are_valid_mate_files_within_limits(text: str) -> None:
+    path = parse_mate(text, "<generated>")
+    assert 1 <= len([line for line in text.splitlines() if re.match(r"(line|arc|turn|pause) ", line)]) - 1 <= 6
+    for segment in path.segments:
+        assert segment.speed <= _LIMITS.max_speed + 1e-3
+    x, y, _ = path.start
+    assert _LIMITS.min_start_distance - 1e-3 <= (x * x + y * y) ** 0.5 <= _LIMITS.max_start_distance + 1e-3
+
+
+@settings(max_examples=40, deadline=None, database=None, suppress_health_check=list(HealthCheck))
+@given(crossings(_BODY, _STIMULUS, 1.0, _LIMITS))
+def test_crossings_are_clearly_classified(text: str) -> None:
+    context = _CONTEXT
+    trajectory = context.simulate(parse_mate(text, "<crossing>"), text)
+    assert classify(context, trajectory.ticks[0].track) is not None
+
+
+_CONTEXT = _context(REPAIRED)
+
+
+def _header(path: Path) -> dict[str, str]:
+    fields = {}
+    for line in path.read_text().splitlines():
+        match = re.match(r"# fuzz-(\w+): (.*)", line)
+        if match:
+            fields[match.group(1)] = match.group(2).strip()
+    return fields
+
+
+@pytest.mark.parametrize("path", sorted(REGRESSIONS.glob("*.mate")), ids=lambda p: p.name)
+def test_regression(path: Path) -> None:
+    fields = _header(path)
+    outcome = check(fields["property"], _context(REPO / fields["spec"]), load_mate(path))
+    assert outcome.exercised
+    assert outcome.failed is (fields["expect"] == "fails"), outcome.message

@@ -1,0 +1,1 @@
+"""Property-based fuzzing of mate motions (``bvverify fuzz``): strategies, properties, runner, CLI."""

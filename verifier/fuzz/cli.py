@@ -1,0 +1,191 @@
+"""``bvverify fuzz SPEC --examples N --seed S [--property NAME] [--save DIR] [--database [DIR]] [--json]``.
+
+Wiring (in :mod:`verifier.cli`): ``add_fuzz_parser(sub)`` in ``_parser()`` and ``"fuzz": _fuzz``
+in ``main()``'s handler table.  Exit 0 if no property fails, 1 if one does (its shrunk
+motion saved as ``DIR/<property>-seed<S>.mate``), 2 on bad input.
+
+The example database is off unless ``--database`` is given (alone: ``~/.cache/bvverify/hypothesis``,
+or ``$XDG_CACHE_HOME/bvverify/hypothesis``); a database inside the spec's project tree is refused.
+``--json`` omits wall-clock figures so that the same seed gives the same document; the text
+summary shows examples per second.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from pathlib import Path
+from typing import Any, TextIO
+
+from verifier.fuzz.catalogue import PROPERTIES, REQUIREMENTS
+
+__all__ = ["add_fuzz_parser", "default_database", "run_fuzz"]
+
+
+def default_database() -> Path:
+    cache = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(cache) / "bvverify" / "hypothesis"
+
+
+def add_fuzz_parser(subparsers: Any) -> argparse.ArgumentParser:
+    fuzz = subparsers.add_parser(
+        "fuzz", help="property-based fuzzing of mate motions (closed-loop simulation; evidence, not proof)",
+        description="Generate mate motions with Hypothesis, simulate the closed loop and check the properties "
+                    "perception, escape-faster, follow-slower and no-collision; shrink and save a failing motion.")
+    fuzz.add_argument("spec")
+    fuzz.add_argument("--examples", type=int, default=100, metavar="N", help="examples per property (default 100)")
+    fuzz.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
+    fuzz.add_argument("--property", action="append", choices=PROPERTIES, metavar="NAME",
+                      help=f"check only this property (repeatable; one of {', '.join(PROPERTIES)})")
+    fuzz.add_argument("--save", default="fuzz-failures", metavar="DIR",
+                      help="where a shrunk failing motion is written (default fuzz-failures/)")
+    fuzz.add_argument("--database", nargs="?", const="", default=None, metavar="DIR",
+                      help="keep Hypothesis's example database (default off; alone: ~/.cache/bvverify/hypothesis)")
+    fuzz.add_argument("--scenario", action="append", metavar="ID",
+                      help="perception: check only the class of this scenario (repeatable; default every scenario)")
+    fuzz.add_argument("--json", action="store_true", help="print a machine-readable summary")
+    fuzz.add_argument("--vehicle", metavar="FILE", help="the body (default models/vehicles/<vehicle name>.vehicle)")
+    fuzz.add_argument("--mate-speed-factor", type=float, default=None, metavar="F",
+                      help="mate max speed = F x the vehicle's max wheel speed (default 1)")
+    fuzz.add_argument("--max-turn-rate", type=float, default=None, metavar="DEG",
+                      help="mate max turn rate on arcs, deg/s (default 60)")
+    fuzz.add_argument("--max-segment-seconds", type=float, default=None, metavar="S",
+                      help="longest line/arc/pause segment (default 8)")
+    fuzz.add_argument("--collision-radius", type=float, default=None, metavar="M",
+                      help="no-collision radius in metres (default the vehicle's axle length)")
+    return fuzz
+
+
+def _positive(value: float | None, flag: str) -> None:
+    from verifier.cli import UsageError
+
+    if value is not None and not (math.isfinite(value) and value > 0):
+        raise UsageError(f"bvverify fuzz: error: {flag} must be a positive number")
+
+
+def _outcome_json(outcome: Any) -> dict[str, Any]:
+    return {"exercised": outcome.exercised, "failed": outcome.failed, "figure": outcome.figure,
+            "message": outcome.message, "details": outcome.details}
+
+
+def replay_header(spec: str, name: str, seed_value: int, message: str, expect: str = "fails") -> str:
+    return (f"# bvverify fuzz counterexample\n"
+            f"# fuzz-spec: {spec}\n"
+            f"# fuzz-property: {name}\n"
+            f"# fuzz-seed: {seed_value}\n"
+            f"# fuzz-expect: {expect}\n"
+            f"# finding: {message}\n"
+            f"# replay:  bvverify sim {spec} --mate THIS_FILE -o out/\n")
+
+
+class _Progress:
+    def __init__(self, stream: TextIO):
+        self.stream = stream
+
+    def __call__(self, name: str, done: int, total: int) -> None:
+        if done % 10 == 0 or done == total:
+            self.stream.write(f"\rfuzzing {name}: {done}/{total} examples")
+            if done == total:
+                self.stream.write("\n")
+            self.stream.flush()
+
+
+def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
+    from verifier.cli import UsageError
+    from verifier.files import write_atomically
+    from verifier.fuzz.properties import Context
+    from verifier.fuzz.runner import run_property
+    from verifier.fuzz.strategies import DEFAULT_MAX_SEGMENT_SECONDS, DEFAULT_MAX_TURN_RATE, DEFAULT_SPEED_FACTOR, limits_for
+    from verifier.loader import load_spec, models_root
+    from verifier.sim.behaviour import default_body_path
+    from verifier.sim.vehicle import load_body
+
+    if args.examples < 1:
+        raise UsageError("bvverify fuzz: error: --examples must be at least 1")
+    if args.seed < 0:
+        raise UsageError("bvverify fuzz: error: --seed must be >= 0")
+    for value, flag in ((args.mate_speed_factor, "--mate-speed-factor"), (args.max_turn_rate, "--max-turn-rate"),
+                        (args.max_segment_seconds, "--max-segment-seconds"), (args.collision_radius, "--collision-radius")):
+        _positive(value, flag)
+    if args.max_segment_seconds is not None and args.max_segment_seconds < 0.5:
+        raise UsageError("bvverify fuzz: error: --max-segment-seconds must be at least 0.5")
+    vehicle = load_spec(args.spec)
+    database: Path | None = None
+    if args.database is not None:
+        database = (Path(args.database) if args.database else default_database()).resolve()
+        spec_dir = Path(args.spec).resolve().parent
+        root = models_root(Path(args.spec).resolve())
+        trees = [spec_dir] + ([root.parent] if root is not None else [])
+        for tree in trees:
+            if database == tree or tree in database.parents:
+                raise UsageError(f"bvverify fuzz: error: the example database {database} is inside the spec's tree "
+                                 f"{tree}; give a directory outside it (default {default_database()})")
+    body = load_body(Path(args.vehicle) if args.vehicle else default_body_path(vehicle))
+    limits = limits_for(body, args.mate_speed_factor or DEFAULT_SPEED_FACTOR, args.max_turn_rate or DEFAULT_MAX_TURN_RATE,
+                        args.max_segment_seconds or DEFAULT_MAX_SEGMENT_SECONDS)
+    radius = args.collision_radius if args.collision_radius is not None else body.axle_length
+    if args.scenario:
+        unknown = sorted(set(args.scenario) - {s.id for s in vehicle.scenarios})
+        if unknown:
+            raise UsageError(f"bvverify fuzz: error: {args.spec} has no scenario {', '.join(unknown)}")
+    context = Context(vehicle, body, radius, scenarios=frozenset(args.scenario) if args.scenario else None)
+    names = [p for p in PROPERTIES if p in args.property] if args.property else list(PROPERTIES)
+    progress = _Progress(sys.stderr) if sys.stderr.isatty() and not args.json else None
+    results = [run_property(name, context, limits, args.examples, args.seed, database, progress) for name in names]
+
+    saved: dict[str, str] = {}
+    for result in results:
+        if result.failure is None:
+            continue
+        text, outcome = result.failure
+        path = Path(args.save) / f"{result.property}-seed{args.seed}.mate"
+        header = replay_header(args.spec, result.property, args.seed, outcome.message)
+        write_atomically(path, header.replace("THIS_FILE", str(path)) + text)
+        saved[result.property] = str(path)
+
+    failed = any(r.failure is not None for r in results)
+    limits_json = {"mate_max_speed": limits.max_speed, "mate_min_speed": limits.min_speed,
+                   "max_turn_rate_deg_s": limits.max_turn_rate, "max_segment_seconds": limits.max_segment_seconds,
+                   "start_distance": [limits.min_start_distance, limits.max_start_distance], "tail_s": limits.tail,
+                   "collision_radius": radius}
+    if args.json:
+        document = {
+            "spec": args.spec, "vehicle": vehicle.name, "seed": args.seed, "examples_per_property": args.examples,
+            "limits": limits_json, "exit_code": 1 if failed else 0,
+            "properties": [{
+                "property": r.property, "requirements": list(REQUIREMENTS[r.property]),
+                "status": "failed" if r.failure else "passed", "examples": r.examples, "exercised": r.exercised,
+                "first_failure_example": r.first_failure_example, "shrink_calls": r.shrink_calls,
+                "closest": None if r.closest is None else {"figure": r.closest[0], "motion": r.closest[1],
+                                                          **_outcome_json(r.closest[2])},
+                "failure": None if r.failure is None else {"motion": r.failure[0], "saved": saved[r.property],
+                                                          **_outcome_json(r.failure[1])},
+            } for r in results],
+        }
+        out.write(json.dumps(document, indent=2, sort_keys=True) + "\n")
+        return 1 if failed else 0
+
+    total = sum(r.examples + r.shrink_calls for r in results)
+    seconds = sum(r.seconds for r in results)
+    out.write(f"fuzzed {vehicle.name} ({args.spec}) with seed {args.seed}: {sum(r.examples for r in results)} examples "
+              f"(+{sum(r.shrink_calls for r in results)} shrink calls) in {seconds:.1f} s, "
+              f"{total / seconds if seconds else 0:.0f} calls/s (examples + shrink calls)\n")
+    out.write(f"  limits: mate speed {limits.min_speed:g}..{limits.max_speed:g} m/s, turn rate <= {limits.max_turn_rate:g} "
+              f"deg/s, segments <= {limits.max_segment_seconds:g} s, collision radius {radius:g} m\n")
+    for r in results:
+        status = "FAILED" if r.failure else "passed"
+        out.write(f"  {status:<7} {r.property:<14} {r.examples} examples, {r.exercised} exercised"
+                  f"{f', first failure at example {r.first_failure_example}' if r.failure else ''} "
+                  f"(requirements {', '.join(REQUIREMENTS[r.property])})\n")
+        if r.failure:
+            text, outcome = r.failure
+            out.write(f"      shrunk: {outcome.message}\n      saved {saved[r.property]}\n")
+            out.write("".join(f"        {line}\n" for line in text.splitlines() if not line.startswith("#")))
+        elif r.closest is not None:
+            figure, text, outcome = r.closest
+            out.write(f"      closest call (figure {figure:.4g}): {outcome.message}\n")
+            out.write("".join(f"        {line}\n" for line in text.splitlines() if not line.startswith("#")))
+    return 1 if failed else 0
