@@ -10,7 +10,6 @@
 from __future__ import annotations
 
 import io
-import json
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -21,6 +20,8 @@ import z3
 from verifier import checks
 from verifier import model as m
 from verifier.cli import main
+
+from checkjson import by_id, check_json, statuses  # noqa: E402
 from verifier.loader import load_spec
 from verifier.semantics import simulate
 from verifier.stimulus import scenario_inputs, sensor_inputs
@@ -29,23 +30,6 @@ ROOT = Path(__file__).resolve().parent.parent
 PUBLISHED = ROOT / "spec" / "opportunist.spec"
 SCENARIOS = ("RLD", "RLS", "RLA", "LRD", "LRS", "LRA")
 OUTPUTS_1001 = {"A": True, "B": False, "C": False, "D": True}
-
-
-def check_json(spec: Path | str, *extra: str) -> tuple[int, dict[str, Any]]:
-    out, err = io.StringIO(), io.StringIO()
-    code = main(["check", str(spec), "--json", *extra], out=out, err=err)
-    assert err.getvalue() == "", err.getvalue()
-    document = json.loads(out.getvalue())
-    assert document["exit_code"] == code
-    return code, document
-
-
-def by_id(document: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
-    return {o["id"]: o for o in document["obligations"]}
-
-
-def statuses(document: Mapping[str, Any]) -> dict[str, str]:
-    return {o["id"]: o["status"] for o in document["obligations"]}
 
 
 def assert_summary_counts_statuses(document: Mapping[str, Any]) -> None:

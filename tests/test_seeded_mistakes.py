@@ -11,8 +11,6 @@ independently with the concrete interpreter.
 
 from __future__ import annotations
 
-import io
-import json
 import shutil
 from collections.abc import Mapping
 from pathlib import Path
@@ -20,7 +18,8 @@ from typing import Any
 
 import pytest
 
-from verifier.cli import main
+
+from checkjson import by_id, check_json, statuses  # noqa: E402
 from verifier.loader import load_spec
 from verifier.semantics import simulate
 from verifier.stimulus import scenario_inputs
@@ -48,23 +47,6 @@ def mutate(directory: Path, rel: str, old: str, new: str) -> None:
     text = path.read_text("utf-8")
     assert text.count(old) == 1, f"{old!r} occurs {text.count(old)} times in {rel}"
     path.write_text(text.replace(old, new), "utf-8")
-
-
-def check_json(spec: Path) -> tuple[int, dict[str, Any]]:
-    out, err = io.StringIO(), io.StringIO()
-    code = main(["check", str(spec), "--json"], out=out, err=err)
-    assert err.getvalue() == "", err.getvalue()
-    document = json.loads(out.getvalue())
-    assert document["exit_code"] == code
-    return code, document
-
-
-def by_id(document: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
-    return {o["id"]: o for o in document["obligations"]}
-
-
-def statuses(document: Mapping[str, Any]) -> dict[str, str]:
-    return {o["id"]: o["status"] for o in document["obligations"]}
 
 
 def mutated(tmp_path: Path, rel: str, old: str, new: str) -> tuple[int, dict[str, Any]]:
