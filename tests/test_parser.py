@@ -55,7 +55,9 @@ def test_opportunist_resolves() -> None:
     assert v.circuit.outputs == ("A", "B", "C", "D")
     assert [s.id for s in v.circuit.sensors] == ["bR", "bC", "bL", "rng"]
     assert v.circuit.sensors[0].sector == "R" and v.circuit.sensors[3].sector is None
-    assert len(v.circuit.synapses) == 23
+    circuit_file = Path(__file__).resolve().parent.parent / "models" / "opportunist" / "circuit.bvm"
+    lines = circuit_file.read_text("utf-8").splitlines()
+    assert len(v.circuit.synapses) == sum(1 for line in lines if line.lstrip().startswith("synapse "))
     assert all(n.threshold is not None and n.threshold >= 1 for n in v.circuit.neurons)
     assert v.actuation.mode is m.ActuationMode.EXCLUSIVE
     assert [c.id for c in v.actuation.cases] == ["(L-,R-)", "(L-,R+)", "(L+,R-)", "otherwise"]

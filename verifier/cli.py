@@ -8,11 +8,12 @@ but something unknown (a solver limit was reached).
 from __future__ import annotations
 
 import argparse
+import io
 import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TextIO
+from typing import Any, TextIO
 
 from verifier.errors import BvverifyError, Diagnostic, SpecError, render_error
 from verifier.files import write_atomically
@@ -133,9 +134,9 @@ def _trace(args: argparse.Namespace, out: TextIO) -> int:
     return EXIT_OK
 
 
-def _synth(args: argparse.Namespace, out: TextIO) -> int:
-    from verifier.loader import display_path, load_for_synthesis, synthesis_output_path
-    from verifier.synth import render_circuit_file, synthesize
+def _synth(args: argparse.Namespace, real_out: TextIO) -> int:
+    from verifier.loader import load_for_synthesis, synthesis_output_path
+    from verifier.synth import synthesize
 
     vehicle = load_for_synthesis(args.spec)
     if vehicle.synth is None:
@@ -144,11 +145,22 @@ def _synth(args: argparse.Namespace, out: TextIO) -> int:
     if vehicle.stimulus is None:
         raise SpecError([Diagnostic(vehicle.span, "synthesis needs a stimulus model")])
     target = Path(args.output) if args.output else synthesis_output_path(args.spec)
-    if target is None and not args.check:
+    if target is None:
         raise UsageError("bvverify synth: error: the synth block names no output file; pass -o FILE")
     if not (math.isfinite(args.timeout) and args.timeout > 0):
         raise UsageError("bvverify synth: error: --timeout must be a positive number of seconds")
     result = synthesize(vehicle, timeout_s=args.timeout, minimise=args.minimise)
+    # messages are buffered and printed last, so a closed pipe cannot cost the written file
+    out = io.StringIO()
+    code = _synth_outcome(args, vehicle, result, target, out)
+    real_out.write(out.getvalue())
+    return code
+
+
+def _synth_outcome(args: argparse.Namespace, vehicle: Any, result: Any, target: Path, out: TextIO) -> int:
+    from verifier.loader import display_path
+    from verifier.synth import render_circuit_file
+
     out.write(f"synthesis: {result.status} in {result.seconds:.1f} s ({result.queries} solver queries, "
               f"{result.retries} retries)\n")
     if result.status == "unsat":
@@ -162,17 +174,17 @@ def _synth(args: argparse.Namespace, out: TextIO) -> int:
         return EXIT_UNKNOWN
     command = f"bvverify synth {args.spec}" + ("" if args.minimise else " --no-minimise")
     text = render_circuit_file(vehicle, result, command, minimised=args.minimise)
-    out.write(f"{len(result.circuit.synapses)} synapses; every published neuron cell reproduced\n")
+    summary = f"{len(result.circuit.synapses)} synapses; every published neuron cell reproduced\n"
     if args.check:
-        assert target is not None
         current = target.read_text("utf-8") if target.is_file() else None
+        out.write(summary)
         if current != text:
             out.write(f"{display_path(target)} differs from what synthesis gives\n")
             return EXIT_VIOLATED
         out.write(f"{display_path(target)} is up to date\n")
         return EXIT_OK
-    assert target is not None
     write_atomically(target, text)
+    out.write(summary)
     out.write(f"wrote {display_path(target)}\n")
     return EXIT_OK
 

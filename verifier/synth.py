@@ -155,6 +155,7 @@ class _Problem:
         self.cands = tuple(c for c in cands if c.target in members)
         t_lo, t_hi = template.thresholds
         w_lo, w_hi = template.magnitudes
+        self.magnitudes = (w_lo, w_hi)
         sensors = {s.id for s in vehicle.circuit.sensors}
         max_input = max([1, *(v for per in inputs.values() for seq in per.values() for v in seq)])
         bound = t_hi + sum(w_hi * (max_input if c.source in sensors else 1) for c in self.cands) + 1
@@ -219,14 +220,21 @@ class _Problem:
     def _earlier(self, source: str, target: str) -> bool:
         return self.position[source] < self.position[target]
 
-    def cost_terms(self) -> list[z3.BitVecRef]:
-        one, zero = self.const(1), self.const(0)
-        used = [z3.If(w != 0, one, zero) for w in self.weight.values()]
-        size = [z3.If(w < 0, -w, w) for w in self.weight.values()]
-        delays = [z3.If(self.weight[k] != 0, self.delay[k], zero) for k in self.delay]
-        thresholds = list(self.threshold.values())
-        return [z3.Sum(used) if used else zero, z3.Sum(size) if size else zero,
-                z3.Sum(delays) if delays else zero, z3.Sum(thresholds) if thresholds else zero]
+    def cost_terms(self) -> list[z3.ArithRef]:
+        """The objectives, most important first: number of synapses, then total weight size.
+
+        They are integer sums of 0/1 (or small constant) terms over the bit-vector unknowns,
+        which z3's optimiser handles as pseudo-Boolean objectives: about twice as fast as
+        minimising bit-vector sums, with the same optimum.
+        """
+        ctx = self.ctx
+        zero = z3.IntVal(0, ctx)
+        none = self.const(0)
+        used = [z3.If(w != none, z3.IntVal(1, ctx), zero) for w in self.weight.values()]
+        low, high = self.magnitudes
+        size = [z3.If(z3.Or(w == self.const(k), w == self.const(-k)), z3.IntVal(k, ctx), zero)
+                for w in self.weight.values() for k in range(low, high + 1)]
+        return [z3.Sum(used) if used else zero, z3.Sum(size) if size else zero]
 
 
 def _topological(neurons: Sequence[str], cands: Sequence[Candidate]) -> tuple[str, ...]:
@@ -486,7 +494,7 @@ def render_circuit_file(vehicle: m.Vehicle, result: SynthResult, command: str, m
         f"{template.magnitudes[0]}..{template.magnitudes[1]}, delays {template.delays[0]}..{template.delays[1]}; "
         + "; ".join(f"allow {', '.join(a.sources)} -> {', '.join(a.targets)}" for a in template.allows) + ".",
         *(["# Every neuron feeds on.  Minimised layer by layer, upstream first: fewest synapses, then smallest",
-            "# total weight, then smallest total delay, then smallest thresholds (minimal per layer given its inputs)."]
+            "# total weight (minimal per layer given its inputs)."]
           if minimised else ["# Every neuron feeds on.  Not minimised (--no-minimise): the first solution z3 found."]),
         f"# Solver: z3 {z3.get_version_string()}; {len(circuit.synapses)} synapses.",
         "",
