@@ -8,6 +8,7 @@ and shown step by step; a query that hits its time limit is *unknown*.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -92,7 +93,15 @@ class _Session:
         if scenario.id not in self._scenarios:
             values = scenario_inputs(self.stimulus, self.vehicle.circuit, scenario.motion)
             concrete = {(sensor, t + 1): v for sensor, seq in values.items() for t, v in enumerate(seq)}
-            self._scenarios[scenario.id] = (encode_circuit(self.compiled, self.window, concrete, self.ctx), values)
+            encoding = encode_circuit(self.compiled, self.window, concrete, self.ctx)
+            # z3's own rewriting folds the unrolling on constant inputs once, here, instead of
+            # in every query that mentions it; the queries still decide the claims
+            encoding = dataclasses.replace(
+                encoding,
+                final={n: z3.simplify(t) for n, t in encoding.final.items()},
+                outputs={n: z3.simplify(t) for n, t in encoding.outputs.items()},
+            )
+            self._scenarios[scenario.id] = (encoding, values)
         return self._scenarios[scenario.id]
 
     def symbolic_encoding(self) -> tuple[Encoding, list[z3.BoolRef], dict[int, Any]]:
