@@ -18,3 +18,6 @@ if [ ! -x .venv/bin/python ]; then
 fi
 .venv/bin/python -m pip install -q --upgrade pip >/dev/null
 .venv/bin/python -m pip install -q -e '.[test]'
+# an editable install leaves the package uncompiled; compile it once so that every start-up
+# (and PYTHONDONTWRITEBYTECODE environments) loads bytecode instead of re-parsing the sources
+.venv/bin/python -m compileall -q verifier >/dev/null
