@@ -37,6 +37,17 @@ class UsageError(BvverifyError):
     """The command line is wrong; the message says how."""
 
 
+def positive_seconds(text: str) -> float:
+    """An argparse type: a finite, positive number of seconds (rejects nan, inf, 0, negatives)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a positive number of seconds")
+    return value
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # type: ignore[override]
         raise UsageError(f"{self.prog}: error: {message}")
@@ -52,7 +63,7 @@ def _parser() -> argparse.ArgumentParser:
     check.add_argument("spec")
     check.add_argument("--json", action="store_true", help="print one JSON document instead of text")
     check.add_argument("-v", "--verbose", action="store_true", help="show every counterexample step by step")
-    check.add_argument("--timeout", type=float, default=10.0, metavar="SECONDS",
+    check.add_argument("--timeout", type=positive_seconds, default=10.0, metavar="SECONDS",
                        help="time limit per solver query (default 10); a limit reached gives 'unknown'")
     check.add_argument("--junit", metavar="FILE", help="also write the results as JUnit XML (one testcase per obligation)")
     check.add_argument("--sarif", metavar="FILE", help="also write the results as SARIF 2.1.0, located at the spec lines")
@@ -71,7 +82,7 @@ def _parser() -> argparse.ArgumentParser:
                        help="do not write; exit 1 if the file on disk differs from what synthesis gives")
     synth.add_argument("--no-minimise", dest="minimise", action="store_false",
                        help="take the first circuit found instead of the smallest (much faster)")
-    synth.add_argument("--timeout", type=float, default=300.0, metavar="SECONDS",
+    synth.add_argument("--timeout", type=positive_seconds, default=300.0, metavar="SECONDS",
                        help="overall time limit (default 300); reached gives 'unknown', exit 3")
     from verifier.fuzz.cli import add_fuzz_parser
     from verifier.report.cli import add_report_parser
@@ -87,8 +98,6 @@ def _check(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.check import run_checks
     from verifier.loader import load_spec
 
-    if not (math.isfinite(args.timeout) and args.timeout > 0):
-        raise UsageError("bvverify check: error: --timeout must be a positive number of seconds")
     vehicle = load_spec(args.spec)
     report = run_checks(vehicle, timeout_s=args.timeout, kinds=frozenset(args.only) if args.only else None)
     if args.junit or args.sarif:
@@ -147,8 +156,6 @@ def _synth(args: argparse.Namespace, real_out: TextIO) -> int:
     target = Path(args.output) if args.output else synthesis_output_path(args.spec)
     if target is None:
         raise UsageError("bvverify synth: error: the synth block names no output file; pass -o FILE")
-    if not (math.isfinite(args.timeout) and args.timeout > 0):
-        raise UsageError("bvverify synth: error: --timeout must be a positive number of seconds")
     result = synthesize(vehicle, timeout_s=args.timeout, minimise=args.minimise)
     # messages are buffered and printed last, so a closed pipe cannot cost the written file
     out = io.StringIO()

@@ -16,13 +16,15 @@ from typing import Any, TextIO
 
 def add_report_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``report`` command to ``subparsers`` (the result of ``add_subparsers``)."""
+    from verifier.cli import positive_seconds
+
     report = subparsers.add_parser(
         "report", help="check a spec and write a report a reviewer can read (HTML, Markdown, JSON)",
         description="Check SPEC and write DIR/index.html (self-contained), DIR/report.md (with .svg figures "
                     "next to it) and DIR/report.json. The exit code is the check's.")
     report.add_argument("spec")
     report.add_argument("-o", "--output", metavar="DIR", help="where to write the report (default: reports/<vehicle>/)")
-    report.add_argument("--timeout", type=float, default=10.0, metavar="SECONDS",
+    report.add_argument("--timeout", type=positive_seconds, default=10.0, metavar="SECONDS",
                         help="time limit per solver query (default 10); a limit reached gives 'unknown'")
     report.add_argument("--figure", action="append", default=[], metavar="FILE",
                         help="a simulation figure (.svg, .png, .jpg) to include (repeatable)")
@@ -35,8 +37,6 @@ def run_report(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.loader import display_path, load_spec
     from verifier.report.write import build_files, slug, write_report
 
-    if args.timeout <= 0:
-        raise UsageError("bvverify report: error: --timeout must be positive")
     for figure in args.figure:
         if not Path(figure).is_file():
             raise UsageError(f"bvverify report: error: figure {figure}: no such file")

@@ -116,12 +116,6 @@ def _previous_files(target: Path) -> list[str]:
     return [n for n in names if isinstance(n, str) and n and "/" not in n and "\\" not in n and not n.startswith(".")]
 
 
-def _file_mode() -> int:
-    umask = os.umask(0)
-    os.umask(umask)
-    return 0o666 & ~umask
-
-
 def write_report(files: dict[str, str | bytes], target: Path) -> list[Path]:
     """Write ``files`` into ``target`` so that a failure leaves the previous report intact."""
     from verifier.files import write_atomically
@@ -130,16 +124,7 @@ def write_report(files: dict[str, str | bytes], target: Path) -> list[Path]:
     staging = Path(tempfile.mkdtemp(prefix=".report-", dir=target))
     try:
         for name, content in files.items():
-            if isinstance(content, bytes):
-                fd, tmp = tempfile.mkstemp(dir=staging)
-                with os.fdopen(fd, "wb") as handle:
-                    handle.write(content)
-                os.replace(tmp, staging / name)
-            else:
-                write_atomically(staging / name, content)
-        mode = _file_mode()
-        for name in files:
-            os.chmod(staging / name, mode)  # mkstemp makes 0600 files; a report is meant to be read
+            write_atomically(staging / name, content)  # text or bytes; keeps the umask's permissions
         stale = [n for n in _previous_files(target) if n not in files]
         # The main files last, report.json the very last: it names the files of this report.
         order = sorted(files, key=lambda n: (n in MAIN_FILES, n == "report.json", n))
