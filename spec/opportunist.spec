@@ -27,6 +27,11 @@ note circuit "Fig. 2 (the circuit) did not survive; only its caption and Table 1
   `bvverify synth spec/opportunist.spec` (z3) under the synth template at the end of this
   file, so that the circuit reproduces every neuron cell of Table 1 under the semantics of
   spec/SEMANTICS.md.  They are written to models/opportunist/circuit.bvm."
+note perception "The perception obligations check each scenario's class at every distance it
+  allows (a straight crossing at proximity 1, 2 or 3), as the behaviour definition asks.  Table 1
+  fixes one distance per class, and the circuit below is a reconstruction minimised to reproduce
+  Table 1 alone, so verdicts at the other distances are about that reconstruction, not about the
+  lost Fig. 2."
 note figures "Figs. 5-7 (suspicious dynamics, following, wandering) did not survive either.
   The mate scripts in models/mates/ reconstruct the motions their captions and Section IV
   describe; the simulation body in models/vehicles/opportunist.vehicle is an assumption."

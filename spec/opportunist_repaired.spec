@@ -1,5 +1,5 @@
 # Opportunist, repaired: the smallest change to the published design (spec/opportunist.spec)
-# for which every obligation is proved.  Same behaviour, same six scenarios, same intended
+# for which every obligation is proved, and which bvverify fuzz does not break.  Same behaviour, same six scenarios, same intended
 # actions; each change is a `note repair_*` below that says what changed and why.
 #   Macktoobian & KhatamiNejad, "On the Formal Development of Behavioral Reactive Agents:
 #   A Systematic Braitenberg-Vehicle Approach", Sections III-IV, Table 1, equation (1).
@@ -20,6 +20,12 @@ note repair_logic "Published: the guards of (L-,R+) and (L+,R-) both hold on A-D
 note repair_sigma "Published: the printed cumulative potential of RLA (6) and LRA (6) is not the
   sum of their printed cells (12 and 10).  The repaired table states the sums; no other cell of
   a neuron 1-7 changes."
+note repair_perception "Found by bvverify fuzz (tests/fuzz_regressions/opportunist_repaired-perception-
+  seed1.mate): a right-to-left straight crossing at the far level (track R1 C1 L1) gave outputs
+  0000 and so (L+,R+), not (L-,R+).  Table 1 fixes one distance per class; PERCEIVE asks for the
+  direction independently of depth.  The synth block now says `require perception`: every clearly
+  classified window of each class, at every distance it allows (10 tracks), must give the class's
+  intended action.  The table cells are unchanged; the circuit is re-synthesized."
 
 note source "Behaviour from Section III; scenarios and final potentials from Table 1;
   wheel logic from equation (1).  Every number below is the paper's, unless a note says
@@ -129,5 +135,6 @@ synth {
   allow range -> depth
   allow horizontal -> depth
   allow horizontal, depth -> outputs
+  require perception   # note repair_perception
   output "models/opportunist_repaired/circuit.bvm"
 }

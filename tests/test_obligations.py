@@ -101,6 +101,9 @@ def test_published_statuses_exactly(published: tuple[int, dict[str, Any]]) -> No
     expected |= {"table/RLA": "violated", "table/LRA": "violated"}
     expected |= {f"action/{s}": "proved" for s in SCENARIOS}
     expected |= {"action/RLD": "violated", "action/LRD": "violated"}
+    # perception: RLD/LRD as in action (their class is their one track); RLS/LRS at levels 1 and 3
+    expected |= {f"perception/{s}": "violated" for s in SCENARIOS}
+    expected |= {"perception/RLA": "proved", "perception/LRA": "proved"}
     expected |= {"determinism": "violated", "realizability": "violated", "coverage": "proved"}
     assert smt == expected
     assert all(v == "proved" for k, v in statuses(document).items() if k.startswith("trace/"))
@@ -110,7 +113,7 @@ def test_published_statuses_exactly(published: tuple[int, dict[str, Any]]) -> No
                          "behaviour/follow-slower/suspicious": "unknown",
                          "behaviour/escape-faster/following": "unknown",
                          "behaviour/follow-slower/following": "proved"}
-    assert document["summary"] == {"proved": 21, "violated": 7, "unknown": 2}
+    assert document["summary"] == {"proved": 23, "violated": 11, "unknown": 2}
     assert_summary_counts_statuses(document)
     assert code == 1
 
@@ -447,7 +450,7 @@ def test_text_report_counts_unknown_separately(tmp_path: Path, monkeypatch: pyte
     monkeypatch.setattr(checks.z3.Solver, "check", always_unknown)
     out, err = io.StringIO(), io.StringIO()
     assert main(["check", str(spec)], out=out, err=err) == 3
-    assert "0 violated, 7 unknown" in out.getvalue()
+    assert "0 violated, 9 unknown" in out.getvalue()
     assert "proved    table/" not in out.getvalue()
 
 

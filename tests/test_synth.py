@@ -172,14 +172,20 @@ def test_intensity_coded_bearing_with_isolated_modules_is_still_unsat(tmp_path: 
 # (c) the committed file is what synthesis gives -----------------------------------------------------
 
 
-def test_synthesis_regenerates_the_committed_circuit_byte_for_byte(monkeypatch: pytest.MonkeyPatch) -> None:
-    # slow (about 25 s); the header records the command, so run it exactly as documented, from the root
+@pytest.mark.parametrize(("spec", "circuit"), [
+    (SPEC, CIRCUIT),
+    # with `require perception`: the table's cells and every clearly classified window's action
+    ("spec/opportunist_repaired.spec", "models/opportunist_repaired/circuit.bvm"),
+])
+def test_synthesis_regenerates_the_committed_circuit_byte_for_byte(monkeypatch: pytest.MonkeyPatch, spec: str,
+                                                                   circuit: str) -> None:
+    # slow (about 10 s each); the header records the command, so run it exactly as documented, from the root
     monkeypatch.chdir(ROOT)
-    before = (ROOT / CIRCUIT).read_bytes()
-    code, out, err = run_cli("synth", SPEC, "--check")
+    before = (ROOT / circuit).read_bytes()
+    code, out, err = run_cli("synth", spec, "--check")
     assert code == 0, out + err
-    assert "models/opportunist/circuit.bvm is up to date" in out
-    assert (ROOT / CIRCUIT).read_bytes() == before  # --check never writes
+    assert f"{circuit} is up to date" in out
+    assert (ROOT / circuit).read_bytes() == before  # --check never writes
 
 
 # (d) a tiny problem, solved and replayed --------------------------------------------------------------

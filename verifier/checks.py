@@ -1,4 +1,4 @@
-"""The SMT proof obligations: ``table``, ``action``, ``determinism``, ``realizability``, ``coverage``.
+"""The SMT proof obligations: ``table``, ``action``, ``perception``, ``determinism``, ``realizability``, ``coverage``.
 
 Every verdict comes from a z3 query over the bounded unrolling of the circuit
 (:mod:`verifier.smt.encode`): *proved* means the negation of the claim is unsat;
@@ -22,7 +22,7 @@ from verifier.semantics import Run, compile_circuit, output_values, simulate
 from verifier.smt.domain import decode_track, domain_constraints
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
 from verifier.smt.logic import encode_guard, encode_selected
-from verifier.stimulus import mate_track, scenario_inputs, sensor_inputs
+from verifier.stimulus import Track, class_tracks, mate_track, scenario_inputs, sensor_inputs
 
 
 @dataclass(frozen=True, slots=True)
@@ -75,7 +75,7 @@ class _Session:
         assert vehicle.stimulus is not None
         self.stimulus = vehicle.stimulus
         self.window = vehicle.stimulus.window
-        self._scenarios: dict[str, tuple[Encoding, dict[str, tuple[int, ...]]]] = {}
+        self._tracks: dict[Track, tuple[Encoding, dict[str, tuple[int, ...]]]] = {}
         self._symbolic: tuple[Encoding, list[z3.BoolRef], dict[int, Any]] | None = None
         self._shared: z3.Solver | None = None
 
@@ -90,8 +90,12 @@ class _Session:
 
     def scenario_encoding(self, scenario: m.Scenario) -> tuple[Encoding, dict[str, tuple[int, ...]]]:
         """The unrolling on the scenario's concrete input (built once per scenario)."""
-        if scenario.id not in self._scenarios:
-            values = scenario_inputs(self.stimulus, self.vehicle.circuit, scenario.motion)
+        return self.track_encoding(mate_track(self.stimulus, scenario.motion))
+
+    def track_encoding(self, track: Track) -> tuple[Encoding, dict[str, tuple[int, ...]]]:
+        """The unrolling on the concrete input of one track (built once per track)."""
+        if track not in self._tracks:
+            values = sensor_inputs(self.stimulus, self.vehicle.circuit, track)
             concrete = {(sensor, t + 1): v for sensor, seq in values.items() for t, v in enumerate(seq)}
             encoding = encode_circuit(self.compiled, self.window, concrete, self.ctx)
             # z3's own rewriting folds the unrolling on constant inputs once, here, instead of
@@ -101,8 +105,8 @@ class _Session:
                 final={n: z3.simplify(t) for n, t in encoding.final.items()},
                 outputs={n: z3.simplify(t) for n, t in encoding.outputs.items()},
             )
-            self._scenarios[scenario.id] = (encoding, values)
-        return self._scenarios[scenario.id]
+            self._tracks[track] = (encoding, values)
+        return self._tracks[track]
 
     def symbolic_encoding(self) -> tuple[Encoding, list[z3.BoolRef], dict[int, Any]]:
         """The unrolling over every input the stimulus model allows (built once)."""
@@ -206,6 +210,31 @@ def check_tables(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), s
     return results
 
 
+def _why_not(vehicle: m.Vehicle, cex: Mapping[str, Any], case: m.Case | None, action: m.WheelAction) -> str:
+    vector = _output_vector(cex["outputs"], vehicle.circuit.outputs)
+    if case is None:
+        return f"no case of the logic produces {action}"
+    if len(cex["selected"]) > 1:
+        return f"outputs {vector} make {' and '.join(cex['guards_holding'])} hold at once (ambiguous)"
+    if not cex["selected"]:
+        return f"outputs {vector} satisfy no guard and there is no otherwise case"
+    return f"outputs {vector} select {cex['selected'][0]}"
+
+
+def _selects(session: _Session, track: Track, case: m.Case | None) -> tuple[_Query, z3.CheckSatResult]:
+    """Ask whether the logic, on the circuit's outputs for ``track``, can select anything but ``case``."""
+    enc, _ = session.track_encoding(track)
+    solver = session.solver()
+    if case is not None:
+        solver.add(z3.Not(encode_selected(session.vehicle.actuation, case, enc.outputs, session.ctx)))
+    return solver, solver.check()
+
+
+def _track_counterexample(session: _Session, track: Track) -> dict[str, Any]:
+    _, values = session.track_encoding(track)
+    return describe_run(session.vehicle, simulate(session.compiled, values, session.window), track)
+
+
 def check_actions(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), session: _Session | None = None) -> list[Obligation]:
     """For each scenario, the logic applied to the circuit's outputs selects exactly the intended action."""
     session = session or _Session(vehicle, options)
@@ -215,11 +244,8 @@ def check_actions(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), 
         oid = f"action/{scenario.id}"
         span = scenario.action_span or scenario.span
         case = by_action.get(scenario.action)
-        enc, values = session.scenario_encoding(scenario)
-        solver = session.solver()
-        if case is not None:
-            solver.add(z3.Not(encode_selected(vehicle.actuation, case, enc.outputs, session.ctx)))
-        status = solver.check()
+        track = mate_track(session.stimulus, scenario.motion)
+        solver, status = _selects(session, track, case)
         if status == z3.unknown:
             results.append(_unknown(oid, "action", scenario.id, solver, span, scenario.requirements))
             continue
@@ -228,22 +254,68 @@ def check_actions(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), 
                                       f"{scenario.id} yields exactly {scenario.action}", None, span,
                                       scenario.requirements))
             continue
-        run = simulate(session.compiled, values, session.window)
-        cex = describe_run(vehicle, run, mate_track(session.stimulus, scenario.motion))
+        cex = _track_counterexample(session, track)
         cex["scenario"] = scenario.id
         cex["intended"] = str(scenario.action)
-        vector = _output_vector(cex["outputs"], vehicle.circuit.outputs)
-        if case is None:
-            why = f"no case of the logic produces {scenario.action}"
-        elif len(cex["selected"]) > 1:
-            why = f"outputs {vector} make {' and '.join(cex['guards_holding'])} hold at once (ambiguous)"
-        elif not cex["selected"]:
-            why = f"outputs {vector} satisfy no guard and there is no otherwise case"
-        else:
-            why = f"outputs {vector} select {cex['selected'][0]}"
         results.append(Obligation(oid, "action", scenario.id, Status.VIOLATED,
-                                  f"{scenario.id} should yield {scenario.action}, but {why}", cex, span,
+                                  f"{scenario.id} should yield {scenario.action}, but "
+                                  f"{_why_not(vehicle, cex, case, scenario.action)}", cex, span,
                                   scenario.requirements))
+    return results
+
+
+def _levels(track: Track) -> str:
+    return " ".join(str(level) for sector, level in track if sector is not None)
+
+
+def check_perception(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
+                     session: _Session | None = None) -> list[Obligation]:
+    """For each scenario, every clearly classified window of its motion class yields exactly its
+    intended action (:func:`verifier.stimulus.classify_track`): the scenario's own track and the
+    same crossing at every other distance the class allows.  This is ``bvverify fuzz``'s
+    ``perception`` property, proved over all such windows."""
+    session = session or _Session(vehicle, options)
+    by_action = {c.action: c for c in vehicle.actuation.cases}
+    results = []
+    for scenario in vehicle.scenarios:
+        oid = f"perception/{scenario.id}"
+        span = scenario.span
+        case = by_action.get(scenario.action)
+        motion = scenario.motion
+        name = f"{motion.horizontal.value} {motion.depth.value}"
+        tracks = class_tracks(session.stimulus, motion)
+        failing: list[dict[str, Any]] = []
+        undecided: list[str] = []
+        for track in tracks:
+            solver, status = _selects(session, track, case)
+            if status == z3.unknown:
+                undecided.append(f"levels {_levels(track)}: {solver.reason_unknown() or 'solver returned unknown'}")
+            elif status == z3.sat:
+                cex = _track_counterexample(session, track)
+                failing.append({"levels": _levels(track), "why": _why_not(vehicle, cex, case, scenario.action),
+                                "run": cex})
+        listing = ", ".join(_levels(t) for t in tracks)
+        details = {"class": name, "tracks": [_levels(t) for t in tracks]}
+        if failing:
+            first = failing[0]
+            cex = dict(first["run"])
+            cex["scenario"] = scenario.id
+            cex["intended"] = str(scenario.action)
+            cex["failing_tracks"] = [{"levels": f["levels"], "why": f["why"]} for f in failing]
+            text = "; ".join(f"levels {f['levels']}: {f['why']}" for f in failing)
+            results.append(Obligation(oid, "perception", scenario.id, Status.VIOLATED,
+                                      f"a clearly classified {name} window should yield {scenario.action}, but "
+                                      f"{len(failing)} of its {len(tracks)} tracks do not ({text})",
+                                      cex, span, scenario.requirements, details=details))
+        elif undecided:
+            results.append(Obligation(oid, "perception", scenario.id, Status.UNKNOWN,
+                                      "no verdict: " + "; ".join(undecided), None, span, scenario.requirements,
+                                      details=details))
+        else:
+            results.append(Obligation(oid, "perception", scenario.id, Status.PROVED,
+                                      f"every clearly classified {name} window ({len(tracks)} track(s), proximity "
+                                      f"levels {listing}) yields exactly {scenario.action}", None, span,
+                                      scenario.requirements, details=details))
     return results
 
 
@@ -444,6 +516,7 @@ def check_circuit(vehicle: m.Vehicle, options: SolverOptions = SolverOptions()) 
     return [
         *check_tables(vehicle, options, session),
         *check_actions(vehicle, options, session),
+        *check_perception(vehicle, options, session),
         check_determinism(vehicle, options, session),
         check_realizability(vehicle, options, session),
         check_coverage(vehicle, options, session),

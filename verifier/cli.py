@@ -68,7 +68,7 @@ def _parser() -> argparse.ArgumentParser:
     check.add_argument("--junit", metavar="FILE", help="also write the results as JUnit XML (one testcase per obligation)")
     check.add_argument("--sarif", metavar="FILE", help="also write the results as SARIF 2.1.0, located at the spec lines")
     check.add_argument("--only", action="append", metavar="KIND",
-                       choices=["trace", "table", "action", "determinism", "realizability", "coverage", "behaviour"],
+                       choices=["trace", "table", "action", "perception", "determinism", "realizability", "coverage", "behaviour"],
                        help="check only obligations of this kind (repeatable)")
 
     trace = sub.add_parser("trace", help="impact analysis: what an item depends on and what depends on it")
@@ -181,7 +181,10 @@ def _synth_outcome(args: argparse.Namespace, vehicle: Any, result: Any, target: 
         return EXIT_UNKNOWN
     command = f"bvverify synth {args.spec}" + ("" if args.minimise else " --no-minimise")
     text = render_circuit_file(vehicle, result, command, minimised=args.minimise)
-    summary = f"{len(result.circuit.synapses)} synapses; every published neuron cell reproduced\n"
+    summary = f"{len(result.circuit.synapses)} synapses; every published neuron cell reproduced"
+    if vehicle.synth is not None and "perception" in vehicle.synth.requires:
+        summary += "; every clearly classified window gives its scenario's intended action"
+    summary += "\n"
     if args.check:
         current = target.read_text("utf-8") if target.is_file() else None
         out.write(summary)

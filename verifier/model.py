@@ -293,6 +293,9 @@ class SynthTemplate:
     output_file: str | None
     output_span: Span | None = _span()
     span: Span | None = _span()
+    requires: tuple[str, ...] = ()
+    """Extra obligations the synthesized circuit must meet beyond the table's cells
+    (``perception``: every clearly classified window yields its scenario's intended action)."""
 
 
 @dataclass(frozen=True, slots=True)

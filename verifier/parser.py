@@ -218,6 +218,13 @@ class SynthDecl:
     allows: tuple[AllowDecl, ...]
     outputs: tuple[tuple[str, Span | None], ...]
     span: Span | None = field(default=None, compare=False)
+    requires: tuple[RequireDecl, ...] = ()
+
+
+@dataclass(frozen=True, slots=True)
+class RequireDecl:
+    name: str
+    span: Span | None = field(default=None, compare=False)
 
 
 Declaration = (
@@ -557,6 +564,9 @@ class _Builder(Transformer[Any, Any]):
     def synth_output(self, children: list[Token]) -> tuple[str, Span]:
         return (_unquote(str(children[0])), self._tok(children[0]))
 
+    def synth_require(self, children: list[Token]) -> RequireDecl:
+        return RequireDecl(str(children[0]), self._tok(children[0]))
+
     @v_args(meta=True)
     def synth(self, meta: Any, children: list[Any]) -> SynthDecl:
         return SynthDecl(
@@ -564,6 +574,7 @@ class _Builder(Transformer[Any, Any]):
             tuple(c for c in children if isinstance(c, AllowDecl)),
             tuple(c for c in children if isinstance(c, tuple)),
             self._span_of(meta),
+            tuple(c for c in children if isinstance(c, RequireDecl)),
         )
 
     def start(self, children: list[Declaration]) -> tuple[Declaration, ...]:

@@ -30,6 +30,8 @@ class Limits:
 
 LIMITS = Limits()
 OUTPUTS_GROUP = "outputs"
+SYNTH_REQUIREMENTS = ("perception",)
+"""What a synth block may ``require`` beyond the table's cells."""
 MODEL_FILE_KINDS = (p.CircuitDecl, p.StimulusDecl, m.Note, p.ImportDecl, p.PartitionsDecl)
 
 
@@ -529,5 +531,14 @@ def _resolve_synth(
     for _, extra_span in d.outputs[1:]:
         out.error(extra_span, "the synth block names more than one output file", f"the first is at {d.outputs[0][1]}")
     output_file, output_span = (d.outputs[0] if d.outputs else (None, None))
+    requires: dict[str, Span | None] = {}
+    for req in d.requires:
+        if req.name not in SYNTH_REQUIREMENTS:
+            out.error(req.span, f"{req.name!r} is not something synthesis can require",
+                      *_suggest(req.name, set(SYNTH_REQUIREMENTS)))
+        elif req.name in requires:
+            out.error(req.span, f"require {req.name} is given twice", f"first given at {requires[req.name]}")
+        else:
+            requires[req.name] = req.span
     return m.SynthTemplate(bounds["thresholds"], bounds["weights"], bounds["delays"], tuple(allows),
-                           output_file, output_span, d.span)
+                           output_file, output_span, d.span, tuple(requires))

@@ -8,13 +8,16 @@ while the mate is in view, ``(None, 0)`` when it is out of view.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 
-from verifier.model import Circuit, Horizontal, Motion, SensorKind, Stimulus
+from verifier.model import Circuit, Depth, Horizontal, Motion, SensorKind, Stimulus
 
 __all__ = [
     "Position",
     "Track",
+    "class_tracks",
+    "classify_track",
     "mate_track",
     "scenario_inputs",
     "sector_order",
@@ -88,3 +91,58 @@ def sensor_inputs(stimulus: Stimulus, circuit: Circuit, track: Sequence[Position
 def scenario_inputs(stimulus: Stimulus, circuit: Circuit, motion: Motion) -> dict[str, tuple[int, ...]]:
     """Sensor inputs of the scenario ``motion``: ``sensor_inputs(mate_track(...))``."""
     return sensor_inputs(stimulus, circuit, mate_track(stimulus, motion))
+
+
+def _trend(levels: Sequence[int]) -> Depth | None:
+    pairs = list(zip(levels, levels[1:]))
+    if all(a < b for a, b in pairs):
+        return Depth.APPROACHING
+    if all(a == b for a, b in pairs):
+        return Depth.STRAIGHT
+    if all(a > b for a, b in pairs):
+        return Depth.DISTANCING
+    return None
+
+
+def classify_track(stimulus: Stimulus, track: Sequence[Position]) -> Motion | None:
+    """The motion class of a *clearly classified* window, else None.
+
+    A track ``(p_1..p_W)`` is clearly of class ``(horizontal, depth)`` when
+
+    1. the mate is in view at steps ``1..n`` (``n`` = number of sectors) and visits the
+       sectors in the sweep order of ``horizontal`` (:func:`sector_order`), one sector per
+       step, each exactly once, starting at step 1;
+    2. it is out of view at steps ``n+1..W``;
+    3. its proximity levels ``l_1..l_n`` (each in ``1..max_intensity``) follow the trend of
+       ``depth``: strictly increasing for approaching, constant for straight, strictly
+       decreasing for distancing.
+
+    A scenario's own track (:func:`mate_track`) is one of its class's tracks; the others
+    are the same crossing at the other distances the class allows.  The ``perception``
+    obligation proves the intended action on every one; ``bvverify fuzz`` checks the same
+    definition on geometric runs.
+    """
+    n = len(stimulus.sectors)
+    if len(track) != stimulus.window or n < 1 or any(sector is not None for sector, _ in track[n:]):
+        return None
+    sectors = tuple(sector for sector, _ in track[:n])
+    levels = [level for _, level in track[:n]]
+    if any(not 1 <= level <= stimulus.max_intensity for level in levels):
+        return None
+    for horizontal in (Horizontal.RIGHT_TO_LEFT, Horizontal.LEFT_TO_RIGHT):
+        if sectors == sector_order(stimulus, horizontal):
+            depth = _trend(levels)
+            return Motion(horizontal, depth) if depth is not None else None
+    return None
+
+
+def class_tracks(stimulus: Stimulus, motion: Motion) -> tuple[Track, ...]:
+    """Every clearly classified track of class ``motion`` (:func:`classify_track`), in
+    lexicographic order of the proximity levels."""
+    order = sector_order(stimulus, motion.horizontal)
+    result = []
+    for levels in itertools.product(range(1, stimulus.max_intensity + 1), repeat=len(order)):
+        if _trend(levels) is motion.depth:
+            result.append(tuple((order[k], levels[k]) if k < len(order) else (None, 0)
+                                for k in range(stimulus.window)))
+    return tuple(result)

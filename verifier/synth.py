@@ -15,6 +15,11 @@ inputs, the block and all its ancestors are solved jointly with their inputs fre
 if that fails too there is no circuit within the limits, and the unsat core names
 the table cells that conflict.  Minimality is therefore per block given upstream
 spike trains, not global; the report says which.
+
+``require perception`` in the synth block adds, besides the cells, one more demand on the
+layer of output neurons: on every clearly classified window of every scenario's motion class
+(:func:`verifier.stimulus.class_tracks`), the wheel logic applied to the outputs selects
+exactly the scenario's intended action -- the ``perception`` obligation of ``bvverify check``.
 """
 
 from __future__ import annotations
@@ -27,8 +32,10 @@ import z3
 
 from verifier import model as m
 from verifier.resolve import OUTPUTS_GROUP
-from verifier.semantics import simulate
-from verifier.stimulus import scenario_inputs
+from verifier.logic import output_map, select
+from verifier.semantics import output_values, simulate
+from verifier.smt.logic import encode_selected
+from verifier.stimulus import class_tracks, mate_track, scenario_inputs, sensor_inputs
 
 
 @dataclass(frozen=True, slots=True)
@@ -307,6 +314,7 @@ def synthesize(vehicle: m.Vehicle, timeout_s: float = 120.0, minimise: bool = Tr
     order = [sc.id for sc in vehicle.scenarios]
     scenario_ids = sorted({s for s, _ in cells}, key=order.index)
     inputs = {s: scenario_inputs(stimulus, vehicle.circuit, vehicle.scenario(s).motion) for s in scenario_ids}
+    actions = _required_actions(vehicle, template, inputs)
     window = stimulus.window
     ctx = z3.Context()
     deadline = started + timeout_s
@@ -328,6 +336,10 @@ def synthesize(vehicle: m.Vehicle, timeout_s: float = 120.0, minimise: bool = Tr
             for b in scenario_ids[i + 1:]:
                 if any(cells.get((a, n), (None,))[0] != cells.get((b, n), (None,))[0] for n in later):
                     pairs.add((a, b))
+        if any(n in vehicle.circuit.outputs for stage in stages[k + 1:] for n in stage):
+            # inputs that must end in different actions must reach the outputs apart
+            keys = sorted(actions)
+            pairs |= {(a, b) for i, a in enumerate(keys) for b in keys[i + 1:] if actions[a] != actions[b]}
         required_pairs.append(pairs)
 
     solutions: list[tuple[dict[str, int], dict[tuple[str, str], tuple[int, int]], dict[tuple[str, str, int], bool]]] = []
@@ -367,6 +379,15 @@ def synthesize(vehicle: m.Vehicle, timeout_s: float = 120.0, minimise: bool = Tr
             last = max(i for i, st in enumerate(stages) if any(t in st for t in targets))
             if last == k:
                 opt.add(z3.Or(*[problem.weight[(n, t)] != problem.const(0) for t in targets if t in stage]))
+        outputs_here = [o for o in vehicle.circuit.outputs if o in stage]
+        if actions and outputs_here:
+            if len(outputs_here) != len(vehicle.circuit.outputs):
+                return SynthResult("unknown", None, (), "require perception needs every output neuron in one layer "
+                                   f"of the template, but {', '.join(outputs_here)} are solved apart from the others",
+                                   elapsed(), queries, retries)
+            for key, case in sorted(actions.items()):
+                values = {o: problem.final[(key, o)] >= problem.const(vehicle.circuit.readout) for o in outputs_here}
+                opt.add(encode_selected(vehicle.actuation, case, values, ctx))
         for previous in blocked[k]:
             opt.add(z3.Or(*[problem.spikes[key] != z3.BoolVal(value, ctx) for key, value in previous.items()]))
         if isinstance(opt, z3.Optimize):
@@ -418,7 +439,7 @@ def synthesize(vehicle: m.Vehicle, timeout_s: float = 120.0, minimise: bool = Tr
         thresholds_all.update(thresholds)
         weights_all.update(weights)
     circuit = _build_circuit(vehicle, thresholds_all, weights_all)
-    _confirm(vehicle, circuit, inputs, cells, window)
+    _confirm(vehicle, circuit, inputs, cells, window, actions)
     return SynthResult("sat", circuit, (), "", elapsed(), queries, retries)
 
 
@@ -470,14 +491,47 @@ def _build_circuit(vehicle: m.Vehicle, thresholds: Mapping[str, int],
     return m.Circuit(old.sensors, neurons, synapses, old.outputs, old.readout, old.span, old.readout_span)
 
 
+def _required_actions(vehicle: m.Vehicle, template: m.SynthTemplate,
+                      inputs: dict[str, dict[str, tuple[int, ...]]]) -> dict[str, m.Case]:
+    """With ``require perception``: input key -> the case the logic must select on it.
+
+    Adds to ``inputs`` one entry ``SCENARIO@LEVELS`` per clearly classified track of each
+    scenario's class other than the scenario's own track (which is ``inputs[SCENARIO]``).
+    """
+    if "perception" not in template.requires:
+        return {}
+    stimulus = vehicle.stimulus
+    assert stimulus is not None
+    by_action = {c.action: c for c in vehicle.actuation.cases}
+    actions: dict[str, m.Case] = {}
+    for scenario in vehicle.scenarios:
+        case = by_action.get(scenario.action)
+        if case is None:
+            raise ValueError(f"require perception: no case of the logic produces {scenario.action} ({scenario.id})")
+        own = mate_track(stimulus, scenario.motion)
+        for track in class_tracks(stimulus, scenario.motion):
+            key = scenario.id
+            if track != own or key not in inputs:
+                key = f"{scenario.id}@{''.join(str(level) for sector, level in track if sector is not None)}"
+                inputs[key] = sensor_inputs(stimulus, vehicle.circuit, track)
+            actions[key] = case
+    return actions
+
+
 def _confirm(vehicle: m.Vehicle, circuit: m.Circuit, inputs: Mapping[str, Mapping[str, tuple[int, ...]]],
-             cells: Mapping[tuple[str, str], tuple[int, m.Span | None]], window: int) -> None:
+             cells: Mapping[tuple[str, str], tuple[int, m.Span | None]], window: int,
+             actions: Mapping[str, m.Case] = {}) -> None:
     """Replay the synthesized circuit in the interpreter: the encodings must agree."""
     for scenario, sensor_values in inputs.items():
-        final = simulate(circuit, sensor_values, window).final
+        run = simulate(circuit, sensor_values, window)
+        final = run.final
         for (s, n), (value, _) in cells.items():
             if s == scenario and final[n] != value:
                 raise AssertionError(f"synthesis and interpreter disagree on {s}/{n}: {final[n]} != {value}")
+        if scenario in actions:
+            selected = select(vehicle.actuation, output_map(circuit.outputs, output_values(circuit, run)))
+            if selected != (actions[scenario],):
+                raise AssertionError(f"synthesis and interpreter disagree on the action of {scenario}")
 
 
 def render_circuit_file(vehicle: m.Vehicle, result: SynthResult, command: str, minimised: bool = True) -> str:
@@ -490,6 +544,8 @@ def render_circuit_file(vehicle: m.Vehicle, result: SynthResult, command: str, m
         f"# Generated by `{command}`; do not edit by hand, regenerate instead.",
         f"# Vehicle {vehicle.name}: thresholds, weights and delays reconstructed by z3 so that the circuit",
         "# reproduces every published neuron cell under spec/SEMANTICS.md.",
+        *(["# Required too (require perception): every clearly classified window of each scenario's motion",
+            "# class yields the scenario's intended action."] if "perception" in template.requires else []),
         f"# Template: thresholds {template.thresholds[0]}..{template.thresholds[1]}, weights "
         f"{template.magnitudes[0]}..{template.magnitudes[1]}, delays {template.delays[0]}..{template.delays[1]}; "
         + "; ".join(f"allow {', '.join(a.sources)} -> {', '.join(a.targets)}" for a in template.allows) + ".",

@@ -5,18 +5,13 @@ Every property simulates the spec's circuit and wheel logic against the motion e
 :data:`verifier.sim.behaviour.DEFAULT_DT`, duration = the motion's own length).
 
 ``perception`` (requirements of the scenarios: PERCEIVE, FOLLOW, CAUTIOUS, RETREAT).
-A control window's perceived track ``(p_1..p_W)`` is *clearly* of class
-``(horizontal, depth)`` when
-
-1. the mate is in view at steps ``1..n`` (``n`` = number of sectors) and visits the
-   sectors in the sweep order of ``horizontal`` (:func:`verifier.stimulus.sector_order`),
-   one sector per step, each exactly once, starting at step 1;
-2. it is out of view at steps ``n+1..W``;
-3. its proximity levels ``l_1..l_n`` are monotone with the trend of ``depth``: strictly
-   increasing for approaching, constant for straight, strictly decreasing for distancing.
-
-(With three sectors and three levels an approaching or distancing window is exactly the
-stimulus model's track for that scenario; a straight one may be at any constant level.)
+A control window's perceived track is *clearly* of a scenario's class when
+:func:`verifier.stimulus.classify_track` says so: the mate sweeps the sectors in the
+class's order, one per step from step 1, with proximity levels following the class's
+depth trend, and is out of view afterwards.  (With three sectors and three levels an
+approaching or distancing window is exactly the stimulus model's track for that scenario;
+a straight one may be at any constant level.)  The ``perception`` obligation of ``bvverify
+check`` proves this property on every such track; here it is confirmed on geometric runs.
 The property: in every clearly classified window, the wheel action the logic selects is
 exactly the intended action of the spec's scenario with that motion (an ambiguous or empty
 selection fails).  Windows that are not clearly classified are not checked; a motion with
@@ -40,14 +35,14 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from verifier.model import Depth, Horizontal, Motion, Vehicle
+from verifier.model import Motion, Vehicle
 from verifier.results import Status
 from verifier.sim.behaviour import DEFAULT_DT, claims_on
 from verifier.sim.mate import MatePath
 from verifier.sim.perception import sample_offsets
 from verifier.sim.run import Controller, Trajectory, simulate_closed_loop
 from verifier.sim.vehicle import Body, advance
-from verifier.stimulus import Position, sector_order
+from verifier.stimulus import Position, classify_track
 
 __all__ = ["PROPERTIES", "REQUIREMENTS", "Context", "Outcome", "check", "classify"]
 
@@ -91,30 +86,8 @@ class Context:
 
 
 def classify(context: Context, track: tuple[Position, ...]) -> Motion | None:
-    """The class of a clearly classified window (module docstring), else None."""
-    stimulus = context.controller.stimulus
-    n = len(stimulus.sectors)
-    if len(track) < n or any(sector is not None for sector, _ in track[n:]):
-        return None
-    sectors = tuple(sector for sector, _ in track[:n])
-    levels = [level for _, level in track[:n]]
-    if any(s is None for s in sectors):
-        return None
-    for horizontal in (Horizontal.RIGHT_TO_LEFT, Horizontal.LEFT_TO_RIGHT):
-        if sectors == sector_order(stimulus, horizontal):
-            break
-    else:
-        return None
-    pairs = list(zip(levels, levels[1:]))
-    if all(a < b for a, b in pairs):
-        depth = Depth.APPROACHING
-    elif all(a == b for a, b in pairs):
-        depth = Depth.STRAIGHT
-    elif all(a > b for a, b in pairs):
-        depth = Depth.DISTANCING
-    else:
-        return None
-    return Motion(horizontal, depth)
+    """The class of a clearly classified window (:func:`verifier.stimulus.classify_track`), else None."""
+    return classify_track(context.controller.stimulus, track)
 
 
 def _perception(context: Context, trajectory: Trajectory) -> Outcome:

@@ -25,6 +25,8 @@ RULES = {
     "trace": ("Traceability", "Every requirement, partition, neuron, case and scenario is linked across the four phases."),
     "table": ("Published table", "Every published cell of the table equals the final potential the circuit computes."),
     "action": ("Intended action", "Each scenario yields exactly its intended wheel action."),
+    "perception": ("Perception", "Every clearly classified window of a scenario's motion class, at any distance the "
+                   "class allows, yields the scenario's intended action."),
     "determinism": ("Determinism", "No reachable output state satisfies two guards of an exclusive logic at once."),
     "realizability": ("Realizability", "Scenarios needing different actions give different outputs, and every intended "
                       "action is reachable."),
