@@ -7,12 +7,14 @@ an edge ``u -> v`` means *v depends on u*: a change to u may change v.
 from __future__ import annotations
 
 from dataclasses import dataclass
-
-import networkx as nx
+from typing import TYPE_CHECKING
 
 from verifier import logic
 from verifier import model as m
 from verifier.results import Obligation, Status
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 KINDS = ("requirement", "partition", "sensor", "neuron", "case", "scenario", "table")
 
@@ -26,55 +28,85 @@ def split(key: str) -> tuple[str, str]:
     return kind, name
 
 
-def build_graph(vehicle: m.Vehicle) -> nx.DiGraph:
-    """Every item of every phase and every link between them."""
-    g = nx.DiGraph()
+def _items(vehicle: m.Vehicle) -> tuple[list[tuple[str, dict[str, object]]], list[tuple[str, str, dict[str, object]]]]:
+    """The nodes (with their attributes) and edges of :func:`build_graph`, in insertion order."""
+    nodes: list[tuple[str, dict[str, object]]] = []
+    edges: list[tuple[str, str, dict[str, object]]] = []
     for r in vehicle.requirements:
-        g.add_node(node("requirement", r.id), span=r.span)
+        nodes.append((node("requirement", r.id), {"span": r.span}))
     for p in vehicle.partitions:
-        g.add_node(node("partition", p.id), span=p.span)
+        nodes.append((node("partition", p.id), {"span": p.span}))
     for s in vehicle.circuit.sensors:
-        g.add_node(node("sensor", s.id), span=s.span)
+        nodes.append((node("sensor", s.id), {"span": s.span}))
     for n in vehicle.circuit.neurons:
-        g.add_node(node("neuron", n.id), span=n.span)
+        nodes.append((node("neuron", n.id), {"span": n.span}))
     for c in vehicle.actuation.cases:
-        g.add_node(node("case", c.id), span=c.span)
+        nodes.append((node("case", c.id), {"span": c.span}))
     for s in vehicle.scenarios:
-        g.add_node(node("scenario", s.id), span=s.span)
+        nodes.append((node("scenario", s.id), {"span": s.span}))
     for t in vehicle.tables:
-        g.add_node(node("table", t.id), span=t.span)
+        nodes.append((node("table", t.id), {"span": t.span}))
 
     for p in vehicle.partitions:
         for r in p.requirements:
-            g.add_edge(node("partition", p.id), node("requirement", r), link="realizes")
+            edges.append((node("partition", p.id), node("requirement", r), {"link": "realizes"}))
         if p.parent:
-            g.add_edge(node("partition", p.id), node("partition", p.parent), link="within")
+            edges.append((node("partition", p.id), node("partition", p.parent), {"link": "within"}))
     for n in vehicle.circuit.neurons:
         if n.partition:
-            g.add_edge(node("neuron", n.id), node("partition", n.partition), link="in")
+            edges.append((node("neuron", n.id), node("partition", n.partition), {"link": "in"}))
     sensors = {s.id for s in vehicle.circuit.sensors}
     for syn in vehicle.circuit.synapses:
         kind = "sensor" if syn.source in sensors else "neuron"
-        g.add_edge(node(kind, syn.source), node("neuron", syn.target), link="synapse")
+        edges.append((node(kind, syn.source), node("neuron", syn.target), {"link": "synapse"}))
     for c in vehicle.actuation.cases:
         if c.guard is not None:
             for name in dict.fromkeys(logic.references(c.guard)):
-                g.add_edge(node("neuron", name), node("case", c.id), link="read by")
+                edges.append((node("neuron", name), node("case", c.id), {"link": "read by"}))
         for r in c.requirements:
-            g.add_edge(node("case", c.id), node("requirement", r), link="traces")
+            edges.append((node("case", c.id), node("requirement", r), {"link": "traces"}))
     by_action = {c.action: c for c in vehicle.actuation.cases}
     for s in vehicle.scenarios:
         for r in s.requirements:
-            g.add_edge(node("scenario", s.id), node("requirement", r), link="exercises")
+            edges.append((node("scenario", s.id), node("requirement", r), {"link": "exercises"}))
         case = by_action.get(s.action)
         if case is not None:
-            g.add_edge(node("case", case.id), node("scenario", s.id), link="intended action")
+            edges.append((node("case", case.id), node("scenario", s.id), {"link": "intended action"}))
     for t in vehicle.tables:
         for row in t.rows:
-            g.add_edge(node("table", t.id), node("scenario", row.scenario), link="published row")
+            edges.append((node("table", t.id), node("scenario", row.scenario), {"link": "published row"}))
             for cell in row.cells:
-                g.add_edge(node("neuron", cell.column), node("scenario", row.scenario), link="table cell")
+                edges.append((node("neuron", cell.column), node("scenario", row.scenario), {"link": "table cell"}))
+    return nodes, edges
+
+
+def build_graph(vehicle: m.Vehicle) -> nx.DiGraph:
+    """Every item of every phase and every link between them."""
+    import networkx as nx  # only trace and report need the graph object; check does not
+
+    g = nx.DiGraph()
+    nodes, edges = _items(vehicle)
+    for key, attrs in nodes:
+        g.add_node(key, **attrs)
+    for u, v, attrs in edges:
+        g.add_edge(u, v, **attrs)
     return g
+
+
+def _ancestors(edges: list[tuple[str, str, dict[str, object]]], key: str) -> set[str]:
+    """Every node with a path to ``key`` (``key`` itself excluded), as ``networkx.ancestors``."""
+    preds: dict[str, list[str]] = {}
+    for u, v, _ in edges:
+        preds.setdefault(v, []).append(u)
+    seen: set[str] = set()
+    stack = [key]
+    while stack:
+        for u in preds.get(stack.pop(), ()):
+            if u not in seen:
+                seen.add(u)
+                stack.append(u)
+    seen.discard(key)
+    return seen
 
 
 def partition_members(vehicle: m.Vehicle, partition: str) -> set[str]:
@@ -99,10 +131,10 @@ def check_trace(vehicle: m.Vehicle) -> list[Obligation]:
     sensors_used = {s.source for s in vehicle.circuit.synapses}
     fed = {s.target for s in vehicle.circuit.synapses}
     outputs = set(vehicle.circuit.outputs)
-    g = build_graph(vehicle)
+    _, edges = _items(vehicle)
     reaching_outputs: set[str] = set()
     for out in outputs:
-        reaching_outputs |= {split(a)[1] for a in nx.ancestors(g, node("neuron", out)) if split(a)[0] == "neuron"}
+        reaching_outputs |= {split(a)[1] for a in _ancestors(edges, node("neuron", out)) if split(a)[0] == "neuron"}
         reaching_outputs.add(out)
     file_span = vehicle.span
     return [
@@ -158,6 +190,8 @@ def find_item(vehicle: m.Vehicle, name: str) -> list[str]:
 
 def impact(vehicle: m.Vehicle, key: str) -> Impact:
     """What ``key`` depends on, and what depends on it, grouped by kind in phase order."""
+    import networkx as nx
+
     g = build_graph(vehicle)
 
     def grouped(keys: set[str]) -> dict[str, tuple[str, ...]]:
