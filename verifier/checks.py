@@ -64,6 +64,23 @@ class _Query:
         return self._reason
 
 
+class _Preprocessed(_Query):
+    """One query on a solver of its own that preprocesses its assertions (z3 eliminates the
+    sensor variables the domain defines and propagates constants) before the SMT core runs:
+    several times faster than the shared incremental solver for a query over the whole domain.
+    Only for queries whose verdict alone is used (a model may differ from the shared solver's)."""
+
+    def check(self) -> z3.CheckSatResult:
+        self._shared.add(*self._assertions)
+        status = self._shared.check()
+        if status == z3.unknown:
+            self._reason = self._shared.reason_unknown()
+        return status
+
+    def model(self) -> z3.ModelRef:
+        raise AssertionError("a preprocessed query gives a verdict, not a model")
+
+
 class _Session:
     """One z3 context per check; every query gets the same time limit and seed."""
 
@@ -87,6 +104,13 @@ class _Session:
             self._shared.set("timeout", max(1, int(self.options.timeout_s * 1000)))
             self._shared.set("random_seed", self.options.seed)
         return _Query(self._shared)
+
+    def preprocessed_solver(self) -> _Query:
+        """A fresh :class:`_Preprocessed` query with the session's time limit and seed."""
+        solver = z3.Then("simplify", "solve-eqs", "propagate-values", "simplify", "smt", ctx=self.ctx).solver()
+        solver.set("timeout", max(1, int(self.options.timeout_s * 1000)))
+        solver.set("random_seed", self.options.seed)
+        return _Preprocessed(solver)
 
     def scenario_encoding(self, scenario: m.Scenario) -> tuple[Encoding, dict[str, tuple[int, ...]]]:
         """The unrolling on the scenario's concrete input (built once per scenario)."""
@@ -338,7 +362,7 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
         if case is None:
             unreachable.append({"action": str(action), "reason": "no case of the logic produces it"})
             continue
-        solver = session.solver()
+        solver = session.preprocessed_solver()  # only the verdict is used
         solver.add(*domain)
         solver.add(encode_selected(vehicle.actuation, case, enc.outputs, session.ctx))
         status = solver.check()
