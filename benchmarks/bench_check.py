@@ -1,8 +1,9 @@
 """Benchmark: a whole `bvverify check` on both Opportunist specs beside the interpreter-plus-imports
 floor (`python -c "import z3, lark, networkx"`), measured in the same run, and one `bvverify synth`.
 
-Run:  .venv/bin/python benchmarks/bench_check.py [--repeats N] [--no-synth]
-Targets (issue 3): check within 0.5 s and within 2x the floor; synth within 10 s on 2 cores.
+Run:  .venv/bin/python benchmarks/bench_check.py [--repeats N] [--synth-repeats N] [--no-synth]
+Targets (issue 3): check within 0.5 s and within 2x the floor; synth within 10 s on 2 cores
+(the synth line is the median of --synth-repeats runs; benchmarks/bench_synth.py times it alone).
 """
 
 from __future__ import annotations
@@ -11,7 +12,6 @@ import argparse
 import statistics
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -27,6 +27,7 @@ def timed(command: list[str]) -> float:
 def main() -> int:
     parser = argparse.ArgumentParser()
     parser.add_argument("--repeats", type=int, default=11)
+    parser.add_argument("--synth-repeats", type=int, default=3)
     parser.add_argument("--no-synth", action="store_true")
     args = parser.parse_args()
     python = sys.executable
@@ -45,11 +46,10 @@ def main() -> int:
         median = statistics.median(values)
         print(f"{name:<40} {median:>9.3f} {min(values):>7.3f} {median / floor:>8.2f}")
     if not args.no_synth:
-        with tempfile.TemporaryDirectory() as tmp:
-            out = Path(tmp) / "circuit.bvm"
-            seconds = timed([python, "-m", "verifier", "synth", "spec/opportunist.spec", "-o", str(out)])
-            same = out.read_text() == (ROOT / "models/opportunist/circuit.bvm").read_text()
-        print(f"{'synth spec/opportunist.spec':<40} {seconds:>9.3f}   (output identical to the committed circuit: {same})")
+        sys.path.insert(0, str(ROOT / "benchmarks"))
+        from bench_synth import report
+
+        print(report("spec/opportunist.spec", args.synth_repeats))
     return 0
 
 

@@ -1,0 +1,60 @@
+"""Benchmark: `bvverify synth` for the Opportunist circuits, median of N runs, each run checked
+against the committed circuit file (synthesis must reproduce it byte for byte).
+
+Run:  .venv/bin/python benchmarks/bench_synth.py [--repeats N] [--repaired]
+Target (issue 3): synth spec/opportunist.spec within 10 s on a 2-core machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+SPECS = {
+    "spec/opportunist.spec": "models/opportunist/circuit.bvm",
+    "spec/opportunist_repaired.spec": "models/opportunist_repaired/circuit.bvm",
+}
+
+
+def synth_once(spec: str, committed: str) -> tuple[float, bool]:
+    """Seconds of one whole `bvverify synth spec -o tmp` (start-up included) and whether the file it
+    wrote is identical to the committed one."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "circuit.bvm"
+        started = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "verifier", "synth", spec, "-o", str(out)], cwd=ROOT,
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False)
+        seconds = time.perf_counter() - started
+        same = out.is_file() and out.read_bytes() == (ROOT / committed).read_bytes()
+    return seconds, same
+
+
+def report(spec: str, repeats: int) -> str:
+    runs = [synth_once(spec, SPECS[spec]) for _ in range(repeats)]
+    times = [seconds for seconds, _ in runs]
+    identical = all(same for _, same in runs)
+    return (f"{'synth ' + spec:<40} {statistics.median(times):>9.3f} {min(times):>7.3f}   "
+            f"({repeats} runs; output identical to the committed circuit every time: {identical})")
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repaired", action="store_true", help="also time spec/opportunist_repaired.spec")
+    args = parser.parse_args()
+    print(f"{'command':<40} {'median s':>9} {'min s':>7}   (cores: {os.cpu_count()})")
+    print(report("spec/opportunist.spec", args.repeats))
+    if args.repaired:
+        print(report("spec/opportunist_repaired.spec", args.repeats))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
