@@ -160,5 +160,10 @@ def _header(path: Path) -> dict[str, str]:
 def test_regression(path: Path) -> None:
     fields = _header(path)
     outcome = check(fields["property"], _context(REPO / fields["spec"]), load_mate(path))
+    if fields["expect"] == "beyond-body":
+        # the design fails it, but so does the flee witness: not held against the design, and not a pass
+        assert not outcome.exercised and not outcome.failed and outcome.details.get("beyond_body"), outcome.message
+        return
+    assert fields["expect"] in ("fails", "passes")
     assert outcome.exercised
     assert outcome.failed is (fields["expect"] == "fails"), outcome.message

@@ -112,8 +112,8 @@ def test_published_statuses_exactly(published: tuple[int, dict[str, Any]]) -> No
     assert behaviour == {"behaviour/escape-faster/suspicious": "violated",
                          "behaviour/follow-slower/suspicious": "unknown",
                          "behaviour/escape-faster/following": "unknown",
-                         "behaviour/follow-slower/following": "proved"}
-    assert document["summary"] == {"proved": 23, "violated": 11, "unknown": 2}
+                         "behaviour/follow-slower/following": "unknown"}
+    assert document["summary"] == {"proved": 22, "violated": 11, "unknown": 3}
     assert_summary_counts_statuses(document)
     assert code == 1
 

@@ -299,3 +299,49 @@ def test_cli_rejects_a_bad_tick(tmp_path):
 
     with pytest.raises(UsageError, match="--dt"):
         _sim(["sim", str(SPEC), "--mate", str(MATES / "wandering.mate"), "-o", str(tmp_path), "--dt", "0"], None)
+
+
+# Beyond the body: the flee witness ------------------------------------------------------------------
+
+REPAIRED = ROOT / "spec" / "opportunist_repaired.spec"
+
+
+def _claims(spec_vehicle, body: Body, mate: Path, witness: bool) -> dict[str, Status]:
+    from verifier.sim.behaviour import claims_on
+    from verifier.sim.run import Controller, FleeWitness
+
+    controller = Controller(spec_vehicle)
+    path = load_mate(mate)
+    trajectory = simulate_closed_loop(spec_vehicle, body, path, path.duration, 1.0,
+                                      controller=FleeWitness(controller) if witness else controller)
+    return {o.subject: o.status for o in claims_on(spec_vehicle, trajectory, path)}
+
+
+@pytest.mark.parametrize("name", ["suspicious", "following"])
+def test_the_body_can_meet_both_claims_on_the_figure_motions(vehicle, body, name):
+    # the calibration recorded in models/vehicles/opportunist.vehicle: the flee witness meets every
+    # claim each figure motion exercises, so a violation there is the design's, not the body's
+    statuses = _claims(vehicle, body, MATES / f"{name}.mate", witness=True)
+    assert statuses and set(statuses.values()) == {Status.PROVED}
+
+
+def test_a_sluggish_body_makes_the_fig5_violation_unattributable(vehicle, body):
+    import dataclasses
+
+    sluggish = dataclasses.replace(body, speed_step=0.03)
+    assert _claims(vehicle, sluggish, MATES / "suspicious.mate", witness=True)["escape-faster"] is Status.VIOLATED
+    (escape, *_) = check_behaviour(vehicle, [MATES / "suspicious.mate"], body=sluggish)
+    assert escape.id == "behaviour/escape-faster/suspicious"
+    assert escape.status is Status.UNKNOWN and escape.message.startswith("beyond the body:")
+    assert escape.details is not None and escape.details["beyond_body"]
+    # with the committed body the same motion is a violation of the design's
+    (escape, *_) = check_behaviour(vehicle, [MATES / "suspicious.mate"], body=body)
+    assert escape.status is Status.VIOLATED
+
+
+def test_the_repaired_design_still_drives_at_the_fig5_mate(body):
+    # an open finding (issue 4): the head-on approach of Fig. 5 is none of the Table 1 classes, so
+    # the repaired circuit answers it with the default (L+,R+).  The witness shows the body could escape.
+    repaired = load_spec(REPAIRED)
+    assert _claims(repaired, body, MATES / "suspicious.mate", witness=False)["escape-faster"] is Status.VIOLATED
+    assert _claims(repaired, body, MATES / "suspicious.mate", witness=True)["escape-faster"] is Status.PROVED

@@ -328,8 +328,8 @@ def check_perception(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
             cex["failing_tracks"] = [{"levels": f["levels"], "why": f["why"]} for f in failing]
             text = "; ".join(f"levels {f['levels']}: {f['why']}" for f in failing)
             results.append(Obligation(oid, "perception", scenario.id, Status.VIOLATED,
-                                      f"a clearly classified {name} window should yield {scenario.action}, but "
-                                      f"{len(failing)} of its {len(tracks)} tracks do not ({text})",
+                                      f"a clearly classified {name} window should yield {scenario.action}, but not on "
+                                      f"{len(failing)} of its {len(tracks)} track(s) ({text})",
                                       cex, span, scenario.requirements, details=details))
         elif undecided:
             results.append(Obligation(oid, "perception", scenario.id, Status.UNKNOWN,

@@ -158,6 +158,7 @@ def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
             "properties": [{
                 "property": r.property, "requirements": list(REQUIREMENTS[r.property]),
                 "status": "failed" if r.failure else "passed", "examples": r.examples, "exercised": r.exercised,
+                "beyond_body": r.beyond_body,
                 "first_failure_example": r.first_failure_example, "shrink_calls": r.shrink_calls,
                 "closest": None if r.closest is None else {"figure": r.closest[0], "motion": r.closest[1],
                                                           **_outcome_json(r.closest[2])},
@@ -178,6 +179,7 @@ def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
     for r in results:
         status = "FAILED" if r.failure else "passed"
         out.write(f"  {status:<7} {r.property:<14} {r.examples} examples, {r.exercised} exercised"
+                  f"{f', {r.beyond_body} beyond the body' if r.beyond_body else ''}"
                   f"{f', first failure at example {r.first_failure_example}' if r.failure else ''} "
                   f"(requirements {', '.join(REQUIREMENTS[r.property])})\n")
         if r.failure:

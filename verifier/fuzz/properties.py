@@ -25,6 +25,17 @@ radial speed + mean vehicle radial speed`` over exercised episodes (> 0 holds).
 ``no-collision`` (RETREAT, CAUTIOUS): the vehicle-mate distance, sampled at every
 sub-step of every tick (the vehicle on its exact arc), stays above ``radius`` (default
 the axle length).  Every motion exercises it.  Figure: the minimum distance minus radius.
+
+Beyond the body.  The three closed-loop properties ask something of the body too: a
+vehicle that reacts one window late and changes a wheel's speed by ``speed_step`` per tick
+cannot escape a mate that comes at it faster than it can accelerate, or that it cannot
+see.  So a closed-loop failure counts against the design only if a *witness* meets the
+property on the same motion: a controller with the same body, the same sensors and the
+same one-tick latency that backs off, ``(L-,R-)``, whenever it sees the mate and keeps
+its wheel speeds otherwise (:class:`verifier.sim.run.FleeWitness`).  When the witness fails too, the
+motion is reported as *beyond the body* -- neither exercised nor passed, and counted
+apart.  This under-approximates what some controller could do, so it excuses a little
+more than strictly necessary; it never turns a failure into a pass.
 """
 
 from __future__ import annotations
@@ -40,7 +51,7 @@ from verifier.results import Status
 from verifier.sim.behaviour import DEFAULT_DT, claims_on
 from verifier.sim.mate import MatePath
 from verifier.sim.perception import sample_offsets
-from verifier.sim.run import Controller, Trajectory, simulate_closed_loop
+from verifier.sim.run import Controller, FleeWitness, Trajectory, simulate_closed_loop
 from verifier.sim.vehicle import Body, advance
 from verifier.stimulus import Position, classify_track
 
@@ -72,9 +83,11 @@ class Context:
 
     def __post_init__(self) -> None:
         self.controller = Controller(self.vehicle)
+        self.witness = FleeWitness(self.controller)
         self.intended = {s.motion: str(s.action) for s in self.vehicle.scenarios
                          if self.scenarios is None or s.id in self.scenarios}
         self._last: tuple[str, Trajectory] | None = None
+        self._last_witness: tuple[str, Trajectory] | None = None
 
     def simulate(self, mate_path: MatePath, key: str) -> Trajectory:
         if self._last is not None and self._last[0] == key:
@@ -82,6 +95,15 @@ class Context:
         trajectory = simulate_closed_loop(self.vehicle, self.body, mate_path, max(mate_path.duration, self.dt),
                                           self.dt, controller=self.controller)
         self._last = (key, trajectory)
+        return trajectory
+
+    def simulate_witness(self, mate_path: MatePath, key: str) -> Trajectory:
+        """The same motion, closed by :class:`FleeWitness` instead of the design."""
+        if self._last_witness is not None and self._last_witness[0] == key:
+            return self._last_witness[1]
+        trajectory = simulate_closed_loop(self.vehicle, self.body, mate_path, max(mate_path.duration, self.dt),
+                                          self.dt, controller=self.witness)
+        self._last_witness = (key, trajectory)
         return trajectory
 
 
@@ -153,13 +175,27 @@ def _no_collision(context: Context, trajectory: Trajectory, mate_path: MatePath)
                    {"min_distance": distance, "time": when, "radius": context.radius})
 
 
-def check(name: str, context: Context, mate_path: MatePath, key: str = "") -> Outcome:
-    """Check property ``name`` (one of :data:`PROPERTIES`) on ``mate_path``."""
-    trajectory = context.simulate(mate_path, key or repr(mate_path.segments))
-    if name == "perception":
-        return _perception(context, trajectory)
+def _closed_loop(name: str, context: Context, trajectory: Trajectory, mate_path: MatePath) -> Outcome:
     if name in ("escape-faster", "follow-slower"):
         return _claim(name, context, trajectory, mate_path)
-    if name == "no-collision":
-        return _no_collision(context, trajectory, mate_path)
-    raise ValueError(f"unknown property {name!r}")
+    return _no_collision(context, trajectory, mate_path)
+
+
+def check(name: str, context: Context, mate_path: MatePath, key: str = "") -> Outcome:
+    """Check property ``name`` (one of :data:`PROPERTIES`) on ``mate_path``."""
+    key = key or repr(mate_path.segments)
+    trajectory = context.simulate(mate_path, key)
+    if name == "perception":
+        return _perception(context, trajectory)
+    if name not in ("escape-faster", "follow-slower", "no-collision"):
+        raise ValueError(f"unknown property {name!r}")
+    outcome = _closed_loop(name, context, trajectory, mate_path)
+    if not outcome.failed:
+        return outcome
+    witness = _closed_loop(name, context, context.simulate_witness(mate_path, key), mate_path)
+    if not witness.failed:
+        return outcome
+    return Outcome(name, False, False, None,
+                   f"beyond the body: {outcome.message}; the flee witness (same body, sensors and latency, backing "
+                   f"off whenever it sees the mate) fails too: {witness.message}",
+                   {"beyond_body": True, "design": outcome.details, "witness": witness.details})

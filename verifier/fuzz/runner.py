@@ -35,6 +35,8 @@ class PropertyResult:
     property: str
     examples: int = 0
     exercised: int = 0
+    beyond_body: int = 0
+    """Examples the design fails but the flee witness fails too (:mod:`verifier.fuzz.properties`)."""
     shrink_calls: int = 0
     seconds: float = 0.0
     closest: tuple[float, str, Outcome] | None = None
@@ -62,6 +64,8 @@ def run_property(name: str, context: Context, limits: Limits, examples: int, see
             result.examples += 1
             if outcome.exercised:
                 result.exercised += 1
+            elif outcome.details.get("beyond_body"):
+                result.beyond_body += 1
             if progress is not None:
                 progress(name, result.examples, examples)
         if outcome.figure is not None and name != "perception":

@@ -37,7 +37,7 @@ from verifier.loader import models_root
 from verifier.model import Vehicle
 from verifier.results import Obligation, Status
 from verifier.sim.mate import MatePath, load_mate
-from verifier.sim.run import AMBIGUOUS, Controller, Trajectory, simulate_closed_loop, tick_figures
+from verifier.sim.run import AMBIGUOUS, Controller, FleeWitness, Trajectory, simulate_closed_loop, tick_figures
 from verifier.sim.vehicle import Body, load_body
 
 __all__ = ["CLAIMS", "DEFAULT_DT", "Claim", "check_behaviour", "claims_on", "default_body_path"]
@@ -180,10 +180,28 @@ def check_behaviour(vehicle: Vehicle, mates: Sequence[Path], body: Body | None =
     """
     body = body or load_body(default_body_path(vehicle))
     controller = Controller(vehicle)
+    witness = FleeWitness(controller)
     obligations: list[Obligation] = []
     for mate_file in mates:
         mate_path = load_mate(mate_file)
-        trajectory = simulate_closed_loop(vehicle, body, mate_path, duration or mate_path.duration, dt,
-                                          controller=controller)
-        obligations.extend(claims_on(vehicle, trajectory, mate_path))
+        seconds = duration or mate_path.duration
+        trajectory = simulate_closed_loop(vehicle, body, mate_path, seconds, dt, controller=controller)
+        found = claims_on(vehicle, trajectory, mate_path)
+        if any(o.status is Status.VIOLATED for o in found):
+            reference = simulate_closed_loop(vehicle, body, mate_path, seconds, dt, controller=witness)
+            by_claim = {o.subject: o for o in claims_on(vehicle, reference, mate_path)}
+            found = [_beyond_the_body(o, by_claim.get(o.subject)) for o in found]
+        obligations.extend(found)
     return obligations
+
+
+def _beyond_the_body(design: Obligation, witness: Obligation | None) -> Obligation:
+    """``design`` itself, unless it is violated and the flee witness violates the same claim."""
+    if design.status is not Status.VIOLATED or witness is None or witness.status is not Status.VIOLATED:
+        return design
+    message = (f"beyond the body: {design.message}; the flee witness (same body, sensors and latency, backing off "
+               f"whenever it sees the mate) fails too: {witness.message}")
+    details = {**(design.details or {}), "beyond_body": True, "design_counterexample": design.counterexample,
+               "witness": witness.counterexample}
+    return Obligation(design.id, design.kind, design.subject, Status.UNKNOWN, message, None, design.span,
+                      design.requirements, details=details)

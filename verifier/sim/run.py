@@ -35,7 +35,7 @@ from verifier.sim.perception import make_perception, perceive, sample_offsets
 from verifier.sim.vehicle import Body, Pose, advance, apply_action
 from verifier.stimulus import Position, sensor_inputs
 
-__all__ = ["AMBIGUOUS", "NONE", "HOLD_RULE", "Decision", "Tick", "Trajectory", "Controller", "metrics",
+__all__ = ["AMBIGUOUS", "NONE", "HOLD_RULE", "Decision", "Tick", "Trajectory", "Controller", "FleeWitness", "metrics",
            "simulate_closed_loop", "tick_figures"]
 
 AMBIGUOUS = "ambiguous"
@@ -121,9 +121,35 @@ class Controller:
         return Decision(outputs, AMBIGUOUS if cases else NONE, candidates, None)
 
 
+_BACK = WheelAction("-", "-")
+
+
+class FleeWitness:
+    """The reference controller that decides whether a closed-loop failure is the design's.
+
+    Same body, same sensors, same one-tick latency as the design; it backs off, ``(L-,R-)``,
+    whenever the mate is in view at some step of the window and keeps its wheel speeds
+    otherwise.  A claim that even this witness fails on a motion asks more of the body (its
+    acceleration, its field of view) than any design can give, so the failure is reported
+    as *beyond the body* rather than against the design (:mod:`verifier.sim.behaviour`,
+    :mod:`verifier.fuzz.properties`).  It is one strategy, not the best of all, so this
+    excuses somewhat more than strictly necessary; it never turns a failure into a pass.
+    """
+
+    def __init__(self, controller: Controller):
+        self.stimulus = controller.stimulus
+        self.compiled = controller.compiled
+        off = (False,) * len(controller.compiled.outputs)
+        self._back = Decision(off, str(_BACK), (str(_BACK),), _BACK)
+        self._keep = Decision(off, NONE, (), None)
+
+    def decide(self, track: tuple[Position, ...]) -> Decision:
+        return self._back if any(sector is not None for sector, _ in track) else self._keep
+
+
 def simulate_closed_loop(vehicle_spec: Vehicle, body: Body, mate_path: MatePath, duration: float, dt: float,
                          progress: Callable[[int, int], None] | None = None,
-                         controller: Controller | None = None) -> Trajectory:
+                         controller: Controller | FleeWitness | None = None) -> Trajectory:
     """Simulate ``duration`` seconds in ticks of ``dt``; deterministic (no randomness, no clock).
 
     The number of ticks is ``ceil(duration / dt)`` (a duration within 1e-9 of a multiple of
