@@ -165,8 +165,14 @@ class _Problem:
         self.magnitudes = (w_lo, w_hi)
         sensors = {s.id for s in vehicle.circuit.sensors}
         max_input = max([1, *(v for per in inputs.values() for seq in per.values() for v in seq)])
-        bound = t_hi + sum(w_hi * (max_input if c.source in sensors else 1) for c in self.cands) + 1
-        self.width = max(4, (2 * bound).bit_length() + 2)
+        # Overflow-free width: a neuron's input in one step is at most the sum of its synapses' largest
+        # contributions, and its potential grows by at most that per step (it starts at 0 and a
+        # reset only lowers it), so over the window it stays within window * that sum; inhibition
+        # takes a floored potential at most that sum below 0.  One bit more than that needs, signed.
+        per_step = [sum(w_hi * (max_input if c.source in sensors else 1) for c in self.cands if c.target == n)
+                    for n in neurons]
+        bound = t_hi + window * max(per_step, default=0) + 1
+        self.width = max(4, (2 * bound).bit_length() + 1)
         bv = lambda name: z3.BitVec(name, self.width, ctx)  # noqa: E731
         self.const = lambda v: z3.BitVecVal(v, self.width, ctx)  # noqa: E731
         self.threshold = {n: bv(f"theta!{n}") for n in neurons}
