@@ -86,25 +86,24 @@ class Context:
         self.witness = FleeWitness(self.controller)
         self.intended = {s.motion: str(s.action) for s in self.vehicle.scenarios
                          if self.scenarios is None or s.id in self.scenarios}
-        self._last: tuple[str, Trajectory] | None = None
-        self._last_witness: tuple[str, Trajectory] | None = None
+        self._last: dict[str, tuple[str, Trajectory]] = {}
+
+    def _run(self, which: str, controller: Controller | FleeWitness, mate_path: MatePath, key: str) -> Trajectory:
+        """The closed loop on ``mate_path`` with ``controller``; the last run of each is kept (keyed by ``key``)."""
+        last = self._last.get(which)
+        if last is not None and last[0] == key:
+            return last[1]
+        trajectory = simulate_closed_loop(self.vehicle, self.body, mate_path, max(mate_path.duration, self.dt),
+                                          self.dt, controller=controller)
+        self._last[which] = (key, trajectory)
+        return trajectory
 
     def simulate(self, mate_path: MatePath, key: str) -> Trajectory:
-        if self._last is not None and self._last[0] == key:
-            return self._last[1]
-        trajectory = simulate_closed_loop(self.vehicle, self.body, mate_path, max(mate_path.duration, self.dt),
-                                          self.dt, controller=self.controller)
-        self._last = (key, trajectory)
-        return trajectory
+        return self._run("design", self.controller, mate_path, key)
 
     def simulate_witness(self, mate_path: MatePath, key: str) -> Trajectory:
-        """The same motion, closed by :class:`FleeWitness` instead of the design."""
-        if self._last_witness is not None and self._last_witness[0] == key:
-            return self._last_witness[1]
-        trajectory = simulate_closed_loop(self.vehicle, self.body, mate_path, max(mate_path.duration, self.dt),
-                                          self.dt, controller=self.witness)
-        self._last_witness = (key, trajectory)
-        return trajectory
+        """The same motion, closed by :class:`verifier.sim.run.FleeWitness` instead of the design."""
+        return self._run("witness", self.witness, mate_path, key)
 
 
 def classify(context: Context, track: tuple[Position, ...]) -> Motion | None:
