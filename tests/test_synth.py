@@ -259,3 +259,19 @@ def test_synthesis_does_not_report_unsat_when_a_circuit_exists(tmp_path: Path) -
     spec = tiny_copy(tmp_path, "false_unsat.spec")
     result = synthesize(load_for_synthesis(spec), timeout_s=30)
     assert result.status == "sat", (result.status, result.conflicts, result.reason)
+
+
+def test_require_perception_against_a_table_that_forbids_it(tmp_path: Path) -> None:
+    # the published table gives RLD the outputs 1001, on which equation (1) is ambiguous: no circuit
+    # reproducing it can make RLD's class yield (L-,R+), and synthesis says so at once, with the cells
+    shutil.copytree(ROOT / "models", tmp_path / "models")
+    (tmp_path / "spec").mkdir()
+    spec = tmp_path / "spec" / "opportunist.spec"
+    text = (ROOT / SPEC).read_text("utf-8")
+    spec.write_text(text.replace('  output "models/opportunist/circuit.bvm"',
+                                 '  require perception\n  output "models/opportunist/circuit.bvm"'), "utf-8")
+    code, out, err = run_cli("synth", str(spec), "-o", str(tmp_path / "x.bvm"))
+    assert code == 1, out + err
+    assert "require perception cannot hold: RLD's published outputs 1001 make the logic select (L-,R+) and (L+,R-)" in out
+    assert [line.split()[0] for line in out.splitlines() if line.startswith("  RLD/")] == ["RLD/A", "RLD/B", "RLD/C", "RLD/D"]
+    assert not (tmp_path / "x.bvm").exists()

@@ -171,8 +171,11 @@ def _synth_outcome(args: argparse.Namespace, vehicle: Any, result: Any, target: 
     out.write(f"synthesis: {result.status} in {result.seconds:.1f} s ({result.queries} solver queries, "
               f"{result.retries} retries)\n")
     if result.status == "unsat":
-        out.write("no circuit within the template's limits reproduces the table; conflicting cells "
-                  "(an unsat core):\n")
+        if result.reason.startswith("require perception"):
+            out.write(f"{result.reason}; conflicting cells (the row's outputs):\n")
+        else:
+            out.write("no circuit within the template's limits reproduces the table; conflicting cells "
+                      "(an unsat core):\n")
         for c in result.conflicts:
             out.write(f"  {c.scenario}/{c.neuron} = {c.value}" + (f"  at {c.span}" if c.span else "") + "\n")
         return EXIT_VIOLATED

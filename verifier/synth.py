@@ -321,6 +321,10 @@ def synthesize(vehicle: m.Vehicle, timeout_s: float = 120.0, minimise: bool = Tr
     scenario_ids = sorted({s for s, _ in cells}, key=order.index)
     inputs = {s: scenario_inputs(stimulus, vehicle.circuit, vehicle.scenario(s).motion) for s in scenario_ids}
     actions = _required_actions(vehicle, template, inputs)
+    contradiction = _table_contradicts_actions(vehicle, cells, actions)
+    if contradiction is not None:
+        reason, conflicts = contradiction
+        return SynthResult("unsat", None, conflicts, reason, time.perf_counter() - started, 0, 0)
     window = stimulus.window
     ctx = z3.Context()
     deadline = started + timeout_s
@@ -522,6 +526,27 @@ def _required_actions(vehicle: m.Vehicle, template: m.SynthTemplate,
                 inputs[key] = sensor_inputs(stimulus, vehicle.circuit, track)
             actions[key] = case
     return actions
+
+
+def _table_contradicts_actions(vehicle: m.Vehicle, cells: Mapping[tuple[str, str], tuple[int, m.Span | None]],
+                               actions: Mapping[str, m.Case]) -> tuple[str, tuple[ConflictingCell, ...]] | None:
+    """A scenario whose published output cells already make the logic select something other than
+    its required action: no circuit can reproduce those cells and meet ``require perception``."""
+    outputs = vehicle.circuit.outputs
+    for scenario in vehicle.scenarios:
+        case = actions.get(scenario.id)
+        if case is None or not all((scenario.id, o) in cells for o in outputs):
+            continue
+        values = {o: cells[(scenario.id, o)][0] >= vehicle.circuit.readout for o in outputs}
+        selected = select(vehicle.actuation, values)
+        if selected != (case,):
+            vector = "".join("1" if values[o] else "0" for o in outputs)
+            got = " and ".join(str(c.action) for c in selected) or "nothing"
+            reason = (f"require perception cannot hold: {scenario.id}'s published outputs {vector} make the logic "
+                      f"select {got}, not {case.action}")
+            return reason, tuple(ConflictingCell(scenario.id, o, cells[(scenario.id, o)][0], cells[(scenario.id, o)][1])
+                                 for o in outputs)
+    return None
 
 
 def _confirm(vehicle: m.Vehicle, circuit: m.Circuit, inputs: Mapping[str, Mapping[str, tuple[int, ...]]],
