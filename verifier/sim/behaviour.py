@@ -40,7 +40,7 @@ from verifier.sim.mate import MatePath, load_mate
 from verifier.sim.run import AMBIGUOUS, Controller, FleeWitness, Trajectory, simulate_closed_loop, tick_figures
 from verifier.sim.vehicle import Body, load_body
 
-__all__ = ["CLAIMS", "DEFAULT_DT", "Claim", "check_behaviour", "claims_on", "default_body_path"]
+__all__ = ["CLAIMS", "DEFAULT_DT", "Claim", "attributed_claims", "check_behaviour", "claims_on", "default_body_path"]
 
 DEFAULT_DT = 1.0
 _VERB = {"approach": "approaches", "retreat": "retreats", "escape": "escapes", "follow": "follows"}
@@ -180,19 +180,26 @@ def check_behaviour(vehicle: Vehicle, mates: Sequence[Path], body: Body | None =
     """
     body = body or load_body(default_body_path(vehicle))
     controller = Controller(vehicle)
-    witness = FleeWitness(controller)
     obligations: list[Obligation] = []
     for mate_file in mates:
         mate_path = load_mate(mate_file)
         seconds = duration or mate_path.duration
         trajectory = simulate_closed_loop(vehicle, body, mate_path, seconds, dt, controller=controller)
-        found = claims_on(vehicle, trajectory, mate_path)
-        if any(o.status is Status.VIOLATED for o in found):
-            reference = simulate_closed_loop(vehicle, body, mate_path, seconds, dt, controller=witness)
-            by_claim = {o.subject: o for o in claims_on(vehicle, reference, mate_path)}
-            found = [_beyond_the_body(o, by_claim.get(o.subject)) for o in found]
-        obligations.extend(found)
+        obligations.extend(attributed_claims(vehicle, body, mate_path, trajectory, controller))
     return obligations
+
+
+def attributed_claims(vehicle: Vehicle, body: Body, mate_path: MatePath, trajectory: Trajectory,
+                      controller: Controller) -> list[Obligation]:
+    """:func:`claims_on` the design's run, each violation checked against the flee witness on the
+    same motion (module docstring): violated if the witness meets the claim, else unknown."""
+    found = claims_on(vehicle, trajectory, mate_path)
+    if not any(o.status is Status.VIOLATED for o in found):
+        return found
+    reference = simulate_closed_loop(vehicle, body, mate_path, trajectory.end_time, trajectory.dt,
+                                     controller=FleeWitness(controller))
+    by_claim = {o.subject: o for o in claims_on(vehicle, reference, mate_path)}
+    return [_beyond_the_body(o, by_claim.get(o.subject)) for o in found]
 
 
 def _beyond_the_body(design: Obligation, witness: Obligation | None) -> Obligation:

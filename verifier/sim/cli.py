@@ -64,7 +64,7 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
     """Run ``bvverify sim``; print a short summary to ``out``; return the exit code (0)."""
     from verifier.cli import UsageError
     from verifier.loader import display_path, load_spec
-    from verifier.sim.behaviour import claims_on, default_body_path
+    from verifier.sim.behaviour import attributed_claims, default_body_path
     from verifier.sim.mate import load_mate
     from verifier.sim.output import INSTALL_HINT, write_all
     from verifier.sim.run import Controller, metrics, simulate_closed_loop
@@ -110,7 +110,7 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
         out.write(f"  phase {name}: {phase['ticks']} ticks, mate radial {phase['mean_mate_radial_speed']:+.3f} m/s, "
                   f"vehicle radial {phase['mean_vehicle_radial_speed']:+.3f} m/s, range rate "
                   f"{phase['mean_range_rate']:+.3f} m/s, min distance {phase['min_distance']:.3f} m\n")
-    for obligation in claims_on(vehicle, trajectory, mate_path):
+    for obligation in attributed_claims(vehicle, body, mate_path, trajectory, controller):
         out.write(f"  {obligation.status.value:<8}  {obligation.id}  {obligation.message}\n")
     out.write("wrote " + ", ".join(display_path(path) for path in written) + "\n")
     return 0
