@@ -8,6 +8,7 @@ spec's template yields.
 from __future__ import annotations
 
 import io
+import re
 import shutil
 from pathlib import Path
 
@@ -275,3 +276,18 @@ def test_require_perception_against_a_table_that_forbids_it(tmp_path: Path) -> N
     assert "require perception cannot hold: RLD's published outputs 1001 make the logic select (L-,R+) and (L+,R-)" in out
     assert [line.split()[0] for line in out.splitlines() if line.startswith("  RLD/")] == ["RLD/A", "RLD/B", "RLD/C", "RLD/D"]
     assert not (tmp_path / "x.bvm").exists()
+
+
+def test_require_perception_needs_a_case_for_every_intended_action(tmp_path: Path) -> None:
+    shutil.copytree(ROOT / "models", tmp_path / "models")
+    (tmp_path / "spec").mkdir()
+    spec = tmp_path / "spec" / "opportunist_repaired.spec"
+    text = (ROOT / "spec" / "opportunist_repaired.spec").read_text("utf-8")
+    text = text.replace("motion left_to_right approaching action (L-,R-)", "motion left_to_right approaching action (L+,R+)")
+    text = text.replace("  otherwise (L+,R+)                                  traces FOLLOW\n", "")
+    spec.write_text(text, "utf-8")
+    code, out, err = run_cli("synth", str(spec), "-o", str(tmp_path / "x.bvm"))
+    assert code == 2, out + err
+    assert re.search(r"opportunist_repaired\.spec:\d+:\d+: error: require perception: no case of the logic produces "
+                     r"LRA's intended action \(L\+,R\+\)", err), err
+    assert "Traceback" not in err and not (tmp_path / "x.bvm").exists()

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import z3
 
 from verifier import model as m
+from verifier.errors import Diagnostic, SpecError
 from verifier.resolve import OUTPUTS_GROUP
 from verifier.logic import output_map, select
 from verifier.semantics import output_values, simulate
@@ -517,7 +518,10 @@ def _required_actions(vehicle: m.Vehicle, template: m.SynthTemplate,
     for scenario in vehicle.scenarios:
         case = by_action.get(scenario.action)
         if case is None:
-            raise ValueError(f"require perception: no case of the logic produces {scenario.action} ({scenario.id})")
+            raise SpecError([Diagnostic(scenario.action_span or scenario.span,
+                                        f"require perception: no case of the logic produces {scenario.id}'s "
+                                        f"intended action {scenario.action}",
+                                        ("add a case for it, or drop `require perception` from the synth block",))])
         own = mate_track(stimulus, scenario.motion)
         for track in class_tracks(stimulus, scenario.motion):
             key = scenario.id
