@@ -290,4 +290,5 @@ def test_require_perception_needs_a_case_for_every_intended_action(tmp_path: Pat
     assert code == 2, out + err
     assert re.search(r"opportunist_repaired\.spec:\d+:\d+: error: require perception: no case of the logic produces "
                      r"LRA's intended action \(L\+,R\+\)", err), err
+    assert "motion left_to_right approaching action (L+,R+)" in err and "^~~~~~~" in err  # the source line, marked
     assert "Traceback" not in err and not (tmp_path / "x.bvm").exists()

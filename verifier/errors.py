@@ -36,6 +36,16 @@ class SpecError(BvverifyError, ValueError):
         super().__init__("\n".join(d.message for d in self.diagnostics))
 
 
+def _read_quietly(path: str) -> str | None:
+    """The text of a file a diagnostic names but whose source was not kept (errors found after
+    loading, e.g. by synthesis), or None if it cannot be read as UTF-8 now."""
+    try:
+        with open(path, encoding="utf-8") as handle:
+            return handle.read(1_000_000)
+    except (OSError, UnicodeDecodeError):
+        return None
+
+
 def render_diagnostic(diagnostic: Diagnostic, sources: Mapping[str, str]) -> str:
     """Render ``file:line:col: error: message``, the source line with a caret, and notes."""
     lines: list[str] = []
@@ -45,6 +55,8 @@ def render_diagnostic(diagnostic: Diagnostic, sources: Mapping[str, str]) -> str
     else:
         lines.append(f"{span}: {diagnostic.severity}: {diagnostic.message}")
         text = sources.get(span.file)
+        if text is None:
+            text = _read_quietly(span.file)
         if text is not None:
             # Lines as the parser counts them: broken at \n only (not at \f, \v or U+2028).
             source_lines = text.split("\n")
