@@ -31,17 +31,19 @@ def models_root(spec_path: Path) -> Path | None:
     return None
 
 
-def read_source(path: Path, shown: str) -> str:
+def read_source(path: Path, shown: str, kind: str = "a spec", limit: int = p.MAX_SOURCE_BYTES) -> str:
+    """The UTF-8 text of a small input file (``kind`` names it in errors), or a located
+    :class:`SpecError` saying why it cannot be read."""
     try:
         data = path.read_bytes()
     except FileNotFoundError:
         raise SpecError([Diagnostic(None, f"{shown}: no such file")]) from None
     except IsADirectoryError:
-        raise SpecError([Diagnostic(None, f"{shown}: is a directory, not a spec")]) from None
+        raise SpecError([Diagnostic(None, f"{shown}: is a directory, not {kind}")]) from None
     except OSError as error:
         raise SpecError([Diagnostic(None, f"{shown}: cannot read: {error.strerror}")]) from None
-    if len(data) > p.MAX_SOURCE_BYTES:
-        raise SpecError([Diagnostic(Span(shown, 1, 1), f"file is larger than the limit of {p.MAX_SOURCE_BYTES} bytes")])
+    if len(data) > limit:
+        raise SpecError([Diagnostic(Span(shown, 1, 1), f"file is larger than the limit of {limit} bytes")])
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as error:

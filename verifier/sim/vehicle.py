@@ -100,24 +100,10 @@ def apply_action(left: float, right: float, action: WheelAction, body: Body) -> 
 
 
 def read_text(path: Path, shown: str) -> str:
-    """A small text file, or a located :class:`SpecError` saying why it cannot be read."""
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise SpecError([Diagnostic(None, f"{shown}: no such file")]) from None
-    except IsADirectoryError:
-        raise SpecError([Diagnostic(None, f"{shown}: is a directory")]) from None
-    except OSError as error:
-        raise SpecError([Diagnostic(None, f"{shown}: cannot read: {error.strerror}")]) from None
-    if len(data) > 1_000_000:
-        raise SpecError([Diagnostic(Span(shown, 1, 1), "file is larger than the limit of 1000000 bytes")])
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as error:
-        line = data[: error.start].count(b"\n") + 1
-        column = error.start - (data.rfind(b"\n", 0, error.start) + 1) + 1
-        text = data.decode("utf-8", errors="replace")
-        raise SpecError([Diagnostic(Span(shown, line, column), "the file is not valid UTF-8")], {shown: text}) from None
+    """A small text file (a body or a mate script, at most 1 MB), or a located :class:`SpecError`."""
+    from verifier.loader import read_source
+
+    return read_source(path, shown, kind="a body or mate file", limit=1_000_000)
 
 
 def _number(text: str, span: Span, diagnostics: list[Diagnostic]) -> float | None:
