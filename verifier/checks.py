@@ -93,8 +93,6 @@ class _Session:
         self.stimulus = vehicle.stimulus
         self.window = vehicle.stimulus.window
         self._tracks: dict[Track, tuple[Encoding, dict[str, tuple[int, ...]]]] = {}
-        self.selections: dict[tuple[Track, str | None], tuple[_Query, z3.CheckSatResult]] = {}
-        """:func:`_selects` per (track, action): ``action`` and ``perception`` both ask it of a scenario's own track."""
         self._symbolic: tuple[Encoding, list[z3.BoolRef], dict[int, Any]] | None = None
         self._shared: z3.Solver | None = None
 
@@ -248,16 +246,16 @@ def _why_not(vehicle: m.Vehicle, cex: Mapping[str, Any], case: m.Case | None, ac
 
 
 def _selects(session: _Session, track: Track, case: m.Case | None) -> tuple[_Query, z3.CheckSatResult]:
-    """Ask whether the logic, on the circuit's outputs for ``track``, can select anything but ``case``
-    (asked once per session)."""
-    key = (track, None if case is None else str(case.action))
-    if key not in session.selections:
-        enc, _ = session.track_encoding(track)
-        solver = session.solver()
-        if case is not None:
-            solver.add(z3.Not(encode_selected(session.vehicle.actuation, case, enc.outputs, session.ctx)))
-        session.selections[key] = (solver, solver.check())
-    return session.selections[key]
+    """Ask whether the logic, on the circuit's outputs for ``track``, can select anything but ``case``.
+
+    ``action`` and ``perception`` both ask this of a scenario's own track.  The repeat is kept on
+    purpose: it costs a push/pop, and skipping it changes the shared solver's history, and with it
+    which (equally valid) model the later ``determinism`` query shows as its counterexample."""
+    enc, _ = session.track_encoding(track)
+    solver = session.solver()
+    if case is not None:
+        solver.add(z3.Not(encode_selected(session.vehicle.actuation, case, enc.outputs, session.ctx)))
+    return solver, solver.check()
 
 
 def _track_counterexample(session: _Session, track: Track) -> dict[str, Any]:
