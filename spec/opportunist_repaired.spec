@@ -1,6 +1,8 @@
 # Opportunist, repaired: the smallest change to the published design (spec/opportunist.spec)
-# for which every obligation is proved, and which bvverify fuzz does not break.  Same behaviour, same six scenarios, same intended
-# actions; each change is a `note repair_*` below that says what changed and why.
+# for which every obligation is proved, including the paper's two speed claims simulated on its
+# three figure motions.  Same behaviour, same six scenarios, same intended actions; each change
+# is a `note repair_*` below that says what changed and why.  `bvverify fuzz` still breaks the
+# closed-loop claims on other mate motions (note fuzz_findings).
 #   Macktoobian & KhatamiNejad, "On the Formal Development of Behavioral Reactive Agents:
 #   A Systematic Braitenberg-Vehicle Approach", Sections III-IV, Table 1, equation (1).
 # Check it with:  bvverify check spec/opportunist_repaired.spec
@@ -15,8 +17,30 @@ note repair_outputs "Published: Table 1 gives RLD and LRD the same outputs A-D =
   A-D are re-synthesized for the new cells (models/opportunist_repaired/circuit.bvm)."
 note repair_logic "Published: the guards of (L-,R+) and (L+,R-) both hold on A-D = 1,0,0,1
   (determinism), the state RLD produces.  The (L+,R-) guard drops its D: A and not B and
-  (C xor D) becomes A and not B and C.  The three guards are now mutually exclusive for every
-  output state, not only for the reachable ones, and every scenario keeps its action."
+  (C xor D) becomes A and not B and C.  The two turn guards are now mutually exclusive for
+  every output state, not only for the reachable ones, and every scenario keeps its action."
+note repair_default "Published: otherwise (L+,R+).  A window in which the mate is never in view
+  leaves every output of every circuit false (tests/test_closed_loop_limits.py), so equation (1)
+  drives a vehicle that sees nothing forward at full speed; on Fig. 6's motion (models/mates/
+  following.mate) it then follows the retreating mate faster than the mate retreats, whatever
+  the circuit.  The default is now (L-,R-), the backing-off action: seeing nothing, the vehicle
+  backs away.  The case (L-,R-) when A and B and C becomes that default (A and B and C satisfies
+  neither turn guard, so RLA and LRA still back off), and (L+,R+) is no longer an action of the
+  design: no scenario or situation asks for it.  FOLLOW is realized by the two turns toward the
+  side the mate moves to, not by closing in: read literally, the paper's two speed claims let
+  the distance to a moving mate only grow."
+note repair_frontal "Found by simulating Fig. 5 (models/mates/suspicious.mate): the mate comes
+  straight at the vehicle, so through each control window it stays in the centre sector C, a
+  motion that is none of Table 1's six classes (they all sweep R, C, L).  The circuit answered
+  with a turn or with (L+,R+) and the vehicle did not escape faster than the mate approached.
+  RETREAT asks for backing off from any aggressive motion toward the vehicle, and within one
+  window a slow head-on approach cannot be told from a mate standing in the way, so the
+  situation `frontal` below demands (L-,R-) for every window with the mate in C at every step,
+  at any distance (81 windows), and the synth block says `require situations`."
+note fuzz_findings "bvverify fuzz spec/opportunist_repaired.spec --examples 500 --seed 1 still
+  fails escape-faster, follow-slower and no-collision on motions other than the figures' (for
+  example a mate that turns toward the vehicle from a side sector).  These are open findings,
+  not repaired here: the behaviour obligations below are evidence on the three figure motions."
 note repair_sigma "Published: the printed cumulative potential of RLA (6) and LRA (6) is not the
   sum of their printed cells (12 and 10).  The repaired table states the sums; no other cell of
   a neuron 1-7 changes."
@@ -73,6 +97,16 @@ behaviour {
   scenario LRD { motion left_to_right distancing  action (L+,R-)  exercises PERCEIVE, FOLLOW, CAUTIOUS }
   scenario LRS { motion left_to_right straight    action (L+,R-)  exercises PERCEIVE, FOLLOW }
   scenario LRA { motion left_to_right approaching action (L-,R-)  exercises PERCEIVE, RETREAT }
+
+  # note repair_frontal: a head-on approach, which none of Table 1's classes describes
+  situation frontal "The mate stays in the centre sector through the whole window, at any
+    distance: a head-on approach, or a mate standing in the vehicle's way."
+    { window C C C C  action (L-,R-)  exercises RETREAT, CAUTIOUS }
+
+  # The paper's two speed claims, simulated on its three figure motions (Figs. 5-7)
+  simulate "models/mates/suspicious.mate"
+  simulate "models/mates/following.mate"
+  simulate "models/mates/wandering.mate"
 }
 
 # Phase 2: behaviour partitioning ----------------------------------------------------
@@ -105,12 +139,11 @@ circuit {
   readout >= 1   # an output is true when its final potential is at least 1 (Table 1 read as Boolean)
 }
 
-# Phase 4: actuation, equation (1) with the (L+,R-) guard repaired (note repair_logic) --
+# Phase 4: actuation, equation (1) repaired (notes repair_logic, repair_default) ---------
 actuation exclusive {
-  case (L-,R-) when A and B and C                    traces RETREAT
   case (L-,R+) when not C and D and (A xor B)        traces FOLLOW
   case (L+,R-) when A and not B and C                traces FOLLOW
-  otherwise (L+,R+)                                  traces FOLLOW
+  otherwise (L-,R-)                                  traces RETREAT, CAUTIOUS
 }
 
 # Table 1: neural dynamics of the vehicle's desired behaviour, as printed -------------
@@ -136,5 +169,6 @@ synth {
   allow horizontal -> depth
   allow horizontal, depth -> outputs
   require perception   # note repair_perception
+  require situations   # note repair_frontal
   output "models/opportunist_repaired/circuit.bvm"
 }

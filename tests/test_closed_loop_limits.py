@@ -38,19 +38,33 @@ def test_an_empty_window_leaves_every_circuit_silent(circuit) -> None:  # type: 
     assert not any(output_values(circuit, run))
 
 
-@pytest.mark.parametrize("spec", ["spec/opportunist.spec", "spec/opportunist_repaired.spec"])
-def test_equation_1_drives_forward_blind(spec: str) -> None:
+@pytest.mark.parametrize(("spec", "blind"), [
+    ("spec/opportunist.spec", "(L+,R+)"),            # equation (1)'s otherwise: forward, at full speed
+    ("spec/opportunist_repaired.spec", "(L-,R-)"),   # note repair_default: back off
+])
+def test_what_the_logic_does_blind(spec: str, blind: str) -> None:
     vehicle = load_spec(ROOT / spec)
     silent = {name: False for name in vehicle.circuit.outputs}
-    assert [str(c.action) for c in logic.select(vehicle.actuation, silent)] == ["(L+,R+)"]
+    assert [str(c.action) for c in logic.select(vehicle.actuation, silent)] == [blind]
 
 
-@pytest.mark.parametrize("spec", ["spec/opportunist.spec", "spec/opportunist_repaired.spec"])
-def test_an_unseen_retreating_mate_is_followed_too_fast_whatever_the_circuit(spec: str) -> None:
+def _unseen(spec: str):  # type: ignore[no-untyped-def]
     context = _context(ROOT / spec)
     path = load_mate(UNSEEN)
     trajectory = context.simulate(path, "unseen")
+    return trajectory, check("follow-slower", context, path, key="unseen")
+
+
+def test_an_unseen_retreating_mate_is_followed_too_fast_under_equation_1() -> None:
+    trajectory, outcome = _unseen("spec/opportunist.spec")
     assert all(sector is None for tick in trajectory.ticks for sector, _ in tick.track)  # never in view
     assert {tick.action for tick in trajectory.ticks} == {"(L+,R+)"}
-    outcome = check("follow-slower", context, path, key="unseen")
     assert outcome.exercised and outcome.failed, outcome.message  # the design's failure: the witness passes
+
+
+def test_the_repaired_default_no_longer_follows_an_unseen_mate() -> None:
+    # the same motion: only the logic's answer to silence changed, and with it the verdict
+    trajectory, outcome = _unseen("spec/opportunist_repaired.spec")
+    blind = [tick.action for tick in trajectory.ticks if all(sector is None for sector, _ in tick.track)]
+    assert blind and set(blind) == {"(L-,R-)"}  # backing away while it sees nothing, until the mate comes into view
+    assert outcome.exercised and not outcome.failed, outcome.message

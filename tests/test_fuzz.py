@@ -164,6 +164,10 @@ def test_regression(path: Path) -> None:
         # the design fails it, but so does the flee witness: not held against the design, and not a pass
         assert not outcome.exercised and not outcome.failed and outcome.details.get("beyond_body"), outcome.message
         return
+    if fields["expect"] == "not-exercised":
+        # the closed loop gives the claim's premise no run to hold on: neither a pass nor a failure
+        assert not outcome.exercised and not outcome.failed and not outcome.details.get("beyond_body"), outcome.message
+        return
     assert fields["expect"] in ("fails", "passes")
     assert outcome.exercised
     assert outcome.failed is (fields["expect"] == "fails"), outcome.message

@@ -339,9 +339,45 @@ def test_a_sluggish_body_makes_the_fig5_violation_unattributable(vehicle, body):
     assert escape.status is Status.VIOLATED
 
 
-def test_the_repaired_design_still_drives_at_the_fig5_mate(body):
-    # an open finding (issue 4): the head-on approach of Fig. 5 is none of the Table 1 classes, so
-    # the repaired circuit answers it with the default (L+,R+).  The witness shows the body could escape.
-    repaired = load_spec(REPAIRED)
-    assert _claims(repaired, body, MATES / "suspicious.mate", witness=False)["escape-faster"] is Status.VIOLATED
-    assert _claims(repaired, body, MATES / "suspicious.mate", witness=True)["escape-faster"] is Status.PROVED
+@pytest.mark.parametrize("name", ["suspicious", "following"])
+def test_the_repaired_design_meets_both_claims_on_the_figure_motions(body, name):
+    statuses = _claims(load_spec(REPAIRED), body, MATES / f"{name}.mate", witness=False)
+    assert statuses and set(statuses.values()) == {Status.PROVED}, statuses
+
+
+def test_without_the_frontal_situation_the_repaired_design_drives_at_the_fig5_mate(body, tmp_path):
+    # seeded mistake: the circuit synthesized before `situation frontal` answers the head-on
+    # approach of Fig. 5 with a turn; the witness shows the body could escape
+    import shutil
+
+    shutil.copytree(ROOT / "models", tmp_path / "models")
+    shutil.copy(ROOT / "tests" / "data" / "repaired_no_frontal_circuit.bvm",
+                tmp_path / "models" / "opportunist_repaired" / "circuit.bvm")
+    (tmp_path / "spec").mkdir()
+    shutil.copy(REPAIRED, tmp_path / "spec" / "opportunist_repaired.spec")
+    mistaken = load_spec(tmp_path / "spec" / "opportunist_repaired.spec")
+    assert _claims(mistaken, body, MATES / "suspicious.mate", witness=False)["escape-faster"] is Status.VIOLATED
+    assert _claims(mistaken, body, MATES / "suspicious.mate", witness=True)["escape-faster"] is Status.PROVED
+
+
+def test_with_equation_1s_default_the_repaired_design_fails_fig6(body, tmp_path):
+    # seeded mistake: the repaired design under the published default (L+,R+), with a circuit
+    # synthesized for that logic, frontal situation included (note repair_default)
+    import shutil
+
+    shutil.copytree(ROOT / "models", tmp_path / "models")
+    shutil.copy(ROOT / "tests" / "data" / "repaired_published_default_circuit.bvm",
+                tmp_path / "models" / "opportunist_repaired" / "circuit.bvm")
+    (tmp_path / "spec").mkdir()
+    spec = tmp_path / "spec" / "opportunist_repaired.spec"
+    text = REPAIRED.read_text("utf-8")
+    old = "otherwise (L-,R-)                                  traces RETREAT, CAUTIOUS"
+    assert text.count(old) == 1
+    text = text.replace(old, "case (L-,R-) when A and B and C traces RETREAT\n  otherwise (L+,R+) traces FOLLOW")
+    spec.write_text(text, "utf-8")
+    mistaken = load_spec(spec)
+    assert _claims(mistaken, body, MATES / "suspicious.mate", witness=False)["escape-faster"] is Status.PROVED
+    statuses = _claims(mistaken, body, MATES / "following.mate", witness=False)
+    assert statuses == {"escape-faster": Status.VIOLATED, "follow-slower": Status.VIOLATED}, statuses
+    witness = _claims(mistaken, body, MATES / "following.mate", witness=True)
+    assert set(witness.values()) == {Status.PROVED}  # the design's failure, not the body's

@@ -25,7 +25,8 @@ def test_verdicts_do_not_depend_on_the_solver_seed(spec: str, monkeypatch: pytes
         obligations = checks.check_circuit(vehicle, checks.SolverOptions(seed=seed))
         verdicts.append([(o.id, o.status) for o in obligations])
     assert verdicts[0] == verdicts[1] == verdicts[2]
-    assert len(verdicts[0]) == 21  # 6 table + 6 action + 6 perception + determinism, realizability, coverage
+    # 6 table + 6 action + 6 perception + determinism, realizability, coverage; + each situation
+    assert len(verdicts[0]) == 21 + len(vehicle.situations)
 
 
 def test_json_is_byte_identical_under_different_hash_seeds() -> None:

@@ -16,7 +16,7 @@ def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str
     obligations: list[Obligation] = []
     if kinds is None or "trace" in kinds:
         obligations.extend(check_trace(vehicle))
-    smt_kinds = {"table", "action", "perception", "determinism", "realizability", "coverage"}
+    smt_kinds = {"table", "action", "perception", "situation", "determinism", "realizability", "coverage"}
     if vehicle.stimulus is not None and (kinds is None or kinds & smt_kinds):
         from verifier import checks
 

@@ -1,4 +1,5 @@
-"""The SMT proof obligations: ``table``, ``action``, ``perception``, ``determinism``, ``realizability``, ``coverage``.
+"""The SMT proof obligations: ``table``, ``action``, ``perception``, ``situation``, ``determinism``,
+``realizability``, ``coverage``.
 
 Every verdict comes from a z3 query over the bounded unrolling of the circuit
 (:mod:`verifier.smt.encode`): *proved* means the negation of the claim is unsat;
@@ -22,7 +23,8 @@ from verifier.semantics import Run, compile_circuit, output_values, simulate
 from verifier.smt.domain import decode_track, domain_constraints
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
 from verifier.smt.logic import encode_guard, encode_selected
-from verifier.stimulus import Track, class_tracks, mate_track, scenario_inputs, sensor_inputs
+from verifier.smt.steady import steady
+from verifier.stimulus import Track, class_tracks, mate_track, scenario_inputs, sensor_inputs, situation_tracks
 
 
 @dataclass(frozen=True, slots=True)
@@ -347,6 +349,52 @@ def check_perception(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
     return results
 
 
+def check_situations(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
+                     session: _Session | None = None) -> list[Obligation]:
+    """For each ``situation``, every window it stands for (:func:`verifier.stimulus.situation_tracks`)
+    yields exactly its intended action: one query over the symbolic input domain with the mate's
+    position fixed to the situation's window (levels free where the window leaves them open)."""
+    session = session or _Session(vehicle, options)
+    by_action = {c.action: c for c in vehicle.actuation.cases}
+    index = {sector: k for k, sector in enumerate(session.stimulus.sectors, start=1)}
+    results = []
+    for situation in vehicle.situations:
+        oid = f"situation/{situation.id}"
+        span = situation.span
+        case = by_action.get(situation.action)
+        count = len(situation_tracks(session.stimulus, situation))
+        details = {"window": situation.pattern(), "tracks": count}
+        enc, domain, mate = session.symbolic_encoding()
+        solver = session.solver()
+        solver.add(*domain)
+        for t, step in enumerate(situation.steps, start=1):
+            where = mate[t]
+            solver.add(where.sector == z3.IntVal(index.get(step.sector, 0) if step.sector else 0, session.ctx))
+            if step.level is not None:
+                solver.add(where.proximity == z3.IntVal(step.level, session.ctx))
+        if case is not None:
+            solver.add(z3.Not(encode_selected(vehicle.actuation, case, enc.outputs, session.ctx)))
+        status = solver.check()
+        if status == z3.unknown:
+            results.append(_unknown(oid, "situation", situation.id, solver, span, situation.requirements))
+            continue
+        if status == z3.unsat:
+            results.append(Obligation(oid, "situation", situation.id, Status.PROVED,
+                                      f"every window {situation.pattern()} ({count} track(s)) yields exactly "
+                                      f"{situation.action}", None, span, situation.requirements, details=details))
+            continue
+        run, track = _replay_model(session, solver.model(), mate)
+        cex = describe_run(vehicle, run, track)
+        cex["situation"] = situation.id
+        cex["intended"] = str(situation.action)
+        shown = " ".join("_" if sector is None else f"{sector}{level}" for sector, level in track)
+        results.append(Obligation(oid, "situation", situation.id, Status.VIOLATED,
+                                  f"the window {situation.pattern()} should yield {situation.action}, but on "
+                                  f"{shown} {_why_not(vehicle, cex, case, situation.action)}", cex, span,
+                                  situation.requirements, details=details))
+    return results
+
+
 def check_determinism(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), session: _Session | None = None) -> Obligation:
     """No output state the circuit can reach (over the whole input domain) satisfies two guards at once."""
     session = session or _Session(vehicle, options)
@@ -537,15 +585,18 @@ def check_coverage(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
 
 
 def check_circuit(vehicle: m.Vehicle, options: SolverOptions = SolverOptions()) -> list[Obligation]:
-    """All SMT obligations, in catalogue order."""
+    """All SMT obligations, in catalogue order, with Python's cyclic collector paused
+    (:mod:`verifier.smt.steady`): the counterexamples z3 picks must not depend on the process's past."""
     if vehicle.stimulus is None:
         return []
-    session = _Session(vehicle, options)
-    return [
-        *check_tables(vehicle, options, session),
-        *check_actions(vehicle, options, session),
-        *check_perception(vehicle, options, session),
-        check_determinism(vehicle, options, session),
-        check_realizability(vehicle, options, session),
-        check_coverage(vehicle, options, session),
-    ]
+    with steady():
+        session = _Session(vehicle, options)
+        return [
+            *check_tables(vehicle, options, session),
+            *check_actions(vehicle, options, session),
+            *check_perception(vehicle, options, session),
+            *check_situations(vehicle, options, session),
+            check_determinism(vehicle, options, session),
+            check_realizability(vehicle, options, session),
+            check_coverage(vehicle, options, session),
+        ]

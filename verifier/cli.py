@@ -17,6 +17,7 @@ from typing import Any, TextIO
 
 from verifier.errors import BvverifyError, Diagnostic, SpecError, render_error
 from verifier.files import write_atomically
+from verifier.results import KIND_ORDER
 
 EXIT_OK, EXIT_VIOLATED, EXIT_USAGE, EXIT_UNKNOWN = 0, 1, 2, 3
 
@@ -68,7 +69,7 @@ def _parser() -> argparse.ArgumentParser:
     check.add_argument("--junit", metavar="FILE", help="also write the results as JUnit XML (one testcase per obligation)")
     check.add_argument("--sarif", metavar="FILE", help="also write the results as SARIF 2.1.0, located at the spec lines")
     check.add_argument("--only", action="append", metavar="KIND",
-                       choices=["trace", "table", "action", "perception", "determinism", "realizability", "coverage", "behaviour"],
+                       choices=list(KIND_ORDER),
                        help="check only obligations of this kind (repeatable)")
 
     trace = sub.add_parser("trace", help="impact analysis: what an item depends on and what depends on it")
@@ -187,6 +188,8 @@ def _synth_outcome(args: argparse.Namespace, vehicle: Any, result: Any, target: 
     summary = f"{len(result.circuit.synapses)} synapses; every published neuron cell reproduced"
     if vehicle.synth is not None and "perception" in vehicle.synth.requires:
         summary += "; every clearly classified window gives its scenario's intended action"
+    if vehicle.synth is not None and "situations" in vehicle.synth.requires:
+        summary += "; every situation's window gives its intended action"
     summary += "\n"
     if args.check:
         current = target.read_text("utf-8") if target.is_file() else None

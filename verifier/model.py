@@ -98,6 +98,35 @@ class Scenario:
 
 
 @dataclass(frozen=True, slots=True)
+class SituationStep:
+    """One step of a situation's window: the mate out of view (``sector`` None), or in ``sector``
+    at proximity ``level`` (None: at any level ``1..max_intensity``)."""
+
+    sector: str | None
+    level: int | None
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True, slots=True)
+class Situation:
+    """A set of windows (one per way of filling in the steps' levels) on which the design must
+    select ``action``: a behaviour demand beyond Table 1's scenarios (spec/SEMANTICS.md)."""
+
+    id: str
+    text: str
+    steps: tuple[SituationStep, ...]
+    action: WheelAction
+    requirements: tuple[str, ...]
+    span: Span | None = _span()
+    action_span: Span | None = _span()
+
+    def pattern(self) -> str:
+        """The window as written, e.g. ``C C C C`` or ``R3 C _ _``."""
+        return " ".join("_" if s.sector is None else f"{s.sector}{'' if s.level is None else s.level}"
+                        for s in self.steps)
+
+
+@dataclass(frozen=True, slots=True)
 class Partition:
     id: str
     parent: str | None
@@ -315,6 +344,8 @@ class Vehicle:
     synth: SynthTemplate | None
     imports: tuple[str, ...] = ()
     simulations: tuple[tuple[str, Span | None], ...] = ()
+    situations: tuple[Situation, ...] = ()
+    """Windows beyond Table 1 with a demanded action (``situation`` in the behaviour block)."""
     """Mate-motion files (paths as shown, with the ``simulate`` line) the ``behaviour`` claims are simulated on."""
     span: Span | None = _span()
 
@@ -335,6 +366,10 @@ class Vehicle:
                     inside.add(p.id)
                     changed = True
         return {n.id for n in self.circuit.neurons if n.partition in inside}
+
+    def exercisers(self) -> tuple[Scenario | Situation, ...]:
+        """The behaviour items that exercise requirements: scenarios, then situations."""
+        return (*self.scenarios, *self.situations)
 
     def scenario(self, name: str) -> Scenario:
         for scenario in self.scenarios:

@@ -59,10 +59,22 @@ class ScenarioDecl:
 
 
 @dataclass(frozen=True, slots=True)
+class SituationDecl:
+    id: str
+    text: str
+    windows: tuple[tuple[tuple[Named, ...], Span | None], ...]
+    """Each ``window`` line: its step tokens as written (resolved against the stimulus model)."""
+    actions: tuple[tuple[m.WheelAction, Span | None], ...]
+    exercises: tuple[Named, ...]
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
 class BehaviourDecl:
     requirements: tuple[m.Requirement, ...]
     scenarios: tuple[ScenarioDecl, ...]
     simulations: tuple[ImportDecl, ...]
+    situations: tuple[SituationDecl, ...] = ()
     span: Span | None = field(default=None, compare=False)
 
 
@@ -354,12 +366,31 @@ class _Builder(Transformer[Any, Any]):
         )
 
     @v_args(meta=True)
+    def situation_window(self, meta: Any, children: list[Token]) -> tuple[str, Any]:
+        return ("window", (tuple(self._named(t) for t in children), self._span_of(meta)))
+
+    @v_args(meta=True)
+    def situation(self, meta: Any, children: list[Any]) -> SituationDecl:
+        name = children[0]
+        texts = [_unquote(str(c)) for c in children[1:] if isinstance(c, Token)]
+        items = [c for c in children[1:] if not isinstance(c, Token)]
+        return SituationDecl(
+            id=str(name),
+            text=" ".join(texts),
+            windows=tuple(v for k, v in items if k == "window"),
+            actions=tuple(v for k, v in items if k == "action"),
+            exercises=tuple(n for k, v in items if k == "exercises" for n in v),
+            span=self._tok(name),
+        )
+
+    @v_args(meta=True)
     def behaviour(self, meta: Any, children: list[Any]) -> BehaviourDecl:
         return BehaviourDecl(
             tuple(c for c in children if isinstance(c, m.Requirement)),
             tuple(c for c in children if isinstance(c, ScenarioDecl)),
             tuple(c for c in children if isinstance(c, ImportDecl)),
-            self._span_of(meta),
+            tuple(c for c in children if isinstance(c, SituationDecl)),
+            span=self._span_of(meta),
         )
 
     # partitions

@@ -6,7 +6,7 @@ problem found is collected, so a user sees all of them at once.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 
 from verifier import model as m
@@ -30,7 +30,7 @@ class Limits:
 
 LIMITS = Limits()
 OUTPUTS_GROUP = "outputs"
-SYNTH_REQUIREMENTS = ("perception",)
+SYNTH_REQUIREMENTS = ("perception", "situations")
 """What a synth block may ``require`` beyond the table's cells."""
 MODEL_FILE_KINDS = (p.CircuitDecl, p.StimulusDecl, m.Note, p.ImportDecl, p.PartitionsDecl)
 
@@ -185,6 +185,9 @@ def resolve(files: Sequence[p.ParsedFile], limits: Limits = LIMITS, require_thre
         out.error(scenarios[0].span, "scenarios need a stimulus model to become sensor input",
                   'import one, e.g.: import "models/stimulus/crossing.bvm"')
 
+    situations = _resolve_situations([q for d in decls if isinstance(d, p.BehaviourDecl) for q in d.situations],
+                                     stimulus, check_requirements, out)
+
     # Synthesis template -----------------------------------------------------------
     synths = [d for d in main.declarations if isinstance(d, p.SynthDecl)]
     synth = None
@@ -192,6 +195,10 @@ def resolve(files: Sequence[p.ParsedFile], limits: Limits = LIMITS, require_thre
         out.error(extra.span, "more than one synth block", f"the first is at {synths[0].span}")
     if synths:
         synth = _resolve_synth(synths[0], circuit, partition_ids, out, limits)
+        for req in synths[0].requires:
+            if req.name == "situations" and not situations:
+                out.error(req.span, "require situations, but the behaviour block declares no situation",
+                          "add e.g.: situation frontal { window C C C C  action (L-,R-)  exercises RETREAT }")
 
     if out.diagnostics:
         raise SpecError(out.diagnostics, sources)
@@ -208,8 +215,68 @@ def resolve(files: Sequence[p.ParsedFile], limits: Limits = LIMITS, require_thre
         stimulus=stimulus,
         synth=synth,
         imports=tuple(f.file for f in files[1:]),
+        situations=situations,
         span=vehicles[0].span if vehicles else None,
     )
+
+
+def _resolve_situations(raw: Sequence[p.SituationDecl], stimulus: m.Stimulus | None,
+                        check_requirements: Callable[[Iterable[p.Named], str], tuple[str, ...]],
+                        out: _Collector) -> tuple[m.Situation, ...]:
+    """Each ``situation``: one ``window`` of exactly ``stimulus.window`` steps, each ``_`` (out of
+    view), a sector (at any proximity level) or a sector with a level (``C3``); one action."""
+    _unique([(q.id, q.span) for q in raw], "situation", out)
+    result = []
+    for q in raw:
+        where = f"situation {q.id!r}"
+        if not q.windows:
+            out.error(q.span, f"{where} has no window", "add e.g.: window C C C C")
+        if not q.actions:
+            out.error(q.span, f"{where} has no intended action", "add e.g.: action (L-,R-)")
+        for _, span in q.windows[1:]:
+            out.error(span, f"{where} has more than one window", "declare another situation for another window")
+        for _, span in q.actions[1:]:
+            out.error(span, f"{where} has more than one intended action")
+        reqs = check_requirements(q.exercises, where)
+        if stimulus is None:
+            out.error(q.span, "situations need a stimulus model to become sensor input",
+                      'import one, e.g.: import "models/stimulus/crossing.bvm"')
+            continue
+        if not q.windows or not q.actions:
+            continue
+        tokens, window_span = q.windows[0]
+        if len(tokens) != stimulus.window:
+            out.error(window_span, f"{where}: the window has {len(tokens)} steps, but stimulus {stimulus.id} has "
+                      f"window {stimulus.window}", "give one step per step of the stimulus window")
+        steps = []
+        for token in tokens:
+            step, problem = _situation_step(token, stimulus)
+            if step is None:
+                out.error(token.span, f"{where}: {problem}")
+            else:
+                steps.append(step)
+        if len(steps) == len(tokens):
+            result.append(m.Situation(q.id, q.text, tuple(steps), q.actions[0][0], reqs, q.span, q.actions[0][1]))
+    return tuple(result)
+
+
+def _situation_step(token: p.Named, stimulus: m.Stimulus) -> tuple[m.SituationStep | None, str]:
+    """A window step, or None and what is wrong with it."""
+    name = token.name
+    if name == "_":
+        return m.SituationStep(None, None, token.span), ""
+    if name in stimulus.sectors:
+        return m.SituationStep(name, None, token.span), ""
+    digits = len(name) - len(name.rstrip("0123456789"))
+    top = stimulus.max_intensity
+    if 0 < digits < len(name) and name[:-digits] in stimulus.sectors:
+        level = int(name[-digits:])
+        if 1 <= level <= top:
+            return m.SituationStep(name[:-digits], level, token.span), ""
+        return None, f"step {name!r}: proximity level {level} is outside 1..{top} of stimulus {stimulus.id}"
+    return None, (f"step {name!r} is neither '_' (out of view), a sector of stimulus {stimulus.id} "
+                  f"({', '.join(stimulus.sectors)}) nor a sector with a proximity level 1..{top} "
+                  f"(e.g. {stimulus.sectors[0]}{top})")
 
 
 def _resolve_stimulus(d: p.StimulusDecl, out: _Collector, limits: Limits) -> m.Stimulus:

@@ -36,7 +36,7 @@ class Obligation:
     details: dict[str, Any] | None = None
 
 
-KIND_ORDER = ("trace", "table", "action", "perception", "determinism", "realizability", "coverage", "behaviour")
+KIND_ORDER = ("trace", "table", "action", "perception", "situation", "determinism", "realizability", "coverage", "behaviour")
 
 
 @dataclass(frozen=True, slots=True)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Sequence
 
-from verifier.model import Circuit, Depth, Horizontal, Motion, SensorKind, Stimulus
+from verifier.model import Circuit, Depth, Horizontal, Motion, SensorKind, Situation, Stimulus
 
 __all__ = [
     "Position",
@@ -22,6 +22,7 @@ __all__ = [
     "scenario_inputs",
     "sector_order",
     "sensor_inputs",
+    "situation_tracks",
 ]
 
 Position = tuple[str | None, int]
@@ -146,3 +147,14 @@ def class_tracks(stimulus: Stimulus, motion: Motion) -> tuple[Track, ...]:
             result.append(tuple((order[k], levels[k]) if k < len(order) else (None, 0)
                                 for k in range(stimulus.window)))
     return tuple(result)
+
+
+def situation_tracks(stimulus: Stimulus, situation: Situation) -> tuple[Track, ...]:
+    """Every track a situation's window stands for: a step ``_`` is ``(None, 0)``, a step ``S3``
+    is ``(S, 3)``, and a bare sector ``S`` is ``(S, l)`` for every ``l`` in ``1..max_intensity``;
+    in lexicographic order of the levels filled in."""
+    choices = [[(None, 0)] if step.sector is None
+               else [(step.sector, step.level)] if step.level is not None
+               else [(step.sector, level) for level in range(1, stimulus.max_intensity + 1)]
+               for step in situation.steps]
+    return tuple(tuple(track) for track in itertools.product(*choices))

@@ -20,6 +20,9 @@ spike trains, not global; the report says which.
 layer of output neurons: on every clearly classified window of every scenario's motion class
 (:func:`verifier.stimulus.class_tracks`), the wheel logic applied to the outputs selects
 exactly the scenario's intended action -- the ``perception`` obligation of ``bvverify check``.
+``require situations`` adds the same demand on every window of every declared ``situation``
+(:func:`verifier.stimulus.situation_tracks`) with the situation's action -- the ``situation``
+obligations.
 """
 
 from __future__ import annotations
@@ -36,7 +39,8 @@ from verifier.resolve import OUTPUTS_GROUP
 from verifier.logic import output_map, select
 from verifier.semantics import output_values, simulate
 from verifier.smt.logic import encode_selected
-from verifier.stimulus import class_tracks, mate_track, scenario_inputs, sensor_inputs
+from verifier.smt.steady import steady
+from verifier.stimulus import class_tracks, mate_track, scenario_inputs, sensor_inputs, situation_tracks
 
 
 @dataclass(frozen=True, slots=True)
@@ -307,8 +311,15 @@ def synthesize(vehicle: m.Vehicle, timeout_s: float = 120.0, minimise: bool = Tr
     """Find thresholds, weights and delays reproducing every published neuron cell.
 
     With ``minimise`` each layer is minimised (see the module docstring); without it the
-    first solution z3 finds is taken, which is much faster but has more synapses.
+    first solution z3 finds is taken, which is much faster but has more synapses.  Runs with
+    Python's cyclic collector paused (:mod:`verifier.smt.steady`), so that the result does not
+    depend on what the process did before.
     """
+    with steady():
+        return _synthesize(vehicle, timeout_s, minimise)
+
+
+def _synthesize(vehicle: m.Vehicle, timeout_s: float, minimise: bool) -> SynthResult:
     started = time.perf_counter()
     template = vehicle.synth
     stimulus = vehicle.stimulus
@@ -393,7 +404,8 @@ def synthesize(vehicle: m.Vehicle, timeout_s: float = 120.0, minimise: bool = Tr
         outputs_here = [o for o in vehicle.circuit.outputs if o in stage]
         if actions and outputs_here:
             if len(outputs_here) != len(vehicle.circuit.outputs):
-                return SynthResult("unknown", None, (), "require perception needs every output neuron in one layer "
+                return SynthResult("unknown", None, (), f"require {' and '.join(template.requires)} needs every "
+                                   "output neuron in one layer "
                                    f"of the template, but {', '.join(outputs_here)} are solved apart from the others",
                                    elapsed(), queries, retries)
             for key, case in sorted(actions.items()):
@@ -504,31 +516,58 @@ def _build_circuit(vehicle: m.Vehicle, thresholds: Mapping[str, int],
 
 def _required_actions(vehicle: m.Vehicle, template: m.SynthTemplate,
                       inputs: dict[str, dict[str, tuple[int, ...]]]) -> dict[str, m.Case]:
-    """With ``require perception``: input key -> the case the logic must select on it.
+    """With ``require perception`` / ``require situations``: input key -> the case the logic must
+    select on it.
 
     Adds to ``inputs`` one entry ``SCENARIO@LEVELS`` per clearly classified track of each
-    scenario's class other than the scenario's own track (which is ``inputs[SCENARIO]``).
+    scenario's class other than the scenario's own track (which is ``inputs[SCENARIO]``), and one
+    entry ``SITUATION@TRACK`` per window of each situation.  A situation window that is also a
+    scenario's own track, or (with ``require perception``) a clearly classified track, but needs
+    another action is a located error: no circuit can meet both.
     """
-    if "perception" not in template.requires:
-        return {}
     stimulus = vehicle.stimulus
     assert stimulus is not None
     by_action = {c.action: c for c in vehicle.actuation.cases}
     actions: dict[str, m.Case] = {}
+    demanded: dict[tuple[object, ...], tuple[str, m.WheelAction]] = {}
     for scenario in vehicle.scenarios:
-        case = by_action.get(scenario.action)
-        if case is None:
-            raise SpecError([Diagnostic(scenario.action_span or scenario.span,
-                                        f"require perception: no case of the logic produces {scenario.id}'s "
-                                        f"intended action {scenario.action}",
-                                        ("add a case for it, or drop `require perception` from the synth block",))])
-        own = mate_track(stimulus, scenario.motion)
-        for track in class_tracks(stimulus, scenario.motion):
-            key = scenario.id
-            if track != own or key not in inputs:
-                key = f"{scenario.id}@{''.join(str(level) for sector, level in track if sector is not None)}"
+        demanded[mate_track(stimulus, scenario.motion)] = (f"scenario {scenario.id}'s own track", scenario.action)
+    if "perception" in template.requires:
+        for scenario in vehicle.scenarios:
+            case = by_action.get(scenario.action)
+            if case is None:
+                raise SpecError([Diagnostic(scenario.action_span or scenario.span,
+                                            f"require perception: no case of the logic produces {scenario.id}'s "
+                                            f"intended action {scenario.action}",
+                                            ("add a case for it, or drop `require perception` from the synth block",))])
+            own = mate_track(stimulus, scenario.motion)
+            for track in class_tracks(stimulus, scenario.motion):
+                key = scenario.id
+                if track != own or key not in inputs:
+                    key = f"{scenario.id}@{''.join(str(level) for sector, level in track if sector is not None)}"
+                    inputs[key] = sensor_inputs(stimulus, vehicle.circuit, track)
+                    demanded[track] = (f"a clearly classified {scenario.id} track", scenario.action)
+                actions[key] = case
+    if "situations" in template.requires:
+        for situation in vehicle.situations:
+            case = by_action.get(situation.action)
+            if case is None:
+                raise SpecError([Diagnostic(situation.action_span or situation.span,
+                                            f"require situations: no case of the logic produces situation "
+                                            f"{situation.id}'s intended action {situation.action}",
+                                            ("add a case for it, or drop `require situations` from the synth block",))])
+            for track in situation_tracks(stimulus, situation):
+                shown = " ".join("_" if sector is None else f"{sector}{level}" for sector, level in track)
+                other = demanded.get(track)
+                if other is not None and other[1] != situation.action:
+                    raise SpecError([Diagnostic(situation.span,
+                                                f"require situations: situation {situation.id}'s window {shown} is "
+                                                f"{other[0]}, which needs {other[1]}, not {situation.action}",
+                                                ("narrow the situation's window so that it leaves that track out",))])
+                demanded[track] = (f"a window of situation {situation.id}", situation.action)
+                key = f"{situation.id}@{shown.replace(' ', '')}"
                 inputs[key] = sensor_inputs(stimulus, vehicle.circuit, track)
-            actions[key] = case
+                actions[key] = case
     return actions
 
 
@@ -581,6 +620,9 @@ def render_circuit_file(vehicle: m.Vehicle, result: SynthResult, command: str, m
         "# reproduces every published neuron cell under spec/SEMANTICS.md.",
         *(["# Required too (require perception): every clearly classified window of each scenario's motion",
             "# class yields the scenario's intended action."] if "perception" in template.requires else []),
+        *(["# Required too (require situations): every window of each situation yields its intended action:",
+           *(f"#   situation {q.id}: window {q.pattern()} -> {q.action}" for q in vehicle.situations)]
+          if "situations" in template.requires else []),
         f"# Template: thresholds {template.thresholds[0]}..{template.thresholds[1]}, weights "
         f"{template.magnitudes[0]}..{template.magnitudes[1]}, delays {template.delays[0]}..{template.delays[1]}; "
         + "; ".join(f"allow {', '.join(a.sources)} -> {', '.join(a.targets)}" for a in template.allows) + ".",

@@ -16,7 +16,7 @@ from verifier.results import Obligation, Status
 if TYPE_CHECKING:
     import networkx as nx
 
-KINDS = ("requirement", "partition", "sensor", "neuron", "case", "scenario", "table")
+KINDS = ("requirement", "partition", "sensor", "neuron", "case", "scenario", "situation", "table")
 
 
 def node(kind: str, name: str) -> str:
@@ -44,6 +44,8 @@ def _items(vehicle: m.Vehicle) -> tuple[list[tuple[str, dict[str, object]]], lis
         nodes.append((node("case", c.id), {"span": c.span}))
     for s in vehicle.scenarios:
         nodes.append((node("scenario", s.id), {"span": s.span}))
+    for q in vehicle.situations:
+        nodes.append((node("situation", q.id), {"span": q.span}))
     for t in vehicle.tables:
         nodes.append((node("table", t.id), {"span": t.span}))
 
@@ -72,6 +74,12 @@ def _items(vehicle: m.Vehicle) -> tuple[list[tuple[str, dict[str, object]]], lis
         case = by_action.get(s.action)
         if case is not None:
             edges.append((node("case", case.id), node("scenario", s.id), {"link": "intended action"}))
+    for q in vehicle.situations:
+        for r in q.requirements:
+            edges.append((node("situation", q.id), node("requirement", r), {"link": "exercises"}))
+        case = by_action.get(q.action)
+        if case is not None:
+            edges.append((node("case", case.id), node("situation", q.id), {"link": "intended action"}))
     for t in vehicle.tables:
         for row in t.rows:
             edges.append((node("table", t.id), node("scenario", row.scenario), {"link": "published row"}))
@@ -125,7 +133,7 @@ def _obligation(name: str, items: list[str], ok_message: str, bad_message: str,
 def check_trace(vehicle: m.Vehicle) -> list[Obligation]:
     """Forward (requirement -> partition -> circuit -> logic) and backward links, orphans named."""
     realized = {r for p in vehicle.partitions for r in p.requirements}
-    exercised = {r for s in vehicle.scenarios for r in s.requirements}
+    exercised = {r for s in vehicle.exercisers() for r in s.requirements}
     traced = {r for c in vehicle.actuation.cases for r in c.requirements}
     read = {name for c in vehicle.actuation.cases if c.guard is not None for name in logic.references(c.guard)}
     sensors_used = {s.source for s in vehicle.circuit.synapses}
@@ -163,8 +171,9 @@ def check_trace(vehicle: m.Vehicle) -> list[Obligation]:
         _obligation("cases-traced", [c.id for c in vehicle.actuation.cases if not c.requirements],
                     "every logic case traces to a requirement", "cases that trace to no requirement",
                     vehicle.actuation.span),
-        _obligation("scenarios-traced", [s.id for s in vehicle.scenarios if not s.requirements],
-                    "every scenario traces to a requirement", "scenarios that exercise no requirement",
+        _obligation("scenarios-traced", [s.id for s in vehicle.exercisers() if not s.requirements],
+                    f"every scenario{' and situation' if vehicle.situations else ''} traces to a requirement",
+                    f"scenarios{' or situations' if vehicle.situations else ''} that exercise no requirement",
                     file_span),
         _obligation("scenarios-tabled",
                     [s.id for s in vehicle.scenarios

@@ -27,6 +27,7 @@ RULES = {
     "action": ("Intended action", "Each scenario yields exactly its intended wheel action."),
     "perception": ("Perception", "Every clearly classified window of a scenario's motion class, at any distance the "
                    "class allows, yields the scenario's intended action."),
+    "situation": ("Situation", "Every window a declared situation stands for yields the situation's intended action."),
     "determinism": ("Determinism", "No reachable output state satisfies two guards of an exclusive logic at once."),
     "realizability": ("Realizability", "Scenarios needing different actions give different outputs, and every intended "
                       "action is reachable."),

@@ -86,6 +86,8 @@ def process(vehicle: m.Vehicle) -> dict[str, Any]:
             "requirements": [{"id": r.id, "text": " ".join(r.text.split())} for r in vehicle.requirements],
             "scenarios": [{"id": s.id, "motion": f"{s.motion.horizontal.value} {s.motion.depth.value}",
                            "action": str(s.action), "exercises": list(s.requirements)} for s in vehicle.scenarios],
+            "situations": [{"id": q.id, "window": q.pattern(), "action": str(q.action), "exercises": list(q.requirements)}
+                           for q in vehicle.situations],
         },
         "partitions": [{"id": p.id, "within": p.parent, "realizes": list(p.requirements),
                         "neurons": [n.id for n in c.neurons if n.partition == p.id]} for p in vehicle.partitions],
@@ -118,7 +120,7 @@ def traceability(vehicle: m.Vehicle) -> dict[str, Any]:
         for p in partitions:
             neurons |= partition_members(vehicle, p)
         cases = [c.id for c in vehicle.actuation.cases if r.id in c.requirements]
-        scenarios = [s.id for s in vehicle.scenarios if r.id in s.requirements]
+        scenarios = [s.id for s in vehicle.exercisers() if r.id in s.requirements]
         gaps = []
         if not partitions:
             gaps.append("partitions")
@@ -145,7 +147,8 @@ def traceability(vehicle: m.Vehicle) -> dict[str, Any]:
         "partitions without neurons": [p.id for p in vehicle.partitions if not partition_members(vehicle, p.id)],
         "neurons in no partition": [n.id for n in vehicle.circuit.neurons if n.partition is None],
         "cases tracing no requirement": [c.id for c in vehicle.actuation.cases if not c.requirements],
-        "scenarios exercising no requirement": [s.id for s in vehicle.scenarios if not s.requirements],
+        "scenarios exercising no requirement": [s.id for s in vehicle.exercisers()
+                                                if not s.requirements],
         "scenarios without a table row": [s.id for s in vehicle.scenarios if s.id not in tabled],
         "outputs the logic never reads": [o for o in vehicle.circuit.outputs if o not in read],
         "sensors that feed no synapse": [x.id for x in vehicle.circuit.sensors if x.id not in used],

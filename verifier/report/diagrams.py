@@ -25,6 +25,7 @@ KIND_STYLE = {  # traceability graph: node shape and fill per kind
     "neuron": ("circle", "#ffffff"),
     "case": ("hexagon", "#e3f4e1"),
     "scenario": ("component", "#f3e1f4"),
+    "situation": ("component", "#fbe3e3"),
     "table": ("tab", "#eeeeee"),
 }
 LINK_COLOR = {
@@ -100,7 +101,9 @@ def process_dot(process: dict[str, Any]) -> str:
     b = process["behaviour"]
     behaviour = [f"<B>{h(r['id'])}</B>" for r in b["requirements"][:PANEL_ITEMS]]
     behaviour += [f"{h(s['id'])}: {h(s['motion'])} → {h(s['action'])}" for s in b["scenarios"][:PANEL_ITEMS]]
-    for what, items in (("requirements", b["requirements"]), ("scenarios", b["scenarios"])):
+    situations = b.get("situations", [])
+    behaviour += [f"{h(q['id'])}: window {h(q['window'])} → {h(q['action'])}" for q in situations[:PANEL_ITEMS]]
+    for what, items in (("requirements", b["requirements"]), ("scenarios", b["scenarios"]), ("situations", situations)):
         if len(items) > PANEL_ITEMS:
             behaviour.append(f"… (+{len(items) - PANEL_ITEMS} more {what})")
     depth: dict[str, int] = {}
@@ -210,7 +213,7 @@ def trace_dot(vehicle: m.Vehicle, omit: frozenset[str] = frozenset({"table cell"
     by_kind: dict[str, list[str]] = {}
     for key in g.nodes:
         by_kind.setdefault(split(key)[0], []).append(key)
-    for kind in ("sensor", "neuron", "partition", "table", "case", "scenario", "requirement"):
+    for kind in ("sensor", "neuron", "partition", "table", "case", "scenario", "situation", "requirement"):
         keys = by_kind.get(kind, [])
         if not keys:
             continue

@@ -70,7 +70,9 @@ def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, 
     out += image(files, "process", "behaviour → partitions → circuit → actuation", svg_errors.get("process"))
     p = data["process"]
     out += ["1. **Behaviour definition**: requirements " + ", ".join(r["id"] for r in p["behaviour"]["requirements"])
-            + "; scenarios " + "; ".join(f"{x['id']} ({x['motion']} → {x['action']})" for x in p["behaviour"]["scenarios"]),
+            + "; scenarios " + "; ".join(f"{x['id']} ({x['motion']} → {x['action']})" for x in p["behaviour"]["scenarios"])
+            + "".join(f"; situation {x['id']} (window {x['window']} → {x['action']})"
+                      for x in p["behaviour"].get("situations", [])),
             "2. **Behaviour partitioning**: " + "; ".join(
                 f"{x['id']}" + (f" within {x['within']}" if x["within"] else "") + f" realizes {', '.join(x['realizes']) or '-'}"
                 for x in p["partitions"]),

@@ -1,0 +1,144 @@
+"""``situation``: a set of control windows beyond Table 1 on which the design must select an action.
+
+The repaired spec declares one, ``frontal`` (the mate in the centre sector at every step, at
+any distance: 81 windows).  Its obligation is one z3 query over the input domain; these tests
+hold it against the concrete interpreter on every window, and against a seeded mistake (the
+repaired circuit as synthesized before the situation existed).
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from checkjson import by_id, check_json, statuses  # noqa: E402
+from test_cli import run  # noqa: E402
+from verifier import model as m
+from verifier.loader import load_spec
+from verifier.sim.run import Controller
+from verifier.stimulus import situation_tracks
+
+ROOT = Path(__file__).resolve().parent.parent
+REPAIRED = ROOT / "spec" / "opportunist_repaired.spec"
+NO_FRONTAL = ROOT / "tests" / "data" / "repaired_no_frontal_circuit.bvm"
+
+
+def _copy(tmp_path: Path, circuit: Path | None = None) -> Path:
+    shutil.copytree(ROOT / "models", tmp_path / "models")
+    if circuit is not None:
+        shutil.copy(circuit, tmp_path / "models" / "opportunist_repaired" / "circuit.bvm")
+    (tmp_path / "spec").mkdir()
+    spec = tmp_path / "spec" / "opportunist_repaired.spec"
+    shutil.copy(REPAIRED, spec)
+    return spec
+
+
+def _edit(spec: Path, old: str, new: str) -> None:
+    text = spec.read_text("utf-8")
+    assert text.count(old) == 1, old
+    spec.write_text(text.replace(old, new), "utf-8")
+
+
+def _interpreter_failures(vehicle: m.Vehicle, situation: m.Situation) -> list[tuple[tuple[str | None, int], ...]]:
+    """The windows of ``situation`` on which the concrete circuit and logic do not give its action."""
+    assert vehicle.stimulus is not None
+    controller = Controller(vehicle)
+    return [track for track in situation_tracks(vehicle.stimulus, situation)
+            if controller.decide(track).action != str(situation.action)]
+
+
+def test_the_repaired_spec_declares_the_frontal_situation() -> None:
+    vehicle = load_spec(REPAIRED)
+    (frontal,) = vehicle.situations
+    assert frontal.id == "frontal" and frontal.pattern() == "C C C C" and str(frontal.action) == "(L-,R-)"
+    assert frontal.requirements == ("RETREAT", "CAUTIOUS")
+    assert vehicle.stimulus is not None
+    tracks = situation_tracks(vehicle.stimulus, frontal)
+    assert len(tracks) == 81 and len(set(tracks)) == 81
+    assert all(sector == "C" and 1 <= level <= 3 for track in tracks for sector, level in track)
+
+
+def test_window_steps_expand_as_written() -> None:
+    stimulus = load_spec(REPAIRED).stimulus
+    assert stimulus is not None
+    steps = (m.SituationStep("R", 3), m.SituationStep("C", None), m.SituationStep(None, None), m.SituationStep(None, None))
+    situation = m.Situation("x", "", steps, m.WheelAction("-", "-"), ())
+    assert situation.pattern() == "R3 C _ _"
+    assert situation_tracks(stimulus, situation) == tuple(
+        (("R", 3), ("C", level), (None, 0), (None, 0)) for level in (1, 2, 3))
+
+
+def test_frontal_is_proved_and_the_interpreter_agrees_on_all_81_windows() -> None:
+    code, document = check_json(REPAIRED, "--only", "situation")
+    assert statuses(document) == {"situation/frontal": "proved"}
+    assert "81 track(s)" in by_id(document)["situation/frontal"]["message"]
+    vehicle = load_spec(REPAIRED)
+    assert _interpreter_failures(vehicle, vehicle.situations[0]) == []
+    assert code == 0
+
+
+def test_a_circuit_synthesized_without_the_situation_is_caught(tmp_path: Path) -> None:
+    # seeded mistake: the circuit that reproduces Table 1 and every clearly classified window, but
+    # was synthesized before `require situations`
+    spec = _copy(tmp_path, NO_FRONTAL)
+    code, document = check_json(spec, "--only", "table", "--only", "perception", "--only", "situation")
+    s = statuses(document)
+    assert all(v == "proved" for k, v in s.items() if k != "situation/frontal"), s
+    assert s["situation/frontal"] == "violated"
+    cex = by_id(document)["situation/frontal"]["counterexample"]
+    track = tuple((step["mate"]["sector"], step["mate"]["proximity"]) for step in cex["steps"])
+    assert {sector for sector, _ in track} == {"C"}
+    assert cex["selected"] != ["(L-,R-)"] and cex["intended"] == "(L-,R-)"
+    vehicle = load_spec(spec)
+    failures = _interpreter_failures(vehicle, vehicle.situations[0])
+    assert track in failures  # the solver's window is one the interpreter fails on too
+    assert code == 1
+
+
+def test_a_situation_asking_for_another_action_is_violated(tmp_path: Path) -> None:
+    spec = _copy(tmp_path)
+    _edit(spec, "{ window C C C C  action (L-,R-)", "{ window C C C C  action (L-,R+)")
+    code, document = check_json(spec, "--only", "situation")
+    assert statuses(document) == {"situation/frontal": "violated"}
+    assert "should yield (L-,R+), but on C" in by_id(document)["situation/frontal"]["message"]
+    assert code == 1
+
+
+def test_a_situation_whose_action_no_case_produces_is_violated(tmp_path: Path) -> None:
+    spec = _copy(tmp_path)
+    _edit(spec, "{ window C C C C  action (L-,R-)", "{ window C C C C  action (L+,R+)")
+    code, document = check_json(spec, "--only", "situation")
+    assert "no case of the logic produces (L+,R+)" in by_id(document)["situation/frontal"]["message"]
+    assert code == 1
+
+
+def test_situations_exercise_requirements_in_the_trace(tmp_path: Path) -> None:
+    from verifier.trace import build_graph
+
+    graph = build_graph(load_spec(REPAIRED))
+    assert graph.has_edge("situation:frontal", "requirement:RETREAT")
+    assert graph.has_edge("case:otherwise", "situation:frontal")  # (L-,R-) is the repaired default
+    # a situation with no exercises is an orphan the trace names
+    spec = _copy(tmp_path)
+    _edit(spec, "action (L-,R-)  exercises RETREAT, CAUTIOUS }", "action (L-,R-) }")
+    _, document = check_json(spec, "--only", "trace")
+    assert by_id(document)["trace/scenarios-traced"]["status"] == "violated"
+    assert "frontal" in by_id(document)["trace/scenarios-traced"]["message"]
+
+
+@pytest.mark.parametrize(("window", "other"), [
+    ("R2 C2 L2 _", "scenario RLS's own track"),          # Table 1's own input for RLS needs (L-,R+)
+    ("L1 C1 R1 _", "a clearly classified LRS track"),    # the same crossing at the far level
+])
+def test_synth_rejects_a_situation_that_contradicts_a_scenario(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                               window: str, other: str) -> None:
+    spec = _copy(tmp_path)
+    _edit(spec, "{ window C C C C  action (L-,R-)", f"{{ window {window}  action (L-,R-)")
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run("synth", "spec/opportunist_repaired.spec", "-o", "models/out.bvm")
+    assert code == 2, out + err
+    assert f"situation frontal's window {window} is {other}, which needs" in err
+    assert "spec/opportunist_repaired.spec:" in err and "Traceback" not in err
+    assert not (tmp_path / "models" / "out.bvm").exists()

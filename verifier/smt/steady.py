@@ -1,0 +1,34 @@
+"""Keeping z3's answers independent of what the Python process did before.
+
+z3 itself is deterministic for a fixed seed, but some of its simplifications look at reference
+counts, and through the Python API those drop when Python frees the wrapper objects.  CPython's
+reference counting frees at fixed points; its *cyclic* garbage collector runs whenever enough
+allocations have accumulated, so when it runs during a z3 session depends on everything the
+process allocated before (z3 maintainers: Z3Prover/z3#2359).  Observed here: ``bvverify synth``
+in a fresh process always gave the committed circuit, while the same synthesis run late inside
+the test suite once gave another -- the likely cause.  Sessions therefore run with the cyclic collector paused (after
+one collection, so the pause starts from the same state); reference counting still frees
+everything that is not in a cycle, and the collector is restored afterwards.
+"""
+
+from __future__ import annotations
+
+import gc
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+__all__ = ["steady"]
+
+
+@contextmanager
+def steady() -> Iterator[None]:
+    """Run the body with Python's cyclic garbage collector paused (re-entrant)."""
+    was_enabled = gc.isenabled()
+    if was_enabled:
+        gc.collect()
+        gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
