@@ -21,8 +21,8 @@ note repair_logic "Published: the guards of (L-,R+) and (L+,R-) both hold on A-D
   every output state, not only for the reachable ones, and every scenario keeps its action."
 note repair_default "Published: otherwise (L+,R+).  A window in which the mate is never in view
   leaves every output of every circuit false (tests/test_closed_loop_limits.py), so equation (1)
-  drives a vehicle that sees nothing forward at full speed; on Fig. 6's motion (models/mates/
-  following.mate) it then follows the retreating mate faster than the mate retreats, whatever
+  drives a vehicle that sees nothing forward at full speed; on Fig. 6's motion
+  (models/mates/following.mate) it then follows the retreating mate faster than the mate retreats, whatever
   the circuit.  The default is now (L-,R-), the backing-off action: seeing nothing, the vehicle
   backs away.  The case (L-,R-) when A and B and C becomes that default (A and B and C satisfies
   neither turn guard, so RLA and LRA still back off), and (L+,R+) is no longer an action of the
@@ -32,7 +32,8 @@ note repair_default "Published: otherwise (L+,R+).  A window in which the mate i
 note repair_frontal "Found by simulating Fig. 5 (models/mates/suspicious.mate): the mate comes
   straight at the vehicle, so through each control window it stays in the centre sector C, a
   motion that is none of Table 1's six classes (they all sweep R, C, L).  The circuit answered
-  with a turn or with (L+,R+) and the vehicle did not escape faster than the mate approached.
+  many of those windows with the turn (L-,R+), and the vehicle, driving forward by default
+  whenever it lost sight of the mate, did not escape faster than the mate approached.
   RETREAT asks for backing off from any aggressive motion toward the vehicle, and within one
   window a slow head-on approach cannot be told from a mate standing in the way, so the
   situation `frontal` below demands (L-,R-) for every window with the mate in C at every step,

@@ -381,3 +381,15 @@ def test_with_equation_1s_default_the_repaired_design_fails_fig6(body, tmp_path)
     assert statuses == {"escape-faster": Status.VIOLATED, "follow-slower": Status.VIOLATED}, statuses
     witness = _claims(mistaken, body, MATES / "following.mate", witness=True)
     assert set(witness.values()) == {Status.PROVED}  # the design's failure, not the body's
+
+
+def test_a_follow_slower_met_by_backing_away_says_so(body):
+    from verifier.sim.behaviour import CLAIMS, _vacuous
+
+    (follow,) = [o for o in check_behaviour(load_spec(REPAIRED), [MATES / "following.mate"], body=body)
+                 if o.subject == "follow-slower"]
+    assert follow.status is Status.PROVED
+    assert "met by not following" in follow.message and follow.details["met_by_not_following"] is True
+    claim = next(c for c in CLAIMS if c.id == "follow-slower")
+    assert _vacuous(claim, [{"mean_vehicle_follow_speed": -0.2}, {"mean_vehicle_follow_speed": 0.01}]) == ""
+    assert _vacuous(claim, [{"mean_vehicle_follow_speed": -0.2}, {"mean_vehicle_follow_speed": 0.0}]) != ""

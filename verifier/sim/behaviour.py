@@ -100,6 +100,14 @@ def _margin(claim: Claim, episode: dict[str, Any]) -> float:
     return vehicle - mate if claim.id == "escape-faster" else mate - vehicle
 
 
+def _vacuous(claim: Claim, episodes: list[dict[str, Any]]) -> str:
+    """For ``follow-slower``: say so when the vehicle met it by not following at all (moving away
+    on average in every exercised episode), which the claim's reading along the line allows."""
+    if claim.id != "follow-slower" or any(e["mean_vehicle_follow_speed"] > 0 for e in episodes):
+        return ""
+    return "; met by not following: the vehicle moved away from the mate in every retreat episode"
+
+
 def claims_on(vehicle: Vehicle, trajectory: Trajectory, mate_path: MatePath) -> list[Obligation]:
     """The behaviour obligations of one simulated run (one per claim whose phase occurs)."""
     rows = tick_figures(trajectory, mate_path)
@@ -153,11 +161,13 @@ def claims_on(vehicle: Vehicle, trajectory: Trajectory, mate_path: MatePath) -> 
                                      requirements=requirements, details=details))
         elif failure is None:
             worst = min(exercised, key=lambda e: _margin(claim, e))
+            if claim.id == "follow-slower":
+                details["met_by_not_following"] = bool(_vacuous(claim, exercised))
             message = (f"holds on the simulated motion {motion} ({len(exercised)} {claim.phase} episode(s)"
                        f"{'' if len(exercised) == len(episodes) else f' of {len(episodes)}; the others not exercised'}; "
                        f"tightest: mate {claim.mate_word} {worst[f'mean_mate_{claim.mate_word}_speed']:.3f} m/s, "
-                       f"vehicle {claim.vehicle_word} {worst[f'mean_vehicle_{claim.vehicle_word}_speed']:.3f} m/s); "
-                       f"simulation is evidence on this motion, not a proof")
+                       f"vehicle {claim.vehicle_word} {worst[f'mean_vehicle_{claim.vehicle_word}_speed']:.3f} m/s)"
+                       f"{_vacuous(claim, exercised)}; simulation is evidence on this motion, not a proof")
             result.append(Obligation(ident, "behaviour", claim.id, Status.PROVED, message, None,
                                      requirements=requirements, details=details))
         else:
