@@ -142,3 +142,79 @@ def test_synth_rejects_a_situation_that_contradicts_a_scenario(tmp_path: Path, m
     assert f"situation frontal's window {window} is {other}, which needs" in err
     assert "spec/opportunist_repaired.spec:" in err and "Traceback" not in err
     assert not (tmp_path / "models" / "out.bvm").exists()
+
+
+def _stimulus(sectors: tuple[str, ...], window: int = 4, top: int = 3) -> m.Stimulus:
+    return m.Stimulus("s", window, sectors, (), top)
+
+
+@pytest.mark.parametrize(("name", "sectors", "expected"), [
+    ("C", ("R", "C", "L"), ("C", None)),
+    ("C3", ("R", "C", "L"), ("C", 3)),
+    ("_", ("R", "C", "L"), (None, None)),
+    ("S12", ("S1", "S2"), ("S1", 2)),         # a sector name ending in digits still takes a level
+    ("S1", ("S1", "S2"), ("S1", None)),
+    ("C3", ("C", "C3"), "ambiguous"),          # sector C3, or sector C at level 3: refused
+    ("C0", ("R", "C", "L"), "outside 1..3"),
+    ("c", ("R", "C", "L"), "neither"),
+])
+def test_window_steps_are_read_one_way_only(name: str, sectors: tuple[str, ...], expected: object) -> None:
+    from verifier.parser import Named
+    from verifier.resolve import _situation_step
+
+    step, problem = _situation_step(Named(name, None), _stimulus(sectors))
+    if isinstance(expected, tuple):
+        assert step is not None and (step.sector, step.level) == expected and problem == ""
+    else:
+        assert step is None and isinstance(expected, str) and expected in problem
+
+
+def test_a_situations_size_is_counted_not_enumerated() -> None:
+    from verifier.stimulus import situation_size
+
+    wide = m.Situation("w", "", tuple(m.SituationStep("C", None) for _ in range(64)), m.WheelAction("-", "-"), ())
+    assert situation_size(_stimulus(("R", "C", "L"), 64, 1000), wide) == 1000 ** 64  # no enumeration needed
+    frontal = load_spec(REPAIRED).situations[0]
+    stimulus = load_spec(REPAIRED).stimulus
+    assert stimulus is not None
+    assert situation_size(stimulus, frontal) == len(situation_tracks(stimulus, frontal)) == 81
+
+
+def test_synth_refuses_a_situation_too_large_to_enumerate(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    spec = _copy(tmp_path)
+    stimulus = tmp_path / "models" / "stimulus" / "crossing.bvm"
+    stimulus.write_text(stimulus.read_text("utf-8").replace("window 4", "window 8"), "utf-8")
+    _edit(spec, "{ window C C C C  action", "{ window C C C C C C C C  action")  # 3^8 = 6561 windows
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run("synth", "spec/opportunist_repaired.spec", "-o", "models/out.bvm")
+    assert code == 2, out + err
+    assert "situation frontal stands for 6561 windows" in err and "Traceback" not in err
+
+
+def test_a_situation_on_a_circuit_without_sensors_gets_a_verdict(tmp_path: Path) -> None:
+    shutil.copytree(ROOT / "models", tmp_path / "models")
+    spec = tmp_path / "mini.spec"
+    spec.write_text('''vehicle Mini
+import "models/stimulus/crossing.bvm"
+behaviour {
+  requirement GO "go"
+  situation ahead { window C C C C  action (L-,R-)  exercises GO }
+}
+partitions { partition p realizes GO }
+circuit {
+  neuron A in p threshold 1
+  output A
+}
+actuation exclusive {
+  case (L-,R+) when A traces GO
+  otherwise (L-,R-) traces GO
+}
+''', "utf-8")
+    code, document = check_json(spec, "--only", "situation")
+    assert statuses(document) == {"situation/ahead": "proved"}  # silent outputs: the otherwise action
+    assert code == 0
+    spec.write_text(spec.read_text("utf-8").replace("action (L-,R-)  exercises", "action (L-,R+)  exercises"), "utf-8")
+    code, document = check_json(spec, "--only", "situation")
+    assert statuses(document) == {"situation/ahead": "violated"}
+    assert "outputs 0 select (L-,R-)" in by_id(document)["situation/ahead"]["message"]
+    assert code == 1

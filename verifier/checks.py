@@ -24,7 +24,7 @@ from verifier.smt.domain import decode_track, domain_constraints
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
 from verifier.smt.logic import encode_guard, encode_selected
 from verifier.smt.steady import steady
-from verifier.stimulus import Track, class_tracks, mate_track, scenario_inputs, sensor_inputs, situation_tracks
+from verifier.stimulus import Track, class_tracks, mate_track, scenario_inputs, sensor_inputs, situation_size
 
 
 @dataclass(frozen=True, slots=True)
@@ -362,13 +362,15 @@ def check_situations(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
         oid = f"situation/{situation.id}"
         span = situation.span
         case = by_action.get(situation.action)
-        count = len(situation_tracks(session.stimulus, situation))
+        count = situation_size(session.stimulus, situation)
         details = {"window": situation.pattern(), "tracks": count}
         enc, domain, mate = session.symbolic_encoding()
         solver = session.solver()
         solver.add(*domain)
         for t, step in enumerate(situation.steps, start=1):
-            where = mate[t]
+            where = mate.get(t)
+            if where is None:
+                continue  # a circuit without sensors: nothing reads the mate's position
             solver.add(where.sector == z3.IntVal(index.get(step.sector, 0) if step.sector else 0, session.ctx))
             if step.level is not None:
                 solver.add(where.proximity == z3.IntVal(step.level, session.ctx))
@@ -387,7 +389,7 @@ def check_situations(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
         cex = describe_run(vehicle, run, track)
         cex["situation"] = situation.id
         cex["intended"] = str(situation.action)
-        shown = " ".join("_" if sector is None else f"{sector}{level}" for sector, level in track)
+        shown = " ".join("_" if sector is None else f"{sector}{level}" for sector, level in track) or situation.pattern()
         results.append(Obligation(oid, "situation", situation.id, Status.VIOLATED,
                                   f"the window {situation.pattern()} should yield {situation.action}, but on "
                                   f"{shown} {_why_not(vehicle, cex, case, situation.action)}", cex, span,

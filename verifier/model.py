@@ -324,7 +324,8 @@ class SynthTemplate:
     span: Span | None = _span()
     requires: tuple[str, ...] = ()
     """Extra obligations the synthesized circuit must meet beyond the table's cells
-    (``perception``: every clearly classified window yields its scenario's intended action)."""
+    (``perception``: every clearly classified window yields its scenario's intended action;
+    ``situations``: every window of every situation yields the situation's action)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -344,9 +345,9 @@ class Vehicle:
     synth: SynthTemplate | None
     imports: tuple[str, ...] = ()
     simulations: tuple[tuple[str, Span | None], ...] = ()
+    """Mate-motion files (paths as shown, with the ``simulate`` line) the ``behaviour`` claims are simulated on."""
     situations: tuple[Situation, ...] = ()
     """Windows beyond Table 1 with a demanded action (``situation`` in the behaviour block)."""
-    """Mate-motion files (paths as shown, with the ``simulate`` line) the ``behaviour`` claims are simulated on."""
     span: Span | None = _span()
 
     def neuron(self, name: str) -> Neuron:

@@ -195,8 +195,9 @@ def resolve(files: Sequence[p.ParsedFile], limits: Limits = LIMITS, require_thre
         out.error(extra.span, "more than one synth block", f"the first is at {synths[0].span}")
     if synths:
         synth = _resolve_synth(synths[0], circuit, partition_ids, out, limits)
+        declared = any(d.situations for d in decls if isinstance(d, p.BehaviourDecl))
         for req in synths[0].requires:
-            if req.name == "situations" and not situations:
+            if req.name == "situations" and not declared:
                 out.error(req.span, "require situations, but the behaviour block declares no situation",
                           "add e.g.: situation frontal { window C C C C  action (L-,R-)  exercises RETREAT }")
 
@@ -261,18 +262,24 @@ def _resolve_situations(raw: Sequence[p.SituationDecl], stimulus: m.Stimulus | N
 
 
 def _situation_step(token: p.Named, stimulus: m.Stimulus) -> tuple[m.SituationStep | None, str]:
-    """A window step, or None and what is wrong with it."""
+    """A window step, or None and what is wrong with it.  ``SECTOR`` + digits is that sector at that
+    level; a name that reads both as a sector and as a sector with a level is refused."""
     name = token.name
     if name == "_":
         return m.SituationStep(None, None, token.span), ""
+    top = stimulus.max_intensity
+    splits = [(name[:i], int(name[i:])) for i in range(1, len(name))
+              if name[i:].isdigit() and name[:i] in stimulus.sectors]
+    readings = ([f"sector {name} at any level"] if name in stimulus.sectors else []) + \
+        [f"sector {sector} at level {level}" for sector, level in splits]
+    if len(readings) > 1:
+        return None, f"step {name!r} is ambiguous: " + " or ".join(readings) + "; rename a sector"
     if name in stimulus.sectors:
         return m.SituationStep(name, None, token.span), ""
-    digits = len(name) - len(name.rstrip("0123456789"))
-    top = stimulus.max_intensity
-    if 0 < digits < len(name) and name[:-digits] in stimulus.sectors:
-        level = int(name[-digits:])
+    if splits:
+        sector, level = splits[0]
         if 1 <= level <= top:
-            return m.SituationStep(name[:-digits], level, token.span), ""
+            return m.SituationStep(sector, level, token.span), ""
         return None, f"step {name!r}: proximity level {level} is outside 1..{top} of stimulus {stimulus.id}"
     return None, (f"step {name!r} is neither '_' (out of view), a sector of stimulus {stimulus.id} "
                   f"({', '.join(stimulus.sectors)}) nor a sector with a proximity level 1..{top} "

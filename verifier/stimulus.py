@@ -22,6 +22,7 @@ __all__ = [
     "scenario_inputs",
     "sector_order",
     "sensor_inputs",
+    "situation_size",
     "situation_tracks",
 ]
 
@@ -147,6 +148,11 @@ def class_tracks(stimulus: Stimulus, motion: Motion) -> tuple[Track, ...]:
             result.append(tuple((order[k], levels[k]) if k < len(order) else (None, 0)
                                 for k in range(stimulus.window)))
     return tuple(result)
+
+
+def situation_size(stimulus: Stimulus, situation: Situation) -> int:
+    """How many windows :func:`situation_tracks` gives, without enumerating them."""
+    return stimulus.max_intensity ** sum(1 for step in situation.steps if step.sector is not None and step.level is None)
 
 
 def situation_tracks(stimulus: Stimulus, situation: Situation) -> tuple[Track, ...]:

@@ -40,7 +40,7 @@ from verifier.logic import output_map, select
 from verifier.semantics import output_values, simulate
 from verifier.smt.logic import encode_selected
 from verifier.smt.steady import steady
-from verifier.stimulus import class_tracks, mate_track, scenario_inputs, sensor_inputs, situation_tracks
+from verifier.stimulus import class_tracks, mate_track, scenario_inputs, sensor_inputs, situation_size, situation_tracks
 
 
 @dataclass(frozen=True, slots=True)
@@ -305,6 +305,8 @@ def layers(neurons: Sequence[str], cands: Sequence[Candidate], sensors: set[str]
 
 
 MAX_RETRIES = 8
+MAX_SITUATION_WINDOWS = 4096
+"""``require situations`` enumerates every window of every situation; one situation may stand for at most this many."""
 
 
 def synthesize(vehicle: m.Vehicle, timeout_s: float = 120.0, minimise: bool = True) -> SynthResult:
@@ -556,6 +558,12 @@ def _required_actions(vehicle: m.Vehicle, template: m.SynthTemplate,
                                             f"require situations: no case of the logic produces situation "
                                             f"{situation.id}'s intended action {situation.action}",
                                             ("add a case for it, or drop `require situations` from the synth block",))])
+            size = situation_size(stimulus, situation)
+            if size > MAX_SITUATION_WINDOWS:
+                raise SpecError([Diagnostic(situation.span,
+                                            f"require situations: situation {situation.id} stands for {size} windows; "
+                                            f"synthesis enumerates them and takes at most {MAX_SITUATION_WINDOWS}",
+                                            ("fix more of the window's levels (e.g. C3 instead of C)",))])
             for track in situation_tracks(stimulus, situation):
                 shown = " ".join("_" if sector is None else f"{sector}{level}" for sector, level in track)
                 other = demanded.get(track)
@@ -565,7 +573,7 @@ def _required_actions(vehicle: m.Vehicle, template: m.SynthTemplate,
                                                 f"{other[0]}, which needs {other[1]}, not {situation.action}",
                                                 ("narrow the situation's window so that it leaves that track out",))])
                 demanded[track] = (f"a window of situation {situation.id}", situation.action)
-                key = f"{situation.id}@{shown.replace(' ', '')}"
+                key = f"{situation.id}@{shown}"
                 inputs[key] = sensor_inputs(stimulus, vehicle.circuit, track)
                 actions[key] = case
     return actions

@@ -353,7 +353,7 @@ def build_data(vehicle: m.Vehicle, report: CheckReport) -> dict[str, Any]:
                                   f"the limit ({LIMITS['circuit_diagram_nodes']} nodes, {LIMITS['circuit_diagram_synapses']} "
                                   "synapses) for a readable graphviz drawing"})
     trace_nodes = (len(vehicle.requirements) + len(vehicle.partitions) + len(c.sensors) + len(c.neurons)
-                   + len(vehicle.actuation.cases) + len(vehicle.scenarios) + len(vehicle.tables))
+                   + len(vehicle.actuation.cases) + len(vehicle.scenarios) + len(vehicle.situations) + len(vehicle.tables))
     if trace_nodes > LIMITS["trace_diagram_nodes"]:
         skipped.append({"part": "traceability graph",
                         "reason": f"{trace_nodes} nodes, above the limit of {LIMITS['trace_diagram_nodes']}; "

@@ -101,11 +101,11 @@ def _margin(claim: Claim, episode: dict[str, Any]) -> float:
 
 
 def _vacuous(claim: Claim, episodes: list[dict[str, Any]]) -> str:
-    """For ``follow-slower``: say so when the vehicle met it by not following at all (moving away
-    on average in every exercised episode), which the claim's reading along the line allows."""
+    """For ``follow-slower``: say so when the vehicle met it by not following at all (no mean
+    motion toward the mate in any exercised episode), which the claim's reading along the line allows."""
     if claim.id != "follow-slower" or any(e["mean_vehicle_follow_speed"] > 0 for e in episodes):
         return ""
-    return "; met by not following: the vehicle moved away from the mate in every retreat episode"
+    return "; met by not following: on average the vehicle did not move toward the mate in any exercised retreat episode"
 
 
 def claims_on(vehicle: Vehicle, trajectory: Trajectory, mate_path: MatePath) -> list[Obligation]:
