@@ -157,6 +157,7 @@ def _stimulus(sectors: tuple[str, ...], window: int = 4, top: int = 3) -> m.Stim
     ("C3", ("C", "C3"), "ambiguous"),          # sector C3, or sector C at level 3: refused
     ("C0", ("R", "C", "L"), "outside 1..3"),
     ("c", ("R", "C", "L"), "neither"),
+    ("A", (), "has no sectors"),               # found by the grammar fuzzer: an empty stimulus block
 ])
 def test_window_steps_are_read_one_way_only(name: str, sectors: tuple[str, ...], expected: object) -> None:
     from verifier.parser import Named

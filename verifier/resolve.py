@@ -281,6 +281,8 @@ def _situation_step(token: p.Named, stimulus: m.Stimulus) -> tuple[m.SituationSt
         if 1 <= level <= top:
             return m.SituationStep(sector, level, token.span), ""
         return None, f"step {name!r}: proximity level {level} is outside 1..{top} of stimulus {stimulus.id}"
+    if not stimulus.sectors:
+        return None, f"step {name!r} is not '_' (out of view), and stimulus {stimulus.id} has no sectors"
     return None, (f"step {name!r} is neither '_' (out of view), a sector of stimulus {stimulus.id} "
                   f"({', '.join(stimulus.sectors)}) nor a sector with a proximity level 1..{top} "
                   f"(e.g. {stimulus.sectors[0]}{top})")
