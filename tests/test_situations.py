@@ -219,3 +219,13 @@ actuation exclusive {
     assert statuses(document) == {"situation/ahead": "violated"}
     assert "outputs 0 select (L-,R-)" in by_id(document)["situation/ahead"]["message"]
     assert code == 1
+
+
+def test_synth_needs_a_case_for_a_situations_action(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    spec = _copy(tmp_path)
+    _edit(spec, "{ window C C C C  action (L-,R-)", "{ window C C C C  action (L+,R+)")
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run("synth", "spec/opportunist_repaired.spec", "-o", "models/out.bvm")
+    assert code == 2, out + err
+    assert "require situations: no case of the logic produces situation frontal's intended action (L+,R+)" in err
+    assert not (tmp_path / "models" / "out.bvm").exists()

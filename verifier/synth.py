@@ -536,12 +536,7 @@ def _required_actions(vehicle: m.Vehicle, template: m.SynthTemplate,
         demanded[mate_track(stimulus, scenario.motion)] = (f"scenario {scenario.id}'s own track", scenario.action)
     if "perception" in template.requires:
         for scenario in vehicle.scenarios:
-            case = by_action.get(scenario.action)
-            if case is None:
-                raise SpecError([Diagnostic(scenario.action_span or scenario.span,
-                                            f"require perception: no case of the logic produces {scenario.id}'s "
-                                            f"intended action {scenario.action}",
-                                            ("add a case for it, or drop `require perception` from the synth block",))])
+            case = _case_for(by_action, scenario.action, scenario.action_span or scenario.span, "perception", scenario.id)
             own = mate_track(stimulus, scenario.motion)
             for track in class_tracks(stimulus, scenario.motion):
                 key = scenario.id
@@ -552,12 +547,8 @@ def _required_actions(vehicle: m.Vehicle, template: m.SynthTemplate,
                 actions[key] = case
     if "situations" in template.requires:
         for situation in vehicle.situations:
-            case = by_action.get(situation.action)
-            if case is None:
-                raise SpecError([Diagnostic(situation.action_span or situation.span,
-                                            f"require situations: no case of the logic produces situation "
-                                            f"{situation.id}'s intended action {situation.action}",
-                                            ("add a case for it, or drop `require situations` from the synth block",))])
+            case = _case_for(by_action, situation.action, situation.action_span or situation.span, "situations",
+                             f"situation {situation.id}")
             size = situation_size(stimulus, situation)
             if size > MAX_SITUATION_WINDOWS:
                 raise SpecError([Diagnostic(situation.span,
@@ -577,6 +568,17 @@ def _required_actions(vehicle: m.Vehicle, template: m.SynthTemplate,
                 inputs[key] = sensor_inputs(stimulus, vehicle.circuit, track)
                 actions[key] = case
     return actions
+
+
+def _case_for(by_action: Mapping[m.WheelAction, m.Case], action: m.WheelAction, span: m.Span | None,
+              requirement: str, who: str) -> m.Case:
+    """The case producing ``action``; a located error when there is none (``require`` cannot hold)."""
+    case = by_action.get(action)
+    if case is None:
+        raise SpecError([Diagnostic(span, f"require {requirement}: no case of the logic produces {who}'s intended "
+                                    f"action {action}",
+                                    (f"add a case for it, or drop `require {requirement}` from the synth block",))])
+    return case
 
 
 def _table_contradicts_actions(vehicle: m.Vehicle, cells: Mapping[tuple[str, str], tuple[int, m.Span | None]],

@@ -22,6 +22,11 @@ approach (retreat) along the line on average -- the closed loop can turn a scrip
 approach into a relative retreat -- does not exercise the claim; a claim no episode
 exercises is ``unknown``.  A mate script without such a phase gives no obligation for
 that claim.
+
+Read along the line, ``follow-slower`` also holds for a vehicle that does not follow at all
+(a negative following speed is slower than any retreat).  A proved ``follow-slower`` says so
+in its message ("met by not following") and in ``details["met_by_not_following"]`` when the
+vehicle's mean motion was not toward the mate in any exercised episode.
 """
 
 from __future__ import annotations
