@@ -393,3 +393,18 @@ def test_a_follow_slower_met_by_backing_away_says_so(body):
     claim = next(c for c in CLAIMS if c.id == "follow-slower")
     assert _vacuous(claim, [{"mean_vehicle_follow_speed": -0.2}, {"mean_vehicle_follow_speed": 0.01}]) == ""
     assert _vacuous(claim, [{"mean_vehicle_follow_speed": -0.2}, {"mean_vehicle_follow_speed": 0.0}]) != ""
+
+
+@pytest.mark.parametrize("dt", [0.5, 1.0])
+@pytest.mark.parametrize("step", [0.15, 0.2, 0.3])
+def test_the_repaired_verdicts_do_not_hinge_on_the_calibration(body, step, dt):
+    # measured: all four proved for every setting here (with step 0.1 and dt 1 the Fig. 5 claim is
+    # beyond the body, unknown, not violated); the published design's Fig. 5 violation stays too
+    import dataclasses
+
+    other = dataclasses.replace(body, speed_step=step)
+    mates = [MATES / "suspicious.mate", MATES / "following.mate"]
+    repaired = check_behaviour(load_spec(REPAIRED), mates, body=other, dt=dt)
+    assert len(repaired) == 4 and {o.status for o in repaired} == {Status.PROVED}, [o.message for o in repaired]
+    (escape, *_) = check_behaviour(load_spec(SPEC), mates[:1], body=other, dt=dt)
+    assert escape.id == "behaviour/escape-faster/suspicious" and escape.status is Status.VIOLATED
