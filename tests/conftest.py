@@ -37,6 +37,26 @@ table T {
 """
 
 
+def copy_repaired(directory: Path, circuit: Path | None = None) -> Path:
+    """``models/`` and spec/opportunist_repaired.spec copied into ``directory`` (the circuit
+    replaced by ``circuit`` when given); returns the copied spec."""
+    shutil.copytree(REPO / "models", directory / "models")
+    if circuit is not None:
+        shutil.copy(circuit, directory / "models" / "opportunist_repaired" / "circuit.bvm")
+    (directory / "spec").mkdir()
+    spec = directory / "spec" / "opportunist_repaired.spec"
+    shutil.copy(REPO / "spec" / "opportunist_repaired.spec", spec)
+    return spec
+
+
+def edit_once(path: Path, old: str, new: str) -> None:
+    """Replace the one occurrence of ``old`` in ``path`` by ``new`` (fails if not exactly one, so an
+    edit can never silently miss)."""
+    text = path.read_text("utf-8")
+    assert text.count(old) == 1, f"{old!r} occurs {text.count(old)} times in {path}"
+    path.write_text(text.replace(old, new), "utf-8")
+
+
 @pytest.fixture
 def project(tmp_path: Path) -> Path:
     """A temporary project directory with its own models/stimulus/crossing.bvm."""

@@ -6,7 +6,6 @@ cross-checked against the concrete interpreter and the wheel logic, never truste
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import pytest
@@ -18,6 +17,7 @@ from verifier.semantics import output_values, simulate
 from verifier.stimulus import class_tracks, classify_track, mate_track, sensor_inputs
 
 from checkjson import by_id, check_json, statuses  # noqa: E402
+from conftest import copy_repaired  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 PUBLISHED = ROOT / "spec" / "opportunist.spec"
@@ -105,11 +105,7 @@ def test_repaired_perception_is_proved_and_the_interpreter_agrees() -> None:
 
 def test_a_circuit_that_only_fits_the_table_is_caught(tmp_path: Path) -> None:
     # seeded mistake: the repaired design's circuit as synthesized from the table alone
-    shutil.copytree(ROOT / "models", tmp_path / "models")
-    shutil.copy(TABLE_ONLY, tmp_path / "models" / "opportunist_repaired" / "circuit.bvm")
-    (tmp_path / "spec").mkdir()
-    spec = tmp_path / "spec" / "opportunist_repaired.spec"
-    shutil.copy(REPAIRED, spec)
+    spec = copy_repaired(tmp_path, TABLE_ONLY)
     code, document = check_json(spec, "--only", "table", "--only", "action", "--only", "perception")
     s = statuses(document)
     assert all(v == "proved" for k, v in s.items() if not k.startswith("perception/")), s

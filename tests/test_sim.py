@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import copy_repaired, edit_once  # noqa: E402
 from verifier.errors import SpecError, render_error
 from verifier.loader import load_spec
 from verifier.logic import output_map, select
@@ -348,14 +349,7 @@ def test_the_repaired_design_meets_both_claims_on_the_figure_motions(body, name)
 def test_without_the_frontal_situation_the_repaired_design_drives_at_the_fig5_mate(body, tmp_path):
     # seeded mistake: the circuit synthesized before `situation frontal` answers the head-on
     # approach of Fig. 5 with a turn; the witness shows the body could escape
-    import shutil
-
-    shutil.copytree(ROOT / "models", tmp_path / "models")
-    shutil.copy(ROOT / "tests" / "data" / "repaired_no_frontal_circuit.bvm",
-                tmp_path / "models" / "opportunist_repaired" / "circuit.bvm")
-    (tmp_path / "spec").mkdir()
-    shutil.copy(REPAIRED, tmp_path / "spec" / "opportunist_repaired.spec")
-    mistaken = load_spec(tmp_path / "spec" / "opportunist_repaired.spec")
+    mistaken = load_spec(copy_repaired(tmp_path, ROOT / "tests" / "data" / "repaired_no_frontal_circuit.bvm"))
     assert _claims(mistaken, body, MATES / "suspicious.mate", witness=False)["escape-faster"] is Status.VIOLATED
     assert _claims(mistaken, body, MATES / "suspicious.mate", witness=True)["escape-faster"] is Status.PROVED
 
@@ -363,18 +357,9 @@ def test_without_the_frontal_situation_the_repaired_design_drives_at_the_fig5_ma
 def test_with_equation_1s_default_the_repaired_design_fails_fig6(body, tmp_path):
     # seeded mistake: the repaired design under the published default (L+,R+), with a circuit
     # synthesized for that logic, frontal situation included (note repair_default)
-    import shutil
-
-    shutil.copytree(ROOT / "models", tmp_path / "models")
-    shutil.copy(ROOT / "tests" / "data" / "repaired_published_default_circuit.bvm",
-                tmp_path / "models" / "opportunist_repaired" / "circuit.bvm")
-    (tmp_path / "spec").mkdir()
-    spec = tmp_path / "spec" / "opportunist_repaired.spec"
-    text = REPAIRED.read_text("utf-8")
-    old = "otherwise (L-,R-)                                  traces RETREAT, CAUTIOUS"
-    assert text.count(old) == 1
-    text = text.replace(old, "case (L-,R-) when A and B and C traces RETREAT\n  otherwise (L+,R+) traces FOLLOW")
-    spec.write_text(text, "utf-8")
+    spec = copy_repaired(tmp_path, ROOT / "tests" / "data" / "repaired_published_default_circuit.bvm")
+    edit_once(spec, "otherwise (L-,R-)                                  traces RETREAT, CAUTIOUS",
+              "case (L-,R-) when A and B and C traces RETREAT\n  otherwise (L+,R+) traces FOLLOW")
     mistaken = load_spec(spec)
     assert _claims(mistaken, body, MATES / "suspicious.mate", witness=False)["escape-faster"] is Status.PROVED
     statuses = _claims(mistaken, body, MATES / "following.mate", witness=False)

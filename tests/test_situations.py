@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from checkjson import by_id, check_json, statuses  # noqa: E402
+from conftest import copy_repaired, edit_once  # noqa: E402
 from test_cli import run  # noqa: E402
 from verifier import model as m
 from verifier.loader import load_spec
@@ -23,22 +24,6 @@ from verifier.stimulus import situation_tracks
 ROOT = Path(__file__).resolve().parent.parent
 REPAIRED = ROOT / "spec" / "opportunist_repaired.spec"
 NO_FRONTAL = ROOT / "tests" / "data" / "repaired_no_frontal_circuit.bvm"
-
-
-def _copy(tmp_path: Path, circuit: Path | None = None) -> Path:
-    shutil.copytree(ROOT / "models", tmp_path / "models")
-    if circuit is not None:
-        shutil.copy(circuit, tmp_path / "models" / "opportunist_repaired" / "circuit.bvm")
-    (tmp_path / "spec").mkdir()
-    spec = tmp_path / "spec" / "opportunist_repaired.spec"
-    shutil.copy(REPAIRED, spec)
-    return spec
-
-
-def _edit(spec: Path, old: str, new: str) -> None:
-    text = spec.read_text("utf-8")
-    assert text.count(old) == 1, old
-    spec.write_text(text.replace(old, new), "utf-8")
 
 
 def _interpreter_failures(vehicle: m.Vehicle, situation: m.Situation) -> list[tuple[tuple[str | None, int], ...]]:
@@ -82,7 +67,7 @@ def test_frontal_is_proved_and_the_interpreter_agrees_on_all_81_windows() -> Non
 def test_a_circuit_synthesized_without_the_situation_is_caught(tmp_path: Path) -> None:
     # seeded mistake: the circuit that reproduces Table 1 and every clearly classified window, but
     # was synthesized before `require situations`
-    spec = _copy(tmp_path, NO_FRONTAL)
+    spec = copy_repaired(tmp_path, NO_FRONTAL)
     code, document = check_json(spec, "--only", "table", "--only", "perception", "--only", "situation")
     s = statuses(document)
     assert all(v == "proved" for k, v in s.items() if k != "situation/frontal"), s
@@ -98,8 +83,8 @@ def test_a_circuit_synthesized_without_the_situation_is_caught(tmp_path: Path) -
 
 
 def test_a_situation_asking_for_another_action_is_violated(tmp_path: Path) -> None:
-    spec = _copy(tmp_path)
-    _edit(spec, "{ window C C C C  action (L-,R-)", "{ window C C C C  action (L-,R+)")
+    spec = copy_repaired(tmp_path)
+    edit_once(spec, "{ window C C C C  action (L-,R-)", "{ window C C C C  action (L-,R+)")
     code, document = check_json(spec, "--only", "situation")
     assert statuses(document) == {"situation/frontal": "violated"}
     assert "should yield (L-,R+), but on C" in by_id(document)["situation/frontal"]["message"]
@@ -107,8 +92,8 @@ def test_a_situation_asking_for_another_action_is_violated(tmp_path: Path) -> No
 
 
 def test_a_situation_whose_action_no_case_produces_is_violated(tmp_path: Path) -> None:
-    spec = _copy(tmp_path)
-    _edit(spec, "{ window C C C C  action (L-,R-)", "{ window C C C C  action (L+,R+)")
+    spec = copy_repaired(tmp_path)
+    edit_once(spec, "{ window C C C C  action (L-,R-)", "{ window C C C C  action (L+,R+)")
     code, document = check_json(spec, "--only", "situation")
     assert "no case of the logic produces (L+,R+)" in by_id(document)["situation/frontal"]["message"]
     assert code == 1
@@ -121,8 +106,8 @@ def test_situations_exercise_requirements_in_the_trace(tmp_path: Path) -> None:
     assert graph.has_edge("situation:frontal", "requirement:RETREAT")
     assert graph.has_edge("case:otherwise", "situation:frontal")  # (L-,R-) is the repaired default
     # a situation with no exercises is an orphan the trace names
-    spec = _copy(tmp_path)
-    _edit(spec, "action (L-,R-)  exercises RETREAT, CAUTIOUS }", "action (L-,R-) }")
+    spec = copy_repaired(tmp_path)
+    edit_once(spec, "action (L-,R-)  exercises RETREAT, CAUTIOUS }", "action (L-,R-) }")
     _, document = check_json(spec, "--only", "trace")
     assert by_id(document)["trace/scenarios-traced"]["status"] == "violated"
     assert "frontal" in by_id(document)["trace/scenarios-traced"]["message"]
@@ -134,8 +119,8 @@ def test_situations_exercise_requirements_in_the_trace(tmp_path: Path) -> None:
 ])
 def test_synth_rejects_a_situation_that_contradicts_a_scenario(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                                                window: str, other: str) -> None:
-    spec = _copy(tmp_path)
-    _edit(spec, "{ window C C C C  action (L-,R-)", f"{{ window {window}  action (L-,R-)")
+    spec = copy_repaired(tmp_path)
+    edit_once(spec, "{ window C C C C  action (L-,R-)", f"{{ window {window}  action (L-,R-)")
     monkeypatch.chdir(tmp_path)
     code, out, err = run("synth", "spec/opportunist_repaired.spec", "-o", "models/out.bvm")
     assert code == 2, out + err
@@ -182,10 +167,10 @@ def test_a_situations_size_is_counted_not_enumerated() -> None:
 
 
 def test_synth_refuses_a_situation_too_large_to_enumerate(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    spec = _copy(tmp_path)
+    spec = copy_repaired(tmp_path)
     stimulus = tmp_path / "models" / "stimulus" / "crossing.bvm"
-    stimulus.write_text(stimulus.read_text("utf-8").replace("window 4", "window 8"), "utf-8")
-    _edit(spec, "{ window C C C C  action", "{ window C C C C C C C C  action")  # 3^8 = 6561 windows
+    edit_once(stimulus, "window 4", "window 8")
+    edit_once(spec, "{ window C C C C  action", "{ window C C C C C C C C  action")  # 3^8 = 6561 windows
     monkeypatch.chdir(tmp_path)
     code, out, err = run("synth", "spec/opportunist_repaired.spec", "-o", "models/out.bvm")
     assert code == 2, out + err
@@ -214,7 +199,7 @@ actuation exclusive {
     code, document = check_json(spec, "--only", "situation")
     assert statuses(document) == {"situation/ahead": "proved"}  # silent outputs: the otherwise action
     assert code == 0
-    spec.write_text(spec.read_text("utf-8").replace("action (L-,R-)  exercises", "action (L-,R+)  exercises"), "utf-8")
+    edit_once(spec, "action (L-,R-)  exercises", "action (L-,R+)  exercises")
     code, document = check_json(spec, "--only", "situation")
     assert statuses(document) == {"situation/ahead": "violated"}
     assert "outputs 0 select (L-,R-)" in by_id(document)["situation/ahead"]["message"]
@@ -222,8 +207,8 @@ actuation exclusive {
 
 
 def test_synth_needs_a_case_for_a_situations_action(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    spec = _copy(tmp_path)
-    _edit(spec, "{ window C C C C  action (L-,R-)", "{ window C C C C  action (L+,R+)")
+    spec = copy_repaired(tmp_path)
+    edit_once(spec, "{ window C C C C  action (L-,R-)", "{ window C C C C  action (L+,R+)")
     monkeypatch.chdir(tmp_path)
     code, out, err = run("synth", "spec/opportunist_repaired.spec", "-o", "models/out.bvm")
     assert code == 2, out + err

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import copy_repaired, edit_once  # noqa: E402
 from verifier import model as m
 from verifier.cli import main
 from verifier.loader import load_for_synthesis, load_spec
@@ -279,13 +280,9 @@ def test_require_perception_against_a_table_that_forbids_it(tmp_path: Path) -> N
 
 
 def test_require_perception_needs_a_case_for_every_intended_action(tmp_path: Path) -> None:
-    shutil.copytree(ROOT / "models", tmp_path / "models")
-    (tmp_path / "spec").mkdir()
-    spec = tmp_path / "spec" / "opportunist_repaired.spec"
-    text = (ROOT / "spec" / "opportunist_repaired.spec").read_text("utf-8")
-    text = text.replace("motion left_to_right approaching action (L-,R-)", "motion left_to_right approaching action (L+,R+)")
-    text = text.replace("  otherwise (L+,R+)                                  traces FOLLOW\n", "")
-    spec.write_text(text, "utf-8")
+    # the repaired logic has no (L+,R+) case (note repair_default), so no case produces LRA's new action
+    spec = copy_repaired(tmp_path)
+    edit_once(spec, "motion left_to_right approaching action (L-,R-)", "motion left_to_right approaching action (L+,R+)")
     code, out, err = run_cli("synth", str(spec), "-o", str(tmp_path / "x.bvm"))
     assert code == 2, out + err
     assert re.search(r"opportunist_repaired\.spec:\d+:\d+: error: require perception: no case of the logic produces "

@@ -20,11 +20,11 @@ from verifier import logic
 from verifier import model as m
 from verifier.results import Obligation, Status
 from verifier.semantics import Run, compile_circuit, output_values, simulate
-from verifier.smt.domain import decode_track, domain_constraints
+from verifier.smt.domain import decode_track, domain_constraints, sector_codes
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
 from verifier.smt.logic import encode_guard, encode_selected
 from verifier.smt.steady import steady
-from verifier.stimulus import Track, class_tracks, mate_track, scenario_inputs, sensor_inputs, situation_size
+from verifier.stimulus import Track, class_tracks, mate_track, scenario_inputs, sensor_inputs, situation_size, situation_text
 
 
 @dataclass(frozen=True, slots=True)
@@ -356,7 +356,7 @@ def check_situations(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
     position fixed to the situation's window (levels free where the window leaves them open)."""
     session = session or _Session(vehicle, options)
     by_action = {c.action: c for c in vehicle.actuation.cases}
-    index = {sector: k for k, sector in enumerate(session.stimulus.sectors, start=1)}
+    index = sector_codes(session.stimulus)
     results = []
     for situation in vehicle.situations:
         oid = f"situation/{situation.id}"
@@ -371,7 +371,7 @@ def check_situations(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
             where = mate.get(t)
             if where is None:
                 continue  # a circuit without sensors: nothing reads the mate's position
-            solver.add(where.sector == z3.IntVal(index.get(step.sector, 0) if step.sector else 0, session.ctx))
+            solver.add(where.sector == z3.IntVal(index[step.sector] if step.sector else 0, session.ctx))
             if step.level is not None:
                 solver.add(where.proximity == z3.IntVal(step.level, session.ctx))
         if case is not None:
@@ -389,7 +389,7 @@ def check_situations(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
         cex = describe_run(vehicle, run, track)
         cex["situation"] = situation.id
         cex["intended"] = str(situation.action)
-        shown = " ".join("_" if sector is None else f"{sector}{level}" for sector, level in track) or situation.pattern()
+        shown = situation_text(track) or situation.pattern()
         results.append(Obligation(oid, "situation", situation.id, Status.VIOLATED,
                                   f"the window {situation.pattern()} should yield {situation.action}, but on "
                                   f"{shown} {_why_not(vehicle, cex, case, situation.action)}", cex, span,

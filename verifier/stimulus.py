@@ -23,6 +23,7 @@ __all__ = [
     "sector_order",
     "sensor_inputs",
     "situation_size",
+    "situation_text",
     "situation_tracks",
 ]
 
@@ -148,6 +149,11 @@ def class_tracks(stimulus: Stimulus, motion: Motion) -> tuple[Track, ...]:
             result.append(tuple((order[k], levels[k]) if k < len(order) else (None, 0)
                                 for k in range(stimulus.window)))
     return tuple(result)
+
+
+def situation_text(track: Sequence[Position]) -> str:
+    """A track in the notation of a situation's window: ``C3`` in view, ``_`` out of view."""
+    return " ".join("_" if sector is None else f"{sector}{level}" for sector, level in track)
 
 
 def situation_size(stimulus: Stimulus, situation: Situation) -> int:

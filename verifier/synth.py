@@ -40,7 +40,8 @@ from verifier.logic import output_map, select
 from verifier.semantics import output_values, simulate
 from verifier.smt.logic import encode_selected
 from verifier.smt.steady import steady
-from verifier.stimulus import class_tracks, mate_track, scenario_inputs, sensor_inputs, situation_size, situation_tracks
+from verifier.stimulus import (class_tracks, mate_track, scenario_inputs, sensor_inputs, situation_size, situation_text,
+                               situation_tracks)
 
 
 @dataclass(frozen=True, slots=True)
@@ -556,7 +557,7 @@ def _required_actions(vehicle: m.Vehicle, template: m.SynthTemplate,
                                             f"synthesis enumerates them and takes at most {MAX_SITUATION_WINDOWS}",
                                             ("fix more of the window's levels (e.g. C3 instead of C)",))])
             for track in situation_tracks(stimulus, situation):
-                shown = " ".join("_" if sector is None else f"{sector}{level}" for sector, level in track)
+                shown = situation_text(track)
                 other = demanded.get(track)
                 if other is not None and other[1] != situation.action:
                     raise SpecError([Diagnostic(situation.span,

@@ -166,13 +166,14 @@ def claims_on(vehicle: Vehicle, trajectory: Trajectory, mate_path: MatePath) -> 
                                      requirements=requirements, details=details))
         elif failure is None:
             worst = min(exercised, key=lambda e: _margin(claim, e))
+            vacuous = _vacuous(claim, exercised)
             if claim.id == "follow-slower":
-                details["met_by_not_following"] = bool(_vacuous(claim, exercised))
+                details["met_by_not_following"] = bool(vacuous)
             message = (f"holds on the simulated motion {motion} ({len(exercised)} {claim.phase} episode(s)"
                        f"{'' if len(exercised) == len(episodes) else f' of {len(episodes)}; the others not exercised'}; "
                        f"tightest: mate {claim.mate_word} {worst[f'mean_mate_{claim.mate_word}_speed']:.3f} m/s, "
                        f"vehicle {claim.vehicle_word} {worst[f'mean_vehicle_{claim.vehicle_word}_speed']:.3f} m/s)"
-                       f"{_vacuous(claim, exercised)}; simulation is evidence on this motion, not a proof")
+                       f"{vacuous}; simulation is evidence on this motion, not a proof")
             result.append(Obligation(ident, "behaviour", claim.id, Status.PROVED, message, None,
                                      requirements=requirements, details=details))
         else:

@@ -19,7 +19,7 @@ from verifier.model import Circuit, SensorKind, Stimulus
 from verifier.smt.encode import step_name
 from verifier.stimulus import Track
 
-__all__ = ["MateVars", "decode_track", "domain_constraints"]
+__all__ = ["MateVars", "decode_track", "domain_constraints", "sector_codes"]
 
 MATE_SECTOR = "mate!sector"
 MATE_PROXIMITY = "mate!proximity"
@@ -36,6 +36,11 @@ class MateVars:
 
     sector: z3.ArithRef
     proximity: z3.ArithRef
+
+
+def sector_codes(stimulus: Stimulus) -> dict[str, int]:
+    """The value of :attr:`MateVars.sector` for each stimulus sector (0 is out of view)."""
+    return {sector: k for k, sector in enumerate(stimulus.sectors, start=1)}
 
 
 def domain_constraints(
@@ -61,7 +66,7 @@ def domain_constraints(
         raise ValueError(f"stimulus {stimulus.id}: duplicate sector")
     if stimulus.max_intensity < 1:
         raise ValueError(f"stimulus {stimulus.id}: max_intensity must be >= 1")
-    index = {sector: k for k, sector in enumerate(stimulus.sectors, start=1)}
+    index = sector_codes(stimulus)
     for sensor in circuit.sensors:
         if sensor.kind is SensorKind.BEARING and sensor.sector not in index:
             raise ValueError(f"bearing sensor {sensor.id}: sector {sensor.sector!r} is not a stimulus sector")
