@@ -62,7 +62,41 @@ behaviour {
   scenario LRS { motion left_to_right straight    action (L+,R-)  exercises PERCEIVE, FOLLOW }
   scenario LRA { motion left_to_right approaching action (L-,R-)  exercises PERCEIVE, RETREAT }
 
-  # Section IV's two quantitative claims, checked by simulating the closed loop on the mate
+  # The paper's two speed claims (Section IV) and "never touches its mate", as closed-loop
+  # contracts judged on each simulated motion (spec/SEMANTICS.md, Closed-loop contracts).
+  # Episodes come from the geometry (the mate's own velocity toward or away from the vehicle),
+  # not from the scripts' phase tags.  The assumptions say when a claim is owed: the same
+  # numbers in spec/opportunist.spec and spec/opportunist_repaired.spec.
+  contract escape-faster "Whenever the mate approaches, the vehicle escapes faster than the
+    mate approaches (|f_obj|' < |s_veh|')."
+  {
+    episode approach
+    assume ticks >= 3              # at least three control ticks of approach
+    assume start-in-view           # the vehicle can see the mate when the approach begins
+    assume speed 0.3 .. 0.8        # mean approach speed, times the body's max_speed
+    guarantee escape-faster
+    exercises RETREAT
+  }
+  contract follow-slower "As the mate gets away, the vehicle follows it -- toward it, but more
+    slowly than it retreats (|f_obj|' > |s_veh|') -- and keeps it in view."
+  {
+    episode retreat
+    assume ticks >= 4
+    assume start-in-view
+    assume speed 0.3 .. 0.8
+    guarantee follow-toward        # mean following speed > 0: "met by not following" is a violation
+    guarantee follow-slower        # mean following speed < mean retreat speed
+    guarantee in-view >= 0.6       # the mate in view on at least 60 % of the episode's ticks
+    exercises FOLLOW, CAUTIOUS
+  }
+  contract no-collision "The vehicle never touches its mate: at every sub-step of every tick the
+    two are more than the axle length apart."
+  {
+    episode run
+    guarantee clearance > 0.2
+    exercises RETREAT, CAUTIOUS
+  }
+
   # motions of Figs. 5-7 (reconstructed scripts; the figures themselves are lost).
   simulate "models/mates/suspicious.mate"
   simulate "models/mates/following.mate"

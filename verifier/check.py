@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 
 from verifier import model as m
+from verifier.errors import Diagnostic
 from verifier.results import CheckReport, Obligation
 
 
@@ -22,13 +23,14 @@ def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str
 
         options = checks.SolverOptions(timeout_s=timeout_s)
         obligations.extend(o for o in checks.check_circuit(vehicle, options) if kinds is None or o.kind in kinds)
+    warnings: list[Diagnostic] = []
     if vehicle.simulations and (kinds is None or "behaviour" in kinds):
-        import dataclasses
         from pathlib import Path
 
         from verifier.sim.behaviour import check_behaviour
 
-        for mate_file, span in vehicle.simulations:
-            for o in check_behaviour(vehicle, [Path(mate_file)]):
-                obligations.append(o if o.span is not None else dataclasses.replace(o, span=span))
-    return CheckReport(vehicle.file, vehicle.name, tuple(obligations), time.perf_counter() - started)
+        result = check_behaviour(vehicle, [Path(mate_file) for mate_file, _ in vehicle.simulations])
+        obligations.extend(result.obligations)
+        warnings.extend(result.warnings)
+    return CheckReport(vehicle.file, vehicle.name, tuple(obligations), time.perf_counter() - started,
+                       warnings=tuple(warnings))

@@ -127,6 +127,47 @@ class Situation:
 
 
 @dataclass(frozen=True, slots=True)
+class ContractClause:
+    """One ``assume`` or ``guarantee`` line of a contract: a name from a fixed vocabulary
+    (spec/SEMANTICS.md, *Closed-loop contracts*), with a comparison (``>= 3``) or a range
+    (``0.3 .. 0.8``) where the name takes one."""
+
+    name: str
+    op: str | None = None
+    value: float | None = None
+    high: float | None = None
+    span: Span | None = _span()
+
+    def text(self) -> str:
+        """The clause as written, e.g. ``ticks >= 3`` or ``speed 0.3 .. 0.8``."""
+        if self.high is not None:
+            return f"{self.name} {self.value:g} .. {self.high:g}"
+        if self.op is not None:
+            return f"{self.name} {self.op} {self.value:g}"
+        return self.name
+
+
+@dataclass(frozen=True, slots=True)
+class Contract:
+    """A closed-loop claim in assume-guarantee form, checked on simulated (and fuzzed) runs:
+    on every *episode* of the run (ticks where the mate approaches, or retreats, by geometry;
+    or the whole run) that meets every assumption, every guarantee holds."""
+
+    id: str
+    text: str
+    episode: str
+    """``approach``, ``retreat`` or ``run`` (the whole run is one episode)."""
+    assumptions: tuple[ContractClause, ...]
+    guarantees: tuple[ContractClause, ...]
+    requirements: tuple[str, ...]
+    span: Span | None = _span()
+
+    def clause(self, name: str) -> ContractClause | None:
+        """The assumption or guarantee called ``name``, if the contract has one."""
+        return next((c for c in (*self.assumptions, *self.guarantees) if c.name == name), None)
+
+
+@dataclass(frozen=True, slots=True)
 class Partition:
     id: str
     parent: str | None
@@ -348,6 +389,8 @@ class Vehicle:
     """Mate-motion files (paths as shown, with the ``simulate`` line) the ``behaviour`` claims are simulated on."""
     situations: tuple[Situation, ...] = ()
     """Windows beyond Table 1 with a demanded action (``situation`` in the behaviour block)."""
+    contracts: tuple[Contract, ...] = ()
+    """Closed-loop claims checked on the ``simulations`` (``contract`` in the behaviour block)."""
     span: Span | None = _span()
 
     def neuron(self, name: str) -> Neuron:

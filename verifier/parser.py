@@ -20,6 +20,7 @@ from verifier.model import Span
 
 MAX_SOURCE_BYTES = 2_000_000
 MAX_NUMBER_DIGITS = 12
+MAX_DECIMAL_CHARS = 16  # a contract's decimal numbers, e.g. 0.3
 """A number with more significant digits than this is an error (every limit is far below it)."""
 MAX_GUARD_DEPTH = 100
 """How deeply a guard may nest (each ``not`` and each further ``and``/``xor``/``or`` operand is one operator deep).
@@ -70,11 +71,23 @@ class SituationDecl:
 
 
 @dataclass(frozen=True, slots=True)
+class ContractDecl:
+    id: str
+    text: str
+    episodes: tuple[Named, ...]
+    assumptions: tuple[m.ContractClause, ...]
+    guarantees: tuple[m.ContractClause, ...]
+    exercises: tuple[Named, ...]
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
 class BehaviourDecl:
     requirements: tuple[m.Requirement, ...]
     scenarios: tuple[ScenarioDecl, ...]
     simulations: tuple[ImportDecl, ...]
     situations: tuple[SituationDecl, ...] = ()
+    contracts: tuple[ContractDecl, ...] = ()
     span: Span | None = field(default=None, compare=False)
 
 
@@ -383,6 +396,51 @@ class _Builder(Transformer[Any, Any]):
             span=self._tok(name),
         )
 
+    def clause_compare(self, children: list[Token]) -> tuple[str, float, None]:
+        return (str(children[0]), self._number(children[1]), None)
+
+    def clause_range(self, children: list[Token]) -> tuple[None, float, float]:
+        return (None, self._number(children[0]), self._number(children[1]))
+
+    def _number(self, token: Token) -> float:
+        text = str(token)
+        if len(text) > MAX_DECIMAL_CHARS:
+            raise SpecError([Diagnostic(self._tok(token), f"number of {len(text)} characters: at most "
+                                        f"{MAX_DECIMAL_CHARS} are accepted")])
+        return float(text)
+
+    def _clause(self, children: list[Any]) -> m.ContractClause:
+        name = children[0]
+        span = self._tok(name)
+        if len(children) == 1:
+            return m.ContractClause(str(name), span=span)
+        op, value, high = children[1]
+        return m.ContractClause(str(name), op, value, high, span)
+
+    def assume(self, children: list[Any]) -> tuple[str, m.ContractClause]:
+        return ("assume", self._clause(children))
+
+    def guarantee(self, children: list[Any]) -> tuple[str, m.ContractClause]:
+        return ("guarantee", self._clause(children))
+
+    def contract_episode(self, children: list[Token]) -> tuple[str, Named]:
+        return ("episode", self._named(children[0]))
+
+    @v_args(meta=True)
+    def contract(self, meta: Any, children: list[Any]) -> ContractDecl:
+        name = children[0]
+        texts = [_unquote(str(c)) for c in children[1:] if isinstance(c, Token)]
+        items = [c for c in children[1:] if not isinstance(c, Token)]
+        return ContractDecl(
+            id=str(name),
+            text=" ".join(texts),
+            episodes=tuple(v for k, v in items if k == "episode"),
+            assumptions=tuple(v for k, v in items if k == "assume"),
+            guarantees=tuple(v for k, v in items if k == "guarantee"),
+            exercises=tuple(n for k, v in items if k == "exercises" for n in v),
+            span=self._tok(name),
+        )
+
     @v_args(meta=True)
     def behaviour(self, meta: Any, children: list[Any]) -> BehaviourDecl:
         return BehaviourDecl(
@@ -390,6 +448,7 @@ class _Builder(Transformer[Any, Any]):
             tuple(c for c in children if isinstance(c, ScenarioDecl)),
             tuple(c for c in children if isinstance(c, ImportDecl)),
             tuple(c for c in children if isinstance(c, SituationDecl)),
+            tuple(c for c in children if isinstance(c, ContractDecl)),
             span=self._span_of(meta),
         )
 

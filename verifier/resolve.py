@@ -187,6 +187,13 @@ def resolve(files: Sequence[p.ParsedFile], limits: Limits = LIMITS, require_thre
 
     situations = _resolve_situations([q for d in decls if isinstance(d, p.BehaviourDecl) for q in d.situations],
                                      stimulus, check_requirements, out)
+    contracts = _resolve_contracts([c for d in decls if isinstance(d, p.BehaviourDecl) for c in d.contracts],
+                                   check_requirements, out)
+    simulate_lines = [s for d in decls if isinstance(d, p.BehaviourDecl) for s in d.simulations]
+    if simulate_lines and not contracts:
+        out.error(simulate_lines[0].span, "a simulated motion needs a contract to check on it",
+                  "declare one in the behaviour block, e.g.: contract no-collision { episode run  "
+                  "guarantee clearance > 0.2  exercises RETREAT }")
 
     # Synthesis template -----------------------------------------------------------
     synths = [d for d in main.declarations if isinstance(d, p.SynthDecl)]
@@ -217,8 +224,89 @@ def resolve(files: Sequence[p.ParsedFile], limits: Limits = LIMITS, require_thre
         synth=synth,
         imports=tuple(f.file for f in files[1:]),
         situations=situations,
+        contracts=contracts,
         span=vehicles[0].span if vehicles else None,
     )
+
+
+CONTRACT_EPISODES = ("approach", "retreat", "run")
+# name -> (what follows it: "none" | "compare" | "range", allowed comparisons, allowed on episodes)
+_Vocabulary = dict[str, tuple[str, tuple[str, ...], tuple[str, ...]]]
+CONTRACT_ASSUMPTIONS: _Vocabulary = {
+    "ticks": ("compare", (">=",), ("approach", "retreat")),
+    "start-in-view": ("none", (), ("approach", "retreat")),
+    "speed": ("range", (), ("approach", "retreat")),
+}
+CONTRACT_GUARANTEES: _Vocabulary = {
+    "escape-faster": ("none", (), ("approach",)),
+    "follow-toward": ("none", (), ("retreat",)),
+    "follow-slower": ("none", (), ("retreat",)),
+    "in-view": ("compare", (">=",), ("approach", "retreat", "run")),
+    "clearance": ("compare", (">",), ("approach", "retreat", "run")),
+}
+_CLAUSE_USAGE = {"compare": "{name} {op} NUMBER", "range": "{name} LOW .. HIGH", "none": "{name}"}
+
+
+def _resolve_contracts(raw: Sequence[p.ContractDecl],
+                       check_requirements: Callable[[Iterable[p.Named], str], tuple[str, ...]],
+                       out: _Collector) -> tuple[m.Contract, ...]:
+    """Each ``contract``: one ``episode`` kind, assumptions and guarantees from a fixed vocabulary
+    (spec/SEMANTICS.md, *Closed-loop contracts*), at least one guarantee."""
+    _unique([(c.id, c.span) for c in raw], "contract", out)
+    result = []
+    for c in raw:
+        where = f"contract {c.id!r}"
+        reqs = check_requirements(c.exercises, where)
+        if not c.episodes:
+            out.error(c.span, f"{where} has no episode", "add one of: episode approach | episode retreat | episode run")
+            continue
+        for extra in c.episodes[1:]:
+            out.error(extra.span, f"{where} has more than one episode line")
+        episode = c.episodes[0]
+        if episode.name not in CONTRACT_EPISODES:
+            out.error(episode.span, f"{where}: unknown episode kind {episode.name!r}",
+                      "one of: " + ", ".join(CONTRACT_EPISODES))
+            continue
+        if not c.guarantees:
+            out.error(c.span, f"{where} guarantees nothing", "add e.g.: guarantee clearance > 0.2")
+        ok = True
+        for clauses, vocabulary, word in ((c.assumptions, CONTRACT_ASSUMPTIONS, "assumption"),
+                                          (c.guarantees, CONTRACT_GUARANTEES, "guarantee")):
+            seen: set[str] = set()
+            for clause in clauses:
+                ok &= _check_clause(clause, vocabulary, word, episode.name, where, out)
+                if clause.name in seen:
+                    out.error(clause.span, f"{where}: {word} {clause.name!r} given twice")
+                    ok = False
+                seen.add(clause.name)
+        if ok:
+            result.append(m.Contract(c.id, c.text, episode.name, c.assumptions, c.guarantees, reqs, c.span))
+    return tuple(result)
+
+
+def _check_clause(clause: m.ContractClause, vocabulary: _Vocabulary,
+                  word: str, episode: str, where: str, out: _Collector) -> bool:
+    """Whether ``clause`` is a known name, written in its form, on an episode kind it applies to."""
+    if clause.name not in vocabulary:
+        out.error(clause.span, f"{where}: unknown {word} {clause.name!r}", "one of: " + ", ".join(vocabulary))
+        return False
+    form, ops, episodes = vocabulary[clause.name]
+    given = "range" if clause.high is not None else "compare" if clause.op is not None else "none"
+    usage = _CLAUSE_USAGE[form].format(name=clause.name, op=ops[0] if ops else "")
+    if given != form or (form == "compare" and clause.op not in ops):
+        out.error(clause.span, f"{where}: {word} {clause.text()!r} is not of the form {usage!r}")
+        return False
+    if episode not in episodes:
+        out.error(clause.span, f"{where}: {word} {clause.name!r} does not apply to episode {episode}",
+                  "it applies to: " + ", ".join(episodes))
+        return False
+    if form == "range" and not (clause.value is not None and clause.high is not None and clause.value <= clause.high):
+        out.error(clause.span, f"{where}: {word} {clause.text()!r} has its low end above its high end")
+        return False
+    if clause.name in ("in-view",) and clause.value is not None and clause.value > 1:
+        out.error(clause.span, f"{where}: in-view is a share of the episode's ticks, 0 .. 1")
+        return False
+    return True
 
 
 def _resolve_situations(raw: Sequence[p.SituationDecl], stimulus: m.Stimulus | None,

@@ -6,6 +6,7 @@ import enum
 from dataclasses import dataclass, field
 from typing import Any
 
+from verifier.errors import Diagnostic
 from verifier.model import Span
 
 
@@ -45,6 +46,8 @@ class CheckReport:
     vehicle: str
     obligations: tuple[Obligation, ...]
     seconds: float = field(default=0.0, compare=False)
+    warnings: tuple[Diagnostic, ...] = ()
+    """Located warnings (e.g. a mate script's phase tag that contradicts the geometry); never change a verdict."""
 
     def count(self, status: Status) -> int:
         return sum(1 for o in self.obligations if o.status is status)

@@ -20,8 +20,6 @@ import sys
 from pathlib import Path
 from typing import Any, TextIO
 
-from verifier.fuzz.catalogue import PROPERTIES, REQUIREMENTS
-
 __all__ = ["add_fuzz_parser", "default_database", "run_fuzz"]
 
 
@@ -33,13 +31,14 @@ def default_database() -> Path:
 def add_fuzz_parser(subparsers: Any) -> argparse.ArgumentParser:
     fuzz = subparsers.add_parser(
         "fuzz", help="property-based fuzzing of mate motions (closed-loop simulation; evidence, not proof)",
-        description="Generate mate motions with Hypothesis, simulate the closed loop and check the properties "
-                    "perception, escape-faster, follow-slower and no-collision; shrink and save a failing motion.")
+        description="Generate mate motions with Hypothesis, simulate the closed loop and check the properties: "
+                    "perception and each contract of the spec's behaviour block (motions drawn inside each "
+                    "contract's assumptions); shrink and save a failing motion.")
     fuzz.add_argument("spec")
     fuzz.add_argument("--examples", type=int, default=100, metavar="N", help="examples per property (default 100)")
     fuzz.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
-    fuzz.add_argument("--property", action="append", choices=PROPERTIES, metavar="NAME",
-                      help=f"check only this property (repeatable; one of {', '.join(PROPERTIES)})")
+    fuzz.add_argument("--property", action="append", metavar="NAME",
+                      help="check only this property (repeatable): perception, or a contract id of the spec")
     fuzz.add_argument("--save", default="fuzz-failures", metavar="DIR",
                       help="where a shrunk failing motion is written (default fuzz-failures/)")
     fuzz.add_argument("--database", nargs="?", const="", default=None, metavar="DIR",
@@ -54,8 +53,6 @@ def add_fuzz_parser(subparsers: Any) -> argparse.ArgumentParser:
                       help="mate max turn rate on arcs, deg/s (default 60)")
     fuzz.add_argument("--max-segment-seconds", type=float, default=None, metavar="S",
                       help="longest line/arc/pause segment (default 8)")
-    fuzz.add_argument("--collision-radius", type=float, default=None, metavar="M",
-                      help="no-collision radius in metres (default the vehicle's axle length)")
     return fuzz
 
 
@@ -96,8 +93,8 @@ class _Progress:
 def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.cli import UsageError
     from verifier.files import write_atomically
-    from verifier.fuzz.properties import Context
-    from verifier.fuzz.runner import run_property
+    from verifier.fuzz.properties import Context, properties_of, requirements_of
+    from verifier.fuzz.runner import WEAKLY_TESTED, run_property
     from verifier.fuzz.strategies import DEFAULT_MAX_SEGMENT_SECONDS, DEFAULT_MAX_TURN_RATE, DEFAULT_SPEED_FACTOR, limits_for
     from verifier.loader import load_spec, models_root
     from verifier.sim.behaviour import default_body_path
@@ -108,7 +105,7 @@ def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
     if args.seed < 0:
         raise UsageError("bvverify fuzz: error: --seed must be >= 0")
     for value, flag in ((args.mate_speed_factor, "--mate-speed-factor"), (args.max_turn_rate, "--max-turn-rate"),
-                        (args.max_segment_seconds, "--max-segment-seconds"), (args.collision_radius, "--collision-radius")):
+                        (args.max_segment_seconds, "--max-segment-seconds")):
         _positive(value, flag)
     if args.max_segment_seconds is not None and args.max_segment_seconds < 0.5:
         raise UsageError("bvverify fuzz: error: --max-segment-seconds must be at least 0.5")
@@ -126,13 +123,18 @@ def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
     body = load_body(Path(args.vehicle) if args.vehicle else default_body_path(vehicle))
     limits = limits_for(body, args.mate_speed_factor or DEFAULT_SPEED_FACTOR, args.max_turn_rate or DEFAULT_MAX_TURN_RATE,
                         args.max_segment_seconds or DEFAULT_MAX_SEGMENT_SECONDS)
-    radius = args.collision_radius if args.collision_radius is not None else body.axle_length
     if args.scenario:
         unknown = sorted(set(args.scenario) - {s.id for s in vehicle.scenarios})
         if unknown:
             raise UsageError(f"bvverify fuzz: error: {args.spec} has no scenario {', '.join(unknown)}")
-    context = Context(vehicle, body, radius, scenarios=frozenset(args.scenario) if args.scenario else None)
-    names = [p for p in PROPERTIES if p in args.property] if args.property else list(PROPERTIES)
+    context = Context(vehicle, body, scenarios=frozenset(args.scenario) if args.scenario else None)
+    known = properties_of(vehicle)
+    if args.property:
+        unknown = sorted(set(args.property) - set(known))
+        if unknown:
+            raise UsageError(f"bvverify fuzz: error: no property {', '.join(unknown)} in {args.spec}; "
+                             f"its properties: {', '.join(known)}")
+    names = [p for p in known if p in args.property] if args.property else list(known)
     progress = _Progress(sys.stderr) if sys.stderr.isatty() and not args.json else None
     results = [run_property(name, context, limits, args.examples, args.seed, database, progress) for name in names]
 
@@ -149,16 +151,17 @@ def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
     failed = any(r.failure is not None for r in results)
     limits_json = {"mate_max_speed": limits.max_speed, "mate_min_speed": limits.min_speed,
                    "max_turn_rate_deg_s": limits.max_turn_rate, "max_segment_seconds": limits.max_segment_seconds,
-                   "start_distance": [limits.min_start_distance, limits.max_start_distance], "tail_s": limits.tail,
-                   "collision_radius": radius}
+                   "start_distance": [limits.min_start_distance, limits.max_start_distance], "tail_s": limits.tail}
     if args.json:
         document = {
             "spec": args.spec, "vehicle": vehicle.name, "seed": args.seed, "examples_per_property": args.examples,
             "limits": limits_json, "exit_code": 1 if failed else 0,
             "properties": [{
-                "property": r.property, "requirements": list(REQUIREMENTS[r.property]),
+                "property": r.property, "requirements": list(requirements_of(vehicle, r.property)),
                 "status": "failed" if r.failure else "passed", "examples": r.examples, "exercised": r.exercised,
-                "beyond_body": r.beyond_body,
+                "passed": r.passed, "failed": 1 if r.failure else 0, "beyond_body": r.beyond_body,
+                "inside_assumption": r.examples if r.property != "perception" else None,
+                "weakly_tested": r.weakly_tested(),
                 "first_failure_example": r.first_failure_example, "shrink_calls": r.shrink_calls,
                 "closest": None if r.closest is None else {"figure": r.closest[0], "motion": r.closest[1],
                                                           **_outcome_json(r.closest[2])},
@@ -175,13 +178,19 @@ def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
               f"(+{sum(r.shrink_calls for r in results)} shrink calls) in {seconds:.1f} s, "
               f"{total / seconds if seconds else 0:.0f} calls/s (examples + shrink calls)\n")
     out.write(f"  limits: mate speed {limits.min_speed:g}..{limits.max_speed:g} m/s, turn rate <= {limits.max_turn_rate:g} "
-              f"deg/s, segments <= {limits.max_segment_seconds:g} s, collision radius {radius:g} m\n")
+              f"deg/s, segments <= {limits.max_segment_seconds:g} s; contract motions are drawn inside each "
+              f"contract's assumptions\n")
+    out.write(f"  {'':<7} {'property':<14} {'examples':>8} {'exercised':>9} {'passed':>6} {'failed':>6} {'beyond body':>11}\n")
     for r in results:
-        status = "FAILED" if r.failure else "passed"
-        out.write(f"  {status:<7} {r.property:<14} {r.examples} examples, {r.exercised} exercised"
-                  f"{f', {r.beyond_body} beyond the body' if r.beyond_body else ''}"
-                  f"{f', first failure at example {r.first_failure_example}' if r.failure else ''} "
-                  f"(requirements {', '.join(REQUIREMENTS[r.property])})\n")
+        status = "FAILED" if r.failure else "weak" if r.weakly_tested() else "passed"
+        out.write(f"  {status:<7} {r.property:<14} {r.examples:>8} {r.exercised:>9} {r.passed:>6} "
+                  f"{1 if r.failure else 0:>6} {r.beyond_body:>11}  (requirements "
+                  f"{', '.join(requirements_of(vehicle, r.property))})\n")
+        if r.failure:
+            out.write(f"      first failure at example {r.first_failure_example}\n")
+        if r.weakly_tested():
+            out.write(f"      weakly tested: exercised by {r.exercised} of {r.examples} examples "
+                      f"(fewer than {WEAKLY_TESTED:.0%})\n")
         if r.failure:
             text, outcome = r.failure
             out.write(f"      shrunk: {outcome.message}\n      saved {saved[r.property]}\n")

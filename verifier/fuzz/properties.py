@@ -17,45 +17,53 @@ exactly the intended action of the spec's scenario with that motion (an ambiguou
 selection fails).  Windows that are not clearly classified are not checked; a motion with
 none does not exercise the property.
 
-``escape-faster`` (RETREAT) and ``follow-slower`` (FOLLOW, CAUTIOUS): the claims of
-:mod:`verifier.sim.behaviour` on the motion's ``approach``/``retreat`` phases; exercised
-when some episode meets the claim's premise.  Figure: the smallest margin ``mean mate
-radial speed + mean vehicle radial speed`` over exercised episodes (> 0 holds).
+Every other property is a ``contract`` of the spec (its id is the property's name), judged on
+the closed-loop run by :mod:`verifier.sim.contracts` -- exactly the code ``bvverify check`` and
+``bvverify sim`` use, so a saved counterexample replayed with ``bvverify sim SPEC --mate FILE``
+gives the same figures and verdict.  The outcome's figure is the smallest guarantee margin over
+the exercised episodes (<= 0 fails).  A run on which no episode meets the contract's
+assumptions does not exercise it.
 
-``no-collision`` (RETREAT, CAUTIOUS): the vehicle-mate distance, sampled at every
-sub-step of every tick (the vehicle on its exact arc), stays above ``radius`` (default
-the axle length).  Every motion exercises it.  Figure: the minimum distance minus radius.
-
-Beyond the body.  The three closed-loop properties ask something of the body too: a
-vehicle that reacts one window late and changes a wheel's speed by ``speed_step`` per tick
-cannot escape a mate that comes at it faster than it can accelerate, or that it cannot
-see.  So a closed-loop failure counts against the design only if a *witness* meets the
-property on the same motion: a controller with the same body, the same sensors and the
-same one-tick latency that backs off, ``(L-,R-)``, whenever it sees the mate and keeps
-its wheel speeds otherwise (:class:`verifier.sim.run.FleeWitness`).  When the witness fails too, the
-motion is reported as *beyond the body* -- neither exercised nor passed, and counted
-apart.  This under-approximates what some controller could do, so it excuses a little
-more than strictly necessary; it never turns a failure into a pass.
+Beyond the body.  ``escape-faster`` and ``clearance`` ask something of the body too: a vehicle
+that reacts one window late and changes a wheel's speed by ``speed_step`` per tick cannot escape
+a mate that comes at it faster than it can accelerate, or that it cannot see.  So such a failure
+counts against the design only if the flee witness (:class:`verifier.sim.run.FleeWitness`: same
+body, sensors and latency, backs off whenever it sees the mate) does not break the same
+guarantees on the same motion (:func:`verifier.sim.contracts.beyond_the_body`).  Otherwise the
+motion is *beyond the body*: neither exercised nor passed, and counted apart.  A failure of
+``follow-*`` or ``in-view`` is always the design's.
 """
 
 from __future__ import annotations
 
-from verifier.fuzz.catalogue import PROPERTIES, REQUIREMENTS  # noqa: F401  (re-exported)
-
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from verifier.model import Motion, Vehicle
+from verifier.model import Contract, Motion, Vehicle
 from verifier.results import Status
-from verifier.sim.behaviour import DEFAULT_DT, claims_on
+from verifier.sim.behaviour import DEFAULT_DT
+from verifier.sim.contracts import ATTRIBUTABLE, beyond_the_body, judge, margin
 from verifier.sim.mate import MatePath
-from verifier.sim.perception import sample_offsets
 from verifier.sim.run import Controller, FleeWitness, Trajectory, simulate_closed_loop
-from verifier.sim.vehicle import Body, advance
+from verifier.sim.vehicle import Body
 from verifier.stimulus import Position, classify_track
 
-__all__ = ["PROPERTIES", "REQUIREMENTS", "Context", "Outcome", "check", "classify"]
+__all__ = ["PERCEPTION", "Context", "Outcome", "check", "classify", "properties_of", "requirements_of"]
+
+PERCEPTION = "perception"
+PERCEPTION_REQUIREMENTS = ("PERCEIVE", "FOLLOW", "CAUTIOUS", "RETREAT")
+
+
+def properties_of(vehicle: Vehicle) -> tuple[str, ...]:
+    """The properties fuzzing checks on ``vehicle``: ``perception``, then its contracts in spec order."""
+    return (PERCEPTION, *(c.id for c in vehicle.contracts))
+
+
+def requirements_of(vehicle: Vehicle, name: str) -> tuple[str, ...]:
+    """The requirements property ``name`` traces to."""
+    if name == PERCEPTION:
+        return PERCEPTION_REQUIREMENTS
+    return next(c.requirements for c in vehicle.contracts if c.id == name)
 
 @dataclass(frozen=True, slots=True)
 class Outcome:
@@ -74,14 +82,15 @@ class Context:
 
     vehicle: Vehicle
     body: Body
-    radius: float
     dt: float = DEFAULT_DT
     scenarios: frozenset[str] | None = None
     """Check ``perception`` only for the classes of these scenario ids (None: every scenario)."""
     controller: Controller = field(init=False)
     intended: dict[Motion, str] = field(init=False)
+    contracts: dict[str, Contract] = field(init=False)
 
     def __post_init__(self) -> None:
+        self.contracts = {c.id: c for c in self.vehicle.contracts}
         self.controller = Controller(self.vehicle)
         self.witness = FleeWitness(self.controller)
         self.intended = {s.motion: str(s.action) for s in self.vehicle.scenarios
@@ -134,67 +143,32 @@ def _perception(context: Context, trajectory: Trajectory) -> Outcome:
                    f"{checked} clearly classified window(s), each gave its intended action", {"windows": checked})
 
 
-def _claim(name: str, context: Context, trajectory: Trajectory, mate_path: MatePath) -> Outcome:
-    obligations = [o for o in claims_on(context.vehicle, trajectory, mate_path) if o.subject == name]
-    if not obligations or obligations[0].status is Status.UNKNOWN:
-        return Outcome(name, False, False, None, obligations[0].message if obligations else "no such phase")
-    obligation = obligations[0]
-    words = ("approach", "escape") if name == "escape-faster" else ("retreat", "follow")
-    worst: dict[str, Any] | None = None
-    episodes = (obligation.details or {}).get("episodes", [])
-    for episode in episodes:
-        if not episode["premise_met"]:
-            continue
-        mate = episode[f"mean_mate_{words[0]}_speed"]
-        vehicle = episode[f"mean_vehicle_{words[1]}_speed"]
-        margin = vehicle - mate if name == "escape-faster" else mate - vehicle
-        if worst is None or margin < worst["margin"]:
-            worst = {"margin": margin, f"mate_{words[0]}_speed": mate, f"vehicle_{words[1]}_speed": vehicle,
-                     "speed_ratio": vehicle / mate if mate else None, "from": episode["from"], "to": episode["to"]}
-    assert worst is not None
-    return Outcome(name, True, obligation.status is Status.VIOLATED, worst["margin"], obligation.message, worst)
-
-
-def _no_collision(context: Context, trajectory: Trajectory, mate_path: MatePath) -> Outcome:
-    offsets = sample_offsets(trajectory.dt, trajectory.window)
-    axle = context.body.axle_length
-    best = (math.inf, 0.0)
-    for tick in trajectory.ticks:
-        for offset in offsets:
-            x, y, _ = advance(tick.pose, tick.left, tick.right, offset, axle) if offset else tick.pose
-            mx, my, _ = mate_path.pose_at(tick.time + offset)
-            distance = math.hypot(mx - x, my - y)
-            if distance < best[0]:
-                best = (distance, tick.time + offset)
-    distance, when = best
-    failed = distance <= context.radius
-    return Outcome("no-collision", True, failed, distance - context.radius,
-                   f"minimum vehicle-mate distance {distance:.3f} m at t = {when:g} s "
-                   f"({'not above' if failed else 'above'} the radius {context.radius:g} m)",
-                   {"min_distance": distance, "time": when, "radius": context.radius})
-
-
-def _closed_loop(name: str, context: Context, trajectory: Trajectory, mate_path: MatePath) -> Outcome:
-    if name in ("escape-faster", "follow-slower"):
-        return _claim(name, context, trajectory, mate_path)
-    return _no_collision(context, trajectory, mate_path)
+def _contract(name: str, context: Context, trajectory: Trajectory, mate_path: MatePath, key: str) -> Outcome:
+    contract = context.contracts[name]
+    verdict = judge(contract, trajectory, mate_path, context.body)
+    figure = margin(verdict)
+    if verdict.status is Status.UNKNOWN:
+        return Outcome(name, False, False, None, verdict.message, {"excluded_by": dict(verdict.excluded)})
+    details: dict[str, Any] = {"figures": list(verdict.figures), "exercised_episodes": len(verdict.exercised)}
+    if verdict.status is Status.PROVED:
+        return Outcome(name, True, False, figure, verdict.message, details)
+    details.update(verdict.counterexample(mate_path.name) or {})
+    if set(verdict.broken) <= ATTRIBUTABLE:
+        witness = judge(contract, context.simulate_witness(mate_path, key), mate_path, context.body)
+        if beyond_the_body(verdict, witness):
+            return Outcome(name, False, False, None,
+                           f"beyond the body: {verdict.message}; the flee witness (same body, sensors and latency, "
+                           f"backing off whenever it sees the mate) fails too: {witness.message}",
+                           {"beyond_body": True, "design": details, "witness": witness.counterexample(mate_path.name)})
+    return Outcome(name, True, True, figure, verdict.message, details)
 
 
 def check(name: str, context: Context, mate_path: MatePath, key: str = "") -> Outcome:
-    """Check property ``name`` (one of :data:`PROPERTIES`) on ``mate_path``."""
+    """Check property ``name`` (``perception`` or a contract id of the spec) on ``mate_path``."""
     key = key or repr(mate_path.segments)
     trajectory = context.simulate(mate_path, key)
     if name == "perception":
         return _perception(context, trajectory)
-    if name not in ("escape-faster", "follow-slower", "no-collision"):
+    if name not in context.contracts:
         raise ValueError(f"unknown property {name!r}")
-    outcome = _closed_loop(name, context, trajectory, mate_path)
-    if not outcome.failed:
-        return outcome
-    witness = _closed_loop(name, context, context.simulate_witness(mate_path, key), mate_path)
-    if not witness.failed:
-        return outcome
-    return Outcome(name, False, False, None,
-                   f"beyond the body: {outcome.message}; the flee witness (same body, sensors and latency, backing "
-                   f"off whenever it sees the mate) fails too: {witness.message}",
-                   {"beyond_body": True, "design": outcome.details, "witness": witness.details})
+    return _contract(name, context, trajectory, mate_path, key)

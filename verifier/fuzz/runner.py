@@ -10,8 +10,9 @@ at the first failure: the calls Hypothesis makes afterwards are shrinking (count
 
 from __future__ import annotations
 
+import contextlib
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,10 +21,37 @@ from hypothesis import HealthCheck, Phase, Verbosity, given, seed, settings, tar
 from hypothesis.database import DirectoryBasedExampleDatabase
 
 from verifier.fuzz.properties import Context, Outcome, check
-from verifier.fuzz.strategies import Limits, mate_motions, perception_motions
+from verifier.fuzz.strategies import Limits, property_motions
 from verifier.sim.mate import parse_mate
 
-__all__ = ["PropertyResult", "run_property"]
+__all__ = ["PropertyResult", "WEAKLY_TESTED", "run_property", "without_local_constants"]
+
+WEAKLY_TESTED = 0.5
+"""A property exercised by fewer than this share of its examples is flagged as weakly tested."""
+
+
+@contextlib.contextmanager
+def without_local_constants() -> Iterator[None]:
+    """Hypothesis mixes literal constants found in local (non-site-packages) modules into what it
+    draws, so editing any bvverify source -- even a comment-free refactoring that adds a number --
+    would change which motions a seed produces.  While fuzzing, that pool is empty: the same seed
+    gives the same motions across code edits that change no behaviour.  (A private hook of
+    Hypothesis; if it moves, nothing is patched and only that guarantee is lost.)"""
+    try:
+        from hypothesis.internal.conjecture import providers
+    except ImportError:  # pragma: no cover
+        yield
+        return
+    original = getattr(providers, "_get_local_constants", None)
+    if original is None:  # pragma: no cover
+        yield
+        return
+    empty = providers.Constants()
+    providers._get_local_constants = lambda: empty
+    try:
+        yield
+    finally:
+        providers._get_local_constants = original
 
 
 class _Failed(Exception):
@@ -35,6 +63,7 @@ class PropertyResult:
     property: str
     examples: int = 0
     exercised: int = 0
+    passed: int = 0
     beyond_body: int = 0
     """Examples the design fails but the flee witness fails too (:mod:`verifier.fuzz.properties`)."""
     shrink_calls: int = 0
@@ -46,12 +75,15 @@ class PropertyResult:
     first_failure_example: int | None = None
     extra: dict[str, Any] = field(default_factory=dict)
 
+    def weakly_tested(self) -> bool:
+        """Exercised by fewer than :data:`WEAKLY_TESTED` of the examples (a failure ends counting early)."""
+        return self.failure is None and self.exercised < WEAKLY_TESTED * self.examples
+
 
 def run_property(name: str, context: Context, limits: Limits, examples: int, seed_value: int,
                  database: Path | None = None, progress: Callable[[str, int, int], None] | None = None) -> PropertyResult:
     body, stimulus = context.body, context.controller.stimulus
-    strategy = (perception_motions(body, stimulus, context.dt, limits) if name == "perception"
-                else mate_motions(body, limits))
+    strategy = property_motions(name, body, stimulus, context.dt, limits, context.contracts.get(name))
     result = PropertyResult(name)
     state: dict[str, Any] = {"failed": False, "last": None}
 
@@ -64,6 +96,7 @@ def run_property(name: str, context: Context, limits: Limits, examples: int, see
             result.examples += 1
             if outcome.exercised:
                 result.exercised += 1
+                result.passed += 0 if outcome.failed else 1
             elif outcome.details.get("beyond_body"):
                 result.beyond_body += 1
             if progress is not None:
@@ -89,7 +122,8 @@ def run_property(name: str, context: Context, limits: Limits, examples: int, see
         seed(seed_value)(given(strategy)(body_of_test)))
     started = time.perf_counter()
     try:
-        run()
+        with without_local_constants():
+            run()
     except _Failed:
         text = state["last"]
         result.failure = (text, check(name, context, parse_mate(text, f"<{name}>"), key=text))

@@ -65,6 +65,7 @@ def _simulation_figures(vehicle: Any, scratch: Path) -> list[str]:
     if not vehicle.simulations:
         return []
     from verifier.sim.behaviour import DEFAULT_DT, default_body_path
+    from verifier.sim.contracts import samples
     from verifier.sim.mate import load_mate
     from verifier.sim.output import write_figures
     from verifier.sim.run import simulate_closed_loop
@@ -77,7 +78,7 @@ def _simulation_figures(vehicle: Any, scratch: Path) -> list[str]:
         trajectory = simulate_closed_loop(vehicle, body, mate, mate.duration, DEFAULT_DT)
         stem = Path(mate_file).stem
         svg = scratch / f"trajectory-{stem}.svg"
-        write_figures(trajectory, mate, body.axle_length, scratch / f"trajectory-{stem}.png", svg,
+        write_figures(trajectory, mate, samples(trajectory, mate, body.axle_length), scratch / f"trajectory-{stem}.png", svg,
                       title=f"{vehicle.name} and mate '{stem}' (simulated, dt = {DEFAULT_DT:g} s)")
         paths.append(str(svg))
     return paths

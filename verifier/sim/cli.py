@@ -61,10 +61,15 @@ class _Progress:
 
 
 def run_sim(args: argparse.Namespace, out: TextIO) -> int:
-    """Run ``bvverify sim``; print a short summary to ``out``; return the exit code (0)."""
+    """Run ``bvverify sim``; print a short summary and the spec's contract verdicts on this run
+    to ``out``; return the exit code of ``check`` for those verdicts (0 all hold, 1 one is violated,
+    3 none violated but one unknown, e.g. not exercised)."""
     from verifier.cli import UsageError
     from verifier.loader import display_path, load_spec
-    from verifier.sim.behaviour import attributed_claims, default_body_path
+    from verifier.errors import render_diagnostic
+    from verifier.results import CheckReport
+    from verifier.sim.behaviour import contract_obligations, default_body_path
+    from verifier.sim.contracts import samples, tag_warnings
     from verifier.sim.mate import load_mate
     from verifier.sim.output import INSTALL_HINT, write_all
     from verifier.sim.run import Controller, metrics, simulate_closed_loop
@@ -92,8 +97,15 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
     trajectory = simulate_closed_loop(vehicle, body, mate_path, duration, args.dt, progress=progress,
                                       controller=controller)
     seconds = time.perf_counter() - started
+    run_samples = samples(trajectory, mate_path, body.axle_length)
+    verdicts = contract_obligations(vehicle, body, mate_path, trajectory, controller)
     figures = metrics(trajectory, mate_path)
-    written = write_all(trajectory, mate_path, figures, body.axle_length, Path(args.output))
+    closest = min(run_samples, key=lambda s: (s.distance, s.time))
+    figures["min_distance"], figures["time_of_min_distance"] = closest.distance, closest.time
+    figures["contracts"] = [{"id": o.id, "status": o.status.value, "message": o.message} for o in verdicts]
+    written = write_all(trajectory, mate_path, figures, run_samples, Path(args.output))
+    for warning in tag_warnings(mate_path, trajectory, body):
+        sys.stderr.write(render_diagnostic(warning, {}) + "\n")
 
     out.write(f"simulated {vehicle.name} with body {body.file} against mate {mate_path.file}: "
               f"{duration:g} s in {len(trajectory.ticks)} ticks of {args.dt:g} s ({seconds:.2f} s)\n")
@@ -102,15 +114,15 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
     if figures["ambiguous_ticks"] or figures["none_ticks"]:
         out.write(f"  logic ambiguous on {figures['ambiguous_ticks']} ticks, no action on {figures['none_ticks']}: "
                   f"{trajectory.rule}\n")
-    out.write(f"  minimum distance {figures['min_distance']:.3f} m at t = {figures['time_of_min_distance']:g} s; "
-              f"mate never in view on {figures['mate_out_of_view_ticks']} ticks\n")
+    out.write(f"  minimum distance {figures['min_distance']:.3f} m at t = {figures['time_of_min_distance']:g} s "
+              f"(over every sub-step sample); mate never in view on {figures['mate_out_of_view_ticks']} ticks\n")
     for name, phase in figures["phases"].items():
         if not phase["ticks"]:
             continue
         out.write(f"  phase {name}: {phase['ticks']} ticks, mate radial {phase['mean_mate_radial_speed']:+.3f} m/s, "
                   f"vehicle radial {phase['mean_vehicle_radial_speed']:+.3f} m/s, range rate "
                   f"{phase['mean_range_rate']:+.3f} m/s, min distance {phase['min_distance']:.3f} m\n")
-    for obligation in attributed_claims(vehicle, body, mate_path, trajectory, controller):
+    for obligation in verdicts:
         out.write(f"  {obligation.status.value:<8}  {obligation.id}  {obligation.message}\n")
     out.write("wrote " + ", ".join(display_path(path) for path in written) + "\n")
-    return 0
+    return CheckReport(vehicle.file, vehicle.name, tuple(verdicts)).exit_code

@@ -14,12 +14,14 @@ import math
 from pathlib import Path
 from typing import Any
 
-from verifier.sim.mate import MatePath
-from verifier.files import write_atomically
-from verifier.sim.run import AMBIGUOUS, NONE, Trajectory
-from verifier.sim.vehicle import advance
+from collections.abc import Sequence
 
-__all__ = ["CSV_COLUMNS", "csv_text", "metrics_text", "write_all", "write_figures"]
+from verifier.files import write_atomically
+from verifier.sim.contracts import Sample
+from verifier.sim.mate import MatePath
+from verifier.sim.run import AMBIGUOUS, NONE, Trajectory
+
+__all__ = ["CSV_COLUMNS", "SAMPLE_COLUMNS", "csv_text", "metrics_text", "samples_text", "write_all", "write_figures"]
 
 CSV_COLUMNS = ("tick", "time", "x", "y", "heading_deg", "mate_x", "mate_y", "mate_heading_deg", "phase",
                "left", "right", "track", "outputs", "action", "candidates")
@@ -78,19 +80,17 @@ def metrics_text(figures: dict[str, Any]) -> str:
     return json.dumps(_rounded(figures), sort_keys=True, indent=2, ensure_ascii=False) + "\n"
 
 
-def _vehicle_path(trajectory: Trajectory, axle: float, pieces: int = 4) -> tuple[list[float], list[float]]:
-    """The vehicle's path, each tick's exact arc drawn with ``pieces`` chords."""
-    xs: list[float] = []
-    ys: list[float] = []
-    dt = trajectory.dt
-    for tick in trajectory.ticks:
-        for k in range(pieces):
-            x, y, _ = advance(tick.pose, tick.left, tick.right, dt * k / pieces, axle)
-            xs.append(x)
-            ys.append(y)
-    xs.append(trajectory.end_pose[0])
-    ys.append(trajectory.end_pose[1])
-    return xs, ys
+SAMPLE_COLUMNS = ("tick", "step", "time", "x", "y", "heading_deg", "mate_x", "mate_y", "distance")
+
+
+def samples_text(run_samples: Sequence[Sample]) -> str:
+    """``samples.csv``: every sub-step sample (:func:`verifier.sim.contracts.samples`), the
+    points the figures draw and the distances ``clearance`` is judged on."""
+    lines = [",".join(SAMPLE_COLUMNS)]
+    for s in run_samples:
+        lines.append(",".join((str(s.tick), str(s.step), _f(s.time), _f(s.x), _f(s.y), _deg(s.heading),
+                               _f(s.mate_x), _f(s.mate_y), _f(s.distance))))
+    return "\n".join(lines) + "\n"
 
 
 def _arrows(ax: Any, xs: list[float], ys: list[float], colour: str, count: int = 5) -> None:
@@ -124,9 +124,10 @@ def _time_step(duration: float) -> float:
     return duration / 10
 
 
-def write_figures(trajectory: Trajectory, mate_path: MatePath, axle: float, png: Path, svg: Path,
+def write_figures(trajectory: Trajectory, mate_path: MatePath, run_samples: Sequence[Sample], png: Path, svg: Path,
                   title: str | None = None) -> None:
-    """Plot the two paths (vehicle red, mate black) and write them as PNG and SVG."""
+    """Plot the two paths (vehicle red, mate black) through exactly the points of ``samples.csv``
+    (:func:`samples_text`) and write them as PNG and SVG."""
     try:
         import matplotlib
         from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -135,12 +136,11 @@ def write_figures(trajectory: Trajectory, mate_path: MatePath, axle: float, png:
     except ImportError as error:
         raise RuntimeError(INSTALL_HINT) from error
 
-    vx, vy = _vehicle_path(trajectory, axle)
-    steps = max(2, int(math.ceil(trajectory.end_time / 0.05)))
-    times = [trajectory.end_time * k / steps for k in range(steps + 1)]
-    mate_points = mate_path.positions(times)
-    mx = [p[0] for p in mate_points]
-    my = [p[1] for p in mate_points]
+    vx = [s.x for s in run_samples]
+    vy = [s.y for s in run_samples]
+    mx = [s.mate_x for s in run_samples]
+    my = [s.mate_y for s in run_samples]
+    times = [s.time for s in run_samples]
 
     style: Any = {
         "svg.hashsalt": "bvverify",
@@ -164,14 +164,11 @@ def write_figures(trajectory: Trajectory, mate_path: MatePath, axle: float, png:
         ax.plot([vx[-1]], [vy[-1]], "s", mfc="white", mec=VEHICLE_COLOUR, mew=1.3, ms=6, zorder=5)
         # time marks: both agents' positions at the same instants, labelled in seconds
         step = _time_step(trajectory.end_time)
-        per_tick = 4  # chords per tick in _vehicle_path
         marks = [k * step for k in range(1, int(trajectory.end_time / step + 1e-9) + 1)
                  if k * step < trajectory.end_time - 1e-9]
         for t in marks:
-            index = min(len(vx) - 1, int(round(t / trajectory.dt * per_tick)))
-            mate_index = min(len(mx) - 1, int(round(t / trajectory.end_time * steps)))
-            for px, py, colour in ((vx[index], vy[index], VEHICLE_COLOUR), (mx[mate_index], my[mate_index],
-                                                                             MATE_COLOUR)):
+            index = min(range(len(times)), key=lambda i: (abs(times[i] - t), i))
+            for px, py, colour in ((vx[index], vy[index], VEHICLE_COLOUR), (mx[index], my[index], MATE_COLOUR)):
                 ax.plot([px], [py], "o", color=colour, ms=2.8, zorder=5)
                 ax.annotate(f"{t:g}", (px, py), xytext=(4, 3), textcoords="offset points", fontsize=6.5,
                             color=colour, zorder=6)
@@ -206,14 +203,16 @@ def write_figures(trajectory: Trajectory, mate_path: MatePath, axle: float, png:
             write_atomically(path, buffer.getvalue())
 
 
-def write_all(trajectory: Trajectory, mate_path: MatePath, figures: dict[str, Any], axle: float,
+def write_all(trajectory: Trajectory, mate_path: MatePath, figures: dict[str, Any], run_samples: Sequence[Sample],
               directory: Path) -> list[Path]:
-    """Write the four files into ``directory``; return their paths."""
+    """Write the five files into ``directory``; return their paths."""
     csv = directory / "trajectory.csv"
+    sample_csv = directory / "samples.csv"
     png = directory / "trajectory.png"
     svg = directory / "trajectory.svg"
     js = directory / "metrics.json"
     write_atomically(csv, csv_text(trajectory).encode("utf-8"))
+    write_atomically(sample_csv, samples_text(run_samples).encode("utf-8"))
     write_atomically(js, metrics_text(figures).encode("utf-8"))
-    write_figures(trajectory, mate_path, axle, png, svg)
-    return [csv, png, svg, js]
+    write_figures(trajectory, mate_path, run_samples, png, svg)
+    return [csv, sample_csv, png, svg, js]

@@ -1,0 +1,361 @@
+"""Closed-loop contracts: the one evaluation that ``check``, ``sim`` and ``fuzz`` share.
+
+A :class:`verifier.model.Contract` is an assume-guarantee claim about a simulated run
+(spec/SEMANTICS.md, *Closed-loop contracts*).  This module turns one run into its verdict:
+
+1. **Ticks by geometry.**  At tick ``n`` (quantities of :func:`verifier.sim.run.tick_figures`)
+   the mate *approaches* when its own velocity has a component toward the vehicle above the
+   threshold, ``mate_radial_speed < -EPISODE_THRESHOLD * max_speed``, and *retreats* when
+   ``mate_radial_speed > EPISODE_THRESHOLD * max_speed``.  The script's ``phase`` tags play no
+   part; a tag that contradicts the geometry is a warning (:func:`tag_warnings`).
+2. **Episodes.**  A maximal run of consecutive ticks of one kind is an episode of that kind;
+   ``episode run`` makes the whole run one episode.
+3. **Assumptions.**  An episode *exercises* the contract when it meets every assumption:
+   ``ticks >= N``; ``start-in-view`` (the mate is in view at some step of the first tick's
+   window); ``speed LO .. HI`` (the mean of ``|mate_radial_speed|`` over the episode is within
+   ``[LO, HI] * max_speed``).
+4. **Guarantees**, on every exercised episode (means over its ticks):
+   ``escape-faster``: mean vehicle escape speed > mean mate approach speed;
+   ``follow-toward``: mean following speed > 0 (the vehicle moves toward the mate);
+   ``follow-slower``: mean following speed < mean mate retreat speed;
+   ``in-view >= S``: the mate is in view on at least the share ``S`` of the episode's ticks;
+   ``clearance > R``: the vehicle-mate distance at every sub-step sample (:func:`samples`)
+   is above ``R`` metres.
+5. **Verdict** per contract and run: *violated* when some exercised episode breaks a
+   guarantee (the first such episode is the counterexample); *proved* -- evidence on this
+   one run, never a proof over all motions, and every message says so -- when at least one
+   episode is exercised and none breaks a guarantee; *unknown* ("not exercised") when no
+   episode is exercised, with the count of episodes each assumption excluded.
+6. **Beyond the body.**  A violation of ``escape-faster`` or ``clearance`` may ask more of the
+   body than any design can give; when the flee witness (:class:`verifier.sim.run.FleeWitness`)
+   breaks every guarantee the design broke on the same motion, the verdict is *unknown*
+   (beyond the body), never a pass.  ``follow-*`` and ``in-view`` failures are always the
+   design's: the witness does not follow at all.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from verifier.errors import Diagnostic
+from verifier.model import Contract, ContractClause, Vehicle
+from verifier.results import Obligation, Status
+from verifier.sim.mate import MatePath
+from verifier.sim.perception import sample_offsets
+from verifier.sim.run import Trajectory, tick_figures
+from verifier.sim.vehicle import Body, advance
+
+__all__ = ["ATTRIBUTABLE", "EPISODE_THRESHOLD", "Episode", "Sample", "Verdict", "beyond_the_body", "evaluate",
+           "episodes_of", "judge", "margin", "obligations_on", "samples", "tag_warnings"]
+
+EPISODE_THRESHOLD = 0.1
+"""A tick approaches (retreats) when the mate's own radial speed is below (above) minus (plus)
+this share of the body's ``max_speed``."""
+ATTRIBUTABLE = frozenset({"escape-faster", "clearance"})
+"""Guarantees a failure of which may be the body's (checked against the flee witness)."""
+
+
+@dataclass(frozen=True, slots=True)
+class Sample:
+    """The vehicle and the mate at one sub-step of one tick (the vehicle on its exact arc)."""
+
+    tick: int
+    step: int
+    time: float
+    x: float
+    y: float
+    heading: float
+    mate_x: float
+    mate_y: float
+    distance: float
+
+
+def samples(trajectory: Trajectory, mate_path: MatePath, axle: float) -> tuple[Sample, ...]:
+    """Every sub-step of every tick (``window`` per tick, at the window's sampling times), then
+    the end of the run: what ``trajectory.csv`` holds, what the figures draw and what
+    ``clearance`` is judged on."""
+    offsets = sample_offsets(trajectory.dt, trajectory.window)
+    result: list[Sample] = []
+    for n, tick in enumerate(trajectory.ticks):
+        for k, offset in enumerate(offsets):
+            x, y, h = advance(tick.pose, tick.left, tick.right, offset, axle) if offset else tick.pose
+            mx, my, _ = mate_path.pose_at(tick.time + offset)
+            result.append(Sample(n, k, tick.time + offset, x, y, h, mx, my, math.hypot(mx - x, my - y)))
+    x, y, h = trajectory.end_pose
+    mx, my = trajectory.end_mate[0], trajectory.end_mate[1]
+    result.append(Sample(len(trajectory.ticks), 0, trajectory.end_time, x, y, h, mx, my, math.hypot(mx - x, my - y)))
+    return tuple(result)
+
+
+@dataclass(frozen=True, slots=True)
+class Episode:
+    """A maximal run of ticks ``first..last`` of one kind, with its figures."""
+
+    kind: str
+    first: int
+    last: int
+    start: float
+    end: float
+    mean_mate_radial_speed: float
+    """Positive: the mate moves away (retreat speed); negative: toward (minus the approach speed)."""
+    mean_vehicle_radial_speed: float
+    """Positive: the vehicle moves away from the mate (escape speed); negative: toward it
+    (minus the following speed)."""
+    in_view_share: float
+    start_in_view: bool
+    min_distance: float
+    time_of_min_distance: float
+
+    @property
+    def ticks(self) -> int:
+        return self.last - self.first + 1
+
+    def to_json(self) -> dict[str, Any]:
+        return {"kind": self.kind, "from": self.start, "to": self.end, "ticks": self.ticks,
+                "mean_mate_radial_speed": self.mean_mate_radial_speed,
+                "mean_vehicle_radial_speed": self.mean_vehicle_radial_speed,
+                "in_view_share": self.in_view_share, "start_in_view": self.start_in_view,
+                "min_distance": self.min_distance, "time_of_min_distance": self.time_of_min_distance}
+
+
+def _tick_kind(radial: float, threshold: float) -> str | None:
+    if radial < -threshold:
+        return "approach"
+    if radial > threshold:
+        return "retreat"
+    return None
+
+
+def _in_view(trajectory: Trajectory) -> list[bool]:
+    return [any(sector is not None for sector, _ in tick.track) for tick in trajectory.ticks]
+
+
+def episodes_of(kind: str, trajectory: Trajectory, rows: Sequence[dict[str, Any]], body: Body,
+                run_samples: Sequence[Sample]) -> list[Episode]:
+    """The episodes of ``kind`` (``approach``, ``retreat`` or ``run``) of one run."""
+    count = len(trajectory.ticks)
+    if count == 0:
+        return []
+    threshold = EPISODE_THRESHOLD * body.max_speed
+    if kind == "run":
+        spans = [(0, count - 1)]
+    else:
+        spans = []
+        start: int | None = None
+        for n, row in enumerate(rows):
+            here = _tick_kind(row["mate_radial_speed"], threshold) == kind
+            if here and start is None:
+                start = n
+            elif not here and start is not None:
+                spans.append((start, n - 1))
+                start = None
+        if start is not None:
+            spans.append((start, count - 1))
+    seen = _in_view(trajectory)
+    window = trajectory.window
+    result = []
+    for first, last in spans:
+        chosen = rows[first:last + 1]
+        inside = run_samples[first * window:(last + 1) * window] or run_samples[-1:]
+        closest = min(inside, key=lambda s: (s.distance, s.time))
+        result.append(Episode(
+            kind=kind, first=first, last=last, start=chosen[0]["time"], end=chosen[-1]["time"] + trajectory.dt,
+            mean_mate_radial_speed=math.fsum(r["mate_radial_speed"] for r in chosen) / len(chosen),
+            mean_vehicle_radial_speed=math.fsum(r["vehicle_radial_speed"] for r in chosen) / len(chosen),
+            in_view_share=sum(seen[first:last + 1]) / len(chosen), start_in_view=seen[first],
+            min_distance=closest.distance, time_of_min_distance=closest.time))
+    return result
+
+
+def _assumption_holds(clause: ContractClause, episode: Episode, body: Body) -> bool:
+    if clause.name == "ticks":
+        return episode.ticks >= (clause.value or 0)
+    if clause.name == "start-in-view":
+        return episode.start_in_view
+    if clause.name == "speed":
+        speed = abs(episode.mean_mate_radial_speed)
+        low, high = (clause.value or 0.0) * body.max_speed, (clause.high or 0.0) * body.max_speed
+        return low <= speed <= high
+    raise ValueError(f"unknown assumption {clause.name!r}")
+
+
+def _guarantee(clause: ContractClause, episode: Episode) -> tuple[bool, str]:
+    """Whether ``clause`` holds on ``episode``, and the figures that say so, in words."""
+    mate, vehicle = episode.mean_mate_radial_speed, episode.mean_vehicle_radial_speed
+    if clause.name == "escape-faster":
+        approach, escape = -mate, vehicle
+        words = (f"the vehicle escapes at {escape:.3f} m/s" if escape >= 0 else
+                 f"the vehicle moves toward the mate at {-escape:.3f} m/s instead of escaping")
+        return escape > approach, f"the mate approaches at {approach:.3f} m/s, {words}"
+    if clause.name in ("follow-toward", "follow-slower"):
+        retreat, follow = mate, -vehicle
+        words = (f"the vehicle follows at {follow:.3f} m/s" if follow > 0 else
+                 f"the vehicle does not follow: it moves away at {-follow:.3f} m/s" if follow < 0 else
+                 "the vehicle does not follow: it keeps its distance along the line")
+        holds = follow > 0 if clause.name == "follow-toward" else follow < retreat
+        return holds, f"the mate retreats at {retreat:.3f} m/s, {words}"
+    if clause.name == "in-view":
+        return (episode.in_view_share >= (clause.value or 0.0),
+                f"the mate is in view on {episode.in_view_share:.0%} of the {episode.ticks} tick(s)")
+    if clause.name == "clearance":
+        return (episode.min_distance > (clause.value or 0.0),
+                f"the closest approach is {episode.min_distance:.3f} m at t = {episode.time_of_min_distance:g} s")
+    raise ValueError(f"unknown guarantee {clause.name!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class Verdict:
+    """A contract on one run: what was exercised and what broke."""
+
+    contract: Contract
+    status: Status
+    message: str
+    episodes: tuple[Episode, ...]
+    exercised: tuple[Episode, ...]
+    excluded: dict[str, int]
+    """Per assumption (as written): how many episodes it excluded."""
+    failure: Episode | None
+    broken: tuple[str, ...]
+    """The guarantees the first failing episode breaks."""
+    figures: tuple[str, ...]
+    """Per guarantee, its figures on the failing episode, or on the tightest exercised one."""
+
+    def counterexample(self, motion: str) -> dict[str, Any] | None:
+        if self.failure is None:
+            return None
+        return {"motion": motion, "contract": self.contract.id, "guarantees": list(self.broken),
+                "figures": list(self.figures), **self.failure.to_json()}
+
+    def details(self) -> dict[str, Any]:
+        return {"episode_kind": self.contract.episode,
+                "assumptions": [c.text() for c in self.contract.assumptions],
+                "guarantees": [c.text() for c in self.contract.guarantees],
+                "episodes": [{**e.to_json(), "exercised": e in self.exercised} for e in self.episodes],
+                "exercised": len(self.exercised), "excluded_by": dict(self.excluded),
+                "evidence": "simulation"}
+
+
+def _margin(clause: ContractClause, episode: Episode) -> float:
+    """How far ``episode`` is from breaking ``clause`` (smaller is tighter)."""
+    mate, vehicle = episode.mean_mate_radial_speed, episode.mean_vehicle_radial_speed
+    return {"escape-faster": vehicle + mate, "follow-toward": -vehicle, "follow-slower": mate + vehicle,
+            "in-view": episode.in_view_share - (clause.value or 0.0),
+            "clearance": episode.min_distance - (clause.value or 0.0)}[clause.name]
+
+
+def evaluate(contract: Contract, trajectory: Trajectory, rows: Sequence[dict[str, Any]], body: Body,
+             run_samples: Sequence[Sample], motion: str) -> Verdict:
+    """The verdict of ``contract`` on one run (module docstring)."""
+    episodes = episodes_of(contract.episode, trajectory, rows, body, run_samples)
+    excluded: dict[str, int] = {}
+    exercised = []
+    for episode in episodes:
+        failing = [c.text() for c in contract.assumptions if not _assumption_holds(c, episode, body)]
+        for text in failing:
+            excluded[text] = excluded.get(text, 0) + 1
+        if not failing:
+            exercised.append(episode)
+    for episode in exercised:
+        results = [(c, *_guarantee(c, episode)) for c in contract.guarantees]
+        broken = tuple(c.name for c, holds, _ in results if not holds)
+        if broken:
+            figures = tuple(text for c, holds, text in results if not holds)
+            where = f"{episode.kind} episode {episode.start:g}-{episode.end:g} s"
+            message = (f"fails on the simulated motion {motion}: {where}: "
+                       + "; ".join(f"{name}: {text}" for name, text in zip(broken, figures)))
+            return Verdict(contract, Status.VIOLATED, message, tuple(episodes), tuple(exercised), excluded,
+                           episode, broken, figures)
+    if not exercised:
+        reasons = ", ".join(f"{text}: {count}" for text, count in excluded.items()) or "no such episode"
+        message = (f"not exercised on the simulated motion {motion}: none of its {len(episodes)} "
+                   f"{contract.episode} episode(s) meets the assumptions (episodes excluded by {reasons})")
+        return Verdict(contract, Status.UNKNOWN, message, tuple(episodes), (), excluded, None, (), ())
+    tightest = {c.name: min(exercised, key=lambda e: _margin(c, e)) for c in contract.guarantees}
+    figures = tuple(_guarantee(c, tightest[c.name])[1] for c in contract.guarantees)
+    message = (f"holds on the simulated motion {motion} ({len(exercised)} of {len(episodes)} {contract.episode} "
+               f"episode(s) exercised; tightest: {'; '.join(figures)}); evidence on this motion, not a proof")
+    return Verdict(contract, Status.PROVED, message, tuple(episodes), tuple(exercised), excluded, None, (), figures)
+
+
+def margin(verdict: Verdict) -> float | None:
+    """The smallest guarantee margin over the exercised episodes (<= 0: broken), None if none was exercised;
+    fuzzing steers toward small margins with it."""
+    values = [_margin(c, e) for e in verdict.exercised for c in verdict.contract.guarantees]
+    return min(values) if values else None
+
+
+def judge(contract: Contract, trajectory: Trajectory, mate_path: MatePath, body: Body) -> Verdict:
+    """:func:`evaluate` on one run, computing its figures and samples."""
+    rows = tick_figures(trajectory, mate_path)
+    return evaluate(contract, trajectory, rows, body, samples(trajectory, mate_path, body.axle_length), mate_path.name)
+
+
+def beyond_the_body(design: Verdict, witness: Verdict) -> bool:
+    """The design broke only guarantees a body may be unable to meet, and the witness broke them too."""
+    if design.status is not Status.VIOLATED or not set(design.broken) <= ATTRIBUTABLE:
+        return False
+    if witness.status is not Status.VIOLATED:
+        return False
+    witness_broken = {name for e in witness.exercised for c in witness.contract.guarantees
+                      for name in [c.name] if not _guarantee(c, e)[0]}
+    return set(design.broken) <= witness_broken
+
+
+def _obligation(verdict: Verdict, motion: str, witness: Verdict | None) -> Obligation:
+    contract = verdict.contract
+    ident = f"behaviour/{contract.id}/{motion}"
+    details = verdict.details()
+    if witness is not None and beyond_the_body(verdict, witness):
+        message = (f"beyond the body: {verdict.message}; the flee witness (same body, sensors and latency, backing "
+                   f"off whenever it sees the mate) fails too: {witness.message}")
+        details.update(beyond_body=True, design_counterexample=verdict.counterexample(motion),
+                       witness=witness.counterexample(motion))
+        return Obligation(ident, "behaviour", contract.id, Status.UNKNOWN, message, None, contract.span,
+                          contract.requirements, details=details)
+    return Obligation(ident, "behaviour", contract.id, verdict.status, verdict.message,
+                      verdict.counterexample(motion), contract.span, contract.requirements, details=details)
+
+
+WitnessRun = Callable[[], Trajectory]
+
+
+def obligations_on(vehicle: Vehicle, body: Body, mate_path: MatePath, trajectory: Trajectory,
+                   witness_run: WitnessRun | None = None, contracts: Sequence[Contract] | None = None) -> list[Obligation]:
+    """One obligation per contract of ``vehicle`` on one run; ``witness_run`` (called at most once,
+    only when some attributable guarantee is broken) gives the flee witness' run of the same motion."""
+    chosen = vehicle.contracts if contracts is None else contracts
+    motion = mate_path.name
+    rows = tick_figures(trajectory, mate_path)
+    run_samples = samples(trajectory, mate_path, body.axle_length)
+    verdicts = [evaluate(c, trajectory, rows, body, run_samples, motion) for c in chosen]
+    witness: dict[str, Verdict] = {}
+    if witness_run is not None and any(v.status is Status.VIOLATED and set(v.broken) <= ATTRIBUTABLE for v in verdicts):
+        reference = witness_run()
+        reference_rows = tick_figures(reference, mate_path)
+        reference_samples = samples(reference, mate_path, body.axle_length)
+        witness = {c.id: evaluate(c, reference, reference_rows, body, reference_samples, motion) for c in chosen}
+    return [_obligation(v, motion, witness.get(v.contract.id)) for v in verdicts]
+
+
+def tag_warnings(mate_path: MatePath, trajectory: Trajectory, body: Body) -> list[Diagnostic]:
+    """A warning for each script segment tagged ``approach`` or ``retreat`` on whose ticks the geometry
+    says mostly the opposite (the tags are labels; contracts use the geometry)."""
+    rows = tick_figures(trajectory, mate_path)
+    threshold = EPISODE_THRESHOLD * body.max_speed
+    opposite = {"approach": "retreat", "retreat": "approach"}
+    result = []
+    for segment in mate_path.segments:
+        if segment.phase not in opposite:
+            continue
+        kinds = [_tick_kind(r["mate_radial_speed"], threshold) for r in rows if segment.t0 <= r["time"] < segment.t1]
+        against = sum(1 for k in kinds if k == opposite[segment.phase])
+        agree = sum(1 for k in kinds if k == segment.phase)
+        if kinds and against > agree:
+            result.append(Diagnostic(
+                segment.span, f"segment tagged 'phase {segment.phase}', but on {against} of its {len(kinds)} tick(s) the "
+                f"mate {'retreats from' if segment.phase == 'approach' else 'approaches'} the vehicle",
+                ("contracts judge episodes by geometry; the tag is only a label",), severity="warning"))
+    return result
