@@ -113,9 +113,10 @@ behaviour {
     mate approaches (|f_obj|' < |s_veh|')."
   {
     episode approach
-    assume ticks >= 3              # at least three control ticks of approach
+    assume ticks >= 6              # a sustained approach: at least six control ticks
     assume start-in-view           # the vehicle can see the mate when the approach begins
     assume speed 0.3 .. 0.8        # mean approach speed, times the body's max_speed
+    assume settle 1                # judged from the episode's second tick: one tick of latency
     guarantee escape-faster
     exercises RETREAT
   }
@@ -123,9 +124,10 @@ behaviour {
     slowly than it retreats (|f_obj|' > |s_veh|') -- and keeps it in view."
   {
     episode retreat
-    assume ticks >= 4
+    assume ticks >= 8
     assume start-in-view
     assume speed 0.3 .. 0.8
+    assume settle 2                # judged from the third tick: latency, then one speed step
     guarantee follow-toward        # mean following speed > 0: "met by not following" is a violation
     guarantee follow-slower        # mean following speed < mean retreat speed
     guarantee in-view >= 0.6       # the mate in view on at least 60 % of the episode's ticks

@@ -144,6 +144,8 @@ class ContractClause:
             return f"{self.name} {self.value:g} .. {self.high:g}"
         if self.op is not None:
             return f"{self.name} {self.op} {self.value:g}"
+        if self.value is not None:
+            return f"{self.name} {self.value:g}"
         return self.name
 
 

@@ -399,6 +399,9 @@ class _Builder(Transformer[Any, Any]):
     def clause_compare(self, children: list[Token]) -> tuple[str, float, None]:
         return (str(children[0]), self._number(children[1]), None)
 
+    def clause_value(self, children: list[Token]) -> tuple[None, float, None]:
+        return (None, self._number(children[0]), None)
+
     def clause_range(self, children: list[Token]) -> tuple[None, float, float]:
         return (None, self._number(children[0]), self._number(children[1]))
 

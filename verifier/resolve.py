@@ -236,6 +236,7 @@ CONTRACT_ASSUMPTIONS: _Vocabulary = {
     "ticks": ("compare", (">=",), ("approach", "retreat")),
     "start-in-view": ("none", (), ("approach", "retreat")),
     "speed": ("range", (), ("approach", "retreat")),
+    "settle": ("value", (), ("approach", "retreat")),
 }
 CONTRACT_GUARANTEES: _Vocabulary = {
     "escape-faster": ("none", (), ("approach",)),
@@ -244,7 +245,8 @@ CONTRACT_GUARANTEES: _Vocabulary = {
     "in-view": ("compare", (">=",), ("approach", "retreat", "run")),
     "clearance": ("compare", (">",), ("approach", "retreat", "run")),
 }
-_CLAUSE_USAGE = {"compare": "{name} {op} NUMBER", "range": "{name} LOW .. HIGH", "none": "{name}"}
+_CLAUSE_USAGE = {"compare": "{name} {op} NUMBER", "range": "{name} LOW .. HIGH", "value": "{name} NUMBER",
+                 "none": "{name}"}
 
 
 def _resolve_contracts(raw: Sequence[p.ContractDecl],
@@ -291,7 +293,8 @@ def _check_clause(clause: m.ContractClause, vocabulary: _Vocabulary,
         out.error(clause.span, f"{where}: unknown {word} {clause.name!r}", "one of: " + ", ".join(vocabulary))
         return False
     form, ops, episodes = vocabulary[clause.name]
-    given = "range" if clause.high is not None else "compare" if clause.op is not None else "none"
+    given = ("range" if clause.high is not None else "compare" if clause.op is not None
+             else "value" if clause.value is not None else "none")
     usage = _CLAUSE_USAGE[form].format(name=clause.name, op=ops[0] if ops else "")
     if given != form or (form == "compare" and clause.op not in ops):
         out.error(clause.span, f"{where}: {word} {clause.text()!r} is not of the form {usage!r}")
@@ -302,6 +305,9 @@ def _check_clause(clause: m.ContractClause, vocabulary: _Vocabulary,
         return False
     if form == "range" and not (clause.value is not None and clause.high is not None and clause.value <= clause.high):
         out.error(clause.span, f"{where}: {word} {clause.text()!r} has its low end above its high end")
+        return False
+    if clause.name == "settle" and clause.value is not None and clause.value != int(clause.value):
+        out.error(clause.span, f"{where}: settle is a whole number of ticks")
         return False
     if clause.name in ("in-view",) and clause.value is not None and clause.value > 1:
         out.error(clause.span, f"{where}: in-view is a share of the episode's ticks, 0 .. 1")

@@ -4,7 +4,8 @@ Each ``simulate "FILE"`` line of the behaviour block is one closed-loop run (``d
 :data:`DEFAULT_DT`, the script's own duration) of the spec's circuit and logic on the body of
 :func:`default_body_path`; every ``contract`` of the behaviour block is judged on that run by
 :mod:`verifier.sim.contracts` -- the same code ``bvverify sim`` and ``bvverify fuzz`` use.  One
-obligation per contract and motion: ``behaviour/<contract>/<motion>``.
+obligation per contract over all the motions (:func:`verifier.sim.contracts.combine`):
+``behaviour/<contract>``.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from verifier.errors import Diagnostic, SpecError
 from verifier.loader import models_root
 from verifier.model import Vehicle
 from verifier.results import Obligation
-from verifier.sim.contracts import obligations_on, tag_warnings
+from verifier.sim.contracts import combine, obligations_on, tag_warnings
 from verifier.sim.mate import MatePath, load_mate
 from verifier.sim.run import Controller, FleeWitness, Trajectory, simulate_closed_loop
 from verifier.sim.vehicle import Body, load_body
@@ -58,12 +59,14 @@ def check_behaviour(vehicle: Vehicle, mates: Sequence[Path], body: Body | None =
     """Simulate ``vehicle`` against each mate script and judge every contract on each run."""
     body = body or load_body(default_body_path(vehicle))
     controller = Controller(vehicle)
-    obligations: list[Obligation] = []
+    per_contract: dict[str, list[tuple[str, Obligation]]] = {c.id: [] for c in vehicle.contracts}
     warnings: list[Diagnostic] = []
     for mate_file in mates:
         mate_path = load_mate(mate_file)
         seconds = duration or mate_path.duration
         trajectory = simulate_closed_loop(vehicle, body, mate_path, seconds, dt, controller=controller)
-        obligations.extend(contract_obligations(vehicle, body, mate_path, trajectory, controller))
+        for obligation in contract_obligations(vehicle, body, mate_path, trajectory, controller):
+            per_contract[obligation.subject].append((mate_path.name, obligation))
         warnings.extend(tag_warnings(mate_path, trajectory, body))
-    return BehaviourResult(tuple(obligations), tuple(warnings))
+    obligations = tuple(combine(c, per_contract[c.id]) for c in vehicle.contracts)
+    return BehaviourResult(obligations, tuple(warnings))

@@ -13,7 +13,9 @@ A :class:`verifier.model.Contract` is an assume-guarantee claim about a simulate
 3. **Assumptions.**  An episode *exercises* the contract when it meets every assumption:
    ``ticks >= N``; ``start-in-view`` (the mate is in view at some step of the first tick's
    window); ``speed LO .. HI`` (the mean of ``|mate_radial_speed|`` over the episode is within
-   ``[LO, HI] * max_speed``).
+   ``[LO, HI] * max_speed``); ``settle N`` (the episode is longer than ``N`` ticks, and its
+   guarantees are judged on its ticks after the first ``N``: the vehicle's reaction time, one
+   tick of latency and one of acceleration for ``N = 2``).
 4. **Guarantees**, on every exercised episode (means over its ticks):
    ``escape-faster``: mean vehicle escape speed > mean mate approach speed;
    ``follow-toward``: mean following speed > 0 (the vehicle moves toward the mate);
@@ -49,7 +51,7 @@ from verifier.sim.run import Trajectory, tick_figures
 from verifier.sim.vehicle import Body, advance
 
 __all__ = ["ATTRIBUTABLE", "EPISODE_THRESHOLD", "Episode", "Sample", "Verdict", "beyond_the_body", "evaluate",
-           "episodes_of", "judge", "margin", "obligations_on", "samples", "tag_warnings"]
+           "combine", "episodes_of", "judge", "margin", "obligations_on", "samples", "tag_warnings"]
 
 EPISODE_THRESHOLD = 0.1
 """A tick approaches (retreats) when the mate's own radial speed is below (above) minus (plus)
@@ -133,41 +135,55 @@ def _in_view(trajectory: Trajectory) -> list[bool]:
     return [any(sector is not None for sector, _ in tick.track) for tick in trajectory.ticks]
 
 
+def _spans(kind: str, rows: Sequence[dict[str, Any]], threshold: float) -> list[tuple[int, int]]:
+    """Maximal runs ``(first, last)`` of ticks of ``kind`` (the whole run for ``run``)."""
+    if kind == "run":
+        return [(0, len(rows) - 1)] if rows else []
+    spans = []
+    start: int | None = None
+    for n, row in enumerate(rows):
+        here = _tick_kind(row["mate_radial_speed"], threshold) == kind
+        if here and start is None:
+            start = n
+        elif not here and start is not None:
+            spans.append((start, n - 1))
+            start = None
+    if start is not None:
+        spans.append((start, len(rows) - 1))
+    return spans
+
+
+def _episode(kind: str, first: int, last: int, trajectory: Trajectory, rows: Sequence[dict[str, Any]],
+             seen: Sequence[bool], run_samples: Sequence[Sample]) -> Episode:
+    chosen = rows[first:last + 1]
+    window = trajectory.window
+    inside = run_samples[first * window:(last + 1) * window] or run_samples[-1:]
+    closest = min(inside, key=lambda s: (s.distance, s.time))
+    return Episode(
+        kind=kind, first=first, last=last, start=chosen[0]["time"], end=chosen[-1]["time"] + trajectory.dt,
+        mean_mate_radial_speed=math.fsum(r["mate_radial_speed"] for r in chosen) / len(chosen),
+        mean_vehicle_radial_speed=math.fsum(r["vehicle_radial_speed"] for r in chosen) / len(chosen),
+        in_view_share=sum(seen[first:last + 1]) / len(chosen), start_in_view=seen[first],
+        min_distance=closest.distance, time_of_min_distance=closest.time)
+
+
 def episodes_of(kind: str, trajectory: Trajectory, rows: Sequence[dict[str, Any]], body: Body,
                 run_samples: Sequence[Sample]) -> list[Episode]:
     """The episodes of ``kind`` (``approach``, ``retreat`` or ``run``) of one run."""
-    count = len(trajectory.ticks)
-    if count == 0:
-        return []
-    threshold = EPISODE_THRESHOLD * body.max_speed
-    if kind == "run":
-        spans = [(0, count - 1)]
-    else:
-        spans = []
-        start: int | None = None
-        for n, row in enumerate(rows):
-            here = _tick_kind(row["mate_radial_speed"], threshold) == kind
-            if here and start is None:
-                start = n
-            elif not here and start is not None:
-                spans.append((start, n - 1))
-                start = None
-        if start is not None:
-            spans.append((start, count - 1))
     seen = _in_view(trajectory)
-    window = trajectory.window
-    result = []
-    for first, last in spans:
-        chosen = rows[first:last + 1]
-        inside = run_samples[first * window:(last + 1) * window] or run_samples[-1:]
-        closest = min(inside, key=lambda s: (s.distance, s.time))
-        result.append(Episode(
-            kind=kind, first=first, last=last, start=chosen[0]["time"], end=chosen[-1]["time"] + trajectory.dt,
-            mean_mate_radial_speed=math.fsum(r["mate_radial_speed"] for r in chosen) / len(chosen),
-            mean_vehicle_radial_speed=math.fsum(r["vehicle_radial_speed"] for r in chosen) / len(chosen),
-            in_view_share=sum(seen[first:last + 1]) / len(chosen), start_in_view=seen[first],
-            min_distance=closest.distance, time_of_min_distance=closest.time))
-    return result
+    return [_episode(kind, first, last, trajectory, rows, seen, run_samples)
+            for first, last in _spans(kind, rows, EPISODE_THRESHOLD * body.max_speed)]
+
+
+def settled(episode: Episode, ticks: int, trajectory: Trajectory, rows: Sequence[dict[str, Any]],
+            run_samples: Sequence[Sample]) -> Episode | None:
+    """``episode`` without its first ``ticks`` ticks (the vehicle's reaction time), or None if nothing is left."""
+    if ticks <= 0:
+        return episode
+    if episode.first + ticks > episode.last:
+        return None
+    return _episode(episode.kind, episode.first + ticks, episode.last, trajectory, rows, _in_view(trajectory),
+                    run_samples)
 
 
 def _assumption_holds(clause: ContractClause, episode: Episode, body: Body) -> bool:
@@ -175,6 +191,8 @@ def _assumption_holds(clause: ContractClause, episode: Episode, body: Body) -> b
         return episode.ticks >= (clause.value or 0)
     if clause.name == "start-in-view":
         return episode.start_in_view
+    if clause.name == "settle":
+        return episode.ticks > (clause.value or 0)
     if clause.name == "speed":
         speed = abs(episode.mean_mate_radial_speed)
         low, high = (clause.value or 0.0) * body.max_speed, (clause.high or 0.0) * body.max_speed
@@ -215,6 +233,8 @@ class Verdict:
     message: str
     episodes: tuple[Episode, ...]
     exercised: tuple[Episode, ...]
+    """The parts of the episodes that meet every assumption on which the guarantees were judged
+    (each exercised episode without its first ``settle`` ticks)."""
     excluded: dict[str, int]
     """Per assumption (as written): how many episodes it excluded."""
     failure: Episode | None
@@ -233,7 +253,8 @@ class Verdict:
         return {"episode_kind": self.contract.episode,
                 "assumptions": [c.text() for c in self.contract.assumptions],
                 "guarantees": [c.text() for c in self.contract.guarantees],
-                "episodes": [{**e.to_json(), "exercised": e in self.exercised} for e in self.episodes],
+                "episodes": [{**e.to_json(), "exercised": any(e.first <= x.first <= e.last for x in self.exercised)}
+                             for e in self.episodes],
                 "exercised": len(self.exercised), "excluded_by": dict(self.excluded),
                 "evidence": "simulation"}
 
@@ -258,6 +279,13 @@ def evaluate(contract: Contract, trajectory: Trajectory, rows: Sequence[dict[str
             excluded[text] = excluded.get(text, 0) + 1
         if not failing:
             exercised.append(episode)
+    settle = int((contract.clause("settle") or ContractClause("settle", value=0.0)).value or 0)
+    judged = []
+    for episode in exercised:
+        part = settled(episode, settle, trajectory, rows, run_samples)
+        if part is not None:
+            judged.append(part)
+    exercised = judged
     for episode in exercised:
         results = [(c, *_guarantee(c, episode)) for c in contract.guarantees]
         broken = tuple(c.name for c, holds, _ in results if not holds)
@@ -306,7 +334,7 @@ def beyond_the_body(design: Verdict, witness: Verdict) -> bool:
 
 def _obligation(verdict: Verdict, motion: str, witness: Verdict | None) -> Obligation:
     contract = verdict.contract
-    ident = f"behaviour/{contract.id}/{motion}"
+    ident = f"behaviour/{contract.id}"
     details = verdict.details()
     if witness is not None and beyond_the_body(verdict, witness):
         message = (f"beyond the body: {verdict.message}; the flee witness (same body, sensors and latency, backing "
@@ -359,3 +387,43 @@ def tag_warnings(mate_path: MatePath, trajectory: Trajectory, body: Body) -> lis
                 f"mate {'retreats from' if segment.phase == 'approach' else 'approaches'} the vehicle",
                 ("contracts judge episodes by geometry; the tag is only a label",), severity="warning"))
     return result
+
+
+def combine(contract: Contract, per_motion: Sequence[tuple[str, Obligation]]) -> Obligation:
+    """One obligation for ``contract`` over all simulated motions (``(motion, its obligation on that run)``):
+    violated if it fails on some motion (the first is the counterexample); proved if it holds on every motion
+    that exercises it and some motion does; otherwise unknown (beyond the body, or not exercised at all).
+    The message names every motion and what it showed; ``details["motions"]`` has each motion's verdict."""
+    ident = f"behaviour/{contract.id}"
+    parts = {"motions": [{"motion": motion, "status": o.status.value, "message": o.message,
+                          "beyond_body": bool((o.details or {}).get("beyond_body")), **(o.details or {})}
+                         for motion, o in per_motion],
+             "evidence": "simulation"}
+    violated = [(motion, o) for motion, o in per_motion if o.status is Status.VIOLATED]
+    proved = [motion for motion, o in per_motion if o.status is Status.PROVED]
+    beyond = [motion for motion, o in per_motion if (o.details or {}).get("beyond_body")]
+    idle = [motion for motion, o in per_motion if o.status is Status.UNKNOWN and motion not in beyond]
+    tail = "".join((f"; holds on {', '.join(proved)}" if proved else "",
+                    f"; beyond the body on {', '.join(beyond)}" if beyond else "",
+                    f"; not exercised on {', '.join(idle)}" if idle else ""))
+    if violated:
+        motion, first = violated[0]
+        others = [m for m, _ in violated[1:]]
+        message = first.message + (f"; fails also on {', '.join(others)}" if others else "") + tail
+        return Obligation(ident, "behaviour", contract.id, Status.VIOLATED, message, first.counterexample,
+                          contract.span, contract.requirements, details=parts)
+    if proved:
+        count = len(per_motion)
+        message = (f"holds on {len(proved)} of {count} simulated motion(s) ({', '.join(proved)})"
+                   + "".join((f"; beyond the body on {', '.join(beyond)}" if beyond else "",
+                              f"; not exercised on {', '.join(idle)}" if idle else ""))
+                   + "; evidence on these motions, not a proof over all motions")
+        if len(proved) == 1:
+            only = next(o for m, o in per_motion if m == proved[0])
+            message += f" ({only.message.split(' (', 1)[1].rsplit(')', 1)[0]})" if " (" in only.message else ""
+        return Obligation(ident, "behaviour", contract.id, Status.PROVED, message, None, contract.span,
+                          contract.requirements, details=parts)
+    reasons = "; ".join(f"{motion}: {o.message}" for motion, o in per_motion) or "no simulated motion"
+    return Obligation(ident, "behaviour", contract.id, Status.UNKNOWN,
+                      f"not shown on any simulated motion, never a pass: {reasons}", None, contract.span,
+                      contract.requirements, details=parts)

@@ -7,7 +7,10 @@ Per control tick ``n`` (``t_n = n dt``; ``W = stimulus.window``):
 2. meanwhile the circuit's window is sampled: the mate at ``t_n + (k-1) dt/W``,
    ``k = 1..W``, seen from the pose at ``t_n`` (:mod:`verifier.sim.perception`), gives a
    track -> :func:`verifier.stimulus.sensor_inputs` -> :func:`verifier.semantics.simulate`
-   -> :func:`verifier.semantics.output_values` -> :func:`verifier.logic.select`;
+   -> :func:`verifier.semantics.output_values` -> :func:`verifier.logic.select`.  A body with
+   ``window_steps = ticks`` reads the mate once per tick instead, at ``t_n`` from the pose at
+   ``t_n``, and the window is the last ``W`` readings (out of view before the start): the
+   circuit still runs one window from rest per tick, over the last ``W`` ticks;
 3. at the end of the tick the selected wheel action sets the speeds of tick ``n + 1``
    (one tick of latency: the controller is causal).
 
@@ -163,7 +166,8 @@ def simulate_closed_loop(vehicle_spec: Vehicle, body: Body, mate_path: MatePath,
     perception = make_perception(body, controller.stimulus)
     window = perception.window
     count = max(1, math.ceil(duration / dt - 1e-9))
-    offsets = sample_offsets(dt, window)
+    by_ticks = body.window_steps == "ticks"
+    offsets = (0.0,) if by_ticks else sample_offsets(dt, window)
     times = [n * dt + offset for n in range(count) for offset in offsets]
     samples, phases = mate_path.samples(times)
     points = [(x, y) for x, y, _ in samples]
@@ -173,10 +177,16 @@ def simulate_closed_loop(vehicle_spec: Vehicle, body: Body, mate_path: MatePath,
     axle = body.axle_length
     ticks: list[Tick] = []
     append = ticks.append
+    history: tuple[Position, ...] = ((None, 0),) * window  # window_steps = ticks: nothing seen before the start
+    per_tick = len(offsets)
     for n in range(count):
         t = n * dt
-        base = n * window
-        track = tuple(perceive(perception, pose, x, y) for x, y in points[base:base + window])
+        base = n * per_tick
+        if by_ticks:
+            history = (*history[1:], perceive(perception, pose, *points[base]))
+            track = history
+        else:
+            track = tuple(perceive(perception, pose, x, y) for x, y in points[base:base + window])
         decision = decide(track)
         append(Tick(t, pose, samples[base], left, right, phases[base], track, decision.outputs,
                     decision.action, decision.candidates))

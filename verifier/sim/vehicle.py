@@ -14,8 +14,8 @@ Actuation.  A wheel action ``(L+,R-)`` changes each wheel speed by ``+speed_step
 ``-speed_step`` and clips it to ``[-max_speed, max_speed]`` (reversing is allowed).
 
 File format (``models/vehicles/*.vehicle``): one ``key = value`` per line, ``#``
-starts a comment, blank lines are ignored.  Every key of :data:`KEYS` is required,
-none may repeat, no other key is accepted; errors are located
+starts a comment, blank lines are ignored.  Every key of :data:`KEYS` is required, the
+keys of :data:`OPTIONAL_KEYS` may be given, none may repeat, no other key is accepted; errors are located
 (``file:line:col: error: ...``) and raised together as one :class:`SpecError`.
 """
 
@@ -54,6 +54,10 @@ KEYS: dict[str, str] = {
     "field_of_view": "degrees, in (0, 360]",
     "proximity_radii": "m, increasing positive numbers, near to far",
 }
+OPTIONAL_KEYS: dict[str, str] = {
+    "window_steps": "substeps (default) or ticks: what the circuit's window of W steps samples",
+}
+WINDOW_STEPS = ("substeps", "ticks")
 
 
 @dataclass(frozen=True, slots=True)
@@ -72,6 +76,10 @@ class Body:
     """Near to far: ``d <= radii[0]`` is the top level, ``d > radii[-1]`` is out of view."""
     file: str = ""
     radii_span: Span | None = None
+    window_steps: str = "substeps"
+    """``substeps``: the window is W sub-steps of the current tick, seen from the pose at its start;
+    ``ticks``: the window is the readings of the last W ticks, each taken at its tick's start
+    (:mod:`verifier.sim.perception`)."""
 
 
 def advance(pose: Pose, left: float, right: float, dt: float, axle: float) -> Pose:
@@ -140,9 +148,9 @@ def parse_body(text: str, shown: str) -> Body:
         if not key:
             diagnostics.append(Diagnostic(key_span, "missing key before '='"))
             continue
-        if key not in KEYS:
+        if key not in KEYS and key not in OPTIONAL_KEYS:
             diagnostics.append(Diagnostic(key_span, f"unknown key {key!r}",
-                                          (f"known keys: {', '.join(KEYS)}",)))
+                                          (f"known keys: {', '.join([*KEYS, *OPTIONAL_KEYS])}",)))
             continue
         if key in values:
             diagnostics.append(Diagnostic(key_span, f"duplicate key {key!r}",
@@ -160,7 +168,7 @@ def parse_body(text: str, shown: str) -> Body:
 
     numbers: dict[str, float] = {}
     for key, (value, _key_span, span) in values.items():
-        if key == "proximity_radii":
+        if key in ("proximity_radii", *OPTIONAL_KEYS):
             continue
         number = _number(value, span, diagnostics)
         if number is not None:
@@ -179,6 +187,10 @@ def parse_body(text: str, shown: str) -> Body:
     if "field_of_view" in numbers and not 0 < numbers["field_of_view"] <= 360:
         diagnostics.append(Diagnostic(values["field_of_view"][2], "field_of_view must be in (0, 360] degrees"))
 
+    window_steps = values["window_steps"][0] if "window_steps" in values else "substeps"
+    if window_steps not in WINDOW_STEPS:
+        diagnostics.append(Diagnostic(values["window_steps"][2], f"window_steps must be one of "
+                                      f"{', '.join(WINDOW_STEPS)}, got {window_steps!r}"))
     radii: list[float] = []
     radii_span: Span | None = None
     if "proximity_radii" in values:
@@ -214,6 +226,7 @@ def parse_body(text: str, shown: str) -> Body:
         proximity_radii=tuple(radii),
         file=shown,
         radii_span=radii_span,
+        window_steps=window_steps,
     )
 
 
