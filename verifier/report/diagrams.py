@@ -66,9 +66,29 @@ _PROLOG = re.compile(r"<\?xml.*?\?>|<!DOCTYPE.*?>|<!--.*?-->", re.S)
 _ID = re.compile(r'\bid="([^"]*)"')
 
 
+# the ways an SVG refers to one of its own ids: href="#x" / xlink:href="#x" (<use>, glyphs of
+# matplotlib's text), url(#x) in attributes and style (clip paths, markers, gradients)
+_REFERENCE = re.compile(r'(?P<attr>\b(?:xlink:)?href=")#(?P<href>[^"]*)"|url\(\s*#(?P<url>[^)\s]*)\s*\)')
+
+
 def clean_svg(svg: str, prefix: str) -> str:
-    """The ``<svg>`` element alone: no prolog, doctype or comments; every id prefixed."""
+    """The ``<svg>`` element alone: no prolog, doctype or comments; every id prefixed.
+
+    Every reference to an id of the same SVG is prefixed too, so that several figures share one
+    page without their ids colliding and without a reference dangling (matplotlib draws text as
+    ``<use xlink:href="#glyph">``: a dangling reference is a figure without its text).
+    """
     body = _PROLOG.sub("", svg).strip()
+    defined = set(_ID.findall(body))
+
+    def reference(match: re.Match[str]) -> str:
+        if match.group("attr") is not None:
+            target = match.group("href")
+            return f'{match.group("attr")}#{prefix}-{target}"' if target in defined else match.group(0)
+        target = match.group("url")
+        return f"url(#{prefix}-{target})" if target in defined else match.group(0)
+
+    body = _REFERENCE.sub(reference, body)
     body = _ID.sub(lambda match: f'id="{prefix}-{match.group(1)}"', body)
     body = re.sub(r"\n\s*\n", "\n", body)
     return body
