@@ -26,7 +26,8 @@ exit codes:
   0  every obligation proved
   1  some obligation violated (synth: no circuit exists within the limits)
   2  the spec or the command line is wrong (errors as file:line:col: error: ...)
-  3  nothing violated, but some obligation is unknown (a solver limit was reached)
+  3  nothing violated, but some obligation is unknown (a solver limit was reached, or a
+     simulated motion never exercised a behaviour claim)
 
 --json prints one document: {"spec", "vehicle", "summary": {"proved", "violated", "unknown"},
 "exit_code", "obligations": [{"id", "kind", "subject", "status", "message", "counterexample",

@@ -9,9 +9,60 @@ from verifier.results import CheckReport, Obligation, Status
 LABEL = {Status.PROVED: "proved", Status.VIOLATED: "VIOLATED", Status.UNKNOWN: "UNKNOWN"}
 
 
+def render_behaviour_counterexample(cex: dict[str, Any], indent: str = "") -> list[str]:
+    """A failed closed-loop claim in words: which episode, what the mate did, what the vehicle did instead.
+
+    The speeds are read along the vehicle-mate line: a negative escape speed is a vehicle driving
+    toward the mate, a negative following speed a vehicle backing away from it.
+    """
+    lines = [f"{indent}claim: {cex['claim']}"]
+    where = f"{indent}motion {cex['motion']}"
+    if "from" in cex and "to" in cex:
+        where += f", episode {cex['from']:g}-{cex['to']:g} s"
+    if "ticks" in cex:
+        where += f" ({cex.get('ticks_failing', '?')} of {cex['ticks']} ticks fail"
+        where += f", the first at t = {cex['time']:g} s)" if "time" in cex else ")"
+    lines.append(where)
+    if "mean_vehicle_escape_speed" in cex:
+        mate, vehicle = cex.get("mean_mate_approach_speed", 0.0), cex["mean_vehicle_escape_speed"]
+        said = f"{indent}the mate approaches at {mate:.3f} m/s; "
+        if vehicle < 0:
+            said += (f"the vehicle, instead of escaping, drives toward the mate at {-vehicle:.3f} m/s "
+                     f"(escape speed {vehicle:.3f} m/s)")
+        else:
+            said += f"the vehicle backs off at only {vehicle:.3f} m/s, not faster than the mate approaches"
+        lines.append(said)
+    elif "mean_vehicle_follow_speed" in cex:
+        mate, vehicle = cex.get("mean_mate_retreat_speed", 0.0), cex["mean_vehicle_follow_speed"]
+        lines.append(f"{indent}the mate retreats at {mate:.3f} m/s; the vehicle follows at {vehicle:.3f} m/s, "
+                     "not more slowly than the mate retreats")
+    if "mean_range_rate" in cex:
+        rate = cex["mean_range_rate"]
+        trend = f"shrinks at {-rate:.3f} m/s" if rate < 0 else f"grows at only {rate:.3f} m/s"
+        closest = f"; closest {cex['min_distance']:.2f} m" if "min_distance" in cex else ""
+        lines.append(f"{indent}on average the distance between them {trend}{closest}")
+    if cex.get("ambiguous_ticks"):
+        lines.append(f"{indent}the logic selected several actions or none on {cex['ambiguous_ticks']} tick(s)")
+    return lines
+
+
+def unknown_note(o: Obligation) -> str:
+    """Why an ``unknown`` has no verdict, in a sentence for the reports (the message has the details)."""
+    if o.kind == "behaviour":
+        if o.message.startswith("not exercised"):
+            return "No verdict: the simulated motion never exercised the claim; this is not a pass."
+        if o.message.startswith("beyond the body"):
+            return ("No verdict: the reference controller fails on this motion too, so the body cannot meet the "
+                    "claim here; this is not a pass.")
+        return "No verdict from the simulation; this is not a pass."
+    return "No verdict (a solver limit was reached); this is not a pass."
+
+
 def render_counterexample(cex: dict[str, Any], indent: str = "      ") -> list[str]:
-    """A step-by-step table of a run: mate, sensor inputs, spikes and potentials."""
+    """A step-by-step table of a run: mate, sensor inputs, spikes and potentials (a closed-loop failure in words)."""
     lines: list[str] = []
+    if "claim" in cex and "motion" in cex:
+        return render_behaviour_counterexample(cex, indent)
     if "collisions" in cex:
         for c in cex["collisions"]:
             lines.append(f"{indent}{c['scenarios'][0]} vs {c['scenarios'][1]}: outputs {c['outputs']}; "

@@ -5,6 +5,7 @@ from __future__ import annotations
 from html import escape
 from typing import Any
 
+from verifier.render_text import unknown_note
 from verifier.report.data import skipped
 from verifier.results import CheckReport, Status
 
@@ -234,6 +235,11 @@ def truth_html(tt: dict[str, Any]) -> str:
 
 def counterexample_html(cex: dict[str, Any], max_neurons: int) -> str:
     out = []
+    if "claim" in cex and "motion" in cex:
+        from verifier.render_text import render_behaviour_counterexample
+
+        items = "".join(f"<li>{e(line)}</li>" for line in render_behaviour_counterexample(cex))
+        return f'<ul class="tight">{items}</ul>'
     if "collisions" in cex:
         out.append("<ul class=\"tight\">")
         for c in cex["collisions"]:
@@ -305,7 +311,7 @@ def obligations_html(report: CheckReport, max_neurons: int) -> str:
         if o.counterexample:
             out.append("<p>Counterexample:</p>" + counterexample_html(o.counterexample, max_neurons))
         elif o.status is Status.UNKNOWN:
-            out.append("<p>No verdict (a solver limit was reached); this is not a pass.</p>")
+            out.append(f"<p>{e(unknown_note(o))}</p>")
     return "\n".join(out)
 
 
@@ -343,7 +349,8 @@ def render_html(report: CheckReport, data: dict[str, Any], svgs: dict[str, str |
              f"<style>{CSS}</style>", "</head>", "<body>", "<header>", f"<h1>{e(title)}</h1>",
              f"<p class=\"muted\">Spec <code>{e(report.spec)}</code>; reproduce with <code>bvverify report "
              f"{e(report.spec)}</code>. Verdicts: proved (the negation is unsat), violated (with a counterexample), "
-             f"unknown (a solver limit; never a pass).</p>", f"<nav><ol>{toc}</ol></nav>", "</header>", "<main>"]
+             f"unknown (a solver limit reached, or a claim the simulated motion never exercised; never a pass).</p>",
+             f"<nav><ol>{toc}</ol></nav>", "</header>", "<main>"]
 
     def section(key: str, body: str) -> None:
         parts.append(f'<section id="{key}">\n<h2>{e(dict(SECTIONS)[key])}</h2>\n{body}\n</section>')

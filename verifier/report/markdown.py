@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from verifier.render_text import render_counterexample
+from verifier.render_text import render_counterexample, unknown_note
 from verifier.report.data import skipped
 from verifier.results import CheckReport, Status
 
@@ -50,7 +50,8 @@ def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, 
     n = s["counts"]
     out = [f"# bvverify report: {report.vehicle}", "",
            f"Spec `{report.spec}`; reproduce with `bvverify report {report.spec}`. Verdicts: proved (the negation is "
-           "unsat), violated (with a counterexample), unknown (a solver limit; never a pass).", "",
+           "unsat), violated (with a counterexample), unknown (a solver limit reached, or a claim the simulated "
+           "motion never exercised; never a pass).", "",
            "## Summary", "",
            f"**{s['verdict'].capitalize()}.** {n['proved']} proved, {n['violated']} violated, {n['unknown']} unknown "
            f"of {s['total']} obligations (exit code {s['exit_code']}).", ""]
@@ -187,7 +188,7 @@ def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, 
                 if lines:
                     out += ["```text"] + lines + ["```", ""]
         elif o.status is Status.UNKNOWN:
-            out += ["No verdict (a solver limit was reached); this is not a pass.", ""]
+            out += [unknown_note(o), ""]
 
     out += ["## Provenance notes", ""]
     out += [f"- **{x['id']}** (`{x['location']}`): {c(x['text'])}" for x in data["notes"]] or ["The spec has no notes."]
