@@ -173,7 +173,9 @@ def test_sarif_validates_against_the_schema_subset(checked: dict, tmp_path: Path
         assert run["tool"]["driver"]["name"] == "bvverify"
         rule_ids = [r["id"] for r in run["tool"]["driver"]["rules"]]
         failing = [r for r in run["results"] if r["kind"] == "fail"]
-        assert len(failing) == report.count(Status.VIOLATED) + report.count(Status.UNKNOWN)
+        assert len(failing) == report.count(Status.VIOLATED)
+        assert len([r for r in run["results"] if r["kind"] == "open"]) == report.count(Status.UNKNOWN)
+        assert not [r for r in run["results"] if r["kind"] != "fail" and r["level"] != "none"]  # SARIF 3.27.10
         for result in run["results"]:  # bvverify's own profile, stricter than the schema
             assert rule_ids[result["ruleIndex"]] == result["ruleId"]
             physical = result["locations"][0]["physicalLocation"]
@@ -224,7 +226,8 @@ def test_unknown_is_never_a_pass_in_ci_formats(checked: dict, tmp_path: Path) ->
     case = ET.parse(tmp_path / "j.xml").getroot().find("testsuite/testcase")
     assert case is not None and case.find("error") is not None
     result = sarif(report, vehicle)["runs"][0]["results"][0]
-    assert result["kind"] == "fail" and result["level"] == "warning"
+    assert result["kind"] == "open" and result["level"] == "none"  # SARIF: "could not determine"; never "pass"
+    assert result["properties"]["status"] == "unknown"
 
 
 def test_a_failure_while_rendering_leaves_the_old_report_intact(in_repo: Path, tmp_path: Path,

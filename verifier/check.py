@@ -31,4 +31,7 @@ def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str
         for mate_file, span in vehicle.simulations:
             for o in check_behaviour(vehicle, [Path(mate_file)]):
                 obligations.append(o if o.span is not None else dataclasses.replace(o, span=span))
-    return CheckReport(vehicle.file, vehicle.name, tuple(obligations), time.perf_counter() - started)
+    from verifier.provenance import provenance_of
+
+    return CheckReport(vehicle.file, vehicle.name, tuple(obligations), time.perf_counter() - started,
+                       provenance_of(vehicle))

@@ -31,7 +31,9 @@ exit codes:
 
 --json prints one document: {"spec", "vehicle", "summary": {"proved", "violated", "unknown"},
 "exit_code", "obligations": [{"id", "kind", "subject", "status", "message", "counterexample",
-"location", "requirements", "details"}]}.
+"location", "requirements", "details"}], "provenance": {"tool", "version", "z3", "spec": {"path",
+"sha256"}, "models": [{"path", "role", "sha256"}]}}.  The provenance has no date: the same inputs
+give the same bytes.
 """
 
 

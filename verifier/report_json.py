@@ -29,6 +29,8 @@ def report_json(report: CheckReport) -> dict[str, Any]:
         "summary": {s.value: report.count(s) for s in (Status.PROVED, Status.VIOLATED, Status.UNKNOWN)},
         "exit_code": report.exit_code,
         "obligations": [obligation_json(o) for o in report.obligations],
+        # tool and z3 versions, sha256 of the spec and of every model file (no date: byte-identical output)
+        "provenance": report.provenance.to_json() if report.provenance is not None else None,
     }
 
 

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from verifier.model import Span
+from verifier.provenance import Provenance
 
 
 class Status(enum.Enum):
@@ -41,10 +42,13 @@ KIND_ORDER = ("trace", "table", "action", "perception", "situation", "determinis
 
 @dataclass(frozen=True, slots=True)
 class CheckReport:
+    """Every obligation's verdict for one spec; ``provenance`` says what they were computed from."""
+
     spec: str
     vehicle: str
     obligations: tuple[Obligation, ...]
     seconds: float = field(default=0.0, compare=False)
+    provenance: Provenance | None = field(default=None, compare=False)
 
     def count(self, status: Status) -> int:
         return sum(1 for o in self.obligations if o.status is status)

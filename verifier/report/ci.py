@@ -2,10 +2,17 @@
 
 JUnit XML: one ``<testsuite>`` (inside ``<testsuites>``), one ``<testcase>`` per obligation;
 a violated obligation has a ``<failure>``, an unknown one an ``<error>`` (so a CI never counts
-it as a pass).  SARIF 2.1.0: one run, tool driver ``bvverify`` with one rule per obligation
-kind, one result per obligation: ``kind: fail`` (level ``error``) for violated, ``kind: fail``
-(level ``warning``) for unknown, ``kind: pass`` (level ``none``) for proved, each located at the
-obligation's span.  Both are deterministic (no timestamps, no durations) and written atomically.
+it as a pass).  The suite's ``<properties>`` carry the provenance (bvverify and z3 versions,
+sha256 of the spec and of every model file).  SARIF 2.1.0: one run, tool driver ``bvverify``
+(z3 as an extension) with one rule per obligation kind, one result per obligation: ``kind: fail``
+(level ``error``) for violated, ``kind: open`` (level ``none``, as SARIF requires for a kind other
+than ``fail``) for unknown -- "could not determine", never a pass --, ``kind: pass`` (level
+``none``) for proved, each located at the obligation's span; ``artifacts`` hash every input file
+and ``invocations`` record the exit code and the provenance.
+
+Both are deterministic and written atomically: no timestamps, and no measured durations -- every
+``time`` attribute of the JUnit file is ``"0"`` (CI readers expect the attribute; a measured
+duration would make two runs on the same input differ).
 """
 
 from __future__ import annotations
@@ -36,6 +43,20 @@ RULES = {
 }
 
 
+def rule_name(title: str) -> str:
+    """A SARIF rule name in PascalCase: ``Published table`` -> ``PublishedTable``."""
+    return "".join(word[:1].upper() + word[1:] for word in title.replace("-", " ").split())
+
+
+def provenance_properties(report: CheckReport) -> list[tuple[str, str]]:
+    """The provenance as name/value pairs (JUnit properties): versions, then ``sha256:PATH`` per input file."""
+    p = report.provenance
+    if p is None:
+        return []
+    return [("bvverify_version", p.tool_version), ("z3_version", p.z3_version),
+            *((f"sha256:{f.path}", f.sha256) for f in p.files)]
+
+
 def _text(report: CheckReport, o: Obligation) -> str:
     from verifier.render_text import render_counterexample
 
@@ -51,14 +72,17 @@ def junit_xml(report: CheckReport) -> str:
     counts = {s: report.count(s) for s in Status}
     suites = ET.Element("testsuites", {"name": "bvverify", "tests": str(len(report.obligations)),
                                        "failures": str(counts[Status.VIOLATED]), "errors": str(counts[Status.UNKNOWN])})
+    suites.set("time", "0")
     suite = ET.SubElement(suites, "testsuite", {
         "name": f"bvverify check {report.spec}", "tests": str(len(report.obligations)),
-        "failures": str(counts[Status.VIOLATED]), "errors": str(counts[Status.UNKNOWN]), "skipped": "0"})
+        "failures": str(counts[Status.VIOLATED]), "errors": str(counts[Status.UNKNOWN]), "skipped": "0", "time": "0"})
     props = ET.SubElement(suite, "properties")
     ET.SubElement(props, "property", {"name": "vehicle", "value": report.vehicle})
     ET.SubElement(props, "property", {"name": "spec", "value": report.spec})
+    for name, value in provenance_properties(report):
+        ET.SubElement(props, "property", {"name": name, "value": value})
     for o in report.obligations:
-        attrs = {"name": o.id, "classname": f"bvverify.{report.vehicle}.{o.kind}"}
+        attrs = {"name": o.id, "classname": f"bvverify.{report.vehicle}.{o.kind}", "time": "0"}
         if o.span is not None:
             attrs["file"] = o.span.file
             attrs["line"] = str(o.span.line)
@@ -103,7 +127,7 @@ def sarif(report: CheckReport, vehicle: m.Vehicle, include_passes: bool = True) 
     rules = []
     for kind in kinds:
         name, text = RULES.get(kind, (kind.capitalize(), f"bvverify obligations of kind {kind}."))
-        rules.append({"id": kind, "name": name.replace(" ", ""), "shortDescription": {"text": name},
+        rules.append({"id": kind, "name": rule_name(name), "shortDescription": {"text": name},
                       "fullDescription": {"text": text}, "defaultConfiguration": {"level": "error"}})
     index = {k: i for i, k in enumerate(kinds)}
     results = []
@@ -114,7 +138,7 @@ def sarif(report: CheckReport, vehicle: m.Vehicle, include_passes: bool = True) 
             extra = {"kind": "fail", "level": "error"}
             text = o.message
         elif o.status is Status.UNKNOWN:
-            extra = {"kind": "fail", "level": "warning"}
+            extra = {"kind": "open", "level": "none"}  # SARIF: could not determine; level none for kind != fail
             text = f"unknown (no verdict, not a pass): {o.message}"
         else:
             extra = {"kind": "pass", "level": "none"}
@@ -127,19 +151,27 @@ def sarif(report: CheckReport, vehicle: m.Vehicle, include_passes: bool = True) 
         if o.counterexample is not None:
             result["properties"]["counterexample"] = o.counterexample
         results.append(result)
-    from verifier import __version__ as version
+    from verifier.provenance import tool_version, z3_version
 
-    return {
-        "$schema": SARIF_SCHEMA,
-        "version": "2.1.0",
-        "runs": [{
-            "tool": {"driver": {"name": "bvverify", "version": version, "rules": rules}},
-            "originalUriBaseIds": {"%SRCROOT%": {"description": {"text": "the directory bvverify was run in"}}},
-            "columnKind": "unicodeCodePoints",
-            "results": results,
-            "properties": {"vehicle": report.vehicle, "spec": report.spec, "exit_code": report.exit_code},
-        }],
+    version = report.provenance.tool_version if report.provenance is not None else tool_version()
+    z3 = report.provenance.z3_version if report.provenance is not None else z3_version()
+    invocation: dict[str, Any] = {"executionSuccessful": True, "exitCode": report.exit_code}
+    run: dict[str, Any] = {
+        "tool": {"driver": {"name": "bvverify", "version": version, "semanticVersion": version,
+                            "rules": rules},
+                 "extensions": [{"name": "z3", "version": z3}]},
+        "invocations": [invocation],
+        "originalUriBaseIds": {"%SRCROOT%": {"description": {"text": "the directory bvverify was run in"}}},
+        "columnKind": "unicodeCodePoints",
     }
+    if report.provenance is not None:
+        invocation["properties"] = {"provenance": report.provenance.to_json()}
+        run["artifacts"] = [{"location": _uri(f.path), "roles": ["analysisTarget"] + (["referencedOnCommandLine"]
+                             if f.role == "spec" else []), "hashes": {"sha-256": f.sha256},
+                             "properties": {"role": f.role}} for f in report.provenance.files]
+    run["results"] = results
+    run["properties"] = {"vehicle": report.vehicle, "spec": report.spec, "exit_code": report.exit_code}
+    return {"$schema": SARIF_SCHEMA, "version": "2.1.0", "runs": [run]}
 
 
 def write_sarif(report: CheckReport, vehicle: m.Vehicle, path: str | Path) -> None:

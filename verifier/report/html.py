@@ -63,7 +63,8 @@ DASH = '<td><span class="muted">—</span></td>'
 SECTIONS = [("summary", "Summary"), ("process", "The process (Fig. 1)"), ("circuit", "The circuit (Fig. 2)"),
             ("traceability", "Traceability"), ("table", "Table 1: published vs computed"),
             ("truth-table", "The wheel logic: truth table"), ("rasters", "Spike rasters per scenario"),
-            ("simulation", "Simulation figures"), ("obligations", "Every obligation"), ("notes", "Provenance notes")]
+            ("simulation", "Simulation figures"), ("obligations", "Every obligation"), ("notes", "Provenance notes"),
+            ("inputs", "Inputs and tool versions")]
 
 
 def e(value: object) -> str:
@@ -323,6 +324,27 @@ def notes_html(notes: list[dict[str, Any]]) -> str:
     return f"<table><thead><tr><th>note</th><th>text</th><th>where</th></tr></thead><tbody>{rows}</tbody></table>"
 
 
+def inputs_html(report: CheckReport) -> str:
+    """The provenance: tool and z3 versions and the sha256 of every input file (no date, so the page is reproducible)."""
+    p = report.provenance
+    if p is None:
+        return skip_note("no provenance recorded for this check")
+    rows = "".join(f"<tr><td><code>{e(f.path)}</code></td><td>{e(f.role)}</td><td class=\"mono\">{e(f.sha256)}</td></tr>"
+                   for f in p.files)
+    return (f"<p>Checked with bvverify {e(p.tool_version)} and z3 {e(p.z3_version)}. The same files with the same "
+            f"versions give this page byte for byte.</p><table><thead><tr><th>file</th><th>role</th><th>sha256</th>"
+            f"</tr></thead><tbody>{rows}</tbody></table>")
+
+
+def provenance_line(report: CheckReport) -> str:
+    """One line for the page header: versions and the spec's hash."""
+    p = report.provenance
+    if p is None:
+        return ""
+    return (f'<p class="muted">bvverify {e(p.tool_version)}, z3 {e(p.z3_version)}; spec sha256 '
+            f'<code>{e(p.spec.sha256[:16])}…</code> and {len(p.files) - 1} model files (<a href="#inputs">all hashes</a>).</p>')
+
+
 def simulation_html(figures: list[tuple[str, str]] | None) -> str:
     """HOOK for simulation figures (to be filled by the simulation work): ``(inline markup, caption)`` pairs.
 
@@ -350,7 +372,7 @@ def render_html(report: CheckReport, data: dict[str, Any], svgs: dict[str, str |
              f"<p class=\"muted\">Spec <code>{e(report.spec)}</code>; reproduce with <code>bvverify report "
              f"{e(report.spec)}</code>. Verdicts: proved (the negation is unsat), violated (with a counterexample), "
              f"unknown (a solver limit reached, or a claim the simulated motion never exercised; never a pass).</p>",
-             f"<nav><ol>{toc}</ol></nav>", "</header>", "<main>"]
+             provenance_line(report), f"<nav><ol>{toc}</ol></nav>", "</header>", "<main>"]
 
     def section(key: str, body: str) -> None:
         parts.append(f'<section id="{key}">\n<h2>{e(dict(SECTIONS)[key])}</h2>\n{body}\n</section>')
@@ -390,6 +412,7 @@ def render_html(report: CheckReport, data: dict[str, Any], svgs: dict[str, str |
     section("simulation", simulation_html(figures))
     section("obligations", obligations_html(report, data["limits"]["counterexample_neurons"]))
     section("notes", notes_html(data["notes"]))
+    section("inputs", inputs_html(report))
     parts += ["</main>", "</body>", "</html>"]
     return "\n".join(parts) + "\n"
 

@@ -52,6 +52,9 @@ def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, 
            f"Spec `{report.spec}`; reproduce with `bvverify report {report.spec}`. Verdicts: proved (the negation is "
            "unsat), violated (with a counterexample), unknown (a solver limit reached, or a claim the simulated "
            "motion never exercised; never a pass).", "",
+           *([f"bvverify {report.provenance.tool_version}, z3 {report.provenance.z3_version}; spec sha256 "
+              f"`{report.provenance.spec.sha256[:16]}…` and {len(report.provenance.files) - 1} model files "
+              "(all hashes under *Inputs and tool versions*).", ""] if report.provenance is not None else []),
            "## Summary", "",
            f"**{s['verdict'].capitalize()}.** {n['proved']} proved, {n['violated']} violated, {n['unknown']} unknown "
            f"of {s['total']} obligations (exit code {s['exit_code']}).", ""]
@@ -192,4 +195,12 @@ def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, 
 
     out += ["## Provenance notes", ""]
     out += [f"- **{x['id']}** (`{x['location']}`): {c(x['text'])}" for x in data["notes"]] or ["The spec has no notes."]
+    out += ["", "## Inputs and tool versions", ""]
+    p = report.provenance
+    if p is None:
+        out += ["> No provenance recorded for this check."]
+    else:
+        out += [f"Checked with bvverify {p.tool_version} and z3 {p.z3_version}. The same files with the same versions "
+                "give this report byte for byte.", ""]
+        out += table(["file", "role", "sha256"], [[f"`{f.path}`", f.role, f"`{f.sha256}`"] for f in p.files])
     return "\n".join(out).rstrip("\n") + "\n"
