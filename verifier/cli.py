@@ -52,6 +52,29 @@ def positive_seconds(text: str) -> float:
     return value
 
 
+class _Print(Exception):
+    """Raised by ``--version``: text for standard output, then exit 0 (so tests capture it through ``out``)."""
+
+
+class _Version(argparse.Action):
+    def __init__(self, option_strings: Sequence[str], dest: str = argparse.SUPPRESS, **kwargs: Any) -> None:
+        super().__init__(option_strings, dest=dest, nargs=0, default=argparse.SUPPRESS,
+                         help="print bvverify's version and the z3 version it uses, and exit")
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: Any,
+                 option_string: str | None = None) -> None:
+        from verifier.provenance import tool_version, z3_version
+
+        raise _Print(f"bvverify {tool_version()} (z3 {z3_version()})\n")
+
+
+def existing_directory(text: str) -> str:
+    """An argparse type: a directory that exists (``--models DIR``)."""
+    if not Path(text).is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} is not a directory")
+    return text
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # type: ignore[override]
         raise UsageError(f"{self.prog}: error: {message}")
@@ -60,7 +83,15 @@ class _Parser(argparse.ArgumentParser):
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="bvverify", description="Formal verification of Braitenberg vehicles driven by "
                      "spiking neural networks.", epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    parser.add_argument("--version", action=_Version)
+    # not required: a bare `bvverify` prints the usage (exit 2) instead of an argparse error
+    sub = parser.add_subparsers(dest="command", required=False, parser_class=_Parser, metavar="COMMAND")
+
+    init = sub.add_parser("init", help="write a new vehicle project NAME/ that `check` accepts as written",
+                          description="Write NAME/<name>.spec and NAME/models/ (stimulus model, circuit numbers, "
+                                      "simulation body, one mate motion): the smallest vehicle for which every "
+                                      "obligation holds. Then: bvverify check NAME/<name>.spec")
+    init.add_argument("name", help="the vehicle's name (a letter, then letters, digits or _); also the directory")
 
     check = sub.add_parser("check", help="prove (or refute) every obligation of a spec", epilog=EPILOG,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -95,7 +126,39 @@ def _parser() -> argparse.ArgumentParser:
     add_sim_parser(sub)
     add_fuzz_parser(sub)
     add_report_parser(sub)
+    for name in ("check", "trace", "synth", "sim", "fuzz", "report"):
+        sub.choices[name].add_argument(
+            "--models", metavar="DIR", type=existing_directory,
+            help="resolve the spec's models/... paths against DIR (default: the nearest models/ directory "
+                 "in the spec's directory or above it)")
     return parser
+
+
+def _models(args: argparse.Namespace) -> Any:
+    """The ``--models DIR`` search rule for the duration of one command."""
+    from verifier.loader import models_directory
+
+    return models_directory(getattr(args, "models", None))
+
+
+def _init(args: argparse.Namespace, out: TextIO) -> int:
+    from verifier.loader import display_path
+    from verifier.scaffold import check_name, skeleton_files, write_skeleton
+
+    problem = check_name(args.name)
+    if problem is not None:
+        raise UsageError(f"bvverify init: error: {problem}")
+    target = Path(args.name)
+    if target.exists() and (not target.is_dir() or any(target.iterdir())):
+        raise UsageError(f"bvverify init: error: {display_path(target)} exists and is not an empty directory")
+    try:
+        write_skeleton(target, args.name)
+    except OSError as error:
+        raise UsageError(f"bvverify init: error: cannot write {display_path(target)}: {error.strerror or error}") from None
+    spec = target / next(iter(skeleton_files(args.name)))
+    out.write(f"wrote {display_path(target)}/ ({len(skeleton_files(args.name))} files)\n"
+              f"next: bvverify check {display_path(spec)}\n")
+    return EXIT_OK
 
 
 def _check(args: argparse.Namespace, out: TextIO) -> int:
@@ -231,10 +294,18 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: Text
     out = out or sys.stdout
     err = err or sys.stderr
     try:
-        args = _parser().parse_args(list(argv) if argv is not None else None)
+        parser = _parser()
+        args = parser.parse_args(list(argv) if argv is not None else None)
+        if args.command is None:
+            err.write(parser.format_help())
+            return EXIT_USAGE
         handler = {"check": _check, "trace": _trace, "synth": _synth, "sim": _sim, "report": _report,
-                   "fuzz": _fuzz}[args.command]
-        return handler(args, out)
+                   "fuzz": _fuzz, "init": _init}[args.command]
+        with _models(args):
+            return handler(args, out)
+    except _Print as text:
+        out.write(str(text))
+        return EXIT_OK
     except SpecError as error:
         err.write(render_error(error) + "\n")
         return EXIT_USAGE

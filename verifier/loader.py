@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import os
+from collections.abc import Iterator
+from contextvars import ContextVar
 from pathlib import Path
 
 from verifier import parser as p
@@ -22,8 +25,30 @@ def display_path(path: Path) -> str:
         return str(path)
 
 
+_MODELS: ContextVar[Path | None] = ContextVar("bvverify_models", default=None)
+
+
+@contextlib.contextmanager
+def models_directory(directory: str | Path | None) -> Iterator[None]:
+    """Within the block, ``models/`` is ``directory`` for every spec (``--models DIR``); None: the search rule."""
+    token = _MODELS.set(Path(directory).resolve() if directory is not None else None)
+    try:
+        yield
+    finally:
+        _MODELS.reset(token)
+
+
 def models_root(spec_path: Path) -> Path | None:
-    """The ``models/`` directory of the project the spec lives in: the nearest ancestor that has one."""
+    """The ``models/`` directory a spec's ``models/...`` paths resolve against.
+
+    The search rule: the directory given with ``--models DIR`` (:func:`models_directory`) if
+    any; otherwise the nearest ancestor of the spec's directory (itself included) that has a
+    ``models/`` subdirectory.  A spec outside a project therefore needs either a ``models/``
+    beside it or above it (``bvverify init`` writes one) or ``--models DIR``.
+    """
+    override = _MODELS.get()
+    if override is not None:
+        return override
     for directory in [spec_path.parent, *spec_path.parent.parents]:
         candidate = directory / "models"
         if candidate.is_dir():
@@ -92,7 +117,7 @@ def load_files(spec_path: str | Path, skip: frozenset[Path] = frozenset()) -> li
                 continue
             if not resolved.is_file():
                 diagnostics.append(Diagnostic(decl.span, f"import {decl.path!r}: no such file",
-                                              (f"looked for {display_path(resolved)}",)))
+                                              (f"looked for {display_path(resolved)}", *_models_hint(decl.path, models))))
                 continue
             if len(files) >= MAX_IMPORTS:
                 diagnostics.append(Diagnostic(decl.span, f"more than {MAX_IMPORTS} imported files"))
@@ -113,9 +138,18 @@ def load_files(spec_path: str | Path, skip: frozenset[Path] = frozenset()) -> li
     return files
 
 
+def _models_hint(text: str, models: Path | None) -> tuple[str, ...]:
+    """A note for a missing ``models/...`` file: where models/ was taken from, and how to choose another."""
+    if not text.startswith("models/"):
+        return ()
+    if models is None:
+        return ("no models/ directory in the spec's directory or above it; pass --models DIR",)
+    return (f"models/ is {display_path(models)}; pass --models DIR to use another",)
+
+
 def _import_target(text: str, importer: Path, models: Path | None) -> Path:
     if text.startswith("models/") and models is not None:
-        return models.parent / text
+        return models / text[len("models/"):]  # the models directory need not be called models
     return importer.parent / text
 
 

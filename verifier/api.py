@@ -1,0 +1,134 @@
+"""bvverify from Python (a notebook, a script): load a spec, check it, simulate it; results are typed values.
+
+Example (``examples/api_tour.py`` is the runnable version)::
+
+    from verifier import api
+    vehicle = api.load("spec/opportunist.spec")
+    report = api.check(vehicle)                       # a Report
+    for o in report.failing():                        # Obligation values
+        print(o.status.value, o.id, o.message)
+    run = api.simulate(vehicle, "models/mates/suspicious.mate")
+    print(run.metrics["min_distance"], [c.status.value for c in run.claims])
+
+Every function is the library behind the command line, without printing or exit codes:
+
+* :func:`load` -- the resolved, immutable :class:`verifier.model.Vehicle`, or
+  :class:`verifier.errors.SpecError` (``render_error(error)`` gives the located messages the
+  command line prints).
+* :func:`check` -- a :class:`Report`: every :class:`verifier.results.Obligation` with its
+  :class:`verifier.results.Status` (``proved``, ``violated`` with a JSON-ready counterexample,
+  ``unknown`` with the reason; never a pass), the exit code ``check`` would give, and the
+  :class:`verifier.provenance.Provenance`.  ``report.to_json()`` is the ``check --json`` document.
+* :func:`simulate` -- a :class:`Simulation`: the closed-loop :class:`verifier.sim.run.Trajectory`
+  (one :class:`verifier.sim.run.Tick` per control tick: poses, wheel speeds, outputs, action),
+  its metrics, and the paper's two speed claims on this run as obligations.
+
+``models`` (every function) is ``--models DIR``: where the spec's ``models/...`` paths resolve;
+by default the nearest ``models/`` directory in the spec's directory or above it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from verifier.model import Vehicle
+from verifier.results import CheckReport, Obligation, Status
+
+__all__ = ["Report", "Simulation", "Status", "Obligation", "load", "check", "simulate"]
+
+
+@dataclass(frozen=True, slots=True)
+class Report:
+    """The verdicts of one check: ``results`` (a :class:`CheckReport`) with conveniences."""
+
+    results: CheckReport
+
+    @property
+    def obligations(self) -> tuple[Obligation, ...]:
+        return self.results.obligations
+
+    @property
+    def exit_code(self) -> int:
+        """What ``bvverify check`` would exit with: 0 all proved, 1 some violated, 3 some unknown."""
+        return self.results.exit_code
+
+    def count(self, status: Status) -> int:
+        return self.results.count(status)
+
+    def failing(self) -> tuple[Obligation, ...]:
+        """Every obligation that is not proved (violated or unknown), in the catalogue's order."""
+        return tuple(o for o in self.results.obligations if o.status is not Status.PROVED)
+
+    def get(self, obligation_id: str) -> Obligation:
+        """The obligation with this id (``action/RLD``); KeyError if there is none."""
+        for o in self.results.obligations:
+            if o.id == obligation_id:
+                return o
+        raise KeyError(obligation_id)
+
+    def to_json(self) -> dict[str, Any]:
+        """The document ``bvverify check --json`` prints (verifier/check.schema.json)."""
+        from verifier.report_json import report_json
+
+        return report_json(self.results)
+
+
+@dataclass(frozen=True, slots=True)
+class Simulation:
+    """One closed-loop run: the trajectory, its metrics (as ``sim -o DIR`` writes to metrics.json),
+    and the speed claims checked on it (``behaviour`` obligations)."""
+
+    trajectory: Any  # verifier.sim.run.Trajectory (imported lazily: the simulator is optional here)
+    metrics: dict[str, Any]
+    claims: tuple[Obligation, ...]
+
+
+def load(spec: str | Path, models: str | Path | None = None) -> Vehicle:
+    """Load, resolve and validate the spec (and its imports): the typed model, or SpecError."""
+    from verifier.loader import load_spec, models_directory
+
+    with models_directory(models):
+        return load_spec(spec)
+
+
+def check(spec: str | Path | Vehicle, kinds: Iterable[str] | None = None, timeout: float = 10.0,
+          models: str | Path | None = None) -> Report:
+    """Check every obligation of ``spec`` (a path or a loaded :class:`Vehicle`); ``kinds`` as ``--only``."""
+    from verifier.check import run_checks
+    from verifier.loader import models_directory
+
+    if not timeout > 0:
+        raise ValueError(f"timeout must be a positive number of seconds, not {timeout!r}")
+    with models_directory(models):
+        vehicle = spec if isinstance(spec, Vehicle) else load(spec)
+        return Report(run_checks(vehicle, timeout_s=timeout, kinds=frozenset(kinds) if kinds is not None else None))
+
+
+def simulate(spec: str | Path | Vehicle, mate: str | Path, dt: float | None = None, duration: float | None = None,
+             body: str | Path | None = None, models: str | Path | None = None) -> Simulation:
+    """Simulate the vehicle against a mate script (``bvverify sim`` without the files).
+
+    ``dt`` defaults to the behaviour checks' tick, ``duration`` to the script's length, ``body``
+    to the project's ``models/vehicles/<name>.vehicle`` (else ``opportunist.vehicle``).
+    """
+    from verifier.loader import models_directory
+    from verifier.sim.behaviour import DEFAULT_DT, attributed_claims, default_body_path
+    from verifier.sim.mate import load_mate
+    from verifier.sim.run import Controller, metrics, simulate_closed_loop
+    from verifier.sim.vehicle import load_body
+
+    step = DEFAULT_DT if dt is None else dt
+    if not step > 0:
+        raise ValueError(f"dt must be a positive number of seconds, not {dt!r}")
+    with models_directory(models):
+        vehicle = spec if isinstance(spec, Vehicle) else load(spec)
+        the_body = load_body(Path(body) if body is not None else default_body_path(vehicle))
+        mate_path = load_mate(str(mate))
+        length = mate_path.duration if duration is None else duration
+        controller = Controller(vehicle)
+        trajectory = simulate_closed_loop(vehicle, the_body, mate_path, length, step, controller=controller)
+        claims = tuple(attributed_claims(vehicle, the_body, mate_path, trajectory, controller))
+        return Simulation(trajectory, metrics(trajectory, mate_path), claims)
