@@ -34,6 +34,14 @@ def report_json(report: CheckReport) -> dict[str, Any]:
     }
 
 
+def schema() -> dict[str, Any]:
+    """The JSON Schema (2020-12) of the document, shipped in the package as ``verifier/check.schema.json``."""
+    from importlib.resources import files
+
+    loaded: dict[str, Any] = json.loads(files("verifier").joinpath("check.schema.json").read_text("utf-8"))
+    return loaded
+
+
 def dumps(document: dict[str, Any]) -> str:
     """Deterministic text: sorted keys are not used, insertion order is the contract's order."""
     return json.dumps(document, indent=2, ensure_ascii=False) + "\n"
