@@ -82,15 +82,43 @@ def replay_header(spec: str, name: str, seed_value: int, message: str, expect: s
 
 
 class _Progress:
+    """The terminal progress line: one line per property, rewritten in place with ``\\r``.
+
+    Each rewrite is padded over the longer text it replaces (no characters left behind), and a
+    property's line is ended -- with its last count -- when the property finishes, also when it
+    stops early (a failure found), or at :meth:`close`, so the results start on a line of their own.
+    """
+
     def __init__(self, stream: TextIO):
         self.stream = stream
+        self.width = 0
+        self.current: tuple[str, int, int] | None = None
 
     def __call__(self, name: str, done: int, total: int) -> None:
-        if done % 10 == 0 or done == total:
-            self.stream.write(f"\rfuzzing {name}: {done}/{total} examples")
-            if done == total:
-                self.stream.write("\n")
-            self.stream.flush()
+        if self.current is not None and self.current[0] != name:
+            self.close()
+        self.current = (name, done, total)
+        if done >= total:
+            self.close()
+        elif done % 10 == 0:
+            self._show()
+
+    def _show(self) -> None:
+        assert self.current is not None
+        name, done, total = self.current
+        text = f"fuzzing {name}: {done}/{total} examples"
+        self.stream.write("\r" + text.ljust(self.width))
+        self.width = len(text)
+        self.stream.flush()
+
+    def close(self) -> None:
+        """End the current line (if any) with the last count shown."""
+        if self.current is None:
+            return
+        self._show()
+        self.stream.write("\n")
+        self.stream.flush()
+        self.current, self.width = None, 0
 
 
 def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
@@ -135,6 +163,8 @@ def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
     names = [p for p in PROPERTIES if p in args.property] if args.property else list(PROPERTIES)
     progress = _Progress(sys.stderr) if sys.stderr.isatty() and not args.json else None
     results = [run_property(name, context, limits, args.examples, args.seed, database, progress) for name in names]
+    if progress is not None:
+        progress.close()
 
     saved: dict[str, str] = {}
     for result in results:
