@@ -60,8 +60,8 @@ def run_report(args: argparse.Namespace, out: TextIO) -> int:
     return code
 
 
-def _simulation_figures(vehicle: Any, scratch: Path) -> list[str]:
-    """The trajectory figure (SVG) of every mate motion the spec declares with ``simulate``."""
+def _simulation_figures(vehicle: Any, scratch: Path) -> list[tuple[str, str]]:
+    """The trajectory figure (SVG) of every mate motion the spec declares with ``simulate``, with its caption."""
     if not vehicle.simulations:
         return []
     from verifier.sim.behaviour import DEFAULT_DT, default_body_path
@@ -79,7 +79,9 @@ def _simulation_figures(vehicle: Any, scratch: Path) -> list[str]:
         svg = scratch / f"trajectory-{stem}.svg"
         write_figures(trajectory, mate, body.axle_length, scratch / f"trajectory-{stem}.png", svg,
                       title=f"{vehicle.name} and mate '{stem}' (simulated, dt = {DEFAULT_DT:g} s)")
-        paths.append(str(svg))
+        paths.append((str(svg), f"The closed loop against the mate motion {mate_file} (the spec's simulate line), "
+                                f"{mate.duration:g} s in ticks of {DEFAULT_DT:g} s: vehicle red, mate black, as in "
+                                f"the paper's Figs. 5-7. Replay: bvverify sim {vehicle.file} --mate {mate_file} -o DIR."))
     return paths
 
 

@@ -43,12 +43,14 @@ def figure_markup(path: Path, prefix: str) -> str:
     return f'<img src="data:{mime};base64,{data}" alt="{path.name}">'
 
 
-def build_files(vehicle: m.Vehicle, report: CheckReport, figures: Sequence[str | Path] | None = None,
+def build_files(vehicle: m.Vehicle, report: CheckReport,
+                figures: Sequence[str | Path | tuple[str | Path, str]] | None = None,
                 ) -> tuple[dict[str, str | bytes], int]:
     """Every file of the report as name -> content, and the check's exit code.
 
     ``figures`` (the simulation-figure hook): image files copied into the report and shown in
-    the "Simulation figures" section, in the order given.
+    the "Simulation figures" section, in the order given; a ``(file, caption)`` pair gives the
+    caption, otherwise it is the file's name.
     """
     from verifier.report.html import render_html
     from verifier.report.markdown import render_markdown
@@ -88,10 +90,10 @@ def build_files(vehicle: m.Vehicle, report: CheckReport, figures: Sequence[str |
     html_figures: list[tuple[str, str]] = []
     md_figures: list[tuple[str, str]] = []
     for k, figure in enumerate(figures or (), start=1):
-        path = Path(figure)
+        path, caption = (Path(figure[0]), figure[1]) if isinstance(figure, tuple) else (Path(figure), Path(figure).name)
         name = f"figure-{k}{path.suffix.lower()}"
-        html_figures.append((figure_markup(path, f"figure-{k}"), path.name))
-        md_figures.append((name, path.name))
+        html_figures.append((figure_markup(path, f"figure-{k}"), caption))
+        md_figures.append((name, caption))
         files[name] = path.read_bytes()
 
     names = sorted(set(files) | set(MAIN_FILES))
