@@ -80,7 +80,7 @@ def _simulation_figures(vehicle: Any, scratch: Path) -> list[tuple[str, str]]:
         write_figures(trajectory, mate, body.axle_length, scratch / f"trajectory-{stem}.png", svg,
                       title=f"{vehicle.name} and mate '{stem}' (simulated, dt = {DEFAULT_DT:g} s)")
         paths.append((str(svg), f"The closed loop against the mate motion {mate_file} (the spec's simulate line), "
-                                f"{mate.duration:g} s in ticks of {DEFAULT_DT:g} s: vehicle red, mate black, as in "
+                                f"{mate.duration:.1f} s in ticks of {DEFAULT_DT:g} s: vehicle red, mate black, as in "
                                 f"the paper's Figs. 5-7. Replay: bvverify sim {vehicle.file} --mate {mate_file} -o DIR."))
     return paths
 
