@@ -8,6 +8,7 @@ from typing import Any
 
 from verifier.errors import Diagnostic
 from verifier.model import Span
+from verifier.provenance import Provenance
 
 
 class Status(enum.Enum):
@@ -42,10 +43,13 @@ KIND_ORDER = ("trace", "table", "action", "perception", "situation", "determinis
 
 @dataclass(frozen=True, slots=True)
 class CheckReport:
+    """Every obligation's verdict for one spec; ``provenance`` says what they were computed from."""
+
     spec: str
     vehicle: str
     obligations: tuple[Obligation, ...]
     seconds: float = field(default=0.0, compare=False)
+    provenance: Provenance | None = field(default=None, compare=False)
     warnings: tuple[Diagnostic, ...] = ()
     """Located warnings (e.g. a mate script's phase tag that contradicts the geometry); never change a verdict."""
 

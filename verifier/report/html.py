@@ -5,6 +5,7 @@ from __future__ import annotations
 from html import escape
 from typing import Any
 
+from verifier.render_text import unknown_note
 from verifier.report.data import skipped
 from verifier.results import CheckReport, Status
 
@@ -62,7 +63,8 @@ DASH = '<td><span class="muted">—</span></td>'
 SECTIONS = [("summary", "Summary"), ("process", "The process (Fig. 1)"), ("circuit", "The circuit (Fig. 2)"),
             ("traceability", "Traceability"), ("table", "Table 1: published vs computed"),
             ("truth-table", "The wheel logic: truth table"), ("rasters", "Spike rasters per scenario"),
-            ("simulation", "Simulation figures"), ("obligations", "Every obligation"), ("notes", "Provenance notes")]
+            ("simulation", "Simulation figures"), ("obligations", "Every obligation"), ("notes", "Provenance notes"),
+            ("inputs", "Inputs and tool versions")]
 
 
 def e(value: object) -> str:
@@ -234,6 +236,11 @@ def truth_html(tt: dict[str, Any]) -> str:
 
 def counterexample_html(cex: dict[str, Any], max_neurons: int) -> str:
     out = []
+    if "claim" in cex and "motion" in cex:
+        from verifier.render_text import render_behaviour_counterexample
+
+        items = "".join(f"<li>{e(line)}</li>" for line in render_behaviour_counterexample(cex))
+        return f'<ul class="tight">{items}</ul>'
     if "collisions" in cex:
         out.append("<ul class=\"tight\">")
         for c in cex["collisions"]:
@@ -305,7 +312,7 @@ def obligations_html(report: CheckReport, max_neurons: int) -> str:
         if o.counterexample:
             out.append("<p>Counterexample:</p>" + counterexample_html(o.counterexample, max_neurons))
         elif o.status is Status.UNKNOWN:
-            out.append("<p>No verdict (a solver limit was reached); this is not a pass.</p>")
+            out.append(f"<p>{e(unknown_note(o))}</p>")
     return "\n".join(out)
 
 
@@ -315,6 +322,27 @@ def notes_html(notes: list[dict[str, Any]]) -> str:
     rows = "".join(f"<tr><td><code>{e(n['id'])}</code></td><td>{e(n['text'])}</td><td><code>{e(n['location'] or '')}</code></td></tr>"
                    for n in notes)
     return f"<table><thead><tr><th>note</th><th>text</th><th>where</th></tr></thead><tbody>{rows}</tbody></table>"
+
+
+def inputs_html(report: CheckReport) -> str:
+    """The provenance: tool and z3 versions and the sha256 of every input file (no date, so the page is reproducible)."""
+    p = report.provenance
+    if p is None:
+        return skip_note("no provenance recorded for this check")
+    rows = "".join(f"<tr><td><code>{e(f.path)}</code></td><td>{e(f.role)}</td><td class=\"mono\">{e(f.sha256)}</td></tr>"
+                   for f in p.files)
+    return (f"<p>Checked with bvverify {e(p.tool_version)} and z3 {e(p.z3_version)}. The same files with the same "
+            f"versions give this page byte for byte.</p><table><thead><tr><th>file</th><th>role</th><th>sha256</th>"
+            f"</tr></thead><tbody>{rows}</tbody></table>")
+
+
+def provenance_line(report: CheckReport) -> str:
+    """One line for the page header: versions and the spec's hash."""
+    p = report.provenance
+    if p is None:
+        return ""
+    return (f'<p class="muted">bvverify {e(p.tool_version)}, z3 {e(p.z3_version)}; spec sha256 '
+            f'<code>{e(p.spec.sha256[:16])}…</code> and {len(p.files) - 1} model files (<a href="#inputs">all hashes</a>).</p>')
 
 
 def simulation_html(figures: list[tuple[str, str]] | None) -> str:
@@ -343,7 +371,8 @@ def render_html(report: CheckReport, data: dict[str, Any], svgs: dict[str, str |
              f"<style>{CSS}</style>", "</head>", "<body>", "<header>", f"<h1>{e(title)}</h1>",
              f"<p class=\"muted\">Spec <code>{e(report.spec)}</code>; reproduce with <code>bvverify report "
              f"{e(report.spec)}</code>. Verdicts: proved (the negation is unsat), violated (with a counterexample), "
-             f"unknown (a solver limit; never a pass).</p>", f"<nav><ol>{toc}</ol></nav>", "</header>", "<main>"]
+             f"unknown (a solver limit reached, or a claim the simulated motion never exercised; never a pass).</p>",
+             provenance_line(report), f"<nav><ol>{toc}</ol></nav>", "</header>", "<main>"]
 
     def section(key: str, body: str) -> None:
         parts.append(f'<section id="{key}">\n<h2>{e(dict(SECTIONS)[key])}</h2>\n{body}\n</section>')
@@ -383,6 +412,7 @@ def render_html(report: CheckReport, data: dict[str, Any], svgs: dict[str, str |
     section("simulation", simulation_html(figures))
     section("obligations", obligations_html(report, data["limits"]["counterexample_neurons"]))
     section("notes", notes_html(data["notes"]))
+    section("inputs", inputs_html(report))
     parts += ["</main>", "</body>", "</html>"]
     return "\n".join(parts) + "\n"
 
