@@ -10,7 +10,7 @@ and shown step by step; a query that hits its time limit is *unknown*.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -18,13 +18,17 @@ import z3
 
 from verifier import logic
 from verifier import model as m
+from verifier.explain import describe_run, scenario_vector, trace_back
+from verifier.explain import levels as _levels
+from verifier.explain import output_vector as _output_vector
+from verifier.explain import why_not as _why_not
 from verifier.results import Obligation, Status
-from verifier.semantics import Run, compile_circuit, output_values, simulate
+from verifier.semantics import Run, compile_circuit, simulate
 from verifier.smt.domain import decode_track, domain_constraints, sector_codes
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
 from verifier.smt.logic import encode_guard, encode_selected
 from verifier.smt.steady import steady
-from verifier.stimulus import Track, class_tracks, mate_track, scenario_inputs, sensor_inputs, situation_size, situation_text
+from verifier.stimulus import Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text
 
 
 @dataclass(frozen=True, slots=True)
@@ -149,36 +153,6 @@ def _unknown(oid: str, kind: str, subject: str, solver: _Query, span: m.Span | N
     return Obligation(oid, kind, subject, Status.UNKNOWN, f"no verdict: {reason}", None, span, requirements)
 
 
-def describe_run(vehicle: m.Vehicle, run: Run, track: Sequence[tuple[str | None, int]] | None = None) -> dict[str, Any]:
-    """A run as a counterexample a person can read: per step the mate, inputs, potentials, spikes."""
-    neurons = [n.id for n in vehicle.circuit.neurons]
-    steps = []
-    for k in range(run.window):
-        step: dict[str, Any] = {"t": k + 1}
-        if track is not None and k < len(track):
-            sector, proximity = track[k]
-            step["mate"] = {"sector": sector, "proximity": proximity} if sector else None
-        step["inputs"] = {s: run.inputs[s][k] for s in run.inputs}
-        step["potentials"] = {n: run.potentials[n][k] for n in neurons}
-        step["residuals"] = {n: run.residuals[n][k] for n in neurons}
-        step["spikes"] = [n for n in neurons if run.spikes[n][k]]
-        steps.append(step)
-    values = logic.output_map(vehicle.circuit.outputs, output_values(vehicle.circuit, run))
-    holding = [c.id for c in logic.holding_cases(vehicle.actuation, values)]
-    selected = [str(c.action) for c in logic.select(vehicle.actuation, values)]
-    return {
-        "steps": steps,
-        "final": {n: run.final[n] for n in neurons},
-        "outputs": values,
-        "guards_holding": holding,
-        "selected": selected,
-    }
-
-
-def _output_vector(values: Mapping[str, bool], outputs: Sequence[str]) -> str:
-    return "".join("1" if values[o] else "0" for o in outputs)
-
-
 def _replay_model(session: _Session, model: z3.ModelRef, mate: Mapping[int, Any]) -> tuple[Run, Any]:
     track = decode_track(session.stimulus, model, mate)
     values = sensor_inputs(session.stimulus, session.vehicle.circuit, track)
@@ -236,17 +210,6 @@ def check_tables(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), s
     return results
 
 
-def _why_not(vehicle: m.Vehicle, cex: Mapping[str, Any], case: m.Case | None, action: m.WheelAction) -> str:
-    vector = _output_vector(cex["outputs"], vehicle.circuit.outputs)
-    if case is None:
-        return f"no case of the logic produces {action}"
-    if len(cex["selected"]) > 1:
-        return f"outputs {vector} make {' and '.join(cex['guards_holding'])} hold at once (ambiguous)"
-    if not cex["selected"]:
-        return f"outputs {vector} satisfy no guard and there is no otherwise case"
-    return f"outputs {vector} select {cex['selected'][0]}"
-
-
 def _selects(session: _Session, track: Track, case: m.Case | None) -> tuple[_Query, z3.CheckSatResult]:
     """Ask whether the logic, on the circuit's outputs for ``track``, can select anything but ``case``.
 
@@ -292,10 +255,6 @@ def check_actions(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), 
                                   f"{_why_not(vehicle, cex, case, scenario.action)}", cex, span,
                                   scenario.requirements))
     return results
-
-
-def _levels(track: Track) -> str:
-    return " ".join(str(level) for sector, level in track if sector is not None)
 
 
 def check_perception(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
@@ -446,15 +405,8 @@ def check_determinism(vehicle: m.Vehicle, options: SolverOptions = SolverOptions
     return Obligation(oid, "determinism", "actuation", Status.VIOLATED, message, cex, span)
 
 
-def _scenario_run(session: _Session, scenario: m.Scenario) -> Run:
-    values = scenario_inputs(session.stimulus, session.vehicle.circuit, scenario.motion)
-    return simulate(session.compiled, values, session.window)
-
-
 def _scenario_vector(session: _Session, scenario: m.Scenario) -> str:
-    run = _scenario_run(session, scenario)
-    values = logic.output_map(session.vehicle.circuit.outputs, output_values(session.vehicle.circuit, run))
-    return _output_vector(values, session.vehicle.circuit.outputs)
+    return scenario_vector(session.vehicle, session.compiled, scenario)
 
 
 def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), session: _Session | None = None) -> Obligation:
@@ -514,31 +466,7 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
 
 
 def _trace_back(session: _Session, a: m.Scenario, b: m.Scenario) -> dict[str, Any]:
-    vehicle = session.vehicle
-    run_a, run_b = _scenario_run(session, a), _scenario_run(session, b)
-    outputs = set(vehicle.circuit.outputs)
-    inner = [n.id for n in vehicle.circuit.neurons if n.id not in outputs]
-    final_diff = [n for n in inner if run_a.final[n] != run_b.final[n]]
-    spike_diff = [n for n in inner if run_a.spikes[n] != run_b.spikes[n]]
-    input_diff = [s for s in run_a.inputs if run_a.inputs[s] != run_b.inputs[s]]
-    if spike_diff:
-        phase = "partition realization (the synapses into the output neurons)"
-        verdict = (f"neurons {', '.join(spike_diff)} spike differently in the two scenarios but no output "
-                   f"neuron separates them: the output layer of the circuit must change")
-    elif final_diff:
-        phase = "partition realization (the circuit)"
-        verdict = (f"neurons {', '.join(final_diff)} differ only in their final potential, which the outputs "
-                   "cannot see (only spikes travel): the circuit must change")
-    elif input_diff:
-        phase = "partition realization (the circuit)"
-        verdict = f"the sensors ({', '.join(input_diff)}) tell them apart but no neuron does: the circuit must change"
-    else:
-        phase = "behaviour partitioning (the perception model)"
-        verdict = "even the sensor inputs are identical: the perception (stimulus model) must change"
-    values = logic.output_map(vehicle.circuit.outputs, output_values(vehicle.circuit, run_a))
-    return {"scenarios": [a.id, b.id], "actions": [str(a.action), str(b.action)],
-            "outputs": _output_vector(values, vehicle.circuit.outputs), "phase": phase, "verdict": verdict,
-            "differing_neurons": final_diff, "differing_spikes": spike_diff, "differing_inputs": input_diff}
+    return trace_back(session.vehicle, session.compiled, a, b)
 
 
 def check_coverage(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), session: _Session | None = None) -> Obligation:
