@@ -1,0 +1,360 @@
+"""The concrete semantics batched over many windows at once, with numpy: the enumeration engine.
+
+An independent second execution of the rules in ``spec/SEMANTICS.md`` (it shares no code with
+:mod:`verifier.semantics` or with z3): every window of a batch is a column of a numpy array, and
+one step of the circuit is a handful of array operations per *level* of the delay-0 neuron graph.
+``tests/test_enumerate.py`` checks that it agrees with the interpreter on random circuits and
+inputs.  numpy is imported here and in :mod:`verifier.enumerate_checks` only.
+
+Windows are numbered in lexicographic order.  At one step the mate's *position code* is 0 when it
+is out of view and ``1 + (k - 1) * L + (p - 1)`` in sector ``k`` (1-based, the
+:func:`verifier.smt.domain.sector_codes` numbering) at proximity ``p`` in ``1..L``,
+``L = max_intensity``; so positions are ordered out of view first, then by sector in listing order,
+then by proximity.  Window ``i`` has code ``(i // b ** (W - t)) % b`` at step ``t``, ``b = 1 + S * L``:
+enumerating ``i = 0, 1, ...`` visits windows in lexicographic order, and the first failing window
+found is the lexicographically least one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from verifier import model as m
+from verifier.stimulus import Track
+
+__all__ = [
+    "MAX_WINDOWS",
+    "MAX_WORK",
+    "BatchCircuit",
+    "DomainOutputs",
+    "codes_of_tracks",
+    "compile_batch",
+    "domain_outputs",
+    "domain_size",
+    "evaluate_guard",
+    "final_potentials",
+    "inputs_of_codes",
+    "select_mask",
+    "track_of_codes",
+    "window_codes",
+    "work",
+]
+
+MAX_WINDOWS = 10**6
+"""The largest number of windows the engine enumerates for one question (all windows of the
+input domain, or of one situation)."""
+MAX_WORK = 4 * 10**9
+"""The largest ``windows * steps * (neurons + synapses)`` the engine takes on (about a minute of
+numpy on one core); above it a question is left to the solver."""
+_BATCH_ELEMENTS = 1 << 23
+"""Elements of the signal table per batch (bounds memory to some tens of MB per batch)."""
+
+Codes = npt.NDArray[np.int64]
+"""Position codes, shape ``(windows, W)``."""
+
+
+def domain_size(stimulus: m.Stimulus) -> int:
+    """How many windows the input domain has: ``(1 + sectors * max_intensity) ** window``."""
+    return (1 + len(stimulus.sectors) * stimulus.max_intensity) ** stimulus.window
+
+
+def work(circuit: m.Circuit, window: int, windows: int) -> int:
+    """The cost measure :data:`MAX_WORK` bounds: windows times steps times (neurons + synapses)."""
+    return windows * window * (len(circuit.neurons) + len(circuit.synapses))
+
+
+def window_codes(stimulus: m.Stimulus, start: int, stop: int) -> Codes:
+    """The position codes of windows ``start..stop-1`` (lexicographic numbering), shape ``(n, W)``."""
+    base = 1 + len(stimulus.sectors) * stimulus.max_intensity
+    index = np.arange(start, stop, dtype=np.int64)
+    powers = base ** np.arange(stimulus.window - 1, -1, -1, dtype=np.int64)
+    return (index[:, None] // powers[None, :]) % base
+
+
+def codes_of_tracks(stimulus: m.Stimulus, tracks: Sequence[Track]) -> Codes:
+    """The position codes of explicit tracks (as :func:`verifier.stimulus.mate_track` gives them)."""
+    sector_index = {sector: k for k, sector in enumerate(stimulus.sectors, start=1)}
+    width = stimulus.max_intensity
+    rows = []
+    for track in tracks:
+        if len(track) != stimulus.window:
+            raise ValueError(f"a track of {len(track)} steps for a window of {stimulus.window}")
+        row = []
+        for sector, proximity in track:
+            if sector is None or proximity == 0:  # in view at proximity 0 reads as out of view
+                row.append(0)
+            elif sector not in sector_index or not 1 <= proximity <= width:
+                raise ValueError(f"position {sector}{proximity} is outside the input domain")
+            else:
+                row.append(1 + (sector_index[sector] - 1) * width + proximity - 1)
+        rows.append(row)
+    return np.array(rows, dtype=np.int64).reshape(len(tracks), stimulus.window)
+
+
+def track_of_codes(stimulus: m.Stimulus, codes: Sequence[int]) -> Track:
+    """One window's position codes back as a track (``(None, 0)`` out of view)."""
+    width = stimulus.max_intensity
+    return tuple((None, 0) if c == 0 else (stimulus.sectors[(c - 1) // width], (c - 1) % width + 1)
+                 for c in (int(x) for x in codes))
+
+
+def inputs_of_codes(stimulus: m.Stimulus, circuit: m.Circuit, codes: Codes) -> dict[str, npt.NDArray[np.int64]]:
+    """Every sensor's reading, shape ``(n, W)``: a bearing sensor reads the proximity while the mate
+    is in its sector, a range sensor while the mate is in view (spec/SEMANTICS.md, *Stimulus*)."""
+    width = stimulus.max_intensity
+    seen = codes > 0
+    sector = np.where(seen, (codes - 1) // width + 1, 0)
+    proximity = np.where(seen, (codes - 1) % width + 1, 0)
+    sector_index = {s: k for k, s in enumerate(stimulus.sectors, start=1)}
+    result = {}
+    for sensor in circuit.sensors:
+        if sensor.kind is m.SensorKind.BEARING:
+            if sensor.sector not in sector_index:
+                raise ValueError(f"bearing sensor {sensor.id}: sector {sensor.sector!r} is not a stimulus sector")
+            result[sensor.id] = np.where(sector == sector_index[sensor.sector], proximity, 0)
+        else:
+            result[sensor.id] = proximity
+    return result
+
+
+@dataclass(frozen=True)
+class _Level:
+    """Neurons evaluated together within a step (no delay-0 synapse between them)."""
+
+    neurons: npt.NDArray[np.int64]
+    """Their source indices (sensors first, then neurons in listing order)."""
+    thresholds: npt.NDArray[np.int64]
+    driven: npt.NDArray[np.int64]
+    """Positions (within the level) of the neurons with at least one synapse."""
+    sources: npt.NDArray[np.int64]
+    """Source index of each incoming synapse, grouped by target."""
+    delays: npt.NDArray[np.int64]
+    weights: npt.NDArray[np.int64]
+    starts: npt.NDArray[np.int64]
+    """Where each driven neuron's group of synapses starts (for ``np.add.reduceat``)."""
+
+
+@dataclass(frozen=True)
+class BatchCircuit:
+    """A circuit prepared for batched runs: sources numbered sensors first, then neurons in
+    ``circuit.neurons`` order; neurons grouped in levels of the delay-0 neuron graph."""
+
+    circuit: m.Circuit
+    sensors: tuple[str, ...]
+    neurons: tuple[str, ...]
+    levels: tuple[_Level, ...]
+    pad: int
+    """The largest delay: the signal table has ``pad`` silent rows before step 1."""
+
+
+def compile_batch(circuit: m.Circuit) -> BatchCircuit:
+    """Prepare ``circuit`` for :func:`final_potentials`.  Raises :class:`ValueError` on a delay-0
+    cycle, an unknown synapse end, a threshold below 1 or a negative delay."""
+    sensors = tuple(s.id for s in circuit.sensors)
+    neurons = tuple(n.id for n in circuit.neurons)
+    index = {name: k for k, name in enumerate(sensors + neurons)}
+    if len(index) != len(sensors) + len(neurons):
+        raise ValueError("duplicate id among the circuit's sensors and neurons")
+    for neuron in circuit.neurons:
+        if neuron.threshold is None or neuron.threshold < 1:
+            raise ValueError(f"neuron {neuron.id}: threshold must be an integer >= 1, got {neuron.threshold}")
+    incoming: dict[str, list[m.Synapse]] = {n: [] for n in neurons}
+    for synapse in circuit.synapses:
+        if synapse.target not in incoming or synapse.source not in index:
+            raise ValueError(f"synapse {synapse.source}->{synapse.target}: unknown end")
+        if synapse.delay < 0:
+            raise ValueError(f"synapse {synapse.source}->{synapse.target}: negative delay {synapse.delay}")
+        incoming[synapse.target].append(synapse)
+    # level of a neuron = length of the longest delay-0 neuron path into it
+    depth: dict[str, int] = {}
+    for name in neurons:
+        _iterative_levels(name, incoming, depth)
+    thresholds = {n.id: int(n.threshold or 0) for n in circuit.neurons}
+    levels = []
+    for d in range(max(depth.values(), default=-1) + 1):
+        members = [n for n in neurons if depth[n] == d]
+        driven: list[int] = []
+        sources: list[int] = []
+        delays: list[int] = []
+        weights: list[int] = []
+        starts: list[int] = []
+        for position, name in enumerate(members):
+            synapses = [s for s in incoming[name] if s.weight != 0]
+            if not synapses:
+                continue
+            driven.append(position)
+            starts.append(len(sources))
+            for s in synapses:
+                sources.append(index[s.source])
+                delays.append(s.delay)
+                weights.append(s.weight)
+        levels.append(_Level(
+            neurons=np.array([index[n] for n in members], dtype=np.int64),
+            thresholds=np.array([thresholds[n] for n in members], dtype=np.int64),
+            driven=np.array(driven, dtype=np.int64),
+            sources=np.array(sources, dtype=np.int64),
+            delays=np.array(delays, dtype=np.int64),
+            weights=np.array(weights, dtype=np.int64),
+            starts=np.array(starts, dtype=np.int64),
+        ))
+    pad = max((s.delay for s in circuit.synapses), default=0)
+    return BatchCircuit(circuit, sensors, neurons, tuple(levels), pad)
+
+
+def _iterative_levels(root: str, incoming: Mapping[str, list[m.Synapse]], depth: dict[str, int]) -> None:
+    """Fill ``depth`` for ``root`` and everything it depends on through delay-0 neuron synapses,
+    without recursion (a long delay-0 chain must not hit Python's recursion limit)."""
+    if root in depth:
+        return
+    on_path: set[str] = set()
+    stack: list[tuple[str, int]] = [(root, 0)]
+    while stack:
+        name, phase = stack.pop()
+        parents = [s.source for s in incoming[name] if s.delay == 0 and s.source in incoming]
+        if phase == 0:
+            if name in depth:
+                continue
+            if name in on_path:
+                raise ValueError(f"zero-delay cycle through neuron {name}")
+            on_path.add(name)
+            stack.append((name, 1))
+            for parent in parents:
+                if parent not in depth:
+                    if parent in on_path:
+                        raise ValueError(f"zero-delay cycle through neuron {parent}")
+                    stack.append((parent, 0))
+        else:
+            on_path.discard(name)
+            depth[name] = max((depth[p] + 1 for p in parents), default=0)
+
+
+def final_potentials(batch: BatchCircuit, inputs: Mapping[str, npt.NDArray[np.int64]], window: int) -> npt.NDArray[np.int64]:
+    """Run every window of a batch; the final potentials ``v(T)``, shape ``(neurons, n)`` in
+    ``circuit.neurons`` order.  ``inputs`` maps each sensor to its readings, shape ``(n, window)``
+    (a missing sensor is silent)."""
+    count = next((len(v) for v in inputs.values()), 0)
+    width = len(batch.sensors) + len(batch.neurons)
+    # signal table: row pad + t is step t; rows 0..pad are the silent steps t <= 0
+    table = np.zeros((batch.pad + window + 1, width, count), dtype=np.int64)
+    for k, name in enumerate(batch.sensors):
+        if name in inputs:
+            table[batch.pad + 1:, k, :] = np.asarray(inputs[name], dtype=np.int64).T
+    sensor_count = len(batch.sensors)
+    potential = np.zeros((len(batch.neurons), count), dtype=np.int64)
+    for t in range(1, window + 1):
+        row = batch.pad + t
+        for level in batch.levels:
+            local = level.neurons - sensor_count
+            u = potential[local]
+            if len(level.driven):
+                signals = table[row - level.delays, level.sources, :] * level.weights[:, None]
+                u[level.driven] += np.add.reduceat(signals, level.starts, axis=0)
+            np.maximum(u, 0, out=u)
+            spike = u >= level.thresholds[:, None]
+            u -= spike * level.thresholds[:, None]
+            potential[local] = u
+            table[row, level.neurons, :] = spike
+    return potential
+
+
+def evaluate_guard(expr: m.Expr, values: Mapping[str, npt.NDArray[np.bool_]]) -> npt.NDArray[np.bool_]:
+    """A guard's truth on many output states at once (``values``: output neuron -> Booleans)."""
+    if isinstance(expr, m.Ref):
+        return values[expr.name]
+    if isinstance(expr, m.Not):
+        return ~evaluate_guard(expr.operand, values)
+    left = evaluate_guard(expr.left, values)
+    right = evaluate_guard(expr.right, values)
+    if expr.op == "and":
+        return left & right
+    if expr.op == "or":
+        return left | right
+    return left ^ right
+
+
+def select_mask(actuation: m.Actuation, case: m.Case, values: Mapping[str, npt.NDArray[np.bool_]],
+                count: int) -> npt.NDArray[np.bool_]:
+    """Where ``case`` is the one and only case the logic selects (:func:`verifier.logic.select`):
+    ``exclusive``, its guard and no other; ``ordered``, its guard and no earlier one; ``otherwise``,
+    no guard at all."""
+    guards = [(c, evaluate_guard(c.guard, values)) for c in actuation.cases if c.guard is not None]
+    none = np.ones(count, dtype=bool)
+    for _, g in guards:
+        none &= ~g
+    if case.guard is None:
+        return none
+    result = np.ones(count, dtype=bool)
+    for c, g in guards:
+        if c is case:
+            result &= g
+            if actuation.mode is m.ActuationMode.ORDERED:
+                break
+        else:
+            result &= ~g
+    return result
+
+
+@dataclass(frozen=True)
+class DomainOutputs:
+    """The reachable output states of a set of windows, each with the least window reaching it."""
+
+    states: npt.NDArray[np.bool_]
+    """Shape ``(states, outputs)``, one row per distinct reachable output state, in lexicographic
+    order of their least windows."""
+    first: tuple[tuple[int, ...], ...]
+    """For each state, the position codes of the least window reaching it."""
+    windows: int
+    """How many windows were run."""
+
+
+def _batches(total: int, size: int) -> Iterator[tuple[int, int]]:
+    for start in range(0, total, size):
+        yield start, min(total, start + size)
+
+
+def domain_outputs(batch: BatchCircuit, stimulus: m.Stimulus, allowed: Sequence[Sequence[int]] | None = None) -> DomainOutputs:
+    """Run every window of the input domain (or, with ``allowed``, every window whose code at step
+    ``t`` is one of ``allowed[t-1]``, e.g. one situation's windows) and collect the output states.
+
+    Raises :class:`ValueError` above :data:`MAX_WINDOWS`."""
+    window = stimulus.window
+    base = 1 + len(stimulus.sectors) * stimulus.max_intensity
+    choices = [np.array(sorted(set(a)), dtype=np.int64) for a in allowed] if allowed is not None \
+        else [np.arange(base, dtype=np.int64)] * window
+    total = 1
+    for c in choices:
+        total *= len(c)
+    if total > MAX_WINDOWS:
+        raise ValueError(f"{total} windows, above the enumeration limit of {MAX_WINDOWS}")
+    outputs = batch.circuit.outputs
+    rows = {name: k for k, name in enumerate(batch.neurons)}
+    width = len(batch.sensors) + len(batch.neurons)
+    size = max(1, _BATCH_ELEMENTS // max(1, width * (window + batch.pad + 1)))
+    radices = [len(c) for c in choices]
+    seen: dict[bytes, int] = {}
+    states: list[npt.NDArray[np.bool_]] = []
+    first: list[tuple[int, ...]] = []
+    for start, stop in _batches(total, size):
+        index = np.arange(start, stop, dtype=np.int64)
+        codes = np.empty((stop - start, window), dtype=np.int64)
+        for t in range(window - 1, -1, -1):  # mixed radix, the last step varies fastest
+            codes[:, t] = choices[t][index % radices[t]]
+            index //= radices[t]
+        final = final_potentials(batch, inputs_of_codes(stimulus, batch.circuit, codes), window)
+        if not outputs:  # one (empty) output state, reached by every window
+            unique, where = np.zeros((1, 0), dtype=bool), np.zeros(1, dtype=np.int64)
+        else:
+            vectors = np.stack([final[rows[o]] >= batch.circuit.readout for o in outputs], axis=1)
+            unique, where = np.unique(vectors, axis=0, return_index=True)
+        for state, at in sorted(zip(unique, where), key=lambda pair: int(pair[1])):
+            key = state.tobytes()
+            if key not in seen:
+                seen[key] = len(states)
+                states.append(state)
+                first.append(tuple(int(c) for c in codes[at]))
+    matrix = np.array(states, dtype=bool).reshape(len(states), len(outputs))
+    return DomainOutputs(matrix, tuple(first), total)

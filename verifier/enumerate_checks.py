@@ -1,0 +1,412 @@
+"""The SMT obligations decided by enumeration instead of z3 (:mod:`verifier.enumerate`).
+
+Each function here decides the same claim as its namesake in :mod:`verifier.checks` (see
+``spec/SEMANTICS.md``, *What the obligations mean*) by running the circuit on every window the
+claim is about, and states the verdict in the same words and with a counterexample of the same
+shape.  Where z3 shows whatever model it found, this engine shows the lexicographically least
+failing window (:mod:`verifier.enumerate` defines the order), so its counterexamples are canonical.
+
+Claims about a few explicit tracks (``table``, ``action``, ``perception``, ``coverage``, the
+collisions of ``realizability``) cost a few runs; claims over the input domain (``determinism``,
+the reachability half of ``realizability``) or over a situation's windows are decided only up to
+:data:`verifier.enumerate.MAX_WINDOWS` windows and :data:`verifier.enumerate.MAX_WORK`; above
+that the function returns a :class:`Beyond` saying why, never a verdict.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from verifier import enumerate as en
+from verifier import logic
+from verifier import model as m
+from verifier.explain import describe_run, levels, output_vector, scenario_vector, trace_back, why_not
+from verifier.results import Obligation, Status
+from verifier.semantics import compile_circuit, simulate
+from verifier.stimulus import Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text
+
+__all__ = ["Beyond", "Engine", "enumerate_circuit"]
+
+
+@dataclass(frozen=True, slots=True)
+class Beyond:
+    """An obligation the enumeration engine leaves undecided, and why (too many windows)."""
+
+    id: str
+    kind: str
+    subject: str
+    reason: str
+
+
+Verdict = Obligation | Beyond
+
+
+class Engine:
+    """One vehicle prepared for enumeration: the batched circuit, and the runs already made."""
+
+    def __init__(self, vehicle: m.Vehicle):
+        assert vehicle.stimulus is not None
+        self.vehicle = vehicle
+        self.stimulus = vehicle.stimulus
+        self.window = vehicle.stimulus.window
+        self.batch = en.compile_batch(vehicle.circuit)
+        self.compiled = compile_circuit(vehicle.circuit)  # the interpreter, for counterexamples only
+        self._finals: dict[Track, npt.NDArray[np.int64]] = {}
+        self._domain: en.DomainOutputs | str | None = None
+
+    def finals(self, tracks: Sequence[Track]) -> list[npt.NDArray[np.int64]]:
+        """Final potentials (``circuit.neurons`` order) on each track; runs the missing ones in one batch."""
+        missing = list(dict.fromkeys(t for t in tracks if t not in self._finals))
+        if missing:
+            codes = en.codes_of_tracks(self.stimulus, missing)
+            final = en.final_potentials(self.batch, en.inputs_of_codes(self.stimulus, self.vehicle.circuit, codes),
+                                        self.window)
+            for k, track in enumerate(missing):
+                self._finals[track] = final[:, k].copy()
+        return [self._finals[t] for t in tracks]
+
+    def outputs(self, track: Track) -> dict[str, npt.NDArray[np.bool_]]:
+        """The output neurons' truth on one track, as one-element arrays (for :func:`select_mask`)."""
+        (final,) = self.finals([track])
+        position = {n: k for k, n in enumerate(self.batch.neurons)}
+        return {o: np.array([final[position[o]] >= self.vehicle.circuit.readout]) for o in self.vehicle.circuit.outputs}
+
+    def selects(self, track: Track, case: m.Case | None) -> bool:
+        """Whether the logic, on the circuit's outputs for ``track``, selects exactly ``case``."""
+        if case is None:
+            return False
+        return bool(en.select_mask(self.vehicle.actuation, case, self.outputs(track), 1)[0])
+
+    def too_big(self, windows: int) -> str | None:
+        """Why ``windows`` windows are beyond the engine, or None."""
+        if windows > en.MAX_WINDOWS:
+            return f"{windows} windows, above the enumeration limit of {en.MAX_WINDOWS}"
+        cost = en.work(self.vehicle.circuit, self.window, windows)
+        if cost > en.MAX_WORK:
+            return (f"{windows} windows x {self.window} steps x {len(self.vehicle.circuit.neurons)} neurons and "
+                    f"{len(self.vehicle.circuit.synapses)} synapses, above the enumeration work limit of {en.MAX_WORK}")
+        return None
+
+    def domain(self) -> en.DomainOutputs | str:
+        """The reachable output states over the whole input domain (run once), or why not."""
+        if self._domain is None:
+            reason = self.too_big(en.domain_size(self.stimulus))
+            self._domain = reason if reason is not None else en.domain_outputs(self.batch, self.stimulus)
+        return self._domain
+
+    def state_values(self, states: npt.NDArray[np.bool_]) -> dict[str, npt.NDArray[np.bool_]]:
+        """Output states (rows) as output neuron -> Booleans."""
+        return {o: states[:, k] for k, o in enumerate(self.vehicle.circuit.outputs)}
+
+    def counterexample(self, track: Track) -> dict[str, Any]:
+        """The interpreter's run on ``track``, described step by step."""
+        run = simulate(self.compiled, sensor_inputs(self.stimulus, self.vehicle.circuit, track), self.window)
+        return describe_run(self.vehicle, run, track)
+
+
+def _by_action(vehicle: m.Vehicle) -> dict[m.WheelAction, m.Case]:
+    return {c.action: c for c in vehicle.actuation.cases}
+
+
+def enumerate_tables(engine: Engine) -> list[Verdict]:
+    """``table/S``: every published cell (and aggregate) equals the final potential computed."""
+    vehicle = engine.vehicle
+    position = {n: k for k, n in enumerate(engine.batch.neurons)}
+    results: list[Verdict] = []
+    for table in vehicle.tables:
+        for row in table.rows:
+            scenario = vehicle.scenario(row.scenario)
+            track = mate_track(engine.stimulus, scenario.motion)
+            (final,) = engine.finals([track])
+            value = {n: int(final[k]) for n, k in position.items()}
+            oid = f"table/{row.scenario}" if len(vehicle.tables) == 1 else f"table/{table.id}/{row.scenario}"
+            claims: list[tuple[str, int, m.Cell]] = [(cell.column, value[cell.column], cell) for cell in row.cells]
+            for aggregate, cell in zip(table.aggregates, row.aggregates):
+                columns = aggregate.columns or table.columns
+                if aggregate.function == "sum":
+                    computed = sum(value[c] for c in columns)
+                else:
+                    computed = sum(1 for c in columns if value[c] != 0)
+                claims.append((aggregate.id, computed, cell))
+            mismatches = [{"column": name, "published": cell.value, "computed": computed,
+                           "at": str(cell.span) if cell.span else None}
+                          for name, computed, cell in claims if computed != cell.value]
+            if not mismatches:
+                results.append(Obligation(oid, "table", row.scenario, Status.PROVED,
+                                          f"all {len(claims)} published cells of {row.scenario} are reproduced",
+                                          None, row.span, scenario.requirements))
+                continue
+            cex = engine.counterexample(track)
+            cex["scenario"] = row.scenario
+            cex["mismatches"] = mismatches
+            text = "; ".join(f"{x['column']} published {x['published']}, computed {x['computed']}" for x in mismatches)
+            first = next((c.span for name, _, c in claims if name == mismatches[0]["column"]), row.span)
+            results.append(Obligation(oid, "table", row.scenario, Status.VIOLATED, f"{row.scenario}: {text}", cex,
+                                      first, scenario.requirements))
+    return results
+
+
+def enumerate_actions(engine: Engine) -> list[Verdict]:
+    """``action/S``: on the scenario's own track the logic selects exactly the intended action."""
+    vehicle = engine.vehicle
+    by_action = _by_action(vehicle)
+    results: list[Verdict] = []
+    for scenario in vehicle.scenarios:
+        oid = f"action/{scenario.id}"
+        span = scenario.action_span or scenario.span
+        case = by_action.get(scenario.action)
+        track = mate_track(engine.stimulus, scenario.motion)
+        engine.finals([track])
+        if engine.selects(track, case):
+            results.append(Obligation(oid, "action", scenario.id, Status.PROVED,
+                                      f"{scenario.id} yields exactly {scenario.action}", None, span, scenario.requirements))
+            continue
+        cex = engine.counterexample(track)
+        cex["scenario"] = scenario.id
+        cex["intended"] = str(scenario.action)
+        results.append(Obligation(oid, "action", scenario.id, Status.VIOLATED,
+                                  f"{scenario.id} should yield {scenario.action}, but "
+                                  f"{why_not(vehicle, cex, case, scenario.action)}", cex, span, scenario.requirements))
+    return results
+
+
+def enumerate_perception(engine: Engine) -> list[Verdict]:
+    """``perception/S``: every clearly classified window of the scenario's class yields its action."""
+    vehicle = engine.vehicle
+    by_action = _by_action(vehicle)
+    results: list[Verdict] = []
+    for scenario in vehicle.scenarios:
+        oid = f"perception/{scenario.id}"
+        span = scenario.span
+        case = by_action.get(scenario.action)
+        motion = scenario.motion
+        name = f"{motion.horizontal.value} {motion.depth.value}"
+        tracks = class_tracks(engine.stimulus, motion)
+        engine.finals(tracks)
+        failing: list[dict[str, Any]] = []
+        for track in tracks:
+            if not engine.selects(track, case):
+                cex = engine.counterexample(track)
+                failing.append({"levels": levels(track), "why": why_not(vehicle, cex, case, scenario.action), "run": cex})
+        listing = ", ".join(levels(t) for t in tracks)
+        details = {"class": name, "tracks": [levels(t) for t in tracks]}
+        if failing:
+            cex = dict(failing[0]["run"])
+            cex["scenario"] = scenario.id
+            cex["intended"] = str(scenario.action)
+            cex["failing_tracks"] = [{"levels": f["levels"], "why": f["why"]} for f in failing]
+            text = "; ".join(f"levels {f['levels']}: {f['why']}" for f in failing)
+            results.append(Obligation(oid, "perception", scenario.id, Status.VIOLATED,
+                                      f"a clearly classified {name} window should yield {scenario.action}, but not on "
+                                      f"{len(failing)} of its {len(tracks)} track(s) ({text})",
+                                      cex, span, scenario.requirements, details=details))
+        else:
+            results.append(Obligation(oid, "perception", scenario.id, Status.PROVED,
+                                      f"every clearly classified {name} window ({len(tracks)} track(s), proximity "
+                                      f"levels {listing}) yields exactly {scenario.action}", None, span,
+                                      scenario.requirements, details=details))
+    return results
+
+
+def _situation_codes(stimulus: m.Stimulus, situation: m.Situation) -> list[list[int]]:
+    """Per step, the position codes a situation's window allows (a step it does not give is free)."""
+    width = stimulus.max_intensity
+    index = {s: k for k, s in enumerate(stimulus.sectors, start=1)}
+    allowed = [list(range(1 + len(stimulus.sectors) * width)) for _ in range(stimulus.window)]
+    for t, step in enumerate(situation.steps[:stimulus.window]):
+        if step.sector is None:
+            allowed[t] = [0]
+        else:
+            base = 1 + (index[step.sector] - 1) * width
+            allowed[t] = [base + step.level - 1] if step.level is not None else list(range(base, base + width))
+    return allowed
+
+
+def enumerate_situations(engine: Engine) -> list[Verdict]:
+    """``situation/Q``: every window the situation stands for yields exactly its action."""
+    vehicle = engine.vehicle
+    by_action = _by_action(vehicle)
+    results: list[Verdict] = []
+    for situation in vehicle.situations:
+        oid = f"situation/{situation.id}"
+        span = situation.span
+        case = by_action.get(situation.action)
+        count = situation_size(engine.stimulus, situation)
+        details = {"window": situation.pattern(), "tracks": count}
+        allowed = _situation_codes(engine.stimulus, situation)
+        windows = 1
+        for codes in allowed:
+            windows *= len(codes)
+        reason = engine.too_big(windows)
+        if reason is not None:
+            results.append(Beyond(oid, "situation", situation.id, reason))
+            continue
+        reached = en.domain_outputs(engine.batch, engine.stimulus, allowed)
+        if case is None:
+            bad = np.ones(len(reached.states), dtype=bool)
+        else:
+            bad = ~en.select_mask(vehicle.actuation, case, engine.state_values(reached.states), len(reached.states))
+        if not bad.any():
+            results.append(Obligation(oid, "situation", situation.id, Status.PROVED,
+                                      f"every window {situation.pattern()} ({count} track(s)) yields exactly "
+                                      f"{situation.action}", None, span, situation.requirements, details=details))
+            continue
+        track = en.track_of_codes(engine.stimulus, reached.first[int(np.argmax(bad))])
+        cex = engine.counterexample(track)
+        cex["situation"] = situation.id
+        cex["intended"] = str(situation.action)
+        shown = situation_text(track) or situation.pattern()
+        results.append(Obligation(oid, "situation", situation.id, Status.VIOLATED,
+                                  f"the window {situation.pattern()} should yield {situation.action}, but on "
+                                  f"{shown} {why_not(vehicle, cex, case, situation.action)}", cex, span,
+                                  situation.requirements, details=details))
+    return results
+
+
+def enumerate_determinism(engine: Engine) -> Verdict:
+    """``determinism``: no reachable output state makes two guards hold (nor none, without ``otherwise``)."""
+    vehicle = engine.vehicle
+    actuation = vehicle.actuation
+    oid, span = "determinism", actuation.span
+    guarded = [c for c in actuation.cases if c.guard is not None]
+    has_otherwise = logic.otherwise_case(actuation) is not None
+    if actuation.mode is m.ActuationMode.ORDERED and has_otherwise:
+        return Obligation(oid, "determinism", "actuation", Status.PROVED,
+                          "the cases are ordered (first match wins) and end in otherwise: every output state "
+                          "selects exactly one action", None, span)
+    overlaps = actuation.mode is m.ActuationMode.EXCLUSIVE and len(guarded) >= 2
+    gaps = not has_otherwise
+    if not overlaps and not gaps:
+        return Obligation(oid, "determinism", "actuation", Status.PROVED, "a single case: nothing to overlap",
+                          None, span)
+    reached = engine.domain()
+    if isinstance(reached, str):
+        return Beyond(oid, "determinism", "actuation", reason=reached)
+    values = engine.state_values(reached.states)
+    holding = np.zeros(len(reached.states), dtype=np.int64)
+    for c in guarded:
+        holding += en.evaluate_guard(c.guard, values)  # type: ignore[arg-type]
+    bad = np.zeros(len(reached.states), dtype=bool)
+    if overlaps:
+        bad |= holding >= 2
+    if gaps:
+        bad |= holding == 0
+    if not bad.any():
+        return Obligation(oid, "determinism", "actuation", Status.PROVED,
+                          f"over every input the stimulus model allows ({engine.window} steps), no reachable "
+                          f"output state satisfies two guards" + ("" if has_otherwise else " or none"),
+                          None, span, details={"output_states": 2 ** len(vehicle.circuit.outputs)})
+    track = en.track_of_codes(engine.stimulus, reached.first[int(np.argmax(bad))])
+    cex = engine.counterexample(track)
+    vector = output_vector(cex["outputs"], vehicle.circuit.outputs)
+    if len(cex["guards_holding"]) > 1:
+        message = (f"reachable output state {'/'.join(vehicle.circuit.outputs)} = {vector} satisfies "
+                   f"{' and '.join(cex['guards_holding'])} at once")
+    else:
+        message = f"reachable output state {vector} satisfies no guard and there is no otherwise case"
+    scenarios = [s.id for s in vehicle.scenarios if scenario_vector(vehicle, engine.compiled, s) == vector]
+    if scenarios:
+        message += f"; Table 1 scenarios reaching it: {', '.join(scenarios)}"
+    cex["scenarios_reaching_state"] = scenarios
+    return Obligation(oid, "determinism", "actuation", Status.VIOLATED, message, cex, span)
+
+
+def enumerate_realizability(engine: Engine) -> Verdict:
+    """``realizability``: scenarios needing different actions have different outputs, and every
+    intended action is selected by some reachable output state."""
+    vehicle = engine.vehicle
+    oid, span = "realizability", vehicle.actuation.span
+    outputs = vehicle.circuit.outputs
+    tracks = {s.id: mate_track(engine.stimulus, s.motion) for s in vehicle.scenarios}
+    engine.finals(list(tracks.values()))
+    vectors = {sid: tuple(bool(engine.outputs(t)[o][0]) for o in outputs) for sid, t in tracks.items()}
+    collisions = []
+    for i, a in enumerate(vehicle.scenarios):
+        for b in vehicle.scenarios[i + 1:]:
+            if a.action != b.action and vectors[a.id] == vectors[b.id]:
+                collisions.append(trace_back(vehicle, engine.compiled, a, b))
+    unreachable = []
+    # tracks already run witness reachability without the domain; only "unreachable" needs all of it
+    known = [t for s in vehicle.scenarios for t in (tracks[s.id], *class_tracks(engine.stimulus, s.motion))]
+    engine.finals(known)
+    for action in sorted({s.action for s in vehicle.scenarios}):
+        case = next((c for c in vehicle.actuation.cases if c.action == action), None)
+        if case is None:
+            unreachable.append({"action": str(action), "reason": "no case of the logic produces it"})
+            continue
+        if any(engine.selects(t, case) for t in known):
+            continue
+        reached = engine.domain()
+        if isinstance(reached, str):
+            return Beyond(oid, "realizability", "scenarios", reason=reached)
+        values = engine.state_values(reached.states)
+        if not en.select_mask(vehicle.actuation, case, values, len(reached.states)).any():
+            unreachable.append({"action": str(action), "reason": "no input the stimulus model allows selects it"})
+    if not collisions and not unreachable:
+        return Obligation(oid, "realizability", "scenarios", Status.PROVED,
+                          "every pair of scenarios needing different actions has distinct outputs, and every "
+                          "intended action is selected by some reachable output state", None, span)
+    parts = [f"{c['scenarios'][0]} and {c['scenarios'][1]} need {c['actions'][0]} and {c['actions'][1]} but both "
+             f"give outputs {c['outputs']}; {c['verdict']}" for c in collisions]
+    parts += [f"{u['action']} is unreachable: {u['reason']}" for u in unreachable]
+    first = vehicle.scenario(collisions[0]["scenarios"][1]).span if collisions else span
+    return Obligation(oid, "realizability", "scenarios", Status.VIOLATED, "; ".join(parts),
+                      {"collisions": collisions, "unreachable": unreachable}, first)
+
+
+def enumerate_coverage(engine: Engine) -> Verdict:
+    """``coverage``: every guarded case is selected by some scenario; dead cases named."""
+    vehicle = engine.vehicle
+    oid, span = "coverage", vehicle.actuation.span
+    exercised: dict[str, list[str]] = {c.id: [] for c in vehicle.actuation.cases}
+    tracks = {s.id: mate_track(engine.stimulus, s.motion) for s in vehicle.scenarios}
+    engine.finals(list(tracks.values()))
+    for scenario in vehicle.scenarios:
+        for case in vehicle.actuation.cases:
+            if engine.selects(tracks[scenario.id], case):
+                exercised[case.id].append(scenario.id)
+    dead = [c.id for c in vehicle.actuation.cases if c.guard is not None and not exercised[c.id]]
+    default = logic.otherwise_case(vehicle.actuation)
+    note = ""
+    if default is not None:
+        if exercised[default.id]:
+            note = f"; otherwise {default.action} is exercised by {', '.join(exercised[default.id])}"
+        else:
+            note = f"; otherwise {default.action} is exercised by no scenario (it is the default, not required)"
+    details = {"exercised": exercised}
+    if dead:
+        return Obligation(oid, "coverage", "actuation", Status.VIOLATED,
+                          f"dead cases, selected by no scenario: {', '.join(dead)}" + note,
+                          {"dead": dead, "exercised": exercised}, span, details=details)
+    return Obligation(oid, "coverage", "actuation", Status.PROVED,
+                      "every guarded case is selected by some scenario" + note, None, span, details=details)
+
+
+def enumerate_circuit(vehicle: m.Vehicle, kinds: frozenset[str] | None = None) -> list[Verdict]:
+    """Every SMT obligation of :func:`verifier.checks.check_circuit`, in the same order, decided by
+    enumeration (a :class:`Beyond` where the windows are too many); ``kinds`` restricts the kinds."""
+    if vehicle.stimulus is None:
+        return []
+    engine = Engine(vehicle)
+    want = (lambda kind: kinds is None or kind in kinds)
+    results: list[Verdict] = []
+    if want("table"):
+        results += enumerate_tables(engine)
+    if want("action"):
+        results += enumerate_actions(engine)
+    if want("perception"):
+        results += enumerate_perception(engine)
+    if want("situation"):
+        results += enumerate_situations(engine)
+    if want("determinism"):
+        results.append(enumerate_determinism(engine))
+    if want("realizability"):
+        results.append(enumerate_realizability(engine))
+    if want("coverage"):
+        results.append(enumerate_coverage(engine))
+    return results
