@@ -8,8 +8,10 @@ from verifier import model as m
 from verifier.results import CheckReport, Obligation
 
 
-def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str] | None = None) -> CheckReport:
-    """Trace obligations, then (when the spec has a stimulus model) the SMT obligations."""
+def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str] | None = None,
+               engine: str = "smt") -> CheckReport:
+    """Trace obligations, then (when the spec has a stimulus model) the SMT obligations, decided by
+    ``engine`` (:mod:`verifier.engines`: ``smt``, ``enumerate`` or ``auto``)."""
     started = time.perf_counter()
     from verifier.trace import check_trace
 
@@ -17,7 +19,11 @@ def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str
     if kinds is None or "trace" in kinds:
         obligations.extend(check_trace(vehicle))
     smt_kinds = {"table", "action", "perception", "situation", "determinism", "realizability", "coverage"}
-    if vehicle.stimulus is not None and (kinds is None or kinds & smt_kinds):
+    if vehicle.stimulus is not None and (kinds is None or kinds & smt_kinds) and engine != "smt":
+        from verifier.engines import check_circuit
+
+        obligations.extend(check_circuit(vehicle, timeout_s, engine, kinds))
+    elif vehicle.stimulus is not None and (kinds is None or kinds & smt_kinds):
         from verifier import checks
 
         options = checks.SolverOptions(timeout_s=timeout_s)

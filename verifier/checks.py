@@ -514,19 +514,21 @@ def check_coverage(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
                       "every guarded case is selected by some scenario" + note, None, span, details=details)
 
 
-def check_circuit(vehicle: m.Vehicle, options: SolverOptions = SolverOptions()) -> list[Obligation]:
-    """All SMT obligations, in catalogue order, with Python's cyclic collector paused
-    (:mod:`verifier.smt.steady`): the counterexamples z3 picks must not depend on the process's past."""
+def check_circuit(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
+                  kinds: frozenset[str] | None = None) -> list[Obligation]:
+    """All SMT obligations (or those of ``kinds``), in catalogue order, with Python's cyclic collector
+    paused (:mod:`verifier.smt.steady`): the counterexamples z3 picks must not depend on the process's past."""
     if vehicle.stimulus is None:
         return []
+    want = (lambda kind: kinds is None or kind in kinds)
     with steady():
         session = _Session(vehicle, options)
         return [
-            *check_tables(vehicle, options, session),
-            *check_actions(vehicle, options, session),
-            *check_perception(vehicle, options, session),
-            *check_situations(vehicle, options, session),
-            check_determinism(vehicle, options, session),
-            check_realizability(vehicle, options, session),
-            check_coverage(vehicle, options, session),
+            *(check_tables(vehicle, options, session) if want("table") else []),
+            *(check_actions(vehicle, options, session) if want("action") else []),
+            *(check_perception(vehicle, options, session) if want("perception") else []),
+            *(check_situations(vehicle, options, session) if want("situation") else []),
+            *([check_determinism(vehicle, options, session)] if want("determinism") else []),
+            *([check_realizability(vehicle, options, session)] if want("realizability") else []),
+            *([check_coverage(vehicle, options, session)] if want("coverage") else []),
         ]

@@ -2,7 +2,8 @@
 
 Exit codes: 0 all obligations proved; 1 some obligation violated (or synthesis
 found no circuit); 2 the spec or the command line is wrong; 3 nothing violated
-but something unknown (a solver limit was reached).
+but something unknown (a solver limit was reached); 4 internal error (``check --confirm``: the
+two engines disagree).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from verifier.errors import BvverifyError, Diagnostic, SpecError, render_error
 from verifier.files import write_atomically
 from verifier.results import KIND_ORDER
 
-EXIT_OK, EXIT_VIOLATED, EXIT_USAGE, EXIT_UNKNOWN = 0, 1, 2, 3
+EXIT_OK, EXIT_VIOLATED, EXIT_USAGE, EXIT_UNKNOWN, EXIT_INTERNAL = 0, 1, 2, 3, 4
 
 EPILOG = """\
 exit codes:
@@ -27,15 +28,22 @@ exit codes:
   1  some obligation violated (synth: no circuit exists within the limits)
   2  the spec or the command line is wrong (errors as file:line:col: error: ...)
   3  nothing violated, but some obligation is unknown (a solver limit was reached)
+  4  internal error: a bug in bvverify (check --confirm: the two engines disagree on a verdict)
 
 --json prints one document: {"spec", "vehicle", "summary": {"proved", "violated", "unknown"},
 "exit_code", "obligations": [{"id", "kind", "subject", "status", "message", "counterexample",
-"location", "requirements", "details"}]}.
+"location", "requirements", "details"}]}.  With --confirm each obligation also has "confirmed"
+(true: re-derived by enumeration; false: not confirmed, or the engines disagree; null: not a solver
+verdict) and "confirmation" (why), and the document a "confirmation" summary.
 """
 
 
 class UsageError(BvverifyError):
     """The command line is wrong; the message says how."""
+
+
+class EngineDisagreement(BvverifyError):
+    """``check --confirm``: z3 and the enumeration engine reached different verdicts (a bug in bvverify)."""
 
 
 def positive_seconds(text: str) -> float:
@@ -68,6 +76,12 @@ def _parser() -> argparse.ArgumentParser:
                        help="time limit per solver query (default 10); a limit reached gives 'unknown'")
     check.add_argument("--junit", metavar="FILE", help="also write the results as JUnit XML (one testcase per obligation)")
     check.add_argument("--sarif", metavar="FILE", help="also write the results as SARIF 2.1.0, located at the spec lines")
+    check.add_argument("--engine", choices=("auto", "smt", "enumerate"), default="smt",
+                       help="what decides the solver obligations: smt (z3, the default), enumerate (every window, "
+                       "numpy; unknown above its limits) or auto (enumeration where it is cheaper)")
+    check.add_argument("--confirm", action="store_true",
+                       help="re-derive every z3 verdict by enumeration and compare; a disagreement is an internal "
+                       "error (exit 4); says which verdicts it could not confirm and why")
     check.add_argument("--only", action="append", metavar="KIND",
                        choices=list(KIND_ORDER),
                        help="check only obligations of this kind (repeatable)")
@@ -99,8 +113,18 @@ def _check(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.check import run_checks
     from verifier.loader import load_spec
 
+    if args.confirm and args.engine != "smt":
+        raise UsageError("bvverify check: error: --confirm re-derives z3's verdicts by enumeration; "
+                         "it needs --engine smt (the default)")
     vehicle = load_spec(args.spec)
-    report = run_checks(vehicle, timeout_s=args.timeout, kinds=frozenset(args.only) if args.only else None)
+    report = run_checks(vehicle, timeout_s=args.timeout, kinds=frozenset(args.only) if args.only else None,
+                        engine=args.engine)
+    code, confirmation = report.exit_code, None
+    if args.confirm:
+        from verifier.confirm import confirm_report
+
+        confirmation = confirm_report(vehicle, report)
+        code = EXIT_INTERNAL if confirmation.disagreements else code
     if args.junit or args.sarif:
         from verifier.report.ci import write_junit, write_sarif
 
@@ -114,12 +138,23 @@ def _check(args: argparse.Namespace, out: TextIO) -> int:
     if args.json:
         from verifier.report_json import dumps, report_json
 
-        out.write(dumps(report_json(report)))
+        document = report_json(report)
+        if confirmation is not None:
+            from verifier.confirm import confirmation_json
+
+            document = confirmation_json(document, confirmation, code)
+        out.write(dumps(document))
     else:
         from verifier.render_text import render_report
 
         out.write(render_report(report, verbose=args.verbose))
-    return report.exit_code
+        if confirmation is not None:
+            from verifier.confirm import render_confirmation
+
+            out.write(render_confirmation(confirmation, verbose=args.verbose))
+    if confirmation is not None and confirmation.disagreements:
+        raise EngineDisagreement("; ".join(f"{c.id}: {c.note}" for c in confirmation.disagreements))
+    return code
 
 
 def _trace(args: argparse.Namespace, out: TextIO) -> int:
@@ -238,6 +273,10 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: Text
     except UsageError as error:
         err.write(f"{error}\n")
         return EXIT_USAGE
+    except EngineDisagreement as error:
+        err.write(f"bvverify: internal error: the two engines disagree on {error}\n"
+                  "this is a bug in bvverify, not in the spec; please report it with the spec\n")
+        return EXIT_INTERNAL
     except SystemExit as exit_:  # --help
         return int(exit_.code or 0) if isinstance(exit_.code, int) else EXIT_USAGE
     except BrokenPipeError:

@@ -16,7 +16,7 @@ that the function returns a :class:`Beyond` saying why, never a verdict.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -41,6 +41,13 @@ class Beyond:
     kind: str
     subject: str
     reason: str
+    span: m.Span | None = field(default=None, compare=False)
+    requirements: tuple[str, ...] = ()
+
+    def as_unknown(self) -> Obligation:
+        """The obligation as *unknown* (never a pass), the reason in its message."""
+        return Obligation(self.id, self.kind, self.subject, Status.UNKNOWN, f"no verdict: {self.reason}", None,
+                          self.span, self.requirements)
 
 
 Verdict = Obligation | Beyond
@@ -244,7 +251,7 @@ def enumerate_situations(engine: Engine) -> list[Verdict]:
             windows *= len(codes)
         reason = engine.too_big(windows)
         if reason is not None:
-            results.append(Beyond(oid, "situation", situation.id, reason))
+            results.append(Beyond(oid, "situation", situation.id, reason, span, situation.requirements))
             continue
         reached = en.domain_outputs(engine.batch, engine.stimulus, allowed)
         if case is None:
@@ -286,7 +293,7 @@ def enumerate_determinism(engine: Engine) -> Verdict:
                           None, span)
     reached = engine.domain()
     if isinstance(reached, str):
-        return Beyond(oid, "determinism", "actuation", reason=reached)
+        return Beyond(oid, "determinism", "actuation", reached, span)
     values = engine.state_values(reached.states)
     holding = np.zeros(len(reached.states), dtype=np.int64)
     for c in guarded:
@@ -343,7 +350,7 @@ def enumerate_realizability(engine: Engine) -> Verdict:
             continue
         reached = engine.domain()
         if isinstance(reached, str):
-            return Beyond(oid, "realizability", "scenarios", reason=reached)
+            return Beyond(oid, "realizability", "scenarios", reached, span)
         values = engine.state_values(reached.states)
         if not en.select_mask(vehicle.actuation, case, values, len(reached.states)).any():
             unreachable.append({"action": str(action), "reason": "no input the stimulus model allows selects it"})
