@@ -2,7 +2,8 @@
 
 Each test copies ``spec/opportunist.spec`` and its two model files into ``tmp_path``
 (the loader resolves ``import "models/..."`` against the nearest ancestor that has a
-``models/`` directory), applies exactly one edit, runs ``bvverify check --json`` through
+``models/`` directory), applies exactly one edit, runs ``bvverify check --json --confirm`` (every
+z3 verdict re-derived by the enumeration engine, which must agree) through
 :func:`verifier.cli.main`, and asserts a specific obligation changes status.  The
 unmutated baseline must have the opposite status for that obligation, so no test can
 pass vacuously; for table obligations the expected mismatches are also recomputed
@@ -49,10 +50,19 @@ def mutate(directory: Path, rel: str, old: str, new: str) -> None:
     path.write_text(text.replace(old, new), "utf-8")
 
 
+def confirmed_check(spec: Path) -> tuple[int, dict[str, Any]]:
+    """`check --json --confirm`: every solver verdict must also be re-derived by the enumeration engine."""
+    code, document = check_json(spec, "--confirm")
+    assert document["confirmation"]["disagreements"] == []
+    unconfirmed = [o["id"] for o in document["obligations"] if o["confirmed"] is False]
+    assert unconfirmed == [], unconfirmed
+    return code, document
+
+
 def mutated(tmp_path: Path, rel: str, old: str, new: str) -> tuple[int, dict[str, Any]]:
     spec = copy_design(tmp_path)
     mutate(tmp_path, rel, old, new)
-    return check_json(spec)
+    return confirmed_check(spec)
 
 
 def independent_table_mismatches(spec: Path) -> dict[str, list[tuple[str, int, int]]]:
@@ -93,7 +103,7 @@ def assert_tables_agree_with_interpreter(spec: Path, document: Mapping[str, Any]
 def baseline(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     directory = tmp_path_factory.mktemp("baseline")
     spec = copy_design(directory)
-    code, document = check_json(spec)
+    code, document = confirmed_check(spec)
     assert code == 1
     assert_tables_agree_with_interpreter(spec, document)
     return document
@@ -226,7 +236,7 @@ def test_swapping_RLD_and_LRD_intended_actions_keeps_the_collision(tmp_path: Pat
     spec = copy_design(tmp_path)
     mutate(tmp_path, SPEC, "motion right_to_left distancing  action (L-,R+)", "motion right_to_left distancing  action (L+,R-)")
     mutate(tmp_path, SPEC, "motion left_to_right distancing  action (L+,R-)", "motion left_to_right distancing  action (L-,R+)")
-    _, document = check_json(spec)
+    _, document = confirmed_check(spec)
     # both still give 1001, which satisfies both turns at once: still ambiguous, still colliding
     assert statuses(document)["action/RLD"] == "violated"
     assert statuses(document)["action/LRD"] == "violated"

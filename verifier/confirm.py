@@ -79,9 +79,13 @@ def verdict_key(o: Obligation) -> tuple[Any, ...]:
     return (o.status.value, facts)
 
 
-def _describe(key: tuple[Any, ...]) -> str:
+def _describe(kind: str, key: tuple[Any, ...]) -> str:
     status, facts = key
-    return status if not facts else f"{status} {facts}"
+    if not facts:
+        return status
+    if kind == "table":
+        return f"{status} (" + "; ".join(f"{c} published {p}, computed {v}" for c, p, v in facts) + ")"
+    return f"{status} {facts}"
 
 
 def confirm_report(vehicle: m.Vehicle, report: CheckReport, engine_vehicle: m.Vehicle | None = None) -> ConfirmReport:
@@ -111,8 +115,8 @@ def confirm_report(vehicle: m.Vehicle, report: CheckReport, engine_vehicle: m.Ve
             items.append(Confirmation(o.id, True, f"enumeration agrees: {o.status.value}", first=o.status.value,
                                       second=other.status.value))
         else:
-            items.append(Confirmation(o.id, False, f"the engines disagree: z3 says {_describe(verdict_key(o))}, "
-                                      f"enumeration says {_describe(verdict_key(other))}", True,
+            items.append(Confirmation(o.id, False, f"the engines disagree: z3 says {_describe(o.kind, verdict_key(o))}, "
+                                      f"enumeration says {_describe(o.kind, verdict_key(other))}", True,
                                       o.status.value, other.status.value))
     return ConfirmReport(tuple(items))
 
