@@ -1,0 +1,168 @@
+"""Both engines (`check --engine smt` and `--engine enumerate`) on the specs of the tests: the same verdicts.
+
+The specs: both Opportunist specs; the repaired spec with each circuit in tests/data; the seeded
+mistakes of test_seeded_mistakes.py; the hand-made determinism vehicles of test_obligations.py;
+the situation edits of test_situations.py; conftest's MINI_SPEC.  Claims about explicit tracks
+(table, action, perception, realizability, coverage) must come out identical, message and
+counterexample included; claims over many windows (determinism, situation) must have the same
+status, and enumeration's counterexample must be the lexicographically least failing window.
+``auto`` must give the verdicts of one of the two on every obligation.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from checkjson import check_json
+from conftest import MINI_SPEC, copy_repaired, edit_once
+from test_obligations import tiny_spec
+from test_seeded_mistakes import CIRCUIT, SPEC, copy_design, mutate
+from verifier import logic
+from verifier.enumerate import track_of_codes, window_codes
+from verifier.engines import prefers_enumeration
+from verifier.loader import load_spec
+from verifier.semantics import output_values, simulate
+from verifier.stimulus import sensor_inputs
+
+ROOT = Path(__file__).resolve().parent.parent
+DATA = ROOT / "tests" / "data"
+EXACT = {"table", "action", "perception", "realizability", "coverage", "trace"}
+
+
+def _published(tmp: Path) -> Path:
+    return ROOT / "spec" / "opportunist.spec"
+
+
+def _repaired(tmp: Path) -> Path:
+    return ROOT / "spec" / "opportunist_repaired.spec"
+
+
+def _with_circuit(name: str) -> Callable[[Path], Path]:
+    return lambda tmp: copy_repaired(tmp, DATA / name)
+
+
+def _seeded(rel: str, old: str, new: str) -> Callable[[Path], Path]:
+    def build(tmp: Path) -> Path:
+        spec = copy_design(tmp)
+        mutate(tmp, rel, old, new)
+        return spec
+    return build
+
+
+def _tiny(mode: str, cases: list[str]) -> Callable[[Path], Path]:
+    return lambda tmp: tiny_spec(tmp, mode, cases)
+
+
+def _situation(old: str, new: str) -> Callable[[Path], Path]:
+    def build(tmp: Path) -> Path:
+        spec = copy_repaired(tmp)
+        edit_once(spec, old, new)
+        return spec
+    return build
+
+
+def _mini(tmp: Path) -> Path:
+    (tmp / "models" / "stimulus").mkdir(parents=True)
+    (tmp / "models" / "stimulus" / "crossing.bvm").write_text((ROOT / "models/stimulus/crossing.bvm").read_text("utf-8"))
+    (tmp / "mini.spec").write_text(MINI_SPEC, "utf-8")
+    return tmp / "mini.spec"
+
+
+SPECS: dict[str, Callable[[Path], Path]] = {
+    "published": _published,
+    "repaired": _repaired,
+    "mini": _mini,
+    **{f"repaired+{p.stem}": _with_circuit(p.name) for p in sorted(DATA.glob("*.bvm"))},
+    "seeded:sign-5-B": _seeded(CIRCUIT, "synapse 5   -> B excitatory weight 1 delay 0",
+                               "synapse 5   -> B inhibitory weight 1 delay 0"),
+    "seeded:threshold-B": _seeded(CIRCUIT, "  set threshold B 3\n", "  set threshold B 1\n"),
+    "seeded:threshold-4": _seeded(CIRCUIT, "  set threshold 4 1\n", "  set threshold 4 2\n"),
+    "seeded:guard": _seeded(SPEC, "case (L-,R+) when not C and D and (A xor B)", "case (L-,R+) when C and D and (A xor B)"),
+    "seeded:same-action": _seeded(SPEC, "motion left_to_right distancing  action (L+,R-)",
+                                  "motion left_to_right distancing  action (L-,R+)"),
+    "seeded:sigma": _seeded(SPEC, "row RLA: 2 1 . . 2 1 1   1 2 1 1 | 6", "row RLA: 2 1 . . 2 1 1   1 2 1 1 | 12"),
+    "tiny:exclusive-total": _tiny("exclusive", ["case (L-,R-) when A and not B", "case (L-,R+) when B",
+                                                "case (L+,R+) when not A and not B"]),
+    "tiny:overlap": _tiny("exclusive", ["case (L-,R-) when A", "case (L-,R+) when B", "otherwise (L+,R+)"]),
+    "tiny:ordered": _tiny("ordered", ["case (L-,R-) when A", "case (L-,R+) when A or B", "otherwise (L+,R+)"]),
+    "tiny:ordered-gap": _tiny("ordered", ["case (L-,R-) when A and B", "case (L-,R+) when A"]),
+    "tiny:exclusive-gap": _tiny("exclusive", ["case (L-,R-) when A and not B", "case (L-,R+) when B"]),
+    "tiny:single": _tiny("exclusive", ["case (L-,R-) when A", "otherwise (L+,R+)"]),
+    "situation:other-action": _situation("{ window C C C C  action (L-,R-)", "{ window C C C C  action (L-,R+)"),
+    "situation:no-case": _situation("{ window C C C C  action (L-,R-)", "{ window C C C C  action (L+,R+)"),
+    "situation:fixed-level": _situation("{ window C C C C  action (L-,R-)", "{ window C3 C _ _  action (L-,R+)"),
+}
+
+
+def _least_failing(spec: Path, oid: str) -> tuple[Any, ...]:
+    """By the interpreter, window by window in lexicographic order: the first window failing ``oid``."""
+    vehicle = load_spec(spec)
+    stimulus = vehicle.stimulus
+    assert stimulus is not None
+    total = (1 + len(stimulus.sectors) * stimulus.max_intensity) ** stimulus.window
+    situation = next((s for s in vehicle.situations if f"situation/{s.id}" == oid), None)
+    case = next((c for c in vehicle.actuation.cases if situation is not None and c.action == situation.action), None)
+    for row in window_codes(stimulus, 0, total):
+        track = track_of_codes(stimulus, row)
+        if situation is not None and not all(
+                p[0] is None if step.sector is None else p[0] == step.sector and step.level in (None, p[1])
+                for step, p in zip(situation.steps, track)):
+            continue
+        run = simulate(vehicle.circuit, sensor_inputs(stimulus, vehicle.circuit, track), stimulus.window)
+        values = logic.output_map(vehicle.circuit.outputs, output_values(vehicle.circuit, run))
+        selected = logic.select(vehicle.actuation, values)
+        holding = logic.holding_cases(vehicle.actuation, values)
+        if situation is not None:
+            failing = case is None or list(selected) != [case]
+        else:
+            failing = len(holding) > 1 or not selected
+        if failing:
+            return track
+    raise AssertionError(f"no failing window for {oid}")
+
+
+@pytest.mark.parametrize("name", list(SPECS))
+def test_both_engines_give_the_same_verdicts(name: str, tmp_path: Path) -> None:
+    spec = SPECS[name](tmp_path)
+    smt_code, smt = check_json(spec, "--engine", "smt")
+    enum_code, enum = check_json(spec, "--engine", "enumerate")
+    auto_code, auto = check_json(spec, "--engine", "auto")
+    assert smt_code == enum_code == auto_code
+    assert [o["id"] for o in smt["obligations"]] == [o["id"] for o in enum["obligations"]] == \
+        [o["id"] for o in auto["obligations"]]
+    for a, b, c in zip(smt["obligations"], enum["obligations"], auto["obligations"]):
+        assert a["status"] == b["status"] == c["status"], a["id"]
+        assert c in (a, b), a["id"]
+        if a["kind"] in EXACT:
+            assert a == b, a["id"]
+        elif b["status"] == "violated" and b["kind"] in ("determinism", "situation"):
+            shown = tuple((None, 0) if s["mate"] is None else (s["mate"]["sector"], s["mate"]["proximity"])
+                          for s in b["counterexample"]["steps"])
+            assert shown == _least_failing(spec, b["id"]), b["id"]
+
+
+def test_the_engines_were_compared_on_violations_of_every_kind(tmp_path: Path) -> None:
+    """The comparison above is not vacuous: among the specs, every kind is violated somewhere."""
+    violated = set()
+    for name, build in SPECS.items():
+        directory = tmp_path / name.replace(":", "_").replace("+", "_")
+        directory.mkdir()
+        _, document = check_json(build(directory), "--engine", "enumerate", "--only", "table", "--only", "action",
+                                 "--only", "perception", "--only", "situation", "--only", "determinism",
+                                 "--only", "realizability", "--only", "coverage")
+        violated |= {o["kind"] for o in document["obligations"] if o["status"] == "violated"}
+    assert violated == {"table", "action", "perception", "situation", "determinism", "realizability", "coverage"}
+
+
+def test_auto_enumerates_small_domains_and_leaves_large_ones_to_the_solver(tmp_path: Path) -> None:
+    vehicle = load_spec(ROOT / "spec" / "opportunist.spec")
+    assert all(prefers_enumeration(vehicle, k) for k in ("table", "action", "perception", "determinism", "realizability"))
+    spec = copy_design(tmp_path)
+    mutate(tmp_path, "models/stimulus/crossing.bvm", "window 4", "window 8")
+    big = load_spec(spec)
+    assert not prefers_enumeration(big, "determinism")  # 10^8 windows
+    assert prefers_enumeration(big, "table")
