@@ -107,3 +107,11 @@ def test_the_domain_limit_is_enforced(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(en, "MAX_WINDOWS", 9999)
     with pytest.raises(ValueError, match="10000 windows, above the enumeration limit of 9999"):
         en.domain_outputs(en.compile_batch(vehicle.circuit), vehicle.stimulus)
+
+
+def test_currents_too_large_for_32_bits_are_computed_in_64() -> None:
+    sensors = (m.Sensor("s", m.SensorKind.RANGE, None),)
+    circuit = m.Circuit(sensors, (m.Neuron("n", None, 1),), (m.Synapse("s", "n", m.SynapseKind.EXCITATORY, 3 * 10**9, 0),),
+                        ("n",))
+    final = en.final_potentials(en.compile_batch(circuit), {"s": np.array([[1, 1]], dtype=np.int64)}, 2)
+    assert int(final[0, 0]) == simulate(circuit, {"s": [1, 1]}, 2).final["n"] == 6 * 10**9 - 2

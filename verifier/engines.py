@@ -16,21 +16,26 @@ from __future__ import annotations
 from verifier import model as m
 from verifier.results import KIND_ORDER, Obligation
 
-__all__ = ["AUTO_DOMAIN_WORK", "ENGINES", "TRACK_KINDS", "check_circuit", "prefers_enumeration"]
+__all__ = ["AUTO_DOMAIN_WINDOWS", "AUTO_DOMAIN_WORK", "ENGINES", "TRACK_KINDS", "check_circuit", "prefers_enumeration"]
 
 ENGINES = ("smt", "enumerate", "auto")
 TRACK_KINDS = frozenset({"table", "action", "perception", "coverage"})
 """Kinds whose claims are about a few explicit tracks: a handful of runs for enumeration."""
-AUTO_DOMAIN_WORK = 2 * 10**7
-"""``auto`` enumerates a claim over many windows when its :func:`verifier.enumerate.work`
-(windows x steps x (neurons + synapses)) is at most this (benchmarks/bench_engines.py: about
-0.1-0.2 s of numpy, below the solver's time on every synthetic size measured)."""
+AUTO_DOMAIN_WINDOWS = 10**4
+AUTO_DOMAIN_WORK = 10**8
+"""``auto`` enumerates a claim over many windows when it has at most :data:`AUTO_DOMAIN_WINDOWS`
+windows and its :func:`verifier.enumerate.work` (windows x steps x (neurons + synapses)) is at most
+this.  Measured in-process on synthetic specs (3 sectors, 3 levels; determinism alone): 10^4 windows,
+N=11: enumeration 16 ms, z3 41 ms; N=1000 (work 1.6e8): 1.38 s vs 1.23 s, even; 10^5 windows, N=11:
+0.23 s vs 0.03 s and 10^6: 2.9 s vs 0.04 s -- enumeration grows with the windows, z3 barely.  Claims
+about explicit tracks were 20-60x faster by enumeration at every size (N=1000: 0.13 s vs 7.9 s)."""
 
 
 def prefers_enumeration(vehicle: m.Vehicle, kind: str) -> bool:
     """The ``auto`` rule: enumeration for the kinds about explicit tracks (always cheaper than building
-    z3 terms for them), and for the claims over the input domain or a situation's windows when their
-    work is at most :data:`AUTO_DOMAIN_WORK`."""
+    z3 terms for them), and for the claims over the input domain or a situation's windows when there
+    are at most :data:`AUTO_DOMAIN_WINDOWS` windows and the work is at most :data:`AUTO_DOMAIN_WORK`;
+    z3 for the rest."""
     from verifier.enumerate import domain_size, work
 
     if kind in TRACK_KINDS:
@@ -42,7 +47,7 @@ def prefers_enumeration(vehicle: m.Vehicle, kind: str) -> bool:
         windows = max((situation_size(vehicle.stimulus, s) for s in vehicle.situations), default=0)
     else:  # determinism, and the reachability half of realizability
         windows = domain_size(vehicle.stimulus)
-    return work(vehicle.circuit, vehicle.stimulus.window, windows) <= AUTO_DOMAIN_WORK
+    return windows <= AUTO_DOMAIN_WINDOWS and work(vehicle.circuit, vehicle.stimulus.window, windows) <= AUTO_DOMAIN_WORK
 
 
 def check_circuit(vehicle: m.Vehicle, timeout_s: float, engine: str, kinds: frozenset[str] | None = None) -> list[Obligation]:

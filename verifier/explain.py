@@ -35,9 +35,10 @@ def describe_run(vehicle: m.Vehicle, run: Run, track: Sequence[tuple[str | None,
     values = logic.output_map(vehicle.circuit.outputs, output_values(vehicle.circuit, run))
     holding = [c.id for c in logic.holding_cases(vehicle.actuation, values)]
     selected = [str(c.action) for c in logic.select(vehicle.actuation, values)]
+    final = run.final  # a property that builds a dict: once, not once per neuron
     return {
         "steps": steps,
-        "final": {n: run.final[n] for n in neurons},
+        "final": {n: final[n] for n in neurons},
         "outputs": values,
         "guards_holding": holding,
         "selected": selected,
@@ -85,7 +86,8 @@ def trace_back(vehicle: m.Vehicle, compiled: CompiledCircuit, a: m.Scenario, b: 
     run_a, run_b = scenario_run(vehicle, compiled, a), scenario_run(vehicle, compiled, b)
     outputs = set(vehicle.circuit.outputs)
     inner = [n.id for n in vehicle.circuit.neurons if n.id not in outputs]
-    final_diff = [n for n in inner if run_a.final[n] != run_b.final[n]]
+    final_a, final_b = run_a.final, run_b.final
+    final_diff = [n for n in inner if final_a[n] != final_b[n]]
     spike_diff = [n for n in inner if run_a.spikes[n] != run_b.spikes[n]]
     input_diff = [s for s in run_a.inputs if run_a.inputs[s] != run_b.inputs[s]]
     if spike_diff:
