@@ -115,3 +115,21 @@ def test_currents_too_large_for_32_bits_are_computed_in_64() -> None:
                         ("n",))
     final = en.final_potentials(en.compile_batch(circuit), {"s": np.array([[1, 1]], dtype=np.int64)}, 2)
     assert int(final[0, 0]) == simulate(circuit, {"s": [1, 1]}, 2).final["n"] == 6 * 10**9 - 2
+
+
+def test_numpy_is_imported_only_by_the_enumeration_engine() -> None:
+    importers = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "verifier").rglob("*.py")
+                       if any(line.lstrip().startswith(("import numpy", "from numpy"))
+                              for line in p.read_text("utf-8").splitlines()))
+    assert importers == ["verifier/enumerate.py", "verifier/enumerate_checks.py"]
+
+
+def test_a_plain_check_does_not_import_numpy() -> None:
+    import subprocess
+    import sys
+
+    code = ("import sys, io; from verifier.cli import main; "
+            "main(['check', 'spec/opportunist.spec', '--only', 'determinism'], out=io.StringIO()); "
+            "print('numpy' in sys.modules)")
+    done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "False"
