@@ -22,11 +22,13 @@ ENGINES = ("smt", "enumerate", "auto")
 TRACK_KINDS = frozenset({"table", "action", "perception", "coverage"})
 """Kinds whose claims are about a few explicit tracks: a handful of runs for enumeration."""
 AUTO_DOMAIN_WINDOWS = 10**4
-AUTO_DOMAIN_WORK = 10**8
+AUTO_DOMAIN_WORK = 10**9
 """``auto`` enumerates a claim over many windows when it has at most :data:`AUTO_DOMAIN_WINDOWS`
 windows and its :func:`verifier.enumerate.work` (windows x steps x (neurons + synapses)) is at most
 this.  Measured in-process on synthetic specs (3 sectors, 3 levels; determinism alone): 10^4 windows,
-N=11: enumeration 16 ms, z3 41 ms; N=1000 (work 1.6e8): 1.38 s vs 1.23 s, even; 10^5 windows, N=11:
+N=11: enumeration 16 ms, z3 41 ms; N=1000 (work 1.6e8): 1.38 s vs 1.23 s, even, but as whole processes
+(benchmarks/bench_engines.py, all seven kinds) auto with z3 for the domain claims took 7.2 s CPU
+and enumeration throughout 2.3 s, hence the work cap of 10^9; 10^5 windows, N=11:
 0.23 s vs 0.03 s and 10^6: 2.9 s vs 0.04 s -- enumeration grows with the windows, z3 barely.  Claims
 about explicit tracks were 20-60x faster by enumeration at every size (N=1000: 0.13 s vs 7.9 s)."""
 
