@@ -18,7 +18,7 @@ paper's four, to ask whether it would help.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
 from verifier.model import Contract, WheelAction
@@ -69,9 +69,13 @@ def _holds(task: Task, ticks: Sequence[Tick], pose: Pose, body: Body, dt: float,
 
 
 def designs(tasks: Sequence[Task], body: Body, perception: Perception, actions: Sequence[str] = FOUR,
-            dt: float = 1.0, fixed: dict[Window, str] | None = None, sliding: bool = False) -> Iterator[dict[Window, str]]:
+            dt: float = 1.0, fixed: dict[Window, str] | None = None, sliding: bool = False,
+            key: Callable[[Window], object] | None = None) -> Iterator[dict[Window, str]]:
     """Every window -> action map (restricted to the windows the runs see) under which every contract of
-    every task is proved on its motion; ``fixed`` pre-assigns windows.  Lazily, depth first."""
+    every task is proved on its motion; ``fixed`` pre-assigns windows.  Lazily, depth first.  With ``key``,
+    the map is over ``key(window)`` instead: windows with the same key get the same action (a design
+    that looks only at those features of the window)."""
+    feature = key or (lambda window: window)
     def run(index: int, mapping: dict[Window, str]) -> Iterator[dict[Window, str]]:
         if index == len(tasks):
             yield dict(mapping)
@@ -90,15 +94,16 @@ def designs(tasks: Sequence[Task], body: Body, perception: Perception, actions: 
                 window = history
             else:
                 window = _window(perception, pose, task.mate, t, dt)
-            known = mapping.get(window)
+            name = feature(window)
+            known = mapping.get(name)
             for action in (known,) if known is not None else actions:
                 if known is None:
-                    mapping[window] = action
+                    mapping[name] = action
                 tick = Tick(t, pose, task.mate.pose_at(t), left, right, None, window, (), action, (action,))
                 after = advance(pose, left, right, dt, body.axle_length)
                 yield from step(n + 1, after, *_apply(left, right, action, body), [*ticks, tick], history)
                 if known is None:
-                    del mapping[window]
+                    del mapping[name]
 
         blank: Window = ((None, 0),) * perception.window
         yield from step(0, body.start, body.initial_left, body.initial_right, [], blank)
