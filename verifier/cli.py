@@ -2,7 +2,8 @@
 
 Exit codes: 0 all obligations proved; 1 some obligation violated (or synthesis
 found no circuit); 2 the spec or the command line is wrong; 3 nothing violated
-but something unknown (a solver limit was reached).
+but something unknown (a solver limit was reached); 4 an internal error (a bug in
+bvverify: a short message, the traceback only under ``--debug``).
 """
 
 from __future__ import annotations
@@ -10,16 +11,20 @@ from __future__ import annotations
 import argparse
 import io
 import math
+import os
 import sys
+import traceback
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
+from verifier import __version__, limits
 from verifier.errors import BvverifyError, Diagnostic, SpecError, render_error
 from verifier.files import write_atomically
 from verifier.results import KIND_ORDER
 
-EXIT_OK, EXIT_VIOLATED, EXIT_USAGE, EXIT_UNKNOWN = 0, 1, 2, 3
+EXIT_OK, EXIT_VIOLATED, EXIT_USAGE, EXIT_UNKNOWN, EXIT_INTERNAL = 0, 1, 2, 3, 4
+REPORT_TO = "the bvverify issue tracker (bvverify's repository)"
 
 EPILOG = """\
 exit codes:
@@ -27,6 +32,7 @@ exit codes:
   1  some obligation violated (synth: no circuit exists within the limits)
   2  the spec or the command line is wrong (errors as file:line:col: error: ...)
   3  nothing violated, but some obligation is unknown (a solver limit was reached)
+  4  internal error: a bug in bvverify, never a verdict (bvverify --debug ... shows the traceback)
 
 --json prints one document: {"spec", "vehicle", "summary": {"proved", "violated", "unknown"},
 "exit_code", "obligations": [{"id", "kind", "subject", "status", "message", "counterexample",
@@ -46,6 +52,8 @@ def positive_seconds(text: str) -> float:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"{text!r} is not a positive number of seconds")
+    if value > limits.TIMEOUT_S:
+        raise argparse.ArgumentTypeError(f"{text!r} is more than the limit of {limits.TIMEOUT_S:g} seconds")
     return value
 
 
@@ -57,6 +65,9 @@ class _Parser(argparse.ArgumentParser):
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="bvverify", description="Formal verification of Braitenberg vehicles driven by "
                      "spiking neural networks.", epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--debug", action="store_true",
+                        help="on an internal error (exit 4), print the Python traceback")
+    parser.add_argument("--version", action="version", version=f"bvverify {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     check = sub.add_parser("check", help="prove (or refute) every obligation of a spec", epilog=EPILOG,
@@ -192,9 +203,9 @@ def _synth_outcome(args: argparse.Namespace, vehicle: Any, result: Any, target: 
         summary += "; every situation's window gives its intended action"
     summary += "\n"
     if args.check:
-        current = target.read_text("utf-8") if target.is_file() else None
+        current = target.read_bytes() if target.is_file() else None  # bytes: the file need not be UTF-8
         out.write(summary)
-        if current != text:
+        if current != text.encode("utf-8"):
             out.write(f"{display_path(target)} differs from what synthesis gives\n")
             return EXIT_VIOLATED
         out.write(f"{display_path(target)} is up to date\n")
@@ -224,11 +235,24 @@ def _fuzz(args: argparse.Namespace, out: TextIO) -> int:
 
 
 def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: TextIO | None = None) -> int:
-    """Run one command; return its exit code (tests call this directly)."""
-    out = out or sys.stdout
+    """Run one command; return its exit code (tests call this directly).
+
+    Nothing escapes: a user's mistake is exit 2, any other exception an internal error, exit 4
+    (:func:`_internal_error`), with the traceback only when ``--debug`` is given.
+    """
+    arguments = list(argv) if argv is not None else sys.argv[1:]
+    debug = "--debug" in arguments  # a global flag, honoured anywhere, even when the rest is wrong
+    arguments = [a for a in arguments if a != "--debug"]
     err = err or sys.stderr
     try:
-        args = _parser().parse_args(list(argv) if argv is not None else None)
+        return _run(arguments, out or sys.stdout, err)
+    except Exception as error:  # the last resort: never a traceback unless asked for
+        return _internal_error(error, err, debug)
+
+
+def _run(arguments: list[str], out: TextIO, err: TextIO) -> int:
+    try:
+        args = _parser().parse_args(arguments)
         handler = {"check": _check, "trace": _trace, "synth": _synth, "sim": _sim, "report": _report,
                    "fuzz": _fuzz}[args.command]
         return handler(args, out)
@@ -245,7 +269,55 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: Text
     except KeyboardInterrupt:
         err.write("bvverify: interrupted\n")
         return 130
+    except OSError as error:  # the environment, not bvverify: a file or stream that cannot be used
+        where = f"{error.filename}" if error.filename else "standard output"
+        err.write(f"bvverify: error: cannot write {where}: {error.strerror or error}\n")
+        return EXIT_USAGE
+
+
+def _internal_error(error: BaseException, err: TextIO, debug: bool) -> int:
+    """Report a bug in bvverify: one short message, the traceback only under ``--debug``; exit 4."""
+    message = (f"bvverify: internal error: {type(error).__name__}: {error}\n"
+               f"  this is a bug in bvverify {__version__}, not in your input; please report it to {REPORT_TO}\n"
+               f"  with the command line and the input files"
+               + ("" if debug else " (bvverify --debug ... adds the traceback)") + "\n")
+    try:
+        if debug:
+            err.write("".join(traceback.format_exception(error)))
+        err.write(message)
+    except Exception:  # noqa: S110 -- stderr itself is unusable; the exit code still says it
+        pass
+    return EXIT_INTERNAL
 
 
 def entry() -> None:
-    sys.exit(main())
+    """The console script: run :func:`main` on the real streams and exit with its code."""
+    if sys.stdout is None or sys.stderr is None:  # started with a closed stream
+        _reopen_closed_streams()
+    code = main()
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:  # the reader went away: say nothing more at exit
+        _silence_stdout()
+    except (OSError, ValueError) as error:
+        _silence_stdout()
+        sys.stderr.write(f"bvverify: error: cannot write standard output: {getattr(error, 'strerror', None) or error}\n")
+        code = EXIT_USAGE
+    sys.exit(code)
+
+
+def _reopen_closed_streams() -> None:
+    """Give a stream closed at start-up (``bvverify ... >&-``) a sink, so that writing to it fails
+    cleanly (exit 2) instead of raising on ``None``."""
+    if sys.stdout is None:
+        sys.stdout = open(os.devnull, "w", encoding="utf-8")  # noqa: SIM115 -- lives until exit
+    if sys.stderr is None:
+        sys.stderr = open(os.devnull, "w", encoding="utf-8")  # noqa: SIM115
+
+
+def _silence_stdout() -> None:
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass

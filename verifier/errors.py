@@ -39,10 +39,12 @@ class SpecError(BvverifyError, ValueError):
 def _read_quietly(path: str) -> str | None:
     """The text of a file a diagnostic names but whose source was not kept (errors found after
     loading, e.g. by synthesis), or None if it cannot be read as UTF-8 now."""
+    from verifier.loader import normalise_text
+
     try:
         with open(path, encoding="utf-8") as handle:
-            return handle.read(1_000_000)
-    except (OSError, UnicodeDecodeError):
+            return normalise_text(handle.read(1_000_000))
+    except (OSError, UnicodeDecodeError, ValueError):
         return None
 
 
@@ -58,10 +60,11 @@ def render_diagnostic(diagnostic: Diagnostic, sources: Mapping[str, str]) -> str
         if text is None:
             text = _read_quietly(span.file)
         if text is not None:
-            # Lines as the parser counts them: broken at \n only (not at \f, \v or U+2028).
-            source_lines = text.split("\n")
+            # Lines as the parsers count them (after verifier.loader.normalise_text): broken at
+            # \r\n, \r and \n only (not at \f, \v or U+2028).
+            source_lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
             if 1 <= span.line <= len(source_lines):
-                source_line = source_lines[span.line - 1].rstrip("\r").expandtabs(1)
+                source_line = source_lines[span.line - 1].expandtabs(1)
                 lines.append(f"    {source_line}")
                 width = 1
                 if span.end_line == span.line and span.end_column > span.column:

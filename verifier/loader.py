@@ -6,12 +6,13 @@ import dataclasses
 import os
 from pathlib import Path
 
+from verifier import limits
 from verifier import parser as p
 from verifier.errors import Diagnostic, SpecError
 from verifier.model import Span, Vehicle
 from verifier.resolve import resolve
 
-MAX_IMPORTS = 64
+MAX_IMPORTS = limits.IMPORTED_FILES
 
 
 def display_path(path: Path) -> str:
@@ -35,23 +36,61 @@ def read_source(path: Path, shown: str, kind: str = "a spec", limit: int = p.MAX
     """The UTF-8 text of a small input file (``kind`` names it in errors), or a located
     :class:`SpecError` saying why it cannot be read."""
     try:
-        data = path.read_bytes()
+        with path.open("rb") as handle:  # never more than the limit, whatever the file is
+            data = handle.read(limit + 1)
     except FileNotFoundError:
         raise SpecError([Diagnostic(None, f"{shown}: no such file")]) from None
     except IsADirectoryError:
         raise SpecError([Diagnostic(None, f"{shown}: is a directory, not {kind}")]) from None
     except OSError as error:
-        raise SpecError([Diagnostic(None, f"{shown}: cannot read: {error.strerror}")]) from None
+        raise SpecError([Diagnostic(None, f"{shown}: cannot read: {error.strerror or error}")]) from None
+    except ValueError:  # a NUL byte in the path
+        raise SpecError([Diagnostic(None, f"{shown!r}: cannot read: the path contains a NUL byte")]) from None
     if len(data) > limit:
         raise SpecError([Diagnostic(Span(shown, 1, 1), f"file is larger than the limit of {limit} bytes")])
     try:
-        return data.decode("utf-8")
+        return normalise_text(data.decode("utf-8"))
     except UnicodeDecodeError as error:
-        text = data.decode("utf-8", errors="replace")
-        line = data[: error.start].count(b"\n") + 1
-        line_start = data.rfind(b"\n", 0, error.start) + 1
-        column = len(data[line_start : error.start].decode("utf-8", errors="replace")) + 1  # in characters
+        text = normalise_text(data.decode("utf-8", errors="replace"))
+        before = normalise_text(data[: error.start].decode("utf-8", errors="replace"))
+        line = before.count("\n") + 1
+        column = len(before) - (before.rfind("\n") + 1) + 1  # in characters
         raise SpecError([Diagnostic(Span(shown, line, column), "the file is not valid UTF-8")], {shown: text}) from None
+
+
+def normalise_text(text: str) -> str:
+    """``text`` as every parser and the error renderer read it: a leading byte-order mark dropped,
+    and each line end (``\\r\\n``, a lone ``\\r`` or ``\\n``) a ``\\n``, so that the line of an
+    error is the line an editor shows."""
+    if text.startswith("\ufeff"):
+        text = text[1:]
+    if "\r" in text:
+        text = text.replace("\r\n", "\n").replace("\r", "\n")
+    return text
+
+
+def path_problem(text: str) -> str | None:
+    """Why ``text`` (an ``import``, ``simulate`` or synth ``output`` path) cannot name a file, or None."""
+    if not text:
+        return "the path is empty"
+    if len(text) > limits.PATH_CHARS:
+        return f"the path has {len(text)} characters; the limit is {limits.PATH_CHARS}"
+    bad = next((ch for ch in text if ord(ch) < 32 or ord(ch) == 127), None)
+    if bad is not None:
+        return f"the path contains the control character {bad!r}"
+    for part in text.split("/"):
+        if len(part.encode("utf-8", errors="replace")) > limits.PATH_COMPONENT_BYTES:
+            return f"a name in the path is longer than {limits.PATH_COMPONENT_BYTES} bytes"
+    return None
+
+
+def _resolved_file(target: Path) -> tuple[Path, bool]:
+    """``target`` resolved, and whether it is a file; a path the system refuses counts as missing."""
+    try:
+        resolved = target.resolve()
+        return resolved, resolved.is_file()
+    except (OSError, ValueError, RuntimeError):
+        return target, False
 
 
 def load_files(spec_path: str | Path, skip: frozenset[Path] = frozenset()) -> list[p.ParsedFile]:
@@ -79,8 +118,11 @@ def load_files(spec_path: str | Path, skip: frozenset[Path] = frozenset()) -> li
         for decl in parsed.declarations:
             if not isinstance(decl, p.ImportDecl):
                 continue
-            target = _import_target(decl.path, file_path, models)
-            resolved = target.resolve()
+            problem = path_problem(decl.path)
+            if problem is not None:
+                diagnostics.append(Diagnostic(decl.span, f"import: {problem}"))
+                continue
+            resolved, is_file = _resolved_file(_import_target(decl.path, file_path, models))
             if not any(resolved.is_relative_to(root) for root in roots):
                 allowed = " or ".join(display_path(r) + "/" for r in roots)
                 diagnostics.append(Diagnostic(decl.span, f"import {decl.path!r} lies outside the allowed tree",
@@ -90,7 +132,7 @@ def load_files(spec_path: str | Path, skip: frozenset[Path] = frozenset()) -> li
                 continue
             if resolved in seen:
                 continue
-            if not resolved.is_file():
+            if not is_file:
                 diagnostics.append(Diagnostic(decl.span, f"import {decl.path!r}: no such file",
                                               (f"looked for {display_path(resolved)}",)))
                 continue
@@ -102,7 +144,9 @@ def load_files(spec_path: str | Path, skip: frozenset[Path] = frozenset()) -> li
             try:
                 child = p.parse_text(read_source(resolved, child_shown), child_shown)
             except SpecError as error:
-                diagnostics.extend(error.diagnostics)
+                # a file that cannot be read at all is located at the import that names it
+                diagnostics.extend(dataclasses.replace(d, span=decl.span) if d.span is None else d
+                                   for d in error.diagnostics)
                 sources.update(error.sources)
                 continue
             sources[child.file] = child.text
@@ -137,11 +181,15 @@ def _simulation_files(spec_path: Path, main: p.ParsedFile) -> tuple[tuple[str, S
         if not isinstance(decl, p.BehaviourDecl):
             continue
         for sim in decl.simulations:
-            target = _import_target(sim.path, resolved_spec, models).resolve()
+            problem = path_problem(sim.path)
+            if problem is not None:
+                diagnostics.append(Diagnostic(sim.span, f"simulate: {problem}"))
+                continue
+            target, is_file = _resolved_file(_import_target(sim.path, resolved_spec, models))
             if not any(target.is_relative_to(root) for root in roots):
                 diagnostics.append(Diagnostic(sim.span, f"simulate {sim.path!r} lies outside the allowed tree",
                                               ("mate files must stay inside the spec's directory or models/",)))
-            elif not target.is_file():
+            elif not is_file:
                 diagnostics.append(Diagnostic(sim.span, f"simulate {sim.path!r}: no such file",
                                               (f"looked for {display_path(target)}",)))
             else:
@@ -159,7 +207,10 @@ def synthesis_output_path(spec_path: str | Path) -> Path | None:
     for decl in main.declarations:
         if isinstance(decl, p.SynthDecl) and decl.outputs:
             text, span = decl.outputs[0]
-            target = _import_target(text, path.resolve(), models).resolve()
+            problem = path_problem(text)
+            if problem is not None:
+                raise SpecError([Diagnostic(span, f"synth output: {problem}")], {main.file: main.text})
+            target, _ = _resolved_file(_import_target(text, path.resolve(), models))
             roots = [path.resolve().parent, *([models] if models is not None else [])]
             if not any(target.is_relative_to(root) for root in roots):
                 allowed = " or ".join(display_path(r) + "/" for r in roots)

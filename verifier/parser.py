@@ -14,16 +14,18 @@ from typing import Any
 import lark
 from lark import Token, Transformer, v_args
 
+from verifier import limits
 from verifier import model as m
 from verifier.errors import Diagnostic, SpecError
 from verifier.model import Span
 
-MAX_SOURCE_BYTES = 2_000_000
-MAX_NUMBER_DIGITS = 12
+MAX_SOURCE_BYTES = limits.SOURCE_BYTES
+MAX_NUMBER_DIGITS = limits.NUMBER_DIGITS
 """A number with more significant digits than this is an error (every limit is far below it)."""
-MAX_GUARD_DEPTH = 100
+MAX_GUARD_DEPTH = limits.GUARD_DEPTH
 """How deeply a guard may nest (each ``not`` and each further ``and``/``xor``/``or`` operand is one operator deep).
 Guards are walked recursively downstream; this keeps every walk far from Python's recursion limit."""
+MAX_GUARD_NAMES = limits.GUARD_NAMES
 
 
 # Raw declarations: what one file says, before names are resolved. ------------
@@ -670,12 +672,13 @@ _GUARD_OPERATORS = {"and_expr", "xor_expr", "or_expr"}
 
 
 def _check_guard_depth(tree: lark.Tree, file: str, text: str) -> None:
-    """Reject guards nested deeper than MAX_GUARD_DEPTH, before the (recursive) transformer sees them.
+    """Reject guards nested deeper than MAX_GUARD_DEPTH or naming more than MAX_GUARD_NAMES outputs,
+    before the (recursive) transformer sees them.
 
     The depth is that of the expression built from the tree: ``not`` adds one level, and a chain of
     k operands of one binary operator (folded to the left) adds k - 1.  Computed without recursion.
     """
-    depth: dict[int, int] = {}
+    measured: dict[int, tuple[int, int]] = {}  # id(node) -> (depth, names) of the guard below it
     stack: list[tuple[lark.Tree, bool]] = [(tree, False)]
     while stack:
         node, children_done = stack.pop()
@@ -684,23 +687,33 @@ def _check_guard_depth(tree: lark.Tree, file: str, text: str) -> None:
             stack.append((node, True))
             stack.extend((c, False) for c in subtrees)
             continue
-        inner = [depth.pop(id(c), 0) for c in subtrees]
-        if node.data == "not_":
-            value = 1 + max(inner, default=0)
+        inner = [measured.pop(id(c), (0, 0)) for c in subtrees]
+        names = sum(n for _, n in inner)
+        if node.data == "guard_ref":
+            value = (0, 1)
+        elif node.data == "not_":
+            value = (1 + max((d for d, _ in inner), default=0), names)
         elif node.data in _GUARD_OPERATORS:
-            value = inner[0] if inner else 0
-            for operand in inner[1:]:
-                value = 1 + max(value, operand)
-        else:  # a name, or no part of a guard: report a whole guard that is too deep, at its start
-            value = 0
-            for child, child_depth in zip(subtrees, inner, strict=True):
-                if child_depth > MAX_GUARD_DEPTH:
-                    meta = child.meta
-                    span = Span(file, meta.line, meta.column) if not getattr(meta, "empty", True) else None
-                    raise SpecError([Diagnostic(span, f"the guard is nested too deeply (more than {MAX_GUARD_DEPTH} "
-                                                "operators deep)", ("split the logic into simpler cases",))],
-                                    {file: text})
-        depth[id(node)] = value
+            depth = inner[0][0] if inner else 0
+            for operand, _ in inner[1:]:
+                depth = 1 + max(depth, operand)
+            value = (depth, names)
+        else:  # no part of a guard: report a whole guard that is too big, at its start
+            value = (0, 0)
+            for child, (child_depth, child_names) in zip(subtrees, inner, strict=True):
+                _guard_within_limits(child, child_depth, child_names, file, text)
+        measured[id(node)] = value
+
+
+def _guard_within_limits(guard: lark.Tree, depth: int, names: int, file: str, text: str) -> None:
+    meta = guard.meta
+    span = Span(file, meta.line, meta.column) if not getattr(meta, "empty", True) else None
+    if depth > MAX_GUARD_DEPTH:
+        raise SpecError([Diagnostic(span, f"the guard is nested too deeply (more than {MAX_GUARD_DEPTH} "
+                                    "operators deep)", ("split the logic into simpler cases",))], {file: text})
+    if names > MAX_GUARD_NAMES:
+        raise SpecError([Diagnostic(span, f"the guard names {names} outputs; a guard may name at most "
+                                    f"{MAX_GUARD_NAMES}", ("split the logic into simpler cases",))], {file: text})
 
 
 def parse_text(text: str, file: str) -> ParsedFile:

@@ -9,6 +9,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 
+from verifier import limits as bounds
 from verifier import model as m
 from verifier import parser as p
 from verifier.errors import Diagnostic, SpecError
@@ -19,13 +20,18 @@ from verifier.model import Span
 class Limits:
     """Size limits a spec must respect; each error names the limit it broke."""
 
-    neurons: int = 5000
-    synapses: int = 50000
-    window: int = 64
-    delay: int = 16
-    weight: int = 1000
-    threshold: int = 1000
-    cell: int = 1_000_000
+    neurons: int = bounds.NEURONS
+    synapses: int = bounds.SYNAPSES
+    window: int = bounds.WINDOW
+    delay: int = bounds.DELAY
+    weight: int = bounds.WEIGHT
+    threshold: int = bounds.THRESHOLD
+    cell: int = bounds.CELL
+    sectors: int = bounds.SECTORS
+    intensity: int = bounds.INTENSITY
+    class_windows: int = bounds.CLASS_WINDOWS
+    neuron_steps: int = bounds.NEURON_STEPS
+    synapse_steps: int = bounds.SYNAPSE_STEPS
 
 
 LIMITS = Limits()
@@ -164,6 +170,8 @@ def resolve(files: Sequence[p.ParsedFile], limits: Limits = LIMITS, require_thre
     # Circuit ----------------------------------------------------------------------
     circuit_blocks = [d for d in decls if isinstance(d, p.CircuitDecl)]
     circuit = _resolve_circuit(circuit_blocks, partition_ids, stimulus, out, limits, main.file, require_thresholds)
+    if stimulus is not None:
+        _check_unrolled_size(stimulus, circuit, out, limits)
 
     # Actuation --------------------------------------------------------------------
     actuations = [d for d in decls if isinstance(d, p.ActuationDecl)]
@@ -288,6 +296,16 @@ def _situation_step(token: p.Named, stimulus: m.Stimulus) -> tuple[m.SituationSt
                   f"(e.g. {stimulus.sectors[0]}{top})")
 
 
+def _check_unrolled_size(stimulus: m.Stimulus, circuit: m.Circuit, out: _Collector, limits: Limits) -> None:
+    """The transition system unrolled over the window stays within ``neuron_steps`` and ``synapse_steps``."""
+    for count, what, limit in ((len(circuit.neurons), "neurons", limits.neuron_steps),
+                               (len(circuit.synapses), "synapses", limits.synapse_steps)):
+        if stimulus.window * count > limit:
+            out.error(stimulus.span, f"a window of {stimulus.window} steps over {count} {what} unrolls to "
+                      f"{stimulus.window * count} {what[:-1]}-steps, more than the limit of {limit}",
+                      "shorten the window or split the circuit")
+
+
 def _resolve_stimulus(d: p.StimulusDecl, out: _Collector, limits: Limits) -> m.Stimulus:
     for _, span in d.windows[1:]:
         out.error(span, f"stimulus {d.id!r} gives its window twice")
@@ -308,15 +326,22 @@ def _resolve_stimulus(d: p.StimulusDecl, out: _Collector, limits: Limits) -> m.S
     else:
         _unique([(s.name, s.span) for s in d.sectors[0]], "sector", out)
         sectors = tuple(s.name for s in d.sectors[0])
-        if window and len(sectors) > window:
+        if len(sectors) > limits.sectors:
+            out.error(d.sectors[0][limits.sectors].span, f"more than {limits.sectors} sectors")
+        elif window and len(sectors) > window:
             out.error(d.sectors[0][0].span, f"the sweep over {len(sectors)} sectors does not fit the window of {window}")
     max_intensity = 0
     if not d.intensities:
         out.error(d.span, f"stimulus {d.id!r} states no maximum intensity", "add: intensity max 3")
     else:
         max_intensity, span = d.intensities[0]
-        if not 1 <= max_intensity <= 1000:
-            out.error(span, f"maximum intensity {max_intensity} is out of range 1..1000")
+        if not 1 <= max_intensity <= limits.intensity:
+            out.error(span, f"maximum intensity {max_intensity} is out of range 1..{limits.intensity}")
+        elif sectors and len(sectors) <= limits.sectors and max_intensity ** len(sectors) > limits.class_windows:
+            out.error(span, f"intensity max {max_intensity} over {len(sectors)} sectors gives "
+                      f"{max_intensity}^{len(sectors)} windows per perception class, more than the limit of "
+                      f"{limits.class_windows}", "the perception obligations check every one of them; "
+                      "use fewer sectors or a lower maximum intensity")
     proximity: list[tuple[m.Depth, tuple[int, ...]]] = []
     seen: set[m.Depth] = set()
     for depth, levels, span in d.proximity:

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 import z3
 
+from verifier import limits
 from verifier import model as m
 from verifier.errors import Diagnostic, SpecError
 from verifier.resolve import OUTPUTS_GROUP
@@ -306,7 +307,7 @@ def layers(neurons: Sequence[str], cands: Sequence[Candidate], sensors: set[str]
 
 
 MAX_RETRIES = 8
-MAX_SITUATION_WINDOWS = 4096
+MAX_SITUATION_WINDOWS = limits.SITUATION_WINDOWS
 """``require situations`` enumerates every window of every situation; one situation may stand for at most this many."""
 
 

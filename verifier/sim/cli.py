@@ -15,10 +15,12 @@ import time
 from pathlib import Path
 from typing import Any, TextIO
 
+from verifier import limits
+
 __all__ = ["add_sim_parser", "run_sim"]
 
 DEFAULT_DT = 1.0
-MAX_TICKS = 5_000_000
+MAX_TICKS = limits.SIM_TICKS
 PROGRESS_MIN_TICKS = 50_000
 
 
@@ -70,10 +72,13 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.sim.run import Controller, metrics, simulate_closed_loop
     from verifier.sim.vehicle import load_body
 
-    if not (args.dt > 0 and math.isfinite(args.dt)):
-        raise UsageError("bvverify sim: error: --dt must be a positive number of seconds")
+    low, high = limits.DT_S
+    if not (math.isfinite(args.dt) and low <= args.dt <= high):
+        raise UsageError(f"bvverify sim: error: --dt must be a number of seconds in {low:g}..{high:g}, got {args.dt:g}")
     if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
         raise UsageError("bvverify sim: error: --duration must be a positive number of seconds")
+    if args.duration is not None and args.duration > limits.MATE_DURATION_S:
+        raise UsageError(f"bvverify sim: error: --duration must be at most {limits.MATE_DURATION_S:g} s")
     vehicle = load_spec(args.spec)
     body = load_body(Path(args.vehicle) if args.vehicle else default_body_path(vehicle))
     mate_path = load_mate(args.mate)

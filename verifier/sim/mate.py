@@ -28,7 +28,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from verifier import limits
 from verifier.errors import Diagnostic, SpecError
+from verifier.loader import normalise_text
 from verifier.model import Span
 from verifier.sim.vehicle import Pose, read_text
 
@@ -43,6 +45,12 @@ _FORMS: dict[str, tuple[tuple[str, str], ...]] = {
     "turn": (("ANGLE", "any"),),
     "pause": (("SECONDS", "positive"),),
     "start": (("X", "any"), ("Y", "any"), ("HEADING", "any")),
+}
+# argument -> (largest absolute value, unit) (verifier.limits)
+_BOUNDS: dict[str, tuple[float, str]] = {
+    "DIST": (limits.LENGTH_M, "m"), "RADIUS": (limits.LENGTH_M, "m"), "X": (limits.LENGTH_M, "m"),
+    "Y": (limits.LENGTH_M, "m"), "V": (limits.SPEED_M_S, "m/s"), "ANGLE": (limits.ANGLE_DEG, "degrees"),
+    "HEADING": (limits.ANGLE_DEG, "degrees"), "SECONDS": (limits.MATE_DURATION_S, "s"),
 }
 _USAGE = {
     "line": "line DIST speed V [phase NAME]",
@@ -180,11 +188,18 @@ def parse_mate(text: str, shown: str) -> MatePath:
     pose: Pose = (0.0, 0.0, 0.0)
     t = 0.0
     segments: list[Segment] = []
-    for number, raw in enumerate(text.splitlines(), start=1):
+    statements = 0
+    too_long = False
+    for number, raw in enumerate(normalise_text(text).split("\n"), start=1):
         words = _words(raw.split("#", 1)[0])
         if not words:
             continue
         keyword, column = words[0]
+        statements += 1
+        if statements > limits.MATE_SEGMENTS:
+            diagnostics.append(Diagnostic(Span(shown, number, column), f"more than {limits.MATE_SEGMENTS} statements",
+                                          ("a mate script may have at most that many statements",)))
+            break
 
         def span_of(word: tuple[str, int], line: int = number) -> Span:
             return Span(shown, line, word[1], line, word[1] + len(word[0]))
@@ -231,7 +246,12 @@ def parse_mate(text: str, shown: str) -> MatePath:
                                               (f"usage: {_USAGE[keyword]}",)))
                 ok = False
                 continue
-            if constraint == "positive" and value <= 0:
+            bound, unit = _BOUNDS[arg_name]
+            if abs(value) > bound:
+                diagnostics.append(Diagnostic(span_of(word), f"{arg_name} {word[0]} is out of range: at most "
+                                              f"{bound:g} {unit} in absolute value"))
+                ok = False
+            elif constraint == "positive" and value <= 0:
                 diagnostics.append(Diagnostic(span_of(word), f"{arg_name} must be > 0, got {word[0]}"))
                 ok = False
             elif constraint == "nonzero" and value == 0:
@@ -268,6 +288,12 @@ def parse_mate(text: str, shown: str) -> MatePath:
             segment = dict(speed=speed, radius=radius, sign=1 if angle > 0 else -1)
         else:
             duration, segment = values[0], dict(speed=0.0, radius=0.0, sign=0)
+        if t + duration > limits.MATE_DURATION_S:
+            if not too_long:
+                diagnostics.append(Diagnostic(here, f"the script lasts more than {limits.MATE_DURATION_S:g} s "
+                                              f"from here on", ("a mate script may last at most that long",)))
+            too_long = True
+            continue
         piece = Segment(kind=keyword, t0=t, t1=t + duration, pose0=pose, turn=0.0, phase=phase, span=here,
                         **segment)  # type: ignore[arg-type]
         segments.append(piece)
@@ -278,7 +304,7 @@ def parse_mate(text: str, shown: str) -> MatePath:
     if start is not None and not segments and not diagnostics:
         diagnostics.append(Diagnostic(start_span, "the path has no segment (line, arc or pause)"))
     if diagnostics:
-        raise SpecError(diagnostics, {shown: text})
+        raise SpecError(diagnostics, {shown: normalise_text(text)})
     assert start is not None
     return MatePath(name=Path(shown).stem, file=shown, start=start, segments=tuple(segments),
                     starts=tuple(segment.t0 for segment in segments), end=pose)

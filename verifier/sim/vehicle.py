@@ -25,7 +25,9 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from verifier import limits
 from verifier.errors import Diagnostic, SpecError
+from verifier.loader import normalise_text
 from verifier.model import Span, WheelAction
 
 __all__ = [
@@ -100,13 +102,24 @@ def apply_action(left: float, right: float, action: WheelAction, body: Body) -> 
 
 
 def read_text(path: Path, shown: str) -> str:
-    """A small text file (a body or a mate script, at most 1 MB), or a located :class:`SpecError`."""
+    """A small text file (a body or a mate script, at most :data:`verifier.limits.SIM_FILE_BYTES`),
+    line ends normalised, or a located :class:`SpecError`."""
     from verifier.loader import read_source
 
-    return read_source(path, shown, kind="a body or mate file", limit=1_000_000)
+    return read_source(path, shown, kind="a body or mate file", limit=limits.SIM_FILE_BYTES)
 
 
-def _number(text: str, span: Span, diagnostics: list[Diagnostic]) -> float | None:
+_BOUNDS: dict[str, tuple[float, str]] = {
+    "axle_length": (limits.LENGTH_M, "m"), "max_speed": (limits.SPEED_M_S, "m/s"),
+    "speed_step": (limits.SPEED_M_S, "m/s"), "initial_left": (limits.SPEED_M_S, "m/s"),
+    "initial_right": (limits.SPEED_M_S, "m/s"), "start_x": (limits.LENGTH_M, "m"), "start_y": (limits.LENGTH_M, "m"),
+    "start_heading": (limits.ANGLE_DEG, "degrees"), "field_of_view": (limits.ANGLE_DEG, "degrees"),
+    "proximity_radii": (limits.LENGTH_M, "m"),
+}
+"""Largest absolute value of each key's numbers, with its unit (verifier.limits)."""
+
+
+def _number(text: str, span: Span, diagnostics: list[Diagnostic], key: str) -> float | None:
     try:
         value = float(text)
     except ValueError:
@@ -115,6 +128,10 @@ def _number(text: str, span: Span, diagnostics: list[Diagnostic]) -> float | Non
     if not math.isfinite(value):
         diagnostics.append(Diagnostic(span, f"expected a finite number, got {text!r}"))
         return None
+    bound, unit = _BOUNDS[key]
+    if abs(value) > bound:
+        diagnostics.append(Diagnostic(span, f"{key} {text} is out of range: at most {bound:g} {unit} in absolute value"))
+        return None
     return value
 
 
@@ -122,7 +139,9 @@ def parse_body(text: str, shown: str) -> Body:
     """Parse the text of a ``.vehicle`` file named ``shown`` (see the module docstring)."""
     diagnostics: list[Diagnostic] = []
     values: dict[str, tuple[str, Span, Span]] = {}  # key -> (raw value, key span, value span)
-    for number, raw in enumerate(text.splitlines(), start=1):
+    text = normalise_text(text)
+    lines = text.split("\n")
+    for number, raw in enumerate(lines, start=1):
         body = raw.split("#", 1)[0].rstrip()
         if not body.strip():
             continue
@@ -153,7 +172,7 @@ def parse_body(text: str, shown: str) -> Body:
             continue
         values[key] = (value, key_span, value_span)
 
-    end = Span(shown, max(1, len(text.splitlines())), 1)
+    end = Span(shown, max(1, len(text.rstrip("\n").split("\n"))), 1)
     for key in KEYS:
         if key not in values and not any(d.message == f"missing value for {key!r}" for d in diagnostics):
             diagnostics.append(Diagnostic(end, f"missing key {key!r} ({KEYS[key]})"))
@@ -162,7 +181,7 @@ def parse_body(text: str, shown: str) -> Body:
     for key, (value, _key_span, span) in values.items():
         if key == "proximity_radii":
             continue
-        number = _number(value, span, diagnostics)
+        number = _number(value, span, diagnostics, key)
         if number is not None:
             numbers[key] = number
 
@@ -190,7 +209,10 @@ def parse_body(text: str, shown: str) -> Body:
             start = value.index(word, offset)
             offset = start + len(word)
             span = Span(shown, line, column + start, line, column + offset)
-            number = _number(word, span, diagnostics)
+            if len(radii) >= limits.PROXIMITY_RADII:
+                diagnostics.append(Diagnostic(span, f"more than {limits.PROXIMITY_RADII} proximity radii"))
+                break
+            number = _number(word, span, diagnostics, "proximity_radii")
             if number is None:
                 continue
             if number <= 0:

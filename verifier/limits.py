@@ -1,0 +1,129 @@
+"""Every input limit of bvverify, in one place.
+
+Each limit is a module constant (what the code checks) and a row of :data:`TABLE` (what
+spec/README.md lists; ``tests/test_limits.py`` keeps the two in step).  A value exactly at a
+limit is accepted; one past it is a located error (``file:line:col: error: ...``, exit 2).
+The limits are set so that anything within them finishes in bounded time and memory.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+# Files ---------------------------------------------------------------------------------------
+SOURCE_BYTES = 2_000_000
+"""A spec or model file (.spec, .bvm)."""
+SIM_FILE_BYTES = 1_000_000
+"""A body (.vehicle) or mate (.mate) file."""
+IMPORTED_FILES = 64
+"""Files a spec imports, transitively."""
+PATH_CHARS = 1024
+"""An ``import``, ``simulate`` or synth ``output`` path, in characters."""
+PATH_COMPONENT_BYTES = 255
+"""One name between slashes of such a path, in UTF-8 bytes (the usual file-system limit)."""
+
+# Spec language -------------------------------------------------------------------------------
+NUMBER_DIGITS = 12
+"""Significant digits of an integer literal (every numeric limit below is far smaller)."""
+GUARD_DEPTH = 100
+"""How deeply a guard nests: each ``not`` and each further operand of an ``and``/``xor``/``or``
+chain is one operator deeper."""
+GUARD_NAMES = 1000
+"""Names (output references) in one guard."""
+NEURONS = 5000
+SYNAPSES = 50_000
+WINDOW = 64
+"""Steps of the stimulus window."""
+DELAY = 16
+"""Synaptic delay, in steps."""
+WEIGHT = 1000
+THRESHOLD = 1000
+"""Firing threshold and readout level."""
+CELL = 1_000_000
+"""A table cell's value."""
+SECTORS = 32
+"""Bearing sectors of a stimulus model."""
+INTENSITY = 16
+"""A stimulus model's ``intensity max``."""
+CLASS_WINDOWS = 4096
+"""Windows of one perception class, ``intensity ** sectors``: the ``perception`` obligations and
+``synth``'s ``require perception`` enumerate them one solver query each."""
+SITUATION_WINDOWS = 4096
+"""Windows one situation stands for when ``synth`` enumerates them."""
+NEURON_STEPS = 100_000
+"""The unrolled transition system: window × neurons."""
+SYNAPSE_STEPS = 1_000_000
+"""The unrolled transition system: window × synapses."""
+
+# Simulation (.vehicle, .mate, sim) -----------------------------------------------------------
+MATE_SEGMENTS = 10_000
+"""Statements of one mate script."""
+MATE_DURATION_S = 10_000.0
+"""A mate script's total duration, in seconds."""
+LENGTH_M = 1_000_000.0
+"""Any position, distance, radius or body length, in metres (absolute value)."""
+SPEED_M_S = 1000.0
+"""Any speed, in metres per second."""
+ANGLE_DEG = 1_000_000.0
+"""Any angle or heading, in degrees (absolute value)."""
+PROXIMITY_RADII = INTENSITY
+"""Proximity radii of a body (one per intensity level)."""
+SIM_TICKS = 1_000_000
+"""Control ticks of one simulation (``sim``: duration / dt)."""
+DT_S = (0.001, 60.0)
+"""``sim --dt``, in seconds."""
+
+# Command line --------------------------------------------------------------------------------
+TIMEOUT_S = 86_400.0
+"""``--timeout``, in seconds."""
+
+
+@dataclass(frozen=True, slots=True)
+class Row:
+    """One documented limit: where it applies, the largest value accepted, its unit."""
+
+    what: str
+    value: str
+    unit: str
+
+
+TABLE: tuple[Row, ...] = (
+    Row("size of a .spec or .bvm file", f"{SOURCE_BYTES:,}", "bytes"),
+    Row("size of a .vehicle or .mate file", f"{SIM_FILE_BYTES:,}", "bytes"),
+    Row("files imported, transitively", f"{IMPORTED_FILES}", "files"),
+    Row("an import / simulate / synth output path", f"{PATH_CHARS}", "characters, no NUL or control character"),
+    Row("one name in such a path", f"{PATH_COMPONENT_BYTES}", "bytes (UTF-8)"),
+    Row("digits of an integer literal", f"{NUMBER_DIGITS}", "digits"),
+    Row("guard nesting depth", f"{GUARD_DEPTH}", "operators"),
+    Row("names in one guard", f"{GUARD_NAMES:,}", "names"),
+    Row("neurons", f"{NEURONS:,}", "neurons"),
+    Row("synapses", f"{SYNAPSES:,}", "synapses"),
+    Row("window", f"1..{WINDOW}", "steps"),
+    Row("synaptic delay", f"0..{DELAY}", "steps"),
+    Row("synaptic weight", f"1..{WEIGHT}", "(magnitude)"),
+    Row("threshold, readout level", f"1..{THRESHOLD}", "(potential)"),
+    Row("table cell", f"0..{CELL:,}", "(value)"),
+    Row("bearing sectors", f"{SECTORS}", "sectors"),
+    Row("intensity max", f"1..{INTENSITY}", "levels"),
+    Row("windows of a perception class (intensity ^ sectors)", f"{CLASS_WINDOWS:,}", "windows"),
+    Row("windows of a situation (synth)", f"{SITUATION_WINDOWS:,}", "windows"),
+    Row("window × neurons", f"{NEURON_STEPS:,}", "neuron-steps"),
+    Row("window × synapses", f"{SYNAPSE_STEPS:,}", "synapse-steps"),
+    Row("statements of a mate script", f"{MATE_SEGMENTS:,}", "statements"),
+    Row("duration of a mate script", f"{MATE_DURATION_S:,.0f}", "s"),
+    Row("positions, distances, radii, body lengths", f"±{LENGTH_M:,.0f}", "m (finite)"),
+    Row("speeds", f"{SPEED_M_S:,.0f}", "m/s (finite)"),
+    Row("angles, headings", f"±{ANGLE_DEG:,.0f}", "degrees (finite)"),
+    Row("proximity radii of a body", f"{PROXIMITY_RADII}", "radii"),
+    Row("simulation ticks (sim: duration / dt)", f"{SIM_TICKS:,}", "ticks"),
+    Row("sim --dt", f"{DT_S[0]:g}..{DT_S[1]:g}", "s"),
+    Row("--timeout", f"{TIMEOUT_S:,.0f}", "s"),
+)
+"""The limits as spec/README.md lists them."""
+
+
+def markdown_table() -> str:
+    """:data:`TABLE` as the Markdown table in spec/README.md."""
+    lines = ["| limit | largest accepted | unit |", "|---|---|---|"]
+    lines += [f"| {row.what} | {row.value} | {row.unit} |" for row in TABLE]
+    return "\n".join(lines) + "\n"
