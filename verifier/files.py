@@ -1,9 +1,16 @@
-"""Writing user files: atomically, so a failure never leaves half a file behind."""
+"""Writing user files atomically: a failure never leaves half a file behind (:func:`write_atomically`),
+nor a directory of output files half old and half new (:func:`replaced_directory`)."""
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import errno
 import os
+import shutil
+import stat
 import tempfile
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 
@@ -32,3 +39,134 @@ def write_atomically(path: Path, data: str | bytes) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+# Whole directories -------------------------------------------------------------------------------
+
+_SIBLING = ".{name}.bvverify-"
+"""Temporary siblings of an output directory DIR are ``.DIR.bvverify-{new,old}-PID-XXXX``."""
+_RENAME_EXCHANGE = 2
+_AT_FDCWD = -100
+
+
+def is_leftover(name: str) -> bool:
+    """Whether ``name`` (an entry of an output directory) is a temporary file of an earlier bvverify
+    run that was killed: a :func:`write_atomically` temporary or a report staging directory."""
+    return name.startswith(".") and (name.endswith(".tmp") or name.startswith(".report-"))
+
+
+@contextlib.contextmanager
+def replaced_directory(target: Path, keep: Callable[[str], bool] = lambda name: True) -> Iterator[Path]:
+    """Yield a staging directory that replaces ``target`` whole when the block ends normally.
+
+    The staging directory is a hidden sibling of ``target`` and starts with the entries of the
+    current ``target`` for which ``keep(name)`` holds (hard links, so nothing is copied and the
+    old files cannot change), leftovers of killed runs (:func:`is_leftover`) excepted.  At the
+    end the two directories are exchanged in one step (``renameat2(RENAME_EXCHANGE)`` where the
+    system has it, else two renames) and the old one is deleted; an exception in the block
+    deletes the staging directory and leaves ``target`` as it was.  A process killed at any
+    moment leaves ``target`` wholly old or wholly new; its temporary siblings are removed by the
+    next call for the same ``target``.
+    """
+    target = Path(os.path.abspath(target))
+    if target.is_symlink():
+        target = target.resolve()
+    target.parent.mkdir(parents=True, exist_ok=True)
+    clean_stale_siblings(target)
+    if target.exists() and not target.is_dir():
+        raise NotADirectoryError(20, "exists and is not a directory", str(target))
+    prefix = _SIBLING.format(name=target.name)
+    staging = Path(tempfile.mkdtemp(prefix=f"{prefix}new-{os.getpid()}-", dir=target.parent))
+    try:
+        _fill_from(staging, target, keep)
+        yield staging
+        _swap_in(staging, target, prefix)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+
+
+def _fill_from(staging: Path, target: Path, keep: Callable[[str], bool]) -> None:
+    """Give ``staging`` the permissions of ``target`` (or the umask's) and the entries to keep."""
+    if not target.is_dir():
+        os.chmod(staging, 0o777 & ~_umask())
+        return
+    os.chmod(staging, stat.S_IMODE(target.stat().st_mode))
+    for entry in os.scandir(target):
+        if is_leftover(entry.name) or not keep(entry.name):
+            continue
+        destination = staging / entry.name
+        if entry.is_symlink():
+            os.symlink(os.readlink(entry.path), destination)
+        elif entry.is_dir():
+            shutil.copytree(entry.path, destination, symlinks=True, copy_function=_link_or_copy)
+        else:
+            _link_or_copy(entry.path, str(destination))
+
+
+def _link_or_copy(source: str, destination: str) -> None:
+    try:
+        os.link(source, destination)
+    except OSError:
+        shutil.copy2(source, destination)
+
+
+def _swap_in(staging: Path, target: Path, prefix: str) -> None:
+    if not target.exists():
+        os.rename(staging, target)
+        return
+    if _exchange(staging, target):
+        shutil.rmtree(staging, ignore_errors=True)  # now the old directory
+        return
+    old = Path(tempfile.mkdtemp(prefix=f"{prefix}old-{os.getpid()}-", dir=target.parent))
+    os.rmdir(old)  # only the name: killed between the renames, the next run puts it back
+    os.rename(target, old)
+    os.rename(staging, target)
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def _exchange(first: Path, second: Path) -> bool:
+    """Exchange two directories atomically (Linux ``renameat2``); False where unsupported."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        renameat2 = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    result = renameat2(_AT_FDCWD, os.fsencode(first), _AT_FDCWD, os.fsencode(second), _RENAME_EXCHANGE)
+    if result == 0:
+        return True
+    code = ctypes.get_errno()
+    if code in (errno.ENOSYS, errno.EINVAL, errno.ENOTSUP, errno.EPERM):
+        return False
+    raise OSError(code, os.strerror(code), str(second))
+
+
+def clean_stale_siblings(target: Path) -> None:
+    """Remove the temporary siblings of ``target`` left by killed runs (their process is gone);
+    if a run was killed between the two renames of a swap, put the old directory back first."""
+    prefix = _SIBLING.format(name=target.name)
+    try:
+        entries = [e for e in os.scandir(target.parent) if e.name.startswith(prefix)]
+    except OSError:
+        return
+    for entry in sorted(entries, key=lambda e: e.name):
+        kind, _, rest = entry.name[len(prefix):].partition("-")
+        pid = rest.split("-", 1)[0]
+        if not pid.isdigit() or _alive(int(pid)):
+            continue
+        if kind == "old" and not target.exists():
+            os.rename(entry.path, target)
+            continue
+        shutil.rmtree(entry.path, ignore_errors=True)
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True

@@ -95,7 +95,7 @@ class _Progress:
 
 def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.cli import UsageError
-    from verifier.files import write_atomically
+    from verifier.files import replaced_directory, write_atomically
     from verifier.fuzz.properties import Context
     from verifier.fuzz.runner import run_property
     from verifier.fuzz.strategies import DEFAULT_MAX_SEGMENT_SECONDS, DEFAULT_MAX_TURN_RATE, DEFAULT_SPEED_FACTOR, limits_for
@@ -137,14 +137,17 @@ def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
     results = [run_property(name, context, limits, args.examples, args.seed, database, progress) for name in names]
 
     saved: dict[str, str] = {}
-    for result in results:
-        if result.failure is None:
-            continue
-        text, outcome = result.failure
-        path = Path(args.save) / f"{result.property}-seed{args.seed}.mate"
-        header = replay_header(args.spec, result.property, args.seed, outcome.message)
-        write_atomically(path, header.replace("THIS_FILE", str(path)) + text)
-        saved[result.property] = str(path)
+    if any(result.failure is not None for result in results):
+        # every saved motion or none, into DIR (whose other files stay): verifier.files.replaced_directory
+        with replaced_directory(Path(args.save)) as staging:
+            for result in results:
+                if result.failure is None:
+                    continue
+                text, outcome = result.failure
+                path = Path(args.save) / f"{result.property}-seed{args.seed}.mate"
+                header = replay_header(args.spec, result.property, args.seed, outcome.message)
+                write_atomically(staging / path.name, header.replace("THIS_FILE", str(path)) + text)
+                saved[result.property] = str(path)
 
     failed = any(r.failure is not None for r in results)
     limits_json = {"mate_max_speed": limits.max_speed, "mate_min_speed": limits.min_speed,

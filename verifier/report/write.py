@@ -1,19 +1,16 @@
-"""Assembling the report's files (pure: name -> text) and putting them on disk atomically.
+"""Assembling the report's files (pure: name -> text) and putting them on disk whole.
 
-:func:`build_files` renders everything in memory; :func:`write_report` writes the files to a
-fresh temporary directory next to the target (each with :func:`verifier.files.write_atomically`),
-then moves them into place with ``os.replace``.  Any failure before the moves leaves the old
-report untouched; files of the previous report that the new one no longer has (listed in the
-old ``report.json``) are removed after the moves.
+:func:`build_files` renders everything in memory; :func:`write_report` writes the files into a
+temporary sibling of the target directory and swaps it in at the end
+(:func:`verifier.files.replaced_directory`): a failure or a kill at any moment leaves either the
+complete old report or the complete new one.  Files of the previous report that the new one no
+longer has (listed in the old ``report.json``) are not carried over; other files are.
 """
 
 from __future__ import annotations
 
 import base64
 import json
-import os
-import shutil
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -117,24 +114,13 @@ def _previous_files(target: Path) -> list[str]:
 
 
 def write_report(files: dict[str, str | bytes], target: Path) -> list[Path]:
-    """Write ``files`` into ``target`` so that a failure leaves the previous report intact."""
-    from verifier.files import write_atomically
+    """Write ``files`` as the report in ``target``, whole: a failure or a kill at any moment leaves
+    the previous report (:func:`verifier.files.replaced_directory`).  Other files in ``target``
+    stay; files of the previous report that the new one no longer has go."""
+    from verifier.files import replaced_directory, write_atomically
 
-    target.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=".report-", dir=target))
-    try:
+    previous = set(_previous_files(target)) | set(MAIN_FILES)
+    with replaced_directory(target, keep=lambda name: name not in previous and name not in files) as staging:
         for name, content in files.items():
             write_atomically(staging / name, content)  # text or bytes; keeps the umask's permissions
-        stale = [n for n in _previous_files(target) if n not in files]
-        # The main files last, report.json the very last: it names the files of this report.
-        order = sorted(files, key=lambda n: (n in MAIN_FILES, n == "report.json", n))
-        for name in order:
-            os.replace(staging / name, target / name)
-        for name in stale:
-            try:
-                (target / name).unlink()
-            except FileNotFoundError:
-                pass
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
     return [target / name for name in files]

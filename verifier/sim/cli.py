@@ -65,6 +65,7 @@ class _Progress:
 def run_sim(args: argparse.Namespace, out: TextIO) -> int:
     """Run ``bvverify sim``; print a short summary to ``out``; return the exit code (0)."""
     from verifier.cli import UsageError
+    from verifier.files import replaced_directory
     from verifier.loader import display_path, load_spec
     from verifier.sim.behaviour import attributed_claims, default_body_path
     from verifier.sim.mate import load_mate
@@ -98,7 +99,9 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
                                       controller=controller)
     seconds = time.perf_counter() - started
     figures = metrics(trajectory, mate_path)
-    written = write_all(trajectory, mate_path, figures, body.axle_length, Path(args.output))
+    target = Path(args.output)
+    with replaced_directory(target) as staging:  # the four files whole, or the old ones
+        written = [target / path.name for path in write_all(trajectory, mate_path, figures, body.axle_length, staging)]
 
     out.write(f"simulated {vehicle.name} with body {body.file} against mate {mate_path.file}: "
               f"{duration:g} s in {len(trajectory.ticks)} ticks of {args.dt:g} s ({seconds:.2f} s)\n")
