@@ -36,6 +36,10 @@ class SpecError(BvverifyError, ValueError):
         super().__init__("\n".join(d.message for d in self.diagnostics))
 
 
+_SHOWN_LINE_CHARS = 500
+"""A source line is shown up to this many characters (the caret only when its column is in them)."""
+
+
 def _read_quietly(path: str) -> str | None:
     """The text of a file a diagnostic names but whose source was not kept (errors found after
     loading, e.g. by synthesis), or None if it cannot be read as UTF-8 now."""
@@ -48,35 +52,50 @@ def _read_quietly(path: str) -> str | None:
         return None
 
 
-def render_diagnostic(diagnostic: Diagnostic, sources: Mapping[str, str]) -> str:
-    """Render ``file:line:col: error: message``, the source line with a caret, and notes."""
+def _source_lines(text: str) -> list[str]:
+    # Lines as the parsers count them (after verifier.loader.normalise_text): broken at
+    # \r\n, \r and \n only (not at \f, \v or U+2028).
+    return text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
+
+
+def render_diagnostic(diagnostic: Diagnostic, sources: Mapping[str, str],
+                      lines_cache: dict[str, list[str] | None] | None = None) -> str:
+    """Render ``file:line:col: error: message``, the source line with a caret, and notes.
+
+    ``lines_cache`` (file -> its lines) lets many diagnostics share one split of each file."""
+    cache: dict[str, list[str] | None] = {} if lines_cache is None else lines_cache
     lines: list[str] = []
     span = diagnostic.span
     if span is None:
         lines.append(f"bvverify: {diagnostic.severity}: {diagnostic.message}")
     else:
         lines.append(f"{span}: {diagnostic.severity}: {diagnostic.message}")
-        text = sources.get(span.file)
-        if text is None:
-            text = _read_quietly(span.file)
-        if text is not None:
-            # Lines as the parsers count them (after verifier.loader.normalise_text): broken at
-            # \r\n, \r and \n only (not at \f, \v or U+2028).
-            source_lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
-            if 1 <= span.line <= len(source_lines):
-                source_line = source_lines[span.line - 1].expandtabs(1)
-                lines.append(f"    {source_line}")
-                width = 1
-                if span.end_line == span.line and span.end_column > span.column:
-                    width = span.end_column - span.column
+        if span.file not in cache:
+            text = sources.get(span.file)
+            if text is None:
+                text = _read_quietly(span.file)
+            cache[span.file] = None if text is None else _source_lines(text)
+        source_lines = cache[span.file]
+        if source_lines is not None and 1 <= span.line <= len(source_lines):
+            source_line = source_lines[span.line - 1][:_SHOWN_LINE_CHARS].expandtabs(1)
+            lines.append(f"    {source_line}")
+            width = 1
+            if span.end_line == span.line and span.end_column > span.column:
+                width = min(span.end_column - span.column, _SHOWN_LINE_CHARS)
+            if span.column <= _SHOWN_LINE_CHARS:
                 lines.append("    " + " " * (span.column - 1) + "^" + "~" * (width - 1))
     lines.extend(f"note: {note}" for note in diagnostic.notes)
     return "\n".join(lines)
 
 
 def render_error(error: SpecError) -> str:
-    """Render every diagnostic of ``error``, then a count."""
-    parts = [render_diagnostic(d, error.sources) for d in error.diagnostics]
+    """Render the first :data:`verifier.limits.ERRORS_SHOWN` diagnostics of ``error``, then a count."""
+    from verifier.limits import ERRORS_SHOWN
+
+    cache: dict[str, list[str] | None] = {}
+    parts = [render_diagnostic(d, error.sources, cache) for d in error.diagnostics[:ERRORS_SHOWN]]
     count = sum(1 for d in error.diagnostics if d.severity == "error")
+    if len(error.diagnostics) > ERRORS_SHOWN:
+        parts.append(f"... and {len(error.diagnostics) - ERRORS_SHOWN} more not shown")
     parts.append(f"{count} error{'s' if count != 1 else ''}")
     return "\n".join(parts)

@@ -73,6 +73,10 @@ SIM_TICKS = 1_000_000
 DT_S = (0.001, 60.0)
 """``sim --dt``, in seconds."""
 
+# Output --------------------------------------------------------------------------------------
+ERRORS_SHOWN = 100
+"""Diagnostics printed for one input (the count of all follows)."""
+
 # Command line --------------------------------------------------------------------------------
 TIMEOUT_S = 86_400.0
 """``--timeout``, in seconds."""
@@ -118,6 +122,7 @@ TABLE: tuple[Row, ...] = (
     Row("simulation ticks (sim: duration / dt)", f"{SIM_TICKS:,}", "ticks"),
     Row("sim --dt", f"{DT_S[0]:g}..{DT_S[1]:g}", "s"),
     Row("--timeout", f"{TIMEOUT_S:,.0f}", "s"),
+    Row("errors printed for one input (all are counted)", f"{ERRORS_SHOWN}", "errors"),
 )
 """The limits as spec/README.md lists them."""
 

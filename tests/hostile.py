@@ -1,0 +1,242 @@
+"""A mutation fuzzer of every input format, run through the command line (issue 15).
+
+Inputs are derived from the committed files (specs, circuit and stimulus models, the body, the
+mates) by byte flips, token swaps, truncation, huge numbers and float edge cases, deep nesting,
+NUL bytes, BOM / CRLF / CR-only line ends and long lines.  Each input goes through
+:func:`verifier.cli.main` in a forked child (so a hang can be stopped and memory measured) in a
+scratch copy of ``spec/`` and ``models/``.  An outcome is acceptable when the exit code is
+0..3, stderr has no traceback, and an exit 2 names a location ``file:line:col`` inside a file
+for every error.  Used by tests/test_hostile_inputs.py (a small slice) and
+benchmarks/fuzz_inputs.py (the long run).
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import random
+import re
+import resource
+import select
+import shutil
+import signal
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+
+FORMATS: dict[str, tuple[str, ...]] = {
+    "spec": ("spec/opportunist.spec", "spec/opportunist_repaired.spec"),
+    "circuit": ("models/opportunist/circuit.bvm", "models/opportunist_repaired/circuit.bvm"),
+    "stimulus": ("models/stimulus/crossing.bvm",),
+    "body": ("models/vehicles/opportunist.vehicle",),
+    "mate": ("models/mates/suspicious.mate", "models/mates/following.mate", "models/mates/wandering.mate"),
+}
+"""Each format and the committed files its inputs are derived from."""
+
+EDGE_NUMBERS = ("9" * 5000, "1" + "0" * 13, "1e300", "-1e308", "1e-320", "inf", "-inf", "nan", "+.5", "e1", ".",
+                "-0", "0", "4000000", "64", "63", "17", "-1", "2147483648", "0x10", "1_000", "١٢")
+WORDS = ("not", "and", "or", "xor", "(", ")", "{", "}", "import", "simulate", "window", "sectors", "intensity",
+         "max", "circuit", "neuron", "synapse", "->", "output", "case", "when", "otherwise", "(L+,R-)", "line",
+         "arc", "pause", "turn", "start", "speed", "phase", "=", "#", '"', '"models/x"', "situation", "_")
+LOCATION = re.compile(r"^(?P<file>[^\n:]+):(?P<line>\d+):(?P<col>\d+): error: ", re.MULTILINE)
+
+
+def _numbers(data: bytes) -> list[re.Match[bytes]]:
+    return list(re.finditer(rb"-?[0-9]+(\.[0-9]+)?", data))
+
+
+def _tokens(data: bytes) -> list[re.Match[bytes]]:
+    return list(re.finditer(rb"\S+", data))
+
+
+def _replace(data: bytes, match: re.Match[bytes], new: bytes) -> bytes:
+    return data[: match.start()] + new + data[match.end():]
+
+
+def mutate_once(data: bytes, rng: random.Random) -> bytes:
+    """One random mutation of ``data``."""
+    kind = rng.randrange(14)
+    size = len(data)
+    at = rng.randrange(size + 1)
+    if kind == 0 and size:  # byte flip
+        return data[:at % size] + bytes([rng.randrange(256)]) + data[at % size + 1:]
+    if kind == 1:  # delete a range
+        return data[:at] + data[at + rng.randrange(1, 40):]
+    if kind == 2:  # truncate
+        return data[:at]
+    if kind in (3, 4):  # swap two tokens, or put one token in place of another
+        tokens = _tokens(data)
+        if len(tokens) >= 2:
+            a, b = sorted(rng.sample(tokens, 2), key=lambda m: m.start())
+            first = b.group() if kind == 3 else a.group()
+            return data[: a.start()] + first + data[a.end(): b.start()] + a.group() + data[b.end():]
+    if kind == 5:  # a number becomes an edge case
+        numbers = _numbers(data)
+        if numbers:
+            return _replace(data, rng.choice(numbers), rng.choice(EDGE_NUMBERS).encode())
+    if kind == 6:  # a word of some format inserted
+        return data[:at] + b" " + rng.choice(WORDS).encode() + b" " + data[at:]
+    if kind == 7:  # deep nesting or a long chain
+        depth = rng.choice((50, 99, 100, 101, 1000, 100_000))
+        piece = rng.choice((b"not " * depth + b"A", b"(" * depth + b"A" + b")" * depth,
+                            b" and ".join([b"A"] * depth), b" or ".join([b"B", b"C"] * (depth // 2 + 1))))
+        tokens = [t for t in _tokens(data) if t.group() in (b"A", b"B", b"C", b"D", b"0", b"1")]
+        if tokens:
+            return _replace(data, rng.choice(tokens), piece)
+        return data[:at] + piece + data[at:]
+    if kind == 8:  # NUL byte
+        return data[:at] + b"\0" + data[at:]
+    if kind == 9:  # byte-order mark
+        return b"\xef\xbb\xbf" + data
+    if kind == 10:  # CRLF or CR-only line ends
+        return data.replace(b"\n", rng.choice((b"\r\n", b"\r")))
+    if kind == 11:  # a long line
+        return data[:at] + rng.choice((b"#", b"x", b"1", b'"')) * rng.choice((1000, 100_000)) + data[at:]
+    if kind == 12:  # duplicate a line
+        lines = data.split(b"\n")
+        k = rng.randrange(len(lines))
+        return b"\n".join(lines[: k + 1] + [lines[k]] * rng.choice((1, 2, 50_000)) + lines[k + 1:])
+    # a path becomes hostile
+    strings = list(re.finditer(rb'"[^"\n]*"', data))
+    if strings:
+        return _replace(data, rng.choice(strings), rng.choice((b'"models/\0x"', b'"' + b"a" * 5000 + b'"',
+                                                                 b'"/etc/passwd"', b'"models/../../x"', b'""')))
+    return data
+
+
+def mutate(data: bytes, rng: random.Random) -> bytes:
+    """One to three mutations of ``data``."""
+    for _ in range(rng.choice((1, 1, 2, 3))):
+        data = mutate_once(data, rng)
+    return data
+
+
+@dataclass(frozen=True, slots=True)
+class Outcome:
+    """What one input did; :attr:`problem` is None when it is acceptable."""
+
+    code: int
+    stderr: str
+    seconds: float
+    max_rss_mb: float
+    hung: bool
+    problem: str | None
+
+
+def scratch_tree(directory: Path) -> Path:
+    """A copy of ``spec/`` and ``models/`` in ``directory``, for mutating."""
+    for part in ("spec", "models"):
+        shutil.copytree(REPO / part, directory / part)
+    return directory
+
+
+def command(fmt: str, source: str, use_sim: bool) -> list[str]:
+    """The command line an input of ``fmt`` (mutated from ``source``) is run with."""
+    spec = "spec/opportunist_repaired.spec" if "repaired" in source else "spec/opportunist.spec"
+    if fmt == "spec":
+        spec = source
+    if use_sim and fmt in ("body", "mate"):
+        mate = source if fmt == "mate" else "models/mates/suspicious.mate"
+        extra = ["--vehicle", source] if fmt == "body" else []
+        return ["sim", spec, "--mate", mate, "-o", "sim-out", *extra]
+    return ["check", spec, "--timeout", "2"]
+
+
+def judge(code: int, stderr: str, tree: Path) -> str | None:
+    """Why an outcome is unacceptable, or None."""
+    if "Traceback" in stderr:
+        return "traceback"
+    if code not in (0, 1, 2, 3):
+        return f"exit code {code}"
+    if code != 2:
+        return None
+    errors = [line for line in stderr.splitlines() if ": error: " in line]
+    located = LOCATION.findall(stderr)
+    if not errors:
+        return "exit 2 without an error message"
+    if len(located) != len(errors):
+        return "unlocated error: " + next(line for line in errors if not LOCATION.match(line + "\n"))[:200]
+    for file, line, column in located:
+        path = tree / file
+        if not path.is_file():
+            return f"location in a file that does not exist: {file}"
+        from verifier.loader import normalise_text
+
+        lines = normalise_text(path.read_bytes().decode("utf-8", errors="replace")).split("\n")
+        if not 1 <= int(line) <= len(lines):
+            return f"location {file}:{line}:{column} past the file's {len(lines)} lines"
+        if not 1 <= int(column) <= len(lines[int(line) - 1]) + 1:
+            return f"location {file}:{line}:{column} past the end of its line"
+    return None
+
+
+def run_input(tree: Path, argv: list[str], timeout_s: float, memory_mb: int = 4096) -> Outcome:
+    """Run ``bvverify argv`` in ``tree`` in a forked child; stop it after ``timeout_s``."""
+    read_end, write_end = os.pipe()
+    started = time.monotonic()
+    pid = os.fork()
+    if pid == 0:  # the child: the command line, its stderr and exit code into the pipe
+        code = 99
+        try:
+            os.close(read_end)
+            os.chdir(tree)
+            limit = memory_mb * 1024 * 1024
+            resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+            from verifier.cli import main
+
+            err = io.StringIO()
+            code = main(argv, io.StringIO(), err)
+            payload = f"{code}\n{err.getvalue()[:20000]}".encode("utf-8", errors="replace")
+            with os.fdopen(write_end, "wb") as pipe:
+                pipe.write(payload)
+        finally:
+            os._exit(0 if code != 99 else 99)
+    os.close(write_end)
+    chunks: list[bytes] = []
+    hung = False
+    with os.fdopen(read_end, "rb") as pipe:
+        while True:
+            left = timeout_s - (time.monotonic() - started)
+            if left <= 0:
+                hung = True
+                os.kill(pid, signal.SIGKILL)
+                break
+            ready, _, _ = select.select([pipe], [], [], min(left, 1.0))
+            if ready:
+                chunk = os.read(pipe.fileno(), 65536)
+                if not chunk:
+                    break
+                chunks.append(chunk)
+    _, status, usage = os.wait4(pid, 0)
+    seconds = time.monotonic() - started
+    rss = usage.ru_maxrss / 1024
+    text = b"".join(chunks).decode("utf-8", errors="replace")
+    if hung:
+        return Outcome(-1, "", seconds, rss, True, f"hang (> {timeout_s:g} s)")
+    head, _, stderr = text.partition("\n")
+    if not head.isdigit():
+        return Outcome(-1, text, seconds, rss, False, f"the child died (status {status}): {text[:200]}")
+    code = int(head)
+    return Outcome(code, stderr, seconds, rss, False, judge(code, stderr, tree))
+
+
+def fuzz_format(fmt: str, count: int, seed: int, tree: Path, timeout_s: float, sim_every: int = 4,
+                ) -> list[tuple[bytes, list[str], Outcome]]:
+    """``count`` mutated inputs of ``fmt`` run in ``tree``; every input, argv and outcome."""
+    rng = random.Random(f"{fmt}:{seed}")
+    results = []
+    for k in range(count):
+        source = FORMATS[fmt][k % len(FORMATS[fmt])]
+        original = (REPO / source).read_bytes()
+        data = mutate(original, rng)
+        argv = command(fmt, source, use_sim=sim_every > 0 and k % sim_every == sim_every - 1)
+        (tree / source).write_bytes(data)
+        try:
+            outcome = run_input(tree, argv, timeout_s)
+        finally:
+            (tree / source).write_bytes(original)
+            shutil.rmtree(tree / "sim-out", ignore_errors=True)
+        results.append((data, argv, outcome))
+    return results
