@@ -1,0 +1,235 @@
+"""Every input limit (verifier/limits.py): documented in spec/README.md, accepted exactly at the limit,
+a located error (exit 2) one past it; and the reproducers of issue 15 (D1-D23) that were crashes."""
+
+from __future__ import annotations
+
+import re
+from io import StringIO
+from pathlib import Path
+
+import pytest
+
+from conftest import MINI_SPEC, REPO, edit_once
+from verifier import limits
+from verifier.cli import main
+from verifier.errors import SpecError, render_error
+from verifier.loader import load_spec
+from verifier.sim.mate import parse_mate
+from verifier.sim.vehicle import parse_body
+
+LOCATED = re.compile(r"^(?P<file>[^:\n]+):(?P<line>\d+):(?P<col>\d+): error: (?P<message>.*)$", re.MULTILINE)
+
+
+def run(*argv: str) -> tuple[int, str]:
+    err = StringIO()
+    code = main(list(argv), StringIO(), err)
+    return code, err.getvalue()
+
+
+def first_error(code: int, err: str) -> tuple[str, int, int, str]:
+    assert code == 2, err
+    assert "Traceback" not in err
+    match = LOCATED.search(err)
+    assert match, err
+    return match["file"], int(match["line"]), int(match["col"]), match["message"]
+
+
+def test_readme_lists_every_limit() -> None:
+    readme = (REPO / "spec" / "README.md").read_text("utf-8")
+    assert limits.markdown_table() in readme
+
+
+def write_mini(project: Path, text: str = MINI_SPEC) -> Path:
+    spec = project / "mini.spec"
+    spec.write_text(text, "utf-8")
+    return spec
+
+
+def set_stimulus(project: Path, old: str, new: str) -> None:
+    edit_once(project / "models" / "stimulus" / "crossing.bvm", old, new)
+
+
+# The stimulus model: intensity, sectors, and the perception windows they multiply to ----------
+
+
+def test_intensity_at_the_limit_of_the_class_windows_loads(project: Path) -> None:
+    set_stimulus(project, "intensity max 3", "intensity max 16")  # 16^3 = 4096 windows per class
+    assert limits.INTENSITY ** 3 == limits.CLASS_WINDOWS
+    assert load_spec(write_mini(project)).stimulus is not None
+
+
+def test_intensity_past_the_limit_is_located(project: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(project)
+    set_stimulus(project, "intensity max 3", "intensity max 64")  # hung before: 64^3 solver queries
+    file, line, col, message = first_error(*run("check", str(write_mini(project).name)))
+    assert (file, line, col) == ("models/stimulus/crossing.bvm", 17, 17)
+    assert f"1..{limits.INTENSITY}" in message
+
+
+def test_many_sectors_are_refused_before_they_explode(project: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(project)
+    set_stimulus(project, "window 4", "window 20")
+    set_stimulus(project, "sectors R C L", "sectors R C L " + " ".join(f"S{k}" for k in range(10)))
+    code, err = run("check", write_mini(project).name)
+    first_error(code, err)
+    assert re.search(r"^models/stimulus/crossing.bvm:17:17: error: intensity max 3 over 13 sectors gives 3\^13 "
+                     r"windows per perception class", err, re.MULTILINE), err
+
+
+def test_window_times_neurons_is_bounded(project: Path) -> None:
+    neurons = "\n".join(f"  neuron N{k} in p threshold 1" for k in range(limits.NEURON_STEPS // 4 + 1))
+    text = MINI_SPEC.replace("  output A\n", neurons + "\n  output A\n")
+    with pytest.raises(SpecError, match="unrolls to"):
+        load_spec(write_mini(project, text))
+
+
+# Guards, numbers, paths -------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("names", "ok"), [(limits.GUARD_NAMES, True), (limits.GUARD_NAMES + 1, False)])
+def test_guard_names_limit(project: Path, names: int, ok: bool) -> None:
+    # a balanced guard: shallow enough for the depth limit, as many names as asked
+    parts = ["A"] * names
+    while len(parts) > 1:
+        parts = [f"({a} and {b})" for a, b in zip(parts[::2], parts[1::2], strict=False)] + (
+            [parts[-1]] if len(parts) % 2 else [])
+    spec = write_mini(project, MINI_SPEC.replace("case (L-,R+) when A", f"case (L-,R+) when {parts[0]}"))
+    if ok:
+        load_spec(spec)
+    else:
+        with pytest.raises(SpecError, match=f"at most {limits.GUARD_NAMES}"):
+            load_spec(spec)
+
+
+@pytest.mark.parametrize("chain", ["and", "or", "xor"])
+def test_a_long_chain_is_an_error_not_a_hang(project: Path, chain: str) -> None:
+    guard = f" {chain} ".join(["A"] * 100_000)
+    with pytest.raises(SpecError, match="nested too deeply"):
+        load_spec(write_mini(project, MINI_SPEC.replace("case (L-,R+) when A", f"case (L-,R+) when {guard}")))
+
+
+def test_a_number_at_the_digit_limit_is_read(project: Path) -> None:
+    text = MINI_SPEC.replace("row RLD: 1", "row RLD: " + "0" * 20 + "1" * limits.NUMBER_DIGITS)
+    with pytest.raises(SpecError, match="out of range"):  # read (too large a cell), not refused as a literal
+        load_spec(write_mini(project, text))
+
+
+@pytest.mark.parametrize(("path", "message"), [
+    ("models/\0x.bvm", "control character"),
+    ("models/" + "a" * 300 + ".bvm", "longer than 255 bytes"),
+    ("models/" + "a/" * 600 + "x.bvm", "characters; the limit is 1024"),
+])
+def test_hostile_import_paths_are_located(project: Path, monkeypatch: pytest.MonkeyPatch, path: str,
+                                          message: str) -> None:
+    monkeypatch.chdir(project)
+    write_mini(project, MINI_SPEC.replace('import "models/stimulus/crossing.bvm"',
+                                          f'import "models/stimulus/crossing.bvm"\nimport "{path}"'))
+    file, line, col, text = first_error(*run("check", "mini.spec"))  # written above
+    assert (file, line, col) == ("mini.spec", 3, 8)
+    assert message in text
+
+
+def test_a_path_at_the_length_limits_is_only_missing(project: Path) -> None:
+    name = "a" * limits.PATH_COMPONENT_BYTES
+    path = ("models/" + "b/" * 400)[: limits.PATH_CHARS - len(name) - 1] + "/" + name
+    path = path.replace("//", "/b")
+    assert len(path) <= limits.PATH_CHARS
+    with pytest.raises(SpecError, match="no such file"):
+        load_spec(write_mini(project, MINI_SPEC + f'import "{path}"\n'))
+
+
+def test_an_unreadable_import_is_located_at_the_import(project: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import os
+
+    if os.geteuid() == 0:
+        pytest.skip("root reads every file")
+    target = project / "models" / "stimulus" / "crossing.bvm"
+    target.chmod(0)
+    monkeypatch.chdir(project)
+    file, line, _, message = first_error(*run("check", str(write_mini(project).name)))
+    assert (file, line) == ("mini.spec", 2) and "cannot read" in message
+
+
+def test_timeout_limit() -> None:
+    code, err = run("check", "x.spec", "--timeout", str(limits.TIMEOUT_S * 10))
+    assert code == 2 and "limit" in err and "Traceback" not in err
+
+
+# Line ends: CR-only and BOM files are located where an editor shows the line -------------------
+
+
+def test_cr_only_spec_parses_like_the_original(project: Path) -> None:
+    spec = project / "mini.spec"
+    spec.write_bytes(b"\xef\xbb\xbf" + MINI_SPEC.replace("\n", "\r").encode())
+    assert load_spec(spec).name == "Mini"
+
+
+def test_cr_only_mate_error_is_on_its_line() -> None:
+    text = "start 0 0 0\rline 1 speed 2\rpause x\r"
+    with pytest.raises(SpecError) as caught:
+        parse_mate(text, "m.mate")
+    (diagnostic,) = caught.value.diagnostics
+    assert diagnostic.span is not None and (diagnostic.span.line, diagnostic.span.column) == (3, 7)
+    assert "    pause x\n          ^" in render_error(caught.value)
+
+
+def test_bom_body_missing_key_is_inside_the_file() -> None:
+    body = (REPO / "models" / "vehicles" / "opportunist.vehicle").read_text("utf-8")
+    text = "\ufeff" + "\r".join(line for line in body.split("\n") if not line.startswith("field_of_view"))
+    with pytest.raises(SpecError) as caught:
+        parse_body(text, "b.vehicle")
+    lines = text[1:].split("\r")
+    for diagnostic in caught.value.diagnostics:
+        assert diagnostic.span is not None and 1 <= diagnostic.span.line <= len(lines)
+
+
+# Mate and body numbers: finite, in range, with a bounded duration ------------------------------
+
+
+@pytest.mark.parametrize("number", ["1e300", "-1e308", "inf", "nan", "e1", "1e7"])
+def test_mate_numbers_out_of_range_are_located(number: str) -> None:
+    with pytest.raises(SpecError) as caught:
+        parse_mate(f"start 0 0 0\nline {number} speed 1\n", "m.mate")
+    span = caught.value.diagnostics[0].span
+    assert span is not None and (span.line, span.column) == (2, 6)
+
+
+def test_plus_point_five_is_a_number() -> None:
+    assert parse_mate("start 0 0 0\nline +.5 speed 1\n", "m.mate").duration == 0.5
+
+
+def test_mate_duration_at_the_limit_parses_and_past_it_is_located() -> None:
+    at = parse_mate(f"start 0 0 0\npause {limits.MATE_DURATION_S:g}\n", "m.mate")
+    assert at.duration == limits.MATE_DURATION_S
+    with pytest.raises(SpecError, match="lasts more than") as caught:
+        parse_mate(f"start 0 0 0\npause {limits.MATE_DURATION_S:g}\npause 0.5\n", "m.mate")
+    span = caught.value.diagnostics[0].span
+    assert span is not None and span.line == 3
+
+
+def test_pause_four_million_is_refused_not_simulated() -> None:
+    with pytest.raises(SpecError, match="out of range"):
+        parse_mate("start 0 0 0\npause 4000000\n", "m.mate")
+
+
+def test_mate_statement_limit() -> None:
+    at = "start 0 0 0\n" + "turn 1\n" * (limits.MATE_SEGMENTS - 2) + "pause 1\n"
+    assert parse_mate(at, "m.mate").duration == 1
+    with pytest.raises(SpecError, match=f"more than {limits.MATE_SEGMENTS} statements"):
+        parse_mate(at + "pause 1\n", "m.mate")
+
+
+def test_body_numbers_out_of_range_are_located() -> None:
+    body = (REPO / "models" / "vehicles" / "opportunist.vehicle").read_text("utf-8")
+    text = body.replace("start_x       = 0.0", "start_x       = 1e300")
+    with pytest.raises(SpecError, match="start_x 1e300 is out of range") as caught:
+        parse_body(text, "b.vehicle")
+    span = caught.value.diagnostics[0].span
+    assert span is not None and text.split("\n")[span.line - 1].startswith("start_x")
+
+
+def test_sim_dt_limits(in_repo: Path, tmp_path: Path) -> None:
+    for dt in ("1e-300", "1e300", "inf"):
+        code, err = run("sim", "spec/opportunist.spec", "--mate", "models/mates/suspicious.mate", "-o",
+                        str(tmp_path / "out"), "--dt", dt)
+        assert code == 2 and "--dt must be" in err and "Traceback" not in err
