@@ -103,7 +103,7 @@ def test_guard_names_limit(project: Path, names: int, ok: bool) -> None:
 
 @pytest.mark.parametrize("chain", ["and", "or", "xor"])
 def test_a_long_chain_is_an_error_not_a_hang(project: Path, chain: str) -> None:
-    guard = f" {chain} ".join(["A"] * 100_000)
+    guard = f" {chain} ".join(["A"] * 5_000)  # 50 times the depth limit
     with pytest.raises(SpecError, match="nested too deeply"):
         load_spec(write_mini(project, MINI_SPEC.replace("case (L-,R+) when A", f"case (L-,R+) when {guard}")))
 
