@@ -15,10 +15,12 @@ import time
 from pathlib import Path
 from typing import Any, TextIO
 
+from verifier import limits
+
 __all__ = ["add_sim_parser", "run_sim"]
 
 DEFAULT_DT = 1.0
-MAX_TICKS = 5_000_000
+MAX_TICKS = limits.SIM_TICKS
 PROGRESS_MIN_TICKS = 50_000
 
 
@@ -65,6 +67,7 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
     to ``out``; return the exit code of ``check`` for those verdicts (0 all hold, 1 one is violated,
     3 none violated but one unknown, e.g. not exercised)."""
     from verifier.cli import UsageError
+    from verifier.files import replaced_directory
     from verifier.loader import display_path, load_spec
     from verifier.errors import render_diagnostic
     from verifier.results import CheckReport
@@ -75,10 +78,13 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.sim.run import Controller, metrics, simulate_closed_loop
     from verifier.sim.vehicle import load_body
 
-    if not (args.dt > 0 and math.isfinite(args.dt)):
-        raise UsageError("bvverify sim: error: --dt must be a positive number of seconds")
+    low, high = limits.DT_S
+    if not (math.isfinite(args.dt) and low <= args.dt <= high):
+        raise UsageError(f"bvverify sim: error: --dt must be a number of seconds in {low:g}..{high:g}, got {args.dt:g}")
     if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
         raise UsageError("bvverify sim: error: --duration must be a positive number of seconds")
+    if args.duration is not None and args.duration > limits.MATE_DURATION_S:
+        raise UsageError(f"bvverify sim: error: --duration must be at most {limits.MATE_DURATION_S:g} s")
     vehicle = load_spec(args.spec)
     body = load_body(Path(args.vehicle) if args.vehicle else default_body_path(vehicle))
     mate_path = load_mate(args.mate)
@@ -103,7 +109,9 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
     closest = min(run_samples, key=lambda s: (s.distance, s.time))
     figures["min_distance"], figures["time_of_min_distance"] = closest.distance, closest.time
     figures["contracts"] = [{"id": o.id, "status": o.status.value, "message": o.message} for o in verdicts]
-    written = write_all(trajectory, mate_path, figures, run_samples, Path(args.output))
+    target = Path(args.output)
+    with replaced_directory(target) as staging:  # the five files whole, or the old ones
+        written = [target / path.name for path in write_all(trajectory, mate_path, figures, run_samples, staging)]
     for warning in tag_warnings(mate_path, trajectory, body):
         sys.stderr.write(render_diagnostic(warning, {}) + "\n")
 
