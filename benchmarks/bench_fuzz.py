@@ -19,9 +19,9 @@ from pathlib import Path
 
 from hypothesis import HealthCheck, Phase, Verbosity, given, seed, settings
 
-from verifier.fuzz.properties import PROPERTIES, Context, check
+from verifier.fuzz.properties import Context, check, properties_of
 from verifier.fuzz.runner import run_property
-from verifier.fuzz.strategies import limits_for, mate_motions, perception_motions
+from verifier.fuzz.strategies import limits_for, property_motions
 from verifier.loader import load_spec
 from verifier.sim.behaviour import default_body_path
 from verifier.sim.mate import parse_mate
@@ -32,8 +32,8 @@ SPEC = Path(__file__).resolve().parent.parent / "spec" / "opportunist.spec"
 
 def steady(name: str, context: Context, examples: int, seed_value: int) -> float:
     limits = limits_for(context.body)
-    strategy = (perception_motions(context.body, context.controller.stimulus, context.dt, limits) if name == "perception"
-                else mate_motions(context.body, limits))
+    strategy = property_motions(name, context.body, context.controller.stimulus, context.dt, limits,
+                                context.contracts.get(name))
     count = 0
 
     def body(text: str) -> None:
@@ -57,13 +57,13 @@ def main() -> None:
     vehicle = load_spec(str(SPEC))
     body = load_body(default_body_path(vehicle))
     print(f"{SPEC.name}: median of {args.repeats} runs, {args.examples} examples per property, seed {args.seed}")
-    for name in PROPERTIES:
+    for name in properties_of(vehicle):
         runs, rates = [], []
         for _ in range(args.repeats):
-            context = Context(vehicle, body, body.axle_length)  # fresh controller: cold decision memo
+            context = Context(vehicle, body)  # fresh controller: cold decision memo
             result = run_property(name, context, limits_for(body), args.examples, args.seed)
             runs.append((result.examples + result.shrink_calls) / result.seconds)
-            rates.append(steady(name, Context(vehicle, body, body.axle_length), args.examples, args.seed))
+            rates.append(steady(name, Context(vehicle, body), args.examples, args.seed))
         print(f"  {name:<14} fuzz run {statistics.median(runs):7.0f} calls/s   "
               f"steady state {statistics.median(rates):7.0f} examples/s")
 

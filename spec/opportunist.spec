@@ -71,7 +71,7 @@ behaviour {
     mate approaches (|f_obj|' < |s_veh|')."
   {
     episode approach
-    assume ticks >= 6              # a sustained approach: at least six control ticks
+    assume ticks >= 5              # a sustained approach: at least five control ticks
     assume start-in-view           # the vehicle can see the mate when the approach begins
     assume speed 0.3 .. 0.8        # mean approach speed, times the body's max_speed
     assume settle 1                # judged from the episode's second tick: one tick of latency

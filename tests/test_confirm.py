@@ -45,7 +45,7 @@ def assert_all_confirmed(document: dict[str, Any]) -> None:
     assert document["confirmation"]["confirmed"] == sum(1 for o in document["obligations"] if o["kind"] in CONFIRMABLE)
 
 
-@pytest.mark.parametrize(("spec", "expected_exit"), [(PUBLISHED, 1), (REPAIRED, 0)])
+@pytest.mark.parametrize(("spec", "expected_exit"), [(PUBLISHED, 1), (REPAIRED, 1)])
 def test_confirm_agrees_on_both_specs(spec: Path, expected_exit: int) -> None:
     code, document = check_json(spec, "--confirm")
     assert code == expected_exit
@@ -108,7 +108,7 @@ def test_a_disagreement_is_an_internal_error_with_exit_4(monkeypatch: pytest.Mon
 def test_above_the_limit_confirm_says_what_it_could_not_confirm(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(en, "MAX_WINDOWS", 9999)  # the domain has 10^4 windows; the repaired situation 81
     code, document = check_json(REPAIRED, "--confirm")
-    assert code == 0  # nothing disagrees, nothing is pretended
+    assert code == 1  # its closed loop is violated; nothing disagrees, nothing is pretended
     obligations = by_id(document)
     for oid in ("determinism",):
         assert obligations[oid]["confirmed"] is False

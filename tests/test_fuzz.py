@@ -13,8 +13,9 @@ from hypothesis import HealthCheck, given, settings
 
 from verifier.cli import main
 from verifier.fuzz.cli import default_database
-from verifier.fuzz.properties import PROPERTIES, Context, check, classify
-from verifier.fuzz.strategies import crossings, limits_for, mate_motions
+from verifier.fuzz.properties import Context, check, classify, properties_of
+from verifier.fuzz.runner import without_local_constants
+from verifier.fuzz.strategies import contract_motions, crossings, limits_for, mate_motions
 from verifier.loader import load_spec
 from verifier.sim.behaviour import default_body_path
 from verifier.sim.mate import load_mate, parse_mate
@@ -35,7 +36,7 @@ def run(*argv: str) -> tuple[int, str, str]:
 def _context(spec: Path, **kwargs: object) -> Context:
     vehicle = load_spec(str(spec))
     body = load_body(default_body_path(vehicle))
-    return Context(vehicle, body, body.axle_length, **kwargs)  # type: ignore[arg-type]
+    return Context(vehicle, body, **kwargs)  # type: ignore[arg-type]
 
 
 def test_same_seed_same_json(tmp_path: Path) -> None:
@@ -44,9 +45,12 @@ def test_same_seed_same_json(tmp_path: Path) -> None:
     assert first[0] == second[0] == 1
     assert first[1] == second[1]
     document = json.loads(first[1])
-    assert [p["property"] for p in document["properties"]] == list(PROPERTIES)
+    assert [p["property"] for p in document["properties"]] == list(properties_of(load_spec(str(PUBLISHED))))
+    assert [p["property"] for p in document["properties"]] == ["perception", "escape-faster", "follow-slower", "no-collision"]
     for prop in document["properties"]:
-        assert 0 <= prop["exercised"] <= prop["examples"]
+        assert 0 <= prop["passed"] <= prop["exercised"] <= prop["examples"]
+        assert prop["failed"] == (1 if prop["status"] == "failed" else 0)
+        assert prop["weakly_tested"] == (prop["status"] == "passed" and prop["exercised"] < 0.5 * prop["examples"])
 
 
 def test_published_spec_fails_and_the_saved_motion_replays(tmp_path: Path) -> None:
@@ -61,7 +65,7 @@ def test_published_spec_fails_and_the_saved_motion_replays(tmp_path: Path) -> No
     # the saved file is a valid .mate and still fails the property
     assert check("perception", _context(PUBLISHED), load_mate(saved)).failed
     code, out, err = run("sim", str(PUBLISHED), "--mate", str(saved), "-o", str(tmp_path / "out"))
-    assert code == 0, err
+    assert code in (0, 1, 3), err  # sim judges the contracts on the replay; perception is the fuzzer's own
     assert "ambiguous" in out
     assert (tmp_path / "out" / "metrics.json").is_file()
 
@@ -156,6 +160,34 @@ def _header(path: Path) -> dict[str, str]:
     return fields
 
 
+def _state(outcome) -> str:  # type: ignore[no-untyped-def]
+    if outcome.failed:
+        return "fails"
+    if outcome.exercised:
+        return "passes"
+    return "beyond-body" if outcome.details.get("beyond_body") else "not-exercised"
+
+
+@pytest.mark.parametrize("path", sorted(REGRESSIONS.glob("*.mate")), ids=lambda p: p.name)
+def test_a_replay_through_sim_gives_the_fuzz_verdict(path: Path, tmp_path: Path) -> None:
+    # one closed-loop evaluation: `bvverify sim SPEC --mate FILE` on a saved motion prints the verdict
+    # fuzz gave it (perception is the fuzzer's property, not a contract: its replay only has to run)
+    fields = _header(path)
+    outcome = check(fields["property"], _context(REPO / fields["spec"]), load_mate(path))
+    code, out, err = run("sim", str(REPO / fields["spec"]), "--mate", str(path), "-o", str(tmp_path / "out"))
+    assert code in (0, 1, 3), err
+    if fields["property"] == "perception":
+        return
+    line = next(line for line in out.splitlines() if f"behaviour/{fields['property']} " in line)
+    status = line.split()[0]
+    expected = {"fails": "violated", "passes": "proved", "beyond-body": "unknown", "not-exercised": "unknown"}
+    assert status == expected[_state(outcome)], (line, outcome.message)
+    if outcome.failed:
+        assert code == 1
+        # the same figures to the printed precision: the fuzz message is the sim message, motion name aside
+        assert outcome.message.split(": ", 1)[1] in line, (outcome.message, line)
+
+
 @pytest.mark.parametrize("path", sorted(REGRESSIONS.glob("*.mate")), ids=lambda p: p.name)
 def test_regression(path: Path) -> None:
     fields = _header(path)
@@ -171,3 +203,59 @@ def test_regression(path: Path) -> None:
     assert fields["expect"] in ("fails", "passes")
     assert outcome.exercised
     assert outcome.failed is (fields["expect"] == "fails"), outcome.message
+
+
+@pytest.mark.parametrize("name", ["escape-faster", "follow-slower"])
+def test_contract_motions_are_drawn_inside_the_assumptions(name: str) -> None:
+    # by construction: the mate starts in view and moves toward (approach) or away from (retreat) the
+    # vehicle at a radial speed inside the contract's band, for at least its ticks
+    vehicle = load_spec(str(REPAIRED))
+    contract = next(c for c in vehicle.contracts if c.id == name)
+    band = contract.clause("speed")
+    assert band is not None and band.value is not None and band.high is not None
+    seen = []
+
+    @settings(max_examples=40, deadline=None, database=None, suppress_health_check=list(HealthCheck))
+    @given(contract_motions(_BODY, contract, _LIMITS))
+    def inside(text: str) -> None:
+        path = parse_mate(text, "<generated>")
+        x, y, _ = path.start
+        distance = (x * x + y * y) ** 0.5
+        assert distance <= _BODY.proximity_radii[-1]
+        first = path.segments[0]
+        assert first.kind in ("line", "arc") and first.phase == contract.episode
+        assert first.t1 - first.t0 >= (contract.clause("ticks").value or 0)  # type: ignore[union-attr]
+        vx, vy = first.velocity(0.0)
+        radial = (vx * x + vy * y) / distance  # + away from the vehicle's start
+        assert (radial > 0) is (contract.episode == "retreat")
+        assert band.value * _BODY.max_speed <= abs(radial) <= band.high * _BODY.max_speed + 1e-9
+        seen.append(text)
+
+    inside()
+    assert seen
+
+
+def test_a_seed_does_not_depend_on_literal_constants_in_local_modules() -> None:
+    from hypothesis.internal.conjecture import providers
+
+    original = providers._get_local_constants
+    with without_local_constants():
+        assert providers._get_local_constants is not original
+        assert len(providers._get_local_constants()) == 0
+    assert providers._get_local_constants is original
+
+
+def test_a_property_exercised_by_few_examples_is_flagged_weak() -> None:
+    from verifier.fuzz.runner import PropertyResult
+
+    weak = PropertyResult("escape-faster", examples=10, exercised=4, passed=4)
+    assert weak.weakly_tested()
+    assert not PropertyResult("escape-faster", examples=10, exercised=5, passed=5).weakly_tested()
+
+
+def test_the_text_summary_counts_each_property(tmp_path: Path) -> None:
+    code, out, _ = run("fuzz", str(REPAIRED), "--examples", "20", "--seed", "2", "--property", "no-collision",
+                       "--save", str(tmp_path))
+    assert code in (0, 1)
+    header = next(line for line in out.splitlines() if "examples" in line and "exercised" in line and "beyond body" in line)
+    assert header.split()[:6] == ["property", "examples", "exercised", "passed", "failed", "beyond"]

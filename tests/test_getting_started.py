@@ -98,7 +98,7 @@ def test_the_api_returns_typed_values(in_repo: Path) -> None:
         api.load("spec/no-such.spec")
     run = api.simulate(vehicle, "models/mates/suspicious.mate")
     assert len(run.trajectory.ticks) > 0 and run.metrics["min_distance"] > 0
-    assert {c.id for c in run.claims} == {"behaviour/escape-faster/suspicious", "behaviour/follow-slower/suspicious"}
+    assert {c.id for c in run.claims} == {"behaviour/escape-faster", "behaviour/follow-slower", "behaviour/no-collision"}
 
 
 def test_the_example_script_runs(tmp_path: Path) -> None:

@@ -108,12 +108,15 @@ def test_published_statuses_exactly(published: tuple[int, dict[str, Any]]) -> No
     assert smt == expected
     assert all(v == "proved" for k, v in statuses(document).items() if k.startswith("trace/"))
     behaviour = {k: v for k, v in statuses(document).items() if k.startswith("behaviour/")}
-    # simulation on the declared Fig. 5-7 motions: the vehicle never backs off the approaching mate
-    assert behaviour == {"behaviour/escape-faster/suspicious": "violated",
-                         "behaviour/follow-slower/suspicious": "unknown",
-                         "behaviour/escape-faster/following": "unknown",
-                         "behaviour/follow-slower/following": "unknown"}
-    assert document["summary"] == {"proved": 22, "violated": 11, "unknown": 3}
+    # the contracts on the declared Fig. 5-7 motions: the vehicle drives at the approaching mate of Fig. 5
+    # (escape-faster, and it passes within 0.15 m of it: no-collision), and chases Fig. 6's retreating mate
+    # faster than it retreats (follow-slower)
+    assert behaviour == {"behaviour/escape-faster": "violated", "behaviour/follow-slower": "violated",
+                         "behaviour/no-collision": "violated"}
+    by_id = {o["id"]: o for o in document["obligations"]}
+    assert by_id["behaviour/escape-faster"]["counterexample"]["motion"] == "suspicious"
+    assert by_id["behaviour/follow-slower"]["counterexample"]["guarantees"] == ["follow-slower"]
+    assert document["summary"] == {"proved": 22, "violated": 13, "unknown": 0}
     assert_summary_counts_statuses(document)
     assert code == 1
 

@@ -14,6 +14,8 @@ from pathlib import Path
 
 import pytest
 
+from conftest import copy_repaired  # noqa: E402
+
 from verifier.check import run_checks
 from verifier.errors import SpecError
 from verifier.loader import load_spec
@@ -60,7 +62,7 @@ def read_all(directory: Path) -> dict[str, bytes]:
     return {p.name: p.read_bytes() for p in sorted(directory.iterdir()) if p.is_file()}
 
 
-@pytest.mark.parametrize("spec, code", [(SPECS[0], 1), (SPECS[1], 0)])
+@pytest.mark.parametrize("spec, code", [(SPECS[0], 1), (SPECS[1], 1)])  # the repaired closed loop does not follow
 def test_report_writes_three_files_and_exits_with_the_check_code(in_repo: Path, tmp_path: Path, spec: str, code: int) -> None:
     out = io.StringIO()
     assert run_report(report_args(spec, "-o", str(tmp_path / "r")), out) == code
@@ -84,7 +86,7 @@ def test_report_writes_three_files_and_exits_with_the_check_code(in_repo: Path, 
 
 def test_default_directory_is_reports_vehicle(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(tmp_path)
-    assert run_report(report_args(str(REPO / SPECS[1])), io.StringIO()) == 0
+    assert run_report(report_args(str(REPO / SPECS[1])), io.StringIO()) == 1
     assert (tmp_path / "reports" / "OpportunistRepaired" / "index.html").is_file()
 
 
@@ -316,7 +318,7 @@ def test_simulation_figures_hook(in_repo: Path, tmp_path: Path) -> None:
     fig = tmp_path / "trajectory.svg"
     fig.write_text('<svg xmlns="http://www.w3.org/2000/svg" width="10" height="10" id="t"><rect width="5" height="5"/></svg>')
     target = tmp_path / "r"
-    assert run_report(report_args(SPECS[1], "-o", str(target), "--figure", str(fig)), io.StringIO()) == 0
+    assert run_report(report_args(SPECS[1], "-o", str(target), "--figure", str(fig)), io.StringIO()) == 1
     page = (target / "index.html").read_text("utf-8")
     assert 'id="figure-1-t"' in page
     assert "![trajectory.svg](figure-1.svg)" in (target / "report.md").read_text("utf-8")
@@ -340,9 +342,7 @@ def test_wired_into_the_command_line(in_repo: Path, tmp_path: Path) -> None:
 
     err = io.StringIO()
     code = main(["report", SPECS[1], "-o", str(tmp_path / "r")], io.StringIO(), err)
-    if code == 2 and "invalid choice" in err.getvalue():
-        pytest.skip("bvverify report is not wired into verifier/cli.py yet")
-    assert code == 0
+    assert code == 1, err.getvalue()  # the check's code: the repaired closed loop does not follow
     assert main(["report", "tests/specs/broken/threshold_zero.spec", "-o", str(tmp_path / "x")], io.StringIO(), err) == 2
 
 
@@ -374,6 +374,9 @@ def test_unknown_gives_exit_3_and_is_shown_as_not_a_pass(in_repo: Path, tmp_path
         return dataclasses.replace(report, obligations=(*report.obligations[:-1], first))
 
     monkeypatch.setattr(verifier.check, "run_checks", with_unknown)
-    assert run_report(report_args(SPECS[1], "-o", str(tmp_path / "r")), io.StringIO()) == 3
+    spec = copy_repaired(tmp_path / "copy")  # without its simulated motions: every other obligation is proved
+    text = spec.read_text("utf-8")
+    spec.write_text("\n".join(line for line in text.split("\n") if not line.strip().startswith("simulate ")), "utf-8")
+    assert run_report(report_args(str(spec), "-o", str(tmp_path / "r")), io.StringIO()) == 3
     page = (tmp_path / "r" / "index.html").read_text("utf-8")
     assert 'class="verdict v3"' in page and "not a pass" in page

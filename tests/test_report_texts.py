@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import copy_repaired  # noqa: E402
 from verifier.check import run_checks
 from verifier.cli import main
 from verifier.loader import load_spec
@@ -22,7 +23,7 @@ from verifier.report.write import build_files
 from verifier.results import Obligation, Status
 
 REPO = Path(__file__).resolve().parent.parent
-DRIVES_TOWARD = "drives toward the mate at 0.124 m/s"
+DRIVES_TOWARD = "the vehicle drives toward the mate at 0.250 m/s instead of escaping"
 
 
 @pytest.fixture(scope="module")
@@ -41,37 +42,54 @@ def test_the_behaviour_counterexample_is_in_every_rendering(published: tuple, mo
     files, _ = build_files(vehicle, report)
     html, markdown = files["index.html"], files["report.md"]
     assert isinstance(html, str) and isinstance(markdown, str)
-    section = html.split("<code>behaviour/escape-faster/suspicious</code></h3>", 1)[1].split("<h3>", 1)[0]
-    assert DRIVES_TOWARD in section and "shrinks at 0.174 m/s" in section
-    assert DRIVES_TOWARD in markdown.split("### VIOLATED `behaviour/escape-faster/suspicious`", 1)[1]
+    section = html.split("<code>behaviour/escape-faster</code></h3>", 1)[1].split("<h3>", 1)[0]
+    assert DRIVES_TOWARD in section and "approach episode 1-5 s" in section
+    assert DRIVES_TOWARD in markdown.split("### VIOLATED `behaviour/escape-faster`", 1)[1]
     assert DRIVES_TOWARD in junit_xml(report)
     out = io.StringIO()
     monkeypatch.chdir(REPO)
     assert main(["check", "spec/opportunist.spec", "--only", "behaviour", "-v"], out=out, err=io.StringIO()) == 1
-    assert DRIVES_TOWARD in out.getvalue()
+    assert "broken: escape-faster: " in out.getvalue() and DRIVES_TOWARD in out.getvalue()
 
 
-def test_a_motion_that_never_exercised_the_claim_is_not_called_a_solver_limit(published: tuple) -> None:
-    vehicle, report = published
+def test_a_motion_that_never_exercised_the_claim_is_not_called_a_solver_limit(tmp_path: Path) -> None:
+    spec = copy_repaired(tmp_path)
+    (tmp_path / "models" / "mates" / "still.mate").write_text("start 0 3 0\npause 6\n", "utf-8")
+    text = spec.read_text("utf-8")
+    lines = [line for line in text.split("\n") if not line.strip().startswith("simulate ")]
+    at = next(i for i, line in enumerate(lines) if line.strip().startswith("contract no-collision"))
+    lines.insert(at, '  simulate "models/mates/still.mate"')
+    spec.write_text("\n".join(lines), "utf-8")
+    vehicle = load_spec(str(spec))
+    report = run_checks(vehicle, kinds=frozenset({"behaviour"}))
     unknowns = [o for o in report.obligations if o.status is Status.UNKNOWN]
-    assert len(unknowns) == 3 and all(o.message.startswith("not exercised") for o in unknowns)
+    assert [o.subject for o in unknowns] == ["escape-faster", "follow-slower"]
+    assert all(o.message.startswith("not shown on any simulated motion") for o in unknowns)
     files, _ = build_files(vehicle, report)
     for name in ("index.html", "report.md"):
         text = files[name]
         assert isinstance(text, str)
         assert "a solver limit was reached" not in text, name
-        assert text.count("the simulated motion never exercised the claim") == 3, name
+        assert text.count("the simulated motions never exercised the claim") == 2, name
 
 
 def test_an_unknown_of_a_solver_obligation_still_says_solver_limit() -> None:
     o = Obligation("action/X", "action", "X", Status.UNKNOWN, "no verdict: timeout")
     assert "solver limit" in unknown_note(o)
-    o = Obligation("behaviour/c/m", "behaviour", "c", Status.UNKNOWN, "beyond the body: ...")
+    o = Obligation("behaviour/c", "behaviour", "c", Status.UNKNOWN, "beyond the body: ...")
     assert "solver" not in unknown_note(o)
 
 
 def test_a_vehicle_that_backs_off_too_slowly_is_not_said_to_drive_toward_the_mate() -> None:
-    cex = {"motion": "m.mate", "claim": "c", "from": 0.0, "to": 2.0, "ticks": 2, "ticks_failing": 1, "time": 1.0,
-           "mean_mate_approach_speed": 0.3, "mean_vehicle_escape_speed": 0.1, "mean_range_rate": -0.2}
-    text = "\n".join(render_behaviour_counterexample(cex))
-    assert "backs off at only 0.100 m/s" in text and "toward" not in text
+    from verifier.model import ContractClause
+    from verifier.sim.contracts import Episode, _guarantee
+
+    slow = Episode("approach", 0, 1, 0.0, 2.0, -0.3, 0.1, 1.0, True, 0.5, 1.0)
+    holds, text = _guarantee(ContractClause("escape-faster"), slow)
+    assert not holds and "escapes at 0.100 m/s" in text and "toward" not in text
+    toward = Episode("approach", 0, 1, 0.0, 2.0, -0.3, -0.1, 1.0, True, 0.5, 1.0)
+    assert "drives toward the mate at 0.100 m/s" in _guarantee(ContractClause("escape-faster"), toward)[1]
+    rendered = "\n".join(render_behaviour_counterexample(
+        {"motion": "m", "contract": "escape-faster", "kind": "approach", "from": 0.0, "to": 2.0, "ticks": 2,
+         "min_distance": 0.5, "guarantees": ["escape-faster"], "figures": [text]}))
+    assert "broken: escape-faster: " + text in rendered

@@ -1,6 +1,10 @@
 """The worked-example reports under reports/ are what `bvverify report` gives today.
 
-Regenerate them with:  bvverify report spec/opportunist.spec && bvverify report spec/opportunist_repaired.spec
+Regenerate them with (the fuzz documents are inputs, made once with `bvverify fuzz SPEC --examples 200
+--seed 1 --json > reports/fuzz/NAME.json`):
+
+    bvverify report spec/opportunist.spec --fuzz reports/fuzz/opportunist.json
+    bvverify report spec/opportunist_repaired.spec --fuzz reports/fuzz/opportunist_repaired.json
 """
 
 from __future__ import annotations
@@ -14,7 +18,7 @@ import pytest
 from verifier.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
-CASES = [("spec/opportunist.spec", "Opportunist", 1), ("spec/opportunist_repaired.spec", "OpportunistRepaired", 0)]
+CASES = [("spec/opportunist.spec", "Opportunist", 1), ("spec/opportunist_repaired.spec", "OpportunistRepaired", 1)]
 
 
 @pytest.mark.parametrize(("spec", "folder", "code"), CASES)
@@ -22,7 +26,8 @@ def test_committed_report_is_current(spec: str, folder: str, code: int, tmp_path
                                      monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(ROOT)
     out_dir = tmp_path / folder
-    assert main(["report", spec, "-o", str(out_dir)], out=io.StringIO(), err=io.StringIO()) == code
+    fuzz = f"reports/fuzz/{Path(spec).stem}.json"
+    assert main(["report", spec, "-o", str(out_dir), "--fuzz", fuzz], out=io.StringIO(), err=io.StringIO()) == code
     committed = ROOT / "reports" / folder
     fresh = sorted(p.name for p in out_dir.iterdir())
     assert fresh == sorted(p.name for p in committed.iterdir()), "the set of report files changed"

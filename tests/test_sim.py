@@ -18,7 +18,8 @@ from verifier.results import Status
 from verifier.semantics import compile_circuit, output_values, simulate
 from verifier.sim.behaviour import check_behaviour
 from verifier.sim.mate import load_mate, parse_mate
-from verifier.sim.output import csv_text, write_all
+from verifier.sim.contracts import samples
+from verifier.sim.output import csv_text, plotted_paths, samples_text, write_all
 from verifier.sim.perception import make_perception, perceive
 from verifier.sim.run import AMBIGUOUS, metrics, simulate_closed_loop
 from verifier.sim.vehicle import Body, advance, apply_action, load_body, parse_body
@@ -223,9 +224,25 @@ def test_two_runs_give_identical_files(vehicle, body, tmp_path):
     assert runs[0] == runs[1]
     assert csv_text(runs[0]).encode() == csv_text(runs[1]).encode()
     for k, run in enumerate(runs):
-        write_all(run, mate, metrics(run, mate), body.axle_length, tmp_path / str(k))
-    for name in ("trajectory.csv", "metrics.json", "trajectory.svg", "trajectory.png"):
+        write_all(run, mate, metrics(run, mate), samples(run, mate, body.axle_length), tmp_path / str(k))
+    for name in ("trajectory.csv", "samples.csv", "metrics.json", "trajectory.svg", "trajectory.png"):
         assert (tmp_path / "0" / name).read_bytes() == (tmp_path / "1" / name).read_bytes(), name
+
+
+def test_the_figure_draws_exactly_the_samples_csv(vehicle, body):
+    # the closest approach `clearance` judges, samples.csv and the figure are the same points
+    mate = load_mate(MATES / "suspicious.mate")
+    run = simulate_closed_loop(vehicle, body, mate, mate.duration, 1.0)
+    run_samples = samples(run, mate, body.axle_length)
+    rows = [line.split(",") for line in samples_text(run_samples).splitlines()[1:]]
+    vx, vy, mx, my = plotted_paths(run_samples)
+    assert len(rows) == len(vx) == len(run.ticks) * run.window + 1
+    assert [round(x, 6) for x in vx] == [float(r[3]) for r in rows]
+    assert [round(y, 6) for y in my] == [float(r[7]) for r in rows]
+    closest = min(float(r[8]) for r in rows)
+    (clearance,) = [o for o in check_behaviour(vehicle, [MATES / "suspicious.mate"], body=body).obligations
+                    if o.subject == "no-collision"]
+    assert clearance.status is Status.VIOLATED and f"{closest:.3f} m" in clearance.message
 
 
 def test_metrics_on_a_straight_line_mate(vehicle, body):
@@ -249,18 +266,42 @@ def test_metrics_on_a_straight_line_mate(vehicle, body):
     assert max(speeds) == pytest.approx(body.max_speed)  # clipped at max_speed
 
 
-def test_behaviour_claims(vehicle, body, tmp_path):
-    obligations = check_behaviour(vehicle, [MATES / "suspicious.mate"], body=body)
-    by_id = {o.id: o for o in obligations}
-    escape = by_id["behaviour/escape-faster/suspicious"]
+def test_behaviour_contracts(vehicle, body, tmp_path):
+    result = check_behaviour(vehicle, [MATES / "suspicious.mate"], body=body)
+    by_id = {o.id: o for o in result.obligations}
+    assert set(by_id) == {"behaviour/escape-faster", "behaviour/follow-slower", "behaviour/no-collision"}
+    escape = by_id["behaviour/escape-faster"]
     assert escape.kind == "behaviour" and escape.status is Status.VIOLATED
-    assert escape.counterexample is not None and "time" in escape.counterexample
-    # a slow mate coming up from behind while the vehicle drives off: the vehicle escapes faster
+    assert escape.counterexample is not None and escape.counterexample["guarantees"] == ["escape-faster"]
+    assert "drives toward" in escape.message or "moves toward the mate" in escape.message
+    # a slow mate coming up from behind is not seen at the start of its approach: not exercised, never a pass
     slow = tmp_path / "slow.mate"
-    slow.write_text("start 0 -1.5 90\nline 0.5 speed 0.05 phase approach\n", "utf-8")
-    (proved,) = check_behaviour(vehicle, [slow], body=body)
-    assert proved.id == "behaviour/escape-faster/slow" and proved.status is Status.PROVED
-    assert "simulated motion" in proved.message and "not a proof" in proved.message
+    slow.write_text("start 0 -1.5 90\nline 0.6 speed 0.1 phase approach\n", "utf-8")
+    escape = {o.subject: o for o in check_behaviour(vehicle, [slow], body=body).obligations}["escape-faster"]
+    assert escape.status is Status.UNKNOWN and "not shown on any simulated motion" in escape.message
+    assert "start-in-view" in escape.message
+
+
+def test_episodes_come_from_the_geometry_not_the_tags(vehicle, body, tmp_path):
+    # the same approach, tagged as a retreat: same verdicts, and a located warning at the lying tag
+    honest = tmp_path / "honest.mate"
+    honest.write_text("start 0 1.8 270\nline 1.2 speed 0.2 phase approach\npause 2\n", "utf-8")
+    lying = tmp_path / "lying.mate"
+    lying.write_text("start 0 1.8 270\nline 1.2 speed 0.2 phase retreat\npause 2\n", "utf-8")
+    first, second = (check_behaviour(vehicle, [path], body=body) for path in (honest, lying))
+    assert [(o.id, o.status) for o in first.obligations] == [(o.id, o.status) for o in second.obligations]
+    assert not first.warnings
+    (warning,) = second.warnings
+    assert warning.severity == "warning" and warning.span is not None and warning.span.line == 2
+    assert "approaches the vehicle" in warning.message
+
+
+def test_a_simulated_motion_exercising_nothing_is_unknown(vehicle, body, tmp_path):
+    # the mate stands still far away: no approach, no retreat -- the speed claims are unknown, not passes
+    still = tmp_path / "still.mate"
+    still.write_text("start 0 3 0\npause 5\n", "utf-8")
+    statuses = {o.subject: o.status for o in check_behaviour(vehicle, [still], body=body).obligations}
+    assert statuses == {"escape-faster": Status.UNKNOWN, "follow-slower": Status.UNKNOWN, "no-collision": Status.PROVED}
 
 
 # The command line ---------------------------------------------------------------------------
@@ -277,22 +318,27 @@ def _sim(argv: list[str], out) -> int:
 
 
 @pytest.mark.parametrize("name", ["suspicious", "following", "wandering"])
-def test_cli_writes_the_four_files(name, tmp_path, capsys):
+def test_cli_writes_the_five_files_and_exits_with_the_contract_verdicts(name, tmp_path, capsys):
     import sys
 
     target = tmp_path / name
     code = _sim(
         ["sim", str(SPEC), "--mate", str(MATES / f"{name}.mate"), "-o", str(target), "--duration", "8", "--dt", "1"], sys.stdout
     )
-    assert code == 0
     names = sorted(p.name for p in target.iterdir())
-    assert names == ["metrics.json", "trajectory.csv", "trajectory.png", "trajectory.svg"]
+    assert names == ["metrics.json", "samples.csv", "trajectory.csv", "trajectory.png", "trajectory.svg"]
     assert (target / "trajectory.png").read_bytes().startswith(b"\x89PNG")
     assert b"<svg" in (target / "trajectory.svg").read_bytes()
     figures = json.loads((target / "metrics.json").read_text("utf-8"))
     assert figures["ticks"] == 8 and figures["mate"].endswith(f"{name}.mate")
     assert len((target / "trajectory.csv").read_text("utf-8").splitlines()) == 9
-    assert "simulated Opportunist" in capsys.readouterr().out
+    assert len((target / "samples.csv").read_text("utf-8").splitlines()) == 1 + 8 * 4 + 1
+    statuses = {c["id"]: c["status"] for c in figures["contracts"]}
+    assert set(statuses) == {"behaviour/escape-faster", "behaviour/follow-slower", "behaviour/no-collision"}
+    expected = 1 if "violated" in statuses.values() else 3 if "unknown" in statuses.values() else 0
+    assert code == expected
+    out = capsys.readouterr().out
+    assert "simulated Opportunist" in out and all(ident in out for ident in statuses)
 
 
 def test_cli_rejects_a_bad_tick(tmp_path):
@@ -308,22 +354,23 @@ REPAIRED = ROOT / "spec" / "opportunist_repaired.spec"
 
 
 def _claims(spec_vehicle, body: Body, mate: Path, witness: bool) -> dict[str, Status]:
-    from verifier.sim.behaviour import claims_on
+    from verifier.sim.contracts import judge
     from verifier.sim.run import Controller, FleeWitness
 
     controller = Controller(spec_vehicle)
     path = load_mate(mate)
     trajectory = simulate_closed_loop(spec_vehicle, body, path, path.duration, 1.0,
                                       controller=FleeWitness(controller) if witness else controller)
-    return {o.subject: o.status for o in claims_on(spec_vehicle, trajectory, path)}
+    return {c.id: judge(c, trajectory, path, body).status for c in spec_vehicle.contracts}
 
 
-@pytest.mark.parametrize("name", ["suspicious", "following"])
-def test_the_body_can_meet_both_claims_on_the_figure_motions(vehicle, body, name):
-    # the calibration recorded in models/vehicles/opportunist.vehicle: the flee witness meets every
-    # claim each figure motion exercises, so a violation there is the design's, not the body's
-    statuses = _claims(vehicle, body, MATES / f"{name}.mate", witness=True)
-    assert statuses and set(statuses.values()) == {Status.PROVED}
+def test_the_body_can_escape_the_fig5_approach(vehicle, body):
+    # the calibration recorded in models/vehicles/opportunist.vehicle: the flee witness meets escape-faster
+    # and no-collision on Fig. 5, so the published design's violations there are the design's, not the body's
+    statuses = _claims(vehicle, body, MATES / "suspicious.mate", witness=True)
+    assert statuses["escape-faster"] is Status.PROVED and statuses["no-collision"] is Status.PROVED
+    design = _claims(vehicle, body, MATES / "suspicious.mate", witness=False)
+    assert design["escape-faster"] is Status.VIOLATED and design["no-collision"] is Status.VIOLATED
 
 
 def test_a_sluggish_body_makes_the_fig5_violation_unattributable(vehicle, body):
@@ -331,19 +378,29 @@ def test_a_sluggish_body_makes_the_fig5_violation_unattributable(vehicle, body):
 
     sluggish = dataclasses.replace(body, speed_step=0.03)
     assert _claims(vehicle, sluggish, MATES / "suspicious.mate", witness=True)["escape-faster"] is Status.VIOLATED
-    (escape, *_) = check_behaviour(vehicle, [MATES / "suspicious.mate"], body=sluggish)
-    assert escape.id == "behaviour/escape-faster/suspicious"
-    assert escape.status is Status.UNKNOWN and escape.message.startswith("beyond the body:")
-    assert escape.details is not None and escape.details["beyond_body"]
+    by_subject = {o.subject: o for o in check_behaviour(vehicle, [MATES / "suspicious.mate"], body=sluggish).obligations}
+    escape = by_subject["escape-faster"]
+    assert escape.status is Status.UNKNOWN and "beyond the body" in escape.message
+    assert escape.details is not None and escape.details["motions"][0]["beyond_body"]
     # with the committed body the same motion is a violation of the design's
-    (escape, *_) = check_behaviour(vehicle, [MATES / "suspicious.mate"], body=body)
-    assert escape.status is Status.VIOLATED
+    by_subject = {o.subject: o for o in check_behaviour(vehicle, [MATES / "suspicious.mate"], body=body).obligations}
+    assert by_subject["escape-faster"].status is Status.VIOLATED
 
 
-@pytest.mark.parametrize("name", ["suspicious", "following"])
-def test_the_repaired_design_meets_both_claims_on_the_figure_motions(body, name):
-    statuses = _claims(load_spec(REPAIRED), body, MATES / f"{name}.mate", witness=False)
-    assert statuses and set(statuses.values()) == {Status.PROVED}, statuses
+def test_the_repaired_design_escapes_fig5_and_keeps_clear(body):
+    repaired = load_spec(REPAIRED)
+    statuses = _claims(repaired, body, MATES / "suspicious.mate", witness=False)
+    assert statuses["escape-faster"] is Status.PROVED and statuses["no-collision"] is Status.PROVED
+
+
+def test_the_repaired_design_does_not_follow_and_the_contract_says_so(body):
+    # the first wave's repair "met by not following": it reverses on every tick of Fig. 6; follow-toward
+    # and in-view make that a violation, not a pass
+    (follow,) = [o for o in check_behaviour(load_spec(REPAIRED), [MATES / "following.mate"], body=body).obligations
+                 if o.subject == "follow-slower"]
+    assert follow.status is Status.VIOLATED
+    assert follow.counterexample is not None and "follow-toward" in follow.counterexample["guarantees"]
+    assert "does not follow" in follow.message
 
 
 def test_without_the_frontal_situation_the_repaired_design_drives_at_the_fig5_mate(body, tmp_path):
@@ -354,42 +411,43 @@ def test_without_the_frontal_situation_the_repaired_design_drives_at_the_fig5_ma
     assert _claims(mistaken, body, MATES / "suspicious.mate", witness=True)["escape-faster"] is Status.PROVED
 
 
-def test_with_equation_1s_default_the_repaired_design_fails_fig6(body, tmp_path):
+def test_with_equation_1s_default_the_repaired_design_loses_the_fig6_mate(body, tmp_path):
     # seeded mistake: the repaired design under the published default (L+,R+), with a circuit
-    # synthesized for that logic, frontal situation included (note repair_default)
+    # synthesized for that logic, frontal situation included
     spec = copy_repaired(tmp_path, ROOT / "tests" / "data" / "repaired_published_default_circuit.bvm")
     edit_once(spec, "otherwise (L-,R-)                                  traces RETREAT, CAUTIOUS",
               "case (L-,R-) when A and B and C traces RETREAT\n  otherwise (L+,R+) traces FOLLOW")
     mistaken = load_spec(spec)
     assert _claims(mistaken, body, MATES / "suspicious.mate", witness=False)["escape-faster"] is Status.PROVED
-    statuses = _claims(mistaken, body, MATES / "following.mate", witness=False)
-    assert statuses == {"escape-faster": Status.VIOLATED, "follow-slower": Status.VIOLATED}, statuses
-    witness = _claims(mistaken, body, MATES / "following.mate", witness=True)
-    assert set(witness.values()) == {Status.PROVED}  # the design's failure, not the body's
-
-
-def test_a_follow_slower_met_by_backing_away_says_so(body):
-    from verifier.sim.behaviour import CLAIMS, _vacuous
-
-    (follow,) = [o for o in check_behaviour(load_spec(REPAIRED), [MATES / "following.mate"], body=body)
+    (follow,) = [o for o in check_behaviour(mistaken, [MATES / "following.mate"], body=body).obligations
                  if o.subject == "follow-slower"]
-    assert follow.status is Status.PROVED
-    assert "met by not following" in follow.message and follow.details["met_by_not_following"] is True
-    claim = next(c for c in CLAIMS if c.id == "follow-slower")
-    assert _vacuous(claim, [{"mean_vehicle_follow_speed": -0.2}, {"mean_vehicle_follow_speed": 0.01}]) == ""
-    assert _vacuous(claim, [{"mean_vehicle_follow_speed": -0.2}, {"mean_vehicle_follow_speed": 0.0}]) != ""
+    assert follow.status is Status.VIOLATED and follow.counterexample is not None
+    assert follow.counterexample["guarantees"] == ["in-view"]  # it drives on blind: the mate drops out of view
 
 
 @pytest.mark.parametrize("dt", [0.5, 1.0])
 @pytest.mark.parametrize("step", [0.15, 0.2, 0.3])
-def test_the_repaired_verdicts_do_not_hinge_on_the_calibration(body, step, dt):
-    # measured: all four proved for every setting here (with step 0.1 and dt 1 the Fig. 5 claim is
-    # beyond the body, unknown, not violated); the published design's Fig. 5 violation stays too
+def test_the_fig5_verdicts_do_not_hinge_on_the_calibration(body, step, dt):
     import dataclasses
 
     other = dataclasses.replace(body, speed_step=step)
-    mates = [MATES / "suspicious.mate", MATES / "following.mate"]
-    repaired = check_behaviour(load_spec(REPAIRED), mates, body=other, dt=dt)
-    assert len(repaired) == 4 and {o.status for o in repaired} == {Status.PROVED}, [o.message for o in repaired]
-    (escape, *_) = check_behaviour(load_spec(SPEC), mates[:1], body=other, dt=dt)
-    assert escape.id == "behaviour/escape-faster/suspicious" and escape.status is Status.VIOLATED
+    fig5 = [MATES / "suspicious.mate"]
+    repaired = {o.subject: o.status for o in check_behaviour(load_spec(REPAIRED), fig5, body=other, dt=dt).obligations}
+    assert repaired["escape-faster"] is Status.PROVED and repaired["no-collision"] is Status.PROVED, repaired
+    published = {o.subject: o.status for o in check_behaviour(load_spec(SPEC), fig5, body=other, dt=dt).obligations}
+    assert published["no-collision"] is Status.VIOLATED, published
+
+
+def test_window_steps_ticks_reads_the_last_w_ticks(vehicle, body):
+    import dataclasses
+
+    by_ticks = dataclasses.replace(body, window_steps="ticks")
+    mate = parse_mate("start 0 1.8 270\nline 1.2 speed 0.2\n", "toward.mate")
+    ticks = simulate_closed_loop(vehicle, by_ticks, mate, 6.0, 1.0).ticks
+    perception = make_perception(by_ticks, vehicle.stimulus)
+    readings = [perceive(perception, tick.pose, *mate.pose_at(tick.time)[:2]) for tick in ticks]
+    assert ticks[0].track == ((None, 0),) * 3 + (readings[0],)  # nothing seen before the start
+    assert ticks[5].track == tuple(readings[2:6])
+    assert parse_body(GOOD_BODY + "window_steps = ticks\n", "t.vehicle").window_steps == "ticks"
+    with pytest.raises(SpecError, match="window_steps must be one of"):
+        parse_body(GOOD_BODY + "window_steps = weekly\n", "t.vehicle")

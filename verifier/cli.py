@@ -211,6 +211,11 @@ def _check(args: argparse.Namespace, out: TextIO) -> int:
                 write_sarif(report, vehicle, Path(args.sarif))
         except OSError as error:
             raise UsageError(f"bvverify check: error: cannot write {error.filename}: {error.strerror}") from None
+    if report.warnings:
+        from verifier.errors import render_diagnostic
+
+        for warning in report.warnings:
+            sys.stderr.write(render_diagnostic(warning, {}) + "\n")
     if args.json:
         from verifier.report_json import dumps, report_json
 

@@ -4,54 +4,30 @@ from __future__ import annotations
 
 from typing import Any
 
-from verifier.results import CheckReport, Obligation, Status
+from verifier.results import EVIDENCE_TEXT, CheckReport, Obligation, Status
 
 LABEL = {Status.PROVED: "proved", Status.VIOLATED: "VIOLATED", Status.UNKNOWN: "UNKNOWN"}
 
 
 def render_behaviour_counterexample(cex: dict[str, Any], indent: str = "") -> list[str]:
-    """A failed closed-loop claim in words: which episode, what the mate did, what the vehicle did instead.
-
-    The speeds are read along the vehicle-mate line: a negative escape speed is a vehicle driving
-    toward the mate, a negative following speed a vehicle backing away from it.
-    """
-    lines = [f"{indent}claim: {cex['claim']}"]
-    where = f"{indent}motion {cex['motion']}"
+    """A failed closed-loop contract in words: the motion, the episode, each broken guarantee with its
+    figures (:func:`verifier.sim.contracts.evaluate`: speeds along the vehicle-mate line, said in words)."""
+    lines = [f"{indent}contract {cex.get('contract', '?')} on the simulated motion {cex['motion']}"]
     if "from" in cex and "to" in cex:
-        where += f", episode {cex['from']:g}-{cex['to']:g} s"
-    if "ticks" in cex:
-        where += f" ({cex.get('ticks_failing', '?')} of {cex['ticks']} ticks fail"
-        where += f", the first at t = {cex['time']:g} s)" if "time" in cex else ")"
-    lines.append(where)
-    if "mean_vehicle_escape_speed" in cex:
-        mate, vehicle = cex.get("mean_mate_approach_speed", 0.0), cex["mean_vehicle_escape_speed"]
-        said = f"{indent}the mate approaches at {mate:.3f} m/s; "
-        if vehicle < 0:
-            said += (f"the vehicle, instead of escaping, drives toward the mate at {-vehicle:.3f} m/s "
-                     f"(escape speed {vehicle:.3f} m/s)")
-        else:
-            said += f"the vehicle backs off at only {vehicle:.3f} m/s, not faster than the mate approaches"
-        lines.append(said)
-    elif "mean_vehicle_follow_speed" in cex:
-        mate, vehicle = cex.get("mean_mate_retreat_speed", 0.0), cex["mean_vehicle_follow_speed"]
-        lines.append(f"{indent}the mate retreats at {mate:.3f} m/s; the vehicle follows at {vehicle:.3f} m/s, "
-                     "not more slowly than the mate retreats")
-    if "mean_range_rate" in cex:
-        rate = cex["mean_range_rate"]
-        trend = f"shrinks at {-rate:.3f} m/s" if rate < 0 else f"grows at only {rate:.3f} m/s"
-        closest = f"; closest {cex['min_distance']:.2f} m" if "min_distance" in cex else ""
-        lines.append(f"{indent}on average the distance between them {trend}{closest}")
-    if cex.get("ambiguous_ticks"):
-        lines.append(f"{indent}the logic selected several actions or none on {cex['ambiguous_ticks']} tick(s)")
+        lines.append(f"{indent}{cex.get('kind', '')} episode {cex['from']:g}-{cex['to']:g} s "
+                     f"({cex.get('ticks', '?')} ticks; closest {cex.get('min_distance', float('nan')):.3f} m)")
+    for name, figures in zip(cex.get("guarantees", []), cex.get("figures", [])):
+        lines.append(f"{indent}broken: {name}: {figures}")
     return lines
 
 
 def unknown_note(o: Obligation) -> str:
     """Why an ``unknown`` has no verdict, in a sentence for the reports (the message has the details)."""
     if o.kind == "behaviour":
-        if o.message.startswith("not exercised"):
-            return "No verdict: the simulated motion never exercised the claim; this is not a pass."
-        if o.message.startswith("beyond the body"):
+        if o.message.startswith("not exercised") or o.message.startswith("not shown on any simulated motion"):
+            if "beyond the body" not in o.message:
+                return "No verdict: the simulated motions never exercised the claim; this is not a pass."
+        if "beyond the body" in o.message:
             return ("No verdict: the reference controller fails on this motion too, so the body cannot meet the "
                     "claim here; this is not a pass.")
         return "No verdict from the simulation; this is not a pass."
@@ -61,7 +37,7 @@ def unknown_note(o: Obligation) -> str:
 def render_counterexample(cex: dict[str, Any], indent: str = "      ") -> list[str]:
     """A step-by-step table of a run: mate, sensor inputs, spikes and potentials (a closed-loop failure in words)."""
     lines: list[str] = []
-    if "claim" in cex and "motion" in cex:
+    if "contract" in cex and "motion" in cex:
         return render_behaviour_counterexample(cex, indent)
     if "collisions" in cex:
         for c in cex["collisions"]:
@@ -121,6 +97,14 @@ def render_report(report: CheckReport, verbose: bool = False) -> str:
         lines.extend(render_obligation(o, verbose))
     lines.append(f"summary: {report.count(Status.PROVED)} proved, {report.count(Status.VIOLATED)} violated, "
                  f"{report.count(Status.UNKNOWN)} unknown")
+    for evidence, counts in report.by_evidence().items():
+        simulated = len({m["motion"] for o in report.obligations if o.kind == "behaviour"
+                         for m in (o.details or {}).get("motions", [])})
+        what = EVIDENCE_TEXT[evidence] + (f", {simulated} motion(s)" if evidence == "simulation" else "")
+        lines.append(f"  {evidence:<10} {counts['proved']} proved, {counts['violated']} violated, "
+                     f"{counts['unknown']} unknown -- {what}")
+    if report.by_evidence().get("simulation"):
+        lines.append("  fuzzing    not run by check -- bvverify fuzz SPEC searches mate motions beyond the simulated ones")
     if not verbose and any(o.counterexample for o in report.obligations if o.status is Status.VIOLATED):
         lines.append("(run with -v to see each counterexample step by step)")
     return "\n".join(lines) + "\n"

@@ -31,6 +31,9 @@ def report_json(report: CheckReport) -> dict[str, Any]:
         "obligations": [obligation_json(o) for o in report.obligations],
         # tool and z3 versions, sha256 of the spec and of every model file (no date: byte-identical output)
         "provenance": report.provenance.to_json() if report.provenance is not None else None,
+        # located warnings (e.g. a mate script's phase tag that contradicts the geometry); never a verdict
+        "warnings": [{"message": w.message, "location": str(w.span) if w.span else None, "notes": list(w.notes)}
+                     for w in report.warnings],
     }
 
 

@@ -38,6 +38,19 @@ class Obligation:
     details: dict[str, Any] | None = None
 
 
+EVIDENCE = {"trace": "structure", "behaviour": "simulation"}
+"""What backs a verdict of each kind: ``solver`` (proved over every input the stimulus model allows,
+the default), ``structure`` (the spec's links, checked exhaustively), ``simulation`` (the simulated
+motions of the spec only -- evidence, never a proof over all motions)."""
+EVIDENCE_TEXT = {"solver": "proved over all inputs", "structure": "checked over the whole spec",
+                 "simulation": "shown on the simulated motions (evidence, not a proof)"}
+
+
+def evidence_of(kind: str) -> str:
+    """``solver``, ``structure`` or ``simulation`` (:data:`EVIDENCE`)."""
+    return EVIDENCE.get(kind, "solver")
+
+
 KIND_ORDER = ("trace", "table", "action", "perception", "situation", "determinism", "realizability", "coverage", "behaviour")
 
 
@@ -55,6 +68,14 @@ class CheckReport:
 
     def count(self, status: Status) -> int:
         return sum(1 for o in self.obligations if o.status is status)
+
+    def by_evidence(self) -> dict[str, dict[str, int]]:
+        """Counts per status for each kind of evidence present (solver, structure, simulation)."""
+        result: dict[str, dict[str, int]] = {}
+        for o in self.obligations:
+            counts = result.setdefault(evidence_of(o.kind), {s.value: 0 for s in Status})
+            counts[o.status.value] += 1
+        return {k: result[k] for k in ("structure", "solver", "simulation") if k in result}
 
     @property
     def exit_code(self) -> int:

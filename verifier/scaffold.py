@@ -34,7 +34,18 @@ import "models/{stem}/circuit.bvm"
 behaviour {{
   requirement RETREAT "A mate that approaches makes the vehicle back off."
   scenario RLA {{ motion right_to_left approaching action (L-,R-) exercises RETREAT }}
-  # the closed loop: the paper's speed claims simulated on this mate motion (body: models/vehicles/)
+  # the closed loop: contracts judged on the simulated mate motion (body: models/vehicles/)
+  contract escape-faster "Whenever the mate approaches, the vehicle backs off faster than it comes."
+  {{
+    episode approach
+    assume ticks >= 5
+    assume start-in-view
+    assume speed 0.3 .. 0.8
+    assume settle 1
+    guarantee escape-faster
+    exercises RETREAT
+  }}
+  contract no-collision "The vehicle never touches its mate." {{ episode run  guarantee clearance > 0.2  exercises RETREAT }}
   simulate "models/mates/approach.mate"
 }}
 
@@ -108,8 +119,8 @@ proximity_radii = 0.5 1.0 2.0   # m: level 3 within 0.5, 2 within 1.0, 1 within 
 """
 
 MATE = """\
-# A mate that comes straight at the vehicle, stops, and walks away (phases `approach` and
-# `retreat` are where the two speed claims are checked).  The vehicle starts at (0, 0) facing +y.
+# A mate that comes straight at the vehicle, stops, and walks away (the `phase` tags are labels;
+# the contracts find the approach by geometry).  The vehicle starts at (0, 0) facing +y.
 start 0 1.5 270
 line 0.8 speed 0.10 phase approach
 pause 1 phase hesitate

@@ -28,6 +28,9 @@ def add_report_parser(subparsers: Any) -> argparse.ArgumentParser:
                         help="time limit per solver query (default 10); a limit reached gives 'unknown'")
     report.add_argument("--figure", action="append", default=[], metavar="FILE",
                         help="a simulation figure (.svg, .png, .jpg) to include (repeatable)")
+    report.add_argument("--fuzz", metavar="FILE",
+                        help="a `bvverify fuzz SPEC --json` document of the same spec: shown as the third kind of "
+                             "evidence (fuzzed: examples, exercised, failures), apart from proofs and simulations")
     return report
 
 
@@ -46,10 +49,11 @@ def run_report(args: argparse.Namespace, out: TextIO) -> int:
     target = Path(args.output) if args.output else Path("reports") / slug(vehicle.name)
     if target.exists() and not target.is_dir():
         raise UsageError(f"bvverify report: error: {display_path(target)} exists and is not a directory")
+    fuzz = _fuzz_document(args.fuzz, args.spec) if args.fuzz else None
     report = run_checks(vehicle, timeout_s=args.timeout)
     with tempfile.TemporaryDirectory(prefix="bvverify-figures-") as scratch:
         figures = [*args.figure, *_simulation_figures(vehicle, Path(scratch))]
-        files, code = build_files(vehicle, report, figures)
+        files, code = build_files(vehicle, report, figures, fuzz)
     try:
         write_report(files, target)
     except OSError as error:
@@ -58,6 +62,25 @@ def run_report(args: argparse.Namespace, out: TextIO) -> int:
     out.write(f"wrote {display_path(target / 'index.html')}, {display_path(target / 'report.md')}, "
               f"{display_path(target / 'report.json')} (+{len(files) - 3} figures)\n")
     return code
+
+
+def _fuzz_document(path: str, spec: str) -> dict[str, Any]:
+    """The ``bvverify fuzz --json`` document at ``path``, checked to be one, and of ``spec``."""
+    import json
+
+    from verifier.cli import UsageError
+    from verifier.errors import SpecError
+    from verifier.loader import read_source
+
+    try:
+        document = json.loads(read_source(Path(path), path, "a fuzz document"))
+    except (SpecError, ValueError) as error:
+        raise UsageError(f"bvverify report: error: --fuzz {path}: not a readable JSON document ({error})") from None
+    if not isinstance(document, dict) or not isinstance(document.get("properties"), list) or "spec" not in document:
+        raise UsageError(f"bvverify report: error: --fuzz {path}: not the output of bvverify fuzz --json")
+    if Path(str(document["spec"])).resolve() != Path(spec).resolve():
+        raise UsageError(f"bvverify report: error: --fuzz {path} fuzzed {document['spec']}, not {spec}")
+    return document
 
 
 def _simulation_figures(vehicle: Any, scratch: Path) -> list[tuple[str, str]]:

@@ -14,7 +14,7 @@ from typing import Any
 
 from verifier import logic
 from verifier import model as m
-from verifier.results import KIND_ORDER, CheckReport, Status
+from verifier.results import EVIDENCE_TEXT, KIND_ORDER, CheckReport, Status
 from verifier.semantics import CompiledCircuit, Run, compile_circuit, output_values, simulate
 from verifier.stimulus import Position, mate_track, scenario_inputs
 from verifier.trace import partition_members
@@ -50,6 +50,16 @@ def loc(span: m.Span | None) -> str | None:
 # Summary -------------------------------------------------------------------------------------------
 
 
+def fuzz_evidence(document: dict[str, Any] | None) -> dict[str, Any] | None:
+    """The third kind of evidence, from a ``bvverify fuzz --json`` document: per property, the examples
+    drawn, exercised, passed, failed and beyond the body (None: fuzzing was not part of this report)."""
+    if document is None:
+        return None
+    keys = ("property", "status", "examples", "exercised", "passed", "failed", "beyond_body", "weakly_tested")
+    return {"seed": document.get("seed"), "examples_per_property": document.get("examples_per_property"),
+            "properties": [{k: p.get(k) for k in keys} for p in document.get("properties", [])]}
+
+
 def summary(report: CheckReport) -> dict[str, Any]:
     by_kind: dict[str, dict[str, int]] = {}
     kinds = [k for k in KIND_ORDER if any(o.kind == k for o in report.obligations)]
@@ -62,8 +72,11 @@ def summary(report: CheckReport) -> dict[str, Any]:
         "counts": {s.value: report.count(s) for s in (Status.PROVED, Status.VIOLATED, Status.UNKNOWN)},
         "total": len(report.obligations),
         "exit_code": report.exit_code,
-        "verdict": {0: "every obligation is proved", 1: "some obligations are violated",
+        "verdict": {0: "nothing is violated" if report.by_evidence().get("simulation") else "every obligation is proved",
+                    1: "some obligations are violated",
                     3: "nothing is violated, but some obligations are unknown (not a pass)"}[report.exit_code],
+        "evidence": [{"kind": kind, "meaning": EVIDENCE_TEXT[kind], **counts}
+                     for kind, counts in report.by_evidence().items()],
         "by_kind": by_kind,
         "holds": [{"id": o.id, "message": o.message} for o in report.obligations if o.status is Status.PROVED],
         "fails": [{"id": o.id, "status": o.status.value, "message": o.message, "location": loc(o.span)}
@@ -331,8 +344,9 @@ def truth_table(vehicle: m.Vehicle, runs: dict[str, Run], reach: dict[str, Any])
 # Everything --------------------------------------------------------------------------------------
 
 
-def build_data(vehicle: m.Vehicle, report: CheckReport) -> dict[str, Any]:
-    """All the report shows, JSON-ready, in the report's section order."""
+def build_data(vehicle: m.Vehicle, report: CheckReport, fuzz: dict[str, Any] | None = None) -> dict[str, Any]:
+    """All the report shows, JSON-ready, in the report's section order (``fuzz``: a ``bvverify fuzz --json``
+    document to show as the third kind of evidence)."""
     compiled, why = compiled_circuit(vehicle)
     runs = scenario_runs(vehicle, compiled)
     reach = reachability(vehicle, compiled)
@@ -366,7 +380,7 @@ def build_data(vehicle: m.Vehicle, report: CheckReport) -> dict[str, Any]:
                         "reason": f"{len(c.neurons)} neurons, above the limit of {LIMITS['counterexample_neurons']} "
                                   "columns; the steps are in report.json"})
     return {
-        "summary": summary(report),
+        "summary": {**summary(report), "fuzz": fuzz_evidence(fuzz)},
         "process": process(vehicle),
         "traceability": traceability(vehicle),
         "tables": tables(vehicle, runs),

@@ -98,6 +98,23 @@ def summary_html(data: dict[str, Any], report: CheckReport) -> str:
     out = [f'<p class="verdict v{s["exit_code"]}"><strong>{e(s["verdict"].capitalize())}.</strong> '
            f'{c["proved"]} proved, {c["violated"]} violated, {c["unknown"]} unknown of {s["total"]} obligations '
            f'(exit code {s["exit_code"]}).</p>']
+    out.append("<h3>Three kinds of evidence</h3>")
+    out.append('<table><thead><tr><th>evidence</th><th>what it covers</th><th class="num">proved / held</th>'
+               '<th class="num">violated / failed</th><th class="num">unknown</th></tr></thead><tbody>')
+    for row in s["evidence"]:
+        out.append(f'<tr><td>{e(row["kind"])}</td><td>{e(row["meaning"])}</td><td class="num">{row["proved"]}</td>'
+                   f'<td class="num">{row["violated"]}</td><td class="num">{row["unknown"]}</td></tr>')
+    fuzz = s.get("fuzz")
+    if fuzz is None:
+        out.append('<tr><td>fuzzing</td><td>not part of this report (bvverify fuzz SPEC --json; report --fuzz FILE)</td>'
+                   '<td class="num">-</td><td class="num">-</td><td class="num">-</td></tr>')
+    else:
+        for p in fuzz["properties"]:
+            weak = " (weakly tested)" if p["weakly_tested"] else ""
+            out.append(f'<tr><td>fuzzing</td><td>{e(p["property"])}: {p["examples"]} examples, {p["exercised"]} '
+                       f'exercised, {p["beyond_body"]} beyond the body (seed {fuzz["seed"]}){e(weak)}</td>'
+                       f'<td class="num">{p["passed"]}</td><td class="num">{p["failed"]}</td><td class="num">-</td></tr>')
+    out.append("</tbody></table>")
     out.append('<table><thead><tr><th>kind</th><th class="num">proved</th><th class="num">violated</th>'
                '<th class="num">unknown</th></tr></thead><tbody>')
     for kind, counts in s["by_kind"].items():

@@ -58,6 +58,16 @@ def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, 
            "## Summary", "",
            f"**{s['verdict'].capitalize()}.** {n['proved']} proved, {n['violated']} violated, {n['unknown']} unknown "
            f"of {s['total']} obligations (exit code {s['exit_code']}).", ""]
+    rows = [[r["kind"], r["meaning"], str(r["proved"]), str(r["violated"]), str(r["unknown"])] for r in s["evidence"]]
+    fuzz = s.get("fuzz")
+    if fuzz is None:
+        rows.append(["fuzzing", "not part of this report (bvverify fuzz SPEC --json; report --fuzz FILE)", "-", "-", "-"])
+    else:
+        rows += [["fuzzing", f"{p['property']}: {p['examples']} examples, {p['exercised']} exercised, {p['beyond_body']} "
+                  f"beyond the body (seed {fuzz['seed']}){' (weakly tested)' if p['weakly_tested'] else ''}",
+                  str(p["passed"]), str(p["failed"]), "-"] for p in fuzz["properties"]]
+    out += ["Three kinds of evidence, kept apart:", ""]
+    out += table(["evidence", "what it covers", "proved / held", "violated / failed", "unknown"], rows) + [""]
     out += table(["kind", "proved", "violated", "unknown"],
                  [[k, str(v["proved"]), f"**{v['violated']}**" if v["violated"] else "0", str(v["unknown"])]
                   for k, v in s["by_kind"].items()])

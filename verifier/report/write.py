@@ -42,7 +42,7 @@ def figure_markup(path: Path, prefix: str) -> str:
 
 def build_files(vehicle: m.Vehicle, report: CheckReport,
                 figures: Sequence[str | Path | tuple[str | Path, str]] | None = None,
-                ) -> tuple[dict[str, str | bytes], int]:
+                fuzz: dict[str, Any] | None = None) -> tuple[dict[str, str | bytes], int]:
     """Every file of the report as name -> content, and the check's exit code.
 
     ``figures`` (the simulation-figure hook): image files copied into the report and shown in
@@ -53,7 +53,7 @@ def build_files(vehicle: m.Vehicle, report: CheckReport,
     from verifier.report.markdown import render_markdown
     from verifier.report_json import dumps, report_json
 
-    data = build_data(vehicle, report)
+    data = build_data(vehicle, report, fuzz)
     inline: dict[str, str | None] = {}
     errors: dict[str, str] = {}
     files: dict[str, str | bytes] = {}

@@ -206,7 +206,7 @@ def _guarantee(clause: ContractClause, episode: Episode) -> tuple[bool, str]:
     if clause.name == "escape-faster":
         approach, escape = -mate, vehicle
         words = (f"the vehicle escapes at {escape:.3f} m/s" if escape >= 0 else
-                 f"the vehicle moves toward the mate at {-escape:.3f} m/s instead of escaping")
+                 f"the vehicle drives toward the mate at {-escape:.3f} m/s instead of escaping")
         return escape > approach, f"the mate approaches at {approach:.3f} m/s, {words}"
     if clause.name in ("follow-toward", "follow-slower"):
         retreat, follow = mate, -vehicle

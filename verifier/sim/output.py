@@ -21,7 +21,7 @@ from verifier.sim.contracts import Sample
 from verifier.sim.mate import MatePath
 from verifier.sim.run import AMBIGUOUS, NONE, Trajectory
 
-__all__ = ["CSV_COLUMNS", "SAMPLE_COLUMNS", "csv_text", "metrics_text", "samples_text", "write_all", "write_figures"]
+__all__ = ["CSV_COLUMNS", "SAMPLE_COLUMNS", "csv_text", "metrics_text", "plotted_paths", "samples_text", "write_all", "write_figures"]
 
 CSV_COLUMNS = ("tick", "time", "x", "y", "heading_deg", "mate_x", "mate_y", "mate_heading_deg", "phase",
                "left", "right", "track", "outputs", "action", "candidates")
@@ -124,6 +124,12 @@ def _time_step(duration: float) -> float:
     return duration / 10
 
 
+def plotted_paths(run_samples: Sequence[Sample]) -> tuple[list[float], list[float], list[float], list[float]]:
+    """The vehicle's and the mate's polylines as the figures draw them: exactly the rows of ``samples.csv``."""
+    return ([s.x for s in run_samples], [s.y for s in run_samples],
+            [s.mate_x for s in run_samples], [s.mate_y for s in run_samples])
+
+
 def write_figures(trajectory: Trajectory, mate_path: MatePath, run_samples: Sequence[Sample], png: Path, svg: Path,
                   title: str | None = None) -> None:
     """Plot the two paths (vehicle red, mate black) through exactly the points of ``samples.csv``
@@ -136,10 +142,7 @@ def write_figures(trajectory: Trajectory, mate_path: MatePath, run_samples: Sequ
     except ImportError as error:
         raise RuntimeError(INSTALL_HINT) from error
 
-    vx = [s.x for s in run_samples]
-    vy = [s.y for s in run_samples]
-    mx = [s.mate_x for s in run_samples]
-    my = [s.mate_y for s in run_samples]
+    vx, vy, mx, my = plotted_paths(run_samples)
     times = [s.time for s in run_samples]
 
     style: Any = {
