@@ -162,7 +162,7 @@ def judge(code: int, stderr: str, tree: Path) -> str | None:
         path = tree / file
         if not path.is_file():
             return f"location in a file that does not exist: {file}"
-        from verifier.loader import normalise_text
+        from verifier.text import normalise_text
 
         lines = normalise_text(path.read_bytes().decode("utf-8", errors="replace")).split("\n")
         if not 1 <= int(line) <= len(lines):

@@ -293,7 +293,7 @@ def test_episodes_come_from_the_geometry_not_the_tags(vehicle, body, tmp_path):
     assert not first.warnings
     (warning,) = second.warnings
     assert warning.severity == "warning" and warning.span is not None and warning.span.line == 2
-    assert "approaches the vehicle" in warning.message
+    assert "moves toward the vehicle's start position" in warning.message
 
 
 def test_a_simulated_motion_exercising_nothing_is_unknown(vehicle, body, tmp_path):

@@ -28,7 +28,7 @@ def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str
         from verifier import checks
 
         options = checks.SolverOptions(timeout_s=timeout_s)
-        obligations.extend(o for o in checks.check_circuit(vehicle, options) if kinds is None or o.kind in kinds)
+        obligations.extend(checks.check_circuit(vehicle, options, kinds))  # only the kinds asked for run
     warnings: list[Diagnostic] = []
     if vehicle.simulations and (kinds is None or "behaviour" in kinds):
         from pathlib import Path

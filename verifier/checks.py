@@ -10,7 +10,7 @@ and shown step by step; a query that hits its time limit is *unknown*.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -66,6 +66,30 @@ class _Query:
         assert self._model is not None, "model() after a check that was not sat"
         return self._model
 
+    def least_model(self, choices: Sequence[Sequence[z3.BoolRef]]) -> z3.ModelRef:
+        """After a sat :meth:`check`: the model whose choice at each position is the first one (in the
+        order given) still satisfiable with the choices made before -- the lexicographically least
+        solution, whatever model z3 happened to find first.  A candidate z3 cannot decide in time is
+        skipped; if the final check is not sat, the first model is kept."""
+        solver = self._shared
+        solver.push()
+        try:
+            solver.add(*self._assertions)
+            for options in choices:
+                for option in options:
+                    solver.push()
+                    solver.add(option)
+                    found = solver.check() == z3.sat
+                    solver.pop()
+                    if found:
+                        solver.add(option)
+                        break
+            if solver.check() == z3.sat:
+                self._model = solver.model()
+        finally:
+            solver.pop()
+        return self.model()
+
     def reason_unknown(self) -> str:
         return self._reason
 
@@ -100,16 +124,14 @@ class _Session:
         self.window = vehicle.stimulus.window
         self._tracks: dict[Track, tuple[Encoding, dict[str, tuple[int, ...]]]] = {}
         self._symbolic: tuple[Encoding, list[z3.BoolRef], dict[int, Any]] | None = None
-        self._shared: z3.Solver | None = None
 
     def solver(self) -> _Query:
-        """A fresh query; all queries share one z3 solver through push/pop (creating a solver
-        costs about ten times a trivial check)."""
-        if self._shared is None:
-            self._shared = z3.Solver(ctx=self.ctx)
-            self._shared.set("timeout", max(1, int(self.options.timeout_s * 1000)))
-            self._shared.set("random_seed", self.options.seed)
-        return _Query(self._shared)
+        """A fresh query on a fresh z3 solver with the session's seed and time limit, so that what a
+        query answers depends on its own assertions, not on the queries before it."""
+        solver = z3.Solver(ctx=self.ctx)
+        solver.set("timeout", max(1, int(self.options.timeout_s * 1000)))
+        solver.set("random_seed", self.options.seed)
+        return _Query(solver)
 
     def preprocessed_solver(self) -> _Query:
         """A fresh :class:`_Preprocessed` query with the session's time limit and seed."""
@@ -151,6 +173,17 @@ def _unknown(oid: str, kind: str, subject: str, solver: _Query, span: m.Span | N
              requirements: tuple[str, ...] = ()) -> Obligation:
     reason = solver.reason_unknown() or "solver returned unknown"
     return Obligation(oid, kind, subject, Status.UNKNOWN, f"no verdict: {reason}", None, span, requirements)
+
+
+def _least_window(session: _Session, query: _Query, mate: Mapping[int, Any]) -> z3.ModelRef:
+    """The lexicographically least window satisfying ``query`` (sat): per step, out of view first, then
+    by sector in the stimulus' listing order, then by proximity -- the order of the enumeration engine's
+    windows, so the counterexample shown does not depend on query order or on z3's search."""
+    levels = range(1, session.stimulus.max_intensity + 1)
+    codes = range(1, len(session.stimulus.sectors) + 1)
+    choices = [[mate[t].sector == 0, *(z3.And(mate[t].sector == k, mate[t].proximity == p) for k in codes for p in levels)]
+               for t in sorted(mate)]
+    return query.least_model(choices)
 
 
 def _replay_model(session: _Session, model: z3.ModelRef, mate: Mapping[int, Any]) -> tuple[Run, Any]:
@@ -344,7 +377,7 @@ def check_situations(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
                                       f"every window {situation.pattern()} ({count} track(s)) yields exactly "
                                       f"{situation.action}", None, span, situation.requirements, details=details))
             continue
-        run, track = _replay_model(session, solver.model(), mate)
+        run, track = _replay_model(session, _least_window(session, solver, mate), mate)
         cex = describe_run(vehicle, run, track)
         cex["situation"] = situation.id
         cex["intended"] = str(situation.action)
@@ -390,7 +423,7 @@ def check_determinism(vehicle: m.Vehicle, options: SolverOptions = SolverOptions
                           f"over every input the stimulus model allows ({session.window} steps), no reachable "
                           f"output state satisfies two guards" + ("" if has_otherwise else " or none"),
                           None, span, details={"output_states": states})
-    run, track = _replay_model(session, solver.model(), mate)
+    run, track = _replay_model(session, _least_window(session, solver, mate), mate)
     cex = describe_run(vehicle, run, track)
     vector = _output_vector(cex["outputs"], vehicle.circuit.outputs)
     if len(cex["guards_holding"]) > 1:

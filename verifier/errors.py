@@ -43,7 +43,7 @@ _SHOWN_LINE_CHARS = 500
 def _read_quietly(path: str) -> str | None:
     """The text of a file a diagnostic names but whose source was not kept (errors found after
     loading, e.g. by synthesis), or None if it cannot be read as UTF-8 now."""
-    from verifier.loader import normalise_text
+    from verifier.text import normalise_text
 
     try:
         with open(path, encoding="utf-8") as handle:
@@ -53,7 +53,7 @@ def _read_quietly(path: str) -> str | None:
 
 
 def _source_lines(text: str) -> list[str]:
-    # Lines as the parsers count them (after verifier.loader.normalise_text): broken at
+    # Lines as the parsers count them (after verifier.text.normalise_text): broken at
     # \r\n, \r and \n only (not at \f, \v or U+2028).
     return text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
 

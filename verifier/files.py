@@ -1,5 +1,9 @@
-"""Writing user files atomically: a failure never leaves half a file behind (:func:`write_atomically`),
-nor a directory of output files half old and half new (:func:`replaced_directory`)."""
+"""Reading and writing user files.
+
+Reading: :func:`read_source` (bounded, UTF-8, located errors) and :func:`display_path` (a path as
+the user would type it), shared by every input format.  Writing: atomically -- a failure never
+leaves half a file behind (:func:`write_atomically`), nor a directory of output files half old and
+half new (:func:`replaced_directory`)."""
 
 from __future__ import annotations
 
@@ -12,6 +16,45 @@ import stat
 import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
+
+from verifier import limits
+from verifier.errors import Diagnostic, SpecError
+from verifier.model import Span
+from verifier.text import normalise_text
+
+
+def display_path(path: Path) -> str:
+    """The path as a user would type it: relative to the working directory when below it."""
+    try:
+        return os.path.relpath(path)
+    except ValueError:
+        return str(path)
+
+
+def read_source(path: Path, shown: str, kind: str = "a spec", limit: int = limits.SOURCE_BYTES) -> str:
+    """The UTF-8 text of a small input file (``kind`` names it in errors), or a located
+    :class:`SpecError` saying why it cannot be read."""
+    try:
+        with path.open("rb") as handle:  # never more than the limit, whatever the file is
+            data = handle.read(limit + 1)
+    except FileNotFoundError:
+        raise SpecError([Diagnostic(None, f"{shown}: no such file")]) from None
+    except IsADirectoryError:
+        raise SpecError([Diagnostic(None, f"{shown}: is a directory, not {kind}")]) from None
+    except OSError as error:
+        raise SpecError([Diagnostic(None, f"{shown}: cannot read: {error.strerror or error}")]) from None
+    except ValueError:  # a NUL byte in the path
+        raise SpecError([Diagnostic(None, f"{shown!r}: cannot read: the path contains a NUL byte")]) from None
+    if len(data) > limit:
+        raise SpecError([Diagnostic(Span(shown, 1, 1), f"file is larger than the limit of {limit} bytes")])
+    try:
+        return normalise_text(data.decode("utf-8"))
+    except UnicodeDecodeError as error:
+        text = normalise_text(data.decode("utf-8", errors="replace"))
+        before = normalise_text(data[: error.start].decode("utf-8", errors="replace"))
+        line = before.count("\n") + 1
+        column = len(before) - (before.rfind("\n") + 1) + 1  # in characters
+        raise SpecError([Diagnostic(Span(shown, line, column), "the file is not valid UTF-8")], {shown: text}) from None
 
 
 def _umask() -> int:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import os
 from collections.abc import Iterator
 from contextvars import ContextVar
 from pathlib import Path
@@ -12,18 +11,11 @@ from pathlib import Path
 from verifier import limits
 from verifier import parser as p
 from verifier.errors import Diagnostic, SpecError
+from verifier.files import display_path, read_source
 from verifier.model import Span, Vehicle
 from verifier.resolve import resolve
 
 MAX_IMPORTS = limits.IMPORTED_FILES
-
-
-def display_path(path: Path) -> str:
-    """The path as a user would type it: relative to the working directory when below it."""
-    try:
-        return os.path.relpath(path)
-    except ValueError:
-        return str(path)
 
 
 _MODELS: ContextVar[Path | None] = ContextVar("bvverify_models", default=None)
@@ -55,43 +47,6 @@ def models_root(spec_path: Path) -> Path | None:
         if candidate.is_dir():
             return candidate.resolve()
     return None
-
-
-def read_source(path: Path, shown: str, kind: str = "a spec", limit: int = p.MAX_SOURCE_BYTES) -> str:
-    """The UTF-8 text of a small input file (``kind`` names it in errors), or a located
-    :class:`SpecError` saying why it cannot be read."""
-    try:
-        with path.open("rb") as handle:  # never more than the limit, whatever the file is
-            data = handle.read(limit + 1)
-    except FileNotFoundError:
-        raise SpecError([Diagnostic(None, f"{shown}: no such file")]) from None
-    except IsADirectoryError:
-        raise SpecError([Diagnostic(None, f"{shown}: is a directory, not {kind}")]) from None
-    except OSError as error:
-        raise SpecError([Diagnostic(None, f"{shown}: cannot read: {error.strerror or error}")]) from None
-    except ValueError:  # a NUL byte in the path
-        raise SpecError([Diagnostic(None, f"{shown!r}: cannot read: the path contains a NUL byte")]) from None
-    if len(data) > limit:
-        raise SpecError([Diagnostic(Span(shown, 1, 1), f"file is larger than the limit of {limit} bytes")])
-    try:
-        return normalise_text(data.decode("utf-8"))
-    except UnicodeDecodeError as error:
-        text = normalise_text(data.decode("utf-8", errors="replace"))
-        before = normalise_text(data[: error.start].decode("utf-8", errors="replace"))
-        line = before.count("\n") + 1
-        column = len(before) - (before.rfind("\n") + 1) + 1  # in characters
-        raise SpecError([Diagnostic(Span(shown, line, column), "the file is not valid UTF-8")], {shown: text}) from None
-
-
-def normalise_text(text: str) -> str:
-    """``text`` as every parser and the error renderer read it: a leading byte-order mark dropped,
-    and each line end (``\\r\\n``, a lone ``\\r`` or ``\\n``) a ``\\n``, so that the line of an
-    error is the line an editor shows."""
-    if text.startswith("\ufeff"):
-        text = text[1:]
-    if "\r" in text:
-        text = text.replace("\r\n", "\n").replace("\r", "\n")
-    return text
 
 
 def path_problem(text: str) -> str | None:
@@ -200,8 +155,7 @@ def _import_target(text: str, importer: Path, models: Path | None) -> Path:
 def load_spec(spec_path: str | Path, skip: frozenset[Path] = frozenset()) -> Vehicle:
     """Load, resolve and validate a spec: the typed model, or :class:`SpecError`."""
     files = load_files(spec_path, skip)
-    vehicle = resolve(files)
-    return dataclasses.replace(vehicle, simulations=_simulation_files(Path(spec_path), files[0]))
+    return resolve(files, simulations=_simulation_files(Path(spec_path), files[0]))
 
 
 def _simulation_files(spec_path: Path, main: p.ParsedFile) -> tuple[tuple[str, Span | None], ...]:

@@ -37,6 +37,10 @@ class Sign(enum.Enum):
     MINUS = "-"
 
 
+OUTPUTS_GROUP = "outputs"
+"""The name of the circuit's output neurons in a synth ``allow`` line (``allow depth -> outputs``)."""
+
+
 @dataclass(frozen=True, slots=True, order=True)
 class WheelAction:
     """A pair of wheel-speed changes, written ``(L-,R+)``."""

@@ -9,41 +9,13 @@ new tool version changes it, which is what a reviewer needs to see.
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
-from typing import Any
 
 from verifier import model as m
+from verifier.results import InputFile, Provenance
 
-
-@dataclass(frozen=True, slots=True)
-class InputFile:
-    """One file a verdict depends on: ``role`` is ``spec``, ``import`` (a model the spec imports),
-    ``mate`` (a mate motion of a ``simulate`` line) or ``body`` (the simulated vehicle body)."""
-
-    path: str
-    role: str
-    sha256: str
-
-
-@dataclass(frozen=True, slots=True)
-class Provenance:
-    """The tool's version, the z3 version it links, and every input file with its hash (spec first)."""
-
-    tool_version: str
-    z3_version: str
-    files: tuple[InputFile, ...]
-
-    @property
-    def spec(self) -> InputFile:
-        return self.files[0]
-
-    def to_json(self) -> dict[str, Any]:
-        """The ``provenance`` object of ``check --json`` and ``report.json``."""
-        return {"tool": "bvverify", "version": self.tool_version, "z3": self.z3_version,
-                "spec": {"path": self.spec.path, "sha256": self.spec.sha256},
-                "models": [{"path": f.path, "role": f.role, "sha256": f.sha256} for f in self.files[1:]]}
+__all__ = ["InputFile", "Provenance", "input_files", "provenance_of", "sha256_of", "tool_version", "z3_version"]
 
 
 def tool_version() -> str:
@@ -74,7 +46,7 @@ def input_files(vehicle: m.Vehicle) -> list[tuple[str, str]]:
              *((path, "mate") for path, _ in vehicle.simulations)]
     if vehicle.simulations:
         from verifier.errors import SpecError
-        from verifier.loader import display_path
+        from verifier.files import display_path
         from verifier.sim.behaviour import default_body_path
 
         try:

@@ -35,7 +35,7 @@ class Limits:
 
 
 LIMITS = Limits()
-OUTPUTS_GROUP = "outputs"
+OUTPUTS_GROUP = m.OUTPUTS_GROUP
 SYNTH_REQUIREMENTS = ("perception", "situations")
 """What a synth block may ``require`` beyond the table's cells."""
 MODEL_FILE_KINDS = (p.CircuitDecl, p.StimulusDecl, m.Note, p.ImportDecl, p.PartitionsDecl)
@@ -71,10 +71,12 @@ def _unique(items: Sequence[tuple[str, Span | None]], what: str, out: _Collector
     return seen
 
 
-def resolve(files: Sequence[p.ParsedFile], limits: Limits = LIMITS, require_thresholds: bool = True) -> m.Vehicle:
+def resolve(files: Sequence[p.ParsedFile], limits: Limits = LIMITS, require_thresholds: bool = True,
+            simulations: Sequence[tuple[str, Span | None]] = ()) -> m.Vehicle:
     """Check every reference in ``files`` (the spec first, then its imports) and build the model.
 
-    ``require_thresholds=False`` is for synthesis, which is what supplies them.
+    ``require_thresholds=False`` is for synthesis, which is what supplies them.  ``simulations``: the
+    mate files of the spec's ``simulate`` lines as the loader found them on disk (path as shown, line).
     """
     out = _Collector()
     sources = {f.file: f.text for f in files}
@@ -231,6 +233,7 @@ def resolve(files: Sequence[p.ParsedFile], limits: Limits = LIMITS, require_thre
         stimulus=stimulus,
         synth=synth,
         imports=tuple(f.file for f in files[1:]),
+        simulations=tuple(simulations),
         situations=situations,
         contracts=contracts,
         span=vehicles[0].span if vehicles else None,

@@ -8,7 +8,35 @@ from typing import Any
 
 from verifier.errors import Diagnostic
 from verifier.model import Span
-from verifier.provenance import Provenance
+
+
+@dataclass(frozen=True, slots=True)
+class InputFile:
+    """One file a verdict depends on: ``role`` is ``spec``, ``import`` (a model the spec imports),
+    ``mate`` (a mate motion of a ``simulate`` line) or ``body`` (the simulated vehicle body)."""
+
+    path: str
+    role: str
+    sha256: str
+
+
+@dataclass(frozen=True, slots=True)
+class Provenance:
+    """The tool's version, the z3 version it links, and every input file with its hash (spec first)."""
+
+    tool_version: str
+    z3_version: str
+    files: tuple[InputFile, ...]
+
+    @property
+    def spec(self) -> InputFile:
+        return self.files[0]
+
+    def to_json(self) -> dict[str, Any]:
+        """The ``provenance`` object of ``check --json`` and ``report.json``."""
+        return {"tool": "bvverify", "version": self.tool_version, "z3": self.z3_version,
+                "spec": {"path": self.spec.path, "sha256": self.spec.sha256},
+                "models": [{"path": f.path, "role": f.role, "sha256": f.sha256} for f in self.files[1:]]}
 
 
 class Status(enum.Enum):

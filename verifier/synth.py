@@ -36,7 +36,6 @@ import z3
 from verifier import limits
 from verifier import model as m
 from verifier.errors import Diagnostic, SpecError
-from verifier.resolve import OUTPUTS_GROUP
 from verifier.logic import output_map, select
 from verifier.semantics import output_values, simulate
 from verifier.smt.logic import encode_selected
@@ -80,7 +79,7 @@ def group_members(vehicle: m.Vehicle, group: str) -> tuple[str, ...]:
     kinds = {k.value: k for k in m.SensorKind}
     if group in kinds:
         return tuple(s.id for s in circuit.sensors if s.kind is kinds[group])
-    if group == OUTPUTS_GROUP:
+    if group == m.OUTPUTS_GROUP:
         return circuit.outputs
     members = vehicle.partition_members(group)
     return tuple(n.id for n in circuit.neurons if n.id in members)

@@ -67,6 +67,6 @@ def check_behaviour(vehicle: Vehicle, mates: Sequence[Path], body: Body | None =
         trajectory = simulate_closed_loop(vehicle, body, mate_path, seconds, dt, controller=controller)
         for obligation in contract_obligations(vehicle, body, mate_path, trajectory, controller):
             per_contract[obligation.subject].append((mate_path.name, obligation))
-        warnings.extend(tag_warnings(mate_path, trajectory, body))
+        warnings.extend(tag_warnings(mate_path, body, trajectory.dt))
     obligations = tuple(combine(c, per_contract[c.id]) for c in vehicle.contracts)
     return BehaviourResult(obligations, tuple(warnings))

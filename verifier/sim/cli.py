@@ -112,7 +112,7 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
     target = Path(args.output)
     with replaced_directory(target) as staging:  # the five files whole, or the old ones
         written = [target / path.name for path in write_all(trajectory, mate_path, figures, run_samples, staging)]
-    for warning in tag_warnings(mate_path, trajectory, body):
+    for warning in tag_warnings(mate_path, body, trajectory.dt):
         sys.stderr.write(render_diagnostic(warning, {}) + "\n")
 
     out.write(f"simulated {vehicle.name} with body {body.file} against mate {mate_path.file}: "

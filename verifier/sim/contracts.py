@@ -368,24 +368,33 @@ def obligations_on(vehicle: Vehicle, body: Body, mate_path: MatePath, trajectory
     return [_obligation(v, motion, witness.get(v.contract.id)) for v in verdicts]
 
 
-def tag_warnings(mate_path: MatePath, trajectory: Trajectory, body: Body) -> list[Diagnostic]:
-    """A warning for each script segment tagged ``approach`` or ``retreat`` on whose ticks the geometry
-    says mostly the opposite (the tags are labels; contracts use the geometry)."""
-    rows = tick_figures(trajectory, mate_path)
+def tag_warnings(mate_path: MatePath, body: Body, dt: float = 1.0) -> list[Diagnostic]:
+    """A warning for each script segment tagged ``approach`` or ``retreat`` whose motion, read against
+    the vehicle's start position (what the script's author could mean; no design's run involved),
+    is mostly the opposite at the segment's tick times.  Tags are labels; contracts use the geometry
+    of the run itself."""
     threshold = EPISODE_THRESHOLD * body.max_speed
+    x0, y0, _ = body.start
     opposite = {"approach": "retreat", "retreat": "approach"}
     result = []
     for segment in mate_path.segments:
         if segment.phase not in opposite:
             continue
-        kinds = [_tick_kind(r["mate_radial_speed"], threshold) for r in rows if segment.t0 <= r["time"] < segment.t1]
+        kinds = []
+        t = math.ceil(segment.t0 / dt - 1e-9) * dt
+        while t < segment.t1:
+            x, y, _ = segment.pose(t)
+            vx, vy = segment.velocity(t)
+            distance = math.hypot(x - x0, y - y0) or 1.0
+            kinds.append(_tick_kind(((x - x0) * vx + (y - y0) * vy) / distance, threshold))
+            t += dt
         against = sum(1 for k in kinds if k == opposite[segment.phase])
         agree = sum(1 for k in kinds if k == segment.phase)
         if kinds and against > agree:
             result.append(Diagnostic(
                 segment.span, f"segment tagged 'phase {segment.phase}', but on {against} of its {len(kinds)} tick(s) the "
-                f"mate {'retreats from' if segment.phase == 'approach' else 'approaches'} the vehicle",
-                ("contracts judge episodes by geometry; the tag is only a label",), severity="warning"))
+                f"mate {'moves away from' if segment.phase == 'approach' else 'moves toward'} the vehicle's start position",
+                ("contracts judge episodes by the geometry of each run; the tag is only a label",), severity="warning"))
     return result
 
 

@@ -30,7 +30,7 @@ from pathlib import Path
 
 from verifier import limits
 from verifier.errors import Diagnostic, SpecError
-from verifier.loader import normalise_text
+from verifier.text import normalise_text
 from verifier.model import Span
 from verifier.sim.vehicle import Pose, read_text
 
@@ -312,7 +312,7 @@ def parse_mate(text: str, shown: str) -> MatePath:
 
 def load_mate(path: str | Path) -> MatePath:
     """Read and parse a ``.mate`` file."""
-    from verifier.loader import display_path
+    from verifier.files import display_path
 
     file = Path(path)
     shown = display_path(file)

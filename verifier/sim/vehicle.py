@@ -27,7 +27,7 @@ from pathlib import Path
 
 from verifier import limits
 from verifier.errors import Diagnostic, SpecError
-from verifier.loader import normalise_text
+from verifier.text import normalise_text
 from verifier.model import Span, WheelAction
 
 __all__ = [
@@ -112,7 +112,7 @@ def apply_action(left: float, right: float, action: WheelAction, body: Body) -> 
 def read_text(path: Path, shown: str) -> str:
     """A small text file (a body or a mate script, at most :data:`verifier.limits.SIM_FILE_BYTES`),
     line ends normalised, or a located :class:`SpecError`."""
-    from verifier.loader import read_source
+    from verifier.files import read_source
 
     return read_source(path, shown, kind="a body or mate file", limit=limits.SIM_FILE_BYTES)
 
@@ -254,7 +254,7 @@ def parse_body(text: str, shown: str) -> Body:
 
 def load_body(path: str | Path) -> Body:
     """Read and parse a ``.vehicle`` file."""
-    from verifier.loader import display_path
+    from verifier.files import display_path
 
     file = Path(path)
     shown = display_path(file)
