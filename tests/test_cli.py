@@ -51,7 +51,7 @@ def test_check_json_top_level(document: dict) -> None:  # type: ignore[type-arg]
     assert document["spec"] == SPEC
     assert document["vehicle"] == "Opportunist"
     assert set(document["summary"]) == STATUSES
-    assert document.get("exit_code", 1) == 1
+    assert document["exit_code"] == 1
 
 
 def test_check_json_obligations(document: dict) -> None:  # type: ignore[type-arg]
@@ -149,8 +149,22 @@ def test_trace_neuron_5(in_repo: Path) -> None:
     code, out, _ = run("trace", SPEC, "5")
     assert code == 0
     assert out.startswith("neuron 5\n")
-    dependents = out.split("what depends on it")[1]
-    assert "cases:" in dependents and "scenarios:" in dependents and "requirements:" in dependents
+    depends, dependents = out.split("what depends on it")
+    # computed here from the circuit itself: 5's direct inputs, and what its spikes reach
+    from verifier.loader import load_spec
+
+    circuit = load_spec(SPEC).circuit
+    inputs = {s.source for s in circuit.synapses if s.target == "5"}
+    reached, frontier = set(), {"5"}
+    while frontier:
+        frontier = {s.target for s in circuit.synapses if s.source in frontier} - reached - {"5"}
+        reached |= frontier
+    sensors = {x.id for x in circuit.sensors}
+    assert f"sensors: {', '.join(sorted(inputs & sensors))}" in depends
+    assert f"neurons: {', '.join(sorted(inputs - sensors))}" in depends
+    assert f"neurons: {', '.join(sorted(reached))}" in dependents
+    assert "scenarios: LRA, LRD, LRS, RLA, RLD, RLS" in dependents  # every scenario reads an output 5 reaches
+    assert "requirements: CAUTIOUS, FOLLOW, PERCEIVE, RETREAT" in dependents
 
 
 def test_trace_unknown_item_exits_2(in_repo: Path) -> None:

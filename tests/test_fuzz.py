@@ -12,7 +12,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 
 from verifier.cli import main
-from verifier.fuzz.cli import default_database
+from verifier.commands.fuzz import default_database
 from verifier.fuzz.properties import Context, check, classify, properties_of
 from verifier.fuzz.runner import without_local_constants
 from verifier.fuzz.strategies import contract_motions, crossings, limits_for, mate_motions

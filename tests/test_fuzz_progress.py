@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import io
 
-from verifier.fuzz.cli import _Progress
+from verifier.commands.fuzz import _Progress
 
 
 def screen(written: str) -> list[str]:

@@ -22,7 +22,7 @@ from verifier.loader import load_spec
 from verifier.report import data as report_data
 from verifier.report import diagrams
 from verifier.report.ci import sarif, write_junit, write_sarif
-from verifier.report.cli import add_report_parser, run_report
+from verifier.commands.report import add_report_parser, run_report
 from verifier.report.write import MAIN_FILES, build_files, write_report
 from verifier.results import Status
 
@@ -337,7 +337,7 @@ def test_bad_input_raises_what_the_command_line_turns_into_exit_2(in_repo: Path,
 
 
 def test_wired_into_the_command_line(in_repo: Path, tmp_path: Path) -> None:
-    """Runs once ``report`` is wired into verifier.cli (see verifier/report/cli.py)."""
+    """``report`` is wired into the command line (verifier/commands/main.py): a run exits with the check's code."""
     from verifier.cli import main
 
     err = io.StringIO()

@@ -309,7 +309,7 @@ def test_a_simulated_motion_exercising_nothing_is_unknown(vehicle, body, tmp_pat
 
 def _sim(argv: list[str], out) -> int:
     from verifier.cli import _Parser
-    from verifier.sim.cli import add_sim_parser, run_sim
+    from verifier.commands.sim import add_sim_parser, run_sim
 
     parser = _Parser(prog="bvverify")
     add_sim_parser(parser.add_subparsers(dest="command", parser_class=_Parser))

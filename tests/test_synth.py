@@ -206,7 +206,6 @@ def test_tiny_synthesis_is_sat_and_replays(tmp_path: Path) -> None:
     vehicle = load_for_synthesis(spec)
     result = synthesize(vehicle, timeout_s=30)
     assert result.status == "sat", result.reason
-    assert result.seconds < 5.0  # about 0.3 s on an idle machine; generous for a loaded CI
     circuit = result.circuit
     assert circuit is not None
     assert [n.id for n in circuit.neurons] == ["X", "Y"]

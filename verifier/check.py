@@ -6,7 +6,7 @@ import time
 
 from verifier import model as m
 from verifier.errors import Diagnostic
-from verifier.results import CheckReport, Obligation
+from verifier.results import SOLVER_KINDS, CheckReport, Obligation
 
 
 def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str] | None = None,
@@ -19,7 +19,7 @@ def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str
     obligations: list[Obligation] = []
     if kinds is None or "trace" in kinds:
         obligations.extend(check_trace(vehicle))
-    smt_kinds = {"table", "action", "perception", "situation", "determinism", "realizability", "coverage"}
+    smt_kinds = SOLVER_KINDS
     if vehicle.stimulus is not None and (kinds is None or kinds & smt_kinds) and engine != "smt":
         from verifier.engines import check_circuit
 

@@ -22,7 +22,7 @@ from verifier.explain import describe_run, scenario_vector, trace_back
 from verifier.explain import levels as _levels
 from verifier.explain import output_vector as _output_vector
 from verifier.explain import why_not as _why_not
-from verifier.results import Obligation, Status
+from verifier.results import Kind, Obligation, Status
 from verifier.semantics import Run, compile_circuit, simulate
 from verifier.smt.domain import decode_track, domain_constraints, sector_codes
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
@@ -169,7 +169,7 @@ class _Session:
         return self._symbolic
 
 
-def _unknown(oid: str, kind: str, subject: str, solver: _Query, span: m.Span | None,
+def _unknown(oid: str, kind: Kind, subject: str, solver: _Query, span: m.Span | None,
              requirements: tuple[str, ...] = ()) -> Obligation:
     reason = solver.reason_unknown() or "solver returned unknown"
     return Obligation(oid, kind, subject, Status.UNKNOWN, f"no verdict: {reason}", None, span, requirements)
@@ -217,10 +217,10 @@ def check_tables(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), s
             solver.add(z3.Or(*[term != z3.IntVal(v, session.ctx) for _, term, v, _ in claims]))
             status = solver.check()
             if status == z3.unknown:
-                results.append(_unknown(oid, "table", row.scenario, solver, row.span, scenario.requirements))
+                results.append(_unknown(oid, Kind.TABLE, row.scenario, solver, row.span, scenario.requirements))
                 continue
             if status == z3.unsat:
-                results.append(Obligation(oid, "table", row.scenario, Status.PROVED,
+                results.append(Obligation(oid, Kind.TABLE, row.scenario, Status.PROVED,
                                           f"all {len(claims)} published cells of {row.scenario} are reproduced",
                                           None, row.span, scenario.requirements))
                 continue
@@ -238,7 +238,7 @@ def check_tables(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), s
             text = "; ".join(f"{x['column']} published {x['published']}, computed {x['computed']}" for x in mismatches)
             first = next((c.span for _, _, _, c in claims if c.column == mismatches[0]["column"]), row.span) \
                 if mismatches else row.span
-            results.append(Obligation(oid, "table", row.scenario, Status.VIOLATED,
+            results.append(Obligation(oid, Kind.TABLE, row.scenario, Status.VIOLATED,
                                       f"{row.scenario}: {text}", cex, first, scenario.requirements))
     return results
 
@@ -273,17 +273,17 @@ def check_actions(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), 
         track = mate_track(session.stimulus, scenario.motion)
         solver, status = _selects(session, track, case)
         if status == z3.unknown:
-            results.append(_unknown(oid, "action", scenario.id, solver, span, scenario.requirements))
+            results.append(_unknown(oid, Kind.ACTION, scenario.id, solver, span, scenario.requirements))
             continue
         if status == z3.unsat:
-            results.append(Obligation(oid, "action", scenario.id, Status.PROVED,
+            results.append(Obligation(oid, Kind.ACTION, scenario.id, Status.PROVED,
                                       f"{scenario.id} yields exactly {scenario.action}", None, span,
                                       scenario.requirements))
             continue
         cex = _track_counterexample(session, track)
         cex["scenario"] = scenario.id
         cex["intended"] = str(scenario.action)
-        results.append(Obligation(oid, "action", scenario.id, Status.VIOLATED,
+        results.append(Obligation(oid, Kind.ACTION, scenario.id, Status.VIOLATED,
                                   f"{scenario.id} should yield {scenario.action}, but "
                                   f"{_why_not(vehicle, cex, case, scenario.action)}", cex, span,
                                   scenario.requirements))
@@ -325,16 +325,16 @@ def check_perception(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
             cex["intended"] = str(scenario.action)
             cex["failing_tracks"] = [{"levels": f["levels"], "why": f["why"]} for f in failing]
             text = "; ".join(f"levels {f['levels']}: {f['why']}" for f in failing)
-            results.append(Obligation(oid, "perception", scenario.id, Status.VIOLATED,
+            results.append(Obligation(oid, Kind.PERCEPTION, scenario.id, Status.VIOLATED,
                                       f"a clearly classified {name} window should yield {scenario.action}, but not on "
                                       f"{len(failing)} of its {len(tracks)} track(s) ({text})",
                                       cex, span, scenario.requirements, details=details))
         elif undecided:
-            results.append(Obligation(oid, "perception", scenario.id, Status.UNKNOWN,
+            results.append(Obligation(oid, Kind.PERCEPTION, scenario.id, Status.UNKNOWN,
                                       "no verdict: " + "; ".join(undecided), None, span, scenario.requirements,
                                       details=details))
         else:
-            results.append(Obligation(oid, "perception", scenario.id, Status.PROVED,
+            results.append(Obligation(oid, Kind.PERCEPTION, scenario.id, Status.PROVED,
                                       f"every clearly classified {name} window ({len(tracks)} track(s), proximity "
                                       f"levels {listing}) yields exactly {scenario.action}", None, span,
                                       scenario.requirements, details=details))
@@ -370,10 +370,10 @@ def check_situations(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
             solver.add(z3.Not(encode_selected(vehicle.actuation, case, enc.outputs, session.ctx)))
         status = solver.check()
         if status == z3.unknown:
-            results.append(_unknown(oid, "situation", situation.id, solver, span, situation.requirements))
+            results.append(_unknown(oid, Kind.SITUATION, situation.id, solver, span, situation.requirements))
             continue
         if status == z3.unsat:
-            results.append(Obligation(oid, "situation", situation.id, Status.PROVED,
+            results.append(Obligation(oid, Kind.SITUATION, situation.id, Status.PROVED,
                                       f"every window {situation.pattern()} ({count} track(s)) yields exactly "
                                       f"{situation.action}", None, span, situation.requirements, details=details))
             continue
@@ -382,7 +382,7 @@ def check_situations(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
         cex["situation"] = situation.id
         cex["intended"] = str(situation.action)
         shown = situation_text(track) or situation.pattern()
-        results.append(Obligation(oid, "situation", situation.id, Status.VIOLATED,
+        results.append(Obligation(oid, Kind.SITUATION, situation.id, Status.VIOLATED,
                                   f"the window {situation.pattern()} should yield {situation.action}, but on "
                                   f"{shown} {_why_not(vehicle, cex, case, situation.action)}", cex, span,
                                   situation.requirements, details=details))
@@ -403,23 +403,23 @@ def check_determinism(vehicle: m.Vehicle, options: SolverOptions = SolverOptions
     if not has_otherwise:
         bad.append(z3.Not(z3.Or(*guards)) if guards else z3.BoolVal(True, session.ctx))
     if actuation.mode is m.ActuationMode.ORDERED and has_otherwise:
-        return Obligation(oid, "determinism", "actuation", Status.PROVED,
+        return Obligation(oid, Kind.DETERMINISM, "actuation", Status.PROVED,
                           "the cases are ordered (first match wins) and end in otherwise: every output state "
                           "selects exactly one action", None, span)
     if actuation.mode is m.ActuationMode.ORDERED:
         bad = bad[-1:]
     if not bad:
-        return Obligation(oid, "determinism", "actuation", Status.PROVED, "a single case: nothing to overlap",
+        return Obligation(oid, Kind.DETERMINISM, "actuation", Status.PROVED, "a single case: nothing to overlap",
                           None, span)
     solver = session.solver()
     solver.add(*domain)
     solver.add(z3.Or(*bad))
     status = solver.check()
     if status == z3.unknown:
-        return _unknown(oid, "determinism", "actuation", solver, span)
+        return _unknown(oid, Kind.DETERMINISM, "actuation", solver, span)
     states = 2 ** len(vehicle.circuit.outputs)
     if status == z3.unsat:
-        return Obligation(oid, "determinism", "actuation", Status.PROVED,
+        return Obligation(oid, Kind.DETERMINISM, "actuation", Status.PROVED,
                           f"over every input the stimulus model allows ({session.window} steps), no reachable "
                           f"output state satisfies two guards" + ("" if has_otherwise else " or none"),
                           None, span, details={"output_states": states})
@@ -435,7 +435,7 @@ def check_determinism(vehicle: m.Vehicle, options: SolverOptions = SolverOptions
     if scenarios:
         message += f"; Table 1 scenarios reaching it: {', '.join(scenarios)}"
     cex["scenarios_reaching_state"] = scenarios
-    return Obligation(oid, "determinism", "actuation", Status.VIOLATED, message, cex, span)
+    return Obligation(oid, Kind.DETERMINISM, "actuation", Status.VIOLATED, message, cex, span)
 
 
 def _scenario_vector(session: _Session, scenario: m.Scenario) -> str:
@@ -482,10 +482,10 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
         if status == z3.unsat:
             unreachable.append({"action": str(action), "reason": "no input the stimulus model allows selects it"})
     if not collisions and not unreachable and undecided:
-        return Obligation(oid, "realizability", "scenarios", Status.UNKNOWN,
+        return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.UNKNOWN,
                           "no verdict: " + "; ".join(undecided), None, span)
     if not collisions and not unreachable:
-        return Obligation(oid, "realizability", "scenarios", Status.PROVED,
+        return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.PROVED,
                           "every pair of scenarios needing different actions has distinct outputs, and every "
                           "intended action is selected by some reachable output state", None, span)
     parts = [f"{c['scenarios'][0]} and {c['scenarios'][1]} need {c['actions'][0]} and {c['actions'][1]} but both "
@@ -494,7 +494,7 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
     if undecided:
         parts.append("not decided (solver limit): " + "; ".join(undecided))
     first = vehicle.scenario(collisions[0]["scenarios"][1]).span if collisions else span
-    return Obligation(oid, "realizability", "scenarios", Status.VIOLATED, "; ".join(parts),
+    return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.VIOLATED, "; ".join(parts),
                       {"collisions": collisions, "unreachable": unreachable}, first)
 
 
@@ -537,13 +537,13 @@ def check_coverage(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
         if dead_certain:
             dead = dead_certain
         else:
-            return Obligation(oid, "coverage", "actuation", Status.UNKNOWN,
+            return Obligation(oid, Kind.COVERAGE, "actuation", Status.UNKNOWN,
                               "no verdict: undecided queries: " + ", ".join(undecided), None, span, details=details)
     if dead:
-        return Obligation(oid, "coverage", "actuation", Status.VIOLATED,
+        return Obligation(oid, Kind.COVERAGE, "actuation", Status.VIOLATED,
                           f"dead cases, selected by no scenario: {', '.join(dead)}" + note,
                           {"dead": dead, "exercised": exercised}, span, details=details)
-    return Obligation(oid, "coverage", "actuation", Status.PROVED,
+    return Obligation(oid, Kind.COVERAGE, "actuation", Status.PROVED,
                       "every guarded case is selected by some scenario" + note, None, span, details=details)
 
 

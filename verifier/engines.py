@@ -14,7 +14,7 @@ tests and compares); they may show different counterexamples for claims over man
 from __future__ import annotations
 
 from verifier import model as m
-from verifier.results import KIND_ORDER, Obligation
+from verifier.results import KIND_ORDER, SOLVER_KINDS, Obligation
 
 __all__ = ["AUTO_DOMAIN_WINDOWS", "AUTO_DOMAIN_WORK", "ENGINES", "TRACK_KINDS", "check_circuit", "prefers_enumeration"]
 
@@ -61,7 +61,7 @@ def check_circuit(vehicle: m.Vehicle, timeout_s: float, engine: str, kinds: froz
         return []
     if engine not in ENGINES:
         raise ValueError(f"unknown engine {engine!r}")
-    all_kinds = frozenset({"table", "action", "perception", "situation", "determinism", "realizability", "coverage"})
+    all_kinds = SOLVER_KINDS
     wanted = all_kinds if kinds is None else all_kinds & kinds
     if engine == "enumerate":
         return [v.as_unknown() if isinstance(v, Beyond) else v for v in enumerate_circuit(vehicle, wanted)]

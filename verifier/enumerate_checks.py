@@ -26,7 +26,7 @@ from verifier import enumerate as en
 from verifier import logic
 from verifier import model as m
 from verifier.explain import describe_run, levels, output_vector, scenario_vector, trace_back, why_not
-from verifier.results import Obligation, Status
+from verifier.results import Kind, Obligation, Status
 from verifier.semantics import compile_circuit, simulate
 from verifier.stimulus import Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text
 
@@ -38,7 +38,7 @@ class Beyond:
     """An obligation the enumeration engine leaves undecided, and why (too many windows)."""
 
     id: str
-    kind: str
+    kind: Kind
     subject: str
     reason: str
     span: m.Span | None = field(default=None, compare=False)
@@ -144,7 +144,7 @@ def enumerate_tables(engine: Engine) -> list[Verdict]:
                            "at": str(cell.span) if cell.span else None}
                           for name, computed, cell in claims if computed != cell.value]
             if not mismatches:
-                results.append(Obligation(oid, "table", row.scenario, Status.PROVED,
+                results.append(Obligation(oid, Kind.TABLE, row.scenario, Status.PROVED,
                                           f"all {len(claims)} published cells of {row.scenario} are reproduced",
                                           None, row.span, scenario.requirements))
                 continue
@@ -153,7 +153,7 @@ def enumerate_tables(engine: Engine) -> list[Verdict]:
             cex["mismatches"] = mismatches
             text = "; ".join(f"{x['column']} published {x['published']}, computed {x['computed']}" for x in mismatches)
             first = next((c.span for name, _, c in claims if name == mismatches[0]["column"]), row.span)
-            results.append(Obligation(oid, "table", row.scenario, Status.VIOLATED, f"{row.scenario}: {text}", cex,
+            results.append(Obligation(oid, Kind.TABLE, row.scenario, Status.VIOLATED, f"{row.scenario}: {text}", cex,
                                       first, scenario.requirements))
     return results
 
@@ -170,13 +170,13 @@ def enumerate_actions(engine: Engine) -> list[Verdict]:
         track = mate_track(engine.stimulus, scenario.motion)
         engine.finals([track])
         if engine.selects(track, case):
-            results.append(Obligation(oid, "action", scenario.id, Status.PROVED,
+            results.append(Obligation(oid, Kind.ACTION, scenario.id, Status.PROVED,
                                       f"{scenario.id} yields exactly {scenario.action}", None, span, scenario.requirements))
             continue
         cex = engine.counterexample(track)
         cex["scenario"] = scenario.id
         cex["intended"] = str(scenario.action)
-        results.append(Obligation(oid, "action", scenario.id, Status.VIOLATED,
+        results.append(Obligation(oid, Kind.ACTION, scenario.id, Status.VIOLATED,
                                   f"{scenario.id} should yield {scenario.action}, but "
                                   f"{why_not(vehicle, cex, case, scenario.action)}", cex, span, scenario.requirements))
     return results
@@ -208,12 +208,12 @@ def enumerate_perception(engine: Engine) -> list[Verdict]:
             cex["intended"] = str(scenario.action)
             cex["failing_tracks"] = [{"levels": f["levels"], "why": f["why"]} for f in failing]
             text = "; ".join(f"levels {f['levels']}: {f['why']}" for f in failing)
-            results.append(Obligation(oid, "perception", scenario.id, Status.VIOLATED,
+            results.append(Obligation(oid, Kind.PERCEPTION, scenario.id, Status.VIOLATED,
                                       f"a clearly classified {name} window should yield {scenario.action}, but not on "
                                       f"{len(failing)} of its {len(tracks)} track(s) ({text})",
                                       cex, span, scenario.requirements, details=details))
         else:
-            results.append(Obligation(oid, "perception", scenario.id, Status.PROVED,
+            results.append(Obligation(oid, Kind.PERCEPTION, scenario.id, Status.PROVED,
                                       f"every clearly classified {name} window ({len(tracks)} track(s), proximity "
                                       f"levels {listing}) yields exactly {scenario.action}", None, span,
                                       scenario.requirements, details=details))
@@ -251,7 +251,7 @@ def enumerate_situations(engine: Engine) -> list[Verdict]:
             windows *= len(codes)
         reason = engine.too_big(windows)
         if reason is not None:
-            results.append(Beyond(oid, "situation", situation.id, reason, span, situation.requirements))
+            results.append(Beyond(oid, Kind.SITUATION, situation.id, reason, span, situation.requirements))
             continue
         reached = en.domain_outputs(engine.batch, engine.stimulus, allowed)
         if case is None:
@@ -259,7 +259,7 @@ def enumerate_situations(engine: Engine) -> list[Verdict]:
         else:
             bad = ~en.select_mask(vehicle.actuation, case, engine.state_values(reached.states), len(reached.states))
         if not bad.any():
-            results.append(Obligation(oid, "situation", situation.id, Status.PROVED,
+            results.append(Obligation(oid, Kind.SITUATION, situation.id, Status.PROVED,
                                       f"every window {situation.pattern()} ({count} track(s)) yields exactly "
                                       f"{situation.action}", None, span, situation.requirements, details=details))
             continue
@@ -268,7 +268,7 @@ def enumerate_situations(engine: Engine) -> list[Verdict]:
         cex["situation"] = situation.id
         cex["intended"] = str(situation.action)
         shown = situation_text(track) or situation.pattern()
-        results.append(Obligation(oid, "situation", situation.id, Status.VIOLATED,
+        results.append(Obligation(oid, Kind.SITUATION, situation.id, Status.VIOLATED,
                                   f"the window {situation.pattern()} should yield {situation.action}, but on "
                                   f"{shown} {why_not(vehicle, cex, case, situation.action)}", cex, span,
                                   situation.requirements, details=details))
@@ -283,17 +283,17 @@ def enumerate_determinism(engine: Engine) -> Verdict:
     guarded = [c for c in actuation.cases if c.guard is not None]
     has_otherwise = logic.otherwise_case(actuation) is not None
     if actuation.mode is m.ActuationMode.ORDERED and has_otherwise:
-        return Obligation(oid, "determinism", "actuation", Status.PROVED,
+        return Obligation(oid, Kind.DETERMINISM, "actuation", Status.PROVED,
                           "the cases are ordered (first match wins) and end in otherwise: every output state "
                           "selects exactly one action", None, span)
     overlaps = actuation.mode is m.ActuationMode.EXCLUSIVE and len(guarded) >= 2
     gaps = not has_otherwise
     if not overlaps and not gaps:
-        return Obligation(oid, "determinism", "actuation", Status.PROVED, "a single case: nothing to overlap",
+        return Obligation(oid, Kind.DETERMINISM, "actuation", Status.PROVED, "a single case: nothing to overlap",
                           None, span)
     reached = engine.domain()
     if isinstance(reached, str):
-        return Beyond(oid, "determinism", "actuation", reached, span)
+        return Beyond(oid, Kind.DETERMINISM, "actuation", reached, span)
     values = engine.state_values(reached.states)
     holding = np.zeros(len(reached.states), dtype=np.int64)
     for c in guarded:
@@ -304,7 +304,7 @@ def enumerate_determinism(engine: Engine) -> Verdict:
     if gaps:
         bad |= holding == 0
     if not bad.any():
-        return Obligation(oid, "determinism", "actuation", Status.PROVED,
+        return Obligation(oid, Kind.DETERMINISM, "actuation", Status.PROVED,
                           f"over every input the stimulus model allows ({engine.window} steps), no reachable "
                           f"output state satisfies two guards" + ("" if has_otherwise else " or none"),
                           None, span, details={"output_states": 2 ** len(vehicle.circuit.outputs)})
@@ -320,7 +320,7 @@ def enumerate_determinism(engine: Engine) -> Verdict:
     if scenarios:
         message += f"; Table 1 scenarios reaching it: {', '.join(scenarios)}"
     cex["scenarios_reaching_state"] = scenarios
-    return Obligation(oid, "determinism", "actuation", Status.VIOLATED, message, cex, span)
+    return Obligation(oid, Kind.DETERMINISM, "actuation", Status.VIOLATED, message, cex, span)
 
 
 def enumerate_realizability(engine: Engine) -> Verdict:
@@ -350,19 +350,19 @@ def enumerate_realizability(engine: Engine) -> Verdict:
             continue
         reached = engine.domain()
         if isinstance(reached, str):
-            return Beyond(oid, "realizability", "scenarios", reached, span)
+            return Beyond(oid, Kind.REALIZABILITY, "scenarios", reached, span)
         values = engine.state_values(reached.states)
         if not en.select_mask(vehicle.actuation, case, values, len(reached.states)).any():
             unreachable.append({"action": str(action), "reason": "no input the stimulus model allows selects it"})
     if not collisions and not unreachable:
-        return Obligation(oid, "realizability", "scenarios", Status.PROVED,
+        return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.PROVED,
                           "every pair of scenarios needing different actions has distinct outputs, and every "
                           "intended action is selected by some reachable output state", None, span)
     parts = [f"{c['scenarios'][0]} and {c['scenarios'][1]} need {c['actions'][0]} and {c['actions'][1]} but both "
              f"give outputs {c['outputs']}; {c['verdict']}" for c in collisions]
     parts += [f"{u['action']} is unreachable: {u['reason']}" for u in unreachable]
     first = vehicle.scenario(collisions[0]["scenarios"][1]).span if collisions else span
-    return Obligation(oid, "realizability", "scenarios", Status.VIOLATED, "; ".join(parts),
+    return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.VIOLATED, "; ".join(parts),
                       {"collisions": collisions, "unreachable": unreachable}, first)
 
 
@@ -387,10 +387,10 @@ def enumerate_coverage(engine: Engine) -> Verdict:
             note = f"; otherwise {default.action} is exercised by no scenario (it is the default, not required)"
     details = {"exercised": exercised}
     if dead:
-        return Obligation(oid, "coverage", "actuation", Status.VIOLATED,
+        return Obligation(oid, Kind.COVERAGE, "actuation", Status.VIOLATED,
                           f"dead cases, selected by no scenario: {', '.join(dead)}" + note,
                           {"dead": dead, "exercised": exercised}, span, details=details)
-    return Obligation(oid, "coverage", "actuation", Status.PROVED,
+    return Obligation(oid, Kind.COVERAGE, "actuation", Status.PROVED,
                       "every guarded case is selected by some scenario" + note, None, span, details=details)
 
 

@@ -13,6 +13,7 @@ from typing import Any
 
 import lark
 from lark import Token, Transformer, v_args
+from lark.tree import Meta
 
 from verifier import limits
 from verifier import model as m
@@ -302,7 +303,7 @@ class _Builder(Transformer[Any, Any]):
         self.file = file
 
     # helpers
-    def _span_of(self, meta: Any) -> Span | None:
+    def _span_of(self, meta: Meta) -> Span | None:
         if getattr(meta, "empty", True):
             return None
         return Span(self.file, meta.line, meta.column, meta.end_line, meta.end_column)
@@ -335,16 +336,16 @@ class _Builder(Transformer[Any, Any]):
         return tuple(self._named(t) for t in children)
 
     @v_args(meta=True)
-    def vehicle(self, meta: Any, children: list[Token]) -> VehicleDecl:
+    def vehicle(self, meta: Meta, children: list[Token]) -> VehicleDecl:
         return VehicleDecl(str(children[0]), self._span_of(meta))
 
     @v_args(meta=True)
-    def note(self, meta: Any, children: list[Token]) -> m.Note:
+    def note(self, meta: Meta, children: list[Token]) -> m.Note:
         text = " ".join(_unquote(str(t)) for t in children[1:])
         return m.Note(str(children[0]), text, self._span_of(meta))
 
     @v_args(meta=True)
-    def import_(self, meta: Any, children: list[Token]) -> ImportDecl:
+    def import_(self, meta: Meta, children: list[Token]) -> ImportDecl:
         return ImportDecl(_unquote(str(children[0])), self._tok(children[0]))
 
     # behaviour
@@ -352,24 +353,24 @@ class _Builder(Transformer[Any, Any]):
         return ImportDecl(_unquote(str(children[0])), self._tok(children[0]))
 
     @v_args(meta=True)
-    def requirement(self, meta: Any, children: list[Token]) -> m.Requirement:
+    def requirement(self, meta: Meta, children: list[Token]) -> m.Requirement:
         text = " ".join(_unquote(str(t)) for t in children[1:])
         return m.Requirement(str(children[0]), text, self._tok(children[0]))
 
     @v_args(meta=True)
-    def motion(self, meta: Any, children: list[Token]) -> tuple[str, Any]:
+    def motion(self, meta: Meta, children: list[Token]) -> tuple[str, Any]:
         motion = m.Motion(m.Horizontal(str(children[0])), m.Depth(str(children[1])))
         return ("motion", (motion, self._span_of(meta)))
 
     @v_args(meta=True)
-    def action(self, meta: Any, children: list[Token]) -> tuple[str, Any]:
+    def action(self, meta: Meta, children: list[Token]) -> tuple[str, Any]:
         return ("action", (m.WheelAction.parse(str(children[0])), self._tok(children[0])))
 
     def exercises(self, children: list[Any]) -> tuple[str, Any]:
         return ("exercises", children[0])
 
     @v_args(meta=True)
-    def scenario(self, meta: Any, children: list[Any]) -> ScenarioDecl:
+    def scenario(self, meta: Meta, children: list[Any]) -> ScenarioDecl:
         name = children[0]
         items = children[1:]
         return ScenarioDecl(
@@ -381,11 +382,11 @@ class _Builder(Transformer[Any, Any]):
         )
 
     @v_args(meta=True)
-    def situation_window(self, meta: Any, children: list[Token]) -> tuple[str, Any]:
+    def situation_window(self, meta: Meta, children: list[Token]) -> tuple[str, Any]:
         return ("window", (tuple(self._named(t) for t in children), self._span_of(meta)))
 
     @v_args(meta=True)
-    def situation(self, meta: Any, children: list[Any]) -> SituationDecl:
+    def situation(self, meta: Meta, children: list[Any]) -> SituationDecl:
         name = children[0]
         texts = [_unquote(str(c)) for c in children[1:] if isinstance(c, Token)]
         items = [c for c in children[1:] if not isinstance(c, Token)]
@@ -432,7 +433,7 @@ class _Builder(Transformer[Any, Any]):
         return ("episode", self._named(children[0]))
 
     @v_args(meta=True)
-    def contract(self, meta: Any, children: list[Any]) -> ContractDecl:
+    def contract(self, meta: Meta, children: list[Any]) -> ContractDecl:
         name = children[0]
         texts = [_unquote(str(c)) for c in children[1:] if isinstance(c, Token)]
         items = [c for c in children[1:] if not isinstance(c, Token)]
@@ -447,7 +448,7 @@ class _Builder(Transformer[Any, Any]):
         )
 
     @v_args(meta=True)
-    def behaviour(self, meta: Any, children: list[Any]) -> BehaviourDecl:
+    def behaviour(self, meta: Meta, children: list[Any]) -> BehaviourDecl:
         return BehaviourDecl(
             tuple(c for c in children if isinstance(c, m.Requirement)),
             tuple(c for c in children if isinstance(c, ScenarioDecl)),
@@ -465,23 +466,23 @@ class _Builder(Transformer[Any, Any]):
         return ("realizes", children[0])
 
     @v_args(meta=True)
-    def partition(self, meta: Any, children: list[Any]) -> PartitionDecl:
+    def partition(self, meta: Meta, children: list[Any]) -> PartitionDecl:
         parent = next((v for k, v in children[1:] if k == "within"), None)
         realizes = next((v for k, v in children[1:] if k == "realizes"), ())
         return PartitionDecl(str(children[0]), parent, realizes, self._tok(children[0]))
 
     @v_args(meta=True)
-    def partitions(self, meta: Any, children: list[PartitionDecl]) -> PartitionsDecl:
+    def partitions(self, meta: Meta, children: list[PartitionDecl]) -> PartitionsDecl:
         return PartitionsDecl(tuple(children), self._span_of(meta))
 
     # circuit
     @v_args(meta=True)
-    def sensor(self, meta: Any, children: list[Token]) -> SensorDecl:
+    def sensor(self, meta: Meta, children: list[Token]) -> SensorDecl:
         sector = self._named(children[2]) if len(children) > 2 else None
         return SensorDecl(str(children[0]), m.SensorKind(str(children[1])), sector, self._tok(children[0]))
 
     @v_args(meta=True)
-    def neuron(self, meta: Any, children: list[Token]) -> NeuronDecl:
+    def neuron(self, meta: Meta, children: list[Token]) -> NeuronDecl:
         name = children[0]
         partition: Named | None = None
         threshold: tuple[int, Span | None] | None = None
@@ -493,13 +494,13 @@ class _Builder(Transformer[Any, Any]):
         return NeuronDecl(str(name), partition, threshold, self._tok(name))
 
     @v_args(meta=True)
-    def threshold(self, meta: Any, children: list[Token]) -> ThresholdDecl:
+    def threshold(self, meta: Meta, children: list[Token]) -> ThresholdDecl:
         return ThresholdDecl(
             self._named(children[0]), self._int(children[1]), self._tok(children[1]), self._span_of(meta)
         )
 
     @v_args(meta=True)
-    def synapse(self, meta: Any, children: list[Token]) -> SynapseDecl:
+    def synapse(self, meta: Meta, children: list[Token]) -> SynapseDecl:
         source, target, kind, magnitude, delay = children
         return SynapseDecl(
             self._named(source),
@@ -513,15 +514,15 @@ class _Builder(Transformer[Any, Any]):
         )
 
     @v_args(meta=True)
-    def output(self, meta: Any, children: list[Token]) -> OutputDecl:
+    def output(self, meta: Meta, children: list[Token]) -> OutputDecl:
         return OutputDecl(tuple(self._named(t) for t in children), self._span_of(meta))
 
     @v_args(meta=True)
-    def readout(self, meta: Any, children: list[Token]) -> ReadoutDecl:
+    def readout(self, meta: Meta, children: list[Token]) -> ReadoutDecl:
         return ReadoutDecl(self._int(children[0]), self._tok(children[0]))
 
     @v_args(meta=True)
-    def circuit(self, meta: Any, children: list[CircuitItem]) -> CircuitDecl:
+    def circuit(self, meta: Meta, children: list[CircuitItem]) -> CircuitDecl:
         return CircuitDecl(tuple(children), self._span_of(meta))
 
     # actuation
@@ -529,42 +530,42 @@ class _Builder(Transformer[Any, Any]):
         return ("traces", children[0])
 
     @v_args(meta=True)
-    def case(self, meta: Any, children: list[Any]) -> CaseDecl:
+    def case(self, meta: Meta, children: list[Any]) -> CaseDecl:
         traces = children[2][1] if len(children) > 2 else ()
         return CaseDecl(m.WheelAction.parse(str(children[0])), children[1], traces, self._tok(children[0]))
 
     @v_args(meta=True)
-    def otherwise(self, meta: Any, children: list[Any]) -> CaseDecl:
+    def otherwise(self, meta: Meta, children: list[Any]) -> CaseDecl:
         traces = children[1][1] if len(children) > 1 else ()
         return CaseDecl(m.WheelAction.parse(str(children[0])), None, traces, self._tok(children[0]))
 
     @v_args(meta=True)
-    def actuation(self, meta: Any, children: list[Any]) -> ActuationDecl:
+    def actuation(self, meta: Meta, children: list[Any]) -> ActuationDecl:
         return ActuationDecl(m.ActuationMode(str(children[0])), tuple(children[1:]), self._span_of(meta))
 
     def guard_ref(self, children: list[Token]) -> m.Ref:
         return m.Ref(str(children[0]), self._tok(children[0]))
 
     @v_args(meta=True)
-    def not_(self, meta: Any, children: list[m.Expr]) -> m.Not:
+    def not_(self, meta: Meta, children: list[m.Expr]) -> m.Not:
         return m.Not(children[0], self._span_of(meta))
 
-    def _fold(self, op: str, meta: Any, children: list[m.Expr]) -> m.Expr:
+    def _fold(self, op: str, meta: Meta, children: list[m.Expr]) -> m.Expr:
         result = children[0]
         for operand in children[1:]:
             result = m.BinOp(op, result, operand, self._span_of(meta))
         return result
 
     @v_args(meta=True)
-    def and_expr(self, meta: Any, children: list[m.Expr]) -> m.Expr:
+    def and_expr(self, meta: Meta, children: list[m.Expr]) -> m.Expr:
         return self._fold("and", meta, children)
 
     @v_args(meta=True)
-    def or_expr(self, meta: Any, children: list[m.Expr]) -> m.Expr:
+    def or_expr(self, meta: Meta, children: list[m.Expr]) -> m.Expr:
         return self._fold("or", meta, children)
 
     @v_args(meta=True)
-    def xor_expr(self, meta: Any, children: list[m.Expr]) -> m.Expr:
+    def xor_expr(self, meta: Meta, children: list[m.Expr]) -> m.Expr:
         return self._fold("xor", meta, children)
 
     # tables
@@ -578,7 +579,7 @@ class _Builder(Transformer[Any, Any]):
         return tuple(self._named(t) for t in children)
 
     @v_args(meta=True)
-    def aggregate(self, meta: Any, children: list[Any]) -> tuple[str, AggregateDecl]:
+    def aggregate(self, meta: Meta, children: list[Any]) -> tuple[str, AggregateDecl]:
         name, meaning, function, cols = children
         return ("aggregate", AggregateDecl(str(name), _unquote(str(meaning)), str(function), cols, self._tok(name)))
 
@@ -589,7 +590,7 @@ class _Builder(Transformer[Any, Any]):
         return CellDecl(self._int(token), False, self._tok(token))
 
     @v_args(meta=True)
-    def row(self, meta: Any, children: list[Any]) -> tuple[str, RowDecl]:
+    def row(self, meta: Meta, children: list[Any]) -> tuple[str, RowDecl]:
         name = children[0]
         cells: list[CellDecl] = []
         aggregates: list[CellDecl] = []
@@ -602,7 +603,7 @@ class _Builder(Transformer[Any, Any]):
         return ("row", RowDecl(self._named(name), tuple(cells), tuple(aggregates), self._tok(name)))
 
     @v_args(meta=True)
-    def table(self, meta: Any, children: list[Any]) -> TableDecl:
+    def table(self, meta: Meta, children: list[Any]) -> TableDecl:
         name = children[0]
         rest = children[1:]
         title = ""
@@ -620,14 +621,14 @@ class _Builder(Transformer[Any, Any]):
 
     # stimulus
     @v_args(meta=True)
-    def window(self, meta: Any, children: list[Token]) -> tuple[str, Any]:
+    def window(self, meta: Meta, children: list[Token]) -> tuple[str, Any]:
         return ("window", (self._int(children[0]), self._tok(children[0])))
 
     def sectors(self, children: list[Token]) -> tuple[str, Any]:
         return ("sectors", tuple(self._named(t) for t in children))
 
     @v_args(meta=True)
-    def proximity(self, meta: Any, children: list[Token]) -> tuple[str, Any]:
+    def proximity(self, meta: Meta, children: list[Token]) -> tuple[str, Any]:
         levels = tuple(self._int(t) for t in children[1:])
         return ("proximity", (m.Depth(str(children[0])), levels, self._span_of(meta)))
 
@@ -635,7 +636,7 @@ class _Builder(Transformer[Any, Any]):
         return ("intensity", (self._int(children[0]), self._tok(children[0])))
 
     @v_args(meta=True)
-    def stimulus(self, meta: Any, children: list[Any]) -> StimulusDecl:
+    def stimulus(self, meta: Meta, children: list[Any]) -> StimulusDecl:
         items = children[1:]
         return StimulusDecl(
             str(children[0]),
@@ -648,11 +649,11 @@ class _Builder(Transformer[Any, Any]):
 
     # synth
     @v_args(meta=True)
-    def synth_range(self, meta: Any, children: list[Token]) -> RangeDecl:
+    def synth_range(self, meta: Meta, children: list[Token]) -> RangeDecl:
         return RangeDecl(str(children[0]), self._int(children[1]), self._int(children[2]), self._span_of(meta))
 
     @v_args(meta=True)
-    def allow(self, meta: Any, children: list[Any]) -> AllowDecl:
+    def allow(self, meta: Meta, children: list[Any]) -> AllowDecl:
         delays = (self._int(children[2]), self._int(children[3])) if len(children) > 2 else None
         return AllowDecl(children[0], children[1], delays, self._span_of(meta))
 
@@ -663,7 +664,7 @@ class _Builder(Transformer[Any, Any]):
         return RequireDecl(str(children[0]), self._tok(children[0]))
 
     @v_args(meta=True)
-    def synth(self, meta: Any, children: list[Any]) -> SynthDecl:
+    def synth(self, meta: Meta, children: list[Any]) -> SynthDecl:
         return SynthDecl(
             tuple(c for c in children if isinstance(c, RangeDecl)),
             tuple(c for c in children if isinstance(c, AllowDecl)),

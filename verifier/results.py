@@ -56,7 +56,7 @@ class Obligation:
     """
 
     id: str
-    kind: str
+    kind: Kind
     subject: str
     status: Status
     message: str
@@ -79,7 +79,50 @@ def evidence_of(kind: str) -> str:
     return EVIDENCE.get(kind, "solver")
 
 
-KIND_ORDER = ("trace", "table", "action", "perception", "situation", "determinism", "realizability", "coverage", "behaviour")
+class Kind(enum.StrEnum):
+    """The kinds of obligation, in the order ``check`` runs and reports them; ``--only`` choices, SARIF
+    rules and report sections are derived from this enum (a member is its string, so JSON is unchanged)."""
+
+    TRACE = "trace"
+    TABLE = "table"
+    ACTION = "action"
+    PERCEPTION = "perception"
+    SITUATION = "situation"
+    DETERMINISM = "determinism"
+    REALIZABILITY = "realizability"
+    COVERAGE = "coverage"
+    BEHAVIOUR = "behaviour"
+
+    @property
+    def heading(self) -> str:
+        """A human title, e.g. ``Published table`` (``str.title`` is taken)."""
+        return _KIND_TEXT[self][0]
+
+    @property
+    def description(self) -> str:
+        return _KIND_TEXT[self][1]
+
+    @property
+    def solver(self) -> bool:
+        """Decided by a solver (or the enumeration engine) over the input domain."""
+        return self not in (Kind.TRACE, Kind.BEHAVIOUR)
+
+
+_KIND_TEXT = {
+    Kind.TRACE: ("Traceability", "Every requirement, partition, neuron, case and scenario is linked across the four phases."),
+    Kind.TABLE: ("Published table", "Every published cell of the table equals the final potential the circuit computes."),
+    Kind.ACTION: ("Intended action", "Each scenario yields exactly its intended wheel action."),
+    Kind.PERCEPTION: ("Perception", "Every clearly classified window of a scenario's motion class, at any distance the "
+                      "class allows, yields the scenario's intended action."),
+    Kind.SITUATION: ("Situation", "Every window a declared situation stands for yields the situation's intended action."),
+    Kind.DETERMINISM: ("Determinism", "No reachable output state satisfies two guards of an exclusive logic at once."),
+    Kind.REALIZABILITY: ("Realizability", "Scenarios needing different actions give different outputs, and every "
+                         "intended action is reachable."),
+    Kind.COVERAGE: ("Coverage", "Every guarded case of the logic is selected by some scenario."),
+    Kind.BEHAVIOUR: ("Behaviour", "The vehicle's simulated behaviour meets its requirement."),
+}
+KIND_ORDER = tuple(k.value for k in Kind)
+SOLVER_KINDS = frozenset(k.value for k in Kind if k.solver)
 
 
 @dataclass(frozen=True, slots=True)

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 
 from verifier import logic
 from verifier import model as m
-from verifier.results import Obligation, Status
+from verifier.results import Kind, Obligation, Status
 
 if TYPE_CHECKING:
     import networkx as nx
@@ -125,9 +125,9 @@ def partition_members(vehicle: m.Vehicle, partition: str) -> set[str]:
 def _obligation(name: str, items: list[str], ok_message: str, bad_message: str,
                 span: m.Span | None, **details: object) -> Obligation:
     if items:
-        return Obligation(f"trace/{name}", "trace", name, Status.VIOLATED,
+        return Obligation(f"trace/{name}", Kind.TRACE, name, Status.VIOLATED,
                           f"{bad_message}: {', '.join(items)}", {"orphans": items}, span, details=dict(details) or None)
-    return Obligation(f"trace/{name}", "trace", name, Status.PROVED, ok_message, None, span)
+    return Obligation(f"trace/{name}", Kind.TRACE, name, Status.PROVED, ok_message, None, span)
 
 
 def check_trace(vehicle: m.Vehicle) -> list[Obligation]:

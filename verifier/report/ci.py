@@ -24,24 +24,9 @@ from typing import Any
 from urllib.parse import quote
 
 from verifier import model as m
-from verifier.results import KIND_ORDER, CheckReport, Obligation, Status
+from verifier.results import CheckReport, Kind, Obligation, Status
 
 SARIF_SCHEMA = "https://json.schemastore.org/sarif-2.1.0.json"
-
-RULES = {
-    "trace": ("Traceability", "Every requirement, partition, neuron, case and scenario is linked across the four phases."),
-    "table": ("Published table", "Every published cell of the table equals the final potential the circuit computes."),
-    "action": ("Intended action", "Each scenario yields exactly its intended wheel action."),
-    "perception": ("Perception", "Every clearly classified window of a scenario's motion class, at any distance the "
-                   "class allows, yields the scenario's intended action."),
-    "situation": ("Situation", "Every window a declared situation stands for yields the situation's intended action."),
-    "determinism": ("Determinism", "No reachable output state satisfies two guards of an exclusive logic at once."),
-    "realizability": ("Realizability", "Scenarios needing different actions give different outputs, and every intended "
-                      "action is reachable."),
-    "coverage": ("Coverage", "Every guarded case of the logic is selected by some scenario."),
-    "behaviour": ("Behaviour", "The vehicle's simulated behaviour meets its requirement."),
-}
-
 
 def rule_name(title: str) -> str:
     """A SARIF rule name in PascalCase: ``Published table`` -> ``PublishedTable``."""
@@ -123,10 +108,10 @@ def _location(o: Obligation, vehicle: m.Vehicle) -> dict[str, Any]:
 
 
 def sarif(report: CheckReport, vehicle: m.Vehicle, include_passes: bool = True) -> dict[str, Any]:
-    kinds = [k for k in KIND_ORDER] + sorted({o.kind for o in report.obligations} - set(KIND_ORDER))
+    kinds = list(Kind)
     rules = []
     for kind in kinds:
-        name, text = RULES.get(kind, (kind.capitalize(), f"bvverify obligations of kind {kind}."))
+        name, text = kind.heading, kind.description
         rules.append({"id": kind, "name": rule_name(name), "shortDescription": {"text": name},
                       "fullDescription": {"text": text}, "defaultConfiguration": {"level": "error"}})
     index = {k: i for i, k in enumerate(kinds)}

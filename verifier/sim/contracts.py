@@ -44,7 +44,7 @@ from typing import Any
 
 from verifier.errors import Diagnostic
 from verifier.model import Contract, ContractClause, Vehicle
-from verifier.results import Obligation, Status
+from verifier.results import Kind, Obligation, Status
 from verifier.sim.mate import MatePath
 from verifier.sim.perception import sample_offsets
 from verifier.sim.run import Trajectory, tick_figures
@@ -341,9 +341,9 @@ def _obligation(verdict: Verdict, motion: str, witness: Verdict | None) -> Oblig
                    f"off whenever it sees the mate) fails too: {witness.message}")
         details.update(beyond_body=True, design_counterexample=verdict.counterexample(motion),
                        witness=witness.counterexample(motion))
-        return Obligation(ident, "behaviour", contract.id, Status.UNKNOWN, message, None, contract.span,
+        return Obligation(ident, Kind.BEHAVIOUR, contract.id, Status.UNKNOWN, message, None, contract.span,
                           contract.requirements, details=details)
-    return Obligation(ident, "behaviour", contract.id, verdict.status, verdict.message,
+    return Obligation(ident, Kind.BEHAVIOUR, contract.id, verdict.status, verdict.message,
                       verdict.counterexample(motion), contract.span, contract.requirements, details=details)
 
 
@@ -419,7 +419,7 @@ def combine(contract: Contract, per_motion: Sequence[tuple[str, Obligation]]) ->
         motion, first = violated[0]
         others = [m for m, _ in violated[1:]]
         message = first.message + (f"; fails also on {', '.join(others)}" if others else "") + tail
-        return Obligation(ident, "behaviour", contract.id, Status.VIOLATED, message, first.counterexample,
+        return Obligation(ident, Kind.BEHAVIOUR, contract.id, Status.VIOLATED, message, first.counterexample,
                           contract.span, contract.requirements, details=parts)
     if proved:
         count = len(per_motion)
@@ -430,9 +430,9 @@ def combine(contract: Contract, per_motion: Sequence[tuple[str, Obligation]]) ->
         if len(proved) == 1:
             only = next(o for m, o in per_motion if m == proved[0])
             message += f" ({only.message.split(' (', 1)[1].rsplit(')', 1)[0]})" if " (" in only.message else ""
-        return Obligation(ident, "behaviour", contract.id, Status.PROVED, message, None, contract.span,
+        return Obligation(ident, Kind.BEHAVIOUR, contract.id, Status.PROVED, message, None, contract.span,
                           contract.requirements, details=parts)
     reasons = "; ".join(f"{motion}: {o.message}" for motion, o in per_motion) or "no simulated motion"
-    return Obligation(ident, "behaviour", contract.id, Status.UNKNOWN,
+    return Obligation(ident, Kind.BEHAVIOUR, contract.id, Status.UNKNOWN,
                       f"not shown on any simulated motion, never a pass: {reasons}", None, contract.span,
                       contract.requirements, details=parts)

@@ -1,9 +1,8 @@
 """``bvverify sim SPEC --mate FILE -o DIR [--vehicle FILE] [--duration S] [--dt S]``.
 
-Wiring (in :mod:`verifier.cli`): ``add_sim_parser(sub)`` in ``_parser()`` and
-``"sim": run_sim`` in ``main()``'s handler table.  Errors are raised as
-:class:`verifier.errors.SpecError` (located) or ``verifier.cli.UsageError`` so that
-``main`` prints them and exits 2.
+Wired into :mod:`verifier.commands.main`.  Errors are raised as :class:`verifier.errors.SpecError`
+(located) or :class:`verifier.commands.common.UsageError`, which the main command line prints (exit 2);
+the exit code otherwise is that of ``check`` for the contract verdicts on this run.
 """
 
 from __future__ import annotations
@@ -40,6 +39,9 @@ def add_sim_parser(subparsers: Any) -> argparse.ArgumentParser:
     sim.add_argument("--dt", type=float, default=DEFAULT_DT, metavar="S",
                      help=f"control tick in seconds; the circuit's window is sampled within each tick "
                           f"(default {DEFAULT_DT:g})")
+    from verifier.commands.common import add_models_option
+
+    add_models_option(sim)
     return sim
 
 
@@ -66,7 +68,7 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
     """Run ``bvverify sim``; print a short summary and the spec's contract verdicts on this run
     to ``out``; return the exit code of ``check`` for those verdicts (0 all hold, 1 one is violated,
     3 none violated but one unknown, e.g. not exercised)."""
-    from verifier.cli import UsageError
+    from verifier.commands.common import UsageError
     from verifier.files import replaced_directory
     from verifier.loader import display_path, load_spec
     from verifier.errors import render_diagnostic

@@ -1,8 +1,8 @@
 """``bvverify report SPEC [-o DIR]``: the check, then index.html, report.md and report.json in DIR.
 
-Wired into :mod:`verifier.cli` with :func:`add_report_parser` and :func:`run_report`.  Exit code:
+Wired into :mod:`verifier.commands.main` with :func:`add_report_parser` and :func:`run_report`.  Exit code:
 the check's (0 all proved, 1 something violated, 3 something unknown); bad input raises
-:class:`verifier.errors.SpecError` or :class:`verifier.cli.UsageError`, which the main
+:class:`verifier.errors.SpecError` or :class:`verifier.commands.common.UsageError`, which the main
 command line turns into exit code 2.
 """
 
@@ -16,7 +16,7 @@ from typing import Any, TextIO
 
 def add_report_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``report`` command to ``subparsers`` (the result of ``add_subparsers``)."""
-    from verifier.cli import positive_seconds
+    from verifier.commands.common import positive_seconds
 
     report = subparsers.add_parser(
         "report", help="check a spec and write a report a reviewer can read (HTML, Markdown, JSON)",
@@ -31,12 +31,15 @@ def add_report_parser(subparsers: Any) -> argparse.ArgumentParser:
     report.add_argument("--fuzz", metavar="FILE",
                         help="a `bvverify fuzz SPEC --json` document of the same spec: shown as the third kind of "
                              "evidence (fuzzed: examples, exercised, failures), apart from proofs and simulations")
+    from verifier.commands.common import add_models_option
+
+    add_models_option(report)
     return report
 
 
 def run_report(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.check import run_checks
-    from verifier.cli import UsageError
+    from verifier.commands.common import UsageError
     from verifier.loader import display_path, load_spec
     from verifier.report.write import build_files, slug, write_report
 
@@ -68,7 +71,7 @@ def _fuzz_document(path: str, spec: str) -> dict[str, Any]:
     """The ``bvverify fuzz --json`` document at ``path``, checked to be one, and of ``spec``."""
     import json
 
-    from verifier.cli import UsageError
+    from verifier.commands.common import UsageError
     from verifier.errors import SpecError
     from verifier.loader import read_source
 

@@ -1,8 +1,6 @@
 """``bvverify fuzz SPEC --examples N --seed S [--property NAME] [--save DIR] [--database [DIR]] [--json]``.
 
-Wiring (in :mod:`verifier.cli`): ``add_fuzz_parser(sub)`` in ``_parser()`` and ``"fuzz": _fuzz``
-in ``main()``'s handler table.  Exit 0 if no property fails, 1 if one does (its shrunk
-motion saved as ``DIR/<property>-seed<S>.mate``), 2 on bad input.
+Wired into :mod:`verifier.commands.main`.
 
 The example database is off unless ``--database`` is given (alone: ``~/.cache/bvverify/hypothesis``,
 or ``$XDG_CACHE_HOME/bvverify/hypothesis``); a database inside the spec's project tree is refused.
@@ -53,11 +51,14 @@ def add_fuzz_parser(subparsers: Any) -> argparse.ArgumentParser:
                       help="mate max turn rate on arcs, deg/s (default 60)")
     fuzz.add_argument("--max-segment-seconds", type=float, default=None, metavar="S",
                       help="longest line/arc/pause segment (default 8)")
+    from verifier.commands.common import add_models_option
+
+    add_models_option(fuzz)
     return fuzz
 
 
 def _positive(value: float | None, flag: str) -> None:
-    from verifier.cli import UsageError
+    from verifier.commands.common import UsageError
 
     if value is not None and not (math.isfinite(value) and value > 0):
         raise UsageError(f"bvverify fuzz: error: {flag} must be a positive number")
@@ -119,7 +120,7 @@ class _Progress:
 
 
 def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
-    from verifier.cli import UsageError
+    from verifier.commands.common import UsageError
     from verifier.files import replaced_directory, write_atomically
     from verifier.fuzz.properties import Context, properties_of, requirements_of
     from verifier.fuzz.runner import WEAKLY_TESTED, run_property

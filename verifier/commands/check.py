@@ -1,0 +1,91 @@
+"""``bvverify check SPEC``: prove (or refute) every obligation; text, ``--json``, JUnit, SARIF."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any, TextIO
+
+from verifier.commands.common import EPILOG, EXIT_INTERNAL, EngineDisagreement, UsageError, add_models_option, positive_seconds
+from verifier.results import KIND_ORDER
+
+__all__ = ["add_check_parser", "run_check"]
+
+
+def add_check_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``check`` command to ``subparsers``."""
+    check: argparse.ArgumentParser = subparsers.add_parser(
+        "check", help="prove (or refute) every obligation of a spec", epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    check.add_argument("spec")
+    check.add_argument("--json", action="store_true", help="print one JSON document instead of text")
+    check.add_argument("-v", "--verbose", action="store_true", help="show every counterexample step by step")
+    check.add_argument("--timeout", type=positive_seconds, default=10.0, metavar="SECONDS",
+                       help="time limit per solver query (default 10); a limit reached gives 'unknown'")
+    check.add_argument("--junit", metavar="FILE", help="also write the results as JUnit XML (one testcase per obligation)")
+    check.add_argument("--sarif", metavar="FILE", help="also write the results as SARIF 2.1.0, located at the spec lines")
+    check.add_argument("--engine", choices=("auto", "smt", "enumerate"), default="smt",
+                       help="what decides the solver obligations: smt (z3, the default), enumerate (every window, "
+                       "numpy; unknown above its limits) or auto (enumeration where it is cheaper)")
+    check.add_argument("--confirm", action="store_true",
+                       help="re-derive every z3 verdict by enumeration and compare; a disagreement is an internal "
+                       "error (exit 4); says which verdicts it could not confirm and why")
+    check.add_argument("--only", action="append", metavar="KIND", choices=list(KIND_ORDER),
+                       help="check only obligations of this kind (repeatable); only their queries run")
+    add_models_option(check)
+    return check
+
+
+def run_check(args: argparse.Namespace, out: TextIO) -> int:
+    """Run ``bvverify check``; return its exit code (0, 1, 3; 4 when --confirm finds a disagreement)."""
+    from verifier.check import run_checks
+    from verifier.loader import load_spec
+
+    if args.confirm and args.engine != "smt":
+        raise UsageError("bvverify check: error: --confirm re-derives z3's verdicts by enumeration; "
+                         "it needs --engine smt (the default)")
+    vehicle = load_spec(args.spec)
+    report = run_checks(vehicle, timeout_s=args.timeout, kinds=frozenset(args.only) if args.only else None,
+                        engine=args.engine)
+    code, confirmation = report.exit_code, None
+    if args.confirm:
+        from verifier.confirm import confirm_report
+
+        confirmation = confirm_report(vehicle, report)
+        code = EXIT_INTERNAL if confirmation.disagreements else code
+    if args.junit or args.sarif:
+        from verifier.report.ci import write_junit, write_sarif
+
+        try:
+            if args.junit:
+                write_junit(report, Path(args.junit))
+            if args.sarif:
+                write_sarif(report, vehicle, Path(args.sarif))
+        except OSError as error:
+            raise UsageError(f"bvverify check: error: cannot write {error.filename}: {error.strerror}") from None
+    if report.warnings:
+        from verifier.errors import render_diagnostic
+
+        for warning in report.warnings:
+            sys.stderr.write(render_diagnostic(warning, {}) + "\n")
+    if args.json:
+        from verifier.report_json import dumps, report_json
+
+        document = report_json(report)
+        if confirmation is not None:
+            from verifier.confirm import confirmation_json
+
+            document = confirmation_json(document, confirmation, code)
+        out.write(dumps(document))
+    else:
+        from verifier.render_text import render_report
+
+        out.write(render_report(report, verbose=args.verbose))
+        if confirmation is not None:
+            from verifier.confirm import render_confirmation
+
+            out.write(render_confirmation(confirmation, verbose=args.verbose))
+    if confirmation is not None and confirmation.disagreements:
+        raise EngineDisagreement("; ".join(f"{c.id}: {c.note}" for c in confirmation.disagreements))
+    return code

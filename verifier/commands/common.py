@@ -1,0 +1,109 @@
+"""What every command shares: exit codes, the usage error, argument validators and the parser class.
+
+The command-line wing (this package) is the only part of bvverify that prints or decides an exit
+code; everything below it returns values or raises :class:`verifier.errors.SpecError` /
+:class:`UsageError`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from verifier import limits
+from verifier.errors import BvverifyError
+
+__all__ = ["EPILOG", "EXIT_INTERNAL", "EXIT_OK", "EXIT_UNKNOWN", "EXIT_USAGE", "EXIT_VIOLATED", "EngineDisagreement",
+           "Parser", "PrintRequest", "REPORT_TO", "UsageError", "VersionAction", "add_models_option", "existing_directory",
+           "models_scope", "positive_seconds"]
+
+EXIT_OK, EXIT_VIOLATED, EXIT_USAGE, EXIT_UNKNOWN, EXIT_INTERNAL = 0, 1, 2, 3, 4
+REPORT_TO = "the bvverify issue tracker (bvverify's repository)"
+
+EPILOG = """\
+exit codes:
+  0  every obligation proved
+  1  some obligation violated (synth: no circuit exists within the limits)
+  2  the spec or the command line is wrong (errors as file:line:col: error: ...)
+  3  nothing violated, but some obligation is unknown (a solver limit was reached, or a
+     simulated motion never exercised a behaviour claim)
+  4  internal error: a bug in bvverify, never a verdict (bvverify --debug ... shows the traceback;
+     check --confirm: the two engines disagree on a verdict)
+
+--json prints one document: {"spec", "vehicle", "summary": {"proved", "violated", "unknown"},
+"exit_code", "obligations": [{"id", "kind", "subject", "status", "message", "counterexample",
+"location", "requirements", "details"}], "provenance": {"tool", "version", "z3", "spec": {"path",
+"sha256"}, "models": [{"path", "role", "sha256"}]}}.  The provenance has no date: the same inputs
+give the same bytes.  With --confirm each obligation also has "confirmed" (true: re-derived by
+enumeration; false: not confirmed, or the engines disagree; null: not a solver verdict) and
+"confirmation" (why), and the document a "confirmation" summary.
+"""
+
+
+
+class UsageError(BvverifyError):
+    """The command line is wrong; the message says how."""
+
+
+class EngineDisagreement(BvverifyError):
+    """``check --confirm``: z3 and the enumeration engine reached different verdicts (a bug in bvverify)."""
+
+
+def positive_seconds(text: str) -> float:
+    """An argparse type: a finite, positive number of seconds (rejects nan, inf, 0, negatives)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a positive number of seconds")
+    if value > limits.TIMEOUT_S:
+        raise argparse.ArgumentTypeError(f"{text!r} is more than the limit of {limits.TIMEOUT_S:g} seconds")
+    return value
+
+
+class PrintRequest(Exception):
+    """Raised by ``--version``: text for standard output, then exit 0 (so tests capture it through ``out``)."""
+
+
+class VersionAction(argparse.Action):
+    def __init__(self, option_strings: Sequence[str], dest: str = argparse.SUPPRESS, **kwargs: Any) -> None:
+        super().__init__(option_strings, dest=dest, nargs=0, default=argparse.SUPPRESS,
+                         help="print bvverify's version and the z3 version it uses, and exit")
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: Any,
+                 option_string: str | None = None) -> None:
+        from verifier.provenance import tool_version, z3_version
+
+        raise PrintRequest(f"bvverify {tool_version()} (z3 {z3_version()})\n")
+
+
+def existing_directory(text: str) -> str:
+    """An argparse type: a directory that exists (``--models DIR``)."""
+    if not Path(text).is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} is not a directory")
+    return text
+
+
+class Parser(argparse.ArgumentParser):
+    """An argparse parser whose errors are :class:`UsageError` (exit 2), not ``SystemExit``."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise UsageError(f"{self.prog}: error: {message}")
+
+
+def add_models_option(command: argparse.ArgumentParser) -> None:
+    """The ``--models DIR`` option every command that takes a spec has."""
+    command.add_argument("--models", metavar="DIR", type=existing_directory,
+                         help="resolve the spec's models/... paths against DIR (default: the nearest models/ directory "
+                              "in the spec's directory or above it)")
+
+
+def models_scope(args: argparse.Namespace) -> Any:
+    """The ``--models DIR`` search rule for the duration of one command."""
+    from verifier.loader import models_directory
+
+    return models_directory(getattr(args, "models", None))

@@ -1,0 +1,151 @@
+"""The ``bvverify`` command line: the parser, the dispatch to one module per subcommand, and the
+last-resort handler.  Only the ``verifier.commands`` wing prints or decides exit codes.
+
+Exit codes: 0 all obligations proved; 1 some obligation violated (or synthesis found no circuit);
+2 the spec or the command line is wrong; 3 nothing violated but something unknown (a solver limit
+was reached, or a simulated motion never exercised a claim); 4 an internal error (a bug in
+bvverify: a short message, the traceback only under ``--debug``; ``check --confirm``: the two
+engines disagree).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import sys
+import traceback
+from collections.abc import Callable, Sequence
+from typing import TextIO
+
+from verifier import __version__
+from verifier.commands.common import (EPILOG, EXIT_INTERNAL, EXIT_OK, EXIT_USAGE, REPORT_TO, EngineDisagreement, Parser,
+                                      PrintRequest, UsageError, VersionAction, models_scope)
+from verifier.errors import SpecError, render_error
+
+__all__ = ["COMMANDS", "build_parser", "entry", "main"]
+
+COMMANDS = ("init", "check", "trace", "synth", "sim", "fuzz", "report")
+"""Each subcommand NAME lives in ``verifier.commands.NAME`` with ``add_NAME_parser`` and ``run_NAME``."""
+
+
+def _module(name: str) -> object:
+    return importlib.import_module(f"verifier.commands.{name}")
+
+
+def _handler(name: str) -> Callable[[argparse.Namespace, TextIO], int]:
+    handler: Callable[[argparse.Namespace, TextIO], int] = getattr(_module(name), f"run_{name}")
+    return handler
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The whole command line: global options, then one subparser per :data:`COMMANDS` entry."""
+    parser = Parser(prog="bvverify", description="Formal verification of Braitenberg vehicles driven by "
+                    "spiking neural networks.", epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--debug", action="store_true",
+                        help="on an internal error (exit 4), print the Python traceback")
+    parser.add_argument("--version", action=VersionAction)
+    # not required: a bare `bvverify` prints the usage (exit 2) instead of an argparse error
+    sub = parser.add_subparsers(dest="command", required=False, parser_class=Parser, metavar="COMMAND")
+    for name in COMMANDS:
+        getattr(_module(name), f"add_{name}_parser")(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: TextIO | None = None) -> int:
+    """Run one command; return its exit code (tests call this directly).
+
+    Nothing escapes: a user's mistake is exit 2, any other exception an internal error, exit 4
+    (:func:`_internal_error`), with the traceback only when ``--debug`` is given.
+    """
+    arguments = list(argv) if argv is not None else sys.argv[1:]
+    debug = "--debug" in arguments  # a global flag, honoured anywhere, even when the rest is wrong
+    arguments = [a for a in arguments if a != "--debug"]
+    err = err or sys.stderr
+    try:
+        return _run(arguments, out or sys.stdout, err)
+    except Exception as error:  # the last resort: never a traceback unless asked for
+        return _internal_error(error, err, debug)
+
+
+def _run(arguments: list[str], out: TextIO, err: TextIO) -> int:
+    try:
+        parser = build_parser()
+        args = parser.parse_args(arguments)
+        if args.command is None:
+            err.write(parser.format_help())
+            return EXIT_USAGE
+        with models_scope(args):
+            return _handler(args.command)(args, out)
+    except PrintRequest as text:
+        out.write(str(text))
+        return EXIT_OK
+    except SpecError as error:
+        err.write(render_error(error) + "\n")
+        return EXIT_USAGE
+    except UsageError as error:
+        err.write(f"{error}\n")
+        return EXIT_USAGE
+    except EngineDisagreement as error:
+        err.write(f"bvverify: internal error: the two engines disagree on {error}\n"
+                  "this is a bug in bvverify, not in the spec; please report it with the spec\n")
+        return EXIT_INTERNAL
+    except SystemExit as exit_:  # --help
+        return int(exit_.code or 0) if isinstance(exit_.code, int) else EXIT_USAGE
+    except BrokenPipeError:
+        return EXIT_OK
+    except KeyboardInterrupt:
+        err.write("bvverify: interrupted\n")
+        return 130
+    except OSError as error:  # the environment, not bvverify: a file or stream that cannot be used
+        where = f"{error.filename}" if error.filename else "standard output"
+        err.write(f"bvverify: error: cannot write {where}: {error.strerror or error}\n")
+        return EXIT_USAGE
+
+
+def _internal_error(error: BaseException, err: TextIO, debug: bool) -> int:
+    """Report a bug in bvverify: one short message, the traceback only under ``--debug``; exit 4."""
+    message = (f"bvverify: internal error: {type(error).__name__}: {error}\n"
+               f"  this is a bug in bvverify {__version__}, not in your input; please report it to {REPORT_TO}\n"
+               f"  with the command line and the input files"
+               + ("" if debug else " (bvverify --debug ... adds the traceback)") + "\n")
+    try:
+        if debug:
+            err.write("".join(traceback.format_exception(error)))
+        err.write(message)
+    except Exception:  # noqa: S110 -- stderr itself is unusable; the exit code still says it
+        pass
+    return EXIT_INTERNAL
+
+
+def entry() -> None:
+    """The console script: run :func:`main` on the real streams and exit with its code."""
+    if sys.stdout is None or sys.stderr is None:  # started with a closed stream
+        _reopen_closed_streams()
+    code = main()
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:  # the reader went away: say nothing more at exit
+        _silence_stdout()
+    except (OSError, ValueError) as error:
+        _silence_stdout()
+        sys.stderr.write(f"bvverify: error: cannot write standard output: {getattr(error, 'strerror', None) or error}\n")
+        code = EXIT_USAGE
+    sys.exit(code)
+
+
+def _reopen_closed_streams() -> None:
+    """Give a stream closed at start-up (``bvverify ... >&-``) a sink, so that writing to it fails
+    cleanly (exit 2) instead of raising on ``None``."""
+    if sys.stdout is None:
+        sys.stdout = open(os.devnull, "w", encoding="utf-8")  # noqa: SIM115 -- lives until exit
+    if sys.stderr is None:
+        sys.stderr = open(os.devnull, "w", encoding="utf-8")  # noqa: SIM115
+
+
+def _silence_stdout() -> None:
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass

@@ -1,0 +1,92 @@
+"""``bvverify synth SPEC``: reconstruct the circuit's numbers with z3 and write (or ``--check``) the model file."""
+
+from __future__ import annotations
+
+import argparse
+import io
+from pathlib import Path
+from typing import Any, TextIO
+
+from verifier.commands.common import EXIT_OK, EXIT_UNKNOWN, EXIT_VIOLATED, UsageError, add_models_option, positive_seconds
+from verifier.errors import Diagnostic, SpecError
+from verifier.files import write_atomically
+
+__all__ = ["add_synth_parser", "run_synth"]
+
+
+def add_synth_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``synth`` command to ``subparsers``."""
+    synth: argparse.ArgumentParser = subparsers.add_parser(
+        "synth", help="reconstruct the circuit's numbers from the spec's table with z3")
+    synth.add_argument("spec")
+    synth.add_argument("-o", "--output", help="where to write the circuit model (default: the synth block's output)")
+    synth.add_argument("--check", action="store_true",
+                       help="do not write; exit 1 if the file on disk differs from what synthesis gives")
+    synth.add_argument("--no-minimise", dest="minimise", action="store_false",
+                       help="take the first circuit found instead of the smallest (much faster)")
+    synth.add_argument("--timeout", type=positive_seconds, default=300.0, metavar="SECONDS",
+                       help="overall time limit (default 300); reached gives 'unknown', exit 3")
+    add_models_option(synth)
+    return synth
+
+
+def run_synth(args: argparse.Namespace, real_out: TextIO) -> int:
+    """Synthesize; write the circuit file (or compare it with ``--check``); return the exit code."""
+    from verifier.loader import load_for_synthesis, synthesis_output_path
+    from verifier.synth import synthesize
+
+    vehicle = load_for_synthesis(args.spec)
+    if vehicle.synth is None:
+        raise SpecError([Diagnostic(vehicle.span, "the spec has no synth block",
+                                    ("add: synth { thresholds 1..3 weights 1..3 delays 0..2 allow ... }",))])
+    if vehicle.stimulus is None:
+        raise SpecError([Diagnostic(vehicle.span, "synthesis needs a stimulus model")])
+    target = Path(args.output) if args.output else synthesis_output_path(args.spec)
+    if target is None:
+        raise UsageError("bvverify synth: error: the synth block names no output file; pass -o FILE")
+    result = synthesize(vehicle, timeout_s=args.timeout, minimise=args.minimise)
+    # messages are buffered and printed last, so a closed pipe cannot cost the written file
+    out = io.StringIO()
+    code = _synth_outcome(args, vehicle, result, target, out)
+    real_out.write(out.getvalue())
+    return code
+
+
+def _synth_outcome(args: argparse.Namespace, vehicle: Any, result: Any, target: Path, out: TextIO) -> int:
+    from verifier.loader import display_path
+    from verifier.synth import render_circuit_file
+
+    out.write(f"synthesis: {result.status} in {result.seconds:.1f} s ({result.queries} solver queries, "
+              f"{result.retries} retries)\n")
+    if result.status == "unsat":
+        if result.reason.startswith("require perception"):
+            out.write(f"{result.reason}; conflicting cells (the row's outputs):\n")
+        else:
+            out.write("no circuit within the template's limits reproduces the table; conflicting cells "
+                      "(an unsat core):\n")
+        for c in result.conflicts:
+            out.write(f"  {c.scenario}/{c.neuron} = {c.value}" + (f"  at {c.span}" if c.span else "") + "\n")
+        return EXIT_VIOLATED
+    if result.status != "sat" or result.circuit is None:
+        out.write(f"unknown: {result.reason}\n")
+        return EXIT_UNKNOWN
+    command = f"bvverify synth {args.spec}" + ("" if args.minimise else " --no-minimise")
+    text = render_circuit_file(vehicle, result, command, minimised=args.minimise)
+    summary = f"{len(result.circuit.synapses)} synapses; every published neuron cell reproduced"
+    if vehicle.synth is not None and "perception" in vehicle.synth.requires:
+        summary += "; every clearly classified window gives its scenario's intended action"
+    if vehicle.synth is not None and "situations" in vehicle.synth.requires:
+        summary += "; every situation's window gives its intended action"
+    summary += "\n"
+    if args.check:
+        current = target.read_bytes() if target.is_file() else None  # bytes: the file need not be UTF-8
+        out.write(summary)
+        if current != text.encode("utf-8"):
+            out.write(f"{display_path(target)} differs from what synthesis gives\n")
+            return EXIT_VIOLATED
+        out.write(f"{display_path(target)} is up to date\n")
+        return EXIT_OK
+    write_atomically(target, text)
+    out.write(summary)
+    out.write(f"wrote {display_path(target)}\n")
+    return EXIT_OK

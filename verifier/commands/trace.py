@@ -1,0 +1,43 @@
+"""``bvverify trace SPEC ITEM``: impact analysis over the traceability graph."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any, TextIO
+
+from verifier.commands.common import EXIT_OK, UsageError, add_models_option
+
+__all__ = ["add_trace_parser", "run_trace"]
+
+
+def add_trace_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``trace`` command to ``subparsers``."""
+    trace: argparse.ArgumentParser = subparsers.add_parser(
+        "trace", help="impact analysis: what an item depends on and what depends on it")
+    trace.add_argument("spec")
+    trace.add_argument("item", help="an id (neuron 5, output A, requirement FOLLOW, case '(L-,R+)', ...)")
+    add_models_option(trace)
+    return trace
+
+
+def run_trace(args: argparse.Namespace, out: TextIO) -> int:
+    """Print what the item depends on and what depends on it."""
+    from verifier.loader import load_spec
+    from verifier.trace import find_item, impact, split
+
+    vehicle = load_spec(args.spec)
+    keys = find_item(vehicle, args.item)
+    if not keys:
+        raise UsageError(f"bvverify trace: error: {args.spec} has no item {args.item!r}")
+    for key in keys:
+        kind, name = split(key)
+        result = impact(vehicle, key)
+        out.write(f"{kind} {name}\n")
+        for title, groups in (("depends on", result.depends_on),
+                              ("what depends on it (affected if it changes)", result.dependents)):
+            out.write(f"  {title}:\n")
+            for group, names in groups.items():
+                out.write(f"    {group}s: {', '.join(names)}\n")
+            if not groups:
+                out.write("    nothing\n")
+    return EXIT_OK
