@@ -130,8 +130,20 @@ def _obligation(name: str, items: list[str], ok_message: str, bad_message: str,
     return Obligation(f"trace/{name}", Kind.TRACE, name, Status.PROVED, ok_message, None, span)
 
 
-def check_trace(vehicle: m.Vehicle) -> list[Obligation]:
-    """Forward (requirement -> partition -> circuit -> logic) and backward links, orphans named."""
+@dataclass(frozen=True, slots=True)
+class TraceRule:
+    """One of the trace rules (spec/README.md): its id, the items breaking it, and how to say both."""
+
+    id: str
+    offenders: tuple[str, ...]
+    holds: str
+    fails: str
+    span: m.Span | None
+
+
+def trace_rules(vehicle: m.Vehicle) -> list[TraceRule]:
+    """Every trace rule on ``vehicle``, in order: the one place they are written (``check`` turns each
+    into a ``trace/<id>`` obligation; the report's matrix lists their offenders)."""
     realized = {r for p in vehicle.partitions for r in p.requirements}
     exercised = {r for s in vehicle.exercisers() for r in s.requirements}
     traced = {r for c in vehicle.actuation.cases for r in c.requirements}
@@ -144,42 +156,41 @@ def check_trace(vehicle: m.Vehicle) -> list[Obligation]:
     for out in outputs:
         reaching_outputs |= {split(a)[1] for a in _ancestors(edges, node("neuron", out)) if split(a)[0] == "neuron"}
         reaching_outputs.add(out)
-    file_span = vehicle.span
-    return [
-        _obligation("requirements-realized", [r.id for r in vehicle.requirements if r.id not in realized],
-                    "every requirement is realized by a partition",
-                    "requirements realized by no partition", file_span),
-        _obligation("requirements-exercised", [r.id for r in vehicle.requirements if r.id not in exercised | traced],
-                    "every requirement is exercised by a scenario or traced by a case",
-                    "requirements neither exercised by a scenario nor traced by a case", file_span),
-        _obligation("partitions-realized",
-                    [p.id for p in vehicle.partitions if not partition_members(vehicle, p.id)],
-                    "every partition is realized by circuit neurons", "partitions with no neuron", file_span),
-        _obligation("neurons-placed", [n.id for n in vehicle.circuit.neurons if n.partition is None],
-                    "every neuron belongs to a partition", "neurons in no partition", vehicle.circuit.span),
-        _obligation("sensors-used", [s.id for s in vehicle.circuit.sensors if s.id not in sensors_used],
-                    "every sensor feeds the circuit", "sensors that feed no synapse", vehicle.circuit.span),
-        _obligation("neurons-fed", [n.id for n in vehicle.circuit.neurons if n.id not in fed],
-                    "every neuron receives a synapse", "neurons no synapse reaches", vehicle.circuit.span),
-        _obligation("neurons-reach-outputs",
-                    [n.id for n in vehicle.circuit.neurons if n.id not in reaching_outputs],
-                    "every neuron reaches an output neuron", "neurons whose spikes reach no output",
-                    vehicle.circuit.span),
-        _obligation("outputs-read", [o for o in vehicle.circuit.outputs if o not in read],
-                    "every output neuron is read by the logic", "output neurons the logic never reads",
-                    vehicle.circuit.span),
-        _obligation("cases-traced", [c.id for c in vehicle.actuation.cases if not c.requirements],
-                    "every logic case traces to a requirement", "cases that trace to no requirement",
-                    vehicle.actuation.span),
-        _obligation("scenarios-traced", [s.id for s in vehicle.exercisers() if not s.requirements],
-                    f"every scenario{' and situation' if vehicle.situations else ''} traces to a requirement",
-                    f"scenarios{' or situations' if vehicle.situations else ''} that exercise no requirement",
-                    file_span),
-        _obligation("scenarios-tabled",
-                    [s.id for s in vehicle.scenarios
-                     if not any(row.scenario == s.id for t in vehicle.tables for row in t.rows)],
-                    "every scenario has a published table row", "scenarios with no table row", file_span),
+    file_span, circuit_span = vehicle.span, vehicle.circuit.span
+    situations = bool(vehicle.situations)
+    rules = [
+        ("requirements-realized", [r.id for r in vehicle.requirements if r.id not in realized],
+         "every requirement is realized by a partition", "requirements realized by no partition", file_span),
+        ("requirements-exercised", [r.id for r in vehicle.requirements if r.id not in exercised | traced],
+         "every requirement is exercised by a scenario or traced by a case",
+         "requirements neither exercised by a scenario nor traced by a case", file_span),
+        ("partitions-realized", [p.id for p in vehicle.partitions if not partition_members(vehicle, p.id)],
+         "every partition is realized by circuit neurons", "partitions with no neuron", file_span),
+        ("neurons-placed", [n.id for n in vehicle.circuit.neurons if n.partition is None],
+         "every neuron belongs to a partition", "neurons in no partition", circuit_span),
+        ("sensors-used", [s.id for s in vehicle.circuit.sensors if s.id not in sensors_used],
+         "every sensor feeds the circuit", "sensors that feed no synapse", circuit_span),
+        ("neurons-fed", [n.id for n in vehicle.circuit.neurons if n.id not in fed],
+         "every neuron receives a synapse", "neurons no synapse reaches", circuit_span),
+        ("neurons-reach-outputs", [n.id for n in vehicle.circuit.neurons if n.id not in reaching_outputs],
+         "every neuron reaches an output neuron", "neurons whose spikes reach no output", circuit_span),
+        ("outputs-read", [o for o in vehicle.circuit.outputs if o not in read],
+         "every output neuron is read by the logic", "output neurons the logic never reads", circuit_span),
+        ("cases-traced", [c.id for c in vehicle.actuation.cases if not c.requirements],
+         "every logic case traces to a requirement", "cases that trace to no requirement", vehicle.actuation.span),
+        ("scenarios-traced", [s.id for s in vehicle.exercisers() if not s.requirements],
+         f"every scenario{' and situation' if situations else ''} traces to a requirement",
+         f"scenarios{' or situations' if situations else ''} that exercise no requirement", file_span),
+        ("scenarios-tabled", [s.id for s in vehicle.scenarios
+                              if not any(row.scenario == s.id for t in vehicle.tables for row in t.rows)],
+         "every scenario has a published table row", "scenarios with no table row", file_span),
     ]
+    return [TraceRule(ident, tuple(offenders), holds, fails, span) for ident, offenders, holds, fails, span in rules]
+
+
+def check_trace(vehicle: m.Vehicle) -> list[Obligation]:
+    """Forward (requirement -> partition -> circuit -> logic) and backward links, orphans named."""
+    return [_obligation(rule.id, list(rule.offenders), rule.holds, rule.fails, rule.span) for rule in trace_rules(vehicle)]
 
 
 @dataclass(frozen=True, slots=True)

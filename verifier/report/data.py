@@ -126,6 +126,9 @@ def process(vehicle: m.Vehicle) -> dict[str, Any]:
 def traceability(vehicle: m.Vehicle) -> dict[str, Any]:
     """Requirements x partitions x neurons x cases x scenarios; empty cells the trace rules need are gaps."""
     order = {n.id: i for i, n in enumerate(vehicle.circuit.neurons)}
+    from verifier.trace import trace_rules
+
+    rules = {rule.id: rule for rule in trace_rules(vehicle)}  # the rules themselves live in verifier.trace
     rows = []
     for r in vehicle.requirements:
         partitions = [p.id for p in vehicle.partitions if r.id in p.requirements]
@@ -135,39 +138,17 @@ def traceability(vehicle: m.Vehicle) -> dict[str, Any]:
         cases = [c.id for c in vehicle.actuation.cases if r.id in c.requirements]
         scenarios = [s.id for s in vehicle.exercisers() if r.id in s.requirements]
         gaps = []
-        if not partitions:
+        if r.id in rules["requirements-realized"].offenders:
             gaps.append("partitions")
         if partitions and not neurons:
             gaps.append("neurons")
-        if not cases and not scenarios:
+        if r.id in rules["requirements-exercised"].offenders:
             gaps += ["cases", "scenarios"]
         rows.append({"requirement": r.id, "partitions": partitions,
                      "neurons": sorted(neurons, key=lambda n: order[n]), "cases": cases,
                      "scenarios": scenarios, "gaps": gaps})
-    import networkx as nx
-
-    from verifier.trace import build_graph, node
-
-    g = build_graph(vehicle)
-    reaching = set(vehicle.circuit.outputs)
-    for out in vehicle.circuit.outputs:
-        reaching |= {k.split(":", 1)[1] for k in nx.ancestors(g, node("neuron", out)) if k.startswith("neuron:")}
-    fed = {s.target for s in vehicle.circuit.synapses}
-    used = {s.source for s in vehicle.circuit.synapses}
-    tabled = {row.scenario for t in vehicle.tables for row in t.rows}
-    read = {name for c in vehicle.actuation.cases if c.guard is not None for name in logic.references(c.guard)}
-    unlinked = {
-        "partitions without neurons": [p.id for p in vehicle.partitions if not partition_members(vehicle, p.id)],
-        "neurons in no partition": [n.id for n in vehicle.circuit.neurons if n.partition is None],
-        "cases tracing no requirement": [c.id for c in vehicle.actuation.cases if not c.requirements],
-        "scenarios exercising no requirement": [s.id for s in vehicle.exercisers()
-                                                if not s.requirements],
-        "scenarios without a table row": [s.id for s in vehicle.scenarios if s.id not in tabled],
-        "outputs the logic never reads": [o for o in vehicle.circuit.outputs if o not in read],
-        "sensors that feed no synapse": [x.id for x in vehicle.circuit.sensors if x.id not in used],
-        "neurons no synapse reaches": [n.id for n in vehicle.circuit.neurons if n.id not in fed],
-        "neurons whose spikes reach no output": [n.id for n in vehicle.circuit.neurons if n.id not in reaching],
-    }
+    per_requirement = ("requirements-realized", "requirements-exercised")  # shown as the rows' gaps
+    unlinked = {rule.fails: list(rule.offenders) for rule in rules.values() if rule.id not in per_requirement}
     return {"columns": ["requirement", "partitions", "neurons", "cases", "scenarios"], "rows": rows,
             "unlinked": unlinked,
             "gap_count": sum(len(r["gaps"]) for r in rows) + sum(len(v) for v in unlinked.values())}
