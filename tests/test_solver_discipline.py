@@ -14,6 +14,7 @@ from verifier.loader import load_spec
 
 ROOT = Path(__file__).resolve().parent.parent
 SPECS = ["spec/opportunist.spec", "spec/opportunist_repaired.spec"]
+SOLVER = frozenset({"table", "action", "perception", "situation", "determinism", "realizability", "coverage"})
 
 
 @pytest.mark.parametrize("spec", SPECS)
@@ -38,3 +39,44 @@ def test_json_is_byte_identical_under_different_hash_seeds() -> None:
         assert done.returncode == 1, done.stderr.decode()
         outputs.append(done.stdout)
     assert outputs[0] == outputs[1] == outputs[2]
+
+
+def test_only_runs_the_queries_of_the_kinds_it_names(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    # --only table: the other solver checks are never called (each would raise here)
+    from verifier import checks
+    from verifier.check import run_checks
+    from verifier.loader import load_spec
+
+    def refuse(name: str):  # type: ignore[no-untyped-def]
+        def run(*args, **kwargs):  # type: ignore[no-untyped-def]
+            raise AssertionError(f"--only table ran {name}")
+        return run
+
+    for name in ("check_actions", "check_perception", "check_situations", "check_determinism",
+                 "check_realizability", "check_coverage"):
+        monkeypatch.setattr(checks, name, refuse(name))
+    report = run_checks(load_spec(ROOT / "spec" / "opportunist.spec"), kinds=frozenset({"table"}))
+    assert {o.kind for o in report.obligations} == {"table"} and len(report.obligations) == 6
+
+
+@pytest.mark.parametrize("spec", ["spec/opportunist.spec", "spec/opportunist_repaired.spec"])
+def test_counterexamples_do_not_depend_on_which_kinds_ran(spec: str) -> None:
+    from verifier.check import run_checks
+    from verifier.loader import load_spec
+    from verifier.report_json import obligation_json
+
+    vehicle = load_spec(ROOT / spec)
+    full = [obligation_json(o) for o in run_checks(vehicle, kinds=SOLVER).obligations]
+    alone = [obligation_json(o) for kind in sorted(SOLVER) for o in run_checks(vehicle, kinds=frozenset({kind})).obligations]
+    key = (lambda o: o["id"])  # noqa: E731
+    assert sorted(full, key=key) == sorted(alone, key=key)
+    # canonical: the least failing window in the enumeration engine's order, which that engine finds by brute force
+    for oid in ("determinism", *(f"situation/{q.id}" for q in vehicle.situations)):
+        smt = next(o for o in full if o["id"] == oid)
+        if smt["counterexample"] is None:
+            continue
+        kind = oid.split("/")[0]
+        enumerated = next(obligation_json(o) for o in run_checks(vehicle, kinds=frozenset({kind}), engine="enumerate")
+                          .obligations if o.id == oid)
+        steps = (lambda o: [step.get("mate") for step in o["counterexample"]["steps"]])  # noqa: E731
+        assert steps(smt) == steps(enumerated), oid

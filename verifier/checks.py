@@ -124,6 +124,7 @@ class _Session:
         self.window = vehicle.stimulus.window
         self._tracks: dict[Track, tuple[Encoding, dict[str, tuple[int, ...]]]] = {}
         self._symbolic: tuple[Encoding, list[z3.BoolRef], dict[int, Any]] | None = None
+        self._shared: z3.Solver | None = None
 
     def solver(self) -> _Query:
         """A fresh query on a fresh z3 solver with the session's seed and time limit, so that what a
