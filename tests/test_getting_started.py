@@ -78,7 +78,7 @@ def test_a_spec_outside_the_repository_finds_models_with_the_models_option(tmp_p
     assert code == 2 and "import 'models/stimulus/crossing.bvm': no such file" in err
     assert "no models/ directory in the spec's directory or above it; pass --models DIR" in err
     code, out, _ = run("check", "specs/opportunist.spec", "--only", "trace", "--models", "shared-models")
-    assert code == 0 and "11 proved, 0 violated" in out
+    assert code == 0 and "12 proved, 0 violated" in out
     code, _, err = run("check", "specs/opportunist.spec", "--models", "no-such-dir")
     assert code == 2 and "'no-such-dir' is not a directory" in err
 

@@ -116,7 +116,7 @@ def test_published_statuses_exactly(published: tuple[int, dict[str, Any]]) -> No
     by_id = {o["id"]: o for o in document["obligations"]}
     assert by_id["behaviour/escape-faster"]["counterexample"]["motion"] == "suspicious"
     assert by_id["behaviour/follow-slower"]["counterexample"]["guarantees"] == ["follow-slower"]
-    assert document["summary"] == {"proved": 22, "violated": 13, "unknown": 0}
+    assert document["summary"] == {"proved": 23, "violated": 13, "unknown": 0}
     assert_summary_counts_statuses(document)
     assert code == 1
 

@@ -76,7 +76,7 @@ def write_spec(project: Path, edits: list[tuple[str, str]]) -> Path:
 
 def test_mini_spec_is_fully_traced(project: Path) -> None:
     obligations = check_trace(load_spec(write_spec(project, [])))
-    assert len(obligations) == 11
+    assert len(obligations) == 12
     assert all(o.status is Status.PROVED for o in obligations), [o.message for o in obligations]
 
 
@@ -110,3 +110,22 @@ def test_orphans_through_the_cli(project: Path) -> None:
     assert by_id["trace/cases-traced"]["status"] == "violated"
     assert "otherwise" in by_id["trace/cases-traced"]["message"]
     assert document["summary"]["violated"] == 2
+
+
+def test_a_case_tracing_a_requirement_it_cannot_realize_is_caught(tmp_path: Path) -> None:
+    # issue 12's mistake: a turn traced to RETREAT, whose scenarios all back off; located at the case line
+    from conftest import copy_repaired, edit_once
+    from verifier.check import run_checks
+
+    clean = {o.id: o for o in run_checks(load_spec(copy_repaired(tmp_path / "a")), kinds=frozenset({"trace"})).obligations}
+    assert clean["trace/consistency"].status is Status.PROVED
+    spec = copy_repaired(tmp_path / "b")
+    edit_once(spec, "case (L+,R-) when A and not B and C                traces FOLLOW",
+              "case (L+,R-) when A and not B and C                traces RETREAT")
+    found = {o.id: o for o in run_checks(load_spec(spec), kinds=frozenset({"trace"})).obligations}
+    consistency = found["trace/consistency"]
+    assert consistency.status is Status.VIOLATED
+    assert consistency.message.endswith("(L+,R-) traces RETREAT, whose scenarios intend (L-,R-)")
+    lines = spec.read_text("utf-8").split("\n")
+    line = next(i for i, text in enumerate(lines, 1) if "traces RETREAT" in text and "(L+,R-)" in text)
+    assert consistency.span is not None and consistency.span.line == line

@@ -185,7 +185,34 @@ def trace_rules(vehicle: m.Vehicle) -> list[TraceRule]:
                               if not any(row.scenario == s.id for t in vehicle.tables for row in t.rows)],
          "every scenario has a published table row", "scenarios with no table row", file_span),
     ]
-    return [TraceRule(ident, tuple(offenders), holds, fails, span) for ident, offenders, holds, fails, span in rules]
+    found = [TraceRule(ident, tuple(offenders), holds, fails, span) for ident, offenders, holds, fails, span in rules]
+    return [*found, _consistency_rule(vehicle)]
+
+
+def _consistency_rule(vehicle: m.Vehicle) -> TraceRule:
+    """``consistency``: each ``case`` (a guarded case; the ``otherwise`` default is a fallback, not a
+    claim) that traces a requirement selects an action some scenario or situation exercising that
+    requirement intends -- a requirement all of whose scenarios back off cannot be realized by a turn.
+    Requirements nothing exercises are left to ``requirements-exercised``.  Located at the first
+    offending case line."""
+    intended: dict[str, set[str]] = {}
+    for item in vehicle.exercisers():
+        for requirement in item.requirements:
+            intended.setdefault(requirement, set()).add(str(item.action))
+    offenders: list[str] = []
+    span: m.Span | None = None
+    for case in vehicle.actuation.cases:
+        if case.guard is None:
+            continue
+        for requirement in case.requirements:
+            wanted = intended.get(requirement)
+            if wanted is not None and str(case.action) not in wanted:
+                offenders.append(f"{case.id} traces {requirement}, whose scenarios intend {', '.join(sorted(wanted))}")
+                span = span or case.span
+    return TraceRule("consistency", tuple(offenders),
+                     "every case selects an action some scenario of each requirement it traces intends",
+                     "cases whose action no scenario of the requirement they trace intends",
+                     span or vehicle.actuation.span)
 
 
 def check_trace(vehicle: m.Vehicle) -> list[Obligation]:
