@@ -225,7 +225,7 @@ def test_two_runs_give_identical_files(vehicle, body, tmp_path):
     assert csv_text(runs[0]).encode() == csv_text(runs[1]).encode()
     for k, run in enumerate(runs):
         write_all(run, mate, metrics(run, mate), samples(run, mate, body.axle_length), tmp_path / str(k))
-    for name in ("trajectory.csv", "samples.csv", "metrics.json", "trajectory.svg", "trajectory.png"):
+    for name in ("trajectory.csv", "samples.csv", "trajectory.vcd", "metrics.json", "trajectory.svg", "trajectory.png"):
         assert (tmp_path / "0" / name).read_bytes() == (tmp_path / "1" / name).read_bytes(), name
 
 
@@ -326,7 +326,7 @@ def test_cli_writes_the_five_files_and_exits_with_the_contract_verdicts(name, tm
         ["sim", str(SPEC), "--mate", str(MATES / f"{name}.mate"), "-o", str(target), "--duration", "8", "--dt", "1"], sys.stdout
     )
     names = sorted(p.name for p in target.iterdir())
-    assert names == ["metrics.json", "samples.csv", "trajectory.csv", "trajectory.png", "trajectory.svg"]
+    assert names == ["metrics.json", "samples.csv", "trajectory.csv", "trajectory.png", "trajectory.svg", "trajectory.vcd"]
     assert (target / "trajectory.png").read_bytes().startswith(b"\x89PNG")
     assert b"<svg" in (target / "trajectory.svg").read_bytes()
     figures = json.loads((target / "metrics.json").read_text("utf-8"))

@@ -33,6 +33,8 @@ def add_check_parser(subparsers: Any) -> argparse.ArgumentParser:
                        "error (exit 4); says which verdicts it could not confirm and why")
     check.add_argument("--only", action="append", metavar="KIND", choices=list(KIND_ORDER),
                        help="check only obligations of this kind (repeatable); only their queries run")
+    check.add_argument("--trace-dir", metavar="DIR",
+                       help="write each violated obligation's step-by-step run as DIR/<id>.vcd (GTKWave) and .csv")
     add_models_option(check)
     return check
 
@@ -64,6 +66,8 @@ def run_check(args: argparse.Namespace, out: TextIO) -> int:
                 write_sarif(report, vehicle, Path(args.sarif))
         except OSError as error:
             raise UsageError(f"bvverify check: error: cannot write {error.filename}: {error.strerror}") from None
+    if args.trace_dir:
+        _write_traces(report, vehicle, Path(args.trace_dir))
     if report.warnings:
         from verifier.errors import render_diagnostic
 
@@ -89,3 +93,18 @@ def run_check(args: argparse.Namespace, out: TextIO) -> int:
     if confirmation is not None and confirmation.disagreements:
         raise EngineDisagreement("; ".join(f"{c.id}: {c.note}" for c in confirmation.disagreements))
     return code
+
+
+def _write_traces(report: Any, vehicle: Any, directory: Path) -> None:
+    """``--trace-dir``: every violated run counterexample as VCD and CSV, the directory swapped in whole."""
+    from verifier.files import replaced_directory, write_atomically
+    from verifier.report.traces import trace_files
+
+    actions = sorted({str(case.action) for case in vehicle.actuation.cases})
+    files = trace_files(report.obligations, report.spec, actions)
+    try:
+        with replaced_directory(directory) as staging:
+            for name, text in files.items():
+                write_atomically(staging / name, text)
+    except OSError as error:
+        raise UsageError(f"bvverify check: error: cannot write {directory}: {error.strerror or error}") from None

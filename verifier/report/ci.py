@@ -24,6 +24,7 @@ from typing import Any
 from urllib.parse import quote
 
 from verifier import model as m
+from verifier.report.traces import has_run, sarif_code_flow
 from verifier.results import CheckReport, Kind, Obligation, Status
 
 SARIF_SCHEMA = "https://json.schemastore.org/sarif-2.1.0.json"
@@ -135,6 +136,8 @@ def sarif(report: CheckReport, vehicle: m.Vehicle, include_passes: bool = True) 
                                  "requirements": list(o.requirements)}}
         if o.counterexample is not None:
             result["properties"]["counterexample"] = o.counterexample
+            if o.status is Status.VIOLATED and has_run(o.counterexample):
+                result["codeFlows"] = [sarif_code_flow(o.counterexample, _location(o, vehicle))]
         results.append(result)
     from verifier.provenance import tool_version, z3_version
 

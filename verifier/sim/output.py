@@ -21,7 +21,7 @@ from verifier.sim.contracts import Sample
 from verifier.sim.mate import MatePath
 from verifier.sim.run import AMBIGUOUS, NONE, Trajectory
 
-__all__ = ["CSV_COLUMNS", "SAMPLE_COLUMNS", "csv_text", "metrics_text", "plotted_paths", "samples_text", "write_all", "write_figures"]
+__all__ = ["CSV_COLUMNS", "SAMPLE_COLUMNS", "csv_text", "metrics_text", "plotted_paths", "samples_text", "vcd_text", "write_all", "write_figures"]
 
 CSV_COLUMNS = ("tick", "time", "x", "y", "heading_deg", "mate_x", "mate_y", "mate_heading_deg", "phase",
                "left", "right", "track", "outputs", "action", "candidates")
@@ -206,9 +206,51 @@ def write_figures(trajectory: Trajectory, mate_path: MatePath, run_samples: Sequ
             write_atomically(path, buffer.getvalue())
 
 
+def vcd_text(trajectory: Trajectory) -> str:
+    """``trajectory.vcd``: the closed loop tick by tick for a waveform viewer (one time unit = one tick):
+    per window step the mate's sector (0 out of view, else its index in the stimulus' listing order
+    plus 1 -- named in the header comment) and proximity level, each output neuron, each wheel action
+    selected (1 bit), the wheel speeds (real, m/s).  No date: the same run gives the same bytes."""
+    sectors = sorted({s for tick in trajectory.ticks for s, _ in tick.track if s is not None})
+    code = {name: k for k, name in enumerate(sectors, start=1)}
+    actions = sorted({tick.action for tick in trajectory.ticks})
+    names = ([("mate", f"sector{k + 1}", 8) for k in range(trajectory.window)]
+             + [("mate", f"level{k + 1}", 8) for k in range(trajectory.window)]
+             + [("output", o, 1) for o in trajectory.output_names]
+             + [("action", a.strip("()").replace(",", ""), 1) for a in actions]
+             + [("wheel", "left", 0), ("wheel", "right", 0)])
+    ids = [chr(33 + k) if k < 94 else chr(33 + k // 94) + chr(33 + k % 94) for k in range(len(names))]
+    legend = ", ".join(f"{k}={name}" for name, k in code.items())
+    lines = [f"$comment bvverify sim: {trajectory.vehicle} against {trajectory.mate}; one time unit is one tick of "
+             f"{trajectory.dt:g} s; sector codes 0=out of view{', ' + legend if legend else ''} $end",
+             "$timescale 1 s $end", "$scope module vehicle $end"]
+    current = None
+    for (scope, name, width), ident in zip(names, ids):
+        if scope != current:
+            if current is not None:
+                lines.append("$upscope $end")
+            lines.append(f"$scope module {scope} $end")
+            current = scope
+        kind = "real 64" if width == 0 else ("wire 1" if width == 1 else f"integer {width}")
+        lines.append(f"$var {kind} {ident} {name} $end")
+    lines += ["$upscope $end", "$upscope $end", "$enddefinitions $end"]
+    for n, tick in enumerate(trajectory.ticks):
+        lines.append(f"#{n}")
+        values: list[str] = []
+        values += [f"b{code.get(s, 0) if s is not None else 0:b}" for s, _ in tick.track]
+        values += [f"b{level:b}" for _, level in tick.track]
+        values += ["1" if o else "0" for o in tick.outputs]
+        values += ["1" if tick.action == a else "0" for a in actions]
+        values += [f"r{_f(tick.left)}", f"r{_f(tick.right)}"]
+        for value, ident in zip(values, ids):
+            lines.append(f"{value}{ident}" if len(value) == 1 else f"{value} {ident}")
+    lines.append(f"#{len(trajectory.ticks)}")
+    return "\n".join(lines) + "\n"
+
+
 def write_all(trajectory: Trajectory, mate_path: MatePath, figures: dict[str, Any], run_samples: Sequence[Sample],
               directory: Path) -> list[Path]:
-    """Write the five files into ``directory``; return their paths."""
+    """Write the six files into ``directory``; return their paths."""
     csv = directory / "trajectory.csv"
     sample_csv = directory / "samples.csv"
     png = directory / "trajectory.png"
@@ -216,6 +258,8 @@ def write_all(trajectory: Trajectory, mate_path: MatePath, figures: dict[str, An
     js = directory / "metrics.json"
     write_atomically(csv, csv_text(trajectory).encode("utf-8"))
     write_atomically(sample_csv, samples_text(run_samples).encode("utf-8"))
+    vcd = directory / "trajectory.vcd"
+    write_atomically(vcd, vcd_text(trajectory).encode("utf-8"))
     write_atomically(js, metrics_text(figures).encode("utf-8"))
     write_figures(trajectory, mate_path, run_samples, png, svg)
-    return [csv, sample_csv, png, svg, js]
+    return [csv, sample_csv, vcd, png, svg, js]
