@@ -21,7 +21,8 @@ from verifier.sim.contracts import Sample
 from verifier.sim.mate import MatePath
 from verifier.sim.run import AMBIGUOUS, NONE, Trajectory
 
-__all__ = ["CSV_COLUMNS", "SAMPLE_COLUMNS", "csv_text", "metrics_text", "plotted_paths", "samples_text", "vcd_text", "write_all", "write_figures"]
+__all__ = ["CSV_COLUMNS", "SAMPLE_COLUMNS", "csv_text", "metrics_text", "plotted_paths",
+           "samples_text", "vcd_text", "write_all", "write_figures"]
 
 CSV_COLUMNS = ("tick", "time", "x", "y", "heading_deg", "mate_x", "mate_y", "mate_heading_deg", "phase",
                "left", "right", "track", "outputs", "action", "candidates")
