@@ -28,7 +28,7 @@ obligations.
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import z3
@@ -310,19 +310,21 @@ MAX_SITUATION_WINDOWS = limits.SITUATION_WINDOWS
 """``require situations`` enumerates every window of every situation; one situation may stand for at most this many."""
 
 
-def synthesize(vehicle: m.Vehicle, timeout_s: float = 120.0, minimise: bool = True) -> SynthResult:
+def synthesize(vehicle: m.Vehicle, timeout_s: float = 120.0, minimise: bool = True,
+               progress: Callable[[str], None] | None = None) -> SynthResult:
     """Find thresholds, weights and delays reproducing every published neuron cell.
 
     With ``minimise`` each layer is minimised (see the module docstring); without it the
     first solution z3 finds is taken, which is much faster but has more synapses.  Runs with
     Python's cyclic collector paused (:mod:`verifier.smt.steady`), so that the result does not
-    depend on what the process did before.
+    depend on what the process did before.  ``progress(text)`` is told each stage as it starts and each
+    retry (the command line prints them; nothing else depends on them).
     """
     with steady():
-        return _synthesize(vehicle, timeout_s, minimise)
+        return _synthesize(vehicle, timeout_s, minimise, progress or (lambda text: None))
 
 
-def _synthesize(vehicle: m.Vehicle, timeout_s: float, minimise: bool) -> SynthResult:
+def _synthesize(vehicle: m.Vehicle, timeout_s: float, minimise: bool, progress: Callable[[str], None]) -> SynthResult:
     started = time.perf_counter()
     template = vehicle.synth
     stimulus = vehicle.stimulus
@@ -377,6 +379,8 @@ def _synthesize(vehicle: m.Vehicle, timeout_s: float, minimise: bool) -> SynthRe
         if time.perf_counter() > deadline:
             return SynthResult("unknown", None, (), f"time limit of {timeout_s:g} s reached", elapsed(), queries, retries)
         stage = stages[k]
+        progress(f"stage {k + 1} of {len(stages)}: neurons {', '.join(stage)}"
+                 f"{' (minimising synapses)' if minimise else ''}, {elapsed():.1f} s so far")
         spikes: dict[tuple[str, str, int], bool] = {}
         for _, _, earlier_spikes in solutions[:k]:
             spikes.update(earlier_spikes)
@@ -454,6 +458,7 @@ def _synthesize(vehicle: m.Vehicle, timeout_s: float, minimise: bool) -> SynthRe
                                elapsed(), queries, retries)
         # back up one layer and ask it for different spike trains
         retries += 1
+        progress(f"stage {k + 1}: no solution given the earlier layers; retry {retries} of {MAX_RETRIES}")
         blocked[k] = []
         k -= 1
         blocked[k].append({key: v for key, v in solutions[k][2].items()

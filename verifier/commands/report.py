@@ -53,9 +53,19 @@ def run_report(args: argparse.Namespace, out: TextIO) -> int:
     if target.exists() and not target.is_dir():
         raise UsageError(f"bvverify report: error: {display_path(target)} exists and is not a directory")
     fuzz = _fuzz_document(args.fuzz, args.spec) if args.fuzz else None
+    import sys
+
+    def stage(text: str) -> None:  # plain progress lines on stderr; stdout keeps the summary
+        sys.stderr.write(f"report: {text}\n")
+        sys.stderr.flush()
+
+    stage("checking every obligation")
     report = run_checks(vehicle, timeout_s=args.timeout)
     with tempfile.TemporaryDirectory(prefix="bvverify-figures-") as scratch:
+        if vehicle.simulations:
+            stage(f"simulating {len(vehicle.simulations)} mate motion(s) for the figures")
         figures = [*args.figure, *_simulation_figures(vehicle, Path(scratch))]
+        stage("drawing the diagrams and rendering HTML, Markdown and JSON")
         files, code = build_files(vehicle, report, figures, fuzz)
     try:
         write_report(files, target)

@@ -44,7 +44,13 @@ def run_synth(args: argparse.Namespace, real_out: TextIO) -> int:
     target = Path(args.output) if args.output else synthesis_output_path(args.spec)
     if target is None:
         raise UsageError("bvverify synth: error: the synth block names no output file; pass -o FILE")
-    result = synthesize(vehicle, timeout_s=args.timeout, minimise=args.minimise)
+    import sys
+
+    def progress(text: str) -> None:  # plain lines on stderr, so stdout keeps only the result
+        sys.stderr.write(f"synth: {text}\n")
+        sys.stderr.flush()
+
+    result = synthesize(vehicle, timeout_s=args.timeout, minimise=args.minimise, progress=progress)
     # messages are buffered and printed last, so a closed pipe cannot cost the written file
     out = io.StringIO()
     code = _synth_outcome(args, vehicle, result, target, out)
