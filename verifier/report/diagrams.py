@@ -28,10 +28,10 @@ KIND_STYLE = {  # traceability graph: node shape and fill per kind
     "situation": ("component", "#fbe3e3"),
     "table": ("tab", "#eeeeee"),
 }
-LINK_COLOR = {
-    "realizes": "#2b6cb0", "within": "#2b6cb0", "in": "#2b6cb0", "synapse": "#555555",
-    "read by": "#2f855a", "traces": "#2f855a", "exercises": "#805ad5", "intended action": "#805ad5",
-    "published row": "#777777", "table cell": "#bbbbbb",
+LINK_COLOR = {  # one colour per kind of link, so the legend tells them apart
+    "realizes": "#2b6cb0", "within": "#63b3ed", "in": "#00838f", "synapse": "#555555",
+    "read by": "#2f855a", "traces": "#9ac12f", "exercises": "#805ad5", "intended action": "#d53f8c",
+    "published row": "#b7791f", "table cell": "#bbbbbb",
 }
 
 
