@@ -107,4 +107,4 @@ def test_the_sim_vcd_reads_back_to_the_ticks(tmp_path: Path, monkeypatch) -> Non
         names = [k.split(".", 1)[1] for k in signals if k.startswith("output.")]
         assert "".join(str(signals[f"output.{n}"][tick]) for n in names) == outputs
         first = row["track"].split()[0]
-        assert signals["mate.level1"][tick] == (0 if first == "-" else int(first[1:]))
+        assert signals["mate.level1"][tick] == (0 if first == "_" else int(first[1:]))

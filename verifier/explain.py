@@ -14,6 +14,7 @@ from verifier import logic
 from verifier import model as m
 from verifier.semantics import CompiledCircuit, Run, output_values, simulate
 from verifier.stimulus import Track, scenario_inputs
+from verifier.notation import output_vector_of
 
 __all__ = ["describe_run", "levels", "output_vector", "scenario_run", "scenario_vector", "trace_back", "why_not"]
 
@@ -47,7 +48,7 @@ def describe_run(vehicle: m.Vehicle, run: Run, track: Sequence[tuple[str | None,
 
 def output_vector(values: Mapping[str, bool], outputs: Sequence[str]) -> str:
     """Output-neuron truth values as a bit string in ``outputs`` order, e.g. ``1001``."""
-    return "".join("1" if values[o] else "0" for o in outputs)
+    return output_vector_of(values, outputs)
 
 
 def why_not(vehicle: m.Vehicle, cex: Mapping[str, Any], case: m.Case | None, action: m.WheelAction) -> str:

@@ -12,6 +12,7 @@ import itertools
 from collections.abc import Sequence
 
 from verifier.model import Circuit, Depth, Horizontal, Motion, SensorKind, Situation, Stimulus
+from verifier.notation import track_text
 
 __all__ = [
     "Position",
@@ -153,7 +154,7 @@ def class_tracks(stimulus: Stimulus, motion: Motion) -> tuple[Track, ...]:
 
 def situation_text(track: Sequence[Position]) -> str:
     """A track in the notation of a situation's window: ``C3`` in view, ``_`` out of view."""
-    return " ".join("_" if sector is None else f"{sector}{level}" for sector, level in track)
+    return track_text(track)
 
 
 def situation_size(stimulus: Stimulus, situation: Situation) -> int:

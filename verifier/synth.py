@@ -42,6 +42,7 @@ from verifier.smt.logic import encode_selected
 from verifier.smt.steady import steady
 from verifier.stimulus import (class_tracks, mate_track, scenario_inputs, sensor_inputs, situation_size, situation_text,
                                situation_tracks)
+from verifier.notation import output_vector_of
 
 
 @dataclass(frozen=True, slots=True)
@@ -599,7 +600,7 @@ def _table_contradicts_actions(vehicle: m.Vehicle, cells: Mapping[tuple[str, str
         values = {o: cells[(scenario.id, o)][0] >= vehicle.circuit.readout for o in outputs}
         selected = select(vehicle.actuation, values)
         if selected != (case,):
-            vector = "".join("1" if values[o] else "0" for o in outputs)
+            vector = output_vector_of(values, outputs)
             got = " and ".join(str(c.action) for c in selected) or "nothing"
             reason = (f"require perception cannot hold: {scenario.id}'s published outputs {vector} make the logic "
                       f"select {got}, not {case.action}")

@@ -47,6 +47,7 @@ from verifier.sim.mate import MatePath
 from verifier.sim.run import Controller, FleeWitness, Trajectory, simulate_closed_loop
 from verifier.sim.vehicle import Body
 from verifier.stimulus import Position, classify_track
+from verifier.notation import output_vector, track_text
 
 __all__ = ["PERCEPTION", "Context", "Outcome", "check", "classify", "properties_of", "requirements_of"]
 
@@ -129,8 +130,8 @@ def _perception(context: Context, trajectory: Trajectory) -> Outcome:
         checked += 1
         expected = context.intended[motion]
         if tick.action != expected:
-            track = " ".join(f"{s}{p}" if s else "-" for s, p in tick.track)
-            outputs = "".join("1" if o else "0" for o in tick.outputs)
+            track = track_text(tick.track)
+            outputs = output_vector(tick.outputs)
             return Outcome("perception", True, True, 0.0,
                            f"window at t = {tick.time:g} s is clearly {motion.horizontal.value} {motion.depth.value} "
                            f"(track {track}) but the logic gives {tick.action} (outputs {outputs}, candidates "

@@ -18,6 +18,7 @@ from verifier.results import EVIDENCE_TEXT, KIND_ORDER, CheckReport, Status
 from verifier.semantics import CompiledCircuit, Run, compile_circuit, output_values, simulate
 from verifier.stimulus import Position, mate_track, scenario_inputs
 from verifier.trace import partition_members
+from verifier.notation import output_vector
 
 LIMITS: dict[str, int] = {
     # Reachability enumerates every input the stimulus model allows: (1 + sectors * max_intensity) ** window
@@ -173,7 +174,7 @@ def scenario_runs(vehicle: m.Vehicle, compiled: CompiledCircuit | None) -> dict[
 
 
 def state_of(vehicle: m.Vehicle, run: Run) -> str:
-    return "".join("1" if v else "0" for v in output_values(vehicle.circuit, run))
+    return output_vector(output_values(vehicle.circuit, run))
 
 
 def track_text(track: Sequence[Position]) -> str:

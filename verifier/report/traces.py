@@ -14,6 +14,8 @@ bytes.
 
 from __future__ import annotations
 
+from verifier.notation import output_vector
+
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -134,7 +136,7 @@ def sarif_code_flow(counterexample: Mapping[str, Any], location: Mapping[str, An
         flow.append({"location": {**location, "message": {
             "text": f"step {step['t']}: mate {_mate(step)}; inputs {inputs or 'all 0'}; spiking {spikes}"}},
             "state": {"step": {"text": str(step["t"])}}})
-    outputs = "".join("1" if v else "0" for v in counterexample.get("outputs", {}).values())
+    outputs = output_vector(counterexample.get("outputs", {}).values())
     selected = ", ".join(counterexample.get("selected", [])) or "nothing"
     return {"message": {"text": f"the window step by step; outputs {outputs}, selected {selected}"},
             "threadFlows": [{"locations": flow}]}

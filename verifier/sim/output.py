@@ -20,6 +20,7 @@ from verifier.files import write_atomically
 from verifier.sim.contracts import Sample
 from verifier.sim.mate import MatePath
 from verifier.sim.run import AMBIGUOUS, NONE, Trajectory
+from verifier.notation import output_vector, track_text
 
 __all__ = ["CSV_COLUMNS", "SAMPLE_COLUMNS", "csv_text", "metrics_text", "plotted_paths",
            "samples_text", "vcd_text", "write_all", "write_figures"]
@@ -46,14 +47,14 @@ def _deg(radians: float) -> str:
 
 
 def _track(track: tuple[tuple[str | None, int], ...]) -> str:
-    return " ".join(f"{sector}{level}" if sector is not None else "-" for sector, level in track)
+    return track_text(track)
 
 
 def csv_text(trajectory: Trajectory) -> str:
     """One row per control tick (columns :data:`CSV_COLUMNS`); speeds are those during the tick."""
     lines = [",".join(CSV_COLUMNS)]
     for n, tick in enumerate(trajectory.ticks):
-        outputs = "".join("1" if value else "0" for value in tick.outputs)
+        outputs = output_vector(tick.outputs)
         lines.append(",".join((
             str(n), _f(tick.time), _f(tick.pose[0]), _f(tick.pose[1]), _deg(tick.pose[2]),
             _f(tick.mate[0]), _f(tick.mate[1]), _deg(tick.mate[2]), tick.phase or "",

@@ -1,0 +1,28 @@
+"""One notation for what every output shows: an output vector, and a window of mate positions.
+
+* :func:`output_vector`: the output neurons' truth values in the circuit's declared order, ``1001``.
+* :func:`track_text`: a window as the DSL writes a situation step by step -- ``_`` out of view, else
+  the sector and the proximity level, ``R3 C2 L1 _`` -- so a window printed anywhere can be pasted
+  into a ``situation`` line.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+
+__all__ = ["output_vector", "output_vector_of", "track_text"]
+
+
+def output_vector(values: Iterable[bool]) -> str:
+    """``1`` or ``0`` per output, in the order given."""
+    return "".join("1" if value else "0" for value in values)
+
+
+def output_vector_of(values: Mapping[str, bool], outputs: Sequence[str]) -> str:
+    """:func:`output_vector` of the named outputs, in the order of ``outputs``."""
+    return output_vector(values[name] for name in outputs)
+
+
+def track_text(track: Iterable[tuple[str | None, int]]) -> str:
+    """The window in situation notation: ``_`` out of view, else sector and level (``C3``)."""
+    return " ".join("_" if sector is None else f"{sector}{level}" for sector, level in track)
