@@ -50,8 +50,12 @@ note closed_loop "The contracts below (escape-faster, follow-slower, no-collisio
   (L-,R-) on it, and then no design follows the retreat -- with the four actions, or with a fifth that
   keeps the wheel speeds.  tests/test_closed_loop_limits.py proves this by exhaustive search over
   every window -> action map, and shows that reading the window across ticks (body key
-  window_steps = ticks) makes the three motions satisfiable together.  A circuit for that reading is
-  the open next step."
+  window_steps = ticks) makes the three motions satisfiable together.  A search for a window policy
+  under that reading met the contracts on the figure motions but failed about half of the fuzzed
+  retreats, while a reference controller that knows the mate's true position and velocity (same
+  body, latency and four actions) met nearly all: what is missing is finer perception (proximity
+  bins of 0.5-1 m tell an approach from a retreat only when the mate crosses one), not actions or
+  a body.  That is the open next step."
 note repair_sigma "Published: the printed cumulative potential of RLA (6) and LRA (6) is not the
   sum of their printed cells (12 and 10).  The repaired table states the sums; no other cell of
   a neuron 1-7 changes."
