@@ -15,6 +15,7 @@ import json
 import math
 import os
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -120,14 +121,37 @@ class _Progress:
 
 
 def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
-    from verifier.commands.common import UsageError
-    from verifier.files import replaced_directory, write_atomically
-    from verifier.fuzz.properties import Context, properties_of, requirements_of
-    from verifier.fuzz.runner import WEAKLY_TESTED, run_property
+    """Run ``bvverify fuzz``: validate, fuzz every chosen property, save the shrunk failures, report."""
+    from verifier.fuzz.properties import Context
+    from verifier.fuzz.runner import run_property
     from verifier.fuzz.strategies import DEFAULT_MAX_SEGMENT_SECONDS, DEFAULT_MAX_TURN_RATE, DEFAULT_SPEED_FACTOR, limits_for
-    from verifier.loader import load_spec, models_root
+    from verifier.loader import load_spec
     from verifier.sim.behaviour import default_body_path
     from verifier.sim.vehicle import load_body
+
+    _validate_numbers(args)
+    vehicle = load_spec(args.spec)
+    database = _database(args)
+    body = load_body(Path(args.vehicle) if args.vehicle else default_body_path(vehicle))
+    limits = limits_for(body, args.mate_speed_factor or DEFAULT_SPEED_FACTOR, args.max_turn_rate or DEFAULT_MAX_TURN_RATE,
+                        args.max_segment_seconds or DEFAULT_MAX_SEGMENT_SECONDS)
+    names = _chosen_properties(args, vehicle)
+    context = Context(vehicle, body, scenarios=frozenset(args.scenario) if args.scenario else None)
+    progress = _Progress(sys.stderr) if sys.stderr.isatty() and not args.json else None
+    results = [run_property(name, context, limits, args.examples, args.seed, database, progress) for name in names]
+    if progress is not None:
+        progress.close()
+    saved = _save_failures(args, results)
+    failed = any(r.failure is not None for r in results)
+    if args.json:
+        out.write(json.dumps(_json_document(args, vehicle, limits, results, saved), indent=2, sort_keys=True) + "\n")
+    else:
+        out.write(_text_summary(args, vehicle, limits, results, saved))
+    return 1 if failed else 0
+
+
+def _validate_numbers(args: argparse.Namespace) -> None:
+    from verifier.commands.common import UsageError
 
     if args.examples < 1:
         raise UsageError("bvverify fuzz: error: --examples must be at least 1")
@@ -138,99 +162,121 @@ def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
         _positive(value, flag)
     if args.max_segment_seconds is not None and args.max_segment_seconds < 0.5:
         raise UsageError("bvverify fuzz: error: --max-segment-seconds must be at least 0.5")
-    vehicle = load_spec(args.spec)
-    database: Path | None = None
-    if args.database is not None:
-        database = (Path(args.database) if args.database else default_database()).resolve()
-        spec_dir = Path(args.spec).resolve().parent
-        root = models_root(Path(args.spec).resolve())
-        trees = [spec_dir] + ([root.parent] if root is not None else [])
-        for tree in trees:
-            if database == tree or tree in database.parents:
-                raise UsageError(f"bvverify fuzz: error: the example database {database} is inside the spec's tree "
-                                 f"{tree}; give a directory outside it (default {default_database()})")
-    body = load_body(Path(args.vehicle) if args.vehicle else default_body_path(vehicle))
-    limits = limits_for(body, args.mate_speed_factor or DEFAULT_SPEED_FACTOR, args.max_turn_rate or DEFAULT_MAX_TURN_RATE,
-                        args.max_segment_seconds or DEFAULT_MAX_SEGMENT_SECONDS)
+
+
+def _database(args: argparse.Namespace) -> Path | None:
+    """The example database asked for, refused when it lies inside the spec's tree."""
+    from verifier.commands.common import UsageError
+    from verifier.loader import models_root
+
+    if args.database is None:
+        return None
+    database = (Path(args.database) if args.database else default_database()).resolve()
+    spec_dir = Path(args.spec).resolve().parent
+    root = models_root(Path(args.spec).resolve())
+    for tree in [spec_dir] + ([root.parent] if root is not None else []):
+        if database == tree or tree in database.parents:
+            raise UsageError(f"bvverify fuzz: error: the example database {database} is inside the spec's tree "
+                             f"{tree}; give a directory outside it (default {default_database()})")
+    return database
+
+
+def _chosen_properties(args: argparse.Namespace, vehicle: Any) -> list[str]:
+    """The properties to fuzz, in the spec's order; unknown names or scenarios are usage errors."""
+    from verifier.commands.common import UsageError
+    from verifier.fuzz.properties import properties_of
+
     if args.scenario:
         unknown = sorted(set(args.scenario) - {s.id for s in vehicle.scenarios})
         if unknown:
             raise UsageError(f"bvverify fuzz: error: {args.spec} has no scenario {', '.join(unknown)}")
-    context = Context(vehicle, body, scenarios=frozenset(args.scenario) if args.scenario else None)
     known = properties_of(vehicle)
-    if args.property:
-        unknown = sorted(set(args.property) - set(known))
-        if unknown:
-            raise UsageError(f"bvverify fuzz: error: no property {', '.join(unknown)} in {args.spec}; "
-                             f"its properties: {', '.join(known)}")
-    names = [p for p in known if p in args.property] if args.property else list(known)
-    progress = _Progress(sys.stderr) if sys.stderr.isatty() and not args.json else None
-    results = [run_property(name, context, limits, args.examples, args.seed, database, progress) for name in names]
-    if progress is not None:
-        progress.close()
+    if not args.property:
+        return list(known)
+    unknown = sorted(set(args.property) - set(known))
+    if unknown:
+        raise UsageError(f"bvverify fuzz: error: no property {', '.join(unknown)} in {args.spec}; "
+                         f"its properties: {', '.join(known)}")
+    return [p for p in known if p in args.property]
+
+
+def _save_failures(args: argparse.Namespace, results: Sequence[Any]) -> dict[str, str]:
+    """Every shrunk failing motion as ``DIR/<property>-seed<S>.mate`` (all or none: the directory is swapped in)."""
+    from verifier.files import replaced_directory, write_atomically
 
     saved: dict[str, str] = {}
-    if any(result.failure is not None for result in results):
-        # every saved motion or none, into DIR (whose other files stay): verifier.files.replaced_directory
-        with replaced_directory(Path(args.save)) as staging:
-            for result in results:
-                if result.failure is None:
-                    continue
-                text, outcome = result.failure
-                path = Path(args.save) / f"{result.property}-seed{args.seed}.mate"
-                header = replay_header(args.spec, result.property, args.seed, outcome.message)
-                write_atomically(staging / path.name, header.replace("THIS_FILE", str(path)) + text)
-                saved[result.property] = str(path)
+    if not any(result.failure is not None for result in results):
+        return saved
+    with replaced_directory(Path(args.save)) as staging:  # DIR's other files stay
+        for result in results:
+            if result.failure is None:
+                continue
+            text, outcome = result.failure
+            path = Path(args.save) / f"{result.property}-seed{args.seed}.mate"
+            header = replay_header(args.spec, result.property, args.seed, outcome.message)
+            write_atomically(staging / path.name, header.replace("THIS_FILE", str(path)) + text)
+            saved[result.property] = str(path)
+    return saved
+
+
+def _json_document(args: argparse.Namespace, vehicle: Any, limits: Any, results: Sequence[Any],
+                   saved: dict[str, str]) -> dict[str, Any]:
+    """``fuzz --json``: no wall-clock figures, so the same seed gives the same document."""
+    from verifier.fuzz.properties import requirements_of
 
     failed = any(r.failure is not None for r in results)
     limits_json = {"mate_max_speed": limits.max_speed, "mate_min_speed": limits.min_speed,
                    "max_turn_rate_deg_s": limits.max_turn_rate, "max_segment_seconds": limits.max_segment_seconds,
                    "start_distance": [limits.min_start_distance, limits.max_start_distance], "tail_s": limits.tail}
-    if args.json:
-        document = {
-            "spec": args.spec, "vehicle": vehicle.name, "seed": args.seed, "examples_per_property": args.examples,
-            "limits": limits_json, "exit_code": 1 if failed else 0,
-            "properties": [{
-                "property": r.property, "requirements": list(requirements_of(vehicle, r.property)),
-                "status": "failed" if r.failure else "passed", "examples": r.examples, "exercised": r.exercised,
-                "passed": r.passed, "failed": 1 if r.failure else 0, "beyond_body": r.beyond_body,
-                "inside_assumption": r.examples if r.property != "perception" else None,
-                "weakly_tested": r.weakly_tested(),
-                "first_failure_example": r.first_failure_example, "shrink_calls": r.shrink_calls,
-                "closest": None if r.closest is None else {"figure": r.closest[0], "motion": r.closest[1],
-                                                          **_outcome_json(r.closest[2])},
-                "failure": None if r.failure is None else {"motion": r.failure[0], "saved": saved[r.property],
-                                                          **_outcome_json(r.failure[1])},
-            } for r in results],
-        }
-        out.write(json.dumps(document, indent=2, sort_keys=True) + "\n")
-        return 1 if failed else 0
+    return {
+        "spec": args.spec, "vehicle": vehicle.name, "seed": args.seed, "examples_per_property": args.examples,
+        "limits": limits_json, "exit_code": 1 if failed else 0,
+        "properties": [{
+            "property": r.property, "requirements": list(requirements_of(vehicle, r.property)),
+            "status": "failed" if r.failure else "passed", "examples": r.examples, "exercised": r.exercised,
+            "passed": r.passed, "failed": 1 if r.failure else 0, "beyond_body": r.beyond_body,
+            "inside_assumption": r.examples if r.property != "perception" else None,
+            "weakly_tested": r.weakly_tested(),
+            "first_failure_example": r.first_failure_example, "shrink_calls": r.shrink_calls,
+            "closest": None if r.closest is None else {"figure": r.closest[0], "motion": r.closest[1],
+                                                      **_outcome_json(r.closest[2])},
+            "failure": None if r.failure is None else {"motion": r.failure[0], "saved": saved[r.property],
+                                                      **_outcome_json(r.failure[1])},
+        } for r in results],
+    }
+
+
+def _text_summary(args: argparse.Namespace, vehicle: Any, limits: Any, results: Sequence[Any],
+                  saved: dict[str, str]) -> str:
+    """The terminal summary: one row per property, then each failure (shrunk and saved) or closest call."""
+    from verifier.fuzz.properties import requirements_of
+    from verifier.fuzz.runner import WEAKLY_TESTED
 
     total = sum(r.examples + r.shrink_calls for r in results)
     seconds = sum(r.seconds for r in results)
-    out.write(f"fuzzed {vehicle.name} ({args.spec}) with seed {args.seed}: {sum(r.examples for r in results)} examples "
-              f"(+{sum(r.shrink_calls for r in results)} shrink calls) in {seconds:.1f} s, "
-              f"{total / seconds if seconds else 0:.0f} calls/s (examples + shrink calls)\n")
-    out.write(f"  limits: mate speed {limits.min_speed:g}..{limits.max_speed:g} m/s, turn rate <= {limits.max_turn_rate:g} "
-              f"deg/s, segments <= {limits.max_segment_seconds:g} s; contract motions are drawn inside each "
-              f"contract's assumptions\n")
-    out.write(f"  {'':<7} {'property':<14} {'examples':>8} {'exercised':>9} {'passed':>6} {'failed':>6} {'beyond body':>11}\n")
+    lines = [f"fuzzed {vehicle.name} ({args.spec}) with seed {args.seed}: {sum(r.examples for r in results)} examples "
+             f"(+{sum(r.shrink_calls for r in results)} shrink calls) in {seconds:.1f} s, "
+             f"{total / seconds if seconds else 0:.0f} calls/s (examples + shrink calls)",
+             f"  limits: mate speed {limits.min_speed:g}..{limits.max_speed:g} m/s, turn rate <= {limits.max_turn_rate:g} "
+             f"deg/s, segments <= {limits.max_segment_seconds:g} s; contract motions are drawn inside each "
+             f"contract's assumptions",
+             f"  {'':<7} {'property':<14} {'examples':>8} {'exercised':>9} {'passed':>6} {'failed':>6} {'beyond body':>11}"]
     for r in results:
         status = "FAILED" if r.failure else "weak" if r.weakly_tested() else "passed"
-        out.write(f"  {status:<7} {r.property:<14} {r.examples:>8} {r.exercised:>9} {r.passed:>6} "
-                  f"{1 if r.failure else 0:>6} {r.beyond_body:>11}  (requirements "
-                  f"{', '.join(requirements_of(vehicle, r.property))})\n")
+        lines.append(f"  {status:<7} {r.property:<14} {r.examples:>8} {r.exercised:>9} {r.passed:>6} "
+                     f"{1 if r.failure else 0:>6} {r.beyond_body:>11}  (requirements "
+                     f"{', '.join(requirements_of(vehicle, r.property))})")
         if r.failure:
-            out.write(f"      first failure at example {r.first_failure_example}\n")
+            lines.append(f"      first failure at example {r.first_failure_example}")
         if r.weakly_tested():
-            out.write(f"      weakly tested: exercised by {r.exercised} of {r.examples} examples "
-                      f"(fewer than {WEAKLY_TESTED:.0%})\n")
+            lines.append(f"      weakly tested: exercised by {r.exercised} of {r.examples} examples "
+                         f"(fewer than {WEAKLY_TESTED:.0%})")
         if r.failure:
             text, outcome = r.failure
-            out.write(f"      shrunk: {outcome.message}\n      saved {saved[r.property]}\n")
-            out.write("".join(f"        {line}\n" for line in text.splitlines() if not line.startswith("#")))
+            lines += [f"      shrunk: {outcome.message}", f"      saved {saved[r.property]}"]
+            lines += [f"        {line}" for line in text.splitlines() if not line.startswith("#")]
         elif r.closest is not None:
             figure, text, outcome = r.closest
-            out.write(f"      closest call (figure {figure:.4g}): {outcome.message}\n")
-            out.write("".join(f"        {line}\n" for line in text.splitlines() if not line.startswith("#")))
-    return 1 if failed else 0
+            lines.append(f"      closest call (figure {figure:.4g}): {outcome.message}")
+            lines += [f"        {line}" for line in text.splitlines() if not line.startswith("#")]
+    return "\n".join(lines) + "\n"
