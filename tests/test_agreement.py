@@ -346,3 +346,42 @@ def test_one_step_domain_is_exactly_the_readings_of_one_position(
         domain.add(point)
         solver.add(z3.Or([term != value for term, value in zip(terms, point)]))
     assert domain == readings
+
+
+# Synthesis' own encoding (verifier.synth._Problem) is a third execution of the semantics: pinned to a
+# random circuit's numbers it must give the interpreter's final potentials. ---------------------------
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(circuits_and_inputs())
+def test_synthesis_encoding_agrees_with_the_interpreter(case: tuple[Circuit, dict[str, list[int]], int]) -> None:
+    import types
+
+    import z3
+
+    from verifier.model import SynthTemplate
+    from verifier.synth import Candidate, _Problem
+
+    circuit, raw_inputs, window = case
+    pairs = [(s.source, s.target) for s in circuit.synapses]
+    assume(len(pairs) == len(set(pairs)))  # the template has one weight per (source, target)
+    inputs = {s.id: tuple((raw_inputs.get(s.id, []) + [0] * window)[:window]) for s in circuit.sensors}
+    cands = tuple(Candidate(s.source, s.target, s.delay, s.delay) for s in circuit.synapses)
+    top = max([1, *(abs(s.weight) for s in circuit.synapses), *(n.threshold or 1 for n in circuit.neurons)])
+    template = SynthTemplate((1, top), (1, top), (0, max([0, *(s.delay for s in circuit.synapses)])), (), None)
+    holder = types.SimpleNamespace(circuit=circuit)  # _Problem reads the sensors from vehicle.circuit
+    ctx = z3.Context()
+    neurons = [n.id for n in circuit.neurons]
+    problem = _Problem(holder, template, neurons, cands, {}, {"run": inputs}, window, ctx)  # type: ignore[arg-type]
+    solver = z3.Solver(ctx=ctx)
+    solver.add(*problem.domain)
+    for n in circuit.neurons:
+        solver.add(problem.threshold[n.id] == problem.const(n.threshold or 1))
+    for s in circuit.synapses:
+        solver.add(problem.weight[(s.source, s.target)] == problem.const(s.weight))
+        solver.add(problem.delay[(s.source, s.target)] == problem.const(s.delay))
+    assert solver.check() == z3.sat
+    model = solver.model()
+    run = simulate(circuit, {k: list(v) for k, v in inputs.items()}, window)
+    for n in neurons:
+        assert model.eval(problem.final[("run", n)], model_completion=True).as_signed_long() == run.final[n], n
