@@ -18,10 +18,11 @@ PACKAGE = Path(__file__).resolve().parent.parent / "verifier"
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("verifier", "verifier.limits", "verifier.model", "verifier.text"),
     ("verifier.errors",),
-    ("verifier.files", "verifier.parser", "verifier.stimulus", "verifier.logic", "verifier.semantics"),
+    ("verifier.files", "verifier.parser", "verifier.stimulus", "verifier.logic", "verifier.semantics",
+     "verifier.activity"),
     ("verifier.resolve", "verifier.loader", "verifier.results", "verifier.explain", "verifier.enumerate",
      "verifier.smt.*"),
-    ("verifier.checks", "verifier.trace", "verifier.synth", "verifier.enumerate_checks", "verifier.engines",
+    ("verifier.checks", "verifier.bounds", "verifier.trace", "verifier.synth", "verifier.enumerate_checks", "verifier.engines",
      "verifier.confirm", "verifier.sim", "verifier.sim.vehicle", "verifier.sim.mate", "verifier.sim.perception",
      "verifier.sim.run"),
     ("verifier.sim.contracts", "verifier.sim.behaviour", "verifier.sim.output"),

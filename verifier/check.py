@@ -29,6 +29,10 @@ def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str
 
         options = checks.SolverOptions(timeout_s=timeout_s)
         obligations.extend(checks.check_circuit(vehicle, options, kinds))  # only the kinds asked for run
+    if vehicle.bounds is not None and vehicle.stimulus is not None and (kinds is None or "bound" in kinds):
+        from verifier.bounds import check_bounds
+
+        obligations.extend(check_bounds(vehicle, timeout_s))
     warnings: list[Diagnostic] = []
     if vehicle.simulations and (kinds is None or "behaviour" in kinds):
         from pathlib import Path

@@ -54,6 +54,11 @@ NEURON_STEPS = 100_000
 """The unrolled transition system: window × neurons."""
 SYNAPSE_STEPS = 1_000_000
 """The unrolled transition system: window × synapses."""
+BOUND_STEPS = 256
+"""Steps of the run an activity bound (``bounds { steps N }``) is owed on; the unrolling over them
+must also stay within :data:`NEURON_STEPS` and :data:`SYNAPSE_STEPS`."""
+BOUND_LIMIT = 1_000_000
+"""The largest limit an activity bound may declare."""
 
 # Simulation (.vehicle, .mate, sim) -----------------------------------------------------------
 MATE_SEGMENTS = 10_000
@@ -113,6 +118,8 @@ TABLE: tuple[Row, ...] = (
     Row("windows of a situation (synth)", f"{SITUATION_WINDOWS:,}", "windows"),
     Row("window × neurons", f"{NEURON_STEPS:,}", "neuron-steps"),
     Row("window × synapses", f"{SYNAPSE_STEPS:,}", "synapse-steps"),
+    Row("steps of an activity-bound run (bounds)", f"1..{BOUND_STEPS}", "steps"),
+    Row("limit of an activity bound", f"0..{BOUND_LIMIT:,}", "(spikes, potential)"),
     Row("statements of a mate script", f"{MATE_SEGMENTS:,}", "statements"),
     Row("duration of a mate script", f"{MATE_DURATION_S:,.0f}", "s"),
     Row("positions, distances, radii, body lengths", f"±{LENGTH_M:,.0f}", "m (finite)"),

@@ -375,6 +375,36 @@ class SynthTemplate:
     ``situations``: every window of every situation yields the situation's action)."""
 
 
+class Quantity(enum.Enum):
+    """What an activity bound limits (spec/SEMANTICS.md, *Activity bounds*), over a run of ``steps`` steps."""
+
+    SPIKES_PER_STEP = "spikes-per-step"
+    """The number of neurons spiking at one step."""
+    RATE = "rate"
+    """The number of spikes one neuron fires over the run."""
+    POTENTIAL = "potential"
+    """The total potential at one step: the sum over all neurons of ``u_i(t)``, before the spike test."""
+
+
+@dataclass(frozen=True, slots=True)
+class Bound:
+    """One declared activity bound: ``quantity <= limit`` over every run of the bounds' ``steps``."""
+
+    quantity: Quantity
+    limit: int
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True, slots=True)
+class Bounds:
+    """The ``bounds`` block: the limits (each an obligation ``bound/QUANTITY``) and the run length."""
+
+    limits: tuple[Bound, ...]
+    steps: int
+    """Steps of the run the limits are owed on, from rest, never reset (a multiple of the window by default)."""
+    span: Span | None = _span()
+
+
 @dataclass(frozen=True, slots=True)
 class Vehicle:
     """A whole, resolved spec: the four phases and the links between them."""
@@ -397,6 +427,8 @@ class Vehicle:
     """Windows beyond Table 1 with a demanded action (``situation`` in the behaviour block)."""
     contracts: tuple[Contract, ...] = ()
     """Closed-loop claims checked on the ``simulations`` (``contract`` in the behaviour block)."""
+    bounds: Bounds | None = None
+    """Declared activity bounds (the ``bounds`` block), or None."""
     span: Span | None = _span()
 
     def neuron(self, name: str) -> Neuron:

@@ -255,9 +255,27 @@ class RequireDecl:
     span: Span | None = field(default=None, compare=False)
 
 
+@dataclass(frozen=True, slots=True)
+class BoundLimitDecl:
+    """``QUANTITY CMP N`` as written (the quantity and the comparison are checked in :mod:`verifier.resolve`)."""
+
+    quantity: Named
+    op: Named
+    limit: int
+    limit_span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class BoundsDecl:
+    limits: tuple[BoundLimitDecl, ...]
+    steps: tuple[tuple[int, Span | None], ...]
+    """Each ``steps N`` line (more than one is an error)."""
+    span: Span | None = field(default=None, compare=False)
+
+
 Declaration = (
     VehicleDecl | m.Note | ImportDecl | BehaviourDecl | PartitionsDecl | CircuitDecl
-    | ActuationDecl | TableDecl | StimulusDecl | SynthDecl
+    | ActuationDecl | TableDecl | StimulusDecl | SynthDecl | BoundsDecl
 )
 
 
@@ -672,6 +690,19 @@ class _Builder(Transformer[Any, Any]):
             self._span_of(meta),
             tuple(c for c in children if isinstance(c, RequireDecl)),
         )
+
+    # activity bounds
+    def bound_limit(self, children: list[Token]) -> BoundLimitDecl:
+        quantity, op, limit = children
+        return BoundLimitDecl(self._named(quantity), self._named(op), self._int(limit), self._tok(limit))
+
+    def bound_steps(self, children: list[Token]) -> tuple[int, Span]:
+        return (self._int(children[0]), self._tok(children[0]))
+
+    @v_args(meta=True)
+    def bounds(self, meta: Meta, children: list[Any]) -> BoundsDecl:
+        return BoundsDecl(tuple(c for c in children if isinstance(c, BoundLimitDecl)),
+                          tuple(c for c in children if isinstance(c, tuple)), self._span_of(meta))
 
     def start(self, children: list[Declaration]) -> tuple[Declaration, ...]:
         return tuple(children)

@@ -32,6 +32,8 @@ class Limits:
     class_windows: int = bounds.CLASS_WINDOWS
     neuron_steps: int = bounds.NEURON_STEPS
     synapse_steps: int = bounds.SYNAPSE_STEPS
+    bound_steps: int = bounds.BOUND_STEPS
+    bound_limit: int = bounds.BOUND_LIMIT
 
 
 LIMITS = Limits()
@@ -218,6 +220,14 @@ def resolve(files: Sequence[p.ParsedFile], limits: Limits = LIMITS, require_thre
                 out.error(req.span, "require situations, but the behaviour block declares no situation",
                           "add e.g.: situation frontal { window C C C C  action (L-,R-)  exercises RETREAT }")
 
+    # Activity bounds --------------------------------------------------------------
+    bounds_blocks = [d for d in main.declarations if isinstance(d, p.BoundsDecl)]
+    activity = None
+    for extra in bounds_blocks[1:]:
+        out.error(extra.span, "more than one bounds block", f"the first is at {bounds_blocks[0].span}")
+    if bounds_blocks:
+        activity = _resolve_bounds(bounds_blocks[0], stimulus, circuit, out, limits)
+
     if out.diagnostics:
         raise SpecError(out.diagnostics, sources)
     return m.Vehicle(
@@ -236,8 +246,59 @@ def resolve(files: Sequence[p.ParsedFile], limits: Limits = LIMITS, require_thre
         simulations=tuple(simulations),
         situations=situations,
         contracts=contracts,
+        bounds=activity,
         span=vehicles[0].span if vehicles else None,
     )
+
+
+BOUND_QUANTITIES = tuple(q.value for q in m.Quantity)
+BOUND_WINDOWS = 2
+"""``steps`` when a bounds block gives none: two windows, the shortest run in which what the first
+window leaves behind (residual potentials, spikes in flight, recurrent activity) meets new input."""
+
+
+def _resolve_bounds(d: p.BoundsDecl, stimulus: m.Stimulus | None, circuit: m.Circuit, out: _Collector,
+                    limits: Limits) -> m.Bounds:
+    """The ``bounds`` block: known quantities, each once, as ``<=`` limits; the run length in range."""
+    if stimulus is None:
+        out.error(d.span, "activity bounds need a stimulus model: they are owed over every input it allows",
+                  'import one, e.g.: import "models/stimulus/crossing.bvm"')
+    window = stimulus.window if stimulus is not None else 1
+    for _, span in d.steps[1:]:
+        out.error(span, "the bounds block gives its steps twice", f"the first is at {d.steps[0][1]}")
+    steps, steps_span = d.steps[0] if d.steps else (BOUND_WINDOWS * window, d.span)
+    if not 1 <= steps <= limits.bound_steps:
+        out.error(steps_span, f"steps {steps} is out of range 1..{limits.bound_steps}")
+    else:
+        for count, what, limit in ((len(circuit.neurons), "neurons", limits.neuron_steps),
+                                   (len(circuit.synapses), "synapses", limits.synapse_steps)):
+            if steps * count > limit:
+                out.error(steps_span, f"a run of {steps} steps over {count} {what} unrolls to {steps * count} "
+                          f"{what[:-1]}-steps, more than the limit of {limit}", "declare fewer steps")
+    if not d.limits:
+        out.error(d.span, "the bounds block declares no limit",
+                  f"add e.g.: spikes-per-step <= 4  (quantities: {', '.join(BOUND_QUANTITIES)})")
+    seen: dict[str, Span | None] = {}
+    declared: list[m.Bound] = []
+    for item in d.limits:
+        name = item.quantity.name
+        if name not in BOUND_QUANTITIES:
+            out.error(item.quantity.span, f"{name!r} is not a quantity a bound can limit",
+                      *_suggest(name, BOUND_QUANTITIES))
+            continue
+        if item.op.name != "<=":
+            out.error(item.op.span, f"a bound is an upper limit: write {name} <= N, not {name} {item.op.name} N")
+            continue
+        if name in seen:
+            out.error(item.quantity.span, f"the bound on {name} is given twice", f"first given at {seen[name]}")
+            continue
+        seen[name] = item.quantity.span
+        if not 0 <= item.limit <= limits.bound_limit:
+            out.error(item.limit_span, f"limit {item.limit} is out of range 0..{limits.bound_limit}")
+        declared.append(m.Bound(m.Quantity(name), item.limit, item.quantity.span))
+    order = {q: k for k, q in enumerate(m.Quantity)}
+    declared.sort(key=lambda b: order[b.quantity])
+    return m.Bounds(tuple(declared), steps, d.span)
 
 
 CONTRACT_EPISODES = ("approach", "retreat", "run")

@@ -91,6 +91,7 @@ class Kind(enum.StrEnum):
     DETERMINISM = "determinism"
     REALIZABILITY = "realizability"
     COVERAGE = "coverage"
+    BOUND = "bound"
     BEHAVIOUR = "behaviour"
 
     @property
@@ -119,10 +120,14 @@ _KIND_TEXT = {
     Kind.REALIZABILITY: ("Realizability", "Scenarios needing different actions give different outputs, and every "
                          "intended action is reachable."),
     Kind.COVERAGE: ("Coverage", "Every guarded case of the logic is selected by some scenario."),
+    Kind.BOUND: ("Activity bounds", "No run of the declared length, on any input the stimulus model allows, exceeds "
+                 "a declared limit on spikes per step, spikes per neuron or total potential (epileptic activity)."),
     Kind.BEHAVIOUR: ("Behaviour", "The vehicle's simulated behaviour meets its requirement."),
 }
 KIND_ORDER = tuple(k.value for k in Kind)
-SOLVER_KINDS = frozenset(k.value for k in Kind if k.solver)
+SOLVER_KINDS = frozenset(k.value for k in Kind if k.solver and k is not Kind.BOUND)
+"""The kinds either engine decides (:mod:`verifier.engines`); ``bound`` is decided by z3 alone, over runs of
+many windows (:mod:`verifier.bounds`)."""
 
 
 @dataclass(frozen=True, slots=True)
