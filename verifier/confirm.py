@@ -99,6 +99,10 @@ def confirm_report(vehicle: m.Vehicle, report: CheckReport, engine_vehicle: m.Ve
     second = {v.id: v for v in enumerate_circuit(engine_vehicle or vehicle, wanted)} if wanted else {}
     items = []
     for o in report.obligations:
+        if o.kind == "bound":
+            items.append(Confirmation(o.id, False, "not confirmed: the enumeration engine does not decide activity "
+                                      "bounds (runs of many windows; z3 alone)", first=o.status.value))
+            continue
         if o.kind not in CONFIRMABLE:
             items.append(Confirmation(o.id, None, "not a solver verdict: nothing to confirm", first=o.status.value))
             continue

@@ -1,0 +1,25 @@
+# expect: 25:10: 'spike-per-step' is not a quantity a bound can limit
+vehicle Mini
+import "models/stimulus/crossing.bvm"
+behaviour {
+  requirement GO "go toward the mate"
+  scenario RLD { motion right_to_left distancing action (L-,R+) exercises GO }
+}
+partitions {
+  partition p realizes GO
+}
+circuit {
+  sensor bR bearing R
+  neuron A in p threshold 1
+  synapse bR -> A excitatory weight 1 delay 0
+  output A
+}
+actuation exclusive {
+  case (L-,R+) when A traces GO
+  otherwise (L+,R+) traces GO
+}
+table T {
+  columns A
+  row RLD: 1
+}
+bounds { spike-per-step <= 4  steps 8 }
