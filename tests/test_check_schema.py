@@ -49,7 +49,9 @@ def test_the_schema_names_every_obligation_kind() -> None:
 def test_both_specs_validate(spec: str, in_repo: Path) -> None:
     code, document = check_json(spec)  # validates
     assert code == document["exit_code"] and document["obligations"]
-    assert {o["kind"] for o in document["obligations"]} == set(KIND_ORDER) - ({"situation"} if "repaired" not in spec else set())
+    # neither committed spec declares activity bounds (tests/specs/bounds/ has specs that do)
+    absent = {"bound"} | ({"situation"} if "repaired" not in spec else set())
+    assert {o["kind"] for o in document["obligations"]} == set(KIND_ORDER) - absent
 
 
 def test_the_schema_rejects_what_the_contract_forbids(in_repo: Path) -> None:
