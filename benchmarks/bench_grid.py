@@ -20,9 +20,10 @@ Printed: median wall and CPU seconds (CPU of the child process) of the runs, x f
 code and obligation counts.  A run past --limit seconds is killed and marked ``timeout``; a command
 that timed out at a cell is not run at the cells that are larger in N or W (same S), marked
 ``skipped``.  A command whose first run takes more than --repeat-below seconds is not repeated (its
-run count says so).  Cells are run from the smallest N x W up; once --budget seconds have passed
-the remaining cells are marked ``not run``.  The floor is run before every cell; its median over the
-whole run is the floor.  Children get an address-space limit of --memory-gib GiB.
+run count says so).  Cells are run from the smallest N x W up, those of the smallest S (the plotted
+ones) first; once --budget seconds have passed the remaining cells are marked ``not run``.  The
+floor is run before every cell; its median over the whole run is the floor.  Children get an
+address-space limit of --memory-gib GiB.
 
 No unit test times anything; this prints figures and saves a plot (log-log, smallest S of the grid):
 per command, CPU time vs N with one line per W, and vs W with one line per N.
@@ -115,7 +116,7 @@ def cells_of(args: argparse.Namespace) -> list[Shape]:
                               seed=args.seed)
                 if not shape.problems():
                     shapes.append(shape)
-    return sorted(shapes, key=lambda c: (c.neurons * c.window, c.neurons, c.sectors))
+    return sorted(shapes, key=lambda c: (c.sectors != min(args.sectors), c.neurons * c.window, c.neurons, c.sectors))
 
 
 def command_line(name: str, spec: Path, work: Path) -> list[str]:
