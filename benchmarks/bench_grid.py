@@ -101,6 +101,12 @@ def outcome_of(command: str, code: int, out: str) -> str:
     if command.startswith("check") and out.startswith("{"):
         summary = json.loads(out)["summary"]
         return f"exit {code}: {summary['proved']}p {summary['violated']}v {summary['unknown']}u"
+    if command == "report":
+        tail = [line for line in out.split("\n") if "proved," in line]
+        if tail:
+            counts = [int(word) for word in tail[0].split(":")[-1].replace(",", " ").split() if word.isdigit()]
+            if len(counts) == 3:
+                return f"exit {code}: {counts[0]}p {counts[1]}v {counts[2]}u"
     if command == "synth":
         first = out.split("\n", 1)[0]
         return f"exit {code}: " + first.removeprefix("synthesis: ").split(" (")[0]
@@ -184,17 +190,22 @@ def print_table(results: list[Result], floors: list[float], header: str) -> None
     print(f"{'N':>5} {'W':>3} {'S':>2} {'L':>2}  {'command':<16} {'runs':>4} {'wall s':>8} {'cpu s':>8} "
           f"{'x floor':>8}   outcome")
     for r in results:
+        if r.state == "not run":
+            continue
         wall, cpu = r.wall(), r.cpu()
         figures = (f"{wall:>8.2f} {cpu:>8.2f} {cpu / floor:>8.1f}" if wall is not None and cpu is not None
                    else f"{'-':>8} {'-':>8} {'-':>8}")
         print(f"{r.neurons:>5} {r.window:>3} {r.sectors:>2} {r.levels:>2}  {r.command:<16} {len(r.cpus):>4} "
               f"{figures}   {r.outcome if r.state in ('done', 'timeout') else r.state}")
+    left = sorted({(r.neurons, r.window, r.sectors) for r in results if r.state == "not run"})
+    if left:
+        print(f"not run (past --budget): {len(left)} cells: " + ", ".join(f"N={n} W={w} S={s}" for n, w, s in left))
     print()
     commands = [c for c in COMMANDS if any(r.command == c for r in results)]
     print("CPU seconds (median; T = timeout, s = skipped after a smaller cell timed out, - = not run, "
           "u = some obligation unknown)")
     print(f"{'N':>5} {'W':>3} {'S':>2}  {'floor':>7} " + " ".join(f"{c:>16}" for c in commands))
-    cells = sorted({(r.neurons, r.window, r.sectors) for r in results})
+    cells = sorted({(r.neurons, r.window, r.sectors) for r in results if r.state != "not run"})
     for n, w, s in cells:
         line = f"{n:>5} {w:>3} {s:>2}  {floor:>7.3f} "
         for c in commands:
@@ -228,7 +239,7 @@ def _series(ax, points: list[tuple[int, Result]], colour: str, label: str, limit
 
 
 def _has_unknown(r: Result) -> bool:
-    return r.command.startswith("check") and r.outcome.endswith("u") and not r.outcome.endswith(" 0u") or (
+    return r.command != "synth" and r.outcome.endswith("u") and not r.outcome.endswith(" 0u") or (
         r.command == "synth" and "unknown" in r.outcome)
 
 
@@ -250,9 +261,10 @@ def plot(results: list[Result], floors: list[float], limit: float, path: Path) -
     for column, command in enumerate(commands):
         top, bottom = axes[0][column], axes[1][column]
         rows = [r for r in mine if r.command == command]
+        single = len(neurons) > 1 and len({r.neurons for r in rows}) == 1  # synth: small N only
         for k, w in enumerate(windows):
             points = sorted(((r.neurons, r) for r in rows if r.window == w), key=lambda p: p[0])
-            if points:
+            if points and not single:
                 _series(top, points, palette[k % len(palette)], f"W={w}", limit)
         for k, n in enumerate(neurons):
             points = sorted(((r.window, r) for r in rows if r.neurons == n), key=lambda p: p[0])
@@ -261,7 +273,13 @@ def plot(results: list[Result], floors: list[float], limit: float, path: Path) -
         title = "synth --no-minimise" if command == "synth" else command
         top.set_title(f"{title}: vs N", fontsize=11)
         bottom.set_title(f"{title}: vs W", fontsize=11)
-        for ax, ticks, name in ((top, neurons, "neurons N (log)"), (bottom, windows, "window W (log)")):
+        panels = [(top, neurons, "neurons N (log)"), (bottom, windows, "window W (log)")]
+        if single:
+            top.set_axis_off()
+            top.text(0.5, 0.5, f"{title}\nrun at N = {rows[0].neurons} only\n(see below)", ha="center",
+                     va="center", fontsize=11, transform=top.transAxes)
+            panels = panels[1:]
+        for ax, ticks, name in panels:
             ax.set_xscale("log")
             ax.set_yscale("log")
             ax.xaxis.set_major_locator(FixedLocator(ticks))
@@ -276,14 +294,22 @@ def plot(results: list[Result], floors: list[float], limit: float, path: Path) -
             ax.text(0.02, limit * 1.12, f"limit {limit:g} s (x: timeout)", transform=ax.get_yaxis_transform(),
                     fontsize=8)
             ax.grid(True, which="major", alpha=0.3)
-            if ax.get_legend_handles_labels()[0]:
-                ax.legend(fontsize=8, loc="lower right", bbox_to_anchor=(1.0, 0.1), framealpha=0.8)
+        if command == "check enumerate":
+            for ax in (top, bottom):
+                ax.text(0.98, 0.97, "ringed: gives up (unknown)\nabove 10^6 windows", transform=ax.transAxes,
+                        ha="right", va="top", fontsize=8)
+    axes[0][0].set_ylim(floor / 2, limit * 2.5)
     for row in axes:
         row[0].set_ylabel("CPU seconds, median of runs (log)")
-    axes[0][0].set_ylim(floor / 2, limit * 2.5)
-    figure.suptitle(f"bvverify on synthetic vehicles (S={sectors} sectors): CPU time vs size; "
-                    "ringed: some verdict unknown", fontsize=11)
-    figure.tight_layout()
+    figure.suptitle(f"bvverify on synthetic vehicles (S={sectors} sectors, {mine[0].levels} levels): CPU time vs size, log-log; "
+                    "ringed: some verdict unknown; x: killed at the limit", fontsize=11)
+    figure.tight_layout(rect=(0, 0, 0.91, 1))
+    for row, what in zip(axes, ("window", "neurons")):
+        best = max(row, key=lambda ax: len(ax.get_legend_handles_labels()[1]))
+        handles, labels = best.get_legend_handles_labels()
+        box = row[-1].get_position()
+        figure.legend(handles, labels, loc="center left", bbox_to_anchor=(0.915, (box.y0 + box.y1) / 2),
+                      fontsize=9, title=what, title_fontsize=9, frameon=False)
     figure.savefig(path, dpi=100)
     plt.close(figure)
 
