@@ -495,3 +495,13 @@ def test_regression_threshold_statement_after_a_neuron_without_threshold() -> No
     items = parsed.declarations[0].items  # type: ignore[union-attr]
     assert [type(i) for i in items] == [NeuronDecl, ThresholdDecl, NeuronDecl]
     assert items[0].threshold is None and items[1].value == 2 and items[2].threshold[0] == 3
+
+
+def test_a_contract_number_is_limited_by_its_significant_digits() -> None:
+    # found by the grammar fuzzer: 0000.000000000000 is 17 characters but the number 0
+    from verifier.parser import parse_text
+
+    text = 'behaviour {{ contract c {{ episode run guarantee clearance > {} exercises R }} }}'
+    parse_text(text.format("0000.000000000000"), "n.spec")
+    with pytest.raises(SpecError, match="17 significant digits"):
+        parse_text(text.format("1234567890.1234567"), "n.spec")

@@ -22,7 +22,7 @@ from verifier.model import Span
 
 MAX_SOURCE_BYTES = limits.SOURCE_BYTES
 MAX_NUMBER_DIGITS = limits.NUMBER_DIGITS
-MAX_DECIMAL_CHARS = 16  # a contract's decimal numbers, e.g. 0.3
+MAX_DECIMAL_CHARS = 16  # significant digits of a contract's decimal numbers, e.g. 0.3
 """A number with more significant digits than this is an error (every limit is far below it)."""
 MAX_GUARD_DEPTH = limits.GUARD_DEPTH
 """How deeply a guard may nest (each ``not`` and each further ``and``/``xor``/``or`` operand is one operator deep).
@@ -428,8 +428,10 @@ class _Builder(Transformer[Any, Any]):
 
     def _number(self, token: Token) -> float:
         text = str(token)
-        if len(text) > MAX_DECIMAL_CHARS:
-            raise SpecError([Diagnostic(self._tok(token), f"number of {len(text)} characters: at most "
+        whole, _, fraction = text.partition(".")
+        digits = len(whole.lstrip("0")) + len(fraction.rstrip("0"))  # significant digits: 0000.000 is 0
+        if digits > MAX_DECIMAL_CHARS:
+            raise SpecError([Diagnostic(self._tok(token), f"number with {digits} significant digits: at most "
                                         f"{MAX_DECIMAL_CHARS} are accepted")])
         return float(text)
 
