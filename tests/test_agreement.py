@@ -355,6 +355,31 @@ def test_one_step_domain_is_exactly_the_readings_of_one_position(
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(circuits_and_inputs())
 def test_synthesis_encoding_agrees_with_the_interpreter(case: tuple[Circuit, dict[str, list[int]], int]) -> None:
+    circuit = case[0]
+    pairs = [(s.source, s.target) for s in circuit.synapses]
+    assume(len(pairs) == len(set(pairs)))  # the template has one weight per (source, target)
+    _synthesis_agrees(*case)
+
+
+def test_synthesis_orders_a_step_by_its_zero_delay_links_only() -> None:
+    # found by the test above: a cycle n5 -> n1 -> n2 -> n5 whose last link has delay 3 made synthesis
+    # order the step by declaration (n1 before n5) and drop n5's same-step inhibition of n1
+    from verifier.model import Synapse, SynapseKind
+
+    def link(source: str, target: str, weight: int, delay: int) -> Synapse:
+        kind = SynapseKind.EXCITATORY if weight > 0 else SynapseKind.INHIBITORY
+        return Synapse(source, target, kind, abs(weight), delay)
+
+    circuit = Circuit(
+        sensors=(Sensor("s0", SensorKind.RANGE, None),),
+        neurons=tuple(Neuron(f"n{k}", None, 1) for k in range(6)),
+        synapses=(link("s0", "n5", 1, 0), link("n5", "n1", -4, 0), link("n1", "n2", -4, 0), link("n2", "n5", -4, 3),
+                  link("s0", "n1", 4, 0)),
+        outputs=(), readout=1)
+    _synthesis_agrees(circuit, {"s0": [0, 0, 0, 0, 0, 2]}, 6)
+
+
+def _synthesis_agrees(circuit: Circuit, raw_inputs: dict[str, list[int]], window: int) -> None:
     import types
 
     import z3
@@ -362,9 +387,6 @@ def test_synthesis_encoding_agrees_with_the_interpreter(case: tuple[Circuit, dic
     from verifier.model import SynthTemplate
     from verifier.synth import Candidate, _Problem
 
-    circuit, raw_inputs, window = case
-    pairs = [(s.source, s.target) for s in circuit.synapses]
-    assume(len(pairs) == len(set(pairs)))  # the template has one weight per (source, target)
     inputs = {s.id: tuple((raw_inputs.get(s.id, []) + [0] * window)[:window]) for s in circuit.sensors}
     cands = tuple(Candidate(s.source, s.target, s.delay, s.delay) for s in circuit.synapses)
     top = max([1, *(abs(s.weight) for s in circuit.synapses), *(n.threshold or 1 for n in circuit.neurons)])

@@ -196,6 +196,12 @@ class _Problem:
             self.domain.append(z3.Implies(w == 0, d == c.min_delay))
         self.order = _topological(self.neurons, self.cands)
         self.position = {n: i for i, n in enumerate(self.order)}
+        for c in self.cands:
+            # a same-step link against the step order would be a delay-0 cycle (an error under the
+            # semantics), so it may not be chosen: the encoding below never reads one
+            if c.source in members and c.min_delay == 0 and not self._earlier(c.source, c.target):
+                self.domain.append(z3.Implies(self.weight[(c.source, c.target)] != self.const(0),
+                                              self.delay[(c.source, c.target)] != self.const(0)))
         self.final: dict[tuple[str, str], z3.BitVecRef] = {}
         self.spikes: dict[tuple[str, str, int], z3.BoolRef] = {}
         zero = self.const(0)
@@ -258,10 +264,13 @@ class _Problem:
 
 
 def _topological(neurons: Sequence[str], cands: Sequence[Candidate]) -> tuple[str, ...]:
-    """A topological order of ``neurons`` under the candidate links among them (declaration
-    order breaks ties); on a cycle, the remaining neurons keep declaration order."""
+    """A topological order of ``neurons`` under the candidate links among them that may have delay 0
+    (only those order a step, spec/SEMANTICS.md rule 9; declaration order breaks ties); on a cycle of
+    such links, the remaining neurons keep declaration order and :class:`_Problem` forbids delay 0 on
+    the links that would point upstream."""
     members = set(neurons)
-    preds = {n: {c.source for c in cands if c.target == n and c.source in members and c.source != n}
+    preds = {n: {c.source for c in cands
+                 if c.target == n and c.source in members and c.source != n and c.min_delay == 0}
              for n in neurons}
     order: list[str] = []
     placed: set[str] = set()
