@@ -69,23 +69,29 @@ class _Query:
     def least_model(self, choices: Sequence[Sequence[z3.BoolRef]]) -> z3.ModelRef:
         """After a sat :meth:`check`: the model whose choice at each position is the first one (in the
         order given) still satisfiable with the choices made before -- the lexicographically least
-        solution, whatever model z3 happened to find first.  A candidate z3 cannot decide in time is
-        skipped; if the final check is not sat, the first model is kept."""
+        solution, whatever model z3 happened to find first.  A choice the current model already
+        satisfies needs no query; a candidate z3 cannot decide in time is skipped; if the final check
+        is not sat, the first model is kept."""
         solver = self._shared
+        known = self.model()
         solver.push()
         try:
             solver.add(*self._assertions)
             for options in choices:
                 for option in options:
+                    if z3.is_true(known.eval(option, model_completion=True)):
+                        solver.add(option)  # the model in hand shows it satisfiable
+                        break
                     solver.push()
                     solver.add(option)
                     found = solver.check() == z3.sat
+                    if found:
+                        known = solver.model()
                     solver.pop()
                     if found:
                         solver.add(option)
                         break
-            if solver.check() == z3.sat:
-                self._model = solver.model()
+            self._model = known
         finally:
             solver.pop()
         return self.model()
