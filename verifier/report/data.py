@@ -181,7 +181,12 @@ def track_text(track: Sequence[Position]) -> str:
     return " ".join(f"{s}@{p}" if s else "-" for s, p in track)
 
 
-def scenarios_section(vehicle: m.Vehicle, runs: dict[str, Run]) -> list[dict[str, Any]]:
+def scenarios_section(vehicle: m.Vehicle, runs: dict[str, Run], report: CheckReport | None = None) -> list[dict[str, Any]]:
+    """Each scenario's run, with the violated obligations about it (``failing``: the rasters mark them)."""
+    failing: dict[str, list[str]] = {}
+    for o in report.obligations if report is not None else ():
+        if o.status is Status.VIOLATED and o.kind in ("table", "action", "perception"):
+            failing.setdefault(o.subject, []).append(o.id)
     result = []
     neurons = [n.id for n in vehicle.circuit.neurons]
     for s in vehicle.scenarios:
@@ -202,6 +207,7 @@ def scenarios_section(vehicle: m.Vehicle, runs: dict[str, Run]) -> list[dict[str
             "outputs": state_of(vehicle, run),
             "guards_holding": [c.id for c in logic.holding_cases(vehicle.actuation, values)],
             "selected": [str(c.action) for c in logic.select(vehicle.actuation, values)],
+            "failing": failing.get(s.id, []),
         })
     return result
 
@@ -367,7 +373,7 @@ def build_data(vehicle: m.Vehicle, report: CheckReport, fuzz: dict[str, Any] | N
         "traceability": traceability(vehicle),
         "tables": tables(vehicle, runs),
         "truth_table": truth,
-        "scenarios": scenarios_section(vehicle, runs),
+        "scenarios": scenarios_section(vehicle, runs, report),
         "notes": [{"id": n.id, "text": " ".join(n.text.split()), "location": loc(n.span)} for n in vehicle.notes],
         "window": vehicle.stimulus.window if vehicle.stimulus else None,
         "skipped": skipped,

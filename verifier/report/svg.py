@@ -29,7 +29,10 @@ def raster_svg(scenario: dict[str, Any], outputs: list[str], readout: int, prefi
     rows = len(sensors) + len(neurons)
     footer = (f"outputs {''.join(outputs)} = {scenario['outputs']}; selected: "
               f"{', '.join(scenario['selected']) or 'nothing'}; intended: {scenario['intended']}")
-    width = max(LABEL_W + CELL_W * window + FINAL_W + 10, int(len(footer) * 6.2) + 16)
+    flagged = "VIOLATED: " + ", ".join(scenario.get("failing", [])) if scenario.get("failing") else ""
+    heading = f"{scenario['scenario']}: {scenario['motion']}"
+    width = max(LABEL_W + CELL_W * window + FINAL_W + 10, int(len(footer) * 6.2) + 16,
+                int(len(heading) * 7.8 + len(flagged) * 6.8) + 24)
     height = TOP + ROW_H * rows + 16 + (8 if sensors else 0)
     title = f"Spike raster of {scenario['scenario']} ({scenario['motion']}; mate per step: {scenario['track']})"
     parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
@@ -38,6 +41,9 @@ def raster_svg(scenario: dict[str, Any], outputs: list[str], readout: int, prefi
              f'<title id="{prefix}-title">{escape(title)}</title>',
              f'<rect x="0" y="0" width="{width}" height="{height}" fill="#ffffff"/>',
              _text(6, 16, f"{scenario['scenario']}: {scenario['motion']}", 13, "start", weight="bold"),
+             *([_text(width - 6, 16, flagged, 11, "end", "#c0141c", weight="bold"),
+                f'<rect x="1" y="1" width="{width - 2}" height="{height - 2}" fill="none" stroke="#c0141c" '
+                f'stroke-width="2"/>'] if scenario.get("failing") else []),
              _text(LABEL_W - 8, TOP - 8, "t =", 10, "end", "#555555")]
     for k in range(window):
         parts.append(_text(LABEL_W + CELL_W * k + CELL_W / 2, TOP - 8, k + 1, 10, fill="#555555"))
