@@ -18,7 +18,7 @@ import z3
 
 from verifier import logic
 from verifier import model as m
-from verifier.explain import describe_run, scenario_vector, trace_back
+from verifier.explain import coverage_obligation, describe_run, scenario_vector, trace_back
 from verifier.explain import levels as _levels
 from verifier.explain import output_vector as _output_vector
 from verifier.explain import why_not as _why_not
@@ -516,9 +516,8 @@ def check_coverage(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
     reported (exercised or not, reachable or not) but not required.
     """
     session = session or _Session(vehicle, options)
-    oid, span = "coverage", vehicle.actuation.span
     exercised: dict[str, list[str]] = {c.id: [] for c in vehicle.actuation.cases}
-    undecided: list[str] = []
+    undecided: list[tuple[str, str]] = []
     for scenario in vehicle.scenarios:
         enc, _ = session.scenario_encoding(scenario)
         for case in vehicle.actuation.cases:
@@ -526,32 +525,10 @@ def check_coverage(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
             solver.add(encode_selected(vehicle.actuation, case, enc.outputs, session.ctx))
             status = solver.check()
             if status == z3.unknown:
-                undecided.append(f"{scenario.id} selects {case.id}?")
+                undecided.append((scenario.id, case.id))
             if status == z3.sat:
                 exercised[case.id].append(scenario.id)
-    dead = [c.id for c in vehicle.actuation.cases if c.guard is not None and not exercised[c.id]]
-    default = logic.otherwise_case(vehicle.actuation)
-    note = ""
-    if default is not None:
-        if exercised[default.id]:
-            note = f"; otherwise {default.action} is exercised by {', '.join(exercised[default.id])}"
-        else:
-            note = f"; otherwise {default.action} is exercised by no scenario (it is the default, not required)"
-    details = {"exercised": exercised}
-    if undecided:
-        # a case counted dead might be exercised by an undecided query: only live cases are certain
-        dead_certain = [c for c in dead if not any(q.endswith(f"selects {c}?") for q in undecided)]
-        if dead_certain:
-            dead = dead_certain
-        else:
-            return Obligation(oid, Kind.COVERAGE, "actuation", Status.UNKNOWN,
-                              "no verdict: undecided queries: " + ", ".join(undecided), None, span, details=details)
-    if dead:
-        return Obligation(oid, Kind.COVERAGE, "actuation", Status.VIOLATED,
-                          f"dead cases, selected by no scenario: {', '.join(dead)}" + note,
-                          {"dead": dead, "exercised": exercised}, span, details=details)
-    return Obligation(oid, Kind.COVERAGE, "actuation", Status.PROVED,
-                      "every guarded case is selected by some scenario" + note, None, span, details=details)
+    return coverage_obligation(vehicle, exercised, undecided)
 
 
 def check_circuit(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),

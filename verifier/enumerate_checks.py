@@ -25,7 +25,7 @@ import numpy.typing as npt
 from verifier import enumerate as en
 from verifier import logic
 from verifier import model as m
-from verifier.explain import describe_run, levels, output_vector, scenario_vector, trace_back, why_not
+from verifier.explain import coverage_obligation, describe_run, levels, output_vector, scenario_vector, trace_back, why_not
 from verifier.results import Kind, Obligation, Status
 from verifier.semantics import compile_circuit, simulate
 from verifier.stimulus import Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text
@@ -369,7 +369,6 @@ def enumerate_realizability(engine: Engine) -> Verdict:
 def enumerate_coverage(engine: Engine) -> Verdict:
     """``coverage``: every guarded case is selected by some scenario; dead cases named."""
     vehicle = engine.vehicle
-    oid, span = "coverage", vehicle.actuation.span
     exercised: dict[str, list[str]] = {c.id: [] for c in vehicle.actuation.cases}
     tracks = {s.id: mate_track(engine.stimulus, s.motion) for s in vehicle.scenarios}
     engine.finals(list(tracks.values()))
@@ -377,21 +376,7 @@ def enumerate_coverage(engine: Engine) -> Verdict:
         for case in vehicle.actuation.cases:
             if engine.selects(tracks[scenario.id], case):
                 exercised[case.id].append(scenario.id)
-    dead = [c.id for c in vehicle.actuation.cases if c.guard is not None and not exercised[c.id]]
-    default = logic.otherwise_case(vehicle.actuation)
-    note = ""
-    if default is not None:
-        if exercised[default.id]:
-            note = f"; otherwise {default.action} is exercised by {', '.join(exercised[default.id])}"
-        else:
-            note = f"; otherwise {default.action} is exercised by no scenario (it is the default, not required)"
-    details = {"exercised": exercised}
-    if dead:
-        return Obligation(oid, Kind.COVERAGE, "actuation", Status.VIOLATED,
-                          f"dead cases, selected by no scenario: {', '.join(dead)}" + note,
-                          {"dead": dead, "exercised": exercised}, span, details=details)
-    return Obligation(oid, Kind.COVERAGE, "actuation", Status.PROVED,
-                      "every guarded case is selected by some scenario" + note, None, span, details=details)
+    return coverage_obligation(vehicle, exercised)
 
 
 def enumerate_circuit(vehicle: m.Vehicle, kinds: frozenset[str] | None = None) -> list[Verdict]:

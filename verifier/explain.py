@@ -15,6 +15,7 @@ from verifier import model as m
 from verifier.semantics import CompiledCircuit, Run, output_values, simulate
 from verifier.stimulus import Track, scenario_inputs
 from verifier.notation import output_vector_of
+from verifier.results import Kind, Obligation, Status
 
 __all__ = ["describe_run", "levels", "output_vector", "scenario_run", "scenario_vector", "trace_back", "why_not"]
 
@@ -109,3 +110,33 @@ def trace_back(vehicle: m.Vehicle, compiled: CompiledCircuit, a: m.Scenario, b: 
     return {"scenarios": [a.id, b.id], "actions": [str(a.action), str(b.action)],
             "outputs": output_vector(values, vehicle.circuit.outputs), "phase": phase, "verdict": verdict,
             "differing_neurons": final_diff, "differing_spikes": spike_diff, "differing_inputs": input_diff}
+
+
+def coverage_obligation(vehicle: m.Vehicle, exercised: Mapping[str, list[str]],
+                        undecided: Sequence[tuple[str, str]] = ()) -> Obligation:
+    """The ``coverage`` verdict from which scenarios select each case (``exercised``: case id -> scenario
+    ids), shared by both engines.  ``undecided``: ``(scenario, case)`` pairs the engine could not decide;
+    a case counted dead is certain only if none of its pairs is undecided, else the verdict is unknown."""
+    oid, span = "coverage", vehicle.actuation.span
+    dead = [c.id for c in vehicle.actuation.cases if c.guard is not None and not exercised[c.id]]
+    default = logic.otherwise_case(vehicle.actuation)
+    note = ""
+    if default is not None:
+        if exercised[default.id]:
+            note = f"; otherwise {default.action} is exercised by {', '.join(exercised[default.id])}"
+        else:
+            note = f"; otherwise {default.action} is exercised by no scenario (it is the default, not required)"
+    details = {"exercised": dict(exercised)}
+    if undecided:
+        open_cases = {case for _, case in undecided}
+        dead = [c for c in dead if c not in open_cases]
+        if not dead:
+            text = ", ".join(f"{scenario} selects {case}?" for scenario, case in undecided)
+            return Obligation(oid, Kind.COVERAGE, "actuation", Status.UNKNOWN, "no verdict: undecided queries: " + text,
+                              None, span, details=details)
+    if dead:
+        return Obligation(oid, Kind.COVERAGE, "actuation", Status.VIOLATED,
+                          f"dead cases, selected by no scenario: {', '.join(dead)}" + note,
+                          {"dead": dead, "exercised": dict(exercised)}, span, details=details)
+    return Obligation(oid, Kind.COVERAGE, "actuation", Status.PROVED,
+                      "every guarded case is selected by some scenario" + note, None, span, details=details)

@@ -37,6 +37,9 @@ class Sign(enum.Enum):
     MINUS = "-"
 
 
+CONTROL_TICK_S = 1.0
+"""The control tick ``check``, ``fuzz`` and (by default) ``sim`` simulate the closed loop with, in seconds."""
+
 OUTPUTS_GROUP = "outputs"
 """The name of the circuit's output neurons in a synth ``allow`` line (``allow depth -> outputs``)."""
 

@@ -4,13 +4,14 @@
 * :func:`track_text`: a window as the DSL writes a situation step by step -- ``_`` out of view, else
   the sector and the proximity level, ``R3 C2 L1 _`` -- so a window printed anywhere can be pasted
   into a ``situation`` line.
+* :func:`vcd_codes`: the signal identifiers of every VCD file bvverify writes.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 
-__all__ = ["output_vector", "output_vector_of", "track_text"]
+__all__ = ["output_vector", "output_vector_of", "track_text", "vcd_codes"]
 
 
 def output_vector(values: Iterable[bool]) -> str:
@@ -26,3 +27,12 @@ def output_vector_of(values: Mapping[str, bool], outputs: Sequence[str]) -> str:
 def track_text(track: Iterable[tuple[str | None, int]]) -> str:
     """The window in situation notation: ``_`` out of view, else sector and level (``C3``)."""
     return " ".join("_" if sector is None else f"{sector}{level}" for sector, level in track)
+
+
+def vcd_codes() -> Iterator[str]:
+    """VCD identifier codes in order: printable ASCII ``!``..``~``, then pairs of them."""
+    alphabet = [chr(c) for c in range(33, 127)]
+    yield from alphabet
+    for a in alphabet:
+        for b in alphabet:
+            yield a + b

@@ -97,9 +97,9 @@ def render_report(report: CheckReport, verbose: bool = False) -> str:
         lines.extend(render_obligation(o, verbose))
     lines.append(f"summary: {report.count(Status.PROVED)} proved, {report.count(Status.VIOLATED)} violated, "
                  f"{report.count(Status.UNKNOWN)} unknown")
+    simulated = len({m["motion"] for o in report.obligations if o.kind == "behaviour"
+                     for m in (o.details or {}).get("motions", [])})
     for evidence, counts in report.by_evidence().items():
-        simulated = len({m["motion"] for o in report.obligations if o.kind == "behaviour"
-                         for m in (o.details or {}).get("motions", [])})
         what = EVIDENCE_TEXT[evidence] + (f", {simulated} motion(s)" if evidence == "simulation" else "")
         lines.append(f"  {evidence:<10} {counts['proved']} proved, {counts['violated']} violated, "
                      f"{counts['unknown']} unknown -- {what}")

@@ -15,10 +15,11 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from verifier import limits
+from verifier.model import CONTROL_TICK_S
 
 __all__ = ["add_sim_parser", "run_sim"]
 
-DEFAULT_DT = 1.0
+DEFAULT_DT = CONTROL_TICK_S  # the tick check and fuzz simulate with
 MAX_TICKS = limits.SIM_TICKS
 PROGRESS_MIN_TICKS = 50_000
 
@@ -28,10 +29,11 @@ def add_sim_parser(subparsers: Any) -> argparse.ArgumentParser:
     sim = subparsers.add_parser(
         "sim", help="closed-loop kinematic simulation against a scripted mate (evidence, not proof)",
         description="Simulate the spec's circuit and wheel logic driving a differential-drive body against a "
-                    "scripted mate; write trajectory.csv, trajectory.png, trajectory.svg and metrics.json.")
+                    "scripted mate; write trajectory.csv, samples.csv, trajectory.vcd, trajectory.png, trajectory.svg and "
+                    "metrics.json; print the spec's contract verdicts on the run and exit like check.")
     sim.add_argument("spec")
     sim.add_argument("--mate", required=True, metavar="FILE", help="the mate's path (a .mate file, models/mates/)")
-    sim.add_argument("-o", "--output", required=True, metavar="DIR", help="directory for the four output files")
+    sim.add_argument("-o", "--output", required=True, metavar="DIR", help="directory for the six output files")
     sim.add_argument("--vehicle", metavar="FILE",
                      help="the body (a .vehicle file; default models/vehicles/<vehicle name>.vehicle)")
     sim.add_argument("--duration", type=float, metavar="S",

@@ -14,10 +14,10 @@ bytes.
 
 from __future__ import annotations
 
-from verifier.notation import output_vector
-
 from collections.abc import Mapping, Sequence
 from typing import Any
+
+from verifier.notation import output_vector, vcd_codes
 
 __all__ = ["csv_text", "has_run", "sarif_code_flow", "trace_files", "vcd_text"]
 
@@ -25,16 +25,6 @@ __all__ = ["csv_text", "has_run", "sarif_code_flow", "trace_files", "vcd_text"]
 def has_run(counterexample: Mapping[str, Any] | None) -> bool:
     """Whether the counterexample is a step-by-step run (the kinds that replay a window)."""
     return bool(counterexample) and bool(counterexample.get("steps"))  # type: ignore[union-attr]
-
-
-def _codes() -> Any:
-    """VCD identifier codes: printable ASCII ``!``..``~``, then two characters, and so on."""
-    alphabet = [chr(c) for c in range(33, 127)]
-    for a in alphabet:
-        yield a
-    for a in alphabet:
-        for b in alphabet:
-            yield a + b
 
 
 def _mate(step: Mapping[str, Any]) -> str:
@@ -49,7 +39,7 @@ def vcd_text(obligation_id: str, spec: str, counterexample: Mapping[str, Any], a
     neurons = list(steps[0]["potentials"])
     outputs = list(counterexample.get("outputs", {}))
     selected = set(counterexample.get("selected", []))
-    codes = _codes()
+    codes = vcd_codes()
     signals: list[tuple[str, str, str, int]] = []  # (scope, name, code, width)
     for scope, names, width in (("sensors", sensors, 32), ("potential", neurons, 32), ("residual", neurons, 32),
                                 ("spike", neurons, 1), ("output", outputs, 1), ("action", list(actions), 1)):

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from verifier.errors import Diagnostic, SpecError
 from verifier.loader import models_root
-from verifier.model import Vehicle
+from verifier.model import CONTROL_TICK_S, Vehicle
 from verifier.results import Obligation
 from verifier.sim.contracts import combine, obligations_on, tag_warnings
 from verifier.sim.mate import MatePath, load_mate
@@ -25,7 +25,7 @@ from verifier.sim.vehicle import Body, load_body
 
 __all__ = ["DEFAULT_DT", "BehaviourResult", "check_behaviour", "contract_obligations", "default_body_path"]
 
-DEFAULT_DT = 1.0
+DEFAULT_DT = CONTROL_TICK_S
 
 
 def default_body_path(vehicle: Vehicle) -> Path:

@@ -256,7 +256,7 @@ class Verdict:
                 "episodes": [{**e.to_json(), "exercised": any(e.first <= x.first <= e.last for x in self.exercised)}
                              for e in self.episodes],
                 "exercised": len(self.exercised), "excluded_by": dict(self.excluded),
-                "evidence": "simulation"}
+                "figures": list(self.figures), "evidence": "simulation"}
 
 
 def _margin(clause: ContractClause, episode: Episode) -> float:
@@ -303,9 +303,15 @@ def evaluate(contract: Contract, trajectory: Trajectory, rows: Sequence[dict[str
         return Verdict(contract, Status.UNKNOWN, message, tuple(episodes), (), excluded, None, (), ())
     tightest = {c.name: min(exercised, key=lambda e: _margin(c, e)) for c in contract.guarantees}
     figures = tuple(_guarantee(c, tightest[c.name])[1] for c in contract.guarantees)
-    message = (f"holds on the simulated motion {motion} ({len(exercised)} of {len(episodes)} {contract.episode} "
-               f"episode(s) exercised; tightest: {'; '.join(figures)}); evidence on this motion, not a proof")
+    message = (f"holds on the simulated motion {motion} "
+               f"({_exercise_text(len(exercised), len(episodes), contract.episode, figures)}); "
+               "evidence on this motion, not a proof")
     return Verdict(contract, Status.PROVED, message, tuple(episodes), tuple(exercised), excluded, None, (), figures)
+
+
+def _exercise_text(exercised: int, episodes: int, kind: str, figures: Sequence[str]) -> str:
+    """What a proved verdict rests on: ``3 of 4 retreat episode(s) exercised; tightest: ...``."""
+    return f"{exercised} of {episodes} {kind} episode(s) exercised; tightest: {'; '.join(figures)}"
 
 
 def margin(verdict: Verdict) -> float | None:
@@ -428,8 +434,8 @@ def combine(contract: Contract, per_motion: Sequence[tuple[str, Obligation]]) ->
                               f"; not exercised on {', '.join(idle)}" if idle else ""))
                    + "; evidence on these motions, not a proof over all motions")
         if len(proved) == 1:
-            only = next(o for m, o in per_motion if m == proved[0])
-            message += f" ({only.message.split(' (', 1)[1].rsplit(')', 1)[0]})" if " (" in only.message else ""
+            only = next(o.details or {} for m, o in per_motion if m == proved[0])
+            message += f" ({_exercise_text(only['exercised'], len(only['episodes']), only['episode_kind'], only['figures'])})"
         return Obligation(ident, Kind.BEHAVIOUR, contract.id, Status.PROVED, message, None, contract.span,
                           contract.requirements, details=parts)
     reasons = "; ".join(f"{motion}: {o.message}" for motion, o in per_motion) or "no simulated motion"

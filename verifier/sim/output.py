@@ -20,7 +20,7 @@ from verifier.files import write_atomically
 from verifier.sim.contracts import Sample
 from verifier.sim.mate import MatePath
 from verifier.sim.run import AMBIGUOUS, NONE, Trajectory
-from verifier.notation import output_vector, track_text
+from verifier.notation import output_vector, track_text, vcd_codes
 
 __all__ = ["CSV_COLUMNS", "SAMPLE_COLUMNS", "csv_text", "metrics_text", "plotted_paths",
            "samples_text", "vcd_text", "write_all", "write_figures"]
@@ -221,7 +221,8 @@ def vcd_text(trajectory: Trajectory) -> str:
              + [("output", o, 1) for o in trajectory.output_names]
              + [("action", a.strip("()").replace(",", ""), 1) for a in actions]
              + [("wheel", "left", 0), ("wheel", "right", 0)])
-    ids = [chr(33 + k) if k < 94 else chr(33 + k // 94) + chr(33 + k % 94) for k in range(len(names))]
+    codes = vcd_codes()
+    ids = [next(codes) for _ in names]
     legend = ", ".join(f"{k}={name}" for name, k in code.items())
     lines = [f"$comment bvverify sim: {trajectory.vehicle} against {trajectory.mate}; one time unit is one tick of "
              f"{trajectory.dt:g} s; sector codes 0=out of view{', ' + legend if legend else ''} $end",
