@@ -22,7 +22,9 @@ from verifier import model as m
 from verifier.cli import main
 
 from checkjson import by_id, check_json, statuses  # noqa: E402
+from verifier.explain import coverage_obligation
 from verifier.loader import load_spec
+from verifier.results import Status
 from verifier.semantics import simulate
 from verifier.stimulus import scenario_inputs, sensor_inputs
 
@@ -480,3 +482,17 @@ def test_a_proven_collision_survives_an_unknown_query(monkeypatch: pytest.Monkey
     assert o["status"] == "violated"
     assert "RLD and LRD" in o["message"]
     assert code == 1
+
+
+def test_coverage_with_undecided_queries_names_only_certain_dead_cases(vehicle: m.Vehicle) -> None:
+    """A case counted dead whose query went undecided may be live: it is not reported dead, and if no
+    dead case is certain the verdict is unknown, never proved."""
+    exercised = {"(L-,R-)": [], "(L-,R+)": [], "(L+,R-)": ["RLA"], "otherwise": []}
+    one_open = coverage_obligation(vehicle, exercised, [("RLD", "(L-,R-)")])
+    assert one_open.status is Status.VIOLATED
+    assert one_open.counterexample is not None and one_open.counterexample["dead"] == ["(L-,R+)"]
+    all_open = coverage_obligation(vehicle, exercised, [("RLD", "(L-,R-)"), ("LRD", "(L-,R+)")])
+    assert all_open.status is Status.UNKNOWN
+    assert "RLD selects (L-,R-)?" in all_open.message and "LRD selects (L-,R+)?" in all_open.message
+    decided = coverage_obligation(vehicle, {**exercised, "(L-,R-)": ["RLD"], "(L-,R+)": ["LRD"]})
+    assert decided.status is Status.PROVED
