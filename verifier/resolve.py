@@ -6,8 +6,9 @@ problem found is collected, so a user sees all of them at once.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Protocol, TypeVar
 
 from verifier import limits as bounds
 from verifier import model as m
@@ -73,165 +74,71 @@ def _unique(items: Sequence[tuple[str, Span | None]], what: str, out: _Collector
     return seen
 
 
+_LinkCheck = Callable[[Iterable[p.Named], str], tuple[str, ...]]
+"""``check(refs, who)``: the names of the requirements ``who`` links to; each unknown one is an error."""
+
+
+class _Spanned(Protocol):
+    @property
+    def span(self) -> Span | None: ...
+
+
+_Block = TypeVar("_Block", bound=_Spanned)
+
+
+def _first_of(blocks: Sequence[_Block], what: str, out: _Collector) -> _Block | None:
+    """The first of ``blocks`` (None if there is none); each later one is an error: ``more than one WHAT``."""
+    for extra in blocks[1:]:
+        out.error(extra.span, f"more than one {what}", f"the first is at {blocks[0].span}")
+    return blocks[0] if blocks else None
+
+
 def resolve(files: Sequence[p.ParsedFile], limits: Limits = LIMITS, require_thresholds: bool = True,
             simulations: Sequence[tuple[str, Span | None]] = ()) -> m.Vehicle:
     """Check every reference in ``files`` (the spec first, then its imports) and build the model.
 
     ``require_thresholds=False`` is for synthesis, which is what supplies them.  ``simulations``: the
     mate files of the spec's ``simulate`` lines as the loader found them on disk (path as shown, line).
+    Every problem found is collected and raised at the end as one :class:`SpecError`.
     """
     out = _Collector()
-    sources = {f.file: f.text for f in files}
     main = files[0]
     decls: list[p.Declaration] = [d for f in files for d in f.declarations]
-    for f in files[1:]:
-        for d in f.declarations:
-            if not isinstance(d, MODEL_FILE_KINDS):
-                kind = type(d).__name__.removesuffix("Decl").lower()
-                out.error(d.span, f"a model file may not declare a {kind}",
-                          "model files hold circuit, stimulus, partitions and note blocks; move it to the spec")
-
-    vehicles = [d for d in main.declarations if isinstance(d, p.VehicleDecl)]
-    name = "unnamed"
-    if not vehicles:
-        out.error(Span(main.file, 1, 1), "the spec does not name its vehicle", "add a line such as: vehicle Opportunist")
-    else:
-        name = vehicles[0].name
-        for extra in vehicles[1:]:
-            out.error(extra.span, "a spec names exactly one vehicle", f"first named at {vehicles[0].span}")
-
+    behaviour = [d for d in decls if isinstance(d, p.BehaviourDecl)]
+    _check_model_files(files[1:], out)
+    vehicle = _the_vehicle(main, out)
     notes = tuple(d for d in decls if isinstance(d, m.Note))
     _unique([(n.id, n.span) for n in notes], "note", out)
 
-    # Behaviour ------------------------------------------------------------------
-    requirements = tuple(r for d in decls if isinstance(d, p.BehaviourDecl) for r in d.requirements)
-    req_ids = _unique([(r.id, r.span) for r in requirements], "requirement", out)
+    requirements = tuple(r for d in behaviour for r in d.requirements)
+    check_requirements = _requirement_links(_unique([(r.id, r.span) for r in requirements], "requirement", out), out)
+    scenarios, scenario_ids = _resolve_scenarios([s for d in behaviour for s in d.scenarios], check_requirements, out)
+    partitions, partition_ids = _resolve_partitions(
+        [q for d in decls if isinstance(d, p.PartitionsDecl) for q in d.partitions], check_requirements, out)
 
-    def check_requirements(refs: Iterable[p.Named], where: str) -> tuple[str, ...]:
-        names = []
-        for ref in refs:
-            if ref.name not in req_ids:
-                out.error(ref.span, f"{where} links to requirement {ref.name!r}, which does not exist",
-                          *_suggest(ref.name, req_ids))
-            names.append(ref.name)
-        return tuple(names)
-
-    scenarios: list[m.Scenario] = []
-    raw_scenarios = [s for d in decls if isinstance(d, p.BehaviourDecl) for s in d.scenarios]
-    scenario_ids = _unique([(s.id, s.span) for s in raw_scenarios], "scenario", out)
-    for s in raw_scenarios:
-        if not s.motions:
-            out.error(s.span, f"scenario {s.id!r} has no motion", "add e.g.: motion right_to_left approaching")
-        if not s.actions:
-            out.error(s.span, f"scenario {s.id!r} has no intended action", "add e.g.: action (L-,R-)")
-        for _, span in s.motions[1:]:
-            out.error(span, f"scenario {s.id!r} has more than one motion")
-        for _, span in s.actions[1:]:
-            out.error(span, f"scenario {s.id!r} has more than one intended action")
-        reqs = check_requirements(s.exercises, f"scenario {s.id!r}")
-        if s.motions and s.actions:
-            scenarios.append(m.Scenario(s.id, s.motions[0][0], s.actions[0][0], reqs, s.span, s.actions[0][1]))
-
-    # Partitions -------------------------------------------------------------------
-    raw_partitions = [q for d in decls if isinstance(d, p.PartitionsDecl) for q in d.partitions]
-    partition_ids = _unique([(q.id, q.span) for q in raw_partitions], "partition", out)
-    partitions: list[m.Partition] = []
-    parents: dict[str, str] = {}
-    for q in raw_partitions:
-        parent = None
-        if q.parent is not None:
-            if q.parent.name not in partition_ids:
-                out.error(q.parent.span, f"partition {q.id!r} is within {q.parent.name!r}, which is not a partition",
-                          *_suggest(q.parent.name, partition_ids))
-            else:
-                parent = q.parent.name
-                parents[q.id] = parent
-        reqs = check_requirements(q.realizes, f"partition {q.id!r}")
-        partitions.append(m.Partition(q.id, parent, reqs, q.span))
-    reported: set[str] = set()
-    for start in sorted(parents):
-        chain = [start]
-        node = start
-        while node in parents:
-            node = parents[node]
-            if node in chain:
-                cycle = chain[chain.index(node):] + [node]
-                if not reported.intersection(cycle):
-                    out.error(partition_ids[start], "the partition hierarchy has a cycle: " + " within ".join(cycle),
-                              "a partition may not be within itself, directly or through others")
-                    reported.update(cycle)
-                break
-            chain.append(node)
-
-    # Stimulus ---------------------------------------------------------------------
-    stimuli = [d for d in decls if isinstance(d, p.StimulusDecl)]
-    stimulus: m.Stimulus | None = None
-    for extra in stimuli[1:]:
-        out.error(extra.span, "more than one stimulus model", f"the first is at {stimuli[0].span}")
-    if stimuli:
-        stimulus = _resolve_stimulus(stimuli[0], out, limits)
-
-    # Circuit ----------------------------------------------------------------------
-    circuit_blocks = [d for d in decls if isinstance(d, p.CircuitDecl)]
-    circuit = _resolve_circuit(circuit_blocks, partition_ids, stimulus, out, limits, main.file, require_thresholds)
+    stimulus_decl = _first_of([d for d in decls if isinstance(d, p.StimulusDecl)], "stimulus model", out)
+    stimulus = _resolve_stimulus(stimulus_decl, out, limits) if stimulus_decl is not None else None
+    circuit = _resolve_circuit([d for d in decls if isinstance(d, p.CircuitDecl)], partition_ids, stimulus, out, limits,
+                               main.file, require_thresholds)
     if stimulus is not None:
         _check_unrolled_size(stimulus, circuit, out, limits)
-
-    # Actuation --------------------------------------------------------------------
-    actuations = [d for d in decls if isinstance(d, p.ActuationDecl)]
-    actuation = m.Actuation(m.ActuationMode.EXCLUSIVE, ())
-    if not actuations:
-        out.error(Span(main.file, 1, 1), "the spec has no actuation block",
-                  "add: actuation exclusive { case (L-,R-) when ... otherwise (L+,R+) }")
-    else:
-        for extra in actuations[1:]:
-            out.error(extra.span, "more than one actuation block", f"the first is at {actuations[0].span}")
-        actuation = _resolve_actuation(actuations[0], circuit, check_requirements, out)
-
-    # Tables -----------------------------------------------------------------------
-    raw_tables = [d for d in decls if isinstance(d, p.TableDecl)]
-    _unique([(t.id, t.span) for t in raw_tables], "table", out)
-    neuron_ids = {n.id for n in circuit.neurons}
-    tables = tuple(_resolve_table(t, neuron_ids, scenario_ids, out, limits) for t in raw_tables)
+    actuation = _the_actuation(decls, main.file, circuit, check_requirements, out)
+    tables = _resolve_tables([d for d in decls if isinstance(d, p.TableDecl)], circuit, scenario_ids, out, limits)
     if scenarios and stimulus is None:
         out.error(scenarios[0].span, "scenarios need a stimulus model to become sensor input",
                   'import one, e.g.: import "models/stimulus/crossing.bvm"')
 
-    situations = _resolve_situations([q for d in decls if isinstance(d, p.BehaviourDecl) for q in d.situations],
-                                     stimulus, check_requirements, out)
-    contracts = _resolve_contracts([c for d in decls if isinstance(d, p.BehaviourDecl) for c in d.contracts],
-                                   check_requirements, out)
-    simulate_lines = [s for d in decls if isinstance(d, p.BehaviourDecl) for s in d.simulations]
-    if simulate_lines and not contracts:
-        out.error(simulate_lines[0].span, "a simulated motion needs a contract to check on it",
-                  "declare one in the behaviour block, e.g.: contract no-collision { episode run  "
-                  "guarantee clearance > 0.2  exercises RETREAT }")
-
-    # Synthesis template -----------------------------------------------------------
-    synths = [d for d in main.declarations if isinstance(d, p.SynthDecl)]
-    synth = None
-    for extra in synths[1:]:
-        out.error(extra.span, "more than one synth block", f"the first is at {synths[0].span}")
-    if synths:
-        synth = _resolve_synth(synths[0], circuit, partition_ids, out, limits)
-        declared = any(d.situations for d in decls if isinstance(d, p.BehaviourDecl))
-        for req in synths[0].requires:
-            if req.name == "situations" and not declared:
-                out.error(req.span, "require situations, but the behaviour block declares no situation",
-                          "add e.g.: situation frontal { window C C C C  action (L-,R-)  exercises RETREAT }")
-
-    # Activity bounds --------------------------------------------------------------
-    bounds_blocks = [d for d in main.declarations if isinstance(d, p.BoundsDecl)]
-    activity = None
-    for extra in bounds_blocks[1:]:
-        out.error(extra.span, "more than one bounds block", f"the first is at {bounds_blocks[0].span}")
-    if bounds_blocks:
-        activity = _resolve_bounds(bounds_blocks[0], stimulus, circuit, out, limits)
+    situations = _resolve_situations([q for d in behaviour for q in d.situations], stimulus, check_requirements, out)
+    contracts = _resolve_contracts([c for d in behaviour for c in d.contracts], check_requirements, out)
+    _check_simulations_have_contracts([s for d in behaviour for s in d.simulations], contracts, out)
+    synth = _the_synth(main, behaviour, circuit, partition_ids, out, limits)
+    bounds_decl = _first_of([d for d in main.declarations if isinstance(d, p.BoundsDecl)], "bounds block", out)
+    activity = _resolve_bounds(bounds_decl, stimulus, circuit, out, limits) if bounds_decl is not None else None
 
     if out.diagnostics:
-        raise SpecError(out.diagnostics, sources)
+        raise SpecError(out.diagnostics, {f.file: f.text for f in files})
     return m.Vehicle(
-        name=name,
+        name=vehicle.name if vehicle is not None else "unnamed",
         file=main.file,
         notes=notes,
         requirements=requirements,
@@ -247,8 +154,154 @@ def resolve(files: Sequence[p.ParsedFile], limits: Limits = LIMITS, require_thre
         situations=situations,
         contracts=contracts,
         bounds=activity,
-        span=vehicles[0].span if vehicles else None,
+        span=vehicle.span if vehicle is not None else None,
     )
+
+
+def _check_model_files(imported: Sequence[p.ParsedFile], out: _Collector) -> None:
+    """An imported (model) file declares only the kinds of :data:`MODEL_FILE_KINDS`."""
+    for f in imported:
+        for d in f.declarations:
+            if not isinstance(d, MODEL_FILE_KINDS):
+                kind = type(d).__name__.removesuffix("Decl").lower()
+                out.error(d.span, f"a model file may not declare a {kind}",
+                          "model files hold circuit, stimulus, partitions and note blocks; move it to the spec")
+
+
+def _the_vehicle(main: p.ParsedFile, out: _Collector) -> p.VehicleDecl | None:
+    """The spec's one ``vehicle`` line; none (then None) or more than one is an error."""
+    vehicles = [d for d in main.declarations if isinstance(d, p.VehicleDecl)]
+    if not vehicles:
+        out.error(Span(main.file, 1, 1), "the spec does not name its vehicle", "add a line such as: vehicle Opportunist")
+        return None
+    for extra in vehicles[1:]:
+        out.error(extra.span, "a spec names exactly one vehicle", f"first named at {vehicles[0].span}")
+    return vehicles[0]
+
+
+def _requirement_links(req_ids: Mapping[str, Span | None], out: _Collector) -> _LinkCheck:
+    """The check of requirement links against the declared requirements ``req_ids``."""
+
+    def check_requirements(refs: Iterable[p.Named], where: str) -> tuple[str, ...]:
+        names = []
+        for ref in refs:
+            if ref.name not in req_ids:
+                out.error(ref.span, f"{where} links to requirement {ref.name!r}, which does not exist",
+                          *_suggest(ref.name, req_ids))
+            names.append(ref.name)
+        return tuple(names)
+
+    return check_requirements
+
+
+def _resolve_scenarios(raw: Sequence[p.ScenarioDecl], check_requirements: _LinkCheck,
+                       out: _Collector) -> tuple[list[m.Scenario], dict[str, Span | None]]:
+    """Each ``scenario``: exactly one motion and one intended action.
+
+    Returns the scenarios that have both, and every declared scenario id (first declaration's span).
+    """
+    scenario_ids = _unique([(s.id, s.span) for s in raw], "scenario", out)
+    scenarios: list[m.Scenario] = []
+    for s in raw:
+        if not s.motions:
+            out.error(s.span, f"scenario {s.id!r} has no motion", "add e.g.: motion right_to_left approaching")
+        if not s.actions:
+            out.error(s.span, f"scenario {s.id!r} has no intended action", "add e.g.: action (L-,R-)")
+        for _, span in s.motions[1:]:
+            out.error(span, f"scenario {s.id!r} has more than one motion")
+        for _, span in s.actions[1:]:
+            out.error(span, f"scenario {s.id!r} has more than one intended action")
+        reqs = check_requirements(s.exercises, f"scenario {s.id!r}")
+        if s.motions and s.actions:
+            scenarios.append(m.Scenario(s.id, s.motions[0][0], s.actions[0][0], reqs, s.span, s.actions[0][1]))
+    return scenarios, scenario_ids
+
+
+def _resolve_partitions(raw: Sequence[p.PartitionDecl], check_requirements: _LinkCheck,
+                        out: _Collector) -> tuple[list[m.Partition], dict[str, Span | None]]:
+    """Each partition: its parent (``within``) is a partition, and the hierarchy has no cycle.
+
+    Returns the partitions and every declared partition id (first declaration's span).
+    """
+    partition_ids = _unique([(q.id, q.span) for q in raw], "partition", out)
+    partitions: list[m.Partition] = []
+    parents: dict[str, str] = {}
+    for q in raw:
+        parent = None
+        if q.parent is not None:
+            if q.parent.name not in partition_ids:
+                out.error(q.parent.span, f"partition {q.id!r} is within {q.parent.name!r}, which is not a partition",
+                          *_suggest(q.parent.name, partition_ids))
+            else:
+                parent = q.parent.name
+                parents[q.id] = parent
+        reqs = check_requirements(q.realizes, f"partition {q.id!r}")
+        partitions.append(m.Partition(q.id, parent, reqs, q.span))
+    _report_partition_cycles(parents, partition_ids, out)
+    return partitions, partition_ids
+
+
+def _report_partition_cycles(parents: Mapping[str, str], partition_ids: Mapping[str, Span | None],
+                             out: _Collector) -> None:
+    """Each cycle of the ``within`` relation (child -> parent), reported once: at the first partition by name
+    whose chain of parents runs into it."""
+    reported: set[str] = set()
+    for start in sorted(parents):
+        chain = [start]
+        node = start
+        while node in parents:
+            node = parents[node]
+            if node in chain:
+                cycle = chain[chain.index(node):] + [node]
+                if not reported.intersection(cycle):
+                    out.error(partition_ids[start], "the partition hierarchy has a cycle: " + " within ".join(cycle),
+                              "a partition may not be within itself, directly or through others")
+                    reported.update(cycle)
+                break
+            chain.append(node)
+
+
+def _the_actuation(decls: Sequence[p.Declaration], main_file: str, circuit: m.Circuit, check_requirements: _LinkCheck,
+                   out: _Collector) -> m.Actuation:
+    """The one ``actuation`` block, resolved; none (then an empty exclusive logic) or more than one is an error."""
+    first = _first_of([d for d in decls if isinstance(d, p.ActuationDecl)], "actuation block", out)
+    if first is None:
+        out.error(Span(main_file, 1, 1), "the spec has no actuation block",
+                  "add: actuation exclusive { case (L-,R-) when ... otherwise (L+,R+) }")
+        return m.Actuation(m.ActuationMode.EXCLUSIVE, ())
+    return _resolve_actuation(first, circuit, check_requirements, out)
+
+
+def _resolve_tables(raw: Sequence[p.TableDecl], circuit: m.Circuit, scenario_ids: dict[str, Span | None],
+                    out: _Collector, limits: Limits) -> tuple[m.Table, ...]:
+    """Every table, with distinct ids; columns name the circuit's neurons, rows its scenarios."""
+    _unique([(t.id, t.span) for t in raw], "table", out)
+    neuron_ids = {n.id for n in circuit.neurons}
+    return tuple(_resolve_table(t, neuron_ids, scenario_ids, out, limits) for t in raw)
+
+
+def _check_simulations_have_contracts(simulate_lines: Sequence[p.ImportDecl], contracts: Sequence[m.Contract],
+                                      out: _Collector) -> None:
+    """A ``simulate`` line needs a contract to check on the motion it names."""
+    if simulate_lines and not contracts:
+        out.error(simulate_lines[0].span, "a simulated motion needs a contract to check on it",
+                  "declare one in the behaviour block, e.g.: contract no-collision { episode run  "
+                  "guarantee clearance > 0.2  exercises RETREAT }")
+
+
+def _the_synth(main: p.ParsedFile, behaviour: Sequence[p.BehaviourDecl], circuit: m.Circuit,
+               partition_ids: dict[str, Span | None], out: _Collector, limits: Limits) -> m.SynthTemplate | None:
+    """The spec's one ``synth`` block (None if it has none), resolved; ``require situations`` needs a situation."""
+    first = _first_of([d for d in main.declarations if isinstance(d, p.SynthDecl)], "synth block", out)
+    if first is None:
+        return None
+    synth = _resolve_synth(first, circuit, partition_ids, out, limits)
+    declared = any(d.situations for d in behaviour)
+    for req in first.requires:
+        if req.name == "situations" and not declared:
+            out.error(req.span, "require situations, but the behaviour block declares no situation",
+                      "add e.g.: situation frontal { window C C C C  action (L-,R-)  exercises RETREAT }")
+    return synth
 
 
 BOUND_QUANTITIES = tuple(q.value for q in m.Quantity)
@@ -322,8 +375,7 @@ _CLAUSE_USAGE = {"compare": "{name} {op} NUMBER", "range": "{name} LOW .. HIGH",
 
 
 def _resolve_contracts(raw: Sequence[p.ContractDecl],
-                       check_requirements: Callable[[Iterable[p.Named], str], tuple[str, ...]],
-                       out: _Collector) -> tuple[m.Contract, ...]:
+                       check_requirements: _LinkCheck, out: _Collector) -> tuple[m.Contract, ...]:
     """Each ``contract``: one ``episode`` kind, assumptions and guarantees from a fixed vocabulary
     (spec/SEMANTICS.md, *Closed-loop contracts*), at least one guarantee."""
     _unique([(c.id, c.span) for c in raw], "contract", out)
@@ -388,8 +440,7 @@ def _check_clause(clause: m.ContractClause, vocabulary: _Vocabulary,
 
 
 def _resolve_situations(raw: Sequence[p.SituationDecl], stimulus: m.Stimulus | None,
-                        check_requirements: Callable[[Iterable[p.Named], str], tuple[str, ...]],
-                        out: _Collector) -> tuple[m.Situation, ...]:
+                        check_requirements: _LinkCheck, out: _Collector) -> tuple[m.Situation, ...]:
     """Each ``situation``: one ``window`` of exactly ``stimulus.window`` steps, each ``_`` (out of
     view), a sector (at any proximity level) or a sector with a level (``C3``); one action."""
     _unique([(q.id, q.span) for q in raw], "situation", out)
@@ -687,7 +738,8 @@ def _guard_refs(expr: m.Expr) -> Iterable[m.Ref]:
             stack.extend((e.right, e.left))
 
 
-def _resolve_actuation(d: p.ActuationDecl, circuit: m.Circuit, check_requirements, out: _Collector) -> m.Actuation:  # type: ignore[no-untyped-def]
+def _resolve_actuation(d: p.ActuationDecl, circuit: m.Circuit, check_requirements: _LinkCheck,
+                       out: _Collector) -> m.Actuation:
     neuron_ids = {n.id for n in circuit.neurons}
     cases: list[m.Case] = []
     actions: dict[m.WheelAction, Span | None] = {}
