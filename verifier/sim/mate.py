@@ -24,9 +24,10 @@ from __future__ import annotations
 import bisect
 import math
 import re
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 from verifier import limits
 from verifier.errors import Diagnostic, SpecError
@@ -175,139 +176,221 @@ class MatePath:
         return poses, phases
 
 
-def _words(line: str) -> list[tuple[str, int]]:
+_Word = tuple[str, int]
+"""A word of a line and its 1-based column."""
+
+
+def _words(line: str) -> list[_Word]:
     """The words of ``line`` with their 1-based columns."""
     return [(match.group(), match.start() + 1) for match in re.finditer(r"\S+", line)]
 
 
+def _word_span(shown: str, line: int, word: _Word) -> Span:
+    """Where ``word`` stands on line ``line`` of ``shown``."""
+    return Span(shown, line, word[1], line, word[1] + len(word[0]))
+
+
+class _Statement(NamedTuple):
+    """One well-formed statement: its keyword, where the keyword is, its numbers and its phase."""
+
+    keyword: str
+    here: Span
+    values: list[float]
+    phase: str | None
+
+
 def parse_mate(text: str, shown: str) -> MatePath:
-    """Parse the text of a ``.mate`` file named ``shown`` (see the module docstring)."""
-    diagnostics: list[Diagnostic] = []
+    """Parse the text of a ``.mate`` file named ``shown`` (see the module docstring).
+
+    Every problem found is collected and raised at the end as one :class:`SpecError`.
+    """
+    path = _PathBuilder(shown)
+    for number, code, words in _statements(text, shown, path.diagnostics):
+        statement = _read_statement(number, code, words, shown, path.diagnostics)
+        if statement is not None:
+            path.take(statement)
+    return path.finish(text)
+
+
+def _statements(text: str, shown: str, diagnostics: list[Diagnostic]) -> Iterator[tuple[int, str, list[_Word]]]:
+    """Each line that holds a statement: its number, its text before any ``#`` and its words.
+
+    Stops, with an error, at the first statement past :data:`verifier.limits.MATE_SEGMENTS`.
+    """
+    statements = 0
+    for number, raw in enumerate(normalise_text(text).split("\n"), start=1):
+        code = raw.split("#", 1)[0]
+        words = _words(code)
+        if not words:
+            continue
+        statements += 1
+        if statements > limits.MATE_SEGMENTS:
+            diagnostics.append(Diagnostic(Span(shown, number, words[0][1]), f"more than {limits.MATE_SEGMENTS} statements",
+                                          ("a mate script may have at most that many statements",)))
+            return
+        yield number, code, words
+
+
+def _read_statement(number: int, code: str, words: list[_Word], shown: str,
+                    diagnostics: list[Diagnostic]) -> _Statement | None:
+    """The statement on line ``number`` if it is well formed (a known keyword, the right number of
+    arguments, each a number in range); None, with its errors added to ``diagnostics``, if not."""
+    keyword = words[0][0]
+    if keyword not in _FORMS:
+        diagnostics.append(Diagnostic(_word_span(shown, number, words[0]), f"unknown statement {keyword!r}",
+                                      ("expected one of: " + ", ".join(_USAGE.values()),)))
+        return None
+    tagged = _split_phase(keyword, words[1:], number, shown, diagnostics)
+    if tagged is None:
+        return None
+    args, phase = tagged
+    form = _FORMS[keyword]
+    if len(args) != len(form):
+        where = args[len(form)] if len(args) > len(form) else None
+        span = _word_span(shown, number, where) if where else Span(shown, number, len(code.rstrip()) + 1)
+        problem = "too many words" if where else "missing arguments"
+        diagnostics.append(Diagnostic(span, f"{problem} for {keyword!r}", (f"usage: {_USAGE[keyword]}",)))
+        return None
+    values = _arguments(keyword, args, number, shown, diagnostics)
+    if values is None:
+        return None
+    return _Statement(keyword, _word_span(shown, number, words[0]), values, phase)
+
+
+def _split_phase(keyword: str, args: list[_Word], number: int, shown: str,
+                 diagnostics: list[Diagnostic]) -> tuple[list[_Word], str | None] | None:
+    """A segment's arguments without its trailing ``phase NAME``, and that name (None if untagged).
+
+    A bad name is an error but still tags the segment; a ``phase`` without a name is an error
+    that drops the statement (then None).
+    """
+    if keyword != "start" and len(args) >= 2 and args[-2][0] == "phase":
+        name_word = args[-1]
+        if not _NAME.match(name_word[0]):
+            diagnostics.append(Diagnostic(_word_span(shown, number, name_word), f"bad phase name {name_word[0]!r}",
+                                          ("a phase name is a letter or '_' followed by letters, digits, "
+                                           "'_' or '-'",)))
+        return args[:-2], name_word[0]
+    if keyword != "start" and args and args[-1][0] == "phase":
+        diagnostics.append(Diagnostic(_word_span(shown, number, args[-1]), "'phase' needs a name"))
+        return None
+    return args, None
+
+
+def _arguments(keyword: str, args: list[_Word], number: int, shown: str,
+               diagnostics: list[Diagnostic]) -> list[float] | None:
+    """The numbers of ``keyword``'s arguments ``args`` (as many as its form has), each checked
+    against its form and :data:`_BOUNDS`; None if any is wrong (each wrong one is an error)."""
+    values: list[float] = []
+    ok = True
+    for (arg_name, constraint), word in zip(_FORMS[keyword], args):
+        span = _word_span(shown, number, word)
+        if constraint == "keyword":
+            if word[0] != arg_name:
+                diagnostics.append(Diagnostic(span, f"expected {arg_name!r}, got {word[0]!r}",
+                                              (f"usage: {_USAGE[keyword]}",)))
+                ok = False
+            continue
+        try:
+            value = float(word[0])
+        except ValueError:
+            value = math.nan
+        if not math.isfinite(value):
+            diagnostics.append(Diagnostic(span, f"{arg_name} must be a number, got {word[0]!r}",
+                                          (f"usage: {_USAGE[keyword]}",)))
+            ok = False
+            continue
+        bound, unit = _BOUNDS[arg_name]
+        if abs(value) > bound:
+            diagnostics.append(Diagnostic(span, f"{arg_name} {word[0]} is out of range: at most "
+                                          f"{bound:g} {unit} in absolute value"))
+            ok = False
+        elif constraint == "positive" and value <= 0:
+            diagnostics.append(Diagnostic(span, f"{arg_name} must be > 0, got {word[0]}"))
+            ok = False
+        elif constraint == "nonzero" and value == 0:
+            diagnostics.append(Diagnostic(span, f"{arg_name} must not be 0"))
+            ok = False
+        values.append(value)
+    return values if ok else None
+
+
+@dataclass(slots=True)
+class _PathBuilder:
+    """The path as read so far: the start pose, the segments, and the pose and time where the next begins."""
+
+    shown: str
+    diagnostics: list[Diagnostic] = field(default_factory=list)
     start: Pose | None = None
     start_span: Span | None = None
     pose: Pose = (0.0, 0.0, 0.0)
-    t = 0.0
-    segments: list[Segment] = []
-    statements = 0
-    too_long = False
-    for number, raw in enumerate(normalise_text(text).split("\n"), start=1):
-        words = _words(raw.split("#", 1)[0])
-        if not words:
-            continue
-        keyword, column = words[0]
-        statements += 1
-        if statements > limits.MATE_SEGMENTS:
-            diagnostics.append(Diagnostic(Span(shown, number, column), f"more than {limits.MATE_SEGMENTS} statements",
-                                          ("a mate script may have at most that many statements",)))
-            break
+    t: float = 0.0
+    segments: list[Segment] = field(default_factory=list)
+    too_long: bool = False
 
-        def span_of(word: tuple[str, int], line: int = number) -> Span:
-            return Span(shown, line, word[1], line, word[1] + len(word[0]))
-
-        if keyword not in _FORMS:
-            diagnostics.append(Diagnostic(span_of(words[0]), f"unknown statement {keyword!r}",
-                                          ("expected one of: " + ", ".join(_USAGE.values()),)))
-            continue
-        form = _FORMS[keyword]
-        args = words[1:]
-        phase: str | None = None
-        if keyword != "start" and len(args) >= 2 and args[-2][0] == "phase":
-            name_word = args[-1]
-            if not _NAME.match(name_word[0]):
-                diagnostics.append(Diagnostic(span_of(name_word), f"bad phase name {name_word[0]!r}",
-                                              ("a phase name is a letter or '_' followed by letters, digits, "
-                                               "'_' or '-'",)))
-            phase = name_word[0]
-            args = args[:-2]
-        elif keyword != "start" and args and args[-1][0] == "phase":
-            diagnostics.append(Diagnostic(span_of(args[-1]), "'phase' needs a name"))
-            continue
-        if len(args) != len(form):
-            where = args[len(form)] if len(args) > len(form) else None
-            span = span_of(where) if where else Span(shown, number, len(raw.split("#", 1)[0].rstrip()) + 1)
-            problem = "too many words" if where else "missing arguments"
-            diagnostics.append(Diagnostic(span, f"{problem} for {keyword!r}", (f"usage: {_USAGE[keyword]}",)))
-            continue
-        values: list[float] = []
-        ok = True
-        for (arg_name, constraint), word in zip(form, args):
-            if constraint == "keyword":
-                if word[0] != arg_name:
-                    diagnostics.append(Diagnostic(span_of(word), f"expected {arg_name!r}, got {word[0]!r}",
-                                                  (f"usage: {_USAGE[keyword]}",)))
-                    ok = False
-                continue
-            try:
-                value = float(word[0])
-            except ValueError:
-                value = math.nan
-            if not math.isfinite(value):
-                diagnostics.append(Diagnostic(span_of(word), f"{arg_name} must be a number, got {word[0]!r}",
-                                              (f"usage: {_USAGE[keyword]}",)))
-                ok = False
-                continue
-            bound, unit = _BOUNDS[arg_name]
-            if abs(value) > bound:
-                diagnostics.append(Diagnostic(span_of(word), f"{arg_name} {word[0]} is out of range: at most "
-                                              f"{bound:g} {unit} in absolute value"))
-                ok = False
-            elif constraint == "positive" and value <= 0:
-                diagnostics.append(Diagnostic(span_of(word), f"{arg_name} must be > 0, got {word[0]}"))
-                ok = False
-            elif constraint == "nonzero" and value == 0:
-                diagnostics.append(Diagnostic(span_of(word), f"{arg_name} must not be 0"))
-                ok = False
-            values.append(value)
-        if not ok:
-            continue
-        here = Span(shown, number, column, number, column + len(keyword))
+    def take(self, statement: _Statement) -> None:
+        """Apply one well-formed statement: ``start`` once and first; a ``turn`` turns the pose in place;
+        every other statement adds a segment."""
+        keyword, here, values, phase = statement
         if keyword == "start":
-            if start is not None:
-                diagnostics.append(Diagnostic(here, "duplicate 'start'", (f"first given at {start_span}",)))
-                continue
-            if segments:
-                diagnostics.append(Diagnostic(here, "'start' must come before every segment"))
-                continue
-            start = (values[0], values[1], math.radians(values[2]))
-            start_span = here
-            pose = start
-            continue
-        if start is None:
-            diagnostics.append(Diagnostic(here, f"{keyword!r} before 'start'",
-                                          ("the file must begin with: start X Y HEADING",)))
-            start = pose  # report once
-            start_span = here
+            self._start(here, values)
+            return
+        if self.start is None:
+            self.diagnostics.append(Diagnostic(here, f"{keyword!r} before 'start'",
+                                               ("the file must begin with: start X Y HEADING",)))
+            self.start = self.pose  # report once
+            self.start_span = here
         if keyword == "turn":
-            pose = (pose[0], pose[1], pose[2] + math.radians(values[0]))
-            continue
+            self.pose = (self.pose[0], self.pose[1], self.pose[2] + math.radians(values[0]))
+            return
+        self._segment(keyword, here, values, phase)
+
+    def _start(self, here: Span, values: list[float]) -> None:
+        if self.start is not None:
+            self.diagnostics.append(Diagnostic(here, "duplicate 'start'", (f"first given at {self.start_span}",)))
+            return
+        if self.segments:
+            self.diagnostics.append(Diagnostic(here, "'start' must come before every segment"))
+            return
+        self.start = (values[0], values[1], math.radians(values[2]))
+        self.start_span = here
+        self.pose = self.start
+
+    def _segment(self, keyword: str, here: Span, values: list[float], phase: str | None) -> None:
+        """A ``line``, ``arc`` or ``pause`` from the current pose, unless it would end past
+        :data:`verifier.limits.MATE_DURATION_S` (an error, reported once)."""
+        speed, radius, sign = 0.0, 0.0, 0
         if keyword == "line":
-            duration, segment = values[0] / values[1], dict(speed=values[1], radius=0.0, sign=0)
+            duration, speed = values[0] / values[1], values[1]
         elif keyword == "arc":
             radius, angle, speed = values
             duration = radius * math.radians(abs(angle)) / speed
-            segment = dict(speed=speed, radius=radius, sign=1 if angle > 0 else -1)
+            sign = 1 if angle > 0 else -1
         else:
-            duration, segment = values[0], dict(speed=0.0, radius=0.0, sign=0)
-        if t + duration > limits.MATE_DURATION_S:
-            if not too_long:
-                diagnostics.append(Diagnostic(here, f"the script lasts more than {limits.MATE_DURATION_S:g} s "
-                                              f"from here on", ("a mate script may last at most that long",)))
-            too_long = True
-            continue
-        piece = Segment(kind=keyword, t0=t, t1=t + duration, pose0=pose, turn=0.0, phase=phase, span=here,
-                        **segment)  # type: ignore[arg-type]
-        segments.append(piece)
-        t = piece.t1
-        pose = piece.pose(piece.t1)
-    if start is None and not diagnostics:
-        diagnostics.append(Diagnostic(Span(shown, 1, 1), "missing 'start X Y HEADING'"))
-    if start is not None and not segments and not diagnostics:
-        diagnostics.append(Diagnostic(start_span, "the path has no segment (line, arc or pause)"))
-    if diagnostics:
-        raise SpecError(diagnostics, {shown: normalise_text(text)})
-    assert start is not None
-    return MatePath(name=Path(shown).stem, file=shown, start=start, segments=tuple(segments),
-                    starts=tuple(segment.t0 for segment in segments), end=pose)
+            duration = values[0]
+        if self.t + duration > limits.MATE_DURATION_S:
+            if not self.too_long:
+                self.diagnostics.append(Diagnostic(here, f"the script lasts more than {limits.MATE_DURATION_S:g} s "
+                                                   f"from here on", ("a mate script may last at most that long",)))
+            self.too_long = True
+            return
+        piece = Segment(kind=keyword, t0=self.t, t1=self.t + duration, pose0=self.pose, speed=speed, radius=radius,
+                        sign=sign, turn=0.0, phase=phase, span=here)
+        self.segments.append(piece)
+        self.t = piece.t1
+        self.pose = piece.pose(piece.t1)
+
+    def finish(self, text: str) -> MatePath:
+        """The path, or every error found as one :class:`SpecError` (a path needs a start and a segment)."""
+        if self.start is None and not self.diagnostics:
+            self.diagnostics.append(Diagnostic(Span(self.shown, 1, 1), "missing 'start X Y HEADING'"))
+        if self.start is not None and not self.segments and not self.diagnostics:
+            self.diagnostics.append(Diagnostic(self.start_span, "the path has no segment (line, arc or pause)"))
+        if self.diagnostics:
+            raise SpecError(self.diagnostics, {self.shown: normalise_text(text)})
+        assert self.start is not None
+        return MatePath(name=Path(self.shown).stem, file=self.shown, start=self.start, segments=tuple(self.segments),
+                        starts=tuple(segment.t0 for segment in self.segments), end=self.pose)
 
 
 def load_mate(path: str | Path) -> MatePath:
