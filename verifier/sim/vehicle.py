@@ -143,12 +143,49 @@ def _number(text: str, span: Span, diagnostics: list[Diagnostic], key: str) -> f
     return value
 
 
+_Entry = tuple[str, Span, Span]
+"""A key's raw value, where the key is and where the value is."""
+
+
 def parse_body(text: str, shown: str) -> Body:
-    """Parse the text of a ``.vehicle`` file named ``shown`` (see the module docstring)."""
+    """Parse the text of a ``.vehicle`` file named ``shown`` (see the module docstring).
+
+    Every problem found is collected and raised at the end as one :class:`SpecError`.
+    """
     diagnostics: list[Diagnostic] = []
-    values: dict[str, tuple[str, Span, Span]] = {}  # key -> (raw value, key span, value span)
     text = normalise_text(text)
-    lines = text.split("\n")
+    values, blank = _entries(text.split("\n"), shown, diagnostics)
+    end = Span(shown, max(1, len(text.rstrip("\n").split("\n"))), 1)
+    for key in KEYS:
+        if key not in values and key not in blank:
+            diagnostics.append(Diagnostic(end, f"missing key {key!r} ({KEYS[key]})"))
+    numbers = _scalars(values, diagnostics)
+    _check_scalars(numbers, values, diagnostics)
+    window_steps = _window_steps(values, diagnostics)
+    radii, radii_span = _proximity_radii(values, shown, diagnostics)
+    if diagnostics:
+        raise SpecError(diagnostics, {shown: text})
+    return Body(
+        name=Path(shown).stem,
+        axle_length=numbers["axle_length"],
+        max_speed=numbers["max_speed"],
+        speed_step=numbers["speed_step"],
+        initial_left=numbers["initial_left"],
+        initial_right=numbers["initial_right"],
+        start=(numbers["start_x"], numbers["start_y"], math.radians(numbers["start_heading"])),
+        field_of_view=math.radians(numbers["field_of_view"]),
+        proximity_radii=tuple(radii),
+        file=shown,
+        radii_span=radii_span,
+        window_steps=window_steps,
+    )
+
+
+def _entries(lines: list[str], shown: str, diagnostics: list[Diagnostic]) -> tuple[dict[str, _Entry], set[str]]:
+    """Each known key's ``key = value`` line (the first that gives it a value), and the keys given
+    with no value.  An unreadable line, an unknown key, a repeated key or a missing value is an error."""
+    values: dict[str, _Entry] = {}
+    blank: set[str] = set()
     for number, raw in enumerate(lines, start=1):
         body = raw.split("#", 1)[0].rstrip()
         if not body.strip():
@@ -177,14 +214,14 @@ def parse_body(text: str, shown: str) -> Body:
             continue
         if not value:
             diagnostics.append(Diagnostic(Span(shown, number, len(body) + 1), f"missing value for {key!r}"))
+            blank.add(key)
             continue
         values[key] = (value, key_span, value_span)
+    return values, blank
 
-    end = Span(shown, max(1, len(text.rstrip("\n").split("\n"))), 1)
-    for key in KEYS:
-        if key not in values and not any(d.message == f"missing value for {key!r}" for d in diagnostics):
-            diagnostics.append(Diagnostic(end, f"missing key {key!r} ({KEYS[key]})"))
 
+def _scalars(values: dict[str, _Entry], diagnostics: list[Diagnostic]) -> dict[str, float]:
+    """The number of each key that holds one number (all but ``proximity_radii`` and the optional keys)."""
     numbers: dict[str, float] = {}
     for key, (value, _key_span, span) in values.items():
         if key in ("proximity_radii", *OPTIONAL_KEYS):
@@ -192,13 +229,15 @@ def parse_body(text: str, shown: str) -> Body:
         number = _number(value, span, diagnostics, key)
         if number is not None:
             numbers[key] = number
+    return numbers
 
-    def positive(key: str) -> None:
+
+def _check_scalars(numbers: dict[str, float], values: dict[str, _Entry], diagnostics: list[Diagnostic]) -> None:
+    """The ranges of :data:`KEYS` beyond the bounds: positive sizes, initial speeds within the maximum,
+    a field of view in (0, 360]."""
+    for key in ("axle_length", "max_speed", "speed_step"):
         if key in numbers and numbers[key] <= 0:
             diagnostics.append(Diagnostic(values[key][2], f"{key} must be > 0, got {values[key][0]}"))
-
-    for key in ("axle_length", "max_speed", "speed_step"):
-        positive(key)
     for key in ("initial_left", "initial_right"):
         top = numbers.get("max_speed")
         if key in numbers and top is not None and abs(numbers[key]) > top:
@@ -206,50 +245,47 @@ def parse_body(text: str, shown: str) -> Body:
     if "field_of_view" in numbers and not 0 < numbers["field_of_view"] <= 360:
         diagnostics.append(Diagnostic(values["field_of_view"][2], "field_of_view must be in (0, 360] degrees"))
 
+
+def _window_steps(values: dict[str, _Entry], diagnostics: list[Diagnostic]) -> str:
+    """``window_steps`` as given (``substeps`` if not); a value outside :data:`WINDOW_STEPS` is an error."""
     window_steps = values["window_steps"][0] if "window_steps" in values else "substeps"
     if window_steps not in WINDOW_STEPS:
         diagnostics.append(Diagnostic(values["window_steps"][2], f"window_steps must be one of "
                                       f"{', '.join(WINDOW_STEPS)}, got {window_steps!r}"))
-    radii: list[float] = []
-    radii_span: Span | None = None
-    if "proximity_radii" in values:
-        value, _key_span, radii_span = values["proximity_radii"]
-        column = radii_span.column
-        line = radii_span.line
-        offset = 0
-        for word in value.split():
-            start = value.index(word, offset)
-            offset = start + len(word)
-            span = Span(shown, line, column + start, line, column + offset)
-            if len(radii) >= limits.PROXIMITY_RADII:
-                diagnostics.append(Diagnostic(span, f"more than {limits.PROXIMITY_RADII} proximity radii"))
-                break
-            number = _number(word, span, diagnostics, "proximity_radii")
-            if number is None:
-                continue
-            if number <= 0:
-                diagnostics.append(Diagnostic(span, f"a proximity radius must be > 0, got {word}"))
-            elif radii and number <= radii[-1]:
-                diagnostics.append(Diagnostic(span, f"proximity radii must increase (near to far): {word} after "
-                                                    f"{radii[-1]:g}"))
-            radii.append(number)
+    return window_steps
 
-    if diagnostics:
-        raise SpecError(diagnostics, {shown: text})
-    return Body(
-        name=Path(shown).stem,
-        axle_length=numbers["axle_length"],
-        max_speed=numbers["max_speed"],
-        speed_step=numbers["speed_step"],
-        initial_left=numbers["initial_left"],
-        initial_right=numbers["initial_right"],
-        start=(numbers["start_x"], numbers["start_y"], math.radians(numbers["start_heading"])),
-        field_of_view=math.radians(numbers["field_of_view"]),
-        proximity_radii=tuple(radii),
-        file=shown,
-        radii_span=radii_span,
-        window_steps=window_steps,
-    )
+
+def _proximity_radii(values: dict[str, _Entry], shown: str,
+                     diagnostics: list[Diagnostic]) -> tuple[list[float], Span | None]:
+    """The radii of ``proximity_radii`` and where its value is (none and None if the key is absent).
+
+    Each radius is located by its own column; more than :data:`verifier.limits.PROXIMITY_RADII`, a
+    radius <= 0 or one not larger than the one before is an error.
+    """
+    radii: list[float] = []
+    if "proximity_radii" not in values:
+        return radii, None
+    value, _key_span, radii_span = values["proximity_radii"]
+    column = radii_span.column
+    line = radii_span.line
+    offset = 0
+    for word in value.split():
+        start = value.index(word, offset)
+        offset = start + len(word)
+        span = Span(shown, line, column + start, line, column + offset)
+        if len(radii) >= limits.PROXIMITY_RADII:
+            diagnostics.append(Diagnostic(span, f"more than {limits.PROXIMITY_RADII} proximity radii"))
+            break
+        number = _number(word, span, diagnostics, "proximity_radii")
+        if number is None:
+            continue
+        if number <= 0:
+            diagnostics.append(Diagnostic(span, f"a proximity radius must be > 0, got {word}"))
+        elif radii and number <= radii[-1]:
+            diagnostics.append(Diagnostic(span, f"proximity radii must increase (near to far): {word} after "
+                                                f"{radii[-1]:g}"))
+        radii.append(number)
+    return radii, radii_span
 
 
 def load_body(path: str | Path) -> Body:
