@@ -12,6 +12,7 @@ benchmarks/fuzz_inputs.py (the long run).
 
 from __future__ import annotations
 
+import hashlib
 import io
 import os
 import random
@@ -21,6 +22,7 @@ import select
 import shutil
 import signal
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -222,21 +224,57 @@ def run_input(tree: Path, argv: list[str], timeout_s: float, memory_mb: int = 40
     return Outcome(code, stderr, seconds, rss, False, judge(code, stderr, tree))
 
 
+def warm() -> None:
+    """Import what the commands run and build the (grammar-only, cached) parser once, before forking,
+    so that each forked child starts where a long-running process would (about 0.1 s less per input).
+    Nothing that depends on an input is cached: the parser's cache is keyed by nothing but the grammar."""
+    import verifier.check  # noqa: F401
+    import verifier.commands.check  # noqa: F401
+    import verifier.commands.sim  # noqa: F401
+    import verifier.loader  # noqa: F401
+    import verifier.sim.run  # noqa: F401
+    from verifier.parser import _parser
+
+    _parser()
+
+
+@dataclass(frozen=True, slots=True)
+class Input:
+    """The ``index``-th input of a format: ``data`` in place of the committed file ``source``."""
+
+    index: int
+    source: str
+    data: bytes
+    argv: list[str]
+
+    def key(self) -> bytes:
+        """Equal for inputs that are byte-identical and run with the same command line."""
+        return hashlib.sha256(repr((self.source, self.argv)).encode() + b"\0" + self.data).digest()
+
+
+def inputs(fmt: str, count: int, seed: int, sim_every: int = 4) -> Iterator[Input]:
+    """The ``count`` mutated inputs of ``fmt`` for ``seed``: the same sequence however they are run."""
+    rng = random.Random(f"{fmt}:{seed}")
+    originals = {source: (REPO / source).read_bytes() for source in FORMATS[fmt]}
+    for k in range(count):
+        source = FORMATS[fmt][k % len(FORMATS[fmt])]
+        data = mutate(originals[source], rng)
+        yield Input(k, source, data, command(fmt, source, use_sim=sim_every > 0 and k % sim_every == sim_every - 1))
+
+
+def run_in_tree(tree: Path, item: Input, timeout_s: float) -> Outcome:
+    """Run ``item`` in the scratch ``tree`` and put the committed file back afterwards."""
+    original = (REPO / item.source).read_bytes()
+    (tree / item.source).write_bytes(item.data)
+    try:
+        return run_input(tree, item.argv, timeout_s)
+    finally:
+        (tree / item.source).write_bytes(original)
+        shutil.rmtree(tree / "sim-out", ignore_errors=True)
+
+
 def fuzz_format(fmt: str, count: int, seed: int, tree: Path, timeout_s: float, sim_every: int = 4,
                 ) -> list[tuple[bytes, list[str], Outcome]]:
     """``count`` mutated inputs of ``fmt`` run in ``tree``; every input, argv and outcome."""
-    rng = random.Random(f"{fmt}:{seed}")
-    results = []
-    for k in range(count):
-        source = FORMATS[fmt][k % len(FORMATS[fmt])]
-        original = (REPO / source).read_bytes()
-        data = mutate(original, rng)
-        argv = command(fmt, source, use_sim=sim_every > 0 and k % sim_every == sim_every - 1)
-        (tree / source).write_bytes(data)
-        try:
-            outcome = run_input(tree, argv, timeout_s)
-        finally:
-            (tree / source).write_bytes(original)
-            shutil.rmtree(tree / "sim-out", ignore_errors=True)
-        results.append((data, argv, outcome))
-    return results
+    return [(item.data, item.argv, run_in_tree(tree, item, timeout_s))
+            for item in inputs(fmt, count, seed, sim_every)]
