@@ -4,8 +4,10 @@ mate files through the command line, one table row per format.
     python benchmarks/fuzz_inputs.py --per-format 10000 --seed 1 [--jobs 2] [--timeout 10] [--format spec ...]
                                      [--deadline SECONDS] [--table FILE] [--keep DIR]
 
-Each input runs in a forked child with a per-input time limit (a hang is counted and stopped)
-and an address-space limit; the mutations and the acceptance rules are in tests/hostile.py.
+Each input runs in a forked child with a per-input limit of CPU time (a hang is counted and stopped;
+the CPU time, not the wall time, so that a shared machine's load makes no false hangs; a child
+that blocks is stopped after 6 x the limit of wall time) and an address-space limit; the
+mutations and the acceptance rules are in tests/hostile.py.
 The inputs are generated from the seed alone, in the parent, in order; ``--jobs N`` runs them in
 N worker processes (each with its own scratch tree, each forking one child per input from a
 process that has already imported the commands), and the results are taken back in input order.
@@ -39,8 +41,8 @@ import hostile  # noqa: E402
 import verifier.cli  # noqa: E402,F401  (imported once, before forking)
 
 HEADER = ("| format | tried | distinct | exit 0/1/2/3 | tracebacks | hangs | unlocated or misplaced | other "
-          "| max RSS MB | max s | total s |")
-RULE = "|---|---|---|---|---|---|---|---|---|---|---|"
+          "| max RSS MB | max CPU s | max wall s | total s |")
+RULE = "|---|---|---|---|---|---|---|---|---|---|---|---|"
 LOCATED = ("unlocated", "location", "exit 2 without")
 
 _tree: Path | None = None
@@ -71,6 +73,7 @@ class Row:
     located: int = 0
     other: int = 0
     max_rss_mb: float = 0.0
+    max_cpu_s: float = 0.0
     max_s: float = 0.0
     started: float = field(default_factory=time.monotonic)
     total_s: float = 0.0
@@ -89,6 +92,7 @@ class Row:
         elif problem:
             self.other += 1
         self.max_rss_mb = max(self.max_rss_mb, outcome.max_rss_mb)
+        self.max_cpu_s = max(self.max_cpu_s, outcome.cpu_seconds)
         self.max_s = max(self.max_s, outcome.seconds)
         self.total_s = time.monotonic() - self.started
 
@@ -98,7 +102,8 @@ class Row:
     def line(self) -> str:
         codes = "/".join(str(self.codes[c]) for c in range(4))
         return (f"| {self.fmt} | {self.tried} | {self.distinct} | {codes} | {self.tracebacks} | {self.hangs} | "
-                f"{self.located} | {self.other} | {self.max_rss_mb:.0f} | {self.max_s:.1f} | {self.total_s:.0f} |")
+                f"{self.located} | {self.other} | {self.max_rss_mb:.0f} | {self.max_cpu_s:.1f} | {self.max_s:.1f} | "
+                f"{self.total_s:.0f} |")
 
 
 def fuzz(fmt: str, args: argparse.Namespace, pool: multiprocessing.pool.Pool, deadline: float,
@@ -147,7 +152,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--per-format", type=int, default=1000, metavar="N")
     parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--timeout", type=float, default=10.0, metavar="SECONDS", help="per input (default 10)")
+    parser.add_argument("--timeout", type=float, default=10.0, metavar="SECONDS",
+                        help="CPU seconds per input (default 10; a blocked input: 6 x that of wall time)")
     parser.add_argument("--sim-every", type=int, default=4, metavar="K",
                         help="every K-th body/mate input runs `sim` instead of `check` (default 4)")
     parser.add_argument("--format", action="append", choices=list(hostile.FORMATS),
@@ -160,7 +166,7 @@ def main() -> int:
     args = parser.parse_args()
     command = " ".join(["python", "benchmarks/fuzz_inputs.py", *sys.argv[1:]])
     title = (f"hostile-input fuzz: up to {args.per_format} inputs per format, seed {args.seed}, "
-             f"{args.timeout:g} s per input, {args.jobs} job(s)")
+             f"{args.timeout:g} s of CPU per input, {args.jobs} job(s)")
     print(title, flush=True)
     started = time.monotonic()
     deadline = started + args.deadline if args.deadline else float("inf")

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import hashlib
 import io
+import math
 import os
 import random
 import re
@@ -125,6 +126,7 @@ class Outcome:
     max_rss_mb: float
     hung: bool
     problem: str | None
+    cpu_seconds: float = 0.0
 
 
 def scratch_tree(directory: Path) -> Path:
@@ -174,8 +176,15 @@ def judge(code: int, stderr: str, tree: Path) -> str | None:
     return None
 
 
-def run_input(tree: Path, argv: list[str], timeout_s: float, memory_mb: int = 4096) -> Outcome:
-    """Run ``bvverify argv`` in ``tree`` in a forked child; stop it after ``timeout_s``."""
+def run_input(tree: Path, argv: list[str], timeout_s: float, memory_mb: int = 4096,
+              wall_s: float | None = None) -> Outcome:
+    """Run ``bvverify argv`` in ``tree`` in a forked child; stop it after ``timeout_s`` of CPU time.
+
+    The limit is on the child's CPU time (``RLIMIT_CPU``), so that an input is not called a hang
+    because other processes on a shared machine left it no processor; a child that stops using
+    the processor without finishing (blocked) is stopped after ``wall_s`` of wall time (default
+    the larger of 60 s and 6 x ``timeout_s``).  Either is a hang."""
+    wall_s = wall_s if wall_s is not None else max(60.0, 6 * timeout_s)
     read_end, write_end = os.pipe()
     started = time.monotonic()
     pid = os.fork()
@@ -186,6 +195,9 @@ def run_input(tree: Path, argv: list[str], timeout_s: float, memory_mb: int = 40
             os.chdir(tree)
             limit = memory_mb * 1024 * 1024
             resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+            cpu = max(1, math.ceil(timeout_s))  # SIGXCPU at the soft limit, SIGKILL a second later
+            resource.setrlimit(resource.RLIMIT_CPU, (cpu, cpu + 1))
+            resource.setrlimit(resource.RLIMIT_CORE, (0, 0))  # SIGXCPU dumps no core in the tree
             from verifier.cli import main
 
             err = io.StringIO()
@@ -197,12 +209,12 @@ def run_input(tree: Path, argv: list[str], timeout_s: float, memory_mb: int = 40
             os._exit(0 if code != 99 else 99)
     os.close(write_end)
     chunks: list[bytes] = []
-    hung = False
+    blocked = False
     with os.fdopen(read_end, "rb") as pipe:
         while True:
-            left = timeout_s - (time.monotonic() - started)
+            left = wall_s - (time.monotonic() - started)
             if left <= 0:
-                hung = True
+                blocked = True
                 os.kill(pid, signal.SIGKILL)
                 break
             ready, _, _ = select.select([pipe], [], [], min(left, 1.0))
@@ -213,15 +225,18 @@ def run_input(tree: Path, argv: list[str], timeout_s: float, memory_mb: int = 40
                 chunks.append(chunk)
     _, status, usage = os.wait4(pid, 0)
     seconds = time.monotonic() - started
+    cpu_s = usage.ru_utime + usage.ru_stime
     rss = usage.ru_maxrss / 1024
     text = b"".join(chunks).decode("utf-8", errors="replace")
-    if hung:
-        return Outcome(-1, "", seconds, rss, True, f"hang (> {timeout_s:g} s)")
+    if blocked:
+        return Outcome(-1, "", seconds, rss, True, f"hang (> {wall_s:g} s of wall time, {cpu_s:.1f} s of CPU)", cpu_s)
     head, _, stderr = text.partition("\n")
     if not head.isdigit():
-        return Outcome(-1, text, seconds, rss, False, f"the child died (status {status}): {text[:200]}")
+        if os.WIFSIGNALED(status) and os.WTERMSIG(status) in (signal.SIGXCPU, signal.SIGKILL) and cpu_s >= timeout_s:
+            return Outcome(-1, "", seconds, rss, True, f"hang (> {timeout_s:g} s of CPU)", cpu_s)
+        return Outcome(-1, text, seconds, rss, False, f"the child died (status {status}): {text[:200]}", cpu_s)
     code = int(head)
-    return Outcome(code, stderr, seconds, rss, False, judge(code, stderr, tree))
+    return Outcome(code, stderr, seconds, rss, False, judge(code, stderr, tree), cpu_s)
 
 
 def warm() -> None:
@@ -263,7 +278,8 @@ def inputs(fmt: str, count: int, seed: int, sim_every: int = 4) -> Iterator[Inpu
 
 
 def run_in_tree(tree: Path, item: Input, timeout_s: float) -> Outcome:
-    """Run ``item`` in the scratch ``tree`` and put the committed file back afterwards."""
+    """Run ``item`` in the scratch ``tree`` and put the committed file back afterwards (``timeout_s``
+    of CPU time: :func:`run_input`)."""
     original = (REPO / item.source).read_bytes()
     (tree / item.source).write_bytes(item.data)
     try:
