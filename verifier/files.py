@@ -87,7 +87,7 @@ def write_atomically(path: Path, data: str | bytes) -> None:
 # Whole directories -------------------------------------------------------------------------------
 
 _SIBLING = ".{name}.bvverify-"
-"""Temporary siblings of an output directory DIR are ``.DIR.bvverify-{new,old}-PID-XXXX``."""
+"""Temporary siblings of an output directory DIR are ``.DIR.bvverify-{new,old,scratch}-PID-XXXX``."""
 _RENAME_EXCHANGE = 2
 _AT_FDCWD = -100
 
@@ -111,9 +111,7 @@ def replaced_directory(target: Path, keep: Callable[[str], bool] = lambda name: 
     moment leaves ``target`` wholly old or wholly new; its temporary siblings are removed by the
     next call for the same ``target``.
     """
-    target = Path(os.path.abspath(target))
-    if target.is_symlink():
-        target = target.resolve()
+    target = _real_target(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     clean_stale_siblings(target)
     if target.exists() and not target.is_dir():
@@ -127,6 +125,32 @@ def replaced_directory(target: Path, keep: Callable[[str], bool] = lambda name: 
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
+
+
+@contextlib.contextmanager
+def scratch_beside(target: Path) -> Iterator[Path]:
+    """Yield an empty scratch directory for files a run makes on its way to the output directory
+    ``target`` (figures rendered before they are read into the report), removed when the block ends.
+
+    It is a temporary sibling of ``target`` like :func:`replaced_directory`'s staging directory
+    (``.DIR.bvverify-scratch-PID-XXXX``), not a directory in the system's temporary directory: a
+    process killed while it exists leaves it beside ``target``, where the next run for the same
+    ``target`` removes it (:func:`clean_stale_siblings`), never in ``/tmp`` for good."""
+    target = _real_target(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    clean_stale_siblings(target)
+    prefix = _SIBLING.format(name=target.name)
+    scratch = Path(tempfile.mkdtemp(prefix=f"{prefix}scratch-{os.getpid()}-", dir=target.parent))
+    try:
+        yield scratch
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+
+
+def _real_target(target: Path) -> Path:
+    """``target`` made absolute, and the directory it links to when it is a symbolic link."""
+    target = Path(os.path.abspath(target))
+    return target.resolve() if target.is_symlink() else target
 
 
 def _fill_from(staging: Path, target: Path, keep: Callable[[str], bool]) -> None:

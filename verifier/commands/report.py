@@ -9,7 +9,7 @@ command line turns into exit code 2.
 from __future__ import annotations
 
 import argparse
-import tempfile
+import contextlib
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -40,6 +40,7 @@ def add_report_parser(subparsers: Any) -> argparse.ArgumentParser:
 def run_report(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.check import run_checks
     from verifier.commands.common import UsageError
+    from verifier.files import scratch_beside
     from verifier.loader import display_path, load_spec
     from verifier.report.write import build_files, slug, write_report
 
@@ -61,20 +62,34 @@ def run_report(args: argparse.Namespace, out: TextIO) -> int:
 
     stage("checking every obligation")
     report = run_checks(vehicle, timeout_s=args.timeout)
-    with tempfile.TemporaryDirectory(prefix="bvverify-figures-") as scratch:
+    with contextlib.ExitStack() as stack:
+        scratch = None
         if vehicle.simulations:
+            # The simulation figures are rendered beside DIR (a temporary sibling, as the report's own
+            # staging directory is), not in /tmp: a run killed meanwhile leaves nothing there for good.
+            try:
+                scratch = stack.enter_context(scratch_beside(target))
+            except OSError as error:
+                raise _cannot_write(target, error) from None
             stage(f"simulating {len(vehicle.simulations)} mate motion(s) for the figures")
-        figures = [*args.figure, *_simulation_figures(vehicle, Path(scratch))]
+        figures = [*args.figure, *(_simulation_figures(vehicle, scratch) if scratch is not None else [])]
         stage("drawing the diagrams and rendering HTML, Markdown and JSON")
         files, code = build_files(vehicle, report, figures, fuzz)
     try:
         write_report(files, target)
     except OSError as error:
-        raise UsageError(f"bvverify report: error: cannot write {display_path(target)}: {error.strerror or error}") from None
+        raise _cannot_write(target, error) from None
     out.write(f"bvverify report {args.spec}: {_counts(report)}\n")
     out.write(f"wrote {display_path(target / 'index.html')}, {display_path(target / 'report.md')}, "
               f"{display_path(target / 'report.json')} (+{len(files) - 3} figures)\n")
     return code
+
+
+def _cannot_write(target: Path, error: OSError) -> Exception:
+    from verifier.commands.common import UsageError
+    from verifier.loader import display_path
+
+    return UsageError(f"bvverify report: error: cannot write {display_path(target)}: {error.strerror or error}")
 
 
 def _fuzz_document(path: str, spec: str) -> dict[str, Any]:
