@@ -176,6 +176,35 @@ def judge(code: int, stderr: str, tree: Path) -> str | None:
     return None
 
 
+def _entry_point(argv: list[str]) -> str:
+    """Run ``bvverify argv`` as the console script does (:func:`verifier.cli.entry`, ``sys.exit``
+    and all) with ``sys.stdout``, ``sys.stderr`` and file descriptor 2 captured; ``"CODE\\nSTDERR"``.
+    Whatever reaches the standard error -- through the ``err`` stream, ``sys.stderr`` directly
+    (warnings, a thread's uncaught exception) or from C code -- is judged; an exception that escapes
+    the entry point is reported as a traceback."""
+    import sys
+    import tempfile
+    import traceback
+
+    from verifier.cli import entry
+
+    raw = tempfile.TemporaryFile()  # noqa: SIM115 -- unlinked already; lives until the child exits
+    os.dup2(raw.fileno(), 2)
+    err = io.StringIO()
+    sys.stdout, sys.stderr, sys.argv = io.StringIO(), err, ["bvverify", *argv]
+    code: object = 0
+    try:
+        entry()
+    except SystemExit as exit_:
+        code = exit_.code
+    except BaseException:  # noqa: BLE001 -- what escapes the entry point is what the fuzzer looks for
+        err.write(traceback.format_exc())
+        code = 98
+    number = code if isinstance(code, int) else 0 if code is None else 1
+    raw.seek(0)
+    return f"{number}\n{(err.getvalue() + raw.read().decode('utf-8', errors='replace'))[:20000]}"
+
+
 def run_input(tree: Path, argv: list[str], timeout_s: float, memory_mb: int = 4096,
               wall_s: float | None = None) -> Outcome:
     """Run ``bvverify argv`` in ``tree`` in a forked child; stop it after ``timeout_s`` of CPU time.
@@ -188,7 +217,7 @@ def run_input(tree: Path, argv: list[str], timeout_s: float, memory_mb: int = 40
     read_end, write_end = os.pipe()
     started = time.monotonic()
     pid = os.fork()
-    if pid == 0:  # the child: the command line, its stderr and exit code into the pipe
+    if pid == 0:  # the child: the console script's entry point, its stderr and exit code into the pipe
         code = 99
         try:
             os.close(read_end)
@@ -198,11 +227,8 @@ def run_input(tree: Path, argv: list[str], timeout_s: float, memory_mb: int = 40
             cpu = max(1, math.ceil(timeout_s))  # SIGXCPU at the soft limit, SIGKILL a second later
             resource.setrlimit(resource.RLIMIT_CPU, (cpu, cpu + 1))
             resource.setrlimit(resource.RLIMIT_CORE, (0, 0))  # SIGXCPU dumps no core in the tree
-            from verifier.cli import main
-
-            err = io.StringIO()
-            code = main(argv, io.StringIO(), err)
-            payload = f"{code}\n{err.getvalue()[:20000]}".encode("utf-8", errors="replace")
+            payload = _entry_point(argv).encode("utf-8", errors="replace")
+            code = 0
             with os.fdopen(write_end, "wb") as pipe:
                 pipe.write(payload)
         finally:
