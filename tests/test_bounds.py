@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from conftest import REPO
+from verifier.counterexamples import BoundWitness
 from verifier import model as m
 from verifier.activity import figure
 from verifier.bounds import check_bounds, maximise
@@ -58,13 +59,17 @@ def test_the_seizure_breaks_every_limit_with_a_witness_that_replays() -> None:
     vehicle = load_spec(SEIZURE)
     results = check_bounds(vehicle)
     assert [o.status for o in results] == [Status.VIOLATED] * 3
-    reached = {o.subject: o.counterexample["reached"] for o in results}  # type: ignore[index]
+    witnesses = {o.subject: o.counterexample for o in results}
+    assert all(isinstance(w, BoundWitness) for w in witnesses.values())
+    reached = {name: w.reached for name, w in witnesses.items() if isinstance(w, BoundWitness)}
     assert reached == {"spikes-per-step": 3, "rate": 8, "potential": 33}
     for o in results:
-        cex = o.counterexample or {}
-        assert cex["reached"] > cex["limit"]
-        assert replay(vehicle, track_of(cex["witness"]), m.Quantity(o.subject)) == cex["reached"]
-        assert len(cex["steps"]) == 8  # the counterexample shows the whole run, step by step
+        cex = o.counterexample
+        assert isinstance(cex, BoundWitness)
+        assert cex.reached > cex.limit
+        assert replay(vehicle, track_of(cex.witness), m.Quantity(o.subject)) == cex.reached
+        assert len(cex.run.steps) == 8  # the counterexample shows the whole run, step by step
+        assert cex.to_json()["reached"] == cex.reached and len(cex.to_json()["steps"]) == 8  # type: ignore[arg-type]
 
 
 def test_the_seizure_runs_away_with_the_run_length_and_the_calm_circuit_does_not() -> None:
@@ -85,9 +90,10 @@ def test_a_limit_one_below_the_maximum_is_violated_and_the_maximum_is_proved(qua
     name = quantity.replace("-", "_")
     low = check_bounds(with_limits(calm, 8, **{name: maximum - 1}))[0]
     assert low.status is Status.VIOLATED
-    cex = low.counterexample or {}
-    assert cex["reached"] == maximum and cex["limit"] == maximum - 1
-    assert replay(calm, track_of(cex["witness"]), m.Quantity(quantity)) == maximum
+    cex = low.counterexample
+    assert isinstance(cex, BoundWitness)
+    assert cex.reached == maximum and cex.limit == maximum - 1
+    assert replay(calm, track_of(cex.witness), m.Quantity(quantity)) == maximum
     exact = check_bounds(with_limits(calm, 8, **{name: maximum}))[0]
     assert exact.status is Status.PROVED and exact.counterexample is None
 

@@ -17,6 +17,7 @@ from typing import Any
 import pytest
 import z3
 
+from verifier.counterexamples import DeadCases
 from verifier import checks
 from verifier import model as m
 from verifier.cli import main
@@ -490,7 +491,7 @@ def test_coverage_with_undecided_queries_names_only_certain_dead_cases(vehicle: 
     exercised = {"(L-,R-)": [], "(L-,R+)": [], "(L+,R-)": ["RLA"], "otherwise": []}
     one_open = coverage_obligation(vehicle, exercised, [("RLD", "(L-,R-)")])
     assert one_open.status is Status.VIOLATED
-    assert one_open.counterexample is not None and one_open.counterexample["dead"] == ["(L-,R+)"]
+    assert isinstance(one_open.counterexample, DeadCases) and one_open.counterexample.dead == ("(L-,R+)",)
     all_open = coverage_obligation(vehicle, exercised, [("RLD", "(L-,R-)"), ("LRD", "(L-,R+)")])
     assert all_open.status is Status.UNKNOWN
     assert "RLD selects (L-,R-)?" in all_open.message and "LRD selects (L-,R+)?" in all_open.message

@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from conftest import copy_repaired  # noqa: E402
+from verifier.counterexamples import ContractFailure
 from verifier.check import run_checks
 from verifier.cli import main
 from verifier.loader import load_spec
@@ -44,6 +45,9 @@ def test_the_behaviour_counterexample_is_in_every_rendering(published: tuple, mo
     assert isinstance(html, str) and isinstance(markdown, str)
     section = html.split("<code>behaviour/escape-faster</code></h3>", 1)[1].split("<h3>", 1)[0]
     assert DRIVES_TOWARD in section and "approach episode 1-5 s" in section
+    # the counterexample itself, not only the message: the broken guarantee and the closest approach
+    counterexample = section.split("<p>Counterexample:</p>", 1)[1]
+    assert "broken: escape-faster: " + DRIVES_TOWARD in counterexample and "closest 0.150 m" in counterexample
     assert DRIVES_TOWARD in markdown.split("### VIOLATED `behaviour/escape-faster`", 1)[1]
     assert DRIVES_TOWARD in junit_xml(report)
     out = io.StringIO()
@@ -89,7 +93,7 @@ def test_a_vehicle_that_backs_off_too_slowly_is_not_said_to_drive_toward_the_mat
     assert not holds and "escapes at 0.100 m/s" in text and "toward" not in text
     toward = Episode("approach", 0, 1, 0.0, 2.0, -0.3, -0.1, 1.0, True, 0.5, 1.0)
     assert "drives toward the mate at 0.100 m/s" in _guarantee(ContractClause("escape-faster"), toward)[1]
-    rendered = "\n".join(render_behaviour_counterexample(
-        {"motion": "m", "contract": "escape-faster", "kind": "approach", "from": 0.0, "to": 2.0, "ticks": 2,
-         "min_distance": 0.5, "guarantees": ["escape-faster"], "figures": [text]}))
+    rendered = "\n".join(render_behaviour_counterexample(ContractFailure(
+        "m", "escape-faster", ("escape-faster",), (text,),
+        {"kind": "approach", "from": 0.0, "to": 2.0, "ticks": 2, "min_distance": 0.5})))
     assert "broken: escape-faster: " + text in rendered

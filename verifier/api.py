@@ -32,10 +32,13 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 from verifier.model import Vehicle
 from verifier.results import CheckReport, Obligation, Status
+
+if TYPE_CHECKING:
+    from verifier.sim.run import Trajectory
 
 __all__ = ["Report", "Simulation", "Status", "Obligation", "load", "check", "simulate"]
 
@@ -69,7 +72,7 @@ class Report:
                 return o
         raise KeyError(obligation_id)
 
-    def to_json(self) -> dict[str, Any]:
+    def to_json(self) -> dict[str, object]:
         """The document ``bvverify check --json`` prints (verifier/check.schema.json)."""
         from verifier.report_json import report_json
 
@@ -81,8 +84,8 @@ class Simulation:
     """One closed-loop run: the trajectory, its metrics (as ``sim -o DIR`` writes to metrics.json),
     and the speed claims checked on it (``behaviour`` obligations)."""
 
-    trajectory: Any  # verifier.sim.run.Trajectory (imported lazily: the simulator is optional here)
-    metrics: dict[str, Any]
+    trajectory: Trajectory  # imported for type checking only: the simulator is loaded lazily
+    metrics: dict[str, object]
     claims: tuple[Obligation, ...]
 
 

@@ -14,13 +14,13 @@ between the two, and a declared limit the search did not decide is ``unknown``, 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import z3
 
 from verifier import model as m
 from verifier.activity import Figure, figure
 from verifier.explain import describe_run
+from verifier.counterexamples import BoundWitness
 from verifier.results import Kind, Obligation, Status
 from verifier.semantics import CompiledCircuit, compile_circuit, simulate
 from verifier.smt.activity import a_priori_maximum, figure_term, reaches
@@ -163,7 +163,7 @@ def _run_text(steps: int, window: int) -> str:
     return f"every run of {steps} steps from rest ({windows}, never reset)"
 
 
-def _details(bound: m.Bound, found: Maximum, window: int) -> dict[str, Any]:
+def _details(bound: m.Bound, found: Maximum, window: int) -> dict[str, object]:
     return {"steps": found.steps, "window": window, "limit": bound.limit,
             "maximum": found.low if found.exact else None, "range": [found.low, found.high],
             "witness": situation_text(found.witness), "where": found.reached.where(), "queries": found.queries}
@@ -188,9 +188,8 @@ def _obligation(vehicle: m.Vehicle, bound: m.Bound, found: Maximum, verdict: str
     assert vehicle.stimulus is not None
     run = simulate(compile_circuit(vehicle.circuit), sensor_inputs(vehicle.stimulus, vehicle.circuit, found.witness),
                    found.steps)
-    cex = describe_run(vehicle, run, found.witness)
-    cex.update({"quantity": q, "limit": bound.limit, "reached": found.reached.value, "where": found.reached.where(),
-                "witness": shown, "steps_run": found.steps})
+    cex = BoundWitness(describe_run(vehicle, run, found.witness), q, bound.limit, found.reached.value,
+                       found.reached.where(), shown, found.steps)
     tail = "the maximum" if found.exact else f"the maximum is between {found.low} and {found.high} ({found.reason})"
     return Obligation(oid, Kind.BOUND, q, Status.VIOLATED,
                       f"{q} reaches {found.reached.value} > {bound.limit} {found.reached.where()} on the input "

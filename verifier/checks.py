@@ -12,19 +12,22 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import z3
 
 from verifier import logic
 from verifier import model as m
-from verifier.explain import coverage_obligation, describe_run, scenario_vector, trace_back
+from verifier.counterexamples import (CellMismatch, Collision, Collisions, FailingTrack, Overlap, PerceptionFailure,
+                                      SituationFailure, TableMismatch, Unreachable, WrongAction)
+from verifier.counterexamples import Run as Replay
+from verifier.explain import (coverage_obligation, describe_run, overlap_message, realizability_message, scenario_vector,
+                              trace_back)
 from verifier.explain import levels as _levels
 from verifier.explain import output_vector as _output_vector
 from verifier.explain import why_not as _why_not
 from verifier.results import Kind, Obligation, Status
 from verifier.semantics import Run, compile_circuit, simulate
-from verifier.smt.domain import decode_track, domain_constraints, sector_codes
+from verifier.smt.domain import MateVars, decode_track, domain_constraints, sector_codes
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
 from verifier.smt.logic import encode_guard, encode_selected
 from verifier.smt.steady import steady
@@ -129,7 +132,7 @@ class _Session:
         self.stimulus = vehicle.stimulus
         self.window = vehicle.stimulus.window
         self._tracks: dict[Track, tuple[Encoding, dict[str, tuple[int, ...]]]] = {}
-        self._symbolic: tuple[Encoding, list[z3.BoolRef], dict[int, Any]] | None = None
+        self._symbolic: tuple[Encoding, list[z3.BoolRef], dict[int, MateVars]] | None = None
         self._shared: z3.Solver | None = None
 
     def solver(self) -> _Query:
@@ -167,7 +170,7 @@ class _Session:
             self._tracks[track] = (encoding, values)
         return self._tracks[track]
 
-    def symbolic_encoding(self) -> tuple[Encoding, list[z3.BoolRef], dict[int, Any]]:
+    def symbolic_encoding(self) -> tuple[Encoding, list[z3.BoolRef], dict[int, MateVars]]:
         """The unrolling over every input the stimulus model allows (built once)."""
         if self._symbolic is None:
             inputs = symbolic_inputs(self.vehicle.circuit, self.window, self.ctx)
@@ -182,7 +185,7 @@ def _unknown(oid: str, kind: Kind, subject: str, solver: _Query, span: m.Span | 
     return Obligation(oid, kind, subject, Status.UNKNOWN, f"no verdict: {reason}", None, span, requirements)
 
 
-def _least_window(session: _Session, query: _Query, mate: Mapping[int, Any]) -> z3.ModelRef:
+def _least_window(session: _Session, query: _Query, mate: Mapping[int, MateVars]) -> z3.ModelRef:
     """The lexicographically least window satisfying ``query`` (sat): per step, out of view first, then
     by sector in the stimulus' listing order, then by proximity -- the order of the enumeration engine's
     windows, so the counterexample shown does not depend on query order or on z3's search."""
@@ -193,7 +196,7 @@ def _least_window(session: _Session, query: _Query, mate: Mapping[int, Any]) -> 
     return query.least_model(choices)
 
 
-def _replay_model(session: _Session, model: z3.ModelRef, mate: Mapping[int, Any]) -> tuple[Run, Any]:
+def _replay_model(session: _Session, model: z3.ModelRef, mate: Mapping[int, MateVars]) -> tuple[Run, Track]:
     track = decode_track(session.stimulus, model, mate)
     values = sensor_inputs(session.stimulus, session.vehicle.circuit, track)
     return simulate(session.compiled, values, session.window), track
@@ -236,14 +239,12 @@ def check_tables(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), s
             for name, term, published, cell in claims:
                 computed = model.eval(term, model_completion=True).as_long()
                 if computed != published:
-                    mismatches.append({"column": name, "published": published, "computed": computed,
-                                       "at": str(cell.span) if cell.span else None})
+                    mismatches.append(CellMismatch(name, published, computed, str(cell.span) if cell.span else None))
             run = simulate(session.compiled, values, session.window)
-            cex = describe_run(vehicle, run, mate_track(session.stimulus, scenario.motion))
-            cex["scenario"] = row.scenario
-            cex["mismatches"] = mismatches
-            text = "; ".join(f"{x['column']} published {x['published']}, computed {x['computed']}" for x in mismatches)
-            first = next((c.span for _, _, _, c in claims if c.column == mismatches[0]["column"]), row.span) \
+            cex = TableMismatch(describe_run(vehicle, run, mate_track(session.stimulus, scenario.motion)), row.scenario,
+                                tuple(mismatches))
+            text = "; ".join(f"{x.column} published {x.published}, computed {x.computed}" for x in mismatches)
+            first = next((c.span for _, _, _, c in claims if c.column == mismatches[0].column), row.span) \
                 if mismatches else row.span
             results.append(Obligation(oid, Kind.TABLE, row.scenario, Status.VIOLATED,
                                       f"{row.scenario}: {text}", cex, first, scenario.requirements))
@@ -263,7 +264,7 @@ def _selects(session: _Session, track: Track, case: m.Case | None) -> tuple[_Que
     return solver, solver.check()
 
 
-def _track_counterexample(session: _Session, track: Track) -> dict[str, Any]:
+def _track_counterexample(session: _Session, track: Track) -> Replay:
     _, values = session.track_encoding(track)
     return describe_run(session.vehicle, simulate(session.compiled, values, session.window), track)
 
@@ -287,13 +288,11 @@ def check_actions(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), 
                                       f"{scenario.id} yields exactly {scenario.action}", None, span,
                                       scenario.requirements))
             continue
-        cex = _track_counterexample(session, track)
-        cex["scenario"] = scenario.id
-        cex["intended"] = str(scenario.action)
+        run = _track_counterexample(session, track)
         results.append(Obligation(oid, Kind.ACTION, scenario.id, Status.VIOLATED,
                                   f"{scenario.id} should yield {scenario.action}, but "
-                                  f"{_why_not(vehicle, cex, case, scenario.action)}", cex, span,
-                                  scenario.requirements))
+                                  f"{_why_not(vehicle, run, case, scenario.action)}",
+                                  WrongAction(run, scenario.id, str(scenario.action)), span, scenario.requirements))
     return results
 
 
@@ -313,25 +312,20 @@ def check_perception(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
         motion = scenario.motion
         name = f"{motion.horizontal.value} {motion.depth.value}"
         tracks = class_tracks(session.stimulus, motion)
-        failing: list[dict[str, Any]] = []
+        failing: list[tuple[FailingTrack, Replay]] = []
         undecided: list[str] = []
         for track in tracks:
             solver, status = _selects(session, track, case)
             if status == z3.unknown:
                 undecided.append(f"levels {_levels(track)}: {solver.reason_unknown() or 'solver returned unknown'}")
             elif status == z3.sat:
-                cex = _track_counterexample(session, track)
-                failing.append({"levels": _levels(track), "why": _why_not(vehicle, cex, case, scenario.action),
-                                "run": cex})
+                run = _track_counterexample(session, track)
+                failing.append((FailingTrack(_levels(track), _why_not(vehicle, run, case, scenario.action)), run))
         listing = ", ".join(_levels(t) for t in tracks)
         details = {"class": name, "tracks": [_levels(t) for t in tracks]}
         if failing:
-            first = failing[0]
-            cex = dict(first["run"])
-            cex["scenario"] = scenario.id
-            cex["intended"] = str(scenario.action)
-            cex["failing_tracks"] = [{"levels": f["levels"], "why": f["why"]} for f in failing]
-            text = "; ".join(f"levels {f['levels']}: {f['why']}" for f in failing)
+            text = "; ".join(f"levels {f.levels}: {f.why}" for f, _ in failing)
+            cex = PerceptionFailure(failing[0][1], scenario.id, str(scenario.action), tuple(f for f, _ in failing))
             results.append(Obligation(oid, Kind.PERCEPTION, scenario.id, Status.VIOLATED,
                                       f"a clearly classified {name} window should yield {scenario.action}, but not on "
                                       f"{len(failing)} of its {len(tracks)} track(s) ({text})",
@@ -384,14 +378,13 @@ def check_situations(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
                                       f"every window {situation.pattern()} ({count} track(s)) yields exactly "
                                       f"{situation.action}", None, span, situation.requirements, details=details))
             continue
-        run, track = _replay_model(session, _least_window(session, solver, mate), mate)
-        cex = describe_run(vehicle, run, track)
-        cex["situation"] = situation.id
-        cex["intended"] = str(situation.action)
+        replayed, track = _replay_model(session, _least_window(session, solver, mate), mate)
+        run = describe_run(vehicle, replayed, track)
         shown = situation_text(track) or situation.pattern()
         results.append(Obligation(oid, Kind.SITUATION, situation.id, Status.VIOLATED,
                                   f"the window {situation.pattern()} should yield {situation.action}, but on "
-                                  f"{shown} {_why_not(vehicle, cex, case, situation.action)}", cex, span,
+                                  f"{shown} {_why_not(vehicle, run, case, situation.action)}",
+                                  SituationFailure(run, situation.id, str(situation.action)), span,
                                   situation.requirements, details=details))
     return results
 
@@ -430,19 +423,12 @@ def check_determinism(vehicle: m.Vehicle, options: SolverOptions = SolverOptions
                           f"over every input the stimulus model allows ({session.window} steps), no reachable "
                           f"output state satisfies two guards" + ("" if has_otherwise else " or none"),
                           None, span, details={"output_states": states})
-    run, track = _replay_model(session, _least_window(session, solver, mate), mate)
-    cex = describe_run(vehicle, run, track)
-    vector = _output_vector(cex["outputs"], vehicle.circuit.outputs)
-    if len(cex["guards_holding"]) > 1:
-        message = (f"reachable output state {'/'.join(vehicle.circuit.outputs)} = {vector} satisfies "
-                   f"{' and '.join(cex['guards_holding'])} at once")
-    else:
-        message = f"reachable output state {vector} satisfies no guard and there is no otherwise case"
-    scenarios = [s.id for s in vehicle.scenarios if _scenario_vector(session, s) == vector]
-    if scenarios:
-        message += f"; Table 1 scenarios reaching it: {', '.join(scenarios)}"
-    cex["scenarios_reaching_state"] = scenarios
-    return Obligation(oid, Kind.DETERMINISM, "actuation", Status.VIOLATED, message, cex, span)
+    replayed, track = _replay_model(session, _least_window(session, solver, mate), mate)
+    run = describe_run(vehicle, replayed, track)
+    scenarios = tuple(s.id for s in vehicle.scenarios if _scenario_vector(session, s) == _output_vector(
+        run.outputs, vehicle.circuit.outputs))
+    return Obligation(oid, Kind.DETERMINISM, "actuation", Status.VIOLATED, overlap_message(vehicle, run, scenarios),
+                      Overlap(run, scenarios), span)
 
 
 def _scenario_vector(session: _Session, scenario: m.Scenario) -> str:
@@ -459,7 +445,7 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
     oid, span = "realizability", vehicle.actuation.span
     outputs = vehicle.circuit.outputs
     encodings = {s.id: session.scenario_encoding(s)[0] for s in vehicle.scenarios}
-    collisions = []
+    collisions: list[Collision] = []
     undecided: list[str] = []
     for i, a in enumerate(vehicle.scenarios):
         for b in vehicle.scenarios[i + 1:]:
@@ -473,12 +459,12 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
                 undecided.append(f"{a.id} vs {b.id}: {solver.reason_unknown() or 'unknown'}")
             if status == z3.sat:
                 collisions.append(_trace_back(session, a, b))
-    unreachable = []
+    unreachable: list[Unreachable] = []
     enc, domain, mate = session.symbolic_encoding()
     for action in sorted({s.action for s in vehicle.scenarios}):
         case = next((c for c in vehicle.actuation.cases if c.action == action), None)
         if case is None:
-            unreachable.append({"action": str(action), "reason": "no case of the logic produces it"})
+            unreachable.append(Unreachable(str(action), "no case of the logic produces it"))
             continue
         solver = session.preprocessed_solver()  # only the verdict is used
         solver.add(*domain)
@@ -487,7 +473,7 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
         if status == z3.unknown:
             undecided.append(f"reachability of {action}: {solver.reason_unknown() or 'unknown'}")
         if status == z3.unsat:
-            unreachable.append({"action": str(action), "reason": "no input the stimulus model allows selects it"})
+            unreachable.append(Unreachable(str(action), "no input the stimulus model allows selects it"))
     if not collisions and not unreachable and undecided:
         return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.UNKNOWN,
                           "no verdict: " + "; ".join(undecided), None, span)
@@ -495,17 +481,13 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
         return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.PROVED,
                           "every pair of scenarios needing different actions has distinct outputs, and every "
                           "intended action is selected by some reachable output state", None, span)
-    parts = [f"{c['scenarios'][0]} and {c['scenarios'][1]} need {c['actions'][0]} and {c['actions'][1]} but both "
-             f"give outputs {c['outputs']}; {c['verdict']}" for c in collisions]
-    parts += [f"{u['action']} is unreachable: {u['reason']}" for u in unreachable]
-    if undecided:
-        parts.append("not decided (solver limit): " + "; ".join(undecided))
-    first = vehicle.scenario(collisions[0]["scenarios"][1]).span if collisions else span
-    return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.VIOLATED, "; ".join(parts),
-                      {"collisions": collisions, "unreachable": unreachable}, first)
+    found = Collisions(tuple(collisions), tuple(unreachable))
+    first = vehicle.scenario(collisions[0].scenarios[1]).span if collisions else span
+    return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.VIOLATED, realizability_message(found, undecided),
+                      found, first)
 
 
-def _trace_back(session: _Session, a: m.Scenario, b: m.Scenario) -> dict[str, Any]:
+def _trace_back(session: _Session, a: m.Scenario, b: m.Scenario) -> Collision:
     return trace_back(session.vehicle, session.compiled, a, b)
 
 

@@ -36,6 +36,7 @@ import z3
 from verifier import __version__
 from verifier import checks
 from verifier import model as m
+from verifier.counterexamples import Collisions, PerceptionFailure, TableMismatch
 from verifier.results import CheckReport, Obligation, Status
 from verifier.smt import smtlib
 from verifier.smt.steady import steady
@@ -98,19 +99,19 @@ class ConfirmReport:
         return counts
 
 
-def verdict_key(o: Obligation) -> tuple[Any, ...]:
+def verdict_key(o: Obligation) -> tuple[str, object]:
     """What two engines must agree on for ``o``: its status and the facts its verdict rests on."""
-    cex = o.counterexample or {}
-    facts: Any = None
-    if o.kind == "table":
-        facts = tuple((x["column"], x["published"], x["computed"]) for x in cex.get("mismatches", []))
-    elif o.kind == "perception":
-        facts = tuple(f["levels"] for f in cex.get("failing_tracks", []))
-    elif o.kind == "realizability":
-        facts = (tuple(tuple(c["scenarios"]) for c in cex.get("collisions", [])),
-                 tuple(u["action"] for u in cex.get("unreachable", [])))
-    elif o.kind == "coverage":
+    facts: object = None
+    match o.counterexample:
+        case TableMismatch(mismatches=mismatches):
+            facts = tuple((x.column, x.published, x.computed) for x in mismatches)
+        case PerceptionFailure(failing_tracks=failing):
+            facts = tuple(f.levels for f in failing)
+        case Collisions(collisions=collisions, unreachable=unreachable):
+            facts = (tuple(c.scenarios for c in collisions), tuple(u.action for u in unreachable))
+    if o.kind == "coverage":
         exercised = (o.details or {}).get("exercised", {})
+        assert isinstance(exercised, dict)
         facts = tuple(sorted((case, tuple(names)) for case, names in exercised.items()))
     return (o.status.value, facts)
 

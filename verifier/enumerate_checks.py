@@ -17,7 +17,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -25,7 +24,11 @@ import numpy.typing as npt
 from verifier import enumerate as en
 from verifier import logic
 from verifier import model as m
-from verifier.explain import coverage_obligation, describe_run, levels, output_vector, scenario_vector, trace_back, why_not
+from verifier.counterexamples import (CellMismatch, Collision, Collisions, FailingTrack, Overlap, PerceptionFailure,
+                                      SituationFailure, TableMismatch, Unreachable, WrongAction)
+from verifier.counterexamples import Run as Replay
+from verifier.explain import (coverage_obligation, describe_run, levels, output_vector, overlap_message,
+                              realizability_message, scenario_vector, trace_back, why_not)
 from verifier.results import Kind, Obligation, Status
 from verifier.semantics import compile_circuit, simulate
 from verifier.stimulus import Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text
@@ -110,7 +113,7 @@ class Engine:
         """Output states (rows) as output neuron -> Booleans."""
         return {o: states[:, k] for k, o in enumerate(self.vehicle.circuit.outputs)}
 
-    def counterexample(self, track: Track) -> dict[str, Any]:
+    def counterexample(self, track: Track) -> Replay:
         """The interpreter's run on ``track``, described step by step."""
         run = simulate(self.compiled, sensor_inputs(self.stimulus, self.vehicle.circuit, track), self.window)
         return describe_run(self.vehicle, run, track)
@@ -140,19 +143,16 @@ def enumerate_tables(engine: Engine) -> list[Verdict]:
                 else:
                     computed = sum(1 for c in columns if value[c] != 0)
                 claims.append((aggregate.id, computed, cell))
-            mismatches = [{"column": name, "published": cell.value, "computed": computed,
-                           "at": str(cell.span) if cell.span else None}
+            mismatches = [CellMismatch(name, cell.value, computed, str(cell.span) if cell.span else None)
                           for name, computed, cell in claims if computed != cell.value]
             if not mismatches:
                 results.append(Obligation(oid, Kind.TABLE, row.scenario, Status.PROVED,
                                           f"all {len(claims)} published cells of {row.scenario} are reproduced",
                                           None, row.span, scenario.requirements))
                 continue
-            cex = engine.counterexample(track)
-            cex["scenario"] = row.scenario
-            cex["mismatches"] = mismatches
-            text = "; ".join(f"{x['column']} published {x['published']}, computed {x['computed']}" for x in mismatches)
-            first = next((c.span for name, _, c in claims if name == mismatches[0]["column"]), row.span)
+            cex = TableMismatch(engine.counterexample(track), row.scenario, tuple(mismatches))
+            text = "; ".join(f"{x.column} published {x.published}, computed {x.computed}" for x in mismatches)
+            first = next((c.span for name, _, c in claims if name == mismatches[0].column), row.span)
             results.append(Obligation(oid, Kind.TABLE, row.scenario, Status.VIOLATED, f"{row.scenario}: {text}", cex,
                                       first, scenario.requirements))
     return results
@@ -173,12 +173,11 @@ def enumerate_actions(engine: Engine) -> list[Verdict]:
             results.append(Obligation(oid, Kind.ACTION, scenario.id, Status.PROVED,
                                       f"{scenario.id} yields exactly {scenario.action}", None, span, scenario.requirements))
             continue
-        cex = engine.counterexample(track)
-        cex["scenario"] = scenario.id
-        cex["intended"] = str(scenario.action)
+        run = engine.counterexample(track)
         results.append(Obligation(oid, Kind.ACTION, scenario.id, Status.VIOLATED,
                                   f"{scenario.id} should yield {scenario.action}, but "
-                                  f"{why_not(vehicle, cex, case, scenario.action)}", cex, span, scenario.requirements))
+                                  f"{why_not(vehicle, run, case, scenario.action)}",
+                                  WrongAction(run, scenario.id, str(scenario.action)), span, scenario.requirements))
     return results
 
 
@@ -195,19 +194,16 @@ def enumerate_perception(engine: Engine) -> list[Verdict]:
         name = f"{motion.horizontal.value} {motion.depth.value}"
         tracks = class_tracks(engine.stimulus, motion)
         engine.finals(tracks)
-        failing: list[dict[str, Any]] = []
+        failing: list[tuple[FailingTrack, Replay]] = []
         for track in tracks:
             if not engine.selects(track, case):
-                cex = engine.counterexample(track)
-                failing.append({"levels": levels(track), "why": why_not(vehicle, cex, case, scenario.action), "run": cex})
+                run = engine.counterexample(track)
+                failing.append((FailingTrack(levels(track), why_not(vehicle, run, case, scenario.action)), run))
         listing = ", ".join(levels(t) for t in tracks)
         details = {"class": name, "tracks": [levels(t) for t in tracks]}
         if failing:
-            cex = dict(failing[0]["run"])
-            cex["scenario"] = scenario.id
-            cex["intended"] = str(scenario.action)
-            cex["failing_tracks"] = [{"levels": f["levels"], "why": f["why"]} for f in failing]
-            text = "; ".join(f"levels {f['levels']}: {f['why']}" for f in failing)
+            cex = PerceptionFailure(failing[0][1], scenario.id, str(scenario.action), tuple(f for f, _ in failing))
+            text = "; ".join(f"levels {f.levels}: {f.why}" for f, _ in failing)
             results.append(Obligation(oid, Kind.PERCEPTION, scenario.id, Status.VIOLATED,
                                       f"a clearly classified {name} window should yield {scenario.action}, but not on "
                                       f"{len(failing)} of its {len(tracks)} track(s) ({text})",
@@ -264,13 +260,12 @@ def enumerate_situations(engine: Engine) -> list[Verdict]:
                                       f"{situation.action}", None, span, situation.requirements, details=details))
             continue
         track = en.track_of_codes(engine.stimulus, reached.first[int(np.argmax(bad))])
-        cex = engine.counterexample(track)
-        cex["situation"] = situation.id
-        cex["intended"] = str(situation.action)
+        run = engine.counterexample(track)
         shown = situation_text(track) or situation.pattern()
         results.append(Obligation(oid, Kind.SITUATION, situation.id, Status.VIOLATED,
                                   f"the window {situation.pattern()} should yield {situation.action}, but on "
-                                  f"{shown} {why_not(vehicle, cex, case, situation.action)}", cex, span,
+                                  f"{shown} {why_not(vehicle, run, case, situation.action)}",
+                                  SituationFailure(run, situation.id, str(situation.action)), span,
                                   situation.requirements, details=details))
     return results
 
@@ -309,18 +304,11 @@ def enumerate_determinism(engine: Engine) -> Verdict:
                           f"output state satisfies two guards" + ("" if has_otherwise else " or none"),
                           None, span, details={"output_states": 2 ** len(vehicle.circuit.outputs)})
     track = en.track_of_codes(engine.stimulus, reached.first[int(np.argmax(bad))])
-    cex = engine.counterexample(track)
-    vector = output_vector(cex["outputs"], vehicle.circuit.outputs)
-    if len(cex["guards_holding"]) > 1:
-        message = (f"reachable output state {'/'.join(vehicle.circuit.outputs)} = {vector} satisfies "
-                   f"{' and '.join(cex['guards_holding'])} at once")
-    else:
-        message = f"reachable output state {vector} satisfies no guard and there is no otherwise case"
-    scenarios = [s.id for s in vehicle.scenarios if scenario_vector(vehicle, engine.compiled, s) == vector]
-    if scenarios:
-        message += f"; Table 1 scenarios reaching it: {', '.join(scenarios)}"
-    cex["scenarios_reaching_state"] = scenarios
-    return Obligation(oid, Kind.DETERMINISM, "actuation", Status.VIOLATED, message, cex, span)
+    run = engine.counterexample(track)
+    vector = output_vector(run.outputs, vehicle.circuit.outputs)
+    scenarios = tuple(s.id for s in vehicle.scenarios if scenario_vector(vehicle, engine.compiled, s) == vector)
+    return Obligation(oid, Kind.DETERMINISM, "actuation", Status.VIOLATED, overlap_message(vehicle, run, scenarios),
+                      Overlap(run, scenarios), span)
 
 
 def enumerate_realizability(engine: Engine) -> Verdict:
@@ -332,19 +320,19 @@ def enumerate_realizability(engine: Engine) -> Verdict:
     tracks = {s.id: mate_track(engine.stimulus, s.motion) for s in vehicle.scenarios}
     engine.finals(list(tracks.values()))
     vectors = {sid: tuple(bool(engine.outputs(t)[o][0]) for o in outputs) for sid, t in tracks.items()}
-    collisions = []
+    collisions: list[Collision] = []
     for i, a in enumerate(vehicle.scenarios):
         for b in vehicle.scenarios[i + 1:]:
             if a.action != b.action and vectors[a.id] == vectors[b.id]:
                 collisions.append(trace_back(vehicle, engine.compiled, a, b))
-    unreachable = []
+    unreachable: list[Unreachable] = []
     # tracks already run witness reachability without the domain; only "unreachable" needs all of it
     known = [t for s in vehicle.scenarios for t in (tracks[s.id], *class_tracks(engine.stimulus, s.motion))]
     engine.finals(known)
     for action in sorted({s.action for s in vehicle.scenarios}):
         case = next((c for c in vehicle.actuation.cases if c.action == action), None)
         if case is None:
-            unreachable.append({"action": str(action), "reason": "no case of the logic produces it"})
+            unreachable.append(Unreachable(str(action), "no case of the logic produces it"))
             continue
         if any(engine.selects(t, case) for t in known):
             continue
@@ -353,17 +341,14 @@ def enumerate_realizability(engine: Engine) -> Verdict:
             return Beyond(oid, Kind.REALIZABILITY, "scenarios", reached, span)
         values = engine.state_values(reached.states)
         if not en.select_mask(vehicle.actuation, case, values, len(reached.states)).any():
-            unreachable.append({"action": str(action), "reason": "no input the stimulus model allows selects it"})
+            unreachable.append(Unreachable(str(action), "no input the stimulus model allows selects it"))
     if not collisions and not unreachable:
         return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.PROVED,
                           "every pair of scenarios needing different actions has distinct outputs, and every "
                           "intended action is selected by some reachable output state", None, span)
-    parts = [f"{c['scenarios'][0]} and {c['scenarios'][1]} need {c['actions'][0]} and {c['actions'][1]} but both "
-             f"give outputs {c['outputs']}; {c['verdict']}" for c in collisions]
-    parts += [f"{u['action']} is unreachable: {u['reason']}" for u in unreachable]
-    first = vehicle.scenario(collisions[0]["scenarios"][1]).span if collisions else span
-    return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.VIOLATED, "; ".join(parts),
-                      {"collisions": collisions, "unreachable": unreachable}, first)
+    found = Collisions(tuple(collisions), tuple(unreachable))
+    first = vehicle.scenario(collisions[0].scenarios[1]).span if collisions else span
+    return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.VIOLATED, realizability_message(found), found, first)
 
 
 def enumerate_coverage(engine: Engine) -> Verdict:

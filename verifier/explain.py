@@ -8,43 +8,37 @@ concrete interpreter (:mod:`verifier.semantics`) on the failing window, shown st
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any
 
 from verifier import logic
 from verifier import model as m
-from verifier.semantics import CompiledCircuit, Run, output_values, simulate
+from verifier.counterexamples import Collision, Collisions, DeadCases, Run, RunStep
+from verifier.semantics import CompiledCircuit, output_values, simulate
+from verifier.semantics import Run as SemanticRun
 from verifier.stimulus import Track, scenario_inputs
 from verifier.notation import output_vector_of
 from verifier.results import Kind, Obligation, Status
 
-__all__ = ["describe_run", "levels", "output_vector", "scenario_run", "scenario_vector", "trace_back", "why_not"]
+__all__ = ["coverage_obligation", "describe_run", "levels", "output_vector", "overlap_message", "realizability_message",
+           "scenario_run", "scenario_vector", "trace_back", "why_not"]
 
 
-def describe_run(vehicle: m.Vehicle, run: Run, track: Sequence[tuple[str | None, int]] | None = None) -> dict[str, Any]:
+def describe_run(vehicle: m.Vehicle, run: SemanticRun, track: Sequence[tuple[str | None, int]] | None = None) -> Run:
     """A run as a counterexample a person can read: per step the mate, inputs, potentials, spikes."""
     neurons = [n.id for n in vehicle.circuit.neurons]
     steps = []
     for k in range(run.window):
-        step: dict[str, Any] = {"t": k + 1}
-        if track is not None and k < len(track):
-            sector, proximity = track[k]
-            step["mate"] = {"sector": sector, "proximity": proximity} if sector else None
-        step["inputs"] = {s: run.inputs[s][k] for s in run.inputs}
-        step["potentials"] = {n: run.potentials[n][k] for n in neurons}
-        step["residuals"] = {n: run.residuals[n][k] for n in neurons}
-        step["spikes"] = [n for n in neurons if run.spikes[n][k]]
-        steps.append(step)
+        steps.append(RunStep(
+            t=k + 1,
+            mate=track[k] if track is not None and k < len(track) else None,
+            inputs={s: run.inputs[s][k] for s in run.inputs},
+            potentials={n: run.potentials[n][k] for n in neurons},
+            residuals={n: run.residuals[n][k] for n in neurons},
+            spikes=tuple(n for n in neurons if run.spikes[n][k])))
     values = logic.output_map(vehicle.circuit.outputs, output_values(vehicle.circuit, run))
-    holding = [c.id for c in logic.holding_cases(vehicle.actuation, values)]
-    selected = [str(c.action) for c in logic.select(vehicle.actuation, values)]
+    holding = tuple(c.id for c in logic.holding_cases(vehicle.actuation, values))
+    selected = tuple(str(c.action) for c in logic.select(vehicle.actuation, values))
     final = run.final  # a property that builds a dict: once, not once per neuron
-    return {
-        "steps": steps,
-        "final": {n: final[n] for n in neurons},
-        "outputs": values,
-        "guards_holding": holding,
-        "selected": selected,
-    }
+    return Run(tuple(steps), {n: final[n] for n in neurons}, values, holding, selected)
 
 
 def output_vector(values: Mapping[str, bool], outputs: Sequence[str]) -> str:
@@ -52,16 +46,39 @@ def output_vector(values: Mapping[str, bool], outputs: Sequence[str]) -> str:
     return output_vector_of(values, outputs)
 
 
-def why_not(vehicle: m.Vehicle, cex: Mapping[str, Any], case: m.Case | None, action: m.WheelAction) -> str:
-    """Why the run ``cex`` does not select exactly ``action`` (``case`` is the case producing it, if any)."""
-    vector = output_vector(cex["outputs"], vehicle.circuit.outputs)
+def why_not(vehicle: m.Vehicle, run: Run, case: m.Case | None, action: m.WheelAction) -> str:
+    """Why ``run`` does not select exactly ``action`` (``case`` is the case producing it, if any)."""
+    vector = output_vector(run.outputs, vehicle.circuit.outputs)
     if case is None:
         return f"no case of the logic produces {action}"
-    if len(cex["selected"]) > 1:
-        return f"outputs {vector} make {' and '.join(cex['guards_holding'])} hold at once (ambiguous)"
-    if not cex["selected"]:
+    if len(run.selected) > 1:
+        return f"outputs {vector} make {' and '.join(run.guards_holding)} hold at once (ambiguous)"
+    if not run.selected:
         return f"outputs {vector} satisfy no guard and there is no otherwise case"
-    return f"outputs {vector} select {cex['selected'][0]}"
+    return f"outputs {vector} select {run.selected[0]}"
+
+
+def overlap_message(vehicle: m.Vehicle, run: Run, scenarios: Sequence[str]) -> str:
+    """The ``determinism`` violation in words: the reachable output state of ``run`` and its guards."""
+    vector = output_vector(run.outputs, vehicle.circuit.outputs)
+    if len(run.guards_holding) > 1:
+        message = (f"reachable output state {'/'.join(vehicle.circuit.outputs)} = {vector} satisfies "
+                   f"{' and '.join(run.guards_holding)} at once")
+    else:
+        message = f"reachable output state {vector} satisfies no guard and there is no otherwise case"
+    if scenarios:
+        message += f"; Table 1 scenarios reaching it: {', '.join(scenarios)}"
+    return message
+
+
+def realizability_message(found: Collisions, undecided: Sequence[str] = ()) -> str:
+    """The ``realizability`` violation in words: each collision with its verdict, each unreachable action."""
+    parts = [f"{c.scenarios[0]} and {c.scenarios[1]} need {c.actions[0]} and {c.actions[1]} but both "
+             f"give outputs {c.outputs}; {c.verdict}" for c in found.collisions]
+    parts += [f"{u.action} is unreachable: {u.reason}" for u in found.unreachable]
+    if undecided:
+        parts.append("not decided (solver limit): " + "; ".join(undecided))
+    return "; ".join(parts)
 
 
 def levels(track: Track) -> str:
@@ -69,7 +86,7 @@ def levels(track: Track) -> str:
     return " ".join(str(level) for sector, level in track if sector is not None)
 
 
-def scenario_run(vehicle: m.Vehicle, compiled: CompiledCircuit, scenario: m.Scenario) -> Run:
+def scenario_run(vehicle: m.Vehicle, compiled: CompiledCircuit, scenario: m.Scenario) -> SemanticRun:
     """The interpreter's run on a scenario's own track."""
     assert vehicle.stimulus is not None
     values = scenario_inputs(vehicle.stimulus, vehicle.circuit, scenario.motion)
@@ -83,7 +100,7 @@ def scenario_vector(vehicle: m.Vehicle, compiled: CompiledCircuit, scenario: m.S
     return output_vector(values, vehicle.circuit.outputs)
 
 
-def trace_back(vehicle: m.Vehicle, compiled: CompiledCircuit, a: m.Scenario, b: m.Scenario) -> dict[str, Any]:
+def trace_back(vehicle: m.Vehicle, compiled: CompiledCircuit, a: m.Scenario, b: m.Scenario) -> Collision:
     """Two scenarios with the same outputs: the first phase that tells them apart, and what must change."""
     run_a, run_b = scenario_run(vehicle, compiled, a), scenario_run(vehicle, compiled, b)
     outputs = set(vehicle.circuit.outputs)
@@ -107,9 +124,8 @@ def trace_back(vehicle: m.Vehicle, compiled: CompiledCircuit, a: m.Scenario, b: 
         phase = "behaviour partitioning (the perception model)"
         verdict = "even the sensor inputs are identical: the perception (stimulus model) must change"
     values = logic.output_map(vehicle.circuit.outputs, output_values(vehicle.circuit, run_a))
-    return {"scenarios": [a.id, b.id], "actions": [str(a.action), str(b.action)],
-            "outputs": output_vector(values, vehicle.circuit.outputs), "phase": phase, "verdict": verdict,
-            "differing_neurons": final_diff, "differing_spikes": spike_diff, "differing_inputs": input_diff}
+    return Collision((a.id, b.id), (str(a.action), str(b.action)), output_vector(values, vehicle.circuit.outputs),
+                     phase, verdict, tuple(final_diff), tuple(spike_diff), tuple(input_diff))
 
 
 def coverage_obligation(vehicle: m.Vehicle, exercised: Mapping[str, list[str]],
@@ -137,6 +153,7 @@ def coverage_obligation(vehicle: m.Vehicle, exercised: Mapping[str, list[str]],
     if dead:
         return Obligation(oid, Kind.COVERAGE, "actuation", Status.VIOLATED,
                           f"dead cases, selected by no scenario: {', '.join(dead)}" + note,
-                          {"dead": dead, "exercised": dict(exercised)}, span, details=details)
+                          DeadCases(tuple(dead), {case: tuple(names) for case, names in exercised.items()}), span,
+                          details=details)
     return Obligation(oid, Kind.COVERAGE, "actuation", Status.PROVED,
                       "every guarded case is selected by some scenario" + note, None, span, details=details)

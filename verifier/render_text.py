@@ -2,21 +2,23 @@
 
 from __future__ import annotations
 
-from typing import Any
-
+from verifier.counterexamples import (Collisions, ContractFailure, Counterexample, DeadCases, Orphans, Run,
+                                      TableMismatch, run_of)
 from verifier.results import EVIDENCE_TEXT, CheckReport, Obligation, Status
 
 LABEL = {Status.PROVED: "proved", Status.VIOLATED: "VIOLATED", Status.UNKNOWN: "UNKNOWN"}
 
 
-def render_behaviour_counterexample(cex: dict[str, Any], indent: str = "") -> list[str]:
+def render_behaviour_counterexample(cex: ContractFailure, indent: str = "") -> list[str]:
     """A failed closed-loop contract in words: the motion, the episode, each broken guarantee with its
     figures (:func:`verifier.sim.contracts.evaluate`: speeds along the vehicle-mate line, said in words)."""
-    lines = [f"{indent}contract {cex.get('contract', '?')} on the simulated motion {cex['motion']}"]
-    if "from" in cex and "to" in cex:
-        lines.append(f"{indent}{cex.get('kind', '')} episode {cex['from']:g}-{cex['to']:g} s "
-                     f"({cex.get('ticks', '?')} ticks; closest {cex.get('min_distance', float('nan')):.3f} m)")
-    for name, figures in zip(cex.get("guarantees", []), cex.get("figures", [])):
+    lines = [f"{indent}contract {cex.contract} on the simulated motion {cex.motion}"]
+    start, end = cex.number("from"), cex.number("to")
+    if start is not None and end is not None:
+        closest = cex.number("min_distance")
+        lines.append(f"{indent}{cex.kind} episode {start:g}-{end:g} s "
+                     f"({cex.episode.get('ticks', '?')} ticks; closest {closest if closest is not None else float('nan'):.3f} m)")
+    for name, figures in zip(cex.guarantees, cex.figures):
         lines.append(f"{indent}broken: {name}: {figures}")
     return lines
 
@@ -34,48 +36,47 @@ def unknown_note(o: Obligation) -> str:
     return "No verdict (a solver limit was reached); this is not a pass."
 
 
-def render_counterexample(cex: dict[str, Any], indent: str = "      ") -> list[str]:
+def render_counterexample(cex: Counterexample, indent: str = "      ") -> list[str]:
     """A step-by-step table of a run: mate, sensor inputs, spikes and potentials (a closed-loop failure in words)."""
-    lines: list[str] = []
-    if "contract" in cex and "motion" in cex:
-        return render_behaviour_counterexample(cex, indent)
-    if "collisions" in cex:
-        for c in cex["collisions"]:
-            lines.append(f"{indent}{c['scenarios'][0]} vs {c['scenarios'][1]}: outputs {c['outputs']}; "
-                         f"phase to change: {c['phase']}")
-        for u in cex.get("unreachable", []):
-            lines.append(f"{indent}{u['action']}: {u['reason']}")
-        return lines
-    if "orphans" in cex or "dead" in cex:
-        return lines
-    steps = cex.get("steps", [])
-    if not steps:
-        return lines
-    sensors = list(steps[0]["inputs"])
-    neurons = list(steps[0]["potentials"])
-    header = f"{indent}{'t':>2}  {'mate':<6} " + " ".join(f"{s:>3}" for s in sensors) + "  | potential u (spike *)"
-    lines.append(header)
-    lines.append(f"{indent}{'':>2}  {'':<6} " + " ".join(" " * 3 for _ in sensors) + "  | " +
-                 " ".join(f"{n:>3}" for n in neurons))
-    for step in steps:
-        mate = step.get("mate")
-        where = f"{mate['sector']}@{mate['proximity']}" if mate else "-"
-        cells = []
-        for n in neurons:
-            mark = "*" if n in step["spikes"] else " "
-            cells.append(f"{step['potentials'][n]:>2}{mark}")
-        lines.append(f"{indent}{step['t']:>2}  {where:<6} " + " ".join(f"{step['inputs'][s]:>3}" for s in sensors)
-                     + "  | " + " ".join(cells))
-    final = cex.get("final", {})
-    lines.append(f"{indent}final potentials: " + " ".join(f"{n}={v}" for n, v in final.items()))
-    outputs = cex.get("outputs", {})
-    lines.append(f"{indent}outputs: " + " ".join(f"{n}={'1' if v else '0'}" for n, v in outputs.items())
-                 + f"; guards holding: {', '.join(cex.get('guards_holding', [])) or 'none'}"
-                 + f"; selected: {', '.join(cex.get('selected', [])) or 'nothing'}")
-    for mismatch in cex.get("mismatches", []):
-        lines.append(f"{indent}cell {mismatch['column']}: published {mismatch['published']}, "
-                     f"computed {mismatch['computed']} ({mismatch['at']})")
+    match cex:
+        case ContractFailure():
+            return render_behaviour_counterexample(cex, indent)
+        case Collisions(collisions=collisions, unreachable=unreachable):
+            return ([f"{indent}{c.scenarios[0]} vs {c.scenarios[1]}: outputs {c.outputs}; phase to change: {c.phase}"
+                     for c in collisions] + [f"{indent}{u.action}: {u.reason}" for u in unreachable])
+        case Orphans() | DeadCases():
+            return []
+    run = run_of(cex)
+    if run is None:
+        return []
+    lines = render_run(run, indent)
+    if isinstance(cex, TableMismatch):
+        lines += [f"{indent}cell {x.column}: published {x.published}, computed {x.computed} ({x.at})"
+                  for x in cex.mismatches]
     return lines
+
+
+def render_run(run: Run, indent: str = "      ") -> list[str]:
+    """A replayed window as a table: per step the mate, the sensor inputs, each neuron's potential (``*``:
+    it spikes); then the final potentials, the outputs and what the logic selects."""
+    sensors, neurons = run.sensors, run.neurons
+    lines = [f"{indent}{'t':>2}  {'mate':<6} " + " ".join(f"{s:>3}" for s in sensors) + "  | potential u (spike *)",
+             f"{indent}{'':>2}  {'':<6} " + " ".join(" " * 3 for _ in sensors) + "  | " +
+             " ".join(f"{n:>3}" for n in neurons)]
+    for step in run.steps:
+        where = f"{step.where[0]}@{step.where[1]}" if step.where else "-"
+        cells = [f"{step.potentials[n]:>2}{'*' if n in step.spikes else ' '}" for n in neurons]
+        lines.append(f"{indent}{step.t:>2}  {where:<6} " + " ".join(f"{step.inputs[s]:>3}" for s in sensors)
+                     + "  | " + " ".join(cells))
+    lines.append(f"{indent}final potentials: " + " ".join(f"{n}={v}" for n, v in run.final.items()))
+    lines.append(f"{indent}outputs: " + " ".join(f"{n}={'1' if v else '0'}" for n, v in run.outputs.items())
+                 + f"; guards holding: {', '.join(run.guards_holding) or 'none'}"
+                 + f"; selected: {', '.join(run.selected) or 'nothing'}")
+    return lines
+
+
+def _list(value: object) -> list[object]:
+    return value if isinstance(value, list) else []
 
 
 def render_obligation(o: Obligation, verbose: bool) -> list[str]:
@@ -98,7 +99,7 @@ def render_report(report: CheckReport, verbose: bool = False) -> str:
     lines.append(f"summary: {report.count(Status.PROVED)} proved, {report.count(Status.VIOLATED)} violated, "
                  f"{report.count(Status.UNKNOWN)} unknown")
     simulated = len({m["motion"] for o in report.obligations if o.kind == "behaviour"
-                     for m in (o.details or {}).get("motions", [])})
+                     for m in _list((o.details or {}).get("motions")) if isinstance(m, dict)})
     for evidence, counts in report.by_evidence().items():
         what = EVIDENCE_TEXT[evidence] + (f", {simulated} motion(s)" if evidence == "simulation" else "")
         lines.append(f"  {evidence:<10} {counts['proved']} proved, {counts['violated']} violated, "

@@ -3,26 +3,26 @@
 from __future__ import annotations
 
 import json
-from typing import Any
 
+from verifier.counterexamples import json_of
 from verifier.results import CheckReport, Obligation, Status
 
 
-def obligation_json(o: Obligation) -> dict[str, Any]:
+def obligation_json(o: Obligation) -> dict[str, object]:
     return {
         "id": o.id,
         "kind": o.kind,
         "subject": o.subject,
         "status": o.status.value,
         "message": o.message,
-        "counterexample": o.counterexample,
+        "counterexample": json_of(o.counterexample),
         "location": str(o.span) if o.span else None,
         "requirements": list(o.requirements),
         "details": o.details,
     }
 
 
-def report_json(report: CheckReport) -> dict[str, Any]:
+def report_json(report: CheckReport) -> dict[str, object]:
     return {
         "spec": report.spec,
         "vehicle": report.vehicle,
@@ -37,14 +37,14 @@ def report_json(report: CheckReport) -> dict[str, Any]:
     }
 
 
-def schema() -> dict[str, Any]:
+def schema() -> dict[str, object]:
     """The JSON Schema (2020-12) of the document, shipped in the package as ``verifier/check.schema.json``."""
     from importlib.resources import files
 
-    loaded: dict[str, Any] = json.loads(files("verifier").joinpath("check.schema.json").read_text("utf-8"))
+    loaded: dict[str, object] = json.loads(files("verifier").joinpath("check.schema.json").read_text("utf-8"))
     return loaded
 
 
-def dumps(document: dict[str, Any]) -> str:
+def dumps(document: dict[str, object]) -> str:
     """Deterministic text: sorted keys are not used, insertion order is the contract's order."""
     return json.dumps(document, indent=2, ensure_ascii=False) + "\n"

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import enum
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
 
+from verifier.counterexamples import Counterexample
 from verifier.errors import Diagnostic
 from verifier.model import Span
 
@@ -32,7 +33,7 @@ class Provenance:
     def spec(self) -> InputFile:
         return self.files[0]
 
-    def to_json(self) -> dict[str, Any]:
+    def to_json(self) -> dict[str, object]:
         """The ``provenance`` object of ``check --json`` and ``report.json``."""
         return {"tool": "bvverify", "version": self.tool_version, "z3": self.z3_version,
                 "spec": {"path": self.spec.path, "sha256": self.spec.sha256},
@@ -51,8 +52,8 @@ class Status(enum.Enum):
 class Obligation:
     """One proof obligation and its verdict.
 
-    ``counterexample`` is JSON-ready (dicts, lists, strings, numbers) so renderers
-    never need the solver.
+    ``counterexample`` is a value of :mod:`verifier.counterexamples` (its ``to_json()`` is the JSON
+    contract's ``counterexample``), so renderers never need the solver.
     """
 
     id: str
@@ -60,10 +61,10 @@ class Obligation:
     subject: str
     status: Status
     message: str
-    counterexample: dict[str, Any] | None = None
+    counterexample: Counterexample | None = None
     span: Span | None = field(default=None, compare=False)
     requirements: tuple[str, ...] = ()
-    details: dict[str, Any] | None = None
+    details: Mapping[str, object] | None = None
 
 
 EVIDENCE = {"trace": "structure", "behaviour": "simulation"}

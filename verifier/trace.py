@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 
 from verifier import logic
 from verifier import model as m
+from verifier.counterexamples import Orphans
 from verifier.results import Kind, Obligation, Status
 
 if TYPE_CHECKING:
@@ -126,7 +127,7 @@ def _obligation(name: str, items: list[str], ok_message: str, bad_message: str,
                 span: m.Span | None, **details: object) -> Obligation:
     if items:
         return Obligation(f"trace/{name}", Kind.TRACE, name, Status.VIOLATED,
-                          f"{bad_message}: {', '.join(items)}", {"orphans": items}, span, details=dict(details) or None)
+                          f"{bad_message}: {', '.join(items)}", Orphans(tuple(items)), span, details=dict(details) or None)
     return Obligation(f"trace/{name}", Kind.TRACE, name, Status.PROVED, ok_message, None, span)
 
 

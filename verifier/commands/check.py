@@ -5,15 +5,20 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, TextIO
 
 from verifier.commands.common import EPILOG, EXIT_INTERNAL, EngineDisagreement, UsageError, add_models_option, positive_seconds
 from verifier.results import KIND_ORDER
 
+if TYPE_CHECKING:
+    from verifier.model import Vehicle
+    from verifier.results import CheckReport
+    from verifier.commands.common import Subparsers
+
 __all__ = ["add_check_parser", "run_check"]
 
 
-def add_check_parser(subparsers: Any) -> argparse.ArgumentParser:
+def add_check_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
     """Add the ``check`` command to ``subparsers``."""
     check: argparse.ArgumentParser = subparsers.add_parser(
         "check", help="prove (or refute) every obligation of a spec", epilog=EPILOG,
@@ -95,7 +100,7 @@ def run_check(args: argparse.Namespace, out: TextIO) -> int:
     return code
 
 
-def _write_traces(report: Any, vehicle: Any, directory: Path) -> None:
+def _write_traces(report: CheckReport, vehicle: Vehicle, directory: Path) -> None:
     """``--trace-dir``: every violated run counterexample as VCD and CSV, the directory swapped in whole."""
     from verifier.files import replaced_directory, write_atomically
     from verifier.report.traces import trace_files

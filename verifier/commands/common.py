@@ -11,7 +11,11 @@ import argparse
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from contextlib import AbstractContextManager
+from typing import TYPE_CHECKING, Any, TypeAlias
+
+if TYPE_CHECKING:
+    Subparsers: TypeAlias = argparse._SubParsersAction[argparse.ArgumentParser]
 
 from verifier import limits
 from verifier.errors import BvverifyError
@@ -102,7 +106,7 @@ def add_models_option(command: argparse.ArgumentParser) -> None:
                               "in the spec's directory or above it)")
 
 
-def models_scope(args: argparse.Namespace) -> Any:
+def models_scope(args: argparse.Namespace) -> AbstractContextManager[None]:
     """The ``--models DIR`` search rule for the duration of one command."""
     from verifier.loader import models_directory
 

@@ -17,7 +17,14 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, TextIO
+
+if TYPE_CHECKING:
+    from verifier.fuzz.properties import Outcome
+    from verifier.fuzz.runner import PropertyResult
+    from verifier.fuzz.strategies import Limits
+    from verifier.model import Vehicle
+    from verifier.commands.common import Subparsers
 
 __all__ = ["add_fuzz_parser", "default_database", "run_fuzz"]
 
@@ -27,7 +34,7 @@ def default_database() -> Path:
     return Path(cache) / "bvverify" / "hypothesis"
 
 
-def add_fuzz_parser(subparsers: Any) -> argparse.ArgumentParser:
+def add_fuzz_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
     fuzz = subparsers.add_parser(
         "fuzz", help="property-based fuzzing of mate motions (closed-loop simulation; evidence, not proof)",
         description="Generate mate motions with Hypothesis, simulate the closed loop and check the properties: "
@@ -65,7 +72,7 @@ def _positive(value: float | None, flag: str) -> None:
         raise UsageError(f"bvverify fuzz: error: {flag} must be a positive number")
 
 
-def _outcome_json(outcome: Any) -> dict[str, Any]:
+def _outcome_json(outcome: Outcome) -> dict[str, object]:
     return {"exercised": outcome.exercised, "failed": outcome.failed, "figure": outcome.figure,
             "message": outcome.message, "details": outcome.details}
 
@@ -181,7 +188,7 @@ def _database(args: argparse.Namespace) -> Path | None:
     return database
 
 
-def _chosen_properties(args: argparse.Namespace, vehicle: Any) -> list[str]:
+def _chosen_properties(args: argparse.Namespace, vehicle: Vehicle) -> list[str]:
     """The properties to fuzz, in the spec's order; unknown names or scenarios are usage errors."""
     from verifier.commands.common import UsageError
     from verifier.fuzz.properties import properties_of
@@ -200,7 +207,7 @@ def _chosen_properties(args: argparse.Namespace, vehicle: Any) -> list[str]:
     return [p for p in known if p in args.property]
 
 
-def _save_failures(args: argparse.Namespace, results: Sequence[Any]) -> dict[str, str]:
+def _save_failures(args: argparse.Namespace, results: Sequence[PropertyResult]) -> dict[str, str]:
     """Every shrunk failing motion as ``DIR/<property>-seed<S>.mate`` (all or none: the directory is swapped in)."""
     from verifier.files import replaced_directory, write_atomically
 
@@ -219,8 +226,8 @@ def _save_failures(args: argparse.Namespace, results: Sequence[Any]) -> dict[str
     return saved
 
 
-def _json_document(args: argparse.Namespace, vehicle: Any, limits: Any, results: Sequence[Any],
-                   saved: dict[str, str]) -> dict[str, Any]:
+def _json_document(args: argparse.Namespace, vehicle: Vehicle, limits: Limits, results: Sequence[PropertyResult],
+                   saved: dict[str, str]) -> dict[str, object]:
     """``fuzz --json``: no wall-clock figures, so the same seed gives the same document."""
     from verifier.fuzz.properties import requirements_of
 
@@ -246,7 +253,7 @@ def _json_document(args: argparse.Namespace, vehicle: Any, limits: Any, results:
     }
 
 
-def _text_summary(args: argparse.Namespace, vehicle: Any, limits: Any, results: Sequence[Any],
+def _text_summary(args: argparse.Namespace, vehicle: Vehicle, limits: Limits, results: Sequence[PropertyResult],
                   saved: dict[str, str]) -> str:
     """The terminal summary: one row per property, then each failure (shrunk and saved) or closest call."""
     from verifier.fuzz.properties import requirements_of

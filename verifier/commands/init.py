@@ -4,14 +4,17 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, TextIO
 
 from verifier.commands.common import EXIT_OK, UsageError
+
+if TYPE_CHECKING:
+    from verifier.commands.common import Subparsers
 
 __all__ = ["add_init_parser", "run_init"]
 
 
-def add_init_parser(subparsers: Any) -> argparse.ArgumentParser:
+def add_init_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
     """Add the ``init`` command to ``subparsers``."""
     init: argparse.ArgumentParser = subparsers.add_parser(
         "init", help="write a new vehicle project NAME/ that `check` accepts as written",

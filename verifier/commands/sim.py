@@ -12,10 +12,13 @@ import math
 import sys
 import time
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, TextIO
 
 from verifier import limits
 from verifier.model import CONTROL_TICK_S
+
+if TYPE_CHECKING:
+    from verifier.commands.common import Subparsers
 
 __all__ = ["add_sim_parser", "run_sim"]
 
@@ -24,7 +27,7 @@ MAX_TICKS = limits.SIM_TICKS
 PROGRESS_MIN_TICKS = 50_000
 
 
-def add_sim_parser(subparsers: Any) -> argparse.ArgumentParser:
+def add_sim_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
     """Add the ``sim`` command to ``subparsers`` (from ``ArgumentParser.add_subparsers``)."""
     sim = subparsers.add_parser(
         "sim", help="closed-loop kinematic simulation against a scripted mate (evidence, not proof)",

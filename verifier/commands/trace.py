@@ -3,14 +3,17 @@
 from __future__ import annotations
 
 import argparse
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, TextIO
 
 from verifier.commands.common import EXIT_OK, UsageError, add_models_option
+
+if TYPE_CHECKING:
+    from verifier.commands.common import Subparsers
 
 __all__ = ["add_trace_parser", "run_trace"]
 
 
-def add_trace_parser(subparsers: Any) -> argparse.ArgumentParser:
+def add_trace_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
     """Add the ``trace`` command to ``subparsers``."""
     trace: argparse.ArgumentParser = subparsers.add_parser(
         "trace", help="impact analysis: what an item depends on and what depends on it")

@@ -37,8 +37,8 @@ motion is *beyond the body*: neither exercised nor passed, and counted apart.  A
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
 
+from verifier.counterexamples import json_of
 from verifier.model import Contract, Motion, Vehicle
 from verifier.results import Status
 from verifier.sim.behaviour import DEFAULT_DT
@@ -74,7 +74,7 @@ class Outcome:
     figure: float | None
     """Smaller is closer to failure (<= 0 fails for the numeric properties); None if not numeric."""
     message: str
-    details: dict[str, Any] = field(default_factory=dict)
+    details: dict[str, object] = field(default_factory=dict)
 
 
 @dataclass
@@ -150,17 +150,18 @@ def _contract(name: str, context: Context, trajectory: Trajectory, mate_path: Ma
     figure = margin(verdict)
     if verdict.status is Status.UNKNOWN:
         return Outcome(name, False, False, None, verdict.message, {"excluded_by": dict(verdict.excluded)})
-    details: dict[str, Any] = {"figures": list(verdict.figures), "exercised_episodes": len(verdict.exercised)}
+    details: dict[str, object] = {"figures": list(verdict.figures), "exercised_episodes": len(verdict.exercised)}
     if verdict.status is Status.PROVED:
         return Outcome(name, True, False, figure, verdict.message, details)
-    details.update(verdict.counterexample(mate_path.name) or {})
+    failure = verdict.counterexample(mate_path.name)
+    details.update(failure.to_json() if failure is not None else {})
     if set(verdict.broken) <= ATTRIBUTABLE:
         witness = judge(contract, context.simulate_witness(mate_path, key), mate_path, context.body)
         if beyond_the_body(verdict, witness):
             return Outcome(name, False, False, None,
                            f"beyond the body: {verdict.message}; the flee witness (same body, sensors and latency, "
                            f"backing off whenever it sees the mate) fails too: {witness.message}",
-                           {"beyond_body": True, "design": details, "witness": witness.counterexample(mate_path.name)})
+                           {"beyond_body": True, "design": details, "witness": json_of(witness.counterexample(mate_path.name))})
     return Outcome(name, True, True, figure, verdict.message, details)
 
 

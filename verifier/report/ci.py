@@ -24,7 +24,8 @@ from typing import Any
 from urllib.parse import quote
 
 from verifier import model as m
-from verifier.report.traces import has_run, sarif_code_flow
+from verifier.counterexamples import run_of
+from verifier.report.traces import sarif_code_flow
 from verifier.results import CheckReport, Kind, Obligation, Status
 
 SARIF_SCHEMA = "https://json.schemastore.org/sarif-2.1.0.json"
@@ -135,9 +136,10 @@ def sarif(report: CheckReport, vehicle: m.Vehicle, include_passes: bool = True) 
                   "properties": {"obligation": o.id, "subject": o.subject, "status": o.status.value,
                                  "requirements": list(o.requirements)}}
         if o.counterexample is not None:
-            result["properties"]["counterexample"] = o.counterexample
-            if o.status is Status.VIOLATED and has_run(o.counterexample):
-                result["codeFlows"] = [sarif_code_flow(o.counterexample, _location(o, vehicle))]
+            result["properties"]["counterexample"] = o.counterexample.to_json()
+            window = run_of(o.counterexample)
+            if o.status is Status.VIOLATED and window is not None:
+                result["codeFlows"] = [sarif_code_flow(window, _location(o, vehicle))]
         results.append(result)
     from verifier.provenance import tool_version, z3_version
 

@@ -5,7 +5,9 @@ from __future__ import annotations
 from html import escape
 from typing import Any
 
-from verifier.render_text import unknown_note
+from verifier.counterexamples import (Collisions, ContractFailure, Counterexample, DeadCases, Orphans, Overlap,
+                                      PerceptionFailure, Run, SituationFailure, TableMismatch, WrongAction, run_of)
+from verifier.render_text import render_behaviour_counterexample, unknown_note
 from verifier.report.data import skipped
 from verifier.results import CheckReport, Status
 
@@ -251,64 +253,65 @@ def truth_html(tt: dict[str, Any]) -> str:
     return "\n".join(out)
 
 
-def counterexample_html(cex: dict[str, Any], max_neurons: int) -> str:
-    out = []
-    if "claim" in cex and "motion" in cex:
-        from verifier.render_text import render_behaviour_counterexample
+def counterexample_html(cex: Counterexample, max_neurons: int) -> str:
+    match cex:
+        case ContractFailure():
+            items = "".join(f"<li>{e(line)}</li>" for line in render_behaviour_counterexample(cex))
+            return f'<ul class="tight">{items}</ul>'
+        case Collisions(collisions=collisions, unreachable=unreachable):
+            out = ["<ul class=\"tight\">"]
+            out += [f"<li>{e(c.scenarios[0])}, needing {e(c.actions[0])}, and {e(c.scenarios[1])}, "
+                    f"needing {e(c.actions[1])}, both give outputs <code>{e(c.outputs)}</code>. {e(c.verdict)}. "
+                    f"Phase to change: {e(c.phase)}.</li>" for c in collisions]
+            out += [f"<li>{e(u.action)}: {e(u.reason)}</li>" for u in unreachable]
+            out.append("</ul>")
+            return "\n".join(out)
+        case Orphans(orphans=names):
+            return f"<p>orphans: {e(', '.join(names))}</p>"
+        case DeadCases(dead=names):
+            return f"<p>dead: {e(', '.join(names))}</p>"
+    run = run_of(cex)
+    intended = cex.intended if isinstance(cex, (WrongAction, PerceptionFailure, SituationFailure)) else None
+    out = [] if run is None else [run_html(run, max_neurons, intended)]
+    if isinstance(cex, TableMismatch):
+        out += [f"<p>Cell {e(x.column)}: published {x.published}, computed {x.computed} (<code>{e(x.at)}</code>).</p>"
+                for x in cex.mismatches]
+    if isinstance(cex, Overlap) and cex.scenarios_reaching_state:
+        out.append(f"<p>Table 1 scenarios reaching this state: {e(', '.join(cex.scenarios_reaching_state))}.</p>")
+    return "\n".join(out)
 
-        items = "".join(f"<li>{e(line)}</li>" for line in render_behaviour_counterexample(cex))
-        return f'<ul class="tight">{items}</ul>'
-    if "collisions" in cex:
-        out.append("<ul class=\"tight\">")
-        for c in cex["collisions"]:
-            out.append(f"<li>{e(c['scenarios'][0])}, needing {e(c['actions'][0])}, and {e(c['scenarios'][1])}, "
-                       f"needing {e(c['actions'][1])}, both give outputs <code>{e(c['outputs'])}</code>. {e(c['verdict'])}. "
-                       f"Phase to change: {e(c['phase'])}.</li>")
-        for u in cex.get("unreachable", []):
-            out.append(f"<li>{e(u['action'])}: {e(u['reason'])}</li>")
-        out.append("</ul>")
-        return "\n".join(out)
-    for key in ("orphans", "dead"):
-        if key in cex:
-            out.append(f"<p>{e(key)}: {e(', '.join(cex[key]))}</p>")
-    steps = cex.get("steps") or []
-    if steps:
-        sensors = list(steps[0]["inputs"])
-        neurons = list(steps[0]["potentials"])
-        if len(neurons) > max_neurons:
-            out.append(skip_note(f"the step table ({len(neurons)} neurons) is above the limit of {max_neurons} "
-                                 "columns; report.json has every step"))
-        else:
-            head = "".join(f'<th class="num">{e(s)}</th>' for s in sensors) + "".join(
-                f'<th class="num">{e(n)}</th>' for n in neurons)
-            out.append('<div class="scroll"><table class="mono"><thead><tr><th>t</th><th>mate</th>'
-                       f'{head}</tr></thead><tbody>')
-            out.append(f'<tr><th colspan="2"></th><th colspan="{len(sensors)}">sensor inputs</th>'
-                       f'<th colspan="{len(neurons)}">potential u (spike: blue, *)</th></tr>')
-            for step in steps:
-                mate = step.get("mate")
-                where = f"{mate['sector']}@{mate['proximity']}" if mate else "-"
-                cells = "".join(f'<td class="num">{step["inputs"][s]}</td>' for s in sensors)
-                for n in neurons:
-                    if n in step["spikes"]:
-                        cells += f'<td class="num spike">{step["potentials"][n]}*</td>'
-                    else:
-                        cells += f'<td class="num">{step["potentials"][n]}</td>'
-                out.append(f'<tr><td>{step["t"]}</td><td>{e(where)}</td>{cells}</tr>')
-            final = cex.get("final", {})
-            out.append(f'<tr><td colspan="{2 + len(sensors)}">final potential v</td>' +
-                       "".join(f'<td class="num">{final.get(n, "")}</td>' for n in neurons) + "</tr>")
-            out.append("</tbody></table></div>")
-    if "outputs" in cex:
-        outputs = " ".join(f"{k}={'1' if v else '0'}" for k, v in cex["outputs"].items())
-        out.append(f"<p>Outputs <code>{e(outputs)}</code>; guards holding: {e(', '.join(cex.get('guards_holding', [])) or 'none')}; "
-                   f"selected: {e(', '.join(cex.get('selected', [])) or 'nothing')}"
-                   + (f"; intended: {e(cex['intended'])}" if cex.get("intended") else "") + ".</p>")
-    for mm in cex.get("mismatches", []):
-        out.append(f"<p>Cell {e(mm['column'])}: published {mm['published']}, computed {mm['computed']} "
-                   f"(<code>{e(mm['at'])}</code>).</p>")
-    if cex.get("scenarios_reaching_state"):
-        out.append(f"<p>Table 1 scenarios reaching this state: {e(', '.join(cex['scenarios_reaching_state']))}.</p>")
+
+def run_html(run: Run, max_neurons: int, intended: str | None) -> str:
+    """A replayed window as a table (mate, sensor inputs, potentials with spikes, final potentials) and
+    what the logic makes of its outputs."""
+    out = []
+    sensors, neurons = run.sensors, run.neurons
+    if len(neurons) > max_neurons:
+        out.append(skip_note(f"the step table ({len(neurons)} neurons) is above the limit of {max_neurons} "
+                             "columns; report.json has every step"))
+    else:
+        head = "".join(f'<th class="num">{e(s)}</th>' for s in sensors) + "".join(
+            f'<th class="num">{e(n)}</th>' for n in neurons)
+        out.append('<div class="scroll"><table class="mono"><thead><tr><th>t</th><th>mate</th>'
+                   f'{head}</tr></thead><tbody>')
+        out.append(f'<tr><th colspan="2"></th><th colspan="{len(sensors)}">sensor inputs</th>'
+                   f'<th colspan="{len(neurons)}">potential u (spike: blue, *)</th></tr>')
+        for step in run.steps:
+            where = f"{step.where[0]}@{step.where[1]}" if step.where else "-"
+            cells = "".join(f'<td class="num">{step.inputs[s]}</td>' for s in sensors)
+            for n in neurons:
+                if n in step.spikes:
+                    cells += f'<td class="num spike">{step.potentials[n]}*</td>'
+                else:
+                    cells += f'<td class="num">{step.potentials[n]}</td>'
+            out.append(f'<tr><td>{step.t}</td><td>{e(where)}</td>{cells}</tr>')
+        out.append(f'<tr><td colspan="{2 + len(sensors)}">final potential v</td>' +
+                   "".join(f'<td class="num">{run.final.get(n, "")}</td>' for n in neurons) + "</tr>")
+        out.append("</tbody></table></div>")
+    outputs = " ".join(f"{k}={'1' if v else '0'}" for k, v in run.outputs.items())
+    out.append(f"<p>Outputs <code>{e(outputs)}</code>; guards holding: {e(', '.join(run.guards_holding) or 'none')}; "
+               f"selected: {e(', '.join(run.selected) or 'nothing')}"
+               + (f"; intended: {e(intended)}" if intended else "") + ".</p>")
     return "\n".join(out)
 
 

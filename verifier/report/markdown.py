@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from verifier.counterexamples import run_of
 from verifier.render_text import render_counterexample, unknown_note
 from verifier.report.data import skipped
 from verifier.results import CheckReport, Status
@@ -192,9 +193,9 @@ def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, 
         out += [f"### {o.status.value.upper()} `{o.id}`", "", c(o.message) + (f" — at `{o.span}`" if o.span else ""), ""]
         cex = o.counterexample
         if cex:
-            steps = cex.get("steps") or []
-            if steps and len(steps[0]["potentials"]) > limit:
-                out += [f"> Step table not shown: {len(steps[0]['potentials'])} neurons is above the limit of {limit} "
+            run = run_of(cex)
+            if run is not None and len(run.neurons) > limit:
+                out += [f"> Step table not shown: {len(run.neurons)} neurons is above the limit of {limit} "
                         "columns; report.json has every step.", ""]
             else:
                 lines = render_counterexample(cex, indent="")

@@ -1,7 +1,7 @@
 """Counterexamples you can step through: a violated obligation's run as VCD (for GTKWave and any VCD
 reader) and as CSV, and as SARIF ``codeFlows`` steps.
 
-A *run counterexample* is one with ``steps`` (``verifier.explain.describe_run``): per step ``t`` the
+A *run counterexample* is one that replays a window (:func:`verifier.counterexamples.run_of`): per step ``t`` the
 mate's position, every sensor input, every neuron's potential ``u`` (before the spike test) and
 residual ``v`` (after the reset), and the spiking neurons; then the final potentials, the outputs
 (final potential at least the readout) and the actions the logic selects.  The VCD has one signal per
@@ -15,30 +15,23 @@ bytes.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any
 
+from verifier.counterexamples import Run, RunStep, run_of
 from verifier.notation import output_vector, vcd_codes
+from verifier.results import Obligation, Status
 
-__all__ = ["csv_text", "has_run", "sarif_code_flow", "trace_files", "vcd_text"]
-
-
-def has_run(counterexample: Mapping[str, Any] | None) -> bool:
-    """Whether the counterexample is a step-by-step run (the kinds that replay a window)."""
-    return bool(counterexample) and bool(counterexample.get("steps"))  # type: ignore[union-attr]
+__all__ = ["csv_text", "sarif_code_flow", "trace_files", "vcd_text"]
 
 
-def _mate(step: Mapping[str, Any]) -> str:
-    mate = step.get("mate")
-    return "-" if not mate else f"{mate['sector']}{mate['proximity']}"
+def _mate(step: RunStep) -> str:
+    return "-" if step.where is None else f"{step.where[0]}{step.where[1]}"
 
 
-def vcd_text(obligation_id: str, spec: str, counterexample: Mapping[str, Any], actions: Sequence[str]) -> str:
-    """The run of ``counterexample`` as a VCD file (module docstring); ``actions`` lists the logic's actions."""
-    steps = counterexample["steps"]
-    sensors = list(steps[0]["inputs"])
-    neurons = list(steps[0]["potentials"])
-    outputs = list(counterexample.get("outputs", {}))
-    selected = set(counterexample.get("selected", []))
+def vcd_text(obligation_id: str, spec: str, run: Run, actions: Sequence[str]) -> str:
+    """``run`` as a VCD file (module docstring); ``actions`` lists the logic's actions."""
+    sensors, neurons = run.sensors, run.neurons
+    outputs = list(run.outputs)
+    selected = set(run.selected)
     codes = vcd_codes()
     signals: list[tuple[str, str, str, int]] = []  # (scope, name, code, width)
     for scope, names, width in (("sensors", sensors, 32), ("potential", neurons, 32), ("residual", neurons, 32),
@@ -69,64 +62,63 @@ def vcd_text(obligation_id: str, spec: str, counterexample: Mapping[str, Any], a
     for scope, name, _, width in signals:
         lines.append(value(scope, name, 0, width))
     lines.append("$end")
-    for step in steps:
-        lines.append(f"#{step['t']}")
+    for step in run.steps:
+        lines.append(f"#{step.t}")
         for name in sensors:
-            lines.append(value("sensors", name, step["inputs"][name], 32))
+            lines.append(value("sensors", name, step.inputs[name], 32))
         for name in neurons:
-            lines.append(value("potential", name, step["potentials"][name], 32))
-            lines.append(value("residual", name, step["residuals"][name], 32))
-            lines.append(value("spike", name, name in step["spikes"], 1))
-    end = len(steps) + 1
+            lines.append(value("potential", name, step.potentials[name], 32))
+            lines.append(value("residual", name, step.residuals[name], 32))
+            lines.append(value("spike", name, name in step.spikes, 1))
+    end = len(run.steps) + 1
     lines.append(f"#{end}")
     for name in neurons:
         lines.append(value("spike", name, False, 1))
     for name in outputs:
-        lines.append(value("output", name, bool(counterexample["outputs"][name]), 1))
+        lines.append(value("output", name, bool(run.outputs[name]), 1))
     for name in actions:
         lines.append(value("action", name.strip("()").replace(",", ""), name in selected, 1))
     return "\n".join(lines) + "\n"
 
 
-def csv_text(counterexample: Mapping[str, Any]) -> str:
+def csv_text(run: Run) -> str:
     """One row per circuit step: ``t``, the mate, each sensor input, each neuron's ``u``, ``v`` and spike."""
-    steps = counterexample["steps"]
-    sensors = list(steps[0]["inputs"])
-    neurons = list(steps[0]["potentials"])
+    sensors, neurons = run.sensors, run.neurons
     header = ["t", "mate", *(f"in:{s}" for s in sensors), *(f"u:{n}" for n in neurons),
               *(f"v:{n}" for n in neurons), *(f"spike:{n}" for n in neurons)]
     rows = [",".join(header)]
-    for step in steps:
-        rows.append(",".join([str(step["t"]), _mate(step), *(str(step["inputs"][s]) for s in sensors),
-                              *(str(step["potentials"][n]) for n in neurons),
-                              *(str(step["residuals"][n]) for n in neurons),
-                              *("1" if n in step["spikes"] else "0" for n in neurons)]))
+    for step in run.steps:
+        rows.append(",".join([str(step.t), _mate(step), *(str(step.inputs[s]) for s in sensors),
+                              *(str(step.potentials[n]) for n in neurons),
+                              *(str(step.residuals[n]) for n in neurons),
+                              *("1" if n in step.spikes else "0" for n in neurons)]))
     return "\n".join(rows) + "\n"
 
 
-def trace_files(obligations: Sequence[Any], spec: str, actions: Sequence[str]) -> dict[str, str]:
+def trace_files(obligations: Sequence[Obligation], spec: str, actions: Sequence[str]) -> dict[str, str]:
     """``<obligation id, / as __>.vcd`` and ``.csv`` for every violated obligation with a run counterexample."""
     files: dict[str, str] = {}
     for o in obligations:
-        if o.status.value != "violated" or not has_run(o.counterexample):
+        run = run_of(o.counterexample)
+        if o.status is not Status.VIOLATED or run is None:
             continue
         stem = o.id.replace("/", "__")
-        files[f"{stem}.vcd"] = vcd_text(o.id, spec, o.counterexample, actions)
-        files[f"{stem}.csv"] = csv_text(o.counterexample)
+        files[f"{stem}.vcd"] = vcd_text(o.id, spec, run, actions)
+        files[f"{stem}.csv"] = csv_text(run)
     return files
 
 
-def sarif_code_flow(counterexample: Mapping[str, Any], location: Mapping[str, Any]) -> dict[str, Any]:
+def sarif_code_flow(run: Run, location: Mapping[str, object]) -> dict[str, object]:
     """A SARIF ``codeFlow``: one thread-flow location per circuit step (at the obligation's spec line),
     saying where the mate is, which sensors read what and which neurons spike."""
     flow = []
-    for step in counterexample["steps"]:
-        inputs = ", ".join(f"{s}={v}" for s, v in step["inputs"].items() if v)
-        spikes = ", ".join(step["spikes"]) or "none"
+    for step in run.steps:
+        inputs = ", ".join(f"{s}={v}" for s, v in step.inputs.items() if v)
+        spikes = ", ".join(step.spikes) or "none"
         flow.append({"location": {**location, "message": {
-            "text": f"step {step['t']}: mate {_mate(step)}; inputs {inputs or 'all 0'}; spiking {spikes}"}},
-            "state": {"step": {"text": str(step["t"])}}})
-    outputs = output_vector(counterexample.get("outputs", {}).values())
-    selected = ", ".join(counterexample.get("selected", [])) or "nothing"
+            "text": f"step {step.t}: mate {_mate(step)}; inputs {inputs or 'all 0'}; spiking {spikes}"}},
+            "state": {"step": {"text": str(step.t)}}})
+    outputs = output_vector(run.outputs.values())
+    selected = ", ".join(run.selected) or "nothing"
     return {"message": {"text": f"the window step by step; outputs {outputs}, selected {selected}"},
             "threadFlows": [{"locations": flow}]}

@@ -13,7 +13,6 @@ import base64
 import json
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
 from verifier import model as m
 from verifier.report import diagrams
@@ -42,7 +41,7 @@ def figure_markup(path: Path, prefix: str) -> str:
 
 def build_files(vehicle: m.Vehicle, report: CheckReport,
                 figures: Sequence[str | Path | tuple[str | Path, str]] | None = None,
-                fuzz: dict[str, Any] | None = None) -> tuple[dict[str, str | bytes], int]:
+                fuzz: dict[str, object] | None = None) -> tuple[dict[str, str | bytes], int]:
     """Every file of the report as name -> content, and the check's exit code.
 
     ``figures`` (the simulation-figure hook): image files copied into the report and shown in
@@ -94,7 +93,7 @@ def build_files(vehicle: m.Vehicle, report: CheckReport,
         files[name] = path.read_bytes()
 
     names = sorted(set(files) | set(MAIN_FILES))
-    document: dict[str, Any] = report_json(report)
+    document: dict[str, object] = report_json(report)
     document["report"] = {**data, "files": names,
                           "figures": {"process": svg_names.get("process"), "circuit": svg_names.get("circuit"),
                                       "trace": svg_names.get("trace"),

@@ -42,6 +42,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from verifier.counterexamples import ContractFailure, json_of
 from verifier.errors import Diagnostic
 from verifier.model import Contract, ContractClause, Vehicle
 from verifier.results import Kind, Obligation, Status
@@ -243,11 +244,10 @@ class Verdict:
     figures: tuple[str, ...]
     """Per guarantee, its figures on the failing episode, or on the tightest exercised one."""
 
-    def counterexample(self, motion: str) -> dict[str, Any] | None:
+    def counterexample(self, motion: str) -> ContractFailure | None:
         if self.failure is None:
             return None
-        return {"motion": motion, "contract": self.contract.id, "guarantees": list(self.broken),
-                "figures": list(self.figures), **self.failure.to_json()}
+        return ContractFailure(motion, self.contract.id, self.broken, self.figures, self.failure.to_json())
 
     def details(self) -> dict[str, Any]:
         return {"episode_kind": self.contract.episode,
@@ -345,8 +345,8 @@ def _obligation(verdict: Verdict, motion: str, witness: Verdict | None) -> Oblig
     if witness is not None and beyond_the_body(verdict, witness):
         message = (f"beyond the body: {verdict.message}; the flee witness (same body, sensors and latency, backing "
                    f"off whenever it sees the mate) fails too: {witness.message}")
-        details.update(beyond_body=True, design_counterexample=verdict.counterexample(motion),
-                       witness=witness.counterexample(motion))
+        details.update(beyond_body=True, design_counterexample=json_of(verdict.counterexample(motion)),
+                       witness=json_of(witness.counterexample(motion)))
         return Obligation(ident, Kind.BEHAVIOUR, contract.id, Status.UNKNOWN, message, None, contract.span,
                           contract.requirements, details=details)
     return Obligation(ident, Kind.BEHAVIOUR, contract.id, verdict.status, verdict.message,
@@ -435,7 +435,10 @@ def combine(contract: Contract, per_motion: Sequence[tuple[str, Obligation]]) ->
                    + "; evidence on these motions, not a proof over all motions")
         if len(proved) == 1:
             only = next(o.details or {} for m, o in per_motion if m == proved[0])
-            message += f" ({_exercise_text(only['exercised'], len(only['episodes']), only['episode_kind'], only['figures'])})"
+            exercised, episodes, kind, figures = (only.get(k) for k in ("exercised", "episodes", "episode_kind", "figures"))
+            assert isinstance(exercised, int) and isinstance(episodes, list) and isinstance(kind, str) \
+                and isinstance(figures, list)
+            message += f" ({_exercise_text(exercised, len(episodes), kind, [str(f) for f in figures])})"
         return Obligation(ident, Kind.BEHAVIOUR, contract.id, Status.PROVED, message, None, contract.span,
                           contract.requirements, details=parts)
     reasons = "; ".join(f"{motion}: {o.message}" for motion, o in per_motion) or "no simulated motion"

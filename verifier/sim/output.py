@@ -77,7 +77,7 @@ def _rounded(value: Any) -> Any:
     return value
 
 
-def metrics_text(figures: dict[str, Any]) -> str:
+def metrics_text(figures: dict[str, object]) -> str:
     """``metrics.json``: sorted keys, floats rounded to 6 decimals."""
     return json.dumps(_rounded(figures), sort_keys=True, indent=2, ensure_ascii=False) + "\n"
 
@@ -251,7 +251,7 @@ def vcd_text(trajectory: Trajectory) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_all(trajectory: Trajectory, mate_path: MatePath, figures: dict[str, Any], run_samples: Sequence[Sample],
+def write_all(trajectory: Trajectory, mate_path: MatePath, figures: dict[str, object], run_samples: Sequence[Sample],
               directory: Path) -> list[Path]:
     """Write the six files into ``directory``; return their paths."""
     csv = directory / "trajectory.csv"
