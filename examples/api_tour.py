@@ -9,6 +9,7 @@ import os
 import tempfile
 from pathlib import Path
 
+from verifier.counterexamples import WrongAction
 from verifier import api
 from verifier.results import Status
 
@@ -24,13 +25,15 @@ print(f"{vehicle.name}: {report.count(Status.PROVED)} proved, {report.count(Stat
 for obligation in report.failing():
     print(f"  {obligation.status.value:<8} {obligation.id}: {obligation.message[:90]}")
 
-# %% A counterexample is plain data (the same as in check --json): the run step by step.
+# %% A counterexample is a typed value (verifier.counterexamples); to_json() is what check --json prints.
 rld = report.get("action/RLD")
-assert rld.counterexample is not None
-for step in rld.counterexample["steps"]:
-    spiking = ", ".join(step["spikes"]) or "none"
-    print(f"  t={step['t']} mate={step['mate']} spikes: {spiking}")
-print(f"  outputs {rld.counterexample['outputs']} -> guards holding {rld.counterexample['guards_holding']}")
+assert isinstance(rld.counterexample, WrongAction)
+run = rld.counterexample.run  # the window replayed by the interpreter, step by step
+for step in run.steps:
+    spiking = ", ".join(step.spikes) or "none"
+    print(f"  t={step.t} mate={step.where or 'out of view'} spikes: {spiking}")
+print(f"  outputs {run.outputs} -> guards holding {list(run.guards_holding)}; intended {rld.counterexample.intended}")
+assert rld.counterexample.to_json()["intended"] == rld.counterexample.intended
 
 # %% The provenance says what the verdicts were computed from.
 provenance = report.results.provenance

@@ -47,7 +47,8 @@ def test_the_behaviour_counterexample_is_in_every_rendering(published: tuple, mo
     assert DRIVES_TOWARD in section and "approach episode 1-5 s" in section
     # the counterexample itself, not only the message: the broken guarantee and the closest approach
     counterexample = section.split("<p>Counterexample:</p>", 1)[1]
-    assert "broken: escape-faster: " + DRIVES_TOWARD in counterexample and "closest 0.150 m" in counterexample
+    broken = counterexample.split("broken: escape-faster: ", 1)[1].split("</li>", 1)[0]
+    assert DRIVES_TOWARD in broken and "closest 0.150 m" in counterexample
     assert DRIVES_TOWARD in markdown.split("### VIOLATED `behaviour/escape-faster`", 1)[1]
     assert DRIVES_TOWARD in junit_xml(report)
     out = io.StringIO()

@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from conftest import copy_repaired, edit_once  # noqa: E402
+from verifier.counterexamples import ContractFailure
 from verifier.errors import SpecError, render_error
 from verifier.loader import load_spec
 from verifier.logic import output_map, select
@@ -272,7 +273,9 @@ def test_behaviour_contracts(vehicle, body, tmp_path):
     assert set(by_id) == {"behaviour/escape-faster", "behaviour/follow-slower", "behaviour/no-collision"}
     escape = by_id["behaviour/escape-faster"]
     assert escape.kind == "behaviour" and escape.status is Status.VIOLATED
-    assert escape.counterexample is not None and escape.counterexample["guarantees"] == ["escape-faster"]
+    assert isinstance(escape.counterexample, ContractFailure)
+    assert escape.counterexample.guarantees == ("escape-faster",)
+    assert escape.counterexample.to_json()["guarantees"] == ["escape-faster"]
     assert "drives toward" in escape.message or "moves toward the mate" in escape.message
     # a slow mate coming up from behind is not seen at the start of its approach: not exercised, never a pass
     slow = tmp_path / "slow.mate"
@@ -399,7 +402,7 @@ def test_the_repaired_design_does_not_follow_and_the_contract_says_so(body):
     (follow,) = [o for o in check_behaviour(load_spec(REPAIRED), [MATES / "following.mate"], body=body).obligations
                  if o.subject == "follow-slower"]
     assert follow.status is Status.VIOLATED
-    assert follow.counterexample is not None and "follow-toward" in follow.counterexample["guarantees"]
+    assert isinstance(follow.counterexample, ContractFailure) and "follow-toward" in follow.counterexample.guarantees
     assert "does not follow" in follow.message
 
 
@@ -421,8 +424,8 @@ def test_with_equation_1s_default_the_repaired_design_loses_the_fig6_mate(body, 
     assert _claims(mistaken, body, MATES / "suspicious.mate", witness=False)["escape-faster"] is Status.PROVED
     (follow,) = [o for o in check_behaviour(mistaken, [MATES / "following.mate"], body=body).obligations
                  if o.subject == "follow-slower"]
-    assert follow.status is Status.VIOLATED and follow.counterexample is not None
-    assert follow.counterexample["guarantees"] == ["in-view"]  # it drives on blind: the mate drops out of view
+    assert follow.status is Status.VIOLATED and isinstance(follow.counterexample, ContractFailure)
+    assert follow.counterexample.guarantees == ("in-view",)  # it drives on blind: the mate drops out of view
 
 
 @pytest.mark.parametrize("dt", [0.5, 1.0])

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from conftest import MINI_SPEC
+from verifier.counterexamples import Orphans
 from verifier.cli import main
 from verifier.loader import load_spec
 from verifier.results import Status
@@ -87,7 +88,8 @@ def test_orphan_is_named(project: Path, name: str, orphan: str, edits: list[tupl
     assert target.status is Status.VIOLATED, target.message
     assert target.id == f"trace/{name}" and target.kind == "trace"
     assert orphan in target.message
-    assert target.counterexample == {"orphans": [orphan]}
+    assert target.counterexample == Orphans((orphan,))
+    assert target.counterexample.to_json() == {"orphans": [orphan]}
     others = [o.subject for o in obligations.values() if o.status is not Status.PROVED and o.subject != name]
     assert others == [], f"only {name} should fail, not {others}"
 

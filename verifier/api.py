@@ -16,7 +16,8 @@ Every function is the library behind the command line, without printing or exit 
   :class:`verifier.errors.SpecError` (``render_error(error)`` gives the located messages the
   command line prints).
 * :func:`check` -- a :class:`Report`: every :class:`verifier.results.Obligation` with its
-  :class:`verifier.results.Status` (``proved``, ``violated`` with a JSON-ready counterexample,
+  :class:`verifier.results.Status` (``proved``, ``violated`` with a typed counterexample of
+  :mod:`verifier.counterexamples` whose ``to_json()`` is the one ``check --json`` prints,
   ``unknown`` with the reason; never a pass), the exit code ``check`` would give, and the
   :class:`verifier.provenance.Provenance`.  ``report.to_json()`` is the ``check --json`` document.
 * :func:`simulate` -- a :class:`Simulation`: the closed-loop :class:`verifier.sim.run.Trajectory`
