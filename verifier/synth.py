@@ -30,6 +30,8 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from enum import StrEnum
+from typing import NamedTuple
 
 import z3
 
@@ -61,17 +63,41 @@ class ConflictingCell:
     span: m.Span | None
 
 
+class SynthStatus(StrEnum):
+    """How synthesis ended; the value is the word the command line prints."""
+
+    SAT = "sat"
+    """A circuit was found (``SynthResult.circuit``)."""
+    UNSAT = "unsat"
+    """No circuit within the template's limits exists; ``SynthResult.unmet`` says what cannot be met."""
+    UNKNOWN = "unknown"
+    """Neither was shown (time limit, solver gave up, incomplete decomposition); ``SynthResult.reason`` says why."""
+
+
+class Unmet(StrEnum):
+    """What an ``unsat`` synthesis cannot meet, and so what its conflicting cells are."""
+
+    CELLS = "cells"
+    """The table's cells together: the conflicts are an unsat core of them."""
+    PERCEPTION = "perception"
+    """``require perception``: a scenario's published output cells make the logic select another action
+    than its intended one; the conflicts are that row's output cells."""
+
+
 @dataclass(frozen=True, slots=True)
 class SynthResult:
-    """Either a circuit (``status == "sat"``), no circuit (``"unsat"`` with a core) or ``"unknown"``."""
+    """Either a circuit (:attr:`SynthStatus.SAT`), no circuit (:attr:`SynthStatus.UNSAT`, with the
+    conflicting cells and what is unmet) or :attr:`SynthStatus.UNKNOWN` (``reason`` says why)."""
 
-    status: str
+    status: SynthStatus
     circuit: m.Circuit | None
     conflicts: tuple[ConflictingCell, ...]
     reason: str
     seconds: float
     queries: int
     retries: int
+    unmet: Unmet | None = None
+    """``unsat`` only: what cannot be met."""
 
 
 def group_members(vehicle: m.Vehicle, group: str) -> tuple[str, ...]:
@@ -335,14 +361,13 @@ def synthesize(vehicle: m.Vehicle, timeout_s: float = 120.0, minimise: bool = Tr
 
 
 def _synthesize(vehicle: m.Vehicle, timeout_s: float, minimise: bool, progress: Callable[[str], None]) -> SynthResult:
+    """:func:`synthesize`: the inputs and required actions, a contradiction the table already shows, then the
+    layer-by-layer search (:class:`_LayerSearch`)."""
     started = time.perf_counter()
     template = vehicle.synth
     stimulus = vehicle.stimulus
     if template is None or stimulus is None:
         raise ValueError("the spec needs a synth block and a stimulus model")
-    cands = candidates(vehicle, template)
-    neurons = [n.id for n in vehicle.circuit.neurons]
-    sensors = {s.id for s in vehicle.circuit.sensors}
     cells = expected_cells(vehicle)
     order = [sc.id for sc in vehicle.scenarios]
     scenario_ids = sorted({s for s, _ in cells}, key=order.index)
@@ -350,21 +375,40 @@ def _synthesize(vehicle: m.Vehicle, timeout_s: float, minimise: bool, progress: 
     actions = _required_actions(vehicle, template, inputs)
     contradiction = _table_contradicts_actions(vehicle, cells, actions)
     if contradiction is not None:
-        reason, conflicts = contradiction
-        return SynthResult("unsat", None, conflicts, reason, time.perf_counter() - started, 0, 0)
-    window = stimulus.window
-    ctx = z3.Context()
-    deadline = started + timeout_s
+        return SynthResult(SynthStatus.UNSAT, None, contradiction.conflicts, contradiction.reason,
+                           time.perf_counter() - started, 0, 0, contradiction.unmet)
+    search = _LayerSearch(vehicle, template, stimulus.window, cells, scenario_ids, inputs, actions, minimise, progress,
+                          started, timeout_s)
+    return search.run()
 
-    def elapsed() -> float:
-        return time.perf_counter() - started
 
-    stages = layers(neurons, cands, sensors)
-    feeds_later = {c.source for c in cands}
-    # Downstream neurons see only spikes.  Ask each stage to keep apart, in its spike trains,
-    # every pair of scenarios that some later neuron's published cells keep apart.  This is a
-    # heuristic of the decomposition, stronger than needed where later neurons also read
-    # sensors; a stage that fails with it is retried without it.
+_Spikes = dict[tuple[str, str, int], bool]
+"""(input key, neuron, step) -> whether the neuron fires at that step."""
+_Cells = Mapping[tuple[str, str], tuple[int, m.Span | None]]
+"""(scenario, neuron) -> published final potential and where it is published (:func:`expected_cells`)."""
+_Inputs = Mapping[str, Mapping[str, tuple[int, ...]]]
+"""Input key -> sensor -> its value at each step of the window."""
+
+
+@dataclass(frozen=True, slots=True)
+class _StageSolution:
+    """The numbers chosen for one stage's neurons and the spike trains they give."""
+
+    thresholds: dict[str, int]
+    weights: dict[tuple[str, str], tuple[int, int]]
+    """(source, target) -> (signed weight, delay) of each synapse chosen."""
+    spikes: _Spikes
+
+
+def _separations(stages: Sequence[tuple[str, ...]], scenario_ids: Sequence[str], cells: _Cells,
+                 outputs: Sequence[str], actions: Mapping[str, m.Case]) -> list[set[tuple[str, str]]]:
+    """For each stage, the pairs of inputs its spike trains are asked to keep apart.
+
+    Downstream neurons see only spikes.  Each stage is asked to keep apart every pair of scenarios
+    that some later neuron's published cells keep apart and, when the outputs come later, every pair
+    of inputs that must end in different actions.  This is a heuristic of the decomposition, stronger
+    than needed where later neurons also read sensors; a stage that fails with it is retried without it.
+    """
     required_pairs: list[set[tuple[str, str]]] = []
     for k in range(len(stages)):
         later = [n for stage in stages[k + 1:] for n in stage]
@@ -373,118 +417,228 @@ def _synthesize(vehicle: m.Vehicle, timeout_s: float, minimise: bool, progress: 
             for b in scenario_ids[i + 1:]:
                 if any(cells.get((a, n), (None,))[0] != cells.get((b, n), (None,))[0] for n in later):
                     pairs.add((a, b))
-        if any(n in vehicle.circuit.outputs for stage in stages[k + 1:] for n in stage):
+        if any(n in outputs for stage in stages[k + 1:] for n in stage):
             # inputs that must end in different actions must reach the outputs apart
             keys = sorted(actions)
             pairs |= {(a, b) for i, a in enumerate(keys) for b in keys[i + 1:] if actions[a] != actions[b]}
         required_pairs.append(pairs)
+    return required_pairs
 
-    solutions: list[tuple[dict[str, int], dict[tuple[str, str], tuple[int, int]], dict[tuple[str, str, int], bool]]] = []
-    blocked: list[list[dict[tuple[str, str, int], bool]]] = [[] for _ in stages]
-    queries = 0
-    retries = 0
-    k = 0
-    use_separations = True
-    while k < len(stages):
-        if time.perf_counter() > deadline:
-            return SynthResult("unknown", None, (), f"time limit of {timeout_s:g} s reached", elapsed(), queries, retries)
-        stage = stages[k]
-        progress(f"stage {k + 1} of {len(stages)}: neurons {', '.join(stage)}"
-                 f"{' (minimising synapses)' if minimise else ''}, {elapsed():.1f} s so far")
-        spikes: dict[tuple[str, str, int], bool] = {}
-        for _, _, earlier_spikes in solutions[:k]:
-            spikes.update(earlier_spikes)
-        problem = _Problem(vehicle, template, stage, cands, spikes, inputs, window, ctx)
-        opt: z3.Optimize | z3.Solver = z3.Optimize(ctx=ctx) if minimise else z3.Solver(ctx=ctx)
-        _seeded(opt, max(1, int((deadline - time.perf_counter()) * 1000)))
+
+class _LayerSearch:
+    """The search over the layers of :func:`layers`, upstream first (see the module docstring).
+
+    Each stage is solved given the spike trains of the stages before it.  A stage with no solution
+    is retried once without its separations (:func:`_separations`); if it still has none, either it
+    depends on nothing chosen earlier (then an unsat core proves there is no circuit) or the search
+    backs up one stage and asks it for other spike trains, at most :data:`MAX_RETRIES` times.
+    """
+
+    def __init__(self, vehicle: m.Vehicle, template: m.SynthTemplate, window: int, cells: _Cells,
+                 scenario_ids: Sequence[str], inputs: _Inputs, actions: Mapping[str, m.Case], minimise: bool,
+                 progress: Callable[[str], None], started: float, timeout_s: float):
+        self.vehicle, self.template, self.window = vehicle, template, window
+        self.cells, self.inputs, self.actions = cells, inputs, actions
+        self.minimise, self.progress = minimise, progress
+        self.started, self.timeout_s, self.deadline = started, timeout_s, started + timeout_s
+        self.cands = candidates(vehicle, template)
+        self.neurons = [n.id for n in vehicle.circuit.neurons]
+        self.sensors = {s.id for s in vehicle.circuit.sensors}
+        self.ctx = z3.Context()
+        self.stages = layers(self.neurons, self.cands, self.sensors)
+        self.feeds_later = {c.source for c in self.cands}
+        self.required_pairs = _separations(self.stages, scenario_ids, cells, vehicle.circuit.outputs, actions)
+        self.solutions: list[_StageSolution] = []
+        # per stage, the spike trains (of its neurons that feed on) the next stage found no solution for
+        self.blocked: list[list[_Spikes]] = [[] for _ in self.stages]
+        self.queries = 0
+        self.retries = 0
+        # z3 simplifies by reference counts and reuses the ids of freed terms (verifier.smt.steady), so what a
+        # query finds depends on when Python drops its wrappers of z3 objects.  The solver of the stage being
+        # solved, and the last wrapper (or dict or list of them) each kind of constraint made, are therefore held
+        # here and released just when the next of their kind replaces them, as in the single loop this search
+        # was split from: the committed circuits depend on it.
+        self._opt: z3.Optimize | z3.Solver | None = None
+        self._held: dict[str, object] = {}
+
+    def _hold(self, kind: str, wrappers: object) -> None:
+        """Keep ``wrappers`` alive until the next of this ``kind`` replaces them (see ``__init__``)."""
+        self._held[kind] = wrappers
+
+    @property
+    def _solver_now(self) -> z3.Optimize | z3.Solver:
+        """The solver of the stage being solved."""
+        assert self._opt is not None
+        return self._opt
+
+    def _result(self, status: SynthStatus, reason: str, circuit: m.Circuit | None = None,
+                conflicts: tuple[ConflictingCell, ...] = (), unmet: Unmet | None = None) -> SynthResult:
+        return SynthResult(status, circuit, conflicts, reason, time.perf_counter() - self.started, self.queries,
+                           self.retries, unmet)
+
+    def run(self) -> SynthResult:
+        """Solve stage after stage; the circuit, or why there is none, or why the search gave up."""
+        k = 0
+        use_separations = True
+        while k < len(self.stages):
+            if time.perf_counter() > self.deadline:
+                return self._result(SynthStatus.UNKNOWN, f"time limit of {self.timeout_s:g} s reached")
+            stage = self.stages[k]
+            self.progress(f"stage {k + 1} of {len(self.stages)}: neurons {', '.join(stage)}"
+                          f"{' (minimising synapses)' if self.minimise else ''}, "
+                          f"{time.perf_counter() - self.started:.1f} s so far")
+            split = self._outputs_split(stage)
+            if split is not None:
+                return split
+            spikes: _Spikes = {}
+            for solution in self.solutions[:k]:
+                spikes.update(solution.spikes)
+            problem = _Problem(self.vehicle, self.template, stage, self.cands, spikes, self.inputs, self.window,
+                               self.ctx)
+            self._build_solver(k, problem, spikes, use_separations)
+            self.queries += 1
+            status = self._solver_now.check()
+            if status == z3.unknown:
+                return self._result(SynthStatus.UNKNOWN,
+                                    f"solver gave up on {', '.join(stage)}: {self._solver_now.reason_unknown()}")
+            if status == z3.sat:
+                self._keep(k, self._solver_now.model(), problem)
+                k += 1
+                use_separations = True
+                continue
+            if use_separations and self.required_pairs[k]:
+                use_separations = False  # the heuristic may be what fails: retry the stage without it
+                continue
+            verdict = self._no_solution(k, spikes)
+            if verdict is not None:
+                return verdict
+            k = self._back_up(k)
+        return self._found()
+
+    def _outputs_split(self, stage: Sequence[str]) -> SynthResult | None:
+        """``unknown`` if actions are required and ``stage`` holds some of the output neurons but not all."""
+        outputs = self.vehicle.circuit.outputs
+        outputs_here = [o for o in outputs if o in stage]
+        if self.actions and outputs_here and len(outputs_here) != len(outputs):
+            return self._result(SynthStatus.UNKNOWN, f"require {' and '.join(self.template.requires)} needs every "
+                                "output neuron in one layer "
+                                f"of the template, but {', '.join(outputs_here)} are solved apart from the others")
+        return None
+
+    def _build_solver(self, k: int, problem: _Problem, spikes: _Spikes, use_separations: bool) -> None:
+        """The query for stage ``k``, as the solver now: its domain and published cells, the separations
+        (if used), every neuron feeding on, the required actions (where the stage holds the outputs), the
+        spike trains already refused, and, when minimising, the costs."""
+        ctx = self.ctx
+        opt: z3.Optimize | z3.Solver = z3.Optimize(ctx=ctx) if self.minimise else z3.Solver(ctx=ctx)
+        self._opt = opt  # releases the previous stage's solver
+        _seeded(opt, max(1, int((self.deadline - time.perf_counter()) * 1000)))
         opt.add(*problem.domain)
         for (s, n), expr in problem.final.items():
-            if (s, n) in cells:
-                opt.add(expr == problem.const(cells[(s, n)][0]))
-        visible = [n for n in stage if n in feeds_later]
-        earlier = [n for st in stages[:k] for n in st if n in feeds_later]
-        for a, b in sorted(required_pairs[k]) if use_separations else ():
+            if (s, n) in self.cells:
+                opt.add(expr == problem.const(self.cells[(s, n)][0]))
+        if use_separations:
+            self._separate(opt, k, problem, spikes)
+        self._feed_on(opt, k, problem)
+        outputs_here = [o for o in self.vehicle.circuit.outputs if o in self.stages[k]]
+        if self.actions and outputs_here:
+            for key, case in sorted(self.actions.items()):
+                values = {o: problem.final[(key, o)] >= problem.const(self.vehicle.circuit.readout) for o in outputs_here}
+                self._hold("outputs", values)
+                opt.add(encode_selected(self.vehicle.actuation, case, values, ctx))
+        for previous in self.blocked[k]:
+            opt.add(z3.Or(*[problem.spikes[key] != z3.BoolVal(value, ctx) for key, value in previous.items()]))
+        if isinstance(opt, z3.Optimize):
+            for term in problem.cost_terms():
+                self._hold("cost", term)
+                opt.minimize(term)
+
+    def _separate(self, opt: z3.Optimize | z3.Solver, k: int, problem: _Problem, spikes: _Spikes) -> None:
+        """Stage ``k``'s separations: each pair the earlier stages do not already keep apart must differ
+        in the spikes of this stage's neurons that feed on."""
+        window, ctx = self.window, self.ctx
+        visible = [n for n in self.stages[k] if n in self.feeds_later]
+        earlier = [n for st in self.stages[:k] for n in st if n in self.feeds_later]
+        for a, b in sorted(self.required_pairs[k]):
             if any(spikes[(a, n, t)] != spikes[(b, n, t)] for n in earlier for t in range(1, window + 1)):
                 continue
             differ = [z3.Xor(problem.spikes[(a, n, t)], problem.spikes[(b, n, t)], ctx)
                       for n in visible for t in range(1, window + 1)]
+            self._hold("separation", differ)
             opt.add(z3.Or(*differ) if differ else z3.BoolVal(False, ctx))
-        # every neuron must feed on: the last stage its allowed targets reach gives it a synapse
-        chosen = {key for _, weights, _ in solutions[:k] for key in weights}
-        for n in neurons:
-            targets = [c.target for c in cands if c.source == n]
+
+    def _feed_on(self, opt: z3.Optimize | z3.Solver, k: int, problem: _Problem) -> None:
+        """Every neuron must feed on: the last stage its allowed targets reach gives it a synapse,
+        unless an earlier stage already has."""
+        chosen = {key for solution in self.solutions[:k] for key in solution.weights}
+        stage = self.stages[k]
+        for n in self.neurons:
+            targets = [c.target for c in self.cands if c.source == n]
             if not targets or any(src == n for src, _ in chosen):
                 continue
-            last = max(i for i, st in enumerate(stages) if any(t in st for t in targets))
+            last = max(i for i, st in enumerate(self.stages) if any(t in st for t in targets))
             if last == k:
                 opt.add(z3.Or(*[problem.weight[(n, t)] != problem.const(0) for t in targets if t in stage]))
-        outputs_here = [o for o in vehicle.circuit.outputs if o in stage]
-        if actions and outputs_here:
-            if len(outputs_here) != len(vehicle.circuit.outputs):
-                return SynthResult("unknown", None, (), f"require {' and '.join(template.requires)} needs every "
-                                   "output neuron in one layer "
-                                   f"of the template, but {', '.join(outputs_here)} are solved apart from the others",
-                                   elapsed(), queries, retries)
-            for key, case in sorted(actions.items()):
-                values = {o: problem.final[(key, o)] >= problem.const(vehicle.circuit.readout) for o in outputs_here}
-                opt.add(encode_selected(vehicle.actuation, case, values, ctx))
-        for previous in blocked[k]:
-            opt.add(z3.Or(*[problem.spikes[key] != z3.BoolVal(value, ctx) for key, value in previous.items()]))
-        if isinstance(opt, z3.Optimize):
-            for term in problem.cost_terms():
-                opt.minimize(term)
-        queries += 1
-        status = opt.check()
-        if status == z3.unknown:
-            return SynthResult("unknown", None, (), f"solver gave up on {', '.join(stage)}: {opt.reason_unknown()}",
-                               elapsed(), queries, retries)
-        if status == z3.sat:
-            thresholds: dict[str, int] = {}
-            weights: dict[tuple[str, str], tuple[int, int]] = {}
-            stage_spikes: dict[tuple[str, str, int], bool] = {}
-            _read_model(opt.model(), problem, thresholds, weights, stage_spikes)
-            del solutions[k:]
-            solutions.append((thresholds, weights, stage_spikes))
-            k += 1
-            use_separations = True
-            continue
-        if use_separations and required_pairs[k]:
-            use_separations = False  # the heuristic may be what fails: retry the stage without it
-            continue
-        upstream_free = all(c.source in sensors for c in cands if c.target in stage)
-        if (k == 0 or upstream_free) and not blocked[k]:
-            core = _core(vehicle, template, stage, cands, spikes, inputs, window, cells, ctx)
-            queries += 1
+
+    def _keep(self, k: int, model: z3.ModelRef, problem: _Problem) -> None:
+        """Take ``model`` as stage ``k``'s solution, dropping the solutions of the stages after it."""
+        thresholds: dict[str, int] = {}
+        weights: dict[tuple[str, str], tuple[int, int]] = {}
+        stage_spikes: _Spikes = {}
+        _read_model(model, problem, thresholds, weights, stage_spikes)
+        del self.solutions[k:]
+        self.solutions.append(_StageSolution(thresholds, weights, stage_spikes))
+
+    def _no_solution(self, k: int, spikes: _Spikes) -> SynthResult | None:
+        """The verdict when stage ``k`` has no solution, or None if the search may back up and retry.
+
+        A stage that depends on nothing chosen earlier (the first, or one fed by sensors only) and was
+        refused no spike trains is asked for an unsat core of the cells: ``unsat`` if there is one.
+        """
+        stage = self.stages[k]
+        upstream_free = all(c.source in self.sensors for c in self.cands if c.target in stage)
+        if (k == 0 or upstream_free) and not self.blocked[k]:
+            core = _core(self.vehicle, self.template, stage, self.cands, spikes, self.inputs, self.window, self.cells,
+                         self.ctx)
+            self.queries += 1
             if not core:
-                return SynthResult("unknown", None, (), f"no solution for {', '.join(stage)}, but the unsat core is "
-                                   "empty: the search did not prove that none exists", elapsed(), queries, retries)
-            return SynthResult("unsat", None, core,
-                               "no circuit within the template's limits reproduces these cells together",
-                               elapsed(), queries, retries)
-        if k == 0 or retries >= MAX_RETRIES:
-            return SynthResult("unknown", None, (),
-                               f"no solution for {', '.join(stage)} given the earlier layers after {retries} retries; "
-                               "the decomposition is incomplete, so this is not a proof that none exists",
-                               elapsed(), queries, retries)
-        # back up one layer and ask it for different spike trains
-        retries += 1
-        progress(f"stage {k + 1}: no solution given the earlier layers; retry {retries} of {MAX_RETRIES}")
-        blocked[k] = []
+                return self._result(SynthStatus.UNKNOWN, f"no solution for {', '.join(stage)}, but the unsat core is "
+                                    "empty: the search did not prove that none exists")
+            return self._result(SynthStatus.UNSAT, "no circuit within the template's limits reproduces these cells "
+                                "together", conflicts=core, unmet=Unmet.CELLS)
+        if k == 0 or self.retries >= MAX_RETRIES:
+            return self._result(SynthStatus.UNKNOWN,
+                                f"no solution for {', '.join(stage)} given the earlier layers after {self.retries} "
+                                "retries; the decomposition is incomplete, so this is not a proof that none exists")
+        return None
+
+    def _back_up(self, k: int) -> int:
+        """Back up from stage ``k`` to the one before and refuse its spike trains; the stage to solve next."""
+        self.retries += 1
+        self.progress(f"stage {k + 1}: no solution given the earlier layers; retry {self.retries} of {MAX_RETRIES}")
+        self.blocked[k] = []
         k -= 1
-        blocked[k].append({key: v for key, v in solutions[k][2].items()
-                           if key[1] in feeds_later})
+        self.blocked[k].append({key: v for key, v in self.solutions[k].spikes.items()
+                                if key[1] in self.feeds_later})
+        return k
 
-    thresholds_all: dict[str, int] = {}
-    weights_all: dict[tuple[str, str], tuple[int, int]] = {}
-    for thresholds, weights, _ in solutions:
-        thresholds_all.update(thresholds)
-        weights_all.update(weights)
-    circuit = _build_circuit(vehicle, thresholds_all, weights_all)
-    _confirm(vehicle, circuit, inputs, cells, window, actions)
-    return SynthResult("sat", circuit, (), "", elapsed(), queries, retries)
+    def _found(self) -> SynthResult:
+        """``sat``: the circuit of every stage's solution, replayed in the interpreter (:func:`_confirm`)."""
+        thresholds_all: dict[str, int] = {}
+        weights_all: dict[tuple[str, str], tuple[int, int]] = {}
+        for solution in self.solutions:
+            thresholds_all.update(solution.thresholds)
+            weights_all.update(solution.weights)
+        circuit = _build_circuit(self.vehicle, thresholds_all, weights_all)
+        _confirm(self.vehicle, circuit, self.inputs, self.cells, self.window, self.actions)
+        return self._result(SynthStatus.SAT, "", circuit=circuit)
 
 
-def _core(vehicle, template, stage, cands, spikes, inputs, window, cells, ctx):  # type: ignore[no-untyped-def]
+def _core(vehicle: m.Vehicle, template: m.SynthTemplate, stage: Sequence[str], cands: Sequence[Candidate],
+          spikes: Mapping[tuple[str, str, int], bool], inputs: _Inputs, window: int, cells: _Cells,
+          ctx: z3.Context) -> tuple[ConflictingCell, ...]:
+    """The cells of ``stage`` (given the upstream ``spikes``) in an unsat core of its published cells;
+    empty unless the solver shows those cells unsatisfiable together."""
     problem = _Problem(vehicle, template, stage, cands, spikes, inputs, window, ctx)
     solver = z3.Solver(ctx=ctx)
     _seeded(solver, 60_000)
@@ -597,8 +751,16 @@ def _case_for(by_action: Mapping[m.WheelAction, m.Case], action: m.WheelAction, 
     return case
 
 
+class _Contradiction(NamedTuple):
+    """What the spec itself rules out before any solving: what is unmet, why, and the cells that show it."""
+
+    unmet: Unmet
+    reason: str
+    conflicts: tuple[ConflictingCell, ...]
+
+
 def _table_contradicts_actions(vehicle: m.Vehicle, cells: Mapping[tuple[str, str], tuple[int, m.Span | None]],
-                               actions: Mapping[str, m.Case]) -> tuple[str, tuple[ConflictingCell, ...]] | None:
+                               actions: Mapping[str, m.Case]) -> _Contradiction | None:
     """A scenario whose published output cells already make the logic select something other than
     its required action: no circuit can reproduce those cells and meet ``require perception``."""
     outputs = vehicle.circuit.outputs
@@ -613,8 +775,9 @@ def _table_contradicts_actions(vehicle: m.Vehicle, cells: Mapping[tuple[str, str
             got = " and ".join(str(c.action) for c in selected) or "nothing"
             reason = (f"require perception cannot hold: {scenario.id}'s published outputs {vector} make the logic "
                       f"select {got}, not {case.action}")
-            return reason, tuple(ConflictingCell(scenario.id, o, cells[(scenario.id, o)][0], cells[(scenario.id, o)][1])
-                                 for o in outputs)
+            return _Contradiction(Unmet.PERCEPTION, reason,
+                                  tuple(ConflictingCell(scenario.id, o, cells[(scenario.id, o)][0], cells[(scenario.id, o)][1])
+                                        for o in outputs))
     return None
 
 

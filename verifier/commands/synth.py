@@ -5,11 +5,15 @@ from __future__ import annotations
 import argparse
 import io
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 from verifier.commands.common import EXIT_OK, EXIT_UNKNOWN, EXIT_VIOLATED, UsageError, add_models_option, positive_seconds
 from verifier.errors import Diagnostic, SpecError
 from verifier.files import write_atomically
+
+if TYPE_CHECKING:
+    from verifier.model import Vehicle
+    from verifier.synth import SynthResult
 
 __all__ = ["add_synth_parser", "run_synth"]
 
@@ -58,14 +62,14 @@ def run_synth(args: argparse.Namespace, real_out: TextIO) -> int:
     return code
 
 
-def _synth_outcome(args: argparse.Namespace, vehicle: Any, result: Any, target: Path, out: TextIO) -> int:
+def _synth_outcome(args: argparse.Namespace, vehicle: Vehicle, result: SynthResult, target: Path, out: TextIO) -> int:
     from verifier.loader import display_path
-    from verifier.synth import render_circuit_file
+    from verifier.synth import SynthStatus, Unmet, render_circuit_file
 
     out.write(f"synthesis: {result.status} in {result.seconds:.1f} s ({result.queries} solver queries, "
               f"{result.retries} retries)\n")
-    if result.status == "unsat":
-        if result.reason.startswith("require perception"):
+    if result.status is SynthStatus.UNSAT:
+        if result.unmet is Unmet.PERCEPTION:
             out.write(f"{result.reason}; conflicting cells (the row's outputs):\n")
         else:
             out.write("no circuit within the template's limits reproduces the table; conflicting cells "
@@ -73,7 +77,7 @@ def _synth_outcome(args: argparse.Namespace, vehicle: Any, result: Any, target: 
         for c in result.conflicts:
             out.write(f"  {c.scenario}/{c.neuron} = {c.value}" + (f"  at {c.span}" if c.span else "") + "\n")
         return EXIT_VIOLATED
-    if result.status != "sat" or result.circuit is None:
+    if result.status is not SynthStatus.SAT or result.circuit is None:
         out.write(f"unknown: {result.reason}\n")
         return EXIT_UNKNOWN
     command = f"bvverify synth {args.spec}" + ("" if args.minimise else " --no-minimise")
