@@ -102,7 +102,7 @@ def _candidates() -> list[Path]:
 
         distribution = metadata.distribution(DISTRIBUTION)
         for entry in distribution.files or ():
-            if entry.name == BINARY:
+            if entry.name in (BINARY, f"{BINARY}.exe"):
                 found.append(Path(str(distribution.locate_file(entry))).resolve())
     except Exception:  # noqa: S110 -- not installed, or a broken record: PATH may still have it
         pass
