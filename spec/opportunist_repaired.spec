@@ -118,6 +118,17 @@ behaviour {
     distance: a head-on approach, or a mate standing in the vehicle's way."
     { window C C C C  action (L-,R-)  exercises RETREAT, CAUTIOUS }
 
+  # Every input window, not only Table 1's tracks (spec/SEMANTICS.md, Intent and exhaustiveness).
+  # Table 1's note, checked as printed: the six classes -- in their general meaning, a sweep across the
+  # sectors with rising, constant or falling proximity -- and the declared intents and situations
+  # must cover every window in which the mate is in view.
+  exhaustive "Table 1's note: the considered scenarios do cover all types of planar motion of the
+    perceived object, exhaustively."
+  # RETREAT over the whole input domain: the mate comes nearer at some step and never recedes.
+  intent approach "Any aggressive motion of the mate toward the vehicle leads to backing off,
+    wherever in the field of view and however late in the window it comes."
+    { trend rising  action (L-,R-)  exercises RETREAT }
+
   # The paper's two speed claims (Section IV) and "never touches its mate", as closed-loop
   # contracts judged on each simulated motion (spec/SEMANTICS.md, Closed-loop contracts).
   # Episodes come from the geometry (the mate's own velocity toward or away from the vehicle),

@@ -49,6 +49,19 @@ def copy_repaired(directory: Path, circuit: Path | None = None) -> Path:
     return spec
 
 
+def drop_window_claims(path: Path) -> None:
+    """Remove the spec's ``exhaustive`` claim and its ``intent`` blocks (with the comment lines just above
+    them): for tests of other obligations whose seeded mistake (a scenario's or a situation's action
+    changed) would otherwise contradict an intent, which is a located error before any check runs."""
+    import re
+
+    text = path.read_text("utf-8")
+    text, claims = re.subn(r'(?m)^(?:[ \t]*#[^\n]*\n)*[ \t]*exhaustive(?:\s+"[^"]*")*[ \t]*\n', "", text)
+    text, intents = re.subn(r'(?m)^(?:[ \t]*#[^\n]*\n)*[ \t]*intent\s[^{]*\{[^}]*\}[ \t]*\n', "", text)
+    assert claims <= 1 and intents >= 1, (claims, intents)
+    path.write_text(text, "utf-8")
+
+
 def edit_once(path: Path, old: str, new: str) -> None:
     """Replace the one occurrence of ``old`` in ``path`` by ``new`` (fails if not exactly one, so an
     edit can never silently miss)."""

@@ -18,7 +18,7 @@ from typing import Any
 import pytest
 
 from checkjson import check_json
-from conftest import MINI_SPEC, copy_repaired, edit_once
+from conftest import MINI_SPEC, copy_repaired, drop_window_claims, edit_once
 from test_obligations import tiny_spec
 from test_seeded_mistakes import CIRCUIT, SPEC, copy_design, mutate
 from verifier import logic
@@ -60,6 +60,7 @@ def _tiny(mode: str, cases: list[str]) -> Callable[[Path], Path]:
 def _situation(old: str, new: str) -> Callable[[Path], Path]:
     def build(tmp: Path) -> Path:
         spec = copy_repaired(tmp)
+        drop_window_claims(spec)  # a situation's other action contradicts the approach intent (exit 2)
         edit_once(spec, old, new)
         return spec
     return build

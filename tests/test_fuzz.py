@@ -9,6 +9,7 @@ import shutil
 from pathlib import Path
 
 import pytest
+from conftest import drop_window_claims
 from hypothesis import HealthCheck, given, settings
 
 from verifier.cli import main
@@ -77,6 +78,7 @@ def _mutated_repaired(tmp_path: Path, old: str, new: str) -> Path:
     assert old in text
     target = tmp_path / "spec" / "opportunist_repaired.spec"
     target.write_text(text.replace(old, new))
+    drop_window_claims(target)  # a scenario's changed action would contradict the approach intent (exit 2)
     return target
 
 

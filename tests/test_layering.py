@@ -18,7 +18,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "verifier"
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("verifier", "verifier.limits", "verifier.model", "verifier.text", "verifier.notation", "verifier.counterexamples"),
     ("verifier.errors",),
-    ("verifier.files", "verifier.parser", "verifier.stimulus", "verifier.logic", "verifier.semantics",
+    ("verifier.files", "verifier.parser", "verifier.stimulus", "verifier.patterns", "verifier.logic", "verifier.semantics",
      "verifier.activity"),
     ("verifier.resolve", "verifier.loader", "verifier.results", "verifier.explain", "verifier.enumerate",
      "verifier.smt.*"),

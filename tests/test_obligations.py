@@ -108,7 +108,14 @@ def test_published_statuses_exactly(published: tuple[int, dict[str, Any]]) -> No
     expected |= {f"perception/{s}": "violated" for s in SCENARIOS}
     expected |= {"perception/RLA": "proved", "perception/LRA": "proved"}
     expected |= {"determinism": "violated", "realizability": "violated", "coverage": "proved"}
+    # over every window: a mate approaching in the right sector late in the window (_ _ R1 R2) leaves every
+    # output 0, and equation (1)'s default drives forward; and 6973 of the 9999 windows with the mate in
+    # view are none of Table 1's six classes, against the note's claim of exhaustiveness
+    expected |= {"intent/approach": "violated", "exhaustive": "violated"}
     assert smt == expected
+    window_claims = {o["id"]: o for o in document["obligations"] if o["kind"] in ("intent", "exhaustive")}
+    assert window_claims["intent/approach"]["counterexample"]["selected"] == ["(L+,R+)"]
+    assert window_claims["exhaustive"]["message"].startswith("6973 of the 9999 windows with the mate in view")
     assert all(v == "proved" for k, v in statuses(document).items() if k.startswith("trace/"))
     behaviour = {k: v for k, v in statuses(document).items() if k.startswith("behaviour/")}
     # the contracts on the declared Fig. 5-7 motions: the vehicle drives at the approaching mate of Fig. 5
@@ -119,7 +126,7 @@ def test_published_statuses_exactly(published: tuple[int, dict[str, Any]]) -> No
     by_id = {o["id"]: o for o in document["obligations"]}
     assert by_id["behaviour/escape-faster"]["counterexample"]["motion"] == "suspicious"
     assert by_id["behaviour/follow-slower"]["counterexample"]["guarantees"] == ["follow-slower"]
-    assert document["summary"] == {"proved": 23, "violated": 13, "unknown": 0}
+    assert document["summary"] == {"proved": 23, "violated": 15, "unknown": 0}
     assert_summary_counts_statuses(document)
     assert code == 1
 

@@ -439,6 +439,9 @@ def _grammar_strategy() -> st.SearchStrategy[str]:
     explicit: dict[str, st.SearchStrategy[str]] = {
         "ID": names.filter(lambda s: not s.isdigit()),
         "INT": st.sampled_from(["0", "1", "2", "3", "-1", "16", "17", "999999"]),
+        # a decimal has at most 16 significant digits (parser.MAX_DECIMAL_CHARS; a longer one is a located
+        # error, tested on its own): the regex alone draws numbers like 100000000000.00001
+        "NUMBER": st.sampled_from(["0", "1", "0.3", "0.8", "2.5", "100", "0000.000"]),
         "STRING": st.sampled_from(['"x"', '"models/stimulus/crossing.bvm"', '"a \\" b"', '""']),
         "WS": st.sampled_from([" ", "\n", "\t\n"]),
         "COMMENT": st.just("# c\n"),

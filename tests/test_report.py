@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import copy_repaired  # noqa: E402
+from conftest import copy_repaired, drop_window_claims  # noqa: E402
 
 from verifier.check import run_checks
 from verifier.errors import SpecError
@@ -374,7 +374,8 @@ def test_unknown_gives_exit_3_and_is_shown_as_not_a_pass(in_repo: Path, tmp_path
         return dataclasses.replace(report, obligations=(*report.obligations[:-1], first))
 
     monkeypatch.setattr(verifier.check, "run_checks", with_unknown)
-    spec = copy_repaired(tmp_path / "copy")  # without its simulated motions: every other obligation is proved
+    spec = copy_repaired(tmp_path / "copy")  # without its simulated motions and intents: every other one is proved
+    drop_window_claims(spec)
     text = spec.read_text("utf-8")
     spec.write_text("\n".join(line for line in text.split("\n") if not line.strip().startswith("simulate ")), "utf-8")
     assert run_report(report_args(str(spec), "-o", str(tmp_path / "r")), io.StringIO()) == 3

@@ -114,7 +114,8 @@ def test_the_copied_baseline_has_the_published_verdicts(baseline: dict[str, Any]
     violated = {k for k, v in s.items() if v == "violated"}
     assert violated == {"table/RLA", "table/LRA", "action/RLD", "action/LRD", "determinism", "realizability",
                         "perception/RLD", "perception/RLS", "perception/LRD", "perception/LRS",
-                        "behaviour/escape-faster", "behaviour/follow-slower", "behaviour/no-collision"}
+                        "behaviour/escape-faster", "behaviour/follow-slower", "behaviour/no-collision",
+                        "intent/approach", "exhaustive"}
     assert all(v in ("proved", "violated") for k, v in s.items() if not k.startswith("behaviour/"))
 
 

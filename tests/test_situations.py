@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from checkjson import by_id, check_json, statuses  # noqa: E402
-from conftest import copy_repaired, edit_once  # noqa: E402
+from conftest import copy_repaired, drop_window_claims, edit_once  # noqa: E402
 from test_cli import run  # noqa: E402
 from verifier import model as m
 from verifier.loader import load_spec
@@ -84,6 +84,7 @@ def test_a_circuit_synthesized_without_the_situation_is_caught(tmp_path: Path) -
 
 def test_a_situation_asking_for_another_action_is_violated(tmp_path: Path) -> None:
     spec = copy_repaired(tmp_path)
+    drop_window_claims(spec)  # the seeded mistake would contradict the approach intent (exit 2)
     edit_once(spec, "{ window C C C C  action (L-,R-)", "{ window C C C C  action (L-,R+)")
     code, document = check_json(spec, "--only", "situation")
     assert statuses(document) == {"situation/frontal": "violated"}
@@ -93,6 +94,7 @@ def test_a_situation_asking_for_another_action_is_violated(tmp_path: Path) -> No
 
 def test_a_situation_whose_action_no_case_produces_is_violated(tmp_path: Path) -> None:
     spec = copy_repaired(tmp_path)
+    drop_window_claims(spec)  # the seeded mistake would contradict the approach intent (exit 2)
     edit_once(spec, "{ window C C C C  action (L-,R-)", "{ window C C C C  action (L+,R+)")
     code, document = check_json(spec, "--only", "situation")
     assert "no case of the logic produces (L+,R+)" in by_id(document)["situation/frontal"]["message"]
@@ -168,6 +170,7 @@ def test_a_situations_size_is_counted_not_enumerated() -> None:
 
 def test_synth_refuses_a_situation_too_large_to_enumerate(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     spec = copy_repaired(tmp_path)
+    drop_window_claims(spec)  # the seeded mistake would contradict the approach intent (exit 2)
     stimulus = tmp_path / "models" / "stimulus" / "crossing.bvm"
     edit_once(stimulus, "window 4", "window 8")
     edit_once(spec, "{ window C C C C  action", "{ window C C C C C C C C  action")  # 3^8 = 6561 windows
@@ -208,6 +211,7 @@ actuation exclusive {
 
 def test_synth_needs_a_case_for_a_situations_action(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     spec = copy_repaired(tmp_path)
+    drop_window_claims(spec)  # the seeded mistake would contradict the approach intent (exit 2)
     edit_once(spec, "{ window C C C C  action (L-,R-)", "{ window C C C C  action (L+,R+)")
     monkeypatch.chdir(tmp_path)
     code, out, err = run("synth", "spec/opportunist_repaired.spec", "-o", "models/out.bvm")

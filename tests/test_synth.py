@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import copy_repaired, edit_once  # noqa: E402
+from conftest import copy_repaired, drop_window_claims, edit_once  # noqa: E402
 from verifier import model as m
 from verifier.cli import main
 from verifier.loader import load_for_synthesis, load_spec
@@ -281,6 +281,7 @@ def test_require_perception_against_a_table_that_forbids_it(tmp_path: Path) -> N
 def test_require_perception_needs_a_case_for_every_intended_action(tmp_path: Path) -> None:
     # the repaired logic has no (L+,R+) case (note repair_default), so no case produces LRA's new action
     spec = copy_repaired(tmp_path)
+    drop_window_claims(spec)  # LRA's new action would contradict the approach intent (exit 2 before synth)
     edit_once(spec, "motion left_to_right approaching action (L-,R-)", "motion left_to_right approaching action (L+,R+)")
     code, out, err = run_cli("synth", str(spec), "-o", str(tmp_path / "x.bvm"))
     assert code == 2, out + err

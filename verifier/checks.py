@@ -17,8 +17,9 @@ import z3
 
 from verifier import logic
 from verifier import model as m
-from verifier.counterexamples import (CellMismatch, Collision, Collisions, FailingTrack, Overlap, PerceptionFailure,
-                                      SituationFailure, TableMismatch, Unreachable, WrongAction)
+from verifier.counterexamples import (CellMismatch, Collision, Collisions, FailingTrack, IntentFailure, Overlap,
+                                      PerceptionFailure, SituationFailure, TableMismatch, Unclassified, UnclassifiedKind,
+                                      Unreachable, WrongAction)
 from verifier.counterexamples import Run as Replay
 from verifier.explain import (coverage_obligation, describe_run, overlap_message, realizability_message, scenario_vector,
                               trace_back)
@@ -30,8 +31,10 @@ from verifier.semantics import Run, compile_circuit, simulate
 from verifier.smt.domain import MateVars, decode_track, domain_constraints, sector_codes
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
 from verifier.smt.logic import encode_guard, encode_selected
+from verifier.smt.patterns import (Shape, class_formula, free_window, in_view, kind_formulas, least_window,
+                                   pattern_formula, situation_formula)
 from verifier.smt.steady import steady
-from verifier.stimulus import Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text
+from verifier.stimulus import (Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text)
 
 
 @dataclass(frozen=True, slots=True)
@@ -511,6 +514,133 @@ def check_coverage(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
             if status == z3.sat:
                 exercised[case.id].append(scenario.id)
     return coverage_obligation(vehicle, exercised, undecided)
+
+
+def _pattern_shape(session: _Session) -> tuple[Encoding, list[z3.BoolRef], dict[int, MateVars], Shape]:
+    """The symbolic domain with its mate variables (free ones when no sensor reads the mate) and their shape."""
+    enc, domain, mate = session.symbolic_encoding()
+    if not mate:
+        mate, bounds = free_window(session.stimulus, session.ctx)
+        domain = [*domain, *bounds]
+    return enc, domain, mate, Shape(session.stimulus, mate, session.ctx)
+
+
+def check_intents(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
+                  session: _Session | None = None) -> list[Obligation]:
+    """For each ``intent``, every window of the input domain its pattern matches yields exactly its
+    action: one query over the symbolic domain.  A pattern that matches no window is violated: the claim
+    would hold of nothing."""
+    session = session or _Session(vehicle, options)
+    by_action = {c.action: c for c in vehicle.actuation.cases}
+    results = []
+    for intent in vehicle.intents:
+        oid, span = f"intent/{intent.id}", intent.span
+        enc, domain, mate, shape = _pattern_shape(session)
+        matched = pattern_formula(shape, intent)
+        details = {"pattern": intent.pattern()}
+        solver = session.solver()
+        solver.add(*domain, matched)
+        status = solver.check()
+        if status == z3.unknown:
+            results.append(_unknown(oid, Kind.INTENT, intent.id, solver, span, intent.requirements))
+            continue
+        if status == z3.unsat:
+            results.append(Obligation(oid, Kind.INTENT, intent.id, Status.VIOLATED,
+                                      f"{intent.windows()}: no window of the input domain is one of them, so the "
+                                      "intent would hold of nothing", None, span, intent.requirements, details=details))
+            continue
+        case = by_action.get(intent.action)
+        solver = session.solver()
+        solver.add(*domain, matched)
+        if case is not None:
+            solver.add(z3.Not(encode_selected(vehicle.actuation, case, enc.outputs, session.ctx)))
+        status = solver.check()
+        if status == z3.unknown:
+            results.append(_unknown(oid, Kind.INTENT, intent.id, solver, span, intent.requirements))
+            continue
+        if status == z3.unsat:
+            results.append(Obligation(oid, Kind.INTENT, intent.id, Status.PROVED,
+                                      f"{intent.windows()} yield exactly {intent.action}", None, span,
+                                      intent.requirements, details=details))
+            continue
+        replayed, track = _replay_model(session, _least_window(session, solver, mate), mate)
+        run = describe_run(vehicle, replayed, track)
+        results.append(Obligation(oid, Kind.INTENT, intent.id, Status.VIOLATED,
+                                  f"{intent.windows()} should yield {intent.action}, but on "
+                                  f"{situation_text(track)} {_why_not(vehicle, run, case, intent.action)}",
+                                  IntentFailure(run, intent.id, str(intent.action)), span, intent.requirements,
+                                  details=details))
+    return results
+
+
+def check_exhaustive(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
+                     session: _Session | None = None) -> list[Obligation]:
+    """``exhaustive`` (when the behaviour block claims it): every window with the mate in view is of one
+    of the six classes in their general meaning (:mod:`verifier.patterns`), or matched by an intent or a
+    situation.  Proved by one query; when violated, each kind of unclassified window with its least
+    example (one query per kind) and, for a domain of at most :data:`COUNT_LIMIT` windows, its count."""
+    if vehicle.exhaustive is None:
+        return []
+    session = session or _Session(vehicle, options)
+    oid, span, stimulus = "exhaustive", vehicle.exhaustive.span, session.stimulus
+    mate, domain = free_window(stimulus, session.ctx)  # a claim about windows only: no circuit in it
+    shape = Shape(stimulus, mate, session.ctx)
+    classified = [class_formula(shape, m.Motion(h, d)) for h in m.Horizontal for d in m.Depth]
+    classified += [pattern_formula(shape, i) for i in vehicle.intents]
+    classified += [situation_formula(shape, q) for q in vehicle.situations]
+    open_window = z3.And(in_view(shape), z3.Not(z3.Or(*classified)))
+    solver = session.solver()
+    solver.add(*domain, open_window)
+    status = solver.check()
+    if status == z3.unknown:
+        return [_unknown(oid, Kind.EXHAUSTIVE, "behaviour", solver, span)]
+    if status == z3.unsat:
+        return [Obligation(oid, Kind.EXHAUSTIVE, "behaviour", Status.PROVED,
+                           "every window with the mate in view is of one of the six classes (general meaning), or "
+                           f"matched by one of {len(vehicle.intents)} intent(s) or {len(vehicle.situations)} "
+                           "situation(s)", None, span)]
+    kinds: list[UnclassifiedKind] = []
+    windows = (1 + len(stimulus.sectors) * stimulus.max_intensity) ** stimulus.window
+    counted = windows <= COUNT_LIMIT
+    if counted:
+        from verifier.enumerate import unclassified_windows  # numpy: imported only for a violated claim
+
+        for kind, (count, example) in unclassified_windows(stimulus, vehicle.intents, vehicle.situations).items():
+            kinds.append(UnclassifiedKind(kind, count, situation_text(example)))
+    else:
+        for kind, formula in kind_formulas(shape).items():
+            search = z3.Solver(ctx=session.ctx)
+            search.set("timeout", max(1, int(options.timeout_s * 1000)))
+            search.add(*domain, open_window, formula)
+            if search.check() == z3.sat:
+                kinds.append(UnclassifiedKind(kind, None, situation_text(least_window(search, stimulus, mate))))
+    if not kinds:
+        raise RuntimeError("exhaustive: z3 found an unclassified window, but no kind has one (the solver's and the "
+                           "concrete meaning of the patterns disagree)")
+    total = sum(k.count or 0 for k in kinds) if counted else None
+    in_view_windows = windows - 1 if counted else None
+    listing = "; ".join(f"{k.kind}: {k.count if k.count is not None else 'some'} (e.g. {k.example})" for k in kinds)
+    head = (f"{total} of the {in_view_windows} windows with the mate in view are of no class, intent or situation"
+            if total is not None else "some windows with the mate in view are of no class, intent or situation")
+    return [Obligation(oid, Kind.EXHAUSTIVE, "behaviour", Status.VIOLATED, f"{head}: {listing}",
+                       Unclassified(tuple(kinds), in_view_windows), span)]
+
+
+COUNT_LIMIT = 10**6
+"""``exhaustive`` counts the unclassified windows of each kind, and takes the least example of each, by
+enumerating the domain (:func:`verifier.enumerate.unclassified_windows`) when it has at most this many
+windows; above it, one query per kind finds the least example and there is no count."""
+
+
+def check_patterns(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
+                   kinds: frozenset[str] | None = None) -> list[Obligation]:
+    """The ``intent`` and ``exhaustive`` obligations (or those of ``kinds``), decided by z3."""
+    if vehicle.stimulus is None:
+        return []
+    with steady():
+        session = _Session(vehicle, options)
+        return [*(check_intents(vehicle, options, session) if kinds is None or "intent" in kinds else []),
+                *(check_exhaustive(vehicle, options, session) if kinds is None or "exhaustive" in kinds else [])]
 
 
 def check_circuit(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),

@@ -7,10 +7,11 @@ the type instead of guessing the shape from a dict's keys, and ``to_json()`` is 
 - :class:`Run` -- a window replayed by the concrete interpreter, step by step (what
   :func:`verifier.explain.describe_run` builds); it is the core of every claim about one window:
   :class:`TableMismatch` (``table``), :class:`WrongAction` (``action``), :class:`PerceptionFailure`
-  (``perception``), :class:`SituationFailure` (``situation``), :class:`Overlap` (``determinism``),
+  (``perception``), :class:`SituationFailure` (``situation``), :class:`IntentFailure` (``intent``),
+  :class:`Overlap` (``determinism``),
   :class:`BoundWitness` (``bound``);
 - :class:`Collisions` (``realizability``), :class:`DeadCases` (``coverage``), :class:`Orphans`
-  (``trace``);
+  (``trace``), :class:`Unclassified` (``exhaustive``);
 - :class:`ContractFailure` (``behaviour``): a closed-loop contract broken on one simulated motion.
 """
 
@@ -21,8 +22,9 @@ from dataclasses import dataclass
 from typing import TypeAlias
 
 __all__ = ["BoundWitness", "CellMismatch", "Collision", "Collisions", "ContractFailure", "Counterexample",
-           "DeadCases", "FailingTrack", "Orphans", "Overlap", "PerceptionFailure", "Run", "RunStep",
-           "SituationFailure", "TableMismatch", "Unreachable", "WindowCounterexample", "WrongAction", "json_of", "run_of"]
+           "DeadCases", "FailingTrack", "IntentFailure", "Orphans", "Overlap", "PerceptionFailure", "Run", "RunStep",
+           "SituationFailure", "TableMismatch", "Unclassified", "UnclassifiedKind", "Unreachable",
+           "WindowCounterexample", "WrongAction", "json_of", "run_of"]
 
 Json: TypeAlias = dict[str, object]
 """A JSON object as ``json.dumps`` writes it (values: JSON-ready dicts, lists, strings, numbers, None)."""
@@ -160,6 +162,44 @@ class SituationFailure:
 
 
 @dataclass(frozen=True, slots=True)
+class IntentFailure:
+    """``intent``: the least window of the intent's pattern that does not give its action, replayed."""
+
+    run: Run
+    intent: str
+    intended: str
+
+    def to_json(self) -> Json:
+        return {**self.run.to_json(), "intent": self.intent, "intended": self.intended}
+
+
+@dataclass(frozen=True, slots=True)
+class UnclassifiedKind:
+    """One kind of window with the mate in view that no class, intent or situation covers."""
+
+    kind: str
+    count: int | None
+    """How many windows of the domain are of this kind, None when the domain was too big to count."""
+    example: str
+    """The least such window, in situation notation (``C1 _ _ _``)."""
+
+    def to_json(self) -> Json:
+        return {"kind": self.kind, "count": self.count, "example": self.example}
+
+
+@dataclass(frozen=True, slots=True)
+class Unclassified:
+    """``exhaustive``: the kinds of unclassified windows, each with its count and least example."""
+
+    kinds: tuple[UnclassifiedKind, ...]
+    windows: int | None
+    """The windows of the domain with the mate in view (None: not counted)."""
+
+    def to_json(self) -> Json:
+        return {"unclassified": [k.to_json() for k in self.kinds], "windows_in_view": self.windows}
+
+
+@dataclass(frozen=True, slots=True)
 class Overlap:
     """``determinism``: the least window reaching an output state two guards (or none) accept."""
 
@@ -277,9 +317,10 @@ class ContractFailure:
                 "figures": list(self.figures), **self.episode}
 
 
-WindowCounterexample: TypeAlias = TableMismatch | WrongAction | PerceptionFailure | SituationFailure | Overlap | BoundWitness
+WindowCounterexample: TypeAlias = (TableMismatch | WrongAction | PerceptionFailure | SituationFailure | IntentFailure
+                                   | Overlap | BoundWitness)
 """The counterexamples that are one replayed window (each has a :class:`Run`)."""
-Counterexample: TypeAlias = WindowCounterexample | Collisions | DeadCases | Orphans | ContractFailure
+Counterexample: TypeAlias = WindowCounterexample | Collisions | DeadCases | Orphans | Unclassified | ContractFailure
 
 
 def json_of(counterexample: Counterexample | None) -> Json | None:
@@ -291,6 +332,6 @@ def run_of(counterexample: Counterexample | None) -> Run | None:
     """The replayed window of a counterexample, if it is one (the kinds that replay a window)."""
     match counterexample:
         case TableMismatch(run=run) | WrongAction(run=run) | PerceptionFailure(run=run) | SituationFailure(run=run) \
-                | Overlap(run=run) | BoundWitness(run=run):
+                | IntentFailure(run=run) | Overlap(run=run) | BoundWitness(run=run):
             return run if run.steps else None
     return None

@@ -40,6 +40,7 @@ __all__ = [
     "inputs_of_codes",
     "select_mask",
     "track_of_codes",
+    "unclassified_windows",
     "window_codes",
     "work",
 ]
@@ -364,3 +365,74 @@ def domain_outputs(batch: BatchCircuit, stimulus: m.Stimulus, allowed: Sequence[
                 first.append(tuple(int(c) for c in codes[at]))
     matrix = np.array(states, dtype=bool).reshape(len(states), len(outputs))
     return DomainOutputs(matrix, tuple(first), total)
+
+
+def _step_allowed(stimulus: m.Stimulus, step: m.PatternStep | m.SituationStep) -> list[int]:
+    """The position codes a pattern or situation step allows (module docstring numbering)."""
+    width = stimulus.max_intensity
+    index = {s: k for k, s in enumerate(stimulus.sectors)}
+    every = list(range(1 + len(stimulus.sectors) * width))
+    if isinstance(step, m.SituationStep):
+        if step.sector is None:
+            return [0]
+        base = 1 + index[step.sector] * width
+        return [base + step.level - 1] if step.level is not None else list(range(base, base + width))
+    if step.anything:
+        return every
+    allowed = set(every[1:]) if step.any_in_view else set()
+    if step.out_of_view:
+        allowed.add(0)
+    for sector, level in step.sectors:
+        base = 1 + index[sector] * width
+        allowed.update([base + level - 1] if level is not None else range(base, base + width))
+    return sorted(allowed)
+
+
+def unclassified_windows(stimulus: m.Stimulus, intents: Sequence[m.Intent],
+                         situations: Sequence[m.Situation]) -> dict[str, tuple[int, Track]]:
+    """Every window of the domain at once: per unclassified kind (:func:`verifier.patterns.unclassified_kind`),
+    how many windows with the mate in view are of no class (general meaning), intent or situation, and
+    the lexicographically least of them.  The vectorised twin of the concrete meaning in
+    :mod:`verifier.patterns`; ``tests/test_patterns.py`` compares the two window by window."""
+    codes = window_codes(stimulus, 0, domain_size(stimulus))
+    width, steps = stimulus.max_intensity, stimulus.window
+    seen = codes > 0
+    sector = np.where(seen, (codes - 1) // width + 1, 0)
+    level = np.where(seen, (codes - 1) % width + 1, 0)
+    n = len(codes)
+    rises, falls = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+    left, right = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+    for i in range(steps):
+        between = np.zeros(n, dtype=bool)
+        for j in range(i + 1, steps):
+            pair = seen[:, i] & seen[:, j] & ~between
+            rises |= pair & (level[:, i] < level[:, j])
+            falls |= pair & (level[:, i] > level[:, j])
+            left |= pair & (sector[:, i] < sector[:, j])
+            right |= pair & (sector[:, i] > sector[:, j])
+            between |= seen[:, j]
+    in_view = seen.any(axis=1)
+    trend = {m.Trend.RISING: rises & ~falls, m.Trend.FALLING: falls & ~rises, m.Trend.MIXED: rises & falls,
+             m.Trend.CONSTANT: in_view & ~rises & ~falls, m.Trend.ANY: np.ones(n, dtype=bool)}
+    sweep = {m.Sweep.RIGHT_TO_LEFT: left & ~right, m.Sweep.LEFT_TO_RIGHT: right & ~left, m.Sweep.STAYS: ~left & ~right,
+             m.Sweep.REVERSES: left & right, m.Sweep.ANY: np.ones(n, dtype=bool)}
+    covered = (left ^ right) & ~(rises & falls) & in_view  # a class in its general meaning
+    for intent in intents:
+        match = trend[intent.trend] & sweep[intent.sweep]
+        for t, step in enumerate(intent.steps):
+            match &= np.isin(codes[:, t], _step_allowed(stimulus, step))
+        covered |= match
+    for situation in situations:
+        match = np.ones(n, dtype=bool)
+        for t, step in enumerate(situation.steps):
+            match &= np.isin(codes[:, t], _step_allowed(stimulus, step))
+        covered |= match
+    open_ = in_view & ~covered
+    kinds: dict[str, npt.NDArray[np.bool_]] = {}
+    only = sector.max(axis=1)
+    for k, name in enumerate(stimulus.sectors, start=1):
+        kinds[f"stays in {name}"] = open_ & ~left & ~right & (only == k)
+    kinds["reverses direction"] = open_ & left & right
+    kinds["mixed trend"] = open_ & (left ^ right)
+    return {kind: (int(mask.sum()), track_of_codes(stimulus, [int(c) for c in codes[int(np.argmax(mask))]]))
+            for kind, mask in kinds.items() if mask.any()}

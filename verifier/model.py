@@ -133,6 +133,77 @@ class Situation:
                         for s in self.steps)
 
 
+class Trend(enum.Enum):
+    """The proximity trend over a window's in-view steps (spec/SEMANTICS.md, *Intent and exhaustiveness*)."""
+
+    RISING = "rising"
+    FALLING = "falling"
+    CONSTANT = "constant"
+    MIXED = "mixed"
+    ANY = "any"
+
+
+class Sweep(enum.Enum):
+    """How a window's in-view sectors move (spec/SEMANTICS.md, *Intent and exhaustiveness*)."""
+
+    RIGHT_TO_LEFT = "right_to_left"
+    LEFT_TO_RIGHT = "left_to_right"
+    STAYS = "stays"
+    REVERSES = "reverses"
+    ANY = "any"
+
+
+@dataclass(frozen=True, slots=True)
+class PatternStep:
+    """One step of an ``intent`` window: ``*`` (anything), ``?`` (in view anywhere), ``_`` (out of
+    view) or a set of sectors, each at any level (None) or one level; a set may also allow ``_``."""
+
+    text: str
+    anything: bool = False
+    any_in_view: bool = False
+    out_of_view: bool = False
+    sectors: tuple[tuple[str, int | None], ...] = ()
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True, slots=True)
+class Intent:
+    """What the design must select on every window of a pattern (``intent`` in the behaviour block):
+    the windows whose steps match ``steps``, whose proximity trend is ``trend`` and whose sweep is ``sweep``."""
+
+    id: str
+    text: str
+    steps: tuple[PatternStep, ...]
+    trend: Trend
+    action: WheelAction
+    requirements: tuple[str, ...]
+    span: Span | None = _span()
+    action_span: Span | None = _span()
+    sweep: Sweep = Sweep.ANY
+    written: bool = True
+    """Whether the spec gave a ``window`` line (without one every step is ``*``)."""
+
+    def pattern(self) -> str:
+        """The pattern as written, e.g. ``* * * * trend rising`` (``any window`` when nothing is given)."""
+        parts = [" ".join(s.text for s in self.steps)] if self.written else []
+        parts += [f"trend {self.trend.value}"] if self.trend is not Trend.ANY else []
+        parts += [f"sweep {self.sweep.value}"] if self.sweep is not Sweep.ANY else []
+        return " ".join(parts) or "any window"
+
+    def windows(self) -> str:
+        """The windows the pattern matches, in words: ``the windows * * C _`` or ``the windows with trend rising``."""
+        return f"the windows {self.pattern()}" if self.written else f"the windows with {self.pattern()}"
+
+
+@dataclass(frozen=True, slots=True)
+class ExhaustiveClaim:
+    """``exhaustive "text"`` in the behaviour block: the claim that the motion classes, intents and
+    situations cover every window with the mate in view (obligation ``exhaustive``)."""
+
+    text: str
+    span: Span | None = _span()
+
+
 @dataclass(frozen=True, slots=True)
 class ContractClause:
     """One ``assume`` or ``guarantee`` line of a contract: a name from a fixed vocabulary
@@ -428,6 +499,10 @@ class Vehicle:
     """Mate-motion files (paths as shown, with the ``simulate`` line) the ``behaviour`` claims are simulated on."""
     situations: tuple[Situation, ...] = ()
     """Windows beyond Table 1 with a demanded action (``situation`` in the behaviour block)."""
+    intents: tuple[Intent, ...] = ()
+    """Window patterns with a demanded action (``intent`` in the behaviour block)."""
+    exhaustive: ExhaustiveClaim | None = None
+    """The behaviour block's claim that every window is classified (``exhaustive``), if it makes it."""
     contracts: tuple[Contract, ...] = ()
     """Closed-loop claims checked on the ``simulations`` (``contract`` in the behaviour block)."""
     bounds: Bounds | None = None

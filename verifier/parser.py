@@ -74,6 +74,19 @@ class SituationDecl:
 
 
 @dataclass(frozen=True, slots=True)
+class IntentDecl:
+    id: str
+    text: str
+    windows: tuple[tuple[tuple[Named, ...], Span | None], ...]
+    """Each ``window`` line: its step tokens as written (resolved against the stimulus model)."""
+    trends: tuple[Named, ...]
+    sweeps: tuple[Named, ...]
+    actions: tuple[tuple[m.WheelAction, Span | None], ...]
+    exercises: tuple[Named, ...]
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
 class ContractDecl:
     id: str
     text: str
@@ -91,6 +104,8 @@ class BehaviourDecl:
     simulations: tuple[ImportDecl, ...]
     situations: tuple[SituationDecl, ...] = ()
     contracts: tuple[ContractDecl, ...] = ()
+    intents: tuple[IntentDecl, ...] = ()
+    exhaustive: tuple[m.ExhaustiveClaim, ...] = ()
     span: Span | None = field(default=None, compare=False)
 
 
@@ -417,6 +432,36 @@ class _Builder(Transformer[Any, Any]):
             span=self._tok(name),
         )
 
+    @v_args(meta=True)
+    def exhaustive(self, meta: Meta, children: list[Token]) -> m.ExhaustiveClaim:
+        return m.ExhaustiveClaim(" ".join(_unquote(str(c)) for c in children), self._span_of(meta))
+
+    @v_args(meta=True)
+    def intent_window(self, meta: Meta, children: list[Token]) -> tuple[str, Any]:
+        return ("window", (tuple(self._named(t) for t in children), self._span_of(meta)))
+
+    def intent_trend(self, children: list[Token]) -> tuple[str, Any]:
+        return ("trend", self._named(children[0]))
+
+    def intent_sweep(self, children: list[Token]) -> tuple[str, Any]:
+        return ("sweep", self._named(children[0]))
+
+    @v_args(meta=True)
+    def intent(self, meta: Meta, children: list[Any]) -> IntentDecl:
+        name = children[0]
+        texts = [_unquote(str(c)) for c in children[1:] if isinstance(c, Token)]
+        items = [c for c in children[1:] if not isinstance(c, Token)]
+        return IntentDecl(
+            id=str(name),
+            text=" ".join(texts),
+            windows=tuple(v for k, v in items if k == "window"),
+            trends=tuple(v for k, v in items if k == "trend"),
+            sweeps=tuple(v for k, v in items if k == "sweep"),
+            actions=tuple(v for k, v in items if k == "action"),
+            exercises=tuple(n for k, v in items if k == "exercises" for n in v),
+            span=self._tok(name),
+        )
+
     def clause_compare(self, children: list[Token]) -> tuple[str, float, None]:
         return (str(children[0]), self._number(children[1]), None)
 
@@ -475,6 +520,8 @@ class _Builder(Transformer[Any, Any]):
             tuple(c for c in children if isinstance(c, ImportDecl)),
             tuple(c for c in children if isinstance(c, SituationDecl)),
             tuple(c for c in children if isinstance(c, ContractDecl)),
+            tuple(c for c in children if isinstance(c, IntentDecl)),
+            tuple(c for c in children if isinstance(c, m.ExhaustiveClaim)),
             span=self._span_of(meta),
         )
 

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 from verifier.counterexamples import (Collisions, ContractFailure, Counterexample, DeadCases, Orphans, Run,
-                                      TableMismatch, run_of)
+                                      TableMismatch, Unclassified, run_of)
 from verifier.results import EVIDENCE_TEXT, CheckReport, Obligation, Status
 
 LABEL = {Status.PROVED: "proved", Status.VIOLATED: "VIOLATED", Status.UNKNOWN: "UNKNOWN"}
@@ -24,16 +26,22 @@ def render_behaviour_counterexample(cex: ContractFailure, indent: str = "") -> l
 
 
 def unknown_note(o: Obligation) -> str:
-    """Why an ``unknown`` has no verdict, in a sentence for the reports (the message has the details)."""
+    """Why an ``unknown`` has no verdict, in a sentence for the reports (the message has the details).  A
+    closed-loop contract is unknown either beyond the body (the flee witness fails too: ``beyond_body`` in
+    its details, or in a motion's) or because no simulated motion exercised it."""
     if o.kind == "behaviour":
-        if o.message.startswith("not exercised") or o.message.startswith("not shown on any simulated motion"):
-            if "beyond the body" not in o.message:
-                return "No verdict: the simulated motions never exercised the claim; this is not a pass."
-        if "beyond the body" in o.message:
+        if _beyond_the_body(o.details or {}):
             return ("No verdict: the reference controller fails on this motion too, so the body cannot meet the "
                     "claim here; this is not a pass.")
-        return "No verdict from the simulation; this is not a pass."
+        return "No verdict: the simulated motions never exercised the claim; this is not a pass."
     return "No verdict (a solver limit was reached); this is not a pass."
+
+
+def _beyond_the_body(details: Mapping[str, object]) -> bool:
+    if details.get("beyond_body"):
+        return True
+    motions = details.get("motions")
+    return isinstance(motions, list) and any(isinstance(x, dict) and x.get("beyond_body") for x in motions)
 
 
 def render_counterexample(cex: Counterexample, indent: str = "      ") -> list[str]:
@@ -46,6 +54,9 @@ def render_counterexample(cex: Counterexample, indent: str = "      ") -> list[s
                      for c in collisions] + [f"{indent}{u.action}: {u.reason}" for u in unreachable])
         case Orphans() | DeadCases():
             return []
+        case Unclassified(kinds=kinds):
+            return [f"{indent}{k.kind}: {k.count if k.count is not None else 'some'} window(s), e.g. {k.example}"
+                    for k in kinds]
     run = run_of(cex)
     if run is None:
         return []

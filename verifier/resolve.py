@@ -84,6 +84,7 @@ class _Spanned(Protocol):
 
 
 _Block = TypeVar("_Block", bound=_Spanned)
+_E = TypeVar("_E")
 
 
 def _first_of(blocks: Sequence[_Block], what: str, out: _Collector) -> _Block | None:
@@ -129,6 +130,15 @@ def resolve(files: Sequence[p.ParsedFile], limits: Limits = LIMITS, require_thre
                   'import one, e.g.: import "models/stimulus/crossing.bvm"')
 
     situations = _resolve_situations([q for d in behaviour for q in d.situations], stimulus, check_requirements, out)
+    intents = _resolve_intents([q for d in behaviour for q in d.intents], stimulus, check_requirements, out)
+    claims = [c for d in behaviour for c in d.exhaustive]
+    for extra in claims[1:]:
+        out.error(extra.span, "the behaviour claims exhaustiveness twice", "keep one exhaustive line")
+    if claims and stimulus is None:
+        out.error(claims[0].span, "exhaustive needs a stimulus model (its windows are the stimulus model's)",
+                  'import one, e.g.: import "models/stimulus/crossing.bvm"')
+    if stimulus is not None and not out.diagnostics:
+        _check_intent_overlaps(intents, situations, scenarios, stimulus, out)
     contracts = _resolve_contracts([c for d in behaviour for c in d.contracts], check_requirements, out)
     _check_simulations_have_contracts([s for d in behaviour for s in d.simulations], contracts, out)
     synth = _the_synth(main, behaviour, circuit, partition_ids, out, limits)
@@ -152,6 +162,8 @@ def resolve(files: Sequence[p.ParsedFile], limits: Limits = LIMITS, require_thre
         imports=tuple(f.file for f in files[1:]),
         simulations=tuple(simulations),
         situations=situations,
+        intents=intents,
+        exhaustive=claims[0] if claims else None,
         contracts=contracts,
         bounds=activity,
         span=vehicle.span if vehicle is not None else None,
@@ -476,6 +488,104 @@ def _resolve_situations(raw: Sequence[p.SituationDecl], stimulus: m.Stimulus | N
         if len(steps) == len(tokens):
             result.append(m.Situation(q.id, q.text, tuple(steps), q.actions[0][0], reqs, q.span, q.actions[0][1]))
     return tuple(result)
+
+
+def _resolve_intents(raw: Sequence[p.IntentDecl], stimulus: m.Stimulus | None,
+                     check_requirements: _LinkCheck, out: _Collector) -> tuple[m.Intent, ...]:
+    """Each ``intent``: one ``window`` of exactly ``stimulus.window`` pattern steps, at most one
+    ``trend``, one action (spec/SEMANTICS.md, *Intent and exhaustiveness*)."""
+    _unique([(q.id, q.span) for q in raw], "intent", out)
+    result = []
+    trends = {t.value: t for t in m.Trend}
+    sweeps = {s.value: s for s in m.Sweep}
+    for q in raw:
+        where = f"intent {q.id!r}"
+        if not q.actions:
+            out.error(q.span, f"{where} has no intended action", "add e.g.: action (L-,R-)")
+        for _, span in q.windows[1:]:
+            out.error(span, f"{where} has more than one window", "declare another intent for another window")
+        for _, span in q.actions[1:]:
+            out.error(span, f"{where} has more than one intended action")
+        trend = _one_of(q.trends, trends, m.Trend.ANY, f"{where}: trend", out)
+        sweep = _one_of(q.sweeps, sweeps, m.Sweep.ANY, f"{where}: sweep", out)
+        reqs = check_requirements(q.exercises, where)
+        if stimulus is None:
+            out.error(q.span, "intents need a stimulus model to become sensor input",
+                      'import one, e.g.: import "models/stimulus/crossing.bvm"')
+            continue
+        if not q.actions:
+            continue
+        if not q.windows:  # no window line: every step is *, the pattern is its trend and sweep
+            result.append(m.Intent(q.id, q.text, tuple(m.PatternStep("*", anything=True, span=q.span)
+                                                       for _ in range(stimulus.window)), trend, q.actions[0][0], reqs,
+                                   q.span, q.actions[0][1], sweep, written=False))
+            continue
+        tokens, window_span = q.windows[0]
+        if len(tokens) != stimulus.window:
+            out.error(window_span, f"{where}: the window has {len(tokens)} steps, but stimulus {stimulus.id} has "
+                      f"window {stimulus.window}", "give one step per step of the stimulus window")
+        steps = []
+        for token in tokens:
+            step, problem = _pattern_step(token, stimulus)
+            if step is None:
+                out.error(token.span, f"{where}: {problem}")
+            else:
+                steps.append(step)
+        if len(steps) == len(tokens):
+            result.append(m.Intent(q.id, q.text, tuple(steps), trend, q.actions[0][0], reqs, q.span, q.actions[0][1],
+                                   sweep))
+    return tuple(result)
+
+
+def _one_of(given: Sequence[p.Named], names: Mapping[str, _E], default: _E, what: str, out: _Collector) -> _E:
+    """The one value named in ``given`` (at most one line; ``default`` when none)."""
+    for extra in given[1:]:
+        out.error(extra.span, f"{what} given more than once")
+    if not given:
+        return default
+    if given[0].name not in names:
+        out.error(given[0].span, f"{what} {given[0].name!r} is unknown", "use one of: " + ", ".join(names))
+        return default
+    return names[given[0].name]
+
+
+def _pattern_step(token: p.Named, stimulus: m.Stimulus) -> tuple[m.PatternStep | None, str]:
+    """An intent window step (``*``, ``?``, ``_``, or ``|``-separated sectors with optional levels, ``_``
+    allowed among them), or None and what is wrong with it."""
+    name = token.name
+    if name == "*":
+        return m.PatternStep(name, anything=True, span=token.span), ""
+    if name == "?":
+        return m.PatternStep(name, any_in_view=True, span=token.span), ""
+    parts = name.split("|")
+    if any(not part for part in parts):
+        return None, f"step {name!r} has an empty alternative"
+    out_of_view = False
+    sectors: list[tuple[str, int | None]] = []
+    for part in parts:
+        if part in ("*", "?"):
+            return None, f"step {name!r}: {part!r} stands alone, not in a set"
+        step, problem = _situation_step(p.Named(part, token.span), stimulus)
+        if step is None:
+            return None, problem.replace(f"step {part!r}", f"step {name!r}: {part!r}", 1)
+        if step.sector is None:
+            out_of_view = True
+        elif (step.sector, step.level) not in sectors:
+            sectors.append((step.sector, step.level))
+    return m.PatternStep(name, out_of_view=out_of_view, sectors=tuple(sectors), span=token.span), ""
+
+
+def _check_intent_overlaps(intents: Sequence[m.Intent], situations: Sequence[m.Situation],
+                           scenarios: Sequence[m.Scenario], stimulus: m.Stimulus, out: _Collector) -> None:
+    """Two patterns (an intent, a situation, or a scenario's class in its general meaning) that intend
+    different actions must not match a common window: the later intent is the error, with the window."""
+    from verifier.smt.patterns import first_overlap
+
+    for k, intent in enumerate(intents):
+        for other, window in first_overlap(stimulus, intent, intents[:k], situations, scenarios):
+            out.error(intent.span, f"intent {intent.id!r} ({intent.action}) and {other} both match the window "
+                      f"{window}, but intend different actions",
+                      "narrow one of the two patterns, or give them the same action")
 
 
 def _situation_step(token: p.Named, stimulus: m.Stimulus) -> tuple[m.SituationStep | None, str]:

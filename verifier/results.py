@@ -92,6 +92,8 @@ class Kind(enum.StrEnum):
     DETERMINISM = "determinism"
     REALIZABILITY = "realizability"
     COVERAGE = "coverage"
+    INTENT = "intent"
+    EXHAUSTIVE = "exhaustive"
     BOUND = "bound"
     BEHAVIOUR = "behaviour"
 
@@ -121,14 +123,19 @@ _KIND_TEXT = {
     Kind.REALIZABILITY: ("Realizability", "Scenarios needing different actions give different outputs, and every "
                          "intended action is reachable."),
     Kind.COVERAGE: ("Coverage", "Every guarded case of the logic is selected by some scenario."),
+    Kind.INTENT: ("Intent", "Every window a declared intent pattern matches, over the whole input domain, yields the "
+                  "intent's action."),
+    Kind.EXHAUSTIVE: ("Exhaustiveness", "Every window with the mate in view is of one of the six motion classes (in "
+                      "their general meaning) or matched by a declared intent or situation."),
     Kind.BOUND: ("Activity bounds", "No run of the declared length, on any input the stimulus model allows, exceeds "
                  "a declared limit on spikes per step, spikes per neuron or total potential (epileptic activity)."),
     Kind.BEHAVIOUR: ("Behaviour", "The vehicle's simulated behaviour meets its requirement."),
 }
 KIND_ORDER = tuple(k.value for k in Kind)
-SOLVER_KINDS = frozenset(k.value for k in Kind if k.solver and k is not Kind.BOUND)
+SOLVER_KINDS = frozenset(k.value for k in Kind if k.solver and k not in (Kind.BOUND, Kind.INTENT, Kind.EXHAUSTIVE))
 """The kinds either engine decides (:mod:`verifier.engines`); ``bound`` is decided by z3 alone, over runs of
-many windows (:mod:`verifier.bounds`)."""
+many windows (:mod:`verifier.bounds`), and so are ``intent`` and ``exhaustive``
+(:func:`verifier.checks.check_patterns`), over patterns of the whole domain."""
 
 
 @dataclass(frozen=True, slots=True)

@@ -5,8 +5,9 @@ from __future__ import annotations
 from html import escape
 from typing import Any
 
-from verifier.counterexamples import (Collisions, ContractFailure, Counterexample, DeadCases, Orphans, Overlap,
-                                      PerceptionFailure, Run, SituationFailure, TableMismatch, WrongAction, run_of)
+from verifier.counterexamples import (Collisions, ContractFailure, Counterexample, DeadCases, IntentFailure, Orphans,
+                                      Overlap, PerceptionFailure, Run, SituationFailure, TableMismatch, Unclassified,
+                                      WrongAction, run_of)
 from verifier.render_text import render_behaviour_counterexample, unknown_note
 from verifier.report.data import skipped
 from verifier.results import CheckReport, Status
@@ -270,8 +271,13 @@ def counterexample_html(cex: Counterexample, max_neurons: int) -> str:
             return f"<p>orphans: {e(', '.join(names))}</p>"
         case DeadCases(dead=names):
             return f"<p>dead: {e(', '.join(names))}</p>"
+        case Unclassified(kinds=kinds):
+            rows = "".join(f"<li>{e(k.kind)}: {k.count if k.count is not None else 'some'} window(s), e.g. "
+                           f"<code>{e(k.example)}</code></li>" for k in kinds)
+            return f'<ul class="tight">{rows}</ul>'
+
     run = run_of(cex)
-    intended = cex.intended if isinstance(cex, (WrongAction, PerceptionFailure, SituationFailure)) else None
+    intended = cex.intended if isinstance(cex, (WrongAction, PerceptionFailure, SituationFailure, IntentFailure)) else None
     out = [] if run is None else [run_html(run, max_neurons, intended)]
     if isinstance(cex, TableMismatch):
         out += [f"<p>Cell {e(x.column)}: published {x.published}, computed {x.computed} (<code>{e(x.at)}</code>).</p>"

@@ -1,0 +1,170 @@
+"""Window patterns have one meaning: the concrete one (verifier.patterns) and the solver's
+(verifier.smt.patterns) agree on every window of a stimulus model, for every class in its general meaning,
+every trend, every sweep, every unclassified kind and a set of intent patterns; and the obligations built on
+them (intent, exhaustive) catch what they claim to catch, each checked on the unmutated spec too."""
+
+from __future__ import annotations
+
+import itertools
+import shutil
+from pathlib import Path
+
+import pytest
+import z3
+
+from verifier import model as m
+from verifier import patterns as concrete
+from verifier.check import run_checks
+from verifier.counterexamples import IntentFailure, Unclassified
+from verifier.errors import SpecError
+from verifier.loader import load_spec
+from verifier.results import Status
+from verifier.smt import patterns as symbolic
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def _stimulus(levels: int, window: int) -> m.Stimulus:
+    published = load_spec(str(REPO / "spec" / "opportunist.spec")).stimulus
+    assert published is not None
+    return m.Stimulus(published.id, window, published.sectors, published.proximity, levels)
+
+
+def _intent(stimulus: m.Stimulus, steps: str, trend: m.Trend = m.Trend.ANY, sweep: m.Sweep = m.Sweep.ANY) -> m.Intent:
+    parsed = []
+    for text in steps.split():
+        if text == "*":
+            parsed.append(m.PatternStep(text, anything=True))
+        elif text == "?":
+            parsed.append(m.PatternStep(text, any_in_view=True))
+        else:
+            parts = text.split("|")
+            parsed.append(m.PatternStep(text, out_of_view="_" in parts, sectors=tuple(
+                (p[0], int(p[1:]) if p[1:] else None) for p in parts if p != "_")))
+    return m.Intent("i", "", tuple(parsed), trend, m.WheelAction.parse("(L-,R-)"), (), sweep=sweep)
+
+
+@pytest.mark.parametrize(("levels", "window"), [(2, 4), (3, 3)])
+def test_the_concrete_and_the_solver_meanings_agree_on_every_window(levels: int, window: int) -> None:
+    stimulus = _stimulus(levels, window)
+    ctx = z3.Context()
+    mate, _ = symbolic.free_window(stimulus, ctx)
+    shape = symbolic.Shape(stimulus, mate, ctx)
+    motions = [m.Motion(h, d) for h in m.Horizontal for d in m.Depth]
+    intents = [_intent(stimulus, " ".join(["*"] * window), trend) for trend in m.Trend]
+    intents += [_intent(stimulus, " ".join(["*"] * window), sweep=sweep) for sweep in m.Sweep]
+    intents += [_intent(stimulus, " ".join(["R|_"] + ["?"] + ["C2|L"] * (window - 2)), m.Trend.FALLING),
+                _intent(stimulus, " ".join(["_"] + ["*"] * (window - 1)), m.Trend.CONSTANT, m.Sweep.STAYS)]
+    formulas = {("class", mo): symbolic.class_formula(shape, mo) for mo in motions}
+    formulas.update({("intent", k): symbolic.pattern_formula(shape, i) for k, i in enumerate(intents)})
+    unclassified = z3.And(symbolic.in_view(shape), z3.Not(z3.Or(*[formulas[("class", mo)] for mo in motions])))
+    formulas.update({("kind", name): z3.And(unclassified, f) for name, f in symbolic.kind_formulas(shape).items()})
+    codes = {s: k for k, s in enumerate(stimulus.sectors, start=1)}
+    positions = [(None, 0)] + [(s, lv) for s in stimulus.sectors for lv in range(1, levels + 1)]
+    seen_kinds: set[str] = set()
+    for track in itertools.product(positions, repeat=window):
+        pairs = []
+        for t, (sector, level) in enumerate(track, start=1):
+            pairs += [(mate[t].sector, z3.IntVal(codes[sector] if sector else 0, ctx)),
+                      (mate[t].proximity, z3.IntVal(level if sector else 1, ctx))]
+        kind = concrete.unclassified_kind(stimulus, track)
+        seen_kinds.add(str(kind))
+        for (what, key), formula in formulas.items():
+            solver_says = z3.is_true(z3.simplify(z3.substitute(formula, *pairs)))
+            if what == "class":
+                expected = concrete.general_class(stimulus, track) == key
+            elif what == "intent":
+                expected = concrete.matches(stimulus, intents[key], track)  # type: ignore[index]
+            else:
+                expected = kind == key
+            assert solver_says == expected, (what, key, track)
+    assert {"stays in C", "reverses direction", "mixed trend", "None"} <= seen_kinds
+
+
+def test_every_clearly_classified_window_is_of_its_class_in_the_general_meaning() -> None:
+    from verifier.stimulus import class_tracks
+
+    stimulus = load_spec(str(REPO / "spec" / "opportunist.spec")).stimulus
+    assert stimulus is not None
+    for motion in (m.Motion(h, d) for h in m.Horizontal for d in m.Depth):
+        for track in class_tracks(stimulus, motion):
+            assert concrete.general_class(stimulus, track) == motion
+
+
+def _copy(tmp_path: Path, spec: str) -> Path:
+    shutil.copytree(REPO / "models", tmp_path / "models")
+    (tmp_path / "spec").mkdir()
+    target = tmp_path / "spec" / Path(spec).name
+    shutil.copy(REPO / spec, target)
+    return target
+
+
+@pytest.mark.parametrize("spec", ["spec/opportunist.spec", "spec/opportunist_repaired.spec"])
+def test_exhaustive_counts_and_examples_are_those_of_the_concrete_meaning(spec: str) -> None:
+    """The counts and least examples (the numpy enumeration) re-derived window by window with the pure
+    Python meaning, intents and situations included; neither committed spec is exhaustive."""
+    from verifier.notation import track_text
+    from verifier.stimulus import situation_tracks
+
+    vehicle = load_spec(str(REPO / spec))
+    (o,) = run_checks(vehicle, kinds=frozenset({"exhaustive"})).obligations
+    assert o.status is Status.VIOLATED and isinstance(o.counterexample, Unclassified)
+    stimulus = vehicle.stimulus
+    assert stimulus is not None
+    situated = {t for q in vehicle.situations for t in situation_tracks(stimulus, q)}
+    positions = [(None, 0)] + [(s, lv) for s in stimulus.sectors for lv in range(1, stimulus.max_intensity + 1)]
+    counts: dict[str, int] = {}
+    first: dict[str, str] = {}
+    for track in itertools.product(positions, repeat=stimulus.window):  # lexicographic: the least comes first
+        kind = concrete.unclassified_kind(stimulus, track)
+        if kind is None or track in situated or any(concrete.matches(stimulus, i, track) for i in vehicle.intents):
+            continue
+        counts[kind] = counts.get(kind, 0) + 1
+        first.setdefault(kind, track_text(track))
+    assert {k.kind: k.count for k in o.counterexample.kinds} == counts and sum(counts.values()) > 0
+    assert {k.kind: k.example for k in o.counterexample.kinds} == first
+    for k in o.counterexample.kinds:
+        assert f"{k.kind}: {k.count} (e.g. {k.example})" in o.message
+
+
+def test_an_intent_the_design_breaks_is_violated_with_a_replayed_window(tmp_path: Path) -> None:
+    spec = _copy(tmp_path, "spec/opportunist_repaired.spec")
+    text = spec.read_text("utf-8")
+    text = text.replace('  simulate "models/mates/suspicious.mate"', '  intent turn-right "FOLLOW: a mate receding in '
+                        'the right sector is followed by turning right" { window R|_ R|_ R|_ R|_  trend falling  sweep '
+                        'stays  action (L+,R-)  exercises FOLLOW }\n  simulate "models/mates/suspicious.mate"', 1)
+    spec.write_text(text, "utf-8")
+    vehicle = load_spec(str(spec))
+    (o,) = [x for x in run_checks(vehicle, kinds=frozenset({"intent"})).obligations if x.id == "intent/turn-right"]
+    assert o.status is Status.VIOLATED and isinstance(o.counterexample, IntentFailure)
+    track = tuple(s.mate for s in o.counterexample.run.steps)
+    assert all(t is not None for t in track)
+    assert concrete.trend_of(track) is m.Trend.FALLING  # type: ignore[arg-type]
+    assert {sector for sector, _ in track if sector is not None} == {"R"}  # type: ignore[misc]
+    assert "(L+,R-)" not in o.counterexample.run.selected and o.counterexample.to_json()["intent"] == "turn-right"
+
+
+def test_an_intent_that_matches_no_window_is_not_a_pass(tmp_path: Path) -> None:
+    spec = _copy(tmp_path, "spec/opportunist.spec")
+    text = spec.read_text("utf-8").replace('  simulate "models/mates/suspicious.mate"',
+                                           '  intent nothing { window _ _ _ _  trend rising  action (L-,R-) }\n'
+                                           '  simulate "models/mates/suspicious.mate"', 1)
+    spec.write_text(text, "utf-8")
+    (o,) = [x for x in run_checks(load_spec(str(spec)), kinds=frozenset({"intent"})).obligations
+            if x.id == "intent/nothing"]
+    assert o.status is Status.VIOLATED and "no window of the input domain is one of them" in o.message
+
+
+def test_overlapping_intents_with_different_actions_are_a_located_error(tmp_path: Path) -> None:
+    spec = _copy(tmp_path, "spec/opportunist.spec")
+    text = spec.read_text("utf-8")
+    text = text.replace('  simulate "models/mates/suspicious.mate"',
+                        '  intent a { window * * * *  sweep stays  action (L-,R-) }\n'
+                        '  intent b { window C|_ C|_ C|_ C|_  action (L+,R+) }\n'
+                        '  simulate "models/mates/suspicious.mate"', 1)
+    spec.write_text(text, "utf-8")
+    line = next(i for i, row in enumerate(text.split("\n"), start=1) if row.strip().startswith("intent b"))
+    with pytest.raises(SpecError) as caught:
+        load_spec(str(spec))
+    (d,) = [x for x in caught.value.diagnostics if "intent 'a'" in x.message]
+    assert d.span is not None and d.span.line == line and "intent 'b'" in d.message and "the window _ _ _ _," in d.message
