@@ -29,11 +29,6 @@ def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str
 
         options = checks.SolverOptions(timeout_s=timeout_s)
         obligations.extend(checks.check_circuit(vehicle, options, kinds))  # only the kinds asked for run
-    if vehicle.stimulus is not None and (vehicle.intents or vehicle.exhaustive is not None) \
-            and (kinds is None or kinds & {"intent", "exhaustive"}):
-        from verifier import checks
-
-        obligations.extend(checks.check_patterns(vehicle, checks.SolverOptions(timeout_s=timeout_s), kinds))
     if vehicle.bounds is not None and vehicle.stimulus is not None and (kinds is None or "bound" in kinds):
         from verifier.bounds import check_bounds
 

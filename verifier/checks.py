@@ -17,12 +17,12 @@ import z3
 
 from verifier import logic
 from verifier import model as m
-from verifier.counterexamples import (CellMismatch, Collision, Collisions, FailingTrack, IntentFailure, Overlap,
-                                      PerceptionFailure, SituationFailure, TableMismatch, Unclassified, UnclassifiedKind,
+from verifier.counterexamples import (CellMismatch, Collision, Collisions, FailingTrack, Overlap,
+                                      PerceptionFailure, SituationFailure, TableMismatch, UnclassifiedKind,
                                       Unreachable, WrongAction)
 from verifier.counterexamples import Run as Replay
-from verifier.explain import (coverage_obligation, describe_run, overlap_message, realizability_message, scenario_vector,
-                              trace_back)
+from verifier.explain import (coverage_obligation, describe_run, exhaustive_obligation, intent_obligation, overlap_message,
+                              realizability_message, scenario_vector, trace_back)
 from verifier.explain import levels as _levels
 from verifier.explain import output_vector as _output_vector
 from verifier.explain import why_not as _why_not
@@ -537,39 +537,26 @@ def check_intents(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
         oid, span = f"intent/{intent.id}", intent.span
         enc, domain, mate, shape = _pattern_shape(session)
         matched = pattern_formula(shape, intent)
-        details = {"pattern": intent.pattern()}
         solver = session.solver()
         solver.add(*domain, matched)
         status = solver.check()
-        if status == z3.unknown:
-            results.append(_unknown(oid, Kind.INTENT, intent.id, solver, span, intent.requirements))
-            continue
         if status == z3.unsat:
-            results.append(Obligation(oid, Kind.INTENT, intent.id, Status.VIOLATED,
-                                      f"{intent.windows()}: no window of the input domain is one of them, so the "
-                                      "intent would hold of nothing", None, span, intent.requirements, details=details))
+            results.append(intent_obligation(vehicle, intent, None, matches_any=False))
             continue
         case = by_action.get(intent.action)
-        solver = session.solver()
-        solver.add(*domain, matched)
-        if case is not None:
-            solver.add(z3.Not(encode_selected(vehicle.actuation, case, enc.outputs, session.ctx)))
-        status = solver.check()
+        if status == z3.sat:
+            solver = session.solver()
+            solver.add(*domain, matched)
+            if case is not None:
+                solver.add(z3.Not(encode_selected(vehicle.actuation, case, enc.outputs, session.ctx)))
+            status = solver.check()
         if status == z3.unknown:
             results.append(_unknown(oid, Kind.INTENT, intent.id, solver, span, intent.requirements))
-            continue
-        if status == z3.unsat:
-            results.append(Obligation(oid, Kind.INTENT, intent.id, Status.PROVED,
-                                      f"{intent.windows()} yield exactly {intent.action}", None, span,
-                                      intent.requirements, details=details))
-            continue
-        replayed, track = _replay_model(session, _least_window(session, solver, mate), mate)
-        run = describe_run(vehicle, replayed, track)
-        results.append(Obligation(oid, Kind.INTENT, intent.id, Status.VIOLATED,
-                                  f"{intent.windows()} should yield {intent.action}, but on "
-                                  f"{situation_text(track)} {_why_not(vehicle, run, case, intent.action)}",
-                                  IntentFailure(run, intent.id, str(intent.action)), span, intent.requirements,
-                                  details=details))
+        elif status == z3.unsat:
+            results.append(intent_obligation(vehicle, intent, None))
+        else:
+            replayed, track = _replay_model(session, _least_window(session, solver, mate), mate)
+            results.append(intent_obligation(vehicle, intent, (describe_run(vehicle, replayed, track), track)))
     return results
 
 
@@ -578,7 +565,8 @@ def check_exhaustive(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
     """``exhaustive`` (when the behaviour block claims it): every window with the mate in view is of one
     of the six classes in their general meaning (:mod:`verifier.patterns`), or matched by an intent or a
     situation.  Proved by one query; when violated, each kind of unclassified window with its least
-    example (one query per kind) and, for a domain of at most :data:`COUNT_LIMIT` windows, its count."""
+    example and, for a domain of at most :data:`COUNT_LIMIT` windows, its count (one numpy pass over the
+    domain); above that, one query per kind finds the least example."""
     if vehicle.exhaustive is None:
         return []
     session = session or _Session(vehicle, options)
@@ -595,18 +583,14 @@ def check_exhaustive(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
     if status == z3.unknown:
         return [_unknown(oid, Kind.EXHAUSTIVE, "behaviour", solver, span)]
     if status == z3.unsat:
-        return [Obligation(oid, Kind.EXHAUSTIVE, "behaviour", Status.PROVED,
-                           "every window with the mate in view is of one of the six classes (general meaning), or "
-                           f"matched by one of {len(vehicle.intents)} intent(s) or {len(vehicle.situations)} "
-                           "situation(s)", None, span)]
-    kinds: list[UnclassifiedKind] = []
+        return [exhaustive_obligation(vehicle, (), None)]
     windows = (1 + len(stimulus.sectors) * stimulus.max_intensity) ** stimulus.window
-    counted = windows <= COUNT_LIMIT
-    if counted:
+    kinds: list[UnclassifiedKind] = []
+    if windows <= COUNT_LIMIT:
         from verifier.enumerate import unclassified_windows  # numpy: imported only for a violated claim
 
-        for kind, (count, example) in unclassified_windows(stimulus, vehicle.intents, vehicle.situations).items():
-            kinds.append(UnclassifiedKind(kind, count, situation_text(example)))
+        kinds = [UnclassifiedKind(kind, count, situation_text(example)) for kind, (count, example)
+                 in unclassified_windows(stimulus, vehicle.intents, vehicle.situations).items()]
     else:
         for kind, formula in kind_formulas(shape).items():
             search = z3.Solver(ctx=session.ctx)
@@ -617,30 +601,13 @@ def check_exhaustive(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
     if not kinds:
         raise RuntimeError("exhaustive: z3 found an unclassified window, but no kind has one (the solver's and the "
                            "concrete meaning of the patterns disagree)")
-    total = sum(k.count or 0 for k in kinds) if counted else None
-    in_view_windows = windows - 1 if counted else None
-    listing = "; ".join(f"{k.kind}: {k.count if k.count is not None else 'some'} (e.g. {k.example})" for k in kinds)
-    head = (f"{total} of the {in_view_windows} windows with the mate in view are of no class, intent or situation"
-            if total is not None else "some windows with the mate in view are of no class, intent or situation")
-    return [Obligation(oid, Kind.EXHAUSTIVE, "behaviour", Status.VIOLATED, f"{head}: {listing}",
-                       Unclassified(tuple(kinds), in_view_windows), span)]
+    return [exhaustive_obligation(vehicle, kinds, windows - 1 if windows <= COUNT_LIMIT else None)]
 
 
 COUNT_LIMIT = 10**6
 """``exhaustive`` counts the unclassified windows of each kind, and takes the least example of each, by
 enumerating the domain (:func:`verifier.enumerate.unclassified_windows`) when it has at most this many
 windows; above it, one query per kind finds the least example and there is no count."""
-
-
-def check_patterns(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
-                   kinds: frozenset[str] | None = None) -> list[Obligation]:
-    """The ``intent`` and ``exhaustive`` obligations (or those of ``kinds``), decided by z3."""
-    if vehicle.stimulus is None:
-        return []
-    with steady():
-        session = _Session(vehicle, options)
-        return [*(check_intents(vehicle, options, session) if kinds is None or "intent" in kinds else []),
-                *(check_exhaustive(vehicle, options, session) if kinds is None or "exhaustive" in kinds else [])]
 
 
 def check_circuit(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
@@ -660,4 +627,6 @@ def check_circuit(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
             *([check_determinism(vehicle, options, session)] if want("determinism") else []),
             *([check_realizability(vehicle, options, session)] if want("realizability") else []),
             *([check_coverage(vehicle, options, session)] if want("coverage") else []),
+            *(check_intents(vehicle, options, session) if want("intent") else []),
+            *(check_exhaustive(vehicle, options, session) if want("exhaustive") else []),
         ]

@@ -36,7 +36,7 @@ import z3
 from verifier import __version__
 from verifier import checks
 from verifier import model as m
-from verifier.counterexamples import Collisions, PerceptionFailure, TableMismatch
+from verifier.counterexamples import Collisions, PerceptionFailure, TableMismatch, Unclassified
 from verifier.results import CheckReport, Obligation, Status
 from verifier.smt import smtlib
 from verifier.smt.steady import steady
@@ -44,7 +44,8 @@ from verifier.smt.steady import steady
 __all__ = ["CONFIRMABLE", "ENUMERATION", "INDEX", "Captured", "Confirmation", "ConfirmReport", "Query", "capture_queries",
            "compare_answers", "confirm_report", "confirmation_json", "render_confirmation", "smt2_files", "verdict_key"]
 
-CONFIRMABLE = frozenset({"table", "action", "perception", "situation", "determinism", "realizability", "coverage"})
+CONFIRMABLE = frozenset({"table", "action", "perception", "situation", "determinism", "realizability", "coverage",
+                         "intent", "exhaustive"})
 """The obligation kinds the second engines re-derive (``trace`` needs no solver; ``behaviour``
 is a simulation, not a solver verdict)."""
 ENUMERATION = "enumerate"
@@ -109,6 +110,8 @@ def verdict_key(o: Obligation) -> tuple[str, object]:
             facts = tuple(f.levels for f in failing)
         case Collisions(collisions=collisions, unreachable=unreachable):
             facts = (tuple(c.scenarios for c in collisions), tuple(u.action for u in unreachable))
+        case Unclassified(kinds=kinds):
+            facts = tuple((k.kind, k.count, k.example) for k in kinds)
     if o.kind == "coverage":
         exercised = (o.details or {}).get("exercised", {})
         assert isinstance(exercised, dict)
@@ -212,6 +215,11 @@ def _one_each(vehicle: m.Vehicle, kind: str) -> Iterator[m.Vehicle]:
     elif kind == "situation":
         for situation in vehicle.situations:
             yield dataclasses.replace(vehicle, situations=(situation,))
+    elif kind == "intent":
+        for intent in vehicle.intents:
+            yield dataclasses.replace(vehicle, intents=(intent,))
+    elif kind == "exhaustive" and vehicle.exhaustive is None:
+        return
     else:
         yield vehicle
 
@@ -232,6 +240,10 @@ def _check(kind: str, vehicle: m.Vehicle, session: checks._Session) -> list[Obli
         return [checks.check_realizability(vehicle, options, session)]
     if kind == "coverage":
         return [checks.check_coverage(vehicle, options, session)]
+    if kind == "intent":
+        return checks.check_intents(vehicle, options, session)
+    if kind == "exhaustive":
+        return checks.check_exhaustive(vehicle, options, session)
     raise ValueError(f"not a solver obligation kind: {kind!r}")
 
 
@@ -332,7 +344,9 @@ def confirm_report(vehicle: m.Vehicle, report: CheckReport, engine_vehicle: m.Ve
                                       "(runs of many windows; z3 alone)", first=o.status.value))
             continue
         if o.kind not in CONFIRMABLE:
-            items.append(Confirmation(o.id, None, "not a solver verdict: nothing to confirm", first=o.status.value))
+            what = ("no second engine re-derives this kind (z3 alone decides it)" if o.kind == "bound"
+                    else "not a solver verdict: nothing to confirm")
+            items.append(Confirmation(o.id, None, what, first=o.status.value))
             continue
         other = second.get(o.id)
         if other is None:

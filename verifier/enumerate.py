@@ -388,13 +388,41 @@ def _step_allowed(stimulus: m.Stimulus, step: m.PatternStep | m.SituationStep) -
     return sorted(allowed)
 
 
-def unclassified_windows(stimulus: m.Stimulus, intents: Sequence[m.Intent],
-                         situations: Sequence[m.Situation]) -> dict[str, tuple[int, Track]]:
-    """Every window of the domain at once: per unclassified kind (:func:`verifier.patterns.unclassified_kind`),
-    how many windows with the mate in view are of no class (general meaning), intent or situation, and
-    the lexicographically least of them.  The vectorised twin of the concrete meaning in
-    :mod:`verifier.patterns`; ``tests/test_patterns.py`` compares the two window by window."""
-    codes = window_codes(stimulus, 0, domain_size(stimulus))
+@dataclass(frozen=True)
+class WindowFeatures:
+    """The pattern facts of many windows at once (one entry per row of ``codes``), as
+    :mod:`verifier.patterns` defines them: whether the mate is in view at some step, each trend, each
+    sweep, and the (one) sector of a window that stays."""
+
+    codes: Codes
+    in_view: npt.NDArray[np.bool_]
+    trend: dict[m.Trend, npt.NDArray[np.bool_]]
+    sweep: dict[m.Sweep, npt.NDArray[np.bool_]]
+    sector: npt.NDArray[np.int64]
+    """The largest sector code of a window's in-view steps (its one sector when it stays), 0 never in view."""
+
+    def classified(self) -> npt.NDArray[np.bool_]:
+        """Of one of the six classes in their general meaning: a one-way sweep without a mixed trend."""
+        one_way = self.sweep[m.Sweep.RIGHT_TO_LEFT] | self.sweep[m.Sweep.LEFT_TO_RIGHT]
+        return one_way & ~self.trend[m.Trend.MIXED]
+
+    def matching(self, stimulus: m.Stimulus, intent: m.Intent) -> npt.NDArray[np.bool_]:
+        """The windows the intent's pattern matches."""
+        match = self.trend[intent.trend] & self.sweep[intent.sweep]
+        for t, step in enumerate(intent.steps):
+            match = match & np.isin(self.codes[:, t], _step_allowed(stimulus, step))
+        return match
+
+    def situated(self, stimulus: m.Stimulus, situation: m.Situation) -> npt.NDArray[np.bool_]:
+        """The windows of a situation."""
+        match = np.ones(len(self.codes), dtype=bool)
+        for t, step in enumerate(situation.steps):
+            match &= np.isin(self.codes[:, t], _step_allowed(stimulus, step))
+        return match
+
+
+def window_features(stimulus: m.Stimulus, codes: Codes) -> WindowFeatures:
+    """:class:`WindowFeatures` of the windows ``codes`` (shape ``(n, W)``)."""
     width, steps = stimulus.max_intensity, stimulus.window
     seen = codes > 0
     sector = np.where(seen, (codes - 1) // width + 1, 0)
@@ -404,35 +432,40 @@ def unclassified_windows(stimulus: m.Stimulus, intents: Sequence[m.Intent],
     left, right = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
     for i in range(steps):
         between = np.zeros(n, dtype=bool)
-        for j in range(i + 1, steps):
+        for j in range(i + 1, steps):  # consecutive in-view steps i < j: both in view, none between
             pair = seen[:, i] & seen[:, j] & ~between
             rises |= pair & (level[:, i] < level[:, j])
             falls |= pair & (level[:, i] > level[:, j])
             left |= pair & (sector[:, i] < sector[:, j])
             right |= pair & (sector[:, i] > sector[:, j])
             between |= seen[:, j]
-    in_view = seen.any(axis=1)
+    in_view: npt.NDArray[np.bool_] = np.asarray(seen.any(axis=1), dtype=bool)
+    every = np.ones(n, dtype=bool)
     trend = {m.Trend.RISING: rises & ~falls, m.Trend.FALLING: falls & ~rises, m.Trend.MIXED: rises & falls,
-             m.Trend.CONSTANT: in_view & ~rises & ~falls, m.Trend.ANY: np.ones(n, dtype=bool)}
+             m.Trend.CONSTANT: in_view & ~rises & ~falls, m.Trend.ANY: every}
     sweep = {m.Sweep.RIGHT_TO_LEFT: left & ~right, m.Sweep.LEFT_TO_RIGHT: right & ~left, m.Sweep.STAYS: ~left & ~right,
-             m.Sweep.REVERSES: left & right, m.Sweep.ANY: np.ones(n, dtype=bool)}
-    covered = (left ^ right) & ~(rises & falls) & in_view  # a class in its general meaning
+             m.Sweep.REVERSES: left & right, m.Sweep.ANY: every}
+    return WindowFeatures(codes, in_view, trend, sweep, sector.max(axis=1) if steps else np.zeros(n, dtype=np.int64))
+
+
+def unclassified_windows(stimulus: m.Stimulus, intents: Sequence[m.Intent],
+                         situations: Sequence[m.Situation]) -> dict[str, tuple[int, Track]]:
+    """Every window of the domain at once: per unclassified kind (:func:`verifier.patterns.unclassified_kind`),
+    how many windows with the mate in view are of no class (general meaning), intent or situation, and
+    the lexicographically least of them.  The vectorised twin of the concrete meaning in
+    :mod:`verifier.patterns`; ``tests/test_patterns.py`` compares the two window by window."""
+    f = window_features(stimulus, window_codes(stimulus, 0, domain_size(stimulus)))
+    covered = f.classified()
     for intent in intents:
-        match = trend[intent.trend] & sweep[intent.sweep]
-        for t, step in enumerate(intent.steps):
-            match &= np.isin(codes[:, t], _step_allowed(stimulus, step))
-        covered |= match
+        covered = covered | f.matching(stimulus, intent)
     for situation in situations:
-        match = np.ones(n, dtype=bool)
-        for t, step in enumerate(situation.steps):
-            match &= np.isin(codes[:, t], _step_allowed(stimulus, step))
-        covered |= match
-    open_ = in_view & ~covered
+        covered = covered | f.situated(stimulus, situation)
+    open_ = f.in_view & ~covered
+    stays = f.sweep[m.Sweep.STAYS]
     kinds: dict[str, npt.NDArray[np.bool_]] = {}
-    only = sector.max(axis=1)
     for k, name in enumerate(stimulus.sectors, start=1):
-        kinds[f"stays in {name}"] = open_ & ~left & ~right & (only == k)
-    kinds["reverses direction"] = open_ & left & right
-    kinds["mixed trend"] = open_ & (left ^ right)
-    return {kind: (int(mask.sum()), track_of_codes(stimulus, [int(c) for c in codes[int(np.argmax(mask))]]))
+        kinds[f"stays in {name}"] = open_ & stays & (f.sector == k)
+    kinds["reverses direction"] = open_ & f.sweep[m.Sweep.REVERSES]
+    kinds["mixed trend"] = open_ & (f.sweep[m.Sweep.RIGHT_TO_LEFT] | f.sweep[m.Sweep.LEFT_TO_RIGHT])
+    return {kind: (int(mask.sum()), track_of_codes(stimulus, [int(c) for c in f.codes[int(np.argmax(mask))]]))
             for kind, mask in kinds.items() if mask.any()}

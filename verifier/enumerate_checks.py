@@ -25,10 +25,11 @@ from verifier import enumerate as en
 from verifier import logic
 from verifier import model as m
 from verifier.counterexamples import (CellMismatch, Collision, Collisions, FailingTrack, Overlap, PerceptionFailure,
-                                      SituationFailure, TableMismatch, Unreachable, WrongAction)
+                                      SituationFailure, TableMismatch, UnclassifiedKind, Unreachable, WrongAction)
 from verifier.counterexamples import Run as Replay
-from verifier.explain import (coverage_obligation, describe_run, levels, output_vector, overlap_message,
-                              realizability_message, scenario_vector, trace_back, why_not)
+from verifier.explain import (coverage_obligation, describe_run, exhaustive_obligation, intent_obligation, levels,
+                              output_vector, overlap_message, realizability_message, scenario_vector, trace_back,
+                              why_not)
 from verifier.results import Kind, Obligation, Status
 from verifier.semantics import compile_circuit, simulate
 from verifier.stimulus import Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text
@@ -364,6 +365,52 @@ def enumerate_coverage(engine: Engine) -> Verdict:
     return coverage_obligation(vehicle, exercised)
 
 
+def enumerate_intents(engine: Engine) -> list[Verdict]:
+    """``intent/I``: every window of the domain the pattern matches yields exactly the intent's action
+    (the least failing window is the counterexample); a pattern matching no window is violated."""
+    vehicle, stimulus = engine.vehicle, engine.stimulus
+    if not vehicle.intents:
+        return []
+    reason = engine.too_big(en.domain_size(stimulus))
+    if reason is not None:
+        return [Beyond(f"intent/{i.id}", Kind.INTENT, i.id, reason, i.span, i.requirements) for i in vehicle.intents]
+    features = en.window_features(stimulus, en.window_codes(stimulus, 0, en.domain_size(stimulus)))
+    by_action = _by_action(vehicle)
+    results: list[Verdict] = []
+    for intent in vehicle.intents:
+        mask = features.matching(stimulus, intent)
+        if not mask.any():
+            results.append(intent_obligation(vehicle, intent, None, matches_any=False))
+            continue
+        codes = features.codes[mask]
+        final = en.final_potentials(engine.batch, en.inputs_of_codes(stimulus, vehicle.circuit, codes), engine.window)
+        rows = {n: k for k, n in enumerate(engine.batch.neurons)}
+        values = {o: final[rows[o]] >= vehicle.circuit.readout for o in vehicle.circuit.outputs}
+        case = by_action.get(intent.action)
+        selected = (en.select_mask(vehicle.actuation, case, values, len(codes)) if case is not None
+                    else np.zeros(len(codes), dtype=bool))
+        if selected.all():
+            results.append(intent_obligation(vehicle, intent, None))
+            continue
+        track = en.track_of_codes(stimulus, [int(c) for c in codes[int(np.argmax(~selected))]])
+        results.append(intent_obligation(vehicle, intent, (engine.counterexample(track), track)))
+    return results
+
+
+def enumerate_exhaustive(engine: Engine) -> list[Verdict]:
+    """``exhaustive``: every in-view window is of a class, an intent or a situation (one numpy pass)."""
+    vehicle, stimulus = engine.vehicle, engine.stimulus
+    if vehicle.exhaustive is None:
+        return []
+    windows = en.domain_size(stimulus)
+    if windows > en.MAX_WINDOWS:
+        return [Beyond("exhaustive", Kind.EXHAUSTIVE, "behaviour",
+                       f"{windows} windows, above the enumeration limit of {en.MAX_WINDOWS}", vehicle.exhaustive.span)]
+    found = en.unclassified_windows(stimulus, vehicle.intents, vehicle.situations)
+    kinds = [UnclassifiedKind(kind, count, situation_text(example)) for kind, (count, example) in found.items()]
+    return [exhaustive_obligation(vehicle, kinds, windows - 1)]
+
+
 def enumerate_circuit(vehicle: m.Vehicle, kinds: frozenset[str] | None = None) -> list[Verdict]:
     """Every SMT obligation of :func:`verifier.checks.check_circuit`, in the same order, decided by
     enumeration (a :class:`Beyond` where the windows are too many); ``kinds`` restricts the kinds."""
@@ -386,4 +433,8 @@ def enumerate_circuit(vehicle: m.Vehicle, kinds: frozenset[str] | None = None) -
         results.append(enumerate_realizability(engine))
     if want("coverage"):
         results.append(enumerate_coverage(engine))
+    if want("intent"):
+        results += enumerate_intents(engine)
+    if want("exhaustive"):
+        results += enumerate_exhaustive(engine)
     return results

@@ -11,15 +11,16 @@ from collections.abc import Mapping, Sequence
 
 from verifier import logic
 from verifier import model as m
-from verifier.counterexamples import Collision, Collisions, DeadCases, Run, RunStep
+from verifier.counterexamples import (Collision, Collisions, DeadCases, IntentFailure, Run, RunStep, Unclassified,
+                                      UnclassifiedKind)
 from verifier.semantics import CompiledCircuit, output_values, simulate
 from verifier.semantics import Run as SemanticRun
 from verifier.stimulus import Track, scenario_inputs
-from verifier.notation import output_vector_of
+from verifier.notation import output_vector_of, track_text
 from verifier.results import Kind, Obligation, Status
 
 __all__ = ["coverage_obligation", "describe_run", "levels", "output_vector", "overlap_message", "realizability_message",
-           "scenario_run", "scenario_vector", "trace_back", "why_not"]
+           "scenario_run", "scenario_vector", "trace_back", "why_not", "intent_obligation", "exhaustive_obligation"]
 
 
 def describe_run(vehicle: m.Vehicle, run: SemanticRun, track: Sequence[tuple[str | None, int]] | None = None) -> Run:
@@ -79,6 +80,45 @@ def realizability_message(found: Collisions, undecided: Sequence[str] = ()) -> s
     if undecided:
         parts.append("not decided (solver limit): " + "; ".join(undecided))
     return "; ".join(parts)
+
+
+def intent_obligation(vehicle: m.Vehicle, intent: m.Intent, failing: tuple[Run, Track] | None,
+                      matches_any: bool = True) -> Obligation:
+    """The ``intent/I`` verdict, shared by both engines: proved, violated on the least ``failing`` window
+    (its replayed run and track), or violated because the pattern matches no window at all."""
+    oid, span, details = f"intent/{intent.id}", intent.span, {"pattern": intent.pattern()}
+    if not matches_any:
+        return Obligation(oid, Kind.INTENT, intent.id, Status.VIOLATED,
+                          f"{intent.windows()}: no window of the input domain is one of them, so the intent would "
+                          "hold of nothing", None, span, intent.requirements, details=details)
+    if failing is None:
+        return Obligation(oid, Kind.INTENT, intent.id, Status.PROVED, f"{intent.windows()} yield exactly {intent.action}",
+                          None, span, intent.requirements, details=details)
+    run, track = failing
+    case = next((c for c in vehicle.actuation.cases if c.action == intent.action), None)
+    return Obligation(oid, Kind.INTENT, intent.id, Status.VIOLATED,
+                      f"{intent.windows()} should yield {intent.action}, but on {track_text(track)} "
+                      f"{why_not(vehicle, run, case, intent.action)}", IntentFailure(run, intent.id, str(intent.action)),
+                      span, intent.requirements, details=details)
+
+
+def exhaustive_obligation(vehicle: m.Vehicle, kinds: Sequence[UnclassifiedKind], in_view_windows: int | None) -> Obligation:
+    """The ``exhaustive`` verdict, shared by both engines: proved when no kind has a window, else violated
+    with each kind's count (None: not counted) and least example."""
+    assert vehicle.exhaustive is not None
+    span = vehicle.exhaustive.span
+    if not kinds:
+        return Obligation("exhaustive", Kind.EXHAUSTIVE, "behaviour", Status.PROVED,
+                          "every window with the mate in view is of one of the six classes (general meaning), or "
+                          f"matched by one of {len(vehicle.intents)} intent(s) or {len(vehicle.situations)} "
+                          "situation(s)", None, span)
+    counted = all(k.count is not None for k in kinds)
+    listing = "; ".join(f"{k.kind}: {k.count if k.count is not None else 'some'} (e.g. {k.example})" for k in kinds)
+    head = (f"{sum(k.count or 0 for k in kinds)} of the {in_view_windows} windows with the mate in view are of no "
+            "class, intent or situation" if counted and in_view_windows is not None else
+            "some windows with the mate in view are of no class, intent or situation")
+    return Obligation("exhaustive", Kind.EXHAUSTIVE, "behaviour", Status.VIOLATED, f"{head}: {listing}",
+                      Unclassified(tuple(kinds), in_view_windows if counted else None), span)
 
 
 def levels(track: Track) -> str:

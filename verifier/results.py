@@ -132,10 +132,9 @@ _KIND_TEXT = {
     Kind.BEHAVIOUR: ("Behaviour", "The vehicle's simulated behaviour meets its requirement."),
 }
 KIND_ORDER = tuple(k.value for k in Kind)
-SOLVER_KINDS = frozenset(k.value for k in Kind if k.solver and k not in (Kind.BOUND, Kind.INTENT, Kind.EXHAUSTIVE))
+SOLVER_KINDS = frozenset(k.value for k in Kind if k.solver and k is not Kind.BOUND)
 """The kinds either engine decides (:mod:`verifier.engines`); ``bound`` is decided by z3 alone, over runs of
-many windows (:mod:`verifier.bounds`), and so are ``intent`` and ``exhaustive``
-(:func:`verifier.checks.check_patterns`), over patterns of the whole domain."""
+many windows (:mod:`verifier.bounds`)."""
 
 
 @dataclass(frozen=True, slots=True)

@@ -34,8 +34,9 @@ def add_check_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
                        help="what decides the solver obligations: smt (z3, the default), enumerate (every window, "
                        "numpy; unknown above its limits) or auto (enumeration where it is cheaper)")
     check.add_argument("--confirm", action="store_true",
-                       help="re-derive every z3 verdict by enumeration and compare; a disagreement is an internal "
-                       "error (exit 4); says which verdicts it could not confirm and why")
+                       help="re-derive every z3 verdict by enumeration (above 10^6 windows: yices re-solves z3's queries) "
+                       "and compare; a disagreement is an internal error (exit 4); says which verdicts it could not "
+                       "confirm and why")
     check.add_argument("--only", action="append", metavar="KIND", choices=list(KIND_ORDER),
                        help="check only obligations of this kind (repeatable); only their queries run")
     check.add_argument("--trace-dir", metavar="DIR",
@@ -59,7 +60,7 @@ def run_check(args: argparse.Namespace, out: TextIO) -> int:
     if args.confirm:
         from verifier.confirm import confirm_report
 
-        confirmation = confirm_report(vehicle, report)
+        confirmation = confirm_report(vehicle, report, timeout_s=args.timeout)
         code = EXIT_INTERNAL if confirmation.disagreements else code
     if args.junit or args.sarif:
         from verifier.report.ci import write_junit, write_sarif

@@ -42,8 +42,8 @@ exit codes:
 "location", "requirements", "details"}], "provenance": {"tool", "version", "z3", "spec": {"path",
 "sha256"}, "models": [{"path", "role", "sha256"}]}}.  The provenance has no date: the same inputs
 give the same bytes.  With --confirm each obligation also has "confirmed" (true: re-derived by
-enumeration; false: not confirmed, or the engines disagree; null: not a solver verdict) and
-"confirmation" (why), and the document a "confirmation" summary.
+enumeration or by yices, see "confirmed_by"; false: not confirmed, or the engines disagree; null:
+not a solver verdict) and "confirmation" (why), and the document a "confirmation" summary.
 """
 
 

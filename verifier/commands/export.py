@@ -26,7 +26,7 @@ exit codes:
   2  the spec or the command line is wrong, or DIR cannot be written
   4  internal error: a bug in bvverify (bvverify --debug ... shows the traceback)
 """
-_SOLVER_KINDS = ("table", "action", "perception", "situation", "determinism", "realizability", "coverage")
+from verifier.confirm import CONFIRMABLE as _SOLVER_KINDS  # noqa: E402  (the kinds whose queries are captured)
 
 
 def add_export_parser(subparsers: Any) -> argparse.ArgumentParser:
