@@ -168,3 +168,26 @@ def test_overlapping_intents_with_different_actions_are_a_located_error(tmp_path
         load_spec(str(spec))
     (d,) = [x for x in caught.value.diagnostics if "intent 'a'" in x.message]
     assert d.span is not None and d.span.line == line and "intent 'b'" in d.message and "the window _ _ _ _," in d.message
+
+
+@pytest.mark.parametrize("spec", ["spec/opportunist.spec", "spec/opportunist_repaired.spec"])
+def test_the_count_by_steps_equals_the_enumeration_of_every_window(spec: str) -> None:
+    """Three implementations of one count: dynamic programming over the steps (what check reports), a
+    numpy pass over every window (the enumeration engine), and -- in the test above -- the pure-Python
+    meaning window by window.  Extra intents and a situation are added so every kind of state is met."""
+    import dataclasses
+
+    from verifier import enumerate as en
+
+    vehicle = load_spec(str(REPO / spec))
+    stimulus = vehicle.stimulus
+    assert stimulus is not None
+    extra = (_intent(stimulus, "R|_ * C2|L ?", m.Trend.FALLING), _intent(stimulus, "* * * *", sweep=m.Sweep.REVERSES),
+             _intent(stimulus, "_ ? ? _", m.Trend.CONSTANT, m.Sweep.STAYS))
+    side = m.Situation("side", "", (m.SituationStep("L", None), m.SituationStep("L", 2), m.SituationStep(None, None),
+                                    m.SituationStep("R", None)), m.WheelAction.parse("(L-,R-)"), ())
+    for variant in (vehicle, dataclasses.replace(vehicle, intents=vehicle.intents + extra,
+                                                 situations=vehicle.situations + (side,))):
+        by_steps = concrete.unclassified_counts(stimulus, variant.intents, variant.situations)
+        assert by_steps == en.unclassified_windows(stimulus, variant.intents, variant.situations)
+        assert by_steps

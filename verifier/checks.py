@@ -31,8 +31,8 @@ from verifier.semantics import Run, compile_circuit, simulate
 from verifier.smt.domain import MateVars, decode_track, domain_constraints, sector_codes
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
 from verifier.smt.logic import encode_guard, encode_selected
-from verifier.smt.patterns import (Shape, class_formula, free_window, in_view, kind_formulas, least_window,
-                                   pattern_formula, situation_formula)
+from verifier.patterns import unclassified_counts
+from verifier.smt.patterns import Shape, class_formula, free_window, in_view, pattern_formula, situation_formula
 from verifier.smt.steady import steady
 from verifier.stimulus import (Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text)
 
@@ -564,9 +564,8 @@ def check_exhaustive(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
                      session: _Session | None = None) -> list[Obligation]:
     """``exhaustive`` (when the behaviour block claims it): every window with the mate in view is of one
     of the six classes in their general meaning (:mod:`verifier.patterns`), or matched by an intent or a
-    situation.  Proved by one query; when violated, each kind of unclassified window with its least
-    example and, for a domain of at most :data:`COUNT_LIMIT` windows, its count (one numpy pass over the
-    domain); above that, one query per kind finds the least example."""
+    situation.  Proved by one query; when violated, each kind of unclassified window with its count and
+    least example, counted without enumerating the windows (:func:`verifier.patterns.unclassified_counts`)."""
     if vehicle.exhaustive is None:
         return []
     session = session or _Session(vehicle, options)
@@ -584,30 +583,13 @@ def check_exhaustive(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
         return [_unknown(oid, Kind.EXHAUSTIVE, "behaviour", solver, span)]
     if status == z3.unsat:
         return [exhaustive_obligation(vehicle, (), None)]
-    windows = (1 + len(stimulus.sectors) * stimulus.max_intensity) ** stimulus.window
-    kinds: list[UnclassifiedKind] = []
-    if windows <= COUNT_LIMIT:
-        from verifier.enumerate import unclassified_windows  # numpy: imported only for a violated claim
-
-        kinds = [UnclassifiedKind(kind, count, situation_text(example)) for kind, (count, example)
-                 in unclassified_windows(stimulus, vehicle.intents, vehicle.situations).items()]
-    else:
-        for kind, formula in kind_formulas(shape).items():
-            search = z3.Solver(ctx=session.ctx)
-            search.set("timeout", max(1, int(options.timeout_s * 1000)))
-            search.add(*domain, open_window, formula)
-            if search.check() == z3.sat:
-                kinds.append(UnclassifiedKind(kind, None, situation_text(least_window(search, stimulus, mate))))
+    kinds = [UnclassifiedKind(kind, count, situation_text(example)) for kind, (count, example)
+             in unclassified_counts(stimulus, vehicle.intents, vehicle.situations).items()]
     if not kinds:
-        raise RuntimeError("exhaustive: z3 found an unclassified window, but no kind has one (the solver's and the "
-                           "concrete meaning of the patterns disagree)")
-    return [exhaustive_obligation(vehicle, kinds, windows - 1 if windows <= COUNT_LIMIT else None)]
-
-
-COUNT_LIMIT = 10**6
-"""``exhaustive`` counts the unclassified windows of each kind, and takes the least example of each, by
-enumerating the domain (:func:`verifier.enumerate.unclassified_windows`) when it has at most this many
-windows; above it, one query per kind finds the least example and there is no count."""
+        raise RuntimeError("exhaustive: z3 found an unclassified window, but the count finds none (the solver's and "
+                           "the concrete meaning of the patterns disagree)")
+    windows = (1 + len(stimulus.sectors) * stimulus.max_intensity) ** stimulus.window
+    return [exhaustive_obligation(vehicle, kinds, windows - 1)]
 
 
 def check_circuit(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),

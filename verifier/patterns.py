@@ -37,11 +37,11 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from verifier.model import Depth, Horizontal, Intent, Motion, PatternStep, Stimulus, Sweep, Trend
+from verifier.model import Depth, Horizontal, Intent, Motion, PatternStep, Situation, SituationStep, Stimulus, Sweep, Trend
 from verifier.stimulus import Position
 
 __all__ = ["KIND_MIXED", "KIND_REVERSES", "general_class", "matches", "step_matches", "sweep_direction", "sweep_of",
-           "trend_of", "unclassified_kind"]
+           "trend_of", "unclassified_counts", "unclassified_kind"]
 
 KIND_REVERSES = "reverses direction"
 KIND_MIXED = "mixed trend"
@@ -132,3 +132,78 @@ def unclassified_kind(stimulus: Stimulus, track: Sequence[Position]) -> str | No
     if sweep_direction(stimulus, track) is None:
         return KIND_REVERSES
     return KIND_MIXED
+
+
+def unclassified_counts(stimulus: Stimulus, intents: Sequence[Intent],
+                        situations: Sequence[Situation]) -> dict[str, tuple[int, tuple[Position, ...]]]:
+    """Per unclassified kind, how many windows of the whole domain are of it (in view, of no class, intent
+    or situation) and the lexicographically least one -- counted without enumerating the windows.
+
+    Dynamic programming over the steps: a window's kind and matches depend only on its last in-view
+    sector and level, whether the sweep has moved left or right, whether the levels have risen or fallen,
+    and whether each intent's and situation's steps still match.  Windows are grouped by that state step
+    by step (positions in the enumeration order: out of view, then sectors in listing order, levels
+    ascending), each group keeping its count and its least prefix; the cost grows with the window
+    length times the states, not with the number of windows."""
+    positions: list[Position] = [(None, 0)] + [(s, lv) for s in stimulus.sectors
+                                               for lv in range(1, stimulus.max_intensity + 1)]
+    order = {s: k for k, s in enumerate(stimulus.sectors)}
+    patterns: list[Sequence[PatternStep | SituationStep]] = [i.steps for i in intents] + [q.steps for q in situations]
+    allowed = [[[_allows(steps[t], p) for p in positions] for steps in patterns] for t in range(stimulus.window)]
+    State = tuple[int, int, bool, bool, bool, bool, tuple[bool, ...]]
+    start: State = (-1, 0, False, False, False, False, (True,) * len(patterns))
+    table: dict[State, tuple[int, tuple[int, ...]]] = {start: (1, ())}
+    for t in range(stimulus.window):
+        grown: dict[State, tuple[int, tuple[int, ...]]] = {}
+        for (last, level, left, right, rise, fall, alive), (count, least) in table.items():
+            for code, (sector, lv) in enumerate(positions):
+                if sector is None:
+                    state: State = (last, level, left, right, rise, fall, alive)
+                else:
+                    k = order[sector]
+                    seen = last >= 0
+                    state = (k, lv, left or (seen and last < k), right or (seen and last > k),
+                             rise or (seen and level < lv), fall or (seen and level > lv), alive)
+                if any(alive):
+                    state = state[:6] + (tuple(a and allowed[t][n][code] for n, a in enumerate(alive)),)  # type: ignore[assignment]
+                prefix = least + (code,)
+                before = grown.get(state)
+                grown[state] = (count, prefix) if before is None else (before[0] + count, min(before[1], prefix))
+        table = grown
+    result: dict[str, tuple[int, tuple[int, ...]]] = {}
+    for (last, _, left, right, rise, fall, alive), (count, least) in table.items():
+        kind = _open_kind(stimulus, intents, last, left, right, rise, fall, alive)
+        if kind is None:
+            continue
+        before = result.get(kind)
+        result[kind] = (count, least) if before is None else (before[0] + count, min(before[1], least))
+    kinds = [f"stays in {s}" for s in stimulus.sectors] + [KIND_REVERSES, KIND_MIXED]
+    return {kind: (result[kind][0], tuple(positions[c] for c in result[kind][1])) for kind in kinds if kind in result}
+
+
+def _allows(step: PatternStep | SituationStep, position: Position) -> bool:
+    if isinstance(step, SituationStep):
+        sector, level = position
+        return sector == step.sector and (step.sector is None or step.level is None or step.level == level)
+    return step_matches(step, position)
+
+
+def _open_kind(stimulus: Stimulus, intents: Sequence[Intent], last: int, left: bool, right: bool, rise: bool,
+               fall: bool, alive: tuple[bool, ...]) -> str | None:
+    """The unclassified kind of a window in the final state described, or None (never in view, of a class,
+    or matched by an intent or a situation)."""
+    if last < 0:
+        return None
+    trend = Trend.MIXED if rise and fall else Trend.RISING if rise else Trend.FALLING if fall else Trend.CONSTANT
+    sweep = (Sweep.REVERSES if left and right else Sweep.RIGHT_TO_LEFT if left else Sweep.LEFT_TO_RIGHT if right
+             else Sweep.STAYS)
+    if sweep in (Sweep.RIGHT_TO_LEFT, Sweep.LEFT_TO_RIGHT) and trend is not Trend.MIXED:
+        return None
+    for n, intent in enumerate(intents):
+        if alive[n] and intent.trend in (Trend.ANY, trend) and intent.sweep in (Sweep.ANY, sweep):
+            return None
+    if any(alive[len(intents):]):
+        return None
+    if sweep is Sweep.STAYS:
+        return f"stays in {stimulus.sectors[last]}"
+    return KIND_REVERSES if sweep is Sweep.REVERSES else KIND_MIXED
