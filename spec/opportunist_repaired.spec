@@ -6,7 +6,8 @@
 #
 # Its closed loop does NOT follow a retreating mate: behaviour/follow-slower is violated on
 # Fig. 6 (note closed_loop).  No design of the paper's family can meet the three contracts
-# together (tests/test_closed_loop_limits.py); this spec does not pretend otherwise.
+# together (tests/test_closed_loop_limits.py); this spec does not pretend otherwise.  Nor does it
+# repair the claims over every window (note window_claims): intent/approach and exhaustive are violated.
 #   Macktoobian & KhatamiNejad, "On the Formal Development of Behavioral Reactive Agents:
 #   A Systematic Braitenberg-Vehicle Approach", Sections III-IV, Table 1, equation (1).
 # Check it with:  bvverify check spec/opportunist_repaired.spec
@@ -50,12 +51,21 @@ note closed_loop "The contracts below (escape-faster, follow-slower, no-collisio
   (L-,R-) on it, and then no design follows the retreat -- with the four actions, or with a fifth that
   keeps the wheel speeds.  tests/test_closed_loop_limits.py proves this by exhaustive search over
   every window -> action map, and shows that reading the window across ticks (body key
-  window_steps = ticks) makes the three motions satisfiable together.  A search for a window policy
-  under that reading met the contracts on the figure motions but failed about half of the fuzzed
-  retreats, while a reference controller that knows the mate's true position and velocity (same
-  body, latency and four actions) met nearly all: what is missing is finer perception (proximity
-  bins of 0.5-1 m tell an approach from a retreat only when the mate crosses one), not actions or
-  a body.  That is the open next step."
+  window_steps = ticks) makes the three motions satisfiable together.  What a design needs instead is
+  measured by benchmarks/reference_follower.py (benchmarks/results/reference_follower.md): controllers
+  that know the mate's true position and velocity, on this body, with the four actions and one tick of
+  latency.  A per-tick law (follow at the speed level just below the mate's) still fails follow-slower on
+  35 of 139 fuzzed retreats; one that keeps a running budget of the episode's following speed against the
+  mate's fails 1 of 134; a receding-horizon law fails none of 450 (3-5 of 900 on other seeds).  So the
+  body suffices: what the paper's family lacks is perception of the mate's own radial velocity (0.5-1 m
+  proximity bins show an approach or a retreat only when the mate crosses one) and a memory of the
+  episode (alternating speed levels to average below the mate's speed).  That is the open next step."
+note window_claims "The same exhaustive claim and approach intent as spec/opportunist.spec, checked over
+  every input window.  This design meets neither: 6904 of the 9999 windows with the mate in view are of
+  none of the six classes, the frontal situation or the intent (the published spec: 6973), and some
+  rising windows turn instead of backing off (_ R1 _ R2 selects (L-,R+)).  Meeting them needs an intent
+  for every kind of unclassified window and a circuit synthesized to them (synth `require intent`, not
+  built); the circuit below was synthesized to Table 1, the perception tracks and the frontal situation."
 note repair_sigma "Published: the printed cumulative potential of RLA (6) and LRA (6) is not the
   sum of their printed cells (12 and 10).  The repaired table states the sums; no other cell of
   a neuron 1-7 changes."

@@ -527,9 +527,9 @@ class Vehicle:
                     changed = True
         return {n.id for n in self.circuit.neurons if n.partition in inside}
 
-    def exercisers(self) -> tuple[Scenario | Situation, ...]:
-        """The behaviour items that exercise requirements: scenarios, then situations."""
-        return (*self.scenarios, *self.situations)
+    def exercisers(self) -> tuple[Scenario | Situation | Intent, ...]:
+        """The behaviour items that exercise requirements: scenarios, then situations, then intents."""
+        return (*self.scenarios, *self.situations, *self.intents)
 
     def scenario(self, name: str) -> Scenario:
         for scenario in self.scenarios:

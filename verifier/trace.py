@@ -192,7 +192,7 @@ def trace_rules(vehicle: m.Vehicle) -> list[TraceRule]:
 
 def _consistency_rule(vehicle: m.Vehicle) -> TraceRule:
     """``consistency``: each ``case`` (a guarded case; the ``otherwise`` default is a fallback, not a
-    claim) that traces a requirement selects an action some scenario or situation exercising that
+    claim) that traces a requirement selects an action some scenario, situation or intent exercising that
     requirement intends -- a requirement all of whose scenarios back off cannot be realized by a turn.
     Requirements nothing exercises are left to ``requirements-exercised``.  Located at the first
     offending case line."""
