@@ -43,18 +43,24 @@ class Shape:
                 gap = [z3.Not(seen[k]) for k in range(i + 1, j)]
                 pairs.append((z3.And(seen[i], seen[j], *gap), self.steps[i], self.steps[j]))
         self.pairs = pairs
+        # built once: every trend, sweep and class formula is made of these
+        self._rises = self._some([z3.And(c, a.proximity < b.proximity) for c, a, b in pairs])
+        self._falls = self._some([z3.And(c, a.proximity > b.proximity) for c, a, b in pairs])
+        self._moves_left = self._some([z3.And(c, a.sector < b.sector) for c, a, b in pairs])
+        self._moves_right = self._some([z3.And(c, a.sector > b.sector) for c, a, b in pairs])
+        self._any_seen = self._some(seen)
 
     def _some(self, items: Sequence[z3.BoolRef]) -> z3.BoolRef:
         return z3.Or(*items) if items else z3.BoolVal(False, self.ctx)
 
     def rises(self) -> z3.BoolRef:
-        return self._some([z3.And(c, a.proximity < b.proximity) for c, a, b in self.pairs])
+        return self._rises
 
     def falls(self) -> z3.BoolRef:
-        return self._some([z3.And(c, a.proximity > b.proximity) for c, a, b in self.pairs])
+        return self._falls
 
     def any_seen(self) -> z3.BoolRef:
-        return self._some(self.seen)
+        return self._any_seen
 
     def trend(self, trend: Trend) -> z3.BoolRef:
         if trend is Trend.ANY:
@@ -69,10 +75,10 @@ class Shape:
 
     def moves_left(self) -> z3.BoolRef:
         """Some consecutive in-view pair goes to a sector later in the (right-to-left) list."""
-        return self._some([z3.And(c, a.sector < b.sector) for c, a, b in self.pairs])
+        return self._moves_left
 
     def moves_right(self) -> z3.BoolRef:
-        return self._some([z3.And(c, a.sector > b.sector) for c, a, b in self.pairs])
+        return self._moves_right
 
     def sweep(self, horizontal: Horizontal) -> z3.BoolRef:
         if horizontal is Horizontal.RIGHT_TO_LEFT:
