@@ -191,3 +191,34 @@ def test_the_count_by_steps_equals_the_enumeration_of_every_window(spec: str) ->
         by_steps = concrete.unclassified_counts(stimulus, variant.intents, variant.situations)
         assert by_steps == en.unclassified_windows(stimulus, variant.intents, variant.situations)
         assert by_steps
+
+
+def test_exhaustive_without_a_count_still_names_each_kind_with_its_least_example(monkeypatch: pytest.MonkeyPatch) -> None:
+    """When the counting states would be too many, exhaustive still gives each kind's least example (one
+    query each) and says it did not count -- never a pass, never an invented number."""
+    vehicle = load_spec(str(REPO / "spec" / "opportunist.spec"))
+    (counted,) = run_checks(vehicle, kinds=frozenset({"exhaustive"})).obligations
+    monkeypatch.setattr(concrete, "COUNT_STATES", 1)
+    (o,) = run_checks(vehicle, kinds=frozenset({"exhaustive"})).obligations
+    assert o.status is Status.VIOLATED and isinstance(o.counterexample, Unclassified)
+    assert isinstance(counted.counterexample, Unclassified)
+    assert [(k.kind, k.example) for k in o.counterexample.kinds] == \
+        [(k.kind, k.example) for k in counted.counterexample.kinds]
+    assert all(k.count is None for k in o.counterexample.kinds) and o.counterexample.windows is None
+    assert o.message.startswith("some windows with the mate in view are of no class")
+
+
+def test_at_most_the_intent_limit(tmp_path: Path) -> None:
+    from verifier import limits
+
+    spec = _copy(tmp_path, "spec/opportunist.spec")
+    base = spec.read_text("utf-8")
+    many = "".join(f'  intent i{k} {{ window * * * *  trend rising  action (L-,R-) }}\n' for k in range(limits.INTENTS))
+    spec.write_text(base.replace('  simulate "models/mates/suspicious.mate"', many + '  simulate "models/mates/suspicious.mate"', 1))
+    with pytest.raises(SpecError) as caught:  # the spec's own approach intent makes it one too many
+        load_spec(str(spec))
+    (d,) = caught.value.diagnostics
+    assert f"more than {limits.INTENTS} intents" in d.message and d.span is not None
+    assert spec.read_text("utf-8").split("\n")[d.span.line - 1].strip().startswith(f"intent i{limits.INTENTS - 1} ")
+    spec.write_text(spec.read_text("utf-8").replace(f"  intent i{limits.INTENTS - 1} ", "  # ", 1), "utf-8")
+    assert len(load_spec(str(spec)).intents) == limits.INTENTS  # at the limit: accepted

@@ -32,7 +32,8 @@ from verifier.smt.domain import MateVars, decode_track, domain_constraints, sect
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
 from verifier.smt.logic import encode_guard, encode_selected
 from verifier.patterns import unclassified_counts
-from verifier.smt.patterns import Shape, class_formula, free_window, in_view, pattern_formula, situation_formula
+from verifier.smt.patterns import (Shape, class_formula, free_window, in_view, kind_formulas, least_window,
+                                   pattern_formula, situation_formula)
 from verifier.smt.steady import steady
 from verifier.stimulus import (Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text)
 
@@ -583,13 +584,22 @@ def check_exhaustive(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
         return [_unknown(oid, Kind.EXHAUSTIVE, "behaviour", solver, span)]
     if status == z3.unsat:
         return [exhaustive_obligation(vehicle, (), None)]
-    kinds = [UnclassifiedKind(kind, count, situation_text(example)) for kind, (count, example)
-             in unclassified_counts(stimulus, vehicle.intents, vehicle.situations).items()]
+    counted = unclassified_counts(stimulus, vehicle.intents, vehicle.situations)
+    if counted is not None:
+        kinds = [UnclassifiedKind(kind, count, situation_text(example)) for kind, (count, example) in counted.items()]
+    else:  # too many states to count: the least example of each kind, by one query each, without a count
+        kinds = []
+        for kind, formula in kind_formulas(shape).items():
+            search = z3.Solver(ctx=session.ctx)
+            search.set("timeout", max(1, int(options.timeout_s * 1000)))
+            search.add(*domain, open_window, formula)
+            if search.check() == z3.sat:
+                kinds.append(UnclassifiedKind(kind, None, situation_text(least_window(search, stimulus, mate))))
     if not kinds:
         raise RuntimeError("exhaustive: z3 found an unclassified window, but the count finds none (the solver's and "
                            "the concrete meaning of the patterns disagree)")
     windows = (1 + len(stimulus.sectors) * stimulus.max_intensity) ** stimulus.window
-    return [exhaustive_obligation(vehicle, kinds, windows - 1)]
+    return [exhaustive_obligation(vehicle, kinds, windows - 1 if counted is not None else None)]
 
 
 def check_circuit(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),

@@ -50,6 +50,9 @@ CLASS_WINDOWS = 4096
 ``synth``'s ``require perception`` enumerate them one solver query each."""
 SITUATION_WINDOWS = 4096
 """Windows one situation stands for when ``synth`` enumerates them."""
+INTENTS = 64
+"""``intent`` declarations of a spec: every pair with different actions is checked for a common window
+at load time."""
 NEURON_STEPS = 100_000
 """The unrolled transition system: window × neurons."""
 SYNAPSE_STEPS = 1_000_000
@@ -116,6 +119,7 @@ TABLE: tuple[Row, ...] = (
     Row("intensity max", f"1..{INTENSITY}", "levels"),
     Row("windows of a perception class (intensity ^ sectors)", f"{CLASS_WINDOWS:,}", "windows"),
     Row("windows of a situation (synth)", f"{SITUATION_WINDOWS:,}", "windows"),
+    Row("intents of a spec", f"{INTENTS}", "intents"),
     Row("window × neurons", f"{NEURON_STEPS:,}", "neuron-steps"),
     Row("window × synapses", f"{SYNAPSE_STEPS:,}", "synapse-steps"),
     Row("steps of an activity-bound run (bounds)", f"1..{BOUND_STEPS}", "steps"),

@@ -40,7 +40,7 @@ from collections.abc import Sequence
 from verifier.model import Depth, Horizontal, Intent, Motion, PatternStep, Situation, SituationStep, Stimulus, Sweep, Trend
 from verifier.stimulus import Position
 
-__all__ = ["KIND_MIXED", "KIND_REVERSES", "general_class", "matches", "step_matches", "sweep_direction", "sweep_of",
+__all__ = ["COUNT_STATES", "KIND_MIXED", "KIND_REVERSES", "general_class", "matches", "step_matches", "sweep_direction", "sweep_of",
            "trend_of", "unclassified_counts", "unclassified_kind"]
 
 KIND_REVERSES = "reverses direction"
@@ -134,8 +134,12 @@ def unclassified_kind(stimulus: Stimulus, track: Sequence[Position]) -> str | No
     return KIND_MIXED
 
 
+COUNT_STATES = 200_000
+""":func:`unclassified_counts` gives up (None) when a step has more states than this."""
+
+
 def unclassified_counts(stimulus: Stimulus, intents: Sequence[Intent],
-                        situations: Sequence[Situation]) -> dict[str, tuple[int, tuple[Position, ...]]]:
+                        situations: Sequence[Situation]) -> dict[str, tuple[int, tuple[Position, ...]]] | None:
     """Per unclassified kind, how many windows of the whole domain are of it (in view, of no class, intent
     or situation) and the lexicographically least one -- counted without enumerating the windows.
 
@@ -144,7 +148,8 @@ def unclassified_counts(stimulus: Stimulus, intents: Sequence[Intent],
     and whether each intent's and situation's steps still match.  Windows are grouped by that state step
     by step (positions in the enumeration order: out of view, then sectors in listing order, levels
     ascending), each group keeping its count and its least prefix; the cost grows with the window
-    length times the states, not with the number of windows."""
+    length times the states, not with the number of windows.  None when the states of a step exceed
+    :data:`COUNT_STATES` (many intents and situations over a long window)."""
     positions: list[Position] = [(None, 0)] + [(s, lv) for s in stimulus.sectors
                                                for lv in range(1, stimulus.max_intensity + 1)]
     order = {s: k for k, s in enumerate(stimulus.sectors)}
@@ -169,6 +174,8 @@ def unclassified_counts(stimulus: Stimulus, intents: Sequence[Intent],
                 prefix = least + (code,)
                 before = grown.get(state)
                 grown[state] = (count, prefix) if before is None else (before[0] + count, min(before[1], prefix))
+        if len(grown) > COUNT_STATES:
+            return None
         table = grown
     result: dict[str, tuple[int, tuple[int, ...]]] = {}
     for (last, _, left, right, rise, fall, alive), (count, least) in table.items():

@@ -35,6 +35,7 @@ class Limits:
     synapse_steps: int = bounds.SYNAPSE_STEPS
     bound_steps: int = bounds.BOUND_STEPS
     bound_limit: int = bounds.BOUND_LIMIT
+    intents: int = bounds.INTENTS
 
 
 LIMITS = Limits()
@@ -130,7 +131,12 @@ def resolve(files: Sequence[p.ParsedFile], limits: Limits = LIMITS, require_thre
                   'import one, e.g.: import "models/stimulus/crossing.bvm"')
 
     situations = _resolve_situations([q for d in behaviour for q in d.situations], stimulus, check_requirements, out)
-    intents = _resolve_intents([q for d in behaviour for q in d.intents], stimulus, check_requirements, out)
+    declared = [q for d in behaviour for q in d.intents]
+    if len(declared) > limits.intents:
+        out.error(declared[limits.intents].span, f"more than {limits.intents} intents",
+                  "an intent may list several sectors per step (R|C) and leave steps open (*)")
+        declared = declared[:limits.intents]
+    intents = _resolve_intents(declared, stimulus, check_requirements, out)
     claims = [c for d in behaviour for c in d.exhaustive]
     for extra in claims[1:]:
         out.error(extra.span, "the behaviour claims exhaustiveness twice", "keep one exhaustive line")
