@@ -266,14 +266,20 @@ def run_input(tree: Path, argv: list[str], timeout_s: float, memory_mb: int = 40
 
 
 def warm() -> None:
-    """Import what the commands run and build the (grammar-only, cached) parser once, before forking,
-    so that each forked child starts where a long-running process would (about 0.1 s less per input).
-    Nothing that depends on an input is cached: the parser's cache is keyed by nothing but the grammar."""
-    import verifier.check  # noqa: F401
-    import verifier.commands.check  # noqa: F401
-    import verifier.commands.sim  # noqa: F401
-    import verifier.loader  # noqa: F401
-    import verifier.sim.run  # noqa: F401
+    """Import every module of bvverify and build the (grammar-only, cached) parser once, before
+    forking, so that each forked child starts where a long-running process would (about 0.1 s less
+    per input) and every child of a long run runs the same code, even if files of the working tree
+    change meanwhile (a module imported lazily by a child would otherwise be read afresh, and could
+    disagree with the ones imported here).  Nothing that depends on an input is cached: the
+    parser's cache is keyed by nothing but the grammar."""
+    import importlib
+    import pkgutil
+
+    import verifier
+
+    for module in pkgutil.walk_packages(verifier.__path__, "verifier."):
+        if not module.name.endswith("__main__"):  # ``python -m verifier`` runs the command line
+            importlib.import_module(module.name)
     from verifier.parser import _parser
 
     _parser()
