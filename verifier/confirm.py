@@ -37,17 +37,16 @@ from verifier import __version__
 from verifier import checks
 from verifier import model as m
 from verifier.counterexamples import Collisions, PerceptionFailure, TableMismatch, Unclassified
-from verifier.results import CheckReport, Obligation, Status
+from verifier.results import SOLVER_KINDS, CheckReport, Obligation, Status
 from verifier.smt import smtlib
 from verifier.smt.steady import steady
 
 __all__ = ["CONFIRMABLE", "ENUMERATION", "INDEX", "Captured", "Confirmation", "ConfirmReport", "Query", "capture_queries",
            "compare_answers", "confirm_report", "confirmation_json", "render_confirmation", "smt2_files", "verdict_key"]
 
-CONFIRMABLE = frozenset({"table", "action", "perception", "situation", "determinism", "realizability", "coverage",
-                         "intent", "exhaustive"})
-"""The obligation kinds the second engines re-derive (``trace`` needs no solver; ``behaviour``
-is a simulation, not a solver verdict)."""
+CONFIRMABLE = SOLVER_KINDS
+"""The obligation kinds the second engines re-derive: every kind either engine decides (``trace`` needs no
+solver; ``behaviour`` is a simulation, not a solver verdict; ``bound`` is z3's alone)."""
 ENUMERATION = "enumerate"
 INDEX = "index.json"
 """The file of an exported directory that maps each script to its obligation and z3's answer."""

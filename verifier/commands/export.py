@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, TextIO
 
 from verifier.commands.common import EXIT_OK, UsageError, add_models_option, positive_seconds
-from verifier.results import KIND_ORDER
+from verifier.results import KIND_ORDER, SOLVER_KINDS
+
+if TYPE_CHECKING:
+    from verifier.commands.common import Subparsers
 
 __all__ = ["add_export_parser", "run_export"]
 
@@ -26,10 +29,9 @@ exit codes:
   2  the spec or the command line is wrong, or DIR cannot be written
   4  internal error: a bug in bvverify (bvverify --debug ... shows the traceback)
 """
-from verifier.confirm import CONFIRMABLE as _SOLVER_KINDS  # noqa: E402  (the kinds whose queries are captured)
 
 
-def add_export_parser(subparsers: Any) -> argparse.ArgumentParser:
+def add_export_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
     """Add the ``export`` command to ``subparsers``."""
     export: argparse.ArgumentParser = subparsers.add_parser(
         "export", help="write every solver query of a spec as an SMT-LIB2 file", description=DESCRIPTION,
@@ -39,7 +41,7 @@ def add_export_parser(subparsers: Any) -> argparse.ArgumentParser:
     export.add_argument("spec")
     export.add_argument("--timeout", type=positive_seconds, default=10.0, metavar="SECONDS",
                         help="z3's time limit per query (default 10), as for check; a limit reached is recorded as unknown")
-    export.add_argument("--only", action="append", metavar="KIND", choices=[k for k in KIND_ORDER if k in _SOLVER_KINDS],
+    export.add_argument("--only", action="append", metavar="KIND", choices=[k for k in KIND_ORDER if k in SOLVER_KINDS],
                         help="export only the queries of obligations of this kind (repeatable)")
     add_models_option(export)
     return export

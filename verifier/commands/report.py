@@ -11,10 +11,15 @@ from __future__ import annotations
 import argparse
 import contextlib
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
+
+if TYPE_CHECKING:
+    from verifier.commands.common import Subparsers
+    from verifier.model import Vehicle
+    from verifier.results import CheckReport
 
 
-def add_report_parser(subparsers: Any) -> argparse.ArgumentParser:
+def add_report_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
     """Add the ``report`` command to ``subparsers`` (the result of ``add_subparsers``)."""
     from verifier.commands.common import positive_seconds
 
@@ -111,7 +116,7 @@ def _fuzz_document(path: str, spec: str) -> dict[str, Any]:
     return document
 
 
-def _simulation_figures(vehicle: Any, scratch: Path) -> list[tuple[str, str]]:
+def _simulation_figures(vehicle: Vehicle, scratch: Path) -> list[tuple[str, str]]:
     """The trajectory figure (SVG) of every mate motion the spec declares with ``simulate``, with its caption."""
     if not vehicle.simulations:
         return []
@@ -137,7 +142,7 @@ def _simulation_figures(vehicle: Any, scratch: Path) -> list[tuple[str, str]]:
     return paths
 
 
-def _counts(report: Any) -> str:
+def _counts(report: CheckReport) -> str:
     from verifier.results import Status
 
     return (f"{report.count(Status.PROVED)} proved, {report.count(Status.VIOLATED)} violated, "

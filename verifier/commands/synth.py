@@ -5,20 +5,21 @@ from __future__ import annotations
 import argparse
 import io
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TextIO
+from typing import TYPE_CHECKING, TextIO
 
 from verifier.commands.common import EXIT_OK, EXIT_UNKNOWN, EXIT_VIOLATED, UsageError, add_models_option, positive_seconds
 from verifier.errors import Diagnostic, SpecError
 from verifier.files import write_atomically
 
 if TYPE_CHECKING:
+    from verifier.commands.common import Subparsers
     from verifier.model import Vehicle
     from verifier.synth import SynthResult
 
 __all__ = ["add_synth_parser", "run_synth"]
 
 
-def add_synth_parser(subparsers: Any) -> argparse.ArgumentParser:
+def add_synth_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
     """Add the ``synth`` command to ``subparsers``."""
     synth: argparse.ArgumentParser = subparsers.add_parser(
         "synth", help="reconstruct the circuit's numbers from the spec's table with z3")
