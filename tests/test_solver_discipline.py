@@ -26,8 +26,10 @@ def test_verdicts_do_not_depend_on_the_solver_seed(spec: str, monkeypatch: pytes
         obligations = checks.check_circuit(vehicle, checks.SolverOptions(seed=seed))
         verdicts.append([(o.id, o.status) for o in obligations])
     assert verdicts[0] == verdicts[1] == verdicts[2]
-    # 6 table + 6 action + 6 perception + determinism, realizability, coverage; + each situation
-    assert len(verdicts[0]) == 21 + len(vehicle.situations)
+    # 6 table + 6 action + 6 perception + determinism, realizability, coverage; + each situation and
+    # intent, and exhaustive when claimed
+    assert len(verdicts[0]) == 21 + len(vehicle.situations) + len(vehicle.intents) + (vehicle.exhaustive is not None)
+    assert {"intent/approach", "exhaustive"} <= {oid for oid, _ in verdicts[0]}
 
 
 def test_json_is_byte_identical_under_different_hash_seeds() -> None:
