@@ -222,3 +222,19 @@ def test_at_most_the_intent_limit(tmp_path: Path) -> None:
     assert spec.read_text("utf-8").split("\n")[d.span.line - 1].strip().startswith(f"intent i{limits.INTENTS - 1} ")
     spec.write_text(spec.read_text("utf-8").replace(f"  intent i{limits.INTENTS - 1} ", "  # ", 1), "utf-8")
     assert len(load_spec(str(spec)).intents) == limits.INTENTS  # at the limit: accepted
+
+
+@pytest.mark.parametrize("spec", ["spec/opportunist.spec", "spec/opportunist_repaired.spec"])
+def test_the_scan_and_the_solver_search_give_the_same_least_window(spec: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """An intent's counterexample is found by running the windows in order (when it comes early) or by
+    z3's least-model search: both give the lexicographically least failing window, and so does enumeration."""
+    from verifier import checks
+    from verifier.engines import check_circuit
+
+    vehicle = load_spec(str(REPO / spec))
+    scanned = checks.check_circuit(vehicle, kinds=frozenset({"intent"}))
+    monkeypatch.setattr(checks, "SCAN_WINDOWS", 0)
+    searched = checks.check_circuit(vehicle, kinds=frozenset({"intent"}))
+    enumerated = check_circuit(vehicle, 10.0, "enumerate", frozenset({"intent"}))
+    assert [o.status for o in scanned] == [Status.VIOLATED]
+    assert scanned == searched == enumerated

@@ -10,6 +10,7 @@ and shown step by step; a query that hits its time limit is *unknown*.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -27,11 +28,11 @@ from verifier.explain import levels as _levels
 from verifier.explain import output_vector as _output_vector
 from verifier.explain import why_not as _why_not
 from verifier.results import Kind, Obligation, Status
-from verifier.semantics import Run, compile_circuit, simulate
+from verifier.semantics import Run, compile_circuit, output_values, simulate
 from verifier.smt.domain import MateVars, decode_track, domain_constraints, sector_codes
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
 from verifier.smt.logic import encode_guard, encode_selected
-from verifier.patterns import unclassified_counts
+from verifier.patterns import matches, unclassified_counts
 from verifier.smt.patterns import (Shape, class_formula, free_window, in_view, kind_formulas, least_window,
                                    pattern_formula, situation_formula)
 from verifier.smt.steady import steady
@@ -556,9 +557,37 @@ def check_intents(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
         elif status == z3.unsat:
             results.append(intent_obligation(vehicle, intent, None))
         else:
-            replayed, track = _replay_model(session, _least_window(session, solver, mate), mate)
-            results.append(intent_obligation(vehicle, intent, (describe_run(vehicle, replayed, track), track)))
+            found = _least_failing_scan(session, intent, case)
+            if found is None:  # not among the first SCAN_WINDOWS windows: the solver finds the least one
+                replayed, found = _replay_model(session, _least_window(session, solver, mate), mate)
+            else:
+                replayed = simulate(session.compiled, sensor_inputs(session.stimulus, vehicle.circuit, found),
+                                    session.window)
+            results.append(intent_obligation(vehicle, intent, (describe_run(vehicle, replayed, found), found)))
     return results
+
+
+SCAN_WINDOWS = 2000
+"""How many windows, in lexicographic order, :func:`_least_failing_scan` tries before leaving the least
+failing window of an intent to the solver's search."""
+
+
+def _least_failing_scan(session: _Session, intent: m.Intent, case: m.Case | None) -> Track | None:
+    """The lexicographically least window the intent's pattern matches on which the logic does not select
+    exactly its action, found by running the interpreter on the windows in order -- None if none is among
+    the first :data:`SCAN_WINDOWS` (called only once z3 has shown that one exists; the same window the
+    solver's least-model search and the enumeration engine give, far cheaper when it comes early)."""
+    stimulus, vehicle = session.stimulus, session.vehicle
+    positions = [(None, 0)] + [(s, level) for s in stimulus.sectors for level in range(1, stimulus.max_intensity + 1)]
+    for track in itertools.islice(itertools.product(positions, repeat=stimulus.window), SCAN_WINDOWS):
+        if not matches(stimulus, intent, track):
+            continue
+        run = simulate(session.compiled, sensor_inputs(stimulus, vehicle.circuit, track), session.window)
+        selected = logic.select(vehicle.actuation, logic.output_map(vehicle.circuit.outputs,
+                                                                    output_values(vehicle.circuit, run)))
+        if case is None or [c.id for c in selected] != [case.id]:
+            return track
+    return None
 
 
 def check_exhaustive(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
