@@ -238,3 +238,13 @@ def test_the_scan_and_the_solver_search_give_the_same_least_window(spec: str, mo
     enumerated = check_circuit(vehicle, 10.0, "enumerate", frozenset({"intent"}))
     assert [o.status for o in scanned] == [Status.VIOLATED]
     assert scanned == searched == enumerated
+
+
+def test_determinism_points_at_the_overlapping_guard() -> None:
+    """Issue 12's locations at the cause: the published overlap is reported at the second case whose
+    guard holds on 1001 -- the guard the repaired spec changes -- not at the actuation block."""
+    vehicle = load_spec(str(REPO / "spec" / "opportunist.spec"))
+    (o,) = run_checks(vehicle, kinds=frozenset({"determinism"})).obligations
+    assert o.status is Status.VIOLATED and o.span is not None
+    line = (REPO / "spec" / "opportunist.spec").read_text("utf-8").split("\n")[o.span.line - 1]
+    assert line.strip().startswith("case (L+,R-) when A and not B and (C xor D)")

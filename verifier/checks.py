@@ -23,7 +23,7 @@ from verifier.counterexamples import (CellMismatch, Collision, Collisions, Faili
                                       Unreachable, WrongAction)
 from verifier.counterexamples import Run as Replay
 from verifier.explain import (coverage_obligation, describe_run, exhaustive_obligation, intent_obligation, overlap_message,
-                              realizability_message, scenario_vector, trace_back)
+                              overlap_span, realizability_message, scenario_vector, trace_back)
 from verifier.explain import levels as _levels
 from verifier.explain import output_vector as _output_vector
 from verifier.explain import why_not as _why_not
@@ -433,7 +433,7 @@ def check_determinism(vehicle: m.Vehicle, options: SolverOptions = SolverOptions
     scenarios = tuple(s.id for s in vehicle.scenarios if _scenario_vector(session, s) == _output_vector(
         run.outputs, vehicle.circuit.outputs))
     return Obligation(oid, Kind.DETERMINISM, "actuation", Status.VIOLATED, overlap_message(vehicle, run, scenarios),
-                      Overlap(run, scenarios), span)
+                      Overlap(run, scenarios), overlap_span(vehicle, run))
 
 
 def _scenario_vector(session: _Session, scenario: m.Scenario) -> str:

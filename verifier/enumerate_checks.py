@@ -28,7 +28,7 @@ from verifier.counterexamples import (CellMismatch, Collision, Collisions, Faili
                                       SituationFailure, TableMismatch, UnclassifiedKind, Unreachable, WrongAction)
 from verifier.counterexamples import Run as Replay
 from verifier.explain import (coverage_obligation, describe_run, exhaustive_obligation, intent_obligation, levels,
-                              output_vector, overlap_message, realizability_message, scenario_vector, trace_back,
+                              output_vector, overlap_message, overlap_span, realizability_message, scenario_vector, trace_back,
                               why_not)
 from verifier.results import Kind, Obligation, Status
 from verifier.semantics import compile_circuit, simulate
@@ -309,7 +309,7 @@ def enumerate_determinism(engine: Engine) -> Verdict:
     vector = output_vector(run.outputs, vehicle.circuit.outputs)
     scenarios = tuple(s.id for s in vehicle.scenarios if scenario_vector(vehicle, engine.compiled, s) == vector)
     return Obligation(oid, Kind.DETERMINISM, "actuation", Status.VIOLATED, overlap_message(vehicle, run, scenarios),
-                      Overlap(run, scenarios), span)
+                      Overlap(run, scenarios), overlap_span(vehicle, run))
 
 
 def enumerate_realizability(engine: Engine) -> Verdict:

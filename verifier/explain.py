@@ -72,6 +72,16 @@ def overlap_message(vehicle: m.Vehicle, run: Run, scenarios: Sequence[str]) -> s
     return message
 
 
+def overlap_span(vehicle: m.Vehicle, run: Run) -> m.Span | None:
+    """Where a ``determinism`` violation is located: the line of the second case whose guard holds on the
+    reachable state (the guard that overlaps an earlier one), or the actuation block when no guard holds
+    and it has no ``otherwise`` (what is missing is a case)."""
+    holding = [c for c in vehicle.actuation.cases if c.id in run.guards_holding]
+    if len(holding) > 1 and holding[1].span is not None:
+        return holding[1].span
+    return vehicle.actuation.span
+
+
 def realizability_message(found: Collisions, undecided: Sequence[str] = ()) -> str:
     """The ``realizability`` violation in words: each collision with its verdict, each unreachable action."""
     parts = [f"{c.scenarios[0]} and {c.scenarios[1]} need {c.actions[0]} and {c.actions[1]} but both "
