@@ -62,6 +62,10 @@ behaviour {
   scenario LRS { motion left_to_right straight    action (L+,R-)  exercises PERCEIVE, FOLLOW }
   scenario LRA { motion left_to_right approaching action (L-,R-)  exercises PERCEIVE, RETREAT }
 
+  # Section V: "Opportunist may have other behaviors, where the perceived object's speed will vary,
+  # considerably."  Each class crossed at any speed from a third of Table 1's sweep (the mate dwells
+  # three steps per sector) to twice it (it skips every other sector), spec/SEMANTICS.md, Mate speed.
+  robust speeds 1/3 .. 2
   # Every input window, not only Table 1's tracks (spec/SEMANTICS.md, Intent and exhaustiveness).
   # Table 1's note, checked as printed: the six classes -- in their general meaning, a sweep across the
   # sectors with rising, constant or falling proximity -- and the declared intents and situations

@@ -66,6 +66,10 @@ note window_claims "The same exhaustive claim and approach intent as spec/opport
   rising windows turn instead of backing off (_ R1 _ R2 selects (L-,R+)).  Meeting them needs an intent
   for every kind of unclassified window and a circuit synthesized to them (synth `require intent`, not
   built); the circuit below was synthesized to Table 1, the perception tracks and the frontal situation."
+note robust_range "The published spec claims its classes at mate speeds 1/3 .. 2 sectors per step and
+  fails all six.  This design meets only 1 .. 4/3 (robust/* there: a slower mate that dwells in a sector,
+  or one faster than 3/2, is answered with the wrong action by some class), so that is the range it
+  declares; bvverify check --robustness prints the table class x speed."
 note repair_sigma "Published: the printed cumulative potential of RLA (6) and LRA (6) is not the
   sum of their printed cells (12 and 10).  The repaired table states the sums; no other cell of
   a neuron 1-7 changes."
@@ -128,6 +132,9 @@ behaviour {
     distance: a head-on approach, or a mate standing in the vehicle's way."
     { window C C C C  action (L-,R-)  exercises RETREAT, CAUTIOUS }
 
+  # Section V: "the perceived object's speed will vary, considerably".  The range this design meets,
+  # no more (note robust_range): Table 1's sweep up to a third faster.
+  robust speeds 1 .. 4/3
   # Every input window, not only Table 1's tracks (spec/SEMANTICS.md, Intent and exhaustiveness).
   # Table 1's note, checked as printed: the six classes -- in their general meaning, a sweep across the
   # sectors with rising, constant or falling proximity -- and the declared intents and situations

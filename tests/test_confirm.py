@@ -79,9 +79,9 @@ def test_confirm_in_text_mode_lists_every_confirmed_obligation_with_v() -> None:
     assert code == 1 and err == ""
     assert "  confirmed     table/RLA                      enumeration agrees: violated" in out
     assert "  confirmed     determinism                    enumeration agrees: violated" in out
-    assert "confirm summary: 23 of 23 solver verdicts confirmed, 0 not confirmed, 0 disagreements" in out
+    assert "confirm summary: 29 of 29 solver verdicts confirmed, 0 not confirmed, 0 disagreements" in out
     code, out, _ = run("check", str(PUBLISHED), "--confirm")
-    assert "  confirmed " not in out and "confirm summary: 23 of 23" in out
+    assert "  confirmed " not in out and "confirm summary: 29 of 29" in out
 
 
 def _changed_circuit(vehicle: m.Vehicle) -> m.Vehicle:
@@ -137,7 +137,7 @@ def test_above_the_limit_the_second_solver_confirms(monkeypatch: pytest.MonkeyPa
         assert obligations[oid]["confirmed"] is True and obligations[oid]["confirmed_by"] == "enumerate"
     assert all(o["confirmed_by"] is None for o in obligations.values() if o["kind"] not in CONFIRMABLE)
     summary = document["confirmation"]
-    assert summary["by_engine"] == {"enumerate": 21, "yices": 3}
+    assert summary["by_engine"] == {"enumerate": 27, "yices": 3}  # robust/* are tracks: enumerated
     for oid in ("intent/approach", "exhaustive"):
         assert obligations[oid]["confirmed"] is True and obligations[oid]["confirmed_by"] == "yices"
     assert summary["second_solver"].startswith("yices 2.")
@@ -145,8 +145,8 @@ def test_above_the_limit_the_second_solver_confirms(monkeypatch: pytest.MonkeyPa
     code, out, _ = run("check", str(REPAIRED), "--confirm", "-v")
     assert "confirm (enumeration engine; yices 2." in out and " on the SMT-LIB2 queries):" in out
     assert "  confirmed     determinism                    yices agrees on its one query (unsat): proved" in out
-    assert "confirm summary: 24 of 24 solver verdicts confirmed, 0 not confirmed, 0 disagreements " \
-           "(21 by enumeration, 3 by yices)" in out
+    assert "confirm summary: 30 of 30 solver verdicts confirmed, 0 not confirmed, 0 disagreements " \
+           "(27 by enumeration, 3 by yices)" in out
 
 
 def test_above_the_limit_without_the_second_solver_nothing_is_claimed(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -164,7 +164,7 @@ def test_above_the_limit_without_the_second_solver_nothing_is_claimed(monkeypatc
     code, out, _ = run("check", str(REPAIRED), "--confirm")
     assert "NOT CONFIRMED determinism                    not confirmed: 10000 windows" in out
     assert "is not installed" in out
-    assert "confirm summary: 21 of 24 solver verdicts confirmed, 3 not confirmed, 0 disagreements (21 by enumeration)" in out
+    assert "confirm summary: 27 of 30 solver verdicts confirmed, 3 not confirmed, 0 disagreements (27 by enumeration)" in out
 
 
 def test_a_synthetic_spec_above_the_limit_is_confirmed_by_the_second_solver(tmp_path: Path) -> None:

@@ -112,6 +112,8 @@ def test_published_statuses_exactly(published: tuple[int, dict[str, Any]]) -> No
     # output 0, and equation (1)'s default drives forward; and 6973 of the 9999 windows with the mate in
     # view are none of Table 1's six classes, against the note's claim of exhaustiveness
     expected |= {"intent/approach": "violated", "exhaustive": "violated"}
+    # and no class keeps its action at every mate speed from 1/3 to 2 sectors per step (Section V)
+    expected |= {f"robust/{s}": "violated" for s in SCENARIOS}
     assert smt == expected
     window_claims = {o["id"]: o for o in document["obligations"] if o["kind"] in ("intent", "exhaustive")}
     assert window_claims["intent/approach"]["counterexample"]["selected"] == ["(L+,R+)"]
@@ -126,7 +128,7 @@ def test_published_statuses_exactly(published: tuple[int, dict[str, Any]]) -> No
     by_id = {o["id"]: o for o in document["obligations"]}
     assert by_id["behaviour/escape-faster"]["counterexample"]["motion"] == "suspicious"
     assert by_id["behaviour/follow-slower"]["counterexample"]["guarantees"] == ["follow-slower"]
-    assert document["summary"] == {"proved": 23, "violated": 15, "unknown": 0}
+    assert document["summary"] == {"proved": 23, "violated": 21, "unknown": 0}
     assert_summary_counts_statuses(document)
     assert code == 1
 

@@ -248,3 +248,72 @@ def test_determinism_points_at_the_overlapping_guard() -> None:
     assert o.status is Status.VIOLATED and o.span is not None
     line = (REPO / "spec" / "opportunist.spec").read_text("utf-8").split("\n")[o.span.line - 1]
     assert line.strip().startswith("case (L+,R-) when A and not B and (C xor D)")
+
+
+def test_the_speed_intervals_cover_every_speed_exactly() -> None:
+    """Every rational speed of the range (denominators up to 24) gives the track of the interval it lies
+    in: checking one speed per interval is checking them all."""
+    from fractions import Fraction
+
+    from verifier.stimulus import mate_track, speed_samples, speed_track
+
+    vehicle = load_spec(str(REPO / "spec" / "opportunist.spec"))
+    stimulus = vehicle.stimulus
+    assert stimulus is not None
+    low, high = Fraction(1, 3), Fraction(2)
+    intervals = speed_samples(stimulus, low, high)
+    assert intervals[0][0] == low and intervals[-1] == (high, high)
+    motion = vehicle.scenarios[0].motion
+    for q in range(1, 25):
+        for p in range(1, 2 * q + 1):
+            speed = Fraction(p, q)
+            if not low <= speed <= high:
+                continue
+            first = next(a for a, b in intervals if a <= speed < b or a == b == speed)
+            assert speed_track(stimulus, motion, speed) == speed_track(stimulus, motion, first), speed
+    assert speed_track(stimulus, motion, Fraction(1)) == mate_track(stimulus, motion)  # speed 1 is Table 1's sweep
+
+
+def test_robust_is_violated_on_the_published_spec_and_proved_on_the_range_the_repaired_one_claims() -> None:
+    from verifier.counterexamples import RobustFailure
+    from verifier.engines import check_circuit
+
+    published = load_spec(str(REPO / "spec" / "opportunist.spec"))
+    found = run_checks(published, kinds=frozenset({"robust"})).obligations
+    assert [o.id for o in found] == [f"robust/{s.id}" for s in published.scenarios]
+    assert all(o.status is Status.VIOLATED and isinstance(o.counterexample, RobustFailure) for o in found)
+    rla = next(o for o in found if o.id == "robust/RLA")
+    assert isinstance(rla.counterexample, RobustFailure)
+    assert rla.counterexample.failing[0].speeds == "1/3 up to 1/2" and "(L+,R+)" in rla.counterexample.run.selected
+    repaired = load_spec(str(REPO / "spec" / "opportunist_repaired.spec"))
+    assert all(o.status is Status.PROVED for o in run_checks(repaired, kinds=frozenset({"robust"})).obligations)
+    for vehicle in (published, repaired):  # both engines, the same verdicts and counterexamples
+        assert check_circuit(vehicle, 10.0, "smt", frozenset({"robust"})) == \
+            check_circuit(vehicle, 10.0, "enumerate", frozenset({"robust"}))
+
+
+def test_a_range_the_repaired_design_does_not_meet_is_violated(tmp_path: Path) -> None:
+    """The seeded mistake: the repaired spec claiming the published range; the unmutated claim is proved
+    (the test above)."""
+    spec = _copy(tmp_path, "spec/opportunist_repaired.spec")
+    text = spec.read_text("utf-8")
+    assert text.count("robust speeds 1 .. 4/3") == 1
+    spec.write_text(text.replace("robust speeds 1 .. 4/3", "robust speeds 1/3 .. 2"), "utf-8")
+    found = {o.id: o for o in run_checks(load_spec(str(spec)), kinds=frozenset({"robust"})).obligations}
+    assert found["robust/LRA"].status is Status.PROVED
+    assert {k for k, o in found.items() if o.status is Status.VIOLATED} == {f"robust/{s}" for s in
+                                                                             ("RLD", "RLS", "RLA", "LRD", "LRS")}
+    line = text.split("\n").index("  robust speeds 1 .. 4/3") + 1
+    assert all(o.span is not None and o.span.line == line for o in found.values())
+
+
+@pytest.mark.parametrize(("low", "high", "problem"), [("0", "1", "out of range"), ("2", "1", "is empty"),
+                                                       ("1", "65", "out of range"), ("1/0", "1", "not a number")])
+def test_a_bad_speed_range_is_a_located_error(tmp_path: Path, low: str, high: str, problem: str) -> None:
+    spec = _copy(tmp_path, "spec/opportunist.spec")
+    text = spec.read_text("utf-8")
+    spec.write_text(text.replace("robust speeds 1/3 .. 2", f"robust speeds {low} .. {high}"), "utf-8")
+    with pytest.raises(SpecError) as caught:
+        load_spec(str(spec))
+    (d,) = caught.value.diagnostics
+    assert problem in d.message and d.span is not None

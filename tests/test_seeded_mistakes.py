@@ -115,7 +115,8 @@ def test_the_copied_baseline_has_the_published_verdicts(baseline: dict[str, Any]
     assert violated == {"table/RLA", "table/LRA", "action/RLD", "action/LRD", "determinism", "realizability",
                         "perception/RLD", "perception/RLS", "perception/LRD", "perception/LRS",
                         "behaviour/escape-faster", "behaviour/follow-slower", "behaviour/no-collision",
-                        "intent/approach", "exhaustive"}
+                        "intent/approach", "exhaustive", *(f"robust/{s}" for s in ("RLD", "RLS", "RLA", "LRD", "LRS",
+                                                                                 "LRA"))}
     assert all(v in ("proved", "violated") for k, v in s.items() if not k.startswith("behaviour/"))
 
 

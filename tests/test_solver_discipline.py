@@ -28,7 +28,8 @@ def test_verdicts_do_not_depend_on_the_solver_seed(spec: str, monkeypatch: pytes
     assert verdicts[0] == verdicts[1] == verdicts[2]
     # 6 table + 6 action + 6 perception + determinism, realizability, coverage; + each situation and
     # intent, and exhaustive when claimed
-    assert len(verdicts[0]) == 21 + len(vehicle.situations) + len(vehicle.intents) + (vehicle.exhaustive is not None)
+    assert len(verdicts[0]) == 21 + len(vehicle.situations) + len(vehicle.intents) + (vehicle.exhaustive is not None) \
+        + (len(vehicle.scenarios) if vehicle.robust is not None else 0)
     assert {"intent/approach", "exhaustive"} <= {oid for oid, _ in verdicts[0]}
 
 

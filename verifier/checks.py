@@ -23,7 +23,7 @@ from verifier.counterexamples import (CellMismatch, Collision, Collisions, Faili
                                       Unreachable, WrongAction)
 from verifier.counterexamples import Run as Replay
 from verifier.explain import (coverage_obligation, describe_run, exhaustive_obligation, intent_obligation, overlap_message,
-                              overlap_span, realizability_message, scenario_vector, trace_back)
+                              overlap_span, realizability_message, robust_obligation, scenario_vector, trace_back)
 from verifier.explain import levels as _levels
 from verifier.explain import output_vector as _output_vector
 from verifier.explain import why_not as _why_not
@@ -36,7 +36,8 @@ from verifier.patterns import matches, unclassified_counts
 from verifier.smt.patterns import (Shape, class_formula, free_window, in_view, kind_formulas, least_window,
                                    pattern_formula, situation_formula)
 from verifier.smt.steady import steady
-from verifier.stimulus import (Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text)
+from verifier.stimulus import (Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text,
+                               speed_samples, speed_track)
 
 
 @dataclass(frozen=True, slots=True)
@@ -567,6 +568,34 @@ def check_intents(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
     return results
 
 
+def check_robust(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
+                 session: _Session | None = None) -> list[Obligation]:
+    """``robust/S`` (when the behaviour block claims a speed range): for each scenario, the class's track
+    at every speed of the range (:func:`verifier.stimulus.speed_samples`: one query per distinct track)
+    selects exactly the scenario's action."""
+    if vehicle.robust is None:
+        return []
+    session = session or _Session(vehicle, options)
+    by_action = {c.action: c for c in vehicle.actuation.cases}
+    results = []
+    for scenario in vehicle.scenarios:
+        case = by_action.get(scenario.action)
+        failing, undecided = [], []
+        for interval in speed_samples(session.stimulus, vehicle.robust.low, vehicle.robust.high):
+            track = speed_track(session.stimulus, scenario.motion, interval[0])
+            solver, status = _selects(session, track, case)
+            if status == z3.unknown:
+                undecided.append(solver)
+            elif status == z3.sat:
+                failing.append((interval, track, _track_counterexample(session, track)))
+        if undecided and not failing:
+            results.append(_unknown(f"robust/{scenario.id}", Kind.ROBUST, scenario.id, undecided[0],
+                                    vehicle.robust.span, scenario.requirements))
+        else:
+            results.append(robust_obligation(vehicle, scenario, failing))
+    return results
+
+
 SCAN_WINDOWS = 2000
 """How many windows, in lexicographic order, :func:`_least_failing_scan` tries before leaving the least
 failing window of an intent to the solver's search."""
@@ -650,4 +679,5 @@ def check_circuit(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
             *([check_coverage(vehicle, options, session)] if want("coverage") else []),
             *(check_intents(vehicle, options, session) if want("intent") else []),
             *(check_exhaustive(vehicle, options, session) if want("exhaustive") else []),
+            *(check_robust(vehicle, options, session) if want("robust") else []),
         ]

@@ -214,6 +214,11 @@ def _one_each(vehicle: m.Vehicle, kind: str) -> Iterator[m.Vehicle]:
     elif kind == "situation":
         for situation in vehicle.situations:
             yield dataclasses.replace(vehicle, situations=(situation,))
+    elif kind == "robust" and vehicle.robust is not None:
+        for scenario in vehicle.scenarios:
+            yield dataclasses.replace(vehicle, scenarios=(scenario,))
+    elif kind == "robust":
+        return
     elif kind == "intent":
         for intent in vehicle.intents:
             yield dataclasses.replace(vehicle, intents=(intent,))
@@ -241,6 +246,8 @@ def _check(kind: str, vehicle: m.Vehicle, session: checks._Session) -> list[Obli
         return [checks.check_coverage(vehicle, options, session)]
     if kind == "intent":
         return checks.check_intents(vehicle, options, session)
+    if kind == "robust":
+        return checks.check_robust(vehicle, options, session)
     if kind == "exhaustive":
         return checks.check_exhaustive(vehicle, options, session)
     raise ValueError(f"not a solver obligation kind: {kind!r}")

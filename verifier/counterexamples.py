@@ -22,9 +22,9 @@ from dataclasses import dataclass
 from typing import TypeAlias
 
 __all__ = ["BoundWitness", "CellMismatch", "Collision", "Collisions", "ContractFailure", "Counterexample",
-           "DeadCases", "FailingTrack", "IntentFailure", "Orphans", "Overlap", "PerceptionFailure", "Run", "RunStep",
-           "SituationFailure", "TableMismatch", "Unclassified", "UnclassifiedKind", "Unreachable",
-           "WindowCounterexample", "WrongAction", "json_of", "run_of"]
+           "DeadCases", "FailingTrack", "IntentFailure", "Orphans", "Overlap", "PerceptionFailure", "RobustFailure",
+           "Run", "RunStep", "SituationFailure", "SpeedFailure", "TableMismatch", "Unclassified", "UnclassifiedKind",
+           "Unreachable", "WindowCounterexample", "WrongAction", "json_of", "run_of"]
 
 Json: TypeAlias = dict[str, object]
 """A JSON object as ``json.dumps`` writes it (values: JSON-ready dicts, lists, strings, numbers, None)."""
@@ -174,6 +174,33 @@ class IntentFailure:
 
 
 @dataclass(frozen=True, slots=True)
+class SpeedFailure:
+    """The speeds ``first .. last`` (``last`` excluded unless it is the range's end) at which a class's
+    track is ``window`` and the logic selects ``selected`` instead of the intended action."""
+
+    speeds: str
+    window: str
+    selected: tuple[str, ...]
+
+    def to_json(self) -> Json:
+        return {"speeds": self.speeds, "window": self.window, "selected": list(self.selected)}
+
+
+@dataclass(frozen=True, slots=True)
+class RobustFailure:
+    """``robust/S``: the run at the least failing speed, and every failing speed interval."""
+
+    run: Run
+    scenario: str
+    intended: str
+    failing: tuple[SpeedFailure, ...]
+
+    def to_json(self) -> Json:
+        return {**self.run.to_json(), "scenario": self.scenario, "intended": self.intended,
+                "failing_speeds": [f.to_json() for f in self.failing]}
+
+
+@dataclass(frozen=True, slots=True)
 class UnclassifiedKind:
     """One kind of window with the mate in view that no class, intent or situation covers."""
 
@@ -318,7 +345,7 @@ class ContractFailure:
 
 
 WindowCounterexample: TypeAlias = (TableMismatch | WrongAction | PerceptionFailure | SituationFailure | IntentFailure
-                                   | Overlap | BoundWitness)
+                                   | RobustFailure | Overlap | BoundWitness)
 """The counterexamples that are one replayed window (each has a :class:`Run`)."""
 Counterexample: TypeAlias = WindowCounterexample | Collisions | DeadCases | Orphans | Unclassified | ContractFailure
 
@@ -332,6 +359,6 @@ def run_of(counterexample: Counterexample | None) -> Run | None:
     """The replayed window of a counterexample, if it is one (the kinds that replay a window)."""
     match counterexample:
         case TableMismatch(run=run) | WrongAction(run=run) | PerceptionFailure(run=run) | SituationFailure(run=run) \
-                | IntentFailure(run=run) | Overlap(run=run) | BoundWitness(run=run):
+                | IntentFailure(run=run) | RobustFailure(run=run) | Overlap(run=run) | BoundWitness(run=run):
             return run if run.steps else None
     return None

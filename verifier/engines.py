@@ -19,7 +19,7 @@ from verifier.results import KIND_ORDER, SOLVER_KINDS, Obligation
 __all__ = ["AUTO_DOMAIN_WINDOWS", "AUTO_DOMAIN_WORK", "ENGINES", "TRACK_KINDS", "check_circuit", "prefers_enumeration"]
 
 ENGINES = ("smt", "enumerate", "auto")
-TRACK_KINDS = frozenset({"table", "action", "perception", "coverage"})
+TRACK_KINDS = frozenset({"table", "action", "perception", "coverage", "robust"})
 """Kinds whose claims are about a few explicit tracks: a handful of runs for enumeration."""
 AUTO_DOMAIN_WINDOWS = 10**4
 AUTO_DOMAIN_WORK = 10**9

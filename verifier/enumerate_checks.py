@@ -28,11 +28,13 @@ from verifier.counterexamples import (CellMismatch, Collision, Collisions, Faili
                                       SituationFailure, TableMismatch, UnclassifiedKind, Unreachable, WrongAction)
 from verifier.counterexamples import Run as Replay
 from verifier.explain import (coverage_obligation, describe_run, exhaustive_obligation, intent_obligation, levels,
-                              output_vector, overlap_message, overlap_span, realizability_message, scenario_vector, trace_back,
+                              output_vector, overlap_message, overlap_span, realizability_message, robust_obligation, scenario_vector,
+                              trace_back,
                               why_not)
 from verifier.results import Kind, Obligation, Status
 from verifier.semantics import compile_circuit, simulate
-from verifier.stimulus import Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text
+from verifier.stimulus import (Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text,
+                               speed_samples, speed_track)
 
 __all__ = ["Beyond", "Engine", "enumerate_circuit"]
 
@@ -411,6 +413,24 @@ def enumerate_exhaustive(engine: Engine) -> list[Verdict]:
     return [exhaustive_obligation(vehicle, kinds, windows - 1)]
 
 
+def enumerate_robust(engine: Engine) -> list[Verdict]:
+    """``robust/S``: the class's track at each distinct speed of the declared range gives the action."""
+    vehicle, stimulus = engine.vehicle, engine.stimulus
+    if vehicle.robust is None:
+        return []
+    by_action = _by_action(vehicle)
+    results: list[Verdict] = []
+    for scenario in vehicle.scenarios:
+        case = by_action.get(scenario.action)
+        samples = speed_samples(stimulus, vehicle.robust.low, vehicle.robust.high)
+        tracks = [speed_track(stimulus, scenario.motion, low) for low, _ in samples]
+        engine.finals(tracks)
+        failing = [(interval, track, engine.counterexample(track)) for interval, track in zip(samples, tracks)
+                   if not engine.selects(track, case)]
+        results.append(robust_obligation(vehicle, scenario, failing))
+    return results
+
+
 def enumerate_circuit(vehicle: m.Vehicle, kinds: frozenset[str] | None = None) -> list[Verdict]:
     """Every SMT obligation of :func:`verifier.checks.check_circuit`, in the same order, decided by
     enumeration (a :class:`Beyond` where the windows are too many); ``kinds`` restricts the kinds."""
@@ -437,4 +457,6 @@ def enumerate_circuit(vehicle: m.Vehicle, kinds: frozenset[str] | None = None) -
         results += enumerate_intents(engine)
     if want("exhaustive"):
         results += enumerate_exhaustive(engine)
+    if want("robust"):
+        results += enumerate_robust(engine)
     return results

@@ -8,19 +8,21 @@ concrete interpreter (:mod:`verifier.semantics`) on the failing window, shown st
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from fractions import Fraction
 
 from verifier import logic
 from verifier import model as m
-from verifier.counterexamples import (Collision, Collisions, DeadCases, IntentFailure, Run, RunStep, Unclassified,
-                                      UnclassifiedKind)
+from verifier.counterexamples import (Collision, Collisions, DeadCases, IntentFailure, RobustFailure, Run, RunStep,
+                                      SpeedFailure, Unclassified, UnclassifiedKind)
 from verifier.semantics import CompiledCircuit, output_values, simulate
 from verifier.semantics import Run as SemanticRun
-from verifier.stimulus import Track, scenario_inputs
+from verifier.stimulus import Track, scenario_inputs, sensor_inputs, speed_samples, speed_track
 from verifier.notation import output_vector_of, track_text
 from verifier.results import Kind, Obligation, Status
 
 __all__ = ["coverage_obligation", "describe_run", "levels", "output_vector", "overlap_message", "realizability_message",
-           "scenario_run", "scenario_vector", "trace_back", "why_not", "intent_obligation", "exhaustive_obligation"]
+           "scenario_run", "scenario_vector", "trace_back", "why_not", "intent_obligation", "exhaustive_obligation",
+           "robust_obligation", "robustness_table", "DEFAULT_SPEEDS"]
 
 
 def describe_run(vehicle: m.Vehicle, run: SemanticRun, track: Sequence[tuple[str | None, int]] | None = None) -> Run:
@@ -110,6 +112,64 @@ def intent_obligation(vehicle: m.Vehicle, intent: m.Intent, failing: tuple[Run, 
                       f"{intent.windows()} should yield {intent.action}, but on {track_text(track)} "
                       f"{why_not(vehicle, run, case, intent.action)}", IntentFailure(run, intent.id, str(intent.action)),
                       span, intent.requirements, details=details)
+
+
+def robust_obligation(vehicle: m.Vehicle, scenario: m.Scenario,
+                      failing: Sequence[tuple[tuple[Fraction, Fraction], Track, Run]]) -> Obligation:
+    """The ``robust/S`` verdict, shared by both engines, from the failing speed intervals (each with its
+    track and replayed run), in increasing speed; none: proved over the declared range."""
+    claim = vehicle.robust
+    assert claim is not None
+    oid = f"robust/{scenario.id}"
+    name = f"{scenario.motion.horizontal.value} {scenario.motion.depth.value}"
+    if not failing:
+        return Obligation(oid, Kind.ROBUST, scenario.id, Status.PROVED,
+                          f"a {name} crossing at any speed in {claim.text()} sectors per step yields exactly "
+                          f"{scenario.action}", None, claim.span, scenario.requirements)
+    rows = tuple(SpeedFailure(_speeds(low, high), track_text(track), run.selected)
+                 for (low, high), track, run in failing)
+    text = "; ".join(f"at {r.speeds} ({r.window}) {why_not(vehicle, run, _case(vehicle, scenario.action), scenario.action)}"
+                     for r, (_, _, run) in zip(rows, failing))
+    return Obligation(oid, Kind.ROBUST, scenario.id, Status.VIOLATED,
+                      f"a {name} crossing at speeds {claim.text()} should yield {scenario.action}, but not {text}",
+                      RobustFailure(failing[0][2], scenario.id, str(scenario.action), rows), claim.span,
+                      scenario.requirements)
+
+
+def _case(vehicle: m.Vehicle, action: m.WheelAction) -> m.Case | None:
+    return next((c for c in vehicle.actuation.cases if c.action == action), None)
+
+
+def _speeds(low: Fraction, high: Fraction) -> str:
+    """An interval of :func:`verifier.stimulus.speed_samples` in words: ``1/3 up to 1/2`` (the upper end
+    excluded), or one speed."""
+    first, last = m.RobustClaim(low, high).text().split(" .. ")
+    return first if low == high else f"{first} up to {last}"
+
+
+DEFAULT_SPEEDS = (Fraction(1, 3), Fraction(2))
+"""The speed range ``check --robustness`` tabulates when the spec claims none."""
+
+
+def robustness_table(vehicle: m.Vehicle, compiled: CompiledCircuit) -> tuple[tuple[str, ...],
+                                                                              tuple[tuple[m.Scenario, tuple[str, ...]], ...]]:
+    """Per scenario, the action the logic selects on its class's track at each distinct speed of the spec's
+    ``robust`` range (or :data:`DEFAULT_SPEEDS`): the speed intervals in words, and per scenario one entry
+    per interval (``ambiguous`` or ``none`` when not exactly one action)."""
+    assert vehicle.stimulus is not None
+    low, high = (vehicle.robust.low, vehicle.robust.high) if vehicle.robust is not None else DEFAULT_SPEEDS
+    samples = speed_samples(vehicle.stimulus, low, high)
+    rows = []
+    for scenario in vehicle.scenarios:
+        cells = []
+        for first, _ in samples:
+            track = speed_track(vehicle.stimulus, scenario.motion, first)
+            run = simulate(compiled, sensor_inputs(vehicle.stimulus, vehicle.circuit, track), vehicle.stimulus.window)
+            selected = logic.select(vehicle.actuation, logic.output_map(vehicle.circuit.outputs,
+                                                                        output_values(vehicle.circuit, run)))
+            cells.append(str(selected[0].action) if len(selected) == 1 else "ambiguous" if selected else "none")
+        rows.append((scenario, tuple(cells)))
+    return tuple(_speeds(a, b) for a, b in samples), tuple(rows)
 
 
 def exhaustive_obligation(vehicle: m.Vehicle, kinds: Sequence[UnclassifiedKind], in_view_windows: int | None) -> Obligation:

@@ -9,6 +9,7 @@ place where they are checked and turned into lookups.
 from __future__ import annotations
 
 import enum
+from fractions import Fraction
 from dataclasses import dataclass, field
 
 
@@ -193,6 +194,24 @@ class Intent:
     def windows(self) -> str:
         """The windows the pattern matches, in words: ``the windows * * C _`` or ``the windows with trend rising``."""
         return f"the windows {self.pattern()}" if self.written else f"the windows with {self.pattern()}"
+
+
+@dataclass(frozen=True, slots=True)
+class RobustClaim:
+    """``robust speeds LOW .. HIGH`` in the behaviour block: every scenario's class, crossed at any mate
+    speed in ``[low, high]`` (sectors per step; Table 1's sweep is speed 1), yields the scenario's action
+    (obligation ``robust/S``; spec/SEMANTICS.md, *Mate speed*)."""
+
+    low: Fraction
+    high: Fraction
+    span: Span | None = _span()
+
+    def text(self) -> str:
+        return f"{_fraction_text(self.low)} .. {_fraction_text(self.high)}"
+
+
+def _fraction_text(value: Fraction) -> str:
+    return str(value.numerator) if value.denominator == 1 else f"{value.numerator}/{value.denominator}"
 
 
 @dataclass(frozen=True, slots=True)
@@ -503,6 +522,8 @@ class Vehicle:
     """Window patterns with a demanded action (``intent`` in the behaviour block)."""
     exhaustive: ExhaustiveClaim | None = None
     """The behaviour block's claim that every window is classified (``exhaustive``), if it makes it."""
+    robust: RobustClaim | None = None
+    """The behaviour block's claim about the mate's speed (``robust speeds LOW .. HIGH``), if it makes it."""
     contracts: tuple[Contract, ...] = ()
     """Closed-loop claims checked on the ``simulations`` (``contract`` in the behaviour block)."""
     bounds: Bounds | None = None

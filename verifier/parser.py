@@ -74,6 +74,14 @@ class SituationDecl:
 
 
 @dataclass(frozen=True, slots=True)
+class RobustDecl:
+    low: Named
+    high: Named
+    """The two speeds as written (``1/3``, ``2``, ``0.5``), resolved to fractions."""
+    span: Span | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
 class IntentDecl:
     id: str
     text: str
@@ -106,6 +114,7 @@ class BehaviourDecl:
     contracts: tuple[ContractDecl, ...] = ()
     intents: tuple[IntentDecl, ...] = ()
     exhaustive: tuple[m.ExhaustiveClaim, ...] = ()
+    robust: tuple[RobustDecl, ...] = ()
     span: Span | None = field(default=None, compare=False)
 
 
@@ -433,6 +442,10 @@ class _Builder(Transformer[Any, Any]):
         )
 
     @v_args(meta=True)
+    def robust(self, meta: Meta, children: list[Token]) -> RobustDecl:
+        return RobustDecl(self._named(children[0]), self._named(children[1]), self._span_of(meta))
+
+    @v_args(meta=True)
     def exhaustive(self, meta: Meta, children: list[Token]) -> m.ExhaustiveClaim:
         return m.ExhaustiveClaim(" ".join(_unquote(str(c)) for c in children), self._span_of(meta))
 
@@ -522,6 +535,7 @@ class _Builder(Transformer[Any, Any]):
             tuple(c for c in children if isinstance(c, ContractDecl)),
             tuple(c for c in children if isinstance(c, IntentDecl)),
             tuple(c for c in children if isinstance(c, m.ExhaustiveClaim)),
+            tuple(c for c in children if isinstance(c, RobustDecl)),
             span=self._span_of(meta),
         )
 

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 from verifier.counterexamples import (Collisions, ContractFailure, Counterexample, DeadCases, Orphans, Run,
                                       TableMismatch, Unclassified, run_of)
+from verifier import model as m
 from verifier.results import EVIDENCE_TEXT, CheckReport, Obligation, Status
 
 LABEL = {Status.PROVED: "proved", Status.VIOLATED: "VIOLATED", Status.UNKNOWN: "UNKNOWN"}
@@ -84,6 +85,21 @@ def render_run(run: Run, indent: str = "      ") -> list[str]:
                  + f"; guards holding: {', '.join(run.guards_holding) or 'none'}"
                  + f"; selected: {', '.join(run.selected) or 'nothing'}")
     return lines
+
+
+def render_robustness(speeds: Sequence[str], rows: Sequence[tuple[m.Scenario, Sequence[str]]]) -> str:
+    """``check --robustness``: per class (scenario) the action selected at each speed interval of the range;
+    a cell other than the intended action is marked ``!``."""
+    lines = ["robustness: the action each class's crossing selects, by mate speed (sectors per step; Table 1's "
+             "sweep is 1; ! = not the intended action)"]
+    width = max([len(s.id) for s, _ in rows] + [8])
+    for k, speed in enumerate(speeds):
+        lines.append(f"  speed {k + 1}: {speed}")
+    lines.append("  " + "scenario".ljust(width) + " intended  " + " ".join(f"{k + 1:>10}" for k in range(len(speeds))))
+    for scenario, cells in rows:
+        marked = [("" if c == str(scenario.action) else "!") + c for c in cells]
+        lines.append("  " + scenario.id.ljust(width) + f" {str(scenario.action):<9} " + " ".join(f"{c:>10}" for c in marked))
+    return "\n".join(lines) + "\n"
 
 
 def _list(value: object) -> list[object]:

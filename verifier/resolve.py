@@ -6,6 +6,7 @@ problem found is collected, so a user sees all of them at once.
 
 from __future__ import annotations
 
+from fractions import Fraction
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol, TypeVar
@@ -137,6 +138,7 @@ def resolve(files: Sequence[p.ParsedFile], limits: Limits = LIMITS, require_thre
                   "an intent may list several sectors per step (R|C) and leave steps open (*)")
         declared = declared[:limits.intents]
     intents = _resolve_intents(declared, stimulus, check_requirements, out)
+    robust = _resolve_robust([r for d in behaviour for r in d.robust], stimulus, out)
     claims = [c for d in behaviour for c in d.exhaustive]
     for extra in claims[1:]:
         out.error(extra.span, "the behaviour claims exhaustiveness twice", "keep one exhaustive line")
@@ -170,6 +172,7 @@ def resolve(files: Sequence[p.ParsedFile], limits: Limits = LIMITS, require_thre
         situations=situations,
         intents=intents,
         exhaustive=claims[0] if claims else None,
+        robust=robust,
         contracts=contracts,
         bounds=activity,
         span=vehicle.span if vehicle is not None else None,
@@ -553,6 +556,41 @@ def _one_of(given: Sequence[p.Named], names: Mapping[str, _E], default: _E, what
         out.error(given[0].span, f"{what} {given[0].name!r} is unknown", "use one of: " + ", ".join(names))
         return default
     return names[given[0].name]
+
+
+ROBUST_SPEED = Fraction(64)
+"""The largest mate speed a ``robust`` claim may name, in sectors per step (any faster mate skips every
+sector but the first)."""
+
+
+def _resolve_robust(raw: Sequence[p.RobustDecl], stimulus: m.Stimulus | None, out: _Collector) -> m.RobustClaim | None:
+    """The behaviour block's one ``robust speeds LOW .. HIGH``: two speeds, fractions or decimals,
+    ``0 < LOW <= HIGH <= 64``."""
+    for extra in raw[1:]:
+        out.error(extra.span, "the behaviour claims a speed range twice", "keep one robust line")
+    if not raw:
+        return None
+    decl = raw[0]
+    speeds = []
+    for token in (decl.low, decl.high):
+        text = token.name
+        try:
+            value = Fraction(text)
+        except (ValueError, ZeroDivisionError):
+            out.error(token.span, f"speed {text!r} is not a number", "write e.g. 1/3, 0.5 or 2")
+            return None
+        if len(text) > 16 or not 0 < value <= ROBUST_SPEED:
+            out.error(token.span, f"speed {text} is out of range: more than 0, at most {ROBUST_SPEED} sectors per step")
+            return None
+        speeds.append(value)
+    if speeds[0] > speeds[1]:
+        out.error(decl.low.span, f"the speed range {decl.low.name} .. {decl.high.name} is empty")
+        return None
+    if stimulus is None:
+        out.error(decl.span, "robust needs a stimulus model (its speeds are in sectors per step)",
+                  'import one, e.g.: import "models/stimulus/crossing.bvm"')
+        return None
+    return m.RobustClaim(speeds[0], speeds[1], decl.span)
 
 
 def _pattern_step(token: p.Named, stimulus: m.Stimulus) -> tuple[m.PatternStep | None, str]:

@@ -94,6 +94,7 @@ class Kind(enum.StrEnum):
     COVERAGE = "coverage"
     INTENT = "intent"
     EXHAUSTIVE = "exhaustive"
+    ROBUST = "robust"
     BOUND = "bound"
     BEHAVIOUR = "behaviour"
 
@@ -127,6 +128,8 @@ _KIND_TEXT = {
                   "intent's action."),
     Kind.EXHAUSTIVE: ("Exhaustiveness", "Every window with the mate in view is of one of the six motion classes (in "
                       "their general meaning) or matched by a declared intent or situation."),
+    Kind.ROBUST: ("Mate speed", "Every scenario's class, crossed at any mate speed in the declared range (a slower "
+                  "mate dwells in a sector, a faster one skips sectors), yields the scenario's action."),
     Kind.BOUND: ("Activity bounds", "No run of the declared length, on any input the stimulus model allows, exceeds "
                  "a declared limit on spikes per step, spikes per neuron or total potential (epileptic activity)."),
     Kind.BEHAVIOUR: ("Behaviour", "The vehicle's simulated behaviour meets its requirement."),

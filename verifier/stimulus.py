@@ -9,7 +9,9 @@ while the mate is in view, ``(None, 0)`` when it is out of view.
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Sequence
+from fractions import Fraction
 
 from verifier.model import Circuit, Depth, Horizontal, Motion, SensorKind, Situation, Stimulus
 from verifier.notation import track_text
@@ -26,6 +28,8 @@ __all__ = [
     "situation_size",
     "situation_text",
     "situation_tracks",
+    "speed_samples",
+    "speed_track",
 ]
 
 Position = tuple[str | None, int]
@@ -150,6 +154,36 @@ def class_tracks(stimulus: Stimulus, motion: Motion) -> tuple[Track, ...]:
             result.append(tuple((order[k], levels[k]) if k < len(order) else (None, 0)
                                 for k in range(stimulus.window)))
     return tuple(result)
+
+
+def speed_track(stimulus: Stimulus, motion: Motion, speed: Fraction) -> Track:
+    """The mate of class ``motion`` crossing the sectors at ``speed`` sectors per step (spec/SEMANTICS.md,
+    *Mate speed*): at step ``k`` it is at sweep position ``p = floor((k - 1) * speed)``, in the ``p``-th
+    sector of the sweep order at that sector's proximity level while ``p < len(sectors)``, and out of
+    view after.  Speed 1 is :func:`mate_track`; a slower mate dwells, a faster one skips sectors."""
+    order = sector_order(stimulus, motion.horizontal)
+    levels = stimulus.levels(motion.depth)
+    track: list[Position] = []
+    for k in range(stimulus.window):
+        position = math.floor(k * speed)
+        track.append((order[position], levels[position]) if position < len(order) else (None, 0))
+    return tuple(track)
+
+
+def speed_samples(stimulus: Stimulus, low: Fraction, high: Fraction) -> tuple[tuple[Fraction, Fraction], ...]:
+    """Every distinct :func:`speed_track` over ``[low, high]``, as ``(first speed, last speed)`` intervals
+    with one representative each (the first): the track changes only where some ``(k - 1) * speed``
+    crosses an integer, at the speeds ``j / (k - 1)``, and is constant (floor is right-continuous) from
+    one such speed up to the next, excluded; the last interval is ``high`` alone.  Checking each
+    interval's first speed therefore covers every speed of the range."""
+    breaks = {low, high}
+    for k in range(1, stimulus.window):
+        for j in range(math.ceil(low * k), math.floor(high * k) + 1):
+            speed = Fraction(j, k)
+            if low <= speed <= high:
+                breaks.add(speed)
+    points = sorted(breaks)
+    return tuple((start, points[i + 1] if i + 1 < len(points) else high) for i, start in enumerate(points))
 
 
 def situation_text(track: Sequence[Position]) -> str:

@@ -33,6 +33,9 @@ def add_check_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
     check.add_argument("--engine", choices=("auto", "smt", "enumerate"), default="smt",
                        help="what decides the solver obligations: smt (z3, the default), enumerate (every window, "
                        "numpy; unknown above its limits) or auto (enumeration where it is cheaper)")
+    check.add_argument("--robustness", action="store_true",
+                       help="also print, per class, the action its crossing selects at each mate speed of the spec's "
+                       "robust range (default 1/3 .. 2 sectors per step)")
     check.add_argument("--confirm", action="store_true",
                        help="re-derive every z3 verdict by enumeration (above 10^6 windows: yices re-solves z3's queries) "
                        "and compare; a disagreement is an internal error (exit 4); says which verdicts it could not "
@@ -92,6 +95,12 @@ def run_check(args: argparse.Namespace, out: TextIO) -> int:
         from verifier.render_text import render_report
 
         out.write(render_report(report, verbose=args.verbose))
+        if args.robustness and vehicle.stimulus is not None:
+            from verifier.explain import robustness_table
+            from verifier.render_text import render_robustness
+            from verifier.semantics import compile_circuit
+
+            out.write(render_robustness(*robustness_table(vehicle, compile_circuit(vehicle.circuit))))
         if confirmation is not None:
             from verifier.confirm import render_confirmation
 

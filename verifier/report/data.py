@@ -332,6 +332,20 @@ def truth_table(vehicle: m.Vehicle, runs: dict[str, Run], reach: dict[str, Any])
 # Everything --------------------------------------------------------------------------------------
 
 
+def robustness(vehicle: m.Vehicle, compiled: CompiledCircuit | None) -> dict[str, Any]:
+    """The heat map of ``check --robustness``: per class, the action selected at each mate speed of the
+    spec's ``robust`` range (or the default range), and whether it is the intended one."""
+    if compiled is None or vehicle.stimulus is None:
+        return {"computed": False}
+    from verifier.explain import robustness_table
+
+    speeds, rows = robustness_table(vehicle, compiled)
+    return {"computed": True, "claimed": vehicle.robust.text() if vehicle.robust is not None else None,
+            "speeds": list(speeds),
+            "rows": [{"scenario": s.id, "intended": str(s.action),
+                      "cells": [{"action": c, "intended": c == str(s.action)} for c in cells]} for s, cells in rows]}
+
+
 def build_data(vehicle: m.Vehicle, report: CheckReport, fuzz: dict[str, Any] | None = None) -> dict[str, Any]:
     """All the report shows, JSON-ready, in the report's section order (``fuzz``: a ``bvverify fuzz --json``
     document to show as the third kind of evidence)."""
@@ -373,6 +387,7 @@ def build_data(vehicle: m.Vehicle, report: CheckReport, fuzz: dict[str, Any] | N
         "traceability": traceability(vehicle),
         "tables": tables(vehicle, runs),
         "truth_table": truth,
+        "robustness": robustness(vehicle, compiled),
         "scenarios": scenarios_section(vehicle, runs, report),
         "notes": [{"id": n.id, "text": " ".join(n.text.split()), "location": loc(n.span)} for n in vehicle.notes],
         "window": vehicle.stimulus.window if vehicle.stimulus else None,

@@ -38,6 +38,7 @@ td.num, th.num { text-align: center; }
 .badge.violated { background: var(--bad-bg); color: var(--bad); }
 .badge.unknown { background: var(--unk-bg); color: var(--unk); }
 td.bad { background: var(--bad-bg); color: var(--bad); font-weight: 700; }
+td.good { background: var(--ok-bg); color: var(--ok); }
 tr.bad td { background: var(--bad-bg); }
 td.gap { background: var(--bad-bg); color: var(--bad); font-weight: 700; }
 tr.amb td { background: var(--unk-bg); }
@@ -65,7 +66,8 @@ DASH = '<td><span class="muted">—</span></td>'
 
 SECTIONS = [("summary", "Summary"), ("process", "The process (Fig. 1)"), ("circuit", "The circuit (Fig. 2)"),
             ("traceability", "Traceability"), ("table", "Table 1: published vs computed"),
-            ("truth-table", "The wheel logic: truth table"), ("rasters", "Spike rasters per scenario"),
+            ("truth-table", "The wheel logic: truth table"), ("speed", "Mate speed: the classes at other speeds"),
+            ("rasters", "Spike rasters per scenario"),
             ("simulation", "Simulation figures"), ("obligations", "Every obligation"), ("notes", "Provenance notes"),
             ("inputs", "Inputs and tool versions")]
 
@@ -254,6 +256,27 @@ def truth_html(tt: dict[str, Any]) -> str:
     return "\n".join(out)
 
 
+def speed_html(r: dict[str, Any]) -> str:
+    """The robustness heat map: a cell per class and speed interval, green where the intended action is
+    selected, red where not."""
+    if not r.get("computed"):
+        return skip_note("no stimulus model or no circuit to run: nothing to tabulate")
+    claim = (f"The spec claims speeds {e(r['claimed'])} (obligations <code>robust/*</code>)." if r["claimed"]
+             else "The spec claims no speed range; the default range 1/3 .. 2 is shown.")
+    head = "".join(f'<th class="num">{e(s)}</th>' for s in r["speeds"])
+    out = [f"<p>{claim} A mate at speed <i>s</i> is at sweep position floor((k-1)&middot;<i>s</i>) at step "
+           "<i>k</i>: slower than Table 1's sweep (1 sector per step) it dwells in a sector, faster it skips "
+           "sectors. Each cell is the action the logic selects on the class's crossing at that speed; green: the "
+           "intended action, red: another one.</p>",
+           f'<div class="scroll"><table><thead><tr><th>scenario</th><th>intended</th>{head}</tr></thead><tbody>']
+    for row in r["rows"]:
+        cells = "".join(f'<td class="num {"good" if c["intended"] else "bad"}">{e(c["action"])}</td>'
+                        for c in row["cells"])
+        out.append(f"<tr><td>{e(row['scenario'])}</td><td>{e(row['intended'])}</td>{cells}</tr>")
+    out.append("</tbody></table></div>")
+    return "\n".join(out)
+
+
 def counterexample_html(cex: Counterexample, max_neurons: int) -> str:
     match cex:
         case ContractFailure():
@@ -418,6 +441,7 @@ def render_html(report: CheckReport, data: dict[str, Any], svgs: dict[str, str |
         + "<h3>Traceability matrix</h3>" + matrix_html(data["traceability"]))
     section("table", table_html(data["tables"]))
     section("truth-table", truth_html(data["truth_table"]))
+    section("speed", speed_html(data["robustness"]))
     rasters = []
     raster_skip = skipped(data, "spike rasters")
     if raster_skip:

@@ -142,6 +142,17 @@ def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, 
         out += [f"A cell shows the published value; **published → computed** where the circuit computes another "
                 f"final potential. `.` is a printed blank (0). {tb['mismatches']} mismatching cells.", ""]
 
+    rob = data["robustness"]
+    if rob.get("computed"):
+        out += ["## Mate speed: the classes at other speeds", "",
+                (f"The spec claims speeds {rob['claimed']} (obligations `robust/*`)." if rob["claimed"] else
+                 "The spec claims no speed range; the default range 1/3 .. 2 is shown.")
+                + " Each cell is the action selected on the class's crossing at that speed (sectors per step; "
+                "Table 1's sweep is 1); **bold** marks an action other than the intended one.", ""]
+        out += table(["scenario", "intended", *rob["speeds"]],
+                     [[row["scenario"], row["intended"], *[c["action"] if c["intended"] else f"**{c['action']}**"
+                                                           for c in row["cells"]]] for row in rob["rows"]])
+        out += [""]
     out += ["## The wheel logic: truth table", ""]
     tt = data["truth_table"]
     if not tt["computed"]:
