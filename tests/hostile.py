@@ -109,10 +109,16 @@ def mutate_once(data: bytes, rng: random.Random) -> bytes:
     return data
 
 
+MAX_INPUT_BYTES = 8_000_000
+"""A mutated input is cut here (four times the largest file limit): every reader stops one byte past
+its limit, so the bytes cut never change an outcome, and a long line duplicated 50,000 times
+(5 GB) cannot exhaust the memory of the process that generates or passes on the inputs."""
+
+
 def mutate(data: bytes, rng: random.Random) -> bytes:
-    """One to three mutations of ``data``."""
+    """One to three mutations of ``data`` (at most :data:`MAX_INPUT_BYTES`)."""
     for _ in range(rng.choice((1, 1, 2, 3))):
-        data = mutate_once(data, rng)
+        data = mutate_once(data, rng)[:MAX_INPUT_BYTES]
     return data
 
 
