@@ -77,7 +77,9 @@ def test_many_sectors_are_refused_before_they_explode(project: Path, monkeypatch
 
 
 def test_window_times_neurons_is_bounded(project: Path) -> None:
-    neurons = "\n".join(f"  neuron N{k} in p threshold 1" for k in range(limits.NEURON_STEPS // 4 + 1))
+    stimulus = project / "models" / "stimulus" / "crossing.bvm"  # the longest window: few neurons, a small file
+    stimulus.write_text(stimulus.read_text("utf-8").replace("window 4", f"window {limits.WINDOW}"), "utf-8")
+    neurons = "\n".join(f"  neuron N{k} in p threshold 1" for k in range(limits.NEURON_STEPS // limits.WINDOW + 1))
     text = MINI_SPEC.replace("  output A\n", neurons + "\n  output A\n")
     with pytest.raises(SpecError, match="unrolls to"):
         load_spec(write_mini(project, text))
@@ -233,3 +235,19 @@ def test_sim_dt_limits(in_repo: Path, tmp_path: Path) -> None:
         code, err = run("sim", "spec/opportunist.spec", "--mate", "models/mates/suspicious.mate", "-o",
                         str(tmp_path / "out"), "--dt", dt)
         assert code == 2 and "--dt must be" in err and "Traceback" not in err
+
+
+def test_a_spec_and_its_imports_together_are_bounded(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The total source size (each file within SOURCE_BYTES, all of them within TOTAL_SOURCE_BYTES: a
+    file of 2 MB once took 20 s to parse): past it, a located error at the import that would cross it."""
+    spec = REPO / "spec" / "opportunist.spec"
+    sizes = {p: p.stat().st_size for p in (spec, REPO / "models/stimulus/crossing.bvm",
+                                           REPO / "models/opportunist/circuit.bvm")}
+    monkeypatch.setattr(limits, "TOTAL_SOURCE_BYTES", sum(sizes.values()))
+    assert load_spec(str(spec)).name == "Opportunist"  # exactly at the limit
+    monkeypatch.setattr(limits, "TOTAL_SOURCE_BYTES", sum(sizes.values()) - 1)
+    with pytest.raises(SpecError) as caught:
+        load_spec(str(spec))
+    (d,) = caught.value.diagnostics
+    assert "would exceed" in d.message and d.span is not None and d.span.file.endswith("opportunist.spec")
+    assert spec.read_text("utf-8").split("\n")[d.span.line - 1].startswith("import ")

@@ -11,8 +11,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 # Files ---------------------------------------------------------------------------------------
-SOURCE_BYTES = 2_000_000
-"""A spec or model file (.spec, .bvm)."""
+SOURCE_BYTES = 500_000
+"""A spec or model file (.spec, .bvm).  Parsing costs about 0.4 ms per statement line (lark, the
+transform and the checks of the tree): at 2 MB a file of table rows took 20 s of CPU, so this is
+the limit that keeps any accepted file parsing in a few seconds."""
+TOTAL_SOURCE_BYTES = 1_000_000
+"""A spec and every file it imports, together."""
 SIM_FILE_BYTES = 1_000_000
 """A body (.vehicle) or mate (.mate) file."""
 IMPORTED_FILES = 64
@@ -101,6 +105,7 @@ class Row:
 
 TABLE: tuple[Row, ...] = (
     Row("size of a .spec or .bvm file", f"{SOURCE_BYTES:,}", "bytes"),
+    Row("size of a spec and its imports together", f"{TOTAL_SOURCE_BYTES:,}", "bytes"),
     Row("size of a .vehicle or .mate file", f"{SIM_FILE_BYTES:,}", "bytes"),
     Row("files imported, transitively", f"{IMPORTED_FILES}", "files"),
     Row("an import / simulate / synth output path", f"{PATH_CHARS}", "characters, no NUL or control character"),

@@ -119,6 +119,15 @@ def load_files(spec_path: str | Path, skip: frozenset[Path] = frozenset()) -> li
             if len(files) >= MAX_IMPORTS:
                 diagnostics.append(Diagnostic(decl.span, f"more than {MAX_IMPORTS} imported files"))
                 continue
+            total = sum(len(text.encode("utf-8", errors="replace")) for text in sources.values())
+            try:
+                size = resolved.stat().st_size
+            except OSError:
+                size = 0  # reading it reports what is wrong, at this import
+            if total + size > limits.TOTAL_SOURCE_BYTES:
+                diagnostics.append(Diagnostic(decl.span, f"import {decl.path!r}: the spec and its imports would exceed "
+                                              f"{limits.TOTAL_SOURCE_BYTES:,} bytes together"))
+                continue
             seen.add(resolved)
             child_shown = display_path(resolved)
             try:
