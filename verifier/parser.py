@@ -321,6 +321,13 @@ def _parser() -> lark.Lark:
     return lark.Lark(grammar, parser="lalr", propagate_positions=True, maybe_placeholders=False, cache=True)
 
 
+def _block(children: list[Any]) -> tuple[Token, str, list[Any]]:
+    """A named block's name token, its description (the quoted strings after the name, joined) and its
+    items (everything else, each a ``(kind, value)`` pair)."""
+    texts = [_unquote(str(c)) for c in children[1:] if isinstance(c, Token)]
+    return children[0], " ".join(texts), [c for c in children[1:] if not isinstance(c, Token)]
+
+
 def _unquote(token: str) -> str:
     body = token[1:-1]
     out: list[str] = []
@@ -429,12 +436,10 @@ class _Builder(Transformer[Any, Any]):
 
     @v_args(meta=True)
     def situation(self, meta: Meta, children: list[Any]) -> SituationDecl:
-        name = children[0]
-        texts = [_unquote(str(c)) for c in children[1:] if isinstance(c, Token)]
-        items = [c for c in children[1:] if not isinstance(c, Token)]
+        name, text, items = _block(children)
         return SituationDecl(
             id=str(name),
-            text=" ".join(texts),
+            text=text,
             windows=tuple(v for k, v in items if k == "window"),
             actions=tuple(v for k, v in items if k == "action"),
             exercises=tuple(n for k, v in items if k == "exercises" for n in v),
@@ -461,12 +466,10 @@ class _Builder(Transformer[Any, Any]):
 
     @v_args(meta=True)
     def intent(self, meta: Meta, children: list[Any]) -> IntentDecl:
-        name = children[0]
-        texts = [_unquote(str(c)) for c in children[1:] if isinstance(c, Token)]
-        items = [c for c in children[1:] if not isinstance(c, Token)]
+        name, text, items = _block(children)
         return IntentDecl(
             id=str(name),
-            text=" ".join(texts),
+            text=text,
             windows=tuple(v for k, v in items if k == "window"),
             trends=tuple(v for k, v in items if k == "trend"),
             sweeps=tuple(v for k, v in items if k == "sweep"),
@@ -512,12 +515,10 @@ class _Builder(Transformer[Any, Any]):
 
     @v_args(meta=True)
     def contract(self, meta: Meta, children: list[Any]) -> ContractDecl:
-        name = children[0]
-        texts = [_unquote(str(c)) for c in children[1:] if isinstance(c, Token)]
-        items = [c for c in children[1:] if not isinstance(c, Token)]
+        name, text, items = _block(children)
         return ContractDecl(
             id=str(name),
-            text=" ".join(texts),
+            text=text,
             episodes=tuple(v for k, v in items if k == "episode"),
             assumptions=tuple(v for k, v in items if k == "assume"),
             guarantees=tuple(v for k, v in items if k == "guarantee"),

@@ -483,20 +483,32 @@ def _resolve_situations(raw: Sequence[p.SituationDecl], stimulus: m.Stimulus | N
             continue
         if not q.windows or not q.actions:
             continue
-        tokens, window_span = q.windows[0]
-        if len(tokens) != stimulus.window:
-            out.error(window_span, f"{where}: the window has {len(tokens)} steps, but stimulus {stimulus.id} has "
-                      f"window {stimulus.window}", "give one step per step of the stimulus window")
-        steps = []
-        for token in tokens:
-            step, problem = _situation_step(token, stimulus)
-            if step is None:
-                out.error(token.span, f"{where}: {problem}")
-            else:
-                steps.append(step)
-        if len(steps) == len(tokens):
-            result.append(m.Situation(q.id, q.text, tuple(steps), q.actions[0][0], reqs, q.span, q.actions[0][1]))
+        steps = _window_steps(q.windows[0], stimulus, where, _situation_step, out)
+        if steps is not None:
+            result.append(m.Situation(q.id, q.text, steps, q.actions[0][0], reqs, q.span, q.actions[0][1]))
     return tuple(result)
+
+
+_Step = TypeVar("_Step")
+
+
+def _window_steps(window: tuple[tuple[p.Named, ...], Span | None], stimulus: m.Stimulus, where: str,
+                  read: Callable[[p.Named, m.Stimulus], tuple[_Step | None, str]],
+                  out: _Collector) -> tuple[_Step, ...] | None:
+    """A ``window`` line of a situation or an intent: one step per step of the stimulus window, each read
+    by ``read``; None (with located errors) if any is wrong."""
+    tokens, span = window
+    if len(tokens) != stimulus.window:
+        out.error(span, f"{where}: the window has {len(tokens)} steps, but stimulus {stimulus.id} has "
+                  f"window {stimulus.window}", "give one step per step of the stimulus window")
+    steps = []
+    for token in tokens:
+        step, problem = read(token, stimulus)
+        if step is None:
+            out.error(token.span, f"{where}: {problem}")
+        else:
+            steps.append(step)
+    return tuple(steps) if len(steps) == len(tokens) else None
 
 
 def _resolve_intents(raw: Sequence[p.IntentDecl], stimulus: m.Stimulus | None,
@@ -529,20 +541,9 @@ def _resolve_intents(raw: Sequence[p.IntentDecl], stimulus: m.Stimulus | None,
                                                        for _ in range(stimulus.window)), trend, q.actions[0][0], reqs,
                                    q.span, q.actions[0][1], sweep, written=False))
             continue
-        tokens, window_span = q.windows[0]
-        if len(tokens) != stimulus.window:
-            out.error(window_span, f"{where}: the window has {len(tokens)} steps, but stimulus {stimulus.id} has "
-                      f"window {stimulus.window}", "give one step per step of the stimulus window")
-        steps = []
-        for token in tokens:
-            step, problem = _pattern_step(token, stimulus)
-            if step is None:
-                out.error(token.span, f"{where}: {problem}")
-            else:
-                steps.append(step)
-        if len(steps) == len(tokens):
-            result.append(m.Intent(q.id, q.text, tuple(steps), trend, q.actions[0][0], reqs, q.span, q.actions[0][1],
-                                   sweep))
+        pattern = _window_steps(q.windows[0], stimulus, where, _pattern_step, out)
+        if pattern is not None:
+            result.append(m.Intent(q.id, q.text, pattern, trend, q.actions[0][0], reqs, q.span, q.actions[0][1], sweep))
     return tuple(result)
 
 
