@@ -201,29 +201,25 @@ class _RecordingSession(checks._Session):
 
 def _one_each(vehicle: m.Vehicle, kind: str) -> Iterator[m.Vehicle]:
     """``vehicle`` cut down so that the check of ``kind`` yields one obligation per cut (the queries
-    of a cut are that obligation's): a table row, a scenario, a situation; the whole vehicle for
-    the kinds with one obligation."""
+    of a cut are that obligation's): a table row, a scenario, a situation, an intent; the whole vehicle
+    for the kinds with one obligation; nothing for a claim the spec does not make."""
+    claimed = {"robust": vehicle.robust is not None, "exhaustive": vehicle.exhaustive is not None}
+    if not claimed.get(kind, True):
+        return  # a claim the spec does not make has no obligation to cut
     if kind == "table":
         for table in vehicle.tables:
             for row in table.rows:
                 yield dataclasses.replace(vehicle, tables=tuple(dataclasses.replace(t, rows=(row,) if t is table else ())
                                                                 for t in vehicle.tables))
-    elif kind in ("action", "perception"):
+    elif kind in ("action", "perception", "robust"):
         for scenario in vehicle.scenarios:
             yield dataclasses.replace(vehicle, scenarios=(scenario,))
     elif kind == "situation":
         for situation in vehicle.situations:
             yield dataclasses.replace(vehicle, situations=(situation,))
-    elif kind == "robust" and vehicle.robust is not None:
-        for scenario in vehicle.scenarios:
-            yield dataclasses.replace(vehicle, scenarios=(scenario,))
-    elif kind == "robust":
-        return
     elif kind == "intent":
         for intent in vehicle.intents:
             yield dataclasses.replace(vehicle, intents=(intent,))
-    elif kind == "exhaustive" and vehicle.exhaustive is None:
-        return
     else:
         yield vehicle
 
