@@ -455,13 +455,13 @@ class _Builder(Transformer[Any, Any]):
         return m.ExhaustiveClaim(" ".join(_unquote(str(c)) for c in children), self._span_of(meta))
 
     @v_args(meta=True)
-    def intent_window(self, meta: Meta, children: list[Token]) -> tuple[str, Any]:
+    def intent_window(self, meta: Meta, children: list[Token]) -> tuple[str, tuple[tuple[Named, ...], Span | None]]:
         return ("window", (tuple(self._named(t) for t in children), self._span_of(meta)))
 
-    def intent_trend(self, children: list[Token]) -> tuple[str, Any]:
+    def intent_trend(self, children: list[Token]) -> tuple[str, Named]:
         return ("trend", self._named(children[0]))
 
-    def intent_sweep(self, children: list[Token]) -> tuple[str, Any]:
+    def intent_sweep(self, children: list[Token]) -> tuple[str, Named]:
         return ("sweep", self._named(children[0]))
 
     @v_args(meta=True)
