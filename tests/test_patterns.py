@@ -317,3 +317,18 @@ def test_a_bad_speed_range_is_a_located_error(tmp_path: Path, low: str, high: st
         load_spec(str(spec))
     (d,) = caught.value.diagnostics
     assert problem in d.message and d.span is not None
+
+
+def test_the_robustness_table_is_printed_and_refused_with_json(monkeypatch: pytest.MonkeyPatch) -> None:
+    import io
+
+    from verifier.cli import main
+
+    monkeypatch.chdir(REPO)
+    out, err = io.StringIO(), io.StringIO()
+    assert main(["check", "spec/opportunist_repaired.spec", "--only", "robust", "--robustness"], out=out, err=err) == 0
+    text = out.getvalue()
+    assert "robustness: the action each class's crossing selects" in text and "speed 1: 1 up to 4/3" in text
+    assert "!" not in text.split("robustness:", 1)[1].split("\n", 1)[1]  # every cell the intended action
+    assert main(["check", "spec/opportunist.spec", "--robustness", "--json"], out=io.StringIO(), err=err) == 2
+    assert "cannot go with --json" in err.getvalue()

@@ -56,6 +56,9 @@ def run_check(args: argparse.Namespace, out: TextIO) -> int:
     if args.confirm and args.engine != "smt":
         raise UsageError("bvverify check: error: --confirm re-derives z3's verdicts by enumeration; "
                          "it needs --engine smt (the default)")
+    if args.robustness and args.json:
+        raise UsageError("bvverify check: error: --robustness prints a table; it cannot go with --json "
+                         "(report.json of bvverify report has the same table)")
     vehicle = load_spec(args.spec)
     report = run_checks(vehicle, timeout_s=args.timeout, kinds=frozenset(args.only) if args.only else None,
                         engine=args.engine)
