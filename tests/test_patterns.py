@@ -332,3 +332,14 @@ def test_the_robustness_table_is_printed_and_refused_with_json(monkeypatch: pyte
     assert "!" not in text.split("robustness:", 1)[1].split("\n", 1)[1]  # every cell the intended action
     assert main(["check", "spec/opportunist.spec", "--robustness", "--json"], out=io.StringIO(), err=err) == 2
     assert "cannot go with --json" in err.getvalue()
+
+
+def test_a_window_out_of_range_is_an_error_not_a_hang(tmp_path: Path) -> None:
+    """Found by the hostile-input run: with `window 2147483648` the approach intent (no window line: one
+    `*` per step) was built step by step before the window's own error stopped the load."""
+    spec = _copy(tmp_path, "spec/opportunist.spec")
+    stimulus = tmp_path / "models" / "stimulus" / "crossing.bvm"
+    stimulus.write_text(stimulus.read_text("utf-8").replace("window 4", "window 2147483648"), "utf-8")
+    with pytest.raises(SpecError) as caught:
+        load_spec(str(spec))
+    assert any("window" in d.message for d in caught.value.diagnostics)

@@ -534,8 +534,8 @@ def _resolve_intents(raw: Sequence[p.IntentDecl], stimulus: m.Stimulus | None,
             out.error(q.span, "intents need a stimulus model to become sensor input",
                       'import one, e.g.: import "models/stimulus/crossing.bvm"')
             continue
-        if not q.actions:
-            continue
+        if not q.actions or not 1 <= stimulus.window <= bounds.WINDOW:
+            continue  # (a window out of range is already an error of the stimulus model)
         if not q.windows:  # no window line: every step is *, the pattern is its trend and sweep
             result.append(m.Intent(q.id, q.text, tuple(m.PatternStep("*", anything=True, span=q.span)
                                                        for _ in range(stimulus.window)), trend, q.actions[0][0], reqs,

@@ -177,8 +177,10 @@ def speed_samples(stimulus: Stimulus, low: Fraction, high: Fraction) -> tuple[tu
     one such speed up to the next, excluded; the last interval is ``high`` alone.  Checking each
     interval's first speed therefore covers every speed of the range."""
     breaks = {low, high}
+    sectors = len(stimulus.sectors)
     for k in range(1, stimulus.window):
-        for j in range(math.ceil(low * k), math.floor(high * k) + 1):
+        # only positions 1..len(sectors) matter: past the last sector the mate is out of view either way
+        for j in range(max(1, math.ceil(low * k)), min(sectors, math.floor(high * k)) + 1):
             speed = Fraction(j, k)
             if low <= speed <= high:
                 breaks.add(speed)
