@@ -343,3 +343,14 @@ def test_a_window_out_of_range_is_an_error_not_a_hang(tmp_path: Path) -> None:
     with pytest.raises(SpecError) as caught:
         load_spec(str(spec))
     assert any("window" in d.message for d in caught.value.diagnostics)
+
+
+def test_a_vehicle_name_too_long_for_a_file_name_is_no_body_file(tmp_path: Path) -> None:
+    """Found by the hostile-input run: `vehicle` with a 300-character name made the search for
+    models/vehicles/<name>.vehicle raise ENAMETOOLONG, reported as an unlocated 'cannot write'."""
+    from verifier.sim.behaviour import default_body_path
+
+    spec = _copy(tmp_path, "spec/opportunist.spec")
+    spec.write_text(spec.read_text("utf-8").replace("vehicle Opportunist", "vehicle O" + "x" * 300, 1), "utf-8")
+    vehicle = load_spec(str(spec))
+    assert default_body_path(vehicle).name == "opportunist.vehicle"

@@ -36,7 +36,11 @@ def default_body_path(vehicle: Vehicle) -> Path:
         raise SpecError([Diagnostic(vehicle.span, "no models/ directory above the spec to find a .vehicle file in",
                                     ("pass --vehicle FILE",))])
     own = root / "vehicles" / f"{vehicle.name.lower()}.vehicle"
-    return own if own.is_file() else root / "vehicles" / "opportunist.vehicle"
+    try:
+        found = own.is_file()
+    except OSError:  # e.g. a vehicle name longer than a file name may be: no such body file
+        found = False
+    return own if found else root / "vehicles" / "opportunist.vehicle"
 
 
 @dataclass(frozen=True, slots=True)
