@@ -37,7 +37,7 @@ from verifier.smt.patterns import (Shape, class_formula, free_window, in_view, k
                                    pattern_formula, situation_formula)
 from verifier.smt.steady import steady
 from verifier.stimulus import (Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text,
-                               speed_samples, speed_track)
+                               positions, speed_samples, speed_track)
 
 
 @dataclass(frozen=True, slots=True)
@@ -607,8 +607,7 @@ def _least_failing_scan(session: _Session, intent: m.Intent, case: m.Case | None
     the first :data:`SCAN_WINDOWS` (called only once z3 has shown that one exists; the same window the
     solver's least-model search and the enumeration engine give, far cheaper when it comes early)."""
     stimulus, vehicle = session.stimulus, session.vehicle
-    positions = [(None, 0)] + [(s, level) for s in stimulus.sectors for level in range(1, stimulus.max_intensity + 1)]
-    for track in itertools.islice(itertools.product(positions, repeat=stimulus.window), SCAN_WINDOWS):
+    for track in itertools.islice(itertools.product(positions(stimulus), repeat=stimulus.window), SCAN_WINDOWS):
         if not matches(stimulus, intent, track):
             continue
         run = simulate(session.compiled, sensor_inputs(stimulus, vehicle.circuit, track), session.window)
@@ -656,7 +655,7 @@ def check_exhaustive(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
     if not kinds:
         raise RuntimeError("exhaustive: z3 found an unclassified window, but the count finds none (the solver's and "
                            "the concrete meaning of the patterns disagree)")
-    windows = (1 + len(stimulus.sectors) * stimulus.max_intensity) ** stimulus.window
+    windows = len(positions(stimulus)) ** stimulus.window
     return [exhaustive_obligation(vehicle, kinds, windows - 1 if counted is not None else None)]
 
 

@@ -39,6 +39,7 @@ __all__ = [
     "final_potentials",
     "inputs_of_codes",
     "select_mask",
+    "step_codes",
     "track_of_codes",
     "unclassified_windows",
     "window_codes",
@@ -367,7 +368,7 @@ def domain_outputs(batch: BatchCircuit, stimulus: m.Stimulus, allowed: Sequence[
     return DomainOutputs(matrix, tuple(first), total)
 
 
-def _step_allowed(stimulus: m.Stimulus, step: m.PatternStep | m.SituationStep) -> list[int]:
+def step_codes(stimulus: m.Stimulus, step: m.PatternStep | m.SituationStep) -> list[int]:
     """The position codes a pattern or situation step allows (module docstring numbering)."""
     width = stimulus.max_intensity
     index = {s: k for k, s in enumerate(stimulus.sectors)}
@@ -410,14 +411,14 @@ class WindowFeatures:
         """The windows the intent's pattern matches."""
         match = self.trend[intent.trend] & self.sweep[intent.sweep]
         for t, step in enumerate(intent.steps):
-            match = match & np.isin(self.codes[:, t], _step_allowed(stimulus, step))
+            match = match & np.isin(self.codes[:, t], step_codes(stimulus, step))
         return match
 
     def situated(self, stimulus: m.Stimulus, situation: m.Situation) -> npt.NDArray[np.bool_]:
         """The windows of a situation."""
         match = np.ones(len(self.codes), dtype=bool)
         for t, step in enumerate(situation.steps):
-            match &= np.isin(self.codes[:, t], _step_allowed(stimulus, step))
+            match &= np.isin(self.codes[:, t], step_codes(stimulus, step))
         return match
 
 

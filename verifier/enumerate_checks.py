@@ -221,16 +221,9 @@ def enumerate_perception(engine: Engine) -> list[Verdict]:
 
 def _situation_codes(stimulus: m.Stimulus, situation: m.Situation) -> list[list[int]]:
     """Per step, the position codes a situation's window allows (a step it does not give is free)."""
-    width = stimulus.max_intensity
-    index = {s: k for k, s in enumerate(stimulus.sectors, start=1)}
-    allowed = [list(range(1 + len(stimulus.sectors) * width)) for _ in range(stimulus.window)]
-    for t, step in enumerate(situation.steps[:stimulus.window]):
-        if step.sector is None:
-            allowed[t] = [0]
-        else:
-            base = 1 + (index[step.sector] - 1) * width
-            allowed[t] = [base + step.level - 1] if step.level is not None else list(range(base, base + width))
-    return allowed
+    free = list(range(1 + len(stimulus.sectors) * stimulus.max_intensity))
+    given = [en.step_codes(stimulus, step) for step in situation.steps[:stimulus.window]]
+    return given + [free] * (stimulus.window - len(given))
 
 
 def enumerate_situations(engine: Engine) -> list[Verdict]:

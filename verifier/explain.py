@@ -107,7 +107,7 @@ def intent_obligation(vehicle: m.Vehicle, intent: m.Intent, failing: tuple[Run, 
         return Obligation(oid, Kind.INTENT, intent.id, Status.PROVED, f"{intent.windows()} yield exactly {intent.action}",
                           None, span, intent.requirements, details=details)
     run, track = failing
-    case = next((c for c in vehicle.actuation.cases if c.action == intent.action), None)
+    case = _case(vehicle, intent.action)
     return Obligation(oid, Kind.INTENT, intent.id, Status.VIOLATED,
                       f"{intent.windows()} should yield {intent.action}, but on {track_text(track)} "
                       f"{why_not(vehicle, run, case, intent.action)}", IntentFailure(run, intent.id, str(intent.action)),
@@ -128,7 +128,8 @@ def robust_obligation(vehicle: m.Vehicle, scenario: m.Scenario,
                           f"{scenario.action}", None, claim.span, scenario.requirements)
     rows = tuple(SpeedFailure(_speeds(low, high), track_text(track), run.selected)
                  for (low, high), track, run in failing)
-    text = "; ".join(f"at {r.speeds} ({r.window}) {why_not(vehicle, run, _case(vehicle, scenario.action), scenario.action)}"
+    case = _case(vehicle, scenario.action)
+    text = "; ".join(f"at {r.speeds} ({r.window}) {why_not(vehicle, run, case, scenario.action)}"
                      for r, (_, _, run) in zip(rows, failing))
     return Obligation(oid, Kind.ROBUST, scenario.id, Status.VIOLATED,
                       f"a {name} crossing at speeds {claim.text()} should yield {scenario.action}, but not {text}",

@@ -38,7 +38,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from verifier.model import Depth, Horizontal, Intent, Motion, PatternStep, Situation, SituationStep, Stimulus, Sweep, Trend
-from verifier.stimulus import Position
+from verifier.stimulus import Position, positions
 
 __all__ = ["COUNT_STATES", "KIND_MIXED", "KIND_REVERSES", "general_class", "matches", "step_matches", "sweep_direction", "sweep_of",
            "trend_of", "unclassified_counts", "unclassified_kind"]
@@ -150,27 +150,24 @@ def unclassified_counts(stimulus: Stimulus, intents: Sequence[Intent],
     ascending), each group keeping its count and its least prefix; the cost grows with the window
     length times the states, not with the number of windows.  None when the states of a step exceed
     :data:`COUNT_STATES` (many intents and situations over a long window)."""
-    positions: list[Position] = [(None, 0)] + [(s, lv) for s in stimulus.sectors
-                                               for lv in range(1, stimulus.max_intensity + 1)]
+    steps_positions = positions(stimulus)
     order = {s: k for k, s in enumerate(stimulus.sectors)}
     patterns: list[Sequence[PatternStep | SituationStep]] = [i.steps for i in intents] + [q.steps for q in situations]
-    allowed = [[[_allows(steps[t], p) for p in positions] for steps in patterns] for t in range(stimulus.window)]
+    allowed = [[[_allows(steps[t], p) for p in steps_positions] for steps in patterns] for t in range(stimulus.window)]
     State = tuple[int, int, bool, bool, bool, bool, tuple[bool, ...]]
     start: State = (-1, 0, False, False, False, False, (True,) * len(patterns))
     table: dict[State, tuple[int, tuple[int, ...]]] = {start: (1, ())}
     for t in range(stimulus.window):
         grown: dict[State, tuple[int, tuple[int, ...]]] = {}
         for (last, level, left, right, rise, fall, alive), (count, least) in table.items():
-            for code, (sector, lv) in enumerate(positions):
+            for code, (sector, lv) in enumerate(steps_positions):
+                still = tuple(a and allowed[t][n][code] for n, a in enumerate(alive)) if any(alive) else alive
                 if sector is None:
-                    state: State = (last, level, left, right, rise, fall, alive)
+                    state: State = (last, level, left, right, rise, fall, still)
                 else:
-                    k = order[sector]
-                    seen = last >= 0
+                    k, seen = order[sector], last >= 0
                     state = (k, lv, left or (seen and last < k), right or (seen and last > k),
-                             rise or (seen and level < lv), fall or (seen and level > lv), alive)
-                if any(alive):
-                    state = state[:6] + (tuple(a and allowed[t][n][code] for n, a in enumerate(alive)),)  # type: ignore[assignment]
+                             rise or (seen and level < lv), fall or (seen and level > lv), still)
                 prefix = least + (code,)
                 before = grown.get(state)
                 grown[state] = (count, prefix) if before is None else (before[0] + count, min(before[1], prefix))
@@ -185,7 +182,7 @@ def unclassified_counts(stimulus: Stimulus, intents: Sequence[Intent],
         before = result.get(kind)
         result[kind] = (count, least) if before is None else (before[0] + count, min(before[1], least))
     kinds = [f"stays in {s}" for s in stimulus.sectors] + [KIND_REVERSES, KIND_MIXED]
-    return {kind: (result[kind][0], tuple(positions[c] for c in result[kind][1])) for kind in kinds if kind in result}
+    return {kind: (result[kind][0], tuple(steps_positions[c] for c in result[kind][1])) for kind in kinds if kind in result}
 
 
 def _allows(step: PatternStep | SituationStep, position: Position) -> bool:

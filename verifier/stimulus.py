@@ -22,6 +22,7 @@ __all__ = [
     "class_tracks",
     "classify_track",
     "mate_track",
+    "positions",
     "scenario_inputs",
     "sector_order",
     "sensor_inputs",
@@ -35,6 +36,12 @@ __all__ = [
 Position = tuple[str | None, int]
 """``(sector, proximity)`` of the mate at one step; ``(None, 0)`` out of view."""
 Track = tuple[Position, ...]
+
+
+def positions(stimulus: Stimulus) -> list[Position]:
+    """Every mate position at one step the stimulus model allows, in the enumeration order: out of view,
+    then each sector in listing order at levels ``1..max_intensity`` (as :mod:`verifier.smt.domain`)."""
+    return [(None, 0)] + [(s, level) for s in stimulus.sectors for level in range(1, stimulus.max_intensity + 1)]
 
 
 def sector_order(stimulus: Stimulus, horizontal: Horizontal) -> tuple[str, ...]:

@@ -16,7 +16,7 @@ from verifier import logic
 from verifier import model as m
 from verifier.results import EVIDENCE_TEXT, KIND_ORDER, CheckReport, Status
 from verifier.semantics import CompiledCircuit, Run, compile_circuit, output_values, simulate
-from verifier.stimulus import Position, mate_track, scenario_inputs
+from verifier.stimulus import Position, mate_track, positions, scenario_inputs
 from verifier.trace import partition_members
 from verifier.notation import output_vector
 
@@ -254,11 +254,6 @@ def tables(vehicle: m.Vehicle, runs: dict[str, Run]) -> list[dict[str, Any]]:
 # Truth table and reachability ----------------------------------------------------------------------------
 
 
-def input_choices(stimulus: m.Stimulus) -> list[Position]:
-    """Every mate position at one step the stimulus model allows (as :mod:`verifier.smt.domain`)."""
-    return [(None, 0)] + [(s, p) for s in stimulus.sectors for p in range(1, stimulus.max_intensity + 1)]
-
-
 def reachability(vehicle: m.Vehicle, compiled: CompiledCircuit | None) -> dict[str, Any]:
     """Every output state some allowed input reaches, by enumerating all inputs (when that is small)."""
     stimulus = vehicle.stimulus
@@ -266,7 +261,7 @@ def reachability(vehicle: m.Vehicle, compiled: CompiledCircuit | None) -> dict[s
         return {"computed": False, "reason": "the spec has no stimulus model"}
     if compiled is None:
         return {"computed": False, "reason": "the circuit cannot be simulated"}
-    choices = input_choices(stimulus)
+    choices = positions(stimulus)
     runs = len(choices) ** stimulus.window
     work = runs * max(1, len(vehicle.circuit.neurons)) * stimulus.window
     if runs > LIMITS["reachability_runs"] or work > LIMITS["reachability_neuron_steps"]:
