@@ -23,7 +23,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("verifier.resolve", "verifier.loader", "verifier.results", "verifier.explain", "verifier.enumerate",
      "verifier.smt.*"),
     ("verifier.checks", "verifier.bounds", "verifier.trace", "verifier.synth", "verifier.enumerate_checks", "verifier.engines",
-     "verifier.confirm", "verifier.sim", "verifier.sim.vehicle", "verifier.sim.mate", "verifier.sim.perception",
+     "verifier.confirm", "verifier.diagnose", "verifier.sim", "verifier.sim.vehicle", "verifier.sim.mate", "verifier.sim.perception",
      "verifier.sim.run"),
     ("verifier.sim.contracts", "verifier.sim.behaviour", "verifier.sim.output"),
     ("verifier.check", "verifier.provenance", "verifier.fuzz.*", "verifier.render_text", "verifier.report_json",

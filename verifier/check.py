@@ -42,7 +42,9 @@ def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str
         result = check_behaviour(vehicle, [Path(mate_file) for mate_file, _ in vehicle.simulations])
         obligations.extend(result.obligations)
         warnings.extend(result.warnings)
+    from verifier.diagnose import diagnose, relocate
     from verifier.provenance import provenance_of
 
-    return CheckReport(vehicle.file, vehicle.name, tuple(obligations), time.perf_counter() - started,
-                       provenance_of(vehicle), warnings=tuple(warnings))
+    causes = diagnose(vehicle, obligations)
+    return CheckReport(vehicle.file, vehicle.name, relocate(obligations, causes), time.perf_counter() - started,
+                       provenance_of(vehicle), warnings=tuple(warnings), causes=causes)

@@ -436,6 +436,10 @@ class Stimulus:
     proximity: tuple[tuple[Depth, tuple[int, ...]], ...]
     max_intensity: int
     span: Span | None = _span()
+    sectors_span: Span | None = _span()
+    """The ``sectors`` line (where a wrong sector order is located)."""
+    proximity_spans: tuple[Span | None, ...] = field(default=(), compare=False, repr=False)
+    """The ``proximity`` line of each entry of ``proximity``, in the same order."""
 
     def levels(self, depth: Depth) -> tuple[int, ...]:
         for key, values in self.proximity:

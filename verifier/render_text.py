@@ -110,6 +110,7 @@ def render_obligation(o: Obligation, verbose: bool) -> list[str]:
     lines = [f"  {LABEL[o.status]:<9} {o.id:<30} {o.message}"]
     if o.status is not Status.PROVED and o.span is not None:
         lines.append(f"  {'':<9} {'':<30} at {o.span}")
+        lines.extend(f"  {'':<9} {'':<30} note: {note}" for note in o.notes)
     if verbose and o.counterexample is not None and o.status is Status.VIOLATED:
         lines.extend(render_counterexample(o.counterexample))
     return lines
@@ -123,6 +124,13 @@ def render_report(report: CheckReport, verbose: bool = False) -> str:
             kind = o.kind
             lines.append(f"{kind}:")
         lines.extend(render_obligation(o, verbose))
+    if report.causes:
+        explained = sum(len(c.explains) for c in report.causes)
+        lines.append(f"causes: {explained} of the {report.count(Status.VIOLATED)} violations have a cause found on "
+                     f"one line (verifier/diagnose.py; a hint where to look, found by search):")
+        for cause in report.causes:
+            lines.append(f"  at {cause.span}: {cause.text()}")
+            lines.append(f"    explains {', '.join(cause.explains)}")
     lines.append(f"summary: {report.count(Status.PROVED)} proved, {report.count(Status.VIOLATED)} violated, "
                  f"{report.count(Status.UNKNOWN)} unknown")
     simulated = len({m["motion"] for o in report.obligations if o.kind == "behaviour"

@@ -19,6 +19,8 @@ def obligation_json(o: Obligation) -> dict[str, object]:
         "location": str(o.span) if o.span else None,
         "requirements": list(o.requirements),
         "details": o.details,
+        # where a violation is located at its cause (verifier/diagnose.py): the rest of the chain
+        "notes": list(o.notes),
     }
 
 
@@ -34,6 +36,8 @@ def report_json(report: CheckReport) -> dict[str, object]:
         # located warnings (e.g. a mate script's phase tag that contradicts the geometry); never a verdict
         "warnings": [{"message": w.message, "location": str(w.span) if w.span else None, "notes": list(w.notes)}
                      for w in report.warnings],
+        # lines that, changed, remove groups of violations (verifier/diagnose.py); never a verdict
+        "causes": [c.to_json() for c in report.causes],
     }
 
 

@@ -707,6 +707,7 @@ def _resolve_stimulus(d: p.StimulusDecl, out: _Collector, limits: Limits) -> m.S
                       f"{limits.class_windows}", "the perception obligations check every one of them; "
                       "use fewer sectors or a lower maximum intensity")
     proximity: list[tuple[m.Depth, tuple[int, ...]]] = []
+    spans: dict[m.Depth, Span | None] = {}
     seen: set[m.Depth] = set()
     for depth, levels, span in d.proximity:
         if depth in seen:
@@ -719,12 +720,15 @@ def _resolve_stimulus(d: p.StimulusDecl, out: _Collector, limits: Limits) -> m.S
             if max_intensity and not 1 <= level <= max_intensity:
                 out.error(span, f"proximity level {level} is out of range 1..{max_intensity}")
         proximity.append((depth, levels))
+        spans[depth] = span
     for depth in m.Depth:
         if depth not in seen:
             out.error(d.span, f"stimulus {d.id!r} gives no proximity levels for {depth.value}")
     order = {depth: i for i, depth in enumerate(m.Depth)}
     proximity.sort(key=lambda item: order[item[0]])
-    return m.Stimulus(d.id, window, sectors, tuple(proximity), max_intensity, d.span)
+    sectors_span = d.sectors[0][0].span if d.sectors and d.sectors[0] else None
+    return m.Stimulus(d.id, window, sectors, tuple(proximity), max_intensity, d.span, sectors_span,
+                      tuple(spans.get(depth) for depth, _ in proximity))
 
 
 def _resolve_circuit(

@@ -65,6 +65,28 @@ class Obligation:
     span: Span | None = field(default=None, compare=False)
     requirements: tuple[str, ...] = ()
     details: Mapping[str, object] | None = None
+    notes: tuple[str, ...] = ()
+    """The rest of the chain when the violation is located at its cause (:mod:`verifier.diagnose`)."""
+
+
+@dataclass(frozen=True, slots=True)
+class Cause:
+    """A line that can be wrong and the violations a change of it removes."""
+
+    span: Span | None
+    what: str
+    """What is on that line, e.g. ``the stimulus model's sector order``."""
+    change: str
+    """The edit that removes the violations, e.g. ``sectors R C L instead of L C R``."""
+    explains: tuple[str, ...]
+    """Ids of the violated obligations this cause explains, in report order."""
+
+    def to_json(self) -> dict[str, object]:
+        return {"location": str(self.span) if self.span else None, "cause": self.what, "change": self.change,
+                "obligations": list(self.explains)}
+
+    def text(self) -> str:
+        return f"{self.what}: {self.change}"
 
 
 EVIDENCE = {"trace": "structure", "behaviour": "simulation"}
@@ -151,6 +173,8 @@ class CheckReport:
     provenance: Provenance | None = field(default=None, compare=False)
     warnings: tuple[Diagnostic, ...] = ()
     """Located warnings (e.g. a mate script's phase tag that contradicts the geometry); never change a verdict."""
+    causes: tuple[Cause, ...] = ()
+    """Lines that, changed, remove groups of violations (:mod:`verifier.diagnose`); never change a verdict."""
 
     def count(self, status: Status) -> int:
         return sum(1 for o in self.obligations if o.status is status)

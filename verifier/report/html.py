@@ -345,7 +345,15 @@ def run_html(run: Run, max_neurons: int, intended: str | None) -> str:
 
 
 def obligations_html(report: CheckReport, max_neurons: int) -> str:
-    out = ['<div class="scroll"><table><thead><tr><th>status</th><th>obligation</th><th>message</th><th>location</th>'
+    out = []
+    if report.causes:
+        out.append("<p>Violations grouped by cause: the one line that, changed, removes each group (found by search "
+                   "over single-line edits, verifier/diagnose.py; a hint where to look, never a verdict).</p><ul>")
+        for cause in report.causes:
+            links = ", ".join(f'<a href="#{anchor(oid)}"><code>{e(oid)}</code></a>' for oid in cause.explains)
+            out.append(f"<li>at <code>{e(cause.span)}</code>: {e(cause.text())} — explains {links}</li>")
+        out.append("</ul>")
+    out += ['<div class="scroll"><table><thead><tr><th>status</th><th>obligation</th><th>message</th><th>location</th>'
            '<th>requirements</th></tr></thead><tbody>']
     for o in report.obligations:
         cls = "" if o.status is Status.PROVED else ' class="bad"' if o.status is Status.VIOLATED else ""
@@ -358,6 +366,7 @@ def obligations_html(report: CheckReport, max_neurons: int) -> str:
             continue
         out.append(f"<h3>{badge(o.status.value)} <code>{e(o.id)}</code></h3>")
         out.append(f"<p>{e(o.message)}" + (f" — at <code>{e(o.span)}</code>" if o.span else "") + "</p>")
+        out.extend(f'<p class="muted">note: {e(note)}</p>' for note in o.notes)
         if o.counterexample:
             out.append("<p>Counterexample:</p>" + counterexample_html(o.counterexample, max_neurons))
         elif o.status is Status.UNKNOWN:

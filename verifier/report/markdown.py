@@ -194,6 +194,11 @@ def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, 
     out += ["## Simulation figures", ""] + simulation_md(figures)
 
     out += ["## Every obligation", ""]
+    if report.causes:
+        out += ["Violations grouped by cause: the one line that, changed, removes each group (found by search over "
+                "single-line edits, verifier/diagnose.py; a hint where to look, never a verdict).", ""]
+        out += [f"- at `{cause.span}`: {c(cause.text())} — explains {', '.join(f'`{oid}`' for oid in cause.explains)}"
+                for cause in report.causes] + [""]
     out += table(["status", "obligation", "message", "location"],
                  [[o.status.value if o.status is Status.PROVED else f"**{o.status.value.upper()}**", f"`{o.id}`",
                    o.message, f"`{o.span}`" if o.span else ""] for o in report.obligations])
@@ -202,6 +207,7 @@ def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, 
         if o.status is Status.PROVED:
             continue
         out += [f"### {o.status.value.upper()} `{o.id}`", "", c(o.message) + (f" — at `{o.span}`" if o.span else ""), ""]
+        out += [f"> note: {c(note)}" for note in o.notes] + ([""] if o.notes else [])
         cex = o.counterexample
         if cex:
             run = run_of(cex)

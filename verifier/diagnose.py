@@ -1,0 +1,272 @@
+"""Locations at the cause: the single line that, changed, removes a group of violations.
+
+A violated ``table``, ``action``, ``perception`` or ``robust`` obligation is found where its claim is
+written (a table row, a scenario), but the line that is wrong is often elsewhere: the stimulus
+model's sector order, a bearing sensor's sector, a scenario's motion, a synapse or threshold in the
+circuit file, or two guards of the logic that overlap.  This module looks for that line by
+counterfactuals, each decided by the interpreter (:mod:`verifier.semantics`, the same rules the
+solver encodes) on the scenario's tracks:
+
+1. **Overlapping guards.**  When ``determinism`` is violated, a violation that disappears once the
+   logic is read as choosing the intended action among the guards that hold is caused by the overlap:
+   it is located at the determinism violation's line (the overlapping case).
+2. **One changed line.**  For each candidate edit of one line -- another order of the stimulus
+   sectors, another order of one ``proximity`` line's levels, another sector for one bearing sensor,
+   another motion for one scenario, a synapse's magnitude or delay one step up or down or its sign
+   flipped, a threshold one step up or down -- the diagnosed obligations are re-decided.  An edit
+   *explains* the violations it removes provided it violates nothing that held.  Greedily, the edit
+   that explains the most remaining violations (ties: the order above, then the file order) becomes a
+   cause, if it is the only line that explains that many; a tie between lines is no diagnosis.
+
+A cause never changes a verdict; it moves the location of the violations it explains to its line and
+keeps their own location as a note.  It is a hint about where to look, found by search, not a proof
+that the line is the only possible fix (the text says which edit was tried).
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import replace
+from fractions import Fraction
+
+from verifier import logic
+from verifier import model as m
+from verifier.results import Cause, Kind, Obligation, Status
+from verifier.semantics import compile_circuit, output_values, simulate
+from verifier.stimulus import Track, class_tracks, mate_track, sensor_inputs, speed_samples, speed_track
+
+__all__ = ["DIAGNOSED", "Cause", "diagnose", "relocate"]
+
+DIAGNOSED = frozenset({Kind.TABLE, Kind.ACTION, Kind.PERCEPTION, Kind.ROBUST})
+"""The kinds whose violations are diagnosed (each decided here on a few explicit tracks)."""
+
+
+# The obligations, re-decided by the interpreter ---------------------------------------------------
+
+def _selects_exactly(vehicle: m.Vehicle, outputs: tuple[bool, ...], names: tuple[str, ...], action: m.WheelAction,
+                     lenient: bool) -> bool:
+    cases = logic.select(vehicle.actuation, logic.output_map(names, outputs))
+    if lenient:  # the overlap read as choosing the intended action among the guards that hold
+        return any(c.action == action for c in cases)
+    return len(cases) == 1 and cases[0].action == action
+
+
+@functools.lru_cache(maxsize=256)
+def _tracks(stimulus: m.Stimulus, motion: m.Motion, robust: tuple[Fraction, Fraction] | None) -> tuple[
+        Track, tuple[Track, ...], tuple[Track, ...]]:
+    """The scenario's own track, its class's clearly classified tracks, and its tracks over the speed range."""
+    speeds = speed_samples(stimulus, *robust) if robust else ()
+    return (mate_track(stimulus, motion), class_tracks(stimulus, motion),
+            tuple(speed_track(stimulus, motion, low) for low, _ in speeds))
+
+
+def failures(vehicle: m.Vehicle, ids: frozenset[str], lenient: bool = False,
+             held: frozenset[str] = frozenset()) -> frozenset[str] | None:
+    """Which of the obligations ``ids`` (of the :data:`DIAGNOSED` kinds) fail on ``vehicle``; None as soon
+    as one of ``held`` fails (the cheap obligations first: tables, actions, then perception and speed)."""
+    stimulus = vehicle.stimulus
+    assert stimulus is not None
+    compiled = compile_circuit(vehicle.circuit)
+    memo: dict[Track, tuple[dict[str, int], tuple[bool, ...]]] = {}
+
+    def run(track: Track) -> tuple[dict[str, int], tuple[bool, ...]]:
+        if track not in memo:
+            result = simulate(compiled, sensor_inputs(stimulus, vehicle.circuit, track), stimulus.window)
+            memo[track] = (result.final, output_values(compiled, result))
+        return memo[track]
+
+    def exact(track: Track, action: m.WheelAction) -> bool:
+        return _selects_exactly(vehicle, run(track)[1], compiled.outputs, action, lenient)
+
+    def wrong_row(table: m.Table, row: m.Row) -> bool:
+        final = run(mate_track(stimulus, vehicle.scenario(row.scenario).motion))[0]
+        if any(final[c.column] != c.value for c in row.cells):
+            return True
+        for aggregate, cell in zip(table.aggregates, row.aggregates):
+            columns = aggregate.columns or table.columns
+            value = (sum(final[c] for c in columns) if aggregate.function == "sum"
+                     else sum(1 for c in columns if final[c] != 0))
+            if value != cell.value:
+                return True
+        return False
+
+    robust = (vehicle.robust.low, vehicle.robust.high) if vehicle.robust else None
+    single = len(vehicle.tables) == 1
+    checks: list[tuple[str, Callable[[], bool]]] = []
+    for table in vehicle.tables:
+        for row in table.rows:
+            oid = f"table/{row.scenario}" if single else f"table/{table.id}/{row.scenario}"
+            checks.append((oid, functools.partial(wrong_row, table, row)))
+    for kind, which in (("action", 0), ("perception", 1), ("robust", 2)):
+        for scenario in vehicle.scenarios:
+            def wrong(scenario: m.Scenario = scenario, which: int = which) -> bool:
+                own, clear, speeds = _tracks(stimulus, scenario.motion, robust)
+                tracks: tuple[Track, ...] = ((own,), clear, speeds)[which]
+                return not all(exact(t, scenario.action) for t in tracks)
+            checks.append((f"{kind}/{scenario.id}", wrong))
+    failed: set[str] = set()
+    for oid, is_wrong in checks:
+        if oid in ids and is_wrong():
+            if oid in held:
+                return None
+            failed.add(oid)
+    return frozenset(failed)
+
+
+# Candidate edits of one line ------------------------------------------------------------------------
+
+Edit = tuple[m.Span | None, str, str, m.Vehicle]
+
+
+def _stimulus_edits(vehicle: m.Vehicle) -> Iterator[Edit]:
+    stimulus = vehicle.stimulus
+    assert stimulus is not None
+    for order in itertools.permutations(stimulus.sectors):
+        if order != stimulus.sectors:
+            yield (stimulus.sectors_span or stimulus.span, "the stimulus model's sector order (right to left)",
+                   f"sectors {' '.join(order)} instead of {' '.join(stimulus.sectors)}",
+                   replace(vehicle, stimulus=replace(stimulus, sectors=order)))
+    for k, (depth, levels) in enumerate(stimulus.proximity):
+        span = stimulus.proximity_spans[k] if k < len(stimulus.proximity_spans) else stimulus.span
+        for order in sorted(set(itertools.permutations(levels))):
+            if order != levels:
+                proximity = (*stimulus.proximity[:k], (depth, order), *stimulus.proximity[k + 1:])
+                yield (span, f"the stimulus model's proximity levels for {depth.value}",
+                       f"proximity {depth.value} {' '.join(map(str, order))} instead of {' '.join(map(str, levels))}",
+                       replace(vehicle, stimulus=replace(stimulus, proximity=proximity)))
+
+
+def _sensor_edits(vehicle: m.Vehicle) -> Iterator[Edit]:
+    stimulus = vehicle.stimulus
+    assert stimulus is not None
+    circuit = vehicle.circuit
+    for k, sensor in enumerate(circuit.sensors):
+        if sensor.kind is not m.SensorKind.BEARING:
+            continue
+        for sector in stimulus.sectors:
+            if sector != sensor.sector:
+                sensors = (*circuit.sensors[:k], replace(sensor, sector=sector), *circuit.sensors[k + 1:])
+                yield (sensor.span, f"the sector of bearing sensor {sensor.id}",
+                       f"bearing {sector} instead of {sensor.sector}",
+                       replace(vehicle, circuit=replace(circuit, sensors=sensors)))
+
+
+def _scenario_edits(vehicle: m.Vehicle) -> Iterator[Edit]:
+    for k, scenario in enumerate(vehicle.scenarios):
+        for horizontal, depth in itertools.product(m.Horizontal, m.Depth):
+            motion = m.Motion(horizontal, depth)
+            if motion != scenario.motion:
+                scenarios = (*vehicle.scenarios[:k], replace(scenario, motion=motion), *vehicle.scenarios[k + 1:])
+                yield (scenario.span, f"the motion of scenario {scenario.id}",
+                       f"motion {horizontal.value} {depth.value} instead of "
+                       f"{scenario.motion.horizontal.value} {scenario.motion.depth.value}",
+                       replace(vehicle, scenarios=scenarios))
+
+
+def _synapse_text(synapse: m.Synapse) -> str:
+    """The synapse's numbers as the circuit file writes them: ``excitatory weight 3 delay 0``."""
+    return f"{synapse.kind.value} weight {synapse.magnitude} delay {synapse.delay}"
+
+
+def _circuit_edits(vehicle: m.Vehicle) -> Iterator[Edit]:
+    circuit = vehicle.circuit
+    for k, synapse in enumerate(circuit.synapses):
+        other = m.SynapseKind.INHIBITORY if synapse.kind is m.SynapseKind.EXCITATORY else m.SynapseKind.EXCITATORY
+        variants = [replace(synapse, magnitude=synapse.magnitude + 1), replace(synapse, kind=other),
+                    replace(synapse, delay=synapse.delay + 1)]
+        if synapse.magnitude > 1:
+            variants.insert(0, replace(synapse, magnitude=synapse.magnitude - 1))
+        if synapse.delay > 0:
+            variants.append(replace(synapse, delay=synapse.delay - 1))
+        for variant in variants:
+            synapses = (*circuit.synapses[:k], variant, *circuit.synapses[k + 1:])
+            yield (synapse.span, f"the synapse {synapse.source} -> {synapse.target}",
+                   f"{_synapse_text(variant)} instead of {_synapse_text(synapse)}",
+                   replace(vehicle, circuit=replace(circuit, synapses=synapses)))
+    for k, neuron in enumerate(circuit.neurons):
+        if neuron.threshold is None:
+            continue
+        for threshold in (neuron.threshold - 1, neuron.threshold + 1):
+            if threshold >= 1:
+                neurons = (*circuit.neurons[:k], replace(neuron, threshold=threshold), *circuit.neurons[k + 1:])
+                yield (neuron.span, f"the threshold of neuron {neuron.id}",
+                       f"threshold {threshold} instead of {neuron.threshold}",
+                       replace(vehicle, circuit=replace(circuit, neurons=neurons)))
+
+
+def _edits(vehicle: m.Vehicle) -> Iterator[Edit]:
+    yield from _stimulus_edits(vehicle)
+    yield from _sensor_edits(vehicle)
+    yield from _scenario_edits(vehicle)
+    yield from _circuit_edits(vehicle)
+
+
+# The diagnosis -----------------------------------------------------------------------------------
+
+def _in_order(obligations: Sequence[Obligation], ids: set[str] | frozenset[str]) -> tuple[str, ...]:
+    return tuple(o.id for o in obligations if o.id in ids)
+
+
+def diagnose(vehicle: m.Vehicle, obligations: Sequence[Obligation]) -> tuple[Cause, ...]:
+    """The causes of the diagnosable violations among ``obligations`` (module docstring); () when there
+    are none, when the interpreter does not reproduce the verdicts given, or when no line explains any."""
+    if vehicle.stimulus is None:
+        return ()
+    decided = {o.id: o for o in obligations if o.kind in DIAGNOSED and o.status is not Status.UNKNOWN}
+    violated = frozenset(oid for oid, o in decided.items() if o.status is Status.VIOLATED)
+    if not violated:
+        return ()
+    ids = frozenset(decided)
+    if failures(vehicle, ids) != violated:  # not the verdicts this interpreter gives: no guessing
+        return ()
+    causes: list[Cause] = []
+    remaining = set(violated)
+    determinism = next((o for o in obligations if o.kind is Kind.DETERMINISM and o.status is Status.VIOLATED), None)
+    if determinism is not None:
+        lenient = failures(vehicle, ids, lenient=True)
+        explained = remaining - (lenient or frozenset())
+        if explained:
+            causes.append(Cause(determinism.span, "guards of the exclusive logic that overlap (determinism)",
+                                "where both hold the action is ambiguous; read as the intended one, these hold",
+                                _in_order(obligations, explained)))
+            remaining -= explained
+    edits = list(_edits(vehicle)) if remaining else []
+    held = ids - violated
+    while remaining and edits:
+        best: list[tuple[int, Edit, frozenset[str]]] = []
+        for index, edit in enumerate(edits):
+            failed = failures(edit[3], ids, held=held)
+            if failed is None:
+                continue
+            explained = frozenset(remaining - failed)
+            if explained:
+                best.append((index, edit, explained))
+        if not best:
+            break
+        most = max(len(explained) for _, _, explained in best)
+        top = [(index, edit, explained) for index, edit, explained in best if len(explained) == most]
+        if len({edit[0] for _, edit, _ in top}) > 1:  # several lines explain as much: no single cause
+            break
+        _, (span, what, change, _), explained = top[0]
+        causes.append(Cause(span, what, change, _in_order(obligations, explained)))
+        remaining -= explained
+        edits = [edit for edit in edits if edit[0] != span]
+    return tuple(causes)
+
+
+def relocate(obligations: Sequence[Obligation], causes: Sequence[Cause]) -> tuple[Obligation, ...]:
+    """``obligations`` with each explained violation located at its cause's line; its own location
+    becomes a note, with the edit that removes it."""
+    by_id = {oid: cause for cause in causes for oid in cause.explains}
+    result = []
+    for o in obligations:
+        cause = by_id.get(o.id)
+        if cause is None or cause.span is None or cause.span == o.span:
+            result.append(o)
+            continue
+        notes = (f"caused by {cause.text()}",
+                 *((f"the claim is written at {o.span}",) if o.span is not None else ()))
+        result.append(replace(o, span=cause.span, notes=(*o.notes, *notes)))
+    return tuple(result)
