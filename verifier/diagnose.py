@@ -107,6 +107,7 @@ def failures(vehicle: m.Vehicle, ids: frozenset[str], lenient: bool = False,
                 return not all(exact(t, scenario.action) for t in tracks)
             checks.append((f"{kind}/{scenario.id}", wrong))
     failed: set[str] = set()
+    checks.sort(key=lambda check: check[0] not in held)  # what held first: most edits break it at once
     for oid, is_wrong in checks:
         if oid in ids and is_wrong():
             if oid in held:
