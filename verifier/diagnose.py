@@ -238,7 +238,10 @@ def diagnose(vehicle: m.Vehicle, obligations: Sequence[Obligation]) -> tuple[Cau
     while remaining and edits:
         best: list[tuple[int, Edit, frozenset[str]]] = []
         for index, edit in enumerate(edits):
-            failed = failures(edit[3], ids, held=held)
+            try:
+                failed = failures(edit[3], ids, held=held)
+            except ValueError:  # not a circuit (a delay 0 closing a zero-delay cycle): no candidate
+                continue
             if failed is None:
                 continue
             explained = frozenset(remaining - failed)
