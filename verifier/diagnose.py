@@ -7,9 +7,9 @@ circuit file, or two guards of the logic that overlap.  This module looks for th
 counterfactuals, each decided by the interpreter (:mod:`verifier.semantics`, the same rules the
 solver encodes) on the scenario's tracks:
 
-1. **Overlapping guards.**  When ``determinism`` is violated, a violation that disappears once the
-   logic is read as choosing the intended action among the guards that hold is caused by the overlap:
-   it is located at the determinism violation's line (the overlapping case).
+1. **Overlapping guards.**  In an exclusive logic, a violation that disappears once the logic is read
+   as choosing the intended action among the guards that hold is caused by the overlap: it is located
+   where ``determinism`` locates an overlap, at the second case whose guard holds on its window.
 2. **One changed line.**  For each candidate edit of one line -- another order of the stimulus
    sectors, another order of one ``proximity`` line's levels, another sector for one bearing sensor,
    another motion for one scenario, a synapse's magnitude or delay one step up or down or its sign
@@ -18,9 +18,11 @@ solver encodes) on the scenario's tracks:
    that explains the most remaining violations (ties: the order above, then the file order) becomes a
    cause, if it is the only line that explains that many; a tie between lines is no diagnosis.
 
-A cause never changes a verdict; it moves the location of the violations it explains to its line and
-keeps their own location as a note.  It is a hint about where to look, found by search, not a proof
-that the line is the only possible fix (the text says which edit was tried).
+Every obligation of these kinds is re-decided, whichever ran, so the causes do not depend on ``--only``
+(only the obligations that ran are listed).  A cause never changes a verdict; it moves the location
+of the violations it explains to its line and keeps their own location as a note.  It is a hint about
+where to look, found by search, not a proof that the line is the only possible fix (the text says
+which edit was tried).
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ from verifier.results import Cause, Kind, Obligation, Status
 from verifier.semantics import compile_circuit, output_values, simulate
 from verifier.stimulus import Track, class_tracks, mate_track, sensor_inputs, speed_samples, speed_track
 
-__all__ = ["DIAGNOSED", "Cause", "diagnose", "relocate"]
+__all__ = ["DIAGNOSED", "Cause", "diagnose", "diagnosed_ids", "failures", "relocate"]
 
 DIAGNOSED = frozenset({Kind.TABLE, Kind.ACTION, Kind.PERCEPTION, Kind.ROBUST})
 """The kinds whose violations are diagnosed (each decided here on a few explicit tracks)."""
@@ -206,33 +208,61 @@ def _edits(vehicle: m.Vehicle) -> Iterator[Edit]:
 
 # The diagnosis -----------------------------------------------------------------------------------
 
-def _in_order(obligations: Sequence[Obligation], ids: set[str] | frozenset[str]) -> tuple[str, ...]:
-    return tuple(o.id for o in obligations if o.id in ids)
+def diagnosed_ids(vehicle: m.Vehicle) -> tuple[str, ...]:
+    """Every obligation of the :data:`DIAGNOSED` kinds the spec gives rise to, in the order ``check`` reports."""
+    single = len(vehicle.tables) == 1
+    ids = [f"table/{row.scenario}" if single else f"table/{table.id}/{row.scenario}"
+           for table in vehicle.tables for row in table.rows]
+    for kind in ("action", "perception", *(("robust",) if vehicle.robust else ())):
+        ids += [f"{kind}/{scenario.id}" for scenario in vehicle.scenarios]
+    return tuple(ids)
+
+
+def _overlap_span(vehicle: m.Vehicle, oid: str) -> m.Span | None:
+    """Where the overlap that breaks ``oid`` is: the second case whose guard holds (as ``determinism`` is
+    located, :func:`verifier.explain.overlap_span`) on its first window where several guards hold."""
+    assert vehicle.stimulus is not None
+    kind, name = oid.split("/", 1)
+    scenario = vehicle.scenario(name)
+    robust = (vehicle.robust.low, vehicle.robust.high) if vehicle.robust else None
+    own, clear, speeds = _tracks(vehicle.stimulus, scenario.motion, robust)
+    compiled = compile_circuit(vehicle.circuit)
+    for track in {"action": (own,), "perception": clear, "robust": speeds}[kind]:
+        run = simulate(compiled, sensor_inputs(vehicle.stimulus, vehicle.circuit, track), vehicle.stimulus.window)
+        holding = logic.holding_cases(vehicle.actuation, logic.output_map(compiled.outputs, output_values(compiled, run)))
+        if len(holding) > 1:
+            return holding[1].span
+    return vehicle.actuation.span
 
 
 def diagnose(vehicle: m.Vehicle, obligations: Sequence[Obligation]) -> tuple[Cause, ...]:
-    """The causes of the diagnosable violations among ``obligations`` (module docstring); () when there
-    are none, when the interpreter does not reproduce the verdicts given, or when no line explains any."""
+    """The causes of the diagnosable violations among ``obligations`` (module docstring).  Every obligation
+    of the diagnosed kinds is re-decided, whichever of them ran, so the causes do not depend on ``--only``;
+    () when the interpreter does not reproduce the verdicts given, or when no line explains a violation."""
     if vehicle.stimulus is None:
         return ()
-    decided = {o.id: o for o in obligations if o.kind in DIAGNOSED and o.status is not Status.UNKNOWN}
-    violated = frozenset(oid for oid, o in decided.items() if o.status is Status.VIOLATED)
-    if not violated:
+    ids = frozenset(diagnosed_ids(vehicle))
+    ran = {o.id: o for o in obligations if o.id in ids and o.status is not Status.UNKNOWN}
+    if not any(o.status is Status.VIOLATED for o in ran.values()):
         return ()
-    ids = frozenset(decided)
-    if failures(vehicle, ids) != violated:  # not the verdicts this interpreter gives: no guessing
-        return ()
+    violated = failures(vehicle, ids)
+    assert violated is not None
+    if any((o.status is Status.VIOLATED) != (oid in violated) for oid, o in ran.items()):
+        return ()  # not the verdicts this interpreter gives: no guessing
+    order = diagnosed_ids(vehicle)
     causes: list[Cause] = []
     remaining = set(violated)
-    determinism = next((o for o in obligations if o.kind is Kind.DETERMINISM and o.status is Status.VIOLATED), None)
-    if determinism is not None:
-        lenient = failures(vehicle, ids, lenient=True)
-        explained = remaining - (lenient or frozenset())
-        if explained:
-            causes.append(Cause(determinism.span, "guards of the exclusive logic that overlap (determinism)",
+    if vehicle.actuation.mode is m.ActuationMode.EXCLUSIVE:
+        explained = remaining - (failures(vehicle, ids, lenient=True) or frozenset())
+        by_span: dict[m.Span | None, list[str]] = {}
+        for oid in order:
+            if oid in explained:
+                by_span.setdefault(_overlap_span(vehicle, oid), []).append(oid)
+        for span, group in by_span.items():
+            causes.append(Cause(span, "guards of the exclusive logic that overlap (determinism)",
                                 "where both hold the action is ambiguous; read as the intended one, these hold",
-                                _in_order(obligations, explained)))
-            remaining -= explained
+                                tuple(group)))
+        remaining -= explained
     edits = list(_edits(vehicle)) if remaining else []
     held = ids - violated
     while remaining and edits:
@@ -254,10 +284,12 @@ def diagnose(vehicle: m.Vehicle, obligations: Sequence[Obligation]) -> tuple[Cau
         if len({edit[0] for _, edit, _ in top}) > 1:  # several lines explain as much: no single cause
             break
         _, (span, what, change, _), explained = top[0]
-        causes.append(Cause(span, what, change, _in_order(obligations, explained)))
+        causes.append(Cause(span, what, change, tuple(oid for oid in order if oid in explained)))
         remaining -= explained
         edits = [edit for edit in edits if edit[0] != span]
-    return tuple(causes)
+    present = {o.id for o in obligations}  # with --only: the causes of what ran
+    shown = [replace(c, explains=tuple(oid for oid in c.explains if oid in present)) for c in causes]
+    return tuple(c for c in shown if c.explains)
 
 
 def relocate(obligations: Sequence[Obligation], causes: Sequence[Cause]) -> tuple[Obligation, ...]:
