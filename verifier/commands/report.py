@@ -134,7 +134,7 @@ def _simulation_figures(vehicle: Vehicle, scratch: Path) -> list[tuple[str, str]
         trajectory = simulate_closed_loop(vehicle, body, mate, mate.duration, DEFAULT_DT)
         stem = Path(mate_file).stem
         svg = scratch / f"trajectory-{stem}.svg"
-        write_figures(trajectory, mate, samples(trajectory, mate, body.axle_length), scratch / f"trajectory-{stem}.png", svg,
+        write_figures(trajectory, mate, samples(trajectory, mate, body.axle_length), None, svg,
                       title=f"{vehicle.name} and mate '{stem}' (simulated, dt = {DEFAULT_DT:g} s)")
         paths.append((str(svg), f"The closed loop against the mate motion {mate_file} (the spec's simulate line), "
                                 f"{mate.duration:.1f} s in ticks of {DEFAULT_DT:g} s: vehicle red, mate black, as in "

@@ -132,10 +132,11 @@ def plotted_paths(run_samples: Sequence[Sample]) -> tuple[list[float], list[floa
             [s.mate_x for s in run_samples], [s.mate_y for s in run_samples])
 
 
-def write_figures(trajectory: Trajectory, mate_path: MatePath, run_samples: Sequence[Sample], png: Path, svg: Path,
-                  title: str | None = None) -> None:
+def write_figures(trajectory: Trajectory, mate_path: MatePath, run_samples: Sequence[Sample], png: Path | None,
+                  svg: Path, title: str | None = None) -> None:
     """Plot the two paths (vehicle red, mate black) through exactly the points of ``samples.csv``
-    (:func:`samples_text`) and write them as PNG and SVG."""
+    (:func:`samples_text`) and write them as PNG (unless ``png`` is None: the report embeds the SVG only)
+    and SVG."""
     try:
         import matplotlib
         from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -203,6 +204,8 @@ def write_figures(trajectory: Trajectory, mate_path: MatePath, run_samples: Sequ
                               f"{trajectory.end_time:g} s, dt = {trajectory.dt:g} s")
         figure.tight_layout()
         for path, fmt, metadata in ((png, "png", {"Software": None}), (svg, "svg", {"Date": None})):
+            if path is None:
+                continue
             buffer = io.BytesIO()
             figure.savefig(buffer, format=fmt, dpi=DPI, metadata=metadata)
             write_atomically(path, buffer.getvalue())
