@@ -15,7 +15,7 @@ compare the two on every window of the committed stimulus model.  Over the mate 
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import z3
 
@@ -28,6 +28,26 @@ __all__ = ["Shape", "class_formula", "first_overlap", "free_window", "in_view", 
            "pattern_formula", "situation_formula"]
 
 
+def _and(ctx: z3.Context, asts: Sequence[z3.Ast]) -> z3.BoolRef:
+    """``z3.And`` of Boolean terms given as ASTs (two or more), by the constructor it calls.  Each AST
+    must be held by a Python reference (a ``z3.ExprRef``) meanwhile: z3 frees an unreferenced term at
+    its next call."""
+    array = (z3.Ast * len(asts))(*asts)
+    return z3.BoolRef(z3.Z3_mk_and(ctx.ref(), len(asts), array), ctx)
+
+
+def _pair_facts(ctx: z3.Context, pairs: Sequence[tuple[z3.BoolRef, MateVars, MateVars]], field: str,
+                compare: Callable[[z3.ContextObj, z3.Ast, z3.Ast], z3.Ast]) -> list[z3.BoolRef]:
+    """``And(c, compare(a.field, b.field))`` for each consecutive pair ``(c, a, b)``: what
+    ``z3.And(c, a.field < b.field)`` (or ``>``) makes, by the C API's constructors."""
+    ref = ctx.ref()
+    facts = []
+    for c, a, b in pairs:
+        fact = z3.BoolRef(compare(ref, getattr(a, field).as_ast(), getattr(b, field).as_ast()), ctx)  # referenced
+        facts.append(_and(ctx, [c.as_ast(), fact.as_ast()]))
+    return facts
+
+
 class Shape:
     """The pairwise facts about one window's mate variables that the formulas are built from."""
 
@@ -37,21 +57,32 @@ class Shape:
         zero = z3.IntVal(0, ctx)
         seen = [v.sector != zero for v in self.steps]
         self.seen = seen
+        # O(W^2) pairs of O(W) gaps: at window 64 the z3.And/Not/< calls of the Python API took ~1.3 s per
+        # shape, so the terms are made by the C API's constructors the Python ones call -- the same terms
+        # (z3 shares equal terms), each Not(seen[k]) made once
+        ref = ctx.ref()
+        unseen_terms = [z3.BoolRef(z3.Z3_mk_not(ref, a.as_ast()), ctx) for a in seen]  # each held by a reference
+        unseen = [a.as_ast() for a in unseen_terms]
+        seen_ast = [a.as_ast() for a in seen]
         pairs: list[tuple[z3.BoolRef, MateVars, MateVars]] = []
         for i in range(len(self.steps)):
             for j in range(i + 1, len(self.steps)):
-                gap = [z3.Not(seen[k]) for k in range(i + 1, j)]
-                pairs.append((z3.And(seen[i], seen[j], *gap), self.steps[i], self.steps[j]))
+                pairs.append((_and(ctx, [seen_ast[i], seen_ast[j], *unseen[i + 1:j]]), self.steps[i], self.steps[j]))
         self.pairs = pairs
         # built once: every trend, sweep and class formula is made of these
-        self._rises = self._some([z3.And(c, a.proximity < b.proximity) for c, a, b in pairs])
-        self._falls = self._some([z3.And(c, a.proximity > b.proximity) for c, a, b in pairs])
-        self._moves_left = self._some([z3.And(c, a.sector < b.sector) for c, a, b in pairs])
-        self._moves_right = self._some([z3.And(c, a.sector > b.sector) for c, a, b in pairs])
+        self._rises = self._some(_pair_facts(ctx, pairs, "proximity", z3.Z3_mk_lt))
+        self._falls = self._some(_pair_facts(ctx, pairs, "proximity", z3.Z3_mk_gt))
+        self._moves_left = self._some(_pair_facts(ctx, pairs, "sector", z3.Z3_mk_lt))
+        self._moves_right = self._some(_pair_facts(ctx, pairs, "sector", z3.Z3_mk_gt))
         self._any_seen = self._some(seen)
 
     def _some(self, items: Sequence[z3.BoolRef]) -> z3.BoolRef:
-        return z3.Or(*items) if items else z3.BoolVal(False, self.ctx)
+        if not items:
+            return z3.BoolVal(False, self.ctx)
+        if len(items) == 1:
+            return z3.Or(*items)
+        array = (z3.Ast * len(items))(*[a.as_ast() for a in items])  # what z3.Or makes, by its constructor
+        return z3.BoolRef(z3.Z3_mk_or(self.ctx.ref(), len(items), array), self.ctx)
 
     def rises(self) -> z3.BoolRef:
         return self._rises
