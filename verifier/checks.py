@@ -9,9 +9,8 @@ and shown step by step; a query that hits its time limit is *unknown*.
 
 from __future__ import annotations
 
-import dataclasses
 import itertools
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import z3
@@ -126,6 +125,15 @@ class _Preprocessed(_Query):
         raise AssertionError("a preprocessed query gives a verdict, not a model")
 
 
+@dataclass(frozen=True, slots=True)
+class Concrete:
+    """The circuit on one concrete input: final potentials and output readouts as z3 constants, and the run."""
+
+    final: dict[str, z3.ArithRef]
+    outputs: dict[str, z3.BoolRef]
+    run: Run
+
+
 class _Session:
     """One z3 context per check; every query gets the same time limit and seed."""
 
@@ -137,17 +145,56 @@ class _Session:
         assert vehicle.stimulus is not None
         self.stimulus = vehicle.stimulus
         self.window = vehicle.stimulus.window
-        self._tracks: dict[Track, tuple[Encoding, dict[str, tuple[int, ...]]]] = {}
-        self._symbolic: tuple[Encoding, list[z3.BoolRef], dict[int, MateVars]] | None = None
+        self._tracks: dict[Track, tuple[Concrete, dict[str, tuple[int, ...]]]] = {}
+        self._symbolic: dict[int, tuple[Encoding, list[z3.BoolRef], dict[int, MateVars]]] = {}
+        self._selected: dict[tuple[int, tuple[bool, ...]], tuple[m.Case, z3.BoolRef]] = {}
+        self._ground: z3.Solver | None = None
         self._shared: z3.Solver | None = None
 
     def solver(self) -> _Query:
         """A fresh query on a fresh z3 solver with the session's seed and time limit, so that what a
         query answers depends on its own assertions, not on the queries before it."""
+        return self.search_solver()
+
+    def search_solver(self) -> _Query:
+        """A query like :meth:`solver`'s that only looks for a counterexample (the verdict comes from
+        other queries), like the candidate queries of :meth:`_Query.least_model`: a session that
+        records its verdict queries (``check --confirm``, ``export --smt2``) does not record these."""
         solver = z3.Solver(ctx=self.ctx)
         solver.set("timeout", max(1, int(self.options.timeout_s * 1000)))
         solver.set("random_seed", self.options.seed)
         return _Query(solver)
+
+    def selected(self, case: m.Case, outputs: Mapping[str, z3.BoolRef]) -> z3.BoolRef:
+        """:func:`verifier.smt.logic.encode_selected` on constant outputs (a concrete track's), built once
+        per case and output state: many tracks share an output state."""
+        key = (id(case), tuple(z3.is_true(outputs[o]) for o in self.vehicle.circuit.outputs))
+        if key not in self._selected:  # the case is kept with its formula, so that its id stays its own
+            self._selected[key] = (case, encode_selected(self.vehicle.actuation, case, outputs, self.ctx))
+        return self._selected[key][1]
+
+    @property
+    def records(self) -> bool:
+        """Whether this session wraps its queries (``check --confirm`` and ``export --smt2`` record them
+        for a second solver).  Such a session asks every claim over the domain by the queries over the
+        whole domain, never by a query on one window z3 or the interpreter found (the shortcuts of
+        :func:`check_determinism`, :func:`check_intents` and :func:`check_realizability`): what the
+        second solver re-solves is then the claim itself, not the evaluation of one window."""
+        return type(self).solver is not _Session.solver
+
+    def ground_solver(self) -> _Query:
+        """A query over ground assertions (the circuit on a concrete input: no variable in them), checked
+        in a push/pop scope of one solver the session keeps for such queries.  A ground query has one
+        answer whatever the solver's history, and a fresh solver's first push and check cost ~1.3 ms,
+        forty times a scope on a solver already set up (about 100 such queries per check).  A session
+        that :attr:`records` its queries gets an ordinary one, so that it sees every query."""
+        if self.records:
+            return self.solver()
+        if self._ground is None:
+            self._ground = z3.Solver(ctx=self.ctx)
+            self._ground.set("timeout", max(1, int(self.options.timeout_s * 1000)))
+            self._ground.set("random_seed", self.options.seed)
+        return _Query(self._ground)
 
     def preprocessed_solver(self) -> _Query:
         """A fresh :class:`_Preprocessed` query with the session's time limit and seed."""
@@ -156,33 +203,40 @@ class _Session:
         solver.set("random_seed", self.options.seed)
         return _Preprocessed(solver)
 
-    def scenario_encoding(self, scenario: m.Scenario) -> tuple[Encoding, dict[str, tuple[int, ...]]]:
-        """The unrolling on the scenario's concrete input (built once per scenario)."""
+    def scenario_encoding(self, scenario: m.Scenario) -> tuple[Concrete, dict[str, tuple[int, ...]]]:
+        """The circuit's final state on the scenario's concrete input (computed once per scenario)."""
         return self.track_encoding(mate_track(self.stimulus, scenario.motion))
 
-    def track_encoding(self, track: Track) -> tuple[Encoding, dict[str, tuple[int, ...]]]:
-        """The unrolling on the concrete input of one track (built once per track)."""
+    def track_encoding(self, track: Track) -> tuple[Concrete, dict[str, tuple[int, ...]]]:
+        """The circuit's final state on the concrete input of one track, as z3 constants (computed once
+        per track), and the sensor inputs.
+
+        On a concrete input the unrolling of :mod:`verifier.smt.encode` simplifies to constants, the
+        final potentials the interpreter computes (the two executions agree: tests/test_agreement.py);
+        building and folding it cost ~20 ms of z3 API calls per track at window 4, growing with the
+        window, so the constants are taken from the interpreter's run and the queries over them ask
+        the same claims."""
         if track not in self._tracks:
             values = sensor_inputs(self.stimulus, self.vehicle.circuit, track)
-            concrete = {(sensor, t + 1): v for sensor, seq in values.items() for t, v in enumerate(seq)}
-            encoding = encode_circuit(self.compiled, self.window, concrete, self.ctx)
-            # z3's own rewriting folds the unrolling on constant inputs once, here, instead of
-            # in every query that mentions it; the queries still decide the claims
-            encoding = dataclasses.replace(
-                encoding,
-                final={n: z3.simplify(t) for n, t in encoding.final.items()},
-                outputs={n: z3.simplify(t) for n, t in encoding.outputs.items()},
-            )
-            self._tracks[track] = (encoding, values)
+            run = simulate(self.compiled, values, self.window)
+            final = run.final
+            readout = self.vehicle.circuit.readout
+            self._tracks[track] = (Concrete(
+                final={n: z3.IntVal(v, self.ctx) for n, v in final.items()},
+                outputs={n: z3.BoolVal(final[n] >= readout, self.ctx) for n in self.vehicle.circuit.outputs},
+                run=run), values)
         return self._tracks[track]
 
-    def symbolic_encoding(self) -> tuple[Encoding, list[z3.BoolRef], dict[int, MateVars]]:
-        """The unrolling over every input the stimulus model allows (built once)."""
-        if self._symbolic is None:
-            inputs = symbolic_inputs(self.vehicle.circuit, self.window, self.ctx)
-            constraints, mate = domain_constraints(self.stimulus, self.vehicle.circuit, inputs, self.ctx)
-            self._symbolic = (encode_circuit(self.compiled, self.window, inputs, self.ctx), constraints, mate)
-        return self._symbolic
+    def symbolic_encoding(self, window: int | None = None) -> tuple[Encoding, list[z3.BoolRef], dict[int, MateVars]]:
+        """The unrolling over every input the stimulus model allows (built once), over the stimulus
+        window or (``window``) a shorter one, whose variables are named apart (prefix ``w<n>!``)."""
+        steps = self.window if window is None else window
+        if steps not in self._symbolic:
+            prefix = "" if steps == self.window else f"w{steps}!"
+            inputs = symbolic_inputs(self.vehicle.circuit, steps, self.ctx, prefix)
+            constraints, mate = domain_constraints(self.stimulus, self.vehicle.circuit, inputs, self.ctx, prefix)
+            self._symbolic[steps] = (encode_circuit(self.compiled, steps, inputs, self.ctx), constraints, mate)
+        return self._symbolic[steps]
 
 
 def _unknown(oid: str, kind: Kind, subject: str, solver: _Query, span: m.Span | None,
@@ -208,6 +262,63 @@ def _replay_model(session: _Session, model: z3.ModelRef, mate: Mapping[int, Mate
     return simulate(session.compiled, values, session.window), track
 
 
+def _holds_on(session: _Session, formulas: Sequence[z3.BoolRef], enc: Encoding, mate: Mapping[int, MateVars],
+              track: Track) -> bool:
+    """Whether ``formulas`` (over the whole window's mate and input variables) hold on ``track``: a ground
+    query, the variables replaced by the track's values (out of view, proximity 1) and folded by z3's
+    rewriter -- true shows the query with the ``formulas`` satisfiable.  (The same query with the mate's
+    positions asserted instead of substituted took z3 over 10 s on a window of 64 steps.)"""
+    index, ctx = sector_codes(session.stimulus), session.ctx
+    pairs: list[tuple[z3.ExprRef, z3.ExprRef]] = []
+    for t, (sector, proximity) in zip(sorted(mate), track):
+        pairs.append((mate[t].sector, z3.IntVal(index[sector] if sector is not None else 0, ctx)))
+        pairs.append((mate[t].proximity, z3.IntVal(proximity if sector is not None else 1, ctx)))
+    values = sensor_inputs(session.stimulus, session.vehicle.circuit, track)
+    for (sensor, t), term in enc.inputs.items():
+        if not z3.is_int_value(term):
+            pairs.append((term, z3.IntVal(values[sensor][t - 1], ctx)))
+    query = session.ground_solver()
+    query.add(z3.substitute(z3.And(*formulas), *pairs) if pairs else z3.And(*formulas))
+    return query.check() == z3.sat
+
+
+def _short_windows(window: int) -> list[int]:
+    """The window lengths :func:`_least_final_window` tries: 1, 2, 4, ... below ``window``."""
+    lengths, n = [], 1
+    while n < window:
+        lengths.append(n)
+        n *= 2
+    return lengths
+
+
+def _least_final_window(session: _Session, bad: Callable[[Encoding], z3.BoolRef], least: bool = True) -> Track | None:
+    """The lexicographically least window (of the stimulus window ``W``) on which ``bad`` holds -- a
+    claim about the circuit's final state alone -- found on a shorter window; None when no window of
+    :func:`_short_windows` length shows one (the caller then searches the whole window).
+
+    Why a shorter window gives the same window: out of view every sensor reads 0, and a circuit at rest
+    (every potential 0, no spike: thresholds are at least 1) stays at rest on silent input, so
+    ``_ + w`` ends in the state ``w`` ends in.  Out of view is the least position of a step, so the
+    windows of length ``W`` that begin with ``W - n`` steps out of view are the first ``b ** n`` of the
+    lexicographic order (``b`` positions per step), and ``w -> _ * (W - n) + w`` maps the windows of
+    length ``n`` onto them keeping order and the final state.  If some window of length ``n`` fails,
+    the least failing window of length ``W`` lies among those first ones, so it is the image of the
+    least failing window of length ``n``: that one is found by the same least-model search, on an
+    unrolling of ``n`` steps instead of ``W`` (the search on the whole window at window 16 took ~12 s).
+    A query at its time limit counts as no window shown.  The queries here only look for the window
+    (:meth:`_Session.search_solver`); the caller decides on the whole window.  With ``least`` False, any window z3 shows
+    (a witness that ``bad`` is satisfiable, when only the verdict is used)."""
+    for n in _short_windows(session.window):
+        enc, domain, mate = session.symbolic_encoding(n)
+        query = session.search_solver()  # finds a window; the caller's query on the whole window decides
+        query.add(*domain, bad(enc))
+        if query.check() != z3.sat:
+            continue
+        model = _least_window(session, query, mate) if least else query.model()
+        return ((None, 0),) * (session.window - n) + decode_track(session.stimulus, model, mate)
+    return None
+
+
 def check_tables(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), session: _Session | None = None) -> list[Obligation]:
     """For each scenario, every published cell (and aggregate) equals what the circuit computes."""
     session = session or _Session(vehicle, options)
@@ -229,7 +340,7 @@ def check_tables(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), s
                     one, zero = z3.IntVal(1, session.ctx), z3.IntVal(0, session.ctx)
                     term = z3.Sum(*[z3.If(t != 0, one, zero) for t in terms])
                 claims.append((aggregate.id, term, cell.value, cell))
-            solver = session.solver()
+            solver = session.ground_solver()
             solver.add(z3.Or(*[term != z3.IntVal(v, session.ctx) for _, term, v, _ in claims]))
             status = solver.check()
             if status == z3.unknown:
@@ -246,7 +357,7 @@ def check_tables(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), s
                 computed = model.eval(term, model_completion=True).as_long()
                 if computed != published:
                     mismatches.append(CellMismatch(name, published, computed, str(cell.span) if cell.span else None))
-            run = simulate(session.compiled, values, session.window)
+            run = enc.run
             cex = TableMismatch(describe_run(vehicle, run, mate_track(session.stimulus, scenario.motion)), row.scenario,
                                 tuple(mismatches))
             text = "; ".join(f"{x.column} published {x.published}, computed {x.computed}" for x in mismatches)
@@ -260,19 +371,18 @@ def check_tables(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), s
 def _selects(session: _Session, track: Track, case: m.Case | None) -> tuple[_Query, z3.CheckSatResult]:
     """Ask whether the logic, on the circuit's outputs for ``track``, can select anything but ``case``.
 
-    ``action`` and ``perception`` both ask this of a scenario's own track.  The repeat is kept on
-    purpose: it costs a push/pop, and skipping it changes the shared solver's history, and with it
-    which (equally valid) model the later ``determinism`` query shows as its counterexample."""
+    ``action`` and ``perception`` both ask this of a scenario's own track (each obligation has its
+    own query).  The outputs are constants: a ground query."""
     enc, _ = session.track_encoding(track)
-    solver = session.solver()
+    solver = session.ground_solver()
     if case is not None:
-        solver.add(z3.Not(encode_selected(session.vehicle.actuation, case, enc.outputs, session.ctx)))
+        solver.add(z3.Not(session.selected(case, enc.outputs)))
     return solver, solver.check()
 
 
 def _track_counterexample(session: _Session, track: Track) -> Replay:
-    _, values = session.track_encoding(track)
-    return describe_run(session.vehicle, simulate(session.compiled, values, session.window), track)
+    concrete, _ = session.track_encoding(track)
+    return describe_run(session.vehicle, concrete.run, track)
 
 
 def check_actions(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), session: _Session | None = None) -> list[Obligation]:
@@ -395,32 +505,47 @@ def check_situations(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
     return results
 
 
+def _overlaps(actuation: m.Actuation, outputs: Mapping[str, z3.BoolRef], ctx: z3.Context) -> list[z3.BoolRef]:
+    """The output states determinism forbids, over ``outputs``: two guards at once, and (without
+    ``otherwise``) no guard; for ordered cases only the latter (first match wins)."""
+    guarded = [c for c in actuation.cases if c.guard is not None]
+    guards = [encode_guard(c.guard, outputs, ctx) for c in guarded]  # type: ignore[arg-type]
+    bad = [z3.And(guards[i], guards[j]) for i in range(len(guards)) for j in range(i + 1, len(guards))]
+    if logic.otherwise_case(actuation) is None:
+        bad.append(z3.Not(z3.Or(*guards)) if guards else z3.BoolVal(True, ctx))
+    if actuation.mode is m.ActuationMode.ORDERED:
+        bad = bad[-1:]
+    return bad
+
+
 def check_determinism(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), session: _Session | None = None) -> Obligation:
-    """No output state the circuit can reach (over the whole input domain) satisfies two guards at once."""
+    """No output state the circuit can reach (over the whole input domain) satisfies two guards at once.
+
+    When violated, the least failing window comes from the shortest windows first
+    (:func:`_least_final_window`) and is confirmed on the whole window by a ground query
+    (:func:`_holds_on`); only when no window of at most half the length fails does the query over the
+    whole window decide, and the search for the least window run on it."""
     session = session or _Session(vehicle, options)
     actuation = vehicle.actuation
     oid, span = "determinism", actuation.span
-    guarded = [c for c in actuation.cases if c.guard is not None]
-    enc, domain, mate = session.symbolic_encoding()
-    guards = [encode_guard(c.guard, enc.outputs, session.ctx) for c in guarded]  # type: ignore[arg-type]
-    pairs = [z3.And(guards[i], guards[j]) for i in range(len(guards)) for j in range(i + 1, len(guards))]
     has_otherwise = logic.otherwise_case(actuation) is not None
-    bad = list(pairs)
-    if not has_otherwise:
-        bad.append(z3.Not(z3.Or(*guards)) if guards else z3.BoolVal(True, session.ctx))
     if actuation.mode is m.ActuationMode.ORDERED and has_otherwise:
         return Obligation(oid, Kind.DETERMINISM, "actuation", Status.PROVED,
                           "the cases are ordered (first match wins) and end in otherwise: every output state "
                           "selects exactly one action", None, span)
-    if actuation.mode is m.ActuationMode.ORDERED:
-        bad = bad[-1:]
+    enc, domain, mate = session.symbolic_encoding()
+    bad = _overlaps(actuation, enc.outputs, session.ctx)
     if not bad:
         return Obligation(oid, Kind.DETERMINISM, "actuation", Status.PROVED, "a single case: nothing to overlap",
                           None, span)
+    track = _least_final_window(session, lambda short: z3.Or(*_overlaps(actuation, short.outputs, session.ctx))) \
+        if mate and not session.records else None
+    if track is not None and not _holds_on(session, [*domain, z3.Or(*bad)], enc, mate, track):
+        track = None  # not confirmed on the whole window (never expected): the whole query decides
     solver = session.solver()
     solver.add(*domain)
     solver.add(z3.Or(*bad))
-    status = solver.check()
+    status = z3.sat if track is not None else solver.check()  # shown on the track: not asked
     if status == z3.unknown:
         return _unknown(oid, Kind.DETERMINISM, "actuation", solver, span)
     states = 2 ** len(vehicle.circuit.outputs)
@@ -429,7 +554,10 @@ def check_determinism(vehicle: m.Vehicle, options: SolverOptions = SolverOptions
                           f"over every input the stimulus model allows ({session.window} steps), no reachable "
                           f"output state satisfies two guards" + ("" if has_otherwise else " or none"),
                           None, span, details={"output_states": states})
-    replayed, track = _replay_model(session, _least_window(session, solver, mate), mate)
+    if track is None:
+        replayed, track = _replay_model(session, _least_window(session, solver, mate), mate)
+    else:
+        replayed = simulate(session.compiled, sensor_inputs(session.stimulus, vehicle.circuit, track), session.window)
     run = describe_run(vehicle, replayed, track)
     scenarios = tuple(s.id for s in vehicle.scenarios if _scenario_vector(session, s) == _output_vector(
         run.outputs, vehicle.circuit.outputs))
@@ -457,7 +585,7 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
         for b in vehicle.scenarios[i + 1:]:
             if a.action == b.action:
                 continue
-            solver = session.solver()
+            solver = session.ground_solver()
             # proved distinguishable when "all outputs equal" is unsat
             solver.add(*[encodings[a.id].outputs[o] == encodings[b.id].outputs[o] for o in outputs])
             status = solver.check()
@@ -472,10 +600,16 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
         if case is None:
             unreachable.append(Unreachable(str(action), "no case of the logic produces it"))
             continue
-        solver = session.preprocessed_solver()  # only the verdict is used
-        solver.add(*domain)
-        solver.add(encode_selected(vehicle.actuation, case, enc.outputs, session.ctx))
-        status = solver.check()
+        selects = encode_selected(vehicle.actuation, case, enc.outputs, session.ctx)
+        witness = _selecting_window(session, case) if mate and not session.records else None
+        status = z3.unknown
+        if witness is not None and _holds_on(session, [*domain, selects], enc, mate, witness):
+            status = z3.sat  # reachable: shown on one window
+        else:
+            solver = session.preprocessed_solver()  # only the verdict is used
+            solver.add(*domain)
+            solver.add(selects)
+            status = solver.check()
         if status == z3.unknown:
             undecided.append(f"reachability of {action}: {solver.reason_unknown() or 'unknown'}")
         if status == z3.unsat:
@@ -491,6 +625,18 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
     first = vehicle.scenario(collisions[0].scenarios[1]).span if collisions else span
     return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.VIOLATED, realizability_message(found, undecided),
                       found, first)
+
+
+def _selecting_window(session: _Session, case: m.Case) -> Track | None:
+    """A window on which the logic selects exactly ``case``: one of the concrete tracks already run,
+    else one found on a shorter window (:func:`_least_final_window`); None when neither shows one."""
+    actuation, outputs = session.vehicle.actuation, session.vehicle.circuit.outputs
+    for track, (concrete, _) in list(session._tracks.items()):
+        values = logic.output_map(outputs, output_values(session.compiled, concrete.run))
+        if logic.select(actuation, values) == (case,):
+            return track
+    return _least_final_window(session, lambda short: encode_selected(actuation, case, short.outputs, session.ctx),
+                               least=False)
 
 
 def _trace_back(session: _Session, a: m.Scenario, b: m.Scenario) -> Collision:
@@ -509,8 +655,8 @@ def check_coverage(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
     for scenario in vehicle.scenarios:
         enc, _ = session.scenario_encoding(scenario)
         for case in vehicle.actuation.cases:
-            solver = session.solver()
-            solver.add(encode_selected(vehicle.actuation, case, enc.outputs, session.ctx))
+            solver = session.ground_solver()
+            solver.add(session.selected(case, enc.outputs))
             status = solver.check()
             if status == z3.unknown:
                 undecided.append((scenario.id, case.id))
@@ -540,25 +686,34 @@ def check_intents(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
         oid, span = f"intent/{intent.id}", intent.span
         enc, domain, mate, shape = _pattern_shape(session)
         matched = pattern_formula(shape, intent)
+        case = by_action.get(intent.action)
+        # the interpreter's scan first: a failing window among the first SCAN_WINDOWS is the least one,
+        # and a ground query on it (_holds_on) shows z3 the claim violated (the two queries below over
+        # the whole domain took ~4 s at window 16 and hit the time limit at 32)
+        scanned = not session.records
+        found = _least_failing_scan(session, intent, case) if scanned else None
+        selects = encode_selected(vehicle.actuation, case, enc.outputs, session.ctx) if case is not None else None
+        claim = [*domain, matched, *([z3.Not(selects)] if selects is not None else [])]
+        if found is not None and _holds_on(session, claim, enc, mate, found):
+            replayed = simulate(session.compiled, sensor_inputs(session.stimulus, vehicle.circuit, found), session.window)
+            results.append(intent_obligation(vehicle, intent, (describe_run(vehicle, replayed, found), found)))
+            continue
         solver = session.solver()
         solver.add(*domain, matched)
         status = solver.check()
         if status == z3.unsat:
             results.append(intent_obligation(vehicle, intent, None, matches_any=False))
             continue
-        case = by_action.get(intent.action)
         if status == z3.sat:
             solver = session.solver()
-            solver.add(*domain, matched)
-            if case is not None:
-                solver.add(z3.Not(encode_selected(vehicle.actuation, case, enc.outputs, session.ctx)))
+            solver.add(*claim)
             status = solver.check()
         if status == z3.unknown:
             results.append(_unknown(oid, Kind.INTENT, intent.id, solver, span, intent.requirements))
         elif status == z3.unsat:
             results.append(intent_obligation(vehicle, intent, None))
         else:
-            found = _least_failing_scan(session, intent, case)
+            found = _least_failing_scan(session, intent, case) if not scanned else None
             if found is None:  # not among the first SCAN_WINDOWS windows: the solver finds the least one
                 replayed, found = _replay_model(session, _least_window(session, solver, mate), mate)
             else:
