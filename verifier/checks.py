@@ -27,7 +27,7 @@ from verifier.explain import levels as _levels
 from verifier.explain import output_vector as _output_vector
 from verifier.explain import why_not as _why_not
 from verifier.results import Kind, Obligation, Status
-from verifier.semantics import Run, compile_circuit, output_values, simulate
+from verifier.semantics import CompiledCircuit, Run, compile_circuit, output_values, simulate
 from verifier.smt.domain import MateVars, decode_track, domain_constraints, sector_codes
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
 from verifier.smt.logic import encode_guard, encode_selected
@@ -245,15 +245,77 @@ def _unknown(oid: str, kind: Kind, subject: str, solver: _Query, span: m.Span | 
     return Obligation(oid, kind, subject, Status.UNKNOWN, f"no verdict: {reason}", None, span, requirements)
 
 
+def _position_choices(session: _Session, mate: Mapping[int, MateVars]) -> list[list[z3.BoolRef]]:
+    """Per step, the mate's positions as formulas in the order of :func:`verifier.stimulus.positions`."""
+    levels = range(1, session.stimulus.max_intensity + 1)
+    codes = range(1, len(session.stimulus.sectors) + 1)
+    return [[mate[t].sector == 0, *(z3.And(mate[t].sector == k, mate[t].proximity == p) for k in codes for p in levels)]
+            for t in sorted(mate)]
+
+
 def _least_window(session: _Session, query: _Query, mate: Mapping[int, MateVars]) -> z3.ModelRef:
     """The lexicographically least window satisfying ``query`` (sat): per step, out of view first, then
     by sector in the stimulus' listing order, then by proximity -- the order of the enumeration engine's
     windows, so the counterexample shown does not depend on query order or on z3's search."""
-    levels = range(1, session.stimulus.max_intensity + 1)
-    codes = range(1, len(session.stimulus.sectors) + 1)
-    choices = [[mate[t].sector == 0, *(z3.And(mate[t].sector == k, mate[t].proximity == p) for k in codes for p in levels)]
-               for t in sorted(mate)]
-    return query.least_model(choices)
+    return query.least_model(_position_choices(session, mate))
+
+
+def _least_track(session: _Session, query: _Query, mate: Mapping[int, MateVars],
+                 fails: Callable[[Track], bool] | None) -> Track:
+    """:func:`_least_window`'s window, with the interpreter's shortcut: before a candidate position of
+    a step is put to z3, the window of the positions chosen so far, the candidate, and every later step
+    out of view is run; if it ``fails`` (the query's claim, evaluated concretely), it is the least
+    window: each earlier candidate of the step was shown unsatisfiable (or, as in
+    :meth:`_Query.least_model`, skipped), and out of view throughout is the least completion.  This
+    replaces the queries that would fix each later step out of view one by one (three of the five
+    queries of determinism's search on the published spec, ~50 ms).  Without ``fails``, or in a
+    session that :attr:`~_Session.records` its queries, :meth:`_Query.least_model` as it is."""
+    if fails is None or session.records:
+        return decode_track(session.stimulus, _least_window(session, query, mate), mate)
+    found = _least_track_from(session, query, mate, fails, query.model())
+    assert found is not None, "the search keeps the model it starts from"
+    return found
+
+
+def _least_track_from(session: _Session, query: _Query, mate: Mapping[int, MateVars], fails: Callable[[Track], bool],
+                      known: z3.ModelRef | None) -> Track | None:
+    """The search of :func:`_least_track` on ``query``'s assertions, from the model ``known`` of a sat
+    check, or (None) from no model: then a failing window must be known to exist, and every candidate
+    not settled by the shortcut is a query.  None when the search ends with no model (every query
+    undecided)."""
+    order = positions(session.stimulus)
+    choices = _position_choices(session, mate)
+    rest = ((None, 0),) * len(choices)
+    solver = query._shared
+    chosen: list[int] | None = []  # None once a step has no position chosen (all skipped): no shortcut
+    solver.push()
+    try:
+        solver.add(*query._assertions)
+        for options in choices:
+            picked = None
+            for k, option in enumerate(options):
+                if chosen is not None:
+                    window = tuple(order[i] for i in chosen) + (order[k],) + rest[len(chosen) + 1:]
+                    if fails(window):
+                        return window
+                if known is not None and z3.is_true(known.eval(option, model_completion=True)):
+                    solver.add(option)  # the model in hand shows it satisfiable
+                    picked = k
+                    break
+                solver.push()
+                solver.add(option)
+                found = solver.check() == z3.sat
+                if found:
+                    known = solver.model()
+                solver.pop()
+                if found:
+                    solver.add(option)
+                    picked = k
+                    break
+            chosen = chosen + [picked] if chosen is not None and picked is not None else None
+    finally:
+        solver.pop()
+    return decode_track(session.stimulus, known, mate) if known is not None else None
 
 
 def _replay_model(session: _Session, model: z3.ModelRef, mate: Mapping[int, MateVars]) -> tuple[Run, Track]:
@@ -291,7 +353,8 @@ def _short_windows(window: int) -> list[int]:
     return lengths
 
 
-def _least_final_window(session: _Session, bad: Callable[[Encoding], z3.BoolRef], least: bool = True) -> Track | None:
+def _least_final_window(session: _Session, bad: Callable[[Encoding], z3.BoolRef], least: bool = True,
+                        fails: Callable[[Track], bool] | None = None) -> Track | None:
     """The lexicographically least window (of the stimulus window ``W``) on which ``bad`` holds -- a
     claim about the circuit's final state alone -- found on a shorter window; None when no window of
     :func:`_short_windows` length shows one (the caller then searches the whole window).
@@ -307,15 +370,16 @@ def _least_final_window(session: _Session, bad: Callable[[Encoding], z3.BoolRef]
     unrolling of ``n`` steps instead of ``W`` (the search on the whole window at window 16 took ~12 s).
     A query at its time limit counts as no window shown.  The queries here only look for the window
     (:meth:`_Session.search_solver`); the caller decides on the whole window.  With ``least`` False, any window z3 shows
-    (a witness that ``bad`` is satisfiable, when only the verdict is used)."""
+    (a witness that ``bad`` is satisfiable, when only the verdict is used); ``fails``, ``bad`` evaluated
+    concretely on a window, lets the search take the interpreter's shortcut (:func:`_least_track`)."""
     for n in _short_windows(session.window):
         enc, domain, mate = session.symbolic_encoding(n)
         query = session.search_solver()  # finds a window; the caller's query on the whole window decides
         query.add(*domain, bad(enc))
         if query.check() != z3.sat:
             continue
-        model = _least_window(session, query, mate) if least else query.model()
-        return ((None, 0),) * (session.window - n) + decode_track(session.stimulus, model, mate)
+        short = _least_track(session, query, mate, fails) if least else decode_track(session.stimulus, query.model(), mate)
+        return ((None, 0),) * (session.window - n) + short
     return None
 
 
@@ -518,6 +582,16 @@ def _overlaps(actuation: m.Actuation, outputs: Mapping[str, z3.BoolRef], ctx: z3
     return bad
 
 
+def _overlapping(vehicle: m.Vehicle, compiled: CompiledCircuit, stimulus: m.Stimulus, track: Track) -> bool:
+    """:func:`_overlaps` on the interpreter's run of ``track`` (its length is the window): two guards hold,
+    or (without ``otherwise``) none; for ordered cases only the latter."""
+    actuation = vehicle.actuation
+    run = simulate(compiled, sensor_inputs(stimulus, vehicle.circuit, track), len(track))
+    holding = logic.holding_cases(actuation, logic.output_map(vehicle.circuit.outputs, output_values(compiled, run)))
+    none = logic.otherwise_case(actuation) is None and not holding
+    return none if actuation.mode is m.ActuationMode.ORDERED else len(holding) >= 2 or none
+
+
 def check_determinism(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), session: _Session | None = None) -> Obligation:
     """No output state the circuit can reach (over the whole input domain) satisfies two guards at once.
 
@@ -538,13 +612,23 @@ def check_determinism(vehicle: m.Vehicle, options: SolverOptions = SolverOptions
     if not bad:
         return Obligation(oid, Kind.DETERMINISM, "actuation", Status.PROVED, "a single case: nothing to overlap",
                           None, span)
-    track = _least_final_window(session, lambda short: z3.Or(*_overlaps(actuation, short.outputs, session.ctx))) \
-        if mate and not session.records else None
+    def fails(window: Track) -> bool:
+        return _overlapping(vehicle, session.compiled, session.stimulus, window)
+
+    track = _least_final_window(session, lambda short: z3.Or(*_overlaps(actuation, short.outputs, session.ctx)),
+                                fails=fails) if mate and not session.records else None
     if track is not None and not _holds_on(session, [*domain, z3.Or(*bad)], enc, mate, track):
         track = None  # not confirmed on the whole window (never expected): the whole query decides
     solver = session.solver()
     solver.add(*domain)
     solver.add(z3.Or(*bad))
+    if track is None and mate and not session.records:
+        # a track already run that fails shows a failing window exists: the search needs no model to start
+        witness = next((t for t in session._tracks if fails(t)), None)
+        if witness is not None and _holds_on(session, [*domain, z3.Or(*bad)], enc, mate, witness):
+            track = _least_track_from(session, solver, mate, fails, None)
+            if track is not None and not _holds_on(session, [*domain, z3.Or(*bad)], enc, mate, track):
+                track = None  # never expected: the query over the whole domain decides
     status = z3.sat if track is not None else solver.check()  # shown on the track: not asked
     if status == z3.unknown:
         return _unknown(oid, Kind.DETERMINISM, "actuation", solver, span)
@@ -555,9 +639,10 @@ def check_determinism(vehicle: m.Vehicle, options: SolverOptions = SolverOptions
                           f"output state satisfies two guards" + ("" if has_otherwise else " or none"),
                           None, span, details={"output_states": states})
     if track is None:
-        replayed, track = _replay_model(session, _least_window(session, solver, mate), mate)
-    else:
-        replayed = simulate(session.compiled, sensor_inputs(session.stimulus, vehicle.circuit, track), session.window)
+        track = _least_track(session, solver, mate, fails)
+        if not session.records and not _holds_on(session, [*domain, z3.Or(*bad)], enc, mate, track):
+            track = decode_track(session.stimulus, _least_window(session, solver, mate), mate)  # never expected
+    replayed = simulate(session.compiled, sensor_inputs(session.stimulus, vehicle.circuit, track), session.window)
     run = describe_run(vehicle, replayed, track)
     scenarios = tuple(s.id for s in vehicle.scenarios if _scenario_vector(session, s) == _output_vector(
         run.outputs, vehicle.circuit.outputs))
