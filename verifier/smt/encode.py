@@ -17,7 +17,7 @@ Every function takes an explicit :class:`z3.Context`.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import z3
@@ -145,6 +145,37 @@ def encode_circuit(
             incoming[synapse.target].append((synapse.source, synapse.weight, synapse.delay))
     thresholds = dict(zip(compiled.order, compiled.thresholds))
 
+    # The terms are made by the C API's constructors that z3.If, z3.Sum and the arithmetic operators of
+    # the Python API call (Z3_mk_ite, Z3_mk_add, Z3_mk_mul, Z3_mk_sub, Z3_mk_gt/lt, Z3_mk_ge/le), without
+    # their per-argument checks and coercions (every operand here is already an Int or Bool term of
+    # ctx), and wrapped as those wrap them: the same terms, several times faster (an unrolling of the
+    # whole window is built for every check over the input domain).  One subtlety is kept: ``a > b``
+    # with ``a`` a plain ArithRef and ``b`` a numeral (IntNumRef, a subclass) is Python's reflected
+    # ``b < a``, so z3 gets ``(< b a)``.  Each term is wrapped at once: z3 frees an unreferenced term at
+    # its next call.  tests/test_agreement.py checks the unrolling against the interpreter.
+    ref = ctx.ref()
+    numbers: dict[int, z3.ArithRef] = {0: zero}
+
+    def number(value: int) -> z3.ArithRef:
+        if value not in numbers:
+            numbers[value] = z3.IntVal(value, ctx)
+        return numbers[value]
+
+    def ite(condition: z3.BoolRef, then: z3.ArithRef, otherwise: z3.ArithRef) -> z3.ArithRef:
+        term: z3.ArithRef = z3.z3._to_expr_ref(z3.Z3_mk_ite(ref, condition.as_ast(), then.as_ast(), otherwise.as_ast()), ctx)
+        return term
+
+    def apply(make: Callable[[z3.ContextObj, int, z3.Ast], z3.Ast], operands: Sequence[z3.ArithRef]) -> z3.ArithRef:
+        array = (z3.Ast * len(operands))(*[a.as_ast() for a in operands])
+        return z3.ArithRef(make(ref, len(operands), array), ctx)
+
+    def compare(make: Callable[[z3.ContextObj, z3.Ast, z3.Ast], z3.Ast],
+                reflected: Callable[[z3.ContextObj, z3.Ast, z3.Ast], z3.Ast],
+                left: z3.ArithRef, right: z3.ArithRef) -> z3.BoolRef:
+        if type(left) is z3.ArithRef and type(right) is z3.IntNumRef:  # Python calls right's reflected method
+            return z3.BoolRef(reflected(ref, right.as_ast(), left.as_ast()), ctx)
+        return z3.BoolRef(make(ref, left.as_ast(), right.as_ast()), ctx)
+
     potentials: dict[tuple[str, int], z3.ArithRef] = {}
     residuals: dict[tuple[str, int], z3.ArithRef] = {}
     spikes: dict[tuple[str, int], z3.BoolRef] = {}
@@ -157,22 +188,22 @@ def encode_circuit(
                     continue  # x(tau) = 0 before step 1
                 if source in sensors:
                     signal = terms[(source, tau)]
-                    if not _is_zero(signal):
-                        current.append(signal if weight == 1 else z3.IntVal(weight, ctx) * signal)
-                else:
-                    current.append(z3.If(spikes[(source, tau)], z3.IntVal(weight, ctx), zero))
+                    if not _is_zero(signal):  # weight * signal, as IntVal(weight) * signal makes it
+                        current.append(signal if weight == 1 else apply(z3.Z3_mk_mul, [number(weight), signal]))
+                else:  # If(spike, IntVal(weight), 0)
+                    current.append(ite(spikes[(source, tau)], number(weight), zero))
             previous = residuals[(name, t - 1)] if t > 1 else zero
             if current:
-                total = current[0] if len(current) == 1 else z3.Sum(current)
-                before = total if t == 1 else previous + total
-                potential = z3.If(before > zero, before, zero)
+                total = current[0] if len(current) == 1 else apply(z3.Z3_mk_add, current)  # z3.Sum
+                before = total if t == 1 else apply(z3.Z3_mk_add, [previous, total])  # previous + total
+                potential = ite(compare(z3.Z3_mk_gt, z3.Z3_mk_lt, before, zero), before, zero)  # before > 0
             else:
                 potential = previous  # v(t-1) >= 0 always, so max(0, v(t-1)) is v(t-1)
-            threshold = z3.IntVal(thresholds[name], ctx)
-            spike = potential >= threshold
+            threshold = number(thresholds[name])
+            spike = compare(z3.Z3_mk_ge, z3.Z3_mk_le, potential, threshold)  # potential >= threshold
             potentials[(name, t)] = potential
             spikes[(name, t)] = spike
-            residuals[(name, t)] = z3.If(spike, potential - threshold, potential)
+            residuals[(name, t)] = ite(spike, apply(z3.Z3_mk_sub, [potential, threshold]), potential)
 
     final = {neuron.id: (residuals[(neuron.id, window)] if window >= 1 else zero) for neuron in circuit.neurons}
     readout = z3.IntVal(circuit.readout, ctx)
