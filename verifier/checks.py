@@ -28,7 +28,7 @@ from verifier.explain import output_vector as _output_vector
 from verifier.explain import why_not as _why_not
 from verifier.results import Kind, Obligation, Status
 from verifier.semantics import CompiledCircuit, Run, compile_circuit, output_values, simulate
-from verifier.smt.domain import MateVars, decode_track, domain_constraints, sector_codes
+from verifier.smt.domain import MateVars, decode_track, domain_steps, sector_codes
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
 from verifier.smt.logic import encode_guard, encode_selected
 from verifier.patterns import matches, unclassified_counts
@@ -147,8 +147,11 @@ class _Session:
         self.window = vehicle.stimulus.window
         self._tracks: dict[Track, tuple[Concrete, dict[str, tuple[int, ...]]]] = {}
         self._symbolic: dict[int, tuple[Encoding, list[z3.BoolRef], dict[int, MateVars]]] = {}
+        self._domain_steps: list[list[z3.BoolRef]] = []
         self._selected: dict[tuple[int, tuple[bool, ...]], tuple[m.Case, z3.BoolRef]] = {}
         self._ground: z3.Solver | None = None
+        self._constants: dict[int, z3.ArithRef] = {}
+        self._truth = {True: z3.BoolVal(True, self.ctx), False: z3.BoolVal(False, self.ctx)}
         self._shared: z3.Solver | None = None
 
     def solver(self) -> _Query:
@@ -222,20 +225,43 @@ class _Session:
             final = run.final
             readout = self.vehicle.circuit.readout
             self._tracks[track] = (Concrete(
-                final={n: z3.IntVal(v, self.ctx) for n, v in final.items()},
-                outputs={n: z3.BoolVal(final[n] >= readout, self.ctx) for n in self.vehicle.circuit.outputs},
+                final={n: self._constant(v) for n, v in final.items()},
+                outputs={n: self._truth[final[n] >= readout] for n in self.vehicle.circuit.outputs},
                 run=run), values)
         return self._tracks[track]
 
+    def _constant(self, value: int) -> z3.ArithRef:
+        """``z3.IntVal(value)`` of the session's context, made once per value (z3 shares the term anyway)."""
+        if value not in self._constants:
+            self._constants[value] = z3.IntVal(value, self.ctx)
+        return self._constants[value]
+
     def symbolic_encoding(self, window: int | None = None) -> tuple[Encoding, list[z3.BoolRef], dict[int, MateVars]]:
         """The unrolling over every input the stimulus model allows (built once), over the stimulus
-        window or (``window``) a shorter one, whose variables are named apart (prefix ``w<n>!``)."""
+        window or (``window``) its first steps: a step's terms depend only on the steps up to it, so the
+        unrolling over the first ``n`` steps is the whole one's terms of steps ``1..n``, with the domain
+        constraints of those steps and the readout of the potentials at step ``n``."""
+        if not self._symbolic:
+            inputs = symbolic_inputs(self.vehicle.circuit, self.window, self.ctx)
+            steps, mate = domain_steps(self.stimulus, self.vehicle.circuit, inputs, self.ctx)
+            self._domain_steps = steps
+            self._symbolic[self.window] = (encode_circuit(self.compiled, self.window, inputs, self.ctx),
+                                           [c for step in steps for c in step], mate)
         steps = self.window if window is None else window
         if steps not in self._symbolic:
-            prefix = "" if steps == self.window else f"w{steps}!"
-            inputs = symbolic_inputs(self.vehicle.circuit, steps, self.ctx, prefix)
-            constraints, mate = domain_constraints(self.stimulus, self.vehicle.circuit, inputs, self.ctx, prefix)
-            self._symbolic[steps] = (encode_circuit(self.compiled, steps, inputs, self.ctx), constraints, mate)
+            whole, _, mate = self._symbolic[self.window]
+            first = (lambda key: key[1] <= steps)
+            final = {n: (whole.residuals[(n, steps)] if steps >= 1 else self._constant(0)) for n in whole.final}
+            readout = self._constant(self.vehicle.circuit.readout)
+            self._symbolic[steps] = (Encoding(
+                window=steps,
+                inputs={k: v for k, v in whole.inputs.items() if first(k)},
+                potentials={k: v for k, v in whole.potentials.items() if first(k)},
+                residuals={k: v for k, v in whole.residuals.items() if first(k)},
+                spikes={k: v for k, v in whole.spikes.items() if first(k)},
+                final=final,
+                outputs={o: final[o] >= readout for o in self.vehicle.circuit.outputs},
+            ), [c for step in self._domain_steps[:steps] for c in step], {t: mate[t] for t in mate if t <= steps})
         return self._symbolic[steps]
 
 
@@ -906,7 +932,7 @@ def check_circuit(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
     if vehicle.stimulus is None:
         return []
     want = (lambda kind: kinds is None or kind in kinds)
-    with steady():
+    with steady(collect=False):  # the session's z3 context is made inside the pause
         session = _Session(vehicle, options)
         return [
             *(check_tables(vehicle, options, session) if want("table") else []),

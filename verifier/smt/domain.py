@@ -19,7 +19,7 @@ from verifier.model import Circuit, SensorKind, Stimulus
 from verifier.smt.encode import step_name
 from verifier.stimulus import Track
 
-__all__ = ["MateVars", "decode_track", "domain_constraints", "sector_codes"]
+__all__ = ["MateVars", "decode_track", "domain_constraints", "domain_steps", "sector_codes"]
 
 MATE_SECTOR = "mate!sector"
 MATE_PROXIMITY = "mate!proximity"
@@ -62,6 +62,20 @@ def domain_constraints(
     Raises :class:`ValueError` for a missing input, a bearing sensor without a
     stimulus sector, duplicate stimulus sectors, or ``max_intensity < 1``.
     """
+    steps, mate = domain_steps(stimulus, circuit, inputs, ctx, prefix)
+    return [c for step in steps for c in step], mate
+
+
+def domain_steps(
+    stimulus: Stimulus,
+    circuit: Circuit,
+    inputs: Mapping[tuple[str, int], z3.ArithRef | int],
+    ctx: z3.Context,
+    prefix: str = "",
+) -> tuple[list[list[z3.BoolRef]], dict[int, MateVars]]:
+    """:func:`domain_constraints` step by step: element ``t - 1`` of the list holds the constraints of
+    step ``t`` (the flat list is their concatenation), so that the first ``n`` of them are the domain of
+    the window's first ``n`` steps."""
     if len(set(stimulus.sectors)) != len(stimulus.sectors):
         raise ValueError(f"stimulus {stimulus.id}: duplicate sector")
     if stimulus.max_intensity < 1:
@@ -77,13 +91,13 @@ def domain_constraints(
                 raise ValueError(f"no input for sensor {sensor.id} at step {t}")
 
     zero = z3.IntVal(0, ctx)
-    constraints: list[z3.BoolRef] = []
+    steps: list[list[z3.BoolRef]] = []
     mate: dict[int, MateVars] = {}
     for t in range(1, window + 1):
         sector = z3.Int(step_name(MATE_SECTOR, t, prefix), ctx)
         proximity = z3.Int(step_name(MATE_PROXIMITY, t, prefix), ctx)
         mate[t] = MateVars(sector, proximity)
-        constraints += [
+        constraints: list[z3.BoolRef] = [
             sector >= zero,
             sector <= z3.IntVal(len(stimulus.sectors), ctx),
             proximity >= z3.IntVal(1, ctx),
@@ -97,7 +111,8 @@ def domain_constraints(
             else:
                 seen = sector != zero
             constraints.append(term == z3.If(seen, proximity, zero))
-    return constraints, mate
+        steps.append(constraints)
+    return steps, mate
 
 
 def decode_track(stimulus: Stimulus, model: z3.ModelRef, mate: Mapping[int, MateVars]) -> Track:

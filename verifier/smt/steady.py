@@ -21,11 +21,17 @@ __all__ = ["steady"]
 
 
 @contextmanager
-def steady() -> Iterator[None]:
-    """Run the body with Python's cyclic garbage collector paused (re-entrant)."""
+def steady(collect: bool = True) -> Iterator[None]:
+    """Run the body with Python's cyclic garbage collector paused (re-entrant).
+
+    ``collect=False`` skips the collection before the pause (10-15 ms in a ``check`` process, ~3 % of
+    it): for a body that makes its z3 context itself, no object of that context exists before the
+    pause, so garbage left from before cannot hold one, and what the body's z3 answers depend on is
+    the same either way."""
     was_enabled = gc.isenabled()
     if was_enabled:
-        gc.collect()
+        if collect:
+            gc.collect()
         gc.disable()
     try:
         yield
