@@ -798,11 +798,11 @@ def check_intents(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
         enc, domain, mate, shape = _pattern_shape(session)
         matched = pattern_formula(shape, intent)
         case = by_action.get(intent.action)
-        # the interpreter's scan first: a failing window among the first SCAN_WINDOWS is the least one,
-        # and a ground query on it (_holds_on) shows z3 the claim violated (the two queries below over
-        # the whole domain took ~4 s at window 16 and hit the time limit at 32)
+        # the interpreter's scan of the first PRESCAN_WINDOWS windows first: a failing window among them
+        # is the least one, and a ground query on it (_holds_on) shows z3 the claim violated (the two
+        # queries below over the whole domain took ~4 s at window 16 and hit the time limit at 32)
         scanned = not session.records
-        found = _least_failing_scan(session, intent, case) if scanned else None
+        found = _least_failing_scan(session, intent, case, 0, PRESCAN_WINDOWS) if scanned else None
         selects = encode_selected(vehicle.actuation, case, enc.outputs, session.ctx) if case is not None else None
         claim = [*domain, matched, *([z3.Not(selects)] if selects is not None else [])]
         if found is not None and _holds_on(session, claim, enc, mate, found):
@@ -824,7 +824,7 @@ def check_intents(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
         elif status == z3.unsat:
             results.append(intent_obligation(vehicle, intent, None))
         else:
-            found = _least_failing_scan(session, intent, case) if not scanned else None
+            found = _least_failing_scan(session, intent, case, PRESCAN_WINDOWS if scanned else 0)
             if found is None:  # not among the first SCAN_WINDOWS windows: the solver finds the least one
                 replayed, found = _replay_model(session, _least_window(session, solver, mate), mate)
             else:
@@ -865,15 +865,22 @@ def check_robust(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
 SCAN_WINDOWS = 2000
 """How many windows, in lexicographic order, :func:`_least_failing_scan` tries before leaving the least
 failing window of an intent to the solver's search."""
+PRESCAN_WINDOWS = 200
+"""How many of them :func:`check_intents` scans before any query: a failing window there is decided
+without the queries over the whole domain; a claim that holds costs at most this many runs more
+(~13 ms at window 4, ~70 ms at 64; the whole SCAN_WINDOWS took ~130 ms at window 4)."""
 
 
-def _least_failing_scan(session: _Session, intent: m.Intent, case: m.Case | None) -> Track | None:
+def _least_failing_scan(session: _Session, intent: m.Intent, case: m.Case | None, start: int = 0,
+                        stop: int | None = None) -> Track | None:
     """The lexicographically least window the intent's pattern matches on which the logic does not select
-    exactly its action, found by running the interpreter on the windows in order -- None if none is among
-    the first :data:`SCAN_WINDOWS` (called only once z3 has shown that one exists; the same window the
-    solver's least-model search and the enumeration engine give, far cheaper when it comes early)."""
+    exactly its action, found by running the interpreter on the windows ``start..stop-1`` in order --
+    None if none is among them (the same window the solver's least-model search and the enumeration
+    engine give, far cheaper when it comes early; with none before ``start``, the least of all).  ``stop``
+    is at most :data:`SCAN_WINDOWS` (the default)."""
     stimulus, vehicle = session.stimulus, session.vehicle
-    for track in itertools.islice(itertools.product(positions(stimulus), repeat=stimulus.window), SCAN_WINDOWS):
+    stop = SCAN_WINDOWS if stop is None else min(stop, SCAN_WINDOWS)
+    for track in itertools.islice(itertools.product(positions(stimulus), repeat=stimulus.window), min(start, stop), stop):
         if not matches(stimulus, intent, track):
             continue
         run = simulate(session.compiled, sensor_inputs(stimulus, vehicle.circuit, track), session.window)
