@@ -216,9 +216,9 @@ class _Session:
 
         On a concrete input the unrolling of :mod:`verifier.smt.encode` simplifies to constants, the
         final potentials the interpreter computes (the two executions agree: tests/test_agreement.py);
-        building and folding it cost ~20 ms of z3 API calls per track at window 4, growing with the
-        window, so the constants are taken from the interpreter's run and the queries over them ask
-        the same claims."""
+        building and folding it cost 0.75 s (profiled) for the published spec's 41 tracks at window 4,
+        growing with the window, so the constants are taken from the interpreter's run: the queries
+        over them are the same (the same constants) and ask the same claims."""
         if track not in self._tracks:
             values = sensor_inputs(self.stimulus, self.vehicle.circuit, track)
             run = simulate(self.compiled, values, self.window)
@@ -353,9 +353,9 @@ def _replay_model(session: _Session, model: z3.ModelRef, mate: Mapping[int, Mate
 def _holds_on(session: _Session, formulas: Sequence[z3.BoolRef], enc: Encoding, mate: Mapping[int, MateVars],
               track: Track) -> bool:
     """Whether ``formulas`` (over the whole window's mate and input variables) hold on ``track``: a ground
-    query, the variables replaced by the track's values (out of view, proximity 1) and folded by z3's
-    rewriter -- true shows the query with the ``formulas`` satisfiable.  (The same query with the mate's
-    positions asserted instead of substituted took z3 over 10 s on a window of 64 steps.)"""
+    query (:meth:`_Session.ground_solver`), the variables replaced by the track's values (out of view,
+    proximity 1) -- sat shows the query with the ``formulas`` satisfiable.  (The same query with the
+    mate's positions asserted instead of substituted took z3 over 10 s on a window of 64 steps.)"""
     index, ctx = sector_codes(session.stimulus), session.ctx
     pairs: list[tuple[z3.ExprRef, z3.ExprRef]] = []
     for t, (sector, proximity) in zip(sorted(mate), track):
@@ -395,9 +395,10 @@ def _least_final_window(session: _Session, bad: Callable[[Encoding], z3.BoolRef]
     least failing window of length ``n``: that one is found by the same least-model search, on an
     unrolling of ``n`` steps instead of ``W`` (the search on the whole window at window 16 took ~12 s).
     A query at its time limit counts as no window shown.  The queries here only look for the window
-    (:meth:`_Session.search_solver`); the caller decides on the whole window.  With ``least`` False, any window z3 shows
-    (a witness that ``bad`` is satisfiable, when only the verdict is used); ``fails``, ``bad`` evaluated
-    concretely on a window, lets the search take the interpreter's shortcut (:func:`_least_track`)."""
+    (:meth:`_Session.search_solver`); the caller decides on the whole window.  With ``least`` False,
+    any window z3 shows (a witness that ``bad`` is satisfiable, when only the verdict is used);
+    ``fails``, ``bad`` evaluated concretely on a window, lets the search take the interpreter's
+    shortcut (:func:`_least_track`)."""
     for n in _short_windows(session.window):
         enc, domain, mate = session.symbolic_encoding(n)
         query = session.search_solver()  # finds a window; the caller's query on the whole window decides
