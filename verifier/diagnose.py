@@ -13,7 +13,9 @@ solver encodes) on the scenario's tracks:
 2. **One changed line.**  For each candidate edit of one line -- another order of the stimulus
    sectors, another order of one ``proximity`` line's levels, another sector for one bearing sensor,
    another motion for one scenario, a synapse's magnitude or delay one step up or down or its sign
-   flipped, a threshold one step up or down -- the diagnosed obligations are re-decided.  An edit
+   flipped, a threshold one step up or down -- the diagnosed obligations are re-decided (searched when
+   a table cell or an action is wrong beyond the overlap: no edit can explain a row whose every cell is
+   reproduced and only its printed aggregate differs).  An edit
    *explains* the violations it removes provided it violates nothing that held.  Greedily, the edit
    that explains the most remaining violations (ties: the order above, then the file order) becomes a
    cause, if it is the only line that explains that many; a tie between lines is no diagnosis.
@@ -218,6 +220,21 @@ def diagnosed_ids(vehicle: m.Vehicle) -> tuple[str, ...]:
     return tuple(ids)
 
 
+def _wrong_cells(vehicle: m.Vehicle) -> set[str]:
+    """The table obligations with a neuron cell (not only an aggregate) that the circuit does not reproduce."""
+    assert vehicle.stimulus is not None
+    compiled = compile_circuit(vehicle.circuit)
+    single = len(vehicle.tables) == 1
+    wrong = set()
+    for table in vehicle.tables:
+        for row in table.rows:
+            track = mate_track(vehicle.stimulus, vehicle.scenario(row.scenario).motion)
+            final = simulate(compiled, sensor_inputs(vehicle.stimulus, vehicle.circuit, track), vehicle.stimulus.window).final
+            if any(final[c.column] != c.value for c in row.cells):
+                wrong.add(f"table/{row.scenario}" if single else f"table/{table.id}/{row.scenario}")
+    return wrong
+
+
 def _overlap_span(vehicle: m.Vehicle, oid: str) -> m.Span | None:
     """Where the overlap that breaks ``oid`` is: the second case whose guard holds (as ``determinism`` is
     located, :func:`verifier.explain.overlap_span`) on its first window where several guards hold."""
@@ -263,7 +280,10 @@ def diagnose(vehicle: m.Vehicle, obligations: Sequence[Obligation]) -> tuple[Cau
                                 "where both hold the action is ambiguous; read as the intended one, these hold",
                                 tuple(group)))
         remaining -= explained
-    edits = list(_edits(vehicle)) if remaining else []
+    # single-line edits are searched when a table cell or an action is wrong beyond the overlap: a row
+    # whose every cell is reproduced and only its printed aggregate differs can be explained by no edit
+    wrong = _wrong_cells(vehicle) | {oid for oid in remaining if oid.startswith("action/")}
+    edits = list(_edits(vehicle)) if remaining & wrong else []
     held = ids - violated
     while remaining and edits:
         best: list[tuple[int, Edit, frozenset[str]]] = []
