@@ -230,6 +230,32 @@ def test_body_numbers_out_of_range_are_located() -> None:
     assert span is not None and text.split("\n")[span.line - 1].startswith("start_x")
 
 
+# Errors at the line that is wrong, not at a later one that is right (hostile run, seed 6161) -----
+
+
+@pytest.mark.parametrize("start", ["start xxx 0.7 80", "start 0 0", "same 0.15 1.8 270"])
+def test_a_broken_start_is_the_only_error_not_every_segment_after_it(start: str) -> None:
+    text = f"# a mate\n{start}\nline 1.5 speed 0.15 phase retreat\npause 1\n"
+    with pytest.raises(SpecError) as caught:
+        parse_mate(text, "m.mate")
+    assert [d.span.line for d in caught.value.diagnostics if d.span is not None] == [2]
+
+
+def test_a_segment_before_any_start_is_still_an_error() -> None:
+    with pytest.raises(SpecError, match="'line' before 'start'"):
+        parse_mate("# no start\nline 1 speed 1\n", "m.mate")
+
+
+def test_a_key_on_a_line_without_equals_is_wrong_there_and_not_also_missing() -> None:
+    body = (REPO / "models" / "vehicles" / "opportunist.vehicle").read_text("utf-8")
+    text = body.replace("initial_left  = 0.0", "initial_left  0.15 0.0")
+    with pytest.raises(SpecError) as caught:
+        parse_body(text, "b.vehicle")
+    (diagnostic,) = caught.value.diagnostics
+    assert diagnostic.message == "expected 'key = value'"
+    assert diagnostic.span is not None and text.split("\n")[diagnostic.span.line - 1].startswith("initial_left")
+
+
 def test_sim_dt_limits(in_repo: Path, tmp_path: Path) -> None:
     for dt in ("1e-300", "1e300", "inf"):
         code, err = run("sim", "spec/opportunist.spec", "--mate", "models/mates/suspicious.mate", "-o",

@@ -209,6 +209,8 @@ def parse_mate(text: str, shown: str) -> MatePath:
         statement = _read_statement(number, code, words, shown, path.diagnostics)
         if statement is not None:
             path.take(statement)
+        else:
+            path.rejected = True
     return path.finish(text)
 
 
@@ -327,6 +329,8 @@ class _PathBuilder:
     t: float = 0.0
     segments: list[Segment] = field(default_factory=list)
     too_long: bool = False
+    rejected: bool = False
+    """Whether a statement so far was not well formed (it may have been meant as the ``start``)."""
 
     def take(self, statement: _Statement) -> None:
         """Apply one well-formed statement: ``start`` once and first; a ``turn`` turns the pose in place;
@@ -336,8 +340,9 @@ class _PathBuilder:
             self._start(here, values)
             return
         if self.start is None:
-            self.diagnostics.append(Diagnostic(here, f"{keyword!r} before 'start'",
-                                               ("the file must begin with: start X Y HEADING",)))
+            if not self.rejected:  # after a malformed statement (a broken start?) its error is the one to fix
+                self.diagnostics.append(Diagnostic(here, f"{keyword!r} before 'start'",
+                                                   ("the file must begin with: start X Y HEADING",)))
             self.start = self.pose  # report once
             self.start_span = here
         if keyword == "turn":

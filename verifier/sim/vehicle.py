@@ -183,7 +183,8 @@ def parse_body(text: str, shown: str) -> Body:
 
 def _entries(lines: list[str], shown: str, diagnostics: list[Diagnostic]) -> tuple[dict[str, _Entry], set[str]]:
     """Each known key's ``key = value`` line (the first that gives it a value), and the keys given
-    with no value.  An unreadable line, an unknown key, a repeated key or a missing value is an error."""
+    with no value (or on a line without ``=`` that begins with the key).  An unreadable line, an unknown
+    key, a repeated key or a missing value is an error."""
     values: dict[str, _Entry] = {}
     blank: set[str] = set()
     for number, raw in enumerate(lines, start=1):
@@ -194,6 +195,9 @@ def _entries(lines: list[str], shown: str, diagnostics: list[Diagnostic]) -> tup
         if "=" not in body:
             diagnostics.append(Diagnostic(Span(shown, number, indent + 1, number, len(body) + 1),
                                           "expected 'key = value'"))
+            named = body.split()[0]
+            if named in KEYS and named not in values:  # the key is here, its line is wrong: not missing too
+                blank.add(named)
             continue
         key_text, value_text = body.split("=", 1)
         key = key_text.strip()
