@@ -143,7 +143,12 @@ def scratch_tree(directory: Path) -> Path:
 
 
 def command(fmt: str, source: str, use_sim: bool) -> list[str]:
-    """The command line an input of ``fmt`` (mutated from ``source``) is run with."""
+    """The command line an input of ``fmt`` (mutated from ``source``) is run with.
+
+    A body or mate input is checked with ``--only behaviour``: the behaviour obligations are the only
+    part of ``check`` that reads a body or mate file (:func:`verifier.check.run_checks`), and the
+    solver obligations of the unchanged spec (about 0.5 s of CPU per input) would be the same for
+    every input."""
     spec = "spec/opportunist_repaired.spec" if "repaired" in source else "spec/opportunist.spec"
     if fmt == "spec":
         spec = source
@@ -151,7 +156,8 @@ def command(fmt: str, source: str, use_sim: bool) -> list[str]:
         mate = source if fmt == "mate" else "models/mates/suspicious.mate"
         extra = ["--vehicle", source] if fmt == "body" else []
         return ["sim", spec, "--mate", mate, "-o", "sim-out", *extra]
-    return ["check", spec, "--timeout", "2"]
+    only = ["--only", "behaviour"] if fmt in ("body", "mate") else []
+    return ["check", spec, "--timeout", "2", *only]
 
 
 def judge(code: int, stderr: str, tree: Path) -> str | None:
