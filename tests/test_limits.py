@@ -256,6 +256,15 @@ def test_a_key_on_a_line_without_equals_is_wrong_there_and_not_also_missing() ->
     assert diagnostic.span is not None and text.split("\n")[diagnostic.span.line - 1].startswith("initial_left")
 
 
+def test_a_wrong_max_speed_is_the_error_not_the_initial_speeds_it_would_bound() -> None:
+    body = (REPO / "models" / "vehicles" / "opportunist.vehicle").read_text("utf-8")
+    text = body.replace("max_speed    = 0.30", "max_speed    = -1")
+    with pytest.raises(SpecError) as caught:
+        parse_body(text, "b.vehicle")
+    (diagnostic,) = caught.value.diagnostics
+    assert diagnostic.message == "max_speed must be > 0, got -1"
+
+
 def test_sim_dt_limits(in_repo: Path, tmp_path: Path) -> None:
     for dt in ("1e-300", "1e300", "inf"):
         code, err = run("sim", "spec/opportunist.spec", "--mate", "models/mates/suspicious.mate", "-o",

@@ -244,7 +244,7 @@ def _check_scalars(numbers: dict[str, float], values: dict[str, _Entry], diagnos
             diagnostics.append(Diagnostic(values[key][2], f"{key} must be > 0, got {values[key][0]}"))
     for key in ("initial_left", "initial_right"):
         top = numbers.get("max_speed")
-        if key in numbers and top is not None and abs(numbers[key]) > top:
+        if key in numbers and top is not None and top > 0 and abs(numbers[key]) > top:  # (else max_speed is wrong)
             diagnostics.append(Diagnostic(values[key][2], f"{key} {values[key][0]} is outside [-max_speed, max_speed]"))
     if "field_of_view" in numbers and not 0 < numbers["field_of_view"] <= 360:
         diagnostics.append(Diagnostic(values["field_of_view"][2], "field_of_view must be in (0, 360] degrees"))
