@@ -289,3 +289,91 @@ def test_require_perception_needs_a_case_for_every_intended_action(tmp_path: Pat
                      r"LRA's intended action \(L\+,R\+\)", err), err
     assert "motion left_to_right approaching action (L+,R+)" in err and "^~~~~~~" in err  # the source line, marked
     assert "Traceback" not in err and not (tmp_path / "x.bvm").exists()
+
+
+# (e) require intent: counterexample-guided synthesis to every window an intent matches --------------
+
+
+def intent_copy(directory: Path) -> Path:
+    """tests/specs/synth/tiny_intent.spec in ``directory`` (its circuit is written into ``directory/models``)."""
+    return tiny_copy(directory, "tiny_intent.spec")
+
+
+def test_require_intent_gives_a_circuit_check_proves_the_intent_for(tmp_path: Path,
+                                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    spec = intent_copy(tmp_path)
+    # without require intent, the circuit synthesized to the table alone violates the intent: the clause matters
+    plain = tmp_path / "plain"
+    plain.mkdir()
+    plain_spec = intent_copy(plain)
+    edit_once(plain_spec, "  require intent\n", "")
+    code, out, err = run_cli("synth", str(plain_spec))
+    assert code == 0, out + err
+    code, out, err = run_cli("check", str(plain_spec), "--only", "intent")
+    assert code == 1 and "VIOLATED  intent/approach" in out, out + err
+    capsys.readouterr()
+
+    code, out, err = run_cli("synth", str(spec))
+    assert code == 0, out + err
+    progress = capsys.readouterr().err
+    rounds = int(re.search(r"synthesis: sat in [\d.]+ s \(\d+ solver queries, \d+ retries, (\d+) intent rounds\)", out)[1])
+    assert rounds >= 2, out
+    assert "every window of every intent gives its action (intent obligations proved" in out
+    assert progress.count("window added") == rounds - 1 and "intent round 1: fails intent approach on" in progress
+    written = tmp_path / "models" / "tiny_intent" / "circuit.bvm"
+    header = written.read_text("utf-8")
+    assert "#   intent approach: trend rising -> (L-,R-)" in header
+    assert f"# met counterexample-guided in {rounds} rounds" in header
+    # not trusting synthesis: check, on the spec importing what was written, proves the intent and the rest
+    code, out, err = run_cli("check", str(spec))
+    assert code == 0, out + err
+    assert "proved    intent/approach" in out and "proved    table/RLA" in out
+    # the same spec gives the same circuit, byte for byte
+    code, out, err = run_cli("synth", str(spec), "--check")
+    assert code == 0 and "is up to date" in out, out + err
+
+
+def test_require_intent_the_template_cannot_meet_is_unsat_with_the_window(tmp_path: Path) -> None:
+    # seeing nothing, no neuron fires (every threshold is at least 1), so Z stays false and the logic takes
+    # its default (L+,R+): no circuit at all can make the window never in view back off
+    spec = intent_copy(tmp_path)
+    edit_once(spec, "  intent approach", '  intent blind "seeing nothing, back off" { window _ _ _  action (L-,R-)  '
+              'exercises MOVE }\n  intent approach')
+    code, out, err = run_cli("synth", str(spec))
+    assert code == 1, out + err
+    assert re.search(r"synthesis: unsat in [\d.]+ s \(\d+ solver queries, \d+ retries, \d+ intent rounds\)", out), out
+    assert ("no circuit within the template meets intent blind: none gives its window _ _ _ the action (L-,R-); "
+            "conflicting windows and cells (an unsat core):") in out
+    assert "  intent blind: _ _ _ -> (L-,R-)" in out.splitlines()
+    assert not (tmp_path / "models" / "tiny_intent" / "circuit.bvm").exists()  # nothing written
+    result = synthesize(load_for_synthesis(spec), timeout_s=120)
+    assert result.status == "unsat" and result.unmet == "intent"
+    assert [(w.what, w.window, w.action) for w in result.windows] == [("intent blind", "_ _ _", "(L-,R-)")]
+
+
+def test_require_intent_with_an_intent_matching_no_window_is_unsat_at_once(tmp_path: Path) -> None:
+    spec = intent_copy(tmp_path)
+    edit_once(spec, "  intent approach", '  intent never { window _ _ _  trend rising  action (L-,R-) }\n  intent approach')
+    code, out, err = run_cli("synth", str(spec))
+    assert code == 1, out + err
+    assert ("no circuit within the template meets intent never: no window of the input domain is one of the windows "
+            "_ _ _ trend rising, so the intent would hold of nothing") in out
+    assert "intent round" not in out
+
+
+def test_require_intent_needs_an_intent(tmp_path: Path) -> None:
+    spec = tiny_copy(tmp_path, "tiny.spec")
+    edit_once(spec, '  output "models/tiny/circuit.bvm"', '  require intent\n  output "models/tiny/circuit.bvm"')
+    code, out, err = run_cli("synth", str(spec))
+    assert code == 2, out + err
+    assert re.search(r"tiny\.spec:\d+:\d+: error: require intent, but the behaviour block declares no intent", err), err
+
+
+def test_require_intent_needs_the_outputs_in_one_layer(tmp_path: Path) -> None:
+    # tiny.spec's outputs X and Y are solved in different layers (Y reads X)
+    spec = tiny_copy(tmp_path, "tiny.spec")
+    edit_once(spec, '  output "models/tiny/circuit.bvm"', '  require intent\n  output "models/tiny/circuit.bvm"')
+    edit_once(spec, "  scenario LRD", '  intent approach { trend rising  action (L-,R-)  exercises MOVE }\n  scenario LRD')
+    code, out, err = run_cli("synth", str(spec))
+    assert code == 3, out + err
+    assert "unknown: require intent needs every output neuron in one layer of the template" in out

@@ -465,7 +465,8 @@ class SynthTemplate:
     requires: tuple[str, ...] = ()
     """Extra obligations the synthesized circuit must meet beyond the table's cells
     (``perception``: every clearly classified window yields its scenario's intended action;
-    ``situations``: every window of every situation yields the situation's action)."""
+    ``situations``: every window of every situation yields the situation's action; ``intent``: every window
+    every intent's pattern matches yields the intent's action)."""
 
 
 class Quantity(enum.Enum):

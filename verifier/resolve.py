@@ -41,7 +41,7 @@ class Limits:
 
 LIMITS = Limits()
 OUTPUTS_GROUP = m.OUTPUTS_GROUP
-SYNTH_REQUIREMENTS = ("perception", "situations")
+SYNTH_REQUIREMENTS = ("perception", "situations", "intent")
 """What a synth block may ``require`` beyond the table's cells."""
 MODEL_FILE_KINDS = (p.CircuitDecl, p.StimulusDecl, m.Note, p.ImportDecl, p.PartitionsDecl)
 
@@ -312,16 +312,21 @@ def _check_simulations_have_contracts(simulate_lines: Sequence[p.ImportDecl], co
 
 def _the_synth(main: p.ParsedFile, behaviour: Sequence[p.BehaviourDecl], circuit: m.Circuit,
                partition_ids: dict[str, Span | None], out: _Collector, limits: Limits) -> m.SynthTemplate | None:
-    """The spec's one ``synth`` block (None if it has none), resolved; ``require situations`` needs a situation."""
+    """The spec's one ``synth`` block (None if it has none), resolved; ``require situations`` needs a situation,
+    ``require intent`` an intent."""
     first = _first_of([d for d in main.declarations if isinstance(d, p.SynthDecl)], "synth block", out)
     if first is None:
         return None
     synth = _resolve_synth(first, circuit, partition_ids, out, limits)
     declared = any(d.situations for d in behaviour)
+    intents = any(d.intents for d in behaviour)
     for req in first.requires:
         if req.name == "situations" and not declared:
             out.error(req.span, "require situations, but the behaviour block declares no situation",
                       "add e.g.: situation frontal { window C C C C  action (L-,R-)  exercises RETREAT }")
+        if req.name == "intent" and not intents:
+            out.error(req.span, "require intent, but the behaviour block declares no intent",
+                      "add e.g.: intent approach { trend rising  action (L-,R-)  exercises RETREAT }")
     return synth
 
 

@@ -23,28 +23,43 @@ exactly the scenario's intended action -- the ``perception`` obligation of ``bvv
 ``require situations`` adds the same demand on every window of every declared ``situation``
 (:func:`verifier.stimulus.situation_tracks`) with the situation's action -- the ``situation``
 obligations.
+
+``require intent`` demands that every window each declared ``intent`` matches yields the intent's
+action -- the ``intent`` obligations, over the whole input domain (thousands of windows or far more).
+It is met counterexample-guided (:func:`_meet_intents`): synthesis as above against a growing set of
+intent windows; the circuit found is checked with the ``intent`` obligation of ``bvverify check``
+(:func:`verifier.checks.check_circuit`), whose least failing window of each failing intent is added
+to the set; repeat until every intent is proved.  The answer is therefore sound by the same proof
+``check`` gives.  When the layered search finds no circuit for the windows so far, one query over all
+neurons at once (:func:`_joint_core`) decides whether any circuit within the template meets them: if
+none, the intent is unmet and the unsat core names the windows and cells that conflict.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 import z3
 
 from verifier import limits
 from verifier import model as m
+from verifier.checks import SolverOptions, check_circuit
+from verifier.counterexamples import IntentFailure
 from verifier.errors import Diagnostic, SpecError
 from verifier.logic import output_map, select
 from verifier.semantics import output_values, simulate
 from verifier.smt.logic import encode_selected
+from verifier.smt.patterns import Shape, free_window, pattern_formula
 from verifier.smt.steady import steady
-from verifier.stimulus import (class_tracks, mate_track, scenario_inputs, sensor_inputs, situation_size, situation_text,
-                               situation_tracks)
+from verifier.stimulus import (Track, class_tracks, mate_track, scenario_inputs, sensor_inputs, situation_size,
+                               situation_text, situation_tracks)
 from verifier.notation import output_vector_of
+from verifier.results import Status
 
 
 @dataclass(frozen=True, slots=True)
@@ -82,6 +97,22 @@ class Unmet(StrEnum):
     PERCEPTION = "perception"
     """``require perception``: a scenario's published output cells make the logic select another action
     than its intended one; the conflicts are that row's output cells."""
+    INTENT = "intent"
+    """``require intent``: no circuit within the template makes the windows of ``SynthResult.windows``
+    (each with its required action) yield their actions together with the table's cells and the other
+    requirements; ``conflicts`` and ``windows`` are an unsat core, or ``windows`` is empty and
+    ``reason`` says why (a pattern that matches no window)."""
+
+
+@dataclass(frozen=True, slots=True)
+class RequiredWindow:
+    """One window an ``unsat`` synthesis could not give its required action: what asks for it
+    (``intent approach``, ``situation frontal``, ``perception RLS``, ``scenario RLS``), the window and
+    the action."""
+
+    what: str
+    window: str
+    action: str
 
 
 @dataclass(frozen=True, slots=True)
@@ -98,6 +129,12 @@ class SynthResult:
     retries: int
     unmet: Unmet | None = None
     """``unsat`` only: what cannot be met."""
+    rounds: int = 0
+    """``require intent``: how many rounds of counterexample-guided synthesis ran (0 without it)."""
+    intent_windows: int = 0
+    """``require intent``: how many intent windows the last round synthesized against."""
+    windows: tuple[RequiredWindow, ...] = ()
+    """``unsat`` with :attr:`Unmet.INTENT`: the windows in the unsat core."""
 
 
 def group_members(vehicle: m.Vehicle, group: str) -> tuple[str, ...]:
@@ -372,14 +409,219 @@ def _synthesize(vehicle: m.Vehicle, timeout_s: float, minimise: bool, progress: 
     order = [sc.id for sc in vehicle.scenarios]
     scenario_ids = sorted({s for s, _ in cells}, key=order.index)
     inputs = {s: scenario_inputs(stimulus, vehicle.circuit, vehicle.scenario(s).motion) for s in scenario_ids}
-    actions = _required_actions(vehicle, template, inputs)
+    described: dict[str, tuple[str, Track]] = {}
+    actions = _required_actions(vehicle, template, inputs, described)
     contradiction = _table_contradicts_actions(vehicle, cells, actions)
     if contradiction is not None:
         return SynthResult(SynthStatus.UNSAT, None, contradiction.conflicts, contradiction.reason,
                            time.perf_counter() - started, 0, 0, contradiction.unmet)
+    if "intent" in template.requires:
+        return _meet_intents(vehicle, template, cells, scenario_ids, inputs, actions, described, minimise, progress,
+                             started, timeout_s)
     search = _LayerSearch(vehicle, template, stimulus.window, cells, scenario_ids, inputs, actions, minimise, progress,
                           started, timeout_s)
     return search.run()
+
+
+def _meet_intents(vehicle: m.Vehicle, template: m.SynthTemplate, cells: _Cells, scenario_ids: Sequence[str],
+                  inputs: dict[str, dict[str, tuple[int, ...]]], actions: dict[str, m.Case],
+                  described: dict[str, tuple[str, Track]], minimise: bool, progress: Callable[[str], None],
+                  started: float, timeout_s: float) -> SynthResult:
+    """``require intent``, counterexample-guided (module docstring): the layered search against the table,
+    the other requirements and the intent windows so far; the circuit found checked with the ``intent``
+    obligations of ``bvverify check``; each failing intent's least failing window added; until every
+    intent is proved, no circuit meets the windows so far (:func:`_joint_core`) or the time is up."""
+    stimulus = vehicle.stimulus
+    assert stimulus is not None
+    deadline = started + timeout_s
+    by_action = {c.action: c for c in vehicle.actuation.cases}
+    wanted = {i.id: _case_for(by_action, i.action, i.action_span or i.span, "intent", f"intent {i.id}")
+              for i in vehicle.intents}
+    totals = {"queries": 0, "retries": 0}
+
+    def finish(result: SynthResult, rounds: int, added: int, *, status: SynthStatus | None = None,
+               reason: str | None = None, conflicts: tuple[ConflictingCell, ...] | None = None,
+               unmet: Unmet | None = None, windows: tuple[RequiredWindow, ...] = ()) -> SynthResult:
+        """``result`` with the totals over the rounds, and what ``status`` .. ``windows`` change."""
+        status = result.status if status is None else status
+        return SynthResult(status, result.circuit if status is SynthStatus.SAT else None,
+                           result.conflicts if conflicts is None else conflicts,
+                           result.reason if reason is None else reason, time.perf_counter() - started,
+                           totals["queries"] + result.queries, totals["retries"] + result.retries,
+                           result.unmet if unmet is None else unmet, rounds, added, windows)
+
+    empty = _matching_nothing(stimulus, vehicle.intents)
+    if empty is not None:
+        reason = (f"no circuit within the template meets intent {empty.id}: no window of the input domain is one of "
+                  f"{empty.windows()}, so the intent would hold of nothing (check reports it violated whatever the "
+                  "circuit)")
+        return SynthResult(SynthStatus.UNSAT, None, (), reason, time.perf_counter() - started, 1, 0, Unmet.INTENT)
+    stages = layers([n.id for n in vehicle.circuit.neurons], candidates(vehicle, template),
+                    {s.id for s in vehicle.circuit.sensors})
+    if not any(set(vehicle.circuit.outputs) <= set(stage) for stage in stages):
+        return SynthResult(SynthStatus.UNKNOWN, None, (), "require intent needs every output neuron in one layer of "
+                           "the template, but they are solved in different layers", time.perf_counter() - started, 0, 0)
+    inputs, actions, described = dict(inputs), dict(actions), dict(described)
+    added: list[str] = []
+    hint: list[_StageSolution] = []
+    rounds = 0
+    while True:
+        rounds += 1
+        progress(f"intent round {rounds}: synthesizing against {len(added)} intent window"
+                 f"{'' if len(added) == 1 else 's'}, {time.perf_counter() - started:.1f} s so far")
+        search = _LayerSearch(vehicle, template, stimulus.window, cells, scenario_ids, inputs, actions, minimise,
+                              progress, started, timeout_s, hint)
+        result = search.run()
+        hint = list(search.solutions)
+        del search  # its z3 context goes now, before the check's (see _LayerSearch.__init__)
+        if result.status is not SynthStatus.SAT or result.circuit is None:
+            if not added or time.perf_counter() > deadline or result.status is SynthStatus.UNSAT:
+                return finish(result, rounds, len(added))
+            totals["queries"] += result.queries
+            totals["retries"] += result.retries
+            progress(f"intent round {rounds}: the layered search found no circuit; one query over all neurons "
+                     f"decides whether any meets the {len(added)} intent windows")
+            verdict = _joint_core(vehicle, template, inputs, actions, described, cells, deadline)
+            totals["queries"] += 1
+            if verdict is None:
+                return finish(result, rounds, len(added), reason=(
+                    f"{result.reason}; the query over all neurons at once was not decided either"))
+            if isinstance(verdict, tuple):
+                windows, conflicts = verdict
+                return finish(result, rounds, len(added), status=SynthStatus.UNSAT, conflicts=conflicts,
+                              unmet=Unmet.INTENT, windows=windows, reason=_intent_unmet(windows, conflicts))
+            progress(f"intent round {rounds}: the query over all neurons finds a circuit; the layers again, each "
+                     "reproducing its spike trains")
+            search = _LayerSearch(vehicle, template, stimulus.window, cells, scenario_ids, inputs, actions, minimise,
+                                  progress, started, timeout_s, guide=verdict)
+            result = search.run()
+            hint = list(search.solutions)
+            del search
+            if result.status is not SynthStatus.SAT or result.circuit is None:
+                return finish(result, rounds, len(added), status=SynthStatus.UNKNOWN, reason=(
+                    f"a circuit within the template meets the table, the other requirements and the {len(added)} "
+                    f"intent windows so far (the query over all neurons at once finds one), but the layers solved "
+                    f"to its spike trains did not: {result.reason}"))
+        failing = _intent_failures(vehicle, result.circuit, deadline)
+        if isinstance(failing, str):
+            return finish(result, rounds, len(added), status=SynthStatus.UNKNOWN, reason=failing)
+        if not failing:
+            progress(f"intent round {rounds}: every intent is proved")
+            return finish(result, rounds, len(added))
+        totals["queries"] += result.queries + 1
+        totals["retries"] += result.retries
+        for intent, track in failing:
+            key = f"intent {intent.id}@{situation_text(track)}"
+            if key in inputs:
+                raise AssertionError(f"synthesis met window {situation_text(track)} of intent {intent.id}, "
+                                     "but the check says it fails there")
+            inputs[key] = sensor_inputs(stimulus, vehicle.circuit, track)
+            actions[key] = wanted[intent.id]
+            described[key] = (f"intent {intent.id}", track)
+            added.append(key)
+            progress(f"intent round {rounds}: fails intent {intent.id} on {situation_text(track)}; window added")
+
+
+def _matching_nothing(stimulus: m.Stimulus, intents: Sequence[m.Intent]) -> m.Intent | None:
+    """The first intent whose pattern matches no window of the input domain (its obligation is violated
+    whatever the circuit), or None."""
+    ctx = z3.Context()
+    mate, bounds = free_window(stimulus, ctx)
+    shape = Shape(stimulus, mate, ctx)
+    for intent in intents:
+        solver = z3.Solver(ctx=ctx)
+        _seeded(solver, 60_000)
+        solver.add(*bounds, pattern_formula(shape, intent))
+        if solver.check() == z3.unsat:
+            return intent
+    return None
+
+
+def _intent_failures(vehicle: m.Vehicle, circuit: m.Circuit, deadline: float) -> list[tuple[m.Intent, Track]] | str:
+    """The ``intent`` obligations of ``bvverify check`` on ``circuit``: each failing intent with its least
+    failing window, or why there is no verdict."""
+    candidate = dataclasses.replace(vehicle, circuit=circuit)
+    timeout = max(1.0, min(60.0, deadline - time.perf_counter()))
+    obligations = check_circuit(candidate, SolverOptions(timeout_s=timeout), kinds=frozenset({"intent"}))
+    by_id = {f"intent/{i.id}": i for i in vehicle.intents}
+    failing: list[tuple[m.Intent, Track]] = []
+    for obligation in obligations:
+        intent = by_id[obligation.id]
+        if obligation.status is Status.UNKNOWN:
+            return f"the intent check of the circuit found gave no verdict on intent {intent.id}: {obligation.message}"
+        if obligation.status is Status.VIOLATED:
+            found = obligation.counterexample
+            if not isinstance(found, IntentFailure):
+                raise AssertionError(f"intent {intent.id} is violated without a failing window: {obligation.message}")
+            track = tuple(step.mate for step in found.run.steps)
+            if any(p is None for p in track):
+                raise AssertionError(f"intent {intent.id}'s failing window has a step without the mate")
+            failing.append((intent, cast(Track, track)))
+    return failing
+
+
+def _joint_core(vehicle: m.Vehicle, template: m.SynthTemplate, inputs: _Inputs, actions: Mapping[str, m.Case],
+                described: Mapping[str, tuple[str, Track]], cells: _Cells,
+                deadline: float) -> tuple[tuple[RequiredWindow, ...], tuple[ConflictingCell, ...]] | _Spikes | None:
+    """Whether any circuit within the template reproduces the cells and gives every input of ``actions`` its
+    action, all neurons solved at once (no decomposition; every neuron feeding on, as the layered search
+    demands): if one does, its spike trains; None if undecided; else an unsat core -- the windows and cells
+    in it."""
+    ctx = z3.Context()
+    cands = candidates(vehicle, template)
+    neurons = [n.id for n in vehicle.circuit.neurons]
+    stimulus = vehicle.stimulus
+    assert stimulus is not None
+    problem = _Problem(vehicle, template, neurons, cands, {}, inputs, stimulus.window, ctx)
+    solver = z3.Solver(ctx=ctx)
+    _seeded(solver, max(1, int((deadline - time.perf_counter()) * 1000)))
+    solver.add(*problem.domain)
+    for n in neurons:
+        targets = [c.target for c in cands if c.source == n]
+        if targets:
+            solver.add(z3.Or(*[problem.weight[(n, t)] != problem.const(0) for t in targets]))
+    trackers: dict[str, tuple[str, str]] = {}
+    for (s, n), expr in sorted(problem.final.items()):
+        if (s, n) in cells:
+            name = f"cell!{s}!{n}"
+            trackers[name] = ("cell", f"{s}\0{n}")
+            solver.assert_and_track(expr == problem.const(cells[(s, n)][0]), z3.Bool(name, ctx))
+    readout = problem.const(vehicle.circuit.readout)
+    for key, case in sorted(actions.items()):
+        values = {o: problem.final[(key, o)] >= readout for o in vehicle.circuit.outputs}
+        name = f"action!{key}"
+        trackers[name] = ("action", key)
+        solver.assert_and_track(encode_selected(vehicle.actuation, case, values, ctx), z3.Bool(name, ctx))
+    status = solver.check()
+    if status == z3.sat:
+        model = solver.model()
+        return {key: z3.is_true(model.eval(spike, model_completion=True)) for key, spike in problem.spikes.items()}
+    if status != z3.unsat:
+        return None
+    core = sorted(trackers[str(b)] for b in solver.unsat_core())
+    windows = []
+    conflicts = []
+    for kind, what in core:
+        if kind == "action":
+            who, track = described[what]
+            windows.append(RequiredWindow(who, situation_text(track), str(actions[what].action)))
+        else:
+            s, n = what.split("\0")
+            conflicts.append(ConflictingCell(s, n, cells[(s, n)][0], cells[(s, n)][1]))
+    return tuple(windows), tuple(conflicts)
+
+
+def _intent_unmet(windows: Sequence[RequiredWindow], conflicts: Sequence[ConflictingCell]) -> str:
+    """The ``unsat`` reason of ``require intent``: the intents that cannot be met, and with what (the core)."""
+    mine = [w for w in windows if w.what.startswith("intent ")]
+    others = len(windows) - len(mine)
+    named = " and ".join(sorted({w.what for w in mine})) or "the intents"
+    shown = "; ".join(f"{w.window} the action {w.action}" for w in mine)
+    together = ([f"{len(conflicts)} of the table's cells"] if conflicts else []) + \
+        ([f"{others} window{'' if others == 1 else 's'} of the other requirements"] if others else [])
+    with_what = f" while meeting {' and '.join(together)}" if together else ""
+    return (f"no circuit within the template meets {named}: none gives its window{'' if len(mine) == 1 else 's'} "
+            f"{shown}{with_what}")
 
 
 _Spikes = dict[tuple[str, str, int], bool]
@@ -436,7 +678,8 @@ class _LayerSearch:
 
     def __init__(self, vehicle: m.Vehicle, template: m.SynthTemplate, window: int, cells: _Cells,
                  scenario_ids: Sequence[str], inputs: _Inputs, actions: Mapping[str, m.Case], minimise: bool,
-                 progress: Callable[[str], None], started: float, timeout_s: float):
+                 progress: Callable[[str], None], started: float, timeout_s: float,
+                 hint: Sequence[_StageSolution] = (), guide: _Spikes | None = None):
         self.vehicle, self.template, self.window = vehicle, template, window
         self.cells, self.inputs, self.actions = cells, inputs, actions
         self.minimise, self.progress = minimise, progress
@@ -460,6 +703,12 @@ class _LayerSearch:
         # was split from: the committed circuits depend on it.
         self._opt: z3.Optimize | z3.Solver | None = None
         self._held: dict[str, object] = {}
+        # require intent (_meet_intents): the previous round's solutions, stage by stage; a stage whose query they
+        # still meet keeps them (:meth:`_keeps_hint`)
+        self.hint = list(hint)
+        # require intent, after the layered search failed but the query over all neurons found a circuit: its spike
+        # trains, which each stage's neurons that feed on must reproduce (so the later stages have a solution)
+        self.guide = guide
 
     def _hold(self, kind: str, wrappers: object) -> None:
         """Keep ``wrappers`` alive until the next of this ``kind`` replaces them (see ``__init__``)."""
@@ -495,6 +744,11 @@ class _LayerSearch:
                 spikes.update(solution.spikes)
             problem = _Problem(self.vehicle, self.template, stage, self.cands, spikes, self.inputs, self.window,
                                self.ctx)
+            if self._hinted(k) and use_separations:
+                if self._keeps_hint(k, problem, spikes):
+                    k += 1
+                    continue
+                self.hint = self.hint[:k]  # this stage and the later ones are solved anew
             self._build_solver(k, problem, spikes, use_separations)
             self.queries += 1
             status = self._solver_now.check()
@@ -515,6 +769,26 @@ class _LayerSearch:
             k = self._back_up(k)
         return self._found()
 
+    def _hinted(self, k: int) -> bool:
+        """Whether stage ``k`` has a hint and every stage before it kept its own."""
+        return k < len(self.hint) and all(self.solutions[i].weights == self.hint[i].weights
+                                          and self.solutions[i].thresholds == self.hint[i].thresholds
+                                          for i in range(k))
+
+    def _keeps_hint(self, k: int, problem: _Problem, spikes: _Spikes) -> bool:
+        """Stage ``k``'s query, without the separations, with its numbers fixed to the hint's: if they still
+        meet it, they are kept (and are still minimal when they were: the query only grew, except for the
+        separations, a heuristic for the later stages, which the hint's later stages show unneeded so far)
+        and True; else False."""
+        hint = self.hint[k]
+        self._build_solver(k, problem, spikes, False, fixed=hint)
+        self.queries += 1
+        if self._solver_now.check() != z3.sat:
+            return False
+        self._keep(k, self._solver_now.model(), problem)
+        self.progress(f"stage {k + 1}: the previous round's numbers still meet it; kept")
+        return True
+
     def _outputs_split(self, stage: Sequence[str]) -> SynthResult | None:
         """``unknown`` if actions are required and ``stage`` holds some of the output neurons but not all."""
         outputs = self.vehicle.circuit.outputs
@@ -525,20 +799,26 @@ class _LayerSearch:
                                 f"of the template, but {', '.join(outputs_here)} are solved apart from the others")
         return None
 
-    def _build_solver(self, k: int, problem: _Problem, spikes: _Spikes, use_separations: bool) -> None:
+    def _build_solver(self, k: int, problem: _Problem, spikes: _Spikes, use_separations: bool,
+                      fixed: _StageSolution | None = None) -> None:
         """The query for stage ``k``, as the solver now: its domain and published cells, the separations
         (if used), every neuron feeding on, the required actions (where the stage holds the outputs), the
-        spike trains already refused, and, when minimising, the costs."""
+        spike trains already refused, and, when minimising, the costs; with ``fixed``, no costs but the
+        stage's numbers fixed to those."""
         ctx = self.ctx
-        opt: z3.Optimize | z3.Solver = z3.Optimize(ctx=ctx) if self.minimise else z3.Solver(ctx=ctx)
+        opt: z3.Optimize | z3.Solver = z3.Optimize(ctx=ctx) if self.minimise and fixed is None else z3.Solver(ctx=ctx)
         self._opt = opt  # releases the previous stage's solver
         _seeded(opt, max(1, int((self.deadline - time.perf_counter()) * 1000)))
         opt.add(*problem.domain)
         for (s, n), expr in problem.final.items():
             if (s, n) in self.cells:
                 opt.add(expr == problem.const(self.cells[(s, n)][0]))
-        if use_separations:
+        if use_separations and self.guide is None:
             self._separate(opt, k, problem, spikes)
+        if self.guide is not None:
+            for key, spike in problem.spikes.items():
+                if key[1] in self.feeds_later:
+                    opt.add(spike == z3.BoolVal(self.guide[key], ctx))
         self._feed_on(opt, k, problem)
         outputs_here = [o for o in self.vehicle.circuit.outputs if o in self.stages[k]]
         if self.actions and outputs_here:
@@ -548,6 +828,13 @@ class _LayerSearch:
                 opt.add(encode_selected(self.vehicle.actuation, case, values, ctx))
         for previous in self.blocked[k]:
             opt.add(z3.Or(*[problem.spikes[key] != z3.BoolVal(value, ctx) for key, value in previous.items()]))
+        if fixed is not None:
+            for n, var in problem.threshold.items():
+                opt.add(var == problem.const(fixed.thresholds[n]))
+            for c in problem.cands:
+                key = (c.source, c.target)
+                weight, delay = fixed.weights.get(key, (0, c.min_delay))
+                opt.add(problem.weight[key] == problem.const(weight), problem.delay[key] == problem.const(delay))
         if isinstance(opt, z3.Optimize):
             for term in problem.cost_terms():
                 self._hold("cost", term)
@@ -686,8 +973,8 @@ def _build_circuit(vehicle: m.Vehicle, thresholds: Mapping[str, int],
     return m.Circuit(old.sensors, neurons, synapses, old.outputs, old.readout, old.span, old.readout_span)
 
 
-def _required_actions(vehicle: m.Vehicle, template: m.SynthTemplate,
-                      inputs: dict[str, dict[str, tuple[int, ...]]]) -> dict[str, m.Case]:
+def _required_actions(vehicle: m.Vehicle, template: m.SynthTemplate, inputs: dict[str, dict[str, tuple[int, ...]]],
+                      described: dict[str, tuple[str, Track]] | None = None) -> dict[str, m.Case]:
     """With ``require perception`` / ``require situations``: input key -> the case the logic must
     select on it.
 
@@ -695,8 +982,10 @@ def _required_actions(vehicle: m.Vehicle, template: m.SynthTemplate,
     scenario's class other than the scenario's own track (which is ``inputs[SCENARIO]``), and one
     entry ``SITUATION@TRACK`` per window of each situation.  A situation window that is also a
     scenario's own track, or (with ``require perception``) a clearly classified track, but needs
-    another action is a located error: no circuit can meet both.
+    another action is a located error: no circuit can meet both.  ``described`` (when given) is told what
+    asks for each input key's action and its window (for :func:`_joint_core`'s verdict).
     """
+    described = {} if described is None else described
     stimulus = vehicle.stimulus
     assert stimulus is not None
     by_action = {c.action: c for c in vehicle.actuation.cases}
@@ -715,6 +1004,7 @@ def _required_actions(vehicle: m.Vehicle, template: m.SynthTemplate,
                     inputs[key] = sensor_inputs(stimulus, vehicle.circuit, track)
                     demanded[track] = (f"a clearly classified {scenario.id} track", scenario.action)
                 actions[key] = case
+                described[key] = (f"scenario {scenario.id}" if key == scenario.id else f"perception {scenario.id}", track)
     if "situations" in template.requires:
         for situation in vehicle.situations:
             case = _case_for(by_action, situation.action, situation.action_span or situation.span, "situations",
@@ -737,6 +1027,7 @@ def _required_actions(vehicle: m.Vehicle, template: m.SynthTemplate,
                 key = f"{situation.id}@{shown}"
                 inputs[key] = sensor_inputs(stimulus, vehicle.circuit, track)
                 actions[key] = case
+                described[key] = (f"situation {situation.id}", track)
     return actions
 
 
@@ -812,6 +1103,13 @@ def render_circuit_file(vehicle: m.Vehicle, result: SynthResult, command: str, m
         *(["# Required too (require situations): every window of each situation yields its intended action:",
            *(f"#   situation {q.id}: window {q.pattern()} -> {q.action}" for q in vehicle.situations)]
           if "situations" in template.requires else []),
+        *(["# Required too (require intent): every window each intent matches yields its intended action:",
+           *(f"#   intent {i.id}: {i.pattern()} -> {i.action}" for i in vehicle.intents),
+           f"# met counterexample-guided in {result.rounds} round{'' if result.rounds == 1 else 's'}: the circuit of "
+           f"each round checked by the intent obligations, {result.intent_windows}",
+           f"# failing window{'' if result.intent_windows == 1 else 's'} (the least of each failing intent per round) "
+           "added to the next."]
+          if "intent" in template.requires else []),
         f"# Template: thresholds {template.thresholds[0]}..{template.thresholds[1]}, weights "
         f"{template.magnitudes[0]}..{template.magnitudes[1]}, delays {template.delays[0]}..{template.delays[1]}; "
         + "; ".join(f"allow {', '.join(a.sources)} -> {', '.join(a.targets)}" for a in template.allows) + ".",

@@ -67,10 +67,18 @@ def _synth_outcome(args: argparse.Namespace, vehicle: Vehicle, result: SynthResu
     from verifier.loader import display_path
     from verifier.synth import SynthStatus, Unmet, render_circuit_file
 
+    rounds = f", {result.rounds} intent round{'' if result.rounds == 1 else 's'}" if result.rounds else ""
     out.write(f"synthesis: {result.status} in {result.seconds:.1f} s ({result.queries} solver queries, "
-              f"{result.retries} retries)\n")
+              f"{result.retries} retries{rounds})\n")
     if result.status is SynthStatus.UNSAT:
-        if result.unmet is Unmet.PERCEPTION:
+        if result.unmet is Unmet.INTENT:
+            if not result.windows and not result.conflicts:
+                out.write(f"{result.reason}\n")
+                return EXIT_VIOLATED
+            out.write(f"{result.reason}; conflicting windows and cells (an unsat core):\n")
+            for w in result.windows:
+                out.write(f"  {w.what}: {w.window} -> {w.action}\n")
+        elif result.unmet is Unmet.PERCEPTION:
             out.write(f"{result.reason}; conflicting cells (the row's outputs):\n")
         else:
             out.write("no circuit within the template's limits reproduces the table; conflicting cells "
@@ -88,6 +96,9 @@ def _synth_outcome(args: argparse.Namespace, vehicle: Vehicle, result: SynthResu
         summary += "; every clearly classified window gives its scenario's intended action"
     if vehicle.synth is not None and "situations" in vehicle.synth.requires:
         summary += "; every situation's window gives its intended action"
+    if vehicle.synth is not None and "intent" in vehicle.synth.requires:
+        summary += (f"; every window of every intent gives its action (intent obligations proved, "
+                    f"{result.intent_windows} intent window{'' if result.intent_windows == 1 else 's'} added)")
     summary += "\n"
     if args.check:
         current = target.read_bytes() if target.is_file() else None  # bytes: the file need not be UTF-8
