@@ -319,7 +319,8 @@ def test_require_intent_gives_a_circuit_check_proves_the_intent_for(tmp_path: Pa
     rounds = int(re.search(r"synthesis: sat in [\d.]+ s \(\d+ solver queries, \d+ retries, (\d+) intent rounds\)", out)[1])
     assert rounds >= 2, out
     assert "every window of every intent gives its action (intent obligations proved" in out
-    assert progress.count("window added") == rounds - 1 and "intent round 1: fails intent approach on" in progress
+    assert "intent round 1: fails intent approach on _ R1 R2" in progress  # the least failing window
+    assert f"intent round {rounds}: every intent is proved" in progress
     written = tmp_path / "models" / "tiny_intent" / "circuit.bvm"
     header = written.read_text("utf-8")
     assert "#   intent approach: trend rising -> (L-,R-)" in header
@@ -344,11 +345,9 @@ def test_require_intent_the_template_cannot_meet_is_unsat_with_the_window(tmp_pa
     assert re.search(r"synthesis: unsat in [\d.]+ s \(\d+ solver queries, \d+ retries, \d+ intent rounds\)", out), out
     assert ("no circuit within the template meets intent blind: none gives its window _ _ _ the action (L-,R-); "
             "conflicting windows and cells (an unsat core):") in out
-    assert "  intent blind: _ _ _ -> (L-,R-)" in out.splitlines()
+    core = [line for line in out.splitlines() if line.startswith("  ")]
+    assert core == ["  intent blind: _ _ _ -> (L-,R-)"]  # the one window no circuit can give its action
     assert not (tmp_path / "models" / "tiny_intent" / "circuit.bvm").exists()  # nothing written
-    result = synthesize(load_for_synthesis(spec), timeout_s=120)
-    assert result.status == "unsat" and result.unmet == "intent"
-    assert [(w.what, w.window, w.action) for w in result.windows] == [("intent blind", "_ _ _", "(L-,R-)")]
 
 
 def test_require_intent_with_an_intent_matching_no_window_is_unsat_at_once(tmp_path: Path) -> None:

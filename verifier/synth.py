@@ -38,6 +38,7 @@ none, the intent is unmet and the unsat core names the windows and cells that co
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -56,9 +57,10 @@ from verifier.semantics import output_values, simulate
 from verifier.smt.logic import encode_selected
 from verifier.smt.patterns import Shape, free_window, pattern_formula
 from verifier.smt.steady import steady
-from verifier.stimulus import (Track, class_tracks, mate_track, scenario_inputs, sensor_inputs, situation_size,
-                               situation_text, situation_tracks)
+from verifier.stimulus import (Track, class_tracks, mate_track, positions, scenario_inputs, sensor_inputs,
+                               situation_size, situation_text, situation_tracks)
 from verifier.notation import output_vector_of
+from verifier.patterns import matches
 from verifier.results import Status
 
 
@@ -510,16 +512,61 @@ def _meet_intents(vehicle: m.Vehicle, template: m.SynthTemplate, cells: _Cells, 
             return finish(result, rounds, len(added))
         totals["queries"] += result.queries + 1
         totals["retries"] += result.retries
-        for intent, track in failing:
-            key = f"intent {intent.id}@{situation_text(track)}"
-            if key in inputs:
-                raise AssertionError(f"synthesis met window {situation_text(track)} of intent {intent.id}, "
-                                     "but the check says it fails there")
-            inputs[key] = sensor_inputs(stimulus, vehicle.circuit, track)
-            actions[key] = wanted[intent.id]
-            described[key] = (f"intent {intent.id}", track)
-            added.append(key)
-            progress(f"intent round {rounds}: fails intent {intent.id} on {situation_text(track)}; window added")
+        for intent, least in failing:
+            tracks = [least, *_more_failures(vehicle, result.circuit, intent, wanted[intent.id], least)]
+            for track in tracks:
+                key = f"intent {intent.id}@{situation_text(track)}"
+                if key in inputs:
+                    raise AssertionError(f"synthesis met window {situation_text(track)} of intent {intent.id}, "
+                                         "but the check says it fails there")
+                inputs[key] = sensor_inputs(stimulus, vehicle.circuit, track)
+                actions[key] = wanted[intent.id]
+                described[key] = (f"intent {intent.id}", track)
+                added.append(key)
+            more = f" and {len(tracks) - 1} more" if len(tracks) > 1 else ""
+            progress(f"intent round {rounds}: fails intent {intent.id} on {situation_text(least)}{more}; "
+                     f"window{'s' if more else ''} added")
+
+
+INTENT_BATCH = 8
+"""``require intent``: at most this many windows per failing intent join a round's set (the check's least
+failing window and :func:`_more_failures`)."""
+INTENT_SCAN = 20_000
+""":func:`_more_failures` looks at the first this many windows of the domain only."""
+
+
+def _more_failures(vehicle: m.Vehicle, circuit: m.Circuit, intent: m.Intent, case: m.Case,
+                   least: Track) -> list[Track]:
+    """More windows of ``intent`` on which ``circuit`` fails, besides the check's ``least`` one: among the first
+    :data:`INTENT_SCAN` windows in the enumeration order, the least failing window of each pattern of inner
+    spike trains (the spikes of every neuron that is not an output) not yet seen, up to :data:`INTENT_BATCH` - 1
+    of them.  A heuristic to need fewer rounds: windows the circuit's inner layers tell apart ask the
+    output layer different things, and one the inner layers confuse with a window needing another action
+    makes the inner layers be solved anew; only the check decides when synthesis is done."""
+    stimulus = vehicle.stimulus
+    assert stimulus is not None
+    inner = [n.id for n in circuit.neurons if n.id not in circuit.outputs]
+
+    def inner_spikes(track: Track) -> tuple[tuple[bool, ...], ...] | None:
+        """The run's inner spike trains, or None if the logic selects exactly ``case`` on it."""
+        run = simulate(circuit, sensor_inputs(stimulus, circuit, track), stimulus.window)
+        if select(vehicle.actuation, output_map(circuit.outputs, output_values(circuit, run))) == (case,):
+            return None
+        return tuple(run.spikes[n] for n in inner)
+
+    seen = {inner_spikes(least)}
+    found: list[Track] = []
+    windows = itertools.islice(itertools.product(positions(stimulus), repeat=stimulus.window), INTENT_SCAN)
+    for track in windows:
+        if len(found) >= INTENT_BATCH - 1:
+            break
+        if track == least or not matches(stimulus, intent, track):
+            continue
+        spikes = inner_spikes(track)
+        if spikes is not None and spikes not in seen:
+            seen.add(spikes)
+            found.append(track)
+    return found
 
 
 def _matching_nothing(stimulus: m.Stimulus, intents: Sequence[m.Intent]) -> m.Intent | None:
@@ -776,12 +823,12 @@ class _LayerSearch:
                                           for i in range(k))
 
     def _keeps_hint(self, k: int, problem: _Problem, spikes: _Spikes) -> bool:
-        """Stage ``k``'s query, without the separations, with its numbers fixed to the hint's: if they still
-        meet it, they are kept (and are still minimal when they were: the query only grew, except for the
-        separations, a heuristic for the later stages, which the hint's later stages show unneeded so far)
-        and True; else False."""
+        """Stage ``k``'s query, separations included, with its numbers fixed to the hint's: if they still meet
+        it, they are kept (and are still minimal when they were: the query only grew) and True; else False.
+        The separations matter here: a new window that the hint's spike trains confuse with one needing
+        another action is what makes the stage be solved anew, rather than the later stages fail on it."""
         hint = self.hint[k]
-        self._build_solver(k, problem, spikes, False, fixed=hint)
+        self._build_solver(k, problem, spikes, True, fixed=hint)
         self.queries += 1
         if self._solver_now.check() != z3.sat:
             return False

@@ -2,7 +2,8 @@
 # bearing sensors, Y (depth) the range sensor, the output Z reads X and Y; Z makes the vehicle back off.
 # The table fixes only Z on the four scenarios; the intent asks Z on every rising window (28 of the
 # 125 windows of the domain), which the first circuit synthesized to the table alone does not meet, so
-# synthesis needs several rounds of counterexample-guided search.
+# synthesis needs more than one round of counterexample-guided search.  `require perception` too, so that
+# `bvverify check` proves every obligation of the circuit written.
 vehicle TinyIntent
 
 import "models/tiny_intent/circuit.bvm"
@@ -61,6 +62,7 @@ synth {
   allow bearing -> horizontal
   allow range -> depth
   allow horizontal, depth -> outputs
+  require perception
   require intent
   output "models/tiny_intent/circuit.bvm"
 }
