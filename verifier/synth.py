@@ -29,10 +29,13 @@ action -- the ``intent`` obligations, over the whole input domain (thousands of 
 It is met counterexample-guided (:func:`_meet_intents`): synthesis as above against a growing set of
 intent windows; the circuit found is checked with the ``intent`` obligation of ``bvverify check``
 (:func:`verifier.checks.check_circuit`), whose least failing window of each failing intent is added
-to the set; repeat until every intent is proved.  The answer is therefore sound by the same proof
-``check`` gives.  When the layered search finds no circuit for the windows so far, one query over all
-neurons at once (:func:`_joint_core`) decides whether any circuit within the template meets them: if
-none, the intent is unmet and the unsat core names the windows and cells that conflict.
+to the set (with a few more, :func:`_more_failures`); repeat until every intent is proved.  The answer
+is therefore sound by the same proof ``check`` gives.  A round starts from the previous round's numbers:
+a layer keeps them while they still meet its query (so mostly the output layer alone is solved again).
+When the layered search finds no circuit for the windows so far, one query over all neurons at once
+(:func:`_joint_core`) decides whether any circuit within the template meets them: if none, the intent
+is unmet and the unsat core names the windows and cells that conflict; if one, the layers are solved
+again, each made to reproduce that circuit's spike trains.
 """
 
 from __future__ import annotations
@@ -431,8 +434,9 @@ def _meet_intents(vehicle: m.Vehicle, template: m.SynthTemplate, cells: _Cells, 
                   started: float, timeout_s: float) -> SynthResult:
     """``require intent``, counterexample-guided (module docstring): the layered search against the table,
     the other requirements and the intent windows so far; the circuit found checked with the ``intent``
-    obligations of ``bvverify check``; each failing intent's least failing window added; until every
-    intent is proved, no circuit meets the windows so far (:func:`_joint_core`) or the time is up."""
+    obligations of ``bvverify check``; each failing intent's least failing window (and a few more) added;
+    until every intent is proved, no circuit meets the windows so far (:func:`_joint_core`) or the time is
+    up.  ``rounds`` and ``intent_windows`` of the result say how far it went."""
     stimulus = vehicle.stimulus
     assert stimulus is not None
     deadline = started + timeout_s
@@ -513,7 +517,8 @@ def _meet_intents(vehicle: m.Vehicle, template: m.SynthTemplate, cells: _Cells, 
         totals["queries"] += result.queries + 1
         totals["retries"] += result.retries
         for intent, least in failing:
-            tracks = [least, *_more_failures(vehicle, result.circuit, intent, wanted[intent.id], least)]
+            more_tracks, count, whole = _more_failures(vehicle, result.circuit, intent, wanted[intent.id], least)
+            tracks = [least, *more_tracks]
             for track in tracks:
                 key = f"intent {intent.id}@{situation_text(track)}"
                 if key in inputs:
@@ -524,8 +529,9 @@ def _meet_intents(vehicle: m.Vehicle, template: m.SynthTemplate, cells: _Cells, 
                 described[key] = (f"intent {intent.id}", track)
                 added.append(key)
             more = f" and {len(tracks) - 1} more" if len(tracks) > 1 else ""
-            progress(f"intent round {rounds}: fails intent {intent.id} on {situation_text(least)}{more}; "
-                     f"window{'s' if more else ''} added")
+            among = "of the domain" if whole else f"among the first {INTENT_SCAN} windows"
+            progress(f"intent round {rounds}: fails intent {intent.id} on {situation_text(least)}{more} "
+                     f"({count} failing {among}); window{'s' if more else ''} added")
 
 
 INTENT_BATCH = 8
@@ -536,11 +542,12 @@ INTENT_SCAN = 20_000
 
 
 def _more_failures(vehicle: m.Vehicle, circuit: m.Circuit, intent: m.Intent, case: m.Case,
-                   least: Track) -> list[Track]:
+                   least: Track) -> tuple[list[Track], int, bool]:
     """More windows of ``intent`` on which ``circuit`` fails, besides the check's ``least`` one: among the first
     :data:`INTENT_SCAN` windows in the enumeration order, the least failing window of each pattern of inner
     spike trains (the spikes of every neuron that is not an output) not yet seen, up to :data:`INTENT_BATCH` - 1
-    of them.  A heuristic to need fewer rounds: windows the circuit's inner layers tell apart ask the
+    of them; with how many of those windows fail (for the progress lines) and whether they are the whole
+    domain.  A heuristic to need fewer rounds: windows the circuit's inner layers tell apart ask the
     output layer different things, and one the inner layers confuse with a window needing another action
     makes the inner layers be solved anew; only the check decides when synthesis is done."""
     stimulus = vehicle.stimulus
@@ -556,17 +563,19 @@ def _more_failures(vehicle: m.Vehicle, circuit: m.Circuit, intent: m.Intent, cas
 
     seen = {inner_spikes(least)}
     found: list[Track] = []
+    failing = 1
     windows = itertools.islice(itertools.product(positions(stimulus), repeat=stimulus.window), INTENT_SCAN)
     for track in windows:
-        if len(found) >= INTENT_BATCH - 1:
-            break
         if track == least or not matches(stimulus, intent, track):
             continue
         spikes = inner_spikes(track)
-        if spikes is not None and spikes not in seen:
+        if spikes is None:
+            continue
+        failing += 1
+        if spikes not in seen and len(found) < INTENT_BATCH - 1:
             seen.add(spikes)
             found.append(track)
-    return found
+    return found, failing, len(positions(stimulus)) ** stimulus.window <= INTENT_SCAN
 
 
 def _matching_nothing(stimulus: m.Stimulus, intents: Sequence[m.Intent]) -> m.Intent | None:
