@@ -368,6 +368,31 @@ def domain_outputs(batch: BatchCircuit, stimulus: m.Stimulus, allowed: Sequence[
     return DomainOutputs(matrix, tuple(first), total)
 
 
+def state_counts(batch: BatchCircuit, stimulus: m.Stimulus) -> list[tuple[tuple[bool, ...], int, tuple[int, ...]]]:
+    """Every output state the whole input domain reaches: ``(state, windows reaching it, the position codes
+    of the least such window)``, in the order of those least windows (the report's reachability table)."""
+    window, total = stimulus.window, domain_size(stimulus)
+    if total > MAX_WINDOWS:
+        raise ValueError(f"{total} windows, above the enumeration limit of {MAX_WINDOWS}")
+    outputs = batch.circuit.outputs
+    rows = {name: k for k, name in enumerate(batch.neurons)}
+    size = max(1, _BATCH_ELEMENTS // max(1, (len(batch.sensors) + len(batch.neurons)) * (window + batch.pad + 1)))
+    counts: dict[tuple[bool, ...], int] = {}
+    least: dict[tuple[bool, ...], tuple[int, ...]] = {}
+    for start, stop in _batches(total, size):
+        codes = window_codes(stimulus, start, stop)
+        final = final_potentials(batch, inputs_of_codes(stimulus, batch.circuit, codes), window)
+        vectors = (np.stack([final[rows[o]] >= batch.circuit.readout for o in outputs], axis=1) if outputs
+                   else np.zeros((len(codes), 0), dtype=bool))
+        unique, first, count = np.unique(vectors, axis=0, return_index=True, return_counts=True)
+        for state_bits, at, n in sorted(zip(unique, first, count), key=lambda item: int(item[1])):
+            state = tuple(bool(b) for b in state_bits)
+            if state not in least:
+                least[state] = tuple(int(c) for c in codes[at])
+            counts[state] = counts.get(state, 0) + int(n)
+    return [(state, counts[state], first) for state, first in least.items()]
+
+
 def step_codes(stimulus: m.Stimulus, step: m.PatternStep | m.SituationStep) -> list[int]:
     """The position codes a pattern or situation step allows (module docstring numbering)."""
     width = stimulus.max_intensity

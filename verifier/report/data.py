@@ -11,8 +11,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-import numpy as np
-
 from verifier import logic
 from verifier import model as m
 from verifier.results import EVIDENCE_TEXT, KIND_ORDER, CheckReport, Status
@@ -274,22 +272,12 @@ def reachability(vehicle: m.Vehicle, compiled: CompiledCircuit | None) -> dict[s
     from verifier import enumerate as en
 
     # every window, batched through the numpy form of the semantics (the interpreter's twin, agreement-tested)
-    batch = en.compile_batch(vehicle.circuit)
-    rows = {name: k for k, name in enumerate(batch.neurons)}
-    size = max(1, (1 << 22) // max(1, (len(batch.sensors) + len(batch.neurons)) * (stimulus.window + batch.pad + 1)))
     witnesses: dict[str, str] = {}
     counts: dict[str, int] = {}
-    for start in range(0, runs, size):
-        codes = en.window_codes(stimulus, start, min(runs, start + size))
-        final = en.final_potentials(batch, en.inputs_of_codes(stimulus, vehicle.circuit, codes), stimulus.window)
-        vectors = np.stack([final[rows[o]] >= vehicle.circuit.readout for o in vehicle.circuit.outputs], axis=1) \
-            if vehicle.circuit.outputs else np.zeros((len(codes), 0), dtype=bool)
-        unique, first, count = np.unique(vectors, axis=0, return_index=True, return_counts=True)
-        for state_bits, at, n in sorted(zip(unique, first, count), key=lambda item: int(item[1])):
-            state = output_vector(tuple(bool(b) for b in state_bits))
-            if state not in witnesses:
-                witnesses[state] = track_text([choices[int(k)] for k in codes[at]])
-            counts[state] = counts.get(state, 0) + int(n)
+    for state_bits, count, first in en.state_counts(en.compile_batch(vehicle.circuit), stimulus):
+        state = output_vector(state_bits)
+        witnesses[state] = track_text([choices[k] for k in first])
+        counts[state] = count
     return {"computed": True, "runs": runs, "choices_per_step": len(choices),
             "states": {s: {"inputs": counts[s], "example": witnesses[s]} for s in sorted(witnesses)}}
 
