@@ -88,13 +88,8 @@ def failures(vehicle: m.Vehicle, ids: frozenset[str], lenient: bool = False,
         final = run(mate_track(stimulus, vehicle.scenario(row.scenario).motion))[0]
         if any(final[c.column] != c.value for c in row.cells):
             return True
-        for aggregate, cell in zip(table.aggregates, row.aggregates):
-            columns = aggregate.columns or table.columns
-            value = (sum(final[c] for c in columns) if aggregate.function == "sum"
-                     else sum(1 for c in columns if final[c] != 0))
-            if value != cell.value:
-                return True
-        return False
+        return any(aggregate.value(table.columns, final) != cell.value
+                   for aggregate, cell in zip(table.aggregates, row.aggregates))
 
     robust = (vehicle.robust.low, vehicle.robust.high) if vehicle.robust else None
     single = len(vehicle.tables) == 1

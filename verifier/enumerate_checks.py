@@ -140,12 +140,7 @@ def enumerate_tables(engine: Engine) -> list[Verdict]:
             oid = f"table/{row.scenario}" if len(vehicle.tables) == 1 else f"table/{table.id}/{row.scenario}"
             claims: list[tuple[str, int, m.Cell]] = [(cell.column, value[cell.column], cell) for cell in row.cells]
             for aggregate, cell in zip(table.aggregates, row.aggregates):
-                columns = aggregate.columns or table.columns
-                if aggregate.function == "sum":
-                    computed = sum(value[c] for c in columns)
-                else:
-                    computed = sum(1 for c in columns if value[c] != 0)
-                claims.append((aggregate.id, computed, cell))
+                claims.append((aggregate.id, aggregate.value(table.columns, value), cell))
             mismatches = [CellMismatch(name, cell.value, computed, str(cell.span) if cell.span else None)
                           for name, computed, cell in claims if computed != cell.value]
             if not mismatches:

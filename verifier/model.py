@@ -9,6 +9,7 @@ place where they are checked and turned into lookups.
 from __future__ import annotations
 
 import enum
+from collections.abc import Mapping
 from fractions import Fraction
 from dataclasses import dataclass, field
 
@@ -389,6 +390,12 @@ class Aggregate:
     function: str  # "sum" | "count_nonzero"
     columns: tuple[str, ...]  # empty: every column
     span: Span | None = _span()
+
+    def value(self, table_columns: tuple[str, ...], final: Mapping[str, int]) -> int:
+        """The aggregate of one row's final potentials (``columns``, or every column of the table): their sum,
+        or how many are nonzero.  The one integer reading; :mod:`verifier.checks` states it in z3."""
+        values = [final[c] for c in (self.columns or table_columns)]
+        return sum(values) if self.function == "sum" else sum(1 for v in values if v != 0)
 
 
 @dataclass(frozen=True, slots=True)

@@ -214,13 +214,6 @@ def scenarios_section(vehicle: m.Vehicle, runs: dict[str, Run], report: CheckRep
 # Table 1 published vs computed ------------------------------------------------------------------------
 
 
-def aggregate_value(aggregate: m.Aggregate, table: m.Table, final: dict[str, int]) -> int:
-    values = [final[c] for c in (aggregate.columns or table.columns)]
-    if aggregate.function == "sum":
-        return sum(values)
-    return sum(1 for v in values if v != 0)
-
-
 def tables(vehicle: m.Vehicle, runs: dict[str, Run]) -> list[dict[str, Any]]:
     result = []
     for table in vehicle.tables:
@@ -235,7 +228,7 @@ def tables(vehicle: m.Vehicle, runs: dict[str, Run]) -> list[dict[str, Any]]:
                               "computed": computed, "match": None if computed is None else computed == cell.value,
                               "location": loc(cell.span)})
             for aggregate, cell in zip(table.aggregates, row.aggregates):
-                computed = aggregate_value(aggregate, table, final) if final is not None else None
+                computed = aggregate.value(table.columns, final) if final is not None else None
                 cells.append({"column": aggregate.id, "aggregate": True, "published": cell.value, "blank": cell.blank,
                               "computed": computed, "match": None if computed is None else computed == cell.value,
                               "location": loc(cell.span)})
