@@ -77,8 +77,11 @@ def _compare(before: dict[str, Any], now: dict[str, Any]) -> list[str]:
             what = "status" if b["status"] != o["status"] else "message" if b["message"] != o["message"] else "details"
             lines.append(f"    {o['id']}: {what} differs: before {b['status']}, now {o['status']}")
             if b["status"] == o["status"] and b["message"] != o["message"]:
-                lines.append(f"      before: {b['message'][:160]}")
-                lines.append(f"      now:    {o['message'][:160]}")
+                start = next((k for k, (x, y) in enumerate(zip(b["message"], o["message"])) if x != y),
+                             min(len(b["message"]), len(o["message"])))
+                start = max(0, start - 40)  # from just before where they part
+                lines.append(f"      before: ...{b['message'][start:start + 200]}")
+                lines.append(f"      now:    ...{o['message'][start:start + 200]}")
     lines += [f"    {oid}: only before ({b['status']})" for oid, b in old.items()]
     return lines
 

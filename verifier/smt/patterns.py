@@ -243,6 +243,11 @@ def first_overlap(stimulus: Stimulus, intent: Intent, earlier: Sequence[Intent],
                for q in situations if q.action != intent.action and len(q.steps) == stimulus.window]
     others += [(f"scenario {s.id!r}'s class {s.motion.horizontal.value} {s.motion.depth.value} ({s.action})",
                 class_formula(shape, s.motion)) for s in scenarios if s.action != intent.action]
+    if len(others) > 1:  # no overlap at all (every spec that loads): one query instead of one per pattern
+        solver = z3.Solver(ctx=ctx)
+        solver.add(*bounds, mine, z3.Or(*[formula for _, formula in others]))
+        if solver.check() == z3.unsat:
+            return []
     found = []
     for what, formula in others:
         solver = z3.Solver(ctx=ctx)
