@@ -66,6 +66,15 @@ def _timed(command: list[str], cwd: Path, env: dict[str, str]) -> tuple[float, f
     return wall, cpu, done.stdout
 
 
+def _window(obligation: dict[str, Any]) -> str:
+    """A run counterexample's mate positions as ``_ R2 ...``, or what there is instead."""
+    shown = obligation.get("counterexample")
+    if not isinstance(shown, dict) or "steps" not in shown:
+        return "none" if shown is None else "not a run"
+    mates = [step.get("mate") for step in shown["steps"]]
+    return " ".join("_" if m is None else f"{m['sector']}{m['proximity']}" for m in mates)
+
+
 def _compare(before: dict[str, Any], now: dict[str, Any]) -> list[str]:
     old = {o["id"]: o for o in before["obligations"]}
     lines = []
@@ -74,8 +83,10 @@ def _compare(before: dict[str, Any], now: dict[str, Any]) -> list[str]:
         if b is None:
             lines.append(f"    {o['id']}: only now ({o['status']})")
         elif b != o:
-            what = "status" if b["status"] != o["status"] else "message" if b["message"] != o["message"] else "details"
-            lines.append(f"    {o['id']}: {what} differs: before {b['status']}, now {o['status']}")
+            what = ", ".join(k for k in o if b.get(k) != o[k])
+            lines.append(f"    {o['id']}: {what} differ: before {b['status']}, now {o['status']}")
+            if b.get("counterexample") != o.get("counterexample"):
+                lines.append(f"      windows: before {_window(b)}, now {_window(o)}")
             if b["status"] == o["status"] and b["message"] != o["message"]:
                 start = next((k for k, (x, y) in enumerate(zip(b["message"], o["message"])) if x != y),
                              min(len(b["message"]), len(o["message"])))
