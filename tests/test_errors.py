@@ -126,7 +126,8 @@ def test_error_in_imported_file_is_located_there(project: Path) -> None:
     )
     code, _, err = run("check", str(spec))
     assert code == 2
-    assert re.match(r".*bad\.bvm:3:1: error: unexpected '\}'", err), err
+    assert re.match(r".*bad\.bvm:2:21: error: unexpected '\}' on line 3; expected a number at the end of this line",
+                    err), err  # the line that stops short, just after its last word
 
 
 def test_huge_number_is_a_located_error(project: Path) -> None:

@@ -14,6 +14,7 @@ from verifier import limits
 from verifier.cli import main
 from verifier.errors import SpecError, render_error
 from verifier.loader import load_spec
+from verifier.parser import parse_text
 from verifier.sim.mate import parse_mate
 from verifier.sim.vehicle import parse_body
 
@@ -263,6 +264,20 @@ def test_a_wrong_max_speed_is_the_error_not_the_initial_speeds_it_would_bound() 
         parse_body(text, "b.vehicle")
     (diagnostic,) = caught.value.diagnostics
     assert diagnostic.message == "max_speed must be > 0, got -1"
+
+
+@pytest.mark.parametrize(("cut", "line", "column"), [("synapse bR", 22, 13), ("set threshold 1", 10, 18),
+                                                    ("synapse bL  -> 3 excitatory weight 3 delay", 27, 45)])
+def test_a_statement_cut_short_is_located_where_it_stops_not_at_the_next_line(cut: str, line: int, column: int) -> None:
+    circuit = (REPO / "models" / "opportunist" / "circuit.bvm").read_text("utf-8").split("\n")
+    whole = next(k for k, text in enumerate(circuit) if text.strip().startswith(cut))
+    circuit[whole] = "  " + cut
+    assert whole + 1 == line
+    with pytest.raises(SpecError) as caught:
+        parse_text("\n".join(circuit), "c.bvm")
+    (diagnostic,) = caught.value.diagnostics
+    assert diagnostic.span is not None and (diagnostic.span.line, diagnostic.span.column) == (line, column)
+    assert diagnostic.message.endswith("at the end of this line")
 
 
 def test_sim_dt_limits(in_repo: Path, tmp_path: Path) -> None:

@@ -874,6 +874,29 @@ def _guard_within_limits(guard: lark.Tree, depth: int, names: int, file: str, te
                                     f"{MAX_GUARD_NAMES}", ("split the logic into simpler cases",))], {file: text})
 
 
+def _unfinished_line(error: lark.exceptions.UnexpectedToken, file: str, expected: set[str]) -> Span | None:
+    """Where an unfinished statement stops, when the token that does not fit begins a later line.
+
+    The grammar ignores line ends, so ``synapse bR`` followed by a line ``synapse 1 -> 2 ...`` is
+    refused at the second ``synapse``; but when neither a ``}`` nor the end of the file could come
+    next (the parser is inside a statement, not between two), the statement was cut short on the
+    line of the last thing read, and that is the line to fix: just after it.  None otherwise."""
+    token = error.token
+    if {"RBRACE", "$END"} & expected or not token.line:
+        return None
+    stack = getattr(getattr(error, "state", None), "value_stack", None) or []
+    last = stack[-1] if stack else None
+    if isinstance(last, lark.Token):
+        end = (last.end_line, last.end_column)
+    elif isinstance(last, lark.Tree) and not getattr(last.meta, "empty", True):
+        end = (last.meta.end_line, last.meta.end_column)
+    else:
+        return None
+    if not end[0] or not end[1] or end[0] >= token.line:
+        return None
+    return Span(file, end[0], end[1])
+
+
 def parse_text(text: str, file: str) -> ParsedFile:
     """Parse one file's text into declarations, or raise :class:`SpecError`."""
     if len(text.encode("utf-8", errors="replace")) > MAX_SOURCE_BYTES:
@@ -902,6 +925,10 @@ def parse_text(text: str, file: str) -> ParsedFile:
             span = Span(file, token.line or 1, token.column or 1, token.end_line or 0, token.end_column or 0)
             got = repr(str(token))
         message = f"unexpected {got}; expected {_describe_expected(expected)}"
+        unfinished = _unfinished_line(error, file, expected)
+        if unfinished is not None:  # the line before is the one that is wrong: it stops short
+            span = unfinished
+            message = f"unexpected {got} on line {token.line}; expected {_describe_expected(expected)} at the end of this line"
         hints = _syntax_hints(str(token), expected)
         raise SpecError([Diagnostic(span, message, hints)], {file: text}) from None
     except lark.exceptions.UnexpectedEOF as error:
