@@ -280,6 +280,13 @@ def test_a_statement_cut_short_is_located_where_it_stops_not_at_the_next_line(cu
     assert diagnostic.message.endswith("at the end of this line")
 
 
+def test_a_stray_line_after_a_whole_declaration_is_located_at_itself() -> None:
+    with pytest.raises(SpecError) as caught:
+        parse_text("circuit {\n  neuron 1 threshold 2\n}\n}\n", "c.bvm")
+    (diagnostic,) = caught.value.diagnostics
+    assert diagnostic.span is not None and (diagnostic.span.line, diagnostic.span.column) == (4, 1)
+
+
 def test_sim_dt_limits(in_repo: Path, tmp_path: Path) -> None:
     for dt in ("1e-300", "1e300", "inf"):
         code, err = run("sim", "spec/opportunist.spec", "--mate", "models/mates/suspicious.mate", "-o",

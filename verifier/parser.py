@@ -874,15 +874,27 @@ def _guard_within_limits(guard: lark.Tree, depth: int, names: int, file: str, te
                                     f"{MAX_GUARD_NAMES}", ("split the logic into simpler cases",))], {file: text})
 
 
+@functools.cache
+def _top_level_starts() -> frozenset[str]:
+    """The terminals a top-level declaration may begin with (what the parser expects at the start of a file)."""
+    try:
+        _parser().parse("}")
+    except lark.exceptions.UnexpectedToken as error:
+        return frozenset(error.expected)
+    return frozenset()
+
+
 def _unfinished_line(error: lark.exceptions.UnexpectedToken, file: str, expected: set[str]) -> Span | None:
     """Where an unfinished statement stops, when the token that does not fit begins a later line.
 
     The grammar ignores line ends, so ``synapse bR`` followed by a line ``synapse 1 -> 2 ...`` is
     refused at the second ``synapse``; but when neither a ``}`` nor the end of the file could come
     next (the parser is inside a statement, not between two), the statement was cut short on the
-    line of the last thing read, and that is the line to fix: just after it.  None otherwise."""
+    line of the last thing read, and that is the line to fix: just after it.  (At the top level,
+    between two declarations, the parser expects the keyword of one, not the end of the file.)
+    None otherwise."""
     token = error.token
-    if {"RBRACE", "$END"} & expected or not token.line:
+    if ({"RBRACE", "$END"} | _top_level_starts()) & expected or not token.line:
         return None
     stack = getattr(getattr(error, "state", None), "value_stack", None) or []
     last = stack[-1] if stack else None
