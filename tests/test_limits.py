@@ -287,6 +287,14 @@ def test_a_stray_line_after_a_whole_declaration_is_located_at_itself() -> None:
     assert diagnostic.span is not None and (diagnostic.span.line, diagnostic.span.column) == (4, 1)
 
 
+def test_a_window_out_of_range_is_that_error_alone(project: Path) -> None:
+    crossing = project / "models" / "stimulus" / "crossing.bvm"
+    crossing.write_text(crossing.read_text("utf-8").replace("  window 4", "  window 4000000"), "utf-8")
+    with pytest.raises(SpecError) as caught:  # not also "a window of 4000000 steps ... unrolls to", at the stimulus line
+        load_spec(write_mini(project, MINI_SPEC))
+    assert [d.message for d in caught.value.diagnostics] == ["window 4000000 is out of range 1..64"]
+
+
 def test_sim_dt_limits(in_repo: Path, tmp_path: Path) -> None:
     for dt in ("1e-300", "1e300", "inf"):
         code, err = run("sim", "spec/opportunist.spec", "--mate", "models/mates/suspicious.mate", "-o",

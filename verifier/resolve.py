@@ -661,7 +661,10 @@ def _situation_step(token: p.Named, stimulus: m.Stimulus) -> tuple[m.SituationSt
 
 
 def _check_unrolled_size(stimulus: m.Stimulus, circuit: m.Circuit, out: _Collector, limits: Limits) -> None:
-    """The transition system unrolled over the window stays within ``neuron_steps`` and ``synapse_steps``."""
+    """The transition system unrolled over the window stays within ``neuron_steps`` and ``synapse_steps``
+    (a window out of range is that error alone, at the window line)."""
+    if not 1 <= stimulus.window <= limits.window:
+        return
     for count, what, limit in ((len(circuit.neurons), "neurons", limits.neuron_steps),
                                (len(circuit.synapses), "synapses", limits.synapse_steps)):
         if stimulus.window * count > limit:
