@@ -14,6 +14,7 @@ from verifier import limits
 from verifier.cli import main
 from verifier.errors import SpecError, render_error
 from verifier.loader import load_spec
+from verifier.parser import parse_text
 from verifier.sim.mate import parse_mate
 from verifier.sim.vehicle import parse_body
 
@@ -263,6 +264,35 @@ def test_a_wrong_max_speed_is_the_error_not_the_initial_speeds_it_would_bound() 
         parse_body(text, "b.vehicle")
     (diagnostic,) = caught.value.diagnostics
     assert diagnostic.message == "max_speed must be > 0, got -1"
+
+
+@pytest.mark.parametrize(("cut", "line", "column"), [("synapse bR", 22, 13), ("set threshold 1", 10, 18),
+                                                    ("synapse bL  -> 3 excitatory weight 3 delay", 27, 45)])
+def test_a_statement_cut_short_is_located_where_it_stops_not_at_the_next_line(cut: str, line: int, column: int) -> None:
+    circuit = (REPO / "models" / "opportunist" / "circuit.bvm").read_text("utf-8").split("\n")
+    whole = next(k for k, text in enumerate(circuit) if text.strip().startswith(cut))
+    circuit[whole] = "  " + cut
+    assert whole + 1 == line
+    with pytest.raises(SpecError) as caught:
+        parse_text("\n".join(circuit), "c.bvm")
+    (diagnostic,) = caught.value.diagnostics
+    assert diagnostic.span is not None and (diagnostic.span.line, diagnostic.span.column) == (line, column)
+    assert diagnostic.message.endswith("at the end of this line")
+
+
+def test_a_stray_line_after_a_whole_declaration_is_located_at_itself() -> None:
+    with pytest.raises(SpecError) as caught:
+        parse_text("circuit {\n  neuron 1 threshold 2\n}\n}\n", "c.bvm")
+    (diagnostic,) = caught.value.diagnostics
+    assert diagnostic.span is not None and (diagnostic.span.line, diagnostic.span.column) == (4, 1)
+
+
+def test_a_window_out_of_range_is_that_error_alone(project: Path) -> None:
+    crossing = project / "models" / "stimulus" / "crossing.bvm"
+    crossing.write_text(crossing.read_text("utf-8").replace("  window 4", "  window 4000000"), "utf-8")
+    with pytest.raises(SpecError) as caught:  # not also "a window of 4000000 steps ... unrolls to", at the stimulus line
+        load_spec(write_mini(project, MINI_SPEC))
+    assert [d.message for d in caught.value.diagnostics] == ["window 4000000 is out of range 1..64"]
 
 
 def test_sim_dt_limits(in_repo: Path, tmp_path: Path) -> None:
