@@ -87,17 +87,8 @@ class _Query:
             solver.add(*self._assertions)
             for options in choices:
                 for option in options:
-                    if z3.is_true(known.eval(option, model_completion=True)):
-                        solver.add(option)  # the model in hand shows it satisfiable
-                        break
-                    solver.push()
-                    solver.add(option)
-                    found = solver.check() == z3.sat
-                    if found:
-                        known = solver.model()
-                    solver.pop()
-                    if found:
-                        solver.add(option)
+                    taken, known = _take(solver, option, known)
+                    if taken:
                         break
             self._model = known
         finally:
@@ -303,6 +294,23 @@ def _least_track(session: _Session, query: _Query, mate: Mapping[int, MateVars],
     return found
 
 
+def _take(solver: z3.Solver, option: z3.BoolRef, known: z3.ModelRef | None) -> tuple[bool, z3.ModelRef | None]:
+    """One step of a least-solution search: keep ``option`` (asserted on ``solver``) when the model in hand
+    satisfies it, else when a scoped query finds it satisfiable (its model becomes the one in hand)."""
+    if known is not None and z3.is_true(known.eval(option, model_completion=True)):
+        solver.add(option)  # the model in hand shows it satisfiable
+        return True, known
+    solver.push()
+    solver.add(option)
+    found = solver.check() == z3.sat
+    if found:
+        known = solver.model()
+    solver.pop()
+    if found:
+        solver.add(option)
+    return found, known
+
+
 def _least_track_from(session: _Session, query: _Query, mate: Mapping[int, MateVars], fails: Callable[[Track], bool],
                       known: z3.ModelRef | None) -> Track | None:
     """The search of :func:`_least_track` on ``query``'s assertions, from the model ``known`` of a sat
@@ -324,18 +332,8 @@ def _least_track_from(session: _Session, query: _Query, mate: Mapping[int, MateV
                     window = tuple(order[i] for i in chosen) + (order[k],) + rest[len(chosen) + 1:]
                     if fails(window):
                         return window
-                if known is not None and z3.is_true(known.eval(option, model_completion=True)):
-                    solver.add(option)  # the model in hand shows it satisfiable
-                    picked = k
-                    break
-                solver.push()
-                solver.add(option)
-                found = solver.check() == z3.sat
-                if found:
-                    known = solver.model()
-                solver.pop()
-                if found:
-                    solver.add(option)
+                taken, known = _take(solver, option, known)
+                if taken:
                     picked = k
                     break
             chosen = chosen + [picked] if chosen is not None and picked is not None else None
