@@ -24,7 +24,6 @@ import shutil
 import statistics
 import subprocess
 import sys
-import tarfile
 import tempfile
 import time
 from pathlib import Path
@@ -33,14 +32,9 @@ from typing import Any
 ROOT = Path(__file__).resolve().parent.parent
 SPEC = "spec/opportunist.spec"
 STIMULUS = "models/stimulus/crossing.bvm"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-
-def _export(ref: str, target: Path) -> None:
-    archive = subprocess.run(["git", "archive", ref], cwd=ROOT, capture_output=True, check=True).stdout
-    tar_path = target.parent / f"{target.name}.tar"
-    tar_path.write_bytes(archive)
-    with tarfile.open(tar_path) as tar:
-        tar.extractall(target, filter="data")
+from bench_versions import _export  # noqa: E402  (one export of a tree at a commit)
 
 
 def make_copy(window: int, target: Path) -> Path:
