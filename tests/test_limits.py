@@ -316,3 +316,47 @@ def test_a_spec_and_its_imports_together_are_bounded(monkeypatch: pytest.MonkeyP
     (d,) = caught.value.diagnostics
     assert "would exceed" in d.message and d.span is not None and d.span.file.endswith("opportunist.spec")
     assert spec.read_text("utf-8").split("\n")[d.span.line - 1].startswith("import ")
+
+
+# Errors that involve two files: at the file that is wrong, or at both ------------------------------
+
+
+def test_an_imported_file_that_declares_nothing_is_the_error_not_what_the_spec_then_lacks(project: Path) -> None:
+    (project / "models" / "stimulus" / "crossing.bvm").write_text("# emptied\n\n", "utf-8")
+    code, err = run("check", str(write_mini(project)))
+    file, line, column, message = first_error(code, err)
+    assert (Path(file).name, line, column, message) == ("crossing.bvm", 1, 1, "this file declares nothing")
+    assert err.count("error:") == 1, err  # no scenario, robust or intent line blamed for the empty import
+    assert "imported at" in err and "mini.spec" in err
+
+
+def test_a_sector_missing_from_the_stimulus_names_both_lines(project: Path) -> None:
+    set_stimulus(project, "sectors R C L", "sectors X C L")
+    code, err = run("check", str(write_mini(project)))
+    file, _, _, message = first_error(code, err)
+    assert file.endswith("mini.spec") and "is not a sector" in message
+    assert re.search(r"the stimulus lists its sectors at [^\n]*crossing\.bvm:\d+:\d+", err), err
+
+
+def test_a_threshold_missing_from_the_circuit_file_names_that_file(in_repo: Path, tmp_path: Path) -> None:
+    import shutil
+
+    for folder in ("spec", "models"):
+        shutil.copytree(REPO / folder, tmp_path / folder)
+    edit_once(tmp_path / "models" / "opportunist" / "circuit.bvm", "  set threshold 1 ", "  # set threshold 1 ")
+    code, err = run("check", str(tmp_path / "spec" / "opportunist.spec"))
+    _, _, _, message = first_error(code, err)
+    assert message == "neuron '1' has no threshold"
+    assert re.search(r"the thresholds are set in [^\n]*circuit\.bvm, which sets none for '1'", err), err
+
+
+@pytest.mark.parametrize(("old", "new", "other"), [
+    ("sectors R C L", "sectors R C L X", r"the sweep's sectors are listed at [^\n]*crossing\.bvm:\d+"),
+    ("intensity max 3", "intensity max 2", r"the maximum intensity is stated at [^\n]*crossing\.bvm:\d+"),
+], ids=["sectors", "intensity"])
+def test_a_stimulus_pair_that_disagrees_names_both_lines(project: Path, old: str, new: str, other: str) -> None:
+    set_stimulus(project, old, new)
+    code, err = run("check", str(write_mini(project)))
+    file, _, _, message = first_error(code, err)
+    assert file.endswith("crossing.bvm") and message.startswith("proximity"), err
+    assert re.search(other, err), err

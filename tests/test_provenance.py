@@ -105,3 +105,15 @@ def test_the_committed_reports_carry_the_provenance(folder: str) -> None:
     assert f"bvverify {p['version']}, z3 {p['z3']}" in html and f"bvverify {p['version']}, z3 {p['z3']}" in markdown
     assert spec.is_file()
 
+
+
+def test_the_z3_version_is_the_distributions_whether_or_not_z3_is_loaded(monkeypatch: pytest.MonkeyPatch) -> None:
+    import sys
+
+    import z3
+
+    from verifier.provenance import z3_version
+
+    assert "z3" in sys.modules and z3_version() == metadata.version("z3-solver") == z3.get_full_version()
+    monkeypatch.delitem(sys.modules, "z3")
+    assert z3_version() == metadata.version("z3-solver")

@@ -139,6 +139,13 @@ def load_files(spec_path: str | Path, skip: frozenset[Path] = frozenset()) -> li
                 sources.update(error.sources)
                 continue
             sources[child.file] = child.text
+            if not child.declarations:
+                # what the spec then lacks (thresholds, a stimulus model, ...) would be reported at the spec's
+                # lines, which are right: the file that is wrong is this one
+                diagnostics.append(Diagnostic(Span(child.file, 1, 1), "this file declares nothing",
+                                              (f"it is imported at {decl.span}; give it its declarations, "
+                                               "or drop the import",)))
+                continue
             files.append(child)
             queue.append((child, resolved))
     if diagnostics:

@@ -9,7 +9,7 @@ new tool version changes it, which is what a reviewer needs to see.
 from __future__ import annotations
 
 import hashlib
-from importlib import metadata
+import sys
 from pathlib import Path
 
 from verifier import model as m
@@ -25,7 +25,14 @@ def tool_version() -> str:
 
 
 def z3_version() -> str:
-    """The installed z3-solver's version, read from package metadata (z3 itself is not imported here)."""
+    """The installed z3-solver's version.  z3 is not imported here: when a check has loaded it, its own
+    four-part version is the distribution's (z3-solver wheels are numbered by it); otherwise the
+    package metadata is read (importing :mod:`importlib.metadata` costs about as much as a small check)."""
+    loaded = sys.modules.get("z3")
+    if loaded is not None and hasattr(loaded, "get_full_version"):
+        return str(loaded.get_full_version())
+    from importlib import metadata
+
     try:
         return metadata.version("z3-solver")
     except metadata.PackageNotFoundError:

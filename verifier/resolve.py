@@ -723,10 +723,12 @@ def _resolve_stimulus(d: p.StimulusDecl, out: _Collector, limits: Limits) -> m.S
             continue
         seen.add(depth)
         if sectors and len(levels) != len(sectors):
-            out.error(span, f"proximity for {depth.value} has {len(levels)} levels; the sweep has {len(sectors)} steps")
+            out.error(span, f"proximity for {depth.value} has {len(levels)} levels; the sweep has {len(sectors)} steps",
+                      f"the sweep's sectors are listed at {d.sectors[0][0].span}: one of the two lines is wrong")
         for level in levels:
             if max_intensity and not 1 <= level <= max_intensity:
-                out.error(span, f"proximity level {level} is out of range 1..{max_intensity}")
+                out.error(span, f"proximity level {level} is out of range 1..{max_intensity}",
+                          f"the maximum intensity is stated at {d.intensities[0][1]}: one of the two lines is wrong")
         proximity.append((depth, levels))
         spans[depth] = span
     for depth in m.Depth:
@@ -767,8 +769,10 @@ def _resolve_circuit(
         if s.kind is m.SensorKind.RANGE and s.sector is not None:
             out.error(s.sector.span, f"range sensor {s.id!r} watches no sector")
         if s.sector is not None and stimulus is not None and s.sector.name not in stimulus.sectors:
+            listed = (f"the stimulus lists its sectors at {stimulus.sectors_span}: one of the two lines is wrong",) \
+                if stimulus.sectors_span is not None else ()
             out.error(s.sector.span, f"sector {s.sector.name!r} is not a sector of stimulus {stimulus.id!r}",
-                      *_suggest(s.sector.name, stimulus.sectors))
+                      *_suggest(s.sector.name, stimulus.sectors), *listed)
         sensors.append(m.Sensor(s.id, s.kind, sector, s.span))
 
     thresholds: dict[str, tuple[int, Span | None]] = {}
@@ -794,8 +798,10 @@ def _resolve_circuit(
         if n.id in sensor_ids:
             continue
         if n.id not in thresholds and require_thresholds:
+            setters = sorted({t.span.file for t in items if isinstance(t, p.ThresholdDecl) and t.span is not None})
+            where = (f"the thresholds are set in {', '.join(setters)}, which sets none for {n.id!r}",) if setters else ()
             out.error(n.span, f"neuron {n.id!r} has no threshold",
-                      f"give one (neuron {n.id} threshold 1) or generate the circuit with: bvverify synth")
+                      f"give one (neuron {n.id} threshold 1) or generate the circuit with: bvverify synth", *where)
         value = thresholds.get(n.id, (1, None))[0]
         neurons.append(m.Neuron(n.id, n.partition.name if n.partition else None, value, n.span))
 
