@@ -94,3 +94,25 @@ def test_a_cause_never_changes_a_verdict() -> None:
     assert [(o.id, o.status, o.message, o.counterexample) for o in moved] == \
         [(o.id, o.status, o.message, o.counterexample) for o in report.obligations]
     assert any(o.notes for o in moved) and all(o.status is Status.VIOLATED for o in moved if o.notes)
+
+
+def test_too_large_an_edit_search_is_skipped_and_said(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import verifier.diagnose as diagnosis
+
+    rel, old, new, _ = MISTAKES["synapse-weight"]
+    spec = copy_repaired(tmp_path)
+    edit_once(tmp_path / rel, old, new)
+    vehicle = load_spec(spec)
+    from verifier.check import run_checks
+
+    report = run_checks(vehicle)
+    assert report.causes and not report.warnings  # within the bound: searched and found
+    monkeypatch.setattr(diagnosis, "EDIT_WORK", 0)
+    skipped: list[str] = []
+    assert diagnosis.diagnose(vehicle, report.obligations, skipped) == ()
+    (reason,) = skipped
+    assert "single-line edits" in reason and "EDIT_WORK" in reason
+    report = run_checks(vehicle)
+    assert not report.causes
+    (warning,) = report.warnings
+    assert warning.severity == "warning" and "not searched" in warning.message

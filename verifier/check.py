@@ -45,6 +45,10 @@ def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str
     from verifier.diagnose import diagnose, relocate
     from verifier.provenance import provenance_of
 
-    causes = diagnose(vehicle, obligations)
+    skipped: list[str] = []
+    causes = diagnose(vehicle, obligations, skipped)
+    warnings.extend(Diagnostic(None, "the violations were not searched for a cause on one line (too large a search)",
+                               (reason, "they stay where their claims are written; verdicts are unaffected"),
+                               severity="warning") for reason in skipped)
     return CheckReport(vehicle.file, vehicle.name, relocate(obligations, causes), time.perf_counter() - started,
                        provenance_of(vehicle), warnings=tuple(warnings), causes=causes)

@@ -41,10 +41,24 @@ from verifier.results import Cause, Kind, Obligation, Status
 from verifier.semantics import compile_circuit, output_values, simulate
 from verifier.stimulus import Track, class_tracks, mate_track, sensor_inputs, speed_samples, speed_track
 
-__all__ = ["DIAGNOSED", "Cause", "diagnose", "diagnosed_ids", "failures", "relocate"]
+__all__ = ["DIAGNOSED", "EDIT_WORK", "Cause", "diagnose", "diagnosed_ids", "edit_work", "failures", "relocate"]
 
 DIAGNOSED = frozenset({Kind.TABLE, Kind.ACTION, Kind.PERCEPTION, Kind.ROBUST})
 """The kinds whose violations are diagnosed (each decided here on a few explicit tracks)."""
+
+EDIT_WORK = 1_000_000
+"""The single-line edit search runs only when ``edits x (neurons + synapses) x window`` is at most this
+(each edit re-runs the interpreter on every diagnosed track).  The Opportunist specs need about 40,000; a
+circuit of 100 neurons and 300 synapses at window 8, about 4,000,000 (3 s of search for one cause), and
+1,000 neurons, minutes.  Above it the violations stay where their claims are written (only overlapping
+guards are diagnosed) and ``check`` says that no edit was searched."""
+
+
+def edit_work(vehicle: m.Vehicle, edits: int) -> int:
+    """The size of the single-line edit search over ``edits`` candidates (see :data:`EDIT_WORK`)."""
+    circuit = vehicle.circuit
+    window = vehicle.stimulus.window if vehicle.stimulus is not None else 1
+    return edits * (len(circuit.neurons) + len(circuit.synapses)) * window
 
 
 # The obligations, re-decided by the interpreter ---------------------------------------------------
@@ -247,10 +261,12 @@ def _overlap_span(vehicle: m.Vehicle, oid: str) -> m.Span | None:
     return vehicle.actuation.span
 
 
-def diagnose(vehicle: m.Vehicle, obligations: Sequence[Obligation]) -> tuple[Cause, ...]:
+def diagnose(vehicle: m.Vehicle, obligations: Sequence[Obligation],
+             skipped: list[str] | None = None) -> tuple[Cause, ...]:
     """The causes of the diagnosable violations among ``obligations`` (module docstring).  Every obligation
     of the diagnosed kinds is re-decided, whichever of them ran, so the causes do not depend on ``--only``;
-    () when the interpreter does not reproduce the verdicts given, or when no line explains a violation."""
+    () when the interpreter does not reproduce the verdicts given, or when no line explains a violation.
+    When the edit search is too large to run (:data:`EDIT_WORK`), why is appended to ``skipped``."""
     if vehicle.stimulus is None:
         return ()
     ids = frozenset(diagnosed_ids(vehicle))
@@ -278,7 +294,16 @@ def diagnose(vehicle: m.Vehicle, obligations: Sequence[Obligation]) -> tuple[Cau
     # single-line edits are searched when a table cell or an action is wrong beyond the overlap: a row
     # whose every cell is reproduced and only its printed aggregate differs can be explained by no edit
     wrong = _wrong_cells(vehicle) | {oid for oid in remaining if oid.startswith("action/")}
-    edits = list(_edits(vehicle)) if remaining & wrong else []
+    edits: list[Edit] = []
+    if remaining & wrong:
+        affordable = EDIT_WORK // max(1, edit_work(vehicle, 1))
+        edits = list(itertools.islice(_edits(vehicle), affordable + 1))  # no more built than can be searched
+        if len(edits) > affordable:
+            if skipped is not None:
+                skipped.append(f"more than {affordable} single-line edits of a circuit of {len(vehicle.circuit.neurons)} "
+                               f"neurons and {len(vehicle.circuit.synapses)} synapses (over {EDIT_WORK:,} units of "
+                               "verifier.diagnose.EDIT_WORK)")
+            edits = []
     held = ids - violated
     while remaining and edits:
         best: list[tuple[int, Edit, frozenset[str]]] = []
