@@ -280,6 +280,28 @@ def test_a_statement_cut_short_is_located_where_it_stops_not_at_the_next_line(cu
     assert diagnostic.message.endswith("at the end of this line")
 
 
+@pytest.mark.parametrize(("text", "line", "column", "word"), [
+    ("circuit {\n  set threshold 1 3\n  set threshold\n  set threshold 3 3\n}\n", 3, 16, "set"),
+    ("circuit {\n  synapse 3 ->\n  synapse 5 -> B inhibitory weight 1 delay 1\n}\n", 2, 15, "synapse"),
+], ids=["threshold", "synapse"])
+def test_a_statement_that_reads_the_next_lines_keyword_as_a_name_is_located_where_it_stops(
+        text: str, line: int, column: int, word: str) -> None:
+    with pytest.raises(SpecError) as caught:
+        parse_text(text, "c.bvm")
+    (diagnostic,) = caught.value.diagnostics
+    assert diagnostic.span is not None and (diagnostic.span.line, diagnostic.span.column) == (line, column)
+    assert f"(its {word!r} was read as part of this line's statement)" in diagnostic.message
+
+
+def test_a_guard_over_two_lines_is_not_moved_back_a_line() -> None:
+    # the second line's first word is a name, not a keyword read as one: the error stays where it is
+    text = "actuation exclusive {\n  case (L-,R+) when A and\n    B and and C\n}\n"
+    with pytest.raises(SpecError) as caught:
+        parse_text(text, "s.spec")
+    (diagnostic,) = caught.value.diagnostics
+    assert diagnostic.span is not None and diagnostic.span.line == 3
+
+
 def test_a_stray_line_after_a_whole_declaration_is_located_at_itself() -> None:
     with pytest.raises(SpecError) as caught:
         parse_text("circuit {\n  neuron 1 threshold 2\n}\n}\n", "c.bvm")

@@ -884,7 +884,8 @@ def _top_level_starts() -> frozenset[str]:
     return frozenset()
 
 
-def _unfinished_line(error: lark.exceptions.UnexpectedToken, file: str, expected: set[str]) -> Span | None:
+def _unfinished_line(error: lark.exceptions.UnexpectedToken, file: str,
+                     expected: set[str]) -> tuple[Span, str | None] | None:
     """Where an unfinished statement stops, when the token that does not fit begins a later line.
 
     The grammar ignores line ends, so ``synapse bR`` followed by a line ``synapse 1 -> 2 ...`` is
@@ -892,7 +893,8 @@ def _unfinished_line(error: lark.exceptions.UnexpectedToken, file: str, expected
     next (the parser is inside a statement, not between two), the statement was cut short on the
     line of the last thing read, and that is the line to fix: just after it.  (At the top level,
     between two declarations, the parser expects the keyword of one, not the end of the file.)
-    None otherwise."""
+    Returns that place and, when the statement read the first words of the token's line as its own,
+    the first of them; None otherwise."""
     token = error.token
     if ({"RBRACE", "$END"} | _top_level_starts()) & expected or not token.line:
         return None
@@ -904,9 +906,39 @@ def _unfinished_line(error: lark.exceptions.UnexpectedToken, file: str, expected
         end = (last.meta.end_line, last.meta.end_column)
     else:
         return None
-    if not end[0] or not end[1] or end[0] >= token.line:
+    if not end[0] or not end[1]:
         return None
-    return Span(file, end[0], end[1])
+    if end[0] < token.line:
+        return Span(file, end[0], end[1]), None
+    # The statement may instead have read the first words of the token's line as its own, when the
+    # first of them is a keyword read as a name (`set threshold` cut short, then `set threshold 3 3`:
+    # the second `set` is taken for the neuron): it was cut short on the line before those words.
+    swallowed = 0
+    for value in reversed(stack):
+        start = _first_token(value)
+        if start is None or start.line != token.line:
+            break
+        swallowed += 1
+    first = _first_token(stack[-swallowed]) if swallowed else None
+    below = stack[-swallowed - 1] if swallowed and len(stack) > swallowed else None
+    if (first is None or first.type != "ID" or str(first) not in _keywords() or not isinstance(below, lark.Token)
+            or below.type == "LBRACE" or not below.end_line or below.end_line >= token.line or not below.end_column):
+        return None
+    return Span(file, below.end_line, below.end_column), str(first)
+
+
+def _first_token(value: object) -> lark.Token | None:
+    """The first token of a parser stack value (a token, or the first token under a tree)."""
+    while isinstance(value, lark.Tree):
+        value = next((child for child in value.children if child is not None), None)
+    return value if isinstance(value, lark.Token) else None
+
+
+@functools.cache
+def _keywords() -> frozenset[str]:
+    """The grammar's keywords (its literal words), which a name spelled the same may have been meant as."""
+    return frozenset(str(t.pattern.value) for t in _parser().terminals
+                     if isinstance(t.pattern, lark.lexer.PatternStr) and str(t.pattern.value).isidentifier())
 
 
 def parse_text(text: str, file: str) -> ParsedFile:
@@ -939,8 +971,10 @@ def parse_text(text: str, file: str) -> ParsedFile:
         message = f"unexpected {got}; expected {_describe_expected(expected)}"
         unfinished = _unfinished_line(error, file, expected)
         if unfinished is not None:  # the line before is the one that is wrong: it stops short
-            span = unfinished
-            message = f"unexpected {got} on line {token.line}; expected {_describe_expected(expected)} at the end of this line"
+            span, word = unfinished
+            read = f" (its {word!r} was read as part of this line's statement)" if word is not None else ""
+            message = (f"unexpected {got} on line {token.line}{read}; expected {_describe_expected(expected)} "
+                       "at the end of this line")
         hints = _syntax_hints(str(token), expected)
         raise SpecError([Diagnostic(span, message, hints)], {file: text}) from None
     except lark.exceptions.UnexpectedEOF as error:
