@@ -9,7 +9,8 @@ from __future__ import annotations
 import functools
 import importlib.resources
 from dataclasses import dataclass, field
-from typing import Any
+from collections.abc import Sequence
+from typing import NamedTuple, TypeVar
 
 import lark
 from lark import Token, Transformer, v_args
@@ -303,6 +304,114 @@ Declaration = (
 )
 
 
+# The items of a block as the transformer builds them: each its own type, so that a block picks its
+# items by type (:func:`_all`).  Each is the tuple the declaration above stores, or wraps one value.
+
+
+class _Motion(NamedTuple):
+    motion: m.Motion
+    span: Span | None
+
+
+class _Action(NamedTuple):
+    action: m.WheelAction
+    span: Span | None
+
+
+class _Window(NamedTuple):
+    """A situation's or an intent's window: its steps as written."""
+
+    steps: tuple[Named, ...]
+    span: Span | None
+
+
+class _Exercises(NamedTuple):
+    names: tuple[Named, ...]
+
+
+class _Trend(NamedTuple):
+    name: Named
+
+
+class _Sweep(NamedTuple):
+    name: Named
+
+
+class _Episode(NamedTuple):
+    name: Named
+
+
+class _Assume(NamedTuple):
+    clause: m.ContractClause
+
+
+class _Guarantee(NamedTuple):
+    clause: m.ContractClause
+
+
+class _Within(NamedTuple):
+    name: Named
+
+
+class _Realizes(NamedTuple):
+    names: tuple[Named, ...]
+
+
+class _Traces(NamedTuple):
+    names: tuple[Named, ...]
+
+
+class _Columns(NamedTuple):
+    names: tuple[Named, ...]
+
+
+class _Aggregate(NamedTuple):
+    decl: AggregateDecl
+
+
+class _Row(NamedTuple):
+    decl: RowDecl
+
+
+class _Steps(NamedTuple):
+    """A stimulus model's ``window N``."""
+
+    value: int
+    span: Span | None
+
+
+class _Sectors(NamedTuple):
+    names: tuple[Named, ...]
+
+
+class _Proximity(NamedTuple):
+    depth: m.Depth
+    levels: tuple[int, ...]
+    span: Span | None
+
+
+class _Intensity(NamedTuple):
+    value: int
+    span: Span | None
+
+
+_Clause = tuple[str | None, float, float | None]
+"""A contract clause's comparison as written: ``(operator or None, value, upper end or None)``."""
+
+_T = TypeVar("_T")
+
+
+def _all(items: Sequence[object], kind: type[_T]) -> tuple[_T, ...]:
+    """The items of type ``kind``, in order."""
+    return tuple(item for item in items if isinstance(item, kind))
+
+
+def _token(value: object) -> Token:
+    """A child the grammar makes a token (a name, a keyword, a number)."""
+    assert isinstance(value, Token), value
+    return value
+
+
 @dataclass(frozen=True, slots=True)
 class ParsedFile:
     file: str
@@ -321,11 +430,11 @@ def _parser() -> lark.Lark:
     return lark.Lark(grammar, parser="lalr", propagate_positions=True, maybe_placeholders=False, cache=True)
 
 
-def _block(children: list[Any]) -> tuple[Token, str, list[Any]]:
+def _block(children: Sequence[object]) -> tuple[Token, str, list[object]]:
     """A named block's name token, its description (the quoted strings after the name, joined) and its
-    items (everything else, each a ``(kind, value)`` pair)."""
+    items (everything else)."""
     texts = [_unquote(str(c)) for c in children[1:] if isinstance(c, Token)]
-    return children[0], " ".join(texts), [c for c in children[1:] if not isinstance(c, Token)]
+    return _token(children[0]), " ".join(texts), [c for c in children[1:] if not isinstance(c, Token)]
 
 
 def _unquote(token: str) -> str:
@@ -344,7 +453,7 @@ def _unquote(token: str) -> str:
     return " ".join("".join(out).split())
 
 
-class _Builder(Transformer[Any, Any]):
+class _Builder(Transformer[Token, tuple[Declaration, ...]]):
     """Turns the lark tree into declarations; spans come from token positions."""
 
     def __init__(self, file: str):
@@ -407,42 +516,41 @@ class _Builder(Transformer[Any, Any]):
         return m.Requirement(str(children[0]), text, self._tok(children[0]))
 
     @v_args(meta=True)
-    def motion(self, meta: Meta, children: list[Token]) -> tuple[str, Any]:
-        motion = m.Motion(m.Horizontal(str(children[0])), m.Depth(str(children[1])))
-        return ("motion", (motion, self._span_of(meta)))
+    def motion(self, meta: Meta, children: list[Token]) -> _Motion:
+        return _Motion(m.Motion(m.Horizontal(str(children[0])), m.Depth(str(children[1]))), self._span_of(meta))
 
     @v_args(meta=True)
-    def action(self, meta: Meta, children: list[Token]) -> tuple[str, Any]:
-        return ("action", (m.WheelAction.parse(str(children[0])), self._tok(children[0])))
+    def action(self, meta: Meta, children: list[Token]) -> _Action:
+        return _Action(m.WheelAction.parse(str(children[0])), self._tok(children[0]))
 
-    def exercises(self, children: list[Any]) -> tuple[str, Any]:
-        return ("exercises", children[0])
+    def exercises(self, children: list[tuple[Named, ...]]) -> _Exercises:
+        return _Exercises(children[0])
 
     @v_args(meta=True)
-    def scenario(self, meta: Meta, children: list[Any]) -> ScenarioDecl:
-        name = children[0]
+    def scenario(self, meta: Meta, children: list[object]) -> ScenarioDecl:
+        name = _token(children[0])
         items = children[1:]
         return ScenarioDecl(
             id=str(name),
-            motions=tuple(v for k, v in items if k == "motion"),
-            actions=tuple(v for k, v in items if k == "action"),
-            exercises=tuple(n for k, v in items if k == "exercises" for n in v),
+            motions=_all(items, _Motion),
+            actions=_all(items, _Action),
+            exercises=tuple(n for e in _all(items, _Exercises) for n in e.names),
             span=self._tok(name),
         )
 
     @v_args(meta=True)
-    def situation_window(self, meta: Meta, children: list[Token]) -> tuple[str, Any]:
-        return ("window", (tuple(self._named(t) for t in children), self._span_of(meta)))
+    def situation_window(self, meta: Meta, children: list[Token]) -> _Window:
+        return _Window(tuple(self._named(t) for t in children), self._span_of(meta))
 
     @v_args(meta=True)
-    def situation(self, meta: Meta, children: list[Any]) -> SituationDecl:
+    def situation(self, meta: Meta, children: list[object]) -> SituationDecl:
         name, text, items = _block(children)
         return SituationDecl(
             id=str(name),
             text=text,
-            windows=tuple(v for k, v in items if k == "window"),
-            actions=tuple(v for k, v in items if k == "action"),
-            exercises=tuple(n for k, v in items if k == "exercises" for n in v),
+            windows=_all(items, _Window),
+            actions=_all(items, _Action),
+            exercises=tuple(n for e in _all(items, _Exercises) for n in e.names),
             span=self._tok(name),
         )
 
@@ -455,26 +563,26 @@ class _Builder(Transformer[Any, Any]):
         return m.ExhaustiveClaim(" ".join(_unquote(str(c)) for c in children), self._span_of(meta))
 
     @v_args(meta=True)
-    def intent_window(self, meta: Meta, children: list[Token]) -> tuple[str, tuple[tuple[Named, ...], Span | None]]:
-        return ("window", (tuple(self._named(t) for t in children), self._span_of(meta)))
+    def intent_window(self, meta: Meta, children: list[Token]) -> _Window:
+        return _Window(tuple(self._named(t) for t in children), self._span_of(meta))
 
-    def intent_trend(self, children: list[Token]) -> tuple[str, Named]:
-        return ("trend", self._named(children[0]))
+    def intent_trend(self, children: list[Token]) -> _Trend:
+        return _Trend(self._named(children[0]))
 
-    def intent_sweep(self, children: list[Token]) -> tuple[str, Named]:
-        return ("sweep", self._named(children[0]))
+    def intent_sweep(self, children: list[Token]) -> _Sweep:
+        return _Sweep(self._named(children[0]))
 
     @v_args(meta=True)
-    def intent(self, meta: Meta, children: list[Any]) -> IntentDecl:
+    def intent(self, meta: Meta, children: list[object]) -> IntentDecl:
         name, text, items = _block(children)
         return IntentDecl(
             id=str(name),
             text=text,
-            windows=tuple(v for k, v in items if k == "window"),
-            trends=tuple(v for k, v in items if k == "trend"),
-            sweeps=tuple(v for k, v in items if k == "sweep"),
-            actions=tuple(v for k, v in items if k == "action"),
-            exercises=tuple(n for k, v in items if k == "exercises" for n in v),
+            windows=_all(items, _Window),
+            trends=tuple(t.name for t in _all(items, _Trend)),
+            sweeps=tuple(t.name for t in _all(items, _Sweep)),
+            actions=_all(items, _Action),
+            exercises=tuple(n for e in _all(items, _Exercises) for n in e.names),
             span=self._tok(name),
         )
 
@@ -496,38 +604,40 @@ class _Builder(Transformer[Any, Any]):
                                         f"{MAX_DECIMAL_CHARS} are accepted")])
         return float(text)
 
-    def _clause(self, children: list[Any]) -> m.ContractClause:
-        name = children[0]
+    def _clause(self, children: Sequence[Token | _Clause]) -> m.ContractClause:
+        name = _token(children[0])
         span = self._tok(name)
         if len(children) == 1:
             return m.ContractClause(str(name), span=span)
-        op, value, high = children[1]
+        comparison = children[1]
+        assert isinstance(comparison, tuple)
+        op, value, high = comparison
         return m.ContractClause(str(name), op, value, high, span)
 
-    def assume(self, children: list[Any]) -> tuple[str, m.ContractClause]:
-        return ("assume", self._clause(children))
+    def assume(self, children: list[Token | _Clause]) -> _Assume:
+        return _Assume(self._clause(children))
 
-    def guarantee(self, children: list[Any]) -> tuple[str, m.ContractClause]:
-        return ("guarantee", self._clause(children))
+    def guarantee(self, children: list[Token | _Clause]) -> _Guarantee:
+        return _Guarantee(self._clause(children))
 
-    def contract_episode(self, children: list[Token]) -> tuple[str, Named]:
-        return ("episode", self._named(children[0]))
+    def contract_episode(self, children: list[Token]) -> _Episode:
+        return _Episode(self._named(children[0]))
 
     @v_args(meta=True)
-    def contract(self, meta: Meta, children: list[Any]) -> ContractDecl:
+    def contract(self, meta: Meta, children: list[object]) -> ContractDecl:
         name, text, items = _block(children)
         return ContractDecl(
             id=str(name),
             text=text,
-            episodes=tuple(v for k, v in items if k == "episode"),
-            assumptions=tuple(v for k, v in items if k == "assume"),
-            guarantees=tuple(v for k, v in items if k == "guarantee"),
-            exercises=tuple(n for k, v in items if k == "exercises" for n in v),
+            episodes=tuple(e.name for e in _all(items, _Episode)),
+            assumptions=tuple(a.clause for a in _all(items, _Assume)),
+            guarantees=tuple(g.clause for g in _all(items, _Guarantee)),
+            exercises=tuple(n for e in _all(items, _Exercises) for n in e.names),
             span=self._tok(name),
         )
 
     @v_args(meta=True)
-    def behaviour(self, meta: Meta, children: list[Any]) -> BehaviourDecl:
+    def behaviour(self, meta: Meta, children: list[object]) -> BehaviourDecl:
         return BehaviourDecl(
             tuple(c for c in children if isinstance(c, m.Requirement)),
             tuple(c for c in children if isinstance(c, ScenarioDecl)),
@@ -541,17 +651,18 @@ class _Builder(Transformer[Any, Any]):
         )
 
     # partitions
-    def within(self, children: list[Token]) -> tuple[str, Named]:
-        return ("within", self._named(children[0]))
+    def within(self, children: list[Token]) -> _Within:
+        return _Within(self._named(children[0]))
 
-    def realizes(self, children: list[Any]) -> tuple[str, tuple[Named, ...]]:
-        return ("realizes", children[0])
+    def realizes(self, children: list[tuple[Named, ...]]) -> _Realizes:
+        return _Realizes(children[0])
 
     @v_args(meta=True)
-    def partition(self, meta: Meta, children: list[Any]) -> PartitionDecl:
-        parent = next((v for k, v in children[1:] if k == "within"), None)
-        realizes = next((v for k, v in children[1:] if k == "realizes"), ())
-        return PartitionDecl(str(children[0]), parent, realizes, self._tok(children[0]))
+    def partition(self, meta: Meta, children: list[object]) -> PartitionDecl:
+        name = _token(children[0])
+        parent = next((w.name for w in _all(children, _Within)), None)
+        realizes = next((r.names for r in _all(children, _Realizes)), ())
+        return PartitionDecl(str(name), parent, realizes, self._tok(name))
 
     @v_args(meta=True)
     def partitions(self, meta: Meta, children: list[PartitionDecl]) -> PartitionsDecl:
@@ -608,22 +719,25 @@ class _Builder(Transformer[Any, Any]):
         return CircuitDecl(tuple(children), self._span_of(meta))
 
     # actuation
-    def traces(self, children: list[Any]) -> tuple[str, tuple[Named, ...]]:
-        return ("traces", children[0])
+    def traces(self, children: list[tuple[Named, ...]]) -> _Traces:
+        return _Traces(children[0])
 
     @v_args(meta=True)
-    def case(self, meta: Meta, children: list[Any]) -> CaseDecl:
-        traces = children[2][1] if len(children) > 2 else ()
-        return CaseDecl(m.WheelAction.parse(str(children[0])), children[1], traces, self._tok(children[0]))
+    def case(self, meta: Meta, children: list[object]) -> CaseDecl:
+        action, guard = _token(children[0]), children[1]
+        assert isinstance(guard, m.Expr)
+        traces = next((t.names for t in _all(children, _Traces)), ())
+        return CaseDecl(m.WheelAction.parse(str(action)), guard, traces, self._tok(action))
 
     @v_args(meta=True)
-    def otherwise(self, meta: Meta, children: list[Any]) -> CaseDecl:
-        traces = children[1][1] if len(children) > 1 else ()
-        return CaseDecl(m.WheelAction.parse(str(children[0])), None, traces, self._tok(children[0]))
+    def otherwise(self, meta: Meta, children: list[object]) -> CaseDecl:
+        action = _token(children[0])
+        traces = next((t.names for t in _all(children, _Traces)), ())
+        return CaseDecl(m.WheelAction.parse(str(action)), None, traces, self._tok(action))
 
     @v_args(meta=True)
-    def actuation(self, meta: Meta, children: list[Any]) -> ActuationDecl:
-        return ActuationDecl(m.ActuationMode(str(children[0])), tuple(children[1:]), self._span_of(meta))
+    def actuation(self, meta: Meta, children: list[object]) -> ActuationDecl:
+        return ActuationDecl(m.ActuationMode(str(_token(children[0]))), _all(children[1:], CaseDecl), self._span_of(meta))
 
     def guard_ref(self, children: list[Token]) -> m.Ref:
         return m.Ref(str(children[0]), self._tok(children[0]))
@@ -651,8 +765,8 @@ class _Builder(Transformer[Any, Any]):
         return self._fold("xor", meta, children)
 
     # tables
-    def columns(self, children: list[Token]) -> tuple[str, tuple[Named, ...]]:
-        return ("columns", tuple(self._named(t) for t in children))
+    def columns(self, children: list[Token]) -> _Columns:
+        return _Columns(tuple(self._named(t) for t in children))
 
     def agg_all(self, children: list[Token]) -> tuple[Named, ...]:
         return ()
@@ -661,9 +775,11 @@ class _Builder(Transformer[Any, Any]):
         return tuple(self._named(t) for t in children)
 
     @v_args(meta=True)
-    def aggregate(self, meta: Meta, children: list[Any]) -> tuple[str, AggregateDecl]:
+    def aggregate(self, meta: Meta, children: list[object]) -> _Aggregate:
         name, meaning, function, cols = children
-        return ("aggregate", AggregateDecl(str(name), _unquote(str(meaning)), str(function), cols, self._tok(name)))
+        assert isinstance(cols, tuple)
+        return _Aggregate(AggregateDecl(str(name), _unquote(str(meaning)), str(function), _all(cols, Named),
+                                        self._tok(_token(name))))
 
     def cell(self, children: list[Token]) -> CellDecl:
         token = children[0]
@@ -672,21 +788,21 @@ class _Builder(Transformer[Any, Any]):
         return CellDecl(self._int(token), False, self._tok(token))
 
     @v_args(meta=True)
-    def row(self, meta: Meta, children: list[Any]) -> tuple[str, RowDecl]:
-        name = children[0]
+    def row(self, meta: Meta, children: list[Token | CellDecl]) -> _Row:
+        name = _token(children[0])
         cells: list[CellDecl] = []
         aggregates: list[CellDecl] = []
         target = cells
         for child in children[1:]:
-            if isinstance(child, Token) and child.type == "BAR":
-                target = aggregates
-            else:
+            if isinstance(child, CellDecl):
                 target.append(child)
-        return ("row", RowDecl(self._named(name), tuple(cells), tuple(aggregates), self._tok(name)))
+            elif child.type == "BAR":
+                target = aggregates
+        return _Row(RowDecl(self._named(name), tuple(cells), tuple(aggregates), self._tok(name)))
 
     @v_args(meta=True)
-    def table(self, meta: Meta, children: list[Any]) -> TableDecl:
-        name = children[0]
+    def table(self, meta: Meta, children: list[object]) -> TableDecl:
+        name = _token(children[0])
         rest = children[1:]
         title = ""
         if rest and isinstance(rest[0], Token):
@@ -695,38 +811,39 @@ class _Builder(Transformer[Any, Any]):
         return TableDecl(
             str(name),
             title,
-            tuple(v for k, v in rest if k == "columns"),
-            tuple(v for k, v in rest if k == "aggregate"),
-            tuple(v for k, v in rest if k == "row"),
+            tuple(c.names for c in _all(rest, _Columns)),
+            tuple(a.decl for a in _all(rest, _Aggregate)),
+            tuple(r.decl for r in _all(rest, _Row)),
             self._tok(name),
         )
 
     # stimulus
     @v_args(meta=True)
-    def window(self, meta: Meta, children: list[Token]) -> tuple[str, Any]:
-        return ("window", (self._int(children[0]), self._tok(children[0])))
+    def window(self, meta: Meta, children: list[Token]) -> _Steps:
+        return _Steps(self._int(children[0]), self._tok(children[0]))
 
-    def sectors(self, children: list[Token]) -> tuple[str, Any]:
-        return ("sectors", tuple(self._named(t) for t in children))
+    def sectors(self, children: list[Token]) -> _Sectors:
+        return _Sectors(tuple(self._named(t) for t in children))
 
     @v_args(meta=True)
-    def proximity(self, meta: Meta, children: list[Token]) -> tuple[str, Any]:
+    def proximity(self, meta: Meta, children: list[Token]) -> _Proximity:
         levels = tuple(self._int(t) for t in children[1:])
-        return ("proximity", (m.Depth(str(children[0])), levels, self._span_of(meta)))
+        return _Proximity(m.Depth(str(children[0])), levels, self._span_of(meta))
 
-    def intensity(self, children: list[Token]) -> tuple[str, Any]:
-        return ("intensity", (self._int(children[0]), self._tok(children[0])))
+    def intensity(self, children: list[Token]) -> _Intensity:
+        return _Intensity(self._int(children[0]), self._tok(children[0]))
 
     @v_args(meta=True)
-    def stimulus(self, meta: Meta, children: list[Any]) -> StimulusDecl:
+    def stimulus(self, meta: Meta, children: list[object]) -> StimulusDecl:
+        name = _token(children[0])
         items = children[1:]
         return StimulusDecl(
-            str(children[0]),
-            tuple(v for k, v in items if k == "window"),
-            tuple(v for k, v in items if k == "sectors"),
-            tuple(v for k, v in items if k == "proximity"),
-            tuple(v for k, v in items if k == "intensity"),
-            self._tok(children[0]),
+            str(name),
+            _all(items, _Steps),
+            tuple(s.names for s in _all(items, _Sectors)),
+            _all(items, _Proximity),
+            _all(items, _Intensity),
+            self._tok(name),
         )
 
     # synth
@@ -735,9 +852,11 @@ class _Builder(Transformer[Any, Any]):
         return RangeDecl(str(children[0]), self._int(children[1]), self._int(children[2]), self._span_of(meta))
 
     @v_args(meta=True)
-    def allow(self, meta: Meta, children: list[Any]) -> AllowDecl:
-        delays = (self._int(children[2]), self._int(children[3])) if len(children) > 2 else None
-        return AllowDecl(children[0], children[1], delays, self._span_of(meta))
+    def allow(self, meta: Meta, children: list[tuple[Named, ...] | Token]) -> AllowDecl:
+        sources, targets = children[0], children[1]
+        assert isinstance(sources, tuple) and isinstance(targets, tuple)
+        delays = (self._int(_token(children[2])), self._int(_token(children[3]))) if len(children) > 2 else None
+        return AllowDecl(_all(sources, Named), _all(targets, Named), delays, self._span_of(meta))
 
     def synth_output(self, children: list[Token]) -> tuple[str, Span]:
         return (_unquote(str(children[0])), self._tok(children[0]))
@@ -746,13 +865,13 @@ class _Builder(Transformer[Any, Any]):
         return RequireDecl(str(children[0]), self._tok(children[0]))
 
     @v_args(meta=True)
-    def synth(self, meta: Meta, children: list[Any]) -> SynthDecl:
+    def synth(self, meta: Meta, children: list[RangeDecl | AllowDecl | tuple[str, Span] | RequireDecl]) -> SynthDecl:
         return SynthDecl(
-            tuple(c for c in children if isinstance(c, RangeDecl)),
-            tuple(c for c in children if isinstance(c, AllowDecl)),
+            _all(children, RangeDecl),
+            _all(children, AllowDecl),
             tuple(c for c in children if isinstance(c, tuple)),
             self._span_of(meta),
-            tuple(c for c in children if isinstance(c, RequireDecl)),
+            _all(children, RequireDecl),
         )
 
     # activity bounds
@@ -764,9 +883,9 @@ class _Builder(Transformer[Any, Any]):
         return (self._int(children[0]), self._tok(children[0]))
 
     @v_args(meta=True)
-    def bounds(self, meta: Meta, children: list[Any]) -> BoundsDecl:
-        return BoundsDecl(tuple(c for c in children if isinstance(c, BoundLimitDecl)),
-                          tuple(c for c in children if isinstance(c, tuple)), self._span_of(meta))
+    def bounds(self, meta: Meta, children: list[BoundLimitDecl | tuple[int, Span]]) -> BoundsDecl:
+        return BoundsDecl(_all(children, BoundLimitDecl), tuple(c for c in children if isinstance(c, tuple)),
+                          self._span_of(meta))
 
     def start(self, children: list[Declaration]) -> tuple[Declaration, ...]:
         return tuple(children)
