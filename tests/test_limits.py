@@ -382,3 +382,11 @@ def test_a_stimulus_pair_that_disagrees_names_both_lines(project: Path, old: str
     file, _, _, message = first_error(code, err)
     assert file.endswith("crossing.bvm") and message.startswith("proximity"), err
     assert re.search(other, err), err
+
+
+def test_a_block_statement_at_the_top_level_asks_for_the_missing_opening_line() -> None:
+    with pytest.raises(SpecError) as caught:
+        parse_text("# the circuit { line was deleted\n  set threshold 1 3\n}\n", "c.bvm")
+    (diagnostic,) = caught.value.diagnostics
+    assert diagnostic.span is not None and diagnostic.span.line == 2
+    assert diagnostic.notes == ("'set' starts a statement of a circuit block: is the block's opening line above it missing?",)

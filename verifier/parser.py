@@ -934,9 +934,18 @@ def _syntax_hints(token_text: str, expected: set[str]) -> tuple[str, ...]:
         hints.append("a wheel action is written (L+,R-): a sign for the left wheel, then for the right")
     if token_text.startswith('"') and not token_text.endswith('"'):
         hints.append("a string is missing its closing quote")
-    if "__ANON_0" in expected or "MINUS" in expected:
-        pass
+    if expected & _top_level_starts() and token_text in _BLOCK_STATEMENTS:
+        hints.append(f"{token_text!r} starts a statement of a {_BLOCK_STATEMENTS[token_text]} block: is the block's "
+                     "opening line above it missing?")
     return tuple(hints)
+
+
+_BLOCK_STATEMENTS = {"set": "circuit", "synapse": "circuit", "sensor": "circuit", "neuron": "circuit",
+                     "output": "circuit", "readout": "circuit", "window": "stimulus", "sectors": "stimulus",
+                     "proximity": "stimulus", "intensity": "stimulus", "case": "actuation", "row": "table",
+                     "columns": "table", "requirement": "behaviour", "scenario": "behaviour",
+                     "partition": "partitions"}
+"""The first words of statements that only a block holds, and the block."""
 
 
 def _end_position(text: str) -> tuple[int, int]:
