@@ -23,7 +23,7 @@ from test_obligations import tiny_spec
 from test_seeded_mistakes import CIRCUIT, SPEC, copy_design, mutate
 from verifier import logic
 from verifier.enumerate import track_of_codes, window_codes
-from verifier.engines import prefers_enumeration
+from verifier.results import Obligation
 from verifier.loader import load_spec
 from verifier.semantics import output_values, simulate
 from verifier.stimulus import sensor_inputs
@@ -159,11 +159,22 @@ def test_the_engines_were_compared_on_violations_of_every_kind(tmp_path: Path) -
     assert violated == {"table", "action", "perception", "situation", "determinism", "realizability", "coverage"}
 
 
-def test_auto_enumerates_small_domains_and_leaves_large_ones_to_the_solver(tmp_path: Path) -> None:
+def test_auto_lets_enumeration_decide_what_z3_leaves_unknown(monkeypatch: pytest.MonkeyPatch) -> None:
+    from verifier import checks
+    from verifier.check import run_checks
+    from verifier.results import Status
+
     vehicle = load_spec(ROOT / "spec" / "opportunist.spec")
-    assert all(prefers_enumeration(vehicle, k) for k in ("table", "action", "perception", "determinism", "realizability"))
-    spec = copy_design(tmp_path)
-    mutate(tmp_path, "models/stimulus/crossing.bvm", "window 4", "window 8")
-    big = load_spec(spec)
-    assert not prefers_enumeration(big, "determinism")  # 10^8 windows
-    assert prefers_enumeration(big, "table")
+    smt = {o.id: o for o in run_checks(vehicle, engine="smt").obligations}
+    real = checks.check_circuit
+
+    def timing_out(vehicle, options, kinds=None):  # type: ignore[no-untyped-def]
+        return [o if o.kind != "determinism" else Obligation(o.id, o.kind, o.subject, Status.UNKNOWN,
+                                                              "no verdict: timeout", None, o.span)
+                for o in real(vehicle, options, kinds)]
+
+    monkeypatch.setattr(checks, "check_circuit", timing_out)
+    assert {o.id: o.status for o in run_checks(vehicle, engine="smt").obligations}["determinism"] is Status.UNKNOWN
+    auto = {o.id: o for o in run_checks(vehicle, engine="auto").obligations}
+    assert auto["determinism"].status is Status.VIOLATED is smt["determinism"].status  # decided by enumeration
+    assert all(auto[oid] == o for oid, o in smt.items() if o.kind != "determinism")  # the rest is z3's, as is

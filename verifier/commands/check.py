@@ -32,7 +32,7 @@ def add_check_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
     check.add_argument("--sarif", metavar="FILE", help="also write the results as SARIF 2.1.0, located at the spec lines")
     check.add_argument("--engine", choices=("auto", "smt", "enumerate"), default="smt",
                        help="what decides the solver obligations: smt (z3, the default), enumerate (every window, "
-                       "numpy; unknown above its limits) or auto (enumeration where it is cheaper)")
+                       "numpy; unknown above its limits) or auto (z3, then enumeration for what z3 leaves unknown)")
     check.add_argument("--robustness", action="store_true",
                        help="also print, per class, the action its crossing selects at each mate speed of the spec's "
                        "robust range (default 1/3 .. 2 sectors per step)")
