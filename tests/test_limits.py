@@ -390,3 +390,27 @@ def test_a_block_statement_at_the_top_level_asks_for_the_missing_opening_line() 
     (diagnostic,) = caught.value.diagnostics
     assert diagnostic.span is not None and diagnostic.span.line == 2
     assert diagnostic.notes == ("'set' starts a statement of a circuit block: is the block's opening line above it missing?",)
+
+
+def test_a_name_the_circuit_file_uses_but_the_spec_no_longer_declares_names_the_spec(in_repo: Path, tmp_path: Path) -> None:
+    import shutil
+
+    for folder in ("spec", "models"):
+        shutil.copytree(REPO / folder, tmp_path / folder)
+    edit_once(tmp_path / "spec" / "opportunist.spec", "sensor bL bearing L", "sensor bX bearing L")
+    code, err = run("check", str(tmp_path / "spec" / "opportunist.spec"))
+    file, _, _, message = first_error(code, err)
+    assert file.endswith("circuit.bvm") and message == "synapse from unknown neuron or sensor 'bL'", err
+    assert re.search(r"the sensors and neurons are declared in [^\n]*opportunist\.spec: if the name is right here", err)
+
+
+def test_a_row_that_disagrees_with_the_columns_names_the_columns_line(in_repo: Path, tmp_path: Path) -> None:
+    import shutil
+
+    for folder in ("spec", "models"):
+        shutil.copytree(REPO / folder, tmp_path / folder)
+    edit_once(tmp_path / "spec" / "opportunist.spec", "columns 1 2 3 4 5 6 7 A B C D", "columns 1 2 3 4 5 6 7 A B C")
+    code, err = run("check", str(tmp_path / "spec" / "opportunist.spec"))
+    _, _, _, message = first_error(code, err)
+    assert "cells; the table has 10 columns" in message, err
+    assert re.search(r"the columns are listed at [^\n]*opportunist\.spec:\d+:\d+: one of the two lines is wrong", err)

@@ -756,6 +756,15 @@ def _resolve_circuit(
     declared: list[tuple[str, Span | None]] = [(i.id, i.span) for i in sensor_decls]
     declared += [(i.id, i.span) for i in neuron_decls]
     names = _unique(declared, "sensor or neuron", out)
+    declaring = sorted({span.file for _, span in declared if span is not None})
+
+    def declared_elsewhere(span: Span | None) -> tuple[str, ...]:
+        """A note for a name used in one file and declared in another: the declaration may be what is wrong."""
+        if span is None or not declaring or span.file in declaring:
+            return ()
+        return (f"the sensors and neurons are declared in {', '.join(declaring)}: if the name is right here, "
+                "its declaration there is misspelt or missing",)
+
     sensor_ids = {s.id for s in sensor_decls}
     neuron_ids = {n.id for n in neuron_decls} - sensor_ids
     if len(neuron_decls) > limits.neurons:
@@ -784,7 +793,8 @@ def _resolve_circuit(
             thresholds[n.id] = n.threshold
     for t in (i for i in items if isinstance(i, p.ThresholdDecl)):
         if t.neuron.name not in neuron_ids:
-            out.error(t.neuron.span, f"threshold for unknown neuron {t.neuron.name!r}", *_suggest(t.neuron.name, neuron_ids))
+            out.error(t.neuron.span, f"threshold for unknown neuron {t.neuron.name!r}", *_suggest(t.neuron.name, neuron_ids),
+                      *declared_elsewhere(t.neuron.span))
         elif t.neuron.name in thresholds:
             out.error(t.span, f"the threshold of neuron {t.neuron.name!r} is set twice",
                       f"first set at {thresholds[t.neuron.name][1]}")
@@ -814,13 +824,14 @@ def _resolve_circuit(
         ok = True
         if s.source.name not in names:
             out.error(s.source.span, f"synapse from unknown neuron or sensor {s.source.name!r}",
-                      *_suggest(s.source.name, names))
+                      *_suggest(s.source.name, names), *declared_elsewhere(s.source.span))
             ok = False
         if s.target.name in sensor_ids:
             out.error(s.target.span, f"synapse into sensor {s.target.name!r}", "a sensor has no inputs; target a neuron")
             ok = False
         elif s.target.name not in neuron_ids:
-            out.error(s.target.span, f"synapse into unknown neuron {s.target.name!r}", *_suggest(s.target.name, neuron_ids))
+            out.error(s.target.span, f"synapse into unknown neuron {s.target.name!r}", *_suggest(s.target.name, neuron_ids),
+                      *declared_elsewhere(s.target.span))
             ok = False
         if not 1 <= s.magnitude <= limits.weight:
             out.error(s.magnitude_span, f"weight {s.magnitude} is out of range 1..{limits.weight}",
@@ -972,7 +983,8 @@ def _resolve_table(
             # too many: point at the first cell past the last column; too few: at the last cell given
             span = r.cells[min(len(r.cells) - 1, len(columns))].span if r.cells else r.span
             out.error(span, f"row {r.scenario.name!r} has {len(r.cells)} cells; the table has {len(columns)} columns",
-                      "write '.' for a cell printed blank")
+                      "write '.' for a cell printed blank",
+                      f"the columns are listed at {d.columns[0][0].span}: one of the two lines is wrong")
         if len(r.aggregates) != len(aggregates):
             out.error(r.span, f"row {r.scenario.name!r} has {len(r.aggregates)} aggregate cells after '|'; "
                       f"the table declares {len(aggregates)} aggregates")
