@@ -35,10 +35,7 @@ what it cannot.
 
 from __future__ import annotations
 
-import argparse
-import collections
 import math
-import random
 import sys
 import time
 from collections.abc import Hashable
@@ -57,7 +54,7 @@ from verifier.sim.run import Tick, Trajectory  # noqa: E402
 from verifier.sim.vehicle import advance, apply_action, load_body  # noqa: E402
 from verifier.stimulus import Position  # noqa: E402
 from window_designs import (  # noqa: E402
-    ACTIONS, BACK, CONTRACTS, FWD, LEFT, RIGHT, VEHICLE, WEIGHT, Item, motions)
+    ACTIONS, BACK, CONTRACTS, FWD, LEFT, RIGHT, VEHICLE, WEIGHT, Item, arguments, hill_climb, motions, tally)
 
 BODY = load_body(ROOT / "models" / "vehicles" / "opportunist.vehicle")  # the committed body: window within a tick
 RADIAL = ("toward", "away", "still")
@@ -154,64 +151,21 @@ def score(table: dict[Hashable, str], item: Item) -> tuple[int, set[Hashable], d
     return bad, used, verdicts
 
 
-def climb(items: list[Item], iterations: int, at: int) -> dict[Hashable, str]:
-    table: dict[Hashable, str] = {key: start(key) for key in KEYS}
-    results = [score(table, item) for item in items]
-    rnd = random.Random(at)
-    for _ in range(iterations):
-        used = set().union(*(r[1] for r in results))
-        key = rnd.choice([k for k in KEYS if k in used] or KEYS)
-        old = table[key]
-        table[key] = rnd.choice([a for a in ACTIONS if a != old])
-        touched = [k for k, r in enumerate(results) if key in r[1]]
-        new = {k: score(table, items[k]) for k in touched}
-        if sum(new[k][0] - results[k][0] for k in touched) <= 0:
-            for k in touched:
-                results[k] = new[k]
-        else:
-            table[key] = old
-    return table
-
-
-def figures(table: dict[Hashable, str], items: list[Item]) -> str:
-    failed: collections.Counter[str] = collections.Counter()
-    exercised: collections.Counter[str] = collections.Counter()
-    drawn: collections.Counter[str] = collections.Counter()
-    written_failures = []
-    for item in items:
-        _, _, verdicts = score(table, item)
-        if item.name in CONTRACTS:
-            drawn[item.name] += 1
-            status = verdicts[item.name]
-            exercised[item.name] += status is not Status.UNKNOWN
-            failed[item.name] += status is Status.VIOLATED
-        else:
-            written_failures += [f"{item.name}:{cid}" for cid, s in verdicts.items() if s is Status.VIOLATED]
-    cells = [f"{cid} {failed[cid]}/{exercised[cid]} of {drawn[cid]}" for cid in CONTRACTS]
-    return "; ".join(cells) + f"; written motions violated: {', '.join(written_failures) or 'none'}"
-
-
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--motions", type=int, default=100, help="training motions per contract")
-    parser.add_argument("--iterations", type=int, default=1500)
-    parser.add_argument("--seed", type=int, default=7)
-    parser.add_argument("--holdout", type=int, nargs="*", default=[1, 2])
-    parser.add_argument("--holdout-motions", type=int, default=200)
-    args = parser.parse_args(argv)
+    args = arguments(__doc__.split("\n\n")[0], argv)
     print(f"body: {BODY.file or BODY.name} (window within each tick); contracts of spec/opportunist_repaired.spec; "
           "cell = violated/exercised of drawn")
     training = motions(args.motions, args.seed, written=True)
     held = {at: motions(args.holdout_motions, at, written=False) for at in args.holdout}
-    started_table: dict[Hashable, str] = {key: start(key) for key in KEYS}
-    print(f"start design: training (seed {args.seed}): {figures(started_table, training)}")
+    table: dict[Hashable, str] = {key: start(key) for key in KEYS}
+    print(f"start design: training (seed {args.seed}): {tally(score, table, training)}")
     began = time.perf_counter()
-    table = climb(training, args.iterations, args.seed)
+    table = hill_climb(score, table, list(KEYS), training, args.iterations, args.seed)
     print(f"radial+memory: {len(KEYS)} keys, {args.iterations} steps on seed {args.seed} "
           f"({time.perf_counter() - began:.0f} s)")
-    print(f"  training (seed {args.seed}): {figures(table, training)}")
+    print(f"  training (seed {args.seed}): {tally(score, table, training)}")
     for at, items in held.items():
-        print(f"  held out (seed {at}): {figures(table, items)}")
+        print(f"  held out (seed {at}): {tally(score, table, items)}")
     return 0
 
 

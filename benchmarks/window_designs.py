@@ -207,13 +207,15 @@ def score(feature: Callable[[Track], Hashable], table: dict[Hashable, str],
     return bad, controller.used, verdicts
 
 
-def climb(family: str, items: list[Item], iterations: int, at: int) -> dict[Hashable, str]:
-    feature = dwell_key if family == "dwell" else table1_key
-    keys = _keys(family)
-    fixed = (lambda key: None) if family == "dwell" else table1_fixed
-    table = {key: fixed(key) or _start(key) for key in keys}
-    free = [key for key in keys if fixed(key) is None]
-    results = [score(feature, table, item) for item in items]
+Scorer = Callable[[dict[Hashable, str], Item], tuple[int, set[Hashable], dict[str, Status]]]
+"""A map and a motion -> (weighted violations, keys used, verdict per contract)."""
+
+
+def hill_climb(scorer: Scorer, table: dict[Hashable, str], free: list[Hashable], items: list[Item],
+               iterations: int, at: int) -> dict[Hashable, str]:
+    """Random single changes of ``free`` keys that the runs use, each kept when the weighted violations over
+    the motions it touches do not grow."""
+    results = [scorer(table, item) for item in items]
     rnd = random.Random(at)
     for _ in range(iterations):
         used = set().union(*(r[1] for r in results))
@@ -222,7 +224,7 @@ def climb(family: str, items: list[Item], iterations: int, at: int) -> dict[Hash
         old = table[key]
         table[key] = rnd.choice([a for a in ACTIONS if a != old])
         touched = [k for k, r in enumerate(results) if key in r[1]]
-        new = {k: score(feature, table, items[k]) for k in touched}
+        new = {k: scorer(table, items[k]) for k in touched}
         if sum(new[k][0] - results[k][0] for k in touched) <= 0:
             for k in touched:
                 results[k] = new[k]
@@ -231,14 +233,14 @@ def climb(family: str, items: list[Item], iterations: int, at: int) -> dict[Hash
     return table
 
 
-def figures(family: str, table: dict[Hashable, str], items: list[Item]) -> str:
-    feature = dwell_key if family == "dwell" else table1_key
+def tally(scorer: Scorer, table: dict[Hashable, str], items: list[Item]) -> str:
+    """Per contract, violated / exercised of drawn motions; the written motions' violations."""
     failed: collections.Counter[str] = collections.Counter()
     exercised: collections.Counter[str] = collections.Counter()
     drawn: collections.Counter[str] = collections.Counter()
     written_failures = []
     for item in items:
-        _, _, verdicts = score(feature, table, item)
+        _, _, verdicts = scorer(table, item)
         if item.name in CONTRACTS:
             drawn[item.name] += 1
             status = verdicts[item.name]
@@ -250,15 +252,36 @@ def figures(family: str, table: dict[Hashable, str], items: list[Item]) -> str:
     return "; ".join(cells) + (f"; written motions violated: {', '.join(written_failures) or 'none'}")
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def _scorer(family: str) -> Scorer:
+    feature = dwell_key if family == "dwell" else table1_key
+    return lambda table, item: score(feature, table, item)
+
+
+def climb(family: str, items: list[Item], iterations: int, at: int) -> dict[Hashable, str]:
+    keys = _keys(family)
+    fixed = (lambda key: None) if family == "dwell" else table1_fixed
+    table = {key: fixed(key) or _start(key) for key in keys}
+    return hill_climb(_scorer(family), table, [key for key in keys if fixed(key) is None], items, iterations, at)
+
+
+def figures(family: str, table: dict[Hashable, str], items: list[Item]) -> str:
+    return tally(_scorer(family), table, items)
+
+
+def arguments(description: str, argv: list[str] | None) -> argparse.Namespace:
+    """The options of this benchmark and of radial_designs.py (training and held-out motions, the search)."""
+    parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--family", action="append", choices=["dwell", "table1"])
     parser.add_argument("--motions", type=int, default=100, help="training motions per contract")
     parser.add_argument("--iterations", type=int, default=1500)
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--holdout", type=int, nargs="*", default=[1, 2])
     parser.add_argument("--holdout-motions", type=int, default=200)
-    args = parser.parse_args(argv)
+    return parser.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = arguments(__doc__.split("\n\n")[0], argv)
     print(f"body: {BODY.file or BODY.name} with window_steps = ticks; contracts of spec/opportunist_repaired.spec; "
           f"cell = violated/exercised of drawn")
     training = motions(args.motions, args.seed, written=True)

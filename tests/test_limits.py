@@ -360,13 +360,18 @@ def test_a_sector_missing_from_the_stimulus_names_both_lines(project: Path) -> N
     assert re.search(r"the stimulus lists its sectors at [^\n]*crossing\.bvm:\d+:\d+", err), err
 
 
-def test_a_threshold_missing_from_the_circuit_file_names_that_file(in_repo: Path, tmp_path: Path) -> None:
+def _published_copy(directory: Path, rel: str, old: str, new: str) -> tuple[int, str]:
+    """``check`` on a copy of spec/ and models/ in ``directory`` with one edit of the file ``rel``."""
     import shutil
 
     for folder in ("spec", "models"):
-        shutil.copytree(REPO / folder, tmp_path / folder)
-    edit_once(tmp_path / "models" / "opportunist" / "circuit.bvm", "  set threshold 1 ", "  # set threshold 1 ")
-    code, err = run("check", str(tmp_path / "spec" / "opportunist.spec"))
+        shutil.copytree(REPO / folder, directory / folder)
+    edit_once(directory / rel, old, new)
+    return run("check", str(directory / "spec" / "opportunist.spec"))
+
+
+def test_a_threshold_missing_from_the_circuit_file_names_that_file(in_repo: Path, tmp_path: Path) -> None:
+    code, err = _published_copy(tmp_path, "models/opportunist/circuit.bvm", "  set threshold 1 ", "  # set threshold 1 ")
     _, _, _, message = first_error(code, err)
     assert message == "neuron '1' has no threshold"
     assert re.search(r"the thresholds are set in [^\n]*circuit\.bvm, which sets none for '1'", err), err
@@ -393,24 +398,15 @@ def test_a_block_statement_at_the_top_level_asks_for_the_missing_opening_line() 
 
 
 def test_a_name_the_circuit_file_uses_but_the_spec_no_longer_declares_names_the_spec(in_repo: Path, tmp_path: Path) -> None:
-    import shutil
-
-    for folder in ("spec", "models"):
-        shutil.copytree(REPO / folder, tmp_path / folder)
-    edit_once(tmp_path / "spec" / "opportunist.spec", "sensor bL bearing L", "sensor bX bearing L")
-    code, err = run("check", str(tmp_path / "spec" / "opportunist.spec"))
+    code, err = _published_copy(tmp_path, "spec/opportunist.spec", "sensor bL bearing L", "sensor bX bearing L")
     file, _, _, message = first_error(code, err)
     assert file.endswith("circuit.bvm") and message == "synapse from unknown neuron or sensor 'bL'", err
     assert re.search(r"the sensors and neurons are declared in [^\n]*opportunist\.spec: if the name is right here", err)
 
 
 def test_a_row_that_disagrees_with_the_columns_names_the_columns_line(in_repo: Path, tmp_path: Path) -> None:
-    import shutil
-
-    for folder in ("spec", "models"):
-        shutil.copytree(REPO / folder, tmp_path / folder)
-    edit_once(tmp_path / "spec" / "opportunist.spec", "columns 1 2 3 4 5 6 7 A B C D", "columns 1 2 3 4 5 6 7 A B C")
-    code, err = run("check", str(tmp_path / "spec" / "opportunist.spec"))
+    code, err = _published_copy(tmp_path, "spec/opportunist.spec", "columns 1 2 3 4 5 6 7 A B C D",
+                                "columns 1 2 3 4 5 6 7 A B C")
     _, _, _, message = first_error(code, err)
     assert "cells; the table has 10 columns" in message, err
     assert re.search(r"the columns are listed at [^\n]*opportunist\.spec:\d+:\d+: one of the two lines is wrong", err)
