@@ -59,7 +59,12 @@ note closed_loop "The contracts below (escape-faster, follow-slower, no-collisio
   mate's fails 1 of 134; a receding-horizon law fails none of 450 (3-5 of 900 on other seeds).  So the
   body suffices: what the paper's family lacks is perception of the mate's own radial velocity (0.5-1 m
   proximity bins show an approach or a retreat only when the mate crosses one) and a memory of the
-  episode (alternating speed levels to average below the mate's speed).  That is the open next step."
+  episode (alternating speed levels to average below the mate's speed).  benchmarks/radial_designs.py
+  measures the first half of that with a finite design: given each tick whether the mate in view moves
+  toward or away, and its own wheel speeds, a map found by local search fails escape-faster on 8 of 395
+  fuzzed approaches (the paper's perception: 181 of 380) and follow-slower on 86 of 376 retreats (the
+  hand-written start rule's failures all lose a fast mate from view); matching the mate's speed from
+  below needs the reading's magnitude too.  Both are extensions of the stimulus model, not of this spec: the open next step."
 note window_claims "The same exhaustive claim and approach intent as spec/opportunist.spec, checked over
   every input window.  This design meets neither: 6904 of the 9999 windows with the mate in view are of
   none of the six classes, the frontal situation or the intent (the published spec: 6973), and some
