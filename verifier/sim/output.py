@@ -27,7 +27,9 @@ __all__ = ["CSV_COLUMNS", "SAMPLE_COLUMNS", "csv_text", "metrics_text", "plotted
 
 CSV_COLUMNS = ("tick", "time", "x", "y", "heading_deg", "mate_x", "mate_y", "mate_heading_deg", "phase",
                "left", "right", "track", "outputs", "action", "candidates")
-FIGSIZE = (6.0, 6.0)  # inches
+FIGSIZE = (8.0, 6.0)  # inches: the plot square on the left, the legend beside it
+AXES = (0.09, 0.09, 0.62, 0.84)
+"""Where the plot sits in the figure (left, bottom, width, height): fixed, so no layout pass is run."""
 DPI = 150
 VEHICLE_COLOUR = "#c0141c"  # red, as in the paper's figures
 MATE_COLOUR = "black"
@@ -159,7 +161,7 @@ def write_figures(trajectory: Trajectory, mate_path: MatePath, run_samples: Sequ
     with matplotlib.rc_context(style):
         figure = Figure(figsize=FIGSIZE, dpi=DPI)
         FigureCanvasAgg(figure)
-        ax = figure.add_subplot(1, 1, 1)
+        ax = figure.add_axes(AXES)
         ax.plot(mx, my, color=MATE_COLOUR, lw=1.4, ls="-", zorder=2)
         ax.plot(vx, vy, color=VEHICLE_COLOUR, lw=1.6, zorder=3)
         _arrows(ax, mx, my, MATE_COLOUR)
@@ -183,8 +185,8 @@ def write_figures(trajectory: Trajectory, mate_path: MatePath, run_samples: Sequ
             ax.plot([t.pose[0] for t in odd], [t.pose[1] for t in odd], "x", color="#e08000", ms=5, mew=1.2,
                     zorder=6)
         handles = [
-            Line2D([], [], color=VEHICLE_COLOUR, lw=1.6, label=f"vehicle ({trajectory.vehicle})"),
-            Line2D([], [], color=MATE_COLOUR, lw=1.4, label=f"mate ({mate_path.name})"),
+            Line2D([], [], color=VEHICLE_COLOUR, lw=1.6, label="vehicle"),
+            Line2D([], [], color=MATE_COLOUR, lw=1.4, label="mate"),
             Line2D([], [], ls="", marker="o", color="0.35", ms=6, label="start"),
             Line2D([], [], ls="", marker="s", mfc="white", mec="0.35", mew=1.3, ms=6, label="end"),
         ]
@@ -193,7 +195,9 @@ def write_figures(trajectory: Trajectory, mate_path: MatePath, run_samples: Sequ
         if odd:
             handles.append(Line2D([], [], ls="", marker="x", color="#e08000", ms=5, mew=1.2,
                                   label=f"logic ambiguous ({len(odd)} ticks)"))
-        ax.legend(handles=handles, loc="best", frameon=True, framealpha=0.9, edgecolor="0.7", fontsize=8)
+        # beside the plot, never over a path (and no search for the emptiest corner)
+        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.03, 1.0), borderaxespad=0.0, frameon=True,
+                  framealpha=0.9, edgecolor="0.7", fontsize=8)
         ax.set_aspect("equal", adjustable="datalim")
         ax.margins(0.08)
         ax.grid(True, color="0.88", lw=0.6)
@@ -202,7 +206,6 @@ def write_figures(trajectory: Trajectory, mate_path: MatePath, run_samples: Sequ
         ax.set_ylabel("y [m]")
         ax.set_title(title or f"{trajectory.vehicle} and mate '{mate_path.name}', "
                               f"{trajectory.end_time:g} s, dt = {trajectory.dt:g} s")
-        figure.tight_layout()
         for path, fmt, metadata in ((png, "png", {"Software": None}), (svg, "svg", {"Date": None})):
             if path is None:
                 continue
