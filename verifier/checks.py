@@ -322,6 +322,7 @@ def _least_track_from(session: _Session, query: _Query, mate: Mapping[int, MateV
     rest = ((None, 0),) * len(choices)
     solver = query._shared
     chosen: list[int] | None = []  # None once a step has no position chosen (all skipped): no shortcut
+    hand: Track | None = None  # a failing window with the positions chosen so far, when no model is in hand
     solver.push()
     try:
         solver.add(*query._assertions)
@@ -329,17 +330,32 @@ def _least_track_from(session: _Session, query: _Query, mate: Mapping[int, MateV
             picked = None
             for k, option in enumerate(options):
                 if chosen is not None:
-                    window = tuple(order[i] for i in chosen) + (order[k],) + rest[len(chosen) + 1:]
+                    step = len(chosen)
+                    window = tuple(order[i] for i in chosen) + (order[k],) + rest[step + 1:]
                     if fails(window):
                         return window
+                    # the later steps of the failing window in hand (the model's, or one found so): if
+                    # they fail with this position too, the position is possible and no query is needed
+                    later = hand if hand is not None else (
+                        decode_track(session.stimulus, known, mate) if known is not None else None)
+                    if later is not None:
+                        candidate = window[:step + 1] + later[step + 1:]
+                        if later[step] == order[k] or fails(candidate):
+                            solver.add(option)
+                            if later[step] != order[k]:
+                                known = None  # the model in hand does not have this position
+                            picked, hand = k, candidate
+                            break
                 taken, known = _take(solver, option, known)
                 if taken:
-                    picked = k
+                    picked, hand = k, None
                     break
             chosen = chosen + [picked] if chosen is not None and picked is not None else None
     finally:
         solver.pop()
-    return decode_track(session.stimulus, known, mate) if known is not None else None
+    if known is not None:
+        return decode_track(session.stimulus, known, mate)
+    return hand
 
 
 def _replay_model(session: _Session, model: z3.ModelRef, mate: Mapping[int, MateVars]) -> tuple[Run, Track]:
