@@ -34,7 +34,7 @@ from verifier.smt.logic import encode_guard, encode_selected
 from verifier.patterns import matches, unclassified_counts
 from verifier.smt.patterns import (Shape, class_formula, free_window, in_view, kind_formulas, least_window,
                                    pattern_formula, situation_formula)
-from verifier.smt.steady import steady
+from verifier.smt.steady import CHECK_PARAMS, global_params, steady
 from verifier.stimulus import (Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text,
                                positions, speed_samples, speed_track)
 
@@ -954,7 +954,7 @@ def check_circuit(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
     if vehicle.stimulus is None:
         return []
     want = (lambda kind: kinds is None or kind in kinds)
-    with steady(collect=False):  # the session's z3 context is made inside the pause
+    with steady(collect=False), global_params(CHECK_PARAMS):  # the session's z3 context is made inside the pause
         session = _Session(vehicle, options)
         return [
             *(check_tables(vehicle, options, session) if want("table") else []),

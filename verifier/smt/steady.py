@@ -17,7 +17,17 @@ import gc
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-__all__ = ["steady"]
+import z3
+
+__all__ = ["CHECK_PARAMS", "global_params", "steady"]
+
+CHECK_PARAMS = {"smt.arith.solver": 2}
+"""z3's global parameters while ``check`` decides the SMT obligations.  Arithmetic solver 2 (z3's earlier
+one; the default is 6) decided the unrolled circuits' hardest queries faster: a reachability query of a
+synthetic circuit of 100 neurons at window 16 that is unsat in 15.4 s took 3.9 s, and whole checks went
+from 29.0 to 19.8 s (that circuit) and 10.4 to 3.5 s (window 8), with the same verdicts and counterexamples
+(every committed report byte-identical).  Global in z3, so set only around the checks and restored:
+synthesis, whose optimum ties z3 breaks, keeps the default."""
 
 
 @contextmanager
@@ -38,3 +48,16 @@ def steady(collect: bool = True) -> Iterator[None]:
     finally:
         if was_enabled:
             gc.enable()
+
+
+@contextmanager
+def global_params(params: dict[str, object]) -> Iterator[None]:
+    """Run the body with z3's global ``params`` set; restore each one's previous value afterwards."""
+    before = {name: z3.get_param(name) for name in params}
+    for name, value in params.items():
+        z3.set_param(name, value)
+    try:
+        yield
+    finally:
+        for name, value in before.items():
+            z3.set_param(name, value)
