@@ -14,14 +14,14 @@ everything that is not in a cycle, and the collector is restored afterwards.
 from __future__ import annotations
 
 import gc
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 
 import z3
 
 __all__ = ["CHECK_PARAMS", "global_params", "steady"]
 
-CHECK_PARAMS = {"smt.arith.solver": 2}
+CHECK_PARAMS: Mapping[str, object] = {"smt.arith.solver": 2}
 """z3's global parameters while ``check`` decides the SMT obligations.  Arithmetic solver 2 (z3's earlier
 one; the default is 6) decided the unrolled circuits' hardest queries faster: a reachability query of a
 synthetic circuit of 100 neurons at window 16 that is unsat in 15.4 s took 3.9 s, and whole checks went
@@ -51,7 +51,7 @@ def steady(collect: bool = True) -> Iterator[None]:
 
 
 @contextmanager
-def global_params(params: dict[str, object]) -> Iterator[None]:
+def global_params(params: Mapping[str, object]) -> Iterator[None]:
     """Run the body with z3's global ``params`` set; restore each one's previous value afterwards."""
     before = {name: z3.get_param(name) for name in params}
     for name, value in params.items():
