@@ -83,3 +83,16 @@ def test_counterexamples_do_not_depend_on_which_kinds_ran(spec: str) -> None:
                           .obligations if o.id == oid)
         steps = (lambda o: [step.get("mate") for step in o["counterexample"]["steps"]])  # noqa: E731
         assert steps(smt) == steps(enumerated), oid
+
+
+def test_the_checks_z3_parameters_are_restored_afterwards() -> None:
+    import z3
+
+    from verifier.check import run_checks
+    from verifier.loader import load_spec
+    from verifier.smt.steady import CHECK_PARAMS
+
+    before = {name: z3.get_param(name) for name in CHECK_PARAMS}
+    assert all(str(CHECK_PARAMS[name]) != value for name, value in before.items())  # the setting changes something
+    run_checks(load_spec(Path(__file__).resolve().parent.parent / "spec" / "opportunist.spec"))
+    assert {name: z3.get_param(name) for name in CHECK_PARAMS} == before  # synthesis after a check sees the default
