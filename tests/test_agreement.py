@@ -36,7 +36,7 @@ from verifier.model import (
     Synapse,
     SynapseKind,
 )
-from verifier.semantics import Run, compile_circuit, output_values, simulate
+from verifier.semantics import Run, compile_circuit, never_true_outputs, output_values, simulate
 from verifier.smt.domain import decode_track, domain_constraints
 from verifier.smt.encode import (
     Encoding,
@@ -407,3 +407,28 @@ def _synthesis_agrees(circuit: Circuit, raw_inputs: dict[str, list[int]], window
     run = simulate(circuit, {k: list(v) for k, v in inputs.items()}, window)
     for n in neurons:
         assert model.eval(problem.final[("run", n)], model_completion=True).as_signed_long() == run.final[n], n
+
+
+# The interval analysis that shows outputs never true (realizability's shortcut) is an over-approximation --
+
+
+@settings(max_examples=400, deadline=None)
+@given(circuits_and_inputs())
+def test_an_output_shown_never_true_is_false_on_every_run(case) -> None:  # type: ignore[no-untyped-def]
+    circuit, inputs, window = case
+    never = never_true_outputs(circuit, window, MAX_INPUT)
+    run = simulate(circuit, inputs, window)
+    true = {name for name, value in zip(circuit.outputs, output_values(circuit, run)) if value}
+    assert not (true & never)
+
+
+def test_the_interval_analysis_finds_an_output_fed_only_by_inhibition_and_spares_the_rest() -> None:
+    sensors = (Sensor("s", SensorKind.RANGE, None),)
+    neurons = (Neuron("a", None, 2), Neuron("b", None, 1), Neuron("c", None, 5))
+    synapses = (Synapse("s", "a", SynapseKind.EXCITATORY, 2, 0), Synapse("a", "b", SynapseKind.INHIBITORY, 3, 0),
+                Synapse("s", "c", SynapseKind.EXCITATORY, 1, 1))
+    circuit = Circuit(sensors, neurons, synapses, ("a", "b", "c"), readout=1)
+    assert never_true_outputs(circuit, 4, 3) == frozenset({"b"})
+    assert never_true_outputs(circuit, 1, 3) == frozenset({"b", "c"})  # c's only input arrives one step late
+    run = simulate(circuit, {"s": (3, 3, 3, 3)}, 4)
+    assert output_values(circuit, run) == (True, False, True)  # and the others are reached

@@ -178,3 +178,56 @@ def test_auto_lets_enumeration_decide_what_z3_leaves_unknown(monkeypatch: pytest
     auto = {o.id: o for o in run_checks(vehicle, engine="auto").obligations}
     assert auto["determinism"].status is Status.VIOLATED is smt["determinism"].status  # decided by enumeration
     assert all(auto[oid] == o for oid, o in smt.items() if o.kind != "determinism")  # the rest is z3's, as is
+
+
+SILENT_SPEC = """\
+vehicle Silent
+import "models/stimulus/crossing.bvm"
+behaviour {
+  requirement GO "go toward the mate"
+  requirement BACK "back off"
+  scenario RLD { motion right_to_left distancing action (L-,R+) exercises GO }
+  scenario LRA { motion left_to_right approaching action (L-,R-) exercises BACK }
+}
+partitions {
+  partition p realizes GO, BACK
+}
+circuit {
+  sensor bR bearing R
+  neuron A in p threshold 1
+  neuron B in p threshold 1
+  synapse bR -> A excitatory weight 1 delay 0
+  synapse bR -> B inhibitory weight 1 delay 0
+  output A, B
+}
+actuation exclusive {
+  case (L-,R+) when A and not B traces GO
+  case (L-,R-) when B traces BACK
+  otherwise (L+,R+) traces GO
+}
+table T {
+  columns A B
+  row RLD: 1 .
+  row LRA: 1 .
+}
+"""
+
+
+def test_an_action_that_needs_an_output_no_input_makes_true_is_unreachable_without_a_query(
+        project: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from verifier import checks
+    from verifier.check import run_checks
+
+    spec = project / "silent.spec"
+    spec.write_text(SILENT_SPEC, "utf-8")
+    vehicle = load_spec(spec)
+
+    def no_query(self):  # type: ignore[no-untyped-def]
+        raise AssertionError("the reachability of (L-,R-) went to the solver")
+
+    monkeypatch.setattr(checks._Preprocessed, "check", no_query)
+    (smt,) = run_checks(vehicle, kinds=frozenset({"realizability"})).obligations
+    monkeypatch.undo()
+    (enumerated,) = run_checks(vehicle, kinds=frozenset({"realizability"}), engine="enumerate").obligations
+    assert smt.status.value == enumerated.status.value == "violated"
+    assert "(L-,R-)" in smt.message and "no input the stimulus model allows selects it" in smt.message

@@ -27,7 +27,7 @@ from verifier.explain import levels as _levels
 from verifier.explain import output_vector as _output_vector
 from verifier.explain import why_not as _why_not
 from verifier.results import Kind, Obligation, Status
-from verifier.semantics import CompiledCircuit, Run, compile_circuit, output_values, simulate
+from verifier.semantics import CompiledCircuit, Run, compile_circuit, never_true_outputs, output_values, simulate
 from verifier.smt.domain import MateVars, decode_track, domain_steps, sector_codes
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
 from verifier.smt.logic import encode_guard, encode_selected
@@ -731,6 +731,8 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
         status = z3.unknown
         if witness is not None and _holds_on(session, [*domain, selects], enc, mate, witness):
             status = z3.sat  # reachable: shown on one window
+        elif not session.records and _needs_a_silent_output(session, case):
+            status = z3.unsat  # unreachable: it needs an output that no input makes true
         else:
             solver = session.preprocessed_solver()  # only the verdict is used
             solver.add(*domain)
@@ -751,6 +753,24 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
     first = vehicle.scenario(collisions[0].scenarios[1]).span if collisions else span
     return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.VIOLATED, realizability_message(found, undecided),
                       found, first)
+
+
+def _needs_a_silent_output(session: _Session, case: m.Case) -> bool:
+    """Whether the logic selects ``case`` on no output state in which the outputs that
+    :func:`verifier.semantics.never_true_outputs` shows never true are false: then no input selects it.
+    Decided by the logic's interpreter over every value of the other outputs (at most 2^12 states; no z3
+    term is made, so the session's queries are not disturbed)."""
+    vehicle = session.vehicle
+    assert vehicle.stimulus is not None
+    silent = never_true_outputs(vehicle.circuit, session.window, vehicle.stimulus.max_intensity)
+    free = [o for o in vehicle.circuit.outputs if o not in silent]
+    if not silent or len(free) > 12:
+        return False
+    for values in itertools.product((False, True), repeat=len(free)):
+        state = {**dict.fromkeys(silent, False), **dict(zip(free, values))}
+        if logic.select(vehicle.actuation, state) == (case,):
+            return False
+    return True
 
 
 def _selecting_window(session: _Session, case: m.Case) -> Track | None:

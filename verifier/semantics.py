@@ -32,6 +32,7 @@ __all__ = [
     "Run",
     "compile_circuit",
     "evaluation_order",
+    "never_true_outputs",
     "output_values",
     "simulate",
 ]
@@ -262,3 +263,43 @@ def output_values(circuit: Circuit | CompiledCircuit, run: Run) -> tuple[bool, .
     """The readout: for each output neuron in ``circuit.outputs`` order, final potential >= readout."""
     final = run.final
     return tuple(final[name] >= circuit.readout for name in circuit.outputs)
+
+
+def never_true_outputs(circuit: Circuit, window: int, max_intensity: int) -> frozenset[str]:
+    """The output neurons whose readout is false on *every* input with intensities at most
+    ``max_intensity``, shown by an upper bound of every potential (an interval analysis; sound, not complete).
+
+    Per step, an upper bound ``U_i(t)`` of ``u_i(t)``: ``max(0, U_i(t-1) + sum of the excitatory weights
+    times an upper bound of their signal)``, where a sensor's signal is at most ``max_intensity`` and a
+    neuron's at most 1 at the steps where its bound reaches its threshold (it *may* spike), 0 where it
+    cannot; inhibition and the reset only lower a potential, so leaving them out keeps ``U`` an upper
+    bound (rule 8: ``v <= u``).  Delay-0 synapses within a step are followed to a fixed point (the bounds
+    only grow).  An output whose ``U(T)`` is below the readout is never true (rules 10-11)."""
+    if window < 1:
+        return frozenset(circuit.outputs) if circuit.readout > 0 else frozenset()
+    sensors = {s.id for s in circuit.sensors}
+    # a neuron without a threshold (a template) may spike at 1: the bound stays an upper bound
+    thresholds = {n.id: n.threshold if n.threshold is not None else 1 for n in circuit.neurons}
+    excitatory: dict[str, list[tuple[int, str, int]]] = {n: [] for n in thresholds}
+    for synapse in circuit.synapses:
+        if synapse.weight > 0 and synapse.target in excitatory:
+            excitatory[synapse.target].append((synapse.weight, synapse.source, synapse.delay))
+    may: dict[str, set[int]] = {n: set() for n in thresholds}  # the steps at which a neuron may spike
+    bound = {n: 0 for n in thresholds}
+    for t in range(1, window + 1):
+        while True:
+            step = {}
+            for neuron, inputs in excitatory.items():
+                current = 0
+                for weight, source, delay in inputs:
+                    tau = t - delay
+                    if tau >= 1:
+                        current += weight * (max_intensity if source in sensors else (1 if tau in may[source] else 0))
+                step[neuron] = max(0, bound[neuron] + current)
+            newly = [n for n, u in step.items() if u >= thresholds[n] and t not in may[n]]
+            for neuron in newly:
+                may[neuron].add(t)
+            if not newly:
+                break
+        bound = step
+    return frozenset(o for o in circuit.outputs if bound[o] < circuit.readout)
