@@ -12,7 +12,7 @@ import pytest
 from conftest import MINI_SPEC, REPO, edit_once
 from verifier import limits
 from verifier.cli import main
-from verifier.errors import SpecError, render_error
+from verifier.errors import Diagnostic, SpecError, render_error
 from verifier.loader import load_spec
 from verifier.parser import parse_text
 from verifier.sim.mate import parse_mate
@@ -247,22 +247,23 @@ def test_a_segment_before_any_start_is_still_an_error() -> None:
         parse_mate("# no start\nline 1 speed 1\n", "m.mate")
 
 
-def test_a_key_on_a_line_without_equals_is_wrong_there_and_not_also_missing() -> None:
-    body = (REPO / "models" / "vehicles" / "opportunist.vehicle").read_text("utf-8")
-    text = body.replace("initial_left  = 0.0", "initial_left  0.15 0.0")
+def _the_body_error(old: str, new: str) -> tuple[str, Diagnostic]:
+    """The committed body with one edit, and the only error reading it gives."""
+    text = (REPO / "models" / "vehicles" / "opportunist.vehicle").read_text("utf-8").replace(old, new)
     with pytest.raises(SpecError) as caught:
         parse_body(text, "b.vehicle")
     (diagnostic,) = caught.value.diagnostics
+    return text, diagnostic
+
+
+def test_a_key_on_a_line_without_equals_is_wrong_there_and_not_also_missing() -> None:
+    text, diagnostic = _the_body_error("initial_left  = 0.0", "initial_left  0.15 0.0")
     assert diagnostic.message == "expected 'key = value'"
     assert diagnostic.span is not None and text.split("\n")[diagnostic.span.line - 1].startswith("initial_left")
 
 
 def test_a_wrong_max_speed_is_the_error_not_the_initial_speeds_it_would_bound() -> None:
-    body = (REPO / "models" / "vehicles" / "opportunist.vehicle").read_text("utf-8")
-    text = body.replace("max_speed    = 0.30", "max_speed    = -1")
-    with pytest.raises(SpecError) as caught:
-        parse_body(text, "b.vehicle")
-    (diagnostic,) = caught.value.diagnostics
+    _, diagnostic = _the_body_error("max_speed    = 0.30", "max_speed    = -1")
     assert diagnostic.message == "max_speed must be > 0, got -1"
 
 

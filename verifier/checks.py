@@ -144,6 +144,7 @@ class _Session:
         self._constants: dict[int, z3.ArithRef] = {}
         self._truth = {True: z3.BoolVal(True, self.ctx), False: z3.BoolVal(False, self.ctx)}
         self._shared: z3.Solver | None = None
+        self._silent: frozenset[str] | None = None
 
     def solver(self) -> _Query:
         """A fresh query on a fresh z3 solver with the session's seed and time limit, so that what a
@@ -220,6 +221,12 @@ class _Session:
                 outputs={n: self._truth[final[n] >= readout] for n in self.vehicle.circuit.outputs},
                 run=run), values)
         return self._tracks[track]
+
+    def silent_outputs(self) -> frozenset[str]:
+        """:func:`verifier.semantics.never_true_outputs` of the circuit over the stimulus (computed once)."""
+        if self._silent is None:
+            self._silent = never_true_outputs(self.vehicle.circuit, self.window, self.stimulus.max_intensity)
+        return self._silent
 
     def _constant(self, value: int) -> z3.ArithRef:
         """``z3.IntVal(value)`` of the session's context, made once per value (z3 shares the term anyway)."""
@@ -322,7 +329,8 @@ def _least_track_from(session: _Session, query: _Query, mate: Mapping[int, MateV
     rest = ((None, 0),) * len(choices)
     solver = query._shared
     chosen: list[int] | None = []  # None once a step has no position chosen (all skipped): no shortcut
-    hand: Track | None = None  # a failing window with the positions chosen so far, when no model is in hand
+    # a failing window with the positions chosen so far: the model's, or one the interpreter showed failing
+    hand: Track | None = decode_track(session.stimulus, known, mate) if known is not None else None
     solver.push()
     try:
         solver.add(*query._assertions)
@@ -334,21 +342,20 @@ def _least_track_from(session: _Session, query: _Query, mate: Mapping[int, MateV
                     window = tuple(order[i] for i in chosen) + (order[k],) + rest[step + 1:]
                     if fails(window):
                         return window
-                    # the later steps of the failing window in hand (the model's, or one found so): if
-                    # they fail with this position too, the position is possible and no query is needed
-                    later = hand if hand is not None else (
-                        decode_track(session.stimulus, known, mate) if known is not None else None)
-                    if later is not None:
-                        candidate = window[:step + 1] + later[step + 1:]
-                        if later[step] == order[k] or fails(candidate):
+                    # the later steps of the failing window in hand: if they fail with this position too,
+                    # the position is possible and no query is needed
+                    if hand is not None:
+                        candidate = window[:step + 1] + hand[step + 1:]
+                        if hand[step] == order[k] or fails(candidate):
                             solver.add(option)
-                            if later[step] != order[k]:
+                            if hand[step] != order[k]:
                                 known = None  # the model in hand does not have this position
                             picked, hand = k, candidate
                             break
                 taken, known = _take(solver, option, known)
                 if taken:
-                    picked, hand = k, None
+                    picked = k
+                    hand = decode_track(session.stimulus, known, mate) if known is not None else None
                     break
             chosen = chosen + [picked] if chosen is not None and picked is not None else None
     finally:
@@ -761,8 +768,7 @@ def _needs_a_silent_output(session: _Session, case: m.Case) -> bool:
     Decided by the logic's interpreter over every value of the other outputs (at most 2^12 states; no z3
     term is made, so the session's queries are not disturbed)."""
     vehicle = session.vehicle
-    assert vehicle.stimulus is not None
-    silent = never_true_outputs(vehicle.circuit, session.window, vehicle.stimulus.max_intensity)
+    silent = session.silent_outputs()
     free = [o for o in vehicle.circuit.outputs if o not in silent]
     if not silent or len(free) > 12:
         return False
