@@ -10,15 +10,15 @@ terms, and every witness z3 finds is replayed here to the figure it claims.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 
 from verifier.model import Quantity
 from verifier.semantics import Run
+from verifier.records import record
 
 __all__ = ["Figure", "figure", "figures"]
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Figure:
     """The value of one quantity on one run, and where it is reached first: ``step`` (1-based) for the
     per-step quantities, ``neuron`` for ``rate``."""

@@ -31,12 +31,12 @@ by default the nearest ``models/`` directory in the spec's directory or above it
 from __future__ import annotations
 
 from collections.abc import Iterable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from verifier.model import Vehicle
 from verifier.results import CheckReport, Obligation, Status
+from verifier.records import record
 
 if TYPE_CHECKING:
     from verifier.sim.run import Trajectory
@@ -44,7 +44,7 @@ if TYPE_CHECKING:
 __all__ = ["Report", "Simulation", "Status", "Obligation", "load", "check", "simulate"]
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Report:
     """The verdicts of one check: ``results`` (a :class:`CheckReport`) with conveniences."""
 
@@ -80,7 +80,7 @@ class Report:
         return report_json(self.results)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Simulation:
     """One closed-loop run: the trajectory, its metrics (as ``sim -o DIR`` writes to metrics.json),
     and the speed claims checked on it (``behaviour`` obligations)."""

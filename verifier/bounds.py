@@ -13,7 +13,6 @@ between the two, and a declared limit the search did not decide is ``unknown``, 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 
 import z3
 
@@ -28,11 +27,12 @@ from verifier.smt.domain import decode_track, domain_constraints
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
 from verifier.smt.steady import steady
 from verifier.stimulus import Track, sensor_inputs, situation_text
+from verifier.records import record
 
 __all__ = ["Maximum", "check_bounds", "maximise"]
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Maximum:
     """What the search established about one quantity on runs of ``steps`` steps.
 

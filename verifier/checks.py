@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
 
 import z3
 
@@ -35,11 +34,12 @@ from verifier.patterns import matches, unclassified_counts
 from verifier.smt.patterns import (Shape, class_formula, free_window, in_view, kind_formulas, least_window,
                                    pattern_formula, situation_formula)
 from verifier.smt.steady import CHECK_PARAMS, global_params, steady
+from verifier.records import record
 from verifier.stimulus import (Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text,
                                positions, speed_samples, speed_track)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class SolverOptions:
     timeout_s: float = 10.0
     seed: int = 0
@@ -116,7 +116,7 @@ class _Preprocessed(_Query):
         raise AssertionError("a preprocessed query gives a verdict, not a model")
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Concrete:
     """The circuit on one concrete input: final potentials and output readouts as z3 constants, and the run."""
 

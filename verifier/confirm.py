@@ -28,7 +28,6 @@ from __future__ import annotations
 import dataclasses
 import json
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import z3
@@ -40,6 +39,7 @@ from verifier.counterexamples import Collisions, PerceptionFailure, TableMismatc
 from verifier.results import SOLVER_KINDS, CheckReport, Obligation, Status
 from verifier.smt import smtlib
 from verifier.smt.steady import steady
+from verifier.records import record
 
 __all__ = ["CONFIRMABLE", "ENUMERATION", "INDEX", "Captured", "Confirmation", "ConfirmReport", "Query", "capture_queries",
            "compare_answers", "confirm_report", "confirmation_json", "render_confirmation", "smt2_files", "verdict_key"]
@@ -52,7 +52,7 @@ INDEX = "index.json"
 """The file of an exported directory that maps each script to its obligation and z3's answer."""
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Confirmation:
     """What the second engine said about one obligation.
 
@@ -71,7 +71,7 @@ class Confirmation:
     """Which second engine spoke: ``enumerate``, the second solver's name (``yices``), or empty."""
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class ConfirmReport:
     """One :class:`Confirmation` per obligation of a report, in the report's order; ``solver`` is the
     second solver's label (``yices 2.6.5``) when it was asked anything."""
@@ -129,7 +129,7 @@ def _describe(kind: str, key: tuple[Any, ...]) -> str:
 
 # The queries as SMT-LIB2 ---------------------------------------------------------------------------
 
-@dataclass(frozen=True, slots=True)
+@record
 class Query:
     """One satisfiability query of an obligation, as z3 was asked it: ``number`` of ``count`` (in the
     order :mod:`verifier.checks` asks them), z3's answer, and the SMT-LIB2 script (:func:`smtlib.script`)."""
@@ -149,7 +149,7 @@ class Query:
         return f"{stem}.q{self.number:03d}.smt2"
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Captured:
     """One obligation decided again by z3 with its queries recorded: the verdict of that run and the queries."""
 

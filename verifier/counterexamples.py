@@ -18,8 +18,8 @@ the type instead of guessing the shape from a dict's keys, and ``to_json()`` is 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
 from typing import TypeAlias
+from verifier.records import record
 
 __all__ = ["BoundWitness", "CellMismatch", "Collision", "Collisions", "ContractFailure", "Counterexample",
            "DeadCases", "FailingTrack", "IntentFailure", "Orphans", "Overlap", "PerceptionFailure", "RobustFailure",
@@ -30,7 +30,7 @@ Json: TypeAlias = dict[str, object]
 """A JSON object as ``json.dumps`` writes it (values: JSON-ready dicts, lists, strings, numbers, None)."""
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class RunStep:
     """One circuit step ``t`` (1-based) of a run."""
 
@@ -62,7 +62,7 @@ class RunStep:
         return step
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Run:
     """A window replayed by the concrete interpreter: its steps, final potentials, outputs, and what the
     logic makes of them (the guards holding, the actions selected)."""
@@ -86,7 +86,7 @@ class Run:
                 "guards_holding": list(self.guards_holding), "selected": list(self.selected)}
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class CellMismatch:
     """A published cell (or aggregate) of a table that the circuit does not reproduce."""
 
@@ -100,7 +100,7 @@ class CellMismatch:
         return {"column": self.column, "published": self.published, "computed": self.computed, "at": self.at}
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class TableMismatch:
     """``table``: the scenario's run and every cell it does not reproduce."""
 
@@ -112,7 +112,7 @@ class TableMismatch:
         return {**self.run.to_json(), "scenario": self.scenario, "mismatches": [x.to_json() for x in self.mismatches]}
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class WrongAction:
     """``action``: the scenario's run, which does not select exactly its intended action."""
 
@@ -124,7 +124,7 @@ class WrongAction:
         return {**self.run.to_json(), "scenario": self.scenario, "intended": self.intended}
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class FailingTrack:
     """One clearly classified track of a class that does not give the class's action, and why."""
 
@@ -135,7 +135,7 @@ class FailingTrack:
         return {"levels": self.levels, "why": self.why}
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class PerceptionFailure:
     """``perception``: the run of the first failing track, and every failing track of the class."""
 
@@ -149,7 +149,7 @@ class PerceptionFailure:
                 "failing_tracks": [f.to_json() for f in self.failing_tracks]}
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class SituationFailure:
     """``situation``: the least window of the situation that does not give its action, replayed."""
 
@@ -161,7 +161,7 @@ class SituationFailure:
         return {**self.run.to_json(), "situation": self.situation, "intended": self.intended}
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class IntentFailure:
     """``intent``: the least window of the intent's pattern that does not give its action, replayed."""
 
@@ -173,7 +173,7 @@ class IntentFailure:
         return {**self.run.to_json(), "intent": self.intent, "intended": self.intended}
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class SpeedFailure:
     """The speeds ``first .. last`` (``last`` excluded unless it is the range's end) at which a class's
     track is ``window`` and the logic selects ``selected`` instead of the intended action."""
@@ -186,7 +186,7 @@ class SpeedFailure:
         return {"speeds": self.speeds, "window": self.window, "selected": list(self.selected)}
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class RobustFailure:
     """``robust/S``: the run at the least failing speed, and every failing speed interval."""
 
@@ -200,7 +200,7 @@ class RobustFailure:
                 "failing_speeds": [f.to_json() for f in self.failing]}
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class UnclassifiedKind:
     """One kind of window with the mate in view that no class, intent or situation covers."""
 
@@ -214,7 +214,7 @@ class UnclassifiedKind:
         return {"kind": self.kind, "count": self.count, "example": self.example}
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Unclassified:
     """``exhaustive``: the kinds of unclassified windows, each with its count and least example."""
 
@@ -226,7 +226,7 @@ class Unclassified:
         return {"unclassified": [k.to_json() for k in self.kinds], "windows_in_view": self.windows}
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Overlap:
     """``determinism``: the least window reaching an output state two guards (or none) accept."""
 
@@ -237,7 +237,7 @@ class Overlap:
         return {**self.run.to_json(), "scenarios_reaching_state": list(self.scenarios_reaching_state)}
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class BoundWitness:
     """``bound``: an input whose run from rest exceeds a declared activity bound."""
 
@@ -254,7 +254,7 @@ class BoundWitness:
                 "where": self.where, "witness": self.witness, "steps_run": self.steps_run}
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Collision:
     """Two scenarios needing different actions with the same outputs, traced back to the phase to change."""
 
@@ -273,7 +273,7 @@ class Collision:
                 "differing_spikes": list(self.differing_spikes), "differing_inputs": list(self.differing_inputs)}
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Unreachable:
     """An intended action no reachable output state selects, and why."""
 
@@ -284,7 +284,7 @@ class Unreachable:
         return {"action": self.action, "reason": self.reason}
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Collisions:
     """``realizability``: the colliding scenario pairs and the unreachable intended actions."""
 
@@ -296,7 +296,7 @@ class Collisions:
                 "unreachable": [u.to_json() for u in self.unreachable]}
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class DeadCases:
     """``coverage``: guarded cases no scenario selects, and which scenarios select each case."""
 
@@ -307,7 +307,7 @@ class DeadCases:
         return {"dead": list(self.dead), "exercised": {case: list(names) for case, names in self.exercised.items()}}
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Orphans:
     """``trace``: the items that break a trace rule."""
 
@@ -317,7 +317,7 @@ class Orphans:
         return {"orphans": list(self.orphans)}
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class ContractFailure:
     """``behaviour``: a closed-loop contract broken on one simulated motion -- the broken guarantees with
     their figures, and the failing episode (:meth:`verifier.sim.contracts.Episode.to_json`)."""

@@ -16,7 +16,7 @@ that the function returns a :class:`Beyond` saying why, never a verdict.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numpy as np
 import numpy.typing as npt
@@ -33,13 +33,14 @@ from verifier.explain import (coverage_obligation, describe_run, exhaustive_obli
                               why_not)
 from verifier.results import Kind, Obligation, Status
 from verifier.semantics import compile_circuit, simulate
+from verifier.records import record
 from verifier.stimulus import (Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text,
                                speed_samples, speed_track)
 
 __all__ = ["Beyond", "Engine", "enumerate_circuit"]
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Beyond:
     """An obligation the enumeration engine leaves undecided, and why (too many windows)."""
 

@@ -3,16 +3,17 @@
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import field
 
 from verifier.model import Span
+from verifier.records import record
 
 
 class BvverifyError(Exception):
     """Root of every error bvverify raises on purpose."""
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Diagnostic:
     """One problem at one place, with notes that say what would fix it."""
 

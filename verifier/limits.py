@@ -8,7 +8,7 @@ The limits are set so that anything within them finishes in bounded time and mem
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from verifier.records import record
 
 # Files ---------------------------------------------------------------------------------------
 SOURCE_BYTES = 500_000
@@ -94,7 +94,7 @@ TIMEOUT_S = 86_400.0
 """``--timeout``, in seconds."""
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Row:
     """One documented limit: where it applies, the largest value accepted, its unit."""
 

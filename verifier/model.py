@@ -11,10 +11,11 @@ from __future__ import annotations
 import enum
 from collections.abc import Mapping
 from fractions import Fraction
-from dataclasses import dataclass, field
+from dataclasses import field
+from verifier.records import record
 
 
-@dataclass(frozen=True, slots=True, order=True)
+@record(order=True)
 class Span:
     """A location in a source file (1-based line and column)."""
 
@@ -46,7 +47,7 @@ OUTPUTS_GROUP = "outputs"
 """The name of the circuit's output neurons in a synth ``allow`` line (``allow depth -> outputs``)."""
 
 
-@dataclass(frozen=True, slots=True, order=True)
+@record(order=True)
 class WheelAction:
     """A pair of wheel-speed changes, written ``(L-,R+)``."""
 
@@ -74,7 +75,7 @@ class Depth(enum.Enum):
     DISTANCING = "distancing"
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Note:
     """A free-text provenance note (where a number came from, what was reconstructed)."""
 
@@ -83,20 +84,20 @@ class Note:
     span: Span | None = _span()
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Requirement:
     id: str
     text: str
     span: Span | None = _span()
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Motion:
     horizontal: Horizontal
     depth: Depth
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Scenario:
     id: str
     motion: Motion
@@ -106,7 +107,7 @@ class Scenario:
     action_span: Span | None = _span()
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class SituationStep:
     """One step of a situation's window: the mate out of view (``sector`` None), or in ``sector``
     at proximity ``level`` (None: at any level ``1..max_intensity``)."""
@@ -116,7 +117,7 @@ class SituationStep:
     span: Span | None = _span()
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Situation:
     """A set of windows (one per way of filling in the steps' levels) on which the design must
     select ``action``: a behaviour demand beyond Table 1's scenarios (spec/SEMANTICS.md)."""
@@ -155,7 +156,7 @@ class Sweep(enum.Enum):
     ANY = "any"
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class PatternStep:
     """One step of an ``intent`` window: ``*`` (anything), ``?`` (in view anywhere), ``_`` (out of
     view) or a set of sectors, each at any level (None) or one level; a set may also allow ``_``."""
@@ -168,7 +169,7 @@ class PatternStep:
     span: Span | None = _span()
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Intent:
     """What the design must select on every window of a pattern (``intent`` in the behaviour block):
     the windows whose steps match ``steps``, whose proximity trend is ``trend`` and whose sweep is ``sweep``."""
@@ -197,7 +198,7 @@ class Intent:
         return f"the windows {self.pattern()}" if self.written else f"the windows with {self.pattern()}"
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class RobustClaim:
     """``robust speeds LOW .. HIGH`` in the behaviour block: every scenario's class, crossed at any mate
     speed in ``[low, high]`` (sectors per step; Table 1's sweep is speed 1), yields the scenario's action
@@ -215,7 +216,7 @@ def _fraction_text(value: Fraction) -> str:
     return str(value.numerator) if value.denominator == 1 else f"{value.numerator}/{value.denominator}"
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class ExhaustiveClaim:
     """``exhaustive "text"`` in the behaviour block: the claim that the motion classes, intents and
     situations cover every window with the mate in view (obligation ``exhaustive``)."""
@@ -224,7 +225,7 @@ class ExhaustiveClaim:
     span: Span | None = _span()
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class ContractClause:
     """One ``assume`` or ``guarantee`` line of a contract: a name from a fixed vocabulary
     (spec/SEMANTICS.md, *Closed-loop contracts*), with a comparison (``>= 3``) or a range
@@ -247,7 +248,7 @@ class ContractClause:
         return self.name
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Contract:
     """A closed-loop claim in assume-guarantee form, checked on simulated (and fuzzed) runs:
     on every *episode* of the run (ticks where the mate approaches, or retreats, by geometry;
@@ -267,7 +268,7 @@ class Contract:
         return next((c for c in (*self.assumptions, *self.guarantees) if c.name == name), None)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Partition:
     id: str
     parent: str | None
@@ -280,7 +281,7 @@ class SensorKind(enum.Enum):
     RANGE = "range"
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Sensor:
     id: str
     kind: SensorKind
@@ -288,7 +289,7 @@ class Sensor:
     span: Span | None = _span()
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Neuron:
     id: str
     partition: str | None
@@ -301,7 +302,7 @@ class SynapseKind(enum.Enum):
     INHIBITORY = "inhibitory"
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Synapse:
     source: str
     target: str
@@ -316,7 +317,7 @@ class Synapse:
         return self.magnitude if self.kind is SynapseKind.EXCITATORY else -self.magnitude
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Circuit:
     sensors: tuple[Sensor, ...]
     neurons: tuple[Neuron, ...]
@@ -331,19 +332,19 @@ class Circuit:
 # Guards -------------------------------------------------------------------
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Ref:
     name: str
     span: Span | None = _span()
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Not:
     operand: Expr
     span: Span | None = _span()
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class BinOp:
     op: str  # "and", "or", "xor"
     left: Expr
@@ -361,7 +362,7 @@ class ActuationMode(enum.Enum):
     """Cases are tried in order; the first whose guard holds wins."""
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Case:
     action: WheelAction
     guard: Expr | None  # None: the ``otherwise`` case
@@ -373,7 +374,7 @@ class Case:
         return "otherwise" if self.guard is None else str(self.action)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Actuation:
     mode: ActuationMode
     cases: tuple[Case, ...]
@@ -383,7 +384,7 @@ class Actuation:
 # Tables --------------------------------------------------------------------
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Aggregate:
     id: str
     meaning: str
@@ -398,7 +399,7 @@ class Aggregate:
         return sum(values) if self.function == "sum" else sum(1 for v in values if v != 0)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Cell:
     column: str
     value: int
@@ -406,7 +407,7 @@ class Cell:
     span: Span | None = _span()
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Row:
     scenario: str
     cells: tuple[Cell, ...]
@@ -414,7 +415,7 @@ class Row:
     span: Span | None = _span()
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Table:
     id: str
     title: str
@@ -427,7 +428,7 @@ class Table:
 # Stimulus and synthesis -----------------------------------------------------
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Stimulus:
     """How a mate motion becomes sensor input over the circuit's time window.
 
@@ -455,7 +456,7 @@ class Stimulus:
         raise KeyError(depth)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Allow:
     sources: tuple[str, ...]  # groups: sensor kinds, partition ids, "outputs"
     targets: tuple[str, ...]
@@ -464,7 +465,7 @@ class Allow:
     span: Span | None = _span()
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class SynthTemplate:
     thresholds: tuple[int, int]
     magnitudes: tuple[int, int]
@@ -491,7 +492,7 @@ class Quantity(enum.Enum):
     """The total potential at one step: the sum over all neurons of ``u_i(t)``, before the spike test."""
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Bound:
     """One declared activity bound: ``quantity <= limit`` over every run of the bounds' ``steps``."""
 
@@ -500,7 +501,7 @@ class Bound:
     span: Span | None = _span()
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Bounds:
     """The ``bounds`` block: the limits (each an obligation ``bound/QUANTITY``) and the run length."""
 
@@ -510,7 +511,7 @@ class Bounds:
     span: Span | None = _span()
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Vehicle:
     """A whole, resolved spec: the four phases and the links between them."""
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import functools
 import importlib.resources
-from dataclasses import dataclass, field
+from dataclasses import field
 from collections.abc import Sequence
 from typing import NamedTuple, TypeVar
 
@@ -20,6 +20,7 @@ from verifier import limits
 from verifier import model as m
 from verifier.errors import Diagnostic, SpecError
 from verifier.model import Span
+from verifier.records import record
 
 MAX_SOURCE_BYTES = limits.SOURCE_BYTES
 MAX_NUMBER_DIGITS = limits.NUMBER_DIGITS
@@ -34,7 +35,7 @@ MAX_GUARD_NAMES = limits.GUARD_NAMES
 # Raw declarations: what one file says, before names are resolved. ------------
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Named:
     """A name as written, with its location."""
 
@@ -42,19 +43,19 @@ class Named:
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class VehicleDecl:
     name: str
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class ImportDecl:
     path: str
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class ScenarioDecl:
     id: str
     motions: tuple[tuple[m.Motion, Span | None], ...]
@@ -63,7 +64,7 @@ class ScenarioDecl:
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class SituationDecl:
     id: str
     text: str
@@ -74,7 +75,7 @@ class SituationDecl:
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class RobustDecl:
     low: Named
     high: Named
@@ -82,7 +83,7 @@ class RobustDecl:
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class IntentDecl:
     id: str
     text: str
@@ -95,7 +96,7 @@ class IntentDecl:
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class ContractDecl:
     id: str
     text: str
@@ -106,7 +107,7 @@ class ContractDecl:
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class BehaviourDecl:
     requirements: tuple[m.Requirement, ...]
     scenarios: tuple[ScenarioDecl, ...]
@@ -119,7 +120,7 @@ class BehaviourDecl:
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class PartitionDecl:
     id: str
     parent: Named | None
@@ -127,13 +128,13 @@ class PartitionDecl:
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class PartitionsDecl:
     partitions: tuple[PartitionDecl, ...]
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class SensorDecl:
     id: str
     kind: m.SensorKind
@@ -141,7 +142,7 @@ class SensorDecl:
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class NeuronDecl:
     id: str
     partition: Named | None
@@ -149,7 +150,7 @@ class NeuronDecl:
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class ThresholdDecl:
     neuron: Named
     value: int
@@ -157,7 +158,7 @@ class ThresholdDecl:
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class SynapseDecl:
     source: Named
     target: Named
@@ -169,13 +170,13 @@ class SynapseDecl:
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class OutputDecl:
     neurons: tuple[Named, ...]
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class ReadoutDecl:
     level: int
     span: Span | None = field(default=None, compare=False)
@@ -184,13 +185,13 @@ class ReadoutDecl:
 CircuitItem = SensorDecl | NeuronDecl | ThresholdDecl | SynapseDecl | OutputDecl | ReadoutDecl
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class CircuitDecl:
     items: tuple[CircuitItem, ...]
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class CaseDecl:
     action: m.WheelAction
     guard: m.Expr | None
@@ -198,21 +199,21 @@ class CaseDecl:
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class ActuationDecl:
     mode: m.ActuationMode
     cases: tuple[CaseDecl, ...]
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class CellDecl:
     value: int
     blank: bool
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class RowDecl:
     scenario: Named
     cells: tuple[CellDecl, ...]
@@ -220,7 +221,7 @@ class RowDecl:
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class AggregateDecl:
     id: str
     meaning: str
@@ -229,7 +230,7 @@ class AggregateDecl:
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class TableDecl:
     id: str
     title: str
@@ -239,7 +240,7 @@ class TableDecl:
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class StimulusDecl:
     id: str
     windows: tuple[tuple[int, Span | None], ...]
@@ -249,7 +250,7 @@ class StimulusDecl:
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class RangeDecl:
     param: str  # thresholds | weights | delays
     low: int
@@ -257,7 +258,7 @@ class RangeDecl:
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class AllowDecl:
     sources: tuple[Named, ...]
     targets: tuple[Named, ...]
@@ -265,7 +266,7 @@ class AllowDecl:
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class SynthDecl:
     ranges: tuple[RangeDecl, ...]
     allows: tuple[AllowDecl, ...]
@@ -274,13 +275,13 @@ class SynthDecl:
     requires: tuple[RequireDecl, ...] = ()
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class RequireDecl:
     name: str
     span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class BoundLimitDecl:
     """``QUANTITY CMP N`` as written (the quantity and the comparison are checked in :mod:`verifier.resolve`)."""
 
@@ -290,7 +291,7 @@ class BoundLimitDecl:
     limit_span: Span | None = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class BoundsDecl:
     limits: tuple[BoundLimitDecl, ...]
     steps: tuple[tuple[int, Span | None], ...]
@@ -412,7 +413,7 @@ def _token(value: object) -> Token:
     return value
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class ParsedFile:
     file: str
     text: str

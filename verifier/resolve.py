@@ -16,9 +16,10 @@ from verifier import model as m
 from verifier import parser as p
 from verifier.errors import Diagnostic, SpecError
 from verifier.model import Span
+from verifier.records import record
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Limits:
     """Size limits a spec must respect; each error names the limit it broke."""
 

@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import enum
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import field
 
 from verifier.counterexamples import Counterexample
 from verifier.errors import Diagnostic
 from verifier.model import Span
+from verifier.records import record
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class InputFile:
     """One file a verdict depends on: ``role`` is ``spec``, ``import`` (a model the spec imports),
     ``mate`` (a mate motion of a ``simulate`` line) or ``body`` (the simulated vehicle body)."""
@@ -21,7 +22,7 @@ class InputFile:
     sha256: str
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Provenance:
     """The tool's version, the z3 version it links, and every input file with its hash (spec first)."""
 
@@ -48,7 +49,7 @@ class Status(enum.Enum):
     VIOLATED = "violated"
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Obligation:
     """One proof obligation and its verdict.
 
@@ -69,7 +70,7 @@ class Obligation:
     """The rest of the chain when the violation is located at its cause (:mod:`verifier.diagnose`)."""
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Cause:
     """A line that can be wrong and the violations a change of it removes."""
 
@@ -162,7 +163,7 @@ SOLVER_KINDS = frozenset(k.value for k in Kind if k.solver and k is not Kind.BOU
 many windows (:mod:`verifier.bounds`)."""
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class CheckReport:
     """Every obligation's verdict for one spec; ``provenance`` says what they were computed from."""
 

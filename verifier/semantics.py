@@ -23,9 +23,9 @@ from __future__ import annotations
 
 import heapq
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 
 from verifier.model import Circuit
+from verifier.records import record
 
 __all__ = [
     "CompiledCircuit",
@@ -38,7 +38,7 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Run:
     """One execution of a circuit over a window of ``window`` steps.
 
@@ -61,7 +61,7 @@ class Run:
         return {name: (values[-1] if values else 0) for name, values in self.residuals.items()}
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class CompiledCircuit:
     """A circuit with the per-circuit work of :func:`simulate` done once.
 

@@ -44,7 +44,6 @@ import dataclasses
 import itertools
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
 from enum import StrEnum
 from typing import NamedTuple, cast
 
@@ -65,9 +64,10 @@ from verifier.stimulus import (Track, class_tracks, mate_track, positions, scena
 from verifier.notation import output_vector_of
 from verifier.patterns import matches
 from verifier.results import Status
+from verifier.records import record
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Candidate:
     source: str
     target: str
@@ -75,7 +75,7 @@ class Candidate:
     max_delay: int
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class ConflictingCell:
     scenario: str
     neuron: str
@@ -109,7 +109,7 @@ class Unmet(StrEnum):
     ``reason`` says why (a pattern that matches no window)."""
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class RequiredWindow:
     """One window an ``unsat`` synthesis could not give its required action: what asks for it
     (``intent approach``, ``situation frontal``, ``perception RLS``, ``scenario RLS``), the window and
@@ -120,7 +120,7 @@ class RequiredWindow:
     action: str
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class SynthResult:
     """Either a circuit (:attr:`SynthStatus.SAT`), no circuit (:attr:`SynthStatus.UNSAT`, with the
     conflicting cells and what is unmet) or :attr:`SynthStatus.UNKNOWN` (``reason`` says why)."""
@@ -688,7 +688,7 @@ _Inputs = Mapping[str, Mapping[str, tuple[int, ...]]]
 """Input key -> sensor -> its value at each step of the window."""
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class _StageSolution:
     """The numbers chosen for one stage's neurons and the spike trains they give."""
 

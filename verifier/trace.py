@@ -6,13 +6,13 @@ an edge ``u -> v`` means *v depends on u*: a change to u may change v.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from verifier import logic
 from verifier import model as m
 from verifier.counterexamples import Orphans
 from verifier.results import Kind, Obligation, Status
+from verifier.records import record
 
 if TYPE_CHECKING:
     import networkx as nx
@@ -131,7 +131,7 @@ def _obligation(name: str, items: list[str], ok_message: str, bad_message: str,
     return Obligation(f"trace/{name}", Kind.TRACE, name, Status.PROVED, ok_message, None, span)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class TraceRule:
     """One of the trace rules (spec/README.md): its id, the items breaking it, and how to say both."""
 
@@ -221,7 +221,7 @@ def check_trace(vehicle: m.Vehicle) -> list[Obligation]:
     return [_obligation(rule.id, list(rule.offenders), rule.holds, rule.fails, rule.span) for rule in trace_rules(vehicle)]
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Impact:
     item: str
     depends_on: dict[str, tuple[str, ...]]

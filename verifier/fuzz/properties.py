@@ -48,6 +48,7 @@ from verifier.sim.run import Controller, FleeWitness, Trajectory, simulate_close
 from verifier.sim.vehicle import Body
 from verifier.stimulus import Position, classify_track
 from verifier.notation import output_vector, track_text
+from verifier.records import record
 
 __all__ = ["PERCEPTION", "Context", "Outcome", "check", "classify", "properties_of", "requirements_of"]
 
@@ -66,7 +67,7 @@ def requirements_of(vehicle: Vehicle, name: str) -> tuple[str, ...]:
         return PERCEPTION_REQUIREMENTS
     return next(c.requirements for c in vehicle.contracts if c.id == name)
 
-@dataclass(frozen=True, slots=True)
+@record
 class Outcome:
     property: str
     exercised: bool

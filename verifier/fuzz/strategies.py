@@ -26,7 +26,6 @@ limits, fixes its speed.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 from hypothesis import strategies as st
 
@@ -34,6 +33,7 @@ from verifier.model import Contract, Depth, Horizontal, Stimulus
 from verifier.sim.mate import parse_mate
 from verifier.sim.vehicle import Body
 from verifier.stimulus import sector_order
+from verifier.records import record
 
 __all__ = ["DEFAULT_SPEED_FACTOR", "Limits", "contract_motions", "crossings", "limits_for", "mate_motions", "perception_motions",
            "property_motions"]
@@ -45,7 +45,7 @@ DEFAULT_MAX_SEGMENT_SECONDS = 8.0
 DEFAULT_TAIL = 3.0  # s of final pause
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Limits:
     """Bounds of a generated mate motion (SI units, degrees for angles)."""
 

@@ -11,7 +11,6 @@ obligation per contract over all the motions (:func:`verifier.sim.contracts.comb
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 from verifier.errors import Diagnostic, SpecError
@@ -22,6 +21,7 @@ from verifier.sim.contracts import combine, obligations_on, tag_warnings
 from verifier.sim.mate import MatePath, load_mate
 from verifier.sim.run import Controller, FleeWitness, Trajectory, simulate_closed_loop
 from verifier.sim.vehicle import Body, load_body
+from verifier.records import record
 
 __all__ = ["DEFAULT_DT", "BehaviourResult", "check_behaviour", "contract_obligations", "default_body_path"]
 
@@ -43,7 +43,7 @@ def default_body_path(vehicle: Vehicle) -> Path:
     return own if found else root / "vehicles" / "opportunist.vehicle"
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class BehaviourResult:
     obligations: tuple[Obligation, ...]
     warnings: tuple[Diagnostic, ...]

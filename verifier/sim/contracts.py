@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 from verifier.counterexamples import ContractFailure, json_of
@@ -50,6 +49,7 @@ from verifier.sim.mate import MatePath
 from verifier.sim.perception import sample_offsets
 from verifier.sim.run import Trajectory, tick_figures
 from verifier.sim.vehicle import Body, advance
+from verifier.records import record
 
 __all__ = ["ATTRIBUTABLE", "EPISODE_THRESHOLD", "Episode", "Sample", "Verdict", "beyond_the_body", "evaluate",
            "combine", "episodes_of", "judge", "margin", "obligations_on", "samples", "tag_warnings"]
@@ -61,7 +61,7 @@ ATTRIBUTABLE = frozenset({"escape-faster", "clearance"})
 """Guarantees a failure of which may be the body's (checked against the flee witness)."""
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Sample:
     """The vehicle and the mate at one sub-step of one tick (the vehicle on its exact arc)."""
 
@@ -93,7 +93,7 @@ def samples(trajectory: Trajectory, mate_path: MatePath, axle: float) -> tuple[S
     return tuple(result)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Episode:
     """A maximal run of ticks ``first..last`` of one kind, with its figures."""
 
@@ -225,7 +225,7 @@ def _guarantee(clause: ContractClause, episode: Episode) -> tuple[bool, str]:
     raise ValueError(f"unknown guarantee {clause.name!r}")
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Verdict:
     """A contract on one run: what was exercised and what broke."""
 

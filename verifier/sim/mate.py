@@ -34,6 +34,7 @@ from verifier.errors import Diagnostic, SpecError
 from verifier.text import normalise_text
 from verifier.model import Span
 from verifier.sim.vehicle import Pose, read_text
+from verifier.records import record
 
 __all__ = ["MatePath", "Segment", "load_mate", "parse_mate"]
 
@@ -62,7 +63,7 @@ _USAGE = {
 }
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Segment:
     """One piece of the path, from ``t0`` to ``t1`` seconds, starting at ``pose0``."""
 
@@ -98,7 +99,7 @@ class Segment:
         return (0.0, 0.0)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class MatePath:
     """A parsed mate script: poses, velocities and phases as functions of time."""
 

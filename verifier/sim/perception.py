@@ -27,19 +27,19 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 from verifier.errors import Diagnostic, SpecError
 from verifier.model import Stimulus
 from verifier.sim.vehicle import Body, Pose
 from verifier.stimulus import Position
+from verifier.records import record
 
 __all__ = ["Perception", "make_perception", "perceive", "sample_offsets", "window_track"]
 
 _TWO_PI = 2.0 * math.pi
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Perception:
     """The perception geometry of a body under a stimulus model, precomputed."""
 

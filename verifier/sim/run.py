@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
 from verifier.logic import output_map, select
@@ -37,6 +36,7 @@ from verifier.sim.mate import MatePath
 from verifier.sim.perception import make_perception, perceive, sample_offsets
 from verifier.sim.vehicle import Body, Pose, advance, apply_action
 from verifier.stimulus import Position, sensor_inputs
+from verifier.records import record
 
 __all__ = ["AMBIGUOUS", "NONE", "HOLD_RULE", "Decision", "Tick", "Trajectory", "Controller", "FleeWitness", "metrics",
            "simulate_closed_loop", "tick_figures"]
@@ -46,7 +46,7 @@ NONE = "none"
 HOLD_RULE = "several actions selected (ambiguous) or none selected: wheel speeds kept unchanged"
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Decision:
     """What the circuit and the logic make of one window's track."""
 
@@ -59,7 +59,7 @@ class Decision:
     """The action applied, or None (speeds kept)."""
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Tick:
     """One control tick: the state at its start and what was decided during it."""
 
@@ -77,7 +77,7 @@ class Tick:
     candidates: tuple[str, ...]
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Trajectory:
     vehicle: str
     body: str

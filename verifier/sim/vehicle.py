@@ -22,13 +22,13 @@ keys of :data:`OPTIONAL_KEYS` may be given, none may repeat, no other key is acc
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 from verifier import limits
 from verifier.errors import Diagnostic, SpecError
 from verifier.text import normalise_text
 from verifier.model import Span, WheelAction
+from verifier.records import record
 
 __all__ = [
     "KEYS",
@@ -62,7 +62,7 @@ OPTIONAL_KEYS: dict[str, str] = {
 WINDOW_STEPS = ("substeps", "ticks")
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Body:
     """Kinematic and perception parameters of one vehicle (all SI, angles in radians)."""
 

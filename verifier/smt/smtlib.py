@@ -30,10 +30,10 @@ import os
 import shutil
 import subprocess
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 import z3
+from verifier.records import record
 
 __all__ = ["ANSWERS", "LOGIC", "Answer", "SecondSolver", "find_solver", "script", "solve", "status_word"]
 
@@ -70,7 +70,7 @@ def script(assertions: Sequence[z3.BoolRef], ctx: z3.Context, comments: Sequence
     return "\n".join([*head, *body, "(exit)", ""])
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class SecondSolver:
     """An installed second solver: its name and version as shown, and the binary that runs it."""
 
@@ -83,7 +83,7 @@ class SecondSolver:
         return f"{self.name} {self.version}".strip()
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Answer:
     """What the second solver said on one script: ``sat``, ``unsat`` or ``unknown`` (its time limit,
     its own give-up, or an error it reported -- never a verdict), and why when ``unknown``."""
