@@ -4,7 +4,9 @@ Regression for issue 13: the report prefixed every inlined SVG ``id`` but not th
 them (``xlink:href="#glyph"``, ``url(#clip)``), so matplotlib's text (drawn as ``<use>`` of glyph
 paths) vanished from the simulation figures.  The screenshot test renders one figure in headless
 Chromium twice, inlined as the report inlines it and as the standalone file, and compares pixels;
-it is skipped, saying so, where Debian's ``chromium`` is not installed.
+it is skipped, saying so, where Debian's ``chromium`` is not installed.  (The trajectory figures are
+hand-drawn SVG since issue 16 and define no ids; the graphviz diagrams, the rasters' titles and the
+page's own links still do, so the reference test keeps something to resolve.)
 """
 
 from __future__ import annotations
@@ -50,7 +52,7 @@ def dangling_references(page: str) -> tuple[list[str], list[str], int]:
 def test_every_internal_reference_of_a_committed_report_resolves(path: Path) -> None:
     page = path.read_text("utf-8")
     dangling, duplicates, count = dangling_references(page)
-    assert count > 500  # the table of contents, the obligation links and the figures' glyphs and clip paths
+    assert count > 50  # the table of contents, the obligation links, the rasters' and diagrams' labels
     assert not dangling, f"{len(dangling)} of {count} references dangle, e.g. {sorted(set(dangling))[:5]}"
     assert not duplicates, f"ids defined twice: {duplicates[:5]}"
 

@@ -454,3 +454,28 @@ def test_window_steps_ticks_reads_the_last_w_ticks(vehicle, body):
     assert parse_body(GOOD_BODY + "window_steps = ticks\n", "t.vehicle").window_steps == "ticks"
     with pytest.raises(SpecError, match="window_steps must be one of"):
         parse_body(GOOD_BODY + "window_steps = weekly\n", "t.vehicle")
+
+
+def test_the_reports_hand_drawn_figure_draws_exactly_the_samples_too(vehicle, body):
+    # verifier/report/trajectory.py: each polyline has a vertex per row of samples.csv, and the vertices
+    # are those rows under one map x -> a + s x, y -> b - s y (equal scales: a metre is as long on both axes)
+    import re
+
+    from verifier.report.trajectory import trajectory_svg
+
+    mate = load_mate(MATES / "suspicious.mate")
+    run = simulate_closed_loop(vehicle, body, mate, mate.duration, 1.0)
+    run_samples = samples(run, mate, body.axle_length)
+    svg = trajectory_svg(run, mate, run_samples)
+    assert svg == trajectory_svg(run, mate, run_samples)  # its bytes depend on the run alone
+    lines = re.findall(r'<polyline points="([^"]*)"[^>]*stroke="([^"]*)"', svg)
+    drawn = {colour: [tuple(map(float, p.split(","))) for p in points.split()] for points, colour in lines}
+    vx, vy, mx, my = plotted_paths(run_samples)
+    (x0, y0), (x1, _) = drawn["black"][0], drawn["black"][-1]
+    scale = (x1 - x0) / (mx[-1] - mx[0])
+    assert scale > 0
+    for colour, xs, ys in (("black", mx, my), ("#c0141c", vx, vy)):
+        assert len(drawn[colour]) == len(xs) == len(run_samples)
+        for (px, py), x, y in zip(drawn[colour], xs, ys):
+            assert px == pytest.approx(x0 + scale * (x - mx[0]), abs=0.02)
+            assert py == pytest.approx(y0 - scale * (y - my[0]), abs=0.02)

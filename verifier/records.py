@@ -22,6 +22,7 @@ import dataclasses
 import operator
 import typing
 from collections.abc import Callable
+from typing import Any
 from dataclasses import MISSING, FrozenInstanceError
 
 _T = typing.TypeVar("_T")
@@ -119,7 +120,7 @@ def _methods(cls: type, fields: tuple[dataclasses.Field[object], ...], order: bo
 
 
 def _comparison(key: Callable[[object], tuple[object, ...]],
-                op: Callable[[object, object], bool]) -> Callable[[object, object], bool]:
+                op: Callable[[Any, Any], bool]) -> Callable[[object, object], bool]:
     def compare(self: object, other: object) -> bool:
         return op(key(self), key(other)) if other.__class__ is self.__class__ else NotImplemented
     return compare

@@ -123,7 +123,7 @@ def _simulation_figures(vehicle: Vehicle, scratch: Path) -> list[tuple[str, str]
     from verifier.sim.behaviour import DEFAULT_DT, default_body_path
     from verifier.sim.contracts import samples
     from verifier.sim.mate import load_mate
-    from verifier.sim.output import write_figures
+    from verifier.report.trajectory import trajectory_svg
     from verifier.sim.run import simulate_closed_loop
     from verifier.sim.vehicle import load_body
 
@@ -134,8 +134,8 @@ def _simulation_figures(vehicle: Vehicle, scratch: Path) -> list[tuple[str, str]
         trajectory = simulate_closed_loop(vehicle, body, mate, mate.duration, DEFAULT_DT)
         stem = Path(mate_file).stem
         svg = scratch / f"trajectory-{stem}.svg"
-        write_figures(trajectory, mate, samples(trajectory, mate, body.axle_length), None, svg,
-                      title=f"{vehicle.name} and mate '{stem}' (simulated, dt = {DEFAULT_DT:g} s)")
+        svg.write_text(trajectory_svg(trajectory, mate, samples(trajectory, mate, body.axle_length),
+                                      title=f"{vehicle.name} and mate '{stem}' (simulated, dt = {DEFAULT_DT:g} s)"), "utf-8")
         paths.append((str(svg), f"The closed loop against the mate motion {mate_file} (the spec's simulate line), "
                                 f"{mate.duration:.1f} s in ticks of {DEFAULT_DT:g} s: vehicle red, mate black, as in "
                                 f"the paper's Figs. 5-7. Replay: bvverify sim {vehicle.file} --mate {mate_file} -o DIR."))

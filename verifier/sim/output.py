@@ -22,8 +22,8 @@ from verifier.sim.mate import MatePath
 from verifier.sim.run import AMBIGUOUS, NONE, Trajectory
 from verifier.notation import output_vector, track_text, vcd_codes
 
-__all__ = ["CSV_COLUMNS", "SAMPLE_COLUMNS", "csv_text", "metrics_text", "plotted_paths",
-           "samples_text", "vcd_text", "write_all", "write_figures"]
+__all__ = ["CSV_COLUMNS", "SAMPLE_COLUMNS", "arrow_points", "csv_text", "figure_title", "metrics_text", "odd_ticks",
+           "plotted_paths", "samples_text", "time_marks", "vcd_text", "write_all", "write_figures"]
 
 CSV_COLUMNS = ("tick", "time", "x", "y", "heading_deg", "mate_x", "mate_y", "mate_heading_deg", "phase",
                "left", "right", "track", "outputs", "action", "candidates")
@@ -97,15 +97,16 @@ def samples_text(run_samples: Sequence[Sample]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _arrows(ax: Any, xs: list[float], ys: list[float], colour: str, count: int = 5) -> None:
-    """Direction arrows at ``count`` evenly spaced points along the path (by arc length)."""
+def arrow_points(xs: Sequence[float], ys: Sequence[float], count: int = 5) -> list[tuple[int, int]]:
+    """Where the figures draw their direction arrows: ``count`` (tail, head) index pairs at evenly spaced
+    points along the path (by arc length), the head at least 1 % of the path beyond the tail."""
     lengths = [0.0]
     for k in range(1, len(xs)):
         lengths.append(lengths[-1] + math.hypot(xs[k] - xs[k - 1], ys[k] - ys[k - 1]))
     total = lengths[-1]
     if total <= 1e-9:
-        return
-    index = 0
+        return []
+    pairs, index = [], 0
     for j in range(1, count + 1):
         target = total * j / (count + 1)
         while index + 1 < len(lengths) and lengths[index + 1] < target:
@@ -113,11 +114,35 @@ def _arrows(ax: Any, xs: list[float], ys: list[float], colour: str, count: int =
         ahead = index + 1
         while ahead + 1 < len(lengths) and lengths[ahead] - lengths[index] < total * 0.01:
             ahead += 1
-        if ahead >= len(xs):
-            continue
+        if ahead < len(xs):
+            pairs.append((index, ahead))
+    return pairs
+
+
+def _arrows(ax: Any, xs: list[float], ys: list[float], colour: str) -> None:
+    for index, ahead in arrow_points(xs, ys):
         ax.annotate("", xy=(xs[ahead], ys[ahead]), xytext=(xs[index], ys[index]),
                     arrowprops={"arrowstyle": "-|>", "color": colour, "lw": 1.2, "mutation_scale": 13,
                                 "shrinkA": 0, "shrinkB": 0}, zorder=4)
+
+
+def time_marks(trajectory: Trajectory, run_samples: Sequence[Sample]) -> tuple[float, list[tuple[float, int]]]:
+    """The figures' time marks: a round interval, and each mark's time with the index of the sample
+    (row of ``samples.csv``) nearest to it."""
+    times = [s.time for s in run_samples]
+    step = _time_step(trajectory.end_time)
+    marks = [k * step for k in range(1, int(trajectory.end_time / step + 1e-9) + 1)
+             if k * step < trajectory.end_time - 1e-9]
+    return step, [(t, min(range(len(times)), key=lambda i: (abs(times[i] - t), i))) for t in marks]
+
+
+def odd_ticks(trajectory: Trajectory) -> list[tuple[float, float]]:
+    """Where the vehicle was on the ticks whose logic selected no action or more than one."""
+    return [(t.pose[0], t.pose[1]) for t in trajectory.ticks if t.action in (AMBIGUOUS, NONE)]
+
+
+def figure_title(trajectory: Trajectory, mate_path: MatePath) -> str:
+    return f"{trajectory.vehicle} and mate '{mate_path.name}', {trajectory.end_time:g} s, dt = {trajectory.dt:g} s"
 
 
 def _time_step(duration: float) -> float:
@@ -134,11 +159,12 @@ def plotted_paths(run_samples: Sequence[Sample]) -> tuple[list[float], list[floa
             [s.mate_x for s in run_samples], [s.mate_y for s in run_samples])
 
 
-def write_figures(trajectory: Trajectory, mate_path: MatePath, run_samples: Sequence[Sample], png: Path | None,
+def write_figures(trajectory: Trajectory, mate_path: MatePath, run_samples: Sequence[Sample], png: Path,
                   svg: Path, title: str | None = None) -> None:
     """Plot the two paths (vehicle red, mate black) through exactly the points of ``samples.csv``
-    (:func:`samples_text`) and write them as PNG (unless ``png`` is None: the report embeds the SVG only)
-    and SVG."""
+    (:func:`samples_text`) and write them as PNG and SVG.  The report draws the same figure by hand
+    (verifier/report/trajectory.py), from the same rules (:func:`arrow_points`, :func:`time_marks`,
+    :func:`odd_ticks`), without matplotlib."""
     try:
         import matplotlib
         from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -148,7 +174,6 @@ def write_figures(trajectory: Trajectory, mate_path: MatePath, run_samples: Sequ
         raise RuntimeError(INSTALL_HINT) from error
 
     vx, vy, mx, my = plotted_paths(run_samples)
-    times = [s.time for s in run_samples]
 
     style: Any = {
         "svg.hashsalt": "bvverify",
@@ -171,18 +196,15 @@ def write_figures(trajectory: Trajectory, mate_path: MatePath, run_samples: Sequ
         ax.plot([mx[-1]], [my[-1]], "s", mfc="white", mec=MATE_COLOUR, mew=1.3, ms=6, zorder=5)
         ax.plot([vx[-1]], [vy[-1]], "s", mfc="white", mec=VEHICLE_COLOUR, mew=1.3, ms=6, zorder=5)
         # time marks: both agents' positions at the same instants, labelled in seconds
-        step = _time_step(trajectory.end_time)
-        marks = [k * step for k in range(1, int(trajectory.end_time / step + 1e-9) + 1)
-                 if k * step < trajectory.end_time - 1e-9]
-        for t in marks:
-            index = min(range(len(times)), key=lambda i: (abs(times[i] - t), i))
+        step, marks = time_marks(trajectory, run_samples)
+        for t, index in marks:
             for px, py, colour in ((vx[index], vy[index], VEHICLE_COLOUR), (mx[index], my[index], MATE_COLOUR)):
                 ax.plot([px], [py], "o", color=colour, ms=2.8, zorder=5)
                 ax.annotate(f"{t:g}", (px, py), xytext=(4, 3), textcoords="offset points", fontsize=6.5,
                             color=colour, zorder=6)
-        odd = [tick for tick in trajectory.ticks if tick.action in (AMBIGUOUS, NONE)]
+        odd = odd_ticks(trajectory)
         if odd:
-            ax.plot([t.pose[0] for t in odd], [t.pose[1] for t in odd], "x", color="#e08000", ms=5, mew=1.2,
+            ax.plot([x for x, _ in odd], [y for _, y in odd], "x", color="#e08000", ms=5, mew=1.2,
                     zorder=6)
         handles = [
             Line2D([], [], color=VEHICLE_COLOUR, lw=1.6, label="vehicle"),
@@ -204,11 +226,8 @@ def write_figures(trajectory: Trajectory, mate_path: MatePath, run_samples: Sequ
         ax.set_axisbelow(True)
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
-        ax.set_title(title or f"{trajectory.vehicle} and mate '{mate_path.name}', "
-                              f"{trajectory.end_time:g} s, dt = {trajectory.dt:g} s")
+        ax.set_title(title or figure_title(trajectory, mate_path))
         for path, fmt, metadata in ((png, "png", {"Software": None}), (svg, "svg", {"Date": None})):
-            if path is None:
-                continue
             buffer = io.BytesIO()
             figure.savefig(buffer, format=fmt, dpi=DPI, metadata=metadata)
             write_atomically(path, buffer.getvalue())
