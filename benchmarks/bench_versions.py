@@ -1,6 +1,6 @@
-"""Benchmark: `bvverify check` on both Opportunist specs, in an earlier version of the tree and in this one,
-interleaved run by run with the import floor (`python -c "import z3, lark, networkx"`), so that the ratios
-compare like with like on a shared machine.
+"""Benchmark: `bvverify check` (or `report`, with ``--command report``) on both Opportunist specs, in an
+earlier version of the tree and in this one, interleaved run by run with the import floor
+(`python -c "import z3, lark, networkx"`), so that the ratios compare like with like on a shared machine.
 
 Run:  .venv/bin/python benchmarks/bench_versions.py [--before REF ...] [--repeats N]
 
@@ -60,6 +60,8 @@ def main() -> int:
     parser.add_argument("--before", action="append", metavar="REF",
                         help="a git ref to compare (repeatable; default 29903b1)")
     parser.add_argument("--repeats", type=int, default=9)
+    parser.add_argument("--command", choices=("check", "report"), default="check",
+                        help="the command timed (report: into a scratch directory, as `report SPEC -o DIR`)")
     args = parser.parse_args()
     refs = args.before or ["29903b1"]
     with tempfile.TemporaryDirectory(prefix="bvverify-bench-") as scratch:
@@ -83,13 +85,16 @@ def main() -> int:
             for spec in SPECS:
                 for version in trees:
                     key = f"{version} {Path(spec).stem}"
-                    seconds, used = _timed([sys.executable, "-m", "verifier", "check", spec], trees[version], envs[version])
+                    command = [sys.executable, "-m", "verifier", args.command, spec]
+                    if args.command == "report":
+                        command += ["-o", str(Path(scratch) / "report")]
+                    seconds, used = _timed(command, trees[version], envs[version])
                     wall.setdefault(key, []).append(seconds)
                     cpu.setdefault(key, []).append(used)
                     wall_ratio.setdefault(key, []).append(seconds / floor_wall)
                     cpu_ratio.setdefault(key, []).append(used / floor_cpu)
             print(f"run {run + 1}/{args.repeats} done", file=sys.stderr, flush=True)
-    print(f"bvverify check, {args.repeats} interleaved runs; before = {', '.join(refs)}, now = the working tree")
+    print(f"bvverify {args.command}, {args.repeats} interleaved runs; before = {', '.join(refs)}, now = the working tree")
     print(f"{'variant':40} {'wall s':>7} {'x floor':>8} {'CPU s':>7} {'x floor':>8} {'obligations':>12}")
     print(f"{'floor (import z3, lark, networkx)':40} {statistics.median(wall['floor']):7.3f} {1.0:8.2f} "
           f"{statistics.median(cpu['floor']):7.3f} {1.0:8.2f}")
