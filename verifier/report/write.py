@@ -12,6 +12,7 @@ from __future__ import annotations
 import base64
 import json
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from verifier import model as m
@@ -58,22 +59,22 @@ def build_files(vehicle: m.Vehicle, report: CheckReport,
     files: dict[str, str | bytes] = {}
     svg_names: dict[str, str] = {}
 
-    def draw(key: str, name: str, dot: str | None) -> None:
-        if dot is None:
-            return
-        try:
-            svg = diagrams.clean_svg(diagrams.render_svg(dot), slug(key))
-        except diagrams.DiagramUnavailable as error:
-            errors[key] = str(error)
-            data["skipped"].append({"part": key, "reason": str(error)})
-            return
-        inline[key] = svg
-        files[name] = diagrams.standalone_svg(svg)
-        svg_names[key] = name
-
-    draw("process", "process.svg", diagrams.process_dot(data["process"]))
-    draw("circuit", "circuit.svg", None if skipped(data, "circuit diagram") else diagrams.circuit_dot(vehicle))
-    draw("trace", "trace.svg", None if skipped(data, "traceability graph") else diagrams.trace_dot(vehicle))
+    wanted = [("process", "process.svg", diagrams.process_dot(data["process"])),
+              ("circuit", "circuit.svg", None if skipped(data, "circuit diagram") else diagrams.circuit_dot(vehicle)),
+              ("trace", "trace.svg", None if skipped(data, "traceability graph") else diagrams.trace_dot(vehicle))]
+    # dot lays the diagrams out in processes of their own: started together, taken in this order
+    with ThreadPoolExecutor(max_workers=len(wanted)) as pool:
+        laid_out = [(key, name, pool.submit(diagrams.render_svg, dot)) for key, name, dot in wanted if dot is not None]
+        for key, name, future in laid_out:
+            try:
+                svg = diagrams.clean_svg(future.result(), slug(key))
+            except diagrams.DiagramUnavailable as error:
+                errors[key] = str(error)
+                data["skipped"].append({"part": key, "reason": str(error)})
+                continue
+            inline[key] = svg
+            files[name] = diagrams.standalone_svg(svg)
+            svg_names[key] = name
     if not skipped(data, "spike rasters"):
         for sc in data["scenarios"]:
             key = f"raster:{sc['scenario']}"
