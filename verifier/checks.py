@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import z3
 
@@ -45,8 +46,23 @@ class SolverOptions:
     seed: int = 0
 
 
+if TYPE_CHECKING:
+    from verifier.smt.smtlib import SecondSolver
+
+SECOND_SOLVER_FROM = 10**6
+"""Above this many windows (the enumeration engine's limit, verifier.enumerate.MAX_WINDOWS; a test keeps
+them equal) a verdict-only query over the whole domain goes to yices first, when it is installed: on
+those queries it answered in 0.01-0.3 s where z3 needed 3-40 s (verifier/smt/smtlib.py;
+benchmarks/results/issue16_status.md)."""
+SECOND_FIRST_S = 3.0
+"""How long yices may take on such a query before z3 is asked instead (at most the query's time limit)."""
+
+
 class _Query:
     """One independent query: assertions collected, then checked in a push/pop scope."""
+
+    decided_by = ""
+    """The solver that gave the verdict when it was not z3 (:class:`_Preprocessed`), else empty."""
 
     def __init__(self, shared: z3.Solver):
         self._shared = shared
@@ -103,9 +119,27 @@ class _Preprocessed(_Query):
     """One query on a solver of its own that preprocesses its assertions (z3 eliminates the
     sensor variables the domain defines and propagates constants) before the SMT core runs:
     several times faster than the shared incremental solver for a query over the whole domain.
-    Only for queries whose verdict alone is used (a model may differ from the shared solver's)."""
+    Only for queries whose verdict alone is used (a model may differ from the shared solver's).
+
+    With ``second`` (the session's :meth:`_Session.second_solver`: a domain beyond enumeration, and
+    yices installed), yices is asked first, for at most :data:`SECOND_FIRST_S`; its ``sat`` or ``unsat``
+    is the verdict (:attr:`decided_by` names it), and z3 answers only when yices does not."""
+
+    def __init__(self, shared: z3.Solver, ctx: z3.Context | None = None, second: SecondSolver | None = None,
+                 timeout_s: float = 0.0):
+        super().__init__(shared)
+        self._ctx, self._second, self._limit = ctx, second, timeout_s
+        self.decided_by = ""
 
     def check(self) -> z3.CheckSatResult:
+        if self._second is not None and self._ctx is not None:
+            from verifier.smt import smtlib
+
+            answer = smtlib.solve(self._second, smtlib.script(self._assertions, self._ctx),
+                                  min(self._limit, SECOND_FIRST_S))
+            if answer.status in ("sat", "unsat"):
+                self.decided_by = self._second.label
+                return z3.sat if answer.status == "sat" else z3.unsat
         self._shared.add(*self._assertions)
         status = self._shared.check()
         if status == z3.unknown:
@@ -145,6 +179,7 @@ class _Session:
         self._truth = {True: z3.BoolVal(True, self.ctx), False: z3.BoolVal(False, self.ctx)}
         self._shared: z3.Solver | None = None
         self._silent: frozenset[str] | None = None
+        self._second: tuple[SecondSolver | None] | None = None
 
     def solver(self) -> _Query:
         """A fresh query on a fresh z3 solver with the session's seed and time limit, so that what a
@@ -196,7 +231,27 @@ class _Session:
         solver = z3.Then("simplify", "solve-eqs", "propagate-values", "simplify", "smt", ctx=self.ctx).solver()
         solver.set("timeout", max(1, int(self.options.timeout_s * 1000)))
         solver.set("random_seed", self.options.seed)
-        return _Preprocessed(solver)
+        return _Preprocessed(solver, self.ctx, self.second_solver(), self.options.timeout_s)
+
+    def second_solver(self) -> SecondSolver | None:
+        """yices (:mod:`verifier.smt.smtlib`), for the verdict-only queries over the whole domain, when the
+        domain has more than :data:`SECOND_SOLVER_FROM` windows (beyond enumeration: small domains are
+        quick for z3, and the Opportunist checks never start a process) and yices is installed; never in a
+        session that records its queries (``check --confirm`` asks yices itself, as the second opinion on
+        z3's queries).  Looked up once per session."""
+        if self._second is None:
+            size = len(positions(self.stimulus)) ** self.window
+            found = None
+            if not self.records and size > SECOND_SOLVER_FROM:
+                from verifier.smt import smtlib
+
+                found = smtlib.find_solver()
+            self._second = (found,)
+        return self._second[0]
+
+    def second_solver_label(self) -> str:
+        found = self.second_solver()
+        return found.label if found is not None else ""
 
     def scenario_encoding(self, scenario: m.Scenario) -> tuple[Concrete, dict[str, tuple[int, ...]]]:
         """The circuit's final state on the scenario's concrete input (computed once per scenario)."""
@@ -727,6 +782,7 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
             if status == z3.sat:
                 collisions.append(_trace_back(session, a, b))
     unreachable: list[Unreachable] = []
+    by_second: list[str] = []  # the reachability verdicts yices gave (verdict-only queries over a large domain)
     enc, domain, mate = session.symbolic_encoding()
     for action in sorted({s.action for s in vehicle.scenarios}):
         case = next((c for c in vehicle.actuation.cases if c.action == action), None)
@@ -734,6 +790,7 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
             unreachable.append(Unreachable(str(action), "no case of the logic produces it"))
             continue
         selects = encode_selected(vehicle.actuation, case, enc.outputs, session.ctx)
+        second = ""  # the second solver's label when it, not z3, decided this action's reachability
         witness = _selecting_window(session, case) if mate and not session.records else None
         status = z3.unknown
         if witness is not None and _holds_on(session, [*domain, selects], enc, mate, witness):
@@ -745,17 +802,24 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
             solver.add(*domain)
             solver.add(selects)
             status = solver.check()
+            second = solver.decided_by
+            if second:
+                by_second.append(f"{action} {'reachable' if status == z3.sat else 'unreachable'}")
         if status == z3.unknown:
             undecided.append(f"reachability of {action}: {solver.reason_unknown() or 'unknown'}")
         if status == z3.unsat:
-            unreachable.append(Unreachable(str(action), "no input the stimulus model allows selects it"))
+            unreachable.append(Unreachable(str(action), "no input the stimulus model allows selects it"
+                                           + (f" (decided by {second})" if second else "")))
     if not collisions and not unreachable and undecided:
         return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.UNKNOWN,
                           "no verdict: " + "; ".join(undecided), None, span)
     if not collisions and not unreachable:
         return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.PROVED,
                           "every pair of scenarios needing different actions has distinct outputs, and every "
-                          "intended action is selected by some reachable output state", None, span)
+                          "intended action is selected by some reachable output state"
+                          + (f" ({'; '.join(by_second)}: decided by {session.second_solver_label()})"
+                             if by_second else ""),
+                          None, span)
     found = Collisions(tuple(collisions), tuple(unreachable))
     first = vehicle.scenario(collisions[0].scenarios[1]).span if collisions else span
     return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.VIOLATED, realizability_message(found, undecided),
