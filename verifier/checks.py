@@ -123,7 +123,8 @@ class _Preprocessed(_Query):
 
     With ``second`` (the session's :meth:`_Session.second_solver`: a domain beyond enumeration, and
     yices installed), yices is asked first, for at most :data:`SECOND_FIRST_S`; its ``sat`` or ``unsat``
-    is the verdict (:attr:`decided_by` names it), and z3 answers only when yices does not."""
+    is the verdict (:attr:`decided_by` names it), and z3 answers only when yices does not, within what is
+    left of the query's time limit."""
 
     def __init__(self, shared: z3.Solver, ctx: z3.Context | None = None, second: SecondSolver | None = None,
                  timeout_s: float = 0.0):
@@ -140,6 +141,8 @@ class _Preprocessed(_Query):
             if answer.status in ("sat", "unsat"):
                 self.decided_by = self._second.label
                 return z3.sat if answer.status == "sat" else z3.unsat
+            # the query's time limit is the sum over both solvers: z3 has what yices left of it
+            self._shared.set("timeout", max(1, int((self._limit - answer.seconds) * 1000)))
         self._shared.add(*self._assertions)
         status = self._shared.check()
         if status == z3.unknown:
