@@ -51,6 +51,17 @@ def test_frozen_defaults_and_order() -> None:
         assert ours(1) < theirs(2)
 
 
+def test_copies_and_pickles_like_a_frozen_slotted_dataclass() -> None:
+    import copy
+    import pickle
+
+    from verifier.model import Span
+
+    span = Span("spec.spec", 3, 4)
+    assert copy.copy(span) == copy.deepcopy(span) == pickle.loads(pickle.dumps(span)) == span
+    assert span.__getstate__()[:3] == ["spec.spec", 3, 4]  # type: ignore[attr-defined]
+
+
 def test_what_a_record_cannot_mean_is_refused() -> None:
     with pytest.raises(TypeError, match="supports"):
         record(type("Q", (), {"__annotations__": {"a": "int"}, "a": field(default=0, init=False)}))

@@ -55,7 +55,7 @@ def _make(cls: type[_T], order: bool) -> type[_T]:
             raise TypeError(f"{cls.__name__}.{f.name}: @record supports default, default_factory, "
                             "repr and compare only; use @dataclass")
     for name, method in _methods(made, fields, order).items():
-        if method is not _frozen_setattr and method is not _frozen_delattr:
+        if method not in (_frozen_setattr, _frozen_delattr, _getstate, _setstate):
             method.__qualname__ = f"{made.__qualname__}.{name}"
         setattr(made, name, method)
     return made
@@ -67,6 +67,16 @@ def _frozen_setattr(self: object, name: str, value: object) -> None:
 
 def _frozen_delattr(self: object, name: str) -> None:
     raise FrozenInstanceError(f"cannot delete field {name!r}")
+
+
+def _getstate(self: object) -> list[object]:
+    """As dataclasses gives a frozen slotted class: the fields' values (copy and pickle use it)."""
+    return [getattr(self, f.name) for f in dataclasses.fields(self)]  # type: ignore[arg-type]
+
+
+def _setstate(self: object, state: list[object]) -> None:
+    for f, value in zip(dataclasses.fields(self), state):  # type: ignore[arg-type]
+        object.__setattr__(self, f.name, value)
 
 
 def _key(names: list[str]) -> Callable[[object], tuple[object, ...]]:
@@ -112,7 +122,8 @@ def _methods(cls: type, fields: tuple[dataclasses.Field[object], ...], order: bo
 
     made: dict[str, Callable[..., object]] = {
         "__init__": namespace["__init__"], "__repr__": __repr__, "__eq__": __eq__, "__hash__": __hash__,
-        "__setattr__": _frozen_setattr, "__delattr__": _frozen_delattr}
+        "__setattr__": _frozen_setattr, "__delattr__": _frozen_delattr,
+        "__getstate__": _getstate, "__setstate__": _setstate}
     if order:
         for name, op in (("__lt__", operator.lt), ("__le__", operator.le), ("__gt__", operator.gt), ("__ge__", operator.ge)):
             made[name] = _comparison(key, op)
