@@ -126,14 +126,12 @@ class _Preprocessed(_Query):
     is the verdict (:attr:`decided_by` names it), and z3 answers only when yices does not, within what is
     left of the query's time limit."""
 
-    def __init__(self, shared: z3.Solver, ctx: z3.Context | None = None, second: SecondSolver | None = None,
-                 timeout_s: float = 0.0):
+    def __init__(self, shared: z3.Solver, ctx: z3.Context, second: SecondSolver | None, timeout_s: float):
         super().__init__(shared)
         self._ctx, self._second, self._limit = ctx, second, timeout_s
-        self.decided_by = ""
 
     def check(self) -> z3.CheckSatResult:
-        if self._second is not None and self._ctx is not None:
+        if self._second is not None:
             from verifier.smt import smtlib
 
             answer = smtlib.solve(self._second, smtlib.script(self._assertions, self._ctx),
@@ -251,10 +249,6 @@ class _Session:
                 found = smtlib.find_solver()
             self._second = (found,)
         return self._second[0]
-
-    def second_solver_label(self) -> str:
-        found = self.second_solver()
-        return found.label if found is not None else ""
 
     def scenario_encoding(self, scenario: m.Scenario) -> tuple[Concrete, dict[str, tuple[int, ...]]]:
         """The circuit's final state on the scenario's concrete input (computed once per scenario)."""
@@ -785,7 +779,8 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
             if status == z3.sat:
                 collisions.append(_trace_back(session, a, b))
     unreachable: list[Unreachable] = []
-    by_second: list[str] = []  # the reachability verdicts yices gave (verdict-only queries over a large domain)
+    by_second: list[str] = []  # the reachability verdicts the second solver gave (a domain beyond enumeration)
+    second = ""  # its label, once it decided one
     enc, domain, mate = session.symbolic_encoding()
     for action in sorted({s.action for s in vehicle.scenarios}):
         case = next((c for c in vehicle.actuation.cases if c.action == action), None)
@@ -793,7 +788,7 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
             unreachable.append(Unreachable(str(action), "no case of the logic produces it"))
             continue
         selects = encode_selected(vehicle.actuation, case, enc.outputs, session.ctx)
-        second = ""  # the second solver's label when it, not z3, decided this action's reachability
+        decided_by = ""  # the second solver's label when it, not z3, decided this action's reachability
         witness = _selecting_window(session, case) if mate and not session.records else None
         status = z3.unknown
         if witness is not None and _holds_on(session, [*domain, selects], enc, mate, witness):
@@ -805,14 +800,15 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
             solver.add(*domain)
             solver.add(selects)
             status = solver.check()
-            second = solver.decided_by
-            if second:
+            decided_by = solver.decided_by
+            if decided_by:
+                second = decided_by
                 by_second.append(f"{action} {'reachable' if status == z3.sat else 'unreachable'}")
         if status == z3.unknown:
             undecided.append(f"reachability of {action}: {solver.reason_unknown() or 'unknown'}")
         if status == z3.unsat:
             unreachable.append(Unreachable(str(action), "no input the stimulus model allows selects it"
-                                           + (f" (decided by {second})" if second else "")))
+                                           + (f" (decided by {decided_by})" if decided_by else "")))
     if not collisions and not unreachable and undecided:
         return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.UNKNOWN,
                           "no verdict: " + "; ".join(undecided), None, span)
@@ -820,8 +816,7 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
         return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.PROVED,
                           "every pair of scenarios needing different actions has distinct outputs, and every "
                           "intended action is selected by some reachable output state"
-                          + (f" ({'; '.join(by_second)}: decided by {session.second_solver_label()})"
-                             if by_second else ""),
+                          + (f" ({'; '.join(by_second)}: decided by {second})" if by_second else ""),
                           None, span)
     found = Collisions(tuple(collisions), tuple(unreachable))
     first = vehicle.scenario(collisions[0].scenarios[1]).span if collisions else span

@@ -22,8 +22,8 @@ import dataclasses
 import operator
 import typing
 from collections.abc import Callable
-from typing import Any
 from dataclasses import MISSING, FrozenInstanceError
+from typing import Any
 
 _T = typing.TypeVar("_T")
 
@@ -54,7 +54,7 @@ def _make(cls: type[_T], order: bool) -> type[_T]:
         if not f.init or f.kw_only is True or f.hash is not None:
             raise TypeError(f"{cls.__name__}.{f.name}: @record supports default, default_factory, "
                             "repr and compare only; use @dataclass")
-    for name, method in _methods(made, fields, order).items():
+    for name, method in _methods(fields, order).items():
         if method not in (_frozen_setattr, _frozen_delattr, _getstate, _setstate):
             method.__qualname__ = f"{made.__qualname__}.{name}"
         setattr(made, name, method)
@@ -89,7 +89,7 @@ def _key(names: list[str]) -> Callable[[object], tuple[object, ...]]:
     return lambda obj: ()
 
 
-def _methods(cls: type, fields: tuple[dataclasses.Field[object], ...], order: bool) -> dict[str, Callable[..., object]]:
+def _methods(fields: tuple[dataclasses.Field[object], ...], order: bool) -> dict[str, Callable[..., object]]:
     """``__init__`` compiled from a source text (its signature is the fields'); the others are closures
     over the fields' names, so that no other source text is compiled."""
     env: dict[str, object] = {"MISSING": MISSING, "_set": object.__setattr__}

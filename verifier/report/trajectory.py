@@ -11,7 +11,7 @@ not use matplotlib for it because importing and drawing with matplotlib took 1 o
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from html import escape
 
 from verifier.sim.contracts import Sample
@@ -146,26 +146,31 @@ def _cross(x: float, y: float, size: float = 4.0) -> str:
 
 
 def _legend(interval: float | None, odd: int) -> list[str]:
-    """Beside the plot, never over a path."""
+    """Beside the plot, never over a path: one row per mark, the mark drawn at the row's height."""
     x, y = LEFT + PLOT_W + 24, TOP
-    entries: list[tuple[str, str]] = [
-        (f'<line x1="{x + 8}" y1="{{y}}" x2="{x + 32}" y2="{{y}}" stroke="{VEHICLE_COLOUR}" stroke-width="2.2"/>', "vehicle"),
-        (f'<line x1="{x + 8}" y1="{{y}}" x2="{x + 32}" y2="{{y}}" stroke="{MATE_COLOUR}" stroke-width="1.9"/>', "mate"),
-        (f'<circle cx="{x + 20}" cy="{{y}}" r="4.2" fill="{GREY}"/>', "start"),
-        (f'<rect x="{x + 16}" y="{{top}}" width="8" height="8" fill="#ffffff" stroke="{GREY}" stroke-width="1.8"/>', "end"),
-    ]
+
+    def line(colour: str, width: float) -> Callable[[float], str]:
+        return lambda row: (f'<line x1="{x + 8}" y1="{_n(row)}" x2="{x + 32}" y2="{_n(row)}" stroke="{colour}" '
+                            f'stroke-width="{width:g}"/>')
+
+    def dot(radius: float) -> Callable[[float], str]:
+        return lambda row: f'<circle cx="{x + 20}" cy="{_n(row)}" r="{radius:g}" fill="{GREY}"/>'
+
+    def square(row: float) -> str:
+        return (f'<rect x="{x + 16}" y="{_n(row - 4)}" width="8" height="8" fill="#ffffff" stroke="{GREY}" '
+                'stroke-width="1.8"/>')
+
+    entries: list[tuple[Callable[[float], str], str]] = [
+        (line(VEHICLE_COLOUR, 2.2), "vehicle"), (line(MATE_COLOUR, 1.9), "mate"), (dot(4.2), "start"), (square, "end")]
     if interval is not None:
-        entries.append((f'<circle cx="{x + 20}" cy="{{y}}" r="2" fill="{GREY}"/>', f"every {interval:g} s"))
+        entries.append((dot(2), f"every {interval:g} s"))
     if odd:
-        entries.append(("", f"logic ambiguous ({odd} ticks)"))  # its mark: the cross of the plot
+        entries.append((lambda row: _cross(x + 20, row), f"logic ambiguous ({odd} ticks)"))
     height = 12 + 20 * len(entries)
     width = 12 + 40 + max(len(text) for _, text in entries) * 7
     parts = [f'<rect x="{x}" y="{y}" width="{width}" height="{height}" fill="#ffffff" stroke="#b3b3b3" rx="3"/>']
     for k, (mark, text) in enumerate(entries):
         row = y + 16 + 20 * k
-        if text.startswith("logic ambiguous"):
-            parts.append(_cross(x + 20, row))
-        else:
-            parts.append(mark.format(y=_n(row), top=_n(row - 4)))
+        parts.append(mark(row))
         parts.append(f'<text x="{x + 42}" y="{_n(row + 4)}" font-size="11" fill="#222222">{escape(text)}</text>')
     return parts
