@@ -39,10 +39,6 @@ LIMITS: dict[str, int] = {
 }
 
 
-def natural(text: str) -> tuple[int, int | str]:
-    return (0, int(text)) if text.isdigit() else (1, text)
-
-
 def loc(span: m.Span | None) -> str | None:
     return str(span) if span else None
 
