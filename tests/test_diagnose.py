@@ -116,3 +116,74 @@ def test_too_large_an_edit_search_is_skipped_and_said(tmp_path: Path, monkeypatc
     assert not report.causes
     (warning,) = report.warnings
     assert warning.severity == "warning" and "not searched" in warning.message
+
+
+# Rule 3, the logic's answer: issue 12's first mistake, `(A xor B)` written `(A or B)` in the (L-,R+) guard, makes
+# 95 windows (93 of them reversals) give outputs 1101 and turn.  The repaired spec's own intents are violated
+# by its circuit already (note window_claims), so the copy here replaces them by one intent this circuit meets
+# and the mistake breaks: a mate that jumps from R to L and comes back ahead backs the vehicle off.
+JUMP = '  intent jump "a mate that jumps from R to L, then is ahead" { window R L * C  action (L-,R-)  exercises RETREAT }\n'
+GUARD = ("case (L-,R+) when not C and D and (A xor B)", "case (L-,R+) when not C and D and (A or B) ")
+
+
+def _at(location: str, line: int) -> bool:
+    """``location`` (FILE:LINE:COL) is in the copied spec, at ``line``."""
+    where, at, _ = location.rsplit(":", 2)
+    return where.endswith("spec/opportunist_repaired.spec") and at == str(line)
+
+
+def _with_intent(tmp_path: Path, intent: str) -> Path:
+    from conftest import drop_window_claims
+
+    spec = copy_repaired(tmp_path)
+    drop_window_claims(spec)
+    edit_once(spec, '  simulate "models/mates/suspicious.mate"\n', intent + '  simulate "models/mates/suspicious.mate"\n')
+    return spec
+
+
+@pytest.mark.parametrize("engine", ["smt", "enumerate"])
+def test_a_wrong_guard_is_located_at_its_case_line_through_the_intent_it_breaks(tmp_path: Path, engine: str) -> None:
+    spec = _with_intent(tmp_path, JUMP)
+    code, document = check_json(spec, "--only", "intent", "--engine", engine)
+    assert code == 0 and document["causes"] == [], "the unmutated copy meets the intent"
+    edit_once(spec, *GUARD)
+    code, document = check_json(spec, "--only", "intent", "--engine", engine)
+    assert code == 1
+    jump = by_id(document)["intent/jump"]
+    assert jump["details"]["failing_outputs"] == "1101" and jump["details"]["outputs_needed_otherwise"] is None
+    line = _line_of(spec, GUARD[1])
+    assert _at(jump["location"], line), jump["location"]  # the changed line, not the intent's
+    assert any("written at" in n and f":{_line_of(spec, 'intent jump')}:" in n for n in jump["notes"])
+    (cause,) = document["causes"]
+    assert cause["obligations"] == ["intent/jump"] and "outputs 1101" in cause["cause"]
+
+
+def test_a_circuit_that_confuses_windows_is_not_blamed_on_the_logic(tmp_path: Path) -> None:
+    # every window of * R C R that turns gives 0101, the outputs of RLS's own track, which needs the turn:
+    # no answer of the logic to 0101 can satisfy both, so the violation stays at the intent
+    spec = _with_intent(tmp_path, '  intent back "back and forth on the right" { window * R C R  action (L-,R-) '
+                                  ' exercises RETREAT }\n')
+    code, document = check_json(spec, "--only", "intent")
+    back = by_id(document)["intent/back"]
+    assert code == 1 and back["details"]["failing_outputs"] == "0101"
+    assert document["causes"] == [] and _at(back["location"], _line_of(spec, "intent back"))
+
+
+def test_several_failing_output_states_give_no_answer_to_blame() -> None:
+    code, document = check_json(ROOT / "spec" / "opportunist_repaired.spec", "--only", "intent")
+    approach = by_id(document)["intent/approach"]
+    assert approach["status"] == "violated" and approach["details"]["failing_outputs"] is None
+
+
+@pytest.mark.parametrize("engine", ["smt", "enumerate"])
+def test_outputs_another_intent_needs_otherwise_are_not_blamed_on_the_logic(tmp_path: Path, engine: str) -> None:
+    # with the wrong guard, the 27 windows R _ C R all turn (L-,R+), some through outputs 1101: an intent asking
+    # for that turn there needs 1101 to turn, so jump's failing windows cannot be fixed by the logic alone
+    spec = _with_intent(tmp_path, JUMP + '  intent hop "R, away, C, R" { window R _ C R  action (L-,R+)  exercises FOLLOW }\n')
+    edit_once(spec, *GUARD)
+    code, document = check_json(spec, "--only", "intent", "--engine", engine)
+    jump = by_id(document)["intent/jump"]
+    assert code == 1 and by_id(document)["intent/hop"]["status"] == "proved"
+    assert jump["details"]["failing_outputs"] == "1101"
+    assert jump["details"]["outputs_needed_otherwise"] == {"obligation": "intent/hop", "window": "R1 _ C1 R1"}
+    assert document["causes"] == [] and _at(jump["location"], _line_of(spec, "intent jump"))

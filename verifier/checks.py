@@ -21,8 +21,8 @@ from verifier.counterexamples import (CellMismatch, Collision, Collisions, Faili
                                       PerceptionFailure, SituationFailure, TableMismatch, UnclassifiedKind,
                                       Unreachable, WrongAction)
 from verifier.counterexamples import Run as Replay
-from verifier.explain import (coverage_obligation, describe_run, exhaustive_obligation, intent_obligation, overlap_message,
-                              overlap_span, realizability_message, robust_obligation, scenario_vector, trace_back)
+from verifier.explain import (FailingOutputs, coverage_obligation, describe_run, exhaustive_obligation, intent_obligation,
+                              overlap_message, overlap_span, realizability_message, robust_obligation, scenario_vector, trace_back)
 from verifier.explain import levels as _levels
 from verifier.explain import output_vector as _output_vector
 from verifier.explain import why_not as _why_not
@@ -910,7 +910,8 @@ def check_intents(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
         claim = [*domain, matched, *([z3.Not(selects)] if selects is not None else [])]
         if found is not None and _holds_on(session, claim, enc, mate, found):
             replayed = simulate(session.compiled, sensor_inputs(session.stimulus, vehicle.circuit, found), session.window)
-            results.append(intent_obligation(vehicle, intent, (describe_run(vehicle, replayed, found), found)))
+            results.append(intent_obligation(vehicle, intent, (describe_run(vehicle, replayed, found), found),
+                                             answer=_failing_outputs(session, intent, claim, replayed)))
             continue
         solver = session.solver()
         solver.add(*domain, matched)
@@ -933,8 +934,39 @@ def check_intents(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
             else:
                 replayed = simulate(session.compiled, sensor_inputs(session.stimulus, vehicle.circuit, found),
                                     session.window)
-            results.append(intent_obligation(vehicle, intent, (describe_run(vehicle, replayed, found), found)))
+            results.append(intent_obligation(vehicle, intent, (describe_run(vehicle, replayed, found), found),
+                                             answer=_failing_outputs(session, intent, claim, replayed)))
     return results
+
+
+def _failing_outputs(session: _Session, intent: m.Intent, claim: Sequence[z3.BoolRef], run: Run) -> FailingOutputs | None:
+    """What :func:`verifier.diagnose.diagnose` needs to tell a wrong answer of the logic from a circuit that
+    confuses windows (spec/SEMANTICS.md, *Locations at the cause*): whether every window failing the intent
+    gives the counterexample's output state (one query), and if so the first situation or other intent,
+    in spec order, needing another action on a window that gives it, with its least such window.  Search
+    queries only (``--confirm`` re-derives verdicts, not these hints); an undecided query gives None."""
+    vehicle = session.vehicle
+    enc, domain, mate, shape = _pattern_shape(session)
+    state = output_values(session.compiled, run)
+    same = [enc.outputs[o] == z3.BoolVal(v, session.ctx) for o, v in zip(vehicle.circuit.outputs, state)]
+    solver = session.search_solver()
+    solver.add(*claim, z3.Not(z3.And(*same)))
+    status = solver.check()
+    if status != z3.unsat:
+        return None if status == z3.unknown else FailingOutputs(state, False)
+    others = [(f"situation/{q.id}", situation_formula(shape, q)) for q in vehicle.situations if q.action != intent.action]
+    others += [(f"intent/{i.id}", pattern_formula(shape, i)) for i in vehicle.intents
+               if i.id != intent.id and i.action != intent.action]
+    for oid, formula in others:
+        solver = session.search_solver()
+        solver.add(*domain, formula, *same)
+        status = solver.check()
+        if status == z3.unknown:
+            return None
+        if status == z3.sat:
+            return FailingOutputs(state, True, (oid, decode_track(session.stimulus, _least_window(session, solver, mate),
+                                                                  mate)))
+    return FailingOutputs(state, True)
 
 
 def check_robust(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),

@@ -19,6 +19,12 @@ solver encodes) on the scenario's tracks:
    *explains* the violations it removes provided it violates nothing that held.  Greedily, the edit
    that explains the most remaining violations (ties: the order above, then the file order) becomes a
    cause, if it is the only line that explains that many; a tie between lines is no diagnosis.
+3. **The logic's answer.**  A violated ``intent`` (decided over the whole domain by an engine) whose
+   failing windows all give one output state that no window needing another action gives -- no
+   scenario's own, clearly classified or speed track, and no situation's or other intent's window -- is
+   not the circuit's confusion: the circuit keeps those windows apart, and the wheel logic answers that
+   state wrongly.  It is located at the case the logic selects there (the ``otherwise`` line when no
+   guard holds; in an overlap, the second case whose guard holds, as rule 1).
 
 Every obligation of these kinds is re-decided, whichever ran, so the causes do not depend on ``--only``
 (only the obligations that ran are listed).  A cause never changes a verdict; it moves the location
@@ -263,12 +269,77 @@ def _overlap_span(vehicle: m.Vehicle, oid: str) -> m.Span | None:
 
 def diagnose(vehicle: m.Vehicle, obligations: Sequence[Obligation],
              skipped: list[str] | None = None) -> tuple[Cause, ...]:
-    """The causes of the diagnosable violations among ``obligations`` (module docstring).  Every obligation
-    of the diagnosed kinds is re-decided, whichever of them ran, so the causes do not depend on ``--only``;
-    () when the interpreter does not reproduce the verdicts given, or when no line explains a violation.
-    When the edit search is too large to run (:data:`EDIT_WORK`), why is appended to ``skipped``."""
+    """The causes of the diagnosable violations among ``obligations`` (module docstring): those of the
+    :data:`DIAGNOSED` kinds, then the wrong answers of the logic behind violated intents."""
     if vehicle.stimulus is None:
         return ()
+    return (*_circuit_causes(vehicle, obligations, skipped), *_logic_answers(vehicle, obligations))
+
+
+def _logic_answers(vehicle: m.Vehicle, obligations: Sequence[Obligation]) -> tuple[Cause, ...]:
+    """Rule 3 of the module docstring: a violated ``intent/I`` whose failing windows all give one output
+    state, which no window any other obligation needs another action of gives (the engine decided that
+    for situations and other intents, ``details['outputs_needed_otherwise']``; the scenarios' own, clearly
+    classified and speed tracks are run here), is located at the case the logic selects on that state."""
+    assert vehicle.stimulus is not None
+    intents = {f"intent/{i.id}": i for i in vehicle.intents}
+    found: dict[m.Span | None, list[tuple[str, str, m.Case | None, m.WheelAction]]] = {}
+    demanded: dict[tuple[bool, ...], list[tuple[m.WheelAction, str]]] | None = None
+    for o in obligations:
+        details = o.details or {}
+        bits = details.get("failing_outputs")
+        if o.id not in intents or o.status is not Status.VIOLATED or not isinstance(bits, str) \
+                or details.get("outputs_needed_otherwise") is not None:
+            continue
+        intent = intents[o.id]
+        state = tuple(b == "1" for b in bits)
+        demanded = demanded if demanded is not None else _track_demands(vehicle)
+        if any(action != intent.action for action, _ in demanded.get(state, ())):
+            continue  # the circuit gives these outputs to a window that needs another action: not the logic
+        values = logic.output_map(vehicle.circuit.outputs, state)
+        holding = logic.holding_cases(vehicle.actuation, values)
+        selected = logic.select(vehicle.actuation, values)
+        if len(holding) > 1 and vehicle.actuation.mode is m.ActuationMode.EXCLUSIVE:
+            span, case = holding[1].span, holding[1]
+        elif selected:
+            span, case = selected[0].span, selected[0]
+        else:
+            span, case = vehicle.actuation.span, None
+        found.setdefault(span, []).append((o.id, bits, case, intent.action))
+    causes = []
+    for span, group in found.items():
+        states = sorted({bits for _, bits, _, _ in group})
+        _, _, case, _ = group[0]
+        answer = "no action" if case is None else f"{case.action}" + ("" if case.guard is not None else " (otherwise)")
+        needed = sorted({str(action) for _, _, _, action in group})
+        causes.append(Cause(span, f"the wheel logic's answer to outputs {', '.join(states)}",
+                            f"{' and '.join(needed)} instead of {answer}: the circuit gives these outputs to no window "
+                            "another obligation needs another action on, so the logic alone can answer them",
+                            tuple(oid for oid, _, _, _ in group)))
+    return tuple(causes)
+
+
+def _track_demands(vehicle: m.Vehicle) -> dict[tuple[bool, ...], list[tuple[m.WheelAction, str]]]:
+    """Output state -> the actions the scenarios' own, clearly classified and speed tracks giving it need."""
+    assert vehicle.stimulus is not None
+    compiled = compile_circuit(vehicle.circuit)
+    robust = (vehicle.robust.low, vehicle.robust.high) if vehicle.robust else None
+    result: dict[tuple[bool, ...], list[tuple[m.WheelAction, str]]] = {}
+    for scenario in vehicle.scenarios:
+        own, clear, speeds = _tracks(vehicle.stimulus, scenario.motion, robust)
+        for track in dict.fromkeys((own, *clear, *speeds)):
+            run = simulate(compiled, sensor_inputs(vehicle.stimulus, vehicle.circuit, track), vehicle.stimulus.window)
+            result.setdefault(output_values(compiled, run), []).append((scenario.action, scenario.id))
+    return result
+
+
+def _circuit_causes(vehicle: m.Vehicle, obligations: Sequence[Obligation],
+                    skipped: list[str] | None = None) -> tuple[Cause, ...]:
+    """Rules 1 and 2 of the module docstring.  Every obligation of the diagnosed kinds is re-decided,
+    whichever of them ran, so the causes do not depend on ``--only``; () when the interpreter does not
+    reproduce the verdicts given, or when no line explains a violation.  When the edit search is too
+    large to run (:data:`EDIT_WORK`), why is appended to ``skipped``."""
+    assert vehicle.stimulus is not None
     ids = frozenset(diagnosed_ids(vehicle))
     ran = {o.id: o for o in obligations if o.id in ids and o.status is not Status.UNKNOWN}
     if not any(o.status is Status.VIOLATED for o in ran.values()):

@@ -38,6 +38,7 @@ __all__ = [
     "evaluate_guard",
     "final_potentials",
     "inputs_of_codes",
+    "output_states",
     "select_mask",
     "step_codes",
     "track_of_codes",
@@ -366,6 +367,21 @@ def domain_outputs(batch: BatchCircuit, stimulus: m.Stimulus, allowed: Sequence[
                 first.append(tuple(int(c) for c in codes[at]))
     matrix = np.array(states, dtype=bool).reshape(len(states), len(outputs))
     return DomainOutputs(matrix, tuple(first), total)
+
+
+def output_states(batch: BatchCircuit, stimulus: m.Stimulus, codes: Codes) -> npt.NDArray[np.bool_]:
+    """The output state of each window of ``codes``: shape ``(windows, outputs)``, run in batches so that
+    only the states, not every neuron's potentials, are held for all of them."""
+    outputs = batch.circuit.outputs
+    rows = {name: k for k, name in enumerate(batch.neurons)}
+    width = len(batch.sensors) + len(batch.neurons)
+    size = max(1, _BATCH_ELEMENTS // max(1, width * (stimulus.window + batch.pad + 1)))
+    result = np.zeros((len(codes), len(outputs)), dtype=bool)
+    for start, stop in _batches(len(codes), size):
+        final = final_potentials(batch, inputs_of_codes(stimulus, batch.circuit, codes[start:stop]), stimulus.window)
+        for k, o in enumerate(outputs):
+            result[start:stop, k] = final[rows[o]] >= batch.circuit.readout
+    return result
 
 
 def state_counts(batch: BatchCircuit, stimulus: m.Stimulus) -> list[tuple[tuple[bool, ...], int, tuple[int, ...]]]:

@@ -27,7 +27,7 @@ from verifier import model as m
 from verifier.counterexamples import (CellMismatch, Collision, Collisions, FailingTrack, Overlap, PerceptionFailure,
                                       SituationFailure, TableMismatch, UnclassifiedKind, Unreachable, WrongAction)
 from verifier.counterexamples import Run as Replay
-from verifier.explain import (coverage_obligation, describe_run, exhaustive_obligation, intent_obligation, levels,
+from verifier.explain import (FailingOutputs, coverage_obligation, describe_run, exhaustive_obligation, intent_obligation, levels,
                               output_vector, overlap_message, overlap_span, realizability_message, robust_obligation, scenario_vector,
                               trace_back,
                               why_not)
@@ -366,6 +366,7 @@ def enumerate_intents(engine: Engine) -> list[Verdict]:
     if reason is not None:
         return [Beyond(f"intent/{i.id}", Kind.INTENT, i.id, reason, i.span, i.requirements) for i in vehicle.intents]
     features = en.window_features(stimulus, en.window_codes(stimulus, 0, en.domain_size(stimulus)))
+    states = en.output_states(engine.batch, stimulus, features.codes)
     by_action = _by_action(vehicle)
     results: list[Verdict] = []
     for intent in vehicle.intents:
@@ -373,19 +374,40 @@ def enumerate_intents(engine: Engine) -> list[Verdict]:
         if not mask.any():
             results.append(intent_obligation(vehicle, intent, None, matches_any=False))
             continue
-        codes = features.codes[mask]
-        final = en.final_potentials(engine.batch, en.inputs_of_codes(stimulus, vehicle.circuit, codes), engine.window)
-        rows = {n: k for k, n in enumerate(engine.batch.neurons)}
-        values = {o: final[rows[o]] >= vehicle.circuit.readout for o in vehicle.circuit.outputs}
         case = by_action.get(intent.action)
-        selected = (en.select_mask(vehicle.actuation, case, values, len(codes)) if case is not None
-                    else np.zeros(len(codes), dtype=bool))
-        if selected.all():
+        selected = (en.select_mask(vehicle.actuation, case, engine.state_values(states), len(states)) if case is not None
+                    else np.zeros(len(states), dtype=bool))
+        failing = mask & ~selected
+        if not failing.any():
             results.append(intent_obligation(vehicle, intent, None))
             continue
-        track = en.track_of_codes(stimulus, [int(c) for c in codes[int(np.argmax(~selected))]])
-        results.append(intent_obligation(vehicle, intent, (engine.counterexample(track), track)))
+        least = int(np.argmax(failing))
+        track = en.track_of_codes(stimulus, [int(c) for c in features.codes[least]])
+        results.append(intent_obligation(vehicle, intent, (engine.counterexample(track), track),
+                                         answer=_failing_outputs(engine, features, states, intent, failing, least)))
     return results
+
+
+def _failing_outputs(engine: Engine, features: en.WindowFeatures, states: npt.NDArray[np.bool_], intent: m.Intent,
+                     failing: npt.NDArray[np.bool_], least: int) -> FailingOutputs:
+    """:class:`verifier.explain.FailingOutputs` of a violated intent, from the whole domain's output states
+    (the z3 engine's :func:`verifier.checks._failing_outputs` by queries)."""
+    vehicle, stimulus = engine.vehicle, engine.stimulus
+    state = states[least]
+    same = (states == state).all(axis=1)
+    answer = tuple(bool(v) for v in state)
+    if (failing & ~same).any():
+        return FailingOutputs(answer, False)
+    others = [(f"situation/{q.id}", features.situated(stimulus, q)) for q in vehicle.situations
+              if q.action != intent.action]
+    others += [(f"intent/{i.id}", features.matching(stimulus, i)) for i in vehicle.intents
+               if i.id != intent.id and i.action != intent.action]
+    for oid, where in others:
+        shared = where & same
+        if shared.any():
+            codes = features.codes[int(np.argmax(shared))]
+            return FailingOutputs(answer, True, (oid, en.track_of_codes(stimulus, [int(c) for c in codes])))
+    return FailingOutputs(answer, True)
 
 
 def enumerate_exhaustive(engine: Engine) -> list[Verdict]:

@@ -17,10 +17,13 @@ from verifier.counterexamples import (Collision, Collisions, DeadCases, IntentFa
 from verifier.semantics import CompiledCircuit, output_values, simulate
 from verifier.semantics import Run as SemanticRun
 from verifier.stimulus import Track, scenario_inputs, sensor_inputs, speed_samples, speed_track
+from verifier.notation import output_vector as _bits
 from verifier.notation import output_vector_of, track_text
+from verifier.records import record
 from verifier.results import Kind, Obligation, Status
 
-__all__ = ["coverage_obligation", "describe_run", "levels", "output_vector", "overlap_message", "realizability_message",
+__all__ = ["FailingOutputs", "coverage_obligation", "describe_run", "levels", "output_vector", "overlap_message",
+           "realizability_message",
            "scenario_run", "scenario_vector", "trace_back", "why_not", "intent_obligation", "exhaustive_obligation",
            "robust_obligation", "robustness_table", "DEFAULT_SPEEDS"]
 
@@ -94,11 +97,33 @@ def realizability_message(found: Collisions, undecided: Sequence[str] = ()) -> s
     return "; ".join(parts)
 
 
+@record
+class FailingOutputs:
+    """Where a violated intent's failing windows land (both engines compute it; spec/SEMANTICS.md, *Locations
+    at the cause*): the counterexample's output state, whether every failing window gives it, and then the
+    first situation or other intent (spec order) needing another action on a window that gives it, with its
+    least such window -- None when none does."""
+
+    state: tuple[bool, ...]
+    every_failing_window: bool
+    shared: tuple[str, Track] | None = None
+
+    def details(self) -> dict[str, object]:
+        """JSON-ready: ``failing_outputs`` (the state, or None when the failing windows give several) and,
+        with one state, ``outputs_needed_otherwise`` (None, or the obligation and its window)."""
+        if not self.every_failing_window:
+            return {"failing_outputs": None}
+        shared = None if self.shared is None else {"obligation": self.shared[0], "window": track_text(self.shared[1])}
+        return {"failing_outputs": _bits(self.state), "outputs_needed_otherwise": shared}
+
+
 def intent_obligation(vehicle: m.Vehicle, intent: m.Intent, failing: tuple[Run, Track] | None,
-                      matches_any: bool = True) -> Obligation:
+                      matches_any: bool = True, answer: FailingOutputs | None = None) -> Obligation:
     """The ``intent/I`` verdict, shared by both engines: proved, violated on the least ``failing`` window
-    (its replayed run and track), or violated because the pattern matches no window at all."""
-    oid, span, details = f"intent/{intent.id}", intent.span, {"pattern": intent.pattern()}
+    (its replayed run and track, and where the failing windows land: ``answer``, None if undecided), or
+    violated because the pattern matches no window at all."""
+    oid, span = f"intent/{intent.id}", intent.span
+    details: dict[str, object] = {"pattern": intent.pattern(), **(answer.details() if answer is not None else {})}
     if not matches_any:
         return Obligation(oid, Kind.INTENT, intent.id, Status.VIOLATED,
                           f"{intent.windows()}: no window of the input domain is one of them, so the intent would "
