@@ -37,16 +37,47 @@ table T {
 """
 
 
-def copy_repaired(directory: Path, circuit: Path | None = None) -> Path:
+def copy_repaired(directory: Path, circuit: Path | None = None, caution: bool = True) -> Path:
     """``models/`` and spec/opportunist_repaired.spec copied into ``directory`` (the circuit
-    replaced by ``circuit`` when given); returns the copied spec."""
+    replaced by ``circuit`` when given; without its caution module when not ``caution``, see
+    :func:`strip_caution`); returns the copied spec."""
     shutil.copytree(REPO / "models", directory / "models")
     if circuit is not None:
         shutil.copy(circuit, directory / "models" / "opportunist_repaired" / "circuit.bvm")
     (directory / "spec").mkdir()
     spec = directory / "spec" / "opportunist_repaired.spec"
     shutil.copy(REPO / "spec" / "opportunist_repaired.spec", spec)
+    if not caution:
+        strip_caution(spec)
     return spec
+
+
+CAUTION_INTENTS = ("staying", "reversing", "mixed")
+
+
+def strip_caution(path: Path) -> None:
+    """The repaired design without its caution module (note repair_caution): no caution neurons, partition,
+    import or output E, no ``and not E`` in the turn guards, and without the three intents only the module
+    meets (so its claims over every window are those of the circuit synthesized to Table 1 alone, with the
+    approach intent).  For the seeded mistakes in the synthesized circuit that the module would mask: a base
+    circuit that turns on a head-on approach is harmless once E vetoes every turn but a clean sweep."""
+    import re
+
+    text = path.read_text("utf-8")
+    text, neurons = re.subn(r"(?m)^[ \t]*neuron \w+ in caution[ \t]*\n", "", text)
+    assert neurons == 10, neurons
+    for old, new in (('import "models/opportunist_repaired/caution.bvm"\n', ""),
+                     ("  output A, B, C, D, E\n", "  output A, B, C, D\n"),
+                     (" and not E  traces FOLLOW", "        traces FOLLOW"),  # the guards as they were, spaced
+                     (" and not E          traces FOLLOW", "                traces FOLLOW")):
+        assert text.count(old) == 1, old
+        text = text.replace(old, new)
+    text, lines = re.subn(r"(?m)^[ \t]*(partition caution|exclude caution)[^\n]*\n", "", text)
+    assert lines == 2, lines
+    for intent in CAUTION_INTENTS:
+        text, dropped = re.subn(rf'(?m)^[ \t]*intent {intent}\s[^{{]*\{{[^}}]*\}}[ \t]*\n', "", text)
+        assert dropped == 1, intent
+    path.write_text(text, "utf-8")
 
 
 def drop_window_claims(path: Path) -> None:

@@ -119,9 +119,10 @@ def test_too_large_an_edit_search_is_skipped_and_said(tmp_path: Path, monkeypatc
 
 
 # Rule 3, the logic's answer: issue 12's first mistake, `(A xor B)` written `(A or B)` in the (L-,R+) guard, makes
-# 95 windows (93 of them reversals) give outputs 1101 and turn.  The repaired spec's own intents are violated
-# by its circuit already (note window_claims), so the copy here replaces them by one intent this circuit meets
-# and the mistake breaks: a mate that jumps from R to L and comes back ahead backs the vehicle off.
+# 95 windows (93 of them reversals) give outputs 1101 and turn -- in the repaired design without its caution
+# module (conftest.strip_caution; with it, E vetoes all 95: the next block).  That design's own intents are
+# violated by its circuit already (note window_claims), so the copy here replaces them by one intent its
+# circuit meets and the mistake breaks: a mate that jumps from R to L and comes back ahead backs it off.
 JUMP = '  intent jump "a mate that jumps from R to L, then is ahead" { window R L * C  action (L-,R-)  exercises RETREAT }\n'
 GUARD = ("case (L-,R+) when not C and D and (A xor B)", "case (L-,R+) when not C and D and (A or B) ")
 
@@ -135,7 +136,7 @@ def _at(location: str, line: int) -> bool:
 def _with_intent(tmp_path: Path, intent: str) -> Path:
     from conftest import drop_window_claims
 
-    spec = copy_repaired(tmp_path)
+    spec = copy_repaired(tmp_path, caution=False)
     drop_window_claims(spec)
     edit_once(spec, '  simulate "models/mates/suspicious.mate"\n', intent + '  simulate "models/mates/suspicious.mate"\n')
     return spec
@@ -169,8 +170,8 @@ def test_a_circuit_that_confuses_windows_is_not_blamed_on_the_logic(tmp_path: Pa
     assert document["causes"] == [] and _at(back["location"], _line_of(spec, "intent back"))
 
 
-def test_several_failing_output_states_give_no_answer_to_blame() -> None:
-    code, document = check_json(ROOT / "spec" / "opportunist_repaired.spec", "--only", "intent")
+def test_several_failing_output_states_give_no_answer_to_blame(tmp_path: Path) -> None:
+    code, document = check_json(copy_repaired(tmp_path, caution=False), "--only", "intent")
     approach = by_id(document)["intent/approach"]
     assert approach["status"] == "violated" and approach["details"]["failing_outputs"] is None
 

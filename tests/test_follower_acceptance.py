@@ -4,10 +4,11 @@ approaching from a side sector, and one approaching and retreating in turn, a ve
 follows moves toward the retreating mate on average, more slowly than it, keeps it in view on most
 ticks, increases the gap to an approaching one, and keeps clear.
 
-The committed repaired design does not: it backs off on every tick (note closed_loop in
+The committed repaired design does not follow: it backs off on every tick (note closed_loop in
 spec/opportunist_repaired.spec; benchmarks/window_designs.py and benchmarks/reference_follower.py say
-what a design would need).  So the design's test is a strict expected failure -- it turns into an error
-the day a design passes it, and must then become a plain test.  The figures themselves are tested on
+what a design would need).  So its test on the three motions with a retreat is a strict expected failure
+-- it turns into an error the day a design passes it, and must then become a plain test; the side
+approach it has passed since its caution module makes it back off there (note repair_caution).  The figures themselves are tested on
 trajectories whose answers are known.
 """
 
@@ -78,10 +79,14 @@ def _simulate(spec: str, mate: Path, out: Path) -> Figures:
 MOTIONS = ["slow-retreat", "arc-retreat", "side-approach", "approach-and-retreat"]
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="issue 11: the repaired design never follows (it reverses), and it turns instead of widening the gap "
-                          "to a mate approaching from the side")
-@pytest.mark.parametrize("motion", MOTIONS)
+_NEVER_FOLLOWS = pytest.mark.xfail(strict=True, raises=AssertionError,
+                                   reason="issue 11: the repaired design never follows a retreating mate (it reverses)")
+
+
+@pytest.mark.parametrize("motion", [
+    pytest.param("slow-retreat", marks=_NEVER_FOLLOWS), pytest.param("arc-retreat", marks=_NEVER_FOLLOWS),
+    "side-approach",  # since the caution module (note repair_caution) it backs off from it instead of turning
+    pytest.param("approach-and-retreat", marks=_NEVER_FOLLOWS)])
 def test_the_repaired_vehicle_follows_backs_off_and_keeps_clear(motion: str, tmp_path: Path) -> None:
     f = _simulate(str(ROOT / "spec" / "opportunist_repaired.spec"), MATES / f"{motion}.mate", tmp_path)
     assert f.min_distance > AXLE, f

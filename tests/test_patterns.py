@@ -99,14 +99,23 @@ def _copy(tmp_path: Path, spec: str) -> Path:
     return target
 
 
+def _approach_only(vehicle: m.Vehicle) -> m.Vehicle:
+    """The vehicle with only its first intent (approach): the repaired spec's other three intents classify
+    every window it leaves open, so without them it is not exhaustive either."""
+    import dataclasses
+
+    return dataclasses.replace(vehicle, intents=vehicle.intents[:1])
+
+
 @pytest.mark.parametrize("spec", ["spec/opportunist.spec", "spec/opportunist_repaired.spec"])
 def test_exhaustive_counts_and_examples_are_those_of_the_concrete_meaning(spec: str) -> None:
     """The counts and least examples (the numpy enumeration) re-derived window by window with the pure
-    Python meaning, intents and situations included; neither committed spec is exhaustive."""
+    Python meaning, intents and situations included; neither committed spec is exhaustive with only its
+    approach intent (the repaired spec is with all four: the next test)."""
     from verifier.notation import track_text
     from verifier.stimulus import situation_tracks
 
-    vehicle = load_spec(str(REPO / spec))
+    vehicle = _approach_only(load_spec(str(REPO / spec)))
     (o,) = run_checks(vehicle, kinds=frozenset({"exhaustive"})).obligations
     assert o.status is Status.VIOLATED and isinstance(o.counterexample, Unclassified)
     stimulus = vehicle.stimulus
@@ -127,9 +136,32 @@ def test_exhaustive_counts_and_examples_are_those_of_the_concrete_meaning(spec: 
         assert f"{k.kind}: {k.count} (e.g. {k.example})" in o.message
 
 
+def test_the_repaired_spec_is_exhaustive_window_by_window() -> None:
+    """Its four intents and the frontal situation leave no in-view window of no class: proved by z3, and
+    no window of the 10,000 is unclassified under the pure-Python meaning either."""
+    from verifier.stimulus import situation_tracks
+
+    vehicle = load_spec(str(REPO / "spec" / "opportunist_repaired.spec"))
+    (o,) = run_checks(vehicle, kinds=frozenset({"exhaustive"})).obligations
+    assert o.status is Status.PROVED
+    stimulus = vehicle.stimulus
+    assert stimulus is not None
+    situated = {t for q in vehicle.situations for t in situation_tracks(stimulus, q)}
+    positions = [(None, 0)] + [(s, lv) for s in stimulus.sectors for lv in range(1, stimulus.max_intensity + 1)]
+    open_windows = [t for t in itertools.product(positions, repeat=stimulus.window)
+                    if concrete.unclassified_kind(stimulus, t) is not None and t not in situated
+                    and not any(concrete.matches(stimulus, i, t) for i in vehicle.intents)]
+    assert open_windows == []
+    # and the claim is not vacuous: without the three added intents, 6904 windows are open
+    counted = concrete.unclassified_counts(stimulus, vehicle.intents[:1], vehicle.situations)
+    assert counted is not None and sum(count for count, _ in counted.values()) == 6904
+
+
 def test_an_intent_the_design_breaks_is_violated_with_a_replayed_window(tmp_path: Path) -> None:
     spec = _copy(tmp_path, "spec/opportunist_repaired.spec")
     text = spec.read_text("utf-8")
+    start = text.index("  intent staying")  # its (L-,R-) on a mate staying in R would overlap turn-right
+    text = text[:start] + text[text.index("  intent reversing"):]
     text = text.replace('  simulate "models/mates/suspicious.mate"', '  intent turn-right "FOLLOW: a mate receding in '
                         'the right sector is followed by turning right" { window R|_ R|_ R|_ R|_  trend falling  sweep '
                         'stays  action (L+,R-)  exercises FOLLOW }\n  simulate "models/mates/suspicious.mate"', 1)
@@ -179,7 +211,7 @@ def test_the_count_by_steps_equals_the_enumeration_of_every_window(spec: str) ->
 
     from verifier import enumerate as en
 
-    vehicle = load_spec(str(REPO / spec))
+    vehicle = _approach_only(load_spec(str(REPO / spec)))
     stimulus = vehicle.stimulus
     assert stimulus is not None
     extra = (_intent(stimulus, "R|_ * C2|L ?", m.Trend.FALLING), _intent(stimulus, "* * * *", sweep=m.Sweep.REVERSES),
@@ -232,12 +264,25 @@ def test_the_scan_and_the_solver_search_give_the_same_least_window(spec: str, mo
     from verifier.engines import check_circuit
 
     vehicle = load_spec(str(REPO / spec))
+    if spec.endswith("repaired.spec"):  # its circuit meets its intents: an intent it breaks (the caution module
+        vehicle = _with_turn_right(vehicle)  # backs off from a mate receding in the right sector)
     scanned = checks.check_circuit(vehicle, kinds=frozenset({"intent"}))
     monkeypatch.setattr(checks, "SCAN_WINDOWS", 0)
     searched = checks.check_circuit(vehicle, kinds=frozenset({"intent"}))
     enumerated = check_circuit(vehicle, 10.0, "enumerate", frozenset({"intent"}))
-    assert [o.status for o in scanned] == [Status.VIOLATED]
+    assert [o.status for o in scanned if o.status is Status.VIOLATED] == [Status.VIOLATED]
     assert scanned == searched == enumerated
+
+
+def _with_turn_right(vehicle: m.Vehicle) -> m.Vehicle:
+    """The vehicle with its staying intent replaced by one it breaks: turn right after a mate that stays in
+    R|_ with falling proximity."""
+    import dataclasses
+
+    assert vehicle.stimulus is not None
+    turn = dataclasses.replace(_intent(vehicle.stimulus, "R|_ R|_ R|_ R|_", m.Trend.FALLING, m.Sweep.STAYS),
+                               id="turn-right", action=m.WheelAction.parse("(L+,R-)"))
+    return dataclasses.replace(vehicle, intents=tuple(turn if i.id == "staying" else i for i in vehicle.intents))
 
 
 def test_determinism_points_at_the_overlapping_guard() -> None:
@@ -301,8 +346,9 @@ def test_a_range_the_repaired_design_does_not_meet_is_violated(tmp_path: Path) -
     spec.write_text(text.replace("robust speeds 1 .. 4/3", "robust speeds 1/3 .. 2"), "utf-8")
     found = {o.id: o for o in run_checks(load_spec(str(spec)), kinds=frozenset({"robust"})).obligations}
     assert found["robust/LRA"].status is Status.PROVED
+    assert found["robust/RLA"].status is Status.PROVED  # the caution module backs off at every speed
     assert {k for k, o in found.items() if o.status is Status.VIOLATED} == {f"robust/{s}" for s in
-                                                                             ("RLD", "RLS", "RLA", "LRD", "LRS")}
+                                                                             ("RLD", "RLS", "LRD", "LRS")}
     line = text.split("\n").index("  robust speeds 1 .. 4/3") + 1
     assert all(o.span is not None and o.span.line == line for o in found.values())
 

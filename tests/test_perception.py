@@ -112,6 +112,6 @@ def test_a_circuit_that_only_fits_the_table_is_caught(tmp_path: Path) -> None:
     assert s["perception/RLS"] == "violated"
     cex = by_id(document)["perception/RLS"]["counterexample"]
     assert cex["failing_tracks"][0]["levels"] == "1 1 1"
-    assert "outputs 0000 select (L-,R-)" in cex["failing_tracks"][0]["why"]  # the repaired default
+    assert "outputs 00000 select (L-,R-)" in cex["failing_tracks"][0]["why"]  # the repaired default (E too)
     assert _interpreter_failures(load_spec(spec)).keys() == {k.split("/")[1] for k, v in s.items() if v == "violated"}
     assert code == 1

@@ -409,7 +409,8 @@ def test_the_repaired_design_does_not_follow_and_the_contract_says_so(body):
 def test_without_the_frontal_situation_the_repaired_design_drives_at_the_fig5_mate(body, tmp_path):
     # seeded mistake: the circuit synthesized before `situation frontal` answers the head-on
     # approach of Fig. 5 with a turn; the witness shows the body could escape
-    mistaken = load_spec(copy_repaired(tmp_path, ROOT / "tests" / "data" / "repaired_no_frontal_circuit.bvm"))
+    mistaken = load_spec(copy_repaired(tmp_path, ROOT / "tests" / "data" / "repaired_no_frontal_circuit.bvm",
+                                       caution=False))  # the caution module would veto its turns
     assert _claims(mistaken, body, MATES / "suspicious.mate", witness=False)["escape-faster"] is Status.VIOLATED
     assert _claims(mistaken, body, MATES / "suspicious.mate", witness=True)["escape-faster"] is Status.PROVED
 

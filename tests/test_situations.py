@@ -67,7 +67,7 @@ def test_frontal_is_proved_and_the_interpreter_agrees_on_all_81_windows() -> Non
 def test_a_circuit_synthesized_without_the_situation_is_caught(tmp_path: Path) -> None:
     # seeded mistake: the circuit that reproduces Table 1 and every clearly classified window, but
     # was synthesized before `require situations`
-    spec = copy_repaired(tmp_path, NO_FRONTAL)
+    spec = copy_repaired(tmp_path, NO_FRONTAL, caution=False)  # the module would veto its turns (next test)
     code, document = check_json(spec, "--only", "table", "--only", "perception", "--only", "situation")
     s = statuses(document)
     assert all(v == "proved" for k, v in s.items() if k != "situation/frontal"), s
@@ -80,6 +80,15 @@ def test_a_circuit_synthesized_without_the_situation_is_caught(tmp_path: Path) -
     failures = _interpreter_failures(vehicle, vehicle.situations[0])
     assert track in failures  # the solver's window is one the interpreter fails on too
     assert code == 1
+
+
+def test_the_caution_module_vetoes_the_turns_of_a_circuit_synthesized_without_the_situation(tmp_path: Path) -> None:
+    # the same circuit in the whole repaired design: E is true on every window C C C C (the mate stays in C),
+    # so the logic backs off whatever A-D say -- the situation holds twice over, by the module and by the
+    # committed circuit
+    spec = copy_repaired(tmp_path, NO_FRONTAL)
+    code, document = check_json(spec, "--only", "situation", "--only", "intent")
+    assert code == 0 and set(statuses(document).values()) == {"proved"}
 
 
 def test_a_situation_asking_for_another_action_is_violated(tmp_path: Path) -> None:

@@ -122,8 +122,8 @@ def test_a_case_tracing_a_requirement_it_cannot_realize_is_caught(tmp_path: Path
     clean = {o.id: o for o in run_checks(load_spec(copy_repaired(tmp_path / "a")), kinds=frozenset({"trace"})).obligations}
     assert clean["trace/consistency"].status is Status.PROVED
     spec = copy_repaired(tmp_path / "b")
-    edit_once(spec, "case (L+,R-) when A and not B and C                traces FOLLOW",
-              "case (L+,R-) when A and not B and C                traces RETREAT")
+    edit_once(spec, "case (L+,R-) when A and not B and C and not E          traces FOLLOW",
+              "case (L+,R-) when A and not B and C and not E          traces RETREAT")
     found = {o.id: o for o in run_checks(load_spec(spec), kinds=frozenset({"trace"})).obligations}
     consistency = found["trace/consistency"]
     assert consistency.status is Status.VIOLATED

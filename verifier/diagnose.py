@@ -24,7 +24,9 @@ solver encodes) on the scenario's tracks:
    scenario's own, clearly classified or speed track, and no situation's or other intent's window -- is
    not the circuit's confusion: the circuit keeps those windows apart, and the wheel logic answers that
    state wrongly.  It is located at the case the logic selects there (the ``otherwise`` line when no
-   guard holds; in an overlap, the second case whose guard holds, as rule 1).
+   guard holds; in an overlap, the second case whose guard holds, as rule 1).  Only while every
+   table, action, perception and robust obligation holds (re-decided here): while a track is answered
+   wrongly, a line of the circuit or the stimulus may be what is wrong, and rule 2 looks there.
 
 Every obligation of these kinds is re-decided, whichever ran, so the causes do not depend on ``--only``
 (only the obligations that ran are listed).  A cause never changes a verdict; it moves the location
@@ -283,6 +285,9 @@ def _logic_answers(vehicle: m.Vehicle, obligations: Sequence[Obligation]) -> tup
     classified and speed tracks are run here), is located at the case the logic selects on that state."""
     assert vehicle.stimulus is not None
     intents = {f"intent/{i.id}": i for i in vehicle.intents}
+    if not any(o.id in intents and o.status is Status.VIOLATED for o in obligations) \
+            or failures(vehicle, frozenset(diagnosed_ids(vehicle))):
+        return ()  # a track answered wrongly: a line of the circuit or the stimulus may be what is wrong (rule 2)
     found: dict[m.Span | None, list[tuple[str, str, m.Case | None, m.WheelAction]]] = {}
     demanded: dict[tuple[bool, ...], list[tuple[m.WheelAction, str]]] | None = None
     for o in obligations:

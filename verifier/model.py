@@ -479,6 +479,10 @@ class SynthTemplate:
     (``perception``: every clearly classified window yields its scenario's intended action;
     ``situations``: every window of every situation yields the situation's action; ``intent``: every window
     every intent's pattern matches yields the intent's action)."""
+    excludes: tuple[str, ...] = ()
+    """Partitions whose neurons synthesis leaves out (``exclude``): designed another way, they feed no
+    synthesized neuron, and the synthesized circuit meets the table and the requirements without them."""
+    exclude_span: Span | None = _span()
 
 
 class Quantity(enum.Enum):

@@ -273,6 +273,15 @@ class SynthDecl:
     outputs: tuple[tuple[str, Span | None], ...]
     span: Span | None = field(default=None, compare=False)
     requires: tuple[RequireDecl, ...] = ()
+    excludes: tuple[Named, ...] = ()
+    """Groups whose neurons synthesis leaves out (``exclude``), every line's names in order."""
+
+
+@record
+class _Excluded:
+    """One ``exclude`` line of a synth block, while the block is assembled."""
+
+    names: tuple[Named, ...]
 
 
 @record
@@ -865,14 +874,19 @@ class _Builder(Transformer[Token, tuple[Declaration, ...]]):
     def synth_require(self, children: list[Token]) -> RequireDecl:
         return RequireDecl(str(children[0]), self._tok(children[0]))
 
+    def synth_exclude(self, children: list[tuple[Named, ...]]) -> _Excluded:
+        return _Excluded(children[0])
+
     @v_args(meta=True)
-    def synth(self, meta: Meta, children: list[RangeDecl | AllowDecl | tuple[str, Span] | RequireDecl]) -> SynthDecl:
+    def synth(self, meta: Meta,
+              children: list[RangeDecl | AllowDecl | tuple[str, Span] | RequireDecl | _Excluded]) -> SynthDecl:
         return SynthDecl(
             _all(children, RangeDecl),
             _all(children, AllowDecl),
             tuple(c for c in children if isinstance(c, tuple)),
             self._span_of(meta),
             _all(children, RequireDecl),
+            tuple(name for c in _all(children, _Excluded) for name in c.names),
         )
 
     # activity bounds

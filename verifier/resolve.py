@@ -1037,5 +1037,15 @@ def _resolve_synth(
             out.error(req.span, f"require {req.name} is given twice", f"first given at {requires[req.name]}")
         else:
             requires[req.name] = req.span
+    excludes: dict[str, Span | None] = {}
+    for ref in d.excludes:
+        if ref.name not in partition_ids:
+            out.error(ref.span, f"{ref.name!r} is not a partition", "exclude names the partitions whose neurons "
+                      "synthesis leaves out", *_suggest(ref.name, set(partition_ids)))
+        elif ref.name in excludes:
+            out.error(ref.span, f"exclude {ref.name} is given twice", f"first given at {excludes[ref.name]}")
+        else:
+            excludes[ref.name] = ref.span
     return m.SynthTemplate(bounds["thresholds"], bounds["weights"], bounds["delays"], tuple(allows),
-                           output_file, output_span, d.span, tuple(requires))
+                           output_file, output_span, d.span, tuple(requires), tuple(excludes),
+                           d.excludes[0].span if d.excludes else None)
