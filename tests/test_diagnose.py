@@ -151,7 +151,7 @@ def test_a_wrong_guard_is_located_at_its_case_line_through_the_intent_it_breaks(
     code, document = check_json(spec, "--only", "intent", "--engine", engine)
     assert code == 1
     jump = by_id(document)["intent/jump"]
-    assert jump["details"]["failing_outputs"] == "1101" and jump["details"]["outputs_needed_otherwise"] is None
+    assert jump["details"]["failing_outputs"] == [{"outputs": "1101", "needed_otherwise": None}]
     line = _line_of(spec, GUARD[1])
     assert _at(jump["location"], line), jump["location"]  # the changed line, not the intent's
     assert any("written at" in n and f":{_line_of(spec, 'intent jump')}:" in n for n in jump["notes"])
@@ -166,14 +166,41 @@ def test_a_circuit_that_confuses_windows_is_not_blamed_on_the_logic(tmp_path: Pa
                                   ' exercises RETREAT }\n')
     code, document = check_json(spec, "--only", "intent")
     back = by_id(document)["intent/back"]
-    assert code == 1 and back["details"]["failing_outputs"] == "0101"
+    assert code == 1 and back["details"]["failing_outputs"] == [{"outputs": "0101", "needed_otherwise": None}]
     assert document["causes"] == [] and _at(back["location"], _line_of(spec, "intent back"))
 
 
-def test_several_failing_output_states_give_no_answer_to_blame(tmp_path: Path) -> None:
+def test_failing_states_some_track_needs_otherwise_give_no_answer_to_blame(tmp_path: Path) -> None:
+    # without the caution module, rising windows turn through four output states; 0101 and 1001 are those of
+    # RLS's and RLD's own tracks, which need the turn: the circuit confuses them, not the logic
     code, document = check_json(copy_repaired(tmp_path, caution=False), "--only", "intent")
     approach = by_id(document)["intent/approach"]
-    assert approach["status"] == "violated" and approach["details"]["failing_outputs"] is None
+    assert approach["status"] == "violated" and document["causes"] == []
+    assert [e["outputs"] for e in approach["details"]["failing_outputs"]] == ["0101", "1001", "1010", "1011"]
+
+
+def test_failing_outputs_are_not_collected_while_a_track_is_answered_wrongly() -> None:
+    # the published design: its table and actions fail, so rule 3 does not apply and no query is spent on it
+    code, document = check_json(ROOT / "spec" / "opportunist.spec", "--only", "intent")
+    approach = by_id(document)["intent/approach"]
+    assert approach["status"] == "violated" and "failing_outputs" not in approach["details"]
+
+
+@pytest.mark.parametrize("engine", ["smt", "enumerate"])
+def test_a_turn_guard_without_its_veto_is_located_at_its_case_line(tmp_path: Path, engine: str) -> None:
+    # the repaired design with `and not E` dropped from the (L-,R+) guard: the turn comes back on the windows
+    # the caution module vetoes, through several output states (E true in each), all answered by that case
+    spec = copy_repaired(tmp_path)
+    edit_once(spec, "(A xor B) and not E  traces", "(A xor B)  traces")
+    code, document = check_json(spec, "--only", "intent", "--engine", engine)
+    assert code == 1
+    failed = [o for o in document["obligations"] if o["status"] == "violated"]
+    assert {o["id"] for o in failed} == {"intent/approach", "intent/staying", "intent/reversing", "intent/mixed"}
+    line = _line_of(spec, "case (L-,R+) when not C and D and (A xor B)  traces")
+    assert all(_at(o["location"], line) for o in failed), [o["location"] for o in failed]
+    assert all(e["outputs"].endswith("1") for o in failed for e in o["details"]["failing_outputs"])  # E true
+    (cause,) = document["causes"]
+    assert "(L-,R-) instead of (L-,R+)" in cause["change"]
 
 
 @pytest.mark.parametrize("engine", ["smt", "enumerate"])
@@ -185,6 +212,6 @@ def test_outputs_another_intent_needs_otherwise_are_not_blamed_on_the_logic(tmp_
     code, document = check_json(spec, "--only", "intent", "--engine", engine)
     jump = by_id(document)["intent/jump"]
     assert code == 1 and by_id(document)["intent/hop"]["status"] == "proved"
-    assert jump["details"]["failing_outputs"] == "1101"
-    assert jump["details"]["outputs_needed_otherwise"] == {"obligation": "intent/hop", "window": "R1 _ C1 R1"}
+    assert jump["details"]["failing_outputs"] == [
+        {"outputs": "1101", "needed_otherwise": {"obligation": "intent/hop", "window": "R1 _ C1 R1"}}]
     assert document["causes"] == [] and _at(jump["location"], _line_of(spec, "intent jump"))

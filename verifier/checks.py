@@ -21,12 +21,14 @@ from verifier.counterexamples import (CellMismatch, Collision, Collisions, Faili
                                       PerceptionFailure, SituationFailure, TableMismatch, UnclassifiedKind,
                                       Unreachable, WrongAction)
 from verifier.counterexamples import Run as Replay
-from verifier.explain import (FailingOutputs, coverage_obligation, describe_run, exhaustive_obligation, intent_obligation,
-                              overlap_message, overlap_span, realizability_message, robust_obligation, scenario_vector, trace_back)
+from verifier.explain import (MAX_FAILING_STATES, FailingOutputs, coverage_obligation, describe_run, exhaustive_obligation,
+                              intent_obligation, output_vector_text, overlap_message, overlap_span, realizability_message,
+                              robust_obligation, scenario_vector, trace_back)
 from verifier.explain import levels as _levels
 from verifier.explain import output_vector as _output_vector
 from verifier.explain import why_not as _why_not
 from verifier.results import Kind, Obligation, Status
+from verifier.diagnose import tracks_answered
 from verifier.semantics import CompiledCircuit, Run, compile_circuit, never_true_outputs, output_values, simulate
 from verifier.smt.domain import MateVars, decode_track, domain_steps, sector_codes
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
@@ -895,9 +897,13 @@ def check_intents(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
     would hold of nothing."""
     session = session or _Session(vehicle, options)
     by_action = {c.action: c for c in vehicle.actuation.cases}
+    held = _intents_holding_together(session, by_action)
     results = []
     for intent in vehicle.intents:
         oid, span = f"intent/{intent.id}", intent.span
+        if intent.id in held:
+            results.append(intent_obligation(vehicle, intent, None))
+            continue
         enc, domain, mate, shape = _pattern_shape(session)
         matched = pattern_formula(shape, intent)
         case = by_action.get(intent.action)
@@ -911,16 +917,21 @@ def check_intents(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
         if found is not None and _holds_on(session, claim, enc, mate, found):
             replayed = simulate(session.compiled, sensor_inputs(session.stimulus, vehicle.circuit, found), session.window)
             results.append(intent_obligation(vehicle, intent, (describe_run(vehicle, replayed, found), found),
-                                             answer=_failing_outputs(session, intent, claim, replayed)))
+                                             answer=_failing_outputs(session, intent, claim, replayed)
+                                             if tracks_answered(vehicle) else None))
             continue
-        solver = session.solver()
-        solver.add(*domain, matched)
-        status = solver.check()
+        # a window the pattern matches among the first ones shows the pattern matches some window, without
+        # the query (the recording session of --confirm asks it, so that yices re-derives it too)
+        status = z3.sat if scanned and _matches_early(session, intent) else None
+        if status is None:
+            solver = session.preprocessed_solver()  # only the verdict is used
+            solver.add(*domain, matched)
+            status = solver.check()
         if status == z3.unsat:
             results.append(intent_obligation(vehicle, intent, None, matches_any=False))
             continue
         if status == z3.sat:
-            solver = session.solver()
+            solver = session.preprocessed_solver()  # the verdict; a violation's least window is searched below
             solver.add(*claim)
             status = solver.check()
         if status == z3.unknown:
@@ -930,43 +941,94 @@ def check_intents(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
         else:
             found = _least_failing_scan(session, intent, case, PRESCAN_WINDOWS if scanned else 0)
             if found is None:  # not among the first SCAN_WINDOWS windows: the solver finds the least one
-                replayed, found = _replay_model(session, _least_window(session, solver, mate), mate)
+                search = session.search_solver()  # the same assertions, on the solver that gives models
+                search.add(*claim)
+                if search.check() != z3.sat:
+                    results.append(_unknown(oid, Kind.INTENT, intent.id, search, span, intent.requirements))
+                    continue
+                replayed, found = _replay_model(session, _least_window(session, search, mate), mate)
             else:
                 replayed = simulate(session.compiled, sensor_inputs(session.stimulus, vehicle.circuit, found),
                                     session.window)
             results.append(intent_obligation(vehicle, intent, (describe_run(vehicle, replayed, found), found),
-                                             answer=_failing_outputs(session, intent, claim, replayed)))
+                                             answer=_failing_outputs(session, intent, claim, replayed)
+                                             if tracks_answered(vehicle) else None))
     return results
+
+
+def _intents_holding_together(session: _Session, by_action: Mapping[m.WheelAction, m.Case]) -> frozenset[str]:
+    """The intents proved at once: for each action at least two intents ask for (and the logic has a case
+    for), one query -- no window any of their patterns matches fails to select it -- and one window each
+    pattern matches among the first ones (:func:`_matches_early`).  Unsat proves them all; anything else
+    leaves them to their own queries.  Not in a session that records its queries (``--confirm`` re-derives
+    each obligation's own)."""
+    vehicle = session.vehicle
+    if session.records:
+        return frozenset()
+    held: set[str] = set()
+    groups: dict[m.WheelAction, list[m.Intent]] = {}
+    for intent in vehicle.intents:
+        groups.setdefault(intent.action, []).append(intent)
+    for action, intents in groups.items():
+        case = by_action.get(action)
+        if len(intents) < 2 or case is None or not all(_matches_early(session, i) for i in intents):
+            continue
+        enc, domain, _, shape = _pattern_shape(session)
+        solver = session.preprocessed_solver()  # only the verdict is used
+        solver.add(*domain, z3.Or(*[pattern_formula(shape, i) for i in intents]),
+                   z3.Not(encode_selected(vehicle.actuation, case, enc.outputs, session.ctx)))
+        if solver.check() == z3.unsat:
+            held.update(i.id for i in intents)
+    return frozenset(held)
 
 
 def _failing_outputs(session: _Session, intent: m.Intent, claim: Sequence[z3.BoolRef], run: Run) -> FailingOutputs | None:
     """What :func:`verifier.diagnose.diagnose` needs to tell a wrong answer of the logic from a circuit that
-    confuses windows (spec/SEMANTICS.md, *Locations at the cause*): whether every window failing the intent
-    gives the counterexample's output state (one query), and if so the first situation or other intent,
-    in spec order, needing another action on a window that gives it, with its least such window.  Search
-    queries only (``--confirm`` re-derives verdicts, not these hints); an undecided query gives None."""
-    vehicle = session.vehicle
+    confuses windows (spec/SEMANTICS.md, *Locations at the cause*): every output state a window failing the
+    intent gives (the counterexample's first, then one query per state more, at most
+    :data:`verifier.explain.MAX_FAILING_STATES`), and for each the first situation or other intent, in spec
+    order, needing another action on a window that gives it, with its least such window.  Search queries only
+    (``--confirm`` re-derives verdicts, not these hints); an undecided query gives None."""
+    vehicle, ctx = session.vehicle, session.ctx
     enc, domain, mate, shape = _pattern_shape(session)
-    state = output_values(session.compiled, run)
-    same = [enc.outputs[o] == z3.BoolVal(v, session.ctx) for o, v in zip(vehicle.circuit.outputs, state)]
-    solver = session.search_solver()
-    solver.add(*claim, z3.Not(z3.And(*same)))
-    status = solver.check()
-    if status != z3.unsat:
-        return None if status == z3.unknown else FailingOutputs(state, False)
-    others = [(f"situation/{q.id}", situation_formula(shape, q)) for q in vehicle.situations if q.action != intent.action]
-    others += [(f"intent/{i.id}", pattern_formula(shape, i)) for i in vehicle.intents
-               if i.id != intent.id and i.action != intent.action]
-    for oid, formula in others:
-        solver = session.search_solver()
-        solver.add(*domain, formula, *same)
+    outputs = vehicle.circuit.outputs
+
+    def same(state: tuple[bool, ...]) -> list[z3.BoolRef]:
+        return [enc.outputs[o] == z3.BoolVal(v, ctx) for o, v in zip(outputs, state)]
+
+    states = [output_values(session.compiled, run)]
+    solver = z3.Solver(ctx=ctx)  # one incremental search, each state found blocked in turn (a hint: not recorded)
+    solver.set("timeout", max(1, int(session.options.timeout_s * 1000)))
+    solver.set("random_seed", session.options.seed)
+    solver.add(*claim, z3.Not(z3.And(*same(states[0]))))
+    while True:
         status = solver.check()
         if status == z3.unknown:
             return None
-        if status == z3.sat:
-            return FailingOutputs(state, True, (oid, decode_track(session.stimulus, _least_window(session, solver, mate),
-                                                                  mate)))
-    return FailingOutputs(state, True)
+        if status == z3.unsat:
+            break
+        if len(states) == MAX_FAILING_STATES:
+            return FailingOutputs(())
+        model = solver.model()
+        states.append(tuple(z3.is_true(model.eval(enc.outputs[o], model_completion=True)) for o in outputs))
+        solver.add(z3.Not(z3.And(*same(states[-1]))))
+    others = [(f"situation/{q.id}", situation_formula(shape, q)) for q in vehicle.situations if q.action != intent.action]
+    others += [(f"intent/{i.id}", pattern_formula(shape, i)) for i in vehicle.intents
+               if i.id != intent.id and i.action != intent.action]
+    found: list[tuple[tuple[bool, ...], tuple[str, Track] | None]] = []
+    for state in sorted(states, key=output_vector_text):
+        shared: tuple[str, Track] | None = None
+        for oid, formula in others:
+            solver = session.search_solver()
+            solver.add(*domain, formula, *same(state))
+            status = solver.check()
+            if status == z3.unknown:
+                return None
+            if status == z3.sat:
+                shared = (oid, decode_track(session.stimulus, _least_window(session, solver, mate), mate))
+                break
+        found.append((state, shared))
+    return FailingOutputs(tuple(found))
 
 
 def check_robust(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
@@ -1004,6 +1066,14 @@ PRESCAN_WINDOWS = 200
 """How many of them :func:`check_intents` scans before any query: a failing window there is decided
 without the queries over the whole domain; a claim that holds costs at most this many runs more
 (~13 ms at window 4, ~70 ms at 64; the whole SCAN_WINDOWS took ~130 ms at window 4)."""
+
+
+def _matches_early(session: _Session, intent: m.Intent) -> bool:
+    """Whether the intent's pattern matches one of the first :data:`PRESCAN_WINDOWS` windows (lexicographic
+    order; no circuit run)."""
+    stimulus = session.stimulus
+    windows = itertools.product(positions(stimulus), repeat=stimulus.window)
+    return any(matches(stimulus, intent, track) for track in itertools.islice(windows, PRESCAN_WINDOWS))
 
 
 def _least_failing_scan(session: _Session, intent: m.Intent, case: m.Case | None, start: int = 0,

@@ -20,11 +20,11 @@ solver encodes) on the scenario's tracks:
    that explains the most remaining violations (ties: the order above, then the file order) becomes a
    cause, if it is the only line that explains that many; a tie between lines is no diagnosis.
 3. **The logic's answer.**  A violated ``intent`` (decided over the whole domain by an engine) whose
-   failing windows all give one output state that no window needing another action gives -- no
-   scenario's own, clearly classified or speed track, and no situation's or other intent's window -- is
-   not the circuit's confusion: the circuit keeps those windows apart, and the wheel logic answers that
-   state wrongly.  It is located at the case the logic selects there (the ``otherwise`` line when no
-   guard holds; in an overlap, the second case whose guard holds, as rule 1).  Only while every
+   failing windows give output states that no window needing another action gives -- no scenario's own,
+   clearly classified or speed track, and no situation's or other intent's window -- is not the
+   circuit's confusion: the circuit keeps those windows apart, and the wheel logic answers those states
+   wrongly.  When one case answers them all, it is located at that case (the one the logic selects; the
+   ``otherwise`` line when no guard holds; in an overlap, the second case whose guard holds, as rule 1).  Only while every
    table, action, perception and robust obligation holds (re-decided here): while a track is answered
    wrongly, a line of the circuit or the stimulus may be what is wrong, and rule 2 looks there.
 
@@ -49,7 +49,8 @@ from verifier.results import Cause, Kind, Obligation, Status
 from verifier.semantics import compile_circuit, output_values, simulate
 from verifier.stimulus import Track, class_tracks, mate_track, sensor_inputs, speed_samples, speed_track
 
-__all__ = ["DIAGNOSED", "EDIT_WORK", "Cause", "diagnose", "diagnosed_ids", "edit_work", "failures", "relocate"]
+__all__ = ["DIAGNOSED", "EDIT_WORK", "Cause", "diagnose", "diagnosed_ids", "edit_work", "failures", "relocate",
+           "tracks_answered"]
 
 DIAGNOSED = frozenset({Kind.TABLE, Kind.ACTION, Kind.PERCEPTION, Kind.ROBUST})
 """The kinds whose violations are diagnosed (each decided here on a few explicit tracks)."""
@@ -278,42 +279,43 @@ def diagnose(vehicle: m.Vehicle, obligations: Sequence[Obligation],
     return (*_circuit_causes(vehicle, obligations, skipped), *_logic_answers(vehicle, obligations))
 
 
+def tracks_answered(vehicle: m.Vehicle) -> bool:
+    """Whether every ``table``, ``action``, ``perception`` and ``robust`` obligation holds, by the interpreter on
+    their tracks: rule 3's condition (the engines collect a violated intent's failing outputs only then)."""
+    return vehicle.stimulus is not None and not failures(vehicle, frozenset(diagnosed_ids(vehicle)))
+
+
 def _logic_answers(vehicle: m.Vehicle, obligations: Sequence[Obligation]) -> tuple[Cause, ...]:
-    """Rule 3 of the module docstring: a violated ``intent/I`` whose failing windows all give one output
-    state, which no window any other obligation needs another action of gives (the engine decided that
-    for situations and other intents, ``details['outputs_needed_otherwise']``; the scenarios' own, clearly
-    classified and speed tracks are run here), is located at the case the logic selects on that state."""
+    """Rule 3 of the module docstring: a violated ``intent/I`` each of whose failing output states no window
+    any other obligation needs another action on gives (the engine decided that for situations and other
+    intents, ``details['failing_outputs']``; the scenarios' own, clearly classified and speed tracks are run
+    here), all answered by one case of the logic, is located at that case."""
     assert vehicle.stimulus is not None
     intents = {f"intent/{i.id}": i for i in vehicle.intents}
-    if not any(o.id in intents and o.status is Status.VIOLATED for o in obligations) \
-            or failures(vehicle, frozenset(diagnosed_ids(vehicle))):
+    if not any(o.id in intents and o.status is Status.VIOLATED for o in obligations) or not tracks_answered(vehicle):
         return ()  # a track answered wrongly: a line of the circuit or the stimulus may be what is wrong (rule 2)
-    found: dict[m.Span | None, list[tuple[str, str, m.Case | None, m.WheelAction]]] = {}
+    found: dict[m.Span | None, list[tuple[str, list[str], m.Case | None, m.WheelAction]]] = {}
     demanded: dict[tuple[bool, ...], list[tuple[m.WheelAction, str]]] | None = None
     for o in obligations:
-        details = o.details or {}
-        bits = details.get("failing_outputs")
-        if o.id not in intents or o.status is not Status.VIOLATED or not isinstance(bits, str) \
-                or details.get("outputs_needed_otherwise") is not None:
+        listed = (o.details or {}).get("failing_outputs")
+        if o.id not in intents or o.status is not Status.VIOLATED or not isinstance(listed, list) \
+                or any(entry["needed_otherwise"] is not None for entry in listed):
             continue
         intent = intents[o.id]
-        state = tuple(b == "1" for b in bits)
         demanded = demanded if demanded is not None else _track_demands(vehicle)
-        if any(action != intent.action for action, _ in demanded.get(state, ())):
-            continue  # the circuit gives these outputs to a window that needs another action: not the logic
-        values = logic.output_map(vehicle.circuit.outputs, state)
-        holding = logic.holding_cases(vehicle.actuation, values)
-        selected = logic.select(vehicle.actuation, values)
-        if len(holding) > 1 and vehicle.actuation.mode is m.ActuationMode.EXCLUSIVE:
-            span, case = holding[1].span, holding[1]
-        elif selected:
-            span, case = selected[0].span, selected[0]
+        answers: set[tuple[m.Span | None, m.Case | None]] = set()
+        for entry in listed:
+            state = tuple(b == "1" for b in entry["outputs"])
+            if any(action != intent.action for action, _ in demanded.get(state, ())):
+                break  # the circuit gives these outputs to a window that needs another action: not the logic
+            answers.add(_answering_case(vehicle, state))
         else:
-            span, case = vehicle.actuation.span, None
-        found.setdefault(span, []).append((o.id, bits, case, intent.action))
+            if len(answers) == 1:  # one line answers every failing state: it is the cause
+                ((span, case),) = answers
+                found.setdefault(span, []).append((o.id, [entry["outputs"] for entry in listed], case, intent.action))
     causes = []
     for span, group in found.items():
-        states = sorted({bits for _, bits, _, _ in group})
+        states = sorted({bits for _, listed, _, _ in group for bits in listed})
         _, _, case, _ = group[0]
         answer = "no action" if case is None else f"{case.action}" + ("" if case.guard is not None else " (otherwise)")
         needed = sorted({str(action) for _, _, _, action in group})
@@ -322,6 +324,19 @@ def _logic_answers(vehicle: m.Vehicle, obligations: Sequence[Obligation]) -> tup
                             "another obligation needs another action on, so the logic alone can answer them",
                             tuple(oid for oid, _, _, _ in group)))
     return tuple(causes)
+
+
+def _answering_case(vehicle: m.Vehicle, state: tuple[bool, ...]) -> tuple[m.Span | None, m.Case | None]:
+    """The case whose line answers ``state``: the one selected; in an exclusive overlap, the second whose
+    guard holds (as rule 1); the actuation block when nothing is selected."""
+    values = logic.output_map(vehicle.circuit.outputs, state)
+    holding = logic.holding_cases(vehicle.actuation, values)
+    selected = logic.select(vehicle.actuation, values)
+    if len(holding) > 1 and vehicle.actuation.mode is m.ActuationMode.EXCLUSIVE:
+        return holding[1].span, holding[1]
+    if selected:
+        return selected[0].span, selected[0]
+    return vehicle.actuation.span, None
 
 
 def _track_demands(vehicle: m.Vehicle) -> dict[tuple[bool, ...], list[tuple[m.WheelAction, str]]]:

@@ -27,11 +27,11 @@ from verifier import model as m
 from verifier.counterexamples import (CellMismatch, Collision, Collisions, FailingTrack, Overlap, PerceptionFailure,
                                       SituationFailure, TableMismatch, UnclassifiedKind, Unreachable, WrongAction)
 from verifier.counterexamples import Run as Replay
-from verifier.explain import (FailingOutputs, coverage_obligation, describe_run, exhaustive_obligation, intent_obligation, levels,
-                              output_vector, overlap_message, overlap_span, realizability_message, robust_obligation, scenario_vector,
-                              trace_back,
-                              why_not)
+from verifier.explain import (MAX_FAILING_STATES, FailingOutputs, coverage_obligation, describe_run, exhaustive_obligation,
+                              intent_obligation, levels, output_vector, output_vector_text, overlap_message, overlap_span,
+                              realizability_message, robust_obligation, scenario_vector, trace_back, why_not)
 from verifier.results import Kind, Obligation, Status
+from verifier.diagnose import tracks_answered
 from verifier.semantics import compile_circuit, simulate
 from verifier.records import record
 from verifier.stimulus import (Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text,
@@ -384,30 +384,35 @@ def enumerate_intents(engine: Engine) -> list[Verdict]:
         least = int(np.argmax(failing))
         track = en.track_of_codes(stimulus, [int(c) for c in features.codes[least]])
         results.append(intent_obligation(vehicle, intent, (engine.counterexample(track), track),
-                                         answer=_failing_outputs(engine, features, states, intent, failing, least)))
+                                         answer=_failing_outputs(engine, features, states, intent, failing)
+                                         if tracks_answered(vehicle) else None))
     return results
 
 
 def _failing_outputs(engine: Engine, features: en.WindowFeatures, states: npt.NDArray[np.bool_], intent: m.Intent,
-                     failing: npt.NDArray[np.bool_], least: int) -> FailingOutputs:
+                     failing: npt.NDArray[np.bool_]) -> FailingOutputs:
     """:class:`verifier.explain.FailingOutputs` of a violated intent, from the whole domain's output states
     (the z3 engine's :func:`verifier.checks._failing_outputs` by queries)."""
     vehicle, stimulus = engine.vehicle, engine.stimulus
-    state = states[least]
-    same = (states == state).all(axis=1)
-    answer = tuple(bool(v) for v in state)
-    if (failing & ~same).any():
-        return FailingOutputs(answer, False)
+    distinct = np.unique(states[failing], axis=0)
+    if len(distinct) > MAX_FAILING_STATES:
+        return FailingOutputs(())
     others = [(f"situation/{q.id}", features.situated(stimulus, q)) for q in vehicle.situations
               if q.action != intent.action]
     others += [(f"intent/{i.id}", features.matching(stimulus, i)) for i in vehicle.intents
                if i.id != intent.id and i.action != intent.action]
-    for oid, where in others:
-        shared = where & same
-        if shared.any():
-            codes = features.codes[int(np.argmax(shared))]
-            return FailingOutputs(answer, True, (oid, en.track_of_codes(stimulus, [int(c) for c in codes])))
-    return FailingOutputs(answer, True)
+    found: list[tuple[tuple[bool, ...], tuple[str, Track] | None]] = []
+    for row in sorted((tuple(bool(v) for v in r) for r in distinct), key=output_vector_text):
+        same = (states == np.array(row, dtype=bool)).all(axis=1)
+        shared: tuple[str, Track] | None = None
+        for oid, where in others:
+            hit = where & same
+            if hit.any():
+                codes = features.codes[int(np.argmax(hit))]
+                shared = (oid, en.track_of_codes(stimulus, [int(c) for c in codes]))
+                break
+        found.append((row, shared))
+    return FailingOutputs(tuple(found))
 
 
 def enumerate_exhaustive(engine: Engine) -> list[Verdict]:

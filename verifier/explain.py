@@ -22,10 +22,10 @@ from verifier.notation import output_vector_of, track_text
 from verifier.records import record
 from verifier.results import Kind, Obligation, Status
 
-__all__ = ["FailingOutputs", "coverage_obligation", "describe_run", "levels", "output_vector", "overlap_message",
-           "realizability_message",
-           "scenario_run", "scenario_vector", "trace_back", "why_not", "intent_obligation", "exhaustive_obligation",
-           "robust_obligation", "robustness_table", "DEFAULT_SPEEDS"]
+__all__ = ["MAX_FAILING_STATES", "FailingOutputs", "output_vector_text", "coverage_obligation", "describe_run", "levels",
+           "output_vector", "overlap_message", "realizability_message", "scenario_run", "scenario_vector", "trace_back",
+           "why_not", "intent_obligation", "exhaustive_obligation", "robust_obligation", "robustness_table",
+           "DEFAULT_SPEEDS"]
 
 
 def describe_run(vehicle: m.Vehicle, run: SemanticRun, track: Sequence[tuple[str | None, int]] | None = None) -> Run:
@@ -97,24 +97,33 @@ def realizability_message(found: Collisions, undecided: Sequence[str] = ()) -> s
     return "; ".join(parts)
 
 
+MAX_FAILING_STATES = 16
+"""At most this many output states of a violated intent's failing windows are collected (both engines);
+beyond it none are reported."""
+
+
+def output_vector_text(state: Sequence[bool]) -> str:
+    """An output state as ``1``/``0`` per output (the order of ``circuit.outputs``)."""
+    return _bits(state)
+
+
 @record
 class FailingOutputs:
     """Where a violated intent's failing windows land (both engines compute it; spec/SEMANTICS.md, *Locations
-    at the cause*): the counterexample's output state, whether every failing window gives it, and then the
-    first situation or other intent (spec order) needing another action on a window that gives it, with its
-    least such window -- None when none does."""
+    at the cause*): each output state a failing window gives, in the order of their bit strings, with the first
+    situation or other intent (spec order) needing another action on a window that gives it and its least such
+    window (None when none does); empty when there are more than :data:`MAX_FAILING_STATES` states."""
 
-    state: tuple[bool, ...]
-    every_failing_window: bool
-    shared: tuple[str, Track] | None = None
+    states: tuple[tuple[tuple[bool, ...], tuple[str, Track] | None], ...]
 
     def details(self) -> dict[str, object]:
-        """JSON-ready: ``failing_outputs`` (the state, or None when the failing windows give several) and,
-        with one state, ``outputs_needed_otherwise`` (None, or the obligation and its window)."""
-        if not self.every_failing_window:
+        """JSON-ready: ``failing_outputs``, a list of ``{"outputs", "needed_otherwise"}`` (None, or the
+        obligation and its window), or None when there were too many states to list."""
+        if not self.states:
             return {"failing_outputs": None}
-        shared = None if self.shared is None else {"obligation": self.shared[0], "window": track_text(self.shared[1])}
-        return {"failing_outputs": _bits(self.state), "outputs_needed_otherwise": shared}
+        return {"failing_outputs": [
+            {"outputs": _bits(state), "needed_otherwise": None if shared is None else
+             {"obligation": shared[0], "window": track_text(shared[1])}} for state, shared in self.states]}
 
 
 def intent_obligation(vehicle: m.Vehicle, intent: m.Intent, failing: tuple[Run, Track] | None,

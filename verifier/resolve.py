@@ -630,13 +630,12 @@ def _check_intent_overlaps(intents: Sequence[m.Intent], situations: Sequence[m.S
                            scenarios: Sequence[m.Scenario], stimulus: m.Stimulus, out: _Collector) -> None:
     """Two patterns (an intent, a situation, or a scenario's class in its general meaning) that intend
     different actions must not match a common window: the later intent is the error, with the window."""
-    from verifier.smt.patterns import first_overlap
+    from verifier.smt.patterns import intent_overlaps
 
-    for k, intent in enumerate(intents):
-        for other, window in first_overlap(stimulus, intent, intents[:k], situations, scenarios):
-            out.error(intent.span, f"intent {intent.id!r} ({intent.action}) and {other} both match the window "
-                      f"{window}, but intend different actions",
-                      "narrow one of the two patterns, or give them the same action")
+    for intent, other, window in intent_overlaps(stimulus, intents, situations, scenarios):
+        out.error(intent.span, f"intent {intent.id!r} ({intent.action}) and {other} both match the window "
+                  f"{window}, but intend different actions",
+                  "narrow one of the two patterns, or give them the same action")
 
 
 def _situation_step(token: p.Named, stimulus: m.Stimulus) -> tuple[m.SituationStep | None, str]:

@@ -24,7 +24,7 @@ from verifier.notation import track_text
 from verifier.smt.domain import MateVars, sector_codes
 from verifier.stimulus import Track
 
-__all__ = ["Shape", "class_formula", "first_overlap", "free_window", "in_view", "kind_formulas", "least_window",
+__all__ = ["Shape", "class_formula", "intent_overlaps", "free_window", "in_view", "kind_formulas", "least_window",
            "pattern_formula", "situation_formula"]
 
 
@@ -228,30 +228,33 @@ def least_window(solver: z3.Solver, stimulus: Stimulus, mate: Mapping[int, MateV
     return tuple(track)
 
 
-def first_overlap(stimulus: Stimulus, intent: Intent, earlier: Sequence[Intent], situations: Sequence[Situation],
-                  scenarios: Sequence[Scenario]) -> list[tuple[str, str]]:
-    """Each pattern before ``intent`` (earlier intents, situations, scenario classes in the general
-    meaning) that intends another action and matches a window ``intent`` matches: ``(what, window)``."""
+def intent_overlaps(stimulus: Stimulus, intents: Sequence[Intent], situations: Sequence[Situation],
+                    scenarios: Sequence[Scenario]) -> list[tuple[Intent, str, str]]:
+    """For each intent, each pattern before it (earlier intents, situations, scenario classes in the general
+    meaning) that intends another action and matches a window the intent matches: ``(intent, what,
+    window)`` with the least such window.  One context; one query when nothing overlaps (every spec that
+    loads), then one per pair."""
     ctx = z3.Context()
     mate, bounds = free_window(stimulus, ctx)
     shape = Shape(stimulus, mate, ctx)
-    mine = pattern_formula(shape, intent)
-    others: list[tuple[str, z3.BoolRef]] = []
-    others += [(f"intent {o.id!r} ({o.action})", pattern_formula(shape, o))
-               for o in earlier if o.action != intent.action]
-    others += [(f"situation {q.id!r} ({q.action})", situation_formula(shape, q))
-               for q in situations if q.action != intent.action and len(q.steps) == stimulus.window]
-    others += [(f"scenario {s.id!r}'s class {s.motion.horizontal.value} {s.motion.depth.value} ({s.action})",
-                class_formula(shape, s.motion)) for s in scenarios if s.action != intent.action]
-    if len(others) > 1:  # no overlap at all (every spec that loads): one query instead of one per pattern
+    pairs: list[tuple[Intent, str, z3.BoolRef, z3.BoolRef]] = []
+    for k, intent in enumerate(intents):
+        mine = pattern_formula(shape, intent)
+        pairs += [(intent, f"intent {o.id!r} ({o.action})", mine, pattern_formula(shape, o))
+                  for o in intents[:k] if o.action != intent.action]
+        pairs += [(intent, f"situation {q.id!r} ({q.action})", mine, situation_formula(shape, q))
+                  for q in situations if q.action != intent.action and len(q.steps) == stimulus.window]
+        pairs += [(intent, f"scenario {s.id!r}'s class {s.motion.horizontal.value} {s.motion.depth.value} ({s.action})",
+                   mine, class_formula(shape, s.motion)) for s in scenarios if s.action != intent.action]
+    if len(pairs) > 1:
         solver = z3.Solver(ctx=ctx)
-        solver.add(*bounds, mine, z3.Or(*[formula for _, formula in others]))
+        solver.add(*bounds, z3.Or(*[z3.And(mine, formula) for _, _, mine, formula in pairs]))
         if solver.check() == z3.unsat:
             return []
     found = []
-    for what, formula in others:
+    for intent, what, mine, formula in pairs:
         solver = z3.Solver(ctx=ctx)
         solver.add(*bounds, mine, formula)
         if solver.check() == z3.sat:
-            found.append((what, track_text(least_window(solver, stimulus, mate))))
+            found.append((intent, what, track_text(least_window(solver, stimulus, mate))))
     return found
