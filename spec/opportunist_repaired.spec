@@ -85,7 +85,8 @@ note repair_caution "Published: nothing stops a turn on a window that is not a c
   vehicle turns on 15 of the 10,000 windows and backs off on every other window it sees; Table 1's rows, the
   perception tracks and the speeds 1 .. 4/3 keep their actions, and every intent holds.  The module reads
   only the sensors and feeds only E, so the synth block excludes it: the rest is synthesized exactly as
-  before (models/opportunist_repaired/circuit.bvm, unchanged), and check verifies the whole.  The price:
+  before (models/opportunist_repaired/circuit.bvm: the same numbers; its header says what was excluded), and
+  check verifies the whole.  The price:
   a late, dwelling or partial crossing -- of its class in the general meaning, but no clean sweep -- makes the
   vehicle back off, not turn; no obligation asks for more, and the closed loop still never follows."
 note robust_range "The published spec claims its classes at mate speeds 1/3 .. 2 sectors per step and

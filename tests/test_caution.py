@@ -44,7 +44,9 @@ def test_e_is_true_exactly_on_the_windows_in_view_that_are_no_clean_sweep() -> N
             wrong.append(track)
         values = {o: run.final[o] >= circuit.readout for o in circuit.outputs}
         turns += logic.select(vehicle.actuation, values)[0].action != vehicle.actuation.cases[-1].action
-        assert all(sum(run.spikes[n]) <= 1 for n in ("T", "T2")) and run.final["E"] < 1000  # as derived
+        # as derived: T and T2 spike at most once, only at step 4, never both; E never reaches its threshold
+        assert not any(run.spikes["T"][:3]) and not any(run.spikes["T2"][:3])
+        assert not (run.spikes["T"][3] and run.spikes["T2"][3]) and not any(run.spikes["E"])
     assert wrong == []
     assert turns == 15  # note repair_caution: it turns on 15 of the 10,000 windows (all of them clean sweeps)
 
@@ -81,7 +83,7 @@ def test_a_guard_left_with_only_excluded_outputs_is_a_located_error(tmp_path: Pa
     with pytest.raises(SpecError) as caught:
         synthesized_part(load_for_synthesis(spec))
     (d,) = caught.value.diagnostics
-    assert "reads only excluded outputs" in d.message and "always True" in d.notes[0]
+    assert "is constant once the excluded outputs are read as false" in d.message and "always True" in d.notes[0]
 
 
 def test_exclude_names_a_partition(tmp_path: Path) -> None:

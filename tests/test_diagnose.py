@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from checkjson import by_id, check_json, statuses  # noqa: E402
-from conftest import copy_repaired, edit_once  # noqa: E402
+from conftest import copy_repaired, drop_window_claims, edit_once  # noqa: E402
 from verifier.diagnose import diagnose, failures, relocate
 from verifier.loader import load_spec
 from verifier.results import Status
@@ -134,8 +134,6 @@ def _at(location: str, line: int) -> bool:
 
 
 def _with_intent(tmp_path: Path, intent: str) -> Path:
-    from conftest import drop_window_claims
-
     spec = copy_repaired(tmp_path, caution=False)
     drop_window_claims(spec)
     edit_once(spec, '  simulate "models/mates/suspicious.mate"\n', intent + '  simulate "models/mates/suspicious.mate"\n')
@@ -215,3 +213,69 @@ def test_outputs_another_intent_needs_otherwise_are_not_blamed_on_the_logic(tmp_
     assert jump["details"]["failing_outputs"] == [
         {"outputs": "1101", "needed_otherwise": {"obligation": "intent/hop", "window": "R1 _ C1 R1"}}]
     assert document["causes"] == [] and _at(jump["location"], _line_of(spec, "intent jump"))
+
+
+ZERO_OUTPUTS = """\
+vehicle Mini
+import "models/stimulus/crossing.bvm"
+behaviour {
+  requirement GO "go toward the mate"
+  scenario RLD { motion right_to_left distancing action (L+,R+) exercises GO }
+  intent jump "j" { window R R R R  action (L-,R-)  exercises GO }
+}
+partitions {
+  partition p realizes GO
+}
+circuit {
+  sensor bR bearing R
+  neuron A in p threshold 1
+  synapse bR -> A excitatory weight 1 delay 0
+}
+actuation exclusive {
+  otherwise (L+,R+) traces GO
+}
+"""
+
+
+@pytest.mark.parametrize("engine", ["smt", "enumerate"])
+def test_a_circuit_without_outputs_has_one_failing_state_and_no_case_to_blame(project: Path, engine: str) -> None:
+    # (L-,R-) has no case: a case is missing, no line is wrong
+    spec = project / "zero.spec"
+    spec.write_text(ZERO_OUTPUTS, "utf-8")
+    code, document = check_json(spec, "--only", "intent", "--engine", engine)
+    jump = by_id(document)["intent/jump"]
+    assert code == 1 and jump["status"] == "violated"
+    assert jump["details"]["failing_outputs"] == [{"outputs": "", "needed_otherwise": None}]
+    assert document["causes"] == []
+
+
+def test_in_an_overlap_the_cause_is_the_guard_that_is_not_the_intents_own(tmp_path: Path) -> None:
+    # both turn guards also hold on B, D, E without A and C: a mate in R at every step (E true, B D true)
+    # selects both; the intent asks for (L+,R-), so the (L-,R+) guard is the one answering it wrongly
+    spec = copy_repaired(tmp_path)
+    drop_window_claims(spec)
+    for old in ("(A xor B) and not E  traces", "A and not B and C and not E          traces"):
+        edit_once(spec, old, old.replace("  traces", " or (B and D and E and not A and not C)  traces").replace(
+            "          traces", " or (B and D and E and not A and not C)  traces"))
+    edit_once(spec, '  simulate "models/mates/suspicious.mate"\n',
+              '  intent right "R throughout" { window R R R R  action (L+,R-)  exercises FOLLOW }\n'
+              '  simulate "models/mates/suspicious.mate"\n')
+    code, document = check_json(spec, "--only", "intent")
+    right = by_id(document)["intent/right"]
+    assert code == 1 and right["status"] == "violated"
+    (cause,) = document["causes"]  # its one failing state, 01011, is the logic's: at the other guard
+    assert _at(cause["location"], _line_of(spec, "case (L-,R+)")), cause
+    assert "(L+,R-) instead of (L-,R+)" in cause["change"]
+
+
+def test_a_printed_aggregate_that_differs_does_not_silence_rule_3(tmp_path: Path) -> None:
+    # Table 1's Σ misprinted (no track is answered wrongly: only the row's aggregate differs) and `and not E`
+    # dropped: the intents are still located at the guard
+    spec = copy_repaired(tmp_path)
+    edit_once(spec, "row RLD: . 1 . 1 . . 1   1 . . 1 | 5", "row RLD: . 1 . 1 . . 1   1 . . 1 | 4")
+    edit_once(spec, "(A xor B) and not E  traces", "(A xor B)  traces")
+    code, document = check_json(spec, "--only", "intent", "--only", "table")
+    assert by_id(document)["table/RLD"]["status"] == "violated"
+    line = _line_of(spec, "case (L-,R+) when not C and D and (A xor B)  traces")
+    intents = [o for o in document["obligations"] if o["kind"] == "intent" and o["status"] == "violated"]
+    assert intents and all(_at(o["location"], line) for o in intents)

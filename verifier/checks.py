@@ -993,8 +993,8 @@ def _failing_outputs(session: _Session, intent: m.Intent, claim: Sequence[z3.Boo
     enc, domain, mate, shape = _pattern_shape(session)
     outputs = vehicle.circuit.outputs
 
-    def same(state: tuple[bool, ...]) -> list[z3.BoolRef]:
-        return [enc.outputs[o] == z3.BoolVal(v, ctx) for o, v in zip(outputs, state)]
+    def same(state: tuple[bool, ...]) -> list[z3.BoolRef]:  # never empty (a circuit without outputs has one state)
+        return [enc.outputs[o] == z3.BoolVal(v, ctx) for o, v in zip(outputs, state)] or [z3.BoolVal(True, ctx)]
 
     states = [output_values(session.compiled, run)]
     solver = z3.Solver(ctx=ctx)  # one incremental search, each state found blocked in turn (a hint: not recorded)

@@ -280,9 +280,14 @@ def diagnose(vehicle: m.Vehicle, obligations: Sequence[Obligation],
 
 
 def tracks_answered(vehicle: m.Vehicle) -> bool:
-    """Whether every ``table``, ``action``, ``perception`` and ``robust`` obligation holds, by the interpreter on
-    their tracks: rule 3's condition (the engines collect a violated intent's failing outputs only then)."""
-    return vehicle.stimulus is not None and not failures(vehicle, frozenset(diagnosed_ids(vehicle)))
+    """Whether every ``action``, ``perception`` and ``robust`` obligation holds and every table's neuron cells are
+    reproduced, by the interpreter on their tracks (a printed aggregate that differs is no track answered
+    wrongly): rule 3's condition (the engines collect a violated intent's failing outputs only then)."""
+    if vehicle.stimulus is None:
+        return False
+    failed = failures(vehicle, frozenset(diagnosed_ids(vehicle))) or frozenset()
+    wrong = _wrong_cells(vehicle) if any(oid.startswith("table/") for oid in failed) else set()
+    return not {oid for oid in failed if not oid.startswith("table/") or oid in wrong}
 
 
 def _logic_answers(vehicle: m.Vehicle, obligations: Sequence[Obligation]) -> tuple[Cause, ...]:
@@ -302,13 +307,15 @@ def _logic_answers(vehicle: m.Vehicle, obligations: Sequence[Obligation]) -> tup
                 or any(entry["needed_otherwise"] is not None for entry in listed):
             continue
         intent = intents[o.id]
+        if not any(c.action == intent.action for c in vehicle.actuation.cases):
+            continue  # no case selects the intended action: a case is missing, no line to point at
         demanded = demanded if demanded is not None else _track_demands(vehicle)
         answers: set[tuple[m.Span | None, m.Case | None]] = set()
         for entry in listed:
             state = tuple(b == "1" for b in entry["outputs"])
             if any(action != intent.action for action, _ in demanded.get(state, ())):
                 break  # the circuit gives these outputs to a window that needs another action: not the logic
-            answers.add(_answering_case(vehicle, state))
+            answers.add(_answering_case(vehicle, state, intent.action))
         else:
             if len(answers) == 1:  # one line answers every failing state: it is the cause
                 ((span, case),) = answers
@@ -326,14 +333,17 @@ def _logic_answers(vehicle: m.Vehicle, obligations: Sequence[Obligation]) -> tup
     return tuple(causes)
 
 
-def _answering_case(vehicle: m.Vehicle, state: tuple[bool, ...]) -> tuple[m.Span | None, m.Case | None]:
-    """The case whose line answers ``state``: the one selected; in an exclusive overlap, the second whose
-    guard holds (as rule 1); the actuation block when nothing is selected."""
+def _answering_case(vehicle: m.Vehicle, state: tuple[bool, ...],
+                    intended: m.WheelAction) -> tuple[m.Span | None, m.Case | None]:
+    """The case whose line answers ``state`` wrongly: the one selected; in an exclusive overlap, the second
+    whose guard holds (as rule 1), or the first not of the ``intended`` action when that one is the intent's
+    own; the actuation block when nothing is selected."""
     values = logic.output_map(vehicle.circuit.outputs, state)
     holding = logic.holding_cases(vehicle.actuation, values)
     selected = logic.select(vehicle.actuation, values)
     if len(holding) > 1 and vehicle.actuation.mode is m.ActuationMode.EXCLUSIVE:
-        return holding[1].span, holding[1]
+        other = holding[1] if holding[1].action != intended else next(c for c in holding if c.action != intended)
+        return other.span, other
     if selected:
         return selected[0].span, selected[0]
     return vehicle.actuation.span, None

@@ -434,7 +434,8 @@ def synthesized_part(vehicle: m.Vehicle) -> m.Vehicle:
     for case in vehicle.actuation.cases:
         guard = case.guard if case.guard is None else _without(case.guard, excluded)
         if isinstance(guard, bool):
-            problems.append(Diagnostic(case.span, f"the guard of {case.action} reads only excluded outputs",
+            problems.append(Diagnostic(case.span, f"the guard of {case.action} is constant once the excluded outputs "
+                                       "are read as false",
                                        (f"exclude at {template.exclude_span}; with them false it is always {guard}",)))
             continue
         cases.append(dataclasses.replace(case, guard=guard))
