@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from checkjson import by_id, check_json, statuses  # noqa: E402
-from conftest import copy_repaired, drop_window_claims, edit_once  # noqa: E402
+from conftest import MINI_SPEC, copy_repaired, drop_window_claims, edit_once  # noqa: E402
 from verifier.diagnose import diagnose, failures, relocate
 from verifier.loader import load_spec
 from verifier.results import Status
@@ -215,33 +215,24 @@ def test_outputs_another_intent_needs_otherwise_are_not_blamed_on_the_logic(tmp_
     assert document["causes"] == [] and _at(jump["location"], _line_of(spec, "intent jump"))
 
 
-ZERO_OUTPUTS = """\
-vehicle Mini
-import "models/stimulus/crossing.bvm"
-behaviour {
-  requirement GO "go toward the mate"
-  scenario RLD { motion right_to_left distancing action (L+,R+) exercises GO }
-  intent jump "j" { window R R R R  action (L-,R-)  exercises GO }
-}
-partitions {
-  partition p realizes GO
-}
-circuit {
-  sensor bR bearing R
-  neuron A in p threshold 1
-  synapse bR -> A excitatory weight 1 delay 0
-}
-actuation exclusive {
-  otherwise (L+,R+) traces GO
-}
-"""
+def _zero_outputs() -> str:
+    """conftest's MINI_SPEC with no output neuron (so no guarded case and no table), a scenario that drives
+    on, and an intent asking to back off."""
+    text = MINI_SPEC
+    for old, new in (("action (L-,R+) exercises GO }", "action (L+,R+) exercises GO }\n"
+                      '  intent jump "j" { window R R R R  action (L-,R-)  exercises GO }'),
+                     ("  output A\n", ""), ("  case (L-,R+) when A traces GO\n", ""),
+                     ("table T {\n  columns A\n  row RLD: 1\n}\n", "")):
+        assert text.count(old) == 1, old
+        text = text.replace(old, new)
+    return text
 
 
 @pytest.mark.parametrize("engine", ["smt", "enumerate"])
 def test_a_circuit_without_outputs_has_one_failing_state_and_no_case_to_blame(project: Path, engine: str) -> None:
     # (L-,R-) has no case: a case is missing, no line is wrong
     spec = project / "zero.spec"
-    spec.write_text(ZERO_OUTPUTS, "utf-8")
+    spec.write_text(_zero_outputs(), "utf-8")
     code, document = check_json(spec, "--only", "intent", "--engine", engine)
     jump = by_id(document)["intent/jump"]
     assert code == 1 and jump["status"] == "violated"

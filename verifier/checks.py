@@ -9,6 +9,7 @@ and shown step by step; a query that hits its time limit is *unknown*.
 
 from __future__ import annotations
 
+import functools
 import itertools
 from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING
@@ -22,11 +23,12 @@ from verifier.counterexamples import (CellMismatch, Collision, Collisions, Faili
                                       Unreachable, WrongAction)
 from verifier.counterexamples import Run as Replay
 from verifier.explain import (MAX_FAILING_STATES, FailingOutputs, coverage_obligation, describe_run, exhaustive_obligation,
-                              intent_obligation, output_vector_text, overlap_message, overlap_span, realizability_message,
+                              demands_elsewhere, intent_obligation, overlap_message, overlap_span, realizability_message,
                               robust_obligation, scenario_vector, trace_back)
 from verifier.explain import levels as _levels
 from verifier.explain import output_vector as _output_vector
 from verifier.explain import why_not as _why_not
+from verifier.notation import output_vector as _bits
 from verifier.results import Kind, Obligation, Status
 from verifier.diagnose import tracks_answered
 from verifier.semantics import CompiledCircuit, Run, compile_circuit, never_true_outputs, output_values, simulate
@@ -898,6 +900,7 @@ def check_intents(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
     session = session or _Session(vehicle, options)
     by_action = {c.action: c for c in vehicle.actuation.cases}
     held = _intents_holding_together(session, by_action)
+    answerable = functools.cache(lambda: tracks_answered(vehicle))  # rule 3's condition, at the first violation
     results = []
     for intent in vehicle.intents:
         oid, span = f"intent/{intent.id}", intent.span
@@ -918,7 +921,7 @@ def check_intents(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
             replayed = simulate(session.compiled, sensor_inputs(session.stimulus, vehicle.circuit, found), session.window)
             results.append(intent_obligation(vehicle, intent, (describe_run(vehicle, replayed, found), found),
                                              answer=_failing_outputs(session, intent, claim, replayed)
-                                             if tracks_answered(vehicle) else None))
+                                             if answerable() else None))
             continue
         # a window the pattern matches among the first ones shows the pattern matches some window, without
         # the query (the recording session of --confirm asks it, so that yices re-derives it too)
@@ -952,7 +955,7 @@ def check_intents(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
                                     session.window)
             results.append(intent_obligation(vehicle, intent, (describe_run(vehicle, replayed, found), found),
                                              answer=_failing_outputs(session, intent, claim, replayed)
-                                             if tracks_answered(vehicle) else None))
+                                             if answerable() else None))
     return results
 
 
@@ -1012,11 +1015,10 @@ def _failing_outputs(session: _Session, intent: m.Intent, claim: Sequence[z3.Boo
         model = solver.model()
         states.append(tuple(z3.is_true(model.eval(enc.outputs[o], model_completion=True)) for o in outputs))
         solver.add(z3.Not(z3.And(*same(states[-1]))))
-    others = [(f"situation/{q.id}", situation_formula(shape, q)) for q in vehicle.situations if q.action != intent.action]
-    others += [(f"intent/{i.id}", pattern_formula(shape, i)) for i in vehicle.intents
-               if i.id != intent.id and i.action != intent.action]
+    others = [(oid, situation_formula(shape, p) if isinstance(p, m.Situation) else pattern_formula(shape, p))
+              for oid, p in demands_elsewhere(vehicle, intent)]
     found: list[tuple[tuple[bool, ...], tuple[str, Track] | None]] = []
-    for state in sorted(states, key=output_vector_text):
+    for state in sorted(states, key=_bits):
         shared: tuple[str, Track] | None = None
         for oid, formula in others:
             solver = session.search_solver()

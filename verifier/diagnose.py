@@ -21,12 +21,14 @@ solver encodes) on the scenario's tracks:
    cause, if it is the only line that explains that many; a tie between lines is no diagnosis.
 3. **The logic's answer.**  A violated ``intent`` (decided over the whole domain by an engine) whose
    failing windows give output states that no window needing another action gives -- no scenario's own,
-   clearly classified or speed track, and no situation's or other intent's window -- is not the
-   circuit's confusion: the circuit keeps those windows apart, and the wheel logic answers those states
-   wrongly.  When one case answers them all, it is located at that case (the one the logic selects; the
-   ``otherwise`` line when no guard holds; in an overlap, the second case whose guard holds, as rule 1).  Only while every
-   table, action, perception and robust obligation holds (re-decided here): while a track is answered
-   wrongly, a line of the circuit or the stimulus may be what is wrong, and rule 2 looks there.
+   clearly classified or speed track, and no situation's or other intent's window -- can be fixed in the
+   logic alone (the circuit may still be what is wrong: a hint, like every cause).  When one case answers
+   them all, it is located at that case (the one the logic selects; the ``otherwise`` line when no guard
+   holds; in an overlap, the second case whose guard holds as rule 1, or the first not of the intent's own
+   action); when no case has the intent's action, nothing is located.  Only while every action,
+   perception and robust obligation holds and every table's neuron cells are reproduced (re-decided here):
+   while a track is answered wrongly, a line of the circuit or the stimulus may be what is wrong, and
+   rule 2 looks there.
 
 Every obligation of these kinds is re-decided, whichever ran, so the causes do not depend on ``--only``
 (only the obligations that ran are listed).  A cause never changes a verdict; it moves the location

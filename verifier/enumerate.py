@@ -320,6 +320,11 @@ class DomainOutputs:
     """How many windows were run."""
 
 
+def _batch_size(batch: BatchCircuit, window: int) -> int:
+    """Windows per batch, so that one batch's signal table holds about :data:`_BATCH_ELEMENTS` elements."""
+    return max(1, _BATCH_ELEMENTS // max(1, (len(batch.sensors) + len(batch.neurons)) * (window + batch.pad + 1)))
+
+
 def _batches(total: int, size: int) -> Iterator[tuple[int, int]]:
     for start in range(0, total, size):
         yield start, min(total, start + size)
@@ -341,8 +346,7 @@ def domain_outputs(batch: BatchCircuit, stimulus: m.Stimulus, allowed: Sequence[
         raise ValueError(f"{total} windows, above the enumeration limit of {MAX_WINDOWS}")
     outputs = batch.circuit.outputs
     rows = {name: k for k, name in enumerate(batch.neurons)}
-    width = len(batch.sensors) + len(batch.neurons)
-    size = max(1, _BATCH_ELEMENTS // max(1, width * (window + batch.pad + 1)))
+    size = _batch_size(batch, window)
     radices = [len(c) for c in choices]
     seen: dict[bytes, int] = {}
     states: list[npt.NDArray[np.bool_]] = []
@@ -374,8 +378,7 @@ def output_states(batch: BatchCircuit, stimulus: m.Stimulus, codes: Codes) -> np
     only the states, not every neuron's potentials, are held for all of them."""
     outputs = batch.circuit.outputs
     rows = {name: k for k, name in enumerate(batch.neurons)}
-    width = len(batch.sensors) + len(batch.neurons)
-    size = max(1, _BATCH_ELEMENTS // max(1, width * (stimulus.window + batch.pad + 1)))
+    size = _batch_size(batch, stimulus.window)
     result = np.zeros((len(codes), len(outputs)), dtype=bool)
     for start, stop in _batches(len(codes), size):
         final = final_potentials(batch, inputs_of_codes(stimulus, batch.circuit, codes[start:stop]), stimulus.window)
@@ -392,7 +395,7 @@ def state_counts(batch: BatchCircuit, stimulus: m.Stimulus) -> list[tuple[tuple[
         raise ValueError(f"{total} windows, above the enumeration limit of {MAX_WINDOWS}")
     outputs = batch.circuit.outputs
     rows = {name: k for k, name in enumerate(batch.neurons)}
-    size = max(1, _BATCH_ELEMENTS // max(1, (len(batch.sensors) + len(batch.neurons)) * (window + batch.pad + 1)))
+    size = _batch_size(batch, window)
     counts: dict[tuple[bool, ...], int] = {}
     least: dict[tuple[bool, ...], tuple[int, ...]] = {}
     for start, stop in _batches(total, size):

@@ -15,6 +15,7 @@ that the function returns a :class:`Beyond` saying why, never a verdict.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import field
 
@@ -28,10 +29,11 @@ from verifier.counterexamples import (CellMismatch, Collision, Collisions, Faili
                                       SituationFailure, TableMismatch, UnclassifiedKind, Unreachable, WrongAction)
 from verifier.counterexamples import Run as Replay
 from verifier.explain import (MAX_FAILING_STATES, FailingOutputs, coverage_obligation, describe_run, exhaustive_obligation,
-                              intent_obligation, levels, output_vector, output_vector_text, overlap_message, overlap_span,
+                              demands_elsewhere, intent_obligation, levels, output_vector, overlap_message, overlap_span,
                               realizability_message, robust_obligation, scenario_vector, trace_back, why_not)
 from verifier.results import Kind, Obligation, Status
 from verifier.diagnose import tracks_answered
+from verifier.notation import output_vector as _bits
 from verifier.semantics import compile_circuit, simulate
 from verifier.records import record
 from verifier.stimulus import (Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text,
@@ -368,6 +370,7 @@ def enumerate_intents(engine: Engine) -> list[Verdict]:
     features = en.window_features(stimulus, en.window_codes(stimulus, 0, en.domain_size(stimulus)))
     states = en.output_states(engine.batch, stimulus, features.codes)
     by_action = _by_action(vehicle)
+    answerable = functools.cache(lambda: tracks_answered(vehicle))  # rule 3's condition, at the first violation
     results: list[Verdict] = []
     for intent in vehicle.intents:
         mask = features.matching(stimulus, intent)
@@ -385,7 +388,7 @@ def enumerate_intents(engine: Engine) -> list[Verdict]:
         track = en.track_of_codes(stimulus, [int(c) for c in features.codes[least]])
         results.append(intent_obligation(vehicle, intent, (engine.counterexample(track), track),
                                          answer=_failing_outputs(engine, features, states, intent, failing)
-                                         if tracks_answered(vehicle) else None))
+                                         if answerable() else None))
     return results
 
 
@@ -397,12 +400,10 @@ def _failing_outputs(engine: Engine, features: en.WindowFeatures, states: npt.ND
     distinct = np.unique(states[failing], axis=0)
     if len(distinct) > MAX_FAILING_STATES:
         return FailingOutputs(())
-    others = [(f"situation/{q.id}", features.situated(stimulus, q)) for q in vehicle.situations
-              if q.action != intent.action]
-    others += [(f"intent/{i.id}", features.matching(stimulus, i)) for i in vehicle.intents
-               if i.id != intent.id and i.action != intent.action]
+    others = [(oid, features.situated(stimulus, p) if isinstance(p, m.Situation) else features.matching(stimulus, p))
+              for oid, p in demands_elsewhere(vehicle, intent)]
     found: list[tuple[tuple[bool, ...], tuple[str, Track] | None]] = []
-    for row in sorted((tuple(bool(v) for v in r) for r in distinct), key=output_vector_text):
+    for row in sorted((tuple(bool(v) for v in r) for r in distinct), key=_bits):
         same = (states == np.array(row, dtype=bool)).all(axis=1)
         shared: tuple[str, Track] | None = None
         for oid, where in others:

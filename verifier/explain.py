@@ -22,7 +22,7 @@ from verifier.notation import output_vector_of, track_text
 from verifier.records import record
 from verifier.results import Kind, Obligation, Status
 
-__all__ = ["MAX_FAILING_STATES", "FailingOutputs", "output_vector_text", "coverage_obligation", "describe_run", "levels",
+__all__ = ["MAX_FAILING_STATES", "FailingOutputs", "coverage_obligation", "demands_elsewhere", "describe_run", "levels",
            "output_vector", "overlap_message", "realizability_message", "scenario_run", "scenario_vector", "trace_back",
            "why_not", "intent_obligation", "exhaustive_obligation", "robust_obligation", "robustness_table",
            "DEFAULT_SPEEDS"]
@@ -102,11 +102,6 @@ MAX_FAILING_STATES = 16
 beyond it none are reported."""
 
 
-def output_vector_text(state: Sequence[bool]) -> str:
-    """An output state as ``1``/``0`` per output (the order of ``circuit.outputs``)."""
-    return _bits(state)
-
-
 @record
 class FailingOutputs:
     """Where a violated intent's failing windows land (both engines compute it; spec/SEMANTICS.md, *Locations
@@ -124,6 +119,13 @@ class FailingOutputs:
         return {"failing_outputs": [
             {"outputs": _bits(state), "needed_otherwise": None if shared is None else
              {"obligation": shared[0], "window": track_text(shared[1])}} for state, shared in self.states]}
+
+
+def demands_elsewhere(vehicle: m.Vehicle, intent: m.Intent) -> list[tuple[str, m.Situation | m.Intent]]:
+    """The patterns that need another action than ``intent``'s, in the order :class:`FailingOutputs` searches
+    them: the situations, then the other intents, each in spec order, with their obligation ids."""
+    return [*((f"situation/{q.id}", q) for q in vehicle.situations if q.action != intent.action),
+            *((f"intent/{i.id}", i) for i in vehicle.intents if i.id != intent.id and i.action != intent.action)]
 
 
 def intent_obligation(vehicle: m.Vehicle, intent: m.Intent, failing: tuple[Run, Track] | None,
