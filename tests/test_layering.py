@@ -28,7 +28,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
      "verifier.sim.run"),
     ("verifier.sim.contracts", "verifier.sim.behaviour", "verifier.sim.output"),
     ("verifier.check", "verifier.provenance", "verifier.fuzz.*", "verifier.render_text", "verifier.report_json",
-     "verifier.report.*", "verifier.scaffold"),
+     "verifier.report.*", "verifier.scaffold", "verifier.reconstructions"),
     ("verifier.api",),
     ("verifier.commands.*", "verifier.cli", "verifier.__main__"),
 )

@@ -225,8 +225,12 @@ def synthesis_output_path(spec_path: str | Path) -> Path | None:
     return None
 
 
-def load_for_synthesis(spec_path: str | Path) -> Vehicle:
-    """Load the spec without the circuit file its synth block writes, thresholds not required."""
+def load_for_synthesis(spec_path: str | Path, simulations: bool = False) -> Vehicle:
+    """Load the spec without the circuit file its synth block writes, thresholds not required; its
+    ``simulate`` lines only with ``simulations`` (synthesis does not read them; ``synth --alternatives``
+    checks the closed-loop claims on every reconstruction)."""
     output = synthesis_output_path(spec_path)
     skip = frozenset({output}) if output is not None else frozenset()
-    return resolve(load_files(spec_path, skip), require_thresholds=False)
+    files = load_files(spec_path, skip)
+    found = _simulation_files(Path(spec_path), files[0]) if simulations else ()
+    return resolve(files, require_thresholds=False, simulations=found)

@@ -6,15 +6,18 @@ allowed and the limits on thresholds, weight sizes and delays.  z3 is asked for
 parameters under which every published neuron cell is reproduced, following
 spec/SEMANTICS.md exactly.
 
-Solving is done block by block in dependency order (a block is a strongly
-connected set of neurons of the allowed-connection graph; a feed-forward template
-gives one neuron per block).  Each block is minimised given the spike trains of
-the blocks before it: fewest synapses, then smallest total weight, then smallest
-total delay, then smallest thresholds.  When a block has no solution given its
-inputs, the block and all its ancestors are solved jointly with their inputs free;
-if that fails too there is no circuit within the limits, and the unsat core names
-the table cells that conflict.  Minimality is therefore per block given upstream
-spike trains, not global; the report says which.
+Solving is done layer by layer in dependency order (:func:`layers`: neurons grouped by their longest
+path from the sensors in the allowed-connection graph; a template with cycles among neurons falls back
+to its strongly connected blocks).  Each layer is minimised given the spike trains of the layers before
+it: fewest synapses, then smallest total weight (:meth:`_Problem.cost_terms`).  When a layer has no
+solution given its inputs, it is retried without its separations, then the search backs up a layer and
+asks it for other spike trains (:class:`_LayerSearch`); a layer that depends on nothing chosen earlier
+and has no solution proves there is no circuit, and its unsat core names the table cells that conflict.
+Minimality is therefore per layer given upstream spike trains, not global.  Nor is the minimum unique in
+general: when a layer has several optima, the one kept is the one z3's route reaches first (it depends
+on the query and on the z3 context's history, which this module keeps fixed so that the committed
+circuits are reproduced); ``bvverify synth --alternatives N`` (:mod:`verifier.reconstructions`) lists
+them all and says which ``check`` verdicts depend on the pick.
 
 ``require perception`` in the synth block adds, besides the cells, one more demand on the
 layer of output neurons: on every clearly classified window of every scenario's motion class
@@ -469,9 +472,11 @@ def _without(expr: m.Expr, excluded: set[str]) -> m.Expr | bool:
     return dataclasses.replace(expr, left=left, right=right)
 
 
-def _synthesize(vehicle: m.Vehicle, timeout_s: float, minimise: bool, progress: Callable[[str], None]) -> SynthResult:
+def _synthesize(vehicle: m.Vehicle, timeout_s: float, minimise: bool, progress: Callable[[str], None],
+                hint: Sequence[_StageSolution] = (), on_optimum: OnOptimum | None = None) -> SynthResult:
     """:func:`synthesize`: the inputs and required actions, a contradiction the table already shows, then the
-    layer-by-layer search (:class:`_LayerSearch`)."""
+    layer-by-layer search (:class:`_LayerSearch`; ``hint`` and ``on_optimum`` are passed to it, for
+    :mod:`verifier.reconstructions`, and do not go with ``require intent``)."""
     started = time.perf_counter()
     template = vehicle.synth
     stimulus = vehicle.stimulus
@@ -488,10 +493,12 @@ def _synthesize(vehicle: m.Vehicle, timeout_s: float, minimise: bool, progress: 
         return SynthResult(SynthStatus.UNSAT, None, contradiction.conflicts, contradiction.reason,
                            time.perf_counter() - started, 0, 0, contradiction.unmet)
     if "intent" in template.requires:
+        if hint or on_optimum is not None:
+            raise ValueError("a hint or an optimum hook does not go with require intent")
         return _meet_intents(vehicle, template, cells, scenario_ids, inputs, actions, described, minimise, progress,
                              started, timeout_s)
     search = _LayerSearch(vehicle, template, stimulus.window, cells, scenario_ids, inputs, actions, minimise, progress,
-                          started, timeout_s)
+                          started, timeout_s, hint, on_optimum=on_optimum)
     return search.run()
 
 
@@ -753,6 +760,9 @@ _Cells = Mapping[tuple[str, str], tuple[int, m.Span | None]]
 """(scenario, neuron) -> published final potential and where it is published (:func:`expected_cells`)."""
 _Inputs = Mapping[str, Mapping[str, tuple[int, ...]]]
 """Input key -> sensor -> its value at each step of the window."""
+OnOptimum = Callable[["_LayerSearch", int, "_Problem"], None]
+"""Told, with the search, the stage's index and its encoding, of each minimised stage's optimal model while it is
+still the solver's (``search._solver_now``), before it is kept (:mod:`verifier.reconstructions`)."""
 
 
 @record
@@ -802,7 +812,8 @@ class _LayerSearch:
     def __init__(self, vehicle: m.Vehicle, template: m.SynthTemplate, window: int, cells: _Cells,
                  scenario_ids: Sequence[str], inputs: _Inputs, actions: Mapping[str, m.Case], minimise: bool,
                  progress: Callable[[str], None], started: float, timeout_s: float,
-                 hint: Sequence[_StageSolution] = (), guide: _Spikes | None = None):
+                 hint: Sequence[_StageSolution] = (), guide: _Spikes | None = None,
+                 on_optimum: OnOptimum | None = None):
         self.vehicle, self.template, self.window = vehicle, template, window
         self.cells, self.inputs, self.actions = cells, inputs, actions
         self.minimise, self.progress = minimise, progress
@@ -832,6 +843,8 @@ class _LayerSearch:
         # require intent, after the layered search failed but the query over all neurons found a circuit: its spike
         # trains, which each stage's neurons that feed on must reproduce (so the later stages have a solution)
         self.guide = guide
+        # verifier.reconstructions: told of each minimised stage's optimal model before it is kept
+        self.on_optimum = on_optimum
 
     def _hold(self, kind: str, wrappers: object) -> None:
         """Keep ``wrappers`` alive until the next of this ``kind`` replaces them (see ``__init__``)."""
@@ -879,6 +892,8 @@ class _LayerSearch:
                 return self._result(SynthStatus.UNKNOWN,
                                     f"solver gave up on {', '.join(stage)}: {self._solver_now.reason_unknown()}")
             if status == z3.sat:
+                if self.on_optimum is not None and isinstance(self._solver_now, z3.Optimize):
+                    self.on_optimum(self, k, problem)
                 self._keep(k, self._solver_now.model(), problem)
                 k += 1
                 use_separations = True

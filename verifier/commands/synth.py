@@ -29,10 +29,28 @@ def add_synth_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
                        help="do not write; exit 1 if the file on disk differs from what synthesis gives")
     synth.add_argument("--no-minimise", dest="minimise", action="store_false",
                        help="take the first circuit found instead of the smallest (much faster)")
+    synth.add_argument("--alternatives", type=_optima_cap, metavar="N",
+                       help="do not write; list every circuit the minimisation could return (up to N optima per "
+                            "layer) and the check verdicts that depend on which one it is (exit 1 if some do)")
     synth.add_argument("--timeout", type=positive_seconds, default=300.0, metavar="SECONDS",
                        help="overall time limit (default 300); reached gives 'unknown', exit 3")
     add_models_option(synth)
     return synth
+
+
+MAX_OPTIMA = 64
+"""The largest ``--alternatives N``: each optimum of a layer is a solver query, and each adds whole circuits."""
+
+
+def _optima_cap(text: str) -> int:
+    """An argparse type: ``--alternatives N``, ``N`` in ``2..MAX_OPTIMA``."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if not 2 <= value <= MAX_OPTIMA:
+        raise argparse.ArgumentTypeError(f"{text!r} is not in 2..{MAX_OPTIMA}")
+    return value
 
 
 def run_synth(args: argparse.Namespace, real_out: TextIO) -> int:
@@ -46,21 +64,85 @@ def run_synth(args: argparse.Namespace, real_out: TextIO) -> int:
                                     ("add: synth { thresholds 1..3 weights 1..3 delays 0..2 allow ... }",))])
     if vehicle.stimulus is None:
         raise SpecError([Diagnostic(vehicle.span, "synthesis needs a stimulus model")])
+    if args.alternatives is not None:
+        return _run_alternatives(args, vehicle, real_out)
     target = Path(args.output) if args.output else synthesis_output_path(args.spec)
     if target is None:
         raise UsageError("bvverify synth: error: the synth block names no output file; pass -o FILE")
-    import sys
-
-    def progress(text: str) -> None:  # plain lines on stderr, so stdout keeps only the result
-        sys.stderr.write(f"synth: {text}\n")
-        sys.stderr.flush()
-
-    result = synthesize(vehicle, timeout_s=args.timeout, minimise=args.minimise, progress=progress)
+    result = synthesize(vehicle, timeout_s=args.timeout, minimise=args.minimise, progress=_progress)
     # messages are buffered and printed last, so a closed pipe cannot cost the written file
     out = io.StringIO()
     code = _synth_outcome(args, vehicle, result, target, out)
     real_out.write(out.getvalue())
     return code
+
+
+def _progress(text: str) -> None:  # plain lines on stderr, so stdout keeps only the result
+    import sys
+
+    sys.stderr.write(f"synth: {text}\n")
+    sys.stderr.flush()
+
+
+def _run_alternatives(args: argparse.Namespace, vehicle: Vehicle, real_out: TextIO) -> int:
+    """``--alternatives N``: the reconstructions, whether the committed circuit is one, and the verdicts that
+    depend on the choice.  Exit 1 if some verdict does; 3 if none does but the count is not exact; else 0."""
+    from verifier.loader import display_path, load_for_synthesis, load_spec, synthesis_output_path
+    from verifier.reconstructions import alternatives, spread
+
+    if args.check or args.output or not args.minimise:
+        raise UsageError("bvverify synth: error: --alternatives writes nothing and lists the minimal circuits; "
+                         "it does not go with --check, -o or --no-minimise")
+    if vehicle.synth is not None and "intent" in vehicle.synth.requires:
+        raise UsageError("bvverify synth: error: --alternatives does not go with `require intent` (synthesis "
+                         "in rounds)")
+    vehicle = load_for_synthesis(args.spec, simulations=True)  # every obligation of check, closed loop included
+    committed_file = synthesis_output_path(args.spec)
+    try:
+        committed = load_spec(args.spec).circuit if committed_file is not None and committed_file.is_file() else None
+    except SpecError:
+        committed = None
+    found = alternatives(vehicle, committed, args.alternatives, args.timeout, _progress)
+    out = io.StringIO()
+    n = len(found.reconstructions)
+    out.write(f"alternatives: {n} minimal reconstruction{'' if n == 1 else 's'} in {found.seconds:.1f} s"
+              f"{' (every optimum of every layer counted)' if found.exact else f' (not all: {found.reason})'}\n")
+    for count in found.counts:
+        after = f" after {count.after}" if count.after else ""
+        costs = (f" ({count.costs[0]} synapse{'' if count.costs[0] == 1 else 's'}, weight {count.costs[1]})"
+                 if len(count.costs) == 2 else "")
+        out.write(f"  layer {count.stage} ({', '.join(count.neurons)}){after}: "
+                  f"{'' if count.exact else '>= '}{count.optima} optim{'um' if count.optima == 1 else 'a'}{costs}\n")
+    if committed is None:
+        out.write("  no committed circuit file to compare\n")
+    else:
+        marked = [r.name for r in found.reconstructions if r.committed]
+        where = display_path(committed_file) if committed_file is not None else "the circuit file"
+        out.write(f"  the committed circuit ({where}) is "
+                  + (f"reconstruction {', '.join(marked)}\n" if marked else "not among them\n"))
+    if not found.reconstructions:
+        real_out.write(out.getvalue())
+        return EXIT_UNKNOWN
+    _progress(f"checking each of the {n} reconstructions")
+    rows = spread(vehicle, found.reconstructions)
+    varying = [row for row in rows if not row.same]
+    out.write(f"check on each: {len(rows) - len(varying)} of {len(rows)} obligations have the same verdict on all "
+              f"{n}\n")
+    names = [r.name for r in found.reconstructions]
+    for row in varying:
+        groups: dict[str, list[str]] = {}
+        for name, verdict in zip(names, row.verdicts):
+            groups.setdefault(verdict, []).append(name)
+        out.write(f"  {row.obligation}: " + "; ".join(f"{verdict} on {', '.join(group)}" for verdict, group in groups.items())
+                  + "\n")
+    if varying:
+        out.write("these verdicts are findings about the reconstruction, not about the spec alone\n")
+    elif found.exact:
+        out.write("every verdict is the same on every circuit the minimisation can return\n")
+    else:
+        out.write("unknown: no verdict differs among these, but not every optimum was counted\n")
+    real_out.write(out.getvalue())
+    return EXIT_VIOLATED if varying else EXIT_OK if found.exact else EXIT_UNKNOWN
 
 
 def _synth_outcome(args: argparse.Namespace, vehicle: Vehicle, result: SynthResult, target: Path, out: TextIO) -> int:
