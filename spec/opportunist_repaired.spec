@@ -123,6 +123,12 @@ note circuit "Fig. 2 (the circuit) did not survive; only its caption and Table 1
   `bvverify synth spec/opportunist_repaired.spec` (z3) under the synth template at the end of this
   file, so that the circuit reproduces every neuron cell of Table 1 under the semantics of
   spec/SEMANTICS.md.  They are written to models/opportunist_repaired/circuit.bvm."
+note reconstruction "The reconstruction is not unique: layer by layer the fewest synapses, then the least
+  weight, leave ties, and the circuit file holds the one z3 reached first.  `bvverify synth
+  spec/opportunist_repaired.spec --alternatives 4` lists 8 circuits the minimisation could keep, the
+  committed one among them, and every obligation of this spec has the same verdict on all 8; but the
+  count is not complete (neurons 4-7 have at least 4 optima, and every search for more optima of A-D
+  reached its time limit), so that is evidence, not a proof, that no verdict here depends on the tie."
 note stimulus "The stimulus model (models/stimulus/crossing.bvm) is reconstructed too: the
   paper names the scenarios but not the sensor coding.  With binary bearing input and the
   two modules isolated no circuit reproduces Table 1 (bvverify synth proves it unsat);
