@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+from verifier import limits
 from verifier import model as m
 from verifier.cli import main
 from verifier.loader import load_for_synthesis, load_spec
@@ -163,3 +164,11 @@ def test_the_closed_loop_claims_are_checked_on_every_reconstruction() -> None:
     spec = Path(__file__).resolve().parent.parent / "spec" / "opportunist.spec"
     assert load_for_synthesis(spec, simulations=True).simulations == load_spec(spec).simulations != ()
     assert load_for_synthesis(spec).simulations == ()
+
+
+def test_the_circuits_listed_are_limited_and_a_cut_list_is_not_exact(tmp_path: Path,
+                                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(limits, "RECONSTRUCTIONS", 1)
+    found = alternatives(load_for_synthesis(tiny(tmp_path)), None, 16, 60.0)
+    assert len(found.reconstructions) == 1 and not found.exact
+    assert "the limit of 1 circuits listed" in found.reason

@@ -92,6 +92,10 @@ ERRORS_SHOWN = 100
 # Command line --------------------------------------------------------------------------------
 TIMEOUT_S = 86_400.0
 """``--timeout``, in seconds."""
+ALTERNATIVES = 64
+"""``synth --alternatives N``: optima counted per layer and choice."""
+RECONSTRUCTIONS = 256
+"""``synth --alternatives``: whole circuits listed (and checked); a count that would give more is cut short."""
 
 
 @record
@@ -138,6 +142,8 @@ TABLE: tuple[Row, ...] = (
     Row("simulation ticks (sim: duration / dt)", f"{SIM_TICKS:,}", "ticks"),
     Row("sim --dt", f"{DT_S[0]:g}..{DT_S[1]:g}", "s"),
     Row("--timeout", f"{TIMEOUT_S:,.0f}", "s"),
+    Row("synth --alternatives N", f"2..{ALTERNATIVES}", "optima per layer"),
+    Row("circuits synth --alternatives lists and checks", f"{RECONSTRUCTIONS}", "circuits"),
     Row("errors printed for one input (all are counted)", f"{ERRORS_SHOWN}", "errors"),
 )
 """The limits as spec/README.md lists them."""

@@ -23,6 +23,7 @@ from collections.abc import Callable, Sequence
 
 import z3
 
+from verifier import limits
 from verifier import model as m
 from verifier import synth
 from verifier.check import run_checks
@@ -261,6 +262,10 @@ def alternatives(vehicle: m.Vehicle, committed: m.Circuit | None, cap: int, time
         if not count.exact:
             reasons.append(f"layer {count.stage} after {name or 'the start'}: counted to "
                            f"{'the cap of ' + str(cap) if count.optima >= cap else 'a time limit'}")
+        room = limits.RECONSTRUCTIONS - len(found) - len(pending)
+        if len(optima) > room:
+            reasons.append(f"the limit of {limits.RECONSTRUCTIONS} circuits listed (spec/README.md, Limits)")
+            optima = optima[:max(0, room)]
         pending.extend((f"{name}{'.' if name else ''}{k + 1}", [*prefix, optimum]) for k, optimum in enumerate(optima))
     exact = not reasons and not pending
     return Alternatives(tuple(counts), tuple(found), exact, "; ".join(reasons), time.perf_counter() - started)

@@ -7,6 +7,7 @@ import io
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
+from verifier import limits
 from verifier.commands.common import EXIT_OK, EXIT_UNKNOWN, EXIT_VIOLATED, UsageError, add_models_option, positive_seconds
 from verifier.errors import Diagnostic, SpecError
 from verifier.files import write_atomically
@@ -38,18 +39,15 @@ def add_synth_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
     return synth
 
 
-MAX_OPTIMA = 64
-"""The largest ``--alternatives N``: each optimum of a layer is a solver query, and each adds whole circuits."""
-
-
 def _optima_cap(text: str) -> int:
-    """An argparse type: ``--alternatives N``, ``N`` in ``2..MAX_OPTIMA``."""
+    """An argparse type: ``--alternatives N``, ``N`` in ``2..limits.ALTERNATIVES`` (each optimum of a layer is a
+    solver query, and each adds whole circuits)."""
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if not 2 <= value <= MAX_OPTIMA:
-        raise argparse.ArgumentTypeError(f"{text!r} is not in 2..{MAX_OPTIMA}")
+    if not 2 <= value <= limits.ALTERNATIVES:
+        raise argparse.ArgumentTypeError(f"{text!r} is not in 2..{limits.ALTERNATIVES}")
     return value
 
 
