@@ -31,8 +31,8 @@ note reconstruction "The reconstruction is not unique: layer by layer the fewest
   weight, leave ties, and the circuit file holds the one z3 reached first.  `bvverify synth
   spec/opportunist.spec --alternatives 16` counts every circuit the minimisation could keep: 13 (one
   optimum of neurons 1-3, four of 4-7, then 2, 6, 4 or 1 of A-D), the committed one among them, and every
-  obligation of this spec has the same verdict on all 13.  The findings below are therefore about Table 1,
-  the logic and the template, not about which of the tied circuits was kept."
+  obligation of this spec has the same verdict on all 13.  So its verdicts are findings about Table 1, the
+  logic and the template, not about which of the tied circuits was kept."
 note perception "The perception obligations check each scenario's class at every distance it
   allows (a straight crossing at proximity 1, 2 or 3), as the behaviour definition asks.  Table 1
   fixes one distance per class, and the circuit below is a reconstruction minimised to reproduce

@@ -17,11 +17,11 @@ from verifier import model as m
 from verifier.cli import main
 from verifier.loader import load_for_synthesis, load_spec
 from verifier.reconstructions import alternatives, numbers
-from verifier.semantics import simulate
+from verifier.semantics import Run, simulate
 from verifier.stimulus import scenario_inputs
+from verifier.synth import synthesize
 
 SPECS = Path(__file__).resolve().parent / "specs" / "synth"
-SCENARIOS = ("RLA", "RLS", "LRA", "LRD")
 
 
 def run_cli(*argv: str) -> tuple[int, str, str]:
@@ -52,50 +52,76 @@ def _circuit(vehicle: m.Vehicle, thresholds: dict[str, int], synapses: list[tupl
                      old.outputs, old.readout)
 
 
-def _reproduces(vehicle: m.Vehicle, circuit: m.Circuit, neuron: str) -> bool:
+def _runs(vehicle: m.Vehicle, circuit: m.Circuit) -> dict[str, Run]:
     assert vehicle.stimulus is not None
+    return {s.id: simulate(circuit, scenario_inputs(vehicle.stimulus, circuit, s.motion), vehicle.stimulus.window)
+            for s in vehicle.scenarios}
+
+
+Synapses = tuple[tuple[str, str, int, int], ...]
+
+
+def _brute_force(vehicle: m.Vehicle) -> tuple[set[tuple[object, ...]], bool]:
+    """The reconstructions of spec/SEMANTICS.md (*Reconstructions*) for the two-layer templates of
+    tests/specs/synth (X from the bearing sensors, Y from X and, where the spec allows it, the range sensor),
+    found by enumeration through the interpreter, and whether the list is complete (no choice of X after
+    which Y has no solution, so that synth would back up).
+
+    Layer X: thresholds 1..3, each allowed synapse absent or of weight +-1, +-2 with delay 0 or 1,
+    reproducing X's cells and keeping apart (different spike trains of X) every pair of scenarios whose Y
+    cells differ; if no setting keeps them apart, the retry without them.  The fewest synapses,
+    then the least total weight.  Layer Y, after each: the same, with X -> Y present (X must feed on)."""
     cells = {(row.scenario, c.column): c.value for table in vehicle.tables for row in table.rows for c in row.cells}
-    return all(simulate(circuit, scenario_inputs(vehicle.stimulus, circuit, vehicle.scenario(s).motion),
-                        vehicle.stimulus.window).final[neuron] == cells[(s, neuron)] for s in SCENARIOS)
+    ids = [sc.id for sc in vehicle.scenarios]
+    bearings = [s.id for s in vehicle.circuit.sensors if s.kind is m.SensorKind.BEARING]
+    ranges = [s.id for s in vehicle.circuit.sensors if s.kind is m.SensorKind.RANGE]
+    y_sources = [("X", False)] + [(r, True) for r in ranges]
 
+    def options(source: str, target: str, may_be_absent: bool) -> list[tuple[str, str, int, int]]:
+        return ([(source, target, 0, 0)] if may_be_absent else []) + [
+            (source, target, w, d) for w in (-2, -1, 1, 2) for d in (0, 1)]
 
-def _brute_force(vehicle: m.Vehicle) -> set[tuple[object, ...]]:
-    """The layered optima of the tiny template by enumeration through the interpreter: X (from bR, bL) with
-    the fewest synapses, then the least weight, among the settings that reproduce X's cells and admit a Y;
-    then, after each, Y (from X, which must feed on) likewise.  Absent synapses have no delay to choose."""
-    signed = [w for w in range(-2, 3)]
-    def synapse_options(source: str, target: str, may_be_absent: bool) -> list[tuple[str, str, int, int]]:
-        return [(source, target, w, d) for w in signed if w or may_be_absent
-                for d in ((0, 1) if w else (0,))]
-
-    def cost(synapses: tuple[tuple[str, str, int, int], ...]) -> tuple[int, int]:
+    def cost(synapses: Synapses) -> tuple[int, int]:
         return sum(1 for s in synapses if s[2]), sum(abs(s[2]) for s in synapses)
 
-    def ys(x_theta: int, x_syn: tuple[tuple[str, str, int, int], ...]) -> list[tuple[int, tuple[tuple[str, str, int, int], ...]]]:
-        return [(theta, (syn,)) for theta in (1, 2, 3) for syn in synapse_options("X", "Y", False)
-                if _reproduces(vehicle, _circuit(vehicle, {"X": x_theta, "Y": theta}, [*x_syn, syn]), "Y")]
+    def reproduces(runs: dict[str, Run], neuron: str) -> bool:
+        return all(runs[s].final[neuron] == cells[(s, neuron)] for s in ids)
 
-    xs = []
+    xs: list[tuple[int, Synapses, dict[str, Run]]] = []
     for theta in (1, 2, 3):
-        for pair in itertools.product(synapse_options("bR", "X", True), synapse_options("bL", "X", True)):
-            if _reproduces(vehicle, _circuit(vehicle, {"X": theta, "Y": 1}, list(pair)), "X") and ys(theta, pair):
-                xs.append((theta, pair))
-    best_x = min(cost(p) for _, p in xs)
-    found = set()
-    for theta, pair in (x for x in xs if cost(x[1]) == best_x):
-        options = ys(theta, pair)
-        best_y = min(cost(p) for _, p in options)
-        for y_theta, y_syn in (y for y in options if cost(y[1]) == best_y):
-            found.add(numbers(_circuit(vehicle, {"X": theta, "Y": y_theta}, [*pair, *y_syn])))
-    return found
+        for pair in itertools.product(*(options(b, "X", True) for b in bearings)):
+            runs = _runs(vehicle, _circuit(vehicle, {"X": theta, "Y": 1}, list(pair)))
+            if reproduces(runs, "X"):
+                xs.append((theta, pair, runs))
+    # (these synth blocks require no actions, so only Y's cells ask X to keep scenarios apart)
+    assert vehicle.synth is not None and not vehicle.synth.requires
+    apart = [(a, b) for a, b in itertools.combinations(ids, 2) if cells[(a, "Y")] != cells[(b, "Y")]]
+    separated = [x for x in xs if all(x[2][a].spikes["X"] != x[2][b].spikes["X"] for a, b in apart)]
+    pool = separated or xs
+    if not pool:
+        return set(), True
+    best_x = min(cost(x[1]) for x in pool)
+    found: set[tuple[object, ...]] = set()
+    complete = True
+    for theta, pair, _ in (x for x in pool if cost(x[1]) == best_x):
+        ys = [(y_theta, syns) for y_theta in (1, 2, 3)
+              for syns in itertools.product(*(options(src, "Y", absent) for src, absent in y_sources))
+              if reproduces(_runs(vehicle, _circuit(vehicle, {"X": theta, "Y": y_theta}, [*pair, *syns])), "Y")]
+        if not ys:
+            complete = False
+            continue
+        best_y = min(cost(syns) for _, syns in ys)
+        found |= {numbers(_circuit(vehicle, {"X": theta, "Y": y_theta}, [*pair, *syns]))
+                  for y_theta, syns in ys if cost(syns) == best_y}
+    return found, complete
 
 
 def test_the_reconstructions_are_the_brute_force_layered_optima(tmp_path: Path) -> None:
     vehicle = load_for_synthesis(tiny(tmp_path))
     found = alternatives(vehicle, None, 16, 60.0)
     assert found.exact, found.reason
-    expected = _brute_force(vehicle)
-    assert len(expected) >= 2  # the template has ties: the test would not show anything otherwise
+    expected, complete = _brute_force(vehicle)
+    assert complete and len(expected) >= 2  # the template has ties: the test would not show anything otherwise
     assert {numbers(r.circuit) for r in found.reconstructions} == expected
     assert [r.name for r in found.reconstructions] == [f"1.{k}" for k in range(1, len(expected) + 1)]
     assert [(c.stage, c.optima, c.exact) for c in found.counts] == [(1, 1, True), (2, len(expected), True)]
@@ -172,3 +198,85 @@ def test_the_circuits_listed_are_limited_and_a_cut_list_is_not_exact(tmp_path: P
     found = alternatives(load_for_synthesis(tiny(tmp_path)), None, 16, 60.0)
     assert len(found.reconstructions) == 1 and not found.exact
     assert "the limit of 1 circuits listed" in found.reason
+
+
+def _table_of(vehicle: m.Vehicle, circuit: m.Circuit) -> str:
+    runs = _runs(vehicle, circuit)
+    return "".join(f"  row {s}: {runs[s].final['X']} {runs[s].final['Y']}\n" for s in runs)
+
+
+def _ranged(directory: Path, seed: int) -> Path:
+    """The tiny template with a range sensor that Y may read, and a table computed from a random circuit of it
+    (so a circuit exists; whether the layers tie, retry or back up is up to the table)."""
+    import random
+
+    rnd = random.Random(seed)
+    spec = tiny(directory)
+    text = (spec.read_text("utf-8").replace("  sensor bL bearing L\n", "  sensor bL bearing L\n  sensor rng range\n")
+            .replace("  allow horizontal -> depth\n", "  allow horizontal -> depth\n  allow range -> depth\n"))
+    spec.write_text(text, "utf-8")
+    vehicle = load_for_synthesis(spec)
+    weights = [0, -2, -1, 1, 2]
+    synapses = [("bR", "X", rnd.choice(weights), rnd.randint(0, 1)), ("bL", "X", rnd.choice(weights), rnd.randint(0, 1)),
+                ("X", "Y", rnd.choice(weights[1:]), rnd.randint(0, 1)), ("rng", "Y", rnd.choice(weights), rnd.randint(0, 1))]
+    table = _table_of(vehicle, _circuit(vehicle, {"X": rnd.randint(1, 3), "Y": rnd.randint(1, 3)}, synapses))
+    spec.write_text(re.sub(r"(  columns X Y\n)(  row .*\n)+", lambda found: found.group(1) + table, text), "utf-8")
+    return spec
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_random_tables_agree_with_the_brute_force(tmp_path: Path, seed: int) -> None:
+    # separations that bind, retries without them and back-ups all occur among these tables
+    vehicle = load_for_synthesis(_ranged(tmp_path, seed))
+    found = alternatives(vehicle, None, 64, 60.0)
+    expected, complete = _brute_force(vehicle)
+    if found.no_circuit:  # the table's actions contradict its cells: then the brute force finds none either
+        assert expected == set()
+        return
+    assert {numbers(r.circuit) for r in found.reconstructions} == expected
+    assert found.exact == complete, found.reason
+    if not complete:
+        assert "synth backs up from there" in found.reason
+
+
+def test_a_layer_solved_without_its_separations_is_counted_whole(tmp_path: Path) -> None:
+    # false_unsat.spec: X cannot keep RLS and RLA apart (the same bearing input), so X is solved in the retry
+    # without separations; every one of its optima must be extended, and the circuit synth writes is one
+    (tmp_path / "spec").mkdir()
+    (tmp_path / "models").mkdir()
+    spec = tmp_path / "spec" / "false_unsat.spec"
+    shutil.copyfile(SPECS / "false_unsat.spec", spec)
+    vehicle = load_for_synthesis(spec)
+    found = alternatives(vehicle, None, 64, 60.0)
+    expected, complete = _brute_force(vehicle)
+    assert complete and found.exact and {numbers(r.circuit) for r in found.reconstructions} == expected
+    assert [c.optima for c in found.counts] == [4, 8, 8, 8, 8]
+    plain = synthesize(vehicle, timeout_s=30)
+    assert plain.circuit is not None and numbers(plain.circuit) in expected
+    assert run_cli("synth", str(spec))[0] == 0
+    code, out, err = run_cli("synth", str(spec), "--alternatives", "64")
+    assert code == 1, out + err  # perception/RLS holds on some of the 32 and not on others
+    assert "circuit.bvm is not compared: the spec does not import it" in out, out  # this spec's header says why
+    assert re.search(r"  perception/RLS: (violated|proved) on .*; (proved|violated) on ", out), out
+
+
+def test_an_unreadable_circuit_file_is_said_so_and_not_compared(tmp_path: Path) -> None:
+    spec = tiny(tmp_path)
+    (tmp_path / "models" / "tiny").mkdir()
+    (tmp_path / "models" / "tiny" / "circuit.bvm").write_text("garbage {\n", "utf-8")
+    code, out, err = run_cli("synth", str(spec), "--alternatives", "16")
+    assert code == 0, out + err
+    assert "is not compared: it could not be loaded (" in out and "circuit.bvm:1:" in out, out
+
+
+def test_a_template_with_no_circuit_is_exit_1(tmp_path: Path) -> None:
+    spec = tiny(tmp_path)
+    spec.write_text(spec.read_text("utf-8").replace("  row RLA: 1 1\n", "  row RLA: 9 1\n"), "utf-8")
+    code, out, err = run_cli("synth", str(spec), "--alternatives", "4")
+    assert code == 1 and "no circuit within the template reproduces the table" in out, out + err
+
+
+def test_the_time_limit_cuts_the_count_short(tmp_path: Path) -> None:
+    code, out, err = run_cli("synth", str(tiny(tmp_path)), "--alternatives", "16", "--timeout", "0.001")
+    assert code == 3, out + err
+    assert "not all" in out and "unknown" in out

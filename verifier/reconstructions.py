@@ -45,6 +45,9 @@ class StageCount:
     exact: bool
     costs: tuple[int, ...]
     """(synapses, total weight) of every optimum."""
+    backs_up: bool = False
+    """The layer has no solution after ``after``: synth backs up past that choice (and what it then reaches is
+    not listed), so no count is made (``optima`` 0, not exact)."""
 
 
 @record
@@ -64,8 +67,10 @@ class Alternatives:
     exact: bool
     """Every count is exact: the reconstructions are all the layered minimisation can return."""
     reason: str
-    """Why not exact (a cap, the time limit), or why there are none."""
+    """Why not exact (a cap, the time limit, a back-up), or why there are none."""
     seconds: float
+    no_circuit: bool = False
+    """Synthesis proves that no circuit within the template reproduces the table (``reason`` says why)."""
 
 
 @record
@@ -116,12 +121,12 @@ def numbers_of(model: z3.ModelRef, problem: synth._Problem) -> tuple[object, ...
     return tuple(sorted(solution.thresholds.items())), tuple(sorted(solution.weights.items()))
 
 
-def _solution(model: z3.ModelRef, problem: synth._Problem) -> synth._StageSolution:
+def _solution(model: z3.ModelRef, problem: synth._Problem, separated: bool = True) -> synth._StageSolution:
     thresholds: dict[str, int] = {}
     weights: dict[tuple[str, str], tuple[int, int]] = {}
     spikes: dict[tuple[str, str, int], bool] = {}
     synth._read_model(model, problem, thresholds, weights, spikes)
-    return synth._StageSolution(thresholds, weights, spikes)
+    return synth._StageSolution(thresholds, weights, spikes, separated)
 
 
 def _committed_fixed(problem: synth._Problem, committed: m.Circuit) -> list[z3.BoolRef] | None:
@@ -148,13 +153,15 @@ def _optima(part: m.Vehicle, prefix: Sequence[synth._StageSolution], name: str, 
     when no layer is left, synth's result (its circuit is the prefix's)."""
     target = len(prefix)
 
-    def counted(search: synth._LayerSearch, k: int, problem: synth._Problem) -> None:
+    def counted(search: synth._LayerSearch, k: int, problem: synth._Problem, separated: bool) -> None:
         if k != target:
             return
         stage = tuple(search.stages[k])
         if any(search.solutions[i].thresholds != prefix[i].thresholds or search.solutions[i].weights != prefix[i].weights
                for i in range(target)):
-            raise _Counted(StageCount(k + 1, stage, name, 0, True, ()), [])  # synth backed up past the prefix
+            if search.retries == 0:  # every layer of the prefix is an optimum of its own query: synth keeps it
+                raise RuntimeError(f"synth did not keep the reconstruction prefix {name} without backing up")
+            raise _Counted(StageCount(k + 1, stage, name, 0, False, (), backs_up=True), [])
         optimiser = search._solver_now
         model = optimiser.model()
         costs = [model.eval(term, model_completion=True) for term in problem.cost_terms()]
@@ -179,7 +186,7 @@ def _optima(part: m.Vehicle, prefix: Sequence[synth._StageSolution], name: str, 
                 ties.pop()
         for known in models:
             ties.add(_differs(problem, known))
-        optima, status = [_solution(known, problem) for known in models], z3.sat
+        optima, status = [_solution(known, problem, separated) for known in models], z3.sat
         while len(optima) < cap:
             left = deadline - time.perf_counter()
             if left <= 0:
@@ -190,7 +197,7 @@ def _optima(part: m.Vehicle, prefix: Sequence[synth._StageSolution], name: str, 
             if status != z3.sat:
                 break
             last = ties.model()
-            optima.append(_solution(last, problem))
+            optima.append(_solution(last, problem, separated))
             ties.add(_differs(problem, last))
         values = tuple(int(str(c)) for c in costs)
         raise _Counted(StageCount(k + 1, stage, name, len(optima), status == z3.unsat and not undecided, values), optima)
@@ -198,17 +205,24 @@ def _optima(part: m.Vehicle, prefix: Sequence[synth._StageSolution], name: str, 
     left = max(0.001, deadline - time.perf_counter())
     try:
         with steady():
-            return synth._synthesize(part, left, True, lambda text: None, hint=prefix, on_optimum=counted)
+            return synth._synthesize(part, left, True, lambda text: None, hint=prefix, on_optimum=counted,
+                                     hints_as_solved=True)
     except _Counted as done:
         return done.count, done.optima
 
 
-def _whole(vehicle: m.Vehicle, solutions: Sequence[synth._StageSolution]) -> m.Circuit:
-    """``vehicle``'s circuit with the synthesized neurons' numbers from ``solutions`` (the excluded neurons and
-    their synapses as the spec has them), synapses in the order synth writes them."""
+def _part_circuit(part: m.Vehicle, solutions: Sequence[synth._StageSolution]) -> m.Circuit:
+    """The synthesized part's circuit with the numbers of ``solutions``, synapses in the order synth writes them."""
     thresholds = {n: t for s in solutions for n, t in s.thresholds.items()}
     weights = {key: value for s in solutions for key, value in s.weights.items()}
-    made = synth._build_circuit(synth.synthesized_part(vehicle), thresholds, weights)
+    return synth._build_circuit(part, thresholds, weights)
+
+
+def _whole(vehicle: m.Vehicle, solutions: Sequence[synth._StageSolution]) -> m.Circuit:
+    """``vehicle``'s circuit with the synthesized neurons' numbers from ``solutions`` (the excluded neurons and
+    their synapses as the spec has them)."""
+    thresholds = {n: t for s in solutions for n, t in s.thresholds.items()}
+    made = _part_circuit(synth.synthesized_part(vehicle), solutions)
     old = vehicle.circuit
     neurons = tuple(dataclasses.replace(n, threshold=thresholds.get(n.id, n.threshold)) for n in old.neurons)
     kept = tuple(s for s in old.synapses if s.target not in thresholds)
@@ -246,10 +260,14 @@ def alternatives(vehicle: m.Vehicle, committed: m.Circuit | None, cap: int, time
         outcome = _optima(part, prefix, name, cap, deadline, committed)
         if isinstance(outcome, synth.SynthResult):
             if outcome.status is not synth.SynthStatus.SAT:
+                if not prefix and outcome.status is synth.SynthStatus.UNSAT:
+                    return Alternatives((), (), True, outcome.reason, time.perf_counter() - started, no_circuit=True)
                 reasons.append(f"synthesis after {name or 'the start'}: {outcome.status.value}: {outcome.reason}")
                 if not prefix:
                     break
                 continue
+            if outcome.circuit is None or numbers(outcome.circuit) != numbers(_part_circuit(part, prefix)):
+                raise RuntimeError(f"synth completed the reconstruction prefix {name} with other numbers")
             circuit = _whole(vehicle, prefix)
             found.append(Reconstruction(name, circuit, committed is not None and numbers(circuit) == numbers(committed)))
             progress(f"reconstruction {name}, {time.perf_counter() - started:.1f} s so far")
@@ -259,7 +277,10 @@ def alternatives(vehicle: m.Vehicle, committed: m.Circuit | None, cap: int, time
         progress(f"layer {count.stage} ({', '.join(count.neurons)}) after {name or 'the start'}: "
                  f"{'' if count.exact else '>= '}{count.optima} optim{'um' if count.optima == 1 else 'a'}, "
                  f"{time.perf_counter() - started:.1f} s so far")
-        if not count.exact:
+        if count.backs_up:
+            reasons.append(f"layer {count.stage} has no solution after {name}: synth backs up from there, and the "
+                           "circuits it reaches then are not listed")
+        elif not count.exact:
             reasons.append(f"layer {count.stage} after {name or 'the start'}: counted to "
                            f"{'the cap of ' + str(cap) if count.optima >= cap else 'a time limit'}")
         room = limits.RECONSTRUCTIONS - len(found) - len(pending)

@@ -473,10 +473,11 @@ def _without(expr: m.Expr, excluded: set[str]) -> m.Expr | bool:
 
 
 def _synthesize(vehicle: m.Vehicle, timeout_s: float, minimise: bool, progress: Callable[[str], None],
-                hint: Sequence[_StageSolution] = (), on_optimum: OnOptimum | None = None) -> SynthResult:
+                hint: Sequence[_StageSolution] = (), on_optimum: OnOptimum | None = None,
+                hints_as_solved: bool = False) -> SynthResult:
     """:func:`synthesize`: the inputs and required actions, a contradiction the table already shows, then the
-    layer-by-layer search (:class:`_LayerSearch`; ``hint`` and ``on_optimum`` are passed to it, for
-    :mod:`verifier.reconstructions`, and do not go with ``require intent``)."""
+    layer-by-layer search (:class:`_LayerSearch`; ``hint``, ``on_optimum`` and ``hints_as_solved`` are passed to
+    it, for :mod:`verifier.reconstructions`, and do not go with ``require intent``)."""
     started = time.perf_counter()
     template = vehicle.synth
     stimulus = vehicle.stimulus
@@ -498,7 +499,7 @@ def _synthesize(vehicle: m.Vehicle, timeout_s: float, minimise: bool, progress: 
         return _meet_intents(vehicle, template, cells, scenario_ids, inputs, actions, described, minimise, progress,
                              started, timeout_s)
     search = _LayerSearch(vehicle, template, stimulus.window, cells, scenario_ids, inputs, actions, minimise, progress,
-                          started, timeout_s, hint, on_optimum=on_optimum)
+                          started, timeout_s, hint, on_optimum=on_optimum, hints_as_solved=hints_as_solved)
     return search.run()
 
 
@@ -760,9 +761,10 @@ _Cells = Mapping[tuple[str, str], tuple[int, m.Span | None]]
 """(scenario, neuron) -> published final potential and where it is published (:func:`expected_cells`)."""
 _Inputs = Mapping[str, Mapping[str, tuple[int, ...]]]
 """Input key -> sensor -> its value at each step of the window."""
-OnOptimum = Callable[["_LayerSearch", int, "_Problem"], None]
-"""Told, with the search, the stage's index and its encoding, of each minimised stage's optimal model while it is
-still the solver's (``search._solver_now``), before it is kept (:mod:`verifier.reconstructions`)."""
+OnOptimum = Callable[["_LayerSearch", int, "_Problem", bool], None]
+"""Told, with the search, the stage's index, its encoding and whether its query has the separations, of each
+minimised stage's optimal model while it is still the solver's (``search._solver_now``), before it is kept
+(:mod:`verifier.reconstructions`)."""
 
 
 @record
@@ -773,6 +775,8 @@ class _StageSolution:
     weights: dict[tuple[str, str], tuple[int, int]]
     """(source, target) -> (signed weight, delay) of each synapse chosen."""
     spikes: _Spikes
+    separated: bool = True
+    """Solved with the stage's separations (False: in the retry without them)."""
 
 
 def _separations(stages: Sequence[tuple[str, ...]], scenario_ids: Sequence[str], cells: _Cells,
@@ -813,7 +817,7 @@ class _LayerSearch:
                  scenario_ids: Sequence[str], inputs: _Inputs, actions: Mapping[str, m.Case], minimise: bool,
                  progress: Callable[[str], None], started: float, timeout_s: float,
                  hint: Sequence[_StageSolution] = (), guide: _Spikes | None = None,
-                 on_optimum: OnOptimum | None = None):
+                 on_optimum: OnOptimum | None = None, hints_as_solved: bool = False):
         self.vehicle, self.template, self.window = vehicle, template, window
         self.cells, self.inputs, self.actions = cells, inputs, actions
         self.minimise, self.progress = minimise, progress
@@ -843,8 +847,11 @@ class _LayerSearch:
         # require intent, after the layered search failed but the query over all neurons found a circuit: its spike
         # trains, which each stage's neurons that feed on must reproduce (so the later stages have a solution)
         self.guide = guide
-        # verifier.reconstructions: told of each minimised stage's optimal model before it is kept
+        # verifier.reconstructions: told of each minimised stage's optimal model before it is kept; and its hints
+        # are each checked against the query they were found for (with or without the separations), where a
+        # require-intent round checks a hint with the separations always
         self.on_optimum = on_optimum
+        self.hints_as_solved = hints_as_solved
 
     def _hold(self, kind: str, wrappers: object) -> None:
         """Keep ``wrappers`` alive until the next of this ``kind`` replaces them (see ``__init__``)."""
@@ -893,8 +900,8 @@ class _LayerSearch:
                                     f"solver gave up on {', '.join(stage)}: {self._solver_now.reason_unknown()}")
             if status == z3.sat:
                 if self.on_optimum is not None and isinstance(self._solver_now, z3.Optimize):
-                    self.on_optimum(self, k, problem)
-                self._keep(k, self._solver_now.model(), problem)
+                    self.on_optimum(self, k, problem, use_separations)
+                self._keep(k, self._solver_now.model(), problem, use_separations)
                 k += 1
                 use_separations = True
                 continue
@@ -919,11 +926,12 @@ class _LayerSearch:
         The separations matter here: a new window that the hint's spike trains confuse with one needing
         another action is what makes the stage be solved anew, rather than the later stages fail on it."""
         hint = self.hint[k]
-        self._build_solver(k, problem, spikes, True, fixed=hint)
+        # a reconstruction's hint is checked against the query it is an optimum of (verifier.reconstructions)
+        self._build_solver(k, problem, spikes, hint.separated or not self.hints_as_solved, fixed=hint)
         self.queries += 1
         if self._solver_now.check() != z3.sat:
             return False
-        self._keep(k, self._solver_now.model(), problem)
+        self._keep(k, self._solver_now.model(), problem, hint.separated or not self.hints_as_solved)
         self.progress(f"stage {k + 1}: the previous round's numbers still meet it; kept")
         return True
 
@@ -1005,14 +1013,15 @@ class _LayerSearch:
             if last == k:
                 opt.add(z3.Or(*[problem.weight[(n, t)] != problem.const(0) for t in targets if t in stage]))
 
-    def _keep(self, k: int, model: z3.ModelRef, problem: _Problem) -> None:
-        """Take ``model`` as stage ``k``'s solution, dropping the solutions of the stages after it."""
+    def _keep(self, k: int, model: z3.ModelRef, problem: _Problem, separated: bool = True) -> None:
+        """Take ``model`` as stage ``k``'s solution (``separated``: of the query with the separations), dropping
+        the solutions of the stages after it."""
         thresholds: dict[str, int] = {}
         weights: dict[tuple[str, str], tuple[int, int]] = {}
         stage_spikes: _Spikes = {}
         _read_model(model, problem, thresholds, weights, stage_spikes)
         del self.solutions[k:]
-        self.solutions.append(_StageSolution(thresholds, weights, stage_spikes))
+        self.solutions.append(_StageSolution(thresholds, weights, stage_spikes, separated))
 
     def _no_solution(self, k: int, spikes: _Spikes) -> SynthResult | None:
         """The verdict when stage ``k`` has no solution, or None if the search may back up and retry.

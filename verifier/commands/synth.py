@@ -32,7 +32,8 @@ def add_synth_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
                        help="take the first circuit found instead of the smallest (much faster)")
     synth.add_argument("--alternatives", type=_optima_cap, metavar="N",
                        help="do not write; list every circuit the minimisation could return (up to N optima per "
-                            "layer) and the check verdicts that depend on which one it is (exit 1 if some do)")
+                            "layer; --timeout bounds the count, the check of each circuit listed comes after) and "
+                            "the check verdicts that depend on which one it is (exit 1 if some do)")
     synth.add_argument("--timeout", type=positive_seconds, default=300.0, metavar="SECONDS",
                        help="overall time limit (default 300); reached gives 'unknown', exit 3")
     add_models_option(synth)
@@ -84,8 +85,9 @@ def _progress(text: str) -> None:  # plain lines on stderr, so stdout keeps only
 
 def _run_alternatives(args: argparse.Namespace, vehicle: Vehicle, real_out: TextIO) -> int:
     """``--alternatives N``: the reconstructions, whether the committed circuit is one, and the verdicts that
-    depend on the choice.  Exit 1 if some verdict does; 3 if none does but the count is not exact; else 0."""
-    from verifier.loader import display_path, load_for_synthesis, load_spec, synthesis_output_path
+    depend on the choice.  Exit 1 if some verdict does, or if no circuit exists; 3 if none does but the count
+    is not exact (or found no circuit); else 0."""
+    from verifier.loader import display_path, load_files, load_for_synthesis, load_spec, synthesis_output_path
     from verifier.reconstructions import alternatives, spread
 
     if args.check or args.output or not args.minimise:
@@ -96,12 +98,24 @@ def _run_alternatives(args: argparse.Namespace, vehicle: Vehicle, real_out: Text
                          "in rounds)")
     vehicle = load_for_synthesis(args.spec, simulations=True)  # every obligation of check, closed loop included
     committed_file = synthesis_output_path(args.spec)
-    try:
-        committed = load_spec(args.spec).circuit if committed_file is not None and committed_file.is_file() else None
-    except SpecError:
-        committed = None
+    committed, unreadable = None, ""
+    if committed_file is not None and committed_file.is_file():
+        try:
+            if display_path(committed_file) not in (f.file for f in load_files(args.spec)):
+                unreadable = "the spec does not import it"
+            else:
+                committed = load_spec(args.spec).circuit
+        except SpecError as error:
+            first = error.diagnostics[0] if error.diagnostics else None
+            where = f"{first.span}: {first.message}" if first is not None and first.span else str(error)
+            unreadable = f"it could not be loaded ({where})"
     found = alternatives(vehicle, committed, args.alternatives, args.timeout, _progress)
     out = io.StringIO()
+    if found.no_circuit:
+        out.write(f"alternatives: no circuit within the template reproduces the table ({found.reason}); "
+                  "bvverify synth without --alternatives gives the conflicting cells\n")
+        real_out.write(out.getvalue())
+        return EXIT_VIOLATED
     n = len(found.reconstructions)
     out.write(f"alternatives: {n} minimal reconstruction{'' if n == 1 else 's'} in {found.seconds:.1f} s"
               f"{' (every optimum of every layer counted)' if found.exact else f' (not all: {found.reason})'}\n")
@@ -109,16 +123,23 @@ def _run_alternatives(args: argparse.Namespace, vehicle: Vehicle, real_out: Text
         after = f" after {count.after}" if count.after else ""
         costs = (f" ({count.costs[0]} synapse{'' if count.costs[0] == 1 else 's'}, weight {count.costs[1]})"
                  if len(count.costs) == 2 else "")
+        if count.backs_up:
+            out.write(f"  layer {count.stage} ({', '.join(count.neurons)}){after}: no solution (synth backs up)\n")
+            continue
         out.write(f"  layer {count.stage} ({', '.join(count.neurons)}){after}: "
                   f"{'' if count.exact else '>= '}{count.optima} optim{'um' if count.optima == 1 else 'a'}{costs}\n")
-    if committed is None:
+    where = display_path(committed_file) if committed_file is not None else "the circuit file"
+    if unreadable:
+        out.write(f"  the committed circuit file {where} is not compared: {unreadable}\n")
+    elif committed is None:
         out.write("  no committed circuit file to compare\n")
     else:
         marked = [r.name for r in found.reconstructions if r.committed]
-        where = display_path(committed_file) if committed_file is not None else "the circuit file"
         out.write(f"  the committed circuit ({where}) is "
-                  + (f"reconstruction {', '.join(marked)}\n" if marked else "not among them\n"))
+                  + (f"reconstruction {', '.join(marked)}\n" if marked
+                     else "not among them\n" if found.exact else "not among those found\n"))
     if not found.reconstructions:
+        out.write("unknown: no circuit was listed, so no verdict was compared\n")
         real_out.write(out.getvalue())
         return EXIT_UNKNOWN
     _progress(f"checking each of the {n} reconstructions")
