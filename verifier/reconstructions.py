@@ -62,10 +62,13 @@ class Reconstruction:
 
 @record
 class Alternatives:
+    """What :func:`alternatives` found: the counts, layer by layer and choice by choice, and the circuits."""
+
     counts: tuple[StageCount, ...]
     reconstructions: tuple[Reconstruction, ...]
     exact: bool
-    """Every count is exact: the reconstructions are all the layered minimisation can return."""
+    """The list is complete (spec/SEMANTICS.md): every count exact, no back-up, no limit reached; the
+    reconstructions are then all the layered minimisation can return."""
     reason: str
     """Why not exact (a cap, the time limit, a back-up), or why there are none."""
     seconds: float
