@@ -169,7 +169,8 @@ def test_a_count_stopped_by_the_cap_is_unknown_not_a_pass(tmp_path: Path) -> Non
 
 
 @pytest.mark.parametrize("extra", [("--alternatives", "1"), ("--alternatives", "x"),
-                                   ("--alternatives", "4", "--check"), ("--alternatives", "4", "--no-minimise")])
+                                   ("--alternatives", "4", "--check"), ("--alternatives", "4", "--no-minimise"),
+                                   ("--alternatives", "4", "-o", "elsewhere.bvm"), ("--alternatives", "65")])
 def test_bad_alternatives_arguments_are_usage_errors(tmp_path: Path, extra: tuple[str, ...]) -> None:
     code, out, err = run_cli("synth", str(tiny(tmp_path)), *extra)
     assert code == 2, out + err
@@ -224,9 +225,10 @@ def _ranged(directory: Path, seed: int) -> Path:
     return spec
 
 
-@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("seed", [0, 2, 5, 11, 19, 21, 14, 16])
 def test_random_tables_agree_with_the_brute_force(tmp_path: Path, seed: int) -> None:
-    # separations that bind, retries without them and back-ups all occur among these tables
+    # seeds picked to cover each path: ties only (0, 2, 5); X solved in the retry without separations (11, 19,
+    # 21); a layer with no solution after X's optimum, so that synth backs up (14, 16; also a retry in 16)
     vehicle = load_for_synthesis(_ranged(tmp_path, seed))
     found = alternatives(vehicle, None, 64, 60.0)
     expected, complete = _brute_force(vehicle)
