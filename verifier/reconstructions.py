@@ -118,20 +118,6 @@ def _differs(problem: synth._Problem, model: z3.ModelRef) -> z3.BoolRef:
     return z3.Or(*options)
 
 
-def numbers_of(model: z3.ModelRef, problem: synth._Problem) -> tuple[object, ...]:
-    """The layer's thresholds and synapses (weight, delay) in ``model``."""
-    solution = _solution(model, problem)
-    return tuple(sorted(solution.thresholds.items())), tuple(sorted(solution.weights.items()))
-
-
-def _solution(model: z3.ModelRef, problem: synth._Problem, separated: bool = True) -> synth._StageSolution:
-    thresholds: dict[str, int] = {}
-    weights: dict[tuple[str, str], tuple[int, int]] = {}
-    spikes: dict[tuple[str, str, int], bool] = {}
-    synth._read_model(model, problem, thresholds, weights, spikes)
-    return synth._StageSolution(thresholds, weights, spikes, separated)
-
-
 def _committed_fixed(problem: synth._Problem, committed: m.Circuit) -> list[z3.BoolRef] | None:
     """The layer's unknowns fixed to ``committed``'s numbers (None: it has a synapse the template does not
     allow into the layer)."""
@@ -172,6 +158,7 @@ def _optima(part: m.Vehicle, prefix: Sequence[synth._StageSolution], name: str, 
         ties.add(*optimiser.assertions())
         ties.add(*[term == cost for term, cost in zip(problem.cost_terms(), costs)])
         models = [model]
+        optima = [synth._stage_solution(model, problem, separated)]
         undecided = False
         fixed = None if committed is None else _committed_fixed(problem, committed)
         if fixed is not None:
@@ -182,17 +169,16 @@ def _optima(part: m.Vehicle, prefix: Sequence[synth._StageSolution], name: str, 
             undecided = answer == z3.unknown  # then the count cannot be called exact
             if answer == z3.sat:  # the committed numbers are an optimum of this layer: listed first
                 theirs = ties.model()
-                ties.pop()
-                if numbers_of(theirs, problem) != numbers_of(model, problem):
+                listed = synth._stage_solution(theirs, problem, separated)
+                if (listed.thresholds, listed.weights) != (optima[0].thresholds, optima[0].weights):
                     models.insert(0, theirs)
-            else:
-                ties.pop()
+                    optima.insert(0, listed)
+            ties.pop()
         for known in models:
             ties.add(_differs(problem, known))
-        optima, status = [_solution(known, problem, separated) for known in models], z3.sat
+        status = z3.sat
         while len(optima) < cap:
-            left = deadline - time.perf_counter()
-            if left <= 0:
+            if time.perf_counter() >= deadline:
                 status = z3.unknown
                 break
             ties.set("timeout", _query_ms(deadline))
@@ -200,7 +186,7 @@ def _optima(part: m.Vehicle, prefix: Sequence[synth._StageSolution], name: str, 
             if status != z3.sat:
                 break
             last = ties.model()
-            optima.append(_solution(last, problem, separated))
+            optima.append(synth._stage_solution(last, problem, separated))
             ties.add(_differs(problem, last))
         values = tuple(int(str(c)) for c in costs)
         raise _Counted(StageCount(k + 1, stage, name, len(optima), status == z3.unsat and not undecided, values), optima)
@@ -221,11 +207,10 @@ def _part_circuit(part: m.Vehicle, solutions: Sequence[synth._StageSolution]) ->
     return synth._build_circuit(part, thresholds, weights)
 
 
-def _whole(vehicle: m.Vehicle, solutions: Sequence[synth._StageSolution]) -> m.Circuit:
-    """``vehicle``'s circuit with the synthesized neurons' numbers from ``solutions`` (the excluded neurons and
-    their synapses as the spec has them)."""
-    thresholds = {n: t for s in solutions for n, t in s.thresholds.items()}
-    made = _part_circuit(synth.synthesized_part(vehicle), solutions)
+def _whole(vehicle: m.Vehicle, made: m.Circuit) -> m.Circuit:
+    """``vehicle``'s circuit with the synthesized part ``made`` in place (the excluded neurons and their synapses
+    as the spec has them)."""
+    thresholds = {n.id: n.threshold for n in made.neurons}
     old = vehicle.circuit
     neurons = tuple(dataclasses.replace(n, threshold=thresholds.get(n.id, n.threshold)) for n in old.neurons)
     kept = tuple(s for s in old.synapses if s.target not in thresholds)
@@ -269,9 +254,10 @@ def alternatives(vehicle: m.Vehicle, committed: m.Circuit | None, cap: int, time
                 if not prefix:
                     break
                 continue
-            if outcome.circuit is None or numbers(outcome.circuit) != numbers(_part_circuit(part, prefix)):
+            made = _part_circuit(part, prefix)
+            if outcome.circuit is None or numbers(outcome.circuit) != numbers(made):
                 raise RuntimeError(f"synth completed the reconstruction prefix {name} with other numbers")
-            circuit = _whole(vehicle, prefix)
+            circuit = _whole(vehicle, made)
             found.append(Reconstruction(name, circuit, committed is not None and numbers(circuit) == numbers(committed)))
             progress(f"reconstruction {name}, {time.perf_counter() - started:.1f} s so far")
             continue

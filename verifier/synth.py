@@ -927,11 +927,12 @@ class _LayerSearch:
         another action is what makes the stage be solved anew, rather than the later stages fail on it."""
         hint = self.hint[k]
         # a reconstruction's hint is checked against the query it is an optimum of (verifier.reconstructions)
-        self._build_solver(k, problem, spikes, hint.separated or not self.hints_as_solved, fixed=hint)
+        separated = hint.separated or not self.hints_as_solved
+        self._build_solver(k, problem, spikes, separated, fixed=hint)
         self.queries += 1
         if self._solver_now.check() != z3.sat:
             return False
-        self._keep(k, self._solver_now.model(), problem, hint.separated or not self.hints_as_solved)
+        self._keep(k, self._solver_now.model(), problem, separated)
         self.progress(f"stage {k + 1}: the previous round's numbers still meet it; kept")
         return True
 
@@ -1016,12 +1017,9 @@ class _LayerSearch:
     def _keep(self, k: int, model: z3.ModelRef, problem: _Problem, separated: bool = True) -> None:
         """Take ``model`` as stage ``k``'s solution (``separated``: of the query with the separations), dropping
         the solutions of the stages after it."""
-        thresholds: dict[str, int] = {}
-        weights: dict[tuple[str, str], tuple[int, int]] = {}
-        stage_spikes: _Spikes = {}
-        _read_model(model, problem, thresholds, weights, stage_spikes)
+        solution = _stage_solution(model, problem, separated)
         del self.solutions[k:]
-        self.solutions.append(_StageSolution(thresholds, weights, stage_spikes, separated))
+        self.solutions.append(solution)
 
     def _no_solution(self, k: int, spikes: _Spikes) -> SynthResult | None:
         """The verdict when stage ``k`` has no solution, or None if the search may back up and retry.
@@ -1091,6 +1089,16 @@ def _core(vehicle: m.Vehicle, template: m.SynthTemplate, stage: Sequence[str], c
 
 def _signed(value: z3.BitVecNumRef) -> int:
     return int(value.as_signed_long())
+
+
+def _stage_solution(model: z3.ModelRef, problem: _Problem, separated: bool = True) -> _StageSolution:
+    """``model``'s numbers and spike trains for ``problem``'s stage (``separated``: of the query with the
+    separations)."""
+    thresholds: dict[str, int] = {}
+    weights: dict[tuple[str, str], tuple[int, int]] = {}
+    spikes: _Spikes = {}
+    _read_model(model, problem, thresholds, weights, spikes)
+    return _StageSolution(thresholds, weights, spikes, separated)
 
 
 def _read_model(model: z3.ModelRef, problem: _Problem, thresholds: dict[str, int],

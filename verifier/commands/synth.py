@@ -107,8 +107,8 @@ def _run_alternatives(args: argparse.Namespace, vehicle: Vehicle, real_out: Text
                 committed = load_spec(args.spec).circuit
         except SpecError as error:
             first = error.diagnostics[0] if error.diagnostics else None
-            where = f"{first.span}: {first.message}" if first is not None and first.span else str(error)
-            unreadable = f"it could not be loaded ({where})"
+            detail = f"{first.span}: {first.message}" if first is not None and first.span else str(error)
+            unreadable = f"it could not be loaded ({detail})"
     found = alternatives(vehicle, committed, args.alternatives, args.timeout, _progress)
     out = io.StringIO()
     if found.no_circuit:
