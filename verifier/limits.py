@@ -57,6 +57,15 @@ SITUATION_WINDOWS = 4096
 INTENTS = 64
 """``intent`` declarations of a spec: every pair with different actions is checked for a common window
 at load time."""
+RATE_LEVELS = 9
+"""Range-rate levels of a stimulus model (``rates``)."""
+WHEEL_LEVEL = 16
+"""Own wheel-speed levels of a stimulus model (``wheels LOW .. HIGH``), in absolute value."""
+CARRY = 64
+"""The ceiling of a carried neuron (``carry N``)."""
+CARRIED_STATES = 4096
+"""Carried states (one potential per carried neuron) whose reachability is computed exactly; above it the
+obligations quantify over every state up to the ceilings (an over-approximation the message states)."""
 NEURON_STEPS = 100_000
 """The unrolled transition system: window × neurons."""
 SYNAPSE_STEPS = 1_000_000
@@ -129,6 +138,10 @@ TABLE: tuple[Row, ...] = (
     Row("windows of a perception class (intensity ^ sectors)", f"{CLASS_WINDOWS:,}", "windows"),
     Row("windows of a situation (synth)", f"{SITUATION_WINDOWS:,}", "windows"),
     Row("intents of a spec", f"{INTENTS}", "intents"),
+    Row("range-rate levels of a stimulus model", f"2..{RATE_LEVELS}", "levels"),
+    Row("own wheel-speed levels of a stimulus model", f"-{WHEEL_LEVEL}..{WHEEL_LEVEL}", "levels"),
+    Row("ceiling of a carried neuron (carry N)", f"1..{CARRY}", "(potential)"),
+    Row("carried states computed exactly", f"{CARRIED_STATES:,}", "states"),
     Row("window × neurons", f"{NEURON_STEPS:,}", "neuron-steps"),
     Row("window × synapses", f"{SYNAPSE_STEPS:,}", "synapse-steps"),
     Row("steps of an activity-bound run (bounds)", f"1..{BOUND_STEPS}", "steps"),

@@ -279,6 +279,14 @@ class Partition:
 class SensorKind(enum.Enum):
     BEARING = "bearing"
     RANGE = "range"
+    RATE = "rate"
+    """Range rate (looming): reads 1 at step 1 when the tick's range-rate level is the sensor's."""
+    WHEEL = "wheel"
+    """Proprioception: reads the vehicle's own wheel-speed level at step 1 (forward or backward part)."""
+
+
+WHEEL_SIDES = ("left", "right")
+WHEEL_DIRECTIONS = ("forward", "backward")
 
 
 @record
@@ -287,6 +295,15 @@ class Sensor:
     kind: SensorKind
     sector: str | None  # bearing sensors watch one sector
     span: Span | None = _span()
+    rate_level: str | None = None
+    """A rate sensor's level, one of :attr:`Stimulus.rates`."""
+    wheel: tuple[str, str] | None = None
+    """A wheel sensor's ``(side, direction)``: ``left``/``right``, ``forward``/``backward``."""
+
+    @property
+    def per_tick(self) -> bool:
+        """Whether the sensor reads the tick's context (read at step 1 only), not the mate per step."""
+        return self.kind in (SensorKind.RATE, SensorKind.WHEEL)
 
 
 @record
@@ -295,6 +312,9 @@ class Neuron:
     partition: str | None
     threshold: int | None
     span: Span | None = _span()
+    carry: int | None = None
+    """A carried neuron's ceiling: its potential at the end of one control tick, capped at this, is its
+    potential at the start of the next (spec/SEMANTICS.md, *Carried state*); None: starts every tick at 0."""
 
 
 class SynapseKind(enum.Enum):
@@ -448,6 +468,10 @@ class Stimulus:
     """The ``sectors`` line (where a wrong sector order is located)."""
     proximity_spans: tuple[Span | None, ...] = field(default=(), compare=False, repr=False)
     """The ``proximity`` line of each entry of ``proximity``, in the same order."""
+    rates: tuple[str, ...] = ()
+    """The range-rate levels, most approaching first (empty: the model has no range-rate channel)."""
+    wheels: tuple[int, int] | None = None
+    """The own wheel-speed levels ``low .. high`` (None: no proprioceptive channel)."""
 
     def levels(self, depth: Depth) -> tuple[int, ...]:
         for key, values in self.proximity:

@@ -140,6 +140,8 @@ class SensorDecl:
     kind: m.SensorKind
     sector: Named | None
     span: Span | None = field(default=None, compare=False)
+    arguments: tuple[Named, ...] = ()
+    """Every name after the kind (``sector`` is the first of them)."""
 
 
 @record
@@ -148,6 +150,7 @@ class NeuronDecl:
     partition: Named | None
     threshold: tuple[int, Span | None] | None
     span: Span | None = field(default=None, compare=False)
+    carry: tuple[int, Span | None] | None = None
 
 
 @record
@@ -248,6 +251,8 @@ class StimulusDecl:
     proximity: tuple[tuple[m.Depth, tuple[int, ...], Span | None], ...]
     intensities: tuple[tuple[int, Span | None], ...]
     span: Span | None = field(default=None, compare=False)
+    rates: tuple[tuple[tuple[Named, ...], Span | None], ...] = ()
+    wheels: tuple[tuple[int, int, Span | None], ...] = ()
 
 
 @record
@@ -401,6 +406,22 @@ class _Proximity(NamedTuple):
 
 
 class _Intensity(NamedTuple):
+    value: int
+    span: Span | None
+
+
+class _Rates(NamedTuple):
+    names: tuple[Named, ...]
+    span: Span | None
+
+
+class _Wheels(NamedTuple):
+    low: int
+    high: int
+    span: Span | None
+
+
+class _Carry(NamedTuple):
     value: int
     span: Span | None
 
@@ -681,20 +702,27 @@ class _Builder(Transformer[Token, tuple[Declaration, ...]]):
     # circuit
     @v_args(meta=True)
     def sensor(self, meta: Meta, children: list[Token]) -> SensorDecl:
-        sector = self._named(children[2]) if len(children) > 2 else None
-        return SensorDecl(str(children[0]), m.SensorKind(str(children[1])), sector, self._tok(children[0]))
+        arguments = tuple(self._named(t) for t in children[2:])
+        sector = arguments[0] if arguments else None
+        return SensorDecl(str(children[0]), m.SensorKind(str(children[1])), sector, self._tok(children[0]), arguments)
 
     @v_args(meta=True)
     def neuron(self, meta: Meta, children: list[Token]) -> NeuronDecl:
         name = children[0]
         partition: Named | None = None
         threshold: tuple[int, Span | None] | None = None
+        carry: tuple[int, Span | None] | None = None
         for token in children[1:]:
-            if token.type == "ID":
+            if isinstance(token, _Carry):
+                carry = (token.value, token.span)
+            elif token.type == "ID":
                 partition = self._named(token)
             else:
                 threshold = (self._int(token), self._tok(token))
-        return NeuronDecl(str(name), partition, threshold, self._tok(name))
+        return NeuronDecl(str(name), partition, threshold, self._tok(name), carry)
+
+    def carry(self, children: list[Token]) -> _Carry:
+        return _Carry(self._int(children[0]), self._tok(children[0]))
 
     @v_args(meta=True)
     def threshold(self, meta: Meta, children: list[Token]) -> ThresholdDecl:
@@ -844,6 +872,14 @@ class _Builder(Transformer[Token, tuple[Declaration, ...]]):
         return _Intensity(self._int(children[0]), self._tok(children[0]))
 
     @v_args(meta=True)
+    def rates(self, meta: Meta, children: list[Token]) -> _Rates:
+        return _Rates(tuple(self._named(t) for t in children), self._span_of(meta))
+
+    @v_args(meta=True)
+    def wheels(self, meta: Meta, children: list[Token]) -> _Wheels:
+        return _Wheels(self._int(children[0]), self._int(children[1]), self._span_of(meta))
+
+    @v_args(meta=True)
     def stimulus(self, meta: Meta, children: list[object]) -> StimulusDecl:
         name = _token(children[0])
         items = children[1:]
@@ -854,6 +890,8 @@ class _Builder(Transformer[Token, tuple[Declaration, ...]]):
             _all(items, _Proximity),
             _all(items, _Intensity),
             self._tok(name),
+            _all(items, _Rates),
+            _all(items, _Wheels),
         )
 
     # synth

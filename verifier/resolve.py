@@ -38,6 +38,9 @@ class Limits:
     bound_steps: int = bounds.BOUND_STEPS
     bound_limit: int = bounds.BOUND_LIMIT
     intents: int = bounds.INTENTS
+    rate_levels: int = bounds.RATE_LEVELS
+    wheel_level: int = bounds.WHEEL_LEVEL
+    carry: int = bounds.CARRY
 
 
 LIMITS = Limits()
@@ -737,8 +740,70 @@ def _resolve_stimulus(d: p.StimulusDecl, out: _Collector, limits: Limits) -> m.S
     order = {depth: i for i, depth in enumerate(m.Depth)}
     proximity.sort(key=lambda item: order[item[0]])
     sectors_span = d.sectors[0][0].span if d.sectors and d.sectors[0] else None
+    rates, wheels = _tick_channels(d, sectors, out, limits)
     return m.Stimulus(d.id, window, sectors, tuple(proximity), max_intensity, d.span, sectors_span,
-                      tuple(spans.get(depth) for depth, _ in proximity))
+                      tuple(spans.get(depth) for depth, _ in proximity), rates, wheels)
+
+
+def _tick_channels(d: p.StimulusDecl, sectors: Sequence[str], out: _Collector,
+                   limits: Limits) -> tuple[tuple[str, ...], tuple[int, int] | None]:
+    """The stimulus model's per-tick channels: range-rate levels and own wheel-speed levels."""
+    for _, span in d.rates[1:]:
+        out.error(span, f"stimulus {d.id!r} lists its range-rate levels twice")
+    for _, _, span in d.wheels[1:]:
+        out.error(span, f"stimulus {d.id!r} gives its wheel-speed levels twice")
+    rates: tuple[str, ...] = ()
+    if d.rates:
+        names, span = d.rates[0]
+        _unique([(n.name, n.span) for n in names], "range-rate level", out)
+        for name in names:
+            if name.name in sectors:
+                out.error(name.span, f"range-rate level {name.name!r} is also a sector", "rename one of them")
+        if not 2 <= len(names) <= limits.rate_levels:
+            out.error(span, f"{len(names)} range-rate levels; a stimulus model has 2..{limits.rate_levels}")
+        rates = tuple(n.name for n in names)
+    wheels: tuple[int, int] | None = None
+    if d.wheels:
+        low, high, span = d.wheels[0]
+        if not -limits.wheel_level <= low <= 0 <= high <= limits.wheel_level or low == high:
+            out.error(span, f"wheel-speed levels {low} .. {high}: need -{limits.wheel_level} <= low <= 0 <= high <= "
+                      f"{limits.wheel_level}, low < high", "level 0 is standing still; e.g. wheels -2 .. 2")
+        else:
+            wheels = (low, high)
+    return rates, wheels
+
+
+def _tick_sensor(s: p.SensorDecl, stimulus: m.Stimulus | None, out: _Collector) -> m.Sensor:
+    """A rate sensor (``sensor X rate LEVEL``) or a wheel sensor (``sensor X wheel left|right
+    forward|backward``), checked against the stimulus model's per-tick channels."""
+    args = s.arguments
+    if s.kind is m.SensorKind.RATE:
+        if len(args) != 1:
+            out.error(args[1].span if len(args) > 1 else s.span, f"rate sensor {s.id!r} takes one range-rate level",
+                      f"write: sensor {s.id} rate approaching")
+            return m.Sensor(s.id, s.kind, None, s.span)
+        level = args[0]
+        if stimulus is not None and level.name not in stimulus.rates:
+            if not stimulus.rates:
+                out.error(level.span, f"stimulus {stimulus.id!r} declares no range-rate levels",
+                          "add to the stimulus model: rates approaching still receding")
+            else:
+                out.error(level.span, f"{level.name!r} is not a range-rate level of stimulus {stimulus.id!r}",
+                          *_suggest(level.name, stimulus.rates))
+        return m.Sensor(s.id, s.kind, None, s.span, rate_level=level.name)
+    if len(args) != 2:
+        out.error(args[2].span if len(args) > 2 else s.span, f"wheel sensor {s.id!r} takes a side and a direction",
+                  f"write: sensor {s.id} wheel left forward")
+        return m.Sensor(s.id, s.kind, None, s.span)
+    side, direction = args
+    if side.name not in m.WHEEL_SIDES:
+        out.error(side.span, f"wheel side {side.name!r} is not left or right")
+    if direction.name not in m.WHEEL_DIRECTIONS:
+        out.error(direction.span, f"wheel direction {direction.name!r} is not forward or backward")
+    if stimulus is not None and stimulus.wheels is None:
+        out.error(s.span, f"stimulus {stimulus.id!r} declares no wheel-speed levels",
+                  "add to the stimulus model: wheels -2 .. 2")
+    return m.Sensor(s.id, s.kind, None, s.span, wheel=(side.name, direction.name))
 
 
 def _resolve_circuit(
@@ -775,8 +840,13 @@ def _resolve_circuit(
         sector = s.sector.name if s.sector else None
         if s.kind is m.SensorKind.BEARING and s.sector is None:
             out.error(s.span, f"bearing sensor {s.id!r} needs the sector it watches", f"write: sensor {s.id} bearing R")
+        if s.kind in (m.SensorKind.RATE, m.SensorKind.WHEEL):
+            sensors.append(_tick_sensor(s, stimulus, out))
+            continue
         if s.kind is m.SensorKind.RANGE and s.sector is not None:
             out.error(s.sector.span, f"range sensor {s.id!r} watches no sector")
+        for extra in s.arguments[1:]:
+            out.error(extra.span, f"{s.kind.value} sensor {s.id!r} takes at most one name after its kind")
         if s.sector is not None and stimulus is not None and s.sector.name not in stimulus.sectors:
             listed = (f"the stimulus lists its sectors at {stimulus.sectors_span}: one of the two lines is wrong",) \
                 if stimulus.sectors_span is not None else ()
@@ -813,7 +883,12 @@ def _resolve_circuit(
             out.error(n.span, f"neuron {n.id!r} has no threshold",
                       f"give one (neuron {n.id} threshold 1) or generate the circuit with: bvverify synth", *where)
         value = thresholds.get(n.id, (1, None))[0]
-        neurons.append(m.Neuron(n.id, n.partition.name if n.partition else None, value, n.span))
+        carry = None
+        if n.carry is not None:
+            carry, carry_span = n.carry
+            if not 1 <= carry <= limits.carry:
+                out.error(carry_span, f"carry ceiling {carry} is out of range 1..{limits.carry}")
+        neurons.append(m.Neuron(n.id, n.partition.name if n.partition else None, value, n.span, carry))
 
     synapses: list[m.Synapse] = []
     seen_pairs: dict[tuple[str, str], Span | None] = {}

@@ -8,7 +8,7 @@ Summary of the rules, for steps ``t = 1..T``::
 
     x_j(t)   = s_j(t) for a sensor, spike_j(t) in {0, 1} for a neuron, 0 for t < 1
     I_i(t)   = sum over synapses j->i of  weight * x_j(t - delay)
-    u_i(t)   = max(0, v_i(t-1) + I_i(t)),        v_i(0) = 0
+    u_i(t)   = max(0, v_i(t-1) + I_i(t)),        v_i(0) = 0 (a carried neuron: its carried potential)
     spike_i  = u_i(t) >= threshold_i
     v_i(t)   = u_i(t) - threshold_i if spike_i(t) else u_i(t)
 
@@ -30,6 +30,7 @@ from verifier.records import record
 __all__ = [
     "CompiledCircuit",
     "Run",
+    "carried_state",
     "compile_circuit",
     "evaluation_order",
     "never_true_outputs",
@@ -203,14 +204,18 @@ def _normalise_inputs(sensors: tuple[str, ...], inputs: Mapping[str, Sequence[in
     return result
 
 
-def simulate(circuit: Circuit | CompiledCircuit, inputs: Mapping[str, Sequence[int]], window: int) -> Run:
+def simulate(circuit: Circuit | CompiledCircuit, inputs: Mapping[str, Sequence[int]], window: int,
+             initial: Mapping[str, int] | None = None) -> Run:
     """Run ``circuit`` for steps ``1..window`` on sensor ``inputs``.
 
     ``inputs`` maps a sensor id to its intensities s(1), s(2), ...; a missing
-    sensor is silent and a short sequence is padded with 0. Raises
-    :class:`ValueError` for a sequence longer than the window, a negative
-    intensity, an unknown sensor, a negative window, or an invalid circuit.
-    Pass a :class:`CompiledCircuit` when calling repeatedly.
+    sensor is silent and a short sequence is padded with 0. ``initial`` gives
+    ``v_i(0)`` of some neurons (a carried neuron's potential from the previous
+    control tick, spec/SEMANTICS.md, *Carried state*); every other neuron starts
+    at 0. Raises :class:`ValueError` for a sequence longer than the window, a
+    negative intensity or initial potential, an unknown sensor or neuron, a
+    negative window, or an invalid circuit. Pass a :class:`CompiledCircuit` when
+    calling repeatedly.
     """
     compiled = circuit if isinstance(circuit, CompiledCircuit) else compile_circuit(circuit)
     if window < 0:
@@ -227,6 +232,14 @@ def simulate(circuit: Circuit | CompiledCircuit, inputs: Mapping[str, Sequence[i
     neurons = tuple(zip(range(sensor_count, width), compiled.thresholds, compiled.incoming))
     count = len(neurons)
     residual = [0] * count
+    if initial:
+        position = {name: n for n, name in enumerate(compiled.order)}
+        for name, value in initial.items():
+            if name not in position:
+                raise ValueError(f"initial potential for unknown neuron {name!r}")
+            if not isinstance(value, int) or value < 0:
+                raise ValueError(f"neuron {name}: initial potential {value!r} is not an int >= 0")
+            residual[position[name]] = value
     u_trace: list[list[int]] = [[] for _ in range(count)]
     v_trace: list[list[int]] = [[] for _ in range(count)]
     spike_trace: list[list[bool]] = [[] for _ in range(count)]
@@ -259,6 +272,14 @@ def simulate(circuit: Circuit | CompiledCircuit, inputs: Mapping[str, Sequence[i
     )
 
 
+def carried_state(circuit: Circuit | CompiledCircuit, run: Run) -> tuple[int, ...]:
+    """What the run carries into the next control tick: each carried neuron's final potential capped at
+    its ceiling, in ``circuit.neurons`` order (spec/SEMANTICS.md, *Carried state*)."""
+    plain = circuit.circuit if isinstance(circuit, CompiledCircuit) else circuit
+    final = run.final
+    return tuple(min(neuron.carry, final[neuron.id]) for neuron in plain.neurons if neuron.carry is not None)
+
+
 def output_values(circuit: Circuit | CompiledCircuit, run: Run) -> tuple[bool, ...]:
     """The readout: for each output neuron in ``circuit.outputs`` order, final potential >= readout."""
     final = run.final
@@ -275,8 +296,8 @@ def never_true_outputs(circuit: Circuit, window: int, max_intensity: int) -> fro
     cannot; inhibition and the reset only lower a potential, so leaving them out keeps ``U`` an upper
     bound (rule 8: ``v <= u``).  Delay-0 synapses within a step are followed to a fixed point (the bounds
     only grow).  An output whose ``U(T)`` is below the readout is never true (rules 10-11)."""
-    if window < 1:
-        return frozenset(circuit.outputs) if circuit.readout > 0 else frozenset()
+    if window < 1:  # the final potential is v(0): 0, or at most the ceiling of a carried neuron
+        return frozenset(n.id for n in circuit.neurons if n.id in circuit.outputs and (n.carry or 0) < circuit.readout)
     sensors = {s.id for s in circuit.sensors}
     # a neuron without a threshold (a template) may spike at 1: the bound stays an upper bound
     thresholds = {n.id: n.threshold if n.threshold is not None else 1 for n in circuit.neurons}
@@ -285,7 +306,7 @@ def never_true_outputs(circuit: Circuit, window: int, max_intensity: int) -> fro
         if synapse.weight > 0 and synapse.target in excitatory:
             excitatory[synapse.target].append((synapse.weight, synapse.source, synapse.delay))
     may: dict[str, set[int]] = {n: set() for n in thresholds}  # the steps at which a neuron may spike
-    bound = {n: 0 for n in thresholds}
+    bound = {n.id: n.carry or 0 for n in circuit.neurons}  # a carried neuron starts at most at its ceiling
     for t in range(1, window + 1):
         while True:
             step = {}

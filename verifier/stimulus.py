@@ -13,12 +13,19 @@ import math
 from collections.abc import Sequence
 from fractions import Fraction
 
-from verifier.model import Circuit, Depth, Horizontal, Motion, SensorKind, Situation, Stimulus
+from verifier.model import Circuit, Depth, Horizontal, Motion, Sensor, SensorKind, Situation, Stimulus
 from verifier.notation import track_text
+from verifier.records import record
 
 __all__ = [
     "Position",
+    "TickContext",
     "Track",
+    "carried_neurons",
+    "context_text",
+    "initial_potentials",
+    "reads_context",
+    "tick_contexts",
     "class_tracks",
     "classify_track",
     "mate_track",
@@ -36,6 +43,70 @@ __all__ = [
 Position = tuple[str | None, int]
 """``(sector, proximity)`` of the mate at one step; ``(None, 0)`` out of view."""
 Track = tuple[Position, ...]
+
+
+@record
+class TickContext:
+    """What a window reads besides the mate's positions, constant over one control tick (spec/SEMANTICS.md,
+    *Per-tick channels* and *Carried state*): the range-rate level read at the tick's start (None: none,
+    the mate was out of view at this tick's start or the last one's), the vehicle's own wheel-speed levels,
+    and the potential each carried neuron starts the window with (``circuit.neurons`` order)."""
+
+    rate: str | None = None
+    left: int = 0
+    right: int = 0
+    carried: tuple[int, ...] = ()
+
+
+REST = TickContext()
+"""The context of a vehicle at rest at its first tick: no range rate, wheels still, nothing carried."""
+
+
+def carried_neurons(circuit: Circuit) -> tuple[str, ...]:
+    """The ids of the carried neurons, in ``circuit.neurons`` order."""
+    return tuple(n.id for n in circuit.neurons if n.carry is not None)
+
+
+def reads_context(circuit: Circuit) -> bool:
+    """Whether the circuit reads anything of the tick's context: a rate or wheel sensor, a carried neuron.
+    A circuit that does not is checked over tracks alone, exactly as before the per-tick channels."""
+    return any(s.per_tick for s in circuit.sensors) or any(n.carry is not None for n in circuit.neurons)
+
+
+def initial_potentials(circuit: Circuit, context: TickContext | None) -> dict[str, int]:
+    """``v(0)`` of the carried neurons under ``context`` (empty for None or nothing carried)."""
+    if context is None or not context.carried:
+        return {}
+    return dict(zip(carried_neurons(circuit), context.carried))
+
+
+def tick_contexts(stimulus: Stimulus, circuit: Circuit, in_view_at_start: bool,
+                  carried: Sequence[tuple[int, ...]] = ((),)) -> tuple[TickContext, ...]:
+    """Every context a window can have, over the channels the circuit reads (others stay at rest): a rate
+    level only when the mate is in view at step 1, every pair of wheel levels, every carried state given."""
+    kinds = {s.kind for s in circuit.sensors}
+    rates: list[str | None] = [None]
+    if SensorKind.RATE in kinds and in_view_at_start:
+        rates += list(stimulus.rates)
+    wheels = [0]
+    if SensorKind.WHEEL in kinds and stimulus.wheels is not None:
+        wheels = list(range(stimulus.wheels[0], stimulus.wheels[1] + 1))
+    sides = {s.wheel[0] for s in circuit.sensors if s.wheel is not None}
+    lefts = wheels if "left" in sides else [0]
+    rights = wheels if "right" in sides else [0]
+    return tuple(TickContext(rate, left, right, tuple(state))
+                 for state in carried for rate in rates for left in lefts for right in rights)
+
+
+def context_text(context: TickContext | None) -> str:
+    """A context as a reader sees it: ``rate approaching, wheels +1/-1, carried M=2``."""
+    if context is None:
+        return "at rest"
+    parts = [f"rate {context.rate}" if context.rate is not None else "no range rate",
+             f"wheels {context.left:+d}/{context.right:+d}"]
+    if context.carried:
+        parts.append("carried " + " ".join(str(v) for v in context.carried))
+    return ", ".join(parts)
 
 
 def positions(stimulus: Stimulus) -> list[Position]:
@@ -75,12 +146,16 @@ def mate_track(stimulus: Stimulus, motion: Motion) -> Track:
     return tuple((order[k], levels[k]) if k < len(order) else (None, 0) for k in range(stimulus.window))
 
 
-def sensor_inputs(stimulus: Stimulus, circuit: Circuit, track: Sequence[Position]) -> dict[str, tuple[int, ...]]:
+def sensor_inputs(stimulus: Stimulus, circuit: Circuit, track: Sequence[Position],
+                  context: TickContext | None = None) -> dict[str, tuple[int, ...]]:
     """The value of every sensor of ``circuit`` at each step of ``track``.
 
     A bearing sensor watching sector ``S`` reads the proximity when the mate is in
     ``S`` and 0 otherwise; a range sensor reads the proximity whenever the mate is
-    in view and 0 otherwise. Raises :class:`ValueError` for a sector that is not
+    in view and 0 otherwise. The per-tick sensors read ``context`` (None: at rest)
+    at step 1 and are silent after: a rate sensor reads 1 when the tick's range-rate
+    level is its own, a wheel sensor the forward (``max(0, level)``) or backward
+    (``max(0, -level)``) part of its wheel's level. Raises :class:`ValueError` for a sector that is not
     one of ``stimulus.sectors`` (in the track or on a bearing sensor) and for a
     proximity outside ``0..stimulus.max_intensity`` (which would leave the input
     domain of :mod:`verifier.smt.domain`).
@@ -98,9 +173,27 @@ def sensor_inputs(stimulus: Stimulus, circuit: Circuit, track: Sequence[Position
                 raise ValueError(f"bearing sensor {sensor.id}: sector {sensor.sector!r} is not a stimulus sector")
             watched = sensor.sector
             result[sensor.id] = tuple(p if s == watched else 0 for s, p in track)
-        else:
+        elif sensor.kind is SensorKind.RANGE:
             result[sensor.id] = tuple(p if s is not None else 0 for s, p in track)
+        else:
+            result[sensor.id] = tuple(_tick_reading(sensor, context) if t == 0 else 0 for t in range(len(track)))
+    if context is not None and context.rate is not None:
+        if context.rate not in stimulus.rates:
+            raise ValueError(f"range-rate level {context.rate!r} is not one of stimulus {stimulus.id}'s")
+        if not track or track[0][0] is None:
+            raise ValueError("a range-rate level is read only when the mate is in view at step 1")
     return result
+
+
+def _tick_reading(sensor: Sensor, context: TickContext | None) -> int:
+    if context is None:
+        return 0
+    if sensor.kind is SensorKind.RATE:
+        return 1 if context.rate is not None and context.rate == sensor.rate_level else 0
+    assert sensor.wheel is not None
+    side, direction = sensor.wheel
+    level = context.left if side == "left" else context.right
+    return max(0, level) if direction == "forward" else max(0, -level)
 
 
 def scenario_inputs(stimulus: Stimulus, circuit: Circuit, motion: Motion) -> dict[str, tuple[int, ...]]:

@@ -27,6 +27,7 @@ __all__ = ["CSV_COLUMNS", "SAMPLE_COLUMNS", "arrow_points", "csv_text", "figure_
 
 CSV_COLUMNS = ("tick", "time", "x", "y", "heading_deg", "mate_x", "mate_y", "mate_heading_deg", "phase",
                "left", "right", "track", "outputs", "action", "candidates")
+CONTEXT_COLUMNS = ("rate", "left_level", "right_level", "carried")
 FIGSIZE = (8.0, 6.0)  # inches: the plot square on the left, the legend beside it
 AXES = (0.09, 0.09, 0.62, 0.84)
 """Where the plot sits in the figure (left, bottom, width, height): fixed, so no layout pass is run."""
@@ -53,15 +54,23 @@ def _track(track: tuple[tuple[str | None, int], ...]) -> str:
 
 
 def csv_text(trajectory: Trajectory) -> str:
-    """One row per control tick (columns :data:`CSV_COLUMNS`); speeds are those during the tick."""
-    lines = [",".join(CSV_COLUMNS)]
+    """One row per control tick (columns :data:`CSV_COLUMNS`); speeds are those during the tick.  A circuit
+    that reads the tick context adds :data:`CONTEXT_COLUMNS`: the range-rate level read (empty: none), the
+    wheel levels, and the carried potentials the window started with (space-separated)."""
+    contextual = any(tick.context is not None for tick in trajectory.ticks)
+    lines = [",".join(CSV_COLUMNS + (CONTEXT_COLUMNS if contextual else ()))]
     for n, tick in enumerate(trajectory.ticks):
         outputs = output_vector(tick.outputs)
+        extra: tuple[str, ...] = ()
+        if contextual:
+            context = tick.context
+            extra = ("", "", "", "") if context is None else (
+                context.rate or "", str(context.left), str(context.right), " ".join(map(str, context.carried)))
         lines.append(",".join((
             str(n), _f(tick.time), _f(tick.pose[0]), _f(tick.pose[1]), _deg(tick.pose[2]),
             _f(tick.mate[0]), _f(tick.mate[1]), _deg(tick.mate[2]), tick.phase or "",
             _f(tick.left), _f(tick.right), _track(tick.track), outputs, f'"{tick.action}"',
-            '"' + " ".join(tick.candidates) + '"',
+            '"' + " ".join(tick.candidates) + '"', *extra,
         )))
     return "\n".join(lines) + "\n"
 

@@ -34,8 +34,11 @@ from verifier.model import Vehicle, WheelAction
 from verifier.semantics import compile_circuit, output_values, simulate
 from verifier.sim.mate import MatePath
 from verifier.sim.perception import make_perception, perceive, sample_offsets
-from verifier.sim.vehicle import Body, Pose, advance, apply_action
-from verifier.stimulus import Position, sensor_inputs
+from verifier.errors import Diagnostic, SpecError
+from verifier.model import Stimulus
+from verifier.semantics import carried_state
+from verifier.sim.vehicle import Body, Pose, advance, apply_action, rate_level, wheel_level
+from verifier.stimulus import Position, TickContext, initial_potentials, reads_context, sensor_inputs
 from verifier.records import record
 
 __all__ = ["AMBIGUOUS", "NONE", "HOLD_RULE", "Decision", "Tick", "Trajectory", "Controller", "FleeWitness", "metrics",
@@ -57,6 +60,8 @@ class Decision:
     """Every action the logic selected (several when ambiguous)."""
     wheel: WheelAction | None
     """The action applied, or None (speeds kept)."""
+    carried: tuple[int, ...] = ()
+    """What the window carries into the next tick (:func:`verifier.semantics.carried_state`)."""
 
 
 @record
@@ -75,6 +80,8 @@ class Tick:
     outputs: tuple[bool, ...]
     action: str
     candidates: tuple[str, ...]
+    context: TickContext | None = None
+    """What the window read besides the track (None: the circuit reads no per-tick channel)."""
 
 
 @record
@@ -103,25 +110,30 @@ class Controller:
         self.vehicle = vehicle
         self.stimulus = vehicle.stimulus
         self.compiled = compile_circuit(vehicle.circuit)
-        self.cache: dict[tuple[Position, ...], Decision] = {}
+        self.contextual = reads_context(vehicle.circuit)
+        """Whether the circuit reads the tick's context (range rate, wheel levels, carried potentials)."""
+        self.cache: dict[tuple[tuple[Position, ...], TickContext | None], Decision] = {}
 
-    def decide(self, track: tuple[Position, ...]) -> Decision:
-        decision = self.cache.get(track)
+    def decide(self, track: tuple[Position, ...], context: TickContext | None = None) -> Decision:
+        key = (track, context)
+        decision = self.cache.get(key)
         if decision is None:
-            decision = self._decide(track)
-            self.cache[track] = decision
+            decision = self._decide(track, context)
+            self.cache[key] = decision
         return decision
 
-    def _decide(self, track: tuple[Position, ...]) -> Decision:
+    def _decide(self, track: tuple[Position, ...], context: TickContext | None) -> Decision:
         compiled = self.compiled
-        inputs = sensor_inputs(self.stimulus, self.vehicle.circuit, track)
-        run = simulate(compiled, inputs, self.stimulus.window)
+        circuit = self.vehicle.circuit
+        inputs = sensor_inputs(self.stimulus, circuit, track, context)
+        run = simulate(compiled, inputs, self.stimulus.window, initial_potentials(circuit, context))
         outputs = output_values(compiled, run)
+        carried = carried_state(compiled, run) if self.contextual else ()
         cases = select(self.vehicle.actuation, output_map(compiled.outputs, outputs))
         candidates = tuple(str(case.action) for case in cases)
         if len(cases) == 1:
-            return Decision(outputs, candidates[0], candidates, cases[0].action)
-        return Decision(outputs, AMBIGUOUS if cases else NONE, candidates, None)
+            return Decision(outputs, candidates[0], candidates, cases[0].action, carried)
+        return Decision(outputs, AMBIGUOUS if cases else NONE, candidates, None, carried)
 
 
 _BACK = WheelAction("-", "-")
@@ -146,7 +158,7 @@ class FleeWitness:
         self._back = Decision(off, str(_BACK), (str(_BACK),), _BACK)
         self._keep = Decision(off, NONE, (), None)
 
-    def decide(self, track: tuple[Position, ...]) -> Decision:
+    def decide(self, track: tuple[Position, ...], context: TickContext | None = None) -> Decision:
         return self._back if any(sector is not None for sector, _ in track) else self._keep
 
 
@@ -179,6 +191,11 @@ def simulate_closed_loop(vehicle_spec: Vehicle, body: Body, mate_path: MatePath,
     append = ticks.append
     history: tuple[Position, ...] = ((None, 0),) * window  # window_steps = ticks: nothing seen before the start
     per_tick = len(offsets)
+    contextual = isinstance(controller, Controller) and controller.contextual
+    if contextual:
+        _check_tick_channels(body, controller.stimulus, by_ticks)
+    carried = tuple(0 for n in vehicle_spec.circuit.neurons if n.carry is not None)
+    last_distance: float | None = None  # at the previous tick's start, when the mate was in view then
     for n in range(count):
         t = n * dt
         base = n * per_tick
@@ -187,9 +204,21 @@ def simulate_closed_loop(vehicle_spec: Vehicle, body: Body, mate_path: MatePath,
             track = history
         else:
             track = tuple(perceive(perception, pose, x, y) for x, y in points[base:base + window])
-        decision = decide(track)
+        context = None
+        if contextual:
+            distance = math.hypot(points[base][0] - pose[0], points[base][1] - pose[1])
+            in_view = track[0][0] is not None
+            rate = None
+            if in_view and last_distance is not None:
+                rate = controller.stimulus.rates[rate_level(body, (distance - last_distance) / dt)]
+            last_distance = distance if in_view else None
+            context = TickContext(rate, wheel_level(body, left), wheel_level(body, right), carried)
+            decision = decide(track, context)
+            carried = decision.carried
+        else:
+            decision = decide(track)
         append(Tick(t, pose, samples[base], left, right, phases[base], track, decision.outputs,
-                    decision.action, decision.candidates))
+                    decision.action, decision.candidates, context))
         pose = advance(pose, left, right, dt, axle)
         if decision.wheel is not None:
             left, right = apply_action(left, right, decision.wheel, body)
@@ -210,6 +239,29 @@ def simulate_closed_loop(vehicle_spec: Vehicle, body: Body, mate_path: MatePath,
         end_pose=pose,
         end_mate=mate_path.pose_at(end_time),
     )
+
+
+def _check_tick_channels(body: Body, stimulus: Stimulus, by_ticks: bool) -> None:
+    """A body fit for a circuit that reads the tick context: sub-step windows (the range rate is read at
+    step 1, the tick's start), one range-rate edge fewer than the stimulus model's levels, and wheel
+    levels the stimulus model covers."""
+    problems = []
+    if by_ticks:
+        problems.append(Diagnostic(None, f"body {body.file or body.name}: window_steps = ticks with a circuit that "
+                                   "reads the tick context (range rate, wheel levels, carried neurons)",
+                                   ("per-tick channels are read at step 1, the tick's start: use window_steps = substeps",)))
+    if stimulus.rates and len(body.rate_edges) != len(stimulus.rates) - 1:
+        problems.append(Diagnostic(body.rate_edges_span, f"body {body.file or body.name}: {len(body.rate_edges)} "
+                                   f"range-rate edges, but stimulus {stimulus.id} has {len(stimulus.rates)} levels",
+                                   (f"give rate_edges = {len(stimulus.rates) - 1} increasing speeds in m/s",)))
+    if stimulus.wheels is not None:
+        top = wheel_level(body, body.max_speed)
+        low, high = stimulus.wheels
+        if top > high or -top < low:
+            problems.append(Diagnostic(None, f"body {body.file or body.name}: its wheels reach levels -{top} .. {top} "
+                                       f"(max_speed / speed_step), beyond stimulus {stimulus.id}'s wheels {low} .. {high}"))
+    if problems:
+        raise SpecError(problems)
 
 
 def _mean(values: list[float]) -> float | None:

@@ -38,7 +38,9 @@ __all__ = [
     "apply_action",
     "load_body",
     "parse_body",
+    "rate_level",
     "read_text",
+    "wheel_level",
 ]
 
 Pose = tuple[float, float, float]
@@ -58,6 +60,7 @@ KEYS: dict[str, str] = {
 }
 OPTIONAL_KEYS: dict[str, str] = {
     "window_steps": "substeps (default) or ticks: what the circuit's window of W steps samples",
+    "rate_edges": "m/s, increasing: the range-rate levels' edges, one fewer than the stimulus model's rates",
 }
 WINDOW_STEPS = ("substeps", "ticks")
 
@@ -82,6 +85,10 @@ class Body:
     """``substeps``: the window is W sub-steps of the current tick, seen from the pose at its start;
     ``ticks``: the window is the readings of the last W ticks, each taken at its tick's start
     (:mod:`verifier.sim.perception`)."""
+    rate_edges: tuple[float, ...] = ()
+    """The range-rate levels' edges (m/s, increasing): a rate ``r`` has level ``k`` (0-based, most
+    approaching first) when ``k`` edges lie below it (``edges[k-1] < r <= edges[k]``)."""
+    rate_edges_span: Span | None = None
 
 
 def advance(pose: Pose, left: float, right: float, dt: float, axle: float) -> Pose:
@@ -122,7 +129,7 @@ _BOUNDS: dict[str, tuple[float, str]] = {
     "speed_step": (limits.SPEED_M_S, "m/s"), "initial_left": (limits.SPEED_M_S, "m/s"),
     "initial_right": (limits.SPEED_M_S, "m/s"), "start_x": (limits.LENGTH_M, "m"), "start_y": (limits.LENGTH_M, "m"),
     "start_heading": (limits.ANGLE_DEG, "degrees"), "field_of_view": (limits.ANGLE_DEG, "degrees"),
-    "proximity_radii": (limits.LENGTH_M, "m"),
+    "proximity_radii": (limits.LENGTH_M, "m"), "rate_edges": (limits.SPEED_M_S, "m/s"),
 }
 """Largest absolute value of each key's numbers, with its unit (verifier.limits)."""
 
@@ -163,6 +170,7 @@ def parse_body(text: str, shown: str) -> Body:
     _check_scalars(numbers, values, diagnostics)
     window_steps = _window_steps(values, diagnostics)
     radii, radii_span = _proximity_radii(values, shown, diagnostics)
+    edges, edges_span = _rate_edges(values, shown, diagnostics)
     if diagnostics:
         raise SpecError(diagnostics, {shown: text})
     return Body(
@@ -178,6 +186,8 @@ def parse_body(text: str, shown: str) -> Body:
         file=shown,
         radii_span=radii_span,
         window_steps=window_steps,
+        rate_edges=tuple(edges),
+        rate_edges_span=edges_span,
     )
 
 
@@ -290,6 +300,40 @@ def _proximity_radii(values: dict[str, _Entry], shown: str,
                                                 f"{radii[-1]:g}"))
         radii.append(number)
     return radii, radii_span
+
+
+def _rate_edges(values: dict[str, _Entry], shown: str, diagnostics: list[Diagnostic]) -> tuple[list[float], Span | None]:
+    """The numbers of ``rate_edges`` and where its value is (none and None if the key is absent); each is
+    located by its own column, and they must increase."""
+    edges: list[float] = []
+    if "rate_edges" not in values:
+        return edges, None
+    value, _key_span, edges_span = values["rate_edges"]
+    offset = 0
+    for word in value.split():
+        start = value.index(word, offset)
+        offset = start + len(word)
+        span = Span(shown, edges_span.line, edges_span.column + start, edges_span.line, edges_span.column + offset)
+        if len(edges) >= limits.RATE_LEVELS - 1:
+            diagnostics.append(Diagnostic(span, f"more than {limits.RATE_LEVELS - 1} range-rate edges"))
+            break
+        number = _number(word, span, diagnostics, "rate_edges")
+        if number is None:
+            continue
+        if edges and number <= edges[-1]:
+            diagnostics.append(Diagnostic(span, f"range-rate edges must increase: {word} after {edges[-1]:g}"))
+        edges.append(number)
+    return edges, edges_span
+
+
+def rate_level(body: Body, rate: float) -> int:
+    """The 0-based range-rate level of ``rate`` (m/s; positive: the distance grows) under the body's edges."""
+    return sum(1 for edge in body.rate_edges if edge < rate)
+
+
+def wheel_level(body: Body, speed: float) -> int:
+    """A wheel's speed as a level: ``round(speed / speed_step)``."""
+    return round(speed / body.speed_step)
 
 
 def load_body(path: str | Path) -> Body:

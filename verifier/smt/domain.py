@@ -15,14 +15,39 @@ from dataclasses import dataclass
 
 import z3
 
-from verifier.model import Circuit, SensorKind, Stimulus
+from verifier.model import Circuit, Sensor, SensorKind, Stimulus
 from verifier.smt.encode import step_name
-from verifier.stimulus import Track
+from verifier.stimulus import TickContext, Track
 
-__all__ = ["MateVars", "decode_track", "domain_constraints", "domain_steps", "sector_codes"]
+__all__ = ["ContextVars", "MateVars", "carried_vars", "context_vars", "decode_context", "decode_track",
+           "domain_constraints", "domain_steps", "sector_codes"]
 
 MATE_SECTOR = "mate!sector"
 MATE_PROXIMITY = "mate!proximity"
+TICK_RATE = "tick!rate"
+TICK_LEFT = "tick!left"
+TICK_RIGHT = "tick!right"
+CARRIED = "carry!"
+
+
+@dataclass(frozen=True)
+class ContextVars:
+    """The tick's context (:class:`verifier.stimulus.TickContext`) as z3 variables: ``rate`` is 0 for no
+    reading, else ``k`` for ``stimulus.rates[k-1]``; ``left`` and ``right`` are the wheel levels."""
+
+    rate: z3.ArithRef
+    left: z3.ArithRef
+    right: z3.ArithRef
+
+
+def context_vars(ctx: z3.Context, prefix: str = "") -> ContextVars:
+    """The context variables (the same terms on every call with the same ``prefix``)."""
+    return ContextVars(z3.Int(prefix + TICK_RATE, ctx), z3.Int(prefix + TICK_LEFT, ctx), z3.Int(prefix + TICK_RIGHT, ctx))
+
+
+def carried_vars(circuit: Circuit, ctx: z3.Context, prefix: str = "") -> dict[str, z3.ArithRef]:
+    """``v(0)`` of each carried neuron as a variable (the same terms on every call with the same ``prefix``)."""
+    return {n.id: z3.Int(prefix + CARRIED + n.id, ctx) for n in circuit.neurons if n.carry is not None}
 
 
 @dataclass(frozen=True)
@@ -93,6 +118,7 @@ def domain_steps(
     zero = z3.IntVal(0, ctx)
     steps: list[list[z3.BoolRef]] = []
     mate: dict[int, MateVars] = {}
+    tick = context_vars(ctx, prefix)
     for t in range(1, window + 1):
         sector = z3.Int(step_name(MATE_SECTOR, t, prefix), ctx)
         proximity = z3.Int(step_name(MATE_PROXIMITY, t, prefix), ctx)
@@ -103,9 +129,14 @@ def domain_steps(
             proximity >= z3.IntVal(1, ctx),
             proximity <= z3.IntVal(stimulus.max_intensity, ctx),
         ]
+        if t == 1:
+            constraints += _context_constraints(stimulus, circuit, tick, sector, ctx)
         for sensor in circuit.sensors:
             value = inputs[(sensor.id, t)]
             term = z3.IntVal(value, ctx) if isinstance(value, int) else value
+            if sensor.per_tick:
+                constraints.append(term == (_tick_reading(stimulus, sensor, tick, ctx) if t == 1 else zero))
+                continue
             if sensor.kind is SensorKind.BEARING:
                 seen = sector == z3.IntVal(index[sensor.sector], ctx)  # type: ignore[index]
             else:
@@ -113,6 +144,58 @@ def domain_steps(
             constraints.append(term == z3.If(seen, proximity, zero))
         steps.append(constraints)
     return steps, mate
+
+
+def _context_constraints(stimulus: Stimulus, circuit: Circuit, tick: ContextVars, sector: z3.ArithRef,
+                         ctx: z3.Context) -> list[z3.BoolRef]:
+    """The context's range (only the channels the circuit reads; :func:`verifier.stimulus.tick_contexts`):
+    no rate reading unless the mate is in view at step 1, wheel levels within the stimulus model's."""
+    kinds = {s.kind for s in circuit.sensors}
+    zero = z3.IntVal(0, ctx)
+    result: list[z3.BoolRef] = []
+    if SensorKind.RATE in kinds:
+        result += [tick.rate >= zero, tick.rate <= z3.IntVal(len(stimulus.rates), ctx),
+                   z3.Implies(sector == zero, tick.rate == zero)]
+    sides = {s.wheel[0] for s in circuit.sensors if s.wheel is not None}
+    for side, var in (("left", tick.left), ("right", tick.right)):
+        if side in sides and stimulus.wheels is not None:
+            result += [var >= z3.IntVal(stimulus.wheels[0], ctx), var <= z3.IntVal(stimulus.wheels[1], ctx)]
+    return result
+
+
+def _tick_reading(stimulus: Stimulus, sensor: Sensor, tick: ContextVars, ctx: z3.Context) -> z3.ArithRef:
+    """A per-tick sensor's reading at step 1, as :func:`verifier.stimulus.sensor_inputs` gives it."""
+    zero, one = z3.IntVal(0, ctx), z3.IntVal(1, ctx)
+    if sensor.kind is SensorKind.RATE:
+        if sensor.rate_level not in stimulus.rates:
+            raise ValueError(f"rate sensor {sensor.id}: level {sensor.rate_level!r} is not a stimulus rate level")
+        code = z3.IntVal(stimulus.rates.index(sensor.rate_level) + 1, ctx)  # type: ignore[arg-type]
+        reading: z3.ArithRef = z3.If(tick.rate == code, one, zero)
+        return reading
+    assert sensor.wheel is not None
+    side, direction = sensor.wheel
+    level = tick.left if side == "left" else tick.right
+    if direction == "forward":
+        forward: z3.ArithRef = z3.If(level > zero, level, zero)
+        return forward
+    backward: z3.ArithRef = z3.If(level < zero, -level, zero)
+    return backward
+
+
+def decode_context(stimulus: Stimulus, circuit: Circuit, model: z3.ModelRef, ctx: z3.Context,
+                   prefix: str = "") -> TickContext:
+    """The tick context of a z3 ``model`` (channels the circuit does not read are at rest)."""
+    tick = context_vars(ctx, prefix)
+    kinds = {s.kind for s in circuit.sensors}
+
+    def value(term: z3.ArithRef) -> int:
+        return int(model.eval(term, model_completion=True).as_long())
+
+    rate = value(tick.rate) if SensorKind.RATE in kinds else 0
+    sides = {s.wheel[0] for s in circuit.sensors if s.wheel is not None}
+    carried = tuple(value(v) for v in carried_vars(circuit, ctx, prefix).values())
+    return TickContext(stimulus.rates[rate - 1] if rate else None,
+                       value(tick.left) if "left" in sides else 0, value(tick.right) if "right" in sides else 0, carried)
 
 
 def decode_track(stimulus: Stimulus, model: z3.ModelRef, mate: Mapping[int, MateVars]) -> Track:

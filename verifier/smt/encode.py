@@ -113,8 +113,13 @@ def encode_circuit(
     window: int,
     inputs: Mapping[tuple[str, int], z3.ArithRef | int],
     ctx: z3.Context,
+    initial: Mapping[str, z3.ArithRef | int] | None = None,
 ) -> Encoding:
     """Unroll ``circuit`` over steps ``1..window`` on ``inputs``.
+
+    ``initial`` gives ``v(0)`` of some neurons (a carried neuron's potential from the
+    previous tick; a term the caller constrains to be >= 0, or an int >= 0), as
+    :func:`verifier.semantics.simulate`'s ``initial``; every other neuron starts at 0.
 
     ``inputs`` maps ``(sensor, t)`` to a z3 Int term (of ``ctx``) or a concrete
     non-negative int; a missing key is silent (0), as in
@@ -179,6 +184,11 @@ def encode_circuit(
     potentials: dict[tuple[str, int], z3.ArithRef] = {}
     residuals: dict[tuple[str, int], z3.ArithRef] = {}
     spikes: dict[tuple[str, int], z3.BoolRef] = {}
+    start: dict[str, z3.ArithRef] = {}
+    for name, value in (initial or {}).items():
+        if name not in thresholds:
+            raise ValueError(f"initial potential for unknown neuron {name!r}")
+        start[name] = number(value) if isinstance(value, int) else value
     for t in range(1, window + 1):
         for name in compiled.order:
             current: list[z3.ArithRef] = []
@@ -192,10 +202,10 @@ def encode_circuit(
                         current.append(signal if weight == 1 else apply(z3.Z3_mk_mul, [number(weight), signal]))
                 else:  # If(spike, IntVal(weight), 0)
                     current.append(ite(spikes[(source, tau)], number(weight), zero))
-            previous = residuals[(name, t - 1)] if t > 1 else zero
+            previous = residuals[(name, t - 1)] if t > 1 else start.get(name, zero)
             if current:
                 total = current[0] if len(current) == 1 else apply(z3.Z3_mk_add, current)  # z3.Sum
-                before = total if t == 1 else apply(z3.Z3_mk_add, [previous, total])  # previous + total
+                before = total if t == 1 and name not in start else apply(z3.Z3_mk_add, [previous, total])
                 potential = ite(compare(z3.Z3_mk_gt, z3.Z3_mk_lt, before, zero), before, zero)  # before > 0
             else:
                 potential = previous  # v(t-1) >= 0 always, so max(0, v(t-1)) is v(t-1)
@@ -205,7 +215,8 @@ def encode_circuit(
             spikes[(name, t)] = spike
             residuals[(name, t)] = ite(spike, apply(z3.Z3_mk_sub, [potential, threshold]), potential)
 
-    final = {neuron.id: (residuals[(neuron.id, window)] if window >= 1 else zero) for neuron in circuit.neurons}
+    final = {neuron.id: (residuals[(neuron.id, window)] if window >= 1 else start.get(neuron.id, zero))
+             for neuron in circuit.neurons}
     readout = z3.IntVal(circuit.readout, ctx)
     outputs = {name: final[name] >= readout for name in circuit.outputs}
     return Encoding(

@@ -1,0 +1,262 @@
+"""Per-tick channels (range rate, own wheel levels) and carried neurons (spec/SEMANTICS.md, *Per-tick
+channels*, *Carried state*): the language accepts and locates them, the interpreter and the z3 encoding
+agree on them, and the carried-state fixpoint is the set of states a run of ticks can reach."""
+
+from __future__ import annotations
+
+import itertools
+import random
+from pathlib import Path
+
+import pytest
+import z3
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from verifier import api
+from verifier.errors import SpecError
+from verifier.model import Circuit, Neuron, Sensor, SensorKind, Stimulus, Synapse, SynapseKind
+from verifier.semantics import carried_state, compile_circuit, simulate
+from verifier.smt.carried import reachable_carried
+from verifier.smt.domain import carried_vars, decode_context, decode_track, domain_constraints
+from verifier.smt.encode import encode_circuit, run_from_model, symbolic_inputs
+from verifier.stimulus import TickContext, initial_potentials, positions, sensor_inputs, tick_contexts
+
+STIMULUS = Stimulus("s", 3, ("R", "C", "L"), (), 2, rates=("approaching", "still", "receding"), wheels=(-2, 1))
+
+
+def _circuit(synapses: list[tuple[str, str, int, int]], thresholds: dict[str, int], carry: dict[str, int],
+             outputs: tuple[str, ...]) -> Circuit:
+    sensors = (Sensor("bC", SensorKind.BEARING, "C"), Sensor("rng", SensorKind.RANGE, None),
+               Sensor("ra", SensorKind.RATE, None, rate_level="approaching"),
+               Sensor("rr", SensorKind.RATE, None, rate_level="receding"),
+               Sensor("lf", SensorKind.WHEEL, None, wheel=("left", "forward")),
+               Sensor("lb", SensorKind.WHEEL, None, wheel=("left", "backward")),
+               Sensor("rf", SensorKind.WHEEL, None, wheel=("right", "forward")))
+    neurons = tuple(Neuron(n, None, t, carry=carry.get(n)) for n, t in thresholds.items())
+    return Circuit(sensors, neurons,
+                   tuple(Synapse(a, b, SynapseKind.EXCITATORY if w > 0 else SynapseKind.INHIBITORY, abs(w), d)
+                         for a, b, w, d in synapses), outputs)
+
+
+# The readings -----------------------------------------------------------------------------------
+
+
+def test_per_tick_sensors_read_the_context_at_step_1_only() -> None:
+    circuit = _circuit([], {"A": 1}, {}, ("A",))
+    track = (("C", 2), (None, 0), ("R", 1))
+    values = sensor_inputs(STIMULUS, circuit, track, TickContext("approaching", -2, 1))
+    assert values["ra"] == (1, 0, 0) and values["rr"] == (0, 0, 0)
+    assert values["lf"] == (0, 0, 0) and values["lb"] == (2, 0, 0) and values["rf"] == (1, 0, 0)
+    assert values["bC"] == (2, 0, 0) and values["rng"] == (2, 0, 1)
+    at_rest = sensor_inputs(STIMULUS, circuit, track)
+    assert all(at_rest[s] == (0, 0, 0) for s in ("ra", "rr", "lf", "lb", "rf"))
+
+
+def test_a_rate_reading_needs_the_mate_in_view_at_step_1() -> None:
+    circuit = _circuit([], {"A": 1}, {}, ("A",))
+    with pytest.raises(ValueError, match="in view at step 1"):
+        sensor_inputs(STIMULUS, circuit, ((None, 0), ("C", 1), (None, 0)), TickContext("still"))
+    rates = {c.rate for c in tick_contexts(STIMULUS, circuit, in_view_at_start=False)}
+    assert rates == {None}
+    assert {c.rate for c in tick_contexts(STIMULUS, circuit, in_view_at_start=True)} == {None, *STIMULUS.rates}
+
+
+def test_a_carried_neuron_starts_from_its_carried_potential() -> None:
+    # M integrates the approaching reading; threshold 9 never reached: a counter
+    circuit = _circuit([("ra", "M", 1, 0)], {"M": 9}, {"M": 3}, ("M",))
+    compiled = compile_circuit(circuit)
+    state: tuple[int, ...] = (0,)
+    seen = []
+    for _ in range(5):
+        context = TickContext("approaching", carried=state)
+        run = simulate(compiled, sensor_inputs(STIMULUS, circuit, (("C", 1), (None, 0), (None, 0)), context), 3,
+                       initial_potentials(circuit, context))
+        state = carried_state(compiled, run)
+        seen.append(state[0])
+    assert seen == [1, 2, 3, 3, 3]  # saturates at the ceiling
+
+
+# The two executions agree -------------------------------------------------------------------------
+
+
+@st.composite
+def circuits(draw: st.DrawFn) -> Circuit:
+    count = draw(st.integers(1, 4))
+    names = [f"n{i}" for i in range(count)]
+    sources = ["bC", "rng", "ra", "rr", "lf", "lb", "rf"] + names
+    synapses = []
+    for target_index, target in enumerate(names):
+        for _ in range(draw(st.integers(1, 4))):
+            source = draw(st.sampled_from(sources))
+            delay = draw(st.integers(0, 2))
+            if source in names and delay == 0 and names.index(source) >= target_index:
+                delay = 1  # keep the delay-0 subgraph acyclic
+            synapses.append((source, target, draw(st.sampled_from([-3, -2, -1, 1, 2, 3])), delay))
+    thresholds = {n: draw(st.integers(1, 4)) for n in names}
+    carry = {n: draw(st.integers(1, 5)) for n in names if draw(st.booleans())}
+    return _circuit(synapses, thresholds, carry, tuple(names[:2]))
+
+
+@st.composite
+def windows(draw: st.DrawFn, circuit: Circuit) -> tuple[tuple[tuple[str | None, int], ...], TickContext]:
+    track = tuple(draw(st.sampled_from(positions(STIMULUS))) for _ in range(STIMULUS.window))
+    contexts = tick_contexts(STIMULUS, circuit, track[0][0] is not None)
+    context = draw(st.sampled_from(contexts))
+    carried = tuple(draw(st.integers(0, n.carry)) for n in circuit.neurons if n.carry is not None)
+    return track, TickContext(context.rate, context.left, context.right, carried)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_interpreter_and_z3_agree_on_contexts_and_carried_potentials(data: st.DataObject) -> None:
+    circuit = data.draw(circuits())
+    track, context = data.draw(windows(circuit))
+    compiled = compile_circuit(circuit)
+    values = sensor_inputs(STIMULUS, circuit, track, context)
+    initial = initial_potentials(circuit, context)
+    run = simulate(compiled, values, STIMULUS.window, initial)
+    ctx = z3.Context()
+    inputs = {(s, t): values[s][t - 1] for s in values for t in range(1, STIMULUS.window + 1)}
+    encoding = encode_circuit(compiled, STIMULUS.window, inputs, ctx, initial=initial)
+    for name, value in run.final.items():
+        assert z3.simplify(encoding.final[name]).as_long() == value
+    # symbolically: the domain with the context free; a model decodes to a window that replays the same
+    inputs_s = symbolic_inputs(circuit, STIMULUS.window, ctx)
+    domain, mate = domain_constraints(STIMULUS, circuit, inputs_s, ctx)
+    start = carried_vars(circuit, ctx)
+    ceilings = {n.id: n.carry for n in circuit.neurons if n.carry is not None}
+    symbolic = encode_circuit(compiled, STIMULUS.window, inputs_s, ctx, initial=start)
+    solver = z3.Solver(ctx=ctx)
+    solver.add(*domain, *(v >= 0 for v in start.values()), *(v <= ceilings[n] for n, v in start.items()))
+    goal = data.draw(st.sampled_from(list(circuit.outputs)))
+    solver.add(symbolic.outputs[goal] if data.draw(st.booleans()) else z3.Not(symbolic.outputs[goal]))
+    if solver.check() == z3.sat:
+        model = solver.model()
+        found_track = decode_track(STIMULUS, model, mate)
+        found = decode_context(STIMULUS, circuit, model, ctx)
+        replay = simulate(compiled, sensor_inputs(STIMULUS, circuit, found_track, found), STIMULUS.window,
+                          initial_potentials(circuit, found))
+        assert replay == run_from_model(symbolic, model)
+
+
+# The carried-state fixpoint ---------------------------------------------------------------------
+
+
+def _brute_reachable(circuit: Circuit) -> set[tuple[int, ...]]:
+    compiled = compile_circuit(circuit)
+    tracks = list(itertools.product(positions(STIMULUS), repeat=STIMULUS.window))
+    seen = {tuple(0 for n in circuit.neurons if n.carry is not None)}
+    frontier = list(seen)
+    while frontier:
+        state = frontier.pop()
+        for track in tracks:
+            for context in tick_contexts(STIMULUS, circuit, track[0][0] is not None, (state,)):
+                run = simulate(compiled, sensor_inputs(STIMULUS, circuit, track, context), STIMULUS.window,
+                               initial_potentials(circuit, context))
+                nxt = carried_state(compiled, run)
+                if nxt not in seen:
+                    seen.add(nxt)
+                    frontier.append(nxt)
+    return seen
+
+
+def test_the_fixpoint_is_the_reachable_set_not_the_box() -> None:
+    # both counters count the same reading: only the diagonal is reachable, 4 of the 16 states
+    circuit = _circuit([("ra", "M", 1, 0), ("ra", "N", 1, 0), ("rr", "M", -1, 0), ("rr", "N", -1, 0)],
+                       {"M": 9, "N": 9}, {"M": 3, "N": 3}, ("M",))
+    result = reachable_carried(compile_circuit(circuit), STIMULUS, z3.Context())
+    assert result.exact and set(result.states) == {(0, 0), (1, 1), (2, 2), (3, 3)}
+    assert set(result.states) == _brute_reachable(circuit)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_fixpoint_matches_a_brute_force_on_random_circuits(seed: int) -> None:
+    rng = random.Random(seed)
+    sources = ["bC", "rng", "ra", "rr", "lf", "lb", "M", "N"]
+    synapses = [(rng.choice(sources), target, rng.choice([-2, -1, 1, 2]), rng.choice([1, 2]))
+                for target in ("M", "N") for _ in range(3)]
+    circuit = _circuit(synapses, {"M": rng.randint(1, 4), "N": rng.randint(1, 4)}, {"M": 2, "N": 3}, ("M",))
+    result = reachable_carried(compile_circuit(circuit), STIMULUS, z3.Context())
+    assert result.exact
+    assert set(result.states) == _brute_reachable(circuit)
+
+
+# The language ------------------------------------------------------------------------------------
+
+SPEC = """vehicle T
+import "models/stimulus/tick.bvm"
+behaviour {
+  requirement R "r"
+  scenario RLA { motion right_to_left approaching action (L-,R-) exercises R }
+}
+partitions { partition p realizes R }
+circuit {
+  sensor bC bearing C
+  sensor loom rate approaching
+  sensor wl wheel left backward
+  neuron M in p threshold 9 carry 3
+  synapse loom -> M excitatory weight 1 delay 0
+  synapse wl -> M excitatory weight 1 delay 0
+  output M
+}
+actuation exclusive {
+  case (L-,R-) when M traces R
+  otherwise (L+,R+) traces R
+}
+"""
+STIMULUS_FILE = """stimulus tick {
+  window 4
+  sectors R C L
+  proximity approaching 1 2 3
+  proximity straight 2 2 2
+  proximity distancing 3 2 1
+  intensity max 3
+  rates approaching_fast approaching still receding receding_fast
+  wheels -2 .. 2
+}
+"""
+
+
+def _write(tmp_path: Path, spec: str, stimulus: str = STIMULUS_FILE) -> Path:
+    (tmp_path / "models" / "stimulus").mkdir(parents=True)
+    (tmp_path / "models" / "stimulus" / "tick.bvm").write_text(stimulus)
+    path = tmp_path / "t.spec"
+    path.write_text(spec)
+    return path
+
+
+def test_a_spec_declares_rate_and_wheel_sensors_and_carried_neurons(tmp_path: Path) -> None:
+    vehicle = api.load(_write(tmp_path, SPEC))
+    assert vehicle.stimulus is not None
+    assert vehicle.stimulus.rates[1] == "approaching" and vehicle.stimulus.wheels == (-2, 2)
+    sensors = {s.id: s for s in vehicle.circuit.sensors}
+    assert sensors["loom"].rate_level == "approaching" and sensors["wl"].wheel == ("left", "backward")
+    assert vehicle.neuron("M").carry == 3
+
+
+@pytest.mark.parametrize("edit, message, where", [
+    (("sensor loom rate approaching", "sensor loom rate nearing"), "'nearing' is not a range-rate level", (10, 20)),
+    (("sensor wl wheel left backward", "sensor wl wheel middle backward"), "wheel side 'middle'", (11, 19)),
+    (("sensor wl wheel left backward", "sensor wl wheel left"), "takes a side and a direction", (11, 10)),
+    (("threshold 9 carry 3", "threshold 9 carry 0"), "carry ceiling 0 is out of range", (12, 35)),
+])
+def test_mistakes_in_the_new_declarations_are_located(tmp_path: Path, edit: tuple[str, str], message: str,
+                                                      where: tuple[int, int]) -> None:
+    path = _write(tmp_path, SPEC.replace(*edit))
+    with pytest.raises(SpecError) as error:
+        api.load(path)
+    diagnostic = error.value.diagnostics[0]
+    assert message in diagnostic.message
+    assert diagnostic.span is not None and (diagnostic.span.line, diagnostic.span.column) == where
+
+
+def test_a_stimulus_without_the_channel_is_named(tmp_path: Path) -> None:
+    plain = STIMULUS_FILE.replace("  rates approaching_fast approaching still receding receding_fast\n", "")
+    with pytest.raises(SpecError) as error:
+        api.load(_write(tmp_path, SPEC, plain))
+    assert "declares no range-rate levels" in error.value.diagnostics[0].message
+    bad = STIMULUS_FILE.replace("wheels -2 .. 2", "wheels 1 .. 2")
+    with pytest.raises(SpecError) as error:
+        api.load(_write(tmp_path / "b", SPEC, bad))
+    assert any("wheel-speed levels 1 .. 2" in d.message for d in error.value.diagnostics)
