@@ -260,3 +260,79 @@ def test_a_stimulus_without_the_channel_is_named(tmp_path: Path) -> None:
     with pytest.raises(SpecError) as error:
         api.load(_write(tmp_path / "b", SPEC, bad))
     assert any("wheel-speed levels 1 .. 2" in d.message for d in error.value.diagnostics)
+
+
+# The closed loop ---------------------------------------------------------------------------------
+
+BODY = """axle_length = 0.2
+max_speed = 0.3
+speed_step = 0.15
+initial_left = 0
+initial_right = 0
+start_x = 0
+start_y = 0
+start_heading = 90
+field_of_view = 90
+proximity_radii = 0.5 1.0 2.0
+rate_edges = -0.12 -0.03 0.03 0.12
+"""
+MATE = """start 0 1.5 270
+line 0.8 speed 0.10 phase approach
+pause 1 phase hesitate
+turn 180
+line 0.8 speed 0.10 phase retreat
+"""
+
+
+def test_the_closed_loop_reads_the_range_rate_and_wheel_levels_from_the_geometry(tmp_path: Path) -> None:
+    import math
+
+    from verifier.sim.mate import load_mate
+    from verifier.sim.run import simulate_closed_loop
+    from verifier.sim.vehicle import load_body
+
+    vehicle = api.load(_write(tmp_path, SPEC))
+    (tmp_path / "t.vehicle").write_text(BODY)
+    (tmp_path / "m.mate").write_text(MATE)
+    body = load_body(tmp_path / "t.vehicle")
+    path = load_mate(tmp_path / "m.mate")
+    trajectory = simulate_closed_loop(vehicle, body, path, 17.0, 1.0)
+    levels = ("approaching_fast", "approaching", "still", "receding", "receding_fast")
+    previous: float | None = None
+    carried = 0
+    seen_rates = set()
+    for tick in trajectory.ticks:
+        assert tick.context is not None
+        distance = math.hypot(tick.mate[0] - tick.pose[0], tick.mate[1] - tick.pose[1])
+        in_view = tick.track[0][0] is not None
+        expected = None
+        if in_view and previous is not None:
+            rate = distance - previous
+            expected = levels[sum(1 for edge in (-0.12, -0.03, 0.03, 0.12) if edge < rate)]
+        previous = distance if in_view else None
+        assert tick.context.rate == expected
+        seen_rates.add(expected)
+        assert (tick.context.left, tick.context.right) == (round(tick.left / 0.15), round(tick.right / 0.15))
+        assert tick.context.carried == (carried,)
+        # M counts the approaching readings and the backward wheel level, capped at 3, and never spikes
+        carried = min(3, carried + (1 if expected == "approaching" else 0) + max(0, -tick.context.left))
+    assert {"approaching", "approaching_fast"} <= seen_rates  # the loop exercised more than one level
+
+
+def test_a_body_without_the_rate_edges_the_stimulus_needs_is_refused(tmp_path: Path) -> None:
+    from verifier.sim.mate import load_mate
+    from verifier.sim.run import simulate_closed_loop
+    from verifier.sim.vehicle import load_body
+
+    vehicle = api.load(_write(tmp_path, SPEC))
+    (tmp_path / "t.vehicle").write_text(BODY.replace("rate_edges = -0.12 -0.03 0.03 0.12\n", "rate_edges = 0\n"))
+    (tmp_path / "m.mate").write_text(MATE)
+    with pytest.raises(SpecError, match="1 range-rate edges, but stimulus tick has 5 levels"):
+        simulate_closed_loop(vehicle, load_body(tmp_path / "t.vehicle"), load_mate(tmp_path / "m.mate"), 5.0, 1.0)
+
+
+def test_check_leaves_the_window_claims_of_a_context_circuit_unknown(tmp_path: Path) -> None:
+    report = api.check(_write(tmp_path, SPEC))
+    solver = [o for o in report.obligations if o.kind not in ("trace", "behaviour")]
+    assert solver and all(o.status.value == "unknown" for o in solver)
+    assert report.exit_code != 0
