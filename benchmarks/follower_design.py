@@ -150,7 +150,7 @@ class Design:
     """Boolean features of one reading each, saturating counters, prioritised guard -> action cases."""
 
     def __init__(self, **params):
-        p = dict(T_UP=2, T_MAX=4, G_MAX=12, G_LO=2, CAP=4)
+        p = dict(T_UP=2, T_MAX=4, G_MAX=12, G_LO=0, CAP=3, TOP=4, BOTTOM=4)
         p.update(params)
         self.p = p
         self.used: dict[str, int] = {}
@@ -161,7 +161,9 @@ class Design:
         self.G = 0  # gap budget: growth of the distance, in quantised rate units
         self.lastL = False
         self.lastR = False
+        self.lastFar = False
         self.hold = False  # which way the next 'hold' wiggles
+        self.pace = False  # which speed change the next 'hold' of a turn takes
 
     def features(self, r: Reading) -> dict[str, bool]:
         sectors = [s for s, _ in r.track if s is not None]
@@ -179,8 +181,8 @@ class Design:
             "rS": rate == 2,
             "rR": rate is not None and rate >= 3,
             "rRF": rate is not None and rate >= 4,
-            "v>=1": v2 >= 2, "v>=2": v2 >= 4, "v>=cap": v2 >= 2 * self.p["CAP"],
-            "v<=0": v2 <= 0, "v<=-3": v2 <= -6,
+            "v>=1": v2 >= 2, "v>=2": v2 >= 4, "v>=3": v2 >= 6, "v>=4": v2 >= 8,
+            "v<=0": v2 <= 0, "v<=-1": v2 <= -2, "v<=-3": v2 <= -6,
             "turnL": r.right > r.left, "turnR": r.left > r.right,
         }
 
@@ -200,12 +202,37 @@ class Design:
         if f["rNone"] and not f["seen"]:
             pass
         action, case = self.cases(f)
+        guarded = self.guard(action, r)
+        if guarded != action:
+            action, case = guarded, case + " [limit guard]"
         self.used[case] = self.used.get(case, 0) + 1
         if f["seen"]:
             self.lastL, self.lastR = f["inL"] and not f["inC"], f["inR"] and not f["inC"]
+            self.lastFar = not f["mid"]
         return action
 
-    def hold_action(self, f) -> str:
+    def guard(self, action: str, r: Reading) -> str:
+        """Wheel logic at the limits: an action that would clip one wheel only (leaving the wheels an odd
+        number of levels apart, a turn no action can end away from the limits) is replaced -- a speed
+        change by the turn that brings the wheels together, a turn by the speed change away from the limit."""
+        top, bottom = self.p["TOP"], -self.p["BOTTOM"]
+        w = WHEEL[action]
+        nl = r.left + (1 if w.left == "+" else -1)
+        nr = r.right + (1 if w.right == "+" else -1)
+        clip_l = nl > top or nl < bottom
+        clip_r = nr > top or nr < bottom
+        if clip_l == clip_r:
+            return action
+        if action in (FWD, BACK):
+            return TR if r.right > r.left else TL
+        return BACK if max(r.left, r.right) >= top else FWD
+
+    def hold_action(self, f, side: str | None = None) -> str:
+        """The 'no change' of four actions that each change something: keep a turn toward ``side``
+        by alternating the speed (FWD, BACK), end any other turn, and wiggle when straight."""
+        if (side == "L" and f["turnL"]) or (side == "R" and f["turnR"]):
+            self.pace = not self.pace
+            return FWD if self.pace else BACK
         if f["turnL"]:
             return TR
         if f["turnR"]:
@@ -220,28 +247,45 @@ class Design:
         if f["near"] and not f["rR"]:
             return BACK, "2 near & not receding -> BACK"
         if not f["seen"]:
+            if f["v<=-1"]:
+                return self.hold_action(f), "3 lost while backing -> hold straight"
+            if self.lastFar and not self.lastL and not self.lastR:
+                if f["turnL"]:
+                    return TR, "3c lost far, turning -> straighten"
+                if f["turnR"]:
+                    return TL, "3c lost far, turning -> straighten"
+                if not f["v>=3"]:
+                    return FWD, "3d lost far -> FWD"
+                return self.hold_action(f), "3e lost far, fast -> hold"
             if self.lastL and not f["turnL"]:
                 return TL, "3 lost left -> TL"
             if self.lastR and not f["turnR"]:
                 return TR, "4 lost right -> TR"
             if not self.lastL and not self.lastR and f["v>=1"] and not f["v>=2"]:
                 return FWD, "5 lost ahead, following slowly -> FWD"
-            return self.hold_action(f), "6 lost -> hold"
+            return self.hold_action(f, "L" if self.lastL else "R" if self.lastR else None), "6 lost -> hold"
         if f["inL"] and not f["inC"] and not f["turnL"]:
             return TL, "7 in L -> TL"
         if f["inR"] and not f["inC"] and not f["turnR"]:
             return TR, "8 in R -> TR"
+        if f["rA"] and f["v>=1"]:
+            return BACK, "8b approaching while moving toward -> BACK"
         if f["inC"] and f["turnL"]:
             return TR, "9 centred, turning -> straighten"
         if f["inC"] and f["turnR"]:
             return TL, "9 centred, turning -> straighten"
+        if f["rNone"] and not f["mid"] and not f["v>=1"]:
+            return FWD, "10a no rate, far -> FWD"
         if f["rNone"] or f["rA"]:
             return BACK, "10 no rate or approaching -> BACK"
-        if f["rR"] and (self.G >= p["G_LO"] or f["rRF"]) and not f["v>=cap"]:
-            return FWD, "11 receding & budget -> FWD"
+        if f["rR"] and not f["v>=3"]:
+            return FWD, "11 receding -> FWD"
+        if f["rR"] and not f["mid"] and not f["v>=4"]:
+            return FWD, "11b receding far -> FWD"
         if f["rS"] and self.G < p["G_LO"] and f["v>=1"]:
             return BACK, "12 still & low budget -> BACK"
-        return self.hold_action(f), "13 otherwise -> hold"
+        side = None if f["inC"] else "L" if f["inL"] else "R" if f["inR"] else None
+        return self.hold_action(f, side), "13 otherwise -> hold"
 
 
 # --------------------------------------------------------------------------------------------
