@@ -150,7 +150,7 @@ class Design:
     """Boolean features of one reading each, saturating counters, prioritised guard -> action cases."""
 
     def __init__(self, **params):
-        p = dict(T_UP=2, T_MAX=4, G_MAX=12, G_LO=0, CAP=3, TOP=4, BOTTOM=4)
+        p = dict(T_UP=2, T_MAX=4, G_MAX=12, G_LO=0, CAP=3, TOP=4, BOTTOM=4, L_MAX=12)
         p.update(params)
         self.p = p
         self.used: dict[str, int] = {}
@@ -158,10 +158,12 @@ class Design:
 
     def reset(self) -> None:
         self.T = 0  # threat: evidence that the mate itself approaches
+        self.L = 0  # ticks since the mate was last in view (saturating)
         self.G = 0  # gap budget: growth of the distance, in quantised rate units
         self.lastL = False
         self.lastR = False
         self.lastFar = False
+        self.chase = False  # the mate was last seen with no threat
         self.hold = False  # which way the next 'hold' wiggles
         self.pace = False  # which speed change the next 'hold' of a turn takes
 
@@ -193,6 +195,9 @@ class Design:
         threat = (f["rA"] and f["v<=0"]) or (f["rAF"] and not f["v>=2"]) or (f["v<=-3"] and f["seen"] and not f["rRF"]
                                                                                 and not f["rNone"])
         self.T = min(p["T_MAX"], self.T + p["T_UP"]) if threat else max(0, self.T - 1)
+        if f["rRF"] and f["v<=-3"]:
+            self.T = 0  # backing at >= 0.225 m/s and the gap still grows >= 0.25 m/s: the mate no longer approaches
+        self.L = 0 if f["seen"] else min(p["L_MAX"], self.L + 1)
         if f["rR"]:
             self.G = min(p["G_MAX"], self.G + 1)
         elif f["rA"]:
@@ -209,6 +214,7 @@ class Design:
         if f["seen"]:
             self.lastL, self.lastR = f["inL"] and not f["inC"], f["inR"] and not f["inC"]
             self.lastFar = not f["mid"]
+            self.chase = self.T == 0
         return action
 
     def guard(self, action: str, r: Reading) -> str:
@@ -247,9 +253,11 @@ class Design:
         if f["near"] and not f["rR"]:
             return BACK, "2 near & not receding -> BACK"
         if not f["seen"]:
-            if f["v<=-1"]:
+            if f["v<=-1"] and self.L < self.p["L_MAX"]:
                 return self.hold_action(f), "3 lost while backing -> hold straight"
-            if self.lastFar and not self.lastL and not self.lastR:
+            if f["v<=-1"]:
+                return FWD, "3b lost long while backing -> slow down"
+            if self.lastFar and not self.lastL and not self.lastR and self.chase:
                 if f["turnL"]:
                     return TR, "3c lost far, turning -> straighten"
                 if f["turnR"]:
