@@ -150,7 +150,7 @@ class Design:
     """Boolean features of one reading each, saturating counters, prioritised guard -> action cases."""
 
     def __init__(self, **params):
-        p = dict(T_UP=2, T_MAX=4, G_MAX=12, G_LO=0, CAP=3, TOP=4, BOTTOM=4, L_MAX=12)
+        p = dict(T_UP=2, T_MAX=4, TOP=4, BOTTOM=4, L_MAX=12)
         p.update(params)
         self.p = p
         self.used: dict[str, int] = {}
@@ -159,7 +159,6 @@ class Design:
     def reset(self) -> None:
         self.T = 0  # threat: evidence that the mate itself approaches
         self.L = 0  # ticks since the mate was last in view (saturating)
-        self.G = 0  # gap budget: growth of the distance, in quantised rate units
         self.lastL = False
         self.lastR = False
         self.lastFar = False
@@ -180,11 +179,10 @@ class Design:
             "rNone": rate is None,
             "rAF": rate is not None and rate <= 0,
             "rA": rate is not None and rate <= 1,
-            "rS": rate == 2,
             "rR": rate is not None and rate >= 3,
             "rRF": rate is not None and rate >= 4,
             "v>=1": v2 >= 2, "v>=2": v2 >= 4, "v>=3": v2 >= 6, "v>=4": v2 >= 8,
-            "v<=0": v2 <= 0, "v<=-1": v2 <= -2, "v<=-3": v2 <= -6,
+            "v<=0": v2 <= 0, "v<=-1": v2 <= -2, "v<=-4": v2 <= -8, "v<=-3": v2 <= -6,
             "turnL": r.right > r.left, "turnR": r.left > r.right,
         }
 
@@ -198,14 +196,6 @@ class Design:
         if f["rRF"] and f["v<=-3"]:
             self.T = 0  # backing at >= 0.225 m/s and the gap still grows >= 0.25 m/s: the mate no longer approaches
         self.L = 0 if f["seen"] else min(p["L_MAX"], self.L + 1)
-        if f["rR"]:
-            self.G = min(p["G_MAX"], self.G + 1)
-        elif f["rA"]:
-            self.G = max(0, self.G - 2)
-        elif f["rS"]:
-            self.G = max(0, self.G - 0)
-        if f["rNone"] and not f["seen"]:
-            pass
         action, case = self.cases(f)
         guarded = self.guard(action, r)
         if guarded != action:
@@ -243,6 +233,8 @@ class Design:
             return TR
         if f["turnR"]:
             return TL
+        if f["v<=-4"]:
+            return BACK  # both wheels at the backward limit: (L-,R-) changes nothing
         self.hold = not self.hold
         return TL if self.hold else TR
 
@@ -290,8 +282,6 @@ class Design:
             return FWD, "11 receding -> FWD"
         if f["rR"] and not f["mid"] and not f["v>=4"]:
             return FWD, "11b receding far -> FWD"
-        if f["rS"] and self.G < p["G_LO"] and f["v>=1"]:
-            return BACK, "12 still & low budget -> BACK"
         side = None if f["inC"] else "L" if f["inL"] else "R" if f["inR"] else None
         return self.hold_action(f, side), "13 otherwise -> hold"
 
