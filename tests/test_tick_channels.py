@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 
 from verifier import api
 from verifier.errors import SpecError
+from verifier import model as m
 from verifier.model import Circuit, Neuron, Sensor, SensorKind, Stimulus, Synapse, SynapseKind
 from verifier.semantics import carried_state, compile_circuit, simulate
 from verifier.smt.carried import reachable_carried
@@ -331,8 +332,70 @@ def test_a_body_without_the_rate_edges_the_stimulus_needs_is_refused(tmp_path: P
         simulate_closed_loop(vehicle, load_body(tmp_path / "t.vehicle"), load_mate(tmp_path / "m.mate"), 5.0, 1.0)
 
 
-def test_check_leaves_the_window_claims_of_a_context_circuit_unknown(tmp_path: Path) -> None:
-    report = api.check(_write(tmp_path, SPEC))
-    solver = [o for o in report.obligations if o.kind not in ("trace", "behaviour")]
-    assert solver and all(o.status.value == "unknown" for o in solver)
-    assert report.exit_code != 0
+def _brute_selected(vehicle: m.Vehicle) -> dict[tuple[tuple[tuple[str | None, int], ...], TickContext], tuple[str, ...]]:
+    """Every window and reachable context of the domain, with the actions the logic selects (brute force)."""
+    from verifier.logic import output_map, select
+    from verifier.semantics import output_values
+
+    assert vehicle.stimulus is not None
+    stimulus, circuit = vehicle.stimulus, vehicle.circuit
+    compiled = compile_circuit(circuit)
+    states = reachable_carried(compiled, stimulus, z3.Context()).states
+    result = {}
+    for track in itertools.product(positions(stimulus), repeat=stimulus.window):
+        for context in tick_contexts(stimulus, circuit, track[0][0] is not None, states):
+            run = simulate(compiled, sensor_inputs(stimulus, circuit, track, context), stimulus.window,
+                           initial_potentials(circuit, context))
+            cases = select(vehicle.actuation, output_map(compiled.outputs, output_values(compiled, run)))
+            result[(track, context)] = tuple(str(c.action) for c in cases)
+    return result
+
+
+CONTEXT_SPEC = SPEC.replace("""  case (L-,R-) when M traces R
+  otherwise (L+,R+) traces R""", """  case (L-,R-) when M traces R
+  case (L-,R+) when B traces R
+  otherwise (L+,R+) traces R""").replace("""  output M
+""", """  neuron B in p threshold 1
+  synapse bC -> B excitatory weight 1 delay 0
+  output M, B
+""").replace("""  scenario RLA""", """  intent looming "in the centre at every step: back off" { window C C C C  action (L-,R-)  exercises R }
+  scenario RLA""")
+
+
+def test_check_decides_a_context_circuit_as_a_brute_force_over_windows_and_contexts(tmp_path: Path) -> None:
+    from verifier.stimulus import mate_track
+
+    vehicle = api.load(_write(tmp_path, CONTEXT_SPEC))
+    report = api.check(vehicle)
+    selected = _brute_selected(vehicle)
+    by_id = {o.id: o for o in report.obligations}
+    # determinism: some reachable window selects two actions (M and B both true)
+    overlapping = [w for w, actions in selected.items() if len(actions) > 1]
+    assert by_id["determinism"].status.value == ("violated" if overlapping else "proved")
+    # action/RLA over every context of the scenario's track
+    assert vehicle.stimulus is not None
+    track = mate_track(vehicle.stimulus, vehicle.scenarios[0].motion)
+    wrong = [w for w, actions in selected.items() if w[0] == track and actions != ("(L-,R-)",)]
+    assert by_id["action/RLA"].status.value == ("violated" if wrong else "proved")
+    # intent/looming: every window C C C C (any levels), every context
+    centred = [w for w, actions in selected.items() if all(s == "C" for s, _ in w[0]) and actions != ("(L-,R-)",)]
+    assert by_id["intent/looming"].status.value == ("violated" if centred else "proved")
+    assert wrong and centred and overlapping  # the spec exercises the violated side of each claim
+
+
+def test_the_counterexample_context_replays_to_the_violation(tmp_path: Path) -> None:
+    vehicle = api.load(_write(tmp_path, CONTEXT_SPEC))
+    action = api.check(vehicle).get("action/RLA")
+    assert action is not None and action.status.value == "violated"
+    assert "at tick context" in action.message and "select" in action.message
+
+
+def test_enumeration_and_confirm_refuse_a_context_circuit(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    path = _write(tmp_path, SPEC)
+    for option in ("--engine=enumerate", "--confirm"):
+        done = subprocess.run([sys.executable, "-m", "verifier", "check", str(path), option],
+                              capture_output=True, text=True)
+        assert done.returncode == 2 and "does not model the tick context" in done.stderr

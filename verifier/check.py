@@ -6,29 +6,8 @@ import time
 
 from verifier import model as m
 from verifier.errors import Diagnostic
-from verifier.results import SOLVER_KINDS, CheckReport, Kind, Obligation, Status
+from verifier.results import SOLVER_KINDS, CheckReport, Obligation
 from verifier.stimulus import reads_context
-
-CONTEXT_NOT_DECIDED = ("not decided: the circuit reads the tick's context (a rate or wheel sensor, or a carried "
-                       "neuron), and check does not yet quantify its window claims over every context and reachable "
-                       "carried state (spec/SEMANTICS.md, Per-tick channels); never counted as a pass")
-
-
-def _undecided_over_contexts(vehicle: m.Vehicle, kinds: frozenset[str] | None) -> list[Obligation]:
-    """One *unknown* obligation per solver kind the spec gives rise to, for a circuit that reads the tick
-    context: the interpreter, the z3 encoding and the carried-state fixpoint cover it
-    (tests/test_tick_channels.py), the obligations over the window domain do not yet, and a verdict that
-    ignored the context would be wrong."""
-    wanted = [k for k in (Kind.TABLE, Kind.ACTION, Kind.PERCEPTION, Kind.SITUATION, Kind.DETERMINISM, Kind.REALIZABILITY,
-                          Kind.COVERAGE, Kind.INTENT, Kind.EXHAUSTIVE, Kind.ROBUST, Kind.BOUND)
-              if kinds is None or k in kinds]
-    present = {Kind.TABLE: bool(vehicle.tables), Kind.ACTION: bool(vehicle.scenarios),
-               Kind.PERCEPTION: bool(vehicle.scenarios), Kind.SITUATION: bool(vehicle.situations), Kind.INTENT: bool(vehicle.intents),
-               Kind.EXHAUSTIVE: vehicle.exhaustive is not None, Kind.ROBUST: vehicle.robust is not None,
-               Kind.BOUND: vehicle.bounds is not None}
-    return [Obligation(id=str(kind), kind=kind, subject="", status=Status.UNKNOWN, message=CONTEXT_NOT_DECIDED,
-                       span=vehicle.circuit.span)
-            for kind in wanted if present.get(kind, True)]
 
 
 def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str] | None = None,
@@ -42,8 +21,13 @@ def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str
     if kinds is None or "trace" in kinds:
         obligations.extend(check_trace(vehicle))
     smt_kinds = SOLVER_KINDS
-    if vehicle.stimulus is not None and reads_context(vehicle.circuit):
-        obligations.extend(_undecided_over_contexts(vehicle, kinds))
+    if vehicle.stimulus is not None and reads_context(vehicle.circuit):  # range rate, wheels, carried state
+        from verifier.context_checks import check_context_circuit, undecided_bounds
+
+        # z3 decides whatever the engine asked (the command line refuses --engine enumerate for such a circuit)
+        obligations.extend(check_context_circuit(vehicle, timeout_s, kinds))
+        if kinds is None or "bound" in kinds:
+            obligations.extend(undecided_bounds(vehicle))
     elif vehicle.stimulus is not None and (kinds is None or kinds & smt_kinds) and engine != "smt":
         from verifier.engines import check_circuit
 
