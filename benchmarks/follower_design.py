@@ -41,13 +41,13 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from verifier.model import Contract, ContractClause, WheelAction  # noqa: E402
+from verifier.model import Contract, WheelAction  # noqa: E402
 from verifier.results import Status  # noqa: E402
 from verifier.sim.contracts import ATTRIBUTABLE, beyond_the_body, judge, tick_figures  # noqa: E402
 from verifier.sim.mate import MatePath, load_mate, parse_mate  # noqa: E402
 from verifier.sim.perception import make_perception, perceive, sample_offsets  # noqa: E402
 from verifier.sim.run import Tick, Trajectory  # noqa: E402
-from verifier.sim.vehicle import Body, advance, load_body  # noqa: E402
+from verifier.sim.vehicle import Body, advance  # noqa: E402
 
 import reference_follower as rf  # noqa: E402
 
@@ -239,7 +239,6 @@ class Design:
         return TL if self.hold else TR
 
     def cases(self, f) -> tuple[str, str]:
-        p = self.p
         if self.T >= 1:
             return BACK, "1 threat>=1 -> BACK"
         if f["near"] and not f["rR"]:
@@ -328,7 +327,7 @@ def evaluate_design(design, motions, contracts, body, ext, vehicle):
             trajectory = simulate(design, mate, body, ext, vehicle)
             cache: list = []
 
-            def witness() -> Trajectory:
+            def witness(cache: list = cache, mate=mate) -> Trajectory:
                 if not cache:
                     cache.append(simulate(Flee(), mate, body, ext, vehicle))
                 return cache[0]
@@ -428,7 +427,7 @@ def figure_runs(design, body, ext, vehicle, contracts, out=print) -> None:
         trajectory = simulate(design, mate, body, ext, vehicle)
         cache: list = []
 
-        def witness() -> Trajectory:
+        def witness(cache: list = cache, mate=mate) -> Trajectory:
             if not cache:
                 cache.append(simulate(Flee(), mate, body, ext, vehicle))
             return cache[0]

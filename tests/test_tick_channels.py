@@ -358,7 +358,7 @@ CONTEXT_SPEC = SPEC.replace("""  case (L-,R-) when M traces R
 """, """  neuron B in p threshold 1
   synapse bC -> B excitatory weight 1 delay 0
   output M, B
-""").replace("""  scenario RLA""", """  intent looming "in the centre at every step: back off" { window C C C C  action (L-,R-)  exercises R }
+""").replace("""  scenario RLA""", """  intent looming "centred throughout: back off" { window C C C C  action (L-,R-)  exercises R }
   scenario RLA""")
 
 
