@@ -32,7 +32,7 @@ SPEC = Path(__file__).resolve().parent.parent / "spec" / "opportunist.spec"
 
 def steady(name: str, context: Context, examples: int, seed_value: int) -> float:
     limits = limits_for(context.body)
-    strategy = property_motions(name, context.body, context.controller.stimulus, context.dt, limits,
+    strategy = property_motions(name, context.body, context.controller.stimulus, context.tick, limits,
                                 context.contracts.get(name))
     count = 0
 

@@ -230,7 +230,8 @@ def test_contract_motions_are_drawn_inside_the_assumptions(name: str) -> None:
         vx, vy = first.velocity(0.0)
         radial = (vx * x + vy * y) / distance  # + away from the vehicle's start
         assert (radial > 0) is (contract.episode == "retreat")
-        assert band.value * _BODY.max_speed <= abs(radial) <= band.high * _BODY.max_speed + 1e-9
+        speed = (vx * vx + vy * vy) ** 0.5  # the speed assumption is on the mate's own speed
+        assert band.value * _BODY.max_speed <= speed <= band.high * _BODY.max_speed + 1e-9
         seen.append(text)
 
     inside()

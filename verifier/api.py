@@ -115,22 +115,22 @@ def simulate(spec: str | Path | Vehicle, mate: str | Path, dt: float | None = No
              body: str | Path | None = None, models: str | Path | None = None) -> Simulation:
     """Simulate the vehicle against a mate script (``bvverify sim`` without the files).
 
-    ``dt`` defaults to the behaviour checks' tick, ``duration`` to the script's length, ``body``
+    ``dt`` defaults to the body's ``control_tick`` (the behaviour checks' tick), ``duration`` to the script's length, ``body``
     to the project's ``models/vehicles/<name>.vehicle`` (else ``opportunist.vehicle``).
     """
     from verifier.loader import models_directory
-    from verifier.sim.behaviour import DEFAULT_DT, contract_obligations, default_body_path
+    from verifier.sim.behaviour import contract_obligations, default_body_path
     from verifier.sim.mate import load_mate
     from verifier.sim.run import Controller, metrics, simulate_closed_loop
     from verifier.sim.vehicle import load_body
 
-    step = DEFAULT_DT if dt is None else dt
-    if not step > 0:
+    if dt is not None and not dt > 0:
         raise ValueError(f"dt must be a positive number of seconds, not {dt!r}")
     with models_directory(models):
         vehicle = spec if isinstance(spec, Vehicle) else load(spec)
         the_body = load_body(Path(body) if body is not None else default_body_path(vehicle))
         mate_path = load_mate(str(mate))
+        step = the_body.control_tick if dt is None else dt
         length = mate_path.duration if duration is None else duration
         controller = Controller(vehicle)
         trajectory = simulate_closed_loop(vehicle, the_body, mate_path, length, step, controller=controller)

@@ -84,6 +84,9 @@ SIM_TICKS = 1_000_000
 """Control ticks of one simulation (``sim``: duration / dt)."""
 DT_S = (0.001, 60.0)
 """``sim --dt``, in seconds."""
+CONTROL_TICK_S = (0.01, 60.0)
+"""A body's ``control_tick``, in seconds: at least 0.01 s, so that ``check`` and ``fuzz`` simulate at
+most :data:`SIM_TICKS` ticks of the longest mate script (:data:`MATE_DURATION_S`)."""
 
 # Output --------------------------------------------------------------------------------------
 ERRORS_SHOWN = 100
@@ -141,6 +144,7 @@ TABLE: tuple[Row, ...] = (
     Row("proximity radii of a body", f"{PROXIMITY_RADII}", "radii"),
     Row("simulation ticks (sim: duration / dt)", f"{SIM_TICKS:,}", "ticks"),
     Row("sim --dt", f"{DT_S[0]:g}..{DT_S[1]:g}", "s"),
+    Row("control_tick of a .vehicle body", f"{CONTROL_TICK_S[0]:g}..{CONTROL_TICK_S[1]:g}", "s"),
     Row("--timeout", f"{TIMEOUT_S:,.0f}", "s"),
     Row("synth --alternatives N", f"2..{ALTERNATIVES}", "optima per layer"),
     Row("circuits synth --alternatives lists and checks", f"{RECONSTRUCTIONS}", "circuits"),

@@ -120,7 +120,7 @@ def _simulation_figures(vehicle: Vehicle, scratch: Path) -> list[tuple[str, str]
     """The trajectory figure (SVG) of every mate motion the spec declares with ``simulate``, with its caption."""
     if not vehicle.simulations:
         return []
-    from verifier.sim.behaviour import DEFAULT_DT, default_body_path
+    from verifier.sim.behaviour import default_body_path
     from verifier.sim.contracts import samples
     from verifier.sim.mate import load_mate
     from verifier.report.trajectory import trajectory_svg
@@ -128,16 +128,17 @@ def _simulation_figures(vehicle: Vehicle, scratch: Path) -> list[tuple[str, str]
     from verifier.sim.vehicle import load_body
 
     body = load_body(default_body_path(vehicle))
+    tick = body.control_tick
     paths = []
     for mate_file, _ in vehicle.simulations:
         mate = load_mate(mate_file)
-        trajectory = simulate_closed_loop(vehicle, body, mate, mate.duration, DEFAULT_DT)
+        trajectory = simulate_closed_loop(vehicle, body, mate, mate.duration, tick)
         stem = Path(mate_file).stem
         svg = scratch / f"trajectory-{stem}.svg"
         svg.write_text(trajectory_svg(trajectory, mate, samples(trajectory, mate, body.axle_length),
-                                      title=f"{vehicle.name} and mate '{stem}' (simulated, dt = {DEFAULT_DT:g} s)"), "utf-8")
+                                      title=f"{vehicle.name} and mate '{stem}' (simulated, dt = {tick:g} s)"), "utf-8")
         paths.append((str(svg), f"The closed loop against the mate motion {mate_file} (the spec's simulate line), "
-                                f"{mate.duration:.1f} s in ticks of {DEFAULT_DT:g} s: vehicle red, mate black, as in "
+                                f"{mate.duration:.1f} s in ticks of {tick:g} s: vehicle red, mate black, as in "
                                 f"the paper's Figs. 5-7. Replay: bvverify sim {vehicle.file} --mate {mate_file} -o DIR."))
     return paths
 

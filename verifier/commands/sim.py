@@ -22,7 +22,7 @@ if TYPE_CHECKING:
 
 __all__ = ["add_sim_parser", "run_sim"]
 
-DEFAULT_DT = CONTROL_TICK_S  # the tick check and fuzz simulate with
+DEFAULT_DT = CONTROL_TICK_S  # the tick check and fuzz simulate with, unless the body gives a control_tick
 MAX_TICKS = limits.SIM_TICKS
 PROGRESS_MIN_TICKS = 50_000
 
@@ -41,9 +41,9 @@ def add_sim_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
                      help="the body (a .vehicle file; default models/vehicles/<vehicle name>.vehicle)")
     sim.add_argument("--duration", type=float, metavar="S",
                      help="simulated seconds (default: until the mate's script ends)")
-    sim.add_argument("--dt", type=float, default=DEFAULT_DT, metavar="S",
+    sim.add_argument("--dt", type=float, default=None, metavar="S",
                      help=f"control tick in seconds; the circuit's window is sampled within each tick "
-                          f"(default {DEFAULT_DT:g})")
+                          f"(default: the body's control_tick, {DEFAULT_DT:g} unless its file gives one)")
     from verifier.commands.common import add_models_option
 
     add_models_option(sim)
@@ -86,7 +86,7 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.sim.vehicle import load_body
 
     low, high = limits.DT_S
-    if not (math.isfinite(args.dt) and low <= args.dt <= high):
+    if args.dt is not None and not (math.isfinite(args.dt) and low <= args.dt <= high):
         raise UsageError(f"bvverify sim: error: --dt must be a number of seconds in {low:g}..{high:g}, got {args.dt:g}")
     if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
         raise UsageError("bvverify sim: error: --duration must be a positive number of seconds")
@@ -95,8 +95,9 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
     vehicle = load_spec(args.spec)
     body = load_body(Path(args.vehicle) if args.vehicle else default_body_path(vehicle))
     mate_path = load_mate(args.mate)
+    dt: float = body.control_tick if args.dt is None else args.dt
     duration = args.duration if args.duration is not None else mate_path.duration
-    ticks = math.ceil(duration / args.dt - 1e-9)
+    ticks = math.ceil(duration / dt - 1e-9)
     if ticks > MAX_TICKS:
         raise UsageError(f"bvverify sim: error: {ticks} ticks is more than the limit of {MAX_TICKS}; "
                          f"raise --dt or lower --duration")
@@ -107,7 +108,7 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
     progress = _Progress(sys.stderr) if ticks >= PROGRESS_MIN_TICKS and sys.stderr.isatty() else None
     started = time.perf_counter()
     controller = Controller(vehicle)
-    trajectory = simulate_closed_loop(vehicle, body, mate_path, duration, args.dt, progress=progress,
+    trajectory = simulate_closed_loop(vehicle, body, mate_path, duration, dt, progress=progress,
                                       controller=controller)
     seconds = time.perf_counter() - started
     run_samples = samples(trajectory, mate_path, body.axle_length)
@@ -123,7 +124,7 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
         sys.stderr.write(render_diagnostic(warning, {}) + "\n")
 
     out.write(f"simulated {vehicle.name} with body {body.file} against mate {mate_path.file}: "
-              f"{duration:g} s in {len(trajectory.ticks)} ticks of {args.dt:g} s ({seconds:.2f} s)\n")
+              f"{duration:g} s in {len(trajectory.ticks)} ticks of {dt:g} s ({seconds:.2f} s)\n")
     actions = ", ".join(f"{name} {count}" for name, count in sorted(figures["actions"].items()))
     out.write(f"  wheel actions: {actions}\n")
     if figures["ambiguous_ticks"] or figures["none_ticks"]:

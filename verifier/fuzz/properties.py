@@ -1,8 +1,8 @@
 """Properties checked on one mate motion by closed-loop simulation, each traced to requirements.
 
 Every property simulates the spec's circuit and wheel logic against the motion exactly as
-``bvverify sim`` does (:func:`verifier.sim.run.simulate_closed_loop`, ``dt`` =
-:data:`verifier.sim.behaviour.DEFAULT_DT`, duration = the motion's own length).
+``bvverify sim`` does (:func:`verifier.sim.run.simulate_closed_loop`, ``dt`` = the body's
+``control_tick`` as ``bvverify check`` uses it, duration = the motion's own length).
 
 ``perception`` (requirements of the scenarios: PERCEIVE, FOLLOW, CAUTIOUS, RETREAT).
 A control window's perceived track is *clearly* of a scenario's class when
@@ -41,7 +41,6 @@ from dataclasses import dataclass, field
 from verifier.counterexamples import json_of
 from verifier.model import Contract, Motion, Vehicle
 from verifier.results import Status
-from verifier.sim.behaviour import DEFAULT_DT
 from verifier.sim.contracts import ATTRIBUTABLE, beyond_the_body, judge, margin
 from verifier.sim.mate import MatePath
 from verifier.sim.run import Controller, FleeWitness, Trajectory, simulate_closed_loop
@@ -84,14 +83,18 @@ class Context:
 
     vehicle: Vehicle
     body: Body
-    dt: float = DEFAULT_DT
+    dt: float | None = None
+    """The control tick; None: the body's ``control_tick`` (what ``check`` simulates with)."""
     scenarios: frozenset[str] | None = None
     """Check ``perception`` only for the classes of these scenario ids (None: every scenario)."""
+    tick: float = field(init=False)
+    """The control tick the runs use: ``dt``, or the body's ``control_tick``."""
     controller: Controller = field(init=False)
     intended: dict[Motion, str] = field(init=False)
     contracts: dict[str, Contract] = field(init=False)
 
     def __post_init__(self) -> None:
+        self.tick = self.body.control_tick if self.dt is None else self.dt
         self.contracts = {c.id: c for c in self.vehicle.contracts}
         self.controller = Controller(self.vehicle)
         self.witness = FleeWitness(self.controller)
@@ -104,8 +107,8 @@ class Context:
         last = self._last.get(which)
         if last is not None and last[0] == key:
             return last[1]
-        trajectory = simulate_closed_loop(self.vehicle, self.body, mate_path, max(mate_path.duration, self.dt),
-                                          self.dt, controller=controller)
+        trajectory = simulate_closed_loop(self.vehicle, self.body, mate_path, max(mate_path.duration, self.tick),
+                                          self.tick, controller=controller)
         self._last[which] = (key, trajectory)
         return trajectory
 

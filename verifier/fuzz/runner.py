@@ -83,7 +83,7 @@ class PropertyResult:
 def run_property(name: str, context: Context, limits: Limits, examples: int, seed_value: int,
                  database: Path | None = None, progress: Callable[[str, int, int], None] | None = None) -> PropertyResult:
     body, stimulus = context.body, context.controller.stimulus
-    strategy = property_motions(name, body, stimulus, context.dt, limits, context.contracts.get(name))
+    strategy = property_motions(name, body, stimulus, context.tick, limits, context.contracts.get(name))
     result = PropertyResult(name)
     state: dict[str, Any] = {"failed": False, "last": None}
 

@@ -39,7 +39,8 @@ __all__ = ["DEFAULT_SPEED_FACTOR", "Limits", "contract_motions", "crossings", "l
            "property_motions"]
 
 DEFAULT_SPEED_FACTOR = 1.0
-"""Mate max speed = this x the vehicle's wheel max speed (a mate no faster than the vehicle can go)."""
+"""Mate max speed = this x the vehicle's top wheel speed, the larger of ``max_forward`` and
+``max_backward`` (a mate no faster than the vehicle can go)."""
 DEFAULT_MAX_TURN_RATE = 60.0  # deg/s on arcs
 DEFAULT_MAX_SEGMENT_SECONDS = 8.0
 DEFAULT_TAIL = 3.0  # s of final pause
@@ -50,7 +51,7 @@ class Limits:
     """Bounds of a generated mate motion (SI units, degrees for angles)."""
 
     max_speed: float
-    """m/s; default ``DEFAULT_SPEED_FACTOR * body.max_speed``."""
+    """m/s; default ``DEFAULT_SPEED_FACTOR * max(body.max_forward, body.max_backward)``."""
     min_speed: float
     """m/s; default 10% of ``max_speed``."""
     max_turn_rate: float
@@ -68,7 +69,7 @@ class Limits:
 def limits_for(body: Body, speed_factor: float = DEFAULT_SPEED_FACTOR, max_turn_rate: float = DEFAULT_MAX_TURN_RATE,
                max_segment_seconds: float = DEFAULT_MAX_SEGMENT_SECONDS) -> Limits:
     """The documented defaults, derived from the vehicle model ``body``."""
-    max_speed = speed_factor * body.max_speed
+    max_speed = speed_factor * max(body.max_forward, body.max_backward)
     return Limits(max_speed=max_speed, min_speed=0.1 * max_speed, max_turn_rate=max_turn_rate,
                   max_segment_seconds=max_segment_seconds, min_start_distance=2.0 * body.axle_length,
                   max_start_distance=1.25 * body.proximity_radii[-1])
@@ -219,14 +220,15 @@ def _clause_value(contract: Contract, name: str, default: float) -> float:
 
 
 @st.composite
-def contract_motions(draw: st.DrawFn, body: Body, contract: Contract, limits: Limits) -> str:
+def contract_motions(draw: st.DrawFn, body: Body, contract: Contract, limits: Limits, dt: float = 1.0) -> str:
     """A motion inside ``contract``'s assumptions by construction (not by rejection): the mate starts
-    in view (a bearing inside the field of view, a distance inside the outermost proximity radius),
-    then for at least ``ticks`` control ticks moves toward the vehicle (``episode approach``) or away
-    from it (``episode retreat``) within 25 degrees of the line, along a line or a gentle arc, at a
-    speed whose component along the line is inside the ``speed`` band; then up to two plausible
-    segments (:func:`mate_motions`' kinds) and the final pause.  Whether the closed-loop run
-    exercises the contract is judged on the run (the vehicle moves too)."""
+    in view of the vehicle's start pose (a bearing inside the field of view, a distance inside the
+    outermost proximity radius), then for at least ``ticks`` control ticks of ``dt`` seconds moves
+    toward the start position (``episode approach``) or away from it (``episode retreat``) within 25
+    degrees of the line, along a line or a gentle arc, at a speed inside the ``speed`` band; then up
+    to two plausible segments (:func:`mate_motions`' kinds) and the final pause.  The assumptions are
+    read on the mate's motion against the start pose (spec/SEMANTICS.md, *Closed-loop contracts*),
+    so whatever the vehicle does, the run has the episode this draws."""
     kind = contract.episode
     x0, y0, h0 = body.start
     fov = math.degrees(body.field_of_view)
@@ -236,14 +238,14 @@ def contract_motions(draw: st.DrawFn, body: Body, contract: Contract, limits: Li
     high = (band.high if band is not None and band.high is not None else 1.0) * body.max_speed
     ticks = _clause_value(contract, "ticks", 1.0)
     off_line = draw(st.floats(-25.0, 25.0))
-    # keep the mean radial component inside the band: speed * cos(off_line) in [low, high], with a margin
-    radial = draw(st.floats(low + 0.1 * (high - low), high - 0.1 * (high - low)))
-    speed = radial / math.cos(math.radians(off_line))
-    seconds = draw(st.floats(ticks + 1.0, max(ticks + 1.0, limits.max_segment_seconds + ticks)))
+    # the mate's own speed inside the band, with a margin
+    speed = draw(st.floats(low + 0.1 * (high - low), high - 0.1 * (high - low)))
+    shortest = (ticks + 1.0) * dt
+    seconds = draw(st.floats(shortest, max(shortest, limits.max_segment_seconds + ticks * dt)))
     if kind == "approach":
         near = max(limits.min_start_distance, 0.5 * body.axle_length + speed * 2.0)
         distance = draw(st.floats(min(near + 0.4, reach * 0.95), reach * 0.95))
-        seconds = min(seconds, max(ticks + 1.0, (distance - limits.min_start_distance) / speed))
+        seconds = min(seconds, max(shortest, (distance - limits.min_start_distance) / speed))
     else:
         distance = draw(st.floats(max(limits.min_start_distance, 0.35), reach * 0.8))
     bearing = draw(st.floats(-0.4 * fov, 0.4 * fov))
@@ -282,5 +284,5 @@ def property_motions(name: str, body: Body, stimulus: Stimulus, dt: float, limit
     if name == "perception":
         return perception_motions(body, stimulus, dt, limits)
     if contract is not None and contract.episode in ("approach", "retreat"):
-        return contract_motions(body, contract, limits)
+        return contract_motions(body, contract, limits, dt)
     return mate_motions(body, limits)

@@ -1,11 +1,11 @@
 """The ``behaviour`` obligations: the spec's closed-loop contracts on its simulated motions.
 
-Each ``simulate "FILE"`` line of the behaviour block is one closed-loop run (``dt`` =
-:data:`DEFAULT_DT`, the script's own duration) of the spec's circuit and logic on the body of
-:func:`default_body_path`; every ``contract`` of the behaviour block is judged on that run by
-:mod:`verifier.sim.contracts` -- the same code ``bvverify sim`` and ``bvverify fuzz`` use.  One
-obligation per contract over all the motions (:func:`verifier.sim.contracts.combine`):
-``behaviour/<contract>``.
+Each ``simulate "FILE"`` line of the behaviour block is one closed-loop run (``dt`` = the body's
+``control_tick``, :data:`DEFAULT_DT` unless the body file says otherwise; the script's own duration)
+of the spec's circuit and logic on the body of :func:`default_body_path`; every ``contract`` of the
+behaviour block is judged on that run by :mod:`verifier.sim.contracts` -- the same code ``bvverify
+sim`` and ``bvverify fuzz`` use.  One obligation per contract over all the motions
+(:func:`verifier.sim.contracts.combine`): ``behaviour/<contract>``.
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ from verifier.records import record
 __all__ = ["DEFAULT_DT", "BehaviourResult", "check_behaviour", "contract_obligations", "default_body_path"]
 
 DEFAULT_DT = CONTROL_TICK_S
+"""The control tick of a body whose file gives no ``control_tick``."""
 
 
 def default_body_path(vehicle: Vehicle) -> Path:
@@ -59,16 +60,18 @@ def contract_obligations(vehicle: Vehicle, body: Body, mate_path: MatePath, traj
 
 
 def check_behaviour(vehicle: Vehicle, mates: Sequence[Path], body: Body | None = None,
-                    dt: float = DEFAULT_DT, duration: float | None = None) -> BehaviourResult:
-    """Simulate ``vehicle`` against each mate script and judge every contract on each run."""
+                    dt: float | None = None, duration: float | None = None) -> BehaviourResult:
+    """Simulate ``vehicle`` against each mate script and judge every contract on each run, in ticks of
+    ``dt`` seconds (default: the body's ``control_tick``)."""
     body = body or load_body(default_body_path(vehicle))
+    tick = body.control_tick if dt is None else dt
     controller = Controller(vehicle)
     per_contract: dict[str, list[tuple[str, Obligation]]] = {c.id: [] for c in vehicle.contracts}
     warnings: list[Diagnostic] = []
     for mate_file in mates:
         mate_path = load_mate(mate_file)
         seconds = duration or mate_path.duration
-        trajectory = simulate_closed_loop(vehicle, body, mate_path, seconds, dt, controller=controller)
+        trajectory = simulate_closed_loop(vehicle, body, mate_path, seconds, tick, controller=controller)
         for obligation in contract_obligations(vehicle, body, mate_path, trajectory, controller):
             per_contract[obligation.subject].append((mate_path.name, obligation))
         warnings.extend(tag_warnings(mate_path, body, trajectory.dt))

@@ -3,20 +3,28 @@
 A :class:`verifier.model.Contract` is an assume-guarantee claim about a simulated run
 (spec/SEMANTICS.md, *Closed-loop contracts*).  This module turns one run into its verdict:
 
-1. **Ticks by geometry.**  At tick ``n`` (quantities of :func:`verifier.sim.run.tick_figures`)
-   the mate *approaches* when its own velocity has a component toward the vehicle above the
-   threshold, ``mate_radial_speed < -EPISODE_THRESHOLD * max_speed``, and *retreats* when
-   ``mate_radial_speed > EPISODE_THRESHOLD * max_speed``.  The script's ``phase`` tags play no
-   part; a tag that contradicts the geometry is a warning (:func:`tag_warnings`).
+Assumptions describe the world, never the vehicle: episodes and every assumption are figures of
+the mate's own motion, read against the vehicle's *start pose* (the pose the mate scripts are
+written relative to) -- what a vehicle that stays where it started would see.  No motion of the
+vehicle, turning, spinning or driving away, can make an episode appear, vanish or leave the
+assumptions; only the guarantees are measured on the vehicle.
+
+1. **Ticks by the mate's motion.**  At tick ``n`` (quantities of
+   :func:`verifier.sim.run.tick_figures`) the mate *approaches* when its own velocity has a
+   component toward the vehicle's start position above the threshold,
+   ``reference_radial_speed < -EPISODE_THRESHOLD * max_speed``, and *retreats* when
+   ``reference_radial_speed > EPISODE_THRESHOLD * max_speed``.  The script's ``phase`` tags play
+   no part; a tag that contradicts the motion is a warning (:func:`tag_warnings`).
 2. **Episodes.**  A maximal run of consecutive ticks of one kind is an episode of that kind;
    ``episode run`` makes the whole run one episode.
 3. **Assumptions.**  An episode *exercises* the contract when it meets every assumption:
-   ``ticks >= N``; ``start-in-view`` (the mate is in view at some step of the first tick's
-   window); ``speed LO .. HI`` (the mean of ``|mate_radial_speed|`` over the episode is within
-   ``[LO, HI] * max_speed``); ``settle N`` (the episode is longer than ``N`` ticks, and its
-   guarantees are judged on its ticks after the first ``N``: the vehicle's reaction time, one
-   tick of latency and one of acceleration for ``N = 2``).
-4. **Guarantees**, on every exercised episode (means over its ticks):
+   ``ticks >= N``; ``start-in-view`` (the mate is in view of the start pose at some step of the
+   first tick's window, :func:`reference_in_view`); ``speed LO .. HI`` (the mean of the mate's
+   own speed ``|u_mate|`` over the episode is within ``[LO, HI] * max_speed``); ``settle N`` (the
+   episode is longer than ``N`` ticks, and its guarantees are judged on its ticks after the first
+   ``N``: the vehicle's reaction time, one tick of latency and one of acceleration for ``N = 2``).
+4. **Guarantees**, on every exercised episode (means over its ticks, along the actual
+   vehicle-mate line: ``mate_radial_speed`` and ``vehicle_radial_speed``):
    ``escape-faster``: mean vehicle escape speed > mean mate approach speed;
    ``follow-toward``: mean following speed > 0 (the vehicle moves toward the mate);
    ``follow-slower``: mean following speed < mean mate retreat speed;
@@ -46,17 +54,18 @@ from verifier.errors import Diagnostic
 from verifier.model import Contract, ContractClause, Vehicle
 from verifier.results import Kind, Obligation, Status
 from verifier.sim.mate import MatePath
-from verifier.sim.perception import sample_offsets
+from verifier.sim.perception import in_view, sample_offsets
 from verifier.sim.run import Trajectory, tick_figures
 from verifier.sim.vehicle import Body, advance
 from verifier.records import record
 
 __all__ = ["ATTRIBUTABLE", "EPISODE_THRESHOLD", "Episode", "Sample", "Verdict", "beyond_the_body", "evaluate",
-           "combine", "episodes_of", "judge", "margin", "obligations_on", "samples", "tag_warnings"]
+           "combine", "episodes_of", "judge", "margin", "obligations_on", "reference_in_view", "samples",
+           "tag_warnings"]
 
 EPISODE_THRESHOLD = 0.1
-"""A tick approaches (retreats) when the mate's own radial speed is below (above) minus (plus)
-this share of the body's ``max_speed``."""
+"""A tick approaches (retreats) when the mate's own radial speed toward (away from) the vehicle's
+start position is below (above) minus (plus) this share of the body's ``max_speed``."""
 ATTRIBUTABLE = frozenset({"escape-faster", "clearance"})
 """Guarantees a failure of which may be the body's (checked against the flee witness)."""
 
@@ -108,9 +117,13 @@ class Episode:
     """Positive: the vehicle moves away from the mate (escape speed); negative: toward it
     (minus the following speed)."""
     in_view_share: float
+    """The share of the episode's ticks on which the vehicle itself has the mate in view (a guarantee's figure)."""
     start_in_view: bool
+    """The mate in view of the vehicle's start pose at the first tick's window (an assumption's figure)."""
     min_distance: float
     time_of_min_distance: float
+    mean_mate_speed: float
+    """The mean of the mate's own speed ``|u_mate|`` over the episode (an assumption's figure)."""
 
     @property
     def ticks(self) -> int:
@@ -120,6 +133,7 @@ class Episode:
         return {"kind": self.kind, "from": self.start, "to": self.end, "ticks": self.ticks,
                 "mean_mate_radial_speed": self.mean_mate_radial_speed,
                 "mean_vehicle_radial_speed": self.mean_vehicle_radial_speed,
+                "mean_mate_speed": self.mean_mate_speed,
                 "in_view_share": self.in_view_share, "start_in_view": self.start_in_view,
                 "min_distance": self.min_distance, "time_of_min_distance": self.time_of_min_distance}
 
@@ -136,6 +150,22 @@ def _in_view(trajectory: Trajectory) -> list[bool]:
     return [any(sector is not None for sector, _ in tick.track) for tick in trajectory.ticks]
 
 
+def reference_in_view(trajectory: Trajectory, body: Body, run_samples: Sequence[Sample]) -> list[bool]:
+    """Per tick: the mate in view, at some step of the tick's window, of a vehicle that stays at the
+    run's start pose -- the window sampled as the body samples it (``window_steps``), the mate where it
+    is in the run.  A figure of the mate's motion alone: the same for every design."""
+    ticks = trajectory.ticks
+    if not ticks:
+        return []
+    origin = ticks[0].pose
+    window = trajectory.window
+    seen = [in_view(body, origin, s.mate_x, s.mate_y) for s in run_samples[:len(ticks) * window]]
+    if body.window_steps == "ticks":
+        starts = seen[::window]
+        return [any(starts[max(0, n - window + 1):n + 1]) for n in range(len(ticks))]
+    return [any(seen[n * window:(n + 1) * window]) for n in range(len(ticks))]
+
+
 def _spans(kind: str, rows: Sequence[dict[str, Any]], threshold: float) -> list[tuple[int, int]]:
     """Maximal runs ``(first, last)`` of ticks of ``kind`` (the whole run for ``run``)."""
     if kind == "run":
@@ -143,7 +173,7 @@ def _spans(kind: str, rows: Sequence[dict[str, Any]], threshold: float) -> list[
     spans = []
     start: int | None = None
     for n, row in enumerate(rows):
-        here = _tick_kind(row["mate_radial_speed"], threshold) == kind
+        here = _tick_kind(row["reference_radial_speed"], threshold) == kind
         if here and start is None:
             start = n
         elif not here and start is not None:
@@ -155,7 +185,7 @@ def _spans(kind: str, rows: Sequence[dict[str, Any]], threshold: float) -> list[
 
 
 def _episode(kind: str, first: int, last: int, trajectory: Trajectory, rows: Sequence[dict[str, Any]],
-             seen: Sequence[bool], run_samples: Sequence[Sample]) -> Episode:
+             seen: Sequence[bool], reference_seen: Sequence[bool], run_samples: Sequence[Sample]) -> Episode:
     chosen = rows[first:last + 1]
     window = trajectory.window
     inside = run_samples[first * window:(last + 1) * window] or run_samples[-1:]
@@ -164,27 +194,29 @@ def _episode(kind: str, first: int, last: int, trajectory: Trajectory, rows: Seq
         kind=kind, first=first, last=last, start=chosen[0]["time"], end=chosen[-1]["time"] + trajectory.dt,
         mean_mate_radial_speed=math.fsum(r["mate_radial_speed"] for r in chosen) / len(chosen),
         mean_vehicle_radial_speed=math.fsum(r["vehicle_radial_speed"] for r in chosen) / len(chosen),
-        in_view_share=sum(seen[first:last + 1]) / len(chosen), start_in_view=seen[first],
-        min_distance=closest.distance, time_of_min_distance=closest.time)
+        in_view_share=sum(seen[first:last + 1]) / len(chosen), start_in_view=reference_seen[first],
+        min_distance=closest.distance, time_of_min_distance=closest.time,
+        mean_mate_speed=math.fsum(r["mate_speed"] for r in chosen) / len(chosen))
 
 
 def episodes_of(kind: str, trajectory: Trajectory, rows: Sequence[dict[str, Any]], body: Body,
                 run_samples: Sequence[Sample]) -> list[Episode]:
     """The episodes of ``kind`` (``approach``, ``retreat`` or ``run``) of one run."""
     seen = _in_view(trajectory)
-    return [_episode(kind, first, last, trajectory, rows, seen, run_samples)
+    reference_seen = reference_in_view(trajectory, body, run_samples)
+    return [_episode(kind, first, last, trajectory, rows, seen, reference_seen, run_samples)
             for first, last in _spans(kind, rows, EPISODE_THRESHOLD * body.max_speed)]
 
 
 def settled(episode: Episode, ticks: int, trajectory: Trajectory, rows: Sequence[dict[str, Any]],
-            run_samples: Sequence[Sample]) -> Episode | None:
+            body: Body, run_samples: Sequence[Sample]) -> Episode | None:
     """``episode`` without its first ``ticks`` ticks (the vehicle's reaction time), or None if nothing is left."""
     if ticks <= 0:
         return episode
     if episode.first + ticks > episode.last:
         return None
     return _episode(episode.kind, episode.first + ticks, episode.last, trajectory, rows, _in_view(trajectory),
-                    run_samples)
+                    reference_in_view(trajectory, body, run_samples), run_samples)
 
 
 def _assumption_holds(clause: ContractClause, episode: Episode, body: Body) -> bool:
@@ -195,9 +227,9 @@ def _assumption_holds(clause: ContractClause, episode: Episode, body: Body) -> b
     if clause.name == "settle":
         return episode.ticks > (clause.value or 0)
     if clause.name == "speed":
-        speed = abs(episode.mean_mate_radial_speed)
-        low, high = (clause.value or 0.0) * body.max_speed, (clause.high or 0.0) * body.max_speed
-        return low <= speed <= high
+        unit = body.max_speed
+        low, high = (clause.value or 0.0) * unit, (clause.high or 0.0) * unit
+        return low <= episode.mean_mate_speed <= high
     raise ValueError(f"unknown assumption {clause.name!r}")
 
 
@@ -208,14 +240,20 @@ def _guarantee(clause: ContractClause, episode: Episode) -> tuple[bool, str]:
         approach, escape = -mate, vehicle
         words = (f"the vehicle escapes at {escape:.3f} m/s" if escape >= 0 else
                  f"the vehicle drives toward the mate at {-escape:.3f} m/s instead of escaping")
-        return escape > approach, f"the mate approaches at {approach:.3f} m/s, {words}"
+        mate_words = (f"the mate approaches at {approach:.3f} m/s" if approach >= 0 else
+                      f"the mate approaches the vehicle's start position but moves away from the vehicle at "
+                      f"{-approach:.3f} m/s")
+        return escape > approach, f"{mate_words}, {words}"
     if clause.name in ("follow-toward", "follow-slower"):
         retreat, follow = mate, -vehicle
         words = (f"the vehicle follows at {follow:.3f} m/s" if follow > 0 else
                  f"the vehicle does not follow: it moves away at {-follow:.3f} m/s" if follow < 0 else
                  "the vehicle does not follow: it keeps its distance along the line")
         holds = follow > 0 if clause.name == "follow-toward" else follow < retreat
-        return holds, f"the mate retreats at {retreat:.3f} m/s, {words}"
+        mate_words = (f"the mate retreats at {retreat:.3f} m/s" if retreat >= 0 else
+                      f"the mate retreats from the vehicle's start position but comes toward the vehicle at "
+                      f"{-retreat:.3f} m/s")
+        return holds, f"{mate_words}, {words}"
     if clause.name == "in-view":
         return (episode.in_view_share >= (clause.value or 0.0),
                 f"the mate is in view on {episode.in_view_share:.0%} of the {episode.ticks} tick(s)")
@@ -282,7 +320,7 @@ def evaluate(contract: Contract, trajectory: Trajectory, rows: Sequence[dict[str
     settle = int((contract.clause("settle") or ContractClause("settle", value=0.0)).value or 0)
     judged = []
     for episode in exercised:
-        part = settled(episode, settle, trajectory, rows, run_samples)
+        part = settled(episode, settle, trajectory, rows, body, run_samples)
         if part is not None:
             judged.append(part)
     exercised = judged

@@ -34,7 +34,7 @@ from verifier.sim.vehicle import Body, Pose
 from verifier.stimulus import Position
 from verifier.records import record
 
-__all__ = ["Perception", "make_perception", "perceive", "sample_offsets", "window_track"]
+__all__ = ["Perception", "in_view", "make_perception", "perceive", "sample_offsets", "window_track"]
 
 _TWO_PI = 2.0 * math.pi
 
@@ -96,6 +96,21 @@ def perceive(perception: Perception, pose: Pose, x: float, y: float) -> Position
         if distance <= radius:
             return (sectors[index], level)
     return (None, 0)  # unreachable: distance <= radii[-1]
+
+
+def in_view(body: Body, pose: Pose, x: float, y: float) -> bool:
+    """Whether the mate at ``(x, y)`` is in view from ``pose``: what :func:`perceive` decides (the same
+    arithmetic) without the stimulus model's sectors and levels, so a body alone answers it."""
+    dx = x - pose[0]
+    dy = y - pose[1]
+    if math.hypot(dx, dy) > body.proximity_radii[-1]:
+        return False
+    bearing = math.atan2(dy, dx) - pose[2]
+    bearing = (bearing + math.pi) % _TWO_PI - math.pi  # [-pi, pi)
+    if bearing == -math.pi:
+        bearing = math.pi
+    half = 0.5 * body.field_of_view
+    return -half <= bearing <= half
 
 
 def sample_offsets(dt: float, window: int) -> tuple[float, ...]:

@@ -222,6 +222,10 @@ def tick_figures(trajectory: Trajectory, mate_path: MatePath) -> list[dict[str, 
 
     * ``mate_radial_speed = u_mate . e``: the mate's own velocity along the line
       (positive: the mate moves away from the vehicle; negative: it approaches);
+    * ``reference_radial_speed = u_mate . e0``, with ``e0`` the unit vector from the run's start
+      position (the first tick's pose, the body's start) to the mate: the same, read against where
+      the vehicle started instead of where it is -- a figure of the mate's motion alone, which the
+      contracts' episodes are cut by (:mod:`verifier.sim.contracts`);
     * ``vehicle_radial_speed = -u_vehicle . e`` with ``u_vehicle = (left + right)/2 *
       (cos h, sin h)``: positive when the vehicle moves away from the mate (escapes),
       negative when it moves toward it (follows);
@@ -232,6 +236,7 @@ def tick_figures(trajectory: Trajectory, mate_path: MatePath) -> list[dict[str, 
     ticks = trajectory.ticks
     dt = trajectory.dt
     rows: list[dict[str, Any]] = []
+    x0, y0 = (ticks[0].pose[0], ticks[0].pose[1]) if ticks else (0.0, 0.0)
     for n, tick in enumerate(ticks):
         px, py, heading = tick.pose
         mx, my = tick.mate[0], tick.mate[1]
@@ -239,6 +244,8 @@ def tick_figures(trajectory: Trajectory, mate_path: MatePath) -> list[dict[str, 
         distance = math.hypot(dx, dy)
         ex, ey = (dx / distance, dy / distance) if distance > 0 else (0.0, 0.0)
         ux, uy = mate_path.velocity_at(tick.time)
+        rx, ry = mx - x0, my - y0
+        reach = math.hypot(rx, ry)
         speed = 0.5 * (tick.left + tick.right)
         if n + 1 < len(ticks):
             nxt_pose, nxt_mate = ticks[n + 1].pose, ticks[n + 1].mate
@@ -250,6 +257,7 @@ def tick_figures(trajectory: Trajectory, mate_path: MatePath) -> list[dict[str, 
             "phase": tick.phase,
             "distance": distance,
             "mate_radial_speed": ux * ex + uy * ey,
+            "reference_radial_speed": (ux * rx + uy * ry) / reach if reach > 0 else 0.0,
             "vehicle_radial_speed": -(speed * math.cos(heading) * ex + speed * math.sin(heading) * ey),
             "range_rate": (next_distance - distance) / dt,
             "vehicle_speed": abs(speed),

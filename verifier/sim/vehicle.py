@@ -11,7 +11,14 @@ integrated **exactly** (the unicycle arc, not forward Euler)::
                  y -= v/omega (cos(h + omega dt) - cos(h)),  h += omega dt
 
 Actuation.  A wheel action ``(L+,R-)`` changes each wheel speed by ``+speed_step`` or
-``-speed_step`` and clips it to ``[-max_speed, max_speed]`` (reversing is allowed).
+``-speed_step`` and clips it to ``[-max_backward, max_forward]`` (reversing is allowed).  Both
+limits default to ``max_speed``; ``max_speed`` itself stays the body's *reference speed*: the unit
+of a contract's ``assume speed LOW .. HIGH``, of the episode threshold (0.1 max_speed) and of the
+fuzzer's mate speeds, so giving the two limits apart changes what the wheels can do and nothing
+about what a contract assumes.
+
+Control tick.  ``control_tick`` (s, default 1) is the tick ``check`` and ``fuzz`` simulate this
+body with, and ``sim``'s when ``--dt`` is not given; ``speed_step`` is a change per tick.
 
 File format (``models/vehicles/*.vehicle``): one ``key = value`` per line, ``#``
 starts a comment, blank lines are ignored.  Every key of :data:`KEYS` is required, the
@@ -58,8 +65,14 @@ KEYS: dict[str, str] = {
 }
 OPTIONAL_KEYS: dict[str, str] = {
     "window_steps": "substeps (default) or ticks: what the circuit's window of W steps samples",
+    "max_forward": "m/s, > 0: the top forward wheel speed (default max_speed)",
+    "max_backward": "m/s, > 0: the top backward wheel speed (default max_speed)",
+    "control_tick": f"s, in {limits.CONTROL_TICK_S[0]:g}..{limits.CONTROL_TICK_S[1]:g}: the tick check and fuzz "
+                    "simulate with (default 1)",
 }
 WINDOW_STEPS = ("substeps", "ticks")
+DEFAULT_CONTROL_TICK = 1.0
+"""Seconds: the control tick of a body that gives no ``control_tick``."""
 
 
 @record
@@ -69,6 +82,11 @@ class Body:
     name: str
     axle_length: float
     max_speed: float
+    """The reference speed: the unit of contract speeds (``assume speed LOW .. HIGH``) and the
+    default of both wheel limits."""
+    max_forward: float
+    max_backward: float
+    """Each wheel speed stays in ``[-max_backward, max_forward]``."""
     speed_step: float
     initial_left: float
     initial_right: float
@@ -82,6 +100,8 @@ class Body:
     """``substeps``: the window is W sub-steps of the current tick, seen from the pose at its start;
     ``ticks``: the window is the readings of the last W ticks, each taken at its tick's start
     (:mod:`verifier.sim.perception`)."""
+    control_tick: float = DEFAULT_CONTROL_TICK
+    """Seconds; the tick of ``check`` and ``fuzz`` for this body, ``sim``'s unless ``--dt`` is given."""
 
 
 def advance(pose: Pose, left: float, right: float, dt: float, axle: float) -> Pose:
@@ -102,11 +122,11 @@ def advance(pose: Pose, left: float, right: float, dt: float, axle: float) -> Po
 
 
 def apply_action(left: float, right: float, action: WheelAction, body: Body) -> tuple[float, float]:
-    """Wheel speeds after one action: each wheel +-speed_step, clipped to +-max_speed."""
-    step, top = body.speed_step, body.max_speed
+    """Wheel speeds after one action: each wheel +-speed_step, clipped to [-max_backward, max_forward]."""
+    step, top, bottom = body.speed_step, body.max_forward, -body.max_backward
     left += step if action.left == "+" else -step
     right += step if action.right == "+" else -step
-    return (min(top, max(-top, left)), min(top, max(-top, right)))
+    return (min(top, max(bottom, left)), min(top, max(bottom, right)))
 
 
 def read_text(path: Path, shown: str) -> str:
@@ -122,7 +142,8 @@ _BOUNDS: dict[str, tuple[float, str]] = {
     "speed_step": (limits.SPEED_M_S, "m/s"), "initial_left": (limits.SPEED_M_S, "m/s"),
     "initial_right": (limits.SPEED_M_S, "m/s"), "start_x": (limits.LENGTH_M, "m"), "start_y": (limits.LENGTH_M, "m"),
     "start_heading": (limits.ANGLE_DEG, "degrees"), "field_of_view": (limits.ANGLE_DEG, "degrees"),
-    "proximity_radii": (limits.LENGTH_M, "m"),
+    "proximity_radii": (limits.LENGTH_M, "m"), "max_forward": (limits.SPEED_M_S, "m/s"),
+    "max_backward": (limits.SPEED_M_S, "m/s"), "control_tick": (limits.CONTROL_TICK_S[1], "s"),
 }
 """Largest absolute value of each key's numbers, with its unit (verifier.limits)."""
 
@@ -161,6 +182,7 @@ def parse_body(text: str, shown: str) -> Body:
             diagnostics.append(Diagnostic(end, f"missing key {key!r} ({KEYS[key]})"))
     numbers = _scalars(values, diagnostics)
     _check_scalars(numbers, values, diagnostics)
+    _check_limits(numbers, values, diagnostics)
     window_steps = _window_steps(values, diagnostics)
     radii, radii_span = _proximity_radii(values, shown, diagnostics)
     if diagnostics:
@@ -169,6 +191,8 @@ def parse_body(text: str, shown: str) -> Body:
         name=Path(shown).stem,
         axle_length=numbers["axle_length"],
         max_speed=numbers["max_speed"],
+        max_forward=numbers.get("max_forward", numbers["max_speed"]),
+        max_backward=numbers.get("max_backward", numbers["max_speed"]),
         speed_step=numbers["speed_step"],
         initial_left=numbers["initial_left"],
         initial_right=numbers["initial_right"],
@@ -178,6 +202,7 @@ def parse_body(text: str, shown: str) -> Body:
         file=shown,
         radii_span=radii_span,
         window_steps=window_steps,
+        control_tick=numbers.get("control_tick", DEFAULT_CONTROL_TICK),
     )
 
 
@@ -225,10 +250,10 @@ def _entries(lines: list[str], shown: str, diagnostics: list[Diagnostic]) -> tup
 
 
 def _scalars(values: dict[str, _Entry], diagnostics: list[Diagnostic]) -> dict[str, float]:
-    """The number of each key that holds one number (all but ``proximity_radii`` and the optional keys)."""
+    """The number of each key that holds one number (all but ``proximity_radii`` and ``window_steps``)."""
     numbers: dict[str, float] = {}
     for key, (value, _key_span, span) in values.items():
-        if key in ("proximity_radii", *OPTIONAL_KEYS):
+        if key in ("proximity_radii", "window_steps"):
             continue
         number = _number(value, span, diagnostics, key)
         if number is not None:
@@ -242,12 +267,32 @@ def _check_scalars(numbers: dict[str, float], values: dict[str, _Entry], diagnos
     for key in ("axle_length", "max_speed", "speed_step"):
         if key in numbers and numbers[key] <= 0:
             diagnostics.append(Diagnostic(values[key][2], f"{key} must be > 0, got {values[key][0]}"))
-    for key in ("initial_left", "initial_right"):
-        top = numbers.get("max_speed")
-        if key in numbers and top is not None and top > 0 and abs(numbers[key]) > top:  # (else max_speed is wrong)
-            diagnostics.append(Diagnostic(values[key][2], f"{key} {values[key][0]} is outside [-max_speed, max_speed]"))
     if "field_of_view" in numbers and not 0 < numbers["field_of_view"] <= 360:
         diagnostics.append(Diagnostic(values["field_of_view"][2], "field_of_view must be in (0, 360] degrees"))
+
+
+def _check_limits(numbers: dict[str, float], values: dict[str, _Entry], diagnostics: list[Diagnostic]) -> None:
+    """The optional wheel limits and control tick, and the initial speeds within the wheel limits.
+
+    Without ``max_forward`` and ``max_backward`` the initial speeds' error names ``max_speed``, as it
+    always did; a limit that is itself wrong is the error, not the initial speeds it would bound."""
+    for key in ("max_forward", "max_backward", "control_tick"):
+        if key in numbers and numbers[key] <= 0:
+            diagnostics.append(Diagnostic(values[key][2], f"{key} must be > 0, got {values[key][0]}"))
+    low = limits.CONTROL_TICK_S[0]
+    if 0 < numbers.get("control_tick", low) < low:
+        diagnostics.append(Diagnostic(values["control_tick"][2], f"control_tick {values['control_tick'][0]} is out "
+                                      f"of range: at least {low:g} s"))
+    if any(key in values and key not in numbers for key in ("max_forward", "max_backward")):
+        return  # a limit given but unreadable is the error already
+    top, bottom = (numbers.get(key, numbers.get("max_speed")) for key in ("max_forward", "max_backward"))
+    if top is None or bottom is None or top <= 0 or bottom <= 0:
+        return
+    named = ("[-max_backward, max_forward]" if "max_forward" in values or "max_backward" in values
+             else "[-max_speed, max_speed]")
+    for key in ("initial_left", "initial_right"):
+        if key in numbers and not -bottom <= numbers[key] <= top:
+            diagnostics.append(Diagnostic(values[key][2], f"{key} {values[key][0]} is outside {named}"))
 
 
 def _window_steps(values: dict[str, _Entry], diagnostics: list[Diagnostic]) -> str:
