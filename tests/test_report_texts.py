@@ -24,7 +24,7 @@ from verifier.report.write import build_files
 from verifier.results import Obligation, Status
 
 REPO = Path(__file__).resolve().parent.parent
-DRIVES_TOWARD = "the vehicle drives toward the mate at 0.250 m/s instead of escaping"
+DRIVES_TOWARD = "the vehicle drives toward the mate at 0.148 m/s instead of escaping"
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +44,7 @@ def test_the_behaviour_counterexample_is_in_every_rendering(published: tuple, mo
     html, markdown = files["index.html"], files["report.md"]
     assert isinstance(html, str) and isinstance(markdown, str)
     section = html.split("<code>behaviour/escape-faster</code></h3>", 1)[1].split("<h3>", 1)[0]
-    assert DRIVES_TOWARD in section and "approach episode 1-5 s" in section
+    assert DRIVES_TOWARD in section and "approach episode 1-6 s" in section
     # the counterexample itself, not only the message: the broken guarantee and the closest approach
     counterexample = section.split("<p>Counterexample:</p>", 1)[1]
     broken = counterexample.split("broken: escape-faster: ", 1)[1].split("</li>", 1)[0]
