@@ -85,16 +85,16 @@ behaviour {
 
   # The paper's two speed claims (Section IV) and "never touches its mate", as closed-loop
   # contracts judged on each simulated motion (spec/SEMANTICS.md, Closed-loop contracts).
-  # Episodes come from the geometry (the mate's own velocity toward or away from the vehicle),
-  # not from the scripts' phase tags.  The assumptions say when a claim is owed: the same
+  # Episodes and assumptions are the mate's own motion (toward or away from the vehicle's start
+  # pose), never the scripts' phase tags nor the vehicle's motion; they say when a claim is owed: the same
   # numbers in spec/opportunist.spec and spec/opportunist_repaired.spec.
   contract escape-faster "Whenever the mate approaches, the vehicle escapes faster than the
     mate approaches (|f_obj|' < |s_veh|')."
   {
     episode approach
     assume ticks >= 5              # a sustained approach: at least five control ticks
-    assume start-in-view           # the vehicle can see the mate when the approach begins
-    assume speed 0.3 .. 0.8        # mean approach speed, times the body's max_speed
+    assume start-in-view           # the mate in view of the start pose when the approach begins
+    assume speed 0.3 .. 0.8        # the mate's own mean speed, times the body's max_speed
     assume settle 1                # judged from the episode's second tick: one tick of latency
     guarantee escape-faster
     exercises RETREAT
