@@ -121,13 +121,16 @@ def test_published_statuses_exactly(published: tuple[int, dict[str, Any]]) -> No
     assert all(v == "proved" for k, v in statuses(document).items() if k.startswith("trace/"))
     behaviour = {k: v for k, v in statuses(document).items() if k.startswith("behaviour/")}
     # the contracts on the declared Fig. 5-7 motions: the vehicle drives at the approaching mate of Fig. 5
-    # (escape-faster, and it passes within 0.15 m of it: no-collision), and chases Fig. 6's retreating mate
-    # faster than it retreats (follow-slower)
+    # (escape-faster, and it passes within 0.15 m of it: no-collision), is beyond it when it retreats and
+    # drives on (follow-toward, in-view), and overtakes Fig. 6's retreating mate (follow-slower fails there too)
     assert behaviour == {"behaviour/escape-faster": "violated", "behaviour/follow-slower": "violated",
                          "behaviour/no-collision": "violated"}
     by_id = {o["id"]: o for o in document["obligations"]}
     assert by_id["behaviour/escape-faster"]["counterexample"]["motion"] == "suspicious"
-    assert by_id["behaviour/follow-slower"]["counterexample"]["guarantees"] == ["follow-slower"]
+    assert by_id["behaviour/follow-slower"]["counterexample"]["motion"] == "suspicious"
+    assert by_id["behaviour/follow-slower"]["counterexample"]["guarantees"] == ["follow-toward", "in-view"]
+    motions = {m["motion"]: m["status"] for m in by_id["behaviour/follow-slower"]["details"]["motions"]}
+    assert motions == {"suspicious": "violated", "following": "violated", "wandering": "unknown"}
     assert document["summary"] == {"proved": 23, "violated": 21, "unknown": 0}
     assert_summary_counts_statuses(document)
     assert code == 1

@@ -415,8 +415,8 @@ def obligations_on(vehicle: Vehicle, body: Body, mate_path: MatePath, trajectory
 def tag_warnings(mate_path: MatePath, body: Body, dt: float = 1.0) -> list[Diagnostic]:
     """A warning for each script segment tagged ``approach`` or ``retreat`` whose motion, read against
     the vehicle's start position (what the script's author could mean; no design's run involved),
-    is mostly the opposite at the segment's tick times.  Tags are labels; contracts use the geometry
-    of the run itself."""
+    is mostly the opposite at the segment's tick times.  Tags are labels; contracts read the same
+    motion against the same start position, tick by tick."""
     threshold = EPISODE_THRESHOLD * body.max_speed
     x0, y0, _ = body.start
     opposite = {"approach": "retreat", "retreat": "approach"}
@@ -438,7 +438,8 @@ def tag_warnings(mate_path: MatePath, body: Body, dt: float = 1.0) -> list[Diagn
             result.append(Diagnostic(
                 segment.span, f"segment tagged 'phase {segment.phase}', but on {against} of its {len(kinds)} tick(s) the "
                 f"mate {'moves away from' if segment.phase == 'approach' else 'moves toward'} the vehicle's start position",
-                ("contracts judge episodes by the geometry of each run; the tag is only a label",), severity="warning"))
+                ("contracts find episodes in the mate's motion at each tick, not in the tags; the tag is only a label",),
+                severity="warning"))
     return result
 
 
