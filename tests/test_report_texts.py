@@ -89,10 +89,10 @@ def test_a_vehicle_that_backs_off_too_slowly_is_not_said_to_drive_toward_the_mat
     from verifier.model import ContractClause
     from verifier.sim.contracts import Episode, _guarantee
 
-    slow = Episode("approach", 0, 1, 0.0, 2.0, -0.3, 0.1, 1.0, True, 0.5, 1.0)
+    slow = Episode("approach", 0, 1, 0.0, 2.0, -0.3, 0.1, 1.0, True, 0.5, 1.0, 0.3)
     holds, text = _guarantee(ContractClause("escape-faster"), slow)
     assert not holds and "escapes at 0.100 m/s" in text and "toward" not in text
-    toward = Episode("approach", 0, 1, 0.0, 2.0, -0.3, -0.1, 1.0, True, 0.5, 1.0)
+    toward = Episode("approach", 0, 1, 0.0, 2.0, -0.3, -0.1, 1.0, True, 0.5, 1.0, 0.3)
     assert "drives toward the mate at 0.100 m/s" in _guarantee(ContractClause("escape-faster"), toward)[1]
     rendered = "\n".join(render_behaviour_counterexample(ContractFailure(
         "m", "escape-faster", ("escape-faster",), (text,),

@@ -124,3 +124,19 @@ def test_start_in_view_is_judged_from_the_start_pose_whatever_the_heading() -> N
     reference = reference_in_view(spin, body, samples(spin, mate, body.axle_length))  # type: ignore[arg-type]
     assert seen != reference
     assert reference == reference_in_view(runs["still"], body, samples(runs["still"], mate, body.axle_length))  # type: ignore[arg-type]
+
+
+def test_a_mate_moving_against_its_episode_is_said_so() -> None:
+    """Read against the start pose, an approach may be a walk away from a vehicle that has moved (and a
+    retreat a walk toward it): the figures say which, instead of a negative approach speed."""
+    from verifier.model import ContractClause
+    from verifier.sim.contracts import Episode, _guarantee
+
+    away = Episode("approach", 0, 1, 0.0, 2.0, 0.1, 0.0, 1.0, True, 0.5, 1.0, 0.2)
+    holds, text = _guarantee(ContractClause("escape-faster"), away)
+    assert holds and text.startswith("the mate approaches the vehicle's start position but moves away from the "
+                                      "vehicle at 0.100 m/s")
+    toward = Episode("retreat", 0, 1, 0.0, 2.0, -0.1, 0.2, 1.0, True, 0.5, 1.0, 0.2)
+    holds, text = _guarantee(ContractClause("follow-toward"), toward)
+    assert not holds and text.startswith("the mate retreats from the vehicle's start position but comes toward the "
+                                         "vehicle at 0.100 m/s")
