@@ -24,7 +24,7 @@ from verifier.report.write import build_files
 from verifier.results import Obligation, Status
 
 REPO = Path(__file__).resolve().parent.parent
-DRIVES_TOWARD = "the vehicle drives toward the mate at 0.250 m/s instead of escaping"
+DRIVES_TOWARD = "the vehicle drives toward the mate at 0.148 m/s instead of escaping"
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +44,7 @@ def test_the_behaviour_counterexample_is_in_every_rendering(published: tuple, mo
     html, markdown = files["index.html"], files["report.md"]
     assert isinstance(html, str) and isinstance(markdown, str)
     section = html.split("<code>behaviour/escape-faster</code></h3>", 1)[1].split("<h3>", 1)[0]
-    assert DRIVES_TOWARD in section and "approach episode 1-5 s" in section
+    assert DRIVES_TOWARD in section and "approach episode 1-6 s" in section
     # the counterexample itself, not only the message: the broken guarantee and the closest approach
     counterexample = section.split("<p>Counterexample:</p>", 1)[1]
     broken = counterexample.split("broken: escape-faster: ", 1)[1].split("</li>", 1)[0]
@@ -89,10 +89,10 @@ def test_a_vehicle_that_backs_off_too_slowly_is_not_said_to_drive_toward_the_mat
     from verifier.model import ContractClause
     from verifier.sim.contracts import Episode, _guarantee
 
-    slow = Episode("approach", 0, 1, 0.0, 2.0, -0.3, 0.1, 1.0, True, 0.5, 1.0)
+    slow = Episode("approach", 0, 1, 0.0, 2.0, -0.3, 0.1, 1.0, True, 0.5, 1.0, 0.3)
     holds, text = _guarantee(ContractClause("escape-faster"), slow)
     assert not holds and "escapes at 0.100 m/s" in text and "toward" not in text
-    toward = Episode("approach", 0, 1, 0.0, 2.0, -0.3, -0.1, 1.0, True, 0.5, 1.0)
+    toward = Episode("approach", 0, 1, 0.0, 2.0, -0.3, -0.1, 1.0, True, 0.5, 1.0, 0.3)
     assert "drives toward the mate at 0.100 m/s" in _guarantee(ContractClause("escape-faster"), toward)[1]
     rendered = "\n".join(render_behaviour_counterexample(ContractFailure(
         "m", "escape-faster", ("escape-faster",), (text,),
