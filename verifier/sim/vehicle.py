@@ -150,7 +150,7 @@ _BOUNDS: dict[str, tuple[float, str]] = {
     "initial_right": (limits.SPEED_M_S, "m/s"), "start_x": (limits.LENGTH_M, "m"), "start_y": (limits.LENGTH_M, "m"),
     "start_heading": (limits.ANGLE_DEG, "degrees"), "field_of_view": (limits.ANGLE_DEG, "degrees"),
     "proximity_radii": (limits.LENGTH_M, "m"), "rate_edges": (limits.SPEED_M_S, "m/s"),
-    "proximity_radii": (limits.LENGTH_M, "m"), "max_forward": (limits.SPEED_M_S, "m/s"),
+    "max_forward": (limits.SPEED_M_S, "m/s"),
     "max_backward": (limits.SPEED_M_S, "m/s"), "control_tick": (limits.CONTROL_TICK_S[1], "s"),
 }
 """Largest absolute value of each key's numbers, with its unit (verifier.limits)."""
