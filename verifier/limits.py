@@ -67,6 +67,16 @@ must also stay within :data:`NEURON_STEPS` and :data:`SYNAPSE_STEPS`."""
 BOUND_LIMIT = 1_000_000
 """The largest limit an activity bound may declare."""
 
+STATISTICAL_SAMPLES = 10_000
+"""``samples N`` of a contract's statistical guarantee: closed-loop runs ``check`` makes for it.  A run
+of a contract motion takes about 1 ms (benchmarks/bench_smc.py), so the limit keeps one statistical
+obligation, redraws included, within seconds."""
+STATISTICAL_DRAWS_PER_SAMPLE = 4
+"""Motions drawn per declared sample at most: a draw whose run does not exercise the contract is
+redrawn, up to ``STATISTICAL_DRAWS_PER_SAMPLE * samples`` draws in all."""
+STATISTICAL_SEED = 2**32 - 1
+"""The largest ``seed S`` of a statistical guarantee."""
+
 # Simulation (.vehicle, .mate, sim) -----------------------------------------------------------
 MATE_SEGMENTS = 10_000
 """Statements of one mate script."""
@@ -133,6 +143,10 @@ TABLE: tuple[Row, ...] = (
     Row("window × synapses", f"{SYNAPSE_STEPS:,}", "synapse-steps"),
     Row("steps of an activity-bound run (bounds)", f"1..{BOUND_STEPS}", "steps"),
     Row("limit of an activity bound", f"0..{BOUND_LIMIT:,}", "(spikes, potential)"),
+    Row("samples of a statistical guarantee", f"1..{STATISTICAL_SAMPLES:,}", "closed-loop runs"),
+    Row("motions drawn for a statistical guarantee", f"{STATISTICAL_DRAWS_PER_SAMPLE} x samples",
+        "motions (redraws included)"),
+    Row("seed of a statistical guarantee", f"0..{STATISTICAL_SEED:,}", "(integer)"),
     Row("statements of a mate script", f"{MATE_SEGMENTS:,}", "statements"),
     Row("duration of a mate script", f"{MATE_DURATION_S:,.0f}", "s"),
     Row("positions, distances, radii, body lengths", f"±{LENGTH_M:,.0f}", "m (finite)"),

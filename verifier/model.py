@@ -249,6 +249,25 @@ class ContractClause:
 
 
 @record
+class StatisticalClaim:
+    """A contract's ``probability >= P [confidence C] [samples N] [seed S]`` line: its guarantees hold
+    with probability at least ``probability`` over the contract's sampled motions
+    (spec/SEMANTICS.md, *Statistical guarantees*), decided at ``confidence`` from ``samples`` runs
+    drawn with ``random.Random(seed)``: statistical evidence, never a proof."""
+
+    probability: float
+    confidence: float
+    samples: int
+    seed: int
+    span: Span | None = _span()
+
+    def text(self) -> str:
+        """The line as resolved, defaults filled in, e.g. ``probability >= 0.9 confidence 0.95 samples 400 seed 1``."""
+        return (f"probability >= {self.probability:g} confidence {self.confidence:g} "
+                f"samples {self.samples} seed {self.seed}")
+
+
+@record
 class Contract:
     """A closed-loop claim in assume-guarantee form, checked on simulated (and fuzzed) runs:
     on every *episode* of the run (ticks where the mate approaches, or retreats, by geometry;
@@ -262,6 +281,9 @@ class Contract:
     guarantees: tuple[ContractClause, ...]
     requirements: tuple[str, ...]
     span: Span | None = _span()
+    statistical: StatisticalClaim | None = None
+    """Set when the guarantees are claimed with a probability (decided by statistical model checking,
+    obligation ``statistical/ID``) instead of on every motion (``behaviour/ID``)."""
 
     def clause(self, name: str) -> ContractClause | None:
         """The assumption or guarantee called ``name``, if the contract has one."""

@@ -97,6 +97,28 @@ class IntentDecl:
 
 
 @record
+class StatisticalOption:
+    """One ``confidence C``, ``samples N`` or ``seed S`` of a statistical guarantee, as written."""
+
+    name: str
+    value: float
+    span: Span | None = field(default=None, compare=False)
+
+
+@record
+class StatisticalDecl:
+    """A contract's ``probability >= P ...`` line, as written (checked by :mod:`verifier.resolve`)."""
+
+    op: str
+    probability: float
+    options: tuple[StatisticalOption, ...]
+    span: Span | None = field(default=None, compare=False)
+    """At the keyword ``probability``."""
+    value_span: Span | None = field(default=None, compare=False)
+    """At the number P."""
+
+
+@record
 class ContractDecl:
     id: str
     text: str
@@ -105,6 +127,7 @@ class ContractDecl:
     guarantees: tuple[m.ContractClause, ...]
     exercises: tuple[Named, ...]
     span: Span | None = field(default=None, compare=False)
+    statistical: tuple[StatisticalDecl, ...] = ()
 
 
 @record
@@ -634,6 +657,25 @@ class _Builder(Transformer[Token, tuple[Declaration, ...]]):
         return _Episode(self._named(children[0]))
 
     @v_args(meta=True)
+    def statistical(self, meta: Meta, children: list[Token | StatisticalOption]) -> StatisticalDecl:
+        op, value = _token(children[0]), _token(children[1])
+        options = tuple(c for c in children[2:] if isinstance(c, StatisticalOption))
+        return StatisticalDecl(str(op), self._number(value), options,
+                               self._span_of(meta), self._tok(value))
+
+    def _option(self, name: str, token: Token, whole: bool) -> StatisticalOption:
+        return StatisticalOption(name, float(self._int(token)) if whole else self._number(token), self._tok(token))
+
+    def statistical_confidence(self, children: list[Token]) -> StatisticalOption:
+        return self._option("confidence", children[0], whole=False)
+
+    def statistical_samples(self, children: list[Token]) -> StatisticalOption:
+        return self._option("samples", children[0], whole=True)
+
+    def statistical_seed(self, children: list[Token]) -> StatisticalOption:
+        return self._option("seed", children[0], whole=True)
+
+    @v_args(meta=True)
     def contract(self, meta: Meta, children: list[object]) -> ContractDecl:
         name, text, items = _block(children)
         return ContractDecl(
@@ -644,6 +686,7 @@ class _Builder(Transformer[Token, tuple[Declaration, ...]]):
             guarantees=tuple(g.clause for g in _all(items, _Guarantee)),
             exercises=tuple(n for e in _all(items, _Exercises) for n in e.names),
             span=self._tok(name),
+            statistical=_all(items, StatisticalDecl),
         )
 
     @v_args(meta=True)

@@ -432,9 +432,54 @@ def _resolve_contracts(raw: Sequence[p.ContractDecl],
                     out.error(clause.span, f"{where}: {word} {clause.name!r} given twice")
                     ok = False
                 seen.add(clause.name)
-        if ok:
-            result.append(m.Contract(c.id, c.text, episode.name, c.assumptions, c.guarantees, reqs, c.span))
+        well_formed, statistical = _resolve_statistical(c.statistical, where, out)
+        if ok and well_formed:
+            result.append(m.Contract(c.id, c.text, episode.name, c.assumptions, c.guarantees, reqs, c.span,
+                                     statistical))
     return tuple(result)
+
+
+def _resolve_statistical(raw: Sequence[p.StatisticalDecl], where: str,
+                         out: _Collector) -> tuple[bool, m.StatisticalClaim | None]:
+    """A contract's ``probability >= P [confidence C] [samples N] [seed S]`` line (at most one), its
+    defaults filled in (:mod:`verifier.smc`): (whether it is well formed, the claim or None)."""
+    from verifier import smc
+
+    if not raw:
+        return True, None
+    for extra in raw[1:]:
+        out.error(extra.span, f"{where} has more than one probability line")
+    line = raw[0]
+    ok = len(raw) == 1
+    if line.op != ">=":
+        out.error(line.span, f"{where}: a statistical guarantee claims a lower bound: probability >= P, not "
+                  f"probability {line.op} P")
+        ok = False
+    if not 0.0 < line.probability < 1.0:
+        out.error(line.value_span, f"{where}: probability {line.probability:g} is outside (0, 1)",
+                  "a statistical guarantee claims 0 < P < 1; a claim on every motion has no probability line")
+        ok = False
+    values: dict[str, float] = {}
+    for option in line.options:
+        if option.name in values:
+            out.error(option.span, f"{where}: {option.name} given twice")
+            ok = False
+        values[option.name] = option.value
+        if option.name == "confidence" and not 0.0 < option.value < 1.0:
+            out.error(option.span, f"{where}: confidence {option.value:g} is outside (0, 1)", "e.g. confidence 0.95")
+            ok = False
+        if option.name == "samples" and not 1 <= option.value <= bounds.STATISTICAL_SAMPLES:
+            out.error(option.span, f"{where}: samples {option.value:.0f} is outside 1 .. {bounds.STATISTICAL_SAMPLES:,}",
+                      "the number of closed-loop runs the estimate rests on (spec/README.md, Limits)")
+            ok = False
+        if option.name == "seed" and not 0 <= option.value <= bounds.STATISTICAL_SEED:
+            out.error(option.span, f"{where}: seed {option.value:.0f} is outside 0 .. {bounds.STATISTICAL_SEED:,}")
+            ok = False
+    if not ok:
+        return False, None
+    return True, m.StatisticalClaim(line.probability, values.get("confidence", smc.DEFAULT_CONFIDENCE),
+                              int(values.get("samples", smc.DEFAULT_SAMPLES)), int(values.get("seed", smc.DEFAULT_SEED)),
+                              line.span)
 
 
 def _check_clause(clause: m.ContractClause, vocabulary: _Vocabulary,
