@@ -16,7 +16,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "verifier"
 
 # bottom to top; a module may import from its own layer or any layer below it
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("verifier", "verifier.records", "verifier.limits", "verifier.model", "verifier.text", "verifier.notation",
+    ("verifier", "verifier.records", "verifier.limits", "verifier.smc", "verifier.model", "verifier.text", "verifier.notation",
      "verifier.counterexamples"),
     ("verifier.errors",),
     ("verifier.files", "verifier.parser", "verifier.stimulus", "verifier.patterns", "verifier.logic", "verifier.semantics",

@@ -34,14 +34,20 @@ def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str
 
         obligations.extend(check_bounds(vehicle, timeout_s))
     warnings: list[Diagnostic] = []
-    if vehicle.simulations and (kinds is None or "behaviour" in kinds):
+    universal = tuple(c for c in vehicle.contracts if c.statistical is None)
+    if vehicle.simulations and universal and (kinds is None or "behaviour" in kinds):
         from pathlib import Path
 
         from verifier.sim.behaviour import check_behaviour
 
-        result = check_behaviour(vehicle, [Path(mate_file) for mate_file, _ in vehicle.simulations])
+        result = check_behaviour(vehicle, [Path(mate_file) for mate_file, _ in vehicle.simulations], contracts=universal)
         obligations.extend(result.obligations)
         warnings.extend(result.warnings)
+    if any(c.statistical is not None for c in vehicle.contracts) and vehicle.stimulus is not None \
+            and (kinds is None or "statistical" in kinds):
+        from verifier.fuzz.statistical import check_statistical
+
+        obligations.extend(check_statistical(vehicle))
     from verifier.diagnose import diagnose, relocate
     from verifier.provenance import provenance_of
 

@@ -35,6 +35,9 @@ def unknown_note(o: Obligation) -> str:
             return ("No verdict: the reference controller fails on this motion too, so the body cannot meet the "
                     "claim here; this is not a pass.")
         return "No verdict: the simulated motions never exercised the claim; this is not a pass."
+    if o.kind == "statistical":
+        return ("No verdict: the confidence bounds on the success probability contain the claimed probability "
+                "(too few runs, or a probability near it); this is not a pass.")
     return "No verdict (a solver limit was reached); this is not a pass."
 
 
@@ -135,8 +138,11 @@ def render_report(report: CheckReport, verbose: bool = False) -> str:
                  f"{report.count(Status.UNKNOWN)} unknown")
     simulated = len({m["motion"] for o in report.obligations if o.kind == "behaviour"
                      for m in _list((o.details or {}).get("motions")) if isinstance(m, dict)})
+    sampled = sum(int(runs) for o in report.obligations if o.kind == "statistical"
+                  for runs in [(o.details or {}).get("runs")] if isinstance(runs, int))
     for evidence, counts in report.by_evidence().items():
-        what = EVIDENCE_TEXT[evidence] + (f", {simulated} motion(s)" if evidence == "simulation" else "")
+        what = EVIDENCE_TEXT[evidence] + (f", {simulated} motion(s)" if evidence == "simulation" else
+                                          f", {sampled} sampled run(s)" if evidence == "statistical" else "")
         lines.append(f"  {evidence:<10} {counts['proved']} proved, {counts['violated']} violated, "
                      f"{counts['unknown']} unknown -- {what}")
     if report.by_evidence().get("simulation"):

@@ -90,16 +90,18 @@ class Cause:
         return f"{self.what}: {self.change}"
 
 
-EVIDENCE = {"trace": "structure", "behaviour": "simulation"}
+EVIDENCE = {"trace": "structure", "behaviour": "simulation", "statistical": "statistical"}
 """What backs a verdict of each kind: ``solver`` (proved over every input the stimulus model allows,
 the default), ``structure`` (the spec's links, checked exhaustively), ``simulation`` (the simulated
-motions of the spec only -- evidence, never a proof over all motions)."""
+motions of the spec only -- evidence, never a proof over all motions), ``statistical`` (an estimate over
+a declared distribution of sampled motions at a declared confidence -- statistical evidence, never a proof)."""
 EVIDENCE_TEXT = {"solver": "proved over all inputs", "structure": "checked over the whole spec",
-                 "simulation": "shown on the simulated motions (evidence, not a proof)"}
+                 "simulation": "shown on the simulated motions (evidence, not a proof)",
+                 "statistical": "estimated on sampled motions at a declared confidence (statistical evidence, not a proof)"}
 
 
 def evidence_of(kind: str) -> str:
-    """``solver``, ``structure`` or ``simulation`` (:data:`EVIDENCE`)."""
+    """``solver``, ``structure``, ``simulation`` or ``statistical`` (:data:`EVIDENCE`)."""
     return EVIDENCE.get(kind, "solver")
 
 
@@ -120,6 +122,7 @@ class Kind(enum.StrEnum):
     ROBUST = "robust"
     BOUND = "bound"
     BEHAVIOUR = "behaviour"
+    STATISTICAL = "statistical"
 
     @property
     def heading(self) -> str:
@@ -133,7 +136,7 @@ class Kind(enum.StrEnum):
     @property
     def solver(self) -> bool:
         """Decided by a solver (or the enumeration engine) over the input domain."""
-        return self not in (Kind.TRACE, Kind.BEHAVIOUR)
+        return self not in (Kind.TRACE, Kind.BEHAVIOUR, Kind.STATISTICAL)
 
 
 _KIND_TEXT = {
@@ -156,6 +159,9 @@ _KIND_TEXT = {
     Kind.BOUND: ("Activity bounds", "No run of the declared length, on any input the stimulus model allows, exceeds "
                  "a declared limit on spikes per step, spikes per neuron or total potential (epileptic activity)."),
     Kind.BEHAVIOUR: ("Behaviour", "The vehicle's simulated behaviour meets its requirement."),
+    Kind.STATISTICAL: ("Statistical guarantee", "A contract holds with at least the declared probability over its "
+                       "declared distribution of sampled motions, at the declared confidence (statistical model "
+                       "checking: evidence, not a proof)."),
 }
 KIND_ORDER = tuple(k.value for k in Kind)
 SOLVER_KINDS = frozenset(k.value for k in Kind if k.solver and k is not Kind.BOUND)
@@ -186,7 +192,7 @@ class CheckReport:
         for o in self.obligations:
             counts = result.setdefault(evidence_of(o.kind), {s.value: 0 for s in Status})
             counts[o.status.value] += 1
-        return {k: result[k] for k in ("structure", "solver", "simulation") if k in result}
+        return {k: result[k] for k in ("structure", "solver", "simulation", "statistical") if k in result}
 
     @property
     def exit_code(self) -> int:

@@ -125,7 +125,7 @@ class Estimate:
 
     def text(self) -> str:
         """E.g. ``estimate 371/400 = 0.928, 95% one-sided bounds [0.905, 0.946] against P >= 0.9``."""
-        return (f"estimate {self.successes}/{self.runs} = {self.share:.3f}, {self.confidence:.4g} one-sided "
+        return (f"estimate {self.successes}/{self.runs} = {self.share:.3f}, {self.confidence * 100:g}% one-sided "
                 f"Clopper-Pearson bounds [{self.lower:.4f}, {self.upper:.4f}] against P >= {self.probability:g}")
 
 

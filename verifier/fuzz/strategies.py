@@ -4,14 +4,12 @@ Every example is the text of a file that ``bvverify sim SPEC --mate FILE`` repla
 (format: :mod:`verifier.sim.mate`).  Positions are relative to the vehicle's start pose
 (``Body.start``, e.g. ``(0, 0)`` facing ``+y`` for ``models/vehicles/opportunist.vehicle``).
 
-:func:`mate_motions` -- physically plausible motions: a start pose (distance and bearing
-from the vehicle, heading relative to the line toward the vehicle), then 1-6 segments
-(``line``/``arc``/``turn``/``pause``) within :class:`Limits`, then a final ``pause`` of
-``Limits.tail`` seconds (so the file's own duration is what the fuzzer simulates, and
-``bvverify sim`` without ``--duration`` replays exactly that).  Every ``line``/``arc`` is
-tagged ``phase approach`` when the mate moves toward the vehicle's start position on
-average over the segment and ``phase retreat`` when it moves away (the phases
-:mod:`verifier.sim.behaviour` checks its two claims on).
+:func:`mate_motions` and :func:`contract_motions` are the families of
+:mod:`verifier.fuzz.families` (written once, also drawn by plain seeded sampling in
+:mod:`verifier.fuzz.sampling`), each primitive draw one Hypothesis draw.  :func:`mate_motions`:
+physically plausible motions, ending in a pause of ``Limits.tail`` seconds (so the file's own
+duration is what the fuzzer simulates, and ``bvverify sim`` without ``--duration`` replays exactly
+that); :func:`contract_motions`: motions inside a contract's assumptions by construction.
 
 :func:`crossings` -- "clearly classified" crossings: the mate crosses the field of view
 right-to-left or left-to-right within the first control window, one bearing sector per
@@ -26,121 +24,45 @@ limits, fixes its speed.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import TypeVar
 
 from hypothesis import strategies as st
 
+from verifier.fuzz.families import (DEFAULT_MAX_SEGMENT_SECONDS, DEFAULT_MAX_TURN_RATE, DEFAULT_SPEED_FACTOR, DEFAULT_TAIL,
+                                    Limits, _num, _wrap_deg, contract_motion, limits_for, mate_motion)
 from verifier.model import Contract, Depth, Horizontal, Stimulus
-from verifier.sim.mate import parse_mate
 from verifier.sim.vehicle import Body
 from verifier.stimulus import sector_order
-from verifier.records import record
 
-__all__ = ["DEFAULT_SPEED_FACTOR", "Limits", "contract_motions", "crossings", "limits_for", "mate_motions", "perception_motions",
-           "property_motions"]
+__all__ = ["DEFAULT_MAX_SEGMENT_SECONDS", "DEFAULT_MAX_TURN_RATE", "DEFAULT_SPEED_FACTOR", "DEFAULT_TAIL", "Limits",
+           "contract_motions", "crossings", "limits_for", "mate_motions", "perception_motions", "property_motions"]
 
-DEFAULT_SPEED_FACTOR = 1.0
-"""Mate max speed = this x the vehicle's wheel max speed (a mate no faster than the vehicle can go)."""
-DEFAULT_MAX_TURN_RATE = 60.0  # deg/s on arcs
-DEFAULT_MAX_SEGMENT_SECONDS = 8.0
-DEFAULT_TAIL = 3.0  # s of final pause
+_T = TypeVar("_T")
 
+class _HypothesisDraws:
+    """:class:`verifier.fuzz.families.Draws` over a Hypothesis ``draw``: each primitive is one strategy draw."""
 
-@record
-class Limits:
-    """Bounds of a generated mate motion (SI units, degrees for angles)."""
+    def __init__(self, draw: st.DrawFn):
+        self.draw = draw
 
-    max_speed: float
-    """m/s; default ``DEFAULT_SPEED_FACTOR * body.max_speed``."""
-    min_speed: float
-    """m/s; default 10% of ``max_speed``."""
-    max_turn_rate: float
-    """deg/s on an arc (``speed / radius``); default 60."""
-    max_segment_seconds: float
-    """the longest line/arc/pause; default 8 s."""
-    min_start_distance: float
-    """m; default twice the axle length (never starts inside the collision radius)."""
-    max_start_distance: float
-    """m; default 1.25 x the outermost proximity radius (starts just out of range at most)."""
-    tail: float = DEFAULT_TAIL
-    """s of final pause appended to every motion."""
+    def floats(self, low: float, high: float) -> float:
+        return self.draw(st.floats(low, high))
 
+    def integers(self, low: int, high: int) -> int:
+        return self.draw(st.integers(low, high))
 
-def limits_for(body: Body, speed_factor: float = DEFAULT_SPEED_FACTOR, max_turn_rate: float = DEFAULT_MAX_TURN_RATE,
-               max_segment_seconds: float = DEFAULT_MAX_SEGMENT_SECONDS) -> Limits:
-    """The documented defaults, derived from the vehicle model ``body``."""
-    max_speed = speed_factor * body.max_speed
-    return Limits(max_speed=max_speed, min_speed=0.1 * max_speed, max_turn_rate=max_turn_rate,
-                  max_segment_seconds=max_segment_seconds, min_start_distance=2.0 * body.axle_length,
-                  max_start_distance=1.25 * body.proximity_radii[-1])
+    def choice(self, options: Sequence[_T]) -> _T:
+        return self.draw(st.sampled_from(options))
 
-
-def _num(value: float, places: int = 4) -> str:
-    text = f"{value:.{places}f}".rstrip("0").rstrip(".")
-    return "0" if text in ("-0", "") else text
-
-
-def _wrap_deg(angle: float) -> float:
-    return (angle + 180.0) % 360.0 - 180.0
-
-
-def _tag_phases(body: Body, lines: list[tuple[str, bool]], shown: str) -> str:
-    """Append ``phase approach``/``phase retreat`` to each moving segment by its mean radial speed."""
-    text = "\n".join(line for line, _ in lines) + "\n"
-    path = parse_mate(text, shown)
-    x0, y0, _ = body.start
-    moving = iter([s for s in path.segments if s.kind in ("line", "arc")])
-    out: list[str] = []
-    for line, moves in lines:
-        if moves:
-            segment = next(moving)
-            radial = 0.0
-            for k in range(5):
-                t = segment.t0 + (k + 0.5) * (segment.t1 - segment.t0) / 5
-                x, y, _ = segment.pose(t)
-                vx, vy = segment.velocity(t)
-                d = math.hypot(x - x0, y - y0) or 1.0
-                radial += ((x - x0) * vx + (y - y0) * vy) / d
-            line += " phase approach" if radial < 0 else " phase retreat"
-        out.append(line)
-    return "\n".join(out) + "\n"
+    def boolean(self) -> bool:
+        return self.draw(st.booleans())
 
 
 @st.composite
 def mate_motions(draw: st.DrawFn, body: Body, limits: Limits) -> str:
-    """A plausible mate motion as ``.mate`` text (see the module docstring)."""
-    x0, y0, h0 = body.start
-    distance = draw(st.floats(limits.min_start_distance, limits.max_start_distance))
-    bearing = draw(st.floats(-180.0, 180.0))  # degrees from the vehicle's heading, + left
-    relative_heading = draw(st.floats(-180.0, 180.0))  # 0: facing the vehicle
-    angle = math.radians(bearing) + h0
-    x, y = x0 + distance * math.cos(angle), y0 + distance * math.sin(angle)
-    heading = _wrap_deg(math.degrees(math.atan2(y0 - y, x0 - x)) + relative_heading)
-    lines: list[tuple[str, bool]] = [
-        (f"# generated by bvverify fuzz: start {distance:.3f} m at bearing {bearing:.1f} deg, "
-         f"heading {relative_heading:.1f} deg off the line to the vehicle", False),
-        (f"start {_num(x)} {_num(y)} {_num(heading, 2)}", False)]
-    count = draw(st.integers(1, 6))
-    for _ in range(count):
-        kind = draw(st.sampled_from(["line", "arc", "turn", "pause"]))
-        if kind == "turn":
-            lines.append((f"turn {_num(draw(st.floats(-180.0, 180.0)), 2)}", False))
-            continue
-        seconds = draw(st.floats(0.5, limits.max_segment_seconds))
-        if kind == "pause":
-            lines.append((f"pause {_num(seconds, 3)}", False))
-            continue
-        speed = round(draw(st.floats(limits.min_speed, limits.max_speed)), 4)
-        speed = max(speed, 1e-3)
-        if kind == "line":
-            lines.append((f"line {_num(max(speed * seconds, 1e-3))} speed {_num(speed)}", True))
-        else:
-            rate = draw(st.floats(5.0, limits.max_turn_rate)) * draw(st.sampled_from([1, -1]))
-            radius = max(speed / math.radians(abs(rate)), 1e-3)
-            sweep = rate * seconds
-            lines.append((f"arc {_num(radius)} {_num(sweep, 2) if abs(round(sweep, 2)) > 0 else '0.01'} "
-                          f"speed {_num(speed)}", True))
-    lines.append((f"pause {_num(limits.tail, 3)}", False))
-    return _tag_phases(body, lines, "<generated>")
+    """A plausible mate motion as ``.mate`` text (:func:`verifier.fuzz.families.mate_motion`)."""
+    return mate_motion(_HypothesisDraws(draw), body, limits)
 
 
 _TRENDS = {Depth.APPROACHING: "approaching", Depth.STRAIGHT: "straight", Depth.DISTANCING: "distancing"}
@@ -213,66 +135,10 @@ def perception_motions(body: Body, stimulus: Stimulus, dt: float, limits: Limits
                      crossings(body, stimulus, dt, limits), mate_motions(body, limits))
 
 
-def _clause_value(contract: Contract, name: str, default: float) -> float:
-    clause = contract.clause(name)
-    return default if clause is None or clause.value is None else clause.value
-
-
 @st.composite
 def contract_motions(draw: st.DrawFn, body: Body, contract: Contract, limits: Limits) -> str:
-    """A motion inside ``contract``'s assumptions by construction (not by rejection): the mate starts
-    in view (a bearing inside the field of view, a distance inside the outermost proximity radius),
-    then for at least ``ticks`` control ticks moves toward the vehicle (``episode approach``) or away
-    from it (``episode retreat``) within 25 degrees of the line, along a line or a gentle arc, at a
-    speed whose component along the line is inside the ``speed`` band; then up to two plausible
-    segments (:func:`mate_motions`' kinds) and the final pause.  Whether the closed-loop run
-    exercises the contract is judged on the run (the vehicle moves too)."""
-    kind = contract.episode
-    x0, y0, h0 = body.start
-    fov = math.degrees(body.field_of_view)
-    reach = body.proximity_radii[-1]
-    band = contract.clause("speed")
-    low = (band.value if band is not None and band.value is not None else 0.1) * body.max_speed
-    high = (band.high if band is not None and band.high is not None else 1.0) * body.max_speed
-    ticks = _clause_value(contract, "ticks", 1.0)
-    off_line = draw(st.floats(-25.0, 25.0))
-    # keep the mean radial component inside the band: speed * cos(off_line) in [low, high], with a margin
-    radial = draw(st.floats(low + 0.1 * (high - low), high - 0.1 * (high - low)))
-    speed = radial / math.cos(math.radians(off_line))
-    seconds = draw(st.floats(ticks + 1.0, max(ticks + 1.0, limits.max_segment_seconds + ticks)))
-    if kind == "approach":
-        near = max(limits.min_start_distance, 0.5 * body.axle_length + speed * 2.0)
-        distance = draw(st.floats(min(near + 0.4, reach * 0.95), reach * 0.95))
-        seconds = min(seconds, max(ticks + 1.0, (distance - limits.min_start_distance) / speed))
-    else:
-        distance = draw(st.floats(max(limits.min_start_distance, 0.35), reach * 0.8))
-    bearing = draw(st.floats(-0.4 * fov, 0.4 * fov))
-    angle = math.radians(bearing) + h0
-    x, y = x0 + distance * math.cos(angle), y0 + distance * math.sin(angle)
-    toward = math.degrees(math.atan2(y0 - y, x0 - x))
-    heading = _wrap_deg(toward + off_line if kind == "approach" else toward + 180.0 + off_line)
-    lines = [f"# generated by bvverify fuzz inside the assumptions of contract {contract.id}: the mate starts "
-             f"{distance:.3f} m away at bearing {bearing:.1f} deg and {'approaches' if kind == 'approach' else 'retreats'} "
-             f"at {speed:.3f} m/s ({off_line:.1f} deg off the line) for {seconds:.1f} s",
-             f"start {_num(x)} {_num(y)} {_num(heading, 2)}"]
-    if kind == "retreat" and draw(st.booleans()):
-        rate = draw(st.floats(3.0, 15.0)) * draw(st.sampled_from([1, -1]))
-        lines.append(f"arc {_num(max(speed / math.radians(abs(rate)), 1e-3))} {_num(rate * seconds, 2)} "
-                     f"speed {_num(speed)} phase retreat")
-    else:
-        lines.append(f"line {_num(max(speed * seconds, 1e-3))} speed {_num(speed)} phase {kind}")
-    for _ in range(draw(st.integers(0, 2))):
-        segment = draw(st.sampled_from(["line", "turn", "pause"]))
-        if segment == "turn":
-            lines.append(f"turn {_num(draw(st.floats(-180.0, 180.0)), 2)}")
-        elif segment == "pause":
-            lines.append(f"pause {_num(draw(st.floats(0.5, limits.max_segment_seconds)), 3)}")
-        else:
-            v = round(draw(st.floats(limits.min_speed, limits.max_speed)), 4)
-            lines.append(f"line {_num(max(v * draw(st.floats(0.5, limits.max_segment_seconds)), 1e-3))} "
-                         f"speed {_num(max(v, 1e-3))}")
-    lines.append(f"pause {_num(limits.tail, 3)}")
-    return "\n".join(lines) + "\n"
+    """A motion inside ``contract``'s assumptions by construction (:func:`verifier.fuzz.families.contract_motion`)."""
+    return contract_motion(_HypothesisDraws(draw), body, contract, limits)
 
 
 def property_motions(name: str, body: Body, stimulus: Stimulus, dt: float, limits: Limits,

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from verifier.errors import Diagnostic, SpecError
 from verifier.loader import models_root
-from verifier.model import CONTROL_TICK_S, Vehicle
+from verifier.model import CONTROL_TICK_S, Contract, Vehicle
 from verifier.results import Obligation
 from verifier.sim.contracts import combine, obligations_on, tag_warnings
 from verifier.sim.mate import MatePath, load_mate
@@ -50,27 +50,31 @@ class BehaviourResult:
 
 
 def contract_obligations(vehicle: Vehicle, body: Body, mate_path: MatePath, trajectory: Trajectory,
-                         controller: Controller) -> list[Obligation]:
-    """Every contract of ``vehicle`` on one run, failures of the body's kind checked against the flee witness."""
+                         controller: Controller, contracts: Sequence[Contract] | None = None) -> list[Obligation]:
+    """Every contract of ``vehicle`` (or ``contracts``) on one run, failures of the body's kind checked
+    against the flee witness."""
     def witness() -> Trajectory:
         return simulate_closed_loop(vehicle, body, mate_path, trajectory.end_time, trajectory.dt,
                                     controller=FleeWitness(controller))
-    return obligations_on(vehicle, body, mate_path, trajectory, witness)
+    return obligations_on(vehicle, body, mate_path, trajectory, witness, contracts)
 
 
 def check_behaviour(vehicle: Vehicle, mates: Sequence[Path], body: Body | None = None,
-                    dt: float = DEFAULT_DT, duration: float | None = None) -> BehaviourResult:
-    """Simulate ``vehicle`` against each mate script and judge every contract on each run."""
+                    dt: float = DEFAULT_DT, duration: float | None = None,
+                    contracts: Sequence[Contract] | None = None) -> BehaviourResult:
+    """Simulate ``vehicle`` against each mate script and judge every contract (or ``contracts``: ``check``
+    leaves out the statistical ones, which :mod:`verifier.fuzz.statistical` decides) on each run."""
     body = body or load_body(default_body_path(vehicle))
     controller = Controller(vehicle)
-    per_contract: dict[str, list[tuple[str, Obligation]]] = {c.id: [] for c in vehicle.contracts}
+    chosen = tuple(vehicle.contracts if contracts is None else contracts)
+    per_contract: dict[str, list[tuple[str, Obligation]]] = {c.id: [] for c in chosen}
     warnings: list[Diagnostic] = []
     for mate_file in mates:
         mate_path = load_mate(mate_file)
         seconds = duration or mate_path.duration
         trajectory = simulate_closed_loop(vehicle, body, mate_path, seconds, dt, controller=controller)
-        for obligation in contract_obligations(vehicle, body, mate_path, trajectory, controller):
+        for obligation in contract_obligations(vehicle, body, mate_path, trajectory, controller, chosen):
             per_contract[obligation.subject].append((mate_path.name, obligation))
         warnings.extend(tag_warnings(mate_path, body, trajectory.dt))
-    obligations = tuple(combine(c, per_contract[c.id]) for c in vehicle.contracts)
+    obligations = tuple(combine(c, per_contract[c.id]) for c in chosen)
     return BehaviourResult(obligations, tuple(warnings))
