@@ -149,12 +149,23 @@ def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
     if progress is not None:
         progress.close()
     saved = _save_failures(args, results)
-    failed = any(r.failure is not None for r in results)
+    statistical = _statistical_names(vehicle)
+    failed = any(r.failure is not None and r.property not in statistical for r in results)
     if args.json:
         out.write(json.dumps(_json_document(args, vehicle, limits, results, saved), indent=2, sort_keys=True) + "\n")
     else:
         out.write(_text_summary(args, vehicle, limits, results, saved))
     return 1 if failed else 0
+
+
+STATISTICAL_NOTE = ("counterexample to a statistical guarantee: refutes nothing unless the estimate falls below P "
+                    "(bvverify check decides statistical/{name} on its sampled motions)")
+"""What ``fuzz`` says of a failure of a contract with a ``probability >= P`` line (it never makes fuzz exit 1)."""
+
+
+def _statistical_names(vehicle: Vehicle) -> frozenset[str]:
+    """The contracts whose guarantee is statistical: their fuzzed failures are shown apart."""
+    return frozenset(c.id for c in vehicle.contracts if c.statistical is not None)
 
 
 def _validate_numbers(args: argparse.Namespace) -> None:
@@ -231,7 +242,8 @@ def _json_document(args: argparse.Namespace, vehicle: Vehicle, limits: Limits, r
     """``fuzz --json``: no wall-clock figures, so the same seed gives the same document."""
     from verifier.fuzz.properties import requirements_of
 
-    failed = any(r.failure is not None for r in results)
+    statistical = _statistical_names(vehicle)
+    failed = any(r.failure is not None and r.property not in statistical for r in results)
     limits_json = {"mate_max_speed": limits.max_speed, "mate_min_speed": limits.min_speed,
                    "max_turn_rate_deg_s": limits.max_turn_rate, "max_segment_seconds": limits.max_segment_seconds,
                    "start_distance": [limits.min_start_distance, limits.max_start_distance], "tail_s": limits.tail}
@@ -240,7 +252,10 @@ def _json_document(args: argparse.Namespace, vehicle: Vehicle, limits: Limits, r
         "limits": limits_json, "exit_code": 1 if failed else 0,
         "properties": [{
             "property": r.property, "requirements": list(requirements_of(vehicle, r.property)),
-            "status": "failed" if r.failure else "passed", "examples": r.examples, "exercised": r.exercised,
+            "status": ("counterexample" if r.property in statistical else "failed") if r.failure else "passed",
+            "statistical": r.property in statistical,
+            "note": STATISTICAL_NOTE.format(name=r.property) if r.failure and r.property in statistical else None,
+            "examples": r.examples, "exercised": r.exercised,
             "passed": r.passed, "failed": 1 if r.failure else 0, "beyond_body": r.beyond_body,
             "inside_assumption": r.examples if r.property != "perception" else None,
             "weakly_tested": r.weakly_tested(),
@@ -268,11 +283,15 @@ def _text_summary(args: argparse.Namespace, vehicle: Vehicle, limits: Limits, re
              f"deg/s, segments <= {limits.max_segment_seconds:g} s; contract motions are drawn inside each "
              f"contract's assumptions",
              f"  {'':<7} {'property':<14} {'examples':>8} {'exercised':>9} {'passed':>6} {'failed':>6} {'beyond body':>11}"]
+    statistical = _statistical_names(vehicle)
     for r in results:
-        status = "FAILED" if r.failure else "weak" if r.weakly_tested() else "passed"
+        status = ("stat-cx" if r.property in statistical else "FAILED") if r.failure else \
+            "weak" if r.weakly_tested() else "passed"
         lines.append(f"  {status:<7} {r.property:<14} {r.examples:>8} {r.exercised:>9} {r.passed:>6} "
                      f"{1 if r.failure else 0:>6} {r.beyond_body:>11}  (requirements "
                      f"{', '.join(requirements_of(vehicle, r.property))})")
+        if r.failure and r.property in statistical:
+            lines.append(f"      {STATISTICAL_NOTE.format(name=r.property)}")
         if r.failure:
             lines.append(f"      first failure at example {r.first_failure_example}")
         if r.weakly_tested():

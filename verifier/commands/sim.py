@@ -137,7 +137,11 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
         out.write(f"  phase {name}: {phase['ticks']} ticks, mate radial {phase['mean_mate_radial_speed']:+.3f} m/s, "
                   f"vehicle radial {phase['mean_vehicle_radial_speed']:+.3f} m/s, range rate "
                   f"{phase['mean_range_rate']:+.3f} m/s, min distance {phase['min_distance']:.3f} m\n")
+    statistical = {c.id for c in vehicle.contracts if c.statistical is not None}
     for obligation in verdicts:
-        out.write(f"  {obligation.status.value:<8}  {obligation.id}  {obligation.message}\n")
+        note = (" (a statistical guarantee: one run refutes or proves nothing, and does not decide the exit code; "
+                f"bvverify check decides statistical/{obligation.subject})" if obligation.subject in statistical else "")
+        out.write(f"  {obligation.status.value:<8}  {obligation.id}  {obligation.message}{note}\n")
     out.write("wrote " + ", ".join(display_path(path) for path in written) + "\n")
-    return CheckReport(vehicle.file, vehicle.name, tuple(verdicts)).exit_code
+    universal = tuple(o for o in verdicts if o.subject not in statistical)
+    return CheckReport(vehicle.file, vehicle.name, universal).exit_code
