@@ -143,12 +143,12 @@ def statistical_obligation(result: StatisticalResult) -> Obligation:
     elif verdict == "violated":
         status = Status.VIOLATED
         message = (f"fails its statistical guarantee: the probability is below {claim.probability:g} at "
-                   f"confidence {claim.confidence:g}: {basis}")
+                   f"confidence {claim.confidence:g}, statistically: {basis}")
     else:
         status = Status.UNKNOWN
         need = smc.fewest_samples(claim.probability, claim.confidence)
         message = (f"undecided, never a pass: the bounds contain {claim.probability:g}: {basis} (at least {need} "
-                   f"runs, all successes, are needed to prove it at this confidence)")
+                   f"runs, all successes, are needed to prove it at this confidence); statistical evidence, not a proof")
     failure = result.first_failure
     if failure is not None:
         message += f"; first failing run, draw {failure.draw}: {failure.message}"
