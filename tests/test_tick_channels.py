@@ -309,7 +309,7 @@ def test_the_closed_loop_reads_the_range_rate_and_wheel_levels_from_the_geometry
         expected = None
         if in_view and previous is not None:
             rate = distance - previous
-            expected = levels[sum(1 for edge in (-0.12, -0.03, 0.03, 0.12) if edge < rate)]
+            expected = levels[sum(1 for edge in (-0.12, -0.03, 0.03, 0.12) if edge <= rate)]
         previous = distance if in_view else None
         assert tick.context.rate == expected
         seen_rates.add(expected)

@@ -105,7 +105,7 @@ class Body:
     (:mod:`verifier.sim.perception`)."""
     rate_edges: tuple[float, ...] = ()
     """The range-rate levels' edges (m/s, increasing): a rate ``r`` has level ``k`` (0-based, most
-    approaching first) when ``k`` edges lie below it (``edges[k-1] < r <= edges[k]``)."""
+    approaching first) when ``edges[k-1] <= r < edges[k]``."""
     rate_edges_span: Span | None = None
     control_tick: float = DEFAULT_CONTROL_TICK
     """Seconds; the tick of ``check`` and ``fuzz`` for this body, ``sim``'s unless ``--dt`` is given."""
@@ -374,8 +374,9 @@ def _rate_edges(values: dict[str, _Entry], shown: str, diagnostics: list[Diagnos
 
 
 def rate_level(body: Body, rate: float) -> int:
-    """The 0-based range-rate level of ``rate`` (m/s; positive: the distance grows) under the body's edges."""
-    return sum(1 for edge in body.rate_edges if edge < rate)
+    """The 0-based range-rate level of ``rate`` (m/s; positive: the distance grows) under the body's edges:
+    ``k`` when ``edges[k-1] <= rate < edges[k]`` (an edge belongs to the level above it)."""
+    return sum(1 for edge in body.rate_edges if edge <= rate)
 
 
 def wheel_level(body: Body, speed: float) -> int:
