@@ -399,3 +399,19 @@ def test_enumeration_and_confirm_refuse_a_context_circuit(tmp_path: Path) -> Non
         done = subprocess.run([sys.executable, "-m", "verifier", "check", str(path), option],
                               capture_output=True, text=True)
         assert done.returncode == 2 and "does not model the tick context" in done.stderr
+
+
+def test_looming_restricts_the_rate_a_scenario_reads(tmp_path: Path) -> None:
+    # M counts the approaching reading: RLA backs off only when its crossing reads `approaching`
+    report = api.check(_write(tmp_path, SPEC))
+    assert report.get("action/RLA").status.value == "violated"  # type: ignore[union-attr]
+    looming = STIMULUS_FILE.replace("  wheels -2 .. 2\n", "  wheels -2 .. 2\n  looming approaching approaching\n")
+    report = api.check(_write(tmp_path / "l", SPEC, looming))
+    assert report.get("action/RLA").status.value == "proved"  # type: ignore[union-attr]
+    both = looming.replace("looming approaching approaching", "looming approaching approaching approaching_fast")
+    report = api.check(_write(tmp_path / "f", SPEC, both))
+    action = report.get("action/RLA")
+    assert action is not None and action.status.value == "violated" and "rate approaching_fast" in action.message
+    bad = looming.replace("looming approaching approaching", "looming approaching nearing")
+    with pytest.raises(SpecError, match="'nearing' is not a range-rate level"):
+        api.load(_write(tmp_path / "b", SPEC, bad))

@@ -9,7 +9,9 @@ rate, the wheel levels and the carried potentials are free within their domain
 are plain: none of the concrete shortcuts of :mod:`verifier.checks`, which assume that a window alone
 decides a run.  A violation names the window and the context z3 found, replayed in the interpreter.
 
-``table`` cells are claimed at every context (a published number is a claim about the scenario, not about
+A scenario's track (and every clearly classified track of its class, and its class at every speed) reads
+a range rate among the stimulus model's ``looming`` levels of its depth (all levels when none are declared).
+``table`` cells are claimed at every such context (a published number is a claim about the scenario, not about
 one reading of the tick).  ``exhaustive`` is a claim about windows alone and is decided by
 :func:`verifier.checks.check_exhaustive`.  Activity bounds over carried state are not decided here
 (*unknown*, with the reason).
@@ -31,7 +33,8 @@ from verifier.explain import why_not
 from verifier.results import Kind, Obligation, Status
 from verifier.semantics import Run, compile_circuit, simulate
 from verifier.smt.carried import CarriedStates, reachable_carried
-from verifier.smt.domain import MateVars, carried_vars, decode_context, decode_track, domain_steps, sector_codes
+from verifier.smt.domain import (MateVars, carried_vars, context_vars, decode_context, decode_track, domain_steps,
+                                 sector_codes)
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
 from verifier.smt.logic import encode_guard, encode_selected
 from verifier.smt.patterns import Shape, free_window, pattern_formula
@@ -78,14 +81,21 @@ class ContextSession:
         solver.set("random_seed", self.seed)
         return solver
 
-    def at_track(self, track: Track, mate: dict[int, MateVars]) -> list[z3.BoolRef]:
-        """The mate variables fixed to ``track`` (the proximity of an out-of-view step left free)."""
+    def at_track(self, track: Track, mate: dict[int, MateVars], depth: m.Depth | None = None,
+                 prefix: str = "") -> list[z3.BoolRef]:
+        """The mate variables fixed to ``track`` (the proximity of an out-of-view step left free); for a
+        crossing of ``depth`` (a scenario's class), the range rate within the stimulus model's ``looming``
+        levels of that depth."""
         index = sector_codes(self.stimulus)
         fixed: list[z3.BoolRef] = []
         for t, (sector, level) in zip(sorted(mate), track):
             fixed.append(mate[t].sector == z3.IntVal(index[sector] if sector is not None else 0, self.ctx))
             if sector is not None:
                 fixed.append(mate[t].proximity == z3.IntVal(level, self.ctx))
+        if depth is not None and self.stimulus.rates and track and track[0][0] is not None:
+            rate = context_vars(self.ctx, prefix).rate
+            codes = [self.stimulus.rates.index(level) + 1 for level in self.stimulus.looming_of(depth)]
+            fixed.append(z3.Or(*[rate == z3.IntVal(code, self.ctx) for code in codes]))
         return fixed
 
     def replay(self, model: z3.ModelRef, prefix: str = "") -> tuple[Run, Track, TickContext]:
@@ -120,12 +130,13 @@ def _at(context: TickContext) -> str:
     return f"at tick context {context_text(context)}"
 
 
-def _failing_on_track(session: ContextSession, track: Track, case: m.Case | None
+def _failing_on_track(session: ContextSession, track: Track, case: m.Case | None, depth: m.Depth | None
                       ) -> tuple[z3.CheckSatResult, z3.Solver, tuple[Replay, TickContext] | None]:
-    """Whether some context makes the logic select anything but ``case`` on ``track``."""
+    """Whether some context (with a rate of ``depth``'s looming levels) makes the logic select anything but
+    ``case`` on ``track``."""
     enc, domain, mate = session.copy()
     solver = session.solver()
-    solver.add(*domain, *session.at_track(track, mate), z3.Not(session.selects(case, enc.outputs)))
+    solver.add(*domain, *session.at_track(track, mate, depth), z3.Not(session.selects(case, enc.outputs)))
     status = solver.check()
     if status != z3.sat:
         return status, solver, None
@@ -151,7 +162,7 @@ def _tables(session: ContextSession) -> list[Obligation]:
                     z3.Sum(*[z3.If(t != 0, one, zero) for t in terms])
                 claims.append((aggregate.id, term, cell.value, cell))
             solver = session.solver()
-            solver.add(*domain, *session.at_track(track, mate),
+            solver.add(*domain, *session.at_track(track, mate, scenario.motion.depth),
                        z3.Or(*[term != z3.IntVal(v, session.ctx) for _, term, v, _ in claims]))
             status = solver.check()
             if status == z3.unknown:
@@ -185,7 +196,8 @@ def _actions(session: ContextSession) -> list[Obligation]:
     for scenario in vehicle.scenarios:
         oid, span = f"action/{scenario.id}", scenario.action_span or scenario.span
         case = by_action.get(scenario.action)
-        status, solver, found = _failing_on_track(session, mate_track(session.stimulus, scenario.motion), case)
+        status, solver, found = _failing_on_track(session, mate_track(session.stimulus, scenario.motion), case,
+                                                 scenario.motion.depth)
         if status == z3.unknown:
             results.append(_unknown(oid, Kind.ACTION, scenario.id, solver, span, scenario.requirements))
         elif found is None:
@@ -215,7 +227,7 @@ def _perception(session: ContextSession) -> list[Obligation]:
         failing: list[tuple[FailingTrack, Replay]] = []
         undecided: list[str] = []
         for track in tracks:
-            status, solver, found = _failing_on_track(session, track, case)
+            status, solver, found = _failing_on_track(session, track, case, scenario.motion.depth)
             if status == z3.unknown:
                 undecided.append(f"levels {level_text(track)}: {solver.reason_unknown() or 'unknown'}")
             elif found is not None:
@@ -335,8 +347,8 @@ def _realizability(session: ContextSession) -> Obligation:
             if a.action == b.action:
                 continue
             solver = session.solver()
-            solver.add(*domain_a, *session.at_track(mate_track(session.stimulus, a.motion), mate_a),
-                       *domain_b, *session.at_track(mate_track(session.stimulus, b.motion), mate_b),
+            solver.add(*domain_a, *session.at_track(mate_track(session.stimulus, a.motion), mate_a, a.motion.depth, "a!"),
+                       *domain_b, *session.at_track(mate_track(session.stimulus, b.motion), mate_b, b.motion.depth, "b!"),
                        *[enc_a.outputs[o] == enc_b.outputs[o] for o in outputs])
             status = solver.check()
             if status == z3.unknown:
@@ -387,7 +399,7 @@ def _coverage(session: ContextSession) -> Obligation:
         track = mate_track(session.stimulus, scenario.motion)
         for case in vehicle.actuation.cases:
             solver = session.solver()
-            solver.add(*domain, *session.at_track(track, mate), session.selects(case, enc.outputs))
+            solver.add(*domain, *session.at_track(track, mate, scenario.motion.depth), session.selects(case, enc.outputs))
             status = solver.check()
             if status == z3.unknown:
                 undecided.append((scenario.id, case.id))
@@ -444,7 +456,7 @@ def _robust(session: ContextSession) -> list[Obligation]:
         undecided: list[z3.Solver] = []
         for interval in speed_samples(session.stimulus, vehicle.robust.low, vehicle.robust.high):
             track = speed_track(session.stimulus, scenario.motion, interval[0])
-            status, solver, found = _failing_on_track(session, track, case)
+            status, solver, found = _failing_on_track(session, track, case, scenario.motion.depth)
             if status == z3.unknown:
                 undecided.append(solver)
             elif found is not None:

@@ -494,6 +494,16 @@ class Stimulus:
     """The range-rate levels, most approaching first (empty: the model has no range-rate channel)."""
     wheels: tuple[int, int] | None = None
     """The own wheel-speed levels ``low .. high`` (None: no proprioceptive channel)."""
+    looming: tuple[tuple[Depth, tuple[str, ...]], ...] = ()
+    """The range-rate levels a crossing of each depth reads (``looming DEPTH LEVEL ...``); a depth not
+    listed reads any level."""
+
+    def looming_of(self, depth: Depth) -> tuple[str, ...]:
+        """The rate levels a Table 1 crossing of ``depth`` may read (every level when none is declared)."""
+        for key, levels in self.looming:
+            if key is depth:
+                return levels
+        return self.rates
 
     def levels(self, depth: Depth) -> tuple[int, ...]:
         for key, values in self.proximity:

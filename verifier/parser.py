@@ -276,6 +276,7 @@ class StimulusDecl:
     span: Span | None = field(default=None, compare=False)
     rates: tuple[tuple[tuple[Named, ...], Span | None], ...] = ()
     wheels: tuple[tuple[int, int, Span | None], ...] = ()
+    looming: tuple[tuple[m.Depth, tuple[Named, ...], Span | None], ...] = ()
 
 
 @record
@@ -441,6 +442,12 @@ class _Rates(NamedTuple):
 class _Wheels(NamedTuple):
     low: int
     high: int
+    span: Span | None
+
+
+class _Looming(NamedTuple):
+    depth: m.Depth
+    names: tuple[Named, ...]
     span: Span | None
 
 
@@ -919,6 +926,10 @@ class _Builder(Transformer[Token, tuple[Declaration, ...]]):
         return _Rates(tuple(self._named(t) for t in children), self._span_of(meta))
 
     @v_args(meta=True)
+    def looming(self, meta: Meta, children: list[Token]) -> _Looming:
+        return _Looming(m.Depth(str(children[0])), tuple(self._named(t) for t in children[1:]), self._span_of(meta))
+
+    @v_args(meta=True)
     def wheels(self, meta: Meta, children: list[Token]) -> _Wheels:
         return _Wheels(self._int(children[0]), self._int(children[1]), self._span_of(meta))
 
@@ -935,6 +946,7 @@ class _Builder(Transformer[Token, tuple[Declaration, ...]]):
             self._tok(name),
             _all(items, _Rates),
             _all(items, _Wheels),
+            _all(items, _Looming),
         )
 
     # synth

@@ -786,8 +786,21 @@ def _resolve_stimulus(d: p.StimulusDecl, out: _Collector, limits: Limits) -> m.S
     proximity.sort(key=lambda item: order[item[0]])
     sectors_span = d.sectors[0][0].span if d.sectors and d.sectors[0] else None
     rates, wheels = _tick_channels(d, sectors, out, limits)
+    looming: list[tuple[m.Depth, tuple[str, ...]]] = []
+    for depth, names, span in d.looming:
+        if any(depth is known for known, _ in looming):
+            out.error(span, f"looming for {depth.value} is given twice")
+            continue
+        if not rates:
+            out.error(span, f"stimulus {d.id!r} declares no range-rate levels for looming to name",
+                      "add: rates approaching still receding")
+        for name in names:
+            if rates and name.name not in rates:
+                out.error(name.span, f"{name.name!r} is not a range-rate level of stimulus {d.id!r}",
+                          *_suggest(name.name, rates))
+        looming.append((depth, tuple(dict.fromkeys(n.name for n in names))))
     return m.Stimulus(d.id, window, sectors, tuple(proximity), max_intensity, d.span, sectors_span,
-                      tuple(spans.get(depth) for depth, _ in proximity), rates, wheels)
+                      tuple(spans.get(depth) for depth, _ in proximity), rates, wheels, tuple(looming))
 
 
 def _tick_channels(d: p.StimulusDecl, sectors: Sequence[str], out: _Collector,
