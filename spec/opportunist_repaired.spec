@@ -211,6 +211,11 @@ behaviour {
     guarantee follow-slower        # mean following speed < mean retreat speed
     guarantee in-view >= 0.6       # the mate in view on at least 60 % of the episode's ticks
     exercises FOLLOW, CAUTIOUS
+    # an expected finding (note closed_loop): check and fuzz must still find it violated, or it is stale
+    expect violated "No design of the paper's family can meet escape-faster and follow-slower together
+      (tests/test_closed_loop_limits.py, exhaustive over every window -> action map): a design decides from
+      one window, and a slow approach and a slow retreat straight ahead begin with the same constant window.
+      This design chose to escape (note closed_loop)."
   }
   contract no-collision "The vehicle never touches its mate: at every sub-step of every tick the
     two are more than the axle length apart."
@@ -218,6 +223,12 @@ behaviour {
     episode run
     guarantee clearance > 0.2
     exercises RETREAT, CAUTIOUS
+    # an expected finding only fuzzing shows (note blind_reversal): check's three figure motions never put
+    # the mate behind the vehicle, so check keeps its own verdict and bvverify fuzz judges the expectation
+    expect violated on fuzz "Seeing nothing, this design backs off (note repair_default, intent staying),
+      and it sees only the 90 degrees ahead: bvverify fuzz (--examples 300, seeds 1, 2 and 3) finds it
+      reversing blind into a mate standing behind it, within 0.198-0.199 m, inside the 0.2 m clearance.
+      Not one of the proven limits; the other answers to the empty window are worse (note blind_reversal)."
   }
 
   simulate "models/mates/suspicious.mate"

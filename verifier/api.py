@@ -18,7 +18,8 @@ Every function is the library behind the command line, without printing or exit 
 * :func:`check` -- a :class:`Report`: every :class:`verifier.results.Obligation` with its
   :class:`verifier.results.Status` (``proved``, ``violated`` with a typed counterexample of
   :mod:`verifier.counterexamples` whose ``to_json()`` is the one ``check --json`` prints,
-  ``unknown`` with the reason; never a pass), the exit code ``check`` would give, and the
+  ``unknown`` with the reason; never a pass; ``expected``: a violation the spec declares with
+  ``expect violated``, still found), the exit code ``check`` would give, and the
   :class:`verifier.provenance.Provenance`.  ``report.to_json()`` is the ``check --json`` document.
 * :func:`simulate` -- a :class:`Simulation`: the closed-loop :class:`verifier.sim.run.Trajectory`
   (one :class:`verifier.sim.run.Tick` per control tick: poses, wheel speeds, outputs, action),
@@ -56,15 +57,16 @@ class Report:
 
     @property
     def exit_code(self) -> int:
-        """What ``bvverify check`` would exit with: 0 all proved, 1 some violated, 3 some unknown."""
+        """What ``bvverify check`` would exit with: 0 all proved (or expected), 1 some violated, 3 some unknown."""
         return self.results.exit_code
 
     def count(self, status: Status) -> int:
         return self.results.count(status)
 
     def failing(self) -> tuple[Obligation, ...]:
-        """Every obligation that is not proved (violated or unknown), in the catalogue's order."""
-        return tuple(o for o in self.results.obligations if o.status is not Status.PROVED)
+        """Every obligation that is violated or unknown, in the catalogue's order (an ``expected`` finding the
+        spec declares, still found, is not failing; a stale expectation is violated)."""
+        return tuple(o for o in self.results.obligations if o.status in (Status.VIOLATED, Status.UNKNOWN))
 
     def get(self, obligation_id: str) -> Obligation:
         """The obligation with this id (``action/RLD``); KeyError if there is none."""

@@ -13,6 +13,7 @@ the type instead of guessing the shape from a dict's keys, and ``to_json()`` is 
 - :class:`Collisions` (``realizability``), :class:`DeadCases` (``coverage``), :class:`Orphans`
   (``trace``), :class:`Unclassified` (``exhaustive``);
 - :class:`ContractFailure` (``behaviour``): a closed-loop contract broken on one simulated motion.
+- :class:`StaleExpectation` (``behaviour``): a contract declared violated (``expect violated``) that no longer is.
 """
 
 from __future__ import annotations
@@ -23,7 +24,8 @@ from verifier.records import record
 
 __all__ = ["BoundWitness", "CellMismatch", "Collision", "Collisions", "ContractFailure", "Counterexample",
            "DeadCases", "FailingTrack", "IntentFailure", "Orphans", "Overlap", "PerceptionFailure", "RobustFailure",
-           "Run", "RunStep", "SituationFailure", "SpeedFailure", "TableMismatch", "Unclassified", "UnclassifiedKind",
+           "Run", "RunStep", "SituationFailure", "SpeedFailure", "StaleExpectation", "TableMismatch", "Unclassified",
+           "UnclassifiedKind",
            "Unreachable", "WindowCounterexample", "WrongAction", "json_of", "run_of"]
 
 Json: TypeAlias = dict[str, object]
@@ -344,10 +346,28 @@ class ContractFailure:
                 "figures": list(self.figures), **self.episode}
 
 
+@record
+class StaleExpectation:
+    """An expected finding that no longer holds: the spec declares the claim violated (``expect violated``,
+    with ``reason``) but ``decider`` now finds it ``found`` (``proved`` or ``unknown``) -- ``message`` is
+    that verdict's own message."""
+
+    expected: str
+    found: str
+    reason: str
+    decider: str
+    message: str
+
+    def to_json(self) -> Json:
+        return {"stale_expectation": True, "expected": self.expected, "found": self.found, "reason": self.reason,
+                "decider": self.decider, "message": self.message}
+
+
 WindowCounterexample: TypeAlias = (TableMismatch | WrongAction | PerceptionFailure | SituationFailure | IntentFailure
                                    | RobustFailure | Overlap | BoundWitness)
 """The counterexamples that are one replayed window (each has a :class:`Run`)."""
-Counterexample: TypeAlias = WindowCounterexample | Collisions | DeadCases | Orphans | Unclassified | ContractFailure
+Counterexample: TypeAlias = (WindowCounterexample | Collisions | DeadCases | Orphans | Unclassified | ContractFailure
+                             | StaleExpectation)
 
 
 def json_of(counterexample: Counterexample | None) -> Json | None:

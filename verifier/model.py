@@ -248,6 +248,35 @@ class ContractClause:
         return self.name
 
 
+EXPECTATION_SCOPES = ("check", "fuzz")
+"""The deciders an expectation can be judged by: ``check`` (the spec's ``simulate`` motions) and ``fuzz``
+(the motions ``bvverify fuzz`` draws); an expectation without ``on`` is judged by both."""
+
+
+@record
+class Expectation:
+    """An expected finding declared in a contract: ``expect violated [on check|fuzz] "reason"``.
+
+    The claim is known to be violated, for ``reason``; each decider in ``scopes`` must still find it
+    violated (then the verdict is *expected*, neither a pass nor a failure) or the expectation is *stale*
+    (a violation of the expectation).  A decider outside ``scopes`` gives its verdict unchanged
+    (spec/SEMANTICS.md, *Expected findings*)."""
+
+    verdict: str
+    """``violated``, the only verdict an expectation may name."""
+    reason: str
+    scopes: tuple[str, ...] = EXPECTATION_SCOPES
+    span: Span | None = _span()
+
+    def judged_by(self, decider: str) -> bool:
+        """Whether ``decider`` (``check`` or ``fuzz``) judges this expectation."""
+        return decider in self.scopes
+
+    def scope_text(self) -> str:
+        """``check and fuzz``, ``check`` or ``fuzz``."""
+        return " and ".join(self.scopes)
+
+
 @record
 class Contract:
     """A closed-loop claim in assume-guarantee form, checked on simulated (and fuzzed) runs:
@@ -262,6 +291,8 @@ class Contract:
     guarantees: tuple[ContractClause, ...]
     requirements: tuple[str, ...]
     span: Span | None = _span()
+    expectation: Expectation | None = None
+    """An expected finding declared on the contract (``expect violated ...``), if any."""
 
     def clause(self, name: str) -> ContractClause | None:
         """The assumption or guarantee called ``name``, if the contract has one."""

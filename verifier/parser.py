@@ -97,6 +97,16 @@ class IntentDecl:
 
 
 @record
+class ExpectDecl:
+    """``expect VERDICT [on SCOPE] "reason" ...`` in a contract, as written (checked by :mod:`verifier.resolve`)."""
+
+    verdict: Named
+    scope: Named | None
+    reason: str
+    span: Span | None = field(default=None, compare=False)
+
+
+@record
 class ContractDecl:
     id: str
     text: str
@@ -105,6 +115,7 @@ class ContractDecl:
     guarantees: tuple[m.ContractClause, ...]
     exercises: tuple[Named, ...]
     span: Span | None = field(default=None, compare=False)
+    expectations: tuple[ExpectDecl, ...] = ()
 
 
 @record
@@ -633,6 +644,13 @@ class _Builder(Transformer[Token, tuple[Declaration, ...]]):
     def contract_episode(self, children: list[Token]) -> _Episode:
         return _Episode(self._named(children[0]))
 
+    def contract_expect(self, children: list[Token]) -> ExpectDecl:
+        verdict, rest = children[0], children[1:]
+        scope = rest[0] if rest and rest[0].type != "STRING" else None
+        reason = " ".join(_unquote(str(t)) for t in rest if t.type == "STRING")
+        return ExpectDecl(self._named(verdict), self._named(scope) if scope is not None else None, reason,
+                          self._tok(verdict))
+
     @v_args(meta=True)
     def contract(self, meta: Meta, children: list[object]) -> ContractDecl:
         name, text, items = _block(children)
@@ -644,6 +662,7 @@ class _Builder(Transformer[Token, tuple[Declaration, ...]]):
             guarantees=tuple(g.clause for g in _all(items, _Guarantee)),
             exercises=tuple(n for e in _all(items, _Exercises) for n in e.names),
             span=self._tok(name),
+            expectations=_all(items, ExpectDecl),
         )
 
     @v_args(meta=True)

@@ -5,11 +5,11 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 
 from verifier.counterexamples import (Collisions, ContractFailure, Counterexample, DeadCases, Orphans, Run,
-                                      TableMismatch, Unclassified, run_of)
+                                      StaleExpectation, TableMismatch, Unclassified, run_of)
 from verifier import model as m
 from verifier.results import EVIDENCE_TEXT, CheckReport, Obligation, Status
 
-LABEL = {Status.PROVED: "proved", Status.VIOLATED: "VIOLATED", Status.UNKNOWN: "UNKNOWN"}
+LABEL = {Status.PROVED: "proved", Status.EXPECTED: "expected", Status.VIOLATED: "VIOLATED", Status.UNKNOWN: "UNKNOWN"}
 
 
 def render_behaviour_counterexample(cex: ContractFailure, indent: str = "") -> list[str]:
@@ -50,6 +50,9 @@ def render_counterexample(cex: Counterexample, indent: str = "      ") -> list[s
     match cex:
         case ContractFailure():
             return render_behaviour_counterexample(cex, indent)
+        case StaleExpectation():
+            return [f"{indent}expected: {cex.expected} ({cex.reason})", f"{indent}found by {cex.decider}: {cex.found}: "
+                    f"{cex.message}"]
         case Collisions(collisions=collisions, unreachable=unreachable):
             return ([f"{indent}{c.scenarios[0]} vs {c.scenarios[1]}: outputs {c.outputs}; phase to change: {c.phase}"
                      for c in collisions] + [f"{indent}{u.action}: {u.reason}" for u in unreachable])
@@ -106,14 +109,49 @@ def _list(value: object) -> list[object]:
     return value if isinstance(value, list) else []
 
 
+def expectation_note(o: Obligation) -> str | None:
+    """What a report says of the obligation's expected finding: still found (with its reason), or declared for
+    another decider and not judged here; None without one (a stale one is its message)."""
+    e = o.expectation
+    if e is None:
+        return None
+    where = f" at {e.span}" if e.span is not None else ""
+    if o.status is Status.EXPECTED:
+        return f"expected finding, still as stated (declared{where}; its reason: summary)"
+    if not e.judged_by("check"):
+        return (f"expected violated on {e.scope_text()} (declared{where}): not judged by check's simulated motions; "
+                f"its reason: summary")
+    return None
+
+
 def render_obligation(o: Obligation, verbose: bool) -> list[str]:
     lines = [f"  {LABEL[o.status]:<9} {o.id:<30} {o.message}"]
+    note = expectation_note(o)
+    if note is not None:
+        lines.append(f"  {'':<9} {'':<30} {note}")
     if o.status is not Status.PROVED and o.span is not None:
         lines.append(f"  {'':<9} {'':<30} at {o.span}")
         lines.extend(f"  {'':<9} {'':<30} note: {note}" for note in o.notes)
-    if verbose and o.counterexample is not None and o.status is Status.VIOLATED:
+    if verbose and o.counterexample is not None and o.status in (Status.VIOLATED, Status.EXPECTED):
         lines.extend(render_counterexample(o.counterexample))
     return lines
+
+
+def _expectation_summary(report: CheckReport) -> tuple[str, list[str]]:
+    """The summary's tail (``, 2 expected findings, still as stated``) and one line per declared expectation."""
+    if not report.declares_expectations():
+        return "", []
+    expected = report.expected()
+    stale = [o for o in report.obligations if isinstance(o.counterexample, StaleExpectation)]
+    unjudged = [o for o in report.obligations if o.expectation is not None and not o.expectation.judged_by("check")]
+    tail = (f", {len(expected)} expected finding{'' if len(expected) == 1 else 's'}, still as stated"
+            + (f", {len(stale)} stale expectation{'' if len(stale) == 1 else 's'}" if stale else ""))
+    lines = [f"  {'expected':<10} {o.id}: {o.expectation.reason}" for o in expected if o.expectation is not None]
+    lines += [f"  {'stale':<10} {o.id}: expected violated, now {o.counterexample.found}" for o in stale
+              if isinstance(o.counterexample, StaleExpectation)]
+    lines += [f"  {'on fuzz':<10} {o.id}: expected violated, judged by bvverify fuzz only ({o.status.value} on "
+              f"check's simulated motions): {o.expectation.reason}" for o in unjudged if o.expectation is not None]
+    return tail, lines
 
 
 def render_report(report: CheckReport, verbose: bool = False) -> str:
@@ -131,14 +169,17 @@ def render_report(report: CheckReport, verbose: bool = False) -> str:
         for cause in report.causes:
             lines.append(f"  at {cause.span}: {cause.text()}")
             lines.append(f"    explains {', '.join(cause.explains)}")
+    tail, expectation_lines = _expectation_summary(report)
     lines.append(f"summary: {report.count(Status.PROVED)} proved, {report.count(Status.VIOLATED)} violated, "
-                 f"{report.count(Status.UNKNOWN)} unknown")
+                 f"{report.count(Status.UNKNOWN)} unknown{tail}")
+    lines.extend(expectation_lines)
     simulated = len({m["motion"] for o in report.obligations if o.kind == "behaviour"
                      for m in _list((o.details or {}).get("motions")) if isinstance(m, dict)})
     for evidence, counts in report.by_evidence().items():
         what = EVIDENCE_TEXT[evidence] + (f", {simulated} motion(s)" if evidence == "simulation" else "")
+        expected = f", {counts['expected']} expected" if counts["expected"] else ""
         lines.append(f"  {evidence:<10} {counts['proved']} proved, {counts['violated']} violated, "
-                     f"{counts['unknown']} unknown -- {what}")
+                     f"{counts['unknown']} unknown{expected} -- {what}")
     if report.by_evidence().get("simulation"):
         lines.append("  fuzzing    not run by check -- bvverify fuzz SPEC searches mate motions beyond the simulated ones")
     if not verbose and any(o.counterexample for o in report.obligations if o.status is Status.VIOLATED):

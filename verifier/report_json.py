@@ -21,14 +21,28 @@ def obligation_json(o: Obligation) -> dict[str, object]:
         "details": o.details,
         # where a violation is located at its cause (verifier/diagnose.py): the rest of the chain
         "notes": list(o.notes),
+        # the expected finding the spec declares on the claim (expect violated ...), and how it fared here
+        "expectation": expectation_json(o),
     }
+
+
+def expectation_json(o: Obligation) -> dict[str, object] | None:
+    """``{"verdict", "reason", "scopes", "location", "outcome"}``; ``outcome`` is ``holds`` (status
+    ``expected``), ``stale`` (status ``violated``: the claim is now proved or unknown) or ``not judged`` (the
+    expectation is for another decider: the status is check's own verdict)."""
+    e = o.expectation
+    if e is None:
+        return None
+    outcome = ("holds" if o.status is Status.EXPECTED else "not judged" if not e.judged_by("check") else "stale")
+    return {"verdict": e.verdict, "reason": e.reason, "scopes": list(e.scopes),
+            "location": str(e.span) if e.span else None, "outcome": outcome}
 
 
 def report_json(report: CheckReport) -> dict[str, object]:
     return {
         "spec": report.spec,
         "vehicle": report.vehicle,
-        "summary": {s.value: report.count(s) for s in (Status.PROVED, Status.VIOLATED, Status.UNKNOWN)},
+        "summary": {s.value: report.count(s) for s in (Status.PROVED, Status.VIOLATED, Status.UNKNOWN, Status.EXPECTED)},
         "exit_code": report.exit_code,
         "obligations": [obligation_json(o) for o in report.obligations],
         # tool and z3 versions, sha256 of the spec and of every model file (no date: byte-identical output)

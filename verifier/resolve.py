@@ -150,6 +150,7 @@ def resolve(files: Sequence[p.ParsedFile], limits: Limits = LIMITS, require_thre
         _check_intent_overlaps(intents, situations, scenarios, stimulus, out)
     contracts = _resolve_contracts([c for d in behaviour for c in d.contracts], check_requirements, out)
     _check_simulations_have_contracts([s for d in behaviour for s in d.simulations], contracts, out)
+    _check_expectations_judged([s for d in behaviour for s in d.simulations], contracts, out)
     synth = _the_synth(main, behaviour, circuit, partition_ids, out, limits)
     bounds_decl = _first_of([d for d in main.declarations if isinstance(d, p.BoundsDecl)], "bounds block", out)
     activity = _resolve_bounds(bounds_decl, stimulus, circuit, out, limits) if bounds_decl is not None else None
@@ -432,9 +433,51 @@ def _resolve_contracts(raw: Sequence[p.ContractDecl],
                     out.error(clause.span, f"{where}: {word} {clause.name!r} given twice")
                     ok = False
                 seen.add(clause.name)
+        expectation = _resolve_expectation(c.expectations, where, out)
         if ok:
-            result.append(m.Contract(c.id, c.text, episode.name, c.assumptions, c.guarantees, reqs, c.span))
+            result.append(m.Contract(c.id, c.text, episode.name, c.assumptions, c.guarantees, reqs, c.span,
+                                     expectation))
     return tuple(result)
+
+
+def _resolve_expectation(raw: Sequence[p.ExpectDecl], where: str, out: _Collector) -> m.Expectation | None:
+    """A contract's ``expect violated [on check|fuzz] "reason"``: at most one, naming ``violated``, a known
+    scope and a reason that is not empty (spec/SEMANTICS.md, *Expected findings*)."""
+    for extra in raw[1:]:
+        out.error(extra.span, f"{where} has more than one expect line",
+                  "one expected finding per contract; join the reasons in one string")
+    if not raw:
+        return None
+    e = raw[0]
+    ok = True
+    if e.verdict.name != "violated":
+        out.error(e.verdict.span, f"{where}: cannot expect {e.verdict.name!r}; an expected finding is a violation",
+                  'write: expect violated "why this contract is known to fail"')
+        ok = False
+    if e.scope is not None and e.scope.name not in m.EXPECTATION_SCOPES:
+        out.error(e.scope.span, f"{where}: unknown scope {e.scope.name!r} of the expectation",
+                  "one of: on " + ", on ".join(m.EXPECTATION_SCOPES) + " (none: judged by both)")
+        ok = False
+    if not e.reason.strip():
+        out.error(e.span, f"{where}: the expected finding gives no reason",
+                  'say why the contract is known to fail, e.g. expect violated "no design of this family can ..."')
+        ok = False
+    if not ok:
+        return None
+    scopes = (e.scope.name,) if e.scope is not None else m.EXPECTATION_SCOPES
+    return m.Expectation(e.verdict.name, e.reason, scopes, e.span)
+
+
+def _check_expectations_judged(simulate_lines: Sequence[p.ImportDecl], contracts: Sequence[m.Contract],
+                               out: _Collector) -> None:
+    """An expectation judged by ``check`` needs a simulated motion for check to judge it on."""
+    if simulate_lines:
+        return
+    for c in contracts:
+        if c.expectation is not None and c.expectation.judged_by("check"):
+            out.error(c.expectation.span, f"contract {c.id!r}: check judges this expectation on the simulated "
+                      "motions, but the spec simulates none",
+                      'add a simulate line, or write: expect violated on fuzz "..." (judged by bvverify fuzz only)')
 
 
 def _check_clause(clause: m.ContractClause, vocabulary: _Vocabulary,

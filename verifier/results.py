@@ -8,7 +8,7 @@ from dataclasses import field
 
 from verifier.counterexamples import Counterexample
 from verifier.errors import Diagnostic
-from verifier.model import Span
+from verifier.model import Expectation, Span
 from verifier.records import record
 
 
@@ -42,9 +42,14 @@ class Provenance:
 
 
 class Status(enum.Enum):
-    """Ordered from best to worst; ``unknown`` is never a pass."""
+    """Ordered from best to worst by what the exit code makes of them; ``unknown`` is never a pass.
+
+    ``expected`` is a violation declared in the spec with its reason (``expect violated "..."``) and still
+    found: neither a pass nor a failure (exit 0 by itself, but never counted as proved).  An expectation that
+    no longer holds (the claim now proved or unknown) is ``violated`` (:mod:`verifier.expectations`)."""
 
     PROVED = "proved"
+    EXPECTED = "expected"
     UNKNOWN = "unknown"
     VIOLATED = "violated"
 
@@ -68,6 +73,10 @@ class Obligation:
     details: Mapping[str, object] | None = None
     notes: tuple[str, ...] = ()
     """The rest of the chain when the violation is located at its cause (:mod:`verifier.diagnose`)."""
+    expectation: Expectation | None = None
+    """The expected finding the spec declares on the claim, if any (:mod:`verifier.expectations`): the status
+    says how it fared (``expected``: still found; ``violated`` with a
+    :class:`verifier.counterexamples.StaleExpectation`: stale; otherwise not judged by this decider)."""
 
 
 @record
@@ -188,9 +197,18 @@ class CheckReport:
             counts[o.status.value] += 1
         return {k: result[k] for k in ("structure", "solver", "simulation") if k in result}
 
+    def expected(self) -> tuple[Obligation, ...]:
+        """The obligations whose declared expected finding still holds (status ``expected``)."""
+        return tuple(o for o in self.obligations if o.status is Status.EXPECTED)
+
+    def declares_expectations(self) -> bool:
+        """Whether some obligation carries an expectation of the spec (judged here or not)."""
+        return any(o.expectation is not None for o in self.obligations)
+
     @property
     def exit_code(self) -> int:
-        """0 all proved; 1 some violated; 3 nothing violated but something unknown."""
+        """0 all proved or expected; 1 some violated (a stale expectation included); 3 nothing violated but
+        something unknown."""
         if self.count(Status.VIOLATED):
             return 1
         if self.count(Status.UNKNOWN):

@@ -7,7 +7,10 @@ sha256 of the spec and of every model file).  SARIF 2.1.0: one run, tool driver 
 (z3 as an extension) with one rule per obligation kind, one result per obligation: ``kind: fail``
 (level ``error``) for violated, ``kind: open`` (level ``none``, as SARIF requires for a kind other
 than ``fail``) for unknown -- "could not determine", never a pass --, ``kind: pass`` (level
-``none``) for proved, each located at the obligation's span; ``artifacts`` hash every input file
+``none``) for proved, each located at the obligation's span; an expected finding (status ``expected``:
+a violation the spec declares with ``expect violated "reason"``, still found) is ``kind: fail`` with
+``suppressions: [{"kind": "inSource", "status": "accepted", "justification": reason}]`` located at the
+``expect`` line, and a JUnit ``<skipped message="expected finding: reason">``; ``artifacts`` hash every input file
 and ``invocations`` record the exit code and the provenance.
 
 Both are deterministic and written atomically: no timestamps, and no measured durations -- every
@@ -19,6 +22,7 @@ from __future__ import annotations
 
 import json
 import xml.etree.ElementTree as ET
+from dataclasses import replace
 from pathlib import Path, PurePosixPath
 from typing import Any
 from urllib.parse import quote
@@ -62,7 +66,8 @@ def junit_xml(report: CheckReport) -> str:
     suites.set("time", "0")
     suite = ET.SubElement(suites, "testsuite", {
         "name": f"bvverify check {report.spec}", "tests": str(len(report.obligations)),
-        "failures": str(counts[Status.VIOLATED]), "errors": str(counts[Status.UNKNOWN]), "skipped": "0", "time": "0"})
+        "failures": str(counts[Status.VIOLATED]), "errors": str(counts[Status.UNKNOWN]),
+        "skipped": str(counts[Status.EXPECTED]), "time": "0"})
     props = ET.SubElement(suite, "properties")
     ET.SubElement(props, "property", {"name": "vehicle", "value": report.vehicle})
     ET.SubElement(props, "property", {"name": "spec", "value": report.spec})
@@ -80,6 +85,9 @@ def junit_xml(report: CheckReport) -> str:
         elif o.status is Status.UNKNOWN:
             error = ET.SubElement(case, "error", {"message": f"unknown (not a pass): {o.message}", "type": "unknown"})
             error.text = _text(report, o)
+        elif o.status is Status.EXPECTED and o.expectation is not None:
+            skipped = ET.SubElement(case, "skipped", {"message": f"expected finding: {o.expectation.reason}"})
+            skipped.text = _text(report, o)
     ET.indent(suites, space="  ")
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(suites, encoding="unicode") + "\n"
 
@@ -127,6 +135,9 @@ def sarif(report: CheckReport, vehicle: m.Vehicle, include_passes: bool = True) 
         elif o.status is Status.UNKNOWN:
             extra = {"kind": "open", "level": "none"}  # SARIF: could not determine; level none for kind != fail
             text = f"unknown (no verdict, not a pass): {o.message}"
+        elif o.status is Status.EXPECTED:
+            extra = {"kind": "fail", "level": "error"}  # still a violation, suppressed in the spec with its reason
+            text = f"expected finding, still as stated: {o.message}"
         else:
             extra = {"kind": "pass", "level": "none"}
             text = o.message
@@ -135,6 +146,16 @@ def sarif(report: CheckReport, vehicle: m.Vehicle, include_passes: bool = True) 
                   "partialFingerprints": {"obligation/v1": f"{report.vehicle}/{o.id}"},
                   "properties": {"obligation": o.id, "subject": o.subject, "status": o.status.value,
                                  "requirements": list(o.requirements)}}
+        if o.expectation is not None:
+            from verifier.report_json import expectation_json
+
+            result["properties"]["expectation"] = expectation_json(o)
+            if o.status is Status.EXPECTED:
+                suppression: dict[str, Any] = {"kind": "inSource", "status": "accepted",
+                                               "justification": o.expectation.reason}
+                if o.expectation.span is not None:
+                    suppression["location"] = _location(replace(o, span=o.expectation.span), vehicle)
+                result["suppressions"] = [suppression]
         if o.counterexample is not None:
             result["properties"]["counterexample"] = o.counterexample.to_json()
             window = run_of(o.counterexample)

@@ -51,7 +51,8 @@ def fuzz_evidence(document: dict[str, Any] | None) -> dict[str, Any] | None:
     drawn, exercised, passed, failed and beyond the body (None: fuzzing was not part of this report)."""
     if document is None:
         return None
-    keys = ("property", "status", "examples", "exercised", "passed", "failed", "beyond_body", "weakly_tested")
+    keys = ("property", "status", "examples", "exercised", "passed", "failed", "beyond_body", "weakly_tested",
+            "expectation")
     return {"seed": document.get("seed"), "examples_per_property": document.get("examples_per_property"),
             "properties": [{k: p.get(k) for k in keys} for p in document.get("properties", [])]}
 
@@ -63,12 +64,17 @@ def summary(report: CheckReport) -> dict[str, Any]:
     for kind in kinds:
         group = [o for o in report.obligations if o.kind == kind]
         by_kind[kind] = {s.value: sum(1 for o in group if o.status is s)
-                         for s in (Status.PROVED, Status.VIOLATED, Status.UNKNOWN)}
+                         for s in (Status.PROVED, Status.VIOLATED, Status.UNKNOWN, Status.EXPECTED)}
+    expected = report.expected()
+    nothing = ("nothing is violated" if report.by_evidence().get("simulation") else "every obligation is proved")
+    if expected:
+        nothing = (f"nothing is violated but the {len(expected)} expected finding{'' if len(expected) == 1 else 's'} "
+                   "the spec declares, still as stated")
     return {
-        "counts": {s.value: report.count(s) for s in (Status.PROVED, Status.VIOLATED, Status.UNKNOWN)},
+        "counts": {s.value: report.count(s) for s in (Status.PROVED, Status.VIOLATED, Status.UNKNOWN, Status.EXPECTED)},
         "total": len(report.obligations),
         "exit_code": report.exit_code,
-        "verdict": {0: "nothing is violated" if report.by_evidence().get("simulation") else "every obligation is proved",
+        "verdict": {0: nothing,
                     1: "some obligations are violated",
                     3: "nothing is violated, but some obligations are unknown (not a pass)"}[report.exit_code],
         "evidence": [{"kind": kind, "meaning": EVIDENCE_TEXT[kind], **counts}
@@ -76,7 +82,12 @@ def summary(report: CheckReport) -> dict[str, Any]:
         "by_kind": by_kind,
         "holds": [{"id": o.id, "message": o.message} for o in report.obligations if o.status is Status.PROVED],
         "fails": [{"id": o.id, "status": o.status.value, "message": o.message, "location": loc(o.span)}
-                  for o in report.obligations if o.status is not Status.PROVED],
+                  for o in report.obligations if o.status not in (Status.PROVED, Status.EXPECTED)],
+        # expected findings the spec declares (expect violated ...): still found, or judged by fuzz only
+        "expected": [{"id": o.id, "status": o.status.value, "reason": o.expectation.reason,
+                      "scopes": list(o.expectation.scopes), "declared": loc(o.expectation.span),
+                      "judged_here": o.expectation.judged_by("check")}
+                     for o in report.obligations if o.expectation is not None],
     }
 
 

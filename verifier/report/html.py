@@ -6,15 +6,15 @@ from html import escape
 from typing import Any
 
 from verifier.counterexamples import (Collisions, ContractFailure, Counterexample, DeadCases, IntentFailure, Orphans,
-                                      Overlap, PerceptionFailure, Run, SituationFailure, TableMismatch, Unclassified,
-                                      WrongAction, run_of)
+                                      Overlap, PerceptionFailure, Run, SituationFailure, StaleExpectation, TableMismatch,
+                                      Unclassified, WrongAction, run_of)
 from verifier.render_text import render_behaviour_counterexample, unknown_note
 from verifier.report.data import skipped
 from verifier.results import CheckReport, Status
 
 CSS = """
 :root { --ok: #1d6b2a; --ok-bg: #e3f4e1; --bad: #a4161a; --bad-bg: #fde2e1; --unk: #8a5a00; --unk-bg: #fff1cc;
-  --line: #d0d7de; --muted: #57606a; --accent: #2b6cb0; }
+  --exp: #3d3d8f; --exp-bg: #e6e6f7; --line: #d0d7de; --muted: #57606a; --accent: #2b6cb0; }
 * { box-sizing: border-box; }
 body { font-family: "DejaVu Sans", Helvetica, Arial, sans-serif; font-size: 14px; line-height: 1.45; color: #1f2328;
   margin: 0 auto; padding: 16px 28px 48px; max-width: 1240px; background: #ffffff; }
@@ -25,6 +25,7 @@ p { margin: 6px 0; }
 code, .mono { font-family: "DejaVu Sans Mono", Menlo, Consolas, monospace; font-size: 12.5px; }
 nav ol { margin: 4px 0; padding-left: 22px; columns: 2; max-width: 640px; }
 .muted { color: var(--muted); }
+p.expected { color: var(--exp); }
 .verdict { padding: 10px 14px; border-radius: 6px; font-size: 16px; margin: 10px 0; border: 1px solid; }
 .verdict.v0 { background: var(--ok-bg); color: var(--ok); border-color: var(--ok); }
 .verdict.v1 { background: var(--bad-bg); color: var(--bad); border-color: var(--bad); }
@@ -37,9 +38,11 @@ td.num, th.num { text-align: center; }
 .badge.proved { background: var(--ok-bg); color: var(--ok); }
 .badge.violated { background: var(--bad-bg); color: var(--bad); }
 .badge.unknown { background: var(--unk-bg); color: var(--unk); }
+.badge.expected { background: var(--exp-bg); color: var(--exp); }
 td.bad { background: var(--bad-bg); color: var(--bad); font-weight: 700; }
 td.good { background: var(--ok-bg); color: var(--ok); }
 tr.bad td { background: var(--bad-bg); }
+tr.exp td { background: var(--exp-bg); }
 td.gap { background: var(--bad-bg); color: var(--bad); font-weight: 700; }
 tr.amb td { background: var(--unk-bg); }
 tr.amb td.flag { color: var(--unk); font-weight: 700; }
@@ -100,8 +103,9 @@ def figure(svg: str | None, caption: str, reason: str | None = None) -> str:
 def summary_html(data: dict[str, Any], report: CheckReport) -> str:
     s = data["summary"]
     c = s["counts"]
+    expected = f', {c["expected"]} expected' if s["expected"] else ""
     out = [f'<p class="verdict v{s["exit_code"]}"><strong>{e(s["verdict"].capitalize())}.</strong> '
-           f'{c["proved"]} proved, {c["violated"]} violated, {c["unknown"]} unknown of {s["total"]} obligations '
+           f'{c["proved"]} proved, {c["violated"]} violated, {c["unknown"]} unknown{expected} of {s["total"]} obligations '
            f'(exit code {s["exit_code"]}).</p>']
     out.append("<h3>Three kinds of evidence</h3>")
     out.append('<table><thead><tr><th>evidence</th><th>what it covers</th><th class="num">proved / held</th>'
@@ -127,6 +131,16 @@ def summary_html(data: dict[str, Any], report: CheckReport) -> str:
         out.append(f'<tr{cls}><td>{e(kind)}</td><td class="num">{counts["proved"]}</td>'
                    f'<td class="num">{counts["violated"]}</td><td class="num">{counts["unknown"]}</td></tr>')
     out.append("</tbody></table>")
+    if s["expected"]:
+        out.append("<h3>Expected findings</h3><p>Violations the spec declares with their reason "
+                   "(<code>expect violated</code>): neither a pass nor a failure while they are still found; one no "
+                   "longer found is a stale expectation, a violation.</p><ul class=\"tight\">")
+        for f in s["expected"]:
+            judged = ("" if f["judged_here"] else
+                      f' (judged by bvverify fuzz only; check\'s simulated motions: {e(f["status"])})')
+            out.append(f'<li>{badge(f["status"])} <a href="#{anchor(f["id"])}"><code>{e(f["id"])}</code></a>{judged}: '
+                       f'{e(f["reason"])} <span class="muted">(declared at <code>{e(f["declared"] or "")}</code>)</span></li>')
+        out.append("</ul>")
     if s["fails"]:
         out.append("<h3>What does not hold</h3><ul class=\"tight\">")
         for f in s["fails"]:
@@ -282,6 +296,9 @@ def counterexample_html(cex: Counterexample, max_neurons: int) -> str:
         case ContractFailure():
             items = "".join(f"<li>{e(line)}</li>" for line in render_behaviour_counterexample(cex))
             return f'<ul class="tight">{items}</ul>'
+        case StaleExpectation():
+            return (f'<ul class="tight"><li>expected: {e(cex.expected)} ({e(cex.reason)})</li>'
+                    f'<li>found by {e(cex.decider)}: {e(cex.found)}: {e(cex.message)}</li></ul>')
         case Collisions(collisions=collisions, unreachable=unreachable):
             out = ["<ul class=\"tight\">"]
             out += [f"<li>{e(c.scenarios[0])}, needing {e(c.actions[0])}, and {e(c.scenarios[1])}, "
@@ -356,7 +373,8 @@ def obligations_html(report: CheckReport, max_neurons: int) -> str:
     out += ['<div class="scroll"><table><thead><tr><th>status</th><th>obligation</th><th>message</th><th>location</th>'
            '<th>requirements</th></tr></thead><tbody>']
     for o in report.obligations:
-        cls = "" if o.status is Status.PROVED else ' class="bad"' if o.status is Status.VIOLATED else ""
+        cls = ("" if o.status is Status.PROVED else ' class="bad"' if o.status is Status.VIOLATED
+               else ' class="exp"' if o.status is Status.EXPECTED else "")
         out.append(f'<tr id="{anchor(o.id)}"{cls}><td>{badge(o.status.value)}</td><td><code>{e(o.id)}</code></td>'
                    f'<td>{e(o.message)}</td><td><code>{e(o.span) if o.span else ""}</code></td>'
                    f'<td>{e(", ".join(o.requirements))}</td></tr>')
@@ -366,6 +384,8 @@ def obligations_html(report: CheckReport, max_neurons: int) -> str:
             continue
         out.append(f"<h3>{badge(o.status.value)} <code>{e(o.id)}</code></h3>")
         out.append(f"<p>{e(o.message)}" + (f" — at <code>{e(o.span)}</code>" if o.span else "") + "</p>")
+        if o.expectation is not None and o.status is Status.EXPECTED:
+            out.append(f'<p class="expected">Expected finding, still as stated: {e(o.expectation.reason)}</p>')
         out.extend(f'<p class="muted">note: {e(note)}</p>' for note in o.notes)
         if o.counterexample:
             out.append("<p>Counterexample:</p>" + counterexample_html(o.counterexample, max_neurons))

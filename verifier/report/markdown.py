@@ -57,8 +57,9 @@ def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, 
               f"`{report.provenance.spec.sha256[:16]}…` and {len(report.provenance.files) - 1} model files "
               "(all hashes under *Inputs and tool versions*).", ""] if report.provenance is not None else []),
            "## Summary", "",
-           f"**{s['verdict'].capitalize()}.** {n['proved']} proved, {n['violated']} violated, {n['unknown']} unknown "
-           f"of {s['total']} obligations (exit code {s['exit_code']}).", ""]
+           f"**{s['verdict'].capitalize()}.** {n['proved']} proved, {n['violated']} violated, {n['unknown']} unknown"
+           + (f", {n['expected']} expected" if s["expected"] else "")
+           + f" of {s['total']} obligations (exit code {s['exit_code']}).", ""]
     rows = [[r["kind"], r["meaning"], str(r["proved"]), str(r["violated"]), str(r["unknown"])] for r in s["evidence"]]
     fuzz = s.get("fuzz")
     if fuzz is None:
@@ -72,6 +73,13 @@ def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, 
     out += table(["kind", "proved", "violated", "unknown"],
                  [[k, str(v["proved"]), f"**{v['violated']}**" if v["violated"] else "0", str(v["unknown"])]
                   for k, v in s["by_kind"].items()])
+    if s["expected"]:
+        out += ["Expected findings (violations the spec declares with their reason, `expect violated`: neither a pass "
+                "nor a failure while still found; one no longer found is a stale expectation, a violation):", ""]
+        out += [f"- *{f['status']}* `{f['id']}`"
+                + ("" if f["judged_here"] else f" (judged by bvverify fuzz only; check's simulated motions: {f['status']})")
+                + f": {c(f['reason'])} (declared at `{f['declared']}`)" for f in s["expected"]]
+        out.append("")
     if s["fails"]:
         out += ["What does not hold:", ""]
         out += [f"- **{f['status'].upper()}** `{f['id']}`: {c(f['message'])}" for f in s["fails"]]
@@ -200,13 +208,16 @@ def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, 
         out += [f"- at `{cause.span}`: {c(cause.text())} — explains {', '.join(f'`{oid}`' for oid in cause.explains)}"
                 for cause in report.causes] + [""]
     out += table(["status", "obligation", "message", "location"],
-                 [[o.status.value if o.status is Status.PROVED else f"**{o.status.value.upper()}**", f"`{o.id}`",
+                 [[o.status.value if o.status is Status.PROVED else f"*{o.status.value}*" if o.status is Status.EXPECTED
+                   else f"**{o.status.value.upper()}**", f"`{o.id}`",
                    o.message, f"`{o.span}`" if o.span else ""] for o in report.obligations])
     limit = data["limits"]["counterexample_neurons"]
     for o in report.obligations:
         if o.status is Status.PROVED:
             continue
         out += [f"### {o.status.value.upper()} `{o.id}`", "", c(o.message) + (f" — at `{o.span}`" if o.span else ""), ""]
+        if o.expectation is not None and o.status is Status.EXPECTED:
+            out += [f"Expected finding, still as stated: {c(o.expectation.reason)}", ""]
         out += [f"> note: {c(note)}" for note in o.notes] + ([""] if o.notes else [])
         cex = o.counterexample
         if cex:

@@ -5,7 +5,8 @@ Each ``simulate "FILE"`` line of the behaviour block is one closed-loop run (``d
 :func:`default_body_path`; every ``contract`` of the behaviour block is judged on that run by
 :mod:`verifier.sim.contracts` -- the same code ``bvverify sim`` and ``bvverify fuzz`` use.  One
 obligation per contract over all the motions (:func:`verifier.sim.contracts.combine`):
-``behaviour/<contract>``.
+``behaviour/<contract>``, judged against the contract's expected finding if it declares one
+(:mod:`verifier.expectations`).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from verifier.errors import Diagnostic, SpecError
+from verifier.expectations import judge
 from verifier.loader import models_root
 from verifier.model import CONTROL_TICK_S, Vehicle
 from verifier.results import Obligation
@@ -72,5 +74,5 @@ def check_behaviour(vehicle: Vehicle, mates: Sequence[Path], body: Body | None =
         for obligation in contract_obligations(vehicle, body, mate_path, trajectory, controller):
             per_contract[obligation.subject].append((mate_path.name, obligation))
         warnings.extend(tag_warnings(mate_path, body, trajectory.dt))
-    obligations = tuple(combine(c, per_contract[c.id]) for c in vehicle.contracts)
+    obligations = tuple(judge(combine(c, per_contract[c.id]), c.expectation, "check") for c in vehicle.contracts)
     return BehaviourResult(obligations, tuple(warnings))
