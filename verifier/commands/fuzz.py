@@ -23,7 +23,7 @@ if TYPE_CHECKING:
     from verifier.fuzz.properties import Outcome
     from verifier.fuzz.runner import PropertyResult
     from verifier.fuzz.strategies import Limits
-    from verifier.model import Vehicle
+    from verifier.model import Expectation, Vehicle
     from verifier.commands.common import Subparsers
 
 __all__ = ["add_fuzz_parser", "default_database", "run_fuzz"]
@@ -149,12 +149,29 @@ def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
     if progress is not None:
         progress.close()
     saved = _save_failures(args, results)
-    failed = any(r.failure is not None for r in results)
     if args.json:
         out.write(json.dumps(_json_document(args, vehicle, limits, results, saved), indent=2, sort_keys=True) + "\n")
     else:
         out.write(_text_summary(args, vehicle, limits, results, saved))
-    return 1 if failed else 0
+    return _exit_code(vehicle, results)
+
+
+def _expectation(vehicle: Vehicle, name: str) -> Expectation | None:
+    """The expected finding the spec declares on property ``name`` (a contract), if fuzz judges it."""
+    found = next((c.expectation for c in vehicle.contracts if c.id == name), None)
+    return found if found is not None and found.judged_by("fuzz") else None
+
+
+def _status(vehicle: Vehicle, result: PropertyResult) -> str:
+    """``passed``, ``failed``, or with an expected finding ``expected`` (found again) or ``stale`` (not found)."""
+    from verifier.expectations import fuzz_status
+
+    return fuzz_status(_expectation(vehicle, result.property), result.failure is not None)
+
+
+def _exit_code(vehicle: Vehicle, results: Sequence[PropertyResult]) -> int:
+    """1 when a property failed unexpectedly or an expected finding was not found again; otherwise 0."""
+    return 1 if any(_status(vehicle, r) in ("failed", "stale") for r in results) else 0
 
 
 def _validate_numbers(args: argparse.Namespace) -> None:
@@ -231,16 +248,16 @@ def _json_document(args: argparse.Namespace, vehicle: Vehicle, limits: Limits, r
     """``fuzz --json``: no wall-clock figures, so the same seed gives the same document."""
     from verifier.fuzz.properties import requirements_of
 
-    failed = any(r.failure is not None for r in results)
     limits_json = {"mate_max_speed": limits.max_speed, "mate_min_speed": limits.min_speed,
                    "max_turn_rate_deg_s": limits.max_turn_rate, "max_segment_seconds": limits.max_segment_seconds,
                    "start_distance": [limits.min_start_distance, limits.max_start_distance], "tail_s": limits.tail}
     return {
         "spec": args.spec, "vehicle": vehicle.name, "seed": args.seed, "examples_per_property": args.examples,
-        "limits": limits_json, "exit_code": 1 if failed else 0,
+        "limits": limits_json, "exit_code": _exit_code(vehicle, results),
         "properties": [{
             "property": r.property, "requirements": list(requirements_of(vehicle, r.property)),
-            "status": "failed" if r.failure else "passed", "examples": r.examples, "exercised": r.exercised,
+            "status": _status(vehicle, r), "expectation": _expectation_json(vehicle, r),
+            "examples": r.examples, "exercised": r.exercised,
             "passed": r.passed, "failed": 1 if r.failure else 0, "beyond_body": r.beyond_body,
             "inside_assumption": r.examples if r.property != "perception" else None,
             "weakly_tested": r.weakly_tested(),
@@ -251,6 +268,29 @@ def _json_document(args: argparse.Namespace, vehicle: Vehicle, limits: Limits, r
                                                       **_outcome_json(r.failure[1])},
         } for r in results],
     }
+
+
+def _expectation_json(vehicle: Vehicle, result: PropertyResult) -> dict[str, object] | None:
+    """The property's expected finding as ``check --json`` writes it, with fuzz's outcome (``holds``: found
+    again; ``stale``: not found by this run)."""
+    e = _expectation(vehicle, result.property)
+    if e is None:
+        return None
+    return {"verdict": e.verdict, "reason": e.reason, "scopes": list(e.scopes),
+            "location": str(e.span) if e.span else None, "outcome": "holds" if result.failure else "stale"}
+
+
+def _expectation_lines(vehicle: Vehicle, result: PropertyResult, seed_value: int) -> list[str]:
+    """What the summary says of an expected finding: found again, or not found (stale)."""
+    e = _expectation(vehicle, result.property)
+    if e is None:
+        return []
+    declared = f" (declared at {e.span})" if e.span else ""
+    if result.failure is not None:
+        return [f"      expected finding found again{declared}, not a failure: {e.reason}"]
+    return [f"      stale expectation{declared}: the spec expects {result.property} violated ({e.reason}), but "
+            f"fuzzing found no failure in {result.examples} examples with seed {seed_value}; fuzzing is a search, "
+            "not a proof that the finding is gone: if the design changed, remove or update the expect line"]
 
 
 def _text_summary(args: argparse.Namespace, vehicle: Vehicle, limits: Limits, results: Sequence[PropertyResult],
@@ -269,10 +309,12 @@ def _text_summary(args: argparse.Namespace, vehicle: Vehicle, limits: Limits, re
              f"contract's assumptions",
              f"  {'':<7} {'property':<14} {'examples':>8} {'exercised':>9} {'passed':>6} {'failed':>6} {'beyond body':>11}"]
     for r in results:
-        status = "FAILED" if r.failure else "weak" if r.weakly_tested() else "passed"
+        status = {"failed": "FAILED", "expected": "expected", "stale": "STALE"}.get(
+            _status(vehicle, r), "weak" if r.weakly_tested() else "passed")
         lines.append(f"  {status:<7} {r.property:<14} {r.examples:>8} {r.exercised:>9} {r.passed:>6} "
                      f"{1 if r.failure else 0:>6} {r.beyond_body:>11}  (requirements "
                      f"{', '.join(requirements_of(vehicle, r.property))})")
+        lines += _expectation_lines(vehicle, r, args.seed)
         if r.failure:
             lines.append(f"      first failure at example {r.first_failure_example}")
         if r.weakly_tested():
