@@ -7,7 +7,9 @@
 #
 # Its closed loop does NOT follow a retreating mate: behaviour/follow-slower is violated on
 # Fig. 6 (note closed_loop).  No design of the paper's family can meet the three contracts
-# together (tests/test_closed_loop_limits.py); this spec does not pretend otherwise.  Its claims over
+# together (tests/test_closed_loop_limits.py); this spec does not pretend otherwise: it declares that
+# violation an expected finding with its reason (`expect violated`), which check and fuzz must still
+# find, and likewise the blind reversal fuzzing finds (note blind_reversal).  Its claims over
 # every window hold because it turns only on a clean sweep and backs off on every other window it
 # sees (note repair_caution): cautious, by construction, and far from a follower.
 #   Macktoobian & KhatamiNejad, "On the Formal Development of Behavioral Reactive Agents:
@@ -67,6 +69,19 @@ note closed_loop "The contracts below (escape-faster, follow-slower, no-collisio
   fuzzed approaches (the paper's perception: 181 of 380) and follow-slower on 86 of 376 retreats (the
   hand-written start rule's failures all lose a fast mate from view); matching the mate's speed from
   below needs the reading's magnitude too.  Both are extensions of the stimulus model, not of this spec: the open next step."
+note blind_reversal "Found by bvverify fuzz (--examples 300, seeds 1, 2 and 3: examples 56, 62 and 5): a mate
+  standing still behind the vehicle, or coming up behind it and stopping, is out of view (the field of view
+  is the 90 degrees ahead), and seeing nothing the vehicle backs off (note repair_default), so it reverses
+  into the mate: closest 0.198-0.199 m, inside no-collision's 0.2 m.  check's three figure motions never put
+  the mate behind the vehicle (no-collision holds on all three), so the contract declares it
+  `expect violated on fuzz`: fuzz judges it, check keeps its own verdict.  It is not one of the proven
+  limits, but no small honest fix was found.  Within the paper's family the empty window gets one action,
+  and backing off is what the intent staying asks for it ('or is never in view').  The two other answers
+  were tried on a copy of this spec: driving forward when blind (case (L-,R-) when E, otherwise (L+,R+))
+  clears the fuzzed reversals (300 of 300 pass, seeds 1-3) but breaks intent/staying and fails
+  escape-faster on fuzzed approaches (seeds 1-3, examples 38, 91, 5: the mate lost from view is driven at);
+  turning in place when blind breaks intent/staying and fails both escape-faster and no-collision under
+  fuzzing.  What would fix it is beyond the family: a rear sensor, or a memory of where the mate was."
 note window_claims "The same exhaustive claim and approach intent as spec/opportunist.spec, checked over
   every input window, and three more intents, so that no window with the mate in view is unclassified:
   a mate that stays in one sector, one that reverses its sweep, and proximity that both rises and falls

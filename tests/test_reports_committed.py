@@ -18,7 +18,7 @@ import pytest
 from verifier.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
-CASES = [("spec/opportunist.spec", "Opportunist", 1), ("spec/opportunist_repaired.spec", "OpportunistRepaired", 1)]
+CASES = [("spec/opportunist.spec", "Opportunist", 1), ("spec/opportunist_repaired.spec", "OpportunistRepaired", 0)]
 
 
 @pytest.mark.parametrize(("spec", "folder", "code"), CASES)

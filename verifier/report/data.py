@@ -57,6 +57,11 @@ def fuzz_evidence(document: dict[str, Any] | None) -> dict[str, Any] | None:
             "properties": [{k: p.get(k) for k in keys} for p in document.get("properties", [])]}
 
 
+FUZZ_STATUS_TEXT = {"expected": " -- expected finding found again (the spec's expect line)",
+                    "stale": " -- STALE expectation: the expected finding was not found by this run"}
+"""What the evidence table adds for a fuzzed property with an expected finding (``fuzz --json`` status)."""
+
+
 def summary(report: CheckReport) -> dict[str, Any]:
     by_kind: dict[str, dict[str, int]] = {}
     kinds = [k for k in KIND_ORDER if any(o.kind == k for o in report.obligations)]

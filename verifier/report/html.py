@@ -9,7 +9,7 @@ from verifier.counterexamples import (Collisions, ContractFailure, Counterexampl
                                       Overlap, PerceptionFailure, Run, SituationFailure, StaleExpectation, TableMismatch,
                                       Unclassified, WrongAction, run_of)
 from verifier.render_text import render_behaviour_counterexample, unknown_note
-from verifier.report.data import skipped
+from verifier.report.data import FUZZ_STATUS_TEXT, skipped
 from verifier.results import CheckReport, Status
 
 CSS = """
@@ -121,7 +121,8 @@ def summary_html(data: dict[str, Any], report: CheckReport) -> str:
         for p in fuzz["properties"]:
             weak = " (weakly tested)" if p["weakly_tested"] else ""
             out.append(f'<tr><td>fuzzing</td><td>{e(p["property"])}: {p["examples"]} examples, {p["exercised"]} '
-                       f'exercised, {p["beyond_body"]} beyond the body (seed {fuzz["seed"]}){e(weak)}</td>'
+                       f'exercised, {p["beyond_body"]} beyond the body (seed {fuzz["seed"]}){e(weak)}'
+                       f'{e(FUZZ_STATUS_TEXT.get(p["status"], ""))}</td>'
                        f'<td class="num">{p["passed"]}</td><td class="num">{p["failed"]}</td><td class="num">-</td></tr>')
     out.append("</tbody></table>")
     out.append('<table><thead><tr><th>kind</th><th class="num">proved</th><th class="num">violated</th>'

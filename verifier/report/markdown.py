@@ -11,7 +11,7 @@ from typing import Any
 
 from verifier.counterexamples import run_of
 from verifier.render_text import render_counterexample, unknown_note
-from verifier.report.data import skipped
+from verifier.report.data import FUZZ_STATUS_TEXT, skipped
 from verifier.results import CheckReport, Status
 
 
@@ -66,7 +66,8 @@ def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, 
         rows.append(["fuzzing", "not part of this report (bvverify fuzz SPEC --json; report --fuzz FILE)", "-", "-", "-"])
     else:
         rows += [["fuzzing", f"{p['property']}: {p['examples']} examples, {p['exercised']} exercised, {p['beyond_body']} "
-                  f"beyond the body (seed {fuzz['seed']}){' (weakly tested)' if p['weakly_tested'] else ''}",
+                  f"beyond the body (seed {fuzz['seed']}){' (weakly tested)' if p['weakly_tested'] else ''}"
+                  f"{FUZZ_STATUS_TEXT.get(p['status'], '')}",
                   str(p["passed"]), str(p["failed"]), "-"] for p in fuzz["properties"]]
     out += ["Three kinds of evidence, kept apart:", ""]
     out += table(["evidence", "what it covers", "proved / held", "violated / failed", "unknown"], rows) + [""]
