@@ -13,7 +13,7 @@ from conftest import REPO
 from verifier.cli import main
 
 SPEC = "spec/opportunist.spec"
-STATUSES = {"proved", "violated", "unknown"}
+STATUSES = {"proved", "violated", "unknown", "expected"}
 
 
 def run(*argv: str) -> tuple[int, str, str]:

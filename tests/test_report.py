@@ -62,7 +62,8 @@ def read_all(directory: Path) -> dict[str, bytes]:
     return {p.name: p.read_bytes() for p in sorted(directory.iterdir()) if p.is_file()}
 
 
-@pytest.mark.parametrize("spec, code", [(SPECS[0], 1), (SPECS[1], 1)])  # the repaired closed loop does not follow
+# the repaired closed loop does not follow, but that is an expected finding its spec declares: exit 0
+@pytest.mark.parametrize("spec, code", [(SPECS[0], 1), (SPECS[1], 0)])
 def test_report_writes_three_files_and_exits_with_the_check_code(in_repo: Path, tmp_path: Path, spec: str, code: int) -> None:
     out = io.StringIO()
     assert run_report(report_args(spec, "-o", str(tmp_path / "r")), out) == code
@@ -86,7 +87,7 @@ def test_report_writes_three_files_and_exits_with_the_check_code(in_repo: Path, 
 
 def test_default_directory_is_reports_vehicle(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(tmp_path)
-    assert run_report(report_args(str(REPO / SPECS[1])), io.StringIO()) == 1
+    assert run_report(report_args(str(REPO / SPECS[1])), io.StringIO()) == 0  # expected findings only
     assert (tmp_path / "reports" / "OpportunistRepaired" / "index.html").is_file()
 
 
@@ -174,8 +175,10 @@ def test_sarif_validates_against_the_schema_subset(checked: dict, tmp_path: Path
         run = doc["runs"][0]
         assert run["tool"]["driver"]["name"] == "bvverify"
         rule_ids = [r["id"] for r in run["tool"]["driver"]["rules"]]
-        failing = [r for r in run["results"] if r["kind"] == "fail"]
+        failing = [r for r in run["results"] if r["kind"] == "fail" and not r.get("suppressions")]
         assert len(failing) == report.count(Status.VIOLATED)
+        suppressed = [r for r in run["results"] if r.get("suppressions")]  # expected findings: fail, suppressed
+        assert len(suppressed) == report.count(Status.EXPECTED) and all(r["kind"] == "fail" for r in suppressed)
         assert len([r for r in run["results"] if r["kind"] == "open"]) == report.count(Status.UNKNOWN)
         assert not [r for r in run["results"] if r["kind"] != "fail" and r["level"] != "none"]  # SARIF 3.27.10
         for result in run["results"]:  # bvverify's own profile, stricter than the schema
@@ -318,7 +321,7 @@ def test_simulation_figures_hook(in_repo: Path, tmp_path: Path) -> None:
     fig = tmp_path / "trajectory.svg"
     fig.write_text('<svg xmlns="http://www.w3.org/2000/svg" width="10" height="10" id="t"><rect width="5" height="5"/></svg>')
     target = tmp_path / "r"
-    assert run_report(report_args(SPECS[1], "-o", str(target), "--figure", str(fig)), io.StringIO()) == 1
+    assert run_report(report_args(SPECS[1], "-o", str(target), "--figure", str(fig)), io.StringIO()) == 0
     page = (target / "index.html").read_text("utf-8")
     assert 'id="figure-1-t"' in page
     assert "![trajectory.svg](figure-1.svg)" in (target / "report.md").read_text("utf-8")
@@ -341,8 +344,8 @@ def test_wired_into_the_command_line(in_repo: Path, tmp_path: Path) -> None:
     from verifier.cli import main
 
     err = io.StringIO()
-    code = main(["report", SPECS[1], "-o", str(tmp_path / "r")], io.StringIO(), err)
-    assert code == 1, err.getvalue()  # the check's code: the repaired closed loop does not follow
+    code = main(["report", SPECS[0], "-o", str(tmp_path / "r")], io.StringIO(), err)
+    assert code == 1, err.getvalue()  # the check's code: the published design violates obligations
     assert main(["report", "tests/specs/broken/threshold_zero.spec", "-o", str(tmp_path / "x")], io.StringIO(), err) == 2
 
 

@@ -398,10 +398,11 @@ def test_the_repaired_design_escapes_fig5_and_keeps_clear(body):
 
 def test_the_repaired_design_does_not_follow_and_the_contract_says_so(body):
     # the first wave's repair "met by not following": it reverses on every tick of Fig. 6; follow-toward
-    # and in-view make that a violation, not a pass
+    # and in-view make that a violation, not a pass -- one the spec declares as an expected finding (a proven limit
+    # of the family), so its status is `expected`, with the broken contract kept as the counterexample
     (follow,) = [o for o in check_behaviour(load_spec(REPAIRED), [MATES / "following.mate"], body=body).obligations
                  if o.subject == "follow-slower"]
-    assert follow.status is Status.VIOLATED
+    assert follow.status is Status.EXPECTED and follow.expectation is not None
     assert isinstance(follow.counterexample, ContractFailure) and "follow-toward" in follow.counterexample.guarantees
     assert "does not follow" in follow.message
 
@@ -425,7 +426,8 @@ def test_with_equation_1s_default_the_repaired_design_loses_the_fig6_mate(body, 
     assert _claims(mistaken, body, MATES / "suspicious.mate", witness=False)["escape-faster"] is Status.PROVED
     (follow,) = [o for o in check_behaviour(mistaken, [MATES / "following.mate"], body=body).obligations
                  if o.subject == "follow-slower"]
-    assert follow.status is Status.VIOLATED and isinstance(follow.counterexample, ContractFailure)
+    # still violated, so the copied spec's expected finding holds: status `expected`, the broken contract kept
+    assert follow.status is Status.EXPECTED and isinstance(follow.counterexample, ContractFailure)
     assert follow.counterexample.guarantees == ("in-view",)  # it drives on blind: the mate drops out of view
 
 

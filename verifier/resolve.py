@@ -470,11 +470,12 @@ def _resolve_expectation(raw: Sequence[p.ExpectDecl], where: str, out: _Collecto
 
 def _check_expectations_judged(simulate_lines: Sequence[p.ImportDecl], contracts: Sequence[m.Contract],
                                out: _Collector) -> None:
-    """An expectation judged by ``check`` needs a simulated motion for check to judge it on."""
+    """An expectation judged by ``check`` only needs a simulated motion for check to judge it on (one without
+    ``on`` is judged by fuzz as well, and by check on the simulated motions if there are any)."""
     if simulate_lines:
         return
     for c in contracts:
-        if c.expectation is not None and c.expectation.judged_by("check"):
+        if c.expectation is not None and c.expectation.scopes == ("check",):
             out.error(c.expectation.span, f"contract {c.id!r}: check judges this expectation on the simulated "
                       "motions, but the spec simulates none",
                       'add a simulate line, or write: expect violated on fuzz "..." (judged by bvverify fuzz only)')
