@@ -52,6 +52,17 @@ def copy_repaired(directory: Path, circuit: Path | None = None, caution: bool = 
     return spec
 
 
+def drop_expectations(path: Path) -> None:
+    """The spec without its ``expect violated`` lines (and the comment line above each): for tests of the
+    raw closed-loop verdicts on an edited copy, where an expectation would turn them into expected or stale."""
+    import re
+
+    text = path.read_text("utf-8")
+    path.write_text(re.sub(r'\n    # an expected finding[^\n]*(\n    #[^\n]*)*\n    expect violated[^"]*"[^"]*"', "", text),
+                    "utf-8")
+    assert "expect violated" not in re.sub(r'note [^"]*"[^"]*"', "", path.read_text("utf-8"))
+
+
 CAUTION_INTENTS = ("staying", "reversing", "mixed")
 
 

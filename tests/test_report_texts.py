@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import copy_repaired  # noqa: E402
+from conftest import copy_repaired, drop_expectations  # noqa: E402
 from verifier.counterexamples import ContractFailure
 from verifier.check import run_checks
 from verifier.cli import main
@@ -59,6 +59,7 @@ def test_the_behaviour_counterexample_is_in_every_rendering(published: tuple, mo
 
 def test_a_motion_that_never_exercised_the_claim_is_not_called_a_solver_limit(tmp_path: Path) -> None:
     spec = copy_repaired(tmp_path)
+    drop_expectations(spec)  # an unknown follow-slower would be a stale expectation: this test is about unknowns
     (tmp_path / "models" / "mates" / "still.mate").write_text("start 0 3 0\npause 6\n", "utf-8")
     text = spec.read_text("utf-8")
     lines = [line for line in text.split("\n") if not line.strip().startswith("simulate ")]
