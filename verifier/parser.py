@@ -106,6 +106,16 @@ class StatisticalOption:
 
 
 @record
+class ExpectDecl:
+    """``expect VERDICT [on SCOPE] "reason" ...`` in a contract, as written (checked by :mod:`verifier.resolve`)."""
+
+    verdict: Named
+    scope: Named | None
+    reason: str
+    span: Span | None = field(default=None, compare=False)
+
+
+@record
 class StatisticalDecl:
     """A contract's ``probability >= P ...`` line, as written (checked by :mod:`verifier.resolve`)."""
 
@@ -128,6 +138,7 @@ class ContractDecl:
     exercises: tuple[Named, ...]
     span: Span | None = field(default=None, compare=False)
     statistical: tuple[StatisticalDecl, ...] = ()
+    expectations: tuple[ExpectDecl, ...] = ()
 
 
 @record
@@ -684,6 +695,13 @@ class _Builder(Transformer[Token, tuple[Declaration, ...]]):
     def contract_episode(self, children: list[Token]) -> _Episode:
         return _Episode(self._named(children[0]))
 
+    def contract_expect(self, children: list[Token]) -> ExpectDecl:
+        verdict, rest = children[0], children[1:]
+        scope = rest[0] if rest and rest[0].type != "STRING" else None
+        reason = " ".join(_unquote(str(t)) for t in rest if t.type == "STRING")
+        return ExpectDecl(self._named(verdict), self._named(scope) if scope is not None else None, reason,
+                          self._tok(verdict))
+
     @v_args(meta=True)
     def statistical(self, meta: Meta, children: list[Token | StatisticalOption]) -> StatisticalDecl:
         op, value = _token(children[0]), _token(children[1])
@@ -715,6 +733,7 @@ class _Builder(Transformer[Token, tuple[Declaration, ...]]):
             exercises=tuple(n for e in _all(items, _Exercises) for n in e.names),
             span=self._tok(name),
             statistical=_all(items, StatisticalDecl),
+            expectations=_all(items, ExpectDecl),
         )
 
     @v_args(meta=True)
