@@ -52,7 +52,7 @@ def test_the_repaired_spec_exits_0_with_its_expected_finding_shown_apart() -> No
     assert code == 0, out
     summary = next(line for line in out.splitlines() if line.startswith("summary:"))
     assert summary == "summary: 47 proved, 0 violated, 0 unknown, 1 expected finding, still as stated"
-    assert re.search(r"^  expected  behaviour/follow-slower +fails on the simulated motion following", out, re.M)
+    assert re.search(r"^  expected  behaviour/follow-slower +fails on the simulated motion suspicious", out, re.M)
     assert re.search(r"^  expected   behaviour/follow-slower: No design of the paper's family can meet escape-faster "
                      r"and follow-slower together \(tests/test_closed_loop_limits.py", out, re.M)
     # the finding only fuzzing shows: check keeps its own verdict and says who judges the expectation

@@ -415,3 +415,58 @@ def test_looming_restricts_the_rate_a_scenario_reads(tmp_path: Path) -> None:
     bad = looming.replace("looming approaching approaching", "looming approaching nearing")
     with pytest.raises(SpecError, match="'nearing' is not a range-rate level"):
         api.load(_write(tmp_path / "b", SPEC, bad))
+
+
+LOOMING_STIMULUS = STIMULUS_FILE.replace("  wheels -2 .. 2\n", "  wheels -2 .. 2\n  looming approaching approaching approaching_fast\n"
+                                         "  looming straight still\n  looming distancing receding receding_fast\n")
+LOOMING_SPEC = SPEC.replace("""  scenario RLA""", """  intent looming "the mate comes nearer: back off" { looming approaching  action (L-,R-)  exercises R }
+  intent calm "no reading or a still mate: go on" { looming _|still  action (L+,R+)  exercises R }
+  exhaustive "every window is classified"
+  scenario RLA""")
+
+
+def _classified_by_brute_force(vehicle: m.Vehicle) -> int:
+    """Windows with the mate in view, at each range-rate reading, that no class, intent or situation covers."""
+    from verifier.patterns import general_class, matches
+
+    assert vehicle.stimulus is not None
+    stimulus = vehicle.stimulus
+    count = 0
+    for track in itertools.product(positions(stimulus), repeat=stimulus.window):
+        if all(s is None for s, _ in track):
+            continue
+        for rate in ([None, *stimulus.rates] if track[0][0] is not None else [None]):
+            motion = general_class(stimulus, track)
+            if motion is not None and rate in stimulus.looming_of(motion.depth):
+                continue
+            if any(matches(stimulus, i, track) and (i.looming is None or rate in i.looming) for i in vehicle.intents):
+                continue
+            count += 1
+    return count
+
+
+def test_intents_name_the_range_rate_and_exhaustive_counts_each_reading(tmp_path: Path) -> None:
+    vehicle = api.load(_write(tmp_path, LOOMING_SPEC, LOOMING_STIMULUS))
+    report = api.check(vehicle)
+    selected = _brute_selected(vehicle)
+    # intent/looming: every window at an approaching reading (any track) backs off, at every context
+    wrong = [w for w, actions in selected.items() if w[1].rate == "approaching" and actions != ("(L-,R-)",)]
+    assert report.get("intent/looming").status.value == ("violated" if wrong else "proved")  # type: ignore[union-attr]
+    calm = [w for w, actions in selected.items() if w[1].rate in (None, "still") and actions != ("(L+,R+)",)]
+    assert report.get("intent/calm").status.value == ("violated" if calm else "proved")  # type: ignore[union-attr]
+    assert not wrong and calm  # M counts the approaching reading; the backward wheel level makes M true on calm ones
+    exhaustive = report.get("exhaustive")
+    assert exhaustive is not None and exhaustive.status.value == "violated"
+    unclassified = _classified_by_brute_force(vehicle)
+    assert unclassified > 0 and exhaustive.message.startswith(f"{unclassified} of the ")
+    assert "rate receding" in exhaustive.message
+
+
+def test_intents_at_disjoint_readings_do_not_overlap(tmp_path: Path) -> None:
+    api.load(_write(tmp_path, LOOMING_SPEC, LOOMING_STIMULUS))  # loads: looming and calm read different rates
+    overlapping = LOOMING_SPEC.replace("looming _|still  action (L+,R+)", "looming _|approaching  action (L+,R+)")
+    with pytest.raises(SpecError, match="intent 'looming'"):
+        api.load(_write(tmp_path / "o", overlapping, LOOMING_STIMULUS))
+    with pytest.raises(SpecError, match="looming 'nearing' is not a range-rate level"):
+        api.load(_write(tmp_path / "n", LOOMING_SPEC.replace("looming approaching  action", "looming nearing  action"),
+                        LOOMING_STIMULUS))

@@ -7,7 +7,7 @@ import time
 from verifier import model as m
 from verifier.errors import Diagnostic
 from verifier.results import SOLVER_KINDS, CheckReport, Obligation
-from verifier.stimulus import reads_context
+from verifier.stimulus import needs_tick_context
 
 
 def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str] | None = None,
@@ -21,7 +21,7 @@ def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str
     if kinds is None or "trace" in kinds:
         obligations.extend(check_trace(vehicle))
     smt_kinds = SOLVER_KINDS
-    if vehicle.stimulus is not None and reads_context(vehicle.circuit):  # range rate, wheels, carried state
+    if vehicle.stimulus is not None and needs_tick_context(vehicle):  # range rate, wheels, carried state
         from verifier.context_checks import check_context_circuit, undecided_bounds
 
         # z3 decides whatever the engine asked (the command line refuses --engine enumerate for such a circuit)
@@ -38,7 +38,7 @@ def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str
         options = checks.SolverOptions(timeout_s=timeout_s)
         obligations.extend(checks.check_circuit(vehicle, options, kinds))  # only the kinds asked for run
     if vehicle.bounds is not None and vehicle.stimulus is not None and (kinds is None or "bound" in kinds) \
-            and not reads_context(vehicle.circuit):
+            and not needs_tick_context(vehicle):
         from verifier.bounds import check_bounds
 
         obligations.extend(check_bounds(vehicle, timeout_s))

@@ -19,6 +19,8 @@ one reading of the tick).  ``exhaustive`` is a claim about windows alone and is 
 
 from __future__ import annotations
 
+import itertools
+
 import z3
 
 from verifier import logic
@@ -68,6 +70,9 @@ class ContextSession:
             start = carried_vars(circuit, self.ctx, prefix)
             encoding = encode_circuit(self.compiled, self.window, inputs, self.ctx, initial=start)
             domain = [c for step in steps for c in step]
+            if self.stimulus.rates and mate:  # intents may name the rate even where no sensor reads it
+                rate = context_vars(self.ctx, prefix).rate
+                domain += [rate >= 0, rate <= len(self.stimulus.rates), z3.Implies(mate[1].sector == 0, rate == 0)]
             if start:
                 names = list(start)
                 domain.append(z3.Or(*[z3.And(*[start[n] == z3.IntVal(v, self.ctx) for n, v in zip(names, state)])
@@ -469,6 +474,75 @@ def _robust(session: ContextSession) -> list[Obligation]:
     return results
 
 
+EXHAUSTIVE_COUNT = 200_000
+"""Windows times range-rate readings up to which :func:`_exhaustive` counts the unclassified ones."""
+
+
+def _exhaustive(session: ContextSession) -> list[Obligation]:
+    """``exhaustive`` when an intent names the range rate: every window with the mate in view, at every
+    reading of the tick's range rate, is of a class (at a rate of its depth's ``looming`` levels, when
+    declared), or matched by an intent (at a rate it admits) or a situation.  Proved by one query; when
+    violated, the unclassified windows counted by enumeration (each kind with its rate) up to
+    :data:`EXHAUSTIVE_COUNT`, else each kind's least example by the solver."""
+    from verifier.checks import SolverOptions, check_exhaustive
+    from verifier.patterns import general_class, matches, unclassified_kind
+    from verifier.smt.patterns import class_formula, in_view, situation_formula
+    from verifier.stimulus import positions, situation_text, situation_tracks
+
+    vehicle, stimulus = session.vehicle, session.stimulus
+    if vehicle.exhaustive is None:
+        return []
+    if not stimulus.rates or all(i.looming is None for i in vehicle.intents) and not stimulus.looming:
+        return check_exhaustive(vehicle, SolverOptions(timeout_s=session.timeout_ms / 1000))
+    from verifier.counterexamples import UnclassifiedKind
+    from verifier.explain import exhaustive_obligation
+
+    mate, bounds = free_window(stimulus, session.ctx)
+    shape = Shape(stimulus, mate, session.ctx)
+    classified = [class_formula(shape, m.Motion(h, d)) for h in m.Horizontal for d in m.Depth]
+    classified += [pattern_formula(shape, i) for i in vehicle.intents]
+    classified += [situation_formula(shape, q) for q in vehicle.situations]
+    solver = session.solver()
+    solver.add(*bounds, in_view(shape), z3.Not(z3.Or(*classified)))
+    status = solver.check()
+    if status == z3.unknown:
+        return [_unknown("exhaustive", Kind.EXHAUSTIVE, "behaviour", solver, vehicle.exhaustive.span)]
+    if status == z3.unsat:
+        return [exhaustive_obligation(vehicle, (), None)]
+    readings: list[str | None] = [None, *stimulus.rates]
+    size = len(positions(stimulus)) ** stimulus.window * len(readings)
+    if size > EXHAUSTIVE_COUNT:
+        model = solver.model()
+        track = decode_track(stimulus, model, mate)
+        rate = int(model.eval(context_vars(session.ctx).rate, model_completion=True).as_long())
+        example = f"{situation_text(track)} rate {readings[rate] or 'none'}"
+        return [exhaustive_obligation(vehicle, [UnclassifiedKind("unclassified", None, example)], None)]
+    situated = {t for q in vehicle.situations if len(q.steps) == stimulus.window for t in situation_tracks(stimulus, q)}
+    declared = {depth for depth, _ in stimulus.looming}
+    counts: dict[str, tuple[int, str]] = {}
+    in_view_windows = 0
+    for track in itertools.product(positions(stimulus), repeat=stimulus.window):
+        if all(sector is None for sector, _ in track):
+            continue
+        motion = general_class(stimulus, track)
+        for rate in (readings if track[0][0] is not None else [None]):
+            in_view_windows += 1
+            if motion is not None and (motion.depth not in declared or rate in stimulus.looming_of(motion.depth)):
+                continue
+            if track in situated or any(matches(stimulus, i, track) and (i.looming is None or rate in i.looming)
+                                        for i in vehicle.intents):
+                continue
+            base = unclassified_kind(stimulus, track) or (
+                f"{motion.horizontal.value} {motion.depth.value}" if motion is not None else "unclassified")
+            kind = f"{base}, rate {rate or 'none'}"
+            count, example = counts.get(kind, (0, f"{situation_text(track)} rate {rate or 'none'}"))
+            counts[kind] = (count + 1, example)
+    if not counts:
+        raise RuntimeError("exhaustive: z3 found an unclassified window, but the enumeration finds none")
+    kinds = [UnclassifiedKind(kind, count, example) for kind, (count, example) in counts.items()]
+    return [exhaustive_obligation(vehicle, kinds, in_view_windows)]
+
+
 def undecided_bounds(vehicle: m.Vehicle) -> list[Obligation]:
     """The declared activity bounds, each *unknown*: not yet computed over carried state."""
     if vehicle.bounds is None:
@@ -482,8 +556,6 @@ def undecided_bounds(vehicle: m.Vehicle) -> list[Obligation]:
 
 def check_context_circuit(vehicle: m.Vehicle, timeout_s: float, kinds: frozenset[str] | None = None) -> list[Obligation]:
     """Every window obligation of a circuit that reads the tick context, in catalogue order."""
-    from verifier.checks import SolverOptions, check_exhaustive
-
     if vehicle.stimulus is None:
         return []
     want = (lambda kind: kinds is None or kind in kinds)
@@ -497,7 +569,7 @@ def check_context_circuit(vehicle: m.Vehicle, timeout_s: float, kinds: frozenset
         *([_realizability(session)] if want("realizability") else []),
         *([_coverage(session)] if want("coverage") else []),
         *(_intents(session) if want("intent") else []),
-        *(check_exhaustive(vehicle, SolverOptions(timeout_s=timeout_s)) if want("exhaustive") else []),
+        *(_exhaustive(session) if want("exhaustive") else []),
         *(_robust(session) if want("robust") else []),
     ]
     return results

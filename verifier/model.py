@@ -184,6 +184,8 @@ class Intent:
     action_span: Span | None = _span()
     sweep: Sweep = Sweep.ANY
     written: bool = True
+    looming: tuple[str | None, ...] | None = None
+    """The tick's range-rate levels the pattern admits (None in the tuple: no reading); None: any."""
     """Whether the spec gave a ``window`` line (without one every step is ``*``)."""
 
     def pattern(self) -> str:

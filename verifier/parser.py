@@ -94,6 +94,8 @@ class IntentDecl:
     actions: tuple[tuple[m.WheelAction, Span | None], ...]
     exercises: tuple[Named, ...]
     span: Span | None = field(default=None, compare=False)
+    loomings: tuple[Named, ...] = ()
+    """Each ``looming`` line: ``LEVEL|LEVEL|_`` as written."""
 
 
 @record
@@ -456,6 +458,10 @@ class _Wheels(NamedTuple):
     span: Span | None
 
 
+class _Looms(NamedTuple):
+    name: Named
+
+
 class _Looming(NamedTuple):
     depth: m.Depth
     names: tuple[Named, ...]
@@ -644,6 +650,9 @@ class _Builder(Transformer[Token, tuple[Declaration, ...]]):
     def intent_sweep(self, children: list[Token]) -> _Sweep:
         return _Sweep(self._named(children[0]))
 
+    def intent_looming(self, children: list[Token]) -> _Looms:
+        return _Looms(self._named(children[0]))
+
     @v_args(meta=True)
     def intent(self, meta: Meta, children: list[object]) -> IntentDecl:
         name, text, items = _block(children)
@@ -656,6 +665,7 @@ class _Builder(Transformer[Token, tuple[Declaration, ...]]):
             actions=_all(items, _Action),
             exercises=tuple(n for e in _all(items, _Exercises) for n in e.names),
             span=self._tok(name),
+            loomings=tuple(t.name for t in _all(items, _Looms)),
         )
 
     def clause_compare(self, children: list[Token]) -> tuple[str, float, None]:

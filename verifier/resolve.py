@@ -626,6 +626,7 @@ def _resolve_intents(raw: Sequence[p.IntentDecl], stimulus: m.Stimulus | None,
             out.error(span, f"{where} has more than one intended action")
         trend = _one_of(q.trends, trends, m.Trend.ANY, f"{where}: trend", out)
         sweep = _one_of(q.sweeps, sweeps, m.Sweep.ANY, f"{where}: sweep", out)
+        looming = _intent_looming(q.loomings, stimulus, where, out)
         reqs = check_requirements(q.exercises, where)
         if stimulus is None:
             out.error(q.span, "intents need a stimulus model to become sensor input",
@@ -636,12 +637,38 @@ def _resolve_intents(raw: Sequence[p.IntentDecl], stimulus: m.Stimulus | None,
         if not q.windows:  # no window line: every step is *, the pattern is its trend and sweep
             result.append(m.Intent(q.id, q.text, tuple(m.PatternStep("*", anything=True, span=q.span)
                                                        for _ in range(stimulus.window)), trend, q.actions[0][0], reqs,
-                                   q.span, q.actions[0][1], sweep, written=False))
+                                   q.span, q.actions[0][1], sweep, written=False, looming=looming))
             continue
         pattern = _window_steps(q.windows[0], stimulus, where, _pattern_step, out)
         if pattern is not None:
-            result.append(m.Intent(q.id, q.text, pattern, trend, q.actions[0][0], reqs, q.span, q.actions[0][1], sweep))
+            result.append(m.Intent(q.id, q.text, pattern, trend, q.actions[0][0], reqs, q.span, q.actions[0][1], sweep,
+                                   looming=looming))
     return tuple(result)
+
+
+def _intent_looming(given: Sequence[p.Named], stimulus: m.Stimulus | None, where: str,
+                    out: _Collector) -> tuple[str | None, ...] | None:
+    """An intent's ``looming LEVEL|LEVEL|_`` (at most one line): the range-rate levels it admits, ``_`` for
+    no reading; None without the line."""
+    for extra in given[1:]:
+        out.error(extra.span, f"{where}: looming given more than once")
+    if not given:
+        return None
+    if stimulus is not None and not stimulus.rates:
+        out.error(given[0].span, f"{where}: stimulus {stimulus.id!r} declares no range-rate levels for looming to name",
+                  "add to the stimulus model: rates approaching still receding")
+        return None
+    levels: list[str | None] = []
+    for name in given[0].name.split("|"):
+        if name == "_":
+            levels.append(None)
+        elif stimulus is not None and name not in stimulus.rates:
+            out.error(given[0].span, f"{where}: looming {name!r} is not a range-rate level of stimulus {stimulus.id!r}",
+                      *_suggest(name, stimulus.rates), "_ stands for no reading")
+            return None
+        else:
+            levels.append(name)
+    return tuple(dict.fromkeys(levels))
 
 
 def _one_of(given: Sequence[p.Named], names: Mapping[str, _E], default: _E, what: str, out: _Collector) -> _E:

@@ -13,7 +13,7 @@ import math
 from collections.abc import Sequence
 from fractions import Fraction
 
-from verifier.model import Circuit, Depth, Horizontal, Motion, Sensor, SensorKind, Situation, Stimulus
+from verifier.model import Circuit, Depth, Horizontal, Motion, Sensor, SensorKind, Situation, Stimulus, Vehicle
 from verifier.notation import track_text
 from verifier.records import record
 
@@ -24,6 +24,7 @@ __all__ = [
     "carried_neurons",
     "context_text",
     "initial_potentials",
+    "needs_tick_context",
     "reads_context",
     "tick_contexts",
     "class_tracks",
@@ -71,6 +72,12 @@ def reads_context(circuit: Circuit) -> bool:
     """Whether the circuit reads anything of the tick's context: a rate or wheel sensor, a carried neuron.
     A circuit that does not is checked over tracks alone, exactly as before the per-tick channels."""
     return any(s.per_tick for s in circuit.sensors) or any(n.carry is not None for n in circuit.neurons)
+
+
+def needs_tick_context(vehicle: Vehicle) -> bool:
+    """Whether the spec's window claims involve the tick's context: its circuit reads it
+    (:func:`reads_context`) or an intent names the range rate (``looming``)."""
+    return reads_context(vehicle.circuit) or any(i.looming is not None for i in vehicle.intents)
 
 
 def initial_potentials(circuit: Circuit, context: TickContext | None) -> dict[str, int]:

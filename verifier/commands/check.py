@@ -60,12 +60,13 @@ def run_check(args: argparse.Namespace, out: TextIO) -> int:
         raise UsageError("bvverify check: error: --robustness prints a table; it cannot go with --json "
                          "(report.json of bvverify report has the same table)")
     vehicle = load_spec(args.spec)
-    from verifier.stimulus import reads_context
+    from verifier.stimulus import needs_tick_context
 
-    if (args.confirm or args.engine == "enumerate") and reads_context(vehicle.circuit):
+    if (args.confirm or args.engine == "enumerate") and needs_tick_context(vehicle):
         raise UsageError(f"bvverify check: error: {'--confirm' if args.confirm else '--engine enumerate'} needs the "
                          "enumeration engine, which does not model the tick context (the circuit of "
-                         f"{args.spec} reads a rate or wheel sensor or carries a neuron): use --engine smt")
+                         f"{args.spec} reads a rate or wheel sensor or carries a neuron, or an intent names the range "
+                         "rate): use --engine smt")
     report = run_checks(vehicle, timeout_s=args.timeout, kinds=frozenset(args.only) if args.only else None,
                         engine=args.engine)
     code, confirmation = report.exit_code, None

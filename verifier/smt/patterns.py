@@ -21,7 +21,7 @@ import z3
 
 from verifier.model import Depth, Horizontal, Intent, Motion, PatternStep, Scenario, Situation, Stimulus, Sweep, Trend
 from verifier.notation import track_text
-from verifier.smt.domain import MateVars, sector_codes
+from verifier.smt.domain import MateVars, context_vars, sector_codes
 from verifier.stimulus import Track
 
 __all__ = ["Shape", "class_formula", "intent_overlaps", "free_window", "in_view", "kind_formulas", "least_window",
@@ -137,8 +137,20 @@ def in_view(shape: Shape) -> z3.BoolRef:
 
 
 def class_formula(shape: Shape, motion: Motion) -> z3.BoolRef:
-    """The window is of class ``motion`` in the general meaning."""
-    return z3.And(shape.sweep(motion.horizontal), shape.trend(_TREND_OF_DEPTH[motion.depth]))
+    """The window is of class ``motion`` in the general meaning (reading one of the depth's ``looming``
+    levels, when the stimulus model declares them for it)."""
+    formula = z3.And(shape.sweep(motion.horizontal), shape.trend(_TREND_OF_DEPTH[motion.depth]))
+    if any(depth is motion.depth for depth, _ in shape.stimulus.looming):
+        formula = z3.And(formula, rate_formula(shape, shape.stimulus.looming_of(motion.depth)))
+    return formula
+
+
+def rate_formula(shape: Shape, levels: Sequence[str | None]) -> z3.BoolRef:
+    """The tick's range-rate reading is one of ``levels`` (None: no reading): the variable
+    :func:`verifier.smt.domain.context_vars` names, 0 for none, ``k`` for ``stimulus.rates[k-1]``."""
+    rate = context_vars(shape.ctx).rate
+    codes = [0 if level is None else shape.stimulus.rates.index(level) + 1 for level in levels]
+    return z3.Or(*[rate == z3.IntVal(code, shape.ctx) for code in codes])
 
 
 def _step_formula(step: PatternStep, var: MateVars, codes: Mapping[str, int], ctx: z3.Context) -> z3.BoolRef:
@@ -160,6 +172,8 @@ def pattern_formula(shape: Shape, intent: Intent) -> z3.BoolRef:
     """The window matches the intent's pattern: its steps, its trend and its sweep."""
     codes = sector_codes(shape.stimulus)
     parts = [_step_formula(step, var, codes, shape.ctx) for step, var in zip(intent.steps, shape.steps)]
+    if intent.looming is not None:
+        parts.append(rate_formula(shape, intent.looming))
     return z3.And(*parts, shape.trend(intent.trend), shape.sweep_is(intent.sweep))
 
 
@@ -189,6 +203,9 @@ def free_window(stimulus: Stimulus, ctx: z3.Context, prefix: str = "w") -> tuple
         mate[t] = var
         bounds += [var.sector >= 0, var.sector <= len(stimulus.sectors), var.proximity >= 1,
                    var.proximity <= stimulus.max_intensity]
+    if stimulus.rates and mate:  # the tick's range-rate reading: any level when in view at step 1, else none
+        rate = context_vars(ctx).rate
+        bounds += [rate >= 0, rate <= len(stimulus.rates), z3.Implies(mate[1].sector == 0, rate == 0)]
     return mate, bounds
 
 
