@@ -419,7 +419,8 @@ def test_looming_restricts_the_rate_a_scenario_reads(tmp_path: Path) -> None:
 
 LOOMING_STIMULUS = STIMULUS_FILE.replace("  wheels -2 .. 2\n", "  wheels -2 .. 2\n  looming approaching approaching approaching_fast\n"
                                          "  looming straight still\n  looming distancing receding receding_fast\n")
-LOOMING_SPEC = SPEC.replace("""  scenario RLA""", """  intent looming "nearer: back off" { looming approaching  action (L-,R-)  exercises R }
+LOOMING_SPEC = SPEC.replace("""  scenario RLA""", """\
+  intent looming "nearer: back off" { looming approaching  action (L-,R-)  exercises R }
   intent calm "still: go on" { looming _|still  action (L+,R+)  exercises R }
   exhaustive "every window is classified"
   scenario RLA""")
