@@ -36,6 +36,9 @@ def add_report_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
     report.add_argument("--fuzz", metavar="FILE",
                         help="a `bvverify fuzz SPEC --json` document of the same spec: shown as the third kind of "
                              "evidence (fuzzed: examples, exercised, failures), apart from proofs and simulations")
+    report.add_argument("--beside", metavar="SPEC",
+                        help="another spec simulated on the same mate motions: each figure shows both trajectories "
+                             "side by side, the caption both designs' speeds per episode")
     from verifier.commands.common import add_models_option
 
     add_models_option(report)
@@ -59,6 +62,10 @@ def run_report(args: argparse.Namespace, out: TextIO) -> int:
     if target.exists() and not target.is_dir():
         raise UsageError(f"bvverify report: error: {display_path(target)} exists and is not a directory")
     fuzz = _fuzz_document(args.fuzz, args.spec) if args.fuzz else None
+    other = load_spec(args.beside) if args.beside else None
+    if other is not None and not vehicle.simulations:
+        raise UsageError(f"bvverify report: error: --beside {args.beside}: {args.spec} simulates no mate motion to "
+                         "compare on (add simulate lines)")
     import sys
 
     def stage(text: str) -> None:  # plain progress lines on stderr; stdout keeps the summary
@@ -78,6 +85,11 @@ def run_report(args: argparse.Namespace, out: TextIO) -> int:
                 raise _cannot_write(target, error) from None
             stage(f"simulating {len(vehicle.simulations)} mate motion(s) for the figures")
         figures = [*args.figure, *(_simulation_figures(vehicle, scratch) if scratch is not None else [])]
+        if other is not None and scratch is not None:
+            from verifier.report.beside import beside_figures
+
+            stage(f"simulating {other.name} on the same motions")
+            figures += beside_figures(vehicle, other, scratch)
         stage("drawing the diagrams and rendering HTML, Markdown and JSON")
         files, code = build_files(vehicle, report, figures, fuzz)
     try:
