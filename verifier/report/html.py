@@ -125,12 +125,15 @@ def summary_html(data: dict[str, Any], report: CheckReport) -> str:
                        f'{e(FUZZ_STATUS_TEXT.get(p["status"], ""))}</td>'
                        f'<td class="num">{p["passed"]}</td><td class="num">{p["failed"]}</td><td class="num">-</td></tr>')
     out.append("</tbody></table>")
+    expected = any(counts.get("expected") for counts in s["by_kind"].values())  # a column only when some are
     out.append('<table><thead><tr><th>kind</th><th class="num">proved</th><th class="num">violated</th>'
-               '<th class="num">unknown</th></tr></thead><tbody>')
+               '<th class="num">unknown</th>' + ('<th class="num">expected</th>' if expected else "") +
+               '</tr></thead><tbody>')
     for kind, counts in s["by_kind"].items():
         cls = ' class="bad"' if counts["violated"] else ""
         out.append(f'<tr{cls}><td>{e(kind)}</td><td class="num">{counts["proved"]}</td>'
-                   f'<td class="num">{counts["violated"]}</td><td class="num">{counts["unknown"]}</td></tr>')
+                   f'<td class="num">{counts["violated"]}</td><td class="num">{counts["unknown"]}</td>'
+                   + (f'<td class="num">{counts.get("expected", 0)}</td>' if expected else "") + '</tr>')
     out.append("</tbody></table>")
     if s["expected"]:
         out.append("<h3>Expected findings</h3><p>Violations the spec declares with their reason "

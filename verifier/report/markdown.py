@@ -71,9 +71,10 @@ def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, 
                   str(p["passed"]), str(p["failed"]), "-"] for p in fuzz["properties"]]
     out += ["Three kinds of evidence, kept apart:", ""]
     out += table(["evidence", "what it covers", "proved / held", "violated / failed", "unknown"], rows) + [""]
-    out += table(["kind", "proved", "violated", "unknown"],
+    expected = any(v.get("expected") for v in s["by_kind"].values())  # a column only when some are
+    out += table(["kind", "proved", "violated", "unknown"] + (["expected"] if expected else []),
                  [[k, str(v["proved"]), f"**{v['violated']}**" if v["violated"] else "0", str(v["unknown"])]
-                  for k, v in s["by_kind"].items()])
+                  + ([str(v.get("expected", 0))] if expected else []) for k, v in s["by_kind"].items()])
     if s["expected"]:
         out += ["Expected findings (violations the spec declares with their reason, `expect violated`: neither a pass "
                 "nor a failure while still found; one no longer found is a stale expectation, a violation):", ""]
