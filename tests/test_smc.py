@@ -14,7 +14,7 @@ from pathlib import Path
 import jsonschema
 import pytest
 
-from conftest import copy_repaired
+from conftest import copy_repaired, drop_expectations
 from verifier import smc
 from verifier.cli import main
 from verifier.fuzz.families import limits_for
@@ -157,10 +157,17 @@ def test_same_seed_same_verdict(repaired: Vehicle) -> None:
 
 def _spec_with(tmp_path: Path, line: str) -> Path:
     spec = copy_repaired(tmp_path)
+    drop_expectations(spec)  # a statistical contract carries no expected finding (a located error)
     text = spec.read_text("utf-8")
     assert FOLLOW_LINE in text
     spec.write_text(text.replace(FOLLOW_LINE, FOLLOW_LINE + f"    {line}\n"), "utf-8")
     return spec
+
+
+def _inserted_line() -> int:
+    """The line the probability line is inserted at: the one after the committed spec's FOLLOW_LINE."""
+    lines = (Path(__file__).resolve().parent.parent / "spec" / "opportunist_repaired.spec").read_text("utf-8").split("\n")
+    return next(n for n, text in enumerate(lines, start=1) if text + "\n" == FOLLOW_LINE) + 1
 
 
 def _run(*argv: str) -> tuple[int, str, str]:
@@ -188,7 +195,7 @@ def test_bad_numbers_are_located_errors(tmp_path: Path, line: str, message: str)
     spec = _spec_with(tmp_path, line)
     code, _, err = _run("check", str(spec), "--only", "trace")
     assert code == 2, err
-    assert re.search(r"opportunist_repaired\.spec:213:\d+: error: ", err), err
+    assert re.search(rf"opportunist_repaired\.spec:{_inserted_line()}:\d+: error: ", err), err
     assert message in err and "Traceback" not in err
 
 
@@ -204,7 +211,7 @@ def test_check_decides_the_statistical_obligation_and_says_it_is_statistical(tmp
     jsonschema.validate(json.loads(document), schema())
     (obligation,) = json.loads(document)["obligations"]
     assert obligation["kind"] == "statistical" and obligation["details"]["evidence"] == "statistical"
-    assert obligation["location"].endswith("opportunist_repaired.spec:213:5")
+    assert obligation["location"].endswith(f"opportunist_repaired.spec:{_inserted_line()}:5")
 
 
 def test_fuzz_shows_statistical_counterexamples_apart(tmp_path: Path) -> None:
@@ -219,5 +226,14 @@ def test_fuzz_shows_statistical_counterexamples_apart(tmp_path: Path) -> None:
     assert code == 0 and entry["status"] == "counterexample" and entry["statistical"] is True
     # the same contract without its probability line is a failure that makes fuzz exit 1
     plain = copy_repaired(tmp_path / "plain")
+    drop_expectations(plain)  # the committed spec expects this failure (an expected finding would exit 0)
     assert _run("fuzz", str(plain), "--property", "follow-slower", "--examples", "5", "--seed", "1",
                 "--save", str(tmp_path / "found2"))[0] == 1
+
+
+def test_a_statistical_contract_cannot_also_expect_a_finding(tmp_path: Path) -> None:
+    spec = copy_repaired(tmp_path)  # its follow-slower expects a violation
+    text = spec.read_text("utf-8")
+    spec.write_text(text.replace(FOLLOW_LINE, FOLLOW_LINE + "    probability >= 0.9\n"), "utf-8")
+    code, _, err = _run("check", str(spec), "--only", "trace")
+    assert code == 2 and "a statistical guarantee carries no expected finding" in err, err

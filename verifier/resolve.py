@@ -438,6 +438,10 @@ def _resolve_contracts(raw: Sequence[p.ContractDecl],
                 seen.add(clause.name)
         well_formed, statistical = _resolve_statistical(c.statistical, where, out)
         expectation = _resolve_expectation(c.expectations, where, out)
+        if statistical is not None and expectation is not None:
+            out.error(expectation.span, f"{where}: a statistical guarantee carries no expected finding",
+                      "the estimate decides it (statistical/ID): drop the expect line, or the probability line")
+            well_formed = False
         if ok and well_formed:
             result.append(m.Contract(c.id, c.text, episode.name, c.assumptions, c.guarantees, reqs, c.span,
                                      statistical=statistical, expectation=expectation))
