@@ -2,7 +2,7 @@
 floor (`python -c "import z3, lark, networkx"`), measured in the same run, and one `bvverify synth`.
 
 Run:  .venv/bin/python benchmarks/bench_check.py [--repeats N] [--synth-repeats N] [--no-synth]
-Targets (issue 3): check within 0.5 s and within 2x the floor; synth within 10 s on 2 cores
+Targets (issue 3): check within 0.5 s and within 2x the floor (the follower, issue 26: within 2x); synth within 10 s on 2 cores
 (the synth line is the median of --synth-repeats runs; benchmarks/bench_synth.py times it alone).
 """
 
@@ -36,6 +36,9 @@ def main() -> int:
         "check spec/opportunist.spec": [python, "-m", "verifier", "check", "spec/opportunist.spec"],
         "check spec/opportunist_repaired.spec": [python, "-m", "verifier", "check", "spec/opportunist_repaired.spec"],
     }
+    if (ROOT / "spec" / "opportunist_follower.spec").is_file():  # issue 26: within 2x the floor
+        commands["check spec/opportunist_follower.spec"] = [python, "-m", "verifier", "check",
+                                                            "spec/opportunist_follower.spec"]
     samples: dict[str, list[float]] = {name: [] for name in commands}
     for _ in range(args.repeats):  # interleaved, so load on the machine hits every command alike
         for name, command in commands.items():

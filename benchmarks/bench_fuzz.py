@@ -1,6 +1,6 @@
-"""Fuzzing speed for the published spec: examples per second (median of ``--repeats`` runs).
+"""Fuzzing speed: examples per second (median of ``--repeats`` runs), on the published spec or ``--spec``.
 
-    python benchmarks/bench_fuzz.py [--repeats N] [--examples N] [--seed S]
+    python benchmarks/bench_fuzz.py [--repeats N] [--examples N] [--seed S] [--spec SPEC]
 
 Two figures per property:
 
@@ -53,10 +53,11 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--examples", type=int, default=300)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--spec", default=str(SPEC), help="the spec to fuzz (default: the published one)")
     args = parser.parse_args()
-    vehicle = load_spec(str(SPEC))
+    vehicle = load_spec(args.spec)
     body = load_body(default_body_path(vehicle))
-    print(f"{SPEC.name}: median of {args.repeats} runs, {args.examples} examples per property, seed {args.seed}")
+    print(f"{Path(args.spec).name}: median of {args.repeats} runs, {args.examples} examples per property, seed {args.seed}")
     for name in properties_of(vehicle):
         runs, rates = [], []
         for _ in range(args.repeats):
