@@ -93,6 +93,12 @@ def _num(value: float, places: int = 4) -> str:
     return "0" if text in ("-0", "") else text
 
 
+def _up(value: float, places: int) -> float:
+    """``value`` (>= 0) rounded up to ``places`` decimals, as :func:`_num` writes it."""
+    scale = 10 ** places
+    return math.ceil(value * scale - 1e-9) / scale
+
+
 def _wrap_deg(angle: float) -> float:
     return (angle + 180.0) % 360.0 - 180.0
 
@@ -198,12 +204,16 @@ def contract_motion(draw: Draws, body: Body, contract: Contract, limits: Limits,
              f"{distance:.3f} m away at bearing {bearing:.1f} deg and {'approaches' if kind == 'approach' else 'retreats'} "
              f"at {speed:.3f} m/s ({off_line:.1f} deg off the line) for {seconds:.1f} s",
              f"start {_num(x)} {_num(y)} {_num(heading, 2)}"]
+    # the written numbers are rounded (4 places, angles 2): round the speed first, and the length and the
+    # angle up, so that the written episode lasts at least ``seconds`` (never a hair under ``ticks`` ticks)
+    speed = round(speed, 4)
     if kind == "retreat" and draw.boolean():
         rate = draw.floats(3.0, 15.0) * draw.choice([1, -1])
-        lines.append(f"arc {_num(max(speed / math.radians(abs(rate)), 1e-3))} {_num(rate * seconds, 2)} "
-                     f"speed {_num(speed)} phase retreat")
+        radius = _up(max(speed / math.radians(abs(rate)), 1e-3), 4)
+        angle = math.copysign(_up(abs(rate) * seconds, 2), rate)
+        lines.append(f"arc {_num(radius)} {_num(angle, 2)} speed {_num(speed)} phase retreat")
     else:
-        lines.append(f"line {_num(max(speed * seconds, 1e-3))} speed {_num(speed)} phase {kind}")
+        lines.append(f"line {_num(_up(max(speed * seconds, 1e-3), 4))} speed {_num(speed)} phase {kind}")
     for _ in range(draw.integers(0, 2)):
         segment = draw.choice(["line", "turn", "pause"])
         if segment == "turn":
