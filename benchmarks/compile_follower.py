@@ -35,8 +35,11 @@ changes, and tests/test_follower.py holds the closed loop of the spec to it tick
 
 1. lastL, lastR, lastFar and chase are written when the mate is in view at **step 1** (the tick's start),
    from its sector and level there (``Design``: seen at any step; lastL = in L and not in C over the window).
-2. hold and pace are **one parity bit** P that toggles on every tick with anything at step 1
-   (``Design``: two bits that toggle only when their hold is taken).
+2. The straight 'hold' wiggle alternates on a parity bit P that toggles on every tick at which the
+   wheels are level (l = r) -- the only ticks at which that hold can be taken; the 'pace' hold of a turn
+   takes (L+,R+) when floor((l + r) / 2) is even, else (L-,R-), so it dithers between two speed levels
+   without memory (``Design``: two bits that toggle only when their hold is taken, which would need the
+   selected case inside the circuit).
 3. A tick at which nothing at all is active (the mate out of view at step 1, both wheels at rest, every
    memory cell 0) leaves L and P as they are: a spiking circuit cannot start from silence.
 4. A clean sweep across all three sectors within one window (Table 1's crossings) gets Table 1's action
@@ -88,7 +91,7 @@ class CircuitDesign(Design):
 
     def hold_action(self, f, side: str | None = None) -> str:
         if (side == "L" and f["turnL"]) or (side == "R" and f["turnR"]):
-            return FWD if self.P else BACK
+            return FWD if self.even else BACK
         if f["turnL"]:
             return TR
         if f["turnR"]:
@@ -112,7 +115,9 @@ class CircuitDesign(Design):
             self.L = 0
         elif active:
             self.L = min(p["L_MAX"], self.L + 1)
-        self.P = active and not self.P
+        if active:
+            self.P = self.P != (r.left == r.right)
+        self.even = ((r.left + r.right) // 2) % 2 == 0
         swept = sweep_action(r.track)
         if swept is not None:
             action, case = swept, "0 sweep (Table 1)"
@@ -218,12 +223,15 @@ v1, v2, v3, v4, vm1, vm4 = (var(n) for n in ("v1", "v2", "v3", "v4", "vm1", "vm4
 turnL, turnR, l4, r4, lm4, rm4 = (var(n) for n in ("turnL", "turnR", "l4", "r4", "lm4", "rm4"))
 T1, L12, lastL, lastR, lastFar, chase, P = (var(n) for n in ("T1", "L12", "lastL", "lastR", "lastFar", "chase", "P"))
 R1, L1, N1 = var("firstR"), var("firstL"), var("firstNear")
+vn1, vn3, vn5, vn7 = (var(n) for n in ("vn1", "vn3", "vn5", "vn7"))
+# floor(v2 / 2) even, v2 = l + r: v2 in 0..1, 4..5, 8, -4..-3, -8..-7
+even = (~vn1 & ~v1) | (v2 & ~v3) | v4 | (vn3 & ~vn5) | vn7
 
 
 def hold(side_l: Expr, side_r: Expr) -> list[tuple[Expr, str]]:
-    """``Design.hold_action`` with the parity bit P (simplification 2)."""
+    """``Design.hold_action`` with the parity bit P and the speed parity (simplification 2)."""
     keep = (side_l & turnL) | (side_r & turnR)
-    return [(keep & P, FWD), (keep, BACK), (turnL, TR), (turnR, TL), (vm4, BACK), (P, TL), (TRUE, TR)]
+    return [(keep & even, FWD), (keep, BACK), (turnL, TR), (turnR, TL), (vm4, BACK), (P, TL), (TRUE, TR)]
 
 
 def under(condition: Expr, cases: list[tuple[Expr, str]]) -> list[tuple[Expr, str]]:
@@ -282,7 +290,7 @@ def actuation_text() -> str:
     lines = [BEGIN, "# benchmarks/compile_follower.py: Design.cases (benchmarks/follower_design.py), first match wins,",
              "# each case's action after Design.guard (the limit guard), one guard per action.",
              "actuation ordered {",
-             f"  case (L-,R-) when {g[BACK].text()}\n    traces RETREAT, CAUTIOUS",
+             f"  case (L-,R-) when {g[BACK].text()}\n    traces RETREAT",
              f"  case (L-,R+) when {g[TL].text()}\n    traces FOLLOW, PERCEIVE",
              f"  case (L+,R-) when {g[TR].text()}\n    traces FOLLOW, PERCEIVE",
              "  otherwise (L+,R+) traces FOLLOW",
@@ -364,11 +372,13 @@ def build() -> Circuit:
     backward = [("lf", -1, 0), ("rf", -1, 0), ("lb", 1, 0), ("rb", 1, 0)]
     comparators = {"cv0": (1, forward), "cv1": (2, forward), "cv2": (4, forward), "cv3": (6, forward),
                    "cv4": (8, forward), "cvm1": (2, backward), "cvm3": (6, backward), "cvm4": (8, backward),
+                   "cvn1": (1, backward), "cvn3": (3, backward), "cvn5": (5, backward), "cvn7": (7, backward),
                    "cl4": (4, [("lf", 1, 0)]), "cr4": (4, [("rf", 1, 0)]), "clm4": (4, [("lb", 1, 0)]),
                    "crm4": (4, [("rb", 1, 0)])}
     for name, (threshold, inputs) in comparators.items():
         c.neuron(name, "proprioception", threshold, inputs=inputs)
     for out, cmp in (("v1", "cv1"), ("v2", "cv2"), ("v3", "cv3"), ("v4", "cv4"), ("vm1", "cvm1"), ("vm4", "cvm4"),
+                     ("vn1", "cvn1"), ("vn3", "cvn3"), ("vn5", "cvn5"), ("vn7", "cvn7"),
                      ("l4", "cl4"), ("r4", "cr4"), ("lm4", "clm4"), ("rm4", "crm4")):
         c.neuron(out, "proprioception", INTEGRATOR, inputs=[(cmp, 1, 0)], output=True)
     c.neuron("turnL", "proprioception", INTEGRATOR, inputs=[("rf", 1, 0), ("lb", 1, 0), ("lf", -1, 0), ("rb", -1, 0)],
@@ -426,7 +436,13 @@ def build() -> Circuit:
     c.gate("kC", "lastseen", ["chase"], ["s1"])
     c.gate("sC", "lastseen", ["s1"], ["wT1"])
     writes["chase"] = c.either("wchase", "lastseen", ["sC", "kC"])
-    writes["P"] = c.gate("wP", "pacing", ["ACT"], ["P"])
+    # P' = P xor (l = r): the comparators ctL, ctR spike at step 1 iff r > l, l > r
+    c.neuron("ctL", "pacing", 1, inputs=[("rf", 1, 0), ("lb", 1, 0), ("lf", -1, 0), ("rb", -1, 0)])
+    c.neuron("ctR", "pacing", 1, inputs=[("lf", 1, 0), ("rb", 1, 0), ("rf", -1, 0), ("lb", -1, 0)])
+    c.either("turning", "pacing", ["ctL", "ctR"])
+    c.gate("pLevel", "pacing", ["ACT"], ["turning", "P"])
+    c.gate("pKeep", "pacing", ["P", "turning"])
+    writes["P"] = c.either("wP", "pacing", ["pLevel", "pKeep"])
     add("\n  # writes: +2 at step 4; the latch SEEN clears every L cell when the mate is seen at any step")
     for cell, source in writes.items():
         c.synapse(source, cell, 2, 3)
