@@ -250,9 +250,10 @@ def test_figure_6_it_follows_both_retreats_and_escapes_the_approach(vehicle, bod
     f = figures(trajectory, skip=8)
     _follows(f)
     assert f.escape > f.approach and f.gap_change > 0, f
-    # the second retreat loses the mate for a while: 57 % in view over both.  Design itself keeps it in
-    # view on 96 %, 69 % or 45 % of these ticks as its hold or pace bit starts False or True
-    # (benchmarks/results/follower_spec.md): a figure of the parity phase more than of the design
+    # the second retreat (24-53.5 s) loses the mate for a while: 57 % in view over both.  Design itself
+    # keeps it in view on 93, 8, 48 or 81 % of that retreat as its hold and pace bits start False/False,
+    # False/True, True/False, True/True (benchmarks/results/follower_spec.md): a figure of the parity phase
+    # more than of the design, so only the first retreat is held to in-view
     assert f.in_view > 0.5, f
 
 
