@@ -68,12 +68,14 @@ note body "models/vehicles/follower.vehicle is benchmarks/results/follower.vehic
   slowly growing gap is still).  A Khepera-class robot used well inside its limits."
 note ticks "Contract tick counts are control ticks, 0.25 s here: escape-faster ticks >= 20 (5 s) and
   settle 4 (1 s), follow-slower ticks >= 32 (8 s) and settle 8 (2 s), the published specs' 5 and 8 ticks
-  and 1 and 2 ticks of settle at their 1 s tick, in seconds.  This excludes approaches shorter than 5 s
-  and retreats shorter than 8 s, which the published 1 s tick already excludes: the omniscient laws of
-  benchmarks/reference_follower.py were only ever judged on those episodes, and with the counts read
-  as ticks (1.25 s approaches, 2 s retreats after a turn) Design fails escape-faster / follow-slower on
-  4 and 15 of 900 motions (follower_design.md), a claim no law was held to.  The speed band and
-  start-in-view are unchanged."
+  and 1 and 2 ticks of settle at their 1 s tick, in seconds, as follower_design.md proposes.  What this
+  excludes: approaches shorter than 5 s and retreats shorter than 8 s, and the first 1 s / 2 s of each.
+  The omniscient laws of benchmarks/reference_follower.py (gap, mpc) were only ever judged, on the
+  published 1 s tick, on those same episodes (>= 5 s / 8 s, settle 1 s / 2 s), so the exclusion asks
+  nothing of this design that the laws were asked; it is not shown that the laws fail on the shorter
+  episodes (they were not run at a 0.25 s tick).  With the counts read as ticks (1.25 s approaches, 2 s
+  retreats after a turn) Design fails escape-faster / follow-slower on 4 and 15 of 900 motions
+  (follower_design.md).  The speed band and start-in-view are unchanged."
 note statistical "follow-slower is statistical (probability >= 0.9 at confidence 0.95, 400 samples, seed
   1): a finite design with quantized perception does not follow every drawn retreat (Design failed 0 of
   545, the omniscient per-tick law 35 of 139); escape-faster and no-collision stay universal."
