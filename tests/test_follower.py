@@ -279,3 +279,15 @@ def test_the_figures_on_known_trajectories() -> None:
     f = figures(run([(0, -0.05 * n, 0, 1.5 - 0.025 * n) for n in range(6)], seen=False))
     assert f.approach_ticks == 5 and math.isclose(f.escape, 0.2) and math.isclose(f.approach, 0.1)
     assert math.isclose(f.gap_change, 0.125)
+
+
+@pytest.mark.parametrize("name", ["slow-retreat", "arc-retreat", "side-approach", "approach-and-retreat"])
+def test_issue_11s_acceptance_motions(vehicle, body, name: str) -> None:
+    # tests/test_follower_acceptance.py's motions, on which the repaired design does not follow
+    f = figures(_run(vehicle, body, load_mate(ROOT / "tests" / "data" / "mates" / f"{name}.mate")), skip=8)
+    assert f.min_distance > AXLE, f
+    if f.approach_ticks:
+        assert f.escape > f.approach and f.gap_change > 0, f
+    if f.retreat_ticks:
+        assert 0 < f.following < f.retreat and f.in_view > 0.9, f
+    assert f.approach_ticks + f.retreat_ticks > 16, f
