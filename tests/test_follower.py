@@ -291,3 +291,31 @@ def test_issue_11s_acceptance_motions(vehicle, body, name: str) -> None:
     if f.retreat_ticks:
         assert 0 < f.following < f.retreat and f.in_view > 0.9, f
     assert f.approach_ticks + f.retreat_ticks > 16, f
+
+
+@pytest.mark.parametrize("line, mutant", [
+    ("synapse wchase -> chase excitatory weight 2 delay 3", "synapse wchase -> chase excitatory weight 1 delay 3"),
+    ("synapse SEEN -> L5 inhibitory weight 100 delay 0", "synapse SEEN -> L5 inhibitory weight 100 delay 1"),
+])
+def test_a_mutated_circuit_breaks_the_equivalence(tmp_path: Path, body, line: str, mutant: str) -> None:
+    # one synapse changed in a copy of the models: the closed loop no longer holds the reference's memory
+    for part in ("stimulus/follow.bvm", "vehicles/follower.vehicle", *(f"mates/{m}.mate" for m in FIGURES)):
+        (tmp_path / "models" / part).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / "models" / part).write_text((ROOT / "models" / part).read_text("utf-8"), "utf-8")
+    circuit = (ROOT / "models" / "opportunist_follower" / "circuit.bvm").read_text("utf-8")
+    assert line in circuit
+    (tmp_path / "models" / "opportunist_follower").mkdir()
+    (tmp_path / "models" / "opportunist_follower" / "circuit.bvm").write_text(circuit.replace(line, mutant), "utf-8")
+    (tmp_path / "spec.spec").write_text(SPEC.read_text("utf-8"), "utf-8")
+    vehicle = api.load(tmp_path / "spec.spec")
+    assert vehicle.stimulus is not None
+    rates = vehicle.stimulus.rates
+    wrong = 0
+    for mate in _motions(vehicle, body):
+        reference = cf.CircuitDesign()
+        for tick in _run(vehicle, body, mate).ticks:
+            c = tick.context
+            assert c is not None
+            wrong += c.carried != _memory(reference)
+            reference.decide(Reading(tick.track, None if c.rate is None else rates.index(c.rate), c.left, c.right))
+    assert wrong > 0
