@@ -44,13 +44,16 @@ note simplified "The circuit realizes Design with four changes, and tests/test_f
   0) leaves L and P unchanged: no neuron can spike from silence, so L cannot count it; (4) the sweep cases
   below.  T, L (the SEEN latch reads the whole window) and every feature the cases read are exact."
 note sweep "Table 1's six scenarios are sweeps across R, C and L within one window.  Design answers them
-  with whatever its memory says (T >= 1 backs off, a turn in progress is ended), so with its cases alone
-  action/RLD, RLS, LRD, LRS were violated at many reachable contexts.  The three sweep cases come first
+  with whatever its memory and wheels say (T >= 1 backs off, a turn in progress is ended, the limit guard
+  swaps actions), so with its cases alone all six action/* and six perception/* obligations were violated
+  at reachable contexts (benchmarks/results/follower_spec.md).  The three sweep cases come first
   and are not limit-guarded: a window with the mate in all three sectors that starts at a side turns
   toward where it goes (R at step 1: (L-,R+), L at step 1: (L+,R-)), unless the level rises to 3 after
-  step 1 (an approaching crossing: (L-,R-)).  At 0.25 s per window such a window needs a mate crossing
-  90 deg of bearing in 0.19 s (about 8 rad/s), which no motion of the mate limits produces near the
-  vehicle, so the closed loop is unchanged (tests/test_follower.py counts the ticks that take a sweep case)."
+  step 1 (an approaching crossing: (L-,R-)).  At 0.25 s per window (sub-steps 62.5 ms apart, all seen from
+  the pose at the tick's start) such a window needs the mate's bearing to cross the 30 deg centre sector
+  within three sub-steps, 0.19 s: more than 2.8 rad/s, which a mate at the fuzzer's top speed (0.3 m/s)
+  reaches only within 0.11 m, inside the clearance of 0.2 m.  So the closed loop is unchanged
+  (tests/test_follower.py checks that no tick of its 33 motions is such a window)."
 note table "Table 1's cells are the final potentials of the paper's neurons 1-7 and A-D, which this circuit
   does not have (Fig. 2 did not survive and the follower's circuit is another design).  The table
   Crossings states instead what the follower's perception outputs end with on the six crossings, derived
