@@ -9,16 +9,16 @@ potentials, in ``circuit.neurons`` order.  The reachable states are the least fi
 where a window ranges over every track and every tick context the stimulus model allows
 (:func:`verifier.smt.domain.domain_steps`): a superset of the windows any closed loop produces, so every
 state a closed loop reaches is in the fixpoint.  The space is finite (each potential lies in
-``0..ceiling``), so the iteration ends; each state's successors are found by one z3 query blocked one
-successor at a time.  When the fixpoint would exceed :data:`verifier.limits.CARRIED_STATES` states or a
-query reaches its time limit, the result is every state up to the ceilings (an over-approximation,
+``0..ceiling``), so the iteration ends; it runs breadth first, each layer's successors not yet seen
+found by one z3 query per new state (every state found is blocked for good: about one query per
+reachable state, 16 s for the follower's 432, against 79 s state by state).  When the fixpoint would
+exceed :data:`verifier.limits.CARRIED_STATES` states or a query reaches its time limit, the result is every state up to the ceilings (an over-approximation,
 still sound for claims over every reachable state) and says so.
 """
 
 from __future__ import annotations
 
 import itertools
-import math
 
 import z3
 
@@ -68,7 +68,6 @@ def reachable_carried(compiled: CompiledCircuit, stimulus: Stimulus, ctx: z3.Con
         return CarriedStates((), ((),), True)
     names = tuple(name for name, _ in carried)
     ceilings = tuple(int(c) for _, c in carried if c is not None)
-    box_size = math.prod(c + 1 for c in ceilings)
     window = stimulus.window
     inputs = symbolic_inputs(circuit, window, ctx, PREFIX)
     domain, _ = domain_constraints(stimulus, circuit, inputs, ctx, PREFIX)
@@ -83,29 +82,33 @@ def reachable_carried(compiled: CompiledCircuit, stimulus: Stimulus, ctx: z3.Con
     start = tuple(0 for _ in names)
     seen = {start}
     frontier = [start]
-    while frontier:
-        state = frontier.pop()
+
+    def block(state: tuple[int, ...]) -> None:  # a state found is never asked for again
+        solver.add(z3.Or(*(term != z3.IntVal(v, ctx) for term, v in zip(nxt, state))))
+
+    block(start)
+    while frontier:  # breadth first: one scope per layer, its successors not yet seen one query each
         solver.push()
-        solver.add(*(initial[name] == z3.IntVal(v, ctx) for name, v in zip(names, state)))
+        solver.add(z3.Or(*[z3.And(*[initial[name] == z3.IntVal(v, ctx) for name, v in zip(names, state)])
+                           for state in frontier]))
+        layer: list[tuple[int, ...]] = []
         while True:
             answer = solver.check()
             if answer == z3.unknown:
-                solver.pop()
                 reason = f"a reachability query reached its time limit ({solver.reason_unknown() or 'unknown'})"
                 return CarriedStates(names, _box(ceilings), False, reason)
             if answer == z3.unsat:
                 break
             model = solver.model()
             found = tuple(int(model.eval(term, model_completion=True).as_long()) for term in nxt)
-            solver.add(z3.Or(*(term != z3.IntVal(v, ctx) for term, v in zip(nxt, found))))
-            if found not in seen:
-                seen.add(found)
-                frontier.append(found)
-                if len(seen) > limits.CARRIED_STATES:
-                    solver.pop()
-                    reason = f"more than {limits.CARRIED_STATES:,} reachable states"
-                    return CarriedStates(names, _box(ceilings), False, reason)
+            seen.add(found)
+            layer.append(found)
+            block(found)  # within the layer's scope; blocked again for good after the pop below
+            if len(seen) > limits.CARRIED_STATES:
+                reason = f"more than {limits.CARRIED_STATES:,} reachable states"
+                return CarriedStates(names, _box(ceilings), False, reason)
         solver.pop()
-    if len(seen) == box_size:
-        return CarriedStates(names, tuple(sorted(seen)), True)
+        for state in layer:  # the blocks made inside the scope were popped with it
+            block(state)
+        frontier = layer
     return CarriedStates(names, tuple(sorted(seen)), True)
