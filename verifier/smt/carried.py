@@ -12,8 +12,9 @@ state a closed loop reaches is in the fixpoint.  The space is finite (each poten
 ``0..ceiling``), so the iteration ends; it runs breadth first, each layer's successors not yet seen
 found by one z3 query per new state (every state found is blocked for good: about one query per
 reachable state, 16 s for the follower's 432, against 79 s state by state).  When the fixpoint would
-exceed :data:`verifier.limits.CARRIED_STATES` states or a query reaches its time limit, the result is every state up to the ceilings (an over-approximation,
-still sound for claims over every reachable state) and says so.
+exceed :data:`verifier.limits.CARRIED_STATES` states or a query reaches its time limit, the result is
+every state up to the ceilings (an over-approximation, still sound for claims over every reachable
+state) and says so.
 """
 
 from __future__ import annotations
