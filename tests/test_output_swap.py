@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from conftest import REPO
-from verifier.files import replaced_directory, write_atomically
+from verifier.files import MARKER_TEXT, OUTPUT_MARKER, replaced_directory, write_atomically
 
 KILLS = 10
 
@@ -30,9 +30,10 @@ def test_the_new_set_replaces_the_old_and_other_files_stay(tmp_path: Path) -> No
     target.mkdir()
     (target / "a.txt").write_text("old a")
     (target / "mine.txt").write_text("the user's")
+    (target / OUTPUT_MARKER).write_text(MARKER_TEXT)  # bvverify made it
     with replaced_directory(target, keep=lambda name: name != "a.txt") as staging:
         write_atomically(staging / "b.txt", "new b")
-    assert snapshot(target) == {"b.txt": b"new b", "mine.txt": b"the user's"}
+    assert snapshot(target) == {"b.txt": b"new b", "mine.txt": b"the user's", OUTPUT_MARKER: MARKER_TEXT.encode()}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
 
 
@@ -40,10 +41,11 @@ def test_a_failure_leaves_the_old_set(tmp_path: Path) -> None:
     target = tmp_path / "out"
     target.mkdir()
     (target / "a.txt").write_text("old a")
+    (target / OUTPUT_MARKER).write_text(MARKER_TEXT)
     with pytest.raises(RuntimeError), replaced_directory(target) as staging:
         write_atomically(staging / "a.txt", "new a")
         raise RuntimeError("the run failed")
-    assert snapshot(target) == {"a.txt": b"old a"}
+    assert snapshot(target) == {"a.txt": b"old a", OUTPUT_MARKER: MARKER_TEXT.encode()}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
 
 
@@ -97,7 +99,7 @@ def kill_report_at_random(kills: int, seed: int, work: Path) -> list[str]:
         os.kill(process.pid, signal.SIGKILL)
         process.wait()
         now = snapshot(target)
-        assert not [name for name in now if name.startswith(".")], sorted(now)
+        assert not [name for name in now if name.startswith(".") and name != OUTPUT_MARKER], sorted(now)
         seen.append("old" if now == old else "new" if now == new else "MIXED: " + json.dumps(sorted(now)))
     # the next run cleans the killed runs' temporary siblings
     subprocess.run([sys.executable, "-m", "verifier", "report", str(spec), "-o", str(target)], cwd=work,

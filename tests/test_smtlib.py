@@ -20,6 +20,7 @@ import z3
 from checkjson import check_json
 from verifier.cli import main
 from verifier.confirm import CONFIRMABLE, INDEX, Query, compare_answers
+from verifier.files import OUTPUT_MARKER
 from verifier.smt import smtlib
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -54,7 +55,8 @@ def test_the_second_solver_answers_every_exported_query_as_z3_did(spec: Path, tm
     index = export(spec, tmp_path / "smt2")
     queries = index["queries"]
     assert queries and all(q["z3"] in ("sat", "unsat") for q in queries)  # nothing near the time limit here
-    assert sorted(p.name for p in (tmp_path / "smt2").iterdir()) == sorted([INDEX, *(q["file"] for q in queries)])
+    assert sorted(p.name for p in (tmp_path / "smt2").iterdir()) == sorted([INDEX, OUTPUT_MARKER,
+                                                                           *(q["file"] for q in queries)])
     for q in queries:
         text = (tmp_path / "smt2" / q["file"]).read_text("utf-8")
         assert "(set-logic QF_LIA)" in text and text.rstrip().endswith("(check-sat)\n(exit)")

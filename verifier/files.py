@@ -3,7 +3,13 @@
 Reading: :func:`read_source` (bounded, UTF-8, located errors) and :func:`display_path` (a path as
 the user would type it), shared by every input format.  Writing: atomically -- a failure never
 leaves half a file behind (:func:`write_atomically`), nor a directory of output files half old and
-half new (:func:`replaced_directory`)."""
+half new (:func:`replaced_directory`).
+
+The output policy (README, "Where outputs go"): a regular file is replaced atomically; a symbolic
+link is followed (its target is written, the link stays); a FIFO or character device is written
+through, never replaced; a block device is refused; a directory is replaced whole only when it is
+empty or carries :data:`OUTPUT_MARKER` (bvverify made it); the working directory and its
+ancestors are refused (:func:`check_output_directory`, :func:`check_output_file`)."""
 
 from __future__ import annotations
 
@@ -63,25 +69,102 @@ def _umask() -> int:
     return current
 
 
+OUTPUT_MARKER = ".bvverify-output"
+"""The file that marks a directory bvverify made (a report, sim, fuzz --save or --trace-dir directory)."""
+MARKER_TEXT = ("This directory is an output of bvverify: the next run replaces it whole.\n"
+               "Remove this file and bvverify will refuse to write here.\n")
+
+
+class OutputRefused(OSError):
+    """An output path the output policy refuses; ``strerror`` says why and what to do instead."""
+
+
+def _refused(path: Path, why: str) -> OutputRefused:
+    return OutputRefused(errno.EPERM, why, str(path))
+
+
+def check_output_file(path: Path) -> None:
+    """Raise :class:`OutputRefused` if :func:`write_atomically` would refuse ``path`` (a directory or a
+    block device), so that a command can say so before its job instead of after it."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return  # missing (made by the write), or a failure the write itself reports
+    if stat.S_ISDIR(mode):
+        raise _refused(path, "is a directory; give a file name")
+    if stat.S_ISBLK(mode):
+        raise _refused(path, "is a block device; bvverify never writes to one")
+
+
+def _writes_through(path: Path) -> bool:
+    """Whether ``path`` is written in place: a FIFO, a character device, or anything reached through
+    ``/dev`` or ``/proc`` (``/dev/stdout``, ``/dev/fd/N`` of a process substitution)."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return False
+    if stat.S_ISDIR(mode) or stat.S_ISBLK(mode):
+        return False
+    return not stat.S_ISREG(mode) or os.path.abspath(path).startswith(("/dev/", "/proc/"))
+
+
+def _write_through(path: Path, payload: bytes) -> None:
+    # O_NONBLOCK only for the open: a FIFO nobody reads is an error (ENXIO), not a hang
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_NOCTTY | os.O_NONBLOCK)
+    except OSError as error:
+        if error.errno == errno.ENXIO:
+            raise OSError(errno.ENXIO, "no process is reading it (a FIFO or socket)", str(path)) from None
+        raise
+    os.set_blocking(fd, True)
+    with os.fdopen(fd, "wb") as handle:
+        handle.write(payload)
+
+
 def write_atomically(path: Path, data: str | bytes) -> None:
     """Write ``data`` (text as UTF-8 with ``\\n`` line ends) to ``path``.
 
     The bytes go to a temporary file in the same directory, which then replaces
     ``path`` in one step: a failure at any point leaves the old file intact.  The
     new file gets the usual permissions (0666 less the umask), not mkstemp's 0600.
+    A symbolic link is followed (its target is replaced; the link stays); a FIFO or
+    character device is written through, never replaced; a directory or a block
+    device is refused (:func:`check_output_file`).  Temporary files of killed runs
+    for the same file are removed first (:func:`clean_stale_temporaries`).
     """
     payload = data.encode("utf-8") if isinstance(data, str) else data
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    check_output_file(path)
+    if _writes_through(path):
+        _write_through(path, payload)
+        return
+    real = Path(os.path.realpath(path))
+    real.parent.mkdir(parents=True, exist_ok=True)
+    clean_stale_temporaries(real)
+    fd, tmp = tempfile.mkstemp(prefix=f".{real.name}.bvverify-{os.getpid()}-", suffix=".tmp", dir=real.parent)
     try:
         with os.fdopen(fd, "wb") as handle:
             handle.write(payload)
         os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
+        os.replace(tmp, real)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def clean_stale_temporaries(path: Path) -> None:
+    """Remove ``.NAME.bvverify-PID-XXXX.tmp`` beside ``path`` (:func:`write_atomically`'s temporaries)
+    whose process is gone: a run killed while writing ``path``."""
+    prefix = f".{path.name}.bvverify-"
+    try:
+        entries = [e for e in os.scandir(path.parent) if e.name.startswith(prefix) and e.name.endswith(".tmp")]
+    except OSError:
+        return
+    for entry in entries:
+        pid = entry.name[len(prefix):].split("-", 1)[0]
+        if pid.isdigit() and not _alive(int(pid)) and entry.is_file(follow_symlinks=False):
+            with contextlib.suppress(OSError):
+                os.unlink(entry.path)
 
 
 # Whole directories -------------------------------------------------------------------------------
@@ -92,35 +175,87 @@ _RENAME_EXCHANGE = 2
 _AT_FDCWD = -100
 
 
+_INSIDE = ".bvverify-{kind}-{pid}-"
+"""Temporary directories made *inside* an output directory whose parent cannot be written (or that
+is a mount point): ``DIR/.bvverify-{new,scratch}-PID-XXXX``."""
+
+
 def is_leftover(name: str) -> bool:
     """Whether ``name`` (an entry of an output directory) is a temporary file of an earlier bvverify
-    run that was killed: a :func:`write_atomically` temporary or a report staging directory."""
-    return name.startswith(".") and (name.endswith(".tmp") or name.startswith(".report-"))
+    run that was killed: a :func:`write_atomically` temporary, a report staging directory, or a
+    staging or scratch directory made inside the directory."""
+    return name.startswith(".") and (name.endswith(".tmp") or name.startswith((".report-", ".bvverify-new-",
+                                                                               ".bvverify-scratch-")))
+
+
+def check_output_directory(target: Path, keep: Callable[[str], bool] = lambda name: True) -> Path:
+    """The directory ``target`` resolves to (a symbolic link is followed), or :class:`OutputRefused`
+    when the output policy forbids replacing it: it is the working directory or one of its
+    ancestors, it exists and is not a directory, it is a non-empty directory without
+    :data:`OUTPUT_MARKER`, or it holds a directory that the run would drop (``keep`` false)."""
+    real = _real_target(target)
+    try:
+        here = Path.cwd().resolve()
+    except OSError:
+        here = None
+    resolved = real.resolve()
+    if here is not None and (resolved == here or resolved in here.parents):
+        raise _refused(target, "is the working directory or contains it; give a directory below it, such as out/")
+    if not real.exists():
+        return real
+    if not real.is_dir():
+        raise _refused(target, "exists and is not a directory")
+    entries = [e for e in os.scandir(real) if not is_leftover(e.name)]
+    if entries and not any(e.name == OUTPUT_MARKER for e in entries):
+        raise _refused(target, f"is a directory bvverify did not make (it is not empty and has no {OUTPUT_MARKER} "
+                               "file); bvverify replaces only its own output directories: give a new or empty one")
+    for entry in entries:
+        if not keep(entry.name) and entry.is_dir(follow_symlinks=False):
+            raise _refused(target, f"holds a directory {entry.name}/ where bvverify writes a file; move it away")
+    return real
 
 
 @contextlib.contextmanager
 def replaced_directory(target: Path, keep: Callable[[str], bool] = lambda name: True) -> Iterator[Path]:
     """Yield a staging directory that replaces ``target`` whole when the block ends normally.
 
-    The staging directory is a hidden sibling of ``target`` and starts with the entries of the
+    ``target`` must pass :func:`check_output_directory` (else :class:`OutputRefused`, nothing
+    touched).  The staging directory is a hidden sibling of ``target`` and starts with the entries of the
     current ``target`` for which ``keep(name)`` holds (hard links, so nothing is copied and the
     old files cannot change), leftovers of killed runs (:func:`is_leftover`) excepted.  At the
-    end the two directories are exchanged in one step (``renameat2(RENAME_EXCHANGE)`` where the
-    system has it, else two renames) and the old one is deleted; an exception in the block
-    deletes the staging directory and leaves ``target`` as it was.  A process killed at any
-    moment leaves ``target`` wholly old or wholly new; its temporary siblings are removed by the
-    next call for the same ``target``.
+    end :data:`OUTPUT_MARKER` is added and the two directories are exchanged in one step
+    (``renameat2(RENAME_EXCHANGE)`` where the system has it, else two renames) and the old one is
+    deleted; an exception in the block deletes the staging directory and leaves ``target`` as it
+    was.  A process killed at any moment leaves ``target`` wholly old or wholly new; its temporary
+    siblings are removed by the next call for the same ``target``.
+
+    When the sibling cannot be made (the parent is not writable) or ``target`` is a mount point,
+    but ``target`` itself is a writable directory, the staging directory is made inside ``target``
+    and its files are moved in one by one: each file whole, the set not in one step.
     """
-    target = _real_target(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    clean_stale_siblings(target)
-    if target.exists() and not target.is_dir():
-        raise NotADirectoryError(20, "exists and is not a directory", str(target))
-    prefix = _SIBLING.format(name=target.name)
-    staging = Path(tempfile.mkdtemp(prefix=f"{prefix}new-{os.getpid()}-", dir=target.parent))
+    clean_stale_siblings(_real_target(target))  # first: it may put back the old directory of a killed swap
+    target = check_output_directory(target, keep)
+    if os.path.ismount(target):
+        staging = _inside(target, "new")
+    else:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        clean_stale_siblings(target)
+        prefix = _SIBLING.format(name=target.name)
+        try:
+            staging = Path(tempfile.mkdtemp(prefix=f"{prefix}new-{os.getpid()}-", dir=target.parent))
+        except OSError as error:
+            if not _may_work_inside(target, error):
+                raise
+            staging = _inside(target, "new")
     try:
+        if staging.parent == target:
+            yield staging
+            write_atomically(staging / OUTPUT_MARKER, MARKER_TEXT)
+            _move_in(staging, target, keep)
+            return
         _fill_from(staging, target, keep)
         yield staging
+        write_atomically(staging / OUTPUT_MARKER, MARKER_TEXT)
         _swap_in(staging, target, prefix)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
@@ -135,16 +270,56 @@ def scratch_beside(target: Path) -> Iterator[Path]:
     It is a temporary sibling of ``target`` like :func:`replaced_directory`'s staging directory
     (``.DIR.bvverify-scratch-PID-XXXX``), not a directory in the system's temporary directory: a
     process killed while it exists leaves it beside ``target``, where the next run for the same
-    ``target`` removes it (:func:`clean_stale_siblings`), never in ``/tmp`` for good."""
+    ``target`` removes it (:func:`clean_stale_siblings`), never in ``/tmp`` for good.  Where the
+    parent cannot be written it is made inside ``target``, as :func:`replaced_directory` does."""
     target = _real_target(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    clean_stale_siblings(target)
-    prefix = _SIBLING.format(name=target.name)
-    scratch = Path(tempfile.mkdtemp(prefix=f"{prefix}scratch-{os.getpid()}-", dir=target.parent))
+    if os.path.ismount(target):
+        scratch = _inside(target, "scratch")
+    else:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        clean_stale_siblings(target)
+        prefix = _SIBLING.format(name=target.name)
+        try:
+            scratch = Path(tempfile.mkdtemp(prefix=f"{prefix}scratch-{os.getpid()}-", dir=target.parent))
+        except OSError as error:
+            if not _may_work_inside(target, error):
+                raise
+            scratch = _inside(target, "scratch")
     try:
         yield scratch
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
+
+
+def _may_work_inside(target: Path, error: OSError) -> bool:
+    """Whether a sibling of ``target`` failed only for want of a writable parent, and ``target`` is a
+    directory this process can write in."""
+    return (error.errno in (errno.EACCES, errno.EPERM, errno.EROFS) and target.is_dir()
+            and os.access(target, os.W_OK | os.X_OK))
+
+
+def _inside(target: Path, kind: str) -> Path:
+    """A temporary directory inside ``target`` (after removing those of killed runs)."""
+    for entry in os.scandir(target):
+        if entry.name.startswith((".bvverify-new-", ".bvverify-scratch-")) and entry.is_dir(follow_symlinks=False):
+            pid = entry.name.split("-")[2]
+            if pid.isdigit() and not _alive(int(pid)):
+                shutil.rmtree(entry.path, ignore_errors=True)
+    return Path(tempfile.mkdtemp(prefix=_INSIDE.format(kind=kind, pid=os.getpid()), dir=target))
+
+
+def _move_in(staging: Path, target: Path, keep: Callable[[str], bool]) -> None:
+    """Move the files of ``staging`` (inside ``target``) into ``target`` one by one, then drop the
+    entries of ``target`` that are neither new nor to keep."""
+    new = sorted(os.listdir(staging))
+    for name in new:
+        os.replace(staging / name, target / name)
+    os.rmdir(staging)
+    for entry in os.scandir(target):
+        if entry.name in new or keep(entry.name) or is_leftover(entry.name):
+            continue
+        if not entry.is_dir(follow_symlinks=False):
+            os.unlink(entry.path)
 
 
 def _real_target(target: Path) -> Path:
@@ -160,7 +335,7 @@ def _fill_from(staging: Path, target: Path, keep: Callable[[str], bool]) -> None
         return
     os.chmod(staging, stat.S_IMODE(target.stat().st_mode))
     for entry in os.scandir(target):
-        if is_leftover(entry.name) or not keep(entry.name):
+        if is_leftover(entry.name) or not keep(entry.name) or entry.name == OUTPUT_MARKER:
             continue
         destination = staging / entry.name
         if entry.is_symlink():

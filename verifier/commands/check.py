@@ -7,7 +7,8 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
-from verifier.commands.common import EPILOG, EXIT_INTERNAL, EngineDisagreement, UsageError, add_models_option, positive_seconds
+from verifier.commands.common import (EPILOG, EXIT_INTERNAL, EngineDisagreement, UsageError, add_models_option,
+                                      cannot_write, positive_seconds)
 from verifier.results import KIND_ORDER
 
 if TYPE_CHECKING:
@@ -60,6 +61,7 @@ def run_check(args: argparse.Namespace, out: TextIO) -> int:
         raise UsageError("bvverify check: error: --robustness prints a table; it cannot go with --json "
                          "(report.json of bvverify report has the same table)")
     vehicle = load_spec(args.spec)
+    _check_outputs(args)
     from verifier.stimulus import needs_tick_context
 
     if (args.confirm or args.engine == "enumerate") and needs_tick_context(vehicle):
@@ -75,18 +77,7 @@ def run_check(args: argparse.Namespace, out: TextIO) -> int:
 
         confirmation = confirm_report(vehicle, report, timeout_s=args.timeout)
         code = EXIT_INTERNAL if confirmation.disagreements else code
-    if args.junit or args.sarif:
-        from verifier.report.ci import write_junit, write_sarif
-
-        try:
-            if args.junit:
-                write_junit(report, Path(args.junit))
-            if args.sarif:
-                write_sarif(report, vehicle, Path(args.sarif))
-        except OSError as error:
-            raise UsageError(f"bvverify check: error: cannot write {error.filename}: {error.strerror}") from None
-    if args.trace_dir:
-        _write_traces(report, vehicle, Path(args.trace_dir))
+    failure = _write_outputs(args, report, vehicle)  # raised after the results are printed
     if report.warnings:
         from verifier.errors import render_diagnostic
 
@@ -116,8 +107,49 @@ def run_check(args: argparse.Namespace, out: TextIO) -> int:
 
             out.write(render_confirmation(confirmation, verbose=args.verbose))
     if confirmation is not None and confirmation.disagreements:
+        if failure is not None:
+            sys.stderr.write(f"{failure}\n")
         raise EngineDisagreement("; ".join(f"{c.id}: {c.note}" for c in confirmation.disagreements))
+    if failure is not None:
+        raise failure
     return code
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    """Refuse, before any solving, the outputs the output policy forbids (README, "Where outputs go")."""
+    from verifier.files import check_output_directory, check_output_file
+
+    for path in (args.junit, args.sarif):
+        if path:
+            try:
+                check_output_file(Path(path))
+            except OSError as error:
+                raise cannot_write("check", path, error) from None
+    if args.trace_dir:
+        try:
+            check_output_directory(Path(args.trace_dir))
+        except OSError as error:
+            raise cannot_write("check", args.trace_dir, error) from None
+
+
+def _write_outputs(args: argparse.Namespace, report: CheckReport, vehicle: Vehicle) -> UsageError | None:
+    """Write ``--junit``, ``--sarif`` and ``--trace-dir``; the error of the first that fails, else None."""
+    from verifier.report.ci import write_junit, write_sarif
+
+    path = ""
+    try:
+        if args.junit:
+            path = args.junit
+            write_junit(report, Path(path))
+        if args.sarif:
+            path = args.sarif
+            write_sarif(report, vehicle, Path(path))
+        if args.trace_dir:
+            path = args.trace_dir
+            _write_traces(report, vehicle, Path(path))
+    except OSError as error:
+        return cannot_write("check", path, error)
+    return None
 
 
 def _write_traces(report: CheckReport, vehicle: Vehicle, directory: Path) -> None:
@@ -127,9 +159,6 @@ def _write_traces(report: CheckReport, vehicle: Vehicle, directory: Path) -> Non
 
     actions = sorted({str(case.action) for case in vehicle.actuation.cases})
     files = trace_files(report.obligations, report.spec, actions)
-    try:
-        with replaced_directory(directory) as staging:
-            for name, text in files.items():
-                write_atomically(staging / name, text)
-    except OSError as error:
-        raise UsageError(f"bvverify check: error: cannot write {directory}: {error.strerror or error}") from None
+    with replaced_directory(directory) as staging:
+        for name, text in files.items():
+            write_atomically(staging / name, text)

@@ -21,7 +21,8 @@ from verifier import limits
 from verifier.errors import BvverifyError
 
 __all__ = ["EPILOG", "EXIT_INTERNAL", "EXIT_OK", "EXIT_UNKNOWN", "EXIT_USAGE", "EXIT_VIOLATED", "EngineDisagreement",
-           "Parser", "PrintRequest", "REPORT_TO", "UsageError", "VersionAction", "add_models_option", "existing_directory",
+           "Parser", "PrintRequest", "REPORT_TO", "UsageError", "VersionAction", "add_models_option", "cannot_read",
+           "cannot_write", "existing_directory",
            "models_scope", "positive_seconds"]
 
 EXIT_OK, EXIT_VIOLATED, EXIT_USAGE, EXIT_UNKNOWN, EXIT_INTERNAL = 0, 1, 2, 3, 4
@@ -50,6 +51,21 @@ not a solver verdict) and "confirmation" (why), and the document a "confirmation
 
 class UsageError(BvverifyError):
     """The command line is wrong; the message says how."""
+
+
+def cannot_write(command: str, path: str | Path, error: OSError) -> UsageError:
+    """The error for an output that could not be written, naming the user's ``path`` (never a
+    temporary file of the write) and why."""
+    from verifier.files import display_path
+
+    return UsageError(f"bvverify {command}: error: cannot write {display_path(Path(path))}: {error.strerror or error}")
+
+
+def cannot_read(command: str, path: str | Path, error: OSError) -> UsageError:
+    """The error for an input that could not be read."""
+    from verifier.files import display_path
+
+    return UsageError(f"bvverify {command}: error: cannot read {display_path(Path(path))}: {error.strerror or error}")
 
 
 class EngineDisagreement(BvverifyError):

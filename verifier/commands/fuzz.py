@@ -129,6 +129,8 @@ class _Progress:
 
 def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
     """Run ``bvverify fuzz``: validate, fuzz every chosen property, save the shrunk failures, report."""
+    from verifier.commands.common import cannot_write
+    from verifier.files import check_output_directory
     from verifier.fuzz.properties import Context
     from verifier.fuzz.runner import run_property
     from verifier.fuzz.strategies import DEFAULT_MAX_SEGMENT_SECONDS, DEFAULT_MAX_TURN_RATE, DEFAULT_SPEED_FACTOR, limits_for
@@ -138,6 +140,10 @@ def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
 
     _validate_numbers(args)
     vehicle = load_spec(args.spec)
+    try:  # refused now, not after fuzzing (README, "Where outputs go")
+        check_output_directory(Path(args.save))
+    except OSError as error:
+        raise cannot_write("fuzz", args.save, error) from None
     database = _database(args)
     body = load_body(Path(args.vehicle) if args.vehicle else default_body_path(vehicle))
     limits = limits_for(body, args.mate_speed_factor or DEFAULT_SPEED_FACTOR, args.max_turn_rate or DEFAULT_MAX_TURN_RATE,
@@ -148,11 +154,17 @@ def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
     results = [run_property(name, context, limits, args.examples, args.seed, database, progress) for name in names]
     if progress is not None:
         progress.close()
-    saved = _save_failures(args, results)
+    failure = None
+    try:
+        saved = _save_failures(args, results)
+    except OSError as error:  # raised after the summary, which says what was not saved
+        saved, failure = {}, cannot_write("fuzz", args.save, error)
     if args.json:
         out.write(json.dumps(_json_document(args, vehicle, limits, results, saved), indent=2, sort_keys=True) + "\n")
     else:
         out.write(_text_summary(args, vehicle, limits, results, saved))
+    if failure is not None:
+        raise failure
     return _exit_code(vehicle, results)
 
 
@@ -280,7 +292,7 @@ def _json_document(args: argparse.Namespace, vehicle: Vehicle, limits: Limits, r
             "first_failure_example": r.first_failure_example, "shrink_calls": r.shrink_calls,
             "closest": None if r.closest is None else {"figure": r.closest[0], "motion": r.closest[1],
                                                       **_outcome_json(r.closest[2])},
-            "failure": None if r.failure is None else {"motion": r.failure[0], "saved": saved[r.property],
+            "failure": None if r.failure is None else {"motion": r.failure[0], "saved": saved.get(r.property),
                                                       **_outcome_json(r.failure[1])},
         } for r in results],
     }
@@ -341,7 +353,9 @@ def _text_summary(args: argparse.Namespace, vehicle: Vehicle, limits: Limits, re
                          f"(fewer than {WEAKLY_TESTED:.0%})")
         if r.failure:
             text, outcome = r.failure
-            lines += [f"      shrunk: {outcome.message}", f"      saved {saved[r.property]}"]
+            where = saved.get(r.property)
+            lines += [f"      shrunk: {outcome.message}",
+                      f"      saved {where}" if where else f"      not saved: {args.save} could not be written"]
             lines += [f"        {line}" for line in text.splitlines() if not line.startswith("#")]
         elif r.closest is not None:
             figure, text, outcome = r.closest

@@ -98,8 +98,10 @@ def _run(arguments: list[str], out: TextIO, err: TextIO) -> int:
         err.write("bvverify: interrupted\n")
         return 130
     except OSError as error:  # the environment, not bvverify: a file or stream that cannot be used
-        where = f"{error.filename}" if error.filename else "standard output"
-        err.write(f"bvverify: error: cannot write {where}: {error.strerror or error}\n")
+        if error.filename:  # a read or a write: the commands name their outputs themselves (cannot_write)
+            err.write(f"bvverify: error: {error.filename}: {error.strerror or error}\n")
+        else:
+            err.write(f"bvverify: error: cannot write standard output: {error.strerror or error}\n")
         return EXIT_USAGE
 
 

@@ -48,9 +48,9 @@ def add_report_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
 def run_report(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.check import run_checks
     from verifier.commands.common import UsageError
-    from verifier.files import scratch_beside
+    from verifier.files import check_output_directory, scratch_beside
     from verifier.loader import display_path, load_spec
-    from verifier.report.write import build_files, slug, write_report
+    from verifier.report.write import MAIN_FILES, build_files, slug, write_report
 
     for figure in args.figure:
         if not Path(figure).is_file():
@@ -59,8 +59,10 @@ def run_report(args: argparse.Namespace, out: TextIO) -> int:
             raise UsageError(f"bvverify report: error: figure {figure}: use .svg, .png, .jpg or .gif")
     vehicle = load_spec(args.spec)
     target = Path(args.output) if args.output else Path("reports") / slug(vehicle.name)
-    if target.exists() and not target.is_dir():
-        raise UsageError(f"bvverify report: error: {display_path(target)} exists and is not a directory")
+    try:  # refused now, not after the job (README, "Where outputs go")
+        check_output_directory(target, keep=lambda name: name not in MAIN_FILES)
+    except OSError as error:
+        raise _cannot_write(target, error) from None
     fuzz = _fuzz_document(args.fuzz, args.spec) if args.fuzz else None
     other = load_spec(args.beside) if args.beside else None
     if other is not None and not vehicle.simulations:
@@ -74,6 +76,7 @@ def run_report(args: argparse.Namespace, out: TextIO) -> int:
 
     stage("checking every obligation")
     report = run_checks(vehicle, timeout_s=args.timeout)
+    summary = f"bvverify report {args.spec}: {_counts(report)}\n"
     with contextlib.ExitStack() as stack:
         scratch = None
         if vehicle.simulations:
@@ -82,6 +85,7 @@ def run_report(args: argparse.Namespace, out: TextIO) -> int:
             try:
                 scratch = stack.enter_context(scratch_beside(target))
             except OSError as error:
+                out.write(summary)  # the result first, then why it could not be written
                 raise _cannot_write(target, error) from None
             stage(f"simulating {len(vehicle.simulations)} mate motion(s) for the figures")
         figures = [*args.figure, *(_simulation_figures(vehicle, scratch) if scratch is not None else [])]
@@ -95,18 +99,18 @@ def run_report(args: argparse.Namespace, out: TextIO) -> int:
     try:
         write_report(files, target)
     except OSError as error:
+        out.write(summary)
         raise _cannot_write(target, error) from None
-    out.write(f"bvverify report {args.spec}: {_counts(report)}\n")
+    out.write(summary)
     out.write(f"wrote {display_path(target / 'index.html')}, {display_path(target / 'report.md')}, "
               f"{display_path(target / 'report.json')} (+{len(files) - 3} figures)\n")
     return code
 
 
 def _cannot_write(target: Path, error: OSError) -> Exception:
-    from verifier.commands.common import UsageError
-    from verifier.loader import display_path
+    from verifier.commands.common import cannot_write
 
-    return UsageError(f"bvverify report: error: cannot write {display_path(target)}: {error.strerror or error}")
+    return cannot_write("report", target, error)
 
 
 def _fuzz_document(path: str, spec: str) -> dict[str, Any]:

@@ -73,8 +73,8 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
     """Run ``bvverify sim``; print a short summary and the spec's contract verdicts on this run
     to ``out``; return the exit code of ``check`` for those verdicts (0 all hold, 1 one is violated,
     3 none violated but one unknown, e.g. not exercised)."""
-    from verifier.commands.common import UsageError
-    from verifier.files import replaced_directory
+    from verifier.commands.common import UsageError, cannot_write
+    from verifier.files import check_output_directory, replaced_directory
     from verifier.loader import display_path, load_spec
     from verifier.errors import render_diagnostic
     from verifier.results import CheckReport
@@ -93,6 +93,11 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
     if args.duration is not None and args.duration > limits.MATE_DURATION_S:
         raise UsageError(f"bvverify sim: error: --duration must be at most {limits.MATE_DURATION_S:g} s")
     vehicle = load_spec(args.spec)
+    target = Path(args.output)
+    try:  # refused now, not after the run (README, "Where outputs go")
+        check_output_directory(target)
+    except OSError as error:
+        raise cannot_write("sim", target, error) from None
     body = load_body(Path(args.vehicle) if args.vehicle else default_body_path(vehicle))
     mate_path = load_mate(args.mate)
     dt: float = body.control_tick if args.dt is None else args.dt
@@ -117,9 +122,12 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
     closest = min(run_samples, key=lambda s: (s.distance, s.time))
     figures["min_distance"], figures["time_of_min_distance"] = closest.distance, closest.time
     figures["contracts"] = [{"id": o.id, "status": o.status.value, "message": o.message} for o in verdicts]
-    target = Path(args.output)
-    with replaced_directory(target) as staging:  # the five files whole, or the old ones
-        written = [target / path.name for path in write_all(trajectory, mate_path, figures, run_samples, staging)]
+    failure, written = None, []
+    try:
+        with replaced_directory(target) as staging:  # the six files whole, or the old ones
+            written = [target / path.name for path in write_all(trajectory, mate_path, figures, run_samples, staging)]
+    except OSError as error:  # raised after the summary
+        failure = cannot_write("sim", target, error)
     for warning in tag_warnings(mate_path, body, trajectory.dt):
         sys.stderr.write(render_diagnostic(warning, {}) + "\n")
 
@@ -143,6 +151,8 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
         note = (" (a statistical guarantee: one run refutes or proves nothing, and does not decide the exit code; "
                 f"bvverify check decides statistical/{obligation.subject})" if obligation.subject in statistical else "")
         out.write(f"  {obligation.status.value:<8}  {obligation.id}  {obligation.message}{note}\n")
+    if failure is not None:
+        raise failure
     out.write("wrote " + ", ".join(display_path(path) for path in written) + "\n")
     universal = tuple(o for o in verdicts if o.subject not in statistical)
     return CheckReport(vehicle.file, vehicle.name, universal).exit_code

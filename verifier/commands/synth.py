@@ -8,9 +8,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
 from verifier import limits
-from verifier.commands.common import EXIT_OK, EXIT_UNKNOWN, EXIT_VIOLATED, UsageError, add_models_option, positive_seconds
+from verifier.commands.common import (EXIT_OK, EXIT_UNKNOWN, EXIT_VIOLATED, UsageError, add_models_option, cannot_read,
+                                      cannot_write, positive_seconds)
 from verifier.errors import Diagnostic, SpecError
-from verifier.files import write_atomically
+from verifier.files import check_output_file, write_atomically
 
 if TYPE_CHECKING:
     from verifier.commands.common import Subparsers
@@ -68,11 +69,18 @@ def run_synth(args: argparse.Namespace, real_out: TextIO) -> int:
     target = Path(args.output) if args.output else synthesis_output_path(args.spec)
     if target is None:
         raise UsageError("bvverify synth: error: the synth block names no output file; pass -o FILE")
+    if not args.check:
+        try:  # refused now, not after the synthesis (README, "Where outputs go")
+            check_output_file(target)
+        except OSError as error:
+            raise cannot_write("synth", target, error) from None
     result = synthesize(vehicle, timeout_s=args.timeout, minimise=args.minimise, progress=_progress)
     # messages are buffered and printed last, so a closed pipe cannot cost the written file
     out = io.StringIO()
-    code = _synth_outcome(args, vehicle, result, target, out)
-    real_out.write(out.getvalue())
+    try:
+        code = _synth_outcome(args, vehicle, result, target, out)
+    finally:  # the result first, also when the file could not be written or read
+        real_out.write(out.getvalue())
     return code
 
 
@@ -202,14 +210,20 @@ def _synth_outcome(args: argparse.Namespace, vehicle: Vehicle, result: SynthResu
                     f"{result.intent_windows} intent window{'' if result.intent_windows == 1 else 's'} added)")
     summary += "\n"
     if args.check:
-        current = target.read_bytes() if target.is_file() else None  # bytes: the file need not be UTF-8
         out.write(summary)
+        try:
+            current = target.read_bytes() if target.exists() else None  # bytes: the file need not be UTF-8
+        except OSError as error:
+            raise cannot_read("synth", target, error) from None
         if current != text.encode("utf-8"):
             out.write(f"{display_path(target)} differs from what synthesis gives\n")
             return EXIT_VIOLATED
         out.write(f"{display_path(target)} is up to date\n")
         return EXIT_OK
-    write_atomically(target, text)
     out.write(summary)
+    try:
+        write_atomically(target, text)
+    except OSError as error:
+        raise cannot_write("synth", target, error) from None
     out.write(f"wrote {display_path(target)}\n")
     return EXIT_OK
