@@ -31,6 +31,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
 from test_output_swap import REPO, report_sets, snapshot  # noqa: E402
+from verifier.files import OUTPUT_MARKER  # noqa: E402
 
 
 def _report(spec: Path, target: Path, work: Path, env: dict[str, str]) -> subprocess.Popen[bytes]:
@@ -97,7 +98,7 @@ def kill_reports(kills: int, seed: int, work: Path, tmp: Path) -> Kills:
         os.kill(process.pid, signal.SIGKILL)
         process.wait()
         now = snapshot(target)
-        result.inside += sum(1 for name in now if name.startswith("."))
+        result.inside += sum(1 for name in now if name.startswith(".") and name != OUTPUT_MARKER)
         siblings = [p.name for p in work.iterdir() if p.name.startswith(".out.")]
         result.beside += bool(siblings)
         result.sibling_kinds.update(name.split(".bvverify-", 1)[1].split("-", 1)[0] for name in siblings)

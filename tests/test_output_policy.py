@@ -192,6 +192,16 @@ def test_synth_write_failure_prints_the_result_first(tmp_path: Path) -> None:
     assert ".tmp" not in err and "bvverify-" not in err
 
 
+def test_a_loop_of_symlinks_is_an_error_and_the_links_stay(mini: Path, tmp_path: Path) -> None:
+    first, second = tmp_path / "a.sarif", tmp_path / "b.sarif"
+    first.symlink_to(second)
+    second.symlink_to(first)
+    before = (node(first), node(second))
+    code, out, err = run("check", str(mini), "--only", "trace", "--sarif", str(first))
+    assert code == 2 and "proved" in out and "cannot write" in err
+    assert (node(first), node(second)) == before
+
+
 def test_a_killed_writes_temporary_files_are_removed_by_the_next_write(tmp_path: Path) -> None:
     target = tmp_path / "circuit.bvm"
     dead, alive = dead_pid(), os.getppid()

@@ -58,9 +58,10 @@ def test_stale_siblings_of_a_killed_run_are_cleaned_or_put_back(tmp_path: Path) 
     old = tmp_path / f".out.bvverify-old-{pid}-def"  # killed between the two renames: out is missing
     old.mkdir()
     (old / "a.txt").write_text("old a")
+    (old / OUTPUT_MARKER).write_text(MARKER_TEXT)  # bvverify's own directory, swapped out
     with pytest.raises(RuntimeError), replaced_directory(tmp_path / "out"):
         raise RuntimeError("stop before swapping")
-    assert snapshot(tmp_path / "out") == {"a.txt": b"old a"}
+    assert snapshot(tmp_path / "out") == {"a.txt": b"old a", OUTPUT_MARKER: MARKER_TEXT.encode()}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
 
 

@@ -18,6 +18,7 @@ from conftest import copy_repaired, drop_window_claims  # noqa: E402
 
 from verifier.check import run_checks
 from verifier.errors import SpecError
+from verifier.files import OUTPUT_MARKER
 from verifier.loader import load_spec
 from verifier.report import data as report_data
 from verifier.report import diagrams
@@ -70,7 +71,7 @@ def test_report_writes_three_files_and_exits_with_the_check_code(in_repo: Path, 
     names = {p.name for p in (tmp_path / "r").iterdir()}
     assert set(MAIN_FILES) <= names
     assert {"circuit.svg", "process.svg", "trace.svg"} <= names
-    assert not [n for n in names if n.startswith(".")], "no staging left behind"
+    assert not [n for n in names if n.startswith(".") and n != OUTPUT_MARKER], "no staging left behind"
     doc = json.loads((tmp_path / "r" / "report.json").read_text("utf-8"))
     assert doc["exit_code"] == code  # the check's document, extended
     assert {"spec", "vehicle", "summary", "obligations"} <= set(doc)
@@ -248,7 +249,7 @@ def test_a_failure_while_rendering_leaves_the_old_report_intact(in_repo: Path, t
     with pytest.raises(RuntimeError):
         run_report(report_args(SPECS[1], "-o", str(target)), io.StringIO())
     assert read_all(target) == before
-    assert [p.name for p in target.iterdir() if p.name.startswith(".")] == []
+    assert [p.name for p in target.iterdir() if p.name.startswith(".") and p.name != OUTPUT_MARKER] == []
 
 
 def test_a_failure_while_writing_leaves_the_old_report_intact(in_repo: Path, tmp_path: Path,
@@ -274,7 +275,7 @@ def test_a_failure_while_writing_leaves_the_old_report_intact(in_repo: Path, tmp
         write_report(files, target)
     assert len(written) == 3
     assert read_all(target) == before
-    assert [p.name for p in target.iterdir() if p.name.startswith(".")] == []
+    assert [p.name for p in target.iterdir() if p.name.startswith(".") and p.name != OUTPUT_MARKER] == []
 
 
 def test_files_of_the_previous_report_it_no_longer_has_are_removed(in_repo: Path, tmp_path: Path) -> None:

@@ -12,6 +12,7 @@ import pytest
 from conftest import copy_repaired, edit_once  # noqa: E402
 from verifier.counterexamples import ContractFailure
 from verifier.errors import SpecError, render_error
+from verifier.files import OUTPUT_MARKER
 from verifier.loader import load_spec
 from verifier.logic import output_map, select
 from verifier.model import Stimulus
@@ -329,7 +330,8 @@ def test_cli_writes_the_five_files_and_exits_with_the_contract_verdicts(name, tm
         ["sim", str(SPEC), "--mate", str(MATES / f"{name}.mate"), "-o", str(target), "--duration", "8", "--dt", "1"], sys.stdout
     )
     names = sorted(p.name for p in target.iterdir())
-    assert names == ["metrics.json", "samples.csv", "trajectory.csv", "trajectory.png", "trajectory.svg", "trajectory.vcd"]
+    assert names == [OUTPUT_MARKER, "metrics.json", "samples.csv", "trajectory.csv", "trajectory.png", "trajectory.svg",
+                     "trajectory.vcd"]
     assert (target / "trajectory.png").read_bytes().startswith(b"\x89PNG")
     assert b"<svg" in (target / "trajectory.svg").read_bytes()
     figures = json.loads((target / "metrics.json").read_text("utf-8"))

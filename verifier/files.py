@@ -138,6 +138,8 @@ def write_atomically(path: Path, data: str | bytes) -> None:
         _write_through(path, payload)
         return
     real = Path(os.path.realpath(path))
+    if real.is_symlink():  # a loop of links: replacing it would replace a link
+        raise OSError(errno.ELOOP, "is a loop of symbolic links", str(path))
     real.parent.mkdir(parents=True, exist_ok=True)
     clean_stale_temporaries(real)
     fd, tmp = tempfile.mkstemp(prefix=f".{real.name}.bvverify-{os.getpid()}-", suffix=".tmp", dir=real.parent)
@@ -208,7 +210,8 @@ def check_output_directory(target: Path, keep: Callable[[str], bool] = lambda na
     entries = [e for e in os.scandir(real) if not is_leftover(e.name)]
     if entries and not any(e.name == OUTPUT_MARKER for e in entries):
         raise _refused(target, f"is a directory bvverify did not make (it is not empty and has no {OUTPUT_MARKER} "
-                               "file); bvverify replaces only its own output directories: give a new or empty one")
+                               "file); bvverify replaces only its own output directories: give a new or empty one (if an older "
+                               f"bvverify made it, add an empty {OUTPUT_MARKER} file to it)")
     for entry in entries:
         if not keep(entry.name) and entry.is_dir(follow_symlinks=False):
             raise _refused(target, f"holds a directory {entry.name}/ where bvverify writes a file; move it away")

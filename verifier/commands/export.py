@@ -54,13 +54,17 @@ def _ours(name: str) -> bool:
 def run_export(args: argparse.Namespace, out: TextIO) -> int:
     """Write the queries; say how many and z3's answers.  Exit 0 (an export is not a verdict)."""
     from verifier.confirm import capture_queries, smt2_files
-    from verifier.files import display_path, replaced_directory, write_atomically
+    from verifier.files import check_output_directory, display_path, replaced_directory, write_atomically
     from verifier.loader import load_spec
 
     vehicle = load_spec(args.spec)
+    directory = Path(args.smt2)
+    try:  # refused now, not after solving (README, "Where outputs go")
+        check_output_directory(directory, keep=lambda name: not _ours(name))
+    except OSError as error:
+        raise UsageError(f"bvverify export: error: cannot write {args.smt2}: {error.strerror or error}") from None
     captured = capture_queries(vehicle, args.timeout, frozenset(args.only) if args.only else None)
     files = smt2_files(vehicle, captured, args.timeout)
-    directory = Path(args.smt2)
     try:
         with replaced_directory(directory, keep=lambda name: not _ours(name)) as staging:
             for name, text in files.items():
