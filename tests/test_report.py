@@ -75,7 +75,7 @@ def test_report_writes_three_files_and_exits_with_the_check_code(in_repo: Path, 
     doc = json.loads((tmp_path / "r" / "report.json").read_text("utf-8"))
     assert doc["exit_code"] == code  # the check's document, extended
     assert {"spec", "vehicle", "summary", "obligations"} <= set(doc)
-    assert set(doc["report"]["files"]) == names
+    assert set(doc["report"]["files"]) == names - {OUTPUT_MARKER}  # the marker is not a report file
     md = (tmp_path / "r" / "report.md").read_text("utf-8")
     for heading in ("## Summary", "## The process (Fig. 1)", "## The circuit (Fig. 2)", "## Traceability",
                     "## Table 1: published vs computed", "## The wheel logic: truth table",
