@@ -373,12 +373,23 @@ def test_report_prints_its_result_before_the_write_error(mini: Path, tmp_path: P
     assert blocker.read_text() == "a file, not a directory"
 
 
-def test_check_prints_its_result_before_the_trace_dir_error(mini: Path, tmp_path: Path) -> None:
+@pytest.mark.parametrize("flag", ["--trace-dir", "--junit", "--sarif"])
+def test_check_prints_its_result_before_the_write_error(mini: Path, tmp_path: Path, flag: str) -> None:
     blocker = tmp_path / "file"
     blocker.write_text("x")
-    code, out, err = run("check", str(mini), "--only", "trace", "--trace-dir", str(blocker / "traces"))
+    code, out, err = run("check", str(mini), "--only", "trace", flag, str(blocker / "out"))
     assert code == 2 and "proved" in out
-    assert f"bvverify check: error: cannot write {os.path.relpath(blocker / 'traces')}:" in err
+    assert err == f"bvverify check: error: cannot write {os.path.relpath(blocker / 'out')}: Not a directory\n"
+
+
+def test_sim_prints_its_result_before_the_write_error(tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    code, out, err = run("sim", str(REPO / "spec" / "opportunist.spec"), "--mate",
+                         str(REPO / "models" / "mates" / "suspicious.mate"), "-o", str(blocker / "out"), "--duration", "2")
+    assert code == 2
+    assert out.startswith("simulated Opportunist") and "minimum distance" in out and "wrote" not in out
+    assert f"bvverify sim: error: cannot write {os.path.relpath(blocker / 'out')}:" in err and "bvverify-" not in err
 
 
 def test_synth_check_of_an_unreadable_file_says_cannot_read(tmp_path: Path) -> None:

@@ -140,7 +140,7 @@ def write_atomically(path: Path, data: str | bytes) -> None:
     real = Path(os.path.realpath(path))
     if real.is_symlink():  # a loop of links: replacing it would replace a link
         raise OSError(errno.ELOOP, "is a loop of symbolic links", str(path))
-    real.parent.mkdir(parents=True, exist_ok=True)
+    _make_parent(real)
     clean_stale_temporaries(real)
     fd, tmp = tempfile.mkstemp(prefix=f".{real.name}.bvverify-{os.getpid()}-", suffix=".tmp", dir=real.parent)
     try:
@@ -152,6 +152,14 @@ def write_atomically(path: Path, data: str | bytes) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def _make_parent(path: Path) -> None:
+    """Make the directories above ``path``; one of them being a file is ENOTDIR, not mkdir's EEXIST."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise NotADirectoryError(errno.ENOTDIR, os.strerror(errno.ENOTDIR), str(path.parent)) from None
 
 
 def clean_stale_temporaries(path: Path) -> None:
@@ -241,7 +249,7 @@ def replaced_directory(target: Path, keep: Callable[[str], bool] = lambda name: 
     if os.path.ismount(target):
         staging = _inside(target, "new")
     else:
-        target.parent.mkdir(parents=True, exist_ok=True)
+        _make_parent(target)
         clean_stale_siblings(target)
         prefix = _SIBLING.format(name=target.name)
         try:
@@ -279,7 +287,7 @@ def scratch_beside(target: Path) -> Iterator[Path]:
     if os.path.ismount(target):
         scratch = _inside(target, "scratch")
     else:
-        target.parent.mkdir(parents=True, exist_ok=True)
+        _make_parent(target)
         clean_stale_siblings(target)
         prefix = _SIBLING.format(name=target.name)
         try:
