@@ -7,6 +7,7 @@ before the run and asserts it is exactly as it was after."""
 from __future__ import annotations
 
 import io
+import json
 import os
 import re
 import shutil
@@ -202,16 +203,29 @@ def test_a_loop_of_symlinks_is_an_error_and_the_links_stay(mini: Path, tmp_path:
     assert (node(first), node(second)) == before
 
 
+def test_a_killed_synths_temporary_file_is_removed_by_the_next_synth(tmp_path: Path) -> None:
+    spec = synth_project(tmp_path)
+    target = tmp_path / "out" / "circuit.bvm"
+    target.parent.mkdir()
+    stale = target.parent / f".circuit.bvm.bvverify-{dead_pid()}-abcd1234.tmp"
+    stale.write_text("half a circuit")
+    assert run("synth", str(spec), "--no-minimise", "-o", str(target))[0] == 0
+    assert os.listdir(target.parent) == ["circuit.bvm"]
+
+
 def test_a_killed_writes_temporary_files_are_removed_by_the_next_write(tmp_path: Path) -> None:
     target = tmp_path / "circuit.bvm"
     dead, alive = dead_pid(), os.getppid()
     stale = tmp_path / f".circuit.bvm.bvverify-{dead}-abcd1234.tmp"
     live = tmp_path / f".circuit.bvm.bvverify-{alive}-abcd1234.tmp"  # a run still writing: left alone
     mine = tmp_path / ".circuit.bvm.notes.tmp"  # not of bvverify's naming: left alone
-    for path in (stale, live, mine):
+    old_naming = tmp_path / ".circuit.bvm.k2j4_x9a.tmp"  # an older bvverify's, without a PID: an hour old
+    recent = tmp_path / ".circuit.bvm.p0q1r2s3.tmp"  # ... and one that may still be being written
+    for path in (stale, live, mine, old_naming, recent):
         path.write_text("half")
+    os.utime(old_naming, (0, os.stat(old_naming).st_mtime - 7200))
     write_atomically(target, "whole\n")
-    assert sorted(os.listdir(tmp_path)) == sorted([target.name, live.name, mine.name])
+    assert sorted(os.listdir(tmp_path)) == sorted([target.name, live.name, mine.name, recent.name])
 
 
 # Directories: report -o, sim -o, fuzz --save, check --trace-dir --------------------------------------
@@ -390,6 +404,21 @@ def test_sim_prints_its_result_before_the_write_error(tmp_path: Path) -> None:
     assert code == 2
     assert out.startswith("simulated Opportunist") and "minimum distance" in out and "wrote" not in out
     assert f"bvverify sim: error: cannot write {os.path.relpath(blocker / 'out')}:" in err and "bvverify-" not in err
+
+
+@pytest.mark.parametrize("json_flag", [[], ["--json"]])
+def test_fuzz_prints_its_result_before_the_save_error(tmp_path: Path, json_flag: list[str]) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    code, out, err = run("fuzz", str(REPO / "spec" / "opportunist.spec"), "--examples", "2", "--seed", "1",
+                         "--save", str(blocker / "failures"), *json_flag)
+    assert code == 2
+    if json_flag:
+        failed = [p for p in json.loads(out)["properties"] if p["failure"] is not None]
+        assert failed and all(p["failure"]["saved"] is None for p in failed)
+    else:
+        assert out.startswith("fuzzed Opportunist") and "not saved:" in out and "      saved " not in out
+    assert err == f"bvverify fuzz: error: cannot write {os.path.relpath(blocker / 'failures')}: Not a directory\n"
 
 
 def test_synth_check_of_an_unreadable_file_says_cannot_read(tmp_path: Path) -> None:

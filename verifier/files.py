@@ -17,9 +17,11 @@ import contextlib
 import ctypes
 import errno
 import os
+import re
 import shutil
 import stat
 import tempfile
+import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -164,16 +166,23 @@ def _make_parent(path: Path) -> None:
 
 def clean_stale_temporaries(path: Path) -> None:
     """Remove ``.NAME.bvverify-PID-XXXX.tmp`` beside ``path`` (:func:`write_atomically`'s temporaries)
-    whose process is gone: a run killed while writing ``path``."""
+    whose process is gone: a run killed while writing ``path``.  The older naming without a PID
+    (``.NAME.XXXXXXXX.tmp``) is removed once it is an hour old: no write takes that long."""
     prefix = f".{path.name}.bvverify-"
+    unnamed = re.compile(re.escape(f".{path.name}.") + r"[a-z0-9_]{8}\.tmp")
     try:
-        entries = [e for e in os.scandir(path.parent) if e.name.startswith(prefix) and e.name.endswith(".tmp")]
+        entries = [e for e in os.scandir(path.parent) if e.name.startswith(f".{path.name}.") and e.name.endswith(".tmp")]
     except OSError:
         return
     for entry in entries:
-        pid = entry.name[len(prefix):].split("-", 1)[0]
-        if pid.isdigit() and not _alive(int(pid)) and entry.is_file(follow_symlinks=False):
-            with contextlib.suppress(OSError):
+        with contextlib.suppress(OSError):
+            if not entry.is_file(follow_symlinks=False):
+                continue
+            if entry.name.startswith(prefix):
+                pid = entry.name[len(prefix):].split("-", 1)[0]
+                if pid.isdigit() and not _alive(int(pid)):
+                    os.unlink(entry.path)
+            elif unnamed.fullmatch(entry.name) and time.time() - entry.stat(follow_symlinks=False).st_mtime > 3600:
                 os.unlink(entry.path)
 
 
