@@ -45,6 +45,15 @@ changes, and tests/test_follower.py holds the closed loop of the spec to it tick
 4. A clean sweep across all three sectors within one window (Table 1's crossings) gets Table 1's action
    before every other case and without the limit guard (``sweep`` cases): at 0.25 s per window such a
    window needs a mate crossing 90 deg in 0.19 s, so the closed loop never meets one.
+
+And one change of the design itself (not a simplification; ``Design(CHASE_SIDE=1)``):
+
+5. The lost-far chase (Design's cases 3c-3e: the mate last seen at the far level with no threat;
+   straighten, then (L+,R+) up to speed level 3) applies whichever sector the mate was last seen in, not
+   only the centre.  Design turns toward a far mate lost at a side and dithers its speed there (pace
+   hold): after an escape the vehicle follows near the 2 m edge, the mate leaves the range at a side and
+   the vehicle turns on the spot while it walks away (Fig. 6's second retreat: following 0.019 m/s, in
+   view 34 %); going straight ahead brings it back into range (0.095 m/s, 72 %).
 """
 
 from __future__ import annotations
@@ -83,7 +92,10 @@ def sweep_action(track: tuple) -> str | None:
 
 
 class CircuitDesign(Design):
-    """``Design`` as the spiking circuit realizes it (module docstring, simplifications 1-4)."""
+    """``Design`` as the spiking circuit realizes it (module docstring, simplifications 1-4, change 5)."""
+
+    def __init__(self, **params):
+        super().__init__(**{"CHASE_SIDE": 1, **params})  # change 5: the lost-far chase at any side
 
     def reset(self) -> None:
         super().reset()
@@ -244,7 +256,7 @@ def leaves() -> list[tuple[Expr, str]]:
     lost = ~seen
     cases += under(lost & vm1 & ~L12, hold(FALSE, FALSE))
     cases += [(lost & vm1, FWD)]
-    cases += under(lost & lastFar & ~lastL & ~lastR & chase,
+    cases += under(lost & lastFar & chase,  # change 5: whichever side it was last seen at
                    [(turnL, TR), (turnR, TL), (~v3, FWD)] + hold(FALSE, FALSE))
     cases += [(lost & lastL & ~turnL, TL), (lost & lastR & ~turnR, TR),
               (lost & ~lastL & ~lastR & v1 & ~v2, FWD)]

@@ -150,7 +150,8 @@ class Design:
     """Boolean features of one reading each, saturating counters, prioritised guard -> action cases."""
 
     def __init__(self, **params):
-        p = dict(T_UP=2, T_MAX=4, TOP=4, BOTTOM=4, L_MAX=12)
+        # CHASE_SIDE=1: the lost-far chase (3c-3e) also when last seen at a side (compile_follower.py, change 5)
+        p = dict(T_UP=2, T_MAX=4, TOP=4, BOTTOM=4, L_MAX=12, CHASE_SIDE=0)
         p.update(params)
         self.p = p
         self.used: dict[str, int] = {}
@@ -248,7 +249,7 @@ class Design:
                 return self.hold_action(f), "3 lost while backing -> hold straight"
             if f["v<=-1"]:
                 return FWD, "3b lost long while backing -> slow down"
-            if self.lastFar and not self.lastL and not self.lastR and self.chase:
+            if self.lastFar and self.chase and (self.p["CHASE_SIDE"] or not (self.lastL or self.lastR)):
                 if f["turnL"]:
                     return TR, "3c lost far, turning -> straighten"
                 if f["turnR"]:

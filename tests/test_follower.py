@@ -5,10 +5,11 @@ contracts' own distributions, the spec's closed loop (``simulate_closed_loop`` w
 follower body, tick = the body's control tick) takes, tick by tick, the action of
 ``benchmarks/compile_follower.py``'s ``CircuitDesign`` on the same readings, and its carried cells hold
 that reference's memory (T and L in unary, the bits).  ``CircuitDesign`` is ``Design``
-(benchmarks/follower_design.py) with the four changes its module docstring lists -- the memory bits are
+(benchmarks/follower_design.py) with the five changes its module docstring lists -- the memory bits are
 written from the tick's start, the hold/pace parities are realized without the selected case, a tick
-with nothing active leaves L and P alone, and Table 1's sweeps come first -- so the differences from
-``Design`` are those four, by construction of the reference; benchmarks/results/follower_spec.md counts
+with nothing active leaves L and P alone, Table 1's sweeps come first, and (a change of the design, not
+a simplification) the lost-far chase whichever side the mate was last seen at -- so the differences
+from ``Design`` are those five, by construction of the reference; benchmarks/results/follower_spec.md counts
 the ticks on which they change the action.
 
 Closed-loop figures, measured from the Trajectory's poses (not from the tool's verdicts): the vehicle
@@ -161,10 +162,11 @@ class Figures:
     min_distance: float  # at every tick start and end of a tick
 
 
-def figures(trajectory: Trajectory, skip: int = 0, until: float = math.inf) -> Figures:
+def figures(trajectory: Trajectory, skip: int = 0, until: float = math.inf, since: float = 0.0) -> Figures:
     """Per tick from the poses: e the unit vector vehicle -> mate at the tick start, the mate's and the
     vehicle's displacement over the tick along e, per second; ticks within ``skip`` of an episode's start
-    (latency and speed steps) are left out of the means, and so are the ticks from ``until`` seconds on."""
+    (latency and speed steps) are left out of the means, and so are the ticks before ``since`` and from
+    ``until`` seconds on."""
     retreat: list[tuple[float, float, bool]] = []
     approach: list[tuple[float, float, float, float]] = []
     run_kind, run_length, dmin = "", 0, math.inf
@@ -182,7 +184,7 @@ def figures(trajectory: Trajectory, skip: int = 0, until: float = math.inf) -> F
         kind = "retreat" if mate_radial > THRESHOLD else "approach" if mate_radial < -THRESHOLD else ""
         run_length = run_length + 1 if kind == run_kind else 0
         run_kind = kind
-        if run_length < skip:
+        if run_length < skip or now.time < since:
             continue
         if kind == "retreat":
             retreat.append((toward, mate_radial, any(s is not None for s, _ in now.track)))
@@ -250,11 +252,11 @@ def test_figure_6_it_follows_both_retreats_and_escapes_the_approach(vehicle, bod
     f = figures(trajectory, skip=8)
     _follows(f)
     assert f.escape > f.approach and f.gap_change > 0, f
-    # the second retreat (24-53.5 s) loses the mate for a while: 57 % in view over both.  Design itself
-    # keeps it in view on 93, 8, 48 or 81 % of that retreat as its hold and pace bits start False/False,
-    # False/True, True/False, True/True (benchmarks/results/follower_spec.md): a figure of the parity phase
-    # more than of the design, so only the first retreat is held to in-view
-    assert f.in_view > 0.5, f
+    # the second retreat (24-53.5 s), after the escape: followed since the lost-far chase resumes at any
+    # side (CircuitDesign's change 5; without it: following 0.019 m/s, in view 34 % of the episode)
+    second = figures(trajectory, skip=8, since=24.0)
+    _follows(second)
+    assert second.in_view >= 0.6, second
 
 
 def test_figure_5_it_escapes_faster_than_the_mate_approaches(vehicle, body) -> None:
