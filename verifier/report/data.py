@@ -58,8 +58,11 @@ def fuzz_evidence(document: dict[str, Any] | None) -> dict[str, Any] | None:
 
 
 FUZZ_STATUS_TEXT = {"expected": " -- expected finding found again (the spec's expect line)",
-                    "stale": " -- STALE expectation: the expected finding was not found by this run"}
-"""What the evidence table adds for a fuzzed property with an expected finding (``fuzz --json`` status)."""
+                    "stale": " -- STALE expectation: the expected finding was not found by this run",
+                    "counterexample": " -- a counterexample to a statistical guarantee: refutes nothing unless the "
+                                      "estimate falls below P (statistical/ID decides)"}
+"""What the evidence table adds for a fuzzed property with an expected finding or a statistical guarantee
+(``fuzz --json`` status)."""
 
 
 def summary(report: CheckReport) -> dict[str, Any]:
