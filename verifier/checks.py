@@ -34,7 +34,7 @@ from verifier.diagnose import tracks_answered
 from verifier.semantics import CompiledCircuit, Run, compile_circuit, never_true_outputs, output_values, simulate
 from verifier.smt.domain import MateVars, decode_track, domain_steps, sector_codes
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
-from verifier.smt.logic import encode_guard, encode_selected
+from verifier.smt.logic import encode_selected, forbidden_states
 from verifier.patterns import matches, unclassified_counts
 from verifier.smt.patterns import (Shape, class_formula, free_window, in_view, kind_formulas, least_window,
                                    pattern_formula, situation_formula)
@@ -673,19 +673,6 @@ def check_situations(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
     return results
 
 
-def _overlaps(actuation: m.Actuation, outputs: Mapping[str, z3.BoolRef], ctx: z3.Context) -> list[z3.BoolRef]:
-    """The output states determinism forbids, over ``outputs``: two guards at once, and (without
-    ``otherwise``) no guard; for ordered cases only the latter (first match wins)."""
-    guarded = [c for c in actuation.cases if c.guard is not None]
-    guards = [encode_guard(c.guard, outputs, ctx) for c in guarded]  # type: ignore[arg-type]
-    bad = [z3.And(guards[i], guards[j]) for i in range(len(guards)) for j in range(i + 1, len(guards))]
-    if logic.otherwise_case(actuation) is None:
-        bad.append(z3.Not(z3.Or(*guards)) if guards else z3.BoolVal(True, ctx))
-    if actuation.mode is m.ActuationMode.ORDERED:
-        bad = bad[-1:]
-    return bad
-
-
 def _overlapping(vehicle: m.Vehicle, compiled: CompiledCircuit, stimulus: m.Stimulus, track: Track) -> bool:
     """:func:`_overlaps` on the interpreter's run of ``track`` (its length is the window): two guards hold,
     or (without ``otherwise``) none; for ordered cases only the latter."""
@@ -712,14 +699,14 @@ def check_determinism(vehicle: m.Vehicle, options: SolverOptions = SolverOptions
                           "the cases are ordered (first match wins) and end in otherwise: every output state "
                           "selects exactly one action", None, span)
     enc, domain, mate = session.symbolic_encoding()
-    bad = _overlaps(actuation, enc.outputs, session.ctx)
+    bad = forbidden_states(actuation, enc.outputs, session.ctx)
     if not bad:
         return Obligation(oid, Kind.DETERMINISM, "actuation", Status.PROVED, "a single case: nothing to overlap",
                           None, span)
     def fails(window: Track) -> bool:
         return _overlapping(vehicle, session.compiled, session.stimulus, window)
 
-    track = _least_final_window(session, lambda short: z3.Or(*_overlaps(actuation, short.outputs, session.ctx)),
+    track = _least_final_window(session, lambda short: z3.Or(*forbidden_states(actuation, short.outputs, session.ctx)),
                                 fails=fails) if mate and not session.records else None
     if track is not None and not _holds_on(session, [*domain, z3.Or(*bad)], enc, mate, track):
         track = None  # not confirmed on the whole window (never expected): the whole query decides

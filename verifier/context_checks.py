@@ -38,7 +38,7 @@ from verifier.smt.carried import CarriedStates, reachable_carried
 from verifier.smt.domain import (MateVars, carried_vars, context_vars, decode_context, decode_track, domain_steps,
                                  sector_codes)
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
-from verifier.smt.logic import encode_guard, encode_selected
+from verifier.smt.logic import encode_selected, forbidden_states
 from verifier.smt.patterns import Shape, free_window, pattern_formula
 from verifier.stimulus import (TickContext, Track, class_tracks, context_text, initial_potentials, mate_track,
                                sensor_inputs, situation_size, speed_samples, speed_track)
@@ -299,24 +299,12 @@ def _situations(session: ContextSession) -> list[Obligation]:
     return results
 
 
-def _overlaps(session: ContextSession, outputs: dict[str, z3.BoolRef]) -> list[z3.BoolRef]:
-    actuation = session.vehicle.actuation
-    guarded = [c for c in actuation.cases if c.guard is not None]
-    guards = [encode_guard(c.guard, outputs, session.ctx) for c in guarded]  # type: ignore[arg-type]
-    bad = [z3.And(guards[i], guards[j]) for i in range(len(guards)) for j in range(i + 1, len(guards))]
-    if logic.otherwise_case(actuation) is None:
-        bad.append(z3.Not(z3.Or(*guards)) if guards else z3.BoolVal(True, session.ctx))
-    if actuation.mode is m.ActuationMode.ORDERED:
-        bad = bad[-1:]
-    return bad
-
-
 def _determinism(session: ContextSession) -> Obligation:
     vehicle = session.vehicle
     actuation = vehicle.actuation
     oid, span = "determinism", actuation.span
     enc, domain, _ = session.copy()
-    bad = _overlaps(session, enc.outputs)
+    bad = forbidden_states(actuation, enc.outputs, session.ctx)
     if not bad:
         return Obligation(id=oid, kind=Kind.DETERMINISM, subject="actuation", status=Status.PROVED,
                           message="a single case, or ordered cases ending in otherwise: nothing to overlap", span=span)

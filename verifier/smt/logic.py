@@ -6,6 +6,7 @@ from collections.abc import Mapping
 
 import z3
 
+from verifier import logic
 from verifier import model as m
 
 
@@ -35,3 +36,16 @@ def encode_selected(actuation: m.Actuation, case: m.Case, outputs: Mapping[str, 
         return z3.And(own, *[z3.Not(g, ctx) for g in before]) if before else own
     others = [z3.Not(g, ctx) for c, g in guards if c is not case]
     return z3.And(own, *others) if others else own
+
+
+def forbidden_states(actuation: m.Actuation, outputs: Mapping[str, z3.BoolRef], ctx: z3.Context) -> list[z3.BoolRef]:
+    """The output states determinism forbids, over ``outputs``: two guards at once, and (without
+    ``otherwise``) no guard; for ordered cases only the latter (first match wins)."""
+    guarded = [c for c in actuation.cases if c.guard is not None]
+    guards = [encode_guard(c.guard, outputs, ctx) for c in guarded]  # type: ignore[arg-type]
+    bad = [z3.And(guards[i], guards[j]) for i in range(len(guards)) for j in range(i + 1, len(guards))]
+    if logic.otherwise_case(actuation) is None:
+        bad.append(z3.Not(z3.Or(*guards)) if guards else z3.BoolVal(True, ctx))
+    if actuation.mode is m.ActuationMode.ORDERED:
+        bad = bad[-1:]
+    return bad
