@@ -383,7 +383,7 @@ def test_check_decides_a_context_circuit_as_a_brute_force_over_windows_and_conte
     assert wrong and centred and overlapping  # the spec exercises the violated side of each claim
 
 
-def test_the_counterexample_context_replays_to_the_violation(tmp_path: Path) -> None:
+def test_a_violation_names_the_context_it_was_found_at(tmp_path: Path) -> None:
     vehicle = api.load(_write(tmp_path, CONTEXT_SPEC))
     action = api.check(vehicle).get("action/RLA")
     assert action is not None and action.status.value == "violated"

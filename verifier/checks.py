@@ -12,7 +12,7 @@ from __future__ import annotations
 import functools
 import itertools
 from collections.abc import Callable, Mapping, Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import z3
 
@@ -319,8 +319,15 @@ class _Session:
         return self._symbolic[steps]
 
 
-def _unknown(oid: str, kind: Kind, subject: str, solver: _Query, span: m.Span | None,
-             requirements: tuple[str, ...] = ()) -> Obligation:
+class Undecided(Protocol):
+    """A query that can say why it has no answer (a z3 solver, a :class:`_Query`)."""
+
+    def reason_unknown(self) -> str: ...
+
+
+def unknown_obligation(oid: str, kind: Kind, subject: str, solver: Undecided, span: m.Span | None,
+                       requirements: tuple[str, ...] = ()) -> Obligation:
+    """The *unknown* verdict of a query at its time limit, with the solver's reason."""
     reason = solver.reason_unknown() or "solver returned unknown"
     return Obligation(oid, kind, subject, Status.UNKNOWN, f"no verdict: {reason}", None, span, requirements)
 
@@ -487,6 +494,24 @@ def _least_final_window(session: _Session, bad: Callable[[Encoding], z3.BoolRef]
     return None
 
 
+def table_claims(table: m.Table, row: m.Row, final: Mapping[str, z3.ArithRef],
+                 ctx: z3.Context) -> list[tuple[str, z3.ArithRef, int, m.Cell]]:
+    """The published numbers of ``row`` as claims ``(column, term, published, cell)`` over the final
+    potentials ``final``: each cell, then each aggregate (a sum, or a count of the nonzero columns)."""
+    claims: list[tuple[str, z3.ArithRef, int, m.Cell]] = []
+    for cell in row.cells:
+        claims.append((cell.column, final[cell.column], cell.value, cell))
+    for aggregate, cell in zip(table.aggregates, row.aggregates):
+        terms = [final[c] for c in aggregate.columns or table.columns]
+        if aggregate.function == "sum":
+            term = z3.Sum(*terms) if terms else z3.IntVal(0, ctx)
+        else:
+            one, zero = z3.IntVal(1, ctx), z3.IntVal(0, ctx)
+            term = z3.Sum(*[z3.If(t != 0, one, zero) for t in terms])
+        claims.append((aggregate.id, term, cell.value, cell))
+    return claims
+
+
 def check_tables(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), session: _Session | None = None) -> list[Obligation]:
     """For each scenario, every published cell (and aggregate) equals what the circuit computes."""
     session = session or _Session(vehicle, options)
@@ -496,23 +521,12 @@ def check_tables(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), s
             scenario = vehicle.scenario(row.scenario)
             enc, values = session.scenario_encoding(scenario)
             oid = f"table/{row.scenario}" if len(vehicle.tables) == 1 else f"table/{table.id}/{row.scenario}"
-            claims: list[tuple[str, z3.ArithRef, int, m.Cell]] = []
-            for cell in row.cells:
-                claims.append((cell.column, enc.final[cell.column], cell.value, cell))
-            for aggregate, cell in zip(table.aggregates, row.aggregates):
-                columns = aggregate.columns or table.columns
-                terms = [enc.final[c] for c in columns]
-                if aggregate.function == "sum":
-                    term = z3.Sum(*terms) if terms else z3.IntVal(0, session.ctx)
-                else:
-                    one, zero = z3.IntVal(1, session.ctx), z3.IntVal(0, session.ctx)
-                    term = z3.Sum(*[z3.If(t != 0, one, zero) for t in terms])
-                claims.append((aggregate.id, term, cell.value, cell))
+            claims = table_claims(table, row, enc.final, session.ctx)
             solver = session.ground_solver()
             solver.add(z3.Or(*[term != z3.IntVal(v, session.ctx) for _, term, v, _ in claims]))
             status = solver.check()
             if status == z3.unknown:
-                results.append(_unknown(oid, Kind.TABLE, row.scenario, solver, row.span, scenario.requirements))
+                results.append(unknown_obligation(oid, Kind.TABLE, row.scenario, solver, row.span, scenario.requirements))
                 continue
             if status == z3.unsat:
                 results.append(Obligation(oid, Kind.TABLE, row.scenario, Status.PROVED,
@@ -565,7 +579,7 @@ def check_actions(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), 
         track = mate_track(session.stimulus, scenario.motion)
         solver, status = _selects(session, track, case)
         if status == z3.unknown:
-            results.append(_unknown(oid, Kind.ACTION, scenario.id, solver, span, scenario.requirements))
+            results.append(unknown_obligation(oid, Kind.ACTION, scenario.id, solver, span, scenario.requirements))
             continue
         if status == z3.unsat:
             results.append(Obligation(oid, Kind.ACTION, scenario.id, Status.PROVED,
@@ -655,7 +669,7 @@ def check_situations(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
             solver.add(z3.Not(encode_selected(vehicle.actuation, case, enc.outputs, session.ctx)))
         status = solver.check()
         if status == z3.unknown:
-            results.append(_unknown(oid, Kind.SITUATION, situation.id, solver, span, situation.requirements))
+            results.append(unknown_obligation(oid, Kind.SITUATION, situation.id, solver, span, situation.requirements))
             continue
         if status == z3.unsat:
             results.append(Obligation(oid, Kind.SITUATION, situation.id, Status.PROVED,
@@ -722,7 +736,7 @@ def check_determinism(vehicle: m.Vehicle, options: SolverOptions = SolverOptions
                 track = None  # never expected: the query over the whole domain decides
     status = z3.sat if track is not None else solver.check()  # shown on the track: not asked
     if status == z3.unknown:
-        return _unknown(oid, Kind.DETERMINISM, "actuation", solver, span)
+        return unknown_obligation(oid, Kind.DETERMINISM, "actuation", solver, span)
     states = 2 ** len(vehicle.circuit.outputs)
     if status == z3.unsat:
         return Obligation(oid, Kind.DETERMINISM, "actuation", Status.PROVED,
@@ -925,7 +939,7 @@ def check_intents(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
             solver.add(*claim)
             status = solver.check()
         if status == z3.unknown:
-            results.append(_unknown(oid, Kind.INTENT, intent.id, solver, span, intent.requirements))
+            results.append(unknown_obligation(oid, Kind.INTENT, intent.id, solver, span, intent.requirements))
         elif status == z3.unsat:
             results.append(intent_obligation(vehicle, intent, None))
         else:
@@ -934,7 +948,7 @@ def check_intents(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
                 search = session.search_solver()  # the same assertions, on the solver that gives models
                 search.add(*claim)
                 if search.check() != z3.sat:
-                    results.append(_unknown(oid, Kind.INTENT, intent.id, search, span, intent.requirements))
+                    results.append(unknown_obligation(oid, Kind.INTENT, intent.id, search, span, intent.requirements))
                     continue
                 replayed, found = _replay_model(session, _least_window(session, search, mate), mate)
             else:
@@ -1041,7 +1055,7 @@ def check_robust(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
             elif status == z3.sat:
                 failing.append((interval, track, _track_counterexample(session, track)))
         if undecided and not failing:
-            results.append(_unknown(f"robust/{scenario.id}", Kind.ROBUST, scenario.id, undecided[0],
+            results.append(unknown_obligation(f"robust/{scenario.id}", Kind.ROBUST, scenario.id, undecided[0],
                                     vehicle.robust.span, scenario.requirements))
         else:
             results.append(robust_obligation(vehicle, scenario, failing))
@@ -1105,7 +1119,7 @@ def check_exhaustive(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
     solver.add(*domain, open_window)
     status = solver.check()
     if status == z3.unknown:
-        return [_unknown(oid, Kind.EXHAUSTIVE, "behaviour", solver, span)]
+        return [unknown_obligation(oid, Kind.EXHAUSTIVE, "behaviour", solver, span)]
     if status == z3.unsat:
         return [exhaustive_obligation(vehicle, (), None)]
     counted = unclassified_counts(stimulus, vehicle.intents, vehicle.situations)

@@ -28,6 +28,7 @@ from verifier import model as m
 from verifier.counterexamples import (CellMismatch, Collision, Collisions, FailingTrack, Overlap, PerceptionFailure,
                                       SituationFailure, TableMismatch, Unreachable, WrongAction)
 from verifier.counterexamples import Run as Replay
+from verifier.checks import table_claims, unknown_obligation
 from verifier.explain import (coverage_obligation, describe_run, intent_obligation, overlap_message, overlap_span,
                               realizability_message, robust_obligation)
 from verifier.explain import levels as level_text
@@ -70,9 +71,6 @@ class ContextSession:
             start = carried_vars(circuit, self.ctx, prefix)
             encoding = encode_circuit(self.compiled, self.window, inputs, self.ctx, initial=start)
             domain = [c for step in steps for c in step]
-            if self.stimulus.rates and mate:  # intents may name the rate even where no sensor reads it
-                rate = context_vars(self.ctx, prefix).rate
-                domain += [rate >= 0, rate <= len(self.stimulus.rates), z3.Implies(mate[1].sector == 0, rate == 0)]
             if start:
                 names = list(start)
                 domain.append(z3.Or(*[z3.And(*[start[n] == z3.IntVal(v, self.ctx) for n, v in zip(names, state)])
@@ -124,13 +122,6 @@ class ContextSession:
         return f"every tick context ({self.carried.describe()})"
 
 
-def _unknown(oid: str, kind: Kind, subject: str, solver: z3.Solver, span: m.Span | None,
-             requirements: tuple[str, ...] = ()) -> Obligation:
-    reason = solver.reason_unknown() or "solver returned unknown"
-    return Obligation(id=oid, kind=kind, subject=subject, status=Status.UNKNOWN, message=f"no verdict: {reason}",
-                      span=span, requirements=requirements)
-
-
 def _at(context: TickContext) -> str:
     return f"at tick context {context_text(context)}"
 
@@ -158,20 +149,13 @@ def _tables(session: ContextSession) -> list[Obligation]:
             oid = f"table/{row.scenario}" if len(vehicle.tables) == 1 else f"table/{table.id}/{row.scenario}"
             track = mate_track(session.stimulus, scenario.motion)
             enc, domain, mate = session.copy()
-            claims: list[tuple[str, z3.ArithRef, int, m.Cell]] = [(c.column, enc.final[c.column], c.value, c)
-                                                                  for c in row.cells]
-            for aggregate, cell in zip(table.aggregates, row.aggregates):
-                terms = [enc.final[c] for c in (aggregate.columns or table.columns)]
-                one, zero = z3.IntVal(1, session.ctx), z3.IntVal(0, session.ctx)
-                term = (z3.Sum(*terms) if terms else zero) if aggregate.function == "sum" else \
-                    z3.Sum(*[z3.If(t != 0, one, zero) for t in terms])
-                claims.append((aggregate.id, term, cell.value, cell))
+            claims = table_claims(table, row, enc.final, session.ctx)
             solver = session.solver()
             solver.add(*domain, *session.at_track(track, mate, scenario.motion.depth),
                        z3.Or(*[term != z3.IntVal(v, session.ctx) for _, term, v, _ in claims]))
             status = solver.check()
             if status == z3.unknown:
-                results.append(_unknown(oid, Kind.TABLE, row.scenario, solver, row.span, scenario.requirements))
+                results.append(unknown_obligation(oid, Kind.TABLE, row.scenario, solver, row.span, scenario.requirements))
                 continue
             if status == z3.unsat:
                 results.append(Obligation(id=oid, kind=Kind.TABLE, subject=row.scenario, status=Status.PROVED,
@@ -204,7 +188,7 @@ def _actions(session: ContextSession) -> list[Obligation]:
         status, solver, found = _failing_on_track(session, mate_track(session.stimulus, scenario.motion), case,
                                                  scenario.motion.depth)
         if status == z3.unknown:
-            results.append(_unknown(oid, Kind.ACTION, scenario.id, solver, span, scenario.requirements))
+            results.append(unknown_obligation(oid, Kind.ACTION, scenario.id, solver, span, scenario.requirements))
         elif found is None:
             results.append(Obligation(id=oid, kind=Kind.ACTION, subject=scenario.id, status=Status.PROVED,
                                       message=f"{scenario.id} yields exactly {scenario.action} at {session.scope()}",
@@ -281,7 +265,7 @@ def _situations(session: ContextSession) -> list[Obligation]:
         count = situation_size(session.stimulus, situation)
         details = {"window": situation.pattern(), "tracks": count}
         if status == z3.unknown:
-            results.append(_unknown(oid, Kind.SITUATION, situation.id, solver, span, situation.requirements))
+            results.append(unknown_obligation(oid, Kind.SITUATION, situation.id, solver, span, situation.requirements))
         elif status == z3.unsat:
             results.append(Obligation(id=oid, kind=Kind.SITUATION, subject=situation.id, status=Status.PROVED,
                                       message=f"every window {situation.pattern()} ({count} track(s)) yields exactly "
@@ -312,7 +296,7 @@ def _determinism(session: ContextSession) -> Obligation:
     solver.add(*domain, z3.Or(*bad))
     status = solver.check()
     if status == z3.unknown:
-        return _unknown(oid, Kind.DETERMINISM, "actuation", solver, span)
+        return unknown_obligation(oid, Kind.DETERMINISM, "actuation", solver, span)
     if status == z3.unsat:
         return Obligation(id=oid, kind=Kind.DETERMINISM, subject="actuation", status=Status.PROVED,
                           message=f"over every input the stimulus model allows ({session.window} steps) and "
@@ -423,7 +407,7 @@ def _intents(session: ContextSession) -> list[Obligation]:
             solver.add(*domain, matched, z3.Not(session.selects(by_action.get(intent.action), enc.outputs)))
             status = solver.check()
         if status == z3.unknown:
-            results.append(_unknown(f"intent/{intent.id}", Kind.INTENT, intent.id, solver, intent.span,
+            results.append(unknown_obligation(f"intent/{intent.id}", Kind.INTENT, intent.id, solver, intent.span,
                                     intent.requirements))
         elif status == z3.unsat:
             results.append(intent_obligation(vehicle, intent, None))
@@ -455,7 +439,7 @@ def _robust(session: ContextSession) -> list[Obligation]:
             elif found is not None:
                 failing.append((interval, track, found[0]))
         if undecided and not failing:
-            results.append(_unknown(f"robust/{scenario.id}", Kind.ROBUST, scenario.id, undecided[0],
+            results.append(unknown_obligation(f"robust/{scenario.id}", Kind.ROBUST, scenario.id, undecided[0],
                                     vehicle.robust.span, scenario.requirements))
         else:
             results.append(robust_obligation(vehicle, scenario, failing))
@@ -494,7 +478,7 @@ def _exhaustive(session: ContextSession) -> list[Obligation]:
     solver.add(*bounds, in_view(shape), z3.Not(z3.Or(*classified)))
     status = solver.check()
     if status == z3.unknown:
-        return [_unknown("exhaustive", Kind.EXHAUSTIVE, "behaviour", solver, vehicle.exhaustive.span)]
+        return [unknown_obligation("exhaustive", Kind.EXHAUSTIVE, "behaviour", solver, vehicle.exhaustive.span)]
     if status == z3.unsat:
         return [exhaustive_obligation(vehicle, (), None)]
     readings: list[str | None] = [None, *stimulus.rates]

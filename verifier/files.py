@@ -255,18 +255,8 @@ def replaced_directory(target: Path, keep: Callable[[str], bool] = lambda name: 
     """
     clean_stale_siblings(_real_target(target))  # first: it may put back the old directory of a killed swap
     target = check_output_directory(target, keep)
-    if os.path.ismount(target):
-        staging = _inside(target, "new")
-    else:
-        _make_parent(target)
-        clean_stale_siblings(target)
-        prefix = _SIBLING.format(name=target.name)
-        try:
-            staging = Path(tempfile.mkdtemp(prefix=f"{prefix}new-{os.getpid()}-", dir=target.parent))
-        except OSError as error:
-            if not _may_work_inside(target, error):
-                raise
-            staging = _inside(target, "new")
+    staging = _sibling_or_inside(target, "new")
+    prefix = _SIBLING.format(name=target.name)
     try:
         if staging.parent == target:
             yield staging
@@ -282,6 +272,23 @@ def replaced_directory(target: Path, keep: Callable[[str], bool] = lambda name: 
         raise
 
 
+def _sibling_or_inside(target: Path, kind: str) -> Path:
+    """A new directory ``.DIR.bvverify-KIND-PID-XXXX`` beside ``target`` (its parent made, stale siblings
+    of dead runs removed first), or inside ``target`` where that cannot be: a mount point, or a parent
+    that cannot be written while ``target`` itself can."""
+    if os.path.ismount(target):
+        return _inside(target, kind)
+    _make_parent(target)
+    clean_stale_siblings(target)
+    prefix = _SIBLING.format(name=target.name)
+    try:
+        return Path(tempfile.mkdtemp(prefix=f"{prefix}{kind}-{os.getpid()}-", dir=target.parent))
+    except OSError as error:
+        if not _may_work_inside(target, error):
+            raise
+        return _inside(target, kind)
+
+
 @contextlib.contextmanager
 def scratch_beside(target: Path) -> Iterator[Path]:
     """Yield an empty scratch directory for files a run makes on its way to the output directory
@@ -293,18 +300,7 @@ def scratch_beside(target: Path) -> Iterator[Path]:
     ``target`` removes it (:func:`clean_stale_siblings`), never in ``/tmp`` for good.  Where the
     parent cannot be written it is made inside ``target``, as :func:`replaced_directory` does."""
     target = _real_target(target)
-    if os.path.ismount(target):
-        scratch = _inside(target, "scratch")
-    else:
-        _make_parent(target)
-        clean_stale_siblings(target)
-        prefix = _SIBLING.format(name=target.name)
-        try:
-            scratch = Path(tempfile.mkdtemp(prefix=f"{prefix}scratch-{os.getpid()}-", dir=target.parent))
-        except OSError as error:
-            if not _may_work_inside(target, error):
-                raise
-            scratch = _inside(target, "scratch")
+    scratch = _sibling_or_inside(target, "scratch")
     try:
         yield scratch
     finally:

@@ -59,10 +59,6 @@ class TickContext:
     carried: tuple[int, ...] = ()
 
 
-REST = TickContext()
-"""The context of a vehicle at rest at its first tick: no range rate, wheels still, nothing carried."""
-
-
 def carried_neurons(circuit: Circuit) -> tuple[str, ...]:
     """The ids of the carried neurons, in ``circuit.neurons`` order."""
     return tuple(n.id for n in circuit.neurons if n.carry is not None)

@@ -19,7 +19,7 @@ from verifier.model import Circuit, Sensor, SensorKind, Stimulus
 from verifier.smt.encode import step_name
 from verifier.stimulus import TickContext, Track
 
-__all__ = ["ContextVars", "MateVars", "carried_vars", "context_vars", "decode_context", "decode_track",
+__all__ = ["ContextVars", "MateVars", "carried_vars", "context_vars", "decode_context", "decode_track", "rate_bounds",
            "domain_constraints", "domain_steps", "sector_codes"]
 
 MATE_SECTOR = "mate!sector"
@@ -150,17 +150,24 @@ def _context_constraints(stimulus: Stimulus, circuit: Circuit, tick: ContextVars
                          ctx: z3.Context) -> list[z3.BoolRef]:
     """The context's range (only the channels the circuit reads; :func:`verifier.stimulus.tick_contexts`):
     no rate reading unless the mate is in view at step 1, wheel levels within the stimulus model's."""
-    kinds = {s.kind for s in circuit.sensors}
-    zero = z3.IntVal(0, ctx)
-    result: list[z3.BoolRef] = []
-    if SensorKind.RATE in kinds:
-        result += [tick.rate >= zero, tick.rate <= z3.IntVal(len(stimulus.rates), ctx),
-                   z3.Implies(sector == zero, tick.rate == zero)]
+    result = rate_bounds(stimulus, sector, ctx, tick)  # intents may name the rate where no sensor reads it
     sides = {s.wheel[0] for s in circuit.sensors if s.wheel is not None}
     for side, var in (("left", tick.left), ("right", tick.right)):
         if side in sides and stimulus.wheels is not None:
             result += [var >= z3.IntVal(stimulus.wheels[0], ctx), var <= z3.IntVal(stimulus.wheels[1], ctx)]
     return result
+
+
+def rate_bounds(stimulus: Stimulus, first_sector: z3.ArithRef, ctx: z3.Context,
+                tick: ContextVars | None = None) -> list[z3.BoolRef]:
+    """The range of the tick's range-rate reading (``tick``'s, default :func:`context_vars`'): none, or one
+    of the stimulus model's levels when the mate is in view at step 1 (``first_sector`` != 0); nothing when
+    the model declares no levels."""
+    if not stimulus.rates:
+        return []
+    rate = (tick or context_vars(ctx)).rate
+    zero = z3.IntVal(0, ctx)
+    return [rate >= zero, rate <= z3.IntVal(len(stimulus.rates), ctx), z3.Implies(first_sector == zero, rate == zero)]
 
 
 def _tick_reading(stimulus: Stimulus, sensor: Sensor, tick: ContextVars, ctx: z3.Context) -> z3.ArithRef:
@@ -184,14 +191,14 @@ def _tick_reading(stimulus: Stimulus, sensor: Sensor, tick: ContextVars, ctx: z3
 
 def decode_context(stimulus: Stimulus, circuit: Circuit, model: z3.ModelRef, ctx: z3.Context,
                    prefix: str = "") -> TickContext:
-    """The tick context of a z3 ``model`` (channels the circuit does not read are at rest)."""
+    """The tick context of a z3 ``model``: the range-rate reading whenever the stimulus model declares levels
+    (an intent may name it), the wheel levels the circuit reads (others at rest), the carried potentials."""
     tick = context_vars(ctx, prefix)
-    kinds = {s.kind for s in circuit.sensors}
 
     def value(term: z3.ArithRef) -> int:
         return int(model.eval(term, model_completion=True).as_long())
 
-    rate = value(tick.rate) if SensorKind.RATE in kinds else 0
+    rate = value(tick.rate) if stimulus.rates else 0
     sides = {s.wheel[0] for s in circuit.sensors if s.wheel is not None}
     carried = tuple(value(v) for v in carried_vars(circuit, ctx, prefix).values())
     return TickContext(stimulus.rates[rate - 1] if rate else None,

@@ -21,7 +21,7 @@ import z3
 
 from verifier.model import Depth, Horizontal, Intent, Motion, PatternStep, Scenario, Situation, Stimulus, Sweep, Trend
 from verifier.notation import track_text
-from verifier.smt.domain import MateVars, context_vars, sector_codes
+from verifier.smt.domain import MateVars, context_vars, rate_bounds, sector_codes
 from verifier.stimulus import Track
 
 __all__ = ["Shape", "class_formula", "intent_overlaps", "free_window", "in_view", "kind_formulas", "least_window",
@@ -203,9 +203,8 @@ def free_window(stimulus: Stimulus, ctx: z3.Context, prefix: str = "w") -> tuple
         mate[t] = var
         bounds += [var.sector >= 0, var.sector <= len(stimulus.sectors), var.proximity >= 1,
                    var.proximity <= stimulus.max_intensity]
-    if stimulus.rates and mate:  # the tick's range-rate reading: any level when in view at step 1, else none
-        rate = context_vars(ctx).rate
-        bounds += [rate >= 0, rate <= len(stimulus.rates), z3.Implies(mate[1].sector == 0, rate == 0)]
+    if mate:  # the tick's range-rate reading
+        bounds += rate_bounds(stimulus, mate[1].sector, ctx)
     return mate, bounds
 
 
