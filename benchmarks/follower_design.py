@@ -151,8 +151,10 @@ class Design:
 
     def __init__(self, **params):
         # CHASE_SIDE=1: the lost-far chase (3c-3e) also when last seen at a side (compile_follower.py, change 5)
-        p = dict(T_UP=2, T_MAX=4, TOP=4, BOTTOM=4, L_MAX=12, CHASE_SIDE=0)
+        # L_HOLD < L_MAX, CREEP=1: lost while backing, creep back after L_HOLD ticks (benchmarks/follower_variants.py)
+        p = dict(T_UP=2, T_MAX=4, TOP=4, BOTTOM=4, L_MAX=12, CHASE_SIDE=0, CREEP=0)
         p.update(params)
+        p.setdefault("L_HOLD", p["L_MAX"])  # lost while backing: full speed below L_HOLD, creeping up to L_MAX
         self.p = p
         self.used: dict[str, int] = {}
         self.reset()
@@ -183,7 +185,7 @@ class Design:
             "rR": rate is not None and rate >= 3,
             "rRF": rate is not None and rate >= 4,
             "v>=1": v2 >= 2, "v>=2": v2 >= 4, "v>=3": v2 >= 6, "v>=4": v2 >= 8,
-            "v<=0": v2 <= 0, "v<=-1": v2 <= -2, "v<=-4": v2 <= -8, "v<=-3": v2 <= -6,
+            "v<=0": v2 <= 0, "v<=-1": v2 <= -2, "v<=-2": v2 <= -3, "v<=-4": v2 <= -8, "v<=-3": v2 <= -6,
             "turnL": r.right > r.left, "turnR": r.left > r.right,
         }
 
@@ -245,8 +247,10 @@ class Design:
         if f["near"] and not f["rR"]:
             return BACK, "2 near & not receding -> BACK"
         if not f["seen"]:
-            if f["v<=-1"] and self.L < self.p["L_MAX"]:
+            if f["v<=-1"] and self.L < self.p["L_HOLD"]:
                 return self.hold_action(f), "3 lost while backing -> hold straight"
+            if f["v<=-1"] and self.L < self.p["L_MAX"] and not f["v<=-2"]:
+                return self.hold_action(f), "3a lost while backing slowly -> keep creeping back"
             if f["v<=-1"]:
                 return FWD, "3b lost long while backing -> slow down"
             if self.lastFar and self.chase and (self.p["CHASE_SIDE"] or not (self.lastL or self.lastR)):
@@ -274,7 +278,7 @@ class Design:
             return TR, "9 centred, turning -> straighten"
         if f["inC"] and f["turnR"]:
             return TL, "9 centred, turning -> straighten"
-        if f["rNone"] and not f["mid"] and not f["v>=1"]:
+        if f["rNone"] and not f["mid"] and not f["v>=1"] and not (self.p["CREEP"] and f["v<=-1"]):
             return FWD, "10a no rate, far -> FWD"
         if f["rNone"] or f["rA"]:
             return BACK, "10 no rate or approaching -> BACK"
