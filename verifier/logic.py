@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping
+import functools
+from collections import OrderedDict
+from collections.abc import Callable, Iterator, Mapping
 
 from verifier import model as m
 
@@ -48,9 +50,48 @@ def references(expr: m.Expr) -> Iterator[str]:
         yield from references(expr.right)
 
 
+def _source(expr: m.Expr) -> str:
+    """``expr`` as a Python expression over the mapping ``v`` (names quoted by ``repr``, so no name is code)."""
+    if isinstance(expr, m.Ref):
+        return f"v[{expr.name!r}]"
+    if isinstance(expr, m.Not):
+        return f"(not {_source(expr.operand)})"
+    op = {"and": "and", "or": "or"}.get(expr.op, "!=")  # xor of two Booleans
+    return f"({_source(expr.left)} {op} {_source(expr.right)})"
+
+
+Test = Callable[[Mapping[str, bool]], bool]
+_COMPILED: OrderedDict[int, tuple[m.Actuation, tuple[tuple[m.Case, Test], ...]]] = OrderedDict()
+_COMPILED_KEPT = 64
+
+
+def _guard_tests(actuation: m.Actuation) -> tuple[tuple[m.Case, Test], ...]:
+    """Each guarded case with its guard compiled to Python bytecode, once per actuation (the closed loop
+    evaluates the same guards on every tick: the tree walk of :func:`evaluate` was most of a tick's cost).
+    A guard Python cannot compile (nesting beyond its parser's limit) is evaluated by :func:`evaluate`."""
+    entry = _COMPILED.get(id(actuation))
+    if entry is not None and entry[0] is actuation:
+        _COMPILED.move_to_end(id(actuation))
+        return entry[1]
+    tests: list[tuple[m.Case, Test]] = []
+    for case in actuation.cases:
+        guard = case.guard
+        if guard is None:
+            continue
+        try:
+            test: Test = eval(f"lambda v: {_source(guard)}", {"__builtins__": {}})  # noqa: S307 -- names are repr()-quoted
+        except (RecursionError, SyntaxError, MemoryError, ValueError):
+            test = functools.partial(evaluate, guard)
+        tests.append((case, test))
+    _COMPILED[id(actuation)] = (actuation, tuple(tests))  # the actuation is kept, so its id is not reused
+    if len(_COMPILED) > _COMPILED_KEPT:
+        _COMPILED.popitem(last=False)
+    return tuple(tests)
+
+
 def holding_cases(actuation: m.Actuation, values: Mapping[str, bool]) -> tuple[m.Case, ...]:
     """The guarded cases whose guards hold (``otherwise`` is never listed)."""
-    return tuple(c for c in actuation.cases if c.guard is not None and evaluate(c.guard, values))
+    return tuple(case for case, test in _guard_tests(actuation) if test(values))
 
 
 def otherwise_case(actuation: m.Actuation) -> m.Case | None:

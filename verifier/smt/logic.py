@@ -25,9 +25,19 @@ def encode_guard(expr: m.Expr, outputs: Mapping[str, z3.BoolRef], ctx: z3.Contex
 
 
 def encode_selected(actuation: m.Actuation, case: m.Case, outputs: Mapping[str, z3.BoolRef],
-                    ctx: z3.Context) -> z3.BoolRef:
-    """``case`` is the one and only case the logic selects (see :func:`verifier.logic.select`)."""
-    guards = [(c, encode_guard(c.guard, outputs, ctx)) for c in actuation.cases if c.guard is not None]
+                    ctx: z3.Context, encoded: dict[int, z3.BoolRef] | None = None) -> z3.BoolRef:
+    """``case`` is the one and only case the logic selects (see :func:`verifier.logic.select`).
+
+    ``encoded`` (case index -> its guard over ``outputs``), when given, keeps the guards encoded by an
+    earlier call over the same ``outputs``: a guard of a thousand operators costs tens of milliseconds."""
+    memo: dict[int, z3.BoolRef] = {} if encoded is None else encoded
+    guards = []
+    for index, c in enumerate(actuation.cases):
+        if c.guard is None:
+            continue
+        if index not in memo:
+            memo[index] = encode_guard(c.guard, outputs, ctx)
+        guards.append((c, memo[index]))
     if case.guard is None:
         return z3.Not(z3.Or(*[g for _, g in guards]), ctx) if guards else z3.BoolVal(True, ctx)
     own = next(g for c, g in guards if c is case)
