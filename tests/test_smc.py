@@ -224,6 +224,10 @@ def test_fuzz_shows_statistical_counterexamples_apart(tmp_path: Path) -> None:
                              "--save", str(tmp_path / "found"), "--json")
     (entry,) = json.loads(document)["properties"]
     assert code == 0 and entry["status"] == "counterexample" and entry["statistical"] is True
+    # its failures refute nothing alone, so they do not end the search: every example is run and counted
+    # (the repaired design never follows: each exercised example fails), and the first is kept unshrunk
+    assert entry["examples"] == 5 and entry["failed"] == entry["exercised"] >= 2, entry
+    assert entry["passed"] == 0 and entry["shrink_calls"] == 0 and entry["failure"]["shrunk"] is False, entry
     # the same contract without its probability line is a failure that makes fuzz exit 1
     plain = copy_repaired(tmp_path / "plain")
     drop_expectations(plain)  # the committed spec expects this failure (an expected finding would exit 0)

@@ -151,7 +151,9 @@ def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
     names = _chosen_properties(args, vehicle)
     context = Context(vehicle, body, scenarios=frozenset(args.scenario) if args.scenario else None)
     progress = _Progress(sys.stderr) if sys.stderr.isatty() and not args.json else None
-    results = [run_property(name, context, limits, args.examples, args.seed, database, progress) for name in names]
+    statistical = _statistical_names(vehicle)  # their failures refute nothing alone: every example is run
+    results = [run_property(name, context, limits, args.examples, args.seed, database, progress,
+                            keep_going=name in statistical) for name in names]
     if progress is not None:
         progress.close()
     failure = None
@@ -286,14 +288,14 @@ def _json_document(args: argparse.Namespace, vehicle: Vehicle, limits: Limits, r
             "statistical": r.property in statistical,
             "note": STATISTICAL_NOTE.format(name=r.property) if r.failure and r.property in statistical else None,
             "examples": r.examples, "exercised": r.exercised,
-            "passed": r.passed, "failed": 1 if r.failure else 0, "beyond_body": r.beyond_body,
+            "passed": r.passed, "failed": r.failed, "beyond_body": r.beyond_body,
             "inside_assumption": r.examples if r.property != "perception" else None,
             "weakly_tested": r.weakly_tested(),
             "first_failure_example": r.first_failure_example, "shrink_calls": r.shrink_calls,
             "closest": None if r.closest is None else {"figure": r.closest[0], "motion": r.closest[1],
                                                       **_outcome_json(r.closest[2])},
             "failure": None if r.failure is None else {"motion": r.failure[0], "saved": saved.get(r.property),
-                                                      **_outcome_json(r.failure[1])},
+                                                      "shrunk": not r.kept_going, **_outcome_json(r.failure[1])},
         } for r in results],
     }
 
@@ -341,7 +343,7 @@ def _text_summary(args: argparse.Namespace, vehicle: Vehicle, limits: Limits, re
         status = {"failed": "FAILED", "expected": "expected", "stale": "STALE", "counterexample": "stat-cx"}.get(
             _status(vehicle, r), "weak" if r.weakly_tested() else "passed")
         lines.append(f"  {status:<7} {r.property:<14} {r.examples:>8} {r.exercised:>9} {r.passed:>6} "
-                     f"{1 if r.failure else 0:>6} {r.beyond_body:>11}  (requirements "
+                     f"{r.failed:>6} {r.beyond_body:>11}  (requirements "
                      f"{', '.join(requirements_of(vehicle, r.property))})")
         if r.failure and r.property in statistical:
             lines.append(f"      {STATISTICAL_NOTE.format(name=r.property)}")
@@ -354,7 +356,7 @@ def _text_summary(args: argparse.Namespace, vehicle: Vehicle, limits: Limits, re
         if r.failure:
             text, outcome = r.failure
             where = saved.get(r.property)
-            lines += [f"      shrunk: {outcome.message}",
+            lines += [f"      {'first (not shrunk)' if r.kept_going else 'shrunk'}: {outcome.message}",
                       f"      saved {where}" if where else f"      not saved: {args.save} could not be written"]
             lines += [f"        {line}" for line in text.splitlines() if not line.startswith("#")]
         elif r.closest is not None:

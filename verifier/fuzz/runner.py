@@ -73,18 +73,27 @@ class PropertyResult:
     failure: tuple[str, Outcome] | None = None
     """(shrunk motion text, its outcome)."""
     first_failure_example: int | None = None
+    failed: int = 0
+    """Exercised examples that failed: at most 1 (a failure ends the search), except with ``keep_going``."""
+    kept_going: bool = False
+    """True: failures did not end the search (a statistical guarantee's; :attr:`failure` is unshrunk)."""
     extra: dict[str, Any] = field(default_factory=dict)
 
     def weakly_tested(self) -> bool:
         """Exercised by fewer than :data:`WEAKLY_TESTED` of the examples (a failure ends counting early)."""
-        return self.failure is None and self.exercised < WEAKLY_TESTED * self.examples
+        return (self.failure is None or self.kept_going) and self.exercised < WEAKLY_TESTED * self.examples
 
 
 def run_property(name: str, context: Context, limits: Limits, examples: int, seed_value: int,
-                 database: Path | None = None, progress: Callable[[str, int, int], None] | None = None) -> PropertyResult:
+                 database: Path | None = None, progress: Callable[[str, int, int], None] | None = None,
+                 keep_going: bool = False) -> PropertyResult:
+    """Search ``examples`` motions for one failing ``name``, shrinking the first failure found.
+
+    ``keep_going`` (a contract with a statistical guarantee, whose failures refute nothing alone): a failure
+    does not end the search; every example is run, failures are counted, and the first is kept unshrunk."""
     body, stimulus = context.body, context.controller.stimulus
     strategy = property_motions(name, body, stimulus, context.tick, limits, context.contracts.get(name))
-    result = PropertyResult(name)
+    result = PropertyResult(name, kept_going=keep_going)
     state: dict[str, Any] = {"failed": False, "last": None}
 
     def body_of_test(text: str) -> None:
@@ -109,15 +118,23 @@ def run_property(name: str, context: Context, limits: Limits, examples: int, see
             target(outcome.figure, label="clear windows")
             if not outcome.failed and not state["failed"] and result.closest is None:
                 result.closest = (outcome.figure, text, outcome)
+        if outcome.failed and keep_going:
+            result.failed += 1
+            if result.failure is None:
+                result.first_failure_example = result.examples
+                result.failure = (text, outcome)
+            return
         if outcome.failed:
             if not state["failed"]:
                 result.first_failure_example = result.examples
+                result.failed = 1
             state["failed"] = True
             raise _Failed(outcome.message)
 
     run = settings(max_examples=examples, database=DirectoryBasedExampleDatabase(str(database)) if database else None,
                    deadline=None, derandomize=False, suppress_health_check=list(HealthCheck),
-                   phases=[Phase.explicit, Phase.reuse, Phase.generate, Phase.target, Phase.shrink],
+                   phases=[Phase.explicit, Phase.reuse, Phase.generate, Phase.target,
+                           *(() if keep_going else (Phase.shrink,))],
                    verbosity=Verbosity.quiet, report_multiple_bugs=False, print_blob=False)(
         seed(seed_value)(given(strategy)(body_of_test)))
     started = time.perf_counter()
