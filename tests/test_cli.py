@@ -13,7 +13,7 @@ from conftest import REPO
 from verifier.cli import main
 
 SPEC = "spec/opportunist.spec"
-STATUSES = {"proved", "violated", "unknown", "expected"}
+STATUSES = {"proved", "holds", "violated", "unknown", "expected"}
 
 
 def run(*argv: str) -> tuple[int, str, str]:
@@ -114,7 +114,8 @@ def test_check_text_exit_code_and_summary(in_repo: Path) -> None:
     assert err == ""
     document = json.loads(check_json()[1])
     s = document["summary"]
-    assert f"summary: {s['proved']} proved, {s['violated']} violated, {s['unknown']} unknown" in out
+    held = f"{s['holds']} hold{'s' if s['holds'] == 1 else ''}"
+    assert f"summary: {s['proved']} proved, {held}, {s['violated']} violated, {s['unknown']} unknown" in out
 
 
 @pytest.mark.parametrize("argv", [["--help"], ["check", "--help"]])

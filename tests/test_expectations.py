@@ -51,27 +51,27 @@ def test_the_repaired_spec_exits_0_with_its_expected_finding_shown_apart() -> No
     code, out, _ = run("check", str(REPAIRED))
     assert code == 0, out
     summary = next(line for line in out.splitlines() if line.startswith("summary:"))
-    assert summary == "summary: 47 proved, 0 violated, 0 unknown, 1 expected finding, still as stated"
+    assert summary == "summary: 45 proved, 2 hold, 0 violated, 0 unknown, 1 expected finding, still as stated"
     assert re.search(r"^  expected  behaviour/follow-slower +fails on the simulated motion suspicious", out, re.M)
     assert re.search(r"^  expected   behaviour/follow-slower: No design of the paper's family can meet escape-faster "
                      r"and follow-slower together \(tests/test_closed_loop_limits.py", out, re.M)
     # the finding only fuzzing shows: check keeps its own verdict and says who judges the expectation
-    assert re.search(r"^  proved    behaviour/no-collision ", out, re.M)
+    assert re.search(r"^  holds     behaviour/no-collision ", out, re.M)
     assert re.search(r"^  on fuzz    behaviour/no-collision: expected violated, judged by bvverify fuzz only "
-                     r"\(proved on check's simulated motions\): Seeing nothing", out, re.M)
-    assert "simulation 2 proved, 0 violated, 0 unknown, 1 expected" in out
+                     r"\(holds on check's simulated motions\): Seeing nothing", out, re.M)
+    assert "simulation 2 hold, 0 violated, 0 unknown, 1 expected" in out
 
 
 def test_json_gives_the_expected_status_and_the_reason(repaired: tuple[int, dict]) -> None:
     code, document = repaired  # check_json validates against verifier/check.schema.json
     assert code == document["exit_code"] == 0
-    assert document["summary"] == {"proved": 47, "violated": 0, "unknown": 0, "expected": 1}
+    assert document["summary"] == {"proved": 45, "holds": 2, "violated": 0, "unknown": 0, "expected": 1}
     follow = by_id(document)["behaviour/follow-slower"]
     assert follow["status"] == "expected" and follow["counterexample"]["guarantees"] == ["follow-toward", "in-view"]
     assert follow["expectation"]["outcome"] == "holds" and follow["expectation"]["scopes"] == ["check", "fuzz"]
     assert "tests/test_closed_loop_limits.py" in follow["expectation"]["reason"]
     collision = by_id(document)["behaviour/no-collision"]
-    assert collision["status"] == "proved" and collision["expectation"]["outcome"] == "not judged"
+    assert collision["status"] == "holds" and collision["expectation"]["outcome"] == "not judged"
     assert collision["expectation"]["scopes"] == ["fuzz"]
     assert all(o["expectation"] is None for o in document["obligations"] if o["kind"] != "behaviour")
 
@@ -85,15 +85,15 @@ def test_an_expectation_that_no_longer_holds_is_stale_and_exits_1(tmp_path: Path
     escape = by_id(document)["behaviour/escape-faster"]
     assert escape["status"] == "violated" and escape["expectation"]["outcome"] == "stale"
     assert escape["message"].startswith("stale expectation: the spec expects this contract violated (it used to "
-                                        "drive at the mate), but check's simulated motions now find it proved: holds on")
-    assert escape["counterexample"] == {"stale_expectation": True, "expected": "violated", "found": "proved",
+                                        "drive at the mate), but check's simulated motions now find that it holds: holds on")
+    assert escape["counterexample"] == {"stale_expectation": True, "expected": "violated", "found": "holds",
                                         "reason": "it used to drive at the mate", "decider": "check",
-                                        "message": escape["message"].split("find it proved: ", 1)[1].split(
+                                        "message": escape["message"].split("find that it holds: ", 1)[1].split(
                                             "; if the design changed", 1)[0]}
     code, out, _ = run("check", str(spec))
     assert code == 1
-    assert "summary: 46 proved, 1 violated, 0 unknown, 1 expected finding, still as stated, 1 stale expectation" in out
-    assert "  stale      behaviour/escape-faster: expected violated, now proved" in out
+    assert "summary: 45 proved, 1 holds, 1 violated, 0 unknown, 1 expected finding, still as stated, 1 stale expectation" in out
+    assert "  stale      behaviour/escape-faster: expected violated, now holds" in out
 
 
 def test_dropping_the_expectation_brings_back_the_violation(tmp_path: Path) -> None:
@@ -102,7 +102,7 @@ def test_dropping_the_expectation_brings_back_the_violation(tmp_path: Path) -> N
     assert code == 1
     follow = by_id(document)["behaviour/follow-slower"]
     assert follow["status"] == "violated" and follow["expectation"] is None
-    assert document["summary"] == {"proved": 47, "violated": 1, "unknown": 0, "expected": 0}
+    assert document["summary"] == {"proved": 45, "holds": 2, "violated": 1, "unknown": 0, "expected": 0}
 
 
 def test_a_fuzz_only_expectation_is_not_judged_by_check_but_a_check_scope_is(tmp_path: Path) -> None:
@@ -141,7 +141,7 @@ def test_sarif_suppresses_an_expected_finding_in_source(tmp_path: Path) -> None:
 def test_the_published_spec_declares_no_expectation_and_still_exits_1() -> None:
     code, document = check_json(PUBLISHED)
     assert code == 1
-    assert document["summary"] == {"proved": 23, "violated": 21, "unknown": 0, "expected": 0}
+    assert document["summary"] == {"proved": 23, "holds": 0, "violated": 21, "unknown": 0, "expected": 0}
     assert all(o["expectation"] is None for o in document["obligations"])
     assert "expect" not in re.sub(r'"[^"]*"|#[^\n]*', "", PUBLISHED.read_text("utf-8")).split()
 

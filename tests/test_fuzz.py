@@ -182,7 +182,7 @@ def test_a_replay_through_sim_gives_the_fuzz_verdict(path: Path, tmp_path: Path)
         return
     line = next(line for line in out.splitlines() if f"behaviour/{fields['property']} " in line)
     status = line.split()[0]
-    expected = {"fails": "violated", "passes": "proved", "beyond-body": "unknown", "not-exercised": "unknown"}
+    expected = {"fails": "violated", "passes": "holds", "beyond-body": "unknown", "not-exercised": "unknown"}
     assert status == expected[_state(outcome)], (line, outcome.message)
     if outcome.failed:
         assert code == 1

@@ -91,7 +91,7 @@ def test_the_api_returns_typed_values(in_repo: Path) -> None:
     assert {o.kind for o in report.obligations} == {"table", "action"}
     assert report.get("action/RLD").status is Status.VIOLATED
     assert [o.id for o in report.failing()] == ["table/RLA", "table/LRA", "action/RLD", "action/LRD"]
-    assert report.to_json()["summary"] == {"proved": 8, "violated": 4, "unknown": 0, "expected": 0}
+    assert report.to_json()["summary"] == {"proved": 8, "holds": 0, "violated": 4, "unknown": 0, "expected": 0}
     with pytest.raises(KeyError):
         report.get("action/nothing")
     with pytest.raises(SpecError):

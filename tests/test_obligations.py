@@ -38,8 +38,8 @@ OUTPUTS_1001 = {"A": True, "B": False, "C": False, "D": True}
 def assert_summary_counts_statuses(document: Mapping[str, Any]) -> None:
     """The summary counts exactly the statuses listed; unknown is a count of its own."""
     listed = [o["status"] for o in document["obligations"]]
-    assert document["summary"] == {s: listed.count(s) for s in ("proved", "violated", "unknown", "expected")}
-    assert set(listed) <= {"proved", "violated", "unknown", "expected"}
+    assert document["summary"] == {s: listed.count(s) for s in ("proved", "holds", "violated", "unknown", "expected")}
+    assert set(listed) <= {"proved", "holds", "violated", "unknown", "expected"}
 
 
 # Equation (1), written out independently of verifier.logic --------------------------------------
@@ -131,7 +131,7 @@ def test_published_statuses_exactly(published: tuple[int, dict[str, Any]]) -> No
     assert by_id["behaviour/follow-slower"]["counterexample"]["guarantees"] == ["follow-toward", "in-view"]
     motions = {m["motion"]: m["status"] for m in by_id["behaviour/follow-slower"]["details"]["motions"]}
     assert motions == {"suspicious": "violated", "following": "violated", "wandering": "unknown"}
-    assert document["summary"] == {"proved": 23, "violated": 21, "unknown": 0, "expected": 0}
+    assert document["summary"] == {"proved": 23, "holds": 0, "violated": 21, "unknown": 0, "expected": 0}
     assert_summary_counts_statuses(document)
     assert code == 1
 
@@ -442,7 +442,7 @@ def test_unknown_everywhere_on_an_all_proved_spec_exits_3(tmp_path: Path, monkey
     monkeypatch.setattr(checks.z3.Solver, "check", always_unknown)
     code, document = check_json(spec)
     assert code == 3
-    assert document["summary"] == {"proved": trace, "violated": 0, "unknown": smt, "expected": 0}
+    assert document["summary"] == {"proved": trace, "holds": 0, "violated": 0, "unknown": smt, "expected": 0}
     for o in document["obligations"]:
         if o["kind"] != "trace":
             assert o["status"] == "unknown", o["id"]

@@ -380,7 +380,7 @@ def test_report_prints_its_result_before_the_write_error(mini: Path, tmp_path: P
     blocker.write_text("a file, not a directory")
     code, out, err = run("report", str(mini), "-o", str(blocker / "out"))
     assert code == 2
-    assert re.fullmatch(rf"bvverify report {re.escape(str(mini))}: \d+ proved, \d+ violated, \d+ unknown\n", out), out
+    assert re.fullmatch(rf"bvverify report {re.escape(str(mini))}: \d+ proved, \d+ held, \d+ violated, \d+ unknown\n", out), out
     assert "wrote" not in out
     assert f"bvverify report: error: cannot write {os.path.relpath(blocker / 'out')}:" in err
     assert "bvverify-" not in err and "Traceback" not in err

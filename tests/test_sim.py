@@ -305,7 +305,7 @@ def test_a_simulated_motion_exercising_nothing_is_unknown(vehicle, body, tmp_pat
     still = tmp_path / "still.mate"
     still.write_text("start 0 3 0\npause 5\n", "utf-8")
     statuses = {o.subject: o.status for o in check_behaviour(vehicle, [still], body=body).obligations}
-    assert statuses == {"escape-faster": Status.UNKNOWN, "follow-slower": Status.UNKNOWN, "no-collision": Status.PROVED}
+    assert statuses == {"escape-faster": Status.UNKNOWN, "follow-slower": Status.UNKNOWN, "no-collision": Status.HOLDS}
 
 
 # The command line ---------------------------------------------------------------------------
@@ -441,7 +441,7 @@ def test_the_fig5_verdicts_do_not_hinge_on_the_calibration(body, step, dt):
     other = dataclasses.replace(body, speed_step=step)
     fig5 = [MATES / "suspicious.mate"]
     repaired = {o.subject: o.status for o in check_behaviour(load_spec(REPAIRED), fig5, body=other, dt=dt).obligations}
-    assert repaired["escape-faster"] is Status.PROVED and repaired["no-collision"] is Status.PROVED, repaired
+    assert repaired["escape-faster"] is Status.HOLDS and repaired["no-collision"] is Status.HOLDS, repaired
     published = {o.subject: o.status for o in check_behaviour(load_spec(SPEC), fig5, body=other, dt=dt).obligations}
     assert published["no-collision"] is Status.VIOLATED, published
 

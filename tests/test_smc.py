@@ -130,15 +130,15 @@ def test_a_design_that_never_follows_is_violated(repaired: Vehicle) -> None:
             f"beyond the body {redrawn['beyond_body']})") in obligation.message
 
 
-def test_too_few_samples_is_unknown_and_enough_is_proved(repaired: Vehicle) -> None:
+def test_too_few_samples_is_unknown_and_enough_holds(repaired: Vehicle) -> None:
     vehicle = _statistical(repaired, "escape-faster", samples=10)
     few = estimate_contract(vehicle, load_body(default_body_path(vehicle)),
                             next(c for c in vehicle.contracts if c.id == "escape-faster"))
     assert few.estimate.successes == few.estimate.runs == 10  # every run a success, and still:
     (unknown,) = check_statistical(vehicle)
     assert unknown.status is Status.UNKNOWN and "never a pass" in unknown.message and "29" in unknown.message
-    (proved,) = check_statistical(_statistical(repaired, "escape-faster", samples=60))
-    assert proved.status is Status.PROVED and "not a proof" in proved.message and "statistically" in proved.message
+    (held,) = check_statistical(_statistical(repaired, "escape-faster", samples=60))
+    assert held.status is Status.HOLDS and "not a proof" in held.message and "statistically" in held.message
 
 
 def test_a_low_claim_on_few_failing_runs_is_unknown(repaired: Vehicle) -> None:
@@ -204,7 +204,7 @@ def test_check_decides_the_statistical_obligation_and_says_it_is_statistical(tmp
     code, out, _ = _run("check", str(spec), "--only", "behaviour", "--only", "statistical")
     assert code == 1
     assert "statistical/follow-slower" in out and "behaviour/follow-slower" not in out  # decided statistically only
-    assert re.search(r"statistical +0 proved, 1 violated, 0 unknown -- estimated on sampled motions .*not a proof\), "
+    assert re.search(r"statistical +0 hold, 1 violated, 0 unknown -- estimated on sampled motions .*not a proof\), "
                      r"40 sampled run\(s\)", out), out
     assert _run("check", str(spec), "--only", "behaviour", "--only", "statistical")[1] == out  # deterministic
     code, document, _ = _run("check", str(spec), "--only", "statistical", "--json")

@@ -34,7 +34,8 @@ def stale_message(expectation: Expectation, decider: str, found: str, message: s
     """What a stale expectation says: what was declared, and what the decider found instead."""
     where = "check's simulated motions" if decider == "check" else "fuzzing"
     return (f"stale expectation: the spec expects this contract violated ({expectation.reason}), but {where} "
-            f"now find it {found}: {message}; if the design changed, remove or update the expect line")
+            f"now find {'that it holds' if found == 'holds' else f'it {found}'}: {message}; if the design changed, "
+            f"remove or update the expect line")
 
 
 def judge(obligation: Obligation, expectation: Expectation | None, decider: str = "check") -> Obligation:

@@ -9,7 +9,8 @@ from verifier.counterexamples import (Collisions, ContractFailure, Counterexampl
 from verifier import model as m
 from verifier.results import EVIDENCE_TEXT, CheckReport, Obligation, Status
 
-LABEL = {Status.PROVED: "proved", Status.EXPECTED: "expected", Status.VIOLATED: "VIOLATED", Status.UNKNOWN: "UNKNOWN"}
+LABEL = {Status.PROVED: "proved", Status.HOLDS: "holds", Status.EXPECTED: "expected", Status.VIOLATED: "VIOLATED",
+         Status.UNKNOWN: "UNKNOWN"}
 
 
 def render_behaviour_counterexample(cex: ContractFailure, indent: str = "") -> list[str]:
@@ -132,7 +133,7 @@ def render_obligation(o: Obligation, verbose: bool) -> list[str]:
     note = expectation_note(o)
     if note is not None:
         lines.append(f"  {'':<9} {'':<30} {note}")
-    if o.status is not Status.PROVED and o.span is not None:
+    if o.status not in (Status.PROVED, Status.HOLDS) and o.span is not None:
         lines.append(f"  {'':<9} {'':<30} at {o.span}")
         lines.extend(f"  {'':<9} {'':<30} note: {note}" for note in o.notes)
     if verbose and o.counterexample is not None and o.status in (Status.VIOLATED, Status.EXPECTED):
@@ -173,7 +174,8 @@ def render_report(report: CheckReport, verbose: bool = False) -> str:
             lines.append(f"  at {cause.span}: {cause.text()}")
             lines.append(f"    explains {', '.join(cause.explains)}")
     tail, expectation_lines = _expectation_summary(report)
-    lines.append(f"summary: {report.count(Status.PROVED)} proved, {report.count(Status.VIOLATED)} violated, "
+    held = f"{report.count(Status.HOLDS)} hold{'s' if report.count(Status.HOLDS) == 1 else ''}, "
+    lines.append(f"summary: {report.count(Status.PROVED)} proved, {held}{report.count(Status.VIOLATED)} violated, "
                  f"{report.count(Status.UNKNOWN)} unknown{tail}")
     lines.extend(expectation_lines)
     simulated = len({m["motion"] for o in report.obligations if o.kind == "behaviour"
@@ -184,7 +186,9 @@ def render_report(report: CheckReport, verbose: bool = False) -> str:
         what = EVIDENCE_TEXT[evidence] + (f", {simulated} motion(s)" if evidence == "simulation" else
                                           f", {sampled} sampled run(s)" if evidence == "statistical" else "")
         expected = f", {counts['expected']} expected" if counts["expected"] else ""
-        lines.append(f"  {evidence:<10} {counts['proved']} proved, {counts['violated']} violated, "
+        passed = (f"{counts['holds']} hold{'s' if counts['holds'] == 1 else ''}" if evidence in ("simulation", "statistical")
+                  else f"{counts['proved']} proved")
+        lines.append(f"  {evidence:<10} {passed}, {counts['violated']} violated, "
                      f"{counts['unknown']} unknown{expected} -- {what}")
     if report.by_evidence().get("simulation"):
         lines.append("  fuzzing    not run by check -- bvverify fuzz SPEC searches mate motions beyond the simulated ones")

@@ -42,7 +42,8 @@ def report_json(report: CheckReport) -> dict[str, object]:
     return {
         "spec": report.spec,
         "vehicle": report.vehicle,
-        "summary": {s.value: report.count(s) for s in (Status.PROVED, Status.VIOLATED, Status.UNKNOWN, Status.EXPECTED)},
+        "summary": {s.value: report.count(s) for s in (Status.PROVED, Status.HOLDS, Status.VIOLATED, Status.UNKNOWN,
+                                                        Status.EXPECTED)},
         "exit_code": report.exit_code,
         "obligations": [obligation_json(o) for o in report.obligations],
         # tool and z3 versions, sha256 of the spec and of every model file (no date: byte-identical output)

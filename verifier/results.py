@@ -49,6 +49,10 @@ class Status(enum.Enum):
     no longer holds (the claim now proved or unknown) is ``violated`` (:mod:`verifier.expectations`)."""
 
     PROVED = "proved"
+    HOLDS = "holds"
+    """A closed-loop claim that held on the evidence that decided it (the simulated motions of the spec, or a
+    statistical estimate over sampled motions): a pass for the exit code, never called proved (only a
+    solver or the structure checks prove)."""
     EXPECTED = "expected"
     UNKNOWN = "unknown"
     VIOLATED = "violated"
@@ -195,6 +199,10 @@ class CheckReport:
     def count(self, status: Status) -> int:
         return sum(1 for o in self.obligations if o.status is status)
 
+    def passes(self) -> int:
+        """Obligations that passed: proved, or held on their evidence."""
+        return self.count(Status.PROVED) + self.count(Status.HOLDS)
+
     def by_evidence(self) -> dict[str, dict[str, int]]:
         """Counts per status for each kind of evidence present (solver, structure, simulation)."""
         result: dict[str, dict[str, int]] = {}
@@ -213,7 +221,7 @@ class CheckReport:
 
     @property
     def exit_code(self) -> int:
-        """0 all proved or expected; 1 some violated (a stale expectation included); 3 nothing violated but
+        """0 all proved, held or expected; 1 some violated (a stale expectation included); 3 nothing violated but
         something unknown."""
         if self.count(Status.VIOLATED):
             return 1

@@ -162,5 +162,6 @@ def _simulation_figures(vehicle: Vehicle, scratch: Path) -> list[tuple[str, str]
 def _counts(report: CheckReport) -> str:
     from verifier.results import Status
 
-    return (f"{report.count(Status.PROVED)} proved, {report.count(Status.VIOLATED)} violated, "
+    return (f"{report.count(Status.PROVED)} proved, {report.count(Status.HOLDS)} held, "
+            f"{report.count(Status.VIOLATED)} violated, "
             f"{report.count(Status.UNKNOWN)} unknown")

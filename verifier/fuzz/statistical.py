@@ -139,7 +139,7 @@ def statistical_obligation(result: StatisticalResult) -> Obligation:
     verdict = estimate.verdict
     basis = _basis(result)
     if verdict == "proved":
-        status = Status.PROVED
+        status = Status.HOLDS
         message = (f"holds with probability >= {claim.probability:g} at confidence {claim.confidence:g}, "
                    f"statistically: {basis}; statistical evidence over the sampled motions, not a proof")
     elif verdict == "violated":

@@ -1,13 +1,16 @@
 """CI formats for ``bvverify check --junit FILE`` and ``--sarif FILE``.
 
 JUnit XML: one ``<testsuite>`` (inside ``<testsuites>``), one ``<testcase>`` per obligation;
-a violated obligation has a ``<failure>``, an unknown one an ``<error>`` (so a CI never counts
+each carries ``<properties><property name="verdict" value="STATUS"/>`` (the status word of every other
+output); a violated obligation has a ``<failure>``, an unknown one an ``<error>`` (so a CI never counts
 it as a pass).  The suite's ``<properties>`` carry the provenance (bvverify and z3 versions,
 sha256 of the spec and of every model file).  SARIF 2.1.0: one run, tool driver ``bvverify``
 (z3 as an extension) with one rule per obligation kind, one result per obligation: ``kind: fail``
 (level ``error``) for violated, ``kind: open`` (level ``none``, as SARIF requires for a kind other
 than ``fail``) for unknown -- "could not determine", never a pass --, ``kind: pass`` (level
-``none``) for proved, each located at the obligation's span; an expected finding (status ``expected``:
+``none``) for proved and for holds (a closed-loop claim that held on simulated or sampled motions: its
+message says "holds on its evidence, not proved"; JUnit: a ``<system-out>`` saying so), each located at
+the obligation's span; an expected finding (status ``expected``:
 a violation the spec declares with ``expect violated "reason"``, still found) is ``kind: fail`` with
 ``suppressions: [{"kind": "inSource", "status": "accepted", "justification": reason}]`` located at the
 ``expect`` line, and a JUnit ``<skipped message="expected finding: reason">``; ``artifacts`` hash every input file
@@ -79,6 +82,9 @@ def junit_xml(report: CheckReport) -> str:
             attrs["file"] = o.span.file
             attrs["line"] = str(o.span.line)
         case = ET.SubElement(suite, "testcase", attrs)
+        ET.SubElement(ET.SubElement(case, "properties"), "property", {"name": "verdict", "value": o.status.value})
+        if o.status is Status.HOLDS:  # a pass, but on evidence (simulated or sampled motions), never a proof
+            ET.SubElement(case, "system-out").text = f"holds on its evidence, not proved: {o.message}"
         if o.status is Status.VIOLATED:
             failure = ET.SubElement(case, "failure", {"message": o.message, "type": "violated"})
             failure.text = _text(report, o)
@@ -127,7 +133,7 @@ def sarif(report: CheckReport, vehicle: m.Vehicle, include_passes: bool = True) 
     index = {k: i for i, k in enumerate(kinds)}
     results = []
     for o in report.obligations:
-        if o.status is Status.PROVED and not include_passes:
+        if o.status in (Status.PROVED, Status.HOLDS) and not include_passes:
             continue
         if o.status is Status.VIOLATED:
             extra = {"kind": "fail", "level": "error"}
@@ -138,6 +144,9 @@ def sarif(report: CheckReport, vehicle: m.Vehicle, include_passes: bool = True) 
         elif o.status is Status.EXPECTED:
             extra = {"kind": "fail", "level": "error"}  # still a violation, suppressed in the spec with its reason
             text = f"expected finding, still as stated: {o.message}"
+        elif o.status is Status.HOLDS:
+            extra = {"kind": "pass", "level": "none"}
+            text = f"holds on its evidence, not proved: {o.message}"
         else:
             extra = {"kind": "pass", "level": "none"}
             text = o.message

@@ -59,8 +59,9 @@ def fuzz_evidence(document: dict[str, Any] | None) -> dict[str, Any] | None:
 
 FUZZ_STATUS_TEXT = {"expected": " -- expected finding found again (the spec's expect line)",
                     "stale": " -- STALE expectation: the expected finding was not found by this run",
-                    "counterexample": " -- a counterexample to a statistical guarantee: refutes nothing unless the "
-                                      "estimate falls below P (statistical/ID decides)"}
+                    "counterexample": " -- failures under edge-seeking search of a statistical guarantee: they refute "
+                                      "nothing unless the estimate over the declared distribution falls below P "
+                                      "(check's statistical obligation decides)"}
 """What the evidence table adds for a fuzzed property with an expected finding or a statistical guarantee
 (``fuzz --json`` status)."""
 
@@ -72,14 +73,15 @@ def summary(report: CheckReport) -> dict[str, Any]:
     for kind in kinds:
         group = [o for o in report.obligations if o.kind == kind]
         by_kind[kind] = {s.value: sum(1 for o in group if o.status is s)
-                         for s in (Status.PROVED, Status.VIOLATED, Status.UNKNOWN, Status.EXPECTED)}
+                         for s in (Status.PROVED, Status.HOLDS, Status.VIOLATED, Status.UNKNOWN, Status.EXPECTED)}
     expected = report.expected()
     nothing = ("nothing is violated" if report.by_evidence().get("simulation") else "every obligation is proved")
     if expected:
         nothing = (f"nothing is violated but the {len(expected)} expected finding{'' if len(expected) == 1 else 's'} "
                    "the spec declares, still as stated")
     return {
-        "counts": {s.value: report.count(s) for s in (Status.PROVED, Status.VIOLATED, Status.UNKNOWN, Status.EXPECTED)},
+        "counts": {s.value: report.count(s) for s in (Status.PROVED, Status.HOLDS, Status.VIOLATED, Status.UNKNOWN,
+                                                       Status.EXPECTED)},
         "total": len(report.obligations),
         "exit_code": report.exit_code,
         "verdict": {0: nothing,
@@ -88,9 +90,10 @@ def summary(report: CheckReport) -> dict[str, Any]:
         "evidence": [{"kind": kind, "meaning": EVIDENCE_TEXT[kind], **counts}
                      for kind, counts in report.by_evidence().items()],
         "by_kind": by_kind,
-        "holds": [{"id": o.id, "message": o.message} for o in report.obligations if o.status is Status.PROVED],
+        "holds": [{"id": o.id, "status": o.status.value, "message": o.message}
+                  for o in report.obligations if o.status in (Status.PROVED, Status.HOLDS)],
         "fails": [{"id": o.id, "status": o.status.value, "message": o.message, "location": loc(o.span)}
-                  for o in report.obligations if o.status not in (Status.PROVED, Status.EXPECTED)],
+                  for o in report.obligations if o.status not in (Status.PROVED, Status.HOLDS, Status.EXPECTED)],
         # expected findings the spec declares (expect violated ...): still found, or judged by fuzz only
         "expected": [{"id": o.id, "status": o.status.value, "reason": o.expectation.reason,
                       "scopes": list(o.expectation.scopes), "declared": loc(o.expectation.span),

@@ -14,7 +14,7 @@ from verifier.results import CheckReport, Status
 
 CSS = """
 :root { --ok: #1d6b2a; --ok-bg: #e3f4e1; --bad: #a4161a; --bad-bg: #fde2e1; --unk: #8a5a00; --unk-bg: #fff1cc;
-  --exp: #3d3d8f; --exp-bg: #e6e6f7; --line: #d0d7de; --muted: #57606a; --accent: #2b6cb0; }
+  --exp: #3d3d8f; --exp-bg: #e6e6f7; --held: #1f5f8b; --held-bg: #e1eef8; --line: #d0d7de; --muted: #57606a; --accent: #2b6cb0; }
 * { box-sizing: border-box; }
 body { font-family: "DejaVu Sans", Helvetica, Arial, sans-serif; font-size: 14px; line-height: 1.45; color: #1f2328;
   margin: 0 auto; padding: 16px 28px 48px; max-width: 1240px; background: #ffffff; }
@@ -36,6 +36,7 @@ th { background: #f6f8fa; font-weight: 600; }
 td.num, th.num { text-align: center; }
 .badge { display: inline-block; padding: 0 7px; border-radius: 10px; font-size: 12px; font-weight: 700; }
 .badge.proved { background: var(--ok-bg); color: var(--ok); }
+.badge.holds { background: var(--held-bg); color: var(--held); border: 1px dashed var(--held); }
 .badge.violated { background: var(--bad-bg); color: var(--bad); }
 .badge.unknown { background: var(--unk-bg); color: var(--unk); }
 .badge.expected { background: var(--exp-bg); color: var(--exp); }
@@ -105,13 +106,14 @@ def summary_html(data: dict[str, Any], report: CheckReport) -> str:
     c = s["counts"]
     expected = f', {c["expected"]} expected' if s["expected"] else ""
     out = [f'<p class="verdict v{s["exit_code"]}"><strong>{e(s["verdict"].capitalize())}.</strong> '
-           f'{c["proved"]} proved, {c["violated"]} violated, {c["unknown"]} unknown{expected} of {s["total"]} obligations '
+           f'{c["proved"]} proved, {c["holds"]} held, {c["violated"]} violated, {c["unknown"]} unknown{expected} '
+           f'of {s["total"]} obligations '
            f'(exit code {s["exit_code"]}).</p>']
     out.append("<h3>Three kinds of evidence</h3>")
     out.append('<table><thead><tr><th>evidence</th><th>what it covers</th><th class="num">proved / held</th>'
                '<th class="num">violated / failed</th><th class="num">unknown</th></tr></thead><tbody>')
     for row in s["evidence"]:
-        out.append(f'<tr><td>{e(row["kind"])}</td><td>{e(row["meaning"])}</td><td class="num">{row["proved"]}</td>'
+        out.append(f'<tr><td>{e(row["kind"])}</td><td>{e(row["meaning"])}</td><td class="num">{row["proved"] + row["holds"]}</td>'
                    f'<td class="num">{row["violated"]}</td><td class="num">{row["unknown"]}</td></tr>')
     fuzz = s.get("fuzz")
     if fuzz is None:
@@ -126,13 +128,15 @@ def summary_html(data: dict[str, Any], report: CheckReport) -> str:
                        f'<td class="num">{p["passed"]}</td><td class="num">{p["failed"]}</td><td class="num">-</td></tr>')
     out.append("</tbody></table>")
     expected = any(counts.get("expected") for counts in s["by_kind"].values())  # a column only when some are
-    out.append('<table><thead><tr><th>kind</th><th class="num">proved</th><th class="num">violated</th>'
-               '<th class="num">unknown</th>' + ('<th class="num">expected</th>' if expected else "") +
-               '</tr></thead><tbody>')
+    held = any(counts.get("holds") for counts in s["by_kind"].values())
+    out.append('<table><thead><tr><th>kind</th><th class="num">proved</th>' + ('<th class="num">holds</th>' if held else "")
+               + '<th class="num">violated</th><th class="num">unknown</th>'
+               + ('<th class="num">expected</th>' if expected else "") + '</tr></thead><tbody>')
     for kind, counts in s["by_kind"].items():
         cls = ' class="bad"' if counts["violated"] else ""
         out.append(f'<tr{cls}><td>{e(kind)}</td><td class="num">{counts["proved"]}</td>'
-                   f'<td class="num">{counts["violated"]}</td><td class="num">{counts["unknown"]}</td>'
+                   + (f'<td class="num">{counts.get("holds", 0)}</td>' if held else "")
+                   + f'<td class="num">{counts["violated"]}</td><td class="num">{counts["unknown"]}</td>'
                    + (f'<td class="num">{counts.get("expected", 0)}</td>' if expected else "") + '</tr>')
     out.append("</tbody></table>")
     if s["expected"]:
@@ -153,9 +157,14 @@ def summary_html(data: dict[str, Any], report: CheckReport) -> str:
         out.append("</ul>")
     out.append("<h3>What holds</h3>")
     if s["holds"]:
-        out.append("<details><summary>" + f'{len(s["holds"])} proved obligations</summary><ul class="tight">')
+        proved = sum(1 for f in s["holds"] if f["status"] == "proved")
+        held = len(s["holds"]) - proved
+        out.append("<details><summary>" + f'{proved} proved obligation{"" if proved == 1 else "s"}'
+                   + (f', {held} held on simulated or sampled motions (evidence, not proofs)' if held else "")
+                   + '</summary><ul class="tight">')
         for f in s["holds"]:
-            out.append(f'<li><a href="#{anchor(f["id"])}"><code>{e(f["id"])}</code></a>: {e(f["message"])}</li>')
+            out.append(f'<li>{badge(f["status"])} <a href="#{anchor(f["id"])}"><code>{e(f["id"])}</code></a>: '
+                       f'{e(f["message"])}</li>')
         out.append("</ul></details>")
     else:
         out.append("<p>Nothing is proved.</p>")
@@ -377,14 +386,14 @@ def obligations_html(report: CheckReport, max_neurons: int) -> str:
     out += ['<div class="scroll"><table><thead><tr><th>status</th><th>obligation</th><th>message</th><th>location</th>'
            '<th>requirements</th></tr></thead><tbody>']
     for o in report.obligations:
-        cls = ("" if o.status is Status.PROVED else ' class="bad"' if o.status is Status.VIOLATED
+        cls = ("" if o.status in (Status.PROVED, Status.HOLDS) else ' class="bad"' if o.status is Status.VIOLATED
                else ' class="exp"' if o.status is Status.EXPECTED else "")
         out.append(f'<tr id="{anchor(o.id)}"{cls}><td>{badge(o.status.value)}</td><td><code>{e(o.id)}</code></td>'
                    f'<td>{e(o.message)}</td><td><code>{e(o.span) if o.span else ""}</code></td>'
                    f'<td>{e(", ".join(o.requirements))}</td></tr>')
     out.append("</tbody></table></div>")
     for o in report.obligations:
-        if o.status is Status.PROVED:
+        if o.status in (Status.PROVED, Status.HOLDS):
             continue
         out.append(f"<h3>{badge(o.status.value)} <code>{e(o.id)}</code></h3>")
         out.append(f"<p>{e(o.message)}" + (f" — at <code>{e(o.span)}</code>" if o.span else "") + "</p>")
@@ -452,7 +461,8 @@ def render_html(report: CheckReport, data: dict[str, Any], svgs: dict[str, str |
              '<meta name="viewport" content="width=device-width, initial-scale=1">', f"<title>{e(title)}</title>",
              f"<style>{CSS}</style>", "</head>", "<body>", "<header>", f"<h1>{e(title)}</h1>",
              f"<p class=\"muted\">Spec <code>{e(report.spec)}</code>; reproduce with <code>bvverify report "
-             f"{e(report.spec)}</code>. Verdicts: proved (the negation is unsat), violated (with a counterexample), "
+             f"{e(report.spec)}</code>. Verdicts: proved (the negation is unsat), holds (a closed-loop claim shown on "
+             f"the simulated or sampled motions: evidence, not a proof), violated (with a counterexample), "
              f"unknown (a solver limit reached, or a claim the simulated motion never exercised; never a pass).</p>",
              provenance_line(report), f"<nav><ol>{toc}</ol></nav>", "</header>", "<main>"]
 

@@ -51,16 +51,19 @@ def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, 
     n = s["counts"]
     out = [f"# bvverify report: {report.vehicle}", "",
            f"Spec `{report.spec}`; reproduce with `bvverify report {report.spec}`. Verdicts: proved (the negation is "
-           "unsat), violated (with a counterexample), unknown (a solver limit reached, or a claim the simulated "
+           "unsat), holds (a closed-loop claim shown on the simulated or sampled motions: evidence, not a proof), "
+           "violated (with a counterexample), unknown (a solver limit reached, or a claim the simulated "
            "motion never exercised; never a pass).", "",
            *([f"bvverify {report.provenance.tool_version}, z3 {report.provenance.z3_version}; spec sha256 "
               f"`{report.provenance.spec.sha256[:16]}…` and {len(report.provenance.files) - 1} model files "
               "(all hashes under *Inputs and tool versions*).", ""] if report.provenance is not None else []),
            "## Summary", "",
-           f"**{s['verdict'].capitalize()}.** {n['proved']} proved, {n['violated']} violated, {n['unknown']} unknown"
+           f"**{s['verdict'].capitalize()}.** {n['proved']} proved, {n['holds']} held, {n['violated']} violated, "
+           f"{n['unknown']} unknown"
            + (f", {n['expected']} expected" if s["expected"] else "")
            + f" of {s['total']} obligations (exit code {s['exit_code']}).", ""]
-    rows = [[r["kind"], r["meaning"], str(r["proved"]), str(r["violated"]), str(r["unknown"])] for r in s["evidence"]]
+    rows = [[r["kind"], r["meaning"], str(r["proved"] + r["holds"]), str(r["violated"]), str(r["unknown"])]
+            for r in s["evidence"]]
     fuzz = s.get("fuzz")
     if fuzz is None:
         rows.append(["fuzzing", "not part of this report (bvverify fuzz SPEC --json; report --fuzz FILE)", "-", "-", "-"])
@@ -72,8 +75,11 @@ def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, 
     out += ["Three kinds of evidence, kept apart:", ""]
     out += table(["evidence", "what it covers", "proved / held", "violated / failed", "unknown"], rows) + [""]
     expected = any(v.get("expected") for v in s["by_kind"].values())  # a column only when some are
-    out += table(["kind", "proved", "violated", "unknown"] + (["expected"] if expected else []),
-                 [[k, str(v["proved"]), f"**{v['violated']}**" if v["violated"] else "0", str(v["unknown"])]
+    held = any(v.get("holds") for v in s["by_kind"].values())
+    out += table(["kind", "proved"] + (["holds"] if held else []) + ["violated", "unknown"]
+                 + (["expected"] if expected else []),
+                 [[k, str(v["proved"])] + ([str(v.get("holds", 0))] if held else [])
+                  + [f"**{v['violated']}**" if v["violated"] else "0", str(v["unknown"])]
                   + ([str(v.get("expected", 0))] if expected else []) for k, v in s["by_kind"].items()])
     if s["expected"]:
         out += ["Expected findings (violations the spec declares with their reason, `expect violated`: neither a pass "
@@ -86,7 +92,7 @@ def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, 
         out += ["What does not hold:", ""]
         out += [f"- **{f['status'].upper()}** `{f['id']}`: {c(f['message'])}" for f in s["fails"]]
         out.append("")
-    out += ["What holds:", ""] + [f"- `{f['id']}`: {c(f['message'])}" for f in s["holds"]] + [""]
+    out += ["What holds:", ""] + [f"- {f['status']} `{f['id']}`: {c(f['message'])}" for f in s["holds"]] + [""]
     if data["skipped"]:
         out += ["Parts of this report not computed or not drawn:", ""]
         out += [f"- {x['part']}: {c(x['reason'])}" for x in data["skipped"]] + [""]
@@ -210,12 +216,13 @@ def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, 
         out += [f"- at `{cause.span}`: {c(cause.text())} — explains {', '.join(f'`{oid}`' for oid in cause.explains)}"
                 for cause in report.causes] + [""]
     out += table(["status", "obligation", "message", "location"],
-                 [[o.status.value if o.status is Status.PROVED else f"*{o.status.value}*" if o.status is Status.EXPECTED
+                 [[o.status.value if o.status in (Status.PROVED, Status.HOLDS) else f"*{o.status.value}*"
+                   if o.status is Status.EXPECTED
                    else f"**{o.status.value.upper()}**", f"`{o.id}`",
                    o.message, f"`{o.span}`" if o.span else ""] for o in report.obligations])
     limit = data["limits"]["counterexample_neurons"]
     for o in report.obligations:
-        if o.status is Status.PROVED:
+        if o.status in (Status.PROVED, Status.HOLDS):
             continue
         out += [f"### {o.status.value.upper()} `{o.id}`", "", c(o.message) + (f" — at `{o.span}`" if o.span else ""), ""]
         if o.expectation is not None and o.status is Status.EXPECTED:

@@ -387,7 +387,8 @@ def _obligation(verdict: Verdict, motion: str, witness: Verdict | None) -> Oblig
                        witness=json_of(witness.counterexample(motion)))
         return Obligation(ident, Kind.BEHAVIOUR, contract.id, Status.UNKNOWN, message, None, contract.span,
                           contract.requirements, details=details)
-    return Obligation(ident, Kind.BEHAVIOUR, contract.id, verdict.status, verdict.message,
+    status = Status.HOLDS if verdict.status is Status.PROVED else verdict.status  # evidence on one run, never a proof
+    return Obligation(ident, Kind.BEHAVIOUR, contract.id, status, verdict.message,
                       verdict.counterexample(motion), contract.span, contract.requirements, details=details)
 
 
@@ -454,7 +455,7 @@ def combine(contract: Contract, per_motion: Sequence[tuple[str, Obligation]]) ->
                          for motion, o in per_motion],
              "evidence": "simulation"}
     violated = [(motion, o) for motion, o in per_motion if o.status is Status.VIOLATED]
-    proved = [motion for motion, o in per_motion if o.status is Status.PROVED]
+    proved = [motion for motion, o in per_motion if o.status is Status.HOLDS]
     beyond = [motion for motion, o in per_motion if (o.details or {}).get("beyond_body")]
     idle = [motion for motion, o in per_motion if o.status is Status.UNKNOWN and motion not in beyond]
     tail = "".join((f"; holds on {', '.join(proved)}" if proved else "",
@@ -478,7 +479,7 @@ def combine(contract: Contract, per_motion: Sequence[tuple[str, Obligation]]) ->
             assert isinstance(exercised, int) and isinstance(episodes, list) and isinstance(kind, str) \
                 and isinstance(figures, list)
             message += f" ({_exercise_text(exercised, len(episodes), kind, [str(f) for f in figures])})"
-        return Obligation(ident, Kind.BEHAVIOUR, contract.id, Status.PROVED, message, None, contract.span,
+        return Obligation(ident, Kind.BEHAVIOUR, contract.id, Status.HOLDS, message, None, contract.span,
                           contract.requirements, details=parts)
     reasons = "; ".join(f"{motion}: {o.message}" for motion, o in per_motion) or "no simulated motion"
     return Obligation(ident, Kind.BEHAVIOUR, contract.id, Status.UNKNOWN,
