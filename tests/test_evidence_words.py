@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import io
 import json
+from html import escape
 import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -44,6 +45,7 @@ def _words(spec: str, tmp: Path) -> dict[str, dict[str, str]]:
     _run("report", spec, "-o", str(out), "--fuzz", f"reports/fuzz/{Path(spec).stem}.json")
     words["report.json"] = {o["id"]: o["status"] for o in json.loads((out / "report.json").read_text("utf-8"))["obligations"]}
     html = (out / "index.html").read_text("utf-8")
+    words["_html_text"] = {"": html}
     by_anchor = {anchor(oid): oid for oid in words["json"]}
     words["html"] = {by_anchor[a]: w for a, w in re.findall(r'<tr id="([^"]+)"[^>]*><td><span class="badge (\w+)">', html)}
     markdown = (out / "report.md").read_text("utf-8")
@@ -58,6 +60,7 @@ def test_every_output_gives_each_obligation_the_same_word(spec: str, tmp_path: P
     monkeypatch.chdir(ROOT)
     words = _words(spec, tmp_path)
     reference = words["json"]
+    html = words.pop("_html_text")[""]
     assert len(reference) > 40
     for output, found in words.items():
         assert found == reference, output
@@ -66,3 +69,14 @@ def test_every_output_gives_each_obligation_the_same_word(spec: str, tmp_path: P
             assert word != "proved", oid
     if spec.endswith("repaired.spec"):
         assert reference["behaviour/no-collision"] == "holds"  # held on the simulated motions: a pass, not a proof
+
+    # item 2: every fuzz failure is in the report, with its motion and the command that replays it
+    fuzz = json.loads((ROOT / "reports" / "fuzz" / f"{Path(spec).stem}.json").read_text("utf-8"))
+    failures = [p["failure"] for p in fuzz["properties"] if p["failure"]]
+    assert failures
+    for failure in failures:
+        assert (ROOT / failure["saved"]).is_file(), failure["saved"]  # replayable from the repository
+        assert escape(f"bvverify sim {spec} --mate {failure['saved']} -o replay/") in html
+        assert escape(failure["message"], quote=False) in html
+        for line in failure["motion"].splitlines():
+            assert escape(line, quote=False) in html, line

@@ -26,6 +26,8 @@ REPO = Path(__file__).resolve().parent.parent
 PUBLISHED = REPO / "spec" / "opportunist.spec"
 REPAIRED = REPO / "spec" / "opportunist_repaired.spec"
 REGRESSIONS = REPO / "tests" / "fuzz_regressions"
+STATISTICAL = {"spec/opportunist_follower.spec": ("follow-slower",)}
+"""Contracts whose guarantee is statistical: a failing run does not decide sim's exit code."""
 
 
 def run(*argv: str) -> tuple[int, str, str]:
@@ -170,7 +172,11 @@ def _state(outcome) -> str:  # type: ignore[no-untyped-def]
     return "beyond-body" if outcome.details.get("beyond_body") else "not-exercised"
 
 
-@pytest.mark.parametrize("path", sorted(REGRESSIONS.glob("*.mate")), ids=lambda p: p.name)
+REPLAYED = sorted(REGRESSIONS.glob("*.mate")) + sorted((REPO / "reports" / "fuzz" / "failures").glob("*/*.mate"))
+"""Every saved motion the repository keeps: the regressions, and the failures the committed reports show."""
+
+
+@pytest.mark.parametrize("path", REPLAYED, ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_a_replay_through_sim_gives_the_fuzz_verdict(path: Path, tmp_path: Path) -> None:
     # one closed-loop evaluation: `bvverify sim SPEC --mate FILE` on a saved motion prints the verdict
     # fuzz gave it (perception is the fuzzer's property, not a contract: its replay only has to run)
@@ -185,9 +191,13 @@ def test_a_replay_through_sim_gives_the_fuzz_verdict(path: Path, tmp_path: Path)
     expected = {"fails": "violated", "passes": "holds", "beyond-body": "unknown", "not-exercised": "unknown"}
     assert status == expected[_state(outcome)], (line, outcome.message)
     if outcome.failed:
-        assert code == 1
+        assert code == 1 or fields["property"] in STATISTICAL.get(fields["spec"], ()), (code, line)
         # the same figures to the printed precision: the fuzz message is the sim message, motion name aside
         assert outcome.message.split(": ", 1)[1] in line, (outcome.message, line)
+    closest = re.search(r"the closest approach is ([\d.]+) m at t = ([\d.]+) s", line)
+    if closest:  # one run, one minimum distance: the contract's closest approach is sim's minimum distance
+        minimum = re.search(r"minimum distance ([\d.]+) m at t = ([\d.]+) s", out)
+        assert minimum is not None and minimum.groups() == closest.groups(), (minimum, line)
 
 
 @pytest.mark.parametrize("path", sorted(REGRESSIONS.glob("*.mate")), ids=lambda p: p.name)

@@ -1,7 +1,8 @@
 """The worked-example reports under reports/ are what `bvverify report` gives today.
 
-Regenerate them with (the fuzz documents are inputs, made once with `bvverify fuzz SPEC --examples 200
---seed 1 --json > reports/fuzz/NAME.json`):
+Regenerate them with (the fuzz documents are inputs, made once with `bvverify fuzz spec/NAME.spec --examples 200
+--seed 1 --json --save reports/fuzz/failures/NAME > reports/fuzz/NAME.json`, so the failures the reports show
+replay from committed files):
 
     bvverify report spec/opportunist.spec --fuzz reports/fuzz/opportunist.json
     bvverify report spec/opportunist_repaired.spec --fuzz reports/fuzz/opportunist_repaired.json

@@ -123,7 +123,8 @@ def simulate(spec: str | Path | Vehicle, mate: str | Path, dt: float | None = No
     from verifier.loader import models_directory
     from verifier.sim.behaviour import contract_obligations, default_body_path
     from verifier.sim.mate import load_mate
-    from verifier.sim.run import Controller, metrics, simulate_closed_loop
+    from verifier.sim.contracts import run_metrics
+    from verifier.sim.run import Controller, simulate_closed_loop
     from verifier.sim.vehicle import load_body
 
     if dt is not None and not dt > 0:
@@ -137,4 +138,4 @@ def simulate(spec: str | Path | Vehicle, mate: str | Path, dt: float | None = No
         controller = Controller(vehicle)
         trajectory = simulate_closed_loop(vehicle, the_body, mate_path, length, step, controller=controller)
         claims = tuple(contract_obligations(vehicle, the_body, mate_path, trajectory, controller))
-        return Simulation(trajectory, metrics(trajectory, mate_path), claims)
+        return Simulation(trajectory, run_metrics(trajectory, mate_path, the_body.axle_length)[0], claims)

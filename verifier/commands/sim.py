@@ -79,10 +79,10 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.errors import render_diagnostic
     from verifier.results import CheckReport
     from verifier.sim.behaviour import contract_obligations, default_body_path
-    from verifier.sim.contracts import samples, tag_warnings
+    from verifier.sim.contracts import run_metrics, tag_warnings
     from verifier.sim.mate import load_mate
     from verifier.sim.output import INSTALL_HINT, write_all
-    from verifier.sim.run import Controller, metrics, simulate_closed_loop
+    from verifier.sim.run import Controller, simulate_closed_loop
     from verifier.sim.vehicle import load_body
 
     low, high = limits.DT_S
@@ -116,11 +116,8 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
     trajectory = simulate_closed_loop(vehicle, body, mate_path, duration, dt, progress=progress,
                                       controller=controller)
     seconds = time.perf_counter() - started
-    run_samples = samples(trajectory, mate_path, body.axle_length)
     verdicts = contract_obligations(vehicle, body, mate_path, trajectory, controller)
-    figures = metrics(trajectory, mate_path)
-    closest = min(run_samples, key=lambda s: (s.distance, s.time))
-    figures["min_distance"], figures["time_of_min_distance"] = closest.distance, closest.time
+    figures, run_samples = run_metrics(trajectory, mate_path, body.axle_length)
     figures["contracts"] = [{"id": o.id, "status": o.status.value, "message": o.message} for o in verdicts]
     failure, written = None, []
     try:

@@ -53,8 +53,22 @@ def fuzz_evidence(document: dict[str, Any] | None) -> dict[str, Any] | None:
         return None
     keys = ("property", "status", "examples", "exercised", "passed", "failed", "beyond_body", "weakly_tested",
             "expectation")
+    spec = document.get("spec")
     return {"seed": document.get("seed"), "examples_per_property": document.get("examples_per_property"),
-            "properties": [{k: p.get(k) for k in keys} for p in document.get("properties", [])]}
+            "properties": [{**{k: p.get(k) for k in keys}, "failure": _fuzz_failure(spec, p.get("failure"))}
+                           for p in document.get("properties", [])]}
+
+
+def _fuzz_failure(spec: object, failure: object) -> dict[str, Any] | None:
+    """A fuzzed failure as the report shows it: its message and figure, the motion (shrunk unless the search
+    kept going), and the command that replays it (``None`` when the motion was not saved to a file)."""
+    if not isinstance(failure, dict):
+        return None
+    saved = failure.get("saved")
+    replay = (f"bvverify sim {spec} --mate {saved} -o replay/" if isinstance(saved, str) and isinstance(spec, str)
+              else None)
+    return {"message": failure.get("message"), "figure": failure.get("figure"), "motion": failure.get("motion"),
+            "shrunk": failure.get("shrunk", True), "saved": saved, "replay": replay}
 
 
 FUZZ_STATUS_TEXT = {"expected": " -- expected finding found again (the spec's expect line)",

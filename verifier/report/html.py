@@ -37,7 +37,9 @@ td.num, th.num { text-align: center; }
 .badge { display: inline-block; padding: 0 7px; border-radius: 10px; font-size: 12px; font-weight: 700; }
 .badge.proved { background: var(--ok-bg); color: var(--ok); }
 .badge.holds { background: var(--held-bg); color: var(--held); border: 1px dashed var(--held); }
-.badge.violated { background: var(--bad-bg); color: var(--bad); }
+.badge.violated, .badge.failed, .badge.stale { background: var(--bad-bg); color: var(--bad); }
+.badge.counterexample { background: var(--unk-bg); color: var(--unk); }
+.badge.passed { background: var(--ok-bg); color: var(--ok); }
 .badge.unknown { background: var(--unk-bg); color: var(--unk); }
 .badge.expected { background: var(--exp-bg); color: var(--exp); }
 td.bad { background: var(--bad-bg); color: var(--bad); font-weight: 700; }
@@ -101,6 +103,26 @@ def figure(svg: str | None, caption: str, reason: str | None = None) -> str:
 # Sections ---------------------------------------------------------------------------------------------
 
 
+def _fuzz_findings_html(fuzz: dict[str, Any] | None) -> list[str]:
+    """Every failure the fuzz document holds: what failed, by how much, the motion and how to replay it."""
+    found = [p for p in (fuzz or {}).get("properties", []) if p.get("failure")]
+    if not found:
+        return []
+    out = ["<h3>Fuzz findings</h3><ul>"]
+    for p in found:
+        f = p["failure"]
+        figure = ("" if f["figure"] is None else
+                  f' <span class="muted">(margin {f["figure"]:.4g}: negative by how much it failed)</span>')
+        how = "the first failing motion, not shrunk" if not f["shrunk"] else "the shrunk motion"
+        replay = (f'<p>replay: <code>{e(f["replay"])}</code></p>' if f["replay"] else
+                  '<p class="muted">not saved to a file: save the motion below as a .mate file and replay it with '
+                  '<code>bvverify sim SPEC --mate FILE -o DIR</code></p>')
+        out.append(f'<li>{badge(p["status"])} <code>{e(p["property"])}</code>: {e(f["message"] or "")}{figure}'
+                   f'{replay}<details><summary>{how}</summary><pre>{e(f["motion"] or "")}</pre></details></li>')
+    out.append("</ul>")
+    return out
+
+
 def summary_html(data: dict[str, Any], report: CheckReport) -> str:
     s = data["summary"]
     c = s["counts"]
@@ -127,6 +149,7 @@ def summary_html(data: dict[str, Any], report: CheckReport) -> str:
                        f'{e(FUZZ_STATUS_TEXT.get(p["status"], ""))}</td>'
                        f'<td class="num">{p["passed"]}</td><td class="num">{p["failed"]}</td><td class="num">-</td></tr>')
     out.append("</tbody></table>")
+    out.extend(_fuzz_findings_html(fuzz))
     expected = any(counts.get("expected") for counts in s["by_kind"].values())  # a column only when some are
     held = any(counts.get("holds") for counts in s["by_kind"].values())
     out.append('<table><thead><tr><th>kind</th><th class="num">proved</th>' + ('<th class="num">holds</th>' if held else "")

@@ -74,6 +74,15 @@ def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, 
                   str(p["passed"]), str(p["failed"]), "-"] for p in fuzz["properties"]]
     out += ["Three kinds of evidence, kept apart:", ""]
     out += table(["evidence", "what it covers", "proved / held", "violated / failed", "unknown"], rows) + [""]
+    found = [p for p in (fuzz or {}).get("properties", []) if p.get("failure")]
+    if found:
+        out += ["Fuzz findings:", ""]
+        for p in found:
+            f = p["failure"]
+            figure = "" if f["figure"] is None else f" (margin {f['figure']:.4g}: negative by how much it failed)"
+            replay = f"replay: `{f['replay']}`" if f["replay"] else "not saved to a file (the motion is below)"
+            out += [f"- *{p['status']}* `{p['property']}`: {c(f['message'] or '')}{figure}; {replay}", "",
+                    "  ```", *(f"  {line}" for line in (f["motion"] or "").splitlines()), "  ```", ""]
     expected = any(v.get("expected") for v in s["by_kind"].values())  # a column only when some are
     held = any(v.get("holds") for v in s["by_kind"].values())
     out += table(["kind", "proved"] + (["holds"] if held else []) + ["violated", "unknown"]

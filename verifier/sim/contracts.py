@@ -102,6 +102,21 @@ def samples(trajectory: Trajectory, mate_path: MatePath, axle: float) -> tuple[S
     return tuple(result)
 
 
+def run_metrics(trajectory: Trajectory, mate_path: MatePath, axle: float) -> tuple[dict[str, Any], tuple[Sample, ...]]:
+    """:func:`verifier.sim.run.metrics` of a run, with its minimum distance taken over :func:`samples` (every
+    sub-step and the run's end, what ``clearance`` is judged on), and those samples: one run, one closest
+    approach, for ``sim``, ``api.simulate`` and the contracts alike."""
+    from verifier.sim.run import metrics
+
+    figures = metrics(trajectory, mate_path)
+    run_samples = samples(trajectory, mate_path, axle)
+    closest = min(run_samples, key=lambda s: (s.distance, s.time))
+    figures["min_distance"], figures["time_of_min_distance"] = closest.distance, closest.time
+    if isinstance(figures.get("overall"), dict) and figures["overall"].get("ticks"):
+        figures["overall"].update(min_distance=closest.distance, time_of_min_distance=closest.time)
+    return figures, run_samples
+
+
 @record
 class Episode:
     """A maximal run of ticks ``first..last`` of one kind, with its figures."""
@@ -188,7 +203,10 @@ def _episode(kind: str, first: int, last: int, trajectory: Trajectory, rows: Seq
              seen: Sequence[bool], reference_seen: Sequence[bool], run_samples: Sequence[Sample]) -> Episode:
     chosen = rows[first:last + 1]
     window = trajectory.window
-    inside = run_samples[first * window:(last + 1) * window] or run_samples[-1:]
+    # the episode's sub-steps, and the run's end when the episode reaches it (the instant trajectory.csv, the
+    # figures and sim's minimum distance end on): one run, one closest approach, whoever asks
+    end = (last + 1) * window + (1 if last == len(trajectory.ticks) - 1 else 0)
+    inside = run_samples[first * window:end] or run_samples[-1:]
     closest = min(inside, key=lambda s: (s.distance, s.time))
     return Episode(
         kind=kind, first=first, last=last, start=chosen[0]["time"], end=chosen[-1]["time"] + trajectory.dt,
