@@ -484,3 +484,23 @@ def test_the_reports_hand_drawn_figure_draws_exactly_the_samples_too(vehicle, bo
         for (px, py), x, y in zip(drawn[colour], xs, ys):
             assert px == pytest.approx(x0 + scale * (x - mx[0]), abs=0.02)
             assert py == pytest.approx(y0 - scale * (y - my[0]), abs=0.02)
+
+
+def test_vcd_sector_codes_follow_the_stimulus_models_order(vehicle, body, tmp_path):
+    # issue 27 item 5: 1=R, 2=C, 3=L whichever sectors the run happens to see, and the header says so
+    from verifier.sim.output import vcd_text
+
+    mate = tmp_path / "left.mate"
+    mate.write_text("start -0.5 0.6 90\npause 3\n", "utf-8")  # ahead-left only: the run never sees R
+    path = load_mate(mate)
+    run = simulate_closed_loop(vehicle, body, path, path.duration, 1.0)
+    seen = {s for tick in run.ticks for s, _ in tick.track if s is not None}
+    assert "R" not in seen and seen, seen
+    assert vehicle.stimulus.sectors == ("R", "C", "L")
+    text = vcd_text(run, vehicle.stimulus.sectors)
+    assert "sector codes 0=out of view, 1=R, 2=C, 3=L (the stimulus model's listing order)" in text.splitlines()[0]
+    ident = next(line.split()[3] for line in text.splitlines() if line.endswith(" sector1 $end"))
+    first = run.ticks[0].track[0][0]
+    expected = {"R": "b1", "C": "b10", "L": "b11", None: "b0"}[first]
+    tick0 = text.split("#0\n", 1)[1].split("#1\n", 1)[0].splitlines()
+    assert f"{expected} {ident}" in tick0, (first, tick0[:4])

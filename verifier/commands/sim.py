@@ -122,7 +122,8 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
     failure, written = None, []
     try:
         with replaced_directory(target) as staging:  # the six files whole, or the old ones
-            written = [target / path.name for path in write_all(trajectory, mate_path, figures, run_samples, staging)]
+            written = [target / path.name for path in write_all(trajectory, mate_path, figures, run_samples, staging,
+                                                                        vehicle.stimulus.sectors if vehicle.stimulus else ())]
     except OSError as error:  # raised after the summary
         failure = cannot_write("sim", target, error)
     for warning in tag_warnings(mate_path, body, trajectory.dt):

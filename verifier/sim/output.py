@@ -242,12 +242,17 @@ def write_figures(trajectory: Trajectory, mate_path: MatePath, run_samples: Sequ
             write_atomically(path, buffer.getvalue())
 
 
-def vcd_text(trajectory: Trajectory) -> str:
+def vcd_text(trajectory: Trajectory, sectors: Sequence[str] = ()) -> str:
     """``trajectory.vcd``: the closed loop tick by tick for a waveform viewer (one time unit = one tick):
-    per window step the mate's sector (0 out of view, else its index in the stimulus' listing order
-    plus 1 -- named in the header comment) and proximity level, each output neuron, each wheel action
-    selected (1 bit), the wheel speeds (real, m/s).  No date: the same run gives the same bytes."""
-    sectors = sorted({s for tick in trajectory.ticks for s, _ in tick.track if s is not None})
+    per window step the mate's sector (0 out of view, else its index in ``sectors`` -- the stimulus model's
+    listing order -- plus 1, every code named in the header comment, whether the run saw it or not) and
+    proximity level, each output neuron, each wheel action selected (1 bit), the wheel speeds (real, m/s).
+    Without ``sectors``, the sectors the run saw in alphabetical order (and the header says so).  No date:
+    the same run gives the same bytes."""
+    order = "the stimulus model's listing order"
+    if not sectors:
+        sectors = sorted({s for tick in trajectory.ticks for s, _ in tick.track if s is not None})
+        order = "the sectors this run saw, alphabetically"
     code = {name: k for k, name in enumerate(sectors, start=1)}
     actions = sorted({tick.action for tick in trajectory.ticks})
     names = ([("mate", f"sector{k + 1}", 8) for k in range(trajectory.window)]
@@ -259,7 +264,7 @@ def vcd_text(trajectory: Trajectory) -> str:
     ids = [next(codes) for _ in names]
     legend = ", ".join(f"{k}={name}" for name, k in code.items())
     lines = [f"$comment bvverify sim: {trajectory.vehicle} against {trajectory.mate}; one time unit is one tick of "
-             f"{trajectory.dt:g} s; sector codes 0=out of view{', ' + legend if legend else ''} $end",
+             f"{trajectory.dt:g} s; sector codes 0=out of view{', ' + legend if legend else ''} ({order}) $end",
              "$timescale 1 s $end", "$scope module vehicle $end"]
     current = None
     for (scope, name, width), ident in zip(names, ids):
@@ -286,7 +291,7 @@ def vcd_text(trajectory: Trajectory) -> str:
 
 
 def write_all(trajectory: Trajectory, mate_path: MatePath, figures: dict[str, object], run_samples: Sequence[Sample],
-              directory: Path) -> list[Path]:
+              directory: Path, sectors: Sequence[str] = ()) -> list[Path]:
     """Write the six files into ``directory``; return their paths."""
     csv = directory / "trajectory.csv"
     sample_csv = directory / "samples.csv"
@@ -296,7 +301,7 @@ def write_all(trajectory: Trajectory, mate_path: MatePath, figures: dict[str, ob
     write_atomically(csv, csv_text(trajectory).encode("utf-8"))
     write_atomically(sample_csv, samples_text(run_samples).encode("utf-8"))
     vcd = directory / "trajectory.vcd"
-    write_atomically(vcd, vcd_text(trajectory).encode("utf-8"))
+    write_atomically(vcd, vcd_text(trajectory, sectors).encode("utf-8"))
     write_atomically(js, metrics_text(figures).encode("utf-8"))
     write_figures(trajectory, mate_path, run_samples, png, svg)
     return [csv, sample_csv, vcd, png, svg, js]
