@@ -153,12 +153,20 @@ def _write_outputs(args: argparse.Namespace, report: CheckReport, vehicle: Vehic
 
 
 def _write_traces(report: CheckReport, vehicle: Vehicle, directory: Path) -> None:
-    """``--trace-dir``: every violated run counterexample as VCD and CSV, the directory swapped in whole."""
+    """``--trace-dir``: every violated run counterexample as VCD and CSV, and every violated closed-loop
+    contract's run tick by tick (:mod:`verifier.sim.traces`), the directory swapped in whole."""
     from verifier.files import replaced_directory, write_atomically
     from verifier.report.traces import trace_files
+    from verifier.sim.traces import closed_loop_trace, trace_csv, trace_vcd
 
     actions = sorted({str(case.action) for case in vehicle.actuation.cases})
     files = trace_files(report.obligations, report.spec, actions)
+    for o in report.obligations:
+        trace = closed_loop_trace(vehicle, o)
+        if trace is not None:
+            stem = o.id.replace("/", "__")
+            files[f"{stem}.csv"] = trace_csv(trace)
+            files[f"{stem}.vcd"] = trace_vcd(trace, report.spec)
     with replaced_directory(directory) as staging:
         for name, text in files.items():
             write_atomically(staging / name, text)

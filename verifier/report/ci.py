@@ -33,6 +33,7 @@ from urllib.parse import quote
 from verifier import model as m
 from verifier.counterexamples import run_of
 from verifier.report.traces import sarif_code_flow
+from verifier.sim.traces import closed_loop_trace, sarif_ticks
 from verifier.results import CheckReport, Kind, Obligation, Status
 
 SARIF_SCHEMA = "https://json.schemastore.org/sarif-2.1.0.json"
@@ -170,6 +171,9 @@ def sarif(report: CheckReport, vehicle: m.Vehicle, include_passes: bool = True) 
             window = run_of(o.counterexample)
             if o.status is Status.VIOLATED and window is not None:
                 result["codeFlows"] = [sarif_code_flow(window, _location(o, vehicle))]
+            trace = closed_loop_trace(vehicle, o) if o.kind == Kind.BEHAVIOUR else None
+            if trace is not None:  # a violated contract's run, simulated again as check simulated it
+                result["codeFlows"] = [sarif_ticks(trace, _location(o, vehicle))]
         results.append(result)
     from verifier.provenance import tool_version, z3_version
 
