@@ -105,8 +105,8 @@ note repair_caution "Published: nothing stops a turn on a window that is not a c
   a late, dwelling or partial crossing -- of its class in the general meaning, but no clean sweep -- makes the
   vehicle back off, not turn; no obligation asks for more, and the closed loop still never follows."
 note robust_range "The published spec claims its classes at mate speeds 1/3 .. 2 sectors per step and
-  fails all six.  This design meets only 1 .. 4/3 (robust/* there: a slower mate that dwells in a sector,
-  or one faster than 3/2, is answered with the wrong action by some class), so that is the range it
+  fails all six.  This design meets every speed from 1 up to 3/2, not included (robust/* there: a slower mate that
+  dwells in a sector, or one at 3/2 or faster, is answered with the wrong action by some class), and 1 .. 4/3 is the range it
   declares; bvverify check --robustness prints the table class x speed."
 note repair_sigma "Published: the printed cumulative potential of RLA (6) and LRA (6) is not the
   sum of their printed cells (12 and 10).  The repaired table states the sums; no other cell of

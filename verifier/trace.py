@@ -162,9 +162,13 @@ def trace_rules(vehicle: m.Vehicle) -> list[TraceRule]:
     rules = [
         ("requirements-realized", [r.id for r in vehicle.requirements if r.id not in realized],
          "every requirement is realized by a partition", "requirements realized by no partition", file_span),
-        ("requirements-exercised", [r.id for r in vehicle.requirements if r.id not in exercised | traced],
-         "every requirement is exercised by a scenario or traced by a case",
-         "requirements neither exercised by a scenario nor traced by a case", file_span),
+        # a case tracing a requirement does not exercise it: nothing would check the case's action against an
+        # intended one (consistency skips requirements nothing exercises), so it would pass unexamined
+        ("requirements-exercised", [r.id + (" (traced by a case, but no scenario, situation or intent exercises it)"
+                                            if r.id in traced else "")
+                                    for r in vehicle.requirements if r.id not in exercised],
+         "every requirement is exercised by a scenario, situation or intent",
+         "requirements no scenario, situation or intent exercises", file_span),
         ("partitions-realized", [p.id for p in vehicle.partitions if not partition_members(vehicle, p.id)],
          "every partition is realized by circuit neurons", "partitions with no neuron", file_span),
         ("neurons-placed", [n.id for n in vehicle.circuit.neurons if n.partition is None],
@@ -180,8 +184,9 @@ def trace_rules(vehicle: m.Vehicle) -> list[TraceRule]:
         ("cases-traced", [c.id for c in vehicle.actuation.cases if not c.requirements],
          "every logic case traces to a requirement", "cases that trace to no requirement", vehicle.actuation.span),
         ("scenarios-traced", [s.id for s in vehicle.exercisers() if not s.requirements],
-         f"every scenario{' and situation' if situations else ''} traces to a requirement",
-         f"scenarios{' or situations' if situations else ''} that exercise no requirement", file_span),
+         f"every scenario{', situation and intent' if situations or vehicle.intents else ''} traces to a requirement",
+         f"scenarios{', situations or intents' if situations or vehicle.intents else ''} that exercise no requirement",
+         file_span),
         ("scenarios-tabled", [s.id for s in vehicle.scenarios
                               if not any(row.scenario == s.id for t in vehicle.tables for row in t.rows)],
          "every scenario has a published table row", "scenarios with no table row", file_span),
