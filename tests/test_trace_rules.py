@@ -46,3 +46,35 @@ def test_an_intent_exercises_a_requirement(tmp_path: Path) -> None:
     spec.write_text(text.replace("{ trend rising  action (L-,R-)  exercises RETREAT }",
                                  "{ trend rising  action (L-,R-)  exercises CAUTIOUS }"), "utf-8")
     assert _trace(spec)["trace/requirements-exercised"]["status"] == "violated"
+
+
+def test_a_scenario_without_a_row_is_located_at_the_scenario_with_the_computed_row(tmp_path: Path) -> None:
+    spec = copy_repaired(tmp_path)
+    text = spec.read_text("utf-8")
+    row = next(line for line in text.splitlines() if line.startswith("  row LRA:"))
+    spec.write_text(text.replace(row + "\n", ""), "utf-8")
+    found = _trace(spec)["trace/scenarios-tabled"]
+    assert found["status"] == "violated"
+    scenario_line = 1 + next(n for n, line in enumerate(text.splitlines()) if line.startswith("  scenario LRA "))
+    assert found["location"].endswith(f"opportunist_repaired.spec:{scenario_line}:12"), found["location"]
+    # the row the circuit computes is the committed (published) one, cell for cell
+    cells = " ".join(row.split(":", 1)[1].split())
+    assert f"row LRA: {cells})" in found["message"], (found["message"], cells)
+    assert _trace(copy_repaired(tmp_path / "clean"))["trace/scenarios-tabled"]["status"] == "proved"
+
+
+def test_a_threshold_set_in_a_circuit_file_is_located_at_that_line(tmp_path: Path) -> None:
+    import re
+
+    spec = copy_repaired(tmp_path)
+    circuit = tmp_path / "models" / "opportunist_repaired" / "circuit.bvm"
+    text = circuit.read_text("utf-8")
+    line = 1 + next(n for n, row in enumerate(text.splitlines()) if row == "  set threshold 2 3")
+    circuit.write_text(text.replace("  set threshold 2 3\n", "  set threshold 2 2\n"), "utf-8")
+    out = io.StringIO()
+    main(["check", str(spec), "--json"], out=out, err=io.StringIO())
+    document = json.loads(out.getvalue())
+    violated = [o for o in document["obligations"] if o["status"] == "violated"]
+    assert violated and all(re.search(rf"circuit\.bvm:{line}:\d+$", o["location"]) for o in violated), \
+        [(o["id"], o["location"]) for o in violated]
+    assert [c["location"] for c in document["causes"]] == [violated[0]["location"]]

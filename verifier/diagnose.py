@@ -216,7 +216,7 @@ def _circuit_edits(vehicle: m.Vehicle) -> Iterator[Edit]:
         for threshold in (neuron.threshold - 1, neuron.threshold + 1):
             if threshold >= 1:
                 neurons = (*circuit.neurons[:k], replace(neuron, threshold=threshold), *circuit.neurons[k + 1:])
-                yield (neuron.span, f"the threshold of neuron {neuron.id}",
+                yield (neuron.threshold_span or neuron.span, f"the threshold of neuron {neuron.id}",
                        f"threshold {threshold} instead of {neuron.threshold}",
                        replace(vehicle, circuit=replace(circuit, neurons=neurons)))
 

@@ -370,6 +370,8 @@ class Neuron:
     carry: int | None = None
     """A carried neuron's ceiling: its potential at the end of one control tick, capped at this, is its
     potential at the start of the next (spec/SEMANTICS.md, *Carried state*); None: starts every tick at 0."""
+    threshold_span: Span | None = _span()
+    """Where the threshold's value is written: the ``neuron`` line, or a circuit file's ``set threshold``."""
 
 
 class SynapseKind(enum.Enum):

@@ -1020,7 +1020,8 @@ def _resolve_circuit(
             carry, carry_span = n.carry
             if not 1 <= carry <= limits.carry:
                 out.error(carry_span, f"carry ceiling {carry} is out of range 1..{limits.carry}")
-        neurons.append(m.Neuron(n.id, n.partition.name if n.partition else None, value, n.span, carry))
+        neurons.append(m.Neuron(n.id, n.partition.name if n.partition else None, value, n.span, carry,
+                                thresholds.get(n.id, (1, n.span))[1] or n.span))
 
     synapses: list[m.Synapse] = []
     seen_pairs: dict[tuple[str, str], Span | None] = {}

@@ -159,6 +159,7 @@ def trace_rules(vehicle: m.Vehicle) -> list[TraceRule]:
         reaching_outputs.add(out)
     file_span, circuit_span = vehicle.span, vehicle.circuit.span
     situations = bool(vehicle.situations)
+    untabled = [s for s in vehicle.scenarios if not any(row.scenario == s.id for t in vehicle.tables for row in t.rows)]
     rules = [
         ("requirements-realized", [r.id for r in vehicle.requirements if r.id not in realized],
          "every requirement is realized by a partition", "requirements realized by no partition", file_span),
@@ -187,12 +188,31 @@ def trace_rules(vehicle: m.Vehicle) -> list[TraceRule]:
          f"every scenario{', situation and intent' if situations or vehicle.intents else ''} traces to a requirement",
          f"scenarios{', situations or intents' if situations or vehicle.intents else ''} that exercise no requirement",
          file_span),
-        ("scenarios-tabled", [s.id for s in vehicle.scenarios
-                              if not any(row.scenario == s.id for t in vehicle.tables for row in t.rows)],
-         "every scenario has a published table row", "scenarios with no table row", file_span),
+        ("scenarios-tabled", [_untabled(vehicle, s) for s in untabled],
+         "every scenario has a published table row", "scenarios with no table row",
+         untabled[0].span if untabled else file_span),
     ]
     found = [TraceRule(ident, tuple(offenders), holds, fails, span) for ident, offenders, holds, fails, span in rules]
     return [*found, _consistency_rule(vehicle)]
+
+
+def _untabled(vehicle: m.Vehicle, scenario: m.Scenario) -> str:
+    """A scenario with no table row, and the row the circuit computes for it (to check against the paper,
+    then paste), when there is a table and the circuit's final potentials depend on the track alone."""
+    from verifier.semantics import compile_circuit, simulate
+    from verifier.stimulus import mate_track, reads_context, sensor_inputs
+
+    stimulus = vehicle.stimulus
+    if not vehicle.tables or stimulus is None or reads_context(vehicle.circuit):
+        return scenario.id
+    table = vehicle.tables[0]
+    track = mate_track(stimulus, scenario.motion)
+    final = simulate(compile_circuit(vehicle.circuit), sensor_inputs(stimulus, vehicle.circuit, track),
+                     stimulus.window).final
+    cells = " ".join("." if final[c] == 0 else str(final[c]) for c in table.columns)
+    aggregates = " ".join(str(a.value(table.columns, final)) for a in table.aggregates)
+    return f"{scenario.id} (the circuit computes, for table {table.id}: row {scenario.id}: {cells}" + \
+        (f" | {aggregates}" if aggregates else "") + ")"
 
 
 def _consistency_rule(vehicle: m.Vehicle) -> TraceRule:
