@@ -27,7 +27,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
      "verifier.enumerate_checks", "verifier.engines",
      "verifier.confirm", "verifier.diagnose", "verifier.sim", "verifier.sim.vehicle", "verifier.sim.mate", "verifier.sim.perception",
      "verifier.sim.run"),
-    ("verifier.sim.contracts", "verifier.sim.behaviour", "verifier.sim.output", "verifier.sim.traces"),
+    ("verifier.sim.contracts", "verifier.sim.behaviour", "verifier.sim.output", "verifier.sim.traces", "verifier.sim.headon"),
     ("verifier.check", "verifier.provenance", "verifier.fuzz.*", "verifier.render_text", "verifier.report_json",
      "verifier.report.*", "verifier.scaffold", "verifier.reconstructions"),
     ("verifier.api",),
