@@ -53,7 +53,9 @@ def test_same_seed_same_json(tmp_path: Path) -> None:
     for prop in document["properties"]:
         assert 0 <= prop["passed"] <= prop["exercised"] <= prop["examples"]
         assert prop["failed"] == (1 if prop["status"] == "failed" else 0)
-        assert prop["weakly_tested"] == (prop["status"] == "passed" and prop["exercised"] < 0.5 * prop["examples"])
+        assert prop["weakly_tested"] == (prop["status"] in ("passed", "not exercised")
+                                         and prop["exercised"] < 0.5 * prop["examples"])
+        assert (prop["status"] == "not exercised") == (prop["exercised"] == 0 and prop["failure"] is None)
 
 
 def test_published_spec_fails_and_the_saved_motion_replays(tmp_path: Path) -> None:
@@ -272,3 +274,19 @@ def test_the_text_summary_counts_each_property(tmp_path: Path) -> None:
     assert code in (0, 1)
     header = next(line for line in out.splitlines() if "examples" in line and "exercised" in line and "beyond body" in line)
     assert header.split()[:6] == ["property", "examples", "exercised", "passed", "failed", "beyond"]
+
+
+def test_a_property_no_example_exercises_is_not_a_pass(tmp_path: Path) -> None:
+    # issue 27: fuzz called "passed" what check calls unknown; now status "not exercised", exit 3
+    spec = tmp_path / "spec.spec"
+    text = REPAIRED.read_text("utf-8")
+    assert "    assume ticks >= 5" in text
+    spec.write_text(text.replace("    assume ticks >= 5", "    assume ticks >= 500"), "utf-8")  # no episode is long enough
+    models = REPO / "models"
+    code, document, _ = run("fuzz", str(spec), "--models", str(models), "--property", "escape-faster", "--examples", "5",
+                            "--seed", "1", "--json")
+    (prop,) = json.loads(document)["properties"]
+    assert prop["exercised"] == 0 and prop["status"] == "not exercised" and code == 3, (code, prop)
+    code, out, _ = run("fuzz", str(spec), "--models", str(models), "--property", "escape-faster", "--examples", "5",
+                       "--seed", "1")
+    assert code == 3 and re.search(r"^  UNKNOWN +escape-faster", out, re.M), out

@@ -181,14 +181,20 @@ def _status(vehicle: Vehicle, result: PropertyResult) -> str:
     for a contract with a statistical guarantee, ``counterexample`` (a failure that refutes nothing alone)."""
     from verifier.expectations import fuzz_status
 
+    if result.failure is None and result.exercised == 0:
+        return "not exercised"  # no example exercised it: not a pass (check calls the same thing unknown)
     if result.property in _statistical_names(vehicle):
         return "counterexample" if result.failure is not None else "passed"
     return fuzz_status(_expectation(vehicle, result.property), result.failure is not None)
 
 
 def _exit_code(vehicle: Vehicle, results: Sequence[PropertyResult]) -> int:
-    """1 when a property failed unexpectedly or an expected finding was not found again; otherwise 0."""
-    return 1 if any(_status(vehicle, r) in ("failed", "stale") for r in results) else 0
+    """1 when a property failed unexpectedly or an expected finding was not found again; 3 when none did but
+    some property was exercised by no example (never a pass); otherwise 0."""
+    statuses = [_status(vehicle, r) for r in results]
+    if any(s in ("failed", "stale") for s in statuses):
+        return 1
+    return 3 if "not exercised" in statuses else 0
 
 
 STATISTICAL_NOTE = ("counterexample to a statistical guarantee: refutes nothing unless the estimate falls below P "
@@ -340,7 +346,8 @@ def _text_summary(args: argparse.Namespace, vehicle: Vehicle, limits: Limits, re
              f"  {'':<7} {'property':<14} {'examples':>8} {'exercised':>9} {'passed':>6} {'failed':>6} {'beyond body':>11}"]
     statistical = _statistical_names(vehicle)
     for r in results:
-        status = {"failed": "FAILED", "expected": "expected", "stale": "STALE", "counterexample": "stat-cx"}.get(
+        status = {"failed": "FAILED", "expected": "expected", "stale": "STALE", "counterexample": "stat-cx",
+                  "not exercised": "UNKNOWN"}.get(
             _status(vehicle, r), "weak" if r.weakly_tested() else "passed")
         lines.append(f"  {status:<7} {r.property:<14} {r.examples:>8} {r.exercised:>9} {r.passed:>6} "
                      f"{r.failed:>6} {r.beyond_body:>11}  (requirements "

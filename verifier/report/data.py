@@ -72,6 +72,7 @@ def _fuzz_failure(spec: object, failure: object) -> dict[str, Any] | None:
 
 
 FUZZ_STATUS_TEXT = {"expected": " -- expected finding found again (the spec's expect line)",
+                    "not exercised": " -- exercised by no example: not a pass",
                     "stale": " -- STALE expectation: the expected finding was not found by this run",
                     "counterexample": " -- failures under edge-seeking search of a statistical guarantee: they refute "
                                       "nothing unless the estimate over the declared distribution falls below P "
