@@ -504,3 +504,28 @@ def test_vcd_sector_codes_follow_the_stimulus_models_order(vehicle, body, tmp_pa
     expected = {"R": "b1", "C": "b10", "L": "b11", None: "b0"}[first]
     tick0 = text.split("#0\n", 1)[1].split("#1\n", 1)[0].splitlines()
     assert f"{expected} {ident}" in tick0, (first, tick0[:4])
+
+
+def test_a_body_that_cannot_escape_is_located_at_its_line(tmp_path):
+    # issue 27 item 6: a fault of the body is located in the .vehicle file, not at the contract
+    import io
+    import shutil
+
+    from verifier.cli import main
+
+    shutil.copytree(ROOT / "models", tmp_path / "models")
+    (tmp_path / "spec").mkdir()
+    shutil.copy(REPAIRED, tmp_path / "spec" / "repaired.spec")
+    body = tmp_path / "models" / "vehicles" / "opportunist.vehicle"
+    text = body.read_text("utf-8")
+    line = 1 + next(n for n, row in enumerate(text.splitlines()) if row.startswith("speed_step"))
+    out = io.StringIO()
+    main(["check", str(tmp_path / "spec" / "repaired.spec"), "--only", "behaviour", "--json"], out=out, err=io.StringIO())
+    clean = {o["id"]: o for o in json.loads(out.getvalue())["obligations"]}
+    assert clean["behaviour/escape-faster"]["status"] == "holds"  # the unmutated body escapes
+    body.write_text(text.replace("speed_step   = 0.15", "speed_step   = 0.03"), "utf-8")
+    out = io.StringIO()
+    main(["check", str(tmp_path / "spec" / "repaired.spec"), "--only", "behaviour", "--json"], out=out, err=io.StringIO())
+    escape = {o["id"]: o for o in json.loads(out.getvalue())["obligations"]}["behaviour/escape-faster"]
+    assert escape["status"] == "unknown" and "beyond the body" in escape["message"]
+    assert escape["location"].endswith(f"opportunist.vehicle:{line}:16"), escape["location"]

@@ -51,7 +51,7 @@ from typing import Any
 
 from verifier.counterexamples import ContractFailure, json_of
 from verifier.errors import Diagnostic
-from verifier.model import Contract, ContractClause, Vehicle
+from verifier.model import Contract, ContractClause, Span, Vehicle
 from verifier.results import Kind, Obligation, Status
 from verifier.sim.mate import MatePath
 from verifier.sim.perception import in_view, sample_offsets
@@ -394,17 +394,37 @@ def beyond_the_body(design: Verdict, witness: Verdict) -> bool:
     return set(design.broken) <= witness_broken
 
 
-def _obligation(verdict: Verdict, motion: str, witness: Verdict | None) -> Obligation:
+BODY_LIMITS = ("speed_step", "max_backward", "max_forward", "max_speed", "control_tick", "proximity_radii",
+               "field_of_view")
+"""The body keys that bound what a design can do, in the order a fault of the body is located at."""
+
+
+def body_notes(body: Body | None, contract: Contract) -> tuple[Span | None, tuple[str, ...]]:
+    """Where a claim the body cannot meet is located: at the body file's line of its acceleration (the speed
+    step, the first limit the flee witness meets), with the other limits and the claim's own line as notes."""
+    if body is None:
+        return contract.span, ()
+    given = [(key, body.value_span(key)) for key in BODY_LIMITS]
+    lines = [f"{key} at {span}" for key, span in given if span is not None]
+    first = next((span for _, span in given if span is not None), None)
+    notes = (f"the body {body.file} bounds every design: {', '.join(lines)}" if lines else f"the body {body.file}",
+             f"the claim is written at {contract.span}")
+    return (first or contract.span), notes
+
+
+def _obligation(verdict: Verdict, motion: str, witness: Verdict | None, body: Body | None = None) -> Obligation:
     contract = verdict.contract
     ident = f"behaviour/{contract.id}"
     details = verdict.details()
     if witness is not None and beyond_the_body(verdict, witness):
-        message = (f"beyond the body: {verdict.message}; the flee witness (same body, sensors and latency, backing "
-                   f"off whenever it sees the mate) fails too: {witness.message}")
+        message = (f"beyond the body ({body.file if body else 'the simulated body'}): {verdict.message}; the flee "
+                   f"witness (same body, sensors and latency, backing off whenever it sees the mate) fails too: "
+                   f"{witness.message}")
         details.update(beyond_body=True, design_counterexample=json_of(verdict.counterexample(motion)),
                        witness=json_of(witness.counterexample(motion)))
-        return Obligation(ident, Kind.BEHAVIOUR, contract.id, Status.UNKNOWN, message, None, contract.span,
-                          contract.requirements, details=details)
+        span, notes = body_notes(body, contract)
+        return Obligation(ident, Kind.BEHAVIOUR, contract.id, Status.UNKNOWN, message, None, span,
+                          contract.requirements, details=details, notes=notes)
     status = Status.HOLDS if verdict.status is Status.PROVED else verdict.status  # evidence on one run, never a proof
     return Obligation(ident, Kind.BEHAVIOUR, contract.id, status, verdict.message,
                       verdict.counterexample(motion), contract.span, contract.requirements, details=details)
@@ -428,7 +448,7 @@ def obligations_on(vehicle: Vehicle, body: Body, mate_path: MatePath, trajectory
         reference_rows = tick_figures(reference, mate_path)
         reference_samples = samples(reference, mate_path, body.axle_length)
         witness = {c.id: evaluate(c, reference, reference_rows, body, reference_samples, motion) for c in chosen}
-    return [_obligation(v, motion, witness.get(v.contract.id)) for v in verdicts]
+    return [_obligation(v, motion, witness.get(v.contract.id), body) for v in verdicts]
 
 
 def tag_warnings(mate_path: MatePath, body: Body, dt: float = 1.0) -> list[Diagnostic]:
@@ -500,6 +520,9 @@ def combine(contract: Contract, per_motion: Sequence[tuple[str, Obligation]]) ->
         return Obligation(ident, Kind.BEHAVIOUR, contract.id, Status.HOLDS, message, None, contract.span,
                           contract.requirements, details=parts)
     reasons = "; ".join(f"{motion}: {o.message}" for motion, o in per_motion) or "no simulated motion"
+    # beyond the body on some motion: located where the body bounds every design (body_notes), not at the claim
+    located = next((o for motion, o in per_motion if motion in beyond), None)
     return Obligation(ident, Kind.BEHAVIOUR, contract.id, Status.UNKNOWN,
-                      f"not shown on any simulated motion, never a pass: {reasons}", None, contract.span,
-                      contract.requirements, details=parts)
+                      f"not shown on any simulated motion, never a pass: {reasons}", None,
+                      located.span if located is not None else contract.span, contract.requirements, details=parts,
+                      notes=located.notes if located is not None else ())

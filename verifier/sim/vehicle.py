@@ -29,6 +29,7 @@ keys of :data:`OPTIONAL_KEYS` may be given, none may repeat, no other key is acc
 from __future__ import annotations
 
 import math
+from dataclasses import field
 from pathlib import Path
 
 from verifier import limits
@@ -109,6 +110,12 @@ class Body:
     rate_edges_span: Span | None = None
     control_tick: float = DEFAULT_CONTROL_TICK
     """Seconds; the tick of ``check`` and ``fuzz`` for this body, ``sim``'s unless ``--dt`` is given."""
+    value_spans: tuple[tuple[str, Span], ...] = field(default=(), compare=False, repr=False)
+    """Where each key's value is written in the file (for locating a fault of the body at its line)."""
+
+    def value_span(self, key: str) -> Span | None:
+        """Where ``key``'s value is written, if the file gives it."""
+        return dict(self.value_spans).get(key)
 
 
 def advance(pose: Pose, left: float, right: float, dt: float, axle: float) -> Pose:
@@ -214,6 +221,7 @@ def parse_body(text: str, shown: str) -> Body:
         rate_edges=tuple(edges),
         rate_edges_span=edges_span,
         control_tick=numbers.get("control_tick", DEFAULT_CONTROL_TICK),
+        value_spans=tuple((key, entry[2]) for key, entry in values.items()),
     )
 
 
