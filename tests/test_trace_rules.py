@@ -78,3 +78,33 @@ def test_a_threshold_set_in_a_circuit_file_is_located_at_that_line(tmp_path: Pat
     assert violated and all(re.search(rf"circuit\.bvm:{line}:\d+$", o["location"]) for o in violated), \
         [(o["id"], o["location"]) for o in violated]
     assert [c["location"] for c in document["causes"]] == [violated[0]["location"]]
+
+
+def _check(spec: Path) -> dict:  # type: ignore[type-arg]
+    out = io.StringIO()
+    main(["check", str(spec), "--only", "intent", "--only", "exhaustive", "--json"], out=out, err=io.StringIO())
+    return json.loads(out.getvalue())
+
+
+def test_an_exhaustive_gap_is_located_at_the_intent_that_was_narrowed(tmp_path: Path) -> None:
+    spec = copy_repaired(tmp_path)
+    text = spec.read_text("utf-8")
+    clean = next(o for o in _check(spec)["obligations"] if o["id"] == "exhaustive")
+    assert clean["status"] == "proved"
+    claim = clean["location"]
+    old = "{ sweep stays  action (L-,R-)  exercises CAUTIOUS }"
+    assert text.count(old) == 1
+    spec.write_text(text.replace(old, "{ window R|C|_ R|C|_ R|C|_ R|C|_  sweep stays  action (L-,R-)  exercises CAUTIOUS }"),
+                    "utf-8")  # the intent staying narrowed: a mate staying in L is left unclassified
+    narrowed = 1 + next(n for n, line in enumerate(text.splitlines()) if old in line)
+    document = _check(spec)
+    gap = next(o for o in document["obligations"] if o["id"] == "exhaustive")
+    assert gap["status"] == "violated" and "stays in L" in gap["message"], gap["message"]
+    assert gap["location"].split(":")[-2] == str(narrowed - 1) or gap["location"].split(":")[-2] == str(narrowed), \
+        gap["location"]
+    assert any("without its window line" in c["cause"] + c["change"] for c in document["causes"]), document["causes"]
+    # deleted instead of narrowed: no single relaxation closes the gap, so it stays at the claim
+    spec.write_text(text.replace(old, "{ window L L L L  trend rising  action (L-,R-)  exercises CAUTIOUS }"), "utf-8")
+    deleted = next(o for o in _check(spec)["obligations"] if o["id"] == "exhaustive")
+    assert deleted["status"] == "violated" and deleted["location"] == claim, deleted["location"]
+    assert "stays in L" in deleted["message"]  # the kind of window left open, with an example

@@ -435,6 +435,70 @@ def _circuit_causes(vehicle: m.Vehicle, obligations: Sequence[Obligation],
     return tuple(c for c in shown if c.explains)
 
 
+EXHAUSTIVE_WINDOWS = 100_000
+"""Above this many windows the unclassified ones are not enumerated to look for the intent that lost them."""
+
+
+def exhaustive_cause(vehicle: m.Vehicle, obligations: Sequence[Obligation]) -> Cause | None:
+    """The intent whose narrowing opened an ``exhaustive`` gap: when one intent with one of its constraints
+    dropped (its ``window`` line, its ``trend`` or its ``sweep``) matches every window left unclassified and
+    no other window it did not match before, and no other intent so relaxed does, the violation is located
+    at that intent.  A gap no single
+    relaxation closes (an intent deleted, or never written) stays at the claim, its message naming each kind
+    of window left open with an example.  Windows only: not for intents over the tick's range rate."""
+    from verifier.patterns import general_class, matches
+    from verifier.stimulus import positions, situation_tracks
+
+    found = next((o for o in obligations if o.id == "exhaustive" and o.status is Status.VIOLATED), None)
+    stimulus = vehicle.stimulus
+    if found is None or stimulus is None or not vehicle.intents or any(i.looming for i in vehicle.intents) \
+            or len(positions(stimulus)) ** stimulus.window > EXHAUSTIVE_WINDOWS:
+        return None
+    seen = [track for track in itertools.product(positions(stimulus), repeat=stimulus.window)
+            if any(sector is not None for sector, _ in track)]
+    by_motion = {sc.motion: sc.action for sc in vehicle.scenarios}
+    situation_action = {t: q.action for q in vehicle.situations if len(q.steps) == stimulus.window
+                        for t in situation_tracks(stimulus, q)}
+
+    @functools.cache
+    def asked(track: tuple[tuple[str | None, int], ...]) -> frozenset[m.WheelAction | None]:
+        """The actions the spec already asks of ``track`` (None: a class no scenario names); empty: a gap."""
+        wanted: set[m.WheelAction | None] = {i.action for i in vehicle.intents if matches(stimulus, i, track)}
+        motion = general_class(stimulus, track)
+        if motion is not None:
+            wanted.add(by_motion.get(motion))
+        if track in situation_action:
+            wanted.add(situation_action[track])
+        return frozenset(wanted)
+
+    any_step = m.PatternStep("*", anything=True)
+    closing: list[tuple[m.Intent, str]] = []
+    for intent in vehicle.intents:
+        relaxed = []
+        if intent.written:
+            relaxed.append((replace(intent, steps=tuple(any_step for _ in intent.steps), written=False),
+                            "without its window line"))
+        if intent.trend is not m.Trend.ANY:
+            relaxed.append((replace(intent, trend=m.Trend.ANY), f"without trend {intent.trend.value}"))
+        if intent.sweep is not m.Sweep.ANY:
+            relaxed.append((replace(intent, sweep=m.Sweep.ANY), f"without sweep {intent.sweep.value}"))
+        for candidate, how in relaxed:
+            # the whole gap, and beyond it only windows already asked the same action (first failure ends it)
+            fits = all((matches(stimulus, candidate, track) if not asked(track) else
+                        asked(track) == {intent.action} or not matches(stimulus, candidate, track)
+                        or matches(stimulus, intent, track)) for track in seen)
+            if fits:
+                closing.append((intent, how))
+                break
+    if len(closing) != 1:
+        return None
+    intent, how = closing[0]
+    gap = sum(1 for track in seen if not asked(track))
+    return Cause(intent.span, f"intent {intent.id}'s pattern ({intent.pattern()})",
+                 f"the {gap} window(s) left unclassified are all matched by it {how}: was it narrowed?",
+                 ("exhaustive",))
+
+
 def relocate(obligations: Sequence[Obligation], causes: Sequence[Cause]) -> tuple[Obligation, ...]:
     """``obligations`` with each explained violation located at its cause's line; its own location
     becomes a note, with the edit that removes it."""
