@@ -18,8 +18,9 @@ ROOT = Path(__file__).resolve().parent.parent
 # %% Load the published Opportunist and check every obligation.
 vehicle = api.load(ROOT / "spec" / "opportunist.spec")
 report = api.check(vehicle)
-print(f"{vehicle.name}: {report.count(Status.PROVED)} proved, {report.count(Status.VIOLATED)} violated, "
-      f"{report.count(Status.UNKNOWN)} unknown (bvverify check would exit {report.exit_code})")
+print(f"{vehicle.name}: {report.count(Status.PROVED)} proved, {report.count(Status.HOLDS)} held on simulated motions, "
+      f"{report.count(Status.VIOLATED)} violated, {report.count(Status.UNKNOWN)} unknown "
+      f"(bvverify check would exit {report.exit_code})")
 
 # %% What does not hold: each obligation is a value with a status, a message and a counterexample.
 for obligation in report.failing():

@@ -105,5 +105,5 @@ def test_the_example_script_runs(tmp_path: Path) -> None:
     done = subprocess.run([sys.executable, str(REPO / "examples" / "api_tour.py")], cwd=tmp_path, capture_output=True,
                           text=True, timeout=600)
     assert done.returncode == 0, done.stderr
-    assert re.search(r"^Opportunist: \d+ proved, \d+ violated, \d+ unknown", done.stdout, re.M)
+    assert re.search(r"^Opportunist: \d+ proved, \d+ held on simulated motions, \d+ violated, \d+ unknown", done.stdout, re.M)
     assert "Demo: exit code 0" in done.stdout
