@@ -69,6 +69,8 @@ def test_a_threshold_set_in_a_circuit_file_is_located_at_that_line(tmp_path: Pat
     spec = copy_repaired(tmp_path)
     circuit = tmp_path / "models" / "opportunist_repaired" / "circuit.bvm"
     text = circuit.read_text("utf-8")
+    out = io.StringIO()
+    assert main(["check", str(spec)], out=out, err=io.StringIO()) == 0, out.getvalue()  # the unmutated circuit
     line = 1 + next(n for n, row in enumerate(text.splitlines()) if row == "  set threshold 2 3")
     circuit.write_text(text.replace("  set threshold 2 3\n", "  set threshold 2 2\n"), "utf-8")
     out = io.StringIO()
