@@ -91,7 +91,9 @@ def test_orphan_is_named(project: Path, name: str, orphan: str, edits: list[tupl
     assert target.counterexample == Orphans((orphan,))
     assert target.counterexample.to_json() == {"orphans": [orphan]}
     others = [o.subject for o in obligations.values() if o.status is not Status.PROVED and o.subject != name]
-    assert others == [], f"only {name} should fail, not {others}"
+    # dropping RLD's exercises leaves GO exercised by nothing (a case tracing it does not count)
+    expected = ["requirements-exercised"] if name == "scenarios-traced" else []
+    assert others == expected, f"only {name} should fail, not {others}"
 
 
 def test_orphans_through_the_cli(project: Path) -> None:

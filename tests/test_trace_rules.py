@@ -27,7 +27,8 @@ def test_a_requirement_only_a_case_traces_is_not_exercised(tmp_path: Path) -> No
                     .replace("PERCEIVE, FOLLOW }", "PERCEIVE }"), "utf-8")
     found = _trace(spec)["trace/requirements-exercised"]
     assert found["status"] == "violated", found  # before issue 27 a case's tracing counted, and this passed
-    assert "FOLLOW (traced by a case, but no scenario, situation or intent exercises it)" in found["message"]
+    assert "(FOLLOW: traced by a case, which does not exercise it): FOLLOW" in found["message"], found["message"]
+    assert found["counterexample"] == {"orphans": ["FOLLOW"]}
     # a requirement neither traced nor exercised
     spec.write_text(text.replace("exercises PERCEIVE, ", "exercises "), "utf-8")
     found = _trace(spec)["trace/requirements-exercised"]
@@ -59,7 +60,8 @@ def test_a_scenario_without_a_row_is_located_at_the_scenario_with_the_computed_r
     assert found["location"].endswith(f"opportunist_repaired.spec:{scenario_line}:12"), found["location"]
     # the row the circuit computes is the committed (published) one, cell for cell
     cells = " ".join(row.split(":", 1)[1].split())
-    assert f"row LRA: {cells})" in found["message"], (found["message"], cells)
+    assert f"row LRA: {cells}): LRA" in found["message"], (found["message"], cells)
+    assert found["counterexample"] == {"orphans": ["LRA"]}
     assert _trace(copy_repaired(tmp_path / "clean"))["trace/scenarios-tabled"]["status"] == "proved"
 
 

@@ -160,16 +160,18 @@ def trace_rules(vehicle: m.Vehicle) -> list[TraceRule]:
     file_span, circuit_span = vehicle.span, vehicle.circuit.span
     situations = bool(vehicle.situations)
     untabled = [s for s in vehicle.scenarios if not any(row.scenario == s.id for t in vehicle.tables for row in t.rows)]
+    unexercised = [r.id for r in vehicle.requirements if r.id not in exercised]
+    only_traced = [r for r in unexercised if r in traced]
     rules = [
         ("requirements-realized", [r.id for r in vehicle.requirements if r.id not in realized],
          "every requirement is realized by a partition", "requirements realized by no partition", file_span),
         # a case tracing a requirement does not exercise it: nothing would check the case's action against an
         # intended one (consistency skips requirements nothing exercises), so it would pass unexamined
-        ("requirements-exercised", [r.id + (" (traced by a case, but no scenario, situation or intent exercises it)"
-                                            if r.id in traced else "")
-                                    for r in vehicle.requirements if r.id not in exercised],
+        ("requirements-exercised", unexercised,
          "every requirement is exercised by a scenario, situation or intent",
-         "requirements no scenario, situation or intent exercises", file_span),
+         "requirements no scenario, situation or intent exercises"
+         + (f" ({', '.join(only_traced)}: traced by a case, which does not exercise it)" if only_traced else ""),
+         file_span),
         ("partitions-realized", [p.id for p in vehicle.partitions if not partition_members(vehicle, p.id)],
          "every partition is realized by circuit neurons", "partitions with no neuron", file_span),
         ("neurons-placed", [n.id for n in vehicle.circuit.neurons if n.partition is None],
@@ -188,8 +190,9 @@ def trace_rules(vehicle: m.Vehicle) -> list[TraceRule]:
          f"every scenario{', situation and intent' if situations or vehicle.intents else ''} traces to a requirement",
          f"scenarios{', situations or intents' if situations or vehicle.intents else ''} that exercise no requirement",
          file_span),
-        ("scenarios-tabled", [_untabled(vehicle, s) for s in untabled],
-         "every scenario has a published table row", "scenarios with no table row",
+        ("scenarios-tabled", [s.id for s in untabled],
+         "every scenario has a published table row",
+         "scenarios with no table row" + "".join(f" ({row})" for s in untabled for row in [_untabled(vehicle, s)] if row),
          untabled[0].span if untabled else file_span),
     ]
     found = [TraceRule(ident, tuple(offenders), holds, fails, span) for ident, offenders, holds, fails, span in rules]
@@ -204,15 +207,15 @@ def _untabled(vehicle: m.Vehicle, scenario: m.Scenario) -> str:
 
     stimulus = vehicle.stimulus
     if not vehicle.tables or stimulus is None or reads_context(vehicle.circuit):
-        return scenario.id
+        return ""
     table = vehicle.tables[0]
     track = mate_track(stimulus, scenario.motion)
     final = simulate(compile_circuit(vehicle.circuit), sensor_inputs(stimulus, vehicle.circuit, track),
                      stimulus.window).final
     cells = " ".join("." if final[c] == 0 else str(final[c]) for c in table.columns)
     aggregates = " ".join(str(a.value(table.columns, final)) for a in table.aggregates)
-    return f"{scenario.id} (the circuit computes, for table {table.id}: row {scenario.id}: {cells}" + \
-        (f" | {aggregates}" if aggregates else "") + ")"
+    return f"the circuit computes, for table {table.id}: row {scenario.id}: {cells}" + \
+        (f" | {aggregates}" if aggregates else "")
 
 
 def _consistency_rule(vehicle: m.Vehicle) -> TraceRule:
