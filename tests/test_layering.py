@@ -30,7 +30,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("verifier.sim.contracts", "verifier.sim.behaviour", "verifier.sim.output"),
     ("verifier.check", "verifier.provenance", "verifier.fuzz.*", "verifier.render_text", "verifier.report_json",
      "verifier.report.*", "verifier.scaffold", "verifier.reconstructions"),
-    ("verifier.api",),
+    ("verifier.api", "verifier.sweep.*"),
     ("verifier.commands.*", "verifier.cli", "verifier.__main__"),
 )
 COMMAND_WING = ("verifier.commands", "verifier.cli", "verifier.__main__")
