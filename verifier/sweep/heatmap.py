@@ -40,8 +40,7 @@ def heatmap_png(rows: Sequence[dict[str, str]], x: str, y: str, title: str) -> b
         figure = Figure(figsize=(width * len(contracts) + 0.8, max(2.8, 0.5 * len(ys) + 1.8)), dpi=110, layout="constrained")
         FigureCanvasAgg(figure)
         axes = figure.subplots(1, len(contracts), squeeze=False)[0]
-        colours = matplotlib.colormaps["RdYlGn"].copy()
-        colours.set_bad("0.8")
+        colours = matplotlib.colormaps["RdYlGn"].with_extremes(bad="0.8")
         image = None
         for ax, contract in zip(axes, contracts):
             share = [[float("nan")] * len(xs) for _ in ys]
