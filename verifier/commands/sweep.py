@@ -149,9 +149,10 @@ def run_sweep(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.sim.behaviour import default_body_path
     from verifier.sim.mate import load_mate
     from verifier.sim.vehicle import load_body, read_text
-    from verifier.sweep.cell import Plan
+    from verifier.sim.run import Controller
+    from verifier.sweep.cell import Plan, check_cell
     from verifier.sweep.execute import cores, run_on_dask, run_serially
-    from verifier.sweep.grid import SweepError, body_of, cells_of, check_fuzz_settings, parse_vary
+    from verifier.sweep.grid import SweepError, cells_of, check_fuzz_settings, parse_vary
     from verifier.sweep.table import Journal, fingerprint_of, pending, read_done, rows_of, table_text
 
     _validate(args)
@@ -185,9 +186,10 @@ def run_sweep(args: argparse.Namespace, out: TextIO) -> int:
     body_shown = display_path(body_path)
     plan = Plan(vehicle, read_text(body_path, body_shown), body_shown,
                 tuple((shown, load_mate(shown)) for shown, _ in vehicle.simulations), args.examples)
+    controller = Controller(vehicle)
     try:
         for cell in cells:
-            body_of(plan.body_text, plan.body_shown, cell)
+            check_cell(plan, cell, controller)
             check_fuzz_settings(cell)
     except SweepError as error:
         raise UsageError(str(error)) from None
@@ -243,12 +245,15 @@ def _summary(out: TextIO, args: argparse.Namespace, vehicle: Vehicle, cells: Seq
     judged = {c.id for c in vehicle.contracts if c.statistical is None and c.expectation is None}
     for contract in vehicle.contracts:
         mine = [r for r in rows if r["contract"] == contract.id]
-        counts = {v: sum(r["verdict"] == v for r in mine) for v in ("held", "failed", "not-exercised")}
+        counts = {v: sum(r["verdict"] == v for r in mine) for v in ("held", "failed", "counterexample", "not-exercised")}
         margins = [float(r["margin"]) for r in mine if r["margin"]]
-        note = (" (statistical: does not decide the exit code)" if contract.statistical is not None else
-                " (expected finding: does not decide the exit code)" if contract.expectation is not None else "")
-        out.write(f"  {contract.id:<16} held in {counts['held']}, failed in {counts['failed']}, not exercised in "
-                  f"{counts['not-exercised']}" + (f"; tightest margin {min(margins):.4g}" if margins else "") + note + "\n")
+        broken = (f"a counterexample in {counts['counterexample']}" if contract.statistical is not None
+                  else f"failed in {counts['failed']}")
+        note = (" (a statistical guarantee: runs show counterexamples, bvverify check decides it; not in the exit code)"
+                if contract.statistical is not None else
+                " (an expected finding: not in the exit code)" if contract.expectation is not None else "")
+        out.write(f"  {contract.id:<16} held in {counts['held']}, {broken}, not exercised in {counts['not-exercised']}"
+                  + (f"; tightest margin {min(margins):.4g}" if margins else "") + note + "\n")
     out.write("wrote " + ", ".join(written) + "\n")
     decided = [r for r in rows if r["contract"] in judged]
     if any(r["verdict"] == "failed" for r in decided):

@@ -17,16 +17,19 @@ from __future__ import annotations
 import os
 import threading
 import time
+import warnings
 
+from verifier.errors import SpecError
 from verifier.fuzz.families import limits_for
 from verifier.fuzz.properties import Context, check
 from verifier.fuzz.runner import run_property
 from verifier.model import Vehicle
 from verifier.records import record
-from verifier.sim.mate import MatePath
-from verifier.sweep.grid import Cell, body_of
+from verifier.sim.mate import MatePath, parse_mate
+from verifier.sim.run import Controller, simulate_closed_loop
+from verifier.sweep.grid import Cell, SweepError, body_of, format_value
 
-__all__ = ["CellResult", "ContractSummary", "Plan", "run_cell"]
+__all__ = ["CellResult", "ContractSummary", "Plan", "check_cell", "run_cell"]
 
 
 @record
@@ -75,10 +78,12 @@ class ContractSummary:
 
     @property
     def verdict(self) -> str:
-        """``failed`` (some run broke it), ``held`` (some run exercised it and none broke it) or
-        ``not-exercised`` (no run met its assumptions, or every failure was beyond the body): never a pass."""
+        """``failed`` (some run broke it; for a statistical guarantee ``counterexample``: a run that breaks it refutes
+        nothing alone, ``bvverify check`` decides it on its sampled distribution), ``held`` (some run exercised it
+        and none broke it) or ``not-exercised`` (no run met its assumptions, or every failure was beyond the body):
+        never a pass."""
         if self.failed:
-            return "failed"
+            return "counterexample" if self.statistical else "failed"
         return "held" if self.exercised else "not-exercised"
 
 
@@ -101,9 +106,31 @@ def _minimum(values: list[float]) -> float | None:
     return min(values) if values else None
 
 
+_STILL_MATE = "start 0 1 270\npause 1\n"
+"""A one-tick probe: what the closed loop refuses of a body (e.g. wheel levels beyond what a circuit that reads
+them covers) it refuses on the first tick."""
+
+
+def check_cell(plan: Plan, cell: Cell, controller: Controller) -> None:
+    """:class:`SweepError` naming the cell if its body is invalid or the spec's closed loop refuses it (a
+    one-tick run with ``controller``, the spec's); run on every cell before the sweep starts."""
+    body = body_of(plan.body_text, plan.body_shown, cell)
+    try:
+        simulate_closed_loop(plan.vehicle, body, parse_mate(_STILL_MATE, "<probe>"), body.control_tick,
+                             body.control_tick, controller=controller)
+    except SpecError as error:
+        where = ", ".join(f"{k} = {format_value(k, v)}" for k, v in cell.body)
+        problems = "; ".join(d.message for d in error.diagnostics)
+        raise SweepError(f"bvverify sweep: error: the spec cannot run on the body of cell {cell.index} ({where}): "
+                         f"{problems}; narrow the --vary range") from None
+
+
 def run_cell(plan: Plan, cell: Cell) -> CellResult:
     """Simulate and fuzz ``cell`` (module docstring): one :class:`ContractSummary` per contract, in the spec's order."""
-    with _ONE_AT_A_TIME:
+    with _ONE_AT_A_TIME, warnings.catch_warnings():
+        # In a Dask worker its own threads draw from the global `random` while Hypothesis generates, which
+        # Hypothesis reports as a strategy using `random`; no bvverify strategy does (they draw through Hypothesis).
+        warnings.filterwarnings("ignore", message="Do not use the `random` module inside strategies")
         started = time.perf_counter()
         body = body_of(plan.body_text, plan.body_shown, cell)
         context = Context(plan.vehicle, body)

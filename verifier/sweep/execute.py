@@ -58,7 +58,7 @@ def run_on_dask(plan: Plan, cells: Sequence[Cell], workers: int | None = None,
                 raise SweepError(f"bvverify sweep: error: cannot reach the Dask scheduler at {scheduler}: {error}") from None
         else:
             cluster = LocalCluster(n_workers=workers or cores(), threads_per_worker=1, processes=True,
-                                   dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
+                                   dashboard_address="127.0.0.1:0", silence_logs=logging.CRITICAL)
             client = Client(cluster)
         with client:
             shared = client.scatter(plan, broadcast=True, hash=False)

@@ -2,10 +2,11 @@
 
 One panel per contract, X along the horizontal, Y along the vertical.  A square aggregates the cells
 with those two values (over every other axis, e.g. seeds): its colour is the share of them on which the
-contract *held* (red 0 to green 1), its text the verdict of its one cell or ``held H/N`` with the failed
-and not-exercised counts, and the tightest margin among them; a square where no cell exercised the
-contract is grey, ``not exercised``, never green.  Drawn from the table's rows alone; matplotlib (Agg)
-is imported only here, and the PNG carries no date or software version: the same table, the same bytes.
+contract *held* (red 0 to green 1); its text is the verdict of its one cell, or ``held H/N`` with the
+failed (for a statistical guarantee: counterexample) and not-exercised counts, and the tightest margin
+among them.  A square where no cell exercised the contract is grey, ``not exercised``, never green.
+Drawn from the table's rows alone; matplotlib (Agg) is imported only here, and the PNG carries no date
+or software version: the same table, the same bytes.
 """
 
 from __future__ import annotations
@@ -48,7 +49,7 @@ def heatmap_png(rows: Sequence[dict[str, str]], x: str, y: str, title: str) -> b
                 for i, xv in enumerate(xs):
                     group = [r for r in rows if r["contract"] == contract and r[x] == xv and r[y] == yv]
                     held = sum(r["verdict"] == "held" for r in group)
-                    failed = sum(r["verdict"] == "failed" for r in group)
+                    failed = sum(r["verdict"] in ("failed", "counterexample") for r in group)
                     idle = len(group) - held - failed
                     margins = [float(r["margin"]) for r in group if r["margin"]]
                     tightest = f"\nmargin {min(margins):.2g}" if margins else ""
@@ -65,7 +66,8 @@ def heatmap_png(rows: Sequence[dict[str, str]], x: str, y: str, title: str) -> b
             ax.set_yticks(range(len(ys)), ys)
             ax.set_xlabel(x)
             ax.set_ylabel(y)
-            ax.set_title(contract)
+            statistical = any(r["statistical"] == "true" for r in rows if r["contract"] == contract)
+            ax.set_title(contract + (" (statistical: runs show\ncounterexamples, check decides)" if statistical else ""))
         if image is not None:
             bar = figure.colorbar(image, ax=list(axes), fraction=0.03, pad=0.02)
             bar.set_label("share of cells held")
