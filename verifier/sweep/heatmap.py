@@ -55,7 +55,8 @@ def heatmap_png(rows: Sequence[dict[str, str]], x: str, y: str, title: str) -> b
                     tightest = f"\nmargin {min(margins):.2g}" if margins else ""
                     if held + failed:
                         share[j][i] = held / len(group)
-                        text = (group[0]["verdict"] if len(group) == 1 else
+                        words = {"counterexample": "counter-\nexample", "not-exercised": "not\nexercised"}
+                        text = (words.get(group[0]["verdict"], group[0]["verdict"]) if len(group) == 1 else
                                 f"held {held}/{len(group)}" + (f"\n{failed} failed" if failed else "")
                                 + (f"\n{idle} not exercised" if idle else "")) + tightest
                     else:
