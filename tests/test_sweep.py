@@ -273,3 +273,15 @@ def test_the_heat_map_is_a_png_and_the_same_bytes_from_the_same_table(in_project
     run("sweep", "Demo/demo.spec", "-o", str(table), "--vary", "speed_step=0.1,0.2", "--vary", "axle_length=0.2,0.3",
         "--examples", "1", "--workers", "0", "--heatmap", "speed_step,axle_length", "--heatmap-output", str(picture))
     assert picture.read_bytes() == first
+
+
+def test_a_result_from_another_bvverify_or_hypothesis_version_is_refused(in_project: Path,
+                                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    import dataclasses
+
+    real = execute.run_cell
+    monkeypatch.setattr(execute, "run_cell",
+                        lambda plan, cell: dataclasses.replace(real(plan, cell), versions="bvverify 0.0.9, hypothesis 1.0"))
+    table = in_project / "t.csv"
+    code, _, err = run("sweep", "Demo/demo.spec", "-o", str(table), "--vary", "seed=0,1", "--examples", "1", "--workers", "0")
+    assert code == 2 and "runs bvverify 0.0.9, hypothesis 1.0, this client bvverify" in err and not table.exists()

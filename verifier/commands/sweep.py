@@ -11,6 +11,7 @@ contracts and declared expected findings do not decide it, as in ``sim`` and ``f
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import io
 import sys
@@ -150,7 +151,7 @@ def run_sweep(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.sim.mate import load_mate
     from verifier.sim.vehicle import load_body, read_text
     from verifier.sim.run import Controller
-    from verifier.sweep.cell import Plan, check_cell
+    from verifier.sweep.cell import Plan, check_cell, versions
     from verifier.sweep.execute import cores, run_on_dask, run_serially
     from verifier.sweep.grid import SweepError, cells_of, check_fuzz_settings, parse_vary
     from verifier.sweep.table import Journal, fingerprint_of, pending, read_done, rows_of, table_text
@@ -210,10 +211,15 @@ def run_sweep(args: argparse.Namespace, out: TextIO) -> int:
         results = (run_serially(plan, todo) if args.workers == 0 else
                    run_on_dask(plan, todo, workers=args.workers, scheduler=args.scheduler))
         try:
-            for result in results:
-                rows = rows_of(result, fingerprint)
-                journal.add(result, rows, done)
-                progress(any(r["verdict"] == "failed" for r in rows))
+            with contextlib.closing(results):  # an error here stops the cluster's remaining tasks at once
+                for result in results:
+                    if result.versions != versions():
+                        raise SweepError(f"bvverify sweep: error: the worker {result.worker} runs {result.versions}, "
+                                         f"this client {versions()}: the same cell could give other figures; install "
+                                         "the same versions on every worker")
+                    rows = rows_of(result, fingerprint)
+                    journal.add(result, rows, done)
+                    progress(any(r["verdict"] == "failed" for r in rows))
         except SweepError as error:
             raise UsageError(str(error)) from None
         text = table_text(axes, cells, done, fingerprint)

@@ -29,7 +29,7 @@ from verifier.sim.mate import MatePath, parse_mate
 from verifier.sim.run import Controller, simulate_closed_loop
 from verifier.sweep.grid import Cell, SweepError, body_of, format_value
 
-__all__ = ["CellResult", "ContractSummary", "Plan", "check_cell", "run_cell"]
+__all__ = ["CellResult", "ContractSummary", "Plan", "check_cell", "run_cell", "versions"]
 
 
 @record
@@ -95,6 +95,17 @@ class CellResult:
     """Wall-clock time of the cell (the journal keeps it; the table does not)."""
     worker: str
     """``host:pid`` of the process that computed it (the journal keeps it; the table does not)."""
+    versions: str
+    """What the figures depend on in the worker (:func:`versions`); the client refuses a result from other versions."""
+
+
+def versions() -> str:
+    """The bvverify and Hypothesis versions of this process: the same cell gives the same figures only with both the same."""
+    import hypothesis
+
+    from verifier.provenance import tool_version
+
+    return f"bvverify {tool_version()}, hypothesis {hypothesis.__version__}"
 
 
 _ONE_AT_A_TIME = threading.Lock()
@@ -161,4 +172,5 @@ def run_cell(plan: Plan, cell: Cell) -> CellResult:
                 len(plan.mates), exercised, held, failed, beyond,
                 fuzz.examples if fuzz else 0, fuzz.exercised if fuzz else 0, fuzz.passed if fuzz else 0,
                 1 if fuzz and fuzz.failure is not None else 0, fuzz.beyond_body if fuzz else 0, _minimum(margins)))
-        return CellResult(cell, tuple(summaries), time.perf_counter() - started, f"{os.uname().nodename}:{os.getpid()}")
+        return CellResult(cell, tuple(summaries), time.perf_counter() - started, f"{os.uname().nodename}:{os.getpid()}",
+                          versions())

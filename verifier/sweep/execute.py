@@ -6,16 +6,16 @@ to every worker once) and the cell; results come back in completion order, and t
 afterwards, so neither the number of workers nor the order of completion changes it.  Dask is imported
 here only, when a sweep runs on it (``pip install 'dask[distributed]'``).
 
-Workers of an existing cluster need bvverify installed (the same version: the table records the
-client's, and a different worker version could compute different figures); they need no access to the
-spec's files, which travel in the plan.
+Workers of an existing cluster need bvverify installed, in the same version with the same Hypothesis (each
+result says which it was computed with, and the command refuses another: the same cell could give other
+figures); they need no access to the spec's files, which travel in the plan.
 """
 
 from __future__ import annotations
 
 import logging
 import os
-from collections.abc import Iterator, Sequence
+from collections.abc import Generator, Sequence
 
 from verifier.sweep.cell import CellResult, Plan, run_cell
 from verifier.sweep.grid import Cell, SweepError
@@ -33,14 +33,14 @@ def cores() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def run_serially(plan: Plan, cells: Sequence[Cell]) -> Iterator[CellResult]:
+def run_serially(plan: Plan, cells: Sequence[Cell]) -> Generator[CellResult, None, None]:
     """Each cell in this process, in grid order (``--workers 0``: no Dask, for debugging)."""
     for cell in cells:
         yield run_cell(plan, cell)
 
 
 def run_on_dask(plan: Plan, cells: Sequence[Cell], workers: int | None = None,
-                scheduler: str | None = None) -> Iterator[CellResult]:
+                scheduler: str | None = None) -> Generator[CellResult, None, None]:
     """Each cell as a Dask task, results in completion order: on the cluster at ``scheduler``, else on a
     ``LocalCluster`` of ``workers`` single-threaded worker processes (default: :func:`cores`)."""
     try:

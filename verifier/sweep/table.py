@@ -11,7 +11,7 @@ cell whose inputs and fingerprint match a cell of the grid, and computes only th
 cut by a kill is ignored.  The table is written whole at the end (atomically), then the journal removed.
 
 **The fingerprint** is the sha256 of what every cell's result depends on besides its own inputs: the
-tool version, the spec and every file it reads (:func:`verifier.provenance.input_files`), the base body
+bvverify and Hypothesis versions, the spec and every file it reads (:func:`verifier.provenance.input_files`), the base body
 file and the number of fuzz examples.  A changed spec or tool invalidates every cell, and never
 silently mixes into the table.
 """
@@ -27,7 +27,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 from verifier.provenance import input_files, sha256_of, tool_version
-from verifier.sweep.cell import CellResult, ContractSummary, Plan
+from verifier.sweep.cell import CellResult, ContractSummary, Plan, versions
 from verifier.sweep.grid import FUZZ_KEYS, Axis, Cell
 
 __all__ = ["CONTRACT_COLUMNS", "Journal", "columns", "fingerprint_of", "journal_path", "read_done", "rows_of",
@@ -49,7 +49,7 @@ def columns(axes: Sequence[Axis]) -> tuple[str, ...]:
 def fingerprint_of(plan: Plan) -> str:
     """The sha256 (hex) of every input the cells share (module docstring)."""
     digest = hashlib.sha256()
-    parts = [f"bvverify {tool_version()}", f"examples {plan.examples}", f"body {plan.body_shown}",
+    parts = [versions(), f"examples {plan.examples}", f"body {plan.body_shown}",
              hashlib.sha256(plan.body_text.encode("utf-8")).hexdigest()]
     parts += [f"{role} {path} {sha256_of(path)}" for path, role in input_files(plan.vehicle) if role != "body"]
     for part in parts:
