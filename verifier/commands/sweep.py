@@ -23,7 +23,9 @@ from typing import TYPE_CHECKING, TextIO
 if TYPE_CHECKING:
     from verifier.commands.common import Subparsers
     from verifier.model import Vehicle
+    from verifier.sweep.cell import Plan
     from verifier.sweep.grid import Axis, Cell
+    from verifier.sweep.table import Journal, Row
 
 __all__ = ["add_sweep_parser", "run_sweep"]
 
@@ -143,62 +145,24 @@ def _validate(args: argparse.Namespace) -> None:
 
 def run_sweep(args: argparse.Namespace, out: TextIO) -> int:
     """Run ``bvverify sweep`` (module docstring)."""
-    from verifier.commands.common import UsageError, cannot_write
-    from verifier.files import check_output_file, display_path, write_atomically
+    from verifier.commands.common import cannot_write
+    from verifier.files import display_path
     from verifier.loader import load_spec
     from verifier.provenance import tool_version
-    from verifier.sim.behaviour import default_body_path
-    from verifier.sim.mate import load_mate
-    from verifier.sim.vehicle import load_body, read_text
-    from verifier.sim.run import Controller
-    from verifier.sweep.cell import Plan, check_cell, versions
-    from verifier.sweep.execute import cores, run_on_dask, run_serially
-    from verifier.sweep.grid import SweepError, cells_of, check_fuzz_settings, parse_vary
-    from verifier.sweep.table import Journal, fingerprint_of, pending, read_done, rows_of, table_text
+    from verifier.sweep.execute import cores
+    from verifier.sweep.table import Journal, fingerprint_of, pending, read_done
 
     _validate(args)
-    try:
-        axes = [parse_vary(text) for text in args.vary]
-        fixed = {"seed": float(args.seed)}
-        for key, value in (("mate_speed_factor", args.mate_speed_factor), ("max_turn_rate", args.max_turn_rate),
-                           ("max_segment_seconds", args.max_segment_seconds)):
-            if value is not None:
-                fixed[key] = value
-        cells = cells_of(axes, fixed)
-    except SweepError as error:
-        raise UsageError(str(error) if str(error).startswith("bvverify") else f"bvverify sweep: error: {error}") from None
+    axes, cells = _grid(args)
     heatmap = _heatmap_axes(args, axes)
     table = Path(args.output)
     picture = Path(args.heatmap_output) if args.heatmap_output else table.with_suffix(".png")
-    for path in [table] + ([picture] if heatmap else []):
-        try:  # refused now, not after the sweep
-            check_output_file(path)
-        except OSError as error:
-            raise cannot_write("sweep", path, error) from None
-    if heatmap and picture.resolve() == table.resolve():
-        raise UsageError("bvverify sweep: error: the heat map and the table would be the same file; give --heatmap-output")
+    _check_outputs(table, picture if heatmap else None)
     vehicle = load_spec(args.spec)
-    if not vehicle.contracts:
-        raise UsageError(f"bvverify sweep: error: {args.spec} has no contract to sweep (contract lines of its behaviour block)")
-    if not vehicle.simulations and args.examples == 0:
-        raise UsageError(f"bvverify sweep: error: {args.spec} has no simulate line and --examples is 0: nothing would run")
-    body_path = Path(args.vehicle) if args.vehicle else default_body_path(vehicle)
-    load_body(body_path)  # the base body itself is valid (located errors)
-    body_shown = display_path(body_path)
-    plan = Plan(vehicle, read_text(body_path, body_shown), body_shown,
-                tuple((shown, load_mate(shown)) for shown, _ in vehicle.simulations), args.examples)
-    controller = Controller(vehicle)
-    try:
-        for cell in cells:
-            check_cell(plan, cell, controller)
-            check_fuzz_settings(cell)
-    except SweepError as error:
-        raise UsageError(str(error)) from None
-
+    plan = _plan(args, vehicle, cells)
     fingerprint = fingerprint_of(plan)
     done = read_done(table, fingerprint)
     todo = pending(cells, done, fingerprint)
-    progress = _Progress(sys.stderr, len(cells), len(cells) - len(todo))
     where = ("serially" if args.workers == 0 else f"on the Dask scheduler {args.scheduler}" if args.scheduler
              else f"on a Dask LocalCluster of {args.workers or cores()} worker(s)")
     started = time.monotonic()
@@ -208,36 +172,131 @@ def run_sweep(args: argparse.Namespace, out: TextIO) -> int:
         raise cannot_write("sweep", table.with_name(table.name + ".journal"), error) from None
     complete = False
     try:
-        results = (run_serially(plan, todo) if args.workers == 0 else
-                   run_on_dask(plan, todo, workers=args.workers, scheduler=args.scheduler))
-        try:
-            with contextlib.closing(results):  # an error here stops the cluster's remaining tasks at once
-                for result in results:
-                    if result.versions != versions():
-                        raise SweepError(f"bvverify sweep: error: the worker {result.worker} runs {result.versions}, "
-                                         f"this client {versions()}: the same cell could give other figures; install "
-                                         "the same versions on every worker")
-                    rows = rows_of(result, fingerprint)
-                    journal.add(result, rows, done)
-                    progress(any(r["verdict"] == "failed" for r in rows))
-        except SweepError as error:
-            raise UsageError(str(error)) from None
-        text = table_text(axes, cells, done, fingerprint)
-        try:
-            write_atomically(table, text)
-            if heatmap is not None:
-                from verifier.sweep.heatmap import heatmap_png
-
-                rows_written = list(csv.DictReader(io.StringIO(text)))
-                title = f"{vehicle.name} ({args.spec}): contracts held over {heatmap[0]} x {heatmap[1]}"
-                write_atomically(picture, heatmap_png(rows_written, heatmap[0], heatmap[1], title))
-        except OSError as error:
-            raise cannot_write("sweep", error.filename or table, error) from None
+        _compute(args, plan, todo, journal, done, fingerprint, _Progress(sys.stderr, len(cells), len(cells) - len(todo)))
+        text = _write(args, vehicle, axes, cells, done, fingerprint, table, picture if heatmap else None, heatmap)
         complete = True
     finally:
         journal.close(remove=complete)
     return _summary(out, args, vehicle, cells, todo, text, where, time.monotonic() - started, tool_version(),
                     [display_path(table)] + ([display_path(picture)] if heatmap else []))
+
+
+def _grid(args: argparse.Namespace) -> tuple[list[Axis], tuple[Cell, ...]]:
+    """The axes of ``--vary`` and the cells, the fuzz settings no axis varies fixed by their options."""
+    from verifier.commands.common import UsageError
+    from verifier.sweep.grid import SweepError, cells_of, parse_vary
+
+    try:
+        axes = [parse_vary(text) for text in args.vary]
+        fixed = {"seed": float(args.seed)}
+        for key, value in (("mate_speed_factor", args.mate_speed_factor), ("max_turn_rate", args.max_turn_rate),
+                           ("max_segment_seconds", args.max_segment_seconds)):
+            if value is not None:
+                fixed[key] = value
+        return axes, cells_of(axes, fixed)
+    except SweepError as error:
+        raise UsageError(str(error) if str(error).startswith("bvverify") else f"bvverify sweep: error: {error}") from None
+
+
+def _check_outputs(table: Path, picture: Path | None) -> None:
+    """Refuse now, not after the sweep, what the output policy refuses (README, "Where outputs go")."""
+    from verifier.commands.common import UsageError, cannot_write
+    from verifier.files import check_output_file
+
+    for path in [table] + ([picture] if picture is not None else []):
+        try:
+            check_output_file(path)
+        except OSError as error:
+            raise cannot_write("sweep", path, error) from None
+    if picture is not None:
+        if picture.resolve() == table.resolve():
+            raise UsageError("bvverify sweep: error: the heat map and the table would be the same file; give --heatmap-output")
+        try:
+            import matplotlib  # noqa: F401  (fail before the sweep, not after)
+        except ImportError:
+            from verifier.sweep.heatmap import INSTALL_HINT
+
+            raise UsageError(f"bvverify sweep: error: {INSTALL_HINT}") from None
+
+
+def _plan(args: argparse.Namespace, vehicle: Vehicle, cells: Sequence[Cell]) -> Plan:
+    """What the cells share, after every cell's body has been run one tick (a body the closed loop refuses: exit 2)."""
+    from verifier.commands.common import UsageError
+    from verifier.files import display_path
+    from verifier.sim.behaviour import default_body_path
+    from verifier.sim.mate import load_mate
+    from verifier.sim.run import Controller
+    from verifier.sim.vehicle import load_body, read_text
+    from verifier.sweep.cell import Plan, check_cell
+    from verifier.sweep.grid import SweepError, check_fuzz_settings
+
+    if not vehicle.contracts:
+        raise UsageError(f"bvverify sweep: error: {args.spec} has no contract to sweep (contract lines of its behaviour block)")
+    if not vehicle.simulations and args.examples == 0:
+        raise UsageError(f"bvverify sweep: error: {args.spec} has no simulate line and --examples is 0: nothing would run")
+    body_path = Path(args.vehicle) if args.vehicle else default_body_path(vehicle)
+    load_body(body_path)  # the base body itself is valid (located errors)
+    shown = display_path(body_path)
+    plan = Plan(vehicle, read_text(body_path, shown), shown,
+                tuple((mate, load_mate(mate)) for mate, _ in vehicle.simulations), args.examples)
+    controller = Controller(vehicle)
+    try:
+        for cell in cells:
+            check_cell(plan, cell, controller)
+            check_fuzz_settings(cell)
+    except SweepError as error:
+        raise UsageError(str(error)) from None
+    return plan
+
+
+def _compute(args: argparse.Namespace, plan: Plan, todo: Sequence[Cell], journal: Journal, done: dict[str, list[Row]],
+             fingerprint: str, progress: _Progress) -> None:
+    """Compute the cells of ``todo`` where the options say, each result journaled as it arrives."""
+    from verifier.commands.common import UsageError
+    from verifier.sweep.cell import versions
+    from verifier.sweep.execute import run_on_dask, run_serially
+    from verifier.sweep.grid import SweepError
+    from verifier.sweep.table import rows_of
+
+    results = (run_serially(plan, todo) if args.workers == 0 else
+               run_on_dask(plan, todo, workers=args.workers, scheduler=args.scheduler))
+    try:
+        with contextlib.closing(results):  # an error here stops the cluster's remaining tasks at once
+            for result in results:
+                if result.versions != versions():
+                    raise SweepError(f"bvverify sweep: error: the worker {result.worker} runs {result.versions}, "
+                                     f"this client {versions()}: the same cell could give other figures; install "
+                                     "the same versions on every worker")
+                rows = rows_of(result, fingerprint)
+                journal.add(result, rows, done)
+                progress(any(r["verdict"] == "failed" for r in rows))
+    except SweepError as error:
+        raise UsageError(str(error)) from None
+
+
+def _write(args: argparse.Namespace, vehicle: Vehicle, axes: Sequence[Axis], cells: Sequence[Cell],
+           done: dict[str, list[Row]], fingerprint: str, table: Path, picture: Path | None,
+           heatmap: tuple[str, str] | None) -> str:
+    """Write the table (and the heat map) atomically; return the table's text."""
+    from verifier.commands.common import cannot_write
+    from verifier.files import write_atomically
+    from verifier.sweep.table import table_text
+
+    text = table_text(axes, cells, done, fingerprint)
+    try:
+        write_atomically(table, text)
+    except OSError as error:
+        raise cannot_write("sweep", table, error) from None
+    if picture is not None and heatmap is not None:
+        from verifier.sweep.heatmap import heatmap_png
+
+        title = f"{vehicle.name} ({args.spec}): contracts held over {heatmap[0]} x {heatmap[1]}"
+        png = heatmap_png(list(csv.DictReader(io.StringIO(text))), heatmap[0], heatmap[1], title)
+        try:
+            write_atomically(picture, png)
+        except OSError as error:
+            raise cannot_write("sweep", picture, error) from None
+    return text
 
 
 def _summary(out: TextIO, args: argparse.Namespace, vehicle: Vehicle, cells: Sequence[Cell], todo: Sequence[Cell],

@@ -30,7 +30,7 @@ from verifier.provenance import input_files, sha256_of, tool_version
 from verifier.sweep.cell import CellResult, ContractSummary, Plan, versions
 from verifier.sweep.grid import FUZZ_KEYS, Axis, Cell
 
-__all__ = ["CONTRACT_COLUMNS", "Journal", "columns", "fingerprint_of", "journal_path", "pending", "read_done", "rows_of",
+__all__ = ["CONTRACT_COLUMNS", "Journal", "columns", "fingerprint_of", "journal_path", "Row", "pending", "read_done", "rows_of",
            "table_text"]
 
 CONTRACT_COLUMNS = ("contract", "statistical", "expected", "verdict", "exercised", "held", "failed", "beyond_body",
