@@ -7,8 +7,9 @@ Each configuration is one whole ``bvverify sweep`` process (start-up, loading, t
 cell, the LocalCluster's start and stop included), timed from outside, each writing a fresh table in a
 temporary directory; the tables are compared byte for byte.  ``cells/s`` is cells over that wall time;
 ``per worker`` divides it by the workers (serial: 1).  The fixed cost of each configuration is the wall
-time of a one-cell sweep without fuzzing; ``marginal`` is cells over the wall time less that.  The
-breakdown times one cell's parts in this process
+time of a one-cell sweep without fuzzing; ``marginal`` is cells over the wall time less that.  ``CPU`` is
+the processor time of the sweep and its worker processes per cell, beyond the fixed cost's: on a machine
+shared with other jobs, what the wall-clock figures cannot show.  The breakdown times one cell's parts in this process
 (the base body): the closed loop on each simulated motion, and the fuzz run of each contract (examples and
 shrink calls).  It prints figures; no test times anything.
 """
@@ -17,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -28,15 +30,22 @@ SPEC = "spec/opportunist_follower.spec"
 VARY = ["speed_step=0.075:0.15:4", "axle_length=0.15:0.25:3", "seed=0,1"]
 
 
-def sweep(spec: str, vary: list[str], examples: int, workers: int, table: Path) -> tuple[float, str]:
+def _cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)  # every waited-for descendant: the sweep and its workers
+    return usage.ru_utime + usage.ru_stime
+
+
+def sweep(spec: str, vary: list[str], examples: int, workers: int, table: Path) -> tuple[float, float, str]:
+    """Wall seconds, CPU seconds (the sweep process and its Dask workers) and the standard output of one sweep."""
     command = [sys.executable, "-m", "verifier", "sweep", spec, "-o", str(table), "--examples", str(examples),
                "--workers", str(workers), *(f"--vary={v}" for v in vary)]
+    cpu = _cpu()
     started = time.perf_counter()
     done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True)
     seconds = time.perf_counter() - started
     if done.returncode not in (0, 1, 3):
         raise SystemExit(f"bench_sweep: {' '.join(command)} exited {done.returncode}:\n{done.stderr}")
-    return seconds, done.stdout
+    return seconds, _cpu() - cpu, done.stdout
 
 
 def breakdown(spec: str, examples: int) -> None:
@@ -86,8 +95,8 @@ def main() -> None:
         cells = 0
         for workers in counts:
             table = Path(scratch) / f"w{workers}.csv"
-            fixed, _ = sweep(args.spec, [], 0, workers, Path(scratch) / f"fixed{workers}.csv")
-            seconds, out = sweep(args.spec, vary, args.examples, workers, table)
+            fixed, fixed_cpu, _ = sweep(args.spec, [], 0, workers, Path(scratch) / f"fixed{workers}.csv")
+            seconds, cpu, out = sweep(args.spec, vary, args.examples, workers, table)
             tables[workers] = table.read_bytes()
             cells = int(out.split(" cell(s)")[0].rsplit(": ", 1)[1])
             rate = cells / seconds
@@ -95,7 +104,8 @@ def main() -> None:
             label = "serial (no Dask)" if workers == 0 else f"{workers} Dask worker(s)"
             print(f"  {label:<18} {cells} cells in {seconds:6.1f} s: {rate:5.2f} cells/s, "
                   f"{rate / max(1, workers):5.2f} per worker; fixed cost {fixed:4.1f} s, marginal "
-                  f"{marginal:5.2f} cells/s, {marginal / max(1, workers):5.2f} per worker")
+                  f"{marginal:5.2f} cells/s, {marginal / max(1, workers):5.2f} per worker; CPU "
+                  f"{(cpu - fixed_cpu) / cells:4.2f} s per cell beyond the fixed {fixed_cpu:4.1f} s")
     same = len(set(tables.values())) == 1
     print(f"  tables byte-identical across {', '.join(map(str, counts))} worker(s): {'yes' if same else 'NO'}")
     breakdown(args.spec, args.examples)
