@@ -219,7 +219,10 @@ def test_a_killed_sweep_resumes_computing_only_the_missing_cells(in_project: Pat
         killed.kill()
         killed.wait(timeout=30)
     assert not table.exists()  # the table is written whole at the end, never in part
-    entries = [json.loads(line) for line in journal.read_text("utf-8").splitlines() if line.strip()]
+    entries = []
+    for line in journal.read_text("utf-8").splitlines():
+        with contextlib.suppress(ValueError):  # a line the kill cut short
+            entries.append(json.loads(line))
     assert 4 <= len(entries) < 18 and {e["worker"].rsplit(":", 1)[1] for e in entries} == {str(killed.pid)}
     with journal.open("a", encoding="utf-8") as handle:
         handle.write('{"fingerprint": "cut by a kill')  # a last line cut in the middle is ignored
