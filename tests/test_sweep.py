@@ -288,3 +288,14 @@ def test_a_result_from_another_bvverify_or_hypothesis_version_is_refused(in_proj
     table = in_project / "t.csv"
     code, _, err = run("sweep", "Demo/demo.spec", "-o", str(table), "--vary", "seed=0,1", "--examples", "1", "--workers", "0")
     assert code == 2 and "runs bvverify 0.0.9, hypothesis 1.0, this client bvverify" in err and not table.exists()
+
+
+def test_a_sweep_file_gives_the_arguments(in_project: Path) -> None:
+    table = in_project / "t.csv"
+    grid = in_project / "grid.sweep"
+    grid.write_text("# two cells\n--vary seed=0,1   # the fuzz seeds\n--examples 1\n\n--workers 0\n", "utf-8")
+    code, out, err = run("sweep", "Demo/demo.spec", "-o", str(table), f"@{grid}")
+    assert code in (0, 1, 3), err
+    assert "2 cell(s), 2 computed serially" in out and table.read_text("utf-8").count("\n") == 1 + 2 * 2
+    code, _, err = run("sweep", "Demo/demo.spec", "-o", str(table), f"@{in_project / 'missing.sweep'}")
+    assert code == 2 and "bvverify sweep: error:" in err and "missing.sweep" in err

@@ -1,5 +1,5 @@
 """``bvverify sweep SPEC -o TABLE.csv --vary KEY=LO:HI:N ... [--examples N] [--workers N | --scheduler ADDRESS]
-[--heatmap X,Y [--heatmap-output FILE]]``.
+[--heatmap X,Y [--heatmap-output FILE]] [@SWEEP_FILE]``.
 
 Wired into :mod:`verifier.commands.main`.  The library is :mod:`verifier.sweep`; this module validates the
 command line, resumes from an earlier table or journal, shows progress on standard error, writes the
@@ -50,6 +50,11 @@ execution: a Dask LocalCluster of one single-threaded worker process per core (d
 them, --scheduler ADDRESS for a running cluster (its workers need the same bvverify installed), or
 --workers 0: serially in this process, without Dask.
 
+sweep file: @FILE reads more arguments from FILE, split at white space, '#' starting a comment, e.g.
+  --vary speed_step=0.075:0.15:4   # m/s per tick
+  --vary axle_length=0.1:0.3:5
+  --heatmap speed_step,axle_length
+
 exit codes: 0 every contract held in every cell; 1 some contract failed in some cell; 2 the command line or
 the spec is wrong; 3 none failed, but some contract was not exercised in some cell; 4 internal error.
 """
@@ -59,7 +64,9 @@ def add_sweep_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
     """Add the ``sweep`` command to ``subparsers``."""
     sweep = subparsers.add_parser(
         "sweep", help="the closed loop over a grid of bodies, mate limits and seeds, on Dask (evidence, not proof)",
-        description=_DESCRIPTION, epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+        description=_DESCRIPTION, epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+        fromfile_prefix_chars="@")
+    sweep.convert_arg_line_to_args = _sweep_file_line  # type: ignore[method-assign, assignment]
     sweep.add_argument("spec")
     sweep.add_argument("-o", "--output", required=True, metavar="TABLE", help="the CSV table to write")
     sweep.add_argument("--vary", action="append", default=[], metavar="KEY=LO:HI:N",
@@ -84,6 +91,12 @@ def add_sweep_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
 
     add_models_option(sweep)
     return sweep
+
+
+def _sweep_file_line(line: str) -> list[str]:
+    """One line of a sweep file (``bvverify sweep SPEC @FILE``): its arguments, split at white space, after
+    dropping a ``#`` comment."""
+    return line.split("#", 1)[0].split()
 
 
 class _Progress:
