@@ -128,7 +128,7 @@ def test_a_directory_as_the_table_is_refused_before_running(in_project: Path) ->
     assert code == 2 and "cannot write" in err and "is a directory" in err
 
 
-def test_a_contract_never_exercised_says_so(in_project: Path) -> None:
+def test_a_contract_never_exercised_says_so(in_project: Path, capsys: pytest.CaptureFixture[str]) -> None:
     # facing away from the approaching mate: the start pose never sees it, so escape-faster's start-in-view fails
     table = in_project / "t.csv"
     code, out, _ = run("sweep", "Demo/demo.spec", "-o", str(table), "--vary", "start_heading=90,270", "--examples", "0",
@@ -136,6 +136,8 @@ def test_a_contract_never_exercised_says_so(in_project: Path) -> None:
     rows = table.read_text("utf-8").splitlines()
     assert code == 3 and "escape-faster    held in 1, failed in 0, not exercised in 1" in out
     assert any(r.startswith("1,270,") and ",escape-faster,false,false,not-exercised,0,0,0,0,," in r for r in rows)
+    progress = capsys.readouterr().err  # cells done, failures so far, the time left
+    assert "sweep: 2/2 cells, 0 with a failed contract" in progress and "ETA 0 s" in progress
 
 
 # Same table whatever executes it ------------------------------------------------------------------------
