@@ -13,9 +13,11 @@ between the two, and a declared limit the search did not decide is ``unknown``, 
 
 from __future__ import annotations
 
+import dataclasses
 
 import z3
 
+from verifier import enumerate as en
 from verifier import model as m
 from verifier.activity import Figure, figure
 from verifier.explain import describe_run
@@ -159,8 +161,16 @@ def maximise(vehicle: m.Vehicle, steps: int, quantities: tuple[m.Quantity, ...] 
 
 
 def _run_text(steps: int, window: int) -> str:
+    if steps == window:
+        return "every window from rest"
     windows = f"{steps // window} windows of {window}" if steps % window == 0 else f"{steps / window:g} windows of {window}"
     return f"every run of {steps} steps from rest ({windows}, never reset)"
+
+
+def _one_run(steps: int, window: int) -> str:
+    if steps == window:
+        return f"one window of {steps} steps from rest"
+    return f"a run of {steps} steps from rest ({steps / window:g} windows of {window}, never reset)"
 
 
 def _details(bound: m.Bound, found: Maximum, window: int) -> dict[str, object]:
@@ -193,20 +203,59 @@ def _obligation(vehicle: m.Vehicle, bound: m.Bound, found: Maximum, verdict: str
     tail = "the maximum" if found.exact else f"the maximum is between {found.low} and {found.high} ({found.reason})"
     return Obligation(oid, Kind.BOUND, q, Status.VIOLATED,
                       f"{q} reaches {found.reached.value} > {bound.limit} {found.reached.where()} on the input "
-                      f"{shown}, a run of {found.steps} steps from rest; {found.reached.value} is {tail}"
+                      f"{shown}, {_one_run(found.steps, window)}; {found.reached.value} is {tail}"
                       if found.exact else
                       f"{q} reaches {found.reached.value} > {bound.limit} {found.reached.where()} on the input "
-                      f"{shown}, a run of {found.steps} steps from rest; {tail}", cex, bound.span, details=details)
+                      f"{shown}, {_one_run(found.steps, window)}; {tail}", cex, bound.span, details=details)
 
 
-def check_bounds(vehicle: m.Vehicle, timeout_s: float = 10.0, seed: int = 0) -> list[Obligation]:
-    """One ``bound/QUANTITY`` obligation per declared limit of the spec's ``bounds`` block."""
+def check_bounds(vehicle: m.Vehicle, timeout_s: float = 10.0, seed: int = 0, windows: int | None = None) -> list[Obligation]:
+    """One ``bound/QUANTITY`` obligation per declared limit of the spec's ``bounds`` block, owed over one control
+    window from rest: decided by enumeration when the input domain is enumerable (every window run, the exact
+    maximum and the least window reaching it), else by z3.  ``windows`` (``check --activity K``) asks instead
+    about every run of that many windows, never reset, by z3 (unrolled over all of them: far costlier)."""
     if vehicle.bounds is None or vehicle.stimulus is None or not vehicle.bounds.limits:
         return []
+    window = vehicle.stimulus.window
+    if windows is None and _enumerable(vehicle):
+        return _by_enumeration(vehicle)
+    steps = window * (windows or 1)
     results = []
     with steady():
-        search = _Search(vehicle, vehicle.bounds.steps, timeout_s, seed)
+        search = _Search(vehicle, steps, timeout_s, seed)
         for bound in vehicle.bounds.limits:
             found, verdict = _search(search, bound.quantity, bound.limit)
-            results.append(_obligation(vehicle, bound, found, verdict, vehicle.stimulus.window))
+            results.append(_obligation(vehicle, bound, found, verdict, window))
+    return results
+
+
+def _enumerable(vehicle: m.Vehicle) -> bool:
+    """Whether every window of the input domain can be run (:data:`verifier.enumerate.MAX_WINDOWS`, ``MAX_WORK``)."""
+    assert vehicle.stimulus is not None
+    size = en.domain_size(vehicle.stimulus)
+    return size <= en.MAX_WINDOWS and en.work(vehicle.circuit, vehicle.stimulus.window, size) <= en.MAX_WORK
+
+
+def _by_enumeration(vehicle: m.Vehicle) -> list[Obligation]:
+    """The bounds decided by running every window (:func:`verifier.enumerate.activity_maxima`); each maximum's
+    least window is replayed in the interpreter and must reach it (the two executions agree)."""
+    stimulus, bounds = vehicle.stimulus, vehicle.bounds
+    assert stimulus is not None and bounds is not None
+    found = en.activity_maxima(en.compile_batch(vehicle.circuit), stimulus)
+    compiled = compile_circuit(vehicle.circuit)
+    results = []
+    for bound in bounds.limits:
+        quantity = bound.quantity
+        track = en.track_of_codes(stimulus, found.witnesses[quantity])
+        reached = figure(simulate(compiled, sensor_inputs(stimulus, vehicle.circuit, track), stimulus.window), quantity)
+        if reached.value != found.maxima[quantity]:
+            raise RuntimeError(f"the interpreter and the enumeration disagree on {quantity.value}: enumeration "
+                               f"{found.maxima[quantity]}, interpreter {reached.value} on {situation_text(track)}")
+        maximum = Maximum(quantity, stimulus.window, reached.value, reached.value, track, reached, 0)
+        verdict = "proved" if reached.value <= bound.limit else "violated"
+        obligation = _obligation(vehicle, bound, maximum, verdict, stimulus.window)
+        details = dict(obligation.details or {})
+        details.update(engine="enumerate", windows=found.windows)
+        results.append(dataclasses.replace(
+            obligation, message=f"{obligation.message} (all {found.windows} windows run)", details=details))
     return results

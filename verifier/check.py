@@ -11,9 +11,10 @@ from verifier.stimulus import needs_tick_context
 
 
 def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str] | None = None,
-               engine: str = "smt") -> CheckReport:
+               engine: str = "smt", activity: int | None = None) -> CheckReport:
     """Trace obligations, then (when the spec has a stimulus model) the SMT obligations, decided by
-    ``engine`` (:mod:`verifier.engines`: ``smt``, ``enumerate`` or ``auto``)."""
+    ``engine`` (:mod:`verifier.engines`: ``smt``, ``enumerate`` or ``auto``); the activity bounds over one
+    window, or with ``activity`` over runs of that many windows (:func:`verifier.bounds.check_bounds`)."""
     started = time.perf_counter()
     from verifier.trace import check_trace
 
@@ -41,7 +42,7 @@ def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str
             and not needs_tick_context(vehicle):
         from verifier.bounds import check_bounds
 
-        obligations.extend(check_bounds(vehicle, timeout_s))
+        obligations.extend(check_bounds(vehicle, timeout_s, windows=activity))
     warnings: list[Diagnostic] = []
     universal = tuple(c for c in vehicle.contracts if c.statistical is None)
     if vehicle.simulations and universal and (kinds is None or "behaviour" in kinds):

@@ -342,8 +342,9 @@ def confirm_report(vehicle: m.Vehicle, report: CheckReport, engine_vehicle: m.Ve
     items = []
     for o in report.obligations:
         if o.kind == "bound":
-            items.append(Confirmation(o.id, False, "not confirmed: no second engine decides activity bounds "
-                                      "(runs of many windows; z3 alone)", first=o.status.value))
+            items.append(Confirmation(o.id, False, "not confirmed: one engine decides an activity bound (enumeration "
+                                      "over one window when it is enumerable, else z3; z3 alone with --activity), "
+                                      "and --confirm does not run the other", first=o.status.value))
             continue
         if o.kind not in CONFIRMABLE:
             what = ("no second engine re-derives this kind (z3 alone decides it)" if o.kind == "bound"

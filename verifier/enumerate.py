@@ -17,7 +17,7 @@ found is the lexicographically least one.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,8 +29,10 @@ from verifier.stimulus import Track
 __all__ = [
     "MAX_WINDOWS",
     "MAX_WORK",
+    "ActivityMaxima",
     "BatchCircuit",
     "DomainOutputs",
+    "activity_maxima",
     "codes_of_tracks",
     "compile_batch",
     "domain_outputs",
@@ -242,6 +244,16 @@ def final_potentials(batch: BatchCircuit, inputs: Mapping[str, npt.NDArray[np.in
     """Run every window of a batch; the final potentials ``v(T)``, shape ``(neurons, n)`` in
     ``circuit.neurons`` order.  ``inputs`` maps each sensor to its readings, shape ``(n, window)``
     (a missing sensor is silent)."""
+    return _run(batch, inputs, window, None)
+
+
+StepObserver = Callable[[npt.NDArray[np.int64], npt.NDArray[np.bool_]], None]
+"""Told, after each step, every neuron's ``u(t)`` (before the spike test) and spikes, shape ``(neurons, n)``."""
+
+
+def _run(batch: BatchCircuit, inputs: Mapping[str, npt.NDArray[np.int64]], window: int,
+         observe: StepObserver | None) -> npt.NDArray[np.int64]:
+    """:func:`final_potentials`, telling ``observe`` (when given) each step's potentials and spikes."""
     count = next((len(v) for v in inputs.values()), 0)
     width = len(batch.sensors) + len(batch.neurons)
     # signal table: row pad + t is step t; rows 0..pad are the silent steps t <= 0
@@ -254,6 +266,7 @@ def final_potentials(batch: BatchCircuit, inputs: Mapping[str, npt.NDArray[np.in
             table[batch.pad + 1:, k, :] = np.asarray(inputs[name], dtype=np.int64).T
     sensor_count = len(batch.sensors)
     potential = np.zeros((len(batch.neurons), count), dtype=np.int64)
+    before = np.zeros_like(potential) if observe is not None else None
     for t in range(1, window + 1):
         row = batch.pad + t
         for level in batch.levels:
@@ -263,11 +276,63 @@ def final_potentials(batch: BatchCircuit, inputs: Mapping[str, npt.NDArray[np.in
                 signals = table[row - level.delays, level.sources, :] * level.weights.astype(table.dtype)[:, None]
                 u[level.driven] += np.add.reduceat(signals, level.starts, axis=0)
             np.maximum(u, 0, out=u)
+            if before is not None:
+                before[local] = u
             spike = u >= level.thresholds[:, None]
             u -= spike * level.thresholds[:, None]
             potential[local] = u
             table[row, level.neurons, :] = spike
+        if observe is not None and before is not None:
+            observe(before, table[row, sensor_count:, :].astype(bool))
     return potential
+
+
+@dataclass(frozen=True)
+class ActivityMaxima:
+    """Each activity quantity's largest value over a set of windows (spec/SEMANTICS.md, *Activity bounds*), with
+    the position codes of the least window reaching it."""
+
+    maxima: Mapping[m.Quantity, int]
+    witnesses: Mapping[m.Quantity, tuple[int, ...]]
+    windows: int
+
+
+class _Activity:
+    """A :data:`StepObserver` keeping each window's figures so far."""
+
+    def __init__(self, neurons: int, windows: int):
+        self.per_step = np.zeros(windows, dtype=np.int64)
+        self.potential = np.zeros(windows, dtype=np.int64)
+        self.spikes = np.zeros((neurons, windows), dtype=np.int64)
+
+    def __call__(self, u: npt.NDArray[np.int64], spikes: npt.NDArray[np.bool_]) -> None:
+        np.maximum(self.per_step, spikes.sum(axis=0), out=self.per_step)
+        np.maximum(self.potential, u.sum(axis=0), out=self.potential)
+        self.spikes += spikes
+
+
+def activity_maxima(batch: BatchCircuit, stimulus: m.Stimulus) -> ActivityMaxima:
+    """Run every window of the input domain from rest and find each quantity's maximum: ``spikes-per-step``
+    (neurons spiking at one step), ``rate`` (spikes of one neuron in the window), ``potential`` (the sum of
+    every neuron's ``u`` at one step), each with the least window reaching it.  Raises :class:`ValueError`
+    above :data:`MAX_WINDOWS`."""
+    window, total = stimulus.window, domain_size(stimulus)
+    if total > MAX_WINDOWS:
+        raise ValueError(f"{total} windows, above the enumeration limit of {MAX_WINDOWS}")
+    best: dict[m.Quantity, int] = {}
+    witnesses: dict[m.Quantity, tuple[int, ...]] = {}
+    for start, stop in _batches(total, _batch_size(batch, window)):
+        codes = window_codes(stimulus, start, stop)
+        seen = _Activity(len(batch.neurons), stop - start)
+        _run(batch, inputs_of_codes(stimulus, batch.circuit, codes), window, seen)
+        figures = {m.Quantity.SPIKES_PER_STEP: seen.per_step, m.Quantity.POTENTIAL: seen.potential,
+                   m.Quantity.RATE: seen.spikes.max(axis=0, initial=0)}
+        for quantity, values in figures.items():
+            at = int(np.argmax(values))  # the first, so the least window of the batch reaching its maximum
+            if quantity not in best or int(values[at]) > best[quantity]:
+                best[quantity] = int(values[at])
+                witnesses[quantity] = tuple(int(c) for c in codes[at])
+    return ActivityMaxima(best, witnesses, total)
 
 
 def evaluate_guard(expr: m.Expr, values: Mapping[str, npt.NDArray[np.bool_]]) -> npt.NDArray[np.bool_]:

@@ -600,7 +600,8 @@ class Bounds:
 
     limits: tuple[Bound, ...]
     steps: int
-    """Steps of the run the limits are owed on, from rest, never reset (a multiple of the window by default)."""
+    """Steps of the run the limits are owed on, from rest: one control window (``check --activity K`` asks
+    about runs of ``K`` windows, never reset, instead)."""
     span: Span | None = _span()
 
 

@@ -336,29 +336,19 @@ def _the_synth(main: p.ParsedFile, behaviour: Sequence[p.BehaviourDecl], circuit
 
 
 BOUND_QUANTITIES = tuple(q.value for q in m.Quantity)
-BOUND_WINDOWS = 2
-"""``steps`` when a bounds block gives none: two windows, the shortest run in which what the first
-window leaves behind (residual potentials, spikes in flight, recurrent activity) meets new input."""
 
 
 def _resolve_bounds(d: p.BoundsDecl, stimulus: m.Stimulus | None, circuit: m.Circuit, out: _Collector,
                     limits: Limits) -> m.Bounds:
-    """The ``bounds`` block: known quantities, each once, as ``<=`` limits; the run length in range."""
+    """The ``bounds`` block: known quantities, each once, as ``<=`` limits, owed over one control window."""
     if stimulus is None:
         out.error(d.span, "activity bounds need a stimulus model: they are owed over every input it allows",
                   'import one, e.g.: import "models/stimulus/crossing.bvm"')
     window = stimulus.window if stimulus is not None else 1
-    for _, span in d.steps[1:]:
-        out.error(span, "the bounds block gives its steps twice", f"the first is at {d.steps[0][1]}")
-    steps, steps_span = d.steps[0] if d.steps else (BOUND_WINDOWS * window, d.span)
-    if not 1 <= steps <= limits.bound_steps:
-        out.error(steps_span, f"steps {steps} is out of range 1..{limits.bound_steps}")
-    else:
-        for count, what, limit in ((len(circuit.neurons), "neurons", limits.neuron_steps),
-                                   (len(circuit.synapses), "synapses", limits.synapse_steps)):
-            if steps * count > limit:
-                out.error(steps_span, f"a run of {steps} steps over {count} {what} unrolls to {steps * count} "
-                          f"{what[:-1]}-steps, more than the limit of {limit}", "declare fewer steps")
+    for _, span in d.steps:
+        out.error(span, "a bound is owed over one control window from rest; a bounds block gives no steps",
+                  "drop the steps line; runs of several windows, never reset, are `bvverify check --activity K` "
+                  "(spec/SEMANTICS.md, Activity bounds)")
     if not d.limits:
         out.error(d.span, "the bounds block declares no limit",
                   f"add e.g.: spikes-per-step <= 4  (quantities: {', '.join(BOUND_QUANTITIES)})")
@@ -382,7 +372,7 @@ def _resolve_bounds(d: p.BoundsDecl, stimulus: m.Stimulus | None, circuit: m.Cir
         declared.append(m.Bound(m.Quantity(name), item.limit, item.quantity.span))
     order = {q: k for k, q in enumerate(m.Quantity)}
     declared.sort(key=lambda b: order[b.quantity])
-    return m.Bounds(tuple(declared), steps, d.span)
+    return m.Bounds(tuple(declared), window, d.span)
 
 
 CONTRACT_EPISODES = ("approach", "retreat", "run")

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
+from verifier import limits
 from verifier.commands.common import (EPILOG, EXIT_INTERNAL, EngineDisagreement, UsageError, add_models_option,
                                       cannot_write, positive_seconds)
 from verifier.results import KIND_ORDER
@@ -41,12 +42,45 @@ def add_check_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
                        help="re-derive every z3 verdict by enumeration (above 10^6 windows: yices re-solves z3's queries) "
                        "and compare; a disagreement is an internal error (exit 4); says which verdicts it could not "
                        "confirm and why")
+    check.add_argument("--activity", type=_windows, metavar="K",
+                       help="decide the bounds block's limits over every run of K windows, never reset (the runaway "
+                       "analysis), instead of over one window; z3 unrolls all K windows, so it costs far more: "
+                       "seconds to minutes per limit (tens of seconds for K = 2 on an 11-neuron circuit), against "
+                       "milliseconds for one window by enumeration")
     check.add_argument("--only", action="append", metavar="KIND", choices=list(KIND_ORDER),
                        help="check only obligations of this kind (repeatable); only their queries run")
     check.add_argument("--trace-dir", metavar="DIR",
                        help="write each violated obligation's step-by-step run as DIR/<id>.vcd (GTKWave) and .csv")
     add_models_option(check)
     return check
+
+
+def _check_activity(windows: int, vehicle: Vehicle) -> None:
+    """``--activity K`` needs a bounds block, and its run must stay within the unrolling limits."""
+    if vehicle.bounds is None or vehicle.stimulus is None:
+        raise UsageError("bvverify check: error: --activity decides the limits of a bounds block, and the spec "
+                         "has none")
+    steps = windows * vehicle.stimulus.window
+    if steps > limits.BOUND_STEPS:
+        raise UsageError(f"bvverify check: error: --activity {windows}: {steps} steps, more than the limit of "
+                         f"{limits.BOUND_STEPS}")
+    for count, what, limit in ((len(vehicle.circuit.neurons), "neurons", limits.NEURON_STEPS),
+                               (len(vehicle.circuit.synapses), "synapses", limits.SYNAPSE_STEPS)):
+        if steps * count > limit:
+            raise UsageError(f"bvverify check: error: --activity {windows}: a run of {steps} steps over {count} "
+                             f"{what} unrolls to {steps * count} {what[:-1]}-steps, more than the limit of {limit}")
+
+
+def _windows(text: str) -> int:
+    """An argparse type: ``--activity K``, ``K`` windows in ``1..limits.BOUND_STEPS`` (the run is checked
+    against the unrolling limit of the spec's window once the spec is loaded)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if not 1 <= value <= limits.BOUND_STEPS:
+        raise argparse.ArgumentTypeError(f"{text!r} is not in 1..{limits.BOUND_STEPS}")
+    return value
 
 
 def run_check(args: argparse.Namespace, out: TextIO) -> int:
@@ -69,8 +103,10 @@ def run_check(args: argparse.Namespace, out: TextIO) -> int:
                          "enumeration engine, which does not model the tick context (the circuit of "
                          f"{args.spec} reads a rate or wheel sensor or carries a neuron, or an intent names the range "
                          "rate): use --engine smt")
+    if args.activity is not None:
+        _check_activity(args.activity, vehicle)
     report = run_checks(vehicle, timeout_s=args.timeout, kinds=frozenset(args.only) if args.only else None,
-                        engine=args.engine)
+                        engine=args.engine, activity=args.activity)
     code, confirmation = report.exit_code, None
     if args.confirm:
         from verifier.confirm import confirm_report

@@ -3,7 +3,8 @@
 # (weight 1 x intensity 3), so its residual stays below 3; its own spike comes back one step later
 # with weight -3, so it cannot spike two steps running.  On a run of any length at most two neurons
 # spike at one step, no neuron spikes more than every other step and the total potential stays at
-# most 6: the limits below are those maxima for 8 steps (proved, and tight).
+# most 6.  The limits below hold over one window (maxima 2, 2 and 6) and are the maxima over two
+# windows never reset (`check --activity 2`: 2, 4 and 6).
 vehicle Calm
 
 import "models/stimulus/crossing.bvm"
@@ -29,5 +30,4 @@ bounds {
   spikes-per-step <= 2
   rate <= 4
   potential <= 6
-  steps 8      # two windows of 4
 }

@@ -2,7 +2,9 @@
 # spike comes back one step later with weight 4 against a threshold of 3, so it spikes at every
 # later step whatever the input, its potential climbs by at least 1 a step, and it drives 2 and 3
 # at every step.  The limits are those of tests/specs/bounds/calm.spec (the same circuit with the
-# loop inhibitory), where they hold; here all three are violated.
+# loop inhibitory), where they hold.  Here spikes-per-step and potential are violated within one
+# window (rate <= 4 holds there: a window has 4 steps); over two windows never reset
+# (`check --activity 2`) all three are.
 vehicle Seizure
 
 import "models/stimulus/crossing.bvm"
@@ -28,5 +30,4 @@ bounds {
   spikes-per-step <= 2
   rate <= 4
   potential <= 6
-  steps 8      # two windows of 4
 }

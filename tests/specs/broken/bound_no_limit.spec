@@ -22,4 +22,4 @@ table T {
   columns A
   row RLD: 1
 }
-bounds { steps 8 }
+bounds { }

@@ -1,4 +1,4 @@
-# expect: 25:27: steps 0 is out of range 1..256
+# expect: 25:27: a bound is owed over one control window
 vehicle Mini
 import "models/stimulus/crossing.bvm"
 behaviour {

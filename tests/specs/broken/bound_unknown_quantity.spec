@@ -22,4 +22,4 @@ table T {
   columns A
   row RLD: 1
 }
-bounds { spike-per-step <= 4  steps 8 }
+bounds { spike-per-step <= 4 }
