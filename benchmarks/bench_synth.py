@@ -2,7 +2,9 @@
 against the committed circuit file (synthesis must reproduce it byte for byte).
 
 Run:  .venv/bin/python benchmarks/bench_synth.py [--repeats N] [--repaired]
-Target (issue 3): synth spec/opportunist.spec within 10 s on a 2-core machine.
+Targets (issue 30): synth spec/opportunist.spec within 5 s, the repaired spec within 10 s, on a 2-core
+machine; the import floor (``python -c "import z3, lark, networkx"``) is measured in the same run, its
+runs interleaved with the synth runs.
 """
 
 from __future__ import annotations
@@ -36,8 +38,21 @@ def synth_once(spec: str, committed: str) -> tuple[float, bool]:
     return seconds, same
 
 
+FLOOR: list[float] = []
+
+
+def floor_once() -> float:
+    """Seconds of ``python -c "import z3, lark, networkx"``: what any command costs before it does anything."""
+    started = time.perf_counter()
+    subprocess.run([sys.executable, "-c", "import z3, lark, networkx"], cwd=ROOT, check=True)
+    return time.perf_counter() - started
+
+
 def report(spec: str, repeats: int) -> str:
-    runs = [synth_once(spec, SPECS[spec]) for _ in range(repeats)]
+    runs = []
+    for _ in range(repeats):
+        FLOOR.append(floor_once())
+        runs.append(synth_once(spec, SPECS[spec]))
     times = [seconds for seconds, _ in runs]
     identical = all(same for _, same in runs)
     return (f"{'synth ' + spec:<40} {statistics.median(times):>9.3f} {min(times):>7.3f}   "
@@ -53,6 +68,8 @@ def main() -> int:
     print(report("spec/opportunist.spec", args.repeats))
     if args.repaired:
         print(report("spec/opportunist_repaired.spec", args.repeats))
+    print(f"{'import floor (z3, lark, networkx)':<40} {statistics.median(FLOOR):>9.3f} {min(FLOOR):>7.3f}   "
+          f"({len(FLOOR)} runs, interleaved)")
     return 0
 
 

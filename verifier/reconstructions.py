@@ -142,7 +142,8 @@ def _optima(part: m.Vehicle, prefix: Sequence[synth._StageSolution], name: str, 
     when no layer is left, synth's result (its circuit is the prefix's)."""
     target = len(prefix)
 
-    def counted(search: synth._LayerSearch, k: int, problem: synth._Problem, separated: bool) -> None:
+    def counted(search: synth._LayerSearch, k: int, problem: synth._Problem, separated: bool,
+                model: z3.ModelRef) -> None:
         if k != target:
             return
         stage = tuple(search.stages[k])
@@ -151,11 +152,9 @@ def _optima(part: m.Vehicle, prefix: Sequence[synth._StageSolution], name: str, 
             if search.retries == 0:  # every layer of the prefix is an optimum of its own query: synth keeps it
                 raise RuntimeError(f"synth did not keep the reconstruction prefix {name} without backing up")
             raise _Counted(StageCount(k + 1, stage, name, 0, False, (), backs_up=True), [])
-        optimiser = search._solver_now
-        model = optimiser.model()
         costs = [model.eval(term, model_completion=True) for term in problem.cost_terms()]
         ties = z3.Solver(ctx=search.ctx)
-        ties.add(*optimiser.assertions())
+        ties.add(*search.hard)
         ties.add(*[term == cost for term, cost in zip(problem.cost_terms(), costs)])
         models = [model]
         optima = [synth._stage_solution(model, problem, separated)]

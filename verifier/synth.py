@@ -9,15 +9,17 @@ spec/SEMANTICS.md exactly.
 Solving is done layer by layer in dependency order (:func:`layers`: neurons grouped by their longest
 path from the sensors in the allowed-connection graph; a template with cycles among neurons falls back
 to its strongly connected blocks).  Each layer is minimised given the spike trains of the layers before
-it: fewest synapses, then smallest total weight (:meth:`_Problem.cost_terms`).  When a layer has no
+it: fewest synapses, then smallest total weight (:meth:`_Problem.cost_literals`).  When a layer has no
 solution given its inputs, it is retried without its separations, then the search backs up a layer and
 asks it for other spike trains (:class:`_LayerSearch`); a layer that depends on nothing chosen earlier
 and has no solution proves there is no circuit, and its unsat core names the table cells that conflict.
 Minimality is therefore per layer given upstream spike trains, not global.  Nor is the minimum unique in
-general: when a layer has several optima, the one kept is the one z3's route reaches first (it depends
-on the query and on the z3 context's history, which this module keeps fixed so that the committed
-circuits are reproduced); ``bvverify synth --alternatives N`` (:mod:`verifier.reconstructions`) lists
-them all and says which ``check`` verdicts depend on the pick.
+general: when a layer has several optima, the one kept is the least in a fixed order (spec/SEMANTICS.md,
+*The canonical optimum*: :func:`canonical_order`, :func:`canonical_numbers`), found by construction
+(:func:`verifier.smt.least.least_model`: z3's optimiser gives the least costs, then each threshold, synapse,
+weight and delay in turn is fixed by yes/no queries), so the circuit does not depend on z3's route;
+``bvverify synth --alternatives N`` (:mod:`verifier.reconstructions`) lists all the optima and says which
+``check`` verdicts depend on the pick.
 
 ``require perception`` in the synth block adds, besides the cells, one more demand on the
 layer of output neurons: on every clearly classified window of every scenario's motion class
@@ -59,6 +61,7 @@ from verifier.counterexamples import IntentFailure
 from verifier.errors import Diagnostic, SpecError
 from verifier.logic import output_map, select
 from verifier.semantics import output_values, simulate
+from verifier.smt.least import Choice, Cost, least_model
 from verifier.smt.logic import encode_selected
 from verifier.smt.patterns import Shape, free_window, pattern_formula
 from verifier.smt.steady import steady
@@ -241,6 +244,7 @@ class _Problem:
         t_lo, t_hi = template.thresholds
         w_lo, w_hi = template.magnitudes
         self.magnitudes = (w_lo, w_hi)
+        self.thresholds = (t_lo, t_hi)
         sensors = {s.id for s in vehicle.circuit.sensors}
         max_input = max([1, *(v for per in inputs.values() for seq in per.values() for v in seq)])
         # Overflow-free width: a neuron's input in one step is at most the sum of its synapses' largest
@@ -276,7 +280,22 @@ class _Problem:
         self.final: dict[tuple[str, str], z3.BitVecRef] = {}
         self.spikes: dict[tuple[str, str, int], z3.BoolRef] = {}
         zero = self.const(0)
+        outside = sorted({c.source for c in self.cands if c.source not in members})
+        encoded: dict[tuple[tuple[object, ...], ...], str] = {}
+        arrivals: dict[tuple[tuple[object, ...], ...], dict[str, tuple[object, ...]]] = {}
         for scenario, sensor_values in inputs.items():
+            # inputs that feed the stage the same (sensor readings and upstream spike trains) share one encoding
+            signature = tuple(tuple(sensor_values.get(source, ())) if source in sensors or source in sensor_values
+                              else tuple(fixed_spikes.get((scenario, source, t), False) for t in range(1, window + 1))
+                              for source in outside)
+            same = encoded.setdefault(signature, scenario)
+            arrivals.setdefault(signature, {source: value for source, value in zip(outside, signature)})
+            if same != scenario:
+                for n in neurons:
+                    self.final[(scenario, n)] = self.final[(same, n)]
+                    for t in range(1, window + 1):
+                        self.spikes[(scenario, n, t)] = self.spikes[(same, n, t)]
+                continue
             residual = {n: zero for n in neurons}
             for t in range(1, window + 1):
                 for n in self._order(neurons):
@@ -311,27 +330,98 @@ class _Problem:
             for n in neurons:
                 self.final[(scenario, n)] = residual[n]
 
+        self.window = window
+        self._signals = list(arrivals.values())
+
+    def dominated(self) -> list[z3.BoolRef]:
+        """Constraints that only exclude optima the canonical order ranks below an equal one (so the least
+        optimum meets them, and the least costs are the same with them): a delay whose arrivals, on every
+        input, are those of a smaller delay of the same synapse is not taken; a synapse from a source whose
+        signal never arrives within the window (silent at every delay) has the least delay and weight."""
+        found: list[z3.BoolRef] = []
+        low = weight_preference(*self.magnitudes)[0]
+        for c in self.cands:
+            if c.source in self.threshold:
+                continue  # a source solved in this stage: its arrivals are not known yet
+            key = (c.source, c.target)
+            seen: dict[tuple[tuple[object, ...], ...], int] = {}
+            for d in range(c.min_delay, c.max_delay + 1):
+                arriving = tuple(tuple(signals[c.source][t - d - 1] if t - d >= 1 and signals[c.source] else 0
+                                       for t in range(1, self.window + 1)) for signals in self._signals)
+                if arriving in seen:
+                    found.append(self.delay[key] != self.const(d))
+                else:
+                    seen[arriving] = d
+            if len(seen) == 1 and not any(value for per in next(iter(seen)) for value in per):
+                found.append(z3.Implies(self.weight[key] != self.const(0),
+                                        z3.And(self.weight[key] == self.const(low),
+                                               self.delay[key] == self.const(c.min_delay))))
+        return found
+
     def _order(self, neurons: Sequence[str]) -> Sequence[str]:
         return self.order
 
     def _earlier(self, source: str, target: str) -> bool:
         return self.position[source] < self.position[target]
 
-    def cost_terms(self) -> list[z3.ArithRef]:
-        """The objectives, most important first: number of synapses, then total weight size.
+    def cost_literals(self) -> tuple[tuple[tuple[z3.BoolRef, int], ...], tuple[tuple[z3.BoolRef, int], ...]]:
+        """The two costs, most important first, as weighted literals: the number of synapses (one per
+        weight that is not 0), then their total weight size (``k`` for a weight of ``+-k``)."""
+        none = self.const(0)
+        used = tuple((w != none, 1) for w in self.weight.values())
+        low, high = self.magnitudes
+        size = tuple((z3.Or(w == self.const(k), w == self.const(-k)), k)
+                     for w in self.weight.values() for k in range(low, high + 1))
+        return used, size
 
-        They are integer sums of 0/1 (or small constant) terms over the bit-vector unknowns,
-        which z3's optimiser handles as pseudo-Boolean objectives: about twice as fast as
-        minimising bit-vector sums, with the same optimum.
-        """
+    def cost_terms(self) -> list[z3.ArithRef]:
+        """The two costs (:meth:`cost_literals`) as integer sums."""
         ctx = self.ctx
         zero = z3.IntVal(0, ctx)
-        none = self.const(0)
-        used = [z3.If(w != none, z3.IntVal(1, ctx), zero) for w in self.weight.values()]
-        low, high = self.magnitudes
-        size = [z3.If(z3.Or(w == self.const(k), w == self.const(-k)), z3.IntVal(k, ctx), zero)
-                for w in self.weight.values() for k in range(low, high + 1)]
-        return [z3.Sum(used) if used else zero, z3.Sum(size) if size else zero]
+        return [z3.Sum([z3.If(literal, z3.IntVal(k, ctx), zero) for literal, k in terms]) if terms else zero
+                for terms in self.cost_literals()]
+
+
+def weight_preference(low: int, high: int) -> tuple[int, ...]:
+    """The signed weights of a present synapse, most preferred first: the smaller magnitude first, and at one
+    magnitude excitatory before inhibitory (``1, -1, 2, -2, 3, -3``)."""
+    return tuple(w for k in range(low, high + 1) for w in (k, -k))
+
+
+def canonical_order(problem: _Problem) -> tuple[tuple[Cost, ...], tuple[Choice, ...]]:
+    """The first part of the canonical order of a stage's optima (spec/SEMANTICS.md, *The canonical optimum*):
+    the costs (fewest synapses, then least total weight), then which synapses there are -- each candidate in
+    the candidate order (target, then source, in declaration order) present if it can be, so that the list of
+    synapses is the lexicographically least one."""
+    used, size = problem.cost_literals()
+    costs = (Cost("synapses", used), Cost("total weight", size))
+    ctx, const = problem.ctx, problem.const
+    yes, no = z3.BoolVal(True, ctx), z3.BoolVal(False, ctx)
+    thresholds = tuple(Choice(problem.threshold[n], tuple(const(v) for v in range(problem.thresholds[0],
+                                                                                 problem.thresholds[1] + 1)))
+                       for n in problem.order)
+    presence = tuple(Choice(problem.weight[(c.source, c.target)] != const(0), (yes, no)) for c in problem.cands)
+    return costs, thresholds + presence
+
+
+def canonical_numbers(problem: _Problem, model: z3.ModelRef) -> tuple[Choice, ...]:
+    """The rest of the canonical order, once the synapses are fixed (``model`` says which are present): each
+    neuron's threshold, least first, in the step order; then each present synapse's weight
+    (:func:`weight_preference`), then each present synapse's delay, least first, in the candidate order."""
+    present = [c for c in problem.cands
+               if _signed(model.eval(problem.weight[(c.source, c.target)], model_completion=True)) != 0]
+    const = problem.const
+    low, high = problem.magnitudes
+    choices = [Choice(problem.weight[(c.source, c.target)], tuple(const(w) for w in weight_preference(low, high)))
+                for c in present]
+    choices += [Choice(problem.delay[(c.source, c.target)], tuple(const(d) for d in range(c.min_delay, c.max_delay + 1)))
+                for c in present]
+    return tuple(choices)
+
+
+def _assert_all(solver: z3.Solver | z3.Optimize, constraints: Sequence[z3.BoolRef]) -> None:
+    """Add ``constraints`` to ``solver`` (one place, so that a test can shuffle them: the answer must not change)."""
+    solver.add(*constraints)
 
 
 def _topological(neurons: Sequence[str], cands: Sequence[Candidate]) -> tuple[str, ...]:
@@ -356,7 +446,7 @@ def _topological(neurons: Sequence[str], cands: Sequence[Candidate]) -> tuple[st
     return tuple(order)
 
 
-def _seeded(solver: z3.Optimize | z3.Solver, timeout_ms: int) -> None:
+def _seeded(solver: z3.Solver | z3.Optimize, timeout_ms: int) -> None:
     solver.set("timeout", timeout_ms)
     solver.set("random_seed", 0)
 
@@ -761,10 +851,10 @@ _Cells = Mapping[tuple[str, str], tuple[int, m.Span | None]]
 """(scenario, neuron) -> published final potential and where it is published (:func:`expected_cells`)."""
 _Inputs = Mapping[str, Mapping[str, tuple[int, ...]]]
 """Input key -> sensor -> its value at each step of the window."""
-OnOptimum = Callable[["_LayerSearch", int, "_Problem", bool], None]
-"""Told, with the search, the stage's index, its encoding and whether its query has the separations, of each
-minimised stage's optimal model while it is still the solver's (``search._solver_now``), before it is kept
-(:mod:`verifier.reconstructions`)."""
+OnOptimum = Callable[["_LayerSearch", int, "_Problem", bool, z3.ModelRef], None]
+"""Told, with the search, the stage's index, its encoding, whether its query has the separations and the
+optimum, of each minimised stage's least optimum before it is kept (the query's hard constraints are
+``search.hard``; :mod:`verifier.reconstructions`)."""
 
 
 @record
@@ -834,13 +924,9 @@ class _LayerSearch:
         self.blocked: list[list[_Spikes]] = [[] for _ in self.stages]
         self.queries = 0
         self.retries = 0
-        # z3 simplifies by reference counts and reuses the ids of freed terms (verifier.smt.steady), so what a
-        # query finds depends on when Python drops its wrappers of z3 objects.  The solver of the stage being
-        # solved, and the last wrapper (or dict or list of them) each kind of constraint made, are therefore held
-        # here and released just when the next of their kind replaces them, as in the single loop this search
-        # was split from: the committed circuits depend on it.
-        self._opt: z3.Optimize | z3.Solver | None = None
-        self._held: dict[str, object] = {}
+        self._opt: z3.Solver | None = None
+        self.hard: list[z3.BoolRef] = []
+        """The hard constraints of the stage being solved (its query before any cost or choice is fixed)."""
         # require intent (_meet_intents): the previous round's solutions, stage by stage; a stage whose query they
         # still meet keeps them (:meth:`_keeps_hint`)
         self.hint = list(hint)
@@ -853,12 +939,8 @@ class _LayerSearch:
         self.on_optimum = on_optimum
         self.hints_as_solved = hints_as_solved
 
-    def _hold(self, kind: str, wrappers: object) -> None:
-        """Keep ``wrappers`` alive until the next of this ``kind`` replaces them (see ``__init__``)."""
-        self._held[kind] = wrappers
-
     @property
-    def _solver_now(self) -> z3.Optimize | z3.Solver:
+    def _solver_now(self) -> z3.Solver:
         """The solver of the stage being solved."""
         assert self._opt is not None
         return self._opt
@@ -893,15 +975,14 @@ class _LayerSearch:
                     continue
                 self.hint = self.hint[:k]  # this stage and the later ones are solved anew
             self._build_solver(k, problem, spikes, use_separations)
-            self.queries += 1
-            status = self._solver_now.check()
+            status, model, why = self._solve(k, problem)
             if status == z3.unknown:
-                return self._result(SynthStatus.UNKNOWN,
-                                    f"solver gave up on {', '.join(stage)}: {self._solver_now.reason_unknown()}")
+                return self._result(SynthStatus.UNKNOWN, f"solver gave up on {', '.join(stage)}: {why}")
             if status == z3.sat:
-                if self.on_optimum is not None and isinstance(self._solver_now, z3.Optimize):
-                    self.on_optimum(self, k, problem, use_separations)
-                self._keep(k, self._solver_now.model(), problem, use_separations)
+                assert model is not None
+                if self.on_optimum is not None and self.minimise:
+                    self.on_optimum(self, k, problem, use_separations, model)
+                self._keep(k, model, problem, use_separations)
                 k += 1
                 use_separations = True
                 continue
@@ -949,70 +1030,153 @@ class _LayerSearch:
     def _build_solver(self, k: int, problem: _Problem, spikes: _Spikes, use_separations: bool,
                       fixed: _StageSolution | None = None) -> None:
         """The query for stage ``k``, as the solver now: its domain and published cells, the separations
-        (if used), every neuron feeding on, the required actions (where the stage holds the outputs), the
-        spike trains already refused, and, when minimising, the costs; with ``fixed``, no costs but the
-        stage's numbers fixed to those."""
+        (if used), every neuron feeding on, the required actions (where the stage holds the outputs) and the
+        spike trains already refused (:attr:`hard`); with ``fixed``, the stage's numbers fixed to those."""
         ctx = self.ctx
-        opt: z3.Optimize | z3.Solver = z3.Optimize(ctx=ctx) if self.minimise and fixed is None else z3.Solver(ctx=ctx)
-        self._opt = opt  # releases the previous stage's solver
-        _seeded(opt, max(1, int((self.deadline - time.perf_counter()) * 1000)))
-        opt.add(*problem.domain)
-        for (s, n), expr in problem.final.items():
-            if (s, n) in self.cells:
-                opt.add(expr == problem.const(self.cells[(s, n)][0]))
+        hard: list[z3.BoolRef] = [*problem.domain]
+        hard += [expr == problem.const(self.cells[(s, n)][0]) for (s, n), expr in problem.final.items()
+                 if (s, n) in self.cells]
         if use_separations and self.guide is None:
-            self._separate(opt, k, problem, spikes)
+            hard += self._separate(k, problem, spikes)
         if self.guide is not None:
-            for key, spike in problem.spikes.items():
-                if key[1] in self.feeds_later:
-                    opt.add(spike == z3.BoolVal(self.guide[key], ctx))
-        self._feed_on(opt, k, problem)
+            hard += [spike == z3.BoolVal(self.guide[key], ctx) for key, spike in problem.spikes.items()
+                     if key[1] in self.feeds_later]
+        hard += self._feed_on(k, problem)
         outputs_here = [o for o in self.vehicle.circuit.outputs if o in self.stages[k]]
         if self.actions and outputs_here:
+            readout = problem.const(self.vehicle.circuit.readout)
             for key, case in sorted(self.actions.items()):
-                values = {o: problem.final[(key, o)] >= problem.const(self.vehicle.circuit.readout) for o in outputs_here}
-                self._hold("outputs", values)
-                opt.add(encode_selected(self.vehicle.actuation, case, values, ctx))
+                values = {o: problem.final[(key, o)] >= readout for o in outputs_here}
+                hard.append(encode_selected(self.vehicle.actuation, case, values, ctx))
         for previous in self.blocked[k]:
-            opt.add(z3.Or(*[problem.spikes[key] != z3.BoolVal(value, ctx) for key, value in previous.items()]))
+            hard.append(z3.Or(*[problem.spikes[key] != z3.BoolVal(value, ctx) for key, value in previous.items()]))
         if fixed is not None:
             for n, var in problem.threshold.items():
-                opt.add(var == problem.const(fixed.thresholds[n]))
+                hard.append(var == problem.const(fixed.thresholds[n]))
             for c in problem.cands:
                 key = (c.source, c.target)
                 weight, delay = fixed.weights.get(key, (0, c.min_delay))
-                opt.add(problem.weight[key] == problem.const(weight), problem.delay[key] == problem.const(delay))
-        if isinstance(opt, z3.Optimize):
-            for term in problem.cost_terms():
-                self._hold("cost", term)
-                opt.minimize(term)
+                hard += [problem.weight[key] == problem.const(weight), problem.delay[key] == problem.const(delay)]
+        self.hard = hard
+        solver = z3.SolverFor("QF_BV", ctx=ctx)
+        self._opt = solver  # releases the previous stage's solver
+        _seeded(solver, max(1, int((self.deadline - time.perf_counter()) * 1000)))
+        _assert_all(solver, hard)
 
-    def _separate(self, opt: z3.Optimize | z3.Solver, k: int, problem: _Problem, spikes: _Spikes) -> None:
+    def _solve(self, k: int, problem: _Problem) -> tuple[z3.CheckSatResult, z3.ModelRef | None, str]:
+        """Stage ``k``'s query as built: any model without ``minimise``, else the least optimum
+        (spec/SEMANTICS.md, *The canonical optimum*: :func:`canonical_order`)."""
+        solver = self._solver_now
+        label = f"layer {k + 1} of {len(self.stages)} ({', '.join(self.stages[k])})"
+        if not self.minimise:
+            self.queries += 1
+            status = solver.check()
+            return status, solver.model() if status == z3.sat else None, solver.reason_unknown()
+        costs, presence = canonical_order(problem)
+        tell = lambda text: self.progress(f"{label}: {text}")  # noqa: E731
+        pruned = problem.dominated()
+        _assert_all(solver, pruned)
+        status, model, values, why = self._least_costs(problem, costs, pruned, tell)
+        if status != z3.sat or model is None:
+            return status, None, why
+        for cost, value in zip(costs, values):
+            solver.add(z3.PbLe(list(cost.terms), value))
+        found = least_model(solver, (), presence, tell, model=model)
+        self.queries += found.queries
+        if found.status != z3.sat or found.model is None:
+            return found.status, None, found.reason
+        # the synapses are now fixed: the numbers of the ones present, in the order's priority
+        finer = least_model(solver, (), canonical_numbers(problem, found.model), tell, model=found.model)
+        self.queries += finer.queries
+        if finer.status != z3.sat or finer.model is None:
+            return finer.status, None, finer.reason
+        tell(f"least optimum: {values[0]} synapses, weight {values[1]} ({found.queries + finer.queries + 1} "
+             "queries)")
+        return z3.sat, finer.model, ""
+
+    def _least_costs(self, problem: _Problem, costs: Sequence[Cost], pruned: Sequence[z3.BoolRef],
+                     tell: Callable[[str], None]) -> tuple[z3.CheckSatResult, z3.ModelRef | None, tuple[int, ...], str]:
+        """The least costs of the stage's query, in order (z3's optimiser proves them least; they are numbers, so
+        whatever route it takes, they are the same), with a model reaching them; or unsat, or unknown and why."""
+        tell("least " + " and then ".join(cost.label for cost in costs) + "?")
+        opt = z3.Optimize(ctx=self.ctx)
+        _seeded(opt, max(1, int((self.deadline - time.perf_counter()) * 1000)))
+        _assert_all(opt, [*self.hard, *pruned])
+        for term in problem.cost_terms():
+            opt.minimize(term)
+        self.queries += 1
+        status = opt.check()
+        if status != z3.sat:
+            return status, None, (), (opt.reason_unknown() or "solver returned unknown") if status == z3.unknown else ""
+        model = opt.model()
+        values = tuple(cost.value(model) for cost in costs)
+        tell(", ".join(f"{cost.label} {value}" for cost, value in zip(costs, values)) + ": the least")
+        return status, model, values, ""
+
+    def _neuron_minima(self, problem: _Problem, tell: Callable[[str], None]) -> list[z3.BoolRef] | None:
+        """Lemmas that make the layer's cost bounds cheap to refute: each neuron's fewest synapses and least
+        total weight on its own (its published cells only; each is a lower limit in every solution of the
+        layer's query, which has more constraints), as ``>=`` constraints.  They remove no solution, so the
+        least optimum is the same with them (empty when neurons of the stage feed each other); None when
+        a neuron's query is not decided."""
+        members = set(problem.neurons)
+        if any(c.source in members for c in problem.cands):
+            return []
+        lemmas: list[z3.BoolRef] = []
+        low, high = problem.magnitudes
+        for n in problem.neurons:
+            mine = [w for (_, target), w in problem.weight.items() if target == n]
+            if not mine:
+                continue
+            solver = z3.SolverFor("QF_BV", ctx=self.ctx)
+            _seeded(solver, max(1, int((self.deadline - time.perf_counter()) * 1000)))
+            _assert_all(solver, [*problem.domain, *(expr == problem.const(self.cells[(s, m_)][0])
+                                                    for (s, m_), expr in problem.final.items()
+                                                    if m_ == n and (s, m_) in self.cells)])
+            costs = [Cost(f"neuron {n}'s synapses", tuple((w != problem.const(0), 1) for w in mine)),
+                     Cost(f"neuron {n}'s weight", tuple((z3.Or(w == problem.const(k), w == problem.const(-k)), k)
+                                                        for w in mine for k in range(low, high + 1)))]
+            for cost in costs:
+                solver.push()
+                found = least_model(solver, (cost,), ())
+                solver.pop()
+                self.queries += found.queries
+                if found.status == z3.unknown:
+                    return None
+                if found.status == z3.unsat:
+                    return []  # the layer's query is unsat as well; it will say so
+                lemmas.append(z3.PbGe(list(cost.terms), found.costs[0]))
+        return lemmas
+
+    def _separate(self, k: int, problem: _Problem, spikes: _Spikes) -> list[z3.BoolRef]:
         """Stage ``k``'s separations: each pair the earlier stages do not already keep apart must differ
         in the spikes of this stage's neurons that feed on."""
         window, ctx = self.window, self.ctx
         visible = [n for n in self.stages[k] if n in self.feeds_later]
         earlier = [n for st in self.stages[:k] for n in st if n in self.feeds_later]
+        found: list[z3.BoolRef] = []
         for a, b in sorted(self.required_pairs[k]):
             if any(spikes[(a, n, t)] != spikes[(b, n, t)] for n in earlier for t in range(1, window + 1)):
                 continue
             differ = [z3.Xor(problem.spikes[(a, n, t)], problem.spikes[(b, n, t)], ctx)
                       for n in visible for t in range(1, window + 1)]
-            self._hold("separation", differ)
-            opt.add(z3.Or(*differ) if differ else z3.BoolVal(False, ctx))
+            found.append(z3.Or(*differ) if differ else z3.BoolVal(False, ctx))
+        return found
 
-    def _feed_on(self, opt: z3.Optimize | z3.Solver, k: int, problem: _Problem) -> None:
+    def _feed_on(self, k: int, problem: _Problem) -> list[z3.BoolRef]:
         """Every neuron must feed on: the last stage its allowed targets reach gives it a synapse,
         unless an earlier stage already has."""
         chosen = {key for solution in self.solutions[:k] for key in solution.weights}
         stage = self.stages[k]
+        found: list[z3.BoolRef] = []
         for n in self.neurons:
             targets = [c.target for c in self.cands if c.source == n]
             if not targets or any(src == n for src, _ in chosen):
                 continue
             last = max(i for i, st in enumerate(self.stages) if any(t in st for t in targets))
             if last == k:
-                opt.add(z3.Or(*[problem.weight[(n, t)] != problem.const(0) for t in targets if t in stage]))
+                found.append(z3.Or(*[problem.weight[(n, t)] != problem.const(0) for t in targets if t in stage]))
+        return found
 
     def _keep(self, k: int, model: z3.ModelRef, problem: _Problem, separated: bool = True) -> None:
         """Take ``model`` as stage ``k``'s solution (``separated``: of the query with the separations), dropping
