@@ -1,41 +1,94 @@
-"""Activity maxima (spec/SEMANTICS.md, *Activity bounds*) of both committed specs over runs of k windows:
-max spikes per step, max rate, max total potential, each with its witness, and the solver time.
+"""Activity bounds (spec/SEMANTICS.md, *Activity bounds*): ``bvverify check --only bound`` on copies of both
+committed specs with a ``bounds`` block appended, beside the import floor (``python -c "import z3, lark,
+networkx"``), medians of interleaved runs; and the one-window maxima with their witnesses.
 
-    .venv/bin/python benchmarks/bench_bounds.py [--windows 1,2] [--timeout 60]
+    .venv/bin/python benchmarks/bench_bounds.py [--repeats 5] [--windows 2]
 
-Prints figures; no test times anything.  A range ``low..high`` means the solver limit was reached.
+Each copy gets the limits at the one-window maxima (proved) and, as the seeded mistake, one copy with the
+``potential`` limit one below its maximum (violated, with the exact maximum and its witness).  ``--windows K``
+also times ``check --only bound --activity K`` (the opt-in runaway analysis by z3) once per spec.  Prints
+figures; no test times anything.
 """
 
 from __future__ import annotations
 
 import argparse
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
-from verifier.bounds import maximise
+from verifier import enumerate as en
 from verifier.loader import load_spec
 from verifier.model import Quantity
 from verifier.stimulus import situation_text
 
+ROOT = Path(__file__).resolve().parent.parent
 SPECS = ("spec/opportunist.spec", "spec/opportunist_repaired.spec")
 
 
-def main() -> None:
+def timed(argv: list[str]) -> tuple[float, int, str]:
+    started = time.perf_counter()
+    done = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, check=False)
+    return time.perf_counter() - started, done.returncode, done.stdout
+
+
+def copy_with_bounds(spec: str, directory: Path, limits: dict[Quantity, int]) -> Path:
+    shutil.copytree(ROOT / "models", directory / "models")
+    (directory / "spec").mkdir()
+    target = directory / "spec" / Path(spec).name
+    block = "".join(f"  {q.value} <= {limit}\n" for q, limit in limits.items())
+    target.write_text((ROOT / spec).read_text("utf-8") + f"\nbounds {{\n{block}}}\n", "utf-8")
+    return target
+
+
+def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--windows", default="1,2")
-    parser.add_argument("--timeout", type=float, default=60.0)
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--windows", type=int, default=0, help="also time --activity K once per spec")
     args = parser.parse_args()
-    for spec in SPECS:
-        vehicle = load_spec(spec)
-        assert vehicle.stimulus is not None
-        for k in (int(w) for w in args.windows.split(",")):
-            steps = k * vehicle.stimulus.window
-            for quantity in Quantity:
-                started = time.perf_counter()
-                found = maximise(vehicle, steps, (quantity,), timeout_s=args.timeout)[quantity]
-                seconds = time.perf_counter() - started
-                figure = str(found.low) if found.exact else f"{found.low}..{found.high} ({found.reason})"
-                print(f"{spec}  {steps:>3} steps  {quantity.value:<16} {figure:<12} {found.reached.where():<14} "
-                      f"{situation_text(found.witness)}  [{found.queries} queries, {seconds:.2f} s]")
+    floor: list[float] = []
+    rows: list[str] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        cases = []
+        for spec in SPECS:
+            vehicle = load_spec(ROOT / spec)
+            assert vehicle.stimulus is not None
+            found = en.activity_maxima(en.compile_batch(vehicle.circuit), vehicle.stimulus)
+            for q in Quantity:
+                rows.append(f"  {spec}: one-window maximum of {q.value} = {found.maxima[q]} on "
+                            f"{situation_text(en.track_of_codes(vehicle.stimulus, found.witnesses[q]))}")
+            exact = dict(found.maxima)
+            low = {**exact, Quantity.POTENTIAL: exact[Quantity.POTENTIAL] - 1}
+            cases.append((f"{spec} (limits at the maxima)", copy_with_bounds(spec, Path(tmp) / f"{len(cases)}", exact)))
+            cases.append((f"{spec} (potential one too low)", copy_with_bounds(spec, Path(tmp) / f"{len(cases)}", low)))
+        times: dict[str, list[float]] = {name: [] for name, _ in cases}
+        codes: dict[str, int] = {}
+        for _ in range(args.repeats):
+            floor.append(timed([sys.executable, "-c", "import z3, lark, networkx"])[0])
+            for name, path in cases:
+                seconds, code, _ = timed([sys.executable, "-m", "verifier", "check", str(path), "--only", "bound"])
+                times[name].append(seconds)
+                codes[name] = code
+        base = statistics.median(floor)
+        print(f"{'command':<66} {'median s':>9} {'x floor':>8}  exit")
+        print(f"{'import floor (z3, lark, networkx)':<66} {base:>9.3f} {1.0:>8.2f}")
+        for name, _ in cases:
+            median = statistics.median(times[name])
+            print(f"{'check --only bound ' + name:<66} {median:>9.3f} {median / base:>8.2f}  {codes[name]}")
+        if args.windows:
+            for name, path in cases[::2]:
+                seconds, code, _ = timed([sys.executable, "-m", "verifier", "check", str(path), "--only", "bound",
+                                          "--activity", str(args.windows)])
+                print(f"{'check --only bound --activity ' + str(args.windows) + ' ' + name:<66} {seconds:>9.3f} "
+                      f"{seconds / base:>8.2f}  {code}  (one run)")
+    print(f"({args.repeats} runs each, interleaved)")
+    print("\n".join(rows))
+    return 0
+
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -157,7 +157,7 @@ TABLE: tuple[Row, ...] = (
     Row("carried states computed exactly", f"{CARRIED_STATES:,}", "states"),
     Row("window × neurons", f"{NEURON_STEPS:,}", "neuron-steps"),
     Row("window × synapses", f"{SYNAPSE_STEPS:,}", "synapse-steps"),
-    Row("steps of an activity-bound run (bounds)", f"1..{BOUND_STEPS}", "steps"),
+    Row("steps of an activity-bound run (`check --activity K`: K × window)", f"1..{BOUND_STEPS}", "steps"),
     Row("limit of an activity bound", f"0..{BOUND_LIMIT:,}", "(spikes, potential)"),
     Row("samples of a statistical guarantee", f"1..{STATISTICAL_SAMPLES:,}", "closed-loop runs"),
     Row("motions drawn for a statistical guarantee", f"{STATISTICAL_DRAWS_PER_SAMPLE} x samples",
