@@ -97,11 +97,11 @@ note repair_caution "Published: nothing stops a turn on a window that is not a c
   designed by hand and derived there step by step) and `and not E` to both turn guards.  E is true on every
   window with the mate in view except a clean sweep: R, C, L (or L, C, R) at steps 1-3 with proximity never
   rising, then out of view -- the clearly classified straight and distancing tracks are such sweeps.  So the
-  vehicle turns on 15 of the 10,000 windows and backs off on every other window it sees; Table 1's rows, the
+  vehicle turns on 13 of the 10,000 windows (15 on the circuit kept before issue 30) and backs off on every other window it sees; Table 1's rows, the
   perception tracks and the speeds 1 .. 4/3 keep their actions, and every intent holds.  The module reads
-  only the sensors and feeds only E, so the synth block excludes it: the rest is synthesized exactly as
-  before (models/opportunist_repaired/circuit.bvm: the same numbers; its header says what was excluded), and
-  check verifies the whole.  The price:
+  only the sensors and feeds only E, so the synth block excludes it: the rest is synthesized as before
+  (models/opportunist_repaired/circuit.bvm; its header says what was excluded; since issue 30 the canonical
+  optimum of each layer), and check verifies the whole.  The price:
   a late, dwelling or partial crossing -- of its class in the general meaning, but no clean sweep -- makes the
   vehicle back off, not turn; no obligation asks for more, and the closed loop still never follows."
 note robust_range "The published spec claims its classes at mate speeds 1/3 .. 2 sectors per step and

@@ -5,6 +5,7 @@ circuit where they provably hold, seeded mistakes, witnesses replayed in the int
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 from io import StringIO
 from pathlib import Path
@@ -14,14 +15,14 @@ import pytest
 from conftest import REPO, copy_repaired
 from verifier.counterexamples import BoundWitness
 from verifier import model as m
-from verifier.activity import figure
+from verifier.activity import figure, figures
 from verifier.bounds import check_bounds, maximise
 from verifier.cli import main
 from verifier.loader import load_spec
 from verifier.results import KIND_ORDER, Status
-from verifier.semantics import simulate
+from verifier.semantics import compile_circuit, simulate
 from verifier.smt.activity import a_priori_maximum
-from verifier.stimulus import Track, sensor_inputs
+from verifier.stimulus import Track, positions, sensor_inputs
 
 BOUNDS = REPO / "tests" / "specs" / "bounds"
 CALM, SEIZURE = BOUNDS / "calm.spec", BOUNDS / "seizure.spec"
@@ -88,7 +89,7 @@ def test_enumeration_and_z3_agree_on_every_one_window_maximum() -> None:
                                                                      potential=999)):
         enumerated = {o.id: o.details for o in check_bounds(vehicle)}
         assert vehicle.stimulus is not None
-        solved = maximise(vehicle, vehicle.stimulus.window)
+        solved = maximise(vehicle, vehicle.stimulus.window, timeout_s=60.0)
         for quantity, found in solved.items():
             details = enumerated[f"bound/{quantity.value}"] or {}
             assert found.exact and details["maximum"] == found.low, (quantity, details, found)
@@ -127,10 +128,13 @@ def test_a_seeded_too_low_bound_on_the_repaired_spec_is_violated_with_the_exact_
     spec = copy_repaired(tmp_path)
     vehicle = load_spec(spec)
     assert vehicle.stimulus is not None
-    # z3 over one window, the other decider, gives the maximum the enumeration must find
-    truth = maximise(vehicle, vehicle.stimulus.window)
-    assert all(found.exact for found in truth.values())
-    most = {q.value: found.low for q, found in truth.items()}
+    # the interpreter over every window (the other execution of the semantics) gives the maximum to find
+    compiled = compile_circuit(vehicle.circuit)
+    most: dict[str, int] = {}
+    for track in itertools.product(positions(vehicle.stimulus), repeat=vehicle.stimulus.window):
+        run = simulate(compiled, sensor_inputs(vehicle.stimulus, vehicle.circuit, track), vehicle.stimulus.window)
+        for quantity, found in figures(run).items():
+            most[quantity.value] = max(most.get(quantity.value, 0), found.value)
     _with_bounds(spec, f"bounds {{\n  spikes-per-step <= {most['spikes-per-step']}\n"
                        f"  potential <= {most['potential'] - 1}\n}}\n")
     out, err = StringIO(), StringIO()

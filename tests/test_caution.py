@@ -15,6 +15,7 @@ import pytest
 
 from conftest import copy_repaired, edit_once
 from verifier import logic
+from verifier.check import run_checks
 from verifier.errors import SpecError
 from verifier.loader import load_for_synthesis, load_spec
 from verifier.semantics import compile_circuit, simulate
@@ -48,7 +49,7 @@ def test_e_is_true_exactly_on_the_windows_in_view_that_are_no_clean_sweep() -> N
         assert not any(run.spikes["T"][:3]) and not any(run.spikes["T2"][:3])
         assert not (run.spikes["T"][3] and run.spikes["T2"][3]) and not any(run.spikes["E"])
     assert wrong == []
-    assert turns == 15  # note repair_caution: it turns on 15 of the 10,000 windows (all of them clean sweeps)
+    assert turns == 13  # note repair_caution: it turns on 13 of the 10,000 windows (all of them clean sweeps)
 
 
 def test_synthesis_leaves_the_module_out_and_reads_e_as_false() -> None:
@@ -95,23 +96,30 @@ def test_exclude_names_a_partition(tmp_path: Path) -> None:
     assert "'cautious' is not a partition" in d.message and d.span is not None
 
 
-def test_issue_12s_first_mistake_changes_no_action_of_the_repaired_design(tmp_path: Path) -> None:
+def test_issue_12s_first_mistake_changes_two_clean_sweeps_no_obligation_fixes(tmp_path: Path) -> None:
     """`(A xor B)` written `(A or B)` turned 95 windows in the design before the caution module (test_diagnose
-    locates it at its case line there); with the module, E is true on all of them, so the changed guard selects
-    the same action on every one of the 10,000 windows -- an equivalent design, which check rightly passes."""
+    locates it at its case line there).  With the module and the circuit re-committed for issue 30 (the canonical
+    optimum), the two guards differ on 318 windows' outputs; E vetoes all but two, the clean sweeps
+    R3 C3 L1 _ and R3 C3 L2 _, where the mistake turns the other way.  No obligation fixes the action of those two
+    windows (none of Table 1's tracks, no clearly classified track, no situation's window, and no intent matches
+    them), so check passes the mutated spec: a mistake the claims cannot see.  (On the circuit kept before
+    issue 30, E vetoed all of them and the mutant was an equivalent design.)"""
     spec = copy_repaired(tmp_path)
     edit_once(spec, "(A xor B) and not E", "(A or B) and not E")
     before, after = load_spec(REPAIRED), load_spec(spec)
     stimulus, circuit = before.stimulus, before.circuit
     assert stimulus is not None
     compiled = compile_circuit(circuit)
-    changed_outputs = 0
+    changed_outputs, changed = 0, []
     for track in itertools.product(positions(stimulus), repeat=stimulus.window):
         run = simulate(compiled, sensor_inputs(stimulus, circuit, track), stimulus.window)
         values = {o: run.final[o] >= circuit.readout for o in circuit.outputs}
-        assert [c.action for c in logic.select(before.actuation, values)] == \
-            [c.action for c in logic.select(after.actuation, values)], track
+        if [c.action for c in logic.select(before.actuation, values)] != \
+                [c.action for c in logic.select(after.actuation, values)]:
+            changed.append(track)
         if values["A"] and values["B"] and values["D"] and not values["C"]:  # where the two guards differ
             changed_outputs += 1
-            assert values["E"], track
-    assert changed_outputs == 95  # the windows the mistake concerns exist; E is true on each of them
+    assert changed_outputs == 318
+    assert changed == [(("R", 3), ("C", 3), ("L", 1), (None, 0)), (("R", 3), ("C", 3), ("L", 2), (None, 0))]
+    assert all(clean_sweep(track) for track in changed)
+    assert run_checks(after).exit_code == 0

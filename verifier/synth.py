@@ -1113,41 +1113,6 @@ class _LayerSearch:
         tell(", ".join(f"{cost.label} {value}" for cost, value in zip(costs, values)) + ": the least")
         return status, model, values, ""
 
-    def _neuron_minima(self, problem: _Problem, tell: Callable[[str], None]) -> list[z3.BoolRef] | None:
-        """Lemmas that make the layer's cost bounds cheap to refute: each neuron's fewest synapses and least
-        total weight on its own (its published cells only; each is a lower limit in every solution of the
-        layer's query, which has more constraints), as ``>=`` constraints.  They remove no solution, so the
-        least optimum is the same with them (empty when neurons of the stage feed each other); None when
-        a neuron's query is not decided."""
-        members = set(problem.neurons)
-        if any(c.source in members for c in problem.cands):
-            return []
-        lemmas: list[z3.BoolRef] = []
-        low, high = problem.magnitudes
-        for n in problem.neurons:
-            mine = [w for (_, target), w in problem.weight.items() if target == n]
-            if not mine:
-                continue
-            solver = z3.SolverFor("QF_BV", ctx=self.ctx)
-            _seeded(solver, max(1, int((self.deadline - time.perf_counter()) * 1000)))
-            _assert_all(solver, [*problem.domain, *(expr == problem.const(self.cells[(s, m_)][0])
-                                                    for (s, m_), expr in problem.final.items()
-                                                    if m_ == n and (s, m_) in self.cells)])
-            costs = [Cost(f"neuron {n}'s synapses", tuple((w != problem.const(0), 1) for w in mine)),
-                     Cost(f"neuron {n}'s weight", tuple((z3.Or(w == problem.const(k), w == problem.const(-k)), k)
-                                                        for w in mine for k in range(low, high + 1)))]
-            for cost in costs:
-                solver.push()
-                found = least_model(solver, (cost,), ())
-                solver.pop()
-                self.queries += found.queries
-                if found.status == z3.unknown:
-                    return None
-                if found.status == z3.unsat:
-                    return []  # the layer's query is unsat as well; it will say so
-                lemmas.append(z3.PbGe(list(cost.terms), found.costs[0]))
-        return lemmas
-
     def _separate(self, k: int, problem: _Problem, spikes: _Spikes) -> list[z3.BoolRef]:
         """Stage ``k``'s separations: each pair the earlier stages do not already keep apart must differ
         in the spikes of this stage's neurons that feed on."""
