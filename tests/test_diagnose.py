@@ -123,6 +123,9 @@ def test_too_large_an_edit_search_is_skipped_and_said(tmp_path: Path, monkeypatc
 # module (conftest.strip_caution; with it, E vetoes all 95: the next block).  That design's own intents are
 # violated by its circuit already (note window_claims), so the copy here replaces them by one intent its
 # circuit meets and the mistake breaks: a mate that jumps from R to L and comes back ahead backs it off.
+# The intents below were written against the repaired circuit synthesized before issue 30 (which optimum of a
+# layer synth keeps was z3's route then; it is the canonical one now): they pin the diagnoser on that circuit.
+BEFORE_ISSUE_30 = Path(__file__).resolve().parent / "data" / "circuits" / "opportunist_repaired_before_issue30.bvm"
 JUMP = '  intent jump "a mate that jumps from R to L, then is ahead" { window R L * C  action (L-,R-)  exercises RETREAT }\n'
 GUARD = ("case (L-,R+) when not C and D and (A xor B)", "case (L-,R+) when not C and D and (A or B) ")
 
@@ -134,7 +137,7 @@ def _at(location: str, line: int) -> bool:
 
 
 def _with_intent(tmp_path: Path, intent: str) -> Path:
-    spec = copy_repaired(tmp_path, caution=False)
+    spec = copy_repaired(tmp_path, circuit=BEFORE_ISSUE_30, caution=False)
     drop_window_claims(spec)
     edit_once(spec, '  simulate "models/mates/suspicious.mate"\n', intent + '  simulate "models/mates/suspicious.mate"\n')
     return spec
@@ -171,7 +174,7 @@ def test_a_circuit_that_confuses_windows_is_not_blamed_on_the_logic(tmp_path: Pa
 def test_failing_states_some_track_needs_otherwise_give_no_answer_to_blame(tmp_path: Path) -> None:
     # without the caution module, rising windows turn through four output states; 0101 and 1001 are those of
     # RLS's and RLD's own tracks, which need the turn: the circuit confuses them, not the logic
-    code, document = check_json(copy_repaired(tmp_path, caution=False), "--only", "intent")
+    code, document = check_json(copy_repaired(tmp_path, circuit=BEFORE_ISSUE_30, caution=False), "--only", "intent")
     approach = by_id(document)["intent/approach"]
     assert approach["status"] == "violated" and document["causes"] == []
     assert [e["outputs"] for e in approach["details"]["failing_outputs"]] == ["0101", "1001", "1010", "1011"]
@@ -243,7 +246,7 @@ def test_a_circuit_without_outputs_has_one_failing_state_and_no_case_to_blame(pr
 def test_in_an_overlap_the_cause_is_the_guard_that_is_not_the_intents_own(tmp_path: Path) -> None:
     # both turn guards also hold on B, D, E without A and C: a mate in R at every step (E true, B D true)
     # selects both; the intent asks for (L+,R-), so the (L-,R+) guard is the one answering it wrongly
-    spec = copy_repaired(tmp_path)
+    spec = copy_repaired(tmp_path, circuit=BEFORE_ISSUE_30)
     drop_window_claims(spec)
     for old in ("(A xor B) and not E  traces", "A and not B and C and not E          traces"):
         edit_once(spec, old, old.replace("  traces", " or (B and D and E and not A and not C)  traces").replace(
