@@ -35,8 +35,8 @@ def add_synth_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
                        help="do not write; list every circuit the minimisation could return (up to N optima per "
                             "layer; --timeout bounds the count, the check of each circuit listed comes after) and "
                             "the check verdicts that depend on which one it is (exit 1 if some do)")
-    synth.add_argument("--timeout", type=positive_seconds, default=300.0, metavar="SECONDS",
-                       help="overall time limit (default 300); reached gives 'unknown', exit 3")
+    synth.add_argument("--timeout", type=positive_seconds, default=900.0, metavar="SECONDS",
+                       help="overall time limit (default 900); reached gives 'unknown', exit 3")
     add_models_option(synth)
     return synth
 
