@@ -52,7 +52,7 @@ def main() -> int:
         sys.path.insert(0, str(ROOT / "benchmarks"))
         from bench_synth import report
 
-        print(report("spec/opportunist.spec", args.synth_repeats))
+        print("\n".join(report("spec/opportunist.spec", args.synth_repeats, None)))
     return 0
 
 
