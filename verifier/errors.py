@@ -44,11 +44,10 @@ _SHOWN_LINE_CHARS = 500
 def _read_quietly(path: str) -> str | None:
     """The text of a file a diagnostic names but whose source was not kept (errors found after
     loading, e.g. by synthesis), or None if it cannot be read as UTF-8 now."""
-    from verifier.text import normalise_text
+    from verifier.text import normalise_text, read_regular
 
-    try:
-        with open(path, encoding="utf-8") as handle:
-            return normalise_text(handle.read(1_000_000))
+    try:  # a regular file only: a FIFO or device named by an error must not block the error's printing
+        return normalise_text(read_regular(path, 1_000_000)[:1_000_000].decode("utf-8"))
     except (OSError, UnicodeDecodeError, ValueError):
         return None
 

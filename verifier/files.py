@@ -28,7 +28,7 @@ from pathlib import Path
 from verifier import limits
 from verifier.errors import Diagnostic, SpecError
 from verifier.model import Span
-from verifier.text import normalise_text
+from verifier.text import NotRegularFile, normalise_text, read_regular
 
 
 def display_path(path: Path) -> str:
@@ -42,13 +42,15 @@ def display_path(path: Path) -> str:
 def read_source(path: Path, shown: str, kind: str = "a spec", limit: int = limits.SOURCE_BYTES) -> str:
     """The UTF-8 text of a small input file (``kind`` names it in errors), or a located
     :class:`SpecError` saying why it cannot be read."""
-    try:
-        with path.open("rb") as handle:  # never more than the limit, whatever the file is
-            data = handle.read(limit + 1)
+    try:  # never more than the limit, and never a FIFO or device, which could block or never end
+        data = read_regular(path, limit)
     except FileNotFoundError:
         raise SpecError([Diagnostic(None, f"{shown}: no such file")]) from None
     except IsADirectoryError:
         raise SpecError([Diagnostic(None, f"{shown}: is a directory, not {kind}")]) from None
+    except NotRegularFile as error:
+        raise SpecError([Diagnostic(None, f"{shown}: cannot read: {error.strerror} (give {kind} as a regular file)")]
+                        ) from None
     except OSError as error:
         raise SpecError([Diagnostic(None, f"{shown}: cannot read: {error.strerror or error}")]) from None
     except ValueError:  # a NUL byte in the path

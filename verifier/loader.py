@@ -65,10 +65,11 @@ def path_problem(text: str) -> str | None:
 
 
 def _resolved_file(target: Path) -> tuple[Path, bool]:
-    """``target`` resolved, and whether it is a file; a path the system refuses counts as missing."""
+    """``target`` resolved, and whether it is a file (a FIFO or device counts: reading it says what is
+    wrong, at the import); a path the system refuses counts as missing."""
     try:
         resolved = target.resolve()
-        return resolved, resolved.is_file()
+        return resolved, resolved.exists() and not resolved.is_dir()
     except (OSError, ValueError, RuntimeError):
         return target, False
 

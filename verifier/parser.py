@@ -562,7 +562,8 @@ class _Builder(Transformer[Token, tuple[Declaration, ...]]):
         if len(digits) > MAX_NUMBER_DIGITS:
             raise SpecError([Diagnostic(self._tok(token), f"number {text[:MAX_NUMBER_DIGITS]}... has {len(digits)} "
                                         f"digits; numbers may have at most {MAX_NUMBER_DIGITS}")])
-        return int(text)
+        # the leading zeros go first: Python refuses to convert a string of more than 4,300 digits
+        return -int(digits or "0") if text.startswith("-") else int(digits or "0")
 
     # terminals-ish
     def ref(self, children: list[Token]) -> Token:

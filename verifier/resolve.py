@@ -760,6 +760,13 @@ def _check_intent_overlaps(intents: Sequence[m.Intent], situations: Sequence[m.S
                   "narrow one of the two patterns, or give them the same action")
 
 
+def _level(digits: str) -> int:
+    """The level a step's ASCII digits name; one with more digits than any level has is past every limit
+    (without converting it: Python refuses to convert more than 4,300 digits)."""
+    digits = digits.lstrip("0") or "0"
+    return int(digits) if len(digits) <= 12 else 10 ** 12
+
+
 def _situation_step(token: p.Named, stimulus: m.Stimulus) -> tuple[m.SituationStep | None, str]:
     """A window step, or None and what is wrong with it.  ``SECTOR`` + digits is that sector at that
     level; a name that reads both as a sector and as a sector with a level is refused."""
@@ -767,8 +774,8 @@ def _situation_step(token: p.Named, stimulus: m.Stimulus) -> tuple[m.SituationSt
     if name == "_":
         return m.SituationStep(None, None, token.span), ""
     top = stimulus.max_intensity
-    splits = [(name[:i], int(name[i:])) for i in range(1, len(name))
-              if name[i:].isdigit() and name[:i] in stimulus.sectors]
+    splits = [(name[:i], _level(name[i:])) for i in range(1, len(name))
+              if name[i:].isascii() and name[i:].isdigit() and name[:i] in stimulus.sectors]
     readings = ([f"sector {name} at any level"] if name in stimulus.sectors else []) + \
         [f"sector {sector} at level {level}" for sector, level in splits]
     if len(readings) > 1:

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-__all__ = ["normalise_text"]
+import os
+
+__all__ = ["NotRegularFile", "file_kind", "normalise_text", "read_regular"]
 
 
 def normalise_text(text: str) -> str:
@@ -14,3 +16,52 @@ def normalise_text(text: str) -> str:
     if "\r" in text:
         text = text.replace("\r\n", "\n").replace("\r", "\n")
     return text
+
+
+def file_kind(mode: int) -> str:
+    """What a file of ``mode`` (``os.stat().st_mode``) is, as an error names it."""
+    import stat
+
+    for test, name in ((stat.S_ISREG, "a regular file"), (stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO"),
+                       (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+                       (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return name
+    return "a special file"
+
+
+class NotRegularFile(OSError):
+    """An input that is not a regular file (a FIFO, a device, a socket): refused without reading it."""
+
+
+def read_regular(path: str | os.PathLike[str], limit: int) -> bytes:
+    """At most ``limit + 1`` bytes of the regular file ``path``; never blocks on what is not one.
+
+    The file is stat'ed first and opened with ``O_NONBLOCK`` (which does not wait for a FIFO's writer),
+    and what was opened is checked again: a FIFO, a device or a socket raises :class:`NotRegularFile`,
+    a directory :class:`IsADirectoryError`, without a byte read from it."""
+    import errno
+    import stat
+
+    def refuse(mode: int) -> None:
+        if stat.S_ISDIR(mode):
+            raise IsADirectoryError(errno.EISDIR, "is a directory", os.fspath(path))
+        if not stat.S_ISREG(mode):
+            raise NotRegularFile(errno.EINVAL, f"is {file_kind(mode)}, not a regular file", os.fspath(path))
+
+    refuse(os.stat(path).st_mode)
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_NOCTTY | os.O_CLOEXEC)
+    try:
+        refuse(os.fstat(fd).st_mode)  # the file may have been swapped since the stat
+        os.set_blocking(fd, True)
+        chunks: list[bytes] = []
+        left = limit + 1
+        while left > 0:
+            chunk = os.read(fd, min(left, 1 << 20))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            left -= len(chunk)
+        return b"".join(chunks)
+    finally:
+        os.close(fd)

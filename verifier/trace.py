@@ -278,5 +278,10 @@ def impact(vehicle: m.Vehicle, key: str) -> Impact:
     return Impact(key, grouped(nx.ancestors(g, key)), grouped(nx.descendants(g, key)))
 
 
-def _natural(text: str) -> tuple[int, int | str]:
-    return (0, int(text)) if text.isdigit() else (1, text)
+def _natural(text: str) -> tuple[int, int, str]:
+    """Numeric names in numeric order (compared as digit strings: no conversion, whatever their length),
+    then the others."""
+    if text.isascii() and text.isdigit():
+        digits = text.lstrip("0")
+        return (0, len(digits), digits)
+    return (1, 0, text)

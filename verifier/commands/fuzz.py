@@ -65,11 +65,25 @@ def add_fuzz_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
     return fuzz
 
 
-def _positive(value: float | None, flag: str) -> None:
+OPTION_RANGES: dict[str, tuple[float, float, str]] = {
+    "--mate-speed-factor": (0.01, 100.0, "x the vehicle's max wheel speed"),
+    "--max-turn-rate": (5.0, 3600.0, "deg/s"),
+    "--max-segment-seconds": (0.5, 250.0, "s"),
+}
+"""The accepted range of each motion option: a turn rate is drawn from 5 deg/s up, and within these a
+drawn motion stays inside the mate file's limits (angles, lengths, speeds, duration), so that a value
+out of range is an error naming the option, not one inside a generated motion."""
+
+
+def _in_range(value: float | None, flag: str) -> None:
     from verifier.commands.common import UsageError
 
-    if value is not None and not (math.isfinite(value) and value > 0):
-        raise UsageError(f"bvverify fuzz: error: {flag} must be a positive number")
+    if value is None:
+        return
+    low, high, unit = OPTION_RANGES[flag]
+    if not (math.isfinite(value) and low <= value <= high):
+        shown = f"{value:.6g}" if math.isfinite(value) else str(value)
+        raise UsageError(f"bvverify fuzz: error: {flag} must be a number in {low:g}..{high:g} ({unit}), got {shown}")
 
 
 def _outcome_json(outcome: Outcome) -> dict[str, object]:
@@ -210,9 +224,7 @@ def _validate_numbers(args: argparse.Namespace) -> None:
         raise UsageError("bvverify fuzz: error: --seed must be >= 0")
     for value, flag in ((args.mate_speed_factor, "--mate-speed-factor"), (args.max_turn_rate, "--max-turn-rate"),
                         (args.max_segment_seconds, "--max-segment-seconds")):
-        _positive(value, flag)
-    if args.max_segment_seconds is not None and args.max_segment_seconds < 0.5:
-        raise UsageError("bvverify fuzz: error: --max-segment-seconds must be at least 0.5")
+        _in_range(value, flag)
 
 
 def _database(args: argparse.Namespace) -> Path | None:

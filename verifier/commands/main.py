@@ -16,7 +16,7 @@ import os
 import sys
 import traceback
 from collections.abc import Callable, Sequence
-from typing import TextIO
+from typing import TextIO, cast
 
 from verifier import __version__
 from verifier.commands.common import (EPILOG, EXIT_INTERNAL, EXIT_OK, EXIT_USAGE, REPORT_TO, EngineDisagreement, Parser,
@@ -61,11 +61,51 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: Text
     arguments = list(argv) if argv is not None else sys.argv[1:]
     debug = "--debug" in arguments  # a global flag, honoured anywhere, even when the rest is wrong
     arguments = [a for a in arguments if a != "--debug"]
-    err = err or sys.stderr
+    err = _unfailing(err or sys.stderr)
     try:
         return _run(arguments, out or sys.stdout, err)
     except Exception as error:  # the last resort: never a traceback unless asked for
         return _internal_error(error, err, debug)
+
+
+def _unfailing(stream: TextIO) -> TextIO:
+    return stream if isinstance(stream, _Unfailing) else cast(TextIO, _Unfailing(stream))
+
+
+class _Unfailing:
+    """The error stream, whose writes never raise: a full or closed standard error (ENOSPC, EPIPE) or one
+    that cannot encode a character must not turn a user's mistake into an internal error; the exit
+    code still says what happened."""
+
+    def __init__(self, stream: TextIO):
+        self.stream = stream
+
+    def write(self, text: str) -> int:
+        try:
+            return self.stream.write(text)
+        except UnicodeEncodeError:
+            encoding = getattr(self.stream, "encoding", None) or "ascii"
+            try:
+                return self.stream.write(text.encode(encoding, "backslashreplace").decode(encoding, "replace"))
+            except (OSError, ValueError):
+                return len(text)
+        except (OSError, ValueError):  # ValueError: a closed stream
+            return len(text)
+
+    def flush(self) -> None:
+        try:
+            self.stream.flush()
+        except (OSError, ValueError):
+            pass
+
+    def isatty(self) -> bool:
+        try:
+            return self.stream.isatty()
+        except (OSError, ValueError):
+            return False
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self.stream, name)
 
 
 def _run(arguments: list[str], out: TextIO, err: TextIO) -> int:
@@ -124,6 +164,8 @@ def entry() -> None:
     """The console script: run :func:`main` on the real streams and exit with its code."""
     if sys.stdout is None or sys.stderr is None:  # started with a closed stream
         _reopen_closed_streams()
+    _escape_unencodable()
+    sys.stderr = _unfailing(sys.stderr)  # progress lines and warnings too: a full stderr is no error of the job
     code = main()
     try:
         sys.stdout.flush()
@@ -131,9 +173,36 @@ def entry() -> None:
         _silence_stdout()
     except (OSError, ValueError) as error:
         _silence_stdout()
-        sys.stderr.write(f"bvverify: error: cannot write standard output: {getattr(error, 'strerror', None) or error}\n")
+        sys.stderr.write("bvverify: error: cannot write standard output: "
+                                     f"{getattr(error, 'strerror', None) or error}\n")
         code = EXIT_USAGE
+    _silence_stderr_if_broken()
     sys.exit(code)
+
+
+def _escape_unencodable() -> None:
+    """Let the standard streams write any text: a character their encoding lacks (``PYTHONIOENCODING=ascii``,
+    a C locale) is written as a backslash escape instead of raising."""
+    for stream in (sys.stdout, sys.stderr):
+        reconfigure = getattr(stream, "reconfigure", None)
+        if reconfigure is not None and getattr(stream, "errors", None) == "strict":
+            try:
+                reconfigure(errors="backslashreplace")
+            except (OSError, ValueError):
+                pass
+
+
+def _silence_stderr_if_broken() -> None:
+    """A standard error that can no longer be written (full, or its reader gone) is pointed at the null
+    device, so that the flush at exit adds no message of its own and the exit code stays the command's."""
+    try:
+        sys.stderr.flush()
+    except (OSError, ValueError):
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stderr.fileno())
+        except (OSError, ValueError):
+            pass
 
 
 def _reopen_closed_streams() -> None:

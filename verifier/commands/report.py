@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any, TextIO
 if TYPE_CHECKING:
     from verifier.commands.common import Subparsers
     from verifier.model import Vehicle
+    from verifier.report.given_figures import GivenFigure
     from verifier.results import CheckReport
 
 
@@ -52,11 +53,7 @@ def run_report(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.loader import display_path, load_spec
     from verifier.report.write import MAIN_FILES, build_files, slug, write_report
 
-    for figure in args.figure:
-        if not Path(figure).is_file():
-            raise UsageError(f"bvverify report: error: figure {figure}: no such file")
-        if Path(figure).suffix.lower() not in (".svg", ".png", ".jpg", ".jpeg", ".gif"):
-            raise UsageError(f"bvverify report: error: figure {figure}: use .svg, .png, .jpg or .gif")
+    given = _given_figures(args.figure)
     vehicle = load_spec(args.spec)
     target = Path(args.output) if args.output else Path("reports") / slug(vehicle.name)
     try:  # refused now, not after the job (README, "Where outputs go")
@@ -88,7 +85,7 @@ def run_report(args: argparse.Namespace, out: TextIO) -> int:
                 out.write(summary)  # the result first, then why it could not be written
                 raise _cannot_write(target, error) from None
             stage(f"simulating {len(vehicle.simulations)} mate motion(s) for the figures")
-        figures = [*args.figure, *(_simulation_figures(vehicle, scratch) if scratch is not None else [])]
+        figures: list[Any] = [*given, *(_simulation_figures(vehicle, scratch) if scratch is not None else [])]
         if other is not None and scratch is not None:
             from verifier.report.beside import beside_figures
 
@@ -107,6 +104,38 @@ def run_report(args: argparse.Namespace, out: TextIO) -> int:
     return code
 
 
+def _given_figures(paths: list[str]) -> list[GivenFigure]:
+    """Every ``--figure`` file read and checked before the job (:mod:`verifier.report.given_figures`):
+    an SVG that is not UTF-8 or not well-formed XML is a located error; scripts and event handlers
+    are dropped, and a note on stderr says so."""
+    import sys
+
+    from verifier.commands.common import UsageError, cannot_read
+    from verifier.errors import SpecError
+    from verifier.report.given_figures import FIGURE_SUFFIXES, read_given_figure
+
+    figures = []
+    for figure in paths:
+        path = Path(figure)
+        if path.suffix.lower() not in FIGURE_SUFFIXES:
+            raise UsageError(f"bvverify report: error: figure {figure}: use .svg, .png, .jpg or .gif")
+        try:
+            given = read_given_figure(path, figure)
+        except SpecError:
+            raise
+        except FileNotFoundError:
+            raise UsageError(f"bvverify report: error: figure {figure}: no such file") from None
+        except OSError as error:
+            raise cannot_read("report", figure, error) from None
+        except ValueError:  # a NUL in the path
+            raise UsageError(f"bvverify report: error: figure {figure!r}: the path contains a NUL byte") from None
+        if given.dropped:
+            shown = ", ".join(given.dropped[:5]) + (f" and {len(given.dropped) - 5} more" if len(given.dropped) > 5 else "")
+            sys.stderr.write(f"bvverify report: note: figure {figure}: dropped what could run in the report: {shown}\n")
+        figures.append(given)
+    return figures
+
+
 def _cannot_write(target: Path, error: OSError) -> Exception:
     from verifier.commands.common import cannot_write
 
@@ -121,14 +150,24 @@ def _fuzz_document(path: str, spec: str) -> dict[str, Any]:
     from verifier.errors import SpecError
     from verifier.loader import read_source
 
+    from verifier.report.fuzz_input import fuzz_document_problem
+
     try:
         document = json.loads(read_source(Path(path), path, "a fuzz document"))
-    except (SpecError, ValueError) as error:
+    except SpecError as error:
         raise UsageError(f"bvverify report: error: --fuzz {path}: not a readable JSON document ({error})") from None
-    if not isinstance(document, dict) or not isinstance(document.get("properties"), list) or "spec" not in document:
-        raise UsageError(f"bvverify report: error: --fuzz {path}: not the output of bvverify fuzz --json")
-    if Path(str(document["spec"])).resolve() != Path(spec).resolve():
-        raise UsageError(f"bvverify report: error: --fuzz {path} fuzzed {document['spec']}, not {spec}")
+    except (ValueError, RecursionError) as error:  # RecursionError: nested deeper than the JSON parser goes
+        why = str(error) if isinstance(error, ValueError) else "nested too deeply"
+        raise UsageError(f"bvverify report: error: --fuzz {path}: not a readable JSON document ({why})") from None
+    problem = fuzz_document_problem(document)
+    if problem is not None:
+        raise UsageError(f"bvverify report: error: --fuzz {path}: not the output of bvverify fuzz --json: {problem}")
+    try:
+        same = Path(document["spec"]).resolve() == Path(spec).resolve()
+    except (OSError, ValueError, RuntimeError):
+        same = False
+    if not same:
+        raise UsageError(f"bvverify report: error: --fuzz {path} fuzzed {document['spec']!r}, not {spec}")
     return document
 
 

@@ -10,6 +10,7 @@ longer has (listed in the old ``report.json``) are not carried over; other files
 from __future__ import annotations
 
 import base64
+import html
 import json
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -18,6 +19,7 @@ from pathlib import Path
 from verifier import model as m
 from verifier.report import diagrams
 from verifier.report.data import build_data, skipped
+from verifier.report.given_figures import GivenFigure
 from verifier.report.svg import raster_svg
 from verifier.results import CheckReport
 
@@ -29,25 +31,31 @@ def slug(text: str) -> str:
 
 
 def figure_markup(path: Path, prefix: str) -> str:
-    """A figure file as inline HTML: SVG inlined (cleaned), raster images as data URIs."""
+    """A figure file as inline HTML: SVG inlined (cleaned), raster images as data URIs.  The file is
+    inlined as it is: a figure a user gives goes through :mod:`verifier.report.given_figures` first."""
     suffix = path.suffix.lower()
+    return _markup(path.name, suffix, path.read_bytes(), prefix)
+
+
+def _markup(name: str, suffix: str, content: bytes, prefix: str) -> str:
     if suffix == ".svg":
-        return diagrams.clean_svg(path.read_text("utf-8"), prefix)
+        return diagrams.clean_svg(content.decode("utf-8"), prefix)
     mime = {".png": "image/png", ".jpg": "image/jpeg", ".jpeg": "image/jpeg", ".gif": "image/gif"}.get(suffix)
     if mime is None:
-        raise ValueError(f"{path}: unsupported figure type (use .svg, .png, .jpg or .gif)")
-    data = base64.b64encode(path.read_bytes()).decode("ascii")
-    return f'<img src="data:{mime};base64,{data}" alt="{path.name}">'
+        raise ValueError(f"{name}: unsupported figure type (use .svg, .png, .jpg or .gif)")
+    data = base64.b64encode(content).decode("ascii")
+    return f'<img src="data:{mime};base64,{data}" alt="{html.escape(name)}">'
 
 
 def build_files(vehicle: m.Vehicle, report: CheckReport,
-                figures: Sequence[str | Path | tuple[str | Path, str]] | None = None,
+                figures: Sequence[str | Path | tuple[str | Path, str] | GivenFigure] | None = None,
                 fuzz: dict[str, object] | None = None) -> tuple[dict[str, str | bytes], int]:
     """Every file of the report as name -> content, and the check's exit code.
 
     ``figures`` (the simulation-figure hook): image files copied into the report and shown in
     the "Simulation figures" section, in the order given; a ``(file, caption)`` pair gives the
-    caption, otherwise it is the file's name.
+    caption, otherwise it is the file's name; a :class:`GivenFigure` (a user's file, already read
+    and made safe) is used as it was read.
     """
     from verifier.report.html import render_html
     from verifier.report.markdown import render_markdown
@@ -87,11 +95,15 @@ def build_files(vehicle: m.Vehicle, report: CheckReport,
     html_figures: list[tuple[str, str]] = []
     md_figures: list[tuple[str, str]] = []
     for k, figure in enumerate(figures or (), start=1):
-        path, caption = (Path(figure[0]), figure[1]) if isinstance(figure, tuple) else (Path(figure), Path(figure).name)
-        name = f"figure-{k}{path.suffix.lower()}"
-        html_figures.append((figure_markup(path, f"figure-{k}"), caption))
+        if isinstance(figure, GivenFigure):
+            shown, suffix, content, caption = figure.name, figure.suffix, figure.content, figure.name
+        else:
+            path, caption = (Path(figure[0]), figure[1]) if isinstance(figure, tuple) else (Path(figure), Path(figure).name)
+            shown, suffix, content = path.name, path.suffix.lower(), path.read_bytes()
+        name = f"figure-{k}{suffix}"
+        html_figures.append((_markup(shown, suffix, content, f"figure-{k}"), caption))
         md_figures.append((name, caption))
-        files[name] = path.read_bytes()
+        files[name] = content
 
     names = sorted(set(files) | set(MAIN_FILES))
     document: dict[str, object] = report_json(report)
@@ -106,13 +118,29 @@ def build_files(vehicle: m.Vehicle, report: CheckReport,
     return dict(sorted(files.items())), report.exit_code
 
 
+PREVIOUS_REPORT_BYTES = 50_000_000
+"""An old ``report.json`` larger than this is not read back (its list of files is then unknown)."""
+
+
 def _previous_files(target: Path) -> list[str]:
+    """The files the previous report in ``target`` listed, from its ``report.json``; nothing when that
+    is missing, not a regular file (a FIFO, a link to a device: never opened for reading in blocking
+    mode), too large, not JSON, nested too deeply or not of the report's shape."""
+    from verifier.text import read_regular
+
     try:
-        old = json.loads((target / "report.json").read_text("utf-8"))
-        names = old.get("report", {}).get("files", [])
-    except (OSError, ValueError, AttributeError):
+        data = read_regular(target / "report.json", PREVIOUS_REPORT_BYTES)
+        if len(data) > PREVIOUS_REPORT_BYTES:
+            return []
+        old = json.loads(data.decode("utf-8"))
+    except (OSError, ValueError, RecursionError):  # RecursionError: nested deeper than the parser goes
         return []
-    return [n for n in names if isinstance(n, str) and n and "/" not in n and "\\" not in n and not n.startswith(".")]
+    report = old.get("report") if isinstance(old, dict) else None
+    names = report.get("files") if isinstance(report, dict) else None
+    if not isinstance(names, list):
+        return []
+    return [n for n in names if isinstance(n, str) and n and "/" not in n and "\\" not in n and not n.startswith(".")
+            and "\0" not in n]
 
 
 def write_report(files: dict[str, str | bytes], target: Path) -> list[Path]:
