@@ -786,7 +786,8 @@ def _situation_step(token: p.Named, stimulus: m.Stimulus) -> tuple[m.SituationSt
         sector, level = splits[0]
         if 1 <= level <= top:
             return m.SituationStep(sector, level, token.span), ""
-        return None, f"step {name!r}: proximity level {level} is outside 1..{top} of stimulus {stimulus.id}"
+        shown = str(level) if level < 10**12 else name[len(sector):][:12] + "..."
+        return None, f"step {name!r}: proximity level {shown} is outside 1..{top} of stimulus {stimulus.id}"
     if not stimulus.sectors:
         return None, f"step {name!r} is not '_' (out of view), and stimulus {stimulus.id} has no sectors"
     return None, (f"step {name!r} is neither '_' (out of view), a sector of stimulus {stimulus.id} "
