@@ -22,7 +22,7 @@ import shutil
 import stat
 import tempfile
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 
 from verifier import limits
@@ -112,7 +112,25 @@ def _writes_through(path: Path) -> bool:
     return not stat.S_ISREG(mode) or os.path.abspath(path).startswith(("/dev/", "/proc/"))
 
 
-def _write_through(path: Path, payload: bytes) -> None:
+def _chunks(data: str | bytes | Iterable[str]) -> Iterator[bytes]:
+    if isinstance(data, bytes):
+        yield data
+    elif isinstance(data, str):
+        yield data.encode("utf-8")
+    else:
+        batch: list[str] = []
+        size = 0
+        for piece in data:  # pieces gathered into writes of about 1 MB
+            batch.append(piece)
+            size += len(piece)
+            if size >= 1 << 20:
+                yield "".join(batch).encode("utf-8")
+                batch, size = [], 0
+        if batch:
+            yield "".join(batch).encode("utf-8")
+
+
+def _write_through(path: Path, payload: Iterable[bytes]) -> None:
     # O_NONBLOCK only for the open: a FIFO nobody reads is an error (ENXIO), not a hang
     try:
         fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_NOCTTY | os.O_NONBLOCK)
@@ -122,11 +140,13 @@ def _write_through(path: Path, payload: bytes) -> None:
         raise
     os.set_blocking(fd, True)
     with os.fdopen(fd, "wb") as handle:
-        handle.write(payload)
+        for chunk in payload:
+            handle.write(chunk)
 
 
-def write_atomically(path: Path, data: str | bytes) -> None:
-    """Write ``data`` (text as UTF-8 with ``\\n`` line ends) to ``path``.
+def write_atomically(path: Path, data: str | bytes | Iterable[str]) -> None:
+    """Write ``data`` (text as UTF-8 with ``\\n`` line ends; an iterable of text pieces is written as it
+    comes, so a large file is never whole in memory) to ``path``.
 
     The bytes go to a temporary file in the same directory, which then replaces
     ``path`` in one step: a failure at any point leaves the old file intact.  The
@@ -136,7 +156,7 @@ def write_atomically(path: Path, data: str | bytes) -> None:
     device is refused (:func:`check_output_file`).  Temporary files of killed runs
     for the same file are removed first (:func:`clean_stale_temporaries`).
     """
-    payload = data.encode("utf-8") if isinstance(data, str) else data
+    payload = _chunks(data)
     check_output_file(path)
     if _writes_through(path):
         _write_through(path, payload)
@@ -149,7 +169,8 @@ def write_atomically(path: Path, data: str | bytes) -> None:
     fd, tmp = tempfile.mkstemp(prefix=f".{real.name}.bvverify-{os.getpid()}-", suffix=".tmp", dir=real.parent)
     try:
         with os.fdopen(fd, "wb") as handle:
-            handle.write(payload)
+            for chunk in payload:
+                handle.write(chunk)
         os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, real)
     except BaseException:

@@ -116,7 +116,8 @@ def trajectory_svg(trajectory: Trajectory, mate_path: MatePath, run_samples: Seq
                      f'stroke="{colour}" stroke-width="1.8"/>')
     interval, marks = time_marks(trajectory, run_samples)
     for t, index in marks:
-        for x, y, colour in ((vx[index], vy[index], VEHICLE_COLOUR), (mx[index], my[index], MATE_COLOUR)):
+        at = run_samples[index]  # a row of samples.csv (the plotted paths may be thinned)
+        for x, y, colour in ((at.x, at.y, VEHICLE_COLOUR), (at.mate_x, at.mate_y, MATE_COLOUR)):
             parts.append(f'<circle cx="{_n(px(x))}" cy="{_n(py(y))}" r="2" fill="{colour}"/>')
             parts.append(f'<text x="{_n(px(x) + 5)}" y="{_n(py(y) - 4)}" font-size="9" fill="{colour}">{t:g}</text>')
     odd = odd_ticks(trajectory)

@@ -46,8 +46,9 @@ assumptions; only the guarantees are measured on the vehicle.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
-from typing import Any
+from array import array
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any, overload
 
 from verifier.counterexamples import ContractFailure, json_of
 from verifier.errors import Diagnostic
@@ -55,11 +56,11 @@ from verifier.model import Contract, ContractClause, Vehicle
 from verifier.results import Kind, Obligation, Status
 from verifier.sim.mate import MatePath
 from verifier.sim.perception import in_view, sample_offsets
-from verifier.sim.run import Trajectory, tick_figures
+from verifier.sim.run import TickRow, Trajectory, tick_figures
 from verifier.sim.vehicle import Body, advance
 from verifier.records import record
 
-__all__ = ["ATTRIBUTABLE", "EPISODE_THRESHOLD", "Episode", "Sample", "Verdict", "beyond_the_body", "evaluate",
+__all__ = ["ATTRIBUTABLE", "EPISODE_THRESHOLD", "Episode", "Sample", "Samples", "Verdict", "beyond_the_body", "evaluate",
            "combine", "episodes_of", "judge", "margin", "obligations_on", "reference_in_view", "samples",
            "tag_warnings"]
 
@@ -85,24 +86,81 @@ class Sample:
     distance: float
 
 
-def samples(trajectory: Trajectory, mate_path: MatePath, axle: float) -> tuple[Sample, ...]:
+_SAMPLE_COLUMNS = ("time", "x", "y", "heading", "mate_x", "mate_y", "distance")
+
+
+class Samples(Sequence[Sample]):
+    """The samples of a run (:func:`samples`) held in columns of 8-byte numbers, a :class:`Sample` made
+    when one is asked for: a run at sim's own tick limit has 4 million of them, some 1.2 GB as objects,
+    280 MB so.  The ``i``-th sample is of tick ``i // per_tick``, step ``i % per_tick`` (the run's end
+    is the step 0 of the tick after the last).  A slice is a view, not a copy."""
+
+    __slots__ = ("_columns", "_per_tick", "_start", "_stop")
+
+    def __init__(self, columns: tuple[array[float], ...], per_tick: int, start: int = 0, stop: int | None = None):
+        self._columns = columns
+        self._per_tick = per_tick
+        self._start = start
+        self._stop = len(columns[0]) if stop is None else stop
+
+    def __len__(self) -> int:
+        return self._stop - self._start
+
+    @overload
+    def __getitem__(self, index: int) -> Sample: ...
+    @overload
+    def __getitem__(self, index: slice) -> Samples: ...
+
+    def __getitem__(self, index: int | slice) -> Sample | Samples:
+        if isinstance(index, slice):
+            start, stop, step = index.indices(len(self))
+            if step != 1:
+                raise ValueError("a slice of samples takes every sample")
+            return Samples(self._columns, self._per_tick, self._start + start, self._start + max(start, stop))
+        if index < 0:
+            index += len(self)
+        if not 0 <= index < len(self):
+            raise IndexError(index)
+        at = self._start + index
+        time, x, y, heading, mate_x, mate_y, distance = (column[at] for column in self._columns)
+        return Sample(at // self._per_tick, at % self._per_tick, time, x, y, heading, mate_x, mate_y, distance)
+
+    def __iter__(self) -> Iterator[Sample]:
+        per_tick = self._per_tick
+        columns = [column[self._start:self._stop] for column in self._columns] if self._start or \
+            self._stop != len(self._columns[0]) else self._columns
+        for at, values in enumerate(zip(*columns), start=self._start):
+            yield Sample(at // per_tick, at % per_tick, *values)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Sequence):
+            return NotImplemented
+        return len(self) == len(other) and all(a == b for a, b in zip(self, other))
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+def samples(trajectory: Trajectory, mate_path: MatePath, axle: float) -> Samples:
     """Every sub-step of every tick (``window`` per tick, at the window's sampling times), then
     the end of the run: what ``trajectory.csv`` holds, what the figures draw and what
     ``clearance`` is judged on."""
     offsets = sample_offsets(trajectory.dt, trajectory.window)
-    result: list[Sample] = []
-    for n, tick in enumerate(trajectory.ticks):
-        for k, offset in enumerate(offsets):
+    columns = tuple(array("d") for _ in _SAMPLE_COLUMNS)
+    times, xs, ys, headings, mate_xs, mate_ys, distances = (column.append for column in columns)
+    for tick in trajectory.ticks:
+        for offset in offsets:
             x, y, h = advance(tick.pose, tick.left, tick.right, offset, axle) if offset else tick.pose
             mx, my, _ = mate_path.pose_at(tick.time + offset)
-            result.append(Sample(n, k, tick.time + offset, x, y, h, mx, my, math.hypot(mx - x, my - y)))
+            times(tick.time + offset), xs(x), ys(y), headings(h), mate_xs(mx), mate_ys(my)
+            distances(math.hypot(mx - x, my - y))
     x, y, h = trajectory.end_pose
     mx, my = trajectory.end_mate[0], trajectory.end_mate[1]
-    result.append(Sample(len(trajectory.ticks), 0, trajectory.end_time, x, y, h, mx, my, math.hypot(mx - x, my - y)))
-    return tuple(result)
+    times(trajectory.end_time), xs(x), ys(y), headings(h), mate_xs(mx), mate_ys(my)
+    distances(math.hypot(mx - x, my - y))
+    return Samples(columns, len(offsets))
 
 
-def run_metrics(trajectory: Trajectory, mate_path: MatePath, axle: float) -> tuple[dict[str, Any], tuple[Sample, ...]]:
+def run_metrics(trajectory: Trajectory, mate_path: MatePath, axle: float) -> tuple[dict[str, Any], Samples]:
     """:func:`verifier.sim.run.metrics` of a run, with its minimum distance taken over :func:`samples` (every
     sub-step and the run's end, what ``clearance`` is judged on), and those samples: one run, one closest
     approach, for ``sim``, ``api.simulate`` and the contracts alike."""
@@ -181,7 +239,7 @@ def reference_in_view(trajectory: Trajectory, body: Body, run_samples: Sequence[
     return [any(seen[n * window:(n + 1) * window]) for n in range(len(ticks))]
 
 
-def _spans(kind: str, rows: Sequence[dict[str, Any]], threshold: float) -> list[tuple[int, int]]:
+def _spans(kind: str, rows: Sequence[TickRow], threshold: float) -> list[tuple[int, int]]:
     """Maximal runs ``(first, last)`` of ticks of ``kind`` (the whole run for ``run``)."""
     if kind == "run":
         return [(0, len(rows) - 1)] if rows else []
@@ -199,7 +257,7 @@ def _spans(kind: str, rows: Sequence[dict[str, Any]], threshold: float) -> list[
     return spans
 
 
-def _episode(kind: str, first: int, last: int, trajectory: Trajectory, rows: Sequence[dict[str, Any]],
+def _episode(kind: str, first: int, last: int, trajectory: Trajectory, rows: Sequence[TickRow],
              seen: Sequence[bool], reference_seen: Sequence[bool], run_samples: Sequence[Sample]) -> Episode:
     chosen = rows[first:last + 1]
     window = trajectory.window
@@ -217,7 +275,7 @@ def _episode(kind: str, first: int, last: int, trajectory: Trajectory, rows: Seq
         mean_mate_speed=math.fsum(r["mate_speed"] for r in chosen) / len(chosen))
 
 
-def episodes_of(kind: str, trajectory: Trajectory, rows: Sequence[dict[str, Any]], body: Body,
+def episodes_of(kind: str, trajectory: Trajectory, rows: Sequence[TickRow], body: Body,
                 run_samples: Sequence[Sample]) -> list[Episode]:
     """The episodes of ``kind`` (``approach``, ``retreat`` or ``run``) of one run."""
     seen = _in_view(trajectory)
@@ -226,7 +284,7 @@ def episodes_of(kind: str, trajectory: Trajectory, rows: Sequence[dict[str, Any]
             for first, last in _spans(kind, rows, EPISODE_THRESHOLD * body.max_speed)]
 
 
-def settled(episode: Episode, ticks: int, trajectory: Trajectory, rows: Sequence[dict[str, Any]],
+def settled(episode: Episode, ticks: int, trajectory: Trajectory, rows: Sequence[TickRow],
             body: Body, run_samples: Sequence[Sample]) -> Episode | None:
     """``episode`` without its first ``ticks`` ticks (the vehicle's reaction time), or None if nothing is left."""
     if ticks <= 0:
@@ -323,7 +381,7 @@ def _margin(clause: ContractClause, episode: Episode) -> float:
             "clearance": episode.min_distance - (clause.value or 0.0)}[clause.name]
 
 
-def evaluate(contract: Contract, trajectory: Trajectory, rows: Sequence[dict[str, Any]], body: Body,
+def evaluate(contract: Contract, trajectory: Trajectory, rows: Sequence[TickRow], body: Body,
              run_samples: Sequence[Sample], motion: str) -> Verdict:
     """The verdict of ``contract`` on one run (module docstring)."""
     episodes = episodes_of(contract.episode, trajectory, rows, body, run_samples)
@@ -422,6 +480,7 @@ def obligations_on(vehicle: Vehicle, body: Body, mate_path: MatePath, trajectory
     rows = tick_figures(trajectory, mate_path)
     run_samples = samples(trajectory, mate_path, body.axle_length)
     verdicts = [evaluate(c, trajectory, rows, body, run_samples, motion) for c in chosen]
+    del rows, run_samples  # before the witness' run: a long run holds one set of figures at a time
     witness: dict[str, Verdict] = {}
     if witness_run is not None and any(v.status is Status.VIOLATED and set(v.broken) <= ATTRIBUTABLE for v in verdicts):
         reference = witness_run()

@@ -14,7 +14,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 from verifier.files import write_atomically
 from verifier.sim.contracts import Sample
@@ -22,8 +22,9 @@ from verifier.sim.mate import MatePath
 from verifier.sim.run import AMBIGUOUS, NONE, Trajectory
 from verifier.notation import output_vector, track_text, vcd_codes
 
-__all__ = ["CSV_COLUMNS", "SAMPLE_COLUMNS", "arrow_points", "csv_text", "figure_title", "metrics_text", "odd_ticks",
-           "plotted_paths", "samples_text", "time_marks", "vcd_text", "write_all", "write_figures"]
+__all__ = ["CSV_COLUMNS", "SAMPLE_COLUMNS", "arrow_points", "csv_lines", "csv_text", "figure_title", "metrics_text",
+           "odd_ticks", "plotted_paths", "samples_lines", "samples_text", "time_marks", "vcd_lines", "vcd_text", "write_all",
+           "write_figures"]
 
 CSV_COLUMNS = ("tick", "time", "x", "y", "heading_deg", "mate_x", "mate_y", "mate_heading_deg", "phase",
                "left", "right", "track", "outputs", "action", "candidates")
@@ -57,8 +58,13 @@ def csv_text(trajectory: Trajectory) -> str:
     """One row per control tick (columns :data:`CSV_COLUMNS`); speeds are those during the tick.  A circuit
     that reads the tick context adds :data:`CONTEXT_COLUMNS`: the range-rate level read (empty: none), the
     wheel levels, and the carried potentials the window started with (space-separated)."""
+    return "".join(csv_lines(trajectory))
+
+
+def csv_lines(trajectory: Trajectory) -> Iterator[str]:
+    """:func:`csv_text` line by line (each with its ``\\n``): what ``sim`` streams to the file."""
     contextual = any(tick.context is not None for tick in trajectory.ticks)
-    lines = [",".join(CSV_COLUMNS + (CONTEXT_COLUMNS if contextual else ()))]
+    yield ",".join(CSV_COLUMNS + (CONTEXT_COLUMNS if contextual else ())) + "\n"
     for n, tick in enumerate(trajectory.ticks):
         outputs = output_vector(tick.outputs)
         extra: tuple[str, ...] = ()
@@ -66,13 +72,12 @@ def csv_text(trajectory: Trajectory) -> str:
             context = tick.context
             extra = ("", "", "", "") if context is None else (
                 context.rate or "", str(context.left), str(context.right), " ".join(map(str, context.carried)))
-        lines.append(",".join((
+        yield ",".join((
             str(n), _f(tick.time), _f(tick.pose[0]), _f(tick.pose[1]), _deg(tick.pose[2]),
             _f(tick.mate[0]), _f(tick.mate[1]), _deg(tick.mate[2]), tick.phase or "",
             _f(tick.left), _f(tick.right), _track(tick.track), outputs, f'"{tick.action}"',
             '"' + " ".join(tick.candidates) + '"', *extra,
-        )))
-    return "\n".join(lines) + "\n"
+        )) + "\n"
 
 
 def _rounded(value: Any) -> Any:
@@ -99,11 +104,15 @@ SAMPLE_COLUMNS = ("tick", "step", "time", "x", "y", "heading_deg", "mate_x", "ma
 def samples_text(run_samples: Sequence[Sample]) -> str:
     """``samples.csv``: every sub-step sample (:func:`verifier.sim.contracts.samples`), the
     points the figures draw and the distances ``clearance`` is judged on."""
-    lines = [",".join(SAMPLE_COLUMNS)]
+    return "".join(samples_lines(run_samples))
+
+
+def samples_lines(run_samples: Sequence[Sample]) -> Iterator[str]:
+    """:func:`samples_text` line by line (each with its ``\\n``)."""
+    yield ",".join(SAMPLE_COLUMNS) + "\n"
     for s in run_samples:
-        lines.append(",".join((str(s.tick), str(s.step), _f(s.time), _f(s.x), _f(s.y), _deg(s.heading),
-                               _f(s.mate_x), _f(s.mate_y), _f(s.distance))))
-    return "\n".join(lines) + "\n"
+        yield ",".join((str(s.tick), str(s.step), _f(s.time), _f(s.x), _f(s.y), _deg(s.heading),
+                        _f(s.mate_x), _f(s.mate_y), _f(s.distance))) + "\n"
 
 
 def arrow_points(xs: Sequence[float], ys: Sequence[float], count: int = 5) -> list[tuple[int, int]]:
@@ -162,10 +171,22 @@ def _time_step(duration: float) -> float:
     return duration / 10
 
 
+MAX_PLOTTED_POINTS = 100_000
+"""Most points a figure draws per path: a longer run draws every k-th row of ``samples.csv`` (and the
+last), so that a run at sim's own tick limit (4,000,001 rows) is not a figure of 4 million points
+(hundreds of megabytes of SVG, and as much memory to make it)."""
+
+
 def plotted_paths(run_samples: Sequence[Sample]) -> tuple[list[float], list[float], list[float], list[float]]:
-    """The vehicle's and the mate's polylines as the figures draw them: exactly the rows of ``samples.csv``."""
-    return ([s.x for s in run_samples], [s.y for s in run_samples],
-            [s.mate_x for s in run_samples], [s.mate_y for s in run_samples])
+    """The vehicle's and the mate's polylines as the figures draw them: exactly the rows of ``samples.csv``,
+    or above :data:`MAX_PLOTTED_POINTS` rows every k-th of them and the last."""
+    chosen: Sequence[Sample] = run_samples
+    if len(run_samples) > MAX_PLOTTED_POINTS:
+        step = math.ceil(len(run_samples) / MAX_PLOTTED_POINTS)
+        chosen = [run_samples[k] for k in range(0, len(run_samples), step)]
+        if (len(run_samples) - 1) % step:
+            chosen.append(run_samples[-1])
+    return ([s.x for s in chosen], [s.y for s in chosen], [s.mate_x for s in chosen], [s.mate_y for s in chosen])
 
 
 def write_figures(trajectory: Trajectory, mate_path: MatePath, run_samples: Sequence[Sample], png: Path,
@@ -207,7 +228,8 @@ def write_figures(trajectory: Trajectory, mate_path: MatePath, run_samples: Sequ
         # time marks: both agents' positions at the same instants, labelled in seconds
         step, marks = time_marks(trajectory, run_samples)
         for t, index in marks:
-            for px, py, colour in ((vx[index], vy[index], VEHICLE_COLOUR), (mx[index], my[index], MATE_COLOUR)):
+            at = run_samples[index]  # a row of samples.csv (the plotted paths may be thinned)
+            for px, py, colour in ((at.x, at.y, VEHICLE_COLOUR), (at.mate_x, at.mate_y, MATE_COLOUR)):
                 ax.plot([px], [py], "o", color=colour, ms=2.8, zorder=5)
                 ax.annotate(f"{t:g}", (px, py), xytext=(4, 3), textcoords="offset points", fontsize=6.5,
                             color=colour, zorder=6)
@@ -249,6 +271,11 @@ def vcd_text(trajectory: Trajectory, sectors: Sequence[str] = ()) -> str:
     proximity level, each output neuron, each wheel action selected (1 bit), the wheel speeds (real, m/s).
     Without ``sectors``, the sectors the run saw in alphabetical order (and the header says so).  No date:
     the same run gives the same bytes."""
+    return "".join(vcd_lines(trajectory, sectors))
+
+
+def vcd_lines(trajectory: Trajectory, sectors: Sequence[str] = ()) -> Iterator[str]:
+    """:func:`vcd_text` in pieces of whole lines (each tick's lines together)."""
     order = "the stimulus model's listing order"
     if not sectors:
         sectors = sorted({s for tick in trajectory.ticks for s, _ in tick.track if s is not None})
@@ -276,8 +303,9 @@ def vcd_text(trajectory: Trajectory, sectors: Sequence[str] = ()) -> str:
         kind = "real 64" if width == 0 else ("wire 1" if width == 1 else f"integer {width}")
         lines.append(f"$var {kind} {ident} {name} $end")
     lines += ["$upscope $end", "$upscope $end", "$enddefinitions $end"]
+    yield "\n".join(lines) + "\n"
     for n, tick in enumerate(trajectory.ticks):
-        lines.append(f"#{n}")
+        lines = [f"#{n}"]
         values: list[str] = []
         values += [f"b{code.get(s, 0) if s is not None else 0:b}" for s, _ in tick.track]
         values += [f"b{level:b}" for _, level in tick.track]
@@ -286,8 +314,8 @@ def vcd_text(trajectory: Trajectory, sectors: Sequence[str] = ()) -> str:
         values += [f"r{_f(tick.left)}", f"r{_f(tick.right)}"]
         for value, ident in zip(values, ids):
             lines.append(f"{value}{ident}" if len(value) == 1 else f"{value} {ident}")
-    lines.append(f"#{len(trajectory.ticks)}")
-    return "\n".join(lines) + "\n"
+        yield "\n".join(lines) + "\n"
+    yield f"#{len(trajectory.ticks)}\n"
 
 
 def write_all(trajectory: Trajectory, mate_path: MatePath, figures: dict[str, object], run_samples: Sequence[Sample],
@@ -298,10 +326,11 @@ def write_all(trajectory: Trajectory, mate_path: MatePath, figures: dict[str, ob
     png = directory / "trajectory.png"
     svg = directory / "trajectory.svg"
     js = directory / "metrics.json"
-    write_atomically(csv, csv_text(trajectory).encode("utf-8"))
-    write_atomically(sample_csv, samples_text(run_samples).encode("utf-8"))
+    # streamed: at sim's own tick limit the CSV files alone are some 400 MB of text
+    write_atomically(csv, csv_lines(trajectory))
+    write_atomically(sample_csv, samples_lines(run_samples))
     vcd = directory / "trajectory.vcd"
-    write_atomically(vcd, vcd_text(trajectory, sectors).encode("utf-8"))
+    write_atomically(vcd, vcd_lines(trajectory, sectors))
     write_atomically(js, metrics_text(figures).encode("utf-8"))
     write_figures(trajectory, mate_path, run_samples, png, svg)
     return [csv, sample_csv, vcd, png, svg, js]

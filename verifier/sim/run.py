@@ -41,7 +41,7 @@ from verifier.sim.vehicle import Body, Pose, advance, apply_action, rate_level, 
 from verifier.stimulus import Position, TickContext, initial_potentials, reads_context, sensor_inputs
 from verifier.records import record
 
-__all__ = ["AMBIGUOUS", "NONE", "HOLD_RULE", "Decision", "Tick", "Trajectory", "Controller", "FleeWitness", "metrics",
+__all__ = ["AMBIGUOUS", "NONE", "HOLD_RULE", "Decision", "Tick", "TickRow", "Trajectory", "Controller", "FleeWitness", "metrics",
            "simulate_closed_loop", "tick_figures"]
 
 AMBIGUOUS = "ambiguous"
@@ -162,6 +162,10 @@ class FleeWitness:
         return self._back if any(sector is not None for sector, _ in track) else self._keep
 
 
+_MATE_CHUNK_TICKS = 4096
+"""Ticks whose mate samples are computed together (the same values however the run is cut)."""
+
+
 def simulate_closed_loop(vehicle_spec: Vehicle, body: Body, mate_path: MatePath, duration: float, dt: float,
                          progress: Callable[[int, int], None] | None = None,
                          controller: Controller | FleeWitness | None = None) -> Trajectory:
@@ -180,9 +184,6 @@ def simulate_closed_loop(vehicle_spec: Vehicle, body: Body, mate_path: MatePath,
     count = max(1, math.ceil(duration / dt - 1e-9))
     by_ticks = body.window_steps == "ticks"
     offsets = (0.0,) if by_ticks else sample_offsets(dt, window)
-    times = [n * dt + offset for n in range(count) for offset in offsets]
-    samples, phases = mate_path.samples(times)
-    points = [(x, y) for x, y, _ in samples]
     decide = controller.decide
     pose: Pose = body.start
     left, right = body.initial_left, body.initial_right
@@ -196,9 +197,18 @@ def simulate_closed_loop(vehicle_spec: Vehicle, body: Body, mate_path: MatePath,
         _check_tick_channels(body, controller.stimulus, by_ticks)
     carried = tuple(0 for n in vehicle_spec.circuit.neurons if n.carry is not None)
     last_distance: float | None = None  # at the previous tick's start, when the mate was in view then
+    samples: list[Pose] = []
+    phases: list[str | None] = []
+    points: list[tuple[float, float]] = []
+    first = 0  # the first tick of the chunk the mate is sampled for: a long run holds one chunk's samples, not all
     for n in range(count):
         t = n * dt
-        base = n * per_tick
+        if n % _MATE_CHUNK_TICKS == 0:
+            first = n
+            times = [k * dt + offset for k in range(n, min(count, n + _MATE_CHUNK_TICKS)) for offset in offsets]
+            samples, phases = mate_path.samples(times)
+            points = [(x, y) for x, y, _ in samples]
+        base = (n - first) * per_tick
         if by_ticks:
             history = (*history[1:], perceive(perception, pose, *points[base]))
             track = history
@@ -269,7 +279,34 @@ def _mean(values: list[float]) -> float | None:
     return math.fsum(values) / len(values) if values else None
 
 
-def tick_figures(trajectory: Trajectory, mate_path: MatePath) -> list[dict[str, Any]]:
+class TickRow:
+    """The figures of one tick (:func:`tick_figures`), read as ``row["distance"]``: slotted, so that a run of
+    a million ticks holds a third of the memory a dict per tick would."""
+
+    __slots__ = ("time", "phase", "distance", "mate_radial_speed", "reference_radial_speed", "vehicle_radial_speed",
+                 "range_rate", "vehicle_speed", "mate_speed", "action")
+
+    def __init__(self, time: float, phase: str | None, distance: float, mate_radial_speed: float,
+                 reference_radial_speed: float, vehicle_radial_speed: float, range_rate: float, vehicle_speed: float,
+                 mate_speed: float, action: str):
+        self.time, self.phase, self.distance = time, phase, distance
+        self.mate_radial_speed, self.reference_radial_speed = mate_radial_speed, reference_radial_speed
+        self.vehicle_radial_speed, self.range_rate = vehicle_radial_speed, range_rate
+        self.vehicle_speed, self.mate_speed, self.action = vehicle_speed, mate_speed, action
+
+    def __getitem__(self, key: str) -> Any:
+        if key not in self.__slots__:
+            raise KeyError(key)
+        return getattr(self, key)
+
+    def keys(self) -> tuple[str, ...]:
+        return self.__slots__
+
+    def as_dict(self) -> dict[str, Any]:
+        return {key: getattr(self, key) for key in self.__slots__}
+
+
+def tick_figures(trajectory: Trajectory, mate_path: MatePath) -> list[TickRow]:
     """Per tick ``n`` (at ``t_n``), with vehicle position ``p``, mate position ``m``, distance
     ``d = |m - p|`` and unit vector ``e = (m - p) / d`` (vehicle -> mate):
 
@@ -288,7 +325,7 @@ def tick_figures(trajectory: Trajectory, mate_path: MatePath) -> list[dict[str, 
     """
     ticks = trajectory.ticks
     dt = trajectory.dt
-    rows: list[dict[str, Any]] = []
+    rows: list[TickRow] = []
     x0, y0 = (ticks[0].pose[0], ticks[0].pose[1]) if ticks else (0.0, 0.0)
     for n, tick in enumerate(ticks):
         px, py, heading = tick.pose
@@ -305,18 +342,18 @@ def tick_figures(trajectory: Trajectory, mate_path: MatePath) -> list[dict[str, 
         else:
             nxt_pose, nxt_mate = trajectory.end_pose, trajectory.end_mate
         next_distance = math.hypot(nxt_mate[0] - nxt_pose[0], nxt_mate[1] - nxt_pose[1])
-        rows.append({
-            "time": tick.time,
-            "phase": tick.phase,
-            "distance": distance,
-            "mate_radial_speed": ux * ex + uy * ey,
-            "reference_radial_speed": (ux * rx + uy * ry) / reach if reach > 0 else 0.0,
-            "vehicle_radial_speed": -(speed * math.cos(heading) * ex + speed * math.sin(heading) * ey),
-            "range_rate": (next_distance - distance) / dt,
-            "vehicle_speed": abs(speed),
-            "mate_speed": math.hypot(ux, uy),
-            "action": tick.action,
-        })
+        rows.append(TickRow(
+            time=tick.time,
+            phase=tick.phase,
+            distance=distance,
+            mate_radial_speed=ux * ex + uy * ey,
+            reference_radial_speed=(ux * rx + uy * ry) / reach if reach > 0 else 0.0,
+            vehicle_radial_speed=-(speed * math.cos(heading) * ex + speed * math.sin(heading) * ey),
+            range_rate=(next_distance - distance) / dt,
+            vehicle_speed=abs(speed),
+            mate_speed=math.hypot(ux, uy),
+            action=tick.action,
+        ))
     return rows
 
 
@@ -333,7 +370,7 @@ def metrics(trajectory: Trajectory, mate_path: MatePath) -> dict[str, Any]:
     dt = trajectory.dt
     rows = tick_figures(trajectory, mate_path)
 
-    def summary(selected: list[dict[str, Any]]) -> dict[str, Any]:
+    def summary(selected: list[TickRow]) -> dict[str, Any]:
         if not selected:
             return {"ticks": 0}
         closest = min(selected, key=lambda row: (row["distance"], row["time"]))
