@@ -40,9 +40,9 @@ import hostile  # noqa: E402
 
 import verifier.cli  # noqa: E402,F401  (imported once, before forking)
 
-HEADER = ("| format | tried | distinct | exit 0/1/2/3 | tracebacks | hangs | unlocated or misplaced | other "
+HEADER = ("| format | tried | distinct | exit 0/1/2/3 | exit 4 | tracebacks | hangs | unlocated or misplaced | other "
           "| max RSS MB | max CPU s | max wall s | total s |")
-RULE = "|---|---|---|---|---|---|---|---|---|---|---|---|"
+RULE = "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 LOCATED = ("unlocated", "location", "exit 2 without")
 
 _tree: Path | None = None
@@ -101,7 +101,8 @@ class Row:
 
     def line(self) -> str:
         codes = "/".join(str(self.codes[c]) for c in range(4))
-        return (f"| {self.fmt} | {self.tried} | {self.distinct} | {codes} | {self.tracebacks} | {self.hangs} | "
+        return (f"| {self.fmt} | {self.tried} | {self.distinct} | {codes} | {self.codes[4]} | {self.tracebacks} | "
+                f"{self.hangs} | "
                 f"{self.located} | {self.other} | {self.max_rss_mb:.0f} | {self.max_cpu_s:.1f} | {self.max_s:.1f} | "
                 f"{self.total_s:.0f} |")
 
@@ -147,13 +148,14 @@ def fuzz(fmt: str, args: argparse.Namespace, pool: multiprocessing.pool.Pool, de
     return row
 
 
-def main() -> int:
-    """Fuzz each format; print the table; exit 1 if any input was unacceptable."""
+def main(per_format: int = 1000, timeout: float = 10.0, argv: list[str] | None = None) -> int:
+    """Fuzz each format; print the table; exit 1 if any input was unacceptable (``per_format`` and
+    ``timeout``: the defaults of ``--per-format`` and ``--timeout``)."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--per-format", type=int, default=1000, metavar="N")
+    parser.add_argument("--per-format", type=int, default=per_format, metavar="N")
     parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--timeout", type=float, default=10.0, metavar="SECONDS",
-                        help="CPU seconds per input (default 10; a blocked input: 6 x that of wall time)")
+    parser.add_argument("--timeout", type=float, default=timeout, metavar="SECONDS",
+                        help=f"CPU seconds per input (default {timeout:g}; a blocked input: 6 x that of wall time)")
     parser.add_argument("--sim-every", type=int, default=4, metavar="K",
                         help="every K-th body/mate input runs `sim` instead of `check` (default 4)")
     parser.add_argument("--format", action="append", choices=list(hostile.FORMATS),
@@ -163,8 +165,8 @@ def main() -> int:
                         help="start no input after this many seconds of the whole run")
     parser.add_argument("--table", metavar="FILE", help="keep the table (so far) in FILE")
     parser.add_argument("--keep", metavar="DIR", help="write each unacceptable input here")
-    args = parser.parse_args()
-    command = " ".join(["python", "benchmarks/fuzz_inputs.py", *sys.argv[1:]])
+    args = parser.parse_args(argv)
+    command = " ".join(["python", sys.argv[0], *sys.argv[1:]])
     title = (f"hostile-input fuzz: up to {args.per_format} inputs per format, seed {args.seed}, "
              f"{args.timeout:g} s of CPU per input, {args.jobs} job(s)")
     print(title, flush=True)
