@@ -54,11 +54,11 @@ def add_fuzz_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
     fuzz.add_argument("--json", action="store_true", help="print a machine-readable summary")
     fuzz.add_argument("--vehicle", metavar="FILE", help="the body (default models/vehicles/<vehicle name>.vehicle)")
     fuzz.add_argument("--mate-speed-factor", type=float, default=None, metavar="F",
-                      help="mate max speed = F x the vehicle's max wheel speed (default 1)")
+                      help="mate max speed = F x the vehicle's max wheel speed (default 1; 0.01..100)")
     fuzz.add_argument("--max-turn-rate", type=float, default=None, metavar="DEG",
-                      help="mate max turn rate on arcs, deg/s (default 60)")
+                      help="mate max turn rate on arcs, deg/s (default 60; 5..3600)")
     fuzz.add_argument("--max-segment-seconds", type=float, default=None, metavar="S",
-                      help="longest line/arc/pause segment (default 8)")
+                      help="longest line/arc/pause segment (default 8; 0.5..250)")
     from verifier.commands.common import add_models_option
 
     add_models_option(fuzz)

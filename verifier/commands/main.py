@@ -195,12 +195,13 @@ def _escape_unencodable() -> None:
 def _silence_stderr_if_broken() -> None:
     """A standard error that can no longer be written (full, or its reader gone) is pointed at the null
     device, so that the flush at exit adds no message of its own and the exit code stays the command's."""
+    stream = sys.stderr.stream if isinstance(sys.stderr, _Unfailing) else sys.stderr
     try:
-        sys.stderr.flush()
+        stream.flush()
     except (OSError, ValueError):
         try:
             devnull = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(devnull, sys.stderr.fileno())
+            os.dup2(devnull, stream.fileno())
         except (OSError, ValueError):
             pass
 
