@@ -78,3 +78,30 @@ def test_a_long_run_is_plotted_thinned_with_both_ends(run: tuple[object, ...], m
     monkeypatch.setattr(output, "MAX_PLOTTED_POINTS", 50)
     vx, vy, mx, my = output.plotted_paths(held)
     assert 40 <= len(vx) <= 51 and (vx[0], vy[-1], mx[-1], my[0]) == (full[0][0], full[1][-1], full[2][-1], full[3][0])
+
+
+def test_the_nearest_sample_by_bisection_is_the_nearest_by_a_pass() -> None:
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from verifier.sim.output import _nearest
+
+    @settings(max_examples=200, derandomize=True, database=None, deadline=None)
+    @given(st.lists(st.sampled_from([0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 7.0]), min_size=1, max_size=30),
+           st.sampled_from([-1.0, 0.0, 0.1, 0.25, 0.375, 0.75, 1.25, 3.0, 4.5, 8.0]))
+    def agree(values: list[float], t: float) -> None:
+        times = sorted(values)
+        assert _nearest(times, t) == min(range(len(times)), key=lambda i: (abs(times[i] - t), i))
+
+    agree()
+
+
+def test_tick_rows_in_columns_read_as_rows(run: tuple[object, ...]) -> None:
+    _, _, mate, trajectory = run
+    rows = tick_figures(trajectory, mate)  # type: ignore[arg-type]
+    listed = list(rows)
+    assert len(listed) == len(trajectory.ticks) and rows[-1].time == listed[-1].time  # type: ignore[attr-defined]
+    assert [r.distance for r in rows[3:9]] == [r.distance for r in listed[3:9]]
+    assert list(rows.column("mate_speed")) == [r.mate_speed for r in listed]
+    kept = rows.where([k % 2 == 0 for k in range(len(rows))])
+    assert [r.as_dict() for r in kept] == [r.as_dict() for r in listed[::2]]

@@ -125,6 +125,10 @@ class Samples(Sequence[Sample]):
         time, x, y, heading, mate_x, mate_y, distance = (column[at] for column in self._columns)
         return Sample(at // self._per_tick, at % self._per_tick, time, x, y, heading, mate_x, mate_y, distance)
 
+    def times(self) -> Sequence[float]:
+        """The samples' times (a column: no :class:`Sample` made)."""
+        return self._columns[0][self._start:self._stop]
+
     def __iter__(self) -> Iterator[Sample]:
         per_tick = self._per_tick
         columns = [column[self._start:self._stop] for column in self._columns] if self._start or \

@@ -8,6 +8,7 @@ matplotlib is imported only inside :func:`write_figures`, with the Agg canvas.
 
 from __future__ import annotations
 
+import bisect
 import io
 import json
 import math
@@ -17,7 +18,7 @@ from typing import Any
 from collections.abc import Iterator, Sequence
 
 from verifier.files import write_atomically
-from verifier.sim.contracts import Sample
+from verifier.sim.contracts import Sample, Samples
 from verifier.sim.mate import MatePath
 from verifier.sim.run import AMBIGUOUS, NONE, Trajectory
 from verifier.notation import output_vector, track_text, vcd_codes
@@ -147,11 +148,27 @@ def _arrows(ax: Any, xs: list[float], ys: list[float], colour: str) -> None:
 def time_marks(trajectory: Trajectory, run_samples: Sequence[Sample]) -> tuple[float, list[tuple[float, int]]]:
     """The figures' time marks: a round interval, and each mark's time with the index of the sample
     (row of ``samples.csv``) nearest to it."""
-    times = [s.time for s in run_samples]
+    times = run_samples.times() if isinstance(run_samples, Samples) else [s.time for s in run_samples]
     step = _time_step(trajectory.end_time)
     marks = [k * step for k in range(1, int(trajectory.end_time / step + 1e-9) + 1)
              if k * step < trajectory.end_time - 1e-9]
-    return step, [(t, min(range(len(times)), key=lambda i: (abs(times[i] - t), i))) for t in marks]
+    ordered = all(a <= b for a, b in zip(times, times[1:]))
+    return step, [(t, _nearest(times, t) if ordered else min(range(len(times)), key=lambda i: (abs(times[i] - t), i)))
+                  for t in marks]
+
+
+def _nearest(times: Sequence[float], t: float) -> int:
+    """The index ``i`` of the non-decreasing ``times`` nearest to ``t`` (the first of equal ones): the
+    smallest ``(|times[i] - t|, i)``, found by bisection instead of a pass over a million samples."""
+    here = bisect.bisect_left(times, t)
+    best: tuple[float, int] | None = None
+    for i in (here - 1, here):
+        if 0 <= i < len(times):
+            first = bisect.bisect_left(times, times[i])
+            key = (abs(times[first] - t), first)
+            best = key if best is None or key < best else best
+    assert best is not None
+    return best[1]
 
 
 def odd_ticks(trajectory: Trajectory) -> list[tuple[float, float]]:

@@ -26,8 +26,9 @@ memoised: there are at most ``(1 + sectors * levels) ** W`` tracks.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import Any
+from array import array
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any, overload
 
 from verifier.logic import output_map, select
 from verifier.model import Vehicle, WheelAction
@@ -41,8 +42,8 @@ from verifier.sim.vehicle import Body, Pose, advance, apply_action, rate_level, 
 from verifier.stimulus import Position, TickContext, initial_potentials, reads_context, sensor_inputs
 from verifier.records import record
 
-__all__ = ["AMBIGUOUS", "NONE", "HOLD_RULE", "Decision", "Tick", "TickRow", "Trajectory", "Controller", "FleeWitness", "metrics",
-           "simulate_closed_loop", "tick_figures"]
+__all__ = ["AMBIGUOUS", "NONE", "HOLD_RULE", "Decision", "Tick", "TickRow", "TickRows", "Trajectory", "Controller",
+           "FleeWitness", "metrics", "simulate_closed_loop", "tick_figures"]
 
 AMBIGUOUS = "ambiguous"
 NONE = "none"
@@ -275,7 +276,7 @@ def _check_tick_channels(body: Body, stimulus: Stimulus, by_ticks: bool) -> None
         raise SpecError(problems)
 
 
-def _mean(values: list[float]) -> float | None:
+def _mean(values: Sequence[float]) -> float | None:
     return math.fsum(values) / len(values) if values else None
 
 
@@ -306,7 +307,74 @@ class TickRow:
         return {key: getattr(self, key) for key in self.__slots__}
 
 
-def tick_figures(trajectory: Trajectory, mate_path: MatePath) -> list[TickRow]:
+_FLOAT_FIGURES = ("distance", "mate_radial_speed", "reference_radial_speed", "vehicle_radial_speed",
+                  "range_rate", "vehicle_speed", "mate_speed")
+
+
+class TickRows(Sequence[TickRow]):
+    """The :class:`TickRow` of every tick of a run, held in columns (8 bytes a number; the phase and the
+    action are shared strings), a row made when one is asked for: a run at sim's own tick limit holds
+    80 MB of them, not 300 MB of objects.  The times are the ticks' own (a list: the same objects).  A slice
+    is a view, not a copy."""
+
+    __slots__ = ("_times", "_floats", "_phases", "_actions", "_start", "_stop")
+
+    def __init__(self, times: list[float], floats: tuple[array[float], ...], phases: list[str | None],
+                 actions: list[str], start: int = 0, stop: int | None = None):
+        self._times, self._floats, self._phases, self._actions = times, floats, phases, actions
+        self._start = start
+        self._stop = len(actions) if stop is None else stop
+
+    def __len__(self) -> int:
+        return self._stop - self._start
+
+    @overload
+    def __getitem__(self, index: int) -> TickRow: ...
+    @overload
+    def __getitem__(self, index: slice) -> TickRows: ...
+
+    def __getitem__(self, index: int | slice) -> TickRow | TickRows:
+        if isinstance(index, slice):
+            start, stop, step = index.indices(len(self))
+            if step != 1:
+                raise ValueError("a slice of tick rows takes every row")
+            return TickRows(self._times, self._floats, self._phases, self._actions, self._start + start,
+                            self._start + max(start, stop))
+        if index < 0:
+            index += len(self)
+        if not 0 <= index < len(self):
+            raise IndexError(index)
+        return self._row(self._start + index)
+
+    def _row(self, at: int) -> TickRow:
+        distance, mate_radial, reference_radial, vehicle_radial, range_rate, vehicle_speed, mate_speed = (
+            column[at] for column in self._floats)
+        return TickRow(self._times[at], self._phases[at], distance, mate_radial, reference_radial, vehicle_radial, range_rate,
+                       vehicle_speed, mate_speed, self._actions[at])
+
+    def __iter__(self) -> Iterator[TickRow]:
+        for at in range(self._start, self._stop):
+            yield self._row(at)
+
+    def column(self, key: str) -> Sequence[Any]:
+        """The values of figure ``key`` over these rows."""
+        if key == "time":
+            return self._times[self._start:self._stop]
+        if key == "phase":
+            return self._phases[self._start:self._stop]
+        if key == "action":
+            return self._actions[self._start:self._stop]
+        return self._floats[_FLOAT_FIGURES.index(key)][self._start:self._stop]
+
+    def where(self, keep: Sequence[bool]) -> TickRows:
+        """The rows for which ``keep`` (one flag per row) is true, in order (a copy)."""
+        chosen = [at for at, flag in zip(range(self._start, self._stop), keep) if flag]
+        floats = tuple(array("d", (column[at] for at in chosen)) for column in self._floats)
+        return TickRows([self._times[at] for at in chosen], floats, [self._phases[at] for at in chosen],
+                        [self._actions[at] for at in chosen])
+
+
+def tick_figures(trajectory: Trajectory, mate_path: MatePath) -> TickRows:
     """Per tick ``n`` (at ``t_n``), with vehicle position ``p``, mate position ``m``, distance
     ``d = |m - p|`` and unit vector ``e = (m - p) / d`` (vehicle -> mate):
 
@@ -325,7 +393,11 @@ def tick_figures(trajectory: Trajectory, mate_path: MatePath) -> list[TickRow]:
     """
     ticks = trajectory.ticks
     dt = trajectory.dt
-    rows: list[TickRow] = []
+    floats = tuple(array("d") for _ in _FLOAT_FIGURES)
+    appends = tuple(column.append for column in floats)
+    times: list[float] = []
+    phases: list[str | None] = []
+    actions: list[str] = []
     x0, y0 = (ticks[0].pose[0], ticks[0].pose[1]) if ticks else (0.0, 0.0)
     for n, tick in enumerate(ticks):
         px, py, heading = tick.pose
@@ -342,19 +414,15 @@ def tick_figures(trajectory: Trajectory, mate_path: MatePath) -> list[TickRow]:
         else:
             nxt_pose, nxt_mate = trajectory.end_pose, trajectory.end_mate
         next_distance = math.hypot(nxt_mate[0] - nxt_pose[0], nxt_mate[1] - nxt_pose[1])
-        rows.append(TickRow(
-            time=tick.time,
-            phase=tick.phase,
-            distance=distance,
-            mate_radial_speed=ux * ex + uy * ey,
-            reference_radial_speed=(ux * rx + uy * ry) / reach if reach > 0 else 0.0,
-            vehicle_radial_speed=-(speed * math.cos(heading) * ex + speed * math.sin(heading) * ey),
-            range_rate=(next_distance - distance) / dt,
-            vehicle_speed=abs(speed),
-            mate_speed=math.hypot(ux, uy),
-            action=tick.action,
-        ))
-    return rows
+        values = (distance, ux * ex + uy * ey, (ux * rx + uy * ry) / reach if reach > 0 else 0.0,
+                  -(speed * math.cos(heading) * ex + speed * math.sin(heading) * ey), (next_distance - distance) / dt,
+                  abs(speed), math.hypot(ux, uy))
+        for append, value in zip(appends, values):
+            append(value)
+        times.append(tick.time)
+        phases.append(tick.phase)
+        actions.append(tick.action)
+    return TickRows(times, floats, phases, actions)
 
 
 def metrics(trajectory: Trajectory, mate_path: MatePath) -> dict[str, Any]:
@@ -370,25 +438,25 @@ def metrics(trajectory: Trajectory, mate_path: MatePath) -> dict[str, Any]:
     dt = trajectory.dt
     rows = tick_figures(trajectory, mate_path)
 
-    def summary(selected: list[TickRow]) -> dict[str, Any]:
+    def summary(selected: TickRows) -> dict[str, Any]:
         if not selected:
             return {"ticks": 0}
-        closest = min(selected, key=lambda row: (row["distance"], row["time"]))
+        closest = min(selected, key=lambda row: (row.distance, row.time))
         result: dict[str, Any] = {
             "ticks": len(selected),
             "seconds": len(selected) * dt,
             "min_distance": closest["distance"],
             "time_of_min_distance": closest["time"],
-            "ambiguous_ticks": sum(1 for row in selected if row["action"] == AMBIGUOUS),
-            "none_ticks": sum(1 for row in selected if row["action"] == NONE),
+            "ambiguous_ticks": sum(1 for action in selected.column("action") if action == AMBIGUOUS),
+            "none_ticks": sum(1 for action in selected.column("action") if action == NONE),
         }
         for key in ("mate_radial_speed", "vehicle_radial_speed", "range_rate", "vehicle_speed", "mate_speed"):
-            result[f"mean_{key}"] = _mean([row[key] for row in selected])
+            result[f"mean_{key}"] = _mean(selected.column(key))
         radial = result["mean_mate_radial_speed"]
         result["speed_ratio"] = result["mean_vehicle_speed"] / abs(radial) if radial else None
         return result
 
-    phases = {name: summary([row for row in rows if row["phase"] == name]) for name in mate_path.phases}
+    phases = {name: summary(rows.where([phase == name for phase in rows.column("phase")])) for name in mate_path.phases}
     overall = summary(rows)
     actions: dict[str, int] = {}
     for tick in ticks:
