@@ -201,6 +201,7 @@ def simulate_closed_loop(vehicle_spec: Vehicle, body: Body, mate_path: MatePath,
     samples: list[Pose] = []
     phases: list[str | None] = []
     points: list[tuple[float, float]] = []
+    tracks: dict[tuple[Position, ...], tuple[Position, ...]] = {}
     first = 0  # the first tick of the chunk the mate is sampled for: a long run holds one chunk's samples, not all
     for n in range(count):
         t = n * dt
@@ -215,6 +216,7 @@ def simulate_closed_loop(vehicle_spec: Vehicle, body: Body, mate_path: MatePath,
             track = history
         else:
             track = tuple(perceive(perception, pose, x, y) for x, y in points[base:base + window])
+        track = tracks.setdefault(track, track)  # one tuple per distinct track, shared by the ticks that read it
         context = None
         if contextual:
             distance = math.hypot(points[base][0] - pose[0], points[base][1] - pose[1])
