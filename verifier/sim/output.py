@@ -24,7 +24,8 @@ from verifier.sim.run import AMBIGUOUS, NONE, Trajectory
 from verifier.notation import output_vector, track_text, vcd_codes
 
 __all__ = ["CSV_COLUMNS", "SAMPLE_COLUMNS", "arrow_points", "csv_lines", "csv_text", "figure_title", "metrics_text",
-           "odd_ticks", "plotted_paths", "samples_lines", "samples_text", "time_marks", "vcd_lines", "vcd_text", "write_all",
+           "odd_ticks", "plotted_paths", "samples_lines", "samples_text", "time_marks", "vcd_header", "vcd_lines", "vcd_text",
+           "write_all",
            "write_figures"]
 
 CSV_COLUMNS = ("tick", "time", "x", "y", "heading_deg", "mate_x", "mate_y", "mate_heading_deg", "phase",
@@ -291,6 +292,26 @@ def vcd_text(trajectory: Trajectory, sectors: Sequence[str] = ()) -> str:
     return "".join(vcd_lines(trajectory, sectors))
 
 
+def vcd_header(comment: str, top: str, signals: Sequence[tuple[str, str, int]]) -> tuple[list[str], list[str]]:
+    """A VCD file's header -- the comment, the time scale, module ``top`` with one scope per run of signals of
+    the same scope -- and the signals' identifier codes.  A signal is ``(scope, name, width)``: width 0 is a
+    real, 1 a wire, more an integer of that many bits."""
+    codes = vcd_codes()
+    ids = [next(codes) for _ in signals]
+    lines = [f"$comment {comment} $end", "$timescale 1 s $end", f"$scope module {top} $end"]
+    current = None
+    for (scope, name, width), ident in zip(signals, ids):
+        if scope != current:
+            if current is not None:
+                lines.append("$upscope $end")
+            lines.append(f"$scope module {scope} $end")
+            current = scope
+        kind = "real 64" if width == 0 else ("wire 1" if width == 1 else f"integer {width}")
+        lines.append(f"$var {kind} {ident} {name} $end")
+    lines += ["$upscope $end", "$upscope $end", "$enddefinitions $end"]
+    return lines, ids
+
+
 def vcd_lines(trajectory: Trajectory, sectors: Sequence[str] = ()) -> Iterator[str]:
     """:func:`vcd_text` in pieces of whole lines (each tick's lines together)."""
     order = "the stimulus model's listing order"
@@ -304,22 +325,10 @@ def vcd_lines(trajectory: Trajectory, sectors: Sequence[str] = ()) -> Iterator[s
              + [("output", o, 1) for o in trajectory.output_names]
              + [("action", a.strip("()").replace(",", ""), 1) for a in actions]
              + [("wheel", "left", 0), ("wheel", "right", 0)])
-    codes = vcd_codes()
-    ids = [next(codes) for _ in names]
     legend = ", ".join(f"{k}={name}" for name, k in code.items())
-    lines = [f"$comment bvverify sim: {trajectory.vehicle} against {trajectory.mate}; one time unit is one tick of "
-             f"{trajectory.dt:g} s; sector codes 0=out of view{', ' + legend if legend else ''} ({order}) $end",
-             "$timescale 1 s $end", "$scope module vehicle $end"]
-    current = None
-    for (scope, name, width), ident in zip(names, ids):
-        if scope != current:
-            if current is not None:
-                lines.append("$upscope $end")
-            lines.append(f"$scope module {scope} $end")
-            current = scope
-        kind = "real 64" if width == 0 else ("wire 1" if width == 1 else f"integer {width}")
-        lines.append(f"$var {kind} {ident} {name} $end")
-    lines += ["$upscope $end", "$upscope $end", "$enddefinitions $end"]
+    lines, ids = vcd_header(f"bvverify sim: {trajectory.vehicle} against {trajectory.mate}; one time unit is one tick "
+                            f"of {trajectory.dt:g} s; sector codes 0=out of view{', ' + legend if legend else ''} "
+                            f"({order})", "vehicle", names)
     yield "\n".join(lines) + "\n"
     for n, tick in enumerate(trajectory.ticks):
         lines = [f"#{n}"]

@@ -22,12 +22,13 @@ from pathlib import Path
 
 from verifier.counterexamples import ContractFailure
 from verifier.model import Vehicle
-from verifier.notation import output_vector, track_text, vcd_codes
+from verifier.notation import output_vector, track_text
 from verifier.records import record
 from verifier.results import Obligation, Status
 from verifier.semantics import Run, compile_circuit, simulate
 from verifier.sim.contracts import Sample, samples
 from verifier.sim.mate import load_mate
+from verifier.sim.output import vcd_header
 from verifier.sim.run import Controller, Trajectory, simulate_closed_loop
 from verifier.sim.vehicle import Body, load_body
 from verifier.stimulus import initial_potentials, sensor_inputs
@@ -126,23 +127,11 @@ def trace_vcd(trace: ClosedLoopTrace, spec: str) -> str:
                + [("output", name, 1) for name in trajectory.output_names]
                + [("action", a.strip("()").replace(",", ""), 1) for a in actions]
                + [("wheel", "left", 0), ("wheel", "right", 0)])
-    codes = vcd_codes()
-    ids = [next(codes) for _ in signals]
     legend = ", ".join(f"{k}={name}" for name, k in code.items())
-    lines = [f"$comment bvverify counterexample {trace.obligation} of {spec} on the simulated motion {trace.mate_file}; "
-             f"one time unit is one control tick of {trajectory.dt:g} s; sector codes 0=out of view, {legend} (the "
-             f"stimulus model's listing order); spikes: how many times the neuron spiked in the tick's window $end",
-             "$timescale 1 s $end", "$scope module closed_loop $end"]
-    current = None
-    for (scope, name, width), ident in zip(signals, ids):
-        if scope != current:
-            if current is not None:
-                lines.append("$upscope $end")
-            lines.append(f"$scope module {scope} $end")
-            current = scope
-        kind = "real 64" if width == 0 else ("wire 1" if width == 1 else f"integer {width}")
-        lines.append(f"$var {kind} {ident} {name} $end")
-    lines += ["$upscope $end", "$upscope $end", "$enddefinitions $end"]
+    lines, ids = vcd_header(f"bvverify counterexample {trace.obligation} of {spec} on the simulated motion "
+                            f"{trace.mate_file}; one time unit is one control tick of {trajectory.dt:g} s; sector codes "
+                            f"0=out of view, {legend} (the stimulus model's listing order); spikes: how many times the "
+                            f"neuron spiked in the tick's window", "closed_loop", signals)
     for n, (tick, window, closest) in enumerate(zip(trajectory.ticks, trace.windows, trace.closest)):
         lines.append(f"#{n}")
         values = [f"b{code.get(s, 0) if s is not None else 0:b}" for s, _ in tick.track]
