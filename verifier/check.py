@@ -58,14 +58,11 @@ def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str
         from verifier.fuzz.statistical import check_statistical
 
         obligations.extend(check_statistical(vehicle))
-    from verifier.diagnose import diagnose, exhaustive_cause, relocate
+    from verifier.diagnose import diagnose, relocate
     from verifier.provenance import provenance_of
 
     skipped: list[str] = []
     causes = diagnose(vehicle, obligations, skipped)
-    gap = exhaustive_cause(vehicle, obligations)
-    if gap is not None:
-        causes = (*causes, gap)
     warnings.extend(Diagnostic(None, "the violations were not searched for a cause on one line (too large a search)",
                                (reason, "they stay where their claims are written; verdicts are unaffected"),
                                severity="warning") for reason in skipped)

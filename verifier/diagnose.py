@@ -275,10 +275,13 @@ def _overlap_span(vehicle: m.Vehicle, oid: str) -> m.Span | None:
 def diagnose(vehicle: m.Vehicle, obligations: Sequence[Obligation],
              skipped: list[str] | None = None) -> tuple[Cause, ...]:
     """The causes of the diagnosable violations among ``obligations`` (module docstring): those of the
-    :data:`DIAGNOSED` kinds, then the wrong answers of the logic behind violated intents."""
+    :data:`DIAGNOSED` kinds, then the wrong answers of the logic behind violated intents, then the intent
+    whose narrowing opened an ``exhaustive`` gap (:func:`exhaustive_cause`)."""
     if vehicle.stimulus is None:
         return ()
-    return (*_circuit_causes(vehicle, obligations, skipped), *_logic_answers(vehicle, obligations))
+    gap = exhaustive_cause(vehicle, obligations)
+    return (*_circuit_causes(vehicle, obligations, skipped), *_logic_answers(vehicle, obligations),
+            *((gap,) if gap is not None else ()))
 
 
 def tracks_answered(vehicle: m.Vehicle) -> bool:

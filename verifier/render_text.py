@@ -133,7 +133,7 @@ def render_obligation(o: Obligation, verbose: bool) -> list[str]:
     note = expectation_note(o)
     if note is not None:
         lines.append(f"  {'':<9} {'':<30} {note}")
-    if o.status not in (Status.PROVED, Status.HOLDS) and o.span is not None:
+    if not o.status.passed and o.span is not None:
         lines.append(f"  {'':<9} {'':<30} at {o.span}")
         lines.extend(f"  {'':<9} {'':<30} note: {note}" for note in o.notes)
     if verbose and o.counterexample is not None and o.status in (Status.VIOLATED, Status.EXPECTED):

@@ -57,6 +57,11 @@ class Status(enum.Enum):
     UNKNOWN = "unknown"
     VIOLATED = "violated"
 
+    @property
+    def passed(self) -> bool:
+        """Proved, or held on its evidence: what the outputs list as holding (never ``expected`` or ``unknown``)."""
+        return self in (Status.PROVED, Status.HOLDS)
+
 
 @record
 class Obligation:
@@ -198,10 +203,6 @@ class CheckReport:
 
     def count(self, status: Status) -> int:
         return sum(1 for o in self.obligations if o.status is status)
-
-    def passes(self) -> int:
-        """Obligations that passed: proved, or held on their evidence."""
-        return self.count(Status.PROVED) + self.count(Status.HOLDS)
 
     def by_evidence(self) -> dict[str, dict[str, int]]:
         """Counts per status for each kind of evidence present (solver, structure, simulation)."""

@@ -134,7 +134,7 @@ def sarif(report: CheckReport, vehicle: m.Vehicle, include_passes: bool = True) 
     index = {k: i for i, k in enumerate(kinds)}
     results = []
     for o in report.obligations:
-        if o.status in (Status.PROVED, Status.HOLDS) and not include_passes:
+        if o.status.passed and not include_passes:
             continue
         if o.status is Status.VIOLATED:
             extra = {"kind": "fail", "level": "error"}

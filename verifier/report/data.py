@@ -106,9 +106,9 @@ def summary(report: CheckReport) -> dict[str, Any]:
                      for kind, counts in report.by_evidence().items()],
         "by_kind": by_kind,
         "holds": [{"id": o.id, "status": o.status.value, "message": o.message}
-                  for o in report.obligations if o.status in (Status.PROVED, Status.HOLDS)],
+                  for o in report.obligations if o.status.passed],
         "fails": [{"id": o.id, "status": o.status.value, "message": o.message, "location": loc(o.span)}
-                  for o in report.obligations if o.status not in (Status.PROVED, Status.HOLDS, Status.EXPECTED)],
+                  for o in report.obligations if not o.status.passed and o.status is not Status.EXPECTED],
         # expected findings the spec declares (expect violated ...): still found, or judged by fuzz only
         "expected": [{"id": o.id, "status": o.status.value, "reason": o.expectation.reason,
                       "scopes": list(o.expectation.scopes), "declared": loc(o.expectation.span),

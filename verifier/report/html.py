@@ -409,14 +409,14 @@ def obligations_html(report: CheckReport, max_neurons: int) -> str:
     out += ['<div class="scroll"><table><thead><tr><th>status</th><th>obligation</th><th>message</th><th>location</th>'
            '<th>requirements</th></tr></thead><tbody>']
     for o in report.obligations:
-        cls = ("" if o.status in (Status.PROVED, Status.HOLDS) else ' class="bad"' if o.status is Status.VIOLATED
+        cls = ("" if o.status.passed else ' class="bad"' if o.status is Status.VIOLATED
                else ' class="exp"' if o.status is Status.EXPECTED else "")
         out.append(f'<tr id="{anchor(o.id)}"{cls}><td>{badge(o.status.value)}</td><td><code>{e(o.id)}</code></td>'
                    f'<td>{e(o.message)}</td><td><code>{e(o.span) if o.span else ""}</code></td>'
                    f'<td>{e(", ".join(o.requirements))}</td></tr>')
     out.append("</tbody></table></div>")
     for o in report.obligations:
-        if o.status in (Status.PROVED, Status.HOLDS):
+        if o.status.passed:
             continue
         out.append(f"<h3>{badge(o.status.value)} <code>{e(o.id)}</code></h3>")
         out.append(f"<p>{e(o.message)}" + (f" — at <code>{e(o.span)}</code>" if o.span else "") + "</p>")

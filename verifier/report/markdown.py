@@ -225,13 +225,13 @@ def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, 
         out += [f"- at `{cause.span}`: {c(cause.text())} — explains {', '.join(f'`{oid}`' for oid in cause.explains)}"
                 for cause in report.causes] + [""]
     out += table(["status", "obligation", "message", "location"],
-                 [[o.status.value if o.status in (Status.PROVED, Status.HOLDS) else f"*{o.status.value}*"
+                 [[o.status.value if o.status.passed else f"*{o.status.value}*"
                    if o.status is Status.EXPECTED
                    else f"**{o.status.value.upper()}**", f"`{o.id}`",
                    o.message, f"`{o.span}`" if o.span else ""] for o in report.obligations])
     limit = data["limits"]["counterexample_neurons"]
     for o in report.obligations:
-        if o.status in (Status.PROVED, Status.HOLDS):
+        if o.status.passed:
             continue
         out += [f"### {o.status.value.upper()} `{o.id}`", "", c(o.message) + (f" — at `{o.span}`" if o.span else ""), ""]
         if o.expectation is not None and o.status is Status.EXPECTED:

@@ -75,10 +75,9 @@ def closed_loop_trace(vehicle: Vehicle, obligation: Obligation, body: Body | Non
                              vehicle.stimulus.window, initial_potentials(vehicle.circuit, tick.context))
                     for tick in trajectory.ticks)
     run_samples = samples(trajectory, mate_path, the_body.axle_length)
-    per_tick: list[Sample] = []
-    for n in range(len(trajectory.ticks)):
-        inside = [s for s in run_samples if s.tick == n or (s.tick == n + 1 == len(trajectory.ticks))]
-        per_tick.append(min(inside, key=lambda s: (s.distance, s.time)))
+    window, last = trajectory.window, len(trajectory.ticks) - 1
+    per_tick = [min(run_samples[n * window:(n + 1) * window + (1 if n == last else 0)],  # the last: and the end
+                    key=lambda s: (s.distance, s.time)) for n in range(len(trajectory.ticks))]
     return ClosedLoopTrace(obligation.id, cex.motion, str(mate_file), trajectory, windows, tuple(per_tick),
                            tuple(n.id for n in vehicle.circuit.neurons), tuple(vehicle.stimulus.sectors))
 
