@@ -19,6 +19,8 @@ TOTAL_SOURCE_BYTES = 1_000_000
 """A spec and every file it imports, together."""
 SIM_FILE_BYTES = 1_000_000
 """A body (.vehicle) or mate (.mate) file."""
+NIR_BYTES = 64_000_000
+"""A NIR graph file read by ``bvverify import-nir`` (HDF5)."""
 IMPORTED_FILES = 64
 """Files a spec imports, transitively."""
 PATH_CHARS = 1024
@@ -134,6 +136,7 @@ TABLE: tuple[Row, ...] = (
     Row("size of a spec and its imports together", f"{TOTAL_SOURCE_BYTES:,}", "bytes"),
     Row("size of a .vehicle or .mate file", f"{SIM_FILE_BYTES:,}", "bytes"),
     Row("files imported, transitively", f"{IMPORTED_FILES}", "files"),
+    Row("size of a NIR graph file (import-nir)", f"{NIR_BYTES:,}", "bytes"),
     Row("an import / simulate / synth output path", f"{PATH_CHARS}", "characters, no NUL or control character"),
     Row("one name in such a path", f"{PATH_COMPONENT_BYTES}", "bytes (UTF-8)"),
     Row("digits of an integer literal", f"{NUMBER_DIGITS}", "digits"),

@@ -25,16 +25,17 @@ from verifier.errors import SpecError, render_error
 
 __all__ = ["COMMANDS", "build_parser", "entry", "main"]
 
-COMMANDS = ("init", "check", "trace", "synth", "sim", "fuzz", "headon", "sweep", "report", "export")
-"""Each subcommand NAME lives in ``verifier.commands.NAME`` with ``add_NAME_parser`` and ``run_NAME``."""
+COMMANDS = ("init", "check", "trace", "synth", "sim", "fuzz", "headon", "sweep", "report", "export", "import-nir")
+"""Each subcommand NAME lives in ``verifier.commands.NAME`` with ``add_NAME_parser`` and ``run_NAME`` (a ``-`` in
+NAME is ``_`` in the Python names)."""
 
 
 def _module(name: str) -> object:
-    return importlib.import_module(f"verifier.commands.{name}")
+    return importlib.import_module(f"verifier.commands.{name.replace('-', '_')}")
 
 
 def _handler(name: str) -> Callable[[argparse.Namespace, TextIO], int]:
-    handler: Callable[[argparse.Namespace, TextIO], int] = getattr(_module(name), f"run_{name}")
+    handler: Callable[[argparse.Namespace, TextIO], int] = getattr(_module(name), f"run_{name.replace('-', '_')}")
     return handler
 
 
@@ -48,7 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
     # not required: a bare `bvverify` prints the usage (exit 2) instead of an argparse error
     sub = parser.add_subparsers(dest="command", required=False, parser_class=Parser, metavar="COMMAND")
     for name in COMMANDS:
-        getattr(_module(name), f"add_{name}_parser")(sub)
+        getattr(_module(name), f"add_{name.replace('-', '_')}_parser")(sub)
     return parser
 
 

@@ -38,6 +38,7 @@ from verifier import limits
 from verifier import model as m
 from verifier.records import record
 from verifier.semantics import compile_circuit
+from verifier.text import read_regular
 
 __all__ = ["FORMAT", "Converted", "NirError", "SUPPORTED_NODES", "circuit_graph", "graph_bytes", "graph_circuit",
            "read_graph", "unexpressed"]
@@ -167,16 +168,17 @@ def graph_bytes(graph: Any) -> bytes:
 
 
 def read_graph(path: str | Path) -> Any:
-    """``nir.read`` of ``path``; :class:`NirError` when it is no NIR file (any failure of the reader)."""
+    """``nir.read`` of the regular file ``path`` (at most :data:`verifier.limits.NIR_BYTES`; never a FIFO or a
+    device); :class:`OSError` when it cannot be read, :class:`NirError` when it is no NIR file."""
+    data = read_regular(path, limits.NIR_BYTES)
+    if len(data) > limits.NIR_BYTES:
+        raise NirError(f"the file is larger than the limit of {limits.NIR_BYTES:,} bytes")
+    if not data.startswith(b"\x89HDF\r\n\x1a\n"):
+        raise NirError("not a NIR file (a NIR graph is an HDF5 file; this one lacks the HDF5 signature)")
     try:
-        return nir.read(str(path))
-    except OSError as error:
-        if isinstance(error, FileNotFoundError | PermissionError | IsADirectoryError):
-            raise
-        raise NirError(f"not a NIR file (HDF5): {error}") from None
+        return nir.read(io.BytesIO(data))
     except Exception as error:  # the reader's own failures on a file of another shape: KeyError, AssertionError, ...
-        raise NirError(f"not a NIR graph nir {nir.__version__ if hasattr(nir, '__version__') else ''} can read: "
-                       f"{type(error).__name__}: {error}") from None
+        raise NirError(f"not a NIR graph the nir package can read: {type(error).__name__}: {error}") from None
 
 
 # -- reading ---------------------------------------------------------------------------------------------
