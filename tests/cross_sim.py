@@ -109,7 +109,7 @@ def brian2_runs(circuit: m.Circuit, inputs: Inputs, window: int, initial: Inputs
             continue
         pathway = b2.Synapses(groups[synapse.source], groups[synapse.target], on_pre=f"I_post += {synapse.weight}",
                               dt=step, name=f"syn{k}")
-        pathway.connect(j="i")
+        pathway.connect(i=np.arange(count), j=np.arange(count))  # window k to window k
         if synapse.delay == 0:  # the spike queue's push and delivery: the pathway ``pre``
             pathway.pre.when, pathway.pre.order = "groups", 10 * rank_of[synapse.source] + 4
         else:
@@ -206,3 +206,33 @@ def domain_inputs(vehicle: m.Vehicle) -> dict[str, np.ndarray]:
     stimulus = vehicle.stimulus
     codes = window_codes(stimulus, 0, domain_size(stimulus))
     return inputs_of_codes(stimulus, vehicle.circuit, codes)
+
+
+def context_inputs(vehicle: m.Vehicle, seed: int) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """Every track of the spec's input domain, each with one tick context drawn by ``random.Random(seed)``
+    uniformly from its contexts (spec/SEMANTICS.md, *Per-tick channels*): a range-rate level or none (only
+    none when the mate is out of view at step 1), each wheel level in the stimulus model's range, each
+    carried neuron's starting potential in ``0..ceiling`` (the whole box: a superset of the reachable
+    states).  The sensors' readings ``(windows, W)`` and the carried neurons' ``v(0)`` per window."""
+    import random
+
+    from verifier.enumerate import domain_size, track_of_codes, window_codes
+    from verifier.stimulus import TickContext, initial_potentials, sensor_inputs
+
+    stimulus, circuit = vehicle.stimulus, vehicle.circuit
+    draw = random.Random(seed)
+    carried = [n for n in circuit.neurons if n.carry is not None]
+    low, high = stimulus.wheels or (0, 0)
+    rows: dict[str, list[tuple[int, ...]]] = {s.id: [] for s in circuit.sensors}
+    starts: dict[str, list[int]] = {n.id: [] for n in carried}
+    for codes in window_codes(stimulus, 0, domain_size(stimulus)):
+        track = track_of_codes(stimulus, codes)
+        rates: list[str | None] = [None, *stimulus.rates] if track[0][0] is not None else [None]
+        context = TickContext(draw.choice(rates), draw.randint(low, high), draw.randint(low, high),
+                              tuple(draw.randint(0, n.carry or 0) for n in carried))
+        for name, values in sensor_inputs(stimulus, circuit, track, context).items():
+            rows[name].append(values)
+        for name, value in initial_potentials(circuit, context).items():
+            starts[name].append(value)
+    return ({name: np.array(values, dtype=np.int64) for name, values in rows.items()},
+            {name: np.array(values, dtype=np.int64) for name, values in starts.items()})

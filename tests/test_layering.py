@@ -22,7 +22,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("verifier.files", "verifier.parser", "verifier.stimulus", "verifier.patterns", "verifier.logic", "verifier.semantics",
      "verifier.activity"),
     ("verifier.resolve", "verifier.loader", "verifier.results", "verifier.expectations", "verifier.explain",
-     "verifier.enumerate", "verifier.smt.*"),
+     "verifier.enumerate", "verifier.smt.*", "verifier.nir.*"),
     ("verifier.checks", "verifier.context_checks", "verifier.bounds", "verifier.trace", "verifier.synth",
      "verifier.enumerate_checks", "verifier.engines",
      "verifier.confirm", "verifier.diagnose", "verifier.sim", "verifier.sim.vehicle", "verifier.sim.mate", "verifier.sim.perception",

@@ -156,8 +156,17 @@ def circuit_graph(circuit: m.Circuit) -> Converted:
         edges.append((name, "output"))
     metadata = {"bvverify_format": FORMAT, "bvverify_readout": circuit.readout, "bvverify_time_step": "1 step",
                 "bvverify_sensors": json.dumps([_sensor_record(s) for s in circuit.sensors], separators=(",", ":"))}
-    graph = nir.NIRGraph(nodes=nodes, edges=edges, metadata=metadata)
-    return Converted(graph=graph, warnings=unexpressed(circuit))
+    fed = {s.target for s in circuit.synapses}
+    feeding = {s.source for s in circuit.synapses} | set(circuit.outputs)
+    loose = [n.id for n in circuit.neurons if n.id not in fed or n.id not in feeding]
+    # NIR's type inference gives every node without an input an Input and every one without an output an
+    # Output of its own; a circuit's loose neurons would gain such nodes, so their graph is left unchecked
+    graph = nir.NIRGraph(nodes=nodes, edges=edges, metadata=metadata, type_check=not loose)
+    warnings = unexpressed(circuit)
+    if loose:
+        warnings += (f"neurons {', '.join(loose)} have no synapse in or none out (and are no output): nir.read adds an "
+                     "Input or Output node for each unless read with type_check=False",)
+    return Converted(graph=graph, warnings=warnings)
 
 
 def graph_bytes(graph: Any) -> bytes:
@@ -176,7 +185,7 @@ def read_graph(path: str | Path) -> Any:
     if not data.startswith(b"\x89HDF\r\n\x1a\n"):
         raise NirError("not a NIR file (a NIR graph is an HDF5 file; this one lacks the HDF5 signature)")
     try:
-        return nir.read(io.BytesIO(data))
+        return nir.read(io.BytesIO(data), type_check=False)  # as written: no Input/Output added (circuit_graph)
     except Exception as error:  # the reader's own failures on a file of another shape: KeyError, AssertionError, ...
         raise NirError(f"not a NIR graph the nir package can read: {type(error).__name__}: {error}") from None
 
@@ -248,7 +257,6 @@ def graph_circuit(graph: Any) -> Converted:
     paths = _paths(nodes, incoming, outgoing, inputs[0])
     sensor_ids = [s.id for s in sensors]
     synapses: list[tuple[tuple[int, ...], m.Synapse]] = []
-    pairs: dict[tuple[str, str], str] = {}
     output_slots: dict[int, str] = {}
     for path in paths:
         source_ids = sensor_ids if path.source == inputs[0] else components[path.source]
@@ -259,7 +267,7 @@ def graph_circuit(graph: Any) -> Converted:
                                f"expected {(size, len(source_ids))}")
             if path.source == inputs[0]:
                 if np.any(path.weight):
-                    raise NirError(f"the Input reaches the Output directly; only neurons can be outputs")
+                    raise NirError("the Input reaches the Output directly; only neurons can be outputs")
                 continue
             for i, j in zip(*np.nonzero(path.weight)):
                 slot = int(i)
@@ -280,11 +288,7 @@ def graph_circuit(graph: Any) -> Converted:
             if not 0 <= delay <= limits.DELAY:
                 raise NirError(f"the delay from {source_ids[j]} to {target_ids[i]} is {delay} steps; a delay is "
                                f"0..{limits.DELAY}")
-            pair = (source_ids[j], target_ids[i])
-            if pair in pairs:
-                raise NirError(f"two paths connect {pair[0]} to {pair[1]} ({pairs[pair]!r} and {path.source!r}); a circuit "
-                               "has at most one synapse per ordered pair")
-            pairs[pair] = path.source
+            pair = (source_ids[j], target_ids[i])  # two paths for one pair are parallel synapses (they add up)
             kind = m.SynapseKind.EXCITATORY if weight > 0 else m.SynapseKind.INHIBITORY
             synapses.append(((*path.order, int(i), int(j)), m.Synapse(pair[0], pair[1], kind, abs(weight), delay)))
     size = _integer(np.asarray(nodes[outputs[0]].output_type["output"]).reshape(-1)[0], "the Output's size")
