@@ -58,62 +58,65 @@ def main() -> int:
         pick = slice(None) if rows is None else rows
         return all(np.array_equal(getattr(a, f)[pick], getattr(b, f)[pick]) for f in ("potential", "spike", "final"))
 
+    def measure(spec: str, scratch: str) -> None:
+        vehicle = load_spec(ROOT / spec)
+        circuit, window = vehicle.circuit, vehicle.stimulus.window
+        follower = any(n.carry is not None for n in circuit.neurons) or any(s.per_tick for s in circuit.sensors)
+        if follower:
+            inputs, initial = context_inputs(vehicle, seed=31)
+        else:
+            inputs, initial = domain_inputs(vehicle), {}
+        count = len(next(iter(inputs.values())))
+        path = Path(scratch) / "circuit.nir"
+        began = time.perf_counter()
+        path.write_bytes(graph_bytes(circuit_graph(circuit).graph))
+        written = time.perf_counter() - began
+        began = time.perf_counter()
+        graph = read_graph(path)
+        read = time.perf_counter() - began
+        batch = compile_batch(circuit)
+        links = nx.DiGraph([(s.source, s.target) for s in circuit.synapses])
+        looped = {n for part in nx.strongly_connected_components(links) for n in part
+                  if len(part) > 1 or links.has_edge(n, n)}
+        reached = looped | {d for n in looped for d in nx.descendants(links, n)}
+        clean = [i for i, n in enumerate(circuit.neurons) if n.id not in reached]
+        simulators = {
+            "interpreter": lambda: interpreter_runs(circuit, inputs, window, initial),
+            "numpy engine (final potentials only)": lambda: _run(batch, inputs, window, None),
+            "Brian2": lambda: brian2_runs(circuit, inputs, window, initial),
+            "snnTorch via NIR": lambda: snntorch_runs(graph, circuit, inputs, window),
+        }
+        if initial:  # the numpy engine has no initial potentials
+            del simulators["numpy engine (final potentials only)"]
+        times: dict[str, list[float]] = {name: [] for name in simulators}
+        results: dict[str, object] = {}
+        for _ in range(args.repeats):
+            for name, run in simulators.items():
+                began = time.perf_counter()
+                results[name] = run()
+                times[name].append(time.perf_counter() - began)
+        reference = results["interpreter"]
+        assert isinstance(reference, Runs)
+        print(f"\n{spec}: {count:,} windows of {window} steps, {len(circuit.neurons)} neurons, {len(circuit.synapses)} "
+              f"synapses; .nir written in {written * 1000:.0f} ms, read in {read * 1000:.0f} ms "
+              f"({len(graph.nodes)} nodes)")
+        for name, values in times.items():
+            result = results[name]
+            if name.startswith("numpy"):
+                agree = f"final potentials {'equal' if np.array_equal(result, reference.final) else 'DIFFER'}"
+            elif name.startswith("snnTorch") and follower:
+                rest = interpreter_runs(circuit, inputs, window)
+                assert isinstance(result, Runs)
+                agree = (f"from rest, on the {len(clean)} neurons no cycle reaches: "
+                         f"{'equal' if same(rest, result, clean) else 'DIFFER'}")
+            else:
+                assert isinstance(result, Runs)
+                agree = "equal" if same(reference, result) else "DIFFER"
+            print(f"  {name:<38} {statistics.median(values):8.2f} s   (median of {len(values)})   {agree}")
+
     with tempfile.TemporaryDirectory() as scratch:
         for spec in args.specs.split(","):
-            vehicle = load_spec(ROOT / spec)
-            circuit, window = vehicle.circuit, vehicle.stimulus.window
-            follower = any(n.carry is not None for n in circuit.neurons) or any(s.per_tick for s in circuit.sensors)
-            if follower:
-                inputs, initial = context_inputs(vehicle, seed=31)
-            else:
-                inputs, initial = domain_inputs(vehicle), {}
-            count = len(next(iter(inputs.values())))
-            path = Path(scratch) / "circuit.nir"
-            began = time.perf_counter()
-            path.write_bytes(graph_bytes(circuit_graph(circuit).graph))
-            written = time.perf_counter() - began
-            began = time.perf_counter()
-            graph = read_graph(path)
-            read = time.perf_counter() - began
-            batch = compile_batch(circuit)
-            links = nx.DiGraph([(s.source, s.target) for s in circuit.synapses])
-            looped = {n for part in nx.strongly_connected_components(links) for n in part
-                      if len(part) > 1 or links.has_edge(n, n)}
-            reached = looped | {d for n in looped for d in nx.descendants(links, n)}
-            clean = [i for i, n in enumerate(circuit.neurons) if n.id not in reached]
-            simulators = {
-                "interpreter": lambda: interpreter_runs(circuit, inputs, window, initial),
-                "numpy engine (final potentials only)": lambda: _run(batch, inputs, window, None),
-                "Brian2": lambda: brian2_runs(circuit, inputs, window, initial),
-                "snnTorch via NIR": lambda: snntorch_runs(graph, circuit, inputs, window),
-            }
-            if initial:  # the numpy engine has no initial potentials
-                del simulators["numpy engine (final potentials only)"]
-            times: dict[str, list[float]] = {name: [] for name in simulators}
-            results: dict[str, object] = {}
-            for _ in range(args.repeats):
-                for name, run in simulators.items():
-                    began = time.perf_counter()
-                    results[name] = run()
-                    times[name].append(time.perf_counter() - began)
-            reference = results["interpreter"]
-            assert isinstance(reference, Runs)
-            print(f"\n{spec}: {count:,} windows of {window} steps, {len(circuit.neurons)} neurons, {len(circuit.synapses)} "
-                  f"synapses; .nir written in {written * 1000:.0f} ms, read in {read * 1000:.0f} ms "
-                  f"({len(graph.nodes)} nodes)")
-            for name, values in times.items():
-                result = results[name]
-                if name.startswith("numpy"):
-                    agree = f"final potentials {'equal' if np.array_equal(result, reference.final) else 'DIFFER'}"
-                elif name.startswith("snnTorch") and follower:
-                    rest = interpreter_runs(circuit, inputs, window)
-                    assert isinstance(result, Runs)
-                    agree = (f"from rest, on the {len(clean)} neurons no cycle reaches: "
-                             f"{'equal' if same(rest, result, clean) else 'DIFFER'}")
-                else:
-                    assert isinstance(result, Runs)
-                    agree = "equal" if same(reference, result) else "DIFFER"
-                print(f"  {name:<38} {statistics.median(values):8.2f} s   (median of {len(values)})   {agree}")
+            measure(spec, scratch)
     return 0
 
 

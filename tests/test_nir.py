@@ -129,7 +129,7 @@ def test_round_trip_is_the_identity_on_the_committed_specs(spec: str, tmp_path: 
     circuit = vehicles[spec].circuit
     converted = graph_circuit(_through_file(circuit_graph(circuit).graph, tmp_path))
     assert converted.warnings == ()
-    assert converted.graph == circuit  # every sensor, neuron, synapse, output and the readout, in order
+    assert converted.circuit == circuit  # every sensor, neuron, synapse, output and the readout, in order
 
 
 @settings(max_examples=60, deadline=None)
@@ -138,7 +138,7 @@ def test_round_trip_is_the_identity_on_the_agreement_circuits(circuit: m.Circuit
     if not circuit.outputs:
         circuit = dataclasses.replace(circuit, outputs=(circuit.neurons[0].id,))
     buffer = io.BytesIO(graph_bytes(circuit_graph(circuit).graph))
-    assert graph_circuit(nir.read(buffer, type_check=False)).graph == circuit
+    assert graph_circuit(nir.read(buffer, type_check=False)).circuit == circuit
 
 
 def _spec_importing(tmp_path: Path, spec: str, bvm: str) -> Path:
@@ -170,8 +170,8 @@ def test_import_nir_gives_a_circuit_file_the_spec_imports_as_the_same_circuit(sp
     loaded = load_spec(_spec_importing(tmp_path, spec, bvm))
     assert loaded.circuit == vehicles[spec].circuit
     # and the text is a fixed point: exported again and imported again, the same file
-    again = graph_circuit(_through_file(circuit_graph(loaded.circuit).graph, tmp_path, "again.nir")).graph
-    assert circuit_text(again) == circuit_text(graph_circuit(read_graph(tmp_path / "c.nir")).graph)
+    again = graph_circuit(_through_file(circuit_graph(loaded.circuit).graph, tmp_path, "again.nir")).circuit
+    assert circuit_text(again) == circuit_text(graph_circuit(read_graph(tmp_path / "c.nir")).circuit)
 
 
 def test_import_reads_a_population_graph_of_another_tool(tmp_path: Path) -> None:
@@ -183,7 +183,7 @@ def test_import_reads_a_population_graph_of_another_tool(tmp_path: Path) -> None
         "out": nir.Output(output_type={"output": np.array([3])}),
     }, edges=[("input", "fc"), ("fc", "lag"), ("lag", "lif"), ("lif", "out")])
     converted = graph_circuit(_through_file(graph, tmp_path))
-    circuit = converted.graph
+    circuit = converted.circuit
     assert [s.id for s in circuit.sensors] == ["input_0", "input_1"]
     assert [(n.id, n.threshold) for n in circuit.neurons] == [("lif_0", 1), ("lif_1", 2), ("lif_2", 3)]
     assert [(s.source, s.target, s.weight, s.delay) for s in circuit.synapses] == [

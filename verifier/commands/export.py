@@ -50,7 +50,7 @@ def add_export_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
                         help="the directory to write the .smt2 files and index.json to (replaced whole)")
     target.add_argument("--nir", metavar="FILE", help="the file to write the circuit's NIR graph to (HDF5, replaced)")
     export.add_argument("spec")
-    export.add_argument("--timeout", type=positive_seconds, default=10.0, metavar="SECONDS",
+    export.add_argument("--timeout", type=positive_seconds, default=None, metavar="SECONDS",
                         help="z3's time limit per query (default 10), as for check; a limit reached is recorded as unknown")
     export.add_argument("--only", action="append", metavar="KIND", choices=[k for k in KIND_ORDER if k in SOLVER_KINDS],
                         help="export only the queries of obligations of this kind (repeatable)")
@@ -76,8 +76,9 @@ def run_export(args: argparse.Namespace, out: TextIO) -> int:
         check_output_directory(directory, keep=lambda name: not _ours(name))
     except OSError as error:
         raise UsageError(f"bvverify export: error: cannot write {args.smt2}: {error.strerror or error}") from None
-    captured = capture_queries(vehicle, args.timeout, frozenset(args.only) if args.only else None)
-    files = smt2_files(vehicle, captured, args.timeout)
+    timeout = 10.0 if args.timeout is None else args.timeout
+    captured = capture_queries(vehicle, timeout, frozenset(args.only) if args.only else None)
+    files = smt2_files(vehicle, captured, timeout)
     try:
         with replaced_directory(directory, keep=lambda name: not _ours(name)) as staging:
             for name, text in files.items():
@@ -96,7 +97,7 @@ def _export_nir(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.files import OutputRefused, check_output_file, display_path, write_atomically
     from verifier.loader import load_spec
 
-    if args.only or args.timeout != 10.0:
+    if args.only or args.timeout is not None:
         raise UsageError("bvverify export: error: --only and --timeout are options of --smt2, not of --nir")
     try:
         from verifier.nir.graph import circuit_graph, graph_bytes

@@ -62,14 +62,14 @@ def run_import_nir(args: argparse.Namespace, out: TextIO) -> int:
         raise UsageError(f"bvverify import-nir: error: cannot read {shown}: {error.strerror or error}") from None
     except ValueError:  # a NUL byte in the path
         raise UsageError(f"bvverify import-nir: error: cannot read {shown!r}: the path contains a NUL byte") from None
-    pairs = [(s.source, s.target) for s in converted.graph.synapses]
+    pairs = [(s.source, s.target) for s in converted.circuit.synapses]
     repeated = next((pair for k, pair in enumerate(pairs) if pair in pairs[:k]), None)
     if repeated is not None:
         raise UsageError(f"bvverify import-nir: error: {shown}: two synapses connect {repeated[0]} to {repeated[1]}; "
                          "a .bvm circuit has at most one synapse per ordered pair (add their weights, if their delays agree)")
     header = [f"Imported by `bvverify import-nir {shown}` (spec/SEMANTICS.md, *NIR*); regenerate instead of editing.",
               *(f"note: {w}" for w in converted.warnings)]
-    text = circuit_text(converted.graph, header)
+    text = circuit_text(converted.circuit, header)
     if args.output is None:
         out.write(text)
         return EXIT_OK
@@ -77,7 +77,7 @@ def run_import_nir(args: argparse.Namespace, out: TextIO) -> int:
         write_atomically(Path(args.output), text)
     except OSError as error:
         raise UsageError(f"bvverify import-nir: error: cannot write {args.output}: {error.strerror or error}") from None
-    circuit = converted.graph
+    circuit = converted.circuit
     out.write(f"wrote {display_path(Path(args.output))}: {len(circuit.sensors)} sensors, {len(circuit.neurons)} neurons, "
               f"{len(circuit.synapses)} synapses, outputs {', '.join(circuit.outputs)}\n")
     for warning in converted.warnings:

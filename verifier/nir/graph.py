@@ -40,8 +40,8 @@ from verifier.records import record
 from verifier.semantics import compile_circuit
 from verifier.text import read_regular
 
-__all__ = ["FORMAT", "Converted", "NirError", "SUPPORTED_NODES", "circuit_graph", "graph_bytes", "graph_circuit",
-           "read_graph", "unexpressed"]
+__all__ = ["FORMAT", "Exported", "Imported", "NirError", "SUPPORTED_NODES", "circuit_graph", "graph_bytes",
+           "graph_circuit", "read_graph", "unexpressed"]
 
 FORMAT = 1
 """The version of the metadata layout below (graph metadata ``bvverify_format``)."""
@@ -54,11 +54,19 @@ class NirError(ValueError):
 
 
 @record
-class Converted:
-    """A conversion's result with what it could not carry across exactly."""
+class Exported:
+    """:func:`circuit_graph`'s result: the graph, and what NIR does not express of the circuit."""
 
     graph: Any
-    """The ``nir.NIRGraph`` (from :func:`circuit_graph`) or the :class:`verifier.model.Circuit` (from :func:`graph_circuit`)."""
+    """The ``nir.NIRGraph``."""
+    warnings: tuple[str, ...]
+
+
+@record
+class Imported:
+    """:func:`graph_circuit`'s result: the circuit, and what was assumed in reading the graph."""
+
+    circuit: m.Circuit
     warnings: tuple[str, ...]
 
 
@@ -105,7 +113,7 @@ def _unique(name: str, taken: Mapping[str, object]) -> str:
     return f"{name}_{k}"
 
 
-def circuit_graph(circuit: m.Circuit) -> Converted:
+def circuit_graph(circuit: m.Circuit) -> Exported:
     """``circuit`` as a ``nir.NIRGraph`` (the module docstring gives the mapping), with :func:`unexpressed`.
 
     Raises :class:`ValueError` for a circuit the interpreter refuses (a missing threshold, a delay-0 cycle)
@@ -166,7 +174,7 @@ def circuit_graph(circuit: m.Circuit) -> Converted:
     if loose:
         warnings += (f"neurons {', '.join(loose)} have no synapse in or none out (and are no output): nir.read adds an "
                      "Input or Output node for each unless read with type_check=False",)
-    return Converted(graph=graph, warnings=warnings)
+    return Exported(graph=graph, warnings=warnings)
 
 
 def graph_bytes(graph: Any) -> bytes:
@@ -208,7 +216,7 @@ def _integer(value: Any, what: str) -> int:
     return int(round(number))
 
 
-def _vector(node: Any, field: str, name: str) -> np.ndarray:
+def _vector(node: Any, field: str) -> np.ndarray:
     value = np.asarray(getattr(node, field), dtype=float)
     return value.reshape(-1) if value.ndim <= 1 else value
 
@@ -226,7 +234,7 @@ class _Path:
     order: tuple[int, ...]
 
 
-def graph_circuit(graph: Any) -> Converted:
+def graph_circuit(graph: Any) -> Imported:
     """A circuit from a NIR graph of :data:`SUPPORTED_NODES` (module docstring); :class:`NirError` names the
     node and the reason for anything else.  The warnings name what was assumed (default ids, readout)."""
     if not isinstance(graph, nir.NIRGraph):
@@ -308,7 +316,7 @@ def graph_circuit(graph: Any) -> Converted:
         compile_circuit(circuit)
     except ValueError as error:
         raise NirError(f"the graph is no valid circuit: {error}") from None
-    return Converted(graph=circuit, warnings=tuple(warnings))
+    return Imported(circuit=circuit, warnings=tuple(warnings))
 
 
 def _check_id(name: str, where: str) -> str:
@@ -351,7 +359,7 @@ def _neurons(nodes: Mapping[str, Any], warnings: list[str]) -> tuple[list[m.Neur
     for name, node in nodes.items():
         if not isinstance(node, nir.IF):
             continue
-        r, threshold, reset = (_vector(node, f, name) for f in ("r", "v_threshold", "v_reset"))
+        r, threshold, reset = (_vector(node, f) for f in ("r", "v_threshold", "v_reset"))
         if threshold.ndim != 1:
             raise NirError(f"node {name!r}: an IF population of shape {threshold.shape}; populations are vectors")
         if np.any(r != 1):
@@ -440,7 +448,7 @@ def _paths(nodes: Mapping[str, Any], incoming: Mapping[str, Sequence[str]], outg
         if name == input_name:
             size = int(np.asarray(node.output_type["output"]).reshape(-1)[0])
         elif isinstance(node, nir.IF):
-            size = len(_vector(node, "v_threshold", name))
+            size = len(_vector(node, "v_threshold"))
         else:
             continue
         for target in outgoing[name]:
