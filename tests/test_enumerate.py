@@ -121,7 +121,8 @@ def test_numpy_is_imported_only_by_the_enumeration_engine() -> None:
     importers = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "verifier").rglob("*.py")
                        if any(line.lstrip().startswith(("import numpy", "from numpy"))
                               for line in p.read_text("utf-8").splitlines()))
-    assert importers == ["verifier/enumerate.py", "verifier/enumerate_checks.py"]
+    # and the NIR mapping, whose node parameters are numpy arrays (only export --nir and import-nir import it)
+    assert importers == ["verifier/enumerate.py", "verifier/enumerate_checks.py", "verifier/nir/graph.py"]
 
 
 def test_a_plain_check_does_not_import_numpy() -> None:
