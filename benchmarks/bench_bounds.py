@@ -21,10 +21,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from verifier import enumerate as en
-from verifier.loader import load_spec
+from verifier.concrete import batched as en
+from verifier.lang.loader import load_spec
 from verifier.model import Quantity
-from verifier.stimulus import situation_text
+from verifier.concrete.stimulus import situation_text
 
 ROOT = Path(__file__).resolve().parent.parent
 SPECS = ("spec/opportunist.spec", "spec/opportunist_repaired.spec")

@@ -22,7 +22,7 @@ from hypothesis import HealthCheck, Phase, Verbosity, given, seed, settings
 from verifier.fuzz.properties import Context, check, properties_of
 from verifier.fuzz.runner import run_property
 from verifier.fuzz.strategies import limits_for, property_motions
-from verifier.loader import load_spec
+from verifier.lang.loader import load_spec
 from verifier.sim.behaviour import default_body_path
 from verifier.sim.mate import parse_mate
 from verifier.sim.vehicle import load_body

@@ -28,8 +28,8 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 import generate  # noqa: E402
 
 from verifier import model as m  # noqa: E402
-from verifier.checks import SolverOptions, check_circuit  # noqa: E402
-from verifier.loader import load_spec  # noqa: E402
+from verifier.obligations.solver import SolverOptions, check_circuit  # noqa: E402
+from verifier.lang.loader import load_spec  # noqa: E402
 
 
 def _intent(name: str, steps: list[m.PatternStep], trend: m.Trend) -> m.Intent:

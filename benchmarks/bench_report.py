@@ -32,8 +32,8 @@ def synthetic_spec(neurons: int = 300, seed: int = 1, window: int = 4, layers: i
 
 
 def run(spec: Path, out: Path) -> tuple[int, float, dict[str, float]]:
-    from verifier.check import run_checks
-    from verifier.loader import load_spec
+    from verifier.obligations.runner import run_checks
+    from verifier.lang.loader import load_spec
     from verifier.report.write import build_files, write_report
 
     phases: dict[str, float] = {}

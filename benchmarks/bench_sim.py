@@ -26,7 +26,7 @@ import statistics
 import time
 from pathlib import Path
 
-from verifier.loader import load_spec
+from verifier.lang.loader import load_spec
 from verifier.sim.mate import parse_mate
 from verifier.sim.run import Controller, simulate_closed_loop
 from verifier.sim.vehicle import load_body

@@ -35,10 +35,10 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from reference_follower import Reference, make_laws  # noqa: E402
-from verifier import smc  # noqa: E402
+from verifier.fuzz import smc  # noqa: E402
 from verifier.fuzz.statistical import estimate_contract  # noqa: E402
-from verifier.loader import load_spec  # noqa: E402
-from verifier.model import StatisticalClaim  # noqa: E402
+from verifier.lang.loader import load_spec  # noqa: E402
+from verifier.model import STATISTICAL_DEFAULTS, StatisticalClaim  # noqa: E402
 from verifier.sim.behaviour import default_body_path  # noqa: E402
 from verifier.sim.mate import MatePath  # noqa: E402
 from verifier.sim.run import Controller  # noqa: E402
@@ -51,8 +51,8 @@ def main() -> None:
     parser.add_argument("--contract", default="follow-slower")
     parser.add_argument("--laws", default="gap,mpc", help="reference laws beside the design (default gap,mpc)")
     parser.add_argument("--probability", type=float, default=0.9)
-    parser.add_argument("--confidence", type=float, default=smc.DEFAULT_CONFIDENCE)
-    parser.add_argument("--samples", type=int, default=smc.DEFAULT_SAMPLES)
+    parser.add_argument("--confidence", type=float, default=STATISTICAL_DEFAULTS["confidence"])
+    parser.add_argument("--samples", type=int, default=STATISTICAL_DEFAULTS["samples"])
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--horizon", type=int, default=3, help="mpc depth in ticks (default 3)")
     args = parser.parse_args()

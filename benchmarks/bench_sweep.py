@@ -52,7 +52,7 @@ def breakdown(spec: str, examples: int) -> None:
     from verifier.fuzz.families import limits_for
     from verifier.fuzz.properties import Context, check
     from verifier.fuzz.runner import run_property
-    from verifier.loader import load_spec
+    from verifier.lang.loader import load_spec
     from verifier.sim.behaviour import default_body_path
     from verifier.sim.mate import load_mate
     from verifier.sim.vehicle import load_body

@@ -204,9 +204,9 @@ def vehicle_files(shape: Shape) -> dict[str, str]:
     spec, circuit, columns = _structure(shape, layers)
     files = {SPEC_NAME: "\n".join(spec), STIMULUS_PATH: stimulus_text(shape), CIRCUIT_PATH: "\n".join(circuit)}
     # the published table: what the circuit computes (the interpreter), a few cells perturbed
-    from verifier.loader import load_spec
-    from verifier.semantics import compile_circuit, simulate
-    from verifier.stimulus import scenario_inputs
+    from verifier.lang.loader import load_spec
+    from verifier.concrete.semantics import compile_circuit, simulate
+    from verifier.concrete.stimulus import scenario_inputs
 
     with tempfile.TemporaryDirectory() as tmp:
         vehicle = load_spec(write_files(Path(tmp), files))

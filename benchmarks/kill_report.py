@@ -31,7 +31,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
 from test_output_swap import REPO, report_sets, snapshot  # noqa: E402
-from verifier.files import OUTPUT_MARKER  # noqa: E402
+from verifier.lang.files import OUTPUT_MARKER  # noqa: E402
 
 
 def _report(spec: Path, target: Path, work: Path, env: dict[str, str]) -> subprocess.Popen[bytes]:

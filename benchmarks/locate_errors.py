@@ -65,7 +65,7 @@ def _alarm(_signum: int, _frame: FrameType | None) -> None:
 
 def _load(fmt: str, item: hostile.Input) -> tuple[list[Diagnostic], int | None]:
     """The diagnostics of loading ``item`` (none if it loads) and, for a stimulus model that loads, its window."""
-    from verifier.loader import load_spec
+    from verifier.lang.loader import load_spec
     from verifier.sim.mate import load_mate
     from verifier.sim.vehicle import load_body
 

@@ -52,7 +52,7 @@ from verifier.sim.mate import MatePath  # noqa: E402
 from verifier.sim.perception import make_perception, perceive, sample_offsets  # noqa: E402
 from verifier.sim.run import Tick, Trajectory  # noqa: E402
 from verifier.sim.vehicle import advance, apply_action, load_body  # noqa: E402
-from verifier.stimulus import Position  # noqa: E402
+from verifier.concrete.stimulus import Position  # noqa: E402
 from window_designs import (  # noqa: E402
     ACTIONS, BACK, CONTRACTS, FWD, LEFT, RIGHT, VEHICLE, WEIGHT, Item, arguments, hill_climb, motions, tally)
 

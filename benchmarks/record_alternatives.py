@@ -1,4 +1,4 @@
-"""Record the reconstructions of a spec (``bvverify synth SPEC --alternatives N``, verifier/reconstructions.py) as
+"""Record the reconstructions of a spec (``bvverify synth SPEC --alternatives N``, verifier/synth/alternatives.py) as
 JSON, so that a test can decide every ``check`` obligation on each of them without counting them again (the
 count takes minutes).
 
@@ -19,8 +19,8 @@ import tempfile
 from pathlib import Path
 
 from verifier import model as m
-from verifier.loader import load_for_synthesis, load_spec, synthesis_output_path
-from verifier.reconstructions import alternatives
+from verifier.lang.loader import load_for_synthesis, load_spec, synthesis_output_path
+from verifier.synth.alternatives import alternatives
 
 
 def main() -> int:

@@ -89,7 +89,7 @@ sys.path.insert(0, str(ROOT))
 
 from verifier.fuzz.runner import without_local_constants  # noqa: E402
 from verifier.fuzz.strategies import contract_motions, limits_for, mate_motions  # noqa: E402
-from verifier.loader import load_spec  # noqa: E402
+from verifier.lang.loader import load_spec  # noqa: E402
 from verifier.model import CONTROL_TICK_S, Contract, WheelAction  # noqa: E402
 from verifier.results import Status  # noqa: E402
 from verifier.sim.contracts import ATTRIBUTABLE, EPISODE_THRESHOLD, Verdict, beyond_the_body, judge  # noqa: E402

@@ -46,7 +46,7 @@ from hypothesis.strategies import SearchStrategy
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from verifier.loader import load_spec  # noqa: E402
+from verifier.lang.loader import load_spec  # noqa: E402
 from verifier.model import WheelAction  # noqa: E402
 from verifier.results import Status  # noqa: E402
 from verifier.sim.contracts import judge  # noqa: E402
@@ -54,7 +54,7 @@ from verifier.sim.mate import MatePath, load_mate, parse_mate  # noqa: E402
 from verifier.sim.run import Decision, Trajectory, simulate_closed_loop  # noqa: E402
 from verifier.sim.vehicle import load_body  # noqa: E402
 from verifier.fuzz.strategies import contract_motions, limits_for, mate_motions  # noqa: E402
-from verifier.stimulus import Position  # noqa: E402
+from verifier.concrete.stimulus import Position  # noqa: E402
 
 VEHICLE = load_spec(ROOT / "spec" / "opportunist_repaired.spec")
 CONTRACTS = {c.id: c for c in VEHICLE.contracts}
@@ -151,7 +151,7 @@ class MapController:
     def __init__(self, feature: Callable[[Track], Hashable], table: dict[Hashable, str]):
         self.feature, self.table, self.used = feature, table, set[Hashable]()
         self.stimulus = VEHICLE.stimulus
-        self.compiled = __import__("verifier.semantics", fromlist=["compile_circuit"]).compile_circuit(VEHICLE.circuit)
+        self.compiled = __import__("verifier.concrete.semantics", fromlist=["compile_circuit"]).compile_circuit(VEHICLE.circuit)
 
     def decide(self, track: Track) -> Decision:
         key = self.feature(track)

@@ -11,7 +11,7 @@ from typing import Any
 import jsonschema
 
 from verifier.cli import main
-from verifier.report_json import schema
+from verifier.report.document import schema
 
 VALIDATOR = jsonschema.Draft202012Validator(schema())
 

@@ -28,7 +28,7 @@ from verifier.sim.mate import MatePath
 from verifier.sim.perception import Perception, perceive, sample_offsets
 from verifier.sim.run import Tick, Trajectory, tick_figures
 from verifier.sim.vehicle import Body, Pose, advance, apply_action
-from verifier.stimulus import Position
+from verifier.concrete.stimulus import Position
 
 KEEP = "(L=,R=)"
 FOUR = ("(L-,R-)", "(L-,R+)", "(L+,R-)", "(L+,R+)")

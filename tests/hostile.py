@@ -146,7 +146,7 @@ def command(fmt: str, source: str, use_sim: bool) -> list[str]:
     """The command line an input of ``fmt`` (mutated from ``source``) is run with.
 
     A body or mate input is checked with ``--only behaviour``: the behaviour obligations are the only
-    part of ``check`` that reads a body or mate file (:func:`verifier.check.run_checks`), and the
+    part of ``check`` that reads a body or mate file (:func:`verifier.obligations.runner.run_checks`), and the
     solver obligations of the unchanged spec (about 0.5 s of CPU per input) would be the same for
     every input."""
     spec = "spec/opportunist_repaired.spec" if "repaired" in source else "spec/opportunist.spec"
@@ -292,7 +292,7 @@ def warm() -> None:
     for module in pkgutil.walk_packages(verifier.__path__, "verifier."):
         if not module.name.endswith("__main__"):  # ``python -m verifier`` runs the command line
             importlib.import_module(module.name)
-    from verifier.parser import _parser
+    from verifier.lang.parser import _parser
 
     _parser()
 

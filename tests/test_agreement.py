@@ -36,7 +36,7 @@ from verifier.model import (
     Synapse,
     SynapseKind,
 )
-from verifier.semantics import Run, compile_circuit, never_true_outputs, output_values, simulate
+from verifier.concrete.semantics import Run, compile_circuit, never_true_outputs, output_values, simulate
 from verifier.smt.domain import decode_track, domain_constraints
 from verifier.smt.encode import (
     Encoding,
@@ -45,7 +45,7 @@ from verifier.smt.encode import (
     run_from_model,
     symbolic_inputs,
 )
-from verifier.stimulus import Position, mate_track, sensor_inputs
+from verifier.concrete.stimulus import Position, mate_track, sensor_inputs
 
 MAX_INPUT = 3
 WEIGHTS = (-4, -3, -2, -1, 1, 2, 3, 4)
@@ -348,7 +348,7 @@ def test_one_step_domain_is_exactly_the_readings_of_one_position(
     assert domain == readings
 
 
-# Synthesis' own encoding (verifier.synth._Problem) is a third execution of the semantics: pinned to a
+# Synthesis' own encoding (verifier.synth.circuit._Problem) is a third execution of the semantics: pinned to a
 # random circuit's numbers it must give the interpreter's final potentials. ---------------------------
 
 
@@ -385,7 +385,7 @@ def _synthesis_agrees(circuit: Circuit, raw_inputs: dict[str, list[int]], window
     import z3
 
     from verifier.model import SynthTemplate
-    from verifier.synth import Candidate, _Problem
+    from verifier.synth.circuit import Candidate, _Problem
 
     inputs = {s.id: tuple((raw_inputs.get(s.id, []) + [0] * window)[:window]) for s in circuit.sensors}
     cands = tuple(Candidate(s.source, s.target, s.delay, s.delay) for s in circuit.synapses)

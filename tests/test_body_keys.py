@@ -20,7 +20,7 @@ from verifier.cli import main
 from verifier.errors import SpecError
 from verifier.fuzz.properties import Context
 from verifier.fuzz.strategies import contract_motions, limits_for
-from verifier.loader import load_spec
+from verifier.lang.loader import load_spec
 from verifier.model import WheelAction
 from verifier.sim.behaviour import check_behaviour
 from verifier.sim.mate import load_mate, parse_mate

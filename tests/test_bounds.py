@@ -15,14 +15,14 @@ import pytest
 from conftest import REPO, copy_repaired
 from verifier.counterexamples import BoundWitness
 from verifier import model as m
-from verifier.activity import figure, figures
-from verifier.bounds import check_bounds, maximise
+from verifier.concrete.activity import figure, figures
+from verifier.obligations.bounds import check_bounds, maximise
 from verifier.cli import main
-from verifier.loader import load_spec
+from verifier.lang.loader import load_spec
 from verifier.results import KIND_ORDER, Status
-from verifier.semantics import compile_circuit, simulate
+from verifier.concrete.semantics import compile_circuit, simulate
 from verifier.smt.activity import a_priori_maximum
-from verifier.stimulus import Track, positions, sensor_inputs
+from verifier.concrete.stimulus import Track, positions, sensor_inputs
 
 BOUNDS = REPO / "tests" / "specs" / "bounds"
 CALM, SEIZURE = BOUNDS / "calm.spec", BOUNDS / "seizure.spec"

@@ -14,13 +14,13 @@ from pathlib import Path
 import pytest
 
 from conftest import copy_repaired, edit_once
-from verifier import logic
-from verifier.check import run_checks
+from verifier.concrete import logic
+from verifier.obligations.runner import run_checks
 from verifier.errors import SpecError
-from verifier.loader import load_for_synthesis, load_spec
-from verifier.semantics import compile_circuit, simulate
-from verifier.stimulus import positions, sensor_inputs
-from verifier.synth import excluded_neurons, synthesized_part
+from verifier.lang.loader import load_for_synthesis, load_spec
+from verifier.concrete.semantics import compile_circuit, simulate
+from verifier.concrete.stimulus import positions, sensor_inputs
+from verifier.synth.circuit import excluded_neurons, synthesized_part
 
 ROOT = Path(__file__).resolve().parent.parent
 REPAIRED = ROOT / "spec" / "opportunist_repaired.spec"

@@ -24,7 +24,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 from checkjson import VALIDATOR, check_json  # noqa: E402
 from verifier.cli import main  # noqa: E402
-from verifier.report_json import schema  # noqa: E402
+from verifier.report.document import schema  # noqa: E402
 from verifier.results import KIND_ORDER  # noqa: E402
 
 README = ROOT / "spec" / "README.md"

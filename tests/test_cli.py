@@ -152,7 +152,7 @@ def test_trace_neuron_5(in_repo: Path) -> None:
     assert out.startswith("neuron 5\n")
     depends, dependents = out.split("what depends on it")
     # computed here from the circuit itself: 5's direct inputs, and what its spikes reach
-    from verifier.loader import load_spec
+    from verifier.lang.loader import load_spec
 
     circuit = load_spec(SPEC).circuit
     inputs = {s.source for s in circuit.synapses if s.target == "5"}

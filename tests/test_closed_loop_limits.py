@@ -16,10 +16,10 @@ from pathlib import Path
 import pytest
 from hypothesis import given, settings
 
-from verifier import logic
-from verifier.loader import load_spec
+from verifier.concrete import logic
+from verifier.lang.loader import load_spec
 from verifier.results import Status
-from verifier.semantics import output_values, simulate
+from verifier.concrete.semantics import output_values, simulate
 from verifier.sim.contracts import judge
 from verifier.sim.mate import load_mate, parse_mate
 from verifier.sim.perception import make_perception

@@ -21,13 +21,13 @@ from typing import Any
 import pytest
 
 from checkjson import by_id, check_json
-from verifier import enumerate as en
-from verifier import enumerate_checks
+from verifier.concrete import batched as en
+from verifier.obligations import enumerated as enumerate_checks
 from verifier import model as m
-from verifier.check import run_checks
+from verifier.obligations.runner import run_checks
 from verifier.cli import main
-from verifier.confirm import CONFIRMABLE, confirm_report
-from verifier.loader import load_spec
+from verifier.obligations.confirm import CONFIRMABLE, confirm_report
+from verifier.lang.loader import load_spec
 from verifier.smt import smtlib
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -11,8 +11,8 @@ import pytest
 
 from checkjson import by_id, check_json, statuses  # noqa: E402
 from conftest import MINI_SPEC, copy_repaired, drop_window_claims, edit_once  # noqa: E402
-from verifier.diagnose import diagnose, failures, relocate
-from verifier.loader import load_spec
+from verifier.obligations.diagnose import diagnose, failures, relocate
+from verifier.lang.loader import load_spec
 from verifier.results import Status
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -85,7 +85,7 @@ def test_the_published_overlap_is_the_cause_of_the_ambiguous_actions() -> None:
 
 
 def test_a_cause_never_changes_a_verdict() -> None:
-    from verifier.check import run_checks
+    from verifier.obligations.runner import run_checks
 
     vehicle = load_spec(ROOT / "spec" / "opportunist.spec")
     report = run_checks(vehicle)
@@ -97,13 +97,13 @@ def test_a_cause_never_changes_a_verdict() -> None:
 
 
 def test_too_large_an_edit_search_is_skipped_and_said(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    import verifier.diagnose as diagnosis
+    import verifier.obligations.diagnose as diagnosis
 
     rel, old, new, _ = MISTAKES["synapse-weight"]
     spec = copy_repaired(tmp_path)
     edit_once(tmp_path / rel, old, new)
     vehicle = load_spec(spec)
-    from verifier.check import run_checks
+    from verifier.obligations.runner import run_checks
 
     report = run_checks(vehicle)
     assert report.causes and not report.warnings  # within the bound: searched and found

@@ -21,12 +21,12 @@ from checkjson import check_json
 from conftest import MINI_SPEC, copy_repaired, drop_window_claims, edit_once
 from test_obligations import tiny_spec
 from test_seeded_mistakes import CIRCUIT, SPEC, copy_design, mutate
-from verifier import logic
-from verifier.enumerate import track_of_codes, window_codes
+from verifier.concrete import logic
+from verifier.concrete.batched import track_of_codes, window_codes
 from verifier.results import Obligation
-from verifier.loader import load_spec
-from verifier.semantics import output_values, simulate
-from verifier.stimulus import sensor_inputs
+from verifier.lang.loader import load_spec
+from verifier.concrete.semantics import output_values, simulate
+from verifier.concrete.stimulus import sensor_inputs
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "tests" / "data"
@@ -160,8 +160,8 @@ def test_the_engines_were_compared_on_violations_of_every_kind(tmp_path: Path) -
 
 
 def test_auto_lets_enumeration_decide_what_z3_leaves_unknown(monkeypatch: pytest.MonkeyPatch) -> None:
-    from verifier import checks
-    from verifier.check import run_checks
+    from verifier.obligations import solver as checks
+    from verifier.obligations.runner import run_checks
     from verifier.results import Status
 
     vehicle = load_spec(ROOT / "spec" / "opportunist.spec")
@@ -215,8 +215,8 @@ table T {
 
 def test_an_action_that_needs_an_output_no_input_makes_true_is_unreachable_without_a_query(
         project: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    from verifier import checks
-    from verifier.check import run_checks
+    from verifier.obligations import solver as checks
+    from verifier.obligations.runner import run_checks
 
     spec = project / "silent.spec"
     spec.write_text(SILENT_SPEC, "utf-8")

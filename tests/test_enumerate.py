@@ -1,7 +1,7 @@
-"""The enumeration engine (verifier/enumerate.py) is a second execution of the one semantics.
+"""The enumeration engine (verifier/concrete/batched.py) is a second execution of the one semantics.
 
 * On random circuits and random batches of inputs (the generators of tests/test_agreement.py),
-  its final potentials equal the interpreter's (verifier/semantics.py), column by column.
+  its final potentials equal the interpreter's (verifier/concrete/semantics.py), column by column.
 * Window numbering: codes and tracks convert both ways, and windows come in lexicographic order.
 * On the Opportunist specs, the reachable output states over the whole domain are those the
   interpreter reaches when it runs every window one by one.
@@ -18,11 +18,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from test_agreement import circuits_and_inputs
-from verifier import enumerate as en
+from verifier.concrete import batched as en
 from verifier import model as m
-from verifier.loader import load_spec
-from verifier.semantics import output_values, simulate
-from verifier.stimulus import sensor_inputs
+from verifier.lang.loader import load_spec
+from verifier.concrete.semantics import output_values, simulate
+from verifier.concrete.stimulus import sensor_inputs
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -121,7 +121,7 @@ def test_numpy_is_imported_only_by_the_enumeration_engine() -> None:
     importers = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "verifier").rglob("*.py")
                        if any(line.lstrip().startswith(("import numpy", "from numpy"))
                               for line in p.read_text("utf-8").splitlines()))
-    assert importers == ["verifier/enumerate.py", "verifier/enumerate_checks.py"]
+    assert importers == ["verifier/concrete/batched.py", "verifier/obligations/enumerated.py"]
 
 
 def test_a_plain_check_does_not_import_numpy() -> None:

@@ -17,7 +17,7 @@ from verifier.commands.fuzz import default_database
 from verifier.fuzz.properties import Context, check, classify, properties_of
 from verifier.fuzz.runner import without_local_constants
 from verifier.fuzz.strategies import contract_motions, crossings, limits_for, mate_motions
-from verifier.loader import load_spec
+from verifier.lang.loader import load_spec
 from verifier.sim.behaviour import default_body_path
 from verifier.sim.mate import load_mate, parse_mate
 from verifier.sim.vehicle import load_body

@@ -17,7 +17,7 @@ from verifier import __version__, api
 from verifier.cli import main
 from verifier.errors import SpecError
 from verifier.results import CheckReport, Obligation, Status
-from verifier.scaffold import skeleton_files
+from verifier.lang.scaffold import skeleton_files
 
 REPO = Path(__file__).resolve().parent.parent
 

@@ -86,7 +86,7 @@ def test_a_window_with_5000_leading_zeros_is_its_value(tree: Path) -> None:
 
 
 def test_a_situation_level_of_5000_digits_is_a_located_error(tree: Path) -> None:
-    from verifier.resolve import _level
+    from verifier.lang.resolve import _level
 
     assert _level(ZEROS + "3") == 3
     assert _level("9" * 5000) > 10**11
@@ -102,7 +102,7 @@ def test_a_situation_level_of_5000_digits_is_a_located_error(tree: Path) -> None
 
 
 def test_numbers_in_names_sort_without_converting_them() -> None:
-    from verifier.trace import _natural
+    from verifier.obligations.trace import _natural
 
     names = ["10", "9", ZEROS + "1", "x", "2" * 5000]
     assert sorted(names, key=_natural) == [ZEROS + "1", "9", "10", "2" * 5000, "x"]

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-import verifier.check
+import verifier.obligations.runner
 from conftest import REPO
 from verifier import __version__
 from verifier.cli import EXIT_INTERNAL, main
@@ -26,7 +26,7 @@ def run(*argv: str) -> tuple[int, str]:
 
 
 def test_an_injected_fault_is_an_internal_error(in_repo: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(verifier.check, "run_checks", explode)
+    monkeypatch.setattr(verifier.obligations.runner, "run_checks", explode)
     code, err = run("check", "spec/opportunist.spec")
     assert code == EXIT_INTERNAL == 4
     assert "internal error: ZeroDivisionError: injected fault" in err
@@ -35,7 +35,7 @@ def test_an_injected_fault_is_an_internal_error(in_repo: Path, monkeypatch: pyte
 
 
 def test_debug_shows_the_traceback(in_repo: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(verifier.check, "run_checks", explode)
+    monkeypatch.setattr(verifier.obligations.runner, "run_checks", explode)
     code, err = run("check", "spec/opportunist.spec", "--debug")
     assert code == 4
     assert "Traceback (most recent call last)" in err and "in explode" in err

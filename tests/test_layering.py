@@ -12,28 +12,15 @@ from pathlib import Path
 
 import pytest
 
+from verifier import LAYERS
+
 PACKAGE = Path(__file__).resolve().parent.parent / "verifier"
 
-# bottom to top; a module may import from its own layer or any layer below it
-LAYERS: tuple[tuple[str, ...], ...] = (
-    ("verifier", "verifier.records", "verifier.limits", "verifier.smc", "verifier.model", "verifier.text", "verifier.notation",
-     "verifier.counterexamples"),
-    ("verifier.errors",),
-    ("verifier.files", "verifier.parser", "verifier.stimulus", "verifier.patterns", "verifier.logic", "verifier.semantics",
-     "verifier.activity"),
-    ("verifier.resolve", "verifier.loader", "verifier.results", "verifier.expectations", "verifier.explain",
-     "verifier.enumerate", "verifier.smt.*"),
-    ("verifier.checks", "verifier.context_checks", "verifier.bounds", "verifier.trace", "verifier.synth",
-     "verifier.enumerate_checks", "verifier.engines",
-     "verifier.confirm", "verifier.diagnose", "verifier.sim", "verifier.sim.vehicle", "verifier.sim.mate", "verifier.sim.perception",
-     "verifier.sim.run"),
-    ("verifier.sim.contracts", "verifier.sim.behaviour", "verifier.sim.output", "verifier.sim.traces", "verifier.sim.headon"),
-    ("verifier.check", "verifier.provenance", "verifier.fuzz.*", "verifier.render_text", "verifier.report_json",
-     "verifier.report.*", "verifier.scaffold", "verifier.reconstructions"),
-    ("verifier.api", "verifier.sweep.*"),
-    ("verifier.commands.*", "verifier.cli", "verifier.__main__"),
-)
+# bottom to top (verifier/__init__.py): a module may import from its own layer or any layer below it
+TOP_LEVEL_LAYER = {"verifier.api": "api", "verifier.cli": "commands", "verifier.__main__": "commands"}
 COMMAND_WING = ("verifier.commands", "verifier.cli", "verifier.__main__")
+VOCABULARY_FILES = 12  # issue 25: at most this many .py files at the top of verifier/, __init__ included
+SHARED_NAMES: frozenset[str] = frozenset()  # names every module of a kind defines by convention
 
 
 def _module_name(path: Path) -> str:
@@ -44,12 +31,19 @@ def _module_name(path: Path) -> str:
 MODULES = {_module_name(path): path for path in sorted(PACKAGE.rglob("*.py"))}
 
 
+def layer_name(module: str) -> str:
+    """The layer a module is in, read from the tree: its folder under verifier/, or for a top-level
+    module ``vocabulary`` (``api`` and the command line apart)."""
+    parts = module.split(".")
+    if len(parts) == 1 or (len(parts) == 2 and not (PACKAGE / parts[1]).is_dir()):
+        return TOP_LEVEL_LAYER.get(module, "vocabulary")
+    return parts[1]
+
+
 def layer_of(module: str) -> int:
-    for index, members in enumerate(LAYERS):
-        for member in members:
-            if module == member or (member.endswith(".*") and (module == member[:-2] or module.startswith(member[:-1]))):
-                return index
-    raise AssertionError(f"{module} is in no layer of tests/test_layering.py: place it")
+    name = layer_name(module)
+    assert name in LAYERS, f"{module} is in folder {name!r}, which verifier.LAYERS does not place"
+    return LAYERS.index(name)
 
 
 def imports_of(module: str) -> set[str]:
@@ -69,6 +63,34 @@ def imports_of(module: str) -> set[str]:
 def test_every_module_has_a_layer() -> None:
     for module in MODULES:
         layer_of(module)
+
+
+def test_every_layer_is_a_folder_and_every_folder_a_layer() -> None:
+    folders = {path.name for path in PACKAGE.iterdir() if (path / "__init__.py").is_file()}
+    assert folders == set(LAYERS) - {"vocabulary", "api"}
+
+
+def test_the_top_of_the_package_is_the_vocabulary() -> None:
+    top = sorted(path.name for path in PACKAGE.glob("*.py"))
+    assert len(top) <= VOCABULARY_FILES, f"{len(top)} modules at the top of verifier/: {top}"
+
+
+def test_no_public_name_is_defined_in_two_modules() -> None:
+    defined: dict[str, list[str]] = {}
+    for module, path in MODULES.items():
+        for node in ast.parse(path.read_text("utf-8")).body:
+            names: list[str] = []
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
+                names = [node.name]
+            elif isinstance(node, ast.Assign):
+                names = [t.id for t in node.targets if isinstance(t, ast.Name)]
+            elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+                names = [node.target.id]
+            for name in names:
+                if not name.startswith("_") and name not in SHARED_NAMES:
+                    defined.setdefault(name, []).append(module)
+    twice = {name: modules for name, modules in defined.items() if len(modules) > 1}
+    assert not twice, f"public names defined in two modules: {twice}"
 
 
 @pytest.mark.parametrize("module", sorted(MODULES))
@@ -115,7 +137,8 @@ def test_only_the_command_wing_prints_or_exits(module: str) -> None:
 def test_the_checks_would_catch_a_violation(tmp_path: Path) -> None:
     # the judge can fail: an upward import and a print in a low module are seen
     assert layer_of("verifier.model") < layer_of("verifier.commands.check")
-    assert "verifier.model" in imports_of("verifier.semantics")
+    assert layer_name("verifier.lang.loader") == "lang" and layer_name("verifier.results") == "vocabulary"
+    assert "verifier.model" in imports_of("verifier.concrete.semantics")
     fake = "import sys\nfrom verifier.commands.common import UsageError\nprint('x')\nsys.exit(1)\n"
     tree = ast.parse(fake)
     assert any(isinstance(n, ast.ImportFrom) and n.module == "verifier.commands.common" for n in ast.walk(tree))

@@ -13,8 +13,8 @@ from conftest import MINI_SPEC, REPO, edit_once
 from verifier import limits
 from verifier.cli import main
 from verifier.errors import Diagnostic, SpecError, render_error
-from verifier.loader import load_spec
-from verifier.parser import parse_text
+from verifier.lang.loader import load_spec
+from verifier.lang.parser import parse_text
 from verifier.sim.mate import parse_mate
 from verifier.sim.vehicle import parse_body
 

@@ -1,4 +1,4 @@
-"""The wheel logic's compiled guards (verifier.logic) agree with the tree walk that defines them."""
+"""The wheel logic's compiled guards (verifier.concrete.logic) agree with the tree walk that defines them."""
 
 from __future__ import annotations
 
@@ -6,7 +6,8 @@ import itertools
 import random
 from pathlib import Path
 
-from verifier import api, logic
+from verifier import api
+from verifier.concrete import logic
 from verifier import model as m
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -18,16 +18,16 @@ import pytest
 import z3
 
 from verifier.counterexamples import DeadCases
-from verifier import checks
+from verifier.obligations import solver as checks
 from verifier import model as m
 from verifier.cli import main
 
 from checkjson import by_id, check_json, statuses  # noqa: E402
-from verifier.explain import coverage_obligation
-from verifier.loader import load_spec
+from verifier.obligations.explain import coverage_obligation
+from verifier.lang.loader import load_spec
 from verifier.results import Status
-from verifier.semantics import simulate
-from verifier.stimulus import scenario_inputs, sensor_inputs
+from verifier.concrete.semantics import simulate
+from verifier.concrete.stimulus import scenario_inputs, sensor_inputs
 
 ROOT = Path(__file__).resolve().parent.parent
 PUBLISHED = ROOT / "spec" / "opportunist.spec"
@@ -42,7 +42,7 @@ def assert_summary_counts_statuses(document: Mapping[str, Any]) -> None:
     assert set(listed) <= {"proved", "holds", "violated", "unknown", "expected"}
 
 
-# Equation (1), written out independently of verifier.logic --------------------------------------
+# Equation (1), written out independently of verifier.concrete.logic --------------------------------------
 
 
 def equation_1(v: Mapping[str, bool]) -> list[str]:
@@ -288,8 +288,8 @@ def test_tiny_reachable_states_are_as_claimed() -> None:
     """The premise of the tests below, by enumeration in the interpreter (every track of the domain)."""
     from itertools import product
 
-    from verifier.parser import parse_text
-    from verifier.resolve import resolve
+    from verifier.lang.parser import parse_text
+    from verifier.lang.resolve import resolve
 
     text = TINY.format(mode=ALL_PROVED[0], cases="\n".join(f"  {c} traces MOVE" for c in ALL_PROVED[1]))
     vehicle = resolve([parse_text(text, "tiny.spec")])

@@ -21,7 +21,7 @@ import pytest
 
 from conftest import MINI_SPEC, REPO
 from verifier.cli import main
-from verifier.files import MARKER_TEXT, OUTPUT_MARKER, replaced_directory, write_atomically
+from verifier.lang.files import MARKER_TEXT, OUTPUT_MARKER, replaced_directory, write_atomically
 
 SYNTH = REPO / "tests" / "specs" / "synth"
 REPORT_CODE = 1  # MINI_SPEC's check: some obligations violated (a verdict, not a write error)

@@ -1,4 +1,4 @@
-"""Whole outputs or the old ones: verifier.files.replaced_directory, and `report -o DIR` killed at
+"""Whole outputs or the old ones: verifier.lang.files.replaced_directory, and `report -o DIR` killed at
 random moments (SIGKILL by its own PID) leaves DIR wholly old or wholly new, with no temporary files."""
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from conftest import REPO
-from verifier.files import MARKER_TEXT, OUTPUT_MARKER, replaced_directory, write_atomically
+from verifier.lang.files import MARKER_TEXT, OUTPUT_MARKER, replaced_directory, write_atomically
 
 KILLS = 10
 

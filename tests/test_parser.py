@@ -17,11 +17,11 @@ from hypothesis.extra.lark import from_lark
 
 from conftest import MINI_SPEC, REPO
 from verifier import model as m
-from verifier import parser as p
+from verifier.lang import parser as p
 from verifier.errors import SpecError, render_error
-from verifier.loader import load_files, load_spec
-from verifier.logic import evaluate, render
-from verifier.resolve import resolve
+from verifier.lang.loader import load_files, load_spec
+from verifier.concrete.logic import evaluate, render
+from verifier.lang.resolve import resolve
 
 OPPORTUNIST = REPO / "spec" / "opportunist.spec"
 OPPORTUNIST_TEXT = OPPORTUNIST.read_text("utf-8")
@@ -427,7 +427,7 @@ def test_fuzz_through_the_loader(fuzz_project: Path, ops: list[tuple], base: str
 
 
 def _grammar() -> lark.Lark:
-    text = importlib.resources.files("verifier").joinpath("grammar.lark").read_text("utf-8")
+    text = importlib.resources.files("verifier.lang").joinpath("grammar.lark").read_text("utf-8")
     # Built without the parser's cache: a cached Lark object has no .grammar, which from_lark needs.
     return lark.Lark(text, parser="lalr")
 
@@ -485,14 +485,14 @@ _GRAMMAR_STRATEGY = _grammar_strategy()
 
 def test_readme_holds_the_grammar_verbatim() -> None:
     readme = (REPO / "spec" / "README.md").read_text("utf-8")
-    grammar = importlib.resources.files("verifier").joinpath("grammar.lark").read_text("utf-8")
+    grammar = importlib.resources.files("verifier.lang").joinpath("grammar.lark").read_text("utf-8")
     assert f"```lark\n{grammar}```\n" in readme
 
 
 def test_regression_threshold_statement_after_a_neuron_without_threshold() -> None:
     # found by the from_lark property: `neuron A` followed by a threshold statement used to be
     # read as an inline threshold missing its number (an LALR shift/reduce choice)
-    from verifier.parser import NeuronDecl, ThresholdDecl, parse_text
+    from verifier.lang.parser import NeuronDecl, ThresholdDecl, parse_text
 
     parsed = parse_text("circuit { neuron A\n  set threshold A 2\n  neuron B in p threshold 3 }", "t.spec")
     items = parsed.declarations[0].items  # type: ignore[union-attr]
@@ -502,7 +502,7 @@ def test_regression_threshold_statement_after_a_neuron_without_threshold() -> No
 
 def test_a_contract_number_is_limited_by_its_significant_digits() -> None:
     # found by the grammar fuzzer: 0000.000000000000 is 17 characters but the number 0
-    from verifier.parser import parse_text
+    from verifier.lang.parser import parse_text
 
     text = 'behaviour {{ contract c {{ episode run guarantee clearance > {} exercises R }} }}'
     parse_text(text.format("0000.000000000000"), "n.spec")

@@ -1,4 +1,4 @@
-"""Window patterns have one meaning: the concrete one (verifier.patterns) and the solver's
+"""Window patterns have one meaning: the concrete one (verifier.concrete.patterns) and the solver's
 (verifier.smt.patterns) agree on every window of a stimulus model, for every class in its general meaning,
 every trend, every sweep, every unclassified kind and a set of intent patterns; and the obligations built on
 them (intent, exhaustive) catch what they claim to catch, each checked on the unmutated spec too."""
@@ -13,11 +13,11 @@ import pytest
 import z3
 
 from verifier import model as m
-from verifier import patterns as concrete
-from verifier.check import run_checks
+from verifier.concrete import patterns as concrete
+from verifier.obligations.runner import run_checks
 from verifier.counterexamples import IntentFailure, Unclassified
 from verifier.errors import SpecError
-from verifier.loader import load_spec
+from verifier.lang.loader import load_spec
 from verifier.results import Status
 from verifier.smt import patterns as symbolic
 
@@ -82,7 +82,7 @@ def test_the_concrete_and_the_solver_meanings_agree_on_every_window(levels: int,
 
 
 def test_every_clearly_classified_window_is_of_its_class_in_the_general_meaning() -> None:
-    from verifier.stimulus import class_tracks
+    from verifier.concrete.stimulus import class_tracks
 
     stimulus = load_spec(str(REPO / "spec" / "opportunist.spec")).stimulus
     assert stimulus is not None
@@ -113,7 +113,7 @@ def test_exhaustive_counts_and_examples_are_those_of_the_concrete_meaning(spec: 
     Python meaning, intents and situations included; neither committed spec is exhaustive with only its
     approach intent (the repaired spec is with all four: the next test)."""
     from verifier.notation import track_text
-    from verifier.stimulus import situation_tracks
+    from verifier.concrete.stimulus import situation_tracks
 
     vehicle = _approach_only(load_spec(str(REPO / spec)))
     (o,) = run_checks(vehicle, kinds=frozenset({"exhaustive"})).obligations
@@ -139,7 +139,7 @@ def test_exhaustive_counts_and_examples_are_those_of_the_concrete_meaning(spec: 
 def test_the_repaired_spec_is_exhaustive_window_by_window() -> None:
     """Its four intents and the frontal situation leave no in-view window of no class: proved by z3, and
     no window of the 10,000 is unclassified under the pure-Python meaning either."""
-    from verifier.stimulus import situation_tracks
+    from verifier.concrete.stimulus import situation_tracks
 
     vehicle = load_spec(str(REPO / "spec" / "opportunist_repaired.spec"))
     (o,) = run_checks(vehicle, kinds=frozenset({"exhaustive"})).obligations
@@ -209,7 +209,7 @@ def test_the_count_by_steps_equals_the_enumeration_of_every_window(spec: str) ->
     meaning window by window.  Extra intents and a situation are added so every kind of state is met."""
     import dataclasses
 
-    from verifier import enumerate as en
+    from verifier.concrete import batched as en
 
     vehicle = _approach_only(load_spec(str(REPO / spec)))
     stimulus = vehicle.stimulus
@@ -260,8 +260,8 @@ def test_at_most_the_intent_limit(tmp_path: Path) -> None:
 def test_the_scan_and_the_solver_search_give_the_same_least_window(spec: str, monkeypatch: pytest.MonkeyPatch) -> None:
     """An intent's counterexample is found by running the windows in order (when it comes early) or by
     z3's least-model search: both give the lexicographically least failing window, and so does enumeration."""
-    from verifier import checks
-    from verifier.engines import check_circuit
+    from verifier.obligations import solver as checks
+    from verifier.obligations.engines import check_circuit
 
     vehicle = load_spec(str(REPO / spec))
     if spec.endswith("repaired.spec"):  # its circuit meets its intents: an intent it breaks (the caution module
@@ -300,7 +300,7 @@ def test_the_speed_intervals_cover_every_speed_exactly() -> None:
     in: checking one speed per interval is checking them all."""
     from fractions import Fraction
 
-    from verifier.stimulus import mate_track, speed_samples, speed_track
+    from verifier.concrete.stimulus import mate_track, speed_samples, speed_track
 
     vehicle = load_spec(str(REPO / "spec" / "opportunist.spec"))
     stimulus = vehicle.stimulus
@@ -321,7 +321,7 @@ def test_the_speed_intervals_cover_every_speed_exactly() -> None:
 
 def test_robust_is_violated_on_the_published_spec_and_proved_on_the_range_the_repaired_one_claims() -> None:
     from verifier.counterexamples import RobustFailure
-    from verifier.engines import check_circuit
+    from verifier.obligations.engines import check_circuit
 
     published = load_spec(str(REPO / "spec" / "opportunist.spec"))
     found = run_checks(published, kinds=frozenset({"robust"})).obligations

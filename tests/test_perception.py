@@ -10,11 +10,11 @@ from pathlib import Path
 
 import pytest
 
-from verifier import logic
-from verifier.loader import load_spec
+from verifier.concrete import logic
+from verifier.lang.loader import load_spec
 from verifier.model import Depth, Horizontal, Motion, Vehicle
-from verifier.semantics import output_values, simulate
-from verifier.stimulus import class_tracks, classify_track, mate_track, sensor_inputs
+from verifier.concrete.semantics import output_values, simulate
+from verifier.concrete.stimulus import class_tracks, classify_track, mate_track, sensor_inputs
 
 from checkjson import by_id, check_json, statuses  # noqa: E402
 from conftest import copy_repaired  # noqa: E402

@@ -112,7 +112,7 @@ def test_the_z3_version_is_the_distributions_whether_or_not_z3_is_loaded(monkeyp
 
     import z3
 
-    from verifier.provenance import z3_version
+    from verifier.obligations.provenance import z3_version
 
     assert "z3" in sys.modules and z3_version() == metadata.version("z3-solver") == z3.get_full_version()
     monkeypatch.delitem(sys.modules, "z3")

@@ -1,4 +1,4 @@
-"""``bvverify synth --alternatives N`` (verifier/reconstructions.py): every circuit the layered minimisation
+"""``bvverify synth --alternatives N`` (verifier/synth/alternatives.py): every circuit the layered minimisation
 can return, checked against an independent brute force over the tiny template, and the verdicts that
 depend on which one synth keeps."""
 
@@ -15,11 +15,11 @@ import pytest
 from verifier import limits
 from verifier import model as m
 from verifier.cli import main
-from verifier.loader import load_for_synthesis, load_spec
-from verifier.reconstructions import alternatives, numbers
-from verifier.semantics import Run, simulate
-from verifier.stimulus import scenario_inputs
-from verifier.synth import synthesize
+from verifier.lang.loader import load_for_synthesis, load_spec
+from verifier.synth.alternatives import alternatives, numbers
+from verifier.concrete.semantics import Run, simulate
+from verifier.concrete.stimulus import scenario_inputs
+from verifier.synth.circuit import synthesize
 
 SPECS = Path(__file__).resolve().parent / "specs" / "synth"
 

@@ -16,10 +16,10 @@ import pytest
 
 from conftest import copy_repaired, drop_window_claims  # noqa: E402
 
-from verifier.check import run_checks
+from verifier.obligations.runner import run_checks
 from verifier.errors import SpecError
-from verifier.files import OUTPUT_MARKER
-from verifier.loader import load_spec
+from verifier.lang.files import OUTPUT_MARKER
+from verifier.lang.loader import load_spec
 from verifier.report import data as report_data
 from verifier.report import diagrams
 from verifier.report.ci import sarif, write_junit, write_sarif
@@ -257,9 +257,9 @@ def test_a_failure_while_writing_leaves_the_old_report_intact(in_repo: Path, tmp
     target = tmp_path / "r"
     assert run_report(report_args(SPECS[0], "-o", str(target)), io.StringIO()) == 1
     before = read_all(target)
-    import verifier.files
+    import verifier.lang.files
 
-    real = verifier.files.write_atomically
+    real = verifier.lang.files.write_atomically
     written: list[str] = []
 
     def flaky(path: Path, text: str) -> None:
@@ -268,7 +268,7 @@ def test_a_failure_while_writing_leaves_the_old_report_intact(in_repo: Path, tmp
         written.append(path.name)
         real(path, text)
 
-    monkeypatch.setattr(verifier.files, "write_atomically", flaky)
+    monkeypatch.setattr(verifier.lang.files, "write_atomically", flaky)
     vehicle = load_spec(SPECS[1])
     files, _ = build_files(vehicle, run_checks(vehicle))
     with pytest.raises(OSError):
@@ -368,16 +368,16 @@ def test_synthetic_spec_of_the_benchmark_reports(tmp_path: Path) -> None:
 def test_unknown_gives_exit_3_and_is_shown_as_not_a_pass(in_repo: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     import dataclasses
 
-    import verifier.check
+    import verifier.obligations.runner
 
-    real = verifier.check.run_checks
+    real = verifier.obligations.runner.run_checks
 
     def with_unknown(vehicle, **kwargs):  # type: ignore[no-untyped-def]
         report = real(vehicle, **kwargs)
         first = dataclasses.replace(report.obligations[-1], status=Status.UNKNOWN, message="no verdict: timeout")
         return dataclasses.replace(report, obligations=(*report.obligations[:-1], first))
 
-    monkeypatch.setattr(verifier.check, "run_checks", with_unknown)
+    monkeypatch.setattr(verifier.obligations.runner, "run_checks", with_unknown)
     spec = copy_repaired(tmp_path / "copy")  # without its simulated motions and intents: every other one is proved
     drop_window_claims(spec)
     text = spec.read_text("utf-8")

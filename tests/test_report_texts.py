@@ -15,10 +15,10 @@ import pytest
 
 from conftest import copy_repaired, drop_expectations  # noqa: E402
 from verifier.counterexamples import ContractFailure
-from verifier.check import run_checks
+from verifier.obligations.runner import run_checks
 from verifier.cli import main
-from verifier.loader import load_spec
-from verifier.render_text import render_behaviour_counterexample, unknown_note
+from verifier.lang.loader import load_spec
+from verifier.report.terminal import render_behaviour_counterexample, unknown_note
 from verifier.report.ci import junit_xml
 from verifier.report.write import build_files
 from verifier.results import Obligation, Status

@@ -1,4 +1,4 @@
-"""Verdict-only queries over a domain beyond enumeration go to yices first (verifier/checks.py,
+"""Verdict-only queries over a domain beyond enumeration go to yices first (verifier/obligations/solver.py,
 ``_Session.second_solver``): same verdicts as z3 alone, the message names the solver that decided, and
 the Opportunist checks (10^4 windows) never start a process."""
 
@@ -9,10 +9,10 @@ from pathlib import Path
 
 import pytest
 
-from verifier import checks
-from verifier import enumerate as en
+from verifier.obligations import solver as checks
+from verifier.concrete import batched as en
 from verifier import model as m
-from verifier.loader import load_spec
+from verifier.lang.loader import load_spec
 from verifier.results import Status
 from verifier.smt import smtlib
 

@@ -21,9 +21,9 @@ import pytest
 
 
 from checkjson import by_id, check_json, statuses  # noqa: E402
-from verifier.loader import load_spec
-from verifier.semantics import simulate
-from verifier.stimulus import scenario_inputs
+from verifier.lang.loader import load_spec
+from verifier.concrete.semantics import simulate
+from verifier.concrete.stimulus import scenario_inputs
 
 ROOT = Path(__file__).resolve().parent.parent
 SPEC = "spec/opportunist.spec"

@@ -24,7 +24,7 @@ from verifier.model import (
     Synapse,
     SynapseKind,
 )
-from verifier.semantics import (
+from verifier.concrete.semantics import (
     Run,
     compile_circuit,
     evaluation_order,
@@ -37,7 +37,7 @@ from verifier.smt.encode import (
     step_name,
     symbolic_inputs,
 )
-from verifier.stimulus import mate_track, scenario_inputs, sector_order, sensor_inputs
+from verifier.concrete.stimulus import mate_track, scenario_inputs, sector_order, sensor_inputs
 
 Inputs = Mapping[str, Sequence[int]]
 Execute = Callable[[Circuit, Inputs, int], Run]

@@ -12,12 +12,12 @@ import pytest
 from conftest import copy_repaired, edit_once  # noqa: E402
 from verifier.counterexamples import ContractFailure
 from verifier.errors import SpecError, render_error
-from verifier.files import OUTPUT_MARKER
-from verifier.loader import load_spec
-from verifier.logic import output_map, select
+from verifier.lang.files import OUTPUT_MARKER
+from verifier.lang.loader import load_spec
+from verifier.concrete.logic import output_map, select
 from verifier.model import Stimulus
 from verifier.results import Status
-from verifier.semantics import compile_circuit, output_values, simulate
+from verifier.concrete.semantics import compile_circuit, output_values, simulate
 from verifier.sim.behaviour import check_behaviour
 from verifier.sim.mate import load_mate, parse_mate
 from verifier.sim.contracts import samples
@@ -25,7 +25,7 @@ from verifier.sim.output import csv_text, plotted_paths, samples_text, write_all
 from verifier.sim.perception import make_perception, perceive
 from verifier.sim.run import AMBIGUOUS, metrics, simulate_closed_loop
 from verifier.sim.vehicle import Body, advance, apply_action, load_body, parse_body
-from verifier.stimulus import mate_track, scenario_inputs, sector_order, sensor_inputs
+from verifier.concrete.stimulus import mate_track, scenario_inputs, sector_order, sensor_inputs
 
 ROOT = Path(__file__).resolve().parents[1]
 SPEC = ROOT / "spec" / "opportunist.spec"

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from verifier.loader import load_spec
+from verifier.lang.loader import load_spec
 from verifier.sim import run as sim_run
 from verifier.sim.contracts import Sample, Samples, samples
 from verifier.sim.mate import load_mate

@@ -17,9 +17,9 @@ from checkjson import by_id, check_json, statuses  # noqa: E402
 from conftest import copy_repaired, drop_window_claims, edit_once  # noqa: E402
 from test_cli import run  # noqa: E402
 from verifier import model as m
-from verifier.loader import load_spec
+from verifier.lang.loader import load_spec
 from verifier.sim.run import Controller
-from verifier.stimulus import situation_tracks
+from verifier.concrete.stimulus import situation_tracks
 
 ROOT = Path(__file__).resolve().parent.parent
 REPAIRED = ROOT / "spec" / "opportunist_repaired.spec"
@@ -111,7 +111,7 @@ def test_a_situation_whose_action_no_case_produces_is_violated(tmp_path: Path) -
 
 
 def test_situations_exercise_requirements_in_the_trace(tmp_path: Path) -> None:
-    from verifier.trace import build_graph
+    from verifier.obligations.trace import build_graph
 
     graph = build_graph(load_spec(REPAIRED))
     assert graph.has_edge("situation:frontal", "requirement:RETREAT")
@@ -156,8 +156,8 @@ def _stimulus(sectors: tuple[str, ...], window: int = 4, top: int = 3) -> m.Stim
     ("A", (), "has no sectors"),               # found by the grammar fuzzer: an empty stimulus block
 ])
 def test_window_steps_are_read_one_way_only(name: str, sectors: tuple[str, ...], expected: object) -> None:
-    from verifier.parser import Named
-    from verifier.resolve import _situation_step
+    from verifier.lang.parser import Named
+    from verifier.lang.resolve import _situation_step
 
     step, problem = _situation_step(Named(name, None), _stimulus(sectors))
     if isinstance(expected, tuple):
@@ -167,7 +167,7 @@ def test_window_steps_are_read_one_way_only(name: str, sectors: tuple[str, ...],
 
 
 def test_a_situations_size_is_counted_not_enumerated() -> None:
-    from verifier.stimulus import situation_size
+    from verifier.concrete.stimulus import situation_size
 
     wide = m.Situation("w", "", tuple(m.SituationStep("C", None) for _ in range(64)), m.WheelAction("-", "-"), ())
     assert situation_size(_stimulus(("R", "C", "L"), 64, 1000), wide) == 1000 ** 64  # no enumeration needed

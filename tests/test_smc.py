@@ -15,14 +15,14 @@ import jsonschema
 import pytest
 
 from conftest import copy_repaired, drop_expectations
-from verifier import smc
+from verifier.fuzz import smc
 from verifier.cli import main
 from verifier.fuzz.families import limits_for
 from verifier.fuzz.sampling import sampled_motions
 from verifier.fuzz.statistical import check_statistical, estimate_contract
-from verifier.loader import load_spec
+from verifier.lang.loader import load_spec
 from verifier.model import StatisticalClaim, Vehicle
-from verifier.report_json import schema
+from verifier.report.document import schema
 from verifier.results import Status
 from verifier.sim.behaviour import default_body_path
 from verifier.sim.mate import parse_mate

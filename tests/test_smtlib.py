@@ -19,8 +19,8 @@ import z3
 
 from checkjson import check_json
 from verifier.cli import main
-from verifier.confirm import CONFIRMABLE, INDEX, Query, compare_answers
-from verifier.files import OUTPUT_MARKER
+from verifier.obligations.confirm import CONFIRMABLE, INDEX, Query, compare_answers
+from verifier.lang.files import OUTPUT_MARKER
 from verifier.smt import smtlib
 
 ROOT = Path(__file__).resolve().parent.parent

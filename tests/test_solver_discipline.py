@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from verifier import checks
-from verifier.loader import load_spec
+from verifier.obligations import solver as checks
+from verifier.lang.loader import load_spec
 
 ROOT = Path(__file__).resolve().parent.parent
 SPECS = ["spec/opportunist.spec", "spec/opportunist_repaired.spec"]
@@ -46,9 +46,9 @@ def test_json_is_byte_identical_under_different_hash_seeds() -> None:
 
 def test_only_runs_the_queries_of_the_kinds_it_names(monkeypatch) -> None:  # type: ignore[no-untyped-def]
     # --only table: the other solver checks are never called (each would raise here)
-    from verifier import checks
-    from verifier.check import run_checks
-    from verifier.loader import load_spec
+    from verifier.obligations import solver as checks
+    from verifier.obligations.runner import run_checks
+    from verifier.lang.loader import load_spec
 
     def refuse(name: str):  # type: ignore[no-untyped-def]
         def run(*args, **kwargs):  # type: ignore[no-untyped-def]
@@ -64,9 +64,9 @@ def test_only_runs_the_queries_of_the_kinds_it_names(monkeypatch) -> None:  # ty
 
 @pytest.mark.parametrize("spec", ["spec/opportunist.spec", "spec/opportunist_repaired.spec"])
 def test_counterexamples_do_not_depend_on_which_kinds_ran(spec: str) -> None:
-    from verifier.check import run_checks
-    from verifier.loader import load_spec
-    from verifier.report_json import obligation_json
+    from verifier.obligations.runner import run_checks
+    from verifier.lang.loader import load_spec
+    from verifier.report.document import obligation_json
 
     vehicle = load_spec(ROOT / spec)
     full = [obligation_json(o) for o in run_checks(vehicle, kinds=SOLVER).obligations]
@@ -88,8 +88,8 @@ def test_counterexamples_do_not_depend_on_which_kinds_ran(spec: str) -> None:
 def test_the_checks_z3_parameters_are_restored_afterwards() -> None:
     import z3
 
-    from verifier.check import run_checks
-    from verifier.loader import load_spec
+    from verifier.obligations.runner import run_checks
+    from verifier.lang.loader import load_spec
     from verifier.smt.steady import CHECK_PARAMS
 
     before = {name: z3.get_param(name) for name in CHECK_PARAMS}

@@ -10,10 +10,10 @@ import pytest
 
 from verifier import limits
 from verifier.errors import SpecError
-from verifier.loader import load_for_synthesis
+from verifier.lang.loader import load_for_synthesis
 from verifier.sim.mate import parse_mate
 from verifier.sim.vehicle import parse_body
-from verifier.synth import SynthStatus, Unmet, synthesize
+from verifier.synth.circuit import SynthStatus, Unmet, synthesize
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ROOT / "tests" / "specs" / "synth" / "tiny.spec"

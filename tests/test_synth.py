@@ -17,10 +17,10 @@ import pytest
 from conftest import copy_repaired, drop_window_claims, edit_once  # noqa: E402
 from verifier import model as m
 from verifier.cli import main
-from verifier.loader import load_for_synthesis, load_spec
-from verifier.semantics import simulate
-from verifier.stimulus import scenario_inputs
-from verifier.synth import synthesize
+from verifier.lang.loader import load_for_synthesis, load_spec
+from verifier.concrete.semantics import simulate
+from verifier.concrete.stimulus import scenario_inputs
+from verifier.synth.circuit import synthesize
 
 ROOT = Path(__file__).resolve().parent.parent
 SPECS = Path(__file__).resolve().parent / "specs" / "synth"

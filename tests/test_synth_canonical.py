@@ -20,11 +20,11 @@ import z3
 
 from conftest import REPO
 from verifier import model as m
-from verifier import synth
-from verifier.check import run_checks
+from verifier.synth.circuit import circuit as synth
+from verifier.obligations.runner import run_checks
 from verifier.cli import main
-from verifier.loader import load_for_synthesis, load_spec
-from verifier.reconstructions import numbers
+from verifier.lang.loader import load_for_synthesis, load_spec
+from verifier.synth.alternatives import numbers
 from verifier.smt.least import Choice, Cost, least_model
 
 DATA = REPO / "tests" / "data" / "alternatives"

@@ -17,11 +17,11 @@ from verifier import api
 from verifier.errors import SpecError
 from verifier import model as m
 from verifier.model import Circuit, Neuron, Sensor, SensorKind, Stimulus, Synapse, SynapseKind
-from verifier.semantics import carried_state, compile_circuit, simulate
+from verifier.concrete.semantics import carried_state, compile_circuit, simulate
 from verifier.smt.carried import reachable_carried
 from verifier.smt.domain import carried_vars, decode_context, decode_track, domain_constraints
 from verifier.smt.encode import encode_circuit, run_from_model, symbolic_inputs
-from verifier.stimulus import TickContext, initial_potentials, positions, sensor_inputs, tick_contexts
+from verifier.concrete.stimulus import TickContext, initial_potentials, positions, sensor_inputs, tick_contexts
 
 STIMULUS = Stimulus("s", 3, ("R", "C", "L"), (), 2, rates=("approaching", "still", "receding"), wheels=(-2, 1))
 
@@ -334,8 +334,8 @@ def test_a_body_without_the_rate_edges_the_stimulus_needs_is_refused(tmp_path: P
 
 def _brute_selected(vehicle: m.Vehicle) -> dict[tuple[tuple[tuple[str | None, int], ...], TickContext], tuple[str, ...]]:
     """Every window and reachable context of the domain, with the actions the logic selects (brute force)."""
-    from verifier.logic import output_map, select
-    from verifier.semantics import output_values
+    from verifier.concrete.logic import output_map, select
+    from verifier.concrete.semantics import output_values
 
     assert vehicle.stimulus is not None
     stimulus, circuit = vehicle.stimulus, vehicle.circuit
@@ -363,7 +363,7 @@ CONTEXT_SPEC = SPEC.replace("""  case (L-,R-) when M traces R
 
 
 def test_check_decides_a_context_circuit_as_a_brute_force_over_windows_and_contexts(tmp_path: Path) -> None:
-    from verifier.stimulus import mate_track
+    from verifier.concrete.stimulus import mate_track
 
     vehicle = api.load(_write(tmp_path, CONTEXT_SPEC))
     report = api.check(vehicle)
@@ -428,7 +428,7 @@ LOOMING_SPEC = SPEC.replace("""  scenario RLA""", """\
 
 def _classified_by_brute_force(vehicle: m.Vehicle) -> int:
     """Windows with the mate in view, at each range-rate reading, that no class, intent or situation covers."""
-    from verifier.patterns import general_class, matches
+    from verifier.concrete.patterns import general_class, matches
 
     assert vehicle.stimulus is not None
     stimulus = vehicle.stimulus

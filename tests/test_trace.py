@@ -11,9 +11,9 @@ import pytest
 from conftest import MINI_SPEC
 from verifier.counterexamples import Orphans
 from verifier.cli import main
-from verifier.loader import load_spec
+from verifier.lang.loader import load_spec
 from verifier.results import Status
-from verifier.trace import check_trace
+from verifier.obligations.trace import check_trace
 
 # (obligation, orphan, edits to MINI_SPEC)
 ORPHANS = [
@@ -119,7 +119,7 @@ def test_orphans_through_the_cli(project: Path) -> None:
 def test_a_case_tracing_a_requirement_it_cannot_realize_is_caught(tmp_path: Path) -> None:
     # issue 12's mistake: a turn traced to RETREAT, whose scenarios all back off; located at the case line
     from conftest import copy_repaired, edit_once
-    from verifier.check import run_checks
+    from verifier.obligations.runner import run_checks
 
     clean = {o.id: o for o in run_checks(load_spec(copy_repaired(tmp_path / "a")), kinds=frozenset({"trace"})).obligations}
     assert clean["trace/consistency"].status is Status.PROVED

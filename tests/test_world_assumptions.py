@@ -15,14 +15,14 @@ from pathlib import Path
 
 import pytest
 
-from verifier.loader import load_spec
+from verifier.lang.loader import load_spec
 from verifier.model import WheelAction
 from verifier.sim.contracts import Verdict, judge, samples
 from verifier.sim.mate import load_mate, parse_mate
 from verifier.sim.perception import in_view, make_perception, perceive
 from verifier.sim.run import NONE, Controller, Decision, Trajectory, simulate_closed_loop
 from verifier.sim.vehicle import Body, load_body
-from verifier.stimulus import Position
+from verifier.concrete.stimulus import Position
 
 ROOT = Path(__file__).resolve().parents[1]
 SPECS = ("spec/opportunist.spec", "spec/opportunist_repaired.spec")

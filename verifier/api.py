@@ -20,7 +20,7 @@ Every function is the library behind the command line, without printing or exit 
   :mod:`verifier.counterexamples` whose ``to_json()`` is the one ``check --json`` prints,
   ``unknown`` with the reason; never a pass; ``expected``: a violation the spec declares with
   ``expect violated``, still found), the exit code ``check`` would give, and the
-  :class:`verifier.provenance.Provenance`.  ``report.to_json()`` is the ``check --json`` document.
+  :class:`verifier.obligations.provenance.Provenance`.  ``report.to_json()`` is the ``check --json`` document.
 * :func:`simulate` -- a :class:`Simulation`: the closed-loop :class:`verifier.sim.run.Trajectory`
   (one :class:`verifier.sim.run.Tick` per control tick: poses, wheel speeds, outputs, action),
   its metrics, and the paper's two speed claims on this run as obligations.
@@ -77,7 +77,7 @@ class Report:
 
     def to_json(self) -> dict[str, object]:
         """The document ``bvverify check --json`` prints (verifier/check.schema.json)."""
-        from verifier.report_json import report_json
+        from verifier.report.document import report_json
 
         return report_json(self.results)
 
@@ -94,7 +94,7 @@ class Simulation:
 
 def load(spec: str | Path, models: str | Path | None = None) -> Vehicle:
     """Load, resolve and validate the spec (and its imports): the typed model, or SpecError."""
-    from verifier.loader import load_spec, models_directory
+    from verifier.lang.loader import load_spec, models_directory
 
     with models_directory(models):
         return load_spec(spec)
@@ -103,8 +103,8 @@ def load(spec: str | Path, models: str | Path | None = None) -> Vehicle:
 def check(spec: str | Path | Vehicle, kinds: Iterable[str] | None = None, timeout: float = 10.0,
           models: str | Path | None = None) -> Report:
     """Check every obligation of ``spec`` (a path or a loaded :class:`Vehicle`); ``kinds`` as ``--only``."""
-    from verifier.check import run_checks
-    from verifier.loader import models_directory
+    from verifier.obligations.runner import run_checks
+    from verifier.lang.loader import models_directory
 
     if not timeout > 0:
         raise ValueError(f"timeout must be a positive number of seconds, not {timeout!r}")
@@ -120,7 +120,7 @@ def simulate(spec: str | Path | Vehicle, mate: str | Path, dt: float | None = No
     ``dt`` defaults to the body's ``control_tick`` (the behaviour checks' tick), ``duration`` to the script's length, ``body``
     to the project's ``models/vehicles/<name>.vehicle`` (else ``opportunist.vehicle``).
     """
-    from verifier.loader import models_directory
+    from verifier.lang.loader import models_directory
     from verifier.sim.behaviour import contract_obligations, default_body_path
     from verifier.sim.mate import load_mate
     from verifier.sim.contracts import run_metrics

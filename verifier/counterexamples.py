@@ -5,7 +5,7 @@ the type instead of guessing the shape from a dict's keys, and ``to_json()`` is 
 ``counterexample`` object of ``check --json`` and ``report.json`` (spec/README.md), key for key.
 
 - :class:`Run` -- a window replayed by the concrete interpreter, step by step (what
-  :func:`verifier.explain.describe_run` builds); it is the core of every claim about one window:
+  :func:`verifier.obligations.explain.describe_run` builds); it is the core of every claim about one window:
   :class:`TableMismatch` (``table``), :class:`WrongAction` (``action``), :class:`PerceptionFailure`
   (``perception``), :class:`SituationFailure` (``situation``), :class:`IntentFailure` (``intent``),
   :class:`Overlap` (``determinism``),

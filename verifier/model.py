@@ -2,7 +2,7 @@
 
 Every node that came from text carries a :class:`Span`; spans never take part in
 equality, so two models built from differently formatted text compare equal.
-References between items are ids (strings); :mod:`verifier.resolve` is the one
+References between items are ids (strings); :mod:`verifier.lang.resolve` is the one
 place where they are checked and turned into lookups.
 """
 
@@ -11,6 +11,7 @@ from __future__ import annotations
 import enum
 from collections.abc import Mapping
 from fractions import Fraction
+from types import MappingProxyType
 from dataclasses import field
 from verifier.records import record
 
@@ -279,6 +280,10 @@ class Expectation:
         return " and ".join(self.scopes)
 
 
+STATISTICAL_DEFAULTS: Mapping[str, float] = MappingProxyType({"confidence": 0.95, "samples": 400, "seed": 0})
+"""What a ``probability >= P`` line means where it omits ``confidence``, ``samples`` or ``seed``."""
+
+
 @record
 class StatisticalClaim:
     """A contract's ``probability >= P [confidence C] [samples N] [seed S]`` line: its guarantees hold
@@ -471,7 +476,7 @@ class Aggregate:
 
     def value(self, table_columns: tuple[str, ...], final: Mapping[str, int]) -> int:
         """The aggregate of one row's final potentials (``columns``, or every column of the table): their sum,
-        or how many are nonzero.  The one integer reading; :mod:`verifier.checks` states it in z3."""
+        or how many are nonzero.  The one integer reading; :mod:`verifier.obligations.solver` states it in z3."""
         values = [final[c] for c in (self.columns or table_columns)]
         return sum(values) if self.function == "sum" else sum(1 for v in values if v != 0)
 

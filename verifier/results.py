@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import enum
 from collections.abc import Mapping
-from dataclasses import field
+from dataclasses import field, replace
 
-from verifier.counterexamples import Counterexample
+from verifier.counterexamples import Counterexample, StaleExpectation
 from verifier.errors import Diagnostic
 from verifier.model import Expectation, Span
 from verifier.records import record
@@ -46,7 +46,7 @@ class Status(enum.Enum):
 
     ``expected`` is a violation declared in the spec with its reason (``expect violated "..."``) and still
     found: neither a pass nor a failure (exit 0 by itself, but never counted as proved).  An expectation that
-    no longer holds (the claim now proved or unknown) is ``violated`` (:mod:`verifier.expectations`)."""
+    no longer holds (the claim now proved or unknown) is ``violated`` (:mod:`verifier.results`)."""
 
     PROVED = "proved"
     HOLDS = "holds"
@@ -81,9 +81,9 @@ class Obligation:
     requirements: tuple[str, ...] = ()
     details: Mapping[str, object] | None = None
     notes: tuple[str, ...] = ()
-    """The rest of the chain when the violation is located at its cause (:mod:`verifier.diagnose`)."""
+    """The rest of the chain when the violation is located at its cause (:mod:`verifier.obligations.diagnose`)."""
     expectation: Expectation | None = None
-    """The expected finding the spec declares on the claim, if any (:mod:`verifier.expectations`): the status
+    """The expected finding the spec declares on the claim, if any (:mod:`verifier.results`): the status
     says how it fared (``expected``: still found; ``violated`` with a
     :class:`verifier.counterexamples.StaleExpectation`: stale; otherwise not judged by this decider)."""
 
@@ -183,8 +183,8 @@ _KIND_TEXT = {
 }
 KIND_ORDER = tuple(k.value for k in Kind)
 SOLVER_KINDS = frozenset(k.value for k in Kind if k.solver and k is not Kind.BOUND)
-"""The kinds either engine decides (:mod:`verifier.engines`); ``bound`` is decided by z3 alone, over runs of
-many windows (:mod:`verifier.bounds`)."""
+"""The kinds either engine decides (:mod:`verifier.obligations.engines`); ``bound`` is decided by z3 alone, over runs of
+many windows (:mod:`verifier.obligations.bounds`)."""
 
 
 @record
@@ -199,7 +199,7 @@ class CheckReport:
     warnings: tuple[Diagnostic, ...] = ()
     """Located warnings (e.g. a mate script's phase tag that contradicts the geometry); never change a verdict."""
     causes: tuple[Cause, ...] = ()
-    """Lines that, changed, remove groups of violations (:mod:`verifier.diagnose`); never change a verdict."""
+    """Lines that, changed, remove groups of violations (:mod:`verifier.obligations.diagnose`); never change a verdict."""
 
     def count(self, status: Status) -> int:
         return sum(1 for o in self.obligations if o.status is status)
@@ -229,3 +229,54 @@ class CheckReport:
         if self.count(Status.UNKNOWN):
             return 3
         return 0
+
+
+# Expected findings: a verdict judged against the expectation the spec declares on its claim.
+#
+# A contract may say ``expect violated [on check|fuzz] "reason"`` (spec/SEMANTICS.md, *Expected findings*):
+# the claim is known to be violated, for that reason.  Each decider in the expectation's scope judges it:
+#
+# * the decider finds the claim **violated**: the expectation still holds, the verdict becomes ``expected``
+#   (neither a pass nor a failure; the evidence, the counterexample, is kept);
+# * the decider finds it **proved or unknown**: the expectation is *stale* -- a violation of the expectation,
+#   with a :class:`~verifier.counterexamples.StaleExpectation` saying what was expected and what was found;
+# * a decider **outside** the scope gives its verdict unchanged; the obligation still carries the
+#   expectation, so every renderer can say that another decider judges it.
+#
+# ``check`` judges with :func:`judge` on each ``behaviour`` obligation; ``fuzz`` applies the same rule to a
+# property's outcome (:func:`fuzz_status`).
+
+FUZZ_EXPECTED = "expected"
+"""``fuzz --json``'s status of a property whose expected finding was found again."""
+FUZZ_STALE = "stale"
+"""``fuzz --json``'s status of a property whose expected finding was not found by this run."""
+
+
+def stale_message(expectation: Expectation, decider: str, found: str, message: str) -> str:
+    """What a stale expectation says: what was declared, and what the decider found instead."""
+    where = "check's simulated motions" if decider == "check" else "fuzzing"
+    return (f"stale expectation: the spec expects this contract violated ({expectation.reason}), but {where} "
+            f"now find {'that it holds' if found == 'holds' else f'it {found}'}: {message}; if the design changed, "
+            f"remove or update the expect line")
+
+
+def judge(obligation: Obligation, expectation: Expectation | None, decider: str = "check") -> Obligation:
+    """``obligation`` judged against ``expectation`` by ``decider`` (module docstring)."""
+    if expectation is None:
+        return obligation
+    if not expectation.judged_by(decider):
+        return replace(obligation, expectation=expectation)
+    if obligation.status is Status.VIOLATED:
+        return replace(obligation, status=Status.EXPECTED, expectation=expectation)
+    found = obligation.status.value
+    stale = StaleExpectation(expectation.verdict, found, expectation.reason, decider, obligation.message)
+    return replace(obligation, status=Status.VIOLATED, expectation=expectation, counterexample=stale,
+                   message=stale_message(expectation, decider, found, obligation.message))
+
+
+def fuzz_status(expectation: Expectation | None, failed: bool) -> str:
+    """A fuzzed property's status: ``failed``/``passed`` without an expectation fuzz judges;
+    ``expected`` (found again) or ``stale`` (not found by this run) with one."""
+    if expectation is None or not expectation.judged_by("fuzz"):
+        return "failed" if failed else "passed"
+    return FUZZ_EXPECTED if failed else FUZZ_STALE

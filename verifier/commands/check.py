@@ -85,8 +85,8 @@ def _windows(text: str) -> int:
 
 def run_check(args: argparse.Namespace, out: TextIO) -> int:
     """Run ``bvverify check``; return its exit code (0, 1, 3; 4 when --confirm finds a disagreement)."""
-    from verifier.check import run_checks
-    from verifier.loader import load_spec
+    from verifier.obligations.runner import run_checks
+    from verifier.lang.loader import load_spec
 
     if args.confirm and args.engine != "smt":
         raise UsageError("bvverify check: error: --confirm re-derives z3's verdicts by enumeration; "
@@ -96,7 +96,7 @@ def run_check(args: argparse.Namespace, out: TextIO) -> int:
                          "(report.json of bvverify report has the same table)")
     vehicle = load_spec(args.spec)
     _check_outputs(args)
-    from verifier.stimulus import needs_tick_context
+    from verifier.concrete.stimulus import needs_tick_context
 
     if (args.confirm or args.engine == "enumerate") and needs_tick_context(vehicle):
         raise UsageError(f"bvverify check: error: {'--confirm' if args.confirm else '--engine enumerate'} needs the "
@@ -109,7 +109,7 @@ def run_check(args: argparse.Namespace, out: TextIO) -> int:
                         engine=args.engine, activity=args.activity)
     code, confirmation = report.exit_code, None
     if args.confirm:
-        from verifier.confirm import confirm_report
+        from verifier.obligations.confirm import confirm_report
 
         confirmation = confirm_report(vehicle, report, timeout_s=args.timeout)
         code = EXIT_INTERNAL if confirmation.disagreements else code
@@ -120,26 +120,26 @@ def run_check(args: argparse.Namespace, out: TextIO) -> int:
         for warning in report.warnings:
             sys.stderr.write(render_diagnostic(warning, {}) + "\n")
     if args.json:
-        from verifier.report_json import dumps, report_json
+        from verifier.report.document import dumps, report_json
 
         document = report_json(report)
         if confirmation is not None:
-            from verifier.confirm import confirmation_json
+            from verifier.obligations.confirm import confirmation_json
 
             document = confirmation_json(document, confirmation, code)
         out.write(dumps(document))
     else:
-        from verifier.render_text import render_report
+        from verifier.report.terminal import render_report
 
         out.write(render_report(report, verbose=args.verbose))
         if args.robustness and vehicle.stimulus is not None:
-            from verifier.explain import robustness_table
-            from verifier.render_text import render_robustness
-            from verifier.semantics import compile_circuit
+            from verifier.obligations.explain import robustness_table
+            from verifier.report.terminal import render_robustness
+            from verifier.concrete.semantics import compile_circuit
 
             out.write(render_robustness(*robustness_table(vehicle, compile_circuit(vehicle.circuit))))
         if confirmation is not None:
-            from verifier.confirm import render_confirmation
+            from verifier.obligations.confirm import render_confirmation
 
             out.write(render_confirmation(confirmation, verbose=args.verbose))
     if confirmation is not None and confirmation.disagreements:
@@ -153,7 +153,7 @@ def run_check(args: argparse.Namespace, out: TextIO) -> int:
 
 def _check_outputs(args: argparse.Namespace) -> None:
     """Refuse, before any solving, the outputs the output policy forbids (README, "Where outputs go")."""
-    from verifier.files import check_output_directory, check_output_file
+    from verifier.lang.files import check_output_directory, check_output_file
 
     for path in (args.junit, args.sarif):
         if path:
@@ -191,7 +191,7 @@ def _write_outputs(args: argparse.Namespace, report: CheckReport, vehicle: Vehic
 def _write_traces(report: CheckReport, vehicle: Vehicle, directory: Path) -> None:
     """``--trace-dir``: every violated run counterexample as VCD and CSV, and every violated closed-loop
     contract's run tick by tick (:mod:`verifier.sim.traces`), the directory swapped in whole."""
-    from verifier.files import replaced_directory, write_atomically
+    from verifier.lang.files import replaced_directory, write_atomically
     from verifier.report.traces import trace_files
     from verifier.sim.traces import closed_loop_trace, trace_csv, trace_vcd
 

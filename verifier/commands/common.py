@@ -56,14 +56,14 @@ class UsageError(BvverifyError):
 def cannot_write(command: str, path: str | Path, error: OSError) -> UsageError:
     """The error for an output that could not be written, naming the user's ``path`` (never a
     temporary file of the write) and why."""
-    from verifier.files import display_path
+    from verifier.lang.files import display_path
 
     return UsageError(f"bvverify {command}: error: cannot write {display_path(Path(path))}: {error.strerror or error}")
 
 
 def cannot_read(command: str, path: str | Path, error: OSError) -> UsageError:
     """The error for an input that could not be read."""
-    from verifier.files import display_path
+    from verifier.lang.files import display_path
 
     return UsageError(f"bvverify {command}: error: cannot read {display_path(Path(path))}: {error.strerror or error}")
 
@@ -96,7 +96,7 @@ class VersionAction(argparse.Action):
 
     def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: Any,
                  option_string: str | None = None) -> None:
-        from verifier.provenance import tool_version, z3_version
+        from verifier.obligations.provenance import tool_version, z3_version
 
         raise PrintRequest(f"bvverify {tool_version()} (z3 {z3_version()})\n")
 
@@ -124,6 +124,6 @@ def add_models_option(command: argparse.ArgumentParser) -> None:
 
 def models_scope(args: argparse.Namespace) -> AbstractContextManager[None]:
     """The ``--models DIR`` search rule for the duration of one command."""
-    from verifier.loader import models_directory
+    from verifier.lang.loader import models_directory
 
     return models_directory(getattr(args, "models", None))

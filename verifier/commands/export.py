@@ -53,9 +53,9 @@ def _ours(name: str) -> bool:
 
 def run_export(args: argparse.Namespace, out: TextIO) -> int:
     """Write the queries; say how many and z3's answers.  Exit 0 (an export is not a verdict)."""
-    from verifier.confirm import capture_queries, smt2_files
-    from verifier.files import check_output_directory, display_path, replaced_directory, write_atomically
-    from verifier.loader import load_spec
+    from verifier.obligations.confirm import capture_queries, smt2_files
+    from verifier.lang.files import check_output_directory, display_path, replaced_directory, write_atomically
+    from verifier.lang.loader import load_spec
 
     vehicle = load_spec(args.spec)
     directory = Path(args.smt2)

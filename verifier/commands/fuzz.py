@@ -144,11 +144,11 @@ class _Progress:
 def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
     """Run ``bvverify fuzz``: validate, fuzz every chosen property, save the shrunk failures, report."""
     from verifier.commands.common import cannot_write
-    from verifier.files import check_output_directory
+    from verifier.lang.files import check_output_directory
     from verifier.fuzz.properties import Context
     from verifier.fuzz.runner import run_property
     from verifier.fuzz.strategies import DEFAULT_MAX_SEGMENT_SECONDS, DEFAULT_MAX_TURN_RATE, DEFAULT_SPEED_FACTOR, limits_for
-    from verifier.loader import load_spec
+    from verifier.lang.loader import load_spec
     from verifier.sim.behaviour import default_body_path
     from verifier.sim.vehicle import load_body
 
@@ -193,7 +193,7 @@ def _expectation(vehicle: Vehicle, name: str) -> Expectation | None:
 def _status(vehicle: Vehicle, result: PropertyResult) -> str:
     """``passed``, ``failed``, or with an expected finding ``expected`` (found again) or ``stale`` (not found);
     for a contract with a statistical guarantee, ``counterexample`` (a failure that refutes nothing alone)."""
-    from verifier.expectations import fuzz_status
+    from verifier.results import fuzz_status
 
     if result.failure is None and result.exercised == 0:
         return "not exercised"  # no example exercised it: not a pass (check calls the same thing unknown)
@@ -236,7 +236,7 @@ def _validate_numbers(args: argparse.Namespace) -> None:
 def _database(args: argparse.Namespace) -> Path | None:
     """The example database asked for, refused when it lies inside the spec's tree."""
     from verifier.commands.common import UsageError
-    from verifier.loader import models_root
+    from verifier.lang.loader import models_root
 
     if args.database is None:
         return None
@@ -271,7 +271,7 @@ def _chosen_properties(args: argparse.Namespace, vehicle: Vehicle) -> list[str]:
 
 def _save_failures(args: argparse.Namespace, results: Sequence[PropertyResult]) -> dict[str, str]:
     """Every shrunk failing motion as ``DIR/<property>-seed<S>.mate`` (all or none: the directory is swapped in)."""
-    from verifier.files import replaced_directory, write_atomically
+    from verifier.lang.files import replaced_directory, write_atomically
 
     saved: dict[str, str] = {}
     if not any(result.failure is not None for result in results):

@@ -61,9 +61,9 @@ def add_headon_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
 def run_headon(args: argparse.Namespace, out: TextIO) -> int:
     """Decide and print the verdict; exit like check (0 proved, 1 violated, 3 unknown)."""
     from verifier.commands.common import UsageError, cannot_write
-    from verifier.files import check_output_file, write_atomically
+    from verifier.lang.files import check_output_file, write_atomically
     from verifier.fuzz.families import limits_for
-    from verifier.loader import load_spec
+    from verifier.lang.loader import load_spec
     from verifier.results import Status
     from verifier.sim.behaviour import default_body_path
     from verifier.sim.headon import headon_no_collision

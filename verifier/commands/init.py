@@ -27,8 +27,8 @@ def add_init_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
 
 def run_init(args: argparse.Namespace, out: TextIO) -> int:
     """Write the skeleton project; return 0."""
-    from verifier.loader import display_path
-    from verifier.scaffold import check_name, skeleton_files, write_skeleton
+    from verifier.lang.loader import display_path
+    from verifier.lang.scaffold import check_name, skeleton_files, write_skeleton
 
     problem = check_name(args.name)
     if problem is not None:

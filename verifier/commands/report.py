@@ -47,10 +47,10 @@ def add_report_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
 
 
 def run_report(args: argparse.Namespace, out: TextIO) -> int:
-    from verifier.check import run_checks
+    from verifier.obligations.runner import run_checks
     from verifier.commands.common import UsageError
-    from verifier.files import check_output_directory, scratch_beside
-    from verifier.loader import display_path, load_spec
+    from verifier.lang.files import check_output_directory, scratch_beside
+    from verifier.lang.loader import display_path, load_spec
     from verifier.report.write import MAIN_FILES, build_files, slug, write_report
 
     given = _given_figures(args.figure)
@@ -148,7 +148,7 @@ def _fuzz_document(path: str, spec: str) -> dict[str, Any]:
 
     from verifier.commands.common import UsageError
     from verifier.errors import SpecError
-    from verifier.loader import read_source
+    from verifier.lang.loader import read_source
 
     from verifier.report.fuzz_input import fuzz_document_problem
 

@@ -74,8 +74,8 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
     to ``out``; return the exit code of ``check`` for those verdicts (0 all hold, 1 one is violated,
     3 none violated but one unknown, e.g. not exercised)."""
     from verifier.commands.common import UsageError, cannot_write
-    from verifier.files import check_output_directory, replaced_directory
-    from verifier.loader import display_path, load_spec
+    from verifier.lang.files import check_output_directory, replaced_directory
+    from verifier.lang.loader import display_path, load_spec
     from verifier.errors import render_diagnostic
     from verifier.results import CheckReport
     from verifier.sim.behaviour import contract_obligations, default_body_path

@@ -159,9 +159,9 @@ def _validate(args: argparse.Namespace) -> None:
 def run_sweep(args: argparse.Namespace, out: TextIO) -> int:
     """Run ``bvverify sweep`` (module docstring)."""
     from verifier.commands.common import cannot_write
-    from verifier.files import display_path
-    from verifier.loader import load_spec
-    from verifier.provenance import tool_version
+    from verifier.lang.files import display_path
+    from verifier.lang.loader import load_spec
+    from verifier.obligations.provenance import tool_version
     from verifier.sweep.execute import cores
     from verifier.sweep.table import Journal, fingerprint_of, pending, read_done
 
@@ -214,7 +214,7 @@ def _grid(args: argparse.Namespace) -> tuple[list[Axis], tuple[Cell, ...]]:
 def _check_outputs(table: Path, picture: Path | None) -> None:
     """Refuse now, not after the sweep, what the output policy refuses (README, "Where outputs go")."""
     from verifier.commands.common import UsageError, cannot_write
-    from verifier.files import check_output_file
+    from verifier.lang.files import check_output_file
 
     for path in [table] + ([picture] if picture is not None else []):
         try:
@@ -235,7 +235,7 @@ def _check_outputs(table: Path, picture: Path | None) -> None:
 def _plan(args: argparse.Namespace, vehicle: Vehicle, cells: Sequence[Cell]) -> Plan:
     """What the cells share, after every cell's body has been run one tick (a body the closed loop refuses: exit 2)."""
     from verifier.commands.common import UsageError
-    from verifier.files import display_path
+    from verifier.lang.files import display_path
     from verifier.sim.behaviour import default_body_path
     from verifier.sim.mate import load_mate
     from verifier.sim.run import Controller
@@ -292,7 +292,7 @@ def _write(args: argparse.Namespace, vehicle: Vehicle, axes: Sequence[Axis], cel
            heatmap: tuple[str, str] | None) -> str:
     """Write the table (and the heat map) atomically; return the table's text."""
     from verifier.commands.common import cannot_write
-    from verifier.files import write_atomically
+    from verifier.lang.files import write_atomically
     from verifier.sweep.table import table_text
 
     text = table_text(axes, cells, done, fingerprint)

@@ -11,12 +11,12 @@ from verifier import limits
 from verifier.commands.common import (EXIT_OK, EXIT_UNKNOWN, EXIT_VIOLATED, UsageError, add_models_option, cannot_read,
                                       cannot_write, positive_seconds)
 from verifier.errors import Diagnostic, SpecError
-from verifier.files import check_output_file, write_atomically
+from verifier.lang.files import check_output_file, write_atomically
 
 if TYPE_CHECKING:
     from verifier.commands.common import Subparsers
     from verifier.model import Vehicle
-    from verifier.synth import SynthResult
+    from verifier.synth.circuit import SynthResult
 
 __all__ = ["add_synth_parser", "run_synth"]
 
@@ -55,8 +55,8 @@ def _optima_cap(text: str) -> int:
 
 def run_synth(args: argparse.Namespace, real_out: TextIO) -> int:
     """Synthesize; write the circuit file (or compare it with ``--check``); return the exit code."""
-    from verifier.loader import load_for_synthesis, synthesis_output_path
-    from verifier.synth import synthesize
+    from verifier.lang.loader import load_for_synthesis, synthesis_output_path
+    from verifier.synth.circuit import synthesize
 
     vehicle = load_for_synthesis(args.spec)
     if vehicle.synth is None:
@@ -95,8 +95,8 @@ def _run_alternatives(args: argparse.Namespace, vehicle: Vehicle, real_out: Text
     """``--alternatives N``: the reconstructions, whether the committed circuit is one, and the verdicts that
     depend on the choice.  Exit 1 if some verdict does, or if no circuit exists; 3 if none does but the count
     is not exact (or found no circuit); else 0."""
-    from verifier.loader import display_path, load_files, load_for_synthesis, load_spec, synthesis_output_path
-    from verifier.reconstructions import alternatives, spread
+    from verifier.lang.loader import display_path, load_files, load_for_synthesis, load_spec, synthesis_output_path
+    from verifier.synth.alternatives import alternatives, spread
 
     if args.check or args.output or not args.minimise:
         raise UsageError("bvverify synth: error: --alternatives writes nothing and lists the minimal circuits; "
@@ -173,8 +173,8 @@ def _run_alternatives(args: argparse.Namespace, vehicle: Vehicle, real_out: Text
 
 
 def _synth_outcome(args: argparse.Namespace, vehicle: Vehicle, result: SynthResult, target: Path, out: TextIO) -> int:
-    from verifier.loader import display_path
-    from verifier.synth import SynthStatus, Unmet, render_circuit_file
+    from verifier.lang.loader import display_path
+    from verifier.synth.circuit import SynthStatus, Unmet, render_circuit_file
 
     rounds = f", {result.rounds} intent round{'' if result.rounds == 1 else 's'}" if result.rounds else ""
     out.write(f"synthesis: {result.status} in {result.seconds:.1f} s ({result.queries} solver queries, "

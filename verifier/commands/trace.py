@@ -25,8 +25,8 @@ def add_trace_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
 
 def run_trace(args: argparse.Namespace, out: TextIO) -> int:
     """Print what the item depends on and what depends on it."""
-    from verifier.loader import load_spec
-    from verifier.trace import find_item, impact, split
+    from verifier.lang.loader import load_spec
+    from verifier.obligations.trace import find_item, impact, split
 
     vehicle = load_spec(args.spec)
     keys = find_item(vehicle, args.item)

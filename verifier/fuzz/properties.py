@@ -6,7 +6,7 @@ Every property simulates the spec's circuit and wheel logic against the motion e
 
 ``perception`` (requirements of the scenarios: PERCEIVE, FOLLOW, CAUTIOUS, RETREAT).
 A control window's perceived track is *clearly* of a scenario's class when
-:func:`verifier.stimulus.classify_track` says so: the mate sweeps the sectors in the
+:func:`verifier.concrete.stimulus.classify_track` says so: the mate sweeps the sectors in the
 class's order, one per step from step 1, with proximity levels following the class's
 depth trend, and is out of view afterwards.  (With three sectors and three levels an
 approaching or distancing window is exactly the stimulus model's track for that scenario;
@@ -45,7 +45,7 @@ from verifier.sim.contracts import ATTRIBUTABLE, beyond_the_body, judge, margin
 from verifier.sim.mate import MatePath
 from verifier.sim.run import Controller, FleeWitness, Trajectory, simulate_closed_loop
 from verifier.sim.vehicle import Body
-from verifier.stimulus import Position, classify_track
+from verifier.concrete.stimulus import Position, classify_track
 from verifier.notation import output_vector, track_text
 from verifier.records import record
 
@@ -121,7 +121,7 @@ class Context:
 
 
 def classify(context: Context, track: tuple[Position, ...]) -> Motion | None:
-    """The class of a clearly classified window (:func:`verifier.stimulus.classify_track`), else None."""
+    """The class of a clearly classified window (:func:`verifier.concrete.stimulus.classify_track`), else None."""
     return classify_track(context.controller.stimulus, track)
 
 

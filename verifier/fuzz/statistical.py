@@ -13,7 +13,7 @@ spec/SEMANTICS.md, *Statistical guarantees*.  For a contract with a
    motion is **redrawn**, and both are counted.
 3. Drawing stops when ``samples`` runs have been counted, or after
    ``STATISTICAL_DRAWS_PER_SAMPLE x samples`` draws (the runs counted by then are decided on).
-4. :func:`verifier.smc.decide`: one-sided Clopper--Pearson bounds at ``confidence``; proved
+4. :func:`verifier.fuzz.smc.decide`: one-sided Clopper--Pearson bounds at ``confidence``; proved
    (statistically) when the lower bound is at least ``P``, violated when the upper bound is below
    ``P``, unknown otherwise.  Statistical evidence over the declared distribution, never a proof:
    the message, ``details["evidence"] == "statistical"`` and the report say so.
@@ -24,7 +24,8 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from verifier import limits, smc
+from verifier import limits
+from verifier.fuzz import smc
 from verifier.counterexamples import ContractFailure
 from verifier.fuzz.families import Limits, limits_for
 from verifier.fuzz.sampling import distribution_text, sampled_motions

@@ -33,7 +33,7 @@ from verifier.fuzz.families import (DEFAULT_MAX_SEGMENT_SECONDS, DEFAULT_MAX_TUR
                                     Limits, _num, _wrap_deg, contract_motion, limits_for, mate_motion)
 from verifier.model import Contract, Depth, Horizontal, Stimulus
 from verifier.sim.vehicle import Body
-from verifier.stimulus import sector_order
+from verifier.concrete.stimulus import sector_order
 
 __all__ = ["DEFAULT_MAX_SEGMENT_SECONDS", "DEFAULT_MAX_TURN_RATE", "DEFAULT_SPEED_FACTOR", "DEFAULT_TAIL", "Limits",
            "contract_motions", "crossings", "limits_for", "mate_motions", "perception_motions", "property_motions"]

@@ -53,7 +53,7 @@ def provenance_properties(report: CheckReport) -> list[tuple[str, str]]:
 
 
 def _text(report: CheckReport, o: Obligation) -> str:
-    from verifier.render_text import render_counterexample
+    from verifier.report.terminal import render_counterexample
 
     lines = [o.message]
     if o.span is not None:
@@ -100,7 +100,7 @@ def junit_xml(report: CheckReport) -> str:
 
 
 def write_junit(report: CheckReport, path: str | Path) -> None:
-    from verifier.files import write_atomically
+    from verifier.lang.files import write_atomically
 
     write_atomically(Path(path), junit_xml(report))
 
@@ -157,7 +157,7 @@ def sarif(report: CheckReport, vehicle: m.Vehicle, include_passes: bool = True) 
                   "properties": {"obligation": o.id, "subject": o.subject, "status": o.status.value,
                                  "requirements": list(o.requirements)}}
         if o.expectation is not None:
-            from verifier.report_json import expectation_json
+            from verifier.report.document import expectation_json
 
             result["properties"]["expectation"] = expectation_json(o)
             if o.status is Status.EXPECTED:
@@ -175,7 +175,7 @@ def sarif(report: CheckReport, vehicle: m.Vehicle, include_passes: bool = True) 
             if trace is not None:  # a violated contract's run, simulated again as check simulated it
                 result["codeFlows"] = [sarif_ticks(trace, _location(o, vehicle))]
         results.append(result)
-    from verifier.provenance import tool_version, z3_version
+    from verifier.obligations.provenance import tool_version, z3_version
 
     version = report.provenance.tool_version if report.provenance is not None else tool_version()
     z3 = report.provenance.z3_version if report.provenance is not None else z3_version()
@@ -199,6 +199,6 @@ def sarif(report: CheckReport, vehicle: m.Vehicle, include_passes: bool = True) 
 
 
 def write_sarif(report: CheckReport, vehicle: m.Vehicle, path: str | Path) -> None:
-    from verifier.files import write_atomically
+    from verifier.lang.files import write_atomically
 
     write_atomically(Path(path), json.dumps(sarif(report, vehicle), indent=2, ensure_ascii=False) + "\n")

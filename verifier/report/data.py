@@ -11,12 +11,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from verifier import logic
+from verifier.concrete import logic
 from verifier import model as m
 from verifier.results import EVIDENCE_TEXT, KIND_ORDER, CheckReport, Status
-from verifier.semantics import CompiledCircuit, Run, compile_circuit, output_values, simulate
-from verifier.stimulus import Position, mate_track, positions, scenario_inputs
-from verifier.trace import partition_members
+from verifier.concrete.semantics import CompiledCircuit, Run, compile_circuit, output_values, simulate
+from verifier.concrete.stimulus import Position, mate_track, positions, scenario_inputs
+from verifier.obligations.trace import partition_members
 from verifier.notation import output_vector
 
 LIMITS: dict[str, int] = {
@@ -159,9 +159,9 @@ def process(vehicle: m.Vehicle) -> dict[str, Any]:
 def traceability(vehicle: m.Vehicle) -> dict[str, Any]:
     """Requirements x partitions x neurons x cases x scenarios; empty cells the trace rules need are gaps."""
     order = {n.id: i for i, n in enumerate(vehicle.circuit.neurons)}
-    from verifier.trace import trace_rules
+    from verifier.obligations.trace import trace_rules
 
-    rules = {rule.id: rule for rule in trace_rules(vehicle)}  # the rules themselves live in verifier.trace
+    rules = {rule.id: rule for rule in trace_rules(vehicle)}  # the rules themselves live in verifier.obligations.trace
     rows = []
     for r in vehicle.requirements:
         partitions = [p.id for p in vehicle.partitions if r.id in p.requirements]
@@ -295,7 +295,7 @@ def reachability(vehicle: m.Vehicle, compiled: CompiledCircuit | None) -> dict[s
                           f"above the limit ({LIMITS['reachability_runs']} inputs, "
                           f"{LIMITS['reachability_neuron_steps']} neuron-steps); the SMT obligations "
                           f"(determinism, realizability) still cover every input"}
-    from verifier import enumerate as en
+    from verifier.concrete import batched as en
 
     # every window, batched through the numpy form of the semantics (the interpreter's twin, agreement-tested)
     witnesses: dict[str, str] = {}
@@ -352,7 +352,7 @@ def robustness(vehicle: m.Vehicle, compiled: CompiledCircuit | None) -> dict[str
     spec's ``robust`` range (or the default range), and whether it is the intended one."""
     if compiled is None or vehicle.stimulus is None:
         return {"computed": False}
-    from verifier.explain import robustness_table
+    from verifier.obligations.explain import robustness_table
 
     speeds, rows = robustness_table(vehicle, compiled)
     return {"computed": True, "claimed": vehicle.robust.text() if vehicle.robust is not None else None,

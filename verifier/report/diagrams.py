@@ -13,7 +13,7 @@ import re
 from typing import Any
 
 from verifier import model as m
-from verifier.trace import build_graph, split
+from verifier.obligations.trace import build_graph, split
 
 FONT = "DejaVu Sans,Helvetica,Arial,sans-serif"
 INHIBITORY = "#c0392b"
@@ -222,7 +222,7 @@ def circuit_dot(vehicle: m.Vehicle) -> str:
 
 
 def trace_dot(vehicle: m.Vehicle, omit: frozenset[str] = frozenset({"table cell"})) -> str:
-    """The graph of :func:`verifier.trace.build_graph`; an arrow u -> v means v depends on u.
+    """The graph of :func:`verifier.obligations.trace.build_graph`; an arrow u -> v means v depends on u.
 
     Links in ``omit`` (by default the many neuron -> scenario table-cell links) are left out
     of the drawing; the traceability matrix lists them.

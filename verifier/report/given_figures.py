@@ -164,7 +164,7 @@ def safe_svg(text: str, shown: str) -> tuple[str, tuple[str, ...]]:
 def read_given_figure(path: Path, shown: str) -> GivenFigure:
     """The figure file ``path`` read and checked (module docstring); a :class:`SpecError` (located where
     the file is wrong) or :class:`OSError` when it cannot be used."""
-    from verifier.files import read_source
+    from verifier.lang.files import read_source
     from verifier.text import read_regular
 
     suffix = path.suffix.lower()

@@ -8,7 +8,7 @@ from typing import Any
 from verifier.counterexamples import (Collisions, ContractFailure, Counterexample, DeadCases, IntentFailure, Orphans,
                                       Overlap, PerceptionFailure, Run, SituationFailure, StaleExpectation, TableMismatch,
                                       Unclassified, WrongAction, run_of)
-from verifier.render_text import render_behaviour_counterexample, unknown_note
+from verifier.report.terminal import render_behaviour_counterexample, unknown_note
 from verifier.report.data import FUZZ_STATUS_TEXT, skipped
 from verifier.results import CheckReport, Status
 
@@ -401,7 +401,7 @@ def obligations_html(report: CheckReport, max_neurons: int) -> str:
     out = []
     if report.causes:
         out.append("<p>Violations grouped by cause: the one line that, changed, removes each group (found by search "
-                   "over single-line edits, verifier/diagnose.py; a hint where to look, never a verdict).</p><ul>")
+                   "over single-line edits, verifier/obligations/diagnose.py; a hint where to look, never a verdict).</p><ul>")
         for cause in report.causes:
             links = ", ".join(f'<a href="#{anchor(oid)}"><code>{e(oid)}</code></a>' for oid in cause.explains)
             out.append(f"<li>at <code>{e(cause.span)}</code>: {e(cause.text())} — explains {links}</li>")

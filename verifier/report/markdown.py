@@ -10,7 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 from verifier.counterexamples import run_of
-from verifier.render_text import render_counterexample, unknown_note
+from verifier.report.terminal import render_counterexample, unknown_note
 from verifier.report.data import FUZZ_STATUS_TEXT, skipped
 from verifier.results import CheckReport, Status
 
@@ -221,7 +221,7 @@ def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, 
     out += ["## Every obligation", ""]
     if report.causes:
         out += ["Violations grouped by cause: the one line that, changed, removes each group (found by search over "
-                "single-line edits, verifier/diagnose.py; a hint where to look, never a verdict).", ""]
+                "single-line edits, verifier/obligations/diagnose.py; a hint where to look, never a verdict).", ""]
         out += [f"- at `{cause.span}`: {c(cause.text())} — explains {', '.join(f'`{oid}`' for oid in cause.explains)}"
                 for cause in report.causes] + [""]
     out += table(["status", "obligation", "message", "location"],

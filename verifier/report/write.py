@@ -2,7 +2,7 @@
 
 :func:`build_files` renders everything in memory; :func:`write_report` writes the files into a
 temporary sibling of the target directory and swaps it in at the end
-(:func:`verifier.files.replaced_directory`): a failure or a kill at any moment leaves either the
+(:func:`verifier.lang.files.replaced_directory`): a failure or a kill at any moment leaves either the
 complete old report or the complete new one.  Files of the previous report that the new one no
 longer has (listed in the old ``report.json``) are not carried over; other files are.
 """
@@ -59,7 +59,7 @@ def build_files(vehicle: m.Vehicle, report: CheckReport,
     """
     from verifier.report.html import render_html
     from verifier.report.markdown import render_markdown
-    from verifier.report_json import dumps, report_json
+    from verifier.report.document import dumps, report_json
 
     data = build_data(vehicle, report, fuzz)
     inline: dict[str, str | None] = {}
@@ -145,9 +145,9 @@ def _previous_files(target: Path) -> list[str]:
 
 def write_report(files: dict[str, str | bytes], target: Path) -> list[Path]:
     """Write ``files`` as the report in ``target``, whole: a failure or a kill at any moment leaves
-    the previous report (:func:`verifier.files.replaced_directory`).  Other files in ``target``
+    the previous report (:func:`verifier.lang.files.replaced_directory`).  Other files in ``target``
     stay; files of the previous report that the new one no longer has go."""
-    from verifier.files import replaced_directory, write_atomically
+    from verifier.lang.files import replaced_directory, write_atomically
 
     previous = set(_previous_files(target)) | set(MAIN_FILES)
     with replaced_directory(target, keep=lambda name: name not in previous and name not in files) as staging:

@@ -6,7 +6,7 @@ of the spec's circuit and logic on the body of :func:`default_body_path`; every 
 behaviour block is judged on that run by :mod:`verifier.sim.contracts` -- the same code ``bvverify
 sim`` and ``bvverify fuzz`` use.  One obligation per contract over all the motions
 (:func:`verifier.sim.contracts.combine`): ``behaviour/<contract>``, judged against the contract's
-expected finding if it declares one (:mod:`verifier.expectations`).
+expected finding if it declares one (:mod:`verifier.results`).
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from verifier.errors import Diagnostic, SpecError
-from verifier.expectations import judge
-from verifier.loader import models_root
+from verifier.results import judge
+from verifier.lang.loader import models_root
 from verifier.model import CONTROL_TICK_S, Contract, Vehicle
 from verifier.results import Obligation
 from verifier.sim.contracts import combine, obligations_on, tag_warnings

@@ -46,7 +46,7 @@ from verifier.sim.mate import MatePath, parse_mate
 from verifier.sim.perception import make_perception, sample_offsets
 from verifier.sim.run import Controller, simulate_closed_loop
 from verifier.sim.vehicle import Body
-from verifier.stimulus import reads_context
+from verifier.concrete.stimulus import reads_context
 
 __all__ = ["HeadOnResult", "headon_no_collision"]
 

@@ -401,7 +401,7 @@ class _PathBuilder:
 
 def load_mate(path: str | Path) -> MatePath:
     """Read and parse a ``.mate`` file."""
-    from verifier.files import display_path
+    from verifier.lang.files import display_path
 
     file = Path(path)
     shown = display_path(file)

@@ -17,7 +17,7 @@ from typing import Any
 
 from collections.abc import Iterator, Sequence
 
-from verifier.files import write_atomically
+from verifier.lang.files import write_atomically
 from verifier.sim.contracts import Sample, Samples
 from verifier.sim.mate import MatePath
 from verifier.sim.run import AMBIGUOUS, NONE, Trajectory

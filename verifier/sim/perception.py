@@ -12,7 +12,7 @@ stimulus.max_intensity``: distance ``d <= r_1`` is level ``M``, ``r_{i-1} < d <=
 level ``M - i + 1``, so ``r_{M-1} < d <= r_M`` is level 1; ``d > r_M`` is out of view.
 
 A position is ``(sector, level)`` in view and ``(None, 0)`` out of view -- exactly the
-:data:`verifier.stimulus.Position` that :func:`verifier.stimulus.sensor_inputs` takes.
+:data:`verifier.concrete.stimulus.Position` that :func:`verifier.concrete.stimulus.sensor_inputs` takes.
 
 Window sampling.  Control tick ``n`` covers ``[t_n, t_n + dt)``.  The circuit's window of
 ``W = stimulus.window`` steps is the mate seen at the sub-step times
@@ -31,7 +31,7 @@ from collections.abc import Sequence
 from verifier.errors import Diagnostic, SpecError
 from verifier.model import Stimulus
 from verifier.sim.vehicle import Body, Pose
-from verifier.stimulus import Position
+from verifier.concrete.stimulus import Position
 from verifier.records import record
 
 __all__ = ["Perception", "in_view", "make_perception", "perceive", "sample_offsets", "window_track"]

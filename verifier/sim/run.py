@@ -6,8 +6,8 @@ Per control tick ``n`` (``t_n = n dt``; ``W = stimulus.window``):
    pose advances by the exact arc, :func:`verifier.sim.vehicle.advance`);
 2. meanwhile the circuit's window is sampled: the mate at ``t_n + (k-1) dt/W``,
    ``k = 1..W``, seen from the pose at ``t_n`` (:mod:`verifier.sim.perception`), gives a
-   track -> :func:`verifier.stimulus.sensor_inputs` -> :func:`verifier.semantics.simulate`
-   -> :func:`verifier.semantics.output_values` -> :func:`verifier.logic.select`.  A body with
+   track -> :func:`verifier.concrete.stimulus.sensor_inputs` -> :func:`verifier.concrete.semantics.simulate`
+   -> :func:`verifier.concrete.semantics.output_values` -> :func:`verifier.concrete.logic.select`.  A body with
    ``window_steps = ticks`` reads the mate once per tick instead, at ``t_n`` from the pose at
    ``t_n``, and the window is the last ``W`` readings (out of view before the start): the
    circuit still runs one window from rest per tick, over the last ``W`` ticks;
@@ -30,16 +30,16 @@ from array import array
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, overload
 
-from verifier.logic import output_map, select
+from verifier.concrete.logic import output_map, select
 from verifier.model import Vehicle, WheelAction
-from verifier.semantics import compile_circuit, output_values, simulate
+from verifier.concrete.semantics import compile_circuit, output_values, simulate
 from verifier.sim.mate import MatePath
 from verifier.sim.perception import make_perception, perceive, sample_offsets
 from verifier.errors import Diagnostic, SpecError
 from verifier.model import Stimulus
-from verifier.semantics import carried_state
+from verifier.concrete.semantics import carried_state
 from verifier.sim.vehicle import Body, Pose, advance, apply_action, rate_level, wheel_level
-from verifier.stimulus import Position, TickContext, initial_potentials, reads_context, sensor_inputs
+from verifier.concrete.stimulus import Position, TickContext, initial_potentials, reads_context, sensor_inputs
 from verifier.records import record
 
 __all__ = ["AMBIGUOUS", "NONE", "HOLD_RULE", "Decision", "Tick", "TickRow", "TickRows", "Trajectory", "Controller",
@@ -62,7 +62,7 @@ class Decision:
     wheel: WheelAction | None
     """The action applied, or None (speeds kept)."""
     carried: tuple[int, ...] = ()
-    """What the window carries into the next tick (:func:`verifier.semantics.carried_state`)."""
+    """What the window carries into the next tick (:func:`verifier.concrete.semantics.carried_state`)."""
 
 
 @record

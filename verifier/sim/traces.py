@@ -25,13 +25,13 @@ from verifier.model import Vehicle
 from verifier.notation import output_vector, track_text
 from verifier.records import record
 from verifier.results import Obligation, Status
-from verifier.semantics import Run, compile_circuit, simulate
+from verifier.concrete.semantics import Run, compile_circuit, simulate
 from verifier.sim.contracts import Sample, samples
 from verifier.sim.mate import load_mate
 from verifier.sim.output import vcd_header
 from verifier.sim.run import Controller, Trajectory, simulate_closed_loop
 from verifier.sim.vehicle import Body, load_body
-from verifier.stimulus import initial_potentials, sensor_inputs
+from verifier.concrete.stimulus import initial_potentials, sensor_inputs
 
 __all__ = ["ClosedLoopTrace", "closed_loop_trace", "sarif_ticks", "trace_csv", "trace_vcd"]
 

@@ -146,7 +146,7 @@ def apply_action(left: float, right: float, action: WheelAction, body: Body) -> 
 def read_text(path: Path, shown: str) -> str:
     """A small text file (a body or a mate script, at most :data:`verifier.limits.SIM_FILE_BYTES`),
     line ends normalised, or a located :class:`SpecError`."""
-    from verifier.files import read_source
+    from verifier.lang.files import read_source
 
     return read_source(path, shown, kind="a body or mate file", limit=limits.SIM_FILE_BYTES)
 
@@ -394,7 +394,7 @@ def wheel_level(body: Body, speed: float) -> int:
 
 def load_body(path: str | Path) -> Body:
     """Read and parse a ``.vehicle`` file."""
-    from verifier.files import display_path
+    from verifier.lang.files import display_path
 
     file = Path(path)
     shown = display_path(file)

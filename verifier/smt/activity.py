@@ -1,4 +1,4 @@
-"""The activity quantities of :mod:`verifier.activity` as z3 terms over an unrolled circuit.
+"""The activity quantities of :mod:`verifier.concrete.activity` as z3 terms over an unrolled circuit.
 
 ``reaches(encoding, quantity, b)`` holds exactly when the run's figure for ``quantity`` is at
 least ``b``; :func:`a_priori_maximum` is an upper limit on every figure that needs no solver.

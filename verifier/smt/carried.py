@@ -26,7 +26,7 @@ import z3
 from verifier import limits
 from verifier.model import Stimulus
 from verifier.records import record
-from verifier.semantics import CompiledCircuit
+from verifier.concrete.semantics import CompiledCircuit
 from verifier.smt.domain import carried_vars, domain_constraints
 from verifier.smt.encode import encode_circuit, symbolic_inputs
 

@@ -2,8 +2,8 @@
 
 At each step the mate is out of view or in exactly one sector, at a proximity
 level ``1..max_intensity``; the sensors read it as
-:func:`verifier.stimulus.sensor_inputs` does. Steps are independent: the domain
-contains every track, not only the sweeps of :func:`verifier.stimulus.mate_track`
+:func:`verifier.concrete.stimulus.sensor_inputs` does. Steps are independent: the domain
+contains every track, not only the sweeps of :func:`verifier.concrete.stimulus.mate_track`
 (those are a subset), so a property proved over the domain holds for any mate
 path the simulation can produce.
 """
@@ -17,7 +17,7 @@ import z3
 
 from verifier.model import Circuit, Sensor, SensorKind, Stimulus
 from verifier.smt.encode import step_name
-from verifier.stimulus import TickContext, Track
+from verifier.concrete.stimulus import TickContext, Track
 
 __all__ = ["ContextVars", "MateVars", "carried_vars", "context_vars", "decode_context", "decode_track", "rate_bounds",
            "domain_constraints", "domain_steps", "sector_codes"]
@@ -32,7 +32,7 @@ CARRIED = "carry!"
 
 @dataclass(frozen=True)
 class ContextVars:
-    """The tick's context (:class:`verifier.stimulus.TickContext`) as z3 variables: ``rate`` is 0 for no
+    """The tick's context (:class:`verifier.concrete.stimulus.TickContext`) as z3 variables: ``rate`` is 0 for no
     reading, else ``k`` for ``stimulus.rates[k-1]``; ``left`` and ``right`` are the wheel levels."""
 
     rate: z3.ArithRef
@@ -148,7 +148,7 @@ def domain_steps(
 
 def _context_constraints(stimulus: Stimulus, circuit: Circuit, tick: ContextVars, sector: z3.ArithRef,
                          ctx: z3.Context) -> list[z3.BoolRef]:
-    """The context's range (only the channels the circuit reads; :func:`verifier.stimulus.tick_contexts`):
+    """The context's range (only the channels the circuit reads; :func:`verifier.concrete.stimulus.tick_contexts`):
     no rate reading unless the mate is in view at step 1, wheel levels within the stimulus model's."""
     result = rate_bounds(stimulus, sector, ctx, tick)  # intents may name the rate where no sensor reads it
     sides = {s.wheel[0] for s in circuit.sensors if s.wheel is not None}
@@ -171,7 +171,7 @@ def rate_bounds(stimulus: Stimulus, first_sector: z3.ArithRef, ctx: z3.Context,
 
 
 def _tick_reading(stimulus: Stimulus, sensor: Sensor, tick: ContextVars, ctx: z3.Context) -> z3.ArithRef:
-    """A per-tick sensor's reading at step 1, as :func:`verifier.stimulus.sensor_inputs` gives it."""
+    """A per-tick sensor's reading at step 1, as :func:`verifier.concrete.stimulus.sensor_inputs` gives it."""
     zero, one = z3.IntVal(0, ctx), z3.IntVal(1, ctx)
     if sensor.kind is SensorKind.RATE:
         if sensor.rate_level not in stimulus.rates:
@@ -206,9 +206,9 @@ def decode_context(stimulus: Stimulus, circuit: Circuit, model: z3.ModelRef, ctx
 
 
 def decode_track(stimulus: Stimulus, model: z3.ModelRef, mate: Mapping[int, MateVars]) -> Track:
-    """The mate positions of a z3 ``model``, in :func:`verifier.stimulus.mate_track` form.
+    """The mate positions of a z3 ``model``, in :func:`verifier.concrete.stimulus.mate_track` form.
 
-    Feeding the result to :func:`verifier.stimulus.sensor_inputs` reproduces the
+    Feeding the result to :func:`verifier.concrete.stimulus.sensor_inputs` reproduces the
     model's sensor inputs.
     """
     track: list[tuple[str | None, int]] = []

@@ -1,6 +1,6 @@
 """The circuit semantics as z3 terms, by bounded unrolling over the window.
 
-The rules are those of :mod:`verifier.semantics` (``spec/SEMANTICS.md``); this is
+The rules are those of :mod:`verifier.concrete.semantics` (``spec/SEMANTICS.md``); this is
 their symbolic execution. Only the sensor inputs are z3 variables: every
 potential, residual and spike is a term over the inputs, built by direct
 substitution step by step (let-style), with ``z3.If`` for ``max(0, .)`` and for
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import z3
 
 from verifier.model import Circuit
-from verifier.semantics import CompiledCircuit, Run, compile_circuit
+from verifier.concrete.semantics import CompiledCircuit, Run, compile_circuit
 
 __all__ = [
     "Encoding",
@@ -119,13 +119,13 @@ def encode_circuit(
 
     ``initial`` gives ``v(0)`` of some neurons (a carried neuron's potential from the
     previous tick; a term the caller constrains to be >= 0, or an int >= 0), as
-    :func:`verifier.semantics.simulate`'s ``initial``; every other neuron starts at 0.
+    :func:`verifier.concrete.semantics.simulate`'s ``initial``; every other neuron starts at 0.
 
     ``inputs`` maps ``(sensor, t)`` to a z3 Int term (of ``ctx``) or a concrete
     non-negative int; a missing key is silent (0), as in
-    :func:`verifier.semantics.simulate`. Raises :class:`ValueError` for a key
+    :func:`verifier.concrete.semantics.simulate`. Raises :class:`ValueError` for a key
     outside the circuit's sensors or the window, and for an invalid circuit (same
-    checks as :func:`verifier.semantics.compile_circuit`).
+    checks as :func:`verifier.concrete.semantics.compile_circuit`).
     """
     compiled = circuit if isinstance(circuit, CompiledCircuit) else compile_circuit(circuit)
     circuit = compiled.circuit
@@ -231,7 +231,7 @@ def encode_circuit(
 
 
 def run_from_model(encoding: Encoding, model: z3.ModelRef | None = None) -> Run:
-    """Read an :class:`Encoding` back as a concrete :class:`verifier.semantics.Run`.
+    """Read an :class:`Encoding` back as a concrete :class:`verifier.concrete.semantics.Run`.
 
     With a ``model``, every term is evaluated in it (with model completion); with
     ``None``, every term is simplified and must become a constant (concrete

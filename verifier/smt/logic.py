@@ -6,7 +6,7 @@ from collections.abc import Mapping
 
 import z3
 
-from verifier import logic
+from verifier.concrete import logic
 from verifier import model as m
 
 
@@ -26,7 +26,7 @@ def encode_guard(expr: m.Expr, outputs: Mapping[str, z3.BoolRef], ctx: z3.Contex
 
 def encode_selected(actuation: m.Actuation, case: m.Case, outputs: Mapping[str, z3.BoolRef],
                     ctx: z3.Context, encoded: dict[int, z3.BoolRef] | None = None) -> z3.BoolRef:
-    """``case`` is the one and only case the logic selects (see :func:`verifier.logic.select`).
+    """``case`` is the one and only case the logic selects (see :func:`verifier.concrete.logic.select`).
 
     ``encoded`` (case index -> its guard over ``outputs``), when given, keeps the guards encoded by an
     earlier call over the same ``outputs``: a guard of a thousand operators costs tens of milliseconds."""

@@ -1,6 +1,6 @@
 """Window patterns over the symbolic input domain (:mod:`verifier.smt.domain`), as z3 formulas.
 
-The meaning is :mod:`verifier.patterns`' (spec/SEMANTICS.md, *Intent and exhaustiveness*); the tests
+The meaning is :mod:`verifier.concrete.patterns`' (spec/SEMANTICS.md, *Intent and exhaustiveness*); the tests
 compare the two on every window of the committed stimulus model.  Over the mate variables
 ``sector_t`` (0 out of view, ``k`` for ``stimulus.sectors[k-1]``) and ``p_t``:
 
@@ -22,7 +22,7 @@ import z3
 from verifier.model import Depth, Horizontal, Intent, Motion, PatternStep, Scenario, Situation, Stimulus, Sweep, Trend
 from verifier.notation import track_text
 from verifier.smt.domain import MateVars, context_vars, rate_bounds, sector_codes
-from verifier.stimulus import Track
+from verifier.concrete.stimulus import Track
 
 __all__ = ["Shape", "class_formula", "intent_overlaps", "free_window", "in_view", "kind_formulas", "least_window",
            "pattern_formula", "situation_formula"]
@@ -178,7 +178,7 @@ def pattern_formula(shape: Shape, intent: Intent) -> z3.BoolRef:
 
 
 def kind_formulas(shape: Shape) -> dict[str, z3.BoolRef]:
-    """Each unclassified kind (:func:`verifier.patterns.unclassified_kind`) of an in-view window of no
+    """Each unclassified kind (:func:`verifier.concrete.patterns.unclassified_kind`) of an in-view window of no
     class, as a formula (to be conjoined with "in view and of no class")."""
     codes = sector_codes(shape.stimulus)
     zero = z3.IntVal(0, shape.ctx)
@@ -209,7 +209,7 @@ def free_window(stimulus: Stimulus, ctx: z3.Context, prefix: str = "w") -> tuple
 
 
 def situation_formula(shape: Shape, situation: Situation) -> z3.BoolRef:
-    """The window is one of the situation's windows (:func:`verifier.stimulus.situation_tracks`)."""
+    """The window is one of the situation's windows (:func:`verifier.concrete.stimulus.situation_tracks`)."""
     codes = sector_codes(shape.stimulus)
     parts = []
     for step, var in zip(situation.steps, shape.steps):

@@ -103,7 +103,7 @@ def versions() -> str:
     """The bvverify and Hypothesis versions of this process: the same cell gives the same figures only with both the same."""
     import hypothesis
 
-    from verifier.provenance import tool_version
+    from verifier.obligations.provenance import tool_version
 
     return f"bvverify {tool_version()}, hypothesis {hypothesis.__version__}"
 

@@ -11,7 +11,7 @@ cell whose inputs and fingerprint match a cell of the grid, and computes only th
 cut by a kill is ignored.  The table is written whole at the end (atomically), then the journal removed.
 
 **The fingerprint** is the sha256 of what every cell's result depends on besides its own inputs: the
-bvverify and Hypothesis versions, the spec and every file it reads (:func:`verifier.provenance.input_files`), the base body
+bvverify and Hypothesis versions, the spec and every file it reads (:func:`verifier.obligations.provenance.input_files`), the base body
 file and the number of fuzz examples.  A changed spec or tool invalidates every cell, and never
 silently mixes into the table.
 """
@@ -26,7 +26,7 @@ import os
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
-from verifier.provenance import input_files, sha256_of, tool_version
+from verifier.obligations.provenance import input_files, sha256_of, tool_version
 from verifier.sweep.cell import CellResult, ContractSummary, Plan, versions
 from verifier.sweep.grid import FUZZ_KEYS, Axis, Cell
 

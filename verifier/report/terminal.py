@@ -169,7 +169,7 @@ def render_report(report: CheckReport, verbose: bool = False) -> str:
     if report.causes:
         explained = sum(len(c.explains) for c in report.causes)
         lines.append(f"causes: {explained} of the {report.count(Status.VIOLATED)} violations have a cause found on "
-                     f"one line (verifier/diagnose.py; a hint where to look, found by search):")
+                     f"one line (verifier/obligations/diagnose.py; a hint where to look, found by search):")
         for cause in report.causes:
             lines.append(f"  at {cause.span}: {cause.text()}")
             lines.append(f"    explains {', '.join(cause.explains)}")

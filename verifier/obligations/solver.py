@@ -16,31 +16,31 @@ from typing import TYPE_CHECKING, Protocol
 
 import z3
 
-from verifier import logic
+from verifier.concrete import logic
 from verifier import model as m
 from verifier.counterexamples import (CellMismatch, Collision, Collisions, FailingTrack, Overlap,
                                       PerceptionFailure, SituationFailure, TableMismatch, UnclassifiedKind,
                                       Unreachable, WrongAction)
 from verifier.counterexamples import Run as Replay
-from verifier.explain import (MAX_FAILING_STATES, FailingOutputs, coverage_obligation, describe_run, exhaustive_obligation,
+from verifier.obligations.explain import (MAX_FAILING_STATES, FailingOutputs, coverage_obligation, describe_run, exhaustive_obligation,
                               demands_elsewhere, intent_obligation, overlap_message, overlap_span, realizability_message,
                               robust_obligation, scenario_vector, trace_back)
-from verifier.explain import levels as _levels
-from verifier.explain import output_vector as _output_vector
-from verifier.explain import why_not as _why_not
+from verifier.obligations.explain import levels as _levels
+from verifier.obligations.explain import output_vector as _output_vector
+from verifier.obligations.explain import why_not as _why_not
 from verifier.notation import output_vector as _bits
 from verifier.results import Kind, Obligation, Status
-from verifier.diagnose import tracks_answered
-from verifier.semantics import CompiledCircuit, Run, compile_circuit, never_true_outputs, output_values, simulate
+from verifier.obligations.diagnose import tracks_answered
+from verifier.concrete.semantics import CompiledCircuit, Run, compile_circuit, never_true_outputs, output_values, simulate
 from verifier.smt.domain import MateVars, decode_track, domain_steps, sector_codes
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
 from verifier.smt.logic import encode_selected, forbidden_states
-from verifier.patterns import matches, unclassified_counts
+from verifier.concrete.patterns import matches, unclassified_counts
 from verifier.smt.patterns import (Shape, class_formula, free_window, in_view, kind_formulas, least_window,
                                    pattern_formula, situation_formula)
 from verifier.smt.steady import CHECK_PARAMS, global_params, steady
 from verifier.records import record
-from verifier.stimulus import (Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text,
+from verifier.concrete.stimulus import (Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text,
                                positions, speed_samples, speed_track)
 
 
@@ -54,7 +54,7 @@ if TYPE_CHECKING:
     from verifier.smt.smtlib import SecondSolver
 
 SECOND_SOLVER_FROM = 10**6
-"""Above this many windows (the enumeration engine's limit, verifier.enumerate.MAX_WINDOWS; a test keeps
+"""Above this many windows (the enumeration engine's limit, verifier.concrete.batched.MAX_WINDOWS; a test keeps
 them equal) a verdict-only query over the whole domain goes to yices first, when it is installed: on
 those queries it answered in 0.01-0.3 s where z3 needed 3-40 s (verifier/smt/smtlib.py;
 benchmarks/results/issue16_status.md)."""
@@ -279,7 +279,7 @@ class _Session:
         return self._tracks[track]
 
     def silent_outputs(self) -> frozenset[str]:
-        """:func:`verifier.semantics.never_true_outputs` of the circuit over the stimulus (computed once)."""
+        """:func:`verifier.concrete.semantics.never_true_outputs` of the circuit over the stimulus (computed once)."""
         if self._silent is None:
             self._silent = never_true_outputs(self.vehicle.circuit, self.window, self.stimulus.max_intensity)
         return self._silent
@@ -333,7 +333,7 @@ def unknown_obligation(oid: str, kind: Kind, subject: str, solver: Undecided, sp
 
 
 def _position_choices(session: _Session, mate: Mapping[int, MateVars]) -> list[list[z3.BoolRef]]:
-    """Per step, the mate's positions as formulas in the order of :func:`verifier.stimulus.positions`."""
+    """Per step, the mate's positions as formulas in the order of :func:`verifier.concrete.stimulus.positions`."""
     levels = range(1, session.stimulus.max_intensity + 1)
     codes = range(1, len(session.stimulus.sectors) + 1)
     return [[mate[t].sector == 0, *(z3.And(mate[t].sector == k, mate[t].proximity == p) for k in codes for p in levels)]
@@ -597,7 +597,7 @@ def check_actions(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), 
 def check_perception(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
                      session: _Session | None = None) -> list[Obligation]:
     """For each scenario, every clearly classified window of its motion class yields exactly its
-    intended action (:func:`verifier.stimulus.classify_track`): the scenario's own track and the
+    intended action (:func:`verifier.concrete.stimulus.classify_track`): the scenario's own track and the
     same crossing at every other distance the class allows.  This is ``bvverify fuzz``'s
     ``perception`` property, proved over all such windows."""
     session = session or _Session(vehicle, options)
@@ -642,7 +642,7 @@ def check_perception(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
 
 def check_situations(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
                      session: _Session | None = None) -> list[Obligation]:
-    """For each ``situation``, every window it stands for (:func:`verifier.stimulus.situation_tracks`)
+    """For each ``situation``, every window it stands for (:func:`verifier.concrete.stimulus.situation_tracks`)
     yields exactly its intended action: one query over the symbolic input domain with the mate's
     position fixed to the situation's window (levels free where the window leaves them open)."""
     session = session or _Session(vehicle, options)
@@ -831,7 +831,7 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
 
 def _needs_a_silent_output(session: _Session, case: m.Case) -> bool:
     """Whether the logic selects ``case`` on no output state in which the outputs that
-    :func:`verifier.semantics.never_true_outputs` shows never true are false: then no input selects it.
+    :func:`verifier.concrete.semantics.never_true_outputs` shows never true are false: then no input selects it.
     Decided by the logic's interpreter over every value of the other outputs (at most 2^12 states; no z3
     term is made, so the session's queries are not disturbed)."""
     vehicle = session.vehicle
@@ -987,10 +987,10 @@ def _intents_holding_together(session: _Session, by_action: Mapping[m.WheelActio
 
 
 def _failing_outputs(session: _Session, intent: m.Intent, claim: Sequence[z3.BoolRef], run: Run) -> FailingOutputs | None:
-    """What :func:`verifier.diagnose.diagnose` needs to tell a wrong answer of the logic from a circuit that
+    """What :func:`verifier.obligations.diagnose.diagnose` needs to tell a wrong answer of the logic from a circuit that
     confuses windows (spec/SEMANTICS.md, *Locations at the cause*): every output state a window failing the
     intent gives (the counterexample's first, then one query per state more, at most
-    :data:`verifier.explain.MAX_FAILING_STATES`), and for each the first situation or other intent, in spec
+    :data:`verifier.obligations.explain.MAX_FAILING_STATES`), and for each the first situation or other intent, in spec
     order, needing another action on a window that gives it, with its least such window.  Search queries only
     (``--confirm`` re-derives verdicts, not these hints); an undecided query gives None."""
     vehicle, ctx = session.vehicle, session.ctx
@@ -1037,7 +1037,7 @@ def _failing_outputs(session: _Session, intent: m.Intent, claim: Sequence[z3.Boo
 def check_robust(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
                  session: _Session | None = None) -> list[Obligation]:
     """``robust/S`` (when the behaviour block claims a speed range): for each scenario, the class's track
-    at every speed of the range (:func:`verifier.stimulus.speed_samples`: one query per distinct track)
+    at every speed of the range (:func:`verifier.concrete.stimulus.speed_samples`: one query per distinct track)
     selects exactly the scenario's action."""
     if vehicle.robust is None:
         return []
@@ -1102,9 +1102,9 @@ def _least_failing_scan(session: _Session, intent: m.Intent, case: m.Case | None
 def check_exhaustive(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
                      session: _Session | None = None) -> list[Obligation]:
     """``exhaustive`` (when the behaviour block claims it): every window with the mate in view is of one
-    of the six classes in their general meaning (:mod:`verifier.patterns`), or matched by an intent or a
+    of the six classes in their general meaning (:mod:`verifier.concrete.patterns`), or matched by an intent or a
     situation.  Proved by one query; when violated, each kind of unclassified window with its count and
-    least example, counted without enumerating the windows (:func:`verifier.patterns.unclassified_counts`)."""
+    least example, counted without enumerating the windows (:func:`verifier.concrete.patterns.unclassified_counts`)."""
     if vehicle.exhaustive is None:
         return []
     session = session or _Session(vehicle, options)

@@ -13,7 +13,7 @@ from typing import Protocol, TypeVar
 
 from verifier import limits as bounds
 from verifier import model as m
-from verifier import parser as p
+from verifier.lang import parser as p
 from verifier.errors import Diagnostic, SpecError
 from verifier.model import Span
 from verifier.records import record
@@ -441,8 +441,7 @@ def _resolve_contracts(raw: Sequence[p.ContractDecl],
 def _resolve_statistical(raw: Sequence[p.StatisticalDecl], where: str,
                          out: _Collector) -> tuple[bool, m.StatisticalClaim | None]:
     """A contract's ``probability >= P [confidence C] [samples N] [seed S]`` line (at most one), its
-    defaults filled in (:mod:`verifier.smc`): (whether it is well formed, the claim or None)."""
-    from verifier import smc
+    defaults filled in (:data:`~verifier.model.STATISTICAL_DEFAULTS`): (whether it is well formed, the claim or None)."""
 
     if not raw:
         return True, None
@@ -476,8 +475,9 @@ def _resolve_statistical(raw: Sequence[p.StatisticalDecl], where: str,
             ok = False
     if not ok:
         return False, None
-    return True, m.StatisticalClaim(line.probability, values.get("confidence", smc.DEFAULT_CONFIDENCE),
-                              int(values.get("samples", smc.DEFAULT_SAMPLES)), int(values.get("seed", smc.DEFAULT_SEED)),
+    return True, m.StatisticalClaim(line.probability, values.get("confidence", m.STATISTICAL_DEFAULTS["confidence"]),
+                              int(values.get("samples", m.STATISTICAL_DEFAULTS["samples"])),
+                              int(values.get("seed", m.STATISTICAL_DEFAULTS["seed"])),
                               line.span)
 
 

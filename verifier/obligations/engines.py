@@ -1,8 +1,8 @@
 """Which engine decides the SMT obligations: ``check --engine smt|enumerate|auto``.
 
-* ``smt`` (the default): z3, :func:`verifier.checks.check_circuit`.  Its verdicts and
+* ``smt`` (the default): z3, :func:`verifier.obligations.solver.check_circuit`.  Its verdicts and
   counterexamples are the ones the committed reports show.
-* ``enumerate``: :func:`verifier.enumerate_checks.enumerate_circuit`; an obligation beyond the
+* ``enumerate``: :func:`verifier.obligations.enumerated.enumerate_circuit`; an obligation beyond the
   enumeration limits is *unknown*, with the reason.
 * ``auto``: z3 first; every kind z3 leaves with an *unknown* obligation (a query reached its time
   limit) is decided again by enumeration, whose verdicts replace that kind's when its domain is within
@@ -40,15 +40,15 @@ def check_circuit(vehicle: m.Vehicle, timeout_s: float, engine: str, kinds: froz
     all_kinds = SOLVER_KINDS
     wanted = all_kinds if kinds is None else all_kinds & kinds
     if engine == "enumerate":
-        from verifier.enumerate_checks import Beyond, enumerate_circuit
+        from verifier.obligations.enumerated import Beyond, enumerate_circuit
 
         return [v.as_unknown() if isinstance(v, Beyond) else v for v in enumerate_circuit(vehicle, wanted)]
-    from verifier import checks
+    from verifier.obligations import solver as checks
 
     results = checks.check_circuit(vehicle, checks.SolverOptions(timeout_s=timeout_s), wanted)
     undecided = frozenset(o.kind for o in results if o.status is Status.UNKNOWN)
     if engine == "auto" and undecided:  # numpy is imported only then
-        from verifier.enumerate_checks import Beyond, enumerate_circuit
+        from verifier.obligations.enumerated import Beyond, enumerate_circuit
 
         verdicts = enumerate_circuit(vehicle, undecided)
         beyond = {v.kind for v in verdicts if isinstance(v, Beyond)}  # that kind stays z3's

@@ -21,12 +21,8 @@ import math
 
 from verifier.records import record
 
-__all__ = ["DEFAULT_CONFIDENCE", "DEFAULT_SAMPLES", "DEFAULT_SEED", "Estimate", "decide", "fewest_samples",
-           "lower_bound", "upper_bound"]
+__all__ = ["Estimate", "decide", "fewest_samples", "lower_bound", "upper_bound"]
 
-DEFAULT_CONFIDENCE = 0.95
-DEFAULT_SAMPLES = 400
-DEFAULT_SEED = 0
 _BISECTIONS = 100
 
 

@@ -4,7 +4,7 @@ A violated ``table``, ``action``, ``perception`` or ``robust`` obligation is fou
 written (a table row, a scenario), but the line that is wrong is often elsewhere: the stimulus
 model's sector order, a bearing sensor's sector, a scenario's motion, a synapse or threshold in the
 circuit file, or two guards of the logic that overlap.  This module looks for that line by
-counterfactuals, each decided by the interpreter (:mod:`verifier.semantics`, the same rules the
+counterfactuals, each decided by the interpreter (:mod:`verifier.concrete.semantics`, the same rules the
 solver encodes) on the scenario's tracks:
 
 1. **Overlapping guards.**  In an exclusive logic, a violation that disappears once the logic is read
@@ -45,11 +45,11 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import replace
 from fractions import Fraction
 
-from verifier import logic
+from verifier.concrete import logic
 from verifier import model as m
 from verifier.results import Cause, Kind, Obligation, Status
-from verifier.semantics import compile_circuit, output_values, simulate
-from verifier.stimulus import Track, class_tracks, mate_track, sensor_inputs, speed_samples, speed_track
+from verifier.concrete.semantics import compile_circuit, output_values, simulate
+from verifier.concrete.stimulus import Track, class_tracks, mate_track, sensor_inputs, speed_samples, speed_track
 
 __all__ = ["DIAGNOSED", "EDIT_WORK", "Cause", "diagnose", "diagnosed_ids", "edit_work", "failures", "relocate",
            "tracks_answered"]
@@ -257,7 +257,7 @@ def _wrong_cells(vehicle: m.Vehicle) -> set[str]:
 
 def _overlap_span(vehicle: m.Vehicle, oid: str) -> m.Span | None:
     """Where the overlap that breaks ``oid`` is: the second case whose guard holds (as ``determinism`` is
-    located, :func:`verifier.explain.overlap_span`) on its first window where several guards hold."""
+    located, :func:`verifier.obligations.explain.overlap_span`) on its first window where several guards hold."""
     assert vehicle.stimulus is not None
     kind, name = oid.split("/", 1)
     scenario = vehicle.scenario(name)
@@ -408,7 +408,7 @@ def _circuit_causes(vehicle: m.Vehicle, obligations: Sequence[Obligation],
             if skipped is not None:
                 skipped.append(f"more than {affordable} single-line edits of a circuit of {len(vehicle.circuit.neurons)} "
                                f"neurons and {len(vehicle.circuit.synapses)} synapses (over {EDIT_WORK:,} units of "
-                               "verifier.diagnose.EDIT_WORK)")
+                               "verifier.obligations.diagnose.EDIT_WORK)")
             edits = []
     held = ids - violated
     while remaining and edits:
@@ -449,8 +449,8 @@ def exhaustive_cause(vehicle: m.Vehicle, obligations: Sequence[Obligation]) -> C
     at that intent.  A gap no single
     relaxation closes (an intent deleted, or never written) stays at the claim, its message naming each kind
     of window left open with an example.  Windows only: not for intents over the tick's range rate."""
-    from verifier.patterns import general_class, matches
-    from verifier.stimulus import positions, situation_tracks
+    from verifier.concrete.patterns import general_class, matches
+    from verifier.concrete.stimulus import positions, situation_tracks
 
     found = next((o for o in obligations if o.id == "exhaustive" and o.status is Status.VIOLATED), None)
     stimulus = vehicle.stimulus

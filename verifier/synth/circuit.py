@@ -18,22 +18,22 @@ general: when a layer has several optima, the one kept is the least in a fixed o
 *The canonical optimum*: :func:`canonical_order`, :func:`canonical_numbers`), found by construction
 (:func:`verifier.smt.least.least_model`: z3's optimiser gives the least costs, then each threshold, synapse,
 weight and delay in turn is fixed by yes/no queries), so the circuit does not depend on z3's route;
-``bvverify synth --alternatives N`` (:mod:`verifier.reconstructions`) lists all the optima and says which
+``bvverify synth --alternatives N`` (:mod:`verifier.synth.alternatives`) lists all the optima and says which
 ``check`` verdicts depend on the pick.
 
 ``require perception`` in the synth block adds, besides the cells, one more demand on the
 layer of output neurons: on every clearly classified window of every scenario's motion class
-(:func:`verifier.stimulus.class_tracks`), the wheel logic applied to the outputs selects
+(:func:`verifier.concrete.stimulus.class_tracks`), the wheel logic applied to the outputs selects
 exactly the scenario's intended action -- the ``perception`` obligation of ``bvverify check``.
 ``require situations`` adds the same demand on every window of every declared ``situation``
-(:func:`verifier.stimulus.situation_tracks`) with the situation's action -- the ``situation``
+(:func:`verifier.concrete.stimulus.situation_tracks`) with the situation's action -- the ``situation``
 obligations.
 
 ``require intent`` demands that every window each declared ``intent`` matches yields the intent's
 action -- the ``intent`` obligations, over the whole input domain (thousands of windows or far more).
 It is met counterexample-guided (:func:`_meet_intents`): synthesis as above against a growing set of
 intent windows; the circuit found is checked with the ``intent`` obligation of ``bvverify check``
-(:func:`verifier.checks.check_circuit`), whose least failing window of each failing intent is added
+(:func:`verifier.obligations.solver.check_circuit`), whose least failing window of each failing intent is added
 to the set (with a few more, :func:`_more_failures`); repeat until every intent is proved.  The answer
 is therefore sound by the same proof ``check`` gives.  A round starts from the previous round's numbers:
 a layer keeps them while they still meet its query (so mostly the output layer alone is solved again).
@@ -56,19 +56,19 @@ import z3
 
 from verifier import limits
 from verifier import model as m
-from verifier.checks import SolverOptions, check_circuit
+from verifier.obligations.solver import SolverOptions, check_circuit
 from verifier.counterexamples import IntentFailure
 from verifier.errors import Diagnostic, SpecError
-from verifier.logic import output_map, select
-from verifier.semantics import output_values, simulate
+from verifier.concrete.logic import output_map, select
+from verifier.concrete.semantics import output_values, simulate
 from verifier.smt.least import Choice, Cost, least_model
 from verifier.smt.logic import encode_selected
 from verifier.smt.patterns import Shape, free_window, pattern_formula
 from verifier.smt.steady import steady
-from verifier.stimulus import (Track, class_tracks, mate_track, positions, scenario_inputs, sensor_inputs,
+from verifier.concrete.stimulus import (Track, class_tracks, mate_track, positions, scenario_inputs, sensor_inputs,
                                situation_size, situation_text, situation_tracks)
 from verifier.notation import output_vector_of
-from verifier.patterns import matches
+from verifier.concrete.patterns import matches
 from verifier.results import Status
 from verifier.records import record
 
@@ -567,7 +567,7 @@ def _synthesize(vehicle: m.Vehicle, timeout_s: float, minimise: bool, progress: 
                 hints_as_solved: bool = False) -> SynthResult:
     """:func:`synthesize`: the inputs and required actions, a contradiction the table already shows, then the
     layer-by-layer search (:class:`_LayerSearch`; ``hint``, ``on_optimum`` and ``hints_as_solved`` are passed to
-    it, for :mod:`verifier.reconstructions`, and do not go with ``require intent``)."""
+    it, for :mod:`verifier.synth.alternatives`, and do not go with ``require intent``)."""
     started = time.perf_counter()
     template = vehicle.synth
     stimulus = vehicle.stimulus
@@ -854,7 +854,7 @@ _Inputs = Mapping[str, Mapping[str, tuple[int, ...]]]
 OnOptimum = Callable[["_LayerSearch", int, "_Problem", bool, z3.ModelRef], None]
 """Told, with the search, the stage's index, its encoding, whether its query has the separations and the
 optimum, of each minimised stage's least optimum before it is kept (the query's hard constraints are
-``search.hard``; :mod:`verifier.reconstructions`)."""
+``search.hard``; :mod:`verifier.synth.alternatives`)."""
 
 
 @record
@@ -933,7 +933,7 @@ class _LayerSearch:
         # require intent, after the layered search failed but the query over all neurons found a circuit: its spike
         # trains, which each stage's neurons that feed on must reproduce (so the later stages have a solution)
         self.guide = guide
-        # verifier.reconstructions: told of each minimised stage's optimal model before it is kept; and its hints
+        # verifier.synth.alternatives: told of each minimised stage's optimal model before it is kept; and its hints
         # are each checked against the query they were found for (with or without the separations), where a
         # require-intent round checks a hint with the separations always
         self.on_optimum = on_optimum
@@ -1007,7 +1007,7 @@ class _LayerSearch:
         The separations matter here: a new window that the hint's spike trains confuse with one needing
         another action is what makes the stage be solved anew, rather than the later stages fail on it."""
         hint = self.hint[k]
-        # a reconstruction's hint is checked against the query it is an optimum of (verifier.reconstructions)
+        # a reconstruction's hint is checked against the query it is an optimum of (verifier.synth.alternatives)
         separated = hint.separated or not self.hints_as_solved
         self._build_solver(k, problem, spikes, separated, fixed=hint)
         self.queries += 1

@@ -6,14 +6,14 @@ contexts, so every claim about a track (a scenario's action, a class's perceptio
 quantifies over the contexts as well: the track is fixed (or constrained by the pattern), and the range
 rate, the wheel levels and the carried potentials are free within their domain
 (:func:`verifier.smt.domain.domain_steps`, :func:`verifier.smt.carried.reachable_carried`).  The queries
-are plain: none of the concrete shortcuts of :mod:`verifier.checks`, which assume that a window alone
+are plain: none of the concrete shortcuts of :mod:`verifier.obligations.solver`, which assume that a window alone
 decides a run.  A violation names the window and the context z3 found, replayed in the interpreter.
 
 A scenario's track (and every clearly classified track of its class, and its class at every speed) reads
 a range rate among the stimulus model's ``looming`` levels of its depth (all levels when none are declared).
 ``table`` cells are claimed at every such context (a published number is a claim about the scenario, not about
 one reading of the tick).  ``exhaustive`` is a claim about windows alone and is decided by
-:func:`verifier.checks.check_exhaustive`.  Activity bounds over carried state are not decided here
+:func:`verifier.obligations.solver.check_exhaustive`.  Activity bounds over carried state are not decided here
 (*unknown*, with the reason).
 """
 
@@ -24,25 +24,25 @@ import itertools
 
 import z3
 
-from verifier import logic
+from verifier.concrete import logic
 from verifier import model as m
 from verifier.counterexamples import (CellMismatch, Collision, Collisions, FailingTrack, Overlap, PerceptionFailure,
                                       SituationFailure, TableMismatch, Unreachable, WrongAction)
 from verifier.counterexamples import Run as Replay
-from verifier.checks import table_claims, unknown_obligation
-from verifier.explain import (coverage_obligation, describe_run, intent_obligation, overlap_message, overlap_span,
+from verifier.obligations.solver import table_claims, unknown_obligation
+from verifier.obligations.explain import (coverage_obligation, describe_run, intent_obligation, overlap_message, overlap_span,
                               realizability_message, robust_obligation)
-from verifier.explain import levels as level_text
-from verifier.explain import why_not
+from verifier.obligations.explain import levels as level_text
+from verifier.obligations.explain import why_not
 from verifier.results import Kind, Obligation, Status
-from verifier.semantics import Run, compile_circuit, simulate
+from verifier.concrete.semantics import Run, compile_circuit, simulate
 from verifier.smt.carried import CarriedStates, reachable_carried
 from verifier.smt.domain import (MateVars, carried_vars, context_vars, decode_context, decode_track, domain_steps,
                                  sector_codes)
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
 from verifier.smt.logic import encode_selected, forbidden_states
 from verifier.smt.patterns import Shape, free_window, pattern_formula
-from verifier.stimulus import (TickContext, Track, class_tracks, context_text, initial_potentials, mate_track,
+from verifier.concrete.stimulus import (TickContext, Track, class_tracks, context_text, initial_potentials, mate_track,
                                sensor_inputs, situation_size, speed_samples, speed_track)
 
 __all__ = ["ContextSession", "check_context_circuit", "undecided_bounds"]
@@ -466,10 +466,10 @@ def _exhaustive(session: ContextSession) -> list[Obligation]:
     declared), or matched by an intent (at a rate it admits) or a situation.  Proved by one query; when
     violated, the unclassified windows counted by enumeration (each kind with its rate) up to
     :data:`EXHAUSTIVE_COUNT`, else each kind's least example by the solver."""
-    from verifier.checks import SolverOptions, check_exhaustive
-    from verifier.patterns import general_class, matches, unclassified_kind
+    from verifier.obligations.solver import SolverOptions, check_exhaustive
+    from verifier.concrete.patterns import general_class, matches, unclassified_kind
     from verifier.smt.patterns import class_formula, in_view, situation_formula
-    from verifier.stimulus import positions, situation_text, situation_tracks
+    from verifier.concrete.stimulus import positions, situation_text, situation_tracks
 
     vehicle, stimulus = session.vehicle, session.stimulus
     if vehicle.exhaustive is None:
@@ -477,7 +477,7 @@ def _exhaustive(session: ContextSession) -> list[Obligation]:
     if not stimulus.rates or all(i.looming is None for i in vehicle.intents) and not stimulus.looming:
         return check_exhaustive(vehicle, SolverOptions(timeout_s=session.timeout_ms / 1000))
     from verifier.counterexamples import UnclassifiedKind
-    from verifier.explain import exhaustive_obligation
+    from verifier.obligations.explain import exhaustive_obligation
 
     mate, bounds = free_window(stimulus, session.ctx)
     shape = Shape(stimulus, mate, session.ctx)

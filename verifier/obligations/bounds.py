@@ -6,7 +6,7 @@ view or in one sector at any proximity level, independently of the other steps
 (:mod:`verifier.smt.domain`).  Each quantity's maximum over all such runs is found by a bound proof:
 ``figure >= b`` is asked of z3 for a rising ``b`` (each ``b`` one above the best witness so far),
 each sat answer's model is replayed in the interpreter
-(:mod:`verifier.semantics`, :mod:`verifier.activity`) and must reach the figure z3 claims, and an
+(:mod:`verifier.concrete.semantics`, :mod:`verifier.concrete.activity`) and must reach the figure z3 claims, and an
 unsat answer proves ``figure <= b - 1``.  A query that hits the time limit leaves the maximum
 between the two, and a declared limit the search did not decide is ``unknown``, never a pass.
 """
@@ -17,18 +17,18 @@ import dataclasses
 
 import z3
 
-from verifier import enumerate as en
+from verifier.concrete import batched as en
 from verifier import model as m
-from verifier.activity import Figure, figure
-from verifier.explain import describe_run
+from verifier.concrete.activity import Figure, figure
+from verifier.obligations.explain import describe_run
 from verifier.counterexamples import BoundWitness
 from verifier.results import Kind, Obligation, Status
-from verifier.semantics import CompiledCircuit, compile_circuit, simulate
+from verifier.concrete.semantics import CompiledCircuit, compile_circuit, simulate
 from verifier.smt.activity import a_priori_maximum, figure_term, reaches
 from verifier.smt.domain import decode_track, domain_constraints
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
 from verifier.smt.steady import steady
-from verifier.stimulus import Track, sensor_inputs, situation_text
+from verifier.concrete.stimulus import Track, sensor_inputs, situation_text
 from verifier.records import record
 
 __all__ = ["Maximum", "check_bounds", "maximise"]
@@ -230,14 +230,14 @@ def check_bounds(vehicle: m.Vehicle, timeout_s: float = 10.0, seed: int = 0, win
 
 
 def _enumerable(vehicle: m.Vehicle) -> bool:
-    """Whether every window of the input domain can be run (:data:`verifier.enumerate.MAX_WINDOWS`, ``MAX_WORK``)."""
+    """Whether every window of the input domain can be run (:data:`verifier.concrete.batched.MAX_WINDOWS`, ``MAX_WORK``)."""
     assert vehicle.stimulus is not None
     size = en.domain_size(vehicle.stimulus)
     return size <= en.MAX_WINDOWS and en.work(vehicle.circuit, vehicle.stimulus.window, size) <= en.MAX_WORK
 
 
 def _by_enumeration(vehicle: m.Vehicle) -> list[Obligation]:
-    """The bounds decided by running every window (:func:`verifier.enumerate.activity_maxima`); each maximum's
+    """The bounds decided by running every window (:func:`verifier.concrete.batched.activity_maxima`); each maximum's
     least window is replayed in the interpreter and must reach it (the two executions agree)."""
     stimulus, bounds = vehicle.stimulus, vehicle.bounds
     assert stimulus is not None and bounds is not None

@@ -1,6 +1,6 @@
 """Window patterns: what a spec intends on a set of windows, and the six classes in their general meaning.
 
-A *window* is a track ``(p_1..p_W)`` of the stimulus model (:mod:`verifier.stimulus`): per step the
+A *window* is a track ``(p_1..p_W)`` of the stimulus model (:mod:`verifier.concrete.stimulus`): per step the
 mate's ``(sector, level)`` in view or ``(None, 0)`` out of view.  This module is the concrete
 meaning of the spec's window patterns (spec/SEMANTICS.md, *Intent and exhaustiveness*); the solver's
 encoding (:mod:`verifier.smt.patterns`) is checked against it window by window in the tests.
@@ -23,7 +23,7 @@ sector, or is never in view), and *reverses* otherwise.  An intent's ``sweep`` i
 
 **The classes in their general meaning.**  A window is of class ``(horizontal, depth)`` when its sweep
 goes in direction ``horizontal`` and its trend is ``rising`` (approaching), ``constant`` (straight) or
-``falling`` (distancing).  Every clearly classified window (:func:`verifier.stimulus.classify_track`)
+``falling`` (distancing).  Every clearly classified window (:func:`verifier.concrete.stimulus.classify_track`)
 is of its class in this sense; the general meaning also admits a mate that dwells in a sector for
 several steps, enters late or leaves early, and levels that change at some steps only.
 
@@ -38,7 +38,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from verifier.model import Depth, Horizontal, Intent, Motion, PatternStep, Situation, SituationStep, Stimulus, Sweep, Trend
-from verifier.stimulus import Position, positions
+from verifier.concrete.stimulus import Position, positions
 
 __all__ = ["COUNT_STATES", "KIND_MIXED", "KIND_REVERSES", "general_class", "matches", "step_matches", "sweep_direction", "sweep_of",
            "trend_of", "unclassified_counts", "unclassified_kind"]

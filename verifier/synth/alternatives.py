@@ -1,4 +1,4 @@
-"""``bvverify synth SPEC --alternatives N``: every circuit the layered minimisation of :mod:`verifier.synth`
+"""``bvverify synth SPEC --alternatives N``: every circuit the layered minimisation of :mod:`verifier.synth.circuit`
 could return, and which verdicts of ``bvverify check`` depend on which one it is.
 
 The paper's circuit is lost; synth reconstructs it as the circuit whose layers, one after another, have the
@@ -25,8 +25,8 @@ import z3
 
 from verifier import limits
 from verifier import model as m
-from verifier import synth
-from verifier.check import run_checks
+from verifier.synth.circuit import circuit as synth
+from verifier.obligations.runner import run_checks
 from verifier.records import record
 from verifier.smt.steady import steady
 

@@ -1,7 +1,7 @@
 """Spec text -> raw declarations, with located syntax errors.
 
 The grammar lives in ``grammar.lark`` (package data).  This module only builds
-declarations; references between them are checked in :mod:`verifier.resolve`.
+declarations; references between them are checked in :mod:`verifier.lang.resolve`.
 """
 
 from __future__ import annotations
@@ -109,7 +109,7 @@ class StatisticalOption:
 
 @record
 class ExpectDecl:
-    """``expect VERDICT [on SCOPE] "reason" ...`` in a contract, as written (checked by :mod:`verifier.resolve`)."""
+    """``expect VERDICT [on SCOPE] "reason" ...`` in a contract, as written (checked by :mod:`verifier.lang.resolve`)."""
 
     verdict: Named
     scope: Named | None
@@ -119,7 +119,7 @@ class ExpectDecl:
 
 @record
 class StatisticalDecl:
-    """A contract's ``probability >= P ...`` line, as written (checked by :mod:`verifier.resolve`)."""
+    """A contract's ``probability >= P ...`` line, as written (checked by :mod:`verifier.lang.resolve`)."""
 
     op: str
     probability: float
@@ -334,7 +334,7 @@ class RequireDecl:
 
 @record
 class BoundLimitDecl:
-    """``QUANTITY CMP N`` as written (the quantity and the comparison are checked in :mod:`verifier.resolve`)."""
+    """``QUANTITY CMP N`` as written (the quantity and the comparison are checked in :mod:`verifier.lang.resolve`)."""
 
     quantity: Named
     op: Named
@@ -502,7 +502,7 @@ class ParsedFile:
 
 @functools.cache
 def _parser() -> lark.Lark:
-    grammar = importlib.resources.files("verifier").joinpath("grammar.lark").read_text("utf-8")
+    grammar = importlib.resources.files("verifier.lang").joinpath("grammar.lark").read_text("utf-8")
     # cache=True keeps the built LALR tables in the temp directory, keyed by a hash of the
     # grammar and lark version: it saves ~40 ms of every start-up and never affects results.
     return lark.Lark(grammar, parser="lalr", propagate_positions=True, maybe_placeholders=False, cache=True)

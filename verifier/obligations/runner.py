@@ -7,40 +7,40 @@ import time
 from verifier import model as m
 from verifier.errors import Diagnostic
 from verifier.results import SOLVER_KINDS, CheckReport, Obligation
-from verifier.stimulus import needs_tick_context
+from verifier.concrete.stimulus import needs_tick_context
 
 
 def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str] | None = None,
                engine: str = "smt", activity: int | None = None) -> CheckReport:
     """Trace obligations, then (when the spec has a stimulus model) the SMT obligations, decided by
-    ``engine`` (:mod:`verifier.engines`: ``smt``, ``enumerate`` or ``auto``); the activity bounds over one
-    window, or with ``activity`` over runs of that many windows (:func:`verifier.bounds.check_bounds`)."""
+    ``engine`` (:mod:`verifier.obligations.engines`: ``smt``, ``enumerate`` or ``auto``); the activity bounds over one
+    window, or with ``activity`` over runs of that many windows (:func:`verifier.obligations.bounds.check_bounds`)."""
     started = time.perf_counter()
-    from verifier.trace import check_trace
+    from verifier.obligations.trace import check_trace
 
     obligations: list[Obligation] = []
     if kinds is None or "trace" in kinds:
         obligations.extend(check_trace(vehicle))
     smt_kinds = SOLVER_KINDS
     if vehicle.stimulus is not None and needs_tick_context(vehicle):  # range rate, wheels, carried state
-        from verifier.context_checks import check_context_circuit, undecided_bounds
+        from verifier.obligations.context import check_context_circuit, undecided_bounds
 
         # z3 decides whatever the engine asked (the command line refuses --engine enumerate for such a circuit)
         obligations.extend(check_context_circuit(vehicle, timeout_s, kinds))
         if kinds is None or "bound" in kinds:
             obligations.extend(undecided_bounds(vehicle))
     elif vehicle.stimulus is not None and (kinds is None or kinds & smt_kinds) and engine != "smt":
-        from verifier.engines import check_circuit
+        from verifier.obligations.engines import check_circuit
 
         obligations.extend(check_circuit(vehicle, timeout_s, engine, kinds))
     elif vehicle.stimulus is not None and (kinds is None or kinds & smt_kinds):
-        from verifier import checks
+        from verifier.obligations import solver as checks
 
         options = checks.SolverOptions(timeout_s=timeout_s)
         obligations.extend(checks.check_circuit(vehicle, options, kinds))  # only the kinds asked for run
     if vehicle.bounds is not None and vehicle.stimulus is not None and (kinds is None or "bound" in kinds) \
             and not needs_tick_context(vehicle):
-        from verifier.bounds import check_bounds
+        from verifier.obligations.bounds import check_bounds
 
         obligations.extend(check_bounds(vehicle, timeout_s, windows=activity))
     warnings: list[Diagnostic] = []
@@ -58,8 +58,8 @@ def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str
         from verifier.fuzz.statistical import check_statistical
 
         obligations.extend(check_statistical(vehicle))
-    from verifier.diagnose import diagnose, relocate
-    from verifier.provenance import provenance_of
+    from verifier.obligations.diagnose import diagnose, relocate
+    from verifier.obligations.provenance import provenance_of
 
     skipped: list[str] = []
     causes = diagnose(vehicle, obligations, skipped)

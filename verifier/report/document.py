@@ -19,7 +19,7 @@ def obligation_json(o: Obligation) -> dict[str, object]:
         "location": str(o.span) if o.span else None,
         "requirements": list(o.requirements),
         "details": o.details,
-        # where a violation is located at its cause (verifier/diagnose.py): the rest of the chain
+        # where a violation is located at its cause (verifier/obligations/diagnose.py): the rest of the chain
         "notes": list(o.notes),
         # the expected finding the spec declares on the claim (expect violated ...), and how it fared here
         "expectation": expectation_json(o),
@@ -51,7 +51,7 @@ def report_json(report: CheckReport) -> dict[str, object]:
         # located warnings (e.g. a mate script's phase tag that contradicts the geometry); never a verdict
         "warnings": [{"message": w.message, "location": str(w.span) if w.span else None, "notes": list(w.notes)}
                      for w in report.warnings],
-        # lines that, changed, remove groups of violations (verifier/diagnose.py); never a verdict
+        # lines that, changed, remove groups of violations (verifier/obligations/diagnose.py); never a verdict
         "causes": [c.to_json() for c in report.causes],
     }
 

@@ -1,15 +1,15 @@
-"""The SMT obligations decided by enumeration instead of z3 (:mod:`verifier.enumerate`).
+"""The SMT obligations decided by enumeration instead of z3 (:mod:`verifier.concrete.batched`).
 
-Each function here decides the same claim as its namesake in :mod:`verifier.checks` (see
+Each function here decides the same claim as its namesake in :mod:`verifier.obligations.solver` (see
 ``spec/SEMANTICS.md``, *What the obligations mean*) by running the circuit on every window the
 claim is about, and states the verdict in the same words and with a counterexample of the same
 shape.  Where z3 shows whatever model it found, this engine shows the lexicographically least
-failing window (:mod:`verifier.enumerate` defines the order), so its counterexamples are canonical.
+failing window (:mod:`verifier.concrete.batched` defines the order), so its counterexamples are canonical.
 
 Claims about a few explicit tracks (``table``, ``action``, ``perception``, ``coverage``, the
 collisions of ``realizability``) cost a few runs; claims over the input domain (``determinism``,
 the reachability half of ``realizability``) or over a situation's windows are decided only up to
-:data:`verifier.enumerate.MAX_WINDOWS` windows and :data:`verifier.enumerate.MAX_WORK`; above
+:data:`verifier.concrete.batched.MAX_WINDOWS` windows and :data:`verifier.concrete.batched.MAX_WORK`; above
 that the function returns a :class:`Beyond` saying why, never a verdict.
 """
 
@@ -22,21 +22,21 @@ from dataclasses import field
 import numpy as np
 import numpy.typing as npt
 
-from verifier import enumerate as en
-from verifier import logic
+from verifier.concrete import batched as en
+from verifier.concrete import logic
 from verifier import model as m
 from verifier.counterexamples import (CellMismatch, Collision, Collisions, FailingTrack, Overlap, PerceptionFailure,
                                       SituationFailure, TableMismatch, UnclassifiedKind, Unreachable, WrongAction)
 from verifier.counterexamples import Run as Replay
-from verifier.explain import (MAX_FAILING_STATES, FailingOutputs, coverage_obligation, describe_run, exhaustive_obligation,
+from verifier.obligations.explain import (MAX_FAILING_STATES, FailingOutputs, coverage_obligation, describe_run, exhaustive_obligation,
                               demands_elsewhere, intent_obligation, levels, output_vector, overlap_message, overlap_span,
                               realizability_message, robust_obligation, scenario_vector, trace_back, why_not)
 from verifier.results import Kind, Obligation, Status
-from verifier.diagnose import tracks_answered
+from verifier.obligations.diagnose import tracks_answered
 from verifier.notation import output_vector as _bits
-from verifier.semantics import compile_circuit, simulate
+from verifier.concrete.semantics import compile_circuit, simulate
 from verifier.records import record
-from verifier.stimulus import (Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text,
+from verifier.concrete.stimulus import (Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text,
                                speed_samples, speed_track)
 
 __all__ = ["Beyond", "Engine", "enumerate_circuit"]
@@ -394,8 +394,8 @@ def enumerate_intents(engine: Engine) -> list[Verdict]:
 
 def _failing_outputs(engine: Engine, features: en.WindowFeatures, states: npt.NDArray[np.bool_], intent: m.Intent,
                      failing: npt.NDArray[np.bool_]) -> FailingOutputs:
-    """:class:`verifier.explain.FailingOutputs` of a violated intent, from the whole domain's output states
-    (the z3 engine's :func:`verifier.checks._failing_outputs` by queries)."""
+    """:class:`verifier.obligations.explain.FailingOutputs` of a violated intent, from the whole domain's output states
+    (the z3 engine's :func:`verifier.obligations.solver._failing_outputs` by queries)."""
     vehicle, stimulus = engine.vehicle, engine.stimulus
     distinct = np.unique(states[failing], axis=0)
     if len(distinct) > MAX_FAILING_STATES:
@@ -449,7 +449,7 @@ def enumerate_robust(engine: Engine) -> list[Verdict]:
 
 
 def enumerate_circuit(vehicle: m.Vehicle, kinds: frozenset[str] | None = None) -> list[Verdict]:
-    """Every SMT obligation of :func:`verifier.checks.check_circuit`, in the same order, decided by
+    """Every SMT obligation of :func:`verifier.obligations.solver.check_circuit`, in the same order, decided by
     enumeration (a :class:`Beyond` where the windows are too many); ``kinds`` restricts the kinds."""
     if vehicle.stimulus is None:
         return []

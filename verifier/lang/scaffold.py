@@ -7,7 +7,7 @@ neuron (its numbers in the project's own circuit model), a logic that backs off 
 view and turns on the spot otherwise, a one-row table, and one simulated mate motion with its own
 body, so ``check`` runs the closed loop too.  Each project carries its own ``models/``: a spec
 finds ``models/`` in its nearest ancestor directory that has one
-(:func:`verifier.loader.models_root`), so the project works anywhere.
+(:func:`verifier.lang.loader.models_root`), so the project works anywhere.
 """
 
 from __future__ import annotations
@@ -151,7 +151,7 @@ def skeleton_files(name: str) -> dict[str, str]:
 
 def write_skeleton(directory: Path, name: str) -> list[Path]:
     """Write :func:`skeleton_files` under ``directory`` (which must not exist or be empty); the paths written."""
-    from verifier.files import write_atomically
+    from verifier.lang.files import write_atomically
 
     written = []
     for relative, text in skeleton_files(name).items():

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 
 from verifier.model import Quantity
-from verifier.semantics import Run
+from verifier.concrete.semantics import Run
 from verifier.records import record
 
 __all__ = ["Figure", "figure", "figures"]

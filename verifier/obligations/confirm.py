@@ -2,19 +2,19 @@
 
 Two second engines, neither sharing decision code with z3:
 
-* **Enumeration** (:mod:`verifier.enumerate_checks`) runs the semantics on every window a claim is
+* **Enumeration** (:mod:`verifier.obligations.enumerated`) runs the semantics on every window a claim is
   about.  A verdict is confirmed when both engines give the same status and the same facts behind
   it (the mismatching cells of a table, the failing tracks of a perception claim, the colliding
   scenario pairs and unreachable actions of realizability, the exercised cases of coverage).
   Counterexamples of domain-wide claims are not compared: z3 shows any failing window, enumeration
   the least one.
 * **A second solver** (yices, :mod:`verifier.smt.smtlib`) for the obligations enumeration cannot
-  re-derive (above :data:`verifier.enumerate.MAX_WINDOWS` windows or the work limit): each of the
+  re-derive (above :data:`verifier.concrete.batched.MAX_WINDOWS` windows or the work limit): each of the
   obligation's z3 queries is captured (:func:`capture_queries`, the same queries ``check`` asks,
   asked again), written as a self-contained SMT-LIB2 script, and answered by the second solver
   with the same time limit.  The verdict is confirmed when the second solver gives z3's answer,
   sat or unsat, on every query (the verdict is a function of those answers; every model z3 gives
-  is replayed in the interpreter by :mod:`verifier.checks` as always).  ``bvverify export --smt2``
+  is replayed in the interpreter by :mod:`verifier.obligations.solver` as always).  ``bvverify export --smt2``
   writes the same scripts to a directory.
 
 A disagreement is an internal error of bvverify (exit 4 on the command line).  A verdict no second
@@ -33,7 +33,7 @@ from typing import Any
 import z3
 
 from verifier import __version__
-from verifier import checks
+from verifier.obligations import solver as checks
 from verifier import model as m
 from verifier.counterexamples import Collisions, PerceptionFailure, TableMismatch, Unclassified
 from verifier.results import SOLVER_KINDS, CheckReport, Obligation, Status
@@ -132,7 +132,7 @@ def _describe(kind: str, key: tuple[Any, ...]) -> str:
 @record
 class Query:
     """One satisfiability query of an obligation, as z3 was asked it: ``number`` of ``count`` (in the
-    order :mod:`verifier.checks` asks them), z3's answer, and the SMT-LIB2 script (:func:`smtlib.script`)."""
+    order :mod:`verifier.obligations.solver` asks them), z3's answer, and the SMT-LIB2 script (:func:`smtlib.script`)."""
 
     obligation: str
     number: int
@@ -158,7 +158,7 @@ class Captured:
 
 
 class _Recording(checks._Query):
-    """A query of :mod:`verifier.checks` that records what it asserts and z3's answer; everything
+    """A query of :mod:`verifier.obligations.solver` that records what it asserts and z3's answer; everything
     else is the wrapped query's (only the public methods of ``_Query`` are used)."""
 
     def __init__(self, inner: checks._Query, log: list[tuple[list[z3.BoolRef], z3.CheckSatResult]]):
@@ -332,7 +332,7 @@ def confirm_report(vehicle: m.Vehicle, report: CheckReport, engine_vehicle: m.Ve
     it a different circuit to show a disagreement is reported.  ``timeout_s`` is the time limit per
     query of z3 (asked again) and of the second solver; ``find_solver`` (default
     :func:`smtlib.find_solver`) locates the second solver."""
-    from verifier.enumerate_checks import Beyond, enumerate_circuit
+    from verifier.obligations.enumerated import Beyond, enumerate_circuit
 
     engine_vehicle = engine_vehicle or vehicle
     wanted = frozenset(o.kind for o in report.obligations if o.kind in CONFIRMABLE)

@@ -53,7 +53,7 @@ def input_files(vehicle: m.Vehicle) -> list[tuple[str, str]]:
              *((path, "mate") for path, _ in vehicle.simulations)]
     if vehicle.simulations:
         from verifier.errors import SpecError
-        from verifier.files import display_path
+        from verifier.lang.files import display_path
         from verifier.sim.behaviour import default_body_path
 
         try:

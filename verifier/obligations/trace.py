@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from verifier import logic
+from verifier.concrete import logic
 from verifier import model as m
 from verifier.counterexamples import Orphans
 from verifier.results import Kind, Obligation, Status
@@ -202,8 +202,8 @@ def trace_rules(vehicle: m.Vehicle) -> list[TraceRule]:
 def _untabled(vehicle: m.Vehicle, scenario: m.Scenario) -> str:
     """A scenario with no table row, and the row the circuit computes for it (to check against the paper,
     then paste), when there is a table and the circuit's final potentials depend on the track alone."""
-    from verifier.semantics import compile_circuit, simulate
-    from verifier.stimulus import mate_track, reads_context, sensor_inputs
+    from verifier.concrete.semantics import compile_circuit, simulate
+    from verifier.concrete.stimulus import mate_track, reads_context, sensor_inputs
 
     stimulus = vehicle.stimulus
     if not vehicle.tables or stimulus is None or reads_context(vehicle.circuit):

@@ -9,11 +9,11 @@ from contextvars import ContextVar
 from pathlib import Path
 
 from verifier import limits
-from verifier import parser as p
+from verifier.lang import parser as p
 from verifier.errors import Diagnostic, SpecError
-from verifier.files import display_path, read_source
+from verifier.lang.files import display_path, read_source
 from verifier.model import Span, Vehicle
-from verifier.resolve import resolve
+from verifier.lang.resolve import resolve
 
 MAX_IMPORTS = limits.IMPORTED_FILES
 

@@ -1,10 +1,10 @@
 """The concrete semantics batched over many windows at once, with numpy: the enumeration engine.
 
 An independent second execution of the rules in ``spec/SEMANTICS.md`` (it shares no code with
-:mod:`verifier.semantics` or with z3): every window of a batch is a column of a numpy array, and
+:mod:`verifier.concrete.semantics` or with z3): every window of a batch is a column of a numpy array, and
 one step of the circuit is a handful of array operations per *level* of the delay-0 neuron graph.
 ``tests/test_enumerate.py`` checks that it agrees with the interpreter on random circuits and
-inputs.  numpy is imported here and in :mod:`verifier.enumerate_checks` only.
+inputs.  numpy is imported here and in :mod:`verifier.obligations.enumerated` only.
 
 Windows are numbered in lexicographic order.  At one step the mate's *position code* is 0 when it
 is out of view and ``1 + (k - 1) * L + (p - 1)`` in sector ``k`` (1-based, the
@@ -24,7 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from verifier import model as m
-from verifier.stimulus import Track
+from verifier.concrete.stimulus import Track
 
 __all__ = [
     "MAX_WINDOWS",
@@ -81,7 +81,7 @@ def window_codes(stimulus: m.Stimulus, start: int, stop: int) -> Codes:
 
 
 def codes_of_tracks(stimulus: m.Stimulus, tracks: Sequence[Track]) -> Codes:
-    """The position codes of explicit tracks (as :func:`verifier.stimulus.mate_track` gives them)."""
+    """The position codes of explicit tracks (as :func:`verifier.concrete.stimulus.mate_track` gives them)."""
     sector_index = {sector: k for k, sector in enumerate(stimulus.sectors, start=1)}
     width = stimulus.max_intensity
     rows = []
@@ -352,7 +352,7 @@ def evaluate_guard(expr: m.Expr, values: Mapping[str, npt.NDArray[np.bool_]]) ->
 
 def select_mask(actuation: m.Actuation, case: m.Case, values: Mapping[str, npt.NDArray[np.bool_]],
                 count: int) -> npt.NDArray[np.bool_]:
-    """Where ``case`` is the one and only case the logic selects (:func:`verifier.logic.select`):
+    """Where ``case`` is the one and only case the logic selects (:func:`verifier.concrete.logic.select`):
     ``exclusive``, its guard and no other; ``ordered``, its guard and no earlier one; ``otherwise``,
     no guard at all."""
     guards = [(c, evaluate_guard(c.guard, values)) for c in actuation.cases if c.guard is not None]
@@ -501,7 +501,7 @@ def step_codes(stimulus: m.Stimulus, step: m.PatternStep | m.SituationStep) -> l
 @dataclass(frozen=True)
 class WindowFeatures:
     """The pattern facts of many windows at once (one entry per row of ``codes``), as
-    :mod:`verifier.patterns` defines them: whether the mate is in view at some step, each trend, each
+    :mod:`verifier.concrete.patterns` defines them: whether the mate is in view at some step, each trend, each
     sweep, and the (one) sector of a window that stays."""
 
     codes: Codes
@@ -560,10 +560,10 @@ def window_features(stimulus: m.Stimulus, codes: Codes) -> WindowFeatures:
 
 def unclassified_windows(stimulus: m.Stimulus, intents: Sequence[m.Intent],
                          situations: Sequence[m.Situation]) -> dict[str, tuple[int, Track]]:
-    """Every window of the domain at once: per unclassified kind (:func:`verifier.patterns.unclassified_kind`),
+    """Every window of the domain at once: per unclassified kind (:func:`verifier.concrete.patterns.unclassified_kind`),
     how many windows with the mate in view are of no class (general meaning), intent or situation, and
     the lexicographically least of them.  The vectorised twin of the concrete meaning in
-    :mod:`verifier.patterns`; ``tests/test_patterns.py`` compares the two window by window."""
+    :mod:`verifier.concrete.patterns`; ``tests/test_patterns.py`` compares the two window by window."""
     f = window_features(stimulus, window_codes(stimulus, 0, domain_size(stimulus)))
     covered = f.classified()
     for intent in intents:

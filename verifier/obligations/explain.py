@@ -1,8 +1,8 @@
 """Counterexamples and messages a person can read, shared by both engines (no solver here).
 
-The SMT engine (:mod:`verifier.checks`) and the enumeration engine (:mod:`verifier.enumerate_checks`)
+The SMT engine (:mod:`verifier.obligations.solver`) and the enumeration engine (:mod:`verifier.obligations.enumerated`)
 decide verdicts differently but explain them the same way: a counterexample is a run of the
-concrete interpreter (:mod:`verifier.semantics`) on the failing window, shown step by step.
+concrete interpreter (:mod:`verifier.concrete.semantics`) on the failing window, shown step by step.
 """
 
 from __future__ import annotations
@@ -10,13 +10,13 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from fractions import Fraction
 
-from verifier import logic
+from verifier.concrete import logic
 from verifier import model as m
 from verifier.counterexamples import (Collision, Collisions, DeadCases, IntentFailure, RobustFailure, Run, RunStep,
                                       SpeedFailure, Unclassified, UnclassifiedKind)
-from verifier.semantics import CompiledCircuit, output_values, simulate
-from verifier.semantics import Run as SemanticRun
-from verifier.stimulus import Track, scenario_inputs, sensor_inputs, speed_samples, speed_track
+from verifier.concrete.semantics import CompiledCircuit, output_values, simulate
+from verifier.concrete.semantics import Run as SemanticRun
+from verifier.concrete.stimulus import Track, scenario_inputs, sensor_inputs, speed_samples, speed_track
 from verifier.notation import output_vector as _bits
 from verifier.notation import output_vector_of, track_text
 from verifier.records import record
@@ -178,7 +178,7 @@ def _case(vehicle: m.Vehicle, action: m.WheelAction) -> m.Case | None:
 
 
 def _speeds(low: Fraction, high: Fraction) -> str:
-    """An interval of :func:`verifier.stimulus.speed_samples` in words: ``1/3 up to 1/2`` (the upper end
+    """An interval of :func:`verifier.concrete.stimulus.speed_samples` in words: ``1/3 up to 1/2`` (the upper end
     excluded), or one speed."""
     first, last = m.RobustClaim(low, high).text().split(" .. ")
     return first if low == high else f"{first} up to {last}"
