@@ -19,7 +19,7 @@ from pathlib import Path
 
 from hypothesis import HealthCheck, Phase, Verbosity, given, seed, settings
 
-from verifier.fuzz.properties import Context, check, properties_of
+from verifier.fuzz.properties import Context, check_motion, properties_of
 from verifier.fuzz.runner import run_property
 from verifier.fuzz.strategies import limits_for, property_motions
 from verifier.lang.loader import load_spec
@@ -39,7 +39,7 @@ def steady(name: str, context: Context, examples: int, seed_value: int) -> float
     def body(text: str) -> None:
         nonlocal count
         count += 1
-        check(name, context, parse_mate(text, "<bench>"), key=text)
+        check_motion(name, context, parse_mate(text, "<bench>"), key=text)
 
     test = settings(max_examples=examples, database=None, deadline=None, suppress_health_check=list(HealthCheck),
                     phases=[Phase.generate], verbosity=Verbosity.quiet)(seed(seed_value)(given(strategy)(body)))

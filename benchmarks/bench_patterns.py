@@ -28,7 +28,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 import generate  # noqa: E402
 
 from verifier import model as m  # noqa: E402
-from verifier.obligations.solver import SolverOptions, check_circuit  # noqa: E402
+from verifier.obligations.solver import SolverOptions, check_circuit_smt  # noqa: E402
 from verifier.lang.loader import load_spec  # noqa: E402
 
 
@@ -50,7 +50,7 @@ def big_vehicle(neurons: int, directory: Path) -> m.Vehicle:
 
 def timed(vehicle: m.Vehicle) -> tuple[float, list[str]]:
     started = time.perf_counter()
-    results = check_circuit(vehicle, SolverOptions(timeout_s=60.0), frozenset({"intent", "exhaustive"}))
+    results = check_circuit_smt(vehicle, SolverOptions(timeout_s=60.0), frozenset({"intent", "exhaustive"}))
     return time.perf_counter() - started, [f"{o.id} {o.status.value}" for o in results]
 
 

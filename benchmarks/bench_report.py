@@ -5,7 +5,7 @@ Run:  .venv/bin/python benchmarks/bench_report.py [--neurons 300] [--seed 1] [--
 A synthetic spec is made by benchmarks/generate.py (layers of neurons in partitions inside a
 horizontal and a depth partition, like Opportunist; three sectors and three levels, window 4 unless
 --window; a table of the computed final potentials with a few cells perturbed), inlined into one
-file.  The report skips what is above the limits in `verifier.report.data.LIMITS` and says so; this
+file.  The report skips what is above the limits in `verifier.report.data.REPORT_LIMITS` and says so; this
 prints what it skipped.
 """
 

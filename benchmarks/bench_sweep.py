@@ -50,7 +50,7 @@ def sweep(spec: str, vary: list[str], examples: int, workers: int, table: Path) 
 
 def breakdown(spec: str, examples: int) -> None:
     from verifier.fuzz.families import limits_for
-    from verifier.fuzz.properties import Context, check
+    from verifier.fuzz.properties import Context, check_motion
     from verifier.fuzz.runner import run_property
     from verifier.lang.loader import load_spec
     from verifier.sim.behaviour import default_body_path
@@ -67,7 +67,7 @@ def breakdown(spec: str, examples: int) -> None:
         mate_path = load_mate(str(ROOT / shown))
         started = time.perf_counter()
         for contract in vehicle.contracts:
-            check(contract.id, context, mate_path, key=shown)
+            check_motion(contract.id, context, mate_path, key=shown)
         seconds = time.perf_counter() - started
         total += seconds
         print(f"  simulate {shown:<32} {seconds:6.2f} s  ({mate_path.duration:g} s of motion, every contract judged)")

@@ -205,7 +205,7 @@ def vehicle_files(shape: Shape) -> dict[str, str]:
     files = {SPEC_NAME: "\n".join(spec), STIMULUS_PATH: stimulus_text(shape), CIRCUIT_PATH: "\n".join(circuit)}
     # the published table: what the circuit computes (the interpreter), a few cells perturbed
     from verifier.lang.loader import load_spec
-    from verifier.concrete.semantics import compile_circuit, simulate
+    from verifier.concrete.semantics import compile_circuit, run_circuit
     from verifier.concrete.stimulus import scenario_inputs
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -215,7 +215,7 @@ def vehicle_files(shape: Shape) -> dict[str, str]:
     rng = random.Random(f"{shape.seed}/table")
     rows = []
     for s in vehicle.scenarios:
-        final = simulate(compiled, scenario_inputs(vehicle.stimulus, vehicle.circuit, s.motion), shape.window).final
+        final = run_circuit(compiled, scenario_inputs(vehicle.stimulus, vehicle.circuit, s.motion), shape.window).final
         cells = [final[c] for c in columns]
         if not shape.exact and rng.random() < 0.5:
             cells[rng.randrange(len(cells))] += 1

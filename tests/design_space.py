@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 from verifier.model import Contract, WheelAction
 from verifier.results import Status
-from verifier.sim.contracts import evaluate, samples
+from verifier.sim.contracts import evaluate_contract, samples
 from verifier.sim.mate import MatePath
 from verifier.sim.perception import Perception, perceive, sample_offsets
 from verifier.sim.run import Tick, Trajectory, tick_figures
@@ -62,7 +62,7 @@ def _holds(task: Task, ticks: Sequence[Tick], pose: Pose, body: Body, dt: float,
     rows = tick_figures(trajectory, task.mate)
     run_samples = samples(trajectory, task.mate, body.axle_length)
     for contract in task.contracts:
-        verdict = evaluate(contract, trajectory, rows, body, run_samples, task.mate.name)
+        verdict = evaluate_contract(contract, trajectory, rows, body, run_samples, task.mate.name)
         if verdict.status is not Status.PROVED:
             return False
     return True

@@ -36,7 +36,7 @@ from verifier.model import (
     Synapse,
     SynapseKind,
 )
-from verifier.concrete.semantics import Run, compile_circuit, never_true_outputs, output_values, simulate
+from verifier.concrete.semantics import Run, compile_circuit, never_true_outputs, output_values, run_circuit
 from verifier.smt.domain import decode_track, domain_constraints
 from verifier.smt.encode import (
     Encoding,
@@ -143,11 +143,11 @@ def test_interpreter_and_encoding_agree_on_concrete_inputs(
     case: tuple[Circuit, dict[str, list[int]], int],
 ) -> None:
     circuit, inputs, window = case
-    run = simulate(circuit, inputs, window)
+    run = run_circuit(circuit, inputs, window)
     event(f"spikes: {min(3, sum(sum(s) for s in run.spikes.values()))}+")
     if any(s.delay == 0 and s.source.startswith("n") for s in circuit.synapses):
         event("has a zero-delay neuron->neuron synapse")
-    assert simulate(compile_circuit(circuit), inputs, window) == run
+    assert run_circuit(compile_circuit(circuit), inputs, window) == run
 
     # Concrete ints substituted: every term simplifies to the interpreter's constant.
     ctx = z3.Context()
@@ -243,7 +243,7 @@ def test_symbolic_solutions_replay_in_the_interpreter(
     if verdict == z3.sat:
         model = solver.model()
         symbolic_run = run_from_model(encoding, model)
-        replay = simulate(compiled, symbolic_run.inputs, window)
+        replay = run_circuit(compiled, symbolic_run.inputs, window)
         assert replay == symbolic_run
         assert all(goal.on_run(circuit, replay) for goal in targets)
         return
@@ -253,7 +253,7 @@ def test_symbolic_solutions_replay_in_the_interpreter(
         inputs: dict[str, list[int]] = {sensor.id: [0] * window for sensor in circuit.sensors}
         for (name, t), value in zip(keys, values):
             inputs[name][t - 1] = value
-        run = simulate(compiled, inputs, window)
+        run = run_circuit(compiled, inputs, window)
         assert not all(goal.on_run(circuit, run) for goal in targets), inputs
 
 
@@ -404,7 +404,7 @@ def _synthesis_agrees(circuit: Circuit, raw_inputs: dict[str, list[int]], window
         solver.add(problem.delay[(s.source, s.target)] == problem.const(s.delay))
     assert solver.check() == z3.sat
     model = solver.model()
-    run = simulate(circuit, {k: list(v) for k, v in inputs.items()}, window)
+    run = run_circuit(circuit, {k: list(v) for k, v in inputs.items()}, window)
     for n in neurons:
         assert model.eval(problem.final[("run", n)], model_completion=True).as_signed_long() == run.final[n], n
 
@@ -417,7 +417,7 @@ def _synthesis_agrees(circuit: Circuit, raw_inputs: dict[str, list[int]], window
 def test_an_output_shown_never_true_is_false_on_every_run(case) -> None:  # type: ignore[no-untyped-def]
     circuit, inputs, window = case
     never = never_true_outputs(circuit, window, MAX_INPUT)
-    run = simulate(circuit, inputs, window)
+    run = run_circuit(circuit, inputs, window)
     true = {name for name, value in zip(circuit.outputs, output_values(circuit, run)) if value}
     assert not (true & never)
 
@@ -430,5 +430,5 @@ def test_the_interval_analysis_finds_an_output_fed_only_by_inhibition_and_spares
     circuit = Circuit(sensors, neurons, synapses, ("a", "b", "c"), readout=1)
     assert never_true_outputs(circuit, 4, 3) == frozenset({"b"})
     assert never_true_outputs(circuit, 1, 3) == frozenset({"b", "c"})  # c's only input arrives one step late
-    run = simulate(circuit, {"s": (3, 3, 3, 3)}, 4)
+    run = run_circuit(circuit, {"s": (3, 3, 3, 3)}, 4)
     assert output_values(circuit, run) == (True, False, True)  # and the others are reached

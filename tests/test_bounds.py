@@ -20,7 +20,7 @@ from verifier.obligations.bounds import check_bounds, maximise
 from verifier.cli import main
 from verifier.lang.loader import load_spec
 from verifier.results import KIND_ORDER, Status
-from verifier.concrete.semantics import compile_circuit, simulate
+from verifier.concrete.semantics import compile_circuit, run_circuit
 from verifier.smt.activity import a_priori_maximum
 from verifier.concrete.stimulus import Track, positions, sensor_inputs
 
@@ -35,7 +35,7 @@ def track_of(text: str) -> Track:
 
 def replay(vehicle: m.Vehicle, track: Track, quantity: m.Quantity) -> int:
     assert vehicle.stimulus is not None
-    run = simulate(vehicle.circuit, sensor_inputs(vehicle.stimulus, vehicle.circuit, track), len(track))
+    run = run_circuit(vehicle.circuit, sensor_inputs(vehicle.stimulus, vehicle.circuit, track), len(track))
     return figure(run, quantity).value
 
 
@@ -132,7 +132,7 @@ def test_a_seeded_too_low_bound_on_the_repaired_spec_is_violated_with_the_exact_
     compiled = compile_circuit(vehicle.circuit)
     most: dict[str, int] = {}
     for track in itertools.product(positions(vehicle.stimulus), repeat=vehicle.stimulus.window):
-        run = simulate(compiled, sensor_inputs(vehicle.stimulus, vehicle.circuit, track), vehicle.stimulus.window)
+        run = run_circuit(compiled, sensor_inputs(vehicle.stimulus, vehicle.circuit, track), vehicle.stimulus.window)
         for quantity, found in figures(run).items():
             most[quantity.value] = max(most.get(quantity.value, 0), found.value)
     _with_bounds(spec, f"bounds {{\n  spikes-per-step <= {most['spikes-per-step']}\n"

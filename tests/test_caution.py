@@ -18,7 +18,7 @@ from verifier.concrete import logic
 from verifier.obligations.runner import run_checks
 from verifier.errors import SpecError
 from verifier.lang.loader import load_for_synthesis, load_spec
-from verifier.concrete.semantics import compile_circuit, simulate
+from verifier.concrete.semantics import compile_circuit, run_circuit
 from verifier.concrete.stimulus import positions, sensor_inputs
 from verifier.synth.circuit import excluded_neurons, synthesized_part
 
@@ -39,7 +39,7 @@ def test_e_is_true_exactly_on_the_windows_in_view_that_are_no_clean_sweep() -> N
     compiled = compile_circuit(circuit)
     wrong, turns = [], 0
     for track in itertools.product(positions(stimulus), repeat=stimulus.window):
-        run = simulate(compiled, sensor_inputs(stimulus, circuit, track), stimulus.window)
+        run = run_circuit(compiled, sensor_inputs(stimulus, circuit, track), stimulus.window)
         in_view = any(sector is not None for sector, _ in track)
         if (run.final["E"] >= circuit.readout) != (in_view and not clean_sweep(track)):
             wrong.append(track)
@@ -112,7 +112,7 @@ def test_issue_12s_first_mistake_changes_two_clean_sweeps_no_obligation_fixes(tm
     compiled = compile_circuit(circuit)
     changed_outputs, changed = 0, []
     for track in itertools.product(positions(stimulus), repeat=stimulus.window):
-        run = simulate(compiled, sensor_inputs(stimulus, circuit, track), stimulus.window)
+        run = run_circuit(compiled, sensor_inputs(stimulus, circuit, track), stimulus.window)
         values = {o: run.final[o] >= circuit.readout for o in circuit.outputs}
         if [c.action for c in logic.select(before.actuation, values)] != \
                 [c.action for c in logic.select(after.actuation, values)]:

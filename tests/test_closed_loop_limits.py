@@ -19,7 +19,7 @@ from hypothesis import given, settings
 from verifier.concrete import logic
 from verifier.lang.loader import load_spec
 from verifier.results import Status
-from verifier.concrete.semantics import output_values, simulate
+from verifier.concrete.semantics import output_values, run_circuit
 from verifier.sim.contracts import judge
 from verifier.sim.mate import load_mate, parse_mate
 from verifier.sim.perception import make_perception
@@ -36,7 +36,7 @@ ROOT = Path(__file__).resolve().parent.parent
 @given(circuits())
 def test_an_empty_window_leaves_every_circuit_silent(circuit) -> None:  # type: ignore[no-untyped-def]
     window = 4
-    run = simulate(circuit, {s.id: (0,) * window for s in circuit.sensors}, window)
+    run = run_circuit(circuit, {s.id: (0,) * window for s in circuit.sensors}, window)
     assert not any(any(spikes) for spikes in run.spikes.values())
     assert set(run.final.values()) <= {0}
     assert not any(output_values(circuit, run))

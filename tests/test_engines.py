@@ -25,7 +25,7 @@ from verifier.concrete import logic
 from verifier.concrete.batched import track_of_codes, window_codes
 from verifier.results import Obligation
 from verifier.lang.loader import load_spec
-from verifier.concrete.semantics import output_values, simulate
+from verifier.concrete.semantics import output_values, run_circuit
 from verifier.concrete.stimulus import sensor_inputs
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -113,7 +113,7 @@ def _least_failing(spec: Path, oid: str) -> tuple[Any, ...]:
                 p[0] is None if step.sector is None else p[0] == step.sector and step.level in (None, p[1])
                 for step, p in zip(situation.steps, track)):
             continue
-        run = simulate(vehicle.circuit, sensor_inputs(stimulus, vehicle.circuit, track), stimulus.window)
+        run = run_circuit(vehicle.circuit, sensor_inputs(stimulus, vehicle.circuit, track), stimulus.window)
         values = logic.output_map(vehicle.circuit.outputs, output_values(vehicle.circuit, run))
         selected = logic.select(vehicle.actuation, values)
         holding = logic.holding_cases(vehicle.actuation, values)
@@ -160,20 +160,20 @@ def test_the_engines_were_compared_on_violations_of_every_kind(tmp_path: Path) -
 
 
 def test_auto_lets_enumeration_decide_what_z3_leaves_unknown(monkeypatch: pytest.MonkeyPatch) -> None:
-    from verifier.obligations import solver as checks
+    from verifier.obligations import solver
     from verifier.obligations.runner import run_checks
     from verifier.results import Status
 
     vehicle = load_spec(ROOT / "spec" / "opportunist.spec")
     smt = {o.id: o for o in run_checks(vehicle, engine="smt").obligations}
-    real = checks.check_circuit
+    real = solver.check_circuit_smt
 
     def timing_out(vehicle, options, kinds=None):  # type: ignore[no-untyped-def]
         return [o if o.kind != "determinism" else Obligation(o.id, o.kind, o.subject, Status.UNKNOWN,
                                                               "no verdict: timeout", None, o.span)
                 for o in real(vehicle, options, kinds)]
 
-    monkeypatch.setattr(checks, "check_circuit", timing_out)
+    monkeypatch.setattr(solver, "check_circuit_smt", timing_out)
     assert {o.id: o.status for o in run_checks(vehicle, engine="smt").obligations}["determinism"] is Status.UNKNOWN
     auto = {o.id: o for o in run_checks(vehicle, engine="auto").obligations}
     assert auto["determinism"].status is Status.VIOLATED is smt["determinism"].status  # decided by enumeration
@@ -215,7 +215,7 @@ table T {
 
 def test_an_action_that_needs_an_output_no_input_makes_true_is_unreachable_without_a_query(
         project: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    from verifier.obligations import solver as checks
+    from verifier.obligations import solver
     from verifier.obligations.runner import run_checks
 
     spec = project / "silent.spec"
@@ -225,7 +225,7 @@ def test_an_action_that_needs_an_output_no_input_makes_true_is_unreachable_witho
     def no_query(self):  # type: ignore[no-untyped-def]
         raise AssertionError("the reachability of (L-,R-) went to the solver")
 
-    monkeypatch.setattr(checks._Preprocessed, "check", no_query)
+    monkeypatch.setattr(solver._Preprocessed, "check", no_query)
     (smt,) = run_checks(vehicle, kinds=frozenset({"realizability"})).obligations
     monkeypatch.undo()
     (enumerated,) = run_checks(vehicle, kinds=frozenset({"realizability"}), engine="enumerate").obligations

@@ -21,7 +21,7 @@ from test_agreement import circuits_and_inputs
 from verifier.concrete import batched as en
 from verifier import model as m
 from verifier.lang.loader import load_spec
-from verifier.concrete.semantics import output_values, simulate
+from verifier.concrete.semantics import output_values, run_circuit
 from verifier.concrete.stimulus import sensor_inputs
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -45,7 +45,7 @@ def test_batched_runs_agree_with_the_interpreter(first: list[tuple[m.Circuit, di
               for s in circuit.sensors}
     final = en.final_potentials(en.compile_batch(circuit), arrays, window)
     for k, given_inputs in enumerate(batch_inputs):
-        run = simulate(circuit, given_inputs, window)
+        run = run_circuit(circuit, given_inputs, window)
         assert [int(v) for v in final[:, k]] == [run.final[n.id] for n in circuit.neurons]
 
 
@@ -95,7 +95,7 @@ def test_reachable_output_states_match_the_interpreter_window_by_window(spec: st
     first: dict[tuple[bool, ...], tuple[int, ...]] = {}
     for row in en.window_codes(stimulus, 0, reached.windows):
         track = en.track_of_codes(stimulus, row)
-        run = simulate(vehicle.circuit, sensor_inputs(stimulus, vehicle.circuit, track), stimulus.window)
+        run = run_circuit(vehicle.circuit, sensor_inputs(stimulus, vehicle.circuit, track), stimulus.window)
         first.setdefault(output_values(vehicle.circuit, run), tuple(int(c) for c in row))
     assert {tuple(bool(x) for x in s): w for s, w in zip(reached.states, reached.first)} == first
     assert list(reached.first) == sorted(reached.first)
@@ -114,7 +114,7 @@ def test_currents_too_large_for_32_bits_are_computed_in_64() -> None:
     circuit = m.Circuit(sensors, (m.Neuron("n", None, 1),), (m.Synapse("s", "n", m.SynapseKind.EXCITATORY, 3 * 10**9, 0),),
                         ("n",))
     final = en.final_potentials(en.compile_batch(circuit), {"s": np.array([[1, 1]], dtype=np.int64)}, 2)
-    assert int(final[0, 0]) == simulate(circuit, {"s": [1, 1]}, 2).final["n"] == 6 * 10**9 - 2
+    assert int(final[0, 0]) == run_circuit(circuit, {"s": [1, 1]}, 2).final["n"] == 6 * 10**9 - 2
 
 
 def test_numpy_is_imported_only_by_the_enumeration_engine() -> None:

@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, given, settings
 
 from verifier.cli import main
 from verifier.commands.fuzz import default_database
-from verifier.fuzz.properties import Context, check, classify, properties_of
+from verifier.fuzz.properties import Context, check_motion, classify, properties_of
 from verifier.fuzz.runner import without_local_constants
 from verifier.fuzz.strategies import contract_motions, crossings, limits_for, mate_motions
 from verifier.lang.loader import load_spec
@@ -68,7 +68,7 @@ def test_published_spec_fails_and_the_saved_motion_replays(tmp_path: Path) -> No
     text = saved.read_text()
     assert "# replay:  bvverify sim" in text and "fuzz-property: perception" in text
     # the saved file is a valid .mate and still fails the property
-    assert check("perception", _context(PUBLISHED), load_mate(saved)).failed
+    assert check_motion("perception", _context(PUBLISHED), load_mate(saved)).failed
     code, out, err = run("sim", str(PUBLISHED), "--mate", str(saved), "-o", str(tmp_path / "out"))
     assert code in (0, 1, 3), err  # sim judges the contracts on the replay; perception is the fuzzer's own
     assert "ambiguous" in out
@@ -183,7 +183,7 @@ def test_a_replay_through_sim_gives_the_fuzz_verdict(path: Path, tmp_path: Path)
     # one closed-loop evaluation: `bvverify sim SPEC --mate FILE` on a saved motion prints the verdict
     # fuzz gave it (perception is the fuzzer's property, not a contract: its replay only has to run)
     fields = _header(path)
-    outcome = check(fields["property"], _context(REPO / fields["spec"]), load_mate(path))
+    outcome = check_motion(fields["property"], _context(REPO / fields["spec"]), load_mate(path))
     code, out, err = run("sim", str(REPO / fields["spec"]), "--mate", str(path), "-o", str(tmp_path / "out"))
     assert code in (0, 1, 3), err
     if fields["property"] == "perception":
@@ -205,7 +205,7 @@ def test_a_replay_through_sim_gives_the_fuzz_verdict(path: Path, tmp_path: Path)
 @pytest.mark.parametrize("path", sorted(REGRESSIONS.glob("*.mate")), ids=lambda p: p.name)
 def test_regression(path: Path) -> None:
     fields = _header(path)
-    outcome = check(fields["property"], _context(REPO / fields["spec"]), load_mate(path))
+    outcome = check_motion(fields["property"], _context(REPO / fields["spec"]), load_mate(path))
     if fields["expect"] == "beyond-body":
         # the design fails it, but so does the flee witness: not held against the design, and not a pass
         assert not outcome.exercised and not outcome.failed and outcome.details.get("beyond_body"), outcome.message

@@ -20,7 +20,6 @@ PACKAGE = Path(__file__).resolve().parent.parent / "verifier"
 TOP_LEVEL_LAYER = {"verifier.api": "api", "verifier.cli": "commands", "verifier.__main__": "commands"}
 COMMAND_WING = ("verifier.commands", "verifier.cli", "verifier.__main__")
 VOCABULARY_FILES = 12  # issue 25: at most this many .py files at the top of verifier/, __init__ included
-SHARED_NAMES: frozenset[str] = frozenset()  # names every module of a kind defines by convention
 
 
 def _module_name(path: Path) -> str:
@@ -76,7 +75,7 @@ def test_the_top_of_the_package_is_the_vocabulary() -> None:
 
 
 def test_no_public_name_is_defined_in_two_modules() -> None:
-    defined: dict[str, list[str]] = {}
+    defined: dict[str, set[str]] = {}
     for module, path in MODULES.items():
         for node in ast.parse(path.read_text("utf-8")).body:
             names: list[str] = []
@@ -87,9 +86,9 @@ def test_no_public_name_is_defined_in_two_modules() -> None:
             elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
                 names = [node.target.id]
             for name in names:
-                if not name.startswith("_") and name not in SHARED_NAMES:
-                    defined.setdefault(name, []).append(module)
-    twice = {name: modules for name, modules in defined.items() if len(modules) > 1}
+                if not name.startswith("_"):
+                    defined.setdefault(name, set()).add(module)  # a typing overload defines a name once per signature
+    twice = {name: sorted(modules) for name, modules in defined.items() if len(modules) > 1}
     assert not twice, f"public names defined in two modules: {twice}"
 
 

@@ -18,7 +18,7 @@ import pytest
 import z3
 
 from verifier.counterexamples import DeadCases
-from verifier.obligations import solver as checks
+from verifier.obligations import solver
 from verifier import model as m
 from verifier.cli import main
 
@@ -26,7 +26,7 @@ from checkjson import by_id, check_json, statuses  # noqa: E402
 from verifier.obligations.explain import coverage_obligation
 from verifier.lang.loader import load_spec
 from verifier.results import Status
-from verifier.concrete.semantics import simulate
+from verifier.concrete.semantics import run_circuit
 from verifier.concrete.stimulus import scenario_inputs, sensor_inputs
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -64,7 +64,7 @@ def replay(vehicle: m.Vehicle, cex: Mapping[str, Any]) -> None:
     steps = cex["steps"]
     assert [s["t"] for s in steps] == list(range(1, window + 1))
     inputs = {sensor.id: [s["inputs"][sensor.id] for s in steps] for sensor in vehicle.circuit.sensors}
-    run = simulate(vehicle.circuit, inputs, window)
+    run = run_circuit(vehicle.circuit, inputs, window)
     neurons = [n.id for n in vehicle.circuit.neurons]
     for k, step in enumerate(steps):
         assert step["potentials"] == {n: run.potentials[n][k] for n in neurons}
@@ -144,7 +144,7 @@ def test_published_sigma_violations(published: tuple[int, dict[str, Any]], vehic
     assert [(x["column"], x["published"], x["computed"]) for x in cex["mismatches"]] == [("Σ", 6, computed)]
     # computed independently: the sum of the row's final potentials in the interpreter
     assert vehicle.stimulus is not None
-    run = simulate(
+    run = run_circuit(
         vehicle.circuit, scenario_inputs(vehicle.stimulus, vehicle.circuit, vehicle.scenario(scenario).motion), vehicle.stimulus.window
     )
     assert sum(run.final.values()) == computed
@@ -176,7 +176,7 @@ def test_published_other_actions_hold_in_the_interpreter(
     assert by_id(published[1])[f"action/{scenario}"]["status"] == "proved"
     assert vehicle.stimulus is not None
     s = vehicle.scenario(scenario)
-    run = simulate(vehicle.circuit, scenario_inputs(vehicle.stimulus, vehicle.circuit, s.motion), vehicle.stimulus.window)
+    run = run_circuit(vehicle.circuit, scenario_inputs(vehicle.stimulus, vehicle.circuit, s.motion), vehicle.stimulus.window)
     assert equation_1({o: run.final[o] >= 1 for o in "ABCD"}) == [str(s.action)]
 
 
@@ -194,7 +194,7 @@ def test_published_determinism_counterexample_is_a_real_run(published: tuple[int
     assert vehicle.stimulus is not None
     reaching = []
     for s in vehicle.scenarios:
-        run = simulate(vehicle.circuit, scenario_inputs(vehicle.stimulus, vehicle.circuit, s.motion), vehicle.stimulus.window)
+        run = run_circuit(vehicle.circuit, scenario_inputs(vehicle.stimulus, vehicle.circuit, s.motion), vehicle.stimulus.window)
         if {x: run.final[x] >= 1 for x in "ABCD"} == cex["outputs"]:
             reaching.append(s.id)
     assert cex["scenarios_reaching_state"] == reaching
@@ -297,7 +297,7 @@ def test_tiny_reachable_states_are_as_claimed() -> None:
     positions = [(None, 0)] + [(s, p) for s in vehicle.stimulus.sectors for p in (1, 2)]
     states = set()
     for track in product(positions, repeat=2):
-        run = simulate(vehicle.circuit, sensor_inputs(vehicle.stimulus, vehicle.circuit, track), 2)
+        run = run_circuit(vehicle.circuit, sensor_inputs(vehicle.stimulus, vehicle.circuit, track), 2)
         states.add((run.final["A"] >= 1, run.final["B"] >= 1))
     assert states == {(False, False), (True, False), (True, True)}
 
@@ -418,8 +418,8 @@ def unsat_becomes_unknown(self: z3.Solver, *assumptions: Any) -> z3.CheckSatResu
 
 def test_a_real_timeout_gives_unknown() -> None:
     vehicle = load_spec(PUBLISHED)
-    o = checks.check_determinism(vehicle, checks.SolverOptions(timeout_s=1e-6))
-    assert o.status is checks.Status.UNKNOWN
+    o = solver.check_determinism(vehicle, solver.SolverOptions(timeout_s=1e-6))
+    assert o.status is solver.Status.UNKNOWN
     assert o.message.startswith("no verdict")
     assert o.counterexample is None
 
@@ -439,7 +439,7 @@ def test_unknown_everywhere_on_an_all_proved_spec_exits_3(tmp_path: Path, monkey
     assert code == 0
     trace = sum(1 for o in document["obligations"] if o["kind"] == "trace")
     smt = len(document["obligations"]) - trace
-    monkeypatch.setattr(checks.z3.Solver, "check", always_unknown)
+    monkeypatch.setattr(solver.z3.Solver, "check", always_unknown)
     code, document = check_json(spec)
     assert code == 3
     assert document["summary"] == {"proved": trace, "holds": 0, "violated": 0, "unknown": smt, "expected": 0}
@@ -455,7 +455,7 @@ SMT_KINDS = ("table", "action", "determinism", "realizability", "coverage")
 
 
 def test_unknown_everywhere_on_the_published_spec_exits_3(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(checks.z3.Solver, "check", always_unknown)
+    monkeypatch.setattr(solver.z3.Solver, "check", always_unknown)
     # behaviour obligations come from simulation, not from the solver: leave them out here
     code, document = check_json(PUBLISHED, *[f"--only={k}" for k in ("trace", *SMT_KINDS)])
     assert document["summary"]["violated"] == 0
@@ -465,7 +465,7 @@ def test_unknown_everywhere_on_the_published_spec_exits_3(monkeypatch: pytest.Mo
 
 def test_text_report_counts_unknown_separately(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     spec = tiny_spec(tmp_path, *ALL_PROVED)
-    monkeypatch.setattr(checks.z3.Solver, "check", always_unknown)
+    monkeypatch.setattr(solver.z3.Solver, "check", always_unknown)
     out, err = io.StringIO(), io.StringIO()
     assert main(["check", str(spec)], out=out, err=err) == 3
     assert "0 violated, 9 unknown" in out.getvalue()
@@ -473,7 +473,7 @@ def test_text_report_counts_unknown_separately(tmp_path: Path, monkeypatch: pyte
 
 
 def test_a_solver_that_cannot_prove_proves_nothing(published: tuple[int, dict[str, Any]], monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(checks.z3.Solver, "check", unsat_becomes_unknown)
+    monkeypatch.setattr(solver.z3.Solver, "check", unsat_becomes_unknown)
     code, document = check_json(PUBLISHED)
     real = statuses(published[1])
     for o in document["obligations"]:
@@ -489,7 +489,7 @@ def test_a_solver_that_cannot_prove_proves_nothing(published: tuple[int, dict[st
 
 # regression: a proven collision used to be reported unknown when another query hit the limit
 def test_a_proven_collision_survives_an_unknown_query(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(checks.z3.Solver, "check", unsat_becomes_unknown)
+    monkeypatch.setattr(solver.z3.Solver, "check", unsat_becomes_unknown)
     code, document = check_json(PUBLISHED, "--only", "realizability")
     o = by_id(document)["realizability"]
     assert o["status"] == "violated"

@@ -260,15 +260,15 @@ def test_at_most_the_intent_limit(tmp_path: Path) -> None:
 def test_the_scan_and_the_solver_search_give_the_same_least_window(spec: str, monkeypatch: pytest.MonkeyPatch) -> None:
     """An intent's counterexample is found by running the windows in order (when it comes early) or by
     z3's least-model search: both give the lexicographically least failing window, and so does enumeration."""
-    from verifier.obligations import solver as checks
+    from verifier.obligations import solver
     from verifier.obligations.engines import check_circuit
 
     vehicle = load_spec(str(REPO / spec))
     if spec.endswith("repaired.spec"):  # its circuit meets its intents: an intent it breaks (the caution module
         vehicle = _with_turn_right(vehicle)  # backs off from a mate receding in the right sector)
-    scanned = checks.check_circuit(vehicle, kinds=frozenset({"intent"}))
-    monkeypatch.setattr(checks, "SCAN_WINDOWS", 0)
-    searched = checks.check_circuit(vehicle, kinds=frozenset({"intent"}))
+    scanned = solver.check_circuit_smt(vehicle, kinds=frozenset({"intent"}))
+    monkeypatch.setattr(solver, "SCAN_WINDOWS", 0)
+    searched = solver.check_circuit_smt(vehicle, kinds=frozenset({"intent"}))
     enumerated = check_circuit(vehicle, 10.0, "enumerate", frozenset({"intent"}))
     assert [o.status for o in scanned if o.status is Status.VIOLATED] == [Status.VIOLATED]
     assert scanned == searched == enumerated

@@ -13,7 +13,7 @@ import pytest
 from verifier.concrete import logic
 from verifier.lang.loader import load_spec
 from verifier.model import Depth, Horizontal, Motion, Vehicle
-from verifier.concrete.semantics import output_values, simulate
+from verifier.concrete.semantics import output_values, run_circuit
 from verifier.concrete.stimulus import class_tracks, classify_track, mate_track, sensor_inputs
 
 from checkjson import by_id, check_json, statuses  # noqa: E402
@@ -66,7 +66,7 @@ def _interpreter_failures(vehicle: Vehicle) -> dict[str, list[str]]:
     failures: dict[str, list[str]] = {}
     for scenario in vehicle.scenarios:
         for track in class_tracks(stimulus, scenario.motion):
-            run = simulate(vehicle.circuit, sensor_inputs(stimulus, vehicle.circuit, track), stimulus.window)
+            run = run_circuit(vehicle.circuit, sensor_inputs(stimulus, vehicle.circuit, track), stimulus.window)
             values = logic.output_map(vehicle.circuit.outputs, output_values(vehicle.circuit, run))
             if [str(c.action) for c in logic.select(vehicle.actuation, values)] != [str(scenario.action)]:
                 failures.setdefault(scenario.id, []).append(" ".join(str(level) for s, level in track if s))

@@ -17,7 +17,7 @@ from verifier import model as m
 from verifier.cli import main
 from verifier.lang.loader import load_for_synthesis, load_spec
 from verifier.synth.alternatives import alternatives, numbers
-from verifier.concrete.semantics import Run, simulate
+from verifier.concrete.semantics import Run, run_circuit
 from verifier.concrete.stimulus import scenario_inputs
 from verifier.synth.circuit import synthesize
 
@@ -54,7 +54,7 @@ def _circuit(vehicle: m.Vehicle, thresholds: dict[str, int], synapses: list[tupl
 
 def _runs(vehicle: m.Vehicle, circuit: m.Circuit) -> dict[str, Run]:
     assert vehicle.stimulus is not None
-    return {s.id: simulate(circuit, scenario_inputs(vehicle.stimulus, circuit, s.motion), vehicle.stimulus.window)
+    return {s.id: run_circuit(circuit, scenario_inputs(vehicle.stimulus, circuit, s.motion), vehicle.stimulus.window)
             for s in vehicle.scenarios}
 
 

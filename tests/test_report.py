@@ -305,8 +305,8 @@ def test_without_graphviz_the_report_says_so(checked: dict, monkeypatch: pytest.
 
 
 def test_parts_above_the_limits_are_skipped_and_say_so(checked: dict, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setitem(report_data.LIMITS, "reachability_runs", 100)
-    monkeypatch.setitem(report_data.LIMITS, "circuit_diagram_nodes", 5)
+    monkeypatch.setitem(report_data.REPORT_LIMITS, "reachability_runs", 100)
+    monkeypatch.setitem(report_data.REPORT_LIMITS, "circuit_diagram_nodes", 5)
     vehicle, report = checked[SPECS[0]]
     files, _ = build_files(vehicle, report)
     doc = json.loads(files["report.json"])

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from verifier.obligations import solver as checks
+from verifier.obligations import solver
 from verifier.concrete import batched as en
 from verifier import model as m
 from verifier.lang.loader import load_spec
@@ -32,7 +32,7 @@ def _long_and_unreachable() -> m.Vehicle:
 
 
 def test_the_threshold_is_the_enumeration_limit() -> None:
-    assert checks.SECOND_SOLVER_FROM == en.MAX_WINDOWS
+    assert solver.SECOND_SOLVER_FROM == en.MAX_WINDOWS
 
 
 def test_small_domains_never_ask_it(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -40,17 +40,17 @@ def test_small_domains_never_ask_it(monkeypatch: pytest.MonkeyPatch) -> None:
         raise AssertionError("the second solver was looked up for a domain of 10^4 windows")
     monkeypatch.setattr(smtlib, "find_solver", refuse)
     vehicle = load_spec(ROOT / "spec" / "opportunist.spec")
-    session = checks._Session(vehicle, checks.SolverOptions())
+    session = solver._Session(vehicle, solver.SolverOptions())
     assert session.second_solver() is None
-    assert checks.check_realizability(vehicle, session=session).status is Status.VIOLATED
+    assert solver.check_realizability(vehicle, session=session).status is Status.VIOLATED
 
 
 def test_same_verdict_with_and_without_it(monkeypatch: pytest.MonkeyPatch) -> None:
     vehicle = _long_and_unreachable()
     installed = smtlib.find_solver()
-    with_it = checks.check_realizability(vehicle)
+    with_it = solver.check_realizability(vehicle)
     monkeypatch.setattr(smtlib, "find_solver", lambda: None)
-    without = checks.check_realizability(vehicle)
+    without = solver.check_realizability(vehicle)
     assert with_it.status is without.status is Status.VIOLATED
     unreachable = [u.action for u in with_it.counterexample.unreachable]  # type: ignore[union-attr]
     assert "(L-,R-)" in unreachable

@@ -22,7 +22,7 @@ import pytest
 
 from checkjson import by_id, check_json, statuses  # noqa: E402
 from verifier.lang.loader import load_spec
-from verifier.concrete.semantics import simulate
+from verifier.concrete.semantics import run_circuit
 from verifier.concrete.stimulus import scenario_inputs
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -73,7 +73,7 @@ def independent_table_mismatches(spec: Path) -> dict[str, list[tuple[str, int, i
     result: dict[str, list[tuple[str, int, int]]] = {}
     for row in table.rows:
         motion = vehicle.scenario(row.scenario).motion
-        run = simulate(vehicle.circuit, scenario_inputs(vehicle.stimulus, vehicle.circuit, motion), vehicle.stimulus.window)
+        run = run_circuit(vehicle.circuit, scenario_inputs(vehicle.stimulus, vehicle.circuit, motion), vehicle.stimulus.window)
         wrong = [(c.column, c.value, run.final[c.column]) for c in row.cells if run.final[c.column] != c.value]
         (sigma,) = row.aggregates
         total = sum(run.final[c] for c in table.columns)

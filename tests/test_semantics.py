@@ -29,7 +29,7 @@ from verifier.concrete.semantics import (
     compile_circuit,
     evaluation_order,
     output_values,
-    simulate,
+    run_circuit,
 )
 from verifier.smt.encode import (
     encode_circuit,
@@ -75,7 +75,7 @@ def circuit(
 
 
 def _interpreter(c: Circuit, inputs: Inputs, window: int) -> Run:
-    return simulate(c, inputs, window)
+    return run_circuit(c, inputs, window)
 
 
 def _concrete_inputs(inputs: Inputs) -> dict[tuple[str, int], int]:
@@ -345,7 +345,7 @@ def test_readout_is_final_potential_at_least_readout() -> None:
         outputs=["zero", "hi", "lo"],
         readout=2,
     )
-    run = simulate(c, {"s": [1]}, 1)
+    run = run_circuit(c, {"s": [1]}, 1)
     assert run.final == {"lo": 1, "hi": 2, "zero": 0}
     assert output_values(c, run) == (False, True, False)  # in circuit.outputs order
 
@@ -360,8 +360,8 @@ def test_readout_uses_the_potential_after_the_last_reset(execute: Execute) -> No
 def test_readout_default_is_one() -> None:
     c = circuit([sensor("s")], [neuron("a", 3)], [syn("s", "a", 1)], outputs=["a"])
     assert c.readout == 1
-    assert output_values(c, simulate(c, {"s": [1]}, 1)) == (True,)
-    assert output_values(c, simulate(c, {"s": [0]}, 1)) == (False,)
+    assert output_values(c, run_circuit(c, {"s": [1]}, 1)) == (True,)
+    assert output_values(c, run_circuit(c, {"s": [0]}, 1)) == (False,)
 
 
 def test_z3_outputs_follow_the_readout() -> None:
@@ -387,13 +387,13 @@ def test_missing_sensor_is_silent_and_short_input_is_padded(execute: Execute) ->
 
 def test_bad_inputs_are_rejected() -> None:
     with pytest.raises(ValueError):
-        simulate(ONE, {"s": [1, 2, 3]}, 2)
+        run_circuit(ONE, {"s": [1, 2, 3]}, 2)
     with pytest.raises(ValueError):
-        simulate(ONE, {"s": [-1]}, 1)
+        run_circuit(ONE, {"s": [-1]}, 1)
     with pytest.raises(ValueError):
-        simulate(ONE, {"nope": [1]}, 1)
+        run_circuit(ONE, {"nope": [1]}, 1)
     with pytest.raises(ValueError):
-        simulate(ONE, {}, -1)
+        run_circuit(ONE, {}, -1)
     with pytest.raises(ValueError):
         encode_circuit(ONE, 2, {("s", 3): 1}, z3.Context())
     with pytest.raises(ValueError):
@@ -416,7 +416,7 @@ def test_bad_circuits_are_rejected(execute: Execute) -> None:
 
 
 def test_empty_window() -> None:
-    run = simulate(ONE, {}, 0)
+    run = run_circuit(ONE, {}, 0)
     assert run.final == {"a": 0}
     assert run.potentials == {"a": ()}
     encoding = encode_circuit(ONE, 0, {}, z3.Context())
@@ -426,8 +426,8 @@ def test_empty_window() -> None:
 def test_compiled_and_plain_circuit_agree() -> None:
     compiled = compile_circuit(CHAIN)
     for inputs in ({"s": [1, 0, 1]}, {"s": [0, 2, 0]}, {}):
-        assert simulate(compiled, inputs, 3) == simulate(CHAIN, inputs, 3)
-    assert output_values(compiled, simulate(compiled, {"s": [1]}, 1)) == (False,)
+        assert run_circuit(compiled, inputs, 3) == run_circuit(CHAIN, inputs, 3)
+    assert output_values(compiled, run_circuit(compiled, {"s": [1]}, 1)) == (False,)
 
 
 def test_variable_names() -> None:

@@ -17,7 +17,7 @@ from verifier.lang.loader import load_spec
 from verifier.concrete.logic import output_map, select
 from verifier.model import Stimulus
 from verifier.results import Status
-from verifier.concrete.semantics import compile_circuit, output_values, simulate
+from verifier.concrete.semantics import compile_circuit, output_values, run_circuit
 from verifier.sim.behaviour import check_behaviour
 from verifier.sim.mate import load_mate, parse_mate
 from verifier.sim.contracts import samples
@@ -103,7 +103,7 @@ def test_table1_scenario_replayed_geometrically(vehicle, body, name):
     expected_inputs = scenario_inputs(stimulus, vehicle.circuit, scenario.motion)
     assert sensor_inputs(stimulus, vehicle.circuit, tick.track) == expected_inputs
     compiled = compile_circuit(vehicle.circuit)
-    expected_outputs = output_values(compiled, simulate(compiled, expected_inputs, stimulus.window))
+    expected_outputs = output_values(compiled, run_circuit(compiled, expected_inputs, stimulus.window))
     assert tick.outputs == expected_outputs
     cases = select(vehicle.actuation, output_map(compiled.outputs, expected_outputs))
     assert tick.candidates == tuple(str(case.action) for case in cases)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from verifier.obligations import solver as checks
+from verifier.obligations import solver
 from verifier.lang.loader import load_spec
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -23,7 +23,7 @@ def test_verdicts_do_not_depend_on_the_solver_seed(spec: str, monkeypatch: pytes
     vehicle = load_spec(spec)
     verdicts = []
     for seed in (0, 1, 12345):
-        obligations = checks.check_circuit(vehicle, checks.SolverOptions(seed=seed))
+        obligations = solver.check_circuit_smt(vehicle, solver.SolverOptions(seed=seed))
         verdicts.append([(o.id, o.status) for o in obligations])
     assert verdicts[0] == verdicts[1] == verdicts[2]
     # 6 table + 6 action + 6 perception + determinism, realizability, coverage; + each situation and
@@ -46,7 +46,7 @@ def test_json_is_byte_identical_under_different_hash_seeds() -> None:
 
 def test_only_runs_the_queries_of_the_kinds_it_names(monkeypatch) -> None:  # type: ignore[no-untyped-def]
     # --only table: the other solver checks are never called (each would raise here)
-    from verifier.obligations import solver as checks
+    from verifier.obligations import solver
     from verifier.obligations.runner import run_checks
     from verifier.lang.loader import load_spec
 
@@ -57,7 +57,7 @@ def test_only_runs_the_queries_of_the_kinds_it_names(monkeypatch) -> None:  # ty
 
     for name in ("check_actions", "check_perception", "check_situations", "check_determinism",
                  "check_realizability", "check_coverage"):
-        monkeypatch.setattr(checks, name, refuse(name))
+        monkeypatch.setattr(solver, name, refuse(name))
     report = run_checks(load_spec(ROOT / "spec" / "opportunist.spec"), kinds=frozenset({"table"}))
     assert {o.kind for o in report.obligations} == {"table"} and len(report.obligations) == 6
 

@@ -18,7 +18,7 @@ from conftest import copy_repaired, drop_window_claims, edit_once  # noqa: E402
 from verifier import model as m
 from verifier.cli import main
 from verifier.lang.loader import load_for_synthesis, load_spec
-from verifier.concrete.semantics import simulate
+from verifier.concrete.semantics import run_circuit
 from verifier.concrete.stimulus import scenario_inputs
 from verifier.synth.circuit import synthesize
 
@@ -39,7 +39,7 @@ def run_cli(*argv: str) -> tuple[int, str, str]:
 def final_potentials(vehicle: m.Vehicle, circuit: m.Circuit, scenario: str) -> dict[str, int]:
     assert vehicle.stimulus is not None
     inputs = scenario_inputs(vehicle.stimulus, circuit, vehicle.scenario(scenario).motion)
-    return simulate(circuit, inputs, vehicle.stimulus.window).final
+    return run_circuit(circuit, inputs, vehicle.stimulus.window).final
 
 
 def published_cells(vehicle: m.Vehicle) -> dict[tuple[str, str], int]:

@@ -20,7 +20,7 @@ import z3
 
 from conftest import REPO
 from verifier import model as m
-from verifier.synth.circuit import circuit as synth
+from verifier.synth import circuit as synth
 from verifier.obligations.runner import run_checks
 from verifier.cli import main
 from verifier.lang.loader import load_for_synthesis, load_spec

@@ -17,7 +17,7 @@ from verifier import api
 from verifier.errors import SpecError
 from verifier import model as m
 from verifier.model import Circuit, Neuron, Sensor, SensorKind, Stimulus, Synapse, SynapseKind
-from verifier.concrete.semantics import carried_state, compile_circuit, simulate
+from verifier.concrete.semantics import carried_state, compile_circuit, run_circuit
 from verifier.smt.carried import reachable_carried
 from verifier.smt.domain import carried_vars, decode_context, decode_track, domain_constraints
 from verifier.smt.encode import encode_circuit, run_from_model, symbolic_inputs
@@ -71,7 +71,7 @@ def test_a_carried_neuron_starts_from_its_carried_potential() -> None:
     seen = []
     for _ in range(5):
         context = TickContext("approaching", carried=state)
-        run = simulate(compiled, sensor_inputs(STIMULUS, circuit, (("C", 1), (None, 0), (None, 0)), context), 3,
+        run = run_circuit(compiled, sensor_inputs(STIMULUS, circuit, (("C", 1), (None, 0), (None, 0)), context), 3,
                        initial_potentials(circuit, context))
         state = carried_state(compiled, run)
         seen.append(state[0])
@@ -116,7 +116,7 @@ def test_interpreter_and_z3_agree_on_contexts_and_carried_potentials(data: st.Da
     compiled = compile_circuit(circuit)
     values = sensor_inputs(STIMULUS, circuit, track, context)
     initial = initial_potentials(circuit, context)
-    run = simulate(compiled, values, STIMULUS.window, initial)
+    run = run_circuit(compiled, values, STIMULUS.window, initial)
     ctx = z3.Context()
     inputs = {(s, t): values[s][t - 1] for s in values for t in range(1, STIMULUS.window + 1)}
     encoding = encode_circuit(compiled, STIMULUS.window, inputs, ctx, initial=initial)
@@ -136,7 +136,7 @@ def test_interpreter_and_z3_agree_on_contexts_and_carried_potentials(data: st.Da
         model = solver.model()
         found_track = decode_track(STIMULUS, model, mate)
         found = decode_context(STIMULUS, circuit, model, ctx)
-        replay = simulate(compiled, sensor_inputs(STIMULUS, circuit, found_track, found), STIMULUS.window,
+        replay = run_circuit(compiled, sensor_inputs(STIMULUS, circuit, found_track, found), STIMULUS.window,
                           initial_potentials(circuit, found))
         assert replay == run_from_model(symbolic, model)
 
@@ -153,7 +153,7 @@ def _brute_reachable(circuit: Circuit) -> set[tuple[int, ...]]:
         state = frontier.pop()
         for track in tracks:
             for context in tick_contexts(STIMULUS, circuit, track[0][0] is not None, (state,)):
-                run = simulate(compiled, sensor_inputs(STIMULUS, circuit, track, context), STIMULUS.window,
+                run = run_circuit(compiled, sensor_inputs(STIMULUS, circuit, track, context), STIMULUS.window,
                                initial_potentials(circuit, context))
                 nxt = carried_state(compiled, run)
                 if nxt not in seen:
@@ -344,7 +344,7 @@ def _brute_selected(vehicle: m.Vehicle) -> dict[tuple[tuple[tuple[str | None, in
     result = {}
     for track in itertools.product(positions(stimulus), repeat=stimulus.window):
         for context in tick_contexts(stimulus, circuit, track[0][0] is not None, states):
-            run = simulate(compiled, sensor_inputs(stimulus, circuit, track, context), stimulus.window,
+            run = run_circuit(compiled, sensor_inputs(stimulus, circuit, track, context), stimulus.window,
                            initial_potentials(circuit, context))
             cases = select(vehicle.actuation, output_map(compiled.outputs, output_values(compiled, run)))
             result[(track, context)] = tuple(str(c.action) for c in cases)

@@ -4,7 +4,7 @@ Every violated obligation carries one of the types of :data:`Counterexample`; re
 the type instead of guessing the shape from a dict's keys, and ``to_json()`` is the obligation's
 ``counterexample`` object of ``check --json`` and ``report.json`` (spec/README.md), key for key.
 
-- :class:`Run` -- a window replayed by the concrete interpreter, step by step (what
+- :class:`Replay` -- a window replayed by the concrete interpreter, step by step (what
   :func:`verifier.obligations.explain.describe_run` builds); it is the core of every claim about one window:
   :class:`TableMismatch` (``table``), :class:`WrongAction` (``action``), :class:`PerceptionFailure`
   (``perception``), :class:`SituationFailure` (``situation``), :class:`IntentFailure` (``intent``),
@@ -24,7 +24,7 @@ from verifier.records import record
 
 __all__ = ["BoundWitness", "CellMismatch", "Collision", "Collisions", "ContractFailure", "Counterexample",
            "DeadCases", "FailingTrack", "IntentFailure", "Orphans", "Overlap", "PerceptionFailure", "RobustFailure",
-           "Run", "RunStep", "SituationFailure", "SpeedFailure", "StaleExpectation", "TableMismatch", "Unclassified",
+           "Replay", "RunStep", "SituationFailure", "SpeedFailure", "StaleExpectation", "TableMismatch", "Unclassified",
            "UnclassifiedKind",
            "Unreachable", "WindowCounterexample", "WrongAction", "json_of", "run_of"]
 
@@ -65,7 +65,7 @@ class RunStep:
 
 
 @record
-class Run:
+class Replay:
     """A window replayed by the concrete interpreter: its steps, final potentials, outputs, and what the
     logic makes of them (the guards holding, the actions selected)."""
 
@@ -106,7 +106,7 @@ class CellMismatch:
 class TableMismatch:
     """``table``: the scenario's run and every cell it does not reproduce."""
 
-    run: Run
+    run: Replay
     scenario: str
     mismatches: tuple[CellMismatch, ...]
 
@@ -118,7 +118,7 @@ class TableMismatch:
 class WrongAction:
     """``action``: the scenario's run, which does not select exactly its intended action."""
 
-    run: Run
+    run: Replay
     scenario: str
     intended: str
 
@@ -141,7 +141,7 @@ class FailingTrack:
 class PerceptionFailure:
     """``perception``: the run of the first failing track, and every failing track of the class."""
 
-    run: Run
+    run: Replay
     scenario: str
     intended: str
     failing_tracks: tuple[FailingTrack, ...]
@@ -155,7 +155,7 @@ class PerceptionFailure:
 class SituationFailure:
     """``situation``: the least window of the situation that does not give its action, replayed."""
 
-    run: Run
+    run: Replay
     situation: str
     intended: str
 
@@ -167,7 +167,7 @@ class SituationFailure:
 class IntentFailure:
     """``intent``: the least window of the intent's pattern that does not give its action, replayed."""
 
-    run: Run
+    run: Replay
     intent: str
     intended: str
 
@@ -192,7 +192,7 @@ class SpeedFailure:
 class RobustFailure:
     """``robust/S``: the run at the least failing speed, and every failing speed interval."""
 
-    run: Run
+    run: Replay
     scenario: str
     intended: str
     failing: tuple[SpeedFailure, ...]
@@ -232,7 +232,7 @@ class Unclassified:
 class Overlap:
     """``determinism``: the least window reaching an output state two guards (or none) accept."""
 
-    run: Run
+    run: Replay
     scenarios_reaching_state: tuple[str, ...]
 
     def to_json(self) -> Json:
@@ -243,7 +243,7 @@ class Overlap:
 class BoundWitness:
     """``bound``: an input whose run from rest exceeds a declared activity bound."""
 
-    run: Run
+    run: Replay
     quantity: str
     limit: int
     reached: int
@@ -365,7 +365,7 @@ class StaleExpectation:
 
 WindowCounterexample: TypeAlias = (TableMismatch | WrongAction | PerceptionFailure | SituationFailure | IntentFailure
                                    | RobustFailure | Overlap | BoundWitness)
-"""The counterexamples that are one replayed window (each has a :class:`Run`)."""
+"""The counterexamples that are one replayed window (each has a :class:`Replay`)."""
 Counterexample: TypeAlias = (WindowCounterexample | Collisions | DeadCases | Orphans | Unclassified | ContractFailure
                              | StaleExpectation)
 
@@ -375,7 +375,7 @@ def json_of(counterexample: Counterexample | None) -> Json | None:
     return counterexample.to_json() if counterexample is not None else None
 
 
-def run_of(counterexample: Counterexample | None) -> Run | None:
+def run_of(counterexample: Counterexample | None) -> Replay | None:
     """The replayed window of a counterexample, if it is one (the kinds that replay a window)."""
     match counterexample:
         case TableMismatch(run=run) | WrongAction(run=run) | PerceptionFailure(run=run) | SituationFailure(run=run) \

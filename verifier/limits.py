@@ -103,7 +103,7 @@ SIM_TICKS = 1_000_000
 """Control ticks of one simulation (``sim``: duration / dt)."""
 DT_S = (0.001, 60.0)
 """``sim --dt``, in seconds."""
-CONTROL_TICK_S = (0.01, 60.0)
+CONTROL_TICK_RANGE_S = (0.01, 60.0)
 """A body's ``control_tick``, in seconds: at least 0.01 s, so that ``check`` and ``fuzz`` simulate at
 most :data:`SIM_TICKS` ticks of the longest mate script (:data:`MATE_DURATION_S`)."""
 
@@ -121,7 +121,7 @@ RECONSTRUCTIONS = 256
 
 
 @record
-class Row:
+class LimitRow:
     """One documented limit: where it applies, the largest value accepted, its unit."""
 
     what: str
@@ -129,53 +129,53 @@ class Row:
     unit: str
 
 
-TABLE: tuple[Row, ...] = (
-    Row("size of a .spec or .bvm file", f"{SOURCE_BYTES:,}", "bytes"),
-    Row("size of a spec and its imports together", f"{TOTAL_SOURCE_BYTES:,}", "bytes"),
-    Row("size of a .vehicle or .mate file", f"{SIM_FILE_BYTES:,}", "bytes"),
-    Row("files imported, transitively", f"{IMPORTED_FILES}", "files"),
-    Row("an import / simulate / synth output path", f"{PATH_CHARS}", "characters, no NUL or control character"),
-    Row("one name in such a path", f"{PATH_COMPONENT_BYTES}", "bytes (UTF-8)"),
-    Row("digits of an integer literal", f"{NUMBER_DIGITS}", "digits"),
-    Row("guard nesting depth", f"{GUARD_DEPTH}", "operators"),
-    Row("names in one guard", f"{GUARD_NAMES:,}", "names"),
-    Row("neurons", f"{NEURONS:,}", "neurons"),
-    Row("synapses", f"{SYNAPSES:,}", "synapses"),
-    Row("window", f"1..{WINDOW}", "steps"),
-    Row("synaptic delay", f"0..{DELAY}", "steps"),
-    Row("synaptic weight", f"1..{WEIGHT}", "(magnitude)"),
-    Row("threshold, readout level", f"1..{THRESHOLD}", "(potential)"),
-    Row("table cell", f"0..{CELL:,}", "(value)"),
-    Row("bearing sectors", f"{SECTORS}", "sectors"),
-    Row("intensity max", f"1..{INTENSITY}", "levels"),
-    Row("windows of a perception class (intensity ^ sectors)", f"{CLASS_WINDOWS:,}", "windows"),
-    Row("windows of a situation (synth)", f"{SITUATION_WINDOWS:,}", "windows"),
-    Row("intents of a spec", f"{INTENTS}", "intents"),
-    Row("range-rate levels of a stimulus model", f"2..{RATE_LEVELS}", "levels"),
-    Row("own wheel-speed levels of a stimulus model", f"-{WHEEL_LEVEL}..{WHEEL_LEVEL}", "levels"),
-    Row("ceiling of a carried neuron (carry N)", f"1..{CARRY}", "(potential)"),
-    Row("carried states computed exactly", f"{CARRIED_STATES:,}", "states"),
-    Row("window × neurons", f"{NEURON_STEPS:,}", "neuron-steps"),
-    Row("window × synapses", f"{SYNAPSE_STEPS:,}", "synapse-steps"),
-    Row("steps of an activity-bound run (`check --activity K`: K × window)", f"1..{BOUND_STEPS}", "steps"),
-    Row("limit of an activity bound", f"0..{BOUND_LIMIT:,}", "(spikes, potential)"),
-    Row("samples of a statistical guarantee", f"1..{STATISTICAL_SAMPLES:,}", "closed-loop runs"),
-    Row("motions drawn for a statistical guarantee", f"{STATISTICAL_DRAWS_PER_SAMPLE} x samples",
+TABLE: tuple[LimitRow, ...] = (
+    LimitRow("size of a .spec or .bvm file", f"{SOURCE_BYTES:,}", "bytes"),
+    LimitRow("size of a spec and its imports together", f"{TOTAL_SOURCE_BYTES:,}", "bytes"),
+    LimitRow("size of a .vehicle or .mate file", f"{SIM_FILE_BYTES:,}", "bytes"),
+    LimitRow("files imported, transitively", f"{IMPORTED_FILES}", "files"),
+    LimitRow("an import / simulate / synth output path", f"{PATH_CHARS}", "characters, no NUL or control character"),
+    LimitRow("one name in such a path", f"{PATH_COMPONENT_BYTES}", "bytes (UTF-8)"),
+    LimitRow("digits of an integer literal", f"{NUMBER_DIGITS}", "digits"),
+    LimitRow("guard nesting depth", f"{GUARD_DEPTH}", "operators"),
+    LimitRow("names in one guard", f"{GUARD_NAMES:,}", "names"),
+    LimitRow("neurons", f"{NEURONS:,}", "neurons"),
+    LimitRow("synapses", f"{SYNAPSES:,}", "synapses"),
+    LimitRow("window", f"1..{WINDOW}", "steps"),
+    LimitRow("synaptic delay", f"0..{DELAY}", "steps"),
+    LimitRow("synaptic weight", f"1..{WEIGHT}", "(magnitude)"),
+    LimitRow("threshold, readout level", f"1..{THRESHOLD}", "(potential)"),
+    LimitRow("table cell", f"0..{CELL:,}", "(value)"),
+    LimitRow("bearing sectors", f"{SECTORS}", "sectors"),
+    LimitRow("intensity max", f"1..{INTENSITY}", "levels"),
+    LimitRow("windows of a perception class (intensity ^ sectors)", f"{CLASS_WINDOWS:,}", "windows"),
+    LimitRow("windows of a situation (synth)", f"{SITUATION_WINDOWS:,}", "windows"),
+    LimitRow("intents of a spec", f"{INTENTS}", "intents"),
+    LimitRow("range-rate levels of a stimulus model", f"2..{RATE_LEVELS}", "levels"),
+    LimitRow("own wheel-speed levels of a stimulus model", f"-{WHEEL_LEVEL}..{WHEEL_LEVEL}", "levels"),
+    LimitRow("ceiling of a carried neuron (carry N)", f"1..{CARRY}", "(potential)"),
+    LimitRow("carried states computed exactly", f"{CARRIED_STATES:,}", "states"),
+    LimitRow("window × neurons", f"{NEURON_STEPS:,}", "neuron-steps"),
+    LimitRow("window × synapses", f"{SYNAPSE_STEPS:,}", "synapse-steps"),
+    LimitRow("steps of an activity-bound run (`check --activity K`: K × window)", f"1..{BOUND_STEPS}", "steps"),
+    LimitRow("limit of an activity bound", f"0..{BOUND_LIMIT:,}", "(spikes, potential)"),
+    LimitRow("samples of a statistical guarantee", f"1..{STATISTICAL_SAMPLES:,}", "closed-loop runs"),
+    LimitRow("motions drawn for a statistical guarantee", f"{STATISTICAL_DRAWS_PER_SAMPLE} x samples",
         "motions (redraws included)"),
-    Row("seed of a statistical guarantee", f"0..{STATISTICAL_SEED:,}", "(integer)"),
-    Row("statements of a mate script", f"{MATE_SEGMENTS:,}", "statements"),
-    Row("duration of a mate script", f"{MATE_DURATION_S:,.0f}", "s"),
-    Row("positions, distances, radii, body lengths", f"±{LENGTH_M:,.0f}", "m (finite)"),
-    Row("speeds", f"{SPEED_M_S:,.0f}", "m/s (finite)"),
-    Row("angles, headings", f"±{ANGLE_DEG:,.0f}", "degrees (finite)"),
-    Row("proximity radii of a body", f"{PROXIMITY_RADII}", "radii"),
-    Row("simulation ticks (sim: duration / dt)", f"{SIM_TICKS:,}", "ticks"),
-    Row("sim --dt", f"{DT_S[0]:g}..{DT_S[1]:g}", "s"),
-    Row("control_tick of a .vehicle body", f"{CONTROL_TICK_S[0]:g}..{CONTROL_TICK_S[1]:g}", "s"),
-    Row("--timeout", f"{TIMEOUT_S:,.0f}", "s"),
-    Row("synth --alternatives N", f"2..{ALTERNATIVES}", "optima per layer"),
-    Row("circuits synth --alternatives lists and checks", f"{RECONSTRUCTIONS}", "circuits"),
-    Row("errors printed for one input (all are counted)", f"{ERRORS_SHOWN}", "errors"),
+    LimitRow("seed of a statistical guarantee", f"0..{STATISTICAL_SEED:,}", "(integer)"),
+    LimitRow("statements of a mate script", f"{MATE_SEGMENTS:,}", "statements"),
+    LimitRow("duration of a mate script", f"{MATE_DURATION_S:,.0f}", "s"),
+    LimitRow("positions, distances, radii, body lengths", f"±{LENGTH_M:,.0f}", "m (finite)"),
+    LimitRow("speeds", f"{SPEED_M_S:,.0f}", "m/s (finite)"),
+    LimitRow("angles, headings", f"±{ANGLE_DEG:,.0f}", "degrees (finite)"),
+    LimitRow("proximity radii of a body", f"{PROXIMITY_RADII}", "radii"),
+    LimitRow("simulation ticks (sim: duration / dt)", f"{SIM_TICKS:,}", "ticks"),
+    LimitRow("sim --dt", f"{DT_S[0]:g}..{DT_S[1]:g}", "s"),
+    LimitRow("control_tick of a .vehicle body", f"{CONTROL_TICK_RANGE_S[0]:g}..{CONTROL_TICK_RANGE_S[1]:g}", "s"),
+    LimitRow("--timeout", f"{TIMEOUT_S:,.0f}", "s"),
+    LimitRow("synth --alternatives N", f"2..{ALTERNATIVES}", "optima per layer"),
+    LimitRow("circuits synth --alternatives lists and checks", f"{RECONSTRUCTIONS}", "circuits"),
+    LimitRow("errors printed for one input (all are counted)", f"{ERRORS_SHOWN}", "errors"),
 )
 """The limits as spec/README.md lists them."""
 

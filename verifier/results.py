@@ -260,7 +260,7 @@ def stale_message(expectation: Expectation, decider: str, found: str, message: s
             f"remove or update the expect line")
 
 
-def judge(obligation: Obligation, expectation: Expectation | None, decider: str = "check") -> Obligation:
+def judge_expectation(obligation: Obligation, expectation: Expectation | None, decider: str = "check") -> Obligation:
     """``obligation`` judged against ``expectation`` by ``decider`` (module docstring)."""
     if expectation is None:
         return obligation

@@ -15,14 +15,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
 from verifier import limits
-from verifier.model import CONTROL_TICK_S
+from verifier.sim.behaviour import DEFAULT_DT
 
 if TYPE_CHECKING:
     from verifier.commands.common import Subparsers
 
 __all__ = ["add_sim_parser", "run_sim"]
 
-DEFAULT_DT = CONTROL_TICK_S  # the tick check and fuzz simulate with, unless the body gives a control_tick
 MAX_TICKS = limits.SIM_TICKS
 PROGRESS_MIN_TICKS = 50_000
 

@@ -24,8 +24,8 @@ if TYPE_CHECKING:
     from verifier.commands.common import Subparsers
     from verifier.model import Vehicle
     from verifier.sweep.cell import Plan
-    from verifier.sweep.grid import Axis, Cell
-    from verifier.sweep.table import Journal, Row
+    from verifier.sweep.grid import Axis, GridCell
+    from verifier.sweep.table import CsvRow, Journal
 
 __all__ = ["add_sweep_parser", "run_sweep"]
 
@@ -194,7 +194,7 @@ def run_sweep(args: argparse.Namespace, out: TextIO) -> int:
                     [display_path(table)] + ([display_path(picture)] if heatmap else []))
 
 
-def _grid(args: argparse.Namespace) -> tuple[list[Axis], tuple[Cell, ...]]:
+def _grid(args: argparse.Namespace) -> tuple[list[Axis], tuple[GridCell, ...]]:
     """The axes of ``--vary`` and the cells, the fuzz settings no axis varies fixed by their options."""
     from verifier.commands.common import UsageError
     from verifier.sweep.grid import SweepError, cells_of, parse_vary
@@ -227,12 +227,12 @@ def _check_outputs(table: Path, picture: Path | None) -> None:
         try:
             import matplotlib  # noqa: F401  (fail before the sweep, not after)
         except ImportError:
-            from verifier.sweep.heatmap import INSTALL_HINT
+            from verifier.sweep.heatmap import HEATMAP_INSTALL_HINT
 
-            raise UsageError(f"bvverify sweep: error: {INSTALL_HINT}") from None
+            raise UsageError(f"bvverify sweep: error: {HEATMAP_INSTALL_HINT}") from None
 
 
-def _plan(args: argparse.Namespace, vehicle: Vehicle, cells: Sequence[Cell]) -> Plan:
+def _plan(args: argparse.Namespace, vehicle: Vehicle, cells: Sequence[GridCell]) -> Plan:
     """What the cells share, after every cell's body has been run one tick (a body the closed loop refuses: exit 2)."""
     from verifier.commands.common import UsageError
     from verifier.lang.files import display_path
@@ -262,7 +262,7 @@ def _plan(args: argparse.Namespace, vehicle: Vehicle, cells: Sequence[Cell]) -> 
     return plan
 
 
-def _compute(args: argparse.Namespace, plan: Plan, todo: Sequence[Cell], journal: Journal, done: dict[str, list[Row]],
+def _compute(args: argparse.Namespace, plan: Plan, todo: Sequence[GridCell], journal: Journal, done: dict[str, list[CsvRow]],
              fingerprint: str, progress: _Progress) -> None:
     """Compute the cells of ``todo`` where the options say, each result journaled as it arrives."""
     from verifier.commands.common import UsageError
@@ -287,8 +287,8 @@ def _compute(args: argparse.Namespace, plan: Plan, todo: Sequence[Cell], journal
         raise UsageError(str(error)) from None
 
 
-def _write(args: argparse.Namespace, vehicle: Vehicle, axes: Sequence[Axis], cells: Sequence[Cell],
-           done: dict[str, list[Row]], fingerprint: str, table: Path, picture: Path | None,
+def _write(args: argparse.Namespace, vehicle: Vehicle, axes: Sequence[Axis], cells: Sequence[GridCell],
+           done: dict[str, list[CsvRow]], fingerprint: str, table: Path, picture: Path | None,
            heatmap: tuple[str, str] | None) -> str:
     """Write the table (and the heat map) atomically; return the table's text."""
     from verifier.commands.common import cannot_write
@@ -312,7 +312,7 @@ def _write(args: argparse.Namespace, vehicle: Vehicle, axes: Sequence[Axis], cel
     return text
 
 
-def _summary(out: TextIO, args: argparse.Namespace, vehicle: Vehicle, cells: Sequence[Cell], todo: Sequence[Cell],
+def _summary(out: TextIO, args: argparse.Namespace, vehicle: Vehicle, cells: Sequence[GridCell], todo: Sequence[GridCell],
              text: str, where: str, seconds: float, version: str, written: list[str]) -> int:
     """The summary on ``out``: per contract, in how many cells it held, failed, was not exercised; the exit code."""
     rows = list(csv.DictReader(io.StringIO(text)))

@@ -35,7 +35,7 @@ __all__ = [
     "evaluation_order",
     "never_true_outputs",
     "output_values",
-    "simulate",
+    "run_circuit",
 ]
 
 
@@ -204,7 +204,7 @@ def _normalise_inputs(sensors: tuple[str, ...], inputs: Mapping[str, Sequence[in
     return result
 
 
-def simulate(circuit: Circuit | CompiledCircuit, inputs: Mapping[str, Sequence[int]], window: int,
+def run_circuit(circuit: Circuit | CompiledCircuit, inputs: Mapping[str, Sequence[int]], window: int,
              initial: Mapping[str, int] | None = None) -> Run:
     """Run ``circuit`` for steps ``1..window`` on sensor ``inputs``.
 

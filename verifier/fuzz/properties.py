@@ -49,7 +49,7 @@ from verifier.concrete.stimulus import Position, classify_track
 from verifier.notation import output_vector, track_text
 from verifier.records import record
 
-__all__ = ["PERCEPTION", "Context", "Outcome", "check", "classify", "properties_of", "requirements_of"]
+__all__ = ["PERCEPTION", "Context", "Outcome", "check_motion", "classify", "properties_of", "requirements_of"]
 
 PERCEPTION = "perception"
 PERCEPTION_REQUIREMENTS = ("PERCEIVE", "FOLLOW", "CAUTIOUS", "RETREAT")
@@ -169,7 +169,7 @@ def _contract(name: str, context: Context, trajectory: Trajectory, mate_path: Ma
     return Outcome(name, True, True, figure, verdict.message, details)
 
 
-def check(name: str, context: Context, mate_path: MatePath, key: str = "") -> Outcome:
+def check_motion(name: str, context: Context, mate_path: MatePath, key: str = "") -> Outcome:
     """Check property ``name`` (``perception`` or a contract id of the spec) on ``mate_path``."""
     key = key or repr(mate_path.segments)
     trajectory = context.simulate(mate_path, key)

@@ -20,7 +20,7 @@ from typing import Any
 from hypothesis import HealthCheck, Phase, Verbosity, given, seed, settings, target
 from hypothesis.database import DirectoryBasedExampleDatabase
 
-from verifier.fuzz.properties import Context, Outcome, check
+from verifier.fuzz.properties import Context, Outcome, check_motion
 from verifier.fuzz.strategies import Limits, property_motions
 from verifier.sim.mate import parse_mate
 
@@ -98,7 +98,7 @@ def run_property(name: str, context: Context, limits: Limits, examples: int, see
 
     def body_of_test(text: str) -> None:
         state["last"] = text
-        outcome = check(name, context, parse_mate(text, f"<{name}>"), key=text)
+        outcome = check_motion(name, context, parse_mate(text, f"<{name}>"), key=text)
         if state["failed"]:
             result.shrink_calls += 1
         else:
@@ -143,6 +143,6 @@ def run_property(name: str, context: Context, limits: Limits, examples: int, see
             run()
     except _Failed:
         text = state["last"]
-        result.failure = (text, check(name, context, parse_mate(text, f"<{name}>"), key=text))
+        result.failure = (text, check_motion(name, context, parse_mate(text, f"<{name}>"), key=text))
     result.seconds = time.perf_counter() - started
     return result

@@ -11,7 +11,7 @@ from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol, TypeVar
 
-from verifier import limits as bounds
+from verifier import limits as input_limits
 from verifier import model as m
 from verifier.lang import parser as p
 from verifier.errors import Diagnostic, SpecError
@@ -20,31 +20,30 @@ from verifier.records import record
 
 
 @record
-class Limits:
+class SpecLimits:
     """Size limits a spec must respect; each error names the limit it broke."""
 
-    neurons: int = bounds.NEURONS
-    synapses: int = bounds.SYNAPSES
-    window: int = bounds.WINDOW
-    delay: int = bounds.DELAY
-    weight: int = bounds.WEIGHT
-    threshold: int = bounds.THRESHOLD
-    cell: int = bounds.CELL
-    sectors: int = bounds.SECTORS
-    intensity: int = bounds.INTENSITY
-    class_windows: int = bounds.CLASS_WINDOWS
-    neuron_steps: int = bounds.NEURON_STEPS
-    synapse_steps: int = bounds.SYNAPSE_STEPS
-    bound_steps: int = bounds.BOUND_STEPS
-    bound_limit: int = bounds.BOUND_LIMIT
-    intents: int = bounds.INTENTS
-    rate_levels: int = bounds.RATE_LEVELS
-    wheel_level: int = bounds.WHEEL_LEVEL
-    carry: int = bounds.CARRY
+    neurons: int = input_limits.NEURONS
+    synapses: int = input_limits.SYNAPSES
+    window: int = input_limits.WINDOW
+    delay: int = input_limits.DELAY
+    weight: int = input_limits.WEIGHT
+    threshold: int = input_limits.THRESHOLD
+    cell: int = input_limits.CELL
+    sectors: int = input_limits.SECTORS
+    intensity: int = input_limits.INTENSITY
+    class_windows: int = input_limits.CLASS_WINDOWS
+    neuron_steps: int = input_limits.NEURON_STEPS
+    synapse_steps: int = input_limits.SYNAPSE_STEPS
+    bound_steps: int = input_limits.BOUND_STEPS
+    bound_limit: int = input_limits.BOUND_LIMIT
+    intents: int = input_limits.INTENTS
+    rate_levels: int = input_limits.RATE_LEVELS
+    wheel_level: int = input_limits.WHEEL_LEVEL
+    carry: int = input_limits.CARRY
 
 
-LIMITS = Limits()
-OUTPUTS_GROUP = m.OUTPUTS_GROUP
+SPEC_LIMITS = SpecLimits()
 SYNTH_REQUIREMENTS = ("perception", "situations", "intent")
 """What a synth block may ``require`` beyond the table's cells."""
 MODEL_FILE_KINDS = (p.CircuitDecl, p.StimulusDecl, m.Note, p.ImportDecl, p.PartitionsDecl)
@@ -100,7 +99,7 @@ def _first_of(blocks: Sequence[_Block], what: str, out: _Collector) -> _Block | 
     return blocks[0] if blocks else None
 
 
-def resolve(files: Sequence[p.ParsedFile], limits: Limits = LIMITS, require_thresholds: bool = True,
+def resolve(files: Sequence[p.ParsedFile], limits: SpecLimits = SPEC_LIMITS, require_thresholds: bool = True,
             simulations: Sequence[tuple[str, Span | None]] = ()) -> m.Vehicle:
     """Check every reference in ``files`` (the spec first, then its imports) and build the model.
 
@@ -299,7 +298,7 @@ def _the_actuation(decls: Sequence[p.Declaration], main_file: str, circuit: m.Ci
 
 
 def _resolve_tables(raw: Sequence[p.TableDecl], circuit: m.Circuit, scenario_ids: dict[str, Span | None],
-                    out: _Collector, limits: Limits) -> tuple[m.Table, ...]:
+                    out: _Collector, limits: SpecLimits) -> tuple[m.Table, ...]:
     """Every table, with distinct ids; columns name the circuit's neurons, rows its scenarios."""
     _unique([(t.id, t.span) for t in raw], "table", out)
     neuron_ids = {n.id for n in circuit.neurons}
@@ -316,7 +315,7 @@ def _check_simulations_have_contracts(simulate_lines: Sequence[p.ImportDecl], co
 
 
 def _the_synth(main: p.ParsedFile, behaviour: Sequence[p.BehaviourDecl], circuit: m.Circuit,
-               partition_ids: dict[str, Span | None], out: _Collector, limits: Limits) -> m.SynthTemplate | None:
+               partition_ids: dict[str, Span | None], out: _Collector, limits: SpecLimits) -> m.SynthTemplate | None:
     """The spec's one ``synth`` block (None if it has none), resolved; ``require situations`` needs a situation,
     ``require intent`` an intent."""
     first = _first_of([d for d in main.declarations if isinstance(d, p.SynthDecl)], "synth block", out)
@@ -339,7 +338,7 @@ BOUND_QUANTITIES = tuple(q.value for q in m.Quantity)
 
 
 def _resolve_bounds(d: p.BoundsDecl, stimulus: m.Stimulus | None, circuit: m.Circuit, out: _Collector,
-                    limits: Limits) -> m.Bounds:
+                    limits: SpecLimits) -> m.Bounds:
     """The ``bounds`` block: known quantities, each once, as ``<=`` limits, owed over one control window."""
     if stimulus is None:
         out.error(d.span, "activity bounds need a stimulus model: they are owed over every input it allows",
@@ -466,12 +465,12 @@ def _resolve_statistical(raw: Sequence[p.StatisticalDecl], where: str,
         if option.name == "confidence" and not 0.0 < option.value < 1.0:
             out.error(option.span, f"{where}: confidence {option.value:g} is outside (0, 1)", "e.g. confidence 0.95")
             ok = False
-        if option.name == "samples" and not 1 <= option.value <= bounds.STATISTICAL_SAMPLES:
-            out.error(option.span, f"{where}: samples {option.value:.0f} is outside 1 .. {bounds.STATISTICAL_SAMPLES:,}",
-                      "the number of closed-loop runs the estimate rests on (spec/README.md, Limits)")
+        if option.name == "samples" and not 1 <= option.value <= input_limits.STATISTICAL_SAMPLES:
+            out.error(option.span, f"{where}: samples {option.value:.0f} is outside 1 .. {input_limits.STATISTICAL_SAMPLES:,}",
+                      "the number of closed-loop runs the estimate rests on (spec/README.md, SpecLimits)")
             ok = False
-        if option.name == "seed" and not 0 <= option.value <= bounds.STATISTICAL_SEED:
-            out.error(option.span, f"{where}: seed {option.value:.0f} is outside 0 .. {bounds.STATISTICAL_SEED:,}")
+        if option.name == "seed" and not 0 <= option.value <= input_limits.STATISTICAL_SEED:
+            out.error(option.span, f"{where}: seed {option.value:.0f} is outside 0 .. {input_limits.STATISTICAL_SEED:,}")
             ok = False
     if not ok:
         return False, None
@@ -626,7 +625,7 @@ def _resolve_intents(raw: Sequence[p.IntentDecl], stimulus: m.Stimulus | None,
             out.error(q.span, "intents need a stimulus model to become sensor input",
                       'import one, e.g.: import "models/stimulus/crossing.bvm"')
             continue
-        if not q.actions or not 1 <= stimulus.window <= bounds.WINDOW:
+        if not q.actions or not 1 <= stimulus.window <= input_limits.WINDOW:
             continue  # (a window out of range is already an error of the stimulus model)
         if not q.windows:  # no window line: every step is *, the pattern is its trend and sweep
             result.append(m.Intent(q.id, q.text, tuple(m.PatternStep("*", anything=True, span=q.span)
@@ -785,7 +784,7 @@ def _situation_step(token: p.Named, stimulus: m.Stimulus) -> tuple[m.SituationSt
                   f"(e.g. {stimulus.sectors[0]}{top})")
 
 
-def _check_unrolled_size(stimulus: m.Stimulus, circuit: m.Circuit, out: _Collector, limits: Limits) -> None:
+def _check_unrolled_size(stimulus: m.Stimulus, circuit: m.Circuit, out: _Collector, limits: SpecLimits) -> None:
     """The transition system unrolled over the window stays within ``neuron_steps`` and ``synapse_steps``
     (a window out of range is that error alone, at the window line)."""
     if not 1 <= stimulus.window <= limits.window:
@@ -798,7 +797,7 @@ def _check_unrolled_size(stimulus: m.Stimulus, circuit: m.Circuit, out: _Collect
                       "shorten the window or split the circuit")
 
 
-def _resolve_stimulus(d: p.StimulusDecl, out: _Collector, limits: Limits) -> m.Stimulus:
+def _resolve_stimulus(d: p.StimulusDecl, out: _Collector, limits: SpecLimits) -> m.Stimulus:
     for _, span in d.windows[1:]:
         out.error(span, f"stimulus {d.id!r} gives its window twice")
     for extra in d.sectors[1:]:
@@ -876,7 +875,7 @@ def _resolve_stimulus(d: p.StimulusDecl, out: _Collector, limits: Limits) -> m.S
 
 
 def _tick_channels(d: p.StimulusDecl, sectors: Sequence[str], out: _Collector,
-                   limits: Limits) -> tuple[tuple[str, ...], tuple[int, int] | None]:
+                   limits: SpecLimits) -> tuple[tuple[str, ...], tuple[int, int] | None]:
     """The stimulus model's per-tick channels: range-rate levels and own wheel-speed levels."""
     for _, span in d.rates[1:]:
         out.error(span, f"stimulus {d.id!r} lists its range-rate levels twice")
@@ -941,7 +940,7 @@ def _resolve_circuit(
     partition_ids: dict[str, Span | None],
     stimulus: m.Stimulus | None,
     out: _Collector,
-    limits: Limits,
+    limits: SpecLimits,
     main_file: str,
     require_thresholds: bool = True,
 ) -> m.Circuit:
@@ -1160,7 +1159,7 @@ def _resolve_actuation(d: p.ActuationDecl, circuit: m.Circuit, check_requirement
 
 
 def _resolve_table(
-    d: p.TableDecl, neuron_ids: set[str], scenario_ids: dict[str, Span | None], out: _Collector, limits: Limits
+    d: p.TableDecl, neuron_ids: set[str], scenario_ids: dict[str, Span | None], out: _Collector, limits: SpecLimits
 ) -> m.Table:
     columns: tuple[str, ...] = ()
     if not d.columns:
@@ -1204,7 +1203,7 @@ def _resolve_table(
 
 
 def _resolve_synth(
-    d: p.SynthDecl, circuit: m.Circuit, partition_ids: dict[str, Span | None], out: _Collector, limits: Limits
+    d: p.SynthDecl, circuit: m.Circuit, partition_ids: dict[str, Span | None], out: _Collector, limits: SpecLimits
 ) -> m.SynthTemplate:
     bounds = {"thresholds": (1, 3), "weights": (1, 3), "delays": (0, 2)}
     caps = {"thresholds": (1, limits.threshold), "weights": (1, limits.weight), "delays": (0, limits.delay)}
@@ -1217,13 +1216,13 @@ def _resolve_synth(
         if not lo_cap <= r.low <= r.high <= hi_cap:
             out.error(r.span, f"{r.param} range {r.low}..{r.high} must lie within {lo_cap}..{hi_cap}, low <= high")
         bounds[r.param] = (r.low, r.high)
-    groups = {k.value for k in m.SensorKind} | set(partition_ids) | {OUTPUTS_GROUP}
+    groups = {k.value for k in m.SensorKind} | set(partition_ids) | {m.OUTPUTS_GROUP}
     allows: list[m.Allow] = []
     for a in d.allows:
         for ref in (*a.sources, *a.targets):
             if ref.name not in groups:
                 out.error(ref.span, f"{ref.name!r} is not a group", "groups are sensor kinds (bearing, range), "
-                          f"partition ids and '{OUTPUTS_GROUP}'", *_suggest(ref.name, groups))
+                          f"partition ids and '{m.OUTPUTS_GROUP}'", *_suggest(ref.name, groups))
         lo, hi = a.delays if a.delays else (None, None)
         if a.delays and not 0 <= a.delays[0] <= a.delays[1] <= limits.delay:
             out.error(a.span, f"delay range {a.delays[0]}..{a.delays[1]} must lie within 0..{limits.delay}")

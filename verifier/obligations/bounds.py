@@ -23,7 +23,7 @@ from verifier.concrete.activity import Figure, figure
 from verifier.obligations.explain import describe_run
 from verifier.counterexamples import BoundWitness
 from verifier.results import Kind, Obligation, Status
-from verifier.concrete.semantics import CompiledCircuit, compile_circuit, simulate
+from verifier.concrete.semantics import CompiledCircuit, compile_circuit, run_circuit
 from verifier.smt.activity import a_priori_maximum, figure_term, reaches
 from verifier.smt.domain import decode_track, domain_constraints
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
@@ -84,7 +84,7 @@ class _Search:
 
     def replay(self, quantity: m.Quantity, track: Track) -> Figure:
         values = sensor_inputs(self.stimulus, self.vehicle.circuit, track)
-        return figure(simulate(self.compiled, values, self.steps), quantity)
+        return figure(run_circuit(self.compiled, values, self.steps), quantity)
 
     def witness(self, quantity: m.Quantity, model: z3.ModelRef) -> tuple[Track, Figure]:
         """The model's input as a track, replayed in the interpreter; z3's figure must be the same."""
@@ -196,7 +196,7 @@ def _obligation(vehicle: m.Vehicle, bound: m.Bound, found: Maximum, verdict: str
         return Obligation(oid, Kind.BOUND, q, Status.UNKNOWN, f"no verdict on {q} <= {bound.limit} over {runs}: "
                           f"{found.reason}", None, bound.span, details=details)
     assert vehicle.stimulus is not None
-    run = simulate(compile_circuit(vehicle.circuit), sensor_inputs(vehicle.stimulus, vehicle.circuit, found.witness),
+    run = run_circuit(compile_circuit(vehicle.circuit), sensor_inputs(vehicle.stimulus, vehicle.circuit, found.witness),
                    found.steps)
     cex = BoundWitness(describe_run(vehicle, run, found.witness), q, bound.limit, found.reached.value,
                        found.reached.where(), shown, found.steps)
@@ -247,7 +247,7 @@ def _by_enumeration(vehicle: m.Vehicle) -> list[Obligation]:
     for bound in bounds.limits:
         quantity = bound.quantity
         track = en.track_of_codes(stimulus, found.witnesses[quantity])
-        reached = figure(simulate(compiled, sensor_inputs(stimulus, vehicle.circuit, track), stimulus.window), quantity)
+        reached = figure(run_circuit(compiled, sensor_inputs(stimulus, vehicle.circuit, track), stimulus.window), quantity)
         if reached.value != found.maxima[quantity]:
             raise RuntimeError(f"the interpreter and the enumeration disagree on {quantity.value}: enumeration "
                                f"{found.maxima[quantity]}, interpreter {reached.value} on {situation_text(track)}")

@@ -33,7 +33,7 @@ from typing import Any
 import z3
 
 from verifier import __version__
-from verifier.obligations import solver as checks
+from verifier.obligations import solver as smt_checks
 from verifier import model as m
 from verifier.counterexamples import Collisions, PerceptionFailure, TableMismatch, Unclassified
 from verifier.results import SOLVER_KINDS, CheckReport, Obligation, Status
@@ -157,11 +157,11 @@ class Captured:
     queries: tuple[Query, ...]
 
 
-class _Recording(checks._Query):
+class _Recording(smt_checks._Query):
     """A query of :mod:`verifier.obligations.solver` that records what it asserts and z3's answer; everything
     else is the wrapped query's (only the public methods of ``_Query`` are used)."""
 
-    def __init__(self, inner: checks._Query, log: list[tuple[list[z3.BoolRef], z3.CheckSatResult]]):
+    def __init__(self, inner: smt_checks._Query, log: list[tuple[list[z3.BoolRef], z3.CheckSatResult]]):
         self._inner = inner
         self._log = log
         self._asserted: list[z3.BoolRef] = []
@@ -185,17 +185,17 @@ class _Recording(checks._Query):
         return self._inner.reason_unknown()
 
 
-class _RecordingSession(checks._Session):
+class _RecordingSession(smt_checks._Session):
     """A check session whose every verdict query is recorded into :attr:`log`."""
 
-    def __init__(self, vehicle: m.Vehicle, options: checks.SolverOptions):
+    def __init__(self, vehicle: m.Vehicle, options: smt_checks.SolverOptions):
         super().__init__(vehicle, options)
         self.log: list[tuple[list[z3.BoolRef], z3.CheckSatResult]] = []
 
-    def solver(self) -> checks._Query:
+    def solver(self) -> smt_checks._Query:
         return _Recording(super().solver(), self.log)
 
-    def preprocessed_solver(self) -> checks._Query:
+    def preprocessed_solver(self) -> smt_checks._Query:
         return _Recording(super().preprocessed_solver(), self.log)
 
 
@@ -224,28 +224,28 @@ def _one_each(vehicle: m.Vehicle, kind: str) -> Iterator[m.Vehicle]:
         yield vehicle
 
 
-def _check(kind: str, vehicle: m.Vehicle, session: checks._Session) -> list[Obligation]:
+def _check(kind: str, vehicle: m.Vehicle, session: smt_checks._Session) -> list[Obligation]:
     options = session.options
     if kind == "table":
-        return checks.check_tables(vehicle, options, session)
+        return smt_checks.check_tables(vehicle, options, session)
     if kind == "action":
-        return checks.check_actions(vehicle, options, session)
+        return smt_checks.check_actions(vehicle, options, session)
     if kind == "perception":
-        return checks.check_perception(vehicle, options, session)
+        return smt_checks.check_perception(vehicle, options, session)
     if kind == "situation":
-        return checks.check_situations(vehicle, options, session)
+        return smt_checks.check_situations(vehicle, options, session)
     if kind == "determinism":
-        return [checks.check_determinism(vehicle, options, session)]
+        return [smt_checks.check_determinism(vehicle, options, session)]
     if kind == "realizability":
-        return [checks.check_realizability(vehicle, options, session)]
+        return [smt_checks.check_realizability(vehicle, options, session)]
     if kind == "coverage":
-        return [checks.check_coverage(vehicle, options, session)]
+        return [smt_checks.check_coverage(vehicle, options, session)]
     if kind == "intent":
-        return checks.check_intents(vehicle, options, session)
+        return smt_checks.check_intents(vehicle, options, session)
     if kind == "robust":
-        return checks.check_robust(vehicle, options, session)
+        return smt_checks.check_robust(vehicle, options, session)
     if kind == "exhaustive":
-        return checks.check_exhaustive(vehicle, options, session)
+        return smt_checks.check_exhaustive(vehicle, options, session)
     raise ValueError(f"not a solver obligation kind: {kind!r}")
 
 
@@ -260,7 +260,7 @@ def capture_queries(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozense
     ordered = [k for k in KIND_ORDER if k in CONFIRMABLE and (kinds is None or k in kinds)]
     captured: list[Captured] = []
     with steady():
-        session = _RecordingSession(vehicle, checks.SolverOptions(timeout_s=timeout_s))
+        session = _RecordingSession(vehicle, smt_checks.SolverOptions(timeout_s=timeout_s))
         for kind in ordered:
             for cut in _one_each(vehicle, kind):
                 session.log.clear()

@@ -28,14 +28,14 @@ from verifier.concrete import logic
 from verifier import model as m
 from verifier.counterexamples import (CellMismatch, Collision, Collisions, FailingTrack, Overlap, PerceptionFailure,
                                       SituationFailure, TableMismatch, Unreachable, WrongAction)
-from verifier.counterexamples import Run as Replay
+from verifier.counterexamples import Replay
 from verifier.obligations.solver import table_claims, unknown_obligation
 from verifier.obligations.explain import (coverage_obligation, describe_run, intent_obligation, overlap_message, overlap_span,
                               realizability_message, robust_obligation)
 from verifier.obligations.explain import levels as level_text
 from verifier.obligations.explain import why_not
 from verifier.results import Kind, Obligation, Status
-from verifier.concrete.semantics import Run, compile_circuit, simulate
+from verifier.concrete.semantics import Run, compile_circuit, run_circuit
 from verifier.smt.carried import CarriedStates, reachable_carried
 from verifier.smt.domain import (MateVars, carried_vars, context_vars, decode_context, decode_track, domain_steps,
                                  sector_codes)
@@ -113,7 +113,7 @@ class ContextSession:
         track = decode_track(self.stimulus, model, mate)
         context = decode_context(self.stimulus, self.vehicle.circuit, model, self.ctx, prefix)
         circuit = self.vehicle.circuit
-        run = simulate(self.compiled, sensor_inputs(self.stimulus, circuit, track, context), self.window,
+        run = run_circuit(self.compiled, sensor_inputs(self.stimulus, circuit, track, context), self.window,
                        initial_potentials(circuit, context))
         return run, track, context
 
@@ -468,7 +468,7 @@ def _exhaustive(session: ContextSession) -> list[Obligation]:
     :data:`EXHAUSTIVE_COUNT`, else each kind's least example by the solver."""
     from verifier.obligations.solver import SolverOptions, check_exhaustive
     from verifier.concrete.patterns import general_class, matches, unclassified_kind
-    from verifier.smt.patterns import class_formula, in_view, situation_formula
+    from verifier.smt.patterns import class_formula, in_view_term, situation_formula
     from verifier.concrete.stimulus import positions, situation_text, situation_tracks
 
     vehicle, stimulus = session.vehicle, session.stimulus
@@ -485,7 +485,7 @@ def _exhaustive(session: ContextSession) -> list[Obligation]:
     classified += [pattern_formula(shape, i) for i in vehicle.intents]
     classified += [situation_formula(shape, q) for q in vehicle.situations]
     solver = session.solver()
-    solver.add(*bounds, in_view(shape), z3.Not(z3.Or(*classified)))
+    solver.add(*bounds, in_view_term(shape), z3.Not(z3.Or(*classified)))
     status = solver.check()
     if status == z3.unknown:
         return [unknown_obligation("exhaustive", Kind.EXHAUSTIVE, "behaviour", solver, vehicle.exhaustive.span)]

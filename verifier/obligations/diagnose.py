@@ -48,7 +48,7 @@ from fractions import Fraction
 from verifier.concrete import logic
 from verifier import model as m
 from verifier.results import Cause, Kind, Obligation, Status
-from verifier.concrete.semantics import compile_circuit, output_values, simulate
+from verifier.concrete.semantics import compile_circuit, output_values, run_circuit
 from verifier.concrete.stimulus import Track, class_tracks, mate_track, sensor_inputs, speed_samples, speed_track
 
 __all__ = ["DIAGNOSED", "EDIT_WORK", "Cause", "diagnose", "diagnosed_ids", "edit_work", "failures", "relocate",
@@ -102,7 +102,7 @@ def failures(vehicle: m.Vehicle, ids: frozenset[str], lenient: bool = False,
 
     def run(track: Track) -> tuple[dict[str, int], tuple[bool, ...]]:
         if track not in memo:
-            result = simulate(compiled, sensor_inputs(stimulus, vehicle.circuit, track), stimulus.window)
+            result = run_circuit(compiled, sensor_inputs(stimulus, vehicle.circuit, track), stimulus.window)
             memo[track] = (result.final, output_values(compiled, result))
         return memo[track]
 
@@ -249,7 +249,7 @@ def _wrong_cells(vehicle: m.Vehicle) -> set[str]:
     for table in vehicle.tables:
         for row in table.rows:
             track = mate_track(vehicle.stimulus, vehicle.scenario(row.scenario).motion)
-            final = simulate(compiled, sensor_inputs(vehicle.stimulus, vehicle.circuit, track), vehicle.stimulus.window).final
+            final = run_circuit(compiled, sensor_inputs(vehicle.stimulus, vehicle.circuit, track), vehicle.stimulus.window).final
             if any(final[c.column] != c.value for c in row.cells):
                 wrong.add(f"table/{row.scenario}" if single else f"table/{table.id}/{row.scenario}")
     return wrong
@@ -265,7 +265,7 @@ def _overlap_span(vehicle: m.Vehicle, oid: str) -> m.Span | None:
     own, clear, speeds = _tracks(vehicle.stimulus, scenario.motion, robust)
     compiled = compile_circuit(vehicle.circuit)
     for track in {"action": (own,), "perception": clear, "robust": speeds}[kind]:
-        run = simulate(compiled, sensor_inputs(vehicle.stimulus, vehicle.circuit, track), vehicle.stimulus.window)
+        run = run_circuit(compiled, sensor_inputs(vehicle.stimulus, vehicle.circuit, track), vehicle.stimulus.window)
         holding = logic.holding_cases(vehicle.actuation, logic.output_map(compiled.outputs, output_values(compiled, run)))
         if len(holding) > 1:
             return holding[1].span
@@ -363,7 +363,7 @@ def _track_demands(vehicle: m.Vehicle) -> dict[tuple[bool, ...], list[tuple[m.Wh
     for scenario in vehicle.scenarios:
         own, clear, speeds = _tracks(vehicle.stimulus, scenario.motion, robust)
         for track in dict.fromkeys((own, *clear, *speeds)):
-            run = simulate(compiled, sensor_inputs(vehicle.stimulus, vehicle.circuit, track), vehicle.stimulus.window)
+            run = run_circuit(compiled, sensor_inputs(vehicle.stimulus, vehicle.circuit, track), vehicle.stimulus.window)
             result.setdefault(output_values(compiled, run), []).append((scenario.action, scenario.id))
     return result
 

@@ -1,6 +1,6 @@
 """Which engine decides the SMT obligations: ``check --engine smt|enumerate|auto``.
 
-* ``smt`` (the default): z3, :func:`verifier.obligations.solver.check_circuit`.  Its verdicts and
+* ``smt`` (the default): z3, :func:`verifier.obligations.solver.check_circuit_smt`.  Its verdicts and
   counterexamples are the ones the committed reports show.
 * ``enumerate``: :func:`verifier.obligations.enumerated.enumerate_circuit`; an obligation beyond the
   enumeration limits is *unknown*, with the reason.
@@ -43,9 +43,9 @@ def check_circuit(vehicle: m.Vehicle, timeout_s: float, engine: str, kinds: froz
         from verifier.obligations.enumerated import Beyond, enumerate_circuit
 
         return [v.as_unknown() if isinstance(v, Beyond) else v for v in enumerate_circuit(vehicle, wanted)]
-    from verifier.obligations import solver as checks
+    from verifier.obligations import solver
 
-    results = checks.check_circuit(vehicle, checks.SolverOptions(timeout_s=timeout_s), wanted)
+    results = solver.check_circuit_smt(vehicle, solver.SolverOptions(timeout_s=timeout_s), wanted)
     undecided = frozenset(o.kind for o in results if o.status is Status.UNKNOWN)
     if engine == "auto" and undecided:  # numpy is imported only then
         from verifier.obligations.enumerated import Beyond, enumerate_circuit

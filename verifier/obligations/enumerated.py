@@ -27,14 +27,15 @@ from verifier.concrete import logic
 from verifier import model as m
 from verifier.counterexamples import (CellMismatch, Collision, Collisions, FailingTrack, Overlap, PerceptionFailure,
                                       SituationFailure, TableMismatch, UnclassifiedKind, Unreachable, WrongAction)
-from verifier.counterexamples import Run as Replay
+from verifier.counterexamples import Replay
 from verifier.obligations.explain import (MAX_FAILING_STATES, FailingOutputs, coverage_obligation, describe_run, exhaustive_obligation,
-                              demands_elsewhere, intent_obligation, levels, output_vector, overlap_message, overlap_span,
+                              demands_elsewhere, intent_obligation, levels, overlap_message, overlap_span,
                               realizability_message, robust_obligation, scenario_vector, trace_back, why_not)
 from verifier.results import Kind, Obligation, Status
 from verifier.obligations.diagnose import tracks_answered
 from verifier.notation import output_vector as _bits
-from verifier.concrete.semantics import compile_circuit, simulate
+from verifier.notation import output_vector_of
+from verifier.concrete.semantics import compile_circuit, run_circuit
 from verifier.records import record
 from verifier.concrete.stimulus import (Track, class_tracks, mate_track, sensor_inputs, situation_size, situation_text,
                                speed_samples, speed_track)
@@ -59,7 +60,7 @@ class Beyond:
                           self.span, self.requirements)
 
 
-Verdict = Obligation | Beyond
+Decided = Obligation | Beyond
 
 
 class Engine:
@@ -121,7 +122,7 @@ class Engine:
 
     def counterexample(self, track: Track) -> Replay:
         """The interpreter's run on ``track``, described step by step."""
-        run = simulate(self.compiled, sensor_inputs(self.stimulus, self.vehicle.circuit, track), self.window)
+        run = run_circuit(self.compiled, sensor_inputs(self.stimulus, self.vehicle.circuit, track), self.window)
         return describe_run(self.vehicle, run, track)
 
 
@@ -129,11 +130,11 @@ def _by_action(vehicle: m.Vehicle) -> dict[m.WheelAction, m.Case]:
     return {c.action: c for c in vehicle.actuation.cases}
 
 
-def enumerate_tables(engine: Engine) -> list[Verdict]:
+def enumerate_tables(engine: Engine) -> list[Decided]:
     """``table/S``: every published cell (and aggregate) equals the final potential computed."""
     vehicle = engine.vehicle
     position = {n: k for k, n in enumerate(engine.batch.neurons)}
-    results: list[Verdict] = []
+    results: list[Decided] = []
     for table in vehicle.tables:
         for row in table.rows:
             scenario = vehicle.scenario(row.scenario)
@@ -159,11 +160,11 @@ def enumerate_tables(engine: Engine) -> list[Verdict]:
     return results
 
 
-def enumerate_actions(engine: Engine) -> list[Verdict]:
+def enumerate_actions(engine: Engine) -> list[Decided]:
     """``action/S``: on the scenario's own track the logic selects exactly the intended action."""
     vehicle = engine.vehicle
     by_action = _by_action(vehicle)
-    results: list[Verdict] = []
+    results: list[Decided] = []
     for scenario in vehicle.scenarios:
         oid = f"action/{scenario.id}"
         span = scenario.action_span or scenario.span
@@ -182,11 +183,11 @@ def enumerate_actions(engine: Engine) -> list[Verdict]:
     return results
 
 
-def enumerate_perception(engine: Engine) -> list[Verdict]:
+def enumerate_perception(engine: Engine) -> list[Decided]:
     """``perception/S``: every clearly classified window of the scenario's class yields its action."""
     vehicle = engine.vehicle
     by_action = _by_action(vehicle)
-    results: list[Verdict] = []
+    results: list[Decided] = []
     for scenario in vehicle.scenarios:
         oid = f"perception/{scenario.id}"
         span = scenario.span
@@ -224,11 +225,11 @@ def _situation_codes(stimulus: m.Stimulus, situation: m.Situation) -> list[list[
     return given + [free] * (stimulus.window - len(given))
 
 
-def enumerate_situations(engine: Engine) -> list[Verdict]:
+def enumerate_situations(engine: Engine) -> list[Decided]:
     """``situation/Q``: every window the situation stands for yields exactly its action."""
     vehicle = engine.vehicle
     by_action = _by_action(vehicle)
-    results: list[Verdict] = []
+    results: list[Decided] = []
     for situation in vehicle.situations:
         oid = f"situation/{situation.id}"
         span = situation.span
@@ -264,7 +265,7 @@ def enumerate_situations(engine: Engine) -> list[Verdict]:
     return results
 
 
-def enumerate_determinism(engine: Engine) -> Verdict:
+def enumerate_determinism(engine: Engine) -> Decided:
     """``determinism``: no reachable output state makes two guards hold (nor none, without ``otherwise``)."""
     vehicle = engine.vehicle
     actuation = vehicle.actuation
@@ -299,13 +300,13 @@ def enumerate_determinism(engine: Engine) -> Verdict:
                           None, span, details={"output_states": 2 ** len(vehicle.circuit.outputs)})
     track = en.track_of_codes(engine.stimulus, reached.first[int(np.argmax(bad))])
     run = engine.counterexample(track)
-    vector = output_vector(run.outputs, vehicle.circuit.outputs)
+    vector = output_vector_of(run.outputs, vehicle.circuit.outputs)
     scenarios = tuple(s.id for s in vehicle.scenarios if scenario_vector(vehicle, engine.compiled, s) == vector)
     return Obligation(oid, Kind.DETERMINISM, "actuation", Status.VIOLATED, overlap_message(vehicle, run, scenarios),
                       Overlap(run, scenarios), overlap_span(vehicle, run))
 
 
-def enumerate_realizability(engine: Engine) -> Verdict:
+def enumerate_realizability(engine: Engine) -> Decided:
     """``realizability``: scenarios needing different actions have different outputs, and every
     intended action is selected by some reachable output state."""
     vehicle = engine.vehicle
@@ -345,7 +346,7 @@ def enumerate_realizability(engine: Engine) -> Verdict:
     return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.VIOLATED, realizability_message(found), found, first)
 
 
-def enumerate_coverage(engine: Engine) -> Verdict:
+def enumerate_coverage(engine: Engine) -> Decided:
     """``coverage``: every guarded case is selected by some scenario; dead cases named."""
     vehicle = engine.vehicle
     exercised: dict[str, list[str]] = {c.id: [] for c in vehicle.actuation.cases}
@@ -358,7 +359,7 @@ def enumerate_coverage(engine: Engine) -> Verdict:
     return coverage_obligation(vehicle, exercised)
 
 
-def enumerate_intents(engine: Engine) -> list[Verdict]:
+def enumerate_intents(engine: Engine) -> list[Decided]:
     """``intent/I``: every window of the domain the pattern matches yields exactly the intent's action
     (the least failing window is the counterexample); a pattern matching no window is violated."""
     vehicle, stimulus = engine.vehicle, engine.stimulus
@@ -371,7 +372,7 @@ def enumerate_intents(engine: Engine) -> list[Verdict]:
     states = en.output_states(engine.batch, stimulus, features.codes)
     by_action = _by_action(vehicle)
     answerable = functools.cache(lambda: tracks_answered(vehicle))  # rule 3's condition, at the first violation
-    results: list[Verdict] = []
+    results: list[Decided] = []
     for intent in vehicle.intents:
         mask = features.matching(stimulus, intent)
         if not mask.any():
@@ -416,7 +417,7 @@ def _failing_outputs(engine: Engine, features: en.WindowFeatures, states: npt.ND
     return FailingOutputs(tuple(found))
 
 
-def enumerate_exhaustive(engine: Engine) -> list[Verdict]:
+def enumerate_exhaustive(engine: Engine) -> list[Decided]:
     """``exhaustive``: every in-view window is of a class, an intent or a situation (one numpy pass)."""
     vehicle, stimulus = engine.vehicle, engine.stimulus
     if vehicle.exhaustive is None:
@@ -430,13 +431,13 @@ def enumerate_exhaustive(engine: Engine) -> list[Verdict]:
     return [exhaustive_obligation(vehicle, kinds, windows - 1)]
 
 
-def enumerate_robust(engine: Engine) -> list[Verdict]:
+def enumerate_robust(engine: Engine) -> list[Decided]:
     """``robust/S``: the class's track at each distinct speed of the declared range gives the action."""
     vehicle, stimulus = engine.vehicle, engine.stimulus
     if vehicle.robust is None:
         return []
     by_action = _by_action(vehicle)
-    results: list[Verdict] = []
+    results: list[Decided] = []
     for scenario in vehicle.scenarios:
         case = by_action.get(scenario.action)
         samples = speed_samples(stimulus, vehicle.robust.low, vehicle.robust.high)
@@ -448,14 +449,14 @@ def enumerate_robust(engine: Engine) -> list[Verdict]:
     return results
 
 
-def enumerate_circuit(vehicle: m.Vehicle, kinds: frozenset[str] | None = None) -> list[Verdict]:
-    """Every SMT obligation of :func:`verifier.obligations.solver.check_circuit`, in the same order, decided by
+def enumerate_circuit(vehicle: m.Vehicle, kinds: frozenset[str] | None = None) -> list[Decided]:
+    """Every SMT obligation of :func:`verifier.obligations.solver.check_circuit_smt`, in the same order, decided by
     enumeration (a :class:`Beyond` where the windows are too many); ``kinds`` restricts the kinds."""
     if vehicle.stimulus is None:
         return []
     engine = Engine(vehicle)
     want = (lambda kind: kinds is None or kind in kinds)
-    results: list[Verdict] = []
+    results: list[Decided] = []
     if want("table"):
         results += enumerate_tables(engine)
     if want("action"):

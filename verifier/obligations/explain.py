@@ -12,9 +12,9 @@ from fractions import Fraction
 
 from verifier.concrete import logic
 from verifier import model as m
-from verifier.counterexamples import (Collision, Collisions, DeadCases, IntentFailure, RobustFailure, Run, RunStep,
+from verifier.counterexamples import (Collision, Collisions, DeadCases, IntentFailure, RobustFailure, Replay, RunStep,
                                       SpeedFailure, Unclassified, UnclassifiedKind)
-from verifier.concrete.semantics import CompiledCircuit, output_values, simulate
+from verifier.concrete.semantics import CompiledCircuit, output_values, run_circuit
 from verifier.concrete.semantics import Run as SemanticRun
 from verifier.concrete.stimulus import Track, scenario_inputs, sensor_inputs, speed_samples, speed_track
 from verifier.notation import output_vector as _bits
@@ -23,12 +23,12 @@ from verifier.records import record
 from verifier.results import Kind, Obligation, Status
 
 __all__ = ["MAX_FAILING_STATES", "FailingOutputs", "coverage_obligation", "demands_elsewhere", "describe_run", "levels",
-           "output_vector", "overlap_message", "realizability_message", "scenario_run", "scenario_vector", "trace_back",
+           "overlap_message", "realizability_message", "scenario_run", "scenario_vector", "trace_back",
            "why_not", "intent_obligation", "exhaustive_obligation", "robust_obligation", "robustness_table",
            "DEFAULT_SPEEDS"]
 
 
-def describe_run(vehicle: m.Vehicle, run: SemanticRun, track: Sequence[tuple[str | None, int]] | None = None) -> Run:
+def describe_run(vehicle: m.Vehicle, run: SemanticRun, track: Sequence[tuple[str | None, int]] | None = None) -> Replay:
     """A run as a counterexample a person can read: per step the mate, inputs, potentials, spikes."""
     neurons = [n.id for n in vehicle.circuit.neurons]
     steps = []
@@ -44,17 +44,12 @@ def describe_run(vehicle: m.Vehicle, run: SemanticRun, track: Sequence[tuple[str
     holding = tuple(c.id for c in logic.holding_cases(vehicle.actuation, values))
     selected = tuple(str(c.action) for c in logic.select(vehicle.actuation, values))
     final = run.final  # a property that builds a dict: once, not once per neuron
-    return Run(tuple(steps), {n: final[n] for n in neurons}, values, holding, selected)
+    return Replay(tuple(steps), {n: final[n] for n in neurons}, values, holding, selected)
 
 
-def output_vector(values: Mapping[str, bool], outputs: Sequence[str]) -> str:
-    """Output-neuron truth values as a bit string in ``outputs`` order, e.g. ``1001``."""
-    return output_vector_of(values, outputs)
-
-
-def why_not(vehicle: m.Vehicle, run: Run, case: m.Case | None, action: m.WheelAction) -> str:
+def why_not(vehicle: m.Vehicle, run: Replay, case: m.Case | None, action: m.WheelAction) -> str:
     """Why ``run`` does not select exactly ``action`` (``case`` is the case producing it, if any)."""
-    vector = output_vector(run.outputs, vehicle.circuit.outputs)
+    vector = output_vector_of(run.outputs, vehicle.circuit.outputs)
     if case is None:
         return f"no case of the logic produces {action}"
     if len(run.selected) > 1:
@@ -64,9 +59,9 @@ def why_not(vehicle: m.Vehicle, run: Run, case: m.Case | None, action: m.WheelAc
     return f"outputs {vector} select {run.selected[0]}"
 
 
-def overlap_message(vehicle: m.Vehicle, run: Run, scenarios: Sequence[str]) -> str:
+def overlap_message(vehicle: m.Vehicle, run: Replay, scenarios: Sequence[str]) -> str:
     """The ``determinism`` violation in words: the reachable output state of ``run`` and its guards."""
-    vector = output_vector(run.outputs, vehicle.circuit.outputs)
+    vector = output_vector_of(run.outputs, vehicle.circuit.outputs)
     if len(run.guards_holding) > 1:
         message = (f"reachable output state {'/'.join(vehicle.circuit.outputs)} = {vector} satisfies "
                    f"{' and '.join(run.guards_holding)} at once")
@@ -77,7 +72,7 @@ def overlap_message(vehicle: m.Vehicle, run: Run, scenarios: Sequence[str]) -> s
     return message
 
 
-def overlap_span(vehicle: m.Vehicle, run: Run) -> m.Span | None:
+def overlap_span(vehicle: m.Vehicle, run: Replay) -> m.Span | None:
     """Where a ``determinism`` violation is located: the line of the second case whose guard holds on the
     reachable state (the guard that overlaps an earlier one), or the actuation block when no guard holds
     and it has no ``otherwise`` (what is missing is a case)."""
@@ -128,7 +123,7 @@ def demands_elsewhere(vehicle: m.Vehicle, intent: m.Intent) -> list[tuple[str, m
             *((f"intent/{i.id}", i) for i in vehicle.intents if i.id != intent.id and i.action != intent.action)]
 
 
-def intent_obligation(vehicle: m.Vehicle, intent: m.Intent, failing: tuple[Run, Track] | None,
+def intent_obligation(vehicle: m.Vehicle, intent: m.Intent, failing: tuple[Replay, Track] | None,
                       matches_any: bool = True, answer: FailingOutputs | None = None) -> Obligation:
     """The ``intent/I`` verdict, shared by both engines: proved, violated on the least ``failing`` window
     (its replayed run and track, and where the failing windows land: ``answer``, None if undecided), or
@@ -151,7 +146,7 @@ def intent_obligation(vehicle: m.Vehicle, intent: m.Intent, failing: tuple[Run, 
 
 
 def robust_obligation(vehicle: m.Vehicle, scenario: m.Scenario,
-                      failing: Sequence[tuple[tuple[Fraction, Fraction], Track, Run]]) -> Obligation:
+                      failing: Sequence[tuple[tuple[Fraction, Fraction], Track, Replay]]) -> Obligation:
     """The ``robust/S`` verdict, shared by both engines, from the failing speed intervals (each with its
     track and replayed run), in increasing speed; none: proved over the declared range."""
     claim = vehicle.robust
@@ -201,7 +196,7 @@ def robustness_table(vehicle: m.Vehicle, compiled: CompiledCircuit) -> tuple[tup
         cells = []
         for first, _ in samples:
             track = speed_track(vehicle.stimulus, scenario.motion, first)
-            run = simulate(compiled, sensor_inputs(vehicle.stimulus, vehicle.circuit, track), vehicle.stimulus.window)
+            run = run_circuit(compiled, sensor_inputs(vehicle.stimulus, vehicle.circuit, track), vehicle.stimulus.window)
             selected = logic.select(vehicle.actuation, logic.output_map(vehicle.circuit.outputs,
                                                                         output_values(vehicle.circuit, run)))
             cells.append(str(selected[0].action) if len(selected) == 1 else "ambiguous" if selected else "none")
@@ -237,14 +232,14 @@ def scenario_run(vehicle: m.Vehicle, compiled: CompiledCircuit, scenario: m.Scen
     """The interpreter's run on a scenario's own track."""
     assert vehicle.stimulus is not None
     values = scenario_inputs(vehicle.stimulus, vehicle.circuit, scenario.motion)
-    return simulate(compiled, values, vehicle.stimulus.window)
+    return run_circuit(compiled, values, vehicle.stimulus.window)
 
 
 def scenario_vector(vehicle: m.Vehicle, compiled: CompiledCircuit, scenario: m.Scenario) -> str:
     """The output vector (:func:`output_vector`) of a scenario's run."""
     run = scenario_run(vehicle, compiled, scenario)
     values = logic.output_map(vehicle.circuit.outputs, output_values(vehicle.circuit, run))
-    return output_vector(values, vehicle.circuit.outputs)
+    return output_vector_of(values, vehicle.circuit.outputs)
 
 
 def trace_back(vehicle: m.Vehicle, compiled: CompiledCircuit, a: m.Scenario, b: m.Scenario) -> Collision:
@@ -271,7 +266,7 @@ def trace_back(vehicle: m.Vehicle, compiled: CompiledCircuit, a: m.Scenario, b: 
         phase = "behaviour partitioning (the perception model)"
         verdict = "even the sensor inputs are identical: the perception (stimulus model) must change"
     values = logic.output_map(vehicle.circuit.outputs, output_values(vehicle.circuit, run_a))
-    return Collision((a.id, b.id), (str(a.action), str(b.action)), output_vector(values, vehicle.circuit.outputs),
+    return Collision((a.id, b.id), (str(a.action), str(b.action)), output_vector_of(values, vehicle.circuit.outputs),
                      phase, verdict, tuple(final_diff), tuple(spike_diff), tuple(input_diff))
 
 

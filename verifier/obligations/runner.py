@@ -34,10 +34,10 @@ def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str
 
         obligations.extend(check_circuit(vehicle, timeout_s, engine, kinds))
     elif vehicle.stimulus is not None and (kinds is None or kinds & smt_kinds):
-        from verifier.obligations import solver as checks
+        from verifier.obligations import solver
 
-        options = checks.SolverOptions(timeout_s=timeout_s)
-        obligations.extend(checks.check_circuit(vehicle, options, kinds))  # only the kinds asked for run
+        options = solver.SolverOptions(timeout_s=timeout_s)
+        obligations.extend(solver.check_circuit_smt(vehicle, options, kinds))  # only the kinds asked for run
     if vehicle.bounds is not None and vehicle.stimulus is not None and (kinds is None or "bound" in kinds) \
             and not needs_tick_context(vehicle):
         from verifier.obligations.bounds import check_bounds

@@ -21,22 +21,22 @@ from verifier import model as m
 from verifier.counterexamples import (CellMismatch, Collision, Collisions, FailingTrack, Overlap,
                                       PerceptionFailure, SituationFailure, TableMismatch, UnclassifiedKind,
                                       Unreachable, WrongAction)
-from verifier.counterexamples import Run as Replay
+from verifier.counterexamples import Replay
 from verifier.obligations.explain import (MAX_FAILING_STATES, FailingOutputs, coverage_obligation, describe_run, exhaustive_obligation,
                               demands_elsewhere, intent_obligation, overlap_message, overlap_span, realizability_message,
                               robust_obligation, scenario_vector, trace_back)
 from verifier.obligations.explain import levels as _levels
-from verifier.obligations.explain import output_vector as _output_vector
 from verifier.obligations.explain import why_not as _why_not
 from verifier.notation import output_vector as _bits
+from verifier.notation import output_vector_of
 from verifier.results import Kind, Obligation, Status
 from verifier.obligations.diagnose import tracks_answered
-from verifier.concrete.semantics import CompiledCircuit, Run, compile_circuit, never_true_outputs, output_values, simulate
+from verifier.concrete.semantics import CompiledCircuit, Run, compile_circuit, never_true_outputs, output_values, run_circuit
 from verifier.smt.domain import MateVars, decode_track, domain_steps, sector_codes
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
 from verifier.smt.logic import encode_selected, forbidden_states
 from verifier.concrete.patterns import matches, unclassified_counts
-from verifier.smt.patterns import (Shape, class_formula, free_window, in_view, kind_formulas, least_window,
+from verifier.smt.patterns import (Shape, class_formula, free_window, in_view_term, kind_formulas, least_window,
                                    pattern_formula, situation_formula)
 from verifier.smt.steady import CHECK_PARAMS, global_params, steady
 from verifier.records import record
@@ -269,7 +269,7 @@ class _Session:
         over them are the same (the same constants) and ask the same claims."""
         if track not in self._tracks:
             values = sensor_inputs(self.stimulus, self.vehicle.circuit, track)
-            run = simulate(self.compiled, values, self.window)
+            run = run_circuit(self.compiled, values, self.window)
             final = run.final
             readout = self.vehicle.circuit.readout
             self._tracks[track] = (Concrete(
@@ -431,7 +431,7 @@ def _least_track_from(session: _Session, query: _Query, mate: Mapping[int, MateV
 def _replay_model(session: _Session, model: z3.ModelRef, mate: Mapping[int, MateVars]) -> tuple[Run, Track]:
     track = decode_track(session.stimulus, model, mate)
     values = sensor_inputs(session.stimulus, session.vehicle.circuit, track)
-    return simulate(session.compiled, values, session.window), track
+    return run_circuit(session.compiled, values, session.window), track
 
 
 def _holds_on(session: _Session, formulas: Sequence[z3.BoolRef], enc: Encoding, mate: Mapping[int, MateVars],
@@ -691,7 +691,7 @@ def _overlapping(vehicle: m.Vehicle, compiled: CompiledCircuit, stimulus: m.Stim
     """:func:`_overlaps` on the interpreter's run of ``track`` (its length is the window): two guards hold,
     or (without ``otherwise``) none; for ordered cases only the latter."""
     actuation = vehicle.actuation
-    run = simulate(compiled, sensor_inputs(stimulus, vehicle.circuit, track), len(track))
+    run = run_circuit(compiled, sensor_inputs(stimulus, vehicle.circuit, track), len(track))
     holding = logic.holding_cases(actuation, logic.output_map(vehicle.circuit.outputs, output_values(compiled, run)))
     none = logic.otherwise_case(actuation) is None and not holding
     return none if actuation.mode is m.ActuationMode.ORDERED else len(holding) >= 2 or none
@@ -747,9 +747,9 @@ def check_determinism(vehicle: m.Vehicle, options: SolverOptions = SolverOptions
         track = _least_track(session, solver, mate, fails)
         if not session.records and not _holds_on(session, [*domain, z3.Or(*bad)], enc, mate, track):
             track = decode_track(session.stimulus, _least_window(session, solver, mate), mate)  # never expected
-    replayed = simulate(session.compiled, sensor_inputs(session.stimulus, vehicle.circuit, track), session.window)
+    replayed = run_circuit(session.compiled, sensor_inputs(session.stimulus, vehicle.circuit, track), session.window)
     run = describe_run(vehicle, replayed, track)
-    scenarios = tuple(s.id for s in vehicle.scenarios if _scenario_vector(session, s) == _output_vector(
+    scenarios = tuple(s.id for s in vehicle.scenarios if _scenario_vector(session, s) == output_vector_of(
         run.outputs, vehicle.circuit.outputs))
     return Obligation(oid, Kind.DETERMINISM, "actuation", Status.VIOLATED, overlap_message(vehicle, run, scenarios),
                       Overlap(run, scenarios), overlap_span(vehicle, run))
@@ -919,7 +919,7 @@ def check_intents(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
         selects = encode_selected(vehicle.actuation, case, enc.outputs, session.ctx) if case is not None else None
         claim = [*domain, matched, *([z3.Not(selects)] if selects is not None else [])]
         if found is not None and _holds_on(session, claim, enc, mate, found):
-            replayed = simulate(session.compiled, sensor_inputs(session.stimulus, vehicle.circuit, found), session.window)
+            replayed = run_circuit(session.compiled, sensor_inputs(session.stimulus, vehicle.circuit, found), session.window)
             results.append(intent_obligation(vehicle, intent, (describe_run(vehicle, replayed, found), found),
                                              answer=_failing_outputs(session, intent, claim, replayed)
                                              if answerable() else None))
@@ -952,7 +952,7 @@ def check_intents(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
                     continue
                 replayed, found = _replay_model(session, _least_window(session, search, mate), mate)
             else:
-                replayed = simulate(session.compiled, sensor_inputs(session.stimulus, vehicle.circuit, found),
+                replayed = run_circuit(session.compiled, sensor_inputs(session.stimulus, vehicle.circuit, found),
                                     session.window)
             results.append(intent_obligation(vehicle, intent, (describe_run(vehicle, replayed, found), found),
                                              answer=_failing_outputs(session, intent, claim, replayed)
@@ -1091,7 +1091,7 @@ def _least_failing_scan(session: _Session, intent: m.Intent, case: m.Case | None
     for track in itertools.islice(itertools.product(positions(stimulus), repeat=stimulus.window), min(start, stop), stop):
         if not matches(stimulus, intent, track):
             continue
-        run = simulate(session.compiled, sensor_inputs(stimulus, vehicle.circuit, track), session.window)
+        run = run_circuit(session.compiled, sensor_inputs(stimulus, vehicle.circuit, track), session.window)
         selected = logic.select(vehicle.actuation, logic.output_map(vehicle.circuit.outputs,
                                                                     output_values(vehicle.circuit, run)))
         if case is None or [c.id for c in selected] != [case.id]:
@@ -1114,7 +1114,7 @@ def check_exhaustive(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
     classified = [class_formula(shape, m.Motion(h, d)) for h in m.Horizontal for d in m.Depth]
     classified += [pattern_formula(shape, i) for i in vehicle.intents]
     classified += [situation_formula(shape, q) for q in vehicle.situations]
-    open_window = z3.And(in_view(shape), z3.Not(z3.Or(*classified)))
+    open_window = z3.And(in_view_term(shape), z3.Not(z3.Or(*classified)))
     solver = session.solver()
     solver.add(*domain, open_window)
     status = solver.check()
@@ -1140,7 +1140,7 @@ def check_exhaustive(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
     return [exhaustive_obligation(vehicle, kinds, windows - 1 if counted is not None else None)]
 
 
-def check_circuit(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
+def check_circuit_smt(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
                   kinds: frozenset[str] | None = None) -> list[Obligation]:
     """All SMT obligations (or those of ``kinds``), in catalogue order, with Python's cyclic collector
     paused (:mod:`verifier.smt.steady`): the counterexamples z3 picks must not depend on the process's past."""

@@ -202,7 +202,7 @@ def trace_rules(vehicle: m.Vehicle) -> list[TraceRule]:
 def _untabled(vehicle: m.Vehicle, scenario: m.Scenario) -> str:
     """A scenario with no table row, and the row the circuit computes for it (to check against the paper,
     then paste), when there is a table and the circuit's final potentials depend on the track alone."""
-    from verifier.concrete.semantics import compile_circuit, simulate
+    from verifier.concrete.semantics import compile_circuit, run_circuit
     from verifier.concrete.stimulus import mate_track, reads_context, sensor_inputs
 
     stimulus = vehicle.stimulus
@@ -210,7 +210,7 @@ def _untabled(vehicle: m.Vehicle, scenario: m.Scenario) -> str:
         return ""
     table = vehicle.tables[0]
     track = mate_track(stimulus, scenario.motion)
-    final = simulate(compile_circuit(vehicle.circuit), sensor_inputs(stimulus, vehicle.circuit, track),
+    final = run_circuit(compile_circuit(vehicle.circuit), sensor_inputs(stimulus, vehicle.circuit, track),
                      stimulus.window).final
     cells = " ".join("." if final[c] == 0 else str(final[c]) for c in table.columns)
     aggregates = " ".join(str(a.value(table.columns, final)) for a in table.aggregates)

@@ -2,7 +2,7 @@
 
 The renderers (:mod:`verifier.report.html`, :mod:`verifier.report.markdown`) and
 ``report.json`` all read the same :func:`build_data` result, so the three files can
-never disagree.  Expensive parts have size limits (:data:`LIMITS`); a part skipped for
+never disagree.  Expensive parts have size limits (:data:`REPORT_LIMITS`); a part skipped for
 its size is listed in ``data["skipped"]`` with the reason, and the report says so.
 """
 
@@ -14,12 +14,12 @@ from typing import Any
 from verifier.concrete import logic
 from verifier import model as m
 from verifier.results import EVIDENCE_TEXT, KIND_ORDER, CheckReport, Status
-from verifier.concrete.semantics import CompiledCircuit, Run, compile_circuit, output_values, simulate
+from verifier.concrete.semantics import CompiledCircuit, Run, compile_circuit, output_values, run_circuit
 from verifier.concrete.stimulus import Position, mate_track, positions, scenario_inputs
 from verifier.obligations.trace import partition_members
 from verifier.notation import output_vector
 
-LIMITS: dict[str, int] = {
+REPORT_LIMITS: dict[str, int] = {
     # Reachability enumerates every input the stimulus model allows: (1 + sectors * max_intensity) ** window
     # runs of the interpreter.  Above this many runs (or the neuron-step budget below) it is "not computed".
     "reachability_runs": 100_000,
@@ -201,7 +201,7 @@ def scenario_runs(vehicle: m.Vehicle, compiled: CompiledCircuit | None) -> dict[
     if compiled is None or vehicle.stimulus is None:
         return {}
     stimulus = vehicle.stimulus
-    return {s.id: simulate(compiled, scenario_inputs(stimulus, vehicle.circuit, s.motion), stimulus.window)
+    return {s.id: run_circuit(compiled, scenario_inputs(stimulus, vehicle.circuit, s.motion), stimulus.window)
             for s in vehicle.scenarios}
 
 
@@ -209,7 +209,7 @@ def state_of(vehicle: m.Vehicle, run: Run) -> str:
     return output_vector(output_values(vehicle.circuit, run))
 
 
-def track_text(track: Sequence[Position]) -> str:
+def positions_text(track: Sequence[Position]) -> str:
     return " ".join(f"{s}@{p}" if s else "-" for s, p in track)
 
 
@@ -231,7 +231,7 @@ def scenarios_section(vehicle: m.Vehicle, runs: dict[str, Run], report: CheckRep
             "scenario": s.id,
             "motion": f"{s.motion.horizontal.value} {s.motion.depth.value}",
             "intended": str(s.action),
-            "track": track_text(mate_track(vehicle.stimulus, s.motion)),
+            "track": positions_text(mate_track(vehicle.stimulus, s.motion)),
             "inputs": {k: list(v) for k, v in run.inputs.items()},
             "potentials": {n: list(run.potentials[n]) for n in neurons},
             "spikes": {n: [t + 1 for t, x in enumerate(run.spikes[n]) if x] for n in neurons},
@@ -289,11 +289,11 @@ def reachability(vehicle: m.Vehicle, compiled: CompiledCircuit | None) -> dict[s
     choices = positions(stimulus)
     runs = len(choices) ** stimulus.window
     work = runs * max(1, len(vehicle.circuit.neurons)) * stimulus.window
-    if runs > LIMITS["reachability_runs"] or work > LIMITS["reachability_neuron_steps"]:
+    if runs > REPORT_LIMITS["reachability_runs"] or work > REPORT_LIMITS["reachability_neuron_steps"]:
         return {"computed": False, "runs": runs,
                 "reason": f"{len(choices)}^{stimulus.window} = {runs} inputs x {len(vehicle.circuit.neurons)} neurons is "
-                          f"above the limit ({LIMITS['reachability_runs']} inputs, "
-                          f"{LIMITS['reachability_neuron_steps']} neuron-steps); the SMT obligations "
+                          f"above the limit ({REPORT_LIMITS['reachability_runs']} inputs, "
+                          f"{REPORT_LIMITS['reachability_neuron_steps']} neuron-steps); the SMT obligations "
                           f"(determinism, realizability) still cover every input"}
     from verifier.concrete import batched as en
 
@@ -302,7 +302,7 @@ def reachability(vehicle: m.Vehicle, compiled: CompiledCircuit | None) -> dict[s
     counts: dict[str, int] = {}
     for state_bits, count, first in en.state_counts(en.compile_batch(vehicle.circuit), stimulus):
         state = output_vector(state_bits)
-        witnesses[state] = track_text([choices[k] for k in first])
+        witnesses[state] = positions_text([choices[k] for k in first])
         counts[state] = count
     return {"computed": True, "runs": runs, "choices_per_step": len(choices),
             "states": {s: {"inputs": counts[s], "example": witnesses[s]} for s in sorted(witnesses)}}
@@ -311,9 +311,9 @@ def reachability(vehicle: m.Vehicle, compiled: CompiledCircuit | None) -> dict[s
 def truth_table(vehicle: m.Vehicle, runs: dict[str, Run], reach: dict[str, Any]) -> dict[str, Any]:
     outputs = vehicle.circuit.outputs
     k = len(outputs)
-    if k > LIMITS["truth_table_outputs"]:
+    if k > REPORT_LIMITS["truth_table_outputs"]:
         return {"computed": False, "outputs": list(outputs),
-                "reason": f"{k} outputs give 2^{k} rows, above the limit of 2^{LIMITS['truth_table_outputs']}"}
+                "reason": f"{k} outputs give 2^{k} rows, above the limit of 2^{REPORT_LIMITS['truth_table_outputs']}"}
     by_state: dict[str, list[str]] = {}
     for sid, run in runs.items():
         by_state.setdefault(state_of(vehicle, run), []).append(sid)
@@ -378,23 +378,23 @@ def build_data(vehicle: m.Vehicle, report: CheckReport, fuzz: dict[str, Any] | N
     if not truth.get("computed"):
         skipped.append({"part": "truth table", "reason": truth["reason"]})
     c = vehicle.circuit
-    if len(c.neurons) + len(c.sensors) > LIMITS["circuit_diagram_nodes"] or len(c.synapses) > LIMITS["circuit_diagram_synapses"]:
+    nodes, synapses = REPORT_LIMITS["circuit_diagram_nodes"], REPORT_LIMITS["circuit_diagram_synapses"]
+    if len(c.neurons) + len(c.sensors) > nodes or len(c.synapses) > synapses:
         skipped.append({"part": "circuit diagram",
                         "reason": f"{len(c.sensors)} sensors + {len(c.neurons)} neurons, {len(c.synapses)} synapses: above "
-                                  f"the limit ({LIMITS['circuit_diagram_nodes']} nodes, {LIMITS['circuit_diagram_synapses']} "
-                                  "synapses) for a readable graphviz drawing"})
+                                  f"the limit ({nodes} nodes, {synapses} synapses) for a readable graphviz drawing"})
     trace_nodes = (len(vehicle.requirements) + len(vehicle.partitions) + len(c.sensors) + len(c.neurons)
                    + len(vehicle.actuation.cases) + len(vehicle.scenarios) + len(vehicle.situations) + len(vehicle.tables))
-    if trace_nodes > LIMITS["trace_diagram_nodes"]:
+    if trace_nodes > REPORT_LIMITS["trace_diagram_nodes"]:
         skipped.append({"part": "traceability graph",
-                        "reason": f"{trace_nodes} nodes, above the limit of {LIMITS['trace_diagram_nodes']}; "
+                        "reason": f"{trace_nodes} nodes, above the limit of {REPORT_LIMITS['trace_diagram_nodes']}; "
                                   "the matrix below still lists every link"})
-    if len(c.neurons) + len(c.sensors) > LIMITS["raster_rows"]:
+    if len(c.neurons) + len(c.sensors) > REPORT_LIMITS["raster_rows"]:
         skipped.append({"part": "spike rasters",
-                        "reason": f"{len(c.neurons) + len(c.sensors)} rows, above the limit of {LIMITS['raster_rows']}"})
-    if len(c.neurons) > LIMITS["counterexample_neurons"]:
+                        "reason": f"{len(c.neurons) + len(c.sensors)} rows, above the limit of {REPORT_LIMITS['raster_rows']}"})
+    if len(c.neurons) > REPORT_LIMITS["counterexample_neurons"]:
         skipped.append({"part": "counterexample step tables",
-                        "reason": f"{len(c.neurons)} neurons, above the limit of {LIMITS['counterexample_neurons']} "
+                        "reason": f"{len(c.neurons)} neurons, above the limit of {REPORT_LIMITS['counterexample_neurons']} "
                                   "columns; the steps are in report.json"})
     return {
         "summary": {**summary(report), "fuzz": fuzz_evidence(fuzz)},
@@ -407,7 +407,7 @@ def build_data(vehicle: m.Vehicle, report: CheckReport, fuzz: dict[str, Any] | N
         "notes": [{"id": n.id, "text": " ".join(n.text.split()), "location": loc(n.span)} for n in vehicle.notes],
         "window": vehicle.stimulus.window if vehicle.stimulus else None,
         "skipped": skipped,
-        "limits": dict(LIMITS),
+        "limits": dict(REPORT_LIMITS),
     }
 
 

@@ -6,7 +6,7 @@ from html import escape
 from typing import Any
 
 from verifier.counterexamples import (Collisions, ContractFailure, Counterexample, DeadCases, IntentFailure, Orphans,
-                                      Overlap, PerceptionFailure, Run, SituationFailure, StaleExpectation, TableMismatch,
+                                      Overlap, PerceptionFailure, Replay, SituationFailure, StaleExpectation, TableMismatch,
                                       Unclassified, WrongAction, run_of)
 from verifier.report.terminal import render_behaviour_counterexample, unknown_note
 from verifier.report.data import FUZZ_STATUS_TEXT, skipped
@@ -94,7 +94,7 @@ def skip_note(reason: str) -> str:
     return f'<p class="skip">Not shown: {e(reason)}.</p>'
 
 
-def figure(svg: str | None, caption: str, reason: str | None = None) -> str:
+def figure_block(svg: str | None, caption: str, reason: str | None = None) -> str:
     if svg is None:
         return skip_note(reason or "not drawn")
     return f"<figure>\n{svg}\n<figcaption>{caption}</figcaption>\n</figure>"
@@ -363,7 +363,7 @@ def counterexample_html(cex: Counterexample, max_neurons: int) -> str:
     return "\n".join(out)
 
 
-def run_html(run: Run, max_neurons: int, intended: str | None) -> str:
+def run_html(run: Replay, max_neurons: int, intended: str | None) -> str:
     """A replayed window as a table (mate, sensor inputs, potentials with spikes, final potentials) and
     what the logic makes of its outputs."""
     out = []
@@ -467,7 +467,7 @@ def simulation_html(figures: list[tuple[str, str]] | None) -> str:
     if not figures:
         return ('<p class="hook">Simulation figures: none yet. This section is the hook for them — pass figure '
                 'files to <code>bvverify report --figure FILE</code> (or <code>build_files(..., figures=[...])</code>).</p>')
-    return "\n".join(figure(markup, e(caption)) for markup, caption in figures)
+    return "\n".join(figure_block(markup, e(caption)) for markup, caption in figures)
 
 
 def render_html(report: CheckReport, data: dict[str, Any], svgs: dict[str, str | None], svg_errors: dict[str, str],
@@ -493,15 +493,15 @@ def render_html(report: CheckReport, data: dict[str, Any], svgs: dict[str, str |
         parts.append(f'<section id="{key}">\n<h2>{e(dict(SECTIONS)[key])}</h2>\n{body}\n</section>')
 
     section("summary", summary_html(data, report))
-    section("process", figure(svgs.get("process"), "The four phases of the process, each with its items: behaviour "
+    section("process", figure_block(svgs.get("process"), "The four phases of the process, each with its items: behaviour "
                               "definition → behaviour partitioning → partition realization by a spiking circuit → "
                               "actuation by wheel logic.", reason("process", "process diagram")))
     window = data["window"]
-    section("circuit", circuit_legend() + figure(
+    section("circuit", circuit_legend() + figure_block(
         svgs.get("circuit"), "The spiking circuit: sensors at the left, partitions as nested clusters (labelled with "
         f"the requirements they realize), thresholds inside the neurons. Window: {window} steps.",
         reason("circuit", "circuit diagram")))
-    section("traceability", "<h3>Traceability graph</h3>" + trace_legend(legend_links()) + figure(
+    section("traceability", "<h3>Traceability graph</h3>" + trace_legend(legend_links()) + figure_block(
         svgs.get("trace"), "An arrow u → v means v depends on u (a change to u may change v). The neuron → scenario "
         "table-cell links are not drawn; the matrix below covers them.", reason("trace", "traceability graph"))
         + "<h3>Traceability matrix</h3>" + matrix_html(data["traceability"]))
@@ -521,7 +521,7 @@ def render_html(report: CheckReport, data: dict[str, Any], svgs: dict[str, str |
         rasters.append('<div class="rasters">')
         for sc in data["scenarios"]:
             key = f"raster:{sc['scenario']}"
-            rasters.append(figure(svgs.get(key), f"{e(sc['scenario'])}: mate per step <code>{e(sc['track'])}</code>.",
+            rasters.append(figure_block(svgs.get(key), f"{e(sc['scenario'])}: mate per step <code>{e(sc['track'])}</code>.",
                                   svg_errors.get(key)))
         rasters.append("</div>")
     section("rasters", "\n".join(rasters))

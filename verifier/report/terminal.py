@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-from verifier.counterexamples import (Collisions, ContractFailure, Counterexample, DeadCases, Orphans, Run,
+from verifier.counterexamples import (Collisions, ContractFailure, Counterexample, DeadCases, Orphans, Replay,
                                       StaleExpectation, TableMismatch, Unclassified, run_of)
 from verifier import model as m
 from verifier.results import EVIDENCE_TEXT, CheckReport, Obligation, Status
@@ -15,7 +15,7 @@ LABEL = {Status.PROVED: "proved", Status.HOLDS: "holds", Status.EXPECTED: "expec
 
 def render_behaviour_counterexample(cex: ContractFailure, indent: str = "") -> list[str]:
     """A failed closed-loop contract in words: the motion, the episode, each broken guarantee with its
-    figures (:func:`verifier.sim.contracts.evaluate`: speeds along the vehicle-mate line, said in words)."""
+    figures (:func:`verifier.sim.contracts.evaluate_contract`: speeds along the vehicle-mate line, said in words)."""
     lines = [f"{indent}contract {cex.contract} on the simulated motion {cex.motion}"]
     start, end = cex.number("from"), cex.number("to")
     if start is not None and end is not None:
@@ -75,7 +75,7 @@ def render_counterexample(cex: Counterexample, indent: str = "      ") -> list[s
     return lines
 
 
-def render_run(run: Run, indent: str = "      ") -> list[str]:
+def render_run(run: Replay, indent: str = "      ") -> list[str]:
     """A replayed window as a table: per step the mate, the sensor inputs, each neuron's potential (``*``:
     it spikes); then the final potentials, the outputs and what the logic selects."""
     sensors, neurons = run.sensors, run.neurons

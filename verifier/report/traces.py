@@ -16,18 +16,18 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-from verifier.counterexamples import Run, RunStep, run_of
+from verifier.counterexamples import Replay, RunStep, run_of
 from verifier.notation import output_vector, vcd_codes
 from verifier.results import Obligation, Status
 
-__all__ = ["csv_text", "sarif_code_flow", "trace_files", "vcd_text"]
+__all__ = ["trace_csv_text", "sarif_code_flow", "trace_files", "trace_vcd_text"]
 
 
 def _mate(step: RunStep) -> str:
     return "-" if step.where is None else f"{step.where[0]}{step.where[1]}"
 
 
-def vcd_text(obligation_id: str, spec: str, run: Run, actions: Sequence[str]) -> str:
+def trace_vcd_text(obligation_id: str, spec: str, run: Replay, actions: Sequence[str]) -> str:
     """``run`` as a VCD file (module docstring); ``actions`` lists the logic's actions."""
     sensors, neurons = run.sensors, run.neurons
     outputs = list(run.outputs)
@@ -81,7 +81,7 @@ def vcd_text(obligation_id: str, spec: str, run: Run, actions: Sequence[str]) ->
     return "\n".join(lines) + "\n"
 
 
-def csv_text(run: Run) -> str:
+def trace_csv_text(run: Replay) -> str:
     """One row per circuit step: ``t``, the mate, each sensor input, each neuron's ``u``, ``v`` and spike."""
     sensors, neurons = run.sensors, run.neurons
     header = ["t", "mate", *(f"in:{s}" for s in sensors), *(f"u:{n}" for n in neurons),
@@ -103,12 +103,12 @@ def trace_files(obligations: Sequence[Obligation], spec: str, actions: Sequence[
         if o.status is not Status.VIOLATED or run is None:
             continue
         stem = o.id.replace("/", "__")
-        files[f"{stem}.vcd"] = vcd_text(o.id, spec, run, actions)
-        files[f"{stem}.csv"] = csv_text(run)
+        files[f"{stem}.vcd"] = trace_vcd_text(o.id, spec, run, actions)
+        files[f"{stem}.csv"] = trace_csv_text(run)
     return files
 
 
-def sarif_code_flow(run: Run, location: Mapping[str, object]) -> dict[str, object]:
+def sarif_code_flow(run: Replay, location: Mapping[str, object]) -> dict[str, object]:
     """A SARIF ``codeFlow``: one thread-flow location per circuit step (at the obligation's spec line),
     saying where the mate is, which sensors read what and which neurons spike."""
     flow = []

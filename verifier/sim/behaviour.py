@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from verifier.errors import Diagnostic, SpecError
-from verifier.results import judge
+from verifier.results import judge_expectation
 from verifier.lang.loader import models_root
 from verifier.model import CONTROL_TICK_S, Contract, Vehicle
 from verifier.results import Obligation
@@ -81,5 +81,5 @@ def check_behaviour(vehicle: Vehicle, mates: Sequence[Path], body: Body | None =
         for obligation in contract_obligations(vehicle, body, mate_path, trajectory, controller, chosen):
             per_contract[obligation.subject].append((mate_path.name, obligation))
         warnings.extend(tag_warnings(mate_path, body, trajectory.dt))
-    obligations = tuple(judge(combine(c, per_contract[c.id]), c.expectation, "check") for c in chosen)
+    obligations = tuple(judge_expectation(combine(c, per_contract[c.id]), c.expectation, "check") for c in chosen)
     return BehaviourResult(obligations, tuple(warnings))

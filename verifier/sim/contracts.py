@@ -60,7 +60,7 @@ from verifier.sim.run import TickRow, Trajectory, tick_figures
 from verifier.sim.vehicle import Body, advance
 from verifier.records import record
 
-__all__ = ["ATTRIBUTABLE", "EPISODE_THRESHOLD", "Episode", "Sample", "Samples", "Verdict", "beyond_the_body", "evaluate",
+__all__ = ["ATTRIBUTABLE", "EPISODE_THRESHOLD", "Episode", "Sample", "Samples", "Verdict", "beyond_the_body", "evaluate_contract",
            "combine", "episodes_of", "judge", "margin", "obligations_on", "reference_in_view", "samples",
            "tag_warnings"]
 
@@ -385,7 +385,7 @@ def _margin(clause: ContractClause, episode: Episode) -> float:
             "clearance": episode.min_distance - (clause.value or 0.0)}[clause.name]
 
 
-def evaluate(contract: Contract, trajectory: Trajectory, rows: Sequence[TickRow], body: Body,
+def evaluate_contract(contract: Contract, trajectory: Trajectory, rows: Sequence[TickRow], body: Body,
              run_samples: Sequence[Sample], motion: str) -> Verdict:
     """The verdict of ``contract`` on one run (module docstring)."""
     episodes = episodes_of(contract.episode, trajectory, rows, body, run_samples)
@@ -442,7 +442,7 @@ def margin(verdict: Verdict) -> float | None:
 def judge(contract: Contract, trajectory: Trajectory, mate_path: MatePath, body: Body) -> Verdict:
     """:func:`evaluate` on one run, computing its figures and samples."""
     rows = tick_figures(trajectory, mate_path)
-    return evaluate(contract, trajectory, rows, body, samples(trajectory, mate_path, body.axle_length), mate_path.name)
+    return evaluate_contract(contract, trajectory, rows, body, samples(trajectory, mate_path, body.axle_length), mate_path.name)
 
 
 def beyond_the_body(design: Verdict, witness: Verdict) -> bool:
@@ -503,14 +503,14 @@ def obligations_on(vehicle: Vehicle, body: Body, mate_path: MatePath, trajectory
     motion = mate_path.name
     rows = tick_figures(trajectory, mate_path)
     run_samples = samples(trajectory, mate_path, body.axle_length)
-    verdicts = [evaluate(c, trajectory, rows, body, run_samples, motion) for c in chosen]
+    verdicts = [evaluate_contract(c, trajectory, rows, body, run_samples, motion) for c in chosen]
     del rows, run_samples  # before the witness' run: a long run holds one set of figures at a time
     witness: dict[str, Verdict] = {}
     if witness_run is not None and any(v.status is Status.VIOLATED and set(v.broken) <= ATTRIBUTABLE for v in verdicts):
         reference = witness_run()
         reference_rows = tick_figures(reference, mate_path)
         reference_samples = samples(reference, mate_path, body.axle_length)
-        witness = {c.id: evaluate(c, reference, reference_rows, body, reference_samples, motion) for c in chosen}
+        witness = {c.id: evaluate_contract(c, reference, reference_rows, body, reference_samples, motion) for c in chosen}
     return [_obligation(v, motion, witness.get(v.contract.id), body) for v in verdicts]
 
 

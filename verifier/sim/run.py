@@ -6,7 +6,7 @@ Per control tick ``n`` (``t_n = n dt``; ``W = stimulus.window``):
    pose advances by the exact arc, :func:`verifier.sim.vehicle.advance`);
 2. meanwhile the circuit's window is sampled: the mate at ``t_n + (k-1) dt/W``,
    ``k = 1..W``, seen from the pose at ``t_n`` (:mod:`verifier.sim.perception`), gives a
-   track -> :func:`verifier.concrete.stimulus.sensor_inputs` -> :func:`verifier.concrete.semantics.simulate`
+   track -> :func:`verifier.concrete.stimulus.sensor_inputs` -> :func:`verifier.concrete.semantics.run_circuit`
    -> :func:`verifier.concrete.semantics.output_values` -> :func:`verifier.concrete.logic.select`.  A body with
    ``window_steps = ticks`` reads the mate once per tick instead, at ``t_n`` from the pose at
    ``t_n``, and the window is the last ``W`` readings (out of view before the start): the
@@ -32,7 +32,7 @@ from typing import Any, overload
 
 from verifier.concrete.logic import output_map, select
 from verifier.model import Vehicle, WheelAction
-from verifier.concrete.semantics import compile_circuit, output_values, simulate
+from verifier.concrete.semantics import compile_circuit, output_values, run_circuit
 from verifier.sim.mate import MatePath
 from verifier.sim.perception import make_perception, perceive, sample_offsets
 from verifier.errors import Diagnostic, SpecError
@@ -127,7 +127,7 @@ class Controller:
         compiled = self.compiled
         circuit = self.vehicle.circuit
         inputs = sensor_inputs(self.stimulus, circuit, track, context)
-        run = simulate(compiled, inputs, self.stimulus.window, initial_potentials(circuit, context))
+        run = run_circuit(compiled, inputs, self.stimulus.window, initial_potentials(circuit, context))
         outputs = output_values(compiled, run)
         carried = carried_state(compiled, run) if self.contextual else ()
         cases = select(self.vehicle.actuation, output_map(compiled.outputs, outputs))

@@ -25,7 +25,7 @@ from verifier.model import Vehicle
 from verifier.notation import output_vector, track_text
 from verifier.records import record
 from verifier.results import Obligation, Status
-from verifier.concrete.semantics import Run, compile_circuit, simulate
+from verifier.concrete.semantics import Run, compile_circuit, run_circuit
 from verifier.sim.contracts import Sample, samples
 from verifier.sim.mate import load_mate
 from verifier.sim.output import vcd_header
@@ -71,7 +71,7 @@ def closed_loop_trace(vehicle: Vehicle, obligation: Obligation, body: Body | Non
     trajectory = simulate_closed_loop(vehicle, the_body, mate_path, mate_path.duration, the_body.control_tick,
                                       controller=controller)
     compiled = compile_circuit(vehicle.circuit)
-    windows = tuple(simulate(compiled, sensor_inputs(vehicle.stimulus, vehicle.circuit, tick.track, tick.context),
+    windows = tuple(run_circuit(compiled, sensor_inputs(vehicle.stimulus, vehicle.circuit, tick.track, tick.context),
                              vehicle.stimulus.window, initial_potentials(vehicle.circuit, tick.context))
                     for tick in trajectory.ticks)
     run_samples = samples(trajectory, mate_path, the_body.axle_length)

@@ -71,7 +71,7 @@ OPTIONAL_KEYS: dict[str, str] = {
     "rate_edges": "m/s, increasing: the range-rate levels' edges, one fewer than the stimulus model's rates",
     "max_forward": "m/s, > 0: the top forward wheel speed (default max_speed)",
     "max_backward": "m/s, > 0: the top backward wheel speed (default max_speed)",
-    "control_tick": f"s, in {limits.CONTROL_TICK_S[0]:g}..{limits.CONTROL_TICK_S[1]:g}: the tick check and fuzz "
+    "control_tick": f"s, in {limits.CONTROL_TICK_RANGE_S[0]:g}..{limits.CONTROL_TICK_RANGE_S[1]:g}: the tick check and fuzz "
                     "simulate with (default 1)",
 }
 WINDOW_STEPS = ("substeps", "ticks")
@@ -158,7 +158,7 @@ _BOUNDS: dict[str, tuple[float, str]] = {
     "start_heading": (limits.ANGLE_DEG, "degrees"), "field_of_view": (limits.ANGLE_DEG, "degrees"),
     "proximity_radii": (limits.LENGTH_M, "m"), "rate_edges": (limits.SPEED_M_S, "m/s"),
     "max_forward": (limits.SPEED_M_S, "m/s"),
-    "max_backward": (limits.SPEED_M_S, "m/s"), "control_tick": (limits.CONTROL_TICK_S[1], "s"),
+    "max_backward": (limits.SPEED_M_S, "m/s"), "control_tick": (limits.CONTROL_TICK_RANGE_S[1], "s"),
 }
 """Largest absolute value of each key's numbers, with its unit (verifier.limits)."""
 
@@ -299,7 +299,7 @@ def _check_limits(numbers: dict[str, float], values: dict[str, _Entry], diagnost
     for key in ("max_forward", "max_backward", "control_tick"):
         if key in numbers and numbers[key] <= 0:
             diagnostics.append(Diagnostic(values[key][2], f"{key} must be > 0, got {values[key][0]}"))
-    low = limits.CONTROL_TICK_S[0]
+    low = limits.CONTROL_TICK_RANGE_S[0]
     if 0 < numbers.get("control_tick", low) < low:
         diagnostics.append(Diagnostic(values["control_tick"][2], f"control_tick {values['control_tick'][0]} is out "
                                       f"of range: at least {low:g} s"))

@@ -119,11 +119,11 @@ def encode_circuit(
 
     ``initial`` gives ``v(0)`` of some neurons (a carried neuron's potential from the
     previous tick; a term the caller constrains to be >= 0, or an int >= 0), as
-    :func:`verifier.concrete.semantics.simulate`'s ``initial``; every other neuron starts at 0.
+    :func:`verifier.concrete.semantics.run_circuit`'s ``initial``; every other neuron starts at 0.
 
     ``inputs`` maps ``(sensor, t)`` to a z3 Int term (of ``ctx``) or a concrete
     non-negative int; a missing key is silent (0), as in
-    :func:`verifier.concrete.semantics.simulate`. Raises :class:`ValueError` for a key
+    :func:`verifier.concrete.semantics.run_circuit`. Raises :class:`ValueError` for a key
     outside the circuit's sensors or the window, and for an invalid circuit (same
     checks as :func:`verifier.concrete.semantics.compile_circuit`).
     """

@@ -24,7 +24,7 @@ from verifier.notation import track_text
 from verifier.smt.domain import MateVars, context_vars, rate_bounds, sector_codes
 from verifier.concrete.stimulus import Track
 
-__all__ = ["Shape", "class_formula", "intent_overlaps", "free_window", "in_view", "kind_formulas", "least_window",
+__all__ = ["Shape", "class_formula", "intent_overlaps", "free_window", "in_view_term", "kind_formulas", "least_window",
            "pattern_formula", "situation_formula"]
 
 
@@ -131,7 +131,7 @@ class Shape:
 _TREND_OF_DEPTH = {Depth.APPROACHING: Trend.RISING, Depth.STRAIGHT: Trend.CONSTANT, Depth.DISTANCING: Trend.FALLING}
 
 
-def in_view(shape: Shape) -> z3.BoolRef:
+def in_view_term(shape: Shape) -> z3.BoolRef:
     """The mate is in view at some step."""
     return shape.any_seen()
 

@@ -2,13 +2,13 @@
 cell's body, summarised per contract.
 
 Nothing here is a new recipe for the closed loop: each simulated motion is judged by
-:func:`verifier.fuzz.properties.check` (the run ``bvverify fuzz`` makes for one motion: the spec's circuit
+:func:`verifier.fuzz.properties.check_motion` (the run ``bvverify fuzz`` makes for one motion: the spec's circuit
 and logic on the body, ``dt`` the body's ``control_tick``, the motion's own length, the contract judged
 by :mod:`verifier.sim.contracts` as ``check`` and ``sim`` judge it, a failure of ``escape-faster`` or
 ``clearance`` held against the flee witness), and the fuzzing is :func:`verifier.fuzz.runner.run_property`
 with the cell's seed and mate limits, exactly ``bvverify fuzz --seed S --examples N --property ID``.
 
-:func:`run_cell` is a pure function of its :class:`Plan` and :class:`Cell` (Hypothesis is seeded and has no
+:func:`run_cell` is a pure function of its :class:`Plan` and :class:`GridCell` (Hypothesis is seeded and has no
 database), so a cell gives the same summary in any process; it is what each Dask task runs.
 """
 
@@ -21,13 +21,13 @@ import warnings
 
 from verifier.errors import SpecError
 from verifier.fuzz.families import limits_for
-from verifier.fuzz.properties import Context, check
+from verifier.fuzz.properties import Context, check_motion
 from verifier.fuzz.runner import run_property
 from verifier.model import Vehicle
 from verifier.records import record
 from verifier.sim.mate import MatePath, parse_mate
 from verifier.sim.run import Controller, simulate_closed_loop
-from verifier.sweep.grid import Cell, SweepError, body_of, format_value
+from verifier.sweep.grid import GridCell, SweepError, body_of, format_value
 
 __all__ = ["CellResult", "ContractSummary", "Plan", "check_cell", "run_cell", "versions"]
 
@@ -89,7 +89,7 @@ class ContractSummary:
 
 @record
 class CellResult:
-    cell: Cell
+    cell: GridCell
     summaries: tuple[ContractSummary, ...]
     seconds: float
     """Wall-clock time of the cell (the journal keeps it; the table does not)."""
@@ -122,7 +122,7 @@ _STILL_MATE = "start 0 1 270\npause 1\n"
 them covers) it refuses on the first tick."""
 
 
-def check_cell(plan: Plan, cell: Cell, controller: Controller) -> None:
+def check_cell(plan: Plan, cell: GridCell, controller: Controller) -> None:
     """:class:`SweepError` naming the cell if its body is invalid or the spec's closed loop refuses it (a
     one-tick run with ``controller``, the spec's); run on every cell before the sweep starts."""
     body = body_of(plan.body_text, plan.body_shown, cell)
@@ -136,7 +136,7 @@ def check_cell(plan: Plan, cell: Cell, controller: Controller) -> None:
                          f"{problems}; narrow the --vary range") from None
 
 
-def run_cell(plan: Plan, cell: Cell) -> CellResult:
+def run_cell(plan: Plan, cell: GridCell) -> CellResult:
     """Simulate and fuzz ``cell`` (module docstring): one :class:`ContractSummary` per contract, in the spec's order."""
     with _ONE_AT_A_TIME, warnings.catch_warnings():
         # In a Dask worker its own threads draw from the global `random` while Hypothesis generates, which
@@ -152,7 +152,7 @@ def run_cell(plan: Plan, cell: Cell) -> CellResult:
             margins: list[float] = []
             exercised = held = failed = beyond = 0
             for index, (shown, mate_path) in enumerate(plan.mates):
-                outcome = check(contract.id, context, mate_path, key=f"{index}:{shown}")
+                outcome = check_motion(contract.id, context, mate_path, key=f"{index}:{shown}")
                 if outcome.exercised:
                     exercised += 1
                     failed += outcome.failed

@@ -18,7 +18,7 @@ import os
 from collections.abc import Generator, Sequence
 
 from verifier.sweep.cell import CellResult, Plan, run_cell
-from verifier.sweep.grid import Cell, SweepError
+from verifier.sweep.grid import GridCell, SweepError
 
 __all__ = ["DASK_HINT", "cores", "run_on_dask", "run_serially"]
 
@@ -33,13 +33,13 @@ def cores() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def run_serially(plan: Plan, cells: Sequence[Cell]) -> Generator[CellResult, None, None]:
+def run_serially(plan: Plan, cells: Sequence[GridCell]) -> Generator[CellResult, None, None]:
     """Each cell in this process, in grid order (``--workers 0``: no Dask, for debugging)."""
     for cell in cells:
         yield run_cell(plan, cell)
 
 
-def run_on_dask(plan: Plan, cells: Sequence[Cell], workers: int | None = None,
+def run_on_dask(plan: Plan, cells: Sequence[GridCell], workers: int | None = None,
                 scheduler: str | None = None) -> Generator[CellResult, None, None]:
     """Each cell as a Dask task, results in completion order: on the cluster at ``scheduler``, else on a
     ``LocalCluster`` of ``workers`` single-threaded worker processes (default: :func:`cores`)."""

@@ -26,7 +26,7 @@ from verifier.records import record
 from verifier.sim.vehicle import Body, parse_body
 from verifier import limits
 
-__all__ = ["BODY_KEYS", "FUZZ_KEYS", "MAX_CELLS", "Axis", "Cell", "SweepError", "body_of", "cells_of",
+__all__ = ["BODY_KEYS", "FUZZ_KEYS", "MAX_CELLS", "Axis", "GridCell", "SweepError", "body_of", "cells_of",
            "check_fuzz_settings", "format_value", "parse_vary", "vary_help"]
 
 BODY_KEYS = ("axle_length", "max_speed", "speed_step", "initial_left", "initial_right", "start_x", "start_y",
@@ -56,7 +56,7 @@ class Axis:
 
 
 @record
-class Cell:
+class GridCell:
     """One point of the grid: ``index`` in the grid's order, and every input that decides its result."""
 
     index: int
@@ -130,7 +130,7 @@ def parse_vary(text: str) -> Axis:
     return Axis(key, rounded)
 
 
-def cells_of(axes: Sequence[Axis], fixed: Mapping[str, float] | None = None) -> tuple[Cell, ...]:
+def cells_of(axes: Sequence[Axis], fixed: Mapping[str, float] | None = None) -> tuple[GridCell, ...]:
     """Every cell of the grid, in its order (the product of the axes, the last fastest); ``fixed`` gives
     the fuzz settings no axis varies (default :data:`FUZZ_KEYS`)."""
     keys = [a.key for a in axes]
@@ -146,14 +146,14 @@ def cells_of(axes: Sequence[Axis], fixed: Mapping[str, float] | None = None) -> 
         chosen = dict(zip(keys, values))
         body = tuple((k, v) for k, v in chosen.items() if k in BODY_KEYS)
         fuzz = tuple((k, chosen.get(k, settings[k])) for k in FUZZ_KEYS)
-        result.append(Cell(index, body, fuzz))
+        result.append(GridCell(index, body, fuzz))
     return tuple(result)
 
 
 _LINE_KEY = re.compile(r"\s*([A-Za-z_][A-Za-z0-9_]*)\s*=")
 
 
-def body_of(base_text: str, shown: str, cell: Cell) -> Body:
+def body_of(base_text: str, shown: str, cell: GridCell) -> Body:
     """The body of ``cell``: the base file's text (shown as ``shown``) with each varied key's line replaced by
     ``key = value``, parsed and validated like a body file, or :class:`SweepError` naming the cell."""
     varied = dict(cell.body)
@@ -169,7 +169,7 @@ def body_of(base_text: str, shown: str, cell: Cell) -> Body:
                          f"narrow the --vary range") from None
 
 
-def check_fuzz_settings(cell: Cell) -> None:
+def check_fuzz_settings(cell: GridCell) -> None:
     """The fuzz settings of ``cell`` within what ``bvverify fuzz`` accepts, else :class:`SweepError`."""
     for key, value in cell.fuzz:
         if key != "seed" and not value > 0:

@@ -15,9 +15,9 @@ import io
 from collections.abc import Sequence
 from typing import Any
 
-__all__ = ["INSTALL_HINT", "heatmap_png"]
+__all__ = ["HEATMAP_INSTALL_HINT", "heatmap_png"]
 
-INSTALL_HINT = "bvverify sweep --heatmap needs matplotlib: pip install 'matplotlib>=3.7'"
+HEATMAP_INSTALL_HINT = "bvverify sweep --heatmap needs matplotlib: pip install 'matplotlib>=3.7'"
 
 
 def _sorted_values(rows: Sequence[dict[str, str]], key: str) -> list[str]:
@@ -31,7 +31,7 @@ def heatmap_png(rows: Sequence[dict[str, str]], x: str, y: str, title: str) -> b
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
     except ImportError as error:
-        raise RuntimeError(INSTALL_HINT) from error
+        raise RuntimeError(HEATMAP_INSTALL_HINT) from error
 
     contracts = list(dict.fromkeys(r["contract"] for r in rows))
     xs, ys = _sorted_values(rows, x), _sorted_values(rows, y)

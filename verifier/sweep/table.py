@@ -28,16 +28,16 @@ from pathlib import Path
 
 from verifier.obligations.provenance import input_files, sha256_of, tool_version
 from verifier.sweep.cell import CellResult, ContractSummary, Plan, versions
-from verifier.sweep.grid import FUZZ_KEYS, Axis, Cell
+from verifier.sweep.grid import FUZZ_KEYS, Axis, GridCell
 
-__all__ = ["CONTRACT_COLUMNS", "Journal", "columns", "fingerprint_of", "journal_path", "Row", "pending", "read_done", "rows_of",
+__all__ = ["CONTRACT_COLUMNS", "Journal", "columns", "fingerprint_of", "journal_path", "CsvRow", "pending", "read_done", "rows_of",
            "table_text"]
 
 CONTRACT_COLUMNS = ("contract", "statistical", "expected", "verdict", "exercised", "held", "failed", "beyond_body",
                     "margin", "sim_motions", "sim_exercised", "sim_held", "sim_failed", "fuzz_examples", "fuzz_exercised",
                     "fuzz_held", "fuzz_failed")
 TAIL_COLUMNS = ("tool_version", "fingerprint")
-Row = dict[str, str]
+CsvRow = dict[str, str]
 
 
 def columns(axes: Sequence[Axis]) -> tuple[str, ...]:
@@ -61,7 +61,7 @@ def _flag(value: bool) -> str:
     return "true" if value else "false"
 
 
-def _summary_row(summary: ContractSummary) -> Row:
+def _summary_row(summary: ContractSummary) -> CsvRow:
     return {"contract": summary.contract, "statistical": _flag(summary.statistical), "expected": _flag(summary.expected),
             "verdict": summary.verdict, "exercised": str(summary.exercised),
             "held": str(summary.sim_held + summary.fuzz_held), "failed": str(summary.failed),
@@ -73,7 +73,7 @@ def _summary_row(summary: ContractSummary) -> Row:
             "fuzz_held": str(summary.fuzz_held), "fuzz_failed": str(summary.fuzz_failed)}
 
 
-def rows_of(result: CellResult, fingerprint: str) -> list[Row]:
+def rows_of(result: CellResult, fingerprint: str) -> list[CsvRow]:
     """The table's rows of one computed cell (without ``cell``: its index is the grid's, given at writing)."""
     inputs = result.cell.inputs()
     return [{**inputs, **_summary_row(s), "tool_version": tool_version(), "fingerprint": fingerprint}
@@ -84,7 +84,7 @@ def _identity(inputs: dict[str, str], fingerprint: str) -> str:
     return json.dumps([fingerprint, sorted(inputs.items())])
 
 
-def table_text(axes: Sequence[Axis], cells: Sequence[Cell], done: dict[str, list[Row]], fingerprint: str) -> str:
+def table_text(axes: Sequence[Axis], cells: Sequence[GridCell], done: dict[str, list[CsvRow]], fingerprint: str) -> str:
     """The CSV of every cell of ``cells`` (each must be in ``done``), sorted by cell index, then contract order."""
     names = columns(axes)
     buffer = io.StringIO()
@@ -100,13 +100,13 @@ def journal_path(table: Path) -> Path:
     return table.with_name(table.name + ".journal")
 
 
-def _rows_from_table(path: Path, fingerprint: str) -> dict[str, list[Row]]:
+def _rows_from_table(path: Path, fingerprint: str) -> dict[str, list[CsvRow]]:
     """The cells of an earlier table at ``path`` with this fingerprint (nothing if it cannot be read)."""
     try:
         text = path.read_text("utf-8")
     except (OSError, UnicodeDecodeError):
         return {}
-    found: dict[str, list[Row]] = {}
+    found: dict[str, list[CsvRow]] = {}
     try:
         reader = csv.DictReader(io.StringIO(text))
         names = reader.fieldnames or []
@@ -123,8 +123,8 @@ def _rows_from_table(path: Path, fingerprint: str) -> dict[str, list[Row]]:
     return found
 
 
-def _rows_from_journal(path: Path, fingerprint: str) -> dict[str, list[Row]]:
-    found: dict[str, list[Row]] = {}
+def _rows_from_journal(path: Path, fingerprint: str) -> dict[str, list[CsvRow]]:
+    found: dict[str, list[CsvRow]] = {}
     try:
         lines = path.read_text("utf-8", errors="replace").split("\n")
     except OSError:
@@ -142,12 +142,12 @@ def _rows_from_journal(path: Path, fingerprint: str) -> dict[str, list[Row]]:
     return found
 
 
-def read_done(table: Path, fingerprint: str) -> dict[str, list[Row]]:
+def read_done(table: Path, fingerprint: str) -> dict[str, list[CsvRow]]:
     """Every cell already computed for this fingerprint: the earlier table's, then the journal's."""
     return {**_rows_from_table(table, fingerprint), **_rows_from_journal(journal_path(table), fingerprint)}
 
 
-def pending(cells: Iterable[Cell], done: dict[str, list[Row]], fingerprint: str) -> list[Cell]:
+def pending(cells: Iterable[GridCell], done: dict[str, list[CsvRow]], fingerprint: str) -> list[GridCell]:
     """The cells not yet in ``done``, in grid order."""
     return [c for c in cells if _identity(c.inputs(), fingerprint) not in done]
 
@@ -164,7 +164,7 @@ class Journal:
         if self._handle.tell() and not self.path.read_bytes().endswith(b"\n"):
             self._handle.write("\n")  # end a line cut by a kill before appending
 
-    def add(self, result: CellResult, rows: list[Row], done: dict[str, list[Row]]) -> None:
+    def add(self, result: CellResult, rows: list[CsvRow], done: dict[str, list[CsvRow]]) -> None:
         inputs = result.cell.inputs()
         entry = {"fingerprint": self.fingerprint, "inputs": inputs, "rows": rows, "worker": result.worker,
                  "seconds": round(result.seconds, 4)}

@@ -25,7 +25,7 @@ import z3
 
 from verifier import limits
 from verifier import model as m
-from verifier.synth.circuit import circuit as synth
+from verifier.synth import circuit as synth
 from verifier.obligations.runner import run_checks
 from verifier.records import record
 from verifier.smt.steady import steady

@@ -33,7 +33,7 @@ obligations.
 action -- the ``intent`` obligations, over the whole input domain (thousands of windows or far more).
 It is met counterexample-guided (:func:`_meet_intents`): synthesis as above against a growing set of
 intent windows; the circuit found is checked with the ``intent`` obligation of ``bvverify check``
-(:func:`verifier.obligations.solver.check_circuit`), whose least failing window of each failing intent is added
+(:func:`verifier.obligations.solver.check_circuit_smt`), whose least failing window of each failing intent is added
 to the set (with a few more, :func:`_more_failures`); repeat until every intent is proved.  The answer
 is therefore sound by the same proof ``check`` gives.  A round starts from the previous round's numbers:
 a layer keeps them while they still meet its query (so mostly the output layer alone is solved again).
@@ -56,11 +56,11 @@ import z3
 
 from verifier import limits
 from verifier import model as m
-from verifier.obligations.solver import SolverOptions, check_circuit
+from verifier.obligations.solver import SolverOptions, check_circuit_smt
 from verifier.counterexamples import IntentFailure
 from verifier.errors import Diagnostic, SpecError
 from verifier.concrete.logic import output_map, select
-from verifier.concrete.semantics import output_values, simulate
+from verifier.concrete.semantics import output_values, run_circuit
 from verifier.smt.least import Choice, Cost, least_model
 from verifier.smt.logic import encode_selected
 from verifier.smt.patterns import Shape, free_window, pattern_formula
@@ -721,7 +721,7 @@ def _more_failures(vehicle: m.Vehicle, circuit: m.Circuit, intent: m.Intent, cas
 
     def inner_spikes(track: Track) -> tuple[tuple[bool, ...], ...] | None:
         """The run's inner spike trains, or None if the logic selects exactly ``case`` on it."""
-        run = simulate(circuit, sensor_inputs(stimulus, circuit, track), stimulus.window)
+        run = run_circuit(circuit, sensor_inputs(stimulus, circuit, track), stimulus.window)
         if select(vehicle.actuation, output_map(circuit.outputs, output_values(circuit, run))) == (case,):
             return None
         return tuple(run.spikes[n] for n in inner)
@@ -763,7 +763,7 @@ def _intent_failures(vehicle: m.Vehicle, circuit: m.Circuit, deadline: float) ->
     failing window, or why there is no verdict."""
     candidate = dataclasses.replace(vehicle, circuit=circuit)
     timeout = max(1.0, min(60.0, deadline - time.perf_counter()))
-    obligations = check_circuit(candidate, SolverOptions(timeout_s=timeout), kinds=frozenset({"intent"}))
+    obligations = check_circuit_smt(candidate, SolverOptions(timeout_s=timeout), kinds=frozenset({"intent"}))
     by_id = {f"intent/{i.id}": i for i in vehicle.intents}
     failing: list[tuple[m.Intent, Track]] = []
     for obligation in obligations:
@@ -1361,7 +1361,7 @@ def _confirm(vehicle: m.Vehicle, circuit: m.Circuit, inputs: Mapping[str, Mappin
              actions: Mapping[str, m.Case] = {}) -> None:
     """Replay the synthesized circuit in the interpreter: the encodings must agree."""
     for scenario, sensor_values in inputs.items():
-        run = simulate(circuit, sensor_values, window)
+        run = run_circuit(circuit, sensor_values, window)
         final = run.final
         for (s, n), (value, _) in cells.items():
             if s == scenario and final[n] != value:
