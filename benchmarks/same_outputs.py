@@ -7,7 +7,8 @@ that must not change behaviour (issue 25's move of the modules into folders) and
 The manifest holds, for every spec in spec/ and tests/specs/: the exit code, standard output and standard
 error of ``check`` (text and ``--json``); for the three committed specs also ``report`` (every file's
 sha256, the report of a run beside another for the follower), ``sim`` on each figure motion (every file's
-sha256) and ``fuzz --examples 20 --seed 1 --json``.  ``--quick`` leaves out the follower (16 s a check).
+sha256) and ``fuzz --examples 20 --seed 1 --json``.  Compared, the one figure that varies between runs,
+``sim``'s own compute time, is left out.  ``--quick`` leaves out the follower (16 s a check).
 Not here: ``synth --check`` (minutes; the committed circuits are files the move does not touch).
 """
 
@@ -16,6 +17,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import re
 import subprocess
 import sys
 import tempfile
@@ -69,8 +71,16 @@ def manifest(quick: bool) -> dict[str, object]:
     return out
 
 
+ELAPSED = re.compile(r"(ticks of [0-9.]+ s) \([0-9.]+ s\)")  # sim's own compute time, the one varying figure
+
+
+def _normalised(document: dict[str, dict[str, object]]) -> dict[str, dict[str, object]]:
+    return {key: {field: ELAPSED.sub(r"\1 (<elapsed>)", value) if isinstance(value, str) else value
+                  for field, value in entry.items()} for key, entry in document.items()}
+
+
 def compare(before: Path, after: Path) -> int:
-    old, new = json.loads(before.read_text("utf-8")), json.loads(after.read_text("utf-8"))
+    old, new = (_normalised(json.loads(path.read_text("utf-8"))) for path in (before, after))
     differ = sorted(key for key in old.keys() | new.keys() if old.get(key) != new.get(key))
     for key in differ:
         print(f"differs: {key}")
