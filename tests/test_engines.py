@@ -169,8 +169,8 @@ def test_auto_lets_enumeration_decide_what_z3_leaves_unknown(monkeypatch: pytest
     real = solver.check_circuit_smt
 
     def timing_out(vehicle, options, kinds=None):  # type: ignore[no-untyped-def]
-        return [o if o.kind != "determinism" else Obligation(o.id, o.kind, o.subject, Status.UNKNOWN,
-                                                              "no verdict: timeout", None, o.span)
+        return [o if o.kind != "determinism" else Obligation(id=o.id, kind=o.kind, subject=o.subject, status=Status.UNKNOWN,
+                                                              message="no verdict: timeout", span=o.span)
                 for o in real(vehicle, options, kinds)]
 
     monkeypatch.setattr(solver, "check_circuit_smt", timing_out)

@@ -80,9 +80,9 @@ def test_a_motion_that_never_exercised_the_claim_is_not_called_a_solver_limit(tm
 
 
 def test_an_unknown_of_a_solver_obligation_still_says_solver_limit() -> None:
-    o = Obligation("action/X", "action", "X", Status.UNKNOWN, "no verdict: timeout")
+    o = Obligation(id="action/X", kind="action", subject="X", status=Status.UNKNOWN, message="no verdict: timeout")
     assert "solver limit" in unknown_note(o)
-    o = Obligation("behaviour/c", "behaviour", "c", Status.UNKNOWN, "beyond the body: ...")
+    o = Obligation(id="behaviour/c", kind="behaviour", subject="c", status=Status.UNKNOWN, message="beyond the body: ...")
     assert "solver" not in unknown_note(o)
 
 

@@ -166,8 +166,9 @@ def statistical_obligation(result: StatisticalResult) -> Obligation:
                                                      "beyond_body": result.beyond_body},
         "first_failure": None if failure is None else {"draw": failure.draw, "message": failure.message,
                                                        "motion": failure.motion}}
-    return Obligation(f"statistical/{contract.id}", Kind.STATISTICAL, contract.id, status, message, counterexample,
-                      claim.span or contract.span, contract.requirements, details=details)
+    return Obligation(id=f"statistical/{contract.id}", kind=Kind.STATISTICAL, subject=contract.id, status=status, message=message,
+                      counterexample=counterexample,
+                      span=claim.span or contract.span, requirements=contract.requirements, details=details)
 
 
 def check_statistical(vehicle: Vehicle, body: Body | None = None,

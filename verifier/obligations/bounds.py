@@ -190,23 +190,25 @@ def _obligation(vehicle: m.Vehicle, bound: m.Bound, found: Maximum, verdict: str
         maximum = (f"the maximum is between {found.low} (reached {found.reached.where()} on {shown}) and "
                    f"{found.high} (solver limit: {found.reason})")
     if verdict == "proved":
-        return Obligation(oid, Kind.BOUND, q, Status.PROVED, f"over {runs} the stimulus model allows, {q} <= "
-                          f"{bound.limit}; {maximum}", None, bound.span, details=details)
+        return Obligation(id=oid, kind=Kind.BOUND, subject=q, status=Status.PROVED,
+                          message=f"over {runs} the stimulus model allows, {q} <= "
+                          f"{bound.limit}; {maximum}", span=bound.span, details=details)
     if verdict is None:
-        return Obligation(oid, Kind.BOUND, q, Status.UNKNOWN, f"no verdict on {q} <= {bound.limit} over {runs}: "
-                          f"{found.reason}", None, bound.span, details=details)
+        return Obligation(id=oid, kind=Kind.BOUND, subject=q, status=Status.UNKNOWN,
+                          message=f"no verdict on {q} <= {bound.limit} over {runs}: "
+                          f"{found.reason}", span=bound.span, details=details)
     assert vehicle.stimulus is not None
     run = run_circuit(compile_circuit(vehicle.circuit), sensor_inputs(vehicle.stimulus, vehicle.circuit, found.witness),
                    found.steps)
     cex = BoundWitness(describe_run(vehicle, run, found.witness), q, bound.limit, found.reached.value,
                        found.reached.where(), shown, found.steps)
     tail = "the maximum" if found.exact else f"the maximum is between {found.low} and {found.high} ({found.reason})"
-    return Obligation(oid, Kind.BOUND, q, Status.VIOLATED,
-                      f"{q} reaches {found.reached.value} > {bound.limit} {found.reached.where()} on the input "
+    return Obligation(id=oid, kind=Kind.BOUND, subject=q, status=Status.VIOLATED,
+                      message=f"{q} reaches {found.reached.value} > {bound.limit} {found.reached.where()} on the input "
                       f"{shown}, {_one_run(found.steps, window)}; {found.reached.value} is {tail}"
                       if found.exact else
                       f"{q} reaches {found.reached.value} > {bound.limit} {found.reached.where()} on the input "
-                      f"{shown}, {_one_run(found.steps, window)}; {tail}", cex, bound.span, details=details)
+                      f"{shown}, {_one_run(found.steps, window)}; {tail}", counterexample=cex, span=bound.span, details=details)
 
 
 def check_bounds(vehicle: m.Vehicle, timeout_s: float = 10.0, seed: int = 0, windows: int | None = None) -> list[Obligation]:

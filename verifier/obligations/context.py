@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import functools
 import itertools
+from collections.abc import Callable
 
 import z3
 
@@ -540,19 +541,14 @@ def check_context_circuit(vehicle: m.Vehicle, timeout_s: float, kinds: frozenset
     """Every window obligation of a circuit that reads the tick context, in catalogue order."""
     if vehicle.stimulus is None:
         return []
-    want = (lambda kind: kinds is None or kind in kinds)
     session = ContextSession(vehicle, timeout_s)
-    results: list[Obligation] = [
-        *(_tables(session) if want("table") else []),
-        *(_actions(session) if want("action") else []),
-        *(_perception(session) if want("perception") else []),
-        *(_situations(session) if want("situation") else []),
-        *([_determinism(session)] if want("determinism") else []),
-        *([_realizability(session)] if want("realizability") else []),
-        *([_coverage(session)] if want("coverage") else []),
-        *(_intents(session) if want("intent") else []),
-        *(_exhaustive(session) if want("exhaustive") else []),
-        *(_robust(session) if want("robust") else []),
-    ]
-    return results
+    return [o for kind in Kind if kind in _DECIDERS and (kinds is None or kind in kinds) for o in _DECIDERS[kind](session)]
+
+
+_DECIDERS: dict[Kind, Callable[[ContextSession], list[Obligation]]] = {
+    Kind.TABLE: _tables, Kind.ACTION: _actions, Kind.PERCEPTION: _perception, Kind.SITUATION: _situations,
+    Kind.DETERMINISM: lambda s: [_determinism(s)], Kind.REALIZABILITY: lambda s: [_realizability(s)],
+    Kind.COVERAGE: lambda s: [_coverage(s)], Kind.INTENT: _intents, Kind.EXHAUSTIVE: _exhaustive, Kind.ROBUST: _robust,
+}
+"""The window obligations each kind gives rise to, decided in :class:`~verifier.results.Kind` order."""
 

@@ -16,7 +16,7 @@ that the function returns a :class:`Beyond` saying why, never a verdict.
 from __future__ import annotations
 
 import functools
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import field
 
 import numpy as np
@@ -56,8 +56,9 @@ class Beyond:
 
     def as_unknown(self) -> Obligation:
         """The obligation as *unknown* (never a pass), the reason in its message."""
-        return Obligation(self.id, self.kind, self.subject, Status.UNKNOWN, f"no verdict: {self.reason}", None,
-                          self.span, self.requirements)
+        return Obligation(id=self.id, kind=self.kind, subject=self.subject, status=Status.UNKNOWN,
+                          message=f"no verdict: {self.reason}", counterexample=None,
+                          span=self.span, requirements=self.requirements)
 
 
 Decided = Obligation | Beyond
@@ -148,15 +149,16 @@ def enumerate_tables(engine: Engine) -> list[Decided]:
             mismatches = [CellMismatch(name, cell.value, computed, str(cell.span) if cell.span else None)
                           for name, computed, cell in claims if computed != cell.value]
             if not mismatches:
-                results.append(Obligation(oid, Kind.TABLE, row.scenario, Status.PROVED,
-                                          f"all {len(claims)} published cells of {row.scenario} are reproduced",
-                                          None, row.span, scenario.requirements))
+                results.append(Obligation(id=oid, kind=Kind.TABLE, subject=row.scenario, status=Status.PROVED,
+                                          message=f"all {len(claims)} published cells of {row.scenario} are reproduced",
+                                          span=row.span, requirements=scenario.requirements))
                 continue
             cex = TableMismatch(engine.counterexample(track), row.scenario, tuple(mismatches))
             text = "; ".join(f"{x.column} published {x.published}, computed {x.computed}" for x in mismatches)
             first = next((c.span for name, _, c in claims if name == mismatches[0].column), row.span)
-            results.append(Obligation(oid, Kind.TABLE, row.scenario, Status.VIOLATED, f"{row.scenario}: {text}", cex,
-                                      first, scenario.requirements))
+            results.append(Obligation(id=oid, kind=Kind.TABLE, subject=row.scenario, status=Status.VIOLATED,
+                                      message=f"{row.scenario}: {text}", counterexample=cex,
+                                      span=first, requirements=scenario.requirements))
     return results
 
 
@@ -172,14 +174,16 @@ def enumerate_actions(engine: Engine) -> list[Decided]:
         track = mate_track(engine.stimulus, scenario.motion)
         engine.finals([track])
         if engine.selects(track, case):
-            results.append(Obligation(oid, Kind.ACTION, scenario.id, Status.PROVED,
-                                      f"{scenario.id} yields exactly {scenario.action}", None, span, scenario.requirements))
+            results.append(Obligation(id=oid, kind=Kind.ACTION, subject=scenario.id, status=Status.PROVED,
+                                      message=f"{scenario.id} yields exactly {scenario.action}", span=span,
+                                          requirements=scenario.requirements))
             continue
         run = engine.counterexample(track)
-        results.append(Obligation(oid, Kind.ACTION, scenario.id, Status.VIOLATED,
-                                  f"{scenario.id} should yield {scenario.action}, but "
+        results.append(Obligation(id=oid, kind=Kind.ACTION, subject=scenario.id, status=Status.VIOLATED,
+                                  message=f"{scenario.id} should yield {scenario.action}, but "
                                   f"{why_not(vehicle, run, case, scenario.action)}",
-                                  WrongAction(run, scenario.id, str(scenario.action)), span, scenario.requirements))
+                                  counterexample=WrongAction(run, scenario.id, str(scenario.action)), span=span,
+                                      requirements=scenario.requirements))
     return results
 
 
@@ -206,15 +210,15 @@ def enumerate_perception(engine: Engine) -> list[Decided]:
         if failing:
             cex = PerceptionFailure(failing[0][1], scenario.id, str(scenario.action), tuple(f for f, _ in failing))
             text = "; ".join(f"levels {f.levels}: {f.why}" for f, _ in failing)
-            results.append(Obligation(oid, Kind.PERCEPTION, scenario.id, Status.VIOLATED,
-                                      f"a clearly classified {name} window should yield {scenario.action}, but not on "
+            results.append(Obligation(id=oid, kind=Kind.PERCEPTION, subject=scenario.id, status=Status.VIOLATED,
+                                      message=f"a clearly classified {name} window should yield {scenario.action}, but not on "
                                       f"{len(failing)} of its {len(tracks)} track(s) ({text})",
-                                      cex, span, scenario.requirements, details=details))
+                                      counterexample=cex, span=span, requirements=scenario.requirements, details=details))
         else:
-            results.append(Obligation(oid, Kind.PERCEPTION, scenario.id, Status.PROVED,
-                                      f"every clearly classified {name} window ({len(tracks)} track(s), proximity "
-                                      f"levels {listing}) yields exactly {scenario.action}", None, span,
-                                      scenario.requirements, details=details))
+            results.append(Obligation(id=oid, kind=Kind.PERCEPTION, subject=scenario.id, status=Status.PROVED,
+                                      message=f"every clearly classified {name} window ({len(tracks)} track(s), proximity "
+                                      f"levels {listing}) yields exactly {scenario.action}", span=span,
+                                      requirements=scenario.requirements, details=details))
     return results
 
 
@@ -250,18 +254,19 @@ def enumerate_situations(engine: Engine) -> list[Decided]:
         else:
             bad = ~en.select_mask(vehicle.actuation, case, engine.state_values(reached.states), len(reached.states))
         if not bad.any():
-            results.append(Obligation(oid, Kind.SITUATION, situation.id, Status.PROVED,
-                                      f"every window {situation.pattern()} ({count} track(s)) yields exactly "
-                                      f"{situation.action}", None, span, situation.requirements, details=details))
+            results.append(Obligation(id=oid, kind=Kind.SITUATION, subject=situation.id, status=Status.PROVED,
+                                      message=f"every window {situation.pattern()} ({count} track(s)) yields exactly "
+                                      f"{situation.action}", span=span, requirements=situation.requirements,
+                                          details=details))
             continue
         track = en.track_of_codes(engine.stimulus, reached.first[int(np.argmax(bad))])
         run = engine.counterexample(track)
         shown = situation_text(track) or situation.pattern()
-        results.append(Obligation(oid, Kind.SITUATION, situation.id, Status.VIOLATED,
-                                  f"the window {situation.pattern()} should yield {situation.action}, but on "
+        results.append(Obligation(id=oid, kind=Kind.SITUATION, subject=situation.id, status=Status.VIOLATED,
+                                  message=f"the window {situation.pattern()} should yield {situation.action}, but on "
                                   f"{shown} {why_not(vehicle, run, case, situation.action)}",
-                                  SituationFailure(run, situation.id, str(situation.action)), span,
-                                  situation.requirements, details=details))
+                                  counterexample=SituationFailure(run, situation.id, str(situation.action)), span=span,
+                                  requirements=situation.requirements, details=details))
     return results
 
 
@@ -273,14 +278,15 @@ def enumerate_determinism(engine: Engine) -> Decided:
     guarded = [c for c in actuation.cases if c.guard is not None]
     has_otherwise = logic.otherwise_case(actuation) is not None
     if actuation.mode is m.ActuationMode.ORDERED and has_otherwise:
-        return Obligation(oid, Kind.DETERMINISM, "actuation", Status.PROVED,
-                          "the cases are ordered (first match wins) and end in otherwise: every output state "
-                          "selects exactly one action", None, span)
+        return Obligation(id=oid, kind=Kind.DETERMINISM, subject="actuation", status=Status.PROVED,
+                          message="the cases are ordered (first match wins) and end in otherwise: every output state "
+                          "selects exactly one action", span=span)
     overlaps = actuation.mode is m.ActuationMode.EXCLUSIVE and len(guarded) >= 2
     gaps = not has_otherwise
     if not overlaps and not gaps:
-        return Obligation(oid, Kind.DETERMINISM, "actuation", Status.PROVED, "a single case: nothing to overlap",
-                          None, span)
+        return Obligation(id=oid, kind=Kind.DETERMINISM, subject="actuation", status=Status.PROVED,
+                          message="a single case: nothing to overlap",
+                          span=span)
     reached = engine.domain()
     if isinstance(reached, str):
         return Beyond(oid, Kind.DETERMINISM, "actuation", reached, span)
@@ -294,16 +300,18 @@ def enumerate_determinism(engine: Engine) -> Decided:
     if gaps:
         bad |= holding == 0
     if not bad.any():
-        return Obligation(oid, Kind.DETERMINISM, "actuation", Status.PROVED,
-                          f"over every input the stimulus model allows ({engine.window} steps), no reachable "
+        return Obligation(id=oid, kind=Kind.DETERMINISM, subject="actuation", status=Status.PROVED,
+                          message=f"over every input the stimulus model allows ({engine.window} steps), no reachable "
                           f"output state satisfies two guards" + ("" if has_otherwise else " or none"),
-                          None, span, details={"output_states": 2 ** len(vehicle.circuit.outputs)})
+                          span=span, details={"output_states": 2 ** len(vehicle.circuit.outputs)})
     track = en.track_of_codes(engine.stimulus, reached.first[int(np.argmax(bad))])
     run = engine.counterexample(track)
     vector = output_vector_of(run.outputs, vehicle.circuit.outputs)
     scenarios = tuple(s.id for s in vehicle.scenarios if scenario_vector(vehicle, engine.compiled, s) == vector)
-    return Obligation(oid, Kind.DETERMINISM, "actuation", Status.VIOLATED, overlap_message(vehicle, run, scenarios),
-                      Overlap(run, scenarios), overlap_span(vehicle, run))
+    return Obligation(id=oid, kind=Kind.DETERMINISM, subject="actuation", status=Status.VIOLATED, message=overlap_message(vehicle,
+                                                                                                                          run,
+                                                                                                                              scenarios),
+                      counterexample=Overlap(run, scenarios), span=overlap_span(vehicle, run))
 
 
 def enumerate_realizability(engine: Engine) -> Decided:
@@ -338,12 +346,13 @@ def enumerate_realizability(engine: Engine) -> Decided:
         if not en.select_mask(vehicle.actuation, case, values, len(reached.states)).any():
             unreachable.append(Unreachable(str(action), "no input the stimulus model allows selects it"))
     if not collisions and not unreachable:
-        return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.PROVED,
-                          "every pair of scenarios needing different actions has distinct outputs, and every "
-                          "intended action is selected by some reachable output state", None, span)
+        return Obligation(id=oid, kind=Kind.REALIZABILITY, subject="scenarios", status=Status.PROVED,
+                          message="every pair of scenarios needing different actions has distinct outputs, and every "
+                          "intended action is selected by some reachable output state", span=span)
     found = Collisions(tuple(collisions), tuple(unreachable))
     first = vehicle.scenario(collisions[0].scenarios[1]).span if collisions else span
-    return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.VIOLATED, realizability_message(found), found, first)
+    return Obligation(id=oid, kind=Kind.REALIZABILITY, subject="scenarios", status=Status.VIOLATED,
+                      message=realizability_message(found), counterexample=found, span=first)
 
 
 def enumerate_coverage(engine: Engine) -> Decided:
@@ -455,26 +464,14 @@ def enumerate_circuit(vehicle: m.Vehicle, kinds: frozenset[str] | None = None) -
     if vehicle.stimulus is None:
         return []
     engine = Engine(vehicle)
-    want = (lambda kind: kinds is None or kind in kinds)
-    results: list[Decided] = []
-    if want("table"):
-        results += enumerate_tables(engine)
-    if want("action"):
-        results += enumerate_actions(engine)
-    if want("perception"):
-        results += enumerate_perception(engine)
-    if want("situation"):
-        results += enumerate_situations(engine)
-    if want("determinism"):
-        results.append(enumerate_determinism(engine))
-    if want("realizability"):
-        results.append(enumerate_realizability(engine))
-    if want("coverage"):
-        results.append(enumerate_coverage(engine))
-    if want("intent"):
-        results += enumerate_intents(engine)
-    if want("exhaustive"):
-        results += enumerate_exhaustive(engine)
-    if want("robust"):
-        results += enumerate_robust(engine)
-    return results
+    return [o for kind in Kind if kind in _ENUMERATORS and (kinds is None or kind in kinds)
+            for o in _ENUMERATORS[kind](engine)]
+
+
+_ENUMERATORS: dict[Kind, Callable[[Engine], list[Decided]]] = {
+    Kind.TABLE: enumerate_tables, Kind.ACTION: enumerate_actions, Kind.PERCEPTION: enumerate_perception,
+    Kind.SITUATION: enumerate_situations, Kind.DETERMINISM: lambda e: [enumerate_determinism(e)],
+    Kind.REALIZABILITY: lambda e: [enumerate_realizability(e)], Kind.COVERAGE: lambda e: [enumerate_coverage(e)],
+    Kind.INTENT: enumerate_intents, Kind.EXHAUSTIVE: enumerate_exhaustive, Kind.ROBUST: enumerate_robust,
+}
+"""The same obligations as :data:`verifier.obligations.solver._DECIDERS`, decided by enumeration."""

@@ -131,18 +131,20 @@ def intent_obligation(vehicle: m.Vehicle, intent: m.Intent, failing: tuple[Repla
     oid, span = f"intent/{intent.id}", intent.span
     details: dict[str, object] = {"pattern": intent.pattern(), **(answer.details() if answer is not None else {})}
     if not matches_any:
-        return Obligation(oid, Kind.INTENT, intent.id, Status.VIOLATED,
-                          f"{intent.windows()}: no window of the input domain is one of them, so the intent would "
-                          "hold of nothing", None, span, intent.requirements, details=details)
+        return Obligation(id=oid, kind=Kind.INTENT, subject=intent.id, status=Status.VIOLATED,
+                          message=f"{intent.windows()}: no window of the input domain is one of them, so the intent would "
+                          "hold of nothing", span=span, requirements=intent.requirements, details=details)
     if failing is None:
-        return Obligation(oid, Kind.INTENT, intent.id, Status.PROVED, f"{intent.windows()} yield exactly {intent.action}",
-                          None, span, intent.requirements, details=details)
+        return Obligation(id=oid, kind=Kind.INTENT, subject=intent.id, status=Status.PROVED,
+                          message=f"{intent.windows()} yield exactly {intent.action}",
+                          span=span, requirements=intent.requirements, details=details)
     run, track = failing
     case = _case(vehicle, intent.action)
-    return Obligation(oid, Kind.INTENT, intent.id, Status.VIOLATED,
-                      f"{intent.windows()} should yield {intent.action}, but on {track_text(track)} "
-                      f"{why_not(vehicle, run, case, intent.action)}", IntentFailure(run, intent.id, str(intent.action)),
-                      span, intent.requirements, details=details)
+    return Obligation(id=oid, kind=Kind.INTENT, subject=intent.id, status=Status.VIOLATED,
+                      message=f"{intent.windows()} should yield {intent.action}, but on {track_text(track)} "
+                      f"{why_not(vehicle, run, case, intent.action)}", counterexample=IntentFailure(run, intent.id,
+                                                                                                    str(intent.action)),
+                      span=span, requirements=intent.requirements, details=details)
 
 
 def robust_obligation(vehicle: m.Vehicle, scenario: m.Scenario,
@@ -154,18 +156,18 @@ def robust_obligation(vehicle: m.Vehicle, scenario: m.Scenario,
     oid = f"robust/{scenario.id}"
     name = f"{scenario.motion.horizontal.value} {scenario.motion.depth.value}"
     if not failing:
-        return Obligation(oid, Kind.ROBUST, scenario.id, Status.PROVED,
-                          f"a {name} crossing at any speed in {claim.text()} sectors per step yields exactly "
-                          f"{scenario.action}", None, claim.span, scenario.requirements)
+        return Obligation(id=oid, kind=Kind.ROBUST, subject=scenario.id, status=Status.PROVED,
+                          message=f"a {name} crossing at any speed in {claim.text()} sectors per step yields exactly "
+                          f"{scenario.action}", span=claim.span, requirements=scenario.requirements)
     rows = tuple(SpeedFailure(_speeds(low, high), track_text(track), run.selected)
                  for (low, high), track, run in failing)
     case = _case(vehicle, scenario.action)
     text = "; ".join(f"at {r.speeds} ({r.window}) {why_not(vehicle, run, case, scenario.action)}"
                      for r, (_, _, run) in zip(rows, failing))
-    return Obligation(oid, Kind.ROBUST, scenario.id, Status.VIOLATED,
-                      f"a {name} crossing at speeds {claim.text()} should yield {scenario.action}, but not {text}",
-                      RobustFailure(failing[0][2], scenario.id, str(scenario.action), rows), claim.span,
-                      scenario.requirements)
+    return Obligation(id=oid, kind=Kind.ROBUST, subject=scenario.id, status=Status.VIOLATED,
+                      message=f"a {name} crossing at speeds {claim.text()} should yield {scenario.action}, but not {text}",
+                      counterexample=RobustFailure(failing[0][2], scenario.id, str(scenario.action), rows), span=claim.span,
+                      requirements=scenario.requirements)
 
 
 def _case(vehicle: m.Vehicle, action: m.WheelAction) -> m.Case | None:
@@ -210,17 +212,17 @@ def exhaustive_obligation(vehicle: m.Vehicle, kinds: Sequence[UnclassifiedKind],
     assert vehicle.exhaustive is not None
     span = vehicle.exhaustive.span
     if not kinds:
-        return Obligation("exhaustive", Kind.EXHAUSTIVE, "behaviour", Status.PROVED,
-                          "every window with the mate in view is of one of the six classes (general meaning), or "
+        return Obligation(id="exhaustive", kind=Kind.EXHAUSTIVE, subject="behaviour", status=Status.PROVED,
+                          message="every window with the mate in view is of one of the six classes (general meaning), or "
                           f"matched by one of {len(vehicle.intents)} intent(s) or {len(vehicle.situations)} "
-                          "situation(s)", None, span)
+                          "situation(s)", span=span)
     counted = all(k.count is not None for k in kinds)
     listing = "; ".join(f"{k.kind}: {k.count if k.count is not None else 'some'} (e.g. {k.example})" for k in kinds)
     head = (f"{sum(k.count or 0 for k in kinds)} of the {in_view_windows} windows with the mate in view are of no "
             "class, intent or situation" if counted and in_view_windows is not None else
             "some windows with the mate in view are of no class, intent or situation")
-    return Obligation("exhaustive", Kind.EXHAUSTIVE, "behaviour", Status.VIOLATED, f"{head}: {listing}",
-                      Unclassified(tuple(kinds), in_view_windows if counted else None), span)
+    return Obligation(id="exhaustive", kind=Kind.EXHAUSTIVE, subject="behaviour", status=Status.VIOLATED, message=f"{head}: {listing}",
+                      counterexample=Unclassified(tuple(kinds), in_view_windows if counted else None), span=span)
 
 
 def levels(track: Track) -> str:
@@ -290,12 +292,14 @@ def coverage_obligation(vehicle: m.Vehicle, exercised: Mapping[str, list[str]],
         dead = [c for c in dead if c not in open_cases]
         if not dead:
             text = ", ".join(f"{scenario} selects {case}?" for scenario, case in undecided)
-            return Obligation(oid, Kind.COVERAGE, "actuation", Status.UNKNOWN, "no verdict: undecided queries: " + text,
-                              None, span, details=details)
+            return Obligation(id=oid, kind=Kind.COVERAGE, subject="actuation", status=Status.UNKNOWN,
+                              message="no verdict: undecided queries: " + text,
+                              span=span, details=details)
     if dead:
-        return Obligation(oid, Kind.COVERAGE, "actuation", Status.VIOLATED,
-                          f"dead cases, selected by no scenario: {', '.join(dead)}" + note,
-                          DeadCases(tuple(dead), {case: tuple(names) for case, names in exercised.items()}), span,
+        return Obligation(id=oid, kind=Kind.COVERAGE, subject="actuation", status=Status.VIOLATED,
+                          message=f"dead cases, selected by no scenario: {', '.join(dead)}" + note,
+                          counterexample=DeadCases(tuple(dead), {case: tuple(names) for case, names in exercised.items()}), span=span,
                           details=details)
-    return Obligation(oid, Kind.COVERAGE, "actuation", Status.PROVED,
-                      "every guarded case is selected by some scenario" + note, None, span, details=details)
+    return Obligation(id=oid, kind=Kind.COVERAGE, subject="actuation", status=Status.PROVED,
+                      message="every guarded case is selected by some scenario" + note, span=span,
+                          details=details)

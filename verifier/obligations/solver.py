@@ -329,7 +329,8 @@ def unknown_obligation(oid: str, kind: Kind, subject: str, solver: Undecided, sp
                        requirements: tuple[str, ...] = ()) -> Obligation:
     """The *unknown* verdict of a query at its time limit, with the solver's reason."""
     reason = solver.reason_unknown() or "solver returned unknown"
-    return Obligation(oid, kind, subject, Status.UNKNOWN, f"no verdict: {reason}", None, span, requirements)
+    return Obligation(id=oid, kind=kind, subject=subject, status=Status.UNKNOWN, message=f"no verdict: {reason}", counterexample=None,
+                      span=span, requirements=requirements)
 
 
 def _position_choices(session: _Session, mate: Mapping[int, MateVars]) -> list[list[z3.BoolRef]]:
@@ -529,9 +530,9 @@ def check_tables(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), s
                 results.append(unknown_obligation(oid, Kind.TABLE, row.scenario, solver, row.span, scenario.requirements))
                 continue
             if status == z3.unsat:
-                results.append(Obligation(oid, Kind.TABLE, row.scenario, Status.PROVED,
-                                          f"all {len(claims)} published cells of {row.scenario} are reproduced",
-                                          None, row.span, scenario.requirements))
+                results.append(Obligation(id=oid, kind=Kind.TABLE, subject=row.scenario, status=Status.PROVED,
+                                          message=f"all {len(claims)} published cells of {row.scenario} are reproduced",
+                                          span=row.span, requirements=scenario.requirements))
                 continue
             model = solver.model()
             mismatches = []
@@ -545,8 +546,9 @@ def check_tables(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), s
             text = "; ".join(f"{x.column} published {x.published}, computed {x.computed}" for x in mismatches)
             first = next((c.span for _, _, _, c in claims if c.column == mismatches[0].column), row.span) \
                 if mismatches else row.span
-            results.append(Obligation(oid, Kind.TABLE, row.scenario, Status.VIOLATED,
-                                      f"{row.scenario}: {text}", cex, first, scenario.requirements))
+            results.append(Obligation(id=oid, kind=Kind.TABLE, subject=row.scenario, status=Status.VIOLATED,
+                                      message=f"{row.scenario}: {text}", counterexample=cex, span=first,
+                                          requirements=scenario.requirements))
     return results
 
 
@@ -582,15 +584,16 @@ def check_actions(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), 
             results.append(unknown_obligation(oid, Kind.ACTION, scenario.id, solver, span, scenario.requirements))
             continue
         if status == z3.unsat:
-            results.append(Obligation(oid, Kind.ACTION, scenario.id, Status.PROVED,
-                                      f"{scenario.id} yields exactly {scenario.action}", None, span,
-                                      scenario.requirements))
+            results.append(Obligation(id=oid, kind=Kind.ACTION, subject=scenario.id, status=Status.PROVED,
+                                      message=f"{scenario.id} yields exactly {scenario.action}", span=span,
+                                      requirements=scenario.requirements))
             continue
         run = _track_counterexample(session, track)
-        results.append(Obligation(oid, Kind.ACTION, scenario.id, Status.VIOLATED,
-                                  f"{scenario.id} should yield {scenario.action}, but "
+        results.append(Obligation(id=oid, kind=Kind.ACTION, subject=scenario.id, status=Status.VIOLATED,
+                                  message=f"{scenario.id} should yield {scenario.action}, but "
                                   f"{_why_not(vehicle, run, case, scenario.action)}",
-                                  WrongAction(run, scenario.id, str(scenario.action)), span, scenario.requirements))
+                                  counterexample=WrongAction(run, scenario.id, str(scenario.action)), span=span,
+                                      requirements=scenario.requirements))
     return results
 
 
@@ -624,19 +627,20 @@ def check_perception(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
         if failing:
             text = "; ".join(f"levels {f.levels}: {f.why}" for f, _ in failing)
             cex = PerceptionFailure(failing[0][1], scenario.id, str(scenario.action), tuple(f for f, _ in failing))
-            results.append(Obligation(oid, Kind.PERCEPTION, scenario.id, Status.VIOLATED,
-                                      f"a clearly classified {name} window should yield {scenario.action}, but not on "
+            results.append(Obligation(id=oid, kind=Kind.PERCEPTION, subject=scenario.id, status=Status.VIOLATED,
+                                      message=f"a clearly classified {name} window should yield {scenario.action}, but not on "
                                       f"{len(failing)} of its {len(tracks)} track(s) ({text})",
-                                      cex, span, scenario.requirements, details=details))
+                                      counterexample=cex, span=span, requirements=scenario.requirements, details=details))
         elif undecided:
-            results.append(Obligation(oid, Kind.PERCEPTION, scenario.id, Status.UNKNOWN,
-                                      "no verdict: " + "; ".join(undecided), None, span, scenario.requirements,
+            results.append(Obligation(id=oid, kind=Kind.PERCEPTION, subject=scenario.id, status=Status.UNKNOWN,
+                                      message="no verdict: " + "; ".join(undecided), span=span,
+                                          requirements=scenario.requirements,
                                       details=details))
         else:
-            results.append(Obligation(oid, Kind.PERCEPTION, scenario.id, Status.PROVED,
-                                      f"every clearly classified {name} window ({len(tracks)} track(s), proximity "
-                                      f"levels {listing}) yields exactly {scenario.action}", None, span,
-                                      scenario.requirements, details=details))
+            results.append(Obligation(id=oid, kind=Kind.PERCEPTION, subject=scenario.id, status=Status.PROVED,
+                                      message=f"every clearly classified {name} window ({len(tracks)} track(s), proximity "
+                                      f"levels {listing}) yields exactly {scenario.action}", span=span,
+                                      requirements=scenario.requirements, details=details))
     return results
 
 
@@ -672,18 +676,19 @@ def check_situations(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
             results.append(unknown_obligation(oid, Kind.SITUATION, situation.id, solver, span, situation.requirements))
             continue
         if status == z3.unsat:
-            results.append(Obligation(oid, Kind.SITUATION, situation.id, Status.PROVED,
-                                      f"every window {situation.pattern()} ({count} track(s)) yields exactly "
-                                      f"{situation.action}", None, span, situation.requirements, details=details))
+            results.append(Obligation(id=oid, kind=Kind.SITUATION, subject=situation.id, status=Status.PROVED,
+                                      message=f"every window {situation.pattern()} ({count} track(s)) yields exactly "
+                                      f"{situation.action}", span=span, requirements=situation.requirements,
+                                          details=details))
             continue
         replayed, track = _replay_model(session, _least_window(session, solver, mate), mate)
         run = describe_run(vehicle, replayed, track)
         shown = situation_text(track) or situation.pattern()
-        results.append(Obligation(oid, Kind.SITUATION, situation.id, Status.VIOLATED,
-                                  f"the window {situation.pattern()} should yield {situation.action}, but on "
+        results.append(Obligation(id=oid, kind=Kind.SITUATION, subject=situation.id, status=Status.VIOLATED,
+                                  message=f"the window {situation.pattern()} should yield {situation.action}, but on "
                                   f"{shown} {_why_not(vehicle, run, case, situation.action)}",
-                                  SituationFailure(run, situation.id, str(situation.action)), span,
-                                  situation.requirements, details=details))
+                                  counterexample=SituationFailure(run, situation.id, str(situation.action)), span=span,
+                                  requirements=situation.requirements, details=details))
     return results
 
 
@@ -709,14 +714,15 @@ def check_determinism(vehicle: m.Vehicle, options: SolverOptions = SolverOptions
     oid, span = "determinism", actuation.span
     has_otherwise = logic.otherwise_case(actuation) is not None
     if actuation.mode is m.ActuationMode.ORDERED and has_otherwise:
-        return Obligation(oid, Kind.DETERMINISM, "actuation", Status.PROVED,
-                          "the cases are ordered (first match wins) and end in otherwise: every output state "
-                          "selects exactly one action", None, span)
+        return Obligation(id=oid, kind=Kind.DETERMINISM, subject="actuation", status=Status.PROVED,
+                          message="the cases are ordered (first match wins) and end in otherwise: every output state "
+                          "selects exactly one action", span=span)
     enc, domain, mate = session.symbolic_encoding()
     bad = forbidden_states(actuation, enc.outputs, session.ctx)
     if not bad:
-        return Obligation(oid, Kind.DETERMINISM, "actuation", Status.PROVED, "a single case: nothing to overlap",
-                          None, span)
+        return Obligation(id=oid, kind=Kind.DETERMINISM, subject="actuation", status=Status.PROVED,
+                          message="a single case: nothing to overlap",
+                          span=span)
     def fails(window: Track) -> bool:
         return _overlapping(vehicle, session.compiled, session.stimulus, window)
 
@@ -739,10 +745,10 @@ def check_determinism(vehicle: m.Vehicle, options: SolverOptions = SolverOptions
         return unknown_obligation(oid, Kind.DETERMINISM, "actuation", solver, span)
     states = 2 ** len(vehicle.circuit.outputs)
     if status == z3.unsat:
-        return Obligation(oid, Kind.DETERMINISM, "actuation", Status.PROVED,
-                          f"over every input the stimulus model allows ({session.window} steps), no reachable "
+        return Obligation(id=oid, kind=Kind.DETERMINISM, subject="actuation", status=Status.PROVED,
+                          message=f"over every input the stimulus model allows ({session.window} steps), no reachable "
                           f"output state satisfies two guards" + ("" if has_otherwise else " or none"),
-                          None, span, details={"output_states": states})
+                          span=span, details={"output_states": states})
     if track is None:
         track = _least_track(session, solver, mate, fails)
         if not session.records and not _holds_on(session, [*domain, z3.Or(*bad)], enc, mate, track):
@@ -751,8 +757,10 @@ def check_determinism(vehicle: m.Vehicle, options: SolverOptions = SolverOptions
     run = describe_run(vehicle, replayed, track)
     scenarios = tuple(s.id for s in vehicle.scenarios if _scenario_vector(session, s) == output_vector_of(
         run.outputs, vehicle.circuit.outputs))
-    return Obligation(oid, Kind.DETERMINISM, "actuation", Status.VIOLATED, overlap_message(vehicle, run, scenarios),
-                      Overlap(run, scenarios), overlap_span(vehicle, run))
+    return Obligation(id=oid, kind=Kind.DETERMINISM, subject="actuation", status=Status.VIOLATED, message=overlap_message(vehicle,
+                                                                                                                          run,
+                                                                                                                              scenarios),
+                      counterexample=Overlap(run, scenarios), span=overlap_span(vehicle, run))
 
 
 def _scenario_vector(session: _Session, scenario: m.Scenario) -> str:
@@ -815,18 +823,19 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
             unreachable.append(Unreachable(str(action), "no input the stimulus model allows selects it"
                                            + (f" (decided by {decided_by})" if decided_by else "")))
     if not collisions and not unreachable and undecided:
-        return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.UNKNOWN,
-                          "no verdict: " + "; ".join(undecided), None, span)
+        return Obligation(id=oid, kind=Kind.REALIZABILITY, subject="scenarios", status=Status.UNKNOWN,
+                          message="no verdict: " + "; ".join(undecided), span=span)
     if not collisions and not unreachable:
-        return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.PROVED,
-                          "every pair of scenarios needing different actions has distinct outputs, and every "
+        return Obligation(id=oid, kind=Kind.REALIZABILITY, subject="scenarios", status=Status.PROVED,
+                          message="every pair of scenarios needing different actions has distinct outputs, and every "
                           "intended action is selected by some reachable output state"
                           + (f" ({'; '.join(by_second)}: decided by {second})" if by_second else ""),
-                          None, span)
+                          span=span)
     found = Collisions(tuple(collisions), tuple(unreachable))
     first = vehicle.scenario(collisions[0].scenarios[1]).span if collisions else span
-    return Obligation(oid, Kind.REALIZABILITY, "scenarios", Status.VIOLATED, realizability_message(found, undecided),
-                      found, first)
+    return Obligation(id=oid, kind=Kind.REALIZABILITY, subject="scenarios", status=Status.VIOLATED,
+                      message=realizability_message(found, undecided),
+                      counterexample=found, span=first)
 
 
 def _needs_a_silent_output(session: _Session, case: m.Case) -> bool:
@@ -1146,18 +1155,17 @@ def check_circuit_smt(vehicle: m.Vehicle, options: SolverOptions = SolverOptions
     paused (:mod:`verifier.smt.steady`): the counterexamples z3 picks must not depend on the process's past."""
     if vehicle.stimulus is None:
         return []
-    want = (lambda kind: kinds is None or kind in kinds)
     with steady(collect=False), global_params(CHECK_PARAMS):  # the session's z3 context is made inside the pause
         session = _Session(vehicle, options)
-        return [
-            *(check_tables(vehicle, options, session) if want("table") else []),
-            *(check_actions(vehicle, options, session) if want("action") else []),
-            *(check_perception(vehicle, options, session) if want("perception") else []),
-            *(check_situations(vehicle, options, session) if want("situation") else []),
-            *([check_determinism(vehicle, options, session)] if want("determinism") else []),
-            *([check_realizability(vehicle, options, session)] if want("realizability") else []),
-            *([check_coverage(vehicle, options, session)] if want("coverage") else []),
-            *(check_intents(vehicle, options, session) if want("intent") else []),
-            *(check_exhaustive(vehicle, options, session) if want("exhaustive") else []),
-            *(check_robust(vehicle, options, session) if want("robust") else []),
-        ]
+        return [o for kind in Kind if kind in _DECIDERS and (kinds is None or kind in kinds)
+                for o in _DECIDERS[kind](vehicle, options, session)]
+
+
+_Decider = Callable[[m.Vehicle, SolverOptions, _Session], list[Obligation]]
+_DECIDERS: dict[Kind, _Decider] = {
+    Kind.TABLE: check_tables, Kind.ACTION: check_actions, Kind.PERCEPTION: check_perception,
+    Kind.SITUATION: check_situations, Kind.DETERMINISM: lambda *a: [check_determinism(*a)],
+    Kind.REALIZABILITY: lambda *a: [check_realizability(*a)], Kind.COVERAGE: lambda *a: [check_coverage(*a)],
+    Kind.INTENT: check_intents, Kind.EXHAUSTIVE: check_exhaustive, Kind.ROBUST: check_robust,
+}
+"""The solver obligations each kind gives rise to, decided in :class:`~verifier.results.Kind` order."""

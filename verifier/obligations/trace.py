@@ -126,9 +126,11 @@ def partition_members(vehicle: m.Vehicle, partition: str) -> set[str]:
 def _obligation(name: str, items: list[str], ok_message: str, bad_message: str,
                 span: m.Span | None, **details: object) -> Obligation:
     if items:
-        return Obligation(f"trace/{name}", Kind.TRACE, name, Status.VIOLATED,
-                          f"{bad_message}: {', '.join(items)}", Orphans(tuple(items)), span, details=dict(details) or None)
-    return Obligation(f"trace/{name}", Kind.TRACE, name, Status.PROVED, ok_message, None, span)
+        return Obligation(id=f"trace/{name}", kind=Kind.TRACE, subject=name, status=Status.VIOLATED,
+                          message=f"{bad_message}: {', '.join(items)}", counterexample=Orphans(tuple(items)), span=span,
+                              details=dict(details) or None)
+    return Obligation(id=f"trace/{name}", kind=Kind.TRACE, subject=name, status=Status.PROVED, message=ok_message,
+                      span=span)
 
 
 @record

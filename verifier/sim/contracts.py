@@ -485,11 +485,13 @@ def _obligation(verdict: Verdict, motion: str, witness: Verdict | None, body: Bo
         details.update(beyond_body=True, design_counterexample=json_of(verdict.counterexample(motion)),
                        witness=json_of(witness.counterexample(motion)))
         span, notes = body_notes(body, contract)
-        return Obligation(ident, Kind.BEHAVIOUR, contract.id, Status.UNKNOWN, message, None, span,
-                          contract.requirements, details=details, notes=notes)
+        return Obligation(id=ident, kind=Kind.BEHAVIOUR, subject=contract.id, status=Status.UNKNOWN, message=message,
+                          span=span,
+                          requirements=contract.requirements, details=details, notes=notes)
     status = Status.HOLDS if verdict.status is Status.PROVED else verdict.status  # evidence on one run, never a proof
-    return Obligation(ident, Kind.BEHAVIOUR, contract.id, status, verdict.message,
-                      verdict.counterexample(motion), contract.span, contract.requirements, details=details)
+    return Obligation(id=ident, kind=Kind.BEHAVIOUR, subject=contract.id, status=status, message=verdict.message,
+                      counterexample=verdict.counterexample(motion), span=contract.span, requirements=contract.requirements,
+                          details=details)
 
 
 WitnessRun = Callable[[], Trajectory]
@@ -566,8 +568,9 @@ def combine(contract: Contract, per_motion: Sequence[tuple[str, Obligation]]) ->
         motion, first = violated[0]
         others = [m for m, _ in violated[1:]]
         message = first.message + (f"; fails also on {', '.join(others)}" if others else "") + tail
-        return Obligation(ident, Kind.BEHAVIOUR, contract.id, Status.VIOLATED, message, first.counterexample,
-                          contract.span, contract.requirements, details=parts)
+        return Obligation(id=ident, kind=Kind.BEHAVIOUR, subject=contract.id, status=Status.VIOLATED, message=message,
+                          counterexample=first.counterexample,
+                          span=contract.span, requirements=contract.requirements, details=parts)
     if proved:
         count = len(per_motion)
         message = (f"holds on {len(proved)} of {count} simulated motion(s) ({', '.join(proved)})"
@@ -580,12 +583,13 @@ def combine(contract: Contract, per_motion: Sequence[tuple[str, Obligation]]) ->
             assert isinstance(exercised, int) and isinstance(episodes, list) and isinstance(kind, str) \
                 and isinstance(figures, list)
             message += f" ({_exercise_text(exercised, len(episodes), kind, [str(f) for f in figures])})"
-        return Obligation(ident, Kind.BEHAVIOUR, contract.id, Status.HOLDS, message, None, contract.span,
-                          contract.requirements, details=parts)
+        return Obligation(id=ident, kind=Kind.BEHAVIOUR, subject=contract.id, status=Status.HOLDS, message=message,
+                          span=contract.span,
+                          requirements=contract.requirements, details=parts)
     reasons = "; ".join(f"{motion}: {o.message}" for motion, o in per_motion) or "no simulated motion"
     # beyond the body on some motion: located where the body bounds every design (body_notes), not at the claim
     located = next((o for motion, o in per_motion if motion in beyond), None)
-    return Obligation(ident, Kind.BEHAVIOUR, contract.id, Status.UNKNOWN,
-                      f"not shown on any simulated motion, never a pass: {reasons}", None,
-                      located.span if located is not None else contract.span, contract.requirements, details=parts,
+    return Obligation(id=ident, kind=Kind.BEHAVIOUR, subject=contract.id, status=Status.UNKNOWN,
+                      message=f"not shown on any simulated motion, never a pass: {reasons}", counterexample=None,
+                      span=located.span if located is not None else contract.span, requirements=contract.requirements, details=parts,
                       notes=located.notes if located is not None else ())
