@@ -148,3 +148,25 @@ def test_the_checks_would_catch_a_violation(tmp_path: Path) -> None:
         assert imports_of("verifier.fake_low") == {"verifier.commands.common"}
     finally:
         del MODULES["verifier.fake_low"]
+
+
+def _calls_and_fstrings(module: str) -> tuple[list[ast.Call], list[ast.JoinedStr]]:
+    tree = ast.parse(MODULES[module].read_text("utf-8"))
+    return ([n for n in ast.walk(tree) if isinstance(n, ast.Call)], [n for n in ast.walk(tree) if isinstance(n, ast.JoinedStr)])
+
+
+def test_obligations_are_built_by_keyword_and_their_ids_made_in_one_function() -> None:
+    from verifier.results import Kind
+
+    prefixes = tuple(f"{kind.value}/" for kind in Kind)
+    found = []
+    for module in MODULES:
+        calls, fstrings = _calls_and_fstrings(module)
+        found += [f"{module}:{c.lineno}: positional Obligation(...)" for c in calls
+                  if isinstance(c.func, ast.Name) and c.func.id == "Obligation" and c.args]
+        found += [f"{module}:{c.lineno}: a kind as a string, {c.args[0].value!r}" for c in calls  # type: ignore[attr-defined]
+                  if isinstance(c.func, ast.Name) and c.func.id == "want" and c.args and isinstance(c.args[0], ast.Constant)]
+        if module != "verifier.results":  # obligation_id and table_row_id
+            found += [f"{module}:{s.lineno}: an obligation id made by hand" for s in fstrings
+                      if s.values and isinstance(s.values[0], ast.Constant) and str(s.values[0].value).startswith(prefixes)]
+    assert not found, "\n".join(found)

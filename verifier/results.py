@@ -187,6 +187,24 @@ SOLVER_KINDS = frozenset(k.value for k in Kind if k.solver and k is not Kind.BOU
 many windows (:mod:`verifier.obligations.bounds`)."""
 
 
+SPEC_WIDE = frozenset({Kind.DETERMINISM, Kind.REALIZABILITY, Kind.COVERAGE})
+"""The kinds with one obligation per spec, whose id is the kind alone."""
+
+
+def obligation_id(kind: Kind, subject: str = "", table: str | None = None) -> str:
+    """The id of an obligation, made here only: ``kind/subject`` (``table/SCENARIO``, ``behaviour/CONTRACT``,
+    ...), the kind alone for the :data:`SPEC_WIDE` kinds, and ``table/TABLE/SCENARIO`` for a row of one of
+    several tables (``table`` given only then)."""
+    if kind in SPEC_WIDE:
+        return kind.value
+    return f"{kind.value}/{table}/{subject}" if table is not None else f"{kind.value}/{subject}"
+
+
+def table_row_id(tables: int, table: str, scenario: str) -> str:
+    """The id of the ``table`` obligation of ``scenario``'s row in table ``table`` of a spec with ``tables`` tables."""
+    return obligation_id(Kind.TABLE, scenario, table if tables > 1 else None)
+
+
 @record
 class CheckReport:
     """Every obligation's verdict for one spec; ``provenance`` says what they were computed from."""

@@ -31,7 +31,7 @@ from verifier.fuzz.families import Limits, limits_for
 from verifier.fuzz.sampling import distribution_text, sampled_motions
 from verifier.model import Contract, StatisticalClaim, Vehicle
 from verifier.records import record
-from verifier.results import Kind, Obligation, Status
+from verifier.results import Kind, Obligation, Status, obligation_id
 from verifier.sim.behaviour import default_body_path
 from verifier.sim.contracts import ATTRIBUTABLE, beyond_the_body, judge
 from verifier.sim.mate import MatePath, parse_mate
@@ -166,8 +166,8 @@ def statistical_obligation(result: StatisticalResult) -> Obligation:
                                                      "beyond_body": result.beyond_body},
         "first_failure": None if failure is None else {"draw": failure.draw, "message": failure.message,
                                                        "motion": failure.motion}}
-    return Obligation(id=f"statistical/{contract.id}", kind=Kind.STATISTICAL, subject=contract.id, status=status, message=message,
-                      counterexample=counterexample,
+    return Obligation(id=obligation_id(Kind.STATISTICAL, contract.id), kind=Kind.STATISTICAL, subject=contract.id,
+                      status=status, message=message, counterexample=counterexample,
                       span=claim.span or contract.span, requirements=contract.requirements, details=details)
 
 

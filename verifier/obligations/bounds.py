@@ -22,7 +22,7 @@ from verifier import model as m
 from verifier.concrete.activity import Figure, figure
 from verifier.obligations.explain import describe_run
 from verifier.counterexamples import BoundWitness
-from verifier.results import Kind, Obligation, Status
+from verifier.results import Kind, Obligation, Status, obligation_id
 from verifier.concrete.semantics import CompiledCircuit, compile_circuit, run_circuit
 from verifier.smt.activity import a_priori_maximum, figure_term, reaches
 from verifier.smt.domain import decode_track, domain_constraints
@@ -181,7 +181,7 @@ def _details(bound: m.Bound, found: Maximum, window: int) -> dict[str, object]:
 
 def _obligation(vehicle: m.Vehicle, bound: m.Bound, found: Maximum, verdict: str | None, window: int) -> Obligation:
     q = bound.quantity.value
-    oid, runs = f"bound/{q}", _run_text(found.steps, window)
+    oid, runs = obligation_id(Kind.BOUND, q), _run_text(found.steps, window)
     details = _details(bound, found, window)
     shown = situation_text(found.witness)
     if found.exact:

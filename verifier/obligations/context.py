@@ -35,7 +35,7 @@ from verifier.obligations.explain import (coverage_obligation, describe_run, int
                               realizability_message, robust_obligation)
 from verifier.obligations.explain import levels as level_text
 from verifier.obligations.explain import why_not
-from verifier.results import Kind, Obligation, Status
+from verifier.results import Kind, Obligation, Status, obligation_id, table_row_id
 from verifier.concrete.semantics import Run, compile_circuit, run_circuit
 from verifier.smt.carried import CarriedStates, reachable_carried
 from verifier.smt.domain import (MateVars, carried_vars, context_vars, decode_context, decode_track, domain_steps,
@@ -157,7 +157,7 @@ def _tables(session: ContextSession) -> list[Obligation]:
     for table in vehicle.tables:
         for row in table.rows:
             scenario = vehicle.scenario(row.scenario)
-            oid = f"table/{row.scenario}" if len(vehicle.tables) == 1 else f"table/{table.id}/{row.scenario}"
+            oid = table_row_id(len(vehicle.tables), table.id, row.scenario)
             track = mate_track(session.stimulus, scenario.motion)
             enc, domain, mate = session.copy()
             claims = table_claims(table, row, enc.final, session.ctx)
@@ -194,7 +194,7 @@ def _actions(session: ContextSession) -> list[Obligation]:
     by_action = {c.action: c for c in vehicle.actuation.cases}
     results = []
     for scenario in vehicle.scenarios:
-        oid, span = f"action/{scenario.id}", scenario.action_span or scenario.span
+        oid, span = obligation_id(Kind.ACTION, scenario.id), scenario.action_span or scenario.span
         case = by_action.get(scenario.action)
         status, solver, found = _failing_on_track(session, mate_track(session.stimulus, scenario.motion), case,
                                                  scenario.motion.depth)
@@ -220,7 +220,7 @@ def _perception(session: ContextSession) -> list[Obligation]:
     by_action = {c.action: c for c in vehicle.actuation.cases}
     results = []
     for scenario in vehicle.scenarios:
-        oid, span = f"perception/{scenario.id}", scenario.span
+        oid, span = obligation_id(Kind.PERCEPTION, scenario.id), scenario.span
         case = by_action.get(scenario.action)
         name = f"{scenario.motion.horizontal.value} {scenario.motion.depth.value}"
         tracks = class_tracks(session.stimulus, scenario.motion)
@@ -262,7 +262,7 @@ def _situations(session: ContextSession) -> list[Obligation]:
     index = sector_codes(session.stimulus)
     results = []
     for situation in vehicle.situations:
-        oid, span = f"situation/{situation.id}", situation.span
+        oid, span = obligation_id(Kind.SITUATION, situation.id), situation.span
         case = by_action.get(situation.action)
         enc, domain, mate = session.copy()
         solver = session.solver()
@@ -297,7 +297,7 @@ def _situations(session: ContextSession) -> list[Obligation]:
 def _determinism(session: ContextSession) -> Obligation:
     vehicle = session.vehicle
     actuation = vehicle.actuation
-    oid, span = "determinism", actuation.span
+    oid, span = obligation_id(Kind.DETERMINISM), actuation.span
     enc, domain, _ = session.copy()
     bad = forbidden_states(actuation, enc.outputs, session.ctx)
     if not bad:
@@ -324,7 +324,7 @@ def _realizability(session: ContextSession) -> Obligation:
     """Scenarios needing different actions give different outputs under any two contexts; each intended
     action is selected by some reachable state."""
     vehicle = session.vehicle
-    oid, span = "realizability", vehicle.actuation.span
+    oid, span = obligation_id(Kind.REALIZABILITY), vehicle.actuation.span
     outputs = vehicle.circuit.outputs
     collisions: list[Collision] = []
     undecided: list[str] = []
@@ -418,7 +418,7 @@ def _intents(session: ContextSession) -> list[Obligation]:
             solver.add(*domain, matched, z3.Not(session.selects(by_action.get(intent.action), enc.outputs)))
             status = solver.check()
         if status == z3.unknown:
-            results.append(unknown_obligation(f"intent/{intent.id}", Kind.INTENT, intent.id, solver, intent.span,
+            results.append(unknown_obligation(obligation_id(Kind.INTENT, intent.id), Kind.INTENT, intent.id, solver, intent.span,
                                     intent.requirements))
         elif status == z3.unsat:
             results.append(intent_obligation(vehicle, intent, None))
@@ -450,7 +450,7 @@ def _robust(session: ContextSession) -> list[Obligation]:
             elif found is not None:
                 failing.append((interval, track, found[0]))
         if undecided and not failing:
-            results.append(unknown_obligation(f"robust/{scenario.id}", Kind.ROBUST, scenario.id, undecided[0],
+            results.append(unknown_obligation(obligation_id(Kind.ROBUST, scenario.id), Kind.ROBUST, scenario.id, undecided[0],
                                     vehicle.robust.span, scenario.requirements))
         else:
             results.append(robust_obligation(vehicle, scenario, failing))
@@ -530,7 +530,7 @@ def undecided_bounds(vehicle: m.Vehicle) -> list[Obligation]:
     """The declared activity bounds, each *unknown*: not yet computed over carried state."""
     if vehicle.bounds is None:
         return []
-    return [Obligation(id=f"bound/{limit.quantity.value}", kind=Kind.BOUND, subject=limit.quantity.value,
+    return [Obligation(id=obligation_id(Kind.BOUND, limit.quantity.value), kind=Kind.BOUND, subject=limit.quantity.value,
                        status=Status.UNKNOWN, span=limit.span,
                        message="not decided: activity bounds over carried state and per-tick channels are not "
                                "yet computed; never counted as a pass")

@@ -47,11 +47,11 @@ from fractions import Fraction
 
 from verifier.concrete import logic
 from verifier import model as m
-from verifier.results import Cause, Kind, Obligation, Status
+from verifier.results import Cause, Kind, Obligation, Status, obligation_id, table_row_id
 from verifier.concrete.semantics import compile_circuit, output_values, run_circuit
 from verifier.concrete.stimulus import Track, class_tracks, mate_track, sensor_inputs, speed_samples, speed_track
 
-__all__ = ["DIAGNOSED", "EDIT_WORK", "Cause", "diagnose", "diagnosed_ids", "edit_work", "failures", "relocate",
+__all__ = ["DIAGNOSED", "EDIT_WORK", "Cause", "diagnose", "diagnosed_claims", "diagnosed_ids", "edit_work", "failures", "relocate",
            "tracks_answered"]
 
 DIAGNOSED = frozenset({Kind.TABLE, Kind.ACTION, Kind.PERCEPTION, Kind.ROBUST})
@@ -117,19 +117,18 @@ def failures(vehicle: m.Vehicle, ids: frozenset[str], lenient: bool = False,
                    for aggregate, cell in zip(table.aggregates, row.aggregates))
 
     robust = (vehicle.robust.low, vehicle.robust.high) if vehicle.robust else None
-    single = len(vehicle.tables) == 1
     checks: list[tuple[str, Callable[[], bool]]] = []
     for table in vehicle.tables:
         for row in table.rows:
-            oid = f"table/{row.scenario}" if single else f"table/{table.id}/{row.scenario}"
+            oid = table_row_id(len(vehicle.tables), table.id, row.scenario)
             checks.append((oid, functools.partial(wrong_row, table, row)))
-    for kind, which in (("action", 0), ("perception", 1), ("robust", 2)):
+    for kind, which in ((Kind.ACTION, 0), (Kind.PERCEPTION, 1), (Kind.ROBUST, 2)):
         for scenario in vehicle.scenarios:
             def wrong(scenario: m.Scenario = scenario, which: int = which) -> bool:
                 own, clear, speeds = _tracks(stimulus, scenario.motion, robust)
                 tracks: tuple[Track, ...] = ((own,), clear, speeds)[which]
                 return not all(exact(t, scenario.action) for t in tracks)
-            checks.append((f"{kind}/{scenario.id}", wrong))
+            checks.append((obligation_id(kind, scenario.id), wrong))
     failed: set[str] = set()
     checks.sort(key=lambda check: check[0] not in held)  # what held first: most edits break it at once
     for oid, is_wrong in checks:
@@ -230,41 +229,44 @@ def _edits(vehicle: m.Vehicle) -> Iterator[Edit]:
 
 # The diagnosis -----------------------------------------------------------------------------------
 
+def diagnosed_claims(vehicle: m.Vehicle) -> dict[str, tuple[Kind, str]]:
+    """Every obligation of the :data:`DIAGNOSED` kinds the spec gives rise to, in the order ``check`` reports:
+    its id, and the kind and subject the id was made from (ids are never parsed back)."""
+    claims = {table_row_id(len(vehicle.tables), table.id, row.scenario): (Kind.TABLE, row.scenario)
+              for table in vehicle.tables for row in table.rows}
+    for kind in (Kind.ACTION, Kind.PERCEPTION, *((Kind.ROBUST,) if vehicle.robust else ())):
+        claims.update({obligation_id(kind, scenario.id): (kind, scenario.id) for scenario in vehicle.scenarios})
+    return claims
+
+
 def diagnosed_ids(vehicle: m.Vehicle) -> tuple[str, ...]:
-    """Every obligation of the :data:`DIAGNOSED` kinds the spec gives rise to, in the order ``check`` reports."""
-    single = len(vehicle.tables) == 1
-    ids = [f"table/{row.scenario}" if single else f"table/{table.id}/{row.scenario}"
-           for table in vehicle.tables for row in table.rows]
-    for kind in ("action", "perception", *(("robust",) if vehicle.robust else ())):
-        ids += [f"{kind}/{scenario.id}" for scenario in vehicle.scenarios]
-    return tuple(ids)
+    """The ids of :func:`diagnosed_claims`, in order."""
+    return tuple(diagnosed_claims(vehicle))
 
 
 def _wrong_cells(vehicle: m.Vehicle) -> set[str]:
     """The table obligations with a neuron cell (not only an aggregate) that the circuit does not reproduce."""
     assert vehicle.stimulus is not None
     compiled = compile_circuit(vehicle.circuit)
-    single = len(vehicle.tables) == 1
     wrong = set()
     for table in vehicle.tables:
         for row in table.rows:
             track = mate_track(vehicle.stimulus, vehicle.scenario(row.scenario).motion)
             final = run_circuit(compiled, sensor_inputs(vehicle.stimulus, vehicle.circuit, track), vehicle.stimulus.window).final
             if any(final[c.column] != c.value for c in row.cells):
-                wrong.add(f"table/{row.scenario}" if single else f"table/{table.id}/{row.scenario}")
+                wrong.add(table_row_id(len(vehicle.tables), table.id, row.scenario))
     return wrong
 
 
-def _overlap_span(vehicle: m.Vehicle, oid: str) -> m.Span | None:
+def _overlap_span(vehicle: m.Vehicle, kind: Kind, name: str) -> m.Span | None:
     """Where the overlap that breaks ``oid`` is: the second case whose guard holds (as ``determinism`` is
     located, :func:`verifier.obligations.explain.overlap_span`) on its first window where several guards hold."""
     assert vehicle.stimulus is not None
-    kind, name = oid.split("/", 1)
     scenario = vehicle.scenario(name)
     robust = (vehicle.robust.low, vehicle.robust.high) if vehicle.robust else None
     own, clear, speeds = _tracks(vehicle.stimulus, scenario.motion, robust)
     compiled = compile_circuit(vehicle.circuit)
-    for track in {"action": (own,), "perception": clear, "robust": speeds}[kind]:
+    for track in {Kind.ACTION: (own,), Kind.PERCEPTION: clear, Kind.ROBUST: speeds}[kind]:
         run = run_circuit(compiled, sensor_inputs(vehicle.stimulus, vehicle.circuit, track), vehicle.stimulus.window)
         holding = logic.holding_cases(vehicle.actuation, logic.output_map(compiled.outputs, output_values(compiled, run)))
         if len(holding) > 1:
@@ -290,9 +292,10 @@ def tracks_answered(vehicle: m.Vehicle) -> bool:
     wrongly): rule 3's condition (the engines collect a violated intent's failing outputs only then)."""
     if vehicle.stimulus is None:
         return False
-    failed = failures(vehicle, frozenset(diagnosed_ids(vehicle))) or frozenset()
-    wrong = _wrong_cells(vehicle) if any(oid.startswith("table/") for oid in failed) else set()
-    return not {oid for oid in failed if not oid.startswith("table/") or oid in wrong}
+    claims = diagnosed_claims(vehicle)
+    failed = failures(vehicle, frozenset(claims)) or frozenset()
+    wrong = _wrong_cells(vehicle) if any(claims[oid][0] is Kind.TABLE for oid in failed) else set()
+    return not {oid for oid in failed if claims[oid][0] is not Kind.TABLE or oid in wrong}
 
 
 def _logic_answers(vehicle: m.Vehicle, obligations: Sequence[Obligation]) -> tuple[Cause, ...]:
@@ -301,7 +304,7 @@ def _logic_answers(vehicle: m.Vehicle, obligations: Sequence[Obligation]) -> tup
     intents, ``details['failing_outputs']``; the scenarios' own, clearly classified and speed tracks are run
     here), all answered by one case of the logic, is located at that case."""
     assert vehicle.stimulus is not None
-    intents = {f"intent/{i.id}": i for i in vehicle.intents}
+    intents = {obligation_id(Kind.INTENT, i.id): i for i in vehicle.intents}
     if not any(o.id in intents and o.status is Status.VIOLATED for o in obligations) or not tracks_answered(vehicle):
         return ()  # a track answered wrongly: a line of the circuit or the stimulus may be what is wrong (rule 2)
     found: dict[m.Span | None, list[tuple[str, list[str], m.Case | None, m.WheelAction]]] = {}
@@ -383,15 +386,15 @@ def _circuit_causes(vehicle: m.Vehicle, obligations: Sequence[Obligation],
     assert violated is not None
     if any((o.status is Status.VIOLATED) != (oid in violated) for oid, o in ran.items()):
         return ()  # not the verdicts this interpreter gives: no guessing
-    order = diagnosed_ids(vehicle)
+    claims = diagnosed_claims(vehicle)
     causes: list[Cause] = []
     remaining = set(violated)
     if vehicle.actuation.mode is m.ActuationMode.EXCLUSIVE:
         explained = remaining - (failures(vehicle, ids, lenient=True) or frozenset())
         by_span: dict[m.Span | None, list[str]] = {}
-        for oid in order:
+        for oid, (kind, name) in claims.items():
             if oid in explained:
-                by_span.setdefault(_overlap_span(vehicle, oid), []).append(oid)
+                by_span.setdefault(_overlap_span(vehicle, kind, name), []).append(oid)
         for span, group in by_span.items():
             causes.append(Cause(span, "guards of the exclusive logic that overlap (determinism)",
                                 "where both hold the action is ambiguous; read as the intended one, these hold",
@@ -399,7 +402,7 @@ def _circuit_causes(vehicle: m.Vehicle, obligations: Sequence[Obligation],
         remaining -= explained
     # single-line edits are searched when a table cell or an action is wrong beyond the overlap: a row
     # whose every cell is reproduced and only its printed aggregate differs can be explained by no edit
-    wrong = _wrong_cells(vehicle) | {oid for oid in remaining if oid.startswith("action/")}
+    wrong = _wrong_cells(vehicle) | {oid for oid in remaining if claims[oid][0] is Kind.ACTION}
     edits: list[Edit] = []
     if remaining & wrong:
         affordable = EDIT_WORK // max(1, edit_work(vehicle, 1))
@@ -430,7 +433,7 @@ def _circuit_causes(vehicle: m.Vehicle, obligations: Sequence[Obligation],
         if len({edit[0] for _, edit, _ in top}) > 1:  # several lines explain as much: no single cause
             break
         _, (span, what, change, _), explained = top[0]
-        causes.append(Cause(span, what, change, tuple(oid for oid in order if oid in explained)))
+        causes.append(Cause(span, what, change, tuple(oid for oid in claims if oid in explained)))
         remaining -= explained
         edits = [edit for edit in edits if edit[0] != span]
     present = {o.id for o in obligations}  # with --only: the causes of what ran

@@ -31,7 +31,7 @@ from verifier.counterexamples import Replay
 from verifier.obligations.explain import (MAX_FAILING_STATES, FailingOutputs, coverage_obligation, describe_run, exhaustive_obligation,
                               demands_elsewhere, intent_obligation, levels, overlap_message, overlap_span,
                               realizability_message, robust_obligation, scenario_vector, trace_back, why_not)
-from verifier.results import Kind, Obligation, Status
+from verifier.results import Kind, Obligation, Status, obligation_id, table_row_id
 from verifier.obligations.diagnose import tracks_answered
 from verifier.notation import output_vector as _bits
 from verifier.notation import output_vector_of
@@ -142,7 +142,7 @@ def enumerate_tables(engine: Engine) -> list[Decided]:
             track = mate_track(engine.stimulus, scenario.motion)
             (final,) = engine.finals([track])
             value = {n: int(final[k]) for n, k in position.items()}
-            oid = f"table/{row.scenario}" if len(vehicle.tables) == 1 else f"table/{table.id}/{row.scenario}"
+            oid = table_row_id(len(vehicle.tables), table.id, row.scenario)
             claims: list[tuple[str, int, m.Cell]] = [(cell.column, value[cell.column], cell) for cell in row.cells]
             for aggregate, cell in zip(table.aggregates, row.aggregates):
                 claims.append((aggregate.id, aggregate.value(table.columns, value), cell))
@@ -168,7 +168,7 @@ def enumerate_actions(engine: Engine) -> list[Decided]:
     by_action = _by_action(vehicle)
     results: list[Decided] = []
     for scenario in vehicle.scenarios:
-        oid = f"action/{scenario.id}"
+        oid = obligation_id(Kind.ACTION, scenario.id)
         span = scenario.action_span or scenario.span
         case = by_action.get(scenario.action)
         track = mate_track(engine.stimulus, scenario.motion)
@@ -193,7 +193,7 @@ def enumerate_perception(engine: Engine) -> list[Decided]:
     by_action = _by_action(vehicle)
     results: list[Decided] = []
     for scenario in vehicle.scenarios:
-        oid = f"perception/{scenario.id}"
+        oid = obligation_id(Kind.PERCEPTION, scenario.id)
         span = scenario.span
         case = by_action.get(scenario.action)
         motion = scenario.motion
@@ -235,7 +235,7 @@ def enumerate_situations(engine: Engine) -> list[Decided]:
     by_action = _by_action(vehicle)
     results: list[Decided] = []
     for situation in vehicle.situations:
-        oid = f"situation/{situation.id}"
+        oid = obligation_id(Kind.SITUATION, situation.id)
         span = situation.span
         case = by_action.get(situation.action)
         count = situation_size(engine.stimulus, situation)
@@ -274,7 +274,7 @@ def enumerate_determinism(engine: Engine) -> Decided:
     """``determinism``: no reachable output state makes two guards hold (nor none, without ``otherwise``)."""
     vehicle = engine.vehicle
     actuation = vehicle.actuation
-    oid, span = "determinism", actuation.span
+    oid, span = obligation_id(Kind.DETERMINISM), actuation.span
     guarded = [c for c in actuation.cases if c.guard is not None]
     has_otherwise = logic.otherwise_case(actuation) is not None
     if actuation.mode is m.ActuationMode.ORDERED and has_otherwise:
@@ -318,7 +318,7 @@ def enumerate_realizability(engine: Engine) -> Decided:
     """``realizability``: scenarios needing different actions have different outputs, and every
     intended action is selected by some reachable output state."""
     vehicle = engine.vehicle
-    oid, span = "realizability", vehicle.actuation.span
+    oid, span = obligation_id(Kind.REALIZABILITY), vehicle.actuation.span
     outputs = vehicle.circuit.outputs
     tracks = {s.id: mate_track(engine.stimulus, s.motion) for s in vehicle.scenarios}
     engine.finals(list(tracks.values()))
@@ -376,7 +376,7 @@ def enumerate_intents(engine: Engine) -> list[Decided]:
         return []
     reason = engine.too_big(en.domain_size(stimulus))
     if reason is not None:
-        return [Beyond(f"intent/{i.id}", Kind.INTENT, i.id, reason, i.span, i.requirements) for i in vehicle.intents]
+        return [Beyond(obligation_id(Kind.INTENT, i.id), Kind.INTENT, i.id, reason, i.span, i.requirements) for i in vehicle.intents]
     features = en.window_features(stimulus, en.window_codes(stimulus, 0, en.domain_size(stimulus)))
     states = en.output_states(engine.batch, stimulus, features.codes)
     by_action = _by_action(vehicle)

@@ -20,7 +20,7 @@ from verifier.concrete.stimulus import Track, scenario_inputs, sensor_inputs, sp
 from verifier.notation import output_vector as _bits
 from verifier.notation import output_vector_of, track_text
 from verifier.records import record
-from verifier.results import Kind, Obligation, Status
+from verifier.results import Kind, Obligation, Status, obligation_id
 
 __all__ = ["MAX_FAILING_STATES", "FailingOutputs", "coverage_obligation", "demands_elsewhere", "describe_run", "levels",
            "overlap_message", "realizability_message", "scenario_run", "scenario_vector", "trace_back",
@@ -119,8 +119,8 @@ class FailingOutputs:
 def demands_elsewhere(vehicle: m.Vehicle, intent: m.Intent) -> list[tuple[str, m.Situation | m.Intent]]:
     """The patterns that need another action than ``intent``'s, in the order :class:`FailingOutputs` searches
     them: the situations, then the other intents, each in spec order, with their obligation ids."""
-    return [*((f"situation/{q.id}", q) for q in vehicle.situations if q.action != intent.action),
-            *((f"intent/{i.id}", i) for i in vehicle.intents if i.id != intent.id and i.action != intent.action)]
+    return [*((obligation_id(Kind.SITUATION, q.id), q) for q in vehicle.situations if q.action != intent.action),
+            *((obligation_id(Kind.INTENT, i.id), i) for i in vehicle.intents if i.id != intent.id and i.action != intent.action)]
 
 
 def intent_obligation(vehicle: m.Vehicle, intent: m.Intent, failing: tuple[Replay, Track] | None,
@@ -128,7 +128,7 @@ def intent_obligation(vehicle: m.Vehicle, intent: m.Intent, failing: tuple[Repla
     """The ``intent/I`` verdict, shared by both engines: proved, violated on the least ``failing`` window
     (its replayed run and track, and where the failing windows land: ``answer``, None if undecided), or
     violated because the pattern matches no window at all."""
-    oid, span = f"intent/{intent.id}", intent.span
+    oid, span = obligation_id(Kind.INTENT, intent.id), intent.span
     details: dict[str, object] = {"pattern": intent.pattern(), **(answer.details() if answer is not None else {})}
     if not matches_any:
         return Obligation(id=oid, kind=Kind.INTENT, subject=intent.id, status=Status.VIOLATED,
@@ -153,7 +153,7 @@ def robust_obligation(vehicle: m.Vehicle, scenario: m.Scenario,
     track and replayed run), in increasing speed; none: proved over the declared range."""
     claim = vehicle.robust
     assert claim is not None
-    oid = f"robust/{scenario.id}"
+    oid = obligation_id(Kind.ROBUST, scenario.id)
     name = f"{scenario.motion.horizontal.value} {scenario.motion.depth.value}"
     if not failing:
         return Obligation(id=oid, kind=Kind.ROBUST, subject=scenario.id, status=Status.PROVED,
@@ -277,7 +277,7 @@ def coverage_obligation(vehicle: m.Vehicle, exercised: Mapping[str, list[str]],
     """The ``coverage`` verdict from which scenarios select each case (``exercised``: case id -> scenario
     ids), shared by both engines.  ``undecided``: ``(scenario, case)`` pairs the engine could not decide;
     a case counted dead is certain only if none of its pairs is undecided, else the verdict is unknown."""
-    oid, span = "coverage", vehicle.actuation.span
+    oid, span = obligation_id(Kind.COVERAGE), vehicle.actuation.span
     dead = [c.id for c in vehicle.actuation.cases if c.guard is not None and not exercised[c.id]]
     default = logic.otherwise_case(vehicle.actuation)
     note = ""

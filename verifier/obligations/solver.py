@@ -29,7 +29,7 @@ from verifier.obligations.explain import levels as _levels
 from verifier.obligations.explain import why_not as _why_not
 from verifier.notation import output_vector as _bits
 from verifier.notation import output_vector_of
-from verifier.results import Kind, Obligation, Status
+from verifier.results import Kind, Obligation, Status, obligation_id, table_row_id
 from verifier.obligations.diagnose import tracks_answered
 from verifier.concrete.semantics import CompiledCircuit, Run, compile_circuit, never_true_outputs, output_values, run_circuit
 from verifier.smt.domain import MateVars, decode_track, domain_steps, sector_codes
@@ -521,7 +521,7 @@ def check_tables(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), s
         for row in table.rows:
             scenario = vehicle.scenario(row.scenario)
             enc, values = session.scenario_encoding(scenario)
-            oid = f"table/{row.scenario}" if len(vehicle.tables) == 1 else f"table/{table.id}/{row.scenario}"
+            oid = table_row_id(len(vehicle.tables), table.id, row.scenario)
             claims = table_claims(table, row, enc.final, session.ctx)
             solver = session.ground_solver()
             solver.add(z3.Or(*[term != z3.IntVal(v, session.ctx) for _, term, v, _ in claims]))
@@ -575,7 +575,7 @@ def check_actions(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(), 
     by_action = {c.action: c for c in vehicle.actuation.cases}
     results = []
     for scenario in vehicle.scenarios:
-        oid = f"action/{scenario.id}"
+        oid = obligation_id(Kind.ACTION, scenario.id)
         span = scenario.action_span or scenario.span
         case = by_action.get(scenario.action)
         track = mate_track(session.stimulus, scenario.motion)
@@ -607,7 +607,7 @@ def check_perception(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
     by_action = {c.action: c for c in vehicle.actuation.cases}
     results = []
     for scenario in vehicle.scenarios:
-        oid = f"perception/{scenario.id}"
+        oid = obligation_id(Kind.PERCEPTION, scenario.id)
         span = scenario.span
         case = by_action.get(scenario.action)
         motion = scenario.motion
@@ -654,7 +654,7 @@ def check_situations(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(
     index = sector_codes(session.stimulus)
     results = []
     for situation in vehicle.situations:
-        oid = f"situation/{situation.id}"
+        oid = obligation_id(Kind.SITUATION, situation.id)
         span = situation.span
         case = by_action.get(situation.action)
         count = situation_size(session.stimulus, situation)
@@ -711,7 +711,7 @@ def check_determinism(vehicle: m.Vehicle, options: SolverOptions = SolverOptions
     whole window decide, and the search for the least window run on it."""
     session = session or _Session(vehicle, options)
     actuation = vehicle.actuation
-    oid, span = "determinism", actuation.span
+    oid, span = obligation_id(Kind.DETERMINISM), actuation.span
     has_otherwise = logic.otherwise_case(actuation) is not None
     if actuation.mode is m.ActuationMode.ORDERED and has_otherwise:
         return Obligation(id=oid, kind=Kind.DETERMINISM, subject="actuation", status=Status.PROVED,
@@ -774,7 +774,7 @@ def check_realizability(vehicle: m.Vehicle, options: SolverOptions = SolverOptio
     that tells them apart: the phase after it is the one that must change.
     """
     session = session or _Session(vehicle, options)
-    oid, span = "realizability", vehicle.actuation.span
+    oid, span = obligation_id(Kind.REALIZABILITY), vehicle.actuation.span
     outputs = vehicle.circuit.outputs
     encodings = {s.id: session.scenario_encoding(s)[0] for s in vehicle.scenarios}
     collisions: list[Collision] = []
@@ -913,7 +913,7 @@ def check_intents(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
     answerable = functools.cache(lambda: tracks_answered(vehicle))  # rule 3's condition, at the first violation
     results = []
     for intent in vehicle.intents:
-        oid, span = f"intent/{intent.id}", intent.span
+        oid, span = obligation_id(Kind.INTENT, intent.id), intent.span
         if intent.id in held:
             results.append(intent_obligation(vehicle, intent, None))
             continue
@@ -1064,7 +1064,7 @@ def check_robust(vehicle: m.Vehicle, options: SolverOptions = SolverOptions(),
             elif status == z3.sat:
                 failing.append((interval, track, _track_counterexample(session, track)))
         if undecided and not failing:
-            results.append(unknown_obligation(f"robust/{scenario.id}", Kind.ROBUST, scenario.id, undecided[0],
+            results.append(unknown_obligation(obligation_id(Kind.ROBUST, scenario.id), Kind.ROBUST, scenario.id, undecided[0],
                                     vehicle.robust.span, scenario.requirements))
         else:
             results.append(robust_obligation(vehicle, scenario, failing))

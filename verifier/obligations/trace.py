@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 from verifier.concrete import logic
 from verifier import model as m
 from verifier.counterexamples import Orphans
-from verifier.results import Kind, Obligation, Status
+from verifier.results import Kind, Obligation, Status, obligation_id
 from verifier.records import record
 
 if TYPE_CHECKING:
@@ -126,10 +126,10 @@ def partition_members(vehicle: m.Vehicle, partition: str) -> set[str]:
 def _obligation(name: str, items: list[str], ok_message: str, bad_message: str,
                 span: m.Span | None, **details: object) -> Obligation:
     if items:
-        return Obligation(id=f"trace/{name}", kind=Kind.TRACE, subject=name, status=Status.VIOLATED,
+        return Obligation(id=obligation_id(Kind.TRACE, name), kind=Kind.TRACE, subject=name, status=Status.VIOLATED,
                           message=f"{bad_message}: {', '.join(items)}", counterexample=Orphans(tuple(items)), span=span,
                               details=dict(details) or None)
-    return Obligation(id=f"trace/{name}", kind=Kind.TRACE, subject=name, status=Status.PROVED, message=ok_message,
+    return Obligation(id=obligation_id(Kind.TRACE, name), kind=Kind.TRACE, subject=name, status=Status.PROVED, message=ok_message,
                       span=span)
 
 

@@ -53,7 +53,7 @@ from typing import Any, overload
 from verifier.counterexamples import ContractFailure, json_of
 from verifier.errors import Diagnostic
 from verifier.model import Contract, ContractClause, Span, Vehicle
-from verifier.results import Kind, Obligation, Status
+from verifier.results import Kind, Obligation, Status, obligation_id
 from verifier.sim.mate import MatePath
 from verifier.sim.perception import in_view, sample_offsets
 from verifier.sim.run import TickRow, Trajectory, tick_figures
@@ -476,7 +476,7 @@ def body_notes(body: Body | None, contract: Contract) -> tuple[Span | None, tupl
 
 def _obligation(verdict: Verdict, motion: str, witness: Verdict | None, body: Body | None = None) -> Obligation:
     contract = verdict.contract
-    ident = f"behaviour/{contract.id}"
+    ident = obligation_id(Kind.BEHAVIOUR, contract.id)
     details = verdict.details()
     if witness is not None and beyond_the_body(verdict, witness):
         message = (f"beyond the body ({body.file if body else 'the simulated body'}): {verdict.message}; the flee "
@@ -552,7 +552,7 @@ def combine(contract: Contract, per_motion: Sequence[tuple[str, Obligation]]) ->
     violated if it fails on some motion (the first is the counterexample); proved if it holds on every motion
     that exercises it and some motion does; otherwise unknown (beyond the body, or not exercised at all).
     The message names every motion and what it showed; ``details["motions"]`` has each motion's verdict."""
-    ident = f"behaviour/{contract.id}"
+    ident = obligation_id(Kind.BEHAVIOUR, contract.id)
     parts = {"motions": [{"motion": motion, "status": o.status.value, "message": o.message,
                           "beyond_body": bool((o.details or {}).get("beyond_body")), **(o.details or {})}
                          for motion, o in per_motion],

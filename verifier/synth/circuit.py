@@ -69,7 +69,7 @@ from verifier.concrete.stimulus import (Track, class_tracks, mate_track, positio
                                situation_size, situation_text, situation_tracks)
 from verifier.notation import output_vector_of
 from verifier.concrete.patterns import matches
-from verifier.results import Status
+from verifier.results import Kind, Status, obligation_id
 from verifier.records import record
 
 
@@ -764,7 +764,7 @@ def _intent_failures(vehicle: m.Vehicle, circuit: m.Circuit, deadline: float) ->
     candidate = dataclasses.replace(vehicle, circuit=circuit)
     timeout = max(1.0, min(60.0, deadline - time.perf_counter()))
     obligations = check_circuit_smt(candidate, SolverOptions(timeout_s=timeout), kinds=frozenset({"intent"}))
-    by_id = {f"intent/{i.id}": i for i in vehicle.intents}
+    by_id = {obligation_id(Kind.INTENT, i.id): i for i in vehicle.intents}
     failing: list[tuple[m.Intent, Track]] = []
     for obligation in obligations:
         intent = by_id[obligation.id]
