@@ -83,6 +83,27 @@ def test_a_spec_outside_the_repository_finds_models_with_the_models_option(tmp_p
     assert code == 2 and "'no-such-dir' is not a directory" in err
 
 
+def test_a_vehicle_loaded_with_models_is_checked_and_simulated_with_them(tmp_path: Path,
+                                                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    # issue 25: the models/ root travels in the loaded Vehicle, not in a context the caller must keep open
+    (tmp_path / "specs").mkdir()
+    shutil.copy(REPO / "spec" / "opportunist.spec", tmp_path / "specs" / "opportunist.spec")
+    shutil.copytree(REPO / "models", tmp_path / "shared-models")
+    monkeypatch.chdir(tmp_path)
+    vehicle = api.load("specs/opportunist.spec", models="shared-models")
+    assert vehicle.models == str((tmp_path / "shared-models").resolve())
+    report = api.check(vehicle)  # the body file and the mates are found under shared-models/
+    behaviour = [o for o in report.obligations if o.kind == "behaviour"]
+    assert len(behaviour) == 3 and all(o.status is Status.VIOLATED for o in behaviour)
+    assert report.exit_code == 1
+    run = api.simulate(vehicle, "shared-models/mates/suspicious.mate")
+    assert len(run.trajectory.ticks) > 0
+    with pytest.raises(ValueError, match="loaded with models/"):
+        api.check(vehicle, models=tmp_path)
+    with pytest.raises(SpecError):
+        api.load("specs/opportunist.spec")  # no models/ above it, and none given
+
+
 def test_the_api_returns_typed_values(in_repo: Path) -> None:
     vehicle = api.load("spec/opportunist.spec")
     report = api.check(vehicle, kinds=["table", "action"])

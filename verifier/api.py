@@ -94,23 +94,30 @@ class Simulation:
 
 def load(spec: str | Path, models: str | Path | None = None) -> Vehicle:
     """Load, resolve and validate the spec (and its imports): the typed model, or SpecError."""
-    from verifier.lang.loader import load_spec, models_directory
+    from verifier.lang.loader import load_spec
 
-    with models_directory(models):
-        return load_spec(spec)
+    return load_spec(spec, models=models)
 
 
 def check(spec: str | Path | Vehicle, kinds: Iterable[str] | None = None, timeout: float = 10.0,
           models: str | Path | None = None) -> Report:
     """Check every obligation of ``spec`` (a path or a loaded :class:`Vehicle`); ``kinds`` as ``--only``."""
     from verifier.obligations.runner import run_checks
-    from verifier.lang.loader import models_directory
 
     if not timeout > 0:
         raise ValueError(f"timeout must be a positive number of seconds, not {timeout!r}")
-    with models_directory(models):
-        vehicle = spec if isinstance(spec, Vehicle) else load(spec)
-        return Report(run_checks(vehicle, timeout_s=timeout, kinds=frozenset(kinds) if kinds is not None else None))
+    vehicle = _loaded(spec, models)
+    return Report(run_checks(vehicle, timeout_s=timeout, kinds=frozenset(kinds) if kinds is not None else None))
+
+
+def _loaded(spec: str | Path | Vehicle, models: str | Path | None) -> Vehicle:
+    """``spec`` loaded with ``models``; a loaded Vehicle as it is (it carries the models/ it was loaded with)."""
+    if not isinstance(spec, Vehicle):
+        return load(spec, models)
+    if models is not None and spec.models != str(Path(models).resolve()):
+        raise ValueError(f"models={str(models)!r}: the vehicle was loaded with models/ = {spec.models!r}; "
+                         "give models= to load() instead")
+    return spec
 
 
 def simulate(spec: str | Path | Vehicle, mate: str | Path, dt: float | None = None, duration: float | None = None,
@@ -120,7 +127,6 @@ def simulate(spec: str | Path | Vehicle, mate: str | Path, dt: float | None = No
     ``dt`` defaults to the body's ``control_tick`` (the behaviour checks' tick), ``duration`` to the script's length, ``body``
     to the project's ``models/vehicles/<name>.vehicle`` (else ``opportunist.vehicle``).
     """
-    from verifier.lang.loader import models_directory
     from verifier.sim.behaviour import contract_obligations, default_body_path
     from verifier.sim.mate import load_mate
     from verifier.sim.contracts import run_metrics
@@ -129,13 +135,12 @@ def simulate(spec: str | Path | Vehicle, mate: str | Path, dt: float | None = No
 
     if dt is not None and not dt > 0:
         raise ValueError(f"dt must be a positive number of seconds, not {dt!r}")
-    with models_directory(models):
-        vehicle = spec if isinstance(spec, Vehicle) else load(spec)
-        the_body = load_body(Path(body) if body is not None else default_body_path(vehicle))
-        mate_path = load_mate(str(mate))
-        step = the_body.control_tick if dt is None else dt
-        length = mate_path.duration if duration is None else duration
-        controller = Controller(vehicle)
-        trajectory = simulate_closed_loop(vehicle, the_body, mate_path, length, step, controller=controller)
-        claims = tuple(contract_obligations(vehicle, the_body, mate_path, trajectory, controller))
-        return Simulation(trajectory, run_metrics(trajectory, mate_path, the_body.axle_length)[0], claims)
+    vehicle = _loaded(spec, models)
+    the_body = load_body(Path(body) if body is not None else default_body_path(vehicle))
+    mate_path = load_mate(str(mate))
+    step = the_body.control_tick if dt is None else dt
+    length = mate_path.duration if duration is None else duration
+    controller = Controller(vehicle)
+    trajectory = simulate_closed_loop(vehicle, the_body, mate_path, length, step, controller=controller)
+    claims = tuple(contract_obligations(vehicle, the_body, mate_path, trajectory, controller))
+    return Simulation(trajectory, run_metrics(trajectory, mate_path, the_body.axle_length)[0], claims)

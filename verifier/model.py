@@ -630,6 +630,9 @@ class Vehicle:
     imports: tuple[str, ...] = ()
     simulations: tuple[tuple[str, Span | None], ...] = ()
     """Mate-motion files (paths as shown, with the ``simulate`` line) the ``behaviour`` claims are simulated on."""
+    models: str | None = None
+    """The ``models/`` directory the spec's ``models/...`` paths were resolved against when it was loaded
+    (absolute; ``--models DIR`` or the search rule of :func:`verifier.lang.loader.models_root`), or None."""
     situations: tuple[Situation, ...] = ()
     """Windows beyond Table 1 with a demanded action (``situation`` in the behaviour block)."""
     intents: tuple[Intent, ...] = ()

@@ -94,7 +94,7 @@ def run_check(args: argparse.Namespace, out: TextIO) -> int:
     if args.robustness and args.json:
         raise UsageError("bvverify check: error: --robustness prints a table; it cannot go with --json "
                          "(report.json of bvverify report has the same table)")
-    vehicle = load_spec(args.spec)
+    vehicle = load_spec(args.spec, models=args.models)
     _check_outputs(args)
     from verifier.concrete.stimulus import needs_tick_context
 

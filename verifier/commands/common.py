@@ -11,7 +11,6 @@ import argparse
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from contextlib import AbstractContextManager
 from typing import TYPE_CHECKING, Any, TypeAlias
 
 if TYPE_CHECKING:
@@ -23,7 +22,7 @@ from verifier.errors import BvverifyError
 __all__ = ["EPILOG", "EXIT_INTERNAL", "EXIT_OK", "EXIT_UNKNOWN", "EXIT_USAGE", "EXIT_VIOLATED", "EngineDisagreement",
            "Parser", "PrintRequest", "REPORT_TO", "UsageError", "VersionAction", "add_models_option", "cannot_read",
            "cannot_write", "existing_directory",
-           "models_scope", "positive_seconds"]
+           "positive_seconds"]
 
 EXIT_OK, EXIT_VIOLATED, EXIT_USAGE, EXIT_UNKNOWN, EXIT_INTERNAL = 0, 1, 2, 3, 4
 REPORT_TO = "the bvverify issue tracker (bvverify's repository)"
@@ -121,9 +120,3 @@ def add_models_option(command: argparse.ArgumentParser) -> None:
                          help="resolve the spec's models/... paths against DIR (default: the nearest models/ directory "
                               "in the spec's directory or above it)")
 
-
-def models_scope(args: argparse.Namespace) -> AbstractContextManager[None]:
-    """The ``--models DIR`` search rule for the duration of one command."""
-    from verifier.lang.loader import models_directory
-
-    return models_directory(getattr(args, "models", None))

@@ -57,7 +57,7 @@ def run_export(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.lang.files import check_output_directory, display_path, replaced_directory, write_atomically
     from verifier.lang.loader import load_spec
 
-    vehicle = load_spec(args.spec)
+    vehicle = load_spec(args.spec, models=args.models)
     directory = Path(args.smt2)
     try:  # refused now, not after solving (README, "Where outputs go")
         check_output_directory(directory, keep=lambda name: not _ours(name))

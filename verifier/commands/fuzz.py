@@ -153,7 +153,7 @@ def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.sim.vehicle import load_body
 
     _validate_numbers(args)
-    vehicle = load_spec(args.spec)
+    vehicle = load_spec(args.spec, models=args.models)
     try:  # refused now, not after fuzzing (README, "Where outputs go")
         check_output_directory(Path(args.save))
     except OSError as error:
@@ -242,7 +242,7 @@ def _database(args: argparse.Namespace) -> Path | None:
         return None
     database = (Path(args.database) if args.database else default_database()).resolve()
     spec_dir = Path(args.spec).resolve().parent
-    root = models_root(Path(args.spec).resolve())
+    root = models_root(Path(args.spec).resolve(), args.models)
     for tree in [spec_dir] + ([root.parent] if root is not None else []):
         if database == tree or tree in database.parents:
             raise UsageError(f"bvverify fuzz: error: the example database {database} is inside the spec's tree "

@@ -78,7 +78,7 @@ def run_headon(args: argparse.Namespace, out: TextIO) -> int:
             check_output_file(Path(args.save))
         except OSError as error:
             raise cannot_write("headon", args.save, error) from None
-    vehicle = load_spec(args.spec)
+    vehicle = load_spec(args.spec, models=args.models)
     contract = next((c for c in vehicle.contracts if c.id == args.contract), None)
     if contract is None or not any(g.name == "clearance" for g in contract.guarantees):
         raise UsageError(f"bvverify headon: error: {args.spec} has no contract {args.contract!r} with a clearance "

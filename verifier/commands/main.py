@@ -20,7 +20,7 @@ from typing import TextIO, cast
 
 from verifier import __version__
 from verifier.commands.common import (EPILOG, EXIT_INTERNAL, EXIT_OK, EXIT_USAGE, REPORT_TO, EngineDisagreement, Parser,
-                                      PrintRequest, UsageError, VersionAction, models_scope)
+                                      PrintRequest, UsageError, VersionAction)
 from verifier.errors import SpecError, render_error
 
 __all__ = ["COMMANDS", "build_parser", "entry", "main"]
@@ -115,8 +115,7 @@ def _run(arguments: list[str], out: TextIO, err: TextIO) -> int:
         if args.command is None:
             err.write(parser.format_help())
             return EXIT_USAGE
-        with models_scope(args):
-            return _handler(args.command)(args, out)
+        return _handler(args.command)(args, out)
     except PrintRequest as text:
         out.write(str(text))
         return EXIT_OK

@@ -54,14 +54,14 @@ def run_report(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.report.write import MAIN_FILES, build_files, slug, write_report
 
     given = _given_figures(args.figure)
-    vehicle = load_spec(args.spec)
+    vehicle = load_spec(args.spec, models=args.models)
     target = Path(args.output) if args.output else Path("reports") / slug(vehicle.name)
     try:  # refused now, not after the job (README, "Where outputs go")
         check_output_directory(target, keep=lambda name: name not in MAIN_FILES)
     except OSError as error:
         raise _cannot_write(target, error) from None
     fuzz = _fuzz_document(args.fuzz, args.spec) if args.fuzz else None
-    other = load_spec(args.beside) if args.beside else None
+    other = load_spec(args.beside, models=args.models) if args.beside else None
     if other is not None and not vehicle.simulations:
         raise UsageError(f"bvverify report: error: --beside {args.beside}: {args.spec} simulates no mate motion to "
                          "compare on (add simulate lines)")

@@ -91,7 +91,7 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
         raise UsageError("bvverify sim: error: --duration must be a positive number of seconds")
     if args.duration is not None and args.duration > limits.MATE_DURATION_S:
         raise UsageError(f"bvverify sim: error: --duration must be at most {limits.MATE_DURATION_S:g} s")
-    vehicle = load_spec(args.spec)
+    vehicle = load_spec(args.spec, models=args.models)
     target = Path(args.output)
     try:  # refused now, not after the run (README, "Where outputs go")
         check_output_directory(target)

@@ -171,7 +171,7 @@ def run_sweep(args: argparse.Namespace, out: TextIO) -> int:
     table = Path(args.output)
     picture = Path(args.heatmap_output) if args.heatmap_output else table.with_suffix(".png")
     _check_outputs(table, picture if heatmap else None)
-    vehicle = load_spec(args.spec)
+    vehicle = load_spec(args.spec, models=args.models)
     plan = _plan(args, vehicle, cells)
     fingerprint = fingerprint_of(plan)
     done = read_done(table, fingerprint)

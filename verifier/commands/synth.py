@@ -58,7 +58,7 @@ def run_synth(args: argparse.Namespace, real_out: TextIO) -> int:
     from verifier.lang.loader import load_for_synthesis, synthesis_output_path
     from verifier.synth.circuit import synthesize
 
-    vehicle = load_for_synthesis(args.spec)
+    vehicle = load_for_synthesis(args.spec, models=args.models)
     if vehicle.synth is None:
         raise SpecError([Diagnostic(vehicle.span, "the spec has no synth block",
                                     ("add: synth { thresholds 1..3 weights 1..3 delays 0..2 allow ... }",))])
@@ -66,7 +66,7 @@ def run_synth(args: argparse.Namespace, real_out: TextIO) -> int:
         raise SpecError([Diagnostic(vehicle.span, "synthesis needs a stimulus model")])
     if args.alternatives is not None:
         return _run_alternatives(args, vehicle, real_out)
-    target = Path(args.output) if args.output else synthesis_output_path(args.spec)
+    target = Path(args.output) if args.output else synthesis_output_path(args.spec, args.models)
     if target is None:
         raise UsageError("bvverify synth: error: the synth block names no output file; pass -o FILE")
     if not args.check:
@@ -104,15 +104,15 @@ def _run_alternatives(args: argparse.Namespace, vehicle: Vehicle, real_out: Text
     if vehicle.synth is not None and "intent" in vehicle.synth.requires:
         raise UsageError("bvverify synth: error: --alternatives does not go with `require intent` (synthesis "
                          "in rounds)")
-    vehicle = load_for_synthesis(args.spec, simulations=True)  # every obligation of check, closed loop included
-    committed_file = synthesis_output_path(args.spec)
+    vehicle = load_for_synthesis(args.spec, simulations=True, models=args.models)  # every obligation of check, closed loop included
+    committed_file = synthesis_output_path(args.spec, args.models)
     committed, unreadable = None, ""
     if committed_file is not None and committed_file.is_file():
         try:
-            if display_path(committed_file) not in (f.file for f in load_files(args.spec)):
+            if display_path(committed_file) not in (f.file for f in load_files(args.spec, models=args.models)):
                 unreadable = "the spec does not import it"
             else:
-                committed = load_spec(args.spec).circuit
+                committed = load_spec(args.spec, models=args.models).circuit
         except SpecError as error:
             first = error.diagnostics[0] if error.diagnostics else None
             detail = f"{first.span}: {first.message}" if first is not None and first.span else str(error)

@@ -28,7 +28,7 @@ def run_trace(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.lang.loader import load_spec
     from verifier.obligations.trace import find_item, impact, split
 
-    vehicle = load_spec(args.spec)
+    vehicle = load_spec(args.spec, models=args.models)
     keys = find_item(vehicle, args.item)
     if not keys:
         raise UsageError(f"bvverify trace: error: {args.spec} has no item {args.item!r}")

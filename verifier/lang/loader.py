@@ -2,10 +2,7 @@
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
-from collections.abc import Iterator
-from contextvars import ContextVar
 from pathlib import Path
 
 from verifier import limits
@@ -18,30 +15,20 @@ from verifier.lang.resolve import resolve
 MAX_IMPORTS = limits.IMPORTED_FILES
 
 
-_MODELS: ContextVar[Path | None] = ContextVar("bvverify_models", default=None)
+Models = str | Path | None
+"""The ``--models DIR`` of a command (or ``models=`` of :mod:`verifier.api`): None for the search rule."""
 
 
-@contextlib.contextmanager
-def models_directory(directory: str | Path | None) -> Iterator[None]:
-    """Within the block, ``models/`` is ``directory`` for every spec (``--models DIR``); None: the search rule."""
-    token = _MODELS.set(Path(directory).resolve() if directory is not None else None)
-    try:
-        yield
-    finally:
-        _MODELS.reset(token)
-
-
-def models_root(spec_path: Path) -> Path | None:
+def models_root(spec_path: Path, models: Models = None) -> Path | None:
     """The ``models/`` directory a spec's ``models/...`` paths resolve against.
 
-    The search rule: the directory given with ``--models DIR`` (:func:`models_directory`) if
-    any; otherwise the nearest ancestor of the spec's directory (itself included) that has a
-    ``models/`` subdirectory.  A spec outside a project therefore needs either a ``models/``
-    beside it or above it (``bvverify init`` writes one) or ``--models DIR``.
+    The search rule: ``models`` (``--models DIR``) if given; otherwise the nearest ancestor of the
+    spec's directory (itself included) that has a ``models/`` subdirectory.  A spec outside a project
+    therefore needs either a ``models/`` beside it or above it (``bvverify init`` writes one) or
+    ``--models DIR``.  The loaded :class:`~verifier.model.Vehicle` carries the answer (``models``).
     """
-    override = _MODELS.get()
-    if override is not None:
-        return override
+    if models is not None:
+        return Path(models).resolve()
     for directory in [spec_path.parent, *spec_path.parent.parents]:
         candidate = directory / "models"
         if candidate.is_dir():
@@ -74,7 +61,7 @@ def _resolved_file(target: Path) -> tuple[Path, bool]:
         return target, False
 
 
-def load_files(spec_path: str | Path, skip: frozenset[Path] = frozenset()) -> list[p.ParsedFile]:
+def load_files(spec_path: str | Path, skip: frozenset[Path] = frozenset(), models: Models = None) -> list[p.ParsedFile]:
     """Parse the spec and, transitively, every file it imports (each once), spec first.
 
     Imports resolve relative to the importing file, or against the project's
@@ -86,9 +73,9 @@ def load_files(spec_path: str | Path, skip: frozenset[Path] = frozenset()) -> li
     shown = display_path(path)
     main = p.parse_text(read_source(path, shown), shown)
     roots = [path.resolve().parent]
-    models = models_root(path.resolve())
-    if models is not None:
-        roots.append(models)
+    root = models_root(path.resolve(), models)
+    if root is not None:
+        roots.append(root)
     files = [main]
     seen = {path.resolve()}
     diagnostics: list[Diagnostic] = []
@@ -103,7 +90,7 @@ def load_files(spec_path: str | Path, skip: frozenset[Path] = frozenset()) -> li
             if problem is not None:
                 diagnostics.append(Diagnostic(decl.span, f"import: {problem}"))
                 continue
-            resolved, is_file = _resolved_file(_import_target(decl.path, file_path, models))
+            resolved, is_file = _resolved_file(_import_target(decl.path, file_path, root))
             if not any(resolved.is_relative_to(root) for root in roots):
                 allowed = " or ".join(display_path(r) + "/" for r in roots)
                 diagnostics.append(Diagnostic(decl.span, f"import {decl.path!r} lies outside the allowed tree",
@@ -115,7 +102,7 @@ def load_files(spec_path: str | Path, skip: frozenset[Path] = frozenset()) -> li
                 continue
             if not is_file:
                 diagnostics.append(Diagnostic(decl.span, f"import {decl.path!r}: no such file",
-                                              (f"looked for {display_path(resolved)}", *_models_hint(decl.path, models))))
+                                              (f"looked for {display_path(resolved)}", *_models_hint(decl.path, root))))
                 continue
             if len(files) >= MAX_IMPORTS:
                 diagnostics.append(Diagnostic(decl.span, f"more than {MAX_IMPORTS} imported files"))
@@ -169,16 +156,22 @@ def _import_target(text: str, importer: Path, models: Path | None) -> Path:
     return importer.parent / text
 
 
-def load_spec(spec_path: str | Path, skip: frozenset[Path] = frozenset()) -> Vehicle:
+def load_spec(spec_path: str | Path, skip: frozenset[Path] = frozenset(), models: Models = None) -> Vehicle:
     """Load, resolve and validate a spec: the typed model, or :class:`SpecError`."""
-    files = load_files(spec_path, skip)
-    return resolve(files, simulations=_simulation_files(Path(spec_path), files[0]))
+    files = load_files(spec_path, skip, models)
+    vehicle = resolve(files, simulations=_simulation_files(Path(spec_path), files[0], models))
+    return _with_models(vehicle, Path(spec_path), models)
 
 
-def _simulation_files(spec_path: Path, main: p.ParsedFile) -> tuple[tuple[str, Span | None], ...]:
+def _with_models(vehicle: Vehicle, spec_path: Path, models: Models) -> Vehicle:
+    root = models_root(spec_path.resolve(), models)
+    return dataclasses.replace(vehicle, models=str(root) if root is not None else None)
+
+
+def _simulation_files(spec_path: Path, main: p.ParsedFile, models_option: Models) -> tuple[tuple[str, Span | None], ...]:
     """The mate-motion files of the spec's ``simulate`` lines, under the same rules as imports."""
     resolved_spec = spec_path.resolve()
-    models = models_root(resolved_spec)
+    models = models_root(resolved_spec, models_option)
     roots = [resolved_spec.parent, *([models] if models is not None else [])]
     found: list[tuple[str, Span | None]] = []
     diagnostics: list[Diagnostic] = []
@@ -204,11 +197,11 @@ def _simulation_files(spec_path: Path, main: p.ParsedFile) -> tuple[tuple[str, S
     return tuple(found)
 
 
-def synthesis_output_path(spec_path: str | Path) -> Path | None:
+def synthesis_output_path(spec_path: str | Path, models_option: Models = None) -> Path | None:
     """Where the spec's ``synth`` block writes its circuit (resolved), if it names a file."""
     path = Path(spec_path)
     main = p.parse_text(read_source(path, display_path(path)), display_path(path))
-    models = models_root(path.resolve())
+    models = models_root(path.resolve(), models_option)
     for decl in main.declarations:
         if isinstance(decl, p.SynthDecl) and decl.outputs:
             text, span = decl.outputs[0]
@@ -226,12 +219,12 @@ def synthesis_output_path(spec_path: str | Path) -> Path | None:
     return None
 
 
-def load_for_synthesis(spec_path: str | Path, simulations: bool = False) -> Vehicle:
+def load_for_synthesis(spec_path: str | Path, simulations: bool = False, models: Models = None) -> Vehicle:
     """Load the spec without the circuit file its synth block writes, thresholds not required; its
     ``simulate`` lines only with ``simulations`` (synthesis does not read them; ``synth --alternatives``
     checks the closed-loop claims on every reconstruction)."""
-    output = synthesis_output_path(spec_path)
+    output = synthesis_output_path(spec_path, models)
     skip = frozenset({output}) if output is not None else frozenset()
-    files = load_files(spec_path, skip)
-    found = _simulation_files(Path(spec_path), files[0]) if simulations else ()
-    return resolve(files, require_thresholds=False, simulations=found)
+    files = load_files(spec_path, skip, models)
+    found = _simulation_files(Path(spec_path), files[0], models) if simulations else ()
+    return _with_models(resolve(files, require_thresholds=False, simulations=found), Path(spec_path), models)

@@ -16,7 +16,6 @@ from pathlib import Path
 
 from verifier.errors import Diagnostic, SpecError
 from verifier.results import judge_expectation
-from verifier.lang.loader import models_root
 from verifier.model import CONTROL_TICK_S, Contract, Vehicle
 from verifier.results import Obligation
 from verifier.sim.contracts import combine, obligations_on, tag_warnings
@@ -34,7 +33,7 @@ DEFAULT_DT = CONTROL_TICK_S
 def default_body_path(vehicle: Vehicle) -> Path:
     """The body file in the models/ directory of the spec's project: ``vehicles/<name>.vehicle``
     (name lower-cased) if there is one, else ``vehicles/opportunist.vehicle``."""
-    root = models_root(Path(vehicle.file).resolve())
+    root = Path(vehicle.models) if vehicle.models is not None else None
     if root is None:
         raise SpecError([Diagnostic(vehicle.span, "no models/ directory above the spec to find a .vehicle file in",
                                     ("pass --vehicle FILE",))])
