@@ -280,6 +280,17 @@ class Expectation:
         return " and ".join(self.scopes)
 
 
+@record
+class Source:
+    """One input file as it was read: its path as shown, its ``role`` (``spec``, ``import``, ``mate`` or
+    ``body``), its text (line ends normalised) and the sha256 of its bytes."""
+
+    path: str
+    role: str
+    text: str
+    sha256: str
+
+
 STATISTICAL_DEFAULTS: Mapping[str, float] = MappingProxyType({"confidence": 0.95, "samples": 400, "seed": 0})
 """What a ``probability >= P`` line means where it omits ``confidence``, ``samples`` or ``seed``."""
 
@@ -630,6 +641,9 @@ class Vehicle:
     imports: tuple[str, ...] = ()
     simulations: tuple[tuple[str, Span | None], ...] = ()
     """Mate-motion files (paths as shown, with the ``simulate`` line) the ``behaviour`` claims are simulated on."""
+    sources: tuple[Source, ...] = ()
+    """Every input file as loading read it, each once, spec first: imports, mate motions, the body
+    (:func:`verifier.lang.loader.load_spec`); checking reads no file (empty for a Vehicle built in code)."""
     models: str | None = None
     """The ``models/`` directory the spec's ``models/...`` paths were resolved against when it was loaded
     (absolute; ``--models DIR`` or the search rule of :func:`verifier.lang.loader.models_root`), or None."""

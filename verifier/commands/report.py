@@ -175,18 +175,16 @@ def _simulation_figures(vehicle: Vehicle, scratch: Path) -> list[tuple[str, str]
     """The trajectory figure (SVG) of every mate motion the spec declares with ``simulate``, with its caption."""
     if not vehicle.simulations:
         return []
-    from verifier.sim.behaviour import default_body_path
+    from verifier.sim.behaviour import loaded_body, loaded_mate
     from verifier.sim.contracts import samples
-    from verifier.sim.mate import load_mate
     from verifier.report.trajectory import trajectory_svg
     from verifier.sim.run import simulate_closed_loop
-    from verifier.sim.vehicle import load_body
 
-    body = load_body(default_body_path(vehicle))
+    body = loaded_body(vehicle)
     tick = body.control_tick
     paths = []
     for mate_file, _ in vehicle.simulations:
-        mate = load_mate(mate_file)
+        mate = loaded_mate(vehicle, mate_file)
         trajectory = simulate_closed_loop(vehicle, body, mate, mate.duration, tick)
         stem = Path(mate_file).stem
         svg = scratch / f"trajectory-{stem}.svg"

@@ -32,11 +32,11 @@ from verifier.fuzz.sampling import distribution_text, sampled_motions
 from verifier.model import Contract, StatisticalClaim, Vehicle
 from verifier.records import record
 from verifier.results import Kind, Obligation, Status, obligation_id
-from verifier.sim.behaviour import default_body_path
+from verifier.sim.behaviour import loaded_body
 from verifier.sim.contracts import ATTRIBUTABLE, beyond_the_body, judge
 from verifier.sim.mate import MatePath, parse_mate
 from verifier.sim.run import Controller, FleeWitness, simulate_closed_loop
-from verifier.sim.vehicle import Body, load_body
+from verifier.sim.vehicle import Body
 
 __all__ = ["SampledFailure", "StatisticalResult", "check_statistical", "estimate_contract", "statistical_contracts",
            "statistical_obligation"]
@@ -177,5 +177,5 @@ def check_statistical(vehicle: Vehicle, body: Body | None = None,
     chosen = statistical_contracts(vehicle) if contracts is None else contracts
     if not chosen:
         return ()
-    body = body or load_body(default_body_path(vehicle))
+    body = body or loaded_body(vehicle)
     return tuple(statistical_obligation(estimate_contract(vehicle, body, c)) for c in chosen)

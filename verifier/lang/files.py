@@ -1,6 +1,6 @@
 """Reading and writing user files.
 
-Reading: :func:`read_source` (bounded, UTF-8, located errors) and :func:`display_path` (a path as
+Reading: :func:`read_source` and :func:`read_input` (bounded, UTF-8, located errors) and :func:`display_path` (a path as
 the user would type it), shared by every input format.  Writing: atomically -- a failure never
 leaves half a file behind (:func:`write_atomically`), nor a directory of output files half old and
 half new (:func:`replaced_directory`).
@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import hashlib
 import errno
 import os
 import re
@@ -27,7 +28,7 @@ from pathlib import Path
 
 from verifier import limits
 from verifier.errors import Diagnostic, SpecError
-from verifier.model import Span
+from verifier.model import Source, Span
 from verifier.text import NotRegularFile, normalise_text, read_regular
 
 
@@ -42,6 +43,13 @@ def display_path(path: Path) -> str:
 def read_source(path: Path, shown: str, kind: str = "a spec", limit: int = limits.SOURCE_BYTES) -> str:
     """The UTF-8 text of a small input file (``kind`` names it in errors), or a located
     :class:`SpecError` saying why it cannot be read."""
+    return read_input(path, shown, kind, limit).text
+
+
+def read_input(path: Path, shown: str, kind: str = "a spec", limit: int = limits.SOURCE_BYTES,
+               role: str = "spec") -> Source:
+    """:func:`read_source`, with the sha256 of the bytes read (provenance hashes the file, not its
+    normalised text) and ``role``, as a :class:`~verifier.model.Source`."""
     try:  # never more than the limit, and never a FIFO or device, which could block or never end
         data = read_regular(path, limit)
     except FileNotFoundError:
@@ -58,7 +66,7 @@ def read_source(path: Path, shown: str, kind: str = "a spec", limit: int = limit
     if len(data) > limit:
         raise SpecError([Diagnostic(Span(shown, 1, 1), f"file is larger than the limit of {limit} bytes")])
     try:
-        return normalise_text(data.decode("utf-8"))
+        return Source(shown, role, normalise_text(data.decode("utf-8")), hashlib.sha256(data).hexdigest())
     except UnicodeDecodeError as error:
         text = normalise_text(data.decode("utf-8", errors="replace"))
         before = normalise_text(data[: error.start].decode("utf-8", errors="replace"))

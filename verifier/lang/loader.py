@@ -8,8 +8,8 @@ from pathlib import Path
 from verifier import limits
 from verifier.lang import parser as p
 from verifier.errors import Diagnostic, SpecError
-from verifier.lang.files import display_path, read_source
-from verifier.model import Span, Vehicle
+from verifier.lang.files import display_path, read_input, read_source
+from verifier.model import Source, Span, Vehicle
 from verifier.lang.resolve import resolve
 
 MAX_IMPORTS = limits.IMPORTED_FILES
@@ -69,9 +69,15 @@ def load_files(spec_path: str | Path, skip: frozenset[Path] = frozenset(), model
     must lie inside the spec's own directory tree or inside ``models/``.
     Files in ``skip`` (resolved paths) are not read.
     """
+    return _read_files(spec_path, skip, models)[0]
+
+
+def _read_files(spec_path: str | Path, skip: frozenset[Path], models: Models) -> tuple[list[p.ParsedFile], list[Source]]:
+    """:func:`load_files`, with each file as read (its hash for provenance)."""
     path = Path(spec_path)
     shown = display_path(path)
-    main = p.parse_text(read_source(path, shown), shown)
+    read = [read_input(path, shown)]
+    main = p.parse_text(read[0].text, shown)
     roots = [path.resolve().parent]
     root = models_root(path.resolve(), models)
     if root is not None:
@@ -119,7 +125,8 @@ def load_files(spec_path: str | Path, skip: frozenset[Path] = frozenset(), model
             seen.add(resolved)
             child_shown = display_path(resolved)
             try:
-                child = p.parse_text(read_source(resolved, child_shown), child_shown)
+                read.append(read_input(resolved, child_shown, role="import"))
+                child = p.parse_text(read[-1].text, child_shown)
             except SpecError as error:
                 # a file that cannot be read at all is located at the import that names it
                 diagnostics.extend(dataclasses.replace(d, span=decl.span) if d.span is None else d
@@ -138,7 +145,7 @@ def load_files(spec_path: str | Path, skip: frozenset[Path] = frozenset(), model
             queue.append((child, resolved))
     if diagnostics:
         raise SpecError(diagnostics, sources)
-    return files
+    return files, read
 
 
 def _models_hint(text: str, models: Path | None) -> tuple[str, ...]:
@@ -158,14 +165,41 @@ def _import_target(text: str, importer: Path, models: Path | None) -> Path:
 
 def load_spec(spec_path: str | Path, skip: frozenset[Path] = frozenset(), models: Models = None) -> Vehicle:
     """Load, resolve and validate a spec: the typed model, or :class:`SpecError`."""
-    files = load_files(spec_path, skip, models)
+    files, read = _read_files(spec_path, skip, models)
     vehicle = resolve(files, simulations=_simulation_files(Path(spec_path), files[0], models))
-    return _with_models(vehicle, Path(spec_path), models)
+    return _loaded(vehicle, Path(spec_path), models, read)
 
 
-def _with_models(vehicle: Vehicle, spec_path: Path, models: Models) -> Vehicle:
+def _loaded(vehicle: Vehicle, spec_path: Path, models: Models, read: list[Source]) -> Vehicle:
+    """``vehicle`` with what loading found: its models/ root and every input file as read (spec and imports
+    in ``read``; the mate motions and the body are read here), so that checking reads no file."""
     root = models_root(spec_path.resolve(), models)
-    return dataclasses.replace(vehicle, models=str(root) if root is not None else None)
+    sources = {source.path: source for source in read}
+    for mate, _ in vehicle.simulations:
+        if mate not in sources:
+            sources[mate] = read_input(Path(mate), mate, kind="a body or mate file", limit=limits.SIM_FILE_BYTES,
+                                       role="mate")
+    body = body_path(vehicle.name, root) if vehicle.simulations or vehicle.contracts else None
+    if body is not None and display_path(body) not in sources:
+        try:
+            sources[display_path(body)] = read_input(body, display_path(body), kind="a body or mate file",
+                                                     limit=limits.SIM_FILE_BYTES, role="body")
+        except SpecError:
+            pass  # what is wrong with it is said where the body is needed, as when it is given another way
+    return dataclasses.replace(vehicle, models=str(root) if root is not None else None, sources=tuple(sources.values()))
+
+
+def body_path(name: str, models: Path | None) -> Path | None:
+    """The body file of a vehicle called ``name`` in the ``models`` directory: ``vehicles/<name>.vehicle``
+    (name lower-cased) if there is one, else ``vehicles/opportunist.vehicle``; None without a models/."""
+    if models is None:
+        return None
+    own = models / "vehicles" / f"{name.lower()}.vehicle"
+    try:
+        found = own.is_file()
+    except OSError:  # e.g. a vehicle name longer than a file name may be: no such body file
+        found = False
+    return own if found else models / "vehicles" / "opportunist.vehicle"
 
 
 def _simulation_files(spec_path: Path, main: p.ParsedFile, models_option: Models) -> tuple[tuple[str, Span | None], ...]:
@@ -225,6 +259,6 @@ def load_for_synthesis(spec_path: str | Path, simulations: bool = False, models:
     checks the closed-loop claims on every reconstruction)."""
     output = synthesis_output_path(spec_path, models)
     skip = frozenset({output}) if output is not None else frozenset()
-    files = load_files(spec_path, skip, models)
+    files, read = _read_files(spec_path, skip, models)
     found = _simulation_files(Path(spec_path), files[0], models) if simulations else ()
-    return _with_models(resolve(files, require_thresholds=False, simulations=found), Path(spec_path), models)
+    return _loaded(resolve(files, require_thresholds=False, simulations=found), Path(spec_path), models, read)

@@ -70,6 +70,9 @@ def input_files(vehicle: m.Vehicle) -> list[tuple[str, str]]:
 
 
 def provenance_of(vehicle: m.Vehicle) -> Provenance:
-    """The provenance of checking ``vehicle`` now: versions, and each input file hashed as it is on disk."""
+    """The provenance of checking ``vehicle``: versions, and each input file hashed as loading read it
+    (:attr:`~verifier.model.Vehicle.sources`), or, for a Vehicle built in code, as it is on disk now."""
+    read = {source.path: source.sha256 for source in vehicle.sources}
     return Provenance(tool_version(), z3_version(),
-                      tuple(InputFile(path, role, sha256_of(path)) for path, role in input_files(vehicle)))
+                      tuple(InputFile(path, role, read[path] if path in read else sha256_of(path))
+                            for path, role in input_files(vehicle)))

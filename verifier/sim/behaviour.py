@@ -15,16 +15,17 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from verifier.errors import Diagnostic, SpecError
-from verifier.results import judge_expectation
+from verifier.lang.loader import body_path
 from verifier.model import CONTROL_TICK_S, Contract, Vehicle
-from verifier.results import Obligation
-from verifier.sim.contracts import combine, obligations_on, tag_warnings
-from verifier.sim.mate import MatePath, load_mate
-from verifier.sim.run import Controller, FleeWitness, Trajectory, simulate_closed_loop
-from verifier.sim.vehicle import Body, load_body
 from verifier.records import record
+from verifier.results import Obligation, judge_expectation
+from verifier.sim.contracts import combine, obligations_on, tag_warnings
+from verifier.sim.mate import MatePath, load_mate, parse_mate
+from verifier.sim.run import Controller, FleeWitness, Trajectory, simulate_closed_loop
+from verifier.sim.vehicle import Body, load_body, parse_body
 
-__all__ = ["DEFAULT_DT", "BehaviourResult", "check_behaviour", "contract_obligations", "default_body_path"]
+__all__ = ["DEFAULT_DT", "BehaviourResult", "check_behaviour", "contract_obligations", "default_body_path", "loaded_body",
+           "loaded_mate"]
 
 DEFAULT_DT = CONTROL_TICK_S
 """The control tick of a body whose file gives no ``control_tick``."""
@@ -33,16 +34,24 @@ DEFAULT_DT = CONTROL_TICK_S
 def default_body_path(vehicle: Vehicle) -> Path:
     """The body file in the models/ directory of the spec's project: ``vehicles/<name>.vehicle``
     (name lower-cased) if there is one, else ``vehicles/opportunist.vehicle``."""
-    root = Path(vehicle.models) if vehicle.models is not None else None
-    if root is None:
+    found = body_path(vehicle.name, Path(vehicle.models) if vehicle.models is not None else None)
+    if found is None:
         raise SpecError([Diagnostic(vehicle.span, "no models/ directory above the spec to find a .vehicle file in",
                                     ("pass --vehicle FILE",))])
-    own = root / "vehicles" / f"{vehicle.name.lower()}.vehicle"
-    try:
-        found = own.is_file()
-    except OSError:  # e.g. a vehicle name longer than a file name may be: no such body file
-        found = False
-    return own if found else root / "vehicles" / "opportunist.vehicle"
+    return found
+
+
+def loaded_body(vehicle: Vehicle) -> Body:
+    """The body the vehicle was loaded with (:attr:`~verifier.model.Vehicle.sources`), read from its file only
+    when loading did not read it (a Vehicle built in code, or a body file that cannot be read: its error)."""
+    source = next((s for s in vehicle.sources if s.role == "body"), None)
+    return parse_body(source.text, source.path) if source is not None else load_body(default_body_path(vehicle))
+
+
+def loaded_mate(vehicle: Vehicle, path: str) -> MatePath:
+    """The mate motion of the ``simulate`` line naming ``path``, as loading read it (else read now)."""
+    source = next((s for s in vehicle.sources if s.role == "mate" and s.path == path), None)
+    return parse_mate(source.text, source.path) if source is not None else load_mate(path)
 
 
 @record
@@ -67,14 +76,14 @@ def check_behaviour(vehicle: Vehicle, mates: Sequence[Path], body: Body | None =
     """Simulate ``vehicle`` against each mate script and judge every contract (or ``contracts``: ``check``
     leaves out the statistical ones, which :mod:`verifier.fuzz.statistical` decides) on each run, in ticks
     of ``dt`` seconds (default: the body's ``control_tick``)."""
-    body = body or load_body(default_body_path(vehicle))
+    body = body or loaded_body(vehicle)
     tick = body.control_tick if dt is None else dt
     controller = Controller(vehicle)
     chosen = tuple(vehicle.contracts if contracts is None else contracts)
     per_contract: dict[str, list[tuple[str, Obligation]]] = {c.id: [] for c in chosen}
     warnings: list[Diagnostic] = []
     for mate_file in mates:
-        mate_path = load_mate(mate_file)
+        mate_path = loaded_mate(vehicle, str(mate_file))
         seconds = duration or mate_path.duration
         trajectory = simulate_closed_loop(vehicle, body, mate_path, seconds, tick, controller=controller)
         for obligation in contract_obligations(vehicle, body, mate_path, trajectory, controller, chosen):

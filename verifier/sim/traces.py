@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from pathlib import Path
 
 from verifier.counterexamples import ContractFailure
 from verifier.model import Vehicle
@@ -27,10 +26,9 @@ from verifier.records import record
 from verifier.results import Obligation, Status
 from verifier.concrete.semantics import Run, compile_circuit, run_circuit
 from verifier.sim.contracts import Sample, samples
-from verifier.sim.mate import load_mate
 from verifier.sim.output import vcd_header
 from verifier.sim.run import Controller, Trajectory, simulate_closed_loop
-from verifier.sim.vehicle import Body, load_body
+from verifier.sim.vehicle import Body
 from verifier.concrete.stimulus import initial_potentials, sensor_inputs
 
 __all__ = ["ClosedLoopTrace", "closed_loop_trace", "sarif_ticks", "trace_csv", "trace_vcd"]
@@ -58,15 +56,15 @@ def closed_loop_trace(vehicle: Vehicle, obligation: Obligation, body: Body | Non
     cex = obligation.counterexample
     if obligation.status is not Status.VIOLATED or not isinstance(cex, ContractFailure) or vehicle.stimulus is None:
         return None
-    from verifier.sim.behaviour import default_body_path
+    from verifier.sim.behaviour import loaded_body, loaded_mate
 
     for mate_file, _ in vehicle.simulations:
-        mate_path = load_mate(Path(mate_file))
+        mate_path = loaded_mate(vehicle, mate_file)
         if mate_path.name == cex.motion:
             break
     else:
         return None
-    the_body = body or load_body(default_body_path(vehicle))
+    the_body = body or loaded_body(vehicle)
     controller = Controller(vehicle)
     trajectory = simulate_closed_loop(vehicle, the_body, mate_path, mate_path.duration, the_body.control_tick,
                                       controller=controller)
