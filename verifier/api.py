@@ -127,20 +127,14 @@ def simulate(spec: str | Path | Vehicle, mate: str | Path, dt: float | None = No
     ``dt`` defaults to the body's ``control_tick`` (the behaviour checks' tick), ``duration`` to the script's length, ``body``
     to the project's ``models/vehicles/<name>.vehicle`` (else ``opportunist.vehicle``).
     """
-    from verifier.sim.behaviour import contract_obligations, default_body_path
-    from verifier.sim.mate import load_mate
+    from verifier.sim.behaviour import closed_loop, loaded_body
     from verifier.sim.contracts import run_metrics
-    from verifier.sim.run import Controller, simulate_closed_loop
+    from verifier.sim.mate import load_mate
     from verifier.sim.vehicle import load_body
 
     if dt is not None and not dt > 0:
         raise ValueError(f"dt must be a positive number of seconds, not {dt!r}")
     vehicle = _loaded(spec, models)
-    the_body = load_body(Path(body) if body is not None else default_body_path(vehicle))
-    mate_path = load_mate(str(mate))
-    step = the_body.control_tick if dt is None else dt
-    length = mate_path.duration if duration is None else duration
-    controller = Controller(vehicle)
-    trajectory = simulate_closed_loop(vehicle, the_body, mate_path, length, step, controller=controller)
-    claims = tuple(contract_obligations(vehicle, the_body, mate_path, trajectory, controller))
-    return Simulation(trajectory, run_metrics(trajectory, mate_path, the_body.axle_length)[0], claims)
+    the_body = load_body(Path(body)) if body is not None else loaded_body(vehicle)
+    run = closed_loop(vehicle, the_body, load_mate(str(mate)), duration, dt)
+    return Simulation(run.trajectory, run_metrics(run.trajectory, run.mate, the_body.axle_length)[0], run.claims)

@@ -149,7 +149,7 @@ def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.fuzz.runner import run_property
     from verifier.fuzz.strategies import DEFAULT_MAX_SEGMENT_SECONDS, DEFAULT_MAX_TURN_RATE, DEFAULT_SPEED_FACTOR, limits_for
     from verifier.lang.loader import load_spec
-    from verifier.sim.behaviour import default_body_path
+    from verifier.sim.behaviour import loaded_body
     from verifier.sim.vehicle import load_body
 
     _validate_numbers(args)
@@ -159,7 +159,7 @@ def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
     except OSError as error:
         raise cannot_write("fuzz", args.save, error) from None
     database = _database(args)
-    body = load_body(Path(args.vehicle) if args.vehicle else default_body_path(vehicle))
+    body = load_body(Path(args.vehicle)) if args.vehicle else loaded_body(vehicle)
     limits = limits_for(body, args.mate_speed_factor or DEFAULT_SPEED_FACTOR, args.max_turn_rate or DEFAULT_MAX_TURN_RATE,
                         args.max_segment_seconds or DEFAULT_MAX_SEGMENT_SECONDS)
     names = _chosen_properties(args, vehicle)

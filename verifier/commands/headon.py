@@ -65,7 +65,7 @@ def run_headon(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.fuzz.families import limits_for
     from verifier.lang.loader import load_spec
     from verifier.results import Status
-    from verifier.sim.behaviour import default_body_path
+    from verifier.sim.behaviour import loaded_body
     from verifier.sim.headon import headon_no_collision
     from verifier.sim.vehicle import load_body
 
@@ -83,7 +83,7 @@ def run_headon(args: argparse.Namespace, out: TextIO) -> int:
     if contract is None or not any(g.name == "clearance" for g in contract.guarantees):
         raise UsageError(f"bvverify headon: error: {args.spec} has no contract {args.contract!r} with a clearance "
                          f"guarantee")
-    body = load_body(Path(args.vehicle) if args.vehicle else default_body_path(vehicle))
+    body = load_body(Path(args.vehicle)) if args.vehicle else loaded_body(vehicle)
     start = _range(args.start) if args.start else (min(1.0, body.proximity_radii[-1]), body.proximity_radii[-1])
     speed = limits_for(body).max_speed if args.speed is None else args.speed
     result = headon_no_collision(vehicle, body, contract, args.horizon, start, speed)

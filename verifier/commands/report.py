@@ -14,10 +14,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
+
     from verifier.commands.common import Subparsers
     from verifier.model import Vehicle
     from verifier.report.given_figures import GivenFigure
     from verifier.results import CheckReport
+    from verifier.sim.behaviour import ClosedLoopRun
 
 
 def add_report_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
@@ -47,7 +50,7 @@ def add_report_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
 
 
 def run_report(args: argparse.Namespace, out: TextIO) -> int:
-    from verifier.obligations.runner import run_checks
+    from verifier.obligations.runner import check_vehicle
     from verifier.commands.common import UsageError
     from verifier.lang.files import check_output_directory, scratch_beside
     from verifier.lang.loader import display_path, load_spec
@@ -72,7 +75,8 @@ def run_report(args: argparse.Namespace, out: TextIO) -> int:
         sys.stderr.flush()
 
     stage("checking every obligation")
-    report = run_checks(vehicle, timeout_s=args.timeout)
+    checked = check_vehicle(vehicle, timeout_s=args.timeout)
+    report = checked.report
     summary = f"bvverify report {args.spec}: {_counts(report)}\n"
     with contextlib.ExitStack() as stack:
         scratch = None
@@ -84,8 +88,8 @@ def run_report(args: argparse.Namespace, out: TextIO) -> int:
             except OSError as error:
                 out.write(summary)  # the result first, then why it could not be written
                 raise _cannot_write(target, error) from None
-            stage(f"simulating {len(vehicle.simulations)} mate motion(s) for the figures")
-        figures: list[Any] = [*given, *(_simulation_figures(vehicle, scratch) if scratch is not None else [])]
+            stage(f"drawing the {len(vehicle.simulations)} closed-loop run(s) of the check as figures")
+        figures: list[Any] = [*given, *(_simulation_figures(vehicle, scratch, checked.runs) if scratch is not None else [])]
         if other is not None and scratch is not None:
             from verifier.report.beside import beside_figures
 
@@ -171,21 +175,22 @@ def _fuzz_document(path: str, spec: str) -> dict[str, Any]:
     return document
 
 
-def _simulation_figures(vehicle: Vehicle, scratch: Path) -> list[tuple[str, str]]:
-    """The trajectory figure (SVG) of every mate motion the spec declares with ``simulate``, with its caption."""
+def _simulation_figures(vehicle: Vehicle, scratch: Path, runs: Sequence[ClosedLoopRun]) -> list[tuple[str, str]]:
+    """The trajectory figure (SVG) of every mate motion the spec declares with ``simulate``, with its caption:
+    the run ``check`` decided the contracts on, simulated here only where it made none (no universal contract)."""
     if not vehicle.simulations:
         return []
-    from verifier.sim.behaviour import loaded_body, loaded_mate
-    from verifier.sim.contracts import samples
     from verifier.report.trajectory import trajectory_svg
-    from verifier.sim.run import simulate_closed_loop
+    from verifier.sim.behaviour import closed_loop, loaded_body, loaded_mate
+    from verifier.sim.contracts import samples
 
     body = loaded_body(vehicle)
     tick = body.control_tick
+    checked = {run.mate.file: run for run in runs}
     paths = []
     for mate_file, _ in vehicle.simulations:
-        mate = loaded_mate(vehicle, mate_file)
-        trajectory = simulate_closed_loop(vehicle, body, mate, mate.duration, tick)
+        run = checked.get(mate_file) or closed_loop(vehicle, body, loaded_mate(vehicle, mate_file), contracts=())
+        mate, trajectory = run.mate, run.trajectory
         stem = Path(mate_file).stem
         svg = scratch / f"trajectory-{stem}.svg"
         svg.write_text(trajectory_svg(trajectory, mate, samples(trajectory, mate, body.axle_length),

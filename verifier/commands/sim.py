@@ -77,11 +77,10 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.lang.loader import display_path, load_spec
     from verifier.errors import render_diagnostic
     from verifier.results import CheckReport
-    from verifier.sim.behaviour import contract_obligations, default_body_path
+    from verifier.sim.behaviour import closed_loop, loaded_body
     from verifier.sim.contracts import run_metrics, tag_warnings
     from verifier.sim.mate import load_mate
     from verifier.sim.output import INSTALL_HINT, write_all
-    from verifier.sim.run import Controller, simulate_closed_loop
     from verifier.sim.vehicle import load_body
 
     low, high = limits.DT_S
@@ -97,7 +96,7 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
         check_output_directory(target)
     except OSError as error:
         raise cannot_write("sim", target, error) from None
-    body = load_body(Path(args.vehicle) if args.vehicle else default_body_path(vehicle))
+    body = load_body(Path(args.vehicle)) if args.vehicle else loaded_body(vehicle)
     mate_path = load_mate(args.mate)
     dt: float = body.control_tick if args.dt is None else args.dt
     duration = args.duration if args.duration is not None else mate_path.duration
@@ -111,11 +110,9 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
         raise UsageError(f"bvverify sim: error: {INSTALL_HINT}") from None
     progress = _Progress(sys.stderr) if ticks >= PROGRESS_MIN_TICKS and sys.stderr.isatty() else None
     started = time.perf_counter()
-    controller = Controller(vehicle)
-    trajectory = simulate_closed_loop(vehicle, body, mate_path, duration, dt, progress=progress,
-                                      controller=controller)
+    run = closed_loop(vehicle, body, mate_path, duration, dt, progress=progress)
+    trajectory, verdicts = run.trajectory, run.claims
     seconds = time.perf_counter() - started
-    verdicts = contract_obligations(vehicle, body, mate_path, trajectory, controller)
     figures, run_samples = run_metrics(trajectory, mate_path, body.axle_length)
     figures["contracts"] = [{"id": o.id, "status": o.status.value, "message": o.message} for o in verdicts]
     failure, written = None, []

@@ -3,19 +3,41 @@
 from __future__ import annotations
 
 import time
+from typing import TYPE_CHECKING
 
 from verifier import model as m
-from verifier.errors import Diagnostic
-from verifier.results import SOLVER_KINDS, CheckReport, Obligation
 from verifier.concrete.stimulus import needs_tick_context
+from verifier.errors import Diagnostic
+from verifier.records import record
+from verifier.results import SOLVER_KINDS, CheckReport, Obligation
+
+if TYPE_CHECKING:
+    from verifier.sim.behaviour import ClosedLoopRun
+
+
+@record
+class Checked:
+    """What checking a vehicle gives: the report, and the closed-loop runs its ``behaviour`` obligations were
+    decided on (``report`` draws its figures from them instead of simulating again)."""
+
+    report: CheckReport
+    runs: tuple[ClosedLoopRun, ...]
 
 
 def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str] | None = None,
                engine: str = "smt", activity: int | None = None) -> CheckReport:
+    """:func:`check_vehicle`'s report."""
+    return check_vehicle(vehicle, timeout_s, kinds, engine, activity).report
+
+
+def check_vehicle(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str] | None = None,
+                  engine: str = "smt", activity: int | None = None) -> Checked:
     """Trace obligations, then (when the spec has a stimulus model) the SMT obligations, decided by
     ``engine`` (:mod:`verifier.obligations.engines`: ``smt``, ``enumerate`` or ``auto``); the activity bounds over one
-    window, or with ``activity`` over runs of that many windows (:func:`verifier.obligations.bounds.check_bounds`)."""
+    window, or with ``activity`` over runs of that many windows (:func:`verifier.obligations.bounds.check_bounds`);
+    the contracts on the simulated motions and the statistical guarantees."""
     started = time.perf_counter()
+    runs: tuple[ClosedLoopRun, ...] = ()
     from verifier.obligations.trace import check_trace
 
     obligations: list[Obligation] = []
@@ -53,6 +75,7 @@ def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str
         result = check_behaviour(vehicle, [Path(mate_file) for mate_file, _ in vehicle.simulations], contracts=universal)
         obligations.extend(result.obligations)
         warnings.extend(result.warnings)
+        runs = result.runs
     if any(c.statistical is not None for c in vehicle.contracts) and vehicle.stimulus is not None \
             and (kinds is None or "statistical" in kinds):
         from verifier.fuzz.statistical import check_statistical
@@ -66,5 +89,6 @@ def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str
     warnings.extend(Diagnostic(None, "the violations were not searched for a cause on one line (too large a search)",
                                (reason, "they stay where their claims are written; verdicts are unaffected"),
                                severity="warning") for reason in skipped)
-    return CheckReport(vehicle.file, vehicle.name, relocate(obligations, causes), time.perf_counter() - started,
-                       provenance_of(vehicle), warnings=tuple(warnings), causes=causes)
+    report = CheckReport(vehicle.file, vehicle.name, relocate(obligations, causes), time.perf_counter() - started,
+                         provenance_of(vehicle), warnings=tuple(warnings), causes=causes)
+    return Checked(report, runs)

@@ -11,7 +11,7 @@ expected finding if it declares one (:mod:`verifier.results`).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from verifier.errors import Diagnostic, SpecError
@@ -24,8 +24,8 @@ from verifier.sim.mate import MatePath, load_mate, parse_mate
 from verifier.sim.run import Controller, FleeWitness, Trajectory, simulate_closed_loop
 from verifier.sim.vehicle import Body, load_body, parse_body
 
-__all__ = ["DEFAULT_DT", "BehaviourResult", "check_behaviour", "contract_obligations", "default_body_path", "loaded_body",
-           "loaded_mate"]
+__all__ = ["DEFAULT_DT", "BehaviourResult", "ClosedLoopRun", "check_behaviour", "closed_loop", "contract_obligations",
+           "default_body_path", "loaded_body", "loaded_mate"]
 
 DEFAULT_DT = CONTROL_TICK_S
 """The control tick of a body whose file gives no ``control_tick``."""
@@ -55,9 +55,37 @@ def loaded_mate(vehicle: Vehicle, path: str) -> MatePath:
 
 
 @record
+class ClosedLoopRun:
+    """One closed-loop run of the vehicle against a mate motion, as :func:`closed_loop` makes it for ``check``,
+    ``sim``, ``report`` and :func:`verifier.api.simulate`, with every contract judged on it."""
+
+    mate: MatePath
+    body: Body
+    trajectory: Trajectory
+    claims: tuple[Obligation, ...]
+    """Each contract (of those asked for) on this run alone, before the runs of a spec are combined."""
+
+
+def closed_loop(vehicle: Vehicle, body: Body, mate: MatePath, duration: float | None = None, dt: float | None = None,
+                controller: Controller | None = None, contracts: Sequence[Contract] | None = None,
+                progress: Callable[[int, int], None] | None = None) -> ClosedLoopRun:
+    """The closed-loop recipe, the one place it is written: ``mate``'s own duration and the body's
+    ``control_tick`` unless given, the spec's circuit and logic as the controller, every contract (or
+    ``contracts``) judged on the run, failures of the body's kind against the flee witness."""
+    controller = controller or Controller(vehicle)
+    tick = body.control_tick if dt is None else dt
+    seconds = mate.duration if duration is None else duration
+    trajectory = simulate_closed_loop(vehicle, body, mate, seconds, tick, progress=progress, controller=controller)
+    return ClosedLoopRun(mate, body, trajectory,
+                         tuple(contract_obligations(vehicle, body, mate, trajectory, controller, contracts)))
+
+
+@record
 class BehaviourResult:
     obligations: tuple[Obligation, ...]
     warnings: tuple[Diagnostic, ...]
+    runs: tuple[ClosedLoopRun, ...] = ()
+    """The runs the obligations were decided on, in the order of the spec's ``simulate`` lines."""
 
 
 def contract_obligations(vehicle: Vehicle, body: Body, mate_path: MatePath, trajectory: Trajectory,
@@ -77,17 +105,16 @@ def check_behaviour(vehicle: Vehicle, mates: Sequence[Path], body: Body | None =
     leaves out the statistical ones, which :mod:`verifier.fuzz.statistical` decides) on each run, in ticks
     of ``dt`` seconds (default: the body's ``control_tick``)."""
     body = body or loaded_body(vehicle)
-    tick = body.control_tick if dt is None else dt
     controller = Controller(vehicle)
     chosen = tuple(vehicle.contracts if contracts is None else contracts)
     per_contract: dict[str, list[tuple[str, Obligation]]] = {c.id: [] for c in chosen}
     warnings: list[Diagnostic] = []
+    runs = []
     for mate_file in mates:
-        mate_path = loaded_mate(vehicle, str(mate_file))
-        seconds = duration or mate_path.duration
-        trajectory = simulate_closed_loop(vehicle, body, mate_path, seconds, tick, controller=controller)
-        for obligation in contract_obligations(vehicle, body, mate_path, trajectory, controller, chosen):
-            per_contract[obligation.subject].append((mate_path.name, obligation))
-        warnings.extend(tag_warnings(mate_path, body, trajectory.dt))
+        run = closed_loop(vehicle, body, loaded_mate(vehicle, str(mate_file)), duration or None, dt, controller, chosen)
+        for obligation in run.claims:
+            per_contract[obligation.subject].append((run.mate.name, obligation))
+        warnings.extend(tag_warnings(run.mate, body, run.trajectory.dt))
+        runs.append(run)
     obligations = tuple(judge_expectation(combine(c, per_contract[c.id]), c.expectation, "check") for c in chosen)
-    return BehaviourResult(obligations, tuple(warnings))
+    return BehaviourResult(obligations, tuple(warnings), tuple(runs))
