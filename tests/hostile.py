@@ -145,8 +145,9 @@ def scratch_tree(directory: Path) -> Path:
 def command(fmt: str, source: str, use_sim: bool) -> list[str]:
     """The command line an input of ``fmt`` (mutated from ``source``) is run with.
 
-    A body or mate input is checked with ``--only behaviour``: the behaviour obligations are the only
-    part of ``check`` that reads a body or mate file (:func:`verifier.obligations.runner.run_checks`), and the
+    A body or mate input is checked with ``--only behaviour``: loading reads the body and mate files
+    (:func:`verifier.lang.loader.load_spec`), the behaviour obligations are the only part of ``check`` that
+    parses and judges them (:func:`verifier.obligations.runner.run_checks`), and the
     solver obligations of the unchanged spec (about 0.5 s of CPU per input) would be the same for
     every input."""
     spec = "spec/opportunist_repaired.spec" if "repaired" in source else "spec/opportunist.spec"

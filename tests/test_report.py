@@ -370,14 +370,15 @@ def test_unknown_gives_exit_3_and_is_shown_as_not_a_pass(in_repo: Path, tmp_path
 
     import verifier.obligations.runner
 
-    real = verifier.obligations.runner.run_checks
+    real = verifier.obligations.runner.check_vehicle
 
     def with_unknown(vehicle, **kwargs):  # type: ignore[no-untyped-def]
-        report = real(vehicle, **kwargs)
+        checked = real(vehicle, **kwargs)
+        report = checked.report
         first = dataclasses.replace(report.obligations[-1], status=Status.UNKNOWN, message="no verdict: timeout")
-        return dataclasses.replace(report, obligations=(*report.obligations[:-1], first))
+        return dataclasses.replace(checked, report=dataclasses.replace(report, obligations=(*report.obligations[:-1], first)))
 
-    monkeypatch.setattr(verifier.obligations.runner, "run_checks", with_unknown)
+    monkeypatch.setattr(verifier.obligations.runner, "check_vehicle", with_unknown)
     spec = copy_repaired(tmp_path / "copy")  # without its simulated motions and intents: every other one is proved
     drop_window_claims(spec)
     text = spec.read_text("utf-8")

@@ -123,6 +123,21 @@ def evidence_of(kind: str) -> str:
     return EVIDENCE.get(kind, "solver")
 
 
+class ExitCode(enum.IntEnum):
+    """bvverify's exit codes, the one place they are defined (README, *Exit codes*; each command's epilog)."""
+
+    OK = 0
+    """every obligation proved, held or expected as declared"""
+    VIOLATED = 1
+    """some obligation violated (synth: no circuit exists within the limits)"""
+    USAGE = 2
+    """the spec or the command line is wrong"""
+    UNKNOWN = 3
+    """nothing violated, but some obligation is unknown"""
+    INTERNAL = 4
+    """a bug in bvverify, never a verdict"""
+
+
 class Kind(enum.StrEnum):
     """The kinds of obligation, in the order ``check`` runs and reports them; ``--only`` choices, SARIF
     rules and report sections are derived from this enum (a member is its string, so JSON is unchanged)."""
@@ -239,14 +254,14 @@ class CheckReport:
         return any(o.expectation is not None for o in self.obligations)
 
     @property
-    def exit_code(self) -> int:
+    def exit_code(self) -> ExitCode:
         """0 all proved, held or expected; 1 some violated (a stale expectation included); 3 nothing violated but
         something unknown."""
         if self.count(Status.VIOLATED):
-            return 1
+            return ExitCode.VIOLATED
         if self.count(Status.UNKNOWN):
-            return 3
-        return 0
+            return ExitCode.UNKNOWN
+        return ExitCode.OK
 
 
 # Expected findings: a verdict judged against the expectation the spec declares on its claim.

@@ -18,13 +18,15 @@ if TYPE_CHECKING:
 
 from verifier import limits
 from verifier.errors import BvverifyError
+from verifier.results import ExitCode
 
 __all__ = ["EPILOG", "EXIT_INTERNAL", "EXIT_OK", "EXIT_UNKNOWN", "EXIT_USAGE", "EXIT_VIOLATED", "EngineDisagreement",
            "Parser", "PrintRequest", "REPORT_TO", "UsageError", "VersionAction", "add_models_option", "cannot_read",
            "cannot_write", "existing_directory",
            "positive_seconds"]
 
-EXIT_OK, EXIT_VIOLATED, EXIT_USAGE, EXIT_UNKNOWN, EXIT_INTERNAL = 0, 1, 2, 3, 4
+EXIT_OK, EXIT_VIOLATED, EXIT_USAGE, EXIT_UNKNOWN, EXIT_INTERNAL = (ExitCode.OK, ExitCode.VIOLATED, ExitCode.USAGE,
+                                                                  ExitCode.UNKNOWN, ExitCode.INTERNAL)  # the names the commands use
 REPORT_TO = "the bvverify issue tracker (bvverify's repository)"
 
 EPILOG = """\
