@@ -1,6 +1,6 @@
 """Benchmark: cross-simulating every window of the stimulus domain in each simulator beside the interpreter
-(issue 31; tests/cross_sim.py): the interpreter (``verifier.semantics.simulate``, one window at a time), the
-batched numpy engine (``verifier.enumerate``), Brian2 (one network, every window at once) and snnTorch through
+(issue 31; tests/cross_sim.py): the interpreter (``verifier.concrete.semantics.run_circuit``, one window at a time), the
+batched numpy engine (``verifier.concrete.batched``), Brian2 (one network, every window at once) and snnTorch through
 the exported NIR graph (nirtorch, one batch), on both Opportunist specs (10^4 windows each) and the follower
 (10^4 tracks, each with a seeded tick context).
 
@@ -40,8 +40,8 @@ def main() -> int:
     started = time.perf_counter()
     import numpy as np
 
-    from verifier.enumerate import _run, compile_batch
-    from verifier.loader import load_spec
+    from verifier.concrete.batched import _run, compile_batch
+    from verifier.lang.loader import load_spec
     from verifier.nir.graph import circuit_graph, graph_bytes, read_graph
     base_import = time.perf_counter() - started
     imports = {}

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from verifier import model as m
-from verifier.semantics import compile_circuit, evaluation_order, simulate
+from verifier.concrete.semantics import compile_circuit, evaluation_order, run_circuit
 
 Inputs = Mapping[str, np.ndarray]
 
@@ -48,7 +48,7 @@ class Runs:
 
 
 def interpreter_runs(circuit: m.Circuit, inputs: Inputs, window: int, initial: Inputs | None = None) -> Runs:
-    """The reference: :func:`verifier.semantics.simulate`, one window at a time."""
+    """The reference: :func:`verifier.concrete.semantics.run_circuit`, one window at a time."""
     compiled = compile_circuit(circuit)
     count = len(next(iter(inputs.values())))
     neurons = [n.id for n in circuit.neurons]
@@ -58,7 +58,7 @@ def interpreter_runs(circuit: m.Circuit, inputs: Inputs, window: int, initial: I
     rows = {name: np.asarray(values, dtype=np.int64).tolist() for name, values in inputs.items()}
     starts = {name: np.asarray(values, dtype=np.int64).tolist() for name, values in (initial or {}).items()}
     for k in range(count):
-        run = simulate(compiled, {name: values[k] for name, values in rows.items()}, window,
+        run = run_circuit(compiled, {name: values[k] for name, values in rows.items()}, window,
                        {name: values[k] for name, values in starts.items()} or None)
         for i, name in enumerate(neurons):
             potential[i, k] = run.potentials[name]
@@ -199,9 +199,9 @@ def snntorch_runs(graph: Any, circuit: m.Circuit, inputs: Inputs, window: int) -
 
 
 def domain_inputs(vehicle: m.Vehicle) -> dict[str, np.ndarray]:
-    """Every window of the spec's input domain (lexicographic order, :mod:`verifier.enumerate`): each sensor's
+    """Every window of the spec's input domain (lexicographic order, :mod:`verifier.concrete.batched`): each sensor's
     readings, shape ``(windows, W)``."""
-    from verifier.enumerate import domain_size, inputs_of_codes, window_codes
+    from verifier.concrete.batched import domain_size, inputs_of_codes, window_codes
 
     stimulus = vehicle.stimulus
     codes = window_codes(stimulus, 0, domain_size(stimulus))
@@ -216,8 +216,8 @@ def context_inputs(vehicle: m.Vehicle, seed: int) -> tuple[dict[str, np.ndarray]
     states).  The sensors' readings ``(windows, W)`` and the carried neurons' ``v(0)`` per window."""
     import random
 
-    from verifier.enumerate import domain_size, track_of_codes, window_codes
-    from verifier.stimulus import TickContext, initial_potentials, sensor_inputs
+    from verifier.concrete.batched import domain_size, track_of_codes, window_codes
+    from verifier.concrete.stimulus import TickContext, initial_potentials, sensor_inputs
 
     stimulus, circuit = vehicle.stimulus, vehicle.circuit
     draw = random.Random(seed)

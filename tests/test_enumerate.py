@@ -1,7 +1,7 @@
-"""The enumeration engine (verifier/enumerate.py) is a second execution of the one semantics.
+"""The enumeration engine (verifier/concrete/batched.py) is a second execution of the one semantics.
 
 * On random circuits and random batches of inputs (the generators of tests/test_agreement.py),
-  its final potentials equal the interpreter's (verifier/semantics.py), column by column.
+  its final potentials equal the interpreter's (verifier/concrete/semantics.py), column by column.
 * Window numbering: codes and tracks convert both ways, and windows come in lexicographic order.
 * On the Opportunist specs, the reachable output states over the whole domain are those the
   interpreter reaches when it runs every window one by one.
@@ -18,11 +18,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from test_agreement import circuits_and_inputs
-from verifier import enumerate as en
+from verifier.concrete import batched as en
 from verifier import model as m
-from verifier.loader import load_spec
-from verifier.semantics import output_values, simulate
-from verifier.stimulus import sensor_inputs
+from verifier.lang.loader import load_spec
+from verifier.concrete.semantics import output_values, run_circuit
+from verifier.concrete.stimulus import sensor_inputs
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -45,7 +45,7 @@ def test_batched_runs_agree_with_the_interpreter(first: list[tuple[m.Circuit, di
               for s in circuit.sensors}
     final = en.final_potentials(en.compile_batch(circuit), arrays, window)
     for k, given_inputs in enumerate(batch_inputs):
-        run = simulate(circuit, given_inputs, window)
+        run = run_circuit(circuit, given_inputs, window)
         assert [int(v) for v in final[:, k]] == [run.final[n.id] for n in circuit.neurons]
 
 
@@ -95,7 +95,7 @@ def test_reachable_output_states_match_the_interpreter_window_by_window(spec: st
     first: dict[tuple[bool, ...], tuple[int, ...]] = {}
     for row in en.window_codes(stimulus, 0, reached.windows):
         track = en.track_of_codes(stimulus, row)
-        run = simulate(vehicle.circuit, sensor_inputs(stimulus, vehicle.circuit, track), stimulus.window)
+        run = run_circuit(vehicle.circuit, sensor_inputs(stimulus, vehicle.circuit, track), stimulus.window)
         first.setdefault(output_values(vehicle.circuit, run), tuple(int(c) for c in row))
     assert {tuple(bool(x) for x in s): w for s, w in zip(reached.states, reached.first)} == first
     assert list(reached.first) == sorted(reached.first)
@@ -114,7 +114,7 @@ def test_currents_too_large_for_32_bits_are_computed_in_64() -> None:
     circuit = m.Circuit(sensors, (m.Neuron("n", None, 1),), (m.Synapse("s", "n", m.SynapseKind.EXCITATORY, 3 * 10**9, 0),),
                         ("n",))
     final = en.final_potentials(en.compile_batch(circuit), {"s": np.array([[1, 1]], dtype=np.int64)}, 2)
-    assert int(final[0, 0]) == simulate(circuit, {"s": [1, 1]}, 2).final["n"] == 6 * 10**9 - 2
+    assert int(final[0, 0]) == run_circuit(circuit, {"s": [1, 1]}, 2).final["n"] == 6 * 10**9 - 2
 
 
 def test_numpy_is_imported_only_by_the_enumeration_engine() -> None:
@@ -122,7 +122,7 @@ def test_numpy_is_imported_only_by_the_enumeration_engine() -> None:
                        if any(line.lstrip().startswith(("import numpy", "from numpy"))
                               for line in p.read_text("utf-8").splitlines()))
     # and the NIR mapping, whose node parameters are numpy arrays (only export --nir and import-nir import it)
-    assert importers == ["verifier/enumerate.py", "verifier/enumerate_checks.py", "verifier/nir/graph.py"]
+    assert importers == ["verifier/concrete/batched.py", "verifier/nir/graph.py", "verifier/obligations/enumerated.py"]
 
 
 def test_a_plain_check_does_not_import_numpy() -> None:

@@ -21,7 +21,7 @@ from cross_sim import Runs, brian2_runs, context_inputs, domain_inputs, interpre
 from test_agreement import circuits
 from verifier import model as m
 from verifier.commands.main import main
-from verifier.loader import load_spec
+from verifier.lang.loader import load_spec
 from verifier.nir.bvm import circuit_text
 from verifier.nir.graph import NirError, circuit_graph, graph_bytes, graph_circuit, read_graph
 

@@ -15,10 +15,10 @@ import pytest
 
 from conftest import copy_repaired, drop_expectations  # noqa: E402
 from verifier.counterexamples import ContractFailure
-from verifier.check import run_checks
+from verifier.obligations.runner import run_checks
 from verifier.cli import main
-from verifier.loader import load_spec
-from verifier.render_text import render_behaviour_counterexample, unknown_note
+from verifier.lang.loader import load_spec
+from verifier.report.terminal import render_behaviour_counterexample, unknown_note
 from verifier.report.ci import junit_xml
 from verifier.report.write import build_files
 from verifier.results import Obligation, Status
@@ -80,9 +80,9 @@ def test_a_motion_that_never_exercised_the_claim_is_not_called_a_solver_limit(tm
 
 
 def test_an_unknown_of_a_solver_obligation_still_says_solver_limit() -> None:
-    o = Obligation("action/X", "action", "X", Status.UNKNOWN, "no verdict: timeout")
+    o = Obligation(id="action/X", kind="action", subject="X", status=Status.UNKNOWN, message="no verdict: timeout")
     assert "solver limit" in unknown_note(o)
-    o = Obligation("behaviour/c", "behaviour", "c", Status.UNKNOWN, "beyond the body: ...")
+    o = Obligation(id="behaviour/c", kind="behaviour", subject="c", status=Status.UNKNOWN, message="beyond the body: ...")
     assert "solver" not in unknown_note(o)
 
 

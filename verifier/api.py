@@ -20,7 +20,7 @@ Every function is the library behind the command line, without printing or exit 
   :mod:`verifier.counterexamples` whose ``to_json()`` is the one ``check --json`` prints,
   ``unknown`` with the reason; never a pass; ``expected``: a violation the spec declares with
   ``expect violated``, still found), the exit code ``check`` would give, and the
-  :class:`verifier.provenance.Provenance`.  ``report.to_json()`` is the ``check --json`` document.
+  :class:`verifier.obligations.provenance.Provenance`.  ``report.to_json()`` is the ``check --json`` document.
 * :func:`simulate` -- a :class:`Simulation`: the closed-loop :class:`verifier.sim.run.Trajectory`
   (one :class:`verifier.sim.run.Tick` per control tick: poses, wheel speeds, outputs, action),
   its metrics, and the paper's two speed claims on this run as obligations.
@@ -77,7 +77,7 @@ class Report:
 
     def to_json(self) -> dict[str, object]:
         """The document ``bvverify check --json`` prints (verifier/check.schema.json)."""
-        from verifier.report_json import report_json
+        from verifier.report.document import report_json
 
         return report_json(self.results)
 
@@ -94,23 +94,30 @@ class Simulation:
 
 def load(spec: str | Path, models: str | Path | None = None) -> Vehicle:
     """Load, resolve and validate the spec (and its imports): the typed model, or SpecError."""
-    from verifier.loader import load_spec, models_directory
+    from verifier.lang.loader import load_spec
 
-    with models_directory(models):
-        return load_spec(spec)
+    return load_spec(spec, models=models)
 
 
 def check(spec: str | Path | Vehicle, kinds: Iterable[str] | None = None, timeout: float = 10.0,
           models: str | Path | None = None) -> Report:
     """Check every obligation of ``spec`` (a path or a loaded :class:`Vehicle`); ``kinds`` as ``--only``."""
-    from verifier.check import run_checks
-    from verifier.loader import models_directory
+    from verifier.obligations.runner import run_checks
 
     if not timeout > 0:
         raise ValueError(f"timeout must be a positive number of seconds, not {timeout!r}")
-    with models_directory(models):
-        vehicle = spec if isinstance(spec, Vehicle) else load(spec)
-        return Report(run_checks(vehicle, timeout_s=timeout, kinds=frozenset(kinds) if kinds is not None else None))
+    vehicle = _loaded(spec, models)
+    return Report(run_checks(vehicle, timeout_s=timeout, kinds=frozenset(kinds) if kinds is not None else None))
+
+
+def _loaded(spec: str | Path | Vehicle, models: str | Path | None) -> Vehicle:
+    """``spec`` loaded with ``models``; a loaded Vehicle as it is (it carries the models/ it was loaded with)."""
+    if not isinstance(spec, Vehicle):
+        return load(spec, models)
+    if models is not None and spec.models != str(Path(models).resolve()):
+        raise ValueError(f"models={str(models)!r}: the vehicle was loaded with models/ = {spec.models!r}; "
+                         "give models= to load() instead")
+    return spec
 
 
 def simulate(spec: str | Path | Vehicle, mate: str | Path, dt: float | None = None, duration: float | None = None,
@@ -120,22 +127,14 @@ def simulate(spec: str | Path | Vehicle, mate: str | Path, dt: float | None = No
     ``dt`` defaults to the body's ``control_tick`` (the behaviour checks' tick), ``duration`` to the script's length, ``body``
     to the project's ``models/vehicles/<name>.vehicle`` (else ``opportunist.vehicle``).
     """
-    from verifier.loader import models_directory
-    from verifier.sim.behaviour import contract_obligations, default_body_path
-    from verifier.sim.mate import load_mate
+    from verifier.sim.behaviour import closed_loop, loaded_body
     from verifier.sim.contracts import run_metrics
-    from verifier.sim.run import Controller, simulate_closed_loop
+    from verifier.sim.mate import load_mate
     from verifier.sim.vehicle import load_body
 
     if dt is not None and not dt > 0:
         raise ValueError(f"dt must be a positive number of seconds, not {dt!r}")
-    with models_directory(models):
-        vehicle = spec if isinstance(spec, Vehicle) else load(spec)
-        the_body = load_body(Path(body) if body is not None else default_body_path(vehicle))
-        mate_path = load_mate(str(mate))
-        step = the_body.control_tick if dt is None else dt
-        length = mate_path.duration if duration is None else duration
-        controller = Controller(vehicle)
-        trajectory = simulate_closed_loop(vehicle, the_body, mate_path, length, step, controller=controller)
-        claims = tuple(contract_obligations(vehicle, the_body, mate_path, trajectory, controller))
-        return Simulation(trajectory, run_metrics(trajectory, mate_path, the_body.axle_length)[0], claims)
+    vehicle = _loaded(spec, models)
+    the_body = load_body(Path(body)) if body is not None else loaded_body(vehicle)
+    run = closed_loop(vehicle, the_body, load_mate(str(mate)), duration, dt)
+    return Simulation(run.trajectory, run_metrics(run.trajectory, run.mate, the_body.axle_length)[0], run.claims)

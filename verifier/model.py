@@ -2,7 +2,7 @@
 
 Every node that came from text carries a :class:`Span`; spans never take part in
 equality, so two models built from differently formatted text compare equal.
-References between items are ids (strings); :mod:`verifier.resolve` is the one
+References between items are ids (strings); :mod:`verifier.lang.resolve` is the one
 place where they are checked and turned into lookups.
 """
 
@@ -11,6 +11,7 @@ from __future__ import annotations
 import enum
 from collections.abc import Mapping
 from fractions import Fraction
+from types import MappingProxyType
 from dataclasses import field
 from verifier.records import record
 
@@ -280,6 +281,21 @@ class Expectation:
 
 
 @record
+class Source:
+    """One input file as it was read: its path as shown, its ``role`` (``spec``, ``import``, ``mate`` or
+    ``body``), its text (line ends normalised) and the sha256 of its bytes."""
+
+    path: str
+    role: str
+    text: str
+    sha256: str
+
+
+STATISTICAL_DEFAULTS: Mapping[str, float] = MappingProxyType({"confidence": 0.95, "samples": 400, "seed": 0})
+"""What a ``probability >= P`` line means where it omits ``confidence``, ``samples`` or ``seed``."""
+
+
+@record
 class StatisticalClaim:
     """A contract's ``probability >= P [confidence C] [samples N] [seed S]`` line: its guarantees hold
     with probability at least ``probability`` over the contract's sampled motions
@@ -471,7 +487,7 @@ class Aggregate:
 
     def value(self, table_columns: tuple[str, ...], final: Mapping[str, int]) -> int:
         """The aggregate of one row's final potentials (``columns``, or every column of the table): their sum,
-        or how many are nonzero.  The one integer reading; :mod:`verifier.checks` states it in z3."""
+        or how many are nonzero.  The one integer reading; :mod:`verifier.obligations.solver` states it in z3."""
         values = [final[c] for c in (self.columns or table_columns)]
         return sum(values) if self.function == "sum" else sum(1 for v in values if v != 0)
 
@@ -625,6 +641,12 @@ class Vehicle:
     imports: tuple[str, ...] = ()
     simulations: tuple[tuple[str, Span | None], ...] = ()
     """Mate-motion files (paths as shown, with the ``simulate`` line) the ``behaviour`` claims are simulated on."""
+    sources: tuple[Source, ...] = ()
+    """Every input file as loading read it, each once, spec first: imports, mate motions, the body
+    (:func:`verifier.lang.loader.load_spec`); checking reads no file (empty for a Vehicle built in code)."""
+    models: str | None = None
+    """The ``models/`` directory the spec's ``models/...`` paths were resolved against when it was loaded
+    (absolute; ``--models DIR`` or the search rule of :func:`verifier.lang.loader.models_root`), or None."""
     situations: tuple[Situation, ...] = ()
     """Windows beyond Table 1 with a demanded action (``situation`` in the behaviour block)."""
     intents: tuple[Intent, ...] = ()

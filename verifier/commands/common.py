@@ -11,7 +11,6 @@ import argparse
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from contextlib import AbstractContextManager
 from typing import TYPE_CHECKING, Any, TypeAlias
 
 if TYPE_CHECKING:
@@ -19,13 +18,15 @@ if TYPE_CHECKING:
 
 from verifier import limits
 from verifier.errors import BvverifyError
+from verifier.results import ExitCode
 
 __all__ = ["EPILOG", "EXIT_INTERNAL", "EXIT_OK", "EXIT_UNKNOWN", "EXIT_USAGE", "EXIT_VIOLATED", "EngineDisagreement",
            "Parser", "PrintRequest", "REPORT_TO", "UsageError", "VersionAction", "add_models_option", "cannot_read",
            "cannot_write", "existing_directory",
-           "models_scope", "positive_seconds"]
+           "positive_seconds"]
 
-EXIT_OK, EXIT_VIOLATED, EXIT_USAGE, EXIT_UNKNOWN, EXIT_INTERNAL = 0, 1, 2, 3, 4
+EXIT_OK, EXIT_VIOLATED, EXIT_USAGE, EXIT_UNKNOWN, EXIT_INTERNAL = (ExitCode.OK, ExitCode.VIOLATED, ExitCode.USAGE,
+                                                                  ExitCode.UNKNOWN, ExitCode.INTERNAL)  # the names the commands use
 REPORT_TO = "the bvverify issue tracker (bvverify's repository)"
 
 EPILOG = """\
@@ -56,14 +57,14 @@ class UsageError(BvverifyError):
 def cannot_write(command: str, path: str | Path, error: OSError) -> UsageError:
     """The error for an output that could not be written, naming the user's ``path`` (never a
     temporary file of the write) and why."""
-    from verifier.files import display_path
+    from verifier.lang.files import display_path
 
     return UsageError(f"bvverify {command}: error: cannot write {display_path(Path(path))}: {error.strerror or error}")
 
 
 def cannot_read(command: str, path: str | Path, error: OSError) -> UsageError:
     """The error for an input that could not be read."""
-    from verifier.files import display_path
+    from verifier.lang.files import display_path
 
     return UsageError(f"bvverify {command}: error: cannot read {display_path(Path(path))}: {error.strerror or error}")
 
@@ -96,7 +97,7 @@ class VersionAction(argparse.Action):
 
     def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: Any,
                  option_string: str | None = None) -> None:
-        from verifier.provenance import tool_version, z3_version
+        from verifier.obligations.provenance import tool_version, z3_version
 
         raise PrintRequest(f"bvverify {tool_version()} (z3 {z3_version()})\n")
 
@@ -121,9 +122,3 @@ def add_models_option(command: argparse.ArgumentParser) -> None:
                          help="resolve the spec's models/... paths against DIR (default: the nearest models/ directory "
                               "in the spec's directory or above it)")
 
-
-def models_scope(args: argparse.Namespace) -> AbstractContextManager[None]:
-    """The ``--models DIR`` search rule for the duration of one command."""
-    from verifier.loader import models_directory
-
-    return models_directory(getattr(args, "models", None))

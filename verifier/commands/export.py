@@ -66,11 +66,11 @@ def run_export(args: argparse.Namespace, out: TextIO) -> int:
     """Write the queries (or the NIR graph); say what was written.  Exit 0 (an export is not a verdict)."""
     if args.nir is not None:
         return _export_nir(args, out)
-    from verifier.confirm import capture_queries, smt2_files
-    from verifier.files import check_output_directory, display_path, replaced_directory, write_atomically
-    from verifier.loader import load_spec
+    from verifier.obligations.confirm import capture_queries, smt2_files
+    from verifier.lang.files import check_output_directory, display_path, replaced_directory, write_atomically
+    from verifier.lang.loader import load_spec
 
-    vehicle = load_spec(args.spec)
+    vehicle = load_spec(args.spec, models=args.models)
     directory = Path(args.smt2)
     try:  # refused now, not after solving (README, "Where outputs go")
         check_output_directory(directory, keep=lambda name: not _ours(name))
@@ -94,8 +94,8 @@ def run_export(args: argparse.Namespace, out: TextIO) -> int:
 
 
 def _export_nir(args: argparse.Namespace, out: TextIO) -> int:
-    from verifier.files import OutputRefused, check_output_file, display_path, write_atomically
-    from verifier.loader import load_spec
+    from verifier.lang.files import OutputRefused, check_output_file, display_path, write_atomically
+    from verifier.lang.loader import load_spec
 
     if args.only or args.timeout is not None:
         raise UsageError("bvverify export: error: --only and --timeout are options of --smt2, not of --nir")
@@ -104,7 +104,7 @@ def _export_nir(args: argparse.Namespace, out: TextIO) -> int:
     except ImportError as error:
         raise UsageError(f"bvverify export: error: --nir needs the nir package ({error}); "
                          "install it with: pip install 'bvverify[nir]'") from None
-    vehicle = load_spec(args.spec)
+    vehicle = load_spec(args.spec, models=args.models)
     path = Path(args.nir)
     try:
         check_output_file(path)

@@ -144,22 +144,22 @@ class _Progress:
 def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
     """Run ``bvverify fuzz``: validate, fuzz every chosen property, save the shrunk failures, report."""
     from verifier.commands.common import cannot_write
-    from verifier.files import check_output_directory
+    from verifier.lang.files import check_output_directory
     from verifier.fuzz.properties import Context
     from verifier.fuzz.runner import run_property
     from verifier.fuzz.strategies import DEFAULT_MAX_SEGMENT_SECONDS, DEFAULT_MAX_TURN_RATE, DEFAULT_SPEED_FACTOR, limits_for
-    from verifier.loader import load_spec
-    from verifier.sim.behaviour import default_body_path
+    from verifier.lang.loader import load_spec
+    from verifier.sim.behaviour import loaded_body
     from verifier.sim.vehicle import load_body
 
     _validate_numbers(args)
-    vehicle = load_spec(args.spec)
+    vehicle = load_spec(args.spec, models=args.models)
     try:  # refused now, not after fuzzing (README, "Where outputs go")
         check_output_directory(Path(args.save))
     except OSError as error:
         raise cannot_write("fuzz", args.save, error) from None
     database = _database(args)
-    body = load_body(Path(args.vehicle) if args.vehicle else default_body_path(vehicle))
+    body = load_body(Path(args.vehicle)) if args.vehicle else loaded_body(vehicle)
     limits = limits_for(body, args.mate_speed_factor or DEFAULT_SPEED_FACTOR, args.max_turn_rate or DEFAULT_MAX_TURN_RATE,
                         args.max_segment_seconds or DEFAULT_MAX_SEGMENT_SECONDS)
     names = _chosen_properties(args, vehicle)
@@ -193,7 +193,7 @@ def _expectation(vehicle: Vehicle, name: str) -> Expectation | None:
 def _status(vehicle: Vehicle, result: PropertyResult) -> str:
     """``passed``, ``failed``, or with an expected finding ``expected`` (found again) or ``stale`` (not found);
     for a contract with a statistical guarantee, ``counterexample`` (a failure that refutes nothing alone)."""
-    from verifier.expectations import fuzz_status
+    from verifier.results import fuzz_status
 
     if result.failure is None and result.exercised == 0:
         return "not exercised"  # no example exercised it: not a pass (check calls the same thing unknown)
@@ -236,13 +236,13 @@ def _validate_numbers(args: argparse.Namespace) -> None:
 def _database(args: argparse.Namespace) -> Path | None:
     """The example database asked for, refused when it lies inside the spec's tree."""
     from verifier.commands.common import UsageError
-    from verifier.loader import models_root
+    from verifier.lang.loader import models_root
 
     if args.database is None:
         return None
     database = (Path(args.database) if args.database else default_database()).resolve()
     spec_dir = Path(args.spec).resolve().parent
-    root = models_root(Path(args.spec).resolve())
+    root = models_root(Path(args.spec).resolve(), args.models)
     for tree in [spec_dir] + ([root.parent] if root is not None else []):
         if database == tree or tree in database.parents:
             raise UsageError(f"bvverify fuzz: error: the example database {database} is inside the spec's tree "
@@ -271,7 +271,7 @@ def _chosen_properties(args: argparse.Namespace, vehicle: Vehicle) -> list[str]:
 
 def _save_failures(args: argparse.Namespace, results: Sequence[PropertyResult]) -> dict[str, str]:
     """Every shrunk failing motion as ``DIR/<property>-seed<S>.mate`` (all or none: the directory is swapped in)."""
-    from verifier.files import replaced_directory, write_atomically
+    from verifier.lang.files import replaced_directory, write_atomically
 
     saved: dict[str, str] = {}
     if not any(result.failure is not None for result in results):

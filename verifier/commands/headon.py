@@ -61,11 +61,11 @@ def add_headon_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
 def run_headon(args: argparse.Namespace, out: TextIO) -> int:
     """Decide and print the verdict; exit like check (0 proved, 1 violated, 3 unknown)."""
     from verifier.commands.common import UsageError, cannot_write
-    from verifier.files import check_output_file, write_atomically
+    from verifier.lang.files import check_output_file, write_atomically
     from verifier.fuzz.families import limits_for
-    from verifier.loader import load_spec
+    from verifier.lang.loader import load_spec
     from verifier.results import Status
-    from verifier.sim.behaviour import default_body_path
+    from verifier.sim.behaviour import loaded_body
     from verifier.sim.headon import headon_no_collision
     from verifier.sim.vehicle import load_body
 
@@ -78,12 +78,12 @@ def run_headon(args: argparse.Namespace, out: TextIO) -> int:
             check_output_file(Path(args.save))
         except OSError as error:
             raise cannot_write("headon", args.save, error) from None
-    vehicle = load_spec(args.spec)
+    vehicle = load_spec(args.spec, models=args.models)
     contract = next((c for c in vehicle.contracts if c.id == args.contract), None)
     if contract is None or not any(g.name == "clearance" for g in contract.guarantees):
         raise UsageError(f"bvverify headon: error: {args.spec} has no contract {args.contract!r} with a clearance "
                          f"guarantee")
-    body = load_body(Path(args.vehicle) if args.vehicle else default_body_path(vehicle))
+    body = load_body(Path(args.vehicle)) if args.vehicle else loaded_body(vehicle)
     start = _range(args.start) if args.start else (min(1.0, body.proximity_radii[-1]), body.proximity_radii[-1])
     speed = limits_for(body).max_speed if args.speed is None else args.speed
     result = headon_no_collision(vehicle, body, contract, args.horizon, start, speed)

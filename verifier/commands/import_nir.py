@@ -45,7 +45,7 @@ def add_import_nir_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
 
 def run_import_nir(args: argparse.Namespace, out: TextIO) -> int:
     """Read the graph, write the circuit text.  Exit 0, or 2 for a graph that is no circuit."""
-    from verifier.files import display_path, write_atomically
+    from verifier.lang.files import display_path, write_atomically
 
     try:
         from verifier.nir.bvm import circuit_text

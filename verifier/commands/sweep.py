@@ -24,8 +24,8 @@ if TYPE_CHECKING:
     from verifier.commands.common import Subparsers
     from verifier.model import Vehicle
     from verifier.sweep.cell import Plan
-    from verifier.sweep.grid import Axis, Cell
-    from verifier.sweep.table import Journal, Row
+    from verifier.sweep.grid import Axis, GridCell
+    from verifier.sweep.table import CsvRow, Journal
 
 __all__ = ["add_sweep_parser", "run_sweep"]
 
@@ -159,9 +159,9 @@ def _validate(args: argparse.Namespace) -> None:
 def run_sweep(args: argparse.Namespace, out: TextIO) -> int:
     """Run ``bvverify sweep`` (module docstring)."""
     from verifier.commands.common import cannot_write
-    from verifier.files import display_path
-    from verifier.loader import load_spec
-    from verifier.provenance import tool_version
+    from verifier.lang.files import display_path
+    from verifier.lang.loader import load_spec
+    from verifier.obligations.provenance import tool_version
     from verifier.sweep.execute import cores
     from verifier.sweep.table import Journal, fingerprint_of, pending, read_done
 
@@ -171,7 +171,7 @@ def run_sweep(args: argparse.Namespace, out: TextIO) -> int:
     table = Path(args.output)
     picture = Path(args.heatmap_output) if args.heatmap_output else table.with_suffix(".png")
     _check_outputs(table, picture if heatmap else None)
-    vehicle = load_spec(args.spec)
+    vehicle = load_spec(args.spec, models=args.models)
     plan = _plan(args, vehicle, cells)
     fingerprint = fingerprint_of(plan)
     done = read_done(table, fingerprint)
@@ -194,7 +194,7 @@ def run_sweep(args: argparse.Namespace, out: TextIO) -> int:
                     [display_path(table)] + ([display_path(picture)] if heatmap else []))
 
 
-def _grid(args: argparse.Namespace) -> tuple[list[Axis], tuple[Cell, ...]]:
+def _grid(args: argparse.Namespace) -> tuple[list[Axis], tuple[GridCell, ...]]:
     """The axes of ``--vary`` and the cells, the fuzz settings no axis varies fixed by their options."""
     from verifier.commands.common import UsageError
     from verifier.sweep.grid import SweepError, cells_of, parse_vary
@@ -214,7 +214,7 @@ def _grid(args: argparse.Namespace) -> tuple[list[Axis], tuple[Cell, ...]]:
 def _check_outputs(table: Path, picture: Path | None) -> None:
     """Refuse now, not after the sweep, what the output policy refuses (README, "Where outputs go")."""
     from verifier.commands.common import UsageError, cannot_write
-    from verifier.files import check_output_file
+    from verifier.lang.files import check_output_file
 
     for path in [table] + ([picture] if picture is not None else []):
         try:
@@ -227,15 +227,15 @@ def _check_outputs(table: Path, picture: Path | None) -> None:
         try:
             import matplotlib  # noqa: F401  (fail before the sweep, not after)
         except ImportError:
-            from verifier.sweep.heatmap import INSTALL_HINT
+            from verifier.sweep.heatmap import HEATMAP_INSTALL_HINT
 
-            raise UsageError(f"bvverify sweep: error: {INSTALL_HINT}") from None
+            raise UsageError(f"bvverify sweep: error: {HEATMAP_INSTALL_HINT}") from None
 
 
-def _plan(args: argparse.Namespace, vehicle: Vehicle, cells: Sequence[Cell]) -> Plan:
+def _plan(args: argparse.Namespace, vehicle: Vehicle, cells: Sequence[GridCell]) -> Plan:
     """What the cells share, after every cell's body has been run one tick (a body the closed loop refuses: exit 2)."""
     from verifier.commands.common import UsageError
-    from verifier.files import display_path
+    from verifier.lang.files import display_path
     from verifier.sim.behaviour import default_body_path
     from verifier.sim.mate import load_mate
     from verifier.sim.run import Controller
@@ -262,7 +262,7 @@ def _plan(args: argparse.Namespace, vehicle: Vehicle, cells: Sequence[Cell]) -> 
     return plan
 
 
-def _compute(args: argparse.Namespace, plan: Plan, todo: Sequence[Cell], journal: Journal, done: dict[str, list[Row]],
+def _compute(args: argparse.Namespace, plan: Plan, todo: Sequence[GridCell], journal: Journal, done: dict[str, list[CsvRow]],
              fingerprint: str, progress: _Progress) -> None:
     """Compute the cells of ``todo`` where the options say, each result journaled as it arrives."""
     from verifier.commands.common import UsageError
@@ -287,12 +287,12 @@ def _compute(args: argparse.Namespace, plan: Plan, todo: Sequence[Cell], journal
         raise UsageError(str(error)) from None
 
 
-def _write(args: argparse.Namespace, vehicle: Vehicle, axes: Sequence[Axis], cells: Sequence[Cell],
-           done: dict[str, list[Row]], fingerprint: str, table: Path, picture: Path | None,
+def _write(args: argparse.Namespace, vehicle: Vehicle, axes: Sequence[Axis], cells: Sequence[GridCell],
+           done: dict[str, list[CsvRow]], fingerprint: str, table: Path, picture: Path | None,
            heatmap: tuple[str, str] | None) -> str:
     """Write the table (and the heat map) atomically; return the table's text."""
     from verifier.commands.common import cannot_write
-    from verifier.files import write_atomically
+    from verifier.lang.files import write_atomically
     from verifier.sweep.table import table_text
 
     text = table_text(axes, cells, done, fingerprint)
@@ -312,7 +312,7 @@ def _write(args: argparse.Namespace, vehicle: Vehicle, axes: Sequence[Axis], cel
     return text
 
 
-def _summary(out: TextIO, args: argparse.Namespace, vehicle: Vehicle, cells: Sequence[Cell], todo: Sequence[Cell],
+def _summary(out: TextIO, args: argparse.Namespace, vehicle: Vehicle, cells: Sequence[GridCell], todo: Sequence[GridCell],
              text: str, where: str, seconds: float, version: str, written: list[str]) -> int:
     """The summary on ``out``: per contract, in how many cells it held, failed, was not exercised; the exit code."""
     rows = list(csv.DictReader(io.StringIO(text)))

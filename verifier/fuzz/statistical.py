@@ -13,7 +13,7 @@ spec/SEMANTICS.md, *Statistical guarantees*.  For a contract with a
    motion is **redrawn**, and both are counted.
 3. Drawing stops when ``samples`` runs have been counted, or after
    ``STATISTICAL_DRAWS_PER_SAMPLE x samples`` draws (the runs counted by then are decided on).
-4. :func:`verifier.smc.decide`: one-sided Clopper--Pearson bounds at ``confidence``; proved
+4. :func:`verifier.fuzz.smc.decide`: one-sided Clopper--Pearson bounds at ``confidence``; proved
    (statistically) when the lower bound is at least ``P``, violated when the upper bound is below
    ``P``, unknown otherwise.  Statistical evidence over the declared distribution, never a proof:
    the message, ``details["evidence"] == "statistical"`` and the report say so.
@@ -24,18 +24,19 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from verifier import limits, smc
+from verifier import limits
+from verifier.fuzz import smc
 from verifier.counterexamples import ContractFailure
 from verifier.fuzz.families import Limits, limits_for
 from verifier.fuzz.sampling import distribution_text, sampled_motions
 from verifier.model import Contract, StatisticalClaim, Vehicle
 from verifier.records import record
-from verifier.results import Kind, Obligation, Status
-from verifier.sim.behaviour import default_body_path
+from verifier.results import Kind, Obligation, Status, obligation_id
+from verifier.sim.behaviour import loaded_body
 from verifier.sim.contracts import ATTRIBUTABLE, beyond_the_body, judge
 from verifier.sim.mate import MatePath, parse_mate
 from verifier.sim.run import Controller, FleeWitness, simulate_closed_loop
-from verifier.sim.vehicle import Body, load_body
+from verifier.sim.vehicle import Body
 
 __all__ = ["SampledFailure", "StatisticalResult", "check_statistical", "estimate_contract", "statistical_contracts",
            "statistical_obligation"]
@@ -165,8 +166,9 @@ def statistical_obligation(result: StatisticalResult) -> Obligation:
                                                      "beyond_body": result.beyond_body},
         "first_failure": None if failure is None else {"draw": failure.draw, "message": failure.message,
                                                        "motion": failure.motion}}
-    return Obligation(f"statistical/{contract.id}", Kind.STATISTICAL, contract.id, status, message, counterexample,
-                      claim.span or contract.span, contract.requirements, details=details)
+    return Obligation(id=obligation_id(Kind.STATISTICAL, contract.id), kind=Kind.STATISTICAL, subject=contract.id,
+                      status=status, message=message, counterexample=counterexample,
+                      span=claim.span or contract.span, requirements=contract.requirements, details=details)
 
 
 def check_statistical(vehicle: Vehicle, body: Body | None = None,
@@ -175,5 +177,5 @@ def check_statistical(vehicle: Vehicle, body: Body | None = None,
     chosen = statistical_contracts(vehicle) if contracts is None else contracts
     if not chosen:
         return ()
-    body = body or load_body(default_body_path(vehicle))
+    body = body or loaded_body(vehicle)
     return tuple(statistical_obligation(estimate_contract(vehicle, body, c)) for c in chosen)

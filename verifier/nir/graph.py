@@ -37,7 +37,7 @@ import numpy as np
 from verifier import limits
 from verifier import model as m
 from verifier.records import record
-from verifier.semantics import compile_circuit
+from verifier.concrete.semantics import compile_circuit
 from verifier.text import read_regular
 
 __all__ = ["FORMAT", "Exported", "Imported", "NirError", "SUPPORTED_NODES", "circuit_graph", "graph_bytes",

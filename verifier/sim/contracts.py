@@ -53,14 +53,14 @@ from typing import Any, overload
 from verifier.counterexamples import ContractFailure, json_of
 from verifier.errors import Diagnostic
 from verifier.model import Contract, ContractClause, Span, Vehicle
-from verifier.results import Kind, Obligation, Status
+from verifier.results import Kind, Obligation, Status, obligation_id
 from verifier.sim.mate import MatePath
 from verifier.sim.perception import in_view, sample_offsets
 from verifier.sim.run import TickRow, Trajectory, tick_figures
 from verifier.sim.vehicle import Body, advance
 from verifier.records import record
 
-__all__ = ["ATTRIBUTABLE", "EPISODE_THRESHOLD", "Episode", "Sample", "Samples", "Verdict", "beyond_the_body", "evaluate",
+__all__ = ["ATTRIBUTABLE", "EPISODE_THRESHOLD", "Episode", "Sample", "Samples", "Verdict", "beyond_the_body", "evaluate_contract",
            "combine", "episodes_of", "judge", "margin", "obligations_on", "reference_in_view", "samples",
            "tag_warnings"]
 
@@ -385,7 +385,7 @@ def _margin(clause: ContractClause, episode: Episode) -> float:
             "clearance": episode.min_distance - (clause.value or 0.0)}[clause.name]
 
 
-def evaluate(contract: Contract, trajectory: Trajectory, rows: Sequence[TickRow], body: Body,
+def evaluate_contract(contract: Contract, trajectory: Trajectory, rows: Sequence[TickRow], body: Body,
              run_samples: Sequence[Sample], motion: str) -> Verdict:
     """The verdict of ``contract`` on one run (module docstring)."""
     episodes = episodes_of(contract.episode, trajectory, rows, body, run_samples)
@@ -442,7 +442,7 @@ def margin(verdict: Verdict) -> float | None:
 def judge(contract: Contract, trajectory: Trajectory, mate_path: MatePath, body: Body) -> Verdict:
     """:func:`evaluate` on one run, computing its figures and samples."""
     rows = tick_figures(trajectory, mate_path)
-    return evaluate(contract, trajectory, rows, body, samples(trajectory, mate_path, body.axle_length), mate_path.name)
+    return evaluate_contract(contract, trajectory, rows, body, samples(trajectory, mate_path, body.axle_length), mate_path.name)
 
 
 def beyond_the_body(design: Verdict, witness: Verdict) -> bool:
@@ -476,7 +476,7 @@ def body_notes(body: Body | None, contract: Contract) -> tuple[Span | None, tupl
 
 def _obligation(verdict: Verdict, motion: str, witness: Verdict | None, body: Body | None = None) -> Obligation:
     contract = verdict.contract
-    ident = f"behaviour/{contract.id}"
+    ident = obligation_id(Kind.BEHAVIOUR, contract.id)
     details = verdict.details()
     if witness is not None and beyond_the_body(verdict, witness):
         message = (f"beyond the body ({body.file if body else 'the simulated body'}): {verdict.message}; the flee "
@@ -485,11 +485,13 @@ def _obligation(verdict: Verdict, motion: str, witness: Verdict | None, body: Bo
         details.update(beyond_body=True, design_counterexample=json_of(verdict.counterexample(motion)),
                        witness=json_of(witness.counterexample(motion)))
         span, notes = body_notes(body, contract)
-        return Obligation(ident, Kind.BEHAVIOUR, contract.id, Status.UNKNOWN, message, None, span,
-                          contract.requirements, details=details, notes=notes)
+        return Obligation(id=ident, kind=Kind.BEHAVIOUR, subject=contract.id, status=Status.UNKNOWN, message=message,
+                          span=span,
+                          requirements=contract.requirements, details=details, notes=notes)
     status = Status.HOLDS if verdict.status is Status.PROVED else verdict.status  # evidence on one run, never a proof
-    return Obligation(ident, Kind.BEHAVIOUR, contract.id, status, verdict.message,
-                      verdict.counterexample(motion), contract.span, contract.requirements, details=details)
+    return Obligation(id=ident, kind=Kind.BEHAVIOUR, subject=contract.id, status=status, message=verdict.message,
+                      counterexample=verdict.counterexample(motion), span=contract.span, requirements=contract.requirements,
+                          details=details)
 
 
 WitnessRun = Callable[[], Trajectory]
@@ -503,14 +505,14 @@ def obligations_on(vehicle: Vehicle, body: Body, mate_path: MatePath, trajectory
     motion = mate_path.name
     rows = tick_figures(trajectory, mate_path)
     run_samples = samples(trajectory, mate_path, body.axle_length)
-    verdicts = [evaluate(c, trajectory, rows, body, run_samples, motion) for c in chosen]
+    verdicts = [evaluate_contract(c, trajectory, rows, body, run_samples, motion) for c in chosen]
     del rows, run_samples  # before the witness' run: a long run holds one set of figures at a time
     witness: dict[str, Verdict] = {}
     if witness_run is not None and any(v.status is Status.VIOLATED and set(v.broken) <= ATTRIBUTABLE for v in verdicts):
         reference = witness_run()
         reference_rows = tick_figures(reference, mate_path)
         reference_samples = samples(reference, mate_path, body.axle_length)
-        witness = {c.id: evaluate(c, reference, reference_rows, body, reference_samples, motion) for c in chosen}
+        witness = {c.id: evaluate_contract(c, reference, reference_rows, body, reference_samples, motion) for c in chosen}
     return [_obligation(v, motion, witness.get(v.contract.id), body) for v in verdicts]
 
 
@@ -550,7 +552,7 @@ def combine(contract: Contract, per_motion: Sequence[tuple[str, Obligation]]) ->
     violated if it fails on some motion (the first is the counterexample); proved if it holds on every motion
     that exercises it and some motion does; otherwise unknown (beyond the body, or not exercised at all).
     The message names every motion and what it showed; ``details["motions"]`` has each motion's verdict."""
-    ident = f"behaviour/{contract.id}"
+    ident = obligation_id(Kind.BEHAVIOUR, contract.id)
     parts = {"motions": [{"motion": motion, "status": o.status.value, "message": o.message,
                           "beyond_body": bool((o.details or {}).get("beyond_body")), **(o.details or {})}
                          for motion, o in per_motion],
@@ -566,8 +568,9 @@ def combine(contract: Contract, per_motion: Sequence[tuple[str, Obligation]]) ->
         motion, first = violated[0]
         others = [m for m, _ in violated[1:]]
         message = first.message + (f"; fails also on {', '.join(others)}" if others else "") + tail
-        return Obligation(ident, Kind.BEHAVIOUR, contract.id, Status.VIOLATED, message, first.counterexample,
-                          contract.span, contract.requirements, details=parts)
+        return Obligation(id=ident, kind=Kind.BEHAVIOUR, subject=contract.id, status=Status.VIOLATED, message=message,
+                          counterexample=first.counterexample,
+                          span=contract.span, requirements=contract.requirements, details=parts)
     if proved:
         count = len(per_motion)
         message = (f"holds on {len(proved)} of {count} simulated motion(s) ({', '.join(proved)})"
@@ -580,12 +583,13 @@ def combine(contract: Contract, per_motion: Sequence[tuple[str, Obligation]]) ->
             assert isinstance(exercised, int) and isinstance(episodes, list) and isinstance(kind, str) \
                 and isinstance(figures, list)
             message += f" ({_exercise_text(exercised, len(episodes), kind, [str(f) for f in figures])})"
-        return Obligation(ident, Kind.BEHAVIOUR, contract.id, Status.HOLDS, message, None, contract.span,
-                          contract.requirements, details=parts)
+        return Obligation(id=ident, kind=Kind.BEHAVIOUR, subject=contract.id, status=Status.HOLDS, message=message,
+                          span=contract.span,
+                          requirements=contract.requirements, details=parts)
     reasons = "; ".join(f"{motion}: {o.message}" for motion, o in per_motion) or "no simulated motion"
     # beyond the body on some motion: located where the body bounds every design (body_notes), not at the claim
     located = next((o for motion, o in per_motion if motion in beyond), None)
-    return Obligation(ident, Kind.BEHAVIOUR, contract.id, Status.UNKNOWN,
-                      f"not shown on any simulated motion, never a pass: {reasons}", None,
-                      located.span if located is not None else contract.span, contract.requirements, details=parts,
+    return Obligation(id=ident, kind=Kind.BEHAVIOUR, subject=contract.id, status=Status.UNKNOWN,
+                      message=f"not shown on any simulated motion, never a pass: {reasons}", counterexample=None,
+                      span=located.span if located is not None else contract.span, requirements=contract.requirements, details=parts,
                       notes=located.notes if located is not None else ())
