@@ -96,8 +96,13 @@ def test_export_writes_a_graph_nir_reads_whose_nodes_match_the_circuit_one_to_on
             assert {(name, delay), (delay, f"neuron_{synapse.target}")} <= edges
         else:
             assert (name, f"neuron_{synapse.target}") in edges
-    readouts = [n for n in kinds["Linear"] if n.startswith("readout_")]
-    assert readouts == [f"readout_{o}" for o in circuit.outputs] or sorted(readouts) == sorted(f"readout_{o}" for o in circuit.outputs)
+    # output k reaches component k of the Output through its readout Linear
+    assert sorted(n for n in kinds["Linear"] if n.startswith("readout_")) == sorted(f"readout_{o}" for o in circuit.outputs)
+    for k, output in enumerate(circuit.outputs):
+        e_k = np.zeros((len(circuit.outputs), 1))
+        e_k[k, 0] = 1
+        assert np.array_equal(graph.nodes[f"readout_{output}"].weight, e_k)
+        assert {(f"neuron_{output}", f"readout_{output}"), (f"readout_{output}", "output")} <= edges
     assert len(graph.nodes) == 2 + len(circuit.neurons) + len(circuit.synapses) + len(kinds["Delay"]) + len(circuit.outputs)
 
 

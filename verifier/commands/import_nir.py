@@ -13,7 +13,7 @@ if TYPE_CHECKING:
 
 __all__ = ["add_import_nir_parser", "run_import_nir"]
 
-DESCRIPTION = """\
+IMPORT_NIR_DESCRIPTION = """\
 Read a NIR graph (nir.read: a .nir file as bvverify export --nir or a NIR toolchain writes it) and
 write the circuit it holds as a .bvm model file: every sensor, neuron (partition, threshold, carry),
 synapse, the outputs and the readout, in one circuit block that a spec imports in place of its own.
@@ -23,7 +23,7 @@ and Delay (integer steps), populations of any size.  A graph bvverify wrote come
 circuit (ids, kinds, partitions and orders from its metadata); for any other graph the names are
 derived from the node names, and the header says so.  The mapping: spec/SEMANTICS.md, *NIR*.
 """
-EPILOG = """\
+IMPORT_NIR_EPILOG = """\
 exit codes:
   0  the circuit is written
   2  the file is no NIR graph of the supported kinds (the message names the node and why), OUT cannot
@@ -35,8 +35,8 @@ exit codes:
 def add_import_nir_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
     """Add the ``import-nir`` command to ``subparsers``."""
     command: argparse.ArgumentParser = subparsers.add_parser(
-        "import-nir", help="write the circuit of a NIR graph as a .bvm model file", description=DESCRIPTION,
-        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+        "import-nir", help="write the circuit of a NIR graph as a .bvm model file", description=IMPORT_NIR_DESCRIPTION,
+        epilog=IMPORT_NIR_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     command.add_argument("file", metavar="FILE", help="the NIR graph (.nir, HDF5)")
     command.add_argument("-o", "--output", metavar="OUT",
                          help="the .bvm file to write (replaced); default: standard output")
