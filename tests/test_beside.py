@@ -10,7 +10,7 @@ import pytest
 
 from verifier import api
 from verifier.report.beside import episode_rows, side_by_side_svg
-from verifier.sim.behaviour import default_body_path
+from verifier.sim.behaviour import closed_loop, default_body_path, loaded_body
 from verifier.sim.mate import load_mate
 from verifier.sim.run import simulate_closed_loop, tick_figures
 from verifier.sim.vehicle import load_body
@@ -34,10 +34,10 @@ def run(*argv: str) -> tuple[int, str, str]:
 def test_the_episode_rows_are_the_runs_own_means() -> None:
     vehicle = api.load(REPAIRED)
     body_file = default_body_path(vehicle)
-    rows, svg = episode_rows(vehicle, body_file, str(REPO / FOLLOWING))
-    assert [r.kind for r in rows] == ["retreat", "approach", "retreat"]  # Fig. 6: away, briefly back, away
     body = load_body(body_file)
     mate = load_mate(REPO / FOLLOWING)
+    rows, svg = episode_rows(vehicle, closed_loop(vehicle, body, mate, contracts=()))
+    assert [r.kind for r in rows] == ["retreat", "approach", "retreat"]  # Fig. 6: away, briefly back, away
     trajectory = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick)
     figures = tick_figures(trajectory, mate)
     for row in rows:
@@ -50,7 +50,7 @@ def test_the_episode_rows_are_the_runs_own_means() -> None:
 
 def test_two_figures_side_by_side_are_one_svg() -> None:
     vehicle = api.load(REPAIRED)
-    _, left = episode_rows(vehicle, default_body_path(vehicle), str(REPO / FOLLOWING))
+    _, left = episode_rows(vehicle, closed_loop(vehicle, loaded_body(vehicle), load_mate(REPO / FOLLOWING), contracts=()))
     both = side_by_side_svg(left, left)
     root = ET.fromstring(both)
     assert float(root.get("width", "0")) == 2 * float(ET.fromstring(left).get("width", "0"))

@@ -94,7 +94,7 @@ def run_report(args: argparse.Namespace, out: TextIO) -> int:
             from verifier.report.beside import beside_figures
 
             stage(f"simulating {other.name} on the same motions")
-            figures += beside_figures(vehicle, other, scratch)
+            figures += beside_figures(vehicle, other, scratch, checked.runs)
         stage("drawing the diagrams and rendering HTML, Markdown and JSON")
         files, code = build_files(vehicle, report, figures, fuzz)
     try:

@@ -1,11 +1,11 @@
 """Two designs side by side on the same mate motions (``bvverify report SPEC --beside OTHER``).
 
-For each ``simulate`` motion of the report's spec, both vehicles are simulated on their own bodies and
-control ticks (:func:`verifier.sim.run.simulate_closed_loop`); the figure puts the two trajectories next
-to each other (vehicle red, mate black, as in the paper), and the caption gives, per episode of the
-mate's motion (approach or retreat, read on the mate's motion as the contracts read it,
-:func:`verifier.sim.contracts.episodes_of`), the mate's speed along the line and what each vehicle did:
-its speed toward or away from the mate and the share of ticks with the mate in view.
+For each ``simulate`` motion of the report's spec, both vehicles run on their own bodies and control
+ticks (:func:`verifier.sim.behaviour.closed_loop`; the report's own spec on the runs its check made).
+The figure puts the two trajectories next to each other (vehicle red, mate black, as in the paper), and
+the caption gives, per episode of the mate's motion (approach or retreat, read on the mate's motion as
+the contracts read it, :func:`verifier.sim.contracts.episodes_of`), the mate's speed along the line and
+what each vehicle did: its speed toward or away from the mate and the share of ticks with the mate in view.
 """
 
 from __future__ import annotations
@@ -13,9 +13,13 @@ from __future__ import annotations
 import re
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from verifier.model import Vehicle
 from verifier.records import record
+
+if TYPE_CHECKING:
+    from verifier.sim.behaviour import ClosedLoopRun
 
 __all__ = ["EpisodeRow", "beside_figures", "episode_rows", "side_by_side_svg"]
 
@@ -40,18 +44,14 @@ class EpisodeRow:
         return f"{name} {moving}, mate in view {self.in_view:.0%}"
 
 
-def episode_rows(vehicle: Vehicle, body_file: Path, mate_file: str) -> tuple[list[EpisodeRow], str]:
-    """The approach and retreat episodes of ``vehicle`` (on the body in ``body_file``) against the mate
-    motion ``mate_file``, in time order, and the trajectory figure (SVG)."""
+def episode_rows(vehicle: Vehicle, run: ClosedLoopRun) -> tuple[list[EpisodeRow], str]:
+    """The approach and retreat episodes of ``vehicle``'s closed-loop ``run``, in time order, and the
+    trajectory figure (SVG)."""
     from verifier.report.trajectory import trajectory_svg
     from verifier.sim.contracts import episodes_of, samples
-    from verifier.sim.mate import load_mate
-    from verifier.sim.run import simulate_closed_loop, tick_figures
-    from verifier.sim.vehicle import load_body
+    from verifier.sim.run import tick_figures
 
-    body = load_body(body_file)
-    mate = load_mate(mate_file)
-    trajectory = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick)
+    body, mate, trajectory = run.body, run.mate, run.trajectory
     run_samples = samples(trajectory, mate, body.axle_length)
     rows = tick_figures(trajectory, mate)
     episodes = [e for kind in ("approach", "retreat") for e in episodes_of(kind, trajectory, rows, body, run_samples)]
@@ -94,14 +94,20 @@ def _caption(mate_file: str, names: Sequence[str], rows: Sequence[Sequence[Episo
     return " ".join(parts)
 
 
-def beside_figures(vehicle: Vehicle, other: Vehicle, scratch: Path) -> list[tuple[str, str]]:
-    """The side-by-side figure of every ``simulate`` motion of ``vehicle``, with its caption."""
-    from verifier.sim.behaviour import default_body_path
+def beside_figures(vehicle: Vehicle, other: Vehicle, scratch: Path,
+                   runs: Sequence[ClosedLoopRun] = ()) -> list[tuple[str, str]]:
+    """The side-by-side figure of every ``simulate`` motion of ``vehicle``, with its caption: ``vehicle``'s own
+    run from ``runs`` (check's) where there is one, ``other`` simulated on the same motion."""
+    from verifier.sim.behaviour import closed_loop, loaded_body, loaded_mate
 
+    checked = {run.mate.file: run for run in runs}
+    other_body = loaded_body(other)
     figures = []
     for mate_file, _ in vehicle.simulations:
-        mine, left = episode_rows(vehicle, default_body_path(vehicle), mate_file)
-        theirs, right = episode_rows(other, default_body_path(other), mate_file)
+        mate = loaded_mate(vehicle, mate_file)
+        mine, left = episode_rows(vehicle, checked.get(mate_file) or closed_loop(vehicle, loaded_body(vehicle), mate,
+                                                                                 contracts=()))
+        theirs, right = episode_rows(other, closed_loop(other, other_body, mate, contracts=()))
         path = scratch / f"beside-{Path(mate_file).stem}.svg"
         path.write_text(side_by_side_svg(left, right), "utf-8")
         figures.append((str(path), _caption(mate_file, (vehicle.name, other.name), (mine, theirs))))

@@ -76,6 +76,8 @@ def closed_loop(vehicle: Vehicle, body: Body, mate: MatePath, duration: float | 
     tick = body.control_tick if dt is None else dt
     seconds = mate.duration if duration is None else duration
     trajectory = simulate_closed_loop(vehicle, body, mate, seconds, tick, progress=progress, controller=controller)
+    if contracts is not None and not contracts:  # a run for its figures only
+        return ClosedLoopRun(mate, body, trajectory, ())
     return ClosedLoopRun(mate, body, trajectory,
                          tuple(contract_obligations(vehicle, body, mate, trajectory, controller, contracts)))
 
