@@ -57,7 +57,7 @@ def test_the_concrete_and_the_solver_meanings_agree_on_every_window(levels: int,
                 _intent(stimulus, " ".join(["_"] + ["*"] * (window - 1)), m.Trend.CONSTANT, m.Sweep.STAYS)]
     formulas = {("class", mo): symbolic.class_formula(shape, mo) for mo in motions}
     formulas.update({("intent", k): symbolic.pattern_formula(shape, i) for k, i in enumerate(intents)})
-    unclassified = z3.And(symbolic.in_view(shape), z3.Not(z3.Or(*[formulas[("class", mo)] for mo in motions])))
+    unclassified = z3.And(symbolic.in_view_term(shape), z3.Not(z3.Or(*[formulas[("class", mo)] for mo in motions])))
     formulas.update({("kind", name): z3.And(unclassified, f) for name, f in symbolic.kind_formulas(shape).items()})
     codes = {s: k for k, s in enumerate(stimulus.sectors, start=1)}
     positions = [(None, 0)] + [(s, lv) for s in stimulus.sectors for lv in range(1, levels + 1)]
