@@ -68,12 +68,17 @@ def test_init_refuses_a_bad_name_and_a_directory_in_use(tmp_path: Path, monkeypa
     assert run("init", "Empty")[0] == 0
 
 
-def test_a_spec_outside_the_repository_finds_models_with_the_models_option(tmp_path: Path,
-                                                                           monkeypatch: pytest.MonkeyPatch) -> None:
+def _spec_apart_from_its_models(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """specs/opportunist.spec with no models/ above it, and the models in shared-models/ (the working directory)."""
     (tmp_path / "specs").mkdir()
     shutil.copy(REPO / "spec" / "opportunist.spec", tmp_path / "specs" / "opportunist.spec")
     shutil.copytree(REPO / "models", tmp_path / "shared-models")
     monkeypatch.chdir(tmp_path)
+
+
+def test_a_spec_outside_the_repository_finds_models_with_the_models_option(tmp_path: Path,
+                                                                           monkeypatch: pytest.MonkeyPatch) -> None:
+    _spec_apart_from_its_models(tmp_path, monkeypatch)
     code, _, err = run("check", "specs/opportunist.spec", "--only", "trace")
     assert code == 2 and "import 'models/stimulus/crossing.bvm': no such file" in err
     assert "no models/ directory in the spec's directory or above it; pass --models DIR" in err
@@ -86,10 +91,7 @@ def test_a_spec_outside_the_repository_finds_models_with_the_models_option(tmp_p
 def test_a_vehicle_loaded_with_models_is_checked_and_simulated_with_them(tmp_path: Path,
                                                                         monkeypatch: pytest.MonkeyPatch) -> None:
     # issue 25: the models/ root travels in the loaded Vehicle, not in a context the caller must keep open
-    (tmp_path / "specs").mkdir()
-    shutil.copy(REPO / "spec" / "opportunist.spec", tmp_path / "specs" / "opportunist.spec")
-    shutil.copytree(REPO / "models", tmp_path / "shared-models")
-    monkeypatch.chdir(tmp_path)
+    _spec_apart_from_its_models(tmp_path, monkeypatch)
     vehicle = api.load("specs/opportunist.spec", models="shared-models")
     assert vehicle.models == str((tmp_path / "shared-models").resolve())
     report = api.check(vehicle)  # the body file and the mates are found under shared-models/
