@@ -12,6 +12,7 @@ expected finding if it declares one (:mod:`verifier.results`).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import field
 from pathlib import Path
 
 from verifier.errors import Diagnostic, SpecError
@@ -86,8 +87,9 @@ def closed_loop(vehicle: Vehicle, body: Body, mate: MatePath, duration: float | 
 class BehaviourResult:
     obligations: tuple[Obligation, ...]
     warnings: tuple[Diagnostic, ...]
-    runs: tuple[ClosedLoopRun, ...] = ()
-    """The runs the obligations were decided on, in the order of the spec's ``simulate`` lines."""
+    runs: tuple[ClosedLoopRun, ...] = field(default=(), compare=False)
+    """The runs the obligations were decided on, in the order of the spec's ``simulate`` lines (evidence,
+    not part of what two results must agree on)."""
 
 
 def contract_obligations(vehicle: Vehicle, body: Body, mate_path: MatePath, trajectory: Trajectory,
