@@ -277,13 +277,23 @@ def run_input(tree: Path, argv: list[str], timeout_s: float, memory_mb: int = 40
     return Outcome(code, stderr, seconds, rss, False, judge(code, stderr, tree), cpu_s)
 
 
+LAZY_IMPORTS = ("matplotlib", "matplotlib.figure", "matplotlib.lines", "matplotlib.backends.backend_agg", "networkx",
+                "graphviz")
+"""The libraries bvverify imports inside a function (``sim``'s and ``report``'s figures, the graph of
+``trace`` and ``report``): importing matplotlib is about 0.35 s of every forked ``sim`` child otherwise."""
+
+
 def warm() -> None:
-    """Import every module of bvverify and build the (grammar-only, cached) parser once, before
-    forking, so that each forked child starts where a long-running process would (about 0.1 s less
-    per input) and every child of a long run runs the same code, even if files of the working tree
+    """Import every module of bvverify and the libraries it imports lazily (:data:`LAZY_IMPORTS`),
+    build the (grammar-only, cached) parser and its lexer once, before forking, so that each forked
+    child starts where a long-running process would (about 0.1 s less per input, 0.35 s less per
+    ``sim``) and every child of a long run runs the same code, even if files of the working tree
     change meanwhile (a module imported lazily by a child would otherwise be read afresh, and could
-    disagree with the ones imported here).  Nothing that depends on an input is cached: the
-    parser's cache is keyed by nothing but the grammar."""
+    disagree with the ones imported here).  Nothing that depends on an input is cached: the parser's
+    cache is keyed by nothing but the grammar, its lexer's (built at the first text it reads) by
+    nothing but the grammar's terminals, and the committed spec it lexes here is parsed and thrown
+    away (no command runs: a z3 query with a time limit starts a timer thread, which a forked child
+    would not have)."""
     import importlib
     import pkgutil
 
@@ -292,9 +302,12 @@ def warm() -> None:
     for module in pkgutil.walk_packages(verifier.__path__, "verifier."):
         if not module.name.endswith("__main__"):  # ``python -m verifier`` runs the command line
             importlib.import_module(module.name)
-    from verifier.parser import _parser
+    for name in LAZY_IMPORTS:
+        importlib.import_module(name)
+    from verifier.parser import _parser, parse_text
 
     _parser()
+    parse_text((REPO / "spec" / "opportunist.spec").read_text("utf-8"), "spec/opportunist.spec")
 
 
 @dataclass(frozen=True, slots=True)
