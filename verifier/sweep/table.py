@@ -9,6 +9,9 @@ the cell arrives (its inputs, its rows as the table writes them, the sweep's fin
 and seconds the table leaves out).  A run reads the table it would replace and the journal, keeps every
 cell whose inputs and fingerprint match a cell of the grid, and computes only the others; a last line
 cut by a kill is ignored.  The table is written whole at the end (atomically), then the journal removed.
+Only regular files are read back (a table that is a FIFO or a device is never read from, so nothing
+blocks), and a table written through (:func:`verifier.files.writes_through`: a FIFO, a device,
+``/dev/stdout``) keeps no journal: there is nowhere beside it to put one that the user owns.
 
 **The fingerprint** is the sha256 of what every cell's result depends on besides its own inputs: the
 bvverify and Hypothesis versions, the spec and every file it reads (:func:`verifier.provenance.input_files`), the base body
@@ -18,17 +21,23 @@ silently mixes into the table.
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import errno
 import hashlib
 import io
 import json
 import os
+import stat
 from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import TextIO
 
+from verifier.files import writes_through
 from verifier.provenance import input_files, sha256_of, tool_version
 from verifier.sweep.cell import CellResult, ContractSummary, Plan, versions
 from verifier.sweep.grid import FUZZ_KEYS, Axis, Cell
+from verifier.text import file_kind, read_regular
 
 __all__ = ["CONTRACT_COLUMNS", "Journal", "columns", "fingerprint_of", "journal_path", "Row", "pending", "read_done", "rows_of",
            "table_text"]
@@ -100,11 +109,19 @@ def journal_path(table: Path) -> Path:
     return table.with_name(table.name + ".journal")
 
 
+def _read_back(path: Path) -> str | None:
+    """The text of the regular file ``path``; None if it is missing, cannot be read or is no regular
+    file (a FIFO or a device is not opened for reading: that could block, or never end)."""
+    try:  # a table or journal is read whole, as it was before; only a regular file is read at all
+        return read_regular(path, os.stat(path).st_size).decode("utf-8")
+    except (OSError, UnicodeDecodeError):
+        return None
+
+
 def _rows_from_table(path: Path, fingerprint: str) -> dict[str, list[Row]]:
     """The cells of an earlier table at ``path`` with this fingerprint (nothing if it cannot be read)."""
-    try:
-        text = path.read_text("utf-8")
-    except (OSError, UnicodeDecodeError):
+    text = _read_back(path)
+    if text is None:
         return {}
     found: dict[str, list[Row]] = {}
     try:
@@ -126,10 +143,10 @@ def _rows_from_table(path: Path, fingerprint: str) -> dict[str, list[Row]]:
 def _rows_from_journal(path: Path, fingerprint: str) -> dict[str, list[Row]]:
     found: dict[str, list[Row]] = {}
     try:
-        lines = path.read_text("utf-8", errors="replace").split("\n")
+        data = read_regular(path, os.stat(path).st_size)
     except OSError:
         return {}
-    for line in lines:
+    for line in data.decode("utf-8", errors="replace").split("\n"):
         try:
             entry = json.loads(line)
             if entry.get("fingerprint") != fingerprint:
@@ -152,28 +169,51 @@ def pending(cells: Iterable[Cell], done: dict[str, list[Row]], fingerprint: str)
     return [c for c in cells if _identity(c.inputs(), fingerprint) not in done]
 
 
+def _refuse_special(mode: int, path: Path) -> None:
+    if not stat.S_ISREG(mode):
+        raise OSError(errno.EINVAL, f"is {file_kind(mode)}, not a regular file", str(path))
+
+
 class Journal:
     """Append one finished cell per line to ``OUT.journal`` (flushed and synced: a kill loses at most the
-    line being written, which the next run ignores)."""
+    line being written, which the next run ignores); none for a table written through (a FIFO, a device).
+    A journal that exists and is not a regular file is an :class:`OSError` (a FIFO is not waited on)."""
 
     def __init__(self, table: Path, fingerprint: str):
         self.path = journal_path(table)
         self.fingerprint = fingerprint
+        self._handle: TextIO | None = None
+        if writes_through(table):
+            return
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._handle = self.path.open("a", encoding="utf-8")
-        if self._handle.tell() and not self.path.read_bytes().endswith(b"\n"):
+        with contextlib.suppress(FileNotFoundError):
+            _refuse_special(os.stat(self.path).st_mode, self.path)
+        fd = os.open(self.path, os.O_RDWR | os.O_APPEND | os.O_CREAT | os.O_NONBLOCK | os.O_NOCTTY, 0o666)
+        try:
+            _refuse_special(os.fstat(fd).st_mode, self.path)  # swapped since the stat
+        except OSError:
+            os.close(fd)
+            raise
+        os.set_blocking(fd, True)
+        size = os.fstat(fd).st_size
+        cut = size and os.pread(fd, 1, size - 1) != b"\n"
+        self._handle = os.fdopen(fd, "a", encoding="utf-8")
+        if cut:
             self._handle.write("\n")  # end a line cut by a kill before appending
 
     def add(self, result: CellResult, rows: list[Row], done: dict[str, list[Row]]) -> None:
         inputs = result.cell.inputs()
         entry = {"fingerprint": self.fingerprint, "inputs": inputs, "rows": rows, "worker": result.worker,
                  "seconds": round(result.seconds, 4)}
-        self._handle.write(json.dumps(entry, sort_keys=True) + "\n")
-        self._handle.flush()
-        os.fsync(self._handle.fileno())
+        if self._handle is not None:
+            self._handle.write(json.dumps(entry, sort_keys=True) + "\n")
+            self._handle.flush()
+            os.fsync(self._handle.fileno())
         done[_identity(inputs, self.fingerprint)] = rows
 
     def close(self, remove: bool = False) -> None:
+        if self._handle is None:
+            return
         self._handle.close()
         if remove:
             self.path.unlink(missing_ok=True)
