@@ -404,3 +404,34 @@ def test_a_closed_stderr_pipe_keeps_the_exit_code(tree: Path) -> None:
     assert result.returncode == 2
     assert progress.returncode == 1  # its progress lines go nowhere; the report is written
     assert (tree / "out" / "index.html").is_file()
+
+
+# sweep -o FIFO: the table was read back (to resume) before it was written, so the run blocked ----
+
+
+def test_a_sweep_table_that_is_a_fifo_is_written_through_without_reading_it(tree: Path) -> None:
+    import threading
+
+    fifo = tree / "table.csv"
+    os.mkfifo(fifo)
+    before = os.lstat(fifo)
+    got: list[bytes] = []
+    reader = threading.Thread(target=lambda: got.append(fifo.read_bytes()), daemon=True)
+    reader.start()  # a reader, as `--output >(cat)` has: the write at the end goes through
+    result = run_process("sweep", "spec/opportunist.spec", "-o", "table.csv", "--examples", "0", "--workers", "0",
+                         cwd=tree)
+    reader.join(HANG_S)
+    assert_clean(result.returncode, result.stderr, 1)
+    assert got and got[0].startswith(b"cell,") and got[0].count(b"\n") == 4  # the header and three contracts
+    after = os.lstat(fifo)
+    assert (before.st_ino, before.st_mode) == (after.st_ino, after.st_mode)
+    assert not (tree / "table.csv.journal").exists()  # nothing beside a table written through
+
+
+def test_a_sweep_journal_that_is_a_fifo_is_refused_before_the_sweep(tree: Path) -> None:
+    os.mkfifo(tree / "table.csv.journal")
+    result = run_process("sweep", "spec/opportunist.spec", "-o", "table.csv", "--examples", "0", "--workers", "0",
+                         cwd=tree)
+    assert_clean(result.returncode, result.stderr)
+    assert result.stderr == "bvverify sweep: error: cannot write table.csv.journal: is a FIFO, not a regular file\n"
+    assert stat.S_ISFIFO(os.lstat(tree / "table.csv.journal").st_mode) and not (tree / "table.csv").exists()

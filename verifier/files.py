@@ -6,10 +6,11 @@ leaves half a file behind (:func:`write_atomically`), nor a directory of output 
 half new (:func:`replaced_directory`).
 
 The output policy (README, "Where outputs go"): a regular file is replaced atomically; a symbolic
-link is followed (its target is written, the link stays); a FIFO or character device is written
-through, never replaced; a block device is refused; a directory is replaced whole only when it is
-empty or carries :data:`OUTPUT_MARKER` (bvverify made it); the working directory and its
-ancestors are refused (:func:`check_output_directory`, :func:`check_output_file`)."""
+link is followed (its target is written, the link stays); a FIFO or character device, or a path
+naming an open descriptor (``/dev/stdout``), is written through, never replaced; a block device is
+refused; a directory is replaced whole only when it is empty or carries :data:`OUTPUT_MARKER`
+(bvverify made it); the working directory and its ancestors are refused
+(:func:`check_output_directory`, :func:`check_output_file`)."""
 
 from __future__ import annotations
 
@@ -100,16 +101,27 @@ def check_output_file(path: Path) -> None:
         raise _refused(path, "is a block device; bvverify never writes to one")
 
 
-def _writes_through(path: Path) -> bool:
-    """Whether ``path`` is written in place: a FIFO, a character device, or anything reached through
-    ``/dev`` or ``/proc`` (``/dev/stdout``, ``/dev/fd/N`` of a process substitution)."""
+_DESCRIPTOR = re.compile(r"/dev/(stdout|stderr|fd/[0-9]+)|/proc/(self|thread-self|[0-9]+)/fd/[0-9]+")
+
+
+def names_a_descriptor(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` names an open file descriptor (``/dev/stdout``, the ``/dev/fd/N`` of a process
+    substitution, ``/proc/PID/fd/N``): written through even when the descriptor is a regular file
+    (appended, so that what the process already wrote there stays)."""
+    return _DESCRIPTOR.fullmatch(os.path.abspath(path)) is not None
+
+
+def writes_through(path: Path) -> bool:
+    """Whether ``path`` is written in place: a FIFO, a character device, or a path naming a file
+    descriptor (:func:`names_a_descriptor`).  A regular file elsewhere under ``/dev`` or ``/proc`` (a file in
+    ``/dev/shm``) is a regular file like any other: replaced atomically, never appended to."""
     try:
         mode = os.stat(path).st_mode
     except OSError:
         return False
     if stat.S_ISDIR(mode) or stat.S_ISBLK(mode):
         return False
-    return not stat.S_ISREG(mode) or os.path.abspath(path).startswith(("/dev/", "/proc/"))
+    return not stat.S_ISREG(mode) or names_a_descriptor(path)
 
 
 def _chunks(data: str | bytes | Iterable[str]) -> Iterator[bytes]:
@@ -158,7 +170,7 @@ def write_atomically(path: Path, data: str | bytes | Iterable[str]) -> None:
     """
     payload = _chunks(data)
     check_output_file(path)
-    if _writes_through(path):
+    if writes_through(path):
         _write_through(path, payload)
         return
     real = Path(os.path.realpath(path))
