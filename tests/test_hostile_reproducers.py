@@ -435,3 +435,32 @@ def test_a_sweep_journal_that_is_a_fifo_is_refused_before_the_sweep(tree: Path) 
     assert_clean(result.returncode, result.stderr)
     assert result.stderr == "bvverify sweep: error: cannot write table.csv.journal: is a FIFO, not a regular file\n"
     assert stat.S_ISFIFO(os.lstat(tree / "table.csv.journal").st_mode) and not (tree / "table.csv").exists()
+
+
+# An output file that is one of the run's inputs replaced it (check spec --sarif spec) ---------------
+
+
+@pytest.mark.parametrize(("argv", "victim", "says"), [
+    (["check", "spec/opportunist.spec", "--sarif", "spec/opportunist.spec"], "spec/opportunist.spec",
+     "is the spec spec/opportunist.spec this run reads"),
+    (["check", "spec/opportunist.spec", "--junit", "link.xml"], "models/stimulus/crossing.bvm",
+     "is the import models/stimulus/crossing.bvm this run reads"),
+    (["check", "spec/opportunist.spec", "--junit", "models/mates/following.mate"], "models/mates/following.mate",
+     "is the mate models/mates/following.mate this run reads"),
+    (["synth", "spec/opportunist.spec", "-o", "models/stimulus/crossing.bvm"], "models/stimulus/crossing.bvm",
+     "is the import models/stimulus/crossing.bvm this run reads"),
+    (["headon", "spec/opportunist_repaired.spec", "--save", "models/vehicles/opportunist.vehicle"],
+     "models/vehicles/opportunist.vehicle", "is the body models/vehicles/opportunist.vehicle this run reads"),
+    (["sweep", "spec/opportunist.spec", "-o", "spec/opportunist.spec", "--examples", "0", "--workers", "0"],
+     "spec/opportunist.spec", "is the spec spec/opportunist.spec this run reads"),
+])
+def test_an_output_onto_an_input_of_the_run_is_refused_before_the_job(tree: Path, argv: list[str], victim: str,
+                                                                       says: str) -> None:
+    os.symlink(tree / victim, tree / "link.xml")
+    before = (tree / victim).read_bytes()
+    code, out, err = run(*argv)
+    assert_clean(code, err)
+    output = next(argv[k + 1] for k, word in enumerate(argv) if word in ("--sarif", "--junit", "-o", "--save"))
+    assert err == f"bvverify {argv[0]}: error: cannot write {output}: {says}; give another file\n"
+    assert (tree / victim).read_bytes() == before and (tree / "link.xml").is_symlink()
+    assert out == ""  # refused before the job: nothing was checked, synthesized or simulated

@@ -111,6 +111,25 @@ def names_a_descriptor(path: str | os.PathLike[str]) -> bool:
     return _DESCRIPTOR.fullmatch(os.path.abspath(path)) is not None
 
 
+def check_not_an_input(path: Path, inputs: Iterable[tuple[str, str]]) -> None:
+    """Raise :class:`OutputRefused` if the output file ``path`` is one of the run's ``inputs``
+    (``(path, role)`` pairs, :func:`verifier.provenance.input_files`): the same file, also through a
+    link, would be replaced by the output (``check spec.spec --sarif spec.spec``)."""
+    try:
+        out = os.stat(path)
+    except (OSError, ValueError):
+        return
+    if not stat.S_ISREG(out.st_mode):
+        return  # written through, never replaced; and no input is read from what is not a regular file
+    for name, role in inputs:
+        try:
+            st = os.stat(name)
+        except (OSError, ValueError):
+            continue
+        if (st.st_dev, st.st_ino) == (out.st_dev, out.st_ino):
+            raise _refused(path, f"is the {role} {name} this run reads; give another file")
+
+
 def writes_through(path: Path) -> bool:
     """Whether ``path`` is written in place: a FIFO, a character device, or a path naming a file
     descriptor (:func:`names_a_descriptor`).  A regular file elsewhere under ``/dev`` or ``/proc`` (a file in

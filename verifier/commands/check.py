@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, TextIO
 
 from verifier import limits
 from verifier.commands.common import (EPILOG, EXIT_INTERNAL, EngineDisagreement, UsageError, add_models_option,
-                                      cannot_write, positive_seconds)
+                                      cannot_write, not_an_input, positive_seconds)
 from verifier.results import KIND_ORDER
 
 if TYPE_CHECKING:
@@ -96,6 +96,7 @@ def run_check(args: argparse.Namespace, out: TextIO) -> int:
                          "(report.json of bvverify report has the same table)")
     vehicle = load_spec(args.spec)
     _check_outputs(args)
+    not_an_input("check", [args.junit, args.sarif], vehicle)
     from verifier.stimulus import needs_tick_context
 
     if (args.confirm or args.engine == "enumerate") and needs_tick_context(vehicle):

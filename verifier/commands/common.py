@@ -15,6 +15,8 @@ from contextlib import AbstractContextManager
 from typing import TYPE_CHECKING, Any, TypeAlias
 
 if TYPE_CHECKING:
+    from verifier.model import Vehicle
+
     Subparsers: TypeAlias = argparse._SubParsersAction[argparse.ArgumentParser]
 
 from verifier import limits
@@ -23,7 +25,7 @@ from verifier.errors import BvverifyError
 __all__ = ["EPILOG", "EXIT_INTERNAL", "EXIT_OK", "EXIT_UNKNOWN", "EXIT_USAGE", "EXIT_VIOLATED", "EngineDisagreement",
            "Parser", "PrintRequest", "REPORT_TO", "UsageError", "VersionAction", "add_models_option", "cannot_read",
            "cannot_write", "existing_directory",
-           "models_scope", "positive_seconds"]
+           "models_scope", "not_an_input", "positive_seconds"]
 
 EXIT_OK, EXIT_VIOLATED, EXIT_USAGE, EXIT_UNKNOWN, EXIT_INTERNAL = 0, 1, 2, 3, 4
 REPORT_TO = "the bvverify issue tracker (bvverify's repository)"
@@ -59,6 +61,22 @@ def cannot_write(command: str, path: str | Path, error: OSError) -> UsageError:
     from verifier.files import display_path
 
     return UsageError(f"bvverify {command}: error: cannot write {display_path(Path(path))}: {error.strerror or error}")
+
+
+def not_an_input(command: str, outputs: Sequence[str | Path | None], vehicle: Vehicle,
+                 *more: tuple[str, str]) -> None:
+    """Refuse (:func:`cannot_write`) an output file that is one of the files the run reads: the
+    vehicle's (:func:`verifier.provenance.input_files`) and ``more`` ``(path, role)`` pairs."""
+    from verifier.files import check_not_an_input
+    from verifier.provenance import input_files
+
+    inputs = [*input_files(vehicle), *more]
+    for output in outputs:
+        if output:
+            try:
+                check_not_an_input(Path(output), inputs)
+            except OSError as error:
+                raise cannot_write(command, output, error) from None
 
 
 def cannot_read(command: str, path: str | Path, error: OSError) -> UsageError:

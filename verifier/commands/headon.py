@@ -60,7 +60,7 @@ def add_headon_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
 
 def run_headon(args: argparse.Namespace, out: TextIO) -> int:
     """Decide and print the verdict; exit like check (0 proved, 1 violated, 3 unknown)."""
-    from verifier.commands.common import UsageError, cannot_write
+    from verifier.commands.common import UsageError, cannot_write, not_an_input
     from verifier.files import check_output_file, write_atomically
     from verifier.fuzz.families import limits_for
     from verifier.loader import load_spec
@@ -83,7 +83,9 @@ def run_headon(args: argparse.Namespace, out: TextIO) -> int:
     if contract is None or not any(g.name == "clearance" for g in contract.guarantees):
         raise UsageError(f"bvverify headon: error: {args.spec} has no contract {args.contract!r} with a clearance "
                          f"guarantee")
-    body = load_body(Path(args.vehicle) if args.vehicle else default_body_path(vehicle))
+    body_path = Path(args.vehicle) if args.vehicle else default_body_path(vehicle)
+    body = load_body(body_path)
+    not_an_input("headon", [args.save], vehicle, (str(body_path), "body"))
     start = _range(args.start) if args.start else (min(1.0, body.proximity_radii[-1]), body.proximity_radii[-1])
     speed = limits_for(body).max_speed if args.speed is None else args.speed
     result = headon_no_collision(vehicle, body, contract, args.horizon, start, speed)

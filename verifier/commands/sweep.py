@@ -158,7 +158,7 @@ def _validate(args: argparse.Namespace) -> None:
 
 def run_sweep(args: argparse.Namespace, out: TextIO) -> int:
     """Run ``bvverify sweep`` (module docstring)."""
-    from verifier.commands.common import cannot_write
+    from verifier.commands.common import cannot_write, not_an_input
     from verifier.files import display_path
     from verifier.loader import load_spec
     from verifier.provenance import tool_version
@@ -172,6 +172,8 @@ def run_sweep(args: argparse.Namespace, out: TextIO) -> int:
     picture = Path(args.heatmap_output) if args.heatmap_output else table.with_suffix(".png")
     _check_outputs(table, picture if heatmap else None)
     vehicle = load_spec(args.spec)
+    not_an_input("sweep", [table, picture if heatmap else None], vehicle,
+                 *([(args.vehicle, "body")] if args.vehicle else []))
     plan = _plan(args, vehicle, cells)
     fingerprint = fingerprint_of(plan)
     done = read_done(table, fingerprint)

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, TextIO
 
 from verifier import limits
 from verifier.commands.common import (EXIT_OK, EXIT_UNKNOWN, EXIT_VIOLATED, UsageError, add_models_option, cannot_read,
-                                      cannot_write, positive_seconds)
+                                      cannot_write, not_an_input, positive_seconds)
 from verifier.errors import Diagnostic, SpecError
 from verifier.files import check_output_file, write_atomically
 
@@ -74,6 +74,7 @@ def run_synth(args: argparse.Namespace, real_out: TextIO) -> int:
             check_output_file(target)
         except OSError as error:
             raise cannot_write("synth", target, error) from None
+        not_an_input("synth", [target], vehicle)  # the circuit file it writes is not read
     result = synthesize(vehicle, timeout_s=args.timeout, minimise=args.minimise, progress=_progress)
     # messages are buffered and printed last, so a closed pipe cannot cost the written file
     out = io.StringIO()
