@@ -464,3 +464,36 @@ def test_an_output_onto_an_input_of_the_run_is_refused_before_the_job(tree: Path
     assert err == f"bvverify {argv[0]}: error: cannot write {output}: {says}; give another file\n"
     assert (tree / victim).read_bytes() == before and (tree / "link.xml").is_symlink()
     assert out == ""  # refused before the job: nothing was checked, synthesized or simulated
+
+
+# sweep @FILE: argparse's reading blocked on a FIFO, failed on bytes not UTF-8 (exit 4), recursed forever ----
+
+
+@pytest.mark.parametrize(("kind", "says"), [
+    ("fifo", "bvverify: error: args: cannot read: is a FIFO, not a regular file (give an argument file as a regular file)"),
+    ("not-utf8", "args:1:1: error: the file is not valid UTF-8"),
+    ("itself", "bvverify sweep: error: @args: argument files nested more than 8 deep"),
+    ("directory", "bvverify: error: args: is a directory, not an argument file"),
+])
+def test_a_sweep_argument_file_is_read_as_every_input_is(tree: Path, kind: str, says: str) -> None:
+    args = tree / "args"
+    if kind == "fifo":
+        os.mkfifo(args)
+    elif kind == "not-utf8":
+        args.write_bytes(b"\xff--examples 0\n")
+    elif kind == "itself":
+        args.write_text("--examples 0  # and again:\n@args\n")
+    else:
+        args.mkdir()
+    result = run_process("sweep", "spec/opportunist.spec", "-o", "table.csv", "@args", "--workers", "0", cwd=tree)
+    assert_clean(result.returncode, result.stderr)
+    assert result.stderr.startswith(says + "\n"), result.stderr
+    assert not (tree / "table.csv").exists()
+
+
+def test_a_sweep_argument_file_still_gives_its_arguments(tree: Path) -> None:
+    (tree / "args").write_text("--examples 0   # none\n@more\n")
+    (tree / "more").write_text("--workers 0\n")
+    code, out, err = run("sweep", "spec/opportunist.spec", "-o", "table.csv", "@args")
+    assert_clean(code, err, 1)
+    assert "serially" in out and (tree / "table.csv").read_text().count("\n") == 4

@@ -126,11 +126,37 @@ def existing_directory(text: str) -> str:
     return text
 
 
+ARGUMENT_FILE_DEPTH = 8
+"""How deep ``@FILE`` arguments may name further ``@FILE`` arguments."""
+
+
 class Parser(argparse.ArgumentParser):
     """An argparse parser whose errors are :class:`UsageError` (exit 2), not ``SystemExit``."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
         raise UsageError(f"{self.prog}: error: {message}")
+
+    def _read_args_from_files(self, arg_strings: list[str], depth: int = 0) -> list[str]:
+        """The ``@FILE`` arguments of a parser with ``fromfile_prefix_chars`` (sweep's sweep file) replaced by
+        the arguments in FILE (``convert_arg_line_to_args`` of each line), FILE read as every input is
+        (:func:`verifier.files.read_source`: a regular file of UTF-8 within the size limit, never a FIFO or a
+        device, errors located), and its own ``@FILE`` arguments up to :data:`ARGUMENT_FILE_DEPTH` files
+        deep.  (argparse's own reading blocked on a FIFO, failed on bytes that are not UTF-8, and recursed
+        without end on a file naming itself.)"""
+        from verifier.files import display_path, read_source
+
+        expanded: list[str] = []
+        for argument in arg_strings:
+            if not argument or argument[0] not in (self.fromfile_prefix_chars or ""):
+                expanded.append(argument)
+                continue
+            if depth >= ARGUMENT_FILE_DEPTH:
+                self.error(f"{argument}: argument files nested more than {ARGUMENT_FILE_DEPTH} deep")
+            path = Path(argument[1:])
+            text = read_source(path, display_path(path), kind="an argument file")
+            lines = [a for line in text.splitlines() for a in self.convert_arg_line_to_args(line)]
+            expanded.extend(self._read_args_from_files(lines, depth + 1))
+        return expanded
 
 
 def add_models_option(command: argparse.ArgumentParser) -> None:
