@@ -470,10 +470,11 @@ def test_an_output_onto_an_input_of_the_run_is_refused_before_the_job(tree: Path
 
 
 @pytest.mark.parametrize(("kind", "says"), [
-    ("fifo", "bvverify: error: args: cannot read: is a FIFO, not a regular file (give an argument file as a regular file)"),
+    ("fifo", "bvverify sweep: error: args: cannot read: is a FIFO, not a regular file (give an argument file as a "
+             "regular file)"),
     ("not-utf8", "args:1:1: error: the file is not valid UTF-8"),
     ("itself", "bvverify sweep: error: @args: argument files nested more than 8 deep"),
-    ("directory", "bvverify: error: args: is a directory, not an argument file"),
+    ("directory", "bvverify sweep: error: args: is a directory, not an argument file"),
 ])
 def test_a_sweep_argument_file_is_read_as_every_input_is(tree: Path, kind: str, says: str) -> None:
     args = tree / "args"

@@ -143,6 +143,7 @@ class Parser(argparse.ArgumentParser):
         device, errors located), and its own ``@FILE`` arguments up to :data:`ARGUMENT_FILE_DEPTH` files
         deep.  (argparse's own reading blocked on a FIFO, failed on bytes that are not UTF-8, and recursed
         without end on a file naming itself.)"""
+        from verifier.errors import SpecError
         from verifier.files import display_path, read_source
 
         expanded: list[str] = []
@@ -153,7 +154,12 @@ class Parser(argparse.ArgumentParser):
             if depth >= ARGUMENT_FILE_DEPTH:
                 self.error(f"{argument}: argument files nested more than {ARGUMENT_FILE_DEPTH} deep")
             path = Path(argument[1:])
-            text = read_source(path, display_path(path), kind="an argument file")
+            try:
+                text = read_source(path, display_path(path), kind="an argument file")
+            except SpecError as error:  # unreadable: the command's usage error; else located in the file
+                if len(error.diagnostics) == 1 and error.diagnostics[0].span is None:
+                    self.error(error.diagnostics[0].message)
+                raise
             lines = [a for line in text.splitlines() for a in self.convert_arg_line_to_args(line)]
             expanded.extend(self._read_args_from_files(lines, depth + 1))
         return expanded
