@@ -498,3 +498,14 @@ def test_a_sweep_argument_file_still_gives_its_arguments(tree: Path) -> None:
     code, out, err = run("sweep", "spec/opportunist.spec", "-o", "table.csv", "@args")
     assert_clean(code, err, 1)
     assert "serially" in out and (tree / "table.csv").read_text().count("\n") == 4
+
+
+# headon: a violation at the run's end (the horizon's last tick) was an internal error ---------------
+
+
+def test_a_headon_violation_at_the_end_of_the_horizon_is_replayed_and_agrees(tree: Path) -> None:
+    """z3's gaps of the last tick include the run's end; the replay (which runs on past it) samples that
+    moment as the first sub-step of the tick after, which the comparison left out (exit 4)."""
+    code, out, err = run("headon", "spec/opportunist_repaired.spec", "--horizon", "1", "--start", "0.21..0.22")
+    assert_clean(code, err, 1)
+    assert "VIOLATED  headon/no-collision" in out and "the simulator agrees up to that tick" in out, out

@@ -208,7 +208,7 @@ def headon_no_collision(vehicle: Vehicle, body: Body, contract: Contract, horizo
         values = [[abs(_value(model, g)) for g in row] for row in gaps]
         first = next(n for n, row in enumerate(values) if min(row) <= Fraction(clearance).limit_denominator(10**9))
         closest = float(min(min(row) for row in values[:first + 1]))
-        replayed = _replay(vehicle, body, contract, text, first, closest)
+        replayed = _replay(vehicle, body, contract, text, first, closest, last=first == horizon - 1)
         return verdict(Status.VIOLATED, f"fails for some motion of the class ({cover}): within {closest:.3f} m "
                             f"in tick {first} (z3; the simulator agrees up to that tick); {replayed}", mate=text, windows=windows)
     exact = solver()
@@ -238,13 +238,17 @@ def headon_no_collision(vehicle: Vehicle, body: Body, contract: Contract, horizo
                          windows=windows)
 
 
-def _replay(vehicle: Vehicle, body: Body, contract: Contract, text: str, tick: int, closest: float) -> str:
+def _replay(vehicle: Vehicle, body: Body, contract: Contract, text: str, tick: int, closest: float,
+            last: bool = False) -> str:
     """The counterexample run in the simulator: its verdict, and its closest approach up to ``tick``, must be the
-    solver's (else an internal error: the encoding and the simulator disagree)."""
+    solver's (else an internal error: the encoding and the simulator disagree).  When ``tick`` is the horizon's
+    ``last``, the solver's gaps include the run's end, which the replay (running on past it) samples as the
+    first sub-step of the tick after."""
     mate: MatePath = parse_mate(text, "headon-counterexample")
     trajectory = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick)
     verdict = judge(contract, trajectory, mate, body)
-    simulated = min(s.distance for s in samples(trajectory, mate, body.axle_length) if s.tick <= tick)
+    simulated = min(s.distance for s in samples(trajectory, mate, body.axle_length)
+                    if s.tick <= tick or (last and s.tick == tick + 1 and s.step == 0))
     if verdict.status is not Status.VIOLATED or abs(simulated - closest) > 1e-6:
         raise AssertionError(f"the head-on encoding and the simulator disagree: z3's closest approach {closest!r} m "
                              f"up to tick {tick}, the simulator's {simulated!r} m ({verdict.message})")
