@@ -509,3 +509,43 @@ def test_a_headon_violation_at_the_end_of_the_horizon_is_replayed_and_agrees(tre
     code, out, err = run("headon", "spec/opportunist_repaired.spec", "--horizon", "1", "--start", "0.21..0.22")
     assert_clean(code, err, 1)
     assert "VIOLATED  headon/no-collision" in out and "the simulator agrees up to that tick" in out, out
+
+
+# init NAME too long for a file name: half a project written, or an error without the command's name ---------
+
+
+@pytest.mark.parametrize("length", [248, 300])
+def test_init_refuses_a_name_too_long_for_its_files_before_writing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                                   length: int) -> None:
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run("init", "A" * length)
+    assert_clean(code, err)
+    assert err == f"bvverify init: error: a vehicle name is at most 247 characters (its body file is NAME.vehicle), not {length}\n"
+    assert os.listdir(tmp_path) == []
+
+
+def test_init_writes_a_project_for_the_longest_name(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run("init", "A" * 247)
+    assert_clean(code, err, 0)
+    assert (tmp_path / ("A" * 247) / "models" / "vehicles" / ("a" * 247 + ".vehicle")).is_file()
+
+
+def test_an_output_with_a_name_of_255_bytes_is_written_and_its_stale_temporaries_cleaned(tmp_path: Path) -> None:
+    """The temporary file ``.NAME.bvverify-PID-XXXXXXXX.tmp`` of such a name did not fit a file name
+    (ENAMETOOLONG after the whole job): a long name's temporaries begin with a cut of it and a hash."""
+    from verifier.files import replaced_directory, write_atomically
+
+    name = "é" * 100 + "x" * 55  # 255 bytes
+    write_atomically(tmp_path / name, "one\n")
+    write_atomically(tmp_path / name, "two\n")
+    assert (tmp_path / name).read_text() == "two\n" and os.listdir(tmp_path) == [name]
+    with replaced_directory(tmp_path / (name[:-1] + "d")) as staging:
+        write_atomically(staging / "f", "in a directory\n")
+    assert sorted(os.listdir(tmp_path)) == sorted([name, name[:-1] + "d"])
+    from verifier.files import _stem
+
+    stale = f".{_stem(name)}.bvverify-{2**22 + 1}-abcd1234.tmp"  # a killed write's (PID above Linux's limit: gone)
+    (tmp_path / stale).write_text("half")
+    write_atomically(tmp_path / name, "three\n")
+    assert sorted(os.listdir(tmp_path)) == sorted([name, name[:-1] + "d"])

@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import errno
+import hashlib
 import os
 import re
 import shutil
@@ -197,7 +198,7 @@ def write_atomically(path: Path, data: str | bytes | Iterable[str]) -> None:
         raise OSError(errno.ELOOP, "is a loop of symbolic links", str(path))
     _make_parent(real)
     clean_stale_temporaries(real)
-    fd, tmp = tempfile.mkstemp(prefix=f".{real.name}.bvverify-{os.getpid()}-", suffix=".tmp", dir=real.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{_stem(real.name)}.bvverify-{os.getpid()}-", suffix=".tmp", dir=real.parent)
     try:
         with os.fdopen(fd, "wb") as handle:
             for chunk in payload:
@@ -208,6 +209,20 @@ def write_atomically(path: Path, data: str | bytes | Iterable[str]) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+_STEM_BYTES = 160
+"""The longest output name (bytes, as the file system counts them) that begins the names of its temporary
+files whole: ``.NAME.bvverify-PID-XXXXXXXX.tmp`` of a name of 255 bytes would not fit (ENAMETOOLONG)."""
+
+
+def _stem(name: str) -> str:
+    """How ``name`` begins the names of its temporary files: itself, or, when longer than :data:`_STEM_BYTES`,
+    its first 150 bytes and a hash of it all (so that two long names never share their temporary files)."""
+    data = os.fsencode(name)
+    if len(data) <= _STEM_BYTES:
+        return name
+    return f"{os.fsdecode(data[:150])}~{hashlib.sha256(data).hexdigest()[:8]}"
 
 
 def _make_parent(path: Path) -> None:
@@ -222,10 +237,10 @@ def clean_stale_temporaries(path: Path) -> None:
     """Remove ``.NAME.bvverify-PID-XXXX.tmp`` beside ``path`` (:func:`write_atomically`'s temporaries)
     whose process is gone: a run killed while writing ``path``.  The older naming without a PID
     (``.NAME.XXXXXXXX.tmp``) is removed once it is an hour old: no write takes that long."""
-    prefix = f".{path.name}.bvverify-"
+    prefix = f".{_stem(path.name)}.bvverify-"
     unnamed = re.compile(re.escape(f".{path.name}.") + r"[a-z0-9_]{8}\.tmp")
     try:
-        entries = [e for e in os.scandir(path.parent) if e.name.startswith(f".{path.name}.") and e.name.endswith(".tmp")]
+        entries = [e for e in os.scandir(path.parent) if e.name.startswith((prefix, f".{path.name}.")) and e.name.endswith(".tmp")]
     except OSError:
         return
     for entry in entries:
@@ -310,7 +325,7 @@ def replaced_directory(target: Path, keep: Callable[[str], bool] = lambda name: 
     clean_stale_siblings(_real_target(target))  # first: it may put back the old directory of a killed swap
     target = check_output_directory(target, keep)
     staging = _sibling_or_inside(target, "new")
-    prefix = _SIBLING.format(name=target.name)
+    prefix = _SIBLING.format(name=_stem(target.name))
     try:
         if staging.parent == target:
             yield staging
@@ -334,7 +349,7 @@ def _sibling_or_inside(target: Path, kind: str) -> Path:
         return _inside(target, kind)
     _make_parent(target)
     clean_stale_siblings(target)
-    prefix = _SIBLING.format(name=target.name)
+    prefix = _SIBLING.format(name=_stem(target.name))
     try:
         return Path(tempfile.mkdtemp(prefix=f"{prefix}{kind}-{os.getpid()}-", dir=target.parent))
     except OSError as error:
@@ -456,7 +471,7 @@ def _exchange(first: Path, second: Path) -> bool:
 def clean_stale_siblings(target: Path) -> None:
     """Remove the temporary siblings of ``target`` left by killed runs (their process is gone);
     if a run was killed between the two renames of a swap, put the old directory back first."""
-    prefix = _SIBLING.format(name=target.name)
+    prefix = _SIBLING.format(name=_stem(target.name))
     try:
         entries = [e for e in os.scandir(target.parent) if e.name.startswith(prefix)]
     except OSError:

@@ -15,6 +15,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+from verifier import limits
+
 NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 
 SPEC = """\
@@ -130,9 +132,13 @@ line 0.8 speed 0.10 phase retreat
 
 
 def check_name(name: str) -> str | None:
-    """Why ``name`` cannot name a vehicle, or None."""
+    """Why ``name`` cannot name a vehicle, or None (its longest file name, ``NAME.vehicle``, must fit a
+    name of the file system: :data:`verifier.limits.PATH_COMPONENT_BYTES`)."""
     if not NAME.match(name):
         return f"{name!r} is not a vehicle name (a letter, then letters, digits or _)"
+    longest = limits.PATH_COMPONENT_BYTES - len(".vehicle")
+    if len(name) > longest:
+        return f"a vehicle name is at most {longest} characters (its body file is NAME.vehicle), not {len(name)}"
     return None
 
 
