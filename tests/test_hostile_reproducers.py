@@ -549,3 +549,16 @@ def test_an_output_with_a_name_of_255_bytes_is_written_and_its_stale_temporaries
     (tmp_path / stale).write_text("half")
     write_atomically(tmp_path / name, "three\n")
     assert sorted(os.listdir(tmp_path)) == sorted([name, name[:-1] + "d"])
+
+
+# A file of /proc or /sys as an input: "regular" to stat, but a read can block (/proc/kmsg) -------------
+
+
+def test_a_kernel_file_is_refused_as_an_input_and_a_descriptor_of_a_regular_file_is_read(tmp_path: Path) -> None:
+    from verifier.text import NotRegularFile, read_regular
+
+    with pytest.raises(NotRegularFile, match="a file of the kernel"):
+        read_regular("/proc/self/status", 100)  # never /proc/kmsg itself: reading it consumes the kernel's log
+    (tmp_path / "f").write_text("spec text")
+    with open(tmp_path / "f", "rb") as handle:  # as `check /dev/stdin < f` gives it
+        assert read_regular(f"/proc/self/fd/{handle.fileno()}", 100) == b"spec text"

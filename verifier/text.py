@@ -39,7 +39,10 @@ def read_regular(path: str | os.PathLike[str], limit: int) -> bytes:
 
     The file is stat'ed first and opened with ``O_NONBLOCK`` (which does not wait for a FIFO's writer),
     and what was opened is checked again: a FIFO, a device or a socket raises :class:`NotRegularFile`,
-    a directory :class:`IsADirectoryError`, without a byte read from it."""
+    a directory :class:`IsADirectoryError`, without a byte read from it.  So does a file that resolves
+    into ``/proc`` or ``/sys``: they stat as regular files, but some block on a read (``/proc/kmsg``, a
+    tracing pipe) or change the system when read.  (``/dev/stdin`` or ``/proc/self/fd/N`` of a regular
+    file resolves to that file, and is read.)"""
     import errno
     import stat
 
@@ -50,6 +53,9 @@ def read_regular(path: str | os.PathLike[str], limit: int) -> bytes:
             raise NotRegularFile(errno.EINVAL, f"is {file_kind(mode)}, not a regular file", os.fspath(path))
 
     refuse(os.stat(path).st_mode)
+    if os.path.realpath(path).startswith(("/proc/", "/sys/")):  # "regular" files of the kernel: a read can block
+        raise NotRegularFile(errno.EINVAL, "is a file of the kernel (/proc, /sys), not a regular file",  # (/proc/kmsg)
+                             os.fspath(path))
     fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_NOCTTY | os.O_CLOEXEC)
     try:
         refuse(os.fstat(fd).st_mode)  # the file may have been swapped since the stat
