@@ -6,10 +6,11 @@ leaves half a file behind (:func:`write_atomically`), nor a directory of output 
 half new (:func:`replaced_directory`).
 
 The output policy (README, "Where outputs go"): a regular file is replaced atomically; a symbolic
-link is followed (its target is written, the link stays); a FIFO or character device is written
-through, never replaced; a block device is refused; a directory is replaced whole only when it is
-empty or carries :data:`OUTPUT_MARKER` (bvverify made it); the working directory and its
-ancestors are refused (:func:`check_output_directory`, :func:`check_output_file`)."""
+link is followed (its target is written, the link stays); a FIFO or character device, or a path
+naming an open descriptor (``/dev/stdout``), is written through, never replaced; a block device is
+refused; a directory is replaced whole only when it is empty or carries :data:`OUTPUT_MARKER`
+(bvverify made it); the working directory and its ancestors are refused
+(:func:`check_output_directory`, :func:`check_output_file`)."""
 
 from __future__ import annotations
 
@@ -108,16 +109,46 @@ def check_output_file(path: Path) -> None:
         raise _refused(path, "is a block device; bvverify never writes to one")
 
 
-def _writes_through(path: Path) -> bool:
-    """Whether ``path`` is written in place: a FIFO, a character device, or anything reached through
-    ``/dev`` or ``/proc`` (``/dev/stdout``, ``/dev/fd/N`` of a process substitution)."""
+_DESCRIPTOR = re.compile(r"/dev/(stdout|stderr|fd/[0-9]+)|/proc/(self|thread-self|[0-9]+)/fd/[0-9]+")
+
+
+def names_a_descriptor(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` names an open file descriptor (``/dev/stdout``, the ``/dev/fd/N`` of a process
+    substitution, ``/proc/PID/fd/N``): written through even when the descriptor is a regular file
+    (appended, so that what the process already wrote there stays)."""
+    return _DESCRIPTOR.fullmatch(os.path.abspath(path)) is not None
+
+
+def check_not_an_input(path: Path, inputs: Iterable[tuple[str, str]]) -> None:
+    """Raise :class:`OutputRefused` if the output file ``path`` is one of the run's ``inputs``
+    (``(path, role)`` pairs, :func:`verifier.obligations.provenance.input_files`): the same file, also through a
+    link, would be replaced by the output (``check spec.spec --sarif spec.spec``)."""
+    try:
+        out = os.stat(path)
+    except (OSError, ValueError):
+        return
+    if not stat.S_ISREG(out.st_mode):
+        return  # written through, never replaced; and no input is read from what is not a regular file
+    for name, role in inputs:
+        try:
+            st = os.stat(name)
+        except (OSError, ValueError):
+            continue
+        if (st.st_dev, st.st_ino) == (out.st_dev, out.st_ino):
+            raise _refused(path, f"is the {role} {name} this run reads; give another file")
+
+
+def writes_through(path: Path) -> bool:
+    """Whether ``path`` is written in place: a FIFO, a character device, or a path naming a file
+    descriptor (:func:`names_a_descriptor`).  A regular file elsewhere under ``/dev`` or ``/proc`` (a file in
+    ``/dev/shm``) is a regular file like any other: replaced atomically, never appended to."""
     try:
         mode = os.stat(path).st_mode
     except OSError:
         return False
     if stat.S_ISDIR(mode) or stat.S_ISBLK(mode):
         return False
-    return not stat.S_ISREG(mode) or os.path.abspath(path).startswith(("/dev/", "/proc/"))
+    return not stat.S_ISREG(mode) or names_a_descriptor(path)
 
 
 def _chunks(data: str | bytes | Iterable[str]) -> Iterator[bytes]:
@@ -166,7 +197,7 @@ def write_atomically(path: Path, data: str | bytes | Iterable[str]) -> None:
     """
     payload = _chunks(data)
     check_output_file(path)
-    if _writes_through(path):
+    if writes_through(path):
         _write_through(path, payload)
         return
     real = Path(os.path.realpath(path))
@@ -174,7 +205,7 @@ def write_atomically(path: Path, data: str | bytes | Iterable[str]) -> None:
         raise OSError(errno.ELOOP, "is a loop of symbolic links", str(path))
     _make_parent(real)
     clean_stale_temporaries(real)
-    fd, tmp = tempfile.mkstemp(prefix=f".{real.name}.bvverify-{os.getpid()}-", suffix=".tmp", dir=real.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{_stem(real.name)}.bvverify-{os.getpid()}-", suffix=".tmp", dir=real.parent)
     try:
         with os.fdopen(fd, "wb") as handle:
             for chunk in payload:
@@ -185,6 +216,20 @@ def write_atomically(path: Path, data: str | bytes | Iterable[str]) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+_STEM_BYTES = 160
+"""The longest output name (bytes, as the file system counts them) that begins the names of its temporary
+files whole: ``.NAME.bvverify-PID-XXXXXXXX.tmp`` of a name of 255 bytes would not fit (ENAMETOOLONG)."""
+
+
+def _stem(name: str) -> str:
+    """How ``name`` begins the names of its temporary files: itself, or, when longer than :data:`_STEM_BYTES`,
+    its first 150 bytes and a hash of it all (so that two long names never share their temporary files)."""
+    data = os.fsencode(name)
+    if len(data) <= _STEM_BYTES:
+        return name
+    return f"{os.fsdecode(data[:150])}~{hashlib.sha256(data).hexdigest()[:8]}"
 
 
 def _make_parent(path: Path) -> None:
@@ -199,10 +244,10 @@ def clean_stale_temporaries(path: Path) -> None:
     """Remove ``.NAME.bvverify-PID-XXXX.tmp`` beside ``path`` (:func:`write_atomically`'s temporaries)
     whose process is gone: a run killed while writing ``path``.  The older naming without a PID
     (``.NAME.XXXXXXXX.tmp``) is removed once it is an hour old: no write takes that long."""
-    prefix = f".{path.name}.bvverify-"
+    prefix = f".{_stem(path.name)}.bvverify-"
     unnamed = re.compile(re.escape(f".{path.name}.") + r"[a-z0-9_]{8}\.tmp")
     try:
-        entries = [e for e in os.scandir(path.parent) if e.name.startswith(f".{path.name}.") and e.name.endswith(".tmp")]
+        entries = [e for e in os.scandir(path.parent) if e.name.startswith((prefix, f".{path.name}.")) and e.name.endswith(".tmp")]
     except OSError:
         return
     for entry in entries:
@@ -287,7 +332,7 @@ def replaced_directory(target: Path, keep: Callable[[str], bool] = lambda name: 
     clean_stale_siblings(_real_target(target))  # first: it may put back the old directory of a killed swap
     target = check_output_directory(target, keep)
     staging = _sibling_or_inside(target, "new")
-    prefix = _SIBLING.format(name=target.name)
+    prefix = _SIBLING.format(name=_stem(target.name))
     try:
         if staging.parent == target:
             yield staging
@@ -311,7 +356,7 @@ def _sibling_or_inside(target: Path, kind: str) -> Path:
         return _inside(target, kind)
     _make_parent(target)
     clean_stale_siblings(target)
-    prefix = _SIBLING.format(name=target.name)
+    prefix = _SIBLING.format(name=_stem(target.name))
     try:
         return Path(tempfile.mkdtemp(prefix=f"{prefix}{kind}-{os.getpid()}-", dir=target.parent))
     except OSError as error:
@@ -433,7 +478,7 @@ def _exchange(first: Path, second: Path) -> bool:
 def clean_stale_siblings(target: Path) -> None:
     """Remove the temporary siblings of ``target`` left by killed runs (their process is gone);
     if a run was killed between the two renames of a swap, put the old directory back first."""
-    prefix = _SIBLING.format(name=target.name)
+    prefix = _SIBLING.format(name=_stem(target.name))
     try:
         entries = [e for e in os.scandir(target.parent) if e.name.startswith(prefix)]
     except OSError:
