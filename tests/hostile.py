@@ -100,7 +100,12 @@ def mutate_once(data: bytes, rng: random.Random) -> bytes:
     if kind == 12:  # duplicate a line
         lines = data.split(b"\n")
         k = rng.randrange(len(lines))
-        return b"\n".join(lines[: k + 1] + [lines[k]] * rng.choice((1, 2, 50_000)) + lines[k + 1:])
+        copies = rng.choice((1, 2, 50_000))
+        # no more copies than reach MAX_INPUT_BYTES, where mutate() cuts: the same bytes after the cut, without
+        # building 50,000 copies of a line of megabytes (135 GB: a MemoryError that stopped a long run)
+        head = len(b"\n".join(lines[: k + 1]))
+        copies = min(copies, (MAX_INPUT_BYTES - head) // (len(lines[k]) + 1) + 1)
+        return b"\n".join(lines[: k + 1] + [lines[k]] * copies + lines[k + 1:])
     # a path becomes hostile
     strings = list(re.finditer(rb'"[^"\n]*"', data))
     if strings:
