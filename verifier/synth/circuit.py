@@ -62,6 +62,7 @@ from verifier.errors import Diagnostic, SpecError
 from verifier.concrete.logic import output_map, select
 from verifier.concrete.semantics import output_values, run_circuit
 from verifier.smt.least import Choice, Cost, least_model
+from verifier.synth.by_neuron import Layer, least_by_neuron
 from verifier.smt.logic import encode_selected
 from verifier.smt.patterns import Shape, free_window, pattern_formula
 from verifier.smt.steady import steady
@@ -282,6 +283,8 @@ class _Problem:
         zero = self.const(0)
         outside = sorted({c.source for c in self.cands if c.source not in members})
         encoded: dict[tuple[tuple[object, ...], ...], str] = {}
+        self.signal_of: dict[str, int] = {}
+        """Input key -> the index of its distinct input (the inputs that feed the stage the same share one)."""
         arrivals: dict[tuple[tuple[object, ...], ...], dict[str, tuple[object, ...]]] = {}
         for scenario, sensor_values in inputs.items():
             # inputs that feed the stage the same (sensor readings and upstream spike trains) share one encoding
@@ -290,6 +293,7 @@ class _Problem:
                               for source in outside)
             same = encoded.setdefault(signature, scenario)
             arrivals.setdefault(signature, {source: value for source, value in zip(outside, signature)})
+            self.signal_of[scenario] = list(arrivals).index(signature)
             if same != scenario:
                 for n in neurons:
                     self.final[(scenario, n)] = self.final[(same, n)]
@@ -925,6 +929,7 @@ class _LayerSearch:
         self.queries = 0
         self.retries = 0
         self._opt: z3.Solver | None = None
+        self._separating = True
         self.hard: list[z3.BoolRef] = []
         """The hard constraints of the stage being solved (its query before any cost or choice is fixed)."""
         # require intent (_meet_intents): the previous round's solutions, stage by stage; a stage whose query they
@@ -1058,6 +1063,7 @@ class _LayerSearch:
                 weight, delay = fixed.weights.get(key, (0, c.min_delay))
                 hard += [problem.weight[key] == problem.const(weight), problem.delay[key] == problem.const(delay)]
         self.hard = hard
+        self._separating = use_separations
         solver = z3.SolverFor("QF_BV", ctx=ctx)
         self._opt = solver  # releases the previous stage's solver
         _seeded(solver, max(1, int((self.deadline - time.perf_counter()) * 1000)))
@@ -1076,6 +1082,9 @@ class _LayerSearch:
         tell = lambda text: self.progress(f"{label}: {text}")  # noqa: E731
         pruned = problem.dominated()
         _assert_all(solver, pruned)
+        decomposed = self._solve_by_neuron(k, problem, tell)
+        if decomposed is not None:
+            return decomposed
         status, model, values, why = self._least_costs(problem, costs, pruned, tell)
         if status != z3.sat or model is None:
             return status, None, why
@@ -1093,6 +1102,99 @@ class _LayerSearch:
         tell(f"least optimum: {values[0]} synapses, weight {values[1]} ({found.queries + finer.queries + 1} "
              "queries)")
         return z3.sat, finer.model, ""
+
+    def _solve_by_neuron(self, k: int, problem: _Problem, tell: Callable[[str], None]
+                         ) -> tuple[z3.CheckSatResult, z3.ModelRef | None, str] | None:
+        """Stage ``k``'s least optimum decomposed per neuron (:mod:`verifier.synth.by_neuron`): the same optimum
+        (spec/SEMANTICS.md, *The canonical optimum*), found by enumerating each neuron and solving what couples
+        them.  The numbers found are then fixed in the stage's own query, which must be sat (the model returned
+        is that query's).  None when the stage does not decompose (neurons reading each other, a guide) or its
+        enumeration would be too large: then the stage is solved as one query."""
+        if self.guide is not None or any(c.source in problem.threshold for c in problem.cands):
+            return None
+        layer = self._layer(k, problem)
+        started = time.perf_counter()
+        pick = least_by_neuron(layer, tell, self.deadline)
+        if pick is None:
+            return None
+        self.queries += pick.queries
+        if pick.status != z3.sat:
+            return pick.status, None, pick.reason
+        solver = self._solver_now
+        for n, var in problem.threshold.items():
+            solver.add(var == problem.const(pick.thresholds[n]))
+        for c in problem.cands:
+            weight, delay = pick.weights.get((c.source, c.target), (0, c.min_delay))
+            solver.add(problem.weight[(c.source, c.target)] == problem.const(weight),
+                       problem.delay[(c.source, c.target)] == problem.const(delay))
+        self.queries += 1
+        status = solver.check()
+        if status == z3.unknown:
+            return status, None, solver.reason_unknown()
+        if status != z3.sat:
+            raise AssertionError(f"the optimum of {', '.join(self.stages[k])} found by enumeration does not meet "
+                                 "the stage's query")
+        used, size = (sum(1 for w, _ in pick.weights.values()),
+                      sum(abs(w) for w, _ in pick.weights.values()))
+        tell(f"least optimum: {used} synapses, weight {size} ({pick.queries + 1} queries, by neuron, "
+             f"{time.perf_counter() - started:.1f} s)")
+        return z3.sat, solver.model(), ""
+
+    def _layer(self, k: int, problem: _Problem) -> Layer:
+        """Stage ``k``'s query in the plain numbers of :class:`verifier.synth.by_neuron.Layer`."""
+        of = problem.signal_of
+        cells: dict[str, dict[int, int] | None] = {}
+        for n in problem.neurons:
+            mine: dict[int, int] | None = {}
+            for (s, target), (value, _) in self.cells.items():
+                if target != n or s not in of:
+                    continue
+                assert mine is not None
+                if mine.setdefault(of[s], value) != value:
+                    mine = None
+                    break
+            cells[n] = mine
+        spikes: _Spikes = {}
+        for solution in self.solutions[:k]:
+            spikes.update(solution.spikes)
+        window = self.window
+        pairs: set[tuple[int, int]] = set()
+        if self.guide is None and self._separating:
+            earlier = [n for st in self.stages[:k] for n in st if n in self.feeds_later]
+            for a, b in sorted(self.required_pairs[k]):
+                if any(spikes[(a, n, t)] != spikes[(b, n, t)] for n in earlier for t in range(1, window + 1)):
+                    continue
+                pairs.add((of[a], of[b]))
+        blocked = tuple(tuple(sorted({(n, of[key], t, value) for (key, n, t), value in previous.items()}))
+                        for previous in self.blocked[k])
+        chosen = {key for solution in self.solutions[:k] for key in solution.weights}
+        feed_on = []
+        stage = self.stages[k]
+        for n in self.neurons:
+            targets = [c.target for c in self.cands if c.source == n]
+            if not targets or any(src == n for src, _ in chosen):
+                continue
+            if max(i for i, st in enumerate(self.stages) if any(t in st for t in targets)) == k:
+                feed_on.append(n)
+        outputs_here = tuple(o for o in self.vehicle.circuit.outputs if o in stage)
+        index = {id(case): i for i, case in enumerate(self.vehicle.actuation.cases)}
+        demanded = {(of[key], index[id(case)]) for key, case in self.actions.items()} if outputs_here else set()
+        actions = tuple((signal, self.vehicle.actuation.cases[i]) for signal, i in sorted(demanded))
+        forced: dict[str, dict[int, bool]] = {o: {} for o in outputs_here}
+        for signal, case in actions:
+            allowed = [bits for bits in itertools.product((False, True), repeat=len(outputs_here))
+                       if select(self.vehicle.actuation, dict(zip(outputs_here, bits))) == (case,)]
+            for position, o in enumerate(outputs_here):
+                values = {bits[position] for bits in allowed}
+                if len(values) == 1:
+                    forced[o][signal] = values.pop()
+        return Layer(problem.order, tuple((c.source, c.target, c.min_delay, c.max_delay) for c in problem.cands),
+                     tuple(cast(list[Mapping[str, Sequence[int]]], problem._signals)), window,
+                     range(problem.thresholds[0], problem.thresholds[1] + 1),
+                     weight_preference(*problem.magnitudes), cells,
+                     frozenset(n for n in stage if n in self.feeds_later), tuple(sorted(pairs)), blocked,
+                     tuple(feed_on), actions, self.vehicle.actuation, outputs_here, self.vehicle.circuit.readout,
+                     forced)
 
     def _least_costs(self, problem: _Problem, costs: Sequence[Cost], pruned: Sequence[z3.BoolRef],
                      tell: Callable[[str], None]) -> tuple[z3.CheckSatResult, z3.ModelRef | None, tuple[int, ...], str]:
