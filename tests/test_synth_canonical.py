@@ -11,6 +11,7 @@ import dataclasses
 import io
 import json
 import random
+import re
 import shutil
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -145,3 +146,71 @@ def test_every_verdict_is_the_same_on_the_committed_circuit_and_on_the_recorded_
         if numbers(circuit) == numbers(vehicle.circuit):
             continue
         assert _verdicts(dataclasses.replace(vehicle, circuit=circuit)) == expected, record["name"]
+
+
+# the per-neuron route (verifier/synth/by_neuron.py) against the one-query route ------------------------------
+
+
+def _tiny_with_table(directory: Path, seed: int) -> Path:
+    """tiny.spec with its table computed by the interpreter from a random circuit within its template (X -> Y
+    present, so a circuit in which every neuron feeds on exists)."""
+    rng = random.Random(seed)
+    spec = tiny_copy(directory)
+    vehicle = load_for_synthesis(spec)
+    assert vehicle.stimulus is not None
+
+    def synapse(source: str, target: str, present: bool) -> list[m.Synapse]:
+        if not present:
+            return []
+        weight = rng.choice([1, -1, 2, -2])
+        kind = m.SynapseKind.EXCITATORY if weight > 0 else m.SynapseKind.INHIBITORY
+        return [m.Synapse(source, target, kind, abs(weight), rng.randint(0, 1))]
+
+    old = vehicle.circuit
+    neurons = tuple(m.Neuron(n.id, n.partition, rng.randint(1, 3), n.span) for n in old.neurons)
+    synapses = (*synapse("bR", "X", rng.random() < 0.8), *synapse("bL", "X", rng.random() < 0.8),
+                *synapse("X", "Y", True))
+    made = m.Circuit(old.sensors, neurons, synapses, old.outputs, old.readout, old.span, old.readout_span)
+    text = spec.read_text()
+    for scenario in ("RLA", "RLS", "LRA", "LRD"):
+        inputs = synth.scenario_inputs(vehicle.stimulus, made, vehicle.scenario(scenario).motion)
+        final = synth.run_circuit(made, inputs, vehicle.stimulus.window).final
+        text = re.sub(rf"row {scenario}: .*", f"row {scenario}: {final['X']} {final['Y']}", text)
+    spec.write_text(text)
+    return spec
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3, 4])
+def test_the_per_neuron_route_finds_what_the_one_query_route_finds(tmp_path: Path, seed: int,
+                                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    vehicle = load_for_synthesis(_tiny_with_table(tmp_path, seed))
+    routes = []
+    decomposed = synth.synthesize(vehicle, timeout_s=60)
+    monkeypatch.setattr(synth, "least_by_neuron", lambda *args: None)
+    whole = synth.synthesize(vehicle, timeout_s=60)
+    for result in (decomposed, whole):
+        routes.append((result.status, numbers(result.circuit) if result.circuit is not None else None))
+    assert routes[0] == routes[1]
+    assert decomposed.status is synth.SynthStatus.SAT
+
+
+def test_the_enumerated_runs_are_the_interpreters() -> None:
+    # one neuron reading two sources, every configuration with two synapses and threshold 2: the final potentials
+    # the enumeration keeps are exactly the interpreter's
+    from verifier.synth import neurons as enum
+    rng = random.Random(5)
+    window = 4
+    values = [[tuple(rng.randint(0, 3) for _ in range(window)) for _ in range(3)] for _ in range(2)]
+    options = [enum.synapse_options(v, range(0, 3), (1, -1, 2, -2), window) for v in values]
+    target = {row: 2 for row in range(3)}
+    found = enum.level(options, 2, range(2, 3), target)
+    kept = set(enum.configurations(found))
+    sensors = (m.Sensor("a", m.SensorKind.RANGE, None), m.Sensor("b", m.SensorKind.RANGE, None))
+    for i, a in enumerate(options[0]):
+        for j, b in enumerate(options[1]):
+            synapses = tuple(m.Synapse(src, "n", m.SynapseKind.EXCITATORY if o.weight > 0 else m.SynapseKind.INHIBITORY,
+                                       abs(o.weight), o.delay) for src, o in (("a", a), ("b", b)))
+            circuit = m.Circuit(sensors, (m.Neuron("n", None, 2),), synapses, ("n",), 1)
+            finals = [synth.run_circuit(circuit, {"a": values[0][row], "b": values[1][row]}, window).final["n"]
+                      for row in range(3)]
+            assert ((2, ((0, i), (1, j))) in kept) == all(f == 2 for f in finals)

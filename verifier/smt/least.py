@@ -93,7 +93,8 @@ def least_model(solver: z3.Solver, costs: Sequence[Cost], choices: Sequence[Choi
                 return stopped("")
             break
         progress(f"{cost.label} = {best}: the least")
-        solver.add(z3.PbLe(list(cost.terms), best))
+        if cost.terms:  # (no terms: the cost is 0 whatever the model)
+            solver.add(z3.PbLe(list(cost.terms), best))
         reached.append(best)
     for choice in choices:
         while True:
