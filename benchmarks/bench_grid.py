@@ -1,5 +1,5 @@
 """Benchmark: `check` (both engines), `report` and `synth --no-minimise` over a grid of synthetic vehicles,
-with the import floor (`python -c "import z3, lark"`) measured in the same run, and a log-scale plot.
+with the import floor (`python -c "import z3, lark, networkx"`) measured in the same run, and a log-scale plot.
 
 Run:  nice -n 10 .venv/bin/python benchmarks/bench_grid.py [--quick] [--repeats 3] [--limit 60]
           [--budget 1500] [--neurons 11,30,100,300,1000] [--windows 4,8,16,32] [--sectors 3,5,8]
@@ -16,8 +16,11 @@ outside the spec limits (S > W) are left out.  Per cell, each command is a whole
 * ``synth SPEC --no-minimise -o FILE`` on the same vehicle with its table published exactly (so a
   circuit exists), only for N <= --synth-neurons and S in --synth-sectors (synth is slow).
 
-Printed: median wall and CPU seconds (CPU of the child process) of the runs, x floor (CPU), the exit
-code and obligation counts.  A run past --limit seconds is killed and marked ``timeout``; a command
+Printed: median wall and CPU seconds (CPU of the child process) of the runs, x floor (CPU), the peak
+resident memory of the child (largest over the runs), the exit code and obligation counts.  ``--up`` runs
+the cells one size up (issue 30): N = 3000 and 10000 at W = 4, N = 1000 at W = 8 and 16; a cell outside
+verifier/limits.py (N = 10000: the neuron and source-size limits) is marked ``outside limits``.
+A run past --limit seconds is killed and marked ``timeout``; a command
 that timed out at a cell is not run at the cells that are larger in N or W (same S), marked
 ``skipped``.  A command whose first run takes more than --repeat-below seconds is not repeated (its
 run count says so).  Cells are run from the smallest N x W up, those of the smallest S (the plotted
@@ -48,8 +51,11 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from generate import Shape, default_levels, generate  # noqa: E402
 
+from verifier.errors import SpecError  # noqa: E402
+
 COMMANDS = ("check smt", "check enumerate", "report", "synth")
 FLOOR = "floor"
+FLOOR_CODE = "import z3, lark, networkx"
 
 
 @dataclass
@@ -64,7 +70,9 @@ class Result:
     walls: list[float] = field(default_factory=list)
     cpus: list[float] = field(default_factory=list)
     outcome: str = ""
-    state: str = "done"  # done | timeout | skipped | not run
+    state: str = "done"  # done | timeout | skipped | not run | outside limits
+    peaks: list[float] = field(default_factory=list)
+    """Peak resident memory of each run (MiB, the child's own maximum RSS)."""
 
     def wall(self) -> float | None:
         return statistics.median(self.walls) if self.walls and self.state == "done" else None
@@ -72,29 +80,38 @@ class Result:
     def cpu(self) -> float | None:
         return statistics.median(self.cpus) if self.cpus and self.state == "done" else None
 
+    def peak(self) -> float | None:
+        return max(self.peaks) if self.peaks and self.state == "done" else None
+
 
 def _limit_memory(gib: float) -> None:
     limit = int(gib * 2 ** 30)
     resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
 
 
-def timed(command: list[str], cwd: Path, limit: float, memory_gib: float) -> tuple[float, float, int | None, str]:
-    """Wall seconds, child CPU seconds, exit code (None: killed at ``limit``) and stdout of one run."""
-    before = os.times()
+def timed(command: list[str], cwd: Path, limit: float, memory_gib: float) -> tuple[float, float, int | None, str, float]:
+    """Wall seconds, CPU seconds, exit code (None: killed at ``limit``), stdout and peak resident memory (MiB) of
+    one run (CPU and memory from the child's own resource usage, ``wait4``)."""
     started = time.perf_counter()
-    with subprocess.Popen(command, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
-                          preexec_fn=lambda: _limit_memory(memory_gib)) as child:
-        try:
-            out, _ = child.communicate(timeout=limit)
-            code: int | None = child.returncode
-        except subprocess.TimeoutExpired:
-            child.kill()
-            out, _ = child.communicate()
-            code = None
-    wall = time.perf_counter() - started
-    after = os.times()
-    cpu = (after.children_user - before.children_user) + (after.children_system - before.children_system)
-    return wall, cpu, code, out
+    with tempfile.TemporaryFile("w+") as sink:
+        child = subprocess.Popen(command, cwd=cwd, stdout=sink, stderr=subprocess.DEVNULL, text=True,
+                                 preexec_fn=lambda: _limit_memory(memory_gib))
+        code: int | None = None
+        while True:
+            pid, status, usage = os.wait4(child.pid, os.WNOHANG)
+            if pid:
+                code = os.waitstatus_to_exitcode(status)
+                break
+            if time.perf_counter() - started > limit:
+                child.kill()
+                _, status, usage = os.wait4(child.pid, 0)
+                break
+            time.sleep(0.005)
+        child.returncode = code if code is not None else -9  # reaped here: Popen must not wait for it again
+        wall = time.perf_counter() - started
+        sink.seek(0)
+        out = sink.read()
+    return wall, usage.ru_utime + usage.ru_stime, code, out, usage.ru_maxrss / 1024
 
 
 def outcome_of(command: str, code: int, out: str) -> str:
@@ -115,13 +132,13 @@ def outcome_of(command: str, code: int, out: str) -> str:
 
 def cells_of(args: argparse.Namespace) -> list[Shape]:
     shapes = []
-    for n in args.neurons:
-        for w in args.windows:
-            for s in args.sectors:
-                shape = Shape(neurons=n, window=w, sectors=s, levels=default_levels(s), recurrent=args.recurrent,
-                              seed=args.seed)
-                if not shape.problems():
-                    shapes.append(shape)
+    pairs = args.cells or [(n, w) for n in args.neurons for w in args.windows]
+    for n, w in pairs:
+        for s in args.sectors:
+            shape = Shape(neurons=n, window=w, sectors=s, levels=default_levels(s), recurrent=args.recurrent,
+                          seed=args.seed)
+            if not shape.problems():
+                shapes.append(shape)
     return sorted(shapes, key=lambda c: (c.sectors != min(args.sectors), c.neurons * c.window, c.neurons, c.sectors))
 
 
@@ -157,17 +174,25 @@ def run_grid(args: argparse.Namespace) -> tuple[list[Result], list[float]]:
                     r.state = "not run"
                 continue
             work = Path(tmp) / f"N{shape.neurons}-W{shape.window}-S{shape.sectors}"
-            spec = generate(work / "vehicle", shape)
-            exact = generate(work / "exact", Shape(**{**asdict(shape), "exact": True}))
+            try:
+                spec = generate(work / "vehicle", shape)
+                exact = generate(work / "exact", Shape(**{**asdict(shape), "exact": True}))
+            except SpecError as error:  # e.g. more neurons or source bytes than verifier/limits.py allows
+                for r in row:
+                    r.state, r.outcome = "outside limits", str(error).split("\n")[0]
+                print(f"  {shape.label():<22} outside the language's limits: {str(error).splitlines()[0]}",
+                      file=sys.stderr, flush=True)
+                continue
             for _ in range(args.repeats):
-                floors.append(timed([python, "-c", "import z3, lark"], ROOT, args.limit, args.memory_gib)[1])
+                floors.append(timed([python, "-c", FLOOR_CODE], ROOT, args.limit, args.memory_gib)[1])
             for r in row:
                 if blocked(r, timed_out):
                     r.state = "skipped"
                     continue
                 command = command_line(r.command, exact if r.command == "synth" else spec, work)
                 for k in range(args.repeats):
-                    wall, cpu, code, out = timed(command, ROOT, args.limit, args.memory_gib)
+                    wall, cpu, code, out, peak = timed(command, ROOT, args.limit, args.memory_gib)
+                    r.peaks.append(peak)
                     if code is None:
                         r.state, r.outcome = "timeout", f"timeout > {args.limit:g} s"
                         timed_out.append(r)
@@ -178,7 +203,7 @@ def run_grid(args: argparse.Namespace) -> tuple[list[Result], list[float]]:
                     if k == 0 and wall > args.repeat_below:
                         break
                 print(f"  {shape.label():<22} {r.command:<16} {r.state:<8} "
-                      + (f"{statistics.median(r.cpus):8.2f} s cpu  " if r.cpus else "")
+                      + (f"{statistics.median(r.cpus):8.2f} s cpu  {max(r.peaks):7.0f} MiB  " if r.cpus else "")
                       + r.outcome, file=sys.stderr, flush=True)
     return results, floors
 
@@ -186,17 +211,17 @@ def run_grid(args: argparse.Namespace) -> tuple[list[Result], list[float]]:
 def print_table(results: list[Result], floors: list[float], header: str) -> None:
     floor = statistics.median(floors)
     print(header)
-    print(f"floor (python -c 'import z3, lark'): CPU median {floor:.3f} s over {len(floors)} runs")
+    print(f"floor (python -c '{FLOOR_CODE}'): CPU median {floor:.3f} s over {len(floors)} runs")
     print(f"{'N':>5} {'W':>3} {'S':>2} {'L':>2}  {'command':<16} {'runs':>4} {'wall s':>8} {'cpu s':>8} "
-          f"{'x floor':>8}   outcome")
+          f"{'x floor':>8} {'peak MiB':>8}   outcome")
     for r in results:
         if r.state == "not run":
             continue
-        wall, cpu = r.wall(), r.cpu()
-        figures = (f"{wall:>8.2f} {cpu:>8.2f} {cpu / floor:>8.1f}" if wall is not None and cpu is not None
-                   else f"{'-':>8} {'-':>8} {'-':>8}")
+        wall, cpu, peak = r.wall(), r.cpu(), r.peak()
+        figures = (f"{wall:>8.2f} {cpu:>8.2f} {cpu / floor:>8.1f} {peak or 0:>8.0f}"
+                   if wall is not None and cpu is not None else f"{'-':>8} {'-':>8} {'-':>8} {'-':>8}")
         print(f"{r.neurons:>5} {r.window:>3} {r.sectors:>2} {r.levels:>2}  {r.command:<16} {len(r.cpus):>4} "
-              f"{figures}   {r.outcome if r.state in ('done', 'timeout') else r.state}")
+              f"{figures}   {r.outcome if r.state in ('done', 'timeout', 'outside limits') else r.state}")
     left = sorted({(r.neurons, r.window, r.sectors) for r in results if r.state == "not run"})
     if left:
         print(f"not run (past --budget): {len(left)} cells: " + ", ".join(f"N={n} W={w} S={s}" for n, w, s in left))
@@ -215,7 +240,7 @@ def print_table(results: list[Result], floors: list[float], header: str) -> None
                 continue
             r = match[0]
             cpu = r.cpu()
-            mark = {"timeout": "T", "skipped": "s", "not run": "-"}.get(r.state, "")
+            mark = {"timeout": "T", "skipped": "s", "not run": "-", "outside limits": "L"}.get(r.state, "")
             if cpu is not None:
                 mark = f"{cpu:.2f}" + (" u" if r.outcome.endswith("u") and not r.outcome.endswith(" 0u") else "")
             line += f"{mark:>16} "
@@ -322,6 +347,10 @@ def main() -> int:
     parser.add_argument("--quick", action="store_true",
                         help="a small subset: N 11,100,1000; W 4,16; S 3; 1 repeat; 30 s limit")
     parser.add_argument("--neurons", type=numbers, default=[11, 30, 100, 300, 1000])
+    parser.add_argument("--cells", type=lambda t: [tuple(int(x) for x in c.split(":")) for c in t.split(",") if c],
+                        help="N:W,N:W,...: exactly these cells (at each --sectors) instead of --neurons x --windows")
+    parser.add_argument("--up", action="store_true",
+                        help="the grid one size up (issue 30): N 3000 and 10000 at W 4, N 1000 at W 8 and 16; S 3")
     parser.add_argument("--windows", type=numbers, default=[4, 8, 16, 32])
     parser.add_argument("--sectors", type=numbers, default=[3, 5, 8])
     parser.add_argument("--commands", type=lambda t: t.split(","), default=list(COMMANDS),
@@ -339,6 +368,8 @@ def main() -> int:
     parser.add_argument("--plot", default="bench_grid.png", help="where to save the PNG")
     parser.add_argument("--replot", metavar="JSON", help="plot and print saved results instead of running")
     args = parser.parse_args()
+    if args.up:
+        args.cells, args.sectors = [(3000, 4), (10000, 4), (1000, 8), (1000, 16)], [3]
     if args.quick:
         args.neurons, args.windows, args.sectors, args.repeats, args.limit = [11, 100, 1000], [4, 16], [3], 1, 30.0
     unknown = set(args.commands) - set(COMMANDS)

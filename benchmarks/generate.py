@@ -195,6 +195,36 @@ def _synth_block(shape: Shape) -> list[str]:
     return lines
 
 
+PART_BYTES = 400_000
+"""A circuit file longer than this is split: its synapses go into parts of at most this size that it imports (one
+file may hold at most ``verifier.limits.SOURCE_BYTES``)."""
+
+
+def _circuit_files(circuit: list[str]) -> dict[str, str]:
+    """The circuit model file, and the parts it imports when it would be longer than :data:`PART_BYTES`."""
+    text = "\n".join(circuit)
+    if len(text.encode()) <= PART_BYTES:
+        return {CIRCUIT_PATH: text}
+    body = circuit[circuit.index("circuit {") + 1:circuit.index("}")]
+    thresholds = [line for line in body if line.startswith("  set threshold")]
+    synapses = [line for line in body if line.startswith("  synapse")]
+    parts: list[list[str]] = [[]]
+    size = 0
+    for line in synapses:
+        if size + len(line) + 1 > PART_BYTES - 100:
+            parts.append([])
+            size = 0
+        parts[-1].append(line)
+        size += len(line) + 1
+    folder, name = CIRCUIT_PATH.rsplit("/", 1)
+    stem = name.removesuffix(".bvm")
+    files = {CIRCUIT_PATH: "\n".join([circuit[0], *(f'import "{stem}-part{k + 1}.bvm"' for k in range(len(parts))),
+                                      "", "circuit {", *thresholds, "}", ""])}
+    for k, part in enumerate(parts):
+        files[f"{folder}/{stem}-part{k + 1}.bvm"] = "\n".join([circuit[0], "", "circuit {", *part, "}", ""])
+    return files
+
+
 def vehicle_files(shape: Shape) -> dict[str, str]:
     """The spec directory for ``shape``: relative path -> text (the spec and its two model files)."""
     problems = shape.problems()
@@ -202,7 +232,7 @@ def vehicle_files(shape: Shape) -> dict[str, str]:
         raise ValueError(f"{shape.label()}: " + "; ".join(problems))
     layers = _layers(shape)
     spec, circuit, columns = _structure(shape, layers)
-    files = {SPEC_NAME: "\n".join(spec), STIMULUS_PATH: stimulus_text(shape), CIRCUIT_PATH: "\n".join(circuit)}
+    files = {SPEC_NAME: "\n".join(spec), STIMULUS_PATH: stimulus_text(shape), **_circuit_files(circuit)}
     # the published table: what the circuit computes (the interpreter), a few cells perturbed
     from verifier.lang.loader import load_spec
     from verifier.concrete.semantics import compile_circuit, run_circuit
@@ -244,7 +274,8 @@ def single_file_spec(shape: Shape) -> str:
     """The same vehicle as one self-contained spec text (the model files inlined, imports dropped)."""
     files = vehicle_files(shape)
     spec = "\n".join(line for line in files[SPEC_NAME].split("\n") if not line.startswith("import "))
-    circuit = "\n".join(line for line in files[CIRCUIT_PATH].split("\n") if not line.startswith("#"))
+    circuit = "\n".join(line for path, text in files.items() if path not in (SPEC_NAME, STIMULUS_PATH)
+                        for line in text.split("\n") if not line.startswith(("#", "import ")))
     return spec + "\n" + files[STIMULUS_PATH] + "\n" + circuit
 
 

@@ -1,8 +1,7 @@
 """Synthesis of the lost circuit: what it reconstructs, when it must refuse, and that it regenerates the file.
 
-The slow tests (``bvverify synth SPEC --check``: about half a minute for the published spec, minutes for the
-repaired one on a shared 2-core machine) are kept in the default run on purpose: they are the only evidence
-that the committed circuits are what the specs' templates yield.
+The tests of ``bvverify synth SPEC --check`` (a few seconds each since synth solves each layer per neuron,
+issue 30) are the only evidence that the committed circuits are what the specs' templates yield.
 """
 
 from __future__ import annotations
@@ -181,8 +180,8 @@ def test_intensity_coded_bearing_with_isolated_modules_is_still_unsat(tmp_path: 
 ])
 def test_synthesis_regenerates_the_committed_circuit_byte_for_byte(monkeypatch: pytest.MonkeyPatch, spec: str,
                                                                    circuit: str) -> None:
-    # slow (the repaired spec: minutes since synth proves its pick the least optimum, issue 30; the time limit is
-    # synth's default, 900 s); the header records the command, so run it exactly as documented, from the root
+    # seconds since synth solves each layer per neuron (issue 30; the time limit is synth's default, 900 s); the
+    # header records the command, so run it exactly as documented, from the root
     monkeypatch.chdir(ROOT)
     before = (ROOT / circuit).read_bytes()
     code, out, err = run_cli("synth", spec, "--check")
