@@ -178,7 +178,7 @@ def compile_circuit(circuit: Circuit) -> CompiledCircuit:
         thresholds=tuple(thresholds[name] for name in order),
         incoming=tuple(tuple(incoming[name]) for name in order),
         pad=pad,
-        listed=tuple(order.index(neuron.id) for neuron in circuit.neurons),
+        listed=tuple(index[neuron.id] - len(sensors) for neuron in circuit.neurons),
     )
 
 
