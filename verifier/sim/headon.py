@@ -1,81 +1,459 @@
-"""``no-collision`` over every head-on mate motion of a class, by bounded model checking in z3 (issue 28, item 1).
+"""The closed-loop contracts over every head-on mate motion of a class, in z3 (issue 28, item 1).
 
-**The class.**  The mate moves on the vehicle's heading line, ahead of it: it starts ``d0`` metres ahead
-(``d0`` in ``[LO, HI]``) and, during each control tick ``n``, moves along the line at a constant velocity
-``w_n`` with ``|w_n| <= V`` (positive: away from the vehicle, negative: toward it), changing only at tick
-boundaries.  Every such motion up to ``H`` ticks is covered at once: ``d0`` and every ``w_n`` are free
-variables, not samples.
+**The class** ``(LO, HI, V, H)``.  The mate moves on the vehicle's heading line: it starts ``d0`` metres
+ahead (``LO <= d0 <= HI``) and, during each control tick ``n``, moves along the line at a constant velocity
+``w_n``, ``|w_n| <= V`` (positive: away from the vehicle's start), changing only at tick boundaries.  A run
+of the class lasts any number ``L <= H`` of ticks.  ``d0`` and every ``w_n`` are free variables, not samples.
 
-**The closed loop, exactly** (the rules of :mod:`verifier.sim.perception`, :mod:`verifier.sim.vehicle`
-and :mod:`verifier.sim.run`).  On the heading line the bearing is 0, so the mate, when in view, is in the
-middle sector at the proximity level of its distance (``d <= r_1``: the top level, ..., ``d > r_M``: out of
-view; behind the vehicle: out of view).  Window step ``k`` sees the mate at ``t_n + (k - 1) dt / W`` from
-the pose held at ``t_n``.  A circuit whose window alone decides (no per-tick channel, no carried state)
-maps each of the ``(M + 1)^W`` head-on windows to one decision, computed here by the interpreter
-(:class:`verifier.sim.run.Controller`) and given to z3 as a table: ``(L+,R+)`` raises both wheels one
-step, ``(L-,R-)`` lowers both, an ambiguous or empty decision keeps them (the simulator's rule), each
-clipped to ``[-max_backward, max_forward]``.  While both wheels are equal the vehicle moves straight, so
-positions, speeds and distances are linear in the free variables; everything else is the table and
-``If`` over linear comparisons.  A turning decision takes the loop off the line: the encoding then stops
-being exact, so a run that reaches such a window is reported, never judged.
+**The closed loop, exactly** (the rules of :mod:`verifier.sim.perception`, :mod:`verifier.sim.vehicle`,
+:mod:`verifier.sim.run` and :mod:`verifier.sim.contracts`).  On the heading line the bearing is 0, so the
+mate, when in view, is in the middle sector at the proximity level of its distance.  A circuit whose window
+alone decides maps each of the ``(M + 1)^W`` head-on windows to one decision, computed here by the
+interpreter (:class:`verifier.sim.run.Controller`) and given to z3 as a table: ``(L+,R+)`` raises both
+wheels one step, ``(L-,R-)`` lowers both, an ambiguous or empty decision keeps them, each clipped.  While
+both wheels are equal the vehicle moves straight, so positions, speeds, distances, radial speeds and every
+sum a contract takes are linear in the free variables; the rest is the table and ``If`` over linear
+comparisons.  A turning decision takes the loop off the line, where the encoding is no longer exact: a
+motion that reaches one is reported, never judged.
 
-**The claim.**  ``clearance > c`` (the ``no-collision`` contract's guarantee): at every sub-step of every
-tick, and at the run's end, the vehicle (moving on its arc) and the mate are more than ``c`` apart.
+**A contract** (``episode``, assumptions, guarantees) is encoded over the episodes ``[i, j]`` of the run:
+the maximal runs of approaching (retreating) ticks, read on the mate's motion against the start pose, or the
+whole run for ``episode run``; a run of the class may end at any tick, so an episode may end at any tick.
+Its assumptions (``ticks``, ``start-in-view``, ``speed``, ``settle``) and guarantees (``escape-faster``,
+``follow-toward``, ``follow-slower``, ``in-view``, ``clearance``) are the sums of :mod:`verifier.sim.contracts`
+over prefix sums of the per-tick figures.  The flee witness (:class:`verifier.sim.run.FleeWitness`) runs on
+the same motion in the same query where a failure may be the body's.
 
-**Decided by three queries.**  (1) Some motion of the class brings them within ``c`` at some tick ``n``
-with no turning window before ``n``: *violated*, the motion written as a ``.mate`` file and replayed in
-the simulator, whose verdict and closest approach must agree (a disagreement is an internal error).  (2)
-Otherwise some motion reaches a turning window with no violation before it: *unknown* (the proof stops
-there), with that motion.  (3) Otherwise: *proved* for every motion of the class up to ``H`` ticks
-(bounded: nothing is claimed after tick ``H``).
+**The verdicts** (:func:`prove_headon`).  *Violated*: a motion of the class breaks the contract on an
+exercised episode ending before any turning decision takes effect, clearing every threshold by
+:data:`MARGIN` so that its decimal ``.mate`` replays it, and (for ``escape-faster`` and ``clearance``) the
+flee witness keeps every guarantee it could have broken on that motion; it is replayed in the simulator,
+whose verdict and figures must be z3's (a disagreement is an internal error).  *Unknown*: a violation only
+at exact thresholds, or only where the flee witness fails too (beyond the body), or a turning decision
+reachable, or no motion of the class exercises the contract within ``H`` (vacuous), or a time limit.
+*Proved*: otherwise, for every motion of the class up to ``H`` ticks (bounded), and for every horizon
+when the guarantee is a clearance of the whole run and k-induction closes (unbounded).
 """
 
 from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable, Sequence
 from fractions import Fraction
 
 import z3
 
-from verifier.model import Contract, Vehicle
+from verifier.model import Contract, ContractClause, Vehicle
 from verifier.records import record
 from verifier.results import Status
-from verifier.sim.contracts import judge, samples
-from verifier.sim.mate import MatePath, parse_mate
+from verifier.sim.contracts import ATTRIBUTABLE, EPISODE_THRESHOLD, episodes_of, samples
+from verifier.sim.mate import parse_mate
 from verifier.sim.perception import make_perception, sample_offsets
-from verifier.sim.run import Controller, simulate_closed_loop
+from verifier.sim.run import Controller, simulate_closed_loop, tick_figures
 from verifier.sim.vehicle import Body
 from verifier.stimulus import reads_context
 
-__all__ = ["HeadOnResult", "headon_no_collision"]
+__all__ = ["MARGIN", "HeadOnClass", "HeadOnResult", "decision_table", "headon_no_collision", "mate_text",
+           "prove_headon"]
 
 MARGIN = Fraction(1, 10**6)
-"""A counterexample is asked to clear every threshold by this much (m), so that writing it in decimals
-cannot move it across a proximity radius or the clearance."""
+"""A counterexample is asked to clear every threshold by this much (m, m/s), so that writing it in decimals
+cannot move it across a proximity radius, an episode threshold, a band or a guarantee."""
+TURN = 2
+"""The table's code of a decision that turns (or is not a whole-vehicle speed change)."""
+GUARANTEES = ("escape-faster", "follow-toward", "follow-slower", "in-view", "clearance")
+
+
+@record
+class HeadOnClass:
+    """Every head-on mate motion starting ``start[0]..start[1]`` m ahead, at most ``speed`` m/s along the line,
+    up to ``horizon`` control ticks."""
+
+    start: tuple[float, float]
+    speed: float
+    horizon: int
+
+    def text(self, dt: float) -> str:
+        return (f"every head-on motion starting {self.start[0]:g}..{self.start[1]:g} m ahead at speeds up to "
+                f"{self.speed:g} m/s (changing at tick boundaries), up to {self.horizon} ticks of {dt:g} s")
 
 
 @record
 class HeadOnResult:
-    """The verdict over the class, and what it rests on."""
+    """The verdict of one contract over the class, and what it rests on."""
 
+    contract: str
     status: Status
     message: str
-    horizon: int
-    start: tuple[float, float]
-    speed: float
-    clearance: float
+    klass: HeadOnClass
+    extent: str
+    """``bounded`` (proved up to the horizon), ``unbounded`` (k-induction closed), or ``none`` (not proved)."""
+    induction: int | None = None
+    """The ``k`` at which k-induction closed (``extent == "unbounded"``)."""
     mate: str | None = None
-    """The counterexample (violated) or the motion that reaches a turning window (unknown), as a ``.mate`` text."""
+    """The counterexample (violated) or the motion the verdict rests on (unknown), as a ``.mate`` text."""
     windows: int = 0
     """How many head-on windows the table holds."""
+    seconds: float = 0.0
+
+    @property
+    def horizon(self) -> int:
+        return self.klass.horizon
 
 
-def _clearance(contract: Contract) -> float:
-    for clause in contract.guarantees:
-        if clause.name == "clearance" and clause.value is not None:
-            return float(clause.value)
-    raise ValueError(f"contract {contract.id!r} has no clearance guarantee")
+# ------------------------------------------------------------------------------------------------------
+# the decision table
+
+
+@record
+class DecisionTable:
+    """The design's decision on every head-on window: ``+1`` both wheels up, ``-1`` both down, ``0`` kept,
+    :data:`TURN` otherwise; windows are tuples of codes (0 out of view, else the proximity level)."""
+
+    levels: tuple[int, ...]
+    radii: tuple[Fraction, ...]
+    delta: dict[tuple[int, ...], int]
+
+
+def decision_table(vehicle: Vehicle, body: Body) -> DecisionTable:
+    """Every head-on window, decided by the interpreter (the mate in the middle sector, or out of view)."""
+    stimulus = vehicle.stimulus
+    assert stimulus is not None
+    perception = make_perception(body, stimulus)
+    centre = perception.sectors[min(int(perception.half_fov * perception.sectors_per_radian), len(stimulus.sectors) - 1)]
+    controller = Controller(vehicle)
+    delta: dict[tuple[int, ...], int] = {}
+    for codes in itertools.product([0, *perception.levels], repeat=stimulus.window):
+        wheel = controller.decide(tuple((None, 0) if c == 0 else (centre, c) for c in codes)).wheel
+        delta[codes] = (0 if wheel is None else 1 if (wheel.left, wheel.right) == ("+", "+")
+                        else -1 if (wheel.left, wheel.right) == ("-", "-") else TURN)
+    radii = tuple(Fraction(r).limit_denominator(10**9) for r in perception.radii)
+    return DecisionTable(perception.levels, radii, delta)
+
+
+# ------------------------------------------------------------------------------------------------------
+# the encoding
+
+
+def _fraction(value: float | Fraction) -> Fraction:
+    return value if isinstance(value, Fraction) else Fraction(value).limit_denominator(10**9)
+
+
+class _Line:
+    """The closed loop on the heading line, unrolled in one z3 context; a policy is the design's table or the
+    flee witness."""
+
+    def __init__(self, body: Body, table: DecisionTable, window: int, speed: float, ctx: z3.Context):
+        self.ctx = ctx
+        self.table = table
+        self.dt = self.q(body.control_tick)
+        self.offsets = [self.q(o) for o in sample_offsets(body.control_tick, window)]
+        self.step, self.top, self.bottom = self.q(body.speed_step), self.q(body.max_forward), self.q(-body.max_backward)
+        self.v = self.q(speed)
+        self.threshold = _fraction(EPISODE_THRESHOLD * body.max_speed)
+        self.facts: list[z3.BoolRef] = []
+        self.atoms: list[tuple[int, z3.ArithRef, Fraction]] = []
+        """Every comparison a verdict turns on: its tick, its term and its threshold (for the robust queries)."""
+        self.count = itertools.count()
+
+    def decide(self, codes: Sequence[z3.ArithRef]) -> z3.ArithRef:
+        """The table's decision on the window ``codes``, as a decision diagram over the codes step by step
+        (a sub-table whose windows all decide alike is one constant: an always-backing design is ``-1``)."""
+        values = [0, *self.table.levels]
+        memo: dict[tuple[int, ...], z3.ArithRef] = {}
+
+        def node(prefix: tuple[int, ...]) -> z3.ArithRef:
+            depth = len(prefix)
+            leaves = tuple(d for key, d in self.table.delta.items() if key[:depth] == prefix)
+            if len(set(leaves)) == 1:
+                return z3.IntVal(leaves[0], self.ctx)
+            if leaves in memo:
+                return memo[leaves]
+            branches = [node((*prefix, v)) for v in values]
+            term = branches[-1]
+            for v, branch in zip(reversed(values[:-1]), reversed(branches[:-1])):
+                term = z3.If(codes[depth] == v, branch, term)
+            memo[leaves] = term
+            return term
+
+        return node(())
+
+    def q(self, value: float | Fraction) -> z3.ArithRef:
+        return z3.RealVal(str(_fraction(value)), self.ctx)
+
+    def real(self, name: str) -> z3.ArithRef:
+        return z3.Real(f"{name}_{next(self.count)}", self.ctx)
+
+    def level_code(self, tick: int, seen: z3.ArithRef) -> z3.ArithRef:
+        code: z3.ArithRef = z3.IntVal(0, self.ctx)
+        for radius, level in reversed(list(zip(self.table.radii, self.table.levels))):
+            code = z3.If(seen <= self.q(radius), z3.IntVal(level, self.ctx), code)
+            self.atoms.append((tick, seen, radius))
+        self.atoms.append((tick, seen, Fraction(0)))
+        return z3.If(seen <= 0, z3.IntVal(0, self.ctx), code)
+
+    def sign(self, tick: int, value: z3.ArithRef, positive: z3.ArithRef) -> z3.ArithRef:
+        """``positive`` if ``value > 0``, its negation if ``value < 0``, 0 at 0 (a unit vector of a zero distance)."""
+        self.atoms.append((tick, value, Fraction(0)))
+        return z3.If(value > 0, positive, z3.If(value < 0, -positive, self.q(0)))
+
+    def speeds(self, body: Body) -> list[Fraction]:
+        """The wheel speeds a straight run can reach from the initial one (both wheels alike)."""
+        step, top, bottom = _fraction(body.speed_step), _fraction(body.max_forward), _fraction(-body.max_backward)
+        found, frontier = {_fraction(body.initial_left)}, [_fraction(body.initial_left)]
+        while frontier:
+            s = frontier.pop()
+            for nxt in (min(top, s + step), max(bottom, s - step)):
+                if nxt not in found:
+                    found.add(nxt)
+                    frontier.append(nxt)
+        return sorted(found)
+
+
+@record
+class _Tick:
+    gap: z3.ArithRef
+    """Mate minus vehicle along the heading at the tick's start."""
+    speed: z3.ArithRef
+    decision: z3.ArithRef
+    samples: tuple[z3.ArithRef, ...]
+    """The gap at each sub-step (the vehicle on its way, the mate at its sub-step position)."""
+    seen: z3.BoolRef
+    radial: z3.ArithRef
+    """The mate's radial speed along the actual line (positive: away from the vehicle)."""
+    escape: z3.ArithRef
+    """The vehicle's radial speed (positive: away from the mate)."""
+
+
+@record
+class _Motion:
+    """The mate's motion: start and per-tick velocities, and its figures read against the start pose."""
+
+    start: z3.ArithRef
+    w: tuple[z3.ArithRef, ...]
+    position: tuple[z3.ArithRef, ...]
+    """Along the heading from the start position, at each tick's start."""
+    approach: tuple[z3.BoolRef, ...]
+    retreat: tuple[z3.BoolRef, ...]
+    reference_seen: tuple[z3.BoolRef, ...]
+    speed: tuple[z3.ArithRef, ...]
+    """``|w_n|``."""
+
+
+def _motion(line: _Line, ticks: int, start: z3.ArithRef, constraints: list[z3.BoolRef]) -> _Motion:
+    w = tuple(line.real(f"w{n}") for n in range(ticks))
+    constraints += [c for x in w for c in (x >= -line.v, x <= line.v)]
+    position, approach, retreat, seen, speed = [], [], [], [], []
+    m = start
+    top = line.table.radii[-1]
+    for n in range(ticks):
+        position.append(m)
+        radial = line.sign(n, m, w[n])
+        approach.append(radial < -line.q(line.threshold))
+        retreat.append(radial > line.q(line.threshold))
+        line.atoms += [(n, radial, -line.threshold), (n, radial, line.threshold)]
+        points = [m + w[n] * o for o in line.offsets]
+        seen.append(z3.Or(*[z3.And(x > 0, x <= line.q(top)) for x in points]))
+        line.atoms += [a for x in points for a in ((n, x, Fraction(0)), (n, x, top))]
+        speed.append(z3.If(w[n] >= 0, w[n], -w[n]))
+        m = m + w[n] * line.dt
+    position.append(m)
+    return _Motion(start, w, tuple(position), tuple(approach), tuple(retreat), tuple(seen), tuple(speed))
+
+
+def _unroll(line: _Line, motion: _Motion, gap0: z3.ArithRef, speed0: z3.ArithRef, witness: bool,
+            constraints: list[z3.BoolRef]) -> tuple[list[_Tick], z3.ArithRef]:
+    """The vehicle's run against ``motion``: per tick, and the gap at the end."""
+    ctx = line.ctx
+    ticks: list[_Tick] = []
+    g, s = gap0, speed0
+    for n, w in enumerate(motion.w):
+        if witness:  # the flee witness reads only whether the mate is in view
+            points = [g + w * o for o in line.offsets]
+            top = line.table.radii[-1]
+            line.atoms += [a for x in points for a in ((n, x, Fraction(0)), (n, x, top))]
+            seen = z3.Or(*[z3.And(x > 0, x <= line.q(top)) for x in points])
+            codes = []
+        else:
+            codes = [line.level_code(n, g + w * o) for o in line.offsets]
+            seen = z3.Or(*[c != 0 for c in codes])
+        a = z3.Int(f"{'f' if witness else 'a'}{n}_{next(line.count)}", ctx)
+        constraints.append(a == (z3.If(seen, z3.IntVal(-1, ctx), z3.IntVal(0, ctx)) if witness else line.decide(codes)))
+        ticks.append(_Tick(g, s, a, tuple(g + (w - s) * o for o in line.offsets), seen, line.sign(n, g, w),
+                           line.sign(n, g, -s)))
+        raised = s + line.step * z3.ToReal(a)
+        nxt = z3.If(a == TURN, s, z3.If(raised > line.top, line.top, z3.If(raised < line.bottom, line.bottom, raised)))
+        g = g + (w - s) * line.dt
+        s = line.real(f"{'t' if witness else 's'}{n + 1}")
+        constraints.append(s == nxt)
+    return ticks, g
+
+
+class _Episodes:
+    """The contract's episodes over one motion, as an automaton along the ticks (linear in the horizon): at each
+    tick, whether it belongs to an episode, the episode's length so far, its mate's speed sum so far and whether
+    the mate was in view of the start pose at its first tick."""
+
+    def __init__(self, line: _Line, contract: Contract, motion: _Motion, body: Body, constraints: list[z3.BoolRef]):
+        self.line, self.contract, self.motion = line, contract, motion
+        ctx = line.ctx
+        self.ticks = len(motion.w)
+        kind = contract.episode
+        true = z3.BoolVal(True, ctx)
+        self.flags: list[z3.BoolRef] = list(motion.approach if kind == "approach" else motion.retreat
+                                            if kind == "retreat" else [true] * self.ticks)
+        clause = contract.clause("settle")
+        self.settle = int(clause.value or 0) if clause is not None else 0
+        self.unit = _fraction(body.max_speed)
+        self.starts: list[z3.BoolRef] = []
+        self.lengths: list[z3.ArithRef] = []
+        self.speed_sums: list[z3.ArithRef] = []
+        self.start_seen: list[z3.BoolRef] = []
+        for n, flag in enumerate(self.flags):
+            begins = z3.And(flag, z3.Not(self.flags[n - 1])) if n > 0 else flag
+            length, total, seen = z3.Int(f"len{n}", ctx), line.real(f"spd{n}"), z3.Bool(f"sv{n}", ctx)
+            previous = (self.lengths[-1], self.speed_sums[-1], self.start_seen[-1]) if n > 0 else None
+            if previous is None:
+                constraints += [length == z3.If(flag, 1, 0), total == z3.If(flag, motion.speed[n], line.q(0)),
+                                seen == motion.reference_seen[n]]
+            else:
+                constraints += [length == z3.If(flag, z3.If(begins, 1, previous[0] + 1), 0),
+                                total == z3.If(flag, z3.If(begins, line.q(0), previous[1]) + motion.speed[n], line.q(0)),
+                                seen == z3.If(begins, motion.reference_seen[n], previous[2])]
+            self.starts.append(begins)
+            self.lengths.append(length)
+            self.speed_sums.append(total)
+            self.start_seen.append(seen)
+
+    def judged(self, n: int) -> z3.BoolRef:
+        """Tick ``n`` is judged: in an episode, after its ``settle`` ticks."""
+        return z3.And(self.flags[n], self.lengths[n] > self.settle)
+
+    def ends(self, n: int, run_end: z3.ArithRef | None) -> z3.BoolRef:
+        """An episode ends with tick ``n`` in a run whose last tick is ``run_end`` (None: any run, so one that
+        ends with ``n``)."""
+        if run_end is None:
+            return self.flags[n]
+        if n + 1 < self.ticks:
+            return z3.And(self.flags[n], run_end >= n, z3.Or(run_end == n, z3.Not(self.flags[n + 1])))
+        return z3.And(self.flags[n], run_end == n)
+
+    def exercised(self, n: int, margin: Fraction) -> z3.BoolRef:
+        """The episode that ends with tick ``n`` meets every assumption (and is longer than its settle ticks)."""
+        line = self.line
+        length = self.lengths[n]
+        parts: list[z3.BoolRef] = [length > self.settle]
+        for clause in self.contract.assumptions:
+            if clause.name == "ticks":
+                parts.append(length >= math.ceil(clause.value or 0))
+            elif clause.name == "settle":
+                parts.append(length > (clause.value or 0))
+            elif clause.name == "start-in-view":
+                parts.append(self.start_seen[n])
+            elif clause.name == "speed":
+                count = z3.ToReal(length)
+                low = line.q(_fraction(clause.value or 0.0) * self.unit)
+                high = line.q(_fraction(clause.high or 0.0) * self.unit)
+                parts += [self.speed_sums[n] >= low * count + line.q(margin),
+                          self.speed_sums[n] <= high * count - line.q(margin)]
+            else:
+                raise ValueError(f"unknown assumption {clause.name!r}")
+        return z3.And(*parts)
+
+    def first(self, model: z3.ModelRef, n: int) -> int:
+        """The first tick of the episode that ends with tick ``n``, in ``model``."""
+        return n - _value_int(model, self.lengths[n]) + 1
+
+
+class _Judge:
+    """One vehicle's guarantees over the episodes: per tick, the sums over the episode's judged ticks so far."""
+
+    def __init__(self, episodes: _Episodes, ticks: list[_Tick], end_gap: z3.ArithRef, contract: Contract,
+                 constraints: list[z3.BoolRef]):
+        line = episodes.line
+        self.episodes, self.ticks, self.end_gap = episodes, ticks, end_gap
+        clearance = next((c for c in contract.guarantees if c.name == "clearance"), None)
+        c = line.q(_fraction(clearance.value or 0.0)) if clearance is not None else None
+        self.clearance = c
+        self.sums: list[z3.ArithRef] = []
+        """Sum of the vehicle's and the mate's radial speeds over the judged ticks (> 0: escapes faster, follows
+        more slowly)."""
+        self.escapes: list[z3.ArithRef] = []
+        self.seen: list[z3.ArithRef] = []
+        self.close: dict[Fraction, list[z3.BoolRef]] = {Fraction(0): [], MARGIN: []}
+        """Per margin: some judged sub-step sample of the episode so far within the clearance less the margin
+        (the episode's end sample apart)."""
+        zero = line.q(0)
+        for n, t in enumerate(ticks):
+            judged = episodes.judged(n)
+            begins = episodes.starts[n]
+            total, escape, seen = line.real(f"qr{n}"), line.real(f"q{n}"), line.real(f"vc{n}")
+            before = (self.sums[-1], self.escapes[-1], self.seen[-1]) if n > 0 else (zero, zero, zero)
+            carried = [z3.If(begins, zero, x) for x in before]  # a new episode starts its sums afresh
+            constraints += [
+                total == carried[0] + z3.If(judged, t.escape + t.radial, zero),
+                escape == carried[1] + z3.If(judged, t.escape, zero),
+                seen == carried[2] + z3.If(z3.And(judged, t.seen), line.q(1), zero)]
+            self.sums.append(total)
+            self.escapes.append(escape)
+            self.seen.append(seen)
+            for margin, flags in self.close.items():
+                close = z3.Bool(f"close{n}_{next(line.count)}", line.ctx)
+                limit = c - line.q(margin) if c is not None else None
+                near = (z3.Or(*[z3.And(g <= limit, g >= -limit) for g in t.samples]) if limit is not None
+                        else z3.BoolVal(False, line.ctx))
+                earlier = flags[-1] if flags else z3.BoolVal(False, line.ctx)
+                constraints.append(close == z3.Or(z3.And(z3.Not(begins), earlier), z3.And(judged, near)))
+                flags.append(close)
+
+    def next_gap(self, n: int) -> z3.ArithRef:
+        """The gap at the end of tick ``n`` (the run's last sample when the run ends there)."""
+        return self.ticks[n + 1].gap if n + 1 < len(self.ticks) else self.end_gap
+
+    def fails(self, n: int, margin: Fraction, run_end: z3.ArithRef | None,
+              names: Sequence[str] | None = None) -> z3.BoolRef:
+        """Some guarantee (of ``names``) fails on the episode that ends with tick ``n``, in a run whose last tick is
+        ``run_end`` (None: any run, so one that ends with ``n``).  With ``margin``, a failure that clears the
+        guarantee by that much (a clearance failure at a sample inside ``clearance - margin``)."""
+        line = self.episodes.line
+        m = line.q(margin)
+        ctx = line.ctx
+        last = z3.BoolVal(True, ctx) if run_end is None else run_end == n
+        judged = z3.ToReal(self.episodes.lengths[n] - self.episodes.settle)
+        parts: list[z3.BoolRef] = []
+        for clause in self.episodes.contract.guarantees:
+            if names is not None and clause.name not in names:
+                continue
+            if clause.name in ("escape-faster", "follow-slower"):
+                parts.append(self.sums[n] <= -m)
+            elif clause.name == "follow-toward":
+                parts.append(self.escapes[n] >= m)
+            elif clause.name == "in-view":
+                parts.append(self.seen[n] < line.q(_fraction(clause.value or 0.0)) * judged)
+            elif clause.name == "clearance":
+                assert self.clearance is not None and margin in self.close
+                c = self.clearance - m
+                end = self.next_gap(n)
+                parts.append(z3.Or(self.close[margin][n], z3.And(last, end <= c, end >= -c)))
+            else:
+                raise ValueError(f"unknown guarantee {clause.name!r}")
+        return z3.Or(*parts) if parts else z3.BoolVal(False, ctx)
+
+
+def _straight(ticks: list[_Tick], upto: int) -> z3.BoolRef:
+    """No turning decision takes effect before tick ``upto`` (decisions of ticks ``0..upto-1``)."""
+    return z3.And(*[t.decision != TURN for t in ticks[:upto]]) if upto > 0 else z3.BoolVal(True, ticks[0].gap.ctx)
+
+
+def _robust(line: _Line, margin: Fraction, run_end: z3.ArithRef) -> list[z3.BoolRef]:
+    """Every comparison of the run's ticks (up to ``run_end``) clears its threshold by ``margin``."""
+    return [z3.Implies(run_end >= n, z3.Or(x <= line.q(t - margin), x >= line.q(t + margin)))
+            for n, x, t in line.atoms]
+
+
+# ------------------------------------------------------------------------------------------------------
+# the verdicts
 
 
 def _value(model: z3.ModelRef, term: z3.ArithRef) -> Fraction:
@@ -84,168 +462,385 @@ def _value(model: z3.ModelRef, term: z3.ArithRef) -> Fraction:
     return Fraction(found.numerator_as_long(), found.denominator_as_long())
 
 
-def _num(value: Fraction) -> str:
-    return f"{float(value):.9f}".rstrip("0").rstrip(".") or "0"
+def _decimal(value: Fraction, places: int = 9) -> Fraction:
+    return Fraction(round(value * 10**places), 10**places)
 
 
-def _mate_text(body: Body, start: Fraction, speeds: list[Fraction], dt: float, why: str) -> str:
-    """A ``.mate`` script of the head-on motion: ``start`` metres ahead, then one segment per tick."""
+def _text(value: Fraction) -> str:
+    """The exact decimal of ``value`` (a terminating fraction), without trailing zeros."""
+    sign = "-" if value < 0 else ""
+    value = abs(value)
+    whole, rest = divmod(value.numerator, value.denominator)
+    digits = ""
+    while rest and len(digits) < 30:
+        rest *= 10
+        digit, rest = divmod(rest, value.denominator)
+        digits += str(digit)
+    return sign + str(whole) + (f".{digits}" if digits else "")
+
+
+def mate_text(body: Body, start: Fraction, speeds: Sequence[Fraction], why: str) -> str:
+    """A ``.mate`` script of the head-on motion: ``start`` metres ahead, then one segment per control tick
+    (its distance the speed times the tick exactly, so the segments end on the tick times)."""
     x0, y0, heading = body.start
-    x = x0 + float(start) * math.cos(heading)
-    y = y0 + float(start) * math.sin(heading)
-    lines = [f"# bvverify headon: {why}", f"# the mate starts {_num(start)} m ahead on the heading line; per tick "
-             f"of {dt:g} s its speed along the line (+ away): {' '.join(_num(w) for w in speeds)}",
-             f"start {x:.9f} {y:.9f} {math.degrees(heading):.9f}"]
+    dt = Fraction(body.control_tick)
+    lines = [f"# bvverify headon: {why}",
+             f"# the mate starts {_text(start)} m ahead on the heading line; per tick of {body.control_tick:g} s "
+             f"its speed along the line (+ away): {' '.join(_text(w) for w in speeds)}",
+             f"start {x0 + float(start) * math.cos(heading):.12f} {y0 + float(start) * math.sin(heading):.12f} "
+             f"{math.degrees(heading):.12f}"]
     facing = 1  # +1: the mate faces away from the vehicle (the heading), -1: toward it
     for w in speeds:
         if w == 0:
-            lines.append(f"pause {dt:g}")
+            lines.append(f"pause {_text(dt)}")
             continue
         direction = 1 if w > 0 else -1
         if direction != facing:
             lines.append("turn 180")
             facing = direction
-        lines.append(f"line {_num(abs(w) * Fraction(dt))} speed {_num(abs(w))}")
-    lines.append("pause 1")
+        lines.append(f"line {_text(abs(w) * dt)} speed {_text(abs(w))}")
     return "\n".join(lines) + "\n"
+
+
+@record
+class _Found:
+    start: Fraction
+    speeds: tuple[Fraction, ...]
+    episode: tuple[int, int] | None
+    figures: dict[str, float]
+    text: str
+
+
+def prove_headon(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnClass, induction: int = 8,
+                 timeout_ms: int = 120_000) -> HeadOnResult:
+    """The module docstring's verdict for ``contract`` over ``klass``; ``induction``: the largest ``k`` tried
+    (0: bounded only)."""
+    import time
+
+    began = time.perf_counter()
+    result = _prove(vehicle, body, contract, klass, induction, timeout_ms)
+    return HeadOnResult(**{**{f: getattr(result, f) for f in ("contract", "status", "message", "klass", "extent",
+                                                               "induction", "mate", "windows")},
+                           "seconds": time.perf_counter() - began})
+
+
+def _prove(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnClass, induction: int,
+           timeout_ms: int) -> HeadOnResult:
+    dt = body.control_tick
+    cover = klass.text(dt)
+
+    def verdict(status: Status, message: str, extent: str = "none", k: int | None = None, mate: str | None = None,
+                windows: int = 0) -> HeadOnResult:
+        return HeadOnResult(contract.id, status, message, klass, extent, k, mate, windows)
+
+    unsupported = [c.name for c in contract.guarantees if c.name not in GUARANTEES]
+    if unsupported:
+        return verdict(Status.UNKNOWN, f"the head-on encoding has no guarantee {unsupported[0]!r}: not decided")
+    stimulus = vehicle.stimulus
+    if stimulus is None or body.window_steps == "ticks":
+        return verdict(Status.UNKNOWN, "the head-on encoding covers bodies that sample the window within the tick "
+                                       "(no window of ticks): not decided")
+    if reads_context(vehicle.circuit):
+        return _contextual(vehicle, body, contract, klass)
+    if body.initial_left != body.initial_right:
+        return verdict(Status.UNKNOWN, "the body starts turning (initial wheel speeds differ): not decided")
+    table = decision_table(vehicle, body)
+    windows = len(table.delta)
+    horizon = klass.horizon
+
+    def build(witness: bool) -> tuple[_Line, list[z3.BoolRef], _Motion, _Episodes, _Judge, _Judge | None]:
+        ctx = z3.Context()
+        line = _Line(body, table, stimulus.window, klass.speed, ctx)
+        constraints: list[z3.BoolRef] = list(line.facts)
+        d0 = z3.Real("d0", ctx)
+        constraints += [d0 >= line.q(klass.start[0]), d0 <= line.q(klass.start[1])]
+        motion = _motion(line, horizon, d0, constraints)
+        episodes = _Episodes(line, contract, motion, body, constraints)
+        ticks, end = _unroll(line, motion, d0, line.q(body.initial_left), False, constraints)
+        design = _Judge(episodes, ticks, end, contract, constraints)
+        flee = None
+        if witness:
+            wticks, wend = _unroll(line, motion, d0, line.q(body.initial_left), True, constraints)
+            flee = _Judge(episodes, wticks, wend, contract, constraints)
+        return line, constraints, motion, episodes, design, flee
+
+    def solver(line: _Line, constraints: list[z3.BoolRef]) -> z3.Solver:
+        found = _solver(line.ctx, timeout_ms)
+        found.add(*constraints)
+        return found
+
+    def violation(episodes: _Episodes, design: _Judge, margin: Fraction, run_end: z3.ArithRef | None = None) -> z3.BoolRef:
+        return z3.Or(*[z3.And(episodes.ends(n, run_end), episodes.exercised(n, margin),
+                              design.fails(n, margin, run_end), _straight(design.ticks, n))
+                       for n in range(horizon)])
+
+    # (1) does any motion break it?
+    line, constraints, motion, episodes, design, _ = build(False)
+    exact = solver(line, constraints)
+    exact.add(violation(episodes, design, Fraction(0)))
+    answer = exact.check()
+    if answer == z3.unknown:
+        return verdict(Status.UNKNOWN, f"not decided within the time limit ({exact.reason_unknown()}): {cover}",
+                       windows=windows)
+    if answer == z3.sat:
+        return _refute(vehicle, body, contract, klass, table, build, solver, violation, windows)
+    # (2) does any motion take the loop off the line within the horizon?
+    leaving = solver(line, constraints)
+    leaving.add(z3.Or(*[z3.And(t.decision == TURN, _straight(design.ticks, n)) for n, t in
+                        enumerate(design.ticks[:horizon - 1])]))
+    answer = leaving.check()
+    if answer != z3.unsat:
+        if answer == z3.unknown:
+            return verdict(Status.UNKNOWN, f"not decided within the time limit ({leaving.reason_unknown()}): {cover}",
+                           windows=windows)
+        model = leaving.model()
+        turn = next(n for n, t in enumerate(design.ticks) if _value_int(model, t.decision) == TURN)
+        text = _motion_text(body, model, motion, turn + 2, "reaches a turning window")
+        return verdict(Status.UNKNOWN, f"no motion of the class breaks it while the loop stays on the line, but some "
+                       f"motion reaches a window on which the design turns (tick {turn}): the loop leaves the line "
+                       f"there and the proof stops ({cover})", mate=text, windows=windows)
+    # (3) is it exercised at all (not vacuous)?
+    exercised = solver(line, constraints)
+    exercised.add(z3.Or(*[z3.And(episodes.ends(n, None), episodes.exercised(n, Fraction(0)),
+                                 _straight(design.ticks, n)) for n in range(horizon)]))
+    answer = exercised.check()
+    if answer != z3.sat:
+        why = (f"not decided within the time limit ({exercised.reason_unknown()})" if answer == z3.unknown else
+               f"vacuous: no motion of the class exercises it within {horizon} ticks (no {contract.episode} episode "
+               f"meets its assumptions), so nothing is proved")
+        return verdict(Status.UNKNOWN, f"{why}: {cover}", windows=windows)
+    proved = (f"holds for {cover}: proved by bounded model checking over the {windows} head-on windows' decisions")
+    if induction > 0 and _state_invariant(contract):
+        k, why = _k_induction(body, table, stimulus.window, klass, contract, min(induction, horizon - 1), timeout_ms)
+        if k is not None:
+            return verdict(Status.PROVED, f"{proved}, and for every horizon: {k}-induction closes", "unbounded", k,
+                           windows=windows)
+        return verdict(Status.PROVED, f"{proved} (bounded: nothing is claimed after tick {horizon}; {why})",
+                       "bounded", windows=windows)
+    why = ("bounded: nothing is claimed after tick " + str(horizon) +
+           ("" if induction <= 0 else "; its guarantees are means over episodes of any length, not a property of "
+            "one state, so no k-induction is sought"))
+    return verdict(Status.PROVED, f"{proved} ({why})", "bounded", windows=windows)
+
+
+def _solver(ctx: z3.Context, timeout_ms: int) -> z3.Solver:
+    """A solver for these queries: linear real arithmetic under case splits, where z3's older simplex-based
+    arithmetic solver (``smt.arith.solver = 2``) is two to three times faster than its default on the hardest
+    (unsat) queries (benchmarks/bench_headon.py)."""
+    solver = z3.Solver(ctx=ctx)
+    solver.set("timeout", timeout_ms)
+    solver.set("smt.arith.solver", 2)
+    return solver
+
+
+def _state_invariant(contract: Contract) -> bool:
+    """A contract whose claim is a property of each tick: a clearance of the whole run, nothing assumed."""
+    return (contract.episode == "run" and not contract.assumptions
+            and all(c.name == "clearance" for c in contract.guarantees))
+
+
+def _value_int(model: z3.ModelRef, term: z3.ArithRef) -> int:
+    found = model.eval(term, model_completion=True)
+    assert isinstance(found, z3.IntNumRef)
+    return found.as_long()
+
+
+def _motion_text(body: Body, model: z3.ModelRef, motion: _Motion, ticks: int, why: str) -> str:
+    start = _decimal(_value(model, motion.start))
+    return mate_text(body, start, [_decimal(_value(model, w)) for w in motion.w[:ticks]], why)
+
+
+def _k_induction(body: Body, table: DecisionTable, window: int, klass: HeadOnClass, contract: Contract,
+                 largest: int, timeout_ms: int) -> tuple[int | None, str]:
+    """The least ``k <= largest`` for which the claim "the mate is ahead of the vehicle by more than the clearance
+    at every sample, and no decision turns" is ``k``-inductive: every run of ``k`` such ticks from any state (any
+    gap, any wheel speed a straight run reaches) is followed by one more.  It is stronger than the clearance (the
+    mate never gets behind the vehicle); its base case, the first ``k`` ticks from the class's starts, is checked
+    here, so the pair proves the clearance for every horizon."""
+    clearance = _fraction(next(c.value or 0.0 for c in contract.guarantees if c.name == "clearance"))
+
+    def good(line: _Line, t: _Tick) -> z3.BoolRef:
+        return z3.And(t.decision != TURN, *[g > line.q(clearance) for g in t.samples])
+
+    def query(line: _Line, constraints: list[z3.BoolRef], *claims: z3.BoolRef) -> z3.CheckSatResult:
+        solver = _solver(line.ctx, timeout_ms)
+        solver.add(*constraints, *claims)
+        return solver.check()
+
+    for k in range(1, largest + 1):
+        ctx = z3.Context()
+        line = _Line(body, table, window, klass.speed, ctx)
+        constraints: list[z3.BoolRef] = list(line.facts)
+        g0, s0 = z3.Real("g0", ctx), z3.Real("s0", ctx)
+        constraints.append(z3.Or(*[s0 == line.q(s) for s in line.speeds(body)]))
+        motion = _motion(line, k + 1, line.q(0), constraints)
+        ticks, _ = _unroll(line, motion, g0, s0, False, constraints)
+        answer = query(line, constraints, *[good(line, t) for t in ticks[:k]], z3.Not(good(line, ticks[k])))
+        if answer == z3.unknown:
+            return None, f"k-induction reached the time limit at k = {k}"
+        if answer == z3.sat:
+            continue
+        base = _Line(body, table, window, klass.speed, z3.Context())
+        facts: list[z3.BoolRef] = list(base.facts)
+        d0 = z3.Real("d0", base.ctx)
+        facts += [d0 >= base.q(klass.start[0]), d0 <= base.q(klass.start[1])]
+        first, _ = _unroll(base, _motion(base, k, d0, facts), d0, base.q(body.initial_left), False, facts)
+        answer = query(base, facts, z3.Not(z3.And(*[good(base, t) for t in first])))
+        if answer == z3.unsat:
+            return k, ""
+        return None, (f"k-induction: the step closes at k = {k}, but its base (the mate ahead by more than the "
+                      f"clearance, no turn, over the first {k} ticks) " +
+                      ("fails" if answer == z3.sat else "reached the time limit"))
+    return None, f"k-induction did not close for k <= {largest} (no inductive invariant of that depth)"
+
+
+def _refute(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnClass, table: DecisionTable,
+            build: Callable[..., tuple[_Line, list[z3.BoolRef], _Motion, _Episodes, _Judge, _Judge | None]],
+            solver: Callable[[_Line, list[z3.BoolRef]], z3.Solver], violation: Callable[..., z3.BoolRef],
+            windows: int) -> HeadOnResult:
+    """A violation exists: find one that replays (margins), with the flee witness clean where it matters."""
+    dt = body.control_tick
+    cover = klass.text(dt)
+    attributable = [c.name for c in contract.guarantees if c.name in ATTRIBUTABLE]
+
+    def verdict(status: Status, message: str, mate: str | None = None) -> HeadOnResult:
+        return HeadOnResult(contract.id, status, message, klass, "none", None, mate, windows)
+
+    line, constraints, motion, episodes, design, flee = build(bool(attributable))
+    run_end = z3.Int("end", line.ctx)  # the counterexample run's last tick
+    base = [*constraints, run_end >= 0, run_end < klass.horizon]
+    robust = [*_robust(line, MARGIN, run_end), violation(episodes, design, MARGIN, run_end)]
+    clean = [z3.Implies(z3.And(episodes.ends(n, run_end), episodes.exercised(n, Fraction(0))),
+                        z3.Not(flee.fails(n, Fraction(0), run_end, attributable)))
+             for n in range(klass.horizon)] if flee is not None else []
+
+    def check(*claims: z3.BoolRef) -> tuple[z3.CheckSatResult, z3.ModelRef | None, str]:
+        query = solver(line, base)
+        query.add(*claims)
+        answer = query.check()
+        return answer, (query.model() if answer == z3.sat else None), query.reason_unknown()
+
+    if flee is not None:  # some episode the design breaks and the witness keeps (on that episode)?
+        answer, _, reason = check(z3.Or(*[
+            z3.And(episodes.ends(n, None), episodes.exercised(n, Fraction(0)), design.fails(n, Fraction(0), None),
+                   z3.Not(flee.fails(n, Fraction(0), None, attributable)), _straight(design.ticks, n))
+            for n in range(klass.horizon)]))
+        if answer == z3.unknown:
+            return verdict(Status.UNKNOWN, f"a violation exists; whether the flee witness keeps the contract on "
+                                           f"some violating motion was not decided within the time limit ({reason}): "
+                                           f"{cover}")
+        if answer == z3.unsat:
+            answer, model, reason = check(*robust)
+            text = None
+            if model is not None:
+                end = _value_int(model, run_end)
+                text = _motion_text(body, model, motion, end + 1, f"breaks {contract.id} for the flee witness too")
+            return verdict(Status.UNKNOWN, f"beyond the body: every motion of the class that breaks it breaks it for "
+                                           f"the flee witness too (same body, backing off whenever it sees the mate), "
+                                           f"so no design on this body could keep it ({cover})", mate=text)
+    answer, model, reason = check(*robust, *clean)
+    if answer == z3.unknown:
+        return verdict(Status.UNKNOWN, f"a violation exists but none that replays was found within the time "
+                                       f"limit ({reason}): {cover}")
+    if model is None:
+        return verdict(Status.UNKNOWN, f"some motion of the class breaks it only at exact threshold values (not "
+                                       f"replayable in decimals): not decided ({cover})")
+    low, high = 0, _value_int(model, run_end)
+    while low < high:  # the shortest counterexample run
+        middle = (low + high) // 2
+        answer, shorter, _ = check(*robust, *clean, run_end <= middle)
+        if shorter is not None:
+            model, high = shorter, _value_int(shorter, run_end)
+        elif answer == z3.unsat:
+            low = middle + 1
+        else:
+            break
+    end = _value_int(model, run_end)
+    text = _motion_text(body, model, motion, end + 1, f"a counterexample to {contract.id}")
+    found = _figures(model, episodes, design, run_end, end, contract)
+    replayed = _replay(vehicle, body, contract, text, found)
+    return verdict(Status.VIOLATED, f"fails for some motion of the class ({cover}), at the least after {end + 1} "
+                                    f"ticks: {found.text} (z3); {replayed}", mate=text)
+
+
+def _figures(model: z3.ModelRef, episodes: _Episodes, design: _Judge, run_end: z3.ArithRef, end: int,
+             contract: Contract) -> _Found:
+    """The first failing exercised episode of the counterexample run (as the simulator reads it), with z3's figures."""
+    w = tuple(_value(model, x) for x in episodes.motion.w[:end + 1])
+    start = _value(model, episodes.motion.start)
+    for j in range(end + 1):
+        if not z3.is_true(model.eval(z3.And(episodes.ends(j, run_end), episodes.exercised(j, Fraction(0)),
+                                            design.fails(j, Fraction(0), run_end)), model_completion=True)):
+            continue
+        i = episodes.first(model, j)
+        first = i + episodes.settle
+        length = j - first + 1
+        radial = float(sum(_value(model, t.radial) for t in design.ticks[first:j + 1]) / length)
+        escape = float(sum(_value(model, t.escape) for t in design.ticks[first:j + 1]) / length)
+        gaps = [abs(_value(model, g)) for t in design.ticks[first:j + 1] for g in t.samples]
+        if j == end:
+            gaps.append(abs(_value(model, design.next_gap(j))))
+        closest = float(min(gaps))
+        words = (f"the whole run of {end + 1} ticks, closest approach {closest:.3f} m" if contract.episode == "run"
+                 else f"{contract.episode} episode at ticks {i}-{j}, judged from tick {first}: the mate's mean radial "
+                      f"speed {radial:+.3f} m/s, the vehicle's {escape:+.3f} m/s (+: away), closest {closest:.3f} m")
+        return _Found(start, w, (i, j), {"radial": radial, "escape": escape, "closest": closest}, words)
+    raise AssertionError("the model breaks no episode it was asked to break")
+
+
+def _replay(vehicle: Vehicle, body: Body, contract: Contract, text: str, found: _Found) -> str:
+    """The counterexample run in the simulator, the flee witness beside it (as ``sim`` judges it): violated,
+    with z3's figures on the episode, else an internal error (the encoding and the simulator disagree)."""
+    from verifier.sim.behaviour import contract_obligations
+
+    mate = parse_mate(text, "headon-counterexample")
+    controller = Controller(vehicle)
+    trajectory = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick, controller=controller)
+    obligation = contract_obligations(vehicle, body, mate, trajectory, controller, [contract])[0]
+    assert found.episode is not None
+    i, j = found.episode
+    rows = tick_figures(trajectory, mate)
+    run_samples = samples(trajectory, mate, body.axle_length)
+    episode = next((e for e in episodes_of(contract.episode, trajectory, rows, body, run_samples)
+                    if e.first == i and e.last == j), None)
+    problems = []
+    if obligation.status is not Status.VIOLATED:
+        problems.append(f"the simulator's verdict is {obligation.status.value} ({obligation.message})")
+    if episode is None:
+        problems.append(f"the simulator has no {contract.episode} episode at ticks {i}-{j}")
+    else:
+        settle = int((contract.clause("settle") or ContractClause("settle", value=0.0)).value or 0)
+        first = i + settle
+        judged = rows[first:j + 1]
+        radial = math.fsum(r["mate_radial_speed"] for r in judged) / len(judged)
+        escape = math.fsum(r["vehicle_radial_speed"] for r in judged) / len(judged)
+        end = (j + 1) * trajectory.window + (1 if j == len(trajectory.ticks) - 1 else 0)
+        closest = min(s.distance for s in run_samples[first * trajectory.window:end])
+        for name, value in (("radial", radial), ("escape", escape), ("closest", closest)):
+            if abs(value - found.figures[name]) > 1e-6:
+                problems.append(f"{name}: z3 {found.figures[name]!r}, the simulator {value!r}")
+    if problems:
+        raise AssertionError("the head-on encoding and the simulator disagree: " + "; ".join(problems))
+    return f"the simulator agrees to 10^-6 on that episode and says: {obligation.message}"
+
+
+def _contextual(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnClass) -> HeadOnResult:
+    """A circuit that reads the tick context: not encoded.  When the design turns on the class's simplest motion
+    (the mate standing still at the nearest start), that motion is given: the loop leaves the line on it."""
+    text = mate_text(body, _fraction(klass.start[0]), [Fraction(0)] * klass.horizon, "the mate stands still")
+    mate = parse_mate(text, "headon-still")
+    trajectory = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick)
+    turn = next((n for n, t in enumerate(trajectory.ticks) if t.left != t.right), None)
+    why = ("the head-on encoding covers circuits whose window alone decides; this one reads the tick context "
+           "(range rate, wheel levels or carried state)")
+    if turn is None:
+        return HeadOnResult(contract.id, Status.UNKNOWN, f"{why}: not decided", klass, "none")
+    return HeadOnResult(contract.id, Status.UNKNOWN, f"{why}, and it turns on motions of the class (the mate standing "
+                        f"still {klass.start[0]:g} m ahead: the wheels differ from tick {turn}), where no "
+                        f"one-dimensional encoding is exact: not decided", klass, "none", mate=text)
 
 
 def headon_no_collision(vehicle: Vehicle, body: Body, contract: Contract, horizon: int, start: tuple[float, float],
                         speed: float, timeout_ms: int = 120_000) -> HeadOnResult:
-    """The module docstring's verdict for ``contract`` (a ``clearance`` guarantee) over head-on motions."""
-    clearance = _clearance(contract)
-
-    def verdict(status: Status, message: str, mate: str | None = None, windows: int = 0) -> HeadOnResult:
-        return HeadOnResult(status, message, horizon, start, speed, clearance, mate, windows)
-
-    stimulus = vehicle.stimulus
-    if stimulus is None or reads_context(vehicle.circuit) or body.window_steps == "ticks":
-        return verdict(Status.UNKNOWN, "the head-on proof covers circuits whose window of sub-steps alone decides "
-                            "(no range-rate, wheel or carried state, no window of ticks): not decided")
-    if body.initial_left != body.initial_right:
-        return verdict(Status.UNKNOWN, "the body starts turning (initial wheel speeds differ): not decided")
-    perception = make_perception(body, stimulus)
-    centre = perception.sectors[min(int(perception.half_fov * perception.sectors_per_radian), len(stimulus.sectors) - 1)]
-    window, dt = stimulus.window, body.control_tick
-    radii = [Fraction(r).limit_denominator(10**9) for r in perception.radii]
-    levels = perception.levels  # levels[i] for d <= radii[i]
-
-    # the decision table: every head-on window (each step out of view, code 0, or at a level)
-    controller = Controller(vehicle)
-    delta: dict[tuple[int, ...], int | None] = {}  # +1, -1, 0 (kept), None (turns)
-    for codes in itertools.product([0, *levels], repeat=window):
-        track: tuple[tuple[str | None, int], ...] = tuple((None, 0) if c == 0 else (centre, c) for c in codes)
-        decision = controller.decide(track)
-        wheel = decision.wheel
-        delta[codes] = (0 if wheel is None else 1 if (wheel.left, wheel.right) == ("+", "+")
-                        else -1 if (wheel.left, wheel.right) == ("-", "-") else None)
-    windows = len(delta)
-
-    ctx = z3.Context()
-    real = lambda name: z3.Real(name, ctx)  # noqa: E731
-    q = lambda value: z3.RealVal(str(Fraction(value).limit_denominator(10**9)), ctx)  # noqa: E731
-    act = z3.Function("act", *([z3.IntSort(ctx)] * window), z3.IntSort(ctx))
-    facts = [act(*[z3.IntVal(c, ctx) for c in codes]) == z3.IntVal(2 if d is None else d, ctx)
-             for codes, d in delta.items()]
-    step, top, bottom = q(body.speed_step), q(body.max_forward), q(-body.max_backward)
-    offsets = [q(o) for o in sample_offsets(dt, window)]
-    tick = q(dt)
-    d0 = real("d0")
-    constraints = [*facts, d0 >= q(start[0]), d0 <= q(start[1])]
-    m, p, s = d0, q(0), q(body.initial_left)
-    gaps: list[list[z3.ArithRef]] = []  # per tick, the sub-step gaps mate - vehicle (and the end's, last)
-    percepts: list[z3.ArithRef] = []  # every perceived distance (for the margin)
-    turns: list[z3.BoolRef] = []
-    w_vars = []
-    for n in range(horizon):
-        w = real(f"w{n}")
-        w_vars.append(w)
-        constraints += [w >= -q(speed), w <= q(speed)]
-        steps: list[z3.ArithRef] = []
-        for o in offsets:
-            seen = m + w * o - p  # from the pose held at the tick's start
-            percepts.append(seen)
-            code = z3.IntVal(0, ctx)
-            for radius, level in reversed(list(zip(radii, levels))):
-                code = z3.If(seen <= q(radius), z3.IntVal(level, ctx), code)
-            steps.append(z3.If(seen <= 0, z3.IntVal(0, ctx), code))  # at or behind the vehicle: bearing off the view
-        gaps.append([(m + w * o) - (p + s * o) for o in offsets])
-        a = z3.Int(f"a{n}", ctx)
-        constraints.append(a == act(*steps))
-        turns.append(a == 2)
-        nxt = s + step * z3.ToReal(a)
-        s_next = z3.If(a == 2, s, z3.If(nxt > top, top, z3.If(nxt < bottom, bottom, nxt)))
-        m, p = m + w * tick, p + s * tick
-        s = real(f"s{n + 1}")
-        constraints.append(s == s_next)
-    gaps[-1].append(m - p)  # the run's end
-    c = q(clearance)
-
-    def close(gap: z3.ArithRef, margin: Fraction) -> z3.BoolRef:
-        return z3.And(gap <= c - q(margin), gap >= -c + q(margin))
-
-    def violation(margin: Fraction) -> z3.BoolRef:
-        return z3.Or(*[z3.And(z3.Or(*[close(g, margin) for g in gaps[n]]), *[z3.Not(t) for t in turns[:n]])
-                       for n in range(horizon)])
-
-    def solver() -> z3.Solver:
-        found = z3.Solver(ctx=ctx)
-        found.set("timeout", timeout_ms)
-        found.add(*constraints)
-        return found
-
-    def motion(model: z3.ModelRef, why: str) -> str:
-        return _mate_text(body, _value(model, d0), [_value(model, w) for w in w_vars], dt, why)
-
-    cover = (f"every head-on motion starting {start[0]:g}..{start[1]:g} m ahead at speeds up to {speed:g} m/s "
-             f"(changing at tick boundaries), {horizon} ticks of {dt:g} s")
-    robust = solver()
-    robust.add(violation(MARGIN), *[z3.Or(x <= q(r) - q(MARGIN), x >= q(r) + q(MARGIN)) for x in percepts for r in radii])
-    answer = robust.check()
-    if answer == z3.sat:
-        model = robust.model()
-        text = motion(model, f"a counterexample to {contract.id} (clearance > {clearance:g})")
-        values = [[abs(_value(model, g)) for g in row] for row in gaps]
-        first = next(n for n, row in enumerate(values) if min(row) <= Fraction(clearance).limit_denominator(10**9))
-        closest = float(min(min(row) for row in values[:first + 1]))
-        replayed = _replay(vehicle, body, contract, text, first, closest)
-        return verdict(Status.VIOLATED, f"fails for some motion of the class ({cover}): within {closest:.3f} m "
-                            f"in tick {first} (z3; the simulator agrees up to that tick); {replayed}", mate=text, windows=windows)
-    exact = solver()
-    exact.add(violation(Fraction(0)))
-    answer = exact.check()
-    if answer == z3.sat:
-        return verdict(Status.VIOLATED, f"fails for some motion of the class ({cover}), only at exact threshold "
-                            f"values (not replayable in decimals)", mate=motion(exact.model(), "boundary"),
-                            windows=windows)
-    if answer == z3.unknown:
-        return verdict(Status.UNKNOWN, f"not decided within the time limit ({exact.reason_unknown()}): {cover}",
-                            windows=windows)
-    leaving = solver()
-    leaving.add(z3.Or(*[z3.And(turns[n], *[z3.Not(z3.Or(*[close(g, Fraction(0)) for g in gaps[j]])) for j in range(n)],
-                               *[z3.Not(t) for t in turns[:n]]) for n in range(horizon)]))
-    answer = leaving.check()
-    if answer == z3.sat:
-        return verdict(Status.UNKNOWN, f"no motion of the class violates it before a window on which the design "
-                            f"turns, and some motion reaches one ({cover}): the loop leaves the line there, and the "
-                            f"proof stops", mate=motion(leaving.model(), "reaches a turning window"),
-                            windows=windows)
-    if answer == z3.unknown:
-        return verdict(Status.UNKNOWN, f"not decided within the time limit ({leaving.reason_unknown()}): {cover}",
-                            windows=windows)
-    return verdict(Status.PROVED, f"holds for {cover}: proved by bounded model checking over the "
-                        f"{windows} head-on windows' decisions (nothing is claimed after tick {horizon})",
-                         windows=windows)
-
-
-def _replay(vehicle: Vehicle, body: Body, contract: Contract, text: str, tick: int, closest: float) -> str:
-    """The counterexample run in the simulator: its verdict, and its closest approach up to ``tick``, must be the
-    solver's (else an internal error: the encoding and the simulator disagree)."""
-    mate: MatePath = parse_mate(text, "headon-counterexample")
-    trajectory = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick)
-    verdict = judge(contract, trajectory, mate, body)
-    simulated = min(s.distance for s in samples(trajectory, mate, body.axle_length) if s.tick <= tick)
-    if verdict.status is not Status.VIOLATED or abs(simulated - closest) > 1e-6:
-        raise AssertionError(f"the head-on encoding and the simulator disagree: z3's closest approach {closest!r} m "
-                             f"up to tick {tick}, the simulator's {simulated!r} m ({verdict.message})")
-    return f"the whole replay in the simulator: {verdict.message}"
+    """:func:`prove_headon` of a clearance contract, bounded (no k-induction)."""
+    return prove_headon(vehicle, body, contract, HeadOnClass(start, speed, horizon), 0, timeout_ms)
