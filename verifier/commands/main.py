@@ -25,7 +25,7 @@ from verifier.errors import SpecError, render_error
 
 __all__ = ["COMMANDS", "build_parser", "entry", "main"]
 
-COMMANDS = ("init", "check", "trace", "synth", "sim", "fuzz", "headon", "sweep", "report", "export")
+COMMANDS = ("init", "check", "trace", "synth", "sim", "fuzz", "headon", "planar", "sweep", "report", "export")
 """Each subcommand NAME lives in ``verifier.commands.NAME`` with ``add_NAME_parser`` and ``run_NAME``."""
 
 

@@ -48,7 +48,7 @@ from verifier.sim.run import Controller, Trajectory
 from verifier.sim.vehicle import Body, advance, apply_action
 from verifier.stimulus import Position, reads_context
 
-__all__ = ["Abstraction", "PlanarClass", "PlanarGrid", "PlanarResult", "State", "abstract", "image", "path_to",
+__all__ = ["GRIDS", "Abstraction", "PlanarClass", "PlanarGrid", "PlanarResult", "State", "abstract", "image", "path_to",
            "prove_planar", "reach", "unsound_steps"]
 
 EPSILON = 1e-9
@@ -146,10 +146,15 @@ class Abstraction:
         outer = _angle_edges([*self.sector_edges, 0.0, -klass.bearing, klass.bearing], grid.arc, self.far)
         cells += [(self.far, FAR, a, b) for a, b in zip(outer, outer[1:])]  # beyond sensing, by bearing
         self.cells = np.array(cells)
+        self.trig = np.stack([np.cos(self.cells[:, 2]), np.sin(self.cells[:, 2]), np.cos(self.cells[:, 3]),
+                              np.sin(self.cells[:, 3])], axis=1)
         self.rings = np.array(rings)
         self._ring_cells: list[list[int]] = [[] for _ in rings]
         for index, (low, _, _, _) in enumerate(cells):
             self._ring_cells[rings.index(low)].append(index)
+        self.ring_first = np.array([cells[0] for cells in self._ring_cells] + [len(cells)])
+        """The first cell of each ring (the far ring last), and one past the last cell."""
+        self.ring_ends = np.array([*rings[1:], FAR])
         self._cover()
         self.regions = self._regions()
         self._codes: dict[int, tuple[tuple[Position, ...], ...]] = {}
@@ -184,14 +189,20 @@ class Abstraction:
 
     def distances(self, x: np.ndarray, y: np.ndarray, cells: np.ndarray | None = None) -> np.ndarray:
         """Exact distances from the points ``(x, y)`` (frame of the cells) to the cells (all, or ``cells``):
-        inside a cell's angular range the radial gap, else the nearer of its two radial edges."""
+        inside a cell's angular range (every cell is at most ``pi`` wide) the radial gap, else the nearer of its
+        two radial edges."""
         c = self.cells if cells is None else self.cells[cells]
-        r0, r1, a0, a1 = (c[:, i][None, :] for i in range(4))
-        rho = np.hypot(x, y)[:, None]
-        phi = np.arctan2(y, x)[:, None]
-        inside = np.mod(phi - a0, 2 * math.pi) <= (a1 - a0) + 1e-12
+        t = self.trig if cells is None else self.trig[cells]
+        r0, r1 = c[:, 0][None, :], c[:, 1][None, :]
+        x, y = x[:, None], y[:, None]
+        rho = np.hypot(x, y)
+        along0 = x * t[:, 0][None, :] + y * t[:, 1][None, :]  # rho cos(phi - a0)
+        along1 = x * t[:, 2][None, :] + y * t[:, 3][None, :]
+        cross0 = y * t[:, 0][None, :] - x * t[:, 1][None, :]  # rho sin(phi - a0)
+        cross1 = x * t[:, 3][None, :] - y * t[:, 2][None, :]  # rho sin(a1 - phi)
+        inside = (cross0 >= -1e-12) & (cross1 >= -1e-12)
         radial = np.maximum(np.maximum(r0 - rho, rho - r1), 0.0)
-        edge = np.minimum(_to_edge(rho, phi, a0, r0, r1), _to_edge(rho, phi, a1, r0, r1))
+        edge = np.minimum(_to_edge(rho, along0, r0, r1), _to_edge(rho, along1, r0, r1))
         return np.where(inside, radial, edge)  # type: ignore[no-any-return]
 
     def motion(self, wheels: Wheels) -> tuple[list[tuple[float, float]], tuple[float, float, float]]:
@@ -288,7 +299,13 @@ class Abstraction:
             dx, dy = points[:, 0] - ex, points[:, 1] - ey
             x, y = cos * dx + sin * dy, -sin * dx + cos * dy
             radius = self.cover_radius[cell] + self.reach + EPSILON
-            found = np.nonzero((self.distances(x, y) <= radius).any(axis=0))[0]
+            rho = np.hypot(x, y)
+            # only the rings the points can reach (cells are stored ring by ring, the far ones last)
+            first = int(np.searchsorted(self.ring_ends, rho.min() - radius, side="left"))
+            last = int(np.searchsorted(self.rings, rho.max() + radius, side="right"))
+            candidates = np.arange(self.ring_first[first], self.ring_first[min(last, len(self.ring_first) - 1)])
+            near = (self.distances(x, y, candidates) <= radius).any(axis=0)
+            found = candidates[near]
         self._successors[key] = found
         return found
 
@@ -342,10 +359,11 @@ class Abstraction:
         raise AssertionError(f"no cell holds ({x}, {y})")
 
 
-def _to_edge(rho: np.ndarray, phi: np.ndarray, angle: np.ndarray, r0: np.ndarray, r1: np.ndarray) -> np.ndarray:
-    """Distance from points (polar) to the radial segment at ``angle`` from ``r0`` to ``r1``."""
-    along = np.clip(rho * np.cos(phi - angle), r0, r1)
-    return np.sqrt(np.maximum(rho * rho + along * along - 2 * rho * along * np.cos(phi - angle), 0.0))  # type: ignore[no-any-return]
+def _to_edge(rho: np.ndarray, along: np.ndarray, r0: np.ndarray, r1: np.ndarray) -> np.ndarray:
+    """Distance from points at ``rho`` whose projection on a radial edge's direction is ``along`` to the edge's
+    segment from ``r0`` to ``r1``."""
+    nearest = np.clip(along, r0, r1)
+    return np.sqrt(np.maximum(rho * rho + nearest * nearest - 2 * nearest * along, 0.0))  # type: ignore[no-any-return]
 
 
 def _point_edge(rho: float, phi: float, angle: float, r0: float, r1: float) -> float:
@@ -447,11 +465,28 @@ def abstract(vehicle: Vehicle, body: Body, klass: PlanarClass, clearance: float,
     return Abstraction(vehicle, body, klass, clearance, grid)
 
 
-def prove_planar(vehicle: Vehicle, body: Body, contract: Contract, klass: PlanarClass, grid: PlanarGrid | None = None,
-                 tries: int = 12) -> PlanarResult:
-    """The module docstring's verdict for ``contract`` (a clearance of the whole run, nothing assumed)."""
-    from verifier.sim.planar_paths import Concrete, Spurious, concretise
+GRIDS = (PlanarGrid(ring=0.1, arc=0.2, patch=0.05), PlanarGrid(ring=0.05, arc=0.1, patch=0.025, near=1.0))
+"""The refinement schedule: a coarse grid, then a fine one (halved again within 1 m) when the coarse one neither
+proves nor refutes."""
 
+
+@record
+class _Level:
+    """One grid's outcome."""
+
+    status: Status
+    text: str
+    cells: int
+    states: int
+    spurious: int = 0
+    mate: str | None = None
+
+
+def prove_planar(vehicle: Vehicle, body: Body, contract: Contract, klass: PlanarClass,
+                 grids: Sequence[PlanarGrid] = GRIDS, tries: int = 12) -> PlanarResult:
+    """The module docstring's verdict for ``contract`` (a clearance of the whole run, nothing assumed), on each grid
+    of ``grids`` in turn until one proves or refutes it; at most ``tries`` abstract counterexamples are
+    concretised per grid."""
     began = time.perf_counter()
 
     def verdict(status: Status, message: str, **extra: object) -> PlanarResult:
@@ -470,16 +505,35 @@ def prove_planar(vehicle: Vehicle, body: Body, contract: Contract, klass: Planar
                                        "reads the tick context (range rate, wheel levels or carried state), which "
                                        "would multiply its states by the reachable contexts: not decided")
     clearance = float(contract.guarantees[0].value or 0.0)
-    abstraction = abstract(vehicle, body, klass, clearance, grid)
+    controller = Controller(vehicle)
+    levels: list[_Level] = []
+    for grid in grids:
+        level = _decide(Abstraction(vehicle, body, klass, clearance, grid, controller), contract, tries)
+        levels.append(level)
+        if level.status is not Status.UNKNOWN:
+            break
+    last = levels[-1]
+    earlier = "".join(f"; first, on a coarser grid: {lv.text}" for lv in levels[:-1])
+    extra = {"cells": last.cells, "states": last.states, "spurious": sum(lv.spurious for lv in levels),
+             "mate": last.mate or next((lv.mate for lv in levels if lv.mate), None)}
+    if last.status is Status.PROVED:
+        return verdict(Status.PROVED, f"holds for {cover}, for every horizon: {last.text}{earlier}", **extra)
+    if last.status is Status.VIOLATED:
+        return verdict(Status.VIOLATED, f"fails for some motion of the class ({cover}): {last.text}{earlier}", **extra)
+    return verdict(Status.UNKNOWN, f"not decided for {cover}: {last.text}{earlier}", **extra)
+
+
+def _decide(abstraction: Abstraction, contract: Contract, tries: int) -> _Level:
+    """Reachability on one grid, then its abstract counterexamples concretised."""
+    from verifier.sim.planar_paths import Concrete, Spurious, concretise
+
     found = reach(abstraction)
-    cells = len(abstraction.cells)
+    cells, states = len(abstraction.cells), len(found.order)
     if not found.complete:
-        return verdict(Status.UNKNOWN, f"the abstraction's reachable states exceed the limit: not decided ({cover})",
-                       cells=cells, states=len(found.order))
+        return _Level(Status.UNKNOWN, "the abstraction's reachable states exceed the limit", cells, states)
     if not found.unsafe:
-        return verdict(Status.PROVED, f"holds for {cover}, for every horizon: no unsafe state is reachable in the "
-                                      f"abstraction ({cells} cells, {len(found.order)} reachable states)",
-                       cells=cells, states=len(found.order))
+        return _Level(Status.PROVED, f"no unsafe state is reachable in the abstraction ({cells} cells, {states} "
+                                     f"reachable states)", cells, states)
     spurious = beyond = undecided = 0
     beyond_mate: str | None = None
     seen: set[tuple[Window, ...]] = set()
@@ -496,21 +550,20 @@ def prove_planar(vehicle: Vehicle, body: Body, contract: Contract, klass: Planar
             spurious += 1
         elif isinstance(outcome, Concrete):
             if outcome.status is Status.VIOLATED:
-                return verdict(Status.VIOLATED, f"fails for some motion of the class ({cover}): {outcome.message}",
-                               cells=cells, states=len(found.order), mate=outcome.mate, spurious=spurious)
+                return _Level(Status.VIOLATED, f"{outcome.message} ({cells} cells; {spurious} spurious abstract "
+                                               f"counterexamples before it)", cells, states, spurious, outcome.mate)
             beyond += 1
             beyond_mate = beyond_mate or outcome.mate
         else:
             undecided += 1
     tried = spurious + beyond + undecided
-    parts = [f"{len(found.unsafe)} reachable unsafe abstract states", f"{tried} counterexample paths tried",
-             f"{spurious} spurious (no motion of the class realises them)"]
+    parts = [f"{len(found.unsafe)} reachable unsafe abstract states ({cells} cells)",
+             f"{tried} counterexample paths tried", f"{spurious} spurious (no motion of the class realises them)"]
     if beyond:
         parts.append(f"{beyond} realised but beyond the body (the flee witness collides too)")
     if undecided:
         parts.append(f"{undecided} neither realised nor shown spurious")
-    return verdict(Status.UNKNOWN, f"not decided for {cover}: {', '.join(parts)}; a finer grid may decide it",
-                   cells=cells, states=len(found.order), mate=beyond_mate, spurious=spurious)
+    return _Level(Status.UNKNOWN, ", ".join(parts), cells, states, spurious, beyond_mate)
 
 
 # ------------------------------------------------------------------------------------------------------
