@@ -29,7 +29,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
      "verifier.sim.run"),
     ("verifier.sim.contracts", "verifier.sim.behaviour", "verifier.sim.output", "verifier.sim.traces", "verifier.sim.headon",
      "verifier.sim.planar", "verifier.sim.planar_paths"),
-    ("verifier.check", "verifier.provenance", "verifier.fuzz.*", "verifier.render_text", "verifier.report_json",
+    ("verifier.check", "verifier.provenance", "verifier.proofs", "verifier.fuzz.*", "verifier.render_text", "verifier.report_json",
      "verifier.report.*", "verifier.scaffold", "verifier.reconstructions"),
     ("verifier.api", "verifier.sweep.*"),
     ("verifier.commands.*", "verifier.cli", "verifier.__main__"),

@@ -11,10 +11,12 @@ from verifier.stimulus import needs_tick_context
 
 
 def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str] | None = None,
-               engine: str = "smt", activity: int | None = None) -> CheckReport:
+               engine: str = "smt", activity: int | None = None, closed_loop: bool = False) -> CheckReport:
     """Trace obligations, then (when the spec has a stimulus model) the SMT obligations, decided by
     ``engine`` (:mod:`verifier.engines`: ``smt``, ``enumerate`` or ``auto``); the activity bounds over one
-    window, or with ``activity`` over runs of that many windows (:func:`verifier.bounds.check_bounds`)."""
+    window, or with ``activity`` over runs of that many windows (:func:`verifier.bounds.check_bounds`); the
+    closed-loop proofs over classes of motions (:mod:`verifier.proofs`) with ``closed_loop`` or when ``kinds``
+    names them (they take seconds per contract, so they are asked for)."""
     started = time.perf_counter()
     from verifier.trace import check_trace
 
@@ -53,6 +55,12 @@ def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str
         result = check_behaviour(vehicle, [Path(mate_file) for mate_file, _ in vehicle.simulations], contracts=universal)
         obligations.extend(result.obligations)
         warnings.extend(result.warnings)
+    proofs = frozenset({"headon", "planar"})
+    if vehicle.contracts and (closed_loop or (kinds is not None and kinds & proofs)):
+        from verifier.proofs import closed_loop_obligations
+
+        obligations.extend(closed_loop_obligations(vehicle, None if kinds is None or not kinds & proofs
+                                                   else kinds & proofs))
     if any(c.statistical is not None for c in vehicle.contracts) and vehicle.stimulus is not None \
             and (kinds is None or "statistical" in kinds):
         from verifier.fuzz.statistical import check_statistical

@@ -183,8 +183,12 @@ def render_report(report: CheckReport, verbose: bool = False) -> str:
     sampled = sum(int(runs) for o in report.obligations if o.kind == "statistical"
                   for runs in [(o.details or {}).get("runs")] if isinstance(runs, int))
     for evidence, counts in report.by_evidence().items():
+        unbounded = sum(1 for o in report.obligations if o.kind == "headon" and o.status is Status.PROVED
+                        and (o.details or {}).get("extent") == "unbounded")
         what = EVIDENCE_TEXT[evidence] + (f", {simulated} motion(s)" if evidence == "simulation" else
-                                          f", {sampled} sampled run(s)" if evidence == "statistical" else "")
+                                          f", {sampled} sampled run(s)" if evidence == "statistical" else
+                                          f", {unbounded} of them unbounded" if evidence == "headon" and counts["proved"]
+                                          else "")
         expected = f", {counts['expected']} expected" if counts["expected"] else ""
         passed = (f"{counts['holds']} hold{'s' if counts['holds'] == 1 else ''}" if evidence in ("simulation", "statistical")
                   else f"{counts['proved']} proved")

@@ -108,14 +108,20 @@ class Cause:
         return f"{self.what}: {self.change}"
 
 
-EVIDENCE = {"trace": "structure", "behaviour": "simulation", "statistical": "statistical"}
+EVIDENCE = {"trace": "structure", "behaviour": "simulation", "headon": "headon", "planar": "abstraction",
+            "statistical": "statistical"}
 """What backs a verdict of each kind: ``solver`` (proved over every input the stimulus model allows,
 the default), ``structure`` (the spec's links, checked exhaustively), ``simulation`` (the simulated
-motions of the spec only -- evidence, never a proof over all motions), ``statistical`` (an estimate over
-a declared distribution of sampled motions at a declared confidence -- statistical evidence, never a proof)."""
+motions of the spec only -- evidence, never a proof over all motions), ``headon`` (z3 over every head-on mate
+motion of a class: bounded to a horizon, or unbounded by k-induction), ``abstraction`` (reachability over a finite
+abstraction of every planar mate motion of a class, every horizon), ``statistical`` (an estimate over a declared
+distribution of sampled motions at a declared confidence -- statistical evidence, never a proof)."""
 EVIDENCE_TEXT = {"solver": "proved over all inputs", "structure": "checked over the whole spec",
                  "simulation": "shown on the simulated motions (evidence, not a proof)",
+                 "headon": "proved over every head-on mate motion of a class (bounded to H ticks, or unbounded)",
+                 "abstraction": "proved over every planar mate motion of a class (by a finite abstraction)",
                  "statistical": "estimated on sampled motions at a declared confidence (statistical evidence, not a proof)"}
+EVIDENCE_ORDER = ("structure", "solver", "headon", "abstraction", "simulation", "statistical")
 
 
 def evidence_of(kind: str) -> str:
@@ -140,6 +146,8 @@ class Kind(enum.StrEnum):
     ROBUST = "robust"
     BOUND = "bound"
     BEHAVIOUR = "behaviour"
+    HEADON = "headon"
+    PLANAR = "planar"
     STATISTICAL = "statistical"
 
     @property
@@ -154,7 +162,7 @@ class Kind(enum.StrEnum):
     @property
     def solver(self) -> bool:
         """Decided by a solver (or the enumeration engine) over the input domain."""
-        return self not in (Kind.TRACE, Kind.BEHAVIOUR, Kind.STATISTICAL)
+        return self not in (Kind.TRACE, Kind.BEHAVIOUR, Kind.HEADON, Kind.PLANAR, Kind.STATISTICAL)
 
 
 _KIND_TEXT = {
@@ -177,6 +185,10 @@ _KIND_TEXT = {
     Kind.BOUND: ("Activity bounds", "No run of the declared length, on any input the stimulus model allows, exceeds "
                  "a declared limit on spikes per step, spikes per neuron or total potential (epileptic activity)."),
     Kind.BEHAVIOUR: ("Behaviour", "The vehicle's simulated behaviour meets its requirement."),
+    Kind.HEADON: ("Head-on proof", "A closed-loop contract holds for every mate motion on the vehicle's heading line "
+                  "of a class, up to a horizon or for every horizon (z3; check --closed-loop)."),
+    Kind.PLANAR: ("Planar proof", "No-collision holds for every planar mate motion of a class, for every horizon "
+                  "(reachability over a finite abstraction; check --closed-loop)."),
     Kind.STATISTICAL: ("Statistical guarantee", "A contract holds with at least the declared probability over its "
                        "declared distribution of sampled motions, at the declared confidence (statistical model "
                        "checking: evidence, not a proof)."),
@@ -210,7 +222,7 @@ class CheckReport:
         for o in self.obligations:
             counts = result.setdefault(evidence_of(o.kind), {s.value: 0 for s in Status})
             counts[o.status.value] += 1
-        return {k: result[k] for k in ("structure", "solver", "simulation", "statistical") if k in result}
+        return {k: result[k] for k in EVIDENCE_ORDER if k in result}
 
     def expected(self) -> tuple[Obligation, ...]:
         """The obligations whose declared expected finding still holds (status ``expected``)."""

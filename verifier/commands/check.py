@@ -50,7 +50,13 @@ def add_check_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
     check.add_argument("--only", action="append", metavar="KIND", choices=list(KIND_ORDER),
                        help="check only obligations of this kind (repeatable); only their queries run")
     check.add_argument("--trace-dir", metavar="DIR",
-                       help="write each violated obligation's step-by-step run as DIR/<id>.vcd (GTKWave) and .csv")
+                       help="write each violated obligation's step-by-step run as DIR/<id>.vcd (GTKWave) and .csv, "
+                            "and each closed-loop proof's motion as DIR/<id>.mate")
+    check.add_argument("--closed-loop", action="store_true",
+                       help="also prove the closed-loop contracts over classes of motions: headon/ID for every "
+                            "head-on motion (z3, 30 ticks, k-induction), planar/ID (no-collision) for every planar "
+                            "motion (finite abstraction); about 10 s per spec, so asked for (--only headon / planar "
+                            "runs one kind)")
     add_models_option(check)
     return check
 
@@ -106,7 +112,7 @@ def run_check(args: argparse.Namespace, out: TextIO) -> int:
     if args.activity is not None:
         _check_activity(args.activity, vehicle)
     report = run_checks(vehicle, timeout_s=args.timeout, kinds=frozenset(args.only) if args.only else None,
-                        engine=args.engine, activity=args.activity)
+                        engine=args.engine, activity=args.activity, closed_loop=args.closed_loop)
     code, confirmation = report.exit_code, None
     if args.confirm:
         from verifier.confirm import confirm_report
@@ -203,6 +209,9 @@ def _write_traces(report: CheckReport, vehicle: Vehicle, directory: Path) -> Non
             stem = o.id.replace("/", "__")
             files[f"{stem}.csv"] = trace_csv(trace)
             files[f"{stem}.vcd"] = trace_vcd(trace, report.spec)
+    from verifier.proofs import motions
+
+    files.update(motions(report.obligations))
     with replaced_directory(directory) as staging:
         for name, text in files.items():
             write_atomically(staging / name, text)

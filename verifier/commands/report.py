@@ -37,6 +37,10 @@ def add_report_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
     report.add_argument("--fuzz", metavar="FILE",
                         help="a `bvverify fuzz SPEC --json` document of the same spec: shown as the third kind of "
                              "evidence (fuzzed: examples, exercised, failures), apart from proofs and simulations")
+    report.add_argument("--closed-loop", action="store_true",
+                        help="also prove the closed-loop contracts over classes of motions (check --closed-loop): "
+                             "their own kinds of evidence in the report, each counterexample motion written as "
+                             "DIR/<id>.mate beside it")
     report.add_argument("--beside", metavar="SPEC",
                         help="another spec simulated on the same mate motions: each figure shows both trajectories "
                              "side by side, the caption both designs' speeds per episode")
@@ -72,7 +76,7 @@ def run_report(args: argparse.Namespace, out: TextIO) -> int:
         sys.stderr.flush()
 
     stage("checking every obligation")
-    report = run_checks(vehicle, timeout_s=args.timeout)
+    report = run_checks(vehicle, timeout_s=args.timeout, closed_loop=args.closed_loop)
     summary = f"bvverify report {args.spec}: {_counts(report)}\n"
     with contextlib.ExitStack() as stack:
         scratch = None
@@ -93,6 +97,10 @@ def run_report(args: argparse.Namespace, out: TextIO) -> int:
             figures += beside_figures(vehicle, other, scratch)
         stage("drawing the diagrams and rendering HTML, Markdown and JSON")
         files, code = build_files(vehicle, report, figures, fuzz)
+        if args.closed_loop:
+            from verifier.proofs import motions
+
+            files.update(motions(report.obligations))
     try:
         write_report(files, target)
     except OSError as error:

@@ -4,9 +4,9 @@
 within ``±B`` of its start heading, and moves on any path at a speed of at most ``V`` (turning as it likes).
 
 **The abstract state** at a tick's start: the *cell* of the mate's position in the vehicle's own frame (a
-polar grid: rings of the distance, sectors of the bearing, whose edges include every proximity radius and
-every sector edge of the perception, and one *far* cell beyond sensing), and the vehicle's two wheel speeds
-(the finite set ``apply_action`` reaches).  A circuit that reads the tick context is not abstracted (its
+polar grid: rings of the distance, sectors of the bearing, whose edges include every proximity radius, every
+sector edge of the perception and the start region's edges; beyond sensing, *far* cells by bearing), and the
+vehicle's two wheel speeds (the finite set ``apply_action`` reaches).  A circuit that reads the tick context is not abstracted (its
 carried state and range rate would multiply the states by the thousands).
 
 **Every concrete tick is over-approximated** (spec/SEMANTICS.md, *Planar abstraction*): with ``e_k = k V dt/W``
@@ -17,7 +17,8 @@ the farthest the mate can be at sub-step ``k`` from where it was at the tick's s
 * the tick is *unsafe* when the vehicle's own position at sub-step ``k`` (on its exact arc) comes within
   ``c + e_k`` of the cell;
 * the next cell is any cell within ``δ + V dt`` of the image of the cell's covering points (each within ``δ``
-  of every point of its patch) under the vehicle's rigid motion over the tick;
+  of every point of its patch) under the vehicle's rigid motion over the tick (a far cell's: by its bearings,
+  :meth:`Abstraction._far_successors`);
 * the next wheel speeds are those of the decision on any window of the step-wise code sets (the interpreter's,
   memoised).
 
