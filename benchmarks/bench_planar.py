@@ -23,7 +23,8 @@ from planar_runs import check_runs  # noqa: E402
 
 from verifier import api  # noqa: E402
 from verifier.sim.behaviour import default_body_path  # noqa: E402
-from verifier.sim.planar import GRIDS, PlanarClass, abstract, prove_planar  # noqa: E402
+from verifier.sim.planar import GRIDS, PlanarClass, abstract  # noqa: E402
+from verifier.sim.planar_paths import prove_planar  # noqa: E402
 from verifier.sim.vehicle import load_body  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent

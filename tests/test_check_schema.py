@@ -50,8 +50,9 @@ def test_both_specs_validate(spec: str, in_repo: Path) -> None:
     code, document = check_json(spec)  # validates
     assert code == document["exit_code"] and document["obligations"]
     # neither committed spec declares activity bounds (tests/specs/bounds/ has specs that do) or a statistical
-    # guarantee (tests/test_smc.py makes one in a copy)
-    absent = {"bound", "statistical"} | ({"situation"} if "repaired" not in spec else set())
+    # guarantee (tests/test_smc.py makes one in a copy); the closed-loop proofs are asked for (--closed-loop,
+    # tests/test_closed_loop_evidence.py)
+    absent = {"bound", "statistical", "headon", "planar"} | ({"situation"} if "repaired" not in spec else set())
     assert {o["kind"] for o in document["obligations"]} == set(KIND_ORDER) - absent
 
 

@@ -24,8 +24,8 @@ from verifier import api
 from verifier.cli import main
 from verifier.results import Status
 from verifier.sim.behaviour import default_body_path
-from verifier.sim.planar import GRIDS, Abstraction, PlanarClass, abstract, prove_planar
-from verifier.sim.planar_paths import Spurious, concretise, realise
+from verifier.sim.planar import GRIDS, Abstraction, PlanarClass, abstract
+from verifier.sim.planar_paths import Spurious, concretise, prove_planar, realise
 from verifier.sim.vehicle import load_body
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -25,7 +25,8 @@ from verifier.results import Kind, Obligation, Status
 from verifier.sim.behaviour import contract_obligations, default_body_path
 from verifier.sim.headon import HeadOnClass, HeadOnResult, prove_headon
 from verifier.sim.mate import parse_mate
-from verifier.sim.planar import PlanarClass, PlanarResult, prove_planar
+from verifier.sim.planar import PlanarClass, PlanarResult
+from verifier.sim.planar_paths import prove_planar
 from verifier.sim.run import Controller, simulate_closed_loop
 from verifier.sim.vehicle import Body, load_body
 

@@ -61,7 +61,8 @@ def run_planar(args: argparse.Namespace, out: TextIO) -> int:
     from verifier.loader import load_spec
     from verifier.results import Status
     from verifier.sim.behaviour import default_body_path
-    from verifier.sim.planar import GRIDS, PlanarClass, PlanarGrid, prove_planar
+    from verifier.sim.planar import GRIDS, PlanarClass, PlanarGrid
+    from verifier.sim.planar_paths import prove_planar
     from verifier.sim.vehicle import load_body
 
     if not (math.isfinite(args.bearing) and 0 < args.bearing <= 180):

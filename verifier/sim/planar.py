@@ -34,23 +34,22 @@ from __future__ import annotations
 
 import itertools
 import math
-import time
 from collections import deque
 from collections.abc import Iterator, Sequence
 
 import numpy as np
 
-from verifier.model import Contract, Vehicle, WheelAction
+from verifier.model import Vehicle, WheelAction
 from verifier.records import record
 from verifier.results import Status
 from verifier.sim.perception import make_perception
 from verifier.sim.contracts import Sample
 from verifier.sim.run import Controller, Trajectory
 from verifier.sim.vehicle import Body, advance, apply_action
-from verifier.stimulus import Position, reads_context
+from verifier.stimulus import Position
 
 __all__ = ["GRIDS", "Abstraction", "PlanarClass", "PlanarGrid", "PlanarResult", "State", "abstract", "image", "path_to",
-           "prove_planar", "reach", "unsound_steps"]
+           "reach", "unsound_steps"]
 
 EPSILON = 1e-9
 """Every distance test is widened by this much (m): rounding cannot move a point out of a region it touches."""
@@ -437,7 +436,7 @@ def reach(abstraction: Abstraction, limit: int = 2_000_000) -> Reach:
     return Reach(tuple(order), parent, tuple(unsafe), True)
 
 
-def _by_the_vehicle_first(abstraction: Abstraction, unsafe: Sequence[tuple[State, int]]) -> list[tuple[State, int]]:
+def by_the_vehicle_first(abstraction: Abstraction, unsafe: Sequence[tuple[State, int]]) -> list[tuple[State, int]]:
     """The unsafe states, those where the vehicle's own motion brings it within the clearance of a mate that
     stands still (and out of it at rest) first, each group in breadth-first order: a collision the flee witness
     (at rest when it sees nothing) avoids is more likely among them."""
@@ -469,102 +468,6 @@ def abstract(vehicle: Vehicle, body: Body, klass: PlanarClass, clearance: float,
 GRIDS = (PlanarGrid(ring=0.1, arc=0.2, patch=0.05), PlanarGrid(ring=0.05, arc=0.1, patch=0.025, near=1.0))
 """The refinement schedule: a coarse grid, then a fine one (halved again within 1 m) when the coarse one neither
 proves nor refutes."""
-
-
-@record
-class _Level:
-    """One grid's outcome."""
-
-    status: Status
-    text: str
-    cells: int
-    states: int
-    spurious: int = 0
-    mate: str | None = None
-
-
-def prove_planar(vehicle: Vehicle, body: Body, contract: Contract, klass: PlanarClass,
-                 grids: Sequence[PlanarGrid] = GRIDS, tries: int = 12) -> PlanarResult:
-    """The module docstring's verdict for ``contract`` (a clearance of the whole run, nothing assumed), on each grid
-    of ``grids`` in turn until one proves or refutes it; at most ``tries`` abstract counterexamples are
-    concretised per grid."""
-    began = time.perf_counter()
-
-    def verdict(status: Status, message: str, **extra: object) -> PlanarResult:
-        return PlanarResult(contract.id, status, message, klass, seconds=time.perf_counter() - began,
-                            **extra)  # type: ignore[arg-type]
-
-    cover = klass.text()
-    if contract.episode != "run" or contract.assumptions or [c.name for c in contract.guarantees] != ["clearance"]:
-        return verdict(Status.UNKNOWN, "the planar abstraction decides a clearance of the whole run with nothing "
-                                       "assumed (no-collision); this contract is another: not decided")
-    if vehicle.stimulus is None or body.window_steps == "ticks":
-        return verdict(Status.UNKNOWN, "the planar abstraction covers bodies that sample the window within the tick: "
-                                       "not decided")
-    if reads_context(vehicle.circuit):
-        return verdict(Status.UNKNOWN, "the planar abstraction covers circuits whose window alone decides; this one "
-                                       "reads the tick context (range rate, wheel levels or carried state), which "
-                                       "would multiply its states by the reachable contexts: not decided")
-    clearance = float(contract.guarantees[0].value or 0.0)
-    controller = Controller(vehicle)
-    levels: list[_Level] = []
-    for grid in grids:
-        level = _decide(Abstraction(vehicle, body, klass, clearance, grid, controller), contract, tries)
-        levels.append(level)
-        if level.status is not Status.UNKNOWN:
-            break
-    last = levels[-1]
-    earlier = "".join(f"; first, on a coarser grid: {lv.text}" for lv in levels[:-1])
-    extra = {"cells": last.cells, "states": last.states, "spurious": sum(lv.spurious for lv in levels),
-             "mate": last.mate or next((lv.mate for lv in levels if lv.mate), None)}
-    if last.status is Status.PROVED:
-        return verdict(Status.PROVED, f"holds for {cover}, for every horizon: {last.text}{earlier}", **extra)
-    if last.status is Status.VIOLATED:
-        return verdict(Status.VIOLATED, f"fails for some motion of the class ({cover}): {last.text}{earlier}", **extra)
-    return verdict(Status.UNKNOWN, f"not decided for {cover}: {last.text}{earlier}", **extra)
-
-
-def _decide(abstraction: Abstraction, contract: Contract, tries: int) -> _Level:
-    """Reachability on one grid, then its abstract counterexamples concretised."""
-    from verifier.sim.planar_paths import Concrete, Spurious, concretise
-
-    found = reach(abstraction)
-    cells, states = len(abstraction.cells), len(found.order)
-    if not found.complete:
-        return _Level(Status.UNKNOWN, "the abstraction's reachable states exceed the limit", cells, states)
-    if not found.unsafe:
-        return _Level(Status.PROVED, f"no unsafe state is reachable in the abstraction ({cells} cells, {states} "
-                                     f"reachable states)", cells, states)
-    spurious = beyond = undecided = 0
-    beyond_mate: str | None = None
-    seen: set[tuple[Window, ...]] = set()
-    for state, step in _by_the_vehicle_first(abstraction, found.unsafe):
-        if spurious + beyond + undecided >= tries:
-            break
-        path = path_to(found, state)
-        windows = tuple(w for _, w in path[:-1] if w is not None)
-        if windows in seen:  # another cell at the end of the same run of windows: the same concrete question
-            continue
-        seen.add(windows)
-        outcome = concretise(abstraction, path, step, contract)
-        if isinstance(outcome, Spurious):
-            spurious += 1
-        elif isinstance(outcome, Concrete):
-            if outcome.status is Status.VIOLATED:
-                return _Level(Status.VIOLATED, f"{outcome.message} ({cells} cells; {spurious} spurious abstract "
-                                               f"counterexamples before it)", cells, states, spurious, outcome.mate)
-            beyond += 1
-            beyond_mate = beyond_mate or outcome.mate
-        else:
-            undecided += 1
-    tried = spurious + beyond + undecided
-    parts = [f"{len(found.unsafe)} reachable unsafe abstract states ({cells} cells)",
-             f"{tried} counterexample paths tried", f"{spurious} spurious (no motion of the class realises them)"]
-    if beyond:
-        parts.append(f"{beyond} realised but beyond the body (the flee witness collides too)")
-    if undecided:
-        parts.append(f"{undecided} neither realised nor shown spurious")
-    return _Level(Status.UNKNOWN, ", ".join(parts), cells, states, spurious, beyond_mate)
 
 
 # ------------------------------------------------------------------------------------------------------
