@@ -4,8 +4,8 @@
 Soundness is held to the simulator: random closed-loop runs of the class (tests/planar_runs.py), each of whose
 abstract image must be a path of the abstraction -- its first state initial, each window among the codes its state
 allows, each next state a successor by the decision taken, each tick with a sample within the clearance an unsafe
-state.  Here 1,500 runs per design on the coarse grid and 300 on the fine one; benchmarks/bench_planar.py runs 10^4
-(its figures: benchmarks/results/issue28_status.md).  A mate that outruns the abstraction's reach is caught, so the
+state.  Here 10^4 runs of the repaired design and 1,500 of the published one on the coarse grid, 300 each on the fine
+one (about 40 s); benchmarks/bench_planar.py runs 10^4 per design on the coarse grid (benchmarks/results/issue28_status.md).  A mate that outruns the abstraction's reach is caught, so the
 check can fail.  Verdicts: the repaired design is refuted (it reverses blind into a mate behind it), its
 counterexample replayed by `sim`; a slow mate starting in view is proved for every horizon, after the coarse grid's
 counterexamples are shown spurious; a path no motion realises is recognised as spurious, never reported."""
@@ -45,13 +45,13 @@ def _load(name: str):  # type: ignore[no-untyped-def]
     return vehicle, body, next(c for c in vehicle.contracts if c.id == "no-collision")
 
 
-@pytest.mark.parametrize("spec", ["opportunist.spec", "opportunist_repaired.spec"])
-def test_every_random_run_is_a_path_of_the_abstraction(spec: str) -> None:
+@pytest.mark.parametrize(("spec", "runs"), [("opportunist.spec", 1_500), ("opportunist_repaired.spec", 10_000)])
+def test_every_random_run_is_a_path_of_the_abstraction(spec: str, runs: int) -> None:
     vehicle, body, _ = _load(spec)
     coarse = abstract(vehicle, body, EVERYWHERE, 0.2, GRIDS[0])
-    collided, ticks, problems = check_runs(coarse, 1500, seed=28)
+    collided, ticks, problems = check_runs(coarse, runs, seed=28)
     assert not problems, problems[:3]
-    assert ticks == 1500 * 12 and collided > 50  # the runs do press the vehicle, and collide
+    assert ticks == runs * 12 and collided > runs // 30  # the runs do press the vehicle, and collide
     fine = abstract(vehicle, body, EVERYWHERE, 0.2, GRIDS[1])
     collided, _, problems = check_runs(fine, 300, seed=29)
     assert not problems and collided > 10, problems[:3]
