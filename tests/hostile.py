@@ -100,7 +100,12 @@ def mutate_once(data: bytes, rng: random.Random) -> bytes:
     if kind == 12:  # duplicate a line
         lines = data.split(b"\n")
         k = rng.randrange(len(lines))
-        return b"\n".join(lines[: k + 1] + [lines[k]] * rng.choice((1, 2, 50_000)) + lines[k + 1:])
+        copies = rng.choice((1, 2, 50_000))
+        # no more copies than reach MAX_INPUT_BYTES, where mutate() cuts: the same bytes after the cut, without
+        # building 50,000 copies of a line of megabytes (135 GB: a MemoryError that stopped a long run)
+        head = len(b"\n".join(lines[: k + 1]))
+        copies = min(copies, (MAX_INPUT_BYTES - head) // (len(lines[k]) + 1) + 1)
+        return b"\n".join(lines[: k + 1] + [lines[k]] * copies + lines[k + 1:])
     # a path becomes hostile
     strings = list(re.finditer(rb'"[^"\n]*"', data))
     if strings:
@@ -145,8 +150,9 @@ def scratch_tree(directory: Path) -> Path:
 def command(fmt: str, source: str, use_sim: bool) -> list[str]:
     """The command line an input of ``fmt`` (mutated from ``source``) is run with.
 
-    A body or mate input is checked with ``--only behaviour``: the behaviour obligations are the only
-    part of ``check`` that reads a body or mate file (:func:`verifier.check.run_checks`), and the
+    A body or mate input is checked with ``--only behaviour``: loading reads the body and mate files
+    (:func:`verifier.lang.loader.load_spec`), the behaviour obligations are the only part of ``check`` that
+    parses and judges them (:func:`verifier.obligations.runner.run_checks`), and the
     solver obligations of the unchanged spec (about 0.5 s of CPU per input) would be the same for
     every input."""
     spec = "spec/opportunist_repaired.spec" if "repaired" in source else "spec/opportunist.spec"
@@ -277,13 +283,23 @@ def run_input(tree: Path, argv: list[str], timeout_s: float, memory_mb: int = 40
     return Outcome(code, stderr, seconds, rss, False, judge(code, stderr, tree), cpu_s)
 
 
+LAZY_IMPORTS = ("matplotlib", "matplotlib.figure", "matplotlib.lines", "matplotlib.backends.backend_agg", "networkx",
+                "graphviz")
+"""The libraries bvverify imports inside a function (``sim``'s and ``report``'s figures, the graph of
+``trace`` and ``report``): importing matplotlib is about 0.35 s of every forked ``sim`` child otherwise."""
+
+
 def warm() -> None:
-    """Import every module of bvverify and build the (grammar-only, cached) parser once, before
-    forking, so that each forked child starts where a long-running process would (about 0.1 s less
-    per input) and every child of a long run runs the same code, even if files of the working tree
+    """Import every module of bvverify and the libraries it imports lazily (:data:`LAZY_IMPORTS`),
+    build the (grammar-only, cached) parser and its lexer once, before forking, so that each forked
+    child starts where a long-running process would (about 0.1 s less per input, 0.35 s less per
+    ``sim``) and every child of a long run runs the same code, even if files of the working tree
     change meanwhile (a module imported lazily by a child would otherwise be read afresh, and could
-    disagree with the ones imported here).  Nothing that depends on an input is cached: the
-    parser's cache is keyed by nothing but the grammar."""
+    disagree with the ones imported here).  Nothing that depends on an input is cached: the parser's
+    cache is keyed by nothing but the grammar, its lexer's (built at the first text it reads) by
+    nothing but the grammar's terminals, and the committed spec it lexes here is parsed and thrown
+    away (no command runs: a z3 query with a time limit starts a timer thread, which a forked child
+    would not have)."""
     import importlib
     import pkgutil
 
@@ -292,9 +308,12 @@ def warm() -> None:
     for module in pkgutil.walk_packages(verifier.__path__, "verifier."):
         if not module.name.endswith("__main__"):  # ``python -m verifier`` runs the command line
             importlib.import_module(module.name)
-    from verifier.parser import _parser
+    for name in LAZY_IMPORTS:
+        importlib.import_module(name)
+    from verifier.lang.parser import _parser, parse_text
 
     _parser()
+    parse_text((REPO / "spec" / "opportunist.spec").read_text("utf-8"), "spec/opportunist.spec")
 
 
 @dataclass(frozen=True, slots=True)

@@ -17,7 +17,7 @@ from verifier import __version__, api
 from verifier.cli import main
 from verifier.errors import SpecError
 from verifier.results import CheckReport, Obligation, Status
-from verifier.scaffold import skeleton_files
+from verifier.lang.scaffold import skeleton_files
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -68,12 +68,17 @@ def test_init_refuses_a_bad_name_and_a_directory_in_use(tmp_path: Path, monkeypa
     assert run("init", "Empty")[0] == 0
 
 
-def test_a_spec_outside_the_repository_finds_models_with_the_models_option(tmp_path: Path,
-                                                                           monkeypatch: pytest.MonkeyPatch) -> None:
+def _spec_apart_from_its_models(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """specs/opportunist.spec with no models/ above it, and the models in shared-models/ (the working directory)."""
     (tmp_path / "specs").mkdir()
     shutil.copy(REPO / "spec" / "opportunist.spec", tmp_path / "specs" / "opportunist.spec")
     shutil.copytree(REPO / "models", tmp_path / "shared-models")
     monkeypatch.chdir(tmp_path)
+
+
+def test_a_spec_outside_the_repository_finds_models_with_the_models_option(tmp_path: Path,
+                                                                           monkeypatch: pytest.MonkeyPatch) -> None:
+    _spec_apart_from_its_models(tmp_path, monkeypatch)
     code, _, err = run("check", "specs/opportunist.spec", "--only", "trace")
     assert code == 2 and "import 'models/stimulus/crossing.bvm': no such file" in err
     assert "no models/ directory in the spec's directory or above it; pass --models DIR" in err
@@ -81,6 +86,24 @@ def test_a_spec_outside_the_repository_finds_models_with_the_models_option(tmp_p
     assert code == 0 and "12 proved, 0 violated" in out
     code, _, err = run("check", "specs/opportunist.spec", "--models", "no-such-dir")
     assert code == 2 and "'no-such-dir' is not a directory" in err
+
+
+def test_a_vehicle_loaded_with_models_is_checked_and_simulated_with_them(tmp_path: Path,
+                                                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    # issue 25: the models/ root travels in the loaded Vehicle, not in a context the caller must keep open
+    _spec_apart_from_its_models(tmp_path, monkeypatch)
+    vehicle = api.load("specs/opportunist.spec", models="shared-models")
+    assert vehicle.models == str((tmp_path / "shared-models").resolve())
+    report = api.check(vehicle)  # the body file and the mates are found under shared-models/
+    behaviour = [o for o in report.obligations if o.kind == "behaviour"]
+    assert len(behaviour) == 3 and all(o.status is Status.VIOLATED for o in behaviour)
+    assert report.exit_code == 1
+    run = api.simulate(vehicle, "shared-models/mates/suspicious.mate")
+    assert len(run.trajectory.ticks) > 0
+    with pytest.raises(ValueError, match="loaded with models/"):
+        api.check(vehicle, models=tmp_path)
+    with pytest.raises(SpecError):
+        api.load("specs/opportunist.spec")  # no models/ above it, and none given
 
 
 def test_the_api_returns_typed_values(in_repo: Path) -> None:

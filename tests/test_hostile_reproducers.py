@@ -86,7 +86,7 @@ def test_a_window_with_5000_leading_zeros_is_its_value(tree: Path) -> None:
 
 
 def test_a_situation_level_of_5000_digits_is_a_located_error(tree: Path) -> None:
-    from verifier.resolve import _level
+    from verifier.lang.resolve import _level
 
     assert _level(ZEROS + "3") == 3
     assert _level("9" * 5000) > 10**11
@@ -102,7 +102,7 @@ def test_a_situation_level_of_5000_digits_is_a_located_error(tree: Path) -> None
 
 
 def test_numbers_in_names_sort_without_converting_them() -> None:
-    from verifier.trace import _natural
+    from verifier.obligations.trace import _natural
 
     names = ["10", "9", ZEROS + "1", "x", "2" * 5000]
     assert sorted(names, key=_natural) == [ZEROS + "1", "9", "10", "2" * 5000, "x"]
@@ -404,3 +404,161 @@ def test_a_closed_stderr_pipe_keeps_the_exit_code(tree: Path) -> None:
     assert result.returncode == 2
     assert progress.returncode == 1  # its progress lines go nowhere; the report is written
     assert (tree / "out" / "index.html").is_file()
+
+
+# sweep -o FIFO: the table was read back (to resume) before it was written, so the run blocked ----
+
+
+def test_a_sweep_table_that_is_a_fifo_is_written_through_without_reading_it(tree: Path) -> None:
+    import threading
+
+    fifo = tree / "table.csv"
+    os.mkfifo(fifo)
+    before = os.lstat(fifo)
+    got: list[bytes] = []
+    reader = threading.Thread(target=lambda: got.append(fifo.read_bytes()), daemon=True)
+    reader.start()  # a reader, as `--output >(cat)` has: the write at the end goes through
+    result = run_process("sweep", "spec/opportunist.spec", "-o", "table.csv", "--examples", "0", "--workers", "0",
+                         cwd=tree)
+    reader.join(HANG_S)
+    assert_clean(result.returncode, result.stderr, 1)
+    assert got and got[0].startswith(b"cell,") and got[0].count(b"\n") == 4  # the header and three contracts
+    after = os.lstat(fifo)
+    assert (before.st_ino, before.st_mode) == (after.st_ino, after.st_mode)
+    assert not (tree / "table.csv.journal").exists()  # nothing beside a table written through
+
+
+def test_a_sweep_journal_that_is_a_fifo_is_refused_before_the_sweep(tree: Path) -> None:
+    os.mkfifo(tree / "table.csv.journal")
+    result = run_process("sweep", "spec/opportunist.spec", "-o", "table.csv", "--examples", "0", "--workers", "0",
+                         cwd=tree)
+    assert_clean(result.returncode, result.stderr)
+    assert result.stderr == "bvverify sweep: error: cannot write table.csv.journal: is a FIFO, not a regular file\n"
+    assert stat.S_ISFIFO(os.lstat(tree / "table.csv.journal").st_mode) and not (tree / "table.csv").exists()
+
+
+# An output file that is one of the run's inputs replaced it (check spec --sarif spec) ---------------
+
+
+@pytest.mark.parametrize(("argv", "victim", "says"), [
+    (["check", "spec/opportunist.spec", "--sarif", "spec/opportunist.spec"], "spec/opportunist.spec",
+     "is the spec spec/opportunist.spec this run reads"),
+    (["check", "spec/opportunist.spec", "--junit", "link.xml"], "models/stimulus/crossing.bvm",
+     "is the import models/stimulus/crossing.bvm this run reads"),
+    (["check", "spec/opportunist.spec", "--junit", "models/mates/following.mate"], "models/mates/following.mate",
+     "is the mate models/mates/following.mate this run reads"),
+    (["synth", "spec/opportunist.spec", "-o", "models/stimulus/crossing.bvm"], "models/stimulus/crossing.bvm",
+     "is the import models/stimulus/crossing.bvm this run reads"),
+    (["headon", "spec/opportunist_repaired.spec", "--save", "models/vehicles/opportunist.vehicle"],
+     "models/vehicles/opportunist.vehicle", "is the body models/vehicles/opportunist.vehicle this run reads"),
+    (["sweep", "spec/opportunist.spec", "-o", "spec/opportunist.spec", "--examples", "0", "--workers", "0"],
+     "spec/opportunist.spec", "is the spec spec/opportunist.spec this run reads"),
+])
+def test_an_output_onto_an_input_of_the_run_is_refused_before_the_job(tree: Path, argv: list[str], victim: str,
+                                                                       says: str) -> None:
+    os.symlink(tree / victim, tree / "link.xml")
+    before = (tree / victim).read_bytes()
+    code, out, err = run(*argv)
+    assert_clean(code, err)
+    output = next(argv[k + 1] for k, word in enumerate(argv) if word in ("--sarif", "--junit", "-o", "--save"))
+    assert err == f"bvverify {argv[0]}: error: cannot write {output}: {says}; give another file\n"
+    assert (tree / victim).read_bytes() == before and (tree / "link.xml").is_symlink()
+    assert out == ""  # refused before the job: nothing was checked, synthesized or simulated
+
+
+# sweep @FILE: argparse's reading blocked on a FIFO, failed on bytes not UTF-8 (exit 4), recursed forever ----
+
+
+@pytest.mark.parametrize(("kind", "says"), [
+    ("fifo", "bvverify sweep: error: args: cannot read: is a FIFO, not a regular file (give an argument file as a "
+             "regular file)"),
+    ("not-utf8", "args:1:1: error: the file is not valid UTF-8"),
+    ("itself", "bvverify sweep: error: @args: argument files nested more than 8 deep"),
+    ("directory", "bvverify sweep: error: args: is a directory, not an argument file"),
+])
+def test_a_sweep_argument_file_is_read_as_every_input_is(tree: Path, kind: str, says: str) -> None:
+    args = tree / "args"
+    if kind == "fifo":
+        os.mkfifo(args)
+    elif kind == "not-utf8":
+        args.write_bytes(b"\xff--examples 0\n")
+    elif kind == "itself":
+        args.write_text("--examples 0  # and again:\n@args\n")
+    else:
+        args.mkdir()
+    result = run_process("sweep", "spec/opportunist.spec", "-o", "table.csv", "@args", "--workers", "0", cwd=tree)
+    assert_clean(result.returncode, result.stderr)
+    assert result.stderr.startswith(says + "\n"), result.stderr
+    assert not (tree / "table.csv").exists()
+
+
+def test_a_sweep_argument_file_still_gives_its_arguments(tree: Path) -> None:
+    (tree / "args").write_text("--examples 0   # none\n@more\n")
+    (tree / "more").write_text("--workers 0\n")
+    code, out, err = run("sweep", "spec/opportunist.spec", "-o", "table.csv", "@args")
+    assert_clean(code, err, 1)
+    assert "serially" in out and (tree / "table.csv").read_text().count("\n") == 4
+
+
+# headon: a violation at the run's end (the horizon's last tick) was an internal error ---------------
+
+
+def test_a_headon_violation_at_the_end_of_the_horizon_is_replayed_and_agrees(tree: Path) -> None:
+    """z3's gaps of the last tick include the run's end; the replay (which runs on past it) samples that
+    moment as the first sub-step of the tick after, which the comparison left out (exit 4)."""
+    code, out, err = run("headon", "spec/opportunist_repaired.spec", "--horizon", "1", "--start", "0.21..0.22")
+    assert_clean(code, err, 1)
+    assert "VIOLATED  headon/no-collision" in out and "the simulator agrees" in out, out
+
+
+# init NAME too long for a file name: half a project written, or an error without the command's name ---------
+
+
+@pytest.mark.parametrize("length", [248, 300])
+def test_init_refuses_a_name_too_long_for_its_files_before_writing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                                   length: int) -> None:
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run("init", "A" * length)
+    assert_clean(code, err)
+    assert err == f"bvverify init: error: a vehicle name is at most 247 characters (its body file is NAME.vehicle), not {length}\n"
+    assert os.listdir(tmp_path) == []
+
+
+def test_init_writes_a_project_for_the_longest_name(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run("init", "A" * 247)
+    assert_clean(code, err, 0)
+    assert (tmp_path / ("A" * 247) / "models" / "vehicles" / ("a" * 247 + ".vehicle")).is_file()
+
+
+def test_an_output_with_a_name_of_255_bytes_is_written_and_its_stale_temporaries_cleaned(tmp_path: Path) -> None:
+    """The temporary file ``.NAME.bvverify-PID-XXXXXXXX.tmp`` of such a name did not fit a file name
+    (ENAMETOOLONG after the whole job): a long name's temporaries begin with a cut of it and a hash."""
+    from verifier.lang.files import replaced_directory, write_atomically
+
+    name = "é" * 100 + "x" * 55  # 255 bytes
+    write_atomically(tmp_path / name, "one\n")
+    write_atomically(tmp_path / name, "two\n")
+    assert (tmp_path / name).read_text() == "two\n" and os.listdir(tmp_path) == [name]
+    with replaced_directory(tmp_path / (name[:-1] + "d")) as staging:
+        write_atomically(staging / "f", "in a directory\n")
+    assert sorted(os.listdir(tmp_path)) == sorted([name, name[:-1] + "d"])
+    from verifier.lang.files import _stem
+
+    stale = f".{_stem(name)}.bvverify-{2**22 + 1}-abcd1234.tmp"  # a killed write's (PID above Linux's limit: gone)
+    (tmp_path / stale).write_text("half")
+    write_atomically(tmp_path / name, "three\n")
+    assert sorted(os.listdir(tmp_path)) == sorted([name, name[:-1] + "d"])
+
+
+# A file of /proc or /sys as an input: "regular" to stat, but a read can block (/proc/kmsg) -------------
+
+
+def test_a_kernel_file_is_refused_as_an_input_and_a_descriptor_of_a_regular_file_is_read(tmp_path: Path) -> None:
+    from verifier.text import NotRegularFile, read_regular
+
+    with pytest.raises(NotRegularFile, match="a file of the kernel"):
+        read_regular("/proc/self/status", 100)  # never /proc/kmsg itself: reading it consumes the kernel's log
+    (tmp_path / "f").write_text("spec text")
+    with open(tmp_path / "f", "rb") as handle:  # as `check /dev/stdin < f` gives it
+        assert read_regular(f"/proc/self/fd/{handle.fileno()}", 100) == b"spec text"

@@ -5,8 +5,9 @@ Soundness is held to the simulator: random closed-loop runs of the class (tests/
 abstract image must be a path of the abstraction -- its first state initial, each window among the codes its state
 allows, each next state a successor by the decision taken, each tick with a sample within the clearance an unsafe
 state.  Here 10^4 runs of the repaired design and 1,500 of the published one on the coarse grid, 300 each on the fine
-one (about 40 s); benchmarks/bench_planar.py runs 10^4 per design on the coarse grid (benchmarks/results/issue28_status.md).  A mate that outruns the abstraction's reach is caught, so the
-check can fail.  Verdicts: the repaired design is refuted (it reverses blind into a mate behind it), its
+one (about 40 s); benchmarks/bench_planar.py runs 10^4 per design on the coarse grid
+(benchmarks/results/issue28_status.md).  A mate that outruns the abstraction's reach is caught, so the check can
+fail.  Verdicts: the repaired design is refuted (it reverses blind into a mate behind it), its
 counterexample replayed by `sim`; a slow mate starting in view is proved for every horizon, after the coarse grid's
 counterexamples are shown spurious; a path no motion realises is recognised as spurious, never reported."""
 

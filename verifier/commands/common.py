@@ -11,21 +11,24 @@ import argparse
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from contextlib import AbstractContextManager
 from typing import TYPE_CHECKING, Any, TypeAlias
 
 if TYPE_CHECKING:
+    from verifier.model import Vehicle
+
     Subparsers: TypeAlias = argparse._SubParsersAction[argparse.ArgumentParser]
 
 from verifier import limits
 from verifier.errors import BvverifyError
+from verifier.results import ExitCode
 
 __all__ = ["EPILOG", "EXIT_INTERNAL", "EXIT_OK", "EXIT_UNKNOWN", "EXIT_USAGE", "EXIT_VIOLATED", "EngineDisagreement",
            "Parser", "PrintRequest", "REPORT_TO", "UsageError", "VersionAction", "add_models_option", "cannot_read",
            "cannot_write", "existing_directory",
-           "models_scope", "positive_seconds"]
+           "not_an_input", "positive_seconds"]
 
-EXIT_OK, EXIT_VIOLATED, EXIT_USAGE, EXIT_UNKNOWN, EXIT_INTERNAL = 0, 1, 2, 3, 4
+EXIT_OK, EXIT_VIOLATED, EXIT_USAGE, EXIT_UNKNOWN, EXIT_INTERNAL = (ExitCode.OK, ExitCode.VIOLATED, ExitCode.USAGE,
+                                                                  ExitCode.UNKNOWN, ExitCode.INTERNAL)  # the names the commands use
 REPORT_TO = "the bvverify issue tracker (bvverify's repository)"
 
 EPILOG = """\
@@ -56,14 +59,30 @@ class UsageError(BvverifyError):
 def cannot_write(command: str, path: str | Path, error: OSError) -> UsageError:
     """The error for an output that could not be written, naming the user's ``path`` (never a
     temporary file of the write) and why."""
-    from verifier.files import display_path
+    from verifier.lang.files import display_path
 
     return UsageError(f"bvverify {command}: error: cannot write {display_path(Path(path))}: {error.strerror or error}")
 
 
+def not_an_input(command: str, outputs: Sequence[str | Path | None], vehicle: Vehicle,
+                 *more: tuple[str, str]) -> None:
+    """Refuse (:func:`cannot_write`) an output file that is one of the files the run reads: the
+    vehicle's (:func:`verifier.obligations.provenance.input_files`) and ``more`` ``(path, role)`` pairs."""
+    from verifier.lang.files import check_not_an_input
+    from verifier.obligations.provenance import input_files
+
+    inputs = [*input_files(vehicle), *more]
+    for output in outputs:
+        if output:
+            try:
+                check_not_an_input(Path(output), inputs)
+            except OSError as error:
+                raise cannot_write(command, output, error) from None
+
+
 def cannot_read(command: str, path: str | Path, error: OSError) -> UsageError:
     """The error for an input that could not be read."""
-    from verifier.files import display_path
+    from verifier.lang.files import display_path
 
     return UsageError(f"bvverify {command}: error: cannot read {display_path(Path(path))}: {error.strerror or error}")
 
@@ -96,7 +115,7 @@ class VersionAction(argparse.Action):
 
     def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: Any,
                  option_string: str | None = None) -> None:
-        from verifier.provenance import tool_version, z3_version
+        from verifier.obligations.provenance import tool_version, z3_version
 
         raise PrintRequest(f"bvverify {tool_version()} (z3 {z3_version()})\n")
 
@@ -108,11 +127,43 @@ def existing_directory(text: str) -> str:
     return text
 
 
+ARGUMENT_FILE_DEPTH = 8
+"""How deep ``@FILE`` arguments may name further ``@FILE`` arguments."""
+
+
 class Parser(argparse.ArgumentParser):
     """An argparse parser whose errors are :class:`UsageError` (exit 2), not ``SystemExit``."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
         raise UsageError(f"{self.prog}: error: {message}")
+
+    def _read_args_from_files(self, arg_strings: list[str], depth: int = 0) -> list[str]:
+        """The ``@FILE`` arguments of a parser with ``fromfile_prefix_chars`` (sweep's sweep file) replaced by
+        the arguments in FILE (``convert_arg_line_to_args`` of each line), FILE read as every input is
+        (:func:`verifier.lang.files.read_source`: a regular file of UTF-8 within the size limit, never a FIFO or a
+        device, errors located), and its own ``@FILE`` arguments up to :data:`ARGUMENT_FILE_DEPTH` files
+        deep.  (argparse's own reading blocked on a FIFO, failed on bytes that are not UTF-8, and recursed
+        without end on a file naming itself.)"""
+        from verifier.errors import SpecError
+        from verifier.lang.files import display_path, read_source
+
+        expanded: list[str] = []
+        for argument in arg_strings:
+            if not argument or argument[0] not in (self.fromfile_prefix_chars or ""):
+                expanded.append(argument)
+                continue
+            if depth >= ARGUMENT_FILE_DEPTH:
+                self.error(f"{argument}: argument files nested more than {ARGUMENT_FILE_DEPTH} deep")
+            path = Path(argument[1:])
+            try:
+                text = read_source(path, display_path(path), kind="an argument file")
+            except SpecError as error:  # unreadable: the command's usage error; else located in the file
+                if len(error.diagnostics) == 1 and error.diagnostics[0].span is None:
+                    self.error(error.diagnostics[0].message)
+                raise
+            lines = [a for line in text.splitlines() for a in self.convert_arg_line_to_args(line)]
+            expanded.extend(self._read_args_from_files(lines, depth + 1))
+        return expanded
 
 
 def add_models_option(command: argparse.ArgumentParser) -> None:
@@ -121,9 +172,3 @@ def add_models_option(command: argparse.ArgumentParser) -> None:
                          help="resolve the spec's models/... paths against DIR (default: the nearest models/ directory "
                               "in the spec's directory or above it)")
 
-
-def models_scope(args: argparse.Namespace) -> AbstractContextManager[None]:
-    """The ``--models DIR`` search rule for the duration of one command."""
-    from verifier.loader import models_directory
-
-    return models_directory(getattr(args, "models", None))

@@ -1,5 +1,5 @@
 """``bvverify headon SPEC [--contract ID]... [--horizon H] [--start LO..HI] [--speed V] [--induction K]
-[--save-dir DIR]``: the spec's closed-loop contracts over every head-on mate motion of a class, in z3
+[--save FILE] [--save-dir DIR]``: the spec's closed-loop contracts over every head-on mate motion of a class, in z3
 (:mod:`verifier.sim.headon`).  Exit 0 every contract proved (bounded or unbounded), 1 some violated (its
 counterexample replayed in the simulator), 3 otherwise; 2 for a usage or spec error."""
 
@@ -65,6 +65,9 @@ def add_headon_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
     command.add_argument("--timeout", type=positive_seconds, default=120.0, metavar="SECONDS",
                          help="time limit per solver query (default 120); reached, the verdict is unknown")
     command.add_argument("--vehicle", metavar="FILE", help="the body (default models/vehicles/<vehicle name>.vehicle)")
+    command.add_argument("--save", metavar="FILE",
+                         help="write the first contract's counterexample (or the motion its unknown verdict rests on) "
+                              "as a .mate file")
     command.add_argument("--save-dir", metavar="DIR",
                          help="write each counterexample (and each motion an unknown verdict rests on) as "
                               "DIR/headon-<contract>.mate")
@@ -74,12 +77,12 @@ def add_headon_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
 
 def run_headon(args: argparse.Namespace, out: TextIO) -> int:
     """Decide and print the verdicts; exit like check (0 proved, 1 violated, 3 unknown)."""
-    from verifier.commands.common import UsageError, cannot_write
-    from verifier.files import check_output_directory, replaced_directory, write_atomically
+    from verifier.commands.common import UsageError, cannot_write, not_an_input
+    from verifier.lang.files import check_output_directory, check_output_file, replaced_directory, write_atomically
     from verifier.fuzz.families import limits_for
-    from verifier.loader import load_spec
+    from verifier.lang.loader import load_spec
     from verifier.results import Status
-    from verifier.sim.behaviour import default_body_path
+    from verifier.sim.behaviour import default_body_path, loaded_body
     from verifier.sim.headon import HeadOnClass, prove_headon
     from verifier.sim.vehicle import load_body
 
@@ -94,7 +97,12 @@ def run_headon(args: argparse.Namespace, out: TextIO) -> int:
             check_output_directory(Path(args.save_dir))
         except OSError as error:
             raise cannot_write("headon", args.save_dir, error) from None
-    vehicle = load_spec(args.spec)
+    if args.save:
+        try:
+            check_output_file(Path(args.save))
+        except OSError as error:
+            raise cannot_write("headon", args.save, error) from None
+    vehicle = load_spec(args.spec, models=args.models)
     known = [c.id for c in vehicle.contracts]
     for name in args.contract or ():
         if name not in known:
@@ -103,7 +111,9 @@ def run_headon(args: argparse.Namespace, out: TextIO) -> int:
     chosen = [c for c in vehicle.contracts if not args.contract or c.id in args.contract]
     if not chosen:
         raise UsageError(f"bvverify headon: error: {args.spec} declares no contract")
-    body = load_body(Path(args.vehicle) if args.vehicle else default_body_path(vehicle))
+    body_path = Path(args.vehicle) if args.vehicle else default_body_path(vehicle)
+    body = load_body(body_path) if args.vehicle else loaded_body(vehicle)
+    not_an_input("headon", [args.save], vehicle, (str(body_path), "body"))
     start = _range(args.start) if args.start else (min(1.0, body.proximity_radii[-1]), body.proximity_radii[-1])
     speed = limits_for(body).max_speed if args.speed is None else args.speed
     klass = HeadOnClass(start, speed, args.horizon)
@@ -119,8 +129,16 @@ def run_headon(args: argparse.Namespace, out: TextIO) -> int:
         out.write(f"  {word:<9} headon/{contract.id}{extent}  {result.message}{statistical}\n")
         if result.mate is not None:
             saved[f"headon-{contract.id}.mate"] = result.mate
-            if not args.save_dir:
+            if not args.save_dir and not args.save:
                 out.write("".join(f"    {line}\n" for line in result.mate.splitlines() if not line.startswith("#")))
+    if args.save and saved:
+        first = next(iter(saved.values()))
+        try:
+            write_atomically(Path(args.save), first)
+        except OSError as error:
+            raise cannot_write("headon", args.save, error) from None
+        out.write(f"  saved the motion of {next(iter(saved))[len('headon-'):-len('.mate')]} to {args.save}; replay: "
+                  f"bvverify sim {args.spec} --mate {args.save} -o DIR\n")
     if args.save_dir and saved:
         try:
             with replaced_directory(Path(args.save_dir)) as staging:

@@ -56,11 +56,11 @@ def run_planar(args: argparse.Namespace, out: TextIO) -> int:
     """Decide and print the verdict; exit like check (0 proved, 1 violated, 3 unknown)."""
     from verifier.commands.common import UsageError, cannot_write
     from verifier.commands.headon import _range
-    from verifier.files import check_output_directory, replaced_directory, write_atomically
+    from verifier.lang.files import check_output_directory, replaced_directory, write_atomically
     from verifier.fuzz.families import limits_for
-    from verifier.loader import load_spec
+    from verifier.lang.loader import load_spec
     from verifier.results import Status
-    from verifier.sim.behaviour import default_body_path
+    from verifier.sim.behaviour import loaded_body
     from verifier.sim.planar import GRIDS, PlanarClass, PlanarGrid
     from verifier.sim.planar_paths import prove_planar
     from verifier.sim.vehicle import load_body
@@ -76,11 +76,11 @@ def run_planar(args: argparse.Namespace, out: TextIO) -> int:
             check_output_directory(Path(args.save_dir))
         except OSError as error:
             raise cannot_write("planar", args.save_dir, error) from None
-    vehicle = load_spec(args.spec)
+    vehicle = load_spec(args.spec, models=args.models)
     contract = next((c for c in vehicle.contracts if c.id == args.contract), None)
     if contract is None:
         raise UsageError(f"bvverify planar: error: {args.spec} has no contract {args.contract!r}")
-    body = load_body(Path(args.vehicle) if args.vehicle else default_body_path(vehicle))
+    body = load_body(Path(args.vehicle)) if args.vehicle else loaded_body(vehicle)
     limits = limits_for(body)
     start = (_range(args.start) if args.start else
              (limits.min_start_distance, body.proximity_radii[-1]))

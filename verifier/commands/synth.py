@@ -9,14 +9,14 @@ from typing import TYPE_CHECKING, TextIO
 
 from verifier import limits
 from verifier.commands.common import (EXIT_OK, EXIT_UNKNOWN, EXIT_VIOLATED, UsageError, add_models_option, cannot_read,
-                                      cannot_write, positive_seconds)
+                                      cannot_write, not_an_input, positive_seconds)
 from verifier.errors import Diagnostic, SpecError
-from verifier.files import check_output_file, write_atomically
+from verifier.lang.files import check_output_file, write_atomically
 
 if TYPE_CHECKING:
     from verifier.commands.common import Subparsers
     from verifier.model import Vehicle
-    from verifier.synth import SynthResult
+    from verifier.synth.circuit import SynthResult
 
 __all__ = ["add_synth_parser", "run_synth"]
 
@@ -55,10 +55,10 @@ def _optima_cap(text: str) -> int:
 
 def run_synth(args: argparse.Namespace, real_out: TextIO) -> int:
     """Synthesize; write the circuit file (or compare it with ``--check``); return the exit code."""
-    from verifier.loader import load_for_synthesis, synthesis_output_path
-    from verifier.synth import synthesize
+    from verifier.lang.loader import load_for_synthesis, synthesis_output_path
+    from verifier.synth.circuit import synthesize
 
-    vehicle = load_for_synthesis(args.spec)
+    vehicle = load_for_synthesis(args.spec, models=args.models)
     if vehicle.synth is None:
         raise SpecError([Diagnostic(vehicle.span, "the spec has no synth block",
                                     ("add: synth { thresholds 1..3 weights 1..3 delays 0..2 allow ... }",))])
@@ -66,7 +66,7 @@ def run_synth(args: argparse.Namespace, real_out: TextIO) -> int:
         raise SpecError([Diagnostic(vehicle.span, "synthesis needs a stimulus model")])
     if args.alternatives is not None:
         return _run_alternatives(args, vehicle, real_out)
-    target = Path(args.output) if args.output else synthesis_output_path(args.spec)
+    target = Path(args.output) if args.output else synthesis_output_path(args.spec, args.models)
     if target is None:
         raise UsageError("bvverify synth: error: the synth block names no output file; pass -o FILE")
     if not args.check:
@@ -74,6 +74,7 @@ def run_synth(args: argparse.Namespace, real_out: TextIO) -> int:
             check_output_file(target)
         except OSError as error:
             raise cannot_write("synth", target, error) from None
+        not_an_input("synth", [target], vehicle)  # the circuit file it writes is not read
     result = synthesize(vehicle, timeout_s=args.timeout, minimise=args.minimise, progress=_progress)
     # messages are buffered and printed last, so a closed pipe cannot cost the written file
     out = io.StringIO()
@@ -95,8 +96,8 @@ def _run_alternatives(args: argparse.Namespace, vehicle: Vehicle, real_out: Text
     """``--alternatives N``: the reconstructions, whether the committed circuit is one, and the verdicts that
     depend on the choice.  Exit 1 if some verdict does, or if no circuit exists; 3 if none does but the count
     is not exact (or found no circuit); else 0."""
-    from verifier.loader import display_path, load_files, load_for_synthesis, load_spec, synthesis_output_path
-    from verifier.reconstructions import alternatives, spread
+    from verifier.lang.loader import display_path, load_files, load_for_synthesis, load_spec, synthesis_output_path
+    from verifier.synth.alternatives import alternatives, spread
 
     if args.check or args.output or not args.minimise:
         raise UsageError("bvverify synth: error: --alternatives writes nothing and lists the minimal circuits; "
@@ -104,15 +105,15 @@ def _run_alternatives(args: argparse.Namespace, vehicle: Vehicle, real_out: Text
     if vehicle.synth is not None and "intent" in vehicle.synth.requires:
         raise UsageError("bvverify synth: error: --alternatives does not go with `require intent` (synthesis "
                          "in rounds)")
-    vehicle = load_for_synthesis(args.spec, simulations=True)  # every obligation of check, closed loop included
-    committed_file = synthesis_output_path(args.spec)
+    vehicle = load_for_synthesis(args.spec, simulations=True, models=args.models)  # every obligation of check, closed loop included
+    committed_file = synthesis_output_path(args.spec, args.models)
     committed, unreadable = None, ""
     if committed_file is not None and committed_file.is_file():
         try:
-            if display_path(committed_file) not in (f.file for f in load_files(args.spec)):
+            if display_path(committed_file) not in (f.file for f in load_files(args.spec, models=args.models)):
                 unreadable = "the spec does not import it"
             else:
-                committed = load_spec(args.spec).circuit
+                committed = load_spec(args.spec, models=args.models).circuit
         except SpecError as error:
             first = error.diagnostics[0] if error.diagnostics else None
             detail = f"{first.span}: {first.message}" if first is not None and first.span else str(error)
@@ -173,8 +174,8 @@ def _run_alternatives(args: argparse.Namespace, vehicle: Vehicle, real_out: Text
 
 
 def _synth_outcome(args: argparse.Namespace, vehicle: Vehicle, result: SynthResult, target: Path, out: TextIO) -> int:
-    from verifier.loader import display_path
-    from verifier.synth import SynthStatus, Unmet, render_circuit_file
+    from verifier.lang.loader import display_path
+    from verifier.synth.circuit import SynthStatus, Unmet, render_circuit_file
 
     rounds = f", {result.rounds} intent round{'' if result.rounds == 1 else 's'}" if result.rounds else ""
     out.write(f"synthesis: {result.status} in {result.seconds:.1f} s ({result.queries} solver queries, "

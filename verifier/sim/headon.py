@@ -52,7 +52,7 @@ from verifier.sim.mate import parse_mate
 from verifier.sim.perception import make_perception, sample_offsets
 from verifier.sim.run import Controller, simulate_closed_loop, tick_figures
 from verifier.sim.vehicle import Body
-from verifier.stimulus import reads_context
+from verifier.concrete.stimulus import reads_context
 
 __all__ = ["MARGIN", "HeadOnClass", "HeadOnResult", "decision_table", "headon_no_collision", "mate_text",
            "prove_headon"]

@@ -46,7 +46,7 @@ from verifier.sim.perception import make_perception
 from verifier.sim.contracts import Sample
 from verifier.sim.run import Controller, Trajectory
 from verifier.sim.vehicle import Body, advance, apply_action
-from verifier.stimulus import Position
+from verifier.concrete.stimulus import Position
 
 __all__ = ["GRIDS", "Abstraction", "PlanarClass", "PlanarGrid", "PlanarResult", "State", "abstract", "image", "path_to",
            "reach", "unsound_steps"]

@@ -39,7 +39,7 @@ from verifier.sim.planar import (GRIDS, Abstraction, PlanarClass, PlanarGrid, Pl
                                   by_the_vehicle_first, path_to, reach)
 from verifier.sim.run import Controller, simulate_closed_loop
 from verifier.sim.vehicle import Body, Pose, advance
-from verifier.stimulus import reads_context
+from verifier.concrete.stimulus import reads_context
 
 __all__ = ["Concrete", "Spurious", "Undecided", "concretise", "mate_text", "prove_planar", "realise"]
 
