@@ -121,8 +121,11 @@ def test_numpy_is_imported_only_by_the_enumeration_engine() -> None:
     importers = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "verifier").rglob("*.py")
                        if any(line.lstrip().startswith(("import numpy", "from numpy"))
                               for line in p.read_text("utf-8").splitlines()))
-    # and the NIR mapping, whose node parameters are numpy arrays (only export --nir and import-nir import it)
-    assert importers == ["verifier/concrete/batched.py", "verifier/nir/graph.py", "verifier/obligations/enumerated.py"]
+    # and the NIR mapping, whose node parameters are numpy arrays (only export --nir and import-nir import it), and
+    # the planar abstraction's geometry, distances of thousands of points to thousands of cells (only planar and
+    # check --closed-loop import it)
+    assert importers == ["verifier/concrete/batched.py", "verifier/nir/graph.py", "verifier/obligations/enumerated.py",
+                         "verifier/sim/planar.py"]
 
 
 def test_a_plain_check_does_not_import_numpy() -> None:

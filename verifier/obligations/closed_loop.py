@@ -20,7 +20,7 @@ from dataclasses import replace
 
 from verifier.fuzz.families import limits_for
 from verifier.model import Contract, Vehicle
-from verifier.results import Kind, Obligation, Status, judge_expectation
+from verifier.results import Kind, Obligation, Status, judge_expectation, obligation_id
 from verifier.sim.behaviour import contract_obligations, loaded_body
 from verifier.sim.headon import HeadOnClass, HeadOnResult, prove_headon
 from verifier.sim.mate import parse_mate
@@ -92,8 +92,9 @@ def _headon(vehicle: Vehicle, body: Body, contract: Contract, result: HeadOnResu
     details = _details("headon", {"extent": result.extent, "horizon": klass.horizon, "induction": result.induction,
                                   "start": list(klass.start), "speed": klass.speed, "windows": result.windows},
                        result.mate)
-    return Obligation(f"headon/{contract.id}", Kind.HEADON, contract.id, result.status, result.message, cex,
-                      contract.span, contract.requirements, details=details)
+    return Obligation(id=obligation_id(Kind.HEADON, contract.id), kind=Kind.HEADON, subject=contract.id,
+                      status=result.status, message=result.message, counterexample=cex, span=contract.span,
+                      requirements=contract.requirements, details=details)
 
 
 def _planar(vehicle: Vehicle, body: Body, contract: Contract, result: PlanarResult) -> Obligation:
@@ -106,8 +107,9 @@ def _planar(vehicle: Vehicle, body: Body, contract: Contract, result: PlanarResu
                                        "start": list(klass.start), "bearing_deg": math.degrees(klass.bearing),
                                        "speed": klass.speed, "cells": result.cells, "states": result.states,
                                        "spurious": result.spurious}, result.mate)
-    return Obligation(f"planar/{contract.id}", Kind.PLANAR, contract.id, result.status, result.message, cex,
-                      contract.span, contract.requirements, details=details)
+    return Obligation(id=obligation_id(Kind.PLANAR, contract.id), kind=Kind.PLANAR, subject=contract.id,
+                      status=result.status, message=result.message, counterexample=cex, span=contract.span,
+                      requirements=contract.requirements, details=details)
 
 
 def motions(obligations: Sequence[Obligation]) -> dict[str, str]:

@@ -26,7 +26,7 @@ the same motion in the same query where a failure may be the body's.
 
 **The verdicts** (:func:`prove_headon`).  *Violated*: a motion of the class breaks the contract on an
 exercised episode ending before any turning decision takes effect, clearing every threshold by
-:data:`MARGIN` so that its decimal ``.mate`` replays it, and (for ``escape-faster`` and ``clearance``) the
+:data:`REPLAY_MARGIN` so that its decimal ``.mate`` replays it, and (for ``escape-faster`` and ``clearance``) the
 flee witness keeps every guarantee it could have broken on that motion; it is replayed in the simulator,
 whose verdict and figures must be z3's (a disagreement is an internal error).  *Unknown*: a violation only
 at exact thresholds, or only where the flee witness fails too (beyond the body), or a turning decision
@@ -54,10 +54,10 @@ from verifier.sim.run import Controller, simulate_closed_loop, tick_figures
 from verifier.sim.vehicle import Body
 from verifier.concrete.stimulus import reads_context
 
-__all__ = ["MARGIN", "HeadOnClass", "HeadOnResult", "decision_table", "headon_no_collision", "mate_text",
+__all__ = ["REPLAY_MARGIN", "HeadOnClass", "HeadOnResult", "decision_table", "headon_no_collision", "line_mate_text",
            "prove_headon"]
 
-MARGIN = Fraction(1, 10**6)
+REPLAY_MARGIN = Fraction(1, 10**6)
 """A counterexample is asked to clear every threshold by this much (m, m/s), so that writing it in decimals
 cannot move it across a proximity radius, an episode threshold, a band or a guarantee."""
 TURN = 2
@@ -381,7 +381,7 @@ class _Judge:
         more slowly)."""
         self.escapes: list[z3.ArithRef] = []
         self.seen: list[z3.ArithRef] = []
-        self.close: dict[Fraction, list[z3.BoolRef]] = {Fraction(0): [], MARGIN: []}
+        self.close: dict[Fraction, list[z3.BoolRef]] = {Fraction(0): [], REPLAY_MARGIN: []}
         """Per margin: some judged sub-step sample of the episode so far within the clearance less the margin
         (the episode's end sample apart)."""
         zero = line.q(0)
@@ -479,7 +479,7 @@ def _text(value: Fraction) -> str:
     return sign + str(whole) + (f".{digits}" if digits else "")
 
 
-def mate_text(body: Body, start: Fraction, speeds: Sequence[Fraction], why: str) -> str:
+def line_mate_text(body: Body, start: Fraction, speeds: Sequence[Fraction], why: str) -> str:
     """A ``.mate`` script of the head-on motion: ``start`` metres ahead, then one segment per control tick
     (its distance the speed times the tick exactly, so the segments end on the tick times)."""
     x0, y0, heading = body.start
@@ -647,7 +647,7 @@ def _value_int(model: z3.ModelRef, term: z3.ArithRef) -> int:
 
 def _motion_text(body: Body, model: z3.ModelRef, motion: _Motion, ticks: int, why: str) -> str:
     start = _decimal(_value(model, motion.start))
-    return mate_text(body, start, [_decimal(_value(model, w)) for w in motion.w[:ticks]], why)
+    return line_mate_text(body, start, [_decimal(_value(model, w)) for w in motion.w[:ticks]], why)
 
 
 def _k_induction(body: Body, table: DecisionTable, window: int, klass: HeadOnClass, contract: Contract,
@@ -709,7 +709,7 @@ def _refute(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnClass
     line, constraints, motion, episodes, design, flee = build(bool(attributable))
     run_end = z3.Int("end", line.ctx)  # the counterexample run's last tick
     base = [*constraints, run_end >= 0, run_end < klass.horizon]
-    robust = [*_robust(line, MARGIN, run_end), violation(episodes, design, MARGIN, run_end)]
+    robust = [*_robust(line, REPLAY_MARGIN, run_end), violation(episodes, design, REPLAY_MARGIN, run_end)]
     clean = [z3.Implies(z3.And(episodes.ends(n, run_end), episodes.exercised(n, Fraction(0))),
                         z3.Not(flee.fails(n, Fraction(0), run_end, attributable)))
              for n in range(klass.horizon)] if flee is not None else []
@@ -827,7 +827,7 @@ def _replay(vehicle: Vehicle, body: Body, contract: Contract, text: str, found: 
 def _contextual(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnClass) -> HeadOnResult:
     """A circuit that reads the tick context: not encoded.  When the design turns on the class's simplest motion
     (the mate standing still at the nearest start), that motion is given: the loop leaves the line on it."""
-    text = mate_text(body, _fraction(klass.start[0]), [Fraction(0)] * klass.horizon, "the mate stands still")
+    text = line_mate_text(body, _fraction(klass.start[0]), [Fraction(0)] * klass.horizon, "the mate stands still")
     mate = parse_mate(text, "headon-still")
     trajectory = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick)
     turn = next((n for n, t in enumerate(trajectory.ticks) if t.left != t.right), None)

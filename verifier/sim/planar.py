@@ -48,7 +48,7 @@ from verifier.sim.run import Controller, Trajectory
 from verifier.sim.vehicle import Body, advance, apply_action
 from verifier.concrete.stimulus import Position
 
-__all__ = ["GRIDS", "Abstraction", "PlanarClass", "PlanarGrid", "PlanarResult", "State", "abstract", "image", "path_to",
+__all__ = ["GRIDS", "Abstraction", "PlanarClass", "PlanarGrid", "PlanarResult", "State", "abstract", "abstract_image", "path_to",
            "reach", "unsound_steps"]
 
 EPSILON = 1e-9
@@ -474,7 +474,7 @@ proves nor refutes."""
 # the abstraction against concrete runs
 
 
-def image(abstraction: Abstraction, trajectory: Trajectory) -> list[State]:
+def abstract_image(abstraction: Abstraction, trajectory: Trajectory) -> list[State]:
     """The abstract state of each tick of a concrete run: the mate's cell in the vehicle's frame at the tick's
     start, and the wheel speeds during the tick."""
     states = []
@@ -490,7 +490,7 @@ def unsound_steps(abstraction: Abstraction, trajectory: Trajectory, run_samples:
     """Where a concrete run is not a path of the abstraction (empty: it is one): its first state is initial,
     each window reads codes the state allows, each next state is a successor by the decision on that window,
     and each tick with a sample within the clearance is an unsafe state."""
-    states = image(abstraction, trajectory)
+    states = abstract_image(abstraction, trajectory)
     problems = []
     if states and states[0] not in set(abstraction.initial()):
         problems.append(f"tick 0: {states[0]} is not an initial state")

@@ -41,9 +41,9 @@ from verifier.sim.run import Controller, simulate_closed_loop
 from verifier.sim.vehicle import Body, Pose, advance
 from verifier.concrete.stimulus import reads_context
 
-__all__ = ["Concrete", "Spurious", "Undecided", "concretise", "mate_text", "prove_planar", "realise"]
+__all__ = ["Realised", "Spurious", "Unresolved", "concretise", "path_mate_text", "prove_planar", "realise"]
 
-MARGIN = 1e-6
+PIECE_MARGIN = 1e-6
 """Every inner piece is shrunk, every outer piece grown, by this much (m): more than the coefficients' rounding to
 10^-9 can move a point within 100 m, and than the ``.mate`` file's decimals move the written motion."""
 SIDES = 32
@@ -62,7 +62,7 @@ Path = Sequence[tuple[State, Window | None]]
 
 
 @record
-class Concrete:
+class Realised:
     """A motion of the class that realises the path, replayed: violated, or unknown (beyond the body)."""
 
     status: Status
@@ -76,7 +76,7 @@ class Spurious:
 
 
 @record
-class Undecided:
+class Unresolved:
     message: str
 
 
@@ -98,19 +98,19 @@ class _Shapes:
 
     def wedge(self, low: float, high: float) -> Piece:
         """Directions within ``[low, high]`` (at most ``pi``)."""
-        m = MARGIN if self.inner else -MARGIN
+        m = PIECE_MARGIN if self.inner else -PIECE_MARGIN
         (ax, ay), (bx, by) = _unit(low), _unit(high)
         return [(-ay, ax, m), (by, -bx, m)]  # cross(u_low, x) >= 0 and cross(x, u_high) >= 0
 
     def disc(self, radius: float) -> Piece:
         """``|x| <= radius``."""
-        bound = (radius - MARGIN) * self.shrink if self.inner else radius + MARGIN
+        bound = (radius - PIECE_MARGIN) * self.shrink if self.inner else radius + PIECE_MARGIN
         return [(-c, -s, -bound) for c, s in (_unit(2 * math.pi * i / SIDES) for i in range(SIDES))]
 
     def beyond(self, radius: float, low: float, high: float) -> Piece:
         """``|x| > radius`` within the wedge ``[low, high]``: the half-plane of its bisector."""
         c, s = _unit((low + high) / 2)
-        bound = radius + MARGIN if self.inner else radius * math.cos((high - low) / 2) - MARGIN
+        bound = radius + PIECE_MARGIN if self.inner else radius * math.cos((high - low) / 2) - PIECE_MARGIN
         return [(c, s, bound)]
 
     def sector(self, near: float, far: float, low: float, high: float) -> Region:
@@ -209,7 +209,7 @@ def _solve(count: int, constraints: Sequence[_Constraint], hints: Sequence[tuple
     xs = [z3.Real(f"x{i}", ctx) for i in range(count)]
     ys = [z3.Real(f"y{i}", ctx) for i in range(count)]
 
-    def q(value: float) -> z3.ArithRef:  # to 10^-9: small rationals keep the simplex fast, and MARGIN covers it
+    def q(value: float) -> z3.ArithRef:  # to 10^-9: small rationals keep the simplex fast, and PIECE_MARGIN covers it
         return z3.RealVal(str(Fraction(round(value * 10**9), 10**9)), ctx)
 
     solver = z3.Solver(ctx=ctx)
@@ -254,7 +254,7 @@ def _cell_hints(abstraction: Abstraction, path: Path, step: int) -> list[tuple[f
 
 
 def realise(abstraction: Abstraction, path: Path, step: int, blind: bool = False
-            ) -> list[tuple[float, float]] | Spurious | Undecided:
+            ) -> list[tuple[float, float]] | Spurious | Unresolved:
     """The samples of a motion realising ``path`` (``blind``: one the flee witness never sees), or why none was
     found: linear programs first (the outer version without its unions, whose solution and the path's cells
     hint the inner one's pieces), then both versions with their unions in full."""
@@ -270,14 +270,14 @@ def realise(abstraction: Abstraction, path: Path, step: int, blind: bool = False
             if found is not None:
                 return found
     if blind:  # a heuristic first try: linear programs only
-        return Undecided(f"{what} was not realised by a linear program")
+        return Unresolved(f"{what} was not realised by a linear program")
     _, found = _solve(count, inner, None, False)
     if found is not None:
         return found
     answer, _ = _solve(count, outer, None, False)
     if answer == z3.unsat:
         return Spurious(f"no motion of the class realises {what} (z3: its outer linear version has no solution)")
-    return Undecided(f"{what} was neither realised nor shown spurious within z3's resource limit")
+    return Unresolved(f"{what} was neither realised nor shown spurious within z3's resource limit")
 
 
 def _text(value: float, places: int = 12) -> str:
@@ -295,7 +295,7 @@ def _decimal(value: Fraction) -> str:
     return f"{float(value):.15g}"
 
 
-def mate_text(abstraction: Abstraction, points: Sequence[tuple[float, float]], ticks: int, why: str) -> str:
+def path_mate_text(abstraction: Abstraction, points: Sequence[tuple[float, float]], ticks: int, why: str) -> str:
     """A ``.mate`` script through ``points`` (one per sub-step from the start), one straight segment each (its
     speed its length over the sub-step, exactly: segments end on the sub-step times when a sub-step is a binary
     fraction of a second), then standing still to the end of tick ``ticks - 1``."""
@@ -321,7 +321,7 @@ def mate_text(abstraction: Abstraction, points: Sequence[tuple[float, float]], t
     return "\n".join(lines) + "\n"
 
 
-def concretise(abstraction: Abstraction, path: Path, step: int, contract: Contract) -> Concrete | Spurious | Undecided:
+def concretise(abstraction: Abstraction, path: Path, step: int, contract: Contract) -> Realised | Spurious | Unresolved:
     """:func:`realise` (first with a flee witness that never sees the mate, when the body starts at rest), then the
     motion replayed in the simulator with the flee witness, as ``sim`` judges it: its windows must be the path's
     and its run must break the clearance, else an internal error."""
@@ -329,14 +329,14 @@ def concretise(abstraction: Abstraction, path: Path, step: int, contract: Contra
     from verifier.sim.contracts import samples
 
     body = abstraction.body
-    found: list[tuple[float, float]] | Spurious | Undecided = Undecided("")
+    found: list[tuple[float, float]] | Spurious | Unresolved = Unresolved("")
     if body.initial_left == body.initial_right == 0:
         found = realise(abstraction, path, step, blind=True)
     if not isinstance(found, list):
         found = realise(abstraction, path, step)
     if not isinstance(found, list):
         return found
-    text = mate_text(abstraction, found, len(path), f"realises an abstract counterexample to {contract.id}")
+    text = path_mate_text(abstraction, found, len(path), f"realises an abstract counterexample to {contract.id}")
     mate = parse_mate(text, "planar-counterexample")
     vehicle = abstraction.vehicle
     trajectory = simulate_closed_loop(vehicle, body, mate, mate.duration, abstraction.dt,
@@ -351,7 +351,7 @@ def concretise(abstraction: Abstraction, path: Path, step: int, contract: Contra
         raise AssertionError("the planar path and the simulator disagree: " + "; ".join(problems))
     message = (f"a motion of {len(path)} ticks realises an abstract counterexample (z3), and the simulator says: "
                f"{obligation.message}")
-    return Concrete(Status.VIOLATED if obligation.status is Status.VIOLATED else Status.UNKNOWN, message, text)
+    return Realised(Status.VIOLATED if obligation.status is Status.VIOLATED else Status.UNKNOWN, message, text)
 
 
 @record
@@ -430,7 +430,7 @@ def _decide(abstraction: Abstraction, contract: Contract, tries: int) -> _Level:
         outcome = concretise(abstraction, path, step, contract)
         if isinstance(outcome, Spurious):
             spurious += 1
-        elif isinstance(outcome, Concrete):
+        elif isinstance(outcome, Realised):
             if outcome.status is Status.VIOLATED:
                 return _Level(Status.VIOLATED, f"{outcome.message} ({cells} cells; {spurious} spurious abstract "
                                                f"counterexamples before it)", cells, states, spurious, outcome.mate)
