@@ -505,10 +505,16 @@ def test_a_sweep_argument_file_still_gives_its_arguments(tree: Path) -> None:
 
 def test_a_headon_violation_at_the_end_of_the_horizon_is_replayed_and_agrees(tree: Path) -> None:
     """z3's gaps of the last tick include the run's end; the replay (which runs on past it) samples that
-    moment as the first sub-step of the tick after, which the comparison left out (exit 4)."""
-    code, out, err = run("headon", "spec/opportunist_repaired.spec", "--horizon", "1", "--start", "0.21..0.22")
+    moment as the first sub-step of the tick after, which the comparison left out (exit 4).  (Since issue 28 the
+    repaired design's collision from 0.21 m is beyond the body -- the flee witness collides too -- so the
+    published design, which drives into the mate, is the case: its violation ends the two-tick horizon.)"""
+    code, out, err = run("headon", "spec/opportunist.spec", "--horizon", "2", "--start", "0.21..0.22",
+                         "--contract", "no-collision")
     assert_clean(code, err, 1)
-    assert "VIOLATED  headon/no-collision" in out and "the simulator agrees" in out, out
+    assert "VIOLATED  headon/no-collision" in out and "after 2 ticks" in out and "the simulator agrees" in out, out
+    code, out, err = run("headon", "spec/opportunist_repaired.spec", "--horizon", "1", "--start", "0.21..0.22")
+    assert_clean(code, err, 3)  # a horizon of one tick: no decision takes effect within it (was a z3 exception)
+    assert "beyond the body" in out, out
 
 
 # init NAME too long for a file name: half a project written, or an error without the command's name ---------

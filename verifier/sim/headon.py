@@ -586,7 +586,8 @@ def _prove(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnClass,
         return _refute(vehicle, body, contract, klass, table, build, solver, violation, windows)
     # (2) does any motion take the loop off the line within the horizon?
     leaving = solver(line, constraints)
-    leaving.add(z3.Or(*[z3.And(t.decision == TURN, _straight(design.ticks, n)) for n, t in
+    leaving.add(z3.Or(z3.BoolVal(False, line.ctx),  # a decision of the last tick takes effect after the horizon
+                      *[z3.And(t.decision == TURN, _straight(design.ticks, n)) for n, t in
                         enumerate(design.ticks[:horizon - 1])]))
     answer = leaving.check()
     if answer != z3.unsat:
