@@ -5,6 +5,7 @@ changes a verdict."""
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import pytest
@@ -71,7 +72,12 @@ def test_a_seeded_mistake_is_located_at_the_changed_line(name: str, tmp_path: Pa
     repaired = load_spec(spec)
     ids = frozenset(o["id"] for o in document["obligations"] if o["kind"] in ("table", "action", "perception", "robust"))
     assert not (failures(repaired, ids) or frozenset()) & set(cause["obligations"])
-    assert set(cause["obligations"]) <= (failures(vehicle, ids) or frozenset())
+    assert set(cause["obligations"]) & ids <= (failures(vehicle, ids) or frozenset())
+    # the intents and situations it explains as well (decided over the whole domain) hold with the edit undone
+    beyond = set(cause["obligations"]) - ids
+    assert beyond <= {oid for oid in newly if oid.startswith(("intent/", "situation/"))}
+    if beyond:
+        assert {oid: statuses(check_json(spec)[1])[oid] for oid in beyond} == dict.fromkeys(beyond, "proved")
 
 
 def test_the_published_overlap_is_the_cause_of_the_ambiguous_actions() -> None:
@@ -273,3 +279,61 @@ def test_a_printed_aggregate_that_differs_does_not_silence_rule_3(tmp_path: Path
     line = _line_of(spec, "case (L-,R+) when not C and D and (A xor B)  traces")
     intents = [o for o in document["obligations"] if o["kind"] == "intent" and o["status"] == "violated"]
     assert intents and all(_at(o["location"], line) for o in intents)
+
+
+# Issue 27, item 6: a number set in a circuit file is located at its line, also when it is ten off, when the
+# violations it causes are intents only, and when several numbers of one neuron would each undo it; a deleted
+# synapse at the neuron it fed.  Each checks the unmutated spec too (test_the_unmutated_spec_has_no_cause).
+CAUTION = "models/opportunist_repaired/caution.bvm"
+
+
+@pytest.mark.parametrize(("threshold", "kinds", "equal"), [
+    (95, {"intent"}, False),  # sixteen too low: only the intents' windows (rule 2b), a step of 10 and 5 away
+    (115, {"action", "perception", "robust"}, False),  # four too high: a potential the neuron reaches
+    (112, {"action", "perception", "robust"}, True),  # one too high: three weights into T undo it as well
+])
+def test_a_caution_threshold_is_located_at_its_set_line(tmp_path: Path, threshold: int, kinds: set[str],
+                                                         equal: bool, baseline: dict[str, object]) -> None:
+    spec = copy_repaired(tmp_path)
+    caution = tmp_path / CAUTION
+    edit_once(caution, "set threshold T 111", f"set threshold T {threshold}")
+    line = _line_of(caution, f"set threshold T {threshold}")
+    code, document = check_json(spec)
+    assert code == 1
+    before = statuses(baseline)
+    newly = {o["id"]: o for o in document["obligations"] if o["status"] == "violated" and before[o["id"]] == "proved"}
+    diagnosed = {oid: o for oid, o in newly.items() if o["kind"] in kinds}
+    assert diagnosed and {o["kind"] for o in diagnosed.values()} == kinds
+    for o in diagnosed.values():
+        assert o["location"].endswith(f"{CAUTION}:{line}:19"), (o["id"], o["location"])
+    (cause,) = document["causes"]
+    assert set(cause["obligations"]) == set(diagnosed)
+    assert f"threshold 111 instead of {threshold}" in cause["change"]
+    assert ("any one of" in cause["change"] and "the numbers of neuron T" in cause["cause"]) is equal
+    if equal:  # each equal edit is named with its line
+        assert "excitatory weight 101 delay 3 instead of excitatory weight 100 delay 3" in cause["change"]
+        assert f"{CAUTION}:{_line_of(caution, 'synapse PR  -> T ')}:3" in cause["change"]
+
+
+@pytest.mark.parametrize("engine", ["smt", "enumerate"])
+def test_a_deleted_synapse_is_located_where_its_target_neuron_is_set(tmp_path: Path, engine: str) -> None:
+    # the published circuit without `synapse 5 -> B`: table B cells and actions break; the synth template allows
+    # 5 -> B, so re-adding it is a candidate, located at B's threshold (the deleted line has no place)
+    shutil.copytree(ROOT / "models", tmp_path / "models")
+    (tmp_path / "spec").mkdir()
+    spec = tmp_path / "spec" / "opportunist.spec"
+    shutil.copy(ROOT / "spec" / "opportunist.spec", spec)
+    _, before = check_json(spec, "--engine", engine)
+    circuit = tmp_path / "models" / "opportunist" / "circuit.bvm"
+    edit_once(circuit, "  synapse 5   -> B excitatory weight 1 delay 0\n", "")
+    code, document = check_json(spec, "--engine", engine)
+    assert code == 1
+    line = _line_of(circuit, "set threshold B")
+    assert all("circuit.bvm" not in c["location"] for c in before["causes"])
+    (cause,) = [c for c in document["causes"] if "circuit.bvm" in c["location"]]
+    assert cause["location"].endswith(f"models/opportunist/circuit.bvm:{line}:19")
+    assert "a synapse 5 -> B excitatory weight 1 delay 0 added" in cause["change"]
+    diagnosed = ("table", "action", "perception", "robust")
+    newly = {o["id"] for o in document["obligations"] if o["status"] == "violated" and o["kind"] in diagnosed} - \
+        {o["id"] for o in before["obligations"] if o["status"] == "violated"}
+    assert newly and newly <= set(cause["obligations"])

@@ -679,6 +679,17 @@ class Vehicle:
                     changed = True
         return {n.id for n in self.circuit.neurons if n.partition in inside}
 
+    def group_members(self, group: str) -> tuple[str, ...]:
+        """The members of a synth ``allow`` group: the sensors of a kind, the neurons of a partition (and
+        its sub-partitions), or the outputs (:data:`OUTPUTS_GROUP`)."""
+        kinds = {k.value: k for k in SensorKind}
+        if group in kinds:
+            return tuple(s.id for s in self.circuit.sensors if s.kind is kinds[group])
+        if group == OUTPUTS_GROUP:
+            return self.circuit.outputs
+        members = self.partition_members(group)
+        return tuple(n.id for n in self.circuit.neurons if n.id in members)
+
     def exercisers(self) -> tuple[Scenario | Situation | Intent, ...]:
         """The behaviour items that exercise requirements: scenarios, then situations, then intents."""
         return (*self.scenarios, *self.situations, *self.intents)

@@ -287,6 +287,26 @@ def _run(batch: BatchCircuit, inputs: Mapping[str, npt.NDArray[np.int64]], windo
     return potential
 
 
+def potential_levels(batch: BatchCircuit, stimulus: m.Stimulus) -> dict[str, npt.NDArray[np.int64]]:
+    """Per neuron, the distinct potentials ``u(t)`` it reaches before its spike test at any step of any window
+    of the input domain, ascending: the thresholds between two of them behave alike on the first spike.
+
+    Raises :class:`ValueError` above :data:`MAX_WINDOWS`."""
+    total = domain_size(stimulus)
+    if total > MAX_WINDOWS:
+        raise ValueError(f"{total} windows, above the enumeration limit of {MAX_WINDOWS}")
+    seen: list[set[int]] = [set() for _ in batch.neurons]
+
+    def observe(u: npt.NDArray[np.int64], _spikes: npt.NDArray[np.bool_]) -> None:
+        for k, row in enumerate(u):
+            seen[k].update(np.unique(row).tolist())
+
+    for start, stop in _batches(total, _batch_size(batch, stimulus.window)):
+        codes = window_codes(stimulus, start, stop)
+        _run(batch, inputs_of_codes(stimulus, batch.circuit, codes), stimulus.window, observe)
+    return {name: np.array(sorted(values), dtype=np.int64) for name, values in zip(batch.neurons, seen)}
+
+
 @dataclass(frozen=True)
 class ActivityMaxima:
     """Each activity quantity's largest value over a set of windows (spec/SEMANTICS.md, *Activity bounds*), with

@@ -13,12 +13,20 @@ solver encodes) on the scenario's tracks:
 2. **One changed line.**  For each candidate edit of one line -- another order of the stimulus
    sectors, another order of one ``proximity`` line's levels, another sector for one bearing sensor,
    another motion for one scenario, a synapse's magnitude or delay one step up or down or its sign
-   flipped, a threshold one step up or down -- the diagnosed obligations are re-decided (searched when
-   a table cell or an action is wrong beyond the overlap: no edit can explain a row whose every cell is
-   reproduced and only its printed aggregate differs).  An edit
-   *explains* the violations it removes provided it violates nothing that held.  Greedily, the edit
-   that explains the most remaining violations (ties: the order above, then the file order) becomes a
-   cause, if it is the only line that explains that many; a tie between lines is no diagnosis.
+   flipped, a threshold moved by 1, 2, 5, 10, 20, 50 or 100 or to one of the six potentials its neuron
+   reaches nearest below and above it (:data:`THRESHOLD_STEPS`, :data:`THRESHOLD_LEVELS`), or a synapse
+   the spec's ``synth`` template allows and the circuit lacks added at each of the template's signs,
+   magnitudes and delays (a deleted line; located where the target neuron's threshold is set) -- the
+   diagnosed obligations are re-decided (searched when a table cell or an action is wrong beyond the
+   overlap: no edit can explain a row whose every cell is reproduced and only its printed aggregate
+   differs).  An edit *explains* the violations it removes provided it violates nothing that held.
+   Greedily, the edits that explain the most remaining violations are judged over the whole input
+   domain as well (when windows alone decide it and it has at most :data:`DOMAIN_WINDOWS` windows): those
+   that also break no intent or situation that held are preferred, and explain the intents and
+   situations they repair too.  If they are all on one line, it is the cause; if they are on several
+   lines that all set one neuron's numbers (its threshold, the synapses into it), the cause is that
+   neuron, located where its threshold is set, and every equal edit is named; edits that change a line
+   are preferred to edits that add one; any other tie between lines is no diagnosis.
 3. **The logic's answer.**  A violated ``intent`` (decided over the whole domain by an engine) whose
    failing windows give output states that no window needing another action gives -- no scenario's own,
    clearly classified or speed track, and no situation's or other intent's window -- can be fixed in the
@@ -29,6 +37,12 @@ solver encodes) on the scenario's tracks:
    perception and robust obligation holds and every table's neuron cells are reproduced (re-decided here):
    while a track is answered wrongly, a line of the circuit or the stimulus may be what is wrong, and
    rule 2 looks there.
+4. **One changed line, for intents and situations** (rule 2b).  Violated intents and situations that
+   rules 2 and 3 leave, while every scenario's track is answered right, are searched among the edits of
+   rule 2 that change one line of the circuit (none is added: with few claims to hold, an added synapse
+   fits too much): screened on the failing windows, then judged over the whole domain; an edit explains
+   the claims it repairs provided it breaks no intent, situation or scenario track that held.  Picked as
+   rule 2 picks.  After rule 3, so that a wrong answer of the logic is not blamed on the circuit.
 
 Every obligation of these kinds is re-decided, whichever ran, so the causes do not depend on ``--only``
 (only the obligations that ran are listed).  A cause never changes a verdict; it moves the location
@@ -42,14 +56,17 @@ from __future__ import annotations
 import functools
 import itertools
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import replace
+from dataclasses import field, replace
 from fractions import Fraction
 
 from verifier.concrete import logic
 from verifier import model as m
+from verifier.records import record
 from verifier.results import Cause, Kind, Obligation, Status, obligation_id, table_row_id
 from verifier.concrete.semantics import compile_circuit, output_values, run_circuit
 from verifier.concrete.stimulus import Track, class_tracks, mate_track, sensor_inputs, speed_samples, speed_track
+from verifier.obligations import domain_edits
+from verifier.obligations.domain_edits import Domain
 
 __all__ = ["DIAGNOSED", "EDIT_WORK", "Cause", "diagnose", "diagnosed_claims", "diagnosed_ids", "edit_work", "failures", "relocate",
            "tracks_answered"]
@@ -59,7 +76,7 @@ DIAGNOSED = frozenset({Kind.TABLE, Kind.ACTION, Kind.PERCEPTION, Kind.ROBUST})
 
 EDIT_WORK = 1_000_000
 """The single-line edit search runs only when ``edits x (neurons + synapses) x window`` is at most this
-(each edit re-runs the interpreter on every diagnosed track).  The Opportunist specs need about 40,000; a
+(each edit re-runs the interpreter on every diagnosed track).  The Opportunist specs need 1 to 2.5 x 10^5; a
 circuit of 100 neurons and 300 synapses at window 8, about 4,000,000 (3 s of search for one cause), and
 1,000 neurons, minutes.  Above it the violations stay where their claims are written (only overlapping
 guards are diagnosed) and ``check`` says that no edit was searched."""
@@ -141,7 +158,20 @@ def failures(vehicle: m.Vehicle, ids: frozenset[str], lenient: bool = False,
 
 # Candidate edits of one line ------------------------------------------------------------------------
 
-Edit = tuple[m.Span | None, str, str, m.Vehicle]
+@record
+class Edit:
+    """One candidate edit of one line, and the vehicle it makes."""
+
+    span: m.Span | None
+    what: str
+    """What is on that line, e.g. ``the threshold of neuron 3``."""
+    change: str
+    """The edit, e.g. ``threshold 2 instead of 3``."""
+    vehicle: m.Vehicle = field(compare=False)
+    neuron: str | None = None
+    """The neuron whose numbers the edit changes (its threshold, or a synapse into it); None for other lines."""
+    adds: bool = False
+    """Whether the edit adds a line (a synapse) rather than changing one: a tie prefers changing a line."""
 
 
 def _stimulus_edits(vehicle: m.Vehicle) -> Iterator[Edit]:
@@ -149,17 +179,17 @@ def _stimulus_edits(vehicle: m.Vehicle) -> Iterator[Edit]:
     assert stimulus is not None
     for order in itertools.permutations(stimulus.sectors):
         if order != stimulus.sectors:
-            yield (stimulus.sectors_span or stimulus.span, "the stimulus model's sector order (right to left)",
-                   f"sectors {' '.join(order)} instead of {' '.join(stimulus.sectors)}",
-                   replace(vehicle, stimulus=replace(stimulus, sectors=order)))
+            yield Edit(stimulus.sectors_span or stimulus.span, "the stimulus model's sector order (right to left)",
+                       f"sectors {' '.join(order)} instead of {' '.join(stimulus.sectors)}",
+                       replace(vehicle, stimulus=replace(stimulus, sectors=order)))
     for k, (depth, levels) in enumerate(stimulus.proximity):
         span = stimulus.proximity_spans[k] if k < len(stimulus.proximity_spans) else stimulus.span
         for order in sorted(set(itertools.permutations(levels))):
             if order != levels:
                 proximity = (*stimulus.proximity[:k], (depth, order), *stimulus.proximity[k + 1:])
-                yield (span, f"the stimulus model's proximity levels for {depth.value}",
-                       f"proximity {depth.value} {' '.join(map(str, order))} instead of {' '.join(map(str, levels))}",
-                       replace(vehicle, stimulus=replace(stimulus, proximity=proximity)))
+                yield Edit(span, f"the stimulus model's proximity levels for {depth.value}",
+                           f"proximity {depth.value} {' '.join(map(str, order))} instead of {' '.join(map(str, levels))}",
+                           replace(vehicle, stimulus=replace(stimulus, proximity=proximity)))
 
 
 def _sensor_edits(vehicle: m.Vehicle) -> Iterator[Edit]:
@@ -172,9 +202,9 @@ def _sensor_edits(vehicle: m.Vehicle) -> Iterator[Edit]:
         for sector in stimulus.sectors:
             if sector != sensor.sector:
                 sensors = (*circuit.sensors[:k], replace(sensor, sector=sector), *circuit.sensors[k + 1:])
-                yield (sensor.span, f"the sector of bearing sensor {sensor.id}",
-                       f"bearing {sector} instead of {sensor.sector}",
-                       replace(vehicle, circuit=replace(circuit, sensors=sensors)))
+                yield Edit(sensor.span, f"the sector of bearing sensor {sensor.id}",
+                           f"bearing {sector} instead of {sensor.sector}",
+                           replace(vehicle, circuit=replace(circuit, sensors=sensors)))
 
 
 def _scenario_edits(vehicle: m.Vehicle) -> Iterator[Edit]:
@@ -183,15 +213,33 @@ def _scenario_edits(vehicle: m.Vehicle) -> Iterator[Edit]:
             motion = m.Motion(horizontal, depth)
             if motion != scenario.motion:
                 scenarios = (*vehicle.scenarios[:k], replace(scenario, motion=motion), *vehicle.scenarios[k + 1:])
-                yield (scenario.span, f"the motion of scenario {scenario.id}",
-                       f"motion {horizontal.value} {depth.value} instead of "
-                       f"{scenario.motion.horizontal.value} {scenario.motion.depth.value}",
-                       replace(vehicle, scenarios=scenarios))
+                yield Edit(scenario.span, f"the motion of scenario {scenario.id}",
+                           f"motion {horizontal.value} {depth.value} instead of "
+                           f"{scenario.motion.horizontal.value} {scenario.motion.depth.value}",
+                           replace(vehicle, scenarios=scenarios))
 
 
 def _synapse_text(synapse: m.Synapse) -> str:
     """The synapse's numbers as the circuit file writes them: ``excitatory weight 3 delay 0``."""
     return f"{synapse.kind.value} weight {synapse.magnitude} delay {synapse.delay}"
+
+
+THRESHOLD_STEPS = (1, 2, 5, 10, 20, 50, 100)
+"""How far up and down a threshold is moved by the candidate edits (a threshold typed ten too high is
+found too, not only one off)."""
+
+THRESHOLD_LEVELS = 6
+"""Besides :data:`THRESHOLD_STEPS`, a threshold is moved to each of this many of the potentials its neuron
+reaches (:func:`verifier.concrete.batched.potential_levels`) nearest below and above it."""
+
+
+def _nearby(threshold: int, reached: Sequence[int] = ()) -> list[int]:
+    """The candidate thresholds of a neuron, at least 1 and not its own: :data:`THRESHOLD_STEPS` down and up,
+    then the nearest potentials it reaches on either side (:data:`THRESHOLD_LEVELS`), nearest first."""
+    below = [v for v in reached if 1 <= v < threshold][-THRESHOLD_LEVELS:]
+    above = [v for v in reached if v > threshold][:THRESHOLD_LEVELS]
+    steps = [t for step in THRESHOLD_STEPS for t in (threshold - step, threshold + step) if t >= 1]
+    return list(dict.fromkeys(sorted([*steps, *below, *above], key=lambda t: (abs(t - threshold), t))))
 
 
 def _circuit_edits(vehicle: m.Vehicle) -> Iterator[Edit]:
@@ -206,18 +254,50 @@ def _circuit_edits(vehicle: m.Vehicle) -> Iterator[Edit]:
             variants.append(replace(synapse, delay=synapse.delay - 1))
         for variant in variants:
             synapses = (*circuit.synapses[:k], variant, *circuit.synapses[k + 1:])
-            yield (synapse.span, f"the synapse {synapse.source} -> {synapse.target}",
-                   f"{_synapse_text(variant)} instead of {_synapse_text(synapse)}",
-                   replace(vehicle, circuit=replace(circuit, synapses=synapses)))
+            yield Edit(synapse.span, f"the synapse {synapse.source} -> {synapse.target}",
+                       f"{_synapse_text(variant)} instead of {_synapse_text(synapse)}",
+                       replace(vehicle, circuit=replace(circuit, synapses=synapses)), synapse.target)
+    reached = domain_edits.reached(circuit, vehicle.stimulus) if vehicle.stimulus is not None else {}
     for k, neuron in enumerate(circuit.neurons):
         if neuron.threshold is None:
             continue
-        for threshold in (neuron.threshold - 1, neuron.threshold + 1):
-            if threshold >= 1:
-                neurons = (*circuit.neurons[:k], replace(neuron, threshold=threshold), *circuit.neurons[k + 1:])
-                yield (neuron.threshold_span or neuron.span, f"the threshold of neuron {neuron.id}",
+        for threshold in _nearby(neuron.threshold, reached.get(neuron.id, ())):
+            neurons = (*circuit.neurons[:k], replace(neuron, threshold=threshold), *circuit.neurons[k + 1:])
+            yield Edit(neuron.threshold_span or neuron.span, f"the threshold of neuron {neuron.id}",
                        f"threshold {threshold} instead of {neuron.threshold}",
-                       replace(vehicle, circuit=replace(circuit, neurons=neurons)))
+                       replace(vehicle, circuit=replace(circuit, neurons=neurons)), neuron.id)
+
+
+def _addition_edits(vehicle: m.Vehicle) -> Iterator[Edit]:
+    """A synapse the spec's ``synth`` template allows and the circuit lacks, added at every sign, magnitude
+    and delay of the template (a line deleted from the circuit file), located where the target neuron's
+    numbers are set: the deleted line has no place of its own."""
+    template = vehicle.synth
+    if template is None:
+        return
+    circuit = vehicle.circuit
+    sensors = {s.id for s in circuit.sensors}
+    neurons = {n.id: n for n in circuit.neurons}
+    taken = {(s.source, s.target) for s in circuit.synapses}
+    for allow in template.allows:
+        low = template.delays[0] if allow.min_delay is None else allow.min_delay
+        high = template.delays[1] if allow.max_delay is None else allow.max_delay
+        pairs = [(source, target) for source_group in allow.sources for source in vehicle.group_members(source_group)
+                 for target_group in allow.targets for target in vehicle.group_members(target_group)]
+        for source, target in pairs:
+            if source == target or target in sensors or target not in neurons or (source, target) in taken:
+                continue
+            taken.add((source, target))
+            neuron = neurons[target]
+            for kind in m.SynapseKind:
+                for magnitude in range(template.magnitudes[0], template.magnitudes[1] + 1):
+                    for delay in range(low, high + 1):
+                        added = m.Synapse(source, target, kind, magnitude, delay)
+                        yield Edit(neuron.threshold_span or neuron.span, f"the synapses into neuron {target}",
+                                   f"a synapse {source} -> {target} {_synapse_text(added)} added (the circuit has "
+                                   "none: a deleted line?)",
+                                   replace(vehicle, circuit=replace(circuit, synapses=(*circuit.synapses, added))),
+                                   target, adds=True)
 
 
 def _edits(vehicle: m.Vehicle) -> Iterator[Edit]:
@@ -225,6 +305,28 @@ def _edits(vehicle: m.Vehicle) -> Iterator[Edit]:
     yield from _sensor_edits(vehicle)
     yield from _scenario_edits(vehicle)
     yield from _circuit_edits(vehicle)
+    yield from _addition_edits(vehicle)
+
+
+def _pick(vehicle: m.Vehicle, top: Sequence[Edit]) -> tuple[m.Span | None, str, str, str | None] | None:
+    """The one cause among the edits that explain the most: their line when they share one; when they are
+    on several lines that all set one neuron's numbers (its threshold, the synapses into it, a synapse
+    added), that neuron, located at its threshold's line with every equal edit named; else None (a tie
+    between lines is no diagnosis).  Edits that change a line are preferred to edits that add one."""
+    changed = [edit for edit in top if not edit.adds]
+    top = changed or top
+    spans = list(dict.fromkeys(edit.span for edit in top))
+    if len(spans) == 1:
+        return top[0].span, top[0].what, top[0].change, None
+    owners = {edit.neuron for edit in top}
+    if len(owners) != 1 or None in owners:
+        return None
+    (name,) = owners
+    assert name is not None
+    neuron = vehicle.neuron(name)
+    changes = "; or ".join(dict.fromkeys(f"{edit.change}" + (f" (at {edit.span})" if edit.span else "") for edit in top))
+    return (neuron.threshold_span or neuron.span, f"the numbers of neuron {name} (its threshold and the synapses into it)",
+            f"any one of {len(top)} equal edits: {changes}", name)
 
 
 # The diagnosis -----------------------------------------------------------------------------------
@@ -274,16 +376,40 @@ def _overlap_span(vehicle: m.Vehicle, kind: Kind, name: str) -> m.Span | None:
     return vehicle.actuation.span
 
 
+class _Lazy:
+    """The vehicle's :class:`~verifier.obligations.domain_edits.Domain`, built when first asked for (None when
+    it cannot be: see :meth:`Domain.of`), so that a diagnosis that never needs it imports no numpy."""
+
+    def __init__(self, vehicle: m.Vehicle, obligations: Sequence[Obligation]):
+        self.vehicle, self.obligations = vehicle, obligations
+        self.built: tuple[Domain | None] | None = None
+
+    def __call__(self) -> Domain | None:
+        if self.built is None:
+            self.built = (Domain.of(self.vehicle, self.obligations, _selects),)
+        return self.built[0]
+
+
+def _selects(vehicle: m.Vehicle, outputs: tuple[bool, ...], action: m.WheelAction) -> bool:
+    return _selects_exactly(vehicle, outputs, vehicle.circuit.outputs, action, False)
+
+
 def diagnose(vehicle: m.Vehicle, obligations: Sequence[Obligation],
              skipped: list[str] | None = None) -> tuple[Cause, ...]:
     """The causes of the diagnosable violations among ``obligations`` (module docstring): those of the
-    :data:`DIAGNOSED` kinds, then the wrong answers of the logic behind violated intents, then the intent
-    whose narrowing opened an ``exhaustive`` gap (:func:`exhaustive_cause`)."""
-    if vehicle.stimulus is None:
+    :data:`DIAGNOSED` kinds, then the wrong answers of the logic behind violated intents, then the circuit
+    lines behind the intents and situations left (rule 2b), then the intent whose narrowing opened an
+    ``exhaustive`` gap (:func:`exhaustive_cause`)."""
+    if vehicle.stimulus is None or not any(o.status is Status.VIOLATED for o in obligations):
         return ()
+    domain = _Lazy(vehicle, obligations)
+    fixed: set[str] = set()
+    circuit = _circuit_causes(vehicle, obligations, domain, fixed, skipped)
+    answers = _logic_answers(vehicle, obligations, fixed)
+    fixed.update(oid for cause in answers for oid in cause.explains)
+    searched = _domain_causes(vehicle, obligations, domain, fixed)
     gap = exhaustive_cause(vehicle, obligations)
-    return (*_circuit_causes(vehicle, obligations, skipped), *_logic_answers(vehicle, obligations),
-            *((gap,) if gap is not None else ()))
+    return (*circuit, *answers, *searched, *((gap,) if gap is not None else ()))
 
 
 def tracks_answered(vehicle: m.Vehicle) -> bool:
@@ -298,7 +424,7 @@ def tracks_answered(vehicle: m.Vehicle) -> bool:
     return not {oid for oid in failed if claims[oid][0] is not Kind.TABLE or oid in wrong}
 
 
-def _logic_answers(vehicle: m.Vehicle, obligations: Sequence[Obligation]) -> tuple[Cause, ...]:
+def _logic_answers(vehicle: m.Vehicle, obligations: Sequence[Obligation], fixed: set[str]) -> tuple[Cause, ...]:
     """Rule 3 of the module docstring: a violated ``intent/I`` each of whose failing output states no window
     any other obligation needs another action on gives (the engine decided that for situations and other
     intents, ``details['failing_outputs']``; the scenarios' own, clearly classified and speed tracks are run
@@ -311,7 +437,7 @@ def _logic_answers(vehicle: m.Vehicle, obligations: Sequence[Obligation]) -> tup
     demanded: dict[tuple[bool, ...], list[tuple[m.WheelAction, str]]] | None = None
     for o in obligations:
         listed = (o.details or {}).get("failing_outputs")
-        if o.id not in intents or o.status is not Status.VIOLATED or not isinstance(listed, list) \
+        if o.id not in intents or o.id in fixed or o.status is not Status.VIOLATED or not isinstance(listed, list) \
                 or any(entry["needed_otherwise"] is not None for entry in listed):
             continue
         intent = intents[o.id]
@@ -371,12 +497,14 @@ def _track_demands(vehicle: m.Vehicle) -> dict[tuple[bool, ...], list[tuple[m.Wh
     return result
 
 
-def _circuit_causes(vehicle: m.Vehicle, obligations: Sequence[Obligation],
-                    skipped: list[str] | None = None) -> tuple[Cause, ...]:
+def _circuit_causes(vehicle: m.Vehicle, obligations: Sequence[Obligation], domain: _Lazy,
+                    fixed: set[str], skipped: list[str] | None = None) -> tuple[Cause, ...]:
     """Rules 1 and 2 of the module docstring.  Every obligation of the diagnosed kinds is re-decided,
     whichever of them ran, so the causes do not depend on ``--only``; () when the interpreter does not
     reproduce the verdicts given, or when no line explains a violation.  When the edit search is too
-    large to run (:data:`EDIT_WORK`), why is appended to ``skipped``."""
+    large to run (:data:`EDIT_WORK`), why is appended to ``skipped``.  With ``domain``, an edit must also
+    break no intent or situation that held, and the ones it repairs are explained too; every explained id
+    is added to ``fixed``."""
     assert vehicle.stimulus is not None
     ids = frozenset(diagnosed_ids(vehicle))
     ran = {o.id: o for o in obligations if o.id in ids and o.status is not Status.UNKNOWN}
@@ -414,31 +542,122 @@ def _circuit_causes(vehicle: m.Vehicle, obligations: Sequence[Obligation],
                                "verifier.obligations.diagnose.EDIT_WORK)")
             edits = []
     held = ids - violated
+    claim_ids = [o.id for o in obligations]
     while remaining and edits:
-        best: list[tuple[int, Edit, frozenset[str]]] = []
-        for index, edit in enumerate(edits):
+        best: list[tuple[Edit, frozenset[str]]] = []
+        for edit in edits:
             try:
-                failed = failures(edit[3], ids, held=held)
+                failed = failures(edit.vehicle, ids, held=held)
             except ValueError:  # not a circuit (a delay 0 closing a zero-delay cycle): no candidate
                 continue
             if failed is None:
                 continue
             explained = frozenset(remaining - failed)
             if explained:
-                best.append((index, edit, explained))
-        if not best:
+                best.append((edit, explained))
+        top = _confirmed(best, domain, fixed)
+        if not top:
             break
-        most = max(len(explained) for _, _, explained in best)
-        top = [(index, edit, explained) for index, edit, explained in best if len(explained) == most]
-        if len({edit[0] for _, edit, _ in top}) > 1:  # several lines explain as much: no single cause
+        if len({explained for _, explained in top}) > 1:  # as many, but not the same ones: no single cause
             break
-        _, (span, what, change, _), explained = top[0]
-        causes.append(Cause(span, what, change, tuple(oid for oid in claims if oid in explained)))
+        picked = _pick(vehicle, [edit for edit, _ in top])
+        if picked is None:
+            break
+        span, what, change, owner = picked
+        explained = top[0][1]
+        causes.append(Cause(span, what, change, tuple(oid for oid in claim_ids if oid in explained)))
         remaining -= explained
-        edits = [edit for edit in edits if edit[0] != span]
+        fixed |= explained
+        edits = [edit for edit in edits if edit.span != span and (owner is None or edit.neuron != owner)]
     present = {o.id for o in obligations}  # with --only: the causes of what ran
     shown = [replace(c, explains=tuple(oid for oid in c.explains if oid in present)) for c in causes]
     return tuple(c for c in shown if c.explains)
+
+
+CONFIRMED = 64
+"""At most this many of the edits that explain the most are checked against the whole domain per cause."""
+
+
+def _confirmed(best: Sequence[tuple[Edit, frozenset[str]]], lazy: _Lazy,
+               fixed: set[str]) -> list[tuple[Edit, frozenset[str]]]:
+    """The edits that explain the most among ``best``, each with what it explains.  With ``domain``, those
+    of them that also break no intent or situation that held are preferred, each then also explaining the
+    claims it repairs (of those, the ones explaining the most); when every one breaks one, all of them."""
+    if not best:
+        return []
+    most = max(len(explained) for _, explained in best)
+    top = [(edit, explained) for edit, explained in best if len(explained) == most]
+    domain = lazy()
+    if domain is None:
+        return top
+    kept = []
+    for edit, explained in top[:CONFIRMED]:
+        repaired = domain.breaks(edit.vehicle)
+        if repaired is not None:
+            kept.append((edit, explained | (repaired - fixed)))
+    if not kept:
+        return top
+    most = max(len(explained) for _, explained in kept)
+    return [(edit, explained) for edit, explained in kept if len(explained) == most]
+
+
+def _domain_causes(vehicle: m.Vehicle, obligations: Sequence[Obligation], lazy: _Lazy,
+                   fixed: set[str]) -> tuple[Cause, ...]:
+    """Rule 2b of the module docstring: violated intents and situations, while every scenario's track is
+    answered right, searched among the single-line edits of the circuit (screened on the failing windows,
+    confirmed over the whole domain: an edit explains the claims it repairs provided it breaks no claim
+    that held, intents, situations and the scenarios' tracks alike)."""
+    wanted = {o.id for o in obligations if o.status is Status.VIOLATED and o.kind in (Kind.INTENT, Kind.SITUATION)} - fixed
+    if not wanted or not tracks_answered(vehicle):
+        return ()
+    domain = lazy()
+    if domain is None:
+        return ()
+    targets = set(domain.violated & wanted)
+    if not targets:
+        return ()
+    ids = frozenset(diagnosed_ids(vehicle))
+    wrong = failures(vehicle, ids) or frozenset()
+    held = ids - wrong
+    rows = domain.rows(sorted(targets))
+    affordable = EDIT_WORK // max(1, edit_work(vehicle, 1))
+    edits = list(itertools.islice(_circuit_edits(vehicle), affordable))  # changed lines only: no line added
+    screened: list[Edit] = []
+    for edit in edits:
+        try:
+            if failures(edit.vehicle, ids, held=held) is None:
+                continue
+            near = domain.repairs(edit.vehicle, rows)  # on the failing windows only: a screen
+        except ValueError:
+            continue
+        if near & targets:
+            screened.append(edit)
+    repairs: dict[int, frozenset[str]] = {}
+    for k, edit in enumerate(screened[:CONFIRMED * 4]):
+        repaired = domain.breaks(edit.vehicle)
+        if repaired is not None and repaired & targets:
+            repairs[k] = frozenset(repaired & targets)
+    causes: list[Cause] = []
+    order = list(domain.base)
+    while targets and repairs:
+        scored = {k: found & targets for k, found in repairs.items() if found & targets}
+        if not scored:
+            break
+        most = max(len(found) for found in scored.values())
+        top = [k for k, found in scored.items() if len(found) == most]
+        if len({scored[k] for k in top}) > 1:
+            break
+        picked = _pick(vehicle, [screened[k] for k in top])
+        if picked is None:
+            break
+        span, what, change, owner = picked
+        explained = scored[top[0]]
+        causes.append(Cause(span, what, change, tuple(oid for oid in order if oid in explained)))
+        targets -= explained
+        fixed |= explained
+        repairs = {k: found for k, found in repairs.items()
+                   if screened[k].span != span and (owner is None or screened[k].neuron != owner)}
+    return tuple(causes)
 
 
 EXHAUSTIVE_WINDOWS = 100_000

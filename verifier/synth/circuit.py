@@ -148,18 +148,6 @@ class SynthResult:
     """``unsat`` with :attr:`Unmet.INTENT`: the windows in the unsat core."""
 
 
-def group_members(vehicle: m.Vehicle, group: str) -> tuple[str, ...]:
-    """Sensors of a kind, neurons of a partition (and its sub-partitions), or the outputs."""
-    circuit = vehicle.circuit
-    kinds = {k.value: k for k in m.SensorKind}
-    if group in kinds:
-        return tuple(s.id for s in circuit.sensors if s.kind is kinds[group])
-    if group == m.OUTPUTS_GROUP:
-        return circuit.outputs
-    members = vehicle.partition_members(group)
-    return tuple(n.id for n in circuit.neurons if n.id in members)
-
-
 def candidates(vehicle: m.Vehicle, template: m.SynthTemplate) -> tuple[Candidate, ...]:
     """Every allowed connection, in a fixed order (target, then source, in declaration order)."""
     sensors = {s.id for s in vehicle.circuit.sensors}
@@ -168,9 +156,9 @@ def candidates(vehicle: m.Vehicle, template: m.SynthTemplate) -> tuple[Candidate
         lo = template.delays[0] if allow.min_delay is None else allow.min_delay
         hi = template.delays[1] if allow.max_delay is None else allow.max_delay
         for source_group in allow.sources:
-            for source in group_members(vehicle, source_group):
+            for source in vehicle.group_members(source_group):
                 for target_group in allow.targets:
-                    for target in group_members(vehicle, target_group):
+                    for target in vehicle.group_members(target_group):
                         if source == target or target in sensors or (source, target) in found:
                             continue
                         found[(source, target)] = Candidate(source, target, lo, hi)
@@ -499,7 +487,7 @@ def excluded_neurons(vehicle: m.Vehicle) -> tuple[str, ...]:
     """The neurons of the template's ``exclude`` partitions, in circuit order."""
     template = vehicle.synth
     groups = template.excludes if template is not None else ()
-    members = {n for group in groups for n in group_members(vehicle, group)}
+    members = {n for group in groups for n in vehicle.group_members(group)}
     return tuple(n.id for n in vehicle.circuit.neurons if n.id in members)
 
 
