@@ -110,6 +110,18 @@ def _ids(names: list[str]) -> str:
     return shown + (f", … (+{len(names) - PANEL_ITEMS} more)" if len(names) > PANEL_ITEMS else "")
 
 
+GUARD_CHARS = 120
+"""A guard longer than this is cut in the process panel (a line of thousands of characters makes the figure
+tens of thousands of points wide); the whole guard is in the truth table, report.json and the spec."""
+
+
+def _clipped(guard: str) -> str:
+    if len(guard) <= GUARD_CHARS:
+        return guard
+    cut = guard[:GUARD_CHARS].rsplit(" ", 1)[0]
+    return f"{cut} … ({len(guard):,} characters in all)"
+
+
 def _panel(title: str, rows: list[str], colour: str) -> str:
     cells = "".join(f'<TR><TD ALIGN="LEFT" BALIGN="LEFT">{r}</TD></TR>' for r in rows) or '<TR><TD>(none)</TD></TR>'
     return (f'<<TABLE BORDER="1" CELLBORDER="0" CELLSPACING="0" CELLPADDING="4" BGCOLOR="{colour}">'
@@ -141,8 +153,8 @@ def process_dot(process: dict[str, Any]) -> str:
     circuit += [f"outputs: {h(_ids(c['outputs']))} (true when final potential ≥ {c['readout']})",
                 f"{len(c['synapses'])} synapses"]
     a = process["actuation"]
-    actuation = [f"{h(k['action'])} when {h(k['guard'])}" if k["guard"] != "otherwise" else f"otherwise {h(k['action'])}"
-                 for k in a["cases"]]
+    actuation = [f"{h(k['action'])} when {h(_clipped(k['guard']))}" if k["guard"] != "otherwise"
+                 else f"otherwise {h(k['action'])}" for k in a["cases"]]
     actuation.insert(0, f"<I>{h(a['mode'])} cases</I>")
     panels = [("behaviour", "1. Behaviour definition", behaviour, "#fdf1dc"),
               ("partitions", "2. Behaviour partitioning", partitions, "#e5eff9"),

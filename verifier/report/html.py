@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 from html import escape
 from typing import Any
 
@@ -54,6 +56,8 @@ td.blank { color: #8c959f; }
 td.spike { background: #dbe7fb; color: #1f5fbf; font-weight: 700; }
 figure { margin: 10px 0 14px; overflow-x: auto; }
 figure svg { max-width: 100%; height: auto; }
+figure .wide { overflow: auto; max-height: 85vh; border: 1px solid #d0d7de; }
+figure .wide svg { max-width: none; }
 figcaption { color: var(--muted); font-size: 12.5px; margin-top: 4px; max-width: 980px; }
 .legend span { margin-right: 14px; white-space: nowrap; }
 .swatch { display: inline-block; width: 22px; height: 0; border-top: 2px solid; vertical-align: middle; margin-right: 4px; }
@@ -94,9 +98,21 @@ def skip_note(reason: str) -> str:
     return f'<p class="skip">Not shown: {e(reason)}.</p>'
 
 
+WIDE_PT = 1800
+"""A figure wider than this (graphviz points) is shown at its own size in a scrolling box: scaled to the
+page, its labels would be too small to read (the follower's circuit is 3,900 points wide, its process
+figure 32,000)."""
+
+_SVG_WIDTH = re.compile(r'<svg[^>]*?\swidth="([0-9.]+)pt"')
+
+
 def figure_block(svg: str | None, caption: str, reason: str | None = None) -> str:
     if svg is None:
         return skip_note(reason or "not drawn")
+    width = _SVG_WIDTH.search(svg[:2000])
+    if width is not None and float(width.group(1)) > WIDE_PT:
+        return (f'<figure>\n<div class="wide">\n{svg}\n</div>\n<figcaption>{caption} (Shown at its own size, '
+                f"{float(width.group(1)):,.0f} points wide: scroll to see all of it.)</figcaption>\n</figure>")
     return f"<figure>\n{svg}\n<figcaption>{caption}</figcaption>\n</figure>"
 
 
@@ -131,7 +147,7 @@ def summary_html(data: dict[str, Any], report: CheckReport) -> str:
            f'{c["proved"]} proved, {c["holds"]} held, {c["violated"]} violated, {c["unknown"]} unknown{expected} '
            f'of {s["total"]} obligations '
            f'(exit code {s["exit_code"]}).</p>']
-    out.append("<h3>Three kinds of evidence</h3>")
+    out.append("<h3>Kinds of evidence, kept apart</h3>")
     out.append('<table><thead><tr><th>evidence</th><th>what it covers</th><th class="num">proved / held</th>'
                '<th class="num">violated / failed</th><th class="num">unknown</th></tr></thead><tbody>')
     for row in s["evidence"]:

@@ -72,7 +72,7 @@ def render_markdown(report: CheckReport, data: dict[str, Any], files: dict[str, 
                   f"beyond the body (seed {fuzz['seed']}){' (weakly tested)' if p['weakly_tested'] else ''}"
                   f"{FUZZ_STATUS_TEXT.get(p['status'], '')}",
                   str(p["passed"]), str(p["failed"]), "-"] for p in fuzz["properties"]]
-    out += ["Three kinds of evidence, kept apart:", ""]
+    out += ["Kinds of evidence, kept apart:", ""]
     out += table(["evidence", "what it covers", "proved / held", "violated / failed", "unknown"], rows) + [""]
     found = [p for p in (fuzz or {}).get("properties", []) if p.get("failure")]
     if found:
