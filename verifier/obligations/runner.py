@@ -25,17 +25,19 @@ class Checked:
 
 
 def run_checks(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str] | None = None,
-               engine: str = "smt", activity: int | None = None) -> CheckReport:
+               engine: str = "smt", activity: int | None = None, closed_loop: bool = False) -> CheckReport:
     """:func:`check_vehicle`'s report."""
-    return check_vehicle(vehicle, timeout_s, kinds, engine, activity).report
+    return check_vehicle(vehicle, timeout_s, kinds, engine, activity, closed_loop).report
 
 
 def check_vehicle(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[str] | None = None,
-                  engine: str = "smt", activity: int | None = None) -> Checked:
+                  engine: str = "smt", activity: int | None = None, closed_loop: bool = False) -> Checked:
     """Trace obligations, then (when the spec has a stimulus model) the SMT obligations, decided by
     ``engine`` (:mod:`verifier.obligations.engines`: ``smt``, ``enumerate`` or ``auto``); the activity bounds over one
     window, or with ``activity`` over runs of that many windows (:func:`verifier.obligations.bounds.check_bounds`);
-    the contracts on the simulated motions and the statistical guarantees."""
+    the contracts on the simulated motions and the statistical guarantees; the closed-loop proofs over classes of
+    motions (:mod:`verifier.obligations.closed_loop`) with ``closed_loop`` or when ``kinds`` names them (they take
+    seconds per contract, so they are asked for)."""
     started = time.perf_counter()
     runs: tuple[ClosedLoopRun, ...] = ()
     from verifier.obligations.trace import check_trace
@@ -76,6 +78,12 @@ def check_vehicle(vehicle: m.Vehicle, timeout_s: float = 10.0, kinds: frozenset[
         obligations.extend(result.obligations)
         warnings.extend(result.warnings)
         runs = result.runs
+    proofs = frozenset({"headon", "planar"})
+    if vehicle.contracts and (closed_loop or (kinds is not None and kinds & proofs)):
+        from verifier.obligations.closed_loop import closed_loop_obligations
+
+        obligations.extend(closed_loop_obligations(vehicle, None if kinds is None or not kinds & proofs
+                                                   else kinds & proofs))
     if any(c.statistical is not None for c in vehicle.contracts) and vehicle.stimulus is not None \
             and (kinds is None or "statistical" in kinds):
         from verifier.fuzz.statistical import check_statistical
