@@ -124,9 +124,11 @@ def test_numpy_is_imported_only_by_the_enumeration_engine() -> None:
     # and the NIR mapping, whose node parameters are numpy arrays (only export --nir and import-nir import it), and
     # the planar abstraction's geometry, distances of thousands of points to thousands of cells (only planar and
     # check --closed-loop import it), and the diagnoser's judgement of an edit over the whole domain (imported only
-    # when a violation is searched for a cause there)
+    # when a violation is searched for a cause there), and synth's per-neuron enumeration (imported only when synth
+    # minimises a layer)
     assert importers == ["verifier/concrete/batched.py", "verifier/nir/graph.py", "verifier/obligations/domain_edits.py",
-                         "verifier/obligations/enumerated.py", "verifier/sim/planar.py"]
+                         "verifier/obligations/enumerated.py", "verifier/sim/planar.py", "verifier/synth/by_neuron.py",
+                         "verifier/synth/neurons.py"]
 
 
 def test_a_plain_check_does_not_import_numpy() -> None:

@@ -186,7 +186,7 @@ def test_the_per_neuron_route_finds_what_the_one_query_route_finds(tmp_path: Pat
     vehicle = load_for_synthesis(_tiny_with_table(tmp_path, seed))
     routes = []
     decomposed = synth.synthesize(vehicle, timeout_s=60)
-    monkeypatch.setattr(synth, "least_by_neuron", lambda *args: None)
+    monkeypatch.setattr(synth, "_BY_NEURON", lambda *args: None)
     whole = synth.synthesize(vehicle, timeout_s=60)
     for result in (decomposed, whole):
         routes.append((result.status, numbers(result.circuit) if result.circuit is not None else None))

@@ -50,7 +50,7 @@ import itertools
 import time
 from collections.abc import Callable, Mapping, Sequence
 from enum import StrEnum
-from typing import NamedTuple, cast
+from typing import TYPE_CHECKING, NamedTuple, cast
 
 import z3
 
@@ -62,7 +62,6 @@ from verifier.errors import Diagnostic, SpecError
 from verifier.concrete.logic import output_map, select
 from verifier.concrete.semantics import output_values, run_circuit
 from verifier.smt.least import Choice, Cost, least_model
-from verifier.synth.by_neuron import Layer, least_by_neuron
 from verifier.smt.logic import encode_selected
 from verifier.smt.patterns import Shape, free_window, pattern_formula
 from verifier.smt.steady import steady
@@ -72,6 +71,9 @@ from verifier.notation import output_vector_of
 from verifier.concrete.patterns import matches
 from verifier.results import Kind, Status, obligation_id
 from verifier.records import record
+
+if TYPE_CHECKING:
+    from verifier.synth.by_neuron import Layer, Pick
 
 
 @record
@@ -469,6 +471,9 @@ def layers(neurons: Sequence[str], cands: Sequence[Candidate], sensors: set[str]
 
 
 MAX_RETRIES = 8
+_BY_NEURON: Callable[..., Pick | None] | None = None
+"""A stand-in for :func:`verifier.synth.by_neuron.least_by_neuron` (tests: ``lambda *args: None`` forces the
+one-query route); None: the real one."""
 MAX_SITUATION_WINDOWS = limits.SITUATION_WINDOWS
 """``require situations`` enumerates every window of every situation; one situation may stand for at most this many."""
 
@@ -1100,9 +1105,10 @@ class _LayerSearch:
         enumeration would be too large: then the stage is solved as one query."""
         if self.guide is not None or any(c.source in problem.threshold for c in problem.cands):
             return None
+        from verifier.synth.by_neuron import least_by_neuron  # numpy: imported only when synth minimises
         layer = self._layer(k, problem)
         started = time.perf_counter()
-        pick = least_by_neuron(layer, tell, self.deadline)
+        pick = (least_by_neuron if _BY_NEURON is None else _BY_NEURON)(layer, tell, self.deadline)
         if pick is None:
             return None
         self.queries += pick.queries
@@ -1176,6 +1182,7 @@ class _LayerSearch:
                 values = {bits[position] for bits in allowed}
                 if len(values) == 1:
                     forced[o][signal] = values.pop()
+        from verifier.synth.by_neuron import Layer
         return Layer(problem.order, tuple((c.source, c.target, c.min_delay, c.max_delay) for c in problem.cands),
                      tuple(cast(list[Mapping[str, Sequence[int]]], problem._signals)), window,
                      range(problem.thresholds[0], problem.thresholds[1] + 1),
