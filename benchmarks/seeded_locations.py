@@ -6,7 +6,8 @@ For every ``set threshold`` line of a circuit file, the threshold one up and one
 every ``synapse`` line, the line deleted, each on a scratch copy of ``spec/`` and ``models/``; then
 ``bvverify check SPEC --json`` in-process.  A mistake counts as *located* when some obligation that it newly
 violated or moved (against the unmutated copy) is located at the cause: a changed threshold at its line, a
-deleted synapse where its target neuron's threshold is set (the deleted line has no place of its own).
+deleted synapse where its target neuron's threshold is set (the deleted line has no place of its own);
+*blamed elsewhere* when a cause moved them to another line; *left at the claims* when no cause moved them.
 Mistakes that break nothing, or that the loader refuses (a threshold out of range), are counted apart.
 Prints one line per mistake with ``--list``, and a table of counts per file.
 """
@@ -47,7 +48,8 @@ def locations(spec: str, circuit: str, old: str | None, new: str) -> dict[str, s
         if not out.getvalue():
             return err.getvalue().strip().splitlines()[0].split(": error: ")[-1]
         document = json.loads(out.getvalue())
-    return {o["id"]: ":".join(o["location"].rsplit("/", 1)[-1].split(":")[:2]) if o["location"] else "-"
+    return {o["id"]: (":".join(o["location"].rsplit("/", 1)[-1].split(":")[:2]) if o["location"] else "-")
+            + (" (caused)" if any(note.startswith("caused by") for note in o["notes"]) else "")
             for o in document["obligations"] if o["status"] == "violated"}
 
 
@@ -77,25 +79,28 @@ def main() -> int:
         spec, circuit = FILES[name]
         base = locations(spec, circuit, None, "")
         assert isinstance(base, dict)
-        counts = {"threshold": [0, 0, 0, 0], "deleted synapse": [0, 0, 0, 0]}  # located, elsewhere, harmless, refused
+        counts = {"threshold": [0, 0, 0, 0, 0], "deleted synapse": [0, 0, 0, 0, 0]}
+        # located, blamed elsewhere, left at the claims, breaks nothing, refused
         for old, new, cause in mistakes((ROOT / circuit).read_text("utf-8")):
             kind = "threshold" if new else "deleted synapse"
             got = locations(spec, circuit, old, new)
             if isinstance(got, str):
-                counts[kind][3] += 1
+                counts[kind][4] += 1
                 verdict = f"refused: {got}"
             else:
                 moved = sorted({at for oid, at in got.items() if base.get(oid) != at})
-                target = f"{Path(circuit).name}:{cause}"
-                index = 2 if not moved else 0 if target in moved else 1
+                target = f"{Path(circuit).name}:{cause} (caused)"
+                blamed = [at for at in moved if at.endswith("(caused)") and at != target]
+                index = 3 if not moved else 0 if target in moved else 1 if blamed else 2
                 counts[kind][index] += 1
-                verdict = {0: f"located at {target}", 1: f"elsewhere: {', '.join(moved)}", 2: "breaks nothing"}[index]
+                verdict = {0: f"located at {target}", 1: f"blamed elsewhere: {', '.join(blamed)}",
+                           2: f"left at the claims: {', '.join(moved)}", 3: "breaks nothing"}[index]
             if args.list:
                 print(f"{name:9} {old.strip():48} -> {new.strip() or '(deleted)':28} {verdict}", flush=True)
-        for kind, (located, elsewhere, harmless, refused) in counts.items():
-            rows.append(f"| {name} | {kind} | {located} | {elsewhere} | {harmless} | {refused} |")
-    print("| file | mistake | located at the cause | elsewhere | breaks nothing | refused |")
-    print("| --- | --- | --- | --- | --- | --- |")
+        for kind, (located, blamed, left, harmless, refused) in counts.items():
+            rows.append(f"| {name} | {kind} | {located} | {blamed} | {left} | {harmless} | {refused} |")
+    print("| file | mistake | located at the cause | blamed elsewhere | left at the claims | breaks nothing | refused |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
     print("\n".join(rows))
     return 0
 

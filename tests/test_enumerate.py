@@ -43,7 +43,7 @@ def test_batched_runs_agree_with_the_interpreter(first: list[tuple[m.Circuit, di
     ]
     arrays = {s.id: np.array([_padded(i.get(s.id, []), window) for i in batch_inputs], dtype=np.int64)
               for s in circuit.sensors}
-    final = en.final_potentials(en.compile_batch(circuit), arrays, window)
+    final = en.final_potentials(en.compile_batch(circuit), arrays, window, len(batch_inputs))
     for k, given_inputs in enumerate(batch_inputs):
         run = run_circuit(circuit, given_inputs, window)
         assert [int(v) for v in final[:, k]] == [run.final[n.id] for n in circuit.neurons]
@@ -65,7 +65,7 @@ def test_a_long_zero_delay_chain_needs_no_recursion() -> None:
     circuit = m.Circuit(sensors, neurons[::-1], synapses, (f"n{count - 1}",))  # listed against the chain
     batch = en.compile_batch(circuit)
     assert len(batch.levels) == count
-    final = en.final_potentials(batch, {"s": np.array([[2]], dtype=np.int64)}, 1)
+    final = en.final_potentials(batch, {"s": np.array([[2]], dtype=np.int64)}, 1, 1)
     # every neuron of the chain spikes in the one step: n0 keeps 2 - 1, the others 1 - 1
     assert int(final[-1, 0]) == 1 and int(final[0, 0]) == 0
 
@@ -113,7 +113,7 @@ def test_currents_too_large_for_32_bits_are_computed_in_64() -> None:
     sensors = (m.Sensor("s", m.SensorKind.RANGE, None),)
     circuit = m.Circuit(sensors, (m.Neuron("n", None, 1),), (m.Synapse("s", "n", m.SynapseKind.EXCITATORY, 3 * 10**9, 0),),
                         ("n",))
-    final = en.final_potentials(en.compile_batch(circuit), {"s": np.array([[1, 1]], dtype=np.int64)}, 2)
+    final = en.final_potentials(en.compile_batch(circuit), {"s": np.array([[1, 1]], dtype=np.int64)}, 2, 1)
     assert int(final[0, 0]) == run_circuit(circuit, {"s": [1, 1]}, 2).final["n"] == 6 * 10**9 - 2
 
 

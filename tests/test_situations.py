@@ -189,7 +189,8 @@ def test_synth_refuses_a_situation_too_large_to_enumerate(tmp_path: Path, monkey
     assert "situation frontal stands for 6561 windows" in err and "Traceback" not in err
 
 
-def test_a_situation_on_a_circuit_without_sensors_gets_a_verdict(tmp_path: Path) -> None:
+@pytest.mark.parametrize("engine", ["smt", "enumerate"])  # the enumeration engine once ran zero windows here:
+def test_a_situation_on_a_circuit_without_sensors_gets_a_verdict(tmp_path: Path, engine: str) -> None:  # vacuous
     shutil.copytree(ROOT / "models", tmp_path / "models")
     spec = tmp_path / "mini.spec"
     spec.write_text('''vehicle Mini

@@ -240,11 +240,12 @@ def _iterative_levels(root: str, incoming: Mapping[str, list[m.Synapse]], depth:
             depth[name] = max((depth[p] + 1 for p in parents), default=0)
 
 
-def final_potentials(batch: BatchCircuit, inputs: Mapping[str, npt.NDArray[np.int64]], window: int) -> npt.NDArray[np.int64]:
-    """Run every window of a batch; the final potentials ``v(T)``, shape ``(neurons, n)`` in
-    ``circuit.neurons`` order.  ``inputs`` maps each sensor to its readings, shape ``(n, window)``
-    (a missing sensor is silent)."""
-    return _run(batch, inputs, window, None)
+def final_potentials(batch: BatchCircuit, inputs: Mapping[str, npt.NDArray[np.int64]], window: int,
+                     count: int) -> npt.NDArray[np.int64]:
+    """Run every window of a batch of ``count``; the final potentials ``v(T)``, shape ``(neurons, count)`` in
+    ``circuit.neurons`` order.  ``inputs`` maps each sensor to its readings, shape ``(count, window)``
+    (a missing sensor is silent; a circuit without sensors still runs ``count`` windows, all alike)."""
+    return _run(batch, inputs, window, None, count)
 
 
 StepObserver = Callable[[npt.NDArray[np.int64], npt.NDArray[np.bool_]], None]
@@ -252,9 +253,9 @@ StepObserver = Callable[[npt.NDArray[np.int64], npt.NDArray[np.bool_]], None]
 
 
 def _run(batch: BatchCircuit, inputs: Mapping[str, npt.NDArray[np.int64]], window: int,
-         observe: StepObserver | None) -> npt.NDArray[np.int64]:
+         observe: StepObserver | None, count: int) -> npt.NDArray[np.int64]:
     """:func:`final_potentials`, telling ``observe`` (when given) each step's potentials and spikes."""
-    count = next((len(v) for v in inputs.values()), 0)
+    assert all(len(v) == count for v in inputs.values())
     width = len(batch.sensors) + len(batch.neurons)
     # signal table: row pad + t is step t; rows 0..pad are the silent steps t <= 0
     largest = max((int(np.max(v)) for v in inputs.values() if np.size(v)), default=0)
@@ -303,7 +304,7 @@ def potential_levels(batch: BatchCircuit, stimulus: m.Stimulus) -> dict[str, npt
 
     for start, stop in _batches(total, _batch_size(batch, stimulus.window)):
         codes = window_codes(stimulus, start, stop)
-        _run(batch, inputs_of_codes(stimulus, batch.circuit, codes), stimulus.window, observe)
+        _run(batch, inputs_of_codes(stimulus, batch.circuit, codes), stimulus.window, observe, len(codes))
     return {name: np.array(sorted(values), dtype=np.int64) for name, values in zip(batch.neurons, seen)}
 
 
@@ -344,7 +345,7 @@ def activity_maxima(batch: BatchCircuit, stimulus: m.Stimulus) -> ActivityMaxima
     for start, stop in _batches(total, _batch_size(batch, window)):
         codes = window_codes(stimulus, start, stop)
         seen = _Activity(len(batch.neurons), stop - start)
-        _run(batch, inputs_of_codes(stimulus, batch.circuit, codes), window, seen)
+        _run(batch, inputs_of_codes(stimulus, batch.circuit, codes), window, seen, len(codes))
         figures = {m.Quantity.SPIKES_PER_STEP: seen.per_step, m.Quantity.POTENTIAL: seen.potential,
                    m.Quantity.RATE: seen.spikes.max(axis=0, initial=0)}
         for quantity, values in figures.items():
@@ -442,7 +443,7 @@ def domain_outputs(batch: BatchCircuit, stimulus: m.Stimulus, allowed: Sequence[
         for t in range(window - 1, -1, -1):  # mixed radix, the last step varies fastest
             codes[:, t] = choices[t][index % radices[t]]
             index //= radices[t]
-        final = final_potentials(batch, inputs_of_codes(stimulus, batch.circuit, codes), window)
+        final = final_potentials(batch, inputs_of_codes(stimulus, batch.circuit, codes), window, len(codes))
         if not outputs:  # one (empty) output state, reached by every window
             unique, where = np.zeros((1, 0), dtype=bool), np.zeros(1, dtype=np.int64)
         else:
@@ -466,7 +467,8 @@ def output_states(batch: BatchCircuit, stimulus: m.Stimulus, codes: Codes) -> np
     size = _batch_size(batch, stimulus.window)
     result = np.zeros((len(codes), len(outputs)), dtype=bool)
     for start, stop in _batches(len(codes), size):
-        final = final_potentials(batch, inputs_of_codes(stimulus, batch.circuit, codes[start:stop]), stimulus.window)
+        final = final_potentials(batch, inputs_of_codes(stimulus, batch.circuit, codes[start:stop]), stimulus.window,
+                                 stop - start)
         for k, o in enumerate(outputs):
             result[start:stop, k] = final[rows[o]] >= batch.circuit.readout
     return result
@@ -485,7 +487,7 @@ def state_counts(batch: BatchCircuit, stimulus: m.Stimulus) -> list[tuple[tuple[
     least: dict[tuple[bool, ...], tuple[int, ...]] = {}
     for start, stop in _batches(total, size):
         codes = window_codes(stimulus, start, stop)
-        final = final_potentials(batch, inputs_of_codes(stimulus, batch.circuit, codes), window)
+        final = final_potentials(batch, inputs_of_codes(stimulus, batch.circuit, codes), window, len(codes))
         vectors = (np.stack([final[rows[o]] >= batch.circuit.readout for o in outputs], axis=1) if outputs
                    else np.zeros((len(codes), 0), dtype=bool))
         unique, first, count = np.unique(vectors, axis=0, return_index=True, return_counts=True)

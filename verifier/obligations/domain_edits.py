@@ -31,11 +31,12 @@ Selects = Callable[[m.Vehicle, tuple[bool, ...], m.WheelAction], bool]
 
 def usable(vehicle: m.Vehicle) -> bool:
     """Whether a vehicle's intents and situations can be judged here: windows alone decide them, and the
-    domain has at most :data:`DOMAIN_WINDOWS` windows."""
+    domain has at most :data:`DOMAIN_WINDOWS` windows (a circuit without sensors gives every window alike:
+    nothing to judge)."""
     from verifier.concrete import batched
 
     stimulus = vehicle.stimulus
-    return stimulus is not None and bool(vehicle.intents or vehicle.situations) \
+    return stimulus is not None and bool(vehicle.intents or vehicle.situations) and bool(vehicle.circuit.sensors) \
         and not needs_tick_context(vehicle) and batched.domain_size(stimulus) <= DOMAIN_WINDOWS
 
 
@@ -125,7 +126,7 @@ def reached(circuit: m.Circuit, stimulus: m.Stimulus) -> dict[str, tuple[int, ..
     when the domain is too large or windows alone do not decide the circuit)."""
     from verifier.concrete import batched
 
-    if reads_context(circuit) or batched.domain_size(stimulus) > DOMAIN_WINDOWS:
+    if reads_context(circuit) or not circuit.sensors or batched.domain_size(stimulus) > DOMAIN_WINDOWS:
         return {}
     try:
         levels = batched.potential_levels(batched.compile_batch(circuit), stimulus)

@@ -83,7 +83,7 @@ class Engine:
         if missing:
             codes = en.codes_of_tracks(self.stimulus, missing)
             final = en.final_potentials(self.batch, en.inputs_of_codes(self.stimulus, self.vehicle.circuit, codes),
-                                        self.window)
+                                        self.window, len(codes))
             for k, track in enumerate(missing):
                 self._finals[track] = final[:, k].copy()
         return [self._finals[t] for t in tracks]
