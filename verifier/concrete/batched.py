@@ -241,11 +241,11 @@ def _iterative_levels(root: str, incoming: Mapping[str, list[m.Synapse]], depth:
 
 
 def final_potentials(batch: BatchCircuit, inputs: Mapping[str, npt.NDArray[np.int64]], window: int,
-                     windows: int | None = None) -> npt.NDArray[np.int64]:
-    """Run every window of a batch; the final potentials ``v(T)``, shape ``(neurons, n)`` in
-    ``circuit.neurons`` order.  ``inputs`` maps each sensor to its readings, shape ``(n, window)``
-    (a missing sensor is silent); ``windows`` is ``n``, needed when the circuit has no sensor."""
-    return _run(batch, inputs, window, None, windows)
+                     count: int) -> npt.NDArray[np.int64]:
+    """Run every window of a batch of ``count``; the final potentials ``v(T)``, shape ``(neurons, count)`` in
+    ``circuit.neurons`` order.  ``inputs`` maps each sensor to its readings, shape ``(count, window)``
+    (a missing sensor is silent; a circuit without sensors still runs ``count`` windows, all alike)."""
+    return _run(batch, inputs, window, None, count)
 
 
 StepObserver = Callable[[npt.NDArray[np.int64], npt.NDArray[np.bool_]], None]
@@ -253,9 +253,9 @@ StepObserver = Callable[[npt.NDArray[np.int64], npt.NDArray[np.bool_]], None]
 
 
 def _run(batch: BatchCircuit, inputs: Mapping[str, npt.NDArray[np.int64]], window: int,
-         observe: StepObserver | None, windows: int | None = None) -> npt.NDArray[np.int64]:
+         observe: StepObserver | None, count: int) -> npt.NDArray[np.int64]:
     """:func:`final_potentials`, telling ``observe`` (when given) each step's potentials and spikes."""
-    count = next((len(v) for v in inputs.values()), 0) if windows is None else windows
+    assert all(len(v) == count for v in inputs.values())
     width = len(batch.sensors) + len(batch.neurons)
     # signal table: row pad + t is step t; rows 0..pad are the silent steps t <= 0
     largest = max((int(np.max(v)) for v in inputs.values() if np.size(v)), default=0)
@@ -304,7 +304,7 @@ def potential_levels(batch: BatchCircuit, stimulus: m.Stimulus) -> dict[str, npt
 
     for start, stop in _batches(total, _batch_size(batch, stimulus.window)):
         codes = window_codes(stimulus, start, stop)
-        _run(batch, inputs_of_codes(stimulus, batch.circuit, codes), stimulus.window, observe)
+        _run(batch, inputs_of_codes(stimulus, batch.circuit, codes), stimulus.window, observe, len(codes))
     return {name: np.array(sorted(values), dtype=np.int64) for name, values in zip(batch.neurons, seen)}
 
 
@@ -345,7 +345,7 @@ def activity_maxima(batch: BatchCircuit, stimulus: m.Stimulus) -> ActivityMaxima
     for start, stop in _batches(total, _batch_size(batch, window)):
         codes = window_codes(stimulus, start, stop)
         seen = _Activity(len(batch.neurons), stop - start)
-        _run(batch, inputs_of_codes(stimulus, batch.circuit, codes), window, seen)
+        _run(batch, inputs_of_codes(stimulus, batch.circuit, codes), window, seen, len(codes))
         figures = {m.Quantity.SPIKES_PER_STEP: seen.per_step, m.Quantity.POTENTIAL: seen.potential,
                    m.Quantity.RATE: seen.spikes.max(axis=0, initial=0)}
         for quantity, values in figures.items():
