@@ -146,6 +146,15 @@ def test_round_trip_is_the_identity_on_the_agreement_circuits(circuit: m.Circuit
     assert graph_circuit(nir.read(buffer, type_check=False)).circuit == circuit
 
 
+def test_a_neuron_fed_only_by_itself_round_trips() -> None:
+    # found by Hypothesis (the test above): NIR's type inference found no input node to start from and
+    # circuit_graph raised ValueError
+    circuit = m.Circuit((m.Sensor("s0", m.SensorKind.RANGE, None),), (m.Neuron("n0", None, 1),),
+                        (m.Synapse("n0", "n0", m.SynapseKind.INHIBITORY, 4, 1),), ("n0",), 1)
+    buffer = io.BytesIO(graph_bytes(circuit_graph(circuit).graph))
+    assert graph_circuit(nir.read(buffer, type_check=False)).circuit == circuit
+
+
 def _spec_importing(tmp_path: Path, spec: str, bvm: str) -> Path:
     """A copy of ``spec`` whose circuit is only an ``import`` of ``bvm`` (its circuit blocks and its circuit
     file import removed), in a project with the checkout's models."""

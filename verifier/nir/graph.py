@@ -169,7 +169,12 @@ def circuit_graph(circuit: m.Circuit) -> Exported:
     loose = [n.id for n in circuit.neurons if n.id not in fed or n.id not in feeding]
     # NIR's type inference gives every node without an input an Input and every one without an output an
     # Output of its own; a circuit's loose neurons would gain such nodes, so their graph is left unchecked
-    graph = nir.NIRGraph(nodes=nodes, edges=edges, metadata=metadata, type_check=not loose)
+    try:
+        graph = nir.NIRGraph(nodes=nodes, edges=edges, metadata=metadata, type_check=not loose)
+    except ValueError:
+        # NIR's type inference cannot start when no input reaches a cycle (a neuron fed only by itself): the graph
+        # is left unchecked, as for loose neurons
+        graph = nir.NIRGraph(nodes=nodes, edges=edges, metadata=metadata, type_check=False)
     warnings = unexpressed(circuit)
     if loose:
         warnings += (f"neurons {', '.join(loose)} have no synapse in or none out (and are no output): nir.read adds an "
