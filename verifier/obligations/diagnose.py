@@ -324,7 +324,7 @@ def _pick(vehicle: m.Vehicle, top: Sequence[Edit]) -> tuple[m.Span | None, str, 
     (name,) = owners
     assert name is not None
     neuron = vehicle.neuron(name)
-    changes = "; or ".join(dict.fromkeys(f"{edit.change}" + (f" (at {edit.span})" if edit.span else "") for edit in top))
+    changes = "; or ".join(dict.fromkeys(edit.change + (f" (at {edit.span})" if edit.span else "") for edit in top))
     return (neuron.threshold_span or neuron.span, f"the numbers of neuron {name} (its threshold and the synapses into it)",
             f"any one of {len(top)} equal edits: {changes}", name)
 
@@ -633,7 +633,7 @@ def _domain_causes(vehicle: m.Vehicle, obligations: Sequence[Obligation], lazy: 
         if near & targets:
             screened.append(edit)
     repairs: dict[int, frozenset[str]] = {}
-    for k, edit in enumerate(screened[:CONFIRMED * 4]):
+    for k, edit in enumerate(screened[:CONFIRMED * 4]):  # the screen passes few; this bounds the domain runs
         repaired = domain.breaks(edit.vehicle)
         if repaired is not None and repaired & targets:
             repairs[k] = frozenset(repaired & targets)

@@ -101,23 +101,26 @@ class Domain:
     def repairs(self, vehicle: m.Vehicle, rows: npt.NDArray[np.int64] | None = None) -> frozenset[str]:
         """Of the claims that fail on the vehicle itself, those that hold on ``vehicle`` (on ``rows`` only,
         when given)."""
-        import numpy as np
-
-        now = self.failing(vehicle, rows)
-        return frozenset(oid for oid in self.violated if not bool(np.any(now[oid])))
+        return self._held(self.violated, self.failing(vehicle, rows))
 
     def breaks(self, vehicle: m.Vehicle) -> frozenset[str] | None:
         """The claims that failed and hold on ``vehicle`` (an edit of the circuit), or None when it breaks one
         that held (or is no circuit)."""
-        import numpy as np
-
         try:
             now = self.failing(vehicle)
         except ValueError:
             return None
-        if any(bool(np.any(now[oid])) for oid in self.base if oid not in self.violated):
+        held = [oid for oid in self.base if oid not in self.violated]
+        if len(self._held(held, now)) != len(held):
             return None
-        return frozenset(oid for oid in self.violated if not bool(np.any(now[oid])))
+        return self._held(self.violated, now)
+
+    @staticmethod
+    def _held(claims: Sequence[str] | frozenset[str], failing: dict[str, npt.NDArray[np.bool_]]) -> frozenset[str]:
+        """Those of ``claims`` with no failing window in ``failing``."""
+        import numpy as np
+
+        return frozenset(oid for oid in claims if not bool(np.any(failing[oid])))
 
 
 @functools.lru_cache(maxsize=8)
