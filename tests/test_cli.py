@@ -174,3 +174,30 @@ def test_trace_unknown_item_exits_2(in_repo: Path) -> None:
     assert "NOPE" in err
     assert "Traceback" not in err
     assert out == ""
+
+
+@pytest.mark.parametrize("name", ["check", "sim", "sweep", "import-nir"])
+def test_a_commands_own_subparser_is_the_whole_command_lines(name: str) -> None:
+    """``main`` builds only the named command's subparser (issue 30: start-up); its help, and so its options and
+    their parsing, are those of the whole command line's."""
+    from verifier.commands.main import build_parser
+
+    def help_of(parser: object) -> str:
+        sub = next(a for a in parser._actions if a.dest == "command")  # type: ignore[attr-defined]
+        return str(sub.choices[name].format_help())
+
+    assert help_of(build_parser(name)) == help_of(build_parser())
+
+
+def test_check_only_trace_imports_no_other_command_and_no_simulator() -> None:
+    """``check --only KIND`` imports neither the other commands' modules nor the simulator (whose contracts
+    it does not check): the provenance finds the body file through the loader (issue 30: start-up)."""
+    import subprocess
+    import sys
+
+    script = ("import sys\nfrom verifier.commands.main import main\nfrom io import StringIO\n"
+              f"code = main(['check', {SPEC!r}, '--only', 'trace', '--json'], out=StringIO())\n"
+              "print(code, sorted(m for m in sys.modules if m.startswith(('verifier.commands.', 'verifier.sim'))))")
+    done = subprocess.run([sys.executable, "-c", script], cwd=REPO, capture_output=True, text=True, check=True)
+    assert done.stdout.split(" ", 1) == ["0", "['verifier.commands.check', 'verifier.commands.common', "
+                                         "'verifier.commands.main']\n"]

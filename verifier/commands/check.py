@@ -177,14 +177,16 @@ def _check_outputs(args: argparse.Namespace) -> None:
 
 def _write_outputs(args: argparse.Namespace, report: CheckReport, vehicle: Vehicle) -> UsageError | None:
     """Write ``--junit``, ``--sarif`` and ``--trace-dir``; the error of the first that fails, else None."""
-    from verifier.report.ci import write_junit, write_sarif
-
     path = ""
     try:
         if args.junit:
+            from verifier.report.ci import write_junit
+
             path = args.junit
             write_junit(report, Path(path))
         if args.sarif:
+            from verifier.report.ci import write_sarif
+
             path = args.sarif
             write_sarif(report, vehicle, Path(path))
         if args.trace_dir:

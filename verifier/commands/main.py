@@ -39,8 +39,10 @@ def _handler(name: str) -> Callable[[argparse.Namespace, TextIO], int]:
     return handler
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The whole command line: global options, then one subparser per :data:`COMMANDS` entry."""
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The whole command line: global options, then one subparser per :data:`COMMANDS` entry; with ``only`` (a
+    command's name), that command's subparser alone, which parses its arguments exactly as the whole command line
+    does and spares a run the import of every other command's modules (about 20 ms of ``check``'s start-up)."""
     parser = Parser(prog="bvverify", description="Formal verification of Braitenberg vehicles driven by "
                     "spiking neural networks.", epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--debug", action="store_true",
@@ -48,7 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action=VersionAction)
     # not required: a bare `bvverify` prints the usage (exit 2) instead of an argparse error
     sub = parser.add_subparsers(dest="command", required=False, parser_class=Parser, metavar="COMMAND")
-    for name in COMMANDS:
+    for name in COMMANDS if only is None else (only,):
         getattr(_module(name), f"add_{name.replace('-', '_')}_parser")(sub)
     return parser
 
@@ -111,7 +113,9 @@ class _Unfailing:
 
 def _run(arguments: list[str], out: TextIO, err: TextIO) -> int:
     try:
-        parser = build_parser()
+        # a command named first needs only its own subparser; anything else (--help, --version, a wrong
+        # command) gets the whole command line, whose messages list every command
+        parser = build_parser(arguments[0] if arguments and arguments[0] in COMMANDS else None)
         args = parser.parse_args(arguments)
         if args.command is None:
             err.write(parser.format_help())
@@ -164,6 +168,7 @@ def entry() -> None:
     """The console script: run :func:`main` on the real streams and exit with its code."""
     if sys.stdout is None or sys.stderr is None:  # started with a closed stream
         _reopen_closed_streams()
+    _one_blas_thread()
     _escape_unencodable()
     sys.stderr = _unfailing(sys.stderr)  # progress lines and warnings too: a full stderr is no error of the job
     code = main()
@@ -178,6 +183,14 @@ def entry() -> None:
         code = EXIT_USAGE
     _silence_stderr_if_broken()
     sys.exit(code)
+
+
+def _one_blas_thread() -> None:
+    """Ask numpy's OpenBLAS for one thread, unless the user chose a number.  It starts one per core when numpy is
+    imported, which cost about 60 ms of every run's start-up on two cores (a third of ``check --only bound``'s time
+    beyond the import floor, issue 30); bvverify multiplies no floating-point matrices, the only work those threads
+    do, so no result and no other time depends on it."""
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
 def _escape_unencodable() -> None:

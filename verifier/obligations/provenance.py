@@ -52,14 +52,13 @@ def input_files(vehicle: m.Vehicle) -> list[tuple[str, str]]:
     files = [(vehicle.file, "spec"), *((path, "import") for path in vehicle.imports),
              *((path, "mate") for path, _ in vehicle.simulations)]
     if vehicle.simulations:
-        from verifier.errors import SpecError
         from verifier.lang.files import display_path
-        from verifier.sim.behaviour import default_body_path
+        from verifier.lang.loader import body_path
 
-        try:
-            files.append((display_path(default_body_path(vehicle)), "body"))
-        except SpecError:  # no models/ directory: the behaviour obligations report that themselves
-            pass
+        # sim.behaviour.default_body_path's file, without importing the simulator (``check --only bound``)
+        body = body_path(vehicle.name, Path(vehicle.models) if vehicle.models is not None else None)
+        if body is not None:  # else no models/ directory: the behaviour obligations report that themselves
+            files.append((display_path(body), "body"))
     seen: set[str] = set()
     unique = []
     for path, role in files:
