@@ -201,3 +201,39 @@ def test_check_only_trace_imports_no_other_command_and_no_simulator() -> None:
     done = subprocess.run([sys.executable, "-c", script], cwd=REPO, capture_output=True, text=True, check=True)
     assert done.stdout.split(" ", 1) == ["0", "['verifier.commands.check', 'verifier.commands.common', "
                                          "'verifier.commands.main']\n"]
+
+
+def _json_values() -> object:
+    from hypothesis import strategies as st
+
+    scalars = (st.none() | st.booleans() | st.integers() | st.floats() | st.text()
+               | st.sampled_from(["é", "\u2028", "\x00\x1f\"\\", "\ud800"]))
+    keys = st.text() | st.integers() | st.floats() | st.booleans() | st.none()
+    return st.recursive(scalars, lambda inner: st.lists(inner, max_size=4) | st.tuples(inner, inner)
+                        | st.dictionaries(keys, inner, max_size=4) | st.dictionaries(st.text(max_size=3), st.integers(),
+                                                                                        max_size=4), max_leaves=30)
+
+
+def test_dumps_is_json_dumps_indented_byte_for_byte() -> None:
+    """``report.document.dumps`` writes what ``json.dumps(indent=2, ensure_ascii=False)`` writes (issue 30: its
+    own encoder, for speed), on random documents with every kind of value and key json accepts."""
+    from hypothesis import given, settings
+
+    from verifier.report.document import dumps
+
+    @settings(max_examples=300, deadline=None)
+    @given(_json_values())
+    def same(document: object) -> None:
+        assert dumps(document) == json.dumps(document, indent=2, ensure_ascii=False) + "\n"  # type: ignore[arg-type]
+
+    same()
+
+
+def test_dumps_refuses_what_json_refuses() -> None:
+    from verifier.report.document import dumps
+
+    for bad in ({"a": object()}, {(1, 2): 3}, [{1j: 0}]):
+        with pytest.raises(TypeError):
+            json.dumps(bad)
+        with pytest.raises(TypeError):
+            dumps(bad)  # type: ignore[arg-type]
