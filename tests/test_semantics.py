@@ -522,3 +522,26 @@ def test_sensor_inputs_rejects_what_the_domain_cannot_produce() -> None:
     bad = Stimulus("s3", 3, STIM.sectors, ((Depth.STRAIGHT, (1, 2)),), 3)
     with pytest.raises(ValueError):
         mate_track(bad, Motion(Horizontal.RIGHT_TO_LEFT, Depth.STRAIGHT))
+
+
+def test_a_large_run_is_kept_and_is_the_same_as_a_fresh_one(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The runs kept for a large circuit (issue 30: ``check`` at N = 10,000 ran the same inputs dozens of times)
+    are the interpreter's: a run found again equals one computed without the store, for every input, and
+    another input or another circuit is never answered from it."""
+    from verifier.concrete import semantics
+
+    chain = Circuit(sensors=(sensor("s"),), neurons=tuple(neuron(f"n{k}", 1 + k % 3) for k in range(40)),
+                    synapses=(syn("s", "n0", 2, 1), *(syn(f"n{k}", f"n{k + 1}", 1 + k % 2, k % 2) for k in range(39))),
+                    outputs=(), readout=1)
+    other = Circuit(sensors=chain.sensors, neurons=chain.neurons, synapses=(syn("s", "n0", 1, 1), *chain.synapses[1:]),
+                    outputs=(), readout=1)
+    compiled = compile_circuit(chain)
+    assert compile_circuit(chain) is compiled
+    monkeypatch.setattr(semantics, "CACHED_RUN_STEPS", 1)
+    for values in ([1, 0, 2, 1], [0, 0, 0, 0], [1, 0, 2, 1], [3, 3, 3, 3], [0, 0, 0, 0]):
+        kept = run_circuit(compiled, {"s": values}, 4)
+        assert run_circuit(compiled, {"s": tuple(values)}, 4) is kept
+        assert kept == semantics._run(semantics._compile(chain), {"s": tuple(values)}, 4, None)
+        assert run_circuit(other, {"s": values}, 4) == semantics._run(semantics._compile(other), {"s": tuple(values)}, 4, None)
+    assert run_circuit(compiled, {"s": [1, 0, 2, 1]}, 4) != run_circuit(other, {"s": [1, 0, 2, 1]}, 4)
+    assert run_circuit(compiled, {"s": [1, 0, 2]}, 3).window == 3

@@ -22,6 +22,8 @@ once with :func:`compile_circuit` and pass the :class:`CompiledCircuit`.
 from __future__ import annotations
 
 import heapq
+import threading
+from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 
 from verifier.model import Circuit
@@ -138,12 +140,58 @@ def evaluation_order(circuit: Circuit) -> tuple[str, ...]:
     return tuple(circuit.neurons[index].id for index in order)
 
 
+class _Recent:
+    """The last few results of a function of an object, found by the object's identity (each entry holds its
+    object, so an id in it is never another object's).  ``check`` of a large circuit compiles the same circuit
+    and runs it on the same inputs many times over (the obligations, their counterexamples and the diagnoser each
+    ask for the runs they need): at N = 10,000, W = 4 a run takes about 40 ms (issue 30).  The values kept are
+    immutable (records of tuples; a :class:`Run`'s dicts are never written to after it is made)."""
+
+    def __init__(self, size: int):
+        self.size = size
+        self.entries: OrderedDict[object, tuple[object, object]] = OrderedDict()
+        self.lock = threading.Lock()
+
+    def get(self, key: object, owner: object) -> object | None:
+        with self.lock:
+            hit = self.entries.get(key)
+            if hit is None or hit[0] is not owner:
+                return None
+            self.entries.move_to_end(key)
+            return hit[1]
+
+    def put(self, key: object, owner: object, value: object) -> None:
+        with self.lock:
+            self.entries[key] = (owner, value)
+            self.entries.move_to_end(key)
+            while len(self.entries) > self.size:
+                self.entries.popitem(last=False)
+
+
+_COMPILED = _Recent(8)
+_RUNS = _Recent(32)
+CACHED_RUN_STEPS = 20_000
+"""A run of at least this many neuron-steps (window x neurons, from rest) is kept for the same circuit and inputs:
+below it a run costs about as much as looking it up (the closed loop's ticks on an 11-neuron circuit)."""
+
+
 def compile_circuit(circuit: Circuit) -> CompiledCircuit:
-    """Check ``circuit`` and precompute what :func:`simulate` needs.
+    """Check ``circuit`` and precompute what :func:`simulate` needs (the same circuit object compiled again
+    gives the same compiled circuit, from :class:`_Recent`).
 
     Raises :class:`ValueError` if an id is duplicated or unknown, a threshold is
     missing or below 1, a delay is negative, or the zero-delay subgraph has a cycle.
     """
+    found = _COMPILED.get(id(circuit), circuit)
+    if found is not None:
+        assert isinstance(found, CompiledCircuit)
+        return found
+    compiled = _compile(circuit)
+    _COMPILED.put(id(circuit), circuit, compiled)
+    return compiled
+
+
+def _compile(circuit: Circuit) -> CompiledCircuit:
     order = evaluation_order(circuit)
     sensors = tuple(sensor.id for sensor in circuit.sensors)
     if len(set(sensors)) != len(sensors):
@@ -221,6 +269,20 @@ def run_circuit(circuit: Circuit | CompiledCircuit, inputs: Mapping[str, Sequenc
     if window < 0:
         raise ValueError(f"negative window {window}")
     padded = _normalise_inputs(compiled.sensors, inputs, window)
+    if initial or window * len(compiled.order) < CACHED_RUN_STEPS:
+        return _run(compiled, padded, window, initial)
+    key = (id(compiled), window, tuple(padded[name] for name in compiled.sensors))
+    found = _RUNS.get(key, compiled)
+    if found is not None:
+        assert isinstance(found, Run)
+        return found
+    run = _run(compiled, padded, window, initial)
+    _RUNS.put(key, compiled, run)
+    return run
+
+
+def _run(compiled: CompiledCircuit, padded: dict[str, tuple[int, ...]], window: int,
+         initial: Mapping[str, int] | None) -> Run:
 
     sensor_count = len(compiled.sensors)
     width = sensor_count + len(compiled.order)
