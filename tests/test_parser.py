@@ -508,3 +508,26 @@ def test_a_contract_number_is_limited_by_its_significant_digits() -> None:
     parse_text(text.format("0000.000000000000"), "n.spec")
     with pytest.raises(SpecError, match="17 significant digits"):
         parse_text(text.format("1234567890.1234567"), "n.spec")
+
+
+def test_the_statements_not_walked_for_guards_can_hold_none() -> None:
+    """``_check_guard_depth`` skips the subtrees of :data:`verifier.lang.parser._NO_GUARD_BELOW` (issue 30: a tenth of
+    a large circuit's parse): by the grammar, no rule below any of them reaches ``expr``, and each is a rule."""
+    rules = p._parser().rules
+    below: dict[str, set[str]] = {}
+    for rule in rules:
+        below.setdefault(rule.origin.name, set()).update(s.name for s in rule.expansion if not s.is_term)
+
+    def reaches(start: str) -> set[str]:
+        seen, todo = set(), [start]
+        while todo:
+            name = todo.pop()
+            if name not in seen:
+                seen.add(name)
+                todo.extend(below.get(name, ()))
+        return seen
+
+    assert "expr" in reaches("case") and "expr" in reaches("start")
+    for name in p._NO_GUARD_BELOW:
+        assert name in below, name
+        assert "expr" not in reaches(name), name

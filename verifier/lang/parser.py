@@ -1093,6 +1093,10 @@ def _end_position(text: str) -> tuple[int, int]:
 
 
 _GUARD_OPERATORS = {"and_expr", "xor_expr", "or_expr"}
+_NO_GUARD_BELOW = frozenset({"synapse", "neuron", "sensor", "threshold", "output", "row", "columns"})
+"""Statements no guard can be part of (no rule below them in grammar.lark reaches ``expr``; tests/test_parser.py
+checks it on the grammar): their subtrees are not walked for guards.  They are most lines of a large circuit or
+table, and walking them was a tenth of its parse (issue 30)."""
 
 
 def _check_guard_depth(tree: lark.Tree, file: str, text: str) -> None:
@@ -1106,7 +1110,7 @@ def _check_guard_depth(tree: lark.Tree, file: str, text: str) -> None:
     stack: list[tuple[lark.Tree, bool]] = [(tree, False)]
     while stack:
         node, children_done = stack.pop()
-        subtrees = [c for c in node.children if isinstance(c, lark.Tree)]
+        subtrees = [c for c in node.children if isinstance(c, lark.Tree) and c.data not in _NO_GUARD_BELOW]
         if not children_done:
             stack.append((node, True))
             stack.extend((c, False) for c in subtrees)
