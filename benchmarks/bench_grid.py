@@ -19,7 +19,8 @@ outside the spec limits (S > W) are left out.  Per cell, each command is a whole
 Printed: median wall and CPU seconds (CPU of the child process) of the runs, x floor (CPU), the peak
 resident memory of the child (largest over the runs), the exit code and obligation counts.  ``--up`` runs
 the cells one size up (issue 30): N = 3000 and 10000 at W = 4, N = 1000 at W = 8 and 16; a cell outside
-verifier/limits.py (N = 10000: the neuron and source-size limits) is marked ``outside limits``.
+verifier/limits.py is marked ``outside limits`` (N = 10000 was, before issue 30 raised the neuron and source-size
+limits and bounded the tokens instead).
 A run past --limit seconds is killed and marked ``timeout``; a command
 that timed out at a cell is not run at the cells that are larger in N or W (same S), marked
 ``skipped``.  A command whose first run takes more than --repeat-below seconds is not repeated (its

@@ -411,3 +411,40 @@ def test_a_row_that_disagrees_with_the_columns_names_the_columns_line(in_repo: P
     _, _, _, message = first_error(code, err)
     assert "cells; the table has 10 columns" in message, err
     assert re.search(r"the columns are listed at [^\n]*opportunist\.spec:\d+:\d+: one of the two lines is wrong", err)
+
+
+def test_a_spec_and_its_imports_together_have_a_bounded_number_of_tokens(monkeypatch: pytest.MonkeyPatch) -> None:
+    """TOTAL_TOKENS (issue 30: parsing costs per token, not per byte): exactly at it the spec loads; one below, the
+    import that would cross it is a located error, and that file is not parsed."""
+    from verifier.lang.parser import count_tokens
+
+    spec = REPO / "spec" / "opportunist.spec"
+    files = (spec, REPO / "models/stimulus/crossing.bvm", REPO / "models/opportunist/circuit.bvm")
+    total = sum(count_tokens(p.read_text("utf-8")) for p in files)
+    monkeypatch.setattr(limits, "TOTAL_TOKENS", total)
+    assert load_spec(str(spec)).name == "Opportunist"
+    monkeypatch.setattr(limits, "TOTAL_TOKENS", total - 1)
+    with pytest.raises(SpecError) as caught:
+        load_spec(str(spec))
+    (d,) = caught.value.diagnostics
+    assert d.message == "import 'models/opportunist/circuit.bvm': the spec and its imports would have more than " \
+        f"{total - 1:,} tokens together"
+    assert d.span is not None and d.span.file.endswith("opportunist.spec")
+    assert spec.read_text("utf-8").split("\n")[d.span.line - 1] == 'import "models/opportunist/circuit.bvm"'
+
+
+@pytest.mark.parametrize(("text", "tokens"), [
+    ("", 0), ("# only a comment\n", 0), ('note "a # b" x', 3), ("synapse a -> b excitatory weight 12 delay 0", 10),
+    ("case (L+,R-) when not a", 11), ("3a a3 _x é", 5)])
+def test_tokens_are_counted_outside_comments_and_strings(text: str, tokens: int) -> None:
+    from verifier.lang.parser import count_tokens
+
+    assert count_tokens(text) == tokens
+
+
+def test_a_file_has_at_most_as_many_tokens_as_bytes() -> None:
+    """Why the spec itself is not counted against TOTAL_TOKENS: a file within SOURCE_BYTES cannot exceed it."""
+    from verifier.lang.parser import count_tokens
+
+    assert limits.SOURCE_BYTES <= limits.TOTAL_TOKENS
+    assert count_tokens(",;" * 1000) == 2000  # every byte a token: the most there can be

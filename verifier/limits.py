@@ -15,8 +15,15 @@ SOURCE_BYTES = 500_000
 """A spec or model file (.spec, .bvm).  Parsing costs about 0.4 ms per statement line (lark, the
 transform and the checks of the tree): at 2 MB a file of table rows took 20 s of CPU, so this is
 the limit that keeps any accepted file parsing in a few seconds."""
-TOTAL_SOURCE_BYTES = 1_000_000
-"""A spec and every file it imports, together."""
+TOTAL_SOURCE_BYTES = 2_500_000
+"""A spec and every file it imports, together.  It admits the 10,000-neuron circuit of benchmarks/bench_grid.py
+(2.05 MB, issue 30); what bounds their parse is :data:`TOTAL_TOKENS`."""
+TOTAL_TOKENS = 500_000
+"""Tokens (words, numbers, strings and punctuation marks; comments are none) of a spec and every file it imports,
+together.  Parsing costs about 12 to 25 us a token (lark, the tree and its transform), whatever the bytes: a
+spec with imports of 2.5 MB of ``output a,b,...`` lines (1.25 million tokens) took 31 s of CPU and 488 MiB to load, the
+10,000-neuron circuit of 2.05 MB (381,000 tokens) 4.6 s.  At this limit a hostile spec loads in about the time
+of one at the previous 1,000,000-byte limit (benchmarks/results/issue30_status.md)."""
 SIM_FILE_BYTES = 1_000_000
 """A body (.vehicle) or mate (.mate) file."""
 NIR_BYTES = 64_000_000
@@ -36,7 +43,9 @@ GUARD_DEPTH = 100
 chain is one operator deeper."""
 GUARD_NAMES = 1000
 """Names (output references) in one guard."""
-NEURONS = 5000
+NEURONS = 10_000
+"""What a circuit costs to check is bounded by :data:`NEURON_STEPS` and :data:`SYNAPSE_STEPS` (window x size); the
+neuron count bounds the model's size and its loading (10,000 at window 4: benchmarks/bench_grid.py --up)."""
 SYNAPSES = 50_000
 WINDOW = 64
 """Steps of the stimulus window."""
@@ -134,6 +143,7 @@ class LimitRow:
 TABLE: tuple[LimitRow, ...] = (
     LimitRow("size of a .spec or .bvm file", f"{SOURCE_BYTES:,}", "bytes"),
     LimitRow("size of a spec and its imports together", f"{TOTAL_SOURCE_BYTES:,}", "bytes"),
+    LimitRow("tokens of a spec and its imports together", f"{TOTAL_TOKENS:,}", "tokens (words, numbers, strings, marks)"),
     LimitRow("size of a .vehicle or .mate file", f"{SIM_FILE_BYTES:,}", "bytes"),
     LimitRow("files imported, transitively", f"{IMPORTED_FILES}", "files"),
     LimitRow("size of a NIR graph file (import-nir)", f"{NIR_BYTES:,}", "bytes"),

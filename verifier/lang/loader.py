@@ -78,6 +78,7 @@ def _read_files(spec_path: str | Path, skip: frozenset[Path], models: Models) ->
     shown = display_path(path)
     read = [read_input(path, shown)]
     main = p.parse_text(read[0].text, shown)
+    tokens = p.count_tokens(main.text)  # at most one a byte: within TOTAL_TOKENS (SOURCE_BYTES <= TOTAL_TOKENS)
     roots = [path.resolve().parent]
     root = models_root(path.resolve(), models)
     if root is not None:
@@ -126,6 +127,13 @@ def _read_files(spec_path: str | Path, skip: frozenset[Path], models: Models) ->
             child_shown = display_path(resolved)
             try:
                 read.append(read_input(resolved, child_shown, role="import"))
+                more = p.count_tokens(read[-1].text)
+                if tokens + more > limits.TOTAL_TOKENS:  # before its parse, whose time the tokens bound
+                    read.pop()
+                    diagnostics.append(Diagnostic(decl.span, f"import {decl.path!r}: the spec and its imports would "
+                                                  f"have more than {limits.TOTAL_TOKENS:,} tokens together"))
+                    continue
+                tokens += more
                 child = p.parse_text(read[-1].text, child_shown)
             except SpecError as error:
                 # a file that cannot be read at all is located at the import that names it

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import importlib.resources
+import re
 from dataclasses import field
 from collections.abc import Sequence
 from typing import NamedTuple, TypeVar
@@ -1209,6 +1210,18 @@ def _keywords() -> frozenset[str]:
     """The grammar's keywords (its literal words), which a name spelled the same may have been meant as."""
     return frozenset(str(t.pattern.value) for t in _parser().terminals
                      if isinstance(t.pattern, lark.lexer.PatternStr) and str(t.pattern.value).isidentifier())
+
+
+_TOKEN = re.compile(r'(?:#[^\n]*)|("[^"\\]*(?:\\.[^"\\]*)*"|[^\W\d]\w*|\d+|[^\s\w])')
+
+
+def count_tokens(text: str) -> int:
+    """The tokens of ``text`` as :data:`verifier.limits.TOTAL_TOKENS` counts them: each string, word (a letter or
+    ``_`` then letters, digits, ``_``), run of digits and other mark that is not a space, outside comments: about as
+    many as the grammar's lexer makes (more where one of its tokens has several marks, such as ``->`` or
+    ``(L+,R-)``), counted by a regular expression (about 10 ms per 100 KB) before the parse whose cost they bound."""
+    found = _TOKEN.findall(text)
+    return len(found) - found.count("")
 
 
 def parse_text(text: str, file: str) -> ParsedFile:
