@@ -2,7 +2,7 @@
 committed specs with a ``bounds`` block appended, beside the import floor (``python -c "import z3, lark,
 networkx"``), medians of interleaved runs; and the one-window maxima with their witnesses.
 
-    .venv/bin/python benchmarks/bench_bounds.py [--repeats 5] [--windows 2]
+    .venv/bin/python benchmarks/bench_bounds.py [--repeats 5] [--windows 2] [--before CHECKOUT]
 
 Each copy gets the limits at the one-window maxima (proved) and, as the seeded mistake, one copy with the
 ``potential`` limit one below its maximum (violated, with the exact maximum and its witness).  ``--windows K``
@@ -30,9 +30,9 @@ ROOT = Path(__file__).resolve().parent.parent
 SPECS = ("spec/opportunist.spec", "spec/opportunist_repaired.spec")
 
 
-def timed(argv: list[str]) -> tuple[float, int, str]:
+def timed(argv: list[str], root: Path = ROOT) -> tuple[float, int, str]:
     started = time.perf_counter()
-    done = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, check=False)
+    done = subprocess.run(argv, cwd=root, capture_output=True, text=True, check=False)
     return time.perf_counter() - started, done.returncode, done.stdout
 
 
@@ -49,6 +49,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--windows", type=int, default=0, help="also time --activity K once per spec")
+    parser.add_argument("--before", type=Path, metavar="CHECKOUT",
+                        help="also time each command with this checkout's verifier package, interleaved")
     args = parser.parse_args()
     floor: list[float] = []
     rows: list[str] = []
@@ -65,18 +67,21 @@ def main() -> int:
             low = {**exact, Quantity.POTENTIAL: exact[Quantity.POTENTIAL] - 1}
             cases.append((f"{spec} (limits at the maxima)", copy_with_bounds(spec, Path(tmp) / f"{len(cases)}", exact)))
             cases.append((f"{spec} (potential one too low)", copy_with_bounds(spec, Path(tmp) / f"{len(cases)}", low)))
-        times: dict[str, list[float]] = {name: [] for name, _ in cases}
+        runs = [(name, path, ROOT) for name, path in cases]
+        if args.before is not None:
+            runs += [(f"  before: {name}", path, args.before.resolve()) for name, path in cases]
+        times: dict[str, list[float]] = {name: [] for name, _, _ in runs}
         codes: dict[str, int] = {}
         for _ in range(args.repeats):
             floor.append(timed([sys.executable, "-c", "import z3, lark, networkx"])[0])
-            for name, path in cases:
-                seconds, code, _ = timed([sys.executable, "-m", "verifier", "check", str(path), "--only", "bound"])
+            for name, path, root in runs:
+                seconds, code, _ = timed([sys.executable, "-m", "verifier", "check", str(path), "--only", "bound"], root)
                 times[name].append(seconds)
                 codes[name] = code
         base = statistics.median(floor)
         print(f"{'command':<66} {'median s':>9} {'x floor':>8}  exit")
         print(f"{'import floor (z3, lark, networkx)':<66} {base:>9.3f} {1.0:>8.2f}")
-        for name, _ in cases:
+        for name in times:
             median = statistics.median(times[name])
             print(f"{'check --only bound ' + name:<66} {median:>9.3f} {median / base:>8.2f}  {codes[name]}")
         if args.windows:

@@ -1,6 +1,12 @@
 """Benchmark: `bvverify report` on the Opportunist specs and on synthetic specs with hundreds of neurons.
 
 Run:  .venv/bin/python benchmarks/bench_report.py [--neurons 300] [--seed 1] [--keep DIR]
+      .venv/bin/python benchmarks/bench_report.py --processes 5 [--before CHECKOUT]
+
+``--processes N``: instead, ``bvverify report SPEC -o DIR`` on both committed specs as whole processes, N runs
+each interleaved with the import floor (``python -c "import z3, lark, networkx"``): median wall and CPU seconds
+(user + system of the process and its children, ``dot`` included) and their ratios to the floor's; with
+``--before CHECKOUT`` the same commands in that checkout (its own verifier package) too.
 
 A synthetic spec is made by benchmarks/generate.py (layers of neurons in partitions inside a
 horizontal and a depth partition, like Opportunist; three sectors and three levels, window 4 unless
@@ -52,13 +58,59 @@ def run(spec: Path, out: Path) -> tuple[int, float, dict[str, float]]:
     return code, time.perf_counter() - started, phases
 
 
+def process_once(argv: list[str], root: Path) -> tuple[float, float]:
+    """Wall and CPU seconds (user + system, the children's included) of one process run in ``root``."""
+    import resource
+    import subprocess
+
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    started = time.perf_counter()
+    subprocess.run(argv, cwd=root, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False)
+    wall = time.perf_counter() - started
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def processes(repeats: int, before: Path | None) -> int:
+    import statistics
+
+    floor = [sys.executable, "-c", "import z3, lark, networkx"]
+    runs: dict[str, tuple[list[str] | None, Path]] = {"import floor (z3, lark, networkx)": (floor, ROOT)}
+    for spec in ("spec/opportunist.spec", "spec/opportunist_repaired.spec"):
+        runs[f"report {spec}"] = (None, ROOT)
+        if before is not None:
+            runs[f"  before: report {spec}"] = (None, before.resolve())
+    walls: dict[str, list[float]] = {name: [] for name in runs}
+    cpus: dict[str, list[float]] = {name: [] for name in runs}
+    with tempfile.TemporaryDirectory() as tmp:
+        for k in range(repeats):  # interleaved: the machine's load hits every command alike
+            for name, (argv, root) in runs.items():
+                if argv is None:
+                    spec = name.split("report ", 1)[1]
+                    argv = [sys.executable, "-m", "verifier", "report", spec, "-o", f"{tmp}/{k}-{len(walls[name])}"]
+                wall, cpu = process_once(argv, root)
+                walls[name].append(wall)
+                cpus[name].append(cpu)
+    base_wall, base_cpu = (statistics.median(v["import floor (z3, lark, networkx)"]) for v in (walls, cpus))
+    print(f"{'command':<48} {'wall s':>7} {'x floor':>8} {'CPU s':>7} {'x floor':>8}   ({repeats} runs each, medians)")
+    for name in runs:
+        wall, cpu = statistics.median(walls[name]), statistics.median(cpus[name])
+        print(f"{name:<48} {wall:>7.3f} {wall / base_wall:>8.2f} {cpu:>7.3f} {cpu / base_cpu:>8.2f}")
+    return 0
+
+
 def main() -> int:
     parser = argparse.ArgumentParser()
     parser.add_argument("--neurons", type=int, action="append", help="synthetic sizes (default 60 and 300)")
     parser.add_argument("--window", type=int, default=4)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--keep", help="write the reports below this directory instead of a temporary one")
+    parser.add_argument("--processes", type=int, metavar="N",
+                        help="time whole `report` processes on the committed specs beside the floor instead")
+    parser.add_argument("--before", type=Path, metavar="CHECKOUT", help="with --processes: also in this checkout")
     args = parser.parse_args()
+    if args.processes:
+        return processes(args.processes, args.before)
     sizes = args.neurons or [60, 300]
     with tempfile.TemporaryDirectory() as tmp:
         base = Path(args.keep) if args.keep else Path(tmp)
