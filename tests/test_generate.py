@@ -70,3 +70,21 @@ def test_shapes_outside_the_limits_are_refused_before_writing(shape: dict[str, i
     with pytest.raises(ValueError, match=problem.replace("*", r"\*")):
         generate.vehicle_files(generate.Shape(**shape))
     assert generate.default_levels(8) == 2 and generate.default_levels(5) == 3
+
+
+def test_the_symbolic_unrolling_over_the_outputs_cone_gives_the_same_report(tmp_path: Path,
+                                                                            monkeypatch: pytest.MonkeyPatch) -> None:
+    """The solver's unrolling covers only the neurons the outputs read (issue 30: 484 of 10,000 at the grid's largest
+    cell): on a synthetic circuit with neurons no output reads, the report is the one of the whole unrolling."""
+    from verifier.concrete.semantics import compile_circuit
+    from verifier.lang.loader import load_spec
+    from verifier.obligations import solver
+    from verifier.obligations.runner import run_checks
+    from verifier.report.document import dumps, report_json
+
+    vehicle = load_spec(generate.generate(tmp_path, generate.Shape(neurons=100, window=4)))
+    compiled = compile_circuit(vehicle.circuit)
+    assert 4 < len(solver._output_cone(compiled).order) < len(compiled.order)
+    coned = dumps(report_json(run_checks(vehicle)))
+    monkeypatch.setattr(solver, "_output_cone", lambda whole: whole)
+    assert dumps(report_json(run_checks(vehicle))) == coned

@@ -9,6 +9,7 @@ and shown step by step; a query that hits its time limit is *unknown*.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import itertools
 from collections.abc import Callable, Mapping, Sequence
@@ -299,7 +300,7 @@ class _Session:
             inputs = symbolic_inputs(self.vehicle.circuit, self.window, self.ctx)
             steps, mate = domain_steps(self.stimulus, self.vehicle.circuit, inputs, self.ctx)
             self._domain_steps = steps
-            self._symbolic[self.window] = (encode_circuit(self.compiled, self.window, inputs, self.ctx),
+            self._symbolic[self.window] = (encode_circuit(_output_cone(self.compiled), self.window, inputs, self.ctx),
                                            [c for step in steps for c in step], mate)
         steps = self.window if window is None else window
         if steps not in self._symbolic:
@@ -317,6 +318,29 @@ class _Session:
                 outputs={o: final[o] >= readout for o in self.vehicle.circuit.outputs},
             ), [c for step in self._domain_steps[:steps] for c in step], {t: mate[t] for t in mate if t <= steps})
         return self._symbolic[steps]
+
+
+def _output_cone(compiled: CompiledCircuit) -> CompiledCircuit:
+    """The circuit restricted to the neurons an output reads, directly or through others (at any delay): what
+    the queries over the symbolic unrolling ask about (its ``outputs`` and ``inputs``; nothing reads the other
+    neurons' terms of it), the same terms for the outputs.  ``compiled`` itself when that is every neuron (the
+    Opportunist circuits); at N = 10,000, W = 4 the outputs read 484 neurons and the unrolling took 2.5 s of the
+    check's 10 s (issue 30)."""
+    circuit = compiled.circuit
+    sources: dict[str, list[str]] = {}
+    for synapse in circuit.synapses:
+        sources.setdefault(synapse.target, []).append(synapse.source)
+    neurons = set(compiled.order)
+    cone, todo = set(circuit.outputs), list(circuit.outputs)
+    while todo:
+        for source in sources.get(todo.pop(), ()):
+            if source in neurons and source not in cone:
+                cone.add(source)
+                todo.append(source)
+    if len(cone) == len(circuit.neurons):
+        return compiled
+    return compile_circuit(dataclasses.replace(circuit, neurons=tuple(n for n in circuit.neurons if n.id in cone),
+                                               synapses=tuple(s for s in circuit.synapses if s.target in cone)))
 
 
 class Undecided(Protocol):
