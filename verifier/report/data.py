@@ -227,6 +227,7 @@ def scenarios_section(vehicle: m.Vehicle, runs: dict[str, Run], report: CheckRep
             continue
         assert vehicle.stimulus is not None
         values = logic.output_map(vehicle.circuit.outputs, output_values(vehicle.circuit, run))
+        final = run.final  # a dict made on each read: once, not once per neuron (57 s at 10,000 neurons, issue 30)
         result.append({
             "scenario": s.id,
             "motion": f"{s.motion.horizontal.value} {s.motion.depth.value}",
@@ -235,7 +236,7 @@ def scenarios_section(vehicle: m.Vehicle, runs: dict[str, Run], report: CheckRep
             "inputs": {k: list(v) for k, v in run.inputs.items()},
             "potentials": {n: list(run.potentials[n]) for n in neurons},
             "spikes": {n: [t + 1 for t, x in enumerate(run.spikes[n]) if x] for n in neurons},
-            "final": {n: run.final[n] for n in neurons},
+            "final": {n: final[n] for n in neurons},
             "outputs": state_of(vehicle, run),
             "guards_holding": [c.id for c in logic.holding_cases(vehicle.actuation, values)],
             "selected": [str(c.action) for c in logic.select(vehicle.actuation, values)],
