@@ -74,17 +74,21 @@ def test_shapes_outside_the_limits_are_refused_before_writing(shape: dict[str, i
 
 def test_the_symbolic_unrolling_over_the_outputs_cone_gives_the_same_report(tmp_path: Path,
                                                                             monkeypatch: pytest.MonkeyPatch) -> None:
-    """The solver's unrolling covers only the neurons the outputs read (issue 30: 484 of 10,000 at the grid's largest
-    cell): on a synthetic circuit with neurons no output reads, the report is the one of the whole unrolling."""
+    """The solver's unrolling and the enumeration engine's run of the domain cover only the neurons the outputs read
+    (issue 30: 484 of 10,000 at the grid's largest cell): on a synthetic circuit with neurons no output reads, the
+    reports of both engines are those of the whole circuit."""
     from verifier.concrete.semantics import compile_circuit
     from verifier.lang.loader import load_spec
     from verifier.obligations import solver
     from verifier.obligations.runner import run_checks
     from verifier.report.document import dumps, report_json
 
+    from verifier.concrete import batched
+
     vehicle = load_spec(generate.generate(tmp_path, generate.Shape(neurons=100, window=4)))
     compiled = compile_circuit(vehicle.circuit)
     assert 4 < len(solver._output_cone(compiled).order) < len(compiled.order)
-    coned = dumps(report_json(run_checks(vehicle)))
+    coned = {engine: dumps(report_json(run_checks(vehicle, engine=engine))) for engine in ("smt", "enumerate")}
     monkeypatch.setattr(solver, "_output_cone", lambda whole: whole)
-    assert dumps(report_json(run_checks(vehicle))) == coned
+    monkeypatch.setattr(batched, "output_cone", lambda whole: whole)  # the enumeration engine's domain run too
+    assert {engine: dumps(report_json(run_checks(vehicle, engine=engine))) for engine in coned} == coned

@@ -24,6 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from verifier import model as m
+from verifier.concrete.cone import output_cone
 from verifier.concrete.stimulus import Track
 
 __all__ = [
@@ -430,6 +431,9 @@ def domain_outputs(batch: BatchCircuit, stimulus: m.Stimulus, allowed: Sequence[
         total *= len(c)
     if total > MAX_WINDOWS:
         raise ValueError(f"{total} windows, above the enumeration limit of {MAX_WINDOWS}")
+    cone = output_cone(batch.circuit)  # only the outputs are collected: the neurons they read are run (issue 30)
+    if cone is not batch.circuit:
+        batch = compile_batch(cone)
     outputs = batch.circuit.outputs
     rows = {name: k for k, name in enumerate(batch.neurons)}
     size = _batch_size(batch, window)
@@ -480,6 +484,9 @@ def state_counts(batch: BatchCircuit, stimulus: m.Stimulus) -> list[tuple[tuple[
     window, total = stimulus.window, domain_size(stimulus)
     if total > MAX_WINDOWS:
         raise ValueError(f"{total} windows, above the enumeration limit of {MAX_WINDOWS}")
+    cone = output_cone(batch.circuit)  # only the outputs are collected: the neurons they read are run (issue 30)
+    if cone is not batch.circuit:
+        batch = compile_batch(cone)
     outputs = batch.circuit.outputs
     rows = {name: k for k, name in enumerate(batch.neurons)}
     size = _batch_size(batch, window)

@@ -9,7 +9,6 @@ and shown step by step; a query that hits its time limit is *unknown*.
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import itertools
 from collections.abc import Callable, Mapping, Sequence
@@ -32,6 +31,7 @@ from verifier.notation import output_vector as _bits
 from verifier.notation import output_vector_of
 from verifier.results import Kind, Obligation, Status, obligation_id, table_row_id
 from verifier.obligations.diagnose import tracks_answered
+from verifier.concrete.cone import output_cone
 from verifier.concrete.semantics import CompiledCircuit, Run, compile_circuit, never_true_outputs, output_values, run_circuit
 from verifier.smt.domain import MateVars, decode_track, domain_steps, sector_codes
 from verifier.smt.encode import Encoding, encode_circuit, symbolic_inputs
@@ -321,26 +321,11 @@ class _Session:
 
 
 def _output_cone(compiled: CompiledCircuit) -> CompiledCircuit:
-    """The circuit restricted to the neurons an output reads, directly or through others (at any delay): what
-    the queries over the symbolic unrolling ask about (its ``outputs`` and ``inputs``; nothing reads the other
-    neurons' terms of it), the same terms for the outputs.  ``compiled`` itself when that is every neuron (the
-    Opportunist circuits); at N = 10,000, W = 4 the outputs read 484 neurons and the unrolling took 2.5 s of the
-    check's 10 s (issue 30)."""
-    circuit = compiled.circuit
-    sources: dict[str, list[str]] = {}
-    for synapse in circuit.synapses:
-        sources.setdefault(synapse.target, []).append(synapse.source)
-    neurons = set(compiled.order)
-    cone, todo = set(circuit.outputs), list(circuit.outputs)
-    while todo:
-        for source in sources.get(todo.pop(), ()):
-            if source in neurons and source not in cone:
-                cone.add(source)
-                todo.append(source)
-    if len(cone) == len(circuit.neurons):
-        return compiled
-    return compile_circuit(dataclasses.replace(circuit, neurons=tuple(n for n in circuit.neurons if n.id in cone),
-                                               synapses=tuple(s for s in circuit.synapses if s.target in cone)))
+    """:func:`verifier.concrete.cone.output_cone` compiled: what the queries over the symbolic unrolling ask about (its
+    ``outputs`` and ``inputs``; nothing reads the other neurons' terms of it); ``compiled`` itself when the outputs
+    read every neuron.  At N = 10,000, W = 4 the whole unrolling took 2.5 s of the check's 10 s (issue 30)."""
+    cone = output_cone(compiled.circuit)
+    return compiled if cone is compiled.circuit else compile_circuit(cone)
 
 
 class Undecided(Protocol):
