@@ -545,3 +545,20 @@ def test_a_large_run_is_kept_and_is_the_same_as_a_fresh_one(monkeypatch: pytest.
         assert run_circuit(other, {"s": values}, 4) == semantics._run(semantics._compile(other), {"s": tuple(values)}, 4, None)
     assert run_circuit(compiled, {"s": [1, 0, 2, 1]}, 4) != run_circuit(other, {"s": [1, 0, 2, 1]}, 4)
     assert run_circuit(compiled, {"s": [1, 0, 2]}, 3).window == 3
+
+
+def test_the_runs_kept_weigh_at_most_their_limit() -> None:
+    """The store of runs is bounded by their neuron-steps together (KEPT_RUN_STEPS), the oldest dropped first; an
+    entry is found only with its own owner (an id reused by another object is not a hit)."""
+    from verifier.concrete.semantics import _Recent
+
+    store = _Recent(10)
+    owner = object()
+    for key in range(6):
+        store.put(key, owner, f"run {key}", 3)
+    assert list(store.entries) == [3, 4, 5] and store.weight == 9
+    store.put(4, owner, "again", 1)
+    assert list(store.entries) == [3, 5, 4] and store.weight == 7 and store.get(4, owner) == "again"
+    assert store.get(4, object()) is None and store.get(0, owner) is None
+    store.put(9, owner, "heavier than the limit", 50)
+    assert list(store.entries) == [9] and store.get(9, owner) == "heavier than the limit"

@@ -149,7 +149,9 @@ class _Recent:
 
     def __init__(self, size: int):
         self.size = size
-        self.entries: OrderedDict[object, tuple[object, object]] = OrderedDict()
+        """The most the entries may weigh together (each entry's weight is given with it: 1, or its size)."""
+        self.entries: OrderedDict[object, tuple[object, object, int]] = OrderedDict()
+        self.weight = 0
         self.lock = threading.Lock()
 
     def get(self, key: object, owner: object) -> object | None:
@@ -160,19 +162,24 @@ class _Recent:
             self.entries.move_to_end(key)
             return hit[1]
 
-    def put(self, key: object, owner: object, value: object) -> None:
+    def put(self, key: object, owner: object, value: object, weight: int = 1) -> None:
         with self.lock:
-            self.entries[key] = (owner, value)
-            self.entries.move_to_end(key)
-            while len(self.entries) > self.size:
-                self.entries.popitem(last=False)
+            if key in self.entries:
+                self.weight -= self.entries.pop(key)[2]
+            self.entries[key] = (owner, value, weight)
+            self.weight += weight
+            while self.weight > self.size and len(self.entries) > 1:
+                self.weight -= self.entries.popitem(last=False)[1][2]
 
 
 _COMPILED = _Recent(8)
-_RUNS = _Recent(32)
 CACHED_RUN_STEPS = 20_000
 """A run of at least this many neuron-steps (window x neurons, from rest) is kept for the same circuit and inputs:
 below it a run costs about as much as looking it up (the closed loop's ticks on an 11-neuron circuit)."""
+KEPT_RUN_STEPS = 1_000_000
+"""The neuron-steps of the runs kept together (about 40 MB): 25 runs at N = 10,000, W = 4, where ``check`` makes 12
+distinct runs and asks for them 76 times."""
+_RUNS = _Recent(KEPT_RUN_STEPS)
 
 
 def compile_circuit(circuit: Circuit) -> CompiledCircuit:
@@ -277,7 +284,7 @@ def run_circuit(circuit: Circuit | CompiledCircuit, inputs: Mapping[str, Sequenc
         assert isinstance(found, Run)
         return found
     run = _run(compiled, padded, window, initial)
-    _RUNS.put(key, compiled, run)
+    _RUNS.put(key, compiled, run, window * len(compiled.order))
     return run
 
 
