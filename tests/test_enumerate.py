@@ -125,8 +125,9 @@ def test_numpy_is_imported_only_by_the_enumeration_engine() -> None:
     # the planar abstraction's geometry, distances of thousands of points to thousands of cells (only planar and
     # check --closed-loop import it), and the diagnoser's judgement of an edit over the whole domain (imported only
     # when a violation is searched for a cause there), and synth's per-neuron enumeration (imported only when synth
-    # minimises a layer)
-    assert importers == ["verifier/concrete/batched.py", "verifier/nir/graph.py", "verifier/obligations/domain_edits.py",
+    # minimises a layer), and the guesses of the carried-state fixpoint (imported only for a circuit that carries state)
+    assert importers == ["verifier/concrete/batched.py", "verifier/concrete/successors.py", "verifier/nir/graph.py",
+                         "verifier/obligations/domain_edits.py",
                          "verifier/obligations/enumerated.py", "verifier/sim/planar.py", "verifier/synth/by_neuron.py",
                          "verifier/synth/neurons.py"]
 

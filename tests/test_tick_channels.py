@@ -183,6 +183,55 @@ def test_the_fixpoint_matches_a_brute_force_on_random_circuits(seed: int) -> Non
     assert set(result.states) == _brute_reachable(circuit)
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_the_fixpoint_does_not_rest_on_the_sampled_guesses(seed: int, monkeypatch: pytest.MonkeyPatch) -> None:
+    # one sampled window per state: the exploration misses most transitions, and z3's closure queries must
+    # find every state the brute force reaches, no more
+    from verifier.concrete import successors
+
+    monkeypatch.setattr(successors, "SAMPLES_PER_STATE", 1)
+    rng = random.Random(100 + seed)
+    sources = ["bC", "rng", "ra", "rr", "lf", "lb", "M", "N"]
+    synapses = [(rng.choice(sources), target, rng.choice([-2, -1, 1, 2]), rng.choice([1, 2]))
+                for target in ("M", "N") for _ in range(4)]
+    circuit = _circuit(synapses, {"M": rng.randint(1, 3), "N": rng.randint(1, 3)}, {"M": 3, "N": 3}, ("M",))
+    result = reachable_carried(compile_circuit(circuit), STIMULUS, z3.Context())
+    assert result.exact
+    assert set(result.states) == _brute_reachable(circuit)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_batched_engine_carries_what_the_interpreter_carries(seed: int) -> None:
+    # the exploration's second implementation, started from carried potentials, on random circuits and windows
+    import numpy as np
+
+    from verifier.concrete.batched import codes_of_tracks, compile_batch, final_potentials, inputs_of_codes
+
+    rng = random.Random(200 + seed)
+    sources = ["bC", "rng", "ra", "rr", "lf", "lb", "rf", "M", "N"]
+    synapses = [(rng.choice(sources), target, rng.choice([-2, -1, 1, 2, 3]), rng.choice([0, 1, 2]))
+                for target in ("M", "N") for _ in range(4)]
+    synapses = [(a, b, w, 1 if a == b or (a, b) == ("N", "M") else d) for a, b, w, d in synapses]  # no delay-0 cycle
+    circuit = _circuit(synapses, {"M": rng.randint(1, 4), "N": rng.randint(1, 4)}, {"M": 4, "N": 2}, ("M",))
+    compiled = compile_circuit(circuit)
+    cases = []
+    for _ in range(60):
+        track = tuple(rng.choice(positions(STIMULUS)) for _ in range(STIMULUS.window))
+        context = rng.choice(tick_contexts(STIMULUS, circuit, track[0][0] is not None,
+                                           [(a, b) for a in range(5) for b in range(3)]))
+        cases.append((track, context))
+    inputs = inputs_of_codes(STIMULUS, circuit, codes_of_tracks(STIMULUS, [t for t, _ in cases]))
+    for sensor in circuit.sensors:
+        if sensor.per_tick:
+            inputs[sensor.id] = np.array([sensor_inputs(STIMULUS, circuit, t, c)[sensor.id] for t, c in cases])
+    initial = np.array([[c.carried[0] for _, c in cases], [c.carried[1] for _, c in cases]], dtype=np.int64)
+    final = final_potentials(compile_batch(circuit), inputs, STIMULUS.window, len(cases), initial)
+    for k, (track, context) in enumerate(cases):
+        run = run_circuit(compiled, sensor_inputs(STIMULUS, circuit, track, context), STIMULUS.window,
+                          initial_potentials(circuit, context))
+        assert (int(final[0, k]), int(final[1, k])) == (run.final["M"], run.final["N"]), (track, context)
+
+
 # The language ------------------------------------------------------------------------------------
 
 SPEC = """vehicle T

@@ -33,6 +33,7 @@ __all__ = [
     "BatchCircuit",
     "DomainOutputs",
     "activity_maxima",
+    "batch_windows",
     "codes_of_tracks",
     "compile_batch",
     "domain_outputs",
@@ -241,11 +242,13 @@ def _iterative_levels(root: str, incoming: Mapping[str, list[m.Synapse]], depth:
 
 
 def final_potentials(batch: BatchCircuit, inputs: Mapping[str, npt.NDArray[np.int64]], window: int,
-                     count: int) -> npt.NDArray[np.int64]:
+                     count: int, initial: npt.NDArray[np.int64] | None = None) -> npt.NDArray[np.int64]:
     """Run every window of a batch of ``count``; the final potentials ``v(T)``, shape ``(neurons, count)`` in
     ``circuit.neurons`` order.  ``inputs`` maps each sensor to its readings, shape ``(count, window)``
-    (a missing sensor is silent; a circuit without sensors still runs ``count`` windows, all alike)."""
-    return _run(batch, inputs, window, None, count)
+    (a missing sensor is silent; a circuit without sensors still runs ``count`` windows, all alike);
+    ``initial``, when given, the potentials ``v(0)`` the windows start with, shape ``(neurons, count)``
+    (spec/SEMANTICS.md, *Carried state*; else 0)."""
+    return _run(batch, inputs, window, None, count, initial)
 
 
 StepObserver = Callable[[npt.NDArray[np.int64], npt.NDArray[np.bool_]], None]
@@ -253,7 +256,8 @@ StepObserver = Callable[[npt.NDArray[np.int64], npt.NDArray[np.bool_]], None]
 
 
 def _run(batch: BatchCircuit, inputs: Mapping[str, npt.NDArray[np.int64]], window: int,
-         observe: StepObserver | None, count: int) -> npt.NDArray[np.int64]:
+         observe: StepObserver | None, count: int,
+         initial: npt.NDArray[np.int64] | None = None) -> npt.NDArray[np.int64]:
     """:func:`final_potentials`, telling ``observe`` (when given) each step's potentials and spikes."""
     assert all(len(v) == count for v in inputs.values())
     width = len(batch.sensors) + len(batch.neurons)
@@ -267,6 +271,9 @@ def _run(batch: BatchCircuit, inputs: Mapping[str, npt.NDArray[np.int64]], windo
             table[batch.pad + 1:, k, :] = np.asarray(inputs[name], dtype=np.int64).T
     sensor_count = len(batch.sensors)
     potential = np.zeros((len(batch.neurons), count), dtype=np.int64)
+    if initial is not None:
+        assert initial.shape == potential.shape
+        potential += initial
     before = np.zeros_like(potential) if observe is not None else None
     for t in range(1, window + 1):
         row = batch.pad + t
@@ -302,7 +309,7 @@ def potential_levels(batch: BatchCircuit, stimulus: m.Stimulus) -> dict[str, npt
         for k, row in enumerate(u):
             seen[k].update(np.unique(row).tolist())
 
-    for start, stop in _batches(total, _batch_size(batch, stimulus.window)):
+    for start, stop in _batches(total, batch_windows(batch, stimulus.window)):
         codes = window_codes(stimulus, start, stop)
         _run(batch, inputs_of_codes(stimulus, batch.circuit, codes), stimulus.window, observe, len(codes))
     return {name: np.array(sorted(values), dtype=np.int64) for name, values in zip(batch.neurons, seen)}
@@ -342,7 +349,7 @@ def activity_maxima(batch: BatchCircuit, stimulus: m.Stimulus) -> ActivityMaxima
         raise ValueError(f"{total} windows, above the enumeration limit of {MAX_WINDOWS}")
     best: dict[m.Quantity, int] = {}
     witnesses: dict[m.Quantity, tuple[int, ...]] = {}
-    for start, stop in _batches(total, _batch_size(batch, window)):
+    for start, stop in _batches(total, batch_windows(batch, window)):
         codes = window_codes(stimulus, start, stop)
         seen = _Activity(len(batch.neurons), stop - start)
         _run(batch, inputs_of_codes(stimulus, batch.circuit, codes), window, seen, len(codes))
@@ -406,7 +413,7 @@ class DomainOutputs:
     """How many windows were run."""
 
 
-def _batch_size(batch: BatchCircuit, window: int) -> int:
+def batch_windows(batch: BatchCircuit, window: int) -> int:
     """Windows per batch, so that one batch's signal table holds about :data:`_BATCH_ELEMENTS` elements."""
     return max(1, _BATCH_ELEMENTS // max(1, (len(batch.sensors) + len(batch.neurons)) * (window + batch.pad + 1)))
 
@@ -432,7 +439,7 @@ def domain_outputs(batch: BatchCircuit, stimulus: m.Stimulus, allowed: Sequence[
         raise ValueError(f"{total} windows, above the enumeration limit of {MAX_WINDOWS}")
     outputs = batch.circuit.outputs
     rows = {name: k for k, name in enumerate(batch.neurons)}
-    size = _batch_size(batch, window)
+    size = batch_windows(batch, window)
     radices = [len(c) for c in choices]
     seen: dict[bytes, int] = {}
     states: list[npt.NDArray[np.bool_]] = []
@@ -464,7 +471,7 @@ def output_states(batch: BatchCircuit, stimulus: m.Stimulus, codes: Codes) -> np
     only the states, not every neuron's potentials, are held for all of them."""
     outputs = batch.circuit.outputs
     rows = {name: k for k, name in enumerate(batch.neurons)}
-    size = _batch_size(batch, stimulus.window)
+    size = batch_windows(batch, stimulus.window)
     result = np.zeros((len(codes), len(outputs)), dtype=bool)
     for start, stop in _batches(len(codes), size):
         final = final_potentials(batch, inputs_of_codes(stimulus, batch.circuit, codes[start:stop]), stimulus.window,
@@ -482,7 +489,7 @@ def state_counts(batch: BatchCircuit, stimulus: m.Stimulus) -> list[tuple[tuple[
         raise ValueError(f"{total} windows, above the enumeration limit of {MAX_WINDOWS}")
     outputs = batch.circuit.outputs
     rows = {name: k for k, name in enumerate(batch.neurons)}
-    size = _batch_size(batch, window)
+    size = batch_windows(batch, window)
     counts: dict[tuple[bool, ...], int] = {}
     least: dict[tuple[bool, ...], tuple[int, ...]] = {}
     for start, stop in _batches(total, size):

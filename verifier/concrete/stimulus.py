@@ -39,6 +39,7 @@ __all__ = [
     "situation_tracks",
     "speed_samples",
     "speed_track",
+    "tick_reading",
 ]
 
 Position = tuple[str | None, int]
@@ -179,7 +180,7 @@ def sensor_inputs(stimulus: Stimulus, circuit: Circuit, track: Sequence[Position
         elif sensor.kind is SensorKind.RANGE:
             result[sensor.id] = tuple(p if s is not None else 0 for s, p in track)
         else:
-            result[sensor.id] = tuple(_tick_reading(sensor, context) if t == 0 else 0 for t in range(len(track)))
+            result[sensor.id] = tuple(tick_reading(sensor, context) if t == 0 else 0 for t in range(len(track)))
     if context is not None and context.rate is not None:
         if context.rate not in stimulus.rates:
             raise ValueError(f"range-rate level {context.rate!r} is not one of stimulus {stimulus.id}'s")
@@ -188,7 +189,8 @@ def sensor_inputs(stimulus: Stimulus, circuit: Circuit, track: Sequence[Position
     return result
 
 
-def _tick_reading(sensor: Sensor, context: TickContext | None) -> int:
+def tick_reading(sensor: Sensor, context: TickContext | None) -> int:
+    """A per-tick sensor's reading at step 1 under ``context`` (None: at rest; :func:`sensor_inputs`)."""
     if context is None:
         return 0
     if sensor.kind is SensorKind.RATE:

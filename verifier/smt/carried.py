@@ -9,11 +9,18 @@ potentials, in ``circuit.neurons`` order.  The reachable states are the least fi
 where a window ranges over every track and every tick context the stimulus model allows
 (:func:`verifier.smt.domain.domain_steps`): a superset of the windows any closed loop produces, so every
 state a closed loop reaches is in the fixpoint.  The space is finite (each potential lies in
-``0..ceiling``), so the iteration ends; it runs breadth first, each layer's successors not yet seen
-found by one z3 query per new state (every state found is blocked for good: about one query per
-reachable state, 16 s for the follower's 432, against 79 s state by state).  When the fixpoint would
-exceed :data:`verifier.limits.CARRIED_STATES` states or a query reaches its time limit, the result is
-every state up to the ceilings (an over-approximation, still sound for claims over every reachable
+``0..ceiling``), so the iteration ends.
+
+It is computed as *guess, then prove*.  The guess: a breadth-first exploration from the start state over
+sampled windows, run many at once by the batched engine (:mod:`verifier.concrete.successors`); every state
+it finds is reached (the interpreter confirms each on the window that reached it), so the guess holds no
+state the fixpoint lacks.  The proof: one z3 query asks for a state found and a window of the whole domain
+whose successor was not found.  Unsat proves the states found closed under every window, hence the least
+fixpoint exactly; sat gives a new reachable state, the exploration goes on from it, and the query is asked
+again.  The sample decides only how many queries the proof takes (the follower: 432 states, all found by
+the guess, one query; before, one query per state took 16 s), never what is proved.  When the fixpoint
+would exceed :data:`verifier.limits.CARRIED_STATES` states or a query reaches its time limit, the result
+is every state up to the ceilings (an over-approximation, still sound for claims over every reachable
 state) and says so.
 """
 
@@ -28,7 +35,7 @@ from verifier.model import Stimulus
 from verifier.records import record
 from verifier.concrete.semantics import CompiledCircuit
 from verifier.smt.domain import carried_vars, domain_constraints
-from verifier.smt.encode import encode_circuit, symbolic_inputs
+from verifier.smt.encode import conjunction, disjunction, encode_circuit, symbolic_inputs
 
 __all__ = ["CarriedStates", "reachable_carried"]
 
@@ -67,6 +74,7 @@ def reachable_carried(compiled: CompiledCircuit, stimulus: Stimulus, ctx: z3.Con
     carried = [(n.id, n.carry) for n in circuit.neurons if n.carry is not None]
     if not carried:
         return CarriedStates((), ((),), True)
+    from verifier.concrete.successors import explore_carried  # numpy: only for a circuit that carries state
     names = tuple(name for name, _ in carried)
     ceilings = tuple(int(c) for _, c in carried if c is not None)
     window = stimulus.window
@@ -80,37 +88,44 @@ def reachable_carried(compiled: CompiledCircuit, stimulus: Stimulus, ctx: z3.Con
     solver.set("timeout", max(1, timeout_ms))
     solver.set("random_seed", seed)
     solver.add(*domain)
+    # the next state in fresh variables: the tests of membership below are small to build
+    after = [z3.Int(f"{PREFIX}next!{name}", ctx) for name in names]
+    solver.add(*[a == term for a, term in zip(after, nxt)])
+    now = [initial[name] for name in names]
+    # one literal per carried neuron and value, built once: a state is the conjunction of its literals
+    now_is = [[t == z3.IntVal(v, ctx) for v in range(c + 1)] for t, c in zip(now, ceilings)]
+    after_is = [[t == z3.IntVal(v, ctx) for v in range(c + 1)] for t, c in zip(after, ceilings)]
+    solver.add(*[disjunction(ctx, values) for values in now_is])  # a state within the ceilings
+
+    def equals(literals: list[list[z3.BoolRef]], state: tuple[int, ...]) -> z3.BoolRef:
+        return conjunction(ctx, [values[v] for values, v in zip(literals, state)])
+
+    members: list[z3.BoolRef] = []  # members[k]: the current state is the k-th state found
     start = tuple(0 for _ in names)
-    seen = {start}
-    frontier = [start]
-
-    def block(state: tuple[int, ...]) -> None:  # a state found is never asked for again
-        solver.add(z3.Or(*(term != z3.IntVal(v, ctx) for term, v in zip(nxt, state))))
-
-    block(start)
-    while frontier:  # breadth first: one scope per layer, its successors not yet seen one query each
+    seen: set[tuple[int, ...]] = set()
+    news = [start]
+    while True:
+        # guess: every state the sampled windows reach from the new ones (each reached, none assumed)
+        explored = explore_carried(compiled, stimulus, news, seen, seed, limits.CARRIED_STATES + 1 - len(seen))
+        if len(seen) + len(explored.states) > limits.CARRIED_STATES:
+            reason = f"more than {limits.CARRIED_STATES:,} reachable states"
+            return CarriedStates(names, _box(ceilings), False, reason)
+        for state in sorted(explored.states):
+            seen.add(state)
+            member = z3.Bool(f"{PREFIX}member!{len(members)}", ctx)
+            members.append(member)
+            solver.add(z3.Implies(member, equals(now_is, state)))
+            solver.add(z3.Not(equals(after_is, state)))  # for good: the states found only grow
+        # prove: no window of the domain leads from a state found to one not found (else that one is new)
         solver.push()
-        solver.add(z3.Or(*[z3.And(*[initial[name] == z3.IntVal(v, ctx) for name, v in zip(names, state)])
-                           for state in frontier]))
-        layer: list[tuple[int, ...]] = []
-        while True:
-            answer = solver.check()
-            if answer == z3.unknown:
-                why = (solver.reason_unknown() or "unknown").splitlines()[0][:120]
-                reason = f"a reachability query returned unknown ({why})"
-                return CarriedStates(names, _box(ceilings), False, reason)
-            if answer == z3.unsat:
-                break
-            model = solver.model()
-            found = tuple(int(model.eval(term, model_completion=True).as_long()) for term in nxt)
-            seen.add(found)
-            layer.append(found)
-            block(found)  # within the layer's scope; blocked again for good after the pop below
-            if len(seen) > limits.CARRIED_STATES:
-                reason = f"more than {limits.CARRIED_STATES:,} reachable states"
-                return CarriedStates(names, _box(ceilings), False, reason)
+        solver.add(disjunction(ctx, members))
+        answer = solver.check()
+        if answer == z3.unknown:
+            why = (solver.reason_unknown() or "unknown").splitlines()[0][:120]
+            reason = f"a reachability query returned unknown ({why})"
+            return CarriedStates(names, _box(ceilings), False, reason)
+        if answer == z3.unsat:
+            return CarriedStates(names, tuple(sorted(seen)), True)
+        model = solver.model()
         solver.pop()
-        for state in layer:  # the blocks made inside the scope were popped with it
-            block(state)
-        frontier = layer
-    return CarriedStates(names, tuple(sorted(seen)), True)
+        news = [tuple(int(model.eval(a, model_completion=True).as_long()) for a in after)]

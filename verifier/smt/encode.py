@@ -27,6 +27,8 @@ from verifier.concrete.semantics import CompiledCircuit, Run, compile_circuit
 
 __all__ = [
     "Encoding",
+    "conjunction",
+    "disjunction",
     "encode_circuit",
     "input_bounds",
     "run_from_model",
@@ -55,6 +57,23 @@ class Encoding:
     """Neuron -> v(T) (the constant 0 for an empty window)."""
     outputs: dict[str, z3.BoolRef]
     """Output neuron -> final >= readout."""
+
+
+def conjunction(ctx: z3.Context, terms: Sequence[z3.BoolRef]) -> z3.BoolRef:
+    """``z3.And(*terms)`` built by the constructor it calls, without the Python-side coercion of every operand
+    (about a millisecond per conjunction of twenty terms, which dominates a query built from thousands)."""
+    if len(terms) == 1:
+        return terms[0]
+    array = (z3.Ast * len(terms))(*[t.as_ast() for t in terms])  # the terms stay referenced by ``terms``
+    return z3.BoolRef(z3.Z3_mk_and(ctx.ref(), len(terms), array), ctx)
+
+
+def disjunction(ctx: z3.Context, terms: Sequence[z3.BoolRef]) -> z3.BoolRef:
+    """``z3.Or(*terms)``, built as :func:`conjunction` is."""
+    if len(terms) == 1:
+        return terms[0]
+    array = (z3.Ast * len(terms))(*[t.as_ast() for t in terms])
+    return z3.BoolRef(z3.Z3_mk_or(ctx.ref(), len(terms), array), ctx)
 
 
 def step_name(name: str, t: int, prefix: str = "") -> str:
