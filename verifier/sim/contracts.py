@@ -62,7 +62,7 @@ from verifier.records import record
 
 __all__ = ["ATTRIBUTABLE", "EPISODE_THRESHOLD", "Episode", "Sample", "Samples", "Verdict", "beyond_the_body", "evaluate_contract",
            "combine", "episodes_of", "judge", "margin", "obligations_on", "reference_in_view", "samples",
-           "tag_warnings"]
+           "run_views", "tag_warnings", "Views"]
 
 EPISODE_THRESHOLD = 0.1
 """A tick approaches (retreats) when the mate's own radial speed toward (away from) the vehicle's
@@ -279,24 +279,35 @@ def _episode(kind: str, first: int, last: int, trajectory: Trajectory, rows: Seq
         mean_mate_speed=math.fsum(r["mate_speed"] for r in chosen) / len(chosen))
 
 
+Views = tuple[list[bool], list[bool]]
+"""Per tick of one run: the mate in view of the vehicle, and of a vehicle at the start pose
+(:func:`reference_in_view`)."""
+
+
+def run_views(trajectory: Trajectory, body: Body, run_samples: Sequence[Sample]) -> Views:
+    """The two in-view figures of a run, computed once for all its episodes."""
+    return _in_view(trajectory), reference_in_view(trajectory, body, run_samples)
+
+
 def episodes_of(kind: str, trajectory: Trajectory, rows: Sequence[TickRow], body: Body,
-                run_samples: Sequence[Sample]) -> list[Episode]:
-    """The episodes of ``kind`` (``approach``, ``retreat`` or ``run``) of one run."""
-    seen = _in_view(trajectory)
-    reference_seen = reference_in_view(trajectory, body, run_samples)
+                run_samples: Sequence[Sample], views: Views | None = None) -> list[Episode]:
+    """The episodes of ``kind`` (``approach``, ``retreat`` or ``run``) of one run (``views``: the run's
+    :func:`run_views`, when already computed)."""
+    seen, reference_seen = views or run_views(trajectory, body, run_samples)
     return [_episode(kind, first, last, trajectory, rows, seen, reference_seen, run_samples)
             for first, last in _spans(kind, rows, EPISODE_THRESHOLD * body.max_speed)]
 
 
 def settled(episode: Episode, ticks: int, trajectory: Trajectory, rows: Sequence[TickRow],
-            body: Body, run_samples: Sequence[Sample]) -> Episode | None:
+            body: Body, run_samples: Sequence[Sample], views: Views | None = None) -> Episode | None:
     """``episode`` without its first ``ticks`` ticks (the vehicle's reaction time), or None if nothing is left."""
     if ticks <= 0:
         return episode
     if episode.first + ticks > episode.last:
         return None
-    return _episode(episode.kind, episode.first + ticks, episode.last, trajectory, rows, _in_view(trajectory),
-                    reference_in_view(trajectory, body, run_samples), run_samples)
+    seen, reference_seen = views or run_views(trajectory, body, run_samples)
+    return _episode(episode.kind, episode.first + ticks, episode.last, trajectory, rows, seen, reference_seen,
+                    run_samples)
 
 
 def _assumption_holds(clause: ContractClause, episode: Episode, body: Body) -> bool:
@@ -388,7 +399,8 @@ def _margin(clause: ContractClause, episode: Episode) -> float:
 def evaluate_contract(contract: Contract, trajectory: Trajectory, rows: Sequence[TickRow], body: Body,
              run_samples: Sequence[Sample], motion: str) -> Verdict:
     """The verdict of ``contract`` on one run (module docstring)."""
-    episodes = episodes_of(contract.episode, trajectory, rows, body, run_samples)
+    views = run_views(trajectory, body, run_samples)
+    episodes = episodes_of(contract.episode, trajectory, rows, body, run_samples, views)
     excluded: dict[str, int] = {}
     exercised = []
     for episode in episodes:
@@ -400,7 +412,7 @@ def evaluate_contract(contract: Contract, trajectory: Trajectory, rows: Sequence
     settle = int((contract.clause("settle") or ContractClause("settle", value=0.0)).value or 0)
     judged = []
     for episode in exercised:
-        part = settled(episode, settle, trajectory, rows, body, run_samples)
+        part = settled(episode, settle, trajectory, rows, body, run_samples, views)
         if part is not None:
             judged.append(part)
     exercised = judged
