@@ -173,11 +173,19 @@ def test_the_fixpoint_is_the_reachable_set_not_the_box() -> None:
 
 @pytest.mark.parametrize("seed", range(6))
 def test_the_fixpoint_matches_a_brute_force_on_random_circuits(seed: int) -> None:
+    _the_fixpoint_is_the_brute_force(_random_carried(seed, 3, 4, {"M": 2, "N": 3}))
+
+
+def _random_carried(seed: int, per_target: int, threshold: int, carry: dict[str, int]) -> Circuit:
+    """Two carried neurons, each fed by ``per_target`` random synapses from sensors and the neurons."""
     rng = random.Random(seed)
     sources = ["bC", "rng", "ra", "rr", "lf", "lb", "M", "N"]
     synapses = [(rng.choice(sources), target, rng.choice([-2, -1, 1, 2]), rng.choice([1, 2]))
-                for target in ("M", "N") for _ in range(3)]
-    circuit = _circuit(synapses, {"M": rng.randint(1, 4), "N": rng.randint(1, 4)}, {"M": 2, "N": 3}, ("M",))
+                for target in ("M", "N") for _ in range(per_target)]
+    return _circuit(synapses, {"M": rng.randint(1, threshold), "N": rng.randint(1, threshold)}, carry, ("M",))
+
+
+def _the_fixpoint_is_the_brute_force(circuit: Circuit) -> None:
     result = reachable_carried(compile_circuit(circuit), STIMULUS, z3.Context())
     assert result.exact
     assert set(result.states) == _brute_reachable(circuit)
@@ -190,14 +198,7 @@ def test_the_fixpoint_does_not_rest_on_the_sampled_guesses(seed: int, monkeypatc
     from verifier.concrete import successors
 
     monkeypatch.setattr(successors, "SAMPLES_PER_STATE", 1)
-    rng = random.Random(100 + seed)
-    sources = ["bC", "rng", "ra", "rr", "lf", "lb", "M", "N"]
-    synapses = [(rng.choice(sources), target, rng.choice([-2, -1, 1, 2]), rng.choice([1, 2]))
-                for target in ("M", "N") for _ in range(4)]
-    circuit = _circuit(synapses, {"M": rng.randint(1, 3), "N": rng.randint(1, 3)}, {"M": 3, "N": 3}, ("M",))
-    result = reachable_carried(compile_circuit(circuit), STIMULUS, z3.Context())
-    assert result.exact
-    assert set(result.states) == _brute_reachable(circuit)
+    _the_fixpoint_is_the_brute_force(_random_carried(100 + seed, 4, 3, {"M": 3, "N": 3}))
 
 
 @pytest.mark.parametrize("seed", range(4))
