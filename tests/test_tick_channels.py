@@ -201,6 +201,13 @@ def test_the_fixpoint_does_not_rest_on_the_sampled_guesses(seed: int, monkeypatc
     _the_fixpoint_is_the_brute_force(_random_carried(100 + seed, 4, 3, {"M": 3, "N": 3}))
 
 
+def test_past_the_guesses_budget_every_state_is_found_by_a_query(monkeypatch: pytest.MonkeyPatch) -> None:
+    from verifier.concrete import batched
+
+    monkeypatch.setattr(batched, "MAX_WORK", 1)  # no budget: one chunk of samples per round, then z3
+    _the_fixpoint_is_the_brute_force(_random_carried(7, 4, 3, {"M": 3, "N": 3}))
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_the_batched_engine_carries_what_the_interpreter_carries(seed: int) -> None:
     # the exploration's second implementation, started from carried potentials, on random circuits and windows

@@ -46,9 +46,10 @@ class Explored:
 
 
 def explore_carried(compiled: CompiledCircuit, stimulus: m.Stimulus, starts: Iterable[State],
-                    known: Iterable[State] = (), seed: int = 0, limit: int = 10**6) -> Explored:
+                    known: Iterable[State] = (), seed: int = 0, limit: int = 10**6, runs: int = 10**12) -> Explored:
     """Breadth first from ``starts`` (taken as reached) over :data:`SAMPLES_PER_STATE` sampled windows per
-    state, skipping ``known`` states (reached before); stops after ``limit`` new states."""
+    state, skipping ``known`` states (reached before); stops after ``limit`` new states or once about ``runs``
+    windows have been run (a budget: what is left unexplored, z3 finds)."""
     circuit = compiled.circuit
     carried = [n for n in circuit.neurons if n.carry is not None]
     index = {n.id: k for k, n in enumerate(circuit.neurons)}
@@ -73,10 +74,12 @@ def explore_carried(compiled: CompiledCircuit, stimulus: m.Stimulus, starts: Ite
     radix = np.cumprod(np.concatenate([[1], ceilings[:-1] + 1])).astype(np.int64)
     packed = float(np.prod((ceilings + 1).astype(float))) < 2.0**62
     chunk_states = max(1, batch_windows(batch, window) // SAMPLES_PER_STATE)  # states whose samples run together
-    runs = 0
-    while frontier and len(found) < limit:
+    budget, runs = runs, 0
+    while frontier and len(found) < limit and runs < budget:
         layer: list[State] = []
         for first in range(0, len(frontier), chunk_states):
+            if runs >= budget:
+                break
             chunk = frontier[first:first + chunk_states]
             codes, chosen = _sample(rng, len(chunk) * SAMPLES_PER_STATE, window, base, contexts,
                                     len(seen_contexts))

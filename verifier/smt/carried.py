@@ -74,7 +74,8 @@ def reachable_carried(compiled: CompiledCircuit, stimulus: Stimulus, ctx: z3.Con
     carried = [(n.id, n.carry) for n in circuit.neurons if n.carry is not None]
     if not carried:
         return CarriedStates((), ((),), True)
-    from verifier.concrete.successors import explore_carried  # numpy: only for a circuit that carries state
+    from verifier.concrete.batched import MAX_WORK  # numpy: only for a circuit that carries state
+    from verifier.concrete.successors import explore_carried
     names = tuple(name for name, _ in carried)
     ceilings = tuple(int(c) for _, c in carried if c is not None)
     window = stimulus.window
@@ -102,11 +103,16 @@ def reachable_carried(compiled: CompiledCircuit, stimulus: Stimulus, ctx: z3.Con
 
     members: list[z3.BoolRef] = []  # members[k]: the current state is the k-th state found
     start = tuple(0 for _ in names)
+    # the guesses' budget, in windows: about a minute of numpy (verifier.concrete.batched.MAX_WORK) however large
+    # the circuit; past it each state left is found by a query of its own
+    budget = MAX_WORK // max(1, window * (len(circuit.neurons) + len(circuit.synapses)))
     seen: set[tuple[int, ...]] = set()
     news = [start]
     while True:
         # guess: every state the sampled windows reach from the new ones (each reached, none assumed)
-        explored = explore_carried(compiled, stimulus, news, seen, seed, limits.CARRIED_STATES + 1 - len(seen))
+        explored = explore_carried(compiled, stimulus, news, seen, seed, limits.CARRIED_STATES + 1 - len(seen),
+                                   max(1, budget))
+        budget -= explored.runs
         if len(seen) + len(explored.states) > limits.CARRIED_STATES:
             reason = f"more than {limits.CARRIED_STATES:,} reachable states"
             return CarriedStates(names, _box(ceilings), False, reason)
