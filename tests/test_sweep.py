@@ -301,3 +301,21 @@ def test_a_sweep_file_gives_the_arguments(in_project: Path) -> None:
     assert "2 cell(s), 2 computed serially" in out and table.read_text("utf-8").count("\n") == 1 + 2 * 2
     code, _, err = run("sweep", "Demo/demo.spec", "-o", str(table), f"@{in_project / 'missing.sweep'}")
     assert code == 2 and "bvverify sweep: error:" in err and "missing.sweep" in err
+
+
+def _row(contract: str, statistical: bool, x: str, verdict: str, exercised: int, held: int) -> dict[str, str]:
+    return {"contract": contract, "statistical": "true" if statistical else "false", "speed_step": x, "axle_length": "0.2",
+            "verdict": verdict, "exercised": str(exercised), "held": str(held), "margin": "-0.1" if held < exercised else "0.1"}
+
+
+def test_a_statistical_panel_shows_the_share_of_runs_held_and_no_failure() -> None:
+    from verifier.sweep.heatmap import heatmap_squares
+
+    rows = [_row("soft", True, "0.1", "counterexample", 21, 20), _row("soft", True, "0.2", "counterexample", 3, 0),
+            _row("soft", True, "0.3", "not-exercised", 0, 0),
+            _row("hard", False, "0.1", "failed", 21, 20), _row("hard", False, "0.2", "held", 3, 3)]
+    statistical, share, texts = heatmap_squares(rows, "soft", "speed_step", "axle_length")
+    assert statistical and share[0][:2] == [20 / 21, 0.0] and texts[0][:2] == ["runs held\n20/21", "runs held\n0/3"]
+    assert share[0][2] != share[0][2] and texts[0][2] == "not\nexercised"  # grey (NaN): nothing exercised it
+    statistical, share, texts = heatmap_squares(rows, "hard", "speed_step", "axle_length")
+    assert not statistical and share[0][:2] == [0.0, 1.0] and texts[0][0].startswith("failed")
