@@ -4,7 +4,8 @@ The verdicts are held to the simulator from outside the encoding: each of the pu
 counterexamples replays (through `sim`) to the same verdict and the same figure; no sampled head-on motion of
 the class breaks the repaired design's proved clearance; the class's bounds matter; the unbounded proof is
 k-induction's (its base and step are both needed); a design that turns on a head-on window, a circuit that
-reads the tick context and a contract no motion of the class exercises are unknown, never proved."""
+reads the tick context and a contract no motion of the class exercises are unknown, never proved; a circuit that
+reads the tick context is refuted only by a searched motion of the class that sim replays."""
 
 from __future__ import annotations
 
@@ -168,6 +169,37 @@ def test_the_follower_reads_the_tick_context_and_turns_on_the_line(monkeypatch: 
     mate = parse_mate(result.mate, "still")
     trajectory = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick)
     assert any(t.left != t.right for t in trajectory.ticks)  # the motion given does take it off the line
+
+
+def test_the_followers_escape_faster_is_refuted_by_a_searched_motion_of_the_class_that_sim_replays(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # not by the exact encoding (the follower reads the tick context): by a seeded search, judged by the simulator
+    monkeypatch.chdir(ROOT)
+    vehicle = api.load(ROOT / "spec" / "opportunist_follower.spec")
+    body = load_body(default_body_path(vehicle))
+    klass = HeadOnClass((1.0, 2.0), 0.3, 30)
+    result = prove_headon(vehicle, body, _contract(vehicle, "escape-faster"), klass)
+    assert result.status is Status.VIOLATED and "seeded search" in result.message and result.mate, result.message
+    header = next(line for line in result.mate.splitlines() if "per tick" in line)
+    start = float(re.search(r"starts (\S+) m ahead", header).group(1))  # type: ignore[union-attr]
+    speeds = [float(w) for w in header.split(":")[-1].split()]
+    assert 1.0 <= start <= 2.0 and len(speeds) == 30 and max(map(abs, speeds)) <= 0.3  # a motion of the class
+    (tmp_path / "found.mate").write_text(result.mate)
+    code, out = _run("sim", "spec/opportunist_follower.spec", "--mate", str(tmp_path / "found.mate"),
+                     "-o", str(tmp_path / "run"))
+    replayed = next(line for line in out.splitlines() if "behaviour/escape-faster" in line)
+    assert "violated" in replayed and replayed.split("fails on the simulated motion found")[1] in result.message, out
+    again = prove_headon(vehicle, body, _contract(vehicle, "escape-faster"), klass)
+    assert again.mate == result.mate  # seeded: the same motion every run
+
+
+def test_a_search_that_finds_nothing_says_how_many_motions_exercised_the_contract() -> None:
+    vehicle = api.load(ROOT / "spec" / "opportunist_follower.spec")
+    body = load_body(default_body_path(vehicle))
+    result = prove_headon(vehicle, body, _contract(vehicle), HeadOnClass((1.0, 2.0), 0.3, 30))
+    assert result.status is Status.UNKNOWN and "found no counterexample" in result.message, result.message
+    exercised = int(re.search(r"; (\d+) of them exercised it", result.message).group(1))  # type: ignore[union-attr]
+    assert exercised > 0
 
 
 @pytest.mark.parametrize(("argv", "message"), [

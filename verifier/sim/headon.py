@@ -33,6 +33,13 @@ at exact thresholds, or only where the flee witness fails too (beyond the body),
 reachable, or no motion of the class exercises the contract within ``H`` (vacuous), or a time limit.
 *Proved*: otherwise, for every motion of the class up to ``H`` ticks (bounded), and for every horizon
 when the guarantee is a clearance of the whole run and k-induction closes (unbounded).
+
+**A design the encoding does not cover** (a circuit that reads the tick context: range rate, wheel levels,
+carried state) is never proved.  A seeded search simulates :data:`FALSIFY_MOTIONS` motions of the class (a
+start near either end of the range or anywhere, one to three stretches of constant speed): the first on
+which the design breaks the contract and the flee witness does not is a counterexample (*violated*, the
+simulator's verdict, its ``.mate`` exact in decimals); else *unknown*, saying how many sampled motions
+exercised the contract.
 """
 
 from __future__ import annotations
@@ -41,6 +48,7 @@ import itertools
 import math
 from collections.abc import Callable, Sequence
 from fractions import Fraction
+from typing import Any
 
 import z3
 
@@ -825,20 +833,84 @@ def _replay(vehicle: Vehicle, body: Body, contract: Contract, text: str, found: 
     return f"the simulator agrees to 10^-6 on that episode and says: {obligation.message}"
 
 
+FALSIFY_MOTIONS = 400
+"""Motions of the class a seeded search simulates for a design the exact encoding does not cover."""
+
+
 def _contextual(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnClass) -> HeadOnResult:
     """A circuit that reads the tick context: not encoded.  When the design turns on the class's simplest motion
-    (the mate standing still at the nearest start), that motion is given: the loop leaves the line on it."""
+    (the mate standing still at the nearest start), that motion is given: the loop leaves the line on it.  A
+    seeded search over :data:`FALSIFY_MOTIONS` motions of the class (:func:`_falsify`) may still refute the
+    contract with a concrete motion the simulator judges, never prove it."""
     text = line_mate_text(body, _fraction(klass.start[0]), [Fraction(0)] * klass.horizon, "the mate stands still")
     mate = parse_mate(text, "headon-still")
     trajectory = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick)
     turn = next((n for n, t in enumerate(trajectory.ticks) if t.left != t.right), None)
     why = ("the head-on encoding covers circuits whose window alone decides; this one reads the tick context "
            "(range rate, wheel levels or carried state)")
-    if turn is None:
-        return HeadOnResult(contract.id, Status.UNKNOWN, f"{why}: not decided", klass, "none")
-    return HeadOnResult(contract.id, Status.UNKNOWN, f"{why}, and it turns on motions of the class (the mate standing "
-                        f"still {klass.start[0]:g} m ahead: the wheels differ from tick {turn}), where no "
-                        f"one-dimensional encoding is exact: not decided", klass, "none", mate=text)
+    if turn is not None:
+        why += (f", and it turns on motions of the class (the mate standing still {klass.start[0]:g} m ahead: the "
+                f"wheels differ from tick {turn}), where no one-dimensional encoding is exact")
+    found, exercised = _falsify(vehicle, body, contract, klass)
+    searched = f"a seeded search of {FALSIFY_MOTIONS} motions of the class"
+    if found is not None:
+        motion, message = found
+        return HeadOnResult(contract.id, Status.VIOLATED, f"refuted by a motion of the class, found by {searched} and "
+                            f"judged by the simulator: {message} (not by the exact encoding: {why})", klass, "none",
+                            mate=motion)
+    return HeadOnResult(contract.id, Status.UNKNOWN, f"{why}: not decided ({searched} found no counterexample; "
+                        f"{exercised} of them exercised it; a search is not a proof)", klass, "none",
+                        mate=text if turn is not None else None)
+
+
+def _falsify(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnClass,
+             motions: int = FALSIFY_MOTIONS) -> tuple[tuple[str, str] | None, int]:
+    """The first sampled motion of the class on which the design breaks ``contract`` and the flee witness does
+    not (its ``.mate`` text and the verdict's message), and how many motions exercised the contract."""
+    import random
+
+    from verifier.sim.contracts import beyond_the_body, judge
+    from verifier.sim.run import FleeWitness
+
+    rng = random.Random(f"headon {contract.id} {klass.start} {klass.speed} {klass.horizon}")
+    controller = Controller(vehicle)
+    witness = FleeWitness(controller)
+    exercised = 0
+    for _ in range(motions):
+        start, speeds = _sampled_line_motion(rng, klass)
+        text = line_mate_text(body, start, speeds, "a sampled motion of the class")
+        mate = parse_mate(text, "headon-sampled")
+        run = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick, controller=controller)
+        verdict = judge(contract, run, mate, body)
+        if verdict.status is Status.UNKNOWN:
+            continue
+        exercised += 1
+        if verdict.status is not Status.VIOLATED:
+            continue
+        if set(verdict.broken) <= ATTRIBUTABLE:
+            flee = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick, controller=witness)
+            if beyond_the_body(verdict, judge(contract, flee, mate, body)):
+                continue
+        return (text, verdict.message), exercised
+    return None, exercised
+
+
+def _sampled_line_motion(rng: Any, klass: HeadOnClass) -> tuple[Fraction, list[Fraction]]:
+    """A start within the class (near either end a third of the time) and per-tick speeds within its bound, in
+    one to three constant stretches, each an approach, a retreat or a stand, to four decimals (the ``.mate`` is
+    exact)."""
+    low, high = klass.start
+    pick = rng.random()
+    start = (high - 0.1 * (high - low) * rng.random() if pick < 0.25 else
+             low + 0.1 * (high - low) * rng.random() if pick < 0.33 else rng.uniform(low, high))
+    cuts = sorted(rng.sample(range(1, klass.horizon), min(klass.horizon - 1, rng.randint(0, 2))))
+    speeds: list[Fraction] = []
+    for first, last in zip([0, *cuts], [*cuts, klass.horizon]):
+        kind = rng.random()
+        magnitude = klass.speed * rng.uniform(0.1, 1.0)
+        w = -magnitude if kind < 0.45 else magnitude if kind < 0.9 else 0.0
+        speeds += [Fraction(round(w, 4)).limit_denominator(10**4)] * (last - first)
+    return Fraction(round(start, 4)).limit_denominator(10**4), speeds
 
 
 def headon_no_collision(vehicle: Vehicle, body: Body, contract: Contract, horizon: int, start: tuple[float, float],
