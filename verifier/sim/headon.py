@@ -858,9 +858,10 @@ def _contextual(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnC
         return HeadOnResult(contract.id, Status.VIOLATED, f"refuted by a motion of the class, found by {searched} and "
                             f"judged by the simulator: {message} (not by the exact encoding: {why})", klass, "none",
                             mate=motion)
+    tried = (f"{exercised} of them exercised it; a search is not a proof" if exercised else
+             f"vacuous: none of them exercised it within {klass.horizon} ticks")
     return HeadOnResult(contract.id, Status.UNKNOWN, f"{why}: not decided ({searched} found no counterexample; "
-                        f"{exercised} of them exercised it; a search is not a proof)", klass, "none",
-                        mate=text if turn is not None else None)
+                        f"{tried})", klass, "none", mate=text if turn is not None else None)
 
 
 def _falsify(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnClass,
