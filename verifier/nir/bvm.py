@@ -6,6 +6,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from verifier import model as m
+from verifier.notation import synapse_lines
 
 __all__ = ["circuit_text"]
 
@@ -33,11 +34,7 @@ def circuit_text(circuit: m.Circuit, header: Sequence[str] = ()) -> str:
         carry = f" carry {neuron.carry}" if neuron.carry is not None else ""
         lines.append(f"  neuron {neuron.id}{place} threshold {neuron.threshold}{carry}")
     lines.append("")
-    width_src = max([len(s.source) for s in circuit.synapses] + [1])
-    width_dst = max([len(s.target) for s in circuit.synapses] + [1])
-    for s in circuit.synapses:
-        lines.append(f"  synapse {s.source:<{width_src}} -> {s.target:<{width_dst}} {s.kind.value:<10} "
-                     f"weight {s.magnitude} delay {s.delay}")
+    lines.extend(synapse_lines(circuit.synapses))
     lines.append("")
     if circuit.outputs:
         lines.append(f"  output {', '.join(circuit.outputs)}")

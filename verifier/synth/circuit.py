@@ -67,7 +67,7 @@ from verifier.smt.patterns import Shape, free_window, pattern_formula
 from verifier.smt.steady import steady
 from verifier.concrete.stimulus import (Track, class_tracks, mate_track, positions, scenario_inputs, sensor_inputs,
                                situation_size, situation_text, situation_tracks)
-from verifier.notation import output_vector_of
+from verifier.notation import output_vector_of, synapse_lines
 from verifier.concrete.patterns import matches
 from verifier.results import Kind, Status, obligation_id
 from verifier.records import record
@@ -1510,10 +1510,6 @@ def render_circuit_file(vehicle: m.Vehicle, result: SynthResult, command: str, m
     for n in circuit.neurons:
         lines.append(f"  set threshold {n.id} {n.threshold}")
     lines.append("")
-    width_src = max([len(s.source) for s in circuit.synapses] + [1])
-    width_dst = max([len(s.target) for s in circuit.synapses] + [1])
-    for s in circuit.synapses:
-        lines.append(f"  synapse {s.source:<{width_src}} -> {s.target:<{width_dst}} {s.kind.value:<10} "
-                     f"weight {s.magnitude} delay {s.delay}")
+    lines.extend(synapse_lines(circuit.synapses))
     lines.append("}")
     return "\n".join(lines) + "\n"
