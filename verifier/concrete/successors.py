@@ -33,20 +33,20 @@ STICK = 0.5
 """The chance that a sampled track keeps the previous step's position: constant and slowly changing tracks
 are drawn as often as scattered ones."""
 
-State = tuple[int, ...]
+CarriedState = tuple[int, ...]
 
 
 @record
 class Explored:
     """The states reached, each (but the start) with the state, track and context that reached it."""
 
-    states: dict[State, tuple[State, tuple[tuple[str | None, int], ...], TickContext] | None]
+    states: dict[CarriedState, tuple[CarriedState, tuple[tuple[str | None, int], ...], TickContext] | None]
     runs: int
     """Windows run."""
 
 
-def explore_carried(compiled: CompiledCircuit, stimulus: m.Stimulus, starts: Iterable[State],
-                    known: Iterable[State] = (), seed: int = 0, limit: int = 10**6, runs: int = 10**12) -> Explored:
+def explore_carried(compiled: CompiledCircuit, stimulus: m.Stimulus, starts: Iterable[CarriedState],
+                    known: Iterable[CarriedState] = (), seed: int = 0, limit: int = 10**6, runs: int = 10**12) -> Explored:
     """Breadth first from ``starts`` (taken as reached) over :data:`SAMPLES_PER_STATE` sampled windows per
     state, skipping ``known`` states (reached before); stops after ``limit`` new states or once about ``runs``
     windows have been run (a budget: what is left unexplored, z3 finds)."""
@@ -63,9 +63,9 @@ def explore_carried(compiled: CompiledCircuit, stimulus: m.Stimulus, starts: Ite
     contexts = seen_contexts + tick_contexts(stimulus, circuit, False)
     per_tick = [s for s in circuit.sensors if s.per_tick]
     readings = {s.id: np.array([tick_reading(s, c) for c in contexts], dtype=np.int64) for s in per_tick}
-    seen_states: set[State] = set(known)
-    found: dict[State, tuple[State, tuple[tuple[str | None, int], ...], TickContext] | None] = {}
-    frontier: list[State] = []
+    seen_states: set[CarriedState] = set(known)
+    found: dict[CarriedState, tuple[CarriedState, tuple[tuple[str | None, int], ...], TickContext] | None] = {}
+    frontier: list[CarriedState] = []
     for start in starts:
         if start not in seen_states:
             seen_states.add(start)
@@ -76,7 +76,7 @@ def explore_carried(compiled: CompiledCircuit, stimulus: m.Stimulus, starts: Ite
     chunk_states = max(1, batch_windows(batch, window) // SAMPLES_PER_STATE)  # states whose samples run together
     budget, runs = runs, 0
     while frontier and len(found) < limit and runs < budget:
-        layer: list[State] = []
+        layer: list[CarriedState] = []
         for first in range(0, len(frontier), chunk_states):
             if runs >= budget:
                 break
@@ -132,7 +132,7 @@ def _sample(rng: np.random.Generator, count: int, window: int, base: int, contex
 
 
 def _confirm(compiled: CompiledCircuit, stimulus: m.Stimulus, track: Sequence[tuple[str | None, int]],
-             context: TickContext, state: State) -> None:
+             context: TickContext, state: CarriedState) -> None:
     """The interpreter reaches ``state`` on the window too (the batched engine is a second implementation)."""
     circuit = compiled.circuit
     run = run_circuit(compiled, sensor_inputs(stimulus, circuit, track, context), stimulus.window,
