@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, TextIO
 
 from verifier import limits
 from verifier.commands.common import (EPILOG, EXIT_INTERNAL, EngineDisagreement, UsageError, add_models_option,
-                                      cannot_write, not_an_input, positive_seconds)
+                                      cannot_write, not_an_input, positive_seconds, writable_directory, writable_file)
 from verifier.results import KIND_ORDER
 
 if TYPE_CHECKING:
@@ -160,19 +160,12 @@ def run_check(args: argparse.Namespace, out: TextIO) -> int:
 
 def _check_outputs(args: argparse.Namespace) -> None:
     """Refuse, before any solving, the outputs the output policy forbids (README, "Where outputs go")."""
-    from verifier.lang.files import check_output_directory, check_output_file
 
     for path in (args.junit, args.sarif):
         if path:
-            try:
-                check_output_file(Path(path))
-            except OSError as error:
-                raise cannot_write("check", path, error) from None
+            writable_file("check", path)
     if args.trace_dir:
-        try:
-            check_output_directory(Path(args.trace_dir))
-        except OSError as error:
-            raise cannot_write("check", args.trace_dir, error) from None
+        writable_directory("check", args.trace_dir)
 
 
 def _write_outputs(args: argparse.Namespace, report: CheckReport, vehicle: Vehicle) -> UsageError | None:

@@ -24,8 +24,8 @@ from verifier.results import ExitCode
 
 __all__ = ["EPILOG", "EXIT_INTERNAL", "EXIT_OK", "EXIT_UNKNOWN", "EXIT_USAGE", "EXIT_VIOLATED", "EngineDisagreement",
            "Parser", "PrintRequest", "REPORT_TO", "UsageError", "VersionAction", "add_models_option", "cannot_read",
-           "cannot_write", "existing_directory",
-           "not_an_input", "positive_seconds"]
+           "cannot_write", "existing_directory", "not_an_input", "positive_seconds", "writable_directory",
+           "writable_file"]
 
 EXIT_OK, EXIT_VIOLATED, EXIT_USAGE, EXIT_UNKNOWN, EXIT_INTERNAL = (ExitCode.OK, ExitCode.VIOLATED, ExitCode.USAGE,
                                                                   ExitCode.UNKNOWN, ExitCode.INTERNAL)  # the names the commands use
@@ -62,6 +62,27 @@ def cannot_write(command: str, path: str | Path, error: OSError) -> UsageError:
     from verifier.lang.files import display_path
 
     return UsageError(f"bvverify {command}: error: cannot write {display_path(Path(path))}: {error.strerror or error}")
+
+
+def writable_file(command: str, path: str | Path) -> None:
+    """Refuse now, not after the job (README, *Where outputs go*), an output file that cannot be written
+    (:func:`verifier.lang.files.check_output_file`; :func:`cannot_write` names it)."""
+    from verifier.lang.files import check_output_file
+
+    try:
+        check_output_file(Path(path))
+    except OSError as error:
+        raise cannot_write(command, path, error) from None
+
+
+def writable_directory(command: str, path: str | Path) -> None:
+    """:func:`writable_file` for an output directory (:func:`verifier.lang.files.check_output_directory`)."""
+    from verifier.lang.files import check_output_directory
+
+    try:
+        check_output_directory(Path(path))
+    except OSError as error:
+        raise cannot_write(command, path, error) from None
 
 
 def not_an_input(command: str, outputs: Sequence[str | Path | None], vehicle: Vehicle,

@@ -143,8 +143,7 @@ class _Progress:
 
 def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
     """Run ``bvverify fuzz``: validate, fuzz every chosen property, save the shrunk failures, report."""
-    from verifier.commands.common import cannot_write
-    from verifier.lang.files import check_output_directory
+    from verifier.commands.common import cannot_write, writable_directory
     from verifier.fuzz.properties import Context
     from verifier.fuzz.runner import run_property
     from verifier.fuzz.strategies import DEFAULT_MAX_SEGMENT_SECONDS, DEFAULT_MAX_TURN_RATE, DEFAULT_SPEED_FACTOR, limits_for
@@ -154,10 +153,7 @@ def run_fuzz(args: argparse.Namespace, out: TextIO) -> int:
 
     _validate_numbers(args)
     vehicle = load_spec(args.spec, models=args.models)
-    try:  # refused now, not after fuzzing (README, "Where outputs go")
-        check_output_directory(Path(args.save))
-    except OSError as error:
-        raise cannot_write("fuzz", args.save, error) from None
+    writable_directory("fuzz", args.save)
     database = _database(args)
     body = load_body(Path(args.vehicle)) if args.vehicle else loaded_body(vehicle)
     limits = limits_for(body, args.mate_speed_factor or DEFAULT_SPEED_FACTOR, args.max_turn_rate or DEFAULT_MAX_TURN_RATE,

@@ -77,8 +77,8 @@ def add_headon_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
 
 def run_headon(args: argparse.Namespace, out: TextIO) -> int:
     """Decide and print the verdicts; exit like check (0 proved, 1 violated, 3 unknown)."""
-    from verifier.commands.common import UsageError, cannot_write, not_an_input
-    from verifier.lang.files import check_output_directory, check_output_file, replaced_directory, write_atomically
+    from verifier.commands.common import UsageError, cannot_write, not_an_input, writable_directory, writable_file
+    from verifier.lang.files import replaced_directory, write_atomically
     from verifier.fuzz.families import limits_for
     from verifier.lang.loader import load_spec
     from verifier.results import Status
@@ -93,15 +93,9 @@ def run_headon(args: argparse.Namespace, out: TextIO) -> int:
     if args.speed is not None and not (math.isfinite(args.speed) and 0 <= args.speed <= 1000):
         raise UsageError(f"bvverify headon: error: --speed must be 0..1000 m/s, not {args.speed:g}")
     if args.save_dir:
-        try:
-            check_output_directory(Path(args.save_dir))
-        except OSError as error:
-            raise cannot_write("headon", args.save_dir, error) from None
+        writable_directory("headon", args.save_dir)
     if args.save:
-        try:
-            check_output_file(Path(args.save))
-        except OSError as error:
-            raise cannot_write("headon", args.save, error) from None
+        writable_file("headon", args.save)
     vehicle = load_spec(args.spec, models=args.models)
     known = [c.id for c in vehicle.contracts]
     for name in args.contract or ():

@@ -54,9 +54,9 @@ def add_planar_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
 
 def run_planar(args: argparse.Namespace, out: TextIO) -> int:
     """Decide and print the verdict; exit like check (0 proved, 1 violated, 3 unknown)."""
-    from verifier.commands.common import UsageError, cannot_write
+    from verifier.commands.common import UsageError, cannot_write, writable_directory
     from verifier.commands.headon import _range
-    from verifier.lang.files import check_output_directory, replaced_directory, write_atomically
+    from verifier.lang.files import replaced_directory, write_atomically
     from verifier.fuzz.families import limits_for
     from verifier.lang.loader import load_spec
     from verifier.results import Status
@@ -72,10 +72,7 @@ def run_planar(args: argparse.Namespace, out: TextIO) -> int:
     if args.ring is not None and not (math.isfinite(args.ring) and 0.01 <= args.ring <= 1):
         raise UsageError(f"bvverify planar: error: --ring must be 0.01..1 m, not {args.ring:g}")
     if args.save_dir:
-        try:
-            check_output_directory(Path(args.save_dir))
-        except OSError as error:
-            raise cannot_write("planar", args.save_dir, error) from None
+        writable_directory("planar", args.save_dir)
     vehicle = load_spec(args.spec, models=args.models)
     contract = next((c for c in vehicle.contracts if c.id == args.contract), None)
     if contract is None:

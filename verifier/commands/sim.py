@@ -72,8 +72,8 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
     """Run ``bvverify sim``; print a short summary and the spec's contract verdicts on this run
     to ``out``; return the exit code of ``check`` for those verdicts (0 all hold, 1 one is violated,
     3 none violated but one unknown, e.g. not exercised)."""
-    from verifier.commands.common import UsageError, cannot_write
-    from verifier.lang.files import check_output_directory, replaced_directory
+    from verifier.commands.common import UsageError, cannot_write, writable_directory
+    from verifier.lang.files import replaced_directory
     from verifier.lang.loader import display_path, load_spec
     from verifier.errors import render_diagnostic
     from verifier.results import CheckReport
@@ -92,10 +92,7 @@ def run_sim(args: argparse.Namespace, out: TextIO) -> int:
         raise UsageError(f"bvverify sim: error: --duration must be at most {limits.MATE_DURATION_S:g} s")
     vehicle = load_spec(args.spec, models=args.models)
     target = Path(args.output)
-    try:  # refused now, not after the run (README, "Where outputs go")
-        check_output_directory(target)
-    except OSError as error:
-        raise cannot_write("sim", target, error) from None
+    writable_directory("sim", target)
     body = load_body(Path(args.vehicle)) if args.vehicle else loaded_body(vehicle)
     mate_path = load_mate(args.mate)
     dt: float = body.control_tick if args.dt is None else args.dt

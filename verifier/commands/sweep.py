@@ -215,14 +215,10 @@ def _grid(args: argparse.Namespace) -> tuple[list[Axis], tuple[GridCell, ...]]:
 
 def _check_outputs(table: Path, picture: Path | None) -> None:
     """Refuse now, not after the sweep, what the output policy refuses (README, "Where outputs go")."""
-    from verifier.commands.common import UsageError, cannot_write
-    from verifier.lang.files import check_output_file
+    from verifier.commands.common import UsageError, writable_file
 
     for path in [table] + ([picture] if picture is not None else []):
-        try:
-            check_output_file(path)
-        except OSError as error:
-            raise cannot_write("sweep", path, error) from None
+        writable_file("sweep", path)
     if picture is not None:
         if picture.resolve() == table.resolve():
             raise UsageError("bvverify sweep: error: the heat map and the table would be the same file; give --heatmap-output")

@@ -9,9 +9,9 @@ from typing import TYPE_CHECKING, TextIO
 
 from verifier import limits
 from verifier.commands.common import (EXIT_OK, EXIT_UNKNOWN, EXIT_VIOLATED, UsageError, add_models_option, cannot_read,
-                                      cannot_write, not_an_input, positive_seconds)
+                                      cannot_write, not_an_input, positive_seconds, writable_file)
 from verifier.errors import Diagnostic, SpecError
-from verifier.lang.files import check_output_file, write_atomically
+from verifier.lang.files import write_atomically
 
 if TYPE_CHECKING:
     from verifier.commands.common import Subparsers
@@ -70,10 +70,7 @@ def run_synth(args: argparse.Namespace, real_out: TextIO) -> int:
     if target is None:
         raise UsageError("bvverify synth: error: the synth block names no output file; pass -o FILE")
     if not args.check:
-        try:  # refused now, not after the synthesis (README, "Where outputs go")
-            check_output_file(target)
-        except OSError as error:
-            raise cannot_write("synth", target, error) from None
+        writable_file("synth", target)
         not_an_input("synth", [target], vehicle)  # the circuit file it writes is not read
     result = synthesize(vehicle, timeout_s=args.timeout, minimise=args.minimise, progress=_progress)
     # messages are buffered and printed last, so a closed pipe cannot cost the written file
