@@ -93,12 +93,16 @@ def reachable_carried(compiled: CompiledCircuit, stimulus: Stimulus, ctx: z3.Con
     after = [z3.Int(f"{PREFIX}next!{name}", ctx) for name in names]
     solver.add(*[a == term for a, term in zip(after, nxt)])
     now = [initial[name] for name in names]
-    # one literal per carried neuron and value, built once: a state is the conjunction of its literals
-    now_is = [[t == z3.IntVal(v, ctx) for v in range(c + 1)] for t, c in zip(now, ceilings)]
-    after_is = [[t == z3.IntVal(v, ctx) for v in range(c + 1)] for t, c in zip(after, ceilings)]
-    solver.add(*[disjunction(ctx, values) for values in now_is])  # a state within the ceilings
+    solver.add(*[z3.And(t >= 0, t <= z3.IntVal(c, ctx)) for t, c in zip(now, ceilings)])  # within the ceilings
+    # one literal per carried neuron and value, built when a state first needs it: a state is the conjunction
+    # of its literals
+    now_is: list[dict[int, z3.BoolRef]] = [{} for _ in now]
+    after_is: list[dict[int, z3.BoolRef]] = [{} for _ in after]
 
-    def equals(literals: list[list[z3.BoolRef]], state: tuple[int, ...]) -> z3.BoolRef:
+    def equals(literals: list[dict[int, z3.BoolRef]], terms: list[z3.ArithRef], state: tuple[int, ...]) -> z3.BoolRef:
+        for values, term, v in zip(literals, terms, state):
+            if v not in values:
+                values[v] = term == z3.IntVal(v, ctx)
         return conjunction(ctx, [values[v] for values, v in zip(literals, state)])
 
     members: list[z3.BoolRef] = []  # members[k]: the current state is the k-th state found
@@ -120,8 +124,8 @@ def reachable_carried(compiled: CompiledCircuit, stimulus: Stimulus, ctx: z3.Con
             seen.add(state)
             member = z3.Bool(f"{PREFIX}member!{len(members)}", ctx)
             members.append(member)
-            solver.add(z3.Implies(member, equals(now_is, state)))
-            solver.add(z3.Not(equals(after_is, state)))  # for good: the states found only grow
+            solver.add(z3.Implies(member, equals(now_is, now, state)))
+            solver.add(z3.Not(equals(after_is, after, state)))  # for good: the states found only grow
         # prove: no window of the domain leads from a state found to one not found (else that one is new)
         solver.push()
         solver.add(disjunction(ctx, members))
