@@ -1,5 +1,5 @@
-"""The long run of the hostile-input fuzzer (issue 15): mutated spec, circuit, stimulus, body and
-mate files through the command line, one table row per format.
+"""The long run of the hostile-input fuzzer (issue 15): mutated spec, circuit, stimulus, body,
+mate and follower files through the command line, one table row per format.
 
     python benchmarks/fuzz_inputs.py --per-format 10000 --seed 1 [--jobs 2] [--timeout 10] [--format spec ...]
                                      [--deadline SECONDS] [--table FILE] [--keep DIR]

@@ -1,5 +1,5 @@
 """The on-demand hostile-input run of issue 29: 10^4 mutated inputs per format (spec, circuit, stimulus,
-body, mate), 30 s of CPU per input, counts of exit codes, exit 4s and hangs.
+body, mate, follower), 30 s of CPU per input, counts of exit codes, exit 4s and hangs.
 
     python benchmarks/hostile_inputs.py [--per-format 10000] [--timeout 30] [--jobs 1] [--deadline SECONDS]
                                         [--seed S] [--table FILE] [--keep DIR] [--format spec ...]

@@ -35,8 +35,14 @@ FORMATS: dict[str, tuple[str, ...]] = {
     "stimulus": ("models/stimulus/crossing.bvm",),
     "body": ("models/vehicles/opportunist.vehicle",),
     "mate": ("models/mates/suspicious.mate", "models/mates/following.mate", "models/mates/wandering.mate"),
+    "follower": ("spec/opportunist_follower.spec", "models/opportunist_follower/circuit.bvm",
+                 "models/stimulus/follow.bvm", "models/vehicles/follower.vehicle"),
 }
-"""Each format and the committed files its inputs are derived from."""
+"""Each format and the committed files its inputs are derived from.  ``follower``: the follower's own files (its
+spec, its circuit with carried cells and per-tick sensors, the stimulus model with range-rate levels and wheel
+levels, its body with forward and backward limits), whose inputs reach the carried-state fixpoint and the
+per-tick channels."""
+FOLLOWER = "spec/opportunist_follower.spec"
 
 EDGE_NUMBERS = ("9" * 5000, "1" + "0" * 13, "1e300", "-1e308", "1e-320", "inf", "-inf", "nan", "+.5", "e1", ".",
                 "-0", "0", "4000000", "64", "63", "17", "-1", "2147483648", "0x10", "1_000", "١٢")
@@ -158,6 +164,11 @@ def command(fmt: str, source: str, use_sim: bool) -> list[str]:
     spec = "spec/opportunist_repaired.spec" if "repaired" in source else "spec/opportunist.spec"
     if fmt == "spec":
         spec = source
+    if fmt == "follower":  # the table's obligations quantify over the reachable carried states: the fixpoint runs
+        if source.endswith(".vehicle"):
+            return (["sim", FOLLOWER, "--mate", "models/mates/following.mate", "-o", "sim-out", "--vehicle", source]
+                    if use_sim else ["check", FOLLOWER, "--only", "behaviour"])
+        return ["check", FOLLOWER, "--timeout", "2", "--only", "table"]
     if use_sim and fmt in ("body", "mate"):
         mate = source if fmt == "mate" else "models/mates/suspicious.mate"
         extra = ["--vehicle", source] if fmt == "body" else []
