@@ -201,6 +201,17 @@ def test_the_fixpoint_does_not_rest_on_the_sampled_guesses(seed: int, monkeypatc
     _the_fixpoint_is_the_brute_force(_random_carried(100 + seed, 4, 3, {"M": 3, "N": 3}))
 
 
+def test_the_guesses_run_only_what_the_carried_cells_read() -> None:
+    # an output Z that reads M but feeds no carried cell: the exploration runs M and N alone, and finds the same
+    synapses = [("ra", "M", 1, 1), ("M", "M", 1, 1), ("rr", "N", 2, 1), ("M", "N", -1, 1), ("bC", "Z", 1, 0),
+                ("M", "Z", 1, 1)]
+    circuit = _circuit(synapses, {"M": 1, "N": 2, "Z": 1}, {"M": 2, "N": 3}, ("Z",))
+    from verifier.concrete.cone import neuron_cone
+
+    assert [n.id for n in neuron_cone(circuit, ["M", "N"]).neurons] == ["M", "N"]
+    _the_fixpoint_is_the_brute_force(circuit)
+
+
 def test_past_the_guesses_budget_every_state_is_found_by_a_query(monkeypatch: pytest.MonkeyPatch) -> None:
     from verifier.concrete import batched
 

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Iterable
 
 from verifier.model import Circuit
 
-__all__ = ["output_cone"]
+__all__ = ["neuron_cone", "output_cone"]
 
 
 def output_cone(circuit: Circuit) -> Circuit:
@@ -14,11 +15,16 @@ def output_cone(circuit: Circuit) -> Circuit:
     their synapses and every sensor: the outputs' potentials at every step are those of the whole circuit (a
     neuron's potential depends only on its sources', spec/SEMANTICS.md).  ``circuit`` itself when that is every
     neuron (the Opportunist circuits).  At N = 10,000, W = 4 the outputs read 484 neurons (issue 30)."""
+    return neuron_cone(circuit, circuit.outputs)
+
+
+def neuron_cone(circuit: Circuit, roots: Iterable[str]) -> Circuit:
+    """:func:`output_cone` for the neurons ``roots`` (the follower's carried cells read 64 of its 106 neurons)."""
     neurons = {n.id for n in circuit.neurons}
     sources: dict[str, list[str]] = {}
     for synapse in circuit.synapses:
         sources.setdefault(synapse.target, []).append(synapse.source)
-    cone = {o for o in circuit.outputs if o in neurons}
+    cone = {o for o in roots if o in neurons}
     todo = list(cone)
     while todo:
         for source in sources.get(todo.pop(), ()):

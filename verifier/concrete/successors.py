@@ -19,6 +19,7 @@ import numpy.typing as npt
 
 from verifier import model as m
 from verifier.concrete.batched import batch_windows, compile_batch, final_potentials, inputs_of_codes, track_of_codes
+from verifier.concrete.cone import neuron_cone
 from verifier.concrete.semantics import CompiledCircuit, carried_state, run_circuit
 from verifier.concrete.stimulus import TickContext, initial_potentials, sensor_inputs, tick_contexts, tick_reading
 from verifier.records import record
@@ -52,10 +53,11 @@ def explore_carried(compiled: CompiledCircuit, stimulus: m.Stimulus, starts: Ite
     windows have been run (a budget: what is left unexplored, z3 finds)."""
     circuit = compiled.circuit
     carried = [n for n in circuit.neurons if n.carry is not None]
-    index = {n.id: k for k, n in enumerate(circuit.neurons)}
+    part = neuron_cone(circuit, [n.id for n in carried])  # what the carried cells read: all the runs need
+    index = {n.id: k for k, n in enumerate(part.neurons)}
     rows = np.array([index[n.id] for n in carried], dtype=np.int64)
     ceilings = np.array([int(n.carry or 0) for n in carried], dtype=np.int64)
-    batch = compile_batch(circuit)
+    batch = compile_batch(part)
     rng = np.random.default_rng(seed)
     window = stimulus.window
     base = 1 + len(stimulus.sectors) * stimulus.max_intensity
@@ -90,7 +92,7 @@ def explore_carried(compiled: CompiledCircuit, stimulus: m.Stimulus, starts: Ite
                 reading = np.zeros((count, window), dtype=np.int64)
                 reading[:, 0] = values[chosen]
                 inputs[name] = reading
-            initial = np.zeros((len(circuit.neurons), count), dtype=np.int64)
+            initial = np.zeros((len(part.neurons), count), dtype=np.int64)
             initial[rows, :] = np.array(chunk, dtype=np.int64).T[:, owners]
             final = final_potentials(batch, inputs, window, count, initial)
             after = np.minimum(final[rows, :], ceilings[:, None]).T
