@@ -388,6 +388,29 @@ def test_the_closed_loop_reads_the_range_rate_and_wheel_levels_from_the_geometry
     assert {"approaching", "approaching_fast"} <= seen_rates  # the loop exercised more than one level
 
 
+@pytest.mark.parametrize(("edit", "message", "line"), [
+    (("rate_edges = -0.12 -0.03 0.03 0.12\n", "rate_edges = 0\n"), "1 range-rate edges, but stimulus tick has 5 levels",
+     11),
+    (("rate_edges = -0.12 -0.03 0.03 0.12\n", ""), "0 range-rate edges", 1),  # left out: the file's first line
+    (("speed_step = 0.15\n", "speed_step = 0.05\n"), "its wheels reach levels -6 .. 6", 2),  # max_speed sets them
+    (("start_x = 0\n", "start_x = 0\nwindow_steps = ticks\n"), "window_steps = ticks with a circuit", 7),
+])
+def test_a_body_unfit_for_the_tick_channels_is_refused_at_its_line(edit: tuple[str, str], message: str, line: int,
+                                                                   tmp_path: Path) -> None:
+    # hostile inputs found these unlocated (issue 29's rule: every error at file:line:col)
+    from verifier.sim.mate import load_mate
+    from verifier.sim.run import simulate_closed_loop
+    from verifier.sim.vehicle import load_body
+
+    vehicle = api.load(_write(tmp_path, SPEC))
+    (tmp_path / "t.vehicle").write_text(BODY.replace(*edit))
+    (tmp_path / "m.mate").write_text(MATE)
+    with pytest.raises(SpecError, match=message) as raised:
+        simulate_closed_loop(vehicle, load_body(tmp_path / "t.vehicle"), load_mate(tmp_path / "m.mate"), 5.0, 1.0)
+    span = raised.value.diagnostics[0].span
+    assert span is not None and span.file.endswith("t.vehicle") and span.line == line, span
+
+
 def test_a_body_without_the_rate_edges_the_stimulus_needs_is_refused(tmp_path: Path) -> None:
     from verifier.sim.mate import load_mate
     from verifier.sim.run import simulate_closed_loop

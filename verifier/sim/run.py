@@ -36,7 +36,7 @@ from verifier.concrete.semantics import compile_circuit, output_values, run_circ
 from verifier.sim.mate import MatePath
 from verifier.sim.perception import make_perception, perceive, sample_offsets
 from verifier.errors import Diagnostic, SpecError
-from verifier.model import Stimulus
+from verifier.model import Span, Stimulus
 from verifier.concrete.semantics import carried_state
 from verifier.sim.vehicle import Body, Pose, advance, apply_action, rate_level, wheel_level
 from verifier.concrete.stimulus import Position, TickContext, initial_potentials, reads_context, sensor_inputs
@@ -257,25 +257,39 @@ def simulate_closed_loop(vehicle_spec: Vehicle, body: Body, mate_path: MatePath,
 def _check_tick_channels(body: Body, stimulus: Stimulus, by_ticks: bool) -> None:
     """A body fit for a circuit that reads the tick context: sub-step windows (the range rate is read at
     step 1, the tick's start), one range-rate edge fewer than the stimulus model's levels, and wheel
-    levels the stimulus model covers."""
+    levels the stimulus model covers.  Each problem is located at the body's line that sets it, or at the
+    body file's first line when the key is left to its default."""
     problems = []
     if by_ticks:
-        problems.append(Diagnostic(None, f"body {body.file or body.name}: window_steps = ticks with a circuit that "
-                                   "reads the tick context (range rate, wheel levels, carried neurons)",
+        problems.append(Diagnostic(_body_line(body, "window_steps"), f"body {body.file or body.name}: window_steps = "
+                                   "ticks with a circuit that reads the tick context (range rate, wheel levels, "
+                                   "carried neurons)",
                                    ("per-tick channels are read at step 1, the tick's start: use window_steps = substeps",)))
     if stimulus.rates and len(body.rate_edges) != len(stimulus.rates) - 1:
-        problems.append(Diagnostic(body.rate_edges_span, f"body {body.file or body.name}: {len(body.rate_edges)} "
-                                   f"range-rate edges, but stimulus {stimulus.id} has {len(stimulus.rates)} levels",
+        problems.append(Diagnostic(body.rate_edges_span or _body_line(body, "rate_edges"),
+                                   f"body {body.file or body.name}: {len(body.rate_edges)} range-rate edges, but "
+                                   f"stimulus {stimulus.id} has {len(stimulus.rates)} levels",
                                    (f"give rate_edges = {len(stimulus.rates) - 1} increasing speeds in m/s",)))
     if stimulus.wheels is not None:
         forward, backward = wheel_level(body, body.max_forward), -wheel_level(body, body.max_backward)
         low, high = stimulus.wheels
         if forward > high or backward < low:
-            problems.append(Diagnostic(None, f"body {body.file or body.name}: its wheels reach levels {backward} .. "
+            keys = (("max_forward",) if forward > high else ()) + (("max_backward",) if backward < low else ())
+            problems.append(Diagnostic(_body_line(body, *keys, "max_speed", "speed_step"),
+                                       f"body {body.file or body.name}: its wheels reach levels {backward} .. "
                                        f"{forward} (the wheel limits / speed_step), beyond stimulus {stimulus.id}'s "
                                        f"wheels {low} .. {high}"))
     if problems:
         raise SpecError(problems)
+
+
+def _body_line(body: Body, *keys: str) -> Span | None:
+    """Where the body sets the first of ``keys`` it sets, else its file's first line (None: a body of no file)."""
+    for key in keys:
+        span = body.value_span(key)
+        if span is not None:
+            return span
+    return Span(body.file, 1, 1, 1, 1) if body.file else None
 
 
 def _mean(values: Sequence[float]) -> float | None:
