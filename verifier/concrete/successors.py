@@ -22,9 +22,8 @@ from verifier.concrete.batched import batch_windows, compile_batch, final_potent
 from verifier.concrete.cone import neuron_cone
 from verifier.concrete.semantics import CompiledCircuit, carried_state, run_circuit
 from verifier.concrete.stimulus import TickContext, initial_potentials, sensor_inputs, tick_contexts, tick_reading
-from verifier.records import record
 
-__all__ = ["Explored", "explore_carried"]
+__all__ = ["CarriedExplorer"]
 
 SAMPLES_PER_STATE = 384
 """Windows (a track and a tick context each) run from every state the exploration reaches.  On the follower
@@ -37,86 +36,90 @@ are drawn as often as scattered ones."""
 CarriedState = tuple[int, ...]
 
 
-@record
-class Explored:
-    """The states reached, each (but the start) with the state, track and context that reached it."""
+class CarriedExplorer:
+    """Breadth-first exploration of one circuit's carried states over sampled windows, its set-up (the neurons
+    the carried cells read, the batched circuit, the contexts and their readings) made once for every call of
+    :meth:`explore`, and the states reached kept across them (:attr:`seen`)."""
 
-    states: dict[CarriedState, tuple[CarriedState, tuple[tuple[str | None, int], ...], TickContext] | None]
-    runs: int
-    """Windows run."""
+    def __init__(self, compiled: CompiledCircuit, stimulus: m.Stimulus, seed: int = 0, budget: int = 10**12):
+        """``budget``: about how many windows every call together may run (what is left unexplored, z3 finds)."""
+        circuit = compiled.circuit
+        self.compiled, self.stimulus, self.budget = compiled, stimulus, budget
+        carried = [n for n in circuit.neurons if n.carry is not None]
+        part = neuron_cone(circuit, [n.id for n in carried])  # what the carried cells read: all the runs need
+        index = {n.id: k for k, n in enumerate(part.neurons)}
+        self.neurons = len(part.neurons)
+        self.rows = np.array([index[n.id] for n in carried], dtype=np.int64)
+        self.ceilings = np.array([int(n.carry or 0) for n in carried], dtype=np.int64)
+        self.batch = compile_batch(part)
+        self.rng = np.random.default_rng(seed)
+        self.base = 1 + len(stimulus.sectors) * stimulus.max_intensity
+        seen_contexts = tick_contexts(stimulus, circuit, True)
+        self.in_view = len(seen_contexts)
+        self.contexts = seen_contexts + tick_contexts(stimulus, circuit, False)
+        self.readings = {s.id: np.array([tick_reading(s, c) for c in self.contexts], dtype=np.int64)
+                         for s in circuit.sensors if s.per_tick}
+        self.radix = np.cumprod(np.concatenate([[1], self.ceilings[:-1] + 1])).astype(np.int64)
+        self.packed = float(np.prod((self.ceilings + 1).astype(float))) < 2.0**62
+        self.chunk = max(1, batch_windows(self.batch, stimulus.window) // SAMPLES_PER_STATE)
+        """States whose samples run together."""
+        self.seen: set[CarriedState] = set()
+        self.runs = 0
+        """Windows run so far."""
 
-
-def explore_carried(compiled: CompiledCircuit, stimulus: m.Stimulus, starts: Iterable[CarriedState],
-                    known: Iterable[CarriedState] = (), seed: int = 0, limit: int = 10**6, runs: int = 10**12) -> Explored:
-    """Breadth first from ``starts`` (taken as reached) over :data:`SAMPLES_PER_STATE` sampled windows per
-    state, skipping ``known`` states (reached before); stops after ``limit`` new states or once about ``runs``
-    windows have been run (a budget: what is left unexplored, z3 finds)."""
-    circuit = compiled.circuit
-    carried = [n for n in circuit.neurons if n.carry is not None]
-    part = neuron_cone(circuit, [n.id for n in carried])  # what the carried cells read: all the runs need
-    index = {n.id: k for k, n in enumerate(part.neurons)}
-    rows = np.array([index[n.id] for n in carried], dtype=np.int64)
-    ceilings = np.array([int(n.carry or 0) for n in carried], dtype=np.int64)
-    batch = compile_batch(part)
-    rng = np.random.default_rng(seed)
-    window = stimulus.window
-    base = 1 + len(stimulus.sectors) * stimulus.max_intensity
-    seen_contexts = tick_contexts(stimulus, circuit, True)
-    contexts = seen_contexts + tick_contexts(stimulus, circuit, False)
-    per_tick = [s for s in circuit.sensors if s.per_tick]
-    readings = {s.id: np.array([tick_reading(s, c) for c in contexts], dtype=np.int64) for s in per_tick}
-    seen_states: set[CarriedState] = set(known)
-    found: dict[CarriedState, tuple[CarriedState, tuple[tuple[str | None, int], ...], TickContext] | None] = {}
-    frontier: list[CarriedState] = []
-    for start in starts:
-        if start not in seen_states:
-            seen_states.add(start)
-            found[start] = None
-            frontier.append(start)
-    radix = np.cumprod(np.concatenate([[1], ceilings[:-1] + 1])).astype(np.int64)
-    packed = float(np.prod((ceilings + 1).astype(float))) < 2.0**62
-    chunk_states = max(1, batch_windows(batch, window) // SAMPLES_PER_STATE)  # states whose samples run together
-    budget, runs = runs, 0
-    while frontier and len(found) < limit and runs < budget:
-        layer: list[CarriedState] = []
-        for first in range(0, len(frontier), chunk_states):
-            if runs >= budget:
-                break
-            chunk = frontier[first:first + chunk_states]
-            codes, chosen = _sample(rng, len(chunk) * SAMPLES_PER_STATE, window, base, contexts,
-                                    len(seen_contexts))
-            owners = np.repeat(np.arange(len(chunk)), SAMPLES_PER_STATE)
-            count = len(owners)
-            inputs = inputs_of_codes(stimulus, circuit, codes)
-            for name, values in readings.items():
-                reading = np.zeros((count, window), dtype=np.int64)
-                reading[:, 0] = values[chosen]
-                inputs[name] = reading
-            initial = np.zeros((len(part.neurons), count), dtype=np.int64)
-            initial[rows, :] = np.array(chunk, dtype=np.int64).T[:, owners]
-            final = final_potentials(batch, inputs, window, count, initial)
-            after = np.minimum(final[rows, :], ceilings[:, None]).T
-            runs += count
-            if packed:  # one number per state: a 1-D unique, 20x faster than rows
-                _, where = np.unique(after @ radix, return_index=True)
-            else:
-                _, where = np.unique(after, axis=0, return_index=True)
-            for k in sorted(where.tolist()):
-                state = tuple(int(v) for v in after[k])
-                if state in seen_states:
-                    continue
-                source = chunk[int(owners[k])]
-                track = track_of_codes(stimulus, codes[k])
-                pick = contexts[int(chosen[k])]
-                context = TickContext(pick.rate, pick.left, pick.right, source)
-                _confirm(compiled, stimulus, track, context, state)
-                seen_states.add(state)
-                found[state] = (source, track, context)
-                layer.append(state)
-                if len(found) >= limit:
+    def explore(self, starts: Iterable[CarriedState], limit: int = 10**6) -> list[CarriedState]:
+        """The states not seen before among ``starts`` (taken as reached) and those reached from them, breadth
+        first over :data:`SAMPLES_PER_STATE` sampled windows per state, in the order found; it stops after
+        ``limit`` of them or when the budget is spent."""
+        found = [start for start in dict.fromkeys(starts) if start not in self.seen]
+        self.seen.update(found)
+        frontier = list(found)
+        while frontier and len(found) < limit and self.runs < self.budget:
+            layer: list[CarriedState] = []
+            for first in range(0, len(frontier), self.chunk):
+                if self.runs >= self.budget or len(found) >= limit:
                     break
-        frontier = layer
-    return Explored(found, runs)
+                for state in self._step(frontier[first:first + self.chunk]):
+                    self.seen.add(state)
+                    found.append(state)
+                    layer.append(state)
+                    if len(found) >= limit:
+                        break
+            frontier = layer
+        return found
+
+    def _step(self, chunk: list[CarriedState]) -> list[CarriedState]:
+        """The states not seen before that the sampled windows of ``chunk``'s states reach, each confirmed."""
+        stimulus, window = self.stimulus, self.stimulus.window
+        circuit = self.compiled.circuit
+        codes, chosen = _sample(self.rng, len(chunk) * SAMPLES_PER_STATE, window, self.base, self.contexts,
+                                self.in_view)
+        owners = np.repeat(np.arange(len(chunk)), SAMPLES_PER_STATE)
+        count = len(owners)
+        inputs = inputs_of_codes(stimulus, circuit, codes)
+        for name, values in self.readings.items():
+            reading = np.zeros((count, window), dtype=np.int64)
+            reading[:, 0] = values[chosen]
+            inputs[name] = reading
+        initial = np.zeros((self.neurons, count), dtype=np.int64)
+        initial[self.rows, :] = np.array(chunk, dtype=np.int64).T[:, owners]
+        final = final_potentials(self.batch, inputs, window, count, initial)
+        after = np.minimum(final[self.rows, :], self.ceilings[:, None]).T
+        self.runs += count
+        if self.packed:  # one number per state: a 1-D unique, 20x faster than rows
+            _, where = np.unique(after @ self.radix, return_index=True)
+        else:
+            _, where = np.unique(after, axis=0, return_index=True)
+        new = []
+        for k in sorted(where.tolist()):
+            state = tuple(int(v) for v in after[k])
+            if state in self.seen:
+                continue
+            pick = self.contexts[int(chosen[k])]
+            context = TickContext(pick.rate, pick.left, pick.right, chunk[int(owners[k])])
+            _confirm(self.compiled, stimulus, track_of_codes(stimulus, codes[k]), context, state)
+            new.append(state)
+        return new
 
 
 def _sample(rng: np.random.Generator, count: int, window: int, base: int, contexts: tuple[TickContext, ...],

@@ -40,7 +40,7 @@ from verifier.concrete.semantics import Run, compile_circuit, run_circuit
 from verifier.smt.carried import CarriedStates, reachable_carried
 from verifier.smt.domain import (MateVars, carried_vars, context_vars, decode_context, decode_track, domain_steps,
                                  sector_codes)
-from verifier.smt.encode import Encoding, conjunction, disjunction, encode_circuit, symbolic_inputs
+from verifier.smt.encode import Encoding, StateLiterals, disjunction, encode_circuit, symbolic_inputs
 from verifier.smt.logic import encode_selected, forbidden_states
 from verifier.smt.patterns import Shape, free_window, pattern_formula
 from verifier.concrete.stimulus import (TickContext, Track, class_tracks, context_text, initial_potentials, mate_track,
@@ -79,14 +79,8 @@ class ContextSession:
             encoding = encode_circuit(self.compiled, self.window, inputs, self.ctx, initial=start)
             domain = [c for step in steps for c in step]
             if start:
-                terms = list(start.values())
-                literals: list[dict[int, z3.BoolRef]] = [{} for _ in terms]
-                for state in self.carried.states:
-                    for term, values, v in zip(terms, literals, state):
-                        if v not in values:
-                            values[v] = term == z3.IntVal(v, self.ctx)
-                domain.append(disjunction(self.ctx, [conjunction(self.ctx, [values[v] for values, v in zip(literals, state)])
-                                                     for state in self.carried.states]))
+                literals = StateLiterals(self.ctx, list(start.values()))
+                domain.append(disjunction(self.ctx, [literals.equals(state) for state in self.carried.states]))
             self._copies[prefix] = (encoding, domain, mate)
         return self._copies[prefix]
 

@@ -46,19 +46,19 @@ from __future__ import annotations
 
 import itertools
 import math
+import random
 from collections.abc import Callable, Sequence
 from fractions import Fraction
-from typing import Any
 
 import z3
 
 from verifier.model import Contract, ContractClause, Vehicle
 from verifier.records import record
 from verifier.results import Status
-from verifier.sim.contracts import ATTRIBUTABLE, EPISODE_THRESHOLD, episodes_of, samples
+from verifier.sim.contracts import ATTRIBUTABLE, EPISODE_THRESHOLD, beyond_the_body, episodes_of, judge, samples
 from verifier.sim.mate import parse_mate
 from verifier.sim.perception import make_perception, sample_offsets
-from verifier.sim.run import Controller, simulate_closed_loop, tick_figures
+from verifier.sim.run import Controller, FleeWitness, simulate_closed_loop, tick_figures
 from verifier.sim.vehicle import Body
 from verifier.concrete.stimulus import reads_context
 
@@ -868,11 +868,6 @@ def _falsify(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnClas
              motions: int = FALSIFY_MOTIONS) -> tuple[tuple[str, str] | None, int]:
     """The first sampled motion of the class on which the design breaks ``contract`` and the flee witness does
     not (its ``.mate`` text and the verdict's message), and how many motions exercised the contract."""
-    import random
-
-    from verifier.sim.contracts import beyond_the_body, judge
-    from verifier.sim.run import FleeWitness
-
     rng = random.Random(f"headon {contract.id} {klass.start} {klass.speed} {klass.horizon}")
     controller = Controller(vehicle)
     witness = FleeWitness(controller)
@@ -896,7 +891,7 @@ def _falsify(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnClas
     return None, exercised
 
 
-def _sampled_line_motion(rng: Any, klass: HeadOnClass) -> tuple[Fraction, list[Fraction]]:
+def _sampled_line_motion(rng: random.Random, klass: HeadOnClass) -> tuple[Fraction, list[Fraction]]:
     """A start within the class (near either end a third of the time) and per-tick speeds within its bound, in
     one to three constant stretches, each an approach, a retreat or a stand, to four decimals (the ``.mate`` is
     exact)."""

@@ -35,7 +35,7 @@ from verifier.model import Stimulus
 from verifier.records import record
 from verifier.concrete.semantics import CompiledCircuit
 from verifier.smt.domain import carried_vars, domain_constraints
-from verifier.smt.encode import conjunction, disjunction, encode_circuit, symbolic_inputs
+from verifier.smt.encode import StateLiterals, disjunction, encode_circuit, symbolic_inputs
 
 __all__ = ["CarriedStates", "reachable_carried"]
 
@@ -75,7 +75,7 @@ def reachable_carried(compiled: CompiledCircuit, stimulus: Stimulus, ctx: z3.Con
     if not carried:
         return CarriedStates((), ((),), True)
     from verifier.concrete.batched import MAX_WORK  # numpy: only for a circuit that carries state
-    from verifier.concrete.successors import explore_carried
+    from verifier.concrete.successors import CarriedExplorer
     names = tuple(name for name, _ in carried)
     ceilings = tuple(int(c) for _, c in carried if c is not None)
     window = stimulus.window
@@ -94,38 +94,26 @@ def reachable_carried(compiled: CompiledCircuit, stimulus: Stimulus, ctx: z3.Con
     solver.add(*[a == term for a, term in zip(after, nxt)])
     now = [initial[name] for name in names]
     solver.add(*[z3.And(t >= 0, t <= z3.IntVal(c, ctx)) for t, c in zip(now, ceilings)])  # within the ceilings
-    # one literal per carried neuron and value, built when a state first needs it: a state is the conjunction
-    # of its literals
-    now_is: list[dict[int, z3.BoolRef]] = [{} for _ in now]
-    after_is: list[dict[int, z3.BoolRef]] = [{} for _ in after]
-
-    def equals(literals: list[dict[int, z3.BoolRef]], terms: list[z3.ArithRef], state: tuple[int, ...]) -> z3.BoolRef:
-        for values, term, v in zip(literals, terms, state):
-            if v not in values:
-                values[v] = term == z3.IntVal(v, ctx)
-        return conjunction(ctx, [values[v] for values, v in zip(literals, state)])
+    now_is, after_is = StateLiterals(ctx, now), StateLiterals(ctx, after)  # a state: one literal per neuron
 
     members: list[z3.BoolRef] = []  # members[k]: the current state is the k-th state found
     start = tuple(0 for _ in names)
     # the guesses' budget, in windows: about a minute of numpy (verifier.concrete.batched.MAX_WORK) however large
     # the circuit; past it each state left is found by a query of its own
-    budget = MAX_WORK // max(1, window * (len(circuit.neurons) + len(circuit.synapses)))
-    seen: set[tuple[int, ...]] = set()
+    explorer = CarriedExplorer(compiled, stimulus, seed,
+                               MAX_WORK // max(1, window * (len(circuit.neurons) + len(circuit.synapses))))
     news = [start]
     while True:
         # guess: every state the sampled windows reach from the new ones (each reached, none assumed)
-        explored = explore_carried(compiled, stimulus, news, seen, seed, limits.CARRIED_STATES + 1 - len(seen),
-                                   max(1, budget))
-        budget -= explored.runs
-        if len(seen) + len(explored.states) > limits.CARRIED_STATES:
+        found = explorer.explore(news, limits.CARRIED_STATES + 1 - len(explorer.seen))
+        if len(explorer.seen) > limits.CARRIED_STATES:
             reason = f"more than {limits.CARRIED_STATES:,} reachable states"
             return CarriedStates(names, _box(ceilings), False, reason)
-        for state in sorted(explored.states):
-            seen.add(state)
+        for state in sorted(found):
             member = z3.Bool(f"{PREFIX}member!{len(members)}", ctx)
             members.append(member)
-            solver.add(z3.Implies(member, equals(now_is, now, state)))
-            solver.add(z3.Not(equals(after_is, after, state)))  # for good: the states found only grow
+            solver.add(z3.Implies(member, now_is.equals(state)))
+            solver.add(z3.Not(after_is.equals(state)))  # for good: the states found only grow
         # prove: no window of the domain leads from a state found to one not found (else that one is new)
         solver.push()
         solver.add(disjunction(ctx, members))
@@ -135,7 +123,7 @@ def reachable_carried(compiled: CompiledCircuit, stimulus: Stimulus, ctx: z3.Con
             reason = f"a reachability query returned unknown ({why})"
             return CarriedStates(names, _box(ceilings), False, reason)
         if answer == z3.unsat:
-            return CarriedStates(names, tuple(sorted(seen)), True)
+            return CarriedStates(names, tuple(sorted(explorer.seen)), True)
         model = solver.model()
         solver.pop()
         news = [tuple(int(model.eval(a, model_completion=True).as_long()) for a in after)]

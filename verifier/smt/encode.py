@@ -27,6 +27,7 @@ from verifier.concrete.semantics import CompiledCircuit, Run, compile_circuit
 
 __all__ = [
     "Encoding",
+    "StateLiterals",
     "conjunction",
     "disjunction",
     "encode_circuit",
@@ -74,6 +75,23 @@ def disjunction(ctx: z3.Context, terms: Sequence[z3.BoolRef]) -> z3.BoolRef:
         return terms[0]
     array = (z3.Ast * len(terms))(*[t.as_ast() for t in terms])
     return z3.BoolRef(z3.Z3_mk_or(ctx.ref(), len(terms), array), ctx)
+
+
+class StateLiterals:
+    """A vector of integer terms equal to a vector of values, as the conjunction of one literal per term and
+    value, each literal built once (the carried states: hundreds of states over the same few literals)."""
+
+    def __init__(self, ctx: z3.Context, terms: Sequence[z3.ArithRef]):
+        self.ctx = ctx
+        self.terms = list(terms)
+        self._literals: list[dict[int, z3.BoolRef]] = [{} for _ in self.terms]
+
+    def equals(self, state: Sequence[int]) -> z3.BoolRef:
+        """``terms == state``."""
+        for values, term, v in zip(self._literals, self.terms, state):
+            if v not in values:
+                values[v] = term == z3.IntVal(v, self.ctx)
+        return conjunction(self.ctx, [values[v] for values, v in zip(self._literals, state)])
 
 
 def step_name(name: str, t: int, prefix: str = "") -> str:
