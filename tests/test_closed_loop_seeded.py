@@ -7,14 +7,16 @@ the other way, so no test passes vacuously.
   reverse is slower than the mate's assumed speed is, rightly, beyond the body: no design on it escapes.
 * A design that drives forward on a centred rising window (``otherwise (L+,R+)``): the head-on no-collision,
   proved for every horizon on the original, is violated.
-* A sensing radius that leaves the vehicle blind beyond 0.5 m: the perception has no minimum range (``d <= r_1`` is
-  always the nearest level), so no radius makes a vehicle blind *below* a distance; what a radius can do is blind it
-  beyond one.  On the repaired design, which backs off whatever it sees, that changes no head-on verdict (checked);
-  on the published design it refutes nothing new either (it is refuted already)."""
+* A sensor blind below 0.5 m (the body's ``min_range``, a dead zone): on the repaired design, which backs off
+  whatever it sees, that changes no head-on verdict (checked), so the mistake is seeded in the follower, which
+  chases the mate it has just lost: its head-on no-collision, undecided by the search on the original, is refuted
+  at H = 40 by a motion ``sim`` replays to the same closest approach.  A radius can also blind a vehicle *beyond* a
+  distance; on the repaired design that changes nothing either (checked)."""
 
 from __future__ import annotations
 
 import io
+import math
 import re
 import shutil
 from pathlib import Path
@@ -93,3 +95,66 @@ def test_a_vehicle_blind_beyond_half_a_metre_that_backs_off_anyway_keeps_its_hea
     blind = _copy(tmp_path / "blind", edit_body=(r"^proximity_radii = .*$", f"proximity_radii = {radii}"))
     result = _headon(blind, "no-collision")
     assert result.status is Status.PROVED, result.message  # it backs off seeing nothing, too
+
+
+FOLLOWER = "spec/opportunist_follower.spec"
+
+
+def _follower(directory: Path, dead_zone: float | None = None) -> Path:
+    shutil.copytree(ROOT / "models", directory / "models")
+    (directory / "spec").mkdir()
+    target = directory / FOLLOWER
+    shutil.copy(ROOT / FOLLOWER, target)
+    if dead_zone is not None:
+        body = directory / "models" / "vehicles" / "follower.vehicle"
+        body.write_text(body.read_text("utf-8") + f"min_range = {dead_zone:g}\n", "utf-8")
+    return target
+
+
+def _follower_headon(spec: Path):  # type: ignore[no-untyped-def]
+    vehicle = api.load(spec)
+    body = load_body(spec.parent.parent / "models" / "vehicles" / "follower.vehicle")
+    contract = next(c for c in vehicle.contracts if c.id == "no-collision")
+    return prove_headon(vehicle, body, contract, HeadOnClass((1.0, 2.0), 0.3, 40))
+
+
+def test_a_sensor_blind_below_half_a_metre_is_refuted_on_the_follower(tmp_path: Path) -> None:
+    original = _follower_headon(_follower(tmp_path / "original"))
+    assert original.status is Status.UNKNOWN and "found no counterexample" in original.message, original.message
+    blind = _follower(tmp_path / "blind", dead_zone=0.5)
+    result = _follower_headon(blind)
+    assert result.status is Status.VIOLATED and result.mate is not None, result.message
+    assert "dead zone" in result.message
+    saved = tmp_path / "motion.mate"
+    saved.write_text(result.mate, "utf-8")
+    out = io.StringIO()
+    main(["sim", str(blind), "--mate", str(saved), "-o", str(tmp_path / "sim")], out=out, err=io.StringIO())
+    line = next(x for x in out.getvalue().splitlines() if "behaviour/no-collision " in x)
+    closest = re.compile(r"the closest approach is ([0-9.]+) m at t = ([0-9.]+) s")
+    assert line.split()[0] == "violated"
+    assert closest.search(line).groups() == closest.search(result.message).groups(), (line, result.message)  # type: ignore[union-attr]
+
+
+def test_a_dead_zone_must_lie_inside_the_nearest_radius(tmp_path: Path) -> None:
+    bad = _follower(tmp_path / "bad", dead_zone=0.6)  # the nearest radius is 0.5 m
+    err = io.StringIO()
+    assert main(["check", str(bad)], out=io.StringIO(), err=err) == 2
+    assert re.search(r"follower\.vehicle:\d+:\d+: error: min_range 0\.6 must be >= 0 and at most the nearest "
+                     r"proximity radius \(0\.5 m\)", err.getvalue()), err.getvalue()
+    assert "Traceback" not in err.getvalue()
+
+
+def test_a_dead_zone_is_never_proved_by_the_encodings_that_do_not_model_it(tmp_path: Path) -> None:
+    blind = _copy(tmp_path / "blind", edit_body=(r"^proximity_radii = .*$", "\\g<0>\nmin_range = 0.05"))
+    result = _headon(blind, "no-collision")  # proved for every horizon without the dead zone
+    assert result.status is not Status.PROVED and "dead zone" in result.message, result.message
+    vehicle = api.load(blind)
+    body = load_body(blind.parent.parent / "models" / "vehicles" / "opportunist.vehicle")
+    assert body.min_range == 0.05
+    from verifier.sim.perception import in_view, make_perception, perceive
+    perception = make_perception(body, vehicle.stimulus)  # type: ignore[arg-type]
+    x0, y0, heading = body.start
+    near = (x0 + 0.04 * math.cos(heading), y0 + 0.04 * math.sin(heading))
+    clear = (x0 + 0.06 * math.cos(heading), y0 + 0.06 * math.sin(heading))
+    assert perceive(perception, body.start, *near) == (None, 0) and not in_view(body, body.start, *near)
+    assert perceive(perception, body.start, *clear)[0] is not None and in_view(body, body.start, *clear)

@@ -100,10 +100,9 @@ def test_an_abstract_path_no_motion_realises_is_spurious() -> None:
     assert isinstance(concretise(abstraction, path, 0, contract), Spurious)
 
 
-def test_circuits_that_read_the_tick_context_and_other_contracts_are_not_decided(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_other_contracts_are_not_decided(monkeypatch: pytest.MonkeyPatch) -> None:
+    # a circuit that reads the tick context gets a seeded search instead: tests/test_planar_search.py
     monkeypatch.chdir(ROOT)
-    code, out = _run("planar", "spec/opportunist_follower.spec")
-    assert code == 3 and "tick context" in out, out
     code, out = _run("planar", "spec/opportunist_repaired.spec", "--contract", "escape-faster")
     assert code == 3 and "not decided" in out, out
 

@@ -27,10 +27,13 @@ def add_planar_parser(subparsers: Subparsers) -> argparse.ArgumentParser:
                     "V m/s, for every horizon: reachability over a finite abstraction of the closed loop (the "
                     "mate's cell in the vehicle's frame, the wheel speeds) whose transitions over-approximate every "
                     "concrete tick.  An abstract counterexample is realised by a motion (written as a .mate file "
-                    "the simulator replays with the same verdict) or shown spurious, never reported as a violation.",
+                    "the simulator replays with the same verdict) or shown spurious, never reported as a violation.  A circuit "
+                    "that reads the tick context is not abstracted: a seeded adversarial search of motions of the "
+                    "class may refute the contract, never prove it.",
         epilog="Verdict words: proved (every horizon), VIOLATED (a realised, replayed counterexample), UNKNOWN (every "
                "abstract counterexample tried was spurious, beyond the body or undecided; a circuit that reads the "
-               "tick context; another contract).  Exit 0 proved, 1 violated, 3 unknown, 2 usage or spec error.")
+               "tick context or a body with a dead zone, searched and not refuted: a search never proves; another "
+               "contract).  Exit 0 proved, 1 violated, 3 unknown, 2 usage or spec error.")
     command.add_argument("spec")
     command.add_argument("--contract", default="no-collision", metavar="ID",
                          help="the contract (a clearance of the whole run; default no-collision)")

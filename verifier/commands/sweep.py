@@ -43,7 +43,7 @@ axes (--vary, repeatable; the cells are their product, the last fastest):
   KEY=LO:HI:N      N evenly spaced values from LO to HI (both included)
   KEY=V1,V2,...    these values
   body keys        axle_length max_speed speed_step initial_left initial_right start_x start_y
-                   start_heading field_of_view max_forward max_backward control_tick
+                   start_heading field_of_view max_forward max_backward control_tick min_range
   fuzz settings    seed mate_speed_factor max_turn_rate max_segment_seconds
 
 execution: a Dask LocalCluster of one single-threaded worker process per core (default), --workers N of

@@ -106,7 +106,8 @@ def _planar(vehicle: Vehicle, body: Body, contract: Contract, result: PlanarResu
     details = _details("abstraction", {"extent": "unbounded" if result.status is Status.PROVED else "none",
                                        "start": list(klass.start), "bearing_deg": math.degrees(klass.bearing),
                                        "speed": klass.speed, "cells": result.cells, "states": result.states,
-                                       "spurious": result.spurious}, result.mate)
+                                       "spurious": result.spurious,
+                                       **({"searched": result.searched} if result.searched else {})}, result.mate)
     return Obligation(id=obligation_id(Kind.PLANAR, contract.id), kind=Kind.PLANAR, subject=contract.id,
                       status=result.status, message=result.message, counterexample=cex, span=contract.span,
                       requirements=contract.requirements, details=details)

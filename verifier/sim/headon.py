@@ -55,10 +55,11 @@ import z3
 from verifier.model import Contract, ContractClause, Vehicle
 from verifier.records import record
 from verifier.results import Status
-from verifier.sim.contracts import ATTRIBUTABLE, EPISODE_THRESHOLD, beyond_the_body, episodes_of, judge, samples
+from verifier.sim.contracts import ATTRIBUTABLE, EPISODE_THRESHOLD, episodes_of, samples
 from verifier.sim.mate import parse_mate
 from verifier.sim.perception import make_perception, sample_offsets
-from verifier.sim.run import Controller, FleeWitness, simulate_closed_loop, tick_figures
+from verifier.sim.run import Controller, simulate_closed_loop, tick_figures
+from verifier.sim.search import counterexample
 from verifier.sim.vehicle import Body
 from verifier.concrete.stimulus import reads_context
 
@@ -548,7 +549,7 @@ def _prove(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnClass,
     if stimulus is None or body.window_steps == "ticks":
         return verdict(Status.UNKNOWN, "the head-on encoding covers bodies that sample the window within the tick "
                                        "(no window of ticks): not decided")
-    if reads_context(vehicle.circuit):
+    if reads_context(vehicle.circuit) or body.min_range > 0:
         return _contextual(vehicle, body, contract, klass)
     if body.initial_left != body.initial_right:
         return verdict(Status.UNKNOWN, "the body starts turning (initial wheel speeds differ): not decided")
@@ -838,16 +839,19 @@ FALSIFY_MOTIONS = 400
 
 
 def _contextual(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnClass) -> HeadOnResult:
-    """A circuit that reads the tick context: not encoded.  When the design turns on the class's simplest motion
-    (the mate standing still at the nearest start), that motion is given: the loop leaves the line on it.  A
-    seeded search over :data:`FALSIFY_MOTIONS` motions of the class (:func:`_falsify`) may still refute the
-    contract with a concrete motion the simulator judges, never prove it."""
+    """A circuit that reads the tick context, or a body with a dead zone: not encoded.  When the design turns on
+    the class's simplest motion (the mate standing still at the nearest start), that motion is given: the loop
+    leaves the line on it.  A seeded search over :data:`FALSIFY_MOTIONS` motions of the class (:func:`_falsify`)
+    may still refute the contract with a concrete motion the simulator judges, never prove it."""
     text = line_mate_text(body, _fraction(klass.start[0]), [Fraction(0)] * klass.horizon, "the mate stands still")
     mate = parse_mate(text, "headon-still")
     trajectory = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick)
     turn = next((n for n, t in enumerate(trajectory.ticks) if t.left != t.right), None)
-    why = ("the head-on encoding covers circuits whose window alone decides; this one reads the tick context "
-           "(range rate, wheel levels or carried state)")
+    why = " and ".join(
+        ([("the head-on encoding covers circuits whose window alone decides; this one reads the tick context "
+           "(range rate, wheel levels or carried state)")] if reads_context(vehicle.circuit) else []) +
+        ([f"the head-on encoding covers sensors without a dead zone; this body's is {body.min_range:g} m (min_range)"]
+         if body.min_range > 0 else []))
     if turn is not None:
         why += (f", and it turns on motions of the class (the mate standing still {klass.start[0]:g} m ahead: the "
                 f"wheels differ from tick {turn}), where no one-dimensional encoding is exact")
@@ -869,26 +873,10 @@ def _falsify(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnClas
     """The first sampled motion of the class on which the design breaks ``contract`` and the flee witness does
     not (its ``.mate`` text and the verdict's message), and how many motions exercised the contract."""
     rng = random.Random(f"headon {contract.id} {klass.start} {klass.speed} {klass.horizon}")
-    controller = Controller(vehicle)
-    witness = FleeWitness(controller)
-    exercised = 0
-    for _ in range(motions):
-        start, speeds = _sampled_line_motion(rng, klass)
-        text = line_mate_text(body, start, speeds, "a sampled motion of the class")
-        mate = parse_mate(text, "headon-sampled")
-        run = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick, controller=controller)
-        verdict = judge(contract, run, mate, body)
-        if verdict.status is Status.UNKNOWN:
-            continue
-        exercised += 1
-        if verdict.status is not Status.VIOLATED:
-            continue
-        if set(verdict.broken) <= ATTRIBUTABLE:
-            flee = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick, controller=witness)
-            if beyond_the_body(verdict, judge(contract, flee, mate, body)):
-                continue
-        return (text, verdict.message), exercised
-    return None, exercised
+    texts = (line_mate_text(body, *_sampled_line_motion(rng, klass), "a sampled motion of the class")
+             for _ in range(motions))
+    found = counterexample(vehicle, body, contract, texts, "headon-sampled")
+    return ((found.mate, found.message) if found.mate is not None else None), found.exercised
 
 
 def _sampled_line_motion(rng: random.Random, klass: HeadOnClass) -> tuple[Fraction, list[Fraction]]:

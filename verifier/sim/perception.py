@@ -9,7 +9,8 @@ the mate is out of view.
 
 Proximity.  ``body.proximity_radii = r_1 < ... < r_M`` (near to far) with ``M =
 stimulus.max_intensity``: distance ``d <= r_1`` is level ``M``, ``r_{i-1} < d <= r_i`` is
-level ``M - i + 1``, so ``r_{M-1} < d <= r_M`` is level 1; ``d > r_M`` is out of view.
+level ``M - i + 1``, so ``r_{M-1} < d <= r_M`` is level 1; ``d > r_M`` is out of view, and so is
+``d < body.min_range`` (the sensor's dead zone; 0 unless the body gives one).
 
 A position is ``(sector, level)`` in view and ``(None, 0)`` out of view -- exactly the
 :data:`verifier.concrete.stimulus.Position` that :func:`verifier.concrete.stimulus.sensor_inputs` takes.
@@ -50,6 +51,8 @@ class Perception:
     levels: tuple[int, ...]
     """``levels[i]`` is the proximity level of ``d <= radii[i]`` (and above ``radii[i-1]``)."""
     window: int
+    min_range: float = 0.0
+    """Nearer than this the mate is out of view (the body's dead zone)."""
 
 
 def make_perception(body: Body, stimulus: Stimulus) -> Perception:
@@ -70,6 +73,7 @@ def make_perception(body: Body, stimulus: Stimulus) -> Perception:
         radii=body.proximity_radii,
         levels=tuple(top - i for i in range(top)),
         window=stimulus.window,
+        min_range=body.min_range,
     )
 
 
@@ -79,7 +83,7 @@ def perceive(perception: Perception, pose: Pose, x: float, y: float) -> Position
     dy = y - pose[1]
     distance = math.hypot(dx, dy)
     radii = perception.radii
-    if distance > radii[-1]:
+    if distance > radii[-1] or distance < perception.min_range:
         return (None, 0)
     bearing = math.atan2(dy, dx) - pose[2]
     bearing = (bearing + math.pi) % _TWO_PI - math.pi  # [-pi, pi)
@@ -103,7 +107,8 @@ def in_view(body: Body, pose: Pose, x: float, y: float) -> bool:
     arithmetic) without the stimulus model's sectors and levels, so a body alone answers it."""
     dx = x - pose[0]
     dy = y - pose[1]
-    if math.hypot(dx, dy) > body.proximity_radii[-1]:
+    distance = math.hypot(dx, dy)
+    if distance > body.proximity_radii[-1] or distance < body.min_range:
         return False
     bearing = math.atan2(dy, dx) - pose[2]
     bearing = (bearing + math.pi) % _TWO_PI - math.pi  # [-pi, pi)

@@ -102,6 +102,8 @@ class PlanarResult:
     spurious: int = 0
     """Abstract counterexamples no motion realises."""
     seconds: float = 0.0
+    searched: int = 0
+    """Motions a seeded search simulated (a circuit the abstraction does not cover); 0: the abstraction decided."""
 
 
 def _angle_edges(cuts: Sequence[float], width: float, radius: float) -> list[float]:

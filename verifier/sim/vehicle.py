@@ -73,6 +73,8 @@ OPTIONAL_KEYS: dict[str, str] = {
     "max_backward": "m/s, > 0: the top backward wheel speed (default max_speed)",
     "control_tick": f"s, in {limits.CONTROL_TICK_RANGE_S[0]:g}..{limits.CONTROL_TICK_RANGE_S[1]:g}: the tick check and fuzz "
                     "simulate with (default 1)",
+    "min_range": "m, >= 0 and at most the nearest proximity radius: the sensor's dead zone, nearer than which the mate "
+                 "is out of view (default 0)",
 }
 WINDOW_STEPS = ("substeps", "ticks")
 DEFAULT_CONTROL_TICK = 1.0
@@ -110,6 +112,8 @@ class Body:
     rate_edges_span: Span | None = None
     control_tick: float = DEFAULT_CONTROL_TICK
     """Seconds; the tick of ``check`` and ``fuzz`` for this body, ``sim``'s unless ``--dt`` is given."""
+    min_range: float = 0.0
+    """The sensor's dead zone (m): a mate nearer than this is out of view (an ultrasonic ranger's blind distance)."""
     value_spans: tuple[tuple[str, Span], ...] = field(default=(), compare=False, repr=False)
     """Where each key's value is written in the file (for locating a fault of the body at its line)."""
 
@@ -157,7 +161,7 @@ _BOUNDS: dict[str, tuple[float, str]] = {
     "initial_right": (limits.SPEED_M_S, "m/s"), "start_x": (limits.LENGTH_M, "m"), "start_y": (limits.LENGTH_M, "m"),
     "start_heading": (limits.ANGLE_DEG, "degrees"), "field_of_view": (limits.ANGLE_DEG, "degrees"),
     "proximity_radii": (limits.LENGTH_M, "m"), "rate_edges": (limits.SPEED_M_S, "m/s"),
-    "max_forward": (limits.SPEED_M_S, "m/s"),
+    "max_forward": (limits.SPEED_M_S, "m/s"), "min_range": (limits.LENGTH_M, "m"),
     "max_backward": (limits.SPEED_M_S, "m/s"), "control_tick": (limits.CONTROL_TICK_RANGE_S[1], "s"),
 }
 """Largest absolute value of each key's numbers, with its unit (verifier.limits)."""
@@ -201,6 +205,9 @@ def parse_body(text: str, shown: str) -> Body:
     window_steps = _window_steps(values, diagnostics)
     radii, radii_span = _proximity_radii(values, shown, diagnostics)
     edges, edges_span = _rate_edges(values, shown, diagnostics)
+    if "min_range" in numbers and not 0 <= numbers["min_range"] <= (radii[0] if radii else math.inf):
+        diagnostics.append(Diagnostic(values["min_range"][2], f"min_range {values['min_range'][0]} must be >= 0 and "
+                                      "at most the nearest proximity radius" + (f" ({radii[0]:g} m)" if radii else "")))
     if diagnostics:
         raise SpecError(diagnostics, {shown: text})
     return Body(
@@ -221,6 +228,7 @@ def parse_body(text: str, shown: str) -> Body:
         rate_edges=tuple(edges),
         rate_edges_span=edges_span,
         control_tick=numbers.get("control_tick", DEFAULT_CONTROL_TICK),
+        min_range=numbers.get("min_range", 0.0),
         value_spans=tuple((key, entry[2]) for key, entry in values.items()),
     )
 

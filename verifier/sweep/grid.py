@@ -30,7 +30,7 @@ __all__ = ["BODY_KEYS", "FUZZ_KEYS", "MAX_CELLS", "Axis", "GridCell", "SweepErro
            "check_fuzz_settings", "format_value", "parse_vary", "vary_help"]
 
 BODY_KEYS = ("axle_length", "max_speed", "speed_step", "initial_left", "initial_right", "start_x", "start_y",
-             "start_heading", "field_of_view", "max_forward", "max_backward", "control_tick")
+             "start_heading", "field_of_view", "max_forward", "max_backward", "control_tick", "min_range")
 """The numeric keys of a ``.vehicle`` file (verifier/sim/vehicle.py, KEYS and OPTIONAL_KEYS) a sweep can vary."""
 FUZZ_KEYS: dict[str, float] = {"seed": 0, "mate_speed_factor": DEFAULT_SPEED_FACTOR,
                                "max_turn_rate": DEFAULT_MAX_TURN_RATE, "max_segment_seconds": DEFAULT_MAX_SEGMENT_SECONDS}

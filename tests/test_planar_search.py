@@ -1,0 +1,99 @@
+"""The planar class's seeded adversarial search (verifier/sim/search.py), for a circuit the planar abstraction does
+not cover: the follower, which reads the tick context.
+
+The follower's no-collision is refuted over the default class (anywhere around, 0.4..2 m, 0.3 m/s): the motion found
+is a motion of the class (its start and every segment's speed checked here, not trusted), the flee witness keeps the
+clearance on it, and ``sim`` replays it to the same verdict and the same closest approach, to the millimetre.  A class
+in which no motion can break the clearance (a mate that never moves) ends ``unknown``, never ``proved``."""
+
+from __future__ import annotations
+
+import io
+import math
+import re
+from pathlib import Path
+
+import pytest
+
+from verifier import api
+from verifier.cli import main
+from verifier.results import Status
+from verifier.sim.behaviour import default_body_path
+from verifier.sim.contracts import judge
+from verifier.sim.mate import load_mate
+from verifier.sim.planar import PlanarClass
+from verifier.sim.planar_paths import prove_planar
+from verifier.sim.run import Controller, FleeWitness, simulate_closed_loop
+from verifier.sim.search import planar_motions
+from verifier.sim.vehicle import load_body
+
+ROOT = Path(__file__).resolve().parent.parent
+SPEC = "spec/opportunist_follower.spec"
+CLOSEST = re.compile(r"the closest approach is ([0-9.]+) m at t = ([0-9.]+) s")
+
+
+def _run(*argv: str) -> tuple[int, str]:
+    out = io.StringIO()
+    code = main(list(argv), out=out, err=io.StringIO())
+    return code, out.getvalue()
+
+
+def _load():  # type: ignore[no-untyped-def]
+    vehicle = api.load(ROOT / SPEC)
+    body = load_body(default_body_path(vehicle))
+    return vehicle, body, next(c for c in vehicle.contracts if c.id == "no-collision")
+
+
+def _speeds(text: str) -> list[float]:
+    return [float(m.group(1)) for m in re.finditer(r"^line \S+ speed (\S+)$", text, re.M)]
+
+
+@pytest.fixture(scope="module")
+def refuted(tmp_path_factory: pytest.TempPathFactory) -> tuple[int, str, Path]:
+    saved = tmp_path_factory.mktemp("planar-search")
+    code, out = _run("planar", str(ROOT / SPEC), "--save-dir", str(saved))
+    return code, out, saved / "planar-no-collision.mate"
+
+
+def test_the_followers_no_collision_is_refuted_by_a_motion_of_the_class(refuted: tuple[int, str, Path]) -> None:
+    code, out, saved = refuted
+    assert code == 1 and "VIOLATED  planar/no-collision" in out and "adversarial motions" in out, out
+    assert "not by the abstraction" in out  # it says how it was decided
+    vehicle, body, contract = _load()
+    mate = load_mate(saved)
+    x0, y0, heading = body.start
+    sx, sy, _ = mate.pose_at(0.0)
+    bearing = (math.atan2(sy - y0, sx - x0) - heading + math.pi) % (2 * math.pi) - math.pi
+    assert 0.4 <= math.hypot(sx - x0, sy - y0) <= 2.0 and abs(bearing) <= math.pi
+    speeds = _speeds(saved.read_text("utf-8"))
+    assert speeds and max(speeds) <= 0.3  # within the class's speed bound, read from the file itself
+    witness = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick,
+                                   controller=FleeWitness(Controller(vehicle)))
+    kept = judge(contract, witness, mate, body)
+    assert kept.status not in (Status.VIOLATED, Status.UNKNOWN) and not kept.broken  # attributable to the design
+
+
+def test_sim_replays_the_counterexample_to_the_millimetre(refuted: tuple[int, str, Path], tmp_path: Path) -> None:
+    _, out, saved = refuted
+    code, replay = _run("sim", str(ROOT / SPEC), "--mate", str(saved), "-o", str(tmp_path / "sim"))
+    assert code == 1 and "violated  behaviour/no-collision" in replay, replay
+    found, replayed = CLOSEST.search(out), CLOSEST.search(replay)
+    assert found and replayed and found.groups() == replayed.groups(), (out, replay)
+    assert float(found.group(1)) < 0.2
+
+
+def test_the_search_is_seeded() -> None:
+    vehicle, body, _ = _load()
+    klass = PlanarClass((0.4, 2.0), math.pi, 0.3)
+    first = list(planar_motions(vehicle, body, klass, "seed a", motions=3, seconds=3.0))
+    assert first == list(planar_motions(vehicle, body, klass, "seed a", motions=3, seconds=3.0))
+    assert first != list(planar_motions(vehicle, body, klass, "seed b", motions=3, seconds=3.0))
+    assert all(max(_speeds(text), default=0.0) <= 0.3 for text in first)
+
+
+def test_a_search_that_finds_nothing_is_unknown_never_proved() -> None:
+    vehicle, body, contract = _load()
+    still = PlanarClass((0.4, 2.0), math.pi, 0.0)  # the mate never moves: the follower keeps clear of it
+    result = prove_planar(vehicle, body, contract, still, searches=4)
+    assert result.status is Status.UNKNOWN and result.searched == 4, result.message
+    assert "found no counterexample" in result.message and "a search is not a proof" in result.message

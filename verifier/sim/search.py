@@ -1,0 +1,198 @@
+"""Seeded searches for a counterexample motion, for the designs no proof here covers (a circuit that reads the tick
+context: its range rate, wheel levels or carried state).
+
+A search refutes; it never proves.  Each candidate motion is a ``.mate`` text, simulated and judged as ``sim`` judges
+it (:func:`counterexample`): the first motion on which the design breaks the contract and the flee witness does not
+(the fuzzer's rule, :func:`verifier.sim.contracts.beyond_the_body`) is the counterexample, and its text is what
+``sim`` replays, so the replay gives the same verdict and the same figures by construction.
+
+:func:`planar_motions` are the planar class's adversaries (:class:`verifier.sim.planar.PlanarClass`: a start within
+the class's distances and bearings, speeds up to its bound, turning as the mate likes).  Each is a *lure* -- the mate
+retreats, stands, drifts sideways or approaches slowly for a while -- then a *strike*: it heads for the vehicle, or
+for a point beside or behind it (its blind side) and then for the vehicle, at up to the class's speed.  The mate
+aims at the vehicle's pose at the start of the latest tick simulated, so each motion is built by simulating its own
+prefix (every :data:`REPLAN` ticks); the motion itself is open loop, one straight segment per control tick, its
+heading and speed to four decimals (the file is exact)."""
+
+from __future__ import annotations
+
+import math
+import random
+from collections.abc import Iterable, Iterator
+from fractions import Fraction
+
+from verifier.model import Contract, Vehicle
+from verifier.results import Status
+from verifier.sim.contracts import ATTRIBUTABLE, beyond_the_body, judge
+from verifier.sim.mate import parse_mate
+from verifier.sim.planar import PlanarClass
+from verifier.sim.run import Controller, FleeWitness, simulate_closed_loop
+from verifier.sim.vehicle import Body, Pose
+
+__all__ = ["PLANAR_MOTIONS", "PLANAR_SECONDS", "REPLAN", "Found", "counterexample", "planar_motions",
+           "planar_mate_text"]
+
+PLANAR_MOTIONS = 400
+"""Adversarial planar motions one search simulates."""
+PLANAR_SECONDS = 24.0
+"""How long each lasts (s): a lure of up to half of it, then the strike."""
+REPLAN = 2
+"""Control ticks between two re-aimings of the mate (each simulates the motion's prefix)."""
+
+
+class Found:
+    """What a search found: the counterexample (its ``.mate`` text and the simulator's message, or None), how many
+    motions exercised the contract, and how many broke it for the flee witness too (beyond the body)."""
+
+    __slots__ = ("beyond", "exercised", "message", "mate", "tried")
+
+    def __init__(self) -> None:
+        self.mate: str | None = None
+        self.message = ""
+        self.exercised = 0
+        self.beyond = 0
+        self.tried = 0
+
+
+def counterexample(vehicle: Vehicle, body: Body, contract: Contract, texts: Iterable[str], name: str) -> Found:
+    """The first of ``texts`` (``.mate`` scripts) on which the design breaks ``contract`` and the flee witness does
+    not, judged on the simulator's run of that text."""
+    controller = Controller(vehicle)
+    witness = FleeWitness(controller)
+    found = Found()
+    for text in texts:
+        found.tried += 1
+        mate = parse_mate(text, name)
+        run = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick, controller=controller)
+        verdict = judge(contract, run, mate, body)
+        if verdict.status is Status.UNKNOWN:
+            continue
+        found.exercised += 1
+        if verdict.status is not Status.VIOLATED:
+            continue
+        if set(verdict.broken) <= ATTRIBUTABLE:
+            flee = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick, controller=witness)
+            if beyond_the_body(verdict, judge(contract, flee, mate, body)):
+                found.beyond += 1
+                continue
+        found.mate, found.message = text, verdict.message
+        break
+    return found
+
+
+def _decimal(value: float, places: int = 4) -> Fraction:
+    return Fraction(round(value, places)).limit_denominator(10**places)
+
+
+def _down(value: float, places: int = 4) -> Fraction:
+    """``value`` rounded down to ``places`` decimals (a speed never above its bound)."""
+    return Fraction(math.floor(value * 10**places + 1e-9), 10**places)
+
+
+def planar_mate_text(body: Body, start: tuple[Fraction, Fraction], steps: list[tuple[Fraction, Fraction]],
+                     why: str) -> str:
+    """A ``.mate`` script: the mate at ``start`` (m), then per control tick one ``(heading in degrees, speed in m/s)``
+    step -- a ``turn`` to the heading and a ``line`` of the speed times the tick, or a ``pause`` at speed 0 -- and a
+    final pause of one tick."""
+    dt = Fraction(body.control_tick).limit_denominator(10**6)
+    heading = next((h for h, v in steps if v > 0), Fraction(0))
+    lines = [f"# bvverify planar: {why}", f"start {_exact(start[0])} {_exact(start[1])} {_exact(heading)}"]
+    for angle, speed in steps:
+        if speed == 0:
+            lines.append(f"pause {_exact(dt)}")
+            continue
+        turn = (angle - heading + 180) % 360 - 180
+        if turn:
+            lines.append(f"turn {_exact(turn)}")
+            heading = angle
+        lines.append(f"line {_exact(speed * dt)} speed {_exact(speed)}")
+    lines.append(f"pause {_exact(dt)}")
+    return "\n".join(lines) + "\n"
+
+
+def _exact(value: Fraction) -> str:
+    """The exact decimal of a terminating fraction."""
+    sign = "-" if value < 0 else ""
+    whole, rest = divmod(abs(value.numerator), value.denominator)
+    digits = ""
+    while rest and len(digits) < 30:
+        digit, rest = divmod(rest * 10, value.denominator)
+        digits += str(digit)
+    return sign + str(whole) + (f".{digits}" if digits else "")
+
+
+def _start(rng: random.Random, body: Body, klass: PlanarClass, in_view: bool) -> tuple[Fraction, Fraction]:
+    """A start of the class: a distance (near either end a third of the time) and a bearing (``in_view``: within
+    the field of view, when the class allows it)."""
+    low, high = klass.start
+    pick = rng.random()
+    distance = (high - 0.1 * (high - low) * rng.random() if pick < 0.25 else
+                low + 0.1 * (high - low) * rng.random() if pick < 0.33 else rng.uniform(low, high))
+    seen = min(klass.bearing, math.radians(body.field_of_view) / 2) if in_view else klass.bearing
+    bearing = rng.uniform(-seen, seen)
+    x0, y0, heading = body.start
+    distance = min(high, max(low, float(_decimal(distance, 3))))
+    x, y = x0 + distance * math.cos(heading + bearing), y0 + distance * math.sin(heading + bearing)
+    # rounding to four decimals moves the start by at most 7e-5 m: kept only if still within the class
+    point = (_decimal(x), _decimal(y))
+    back = math.hypot(float(point[0]) - x0, float(point[1]) - y0)
+    off = math.atan2(float(point[1]) - y0, float(point[0]) - x0) - heading
+    off = (off + math.pi) % (2 * math.pi) - math.pi
+    if not (low <= back <= high and abs(off) <= klass.bearing):
+        point = (Fraction(x0).limit_denominator(10**6) + _decimal((low + high) / 2 * math.cos(heading)),
+                 Fraction(y0).limit_denominator(10**6) + _decimal((low + high) / 2 * math.sin(heading)))
+    return point
+
+
+def planar_motions(vehicle: Vehicle, body: Body, klass: PlanarClass, seed: str,
+                   motions: int = PLANAR_MOTIONS, seconds: float = PLANAR_SECONDS) -> Iterator[str]:
+    """The module docstring's adversaries, ``motions`` of them, seeded by ``seed``."""
+    rng = random.Random(seed)
+    controller = Controller(vehicle)
+    dt = body.control_tick
+    ticks = max(2, math.ceil(seconds / dt - 1e-9))
+    reach = klass.speed * dt
+    for number in range(motions):
+        frontal = 2 * number < motions  # the first half: in view, and the strike straight at the vehicle
+        start = _start(rng, body, klass, frontal)
+        lure = round(rng.uniform(0.0, 3.0 if rng.random() < 0.5 else seconds / 2) / dt)
+        lure_kind = rng.choice(("retreat", "retreat", "stand", "left", "right", "approach"))
+        lure_speed = klass.speed * rng.uniform(0.1, 1.0)
+        strike_speed = klass.speed * (1.0 if rng.random() < 0.6 else rng.uniform(0.5, 1.0))
+        behind = 0.0 if frontal or rng.random() < 0.5 else rng.uniform(0.2, 0.8)
+        side = rng.uniform(-0.5, 0.5) if behind else 0.0
+        steps: list[tuple[Fraction, Fraction]] = []
+        mx, my = float(start[0]), float(start[1])
+        aimed = False  # the strike has reached its offset point and heads for the vehicle itself
+        pose: Pose = body.start
+        while len(steps) < ticks:
+            if steps:
+                text = planar_mate_text(body, start, steps, "prefix")
+                mate = parse_mate(text, "planar-search")
+                run = simulate_closed_loop(vehicle, body, mate, len(steps) * dt, dt, controller=controller)
+                pose = run.ticks[-1].pose
+            vx, vy, vh = pose
+            for _ in range(REPLAN):
+                if len(steps) >= ticks:
+                    break
+                away = math.atan2(my - vy, mx - vx)
+                if len(steps) < lure:
+                    angle = {"retreat": away, "approach": away + math.pi, "left": away + math.pi / 2,
+                             "right": away - math.pi / 2, "stand": away}[lure_kind]
+                    speed = 0.0 if lure_kind == "stand" else lure_speed
+                else:
+                    tx, ty = vx, vy
+                    if behind and not aimed:
+                        tx = vx - behind * math.cos(vh) + side * math.sin(vh)
+                        ty = vy - behind * math.sin(vh) - side * math.cos(vh)
+                        if math.hypot(tx - mx, ty - my) <= reach:
+                            aimed = True
+                    angle = math.atan2(ty - my, tx - mx)
+                    speed = min(strike_speed, math.hypot(tx - mx, ty - my) / dt)
+                heading = _decimal(math.degrees(angle) % 360)
+                velocity = _down(min(speed, klass.speed))
+                steps.append((heading, velocity))
+                mx += float(velocity) * dt * math.cos(math.radians(float(heading)))
+                my += float(velocity) * dt * math.sin(math.radians(float(heading)))
+        yield planar_mate_text(body, start, steps, "an adversarial motion of the class")
+
