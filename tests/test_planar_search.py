@@ -19,7 +19,7 @@ from verifier import api
 from verifier.cli import main
 from verifier.results import Status
 from verifier.sim.behaviour import default_body_path
-from verifier.sim.contracts import judge
+from verifier.sim.contracts import judge, samples
 from verifier.sim.mate import load_mate
 from verifier.sim.planar import PlanarClass
 from verifier.sim.planar_paths import prove_planar
@@ -71,6 +71,12 @@ def test_the_followers_no_collision_is_refuted_by_a_motion_of_the_class(refuted:
                                    controller=FleeWitness(Controller(vehicle)))
     kept = judge(contract, witness, mate, body)
     assert kept.status not in (Status.VIOLATED, Status.UNKNOWN) and not kept.broken  # attributable to the design
+    # how often the mate was in view before contact, counted here from the design's own run
+    run = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick)
+    closest = min(samples(run, mate, body.axle_length), key=lambda sample: sample.distance)
+    ticks = run.ticks[max(0, closest.tick - 7):closest.tick + 1]
+    seen = sum(1 for tick in ticks if any(sector is not None for sector, _ in tick.track))
+    assert f"in view on {seen} of the {len(ticks)} ticks up to its closest approach" in out, out
 
 
 def test_sim_replays_the_counterexample_to_the_millimetre(refuted: tuple[int, str, Path], tmp_path: Path) -> None:

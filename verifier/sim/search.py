@@ -18,15 +18,15 @@ from __future__ import annotations
 
 import math
 import random
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from fractions import Fraction
 
 from verifier.model import Contract, Vehicle
 from verifier.results import Status
-from verifier.sim.contracts import ATTRIBUTABLE, beyond_the_body, judge
-from verifier.sim.mate import parse_mate
+from verifier.sim.contracts import ATTRIBUTABLE, beyond_the_body, judge, samples
+from verifier.sim.mate import MatePath, parse_mate
 from verifier.sim.planar import PlanarClass
-from verifier.sim.run import Controller, FleeWitness, simulate_closed_loop
+from verifier.sim.run import Controller, FleeWitness, Trajectory, simulate_closed_loop
 from verifier.sim.vehicle import Body, Pose
 
 __all__ = ["PLANAR_MOTIONS", "PLANAR_SECONDS", "REPLAN", "Found", "counterexample", "planar_motions",
@@ -75,9 +75,26 @@ def counterexample(vehicle: Vehicle, body: Body, contract: Contract, texts: Iter
             if beyond_the_body(verdict, judge(contract, flee, mate, body)):
                 found.beyond += 1
                 continue
-        found.mate, found.message = text, verdict.message
+        found.mate, found.message = text, verdict.message + _seen_before(run, mate, body, verdict.broken)
         break
     return found
+
+
+SEEN_BEFORE = 8
+"""Control ticks before a broken clearance's closest approach over which a counterexample says how often the mate
+was in view (a mate that comes from the blind side is one that only a vehicle backing blind forever escapes)."""
+
+
+def _seen_before(run: Trajectory, mate: MatePath, body: Body, broken: Sequence[str]) -> str:
+    """For a broken clearance: on how many of the :data:`SEEN_BEFORE` ticks up to its closest approach the mate was in
+    view at some step of the window."""
+    if "clearance" not in broken:
+        return ""
+    closest = min(samples(run, mate, body.axle_length), key=lambda sample: sample.distance)
+    last = min(closest.tick, len(run.ticks) - 1)
+    ticks = run.ticks[max(0, last - SEEN_BEFORE + 1):last + 1]
+    seen = sum(1 for tick in ticks if any(sector is not None for sector, _ in tick.track))
+    return f" (the mate was in view on {seen} of the {len(ticks)} ticks up to its closest approach)"
 
 
 def _decimal(value: float, places: int = 4) -> Fraction:
