@@ -33,7 +33,7 @@ SPEC = Path(__file__).resolve().parent.parent / "spec" / "opportunist.spec"
 def steady(name: str, context: Context, examples: int, seed_value: int) -> float:
     limits = limits_for(context.body)
     strategy = property_motions(name, context.body, context.controller.stimulus, context.tick, limits,
-                                context.contracts.get(name))
+                                context.contracts.get(name), context.vehicle)
     count = 0
 
     def body(text: str) -> None:

@@ -103,3 +103,21 @@ def test_a_search_that_finds_nothing_is_unknown_never_proved() -> None:
     result = prove_planar(vehicle, body, contract, still, searches=4)
     assert result.status is Status.UNKNOWN and result.searched == 4, result.message
     assert "found no counterexample" in result.message and "a search is not a proof" in result.message
+
+
+def test_fuzz_aims_adversaries_at_the_vehicle_and_finds_the_collision(tmp_path: Path) -> None:
+    import warnings
+
+    from hypothesis.errors import HypothesisWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        code, out = _run("fuzz", str(ROOT / SPEC), "--examples", "50", "--seed", "1", "--property", "no-collision",
+                         "--save", str(tmp_path / "found"))
+    assert not [w for w in caught if issubclass(w.category, HypothesisWarning)]  # no vehicle-sized repr
+    assert code == 1 and "FAILED  no-collision" in out and "adversaries aimed at the vehicle" in out, out
+    saved = tmp_path / "found" / "no-collision-seed1.mate"
+    assert max(_speeds(saved.read_text("utf-8"))) <= 0.3
+    code, replay = _run("sim", str(ROOT / SPEC), "--mate", str(saved), "-o", str(tmp_path / "sim"))
+    found, replayed = CLOSEST.search(out), CLOSEST.search(replay)
+    assert code == 1 and found and replayed and found.groups() == replayed.groups(), (out, replay)

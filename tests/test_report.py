@@ -386,3 +386,17 @@ def test_unknown_gives_exit_3_and_is_shown_as_not_a_pass(in_repo: Path, tmp_path
     assert run_report(report_args(str(spec), "-o", str(tmp_path / "r")), io.StringIO()) == 3
     page = (tmp_path / "r" / "index.html").read_text("utf-8")
     assert 'class="verdict v3"' in page and "not a pass" in page
+
+
+def test_a_fuzzed_failure_is_in_the_headline_whatever_checks_exit_code() -> None:
+    from verifier.report.data import with_fuzz
+
+    fuzz = {"properties": [{"property": "no-collision", "status": "failed"}, {"property": "perception", "status": "passed"},
+                           {"property": "follow-slower", "status": "counterexample"},
+                           {"property": "escape-faster", "status": "expected"}]}
+    summary = with_fuzz({"verdict": "nothing is violated", "exit_code": 0}, fuzz)
+    assert summary["verdict"] == "no obligation is violated, but fuzzing found a failure of no-collision"
+    assert summary["fuzz_failed"] == ["no-collision"]  # not the statistical counterexample, not the expected finding
+    assert with_fuzz({"verdict": "nothing is violated", "exit_code": 0}, None)["verdict"] == "nothing is violated"
+    html = (Path(__file__).resolve().parent.parent / "reports" / "Follower" / "index.html").read_text("utf-8")
+    assert 'class="verdict v1"><strong>No obligation is violated, but fuzzing found a failure of no-collision.' in html

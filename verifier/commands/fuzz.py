@@ -350,7 +350,7 @@ def _text_summary(args: argparse.Namespace, vehicle: Vehicle, limits: Limits, re
              f"{total / seconds if seconds else 0:.0f} calls/s (examples + shrink calls)",
              f"  limits: mate speed {limits.min_speed:g}..{limits.max_speed:g} m/s, turn rate <= {limits.max_turn_rate:g} "
              f"deg/s, segments <= {limits.max_segment_seconds:g} s; contract motions are drawn inside each "
-             f"contract's assumptions",
+             f"contract's assumptions; a whole-run contract's are half adversaries aimed at the vehicle",
              f"  {'':<7} {'property':<14} {'examples':>8} {'exercised':>9} {'passed':>6} {'failed':>6} {'beyond body':>11}"]
     statistical = _statistical_names(vehicle)
     for r in results:

@@ -92,7 +92,8 @@ def run_property(name: str, context: Context, limits: Limits, examples: int, see
     ``keep_going`` (a contract with a statistical guarantee, whose failures refute nothing alone): a failure
     does not end the search; every example is run, failures are counted, and the first is kept unshrunk."""
     body, stimulus = context.body, context.controller.stimulus
-    strategy = property_motions(name, body, stimulus, context.tick, limits, context.contracts.get(name))
+    strategy = property_motions(name, body, stimulus, context.tick, limits, context.contracts.get(name),
+                                context.vehicle)
     result = PropertyResult(name, kept_going=keep_going)
     state: dict[str, Any] = {"failed": False, "last": None}
 

@@ -11,6 +11,11 @@ physically plausible motions, ending in a pause of ``Limits.tail`` seconds (so t
 duration is what the fuzzer simulates, and ``bvverify sim`` without ``--duration`` replays exactly
 that); :func:`contract_motions`: motions inside a contract's assumptions by construction.
 
+:func:`adversary_motions` -- for a whole-run contract (no-collision), half the examples: the adversaries of
+:mod:`verifier.sim.search` (a lure, then a strike at the vehicle or its blind side), aimed by simulating each
+motion's own prefix with the vehicle under test, so the search presses the design rather than waiting for a
+random motion to meet it.
+
 :func:`crossings` -- "clearly classified" crossings: the mate crosses the field of view
 right-to-left or left-to-right within the first control window, one bearing sector per
 sub-step (the stimulus model's crossing), at distances inside the proximity bins of a
@@ -31,12 +36,16 @@ from hypothesis import strategies as st
 
 from verifier.fuzz.families import (DEFAULT_MAX_SEGMENT_SECONDS, DEFAULT_MAX_TURN_RATE, DEFAULT_SPEED_FACTOR, DEFAULT_TAIL,
                                     Limits, _num, _wrap_deg, contract_motion, limits_for, mate_motion)
-from verifier.model import Contract, Depth, Horizontal, Stimulus
+from verifier.model import Contract, Depth, Horizontal, Stimulus, Vehicle
+from verifier.sim.planar import PlanarClass
+from verifier.sim.run import Controller
+from verifier.sim.search import adversary_motion
 from verifier.sim.vehicle import Body
 from verifier.concrete.stimulus import sector_order
 
-__all__ = ["DEFAULT_MAX_SEGMENT_SECONDS", "DEFAULT_MAX_TURN_RATE", "DEFAULT_SPEED_FACTOR", "DEFAULT_TAIL", "Limits",
-           "contract_motions", "crossings", "limits_for", "mate_motions", "perception_motions", "property_motions"]
+__all__ = ["ADVERSARY_SECONDS", "DEFAULT_MAX_SEGMENT_SECONDS", "DEFAULT_MAX_TURN_RATE", "DEFAULT_SPEED_FACTOR",
+           "DEFAULT_TAIL", "Limits", "adversary_motions", "contract_motions", "crossings", "limits_for", "mate_motions",
+           "perception_motions", "property_motions"]
 
 _T = TypeVar("_T")
 
@@ -142,12 +151,35 @@ def contract_motions(draw: st.DrawFn, body: Body, contract: Contract, limits: Li
     return contract_motion(_HypothesisDraws(draw), body, contract, limits, dt)
 
 
+def adversary_motions(vehicle: Vehicle, body: Body, limits: Limits, dt: float) -> st.SearchStrategy[str]:
+    """An adversary of :mod:`verifier.sim.search` (a lure, then a strike at the vehicle or its blind side, aimed
+    by simulating the motion's own prefix with ``vehicle``), starting within the fuzzer's start distances anywhere
+    around and moving at most ``limits.max_speed``; each parameter one Hypothesis draw.  The strategy closes over
+    its arguments (Hypothesis would otherwise write the whole vehicle into the strategy's repr)."""
+    klass = PlanarClass((limits.min_start_distance, limits.max_start_distance), math.pi, limits.max_speed)
+    controller = Controller(vehicle)
+
+    @st.composite
+    def adversaries(draw: st.DrawFn) -> str:
+        draws = _HypothesisDraws(draw)
+        return adversary_motion(draws, vehicle, body, klass, draws.boolean(), ADVERSARY_SECONDS, controller, dt)
+
+    return adversaries()
+
+
+ADVERSARY_SECONDS = 16.0
+"""How long a fuzzed adversary lasts (s): a lure of up to 8 s, then the strike."""
+
+
 def property_motions(name: str, body: Body, stimulus: Stimulus, dt: float, limits: Limits,
-                     contract: Contract | None) -> st.SearchStrategy[str]:
+                     contract: Contract | None, vehicle: Vehicle | None = None) -> st.SearchStrategy[str]:
     """The motions fuzzing draws for property ``name``: crossings for ``perception``, motions inside the
-    assumptions for an approach or retreat contract, any plausible motion for a whole-run contract."""
+    assumptions for an approach or retreat contract, any plausible motion for a whole-run contract -- or, given
+    the ``vehicle``, an adversary aimed at it half the time."""
     if name == "perception":
         return perception_motions(body, stimulus, dt, limits)
     if contract is not None and contract.episode in ("approach", "retreat"):
         return contract_motions(body, contract, limits, dt)
+    if vehicle is not None:
+        return st.one_of(mate_motions(body, limits), adversary_motions(vehicle, body, limits, dt))
     return mate_motions(body, limits)

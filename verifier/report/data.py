@@ -59,6 +59,20 @@ def fuzz_evidence(document: dict[str, Any] | None) -> dict[str, Any] | None:
                            for p in document.get("properties", [])]}
 
 
+def with_fuzz(summary_: dict[str, Any], fuzz: dict[str, Any] | None) -> dict[str, Any]:
+    """The summary with the fuzz evidence beside it.  When fuzzing found a failure that is not expected (``fuzz
+    --json`` status ``failed`` or ``stale``) the headline says so, whatever check's own exit code: a green "nothing
+    is violated" above a fuzzed counterexample would be read as a pass.  ``fuzz_failed``: those properties."""
+    failed = [p["property"] for p in (fuzz or {}).get("properties", []) if p.get("status") in ("failed", "stale")]
+    verdict = summary_["verdict"]
+    if failed:
+        found = f"fuzzing found {'a failure' if len(failed) == 1 else 'failures'} of {', '.join(failed)}"
+        verdict = {0: f"no obligation is violated, but {found}",
+                   1: f"{verdict}; {found} too",
+                   3: f"no obligation is violated and some are unknown (not a pass); {found}"}[summary_["exit_code"]]
+    return {**summary_, "verdict": verdict, "fuzz": fuzz, "fuzz_failed": failed}
+
+
 def _fuzz_failure(spec: object, failure: object) -> dict[str, Any] | None:
     """A fuzzed failure as the report shows it: its message and figure, the motion (shrunk unless the search
     kept going), and the command that replays it (``None`` when the motion was not saved to a file)."""
@@ -398,7 +412,7 @@ def build_data(vehicle: m.Vehicle, report: CheckReport, fuzz: dict[str, Any] | N
                         "reason": f"{len(c.neurons)} neurons, above the limit of {REPORT_LIMITS['counterexample_neurons']} "
                                   "columns; the steps are in report.json"})
     return {
-        "summary": {**summary(report), "fuzz": fuzz_evidence(fuzz)},
+        "summary": with_fuzz(summary(report), fuzz_evidence(fuzz)),
         "process": process(vehicle),
         "traceability": traceability(vehicle),
         "tables": tables(vehicle, runs),

@@ -20,6 +20,7 @@ import math
 import random
 from collections.abc import Iterable, Iterator, Sequence
 from fractions import Fraction
+from typing import Protocol, TypeVar
 
 from verifier.model import Contract, Vehicle
 from verifier.results import Status
@@ -29,8 +30,10 @@ from verifier.sim.planar import PlanarClass
 from verifier.sim.run import Controller, FleeWitness, Trajectory, simulate_closed_loop
 from verifier.sim.vehicle import Body, Pose
 
-__all__ = ["PLANAR_MOTIONS", "PLANAR_SECONDS", "REPLAN", "Found", "counterexample", "planar_motions",
-           "planar_mate_text"]
+__all__ = ["PLANAR_MOTIONS", "PLANAR_SECONDS", "REPLAN", "SEEN_BEFORE", "Found", "adversary_motion", "counterexample",
+           "planar_mate_text", "planar_motions"]
+
+_T = TypeVar("_T")
 
 PLANAR_MOTIONS = 400
 """Adversarial planar motions one search simulates."""
@@ -107,23 +110,23 @@ def _down(value: float, places: int = 4) -> Fraction:
 
 
 def planar_mate_text(body: Body, start: tuple[Fraction, Fraction], steps: list[tuple[Fraction, Fraction]],
-                     why: str) -> str:
+                     why: str, dt: float | None = None) -> str:
     """A ``.mate`` script: the mate at ``start`` (m), then per control tick one ``(heading in degrees, speed in m/s)``
     step -- a ``turn`` to the heading and a ``line`` of the speed times the tick, or a ``pause`` at speed 0 -- and a
-    final pause of one tick."""
-    dt = Fraction(body.control_tick).limit_denominator(10**6)
+    final pause of one tick (``dt``: the body's control tick unless given)."""
+    tick = Fraction(body.control_tick if dt is None else dt).limit_denominator(10**6)
     heading = next((h for h, v in steps if v > 0), Fraction(0))
-    lines = [f"# bvverify planar: {why}", f"start {_exact(start[0])} {_exact(start[1])} {_exact(heading)}"]
+    lines = [f"# bvverify: {why}", f"start {_exact(start[0])} {_exact(start[1])} {_exact(heading)}"]
     for angle, speed in steps:
         if speed == 0:
-            lines.append(f"pause {_exact(dt)}")
+            lines.append(f"pause {_exact(tick)}")
             continue
         turn = (angle - heading + 180) % 360 - 180
         if turn:
             lines.append(f"turn {_exact(turn)}")
             heading = angle
-        lines.append(f"line {_exact(speed * dt)} speed {_exact(speed)}")
-    lines.append(f"pause {_exact(dt)}")
+        lines.append(f"line {_exact(speed * tick)} speed {_exact(speed)}")
+    lines.append(f"pause {_exact(tick)}")
     return "\n".join(lines) + "\n"
 
 
@@ -138,15 +141,36 @@ def _exact(value: Fraction) -> str:
     return sign + str(whole) + (f".{digits}" if digits else "")
 
 
-def _start(rng: random.Random, body: Body, klass: PlanarClass, in_view: bool) -> tuple[Fraction, Fraction]:
+class _Draws(Protocol):
+    """The primitive draws an adversary makes (those of :class:`verifier.fuzz.families.Draws` it uses)."""
+
+    def floats(self, low: float, high: float) -> float: ...
+
+    def choice(self, options: Sequence[_T]) -> _T: ...
+
+
+class _Random:
+    """:class:`_Draws` from one ``random.Random``: ``floats(low, high)`` is ``uniform(low, high)``."""
+
+    def __init__(self, seed: str):
+        self._rng = random.Random(seed)
+
+    def floats(self, low: float, high: float) -> float:
+        return self._rng.uniform(low, high)
+
+    def choice(self, options: Sequence[_T]) -> _T:
+        return self._rng.choice(options)
+
+
+def _start(draw: _Draws, body: Body, klass: PlanarClass, in_view: bool) -> tuple[Fraction, Fraction]:
     """A start of the class: a distance (near either end a third of the time) and a bearing (``in_view``: within
     the field of view, when the class allows it)."""
     low, high = klass.start
-    pick = rng.random()
-    distance = (high - 0.1 * (high - low) * rng.random() if pick < 0.25 else
-                low + 0.1 * (high - low) * rng.random() if pick < 0.33 else rng.uniform(low, high))
+    pick = draw.floats(0.0, 1.0)
+    distance = (high - 0.1 * (high - low) * draw.floats(0.0, 1.0) if pick < 0.25 else
+                low + 0.1 * (high - low) * draw.floats(0.0, 1.0) if pick < 0.33 else draw.floats(low, high))
     seen = min(klass.bearing, math.radians(body.field_of_view) / 2) if in_view else klass.bearing
-    bearing = rng.uniform(-seen, seen)
+    bearing = draw.floats(-seen, seen)
     x0, y0, heading = body.start
     distance = min(high, max(low, float(_decimal(distance, 3))))
     x, y = x0 + distance * math.cos(heading + bearing), y0 + distance * math.sin(heading + bearing)
@@ -161,55 +185,64 @@ def _start(rng: random.Random, body: Body, klass: PlanarClass, in_view: bool) ->
     return point
 
 
-def planar_motions(vehicle: Vehicle, body: Body, klass: PlanarClass, seed: str,
-                   motions: int = PLANAR_MOTIONS, seconds: float = PLANAR_SECONDS) -> Iterator[str]:
-    """The module docstring's adversaries, ``motions`` of them, seeded by ``seed``."""
-    rng = random.Random(seed)
-    controller = Controller(vehicle)
-    dt = body.control_tick
+def adversary_motion(draw: _Draws, vehicle: Vehicle, body: Body, klass: PlanarClass, frontal: bool,
+                     seconds: float = PLANAR_SECONDS, controller: Controller | None = None,
+                     dt: float | None = None) -> str:
+    """One of the module docstring's adversaries, its parameters drawn by ``draw`` (``frontal``: a start in view
+    and a strike straight at the vehicle), as ``.mate`` text, for a closed loop of control tick ``dt`` (the body's
+    unless given)."""
+    controller = controller or Controller(vehicle)
+    dt = body.control_tick if dt is None else dt
     ticks = max(2, math.ceil(seconds / dt - 1e-9))
     reach = klass.speed * dt
+    start = _start(draw, body, klass, frontal)
+    lure = round(draw.floats(0.0, 3.0 if draw.floats(0.0, 1.0) < 0.5 else seconds / 2) / dt)
+    lure_kind = draw.choice(("retreat", "retreat", "stand", "left", "right", "approach"))
+    lure_speed = klass.speed * draw.floats(0.1, 1.0)
+    strike_speed = klass.speed * (1.0 if draw.floats(0.0, 1.0) < 0.6 else draw.floats(0.5, 1.0))
+    behind = 0.0 if frontal or draw.floats(0.0, 1.0) < 0.5 else draw.floats(0.2, 0.8)
+    side = draw.floats(-0.5, 0.5) if behind else 0.0
+    steps: list[tuple[Fraction, Fraction]] = []
+    mx, my = float(start[0]), float(start[1])
+    aimed = False  # the strike has reached its offset point and heads for the vehicle itself
+    pose: Pose = body.start
+    while len(steps) < ticks:
+        if steps:
+            text = planar_mate_text(body, start, steps, "prefix", dt)
+            mate = parse_mate(text, "planar-search")
+            run = simulate_closed_loop(vehicle, body, mate, len(steps) * dt, dt, controller=controller)
+            pose = run.ticks[-1].pose
+        vx, vy, vh = pose
+        for _ in range(REPLAN):
+            if len(steps) >= ticks:
+                break
+            away = math.atan2(my - vy, mx - vx)
+            if len(steps) < lure:
+                angle = {"retreat": away, "approach": away + math.pi, "left": away + math.pi / 2,
+                         "right": away - math.pi / 2, "stand": away}[lure_kind]
+                speed = 0.0 if lure_kind == "stand" else lure_speed
+            else:
+                tx, ty = vx, vy
+                if behind and not aimed:
+                    tx = vx - behind * math.cos(vh) + side * math.sin(vh)
+                    ty = vy - behind * math.sin(vh) - side * math.cos(vh)
+                    if math.hypot(tx - mx, ty - my) <= reach:
+                        aimed = True
+                angle = math.atan2(ty - my, tx - mx)
+                speed = min(strike_speed, math.hypot(tx - mx, ty - my) / dt)
+            heading = _decimal(math.degrees(angle) % 360)
+            velocity = _down(min(speed, klass.speed))
+            steps.append((heading, velocity))
+            mx += float(velocity) * dt * math.cos(math.radians(float(heading)))
+            my += float(velocity) * dt * math.sin(math.radians(float(heading)))
+    return planar_mate_text(body, start, steps, "an adversarial motion (a lure, then a strike)", dt)
+
+
+def planar_motions(vehicle: Vehicle, body: Body, klass: PlanarClass, seed: str,
+                   motions: int = PLANAR_MOTIONS, seconds: float = PLANAR_SECONDS) -> Iterator[str]:
+    """The module docstring's adversaries, ``motions`` of them, seeded by ``seed``: the first half frontal."""
+    draw = _Random(seed)
+    controller = Controller(vehicle)
     for number in range(motions):
-        frontal = 2 * number < motions  # the first half: in view, and the strike straight at the vehicle
-        start = _start(rng, body, klass, frontal)
-        lure = round(rng.uniform(0.0, 3.0 if rng.random() < 0.5 else seconds / 2) / dt)
-        lure_kind = rng.choice(("retreat", "retreat", "stand", "left", "right", "approach"))
-        lure_speed = klass.speed * rng.uniform(0.1, 1.0)
-        strike_speed = klass.speed * (1.0 if rng.random() < 0.6 else rng.uniform(0.5, 1.0))
-        behind = 0.0 if frontal or rng.random() < 0.5 else rng.uniform(0.2, 0.8)
-        side = rng.uniform(-0.5, 0.5) if behind else 0.0
-        steps: list[tuple[Fraction, Fraction]] = []
-        mx, my = float(start[0]), float(start[1])
-        aimed = False  # the strike has reached its offset point and heads for the vehicle itself
-        pose: Pose = body.start
-        while len(steps) < ticks:
-            if steps:
-                text = planar_mate_text(body, start, steps, "prefix")
-                mate = parse_mate(text, "planar-search")
-                run = simulate_closed_loop(vehicle, body, mate, len(steps) * dt, dt, controller=controller)
-                pose = run.ticks[-1].pose
-            vx, vy, vh = pose
-            for _ in range(REPLAN):
-                if len(steps) >= ticks:
-                    break
-                away = math.atan2(my - vy, mx - vx)
-                if len(steps) < lure:
-                    angle = {"retreat": away, "approach": away + math.pi, "left": away + math.pi / 2,
-                             "right": away - math.pi / 2, "stand": away}[lure_kind]
-                    speed = 0.0 if lure_kind == "stand" else lure_speed
-                else:
-                    tx, ty = vx, vy
-                    if behind and not aimed:
-                        tx = vx - behind * math.cos(vh) + side * math.sin(vh)
-                        ty = vy - behind * math.sin(vh) - side * math.cos(vh)
-                        if math.hypot(tx - mx, ty - my) <= reach:
-                            aimed = True
-                    angle = math.atan2(ty - my, tx - mx)
-                    speed = min(strike_speed, math.hypot(tx - mx, ty - my) / dt)
-                heading = _decimal(math.degrees(angle) % 360)
-                velocity = _down(min(speed, klass.speed))
-                steps.append((heading, velocity))
-                mx += float(velocity) * dt * math.cos(math.radians(float(heading)))
-                my += float(velocity) * dt * math.sin(math.radians(float(heading)))
-        yield planar_mate_text(body, start, steps, "an adversarial motion of the class")
+        yield adversary_motion(draw, vehicle, body, klass, 2 * number < motions, seconds, controller)
 
