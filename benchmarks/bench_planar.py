@@ -64,7 +64,7 @@ def main() -> int:
     for spec in args.specs:
         vehicle = api.load(ROOT / spec)
         body = load_body(default_body_path(vehicle))
-        if reads_context(vehicle.circuit):
+        if reads_context(vehicle.circuit) or body.min_range > 0:
             continue  # not abstracted: nothing to hold runs to
         for label, grid, runs in (("coarse", GRIDS[0], args.runs), ("fine", GRIDS[1], args.fine_runs)):
             abstraction = abstract(vehicle, body, classes[0][1], 0.2, grid)

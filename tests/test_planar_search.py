@@ -24,11 +24,16 @@ from verifier.sim.mate import load_mate
 from verifier.sim.planar import PlanarClass
 from verifier.sim.planar_paths import prove_planar
 from verifier.sim.run import Controller, FleeWitness, simulate_closed_loop
-from verifier.sim.search import planar_motions
+from verifier.sim.mate import parse_mate
+from verifier.sim.search import find_counterexample, planar_motions
 from verifier.sim.vehicle import load_body
 
 ROOT = Path(__file__).resolve().parent.parent
 SPEC = "spec/opportunist_follower.spec"
+def load_mate_text(text: str):  # type: ignore[no-untyped-def]
+    return parse_mate(text, "motion")
+
+
 CLOSEST = re.compile(r"the closest approach is ([0-9.]+) m at t = ([0-9.]+) s")
 
 
@@ -63,8 +68,7 @@ def test_the_followers_no_collision_is_refuted_by_a_motion_of_the_class(refuted:
     mate = load_mate(saved)
     x0, y0, heading = body.start
     sx, sy, _ = mate.pose_at(0.0)
-    bearing = (math.atan2(sy - y0, sx - x0) - heading + math.pi) % (2 * math.pi) - math.pi
-    assert 0.4 <= math.hypot(sx - x0, sy - y0) <= 2.0 and abs(bearing) <= math.pi
+    assert 0.4 <= math.hypot(sx - x0, sy - y0) <= 2.0  # anywhere around: any bearing is in the class
     speeds = _speeds(saved.read_text("utf-8"))
     assert speeds and max(speeds) <= 0.3  # within the class's speed bound, read from the file itself
     witness = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick,
@@ -97,6 +101,29 @@ def test_the_search_is_seeded() -> None:
     assert all(max(_speeds(text), default=0.0) <= 0.3 for text in first)
 
 
+def test_every_motion_is_within_a_speed_bound_that_is_no_decimal() -> None:
+    vehicle, body, _ = _load()
+    odd = PlanarClass((0.4, 2.0), math.radians(30), 0.1234567)
+    texts = list(planar_motions(vehicle, body, odd, "odd bound", motions=6, seconds=4.0))
+    assert all(_speeds(text) and max(_speeds(text)) <= 0.1234567 for text in texts)
+    for text in texts:  # the start, too, is in the class
+        sx, sy, _ = load_mate_text(text).pose_at(0.0)
+        x0, y0, heading = body.start
+        bearing = (math.atan2(sy - y0, sx - x0) - heading + math.pi) % (2 * math.pi) - math.pi
+        assert 0.4 <= math.hypot(sx - x0, sy - y0) <= 2.0 and abs(bearing) <= math.radians(30) + 1e-9
+
+
+def test_a_pursuer_faster_than_the_body_is_beyond_the_body_until_the_witness_escapes_it_too() -> None:
+    # at 0.9 m/s (three times the body's reverse) the adversaries aimed at the flee witness catch it too: those are
+    # beyond the body, not the design's fault; a search that judged the witness only on the motion aimed at the
+    # design would blame the design on the first of them
+    vehicle, body, contract = _load()
+    fast = PlanarClass((0.4, 2.0), math.pi, 0.9)
+    found = find_counterexample(vehicle, body, contract, planar_motions(vehicle, body, fast, "fast", motions=6),
+                                "fast")
+    assert found.mate is None and found.beyond == 6 and found.exercised == 6, found
+
+
 def test_a_search_that_finds_nothing_is_unknown_never_proved() -> None:
     vehicle, body, contract = _load()
     still = PlanarClass((0.4, 2.0), math.pi, 0.0)  # the mate never moves: the follower keeps clear of it
@@ -121,3 +148,18 @@ def test_fuzz_aims_adversaries_at_the_vehicle_and_finds_the_collision(tmp_path: 
     code, replay = _run("sim", str(ROOT / SPEC), "--mate", str(saved), "-o", str(tmp_path / "sim"))
     found, replayed = CLOSEST.search(out), CLOSEST.search(replay)
     assert code == 1 and found and replayed and found.groups() == replayed.groups(), (out, replay)
+
+
+def test_a_dead_zone_is_searched_never_abstracted(tmp_path: Path) -> None:
+    import dataclasses
+
+    from verifier.sim.planar import Abstraction
+
+    vehicle = api.load(ROOT / "spec" / "opportunist_repaired.spec")
+    body = dataclasses.replace(load_body(default_body_path(vehicle)), min_range=0.45)
+    contract = next(c for c in vehicle.contracts if c.id == "no-collision")
+    slow = PlanarClass((0.4, 2.0), math.radians(45), 0.1)  # proved for every horizon without the dead zone
+    result = prove_planar(vehicle, body, contract, slow, searches=4)
+    assert result.status is not Status.PROVED and "dead zone" in result.message and result.searched, result.message
+    with pytest.raises(ValueError, match="dead zone"):
+        Abstraction(vehicle, body, slow, 0.2)

@@ -398,5 +398,11 @@ def test_a_fuzzed_failure_is_in_the_headline_whatever_checks_exit_code() -> None
     assert summary["verdict"] == "no obligation is violated, but fuzzing found a failure of no-collision"
     assert summary["fuzz_failed"] == ["no-collision"]  # not the statistical counterexample, not the expected finding
     assert with_fuzz({"verdict": "nothing is violated", "exit_code": 0}, None)["verdict"] == "nothing is violated"
+    stale = with_fuzz({"verdict": "nothing is violated", "exit_code": 0},
+                      {"properties": [{"property": "no-collision", "status": "stale"},
+                                      {"property": "perception", "status": "not exercised"}]})
+    assert stale["verdict"] == ("no obligation is violated, but fuzzing no longer finds the expected finding of "
+                                "no-collision (stale); fuzzing exercised perception with no example (not a pass)")
+    assert stale["fuzz_failed"] == ["no-collision"] and stale["fuzz_idle"] == ["perception"]
     html = (Path(__file__).resolve().parent.parent / "reports" / "Follower" / "index.html").read_text("utf-8")
     assert 'class="verdict v1"><strong>No obligation is violated, but fuzzing found a failure of no-collision.' in html

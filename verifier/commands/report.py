@@ -81,7 +81,7 @@ def run_report(args: argparse.Namespace, out: TextIO) -> int:
     stage("checking every obligation")
     checked = check_vehicle(vehicle, timeout_s=args.timeout, closed_loop=args.closed_loop)
     report = checked.report
-    summary = f"bvverify report {args.spec}: {_counts(report)}\n"
+    summary = f"bvverify report {args.spec}: {_counts(report)}{_fuzzed(fuzz)}\n"
     with contextlib.ExitStack() as stack:
         scratch = None
         if vehicle.simulations:
@@ -207,6 +207,14 @@ def _simulation_figures(vehicle: Vehicle, scratch: Path, runs: Sequence[ClosedLo
                                 f"{mate.duration:.1f} s in ticks of {tick:g} s: vehicle red, mate black, as in "
                                 f"the paper's Figs. 5-7. Replay: bvverify sim {vehicle.file} --mate {mate_file} -o DIR."))
     return paths
+
+
+def _fuzzed(fuzz: dict[str, Any] | None) -> str:
+    """What the ``--fuzz`` document found that is no pass, for the summary line (the exit code stays check's)."""
+    from verifier.report.data import with_fuzz
+
+    shown = with_fuzz({"verdict": "", "exit_code": 0}, fuzz)
+    return f"; {shown['verdict'].removeprefix('no obligation is violated, but ')}" if shown["verdict"] else ""
 
 
 def _counts(report: CheckReport) -> str:

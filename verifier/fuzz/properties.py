@@ -42,7 +42,8 @@ from verifier.counterexamples import json_of
 from verifier.model import Contract, Motion, Vehicle
 from verifier.results import Status
 from verifier.sim.contracts import ATTRIBUTABLE, beyond_the_body, judge, margin
-from verifier.sim.mate import MatePath
+from verifier.sim.search import aimed_at
+from verifier.sim.mate import MatePath, parse_mate
 from verifier.sim.run import Controller, FleeWitness, Trajectory, simulate_closed_loop
 from verifier.sim.vehicle import Body
 from verifier.concrete.stimulus import Position, classify_track
@@ -148,7 +149,8 @@ def _perception(context: Context, trajectory: Trajectory) -> Outcome:
                    f"{checked} clearly classified window(s), each gave its intended action", {"windows": checked})
 
 
-def _contract(name: str, context: Context, trajectory: Trajectory, mate_path: MatePath, key: str) -> Outcome:
+def _contract(name: str, context: Context, trajectory: Trajectory, mate_path: MatePath, key: str,
+              text: str | None = None) -> Outcome:
     contract = context.contracts[name]
     verdict = judge(contract, trajectory, mate_path, context.body)
     figure = margin(verdict)
@@ -160,21 +162,29 @@ def _contract(name: str, context: Context, trajectory: Trajectory, mate_path: Ma
     failure = verdict.counterexample(mate_path.name)
     details.update(failure.to_json() if failure is not None else {})
     if set(verdict.broken) <= ATTRIBUTABLE:
-        witness = judge(contract, context.simulate_witness(mate_path, key), mate_path, context.body)
-        if beyond_the_body(verdict, witness):
-            return Outcome(name, False, False, None,
-                           f"beyond the body: {verdict.message}; the flee witness (same body, sensors and latency, "
-                           f"backing off whenever it sees the mate) fails too: {witness.message}",
-                           {"beyond_body": True, "design": details, "witness": json_of(witness.counterexample(mate_path.name))})
+        aimed = aimed_at(text, context.vehicle, context.body, context.witness) if text is not None else None
+        for path, against in ((mate_path, ""), (parse_mate(aimed, mate_path.name) if aimed else None,
+                                                " against the same adversary aimed at it")):
+            if path is None:
+                continue
+            witness = judge(contract, context.simulate_witness(path, key + against), path, context.body)
+            if beyond_the_body(verdict, witness):
+                return Outcome(name, False, False, None,
+                               f"beyond the body: {verdict.message}; the flee witness (same body, sensors and latency, "
+                               f"backing off whenever it sees the mate) fails too{against}: {witness.message}",
+                               {"beyond_body": True, "design": details,
+                                "witness": json_of(witness.counterexample(mate_path.name))})
     return Outcome(name, True, True, figure, verdict.message, details)
 
 
-def check_motion(name: str, context: Context, mate_path: MatePath, key: str = "") -> Outcome:
-    """Check property ``name`` (``perception`` or a contract id of the spec) on ``mate_path``."""
+def check_motion(name: str, context: Context, mate_path: MatePath, key: str = "", text: str | None = None) -> Outcome:
+    """Check property ``name`` (``perception`` or a contract id of the spec) on ``mate_path``; ``text``, the motion's
+    ``.mate`` text, lets an adversary (:func:`verifier.sim.search.adversary_motion`) be aimed at the flee witness
+    too."""
     key = key or repr(mate_path.segments)
     trajectory = context.simulate(mate_path, key)
     if name == "perception":
         return _perception(context, trajectory)
     if name not in context.contracts:
         raise ValueError(f"unknown property {name!r}")
-    return _contract(name, context, trajectory, mate_path, key)
+    return _contract(name, context, trajectory, mate_path, key, text)

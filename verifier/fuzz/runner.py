@@ -99,7 +99,7 @@ def run_property(name: str, context: Context, limits: Limits, examples: int, see
 
     def body_of_test(text: str) -> None:
         state["last"] = text
-        outcome = check_motion(name, context, parse_mate(text, f"<{name}>"), key=text)
+        outcome = check_motion(name, context, parse_mate(text, f"<{name}>"), key=text, text=text)
         if state["failed"]:
             result.shrink_calls += 1
         else:
@@ -144,6 +144,6 @@ def run_property(name: str, context: Context, limits: Limits, examples: int, see
             run()
     except _Failed:
         text = state["last"]
-        result.failure = (text, check_motion(name, context, parse_mate(text, f"<{name}>"), key=text))
+        result.failure = (text, check_motion(name, context, parse_mate(text, f"<{name}>"), key=text, text=text))
     result.seconds = time.perf_counter() - started
     return result

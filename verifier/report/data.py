@@ -60,17 +60,25 @@ def fuzz_evidence(document: dict[str, Any] | None) -> dict[str, Any] | None:
 
 
 def with_fuzz(summary_: dict[str, Any], fuzz: dict[str, Any] | None) -> dict[str, Any]:
-    """The summary with the fuzz evidence beside it.  When fuzzing found a failure that is not expected (``fuzz
-    --json`` status ``failed`` or ``stale``) the headline says so, whatever check's own exit code: a green "nothing
-    is violated" above a fuzzed counterexample would be read as a pass.  ``fuzz_failed``: those properties."""
-    failed = [p["property"] for p in (fuzz or {}).get("properties", []) if p.get("status") in ("failed", "stale")]
+    """The summary with the fuzz evidence beside it, its headline saying what fuzzing found that is no pass,
+    whatever check's own exit code (a green "nothing is violated" above a fuzzed counterexample would be read as a
+    pass): a failure (``fuzz --json`` status ``failed``), an expected finding no longer found (``stale``), a property
+    no example exercised (``not exercised``).  ``fuzz_failed``: the failed and stale properties."""
+    properties = (fuzz or {}).get("properties", [])
+    failed = [p["property"] for p in properties if p.get("status") == "failed"]
+    stale = [p["property"] for p in properties if p.get("status") == "stale"]
+    idle = [p["property"] for p in properties if p.get("status") == "not exercised"]
+    found = ([f"fuzzing found {'a failure' if len(failed) == 1 else 'failures'} of {', '.join(failed)}"] if failed
+             else []) + ([f"fuzzing no longer finds the expected finding of {', '.join(stale)} (stale)"] if stale
+                         else []) + ([f"fuzzing exercised {', '.join(idle)} with no example (not a pass)"] if idle
+                                     else [])
     verdict = summary_["verdict"]
-    if failed:
-        found = f"fuzzing found {'a failure' if len(failed) == 1 else 'failures'} of {', '.join(failed)}"
-        verdict = {0: f"no obligation is violated, but {found}",
-                   1: f"{verdict}; {found} too",
-                   3: f"no obligation is violated and some are unknown (not a pass); {found}"}[summary_["exit_code"]]
-    return {**summary_, "verdict": verdict, "fuzz": fuzz, "fuzz_failed": failed}
+    if found:
+        verdict = {0: f"no obligation is violated, but {'; '.join(found)}",
+                   1: f"{verdict}; {'; '.join(found)}",
+                   3: f"no obligation is violated and some are unknown (not a pass); {'; '.join(found)}"
+                   }[summary_["exit_code"]]
+    return {**summary_, "verdict": verdict, "fuzz": fuzz, "fuzz_failed": failed + stale, "fuzz_idle": idle}
 
 
 def _fuzz_failure(spec: object, failure: object) -> dict[str, Any] | None:

@@ -143,7 +143,8 @@ def summary_html(data: dict[str, Any], report: CheckReport) -> str:
     s = data["summary"]
     c = s["counts"]
     expected = f', {c["expected"]} expected' if s["expected"] else ""
-    banner = 1 if s.get("fuzz_failed") else s["exit_code"]  # a fuzzed failure is a failure, whatever check says
+    # a fuzzed failure is a failure, and a property fuzzing never exercised no pass, whatever check says
+    banner = 1 if s.get("fuzz_failed") else 3 if s.get("fuzz_idle") and s["exit_code"] == 0 else s["exit_code"]
     out = [f'<p class="verdict v{banner}"><strong>{e(s["verdict"].capitalize())}.</strong> '
            f'{c["proved"]} proved, {c["holds"]} held, {c["violated"]} violated, {c["unknown"]} unknown{expected} '
            f'of {s["total"]} obligations '

@@ -59,9 +59,8 @@ from verifier.sim.contracts import ATTRIBUTABLE, EPISODE_THRESHOLD, episodes_of,
 from verifier.sim.mate import parse_mate
 from verifier.sim.perception import make_perception, sample_offsets
 from verifier.sim.run import Controller, simulate_closed_loop, tick_figures
-from verifier.sim.search import counterexample
+from verifier.sim.search import find_counterexample, not_encoded
 from verifier.sim.vehicle import Body
-from verifier.concrete.stimulus import reads_context
 
 __all__ = ["REPLAY_MARGIN", "HeadOnClass", "HeadOnResult", "decision_table", "headon_no_collision", "line_mate_text",
            "prove_headon"]
@@ -549,7 +548,7 @@ def _prove(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnClass,
     if stimulus is None or body.window_steps == "ticks":
         return verdict(Status.UNKNOWN, "the head-on encoding covers bodies that sample the window within the tick "
                                        "(no window of ticks): not decided")
-    if reads_context(vehicle.circuit) or body.min_range > 0:
+    if not_encoded(vehicle, body, "the head-on encoding"):
         return _contextual(vehicle, body, contract, klass)
     if body.initial_left != body.initial_right:
         return verdict(Status.UNKNOWN, "the body starts turning (initial wheel speeds differ): not decided")
@@ -847,11 +846,7 @@ def _contextual(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnC
     mate = parse_mate(text, "headon-still")
     trajectory = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick)
     turn = next((n for n, t in enumerate(trajectory.ticks) if t.left != t.right), None)
-    why = " and ".join(
-        ([("the head-on encoding covers circuits whose window alone decides; this one reads the tick context "
-           "(range rate, wheel levels or carried state)")] if reads_context(vehicle.circuit) else []) +
-        ([f"the head-on encoding covers sensors without a dead zone; this body's is {body.min_range:g} m (min_range)"]
-         if body.min_range > 0 else []))
+    why = not_encoded(vehicle, body, "the head-on encoding")
     if turn is not None:
         why += (f", and it turns on motions of the class (the mate standing still {klass.start[0]:g} m ahead: the "
                 f"wheels differ from tick {turn}), where no one-dimensional encoding is exact")
@@ -875,7 +870,7 @@ def _falsify(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnClas
     rng = random.Random(f"headon {contract.id} {klass.start} {klass.speed} {klass.horizon}")
     texts = (line_mate_text(body, *_sampled_line_motion(rng, klass), "a sampled motion of the class")
              for _ in range(motions))
-    found = counterexample(vehicle, body, contract, texts, "headon-sampled")
+    found = find_counterexample(vehicle, body, contract, texts, "headon-sampled")
     return ((found.mate, found.message) if found.mate is not None else None), found.exercised
 
 

@@ -122,6 +122,9 @@ class Abstraction:
 
     def __init__(self, vehicle: Vehicle, body: Body, klass: PlanarClass, clearance: float,
                  grid: PlanarGrid | None = None, controller: Controller | None = None):
+        if body.min_range > 0:  # its regions have no inner edge: the transitions would not over-approximate
+            raise ValueError(f"the planar abstraction does not model a sensor dead zone (min_range "
+                             f"{body.min_range:g} m); prove_planar searches such a body instead")
         grid = grid or PlanarGrid()
         stimulus = vehicle.stimulus
         assert stimulus is not None

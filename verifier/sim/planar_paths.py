@@ -38,9 +38,8 @@ from verifier.sim.mate import parse_mate
 from verifier.sim.planar import (GRIDS, Abstraction, PlanarClass, PlanarGrid, PlanarResult, State, Window,
                                   by_the_vehicle_first, path_to, reach)
 from verifier.sim.run import Controller, simulate_closed_loop
-from verifier.sim.search import PLANAR_MOTIONS, PLANAR_SECONDS, counterexample, planar_motions
+from verifier.sim.search import PLANAR_MOTIONS, PLANAR_SECONDS, find_counterexample, not_encoded, planar_motions
 from verifier.sim.vehicle import Body, Pose, advance
-from verifier.concrete.stimulus import reads_context
 
 __all__ = ["Realised", "Spurious", "Unresolved", "concretise", "path_mate_text", "prove_planar", "realise"]
 
@@ -372,7 +371,7 @@ def prove_planar(vehicle: Vehicle, body: Body, contract: Contract, klass: Planar
     """The module docstring's verdict for ``contract`` (a clearance of the whole run, nothing assumed), on each grid
     of ``grids`` in turn until one proves or refutes it; at most ``tries`` abstract counterexamples are
     concretised per grid.  A circuit that reads the tick context gets a seeded search of ``searches`` motions
-    instead (:func:`_searched`)."""
+    instead (:func:`_search_planar`)."""
     began = time.perf_counter()
 
     def verdict(status: Status, message: str, **extra: object) -> PlanarResult:
@@ -386,8 +385,8 @@ def prove_planar(vehicle: Vehicle, body: Body, contract: Contract, klass: Planar
     if vehicle.stimulus is None or body.window_steps == "ticks":
         return verdict(Status.UNKNOWN, "the planar abstraction covers bodies that sample the window within the tick: "
                                        "not decided")
-    if reads_context(vehicle.circuit) or body.min_range > 0:
-        return _searched(vehicle, body, contract, klass, verdict, searches)
+    if not_encoded(vehicle, body, "the planar abstraction"):
+        return _search_planar(vehicle, body, contract, klass, verdict, searches)
     clearance = float(contract.guarantees[0].value or 0.0)
     controller = Controller(vehicle)
     levels: list[_Level] = []
@@ -407,20 +406,16 @@ def prove_planar(vehicle: Vehicle, body: Body, contract: Contract, klass: Planar
     return verdict(Status.UNKNOWN, f"not decided for {cover}: {last.text}{earlier}", **extra)
 
 
-def _searched(vehicle: Vehicle, body: Body, contract: Contract, klass: PlanarClass,
+def _search_planar(vehicle: Vehicle, body: Body, contract: Contract, klass: PlanarClass,
               verdict: Callable[..., PlanarResult], searches: int) -> PlanarResult:
     """A circuit that reads the tick context is not abstracted (its carried state and range-rate reading would
     multiply the states by the reachable contexts), nor a body with a dead zone (its regions have no inner edge);
     a seeded adversarial search (:mod:`verifier.sim.search`) may
     still refute the contract with a motion of the class the simulator judges, never prove it."""
-    why = " and ".join(
-        ([("the planar abstraction covers circuits whose window alone decides; this one reads the tick context "
-           "(range rate, wheel levels or carried state)")] if reads_context(vehicle.circuit) else []) +
-        ([f"the planar abstraction covers sensors without a dead zone; this body's is {body.min_range:g} m "
-          "(min_range)"] if body.min_range > 0 else []))
+    why = not_encoded(vehicle, body, "the planar abstraction")
     seed = f"planar {contract.id} {klass.start} {klass.bearing} {klass.speed}"
-    found = counterexample(vehicle, body, contract, planar_motions(vehicle, body, klass, seed, searches),
-                           "planar-search")
+    found = find_counterexample(vehicle, body, contract, planar_motions(vehicle, body, klass, seed, searches),
+                                "planar-search")
     searched = (f"a seeded search of up to {searches} adversarial motions of the class (a lure, then a strike "
                 f"at the vehicle or its blind side, {PLANAR_SECONDS:g} s each)")
     beyond = (f"; {found.beyond} motion(s) broke it for the flee witness too (beyond the body)" if found.beyond

@@ -1,5 +1,6 @@
-"""Seeded searches for a counterexample motion, for the designs no proof here covers (a circuit that reads the tick
-context: its range rate, wheel levels or carried state).
+"""Seeded searches for a counterexample motion, for the designs no proof here covers (:func:`not_encoded`: a circuit
+that reads the tick context -- its range rate, wheel levels or carried state -- or a body whose sensor has a dead
+zone).
 
 A search refutes; it never proves.  Each candidate motion is a ``.mate`` text, simulated and judged as ``sim`` judges
 it (:func:`counterexample`): the first motion on which the design breaks the contract and the flee witness does not
@@ -16,6 +17,7 @@ heading and speed to four decimals (the file is exact)."""
 
 from __future__ import annotations
 
+import json
 import math
 import random
 from collections.abc import Iterable, Iterator, Sequence
@@ -24,14 +26,16 @@ from typing import Protocol, TypeVar
 
 from verifier.model import Contract, Vehicle
 from verifier.results import Status
-from verifier.sim.contracts import ATTRIBUTABLE, beyond_the_body, judge, samples
+from verifier.concrete.stimulus import reads_context
+from verifier.records import record
+from verifier.sim.contracts import ATTRIBUTABLE, Verdict, beyond_the_body, judge, samples
 from verifier.sim.mate import MatePath, parse_mate
 from verifier.sim.planar import PlanarClass
 from verifier.sim.run import Controller, FleeWitness, Trajectory, simulate_closed_loop
 from verifier.sim.vehicle import Body, Pose
 
-__all__ = ["PLANAR_MOTIONS", "PLANAR_SECONDS", "REPLAN", "SEEN_BEFORE", "Found", "adversary_motion", "counterexample",
-           "planar_mate_text", "planar_motions"]
+__all__ = ["ADVERSARY", "PLANAR_MOTIONS", "PLANAR_SECONDS", "REPLAN", "SEEN_BEFORE", "Found", "adversary_motion",
+           "aimed_at", "find_counterexample", "not_encoded", "planar_mate_text", "planar_motions"]
 
 _T = TypeVar("_T")
 
@@ -43,44 +47,70 @@ REPLAN = 2
 """Control ticks between two re-aimings of the mate (each simulates the motion's prefix)."""
 
 
+def not_encoded(vehicle: Vehicle, body: Body, encoding: str) -> str:
+    """Why ``encoding`` (``the head-on encoding``, ``the planar abstraction``) does not cover this design and body,
+    or ``""`` when it does."""
+    reasons = []
+    if reads_context(vehicle.circuit):
+        reasons.append(f"{encoding} covers circuits whose window alone decides; this one reads the tick context "
+                       "(range rate, wheel levels or carried state)")
+    if body.min_range > 0:
+        reasons.append(f"{encoding} covers sensors without a dead zone; this body's is {body.min_range:g} m "
+                       "(min_range)")
+    return " and ".join(reasons)
+
+
+@record
 class Found:
     """What a search found: the counterexample (its ``.mate`` text and the simulator's message, or None), how many
-    motions exercised the contract, and how many broke it for the flee witness too (beyond the body)."""
+    motions it simulated, how many exercised the contract, and how many broke it for the flee witness too (beyond
+    the body)."""
 
-    __slots__ = ("beyond", "exercised", "message", "mate", "tried")
-
-    def __init__(self) -> None:
-        self.mate: str | None = None
-        self.message = ""
-        self.exercised = 0
-        self.beyond = 0
-        self.tried = 0
+    mate: str | None
+    message: str
+    tried: int
+    exercised: int
+    beyond: int
 
 
-def counterexample(vehicle: Vehicle, body: Body, contract: Contract, texts: Iterable[str], name: str) -> Found:
+def find_counterexample(vehicle: Vehicle, body: Body, contract: Contract, texts: Iterable[str], name: str) -> Found:
     """The first of ``texts`` (``.mate`` scripts) on which the design breaks ``contract`` and the flee witness does
-    not, judged on the simulator's run of that text."""
+    not, judged on the simulator's run of that text.  For an adversary (:func:`adversary_motion`, aimed at the design)
+    the witness must also keep the contract against the same adversary aimed at *it* (:func:`aimed_at`): a motion
+    built to press one vehicle is an easy one for another, and a pursuer faster than the body can reverse would
+    otherwise be blamed on the design."""
     controller = Controller(vehicle)
     witness = FleeWitness(controller)
-    found = Found()
+    tried = exercised = beyond = 0
     for text in texts:
-        found.tried += 1
+        tried += 1
         mate = parse_mate(text, name)
         run = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick, controller=controller)
         verdict = judge(contract, run, mate, body)
         if verdict.status is Status.UNKNOWN:
             continue
-        found.exercised += 1
+        exercised += 1
         if verdict.status is not Status.VIOLATED:
             continue
-        if set(verdict.broken) <= ATTRIBUTABLE:
-            flee = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick, controller=witness)
-            if beyond_the_body(verdict, judge(contract, flee, mate, body)):
-                found.beyond += 1
-                continue
-        found.mate, found.message = text, verdict.message + _seen_before(run, mate, body, verdict.broken)
-        break
-    return found
+        if set(verdict.broken) <= ATTRIBUTABLE and _witness_fails_too(verdict, contract, vehicle, body, text, witness):
+            beyond += 1
+            continue
+        return Found(text, verdict.message + _seen_before(run, mate, body, verdict.broken), tried, exercised, beyond)
+    return Found(None, "", tried, exercised, beyond)
+
+
+def _witness_fails_too(verdict: Verdict, contract: Contract, vehicle: Vehicle, body: Body, text: str,
+                       witness: FleeWitness) -> bool:
+    """Whether the flee witness breaks what the design broke, on the same motion or, for an adversary, on the same
+    adversary aimed at the witness."""
+    for motion in (text, aimed_at(text, vehicle, body, witness)):
+        if motion is None:
+            continue
+        mate = parse_mate(motion, "flee-witness")
+        flee = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick, controller=witness)
+        if beyond_the_body(verdict, judge(contract, flee, mate, body)):
+            return True
+    return False
 
 
 SEEN_BEFORE = 8
@@ -105,8 +135,12 @@ def _decimal(value: float, places: int = 4) -> Fraction:
 
 
 def _down(value: float, places: int = 4) -> Fraction:
-    """``value`` rounded down to ``places`` decimals (a speed never above its bound)."""
-    return Fraction(math.floor(value * 10**places + 1e-9), 10**places)
+    """``value`` rounded down to ``places`` decimals: a speed that, read back as the ``.mate`` parser reads it (a
+    float), is never above its bound, whatever the float rounding of ``value * 10**places``."""
+    down = Fraction(math.floor(value * 10**places + 1e-9), 10**places)
+    while float(down) > value:
+        down -= Fraction(1, 10**places)
+    return down
 
 
 def planar_mate_text(body: Body, start: tuple[Fraction, Fraction], steps: list[tuple[Fraction, Fraction]],
@@ -138,6 +172,8 @@ def _exact(value: Fraction) -> str:
     while rest and len(digits) < 30:
         digit, rest = divmod(rest * 10, value.denominator)
         digits += str(digit)
+    if rest:
+        raise ValueError(f"{value} has no decimal of 30 places")  # a motion written inexactly would replay another
     return sign + str(whole) + (f".{digits}" if digits else "")
 
 
@@ -147,6 +183,43 @@ class _Draws(Protocol):
     def floats(self, low: float, high: float) -> float: ...
 
     def choice(self, options: Sequence[_T]) -> _T: ...
+
+
+class _Recorded:
+    """:class:`_Draws` that keeps every value ``draws`` gave, in order (what :func:`aimed_at` replays)."""
+
+    def __init__(self, draws: _Draws):
+        self._draws = draws
+        self.values: list[object] = []
+
+    def floats(self, low: float, high: float) -> float:
+        value = self._draws.floats(low, high)
+        self.values.append(value)
+        return value
+
+    def choice(self, options: Sequence[_T]) -> _T:
+        value = self._draws.choice(options)
+        self.values.append(value)
+        return value
+
+
+class _Replayed:
+    """:class:`_Draws` that gives back recorded values, in order."""
+
+    def __init__(self, values: Sequence[object]):
+        self._values = iter(values)
+
+    def floats(self, low: float, high: float) -> float:
+        return float(next(self._values))  # type: ignore[arg-type]
+
+    def choice(self, options: Sequence[_T]) -> _T:
+        value = next(self._values)
+        return next(option for option in options if option == value)
+
+
+ADVERSARY = "# adversary: "
+"""The comment line an adversary's ``.mate`` text starts its body with: its class, its tick and its draws (JSON),
+so that the same adversary can be aimed at another controller (:func:`aimed_at`)."""
 
 
 class _Random:
@@ -180,19 +253,19 @@ def _start(draw: _Draws, body: Body, klass: PlanarClass, in_view: bool) -> tuple
     off = math.atan2(float(point[1]) - y0, float(point[0]) - x0) - heading
     off = (off + math.pi) % (2 * math.pi) - math.pi
     if not (low <= back <= high and abs(off) <= klass.bearing):
-        point = (Fraction(x0).limit_denominator(10**6) + _decimal((low + high) / 2 * math.cos(heading)),
-                 Fraction(y0).limit_denominator(10**6) + _decimal((low + high) / 2 * math.sin(heading)))
+        point = (_decimal(x0 + (low + high) / 2 * math.cos(heading)), _decimal(y0 + (low + high) / 2 * math.sin(heading)))
     return point
 
 
 def adversary_motion(draw: _Draws, vehicle: Vehicle, body: Body, klass: PlanarClass, frontal: bool,
-                     seconds: float = PLANAR_SECONDS, controller: Controller | None = None,
+                     seconds: float = PLANAR_SECONDS, controller: Controller | FleeWitness | None = None,
                      dt: float | None = None) -> str:
     """One of the module docstring's adversaries, its parameters drawn by ``draw`` (``frontal``: a start in view
     and a strike straight at the vehicle), as ``.mate`` text, for a closed loop of control tick ``dt`` (the body's
     unless given)."""
     controller = controller or Controller(vehicle)
     dt = body.control_tick if dt is None else dt
+    recorded = draw = _Recorded(draw)
     ticks = max(2, math.ceil(seconds / dt - 1e-9))
     reach = klass.speed * dt
     start = _start(draw, body, klass, frontal)
@@ -235,7 +308,24 @@ def adversary_motion(draw: _Draws, vehicle: Vehicle, body: Body, klass: PlanarCl
             steps.append((heading, velocity))
             mx += float(velocity) * dt * math.cos(math.radians(float(heading)))
             my += float(velocity) * dt * math.sin(math.radians(float(heading)))
-    return planar_mate_text(body, start, steps, "an adversarial motion (a lure, then a strike)", dt)
+    text = planar_mate_text(body, start, steps, "an adversarial motion (a lure, then a strike)", dt)
+    header = json.dumps({"start": list(klass.start), "bearing": klass.bearing, "speed": klass.speed,
+                         "frontal": frontal, "seconds": seconds, "dt": dt, "draws": recorded.values},
+                        separators=(",", ":"))
+    first, rest = text.split("\n", 1)
+    return f"{first}\n{ADVERSARY}{header}\n{rest}"
+
+
+def aimed_at(text: str, vehicle: Vehicle, body: Body, controller: Controller | FleeWitness) -> str | None:
+    """The adversary whose ``.mate`` text is ``text``, with the same draws, aimed at ``controller`` instead of the
+    controller it was aimed at (None: ``text`` is no adversary's)."""
+    line = next((x for x in text.split("\n", 3)[:3] if x.startswith(ADVERSARY)), None)
+    if line is None:
+        return None
+    header = json.loads(line[len(ADVERSARY):])
+    klass = PlanarClass(tuple(header["start"]), header["bearing"], header["speed"])  # type: ignore[arg-type]
+    return adversary_motion(_Replayed(header["draws"]), vehicle, body, klass, header["frontal"], header["seconds"],
+                            controller, header["dt"])
 
 
 def planar_motions(vehicle: Vehicle, body: Body, klass: PlanarClass, seed: str,
