@@ -237,3 +237,21 @@ def test_dumps_refuses_what_json_refuses() -> None:
             json.dumps(bad)
         with pytest.raises(TypeError):
             dumps(bad)  # type: ignore[arg-type]
+
+
+def test_the_console_scripts_quick_exit_still_runs_exit_handlers_and_writes_everything() -> None:
+    """``entry`` freezes the collector's objects before exiting (issue 30: the collector's walk at exit was a tenth
+    of ``check``), rather than leaving by ``os._exit``: the atexit handlers run, the output is whole and the exit code
+    is the command's."""
+    import subprocess
+    import sys
+
+    script = ("import atexit, sys\natexit.register(lambda: sys.stderr.write('handler ran\\n'))\n"
+              f"sys.argv = ['bvverify', 'check', {SPEC!r}, '--only', 'trace', '--json']\n"
+              "from verifier.cli import entry\nentry()")
+    done = subprocess.run([sys.executable, "-c", script], cwd=REPO, capture_output=True, text=True, check=False)
+    expected = subprocess.run([sys.executable, "-m", "verifier", "check", SPEC, "--only", "trace", "--json"], cwd=REPO,
+                              capture_output=True, text=True, check=False)
+    assert done.returncode == expected.returncode == 0
+    assert done.stdout == expected.stdout and json.loads(done.stdout)["summary"]["violated"] == 0
+    assert done.stderr == "handler ran\n"

@@ -11,6 +11,7 @@ engines disagree).
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import os
 import sys
@@ -169,6 +170,7 @@ def entry() -> None:
     if sys.stdout is None or sys.stderr is None:  # started with a closed stream
         _reopen_closed_streams()
     _one_blas_thread()
+    _keep_freed_memory()
     _escape_unencodable()
     sys.stderr = _unfailing(sys.stderr)  # progress lines and warnings too: a full stderr is no error of the job
     code = main()
@@ -182,6 +184,7 @@ def entry() -> None:
                                      f"{getattr(error, 'strerror', None) or error}\n")
         code = EXIT_USAGE
     _silence_stderr_if_broken()
+    _leave_the_collector_out_of_exit()
     sys.exit(code)
 
 
@@ -191,6 +194,34 @@ def _one_blas_thread() -> None:
     beyond the import floor, issue 30); bvverify multiplies no floating-point matrices, the only work those threads
     do, so no result and no other time depends on it."""
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+
+def _keep_freed_memory() -> None:
+    """Let glibc's malloc keep freed memory for the process's next allocations instead of returning it to the
+    system at once.  Each z3 context allocates about 17 MB at creation (two tables of 8.5 MB, zeroed page by page)
+    and ``check`` makes two, one after the other (the intents' overlap check at load, then the solver session):
+    by default the first one's memory goes back to the system when it is freed, and the second pays 4,000 page
+    faults again, 10 ms (issue 30).  The two thresholds are the ones glibc's own sliding threshold reaches once
+    it has freed a chunk of 32 MB (its maximum on 64 bits), set from the start; they change where memory comes
+    from, never what is computed.  A no-op where the C library is not glibc."""
+    try:
+        os.confstr("CS_GNU_LIBC_VERSION")  # raises where there is no glibc
+        import ctypes
+
+        libc = ctypes.CDLL(None)
+        libc.mallopt(-3, 32 << 20)  # M_MMAP_THRESHOLD: blocks up to 32 MB come from the heap ...
+        libc.mallopt(-1, 64 << 20)  # M_TRIM_THRESHOLD: ... which keeps up to 64 MB free before shrinking
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
+def _leave_the_collector_out_of_exit() -> None:
+    """At exit CPython's finalisation runs the cyclic collector over every object still alive (z3's terms, the
+    parsed spec, every module's contents): 25-30 ms of ``check`` on the Opportunist specs, a tenth of the run
+    (issue 30).  Frozen objects (:func:`gc.freeze`) are left out of collections, so the process ends without that
+    walk; unlike ``os._exit``, the atexit handlers and the flushes at exit still run, and what would have been
+    collected is memory the process gives back whole as it ends."""
+    gc.freeze()
 
 
 def _escape_unencodable() -> None:
