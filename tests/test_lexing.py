@@ -1,0 +1,124 @@
+"""The parser's terminal-by-terminal scanners (verifier/lang/lexing.py) lex exactly as lark's own: the same tokens
+(type, text, place) and the same errors, on every committed file, on mutated and on generated specs."""
+
+from __future__ import annotations
+
+import importlib.resources
+import re
+from pathlib import Path
+
+import lark
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from conftest import REPO
+from test_parser import _GRAMMAR_STRATEGY, OPPORTUNIST_TEXT, mutate, mutation
+from verifier.lang import lexing
+from verifier.lang import parser as p
+
+COMMITTED = sorted(path for pattern in ("*.spec", "*.bvm") for path in REPO.glob(f"**/{pattern}")
+                   if ".venv" not in path.parts and "fuzz-failures" not in path.parts)
+
+
+def _plain() -> lark.Lark:
+    """The parser exactly as :func:`verifier.lang.parser._parser` builds it, with lark's own scanners."""
+    grammar = importlib.resources.files("verifier.lang").joinpath("grammar.lark").read_text("utf-8")
+    return lark.Lark(grammar, parser="lalr", propagate_positions=True, maybe_placeholders=False)
+
+
+PLAIN = _plain()
+SWITCHING = _plain()  # terminal by terminal for 3 tries, then each state's whole alternation
+assert lexing.terminalwise(SWITCHING)
+
+
+def _outcome(parser: lark.Lark, text: str) -> object:
+    """Every token of the parse (type, text, start, end) in the tree's shape, or the error and where it is."""
+    try:
+        tree = parser.parse(text)
+    except lark.exceptions.UnexpectedInput as error:
+        token = getattr(error, "token", None)
+        return (type(error).__name__, error.line, error.column, getattr(error, "pos_in_stream", None),
+                sorted(getattr(error, "expected", None) or getattr(error, "allowed", None) or ()),
+                None if token is None else (token.type, str(token), token.line, token.column))
+
+    def shape(node: object) -> object:
+        if isinstance(node, lark.Token):
+            return (node.type, str(node), node.line, node.column, node.end_line, node.end_column, node.start_pos,
+                    node.end_pos)
+        assert isinstance(node, lark.Tree)
+        return (str(node.data), [shape(child) for child in node.children])
+
+    return shape(tree)
+
+
+def _same(text: str, monkeypatch: pytest.MonkeyPatch | None = None) -> None:
+    expected = _outcome(PLAIN, text)
+    assert _outcome(p._parser(), text) == expected
+    if monkeypatch is not None:
+        monkeypatch.setattr(lexing, "WHOLE_AFTER", 3)
+        assert _outcome(SWITCHING, text) == expected
+
+
+def test_the_parser_lexes_terminal_by_terminal() -> None:
+    """The speed-up is in place: every state's scanner of the parser is the stand-in's (if lark changes the
+    structure :func:`lexing.terminalwise` looks for, this fails rather than the speed-up silently going away)."""
+    lexer = p._parser().parser.lexer
+    assert all(isinstance(one.re, lexing._TerminalwiseRe) for one in [*lexer.lexers.values(), lexer.root_lexer])
+
+
+@pytest.mark.parametrize("path", COMMITTED, ids=lambda path: str(path.relative_to(REPO)))
+def test_every_committed_file_lexes_as_with_larks_scanners(path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    _same(path.read_text("utf-8"), monkeypatch)
+
+
+FUZZ = settings(max_examples=200, deadline=None,
+                suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+
+
+@FUZZ
+@given(ops=st.lists(mutation, min_size=1, max_size=6))
+def test_mutated_specs_lex_and_fail_as_with_larks_scanners(ops: list[tuple], monkeypatch: pytest.MonkeyPatch) -> None:  # type: ignore[type-arg]
+    _same(mutate(OPPORTUNIST_TEXT, ops), monkeypatch)
+
+
+@FUZZ
+@given(text=_GRAMMAR_STRATEGY)
+def test_generated_specs_lex_as_with_larks_scanners(text: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    _same(text, monkeypatch)
+
+
+ALTERNATION = [("KW", "ab"), ("NAME", "[a-z]+"), ("NUM", "-?[0-9]+(\\.[0-9]+)?"), ("ARROW", "->"), ("DASH", "-"),
+               ("WS", "(?:[ \t\n])+")]
+
+
+@settings(max_examples=300, deadline=None)
+@given(text=st.text(alphabet="ab-0.9> \nz", max_size=12), order=st.permutations(ALTERNATION))
+def test_an_alternation_matches_as_re_does(text: str, order: list[tuple[str, str]]) -> None:
+    """At every position, ``match`` and ``fullmatch`` find what ``re``'s compiled alternation finds (the same text and
+    the same terminal), in whatever order the terminals come."""
+    stand_in = lexing._TerminalwiseRe(dict(ALTERNATION))
+    pattern = "|".join(f"(?P<{name}>{regexp})" for name, regexp in order)
+    ours, theirs = stand_in.compile(pattern), re.compile(pattern)
+    assert isinstance(ours, lexing._Alternation)
+
+    def seen(found: re.Match[str] | None) -> object:
+        return None if found is None else (found.group(0), found.lastgroup, found.span())
+
+    for pos in range(len(text) + 1):
+        assert seen(ours.match(text, pos)) == seen(theirs.match(text, pos))
+        assert seen(ours.match(text, pos, len(text) - 1)) == seen(theirs.match(text, pos, len(text) - 1))
+    assert seen(ours.fullmatch(text)) == seen(theirs.fullmatch(text))
+
+
+def test_other_patterns_are_left_to_re() -> None:
+    many = lexing._TerminalwiseRe({f"X{i}": "x" for i in range(101)})
+    assert isinstance(many.compile("|".join(f"(?P<X{i}>x)" for i in range(100))), lexing._Alternation)
+    assert isinstance(many.compile("|".join(f"(?P<X{i}>x)" for i in range(101))), re.Pattern)
+    stand_in = lexing._TerminalwiseRe(dict(ALTERNATION))
+    for pattern in ["ab", "(?P<KW>ab)|(?P<NAME>[a-z])", "(?P<KW>ab)|", "(?P<KW>ab)(?P<NAME>[a-z]+)",
+                    "(?P<OTHER>x)"]:
+        assert isinstance(stand_in.compile(pattern), re.Pattern), pattern
+    with pytest.raises(re.error):  # re's own error, as lark would get it
+        stand_in.compile("(?P<KW>ab)|(?P<KW>ab)")
+    assert stand_in.match("a+", "aa").group(0) == "aa" and stand_in.error is re.error
