@@ -67,3 +67,32 @@ def test_what_a_record_cannot_mean_is_refused() -> None:
         record(type("Q", (), {"__annotations__": {"a": "int"}, "a": field(default=0, init=False)}))
     with pytest.raises(TypeError, match="__post_init__"):
         record(type("Q", (), {"__annotations__": {"a": "int"}, "__post_init__": lambda self: None}))
+
+
+def test_init_has_the_dataclass_signature_and_errors() -> None:
+    """``__init__`` is shared code renamed per record (issue 30): its signature, its defaults (a fresh factory value
+    per instance, even for a field between two others) and its errors for wrong arguments are the dataclass's."""
+    import inspect
+
+    def body() -> dict[str, object]:
+        return {"__annotations__": {"a": "int", "xs": "list[int]", "b": "str", "c": "int"},
+                "xs": field(default_factory=list), "b": "x", "c": field(default=3, compare=False)}
+
+    ours = record(type("R", (), body()))
+    theirs = dataclasses.dataclass(frozen=True, slots=True)(type("R", (), body()))
+    def parameters(cls: type) -> list[tuple[str, object]]:
+        return [(q.name, q.default) for q in inspect.signature(cls).parameters.values()]
+
+    factory = next(d for n, d in parameters(theirs) if n == "xs")  # dataclasses' sentinel for a factory
+    assert parameters(ours) == [(n, dataclasses.MISSING if d is factory else d) for n, d in parameters(theirs)]
+    made = [ours(1), ours(1)]
+    assert made[0].xs == [] and made[0].xs is not made[1].xs and (made[0].b, made[0].c) == ("x", 3)
+    assert ours(1, [2], "y", 4).xs == [2] and ours(a=1, c=5).c == 5
+    for args, kwargs in [((), {}), ((1, [], "y", 4, 5), {}), ((1,), {"d": 2}), ((1,), {"a": 2})]:
+        with pytest.raises(TypeError) as mine:
+            ours(*args, **kwargs)
+        with pytest.raises(TypeError) as dataclass_s:
+            theirs(*args, **kwargs)
+        assert str(mine.value) == str(dataclass_s.value)
+    with pytest.raises(TypeError, match="non-default argument 'b' follows default argument"):
+        record(type("Q", (), {"__annotations__": {"a": "int", "b": "int"}, "a": 0}))

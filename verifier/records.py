@@ -7,8 +7,9 @@ of making the class.  Python 3.11's dataclasses compiles every generated method 
 text (six for a frozen class) and, for a class without a docstring, computes its signature with
 ``inspect``: about 0.5 ms a class, and the 130 record types a ``bvverify check`` imports spent about
 60 ms in it, a third of the run beyond the import of z3, lark and networkx (issue 16).  Here
-``dataclasses.dataclass`` only collects the fields and makes the slotted class; only ``__init__`` is
-compiled, and the other methods are closures over the fields' names.
+``dataclasses.dataclass`` only collects the fields and makes the slotted class; ``__init__`` is the code
+compiled once per shape of fields (how many, which with a ``default_factory``), renamed to the fields' names,
+and the other methods are closures over the fields' names.
 
 Only what the records use is supported: defaults, ``default_factory``, ``repr=False`` and
 ``compare=False``.  Anything else (``init=False``, ``kw_only``, ``hash=``, ``InitVar``, ``__post_init__``)
@@ -19,7 +20,9 @@ dataclass it replaces (tests/test_records.py compares the two).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import operator
+import types
 import typing
 from collections.abc import Callable
 from dataclasses import MISSING, FrozenInstanceError
@@ -90,24 +93,25 @@ def _key(names: list[str]) -> Callable[[object], tuple[object, ...]]:
 
 
 def _methods(fields: tuple[dataclasses.Field[object], ...], order: bool) -> dict[str, Callable[..., object]]:
-    """``__init__`` compiled from a source text (its signature is the fields'); the others are closures
-    over the fields' names, so that no other source text is compiled."""
+    """``__init__`` (its signature is the fields'), made from the code compiled once per shape of fields
+    (:func:`_init_code`); the others are closures over the fields' names, so that no source text is compiled
+    per record."""
     env: dict[str, object] = {"MISSING": MISSING, "_set": object.__setattr__}
-    params, body = [], []
-    for f in fields:
+    defaults: list[object] = []
+    for i, f in enumerate(fields):
         if f.default is not MISSING:
-            env[f"_default_{f.name}"] = f.default
-            params.append(f"{f.name}=_default_{f.name}")
-            body.append(f"  _set(self, {f.name!r}, {f.name})")
+            defaults.append(f.default)
         elif f.default_factory is not MISSING:
-            env[f"_factory_{f.name}"] = f.default_factory
-            params.append(f"{f.name}=MISSING")
-            body.append(f"  _set(self, {f.name!r}, _factory_{f.name}() if {f.name} is MISSING else {f.name})")
-        else:
-            params.append(f.name)
-            body.append(f"  _set(self, {f.name!r}, {f.name})")
-    namespace: dict[str, Callable[..., object]] = {}
-    exec("\n".join([f"def __init__(self, {', '.join(params)}):", *(body or ["  pass"])]), env, namespace)  # noqa: S102
+            env[f"_factory_{i}"] = f.default_factory
+            defaults.append(MISSING)
+        elif defaults:  # what compiling ``def __init__(self, a=..., b)`` refuses
+            raise TypeError(f"non-default argument {f.name!r} follows default argument")
+    names = tuple(f.name for f in fields)
+    template = _init_code(tuple(f.default is MISSING and f.default_factory is not MISSING for f in fields))
+    placeholders = {_placeholder(i): name for i, name in enumerate(names)}
+    code = template.replace(co_varnames=("self", *names),
+                            co_consts=tuple(placeholders.get(c, c) if type(c) is str else c for c in template.co_consts))
+    init = types.FunctionType(code, env, "__init__", tuple(defaults) or None)
     key = _key([f.name for f in fields if f.compare])
     shown = [(f.name, operator.attrgetter(f.name)) for f in fields if f.repr]
 
@@ -121,13 +125,34 @@ def _methods(fields: tuple[dataclasses.Field[object], ...], order: bool) -> dict
         return hash(key(self))
 
     made: dict[str, Callable[..., object]] = {
-        "__init__": namespace["__init__"], "__repr__": __repr__, "__eq__": __eq__, "__hash__": __hash__,
+        "__init__": init, "__repr__": __repr__, "__eq__": __eq__, "__hash__": __hash__,
         "__setattr__": _frozen_setattr, "__delattr__": _frozen_delattr,
         "__getstate__": _getstate, "__setstate__": _setstate}
     if order:
         for name, op in (("__lt__", operator.lt), ("__le__", operator.le), ("__gt__", operator.gt), ("__ge__", operator.ge)):
             made[name] = _comparison(key, op)
     return made
+
+
+def _placeholder(index: int) -> str:
+    return f"_field{index}_"
+
+
+@functools.cache
+def _init_code(factories: tuple[bool, ...]) -> types.CodeType:
+    """The code of ``__init__`` for fields named by :func:`_placeholder` (``factories``: which have a
+    ``default_factory``, called when the argument is left out); :func:`_methods` renames its arguments and the
+    names it sets.  Compiling one ``__init__`` per record cost 0.1 ms each, 14 ms of ``check`` (issue 30); the
+    Opportunist's records have a few dozen shapes."""
+    body = []
+    for i, factory in enumerate(factories):
+        name = _placeholder(i)
+        value = f"_factory_{i}() if {name} is MISSING else {name}" if factory else name
+        body.append(f"  _set(self, {name!r}, {value})")
+    params = "".join(f", {_placeholder(i)}" for i in range(len(factories)))
+    namespace: dict[str, Callable[..., object]] = {}
+    exec("\n".join([f"def __init__(self{params}):", *(body or ["  pass"])]), {}, namespace)  # noqa: S102
+    return namespace["__init__"].__code__
 
 
 def _comparison(key: Callable[[object], tuple[object, ...]],
