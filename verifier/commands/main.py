@@ -198,19 +198,31 @@ def _one_blas_thread() -> None:
 
 def _keep_freed_memory() -> None:
     """Let glibc's malloc keep freed memory for the process's next allocations instead of returning it to the
-    system at once.  Each z3 context allocates about 17 MB at creation (two tables of 8.5 MB, zeroed page by page)
-    and ``check`` makes two, one after the other (the intents' overlap check at load, then the solver session):
-    by default the first one's memory goes back to the system when it is freed, and the second pays 4,000 page
-    faults again, 10 ms (issue 30).  The two thresholds are the ones glibc's own sliding threshold reaches once
-    it has freed a chunk of 32 MB (its maximum on 64 bits), set from the start; they change where memory comes
-    from, never what is computed.  A no-op where the C library is not glibc."""
+    system at once, and back the first of it with huge pages.  Each z3 context allocates about 17 MB at creation
+    (two tables of 8.5 MB, zeroed page by page) and ``check`` makes two, one after the other (the intents' overlap
+    check at load, then the solver session).  By default the first one's memory goes back to the system when it is
+    freed, and the second pays its 4,000 page faults again: 10 ms each (issue 30).  The two thresholds are the ones
+    glibc's own sliding threshold reaches once it has freed a chunk of 32 MB (its maximum on 64 bits), set from the
+    start, so both contexts come from the heap, the second in the first one's memory; and the heap's next 24 MB are
+    marked for transparent huge pages (``madvise``; honoured where the system enables them, as Debian does on
+    request), so that the first context faults in a dozen pages of 2 MB instead of 4,000 of 4 KB.  Where memory
+    comes from, never what is computed; a no-op where the C library is not glibc."""
     try:
         os.confstr("CS_GNU_LIBC_VERSION")  # raises where there is no glibc
         import ctypes
 
-        libc = ctypes.CDLL(None)
+        libc = ctypes.CDLL(None, use_errno=True)
         libc.mallopt(-3, 32 << 20)  # M_MMAP_THRESHOLD: blocks up to 32 MB come from the heap ...
         libc.mallopt(-1, 64 << 20)  # M_TRIM_THRESHOLD: ... which keeps up to 64 MB free before shrinking
+        libc.malloc.restype, libc.malloc.argtypes = ctypes.c_void_p, [ctypes.c_size_t]
+        libc.free.argtypes = [ctypes.c_void_p]
+        libc.madvise.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int]
+        size, huge = 24 << 20, 2 << 20
+        block = libc.malloc(size)  # the heap grows by 24 MB, untouched (no page is faulted in) ...
+        if block:
+            start = -(-block // huge) * huge
+            libc.madvise(start, (block + size) // huge * huge - start, 14)  # MADV_HUGEPAGE
+            libc.free(block)  # ... and stays the heap's free top, where the next large blocks come from
     except (OSError, ValueError, AttributeError):
         pass
 
