@@ -531,3 +531,24 @@ def test_the_statements_not_walked_for_guards_can_hold_none() -> None:
     for name in p._NO_GUARD_BELOW:
         assert name in below, name
         assert "expr" not in reaches(name), name
+
+
+def _unquote_char_by_char(token: str) -> str:
+    """The string rule of spec/README.md, read one character at a time (``\\n``, ``\\t``, ``\\`` + any other
+    character: that character; then the whitespace runs made single spaces)."""
+    body, out, i = token[1:-1], [], 0
+    while i < len(body):
+        if body[i] == "\\" and i + 1 < len(body):
+            out.append({"n": "\n", "t": "\t"}.get(body[i + 1], body[i + 1]))
+            i += 2
+        else:
+            out.append(body[i])
+            i += 1
+    return " ".join("".join(out).split())
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.text(alphabet=st.sampled_from(list('ab \t\n\\"nt\u00e9\u2028')), max_size=20))
+def test_unquote_reads_a_string_as_the_rule_says(body: str) -> None:
+    """With or without escapes (the parser copies a string without one whole: issue 30)."""
+    assert p._unquote(f'"{body}"') == _unquote_char_by_char(f'"{body}"')
