@@ -60,6 +60,13 @@ def _same(text: str, monkeypatch: pytest.MonkeyPatch | None = None) -> None:
         assert _outcome(SWITCHING, text) == expected
 
 
+def test_the_parsers_keywords_are_matched_as_literals() -> None:
+    """The grammar's plain-string terminals (its keywords and marks) are the literal path's, the others compiled."""
+    stand_in = p._parser().parser.lexer.root_lexer.re
+    literal = {t.name for t in p._parser().terminals if isinstance(t.pattern, lark.lexer.PatternStr)}
+    assert literal and set(stand_in._literals) == literal
+
+
 def test_the_parser_lexes_terminal_by_terminal() -> None:
     """The speed-up is in place: every state's scanner of the parser is the stand-in's (if lark changes the
     structure :func:`lexing.terminalwise` looks for, this fails rather than the speed-up silently going away)."""
@@ -88,27 +95,38 @@ def test_generated_specs_lex_as_with_larks_scanners(text: str, monkeypatch: pyte
     _same(text, monkeypatch)
 
 
-ALTERNATION = [("KW", "ab"), ("NAME", "[a-z]+"), ("NUM", "-?[0-9]+(\\.[0-9]+)?"), ("ARROW", "->"), ("DASH", "-"),
-               ("WS", "(?:[ \t\n])+")]
+LITERALS = {"KW": "ab", "ARROW": "->", "DASH": "-", "DOTS": ".."}
+ALTERNATION = [("NAME", "[a-z]+"), ("NUM", "-?[0-9]+(\\.[0-9]+)?"), ("WS", "(?:[ \t\n])+"),
+               *((name, re.escape(text)) for name, text in LITERALS.items())]
 
 
 @settings(max_examples=300, deadline=None)
-@given(text=st.text(alphabet="ab-0.9> \nz", max_size=12), order=st.permutations(ALTERNATION))
-def test_an_alternation_matches_as_re_does(text: str, order: list[tuple[str, str]]) -> None:
-    """At every position, ``match`` and ``fullmatch`` find what ``re``'s compiled alternation finds (the same text and
-    the same terminal), in whatever order the terminals come."""
-    stand_in = lexing._TerminalwiseRe(dict(ALTERNATION))
+@given(text=st.text(alphabet="ab-0.9> \nz", max_size=12), order=st.permutations(ALTERNATION),
+       literal=st.booleans())
+def test_an_alternation_matches_as_re_does(text: str, order: list[tuple[str, str]], literal: bool) -> None:
+    """At every position (also before the text and past its end), ``match`` and ``fullmatch`` find what ``re``'s
+    compiled alternation finds (the same text, terminal and span), in whatever order the terminals come, with the
+    plain strings matched as literals or compiled."""
+    stand_in = lexing._TerminalwiseRe(dict(ALTERNATION), LITERALS if literal else None)
     pattern = "|".join(f"(?P<{name}>{regexp})" for name, regexp in order)
     ours, theirs = stand_in.compile(pattern), re.compile(pattern)
     assert isinstance(ours, lexing._Alternation)
 
-    def seen(found: re.Match[str] | None) -> object:
-        return None if found is None else (found.group(0), found.lastgroup, found.span())
+    def seen(found: object) -> object:
+        if found is None:
+            return None
+        assert isinstance(found, (re.Match, lexing._LiteralMatch))
+        return (found.group(0), found.group(), found.lastgroup, found.span(), found.span(found.lastgroup or 0),
+                found.start(), found.end())  # not lastindex: a group's number is its place in the alternation
 
-    for pos in range(len(text) + 1):
+    for pos in range(-1, len(text) + 2):
+        for endpos in (len(text) - 1, len(text) + 5, -1):
+            assert seen(ours.match(text, pos, endpos)) == seen(theirs.match(text, pos, endpos)), (pos, endpos)
         assert seen(ours.match(text, pos)) == seen(theirs.match(text, pos))
-        assert seen(ours.match(text, pos, len(text) - 1)) == seen(theirs.match(text, pos, len(text) - 1))
+        assert seen(ours.fullmatch(text, pos)) == seen(theirs.fullmatch(text, pos))
     assert seen(ours.fullmatch(text)) == seen(theirs.fullmatch(text))
+    keyword = next(iter(LITERALS.values()))
+    assert seen(stand_in.match("[a-z]+", keyword)) == seen(re.match("[a-z]+", keyword))  # lark's _get_match
 
 
 def test_other_patterns_are_left_to_re() -> None:
