@@ -28,7 +28,7 @@ def _plain() -> lark.Lark:
 
 
 PLAIN = _plain()
-SWITCHING = _plain()  # terminal by terminal for 3 tries, then each state's whole alternation
+SWITCHING = _plain()  # terminal by terminal for 3 tries (in _same), then each state's whole alternation
 assert lexing.terminalwise(SWITCHING)
 
 
@@ -52,11 +52,13 @@ def _outcome(parser: lark.Lark, text: str) -> object:
     return shape(tree)
 
 
-def _same(text: str, monkeypatch: pytest.MonkeyPatch | None = None) -> None:
+def _same(text: str) -> None:
+    """The parser's outcome is lark's, and so is that of a parser whose scanners switch to their whole alternation
+    after 3 tries."""
     expected = _outcome(PLAIN, text)
     assert _outcome(p._parser(), text) == expected
-    if monkeypatch is not None:
-        monkeypatch.setattr(lexing, "WHOLE_AFTER", 3)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(lexing, "WHOLE_AFTER", 3)
         assert _outcome(SWITCHING, text) == expected
 
 
@@ -75,24 +77,23 @@ def test_the_parser_lexes_terminal_by_terminal() -> None:
 
 
 @pytest.mark.parametrize("path", COMMITTED, ids=lambda path: str(path.relative_to(REPO)))
-def test_every_committed_file_lexes_as_with_larks_scanners(path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    _same(path.read_text("utf-8"), monkeypatch)
+def test_every_committed_file_lexes_as_with_larks_scanners(path: Path) -> None:
+    _same(path.read_text("utf-8"))
 
 
-FUZZ = settings(max_examples=200, deadline=None,
-                suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+FUZZ = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 @FUZZ
 @given(ops=st.lists(mutation, min_size=1, max_size=6))
-def test_mutated_specs_lex_and_fail_as_with_larks_scanners(ops: list[tuple], monkeypatch: pytest.MonkeyPatch) -> None:  # type: ignore[type-arg]
-    _same(mutate(OPPORTUNIST_TEXT, ops), monkeypatch)
+def test_mutated_specs_lex_and_fail_as_with_larks_scanners(ops: list[tuple]) -> None:  # type: ignore[type-arg]
+    _same(mutate(OPPORTUNIST_TEXT, ops))
 
 
 @FUZZ
 @given(text=_GRAMMAR_STRATEGY)
-def test_generated_specs_lex_as_with_larks_scanners(text: str, monkeypatch: pytest.MonkeyPatch) -> None:
-    _same(text, monkeypatch)
+def test_generated_specs_lex_as_with_larks_scanners(text: str) -> None:
+    _same(text)
 
 
 LITERALS = {"KW": "ab", "ARROW": "->", "DASH": "-", "DOTS": ".."}
@@ -140,3 +141,14 @@ def test_other_patterns_are_left_to_re() -> None:
     with pytest.raises(re.error):  # re's own error, as lark would get it
         stand_in.compile("(?P<KW>ab)|(?P<KW>ab)")
     assert stand_in.match("a+", "aa").group(0) == "aa" and stand_in.error is re.error
+
+
+def test_a_long_file_lexes_as_with_larks_scanners_once_the_scanners_are_whole() -> None:
+    """Past :data:`lexing.WHOLE_AFTER` tries a scanner is its compiled alternation (a large file pays one compile per
+    state, as with lark's own): the tokens stay lark's."""
+    text = "\n".join([OPPORTUNIST_TEXT] * 8)
+    parser = _plain()
+    assert lexing.terminalwise(parser)
+    assert _outcome(parser, text) == _outcome(PLAIN, text)
+    scanners = [one._scanner for one in parser.parser.lexer.lexers.values() if one._scanner is not None]
+    assert any(mre._whole is not None for scanner in scanners for mre in scanner._mres)

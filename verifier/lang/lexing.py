@@ -119,7 +119,9 @@ class _TerminalwiseRe:
 
 class _Alternation:
     """A compiled ``(?P<A>a)|(?P<B>b)|...``: ``match`` and ``fullmatch`` try the terminals in order (the first that
-    matches wins, as in the alternation) until :data:`WHOLE_AFTER` tries, then use the alternation compiled."""
+    matches wins, as in the alternation) until :data:`WHOLE_AFTER` tries, then are the alternation's own, compiled
+    (bound on the instance, so that lark calls them with no step of ours between: a large file lexes as fast as
+    with lark's scanners)."""
 
     def __init__(self, pattern: str, flags: int, terminals: list[_Terminal]):
         self.pattern, self.flags = pattern, flags
@@ -130,10 +132,12 @@ class _Alternation:
     def whole(self) -> re.Pattern[str]:
         if self._whole is None:
             self._whole = re.compile(self.pattern, self.flags)
+            self.match = self._whole.match  # type: ignore[method-assign]
+            self.fullmatch = self._whole.fullmatch  # type: ignore[method-assign]
         return self._whole
 
     def match(self, string: str, pos: int = 0, endpos: int = sys.maxsize) -> _Found | None:
-        if self._whole is not None or self._tries >= WHOLE_AFTER:
+        if self._tries >= WHOLE_AFTER:
             return self.whole().match(string, pos, endpos)
         for terminal in self._terminals:
             self._tries += 1
@@ -143,7 +147,7 @@ class _Alternation:
         return None
 
     def fullmatch(self, string: str, pos: int = 0, endpos: int = sys.maxsize) -> _Found | None:
-        if self._whole is not None or self._tries >= WHOLE_AFTER:
+        if self._tries >= WHOLE_AFTER:
             return self.whole().fullmatch(string, pos, endpos)
         for terminal in self._terminals:
             self._tries += 1
