@@ -406,3 +406,16 @@ def test_a_fuzzed_failure_is_in_the_headline_whatever_checks_exit_code() -> None
     assert stale["fuzz_failed"] == ["no-collision"] and stale["fuzz_idle"] == ["perception"]
     html = (Path(__file__).resolve().parent.parent / "reports" / "Follower" / "index.html").read_text("utf-8")
     assert 'class="verdict v1"><strong>No obligation is violated, but fuzzing found a failure of no-collision.' in html
+
+
+def test_the_report_command_names_a_fuzzed_failure_in_its_summary_line(tmp_path: Path,
+                                                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    from verifier.cli import main
+
+    monkeypatch.chdir(Path(__file__).resolve().parent.parent)
+    out = io.StringIO()
+    code = main(["report", "spec/opportunist_follower.spec", "--fuzz", "reports/fuzz/opportunist_follower.json",
+                 "-o", str(tmp_path / "r")], out=out, err=io.StringIO())
+    assert code == 0  # the exit code stays check's
+    assert out.getvalue().startswith("bvverify report spec/opportunist_follower.spec: 33 proved, 3 held, 0 violated, "
+                                     "0 unknown; fuzzing found a failure of no-collision\n"), out.getvalue()
