@@ -211,10 +211,9 @@ def _simulation_figures(vehicle: Vehicle, scratch: Path, runs: Sequence[ClosedLo
 
 def _fuzzed(fuzz: dict[str, Any] | None) -> str:
     """What the ``--fuzz`` document found that is no pass, for the summary line (the exit code stays check's)."""
-    from verifier.report.data import with_fuzz
+    from verifier.report.data import fuzz_findings
 
-    shown = with_fuzz({"verdict": "", "exit_code": 0}, fuzz)
-    return f"; {shown['verdict'].removeprefix('no obligation is violated, but ')}" if shown["verdict"] else ""
+    return "".join(f"; {finding}" for finding in fuzz_findings(fuzz))
 
 
 def _counts(report: CheckReport) -> str:

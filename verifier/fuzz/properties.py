@@ -36,13 +36,14 @@ motion is *beyond the body*: neither exercised nor passed, and counted apart.  A
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 from verifier.counterexamples import json_of
 from verifier.model import Contract, Motion, Vehicle
 from verifier.results import Status
 from verifier.sim.contracts import ATTRIBUTABLE, beyond_the_body, judge, margin
-from verifier.sim.search import aimed_at
+from verifier.sim.search import witness_motions
 from verifier.sim.mate import MatePath, parse_mate
 from verifier.sim.run import Controller, FleeWitness, Trajectory, simulate_closed_loop
 from verifier.sim.vehicle import Body
@@ -162,11 +163,10 @@ def _contract(name: str, context: Context, trajectory: Trajectory, mate_path: Ma
     failure = verdict.counterexample(mate_path.name)
     details.update(failure.to_json() if failure is not None else {})
     if set(verdict.broken) <= ATTRIBUTABLE:
-        aimed = aimed_at(text, context.vehicle, context.body, context.witness) if text is not None else None
-        for path, against in ((mate_path, ""), (parse_mate(aimed, mate_path.name) if aimed else None,
-                                                " against the same adversary aimed at it")):
-            if path is None:
-                continue
+        motions = witness_motions(text, context.vehicle, context.body, context.witness) if text else iter(())
+        next(motions, None)  # the motion itself: judged as mate_path, whose run is kept under key
+        aimed = ((parse_mate(m, mate_path.name), " against the same adversary aimed at it") for m in motions)
+        for path, against in itertools.chain([(mate_path, "")], aimed):
             witness = judge(contract, context.simulate_witness(path, key + against), path, context.body)
             if beyond_the_body(verdict, witness):
                 return Outcome(name, False, False, None,

@@ -59,26 +59,37 @@ def fuzz_evidence(document: dict[str, Any] | None) -> dict[str, Any] | None:
                            for p in document.get("properties", [])]}
 
 
-def with_fuzz(summary_: dict[str, Any], fuzz: dict[str, Any] | None) -> dict[str, Any]:
-    """The summary with the fuzz evidence beside it, its headline saying what fuzzing found that is no pass,
-    whatever check's own exit code (a green "nothing is violated" above a fuzzed counterexample would be read as a
-    pass): a failure (``fuzz --json`` status ``failed``), an expected finding no longer found (``stale``), a property
-    no example exercised (``not exercised``).  ``fuzz_failed``: the failed and stale properties."""
+def fuzz_findings(fuzz: dict[str, Any] | None) -> list[str]:
+    """What a ``fuzz --json`` document found that is no pass, in words: a failure (status ``failed``), an expected
+    finding no longer found (``stale``), a property no example exercised (``not exercised``)."""
     properties = (fuzz or {}).get("properties", [])
-    failed = [p["property"] for p in properties if p.get("status") == "failed"]
-    stale = [p["property"] for p in properties if p.get("status") == "stale"]
-    idle = [p["property"] for p in properties if p.get("status") == "not exercised"]
-    found = ([f"fuzzing found {'a failure' if len(failed) == 1 else 'failures'} of {', '.join(failed)}"] if failed
-             else []) + ([f"fuzzing no longer finds the expected finding of {', '.join(stale)} (stale)"] if stale
-                         else []) + ([f"fuzzing exercised {', '.join(idle)} with no example (not a pass)"] if idle
-                                     else [])
-    verdict = summary_["verdict"]
+    named = {status: [p["property"] for p in properties if p.get("status") == status]
+             for status in ("failed", "stale", "not exercised")}
+    found = []
+    if named["failed"]:
+        found.append(f"fuzzing found {'a failure' if len(named['failed']) == 1 else 'failures'} of "
+                     f"{', '.join(named['failed'])}")
+    if named["stale"]:
+        found.append(f"fuzzing no longer finds the expected finding of {', '.join(named['stale'])} (stale)")
+    if named["not exercised"]:
+        found.append(f"fuzzing exercised {', '.join(named['not exercised'])} with no example (not a pass)")
+    return found
+
+
+def with_fuzz(base: dict[str, Any], fuzz: dict[str, Any] | None) -> dict[str, Any]:
+    """The summary with the fuzz evidence beside it, its headline saying what fuzzing found that is no pass
+    (:func:`fuzz_findings`), whatever check's own exit code: a green "nothing is violated" above a fuzzed
+    counterexample would be read as a pass.  ``fuzz_failed``: the failed and stale properties; ``fuzz_idle``: those
+    no example exercised."""
+    properties = (fuzz or {}).get("properties", [])
+    found = "; ".join(fuzz_findings(fuzz))
+    verdict = base["verdict"]
     if found:
-        verdict = {0: f"no obligation is violated, but {'; '.join(found)}",
-                   1: f"{verdict}; {'; '.join(found)}",
-                   3: f"no obligation is violated and some are unknown (not a pass); {'; '.join(found)}"
-                   }[summary_["exit_code"]]
-    return {**summary_, "verdict": verdict, "fuzz": fuzz, "fuzz_failed": failed + stale, "fuzz_idle": idle}
+        verdict = {0: f"no obligation is violated, but {found}", 1: f"{verdict}; {found}",
+                   3: f"no obligation is violated and some are unknown (not a pass); {found}"}[base["exit_code"]]
+    return {**base, "verdict": verdict, "fuzz": fuzz,
+            "fuzz_failed": [p["property"] for p in properties if p.get("status") in ("failed", "stale")],
+            "fuzz_idle": [p["property"] for p in properties if p.get("status") == "not exercised"]}
 
 
 def _fuzz_failure(spec: object, failure: object) -> dict[str, Any] | None:

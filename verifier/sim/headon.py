@@ -35,8 +35,9 @@ reachable, or no motion of the class exercises the contract within ``H`` (vacuou
 when the guarantee is a clearance of the whole run and k-induction closes (unbounded).
 
 **A design the encoding does not cover** (a circuit that reads the tick context: range rate, wheel levels,
-carried state) is never proved.  A seeded search simulates :data:`FALSIFY_MOTIONS` motions of the class (a
-start near either end of the range or anywhere, one to three stretches of constant speed): the first on
+carried state; or a body whose sensor has a dead zone) is never proved.  A seeded search simulates
+:data:`FALSIFY_MOTIONS` motions of the class (a start near either end of the range or anywhere, one to three
+stretches of constant speed): the first on
 which the design breaks the contract and the flee witness does not is a counterexample (*violated*, the
 simulator's verdict, its ``.mate`` exact in decimals); else *unknown*, saying how many sampled motions
 exercised the contract.
@@ -56,10 +57,10 @@ from verifier.model import Contract, ContractClause, Vehicle
 from verifier.records import record
 from verifier.results import Status
 from verifier.sim.contracts import ATTRIBUTABLE, EPISODE_THRESHOLD, episodes_of, samples
-from verifier.sim.mate import parse_mate
+from verifier.sim.mate import exact_decimal, parse_mate
 from verifier.sim.perception import make_perception, sample_offsets
 from verifier.sim.run import Controller, simulate_closed_loop, tick_figures
-from verifier.sim.search import find_counterexample, not_encoded
+from verifier.sim.search import Found, find_counterexample, not_encoded
 from verifier.sim.vehicle import Body
 
 __all__ = ["REPLAY_MARGIN", "HeadOnClass", "HeadOnResult", "decision_table", "headon_no_collision", "line_mate_text",
@@ -474,39 +475,26 @@ def _decimal(value: Fraction, places: int = 9) -> Fraction:
     return Fraction(round(value * 10**places), 10**places)
 
 
-def _text(value: Fraction) -> str:
-    """The exact decimal of ``value`` (a terminating fraction), without trailing zeros."""
-    sign = "-" if value < 0 else ""
-    value = abs(value)
-    whole, rest = divmod(value.numerator, value.denominator)
-    digits = ""
-    while rest and len(digits) < 30:
-        rest *= 10
-        digit, rest = divmod(rest, value.denominator)
-        digits += str(digit)
-    return sign + str(whole) + (f".{digits}" if digits else "")
-
-
 def line_mate_text(body: Body, start: Fraction, speeds: Sequence[Fraction], why: str) -> str:
     """A ``.mate`` script of the head-on motion: ``start`` metres ahead, then one segment per control tick
     (its distance the speed times the tick exactly, so the segments end on the tick times)."""
     x0, y0, heading = body.start
     dt = Fraction(body.control_tick)
     lines = [f"# bvverify headon: {why}",
-             f"# the mate starts {_text(start)} m ahead on the heading line; per tick of {body.control_tick:g} s "
-             f"its speed along the line (+ away): {' '.join(_text(w) for w in speeds)}",
+             f"# the mate starts {exact_decimal(start)} m ahead on the heading line; per tick of {body.control_tick:g} s "
+             f"its speed along the line (+ away): {' '.join(exact_decimal(w) for w in speeds)}",
              f"start {x0 + float(start) * math.cos(heading):.12f} {y0 + float(start) * math.sin(heading):.12f} "
              f"{math.degrees(heading):.12f}"]
     facing = 1  # +1: the mate faces away from the vehicle (the heading), -1: toward it
     for w in speeds:
         if w == 0:
-            lines.append(f"pause {_text(dt)}")
+            lines.append(f"pause {exact_decimal(dt)}")
             continue
         direction = 1 if w > 0 else -1
         if direction != facing:
             lines.append("turn 180")
             facing = direction
-        lines.append(f"line {_text(abs(w) * dt)} speed {_text(abs(w))}")
+        lines.append(f"line {exact_decimal(abs(w) * dt)} speed {exact_decimal(abs(w))}")
     return "\n".join(lines) + "\n"
 
 
@@ -850,28 +838,26 @@ def _contextual(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnC
     if turn is not None:
         why += (f", and it turns on motions of the class (the mate standing still {klass.start[0]:g} m ahead: the "
                 f"wheels differ from tick {turn}), where no one-dimensional encoding is exact")
-    found, exercised = _falsify(vehicle, body, contract, klass)
+    found = _falsify(vehicle, body, contract, klass)
     searched = f"a seeded search of {FALSIFY_MOTIONS} motions of the class"
-    if found is not None:
-        motion, message = found
+    if found.mate is not None:
         return HeadOnResult(contract.id, Status.VIOLATED, f"refuted by a motion of the class, found by {searched} and "
-                            f"judged by the simulator: {message} (not by the exact encoding: {why})", klass, "none",
-                            mate=motion)
-    tried = (f"{exercised} of them exercised it; a search is not a proof" if exercised else
+                            f"judged by the simulator: {found.message} (not by the exact encoding: {why})", klass,
+                            "none", mate=found.mate)
+    tried = (f"{found.exercised} of them exercised it; a search is not a proof" if found.exercised else
              f"vacuous: none of them exercised it within {klass.horizon} ticks")
     return HeadOnResult(contract.id, Status.UNKNOWN, f"{why}: not decided ({searched} found no counterexample; "
                         f"{tried})", klass, "none", mate=text if turn is not None else None)
 
 
 def _falsify(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnClass,
-             motions: int = FALSIFY_MOTIONS) -> tuple[tuple[str, str] | None, int]:
+             motions: int = FALSIFY_MOTIONS) -> Found:
     """The first sampled motion of the class on which the design breaks ``contract`` and the flee witness does
-    not (its ``.mate`` text and the verdict's message), and how many motions exercised the contract."""
+    not, and how many motions exercised the contract (:func:`verifier.sim.search.find_counterexample`)."""
     rng = random.Random(f"headon {contract.id} {klass.start} {klass.speed} {klass.horizon}")
     texts = (line_mate_text(body, *_sampled_line_motion(rng, klass), "a sampled motion of the class")
              for _ in range(motions))
-    found = find_counterexample(vehicle, body, contract, texts, "headon-sampled")
-    return ((found.mate, found.message) if found.mate is not None else None), found.exercised
+    return find_counterexample(vehicle, body, contract, texts, "headon-sampled")
 
 
 def _sampled_line_motion(rng: random.Random, klass: HeadOnClass) -> tuple[Fraction, list[Fraction]]:

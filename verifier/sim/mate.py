@@ -26,6 +26,7 @@ import math
 import re
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
+from fractions import Fraction
 from pathlib import Path
 from typing import NamedTuple
 
@@ -36,7 +37,20 @@ from verifier.model import Span
 from verifier.sim.vehicle import Pose, read_text
 from verifier.records import record
 
-__all__ = ["MatePath", "Segment", "load_mate", "parse_mate"]
+__all__ = ["MatePath", "Segment", "exact_decimal", "load_mate", "parse_mate"]
+
+def exact_decimal(value: Fraction) -> str:
+    """The decimal of ``value`` without trailing zeros, for the tools that write ``.mate`` files: exact when it
+    terminates within 30 places (every speed and tick they write: decimals times binary fractions), else cut there
+    (a run is always judged on the text as written, so the cut changes no verdict, only where a segment ends)."""
+    sign = "-" if value < 0 else ""
+    whole, rest = divmod(abs(value.numerator), value.denominator)
+    digits = ""
+    while rest and len(digits) < 30:
+        digit, rest = divmod(rest * 10, value.denominator)
+        digits += str(digit)
+    return sign + str(whole) + (f".{digits}" if digits else "")
+
 
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_-]*\Z")
 

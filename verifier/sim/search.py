@@ -3,7 +3,7 @@ that reads the tick context -- its range rate, wheel levels or carried state -- 
 zone).
 
 A search refutes; it never proves.  Each candidate motion is a ``.mate`` text, simulated and judged as ``sim`` judges
-it (:func:`counterexample`): the first motion on which the design breaks the contract and the flee witness does not
+it (:func:`find_counterexample`): the first motion on which the design breaks the contract and the flee witness does not
 (the fuzzer's rule, :func:`verifier.sim.contracts.beyond_the_body`) is the counterexample, and its text is what
 ``sim`` replays, so the replay gives the same verdict and the same figures by construction.
 
@@ -29,13 +29,13 @@ from verifier.results import Status
 from verifier.concrete.stimulus import reads_context
 from verifier.records import record
 from verifier.sim.contracts import ATTRIBUTABLE, Verdict, beyond_the_body, judge, samples
-from verifier.sim.mate import MatePath, parse_mate
+from verifier.sim.mate import MatePath, exact_decimal, parse_mate
 from verifier.sim.planar import PlanarClass
 from verifier.sim.run import Controller, FleeWitness, Trajectory, simulate_closed_loop
 from verifier.sim.vehicle import Body, Pose
 
 __all__ = ["ADVERSARY", "PLANAR_MOTIONS", "PLANAR_SECONDS", "REPLAN", "SEEN_BEFORE", "Found", "adversary_motion",
-           "aimed_at", "find_counterexample", "not_encoded", "planar_mate_text", "planar_motions"]
+           "aimed_at", "find_counterexample", "not_encoded", "planar_mate_text", "planar_motions", "witness_motions"]
 
 _T = TypeVar("_T")
 
@@ -103,14 +103,21 @@ def _witness_fails_too(verdict: Verdict, contract: Contract, vehicle: Vehicle, b
                        witness: FleeWitness) -> bool:
     """Whether the flee witness breaks what the design broke, on the same motion or, for an adversary, on the same
     adversary aimed at the witness."""
-    for motion in (text, aimed_at(text, vehicle, body, witness)):
-        if motion is None:
-            continue
+    for motion in witness_motions(text, vehicle, body, witness):
         mate = parse_mate(motion, "flee-witness")
         flee = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick, controller=witness)
         if beyond_the_body(verdict, judge(contract, flee, mate, body)):
             return True
     return False
+
+
+def witness_motions(text: str, vehicle: Vehicle, body: Body, witness: FleeWitness) -> Iterator[str]:
+    """The motions the flee witness is judged on before a failure counts against the design: ``text`` itself, then,
+    for an adversary, the same adversary aimed at the witness (built only when asked for: it simulates)."""
+    yield text
+    aimed = aimed_at(text, vehicle, body, witness)
+    if aimed is not None:
+        yield aimed
 
 
 SEEN_BEFORE = 8
@@ -150,31 +157,18 @@ def planar_mate_text(body: Body, start: tuple[Fraction, Fraction], steps: list[t
     final pause of one tick (``dt``: the body's control tick unless given)."""
     tick = Fraction(body.control_tick if dt is None else dt).limit_denominator(10**6)
     heading = next((h for h, v in steps if v > 0), Fraction(0))
-    lines = [f"# bvverify: {why}", f"start {_exact(start[0])} {_exact(start[1])} {_exact(heading)}"]
+    lines = [f"# bvverify: {why}", f"start {exact_decimal(start[0])} {exact_decimal(start[1])} {exact_decimal(heading)}"]
     for angle, speed in steps:
         if speed == 0:
-            lines.append(f"pause {_exact(tick)}")
+            lines.append(f"pause {exact_decimal(tick)}")
             continue
         turn = (angle - heading + 180) % 360 - 180
         if turn:
-            lines.append(f"turn {_exact(turn)}")
+            lines.append(f"turn {exact_decimal(turn)}")
             heading = angle
-        lines.append(f"line {_exact(speed * tick)} speed {_exact(speed)}")
-    lines.append(f"pause {_exact(tick)}")
+        lines.append(f"line {exact_decimal(speed * tick)} speed {exact_decimal(speed)}")
+    lines.append(f"pause {exact_decimal(tick)}")
     return "\n".join(lines) + "\n"
-
-
-def _exact(value: Fraction) -> str:
-    """The exact decimal of a terminating fraction."""
-    sign = "-" if value < 0 else ""
-    whole, rest = divmod(abs(value.numerator), value.denominator)
-    digits = ""
-    while rest and len(digits) < 30:
-        digit, rest = divmod(rest * 10, value.denominator)
-        digits += str(digit)
-    if rest:
-        raise ValueError(f"{value} has no decimal of 30 places")  # a motion written inexactly would replay another
-    return sign + str(whole) + (f".{digits}" if digits else "")
 
 
 class _Draws(Protocol):
