@@ -27,6 +27,8 @@ from verifier import api
 from verifier.cli import main
 from verifier.results import Status
 from verifier.sim.headon import HeadOnClass, prove_headon
+from verifier.sim.mate import parse_mate
+from verifier.sim.run import simulate_closed_loop
 from verifier.sim.vehicle import load_body
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -119,12 +121,19 @@ def _follower_headon(spec: Path):  # type: ignore[no-untyped-def]
 
 
 def test_a_sensor_blind_below_half_a_metre_is_refuted_on_the_follower(tmp_path: Path) -> None:
-    original = _follower_headon(_follower(tmp_path / "original"))
-    assert original.status is Status.UNKNOWN and "found no counterexample" in original.message, original.message
+    # the follower itself fails no-collision over this class (tests/test_headon_reach.py), so the seeded mistake is
+    # shown by what its counterexample does: the mate comes within 0.5 m and is not seen there, the dead zone's work
     blind = _follower(tmp_path / "blind", dead_zone=0.5)
     result = _follower_headon(blind)
     assert result.status is Status.VIOLATED and result.mate is not None, result.message
     assert "dead zone" in result.message
+    vehicle = api.load(blind)
+    body = load_body(blind.parent.parent / "models" / "vehicles" / "follower.vehicle")
+    mate = parse_mate(result.mate, "blind")
+    run = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick)
+    unseen_near = [t for t in run.ticks if math.hypot(t.mate[0] - t.pose[0], t.mate[1] - t.pose[1]) < 0.5
+                   and t.track[0][0] is None]
+    assert unseen_near, "the counterexample never puts the mate in the dead zone"
     saved = tmp_path / "motion.mate"
     saved.write_text(result.mate, "utf-8")
     out = io.StringIO()
@@ -144,10 +153,14 @@ def test_a_dead_zone_must_lie_inside_the_nearest_radius(tmp_path: Path) -> None:
     assert "Traceback" not in err.getvalue()
 
 
-def test_a_dead_zone_is_never_proved_by_the_encodings_that_do_not_model_it(tmp_path: Path) -> None:
+def test_a_dead_zone_is_proved_only_by_the_exploration_that_models_it(tmp_path: Path) -> None:
+    # the exact encoding does not model a dead zone; the exploration with the mate symbolic does (its perception is
+    # the simulator's), and a 5 cm dead zone is far inside the 0.2 m clearance, so the repaired design keeps clear
     blind = _copy(tmp_path / "blind", edit_body=(r"^proximity_radii = .*$", "\\g<0>\nmin_range = 0.05"))
     result = _headon(blind, "no-collision")  # proved for every horizon without the dead zone
-    assert result.status is not Status.PROVED and "dead zone" in result.message, result.message
+    assert "dead zone" in result.message and "bounded model checking" not in result.message, result.message
+    assert result.status is Status.PROVED and "mate symbolic" in result.message and result.extent == "bounded", \
+        result.message
     vehicle = api.load(blind)
     body = load_body(blind.parent.parent / "models" / "vehicles" / "opportunist.vehicle")
     assert body.min_range == 0.05

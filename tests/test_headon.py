@@ -194,10 +194,14 @@ def test_the_followers_escape_faster_is_refuted_by_a_searched_motion_of_the_clas
 
 
 def test_a_search_that_finds_nothing_says_how_many_motions_exercised_the_contract() -> None:
+    # within 8 ticks the exploration keeps the 500 most dangerous states a tick and meets no collision, which is no
+    # proof once states were dropped; the seeded search then finds nothing either (at 30 ticks both refute it:
+    # tests/test_headon_reach.py)
     vehicle = api.load(ROOT / "spec" / "opportunist_follower.spec")
     body = load_body(default_body_path(vehicle))
-    result = prove_headon(vehicle, body, _contract(vehicle), HeadOnClass((1.0, 2.0), 0.3, 30))
+    result = prove_headon(vehicle, body, _contract(vehicle), HeadOnClass((1.0, 2.0), 0.3, 8))
     assert result.status is Status.UNKNOWN and "found no counterexample" in result.message, result.message
+    assert "is not a proof" in result.message and "dropped" in result.message, result.message
     exercised = int(re.search(r"; (\d+) of them exercised it", result.message).group(1))  # type: ignore[union-attr]
     assert exercised > 0
 

@@ -828,8 +828,12 @@ FALSIFY_MOTIONS = 400
 def _contextual(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnClass) -> HeadOnResult:
     """A circuit that reads the tick context, or a body with a dead zone: not encoded.  When the design turns on
     the class's simplest motion (the mate standing still at the nearest start), that motion is given: the loop
-    leaves the line on it.  A seeded search over :data:`FALSIFY_MOTIONS` motions of the class (:func:`_falsify`)
-    may still refute the contract with a concrete motion the simulator judges, never prove it."""
+    leaves the line on it.  A clearance of the whole run is decided by exploring the vehicle's states with the mate
+    symbolic (:mod:`verifier.sim.headon_reach`): refuted by a traced motion the simulator judges, proved when every
+    state up to the horizon was expanded; otherwise, and for every other contract, a seeded search over
+    :data:`FALSIFY_MOTIONS` motions of the class (:func:`_falsify`) may still refute it, never prove it."""
+    from verifier.sim.headon_reach import reach_clearance
+
     text = line_mate_text(body, _fraction(klass.start[0]), [Fraction(0)] * klass.horizon, "the mate stands still")
     mate = parse_mate(text, "headon-still")
     trajectory = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick)
@@ -838,6 +842,21 @@ def _contextual(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnC
     if turn is not None:
         why += (f", and it turns on motions of the class (the mate standing still {klass.start[0]:g} m ahead: the "
                 f"wheels differ from tick {turn}), where no one-dimensional encoding is exact")
+    explored = ""
+    if _state_invariant(contract):
+        reach = reach_clearance(vehicle, body, contract, klass.start, klass.speed, klass.horizon)
+        over = (f"an exploration of the vehicle's states with the mate symbolic ({reach.windows} windows over "
+                f"{reach.ticks} ticks, at most {max(reach.states, default=1)} states a tick)")
+        if reach.status == "violated":
+            return HeadOnResult(contract.id, Status.VIOLATED, f"refuted by a motion of the class traced from {over} and "
+                                f"judged by the simulator: {reach.message} (not by the exact encoding: {why})", klass,
+                                "none", mate=reach.mate)
+        if reach.status == "proved":
+            return HeadOnResult(contract.id, Status.PROVED, f"holds for {klass.text(body.control_tick)}: proved by "
+                                f"{over}, every state expanded, no window within the clearance (bounded: nothing is "
+                                f"claimed after tick {klass.horizon}; not by the exact encoding: {why})", klass,
+                                "bounded")
+        explored = f"{over} is not a proof: {reach.message}; "
     found = _falsify(vehicle, body, contract, klass)
     searched = f"a seeded search of {FALSIFY_MOTIONS} motions of the class"
     if found.mate is not None:
@@ -846,8 +865,8 @@ def _contextual(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnC
                             "none", mate=found.mate)
     tried = (f"{found.exercised} of them exercised it; a search is not a proof" if found.exercised else
              f"vacuous: none of them exercised it within {klass.horizon} ticks")
-    return HeadOnResult(contract.id, Status.UNKNOWN, f"{why}: not decided ({searched} found no counterexample; "
-                        f"{tried})", klass, "none", mate=text if turn is not None else None)
+    return HeadOnResult(contract.id, Status.UNKNOWN, f"{why}: not decided ({explored}{searched} found no "
+                        f"counterexample; {tried})", klass, "none", mate=text if turn is not None else None)
 
 
 def _falsify(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnClass,
