@@ -163,3 +163,11 @@ def test_the_closest_approach_of_a_traced_motion_is_the_simulators(tmp_path: Pat
     run = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick)
     closest = min(s.distance for s in samples(run, mate, body.axle_length))
     assert f"{closest:.3f} m" in reach.message
+
+
+def test_a_contract_whose_episodes_cannot_fit_in_the_horizon_is_vacuous_not_searched() -> None:
+    vehicle, body = _spec("opportunist_follower.spec")
+    follow = next(c for c in vehicle.contracts if c.id == "follow-slower")  # ticks >= 32
+    result = prove_headon(vehicle, body, follow, HeadOnClass((1.0, 2.0), 0.3, 30))
+    assert result.status is Status.UNKNOWN and result.message.startswith("vacuous: an episode it judges lasts at "
+                                                                         "least 32 ticks"), result.message

@@ -834,6 +834,12 @@ def _contextual(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnC
     :data:`FALSIFY_MOTIONS` motions of the class (:func:`_falsify`) may still refute it, never prove it."""
     from verifier.sim.headon_reach import reach_clearance
 
+    ticks, settle = contract.clause("ticks"), contract.clause("settle")
+    need = max(int((ticks.value or 0) if ticks else 0), int((settle.value or 0) + 1 if settle else 0))
+    if need > klass.horizon:
+        return HeadOnResult(contract.id, Status.UNKNOWN, f"vacuous: an episode it judges lasts at least {need} ticks "
+                            f"(its ticks and settle), and the class's runs last at most {klass.horizon}: nothing is "
+                            f"proved ({klass.text(body.control_tick)})", klass, "none")
     text = line_mate_text(body, _fraction(klass.start[0]), [Fraction(0)] * klass.horizon, "the mate stands still")
     mate = parse_mate(text, "headon-still")
     trajectory = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick)

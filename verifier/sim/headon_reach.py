@@ -271,7 +271,7 @@ class _Explorer:
         if not self.contextual or not seen_first:
             images = [g + w * dt - dx for g, w in poly]
             return [((*base, None), (min(images), max(images), key, poly, dx))]
-        out = []
+        out: list[tuple[Key, Source]] = []
         near = min(min(g for g, _ in poly), min(g + w * dt - dx for g, w in poly))
         slack = (math.inf if near <= 0.05 else
                  (lateral * lateral + next_lateral * next_lateral) / (2.0 * near * dt) + EPSILON)
