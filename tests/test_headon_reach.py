@@ -46,6 +46,7 @@ def test_the_followers_no_collision_is_refuted_over_the_head_on_class_and_sim_re
     klass = HeadOnClass((1.0, 2.0), 0.3, 30)
     result = prove_headon(vehicle, body, _no_collision(vehicle), klass)
     assert result.status is Status.VIOLATED and "mate symbolic" in result.message and result.mate, result.message
+    assert result.method == "exploration"  # its own evidence, apart from the exact encoding's and a search's
     header = next(line for line in result.mate.splitlines() if "per tick" in line)
     start = float(re.search(r"starts (\S+) m ahead", header).group(1))  # type: ignore[union-attr]
     speeds = [float(w) for w in header.split(":")[-1].split()]
@@ -171,3 +172,4 @@ def test_a_contract_whose_episodes_cannot_fit_in_the_horizon_is_vacuous_not_sear
     result = prove_headon(vehicle, body, follow, HeadOnClass((1.0, 2.0), 0.3, 30))
     assert result.status is Status.UNKNOWN and result.message.startswith("vacuous: an episode it judges lasts at "
                                                                          "least 32 ticks"), result.message
+    assert result.method == "none"

@@ -89,7 +89,8 @@ def _headon(vehicle: Vehicle, body: Body, contract: Contract, result: HeadOnResu
     if result.status is Status.VIOLATED and result.mate is not None:
         cex = _counterexample(vehicle, body, contract, result.mate, name).counterexample
     klass = result.klass
-    details = _details("headon", {"extent": result.extent, "horizon": klass.horizon, "induction": result.induction,
+    details = _details("headon", {"method": result.method, "extent": result.extent, "horizon": klass.horizon,
+                                  "induction": result.induction,
                                   "start": list(klass.start), "speed": klass.speed, "windows": result.windows},
                        result.mate)
     return Obligation(id=obligation_id(Kind.HEADON, contract.id), kind=Kind.HEADON, subject=contract.id,

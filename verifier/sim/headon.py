@@ -105,6 +105,10 @@ class HeadOnResult:
     windows: int = 0
     """How many head-on windows the table holds."""
     seconds: float = 0.0
+    method: str = "encoding"
+    """What decided it: ``encoding`` (the exact z3 encoding), ``exploration`` (the vehicle's states with the mate
+    symbolic, :mod:`verifier.sim.headon_reach`), ``search`` (seeded sampled motions: it refutes, never proves), or
+    ``none`` (nothing ran: the class cannot exercise the contract)."""
 
     @property
     def horizon(self) -> int:
@@ -516,7 +520,7 @@ def prove_headon(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOn
     began = time.perf_counter()
     result = _prove(vehicle, body, contract, klass, induction, timeout_ms)
     return HeadOnResult(**{**{f: getattr(result, f) for f in ("contract", "status", "message", "klass", "extent",
-                                                               "induction", "mate", "windows")},
+                                                               "induction", "mate", "windows", "method")},
                            "seconds": time.perf_counter() - began})
 
 
@@ -839,7 +843,7 @@ def _contextual(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnC
     if need > klass.horizon:
         return HeadOnResult(contract.id, Status.UNKNOWN, f"vacuous: an episode it judges lasts at least {need} ticks "
                             f"(its ticks and settle), and the class's runs last at most {klass.horizon}: nothing is "
-                            f"proved ({klass.text(body.control_tick)})", klass, "none")
+                            f"proved ({klass.text(body.control_tick)})", klass, "none", method="none")
     text = line_mate_text(body, _fraction(klass.start[0]), [Fraction(0)] * klass.horizon, "the mate stands still")
     mate = parse_mate(text, "headon-still")
     trajectory = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick)
@@ -856,23 +860,24 @@ def _contextual(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnC
         if reach.status == "violated":
             return HeadOnResult(contract.id, Status.VIOLATED, f"refuted by a motion of the class traced from {over} and "
                                 f"judged by the simulator: {reach.message} (not by the exact encoding: {why})", klass,
-                                "none", mate=reach.mate)
+                                "none", mate=reach.mate, method="exploration")
         if reach.status == "proved":
             return HeadOnResult(contract.id, Status.PROVED, f"holds for {klass.text(body.control_tick)}: proved by "
                                 f"{over}, every state expanded, no window within the clearance (bounded: nothing is "
                                 f"claimed after tick {klass.horizon}; not by the exact encoding: {why})", klass,
-                                "bounded")
+                                "bounded", method="exploration")
         explored = f"{over} is not a proof: {reach.message}; "
     found = _falsify(vehicle, body, contract, klass)
     searched = f"a seeded search of {FALSIFY_MOTIONS} motions of the class"
     if found.mate is not None:
         return HeadOnResult(contract.id, Status.VIOLATED, f"refuted by a motion of the class, found by {searched} and "
                             f"judged by the simulator: {found.message} (not by the exact encoding: {why})", klass,
-                            "none", mate=found.mate)
+                            "none", mate=found.mate, method="search")
     tried = (f"{found.exercised} of them exercised it; a search is not a proof" if found.exercised else
              f"vacuous: none of them exercised it within {klass.horizon} ticks")
     return HeadOnResult(contract.id, Status.UNKNOWN, f"{why}: not decided ({explored}{searched} found no "
-                        f"counterexample; {tried})", klass, "none", mate=text if turn is not None else None)
+                        f"counterexample; {tried})", klass, "none", mate=text if turn is not None else None,
+                        method="search")
 
 
 def _falsify(vehicle: Vehicle, body: Body, contract: Contract, klass: HeadOnClass,
