@@ -139,15 +139,22 @@ def _perception_map(perception: Perception, lateral: float, heading: float) -> l
             points.add(-lateral * math.cos(angle) / sine)
     cuts = sorted(points)
     cells = [(cuts[0] - 1000.0, cuts[0]), *zip(cuts, cuts[1:]), (cuts[-1], cuts[-1] + 1000.0)]
+    seen_in = [perceive(perception, pose, 0.5 * (low + high), 0.0) for low, high in cells]
     spans: dict[Position, list[list[float]]] = {}
-    for low, high in cells:
-        seen = perceive(perception, pose, 0.5 * (low + high), 0.0)
+    for (low, high), seen in zip(cells, seen_in):
         merged = spans.setdefault(seen, [])
         if merged and merged[-1][1] >= low:
             merged[-1][1] = high
         else:
             merged.append([low, high])
-    return sorted((low - EPSILON, high + EPSILON, seen) for seen, pieces in spans.items() for low, high in pieces)
+    found = [(low - EPSILON, high + EPSILON, seen) for seen, pieces in spans.items() for low, high in pieces]
+    # at a breakpoint the perception is one of its two neighbours' unless two breakpoints coincide (a sector's ray
+    # meeting a radius there): such a point's own perception is added on its EPSILON-neighbourhood
+    for i, cut in enumerate(cuts):
+        seen = perceive(perception, pose, cut, 0.0)
+        if seen not in (seen_in[i], seen_in[i + 1]):
+            found.append((cut - EPSILON, cut + EPSILON, seen))
+    return sorted(found)
 
 
 def _merge(pieces: list[tuple[float, float]]) -> list[tuple[float, float]]:
@@ -297,6 +304,10 @@ def reach_clearance(vehicle: Vehicle, body: Body, contract: Contract, start: tup
     from verifier.sim.search import find_counterexample
 
     clearance = max(c.value or 0.0 for c in contract.guarantees if c.name == "clearance")
+    speeds = (body.initial_left, body.initial_right, body.max_forward, body.max_backward)
+    if any(abs(v / body.speed_step - round(v / body.speed_step)) > 1e-9 for v in speeds):
+        return Reach("unknown", 0, (), 0, 0, 0, None, "the exploration counts wheel speeds in whole speed steps, and "
+                     "this body's initial speeds or limits are not whole steps")
     explorer = _Explorer(vehicle, body, start, speed, clearance)
     layer = explorer.first()
     history: list[dict[Key, list[Source]]] = []
