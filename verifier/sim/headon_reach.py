@@ -21,17 +21,19 @@ by :data:`EPSILON` so that rounding in the breakpoints can only add behaviour.  
 rectangle ``g x [-V, V]`` by the interval of each sub-step's perception: every non-empty convex polygon left is a
 window the class can produce, with exactly the ``(g, w)`` that produce it.  The design's decision on that window and
 the state's context is the interpreter's (:class:`verifier.sim.run.Controller`); the next state's gaps are the
-polygon's image ``g + w * dt - dX``, split by the next range-rate level: the rate is ``(D' - D) / dt`` with
-``D = hypot(g, Y)``, within ``(Y^2 / 2g + Y'^2 / 2g') / dt`` of ``w - dX / dt``, so each level is a band of ``w``
-widened by that bound.  Everything is an over-approximation of the simulator's arithmetic by at most these margins.
+polygon's image ``g + w * dt - dX``, split by the next range-rate level: the rate ``(D' - D) / dt`` with
+``D = hypot(g, Y) = g + c(g, Y)`` is ``w - dX / dt + (c(g', Y') - c(g, Y)) / dt``, and ``c`` decreases in ``g > 0``,
+so over the polygon's gaps the last term lies between bounds at their ends and each level is a band of ``w``
+widened by them.  Everything is an over-approximation of the simulator's arithmetic by at most these margins.
 
 **Clearance.**  At each sub-step ``tau_k`` the vehicle is at its arc position ``(dX_k, Y + dY_k)``; a polygon that
 meets ``|g + w * tau_k - dX_k| <= sqrt(R^2 - (Y + dY_k)^2)`` may break ``clearance > R``; so may a gap at the start
 of tick ``H`` (the run's end).
 
-**The verdicts.**  *Violated*: an abstract violation is traced back through the ticks to one motion (a point of each
-polygon, the speeds to six decimals), simulated, and judged as ``sim`` judges it with the flee witness beside it
-(:func:`verifier.sim.search.find_counterexample`): only a motion the simulator fails and the witness keeps refutes.
+**The verdicts.**  *Violated*: an abstract violation is traced back through the ticks to one motion (a point of
+each polygon whose exact range rate reads the recorded level, the speeds to six decimals), simulated, and judged
+as ``sim`` judges it with the flee witness beside it (:func:`verifier.sim.search.find_counterexample`): only a
+motion the simulator fails and the witness keeps refutes; one the witness fails too is beyond the body.
 *Proved* (bounded): every state of every tick up to ``H`` was expanded (none dropped) and no polygon meets the
 clearance.  *Unknown*: the states of some tick exceeded the beam (:data:`BEAM`: the most dangerous are kept, by the
 gap left once the vehicle has braked from its speed against a mate charging at ``V``), or an abstract violation no
@@ -157,6 +159,11 @@ def _perception_map(perception: Perception, lateral: float, heading: float) -> l
     return sorted(found)
 
 
+def _excess(gap: float, lateral: float) -> float:
+    """``hypot(gap, lateral) - gap`` for ``gap > 0``, without cancellation: decreasing in ``gap``."""
+    return lateral * lateral / (math.hypot(gap, lateral) + gap)
+
+
 def _merge(pieces: list[tuple[float, float]]) -> list[tuple[float, float]]:
     pieces.sort()
     merged = [list(pieces[0])]
@@ -279,11 +286,17 @@ class _Explorer:
             images = [g + w * dt - dx for g, w in poly]
             return [((*base, None), (min(images), max(images), key, poly, dx))]
         out: list[tuple[Key, Source]] = []
-        near = min(min(g for g, _ in poly), min(g + w * dt - dx for g, w in poly))
-        slack = (math.inf if near <= 0.05 else
-                 (lateral * lateral + next_lateral * next_lateral) / (2.0 * near * dt) + EPSILON)
-        for level in range(len(self.rates)):
-            low, high = self.bounds[level] + dx / dt - slack, self.bounds[level + 1] + dx / dt + slack
+        starts = [g for g, _ in poly]
+        images = [g + w * dt - dx for g, w in poly]
+        if min(starts) <= 0.05 or min(images) <= 0.05:  # the mate at or behind the vehicle: any level
+            shift_low, shift_high = -math.inf, math.inf
+        else:  # rate = (g' - g) / dt + (c(g', Y') - c(g, Y)) / dt, c(g, Y) = hypot(g, Y) - g, decreasing in g > 0
+            now = (_excess(max(starts), lateral), _excess(min(starts), lateral))
+            then = (_excess(max(images), next_lateral), _excess(min(images), next_lateral))
+            shift_low, shift_high = (then[0] - now[1]) / dt, (then[1] - now[0]) / dt
+        for level in range(len(self.rates)):  # rate in [edge_level, edge_level+1): w - dX/dt in the band below
+            low = self.bounds[level] + dx / dt - shift_high
+            high = self.bounds[level + 1] + dx / dt - shift_low
             cut = poly
             if math.isfinite(high):
                 cut = _clip(cut, 0.0, 1.0, high)
@@ -364,7 +377,10 @@ def reach_clearance(vehicle: Vehicle, body: Body, contract: Contract, start: tup
 
 def _trace(explorer: _Explorer, history: Sequence[dict[Key, list[Source]]], n: int, key: Key,
            hit: Polygon) -> str | None:
-    """One motion through the recorded ticks to the point of ``hit`` (at tick ``n``), as a ``.mate`` text."""
+    """One motion through the recorded ticks to the point of ``hit`` (at tick ``n``), as a ``.mate`` text: back
+    from the hit, each tick's point on the segment of its polygon that maps to the next tick's gap, chosen so that
+    the range rate the next tick reads is its recorded level by the widest margin (the level's band of ``w`` is
+    widened by the lateral bound, so a point near its edge may read the neighbouring level)."""
     from verifier.sim.headon import line_mate_text
 
     g, w = _centroid(hit)
@@ -376,7 +392,7 @@ def _trace(explorer: _Explorer, history: Sequence[dict[Key, list[Source]]], n: i
                 continue
             segment = _clip(_clip(poly, 1.0, dt, g + dx), -1.0, -dt, -(g + dx))
             if segment:
-                g, w = _centroid(segment)
+                g, w = _on_segment(explorer, segment, g, dx, parent[4], key)
                 speeds.append(w)
                 key = parent
                 break
@@ -388,6 +404,30 @@ def _trace(explorer: _Explorer, history: Sequence[dict[Key, list[Source]]], n: i
     start = min(Fraction(high).limit_denominator(10**6), max(Fraction(low).limit_denominator(10**6), _six(g)))
     exact = [max(-top, min(top, _six(v))) for v in speeds[:n + 1]]
     return line_mate_text(explorer.body, start, exact, "a head-on counterexample traced from the exploration")
+
+
+def _on_segment(explorer: _Explorer, segment: Polygon, target: float, dx: float, lateral: float,
+                child: Key) -> tuple[float, float]:
+    """A point ``(g, w)`` of ``segment`` (where ``g + w * dt - dX`` is the child's gap ``target``) whose exact range
+    rate at the child's tick start is the child's level, as far inside the level as the segment allows; the
+    segment's centroid when the child reads no rate."""
+    middle = _centroid(segment)
+    level = child[5]
+    if level is None:
+        return middle
+    dt = explorer.dt
+    speeds = [w for _, w in segment]
+    low_w, high_w = min(speeds), max(speeds)
+    edges = explorer.bounds
+    best, margin = middle, -math.inf
+    for i in range(1, 20):
+        w = low_w + (high_w - low_w) * i / 20
+        g = target + dx - w * dt
+        rate = (math.hypot(target, child[4]) - math.hypot(g, lateral)) / dt
+        inside = min(rate - edges[level], edges[level + 1] - rate)
+        if inside > margin:
+            best, margin = (g, w), inside
+    return best
 
 
 def _six(value: float) -> Fraction:
