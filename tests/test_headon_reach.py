@@ -21,9 +21,9 @@ from verifier.results import Status
 from verifier.sim import headon_reach
 from verifier.sim.behaviour import default_body_path
 from verifier.sim.contracts import samples
-from verifier.sim.headon import HeadOnClass, line_mate_text, prove_headon
+from verifier.sim.headon import HeadOnClass, prove_headon
 from verifier.sim.headon_reach import reach_clearance
-from verifier.sim.mate import parse_mate
+from verifier.sim.mate import line_mate_text, parse_mate
 from verifier.sim.run import simulate_closed_loop
 from verifier.sim.vehicle import Body, load_body, rate_level, wheel_level
 

@@ -57,14 +57,13 @@ from verifier.model import Contract, ContractClause, Vehicle
 from verifier.records import record
 from verifier.results import Status
 from verifier.sim.contracts import ATTRIBUTABLE, EPISODE_THRESHOLD, episodes_of, samples
-from verifier.sim.mate import exact_decimal, parse_mate
+from verifier.sim.mate import line_mate_text, parse_mate
 from verifier.sim.perception import make_perception, sample_offsets
 from verifier.sim.run import Controller, simulate_closed_loop, tick_figures
 from verifier.sim.search import Found, find_counterexample, not_encoded
 from verifier.sim.vehicle import Body
 
-__all__ = ["REPLAY_MARGIN", "HeadOnClass", "HeadOnResult", "decision_table", "headon_no_collision", "line_mate_text",
-           "prove_headon"]
+__all__ = ["REPLAY_MARGIN", "HeadOnClass", "HeadOnResult", "decision_table", "headon_no_collision", "prove_headon"]
 
 REPLAY_MARGIN = Fraction(1, 10**6)
 """A counterexample is asked to clear every threshold by this much (m, m/s), so that writing it in decimals
@@ -477,29 +476,6 @@ def _value(model: z3.ModelRef, term: z3.ArithRef) -> Fraction:
 
 def _decimal(value: Fraction, places: int = 9) -> Fraction:
     return Fraction(round(value * 10**places), 10**places)
-
-
-def line_mate_text(body: Body, start: Fraction, speeds: Sequence[Fraction], why: str) -> str:
-    """A ``.mate`` script of the head-on motion: ``start`` metres ahead, then one segment per control tick
-    (its distance the speed times the tick exactly, so the segments end on the tick times)."""
-    x0, y0, heading = body.start
-    dt = Fraction(body.control_tick)
-    lines = [f"# bvverify headon: {why}",
-             f"# the mate starts {exact_decimal(start)} m ahead on the heading line; per tick of {body.control_tick:g} s "
-             f"its speed along the line (+ away): {' '.join(exact_decimal(w) for w in speeds)}",
-             f"start {x0 + float(start) * math.cos(heading):.12f} {y0 + float(start) * math.sin(heading):.12f} "
-             f"{math.degrees(heading):.12f}"]
-    facing = 1  # +1: the mate faces away from the vehicle (the heading), -1: toward it
-    for w in speeds:
-        if w == 0:
-            lines.append(f"pause {exact_decimal(dt)}")
-            continue
-        direction = 1 if w > 0 else -1
-        if direction != facing:
-            lines.append("turn 180")
-            facing = direction
-        lines.append(f"line {exact_decimal(abs(w) * dt)} speed {exact_decimal(abs(w))}")
-    return "\n".join(lines) + "\n"
 
 
 @record

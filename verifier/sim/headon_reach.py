@@ -16,7 +16,7 @@ as a union of intervals.
 **A tick.**  From the vehicle's pose, the perception of the mate at line coordinate ``u`` (relative to the vehicle)
 is piecewise constant in ``u``: its breakpoints are where the distance meets a proximity radius or the dead zone and
 where a sector boundary's ray meets the line.  Each perception holds on a union of intervals of ``u``, each widened
-by :data:`EPSILON` so that rounding in the breakpoints can only add behaviour.  The window samples the mate at
+by :data:`WIDENING` so that rounding in the breakpoints can only add behaviour.  The window samples the mate at
 ``u = g + w * tau_k``; for each interval of the state's gaps, a depth-first walk over the sub-steps clips the
 rectangle ``g x [-V, V]`` by the interval of each sub-step's perception: every non-empty convex polygon left is a
 window the class can produce, with exactly the ``(g, w)`` that produce it.  The design's decision on that window and
@@ -50,30 +50,31 @@ from fractions import Fraction
 from verifier.concrete.stimulus import Position, TickContext
 from verifier.model import Contract, Vehicle
 from verifier.records import record
+from verifier.sim.mate import line_mate_text
 from verifier.sim.perception import Perception, make_perception, perceive, sample_offsets
 from verifier.sim.run import Controller
 from verifier.sim.vehicle import Body, advance, apply_action, wheel_level
 
-__all__ = ["BEAM", "EPSILON", "Reach", "reach_clearance"]
+__all__ = ["BEAM", "WIDENING", "LineReach", "reach_clearance"]
 
-EPSILON = 1e-7
+WIDENING = 1e-7
 """Widening (m, m/s) of every perception interval and clip, so that floating-point rounding only adds behaviour."""
 BEAM = 500
 """States kept per tick; beyond it the most dangerous are kept and the verdict can no longer be *proved*."""
 TRIES = 12
 """Abstract violations traced back to a concrete motion before the search goes on."""
 
-Polygon = list[tuple[float, float]]
+_Polygon = list[tuple[float, float]]
 """A convex polygon in ``(g, w)``: the tick-start gap and the mate's velocity along the line during the tick."""
-Key = tuple[int, int, tuple[int, ...], int, float, int | None]
+_Key = tuple[int, int, tuple[int, ...], int, float, int | None]
 """A state: left and right wheel levels, carried potentials, heading in turn steps, lateral offset, rate level."""
-Source = tuple[float, float, Key, Polygon, float]
+_Source = tuple[float, float, _Key, _Polygon, float]
 """Where a successor's gaps came from: ``(low, high, parent, polygon, dX)``, the image ``[low, high]`` of the
 parent's ``polygon`` under ``g' = g + w * dt - dX``."""
 
 
 @record
-class Reach:
+class LineReach:
     """What the exploration found."""
 
     status: str
@@ -92,10 +93,10 @@ class Reach:
     message: str = ""
 
 
-def _clip(poly: Polygon, a: float, b: float, c: float) -> Polygon:
-    """``poly`` cut to ``a g + b w <= c + EPSILON`` (Sutherland-Hodgman)."""
-    c += EPSILON
-    out: Polygon = []
+def _clip(poly: _Polygon, a: float, b: float, c: float) -> _Polygon:
+    """``poly`` cut to ``a g + b w <= c + WIDENING`` (Sutherland-Hodgman)."""
+    c += WIDENING
+    out: _Polygon = []
     count = len(poly)
     for i in range(count):
         p, q = poly[i], poly[(i + 1) % count]
@@ -109,24 +110,24 @@ def _clip(poly: Polygon, a: float, b: float, c: float) -> Polygon:
     return out
 
 
-def _band(poly: Polygon, tau: float, low: float, high: float) -> Polygon:
+def _band(poly: _Polygon, tau: float, low: float, high: float) -> _Polygon:
     """``poly`` cut to ``low <= g + w tau <= high``."""
     cut = _clip(poly, 1.0, tau, high)
     return _clip(cut, -1.0, -tau, -low) if cut else cut
 
 
-def _span(poly: Polygon, tau: float) -> tuple[float, float]:
+def _span(poly: _Polygon, tau: float) -> tuple[float, float]:
     values = [g + w * tau for g, w in poly]
     return min(values), max(values)
 
 
-def _centroid(poly: Polygon) -> tuple[float, float]:
+def _centroid(poly: _Polygon) -> tuple[float, float]:
     return (math.fsum(p[0] for p in poly) / len(poly), math.fsum(p[1] for p in poly) / len(poly))
 
 
 def _perception_map(perception: Perception, lateral: float, heading: float) -> list[tuple[float, float, Position]]:
     """Where on the line (``u``, relative to the vehicle) each perception holds, from the pose ``(0, lateral,
-    heading)`` with the mate at ``(u, 0)``: ``(low, high, position)`` intervals, each widened by :data:`EPSILON`."""
+    heading)`` with the mate at ``(u, 0)``: ``(low, high, position)`` intervals, each widened by :data:`WIDENING`."""
     pose = (0.0, lateral, heading)
     points = {0.0}
     for radius in (*perception.radii, perception.min_range):
@@ -149,13 +150,13 @@ def _perception_map(perception: Perception, lateral: float, heading: float) -> l
             merged[-1][1] = high
         else:
             merged.append([low, high])
-    found = [(low - EPSILON, high + EPSILON, seen) for seen, pieces in spans.items() for low, high in pieces]
+    found = [(low - WIDENING, high + WIDENING, seen) for seen, pieces in spans.items() for low, high in pieces]
     # at a breakpoint the perception is one of its two neighbours' unless two breakpoints coincide (a sector's ray
-    # meeting a radius there): such a point's own perception is added on its EPSILON-neighbourhood
+    # meeting a radius there): such a point's own perception is added on its WIDENING-neighbourhood
     for i, cut in enumerate(cuts):
         seen = perceive(perception, pose, cut, 0.0)
         if seen not in (seen_in[i], seen_in[i + 1]):
-            found.append((cut - EPSILON, cut + EPSILON, seen))
+            found.append((cut - WIDENING, cut + WIDENING, seen))
     return sorted(found)
 
 
@@ -168,7 +169,7 @@ def _merge(pieces: list[tuple[float, float]]) -> list[tuple[float, float]]:
     pieces.sort()
     merged = [list(pieces[0])]
     for low, high in pieces[1:]:
-        if low <= merged[-1][1] + EPSILON:
+        if low <= merged[-1][1] + WIDENING:
             merged[-1][1] = max(merged[-1][1], high)
         else:
             merged.append([low, high])
@@ -194,13 +195,13 @@ class _Explorer:
         self.maps: dict[tuple[float, int], list[tuple[float, float, Position]]] = {}
         self.windows = 0
 
-    def first(self) -> dict[Key, list[tuple[float, float]]]:
+    def first(self) -> dict[_Key, list[tuple[float, float]]]:
         body = self.body
         carried = tuple(0 for n in self.vehicle.circuit.neurons if n.carry is not None)
-        key: Key = (wheel_level(body, body.initial_left), wheel_level(body, body.initial_right), carried, 0, 0.0, None)
+        key: _Key = (wheel_level(body, body.initial_left), wheel_level(body, body.initial_right), carried, 0, 0.0, None)
         return {key: [self.start]}
 
-    def danger(self, key: Key, gaps: list[tuple[float, float]]) -> float:
+    def danger(self, key: _Key, gaps: list[tuple[float, float]]) -> float:
         """The gap left once the vehicle, moving at its speed along the line, has braked against a mate that charges
         at the class's speed from now (two ticks of latency, then one speed step a tick): lower is nearer a collision."""
         body = self.body
@@ -214,7 +215,7 @@ class _Explorer:
             ticks += 1
         return gaps[0][0] - closing
 
-    def breaks(self, key: Key, poly: Polygon, steps: int | None = None) -> list[tuple[int, Polygon]]:
+    def breaks(self, key: _Key, poly: _Polygon, steps: int | None = None) -> list[tuple[int, _Polygon]]:
         """The sub-steps (the first ``steps`` of them) at which some ``(g, w)`` of ``poly`` brings the mate within the
         clearance, with those points."""
         left, right, _, k, lateral, _ = key
@@ -225,17 +226,17 @@ class _Explorer:
             x, y, _ = advance(pose, left * body.speed_step, right * body.speed_step, tau, body.axle_length) if tau else pose
             if abs(y) >= self.clearance:
                 continue
-            reach = math.sqrt(self.clearance ** 2 - y * y) + EPSILON
+            reach = math.sqrt(self.clearance ** 2 - y * y) + WIDENING
             hit = _band(poly, tau, x - reach, x + reach)
             if hit:
                 found.append((j, hit))
         return found
 
-    def rectangle(self, low: float, high: float) -> Polygon:
+    def rectangle(self, low: float, high: float) -> _Polygon:
         return [(low, -self.speed), (high, -self.speed), (high, self.speed), (low, self.speed)]
 
-    def tick(self, key: Key, gaps: list[tuple[float, float]],
-             hits: list[tuple[Key, Polygon]]) -> list[tuple[Key, Source]]:
+    def tick(self, key: _Key, gaps: list[tuple[float, float]],
+             hits: list[tuple[_Key, _Polygon]]) -> list[tuple[_Key, _Source]]:
         """The successors of one state, one per window and next rate level; the polygons that may break the
         clearance are appended to ``hits``."""
         left, right, carried, k, lateral, rate = key
@@ -246,10 +247,10 @@ class _Explorer:
             spans = self.maps[(lateral, k)] = _perception_map(self.perception, lateral, heading)
         vl, vr = left * body.speed_step, right * body.speed_step
         dx, next_lateral, _ = advance((0.0, lateral, heading), vl, vr, self.dt, body.axle_length)
-        out: list[tuple[Key, Source]] = []
+        out: list[tuple[_Key, _Source]] = []
         window = len(self.offsets)
         for low, high in gaps:
-            stack: list[tuple[int, Polygon, tuple[Position, ...]]] = [(0, self.rectangle(low, high), ())]
+            stack: list[tuple[int, _Polygon, tuple[Position, ...]]] = [(0, self.rectangle(low, high), ())]
             while stack:
                 i, poly, track = stack.pop()
                 if i < window:
@@ -266,8 +267,8 @@ class _Explorer:
                 out.extend(self._successors(key, poly, track, dx, next_lateral))
         return out
 
-    def _successors(self, key: Key, poly: Polygon, track: tuple[Position, ...], dx: float,
-                    next_lateral: float) -> list[tuple[Key, Source]]:
+    def _successors(self, key: _Key, poly: _Polygon, track: tuple[Position, ...], dx: float,
+                    next_lateral: float) -> list[tuple[_Key, _Source]]:
         left, right, carried, k, lateral, rate = key
         body = self.body
         seen_first = track[0][0] is not None
@@ -285,7 +286,7 @@ class _Explorer:
         if not self.contextual or not seen_first:
             images = [g + w * dt - dx for g, w in poly]
             return [((*base, None), (min(images), max(images), key, poly, dx))]
-        out: list[tuple[Key, Source]] = []
+        out: list[tuple[_Key, _Source]] = []
         starts = [g for g, _ in poly]
         images = [g + w * dt - dx for g, w in poly]
         if min(starts) <= 0.05 or min(images) <= 0.05:  # the mate at or behind the vehicle: any level
@@ -310,7 +311,7 @@ class _Explorer:
 
 def reach_clearance(vehicle: Vehicle, body: Body, contract: Contract, start: tuple[float, float], speed: float,
                     horizon: int, beam: int = BEAM,
-                    observe: Callable[[int, dict[Key, list[tuple[float, float]]]], None] | None = None) -> Reach:
+                    observe: Callable[[int, dict[_Key, list[tuple[float, float]]]], None] | None = None) -> LineReach:
     """Decide ``clearance > R`` of ``contract`` (an ``episode run`` contract of clearances) over every head-on
     motion of the class, up to ``horizon`` ticks (the module docstring).  ``observe(n, states)`` is shown the
     states at the start of each tick ``n`` (a test's window on the abstraction)."""
@@ -319,18 +320,18 @@ def reach_clearance(vehicle: Vehicle, body: Body, contract: Contract, start: tup
     clearance = max(c.value or 0.0 for c in contract.guarantees if c.name == "clearance")
     speeds = (body.initial_left, body.initial_right, body.max_forward, body.max_backward)
     if any(abs(v / body.speed_step - round(v / body.speed_step)) > 1e-9 for v in speeds):
-        return Reach("unknown", 0, (), 0, 0, 0, None, "the exploration counts wheel speeds in whole speed steps, and "
+        return LineReach("unknown", 0, (), 0, 0, 0, None, "the exploration counts wheel speeds in whole speed steps, and "
                      "this body's initial speeds or limits are not whole steps")
     explorer = _Explorer(vehicle, body, start, speed, clearance)
     layer = explorer.first()
-    history: list[dict[Key, list[Source]]] = []
+    history: list[dict[_Key, list[_Source]]] = []
     counts: list[int] = []
     dropped = spurious = untraced = beyond = 0
     for n in range(horizon + 1):
         if observe is not None:
             observe(n, layer)
-        hits: list[tuple[Key, Polygon]] = []
-        successors: dict[Key, list[Source]] = defaultdict(list)
+        hits: list[tuple[_Key, _Polygon]] = []
+        successors: dict[_Key, list[_Source]] = defaultdict(list)
         for key, gaps in layer.items():
             if n == horizon:  # the run's end: the gap at the start of tick H
                 for low, high in gaps:
@@ -345,7 +346,7 @@ def reach_clearance(vehicle: Vehicle, body: Body, contract: Contract, start: tup
             text = _trace(explorer, history, n, key, hit)
             found = None if text is None else find_counterexample(vehicle, body, contract, [text], "headon-reach")
             if found is not None and found.mate is not None:
-                return Reach("violated", n + 1, tuple(counts), dropped, explorer.windows, spurious, found.mate,
+                return LineReach("violated", n + 1, tuple(counts), dropped, explorer.windows, spurious, found.mate,
                              found.message)
             if found is not None and found.beyond:
                 beyond += 1
@@ -372,23 +373,21 @@ def reach_clearance(vehicle: Vehicle, body: Body, contract: Contract, start: tup
         status, why = "unknown", f"the beam of {beam} states a tick dropped {dropped} states"
     else:
         status, why = "proved", ""
-    return Reach(status, len(counts), tuple(counts), dropped, explorer.windows, spurious, None, why)
+    return LineReach(status, len(counts), tuple(counts), dropped, explorer.windows, spurious, None, why)
 
 
-def _trace(explorer: _Explorer, history: Sequence[dict[Key, list[Source]]], n: int, key: Key,
-           hit: Polygon) -> str | None:
+def _trace(explorer: _Explorer, history: Sequence[dict[_Key, list[_Source]]], n: int, key: _Key,
+           hit: _Polygon) -> str | None:
     """One motion through the recorded ticks to the point of ``hit`` (at tick ``n``), as a ``.mate`` text: back
     from the hit, each tick's point on the segment of its polygon that maps to the next tick's gap, chosen so that
     the range rate the next tick reads is its recorded level by the widest margin (the level's band of ``w`` is
     widened by the lateral bound, so a point near its edge may read the neighbouring level)."""
-    from verifier.sim.headon import line_mate_text
-
     g, w = _centroid(hit)
     speeds = [w]
     dt = explorer.dt
     for layer in reversed(history[:n]):
         for low, high, parent, poly, dx in layer.get(key, ()):
-            if not low - EPSILON <= g <= high + EPSILON:
+            if not low - WIDENING <= g <= high + WIDENING:
                 continue
             segment = _clip(_clip(poly, 1.0, dt, g + dx), -1.0, -dt, -(g + dx))
             if segment:
@@ -406,8 +405,8 @@ def _trace(explorer: _Explorer, history: Sequence[dict[Key, list[Source]]], n: i
     return line_mate_text(explorer.body, start, exact, "a head-on counterexample traced from the exploration")
 
 
-def _on_segment(explorer: _Explorer, segment: Polygon, target: float, dx: float, lateral: float,
-                child: Key) -> tuple[float, float]:
+def _on_segment(explorer: _Explorer, segment: _Polygon, target: float, dx: float, lateral: float,
+                child: _Key) -> tuple[float, float]:
     """A point ``(g, w)`` of ``segment`` (where ``g + w * dt - dX`` is the child's gap ``target``) whose exact range
     rate at the child's tick start is the child's level, as far inside the level as the segment allows; the
     segment's centroid when the child reads no rate."""

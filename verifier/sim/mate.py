@@ -34,10 +34,10 @@ from verifier import limits
 from verifier.errors import Diagnostic, SpecError
 from verifier.text import normalise_text
 from verifier.model import Span
-from verifier.sim.vehicle import Pose, read_text
+from verifier.sim.vehicle import Body, Pose, read_text
 from verifier.records import record
 
-__all__ = ["MatePath", "Segment", "exact_decimal", "load_mate", "parse_mate"]
+__all__ = ["MatePath", "Segment", "exact_decimal", "line_mate_text", "load_mate", "parse_mate"]
 
 def exact_decimal(value: Fraction) -> str:
     """The decimal of ``value`` without trailing zeros, for the tools that write ``.mate`` files: exact when it
@@ -420,3 +420,26 @@ def load_mate(path: str | Path) -> MatePath:
     file = Path(path)
     shown = display_path(file)
     return parse_mate(read_text(file, shown), shown)
+
+
+def line_mate_text(body: Body, start: Fraction, speeds: Sequence[Fraction], why: str) -> str:
+    """A ``.mate`` script of the head-on motion: ``start`` metres ahead, then one segment per control tick
+    (its distance the speed times the tick exactly, so the segments end on the tick times)."""
+    x0, y0, heading = body.start
+    dt = Fraction(body.control_tick)
+    lines = [f"# bvverify headon: {why}",
+             f"# the mate starts {exact_decimal(start)} m ahead on the heading line; per tick of {body.control_tick:g} s "
+             f"its speed along the line (+ away): {' '.join(exact_decimal(w) for w in speeds)}",
+             f"start {x0 + float(start) * math.cos(heading):.12f} {y0 + float(start) * math.sin(heading):.12f} "
+             f"{math.degrees(heading):.12f}"]
+    facing = 1  # +1: the mate faces away from the vehicle (the heading), -1: toward it
+    for w in speeds:
+        if w == 0:
+            lines.append(f"pause {exact_decimal(dt)}")
+            continue
+        direction = 1 if w > 0 else -1
+        if direction != facing:
+            lines.append("turn 180")
+            facing = direction
+        lines.append(f"line {exact_decimal(abs(w) * dt)} speed {exact_decimal(abs(w))}")
+    return "\n".join(lines) + "\n"
