@@ -79,7 +79,7 @@ def test_every_concrete_head_on_run_of_the_follower_is_a_path_of_the_exploration
     vehicle, body = _spec("opportunist_follower.spec")
     layers: dict[int, dict] = {}  # type: ignore[type-arg]
     result = reach_clearance(vehicle, body, _no_collision(vehicle), start, speed, horizon, beam=10**6,
-                             observe=lambda n, states: layers.__setitem__(n, states))
+                             observe=lambda n, kept, dropped: layers.__setitem__(n, kept))
     assert result.status == "proved" and result.dropped == 0, result  # nothing within the clearance so soon
     rng = random.Random(7)
     dt = body.control_tick
@@ -110,6 +110,58 @@ def test_every_concrete_head_on_run_of_the_follower_is_a_path_of_the_exploration
             previous = distance if tick.track[0][0] is not None else None
             turns += right - left
     assert covered == 300 * horizon
+
+
+def _concrete_states(body: Body, run):  # type: ignore[no-untyped-def]
+    """Per tick of a simulated head-on run: the exploration's key fields and the gap."""
+    dt = body.control_tick
+    turns = 0
+    previous: float | None = None
+    for tick in run.ticks:
+        along, lateral = _line_position(body, (tick.pose[0], tick.pose[1]))
+        mate_along, _ = _line_position(body, (tick.mate[0], tick.mate[1]))
+        distance = math.hypot(tick.mate[0] - tick.pose[0], tick.mate[1] - tick.pose[1])
+        rate = None if previous is None else rate_level(body, (distance - previous) / dt)
+        left, right = wheel_level(body, tick.left), wheel_level(body, tick.right)
+        yield (left, right, tick.context.carried, turns), rate, lateral, mate_along - along
+        previous = distance if tick.track[0][0] is not None else None
+        turns += right - left
+
+
+def _holds(states, fields, rate, lateral, gap) -> bool:  # type: ignore[no-untyped-def]
+    return any(key[:4] == fields and key[5] == rate and abs(key[4] - lateral) <= 1e-9
+               and any(low - 1e-6 <= gap <= high + 1e-6 for low, high in gaps) for key, gaps in states.items())
+
+
+def test_deep_concrete_runs_stay_inside_the_kept_or_the_dropped_states() -> None:
+    # with the beam, to the depth of the follower's counterexample: a concrete run is in a kept state at every tick
+    # until it enters a dropped one (then nothing more is claimed for it); never outside both
+    vehicle, body = _spec("opportunist_follower.spec")
+    horizon = 12
+    kept: dict[int, dict] = {}  # type: ignore[type-arg]
+    dropped: dict[int, dict] = {}  # type: ignore[type-arg]
+
+    def observe(n, states, lost):  # type: ignore[no-untyped-def]
+        kept[n], dropped[n] = states, lost
+
+    reach_clearance(vehicle, body, _no_collision(vehicle), (1.0, 2.0), 0.3, horizon, observe=observe)
+    rng = random.Random(11)
+    checked = deepest = 0
+    for _ in range(150):
+        d0 = Fraction(rng.randint(10000, 20000), 10000)
+        lure, charge = rng.randint(1, 6), rng.randint(1, 6)  # a retreat, a charge, then anything
+        speeds = ([Fraction(rng.randint(0, 3000), 10000)] * lure + [Fraction(-3, 10)] * charge +
+                  [Fraction(rng.randint(-3000, 3000), 10000) for _ in range(horizon)])[:horizon]
+        mate = parse_mate(line_mate_text(body, d0, speeds, "sampled"), "sampled")
+        run = simulate_closed_loop(vehicle, body, mate, mate.duration, body.control_tick)
+        for n, (fields, rate, lateral, gap) in enumerate(_concrete_states(body, run)):
+            if _holds(kept[n], fields, rate, lateral, gap):
+                checked += 1
+                deepest = max(deepest, n)
+                continue
+            assert _holds(dropped[n], fields, rate, lateral, gap), (n, d0, speeds)
+            break
+    assert checked > 600 and deepest >= 8, (checked, deepest)  # 1066 ticks checked, down to tick 9
 
 
 def test_it_agrees_with_the_exact_encoding_where_both_apply() -> None:

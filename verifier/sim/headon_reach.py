@@ -68,6 +68,8 @@ _Polygon = list[tuple[float, float]]
 """A convex polygon in ``(g, w)``: the tick-start gap and the mate's velocity along the line during the tick."""
 _Key = tuple[int, int, tuple[int, ...], int, float, int | None]
 """A state: left and right wheel levels, carried potentials, heading in turn steps, lateral offset, rate level."""
+_States = dict[_Key, list[tuple[float, float]]]
+"""States and their gaps."""
 _Source = tuple[float, float, _Key, _Polygon, float]
 """Where a successor's gaps came from: ``(low, high, parent, polygon, dX)``, the image ``[low, high]`` of the
 parent's ``polygon`` under ``g' = g + w * dt - dX``."""
@@ -311,10 +313,11 @@ class _Explorer:
 
 def reach_clearance(vehicle: Vehicle, body: Body, contract: Contract, start: tuple[float, float], speed: float,
                     horizon: int, beam: int = BEAM,
-                    observe: Callable[[int, dict[_Key, list[tuple[float, float]]]], None] | None = None) -> LineReach:
+                    observe: Callable[[int, _States, _States], None] | None = None) -> LineReach:
     """Decide ``clearance > R`` of ``contract`` (an ``episode run`` contract of clearances) over every head-on
-    motion of the class, up to ``horizon`` ticks (the module docstring).  ``observe(n, states)`` is shown the
-    states at the start of each tick ``n`` (a test's window on the abstraction)."""
+    motion of the class, up to ``horizon`` ticks (the module docstring).  ``observe(n, kept, dropped)`` is
+    shown the states at the start of each tick ``n``, those expanded and those the beam dropped (a test's window on
+    the abstraction)."""
     from verifier.sim.search import find_counterexample
 
     clearance = max(c.value or 0.0 for c in contract.guarantees if c.name == "clearance")
@@ -327,9 +330,10 @@ def reach_clearance(vehicle: Vehicle, body: Body, contract: Contract, start: tup
     history: list[dict[_Key, list[_Source]]] = []
     counts: list[int] = []
     dropped = spurious = untraced = beyond = 0
+    lost: _States = {}
     for n in range(horizon + 1):
         if observe is not None:
-            observe(n, layer)
+            observe(n, layer, lost)
         hits: list[tuple[_Key, _Polygon]] = []
         successors: dict[_Key, list[_Source]] = defaultdict(list)
         for key, gaps in layer.items():
@@ -347,7 +351,7 @@ def reach_clearance(vehicle: Vehicle, body: Body, contract: Contract, start: tup
             found = None if text is None else find_counterexample(vehicle, body, contract, [text], "headon-reach")
             if found is not None and found.mate is not None:
                 return LineReach("violated", n + 1, tuple(counts), dropped, explorer.windows, spurious, found.mate,
-                             found.message)
+                                 found.message)
             if found is not None and found.beyond:
                 beyond += 1
             else:
@@ -362,6 +366,7 @@ def reach_clearance(vehicle: Vehicle, body: Body, contract: Contract, start: tup
         ranked.sort()
         dropped += max(0, len(ranked) - beam)
         layer = {key: gaps for _, _, key, gaps in ranked[:beam]}
+        lost = {key: gaps for _, _, key, gaps in ranked[beam:]}
         counts.append(len(layer))
     if beyond:
         status, why = "unknown", (f"beyond the body: {beyond} traced motion(s) break it for the flee witness too "
