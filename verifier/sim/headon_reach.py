@@ -321,6 +321,9 @@ def reach_clearance(vehicle: Vehicle, body: Body, contract: Contract, start: tup
     from verifier.sim.search import find_counterexample
 
     clearance = max(c.value or 0.0 for c in contract.guarantees if c.name == "clearance")
+    if body.window_steps == "ticks":
+        return LineReach("unknown", 0, (), 0, 0, 0, None, "the exploration covers bodies that sample the window "
+                         "within the tick (no window of ticks)")
     speeds = (body.initial_left, body.initial_right, body.max_forward, body.max_backward)
     if any(abs(v / body.speed_step - round(v / body.speed_step)) > 1e-9 for v in speeds):
         return LineReach("unknown", 0, (), 0, 0, 0, None, "the exploration counts wheel speeds in whole speed steps, and "
