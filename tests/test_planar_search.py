@@ -163,3 +163,23 @@ def test_a_dead_zone_is_searched_never_abstracted(tmp_path: Path) -> None:
     assert result.status is not Status.PROVED and "dead zone" in result.message and result.searched, result.message
     with pytest.raises(ValueError, match="dead zone"):
         Abstraction(vehicle, body, slow, 0.2)
+
+
+@pytest.mark.parametrize(("spec", "by_ticks"), [("opportunist_follower.spec", False), ("opportunist.spec", False),
+                                                ("opportunist.spec", True)])
+def test_a_resumed_run_gives_the_ticks_of_a_run_from_the_start(spec: str, by_ticks: bool) -> None:
+    # what the adversary relies on when it re-aims: going on from a run's state is the same as running from the start
+    import dataclasses
+
+    vehicle = api.load(ROOT / "spec" / spec)
+    body = load_body(default_body_path(vehicle))
+    if by_ticks:
+        body = dataclasses.replace(body, window_steps="ticks")
+    mate = load_mate(ROOT / "models" / "mates" / "following.mate")
+    whole = simulate_closed_loop(vehicle, body, mate, 30.0, body.control_tick)
+    cut = 37 if body.control_tick < 1 else 9
+    first = simulate_closed_loop(vehicle, body, mate, cut * body.control_tick, body.control_tick)
+    rest = simulate_closed_loop(vehicle, body, mate, 30.0, body.control_tick, resume=first.state)
+    assert first.state is not None and first.state.tick == cut
+    assert [*first.ticks, *rest.ticks] == list(whole.ticks)
+    assert rest.state == whole.state and rest.end_pose == whole.end_pose

@@ -42,8 +42,8 @@ from verifier.sim.vehicle import Body, Pose, advance, apply_action, rate_level, 
 from verifier.concrete.stimulus import Position, TickContext, initial_potentials, reads_context, sensor_inputs
 from verifier.records import record
 
-__all__ = ["AMBIGUOUS", "NONE", "HOLD_RULE", "Decision", "Tick", "TickRow", "TickRows", "Trajectory", "Controller",
-           "FleeWitness", "metrics", "simulate_closed_loop", "tick_figures"]
+__all__ = ["AMBIGUOUS", "NONE", "HOLD_RULE", "Decision", "LoopState", "Tick", "TickRow", "TickRows", "Trajectory",
+           "Controller", "FleeWitness", "metrics", "simulate_closed_loop", "tick_figures"]
 
 AMBIGUOUS = "ambiguous"
 NONE = "none"
@@ -86,6 +86,21 @@ class Tick:
 
 
 @record
+class LoopState:
+    """Where a closed loop stands at the start of tick ``tick``: all it carries into that tick, so that a run can go
+    on from there (:func:`simulate_closed_loop` with ``resume``) and give the very ticks a run from the start gives."""
+
+    tick: int
+    pose: Pose
+    left: float
+    right: float
+    history: tuple[Position, ...]
+    """The last ``W`` readings (``window_steps = ticks``)."""
+    carried: tuple[int, ...]
+    last_distance: float | None
+
+
+@record
 class Trajectory:
     vehicle: str
     body: str
@@ -98,6 +113,8 @@ class Trajectory:
     end_pose: Pose
     end_mate: Pose
     rule: str = HOLD_RULE
+    state: LoopState | None = None
+    """Where the loop stands at the end (what a resumed run starts from)."""
 
 
 class Controller:
@@ -169,11 +186,15 @@ _MATE_CHUNK_TICKS = 4096
 
 def simulate_closed_loop(vehicle_spec: Vehicle, body: Body, mate_path: MatePath, duration: float, dt: float,
                          progress: Callable[[int, int], None] | None = None,
-                         controller: Controller | FleeWitness | None = None) -> Trajectory:
+                         controller: Controller | FleeWitness | None = None,
+                         resume: LoopState | None = None) -> Trajectory:
     """Simulate ``duration`` seconds in ticks of ``dt``; deterministic (no randomness, no clock).
 
     The number of ticks is ``ceil(duration / dt)`` (a duration within 1e-9 of a multiple of
     ``dt`` counts as that multiple).  ``progress(done, total)`` is called every 1000 ticks.
+    ``resume``: go on from the state an earlier run of the same loop on a mate path that agrees with this one so
+    far ended in (its ``state``); the trajectory then holds the ticks from ``resume.tick`` on, the same ticks a run
+    from the start would give.
     """
     if not (dt > 0 and math.isfinite(dt)):
         raise ValueError(f"dt must be a positive number of seconds, got {dt}")
@@ -198,14 +219,18 @@ def simulate_closed_loop(vehicle_spec: Vehicle, body: Body, mate_path: MatePath,
         _check_tick_channels(body, controller.stimulus, by_ticks)
     carried = tuple(0 for n in vehicle_spec.circuit.neurons if n.carry is not None)
     last_distance: float | None = None  # at the previous tick's start, when the mate was in view then
+    begin = 0
+    if resume is not None:
+        begin, pose, left, right = resume.tick, resume.pose, resume.left, resume.right
+        history, carried, last_distance = resume.history, resume.carried, resume.last_distance
     samples: list[Pose] = []
     phases: list[str | None] = []
     points: list[tuple[float, float]] = []
     tracks: dict[tuple[Position, ...], tuple[Position, ...]] = {}
     first = 0  # the first tick of the chunk the mate is sampled for: a long run holds one chunk's samples, not all
-    for n in range(count):
+    for n in range(begin, count):
         t = n * dt
-        if n % _MATE_CHUNK_TICKS == 0:
+        if n % _MATE_CHUNK_TICKS == 0 or n == begin:
             first = n
             times = [k * dt + offset for k in range(n, min(count, n + _MATE_CHUNK_TICKS)) for offset in offsets]
             samples, phases = mate_path.samples(times)
@@ -237,7 +262,7 @@ def simulate_closed_loop(vehicle_spec: Vehicle, body: Body, mate_path: MatePath,
             left, right = apply_action(left, right, decision.wheel, body)
         if progress is not None and (n + 1) % 1000 == 0:
             progress(n + 1, count)
-    end_time = count * dt
+    end_time = max(count, begin) * dt
     if progress is not None:
         progress(count, count)
     return Trajectory(
@@ -251,6 +276,7 @@ def simulate_closed_loop(vehicle_spec: Vehicle, body: Body, mate_path: MatePath,
         end_time=end_time,
         end_pose=pose,
         end_mate=mate_path.pose_at(end_time),
+        state=LoopState(max(count, begin), pose, left, right, history, carried, last_distance),
     )
 
 

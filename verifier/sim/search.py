@@ -31,7 +31,7 @@ from verifier.records import record
 from verifier.sim.contracts import ATTRIBUTABLE, Verdict, beyond_the_body, judge, samples
 from verifier.sim.mate import MatePath, exact_decimal, parse_mate
 from verifier.sim.planar import PlanarClass
-from verifier.sim.run import Controller, FleeWitness, Trajectory, simulate_closed_loop
+from verifier.sim.run import Controller, FleeWitness, LoopState, Trajectory, simulate_closed_loop
 from verifier.sim.vehicle import Body, Pose
 
 __all__ = ["ADVERSARY", "PLANAR_MOTIONS", "PLANAR_SECONDS", "REPLAN", "SEEN_BEFORE", "Found", "adversary_motion",
@@ -155,20 +155,40 @@ def planar_mate_text(body: Body, start: tuple[Fraction, Fraction], steps: list[t
     """A ``.mate`` script: the mate at ``start`` (m), then per control tick one ``(heading in degrees, speed in m/s)``
     step -- a ``turn`` to the heading and a ``line`` of the speed times the tick, or a ``pause`` at speed 0 -- and a
     final pause of one tick (``dt``: the body's control tick unless given)."""
-    tick = Fraction(body.control_tick if dt is None else dt).limit_denominator(10**6)
-    heading = next((h for h, v in steps if v > 0), Fraction(0))
-    lines = [f"# bvverify: {why}", f"start {exact_decimal(start[0])} {exact_decimal(start[1])} {exact_decimal(heading)}"]
-    for angle, speed in steps:
-        if speed == 0:
-            lines.append(f"pause {exact_decimal(tick)}")
-            continue
-        turn = (angle - heading + 180) % 360 - 180
-        if turn:
-            lines.append(f"turn {exact_decimal(turn)}")
-            heading = angle
-        lines.append(f"line {exact_decimal(speed * tick)} speed {exact_decimal(speed)}")
-    lines.append(f"pause {exact_decimal(tick)}")
-    return "\n".join(lines) + "\n"
+    lines = _MateLines(body, start, dt)
+    lines.extend(steps)
+    return lines.text(why)
+
+
+class _MateLines:
+    """:func:`planar_mate_text`'s lines, kept as steps are added: the text of a growing motion's prefix costs the
+    new steps' lines only (an adversary writes its prefix at every re-aim)."""
+
+    def __init__(self, body: Body, start: tuple[Fraction, Fraction], dt: float | None):
+        self.tick = Fraction(body.control_tick if dt is None else dt).limit_denominator(10**6)
+        self.start = start
+        self.first: Fraction | None = None  # the heading of the first step that moves: the start line's
+        self.heading = Fraction(0)
+        self.lines: list[str] = []
+
+    def extend(self, steps: Sequence[tuple[Fraction, Fraction]]) -> None:
+        for angle, speed in steps:
+            if speed == 0:
+                self.lines.append(f"pause {exact_decimal(self.tick)}")
+                continue
+            if self.first is None:
+                self.first = self.heading = angle
+            turn = (angle - self.heading + 180) % 360 - 180
+            if turn:
+                self.lines.append(f"turn {exact_decimal(turn)}")
+                self.heading = angle
+            self.lines.append(f"line {exact_decimal(speed * self.tick)} speed {exact_decimal(speed)}")
+
+    def text(self, why: str) -> str:
+        heading = Fraction(0) if self.first is None else self.first
+        head = [f"# bvverify: {why}", f"start {exact_decimal(self.start[0])} {exact_decimal(self.start[1])} "
+                                      f"{exact_decimal(heading)}"]
+        return "\n".join([*head, *self.lines, f"pause {exact_decimal(self.tick)}"]) + "\n"
 
 
 class _Draws(Protocol):
@@ -273,12 +293,18 @@ def adversary_motion(draw: _Draws, vehicle: Vehicle, body: Body, klass: PlanarCl
     mx, my = float(start[0]), float(start[1])
     aimed = False  # the strike has reached its offset point and heads for the vehicle itself
     pose: Pose = body.start
+    state: LoopState | None = None  # the loop at the start of the prefix's last tick, resumed from one re-aim to the next
+    prefix, written = _MateLines(body, start, dt), 0
     while len(steps) < ticks:
-        if steps:
-            text = planar_mate_text(body, start, steps, "prefix", dt)
-            mate = parse_mate(text, "planar-search")
-            run = simulate_closed_loop(vehicle, body, mate, len(steps) * dt, dt, controller=controller)
-            pose = run.ticks[-1].pose
+        if len(steps) > 1:  # the pose at the start of the prefix's last tick (ticks before it: simulated once each)
+            prefix.extend(steps[written:])
+            written = len(steps)
+            mate = parse_mate(prefix.text("prefix"), "planar-search")
+            run = simulate_closed_loop(vehicle, body, mate, (len(steps) - 1) * dt, dt, controller=controller,
+                                       resume=state)
+            state = run.state
+            assert state is not None
+            pose = state.pose
         vx, vy, vh = pose
         for _ in range(REPLAN):
             if len(steps) >= ticks:
