@@ -12,8 +12,8 @@ the class's distances and bearings, speeds up to its bound, turning as the mate 
 retreats, stands, drifts sideways or approaches slowly for a while -- then a *strike*: it heads for the vehicle, or
 for a point beside or behind it (its blind side) and then for the vehicle, at up to the class's speed.  The mate
 aims at the vehicle's pose at the start of the latest tick simulated, so each motion is built by simulating its own
-prefix (every :data:`REPLAN` ticks); the motion itself is open loop, one straight segment per control tick, its
-heading and speed to four decimals (the file is exact)."""
+prefix (every :data:`REPLAN` ticks, each re-aim resuming where the last one stopped); the motion itself is open
+loop, one straight segment per control tick, its heading and speed to four decimals (the file is exact)."""
 
 from __future__ import annotations
 
