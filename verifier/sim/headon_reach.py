@@ -53,6 +53,7 @@ from verifier.records import record
 from verifier.sim.mate import line_mate_text
 from verifier.sim.perception import Perception, make_perception, perceive, sample_offsets
 from verifier.sim.run import Controller
+from verifier.sim.search import find_counterexample
 from verifier.sim.vehicle import Body, advance, apply_action, wheel_level
 
 __all__ = ["BEAM", "WIDENING", "LineReach", "reach_clearance"]
@@ -112,10 +113,10 @@ def _clip(poly: _Polygon, a: float, b: float, c: float) -> _Polygon:
     return out
 
 
-def _band(poly: _Polygon, tau: float, low: float, high: float) -> _Polygon:
-    """``poly`` cut to ``low <= g + w tau <= high``."""
-    cut = _clip(poly, 1.0, tau, high)
-    return _clip(cut, -1.0, -tau, -low) if cut else cut
+def _band(poly: _Polygon, a: float, b: float, low: float, high: float) -> _Polygon:
+    """``poly`` cut to ``low <= a g + b w <= high`` (an infinite bound cuts nothing)."""
+    cut = _clip(poly, a, b, high) if math.isfinite(high) else poly
+    return _clip(cut, -a, -b, -low) if cut and math.isfinite(low) else cut
 
 
 def _span(poly: _Polygon, tau: float) -> tuple[float, float]:
@@ -229,7 +230,7 @@ class _Explorer:
             if abs(y) >= self.clearance:
                 continue
             reach = math.sqrt(self.clearance ** 2 - y * y) + WIDENING
-            hit = _band(poly, tau, x - reach, x + reach)
+            hit = _band(poly, 1.0, tau, x - reach, x + reach)
             if hit:
                 found.append((j, hit))
         return found
@@ -260,7 +261,7 @@ class _Explorer:
                     lo_u, hi_u = _span(poly, tau)
                     for a, b, seen in spans:
                         if b >= lo_u and a <= hi_u:
-                            cut = _band(poly, tau, a, b)
+                            cut = _band(poly, 1.0, tau, a, b)
                             if cut:
                                 stack.append((i + 1, cut, (*track, seen)))
                     continue
@@ -285,12 +286,11 @@ class _Explorer:
             nl, nr = wheel_level(body, speeds[0]), wheel_level(body, speeds[1])
         base = (nl, nr, decision.carried, k + right - left, next_lateral)
         dt = self.dt
+        images = [g + w * dt - dx for g, w in poly]
         if not self.contextual or not seen_first:
-            images = [g + w * dt - dx for g, w in poly]
             return [((*base, None), (min(images), max(images), key, poly, dx))]
         out: list[tuple[_Key, _Source]] = []
         starts = [g for g, _ in poly]
-        images = [g + w * dt - dx for g, w in poly]
         if min(starts) <= 0.05 or min(images) <= 0.05:  # the mate at or behind the vehicle: any level
             shift_low, shift_high = -math.inf, math.inf
         else:  # rate = (g' - g) / dt + (c(g', Y') - c(g, Y)) / dt, c(g, Y) = hypot(g, Y) - g, decreasing in g > 0
@@ -298,13 +298,8 @@ class _Explorer:
             then = (_excess(max(images), next_lateral), _excess(min(images), next_lateral))
             shift_low, shift_high = (then[0] - now[1]) / dt, (then[1] - now[0]) / dt
         for level in range(len(self.rates)):  # rate in [edge_level, edge_level+1): w - dX/dt in the band below
-            low = self.bounds[level] + dx / dt - shift_high
-            high = self.bounds[level + 1] + dx / dt - shift_low
-            cut = poly
-            if math.isfinite(high):
-                cut = _clip(cut, 0.0, 1.0, high)
-            if cut and math.isfinite(low):
-                cut = _clip(cut, 0.0, -1.0, -low)
+            cut = _band(poly, 0.0, 1.0, self.bounds[level] + dx / dt - shift_high,
+                        self.bounds[level + 1] + dx / dt - shift_low)
             if cut:
                 images = [g + w * dt - dx for g, w in cut]
                 out.append(((*base, level), (min(images), max(images), key, cut, dx)))
@@ -318,8 +313,6 @@ def reach_clearance(vehicle: Vehicle, body: Body, contract: Contract, start: tup
     motion of the class, up to ``horizon`` ticks (the module docstring).  ``observe(n, kept, dropped)`` is
     shown the states at the start of each tick ``n``, those expanded and those the beam dropped (a test's window on
     the abstraction)."""
-    from verifier.sim.search import find_counterexample
-
     clearance = max(c.value or 0.0 for c in contract.guarantees if c.name == "clearance")
     if body.window_steps == "ticks":
         return LineReach("unknown", 0, (), 0, 0, 0, None, "the exploration covers bodies that sample the window "
@@ -397,7 +390,7 @@ def _trace(explorer: _Explorer, history: Sequence[dict[_Key, list[_Source]]], n:
         for low, high, parent, poly, dx in layer.get(key, ()):
             if not low - WIDENING <= g <= high + WIDENING:
                 continue
-            segment = _clip(_clip(poly, 1.0, dt, g + dx), -1.0, -dt, -(g + dx))
+            segment = _band(poly, 1.0, dt, g + dx, g + dx)
             if segment:
                 g, w = _on_segment(explorer, segment, g, dx, parent[4], key)
                 speeds.append(w)
