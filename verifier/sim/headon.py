@@ -35,12 +35,13 @@ reachable, or no motion of the class exercises the contract within ``H`` (vacuou
 when the guarantee is a clearance of the whole run and k-induction closes (unbounded).
 
 **A design the encoding does not cover** (a circuit that reads the tick context: range rate, wheel levels,
-carried state; or a body whose sensor has a dead zone) is never proved.  A seeded search simulates
-:data:`FALSIFY_MOTIONS` motions of the class (a start near either end of the range or anywhere, one to three
-stretches of constant speed): the first on
-which the design breaks the contract and the flee witness does not is a counterexample (*violated*, the
-simulator's verdict, its ``.mate`` exact in decimals); else *unknown*, saying how many sampled motions
-exercised the contract.
+carried state; or a body whose sensor has a dead zone) is never proved by it.  A clearance of the whole run is
+decided by :mod:`verifier.sim.headon_reach` (the vehicle's states explored with the mate symbolic: *violated* by a
+traced motion the simulator judges, *proved* bounded only when no state was dropped).  Otherwise, and for every
+other contract, a seeded search simulates :data:`FALSIFY_MOTIONS` motions of the class (a start near either end of
+the range or anywhere, one to three stretches of constant speed): the first on which the design breaks the contract
+and the flee witness does not is a counterexample (*violated*, the simulator's verdict, its ``.mate`` exact in
+decimals); else *unknown*, saying how many sampled motions exercised the contract.
 """
 
 from __future__ import annotations
